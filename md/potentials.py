@@ -1,0 +1,129 @@
+"""Pair potentials behind one small interface.
+
+A potential is a :class:`PairPotential` holding a ``kind`` code, a parameter
+array and a cutoff, plus a module-level ``@njit`` scalar kernel
+``kernel(r2, params) -> (u, f_over_r)`` returning the pair energy ``phi(r)`` and
+``-phi'(r)/r`` at squared distance ``r2`` (zero beyond the cutoff).  Working with
+``r2`` lets potentials that are polynomials in ``r^2`` (the Posch potential)
+avoid the square root.
+
+The force loop calls :func:`pair_kernel`, which dispatches on ``kind``.  We use a
+code rather than passing the kernel function itself into the compiled loop
+because numba cannot cache functions that take other functions as arguments:
+that cost about 10 s of compilation in every process.  Adding a potential means a
+kernel, one branch in :func:`pair_kernel`, and a constructor here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def posch_kernel(r2, params):
+    r"""Posch potential :math:`\phi = 100\epsilon (1 - r^2/\sigma^2)^4`, :math:`r<\sigma`.
+
+    ``params = (epsilon, sigma)``.  Returns ``(phi, -phi'/r)`` with
+    :math:`-\phi'/r = 800\epsilon (1 - r^2/\sigma^2)^3 / \sigma^2`.
+    """
+    s2 = params[1] * params[1]
+    if r2 >= s2:
+        return 0.0, 0.0
+    t = 1.0 - r2 / s2
+    t3 = t * t * t
+    return 100.0 * params[0] * t3 * t, 800.0 * params[0] * t3 / s2
+
+
+@njit(cache=True)
+def table_kernel(r2, params):
+    """Linear interpolation in ``r`` of a tabulated ``(phi, F)``.
+
+    ``params = (r_min, r_max, n, phi_0..phi_{n-1}, F_0..F_{n-1})`` on a uniform
+    grid in ``r``; zero at and beyond ``r_max``.  Used for potentials given as
+    numbers and for the LAMMPS ``pair_style table`` comparison.
+    """
+    r_min, r_max, n = params[0], params[1], int(params[2])
+    if r2 >= r_max * r_max:
+        return 0.0, 0.0
+    r = np.sqrt(r2)
+    h = (r_max - r_min) / (n - 1)
+    s = (r - r_min) / h
+    k = min(max(int(s), 0), n - 2)
+    t = s - k
+    phi = (1.0 - t) * params[3 + k] + t * params[4 + k]
+    f = (1.0 - t) * params[3 + n + k] + t * params[4 + n + k]
+    return phi, f / r
+
+
+POSCH, TABLE = 0, 1
+
+
+@njit(cache=True)
+def pair_kernel(kind, r2, params):
+    """Dispatch to the scalar kernel of potential ``kind``; returns ``(phi, -phi'/r)``."""
+    if kind == POSCH:
+        return posch_kernel(r2, params)
+    return table_kernel(r2, params)
+
+
+@njit(cache=True)
+def evaluate(kind, r, params):
+    """Vectorised ``(phi(r), F(r))``, with ``F = -dphi/dr``."""
+    u = np.empty_like(r)
+    f = np.empty_like(r)
+    for k in range(r.shape[0]):
+        a, b = pair_kernel(kind, r[k] * r[k], params)
+        u[k] = a
+        f[k] = b * r[k]
+    return u, f
+
+
+@dataclass(frozen=True, eq=False)
+class PairPotential:
+    """A radial pair potential: kernel code ``kind``, ``params`` and cutoff ``r_cut`` [sigma]."""
+
+    kind: int
+    params: np.ndarray
+    r_cut: float
+    name: str = "pair"
+
+    def __call__(self, r) -> tuple[np.ndarray, np.ndarray]:
+        """Energy ``phi(r)`` and radial force ``-dphi/dr`` at distances ``r``."""
+        r = np.atleast_1d(np.asarray(r, dtype=np.float64))
+        return evaluate(self.kind, r, np.asarray(self.params, dtype=np.float64))
+
+    def todict(self) -> dict:
+        return {"name": self.name, "r_cut": self.r_cut,
+                "params": np.asarray(self.params).tolist() if self.kind != TABLE else "table"}
+
+
+def Posch(epsilon: float = 1.0, sigma: float = 1.0) -> PairPotential:
+    """The Posch potential of the paper, ``100 eps (1 - (r/sigma)^2)^4`` for ``r < sigma``.
+
+    Three derivatives vanish at the cutoff ``r = sigma`` [1]; the interaction is
+    purely repulsive, ``phi(0.8269 sigma) = eps``.
+
+    References
+    ----------
+    1. H. A. Posch and W. G. Hoover, Phys. Rev. A 39, 2175 (1989),
+       doi:10.1103/PhysRevA.39.2175
+    """
+    if not (epsilon > 0 and np.isfinite(epsilon)):
+        raise ValueError(f"epsilon: must be > 0, got {epsilon}")
+    if not (sigma > 0 and np.isfinite(sigma)):
+        raise ValueError(f"sigma: must be > 0, got {sigma}")
+    return PairPotential(POSCH, np.array([epsilon, sigma], dtype=np.float64), float(sigma), "posch")
+
+
+def Tabulated(r: np.ndarray, phi: np.ndarray, force: np.ndarray, name: str = "table") -> PairPotential:
+    """A potential from values ``phi(r)`` and ``F(r) = -dphi/dr`` on a uniform grid ``r``."""
+    r = np.asarray(r, dtype=np.float64)
+    if r.ndim != 1 or r.size < 2 or np.any(np.diff(r) <= 0) or r[0] <= 0:
+        raise ValueError("table: r must be an increasing uniform grid of at least 2 positive points")
+    if not np.allclose(np.diff(r), r[1] - r[0], rtol=1e-9, atol=0):
+        raise ValueError("table: r must be uniformly spaced")
+    params = np.concatenate([[r[0], r[-1], r.size], np.asarray(phi, float), np.asarray(force, float)])
+    return PairPotential(TABLE, params, float(r[-1]), name)

@@ -1,0 +1,249 @@
+"""MD driver: a compiled multi-step segment loop and the Python object that runs it.
+
+Each segment (``segment`` steps, default 1000) is one call into compiled code:
+kick - drift - (rebuild list if any atom moved more than skin/2) - forces - kick,
+with observables recorded every ``sample_every`` steps.  Segments begin at global
+step multiples of ``segment`` and rebuild the list at their start, so a run that
+is stopped and resumed at a segment boundary reproduces the uninterrupted run bit
+for bit.
+
+Neighbour policy (measured, see ``benchmarks/md_throughput.py``): a Verlet half
+list with skin 0.3 sigma rebuilt on the skin/2 criterion beats rebuilding cell
+lists every step, because at rho = 1 an atom has only about 3 neighbours within
+the cutoff, so the list build costs more than the force loop itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+from numba import njit
+
+from hybrid.core.neighbours import build_half_list, max_displacement2
+
+from .forces import pair_forces
+from .integrators import kick
+from .potentials import PairPotential
+from .state import MDState
+
+OK, NOT_FINITE, STEP_TOO_LARGE, EXPLOSION = 0, 1, 2, 3
+
+
+class SimulationUnstable(RuntimeError):
+    """A run went unstable; the message names the step and what to change."""
+
+
+@njit(cache=True)
+def run_segment(kind, params, r_cut, isokinetic, x, v, minv, k_target, lengths, periodic, skin, dt,
+                nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin):
+    """Advance ``x, v`` (in place) by ``nsteps``; return ``(status, steps_done, rebuilds)``.
+
+    Samples go to ``out_u[s]``, ``out_k[s]`` (potential and kinetic energy) and
+    ``out_w[s]``, ``out_kin[s]`` (configurational virial and kinetic tensors,
+    ``sum m v_a v_b``) for ``s = 0, 1, ...`` after every ``sample_every`` steps.
+    """
+    n, dim = x.shape
+    rc2 = r_cut * r_cut
+    start, jlist, image, shifts = build_half_list(x, lengths, periodic, r_cut + skin)
+    x_ref = x.copy()
+    f = np.zeros_like(x)
+    w = np.zeros((dim, dim))
+    u = pair_forces(kind, params, rc2, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
+    half_skin2 = 0.25 * skin * skin
+    step_max2 = 0.04 * rc2
+    rebuilds = 0
+    for step in range(nsteps):
+        kick(isokinetic, v, f, minv, 0.5 * dt, k_target)
+        move2 = 0.0
+        for i in range(n):
+            d2 = 0.0
+            for a in range(dim):
+                dx = dt * v[i, a]
+                x[i, a] += dx
+                d2 += dx * dx
+            move2 = max(move2, d2)
+        if not np.isfinite(move2):
+            return NOT_FINITE, step, rebuilds
+        if move2 > step_max2:
+            return STEP_TOO_LARGE, step, rebuilds
+        if max_displacement2(x, x_ref) > half_skin2:
+            start, jlist, image, shifts = build_half_list(x, lengths, periodic, r_cut + skin)
+            x_ref[:, :] = x
+            rebuilds += 1
+        u = pair_forces(kind, params, rc2, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
+        if not np.isfinite(u):
+            return NOT_FINITE, step, rebuilds
+        if u > u_max:
+            return EXPLOSION, step, rebuilds
+        kick(isokinetic, v, f, minv, 0.5 * dt, k_target)
+        if (step + 1) % sample_every == 0:
+            s = (step + 1) // sample_every - 1
+            k = 0.0
+            for a in range(dim):
+                for b in range(dim):
+                    t = 0.0
+                    for i in range(n):
+                        t += v[i, a] * v[i, b] / minv[i]
+                    out_kin[s, a, b] = t
+                k += 0.5 * out_kin[s, a, a]
+            out_u[s] = u
+            out_k[s] = k
+            out_w[s] = w
+    return OK, nsteps, rebuilds
+
+
+@dataclass
+class Trajectory:
+    """Time series sampled during a run (reduced units).
+
+    ``U``, ``K``: potential and kinetic energy; ``W`` (ns, dim, dim): configurational
+    virial :math:`\\sum_{pairs} F_a d_b`; ``Kin`` (ns, dim, dim): :math:`\\sum m v_a v_b`.
+    """
+
+    t: np.ndarray
+    U: np.ndarray
+    K: np.ndarray
+    W: np.ndarray
+    Kin: np.ndarray
+    n: int
+    volume: float
+
+    @property
+    def dim(self) -> int:
+        return int(self.W.shape[1])
+
+    @property
+    def pressure_tensor(self) -> np.ndarray:
+        return (self.Kin + self.W) / self.volume
+
+    @property
+    def P(self) -> np.ndarray:
+        """Scalar pressure ``tr(P)/dim`` (kinetic + configurational)."""
+        return np.trace(self.pressure_tensor, axis1=1, axis2=2) / self.dim
+
+    @property
+    def E(self) -> np.ndarray:
+        """Total energy per particle ``(K + U)/N``."""
+        return (self.K + self.U) / self.n
+
+    @property
+    def PE(self) -> np.ndarray:
+        return self.U / self.n
+
+    @property
+    def kT(self) -> np.ndarray:
+        return 2.0 * self.K / (self.dim * self.n)
+
+    @staticmethod
+    def concatenate(parts: list["Trajectory"]) -> "Trajectory":
+        p0 = parts[0]
+        cat = lambda name: np.concatenate([getattr(p, name) for p in parts])
+        return Trajectory(cat("t"), cat("U"), cat("K"), cat("W"), cat("Kin"), p0.n, p0.volume)
+
+
+class Simulation:
+    """An MD run: state + pair potential + integrator.
+
+    Parameters
+    ----------
+    state : MDState
+        Modified in place as the run advances.
+    potential : PairPotential
+    integrator : VelocityVerlet or GaussianIsokinetic
+    skin : float
+        Verlet-list skin [sigma].
+    threads : int
+        Threads for the force loop (numba); 1 runs serial code.
+    """
+
+    def __init__(self, state: MDState, potential: PairPotential, integrator, skin: float = 0.3,
+                 threads: int = 1):
+        if not skin > 0:
+            raise ValueError(f"skin: must be > 0, got {skin}")
+        lmin = float(np.min(state.box.lengths))
+        if state.box.periodic.all() and lmin < 2.0 * (potential.r_cut + skin):
+            raise ValueError(
+                f"n: box edge {lmin:.3f} is shorter than 2 (r_cut + skin) = "
+                f"{2 * (potential.r_cut + skin):.3f}; use more particles")
+        if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
+            raise ValueError(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
+        self.state = state
+        self.potential = potential
+        self.integrator = integrator
+        self.skin = float(skin)
+        self.threads = int(threads)
+        self.k_target = state.kinetic_energy()
+        self.rebuilds = 0
+        u0 = self.compute()[0]
+        self.u_max = 100.0 * (abs(u0) / state.n + state.kT() + 1.0) * state.n
+
+    def _buffers(self):
+        n, dim = self.state.x.shape
+        fbuf = np.zeros((self.threads, n, dim) if self.threads > 1 else (1, 1, dim))
+        return fbuf, np.zeros((self.threads, dim, dim))
+
+    def compute(self, x: np.ndarray | None = None) -> tuple[float, np.ndarray, np.ndarray]:
+        """Potential energy, forces (n, dim) and virial tensor (dim, dim) at ``x``."""
+        x = np.array(self.state.x if x is None else x, dtype=np.float64)
+        box, pot = self.state.box, self.potential
+        nl = build_half_list(x, box.lengths, box.periodic, pot.r_cut + self.skin)
+        f = np.zeros_like(x)
+        w = np.zeros((x.shape[1], x.shape[1]))
+        numba.set_num_threads(self.threads)
+        u = pair_forces(pot.kind, pot.params, pot.r_cut ** 2, x, box.lengths, *nl, f, w,
+                        *self._buffers())
+        return float(u), f, w
+
+    def run(self, nsteps: int, sample_every: int = 10, segment: int = 1000,
+            progress: bool = False, desc: str = "MD") -> Trajectory:
+        """Advance ``nsteps`` steps; return the sampled :class:`Trajectory`.
+
+        Raises :class:`SimulationUnstable` (state left at the last good segment).
+        """
+        if nsteps < 0:
+            raise ValueError(f"steps: must be >= 0, got {nsteps}")
+        if sample_every < 1 or segment % sample_every:
+            raise ValueError(f"sample_every: must divide segment={segment}, got {sample_every}")
+        from tqdm.auto import tqdm
+
+        st = self.state
+        dt = self.integrator.dt
+        parts = []
+        done = 0
+        bar = tqdm(total=nsteps, desc=desc, unit="step", disable=not progress, leave=False)
+        while done < nsteps:
+            chunk = min(segment - st.step % segment, nsteps - done)
+            x, v = st.x.copy(), st.v.copy()
+            ns = chunk // sample_every
+            u, k = np.zeros(ns), np.zeros(ns)
+            w, kin = np.zeros((ns, st.dim, st.dim)), np.zeros((ns, st.dim, st.dim))
+            numba.set_num_threads(self.threads)
+            status, steps, rebuilds = run_segment(
+                self.potential.kind, self.potential.params, self.potential.r_cut,
+                self.integrator.isokinetic, x, v, 1.0 / st.m, self.k_target, st.box.lengths,
+                st.box.periodic, self.skin, dt, chunk, sample_every, self.u_max,
+                *self._buffers(), u, k, w, kin)
+            if status != OK:
+                bar.close()
+                why = {NOT_FINITE: "non-finite forces or velocities",
+                       STEP_TOO_LARGE: "an atom moved more than 0.2 r_cut in one step",
+                       EXPLOSION: "the potential energy exploded"}[status]
+                raise SimulationUnstable(
+                    f"step {st.step + steps + 1}: {why} (dt={dt}); reduce --dt or check the "
+                    f"initial state; state kept at step {st.step}")
+            self.rebuilds += rebuilds
+            ts = dt * (st.step + sample_every * np.arange(1, ns + 1))
+            st.x, st.v = st.box.wrap(x), v
+            st.step += chunk
+            st.t = st.step * dt
+            parts.append(Trajectory(ts, u, k, w, kin, st.n, st.box.volume))
+            done += chunk
+            bar.update(chunk)
+        bar.close()
+        if not parts:
+            d = st.dim
+            return Trajectory(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros((0, d, d)),
+                              np.zeros((0, d, d)), st.n, st.box.volume)
+        return Trajectory.concatenate(parts)
