@@ -1,0 +1,1 @@
+"""Handshake layer coupling MD and SPH zones (see README, "Coupling")."""

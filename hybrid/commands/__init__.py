@@ -1,0 +1,1 @@
+"""Subcommands of the ``hybrid`` CLI, one module per top-level command."""

@@ -1,0 +1,1 @@
+"""Equation-of-state workflows: single isokinetic state points and fitted tables."""

@@ -1,0 +1,121 @@
+"""One isokinetic MD state point: P and E/N with standard errors.
+
+A Gaussian-isokinetic run (:class:`md.GaussianIsokinetic`) of the Posch fluid at
+number density ``rho`` and kinetic temperature ``kT`` (K = N kT in 2D), started
+from a jittered triangular lattice with Maxwell velocities.  After ``equil``
+steps, ``steps`` production steps are sampled every ``sample_every`` steps and
+block-averaged (:func:`hybrid.core.stats.block_average`).
+
+``P`` includes the kinetic part: :math:`PV = NkT + \\tfrac12\\sum_{pairs} \\mathbf r\\cdot\\mathbf F`
+in 2D; ``E`` is the total energy per particle ``kT + U/N``; ``PE = U/N``.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from sph.eos import PAPER
+
+ENGINES = ("native", "lammps")
+
+#: The paper's measured values at rho = 1, kT = 1 (section 6).
+PAPER_RHO1_KT1 = {"PV/N": 5.04, "E/N": 1.44}
+
+
+@dataclass(frozen=True)
+class PointParams:
+    """Parameters of one state point run (reduced units)."""
+
+    rho: float = 1.0
+    kT: float = 1.0
+    n: int = 400
+    steps: int = 100_000
+    equil: int = 10_000
+    dt: float = 0.002
+    seed: int = 1
+    engine: str = "native"
+    sample_every: int = 10
+
+    def __post_init__(self):
+        checks = [
+            ("rho", self.rho > 0 and np.isfinite(self.rho), "> 0"),
+            ("kT", self.kT > 0 and np.isfinite(self.kT), "> 0"),
+            ("dt", 0 < self.dt <= 0.01, "in (0, 0.01]"),
+            ("n", self.n >= 16, ">= 16"),
+            ("steps", self.steps >= 16 * self.sample_every, f">= {16 * self.sample_every} (16 samples)"),
+            ("equil", self.equil >= 0, ">= 0"),
+            ("seed", self.seed >= 0, ">= 0"),
+            ("engine", self.engine in ENGINES, f"one of {', '.join(ENGINES)}"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+
+    def todict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class StatePoint:
+    """Result of one state point; ``*_err`` are block-averaged standard errors."""
+
+    rho: float
+    kT: float
+    N: int
+    steps: int
+    dt: float
+    seed: int
+    engine: str
+    P: float
+    P_err: float
+    E: float
+    E_err: float
+    PE: float
+    PE_err: float
+    seconds: float
+
+    @property
+    def PV_N(self) -> float:
+        return self.P / self.rho
+
+    def todict(self) -> dict:
+        return asdict(self)
+
+
+def paper_prediction(rho: float, kT: float) -> dict:
+    """The paper's quadratic forms at (rho, kT): PV/N, P and E/N (e from its e(dr, dtau))."""
+    e = float(PAPER.energy(rho, kT))
+    pv_n = float(PAPER.pressure(rho, e) / rho)
+    return {"PV/N": pv_n, "P": pv_n * rho, "E/N": e}
+
+
+def run_native(p: PointParams, progress: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run the native engine; return the sampled P, E/N and U/N series."""
+    from md import GaussianIsokinetic, Posch, Simulation, lattice_state
+
+    state = lattice_state(p.n, p.rho, p.kT, seed=p.seed)
+    sim = Simulation(state, Posch(), GaussianIsokinetic(p.dt))
+    sim.run(p.equil, sample_every=p.sample_every, progress=progress, desc="equilibrate")
+    traj = sim.run(p.steps, sample_every=p.sample_every, progress=progress, desc="production")
+    return traj.P, traj.E, traj.PE
+
+
+def run_state_point(p: PointParams | None = None, progress: bool = False, **kwargs) -> StatePoint:
+    """Run one state point with the chosen engine and return a :class:`StatePoint`."""
+    from hybrid.core.stats import block_average
+
+    p = p or PointParams(**kwargs)
+    t0 = time.perf_counter()
+    if p.engine == "native":
+        P, E, PE = run_native(p, progress)
+    else:
+        from hybrid.lammps.md import run_isokinetic_series
+
+        P, E, PE = run_isokinetic_series(p, progress)
+    est = [block_average(s) for s in (P, E, PE)]
+    return StatePoint(p.rho, p.kT, p.n, p.steps, p.dt, p.seed, p.engine,
+                      est[0].mean, est[0].err, est[1].mean, est[1].err, est[2].mean, est[2].err,
+                      time.perf_counter() - t0)

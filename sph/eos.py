@@ -1,0 +1,151 @@
+r"""Equations of state: the one interface the SPH engine uses for its material.
+
+Every equation of state provides, vectorised over numpy arrays (reduced units,
+``m = 1`` so the mass density equals the number density and the specific energy
+``e`` is the energy per particle ``E/N``):
+
+* ``pressure(rho, e)``      P
+* ``temperature(rho, e)``   kT
+* ``energy(rho, kT)``       e, used for the wall particles (step 3 of the paper)
+* ``sound_speed(rho, e)``   :math:`c^2 = (\partial P/\partial\rho)_e + (P/\rho^2)(\partial P/\partial e)_\rho`
+
+Two laws are built in: :class:`IdealGas2D` (:math:`PV = E = NkT`, so
+:math:`P = \rho e`, :math:`kT = e`, :math:`c^2 = 2e`) and :class:`QuadraticEOS`,
+the paper's quadratic expansions about :math:`\rho = 1, e = 1.443` (section 6),
+
+.. math::
+    PV/N = p_0 + p_1\delta\rho + p_2\delta e + p_3\delta\rho^2 + p_4\delta\rho\,\delta e,\qquad
+    kT = t_0 + t_1\delta\rho + t_2\delta e + t_3\delta\rho^2 + t_4\delta\rho\,\delta e,
+
+    e = e_0 + e_1\delta\rho + e_2\delta\tau + e_3\delta\rho^2 + e_4\delta\rho\,\delta\tau,
+
+with :math:`\delta\rho = \rho - 1`, :math:`\delta e = e - 1.443`,
+:math:`\delta\tau = kT - 1`.  The paper prints the energy expansion in
+:math:`\delta\rho, \delta e`, which cannot be meant (``e`` as a function of
+itself); it must be in :math:`\delta\rho, \delta\tau`, the variable the paper
+defines and otherwise never uses.  Inverting its kT fit to first order gives
+:math:`\delta e = (\delta\tau + \delta\rho)/0.7`, coefficients 1.43 where 1.5 is
+printed, so we read the printed line as the fit in :math:`\delta\tau`.
+:data:`PAPER` holds the printed coefficients; :func:`hybrid.eos.table.load_eos`
+builds the same object from a fitted table file.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+
+RHO0, E0, KT0 = 1.0, 1.443, 1.0
+
+
+def _quad(c, x, y):
+    return c[0] + c[1] * x + c[2] * y + c[3] * x * x + c[4] * x * y
+
+
+def _quad_dx(c, x, y):
+    return c[1] + 2.0 * c[3] * x + c[4] * y
+
+
+def _quad_dy(c, x, y):
+    return c[2] + c[4] * x
+
+
+@dataclass(frozen=True, eq=False)
+class IdealGas2D:
+    """Two-dimensional ideal gas, :math:`P = \\rho e`, :math:`kT = e` (per unit mass, k = m = 1)."""
+
+    name: str = "ideal-gas-2d"
+
+    def pressure(self, rho, e):
+        return np.asarray(rho) * np.asarray(e)
+
+    def temperature(self, rho, e):
+        return np.asarray(e) + 0.0 * np.asarray(rho)
+
+    def energy(self, rho, kT):
+        return np.asarray(kT) + 0.0 * np.asarray(rho)
+
+    def sound_speed(self, rho, e):
+        return np.sqrt(2.0 * np.asarray(e) + 0.0 * np.asarray(rho))
+
+    def todict(self) -> dict:
+        return {"name": self.name}
+
+
+@dataclass(frozen=True, eq=False)
+class QuadraticEOS:
+    """The paper's quadratic-form equation of state (see module docstring).
+
+    Parameters
+    ----------
+    p, t, e : sequence of 5 floats
+        Coefficients of PV/N(dr, de), kT(dr, de) and e(dr, dtau).
+    rho_range, e_range : (float, float)
+        Region the fit came from; evaluation far outside it (more than half the
+        range's width beyond an edge) warns once.
+    """
+
+    p: np.ndarray
+    t: np.ndarray
+    e: np.ndarray
+    rho_range: tuple = (0.9, 1.1)
+    e_range: tuple = (1.30, 1.59)
+    name: str = "quadratic"
+    _warned: list = field(default_factory=list, repr=False)
+
+    def __post_init__(self):
+        for key in ("p", "t", "e"):
+            c = np.asarray(getattr(self, key), dtype=np.float64).ravel()
+            if c.size != 5:
+                raise ValueError(f"eos.{key}: needs 5 coefficients, got {c.size}")
+            object.__setattr__(self, key, c)
+
+    def _check(self, rho, e):
+        if self._warned:
+            return
+        for label, val, (lo, hi) in (("rho", rho, self.rho_range), ("e", e, self.e_range)):
+            val = np.asarray(val, dtype=np.float64)
+            if e is None and label == "e" or val.size == 0:
+                continue
+            pad = 0.5 * (hi - lo)
+            vmin, vmax = float(np.nanmin(val)), float(np.nanmax(val))
+            if vmin < lo - pad or vmax > hi + pad:
+                self._warned.append(label)
+                warnings.warn(
+                    f"{self.name} EOS evaluated at {label} in [{vmin:.4g}, {vmax:.4g}], far outside "
+                    f"its fitted range {label} in [{lo:.4g}, {hi:.4g}]", RuntimeWarning, stacklevel=3)
+                return
+
+    def pressure(self, rho, e):
+        self._check(rho, e)
+        rho = np.asarray(rho, dtype=np.float64)
+        return rho * _quad(self.p, rho - RHO0, np.asarray(e) - E0)
+
+    def temperature(self, rho, e):
+        self._check(rho, e)
+        return _quad(self.t, np.asarray(rho, dtype=np.float64) - RHO0, np.asarray(e) - E0)
+
+    def energy(self, rho, kT):
+        self._check(rho, None)
+        return _quad(self.e, np.asarray(rho, dtype=np.float64) - RHO0, np.asarray(kT) - KT0)
+
+    def sound_speed(self, rho, e):
+        """Adiabatic sound speed from :math:`c^2 = P_\\rho + P P_e/\\rho^2`."""
+        rho = np.asarray(rho, dtype=np.float64)
+        dr, de = rho - RHO0, np.asarray(e) - E0
+        g = _quad(self.p, dr, de)
+        p_rho = g + rho * _quad_dx(self.p, dr, de)
+        p_e = rho * _quad_dy(self.p, dr, de)
+        c2 = p_rho + g * p_e / rho
+        return np.sqrt(np.maximum(c2, 0.0))
+
+    def todict(self) -> dict:
+        return {"name": self.name, "p": self.p.tolist(), "t": self.t.tolist(), "e": self.e.tolist(),
+                "rho_range": list(self.rho_range), "e_range": list(self.e_range)}
+
+
+#: The coefficients printed in section 6 of Hoover & Hoover (energy form read in dtau).
+PAPER = QuadraticEOS(p=[5.0, 8.0, 2.5, 9.0, 2.0], t=[1.0, -1.0, 0.7, -0.8, -0.5],
+                     e=[1.443, 1.5, 1.5, 2.4, 1.2], name="paper")
