@@ -163,10 +163,10 @@ class Simulation:
         if not skin > 0:
             raise ValueError(f"skin: must be > 0, got {skin}")
         lmin = float(np.min(state.box.lengths))
-        if state.box.periodic.all() and lmin < 2.0 * (potential.r_cut + skin):
+        if state.box.periodic.all() and lmin <= 2.0 * potential.r_cut:
             raise ValueError(
-                f"n: box edge {lmin:.3f} is shorter than 2 (r_cut + skin) = "
-                f"{2 * (potential.r_cut + skin):.3f}; use more particles")
+                f"n: box edge {lmin:.3f} must exceed 2 r_cut = {2 * potential.r_cut:.3f} "
+                f"(an atom would meet its own image); use more particles")
         if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
             raise ValueError(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
         self.state = state

@@ -1,0 +1,99 @@
+"""Neighbour lists against brute force over explicit periodic images; block errors."""
+
+import itertools
+
+import numpy as np
+import pytest
+
+from hybrid.core.box import Box
+from hybrid.core.neighbours import build_half_list, pair_displacements
+from hybrid.core.stats import block_average
+
+
+def brute_force_pairs(x, box, r):
+    """All (i, j, S) with |x_i - x_j - S L| < r, each unordered pair once, by enumeration."""
+    n, dim = x.shape
+    reach = [int(np.ceil(r / L)) + 1 if p else 0 for L, p in zip(box.lengths, box.periodic)]
+    found = set()
+    for i in range(n):
+        for j in range(i, n):
+            for s in itertools.product(*[range(-k, k + 1) for k in reach]):
+                s = np.array(s, float)
+                if i == j and not (s != 0).any():
+                    continue
+                d = x[i] - x[j] - s * box.lengths
+                if d @ d < r * r:
+                    key = (i, j, tuple(s)) if i != j else (i, j, max(tuple(s), tuple(-s)))
+                    found.add(key)
+    return found
+
+
+def listed_pairs(x, box, r):
+    start, jlist, image, shifts = build_half_list(x, box.lengths, box.periodic, r)
+    out = set()
+    for i in range(x.shape[0]):
+        for p in range(start[i], start[i + 1]):
+            j, s = int(jlist[p]), tuple(shifts[image[p]])
+            out.add((i, j, s) if i != j else (i, j, max(s, tuple(-np.array(s)))))
+    assert len(out) == len(jlist), "a pair was listed twice"
+    return out, (start, jlist, image, shifts)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("lengths_over_r", [7.3, 2.5, 1.6, 0.7])
+def test_half_list_matches_brute_force(dim, lengths_over_r):
+    rng = np.random.default_rng(3)
+    r = 1.0
+    lengths = lengths_over_r * r * (1.0 + 0.3 * np.arange(dim))
+    box = Box(lengths)
+    n = 40 if dim == 2 else 30
+    x = rng.uniform(0, 1, (n, dim)) * lengths
+    got, _ = listed_pairs(x.copy(), box, r)
+    assert got == brute_force_pairs(box.wrap(x), box, r)
+
+
+def test_half_list_bounded_axis():
+    """A wall-bounded axis (SPH channel): no images across it, particles outside binned at the edge."""
+    rng = np.random.default_rng(5)
+    box = Box([5.0, 4.0], periodic=[True, False])
+    x = rng.uniform(0, 1, (60, 2)) * [5.0, 4.6] - [0.0, 0.3]
+    got, _ = listed_pairs(x.copy(), box, 1.1)
+    assert got == brute_force_pairs(box.wrap(x), box, 1.1)
+
+
+def test_pair_displacements_are_minimum_image_in_large_box():
+    rng = np.random.default_rng(7)
+    box = Box([10.0, 9.0])
+    x = rng.uniform(0, 1, (200, 2)) * box.lengths
+    _, nl = listed_pairs(x, box, 1.0)
+    d = pair_displacements(x, box.lengths, *nl)
+    start, jlist = nl[0], nl[1]
+    i = np.repeat(np.arange(200), np.diff(start))
+    ref = x[i] - x[jlist]
+    ref -= box.lengths * np.round(ref / box.lengths)
+    np.testing.assert_allclose(d, ref, atol=1e-12)
+
+
+def test_block_average_of_ar1_process():
+    """AR(1) with phi: the standard error of the mean is sqrt(tau_int var / n), known exactly."""
+    rng = np.random.default_rng(11)
+    phi, n, reps = 0.9, 2**16, 24
+    errs, means = [], []
+    for _ in range(reps):
+        e = rng.normal(size=n)
+        y = np.empty(n)
+        y[0] = e[0] / np.sqrt(1 - phi**2)
+        for k in range(1, n):
+            y[k] = phi * y[k - 1] + e[k]
+        est = block_average(y)
+        errs.append(est.err)
+        means.append(est.mean)
+    exact = np.sqrt((1 + phi) / (1 - phi) / (1 - phi**2) / n)
+    assert np.median(errs) == pytest.approx(exact, rel=0.15)
+    # the error bars describe the actual scatter of the means
+    assert np.std(means, ddof=1) == pytest.approx(exact, rel=0.4)
+
+
+def test_block_average_needs_samples():
+    with pytest.raises(ValueError, match="series"):
+        block_average(np.ones(5))
