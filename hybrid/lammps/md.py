@@ -1,0 +1,262 @@
+r"""The native MD system rebuilt in LAMMPS, for force, energy, virial and EOS cross-checks.
+
+The system is identical to the native one: ``units lj``, ``dimension`` from the
+state (2D: a thin periodic slab ``-0.5 < z < 0.5`` with ``fix enforce2d``),
+``boundary p p p`` with the box edges of :class:`hybrid.core.box.Box` (origin 0),
+``atom_style atomic``, one atom type of the state's mass, atoms created at our
+exact positions with our velocities and ids ``1..N`` in our order (so forces
+compare index by index).  The pair potential is either
+
+* ``style='lepton'``: ``pair_style lepton`` with the exact Posch expression
+  :math:`100\epsilon(1 - r^2/\sigma^2)^4`, or
+* ``style='table'``: ``pair_style table linear 2000`` from a file written here with
+  ``N 2000 RSQ r_in r_c``: values on a grid uniform in :math:`r^2`, which LAMMPS
+  then uses as they are (its internal grid coincides) and interpolates linearly in
+  :math:`r^2` for :math:`\phi` and :math:`F/r`.  For the Posch potential
+  :math:`F/r = 800\epsilon t^3/\sigma^2` with :math:`t = 1 - r^2/\sigma^2`, so the
+  pair-force error is at most
+  :math:`r\,\delta^2/8\,|d^2(F/r)/d(r^2)^2| = 600\,\epsilon\,\delta^2\, r t/\sigma^6`,
+  :math:`\delta = (r_c^2 - r_{in}^2)/1999`: :math:`5.8\times10^{-5}\epsilon/\sigma` at
+  :math:`r = \sigma/\sqrt3`, i.e. 3.0e-7 of the peak pair force :math:`190.4\,\epsilon/\sigma`;
+  the pair-energy error is at most :math:`150\,\epsilon\,\delta^2 t^2/\sigma^4 \le 3.8\times10^{-5}\epsilon`
+  (:func:`table_force_error` measures the force error).
+
+Neighbours: ``neighbor 0.3 bin`` and ``neigh_modify every 1 delay 0 check yes``
+(rebuild as soon as an atom has moved more than skin/2, the native policy).
+Integration: ``fix nvk`` (Zhang's Gaussian-isokinetic splitting, the scheme of
+:class:`md.GaussianIsokinetic`, without its final rescale).  ``fix nvk`` divides by
+:math:`\sum F^2`, so it gives NaN when all forces vanish (a perfect lattice);
+:func:`md.lattice_state` jitters the atoms.
+
+Conventions: LAMMPS's ``temp`` counts :math:`dN - d` degrees of freedom, so the
+state with the paper's :math:`K = N kT` (2D) has ``T_lammps = N kT/(N - 1)``
+(:func:`lammps_temperature`).  We compare energies and pressures through
+:math:`K`, :math:`U` and the virial, never through LAMMPS's temperature.
+LAMMPS's virial-only pressure tensor is :math:`W_{ab}/V` with
+:math:`W_{ab} = \sum_{pairs} F_a d_b`, the native convention.
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from . import new_lammps
+
+#: Verlet skin [sigma], the native default.
+SKIN = 0.3
+#: Points of the ``pair_style table`` grid (uniform in r^2).
+TABLE_POINTS = 2000
+#: Inner end of the table [sigma]; LAMMPS stops with an error for a pair closer than
+#: this (phi(0.01) = 99.96 eps: never reached at the temperatures studied).
+TABLE_INNER = 0.01
+STYLES = ("lepton", "table")
+
+
+def lammps_temperature(kT: float, n: int, dim: int = 2) -> float:
+    """LAMMPS's ``temp`` for our kinetic temperature: :math:`dNkT/(dN - d)` (``dN - d`` dof)."""
+    return dim * n * kT / (dim * n - dim)
+
+
+def posch_expression(epsilon: float, sigma: float) -> str:
+    """Lepton expression of the Posch potential ``100 eps (1 - r^2/sigma^2)^4`` (numbers exact)."""
+    return f"{100.0 * epsilon!r}*(1-r^2/{sigma * sigma!r})^4"
+
+
+def table_grid(r_cut: float, n_points: int = TABLE_POINTS, r_inner: float = TABLE_INNER) -> np.ndarray:
+    """Distances of the table, uniform in ``r^2`` from ``r_inner^2`` to ``r_cut^2``."""
+    return np.sqrt(np.linspace(r_inner * r_inner, r_cut * r_cut, n_points))
+
+
+def write_table(path: Path, potential, n_points: int = TABLE_POINTS,
+                r_inner: float = TABLE_INNER) -> str:
+    """Write a LAMMPS ``pair_style table`` file of ``potential`` (``RSQ`` grid); return its keyword."""
+    r = table_grid(potential.r_cut, n_points, r_inner)
+    phi, force = potential(r)
+    lines = [f"# {potential.name} pair potential, {n_points} points uniform in r^2 (hybrid.lammps.md)",
+             "", "PAIR", f"N {n_points} RSQ {r_inner!r} {potential.r_cut!r}", ""]
+    lines += [f"{k + 1} {r[k]:.17g} {phi[k]:.17g} {force[k]:.17g}" for k in range(n_points)]
+    Path(path).write_text("\n".join(lines) + "\n")
+    return "PAIR"
+
+
+def table_model(potential, r: np.ndarray, n_points: int = TABLE_POINTS,
+                r_inner: float = TABLE_INNER) -> tuple[np.ndarray, np.ndarray]:
+    """``(phi, F)`` at ``r`` as LAMMPS's linear table computes them: linear in ``r^2`` for
+    ``phi`` and ``F/r`` between the grid values of :func:`table_grid`."""
+    grid = table_grid(potential.r_cut, n_points, r_inner)
+    phi_k, f_k = potential(grid)
+    r = np.asarray(r, dtype=np.float64)
+    r2 = r * r
+    phi = np.interp(r2, grid * grid, phi_k)
+    f = r * np.interp(r2, grid * grid, f_k / grid)
+    outside = r >= potential.r_cut
+    return np.where(outside, 0.0, phi), np.where(outside, 0.0, f)
+
+
+def table_force_error(potential, n_points: int = TABLE_POINTS, r_inner: float = TABLE_INNER,
+                      samples: int = 200_001) -> tuple[float, float]:
+    """Largest pair-force error of the linear table against the exact potential.
+
+    Returns ``(max |F_table - F|, max |F_table - F| / max |F|)`` over
+    ``r_inner <= r <= r_cut`` sampled at ``samples`` points.
+    """
+    r = np.linspace(r_inner, potential.r_cut, samples)
+    exact = potential(r)[1]
+    err = np.abs(table_model(potential, r, n_points, r_inner)[1] - exact)
+    return float(err.max()), float(err.max() / np.abs(exact).max())
+
+
+def _check_state(state) -> None:
+    if not state.box.periodic.all():
+        raise ValueError("box: the LAMMPS bridge needs a box periodic along every axis")
+    if state.dim not in (2, 3):
+        raise ValueError(f"dim: must be 2 or 3 for LAMMPS, got {state.dim}")
+    if not np.all(state.m == state.m[0]):
+        raise ValueError("m: the LAMMPS bridge needs equal masses (one atom type)")
+
+
+def _pair_commands(potential, style: str, workdir: Path) -> list[str]:
+    from md.potentials import POSCH
+
+    rc = float(potential.r_cut)
+    if style == "lepton":
+        if potential.kind != POSCH:
+            raise ValueError(f"style: 'lepton' needs the Posch potential, got {potential.name!r}; "
+                             "use style='table'")
+        eps, sigma = (float(p) for p in potential.params)
+        return [f"pair_style lepton {rc!r}",
+                f'pair_coeff * * "{posch_expression(eps, sigma)}" {rc!r}']
+    path = workdir / "pair.table"
+    keyword = write_table(path, potential)
+    return [f"pair_style table linear {TABLE_POINTS}", f"pair_coeff * * {path} {keyword} {rc!r}"]
+
+
+def build_lammps(state, potential, style: str = "lepton", dt: float = 0.002, skin: float = SKIN,
+                 threads: int = 1):
+    """A LAMMPS instance holding ``state`` with ``potential`` and ``fix nvk`` at time step ``dt``.
+
+    See the module docstring for the settings.  Computes defined: ``vir``
+    (``pressure NULL virial``: :math:`W_{ab}/V`) and ``ke`` (:math:`\\sum m v^2/2`);
+    ``thermo_pe`` is LAMMPS's own.  The caller closes the instance (``lmp.close()``).
+    """
+    if style not in STYLES:
+        raise ValueError(f"style: must be one of {', '.join(STYLES)}, got {style!r}")
+    if not (dt > 0 and np.isfinite(dt)):
+        raise ValueError(f"dt: must be > 0, got {dt}")
+    if not skin > 0:
+        raise ValueError(f"skin: must be > 0, got {skin}")
+    _check_state(state)
+    n, dim = state.n, state.dim
+    lengths = [float(a) for a in state.box.lengths] + ([1.0] if dim == 2 else [])
+    lo_z = 0.0 if dim == 3 else -0.5
+    lmp = new_lammps(threads)
+    try:
+        lmp.commands_list([
+            "units lj", f"dimension {dim}", "atom_style atomic", "atom_modify map array",
+            "boundary p p p",
+            f"region box block 0 {lengths[0]!r} 0 {lengths[1]!r} {lo_z!r} {lo_z + lengths[2]!r}",
+            "create_box 1 box", f"mass 1 {float(state.m[0])!r}"])
+        x = np.zeros((n, 3))
+        v = np.zeros((n, 3))
+        x[:, :dim] = state.box.wrap(state.x)
+        v[:, :dim] = state.v
+        created = lmp.create_atoms(n, np.arange(1, n + 1), np.ones(n, dtype=np.int32),
+                                   x.ravel(), v.ravel())
+        if created != n:
+            raise RuntimeError(f"LAMMPS created {created} of {n} atoms")
+        with tempfile.TemporaryDirectory() as tmp:  # LAMMPS reads the table in pair_coeff
+            lmp.commands_list(_pair_commands(potential, style, Path(tmp)))
+        lmp.commands_list([
+            f"neighbor {skin!r} bin", "neigh_modify every 1 delay 0 check yes",
+            f"timestep {dt!r}", "fix nvk all nvk"] + (["fix 2d all enforce2d"] if dim == 2 else []) + [
+            "compute vir all pressure NULL virial", "compute ke all ke",
+            "thermo_style custom step pe c_ke c_vir c_vir[1] c_vir[2] c_vir[4]"])
+    except Exception:
+        lmp.close()
+        raise
+    return lmp
+
+
+def _gather(lmp, name: str, dim: int) -> np.ndarray:
+    """Per-atom vector ``name`` (x, v, f) ordered by atom id, shape (n, dim)."""
+    data = np.ctypeslib.as_array(lmp.gather_atoms(name, 1, 3))
+    return data.reshape(-1, 3)[:, :dim].copy()
+
+
+def _virial(lmp, dim: int, volume: float) -> np.ndarray:
+    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR
+
+    p = lmp.numpy.extract_compute("vir", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR)  # xx yy zz xy xz yz
+    t = np.array([[p[0], p[3], p[4]], [p[3], p[1], p[5]], [p[4], p[5], p[2]]])
+    return t[:dim, :dim] * volume
+
+
+def lammps_compute(state, potential, style: str = "lepton") -> tuple[float, np.ndarray, np.ndarray]:
+    """Potential energy, forces (n, dim) in our atom order and virial tensor (dim, dim) from LAMMPS.
+
+    The virial is :math:`W_{ab} = \\sum_{pairs} F_a d_b`, as :meth:`md.Simulation.compute`.
+    """
+    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
+
+    lmp = build_lammps(state, potential, style)
+    try:
+        lmp.command("run 0")
+        u = float(lmp.extract_compute("thermo_pe", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR))
+        f = _gather(lmp, "f", state.dim)
+        w = _virial(lmp, state.dim, state.box.volume)
+    finally:
+        lmp.close()
+    return u, f, w
+
+
+def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
+                          segment: int = 10_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """LAMMPS isokinetic run of state point ``p`` (:class:`hybrid.eos.point.PointParams`).
+
+    Starts from the native initial state ``md.lattice_state(p.n, p.rho, p.kT, seed=p.seed)``,
+    runs ``p.equil`` steps, then ``p.steps`` steps sampled every ``p.sample_every`` by
+    ``fix ave/time`` (full precision, to a temporary file).  Returns the series
+    ``P = 2K/(dV) + tr(W)/(dV)`` (kinetic part with LAMMPS's own :math:`K = \\sum m v^2/2`,
+    which ``fix nvk`` holds at the initial :math:`N kT`), ``E = (K + U)/N`` and ``U/N``.
+    """
+    from tqdm.auto import tqdm
+
+    from md import Posch, lattice_state
+    from md.simulation import SimulationUnstable
+
+    state = lattice_state(p.n, p.rho, p.kT, seed=p.seed)
+    n, dim, volume = state.n, state.dim, state.box.volume
+    every = p.sample_every
+    lmp = build_lammps(state, Posch(), style, dt=p.dt)
+    bar = tqdm(total=p.equil + p.steps, desc=f"LAMMPS ({style})", unit="step",
+               disable=not progress, leave=False)
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "samples.txt"
+            lmp.command(f"fix samples all ave/time {every} 1 {every} c_thermo_pe c_ke c_vir "
+                        f'start {p.equil} file {out} format " %.17g"')
+            total, pre = p.equil + p.steps, "yes"
+            done = 0
+            while done < total:  # one setup; later chunks keep fix nvk's K target (pre no)
+                chunk = min(segment, total - done)
+                lmp.command(f"run {chunk} pre {pre} post no")
+                pre = "no"
+                done += chunk
+                bar.update(chunk)
+            lmp.command("unfix samples")
+            data = np.atleast_2d(np.loadtxt(out, comments="#"))
+    finally:
+        bar.close()
+        lmp.close()
+    step, u, k, w = data[:, 0], data[:, 1], data[:, 2], data[:, 3]
+    keep = step > p.equil  # ave/time also samples step p.equil itself
+    u, k, w = u[keep], k[keep], w[keep]
+    bad = ~np.isfinite(u + k + w)
+    if bad.any():
+        raise SimulationUnstable(
+            f"step {int(step[keep][bad][0])}: LAMMPS gave non-finite energy or pressure "
+            f"(dt={p.dt}); reduce --dt or check the initial state")
+    return 2.0 * k / (dim * volume) + w, (k + u) / n, u / n
