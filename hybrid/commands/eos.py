@@ -22,6 +22,10 @@ def register(sub) -> None:
     point.add_argument("--json", action="store_true", help="print one JSON object only")
     point.set_defaults(handler=point_command)
 
+    from hybrid.commands import eos_table
+
+    eos_table.register(esub)
+
 
 def point_command(args: argparse.Namespace) -> int:
     from hybrid.eos.point import PAPER_RHO1_KT1, PointParams, paper_prediction, run_state_point
