@@ -15,18 +15,24 @@ compare index by index).  The pair potential is either
   :math:`r^2` for :math:`\phi` and :math:`F/r`.  For the Posch potential
   :math:`F/r = 800\epsilon t^3/\sigma^2` with :math:`t = 1 - r^2/\sigma^2`, so the
   pair-force error is at most
-  :math:`r\,\delta^2/8\,|d^2(F/r)/d(r^2)^2| = 600\,\epsilon\,\delta^2\, r t/\sigma^6`,
-  :math:`\delta = (r_c^2 - r_{in}^2)/1999`: :math:`5.8\times10^{-5}\epsilon/\sigma` at
-  :math:`r = \sigma/\sqrt3`, i.e. 3.0e-7 of the peak pair force :math:`190.4\,\epsilon/\sigma`;
-  the pair-energy error is at most :math:`150\,\epsilon\,\delta^2 t^2/\sigma^4 \le 3.8\times10^{-5}\epsilon`
-  (:func:`table_force_error` measures the force error).
+  :math:`r\,\delta^2/8\,\max_{bin}|d^2(F/r)/d(r^2)^2| = 600\,\epsilon\,\delta^2\, r (t + \delta)/\sigma^6`
+  (the largest :math:`t` in the bin), :math:`\delta = (r_c^2 - r_{in}^2)/1999`:
+  :math:`5.8\times10^{-5}\epsilon/\sigma` near :math:`r = \sigma/\sqrt3`, i.e. 3.0e-7 of the
+  peak pair force :math:`190.4\,\epsilon/\sigma`; the pair-energy error is at most
+  :math:`150\,\epsilon\,\delta^2 (t + \delta)^2 \le 3.8\times10^{-5}\epsilon`
+  (:func:`table_force_error` measures the force error; ``tests/test_lammps.py`` checks
+  LAMMPS's own table forces against the bound).
 
 Neighbours: ``neighbor 0.3 bin`` and ``neigh_modify every 1 delay 0 check yes``
 (rebuild as soon as an atom has moved more than skin/2, the native policy).
 Integration: ``fix nvk`` (Zhang's Gaussian-isokinetic splitting, the scheme of
 :class:`md.GaussianIsokinetic`, without its final rescale).  ``fix nvk`` divides by
-:math:`\sum F^2`, so it gives NaN when all forces vanish (a perfect lattice);
-:func:`md.lattice_state` jitters the atoms.
+:math:`\sum F^2`, so it gives NaN when all forces vanish: a perfect lattice, and also
+the jittered lattice of :func:`md.lattice_state` below rho = 1 (spacing
+:math:`a > 1.07\sigma`, no pair inside the cutoff).  :func:`start_isokinetic` therefore
+advances a force-free start by free flight (``fix nve``, identical to the isokinetic
+equations while :math:`F = 0`) up to the first contact, restores :math:`K` exactly
+(``velocity all scale``) and only then switches on ``fix nvk``.
 
 Conventions: LAMMPS's ``temp`` counts :math:`dN - d` degrees of freedom, so the
 state with the paper's :math:`K = N kT` (2D) has ``T_lammps = N kT/(N - 1)``
@@ -136,9 +142,9 @@ def _pair_commands(potential, style: str, workdir: Path) -> list[str]:
 
 def build_lammps(state, potential, style: str = "lepton", dt: float = 0.002, skin: float = SKIN,
                  threads: int = 1):
-    """A LAMMPS instance holding ``state`` with ``potential`` and ``fix nvk`` at time step ``dt``.
+    """A LAMMPS instance holding ``state`` with ``potential``, time step ``dt``, no integrator yet.
 
-    See the module docstring for the settings.  Computes defined: ``vir``
+    See the module docstring for the settings; :func:`start_isokinetic` adds ``fix nvk``.  Computes defined: ``vir``
     (``pressure NULL virial``: :math:`W_{ab}/V`) and ``ke`` (:math:`\\sum m v^2/2`);
     ``thermo_pe`` is LAMMPS's own.  The caller closes the instance (``lmp.close()``).
     """
@@ -171,7 +177,7 @@ def build_lammps(state, potential, style: str = "lepton", dt: float = 0.002, ski
             lmp.commands_list(_pair_commands(potential, style, Path(tmp)))
         lmp.commands_list([
             f"neighbor {skin!r} bin", "neigh_modify every 1 delay 0 check yes",
-            f"timestep {dt!r}", "fix nvk all nvk"] + (["fix 2d all enforce2d"] if dim == 2 else []) + [
+            f"timestep {dt!r}"] + (["fix 2d all enforce2d"] if dim == 2 else []) + [
             "compute vir all pressure NULL virial", "compute ke all ke",
             "thermo_style custom step pe c_ke c_vir c_vir[1] c_vir[2] c_vir[4]"])
     except Exception:
@@ -192,6 +198,28 @@ def _virial(lmp, dim: int, volume: float) -> np.ndarray:
     p = lmp.numpy.extract_compute("vir", LMP_STYLE_GLOBAL, LMP_TYPE_VECTOR)  # xx yy zz xy xz yz
     t = np.array([[p[0], p[3], p[4]], [p[3], p[1], p[5]], [p[4], p[5], p[2]]])
     return t[:dim, :dim] * volume
+
+
+def start_isokinetic(lmp, state, max_steps: int) -> int:
+    """Switch on ``fix nvk``, first leaving a force-free start by free flight if needed.
+
+    If all forces vanish, runs ``fix nve`` (exact isokinetic motion while F = 0) until
+    the first step with a non-zero force, at most ``max_steps``, then rescales the
+    velocities to the kinetic energy of ``state`` (``velocity all scale`` at LAMMPS's
+    temperature :math:`2K/(dN - d)`).  Returns the number of steps taken.
+    """
+    lmp.command("run 0 post no")
+    if lmp.get_thermo("fnorm") == 0.0:
+        lmp.commands_list(["fix free all nve", "variable fnorm equal fnorm",
+                           "fix contact all halt 1 v_fnorm > 0.0 error continue",
+                           f"run {max_steps} post no", "unfix contact", "unfix free"])
+    steps = int(lmp.extract_global("ntimestep"))
+    if steps < max_steps:
+        if steps:
+            t_lammps = lammps_temperature(state.kT(), state.n, state.dim)
+            lmp.command(f"velocity all scale {t_lammps!r}")
+        lmp.command("fix nvk all nvk")
+    return steps
 
 
 def lammps_compute(state, potential, style: str = "lepton") -> tuple[float, np.ndarray, np.ndarray]:
@@ -238,8 +266,10 @@ def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
             out = Path(tmp) / "samples.txt"
             lmp.command(f"fix samples all ave/time {every} 1 {every} c_thermo_pe c_ke c_vir "
                         f'start {p.equil} file {out} format " %.17g"')
-            total, pre = p.equil + p.steps, "yes"
-            done = 0
+            total = p.equil + p.steps
+            done = start_isokinetic(lmp, state, total)
+            bar.update(done)
+            pre = "yes"
             while done < total:  # one setup; later chunks keep fix nvk's K target (pre no)
                 chunk = min(segment, total - done)
                 lmp.command(f"run {chunk} pre {pre} post no")

@@ -1,0 +1,84 @@
+"""``hybrid validate ...``: cross-checks of the native engine against an independent one.
+
+``hybrid validate lammps`` runs isokinetic state points with both engines and prints,
+for P and E/N, the native value, the LAMMPS value and their difference in combined
+standard errors :math:`z = (a - b)/\\sqrt{\\sigma_a^2 + \\sigma_b^2}`; it exits 1 if any
+:math:`|z| > 4`.  LAMMPS starts from the lattice of seed ``seed + 1`` so that the two
+series are independent, as the combined error assumes (identical starts would stay
+correlated for the first few thousand steps; force equality on one configuration is
+tested in ``tests/test_lammps.py``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+#: Default (rho, kT) state points: the paper's reference point and two neighbours.
+DEFAULT_POINTS = ((1.0, 1.0), (0.9, 1.1), (1.1, 0.9))
+#: |difference| in combined standard errors above which the check fails.
+Z_MAX = 4.0
+
+
+def _point(text: str) -> tuple[float, float]:
+    try:
+        rho, kT = (float(a) for a in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"points: must be RHO,KT pairs such as 1.0,1.0, got {text!r}")
+    return rho, kT
+
+
+def register(sub) -> None:
+    val = sub.add_parser("validate", help="cross-check the native engine against LAMMPS")
+    vsub = val.add_subparsers(dest="validate_command", metavar="TARGET", required=True)
+    lmp = vsub.add_parser("lammps", help="P and E/N of both engines at a few state points")
+    lmp.add_argument("--points", type=_point, nargs="+", default=list(DEFAULT_POINTS),
+                     metavar="RHO,KT", help="state points (default 1,1 0.9,1.1 1.1,0.9)")
+    lmp.add_argument("--n", type=int, default=400, help="number of atoms (default 400)")
+    lmp.add_argument("--steps", type=int, default=50_000, help="production steps (default 50000)")
+    lmp.add_argument("--equil", type=int, default=5_000, help="equilibration steps (default 5000)")
+    lmp.add_argument("--dt", type=float, default=0.002, help="time step (default 0.002)")
+    lmp.add_argument("--seed", type=int, default=1, help="native seed; LAMMPS uses seed + 1 (default 1)")
+    lmp.set_defaults(handler=lammps_command)
+
+
+def z_score(a: float, a_err: float, b: float, b_err: float) -> float:
+    """Difference of two independent estimates in combined standard errors."""
+    s = (a_err * a_err + b_err * b_err) ** 0.5
+    return (a - b) / s if s > 0 else (0.0 if a == b else float("inf"))
+
+
+def lammps_command(args: argparse.Namespace) -> int:
+    from dataclasses import replace
+
+    from hybrid.eos.point import PointParams, run_state_point
+
+    try:
+        from hybrid.lammps import lammps_version
+
+        version = lammps_version()
+    except ImportError as exc:
+        print(f"hybrid: error: {exc}", file=sys.stderr)
+        return 2
+    params = [PointParams(rho=rho, kT=kT, n=args.n, steps=args.steps, equil=args.equil,
+                          dt=args.dt, seed=args.seed) for rho, kT in args.points]
+    print(f"native engine vs {version} (pair_style lepton, fix nvk): N = {args.n}, "
+          f"{args.steps} steps after {args.equil} of dt = {args.dt:g}, seeds {args.seed} / "
+          f"{args.seed + 1}")
+    print(f"{'rho':>6s} {'kT':>6s}  {'':4s}{'native':>21s}{'LAMMPS':>21s}{'diff/sigma':>12s}")
+    worst = 0.0
+    for p in params:
+        ours = run_state_point(p)
+        theirs = run_state_point(replace(p, engine="lammps", seed=p.seed + 1))
+        for i, (name, attr) in enumerate((("P", "P"), ("E/N", "E"))):
+            a, a_err = getattr(ours, attr), getattr(ours, attr + "_err")
+            b, b_err = getattr(theirs, attr), getattr(theirs, attr + "_err")
+            z = z_score(a, a_err, b, b_err)
+            worst = max(worst, abs(z))
+            lead = f"{p.rho:6.3f} {p.kT:6.3f}" if i == 0 else " " * 13
+            print(f"{lead}  {name:4s}{a:11.5f} +/- {a_err:6.4f}{b:11.5f} +/- {b_err:6.4f}{z:+12.2f}",
+                  flush=True)
+    ok = worst <= Z_MAX
+    print(f"largest |difference| = {worst:.2f} combined standard errors: "
+          f"{'PASS' if ok else 'FAIL'} (limit {Z_MAX:g})")
+    return 0 if ok else 1
