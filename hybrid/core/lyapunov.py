@@ -1,0 +1,491 @@
+r"""Full Lyapunov spectra of an ODE system :math:`\dot y = F(t, y)` by repeated orthonormalisation.
+
+A reference trajectory :math:`y(t)` is followed together with ``n`` companions
+that sample the linearised flow around it, each one a direction
+:math:`\delta_k` in the ``dim``-dimensional state space:
+
+* ``method="satellite"`` (the scheme of Hoover and Posch [3]): ``n`` satellite
+  trajectories :math:`y + \delta_k` that obey the full nonlinear equations;
+  their offsets are small (length ``offset``) so that they sample the linear
+  flow.
+* ``method="tangent"``: ``n`` tangent vectors that obey the linearised equations
+  :math:`\dot\delta = J(y)\,\delta`, given by a Jacobian-vector product ``jvp``.
+
+Reference and companions are advanced together as one stacked array of shape
+``(n + 1, dim)`` by the classic RK4 step :func:`hybrid.core.rk4.rk4_step` (so
+one call of ``rhs`` evaluates all of them).  Every ``renorm_every`` steps
+(interval :math:`\tau`) the offsets are orthonormalised by Gram-Schmidt, done as
+a QR factorisation :math:`[\delta_1 \dots \delta_n] = Q R` with
+:math:`R_{kk} > 0`, and reset to length ``offset`` along the columns of Q.  The
+exponents are the time averages of the logarithmic growth factors [1, 2]:
+
+.. math::
+    \lambda_k = \lim_{T\to\infty} \frac{1}{T}\sum_{\text{intervals}} \ln\frac{R_{kk}}{\delta_0},
+    \qquad \lambda_1 \ge \lambda_2 \ge \dots \ge \lambda_n .
+
+The sum :math:`\sum_{k\le n}\lambda_k` is the growth rate of an n-volume; for
+``n = dim`` it is the time average of the phase-space divergence
+:math:`\nabla\cdot F` (Liouville), zero for Hamiltonian flows, which in addition
+pair their exponents, :math:`\lambda_k + \lambda_{\dim+1-k} = 0`.
+
+Errors: the per-interval ("local") exponents
+:math:`\ln(R_{kk}/\delta_0)/\tau` form a correlated time series whose mean is
+:math:`\lambda_k`; its standard error comes from block averages
+(:func:`hybrid.core.stats.block_average`).  Pair sums and the total are
+averaged as series of their own, so their errors include the correlations
+between exponents.
+
+Choosing the satellite offset (:func:`offset_scan`)
+---------------------------------------------------
+A satellite's offset :math:`\delta_0` must be small enough that the flow between
+renormalisations is linear (the nonlinear error grows like :math:`\delta_0`
+times the growth :math:`e^{\lambda_1\tau}`), and large enough that the
+difference :math:`(y + \delta) - y` is not lost to round-off (relative error
+about :math:`\epsilon_{\rm mach}|y|/\delta_0` per step).  The rule used here:
+compute the spectrum over the same reference trajectory for offsets spaced by a
+constant factor, find the longest run of consecutive offsets whose spectra
+agree to ``rtol`` times the largest exponent (the window in which the result
+does not depend on the offset), and take its geometric middle.  Because every
+run follows the bitwise identical reference trajectory from the same initial
+frame, the differences between offsets are systematic, not statistical, and a
+short run is enough.
+
+References
+----------
+1. G. Benettin, L. Galgani, A. Giorgilli and J.-M. Strelcyn, Meccanica 15, 9
+   and 21 (1980), doi:10.1007/BF02128236
+2. I. Shimada and T. Nagashima, Prog. Theor. Phys. 61, 1605 (1979),
+   doi:10.1143/PTP.61.1605
+3. H. A. Posch and W. G. Hoover, Phys. Rev. A 38, 473 (1988),
+   doi:10.1103/PhysRevA.38.473; Phys. Rev. A 39, 2175 (1989),
+   doi:10.1103/PhysRevA.39.2175
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Callable
+
+import numpy as np
+
+from .rk4 import rk4_step
+from .stats import Estimate, block_average
+
+METHODS = ("satellite", "tangent")
+
+Rhs = Callable[[float, np.ndarray], np.ndarray]
+
+
+@dataclass(frozen=True)
+class LyapunovParams:
+    """Run parameters of :func:`lyapunov_spectrum` (time in the units of the ODE).
+
+    Parameters
+    ----------
+    dt : float
+        RK4 time step.
+    steps : int
+        Measured steps, a multiple of ``renorm_every`` giving at least
+        ``min_blocks`` intervals.
+    renorm_every : int
+        Steps between orthonormalisations (interval :math:`\\tau` = renorm_every * dt).
+    transient : int
+        Steps (a multiple of ``renorm_every``) run and orthonormalised before
+        measuring, so that the frame relaxes onto the Lyapunov directions.
+    n_exponents : int
+        Number of exponents (companions); 0 means the full spectrum (``dim``).
+    offset : float
+        Satellite offset length :math:`\\delta_0` (``method="satellite"``).
+    method : str
+        ``"satellite"`` or ``"tangent"`` (needs ``jvp``).
+    seed : int
+        Seed of the random initial orthonormal frame.
+    min_blocks : int
+        Fewest blocks for a block-averaged error bar.
+    """
+
+    dt: float
+    steps: int
+    renorm_every: int = 1
+    transient: int = 0
+    n_exponents: int = 0
+    offset: float = 1e-7
+    method: str = "satellite"
+    seed: int = 0
+    min_blocks: int = 16
+
+    def __post_init__(self):
+        r = self.renorm_every if isinstance(self.renorm_every, int) and self.renorm_every >= 1 else 1
+        checks = [
+            ("dt", np.isfinite(self.dt) and self.dt > 0, "> 0"),
+            ("renorm_every", isinstance(self.renorm_every, int) and self.renorm_every >= 1, "an integer >= 1"),
+            ("min_blocks", self.min_blocks >= 2, ">= 2"),
+            ("steps", self.steps >= self.min_blocks * r and self.steps % r == 0,
+             f"a multiple of renorm_every = {r} and >= {self.min_blocks * r} ({self.min_blocks} intervals)"),
+            ("transient", self.transient >= 0 and self.transient % r == 0,
+             f"a multiple of renorm_every = {r} and >= 0"),
+            ("n_exponents", self.n_exponents >= 0, ">= 0 (0 = all)"),
+            ("offset", np.isfinite(self.offset) and self.offset > 0, "> 0"),
+            ("method", self.method in METHODS, f"one of {', '.join(METHODS)}"),
+            ("seed", self.seed >= 0, ">= 0"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+
+    @property
+    def tau(self) -> float:
+        """Time between orthonormalisations."""
+        return self.renorm_every * self.dt
+
+    def todict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True, eq=False)
+class Spectrum:
+    """Result of :func:`lyapunov_spectrum`.
+
+    Attributes
+    ----------
+    exponents, errors : ndarray, shape (n,)
+        :math:`\\lambda_k` (descending by construction of Gram-Schmidt, up to
+        noise) and their block-averaged standard errors.
+    converged : ndarray of bool, shape (n,)
+        Whether each error bar reached its blocking plateau.
+    t : ndarray, shape (m,)
+        Time at the end of each measured interval, from the start of measurement.
+    local : ndarray, shape (m, n)
+        Per-interval exponents :math:`\\ln(R_{kk}/\\delta_0)/\\tau`.
+    divergence : ndarray, shape (m,) or None
+        Interval averages (trapezoid rule) of :math:`\\nabla\\cdot F` along the
+        reference trajectory, when a divergence function was given.
+    observations : ndarray, shape (m, k) or None
+        ``observe(t, y)`` of the reference state at the end of each interval.
+    dim : int
+        State-space dimension.
+    params : LyapunovParams
+    y_final : ndarray, shape (dim,)
+        Reference state at the end of the run (to continue it).
+    """
+
+    exponents: np.ndarray
+    errors: np.ndarray
+    converged: np.ndarray
+    t: np.ndarray
+    local: np.ndarray
+    divergence: np.ndarray | None
+    observations: np.ndarray | None
+    dim: int
+    params: LyapunovParams
+    y_final: np.ndarray
+
+    @property
+    def n(self) -> int:
+        return int(self.exponents.size)
+
+    @property
+    def running(self) -> np.ndarray:
+        """Running estimates :math:`\\lambda_k(t)`, the cumulative means of ``local``, shape (m, n)."""
+        return np.cumsum(self.local, axis=0) / np.arange(1, self.t.size + 1)[:, None]
+
+    def _estimate(self, series: np.ndarray) -> Estimate:
+        return block_average(series, self.params.min_blocks)
+
+    def pair_sums(self) -> tuple[np.ndarray, np.ndarray]:
+        """:math:`\\lambda_k + \\lambda_{\\dim+1-k}` for ``k = 1..dim/2`` and their errors (full spectrum only)."""
+        if self.n != self.dim:
+            raise ValueError(f"pair sums: need the full spectrum of {self.dim} exponents, got {self.n}")
+        h = self.dim // 2
+        est = [self._estimate(self.local[:, k] + self.local[:, self.dim - 1 - k]) for k in range(h)]
+        return np.array([e.mean for e in est]), np.array([e.err for e in est])
+
+    def total(self) -> Estimate:
+        """:math:`\\sum_k \\lambda_k` with its error (the n-volume growth rate)."""
+        return self._estimate(self.local.sum(axis=1))
+
+    def contraction(self) -> Estimate | None:
+        """Time average of :math:`\\nabla\\cdot F` along the reference trajectory (None if not recorded)."""
+        return None if self.divergence is None else self._estimate(self.divergence)
+
+    def drift(self) -> np.ndarray:
+        """z-score of the difference between the first- and second-half estimates of each exponent.
+
+        Values beyond about 3 mean the running estimate is still moving.
+        """
+        m = self.t.size // 2
+        a = [self._estimate_or_nan(self.local[:m, k]) for k in range(self.n)]
+        b = [self._estimate_or_nan(self.local[m:, k]) for k in range(self.n)]
+        return np.array([abs(x.mean - y.mean) / max(np.hypot(x.err, y.err), 1e-300)
+                         for x, y in zip(a, b)])
+
+    def _estimate_or_nan(self, series: np.ndarray) -> Estimate:
+        if series.size < self.params.min_blocks:
+            return Estimate(float(series.mean()), np.nan, series.size, False)
+        return self._estimate(series)
+
+    def near_zero(self) -> tuple[np.ndarray, float]:
+        r"""Indices (0-based) of the near-zero exponents, and the gap ratio that separates them.
+
+        Exponents belonging to conserved quantities and continuous symmetries
+        vanish, but a finite run sees them as :math:`O(\ln T / T)` (linear, not
+        exponential, growth).  They are found as the ``k`` smallest
+        :math:`|\lambda|`, with ``k <= n/2`` chosen at the largest ratio
+        :math:`|\lambda|_{(k+1)}/|\lambda|_{(k)}` of consecutive sorted values;
+        a ratio near 1 means there is no clear zero set.
+        """
+        a = np.abs(self.exponents)
+        order = np.argsort(a)
+        srt = np.maximum(a[order], 1e-300)
+        half = max(self.n // 2, 1)
+        ratio = srt[1:half + 1] / srt[:half]
+        k = int(np.argmax(ratio)) + 1
+        return np.sort(order[:k]), float(ratio[k - 1])
+
+    def report(self, expected_total: float | None = None) -> str:
+        """A plain-text convergence report: exponents, pair sums, total, near-zero set, drift."""
+        p = self.params
+        lines = [f"Lyapunov spectrum: {self.n} of {self.dim} exponents, method {p.method}"
+                 + (f" (offset {p.offset:.1e})" if p.method == "satellite" else "")
+                 + f", dt {p.dt:g}, tau {p.tau:g}, T {self.t[-1]:g} ({self.t.size} intervals)"]
+        drift = self.drift()
+        lines.append(f"{'k':>4s} {'lambda_k':>12s} {'err':>9s} {'plateau':>8s} {'drift z':>8s}")
+        for k in range(self.n):
+            lines.append(f"{k + 1:4d} {self.exponents[k]:12.5f} {self.errors[k]:9.5f} "
+                         f"{'yes' if self.converged[k] else 'no':>8s} {drift[k]:8.2f}")
+        if self.n == self.dim:
+            s, e = self.pair_sums()
+            worst = int(np.argmax(np.abs(s) / np.maximum(e, 1e-300)))
+            lines.append(f"pair sums lambda_k + lambda_(dim+1-k): mean {s.mean():+.5f}, "
+                         f"max |sum| {np.abs(s).max():.5f}, worst z = {abs(s[worst]) / max(e[worst], 1e-300):.2f} "
+                         f"(k = {worst + 1})")
+        tot = self.total()
+        line = f"sum of exponents: {tot:.6f}"
+        c = self.contraction()
+        if c is not None:
+            line += f"; time-averaged divergence: {c:.6f}"
+        if expected_total is not None:
+            line += f"; expected {expected_total:g}"
+        lines.append(line)
+        if self.n > 1:
+            nz, gap = self.near_zero()
+            lines.append(f"near-zero exponents: {nz.size} at k = {(nz + 1).tolist()}, max |lambda| "
+                         f"{np.abs(self.exponents[nz]).max():.4f}, next |lambda| larger by x{gap:.1f}")
+        lines.append(f"largest exponent: {self.exponents[0]:.5f} +/- {self.errors[0]:.5f}")
+        bad = int(np.sum(~self.converged))
+        lines.append(f"convergence: {self.n - bad} of {self.n} error bars on their plateau; "
+                     f"{int(np.sum(drift > 3))} exponents with first/second-half drift z > 3")
+        return "\n".join(lines)
+
+    def todict(self) -> dict:
+        out = {"exponents": self.exponents.tolist(), "errors": self.errors.tolist(),
+               "dim": self.dim, "T": float(self.t[-1]), "params": self.params.todict()}
+        tot = self.total()
+        out["total"], out["total_err"] = tot.mean, tot.err
+        if self.n == self.dim:
+            s, e = self.pair_sums()
+            out["pair_sums"], out["pair_sum_errors"] = s.tolist(), e.tolist()
+        return out
+
+
+def random_frame(n: int, dim: int, seed: int) -> np.ndarray:
+    """``n`` random orthonormal row vectors in ``dim`` dimensions, shape (n, dim), from ``seed``."""
+    g = np.random.default_rng(seed).standard_normal((dim, n))
+    q, r = np.linalg.qr(g)
+    return (q * np.where(np.diag(r) < 0, -1.0, 1.0)).T.copy()
+
+
+def orthonormalise(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Gram-Schmidt of the rows of ``d`` (n, dim): orthonormal rows and the positive norms ``R_kk``.
+
+    Computed as a Householder QR of ``d.T`` with the signs fixed so that
+    ``R_kk > 0``, which is the Gram-Schmidt result but numerically stable.
+    """
+    q, r = np.linalg.qr(d.T)
+    diag = np.diag(r)
+    sign = np.where(diag < 0, -1.0, 1.0)
+    return (q * sign).T, np.abs(diag)
+
+
+def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
+                      jvp: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
+                      divergence: Callable[[float, np.ndarray], float] | None = None,
+                      observe: Callable[[float, np.ndarray], np.ndarray] | None = None,
+                      t0: float = 0.0, progress: bool = False, desc: str = "lyapunov") -> Spectrum:
+    """Lyapunov spectrum of :math:`\\dot y = F(t, y)` from ``y0`` (see the module docstring).
+
+    Parameters
+    ----------
+    rhs : callable
+        ``rhs(t, Y)`` for a stack of states ``Y`` of shape (k, dim), returning
+        :math:`F` row by row, same shape.  Rows must not interact (each row's
+        derivative depends on that row only).
+    y0 : ndarray, shape (dim,)
+        Initial reference state.
+    params : LyapunovParams
+    jvp : callable, optional
+        ``jvp(t, y, V)``: the Jacobian of F at ``y`` applied to the rows of
+        ``V`` (n, dim); required for ``method="tangent"``.
+    divergence : callable, optional
+        ``divergence(t, y)`` = :math:`\\nabla\\cdot F`, recorded along the reference.
+    observe : callable, optional
+        ``observe(t, y) -> 1-d array`` recorded at the end of every interval.
+    t0 : float
+        Initial time.
+    progress : bool
+        Show a tqdm progress bar.
+
+    Returns
+    -------
+    Spectrum
+    """
+    from tqdm.auto import tqdm
+
+    p = params
+    y0 = np.asarray(y0, dtype=np.float64)
+    if y0.ndim != 1:
+        raise ValueError(f"y0: must be a flat state vector, got shape {y0.shape}")
+    dim = y0.size
+    n = p.n_exponents or dim
+    if n > dim:
+        raise ValueError(f"n_exponents: must be <= dim = {dim}, got {n}")
+    satellite = p.method == "satellite"
+    if not satellite and jvp is None:
+        raise ValueError("jvp: method 'tangent' needs a Jacobian-vector product")
+
+    if satellite:
+        scale = p.offset
+        step_rhs = rhs
+    else:
+        scale = 1.0
+
+        def step_rhs(t, z):
+            return np.concatenate([rhs(t, z[:1]), jvp(t, z[0], z[1:])])
+
+    z = np.empty((n + 1, dim))
+    z[0] = y0
+    frame = random_frame(n, dim, p.seed)
+    z[1:] = y0 + scale * frame if satellite else frame
+    h = p.dt
+    m_transient = p.transient // p.renorm_every
+    m = p.steps // p.renorm_every
+    local = np.empty((m, n))
+    div = np.empty(m) if divergence is not None else None
+    obs = None
+    t = t0
+    bar = tqdm(total=p.transient + p.steps, desc=desc, unit="step", disable=not progress, leave=False)
+    for interval in range(m_transient + m):
+        k = interval - m_transient
+        dsum = 0.0
+        for _ in range(p.renorm_every):
+            if div is not None:
+                dsum += 0.5 * divergence(t, z[0])
+            z = rk4_step(step_rhs, t, z, h)
+            t += h
+            if div is not None:
+                dsum += 0.5 * divergence(t, z[0])
+        d = z[1:] - z[0] if satellite else z[1:]
+        frame, norms = orthonormalise(d)
+        if not np.all(np.isfinite(norms)) or np.any(norms == 0):
+            bar.close()
+            raise FloatingPointError(f"lyapunov: offsets degenerate or not finite at t = {t:g} "
+                                     "(time step too large or offset out of range)")
+        z[1:] = z[0] + scale * frame if satellite else frame
+        if k >= 0:
+            local[k] = np.log(norms / scale) / p.tau
+            if div is not None:
+                div[k] = dsum / p.renorm_every
+            if observe is not None:
+                o = np.atleast_1d(np.asarray(observe(t, z[0]), dtype=np.float64))
+                if obs is None:
+                    obs = np.empty((m, o.size))
+                obs[k] = o
+        bar.update(p.renorm_every)
+    bar.close()
+    est = [block_average(local[:, j], p.min_blocks) for j in range(n)]
+    return Spectrum(np.array([e.mean for e in est]), np.array([e.err for e in est]),
+                    np.array([e.converged for e in est]), p.tau * np.arange(1, m + 1), local,
+                    div, obs, dim, p, z[0].copy())
+
+
+@dataclass(frozen=True, eq=False)
+class OffsetScan:
+    """Result of :func:`offset_scan`.
+
+    Attributes
+    ----------
+    offsets : ndarray, shape (k,)
+        Offsets tried, ascending.
+    spectra : ndarray, shape (k, n)
+        Spectrum measured with each offset over the same reference trajectory.
+    deltas : ndarray, shape (k - 1,)
+        ``max_i |lambda_i(offset_j+1) - lambda_i(offset_j)|``.
+    tol : float
+        Agreement required inside the window (rtol times the largest |exponent|).
+    window : tuple of float
+        Smallest and largest offset of the longest run with ``deltas <= tol``.
+    chosen : float
+        Geometric middle of the window.
+    """
+
+    offsets: np.ndarray
+    spectra: np.ndarray
+    deltas: np.ndarray
+    tol: float
+    window: tuple[float, float]
+    chosen: float
+
+    def report(self) -> str:
+        lines = [f"{'offset':>10s} {'lambda_1':>12s} {'lambda_n':>12s} {'max change to next':>20s}"]
+        for j, d in enumerate(self.offsets):
+            nxt = f"{self.deltas[j]:20.3e}" if j < self.deltas.size else ""
+            lines.append(f"{d:10.1e} {self.spectra[j, 0]:12.6f} {self.spectra[j, -1]:12.6f} {nxt}")
+        lines.append(f"offset-independent window (changes <= {self.tol:.2e}): "
+                     f"[{self.window[0]:.1e}, {self.window[1]:.1e}]; chosen offset {self.chosen:.1e}")
+        return "\n".join(lines)
+
+
+def offset_scan(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, offsets=None, rtol: float = 1e-3,
+                progress: bool = False) -> OffsetScan:
+    """Measure the spectrum for a range of satellite offsets and choose one (module docstring).
+
+    Parameters
+    ----------
+    rhs, y0, params
+        As for :func:`lyapunov_spectrum`; ``params.offset`` and ``method`` are replaced.
+    offsets : array_like, optional
+        Offsets to try, ascending with a constant ratio; default ``10**-13 .. 10**-1``.
+    rtol : float
+        Window tolerance relative to the largest |exponent| found.
+    """
+    from dataclasses import replace
+
+    offs = np.asarray(np.logspace(-13, -1, 13) if offsets is None else offsets, dtype=np.float64)
+    if offs.ndim != 1 or offs.size < 3 or np.any(np.diff(offs) <= 0) or offs[0] <= 0:
+        raise ValueError("offsets: must be at least 3 increasing positive values")
+    if not (rtol > 0):
+        raise ValueError(f"rtol: must be > 0, got {rtol}")
+    spectra = []
+    for d in offs:
+        try:
+            spectra.append(lyapunov_spectrum(rhs, y0, replace(params, offset=float(d), method="satellite"),
+                                             progress=progress, desc=f"offset {d:.0e}").exponents)
+        except FloatingPointError:  # offsets lost to round-off or blown up: outside any window
+            spectra.append(np.full(params.n_exponents or np.size(y0), np.nan))
+    spectra = np.array(spectra)
+    deltas = np.abs(np.diff(spectra, axis=0)).max(axis=1)
+    tol = rtol * np.nanmax(np.abs(np.nanmedian(spectra, axis=0)))
+    ok = deltas <= tol  # NaN compares False
+    best, start = (0, 0), None
+    for j in range(ok.size + 1):
+        if j < ok.size and ok[j]:
+            start = j if start is None else start
+        elif start is not None:
+            if j - start > best[1] - best[0]:
+                best = (start, j)
+            start = None
+    if best == (0, 0):
+        raise ValueError(f"offsets: no two neighbouring offsets agree to {tol:.2e}; widen the range "
+                         "or check the time step")
+    lo, hi = offs[best[0]], offs[best[1]]
+    return OffsetScan(offs, spectra, deltas, float(tol), (float(lo), float(hi)), float(np.sqrt(lo * hi)))

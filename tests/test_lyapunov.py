@@ -1,0 +1,236 @@
+"""Lyapunov spectra (hybrid.core.lyapunov, md.ode) against exact and conservation-law references."""
+
+import numpy as np
+import pytest
+
+from hybrid.core.lyapunov import LyapunovParams, lyapunov_spectrum, offset_scan, orthonormalise
+from hybrid.core.rk4 import rk4_step
+from md import Posch, Simulation, VelocityVerlet, lattice_state
+from md.ode import MDODE, posch_system
+
+
+def rk4_growth(z):
+    """Amplification factor of classic RK4 for dy/dt = a y with z = h a."""
+    return 1 + z + z ** 2 / 2 + z ** 3 / 6 + z ** 4 / 24
+
+
+# ---------------------------------------------------------------- linear systems (exact exponents)
+
+A_UPPER = np.array([[1.0, 2.0, 0.5, -1.0],
+                    [0.0, 0.3, 1.0, 0.3],
+                    [0.0, 0.0, -0.5, 2.0],
+                    [0.0, 0.0, 0.0, -1.5]])
+
+
+@pytest.mark.parametrize("method", ["satellite", "tangent"])
+def test_linear_triangular_system_gives_its_eigenvalues(method):
+    """dy/dt = A y, A upper triangular: the RK4 map has exponents ln|P(h a_kk)|/h exactly.
+
+    The origin is a fixed point, so satellites around it evolve linearly for
+    any offset; after the transient the Gram-Schmidt frame is the Oseledets
+    frame and every interval gives the exact growth factors.
+    """
+    h = 0.01
+    p = LyapunovParams(dt=h, steps=2000, renorm_every=10, transient=4000, method=method, offset=1e-3)
+    s = lyapunov_spectrum(lambda t, y: y @ A_UPPER.T, np.zeros(4), p,
+                          jvp=lambda t, y, v: v @ A_UPPER.T)
+    exact = np.log(np.abs(rk4_growth(h * np.diag(A_UPPER)))) / h
+    np.testing.assert_allclose(s.exponents, exact, rtol=0, atol=1e-10)
+    np.testing.assert_allclose(exact, np.diag(A_UPPER), atol=1e-9)  # RK4 error O(h^4)
+    assert s.total().mean == pytest.approx(np.trace(A_UPPER), abs=1e-8)
+
+
+def test_damped_oscillator_contraction_rate():
+    """x'' + g x' + x = 0: both exponents -g/2 (complex pair); their sum is div F = -g every interval."""
+    g, h = 0.2, 0.01
+    a = np.array([[0.0, 1.0], [-1.0, -g]])
+    p = LyapunovParams(dt=h, steps=20_000, renorm_every=10, offset=1e-4)
+    s = lyapunov_spectrum(lambda t, y: y @ a.T, np.zeros(2), p, divergence=lambda t, y: -g)
+    # per interval: log det of the RK4 map = 10 log|P(h mu)|^2, mu = -g/2 +- i w
+    mu = complex(-g / 2, np.sqrt(1 - g * g / 4))
+    exact_sum = 2 * np.log(abs(rk4_growth(h * mu))) / h
+    np.testing.assert_allclose(s.local.sum(axis=1), exact_sum, rtol=0, atol=1e-9)
+    assert s.contraction().mean == pytest.approx(-g, abs=1e-15)
+    # each exponent oscillates within an interval of width O(1/T) around -g/2
+    assert np.all(np.abs(s.exponents + g / 2) < 5.0 / s.t[-1])
+
+
+# ---------------------------------------------------------------- Lorenz: satellites vs tangent vectors
+
+S, R, B = 10.0, 28.0, 8.0 / 3.0
+
+
+def lorenz(t, y):
+    x1, x2, x3 = y[..., 0], y[..., 1], y[..., 2]
+    return np.stack([S * (x2 - x1), x1 * (R - x3) - x2, x1 * x2 - B * x3], axis=-1)
+
+
+def lorenz_jvp(t, y, v):
+    jac = np.array([[-S, S, 0.0], [R - y[2], -1.0, -y[0]], [y[1], y[0], -B]])
+    return v @ jac.T
+
+
+@pytest.fixture(scope="module")
+def lorenz_start():
+    y = np.array([1.0, 1.0, 20.0])
+    for k in range(2000):
+        y = rk4_step(lorenz, 0.0, y, 0.01)
+    return y
+
+
+def test_offset_window_and_satellites_match_tangent(lorenz_start):
+    """The offset scan finds a window bounded by round-off below and nonlinearity above.
+
+    Inside it the satellite spectrum equals the tangent-vector spectrum over the
+    same reference trajectory; outside it, it does not.
+    """
+    p = LyapunovParams(dt=0.01, steps=1000, renorm_every=10, seed=3)
+    scan = offset_scan(lorenz, lorenz_start, p, offsets=np.logspace(-14, 0, 15))
+    tangent = lyapunov_spectrum(lorenz, lorenz_start, LyapunovParams(**{**p.todict(), "method": "tangent"}),
+                                jvp=lorenz_jvp).exponents
+    dev = np.abs(scan.spectra - tangent).max(axis=1)
+    inside = (scan.offsets >= scan.window[0]) & (scan.offsets <= scan.window[1])
+    assert scan.offsets[0] < scan.window[0] and scan.window[1] < scan.offsets[-1]
+    assert scan.window[0] < scan.chosen < scan.window[1]
+    assert np.all(dev[inside] <= 2 * scan.tol)
+    assert np.all(~(dev[~inside] <= scan.tol))  # NaN (offset lost to round-off) counts as outside
+    k = int(np.argmin(np.abs(np.log(scan.offsets / scan.chosen))))
+    assert dev[k] < 1e-6 * np.abs(tangent).max()
+
+
+def test_lorenz_spectrum(lorenz_start):
+    """Lorenz (10, 28, 8/3): lambda_1 = 0.9056, lambda_2 = 0 (time translation), sum = -(S + 1 + B).
+
+    The sum misses -(S+1+B) only by the RK4 map's phase-volume error, O(h^4).
+    """
+    p = LyapunovParams(dt=0.01, steps=10_000, renorm_every=10, transient=1000, offset=1e-6, seed=3)
+    s = lyapunov_spectrum(lorenz, lorenz_start, p)
+    assert abs(s.exponents[0] - 0.9056) < 3 * s.errors[0]
+    assert abs(s.exponents[1]) < 3 * s.errors[1]
+    assert abs(s.exponents[2] + 14.5723) < 3 * s.errors[2]
+    err = {}
+    for h in (0.01, 0.005):
+        p = LyapunovParams(dt=h, steps=int(round(10 / h)), renorm_every=int(round(0.1 / h)), offset=1e-6)
+        err[h] = abs(lyapunov_spectrum(lorenz, lorenz_start, p).total().mean + S + 1 + B)
+    assert err[0.01] < 2e-4 and err[0.01] / err[0.005] > 12
+
+
+# ---------------------------------------------------------------- MD as an ODE
+
+def test_md_rhs_matches_force_engine():
+    """md.ode forces and energies equal md.Simulation's (cell lists, independent code)."""
+    st = lattice_state(36, 1.0, 1.0, seed=4, jitter=0.15)
+    ode = MDODE.from_state(st, Posch())
+    y = ode.pack(st)
+    u, f, _ = Simulation(st.copy(), Posch(), VelocityVerlet(0.001)).compute()
+    dy = ode.rhs(0.0, y)
+    q, p = ode.unpack(dy)
+    np.testing.assert_allclose(p, f, rtol=0, atol=1e-12 * np.abs(f).max())
+    np.testing.assert_allclose(q, st.v, rtol=0, atol=1e-15)
+    assert ode.energies(y)[1][0] == pytest.approx(u, rel=1e-12)
+    stack = np.vstack([y, y + 0.01, y[::-1]])  # rows are independent trajectories
+    for k in range(3):
+        np.testing.assert_array_equal(ode.rhs(0.0, stack)[k], ode.rhs(0.0, stack[k]))
+
+
+def test_md_rhs_rejects_box_below_twice_cutoff():
+    st = lattice_state(16, 5.0, 1.0)  # edges 1.92 x 1.66 < 2 r_cut
+    with pytest.raises(ValueError, match="r_cut"):
+        MDODE.from_state(st, Posch())
+
+
+def test_md_rk4_energy_error_is_fourth_order():
+    ode, y0 = posch_system(16, 1.0, 1.0, seed=2, equil=400, dt=0.005)
+    e0 = sum(ode.energies(y0))[0]
+    err = {}
+    for dt in (0.01, 0.005):
+        y = ode.integrate(y0, dt, int(round(2.0 / dt)))
+        err[dt] = abs(sum(ode.energies(y))[0] - e0)
+        np.testing.assert_allclose(ode.unpack(y)[1].sum(axis=0), 0.0, atol=1e-12)
+    assert err[0.005] < 1e-4 * abs(e0) and err[0.01] / err[0.005] > 10
+
+
+@pytest.fixture(scope="module")
+def md_fluid():
+    return posch_system(16, 1.0, 1.0, seed=1, equil=2000, dt=0.005)
+
+
+def test_hamiltonian_md_conjugate_pairing(md_fluid):
+    """NVE, 16 atoms: lambda_k + lambda_(65-k) = 0 within error; total = 0 up to RK4's O(h^4) volume error."""
+    ode, y0 = md_fluid
+    p = LyapunovParams(dt=0.005, steps=10_000, renorm_every=10, transient=400, offset=1e-7, seed=1)
+    s = lyapunov_spectrum(ode.rhs, y0, p)
+    sums, errs = s.pair_sums()
+    assert np.all(np.abs(sums) < 4 * errs)
+    assert s.exponents[0] > 1.0  # a chaotic dense fluid
+    assert abs(s.total().mean) < 1e-4 * s.exponents[0]
+    nz, gap = s.near_zero()
+    assert nz.size == 6 and gap > 2.5  # energy, time, P_x, P_y, and the centre of mass (x, y)
+
+
+def test_md_phase_volume_error_shrinks_with_dt(md_fluid):
+    """The total is RK4's phase-volume error, which falls by about 2^5 per halving of dt."""
+    ode, y0 = md_fluid
+    tot = {}
+    for dt in (0.01, 0.005):
+        p = LyapunovParams(dt=dt, steps=int(round(4 / dt)), renorm_every=int(round(0.05 / dt)), seed=1)
+        tot[dt] = lyapunov_spectrum(ode.rhs, y0, p).total().mean
+    assert abs(tot[0.01]) / abs(tot[0.005]) > 16
+
+
+def test_isokinetic_md_sum_equals_phase_space_contraction(md_fluid):
+    """Gaussian isokinetic: sum lambda = <div F> = -(dN-1)<zeta> = (dN-1)(U(T) - U(0))/(2 K T)."""
+    nve, y0 = md_fluid
+    ode = MDODE(nve.potential, nve.box, nve.m, isokinetic=True)
+    p = LyapunovParams(dt=0.005, steps=1000, renorm_every=10, offset=1e-7, seed=1)
+    s = lyapunov_spectrum(ode.rhs, y0, p, divergence=ode.divergence, observe=ode.observe)
+    k0, u0 = (e[0] for e in ode.energies(y0))
+    exact = (2 * 16 - 1) * (s.observations[-1, 1] - u0) / (2 * k0 * s.t[-1])
+    assert abs(exact) > 0.1  # a real, state-dependent contraction
+    assert s.total().mean == pytest.approx(exact, rel=1e-3)
+    # the recorded (trapezoid-rule) divergence agrees within its O(h^2) quadrature error
+    rms = np.sqrt(np.mean(s.divergence ** 2))
+    assert abs(s.total().mean - s.contraction().mean) < 1e-3 * rms
+
+
+def test_same_seed_same_spectrum(md_fluid):
+    ode, y0 = md_fluid
+    p = LyapunovParams(dt=0.005, steps=320, renorm_every=10, seed=5)
+    a, b = (lyapunov_spectrum(ode.rhs, y0, p) for _ in range(2))
+    np.testing.assert_array_equal(a.local, b.local)
+    np.testing.assert_array_equal(a.exponents, b.exponents)
+    c = lyapunov_spectrum(ode.rhs, y0, LyapunovParams(dt=0.005, steps=320, renorm_every=10, seed=6))
+    assert not np.array_equal(a.local, c.local)
+
+
+# ---------------------------------------------------------------- plumbing
+
+def test_orthonormalise_is_gram_schmidt():
+    rng = np.random.default_rng(0)
+    d = rng.normal(size=(3, 5))
+    q, r = orthonormalise(d)
+    np.testing.assert_allclose(q @ q.T, np.eye(3), atol=1e-14)
+    # classical Gram-Schmidt by hand
+    e = []
+    for k in range(3):
+        v = d[k] - sum((d[k] @ u) * u for u in e)
+        assert r[k] == pytest.approx(np.linalg.norm(v), rel=1e-12)
+        e.append(v / np.linalg.norm(v))
+    np.testing.assert_allclose(q, np.array(e), atol=1e-13)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"dt": 0.0}, "dt"), ({"steps": 15}, "steps"), ({"steps": 165, "renorm_every": 10}, "steps"),
+    ({"renorm_every": 0}, "renorm_every"), ({"offset": -1.0}, "offset"), ({"method": "qr"}, "method"),
+    ({"transient": 5, "renorm_every": 2}, "transient")])
+def test_params_validation(kwargs, name):
+    base = {"dt": 0.01, "steps": 320}
+    with pytest.raises(ValueError, match=f"^{name}: must be"):
+        LyapunovParams(**{**base, **kwargs})
+
+
+def test_tangent_needs_jvp_and_too_many_exponents():
+    with pytest.raises(ValueError, match="jvp"):
+        lyapunov_spectrum(lorenz, np.ones(3), LyapunovParams(dt=0.01, steps=16, method="tangent"))
+    with pytest.raises(ValueError, match="n_exponents"):
+        lyapunov_spectrum(lorenz, np.ones(3), LyapunovParams(dt=0.01, steps=16, n_exponents=4))
