@@ -1,1 +1,24 @@
-"""Smoothed-particle hydrodynamics engine after Hoover & Hoover (sections 3, 4, 6, 7)."""
+"""Smoothed-particle hydrodynamics engine after Hoover & Hoover (sections 3, 4, 6, 7).
+
+Public names are re-exported here: the state (:mod:`sph.state`), parameters and
+right-hand side (:mod:`sph.system`), the RK4 driver (:mod:`sph.simulation`),
+transport laws, equations of state and wall geometries.  Weight functions live in
+:mod:`hybrid.core.kernels` (shared with ``md`` and ``coupling``).
+"""
+
+from hybrid.core.kernels import WeightFunction
+
+from .boundaries import boundary_energies, channel, lattice_mass, square_lattice
+from .eos import PAPER, IdealGas2D, IsentropicGas, QuadraticEOS
+from .simulation import History, SPHSimulation, SPHUnstable
+from .state import SPHState, pack, unpack
+from .system import Fields, SPHParams, SPHSystem
+from .timestep import StableStep, stable_step
+from .transport import KinematicTransport, Transport
+
+__all__ = [
+    "WeightFunction", "boundary_energies", "channel", "lattice_mass", "square_lattice", "PAPER",
+    "IdealGas2D", "IsentropicGas", "QuadraticEOS", "History", "SPHSimulation", "SPHUnstable",
+    "SPHState", "pack", "unpack", "Fields", "SPHParams", "SPHSystem", "StableStep", "stable_step",
+    "KinematicTransport", "Transport",
+]

@@ -8,8 +8,11 @@ Every equation of state provides, vectorised over numpy arrays (reduced units,
 * ``temperature(rho, e)``   kT
 * ``energy(rho, kT)``       e, used for the wall particles (step 3 of the paper)
 * ``sound_speed(rho, e)``   :math:`c^2 = (\partial P/\partial\rho)_e + (P/\rho^2)(\partial P/\partial e)_\rho`
+* ``heat_capacity(rho, e)`` :math:`c_v = (\partial e/\partial kT)_\rho`, which turns a thermal
+  diffusivity into a conductivity, :math:`\kappa = \rho c_v \chi`
 
-Two laws are built in: :class:`IdealGas2D` (:math:`PV = E = NkT`, so
+Three laws are built in: :class:`IsentropicGas` (:math:`P = K\rho^\gamma`, the
+section-7 gas whose SPH motion is molecular dynamics), :class:`IdealGas2D` (:math:`PV = E = NkT`, so
 :math:`P = \rho e`, :math:`kT = e`, :math:`c^2 = 2e`) and :class:`QuadraticEOS`,
 the paper's quadratic expansions about :math:`\rho = 1, e = 1.443` (section 6),
 
@@ -70,8 +73,52 @@ class IdealGas2D:
     def sound_speed(self, rho, e):
         return np.sqrt(2.0 * np.asarray(e) + 0.0 * np.asarray(rho))
 
+    def heat_capacity(self, rho, e):
+        return np.ones(np.broadcast(np.asarray(rho), np.asarray(e)).shape)
+
     def todict(self) -> dict:
         return {"name": self.name}
+
+
+@dataclass(frozen=True, eq=False)
+class IsentropicGas:
+    r"""Ideal gas on one isentrope, :math:`P = K\rho^\gamma`, whatever the carried ``e``.
+
+    :math:`kT = P/\rho = K\rho^{\gamma-1}`, :math:`e(\rho, kT) = kT/(\gamma-1)`,
+    :math:`c^2 = \gamma K\rho^{\gamma-1}`, :math:`c_v = 1/(\gamma-1)`.  With
+    :math:`\gamma = 2` (two-dimensional monatomic gas) and no dissipation the SPH
+    equations of motion are molecular dynamics with pair potential
+    :math:`2Km^2 w(r)` (section 7 of the paper); the pressure does not depend on
+    ``e``, so the equivalence holds to round-off, not just to integration error.
+    """
+
+    K: float = 1.0
+    gamma: float = 2.0
+    name: str = "isentropic"
+
+    def __post_init__(self):
+        if not (np.isfinite(self.K) and self.K > 0):
+            raise ValueError(f"eos.K: must be > 0, got {self.K}")
+        if not (np.isfinite(self.gamma) and self.gamma > 1):
+            raise ValueError(f"eos.gamma: must be > 1, got {self.gamma}")
+
+    def pressure(self, rho, e):
+        return self.K * np.asarray(rho, dtype=np.float64) ** self.gamma + 0.0 * np.asarray(e)
+
+    def temperature(self, rho, e):
+        return self.K * np.asarray(rho, dtype=np.float64) ** (self.gamma - 1.0) + 0.0 * np.asarray(e)
+
+    def energy(self, rho, kT):
+        return np.asarray(kT, dtype=np.float64) / (self.gamma - 1.0) + 0.0 * np.asarray(rho)
+
+    def sound_speed(self, rho, e):
+        return np.sqrt(self.gamma * self.temperature(rho, e))
+
+    def heat_capacity(self, rho, e):
+        return np.full(np.broadcast(np.asarray(rho), np.asarray(e)).shape, 1.0 / (self.gamma - 1.0))
+
+    def todict(self) -> dict:
+        return {"name": self.name, "K": self.K, "gamma": self.gamma}
 
 
 @dataclass(frozen=True, eq=False)
@@ -140,6 +187,11 @@ class QuadraticEOS:
         p_e = rho * _quad_dy(self.p, dr, de)
         c2 = p_rho + g * p_e / rho
         return np.sqrt(np.maximum(c2, 0.0))
+
+    def heat_capacity(self, rho, e):
+        """:math:`c_v = 1/(\partial kT/\partial e)_\rho = 1/(t_2 + t_4\delta\rho)` from the kT fit."""
+        dr = np.asarray(rho, dtype=np.float64) - RHO0
+        return 1.0 / (_quad_dy(self.t, dr, np.asarray(e) - E0))
 
     def todict(self) -> dict:
         return {"name": self.name, "p": self.p.tolist(), "t": self.t.tolist(), "e": self.e.tolist(),

@@ -1,0 +1,124 @@
+r"""Boundary particles and channel geometries (section 4 and Figure 2 of the paper).
+
+Walls are rows of *boundary particles* with individually programmed coordinates,
+velocities and temperatures (:class:`sph.state.SPHState` fields ``boundary`` and
+``kT_wall``).  They enter every pair sum like fluid particles, but
+
+* they move with their prescribed constant velocity (no force acts on them);
+* their energy is not integrated: at every evaluation it is set to
+  :math:`e_b = e(\rho_b, kT_\mathrm{wall})` from the equation of state at the
+  boundary particle's *observed* summation density (step 3 of the paper,
+  :func:`boundary_energies`), and their temperature in the conduction sum is
+  :math:`kT_\mathrm{wall}` itself.
+
+A bare wall halves the summation density of the fluid next to it, so the
+boundary rows must fill a whole weight-function range: :func:`channel` stacks
+``ceil(dr/spacing)`` rows (at least) beyond each wall.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from hybrid.core.box import Box
+from hybrid.core.kernels import WeightFunction
+from hybrid.core.neighbours import build_half_list
+
+from .equations import summation_density
+from .state import SPHState
+
+
+def boundary_energies(eos, rho: np.ndarray, kT_wall: np.ndarray) -> np.ndarray:
+    """Step 3 of the paper: :math:`e_b = e(\\rho_b, kT_\\mathrm{wall})` for boundary particles."""
+    return np.asarray(eos.energy(rho, kT_wall), dtype=np.float64)
+
+
+def square_lattice(nx: int, ny: int, spacing: float, origin=(0.0, 0.0)) -> np.ndarray:
+    """Sites ``origin + spacing (i + 1/2, j + 1/2)``, ``i < nx``, ``j < ny``; shape (nx ny, 2), rows first."""
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny), indexing="xy")
+    return np.column_stack([(i.ravel() + 0.5) * spacing + origin[0],
+                            (j.ravel() + 0.5) * spacing + origin[1]])
+
+
+def lattice_mass(kernel: WeightFunction, spacing: float, rho: float) -> float:
+    r"""Mass that makes the summation density of an infinite square (cubic) lattice equal ``rho``.
+
+    :math:`m = \rho / \sum_{\mathbf k} w(|\mathbf k|\,\Delta)` over lattice vectors
+    (the origin, i.e. the self term, included).
+    """
+    dim = kernel.dim
+    k = int(math.ceil(kernel.dr / spacing)) + 1
+    n = 2 * k + 1
+    grid = np.stack(np.meshgrid(*([np.arange(n) * spacing] * dim), indexing="ij"), -1).reshape(-1, dim)
+    box = Box([n * spacing] * dim)
+    rho1 = np.empty(grid.shape[0])
+    summation_density(kernel.code, kernel.dr, kernel.norm, grid, np.ones(grid.shape[0]),
+                      box.lengths, *build_half_list(grid.copy(), box.lengths, box.periodic,
+                                                    kernel.dr), rho1)
+    return float(rho / rho1[0])
+
+
+def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float, e: float,
+            kT_bottom: float, kT_top: float, u_bottom: float = 0.0, u_top: float = 0.0,
+            wall_rows: int | None = None) -> SPHState:
+    """A 2D channel: ``nx`` x ``ny`` fluid particles between two walls, periodic along x.
+
+    Fluid sites fill ``wall_rows * spacing <= y < (wall_rows + ny) * spacing`` on a
+    square lattice; ``wall_rows`` boundary rows lie below and above (default
+    ``ceil(dr/spacing)``, so the walls span a full weight-function range).  The
+    bottom (top) wall moves along x at ``u_bottom`` (``u_top``) and is held at
+    ``kT_bottom`` (``kT_top``).  The box is ``Box([nx s, (ny + 2 wall_rows) s],
+    periodic=[True, False])``; the fluid's walls are at ``y = wall_rows s`` and
+    ``y = (wall_rows + ny) s``.  The mass is :func:`lattice_mass`, so the initial
+    interior density is ``rho``; the fluid starts at rest with energy ``e``.
+
+    Parameters
+    ----------
+    kernel : WeightFunction
+        Two-dimensional weight function.
+    nx, ny : int
+        Fluid particles per row and rows.
+    spacing : float
+        Lattice spacing.
+    rho, e : float
+        Initial fluid density and specific energy.
+    kT_bottom, kT_top : float
+        Wall temperatures.
+    u_bottom, u_top : float
+        Wall velocities along x.
+    wall_rows : int, optional
+        Boundary rows per wall (at least ``ceil(dr/spacing)``).
+    """
+    if kernel.dim != 2:
+        raise ValueError(f"kernel.dim: must be 2 for a channel, got {kernel.dim}")
+    for key, val in (("nx", nx), ("ny", ny)):
+        if not (isinstance(val, (int, np.integer)) and val >= 1):
+            raise ValueError(f"{key}: must be an integer >= 1, got {val!r}")
+    for key, val in (("spacing", spacing), ("rho", rho), ("kT_bottom", kT_bottom), ("kT_top", kT_top)):
+        if not (np.isfinite(val) and val > 0):
+            raise ValueError(f"{key}: must be finite and > 0, got {val}")
+    need = int(math.ceil(kernel.dr / spacing - 1e-12))
+    rows = need if wall_rows is None else int(wall_rows)
+    if rows < need:
+        raise ValueError(f"wall_rows: must be >= ceil(dr/spacing) = {need} to fill a weight-function "
+                         f"range, got {rows}")
+    if nx * spacing < kernel.dr:
+        raise ValueError(f"nx: periodic width nx*spacing = {nx * spacing:g} must be >= dr = {kernel.dr:g}")
+    bottom = square_lattice(nx, rows, spacing)
+    fluid = square_lattice(nx, ny, spacing, (0.0, rows * spacing))
+    top = square_lattice(nx, rows, spacing, (0.0, (rows + ny) * spacing))
+    x = np.vstack([fluid, bottom, top])
+    n_f, n_w = fluid.shape[0], bottom.shape[0]
+    v = np.zeros_like(x)
+    v[n_f:n_f + n_w, 0] = u_bottom
+    v[n_f + n_w:, 0] = u_top
+    boundary = np.zeros(x.shape[0], np.bool_)
+    boundary[n_f:] = True
+    kT_wall = np.full(x.shape[0], np.nan)
+    kT_wall[n_f:n_f + n_w] = kT_bottom
+    kT_wall[n_f + n_w:] = kT_top
+    box = Box([nx * spacing, (ny + 2 * rows) * spacing], periodic=[True, False])
+    m = lattice_mass(kernel, spacing, rho)
+    return SPHState(x, v, np.full(x.shape[0], float(e)), m, box, boundary, kT_wall)

@@ -1,0 +1,124 @@
+r"""SPH particle state and its flat vector form.
+
+Every particle carries a position, a velocity, a specific internal energy ``e``
+(energy per unit mass) and a fixed mass.  *Boundary* particles (``boundary[i]``
+True) have individually programmed motion: they move with their (constant)
+velocity, feel no force, and their energy is not integrated but recomputed at
+every evaluation from the observed density and the prescribed wall temperature
+``kT_wall[i]`` (step 3 of the paper, see :mod:`sph.boundaries`).
+
+The flat state used by the integrator (and by Lyapunov tools) is the block vector
+
+.. math::
+    y = (x_{0}, y_{0}, x_{1}, y_{1}, \dots,\; v_{x0}, v_{y0}, \dots,\; e_0, e_1, \dots),
+
+``n dim`` positions, ``n dim`` velocities, ``n`` energies: ``n (2 dim + 1)``
+numbers for all particles, boundary particles included (their velocity part of
+``dy/dt`` is zero and their energy part is zero).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hybrid.core.box import Box
+
+
+def pack(x: np.ndarray, v: np.ndarray, e: np.ndarray) -> np.ndarray:
+    """Flat state ``(x.ravel(), v.ravel(), e)`` of length ``n (2 dim + 1)``."""
+    return np.concatenate([np.ravel(x), np.ravel(v), np.ravel(e)]).astype(np.float64)
+
+
+def unpack(y: np.ndarray, n: int, dim: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Views ``(x (n, dim), v (n, dim), e (n,))`` into a flat state ``y``."""
+    nd = n * dim
+    if y.shape[-1] != n * (2 * dim + 1):
+        raise ValueError(f"y: must have {n * (2 * dim + 1)} entries for n={n}, dim={dim}, "
+                         f"got {y.shape[-1]}")
+    return y[:nd].reshape(n, dim), y[nd:2 * nd].reshape(n, dim), y[2 * nd:]
+
+
+@dataclass
+class SPHState:
+    """Particles of an SPH system (reduced units).
+
+    Parameters
+    ----------
+    x, v : ndarray, shape (n, dim)
+        Positions and velocities.
+    e : ndarray, shape (n,)
+        Specific internal energy (ignored for boundary particles, whose energy
+        follows from their density and ``kT_wall``).
+    m : ndarray, shape (n,) or float
+        Particle masses.
+    box : Box
+        Periodic or bounded per axis (e.g. ``Box([Lx, Ly], periodic=[True, False])``).
+    boundary : ndarray of bool, shape (n,), optional
+        Programmed (wall) particles; none by default.
+    kT_wall : ndarray, shape (n,), optional
+        Prescribed temperature of each boundary particle (NaN for fluid ones).
+    t : float
+        Time.
+    step : int
+        Steps taken.
+    """
+
+    x: np.ndarray
+    v: np.ndarray
+    e: np.ndarray
+    m: np.ndarray
+    box: Box
+    boundary: np.ndarray = field(default=None)
+    kT_wall: np.ndarray = field(default=None)
+    t: float = 0.0
+    step: int = 0
+
+    def __post_init__(self):
+        self.x = np.array(self.x, dtype=np.float64, ndmin=2)
+        n, dim = self.x.shape
+        if dim != self.box.dim:
+            raise ValueError(f"x: must have {self.box.dim} columns (box dimension), got {dim}")
+        self.v = np.array(self.v, dtype=np.float64).reshape(n, dim)
+        self.e = np.array(np.broadcast_to(np.asarray(self.e, dtype=np.float64), (n,)))
+        self.m = np.array(np.broadcast_to(np.asarray(self.m, dtype=np.float64), (n,)))
+        if not np.all(self.m > 0):
+            raise ValueError(f"m: must be > 0, got min {self.m.min()}")
+        self.boundary = (np.zeros(n, np.bool_) if self.boundary is None
+                         else np.array(self.boundary, dtype=np.bool_).reshape(n))
+        self.kT_wall = (np.full(n, np.nan) if self.kT_wall is None
+                        else np.array(np.broadcast_to(np.asarray(self.kT_wall, float), (n,))))
+        bad = self.boundary & ~(np.isfinite(self.kT_wall) & (self.kT_wall > 0))
+        if bad.any():
+            raise ValueError(f"kT_wall: must be finite and > 0 for every boundary particle, "
+                             f"got {self.kT_wall[bad][0]} at particle {np.flatnonzero(bad)[0]}")
+        for name in ("x", "v", "e"):
+            if not np.all(np.isfinite(getattr(self, name))):
+                raise ValueError(f"{name}: must be finite")
+
+    @property
+    def n(self) -> int:
+        return int(self.x.shape[0])
+
+    @property
+    def dim(self) -> int:
+        return int(self.x.shape[1])
+
+    @property
+    def fluid(self) -> np.ndarray:
+        """Mask of the integrated (non-boundary) particles."""
+        return ~self.boundary
+
+    def pack(self) -> np.ndarray:
+        """The flat state vector (see module docstring)."""
+        return pack(self.x, self.v, self.e)
+
+    def set_flat(self, y: np.ndarray) -> None:
+        """Copy a flat state vector back into ``x``, ``v``, ``e``."""
+        x, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)
+        self.x, self.v, self.e = x.copy(), v.copy(), e.copy()
+
+    def copy(self) -> "SPHState":
+        return SPHState(self.x.copy(), self.v.copy(), self.e.copy(), self.m.copy(), self.box,
+                        self.boundary.copy(), self.kT_wall.copy(), self.t, self.step)

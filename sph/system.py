@@ -1,0 +1,261 @@
+r"""The SPH right-hand side: parameters, neighbour list upkeep, and per-particle fields.
+
+:class:`SPHSystem` turns a flat state ``y = (x, v, e)`` of all particles (layout in
+:mod:`sph.state`) into ``dy/dt``, following steps 2-6 of the paper's program:
+
+2. summation density :math:`\rho_i = m_i w(0) + \sum_j m_j w_{ij}`;
+3. boundary energies :math:`e_b = e(\rho_b, kT_\mathrm{wall})`;
+4. :math:`P(\rho, e)`, :math:`kT(\rho, e)` from the equation of state and
+   :math:`\eta, \eta_b, \kappa` from the transport law;
+5. :math:`\langle\nabla v\rangle` (only when viscous);
+6. stress, accelerations (plus gravity) and :math:`de/dt` (:mod:`sph.equations`).
+
+Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
+``de/dt = 0``.  ``rhs(t, y)`` also takes a stack of states, shape (k, n_state),
+e.g. the perturbed copies of a Lyapunov calculation.
+
+Neighbours come from :func:`hybrid.core.neighbours.build_half_list` with a skin:
+the list (and the frame it was built in, ``x - offset``) is kept while no particle
+has moved more than ``skin/2`` from where it was at the build, so the RK4
+stages and nearby trajectories share one list; ``dy/dt`` does not depend on when
+the list was built (pairs beyond ``dr`` contribute nothing).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hybrid.core.box import wrap_inplace
+from hybrid.core.kernels import WeightFunction
+from hybrid.core.neighbours import build_half_list, max_displacement2
+
+from .boundaries import boundary_energies
+from .eos import IdealGas2D
+from .equations import momentum_energy, pair_gradients, stress_over_rho2, summation_density
+from .state import SPHState, pack, unpack
+from .timestep import StableStep, stable_step
+from .transport import KinematicTransport, Transport
+
+
+@dataclass(frozen=True, eq=False)
+class SPHParams:
+    """Material and numerical parameters of an SPH system.
+
+    Parameters
+    ----------
+    kernel : WeightFunction
+        Weight function and its full range ``dr``; its ``dim`` is the system's.
+    eos : object
+        Equation of state with the :mod:`sph.eos` interface (default 2D ideal gas).
+    transport : Transport or KinematicTransport
+        Viscosities and conductivity (default: none, an ideal inviscid fluid).
+    gravity : sequence of float, optional
+        Acceleration of gravity acting on fluid particles (e.g. ``(0, -g)``).
+    skin : float, optional
+        Neighbour-list skin (default ``0.25 dr``).
+    softening : float
+        :math:`\\epsilon/dr` of the conduction pair term (default 0.01).
+    """
+
+    kernel: WeightFunction
+    eos: object = field(default_factory=IdealGas2D)
+    transport: Transport | KinematicTransport = field(default_factory=Transport)
+    gravity: tuple | None = None
+    skin: float | None = None
+    softening: float = 0.01
+
+    def __post_init__(self):
+        if not isinstance(self.kernel, WeightFunction):
+            raise ValueError(f"kernel: must be a WeightFunction, got {type(self.kernel).__name__}")
+        for attr in ("pressure", "temperature", "energy", "sound_speed", "heat_capacity"):
+            if not callable(getattr(self.eos, attr, None)):
+                raise ValueError(f"eos: must provide {attr}(rho, e) (see sph.eos), "
+                                 f"got {type(self.eos).__name__}")
+        if not isinstance(self.transport, (Transport, KinematicTransport)):
+            raise ValueError(f"transport: must be Transport or KinematicTransport, "
+                             f"got {type(self.transport).__name__}")
+        dim = self.kernel.dim
+        g = np.zeros(dim) if self.gravity is None else np.asarray(self.gravity, dtype=np.float64).ravel()
+        if g.size != dim or not np.all(np.isfinite(g)):
+            raise ValueError(f"gravity: must be {dim} finite numbers, got {self.gravity!r}")
+        object.__setattr__(self, "gravity", tuple(float(a) for a in g))
+        skin = 0.25 * self.kernel.dr if self.skin is None else self.skin
+        if not (np.isfinite(skin) and skin > 0):
+            raise ValueError(f"skin: must be > 0, got {skin}")
+        object.__setattr__(self, "skin", float(skin))
+        if not (np.isfinite(self.softening) and 0 <= self.softening < 1):
+            raise ValueError(f"softening: must be in [0, 1), got {self.softening}")
+
+    def todict(self) -> dict:
+        return {"kernel": self.kernel.todict(), "eos": self.eos.todict(),
+                "transport": self.transport.todict(), "gravity": list(self.gravity),
+                "skin": self.skin, "softening": self.softening}
+
+
+@dataclass
+class Fields:
+    """Per-particle fields at one state (boundary particles included), shapes (n,), (n, dim), (n, dim, dim).
+
+    ``grad_v[i, a, b]`` is :math:`\\partial v_b/\\partial x_a`; ``heat_flux`` is the
+    two-step :math:`Q = -\\kappa\\langle\\nabla kT\\rangle` (for output only: the
+    dynamics uses the one-step pair form).
+    """
+
+    rho: np.ndarray
+    e: np.ndarray
+    P: np.ndarray
+    kT: np.ndarray
+    c: np.ndarray
+    eta: np.ndarray
+    eta_bulk: np.ndarray
+    kappa: np.ndarray
+    grad_v: np.ndarray
+    grad_kT: np.ndarray
+    stress: np.ndarray
+    heat_flux: np.ndarray
+    accel: np.ndarray
+    de_dt: np.ndarray
+    pairs: int
+
+
+class SPHSystem:
+    """Right-hand side of the SPH equations for the particles of ``state``.
+
+    The static data (masses, box, boundary mask and wall temperatures) come from
+    ``state``; the dynamic data from the ``y`` passed to :meth:`rhs`.
+
+    Parameters
+    ----------
+    state : SPHState
+    params : SPHParams
+    """
+
+    def __init__(self, state: SPHState, params: SPHParams):
+        if state.dim != params.kernel.dim:
+            raise ValueError(f"kernel.dim: must equal the state's dimension {state.dim}, "
+                             f"got {params.kernel.dim}")
+        self.params = params
+        self.kernel = params.kernel
+        self.box = state.box
+        self.n, self.dim = state.n, state.dim
+        self.m = state.m.copy()
+        self.boundary = state.boundary.copy()
+        self.kT_wall = state.kT_wall.copy()
+        self.fluid = ~self.boundary
+        self.has_boundary = bool(self.boundary.any())
+        self.gravity = np.array(params.gravity)
+        self.rebuilds = 0
+        self._x_build = None
+        self._offset = None
+        self._list = None
+        n, d = self.n, self.dim
+        self._rho = np.empty(n)
+        self._gv = np.zeros((n, d, d))
+        self._gT = np.zeros((n, d))
+        self._S = np.empty((n, d, d))
+        self._acc = np.empty((n, d))
+        self._de = np.empty(n)
+
+    @property
+    def n_state(self) -> int:
+        """Length of the flat state, ``n (2 dim + 1)``."""
+        return self.n * (2 * self.dim + 1)
+
+    # neighbour list --------------------------------------------------------
+    def _frame(self, x: np.ndarray) -> np.ndarray:
+        """Positions in the frame of the current list, rebuilding it if needed."""
+        half_skin2 = 0.25 * self.params.skin ** 2
+        if self._list is not None:
+            xf = x - self._offset
+            if max_displacement2(xf, self._x_build) <= half_skin2:
+                return xf
+        xb = np.array(x, dtype=np.float64)
+        self._list = build_half_list(xb, self.box.lengths, self.box.periodic,
+                                     self.kernel.dr + self.params.skin)
+        self._offset = x - xb
+        self._x_build = xb
+        self.rebuilds += 1
+        return xb
+
+    def wrap(self, y: np.ndarray) -> None:
+        """Wrap the positions of flat state ``y`` into the box, in place, keeping the list valid."""
+        x = unpack(y, self.n, self.dim)[0]
+        before = x.copy()
+        wrap_inplace(x, self.box.lengths, self.box.periodic)
+        if self._offset is not None:
+            self._offset -= before - x
+
+    # the equations ---------------------------------------------------------
+    def _evaluate(self, y: np.ndarray, gradients: bool):
+        """Steps 2-6 at flat state ``y``; returns the intermediate arrays."""
+        k, p = self.kernel, self.params
+        x, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)
+        xf = self._frame(x)
+        start, jlist, image, shifts = self._list
+        L = self.box.lengths
+        rho = self._rho
+        pairs = summation_density(k.code, k.dr, k.norm, xf, self.m, L, start, jlist, image, shifts, rho)
+        e = e.copy()
+        if self.has_boundary:
+            e[self.boundary] = boundary_energies(p.eos, rho[self.boundary], self.kT_wall[self.boundary])
+        P = np.asarray(p.eos.pressure(rho, e), dtype=np.float64)
+        kT = np.array(p.eos.temperature(rho, e), dtype=np.float64)
+        if self.has_boundary:
+            kT[self.boundary] = self.kT_wall[self.boundary]
+        eta, eta_b, kappa = p.transport.coefficients(rho, e, p.eos)
+        viscous, conduct = p.transport.viscous, p.transport.conducting
+        if viscous or gradients:
+            pair_gradients(k.code, k.dr, k.norm, xf, v, kT, self.m, rho, L, start, jlist, image, shifts,
+                           gradients, self._gv, self._gT)
+        stress_over_rho2(P, rho, self._gv, eta, eta_b, viscous, self._S)
+        momentum_energy(k.code, k.dr, k.norm, xf, v, self.m, rho, self._S, kT, kappa, conduct,
+                        (p.softening * k.dr) ** 2, L, start, jlist, image, shifts, self._acc, self._de)
+        acc, de = self._acc, self._de
+        acc += self.gravity
+        if self.has_boundary:
+            acc[self.boundary] = 0.0
+            de[self.boundary] = 0.0
+        return v, rho, e, P, kT, eta, eta_b, kappa, pairs
+
+    def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
+        """``dy/dt`` of flat state ``y`` (shape (n_state,) or (k, n_state)); ``t`` is unused.
+
+        The layout is that of :func:`sph.state.pack`: ``(dx/dt = v, dv/dt, de/dt)``.
+        """
+        y = np.asarray(y, dtype=np.float64)
+        if y.ndim == 2:
+            return np.stack([self.rhs(t, row) for row in y])
+        v = self._evaluate(y, gradients=False)[0]
+        return pack(v, self._acc, self._de)
+
+    def fields(self, y: np.ndarray) -> Fields:
+        """All per-particle fields at flat state ``y`` (for output and diagnostics)."""
+        v, rho, e, P, kT, eta, eta_b, kappa, pairs = self._evaluate(y, gradients=True)
+        eos = self.params.eos
+        S = self._S * (rho * rho)[:, None, None]
+        return Fields(rho=rho.copy(), e=e, P=P, kT=kT, c=np.asarray(eos.sound_speed(rho, e), float),
+                      eta=eta, eta_bulk=eta_b, kappa=kappa, grad_v=self._gv.copy(),
+                      grad_kT=self._gT.copy(), stress=S, heat_flux=-kappa[:, None] * self._gT,
+                      accel=self._acc.copy(), de_dt=self._de.copy(), pairs=int(pairs))
+
+    def stable_step(self, y: np.ndarray) -> StableStep:
+        """Stable-step estimate at flat state ``y`` (fluid particles; see :mod:`sph.timestep`)."""
+        f = self.fields(y)
+        v = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)[1]
+        fl = self.fluid
+        cv = np.asarray(self.params.eos.heat_capacity(f.rho, f.e), dtype=np.float64)
+        return stable_step(self.kernel.dr, f.c[fl], np.linalg.norm(v[fl], axis=1),
+                           np.maximum(f.eta, f.eta_bulk)[fl] / f.rho[fl],
+                           (f.kappa / (f.rho * cv))[fl], np.linalg.norm(f.accel[fl], axis=1))
+
+    # conserved quantities ----------------------------------------------------
+    def totals(self, y: np.ndarray) -> dict:
+        """Mass, momentum, kinetic and internal energy of the fluid particles at ``y``."""
+        _, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)
+        m, fl = self.m[self.fluid], self.fluid
+        kin = 0.5 * float(np.sum(m[:, None] * v[fl] ** 2))
+        internal = float(np.sum(m * e[fl]))
+        return {"mass": float(m.sum()), "momentum": (m[:, None] * v[fl]).sum(axis=0),
+                "kinetic": kin, "internal": internal, "energy": kin + internal}
