@@ -81,10 +81,10 @@ def write_table(path: Path, potential, n_points: int = TABLE_POINTS,
     """Write a LAMMPS ``pair_style table`` file of ``potential`` (``RSQ`` grid); return its keyword."""
     r = table_grid(potential.r_cut, n_points, r_inner)
     phi, force = potential(r)
-    lines = [f"# {potential.name} pair potential, {n_points} points uniform in r^2 (hybrid.lammps.md)",
-             "", "PAIR", f"N {n_points} RSQ {r_inner!r} {potential.r_cut!r}", ""]
-    lines += [f"{k + 1} {r[k]:.17g} {phi[k]:.17g} {force[k]:.17g}" for k in range(n_points)]
-    Path(path).write_text("\n".join(lines) + "\n")
+    header = (f"# {potential.name} pair potential, {n_points} points uniform in r^2 (hybrid.lammps.md)"
+              f"\n\nPAIR\nN {n_points} RSQ {r_inner!r} {potential.r_cut!r}\n")
+    rows = np.column_stack([np.arange(1, n_points + 1), r, phi, force])
+    np.savetxt(path, rows, fmt=["%d", "%.17g", "%.17g", "%.17g"], header=header, comments="")
     return "PAIR"
 
 

@@ -1,0 +1,132 @@
+"""MD throughput, native engine vs LAMMPS: atom-steps per second on the same system.
+
+System: the Posch fluid in 2D at rho = 1, kT = 1, Gaussian isokinetic dynamics with
+dt = 0.002, for N = 1,600, 10,000 and 40,000 (the jittered triangular lattice of
+``md.lattice_state``, melted by 500 native steps so that every engine starts from the
+same fluid configuration).  Engines, each measured on the same configuration:
+
+* native, 1 thread and 2 threads (``md.Simulation``, numba);
+* LAMMPS, 1 thread, ``pair_style lepton`` with the exact Posch expression;
+* LAMMPS, 1 thread, ``pair_style table linear 2000`` (grid uniform in r^2; its largest
+  pair-force error against the exact force is printed).
+
+Neighbour policy, the same for both: Verlet list with skin 0.3 sigma (list cutoff 1.3),
+rebuilt as soon as an atom has moved more than skin/2 since the last build (native:
+``Simulation(skin=0.3)``; LAMMPS: ``neighbor 0.3 bin``, ``neigh_modify every 1 delay 0
+check yes``, LAMMPS's default atom sorting).  LAMMPS: ``fix nvk`` + ``fix enforce2d``,
+no thermo output during the timed runs; native: samples every 100 steps.
+
+Each figure is the median over ``--repeats`` timed runs of ``steps`` steps after a
+warm-up run (numba compilation, LAMMPS setup).  Example::
+
+    python benchmarks/md_throughput.py                      # N = 1600 10000 40000
+    python benchmarks/md_throughput.py --n 10000 --steps 2000 --repeats 5
+
+Reference figures measured before the native engine existed: LAMMPS single thread at
+N = 10,000 reached about 1.1e7 atom-steps/s with lepton and 1.7e7 with the table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+
+import numba
+
+from hybrid.lammps import lammps_version
+from hybrid.lammps.md import SKIN, TABLE_POINTS, build_lammps, start_isokinetic, table_force_error
+from md import GaussianIsokinetic, Posch, Simulation, lattice_state
+
+RHO, KT, DT = 1.0, 1.0, 0.002
+SAMPLE_EVERY = 100
+
+
+def cpu_name() -> str:
+    """CPU model from /proc/cpuinfo (Linux), else the platform's machine name."""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
+
+
+def fluid_state(n: int, seed: int = 1):
+    """The benchmark configuration: lattice at rho = 1, kT = 1, melted by 500 native steps."""
+    st = lattice_state(n, RHO, KT, seed=seed)
+    Simulation(st, Posch(), GaussianIsokinetic(DT), skin=SKIN).run(500, sample_every=SAMPLE_EVERY)
+    st.step, st.t = 0, 0.0
+    return st
+
+
+def time_native(state, steps: int, repeats: int, threads: int) -> tuple[float, float]:
+    """Median atom-steps/s of the native engine, and its list rebuilds per step."""
+    sim = Simulation(state.copy(), Posch(), GaussianIsokinetic(DT), skin=SKIN, threads=threads)
+    sim.run(SAMPLE_EVERY, sample_every=SAMPLE_EVERY)  # compile / warm caches
+    sim.rebuilds = 0
+    rates = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        sim.run(steps, sample_every=SAMPLE_EVERY)
+        rates.append(state.n * steps / (time.perf_counter() - t0))
+    return statistics.median(rates), sim.rebuilds / (steps * repeats)
+
+
+def time_lammps(state, steps: int, repeats: int, style: str) -> float:
+    """Median atom-steps/s of single-thread LAMMPS with pair style ``style``."""
+    lmp = build_lammps(state, Posch(), style, dt=DT, skin=SKIN, threads=1)
+    try:
+        start_isokinetic(lmp, state, 10 ** 9)
+        lmp.command("thermo 0")
+        lmp.command(f"run {SAMPLE_EVERY} post no")  # setup, neighbour lists, warm caches
+        rates = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            lmp.command(f"run {steps} pre no post no")
+            rates.append(state.n * steps / (time.perf_counter() - t0))
+    finally:
+        lmp.close()
+    return statistics.median(rates)
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--n", type=int, nargs="+", default=[1600, 10_000, 40_000], help="atom counts")
+    ap.add_argument("--steps", type=int, default=None,
+                    help="timed steps per run (default: about 1e7 atom-steps per run)")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per figure (median)")
+    ap.add_argument("--threads", type=int, default=2, help="threads of the multi-threaded native run")
+    args = ap.parse_args(argv)
+    for name in ("steps", "repeats"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            ap.error(f"{name}: must be >= 1, got {value}")
+
+    df, df_rel = table_force_error(Posch())
+    print(f"MD throughput, Posch fluid 2D, rho = {RHO:g}, kT = {KT:g}, dt = {DT:g}, isokinetic; "
+          f"skin {SKIN:g}, rebuild at skin/2")
+    print(f"machine: {cpu_name()}, {numba.config.NUMBA_NUM_THREADS} "
+          f"numba threads available; {lammps_version()}; numba {numba.__version__}")
+    print(f"LAMMPS table: linear, {TABLE_POINTS} points in r^2; max pair-force error "
+          f"{df:.2e} eps/sigma = {df_rel:.2e} of the peak pair force")
+    print("atom-steps per second (median of %d runs); ratios: native 1 thread / LAMMPS" % args.repeats)
+    head = (f"{'N':>7s} {'steps':>6s} {'native 1T':>10s} {f'native {args.threads}T':>10s} "
+            f"{'LMP lepton':>11s} {'LMP table':>10s} {'/lepton':>8s} {'/table':>7s} {'rebuild/step':>13s}")
+    print(head)
+    for n in args.n:
+        steps = args.steps or max(100, int(1e7 / n))
+        st = fluid_state(n)
+        ours1, rebuild = time_native(st, steps, args.repeats, 1)
+        ours2, _ = time_native(st, steps, args.repeats, args.threads)
+        lep = time_lammps(st, steps, args.repeats, "lepton")
+        tab = time_lammps(st, steps, args.repeats, "table")
+        print(f"{n:7d} {steps:6d} {ours1:10.3e} {ours2:10.3e} {lep:11.3e} {tab:10.3e} "
+              f"{ours1 / lep:8.2f} {ours1 / tab:7.2f} {rebuild:13.3f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()
