@@ -132,7 +132,7 @@ def _pair_commands(potential, style: str, workdir: Path) -> list[str]:
         if potential.kind != POSCH:
             raise ValueError(f"style: 'lepton' needs the Posch potential, got {potential.name!r}; "
                              "use style='table'")
-        eps, sigma = (float(p) for p in potential.params)
+        eps, sigma = float(potential.params[0]), float(potential.params[1])  # (eps, sigma, ...)
         return [f"pair_style lepton {rc!r}",
                 f'pair_coeff * * "{posch_expression(eps, sigma)}" {rc!r}']
     path = workdir / "pair.table"
