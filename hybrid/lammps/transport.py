@@ -1,0 +1,244 @@
+r"""LAMMPS cross-checks of the MD transport coefficients: Green-Kubo and Muller-Plathe.
+
+Both start from a native :class:`md.MDState` (normally the output of
+:func:`md.transport.nve_from_isokinetic`) in the system of :func:`hybrid.lammps.md.build_lammps`,
+integrated with ``fix nve``.
+
+* :func:`nve_currents`: an NVE run sampling the full pressure tensor
+  (``compute pressure thermo_temp``: :math:`(\sum m v_a v_b + W_{ab})/V`) and the heat
+  current of ``compute heat/flux`` (``ke/atom``, ``pe/atom``, ``stress/atom NULL
+  virial``), which for a pair potential is the :math:`\mathbf J` of :mod:`md.transport`.
+  Returns a :class:`md.transport.CurrentSeries`, so the Green-Kubo analysis is the
+  same code for both engines.
+* :func:`muller_plathe`: reverse NEMD [1].  ``fix viscosity`` swaps the x momenta
+  (``fix thermal/conductivity``: the kinetic energies) of the extreme atoms of the
+  bottom layer and of the middle layer every ``swap_every`` steps, in NVE (the swaps
+  conserve momentum and energy).  The imposed flux is known exactly,
+  :math:`j = \Delta/(2 t A)` with :math:`\Delta` the transferred momentum (energy),
+  :math:`A = V/L_y` (a length in 2D) and the factor 2 for the two periodic paths;
+  the response is the slope of the layer profile of :math:`v_x` (of
+  :math:`kT = 2\langle ke\rangle/d`), fitted in both halves away from the swap layers:
+  :math:`\eta = j / (\partial v_x/\partial y)`, :math:`\kappa = j / (\partial T/\partial y)`.
+
+References
+----------
+1. F. Muller-Plathe, Phys. Rev. E 59, 4894 (1999), doi:10.1103/PhysRevE.59.4894;
+   J. Chem. Phys. 106, 6082 (1997), doi:10.1063/1.473271
+"""
+
+from __future__ import annotations
+
+import tempfile
+from dataclasses import asdict, dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .md import build_lammps
+
+QUANTITIES = ("viscosity", "conductivity")
+
+
+def _run(lmp, steps: int, segment: int, bar) -> None:
+    """``run`` in chunks of ``segment`` steps (one setup; later chunks ``pre no``) for the bar."""
+    done, pre = 0, "yes"
+    while done < steps:
+        chunk = min(segment, steps - done)
+        lmp.command(f"run {chunk} pre {pre} post no")
+        pre = "no"
+        done += chunk
+        bar.update(chunk)
+
+
+def _nve(lmp) -> None:
+    lmp.command("fix nve all nve")
+
+
+def nve_currents(state, potential, steps: int, sample_every: int = 10, dt: float = 0.002,
+                 style: str = "table", progress: bool = False, segment: int = 50_000):
+    """LAMMPS NVE run from ``state``: pressure tensor and heat current every ``sample_every``.
+
+    ``style='table'`` (default) is ten times faster than ``'lepton'`` here, with a
+    pair-force error of 8e-7 of the peak force (:func:`hybrid.lammps.md.table_force_error`).
+    Returns a :class:`md.transport.CurrentSeries` (``t`` from 0 at the start).
+    """
+    from tqdm.auto import tqdm
+
+    from md.transport import CurrentSeries
+
+    if steps < sample_every or sample_every < 1:
+        raise ValueError(f"steps: must be >= sample_every = {sample_every} >= 1, got {steps}")
+    n, dim, volume = state.n, state.dim, state.box.volume
+    lmp = build_lammps(state, potential, style, dt=dt)
+    bar = tqdm(total=steps, desc=f"LAMMPS NVE ({style})", unit="step", disable=not progress,
+               leave=False)
+    try:
+        _nve(lmp)
+        with tempfile.TemporaryDirectory() as tmp:
+            out = Path(tmp) / "currents.txt"
+            lmp.commands_list([
+                "compute ptens all pressure thermo_temp", "compute kea all ke/atom",
+                "compute pea all pe/atom", "compute sa all stress/atom NULL virial",
+                "compute flux all heat/flux kea pea sa",
+                f"fix samples all ave/time {sample_every} 1 {sample_every} c_ptens[*] c_flux[1] "
+                f'c_flux[2] c_flux[3] c_ke start 1 file {out} format " %.17g"'])
+            _run(lmp, steps, segment, bar)
+            lmp.command("unfix samples")
+            data = np.atleast_2d(np.loadtxt(out, comments="#"))
+    finally:
+        bar.close()
+        lmp.close()
+    step, p6, flux, ke = data[:, 0], data[:, 1:7], data[:, 7:10], data[:, 10]
+    full = np.stack([p6[:, [0, 3, 4]], p6[:, [3, 1, 5]], p6[:, [4, 5, 2]]], axis=1)
+    if not np.all(np.isfinite(data)):
+        raise RuntimeError(f"LAMMPS gave non-finite pressure or heat flux (dt={dt}); reduce dt")
+    return CurrentSeries(step * dt, full[:, :dim, :dim], flux[:, :dim], 2.0 * ke / (dim * n), n,
+                         volume, sample_every * dt)
+
+
+@dataclass(frozen=True)
+class MullerPlathe:
+    """A Muller-Plathe result: coefficient ``value +/- err`` from flux over gradient.
+
+    ``gradient`` is :math:`\\partial v_x/\\partial y` (viscosity) or
+    :math:`\\partial T/\\partial y` (conductivity) [1/time or 1/sigma] between the bottom
+    and the middle layer (positive: the middle layer receives the momentum or energy);
+    ``flux`` the magnitude of the imposed momentum or energy flux; ``kT`` the mean thermal
+    temperature (kinetic energy of the mean streaming profile removed); ``profile`` the
+    mean layer profile at layer centres ``y``.
+    """
+
+    quantity: str
+    swap_every: int
+    value: float
+    err: float
+    gradient: float
+    gradient_err: float
+    flux: float
+    kT: float
+    n: int
+    steps: int
+    dt: float
+    nbins: int
+    y: np.ndarray
+    profile: np.ndarray
+
+    def todict(self) -> dict:
+        out = asdict(self)
+        out["y"], out["profile"] = self.y.tolist(), self.profile.tolist()
+        return out
+
+
+def _read_chunks(path: Path, nbins: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``fix ave/chunk`` file -> (steps (ns,), counts (ns, nbins), values (ns, nbins))."""
+    rows = [line.split() for line in path.read_text().splitlines() if line and line[0] != "#"]
+    block = nbins + 1
+    ns = len(rows) // block
+    steps = np.array([float(rows[s * block][0]) for s in range(ns)])
+    table = np.array([[float(v) for v in rows[s * block + 1 + b]] for s in range(ns)
+                      for b in range(nbins)]).reshape(ns, nbins, -1)
+    return steps, table[:, :, 2], table[:, :, 3]
+
+
+def _half_slopes(y: np.ndarray, q: np.ndarray, nbins: int) -> np.ndarray:
+    """Profile slope per sample: mean of the rising and (minus) the falling half.
+
+    Each half is fitted away from the swap layers (layer 0 and ``nbins/2``) and
+    their neighbours.
+    """
+    h = nbins // 2
+    out = np.zeros(q.shape[0])
+    for sign, idx in ((1.0, np.arange(2, h - 1)), (-1.0, np.arange(h + 2, nbins - 1))):
+        yc = y[idx] - y[idx].mean()
+        out += 0.5 * sign * ((q[:, idx] - q[:, idx].mean(axis=1, keepdims=True)) * yc).sum(axis=1) \
+            / (yc * yc).sum()
+    return out
+
+
+def muller_plathe(state, potential, quantity: str, swap_every: int, steps: int, equil: int,
+                  nbins: int = 20, sample_every: int = 100, n_blocks: int = 20, dt: float = 0.002,
+                  style: str = "table", progress: bool = False, segment: int = 50_000) -> MullerPlathe:
+    """Muller-Plathe reverse NEMD (module docstring) for ``quantity`` in LAMMPS.
+
+    Parameters
+    ----------
+    state, potential
+        Start (an equilibrated native state) and pair potential.
+    quantity : {'viscosity', 'conductivity'}
+    swap_every : int
+        Steps between swaps: the exchange rate, hence the gradient, is ``1/swap_every``.
+    steps, equil : int
+        Production steps, and steps with swaps before it to reach the steady state
+        (rounded up to a multiple of the sampling interval).
+    nbins : int
+        Layers along y (even, >= 12); also the swap layers of the fix.
+    sample_every, n_blocks : int
+        Profile sampling interval (raised to a multiple of ``swap_every``, when LAMMPS
+        updates the transferred total) and blocks for the error bar.
+    """
+    from tqdm.auto import tqdm
+
+    checks = [("quantity", quantity in QUANTITIES, f"one of {', '.join(QUANTITIES)}"),
+              ("swap_every", swap_every >= 1, ">= 1"),
+              ("nbins", nbins >= 12 and nbins % 2 == 0, "even and >= 12"),
+              ("sample_every", sample_every >= 1, ">= 1"),
+              ("steps", steps >= n_blocks * 4 * np.lcm(sample_every, swap_every),
+               f">= {n_blocks * 4} sampling intervals lcm(sample_every, swap_every)"),
+              ("equil", equil >= 0, ">= 0")]
+    for name, ok, allowed in checks:
+        if not ok:
+            raise ValueError(f"{name}: must be {allowed}, got {locals()[name]!r}")
+    n, dim, volume = state.n, state.dim, state.box.volume
+    area = volume / float(state.box.lengths[1])
+    every = int(np.lcm(sample_every, swap_every))
+    equil = -(-equil // every) * every  # production starts on a sampling step
+    swap = (f"fix mp all viscosity {swap_every} x y {nbins}" if quantity == "viscosity"
+            else f"fix mp all thermal/conductivity {swap_every} y {nbins}")
+    value = "vx" if quantity == "viscosity" else "c_kea"
+    lmp = build_lammps(state, potential, style, dt=dt)
+    bar = tqdm(total=equil + steps, desc=f"LAMMPS Muller-Plathe {quantity} /{swap_every}",
+               unit="step", disable=not progress, leave=False)
+    try:
+        _nve(lmp)
+        lmp.commands_list(["compute kea all ke/atom", swap,
+                           f"compute layers all chunk/atom bin/1d y lower {1.0 / nbins!r} units reduced"])
+        _run(lmp, equil, segment, bar)
+        with tempfile.TemporaryDirectory() as tmp:
+            prof, totals = Path(tmp) / "profile.txt", Path(tmp) / "totals.txt"
+            lmp.commands_list([
+                f"fix prof all ave/chunk {every} 1 {every} layers {value} "
+                f'file {prof} format " %.17g"',
+                f"fix totals all ave/time {every} 1 {every} f_mp c_ke "
+                f'file {totals} format " %.17g"'])
+            _run(lmp, steps, segment, bar)
+            lmp.commands_list(["unfix prof", "unfix totals"])
+            steps_p, counts, q = _read_chunks(prof, nbins)
+            data = np.atleast_2d(np.loadtxt(totals, comments="#"))
+    finally:
+        bar.close()
+        lmp.close()
+    if not (steps_p[0] == data[0, 0] == equil and steps_p.size == data.shape[0]):
+        raise RuntimeError("LAMMPS profile and totals samples are not aligned with the production start")
+    transferred, ke = data[:, 1], data[:, 2]
+    ly = float(state.box.lengths[1])
+    y = (np.arange(nbins) + 0.5) * ly / nbins
+    response = q if quantity == "viscosity" else 2.0 * q / dim
+    # streaming energy from the mean profile (the instantaneous one carries kT/2 per layer of noise)
+    k_flow = (0.5 * float(state.m[0]) * (counts.mean(axis=0) * q.mean(axis=0) ** 2).sum()
+              if quantity == "viscosity" else 0.0)
+    slopes = _half_slopes(y, response, nbins)
+    # the first sample is the production start: differences of the cumulative transfer
+    rate = np.diff(transferred) / (every * dt * 2.0 * area)
+    slopes = slopes[1:]
+    nb = rate.size // n_blocks
+    fb = rate[: nb * n_blocks].reshape(n_blocks, nb).mean(axis=1)
+    gb = slopes[: nb * n_blocks].reshape(n_blocks, nb).mean(axis=1)
+    # the fixes count the transfer with opposite signs; the middle layer always gains, so the
+    # gradient from layer 0 to the middle is positive in a sound run
+    flux, grad = abs(float(fb.mean())), float(gb.mean())
+    coef = flux / grad
+    rel = (np.abs(fb) / flux - gb / grad).std(ddof=1) / np.sqrt(n_blocks)
+    kT = float((2.0 * (ke - k_flow) / (dim * n)).mean())
+    return MullerPlathe(quantity, swap_every, coef, abs(coef) * float(rel), grad,
+                        float(gb.std(ddof=1) / np.sqrt(n_blocks)), flux, kT, n, steps, dt, nbins, y,
+                        response.mean(axis=0))
