@@ -21,6 +21,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from hybrid.core.kernels import WeightFunction, weight_and_derivative
+
 
 @njit(cache=True)
 def posch_kernel(r2, params):
@@ -58,7 +60,21 @@ def table_kernel(r2, params):
     return phi, f / r
 
 
-POSCH, TABLE = 0, 1
+@njit(cache=True)
+def weight_kernel(r2, params):
+    r"""An SPH weight function as a pair potential, :math:`\phi = A\,w(r)` (section 7 of the paper).
+
+    ``params = (A, dr, code, dim, norm)`` (see :mod:`hybrid.core.kernels`).
+    """
+    dr = params[1]
+    if r2 >= dr * dr:
+        return 0.0, 0.0
+    r = np.sqrt(r2)
+    w, dw = weight_and_derivative(int(params[2]), r, dr, params[4])
+    return params[0] * w, (-params[0] * dw / r if r > 0.0 else 0.0)
+
+
+POSCH, TABLE, WEIGHT = 0, 1, 2
 
 
 @njit(cache=True)
@@ -66,6 +82,8 @@ def pair_kernel(kind, r2, params):
     """Dispatch to the scalar kernel of potential ``kind``; returns ``(phi, -phi'/r)``."""
     if kind == POSCH:
         return posch_kernel(r2, params)
+    if kind == WEIGHT:
+        return weight_kernel(r2, params)
     return table_kernel(r2, params)
 
 
@@ -127,3 +145,17 @@ def Tabulated(r: np.ndarray, phi: np.ndarray, force: np.ndarray, name: str = "ta
         raise ValueError("table: r must be uniformly spaced")
     params = np.concatenate([[r[0], r[-1], r.size], np.asarray(phi, float), np.asarray(force, float)])
     return PairPotential(TABLE, params, float(r[-1]), name)
+
+def WeightFunctionPotential(amplitude: float, dr: float, kernel: str = "lucy",
+                            dim: int = 2) -> PairPotential:
+    """The SPH weight function ``kernel`` of range ``dr`` as a pair potential ``amplitude * w(r)``.
+
+    With ``amplitude = 2 K m^2`` this is the molecular dynamics that the SPH
+    equations of an isentropic 2D ideal gas ``P = K rho^2`` reduce to (section 7
+    of the paper; checked to round-off in ``tests/test_sph_md_equivalence.py``).
+    """
+    if not (np.isfinite(amplitude) and amplitude > 0):
+        raise ValueError(f"amplitude: must be > 0, got {amplitude}")
+    wf = WeightFunction(kernel, dr, dim)
+    params = np.array([amplitude, wf.dr, wf.code, wf.dim, wf.norm], dtype=np.float64)
+    return PairPotential(WEIGHT, params, wf.dr, f"weight-{wf.name}")

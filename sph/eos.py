@@ -189,7 +189,7 @@ class QuadraticEOS:
         return np.sqrt(np.maximum(c2, 0.0))
 
     def heat_capacity(self, rho, e):
-        """:math:`c_v = 1/(\partial kT/\partial e)_\rho = 1/(t_2 + t_4\delta\rho)` from the kT fit."""
+        r""":math:`c_v = 1/(\partial kT/\partial e)_\rho = 1/(t_2 + t_4\delta\rho)` from the kT fit."""
         dr = np.asarray(rho, dtype=np.float64) - RHO0
         return 1.0 / (_quad_dy(self.t, dr, np.asarray(e) - E0))
 

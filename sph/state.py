@@ -47,7 +47,7 @@ class SPHState:
     Parameters
     ----------
     x, v : ndarray, shape (n, dim)
-        Positions and velocities.
+        Positions and velocities (``v`` may be a scalar or a (dim,) vector, broadcast).
     e : ndarray, shape (n,)
         Specific internal energy (ignored for boundary particles, whose energy
         follows from their density and ``kT_wall``).
@@ -80,7 +80,7 @@ class SPHState:
         n, dim = self.x.shape
         if dim != self.box.dim:
             raise ValueError(f"x: must have {self.box.dim} columns (box dimension), got {dim}")
-        self.v = np.array(self.v, dtype=np.float64).reshape(n, dim)
+        self.v = np.array(np.broadcast_to(np.asarray(self.v, dtype=np.float64), (n, dim)))
         self.e = np.array(np.broadcast_to(np.asarray(self.e, dtype=np.float64), (n,)))
         self.m = np.array(np.broadcast_to(np.asarray(self.m, dtype=np.float64), (n,)))
         if not np.all(self.m > 0):
