@@ -214,6 +214,24 @@ class MDODE:
         k, u = self.energies(y)
         return np.concatenate([[k[0], u[0]], self.unpack(y)[1].sum(axis=0)])
 
+    def psi6(self, y: np.ndarray) -> float:
+        r"""Global bond-orientational order :math:`|\langle e^{6 i\theta_{jk}}\rangle|` (2D).
+
+        Neighbours are the atoms within 1.2 triangular-lattice spacings
+        :math:`a = (2/\sqrt3\rho)^{1/2}`; 1 for a perfect triangular lattice,
+        about 0.1-0.3 for a small periodic fluid.
+        """
+        if self.dim != 2:
+            raise ValueError(f"psi6: defined for 2D systems, got dim = {self.dim}")
+        q = self.unpack(np.asarray(y, dtype=np.float64))[0]
+        a = np.sqrt(2.0 / (np.sqrt(3.0) * self.n / self.box.volume))
+        d = q[:, None, :] - q[None, :, :]
+        d -= self.box.lengths * np.round(d / self.box.lengths)
+        r = np.hypot(d[..., 0], d[..., 1])
+        nb = (r > 0) & (r < 1.2 * a)
+        bond = np.exp(6j * np.arctan2(d[..., 1], d[..., 0])) * nb
+        return float(abs(np.mean(bond.sum(axis=1) / np.maximum(nb.sum(axis=1), 1))))
+
     def integrate(self, y: np.ndarray, dt: float, steps: int) -> np.ndarray:
         """Advance one state ``steps`` RK4 steps of ``dt`` (the integrator of the Lyapunov runs)."""
         y = np.asarray(y, dtype=np.float64)
@@ -222,8 +240,10 @@ class MDODE:
         return y
 
 
-#: Defaults of the two Posch-potential cases (reduced units).
-STATES = {"fluid": {"rho": 1.0, "kT": 1.0}, "solid": {"rho": 1.4, "kT": 0.2}}
+#: The two Posch-potential cases of the Lyapunov study (reduced units).  The solid is a
+#: triangular crystal: bond order psi6 ~ 0.88 and a bounded mean-square displacement
+#: (~0.006 sigma^2, 16 and 36 atoms), with lambda_1 ~ 1 so that its spectrum converges.
+STATES = {"fluid": {"rho": 1.0, "kT": 1.0}, "solid": {"rho": 1.4, "kT": 0.5}}
 
 
 def posch_system(n: int, rho: float, kT: float, seed: int, equil: int, dt: float,

@@ -14,9 +14,9 @@ that sample the linearised flow around it, each one a direction
 Reference and companions are advanced together as one stacked array of shape
 ``(n + 1, dim)`` by the classic RK4 step :func:`hybrid.core.rk4.rk4_step` (so
 one call of ``rhs`` evaluates all of them).  Every ``renorm_every`` steps
-(interval :math:`\tau`) the offsets are orthonormalised by Gram-Schmidt, done as
-a QR factorisation :math:`[\delta_1 \dots \delta_n] = Q R` with
-:math:`R_{kk} > 0`, and reset to length ``offset`` along the columns of Q.  The
+(interval :math:`\tau`) the offsets are orthonormalised by Gram-Schmidt
+(:func:`gram_schmidt`; the QR factorisation :math:`[\delta_1 \dots \delta_n] = Q R`
+with :math:`R_{kk} > 0`), and reset to length ``offset`` along the columns of Q.  The
 exponents are the time averages of the logarithmic growth factors [1, 2]:
 
 .. math::
@@ -67,6 +67,7 @@ from dataclasses import asdict, dataclass
 from typing import Callable
 
 import numpy as np
+from numba import njit
 
 from .rk4 import rk4_step
 from .stats import Estimate, block_average
@@ -290,21 +291,47 @@ class Spectrum:
 
 def random_frame(n: int, dim: int, seed: int) -> np.ndarray:
     """``n`` random orthonormal row vectors in ``dim`` dimensions, shape (n, dim), from ``seed``."""
-    g = np.random.default_rng(seed).standard_normal((dim, n))
-    q, r = np.linalg.qr(g)
-    return (q * np.where(np.diag(r) < 0, -1.0, 1.0)).T.copy()
+    return orthonormalise(np.random.default_rng(seed).standard_normal((n, dim)))[0]
+
+
+@njit(cache=True, fastmath={"reassoc", "contract"})
+def gram_schmidt(d):
+    """Modified Gram-Schmidt with one reorthogonalisation pass of the rows of ``d`` (n, dim).
+
+    Returns the orthonormal rows and the norms :math:`R_{kk}` of each row's
+    component orthogonal to the rows before it.  The second pass ("twice is
+    enough") keeps the rows orthogonal to round-off even when the norms span
+    many decades.  Compiled loops rather than LAPACK: no threads, so the
+    result is bitwise reproducible whatever the BLAS threading (LAPACK's QR
+    with OpenBLAS threads on a loaded machine was 100x slower).  The dot
+    products may be reassociated (SIMD); NaN and inf checks stay valid.
+    """
+    n, dim = d.shape
+    q = d.copy()
+    r = np.zeros(n)
+    for k in range(n):
+        for _ in range(2):
+            for j in range(k):
+                c = 0.0
+                for a in range(dim):
+                    c += q[k, a] * q[j, a]
+                for a in range(dim):
+                    q[k, a] -= c * q[j, a]
+        nrm = 0.0
+        for a in range(dim):
+            nrm += q[k, a] * q[k, a]
+        nrm = np.sqrt(nrm)
+        r[k] = nrm
+        if nrm == 0.0 or not np.isfinite(nrm):
+            return q, r  # degenerate: the caller stops
+        for a in range(dim):
+            q[k, a] /= nrm
+    return q, r
 
 
 def orthonormalise(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Gram-Schmidt of the rows of ``d`` (n, dim): orthonormal rows and the positive norms ``R_kk``.
-
-    Computed as a Householder QR of ``d.T`` with the signs fixed so that
-    ``R_kk > 0``, which is the Gram-Schmidt result but numerically stable.
-    """
-    q, r = np.linalg.qr(d.T)
-    diag = np.diag(r)
-    sign = np.where(diag < 0, -1.0, 1.0)
-    return (q * sign).T, np.abs(diag)
+    """Gram-Schmidt of the rows of ``d`` (n, dim): orthonormal rows and the positive norms ``R_kk``."""
+    return gram_schmidt(np.ascontiguousarray(d, dtype=np.float64))
 
 
 def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
