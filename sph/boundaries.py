@@ -12,8 +12,14 @@ velocities and temperatures (:class:`sph.state.SPHState` fields ``boundary`` and
   :math:`kT_\mathrm{wall}` itself.
 
 A bare wall halves the summation density of the fluid next to it, so the
-boundary rows must fill a whole weight-function range: :func:`channel` stacks
-``ceil(dr/spacing)`` rows (at least) beyond each wall.
+boundary rows must fill a whole weight-function range.  :func:`channel` stacks
+``ceil(2 dr/spacing)`` rows beyond each wall by default: then not only the fluid
+but also every wall particle within range of the fluid sees a full range of
+neighbours, so on the initial lattice all observed densities equal the bulk one
+and a uniform fluid at the wall temperature is in exact mechanical equilibrium
+(fluid accelerations 2e-16 with Lucy's function at dr = 2.5 spacings, against
+6e-4 with the minimum of ``ceil(dr/spacing)`` rows, whose wall particles see
+densities down to 0.99).
 """
 
 from __future__ import annotations
@@ -21,6 +27,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from numba import njit
 
 from hybrid.core.box import Box
 from hybrid.core.kernels import WeightFunction
@@ -28,6 +35,23 @@ from hybrid.core.neighbours import build_half_list
 
 from .equations import summation_density
 from .state import SPHState
+
+
+@njit(cache=True)
+def wall_contacts(boundary, start, jlist):
+    """Boundary particles listed as a neighbour of some fluid particle (mask, shape (n,)).
+
+    Only these reach the fluid; the material of the others (deeper wall rows, there
+    only to complete their densities) is never evaluated.
+    """
+    n = boundary.shape[0]
+    live = np.zeros(n, np.bool_)
+    for i in range(n):
+        for p in range(start[i], start[i + 1]):
+            j = jlist[p]
+            if boundary[i] != boundary[j]:
+                live[i if boundary[i] else j] = True
+    return live
 
 
 def boundary_energies(eos, rho: np.ndarray, kT_wall: np.ndarray) -> np.ndarray:
@@ -67,7 +91,7 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
 
     Fluid sites fill ``wall_rows * spacing <= y < (wall_rows + ny) * spacing`` on a
     square lattice; ``wall_rows`` boundary rows lie below and above (default
-    ``ceil(dr/spacing)``, so the walls span a full weight-function range).  The
+    ``ceil(2 dr/spacing)``, see the module docstring; at least ``ceil(dr/spacing)``).  The
     bottom (top) wall moves along x at ``u_bottom`` (``u_top``) and is held at
     ``kT_bottom`` (``kT_top``).  The box is ``Box([nx s, (ny + 2 wall_rows) s],
     periodic=[True, False])``; the fluid's walls are at ``y = wall_rows s`` and
@@ -89,7 +113,7 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
     u_bottom, u_top : float
         Wall velocities along x.
     wall_rows : int, optional
-        Boundary rows per wall (at least ``ceil(dr/spacing)``).
+        Boundary rows per wall (default ``ceil(2 dr/spacing)``, at least ``ceil(dr/spacing)``).
     """
     if kernel.dim != 2:
         raise ValueError(f"kernel.dim: must be 2 for a channel, got {kernel.dim}")
@@ -100,7 +124,7 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
         if not (np.isfinite(val) and val > 0):
             raise ValueError(f"{key}: must be finite and > 0, got {val}")
     need = int(math.ceil(kernel.dr / spacing - 1e-12))
-    rows = need if wall_rows is None else int(wall_rows)
+    rows = int(math.ceil(2.0 * kernel.dr / spacing - 1e-12)) if wall_rows is None else int(wall_rows)
     if rows < need:
         raise ValueError(f"wall_rows: must be >= ceil(dr/spacing) = {need} to fill a weight-function "
                          f"range, got {rows}")

@@ -31,7 +31,7 @@ from hybrid.core.box import wrap_inplace
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import build_half_list, max_displacement2
 
-from .boundaries import boundary_energies
+from .boundaries import boundary_energies, wall_contacts
 from .eos import IdealGas2D
 from .equations import momentum_energy, pair_gradients, stress_over_rho2, summation_density
 from .state import SPHState, pack, unpack
@@ -100,7 +100,9 @@ class Fields:
 
     ``grad_v[i, a, b]`` is :math:`\\partial v_b/\\partial x_a`; ``heat_flux`` is the
     two-step :math:`Q = -\\kappa\\langle\\nabla kT\\rangle` (for output only: the
-    dynamics uses the one-step pair form).
+    dynamics uses the one-step pair form).  ``active`` marks the particles whose
+    material was evaluated: the fluid and the wall particles within reach of it
+    (the others have ``P = c = 0`` and zero transport coefficients).
     """
 
     rho: np.ndarray
@@ -117,6 +119,7 @@ class Fields:
     heat_flux: np.ndarray
     accel: np.ndarray
     de_dt: np.ndarray
+    active: np.ndarray
     pairs: int
 
 
@@ -177,6 +180,9 @@ class SPHSystem:
         self._offset = x - xb
         self._x_build = xb
         self.rebuilds += 1
+        if self.has_boundary:
+            self._walls = wall_contacts(self.boundary, self._list[0], self._list[1])
+            self._live = self.fluid | self._walls
         return xb
 
     def wrap(self, y: np.ndarray) -> None:
@@ -197,14 +203,7 @@ class SPHSystem:
         L = self.box.lengths
         rho = self._rho
         pairs = summation_density(k.code, k.dr, k.norm, xf, self.m, L, start, jlist, image, shifts, rho)
-        e = e.copy()
-        if self.has_boundary:
-            e[self.boundary] = boundary_energies(p.eos, rho[self.boundary], self.kT_wall[self.boundary])
-        P = np.asarray(p.eos.pressure(rho, e), dtype=np.float64)
-        kT = np.array(p.eos.temperature(rho, e), dtype=np.float64)
-        if self.has_boundary:
-            kT[self.boundary] = self.kT_wall[self.boundary]
-        eta, eta_b, kappa = p.transport.coefficients(rho, e, p.eos)
+        e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         viscous, conduct = p.transport.viscous, p.transport.conducting
         if viscous or gradients:
             pair_gradients(k.code, k.dr, k.norm, xf, v, kT, self.m, rho, L, start, jlist, image, shifts,
@@ -218,6 +217,29 @@ class SPHSystem:
             acc[self.boundary] = 0.0
             de[self.boundary] = 0.0
         return v, rho, e, P, kT, eta, eta_b, kappa, pairs
+
+    def _material(self, rho: np.ndarray, e: np.ndarray):
+        """Steps 3-4: boundary energies, then P, kT and transport coefficients.
+
+        Wall particles out of reach of the fluid (see :func:`wall_contacts`) keep
+        ``P = 0``, zero transport coefficients and their stored ``e``: they only
+        complete the densities of the others.
+        """
+        p = self.params
+        e = e.copy()
+        if not self.has_boundary:
+            eta, eta_b, kappa = p.transport.coefficients(rho, e, p.eos)
+            return (e, np.asarray(p.eos.pressure(rho, e), dtype=np.float64),
+                    np.asarray(p.eos.temperature(rho, e), dtype=np.float64), eta, eta_b, kappa)
+        live, walls = self._live, self._walls
+        e[walls] = boundary_energies(p.eos, rho[walls], self.kT_wall[walls])
+        n = self.n
+        P, kT = np.zeros(n), self.kT_wall.copy()
+        eta, eta_b, kappa = np.zeros(n), np.zeros(n), np.zeros(n)
+        P[live] = p.eos.pressure(rho[live], e[live])
+        kT[self.fluid] = p.eos.temperature(rho[self.fluid], e[self.fluid])
+        eta[live], eta_b[live], kappa[live] = p.transport.coefficients(rho[live], e[live], p.eos)
+        return e, P, kT, eta, eta_b, kappa
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``dy/dt`` of flat state ``y`` (shape (n_state,) or (k, n_state)); ``t`` is unused.
@@ -233,22 +255,26 @@ class SPHSystem:
     def fields(self, y: np.ndarray) -> Fields:
         """All per-particle fields at flat state ``y`` (for output and diagnostics)."""
         v, rho, e, P, kT, eta, eta_b, kappa, pairs = self._evaluate(y, gradients=True)
-        eos = self.params.eos
+        live = self._live if self.has_boundary else slice(None)
+        c = np.zeros(self.n)
+        c[live] = self.params.eos.sound_speed(rho[live], e[live])
         S = self._S * (rho * rho)[:, None, None]
-        return Fields(rho=rho.copy(), e=e, P=P, kT=kT, c=np.asarray(eos.sound_speed(rho, e), float),
+        return Fields(rho=rho.copy(), e=e, P=P, kT=kT, c=c,
                       eta=eta, eta_bulk=eta_b, kappa=kappa, grad_v=self._gv.copy(),
                       grad_kT=self._gT.copy(), stress=S, heat_flux=-kappa[:, None] * self._gT,
-                      accel=self._acc.copy(), de_dt=self._de.copy(), pairs=int(pairs))
+                      accel=self._acc.copy(), de_dt=self._de.copy(),
+                      active=self._live.copy() if self.has_boundary else np.ones(self.n, np.bool_),
+                      pairs=int(pairs))
 
     def stable_step(self, y: np.ndarray) -> StableStep:
         """Stable-step estimate at flat state ``y`` (fluid particles; see :mod:`sph.timestep`)."""
         f = self.fields(y)
         v = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)[1]
         fl = self.fluid
-        cv = np.asarray(self.params.eos.heat_capacity(f.rho, f.e), dtype=np.float64)
+        cv = np.asarray(self.params.eos.heat_capacity(f.rho[fl], f.e[fl]), dtype=np.float64)
         return stable_step(self.kernel.dr, f.c[fl], np.linalg.norm(v[fl], axis=1),
                            np.maximum(f.eta, f.eta_bulk)[fl] / f.rho[fl],
-                           (f.kappa / (f.rho * cv))[fl], np.linalg.norm(f.accel[fl], axis=1))
+                           f.kappa[fl] / (f.rho[fl] * cv), np.linalg.norm(f.accel[fl], axis=1))
 
     # conserved quantities ----------------------------------------------------
     def totals(self, y: np.ndarray) -> dict:
