@@ -25,27 +25,59 @@ from .potentials import pair_kernel
 
 @njit(cache=True)
 def accumulate_pairs(kind, params, rc2, x, lengths, start, jlist, image, shifts, i0, i1, f, w):
-    """Add forces of pairs with first index in ``[i0, i1)`` into ``f`` and ``w``; return U."""
+    """Add forces of pairs with first index in ``[i0, i1)`` into ``f`` and ``w``; return U.
+
+    Kernels return zero at ``r2 >= rc2``, so the loop has no cutoff branch (a
+    listed pair is inside the cutoff about two times in three: a branch the
+    predictor loses).  Coordinates are carried as three scalars, the third zero
+    in 2D, so one loop serves both dimensions.
+    """
     dim = x.shape[1]
+    three = dim == 3
+    sl = np.zeros((shifts.shape[0], 3))
+    sl[:, :dim] = shifts * lengths
     u = 0.0
-    d = np.empty(dim)
+    w00 = w01 = w02 = w11 = w12 = w22 = 0.0
     for i in range(i0, i1):
+        xi0, xi1 = x[i, 0], x[i, 1]
+        xi2 = x[i, 2] if three else 0.0
+        fi0 = fi1 = fi2 = 0.0
         for p in range(start[i], start[i + 1]):
             j = jlist[p]
             s = image[p]
-            r2 = 0.0
-            for a in range(dim):
-                d[a] = x[i, a] - x[j, a] - shifts[s, a] * lengths[a]
-                r2 += d[a] * d[a]
-            if r2 < rc2:
-                phi, fr = pair_kernel(kind, r2, params)
-                u += phi
-                for a in range(dim):
-                    fa = fr * d[a]
-                    f[i, a] += fa
-                    f[j, a] -= fa
-                    for b in range(dim):
-                        w[a, b] += fa * d[b]
+            d0 = xi0 - x[j, 0] - sl[s, 0]
+            d1 = xi1 - x[j, 1] - sl[s, 1]
+            d2 = xi2 - x[j, 2] - sl[s, 2] if three else 0.0
+            phi, fr = pair_kernel(kind, d0 * d0 + d1 * d1 + d2 * d2, params)
+            u += phi
+            g0, g1, g2 = fr * d0, fr * d1, fr * d2
+            fi0 += g0
+            fi1 += g1
+            f[j, 0] -= g0
+            f[j, 1] -= g1
+            if three:
+                fi2 += g2
+                f[j, 2] -= g2
+            w00 += g0 * d0
+            w01 += g0 * d1
+            w02 += g0 * d2
+            w11 += g1 * d1
+            w12 += g1 * d2
+            w22 += g2 * d2
+        f[i, 0] += fi0
+        f[i, 1] += fi1
+        if three:
+            f[i, 2] += fi2
+    w[0, 0] += w00
+    w[0, 1] += w01
+    w[1, 0] += w01
+    w[1, 1] += w11
+    if three:
+        w[0, 2] += w02
+        w[2, 0] += w02
+        w[1, 2] += w12
+        w[2, 1] += w12
+        w[2, 2] += w22
     return u
 
 

@@ -46,10 +46,10 @@ def nve_kick(v, f, minv, h):
 
 
 @njit(cache=True)
-def kick(isokinetic, v, f, minv, h, k_target):
+def kick(isokinetic, v, f, m, minv, h, k_target):
     """Half-step velocity update of either integrator (``k_target`` used if isokinetic)."""
     if isokinetic:
-        isokinetic_kick(v, f, minv, h, k_target)
+        isokinetic_kick(v, f, m, minv, h, k_target)
     else:
         nve_kick(v, f, minv, h)
 
@@ -60,7 +60,7 @@ def _sinhc(q):
 
 
 @njit(cache=True)
-def isokinetic_kick(v, f, minv, h, k_target):
+def isokinetic_kick(v, f, m, minv, h, k_target):
     """Zhang's exact Gaussian-isokinetic velocity update over ``h``, then rescale to ``k_target``."""
     n, dim = v.shape
     mvv = 0.0
@@ -68,7 +68,7 @@ def isokinetic_kick(v, f, minv, h, k_target):
     ffm = 0.0
     for i in range(n):
         for a in range(dim):
-            mvv += v[i, a] * v[i, a] / minv[i]
+            mvv += m[i] * v[i, a] * v[i, a]
             fv += f[i, a] * v[i, a]
             ffm += f[i, a] * f[i, a] * minv[i]
     a_ = fv / mvv
@@ -83,7 +83,7 @@ def isokinetic_kick(v, f, minv, h, k_target):
     for i in range(n):
         for a in range(dim):
             v[i, a] = (v[i, a] + minv[i] * f[i, a] * s) * inv
-            k += v[i, a] * v[i, a] / minv[i]
+            k += m[i] * v[i, a] * v[i, a]
     scale = np.sqrt(2.0 * k_target / k)
     for i in range(n):
         for a in range(dim):

@@ -3,7 +3,7 @@
 A potential is a :class:`PairPotential` holding a ``kind`` code, a parameter
 array and a cutoff, plus a module-level ``@njit`` scalar kernel
 ``kernel(r2, params) -> (u, f_over_r)`` returning the pair energy ``phi(r)`` and
-``-phi'(r)/r`` at squared distance ``r2`` (zero beyond the cutoff).  Working with
+``-phi'(r)/r`` at squared distance ``r2`` (exactly zero at and beyond the cutoff: the force loop does not test it).  Working with
 ``r2`` lets potentials that are polynomials in ``r^2`` (the Posch potential)
 avoid the square root.
 
@@ -24,22 +24,20 @@ from numba import njit
 from hybrid.core.kernels import WeightFunction, weight_and_derivative
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def posch_kernel(r2, params):
     r"""Posch potential :math:`\phi = 100\epsilon (1 - r^2/\sigma^2)^4`, :math:`r<\sigma`.
 
-    ``params = (epsilon, sigma)``.  Returns ``(phi, -phi'/r)`` with
-    :math:`-\phi'/r = 800\epsilon (1 - r^2/\sigma^2)^3 / \sigma^2`.
+    ``params = (epsilon, sigma, 1/sigma^2, 100 epsilon, 800 epsilon/sigma^2)``
+    (the last three precomputed by :func:`Posch`).  Returns ``(phi, -phi'/r)``
+    with :math:`-\phi'/r = 800\epsilon (1 - r^2/\sigma^2)^3 / \sigma^2`.
     """
-    s2 = params[1] * params[1]
-    if r2 >= s2:
-        return 0.0, 0.0
-    t = 1.0 - r2 / s2
+    t = max(1.0 - r2 * params[2], 0.0)  # branch-free cutoff: zero for r >= sigma
     t3 = t * t * t
-    return 100.0 * params[0] * t3 * t, 800.0 * params[0] * t3 / s2
+    return params[3] * t3 * t, params[4] * t3
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def table_kernel(r2, params):
     """Linear interpolation in ``r`` of a tabulated ``(phi, F)``.
 
@@ -77,9 +75,13 @@ def weight_kernel(r2, params):
 POSCH, TABLE, WEIGHT = 0, 1, 2
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def pair_kernel(kind, r2, params):
-    """Dispatch to the scalar kernel of potential ``kind``; returns ``(phi, -phi'/r)``."""
+    """Dispatch to the scalar kernel of potential ``kind``; returns ``(phi, -phi'/r)``.
+
+    Inlined (numba IR inlining) so that the ``kind`` test is hoisted out of the
+    pair loop; a called dispatcher cost more than the Posch arithmetic itself.
+    """
     if kind == POSCH:
         return posch_kernel(r2, params)
     if kind == WEIGHT:
@@ -133,7 +135,8 @@ def Posch(epsilon: float = 1.0, sigma: float = 1.0) -> PairPotential:
         raise ValueError(f"epsilon: must be > 0, got {epsilon}")
     if not (sigma > 0 and np.isfinite(sigma)):
         raise ValueError(f"sigma: must be > 0, got {sigma}")
-    return PairPotential(POSCH, np.array([epsilon, sigma], dtype=np.float64), float(sigma), "posch")
+    params = [epsilon, sigma, 1.0 / sigma**2, 100.0 * epsilon, 800.0 * epsilon / sigma**2]
+    return PairPotential(POSCH, np.array(params, dtype=np.float64), float(sigma), "posch")
 
 
 def Tabulated(r: np.ndarray, phi: np.ndarray, force: np.ndarray, name: str = "table") -> PairPotential:
@@ -145,6 +148,7 @@ def Tabulated(r: np.ndarray, phi: np.ndarray, force: np.ndarray, name: str = "ta
         raise ValueError("table: r must be uniformly spaced")
     params = np.concatenate([[r[0], r[-1], r.size], np.asarray(phi, float), np.asarray(force, float)])
     return PairPotential(TABLE, params, float(r[-1]), name)
+
 
 def WeightFunctionPotential(amplitude: float, dr: float, kernel: str = "lucy",
                             dim: int = 2) -> PairPotential:

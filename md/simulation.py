@@ -21,7 +21,7 @@ import numba
 import numpy as np
 from numba import njit
 
-from hybrid.core.neighbours import build_half_list, max_displacement2
+from hybrid.core.neighbours import build_half_list
 
 from .forces import pair_forces
 from .integrators import kick
@@ -31,12 +31,18 @@ from .state import MDState
 OK, NOT_FINITE, STEP_TOO_LARGE, EXPLOSION = 0, 1, 2, 3
 
 
+def _progress(total: int, desc: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(total=total, desc=desc, unit="step", leave=False)
+
+
 class SimulationUnstable(RuntimeError):
     """A run went unstable; the message names the step and what to change."""
 
 
 @njit(cache=True)
-def run_segment(kind, params, r_cut, isokinetic, x, v, minv, k_target, lengths, periodic, skin, dt,
+def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
                 nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin):
     """Advance ``x, v`` (in place) by ``nsteps``; return ``(status, steps_done, rebuilds)``.
 
@@ -45,6 +51,7 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, minv, k_target, lengths, 
     ``sum m v_a v_b``) for ``s = 0, 1, ...`` after every ``sample_every`` steps.
     """
     n, dim = x.shape
+    minv = 1.0 / m
     rc2 = r_cut * r_cut
     start, jlist, image, shifts = build_half_list(x, lengths, periodic, r_cut + skin)
     x_ref = x.copy()
@@ -55,20 +62,25 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, minv, k_target, lengths, 
     step_max2 = 0.04 * rc2
     rebuilds = 0
     for step in range(nsteps):
-        kick(isokinetic, v, f, minv, 0.5 * dt, k_target)
-        move2 = 0.0
+        kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
+        move2 = 0.0  # largest squared move in this step
+        far2 = 0.0  # largest squared displacement since the list was built
         for i in range(n):
             d2 = 0.0
+            r2 = 0.0
             for a in range(dim):
                 dx = dt * v[i, a]
                 x[i, a] += dx
                 d2 += dx * dx
+                e = x[i, a] - x_ref[i, a]
+                r2 += e * e
             move2 = max(move2, d2)
+            far2 = max(far2, r2)
         if not np.isfinite(move2):
             return NOT_FINITE, step, rebuilds
         if move2 > step_max2:
             return STEP_TOO_LARGE, step, rebuilds
-        if max_displacement2(x, x_ref) > half_skin2:
+        if far2 > half_skin2:
             start, jlist, image, shifts = build_half_list(x, lengths, periodic, r_cut + skin)
             x_ref[:, :] = x
             rebuilds += 1
@@ -77,7 +89,7 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, minv, k_target, lengths, 
             return NOT_FINITE, step, rebuilds
         if u > u_max:
             return EXPLOSION, step, rebuilds
-        kick(isokinetic, v, f, minv, 0.5 * dt, k_target)
+        kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
         if (step + 1) % sample_every == 0:
             s = (step + 1) // sample_every - 1
             k = 0.0
@@ -85,7 +97,7 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, minv, k_target, lengths, 
                 for b in range(dim):
                     t = 0.0
                     for i in range(n):
-                        t += v[i, a] * v[i, b] / minv[i]
+                        t += m[i] * v[i, a] * v[i, b]
                     out_kin[s, a, b] = t
                 k += 0.5 * out_kin[s, a, a]
             out_u[s] = u
@@ -206,13 +218,11 @@ class Simulation:
             raise ValueError(f"steps: must be >= 0, got {nsteps}")
         if sample_every < 1 or segment % sample_every:
             raise ValueError(f"sample_every: must divide segment={segment}, got {sample_every}")
-        from tqdm.auto import tqdm
-
         st = self.state
         dt = self.integrator.dt
         parts = []
         done = 0
-        bar = tqdm(total=nsteps, desc=desc, unit="step", disable=not progress, leave=False)
+        bar = _progress(nsteps, desc) if progress else None
         while done < nsteps:
             chunk = min(segment - st.step % segment, nsteps - done)
             x, v = st.x.copy(), st.v.copy()
@@ -222,11 +232,12 @@ class Simulation:
             numba.set_num_threads(self.threads)
             status, steps, rebuilds = run_segment(
                 self.potential.kind, self.potential.params, self.potential.r_cut,
-                self.integrator.isokinetic, x, v, 1.0 / st.m, self.k_target, st.box.lengths,
+                self.integrator.isokinetic, x, v, st.m, self.k_target, st.box.lengths,
                 st.box.periodic, self.skin, dt, chunk, sample_every, self.u_max,
                 *self._buffers(), u, k, w, kin)
             if status != OK:
-                bar.close()
+                if bar is not None:
+                    bar.close()
                 why = {NOT_FINITE: "non-finite forces or velocities",
                        STEP_TOO_LARGE: "an atom moved more than 0.2 r_cut in one step",
                        EXPLOSION: "the potential energy exploded"}[status]
@@ -240,8 +251,10 @@ class Simulation:
             st.t = st.step * dt
             parts.append(Trajectory(ts, u, k, w, kin, st.n, st.box.volume))
             done += chunk
-            bar.update(chunk)
-        bar.close()
+            if bar is not None:
+                bar.update(chunk)
+        if bar is not None:
+            bar.close()
         if not parts:
             d = st.dim
             return Trajectory(np.zeros(0), np.zeros(0), np.zeros(0), np.zeros((0, d, d)),

@@ -28,13 +28,21 @@ def brute_force_pairs(x, box, r):
     return found
 
 
+def canonical(i, j, s):
+    """(i, j, S) and (j, i, -S) are one pair: order it i <= j, and S >= -S for self-images."""
+    neg = tuple(-np.array(s))
+    if i > j:
+        return (j, i, neg)
+    return (i, j, max(s, neg)) if i == j else (i, j, s)
+
+
 def listed_pairs(x, box, r):
     start, jlist, image, shifts = build_half_list(x, box.lengths, box.periodic, r)
     out = set()
     for i in range(x.shape[0]):
         for p in range(start[i], start[i + 1]):
             j, s = int(jlist[p]), tuple(shifts[image[p]])
-            out.add((i, j, s) if i != j else (i, j, max(s, tuple(-np.array(s)))))
+            out.add(canonical(i, j, s))
     assert len(out) == len(jlist), "a pair was listed twice"
     return out, (start, jlist, image, shifts)
 

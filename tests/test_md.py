@@ -132,7 +132,7 @@ def test_isokinetic_matches_gaussian_equations_of_motion():
     k0 = 0.5 * (v**2).sum()
     h = 0.01
     vk = v.copy()
-    isokinetic_kick(vk, f, minv, h, k0)
+    isokinetic_kick(vk, f, np.ones(20), minv, h, k0)
 
     def rhs(u):
         zeta = (f * u).sum() / (u * u).sum()

@@ -25,12 +25,17 @@ def wrap_inplace(x, lengths, periodic):
     periodic : ndarray of bool, shape (dim,)
     """
     n, dim = x.shape
-    for i in range(n):
-        for a in range(dim):
-            if periodic[a]:
-                x[i, a] -= lengths[a] * np.floor(x[i, a] / lengths[a])
-                if x[i, a] >= lengths[a]:  # floor round-off at the upper edge
-                    x[i, a] -= lengths[a]
+    for a in range(dim):
+        if not periodic[a]:
+            continue
+        L = lengths[a]
+        for i in range(n):
+            y = x[i, a]
+            if y < 0.0 or y >= L:  # rare: only atoms that crossed since the last wrap
+                y -= L * np.floor(y / L)
+                if y >= L:  # floor round-off at the upper edge
+                    y -= L
+                x[i, a] = y
 
 
 @njit(cache=True)

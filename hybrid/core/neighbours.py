@@ -2,7 +2,7 @@
 
 Particles are binned into cells no narrower than the list radius ``r_list``
 (interaction range + skin), and each particle's pairs are collected from the
-surrounding stencil of cells.  A pair is stored once (half list) as
+surrounding stencil of cells.  A pair is stored once (half list), under either of its particles, as
 ``(i, j, image)``, meaning the interaction of ``i`` with the image of ``j`` at
 ``x_j + S L`` where ``S = shifts[image]`` is an integer vector.  Storing the image
 instead of taking a minimum image in the force loop has two uses:
@@ -62,18 +62,18 @@ def bin_particles(x, lengths, ncell):
     ntot = 1
     for a in range(dim):
         ntot *= ncell[a]
-    cell_of = np.empty(n, np.int64)
+    scale = ncell / lengths
+    cell_of = np.zeros(n, np.int64)
+    stride = 1
+    for a in range(dim):
+        top = ncell[a] - 1
+        for i in range(n):
+            k = int(x[i, a] * scale[a])  # truncation: x < 0 lands in cell 0 as required
+            cell_of[i] += min(k, top) * stride
+        stride *= ncell[a]
     count = np.zeros(ntot + 1, np.int64)
     for i in range(n):
-        c = 0
-        stride = 1
-        for a in range(dim):
-            k = int(np.floor(x[i, a] / lengths[a] * ncell[a]))
-            k = min(max(k, 0), ncell[a] - 1)
-            c += k * stride
-            stride *= ncell[a]
-        cell_of[i] = c
-        count[c + 1] += 1
+        count[cell_of[i] + 1] += 1
     start = np.cumsum(count)
     fill = start[:-1].copy()
     order = np.empty(n, np.int64)
@@ -102,13 +102,69 @@ def image_shifts(reach):
 
 
 @njit(cache=True)
-def _lexicographically_positive(s):
-    for a in range(s.shape[0] - 1, -1, -1):
-        if s[a] > 0:
-            return True
-        if s[a] < 0:
-            return False
-    return False
+def half_stencil(ncell, reach, periodic):
+    """Forward half of the cell stencil, tabulated for every cell.
+
+    Offsets ``o`` are coded in mixed radix with the last axis most significant,
+    so code order is lexicographic order and the forward half is the codes above
+    the centre (``o = 0``).  Taking every ordered pair ``(i in c, j in c + o)``
+    for forward ``o`` only, plus ``j > i`` within ``c`` itself, lists each
+    (pair, image) exactly once, also when one cell is reached through several
+    offsets (boxes of one or two cells per axis).
+
+    Returns
+    -------
+    cells, images : ndarray of int64, shape (n_cells, n_forward)
+        Neighbour cell (-1 beyond a bounded axis) and the image code of the wrap.
+    """
+    dim = ncell.shape[0]
+    ntot = 1
+    nst = 1
+    for a in range(dim):
+        ntot *= ncell[a]
+        nst *= 2 * reach[a] + 1
+    nfwd = nst // 2
+    offsets = np.empty((nfwd, dim), np.int64)
+    for q in range(nfwd):
+        rem = nst // 2 + 1 + q
+        for a in range(dim):
+            w = 2 * reach[a] + 1
+            offsets[q, a] = rem % w - reach[a]
+            rem //= w
+    cells = np.empty((ntot, nfwd), np.int64)
+    images = np.empty((ntot, nfwd), np.int64)
+    coord = np.zeros(dim, np.int64)
+    for c in range(ntot):
+        for q in range(nfwd):
+            cflat = 0
+            scode = 0
+            stride_c = 1
+            stride_s = 1
+            inside = True
+            for a in range(dim):
+                k = coord[a] + offsets[q, a]
+                wrap = 0
+                if periodic[a]:
+                    while k < 0:
+                        k += ncell[a]
+                        wrap -= 1
+                    while k >= ncell[a]:
+                        k -= ncell[a]
+                        wrap += 1
+                elif k < 0 or k >= ncell[a]:
+                    inside = False
+                cflat += k * stride_c
+                scode += (wrap + reach[a]) * stride_s
+                stride_c *= ncell[a]
+                stride_s *= 2 * reach[a] + 1
+            cells[c, q] = cflat if inside else -1
+            images[c, q] = scode
+        for a in range(dim):  # odometer: next cell's coordinates
+            coord[a] += 1
+            if coord[a] < ncell[a]:
+                break
+            coord[a] = 0
+    return cells, images
 
 
 @njit(cache=True)
@@ -117,7 +173,7 @@ def build_half_list(x, lengths, periodic, r_list):
 
     Parameters
     ----------
-    x : ndarray, shape (n, dim)
+    x : ndarray, shape (n, dim), dim 2 or 3
         Positions; wrapped into the box along periodic axes on return.
     lengths, periodic : ndarray, shape (dim,)
     r_list : float
@@ -127,89 +183,60 @@ def build_half_list(x, lengths, periodic, r_list):
     -------
     start : ndarray of int64, shape (n + 1,)
         Pairs of particle ``i`` are ``jlist[start[i]:start[i+1]]``.
-    jlist, image : ndarray of int64, shape (n_pairs,)
+    jlist, image : ndarray of int32, shape (n_pairs,)
     shifts : ndarray, shape (m, dim)
         Integer image vectors; the partner position is ``x[j] + shifts[image] * L``.
+
+    Notes
+    -----
+    The candidate loop is branch-free (a candidate is always written and the
+    pair count advanced by the test result), which halves its cost: whether a
+    candidate is in range is a coin toss the branch predictor loses.
     """
     n, dim = x.shape
+    three = dim == 3
     wrap_inplace(x, lengths, periodic)
     ncell, reach = cell_grid(lengths, periodic, r_list)
     shifts = image_shifts(reach)
+    shift_l = np.zeros((shifts.shape[0], 3))
+    shift_l[:, :dim] = shifts * lengths
+    zero = shifts.shape[0] // 2
     cell_of, cstart, order = bin_particles(x, lengths, ncell)
-    # stencil offsets, identical for every cell
-    nst = 1
-    for a in range(dim):
-        nst *= 2 * reach[a] + 1
-    offsets = np.empty((nst, dim), np.int64)
-    for s in range(nst):
-        rem = s
-        for a in range(dim):
-            w = 2 * reach[a] + 1
-            offsets[s, a] = rem % w - reach[a]
-            rem //= w
+    fwd_cells, fwd_images = half_stencil(ncell, reach, periodic)
     rl2 = r_list * r_list
-    cap = max(16, 8 * n)
-    jlist = np.empty(cap, np.int64)
-    image = np.empty(cap, np.int64)
+    cap = 4 * n + 64
+    jlist = np.empty(cap, np.int32)
+    image = np.empty(cap, np.int32)
     start = np.empty(n + 1, np.int64)
     npair = 0
-    ci = np.empty(dim, np.int64)
-    wrapcount = np.empty(dim, np.int64)
-    sv = np.empty(dim, np.float64)
     for i in range(n):
         start[i] = npair
-        rem = cell_of[i]
-        for a in range(dim):
-            ci[a] = rem % ncell[a]
-            rem //= ncell[a]
-        for s in range(nst):
-            cflat = 0
-            stride = 1
-            inside = True
-            for a in range(dim):
-                k = ci[a] + offsets[s, a]
-                w = 0
-                if periodic[a]:
-                    while k < 0:
-                        k += ncell[a]
-                        w -= 1
-                    while k >= ncell[a]:
-                        k -= ncell[a]
-                        w += 1
-                elif k < 0 or k >= ncell[a]:
-                    inside = False
-                wrapcount[a] = w
-                cflat += k * stride
-                stride *= ncell[a]
-            if not inside:
+        c = cell_of[i]
+        xi0, xi1 = x[i, 0], x[i, 1]
+        xi2 = x[i, 2] if three else 0.0
+        for q in range(-1, fwd_cells.shape[1]):
+            c2 = c if q < 0 else fwd_cells[c, q]
+            if c2 < 0:
                 continue
-            code = 0
-            stride = 1
-            for a in range(dim):
-                code += (wrapcount[a] + reach[a]) * stride
-                stride *= 2 * reach[a] + 1
-                sv[a] = wrapcount[a]
-            self_image_ok = _lexicographically_positive(sv)
-            for p in range(cstart[cflat], cstart[cflat + 1]):
+            s = zero if q < 0 else fwd_images[c, q]
+            p0, p1 = cstart[c2], cstart[c2 + 1]
+            if npair + (p1 - p0) >= cap:  # room for every candidate of this cell
+                cap = 2 * cap + (p1 - p0)
+                jn = np.empty(cap, np.int32)
+                im = np.empty(cap, np.int32)
+                jn[:npair] = jlist[:npair]
+                im[:npair] = image[:npair]
+                jlist, image = jn, im
+            s0, s1, s2 = shift_l[s, 0], shift_l[s, 1], shift_l[s, 2]
+            for p in range(p0, p1):
                 j = order[p]
-                if j < i or (j == i and not self_image_ok):
-                    continue
-                r2 = 0.0
-                for a in range(dim):
-                    d = x[i, a] - x[j, a] - sv[a] * lengths[a]
-                    r2 += d * d
-                if r2 < rl2:
-                    if npair == cap:
-                        cap *= 2
-                        jn = np.empty(cap, np.int64)
-                        im = np.empty(cap, np.int64)
-                        jn[:npair] = jlist[:npair]
-                        im[:npair] = image[:npair]
-                        jlist = jn
-                        image = im
-                    jlist[npair] = j
-                    image[npair] = code
-                    npair += 1
+                d0 = xi0 - x[j, 0] - s0
+                d1 = xi1 - x[j, 1] - s1
+                d2 = xi2 - x[j, 2] - s2 if three else 0.0
+                keep = (d0 * d0 + d1 * d1 + d2 * d2 < rl2) & ((q >= 0) | (j > i))
+                jlist[npair] = j
+                image[npair] = s
+                npair += keep
     start[n] = npair
     return start, jlist[:npair].copy(), image[:npair].copy(), shifts
 
