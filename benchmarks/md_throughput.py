@@ -17,7 +17,8 @@ check yes``, LAMMPS's default atom sorting).  LAMMPS: ``fix nvk`` + ``fix enforc
 no thermo output during the timed runs; native: samples every 100 steps.
 
 Each figure is the median over ``--repeats`` timed runs of ``steps`` steps after a
-warm-up run (numba compilation, LAMMPS setup).  Example::
+warm-up run (numba compilation, LAMMPS setup); the four engines take turns within
+each repeat so that load changes on a shared machine hit them alike.  Example::
 
     python benchmarks/md_throughput.py                      # N = 1600 10000 40000
     python benchmarks/md_throughput.py --n 10000 --steps 2000 --repeats 5
@@ -63,34 +64,45 @@ def fluid_state(n: int, seed: int = 1):
     return st
 
 
-def time_native(state, steps: int, repeats: int, threads: int) -> tuple[float, float]:
-    """Median atom-steps/s of the native engine, and its list rebuilds per step."""
+def native_runner(state, threads: int):
+    """A warmed-up native simulation of ``state`` and a function running it ``steps`` steps."""
     sim = Simulation(state.copy(), Posch(), GaussianIsokinetic(DT), skin=SKIN, threads=threads)
     sim.run(SAMPLE_EVERY, sample_every=SAMPLE_EVERY)  # compile / warm caches
     sim.rebuilds = 0
-    rates = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        sim.run(steps, sample_every=SAMPLE_EVERY)
-        rates.append(state.n * steps / (time.perf_counter() - t0))
-    return statistics.median(rates), sim.rebuilds / (steps * repeats)
+    return sim, lambda steps: sim.run(steps, sample_every=SAMPLE_EVERY)
 
 
-def time_lammps(state, steps: int, repeats: int, style: str) -> float:
-    """Median atom-steps/s of single-thread LAMMPS with pair style ``style``."""
+def lammps_runner(state, style: str):
+    """A warmed-up single-thread LAMMPS instance of ``state`` and a function running it."""
     lmp = build_lammps(state, Posch(), style, dt=DT, skin=SKIN, threads=1)
+    start_isokinetic(lmp, state, 10 ** 9)
+    lmp.command("thermo 0")
+    lmp.command(f"run {SAMPLE_EVERY} post no")  # setup, neighbour lists, warm caches
+    return lmp, lambda steps: lmp.command(f"run {steps} pre no post no")
+
+
+def measure(state, steps: int, repeats: int, threads: int) -> tuple[dict, float]:
+    """Median atom-steps/s of each engine, and the native list rebuilds per step.
+
+    The engines take turns within each repeat, so that a change in the machine's load
+    hits all of them alike (the ratios are the robust figures on a shared machine).
+    """
+    sim1, native1 = native_runner(state, 1)
+    _, native_t = native_runner(state, threads)
+    lammps = [lammps_runner(state, style) for style in ("lepton", "table")]
+    runs = {"native1": native1, "native_t": native_t, "lepton": lammps[0][1], "table": lammps[1][1]}
+    rates = {name: [] for name in runs}
     try:
-        start_isokinetic(lmp, state, 10 ** 9)
-        lmp.command("thermo 0")
-        lmp.command(f"run {SAMPLE_EVERY} post no")  # setup, neighbour lists, warm caches
-        rates = []
         for _ in range(repeats):
-            t0 = time.perf_counter()
-            lmp.command(f"run {steps} pre no post no")
-            rates.append(state.n * steps / (time.perf_counter() - t0))
+            for name, run in runs.items():
+                t0 = time.perf_counter()
+                run(steps)
+                rates[name].append(state.n * steps / (time.perf_counter() - t0))
     finally:
-        lmp.close()
-    return statistics.median(rates)
+        for lmp, _ in lammps:
+            lmp.close()
+    return ({name: statistics.median(r) for name, r in rates.items()},
+            sim1.rebuilds / (steps * repeats))
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -119,13 +131,10 @@ def main(argv: list[str] | None = None) -> None:
     print(head)
     for n in args.n:
         steps = args.steps or max(100, int(1e7 / n))
-        st = fluid_state(n)
-        ours1, rebuild = time_native(st, steps, args.repeats, 1)
-        ours2, _ = time_native(st, steps, args.repeats, args.threads)
-        lep = time_lammps(st, steps, args.repeats, "lepton")
-        tab = time_lammps(st, steps, args.repeats, "table")
-        print(f"{n:7d} {steps:6d} {ours1:10.3e} {ours2:10.3e} {lep:11.3e} {tab:10.3e} "
-              f"{ours1 / lep:8.2f} {ours1 / tab:7.2f} {rebuild:13.3f}", flush=True)
+        r, rebuild = measure(fluid_state(n), steps, args.repeats, args.threads)
+        print(f"{n:7d} {steps:6d} {r['native1']:10.3e} {r['native_t']:10.3e} {r['lepton']:11.3e} "
+              f"{r['table']:10.3e} {r['native1'] / r['lepton']:8.2f} {r['native1'] / r['table']:7.2f} "
+              f"{rebuild:13.3f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -65,7 +65,7 @@ def lammps_command(args: argparse.Namespace) -> int:
     print(f"native engine vs {version} (pair_style lepton, fix nvk): N = {args.n}, "
           f"{args.steps} steps after {args.equil} of dt = {args.dt:g}, seeds {args.seed} / "
           f"{args.seed + 1}")
-    print(f"{'rho':>6s} {'kT':>6s}  {'':4s}{'native':>21s}{'LAMMPS':>21s}{'diff/sigma':>12s}")
+    print(f"{'rho':>6s} {'kT':>6s}  {'':4s}{'native':>22s}{'LAMMPS':>22s}{'diff/sigma':>12s}")
     worst = 0.0
     for p in params:
         ours = run_state_point(p)

@@ -241,7 +241,7 @@ def lammps_compute(state, potential, style: str = "lepton") -> tuple[float, np.n
 
 
 def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
-                          segment: int = 10_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                          segment: int = 2_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """LAMMPS isokinetic run of state point ``p`` (:class:`hybrid.eos.point.PointParams`).
 
     Starts from the native initial state ``md.lattice_state(p.n, p.rho, p.kT, seed=p.seed)``,
