@@ -94,9 +94,12 @@ def lattice_state(n: int, rho: float, kT: float, seed: int = 0, jitter: float = 
                   mass: float = 1.0) -> MDState:
     """Triangular lattice at ``rho`` with Maxwell velocities at ``kT``.
 
-    ``jitter`` displaces each atom uniformly by up to ``jitter * a`` per axis so
-    that the forces are not all zero (isokinetic multipliers are 0/0 on a
-    perfect lattice at rest).
+    ``jitter`` displaces each atom uniformly by up to ``jitter * a`` per axis
+    (seeded), so that runs from different seeds differ from the first step.  It
+    does not guarantee contacts: below rho ~ 1.07 the lattice spacing exceeds
+    sigma and all forces start at zero.  Our isokinetic kick reduces to free
+    flight then (a = b = 0); LAMMPS's ``fix nvk`` returns 0/0, which
+    :mod:`hybrid.lammps.md` avoids by free flight to the first contact.
     """
     rng = np.random.default_rng(seed)
     x, box = triangular_lattice(n, rho)
