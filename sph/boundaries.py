@@ -77,10 +77,13 @@ def lattice_mass(kernel: WeightFunction, spacing: float, rho: float) -> float:
     n = 2 * k + 1
     grid = np.stack(np.meshgrid(*([np.arange(n) * spacing] * dim), indexing="ij"), -1).reshape(-1, dim)
     box = Box([n * spacing] * dim)
-    rho1 = np.empty(grid.shape[0])
-    summation_density(kernel.code, kernel.dr, kernel.norm, grid, np.ones(grid.shape[0]),
-                      box.lengths, *build_half_list(grid.copy(), box.lengths, box.periodic,
-                                                    kernel.dr), rho1)
+    n = grid.shape[0]
+    nl = build_half_list(grid.copy(), box.lengths, box.periodic, kernel.dr)
+    cap = max(1, nl[1].shape[0])
+    rho1 = np.empty(n)
+    summation_density(kernel.code, kernel.dr, kernel.norm, grid, np.ones(n), box.lengths, *nl, rho1,
+                      np.empty(n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
+                      np.empty((cap, dim)), grid, False, np.empty((1, dim, dim)))
     return float(rho / rho1[0])
 
 

@@ -27,6 +27,14 @@ to round-off, not to discretisation error.
   :math:`\nabla\cdot(\kappa\nabla T)/\rho` for smooth fields; :math:`\epsilon` (a
   small fraction of ``dr``) only tames the cusp function's :math:`w'(0)\ne 0`.
 
+Layout of the loops: :func:`summation_density` walks the neighbour list (pairs
+within ``dr`` + skin); besides the density it sums the velocity gradient (when
+viscous) and writes the pairs actually within ``dr`` into a compact list (CSR ``pstart``; partner ``pj``,
+:math:`w'(r)/r` in ``pf``, :math:`\mathbf d` in ``pd``), which the later passes
+read without recomputing distances or weight functions.  Coordinates are carried
+as three scalars (the third zero in 2D) so that one loop serves both dimensions
+without small arrays in the hot loop.
+
 References
 ----------
 1. J. J. Monaghan, Annu. Rev. Astron. Astrophys. 30, 543 (1992),
@@ -40,74 +48,126 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from hybrid.core.kernels import weight, weight_derivative
+from hybrid.core.kernels import shape, shape_derivative
 
 
 @njit(cache=True)
-def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho):
-    r"""Overwrite ``rho`` with :math:`m_i w(0) + \sum_j m_j w_{ij}`; return the pairs within ``dr``."""
-    n, dim = x.shape
-    dr2 = dr * dr
-    w0 = weight(code, 0.0, dr, norm)
-    for i in range(n):
-        rho[i] = m[i] * w0
-    npair = 0
-    for i in range(n):
-        for p in range(start[i], start[i + 1]):
-            j = jlist[p]
-            s = image[p]
-            r2 = 0.0
-            for a in range(dim):
-                d = x[i, a] - x[j, a] - shifts[s, a] * lengths[a]
-                r2 += d * d
-            if r2 < dr2:
-                w = weight(code, np.sqrt(r2), dr, norm)
-                rho[i] += m[j] * w
-                rho[j] += m[i] * w
-                npair += 1
-    return npair
+def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
+                      pstart, pj, pf, pd, v, with_gv, gv):
+    r"""Overwrite ``rho`` with :math:`m_i w(0) + \sum_j m_j w_{ij}` and fill the compact pair list.
 
-
-@njit(cache=True)
-def pair_gradients(code, dr, norm, x, v, kT, m, rho, lengths, start, jlist, image, shifts,
-                   with_kT, gv, gT):
-    r"""Overwrite ``gv`` (n, dim, dim) with :math:`\langle\partial v_b/\partial x_a\rangle_i` and,
-    if ``with_kT``, ``gT`` (n, dim) with :math:`\langle\nabla kT\rangle_i`.
+    ``pstart`` (n + 1,), ``pj``, ``pf`` (capacity >= listed pairs) and ``pd``
+    (capacity, dim) receive the pairs with :math:`0 < r < dr` (see module
+    docstring); returns their number.  With ``with_gv`` the same walk also sums the
+    velocity gradient (it needs no partner density), overwriting ``gv`` (n, dim,
+    dim) with :math:`\langle\partial v_b/\partial x_a\rangle_i =
+    -\rho_i^{-1}\sum_j m_j (\nabla_i w_{ij})_a (v_{ij})_b`.
     """
     n, dim = x.shape
+    three = dim == 3
+    sl = np.zeros((shifts.shape[0], 3))
+    sl[:, :dim] = shifts * lengths
     dr2 = dr * dr
-    gv[:, :, :] = 0.0
-    if with_kT:
-        gT[:, :] = 0.0
-    d = np.empty(dim)
+    inv_dr = 1.0 / dr
+    w0 = norm * shape(code, 0.0)
     for i in range(n):
+        rho[i] = m[i] * w0
+    if with_gv:
+        gv[:, :, :] = 0.0
+    k = 0
+    for i in range(n):
+        pstart[i] = k
+        xi0, xi1 = x[i, 0], x[i, 1]
+        xi2 = x[i, 2] if three else 0.0
+        vi0, vi1 = v[i, 0], v[i, 1]
+        vi2 = v[i, 2] if three else 0.0
+        mi = m[i]
+        rho_i = 0.0
+        a00 = a01 = a02 = a10 = a11 = a12 = a20 = a21 = a22 = 0.0
         for p in range(start[i], start[i + 1]):
             j = jlist[p]
             s = image[p]
-            r2 = 0.0
-            for a in range(dim):
-                d[a] = x[i, a] - x[j, a] - shifts[s, a] * lengths[a]
-                r2 += d[a] * d[a]
-            if r2 < dr2 and r2 > 0.0:
+            d0 = xi0 - x[j, 0] - sl[s, 0]
+            d1 = xi1 - x[j, 1] - sl[s, 1]
+            d2 = xi2 - x[j, 2] - sl[s, 2] if three else 0.0
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if r2 < dr2:
                 r = np.sqrt(r2)
-                fr = weight_derivative(code, r, dr, norm) / r
-                for a in range(dim):
-                    ga = fr * d[a]
-                    for b in range(dim):
-                        t = ga * (v[i, b] - v[j, b])
-                        gv[i, a, b] -= m[j] * t
-                        gv[j, a, b] -= m[i] * t
-                    if with_kT:
-                        t = ga * (kT[i] - kT[j])
-                        gT[i, a] -= m[j] * t
-                        gT[j, a] -= m[i] * t
+                q = r * inv_dr
+                mj = m[j]
+                w = norm * shape(code, q)
+                rho_i += mj * w
+                rho[j] += mi * w
+                if r2 > 0.0:
+                    f = norm * inv_dr * shape_derivative(code, q) / r
+                    pj[k] = j
+                    pf[k] = f
+                    pd[k, 0] = d0
+                    pd[k, 1] = d1
+                    if three:
+                        pd[k, 2] = d2
+                    k += 1
+                    if with_gv:
+                        g0, g1, g2 = f * d0, f * d1, f * d2
+                        u0, u1 = vi0 - v[j, 0], vi1 - v[j, 1]
+                        c00, c01, c10, c11 = g0 * u0, g0 * u1, g1 * u0, g1 * u1
+                        a00 -= mj * c00
+                        a01 -= mj * c01
+                        a10 -= mj * c10
+                        a11 -= mj * c11
+                        gv[j, 0, 0] -= mi * c00
+                        gv[j, 0, 1] -= mi * c01
+                        gv[j, 1, 0] -= mi * c10
+                        gv[j, 1, 1] -= mi * c11
+                        if three:
+                            u2 = vi2 - v[j, 2]
+                            c02, c12, c20, c21, c22 = g0 * u2, g1 * u2, g2 * u0, g2 * u1, g2 * u2
+                            a02 -= mj * c02
+                            a12 -= mj * c12
+                            a20 -= mj * c20
+                            a21 -= mj * c21
+                            a22 -= mj * c22
+                            gv[j, 0, 2] -= mi * c02
+                            gv[j, 1, 2] -= mi * c12
+                            gv[j, 2, 0] -= mi * c20
+                            gv[j, 2, 1] -= mi * c21
+                            gv[j, 2, 2] -= mi * c22
+        rho[i] += rho_i
+        if with_gv:
+            gv[i, 0, 0] += a00
+            gv[i, 0, 1] += a01
+            gv[i, 1, 0] += a10
+            gv[i, 1, 1] += a11
+            if three:
+                gv[i, 0, 2] += a02
+                gv[i, 1, 2] += a12
+                gv[i, 2, 0] += a20
+                gv[i, 2, 1] += a21
+                gv[i, 2, 2] += a22
+    pstart[n] = k
+    if with_gv:
+        for i in range(n):
+            gv[i] *= 1.0 / rho[i]
+    return k
+
+
+@njit(cache=True)
+def scalar_gradient(pstart, pj, pf, pd, phi, m, rho, out):
+    r"""Overwrite ``out`` (n, dim) with :math:`\langle\nabla\phi\rangle_i =
+    -\rho_i^{-1}\sum_j m_j \nabla_i w_{ij} (\phi_i - \phi_j)` (the temperature gradient)."""
+    n, dim = out.shape
+    out[:, :] = 0.0
     for i in range(n):
-        inv = 1.0 / rho[i]
-        for a in range(dim):
-            for b in range(dim):
-                gv[i, a, b] *= inv
-            if with_kT:
-                gT[i, a] *= inv
+        mi = m[i]
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            c = pf[k] * (phi[i] - phi[j])
+            for a in range(dim):
+                t = c * pd[k, a]
+                out[i, a] -= m[j] * t
+                out[j, a] -= mi * t
+    for i in range(n):
+        out[i] *= 1.0 / rho[i]
 
 
 @njit(cache=True)
@@ -138,53 +198,73 @@ def stress_over_rho2(P, rho, gv, eta, eta_bulk, viscous, S):
 
 
 @njit(cache=True)
-def momentum_energy(code, dr, norm, x, v, m, rho, S, kT, kappa, conduct, eps2, lengths, start,
-                    jlist, image, shifts, acc, de):
+def momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de):
     r"""Overwrite ``acc`` (n, dim) and ``de`` (n,) with the pair sums of the module docstring.
 
-    ``S`` is :math:`\sigma/\rho^2` (n, dim, dim); the conduction sum is skipped
-    when ``conduct`` is False (then ``kT`` and ``kappa`` are not read).
+    ``S`` is :math:`\sigma/\rho^2` (n, dim, dim); with ``isotropic`` only its
+    ``[i, 0, 0]`` entries are read (inviscid :math:`\sigma = -P I`).  The
+    conduction sum is skipped when ``conduct`` is False (``kT``, ``kappa`` unread).
     """
-    n, dim = x.shape
-    dr2 = dr * dr
+    n, dim = v.shape
+    three = dim == 3
     acc[:, :] = 0.0
     de[:] = 0.0
-    d = np.empty(dim)
-    g = np.empty(dim)
     for i in range(n):
-        for p in range(start[i], start[i + 1]):
-            j = jlist[p]
-            s = image[p]
-            r2 = 0.0
-            for a in range(dim):
-                d[a] = x[i, a] - x[j, a] - shifts[s, a] * lengths[a]
-                r2 += d[a] * d[a]
-            if r2 < dr2 and r2 > 0.0:
-                r = np.sqrt(r2)
-                dw = weight_derivative(code, r, dr, norm)
-                fr = dw / r
-                for a in range(dim):
-                    g[a] = fr * d[a]
-                ei = 0.0
-                ej = 0.0
-                for a in range(dim):
-                    sia = 0.0
-                    sja = 0.0
-                    for b in range(dim):
-                        sia += S[i, a, b] * g[b]
-                        sja += S[j, a, b] * g[b]
-                    fa = sia + sja
-                    acc[i, a] += m[j] * fa
-                    acc[j, a] -= m[i] * fa
-                    vab = v[i, a] - v[j, a]
-                    ei += vab * sia
-                    ej += vab * sja
-                de[i] -= m[j] * ei
-                de[j] -= m[i] * ej
-                if conduct:
-                    ksum = kappa[i] + kappa[j]
-                    if ksum > 0.0:
-                        q = (4.0 * kappa[i] * kappa[j] / ksum * (kT[i] - kT[j]) * dw * r
-                             / ((r2 + eps2) * rho[i] * rho[j]))
-                        de[i] += m[j] * q
-                        de[j] -= m[i] * q
+        vi0, vi1 = v[i, 0], v[i, 1]
+        vi2 = v[i, 2] if three else 0.0
+        mi = m[i]
+        s00, s01, s10, s11 = S[i, 0, 0], S[i, 0, 1], S[i, 1, 0], S[i, 1, 1]
+        s02 = s12 = s20 = s21 = s22 = 0.0
+        if three:
+            s02, s12, s20, s21, s22 = S[i, 0, 2], S[i, 1, 2], S[i, 2, 0], S[i, 2, 1], S[i, 2, 2]
+        ai0 = ai1 = ai2 = 0.0
+        dei = 0.0
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            f = pf[k]
+            mj = m[j]
+            g0, g1 = f * pd[k, 0], f * pd[k, 1]
+            g2 = f * pd[k, 2] if three else 0.0
+            if isotropic:
+                sj = S[j, 0, 0]
+                p0, p1, p2 = s00 * g0, s00 * g1, s00 * g2
+                q0, q1, q2 = sj * g0, sj * g1, sj * g2
+            else:
+                p0 = s00 * g0 + s01 * g1 + s02 * g2
+                p1 = s10 * g0 + s11 * g1 + s12 * g2
+                p2 = s20 * g0 + s21 * g1 + s22 * g2
+                q0 = S[j, 0, 0] * g0 + S[j, 0, 1] * g1
+                q1 = S[j, 1, 0] * g0 + S[j, 1, 1] * g1
+                q2 = 0.0
+                if three:
+                    q0 += S[j, 0, 2] * g2
+                    q1 += S[j, 1, 2] * g2
+                    q2 = S[j, 2, 0] * g0 + S[j, 2, 1] * g1 + S[j, 2, 2] * g2
+            f0, f1, f2 = p0 + q0, p1 + q1, p2 + q2
+            ai0 += mj * f0
+            ai1 += mj * f1
+            acc[j, 0] -= mi * f0
+            acc[j, 1] -= mi * f1
+            u0, u1 = vi0 - v[j, 0], vi1 - v[j, 1]
+            u2 = 0.0
+            if three:
+                ai2 += mj * f2
+                acc[j, 2] -= mi * f2
+                u2 = vi2 - v[j, 2]
+            dei -= mj * (u0 * p0 + u1 * p1 + u2 * p2)
+            de[j] -= mi * (u0 * q0 + u1 * q1 + u2 * q2)
+            if conduct:
+                ksum = kappa[i] + kappa[j]
+                if ksum > 0.0:
+                    d0, d1 = pd[k, 0], pd[k, 1]
+                    d2 = pd[k, 2] if three else 0.0
+                    r2 = d0 * d0 + d1 * d1 + d2 * d2
+                    h = (4.0 * kappa[i] * kappa[j] / ksum * (kT[i] - kT[j]) * f * r2
+                         / ((r2 + eps2) * rho[i] * rho[j]))
+                    dei += mj * h
+                    de[j] -= mi * h
+        acc[i, 0] += ai0
+        acc[i, 1] += ai1
+        if three:
+            acc[i, 2] += ai2
+        de[i] += dei

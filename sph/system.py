@@ -3,11 +3,12 @@ r"""The SPH right-hand side: parameters, neighbour list upkeep, and per-particle
 :class:`SPHSystem` turns a flat state ``y = (x, v, e)`` of all particles (layout in
 :mod:`sph.state`) into ``dy/dt``, following steps 2-6 of the paper's program:
 
-2. summation density :math:`\rho_i = m_i w(0) + \sum_j m_j w_{ij}`;
+2. summation density :math:`\rho_i = m_i w(0) + \sum_j m_j w_{ij}`, and in the
+   same pair walk :math:`\langle\nabla v\rangle` (step 5, only when viscous);
 3. boundary energies :math:`e_b = e(\rho_b, kT_\mathrm{wall})`;
 4. :math:`P(\rho, e)`, :math:`kT(\rho, e)` from the equation of state and
    :math:`\eta, \eta_b, \kappa` from the transport law;
-5. :math:`\langle\nabla v\rangle` (only when viscous);
+5. :math:`\langle\nabla kT\rangle` for output only (:meth:`SPHSystem.fields`);
 6. stress, accelerations (plus gravity) and :math:`de/dt` (:mod:`sph.equations`).
 
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
@@ -29,14 +30,14 @@ import numpy as np
 
 from hybrid.core.box import wrap_inplace
 from hybrid.core.kernels import WeightFunction
-from hybrid.core.neighbours import build_half_list, max_displacement2
+from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
 
 from .boundaries import boundary_energies, wall_contacts
 from .eos import IdealGas2D
-from .equations import momentum_energy, pair_gradients, stress_over_rho2, summation_density
-from .state import SPHState, pack, unpack
+from .equations import momentum_energy, scalar_gradient, stress_over_rho2, summation_density
+from .state import SPHState, unpack
 from .timestep import StableStep, stable_step
-from .transport import KinematicTransport, Transport
+from .transport import Transport
 
 
 @dataclass(frozen=True, eq=False)
@@ -49,8 +50,9 @@ class SPHParams:
         Weight function and its full range ``dr``; its ``dim`` is the system's.
     eos : object
         Equation of state with the :mod:`sph.eos` interface (default 2D ideal gas).
-    transport : Transport or KinematicTransport
-        Viscosities and conductivity (default: none, an ideal inviscid fluid).
+    transport : Transport, KinematicTransport or another law with their interface
+        Viscosities and conductivity (default: none, an ideal inviscid fluid);
+        e.g. :class:`sph.transport_table.TransportTable` from MD.
     gravity : sequence of float, optional
         Acceleration of gravity acting on fluid particles (e.g. ``(0, -g)``).
     skin : float, optional
@@ -61,7 +63,7 @@ class SPHParams:
 
     kernel: WeightFunction
     eos: object = field(default_factory=IdealGas2D)
-    transport: Transport | KinematicTransport = field(default_factory=Transport)
+    transport: object = field(default_factory=Transport)
     gravity: tuple | None = None
     skin: float | None = None
     softening: float = 0.01
@@ -73,9 +75,10 @@ class SPHParams:
             if not callable(getattr(self.eos, attr, None)):
                 raise ValueError(f"eos: must provide {attr}(rho, e) (see sph.eos), "
                                  f"got {type(self.eos).__name__}")
-        if not isinstance(self.transport, (Transport, KinematicTransport)):
-            raise ValueError(f"transport: must be Transport or KinematicTransport, "
-                             f"got {type(self.transport).__name__}")
+        for attr in ("coefficients", "viscous", "conducting", "todict"):
+            if not hasattr(self.transport, attr):
+                raise ValueError(f"transport: must provide {attr} (see sph.transport), "
+                                 f"got {type(self.transport).__name__}")
         dim = self.kernel.dim
         g = np.zeros(dim) if self.gravity is None else np.asarray(self.gravity, dtype=np.float64).ravel()
         if g.size != dim or not np.all(np.isfinite(g)):
@@ -127,7 +130,10 @@ class SPHSystem:
     """Right-hand side of the SPH equations for the particles of ``state``.
 
     The static data (masses, box, boundary mask and wall temperatures) come from
-    ``state``; the dynamic data from the ``y`` passed to :meth:`rhs`.
+    ``state``; the dynamic data from the ``y`` passed to :meth:`rhs`.  Inside,
+    particles are processed in cell order (re-sorted at every list rebuild, as
+    LAMMPS sorts atoms): a shuffled order made the pair loops 2.4 times slower at
+    N = 10^5.  Inputs and outputs are always in the state's own order.
 
     Parameters
     ----------
@@ -168,22 +174,40 @@ class SPHSystem:
 
     # neighbour list --------------------------------------------------------
     def _frame(self, x: np.ndarray) -> np.ndarray:
-        """Positions in the frame of the current list, rebuilding it if needed."""
+        """Positions in the frame of the current list, in cell order, rebuilding the list if needed."""
         half_skin2 = 0.25 * self.params.skin ** 2
         if self._list is not None:
             xf = x - self._offset
             if max_displacement2(xf, self._x_build) <= half_skin2:
-                return xf
+                return xf[self._perm]
+        r_list = self.kernel.dr + self.params.skin
         xb = np.array(x, dtype=np.float64)
-        self._list = build_half_list(xb, self.box.lengths, self.box.periodic,
-                                     self.kernel.dr + self.params.skin)
+        wrap_inplace(xb, self.box.lengths, self.box.periodic)
+        ncell = cell_grid(self.box.lengths, self.box.periodic, r_list)[0]
+        perm = bin_particles(xb, self.box.lengths, ncell)[2]
+        xs = xb[perm]
+        self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list)
+        cap = max(1, self._list[1].shape[0])
+        self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
+                       np.empty((cap, self.dim)))
         self._offset = x - xb
         self._x_build = xb
-        self.rebuilds += 1
+        self._perm = perm
+        self._m = self.m[perm]
+        self._fluid = self.fluid[perm]
+        self._boundary = self.boundary[perm]
+        self._kT_wall = self.kT_wall[perm]
         if self.has_boundary:
-            self._walls = wall_contacts(self.boundary, self._list[0], self._list[1])
-            self._live = self.fluid | self._walls
-        return xb
+            self._walls = wall_contacts(self._boundary, self._list[0], self._list[1])
+            self._live = self._fluid | self._walls
+        self.rebuilds += 1
+        return xs
+
+    def _unsort(self, a: np.ndarray) -> np.ndarray:
+        """A per-particle array in cell order, back in the state's order."""
+        out = np.empty_like(a)
+        out[self._perm] = a
+        return out
 
     def wrap(self, y: np.ndarray) -> None:
         """Wrap the positions of flat state ``y`` into the box, in place, keeping the list valid."""
@@ -195,49 +219,48 @@ class SPHSystem:
 
     # the equations ---------------------------------------------------------
     def _evaluate(self, y: np.ndarray, gradients: bool):
-        """Steps 2-6 at flat state ``y``; returns the intermediate arrays."""
+        """Steps 2-6 at flat state ``y``; returns the intermediate arrays, in cell order."""
         k, p = self.kernel, self.params
         x, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)
-        xf = self._frame(x)
+        xs = self._frame(x)
+        v, e = v[self._perm], e[self._perm]
         start, jlist, image, shifts = self._list
-        L = self.box.lengths
-        rho = self._rho
-        pairs = summation_density(k.code, k.dr, k.norm, xf, self.m, L, start, jlist, image, shifts, rho)
+        rho, m, cp = self._rho, self._m, self._pairs
+        viscous, conduct = bool(p.transport.viscous), bool(p.transport.conducting)
+        pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
+                                  shifts, rho, *cp, v, viscous or gradients, self._gv)
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
-        viscous, conduct = p.transport.viscous, p.transport.conducting
-        if viscous or gradients:
-            pair_gradients(k.code, k.dr, k.norm, xf, v, kT, self.m, rho, L, start, jlist, image, shifts,
-                           gradients, self._gv, self._gT)
+        if gradients:
+            scalar_gradient(*cp, kT, m, rho, self._gT)
         stress_over_rho2(P, rho, self._gv, eta, eta_b, viscous, self._S)
-        momentum_energy(k.code, k.dr, k.norm, xf, v, self.m, rho, self._S, kT, kappa, conduct,
-                        (p.softening * k.dr) ** 2, L, start, jlist, image, shifts, self._acc, self._de)
+        momentum_energy(*cp, v, m, rho, self._S, not viscous, kT, kappa, conduct,
+                        (p.softening * k.dr) ** 2, self._acc, self._de)
         acc, de = self._acc, self._de
         acc += self.gravity
         if self.has_boundary:
-            acc[self.boundary] = 0.0
-            de[self.boundary] = 0.0
-        return v, rho, e, P, kT, eta, eta_b, kappa, pairs
+            acc[self._boundary] = 0.0
+            de[self._boundary] = 0.0
+        return rho, e, P, kT, eta, eta_b, kappa, pairs
 
     def _material(self, rho: np.ndarray, e: np.ndarray):
-        """Steps 3-4: boundary energies, then P, kT and transport coefficients.
+        """Steps 3-4 (cell order): boundary energies, then P, kT and transport coefficients.
 
         Wall particles out of reach of the fluid (see :func:`wall_contacts`) keep
         ``P = 0``, zero transport coefficients and their stored ``e``: they only
         complete the densities of the others.
         """
         p = self.params
-        e = e.copy()
         if not self.has_boundary:
             eta, eta_b, kappa = p.transport.coefficients(rho, e, p.eos)
             return (e, np.asarray(p.eos.pressure(rho, e), dtype=np.float64),
                     np.asarray(p.eos.temperature(rho, e), dtype=np.float64), eta, eta_b, kappa)
-        live, walls = self._live, self._walls
-        e[walls] = boundary_energies(p.eos, rho[walls], self.kT_wall[walls])
+        live, walls, fluid = self._live, self._walls, self._fluid
+        e[walls] = boundary_energies(p.eos, rho[walls], self._kT_wall[walls])
         n = self.n
-        P, kT = np.zeros(n), self.kT_wall.copy()
+        P, kT = np.zeros(n), self._kT_wall.copy()
         eta, eta_b, kappa = np.zeros(n), np.zeros(n), np.zeros(n)
         P[live] = p.eos.pressure(rho[live], e[live])
-        kT[self.fluid] = p.eos.temperature(rho[self.fluid], e[self.fluid])
+        kT[fluid] = p.eos.temperature(rho[fluid], e[fluid])
         eta[live], eta_b[live], kappa[live] = p.transport.coefficients(rho[live], e[live], p.eos)
         return e, P, kT, eta, eta_b, kappa
 
@@ -249,22 +272,26 @@ class SPHSystem:
         y = np.asarray(y, dtype=np.float64)
         if y.ndim == 2:
             return np.stack([self.rhs(t, row) for row in y])
-        v = self._evaluate(y, gradients=False)[0]
-        return pack(v, self._acc, self._de)
+        self._evaluate(y, gradients=False)
+        n, nd = self.n, self.n * self.dim
+        out = np.empty(n * (2 * self.dim + 1))
+        out[:nd] = y[nd:2 * nd]
+        out[nd:2 * nd].reshape(n, self.dim)[self._perm] = self._acc
+        out[2 * nd:][self._perm] = self._de
+        return out
 
     def fields(self, y: np.ndarray) -> Fields:
         """All per-particle fields at flat state ``y`` (for output and diagnostics)."""
-        v, rho, e, P, kT, eta, eta_b, kappa, pairs = self._evaluate(y, gradients=True)
-        live = self._live if self.has_boundary else slice(None)
+        rho, e, P, kT, eta, eta_b, kappa, pairs = self._evaluate(y, gradients=True)
+        live = self._live if self.has_boundary else np.ones(self.n, np.bool_)
         c = np.zeros(self.n)
         c[live] = self.params.eos.sound_speed(rho[live], e[live])
-        S = self._S * (rho * rho)[:, None, None]
-        return Fields(rho=rho.copy(), e=e, P=P, kT=kT, c=c,
-                      eta=eta, eta_bulk=eta_b, kappa=kappa, grad_v=self._gv.copy(),
-                      grad_kT=self._gT.copy(), stress=S, heat_flux=-kappa[:, None] * self._gT,
-                      accel=self._acc.copy(), de_dt=self._de.copy(),
-                      active=self._live.copy() if self.has_boundary else np.ones(self.n, np.bool_),
-                      pairs=int(pairs))
+        u = self._unsort
+        return Fields(rho=u(rho), e=u(e), P=u(P), kT=u(kT), c=u(c), eta=u(eta), eta_bulk=u(eta_b),
+                      kappa=u(kappa), grad_v=u(self._gv), grad_kT=u(self._gT),
+                      stress=u(self._S * (rho * rho)[:, None, None]),
+                      heat_flux=u(-kappa[:, None] * self._gT), accel=u(self._acc), de_dt=u(self._de),
+                      active=u(live), pairs=int(pairs))
 
     def stable_step(self, y: np.ndarray) -> StableStep:
         """Stable-step estimate at flat state ``y`` (fluid particles; see :mod:`sph.timestep`)."""

@@ -54,7 +54,7 @@ _MOMENTS = ((3.0 / 8.0, 7.0 / 80.0, 1.0 / 32.0),
 _SURFACE = (2.0, 2.0 * np.pi, 4.0 * np.pi)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def shape(code, x):
     """Dimensionless shape ``f(x)`` of weight function ``code``; 0 for ``x >= 1``."""
     if x >= 1.0:
@@ -69,7 +69,7 @@ def shape(code, x):
     return u * u * u
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def shape_derivative(code, x):
     """``df/dx`` of weight function ``code``; 0 for ``x >= 1``."""
     if x >= 1.0:

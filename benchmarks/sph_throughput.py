@@ -1,0 +1,163 @@
+"""SPH throughput, native engine vs the LAMMPS SPH package, on the same 2D configuration.
+
+System: a jittered square lattice at number density 1 (spacing 1, jitter 0.05, random
+velocities of rms 0.1, e = 1), periodic, with Lucy's weight function of range
+``dr = (21/pi)^(1/2) = 2.585`` so that each particle has about 20 neighbours within
+``dr``; N = 10^4 and 10^5.  Engines, each on the same positions and velocities:
+
+* native, ideal gas without dissipation (density pass + momentum/energy pass);
+* native, Navier-Stokes-Fourier: ideal gas with eta = eta_b = kappa = 0.1 (density,
+  velocity-gradient and momentum/energy/conduction passes);
+* LAMMPS (1 thread), ``atom_style sph``, ``pair_style hybrid/overlay sph/rhosum 1
+  sph/idealgas`` (Lucy kernel, full range h = dr, Monaghan artificial viscosity 0.1),
+  ``fix sph`` + ``fix enforce2d``.
+
+Both keep Verlet lists with skin 0.25 dr, rebuilt when a particle has moved more than
+skin/2.  Figures:
+
+* particle-steps/s: N x (full steps) / s; a native step is a classic RK4 step (four
+  right-hand sides), a LAMMPS step is one force evaluation (``fix sph`` is a
+  velocity-Verlet-like scheme);
+* pair interactions/s: (pairs within dr) x (right-hand-side evaluations) / s, one
+  evaluation being everything one time derivative needs (native: 2 or 3 pair passes;
+  LAMMPS: rhosum + idealgas, 2 passes);
+* their ratio native/LAMMPS, both single-threaded ("per thread").
+
+Each figure is the median over ``--repeats`` timed runs after a warm-up (numba
+compilation, LAMMPS setup); the engines take turns within each repeat so that load
+changes on a shared machine hit them alike.  Example::
+
+    python benchmarks/sph_throughput.py                       # N = 10^4 and 10^5
+    python benchmarks/sph_throughput.py --n 10000 --steps 20 --repeats 5
+"""
+
+from __future__ import annotations
+
+import argparse
+import platform
+import statistics
+import time
+
+import numpy as np
+
+from hybrid.core.box import Box
+from hybrid.core.kernels import WeightFunction
+from hybrid.core.rk4 import rk4_step
+from hybrid.lammps import lammps_version, new_lammps
+from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport, lattice_mass, square_lattice
+
+DR = float(np.sqrt(21.0 / np.pi))
+SKIN = 0.25 * DR
+DT = 0.02
+
+
+def cpu_name() -> str:
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
+
+
+def configuration(n: int, seed: int = 1):
+    """Jittered square lattice of ``side^2 ~ n`` particles, velocities rms 0.1, zero momentum."""
+    side = int(round(np.sqrt(n)))
+    rng = np.random.default_rng(seed)
+    x = square_lattice(side, side, 1.0) + rng.normal(0.0, 0.05, (side * side, 2))
+    v = rng.normal(0.0, 0.1, x.shape)
+    return x, v - v.mean(0), Box([float(side), float(side)])
+
+
+class Native:
+    """RK4 steps of the native engine; ``rhs_per_step`` = 4."""
+
+    rhs_per_step = 4
+
+    def __init__(self, x, v, box, transport):
+        W = WeightFunction("lucy", DR, 2)
+        state = SPHState(x, v, 1.0, lattice_mass(W, 1.0, 1.0), box)
+        self.system = SPHSystem(state, SPHParams(W, IdealGas2D(), transport, skin=SKIN))
+        self.y = state.pack()
+        self.pairs = self.system.fields(self.y).pairs
+
+    def run(self, steps: int) -> float:
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            self.y = rk4_step(self.system.rhs, 0.0, self.y, DT)
+            self.system.wrap(self.y)
+        return time.perf_counter() - t0
+
+
+class Lammps:
+    """LAMMPS SPH package on the same particles; ``rhs_per_step`` = 1."""
+
+    rhs_per_step = 1
+
+    def __init__(self, x, v, box, pairs):
+        n = x.shape[0]
+        lx, ly = (float(a) for a in box.lengths)
+        self.lmp = new_lammps(1)
+        self.lmp.commands_list([
+            "units lj", "dimension 2", "atom_style sph", "boundary p p p", "atom_modify map array",
+            f"region box block 0 {lx!r} 0 {ly!r} -0.5 0.5", "create_box 1 box", "mass 1 1.0"])
+        x3, v3 = np.zeros((n, 3)), np.zeros((n, 3))
+        x3[:, :2], v3[:, :2] = box.wrap(x), v
+        self.lmp.create_atoms(n, np.arange(1, n + 1), np.ones(n, dtype=np.int32), x3.ravel(), v3.ravel())
+        self.lmp.commands_list([
+            "set group all sph/rho 1.0", "set group all sph/e 1.0",
+            "pair_style hybrid/overlay sph/rhosum 1 sph/idealgas",
+            f"pair_coeff * * sph/rhosum {DR!r}", f"pair_coeff * * sph/idealgas 0.1 {DR!r}",
+            "fix integrate all sph", "fix 2d all enforce2d",
+            f"neighbor {SKIN!r} bin", "neigh_modify every 1 delay 0 check yes",
+            f"timestep {DT!r}", "thermo 0", "run 0 post no"])
+        self.pairs = pairs
+
+    def run(self, steps: int) -> float:
+        t0 = time.perf_counter()
+        self.lmp.command(f"run {steps} pre no post no")
+        return time.perf_counter() - t0
+
+
+def measure(n: int, steps: int, repeats: int) -> None:
+    x, v, box = configuration(n)
+    engines = {"native ideal gas": Native(x, v, box, Transport()),
+               "native Navier-Stokes-Fourier": Native(x, v, box, Transport(0.1, 0.1, 0.1))}
+    pairs = engines["native ideal gas"].pairs
+    engines["LAMMPS sph/rhosum+idealgas"] = Lammps(x, v, box, pairs)
+    for eng in engines.values():  # warm-up: compilation, first list builds
+        eng.run(1)
+    times = {name: [] for name in engines}
+    for _ in range(repeats):
+        for name, eng in engines.items():
+            times[name].append(eng.run(steps))
+    print(f"N = {x.shape[0]}, pairs within dr = {pairs} ({2 * pairs / x.shape[0]:.1f} neighbours "
+          f"each), {steps} steps x {repeats} repeats, medians")
+    rate = {}
+    for name, eng in engines.items():
+        t = statistics.median(times[name])
+        rate[name] = pairs * eng.rhs_per_step * steps / t
+        print(f"  {name:30s} {t / steps * 1e3:9.2f} ms/step {x.shape[0] * steps / t:11.3e} particle-steps/s"
+              f" {rate[name]:11.3e} pair interactions/s")
+    ref = rate["LAMMPS sph/rhosum+idealgas"]
+    for name in list(engines)[:2]:
+        print(f"  ratio {name} / LAMMPS, pair interactions per second per thread: {rate[name] / ref:.2f}")
+    engines["LAMMPS sph/rhosum+idealgas"].lmp.close()
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--n", type=int, nargs="+", default=[10_000, 100_000], help="particle numbers")
+    ap.add_argument("--steps", type=int, default=None, help="steps per timed run (default 20 for "
+                    "N <= 10^4, 4 above)")
+    ap.add_argument("--repeats", type=int, default=3, help="timed runs per engine (default 3)")
+    args = ap.parse_args(argv)
+    print(f"SPH throughput on {cpu_name()}, {lammps_version()}, 1 thread per engine")
+    for n in args.n:
+        measure(n, args.steps or (20 if n <= 10_000 else 4), args.repeats)
+
+
+if __name__ == "__main__":
+    main()
