@@ -111,21 +111,23 @@ def heat_current(kind, params, r_cut, x, v, m, lengths, periodic):
     return out
 
 
-def autocorrelation(series: np.ndarray, nlag: int) -> np.ndarray:
+def autocorrelation(series: np.ndarray, nlag: int, partner: np.ndarray | None = None) -> np.ndarray:
     r"""Sum over components of :math:`\langle a(0) a(t)\rangle` for lags ``0..nlag-1``, by FFT.
 
     ``series`` has shape (n,) or (n, k); the mean is *not* subtracted (the currents
     used here have zero mean by symmetry).  Each lag is normalised by the number of
-    products, ``n - lag`` (unbiased estimator).
+    products, ``n - lag`` (unbiased estimator).  With ``partner`` (same shape) it is
+    the symmetrised cross-correlation :math:`\tfrac12\langle a(0)b(t) + b(0)a(t)\rangle`.
     """
     a = np.asarray(series, dtype=np.float64)
     a = a.reshape(a.shape[0], -1)
+    b = a if partner is None else np.asarray(partner, dtype=np.float64).reshape(a.shape)
     n = a.shape[0]
     if not 1 <= nlag <= n:
         raise ValueError(f"nlag: must be in 1..{n} (series length), got {nlag}")
     size = 1 << int(np.ceil(np.log2(2 * n)))
-    spec = np.fft.rfft(a, size, axis=0)
-    acf = np.fft.irfft((spec * spec.conj()).real.sum(axis=1), size)[:nlag]
+    fa, fb = np.fft.rfft(a, size, axis=0), np.fft.rfft(b, size, axis=0)
+    acf = np.fft.irfft((fa * fb.conj()).real.sum(axis=1), size)[:nlag]
     return acf / (n - np.arange(nlag))
 
 
@@ -188,7 +190,7 @@ class GreenKubo:
 
 
 def green_kubo(series: np.ndarray, dt: float, prefactor: float, t_max: float,
-               n_blocks: int = 20) -> GreenKubo:
+               n_blocks: int = 20, partner: np.ndarray | None = None) -> GreenKubo:
     r"""Green-Kubo integral :math:`\text{prefactor}\int_0^{t_c}\sum_k\langle a_k(0)a_k(t)\rangle dt`.
 
     Parameters
@@ -203,6 +205,8 @@ def green_kubo(series: np.ndarray, dt: float, prefactor: float, t_max: float,
         Largest cutoff time; blocks must be at least 10 times longer.
     n_blocks : int
         Contiguous blocks for the error bars (>= 4).
+    partner : ndarray, optional
+        A second series of the same shape: the symmetrised cross-correlation instead.
     """
     a = np.asarray(series, dtype=np.float64)
     if not (dt > 0 and np.isfinite(dt)):
@@ -214,7 +218,9 @@ def green_kubo(series: np.ndarray, dt: float, prefactor: float, t_max: float,
     if not (t_max > 0 and nb >= 10 * (nlag - 1)):
         raise ValueError(f"t_max: must be in (0, {nb * dt / 10:.4g}] (a tenth of a block of "
                          f"{nb} samples), got {t_max}")
-    acfs = np.array([prefactor * autocorrelation(a[b * nb:(b + 1) * nb], nlag)
+    pb = None if partner is None else np.asarray(partner, dtype=np.float64)
+    acfs = np.array([prefactor * autocorrelation(a[b * nb:(b + 1) * nb], nlag,
+                                                 None if pb is None else pb[b * nb:(b + 1) * nb])
                      for b in range(n_blocks)])
     ints = running_integral(acfs, dt)
     se = lambda y: y.std(axis=0, ddof=1) / np.sqrt(n_blocks)
@@ -231,11 +237,16 @@ def shear_components(pressure: np.ndarray) -> np.ndarray:
 
 
 def shear_viscosity(pressure: np.ndarray, volume: float, kT: float, dt: float, t_max: float,
-                    n_blocks: int = 20) -> GreenKubo:
-    """Green-Kubo shear viscosity (module docstring) from pressure tensors (ns, d, d) every ``dt``."""
+                    n_blocks: int = 20, partner: np.ndarray | None = None) -> GreenKubo:
+    """Green-Kubo shear viscosity (module docstring) from pressure tensors (ns, d, d) every ``dt``.
+
+    With ``partner`` (another tensor series, e.g. the kinetic part :math:`\sum m v_a v_b/V`)
+    the same integral of the cross-correlation of the two traceless tensors.
+    """
     d = np.asarray(pressure).shape[-1]
     pre = volume / (kT * (d - 1) * (d + 2))
-    return green_kubo(shear_components(pressure), dt, pre, t_max, n_blocks)
+    q2 = None if partner is None else shear_components(partner)
+    return green_kubo(shear_components(pressure), dt, pre, t_max, n_blocks, q2)
 
 
 def bulk_viscosity(pressure: np.ndarray, volume: float, kT: float, dt: float, t_max: float,
@@ -259,12 +270,14 @@ def thermal_conductivity(heat: np.ndarray, volume: float, kT: float, dt: float, 
 class CurrentSeries:
     """Pressure tensor and heat current sampled every ``dt`` along an NVE run.
 
-    ``pressure`` (ns, d, d) [eps/sigma^d]; ``heat`` (ns, d): J, the sum of
-    the terms of :func:`heat_current` (extensive); ``kT`` (ns,) with :math:`kT = 2K/(dN)`.
+    ``pressure`` (ns, d, d) [eps/sigma^d] and its kinetic part ``kinetic``
+    (:math:`\sum m v_a v_b/V`); ``heat`` (ns, d): J, the sum of the terms of
+    :func:`heat_current` (extensive); ``kT`` (ns,) with :math:`kT = 2K/(dN)`.
     """
 
     t: np.ndarray
     pressure: np.ndarray
+    kinetic: np.ndarray
     heat: np.ndarray
     kT: np.ndarray
     n: int
@@ -283,6 +296,12 @@ class CurrentSeries:
         """:func:`shear_viscosity` of this run at its mean ``kT``."""
         return shear_viscosity(self.pressure, self.volume, self.temperature, self.dt, t_max, n_blocks)
 
+    def viscosity_kinetic_cross(self, t_max: float, n_blocks: int = 20) -> GreenKubo:
+        """Cross integral of the stress with its kinetic part: the share of eta carried by
+        the momentum flux of the atoms' own motion (kinetic-kinetic plus kinetic-virial)."""
+        return shear_viscosity(self.pressure, self.volume, self.temperature, self.dt, t_max,
+                               n_blocks, self.kinetic)
+
     def conductivity(self, t_max: float, n_blocks: int = 20) -> GreenKubo:
         """:func:`thermal_conductivity` of this run (total current) at its mean ``kT``."""
         return thermal_conductivity(self.heat, self.volume, self.temperature, self.dt, t_max,
@@ -292,12 +311,17 @@ class CurrentSeries:
         """:func:`bulk_viscosity` of this run at its mean ``kT``."""
         return bulk_viscosity(self.pressure, self.volume, self.temperature, self.dt, t_max, n_blocks)
 
+    def head(self, m: int) -> "CurrentSeries":
+        """The first ``m`` samples (for the run-length dependence)."""
+        return CurrentSeries(self.t[:m], self.pressure[:m], self.kinetic[:m], self.heat[:m],
+                             self.kT[:m], self.n, self.volume, self.dt)
+
     @staticmethod
     def concatenate(parts: list["CurrentSeries"]) -> "CurrentSeries":
         p0 = parts[0]
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts])
-        return CurrentSeries(cat("t"), cat("pressure"), cat("heat"), cat("kT"), p0.n, p0.volume,
-                             p0.dt)
+        return CurrentSeries(cat("t"), cat("pressure"), cat("kinetic"), cat("heat"), cat("kT"), p0.n,
+                             p0.volume, p0.dt)
 
 
 def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = False,
@@ -320,6 +344,7 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
     d = st.dim
     t = np.empty(nsamples)
     pressure = np.empty((nsamples, d, d))
+    kinetic = np.empty((nsamples, d, d))
     heat = np.empty((nsamples, d))
     kT = np.empty(nsamples)
     lengths = np.asarray(st.box.lengths, dtype=np.float64)
@@ -327,10 +352,12 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
         tr = sim.run(sample_every, sample_every=sample_every, segment=sample_every)
         t[k] = tr.t[-1]
         pressure[k] = tr.pressure_tensor[-1]
+        kinetic[k] = tr.Kin[-1] / st.box.volume
         kT[k] = tr.kT[-1]
         heat[k] = heat_current(pot.kind, pot.params, pot.r_cut, st.x, st.v, st.m, lengths,
                                st.box.periodic).sum(axis=0)
-    return CurrentSeries(t, pressure, heat, kT, st.n, st.box.volume, sample_every * sim.integrator.dt)
+    return CurrentSeries(t, pressure, kinetic, heat, kT, st.n, st.box.volume,
+                         sample_every * sim.integrator.dt)
 
 
 def nve_from_isokinetic(state, potential, dt: float, equil: int, sample_every: int = 10):

@@ -249,3 +249,22 @@ def test_transport_table_rejects_bad_input():
         TransportTable([1.0, 0.9], [1.0], [[1], [1]], [[1], [1]], [[1], [1]])
     with pytest.raises(ValueError, match="kappa: must be finite and >= 0"):
         TransportTable([1.0], [1.0], [[1.0]], [[0.0]], [[-1.0]])
+
+
+@needs_lammps
+def test_lammps_shear_energy_ledger_and_the_nvt_sllod_double_count():
+    """Planar shear in LAMMPS: with fix nvt on the peculiar velocities the energy ledger
+    closes (heat + change of H0 = rate V int(-P_xy) dt, to the integrator's error); with
+    fix nvt/sllod (LAMMPS 2025.7) the surplus equals exactly the kinetic-stress work,
+    i.e. the SLLOD term is applied on top of lab-frame velocities (dp/dt = F - 2 rate p_y)."""
+    from hybrid.lammps.transport import homogeneous_shear
+
+    st, _ = nve_from_isokinetic(lattice_state(144, 1.0, 1.0, seed=6), Posch(), 0.002, 4000)
+    newton = homogeneous_shear(st, Posch(), 0.1, 40_000, 2000, sllod=False)
+    sllod = homogeneous_shear(st, Posch(), 0.1, 40_000, 2000, sllod=True)
+    # the ledger's residual for exact dynamics is a few eps (O(dt) bias handling in LAMMPS)
+    assert abs(newton.excess) < 0.15 * newton.work_kinetic, newton
+    assert sllod.excess / sllod.work_kinetic == pytest.approx(1.0, abs=0.15), (
+        "LAMMPS fix nvt/sllod no longer adds the kinetic work twice: recheck "
+        "hybrid.lammps.transport.homogeneous_shear and the SLLOD note in the README")
+    assert newton.profile_slope == pytest.approx(1.0, abs=0.1)

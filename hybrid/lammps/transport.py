@@ -81,19 +81,25 @@ def nve_currents(state, potential, steps: int, sample_every: int = 10, dt: float
                 "compute pea all pe/atom", "compute sa all stress/atom NULL virial",
                 "compute flux all heat/flux kea pea sa",
                 f"fix samples all ave/time {sample_every} 1 {sample_every} c_ptens[*] c_flux[1] "
-                f'c_flux[2] c_flux[3] c_ke start 1 file {out} format " %.17g"'])
+                f'c_flux[2] c_flux[3] c_ke c_vir[*] start 1 file {out} format " %.17g"'])
             _run(lmp, steps, segment, bar)
             lmp.command("unfix samples")
             data = np.atleast_2d(np.loadtxt(out, comments="#"))
     finally:
         bar.close()
         lmp.close()
-    step, p6, flux, ke = data[:, 0], data[:, 1:7], data[:, 7:10], data[:, 10]
-    full = np.stack([p6[:, [0, 3, 4]], p6[:, [3, 1, 5]], p6[:, [4, 5, 2]]], axis=1)
+    step, p6, flux, ke, w6 = data[:, 0], data[:, 1:7], data[:, 7:10], data[:, 10], data[:, 11:17]
     if not np.all(np.isfinite(data)):
         raise RuntimeError(f"LAMMPS gave non-finite pressure or heat flux (dt={dt}); reduce dt")
-    return CurrentSeries(step * dt, full[:, :dim, :dim], flux[:, :dim], 2.0 * ke / (dim * n), n,
+    full, vir = _tensor(p6, dim), _tensor(w6, dim)
+    return CurrentSeries(step * dt, full, full - vir, flux[:, :dim], 2.0 * ke / (dim * n), n,
                          volume, sample_every * dt)
+
+
+def _tensor(p6: np.ndarray, dim: int) -> np.ndarray:
+    """LAMMPS's (xx, yy, zz, xy, xz, yz) columns (ns, 6) as tensors (ns, dim, dim)."""
+    full = np.stack([p6[:, [0, 3, 4]], p6[:, [3, 1, 5]], p6[:, [4, 5, 2]]], axis=1)
+    return full[:, :dim, :dim]
 
 
 @dataclass(frozen=True)
@@ -242,3 +248,116 @@ def muller_plathe(state, potential, quantity: str, swap_every: int, steps: int, 
     return MullerPlathe(quantity, swap_every, coef, abs(coef) * float(rel), grad,
                         float(gb.std(ddof=1) / np.sqrt(n_blocks)), flux, kT, n, steps, dt, nbins, y,
                         response.mean(axis=0))
+
+
+@dataclass(frozen=True)
+class HomogeneousShear:
+    """Steady planar shear at ``rate`` in LAMMPS (``fix deform xy erate``, ``remap v``).
+
+    ``eta = -<P_xy>/rate`` with the kinetic part of the peculiar velocities
+    (``compute temp/deform`` bias removed), ``eta_lab`` with the lab velocities
+    (``thermo_temp``); ``eta_kinetic = -<P^K_xy>/rate`` is the kinetic part alone.
+    Energy ledger over the production run, exact along the trajectory up to the
+    integrator's O(dt^2): ``heat`` removed by the Nose-Hoover thermostat (change of its
+    energy), ``d_internal`` the change of :math:`H_0 = K_{peculiar} + U`, ``work =
+    rate V \int(-P_{xy})dt`` the dissipation of planar shear and ``work_kinetic`` the same
+    integral of the kinetic part alone.  ``excess = heat + d_internal - work`` is the
+    energy put in beyond planar-shear dissipation: zero for exact shear dynamics.
+    ``profile_slope``: fitted :math:`\partial\langle v_x\rangle/\partial y` over ``rate``.
+    """
+
+    sllod: bool
+    rate: float
+    eta: float
+    err: float
+    eta_lab: float
+    eta_lab_err: float
+    eta_kinetic: float
+    heat: float
+    d_internal: float
+    work: float
+    work_kinetic: float
+    profile_slope: float
+    kT: float
+    n: int
+    steps: int
+    dt: float
+
+    @property
+    def excess(self) -> float:
+        return self.heat + self.d_internal - self.work
+
+    def todict(self) -> dict:
+        return {**asdict(self), "excess": self.excess}
+
+
+def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sllod: bool = True,
+                      kT: float = 1.0, tdamp: float = 0.1, sample_every: int = 5, nbins: int = 20,
+                      dt: float = 0.002, style: str = "table", progress: bool = False,
+                      segment: int = 50_000) -> HomogeneousShear:
+    """Planar shear of ``state`` in LAMMPS, with ``fix nvt/sllod`` or without the SLLOD term.
+
+    Both start from the linear profile :math:`v_x = \dot\gamma y` (``velocity ramp``) in a
+    triclinic box sheared by ``fix deform 1 xy erate rate remap v`` (atoms crossing the
+    y boundary change :math:`v_x` by :math:`\pm\dot\gamma L_y`).  ``sllod=True``: ``fix
+    nvt/sllod`` (its own ``temp/deform``); ``sllod=False``: ``fix nvt`` thermostatting the
+    same ``temp/deform`` peculiar velocities, i.e. Newton's equations in the lab frame
+    with Lees-Edwards boundaries.  LAMMPS stores lab-frame velocities, for which exact
+    SLLOD planar shear *is* Newton's equation (:math:`m\ddot x = F_x` follows from
+    :math:`\dot x = p_x/m + \dot\gamma y`, :math:`\dot p_x = F_x - \dot\gamma p_y`); the
+    energy ledger of :class:`HomogeneousShear` shows which dynamics a run integrated.
+    ``kT`` is our temperature (:math:`K = (d/2)NkT`); samples every ``sample_every`` steps.
+    """
+    from tqdm.auto import tqdm
+
+    from hybrid.core.stats import block_average
+
+    from .md import lammps_temperature
+
+    if not (rate > 0 and np.isfinite(rate)):
+        raise ValueError(f"rate: must be > 0, got {rate}")
+    if steps < 64 * sample_every:
+        raise ValueError(f"steps: must be >= {64 * sample_every} (64 samples), got {steps}")
+    n, dim, volume = state.n, state.dim, state.box.volume
+    ly = float(state.box.lengths[1])
+    t_l = lammps_temperature(kT, n, dim)
+    lmp = build_lammps(state, potential, style, dt=dt)
+    bar = tqdm(total=equil + steps, desc=f"LAMMPS shear {'sllod' if sllod else 'nvt'} {rate}",
+               unit="step", disable=not progress, leave=False)
+    try:
+        thermostat = ([f"fix th all nvt/sllod temp {t_l!r} {t_l!r} {tdamp!r}"] if sllod else
+                      [f"fix th all nvt temp {t_l!r} {t_l!r} {tdamp!r}", "fix_modify th temp tdef"])
+        lmp.commands_list([
+            "change_box all triclinic", "compute tdef all temp/deform",
+            f"velocity all ramp vx 0.0 {rate * ly!r} y 0.0 {ly!r} sum yes units box",
+            f"fix def all deform 1 xy erate {rate!r} remap v", *thermostat,
+            "compute ppec all pressure tdef", "compute plab all pressure thermo_temp",
+            f"compute layers all chunk/atom bin/1d y lower {1.0 / nbins!r} units reduced"])
+        _run(lmp, equil, segment, bar)
+        with tempfile.TemporaryDirectory() as tmp:
+            out, prof = Path(tmp) / "shear.txt", Path(tmp) / "profile.txt"
+            lmp.commands_list([
+                f"fix s all ave/time {sample_every} 1 {sample_every} c_ppec[4] c_plab[4] c_vir[4] "
+                f'f_th c_tdef c_thermo_pe file {out} format " %.17g"',
+                f"fix prof all ave/chunk {sample_every * 20} 1 {sample_every * 20} layers vx "
+                f'file {prof} format " %.17g"'])
+            _run(lmp, steps, segment, bar)
+            lmp.commands_list(["unfix s", "unfix prof"])
+            data = np.atleast_2d(np.loadtxt(out, comments="#"))
+            _, _, vx = _read_chunks(prof, nbins)
+    finally:
+        bar.close()
+        lmp.close()
+    t = data[:, 0] * dt
+    p_pec, p_lab, p_vir, e_th, t_def, u = (data[:, k] for k in range(1, 7))
+    eta, eta_lab = block_average(-p_pec / rate), block_average(-p_lab / rate)
+    k_pec = 0.5 * (dim * n - dim) * t_def  # temp/deform counts dN - d degrees of freedom
+    integral = lambda y: float(np.sum(0.5 * (y[1:] + y[:-1]) * np.diff(t)))
+    y = (np.arange(nbins) + 0.5) * ly / nbins
+    slope = np.polyfit(y, vx.mean(axis=0), 1)[0]
+    return HomogeneousShear(
+        sllod, rate, eta.mean, eta.err, eta_lab.mean, eta_lab.err,
+        float(-(p_pec - p_vir).mean() / rate), float(e_th[-1] - e_th[0]),
+        float(k_pec[-1] + u[-1] - k_pec[0] - u[0]), rate * volume * integral(-p_pec),
+        rate * volume * integral(-(p_pec - p_vir)), float(slope / rate),
+        float(t_def.mean() * (dim * n - dim) / (dim * n)), n, steps, dt)
