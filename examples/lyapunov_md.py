@@ -56,7 +56,7 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="short runs (smoke test)")
     args = ap.parse_args(argv)
     cases = []
-    for n, steps in ((16, 40_000), (36, 8_000)):
+    for n, steps in ((16, 40_000), (36, 16_000)):
         for state, d in STATES.items():
             steps_ = 2_000 if args.quick else steps
             cases.append(MDCase(label=f"{state}_{n}", n=n, rho=d["rho"], kT=d["kT"], steps=steps_,
@@ -102,8 +102,7 @@ def main(argv=None) -> int:
     h5 = os.path.join(args.out_dir, "lyapunov_md.h5")
     png = os.path.join(args.out_dir, "lyapunov_md.png")
     write_h5(h5, results, command_line=shlex.join([sys.executable, *sys.argv]))
-    plot_spectra([{**r.case.todict(), "exponents": r.spectrum.exponents, "errors": r.spectrum.errors}
-                  for r in results], png, "Posch potential, 2D: fluid (rho 1, kT 1) and solid (rho 1.4, kT 0.5)")
+    plot_spectra([r.plot_case() for r in results], png, "Posch potential, 2D: fluid (rho 1, kT 1) and solid (rho 1.4, kT 0.5)")
     print(f"\nwrote {h5} and {png}")
     return 0
 

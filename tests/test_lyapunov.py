@@ -234,3 +234,58 @@ def test_tangent_needs_jvp_and_too_many_exponents():
         lyapunov_spectrum(lorenz, np.ones(3), LyapunovParams(dt=0.01, steps=16, method="tangent"))
     with pytest.raises(ValueError, match="n_exponents"):
         lyapunov_spectrum(lorenz, np.ones(3), LyapunovParams(dt=0.01, steps=16, n_exponents=4))
+
+
+# ---------------------------------------------------------------- SPH (Figure 5)
+
+def lucy_brute_force_rhs(x, v, e, L, dr):
+    """Inviscid 2D ideal-gas SPH (P = rho e, unit masses) summed over every periodic image, in numpy."""
+    c = 5.0 / (np.pi * dr * dr)
+    s = np.array([(a, b) for a in range(-2, 3) for b in range(-2, 3)], dtype=float) * L
+    d = x[:, None, None, :] - x[None, :, None, :] - s[None, None, :, :]  # (i, j, image, 2)
+    r = np.linalg.norm(d, axis=-1)
+    q = np.minimum(r / dr, 1.0)
+    w = c * (1 + 3 * q) * (1 - q) ** 3
+    dw = -12 * c / dr * q * (1 - q) ** 2
+    rho = w.sum(axis=(1, 2))
+    g = np.where(r[..., None] > 0, dw[..., None] * d / np.maximum(r, 1e-300)[..., None], 0.0)  # grad_i w
+    s_i = e / rho  # P / rho^2
+    acc = -np.einsum("ijk,ijka->ia", np.ones_like(r), (s_i[:, None] + s_i[None, :])[:, :, None, None] * g)
+    vij = v[:, None, :] - v[None, :, :]
+    de = s_i * np.einsum("ija,ijka->i", vij, g)
+    return rho, acc, de
+
+
+def test_sph_rhs_sums_every_periodic_image():
+    """dr = 3 > half the box height: the SPH rhs equals an all-images brute-force sum, not the nearest image."""
+    from sph.ode import BOX, entropies, paper_gas
+
+    system, y0 = paper_gas(3.0, internal=16.0, kinetic=1.0, seed=3)
+    y = y0 + 0.05 * np.random.default_rng(0).standard_normal(y0.size) * np.r_[np.ones(64), np.zeros(16)]
+    x, v, e = y[:32].reshape(16, 2), y[32:64].reshape(16, 2), y[64:]
+    rho, acc, de = lucy_brute_force_rhs(x, v, e, np.array(BOX), 3.0)
+    dy = system.rhs(0.0, y)
+    np.testing.assert_allclose(system.fields(y).rho, rho, rtol=1e-12)
+    np.testing.assert_allclose(dy[32:64].reshape(16, 2), acc, rtol=0, atol=1e-11 * np.abs(acc).max())
+    np.testing.assert_allclose(dy[64:], de, rtol=0, atol=1e-11 * np.abs(de).max())
+    # the nearest image alone would be wrong at this range
+    dmin = x[:, None] - x[None, :]
+    dmin -= np.array(BOX) * np.round(dmin / np.array(BOX))
+    qn = np.minimum(np.linalg.norm(dmin, axis=-1) / 3.0, 1.0)
+    rho_nearest = (5 / (9 * np.pi) * (1 + 3 * qn) * (1 - qn) ** 3).sum(axis=1)
+    assert np.abs(rho_nearest / rho - 1).min() > 0.05  # 8-9 %: far outside the 1e-12 agreement above
+    np.testing.assert_allclose(entropies(system, y), e / rho, rtol=1e-12)
+
+
+def test_sph_sum_of_exponents_is_exact_density_change():
+    """Ideal-gas SPH: div F = sum_i dln(rho_i)/dt, so sum lambda = sum_i ln(rho_i(T)/rho_i(0)) / T."""
+    from sph.ode import divergence, entropies, paper_gas
+
+    system, y0 = paper_gas(2.5, internal=16.0, kinetic=1.0, seed=1)
+    p = LyapunovParams(dt=0.1, steps=40, renorm_every=2, offset=1e-7, seed=1)
+    s = lyapunov_spectrum(system.rhs, y0, p, divergence=lambda t, y: divergence(system, y))
+    exact = np.log(system.fields(s.y_final).rho / system.fields(y0).rho).sum() / s.t[-1]
+    assert abs(exact) > 1e-3  # density changes: a real test of the identity
+    assert s.total().mean == pytest.approx(exact, rel=1e-3)
+    assert abs(s.contraction().mean - exact) < 0.05 * np.sqrt(np.mean(s.divergence ** 2))
+    np.testing.assert_allclose(entropies(system, s.y_final), entropies(system, y0), rtol=1e-4)

@@ -82,18 +82,76 @@ class MDCase:
                               transient=self.transient, offset=self.offset if offset is None else offset,
                               seed=self.seed)
 
+    @property
+    def title(self) -> str:
+        return (f"{self.label}: N = {self.n}, rho = {self.rho:g}, kT = {self.kT:g}"
+                + (" (isokinetic)" if self.isokinetic else ""))
+
     def todict(self) -> dict:
-        return asdict(self)
+        return {**asdict(self), "title": self.title}
+
+
+@dataclass(frozen=True)
+class SPHCase:
+    """One SPH Lyapunov case of Figure 5 (:func:`sph.ode.paper_gas`) and its spectrum settings."""
+
+    label: str = "e16k1"
+    internal: float = 16.0
+    kinetic: float = 1.0
+    dr: float = 2.5
+    kernel: str = "lucy"
+    steps: int = 1_000
+    transient: int = 100
+    dt: float = 0.1
+    renorm_every: int = 2
+    offset: float = 1e-7
+    seed: int = 1
+    system: str = "sph"
+
+    def __post_init__(self):
+        checks = [
+            ("internal", np.isfinite(self.internal) and self.internal > 0, "> 0"),
+            ("kinetic", np.isfinite(self.kinetic) and self.kinetic > 0, "> 0"),
+            ("dr", np.isfinite(self.dr) and 0.5 <= self.dr < BOX_MIN_SPH, f"in [0.5, {BOX_MIN_SPH:g})"),
+            ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.2, "in (0, 0.2]"),
+            ("label", self.label.isidentifier(), "a name of letters, digits and _"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+        self.lyapunov_params()
+
+    lyapunov_params = MDCase.lyapunov_params
+
+    @property
+    def title(self) -> str:
+        return (f"{self.label}: SPH {self.kernel} dr = {self.dr:g}, "
+                f"E_int = {self.internal:g}, K = {self.kinetic:g}")
+
+    def todict(self) -> dict:
+        return {**asdict(self), "title": self.title}
+
+
+#: SPH ranges stay below the box width 4 (a particle would otherwise see its own images).
+BOX_MIN_SPH = 4.0
+
+#: The paper's two SPH cases: (internal, kinetic) energies.
+SPH_CASES = {"e16k1": (16.0, 1.0), "e1k16": (1.0, 16.0)}
 
 
 @dataclass(frozen=True, eq=False)
 class CaseResult:
-    """A finished case: its settings, spectrum, summary numbers and optional offset scan."""
+    """A finished case: settings, spectrum, summary numbers, observation names, optional offset scan."""
 
-    case: MDCase
+    case: MDCase | SPHCase
     spectrum: object
     summary: dict
+    columns: tuple
     scan: object = None
+
+    def plot_case(self) -> dict:
+        """What :func:`plot_spectra` needs: the case's fields, title, exponents and errors."""
+        return {**self.case.todict(), "exponents": self.spectrum.exponents, "errors": self.spectrum.errors}
 
 
 def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False) -> CaseResult:
@@ -138,21 +196,65 @@ def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False
     c = spec.contraction()
     if c is not None:
         summary["contraction"], summary["contraction_err"] = c.mean, c.err
-    return CaseResult(case, spec, summary, scan)
+    return CaseResult(case, spec, summary, ("K", "U", "Px", "Py", "psi6", "msd"), scan)
+
+
+def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = False) -> CaseResult:
+    """The SPH spectrum of one Figure-5 case, with the exact-sum and entropy checks of :mod:`sph.ode`."""
+    from dataclasses import replace
+
+    from hybrid.core.lyapunov import lyapunov_spectrum, offset_scan
+    from sph.ode import divergence, entropies, paper_gas
+
+    t0 = time.perf_counter()
+    system, y0 = paper_gas(case.dr, case.internal, case.kinetic, case.seed, case.kernel)
+    scan = None
+    if scan_offsets:
+        short = replace(case.lyapunov_params(), steps=max(100 // case.renorm_every, 16) * case.renorm_every,
+                        transient=0)
+        scan = offset_scan(system.rhs, y0, short, progress=progress)
+        case = replace(case, offset=scan.chosen)
+    s0 = entropies(system, y0)
+
+    def observe(t, y):
+        tot = system.totals(y)
+        return np.concatenate([[tot["kinetic"], tot["internal"]], tot["momentum"],
+                               [np.abs(entropies(system, y) / s0 - 1).max()]])
+
+    spec = lyapunov_spectrum(system.rhs, y0, case.lyapunov_params(), observe=observe,
+                             divergence=lambda t, y: divergence(system, y), progress=progress,
+                             desc=f"lyapunov {case.label}")
+    obs = spec.observations
+    nz, gap = spec.near_zero()
+    tot, c = spec.total(), spec.contraction()
+    summary = {"dim": spec.dim, "T": float(spec.t[-1]), "total": tot.mean, "total_err": tot.err,
+               "contraction": c.mean, "contraction_err": c.err,
+               "near_zero": (nz + 1).tolist(), "gap": gap,
+               "E_drift": float((obs[-1, 0] + obs[-1, 1] - case.internal - case.kinetic) / 16),
+               "entropy_drift": float(obs[:, -1].max()), "seconds": time.perf_counter() - t0,
+               "report": spec.report(),
+               # the exact sum over the measured span: sum_i ln(rho_i(end)/rho_i(start)) / T
+               "total_exact": float(np.log(system.fields(spec.y_final).rho / system.fields(spec.y_start).rho)
+                                    .sum() / spec.t[-1])}
+    return CaseResult(case, spec, summary, ("K", "E_internal", "Px", "Py", "max_rel_entropy_change"), scan)
 
 
 def format_case(res: CaseResult) -> str:
-    """The printed block for one case: system line, spectrum report, MD checks."""
+    """The printed block for one case: system line, spectrum report, checks."""
     c, s = res.case, res.summary
-    head = (f"== {c.label}: N = {c.n}, rho = {c.rho:g}, kT = {c.kT:g} "
-            f"({'Gaussian isokinetic' if c.isokinetic else 'Newtonian at E(kT)'}), seed {c.seed}, "
-            f"{s['seconds']:.0f} s")
-    lines = [head]
+    lines = [f"== {c.title}, seed {c.seed}, {s['seconds']:.0f} s"]
     if res.scan is not None:
         lines.append(res.scan.report())
     lines.append(s["report"])
-    lines.append(f"<kT> = {s['kT_mean']:.4f} +/- {s['kT_err']:.4f}; energy drift {s['E_drift']:+.2e} per atom; "
-                 f"psi6 = {s['psi6_mean']:.3f}; final mean-square displacement {s['msd_final']:.4f}")
+    if c.system == "md":
+        lines.append(f"{'Gaussian isokinetic' if c.isokinetic else 'Newtonian'}: <kT> = {s['kT_mean']:.4f} "
+                     f"+/- {s['kT_err']:.4f}; energy drift {s['E_drift']:+.2e} per atom; psi6 = "
+                     f"{s['psi6_mean']:.3f}; final mean-square displacement {s['msd_final']:.4f}")
+    else:
+        exact = f" (exact sum_i ln(rho_i(T)/rho_i(0))/T = {s['total_exact']:+.6f})"
+        lines.append(f"sum of exponents {s['total']:+.6f} vs time-averaged divergence {s['contraction']:+.6f}"
+                     f"{exact}; energy drift {s['E_drift']:+.2e} per particle; max relative change of "
+                     f"the entropies e_i/rho_i {s['entropy_drift']:.1e}")
     return "\n".join(lines)
 
 
@@ -177,7 +279,7 @@ def write_h5(path: str, results: list[CaseResult], command_line: str | None = No
                                ("local", s.local), ("running", s.running)]:
                 g.create_dataset(name, data=data, compression="gzip" if np.ndim(data) == 2 else None)
             obs = g.create_dataset("observations", data=s.observations, compression="gzip")
-            obs.attrs["columns"] = ["K", "U", "Px", "Py", "psi6", "msd"]
+            obs.attrs["columns"] = list(res.columns)
             if s.divergence is not None:
                 g.create_dataset("divergence", data=s.divergence)
             if res.scan is not None:
@@ -217,25 +319,38 @@ def plot_spectra(cases: list[dict], png: str, title: str | None = None) -> None:
         lam, err = np.asarray(c["exponents"]), np.asarray(c["errors"])
         x = np.arange(1, lam.size + 1) / lam.size
         m = markers[k % len(markers)]
-        label = (f"{c['label']}: N = {c['n']}, rho = {c['rho']:g}, kT = {c['kT']:g}"
-                 + (" (isokinetic)" if c.get("isokinetic") else ""))
         ax.errorbar(x, lam, yerr=err, fmt=m, ms=4, mfc="none" if m in "osd^" else None, lw=0.6,
-                    capsize=0, label=label)
+                    capsize=0, label=c["title"])
     ax.axhline(0.0, color="0.6", lw=0.5)
     ax.set_xlabel(r"$i/2f$")
-    ax.set_ylabel(r"Lyapunov exponent $\lambda_i$  [$(m\sigma^2/\epsilon)^{-1/2}$]")
+    ax.set_ylabel(r"Lyapunov exponent $\lambda_i$ (reduced units)")
     ax.set_xlim(0, 1)
-    ax.set_title(title or "Lyapunov spectra, Posch potential, 2D periodic")
+    ax.set_title(title or "Lyapunov spectra")
     ax.legend(fontsize=8, frameon=False)
     fig.tight_layout()
     fig.savefig(png, dpi=130)
     plt.close(fig)
 
 
+def _add_common(p, steps: int, transient: int, dt: float, renorm: int) -> None:
+    p.add_argument("--steps", type=int, default=steps, help=f"measured RK4 steps (default {steps})")
+    p.add_argument("--transient", type=int, default=transient,
+                   help=f"steps before measuring, for the frame to align (default {transient})")
+    p.add_argument("--dt", type=float, default=dt, help=f"RK4 time step (default {dt:g})")
+    p.add_argument("--renorm-every", type=int, default=renorm,
+                   help=f"steps between Gram-Schmidt orthonormalisations (default {renorm})")
+    p.add_argument("--offset", default="1e-7",
+                   help="satellite offset length, or 'auto' to choose it by an offset scan (default 1e-7)")
+    p.add_argument("--seed", type=int, default=1, help="seed of the initial velocities and frame (default 1)")
+    p.add_argument("--out", required=True, help="HDF5 output file (spectrum.h5)")
+    p.add_argument("--png", default=None, help="figure (default: OUT with .png)")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def register(sub) -> None:
     from md.ode import STATES
 
-    lya = sub.add_parser("lyapunov", help="Lyapunov spectra of small MD systems (paper section 8)")
+    lya = sub.add_parser("lyapunov", help="Lyapunov spectra of small MD and SPH systems (paper section 8)")
     lsub = lya.add_subparsers(dest="lyapunov_command", metavar="SYSTEM", required=True)
 
     md = lsub.add_parser("md", help="2D Posch-potential atoms in a periodic box (Figure 4)")
@@ -246,21 +361,20 @@ def register(sub) -> None:
     md.add_argument("--n", type=int, default=16, help=f"atoms, {N_RANGE[0]}..{N_RANGE[1]} (default 16)")
     md.add_argument("--rho", type=float, default=None, help="number density (overrides the state's)")
     md.add_argument("--kT", type=float, default=None, help="temperature (overrides the state's)")
-    md.add_argument("--steps", type=int, default=20_000, help="measured RK4 steps (default 20000)")
-    md.add_argument("--transient", type=int, default=2_000,
-                    help="steps before measuring, for the frame to align (default 2000)")
     md.add_argument("--equil", type=int, default=4_000, help="isokinetic equilibration steps (default 4000)")
-    md.add_argument("--dt", type=float, default=0.005, help="RK4 time step (default 0.005)")
-    md.add_argument("--renorm-every", type=int, default=10, help="steps between Gram-Schmidt (default 10)")
-    md.add_argument("--offset", default="1e-7",
-                    help="satellite offset length, or 'auto' to choose it by an offset scan (default 1e-7)")
-    md.add_argument("--seed", type=int, default=1, help="seed of the lattice jitter, velocities and frame")
     md.add_argument("--isokinetic", action="store_true",
                     help="Gaussian isokinetic dynamics (K = N kT) instead of Newtonian")
-    md.add_argument("--out", required=True, help="HDF5 output file (spectrum.h5)")
-    md.add_argument("--png", default=None, help="figure (default: OUT with .png)")
-    md.add_argument("--quiet", action="store_true", help="no progress bar")
+    _add_common(md, 20_000, 2_000, 0.005, 10)
     md.set_defaults(handler=md_command)
+
+    sph = lsub.add_parser("sph", help="16-particle periodic SPH ideal gas, Lucy weight function (Figure 5)")
+    sph.add_argument("--case", nargs="+", default=sorted(SPH_CASES), choices=sorted(SPH_CASES),
+                     help="initial internal/kinetic energies: e16k1 = 16/1, e1k16 = 1/16 (default both)")
+    sph.add_argument("--dr", type=float, nargs="+", default=[2.5],
+                     help="weight-function range(s), one case each (default 2.5)")
+    sph.add_argument("--kernel", default="lucy", help="weight function: lucy, monaghan or cusp (default lucy)")
+    _add_common(sph, 1_000, 100, 0.1, 2)
+    sph.set_defaults(handler=sph_command)
 
     plot = lsub.add_parser("plot", help="draw the spectra of one or more files on one plot")
     plot.add_argument("files", nargs="+")
@@ -273,33 +387,52 @@ def register(sub) -> None:
     show.set_defaults(handler=show_command)
 
 
+def _offset(args) -> tuple[float, bool]:
+    if args.offset == "auto":
+        return 1e-7, True
+    try:
+        return float(args.offset), False
+    except ValueError:
+        raise ValueError(f"offset: must be a length > 0 or 'auto', got {args.offset!r}") from None
+
+
+def _finish(args, results: list[CaseResult]) -> int:
+    write_h5(args.out, results)
+    png = args.png or (args.out.rsplit(".", 1)[0] + ".png")
+    plot_spectra([r.plot_case() for r in results], png)
+    print(f"wrote {args.out} and {png}")
+    return 0
+
+
 def md_command(args: argparse.Namespace) -> int:
     from md.ode import STATES
 
     if (args.rho is not None or args.kT is not None) and len(args.state) > 1:
         raise ValueError("state: --rho/--kT override a single --state, got "
                          f"{len(args.state)} states")
-    auto = args.offset == "auto"
-    try:
-        offset = 1e-7 if auto else float(args.offset)
-    except ValueError:
-        raise ValueError(f"offset: must be a length > 0 or 'auto', got {args.offset!r}") from None
+    offset, auto = _offset(args)
+    cases = [MDCase(label=state, n=args.n, rho=STATES[state]["rho"] if args.rho is None else args.rho,
+                    kT=STATES[state]["kT"] if args.kT is None else args.kT, steps=args.steps,
+                    transient=args.transient, equil=args.equil, dt=args.dt, renorm_every=args.renorm_every,
+                    offset=offset, seed=args.seed, isokinetic=args.isokinetic) for state in args.state]
     results = []
-    for state in args.state:
-        d = STATES[state]
-        case = MDCase(label=state, n=args.n, rho=d["rho"] if args.rho is None else args.rho,
-                      kT=d["kT"] if args.kT is None else args.kT, steps=args.steps, transient=args.transient,
-                      equil=args.equil, dt=args.dt, renorm_every=args.renorm_every, offset=offset,
-                      seed=args.seed, isokinetic=args.isokinetic)
-        res = run_md_case(case, scan_offsets=auto, progress=not args.quiet)
-        print(format_case(res), flush=True)
-        results.append(res)
-    write_h5(args.out, results)
-    png = args.png or (args.out.rsplit(".", 1)[0] + ".png")
-    plot_spectra([{**r.case.todict(), "exponents": r.spectrum.exponents, "errors": r.spectrum.errors}
-                  for r in results], png)
-    print(f"wrote {args.out} and {png}")
-    return 0
+    for case in cases:
+        results.append(run_md_case(case, scan_offsets=auto, progress=not args.quiet))
+        print(format_case(results[-1]), flush=True)
+    return _finish(args, results)
+
+
+def sph_command(args: argparse.Namespace) -> int:
+    offset, auto = _offset(args)
+    cases = [SPHCase(label=f"{name}_dr{dr:g}".replace(".", "p"), internal=SPH_CASES[name][0],
+                     kinetic=SPH_CASES[name][1], dr=dr, kernel=args.kernel, steps=args.steps,
+                     transient=args.transient, dt=args.dt, renorm_every=args.renorm_every, offset=offset,
+                     seed=args.seed) for name in args.case for dr in args.dr]
+    results = []
+    for case in cases:
+        results.append(run_sph_case(case, scan_offsets=auto, progress=not args.quiet))
+        print(format_case(results[-1]), flush=True)
+    return _finish(args, results)
 
 
 def plot_command(args: argparse.Namespace) -> int:
@@ -311,6 +444,6 @@ def plot_command(args: argparse.Namespace) -> int:
 
 def show_command(args: argparse.Namespace) -> int:
     for c in read_cases(args.file):
-        print(f"== {c['label']}: N = {c['n']}, rho = {c['rho']:g}, kT = {c['kT']:g}")
+        print(f"== {c['title']}")
         print(c["report"])
     return 0

@@ -166,8 +166,9 @@ class Spectrum:
     dim : int
         State-space dimension.
     params : LyapunovParams
-    y_final : ndarray, shape (dim,)
-        Reference state at the end of the run (to continue it).
+    y_start, y_final : ndarray, shape (dim,)
+        Reference state at the start of measurement (after the transient) and
+        at the end of the run (to continue it).
     """
 
     exponents: np.ndarray
@@ -179,6 +180,7 @@ class Spectrum:
     observations: np.ndarray | None
     dim: int
     params: LyapunovParams
+    y_start: np.ndarray
     y_final: np.ndarray
 
     @property
@@ -228,18 +230,22 @@ class Spectrum:
     def near_zero(self) -> tuple[np.ndarray, float]:
         r"""Indices (0-based) of the near-zero exponents, and the gap ratio that separates them.
 
-        Exponents belonging to conserved quantities and continuous symmetries
-        vanish, but a finite run sees them as :math:`O(\ln T / T)` (linear, not
-        exponential, growth).  They are found as the ``k`` smallest
-        :math:`|\lambda|`, with ``k <= n/2`` chosen at the largest ratio
-        :math:`|\lambda|_{(k+1)}/|\lambda|_{(k)}` of consecutive sorted values;
-        a ratio near 1 means there is no clear zero set.
+        Exponents that belong to conserved quantities and continuous symmetries
+        vanish, but their perturbations grow linearly, not exponentially, so a
+        run of length T measures them as up to about
+        :math:`b = \ln(1 + |\lambda_1| T)/T` (linear growth at a rate of at most
+        :math:`|\lambda_1|`).  Values below this floor are indistinguishable from
+        zero.  Sorting :math:`a_{(1)} \le a_{(2)} \le \dots` of
+        :math:`a = \max(|\lambda|, b)`, the zero set is the ``k <= n/2``
+        smallest, with ``k`` at the largest ratio :math:`a_{(k+1)}/a_{(k)}`; a
+        ratio near 1 means the run does not separate the zero set from the small
+        non-zero exponents.
         """
-        a = np.abs(self.exponents)
-        order = np.argsort(a)
-        srt = np.maximum(a[order], 1e-300)
+        floor = np.log1p(abs(self.exponents[0]) * self.t[-1]) / self.t[-1]
+        order = np.argsort(np.abs(self.exponents))
+        a = np.maximum(np.abs(self.exponents[order]), floor)
         half = max(self.n // 2, 1)
-        ratio = srt[1:half + 1] / srt[:half]
+        ratio = a[1:half + 1] / a[:half]
         k = int(np.argmax(ratio)) + 1
         return np.sort(order[:k]), float(ratio[k - 1])
 
@@ -401,8 +407,11 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     obs = None
     t = t0
     bar = tqdm(total=p.transient + p.steps, desc=desc, unit="step", disable=not progress, leave=False)
+    y_start = None
     for interval in range(m_transient + m):
         k = interval - m_transient
+        if k == 0:
+            y_start = z[0].copy()
         dsum = 0.0
         for _ in range(p.renorm_every):
             if div is not None:
@@ -432,7 +441,7 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     est = [block_average(local[:, j], p.min_blocks) for j in range(n)]
     return Spectrum(np.array([e.mean for e in est]), np.array([e.err for e in est]),
                     np.array([e.converged for e in est]), p.tau * np.arange(1, m + 1), local,
-                    div, obs, dim, p, z[0].copy())
+                    div, obs, dim, p, y_start, z[0].copy())
 
 
 @dataclass(frozen=True, eq=False)
