@@ -89,7 +89,8 @@ def lattice_mass(kernel: WeightFunction, spacing: float, rho: float) -> float:
 
 def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float, e: float,
             kT_bottom: float, kT_top: float, u_bottom: float = 0.0, u_top: float = 0.0,
-            wall_rows: int | None = None) -> SPHState:
+            wall_rows: int | None = None, rho_bottom: float | None = None,
+            rho_top: float | None = None) -> SPHState:
     """A 2D channel: ``nx`` x ``ny`` fluid particles between two walls, periodic along x.
 
     Fluid sites fill ``wall_rows * spacing <= y < (wall_rows + ny) * spacing`` on a
@@ -98,8 +99,16 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
     bottom (top) wall moves along x at ``u_bottom`` (``u_top``) and is held at
     ``kT_bottom`` (``kT_top``).  The box is ``Box([nx s, (ny + 2 wall_rows) s],
     periodic=[True, False])``; the fluid's walls are at ``y = wall_rows s`` and
-    ``y = (wall_rows + ny) s``.  The mass is :func:`lattice_mass`, so the initial
-    interior density is ``rho``; the fluid starts at rest with energy ``e``.
+    ``y = (wall_rows + ny) s``.  The masses are :func:`lattice_mass`, so the initial
+    density is ``rho`` in the fluid and ``rho_bottom`` (``rho_top``) in the walls;
+    the fluid starts at rest with energy ``e``.
+
+    The wall pressure is :math:`P(\rho_b, kT_\mathrm{wall})` at the walls' observed
+    density, so walls at different temperatures balance the fluid only if their
+    densities differ too: for an ideal gas in steady conduction, :math:`\rho_b =
+    P/kT_\mathrm{wall}` with the fluid's pressure ``P``.  With equal wall densities the
+    colder wall pushes less and fluid particles sink into it until its observed
+    density has risen enough.
 
     Parameters
     ----------
@@ -117,13 +126,18 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
         Wall velocities along x.
     wall_rows : int, optional
         Boundary rows per wall (default ``ceil(2 dr/spacing)``, at least ``ceil(dr/spacing)``).
+    rho_bottom, rho_top : float, optional
+        Lattice densities of the walls (default ``rho``).
     """
     if kernel.dim != 2:
         raise ValueError(f"kernel.dim: must be 2 for a channel, got {kernel.dim}")
     for key, val in (("nx", nx), ("ny", ny)):
         if not (isinstance(val, (int, np.integer)) and val >= 1):
             raise ValueError(f"{key}: must be an integer >= 1, got {val!r}")
-    for key, val in (("spacing", spacing), ("rho", rho), ("kT_bottom", kT_bottom), ("kT_top", kT_top)):
+    rho_bottom = rho if rho_bottom is None else rho_bottom
+    rho_top = rho if rho_top is None else rho_top
+    for key, val in (("spacing", spacing), ("rho", rho), ("kT_bottom", kT_bottom), ("kT_top", kT_top),
+                     ("rho_bottom", rho_bottom), ("rho_top", rho_top)):
         if not (np.isfinite(val) and val > 0):
             raise ValueError(f"{key}: must be finite and > 0, got {val}")
     need = int(math.ceil(kernel.dr / spacing - 1e-12))
@@ -147,5 +161,8 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
     kT_wall[n_f:n_f + n_w] = kT_bottom
     kT_wall[n_f + n_w:] = kT_top
     box = Box([nx * spacing, (ny + 2 * rows) * spacing], periodic=[True, False])
-    m = lattice_mass(kernel, spacing, rho)
+    m = np.empty(x.shape[0])
+    for sl, density in ((slice(0, n_f), rho), (slice(n_f, n_f + n_w), rho_bottom),
+                        (slice(n_f + n_w, None), rho_top)):
+        m[sl] = lattice_mass(kernel, spacing, density)
     return SPHState(x, v, np.full(x.shape[0], float(e)), m, box, boundary, kT_wall)
