@@ -91,7 +91,7 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
             kT_bottom: float, kT_top: float, u_bottom: float = 0.0, u_top: float = 0.0,
             wall_rows: int | None = None, rho_bottom: float | None = None,
             rho_top: float | None = None) -> SPHState:
-    """A 2D channel: ``nx`` x ``ny`` fluid particles between two walls, periodic along x.
+    r"""A 2D channel: ``nx`` x ``ny`` fluid particles between two walls, periodic along x.
 
     Fluid sites fill ``wall_rows * spacing <= y < (wall_rows + ny) * spacing`` on a
     square lattice; ``wall_rows`` boundary rows lie below and above (default
