@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import warnings
 
 COEF_NAMES = {"PV/N": "p", "kT": "t", "e": "e"}
 
@@ -116,6 +115,17 @@ def _values(v) -> str:
     return ", ".join(f"{x:g}" for x in v)
 
 
+def _isotherm(p, e, rho, kT):
+    """P and E/N along an isotherm from PV/N(dr, de) coefficients ``p`` and e(dr, dtau) coefficients ``e``."""
+    import numpy as np
+
+    from hybrid.eos.fit import design
+    from sph.eos import E0
+
+    energy = design(rho - 1.0, np.full_like(rho, kT - 1.0)) @ e
+    return rho * (design(rho - 1.0, energy - E0) @ p), energy
+
+
 def plot_command(args: argparse.Namespace) -> int:
     import matplotlib
 
@@ -127,27 +137,21 @@ def plot_command(args: argparse.Namespace) -> int:
     from sph.eos import PAPER
 
     t = read_table(args.table)
-    eos = t.eos()
-    pts = t.points
+    t.eos()  # a table without a fit has nothing to draw: say so
+    pts, fits = t.points, t.fits
     fig, ax = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True, gridspec_kw={"height_ratios": [2.2, 1]})
     rho_fine = np.linspace(pts["rho"].min(), pts["rho"].max(), 101)
-    fits = t.fits
     for j, kT in enumerate(sorted(set(pts["kT"].tolist()))):
         sel = np.flatnonzero(pts["kT"] == kT)
         sel = sel[np.argsort(pts["rho"][sel])]
         c = f"C{j}"
         rho, P, P_err, E, E_err = (pts[k][sel] for k in ("rho", "P", "P_err", "E", "E_err"))
-        e_fit = eos.energy(rho_fine, kT)
-        with warnings.catch_warnings():  # the paper's forms are drawn over our grid, wherever it lies
-            warnings.simplefilter("ignore", RuntimeWarning)
-            e_paper = PAPER.energy(rho_fine, kT)
-            p_paper = PAPER.pressure(rho_fine, e_paper)
+        for (p_curve, e_curve), ls in ((_isotherm(fits["PV/N"].coef, fits["e"].coef, rho_fine, kT), "-"),
+                                       (_isotherm(PAPER.p, PAPER.e, rho_fine, kT), ":")):
+            ax[0, 0].plot(rho_fine, p_curve, color=c, ls=ls)
+            ax[0, 1].plot(rho_fine, e_curve, color=c, ls=ls)
         ax[0, 0].errorbar(rho, P, P_err, fmt="o", color=c, ms=4, capsize=3, label=f"kT = {kT:g}")
-        ax[0, 0].plot(rho_fine, eos.pressure(rho_fine, e_fit), color=c)
-        ax[0, 0].plot(rho_fine, p_paper, color=c, ls=":")
         ax[0, 1].errorbar(rho, E, E_err, fmt="o", color=c, ms=4, capsize=3, label=f"kT = {kT:g}")
-        ax[0, 1].plot(rho_fine, e_fit, color=c)
-        ax[0, 1].plot(rho_fine, e_paper, color=c, ls=":")
         ax[1, 0].plot(rho, fits["PV/N"].residuals[sel], "o-", color=c, ms=4)
         ax[1, 1].plot(rho, fits["e"].residuals[sel], "o-", color=c, ms=4)
     ax[0, 0].plot([], [], "k-", label="fit")

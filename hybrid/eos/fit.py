@@ -153,8 +153,8 @@ def fit_quadratic(form: str, x, y, z, z_err, y_err=0.0, corr=0.0, max_iter: int 
     if n < N_COEF:
         raise ValueError(f"{form}: {n} state points cannot fit {N_COEF} coefficients; need at least {N_COEF}")
     a = design(x, y)
-    scaled = a / np.linalg.norm(a, axis=0)
-    if np.linalg.matrix_rank(scaled, tol=1e-8) < N_COEF:
+    norms = np.linalg.norm(a, axis=0)
+    if np.linalg.matrix_rank(a / np.where(norms > 0, norms, 1.0), tol=1e-8) < N_COEF:
         raise ValueError(f"{form}: the {n} state points do not determine its {N_COEF} coefficients "
                          "(need at least 3 densities and 2 temperatures)")
     coef = np.linalg.lstsq(a, z, rcond=None)[0]

@@ -119,7 +119,7 @@ def measure_point(p: PointParams) -> dict:
 
         P, E, PE = run_isokinetic_series(p, False)
     est = {k: block_average(s) for k, s in (("P", P), ("E", E), ("PE", PE))}
-    corr = mean_correlation(P, E, est["P"].err, est["E"].err)
+    corr = mean_correlation(P, E)
     return {"rho": p.rho, "kT": p.kT, "N": p.n, "steps": p.steps, "equil": p.equil, "dt": p.dt,
             "seed": p.seed, "engine": p.engine, "sample_every": p.sample_every,
             "P": est["P"].mean, "P_err": est["P"].err, "E": est["E"].mean, "E_err": est["E"].err,
@@ -127,18 +127,23 @@ def measure_point(p: PointParams) -> dict:
             "seconds": time.perf_counter() - t0}
 
 
-def mean_correlation(x: np.ndarray, y: np.ndarray, x_err: float, y_err: float) -> float:
+def mean_correlation(x: np.ndarray, y: np.ndarray, min_blocks: int = 64) -> float:
     """Correlation of the errors of the means of two correlated time series of equal length.
 
-    From the standard error of the mean of the standardised sum,
-    :math:`\\mathrm{se}(x/\\sigma_x + y/\\sigma_y)^2 = 2(1 + \\varrho)`, with every
-    standard error from the same blocking analysis
-    (:func:`hybrid.core.stats.block_average`); clipped to [-1, 1].
+    The correlation coefficient of block means, with the longest blocks that
+    leave ``min_blocks`` of them: once blocks are much longer than the
+    correlation time their means are independent samples whose correlation is
+    that of the two overall means (which can differ much from the correlation
+    of the instantaneous values).  A ratio, so it carries no bias from the
+    choice of blocking level, unlike combining separately blocked standard
+    errors.  Its statistical uncertainty is about :math:`(1 - \\varrho^2)/\\sqrt{\\mathrm{min\\_blocks}}`.
     """
-    from hybrid.core.stats import block_average
-
-    se_sum = block_average(np.asarray(x) / x_err + np.asarray(y) / y_err).err
-    return float(np.clip(0.5 * se_sum**2 - 1.0, -1.0, 1.0))
+    x, y = np.asarray(x, dtype=np.float64).ravel(), np.asarray(y, dtype=np.float64).ravel()
+    length = max(x.size // min_blocks, 1)
+    nb = x.size // length
+    xb = x[: nb * length].reshape(nb, length).mean(axis=1)
+    yb = y[: nb * length].reshape(nb, length).mean(axis=1)
+    return float(np.corrcoef(xb, yb)[0, 1])
 
 
 def _serial(todo):
@@ -165,7 +170,7 @@ def _dask(todo, address):
     futures = []
     try:
         futures = [client.submit(measure_point, p, pure=False) for p in todo]
-        for fut in as_completed(futures):
+        for fut in as_completed(futures, loop=client.loop):
             yield fut.result()
     finally:
         client.cancel(futures)

@@ -187,6 +187,7 @@ def read_table(path) -> EOSTable:
             raise ValueError(f"{path}: table layout {layout!r} is not supported; this version reads {LAYOUT!r}")
         try:
             grid = {k: _attr(f.attrs[k]) for k in GRID_KEYS}
+            grid.update({k: v.item() for k, v in grid.items() if isinstance(v, np.generic)})
             grid["rho"] = tuple(np.asarray(grid["rho"], dtype=float).tolist())
             grid["kT"] = tuple(np.asarray(grid["kT"], dtype=float).tolist())
             points = {}
