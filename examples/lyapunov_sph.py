@@ -9,11 +9,14 @@ interact).  For each case it prints the exponents, pair sums, the total
 against the exact value sum_i ln(rho_i(T)/rho_i(0))/T, the near-zero set
 (expected 22: 16 entropies e_i/rho_i, energy, time, 2 momenta, 2 centre-of-mass
 translations), the largest exponent and the shape measure of lambda_i/lambda_1.
-Writes ``lyapunov_sph.h5`` and ``lyapunov_sph.png`` (the dr = 2.5 cases, plus the
-MD cases of ``lyapunov_md.h5`` when that file is in ``--out-dir``) and
-``lyapunov_sph_dr.png`` (all ranges).
+Writes ``lyapunov_sph.h5``, ``lyapunov_sph.png`` (lambda_i/lambda_1 of the dr = 2.5
+cases, plus the 16-atom MD cases of ``lyapunov_md.h5`` when that file is in
+``--out-dir``: the shapes compared) and ``lyapunov_sph_dr.png`` (all ranges).
+The case with kinetic energy 16 uses dt = 0.05 (0.1 for the other), which keeps
+the entropies e_i/rho_i to about 1e-3.
 
-Run:  python examples/lyapunov_sph.py            (about 6 minutes on one core)
+Run:  python examples/lyapunov_md.py && python examples/lyapunov_sph.py   (MD first, for the shape plot;
+      about 8 minutes on one core)
       python examples/lyapunov_sph.py --quick    (a 1-minute smoke run)
 """
 
@@ -45,9 +48,11 @@ def main(argv=None) -> int:
     first = True
     for name, (internal, kinetic) in SPH_CASES.items():
         for dr in RANGES:
-            steps = 200 if args.quick else (2_000 if dr == 2.5 else 1_000)
+            dt = 0.1 if kinetic < internal else 0.05  # fast particles: keep e_i/rho_i to ~1e-3
+            T = 20 if args.quick else (200 if dr == 2.5 else 100)
             case = SPHCase(label=f"{name}_dr{dr:g}".replace(".", "p"), internal=internal, kinetic=kinetic,
-                           dr=dr, steps=steps, transient=20 if args.quick else 100)
+                           dr=dr, dt=dt, steps=int(round(T / dt)), transient=int(round(10 / dt)),
+                           renorm_every=int(round(0.2 / dt)))
             res = run_sph_case(case, scan_offsets=first and not args.quick)
             first = False
             results.append(res)
@@ -84,7 +89,7 @@ def main(argv=None) -> int:
     if os.path.exists(md):
         main_cases += [c for c in read_cases(md) if c["label"].endswith("_16")]
     png = os.path.join(args.out_dir, "lyapunov_sph.png")
-    plot_spectra(main_cases, png, "SPH ideal gas (Lucy, dr = 2.5, N = 16) and MD (N = 16)")
+    plot_spectra(main_cases, png, "Shapes: SPH ideal gas (Lucy, dr = 2.5) and MD, N = 16", normalise=True)
     png_dr = os.path.join(args.out_dir, "lyapunov_sph_dr.png")
     plot_spectra([r.plot_case() for r in results], png_dr, "SPH ideal gas, N = 16: weight-function range")
     print(f"\nwrote {h5}, {png} and {png_dr}")

@@ -289,3 +289,40 @@ def test_sph_sum_of_exponents_is_exact_density_change():
     assert s.total().mean == pytest.approx(exact, rel=1e-3)
     assert abs(s.contraction().mean - exact) < 0.05 * np.sqrt(np.mean(s.divergence ** 2))
     np.testing.assert_allclose(entropies(system, s.y_final), entropies(system, y0), rtol=1e-4)
+
+
+# ---------------------------------------------------------------- command line
+
+def test_cli_md_and_sph_write_spectra_and_plots(tmp_path, capsys):
+    import h5py
+
+    from hybrid.cli import main
+    from hybrid.commands.lyapunov import read_cases
+
+    md, sph = tmp_path / "md.h5", tmp_path / "sph.h5"
+    assert main(["lyapunov", "md", "--state", "fluid", "solid", "--steps", "160", "--transient", "0",
+                 "--equil", "40", "--out", str(md), "--quiet"]) == 0
+    assert main(["lyapunov", "sph", "--case", "e16k1", "--dr", "2", "--steps", "32", "--transient", "0",
+                 "--out", str(sph), "--quiet"]) == 0
+    assert (tmp_path / "md.png").stat().st_size > 10_000 and (tmp_path / "sph.png").exists()
+    with h5py.File(md) as f:
+        assert f.attrs["layout"] == "hybrid-lyapunov/1" and f.attrs["numba"] and f.attrs["command_line"]
+        g = f["cases/solid"]
+        assert g["local"].shape == (16, 64) and g["pair_sums"].shape == (32,)
+        np.testing.assert_allclose(g["running"][-1], g["exponents"][()], rtol=1e-12)
+        assert g.attrs["rho"] == 1.4 and list(g["observations"].attrs["columns"])[:2] == ["K", "U"]
+    cases = read_cases(str(md)) + read_cases(str(sph))
+    assert [c["label"] for c in cases] == ["fluid", "solid", "e16k1_dr2"]
+    assert main(["lyapunov", "plot", str(md), str(sph), "--png", str(tmp_path / "all.png"), "--normalise"]) == 0
+    assert main(["lyapunov", "show", str(sph)]) == 0
+    assert "80 of 80 exponents" in capsys.readouterr().out
+
+
+def test_cli_rejects_bad_input(tmp_path, capsys):
+    from hybrid.cli import main
+
+    assert main(["lyapunov", "md", "--n", "50", "--out", str(tmp_path / "x.h5")]) == 2
+    assert "n: must be in [16, 36], got 50" in capsys.readouterr().err
+    assert main(["lyapunov", "md", "--offset", "small", "--out", str(tmp_path / "x.h5")]) == 2
+    assert main(["lyapunov", "md", "--state", "fluid", "solid", "--rho", "1.1",
+                 "--out", str(tmp_path / "x.h5")]) == 2

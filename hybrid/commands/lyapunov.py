@@ -1,30 +1,34 @@
-r"""``hybrid lyapunov ...``: Lyapunov spectra of small MD systems, written to HDF5 and drawn like Figure 4.
+r"""``hybrid lyapunov ...``: Lyapunov spectra of small MD and SPH systems, to HDF5 and drawn like Figures 4-5.
 
 ``hybrid lyapunov md`` runs one case per ``--state`` (Posch potential, 2D,
 periodic box, Newtonian dynamics at the energy of the isokinetic state, or
-Gaussian-isokinetic with ``--isokinetic``) through
-:func:`hybrid.core.lyapunov.lyapunov_spectrum` on :class:`md.ode.MDODE`, prints
-the convergence report of each, and writes every case to one HDF5 file and
-one PNG (exponent :math:`\lambda_i` against :math:`i/2f`, all cases on one
-plot).  ``hybrid lyapunov plot`` draws several files on one plot and
-``hybrid lyapunov show`` prints a stored report.
+Gaussian-isokinetic with ``--isokinetic``) on :class:`md.ode.MDODE`;
+``hybrid lyapunov sph`` runs one case per ``--case`` and ``--dr`` (the
+16-particle ideal gas of :mod:`sph.ode`).  Both go through
+:func:`hybrid.core.lyapunov.lyapunov_spectrum`, print the convergence report of
+each case, and write every case to one HDF5 file and one PNG (exponent
+:math:`\lambda_i` against :math:`i/2f`, all cases on one plot).
+``hybrid lyapunov plot`` draws several files on one plot and
+``hybrid lyapunov show`` prints the stored reports.
 
 File layout ``hybrid-lyapunov/1`` (h5py, reduced units)::
 
     /                       attrs: layout, and the provenance of the run: utc, command_line,
                             hybrid, git_revision, python, numpy, numba, h5py, hdf5, lammps, platform
-    /cases/<label>          attrs: the case (system, label, n, rho, kT, steps, transient, equil,
-                            dt, renorm_every, offset, seed, isokinetic), dim, T, total, total_err,
-                            contraction, contraction_err (isokinetic only), near_zero (1-based
-                            indices), gap, kT_mean, kT_err, E_drift (per atom), psi6_mean,
-                            msd_final, seconds, report (the text report)
+    /cases/<label>          attrs: the case settings (system = "md" or "sph", label, title, steps,
+                            transient, dt, renorm_every, offset, seed; md: n, rho, kT, equil,
+                            isokinetic; sph: internal, kinetic, dr, kernel), dim, T, total,
+                            total_err, near_zero (1-based indices), gap, E_drift (per particle),
+                            seconds, report (the text report); md: kT_mean, kT_err, psi6_mean,
+                            msd_final (+ contraction, contraction_err if isokinetic); sph:
+                            contraction, contraction_err, total_exact, entropy_drift
         exponents, errors, converged      (2f,)  lambda_i, standard errors, plateau flags
         pair_sums, pair_sum_errors        (f,)   lambda_i + lambda_(2f+1-i)
         t                                 (m,)   end time of each renormalisation interval
         local                             (m, 2f) per-interval exponents ln(R_kk/delta_0)/tau
         running                           (m, 2f) running estimates (cumulative means of local)
         observations                      (m, k) reference-trajectory observables, attr columns
-        divergence                        (m,)   interval-mean phase-space divergence (isokinetic)
+        divergence                        (m,)   interval-mean phase-space divergence (if any)
         offset_scan/                      (with --offset auto) offsets, spectra, deltas; attrs
                                           window, chosen, tol
 """
@@ -75,12 +79,11 @@ class MDCase:
                 raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
         self.lyapunov_params()  # validates steps, transient, renorm_every, offset, seed
 
-    def lyapunov_params(self, offset: float | None = None):
+    def lyapunov_params(self):
         from hybrid.core.lyapunov import LyapunovParams
 
         return LyapunovParams(dt=self.dt, steps=self.steps, renorm_every=self.renorm_every,
-                              transient=self.transient, offset=self.offset if offset is None else offset,
-                              seed=self.seed)
+                              transient=self.transient, offset=self.offset, seed=self.seed)
 
     @property
     def title(self) -> str:
@@ -112,7 +115,7 @@ class SPHCase:
         checks = [
             ("internal", np.isfinite(self.internal) and self.internal > 0, "> 0"),
             ("kinetic", np.isfinite(self.kinetic) and self.kinetic > 0, "> 0"),
-            ("dr", np.isfinite(self.dr) and 0.5 <= self.dr < BOX_MIN_SPH, f"in [0.5, {BOX_MIN_SPH:g})"),
+            ("dr", np.isfinite(self.dr) and self.dr > 0, "> 0"),
             ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.2, "in (0, 0.2]"),
             ("label", self.label.isidentifier(), "a name of letters, digits and _"),
         ]
@@ -131,9 +134,6 @@ class SPHCase:
     def todict(self) -> dict:
         return {**asdict(self), "title": self.title}
 
-
-#: SPH ranges stay below the box width 4 (a particle would otherwise see its own images).
-BOX_MIN_SPH = 4.0
 
 #: The paper's two SPH cases: (internal, kinetic) energies.
 SPH_CASES = {"e16k1": (16.0, 1.0), "e1k16": (1.0, 16.0)}
@@ -247,9 +247,10 @@ def format_case(res: CaseResult) -> str:
         lines.append(res.scan.report())
     lines.append(s["report"])
     if c.system == "md":
+        drift = "" if c.isokinetic else f"; energy drift {s['E_drift']:+.2e} per atom"
         lines.append(f"{'Gaussian isokinetic' if c.isokinetic else 'Newtonian'}: <kT> = {s['kT_mean']:.4f} "
-                     f"+/- {s['kT_err']:.4f}; energy drift {s['E_drift']:+.2e} per atom; psi6 = "
-                     f"{s['psi6_mean']:.3f}; final mean-square displacement {s['msd_final']:.4f}")
+                     f"+/- {s['kT_err']:.4f}{drift}; psi6 = {s['psi6_mean']:.3f}; "
+                     f"final mean-square displacement {s['msd_final']:.4f}")
     else:
         exact = f" (exact sum_i ln(rho_i(T)/rho_i(0))/T = {s['total_exact']:+.6f})"
         lines.append(f"sum of exponents {s['total']:+.6f} vs time-averaged divergence {s['contraction']:+.6f}"
@@ -306,8 +307,12 @@ def read_cases(path: str) -> list[dict]:
     return out
 
 
-def plot_spectra(cases: list[dict], png: str, title: str | None = None) -> None:
-    """Figure 4 style: lambda_i against i/(2f), one marker per case, error bars, all on one plot."""
+def plot_spectra(cases: list[dict], png: str, title: str | None = None, normalise: bool = False) -> None:
+    """Figures 4-5 style: lambda_i against i/(2f), one marker per case, error bars, all on one plot.
+
+    With ``normalise`` the exponents are divided by each case's lambda_1, to
+    compare the shapes of spectra whose scales differ (MD and SPH).
+    """
     import matplotlib
 
     matplotlib.use("Agg")
@@ -317,13 +322,14 @@ def plot_spectra(cases: list[dict], png: str, title: str | None = None) -> None:
     markers = ["o", "x", "s", "+", "^", "d"]
     for k, c in enumerate(cases):
         lam, err = np.asarray(c["exponents"]), np.asarray(c["errors"])
+        scale = lam[0] if normalise else 1.0
         x = np.arange(1, lam.size + 1) / lam.size
         m = markers[k % len(markers)]
-        ax.errorbar(x, lam, yerr=err, fmt=m, ms=4, mfc="none" if m in "osd^" else None, lw=0.6,
-                    capsize=0, label=c["title"])
+        ax.errorbar(x, lam / scale, yerr=err / scale, fmt=m, ms=4, mfc="none" if m in "osd^" else None,
+                    lw=0.6, capsize=0, label=c["title"])
     ax.axhline(0.0, color="0.6", lw=0.5)
     ax.set_xlabel(r"$i/2f$")
-    ax.set_ylabel(r"Lyapunov exponent $\lambda_i$ (reduced units)")
+    ax.set_ylabel(r"$\lambda_i/\lambda_1$" if normalise else r"Lyapunov exponent $\lambda_i$ (reduced units)")
     ax.set_xlim(0, 1)
     ax.set_title(title or "Lyapunov spectra")
     ax.legend(fontsize=8, frameon=False)
@@ -380,6 +386,7 @@ def register(sub) -> None:
     plot.add_argument("files", nargs="+")
     plot.add_argument("--png", required=True)
     plot.add_argument("--title", default=None)
+    plot.add_argument("--normalise", action="store_true", help="plot lambda_i / lambda_1 (compare shapes)")
     plot.set_defaults(handler=plot_command)
 
     show = lsub.add_parser("show", help="print the stored reports of a file")
@@ -437,7 +444,7 @@ def sph_command(args: argparse.Namespace) -> int:
 
 def plot_command(args: argparse.Namespace) -> int:
     cases = [c for path in args.files for c in read_cases(path)]
-    plot_spectra(cases, args.png, args.title)
+    plot_spectra(cases, args.png, args.title, args.normalise)
     print(f"wrote {args.png} ({len(cases)} cases)")
     return 0
 
