@@ -36,8 +36,9 @@ from .boundaries import boundary_energies, wall_contacts
 from .eos import IdealGas2D
 from .equations import momentum_energy, scalar_gradient, stress_over_rho2, summation_density
 from .state import SPHState, unpack
-from .timestep import StableStep, stable_step
+from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
+from .viscosity import FORMS, pair_diffusivity, pair_viscosity
 
 
 @dataclass(frozen=True, eq=False)
@@ -59,6 +60,10 @@ class SPHParams:
         Neighbour-list skin (default ``0.25 dr``).
     softening : float
         :math:`\\epsilon/dr` of the conduction pair term (default 0.01).
+    viscosity : str
+        'stress' (default): the paper's two-step viscous stress; 'pair': the
+        one-step pair form of :mod:`sph.viscosity` (then ``Fields.stress`` is
+        :math:`-P I` only).
     """
 
     kernel: WeightFunction
@@ -67,6 +72,7 @@ class SPHParams:
     gravity: tuple | None = None
     skin: float | None = None
     softening: float = 0.01
+    viscosity: str = "stress"
 
     def __post_init__(self):
         if not isinstance(self.kernel, WeightFunction):
@@ -90,11 +96,13 @@ class SPHParams:
         object.__setattr__(self, "skin", float(skin))
         if not (np.isfinite(self.softening) and 0 <= self.softening < 1):
             raise ValueError(f"softening: must be in [0, 1), got {self.softening}")
+        if self.viscosity not in FORMS:
+            raise ValueError(f"viscosity: must be one of {', '.join(FORMS)}, got {self.viscosity!r}")
 
     def todict(self) -> dict:
         return {"kernel": self.kernel.todict(), "eos": self.eos.todict(),
                 "transport": self.transport.todict(), "gravity": list(self.gravity),
-                "skin": self.skin, "softening": self.softening}
+                "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity}
 
 
 @dataclass
@@ -227,14 +235,19 @@ class SPHSystem:
         start, jlist, image, shifts = self._list
         rho, m, cp = self._rho, self._m, self._pairs
         viscous, conduct = bool(p.transport.viscous), bool(p.transport.conducting)
+        pair = viscous and p.viscosity == "pair"
+        stress = viscous and not pair
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
-                                  shifts, rho, *cp, v, viscous or gradients, self._gv)
+                                  shifts, rho, *cp, v, stress or gradients, self._gv)
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
-        stress_over_rho2(P, rho, self._gv, eta, eta_b, viscous, self._S)
-        momentum_energy(*cp, v, m, rho, self._S, not viscous, kT, kappa, conduct,
-                        (p.softening * k.dr) ** 2, self._acc, self._de)
+        stress_over_rho2(P, rho, self._gv, eta, eta_b, stress, self._S)
+        eps2 = (p.softening * k.dr) ** 2
+        momentum_energy(*cp, v, m, rho, self._S, not stress, kT, kappa, conduct, eps2,
+                        self._acc, self._de)
+        if pair:
+            pair_viscosity(*cp, v, m, rho, eta, eta_b, eps2, self._acc, self._de)
         acc, de = self._acc, self._de
         acc += self.gravity
         if self.has_boundary:
@@ -299,8 +312,10 @@ class SPHSystem:
         v = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)[1]
         fl = self.fluid
         cv = np.asarray(self.params.eos.heat_capacity(f.rho[fl], f.e[fl]), dtype=np.float64)
-        return stable_step(self.kernel.dr, f.c[fl], np.linalg.norm(v[fl], axis=1),
-                           np.maximum(f.eta, f.eta_bulk)[fl] / f.rho[fl],
+        nu = np.maximum(f.eta, f.eta_bulk)[fl] / f.rho[fl]
+        if self.params.viscosity == "pair":  # the conduction operator's limit (sph.viscosity)
+            nu = pair_diffusivity(f.eta[fl], f.eta_bulk[fl], f.rho[fl], self.dim) * (C_VISCOUS / C_CONDUCTIVE)
+        return stable_step(self.kernel.dr, f.c[fl], np.linalg.norm(v[fl], axis=1), nu,
                            f.kappa[fl] / (f.rho[fl] * cv), np.linalg.norm(f.accel[fl], axis=1))
 
     # conserved quantities ----------------------------------------------------
