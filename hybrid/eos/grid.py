@@ -217,7 +217,7 @@ def run_grid(spec: GridSpec, path, workers: int | None = None, scheduler: str | 
         if scheduler:
             results = _dask(todo, scheduler)
         else:
-            workers = min(workers or os.cpu_count() or 1, len(todo))
+            workers = min(workers or len(os.sched_getaffinity(0)), len(todo))
             results = _serial(todo) if workers == 1 else _process_pool(todo, workers)
         with contextlib.closing(results), tqdm(total=spec.size, initial=stored_before, unit="point",
                                                desc="eos table", disable=not progress) as bar:
