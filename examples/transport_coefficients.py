@@ -215,6 +215,8 @@ def main(argv=None) -> int:
     ap.add_argument("--quick", action="store_true", help="ten times shorter runs")
     ap.add_argument("--fresh", action="store_true", help="rerun stored runs")
     ap.add_argument("--png", default=None, help="plot the running integrals to this PNG")
+    ap.add_argument("--eos-table", default=None,
+                    help="also write the /transport group into this HDF5 file (an EOS table)")
     args = ap.parse_args(argv)
     scale = 10 if args.quick else 1
     steps, lsteps, gsteps, msteps, bsteps, ssteps = (s // scale for s in (
@@ -297,7 +299,10 @@ def main(argv=None) -> int:
                                  "kT_measured": kT_meas, "n": 400, "dt": DT,
                                  "provenance": json.dumps(provenance())})
     table.write(args.out)
-    print(f"\nwrote {args.out} (/transport: the SPH table; /gk, /mp: the runs)")
+    print(f"\nwrote {args.out} (/transport: the SPH table; /gk, /mp, /shear: the runs)")
+    if args.eos_table:
+        table.write(args.eos_table)
+        print(f"wrote /transport into {args.eos_table}")
     if args.png:
         plot(args.out, args.png)
         print(f"wrote {args.png}")
@@ -321,11 +326,13 @@ def plot(path: str, png: str) -> None:
                 y, e = g[q][()], g[f"{q}_err"][()]
                 ax.plot(t[1:], y[1:], label=f"{g.attrs['engine']} N={g.attrs['n']}")
                 ax.fill_between(t[1:], (y - e)[1:], (y + e)[1:], alpha=0.25)
-        for label in f.get("mp", {}):
+        for k, label in enumerate(f.get("mp", {})):
             a = f["mp"][label].attrs
             ax = axes[0] if a["quantity"] == "viscosity" else axes[1]
-            ax.errorbar([0.3 + 0.05 * (a["swap_every"] % 7)], [a["value"]], [a["err"]], fmt="o",
-                        label=f"Muller-Plathe /{a['swap_every']}")
+            color = f"C{3 + k}"
+            ax.axhline(a["value"], ls="--", lw=1, color=color,
+                       label=f"Muller-Plathe /{a['swap_every']} (gradient {a['gradient']:.3f})")
+            ax.axhspan(a["value"] - a["err"], a["value"] + a["err"], color=color, alpha=0.08)
     for ax, q in zip(axes, ("shear viscosity eta", "thermal conductivity kappa")):
         ax.set_xscale("log")
         ax.set_xlabel("cutoff time t_c")

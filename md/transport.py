@@ -8,7 +8,9 @@ pressure tensor :math:`P_{ab} V = \sum_i m v_a v_b + W_{ab}`, using every compon
 .. math::
     \eta = \frac{V}{kT} \int_0^{t_c} \frac{\sum_{ab}\langle Q_{ab}(0) Q_{ab}(t)\rangle}{(d-1)(d+2)}\,dt ,
 
-which in 2D is the mean of the :math:`P_{xy}` and :math:`(P_{xx} - P_{yy})/2` autocorrelations.
+which in 2D is the mean of the :math:`P_{xy}` and :math:`(P_{xx} - P_{yy})/2` autocorrelations;
+the bulk viscosity from the scalar pressure fluctuation,
+:math:`\eta_b = (V/kT)\int\langle\delta P(0)\,\delta P(t)\rangle dt`.
 Thermal conductivity from the microscopic heat current of a pair potential,
 
 .. math::
@@ -25,7 +27,10 @@ equal masses the convective enthalpy term :math:`h \sum_i \mathbf v_i` vanishes,
 
 Runs are NVE (velocity Verlet) from an isokinetic equilibration whose mean energy
 fixes the NVE energy (:func:`nve_from_isokinetic`): the Green-Kubo formulas are those
-of Hamiltonian dynamics, and the same runs can be repeated in LAMMPS.  Errors: the
+of Hamiltonian dynamics, and the same runs can be repeated in LAMMPS.  ``kT`` is the
+project's :math:`2\langle K\rangle/(dN)`; the microcanonical temperature at fixed total
+momentum, :math:`2\langle K\rangle/(d(N-1))`, is 0.25% higher at N = 400, far below the
+error bars.  Errors: the
 series is cut into ``n_blocks`` contiguous blocks, each gives its own correlation
 function and running integral, and the error bar is the standard error of the block
 mean (blocks much longer than the cutoff time are nearly independent).
@@ -238,7 +243,7 @@ def shear_components(pressure: np.ndarray) -> np.ndarray:
 
 def shear_viscosity(pressure: np.ndarray, volume: float, kT: float, dt: float, t_max: float,
                     n_blocks: int = 20, partner: np.ndarray | None = None) -> GreenKubo:
-    """Green-Kubo shear viscosity (module docstring) from pressure tensors (ns, d, d) every ``dt``.
+    r"""Green-Kubo shear viscosity (module docstring) from pressure tensors (ns, d, d) every ``dt``.
 
     With ``partner`` (another tensor series, e.g. the kinetic part :math:`\sum m v_a v_b/V`)
     the same integral of the cross-correlation of the two traceless tensors.
@@ -268,7 +273,7 @@ def thermal_conductivity(heat: np.ndarray, volume: float, kT: float, dt: float, 
 
 @dataclass
 class CurrentSeries:
-    """Pressure tensor and heat current sampled every ``dt`` along an NVE run.
+    r"""Pressure tensor and heat current sampled every ``dt`` along an NVE run.
 
     ``pressure`` (ns, d, d) [eps/sigma^d] and its kinetic part ``kinetic``
     (:math:`\sum m v_a v_b/V`); ``heat`` (ns, d): J, the sum of the terms of

@@ -1,6 +1,6 @@
-r"""LAMMPS cross-checks of the MD transport coefficients: Green-Kubo and Muller-Plathe.
+r"""LAMMPS cross-checks of the MD transport coefficients: Green-Kubo, Muller-Plathe, shear.
 
-Both start from a native :class:`md.MDState` (normally the output of
+All start from a native :class:`md.MDState` (normally the output of
 :func:`md.transport.nve_from_isokinetic`) in the system of :func:`hybrid.lammps.md.build_lammps`,
 integrated with ``fix nve``.
 
@@ -19,11 +19,24 @@ integrated with ``fix nve``.
   the response is the slope of the layer profile of :math:`v_x` (of
   :math:`kT = 2\langle ke\rangle/d`), fitted in both halves away from the swap layers:
   :math:`\eta = j / (\partial v_x/\partial y)`, :math:`\kappa = j / (\partial T/\partial y)`.
+* :func:`homogeneous_shear`: planar shear by ``fix deform ... remap v`` with
+  ``fix nvt/sllod`` or with ``fix nvt`` on the peculiar velocities (no SLLOD term), and
+  an energy ledger [2].  Finding (LAMMPS 2025.7.22): LAMMPS keeps lab-frame velocities,
+  for which exact SLLOD planar shear is just Newton's equation; ``fix nvt/sllod`` adds
+  the SLLOD term :math:`-\dot\gamma v_y` on top, so it integrates
+  :math:`\dot p_x = F_x - 2\dot\gamma p_y`.  The ledger shows the surplus energy equal
+  to the kinetic-stress work :math:`\dot\gamma V\int(-P^K_{xy})dt` to 0.1%-7%, and the
+  measured viscosity is :math:`\eta` plus the Green-Kubo cross integral of the stress
+  with its kinetic part (:meth:`md.transport.CurrentSeries.viscosity_kinetic_cross`).
+  Trust the ``fix nvt`` variant, which agrees with Green-Kubo and Muller-Plathe.
 
 References
 ----------
 1. F. Muller-Plathe, Phys. Rev. E 59, 4894 (1999), doi:10.1103/PhysRevE.59.4894;
    J. Chem. Phys. 106, 6082 (1997), doi:10.1063/1.473271
+2. D. J. Evans and G. P. Morriss, *Statistical Mechanics of Nonequilibrium Liquids*,
+   2nd ed. (Cambridge, 2008), sec. 6.3 (SLLOD planar Couette flow is Newton's
+   equation in the laboratory frame), doi:10.1017/CBO9780511535307
 """
 
 from __future__ import annotations
@@ -252,13 +265,13 @@ def muller_plathe(state, potential, quantity: str, swap_every: int, steps: int, 
 
 @dataclass(frozen=True)
 class HomogeneousShear:
-    """Steady planar shear at ``rate`` in LAMMPS (``fix deform xy erate``, ``remap v``).
+    r"""Steady planar shear at ``rate`` in LAMMPS (``fix deform xy erate``, ``remap v``).
 
     ``eta = -<P_xy>/rate`` with the kinetic part of the peculiar velocities
     (``compute temp/deform`` bias removed), ``eta_lab`` with the lab velocities
     (``thermo_temp``); ``eta_kinetic = -<P^K_xy>/rate`` is the kinetic part alone.
     Energy ledger over the production run, exact along the trajectory up to the
-    integrator's O(dt^2): ``heat`` removed by the Nose-Hoover thermostat (change of its
+    time discretisation (a few eps over 80 time units at N = 400, rate 0.1): ``heat`` removed by the Nose-Hoover thermostat (change of its
     energy), ``d_internal`` the change of :math:`H_0 = K_{peculiar} + U`, ``work =
     rate V \int(-P_{xy})dt`` the dissipation of planar shear and ``work_kinetic`` the same
     integral of the kinetic part alone.  ``excess = heat + d_internal - work`` is the
@@ -295,7 +308,7 @@ def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sll
                       kT: float = 1.0, tdamp: float = 0.1, sample_every: int = 5, nbins: int = 20,
                       dt: float = 0.002, style: str = "table", progress: bool = False,
                       segment: int = 50_000) -> HomogeneousShear:
-    """Planar shear of ``state`` in LAMMPS, with ``fix nvt/sllod`` or without the SLLOD term.
+    r"""Planar shear of ``state`` in LAMMPS, with ``fix nvt/sllod`` or without the SLLOD term.
 
     Both start from the linear profile :math:`v_x = \dot\gamma y` (``velocity ramp``) in a
     triclinic box sheared by ``fix deform 1 xy erate rate remap v`` (atoms crossing the
@@ -306,7 +319,8 @@ def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sll
     SLLOD planar shear *is* Newton's equation (:math:`m\ddot x = F_x` follows from
     :math:`\dot x = p_x/m + \dot\gamma y`, :math:`\dot p_x = F_x - \dot\gamma p_y`); the
     energy ledger of :class:`HomogeneousShear` shows which dynamics a run integrated.
-    ``kT`` is our temperature (:math:`K = (d/2)NkT`); samples every ``sample_every`` steps.
+    ``kT`` is our temperature (:math:`K = (d/2)NkT`); samples every ``sample_every`` steps;
+    ``segment`` chunks only the equilibration (the production is one ``run``).
     """
     from tqdm.auto import tqdm
 
@@ -341,7 +355,9 @@ def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sll
                 f'f_th c_tdef c_thermo_pe file {out} format " %.17g"',
                 f"fix prof all ave/chunk {sample_every * 20} 1 {sample_every * 20} layers vx "
                 f'file {prof} format " %.17g"'])
-            _run(lmp, steps, segment, bar)
+            # one run command: the Nose-Hoover energy f_th jumps at every new run (even with
+            # 'pre no'; measured: the ledger's surplus grew sevenfold in 10,000-step chunks)
+            _run(lmp, steps, steps, bar)
             lmp.commands_list(["unfix s", "unfix prof"])
             data = np.atleast_2d(np.loadtxt(out, comments="#"))
             _, _, vx = _read_chunks(prof, nbins)
