@@ -20,14 +20,30 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .potentials import pair_kernel
+from .potentials import POSCH, TABLE, WEIGHT, pair_kernel
 
 
 @njit(cache=True)
-def accumulate_pairs(kind, params, rc2, x, lengths, start, jlist, image, shifts, i0, i1, f, w):
+def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w):
     """Add forces of pairs with first index in ``[i0, i1)`` into ``f`` and ``w``; return U.
 
-    Kernels return zero at ``r2 >= rc2``, so the loop has no cutoff branch (a
+    One copy of :func:`_pair_loop` is inlined per potential kind, each with its
+    kind a constant, so every copy compiles to a loop with a single kernel in it.
+    (With the kind a run-time value the heavier kernels' code in the loop body
+    doubled the cost of the Posch loop.)  A new potential kind adds a line here.
+    """
+    if kind == POSCH:
+        return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+    if kind == WEIGHT:
+        return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+    return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+
+
+@njit(inline="always")
+def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w):
+    """The pair loop of :func:`accumulate_pairs`.
+
+    Kernels return zero beyond their cutoff, so the loop has no cutoff branch (a
     listed pair is inside the cutoff about two times in three: a branch the
     predictor loses).  Coordinates are carried as three scalars, the third zero
     in 2D, so one loop serves both dimensions.
@@ -95,19 +111,19 @@ def chunk_bounds(start, nchunks):
 
 
 @njit(parallel=True, cache=True)
-def _threaded(kind, params, rc2, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds):
+def _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds):
     nchunks = fbuf.shape[0]
     ubuf = np.zeros(nchunks)
     for c in prange(nchunks):
         fbuf[c, :, :] = 0.0
         wbuf[c, :, :] = 0.0
-        ubuf[c] = accumulate_pairs(kind, params, rc2, x, lengths, start, jlist, image, shifts,
+        ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
                                    bounds[c], bounds[c + 1], fbuf[c], wbuf[c])
     return ubuf.sum()
 
 
 @njit(cache=True)
-def pair_forces(kind, params, rc2, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf):
+def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf):
     """Overwrite ``f`` (n, dim) and ``w`` (dim, dim) with the pair forces and virial; return U.
 
     ``fbuf`` (nthreads, n, dim) and ``wbuf`` (nthreads, dim, dim) are work buffers;
@@ -117,10 +133,10 @@ def pair_forces(kind, params, rc2, x, lengths, start, jlist, image, shifts, f, w
     w[:, :] = 0.0
     nchunks = fbuf.shape[0]
     if nchunks == 1:
-        return accumulate_pairs(kind, params, rc2, x, lengths, start, jlist, image, shifts,
+        return accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
                                 0, x.shape[0], f, w)
     bounds = chunk_bounds(start, nchunks)
-    u = _threaded(kind, params, rc2, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds)
+    u = _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds)
     for c in range(nchunks):
         f += fbuf[c]
         w += wbuf[c]

@@ -18,8 +18,8 @@ they differ only in the kick.
 
   with :math:`a = \sum \mathbf F\cdot\mathbf v/\sum m v^2`,
   :math:`b = \sum F^2/m / \sum m v^2`.  It conserves the kinetic energy exactly in
-  exact arithmetic; a final rescale to the target K removes the round-off random
-  walk, so K is constant to machine precision.  We prefer this to the paper's RK4
+  exact arithmetic; a rescale to the target K (folded into the update) removes
+  the round-off random walk, so K is constant to machine precision.  We prefer this to the paper's RK4
   with the Gaussian friction because RK4 keeps K only to :math:`O(dt^5)` per step,
   is not time-reversible, and costs four force evaluations per step.
 
@@ -78,16 +78,14 @@ def isokinetic_kick(v, f, m, minv, h, k_target):
     sh = _sinhc(0.5 * q)
     s = 0.5 * a_ * h * h * sh * sh + h * _sinhc(q)
     sdot = a_ * h * _sinhc(q) + np.cosh(q)
-    inv = 1.0 / sdot
-    k = 0.0
+    # sum m v'^2 after the update follows from the same three sums, so the exact
+    # rescale to k_target folds into the single update pass
+    mvv_new = (mvv + 2.0 * s * fv + s * s * ffm) / (sdot * sdot)
+    c = np.sqrt(2.0 * k_target / mvv_new) / sdot
+    cs = c * s
     for i in range(n):
         for a in range(dim):
-            v[i, a] = (v[i, a] + minv[i] * f[i, a] * s) * inv
-            k += m[i] * v[i, a] * v[i, a]
-    scale = np.sqrt(2.0 * k_target / k)
-    for i in range(n):
-        for a in range(dim):
-            v[i, a] *= scale
+            v[i, a] = c * v[i, a] + cs * minv[i] * f[i, a]
 
 
 @dataclass(frozen=True)

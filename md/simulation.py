@@ -2,7 +2,9 @@
 
 Each segment (``segment`` steps, default 1000) is one call into compiled code:
 kick - drift - (rebuild list if any atom moved more than skin/2) - forces - kick,
-with observables recorded every ``sample_every`` steps.  Segments begin at global
+with observables recorded every ``sample_every`` steps.  Between samples the
+closing half kick of one step and the opening half kick of the next are done as
+one kick of dt (leapfrog form), which is exact for both integrators.  Segments begin at global
 step multiples of ``segment`` and rebuild the list at their start, so a run that
 is stopped and resumed at a segment boundary reproduces the uninterrupted run bit
 for bit.
@@ -21,7 +23,8 @@ import numba
 import numpy as np
 from numba import njit
 
-from hybrid.core.neighbours import build_half_list
+from hybrid.core.box import wrap_inplace
+from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid
 
 from .forces import pair_forces
 from .integrators import kick
@@ -49,7 +52,34 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
     Samples go to ``out_u[s]``, ``out_k[s]`` (potential and kinetic energy) and
     ``out_w[s]``, ``out_kin[s]`` (configurational virial and kinetic tensors,
     ``sum m v_a v_b``) for ``s = 0, 1, ...`` after every ``sample_every`` steps.
+
+    The atoms are put in cell order for the segment (as LAMMPS's ``atom_modify
+    sort``): neighbours then sit close in memory, which keeps large systems in
+    cache.  Caller-visible arrays keep their order.
     """
+    n, dim = x.shape
+    wrap_inplace(x, lengths, periodic)
+    ncell, _ = cell_grid(lengths, periodic, r_cut + skin)
+    order = bin_particles(x, lengths, ncell)[2]
+    xs = np.empty_like(x)
+    vs = np.empty_like(v)
+    ms = np.empty_like(m)
+    for k in range(n):
+        xs[k] = x[order[k]]
+        vs[k] = v[order[k]]
+        ms[k] = m[order[k]]
+    result = _advance(kind, params, r_cut, isokinetic, xs, vs, ms, k_target, lengths, periodic,
+                      skin, dt, nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin)
+    for k in range(n):
+        x[order[k]] = xs[k]
+        v[order[k]] = vs[k]
+    return result
+
+
+@njit(cache=True)
+def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
+             nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin):
+    """The segment loop of :func:`run_segment` on arrays already in cell order."""
     n, dim = x.shape
     minv = 1.0 / m
     rc2 = r_cut * r_cut
@@ -57,12 +87,12 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
     x_ref = x.copy()
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
-    u = pair_forces(kind, params, rc2, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
+    u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
     half_skin2 = 0.25 * skin * skin
     step_max2 = 0.04 * rc2
     rebuilds = 0
+    kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
     for step in range(nsteps):
-        kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
         move2 = 0.0  # largest squared move in this step
         far2 = 0.0  # largest squared displacement since the list was built
         for i in range(n):
@@ -84,13 +114,20 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
             start, jlist, image, shifts = build_half_list(x, lengths, periodic, r_cut + skin)
             x_ref[:, :] = x
             rebuilds += 1
-        u = pair_forces(kind, params, rc2, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
+        u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
         if not np.isfinite(u):
             return NOT_FINITE, step, rebuilds
         if u > u_max:
             return EXPLOSION, step, rebuilds
+        sample = (step + 1) % sample_every == 0
+        last = step == nsteps - 1
+        if not (sample or last):
+            # closing half kick of this step + opening half kick of the next, with the
+            # same forces: one kick of dt (exact for both kicks, see md.integrators)
+            kick(isokinetic, v, f, m, minv, dt, k_target)
+            continue
         kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
-        if (step + 1) % sample_every == 0:
+        if sample:
             s = (step + 1) // sample_every - 1
             k = 0.0
             for a in range(dim):
@@ -103,6 +140,8 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
             out_u[s] = u
             out_k[s] = k
             out_w[s] = w
+        if not last:
+            kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
     return OK, nsteps, rebuilds
 
 
@@ -204,7 +243,7 @@ class Simulation:
         f = np.zeros_like(x)
         w = np.zeros((x.shape[1], x.shape[1]))
         numba.set_num_threads(self.threads)
-        u = pair_forces(pot.kind, pot.params, pot.r_cut ** 2, x, box.lengths, *nl, f, w,
+        u = pair_forces(pot.kind, pot.params, x, box.lengths, *nl, f, w,
                         *self._buffers())
         return float(u), f, w
 
