@@ -127,6 +127,11 @@ def test_autocorrelation_matches_direct_sum():
     acf = autocorrelation(a, 40)
     direct = [np.sum(a[: 300 - k] * a[k:]) / (300 - k) for k in range(40)]
     np.testing.assert_allclose(acf, direct, rtol=1e-12)
+    b = np.roll(a, 3, axis=0) + 0.1 * a  # correlated partner, asymmetric in lag
+    cross = autocorrelation(a, 40, partner=b)
+    sym = [0.5 * (np.sum(a[: 300 - k] * b[k:]) + np.sum(b[: 300 - k] * a[k:])) / (300 - k)
+           for k in range(40)]
+    np.testing.assert_allclose(cross, sym, rtol=1e-10, atol=1e-12)
 
 
 def ou_series(n, tau, var, dt, seed, k=2):
