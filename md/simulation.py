@@ -24,7 +24,8 @@ import numpy as np
 from numba import njit
 
 from hybrid.core.box import wrap_inplace
-from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid
+from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_list_planned,
+                                    cell_grid, cell_plan)
 
 from .forces import pair_forces
 from .integrators import kick
@@ -83,7 +84,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     n, dim = x.shape
     minv = 1.0 / m
     rc2 = r_cut * r_cut
-    start, jlist, image, shifts = build_half_list(x, lengths, periodic, r_cut + skin)
+    ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_cut + skin)
+    start, jlist, image, shifts = build_half_list_planned(x, lengths, periodic, r_cut + skin, ncell,
+                                                          shifts, fwd_cells, fwd_images)
     x_ref = x.copy()
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
@@ -111,7 +114,8 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
         if move2 > step_max2:
             return STEP_TOO_LARGE, step, rebuilds
         if far2 > half_skin2:
-            start, jlist, image, shifts = build_half_list(x, lengths, periodic, r_cut + skin)
+            start, jlist, image, shifts = build_half_list_planned(
+                x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images)
             x_ref[:, :] = x
             rebuilds += 1
         u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)

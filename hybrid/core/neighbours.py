@@ -168,6 +168,18 @@ def half_stencil(ncell, reach, periodic):
 
 
 @njit(cache=True)
+def cell_plan(lengths, periodic, r_list):
+    """The parts of a list build that depend only on the box and ``r_list``.
+
+    Returns ``(ncell, shifts, fwd_cells, fwd_images)`` for
+    :func:`build_half_list_planned`; a run with a fixed box makes it once.
+    """
+    ncell, reach = cell_grid(lengths, periodic, r_list)
+    fwd_cells, fwd_images = half_stencil(ncell, reach, periodic)
+    return ncell, image_shifts(reach), fwd_cells, fwd_images
+
+
+@njit(cache=True)
 def build_half_list(x, lengths, periodic, r_list):
     """Wrap ``x`` in place and build the half neighbour list for radius ``r_list``.
 
@@ -193,16 +205,21 @@ def build_half_list(x, lengths, periodic, r_list):
     pair count advanced by the test result), which halves its cost: whether a
     candidate is in range is a coin toss the branch predictor loses.
     """
+    ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_list)
+    return build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cells,
+                                   fwd_images)
+
+
+@njit(cache=True)
+def build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cells, fwd_images):
+    """:func:`build_half_list` with the grid from :func:`cell_plan` supplied."""
     n, dim = x.shape
     three = dim == 3
     wrap_inplace(x, lengths, periodic)
-    ncell, reach = cell_grid(lengths, periodic, r_list)
-    shifts = image_shifts(reach)
     shift_l = np.zeros((shifts.shape[0], 3))
     shift_l[:, :dim] = shifts * lengths
     zero = shifts.shape[0] // 2
     cell_of, cstart, order = bin_particles(x, lengths, ncell)
-    fwd_cells, fwd_images = half_stencil(ncell, reach, periodic)
     rl2 = r_list * r_list
     cap = 4 * n + 64
     jlist = np.empty(cap, np.int32)
