@@ -138,7 +138,7 @@ class QuadraticEOS:
     t: np.ndarray
     e: np.ndarray
     rho_range: tuple = (0.9, 1.1)
-    e_range: tuple = (1.30, 1.59)
+    e_range: tuple = (1.18, 1.78)  # e(rho, kT) of the paper's fit over rho, kT in [0.9, 1.1]
     name: str = "quadratic"
     _warned: list = field(default_factory=list, repr=False)
 
