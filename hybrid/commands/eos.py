@@ -20,6 +20,7 @@ def register(sub) -> None:
     point.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
     point.add_argument("--engine", default="native", help="native or lammps (default native)")
     point.add_argument("--json", action="store_true", help="print one JSON object only")
+    point.add_argument("--xyz", metavar="FILE", help="write the final configuration (extended XYZ)")
     point.set_defaults(handler=point_command)
 
     from hybrid.commands import eos_table
@@ -32,7 +33,7 @@ def point_command(args: argparse.Namespace) -> int:
 
     p = PointParams(rho=args.rho, kT=args.kT, n=args.n, steps=args.steps, equil=args.equil,
                     dt=args.dt, seed=args.seed, engine=args.engine)
-    res = run_state_point(p, progress=not args.json)
+    res = run_state_point(p, progress=not args.json, xyz=args.xyz)
     pred = paper_prediction(p.rho, p.kT)
     if args.json:
         out = res.todict()

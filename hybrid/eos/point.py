@@ -92,25 +92,40 @@ def paper_prediction(rho: float, kT: float) -> dict:
     return {"PV/N": pv_n, "P": pv_n * rho, "E/N": e}
 
 
-def run_native(p: PointParams, progress: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Run the native engine; return the sampled P, E/N and U/N series."""
+def run_native(p: PointParams, progress: bool = False,
+               xyz: str | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Run the native engine; return the sampled P, E/N and U/N series.
+
+    With ``xyz`` the final configuration is written there as extended XYZ (OVITO, ASE).
+    """
     from md import GaussianIsokinetic, Posch, Simulation, lattice_state
 
     state = lattice_state(p.n, p.rho, p.kT, seed=p.seed)
     sim = Simulation(state, Posch(), GaussianIsokinetic(p.dt))
     sim.run(p.equil, sample_every=p.sample_every, progress=progress, desc="equilibrate")
     traj = sim.run(p.steps, sample_every=p.sample_every, progress=progress, desc="production")
+    if xyz:
+        from hybrid.atomsio import write_extxyz
+
+        write_extxyz(xyz, state.x, state.box.lengths, state.box.periodic, state.v, state.m,
+                     info={"step": state.step, "time": state.t, "rho": p.rho, "kT": p.kT})
     return traj.P, traj.E, traj.PE
 
 
-def run_state_point(p: PointParams | None = None, progress: bool = False, **kwargs) -> StatePoint:
-    """Run one state point with the chosen engine and return a :class:`StatePoint`."""
+def run_state_point(p: PointParams | None = None, progress: bool = False, xyz: str | None = None,
+                    **kwargs) -> StatePoint:
+    """Run one state point with the chosen engine and return a :class:`StatePoint`.
+
+    ``xyz``: write the final configuration as extended XYZ (native engine only).
+    """
     from hybrid.core.stats import block_average
 
     p = p or PointParams(**kwargs)
     t0 = time.perf_counter()
     if p.engine == "native":
-        P, E, PE = run_native(p, progress)
+        P, E, PE = run_native(p, progress, xyz)
+    elif xyz:
+        raise ValueError("xyz: the final configuration is written by --engine native only")
     else:
         from hybrid.lammps.md import run_isokinetic_series
 
