@@ -191,6 +191,13 @@ class Trajectory:
     def kT(self) -> np.ndarray:
         return 2.0 * self.K / (self.dim * self.n)
 
+    def averages(self, min_blocks: int = 16) -> dict:
+        """Block-averaged means with standard errors of P, E/N, U/N and kT."""
+        from hybrid.core.stats import block_average
+
+        return {name: block_average(getattr(self, name), min_blocks)
+                for name in ("P", "E", "PE", "kT")}
+
     @staticmethod
     def concatenate(parts: list["Trajectory"]) -> "Trajectory":
         p0 = parts[0]

@@ -119,6 +119,9 @@ def test_isokinetic_keeps_kinetic_energy(dim):
     assert np.max(np.abs(tr.K - k0)) / k0 < 1e-12
     assert np.abs((st.m[:, None] * st.v).sum(axis=0)).max() < 1e-10
     assert np.ptp(tr.U) > 0  # it did move
+    av = tr.averages()
+    assert av["kT"].err < 1e-12 and av["E"].mean == pytest.approx(av["PE"].mean + k0 / st.n)
+    assert av["P"].err > 0
 
 
 def test_isokinetic_matches_gaussian_equations_of_motion():
