@@ -60,7 +60,7 @@ def main(argv=None) -> int:
         for state, d in STATES.items():
             steps_ = 2_000 if args.quick else steps
             cases.append(MDCase(label=f"{state}_{n}", n=n, rho=d["rho"], kT=d["kT"], steps=steps_,
-                                transient=500 if args.quick else 2_000, equil=2_000 if args.quick else 4_000))
+                                transient=500 if args.quick else 2_000, equil=2_000 if args.quick else 20_000))
     results = []
     for k, case in enumerate(cases):
         res = run_md_case(case, scan_offsets=(k == 0), progress=False)

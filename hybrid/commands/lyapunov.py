@@ -57,7 +57,7 @@ class MDCase:
     kT: float = 1.0
     steps: int = 20_000
     transient: int = 2_000
-    equil: int = 4_000
+    equil: int = 20_000
     dt: float = 0.005
     renorm_every: int = 10
     offset: float = 1e-7
@@ -367,7 +367,8 @@ def register(sub) -> None:
     md.add_argument("--n", type=int, default=16, help=f"atoms, {N_RANGE[0]}..{N_RANGE[1]} (default 16)")
     md.add_argument("--rho", type=float, default=None, help="number density (overrides the state's)")
     md.add_argument("--kT", type=float, default=None, help="temperature (overrides the state's)")
-    md.add_argument("--equil", type=int, default=4_000, help="isokinetic equilibration steps (default 4000)")
+    md.add_argument("--equil", type=int, default=20_000,
+                    help="isokinetic equilibration steps; U is averaged over the second half (default 20000)")
     md.add_argument("--isokinetic", action="store_true",
                     help="Gaussian isokinetic dynamics (K = N kT) instead of Newtonian")
     _add_common(md, 20_000, 2_000, 0.005, 10)
