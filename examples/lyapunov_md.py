@@ -72,8 +72,9 @@ def main(argv=None) -> int:
         if res.scan is not None:
             print("satellite offset scan (short run, same reference trajectory):")
             print(res.scan.report())
-            print(f"(this run uses the chosen offset {res.case.offset:.1e}; the default 1e-7 is the "
-                  "middle of this window)")
+            inside = res.scan.window[0] <= 1e-7 <= res.scan.window[1]
+            print(f"(this run uses the chosen offset {res.case.offset:.1e}; the default 1e-7 is "
+                  f"{'inside' if inside else 'OUTSIDE'} this window)")
         print(f"checks: <kT> = {m['kT_mean']:.3f} +/- {m['kT_err']:.3f}, energy drift {m['E_drift']:+.1e}/atom, "
               f"psi6 = {m['psi6_mean']:.3f}, final MSD = {m['msd_final']:.4f} sigma^2 "
               f"({'solid' if m['psi6_mean'] > 0.6 and m['msd_final'] < 0.05 else 'fluid'})")
