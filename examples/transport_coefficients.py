@@ -50,7 +50,7 @@ import time
 import h5py
 import numpy as np
 
-from hybrid.eos.table import provenance
+from hybrid.provenance import provenance
 from md import Posch, Simulation, VelocityVerlet, lattice_state
 from md.transport import nve_from_isokinetic, sample_currents
 from sph.transport_table import TransportTable

@@ -263,7 +263,7 @@ def write_h5(path: str, results: list[CaseResult], command_line: str | None = No
     """Write every case to ``path`` (layout in the module docstring)."""
     import h5py
 
-    from hybrid.eos.table import provenance
+    from hybrid.provenance import provenance
 
     with h5py.File(path, "w") as f:
         f.attrs["layout"] = LAYOUT

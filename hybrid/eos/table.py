@@ -34,20 +34,15 @@ table at a time.
 from __future__ import annotations
 
 import contextlib
-import datetime as _dt
 import os
-import platform
-import shlex
 import shutil
-import subprocess
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from hybrid import __version__
+from hybrid.provenance import provenance, utc_now  # noqa: F401  (re-exported)
 from hybrid.eos.fit import FORMS, QuadraticFit, eos_from_fits, paper_coefficients
 from sph.eos import QuadraticEOS
 
@@ -66,50 +61,6 @@ POINT_COLUMNS = {
 }
 #: Columns that identify a state point: a stored point with the same key is not rerun.
 KEY_COLUMNS = ("rho", "kT", "N", "steps", "equil", "dt", "seed", "engine", "sample_every")
-
-
-def utc_now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="seconds")
-
-
-def _git_revision() -> str:
-    here = Path(__file__).resolve().parent
-    try:
-        rev = subprocess.run(["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True,
-                             timeout=10, check=True).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "--untracked-files=no"], cwd=here,
-                               capture_output=True, text=True, timeout=10, check=True).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return rev + ("+dirty" if dirty else "")
-
-
-def _lammps_version() -> str:
-    try:
-        from hybrid.lammps import lammps_version
-
-        return lammps_version()
-    except ImportError as exc:
-        return f"not available ({exc})"
-
-
-def provenance(command_line: str | None = None) -> dict:
-    """Versions, git revision, command line and UTC time of this invocation."""
-    import numba
-
-    return {
-        "utc": utc_now(),
-        "command_line": command_line if command_line is not None else shlex.join(sys.argv),
-        "hybrid": __version__,
-        "git_revision": _git_revision(),
-        "python": platform.python_version(),
-        "numpy": np.__version__,
-        "numba": numba.__version__,
-        "h5py": h5py.__version__,
-        "hdf5": h5py.version.hdf5_version,
-        "lammps": _lammps_version(),
-        "platform": platform.platform(),
-    }
 
 
 def point_key(row: dict) -> tuple:
