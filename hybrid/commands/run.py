@@ -1,0 +1,88 @@
+"""``hybrid run CASE.toml``: one of the paper's SPH test flows, with HDF5 snapshots, PNGs and validation figures.
+
+Cases (see :mod:`hybrid.flows.config` for the file format and ``examples/*.toml``):
+heat conduction between fixed walls, plane Couette flow (steady profile, viscous
+heating, start-up transient) and Rayleigh-Benard convection.  On an existing
+output file the run continues from its last snapshot.  Exit status: 0 done,
+2 bad input (one line naming the key), 3 blow-up (the last good snapshot is kept).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def register(sub) -> None:
+    p = sub.add_parser("run", help="run an SPH test flow from a TOML case file",
+                       description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("case", help="case file (examples/heat_conduction.toml, couette.toml, rayleigh_benard.toml)")
+    p.add_argument("--out", help="HDF5 output (default: CASE.h5 in the current directory); "
+                                 "an existing file is continued")
+    p.add_argument("--steps", type=int, help="total steps (default [run] steps of the case)")
+    p.add_argument("--no-plots", action="store_true", help="write no PNG files")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(handler=run_command)
+
+
+def _pct(x: float) -> str:
+    return f"{x:.2f} %"
+
+
+def report_lines(fig: dict, case: str) -> list[str]:
+    """Human-readable validation figures (``fig`` from :func:`hybrid.flows.validation.validate`)."""
+    if case == "heat_conduction":
+        lines = [f"heat conduction: interior |T - T_linear| max {_pct(fig['dev_T'])} of the temperature "
+                 f"difference (all rows {_pct(fig['dev_T_all'])}; criterion < 2 %)",
+                 f"  effective wall offsets (fit): bottom {fig['delta'][0]:.3f}, top {fig['delta'][1]:.3f}"
+                 f" inside the walls; fluid speed max {fig['vmax']:.2e}"]
+        if "last_change_T" in fig:
+            lines.append(f"  change over the last snapshot interval: {_pct(fig['last_change_T'])}")
+        return lines
+    if case == "couette":
+        lines = [f"Couette steady velocity: interior |u - u_linear| max {_pct(fig['dev_u'])} of u (all rows "
+                 f"{_pct(fig['dev_u_all'])}; criterion < 2 %); departure from its own straight line "
+                 f"{_pct(fig['linearity_u'])}",
+                 f"  effective wall offsets (fit): bottom {fig['delta'][0]:.3f}, top {fig['delta'][1]:.3f}",
+                 f"viscous heating: interior |T - T_parabola| max {_pct(fig['dev_heating'])} of the rise "
+                 f"{fig['rise']:.4g} (all rows {_pct(fig['dev_heating_all'])}; criterion < 5 %); "
+                 f"SPH rise {fig['rise_sph']:.4g}"]
+        for s in fig["startup"]:
+            lines.append(f"start-up t = {s['t']:.4g} (t nu/H^2 = {s['t_nu_H2']:.4f}): interior |u - u_series| "
+                         f"max {_pct(s['dev'])} of u (all rows {_pct(s['dev_all'])}; criterion < 2 %)")
+        return lines
+    modes = ", ".join(f"{k} {v['Ra_c']:.1f}" for k, v in fig["modes"].items())
+    lines = [f"Rayleigh-Benard: Ra = {fig['Ra']:.4g} (superadiabatic {fig['Ra_superadiabatic']:.4g}), "
+             f"Pr = {fig['Pr']:.3g}, gH/c^2 = {fig['gH_over_c2']:.3g}; rigid-wall onset for this box: {modes}"]
+    if "Nu_end" in fig:
+        verdict = "convection" if fig["convecting"] else "conduction (velocities decay)"
+        lines += [f"  t = {fig['t_end']:.4g} = {fig['t_end_over_diffusion']:.3f} H^2/chi: kinetic energy "
+                  f"{fig['ke_start']:.3g} -> {fig['ke_end']:.3g} (max {fig['ke_max']:.3g}), growth rate "
+                  f"{fig['growth_rate']:+.3g} chi/H^2 in the second half",
+                  f"  Nu = {fig['Nu_end']:.4f} at the end (max {fig['Nu_max']:.4f}), {fig['rolls']} rolls: {verdict}"]
+    return lines
+
+
+def run_command(args: argparse.Namespace) -> int:
+    from hybrid.flows import config, output, runner, validation
+
+    cfg = config.load(args.case)
+    out = Path(args.out) if args.out else Path(Path(args.case).stem + ".h5")
+    try:
+        res = runner.run_flow(cfg, out, steps=args.steps, progress=not args.quiet)
+    except runner.FlowUnstable as exc:
+        print(f"hybrid: unstable: {exc}", file=sys.stderr)
+        return 3
+    run = output.Run(out)
+    print(f"{cfg.case}: {run.reference['N_fluid']} fluid particles, steps {res.start_step} -> {res.end_step} "
+          f"({res.seconds:.1f} s), {len(run.steps)} snapshots in {out}")
+    fig = validation.validate(run)
+    for line in report_lines(fig, cfg.case):
+        print(line)
+    if not args.no_plots:
+        from hybrid.flows import plots
+
+        for png in plots.plot_run(run, fig, out.with_suffix("")):
+            print(f"wrote {png}")
+    return 0

@@ -1,0 +1,295 @@
+r"""Build the paper's three SPH test flows (section 4, Figure 2; section 6, Figure 3) from a config.
+
+All three are the channel of Figure 2: fluid between two horizontal walls, periodic
+along x, each wall a block of ``wall_rows`` rows of boundary particles (default
+``ceil(2 dr/spacing)``: every fluid particle and every wall particle within reach
+of the fluid sees a full weight-function range, so no density deficit at the
+walls; a bare wall would halve the summation density next to it).
+
+* ``heat_conduction``: walls at rest at ``T_bottom`` and ``T_top``;
+* ``couette``: walls moving along x at ``u_bottom`` and ``u_top``;
+* ``rayleigh_benard``: gravity ``g`` along -y, hot bottom wall, started from the
+  conduction state.
+
+The rows are placed in mechanical (hydrostatic) equilibrium,
+
+.. math:: \frac{dP}{dy} = -\rho g,\qquad P = P(\rho, T(y)),
+
+for the initial temperature :math:`T(y)`: ``[fluid] kT`` if given, else the
+linear conduction profile; the wall blocks continue the profile at their own
+wall temperature (their pressure is that of :math:`e(\rho_b, T_\mathrm{wall})`,
+as the engine computes it).  Equal-mass particles sit on rows ``spacing`` apart
+in x whose vertical spacing is ``spacing * rho_mean / rho(y)``, so the summation
+density follows :math:`\rho(y)`; the fluid's energies are then set from its
+actual summation densities and :math:`T(y)`.  With ``g = 0`` and a uniform
+temperature this is the square lattice of :func:`sph.channel`.
+
+Coordinates: the user's frame has the bottom wall surface at ``y = 0`` and the
+top one at ``y = H``; the engine's box starts half a row below the lowest wall
+row, ``y_engine = y + y0``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import brentq
+
+from . import analytic
+from .config import FlowConfig
+
+
+@dataclass
+class Flow:
+    """A built test flow: engine state and parameters plus what the analysis needs."""
+
+    cfg: FlowConfig
+    state: object             # sph.SPHState
+    params: object            # sph.SPHParams
+    y0: float                 # engine y of the bottom wall surface
+    reference: dict = field(default_factory=dict)
+
+    @property
+    def H(self) -> float:
+        return self.cfg.height
+
+    @property
+    def width(self) -> float:
+        return self.cfg.channel.width
+
+    def y(self, x_engine: np.ndarray) -> np.ndarray:
+        """Heights above the bottom wall surface of engine positions ``(n, 2)``."""
+        return x_engine[:, 1] - self.y0
+
+
+def temperature_profile(cfg: FlowConfig, y: np.ndarray) -> np.ndarray:
+    """Initial temperature at heights ``y``: walls at their own temperature, the fluid at
+    ``[fluid] kT`` or on the linear conduction profile."""
+    y = np.asarray(y, dtype=np.float64)
+    H = cfg.height
+    inside = (cfg.fluid.kT if cfg.fluid.kT is not None
+              else analytic.conduction_profile(np.clip(y, 0, H), H, cfg.bottom.kT, cfg.top.kT))
+    return np.where(y < 0, cfg.bottom.kT, np.where(y > H, cfg.top.kT, inside))
+
+
+def _pressure(eos, rho, kT, wall):
+    """P(rho, T): the fluid's from its own temperature function, the walls' from ``eos.energy``."""
+    e = np.where(wall, eos.energy(rho, kT), analytic.fluid_energy(eos, rho, kT))
+    return np.asarray(eos.pressure(rho, e), dtype=np.float64)
+
+
+def _density(eos, P, kT, wall, rho0):
+    """Invert ``P = _pressure(rho, T)`` for rho by Newton's method (vectorised)."""
+    rho = np.full_like(P, rho0)
+    for _ in range(60):
+        h = 1e-7 * rho
+        f = _pressure(eos, rho, kT, wall) - P
+        fp = (_pressure(eos, rho + h, kT, wall) - _pressure(eos, rho - h, kT, wall)) / (2 * h)
+        if np.any(fp <= 0):
+            raise ValueError("fluid: the equation of state is mechanically unstable ((dP/drho)_T <= 0) "
+                             "on the hydrostatic profile; reduce g or the temperature difference")
+        step = f / fp
+        rho = rho - step
+        if np.all(np.abs(step) < 1e-14 * rho):
+            return rho
+    raise ValueError("fluid: no hydrostatic density profile found (Newton did not converge)")
+
+
+def hydrostatic_profile(cfg: FlowConfig, eos, y: np.ndarray) -> np.ndarray:
+    r"""Density :math:`\rho(y)` in mechanical equilibrium on an increasing grid ``y`` that holds 0 and H.
+
+    ``P(y) = P_0 - g\int_0^y \rho``, with :math:`P_0` chosen so that the fluid's mean
+    density is ``[fluid] rho``; solved by fixed-point iteration (contraction
+    :math:`\sim gH/c^2`).
+    """
+    g, rho_mean, H = cfg.fluid.g, cfg.fluid.rho, cfg.height
+    kT = temperature_profile(cfg, y)
+    wall = (y < 0) | (y > H)
+    fluid = ~wall
+    i0 = int(np.searchsorted(y, 0.0))
+    rho = np.full_like(y, rho_mean)
+
+    def fluid_mean(r):
+        return np.trapezoid(r[fluid], y[fluid]) / H
+
+    P_guess = float(_pressure(eos, np.array([rho_mean]), np.array([kT[i0]]), np.array([False]))[0])
+    for _ in range(100):
+        cum = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(y))])
+        weight = cum - np.interp(0.0, y, cum)          # int_0^y rho
+        floor = g * weight.max()                       # P > 0 everywhere above this
+        P0 = brentq(lambda P0: fluid_mean(_density(eos, P0 - g * weight, kT, wall, rho_mean)) - rho_mean,
+                    floor + 0.05 * P_guess, floor + 5.0 * P_guess, xtol=1e-15 * P_guess, rtol=1e-15)
+        new = _density(eos, P0 - g * weight, kT, wall, rho_mean)
+        if np.max(np.abs(new - rho)) < 1e-13 * rho_mean:
+            return new
+        rho = new
+    raise ValueError("fluid: hydrostatic profile did not converge; reduce g")
+
+
+def row_heights(cfg: FlowConfig, eos) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Heights of the fluid rows, the bottom wall rows and the top wall rows (user frame)."""
+    s, H, rows, ny = cfg.channel.spacing, cfg.height, cfg.wall_rows, cfg.ny
+    reach = 2.0 * (rows + 2) * s
+    per = 40                                           # grid points per spacing
+    nw, nf = int(np.ceil(reach / s)) * per, int(round(H / s)) * per
+    y = np.concatenate([np.linspace(-reach, 0.0, nw + 1), np.linspace(0.0, H, nf + 1)[1:],
+                        np.linspace(H, H + reach, nw + 1)[1:]])
+    rho = hydrostatic_profile(cfg, eos, y)
+    count = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(y))]) / (cfg.fluid.rho * s)
+    count -= np.interp(0.0, y, count)                  # rows below y: 0 at the bottom wall surface
+    k = np.arange(rows) + 0.5
+    fluid = np.interp(np.arange(ny) + 0.5, count, y)
+    bottom = np.interp(-k, count, y)
+    top = np.interp(ny + k, count, y)
+    if bottom.min() <= y[0] or top.max() >= y[-1]:
+        raise ValueError("fluid: the hydrostatic density varies too much to place the wall rows; reduce g")
+    return fluid, bottom, top
+
+
+def balance_rows(cfg: FlowConfig, eos, params, m: float, fluid_y: np.ndarray, bottom_y: np.ndarray,
+                 top_y: np.ndarray, tol: float = 1e-11) -> np.ndarray:
+    r"""Fluid row heights at which the SPH forces balance gravity exactly (the wall rows fixed).
+
+    The continuum profile of :func:`row_heights` leaves residual accelerations of a
+    few ``g``: the summation density of a lattice stretched along y differs from
+    :math:`m/(s_x s_y)` by lattice-sum errors of order 1 %, which is a pressure
+    error of the order of :math:`\rho g H`.  Newton's method on the row heights
+    (finite-difference Jacobian; a narrow periodic strip of the same rows, since all
+    particles of a row are equivalent) zeroes the vertical acceleration of every
+    fluid row with the fluid at the temperature profile :math:`T(y)`.
+    """
+    from hybrid.core.box import Box
+    from sph import SPHState, SPHSystem
+
+    s, dr = cfg.channel.spacing, params.kernel.dr
+    ncol = min(cfg.channel.nx, int(np.ceil(dr / s)) + 1)
+    ny, nb = fluid_y.size, bottom_y.size
+    gap_b = bottom_y[-2] - bottom_y[-1] if nb > 1 else s
+    gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
+    y0 = 0.5 * gap_b - bottom_y[-1]
+    box = Box([ncol * s, top_y[-1] + 0.5 * gap_t + y0], periodic=[True, False])
+    walls_y = np.concatenate([bottom_y, top_y])
+    kind = np.repeat([0, 1, 2], [ny, nb, top_y.size])
+    kT_wall = np.repeat(np.where(kind == 1, cfg.bottom.kT, np.where(kind == 2, cfg.top.kT, np.nan)), ncol)
+    boundary = np.repeat(kind > 0, ncol)
+    xs = np.tile((np.arange(ncol) + 0.5) * s, kind.size)
+    fl = ~boundary
+
+    def accel(rows):
+        y = np.repeat(np.concatenate([rows, walls_y]), ncol) + y0
+        kT = temperature_profile(cfg, y - y0)
+        st = SPHState(np.column_stack([xs, y]), 0.0, eos.energy(cfg.fluid.rho, kT), m, box,
+                      boundary, kT_wall)
+        rho = SPHSystem(st, params).fields(st.pack()).rho
+        st.e[fl] = analytic.fluid_energy(eos, rho[fl], kT[fl])
+        a = SPHSystem(st, params).fields(st.pack()).accel[fl, 1]
+        return a.reshape(ny, ncol).mean(axis=1)
+
+    rows = fluid_y.copy()
+    kT_mid = float(temperature_profile(cfg, np.array([0.5 * cfg.height]))[0])
+    P_mid = float(eos.pressure(cfg.fluid.rho, analytic.fluid_energy(eos, cfg.fluid.rho, kT_mid)))
+    scale = max(cfg.fluid.g, P_mid / (cfg.fluid.rho * dr))   # gravity or a pressure-force scale
+    for _ in range(20):
+        a = accel(rows)
+        if np.max(np.abs(a)) < tol * scale:
+            return rows
+        h = 1e-6 * s
+        J = np.empty((ny, ny))
+        for k in range(ny):
+            shifted = rows.copy()
+            shifted[k] += h
+            J[:, k] = (accel(shifted) - a) / h
+        rows = rows - np.linalg.solve(J, a)
+    raise ValueError(f"fluid: the rows could not be balanced (residual acceleration "
+                     f"{np.max(np.abs(a)):.3g}); reduce g or the temperature difference")
+
+
+def _roll_seed(cfg: FlowConfig, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    r"""Divergence-free roll velocities from :math:`\psi = (A/k)\sin^2(\pi y/H)\sin kx`,
+    ``k = pi rolls/width`` (both components vanish at the walls; peak vertical speed A), plus noise."""
+    p, H = cfg.perturbation, cfg.height
+    k = np.pi * p.rolls / cfg.channel.width
+    z = np.pi * y / H
+    v = np.zeros((x.size, 2))
+    v[:, 0] = p.amplitude / k * (np.pi / H) * np.sin(2 * z) * np.sin(k * x)
+    v[:, 1] = -p.amplitude * np.sin(z) ** 2 * np.cos(k * x)
+    if p.noise > 0:
+        v += np.random.default_rng(p.seed).normal(0.0, p.noise / np.sqrt(2), v.shape)
+    return v
+
+
+def build(cfg: FlowConfig) -> Flow:
+    """Particles, walls, parameters and reference numbers of the flow ``cfg`` describes."""
+    from hybrid.core.box import Box
+    from hybrid.core.kernels import WeightFunction
+    from sph import SPHParams, SPHState, SPHSystem, lattice_mass
+
+    eos = cfg.eos()
+    W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
+    s, nx = cfg.channel.spacing, cfg.channel.nx
+    fluid_y, bottom_y, top_y = row_heights(cfg, eos)
+    m = lattice_mass(W, s, cfg.fluid.rho)
+    params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
+                       viscosity=cfg.fluid.viscosity)
+    fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
+    rows_y = np.concatenate([fluid_y, bottom_y, top_y])
+    kind = np.repeat([0, 1, 2], [fluid_y.size, bottom_y.size, top_y.size])
+    xs = (np.arange(nx) + 0.5) * s
+    x = np.column_stack([np.tile(xs, rows_y.size), np.repeat(rows_y, nx)])
+    kind = np.repeat(kind, nx)
+    # the box edges lie half a local row spacing beyond the outermost wall rows
+    gap_b = bottom_y[-2] - bottom_y[-1] if bottom_y.size > 1 else s
+    gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
+    y0 = 0.5 * gap_b - bottom_y[-1]
+    box = Box([cfg.channel.width, top_y[-1] + 0.5 * gap_t + y0], periodic=[True, False])
+    boundary = kind > 0
+    kT_wall = np.where(kind == 1, cfg.bottom.kT, np.where(kind == 2, cfg.top.kT, np.nan))
+    v = np.zeros_like(x)
+    v[kind == 1, 0] = cfg.bottom.u
+    v[kind == 2, 0] = cfg.top.u
+    fl = kind == 0
+    if cfg.perturbation.amplitude > 0 or cfg.perturbation.noise > 0:
+        v[fl] = _roll_seed(cfg, x[fl, 0], x[fl, 1])
+    kT0 = temperature_profile(cfg, x[:, 1])
+    e = np.asarray(eos.energy(np.full(x.shape[0], cfg.fluid.rho), kT0), dtype=np.float64)
+    x_engine = x + [0.0, y0]
+    state = SPHState(x_engine, v, e, m, box, boundary, kT_wall)
+    rho = SPHSystem(state, params).fields(state.pack()).rho
+    state.e[fl] = analytic.fluid_energy(eos, rho[fl], kT0[fl])
+    flow = Flow(cfg=cfg, state=state, params=params, y0=y0)
+    flow.reference = reference_numbers(cfg, eos)
+    return flow
+
+
+def reference_numbers(cfg: FlowConfig, eos) -> dict:
+    """The continuum numbers each case is checked against (see :mod:`hybrid.flows.analytic`)."""
+    f, H = cfg.fluid, cfg.height
+    kT_mean = 0.5 * (cfg.bottom.kT + cfg.top.kT)
+    th = analytic.thermodynamics(eos, f.rho, kT_mean)
+    if f.kinematic:
+        nu, kappa = f.nu, f.rho * th.cv * f.chi
+    else:
+        nu, kappa = f.eta / f.rho, f.kappa
+    ref = {"H": H, "width": cfg.channel.width, "N_fluid": cfg.channel.nx * cfg.ny,
+           "nu": nu, "eta": nu * f.rho, "kappa": kappa, "dT": cfg.bottom.kT - cfg.top.kT,
+           "kT_mean": kT_mean, "thermo": th.todict()}
+    if cfg.case == "couette":
+        ref["u"] = 0.5 * abs(cfg.top.u - cfg.bottom.u)
+        ref["rise"] = analytic.viscous_heating_rise(nu * f.rho, kappa, cfg.bottom.u, cfg.top.u)
+    if cfg.case == "rayleigh_benard":
+        chi_p = kappa / (f.rho * th.cp)
+        dT = ref["dT"]
+        dT_ad = analytic.adiabatic_difference(f.g, th.alpha, kT_mean, th.cp, H)
+        modes = {}
+        for n in (1, 2, 3):  # n wavelengths (2n rolls) across the width
+            kH = 2 * np.pi * n * H / cfg.channel.width
+            if kH <= 30:
+                modes[f"{2 * n} rolls"] = {"kH": kH, "Ra_c": analytic.neutral_rayleigh(kH)}
+        ref.update({"chi_p": chi_p, "alpha": th.alpha, "cp": th.cp, "dT_adiabatic": dT_ad,
+                    "Ra": analytic.rayleigh_number(f.g, th.alpha, dT, H, nu, chi_p),
+                    "Ra_superadiabatic": analytic.rayleigh_number(f.g, th.alpha, dT - dT_ad, H, nu, chi_p),
+                    "Pr": nu / chi_p, "gH_over_c2": f.g * H / th.c ** 2,
+                    "free_fall_mach": float(np.sqrt(f.g * th.alpha * dT * H)) / th.c,
+                    "diffusion_time": H * H / chi_p, "modes": modes})
+    return ref

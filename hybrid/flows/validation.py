@@ -1,0 +1,160 @@
+"""Validation figures of a finished run, read from its file: SPH profiles against the continuum.
+
+Profiles are averages of the fluid particles over horizontal bins one lattice
+spacing high (the particle rows), compared with the analytic solution at each
+bin's mean height; the walls of the continuum problem are the wall surfaces
+``y = 0`` and ``y = H`` (half a spacing beyond the outermost fluid rows).  The
+*interior* leaves out ``margin`` (default one weight-function range) next to each
+wall.  The SPH walls act as if they sat a distance ``delta`` inside the wall
+blocks (a discretisation effect of fixed-value wall particles, roughly half a
+spacing); it is fitted and reported, not used: it is part of the deviation.
+
+* heat_conduction: ``dev_T``: max interior ``|T - T_linear|`` in % of the wall
+  temperature difference;
+* couette: ``dev_u``: max interior ``|u - u_linear|`` in % of ``u = |u_t - u_b|/2``
+  (steady, averaged over the last ``window``); ``dev_heating``: max interior
+  ``|T - T_parabola|`` in % of the viscous-heating rise; ``startup``: per analysis
+  time, max interior ``|u - u_series|`` in % of u;
+* rayleigh_benard: Rayleigh numbers, the Nusselt number at the end, the
+  growth rate of the kinetic energy in the second half of the run in units of
+  :math:`\\chi/H^2`, the number of rolls, and whether it convects.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import analytic
+from .output import Run
+
+
+def profile(y: np.ndarray, q: np.ndarray, H: float, spacing: float):
+    """Bin means ``(y_mean, q_mean)`` over bins one spacing high in ``[0, H]`` (empty bins dropped)."""
+    nb = int(round(H / spacing))
+    k = np.clip(np.floor(y / H * nb).astype(int), 0, nb - 1)
+    cnt = np.bincount(k, minlength=nb)
+    ok = cnt > 0
+    return (np.bincount(k, y, minlength=nb)[ok] / cnt[ok], np.bincount(k, q, minlength=nb)[ok] / cnt[ok])
+
+
+def _final(run: Run, window: float) -> list[dict]:
+    """The snapshots of the last ``window`` time units (at least the last one)."""
+    t_end = run.times[-1]
+    return [run.snapshot(s) for s, t in zip(run.steps, run.times) if t >= t_end - window - 1e-9] or \
+        [run.snapshot()]
+
+
+def _averaged(run: Run, key: str, window: float):
+    snaps = _final(run, window)
+    cfg = run.config
+    H, s = run.reference["H"], cfg["channel"]["spacing"]
+    fl = run.fluid
+    ys, qs = [], []
+    for sn in snaps:
+        q = sn[key][fl] if key != "vx" else sn["v"][fl, 0]
+        y, qm = profile(sn["x"][fl, 1] - run.y0, q, H, s)
+        ys.append(y)
+        qs.append(qm)
+    n = min(len(a) for a in ys)
+    return np.mean([a[:n] for a in ys], axis=0), np.mean([a[:n] for a in qs], axis=0)
+
+
+def _interior(run: Run, y: np.ndarray) -> np.ndarray:
+    cfg, H = run.config, run.reference["H"]
+    margin = cfg["analysis"].get("margin", cfg["kernel"]["dr"])
+    return (y > margin) & (y < H - margin)
+
+
+def _offsets(y, q, inside, q_bottom, q_top, H):
+    """Where the interior's straight-line fit reaches the wall values: (delta_bottom, delta_top)."""
+    b, a = np.polyfit(y[inside], q[inside], 1)
+    if b == 0:
+        return float("nan"), float("nan")
+    return float(-(q_bottom - a) / b), float((q_top - a) / b - H)
+
+
+def heat_conduction(run: Run) -> dict:
+    cfg, ref = run.config, run.reference
+    H = ref["H"]
+    Tb, Tt = cfg["walls"]["bottom"]["kT"], cfg["walls"]["top"]["kT"]
+    y, T = _averaged(run, "kT", cfg["analysis"]["window"])
+    inside = _interior(run, y)
+    dev = (T - analytic.conduction_profile(y, H, Tb, Tt)) / abs(Tb - Tt) * 100
+    out = {"dev_T": float(np.max(np.abs(dev[inside]))), "dev_T_all": float(np.max(np.abs(dev))),
+           "delta": _offsets(y, T, inside, Tb, Tt, H), "profile": {"y": y, "T": T, "dev": dev}}
+    if len(run.steps) > 1:
+        a, b = run.snapshot(run.steps[-2]), run.snapshot()
+        out["last_change_T"] = float(np.max(np.abs(b["kT"] - a["kT"])[run.fluid]) / abs(Tb - Tt) * 100)
+    out["vmax"] = float(run.series["vmax"][-1]) if run.series["vmax"].size else float("nan")
+    return out
+
+
+def couette(run: Run) -> dict:
+    cfg, ref = run.config, run.reference
+    H, u = ref["H"], ref["u"]
+    wb, wt = cfg["walls"]["bottom"], cfg["walls"]["top"]
+    window = cfg["analysis"]["window"]
+    y, vx = _averaged(run, "vx", window)
+    inside = _interior(run, y)
+    dev_u = (vx - analytic.couette_profile(y, H, wb["u"], wt["u"])) / u * 100
+    line = np.polyval(np.polyfit(y[inside], vx[inside], 1), y)
+    yT, T = _averaged(run, "kT", window)
+    insideT = _interior(run, yT)
+    T_ref = analytic.viscous_heating_profile(yT, H, ref["eta"], ref["kappa"], wb["u"], wt["u"], wb["kT"], wt["kT"])
+    rise = ref["rise"]
+    dev_T = (T - T_ref) / rise * 100
+    base = analytic.conduction_profile(yT, H, wb["kT"], wt["kT"])
+    out = {"dev_u": float(np.max(np.abs(dev_u[inside]))), "dev_u_all": float(np.max(np.abs(dev_u))),
+           "linearity_u": float(np.max(np.abs(vx - line)[inside]) / u * 100),
+           "delta": _offsets(y, vx, inside, wb["u"], wt["u"], H),
+           "dev_heating": float(np.max(np.abs(dev_T[insideT]))), "dev_heating_all": float(np.max(np.abs(dev_T))),
+           "rise": rise, "rise_sph": float(np.max(T - base)),
+           "profile": {"y": y, "u": vx, "dev_u": dev_u, "yT": yT, "T": T, "dev_T": dev_T}}
+    startup = []
+    fl = run.fluid
+    for t in cfg["analysis"]["times"]:
+        sn = run.nearest(t)
+        yy, vv = profile(sn["x"][fl, 1] - run.y0, sn["v"][fl, 0], H, cfg["channel"]["spacing"])
+        ser = analytic.couette_startup(yy, sn["t"], H, ref["nu"], wb["u"], wt["u"])
+        d = (vv - ser) / u * 100
+        ins = _interior(run, yy)
+        startup.append({"t": sn["t"], "t_nu_H2": sn["t"] * ref["nu"] / H ** 2, "dev": float(np.max(np.abs(d[ins]))),
+                        "dev_all": float(np.max(np.abs(d))), "y": yy, "u": vv})
+    out["startup"] = startup
+    return out
+
+
+def rayleigh_benard(run: Run) -> dict:
+    ref, s = run.reference, run.series
+    t, ke, nu_t = s["t"], s["kinetic"], s["Nu"]
+    out = {k: ref[k] for k in ("Ra", "Ra_superadiabatic", "Pr", "gH_over_c2", "dT_adiabatic", "diffusion_time")}
+    out["modes"] = ref["modes"]
+    if t.size < 4:
+        return out
+    tau = ref["diffusion_time"]
+    late = t >= 0.5 * t[-1]
+    ok = late & (ke > 0)
+    rate = np.polyfit(t[ok], np.log(ke[ok]), 1)[0] if ok.sum() > 2 else float("nan")
+    tail = t >= 0.8 * t[-1]
+    sn = run.snapshot()
+    fl = run.fluid
+    H, W = ref["H"], ref["width"]
+    mid = fl & (np.abs(sn["x"][:, 1] - run.y0 - 0.5 * H) < 0.25 * H)
+    nbin = max(8, int(W // run.config["channel"]["spacing"]) // 2)
+    k = np.clip((sn["x"][mid, 0] / W * nbin).astype(int), 0, nbin - 1)
+    vy = np.bincount(k, sn["v"][mid, 1], minlength=nbin) / np.maximum(np.bincount(k, minlength=nbin), 1)
+    signs = np.sign(vy[np.abs(vy) > 0.2 * np.abs(vy).max()]) if np.abs(vy).max() > 0 else np.zeros(0)
+    rolls = int(np.sum(signs != np.roll(signs, 1))) if signs.size else 0
+    out.update({"t_end": float(t[-1]), "t_end_over_diffusion": float(t[-1] / tau),
+                "ke_start": float(ke[0]), "ke_end": float(ke[-1]), "ke_max": float(ke.max()),
+                "growth_rate": float(rate * tau),
+                "Nu_end": float(np.nanmean(nu_t[tail])), "Nu_max": float(np.nanmax(nu_t)),
+                "vmax_end": float(s["vmax"][-1]), "rolls": rolls})
+    out["convecting"] = bool(out["Nu_end"] > 1.05 or (rate > 0 and ke[-1] > 10 * ke[0]))
+    return out
+
+
+def validate(run: Run) -> dict:
+    """The validation figures of ``run`` (a :class:`~hybrid.flows.output.Run`), by case."""
+    return {"heat_conduction": heat_conduction, "couette": couette,
+            "rayleigh_benard": rayleigh_benard}[run.case](run)
