@@ -37,31 +37,20 @@ from numba import njit
 
 
 @njit(cache=True)
-def nve_kick(v, f, minv, h):
-    """``v += h F/m``."""
-    n, dim = v.shape
-    for i in range(n):
-        for a in range(dim):
-            v[i, a] += h * minv[i] * f[i, a]
-
-
-@njit(cache=True)
-def kick(isokinetic, v, f, m, minv, h, k_target):
-    """Half-step velocity update of either integrator (``k_target`` used if isokinetic)."""
-    if isokinetic:
-        isokinetic_kick(v, f, m, minv, h, k_target)
-    else:
-        nve_kick(v, f, minv, h)
-
-
-@njit(cache=True)
 def _sinhc(q):
     return 1.0 + q * q / 6.0 if q < 1e-4 else np.sinh(q) / q
 
 
 @njit(cache=True)
-def isokinetic_kick(v, f, m, minv, h, k_target):
-    """Zhang's exact Gaussian-isokinetic velocity update over ``h``, then rescale to ``k_target``."""
+def kick_coefficients(isokinetic, v, f, m, minv, h, k_target):
+    """``(c, cs)`` of the velocity update ``v <- c v + cs F/m`` over a time ``h``.
+
+    NVE: ``c = 1, cs = h``.  Isokinetic: Zhang's solution ``v <- (v + s F/m)/sdot``
+    (module docstring), with the rescale to ``k_target`` folded into ``c``:
+    ``sum m v'^2`` follows from the same three sums, so no second pass is needed.
+    """
+    if not isokinetic:
+        return 1.0, h
     n, dim = v.shape
     mvv = 0.0
     fv = 0.0
@@ -72,20 +61,51 @@ def isokinetic_kick(v, f, m, minv, h, k_target):
             fv += f[i, a] * v[i, a]
             ffm += f[i, a] * f[i, a] * minv[i]
     a_ = fv / mvv
-    b_ = ffm / mvv
-    q = np.sqrt(b_) * h
+    q = np.sqrt(ffm / mvv) * h
     # s = a h^2/2 sinhc(q/2)^2 + h sinhc(q);  sdot = a h sinhc(q) + cosh(q)  (stable as b -> 0)
     sh = _sinhc(0.5 * q)
     s = 0.5 * a_ * h * h * sh * sh + h * _sinhc(q)
     sdot = a_ * h * _sinhc(q) + np.cosh(q)
-    # sum m v'^2 after the update follows from the same three sums, so the exact
-    # rescale to k_target folds into the single update pass
     mvv_new = (mvv + 2.0 * s * fv + s * s * ffm) / (sdot * sdot)
     c = np.sqrt(2.0 * k_target / mvv_new) / sdot
-    cs = c * s
+    return c, c * s
+
+
+@njit(cache=True)
+def kick(isokinetic, v, f, m, minv, h, k_target):
+    """Velocity update of either integrator over ``h`` (``k_target`` used if isokinetic)."""
+    c, cs = kick_coefficients(isokinetic, v, f, m, minv, h, k_target)
+    n, dim = v.shape
     for i in range(n):
         for a in range(dim):
             v[i, a] = c * v[i, a] + cs * minv[i] * f[i, a]
+
+
+@njit(cache=True)
+def kick_drift(isokinetic, v, f, m, minv, h, k_target, x, dt, x_ref):
+    """:func:`kick` over ``h``, then ``x += dt v``, in one pass.
+
+    Returns the largest squared move of this drift and the largest squared
+    displacement from ``x_ref`` (the neighbour-list reference positions).
+    """
+    c, cs = kick_coefficients(isokinetic, v, f, m, minv, h, k_target)
+    n, dim = v.shape
+    move2 = 0.0
+    far2 = 0.0
+    for i in range(n):
+        d2 = 0.0
+        r2 = 0.0
+        for a in range(dim):
+            vi = c * v[i, a] + cs * minv[i] * f[i, a]
+            v[i, a] = vi
+            dx = dt * vi
+            x[i, a] += dx
+            d2 += dx * dx
+            e = x[i, a] - x_ref[i, a]
+            r2 += e * e
+        move2 = max(move2, d2)
+        far2 = max(far2, r2)
+    return move2, far2
 
 
 @dataclass(frozen=True)

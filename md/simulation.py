@@ -28,7 +28,7 @@ from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_l
                                     cell_grid, cell_plan)
 
 from .forces import pair_forces
-from .integrators import kick
+from .integrators import kick, kick_drift
 from .potentials import PairPotential
 from .state import MDState
 
@@ -94,21 +94,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     half_skin2 = 0.25 * skin * skin
     step_max2 = 0.04 * rc2
     rebuilds = 0
-    kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
+    # opening half kick and first drift; every later drift is fused with the kick before it
+    move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref)
     for step in range(nsteps):
-        move2 = 0.0  # largest squared move in this step
-        far2 = 0.0  # largest squared displacement since the list was built
-        for i in range(n):
-            d2 = 0.0
-            r2 = 0.0
-            for a in range(dim):
-                dx = dt * v[i, a]
-                x[i, a] += dx
-                d2 += dx * dx
-                e = x[i, a] - x_ref[i, a]
-                r2 += e * e
-            move2 = max(move2, d2)
-            far2 = max(far2, r2)
         if not np.isfinite(move2):
             return NOT_FINITE, step, rebuilds
         if move2 > step_max2:
@@ -128,7 +116,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
         if not (sample or last):
             # closing half kick of this step + opening half kick of the next, with the
             # same forces: one kick of dt (exact for both kicks, see md.integrators)
-            kick(isokinetic, v, f, m, minv, dt, k_target)
+            move2, far2 = kick_drift(isokinetic, v, f, m, minv, dt, k_target, x, dt, x_ref)
             continue
         kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
         if sample:
@@ -145,7 +133,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
             out_k[s] = k
             out_w[s] = w
         if not last:
-            kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
+            move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref)
     return OK, nsteps, rebuilds
 
 

@@ -126,7 +126,7 @@ def test_isokinetic_keeps_kinetic_energy(dim):
 
 def test_isokinetic_matches_gaussian_equations_of_motion():
     """One kick against a fine RK4 integration of dv/dt = F/m - zeta v at fixed F."""
-    from md.integrators import isokinetic_kick
+    from md.integrators import kick
 
     rng = np.random.default_rng(2)
     v = rng.normal(size=(20, 2))
@@ -135,7 +135,7 @@ def test_isokinetic_matches_gaussian_equations_of_motion():
     k0 = 0.5 * (v**2).sum()
     h = 0.01
     vk = v.copy()
-    isokinetic_kick(vk, f, np.ones(20), minv, h, k0)
+    kick(True, vk, f, np.ones(20), minv, h, k0)
 
     def rhs(u):
         zeta = (f * u).sum() / (u * u).sum()
