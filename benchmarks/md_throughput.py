@@ -30,7 +30,6 @@ N = 10,000 reached about 1.1e7 atom-steps/s with lepton and 1.7e7 with the table
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import time
 
@@ -38,22 +37,11 @@ import numba
 
 from hybrid.lammps import lammps_version
 from hybrid.lammps.md import SKIN, TABLE_POINTS, build_lammps, start_isokinetic, table_force_error
+from hybrid.provenance import cpu_name
 from md import GaussianIsokinetic, Posch, Simulation, lattice_state
 
 RHO, KT, DT = 1.0, 1.0, 0.002
 SAMPLE_EVERY = 100
-
-
-def cpu_name() -> str:
-    """CPU model from /proc/cpuinfo (Linux), else the platform's machine name."""
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def fluid_state(n: int, seed: int = 1):

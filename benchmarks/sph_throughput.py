@@ -34,7 +34,6 @@ changes on a shared machine hit them alike.  Example::
 from __future__ import annotations
 
 import argparse
-import platform
 import statistics
 import time
 
@@ -44,22 +43,12 @@ from hybrid.core.box import Box
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.rk4 import rk4_step
 from hybrid.lammps import lammps_version, new_lammps
+from hybrid.provenance import cpu_name
 from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport, lattice_mass, square_lattice
 
 DR = float(np.sqrt(21.0 / np.pi))
 SKIN = 0.25 * DR
 DT = 0.02
-
-
-def cpu_name() -> str:
-    try:
-        with open("/proc/cpuinfo") as fh:
-            for line in fh:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.machine()
 
 
 def configuration(n: int, seed: int = 1):

@@ -61,3 +61,15 @@ def provenance(command_line: str | None = None) -> dict:
         "lammps": _lammps_version(),
         "platform": platform.platform(),
     }
+
+
+def cpu_name() -> str:
+    """CPU model from /proc/cpuinfo (Linux), else the platform's machine name."""
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.machine()
