@@ -1,0 +1,447 @@
+r"""A coupled channel: MD zone below, SPH zone above, joined by an overlap band.
+
+Layout, with channel coordinates y, periodic in x with width ``lx = nx * spacing``:
+
+.. code-block:: text
+
+    y_top + wall   +--------------------+  SPH top wall (kT_top, u_top)
+    y_top          |   SPH fluid rows   |
+    y_e            |.....band edge......|  MD reflecting edge + boundary force
+    y_I            |----interface-------|  buffer = [y_I, y_e] (kicked atoms)
+    y_I - 2dr      |.....ghost rows.....|  SPH ghosts sampled from the atoms
+    0              +--------------------+  MD outer wall (diffuse at kT_w, u_w, or specular)
+
+The band is ``[y_I - n_g s, y_e]``, with ``n_g = ceil(2 dr/s)`` ghost rows and a buffer of
+at least one potential range.  It is therefore at least ``2 dr + sigma`` wide, more than
+the ``sigma + dr`` the scheme needs.  One coupling step advances both zones by
+``h = k dt``:
+
+1. MD: ``k`` velocity-Verlet steps with both edges (:func:`coupling.md_zone.md_interval`),
+   sampling the ghost fields every ``sample_every`` steps;
+2. the interval's samples join an exponential moving average of time constant
+   ``window``, which gives the ghost fields :math:`\rho_g, \mathbf u_g, kT_g`;
+3. SPH: one RK4 step of ``h`` with those ghosts.  It books the momentum
+   :math:`\mathbf P_{G\to F}` and energy :math:`E_{G\to F}` that crossed into the fluid
+   (:class:`coupling.sph_zone.SPHZone`);
+4. the buffer atoms get :math:`\Delta\mathbf P = -\mathbf P_{G\to F} - \mathbf I_{band}` and
+   :math:`\Delta E = -E_{G\to F}` (:func:`coupling.md_zone.exchange_kick`).  This hands
+   back the band edge's impulse :math:`\mathbf I_{band}` too, so the only net momentum
+   entering the MD from above is the SPH stress;
+5. a slow piston moves the band edge so that the mean of that compensation vanishes.
+   The fixed atom count of the MD zone then still carries the SPH pressure with a
+   uniform buffer (:meth:`CoupledChannel._piston`).  The edge's potential-energy change
+   is taken out by the same thermostat;
+6. the ledger books everything (:mod:`coupling.ledger`).
+
+``k`` is set by the SPH's stable step: the conduction limit
+:math:`0.06\,dr^2\rho c_v/\kappa` is about 0.09 for ``dr = 2.5`` and kappa = 6.5, while
+MD needs ``dt = 0.002``.  So ``k = 40`` (h = 0.08), and the Python part of a coupling
+step is spread over 40 compiled MD steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from hybrid.core.kernels import WeightFunction
+from md import Posch
+from md.state import maxwell_velocities
+from sph.eos import PAPER
+from sph.system import SPHParams
+from sph.transport import Transport
+
+from .ledger import Ledger
+from .md_zone import B_BAND_P, B_OUTER_E, B_OUTER_P, GhostSampler, MDZone, OuterWall, SlabBins
+from .sampling import ghost_fields
+from .sph_zone import SPHZone
+from .walls import BoundaryForce
+
+#: Current MD estimate of the transport coefficients at rho = 1, kT = 1.  These are the
+#: Green-Kubo runs of ``examples/transport_coefficients.py --quick`` (native N = 400:
+#: eta(t_c = 1) = 1.34 +- 0.08, kappa(t_c = 2) = 7.5 +- 0.7; N = 1600: kappa 5.8 +- 0.6;
+#: LAMMPS: eta 1.38 +- 0.09, kappa 6.2 +- 0.6; kappa is their weighted mean).  A
+#: TransportTable from the full run replaces them (``transport=``).
+MD_TRANSPORT = {"eta": 1.34, "eta_bulk": 0.44, "kappa": 6.5}
+
+
+def md_transport() -> Transport:
+    """Constant transport law at the current MD estimate :data:`MD_TRANSPORT`."""
+    return Transport(**MD_TRANSPORT)
+
+
+@dataclass(frozen=True, eq=False)
+class ChannelParams:
+    """Geometry, material and numerics of a coupled channel (reduced units; module doc).
+
+    ``kT_profile`` (optional, (kT at y = 0, kT at y_top)) starts both zones on a linear
+    temperature profile instead of uniform ``kT``.
+    """
+
+    nx: int = 12
+    spacing: float = 1.0
+    md_height: float = 12.0
+    buffer: float = 3.0
+    sph_rows: int = 12
+    kernel: str = "lucy"
+    dr: float = 2.5
+    rho: float = 1.0
+    kT: float = 1.0
+    dt: float = 0.002
+    interval: int = 40
+    window: float = 2.0
+    sample_every: int = 10
+    outer: OuterWall = field(default_factory=OuterWall)
+    kT_top: float = 1.0
+    u_top: float = 0.0
+    eos: object = PAPER
+    transport: object = field(default_factory=md_transport)
+    kT_profile: tuple | None = None
+    bin_width: float = 0.5
+    fluxes: bool = True
+    piston: float = 20.0
+    seed: int = 1
+
+    def __post_init__(self):
+        w = WeightFunction(self.kernel, self.dr, 2)
+        ng = math.ceil(2.0 * self.dr / self.spacing - 1e-12)
+        r_cut = Posch().r_cut
+        checks = [
+            ("nx", isinstance(self.nx, (int, np.integer)) and self.nx * self.spacing > max(2 * r_cut, 2 * self.dr),
+             f"an integer with nx * spacing > max(2 sigma, 2 dr) = {max(2 * r_cut, 2 * self.dr):g}"),
+            ("spacing", np.isfinite(self.spacing) and 0.5 <= self.spacing <= self.dr / 1.5,
+             f"in [0.5, dr/1.5 = {self.dr / 1.5:.3g}]"),
+            ("buffer", np.isfinite(self.buffer) and self.buffer >= r_cut, f">= the potential range {r_cut:g}"),
+            ("md_height", np.isfinite(self.md_height) and self.md_height >= ng * self.spacing + self.dr + 3.0,
+             f">= ghost depth + dr + 3 = {ng * self.spacing + self.dr + 3.0:g}"),
+            ("sph_rows", isinstance(self.sph_rows, (int, np.integer)) and self.sph_rows * self.spacing
+             >= self.buffer + 2 * self.dr, f"an integer with sph_rows * spacing >= buffer + 2 dr"),
+            ("rho", np.isfinite(self.rho) and 0.5 <= self.rho <= 1.5, "in [0.5, 1.5]"),
+            ("kT", np.isfinite(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
+            ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.005, "in (0, 0.005]"),
+            ("interval", isinstance(self.interval, (int, np.integer)) and self.interval >= 1
+             and self.interval % self.sample_every == 0, f"a multiple of sample_every = {self.sample_every}"),
+            ("sample_every", isinstance(self.sample_every, (int, np.integer)) and self.sample_every >= 1, ">= 1"),
+            ("window", np.isfinite(self.window) and self.window > 0, "> 0"),
+            ("piston", np.isfinite(self.piston) and self.piston >= 0, ">= 0 (0: fixed band edge)"),
+            ("kT_top", np.isfinite(self.kT_top) and self.kT_top > 0, "> 0"),
+            ("u_top", np.isfinite(self.u_top), "finite"),
+            ("bin_width", np.isfinite(self.bin_width) and 0.05 <= self.bin_width <= 2, "in [0.05, 2]"),
+        ]
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+        if not isinstance(self.outer, OuterWall):
+            raise ValueError(f"outer: must be an OuterWall, got {type(self.outer).__name__}")
+        if self.kT_profile is not None:
+            lo, hi = self.kT_profile
+            if not (lo > 0 and hi > 0):
+                raise ValueError(f"kT_profile: must be two temperatures > 0, got {self.kT_profile!r}")
+        object.__setattr__(self, "_weight", w)
+
+    @property
+    def weight(self) -> WeightFunction:
+        return self._weight
+
+    @property
+    def lx(self) -> float:
+        return self.nx * self.spacing
+
+    @property
+    def y_interface(self) -> float:
+        return float(self.md_height)
+
+    @property
+    def y_edge(self) -> float:
+        return float(self.md_height + self.buffer)
+
+    @property
+    def y_top(self) -> float:
+        return float(self.md_height + self.sph_rows * self.spacing)
+
+    @property
+    def n_ghost_rows(self) -> int:
+        return math.ceil(2.0 * self.dr / self.spacing - 1e-12)
+
+    @property
+    def band(self) -> tuple[float, float]:
+        """Lower and upper end of the overlap band (ghost rows to band edge)."""
+        return self.y_interface - self.n_ghost_rows * self.spacing, self.y_edge
+
+    @property
+    def h(self) -> float:
+        """Coupling step = SPH time step ``interval * dt``."""
+        return self.interval * self.dt
+
+    def temperature_at(self, y):
+        """Initial temperature at height ``y``."""
+        if self.kT_profile is None:
+            return np.full(np.shape(y), float(self.kT))
+        lo, hi = self.kT_profile
+        return lo + (hi - lo) * np.asarray(y, dtype=np.float64) / self.y_top
+
+    def todict(self) -> dict:
+        out = {k: v for k, v in asdict(self).items() if k not in ("outer", "eos", "transport")}
+        out.update(outer=self.outer.todict(), eos=self.eos.todict(), transport=self.transport.todict(),
+                   lx=self.lx, y_interface=self.y_interface, y_edge=self.y_edge, y_top=self.y_top,
+                   band=list(self.band), h=self.h)
+        if out["kT_profile"] is None:
+            out["kT_profile"] = "none"
+        return out
+
+
+def md_lattice(lx: float, height: float, rho: float, rng: np.random.Generator,
+               jitter: float = 0.05) -> np.ndarray:
+    """Triangular lattice filling ``[0, lx) x [0, height]`` at density close to ``rho``."""
+    a = np.sqrt(2.0 / (np.sqrt(3.0) * rho))
+    ncol = max(3, int(round(lx / a)))
+    ax = lx / ncol
+    dy = 1.0 / (rho * ax)
+    nrow = max(2, int(round(height / dy)))
+    dy = height / nrow
+    i, j = np.meshgrid(np.arange(ncol), np.arange(nrow), indexing="xy")
+    x = ax * (i + 0.5 * (j % 2) + 0.25)
+    y = dy * (j + 0.5)
+    pos = np.column_stack([x.ravel(), y.ravel()])
+    pos += jitter * ax * rng.uniform(-1.0, 1.0, pos.shape)
+    pos[:, 0] %= lx
+    pos[:, 1] = np.clip(pos[:, 1], 1e-6, height - 1e-6)
+    return pos
+
+
+class CoupledChannel:
+    """The coupled MD + SPH channel of the module docstring.
+
+    Parameters
+    ----------
+    params : ChannelParams
+    boundary_force : BoundaryForce
+        Edge force of the MD zone (:func:`coupling.walls.fit_boundary_force`).
+    thermalize : int
+        MD steps run before coupling with the atoms' peculiar velocities rescaled to the
+        initial temperature profile every 100 steps (not part of the ledger).
+    """
+
+    def __init__(self, params: ChannelParams, boundary_force: BoundaryForce, thermalize: int = 2000):
+        p = self.params = params
+        rng = np.random.default_rng(p.seed)
+        x = md_lattice(p.lx, p.y_edge, p.rho, rng)
+        m = np.ones(len(x))
+        v = maxwell_velocities(m, 2, 1.0, rng) * np.sqrt(p.temperature_at(x[:, 1]))[:, None]
+        self.md = MDZone(x, v, m, p.lx, p.y_edge, p.y_interface, Posch(), boundary_force, p.outer, p.dt,
+                         seed=p.seed)
+        sph_params = SPHParams(p.weight, p.eos, p.transport)
+        self.sph = SPHZone(sph_params, p.spacing, p.nx, p.sph_rows, p.y_interface, p.rho, p.kT,
+                           p.kT_top, p.u_top)
+        s = self.sph
+        y_sph = s.x[:, 1] + s.y0
+        kT0 = p.temperature_at(y_sph)
+        s.e[:] = s.energy(p.rho, kT0)
+        s.kT_set[s.ghost] = kT0[s.ghost]
+        self.sampler = GhostSampler(s.ghost_row_y, p.nx, p.spacing, p.weight)
+        self.bins = SlabBins(self.md.box.lengths[1], p.bin_width)
+        self._deficit = 0.0
+        rho_, kT_ = p.rho, p.kT
+        dP = p.eos.pressure(rho_ * 1.001, p.eos.energy(rho_ * 1.001, kT_)) - p.eos.pressure(rho_ * 0.999, p.eos.energy(rho_ * 0.999, kT_))
+        self._bulk_modulus = float(rho_ * dP / (0.002 * rho_))
+        self._decay = math.exp(-p.h / p.window)
+        self._moments = None
+        self.ledger = Ledger()
+        self.steps = 0
+        self.sph_profile = None
+        self.reset_profiles()
+        if thermalize:
+            self._thermalize(thermalize)
+        self._record(np.zeros(2), 0.0, np.zeros(2), np.zeros(2), 0.0, 0.0, 0.0,
+                     np.zeros(2), 0.0, np.zeros(2), 0.0, self.md.totals()["energy"], 0, 0.0)
+
+    # ------------------------------------------------------------------------
+    def _thermalize(self, nsteps: int) -> None:
+        z, p = self.md, self.params
+        nslab = int(math.ceil(p.y_edge))
+        for _ in range(max(1, nsteps // 100)):
+            z.advance(100, self.sampler, self.bins, 100, False)
+            k = np.minimum(z.x[:, 1].astype(np.int64), nslab - 1)
+            kin = np.bincount(k, 0.5 * (z.v ** 2).sum(axis=1), nslab)
+            cnt = np.maximum(np.bincount(k, minlength=nslab), 1)
+            target = p.temperature_at(np.arange(nslab) + 0.5)
+            z.v *= np.sqrt(target * cnt / np.maximum(kin, 1e-12))[k, None]
+        self.sampler.take()
+        self.bins.acc[:] = 0.0
+        self.bins.samples = 0
+
+    @property
+    def y_plane(self) -> float:
+        """The SPH plane (between the two middle fluid rows) where the SPH's own fluxes are sampled."""
+        p = self.params
+        return p.y_interface + (p.sph_rows // 2) * p.spacing
+
+    def reset_profiles(self) -> None:
+        """Restart the time averages of the MD slab profiles and the SPH profiles."""
+        self.bins.acc[:] = 0.0
+        self.bins.samples = 0
+        p = self.params
+        nb = p.sph_rows
+        self.sph_profile = {"n": np.zeros(nb), "samples": 0, "plane_P": np.zeros(2), "plane_E": 0.0,
+                            **{k: np.zeros(nb) for k in ("rho", "ux", "kT", "sxy", "qy", "P", "ay")}}
+
+    def _sample_sph(self) -> None:
+        """Add the fluid fields, binned by lattice row (one row per bin), to the SPH profile."""
+        f = self.sph.fields()
+        p = self.params
+        prof = self.sph_profile
+        k = np.clip(((f["y"] - p.y_interface) / p.spacing).astype(int), 0, prof["n"].size - 1)
+        for key, val in (("rho", f["rho"]), ("ux", f["u"][:, 0]), ("kT", f["kT"]),
+                         ("sxy", f["stress"][:, 0, 1]), ("qy", f["heat_flux"][:, 1]), ("P", f["P"]),
+                         ("ay", f["accel"][:, 1])):
+            prof[key] += np.bincount(k, val, prof["n"].size)
+        prof["n"] += np.bincount(k, minlength=prof["n"].size)
+        prof["samples"] += 1
+        P, E = self.sph.plane_flux(self.y_plane)
+        prof["plane_P"] += P
+        prof["plane_E"] += E
+
+    def _band_totals(self) -> tuple:
+        p = self.params
+        lo, hi = p.band
+        z, s = self.md, self.sph
+        sel = z.x[:, 1] >= lo
+        mv = z.m[sel, None] * z.v[sel]
+        fl = s.fluid & (s.x[:, 1] + s.y0 <= hi)
+        sv = s.m[fl, None] * s.v[fl]
+        return (float(z.m[sel].sum()), mv.sum(axis=0), float(0.5 * (mv * z.v[sel]).sum()),
+                float(s.m[fl].sum()), sv.sum(axis=0), float(0.5 * (sv * s.v[fl]).sum()))
+
+    def _record(self, outer_P, outer_E, band_P, kick_P, kick_E, kick_K, kick_Q, wall_P, wall_E,
+                cross_P, cross_E, md_E_pre, n_buffer, edge_V) -> None:
+        md, sph = self.md.totals(), self.sph.totals()
+        bm, bp, bk, sm, sp, sk = self._band_totals()
+        self.ledger.record(
+            t=self.steps * self.params.h, md_mass=md["mass"], md_P=md["momentum"], md_E=md["energy"],
+            md_E_pre=md_E_pre, outer_P=outer_P, outer_E=outer_E, band_P=band_P, kick_P=kick_P,
+            kick_E=kick_E, kick_K=kick_K, kick_Q=kick_Q, sph_mass=sph["mass"], sph_P=sph["momentum"],
+            sph_E=sph["energy"], wall_P=wall_P, wall_E=wall_E, cross_P=cross_P, cross_E=cross_E,
+            band_md_mass=bm, band_md_P=bp, band_md_K=bk, band_sph_mass=sm, band_sph_P=sp,
+            band_sph_K=sk, n_buffer=n_buffer, edge_y=self.md.y_edge, edge_V=edge_V)
+
+    # ------------------------------------------------------------------------
+    def ghost_fields(self) -> dict:
+        """Current (time-averaged) ghost fields sampled from the atoms (:func:`coupling.sampling.ghost_fields`)."""
+        return ghost_fields(self._moments, 2)
+
+    def step(self) -> None:
+        """One coupling step (module docstring)."""
+        p, z, s = self.params, self.md, self.sph
+        book0 = z.book.copy()
+        self.sampler.row_x0[:] = s.ghost_row_x0()
+        step0 = z.step
+        z.advance(p.interval, self.sampler, self.bins, p.sample_every, p.fluxes)
+        self.bins.samples += (step0 + p.interval) // p.sample_every - step0 // p.sample_every
+        db = z.book - book0
+        raw = self.sampler.take()
+        if self._moments is None:
+            self._moments = raw
+        else:
+            self._moments = self._decay * self._moments + (1.0 - self._decay) * raw
+        g = self.ghost_fields()
+        s.set_ghosts(g["rho"], g["u"], g["kT"])
+        self.sampler.u_ref[:] = g["u"]
+        e_pre = z.totals()["energy"]
+        booked = s.step(p.h)
+        cross_P, cross_E, wall_P, wall_E = booked[0:2], booked[2], booked[3:5], booked[5]
+        band_P = db[B_BAND_P:B_BAND_P + 2]
+        kick_P = -cross_P - band_P
+        kick_E = -cross_E
+        edge_V = self._piston(kick_P[1])
+        kick_E = -cross_E - edge_V
+        nb, dk, heat = z.kick(kick_P, kick_E)
+        self.steps += 1
+        self._record(db[B_OUTER_P:B_OUTER_P + 2], db[B_OUTER_E], band_P, kick_P, kick_E, dk, heat,
+                     wall_P, wall_E, cross_P, cross_E, e_pre, nb, edge_V)
+
+    def _piston(self, kick_y: float) -> float:
+        """Move the band edge so that the mean compensation kick vanishes; returns the edge's energy change.
+
+        The kick's normal part, per area and time, is the pressure the edge fails to carry,
+        :math:`\Delta P = \Delta P_y/(l_x h)`.  It is averaged over ``piston/4``.  The edge
+        then moves by :math:`\delta y_e = (h/\tau_p)\,w\,\overline{\Delta P}/K_T` per step
+        (w: buffer width, :math:`K_T = \rho\,\partial P/\partial\rho|_T` of the SPH EOS),
+        which restores the buffer density that carries the pressure.  The move is kept in
+        ``[y_I + sigma, box top]``.
+        """
+        p, z = self.params, self.md
+        if p.piston == 0:
+            return 0.0
+        a = min(1.0, 4.0 * p.h / p.piston)
+        self._deficit += a * (kick_y / (p.lx * p.h) - self._deficit)
+        w = z.y_edge - z.y_interface
+        y_new = z.y_edge + (p.h / p.piston) * w * self._deficit / self._bulk_modulus
+        y_new = min(max(y_new, z.y_interface + z.potential.r_cut), z.box.lengths[1])
+        return z.move_edge(y_new)
+
+    def run(self, nsteps: int, progress: bool = False, desc: str = "coupled",
+            sph_profile_every: int = 0, callback=None, callback_every: int = 1, bar=None) -> None:
+        """Advance ``nsteps`` coupling steps; sample SPH profiles every ``sph_profile_every`` (0: never).
+
+        ``bar``: an open tqdm bar to advance instead of a new one (``progress``).
+        """
+        if not (isinstance(nsteps, (int, np.integer)) and nsteps >= 0):
+            raise ValueError(f"steps: must be an integer >= 0, got {nsteps!r}")
+        from tqdm.auto import tqdm
+
+        own = bar is None
+        if own:
+            bar = tqdm(total=nsteps, desc=desc, unit="step", disable=not progress, leave=False)
+        try:
+            for k in range(nsteps):
+                self.step()
+                if sph_profile_every and self.steps % sph_profile_every == 0:
+                    self._sample_sph()
+                if callback is not None and self.steps % callback_every == 0:
+                    callback(self)
+                bar.update(1)
+        finally:
+            if own:
+                bar.close()
+
+    # ------------------------------------------------------------------------
+    def profiles(self) -> dict:
+        """Time-averaged slab profiles of both zones since :meth:`reset_profiles`.
+
+        MD (slabs of ``bin_width`` over ``[0, y_e]``): ``y``, ``rho``, ``ux``, ``kT``, ``sxy`` (shear
+        stress :math:`-P_{xy}`), ``Pyy``, ``qy`` (heat flux in the local rest frame,
+        :math:`J_y - u_x P_{xy}`).  SPH (one bin per fluid row, sampled every
+        ``sph_profile_every`` steps of :meth:`run`): ``rho``, ``ux``, ``kT``, ``sxy``, ``qy``
+        (the two-step :math:`-\kappa\langle\nabla kT\rangle`), ``P``, ``ay`` (mean normal
+        acceleration), and ``plane_flux``: momentum (x, y) and energy per area and time
+        crossing the plane :attr:`y_plane` in the middle of the SPH fluid, upward
+        (:meth:`SPHZone.plane_flux`).  Empty bins are NaN.
+        """
+        p = self.params
+        b = self.bins
+        ns = max(b.samples, 1)
+        acc = b.acc
+        vol = p.lx * p.bin_width * ns
+        with np.errstate(invalid="ignore", divide="ignore"):
+            mass = acc[:, 0]
+            ux = acc[:, 1] / mass
+            uy = acc[:, 2] / mass
+            kin = acc[:, 3:7].reshape(-1, 2, 2)
+            vir = acc[:, 7:11].reshape(-1, 2, 2)
+            count = mass  # unit masses
+            kT = ((kin[:, 0, 0] + kin[:, 1, 1]) - mass * (ux ** 2 + uy ** 2)) / (2.0 * count)
+            Pxy = (kin[:, 0, 1] - mass * ux * uy + vir[:, 0, 1]) / vol
+            Pyy = (kin[:, 1, 1] - mass * uy * uy + vir[:, 1, 1]) / vol
+            Jy = (acc[:, 13] + acc[:, 15]) / vol
+            md = {"y": (np.arange(acc.shape[0]) + 0.5) * p.bin_width, "rho": mass / vol, "ux": ux,
+                  "kT": kT, "sxy": -Pxy, "Pyy": Pyy, "qy": Jy - ux * Pxy, "samples": b.samples}
+            sp = self.sph_profile
+            n = sp["n"]
+            sph = {"y": p.y_interface + (np.arange(n.size) + 0.5) * p.spacing, "samples": sp["samples"]}
+            for key in ("rho", "ux", "kT", "sxy", "qy", "P", "ay"):
+                sph[key] = np.where(n > 0, sp[key] / n, np.nan)
+            area = p.lx * max(sp["samples"], 1)
+            sph["plane_flux"] = np.append(sp["plane_P"] / area, sp["plane_E"] / area)
+        return {"md": md, "sph": sph}
