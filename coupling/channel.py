@@ -117,7 +117,7 @@ class ChannelParams:
             ("md_height", np.isfinite(self.md_height) and self.md_height >= ng * self.spacing + self.dr + 3.0,
              f">= ghost depth + dr + 3 = {ng * self.spacing + self.dr + 3.0:g}"),
             ("sph_rows", isinstance(self.sph_rows, (int, np.integer)) and self.sph_rows * self.spacing
-             >= self.buffer + 2 * self.dr, f"an integer with sph_rows * spacing >= buffer + 2 dr"),
+             >= self.buffer + 2 * self.dr, "an integer with sph_rows * spacing >= buffer + 2 dr"),
             ("rho", np.isfinite(self.rho) and 0.5 <= self.rho <= 1.5, "in [0.5, 1.5]"),
             ("kT", np.isfinite(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
             ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.005, "in (0, 0.005]"),
@@ -331,6 +331,20 @@ class CoupledChannel:
         """Current (time-averaged) ghost fields sampled from the atoms (:func:`coupling.sampling.ghost_fields`)."""
         return ghost_fields(self._moments, 2)
 
+    def _prior(self, raw: np.ndarray) -> np.ndarray:
+        """Window contents standing for the initial state (the ghosts' initial rho, u = 0, kT).
+
+        The averaging window starts from it, so the ghost fields relax from the initial
+        state to the MD's over ``window`` rather than jumping to one interval's noisy sample.
+        """
+        p, s = self.params, self.sph
+        prior = raw.copy()
+        count = raw[:, 5]
+        prior[:, 0] = p.rho * count
+        prior[:, 1:3] = 0.0
+        prior[:, 3] = s.kT_set[s.ghost_index] * raw[:, 4]
+        return prior
+
     def step(self) -> None:
         """One coupling step (module docstring)."""
         p, z, s = self.params, self.md, self.sph
@@ -342,9 +356,8 @@ class CoupledChannel:
         db = z.book - book0
         raw = self.sampler.take()
         if self._moments is None:
-            self._moments = raw
-        else:
-            self._moments = self._decay * self._moments + (1.0 - self._decay) * raw
+            self._moments = self._prior(raw)
+        self._moments = self._decay * self._moments + (1.0 - self._decay) * raw
         g = self.ghost_fields()
         s.set_ghosts(g["rho"], g["u"], g["kT"])
         self.sampler.u_ref[:] = g["u"]
@@ -362,7 +375,7 @@ class CoupledChannel:
                      wall_P, wall_E, cross_P, cross_E, e_pre, nb, edge_V)
 
     def _piston(self, kick_y: float) -> float:
-        """Move the band edge so that the mean compensation kick vanishes; returns the edge's energy change.
+        r"""Move the band edge so that the mean compensation kick vanishes; returns the edge's energy change.
 
         The kick's normal part, per area and time, is the pressure the edge fails to carry,
         :math:`\Delta P = \Delta P_y/(l_x h)`.  It is averaged over ``piston/4``.  The edge
@@ -408,7 +421,7 @@ class CoupledChannel:
 
     # ------------------------------------------------------------------------
     def profiles(self) -> dict:
-        """Time-averaged slab profiles of both zones since :meth:`reset_profiles`.
+        r"""Time-averaged slab profiles of both zones since :meth:`reset_profiles`.
 
         MD (slabs of ``bin_width`` over ``[0, y_e]``): ``y``, ``rho``, ``ux``, ``kT``, ``sxy`` (shear
         stress :math:`-P_{xy}`), ``Pyy``, ``qy`` (heat flux in the local rest frame,

@@ -11,17 +11,23 @@ potential.  Its two plane edges are:
   crosses it is re-emitted with a velocity drawn from the wall's flux-weighted Maxwellian
   at temperature :math:`kT_w`, moving with :math:`u_w` along x.  Normal component
   :math:`\sqrt{-2 (kT_w/m)\ln\xi}`, tangential ones :math:`u_w + \sqrt{kT_w/m}\,N(0,1)`.
-  The crossing is reflected in the drift; the re-emission replaces the full-step
-  velocity at the end of that step.  The booked energy is then exactly the change of
-  the kinetic energy that the Verlet energy counts.  Replacing the half-step velocity
-  instead misses :math:`\tfrac{dt}{2}F\cdot\Delta v` per collision, about 2% of the heat
-  flux of the heat demo.
   Every impulse and every joule it adds is booked (the heat bath of the hot wall, the
   drag of a moving wall).
 
+Collisions with either edge act on the *full-step* velocity, at the end of the step in
+which the atom crossed.  The position is left as it is, at most one step's travel
+beyond the edge, where the force and potential continue the contact values,
+:math:`F_b(0)` and :math:`V_b(0) + F_b(0)|d|`.  The velocity is then reflected, or drawn
+anew for the diffuse wall.  Reflection therefore keeps the Verlet energy exactly, and
+the diffuse wall's booked energy is exactly the change of the kinetic energy that the
+Verlet energy counts.  Reflecting the half-step velocity inside the drift would
+instead cost :math:`dt\,F_b(0)\,v_y` per collision.  That error is O(dt): the test of
+the dt^2 scaling found it, and at the hot wall of the heat demo it is about 2% of the
+heat flux.
+
 :func:`md_interval` advances ``nsteps`` velocity-Verlet steps in one compiled call:
-kick, drift, reflections, list rebuild on the skin criterion, pair forces
-(:func:`md.forces.pair_forces`), edge forces, kick.  It books the impulses of both edges
+kick, drift, list rebuild on the skin criterion, pair forces
+(:func:`md.forces.pair_forces`), edge forces, kick, collisions.  It books the impulses of both edges
 and, every ``sample_every`` steps, adds one sample of the ghost fields and the slab
 profiles (:mod:`coupling.sampling`).  The impulse of an edge force over a step is
 :math:`\tfrac{dt}{2}(F^n + F^{n+1})`, exactly what the two half kicks apply.
@@ -129,7 +135,7 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
     Wa = np.zeros((n, dim, dim))
     jp = np.zeros((n, dim))
     lx = lengths[0]
-    hit = np.zeros(n, np.bool_)
+    hit = np.zeros(n, np.int64)
     u = 0.0
     vtot, fb, fo = 0.0, 0.0, 0.0
     # forces at entry (f holds them already); recompute the edge totals for booking
@@ -155,15 +161,10 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
                 x[i, a] += dx
                 d2 += dx * dx
             move2 = max(move2, d2)
-            if x[i, 1] > y_edge:
-                x[i, 1] = 2.0 * y_edge - x[i, 1]
-                book[B_BAND_P + 1] -= 2.0 * m[i] * v[i, 1]
-                v[i, 1] = -v[i, 1]
-            if x[i, 1] < 0.0:
-                x[i, 1] = -x[i, 1]
-                book[B_OUTER_P + 1] -= 2.0 * m[i] * v[i, 1]
-                v[i, 1] = -v[i, 1]
-                hit[i] = outer_diffuse
+            if x[i, 1] > y_edge and v[i, 1] > 0.0:
+                hit[i] = 1
+            elif x[i, 1] < 0.0 and v[i, 1] < 0.0:
+                hit[i] = 2
             r2 = 0.0
             for a in range(dim):
                 e = x[i, a] - x_ref[i, a]
@@ -186,24 +187,32 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
                 v[i, a] += 0.5 * dt * minv[i] * f[i, a]
         book[B_BAND_P + 1] += 0.5 * dt * fb
         book[B_OUTER_P + 1] += 0.5 * dt * fo
-        if outer_diffuse:
-            for i in range(n):
-                if hit[i]:
-                    hit[i] = False
-                    k0 = 0.0
-                    p0x, p0y = v[i, 0], v[i, 1]
-                    for a in range(dim):
-                        k0 += v[i, a] * v[i, a]
-                    sd = np.sqrt(kT_outer * minv[i])
-                    k1 = 0.0
-                    for a in range(dim):
-                        v[i, a] = sd * np.random.standard_normal() + (u_outer if a == 0 else 0.0)
-                    v[i, 1] = sd * np.sqrt(-2.0 * np.log(1.0 - np.random.random()))
-                    for a in range(dim):
-                        k1 += v[i, a] * v[i, a]
-                    book[B_OUTER_P] += m[i] * (v[i, 0] - p0x)
-                    book[B_OUTER_P + 1] += m[i] * (v[i, 1] - p0y)
-                    book[B_OUTER_E] += 0.5 * m[i] * (k1 - k0)
+        for i in range(n):
+            if hit[i] == 0:
+                continue
+            outward = v[i, 1] > 0.0 if hit[i] == 1 else v[i, 1] < 0.0
+            if hit[i] == 1 and outward:
+                book[B_BAND_P + 1] -= 2.0 * m[i] * v[i, 1]
+                v[i, 1] = -v[i, 1]
+            elif hit[i] == 2 and outward and not outer_diffuse:
+                book[B_OUTER_P + 1] -= 2.0 * m[i] * v[i, 1]
+                v[i, 1] = -v[i, 1]
+            elif hit[i] == 2 and outer_diffuse:
+                k0 = 0.0
+                p0x, p0y = v[i, 0], v[i, 1]
+                for a in range(dim):
+                    k0 += v[i, a] * v[i, a]
+                sd = np.sqrt(kT_outer * minv[i])
+                k1 = 0.0
+                for a in range(dim):
+                    v[i, a] = sd * np.random.standard_normal() + (u_outer if a == 0 else 0.0)
+                v[i, 1] = sd * np.sqrt(-2.0 * np.log(1.0 - np.random.random()))
+                for a in range(dim):
+                    k1 += v[i, a] * v[i, a]
+                book[B_OUTER_P] += m[i] * (v[i, 0] - p0x)
+                book[B_OUTER_P + 1] += m[i] * (v[i, 1] - p0y)
+                book[B_OUTER_E] += 0.5 * m[i] * (k1 - k0)
+            hit[i] = 0
         if (step0 + step + 1) % sample_every == 0:
             if fluxes:
                 atom_pair_terms(kind, params, x, v, lengths, start, jlist, image, shifts, u_at, Wa, jp)

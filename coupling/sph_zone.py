@@ -217,15 +217,14 @@ class SPHZone:
         self._offset = x - xb
         self._x_build = xb
         self.rebuilds += 1
-        start, jlist = self._list[0], self._list[1]
-        cap = max(1, jlist.shape[0])
+        cap = max(1, self._list[1].shape[0])
         self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
                        np.empty((cap, 2)))
         return xb
 
     # the equations -----------------------------------------------------------
     def energy(self, rho, kT) -> np.ndarray:
-        """Specific energy with :math:`kT(\rho, e) = kT`: Newton on the EOS temperature, from ``eos.energy``.
+        r"""Specific energy with :math:`kT(\rho, e) = kT`: Newton on the EOS temperature, from ``eos.energy``.
 
         Wall and ghost particles take this rather than ``eos.energy`` itself.  For the
         paper's fits the two differ (the e-fit's slope in kT is 1.5, the inverse of the
@@ -342,7 +341,7 @@ class SPHZone:
                 "de_dt": self._de[fl].copy(), "eta": eta[fl].copy(), "kappa": kappa[fl].copy()}
 
     def plane_flux(self, y_plane: float) -> tuple[np.ndarray, float]:
-        """Momentum and energy per unit time that the pair terms carry upward across ``y_plane``.
+        r"""Momentum and energy per unit time that the pair terms carry upward across ``y_plane``.
 
         The rates that the pairs straddling the plane give the particles above it,
         :math:`\sum_{i\,above} m_i(\dot{\mathbf v}_i, \mathbf v_i\cdot\dot{\mathbf v}_i + \dot e_i)`.

@@ -59,13 +59,16 @@ from hybrid.core.neighbours import build_half_list
 def edge_force(d, d_max, F, V):
     """Boundary force magnitude and potential ``(F_b(d), V_b(d))`` from the table, 0 beyond ``d_max``.
 
+    Beyond the edge (``d < 0``, where an atom can be for one step before it is reflected)
+    the contact force continues: ``(F_b(0), V_b(0) - d F_b(0))``.
+
     ``F`` holds the force at ``d_k = k d_max/(n-1)``; ``V`` the exact integral of the
     piecewise-linear force from ``d_k`` to ``d_max``.
     """
     if d >= d_max:
         return 0.0, 0.0
-    if d < 0.0:
-        d = 0.0
+    if d < 0.0:  # an atom caught beyond the edge within one step: the contact force, continued
+        return F[0], V[0] - d * F[0]
     n = F.shape[0]
     h = d_max / (n - 1)
     s = d / h

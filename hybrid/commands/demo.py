@@ -1,0 +1,294 @@
+r"""``hybrid demo coupled-heat | coupled-couette``: the coupled MD + SPH channel end to end.
+
+Each demo fits (or reuses from its cache) the MD edge force at the band's state point
+(:func:`coupling.walls.fit_boundary_force`) and runs the experiment of
+:mod:`coupling.experiments` with a progress bar.  It prints the measured figures and
+writes an HDF5 file and a PNG of the profiles: MD slabs, SPH rows and the analytic
+solution on one plot, with the band shaded.
+
+File layout ``hybrid-coupled/1``::
+
+    /                    attrs: layout, kind, provenance (hybrid.provenance), demo (JSON of
+                         the parameters), summary (the printed lines), balance (JSON of
+                         Ledger.balance)
+    /values              attrs: every measured number (and its _err)
+    /md, /sph            profile means and block standard errors (y, rho, ux, kT, sxy, qy, ...)
+    /flux_blocks/<name>  (blocks, 3) per-block fluxes Px, Py, E per area and time
+    /ledger/<field>      the coupling ledger, one row per coupling step (coupling.ledger)
+    /boundary_force      d_max, F (and r, g of the fit) with attrs rho, kT
+    /startup             (Couette) t, y, runs (runs, nt, ny), exact (nt, ny), attr nu
+    /analytic            attrs of the analytic solution plotted
+
+The edge-force fit takes about 20 s.  It is cached as JSON under ``--cache``
+(default ``$XDG_CACHE_HOME/hybrid`` or ``~/.cache/hybrid``), keyed by its settings.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+
+
+def _common(p: argparse.ArgumentParser, out: str) -> None:
+    p.add_argument("--nx", type=int, default=12, help="SPH particles per row; width = nx * spacing (default 12)")
+    p.add_argument("--md-height", type=float, default=20.0, help="MD zone height below the interface (default 20)")
+    p.add_argument("--sph-rows", type=int, default=12, help="SPH fluid rows (default 12)")
+    p.add_argument("--buffer", type=float, default=3.0, help="buffer width above the interface (default 3)")
+    p.add_argument("--kernel", default="lucy", help="SPH weight function: lucy, monaghan, cusp (default lucy)")
+    p.add_argument("--dr", type=float, default=2.5, help="weight-function range (default 2.5)")
+    p.add_argument("--window", type=float, default=2.0, help="ghost averaging time constant (default 2)")
+    p.add_argument("--interval", type=int, default=40, help="MD steps per coupling step (default 40)")
+    p.add_argument("--blocks", type=int, default=None, help="averaging blocks")
+    p.add_argument("--block-time", type=float, default=None, help="length of each block")
+    p.add_argument("--transport", default=None,
+                   help="HDF5 file with the MD transport table (/transport, sph.transport_table); "
+                        "default: the current MD estimate coupling.channel.MD_TRANSPORT")
+    p.add_argument("--eos-table", default=None, help="EOS table file (hybrid eos table); default: the paper's fit")
+    p.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
+    p.add_argument("--out", default=out, help=f"HDF5 output (default {out})")
+    p.add_argument("--png", default=None, help="PNG of the profiles (default: --out with .png)")
+    p.add_argument("--cache", default=None, help="directory of the edge-force fit cache")
+    p.add_argument("--quick", action="store_true", help="a short smoke run (numbers are not converged)")
+
+
+def register(sub) -> None:
+    demo = sub.add_parser("demo", help="coupled MD + SPH demonstrations")
+    dsub = demo.add_subparsers(dest="demo_command", metavar="DEMO", required=True)
+    heat = dsub.add_parser("coupled-heat", help="heat conduction: hot MD wall, cold SPH wall")
+    heat.add_argument("--hot", type=float, default=1.2, help="MD wall temperature (default 1.2)")
+    heat.add_argument("--cold", type=float, default=0.8, help="SPH wall temperature (default 0.8)")
+    _common(heat, "coupled-heat.h5")
+    heat.set_defaults(handler=heat_command)
+    cou = dsub.add_parser("coupled-couette", help="Couette start-up and steady flow: MD wall at rest, SPH wall moving")
+    cou.add_argument("--u-top", type=float, default=1.5, help="SPH wall velocity (default 1.5)")
+    cou.add_argument("--runs", type=int, default=4, help="independent start-ups for the ensemble (default 4)")
+    cou.add_argument("--startup-time", type=float, default=100.0, help="start-up duration sampled (default 100)")
+    _common(cou, "coupled-couette.h5")
+    cou.set_defaults(handler=couette_command)
+
+
+# ---------------------------------------------------------------------------------------
+def _channel(args):
+    from coupling.channel import ChannelParams, md_transport
+
+    eos = None
+    if args.eos_table:
+        from hybrid.eos.table import load_eos
+
+        eos = load_eos(args.eos_table)
+    transport = md_transport()
+    if args.transport:
+        from sph.transport_table import TransportTable
+
+        transport = TransportTable.read(args.transport)
+    kw = dict(nx=args.nx, md_height=args.md_height, sph_rows=args.sph_rows, buffer=args.buffer,
+              kernel=args.kernel, dr=args.dr, window=args.window, interval=args.interval,
+              transport=transport, seed=args.seed)
+    if eos is not None:
+        kw["eos"] = eos
+    return ChannelParams(**kw)
+
+
+def _cache_dir(args) -> Path:
+    if args.cache:
+        return Path(args.cache)
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "hybrid"
+
+
+def boundary_force(rho: float, kT: float, cache: Path, quick: bool = False):
+    """The fitted edge force at ``(rho, kT)``, from the JSON cache when present."""
+    from coupling.walls import BoundaryForce, fit_boundary_force
+
+    settings = {"rho": round(float(rho), 6), "kT": round(float(kT), 6), "iterations": 1 if quick else 3,
+                "steps": 10_000 if quick else 20_000, "slab_steps": 40_000 if quick else 100_000,
+                "version": 1}
+    name = "edge_force_" + "_".join(f"{k}{v}" for k, v in settings.items()) + ".json"
+    path = cache / name
+    if path.exists():
+        data = json.loads(path.read_text())
+        return BoundaryForce(data["d_max"], np.array(data["F"]), data["rho"], data["kT"],
+                             np.array(data["r"]), np.array(data["g"]))
+    bf = fit_boundary_force(rho, kT, iterations=settings["iterations"], steps=settings["steps"],
+                            slab_steps=settings["slab_steps"])
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+        data = {**bf.todict(), "r": bf.r.tolist(), "g": bf.g.tolist()}
+        path.write_text(json.dumps(data))
+    except OSError:
+        pass  # an unwritable cache only costs the refit next time
+    return bf
+
+
+def _write(path: str, res: dict, bf, demo) -> None:
+    import h5py
+
+    from hybrid.provenance import provenance
+
+    with h5py.File(path, "w") as f:
+        f.attrs["layout"] = "hybrid-coupled/1"
+        f.attrs["kind"] = res["kind"]
+        for k, v in provenance().items():
+            f.attrs[k] = v
+        f.attrs["demo"] = json.dumps(demo.todict(), default=float)
+        f.attrs["summary"] = "\n".join(res["summary"])
+        f.attrs["balance"] = json.dumps(res["balance"])
+        g = f.create_group("values")
+        for k, v in res["values"].items():
+            g.attrs[k] = json.dumps(v) if isinstance(v, dict) else v
+        for zone in ("md", "sph"):
+            g = f.create_group(zone)
+            for k, v in res[zone].items():
+                g.create_dataset(k, data=np.asarray(v, dtype=np.float64))
+        g = f.create_group("flux_blocks")
+        for k, v in res["flux_blocks"].items():
+            g.create_dataset(k, data=v)
+        res["ledger"].write(f.create_group("ledger"))
+        g = f.create_group("boundary_force")
+        g.attrs.update({"d_max": bf.d_max, "rho": bf.rho, "kT": bf.kT, "virial_pressure": bf.pressure()})
+        for k in ("F", "r", "g"):
+            g.create_dataset(k, data=getattr(bf, k))
+        g = f.create_group("geometry")
+        g.attrs.update(res["geometry"])
+        g = f.create_group("analytic")
+        g.attrs.update({k: v for k, v in res.get("analytic", {}).items()})
+        if "startup" in res:
+            g = f.create_group("startup")
+            for k, v in res["startup"].items():
+                if isinstance(v, np.ndarray):
+                    g.create_dataset(k, data=v)
+                else:
+                    g.attrs[k] = v
+
+
+def _shade(ax, geo: dict) -> None:
+    ax.axvspan(geo["band_lo"], geo["y_edge"], color="0.85", zorder=0, label="overlap band")
+    ax.axvline(geo["y_interface"], color="0.5", lw=0.8, ls=":")
+
+
+def _plot_heat(res: dict, png: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    md, sph, geo, v = res["md"], res["sph"], res["geometry"], res["values"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax = axes[0]
+    _shade(ax, geo)
+    sel = md["y"] < geo["y_edge"]
+    ax.errorbar(md["y"][sel], md["kT"][sel], md["kT_err"][sel], fmt="o", ms=3, label="MD slabs")
+    ax.errorbar(sph["y"], sph["kT"], sph["kT_err"], fmt="s", ms=3, label="SPH rows")
+    y = np.linspace(0, geo["y_top"], 50)
+    a = res["analytic"]
+    ax.plot(y, a["offset"] + a["slope"] * y, "k-", lw=1,
+            label=f"Fourier, kappa = {v['kappa_input']:g}, measured Q")
+    demo = res["demo"]
+    ax.plot([0, geo["y_top"]], [demo["kT_hot"], demo["kT_cold"]], "kx", ms=8, label="wall temperatures")
+    ax.set_xlabel("y")
+    ax.set_ylabel("kT")
+    ax.legend(fontsize=7)
+    ax.set_title("temperature")
+    ax = axes[1]
+    _shade(ax, geo)
+    ax.errorbar(md["y"][sel], md["qy"][sel], md["qy_err"][sel], fmt="o", ms=3, label="MD (IK, slabs)")
+    ax.errorbar(sph["y"], sph["qy"], sph["qy_err"], fmt="s", ms=3, label="SPH -kappa<grad T>")
+    ax.axhline(v["Q_interface"], color="k", lw=1, label="flux across the interface (ledger)")
+    ax.set_xlabel("y")
+    ax.set_ylabel("heat flux q_y")
+    ax.legend(fontsize=7)
+    ax.set_title("heat flux")
+    fig.suptitle(f"coupled heat conduction: kappa_MD = {v['kappa_md']:.2f} +- {v['kappa_md_err']:.2f}, "
+                 f"interface jump {v['jump']:+.3f} +- {v['jump_err']:.3f}", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+
+
+def _plot_couette(res: dict, png: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from coupling.analysis import couette_series
+
+    md, sph, geo, v, st = res["md"], res["sph"], res["geometry"], res["values"], res["startup"]
+    a = res["analytic"]
+    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    ax = axes[0]
+    _shade(ax, geo)
+    sel = md["y"] < geo["y_edge"]
+    ax.errorbar(md["y"][sel], md["ux"][sel], md["ux_err"][sel], fmt="o", ms=3, label="MD slabs")
+    ax.errorbar(sph["y"], sph["ux"], sph["ux_err"], fmt="s", ms=3, label="SPH rows")
+    y = np.linspace(0, a["H"], 50)
+    ax.plot(y, a["u0"] + (a["u1"] - a["u0"]) * y / a["H"], "k-", lw=1, label="no-slip Couette")
+    ax.set_xlabel("y")
+    ax.set_ylabel("u_x")
+    ax.set_title(f"steady: eta_MD = {v['eta_md']:.2f} +- {v['eta_md_err']:.2f}")
+    ax.legend(fontsize=7)
+    ax = axes[1]
+    _shade(ax, geo)
+    ens = st["runs"].mean(axis=0)
+    yy = np.linspace(0, a["H"], 200)
+    series = couette_series(yy, st["t"], a["H"], a["u0"], a["u1"], st["nu"])
+    picks = np.unique(np.linspace(0, st["t"].size - 1, 5).round().astype(int))
+    for k, idx in enumerate(picks):
+        c = f"C{k}"
+        ax.plot(st["y"], ens[idx], "o", ms=2.5, color=c)
+        ax.plot(yy, series[idx], "-", lw=1, color=c, label=f"t = {st['t'][idx]:.1f}")
+    ax.set_xlabel("y")
+    ax.set_ylabel("u_x")
+    ax.set_title(f"start-up: {st['runs'].shape[0]}-run mean (points), series (lines)")
+    ax.legend(fontsize=7)
+    fig.suptitle(f"coupled Couette flow: start-up RMS error {100 * v['rms_ensemble']:.1f}% of U "
+                 f"({st['runs'].shape[0]} runs)", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(png, dpi=120)
+    plt.close(fig)
+
+
+def _report(res: dict, out: str, png: str) -> None:
+    print("\n".join(res["summary"]))
+    b = res["balance"]
+    print("ledger balance (largest relative violation): " + ", ".join(f"{k} {v:.1e}" for k, v in b.items()))
+    print(f"wrote {out} and {png}")
+
+
+def heat_command(args: argparse.Namespace) -> int:
+    from coupling.experiments import HeatDemo, run_heat
+
+    ch = _channel(args)
+    kw = {"blocks": args.blocks or (4 if args.quick else 20), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
+    if args.quick:
+        kw["warmup"] = 5.0
+    demo = HeatDemo(kT_hot=args.hot, kT_cold=args.cold, channel=ch, **kw)
+    bf = boundary_force(ch.rho, demo.channel.kT, _cache_dir(args), args.quick)
+    res = run_heat(demo, bf, progress=True)
+    png = args.png or str(Path(args.out).with_suffix(".png"))
+    _write(args.out, res, bf, demo)
+    _plot_heat(res, png)
+    _report(res, args.out, png)
+    return 0
+
+
+def couette_command(args: argparse.Namespace) -> int:
+    from coupling.experiments import CouetteDemo, run_couette
+
+    ch = _channel(args)
+    kw = {"blocks": args.blocks or (4 if args.quick else 16), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
+    if args.quick:
+        kw.update(settle=5.0, sample_time=2.0)
+    demo = CouetteDemo(u_top=args.u_top, runs=args.runs, startup_time=args.startup_time if not args.quick
+                       else min(args.startup_time, 10.0), channel=ch, **kw)
+    bf = boundary_force(ch.rho, ch.kT, _cache_dir(args), args.quick)
+    res = run_couette(demo, bf, progress=True)
+    png = args.png or str(Path(args.out).with_suffix(".png"))
+    _write(args.out, res, bf, demo)
+    _plot_couette(res, png)
+    _report(res, args.out, png)
+    return 0

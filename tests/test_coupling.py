@@ -1,0 +1,341 @@
+"""The MD/SPH handshake (coupling): edge force, sampling, exact exchange, ledger, patch tests.
+
+References are independent of the code under test: quadrature of the defining integrals,
+brute-force numpy sums, the SPH's own interior fluxes, conservation laws, and the
+Verlet error's dt^2 scaling.
+"""
+
+import numpy as np
+import pytest
+
+from coupling.channel import ChannelParams, CoupledChannel
+from coupling.md_zone import OuterWall, exchange_kick
+from coupling.sampling import ghost_columns, ghost_fields, sample_ghosts
+from coupling.sph_zone import SPHZone
+from coupling.walls import (BoundaryForce, boundary_force_from_rdf, density_profile_near_walls,
+                            fit_boundary_force)
+from hybrid.core.kernels import WeightFunction
+from md import Posch
+from sph.eos import PAPER
+from sph.system import SPHParams
+from sph.transport import Transport
+
+
+@pytest.fixture(scope="module")
+def edge():
+    """A quickly fitted edge force (one refinement) shared by the coupled tests."""
+    return fit_boundary_force(1.0, 1.0, iterations=1, n_atoms=200, steps=4000, equil=1000,
+                              slab_steps=20_000)
+
+
+# --- the edge force -------------------------------------------------------------------
+def test_edge_force_formula_matches_half_plane_quadrature():
+    """F_b(d) = 2 rho int g (-phi') sqrt(r^2 - d^2) dr against the direct 2D integral of the
+    normal force of a half plane of atoms (g = 1 + a bump), and it carries P - rho kT."""
+    pot = Posch()
+    r = np.linspace(0.005, 0.995, 100)
+    g = 1.0 + 0.3 * np.exp(-((r - 0.8) / 0.1) ** 2)
+    F = boundary_force_from_rdf(r, g, 1.0, pot, n=11)
+    xs = np.linspace(-1.0, 1.0, 2001)
+    for k, d in enumerate(np.linspace(0.0, 1.0, 11)[:-1]):
+        h = np.linspace(d, 1.0, 1001)  # the atoms beyond the edge: normal distance h > d
+        H, X = np.meshgrid(h, xs, indexing="ij")
+        R = np.hypot(H, X)
+        fr = pot(R.ravel())[1].reshape(R.shape)  # -phi'(r), zero beyond the cutoff
+        integrand = np.interp(R, r, g) * fr * H / np.maximum(R, 1e-12)
+        direct = np.trapezoid(np.trapezoid(integrand, xs, axis=1), h)
+        assert F[k] == pytest.approx(direct, rel=1e-3, abs=1e-4)
+    bf = BoundaryForce(1.0, boundary_force_from_rdf(r, g, 1.0, pot, n=201))
+    rr = np.linspace(0, 1, 20001)
+    dphi = -pot(rr)[1]
+    p_conf = -(np.pi / 2) * np.trapezoid(rr ** 2 * dphi * np.interp(rr, r, g), rr)  # 2D virial, rho = 1
+    assert bf.pressure() == pytest.approx(p_conf, rel=1e-3)
+
+
+def test_edge_potential_is_the_exact_integral_of_the_force():
+    bf = BoundaryForce(2.0, np.array([6.0, 3.0, 4.0, 1.0, 0.0]))
+    d = np.linspace(0.01, 1.99, 50)
+    F, V = bf(d)
+    h = 1e-6
+    dV = (bf(d + h)[1] - bf(d - h)[1]) / (2 * h)
+    np.testing.assert_allclose(-dV, F, rtol=1e-7, atol=1e-7)
+    assert bf(np.array([2.0, 3.0]))[0].tolist() == [0.0, 0.0]
+
+
+def test_fitted_edge_keeps_the_density_flat(edge):
+    """Measured dip: the g(r) force alone piles atoms into layers (rms deviation ~15% in
+    0.02 sigma bins); one refinement brings it below 10%, and the fit carries most of the
+    virial pressure (P - rho kT = 4.04 at rho = kT = 1)."""
+    d, prof, bulk = density_profile_near_walls(edge, 1.0, 1.0, steps=30_000, width=0.1)
+    assert abs(bulk - 1.0) < 0.03
+    assert np.sqrt(np.mean((prof - 1.0) ** 2)) < 0.1
+    assert 2.5 < edge.pressure() < 4.5
+
+
+# --- sampling ---------------------------------------------------------------------------
+def brute_ghosts(x, v, W, row_y, row_x0, nx, s, lx, u_ref):
+    gx = (row_x0[:, None] + np.arange(nx)[None, :] * s).ravel()
+    gy = np.repeat(row_y, nx)
+    d = x[None] - np.stack([gx, gy], 1)[:, None]
+    d[..., 0] -= lx * np.round(d[..., 0] / lx)
+    w = W(np.hypot(d[..., 0], d[..., 1]))
+    S0 = w.sum(1)
+    mom = w @ v
+    A = w @ (v * v).sum(1) - (mom ** 2).sum(1) / S0
+    B = 2 * (S0 - (w ** 2).sum(1) / S0)
+    c = v[None] - u_ref[:, None]
+    Pkin = np.einsum("ga,gai,gaj->gij", w, c, c)
+    return S0, mom / S0[:, None], A / B, Pkin
+
+
+def test_ghost_sampling_matches_brute_force():
+    rng = np.random.default_rng(3)
+    lx, n = 8.0, 300
+    x = np.column_stack([rng.uniform(0, lx, n), rng.uniform(0, 12, n)])
+    v = rng.normal(size=(n, 2)) + [0.3, -0.1]
+    W = WeightFunction("lucy", 2.5)
+    row_y, row_x0 = np.array([4.5, 5.5, 6.5]), np.array([0.5, 0.7, 0.2])
+    u_ref = rng.normal(scale=0.1, size=(24, 2))
+    acc = np.zeros((24, ghost_columns(2)))
+    zeros = np.zeros(n), np.zeros((n, 2, 2)), np.zeros((n, 2))
+    sample_ghosts(x, v, np.ones(n), lx, row_y, row_x0, 1.0, 8, W.code, W.dr, W.norm, u_ref, True,
+                  *zeros, np.zeros((24, 6)), acc)
+    f = ghost_fields(acc, 2)
+    rho, u, kT, Pkin = brute_ghosts(x, v, W, row_y, row_x0, 8, 1.0, lx, u_ref)
+    np.testing.assert_allclose(f["rho"], rho, rtol=1e-12)
+    np.testing.assert_allclose(f["u"], u, rtol=1e-12)
+    np.testing.assert_allclose(f["kT"], kT, rtol=1e-12)
+    np.testing.assert_allclose(f["P"], Pkin, rtol=1e-12, atol=1e-14)  # no pair terms given
+
+
+def test_sampled_temperature_is_unbiased():
+    """Reliability-weighted variance: mean over 400 random fluids at kT = 0.7 within 1%
+    (the plain weighted variance is low by 1/N_eff, about 7% here)."""
+    rng = np.random.default_rng(5)
+    W = WeightFunction("lucy", 2.5)
+    lx, kT, est, plain = 8.0, 0.7, [], []
+    for _ in range(400):
+        x = np.column_stack([rng.uniform(0, lx, 96), rng.uniform(0, 12, 96)])
+        v = rng.normal(scale=np.sqrt(kT), size=(96, 2)) + [0.5, 0.0]
+        acc = np.zeros((8, ghost_columns(2)))
+        z = np.zeros(96), np.zeros((96, 2, 2)), np.zeros((96, 2))
+        sample_ghosts(x, v, np.ones(96), lx, np.array([6.0]), np.array([0.5]), 1.0, 8, W.code, W.dr,
+                      W.norm, np.zeros((8, 2)), False, *z, np.zeros((8, 6)), acc)
+        est.append(ghost_fields(acc, 2)["kT"].mean())
+        w = W(np.hypot(*(x - [4.5, 6.0]).T))
+        c = v - (w @ v) / w.sum()
+        plain.append((w @ (c * c).sum(1)) / (2 * w.sum()))
+    assert np.mean(est) == pytest.approx(kT, rel=0.01)
+    assert np.mean(plain) < 0.96 * kT
+
+
+# --- exact exchange -----------------------------------------------------------------------
+def test_exchange_kick_gives_exactly_the_momentum_and_energy():
+    rng = np.random.default_rng(7)
+    x = np.column_stack([rng.uniform(0, 10, 200), rng.uniform(0, 10, 200)])
+    v = rng.normal(size=(200, 2))
+    m = np.ones(200)
+    buf = x[:, 1] >= 7.0
+    p0, k0 = v[buf].sum(0), 0.5 * (v[buf] ** 2).sum()
+    v_out = v[~buf].copy()
+    dP, dE = np.array([0.37, -1.2]), -2.5
+    nb, dk, heat, lam2 = exchange_kick(x, v, m, 7.0, dP, dE)
+    assert nb == buf.sum() and lam2 > 0
+    np.testing.assert_allclose(v[buf].sum(0) - p0, dP, rtol=1e-12)
+    assert 0.5 * (v[buf] ** 2).sum() - k0 == pytest.approx(dE, rel=1e-12)
+    assert dk + heat == pytest.approx(dE, rel=1e-12)
+    np.testing.assert_array_equal(v[~buf], v_out)
+    before = v.copy()
+    assert exchange_kick(x, v, m, 7.0, np.zeros(2), -1e6)[3] <= 0  # refused, unchanged
+    np.testing.assert_array_equal(v, before)
+
+
+# --- the SPH side of the patch tests (deterministic) ---------------------------------------
+def patch_zone(dr, kernel, case, rows=16):
+    tr = Transport(eta=1.3, eta_bulk=0.4, kappa=6.5)
+    z = SPHZone(SPHParams(WeightFunction(kernel, dr), PAPER, tr), 1.0, 12, rows, 10.0, 1.0, 1.0, 1.0)
+    y = z.x[:, 1] + z.y0
+    g = z.ghost_index
+    u, kT = np.zeros((len(g), 2)), np.ones(len(g))
+    if case == "shear":
+        for sel in (z.fluid, z.wall):
+            z.v[sel, 0] = 0.05 * (y[sel] - 10.0)
+        u[:, 0] = 0.05 * (y[g] - 10.0)
+    if case == "gradient":
+        z.e[z.fluid] = z.energy(1.0, 1.0 + 0.01 * (y[z.fluid] - 10.0))
+        z.kT_set[z.wall] = 1.0 + 0.01 * (y[z.wall] - 10.0)
+        kT = 1.0 + 0.01 * (y[g] - 10.0)
+    z.set_ghosts(np.ones(len(g)), u, kT)
+    return z
+
+
+@pytest.mark.parametrize("kernel, dr", [("lucy", 2.5), ("lucy", 3.5), ("monaghan", 2.5)])
+@pytest.mark.parametrize("case", ["uniform", "shear", "gradient"])
+def test_patch_sph_side_interface_is_invisible(kernel, dr, case):
+    """Ghosts holding the exact uniform / uniform-shear / linear-temperature fields: every
+    fluid row has the interior rates (no spurious force or heating near the band), and
+    the flux the ghosts hand over equals the SPH's own flux across an interior plane."""
+    z = patch_zone(dr, kernel, case)
+    f = z.fields()
+    row = np.round(f["y"] - 10.5).astype(int)
+    near = row < int(np.ceil(dr))
+    far = (row >= int(np.ceil(dr))) & (row < 16 - 2 * int(np.ceil(dr)))
+    for key in ("accel", "de_dt"):
+        a = f[key].reshape(len(row), -1)
+        ref = a[far].mean(0)
+        assert np.abs(a[far] - ref).max() < 1e-12
+        assert np.abs(a[near] - ref).max() < 1e-12
+    P_if, E_if = z.plane_flux(10.0)
+    P_in, E_in = z.plane_flux(10.0 + np.ceil(dr))
+    scale = np.abs(P_in).max()
+    assert P_if[0] == pytest.approx(P_in[0], abs=1e-12 * scale)
+    if case != "gradient":  # the pressure (kT) varies along a temperature gradient
+        assert P_if[1] == pytest.approx(P_in[1], rel=1e-12)
+    if case != "shear":  # the work sigma . u varies along the shear
+        assert E_if == pytest.approx(E_in, abs=1e-12 * scale)
+    expected = {"uniform": (0.0, 0.0), "shear": (-1.3 * 0.05 * 12, 0.0), "gradient": (0.0, -6.5 * 0.01 * 12)}[case]
+    assert P_if[0] == pytest.approx(expected[0], rel=0.03, abs=1e-12)  # lattice factor of the SPH sums
+    assert E_if == pytest.approx(expected[1], rel=0.03, abs=1e-12)
+
+
+# --- the coupled channel ----------------------------------------------------------------
+def small_channel(**kw):
+    base = dict(nx=8, md_height=11.0, buffer=2.0, sph_rows=8, dr=2.5, window=1.0)
+    base.update(kw)
+    return ChannelParams(**base)
+
+
+def test_ledger_balances_to_round_off(edge):
+    """A moving, heated MD wall and a moving, cooler SPH wall: every impulse and joule is
+    booked on both sides (1e-10 relative); the SPH's own residual is its RK4 error."""
+    p = small_channel(outer=OuterWall("diffuse", 1.1, -0.3), kT_top=0.9, u_top=0.5)
+    ch = CoupledChannel(p, edge, thermalize=200)
+    ch.run(60)
+    b = ch.ledger.balance()
+    assert max(b.values()) < 1e-10, b
+    L = ch.ledger
+    assert np.abs(L["kick_P"] + L["band_P"] + L["cross_P"]).max() < 1e-12
+    r = ch.ledger.residuals()
+    assert np.abs(r["sph"]).max() < 1e-6 * np.abs(L["sph_E"]).max()
+    assert np.abs(r["md"]).max() < 1e-3 * np.abs(L["md_E"]).max()
+
+
+def test_md_residual_is_the_verlet_error(edge):
+    """Halving dt quarters the MD zone's unbooked energy change: it is integration error,
+    not a leak in the books."""
+    rms = []
+    for dt, k in ((0.002, 20), (0.001, 40)):
+        p = small_channel(dt=dt, interval=k, outer=OuterWall("specular"), piston=0.0)
+        ch = CoupledChannel(p, edge, thermalize=200)
+        ch.run(100)
+        rms.append(np.sqrt(np.mean(ch.ledger.residuals()["md"] ** 2)))
+    assert 2.5 < rms[0] / rms[1] < 6.5
+
+
+def coupled_patch(edge, buffer, dr, case, blocks=5, block_time=15.0):
+    """A coupled channel started on the patch state, then run in blocks.
+
+    Blocks must outlast the channel's slowest relaxation (thermal, about 10 time units
+    here) to be independent; 12-unit blocks underestimated the temperature-jump error
+    by a factor of about two.
+    """
+    from coupling.experiments import run_blocks
+
+    kw = dict(buffer=buffer, dr=dr, md_height=2 * np.ceil(2 * dr) + 2.0,
+              sph_rows=int(np.ceil(buffer + 2 * dr)) + 2)
+    if case == "uniform":
+        p = small_channel(**kw)
+    elif case == "shear":
+        p = small_channel(u_top=1.0, **kw)
+    else:
+        p = small_channel(outer=OuterWall("diffuse", 1.15), kT_top=0.85, kT_profile=(1.15, 0.85), **kw)
+    ch = CoupledChannel(p, edge, thermalize=400)
+    if case == "shear":  # start on the linear profile (before any coupling step)
+        ch.md.v[:, 0] += p.u_top * ch.md.x[:, 1] / p.y_top
+        s = ch.sph
+        s.v[s.fluid, 0] = p.u_top * (s.x[s.fluid, 1] + s.y0) / p.y_top
+    ch.run(int(10 / p.h))
+    return ch, run_blocks(ch, blocks, block_time, bar=_NoBar(), sph_every=5)
+
+
+class _NoBar:
+    def update(self, n):
+        pass
+
+
+def interface_jump(ch, res, key):
+    """Per block: SPH line fit minus MD line fit of ``key`` at the interface (both interiors)."""
+    p = ch.params
+    md, sph = res["md"], res["sph"]
+    sel = (md["y"] > edge_dmax(ch) + 1.0) & (md["y"] < p.y_interface)
+    top = sph["y"] < p.y_top - p.dr
+    out = []
+    for a, b in zip(md[key], sph[key]):
+        fm = np.polyfit(md["y"][sel], a[sel], 1)
+        fs = np.polyfit(sph["y"][top], b[top], 1)
+        out.append(np.polyval(fs, p.y_interface) - np.polyval(fm, p.y_interface))
+    return np.array(out)
+
+
+def edge_dmax(ch):
+    return ch.md.bf.d_max
+
+
+def mean_se(a):
+    a = np.asarray(a)
+    return a.mean(), a.std(ddof=1) / np.sqrt(a.size)
+
+
+@pytest.mark.parametrize("buffer, dr", [(1.5, 2.5), (3.0, 2.5), (1.5, 3.5), (3.0, 3.5)])
+def test_patch_coupled_uniform_state(edge, buffer, dr):
+    """Uniform rho = kT = 1 at rest, two band widths x two ranges: no mean tangential force
+    on the fluid, no heat flux and no temperature jump across the interface, each within
+    4 standard errors of its block mean."""
+    ch, res = coupled_patch(edge, buffer, dr, "uniform")
+    for series in (res["flux"]["cross"][:, 0], res["flux"]["cross"][:, 2],
+                   np.nanmean(res["sph"]["ay"][:, :2], axis=1)):
+        m, e = mean_se(series)
+        assert abs(m) < 4 * e, (m, e)
+    m, e = mean_se(res["sph"]["kT"][:, 0]
+                   - np.nanmean(res["md"]["kT"][:, (res["md"]["y"] > ch.params.y_interface - 1.0)
+                                               & (res["md"]["y"] < ch.params.y_interface)], axis=1))
+    assert abs(m) < 4 * e, (m, e)
+
+
+@pytest.mark.parametrize("case", ["shear", "gradient"])
+def test_patch_coupled_shear_and_gradient(edge, case):
+    """Uniform shear / linear temperature across the band: the flux handed over equals the
+    SPH's own mid-plane flux, and the MD and SPH profiles meet at the interface, within
+    4 standard errors."""
+    ch, res = coupled_patch(edge, 2.0, 2.5, case, blocks=5, block_time=30.0)
+    col, key = (0, "ux") if case == "shear" else (2, "kT")
+    m, e = mean_se(res["flux"]["cross"][:, col] - res["flux"]["plane"][:, col])
+    assert abs(m) < 4 * e, (m, e)
+    m, e = mean_se(interface_jump(ch, res, key))
+    assert abs(m) < 4 * e, (m, e)
+
+
+def test_short_equilibrium_is_uniform(edge):
+    """rho = kT = 1: after a short run the MD interior and the SPH agree within 3%."""
+    p = small_channel(nx=10, md_height=12.0, sph_rows=10)
+    ch = CoupledChannel(p, edge)
+    ch.run(int(20 / p.h))
+    ch.reset_profiles()
+    ch.run(int(60 / p.h), sph_profile_every=5)
+    pr = ch.profiles()
+    md, sph = pr["md"], pr["sph"]
+    sel = (md["y"] > 3.0) & (md["y"] < p.y_interface)
+    for key in ("rho", "kT"):
+        m, s = np.nanmean(md[key][sel]), np.nanmean(sph[key])
+        assert m == pytest.approx(s, rel=0.03), key
+        assert m == pytest.approx(1.0, rel=0.04), key
+
+
+# --- parameters -------------------------------------------------------------------------
+@pytest.mark.parametrize("kw, name", [
+    ({"buffer": 0.5}, "buffer"), ({"nx": 2}, "nx"), ({"md_height": 5.0}, "md_height"),
+    ({"dt": 0.01}, "dt"), ({"interval": 35}, "interval"), ({"window": 0.0}, "window"),
+    ({"dr": -1.0}, "dr"), ({"kernel": "gauss"}, "kernel"), ({"piston": -1.0}, "piston")])
+def test_channel_params_refuse_bad_values(kw, name):
+    with pytest.raises(ValueError, match=rf"^{name}: must be"):
+        ChannelParams(**kw)
