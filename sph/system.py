@@ -64,6 +64,15 @@ class SPHParams:
         'stress' (default): the paper's two-step viscous stress; 'pair': the
         one-step pair form of :mod:`sph.viscosity` (then ``Fields.stress`` is
         :math:`-P I` only).
+    background_pressure : float
+        :math:`P_b` subtracted from the pressure in the equation of motion only
+        (default 0).  A constant does not change :math:`\\nabla P`, but it removes
+        most of the lattice's spurious shear stiffness, which is proportional to the
+        pressure (particles at rest form a solid with shear modulus ~0.01-0.08 P).
+        The energy equation keeps the full compression work
+        :math:`-(P/\\rho)\\langle\\nabla\\cdot v\\rangle` (an added
+        :math:`-(P_b/\\rho)\\langle\\nabla\\cdot v\\rangle`), so
+        :math:`\\sum m(v^2/2 + e) + P_b\\sum m/\\rho` is the conserved total.
     """
 
     kernel: WeightFunction
@@ -73,6 +82,7 @@ class SPHParams:
     skin: float | None = None
     softening: float = 0.01
     viscosity: str = "stress"
+    background_pressure: float = 0.0
 
     def __post_init__(self):
         if not isinstance(self.kernel, WeightFunction):
@@ -98,11 +108,15 @@ class SPHParams:
             raise ValueError(f"softening: must be in [0, 1), got {self.softening}")
         if self.viscosity not in FORMS:
             raise ValueError(f"viscosity: must be one of {', '.join(FORMS)}, got {self.viscosity!r}")
+        if not (isinstance(self.background_pressure, (int, float)) and np.isfinite(self.background_pressure)):
+            raise ValueError(f"background_pressure: must be a finite number, got {self.background_pressure!r}")
+        object.__setattr__(self, "background_pressure", float(self.background_pressure))
 
     def todict(self) -> dict:
         return {"kernel": self.kernel.todict(), "eos": self.eos.todict(),
                 "transport": self.transport.todict(), "gravity": list(self.gravity),
-                "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity}
+                "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity,
+                "background_pressure": self.background_pressure}
 
 
 @dataclass
@@ -237,15 +251,18 @@ class SPHSystem:
         viscous, conduct = bool(p.transport.viscous), bool(p.transport.conducting)
         pair = viscous and p.viscosity == "pair"
         stress = viscous and not pair
+        Pb = p.background_pressure
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
-                                  shifts, rho, *cp, v, stress or gradients, self._gv)
+                                  shifts, rho, *cp, v, stress or gradients or Pb != 0.0, self._gv)
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
-        stress_over_rho2(P, rho, self._gv, eta, eta_b, stress, self._S)
+        stress_over_rho2(P - Pb if Pb else P, rho, self._gv, eta, eta_b, stress, self._S)
         eps2 = (p.softening * k.dr) ** 2
         momentum_energy(*cp, v, m, rho, self._S, not stress, kT, kappa, conduct, eps2,
                         self._acc, self._de)
+        if Pb:  # the compression work of the subtracted pressure, -(P_b/rho) div v
+            self._de -= Pb / rho * np.trace(self._gv, axis1=1, axis2=2)
         if pair:
             pair_viscosity(*cp, v, m, rho, eta, eta_b, eps2, self._acc, self._de)
         acc, de = self._acc, self._de
@@ -302,7 +319,8 @@ class SPHSystem:
         u = self._unsort
         return Fields(rho=u(rho), e=u(e), P=u(P), kT=u(kT), c=u(c), eta=u(eta), eta_bulk=u(eta_b),
                       kappa=u(kappa), grad_v=u(self._gv), grad_kT=u(self._gT),
-                      stress=u(self._S * (rho * rho)[:, None, None]),
+                      stress=u(self._S * (rho * rho)[:, None, None]
+                               - self.params.background_pressure * np.eye(self.dim)),
                       heat_flux=u(-kappa[:, None] * self._gT), accel=u(self._acc), de_dt=u(self._de),
                       active=u(live), pairs=int(pairs))
 

@@ -136,3 +136,22 @@ def test_pair_form_is_stable_at_its_estimate_and_blows_up_at_three_times_it():
 def test_unknown_viscosity_form_is_refused():
     with pytest.raises(ValueError, match=r"^viscosity: must be one of stress, pair, got 'one-step'"):
         SPHParams(WeightFunction("lucy", 2.5, 2), viscosity="one-step")
+
+
+@pytest.mark.parametrize("viscosity", ["stress", "pair"])
+def test_background_pressure_keeps_momentum_and_the_shifted_energy(viscosity):
+    """P_b leaves sum m a = 0 and conserves E + P_b sum m/rho: sum m (v.a + de/dt) + P_b sum m div v/rho = 0;
+    the accelerations are those of P - P_b, the heating that of the full P."""
+    W = WeightFunction("cusp", 1.6, 2)
+    st = _random_state(2, 4.0, 40)
+    base = dict(eos=IdealGas2D(), transport=Transport(eta=0.6, eta_bulk=0.2, kappa=0.3), viscosity=viscosity)
+    f0 = SPHSystem(st, SPHParams(W, **base)).fields(st.pack())
+    f = SPHSystem(st, SPHParams(W, background_pressure=0.8, **base)).fields(st.pack())
+    p = st.m[:, None] * f.accel
+    assert np.abs(p.sum(0)).max() < 1e-13 * np.abs(p).sum()
+    div = np.trace(f.grad_v, axis1=1, axis2=2)
+    power = st.m * (np.einsum("ia,ia->i", st.v, f.accel) + f.de_dt + 0.8 * div / f.rho)
+    assert abs(power.sum()) < 1e-13 * np.abs(power).sum()
+    np.testing.assert_allclose(f.de_dt, f0.de_dt, rtol=1e-12, atol=1e-14)  # same heating
+    np.testing.assert_allclose(f.stress, f0.stress, rtol=1e-12, atol=1e-14)
+    assert np.abs(f.accel - f0.accel).max() > 1e-3  # the zeroth-order lattice term is gone
