@@ -19,10 +19,17 @@ for the initial temperature :math:`T(y)`: ``[fluid] kT`` if given, else the
 linear conduction profile; the wall blocks continue the profile at their own
 wall temperature (their pressure is that of :math:`e(\rho_b, T_\mathrm{wall})`,
 as the engine computes it).  Equal-mass particles sit on rows ``spacing`` apart
-in x whose vertical spacing is ``spacing * rho_mean / rho(y)``, so the summation
-density follows :math:`\rho(y)`; the fluid's energies are then set from its
-actual summation densities and :math:`T(y)`.  With ``g = 0`` and a uniform
-temperature this is the square lattice of :func:`sph.channel`.
+in x (alternate rows shifted by half of it on the hexagonal lattice) whose
+vertical spacing is the mean row spacing times ``rho_mean / rho(y)``, so the
+summation density follows :math:`\rho(y)`; :func:`balance_rows` then moves the
+fluid rows until the SPH forces balance gravity exactly, and the fluid's energies
+are set from its summation densities and :math:`T(y)`.  With ``g = 0`` and a uniform
+temperature the square lattice is that of :func:`sph.channel`.
+
+The cusp weight function makes the square lattice mechanically unstable (a
+perturbed periodic square lattice of the ideal gas at rest reaches speeds of
+0.01-0.03 within 300 steps, at dr = 2.5 and 4 spacings; the hexagonal lattice
+stays at rest), so the Rayleigh-Benard example uses the hexagonal lattice.
 
 Coordinates: the user's frame has the bottom wall surface at ``y = 0`` and the
 top one at ``y = H``; the engine's box starts half a row below the lowest wall
@@ -129,7 +136,7 @@ def hydrostatic_profile(cfg: FlowConfig, eos, y: np.ndarray) -> np.ndarray:
 
 def row_heights(cfg: FlowConfig, eos) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Heights of the fluid rows, the bottom wall rows and the top wall rows (user frame)."""
-    s, H, rows, ny = cfg.channel.spacing, cfg.height, cfg.wall_rows, cfg.ny
+    s, H, rows, ny = cfg.row_spacing, cfg.height, cfg.wall_rows, cfg.ny
     reach = 2.0 * (rows + 2) * s
     per = 40                                           # grid points per spacing
     nw, nf = int(np.ceil(reach / s)) * per, int(round(H / s)) * per
@@ -147,6 +154,35 @@ def row_heights(cfg: FlowConfig, eos) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return fluid, bottom, top
 
 
+def row_sites(cfg: FlowConfig, ncol: int, nrows: int, n_bottom: int) -> np.ndarray:
+    """x of ``ncol`` sites per row for the rows in build order (fluid rows, bottom wall rows
+    downwards, top wall rows upwards); on the hexagonal lattice rows of odd index, counted
+    upwards from the lowest fluid row, are shifted by half a spacing."""
+    a, ny = cfg.channel.spacing, cfg.ny
+    index = np.concatenate([np.arange(ny), -1 - np.arange(n_bottom), ny + np.arange(nrows - ny - n_bottom)])
+    shift = 0.5 * (index % 2) if cfg.channel.lattice == "hexagonal" else np.zeros(nrows)
+    return ((np.arange(ncol)[None, :] + 0.5 + shift[:, None]) * a).ravel()
+
+
+def lattice_mass(cfg: FlowConfig, W) -> float:
+    """Particle mass whose summation density on the undistorted lattice is ``[fluid] rho``.
+
+    The square or hexagonal lattice of ``spacing`` along x and the mean row spacing
+    ``H/ny`` along y, summed over a periodic patch wider than ``2 dr`` (self term included).
+    """
+    from hybrid.core.box import Box
+    from sph import SPHParams, SPHState, SPHSystem
+
+    a, b = cfg.channel.spacing, cfg.row_spacing
+    ncol = 2 * int(np.ceil(W.dr / a)) + 2
+    nrow = 2 * int(np.ceil(W.dr / b)) + 2
+    shift = 0.5 * (np.arange(nrow) % 2) if cfg.channel.lattice == "hexagonal" else np.zeros(nrow)
+    x = np.column_stack([((np.arange(ncol)[None, :] + 0.5 + shift[:, None]) * a).ravel(),
+                         np.repeat((np.arange(nrow) + 0.5) * b, ncol)])
+    st = SPHState(x, 0.0, 1.0, 1.0, Box([ncol * a, nrow * b]))
+    return float(cfg.fluid.rho / SPHSystem(st, SPHParams(W)).fields(st.pack()).rho[0])
+
+
 def balance_rows(cfg: FlowConfig, eos, params, m: float, fluid_y: np.ndarray, bottom_y: np.ndarray,
                  top_y: np.ndarray, tol: float = 1e-11) -> np.ndarray:
     r"""Fluid row heights at which the SPH forces balance gravity exactly (the wall rows fixed).
@@ -162,8 +198,8 @@ def balance_rows(cfg: FlowConfig, eos, params, m: float, fluid_y: np.ndarray, bo
     from hybrid.core.box import Box
     from sph import SPHState, SPHSystem
 
-    s, dr = cfg.channel.spacing, params.kernel.dr
-    ncol = min(cfg.channel.nx, int(np.ceil(dr / s)) + 1)
+    s, dr = cfg.row_spacing, params.kernel.dr
+    ncol = min(cfg.channel.nx, int(np.ceil(dr / cfg.channel.spacing)) + 1)
     ny, nb = fluid_y.size, bottom_y.size
     gap_b = bottom_y[-2] - bottom_y[-1] if nb > 1 else s
     gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
@@ -173,7 +209,7 @@ def balance_rows(cfg: FlowConfig, eos, params, m: float, fluid_y: np.ndarray, bo
     kind = np.repeat([0, 1, 2], [ny, nb, top_y.size])
     kT_wall = np.repeat(np.where(kind == 1, cfg.bottom.kT, np.where(kind == 2, cfg.top.kT, np.nan)), ncol)
     boundary = np.repeat(kind > 0, ncol)
-    xs = np.tile((np.arange(ncol) + 0.5) * s, kind.size)
+    xs = row_sites(cfg, ncol, kind.size, nb)
     fl = ~boundary
 
     def accel(rows):
@@ -223,20 +259,24 @@ def build(cfg: FlowConfig) -> Flow:
     """Particles, walls, parameters and reference numbers of the flow ``cfg`` describes."""
     from hybrid.core.box import Box
     from hybrid.core.kernels import WeightFunction
-    from sph import SPHParams, SPHState, SPHSystem, lattice_mass
+    from sph import SPHParams, SPHState, SPHSystem
 
     eos = cfg.eos()
     W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
-    s, nx = cfg.channel.spacing, cfg.channel.nx
+    s, nx = cfg.row_spacing, cfg.channel.nx
     fluid_y, bottom_y, top_y = row_heights(cfg, eos)
-    m = lattice_mass(W, s, cfg.fluid.rho)
+    m = lattice_mass(cfg, W)
+    Pb = cfg.fluid.background_pressure
+    if Pb == "auto":  # the pressure at the top wall less the hydrostatic head of half the layer
+        rho_top = hydrostatic_profile(cfg, eos, np.linspace(0.0, cfg.height, 401))[-1:]
+        Pb = float(_pressure(eos, rho_top, np.array([float(temperature_profile(cfg, cfg.height))]),
+                             np.array([False]))[0]) - 0.5 * cfg.fluid.rho * cfg.fluid.g * cfg.height
     params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
-                       viscosity=cfg.fluid.viscosity)
+                       viscosity=cfg.fluid.viscosity, background_pressure=Pb)
     fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
     rows_y = np.concatenate([fluid_y, bottom_y, top_y])
     kind = np.repeat([0, 1, 2], [fluid_y.size, bottom_y.size, top_y.size])
-    xs = (np.arange(nx) + 0.5) * s
-    x = np.column_stack([np.tile(xs, rows_y.size), np.repeat(rows_y, nx)])
+    x = np.column_stack([row_sites(cfg, nx, rows_y.size, bottom_y.size), np.repeat(rows_y, nx)])
     kind = np.repeat(kind, nx)
     # the box edges lie half a local row spacing beyond the outermost wall rows
     gap_b = bottom_y[-2] - bottom_y[-1] if bottom_y.size > 1 else s

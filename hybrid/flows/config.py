@@ -6,8 +6,12 @@ are horizontal, x is periodic, gravity points along -y)::
     case = "heat_conduction" | "couette" | "rayleigh_benard"
 
     [kernel]          name ("monaghan", "lucy", "cusp"), dr (full support radius)
-    [channel]         width (periodic length along x), spacing (lattice spacing at the
-                      mean density), wall_rows (optional, default ceil(2 dr/spacing))
+    [channel]         width (periodic length along x, a multiple of spacing), spacing
+                      (distance between neighbours in a row at the mean density), lattice
+                      ("square", default, or "hexagonal": rows spacing*sqrt(3)/2 apart,
+                      alternate rows shifted by spacing/2, the row spacing adjusted so
+                      that a whole number of rows fills the height), wall_rows (optional,
+                      default ceil(2 dr/row spacing))
     [walls.bottom]    y (wall surface), kT (wall temperature), u (x velocity, default 0)
     [walls.top]       the same for the top wall
     [fluid]           eos ("ideal-gas-2d", "paper" or an EOS table .h5 from `hybrid eos table`),
@@ -16,7 +20,10 @@ are horizontal, x is periodic, gravity points along -y)::
                       either eta, kappa (and eta_bulk) -- constant coefficients -- or
                       nu, chi (and nu_bulk) -- constant kinematic viscosity and thermal
                       diffusivity kappa/(rho c_v) --, viscosity ("pair", default, or
-                      "stress": the paper's two-step form, see sph.viscosity)
+                      "stress": the paper's two-step form, see sph.viscosity),
+                      background_pressure (subtracted in the equation of motion, see
+                      sph.SPHParams; a number or "auto": the initial pressure at the top
+                      wall less rho g H/2, so that P - P_b stays positive; default 0)
     [perturbation]    optional: amplitude (peak vertical speed of a roll seed), rolls
                       (number of rolls across the width, even), noise (rms random
                       velocity), seed
@@ -38,8 +45,11 @@ import tomllib
 from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
+import numpy as np
+
 CASES = ("heat_conduction", "couette", "rayleigh_benard")
 EOS_NAMES = ("ideal-gas-2d", "paper")
+LATTICES = ("square", "hexagonal")
 
 
 def _number(key, value, *, low=None, low_open=False, high=None, integer=False):
@@ -76,10 +86,13 @@ class KernelConfig:
 class ChannelConfig:
     width: float
     spacing: float
+    lattice: str = "square"
     wall_rows: int | None = None
 
     def __post_init__(self):
         object.__setattr__(self, "spacing", _number("spacing", self.spacing, low=0, low_open=True))
+        if self.lattice not in LATTICES:
+            raise ValueError(f"lattice: must be one of {', '.join(LATTICES)}, got {self.lattice!r}")
         object.__setattr__(self, "width", _number("width", self.width, low=0, low_open=True))
         if self.wall_rows is not None:
             object.__setattr__(self, "wall_rows", _number("wall_rows", self.wall_rows, low=1, integer=True))
@@ -116,6 +129,7 @@ class FluidConfig:
     nu_bulk: float | None = None
     chi: float | None = None
     viscosity: str = "pair"
+    background_pressure: float | str = 0.0
 
     def __post_init__(self):
         from sph.viscosity import FORMS
@@ -129,6 +143,9 @@ class FluidConfig:
         object.__setattr__(self, "g", _number("g", self.g, low=0))
         if self.viscosity not in FORMS:
             raise ValueError(f"viscosity: must be one of {', '.join(FORMS)}, got {self.viscosity!r}")
+        if self.background_pressure != "auto":
+            object.__setattr__(self, "background_pressure",
+                               _number("background_pressure (a number or \"auto\")", self.background_pressure))
         constant = [k for k in ("eta", "eta_bulk", "kappa") if getattr(self, k) is not None]
         kinematic = [k for k in ("nu", "nu_bulk", "chi") if getattr(self, k) is not None]
         if constant and kinematic:
@@ -237,14 +254,14 @@ class FlowConfig:
         if H < 2 * dr:
             raise ValueError(f"{where}: must be >= bottom y + 2 dr = {self.bottom.y + 2 * dr:g} (walls closer "
                              f"than two weight-function ranges overlap in the fluid), got {self.top.y:g}")
-        if abs(H / s - round(H / s)) > 1e-9:
+        if self.channel.lattice == "square" and abs(H / s - round(H / s)) > 1e-9:
             raise ValueError(f"{where}: the channel height top - bottom must be a multiple of spacing "
                              f"= {s:g}, got {H:g}")
         if self.channel.width < dr:
             raise ValueError(f"{name}: [channel] width: must be >= dr = {dr:g}, got {self.channel.width:g}")
-        if self.channel.wall_rows is not None and self.channel.wall_rows * s < dr:
+        if self.channel.wall_rows is not None and self.channel.wall_rows * self.row_spacing < dr:
             raise ValueError(f"{name}: [channel] wall_rows: must fill a weight-function range, "
-                             f">= {math.ceil(dr / s - 1e-12)}, got {self.channel.wall_rows}")
+                             f">= {math.ceil(dr / self.row_spacing - 1e-12)}, got {self.channel.wall_rows}")
         if self.case == "rayleigh_benard":
             if self.fluid.g <= 0:
                 raise ValueError(f"{name}: [fluid] g: must be > 0 for rayleigh_benard, got {self.fluid.g:g}")
@@ -264,14 +281,20 @@ class FlowConfig:
     @property
     def ny(self) -> int:
         """Fluid rows."""
-        return int(round(self.height / self.channel.spacing))
+        s = self.channel.spacing * (np.sqrt(3.0) / 2 if self.channel.lattice == "hexagonal" else 1.0)
+        return max(1, int(round(self.height / s)))
+
+    @property
+    def row_spacing(self) -> float:
+        """Distance between rows at the mean density, ``H/ny``."""
+        return self.height / self.ny
 
     @property
     def wall_rows(self) -> int:
-        """Boundary rows per wall (default ``ceil(2 dr/spacing)``, as :func:`sph.channel`)."""
+        """Boundary rows per wall (default ``ceil(2 dr/row spacing)``, as :func:`sph.channel`)."""
         if self.channel.wall_rows is not None:
             return self.channel.wall_rows
-        return int(math.ceil(2.0 * self.kernel.dr / self.channel.spacing - 1e-12))
+        return int(math.ceil(2.0 * self.kernel.dr / self.row_spacing - 1e-12))
 
     @property
     def margin(self) -> float:

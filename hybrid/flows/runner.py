@@ -20,6 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sph.state import unpack
+
 from . import analytic, cases, output
 from .config import FlowConfig
 
@@ -71,7 +73,7 @@ def _sampler(flow):
 
     def sample(sim) -> dict:
         tot = sim.system.totals(sim.y)
-        v = sim.state.v[fl]
+        v = unpack(sim.y, sim.system.n, sim.system.dim)[1][fl]
         nu = np.nan
         if flow.cfg.case == "rayleigh_benard" and dT != 0:
             f = sim.fields()
