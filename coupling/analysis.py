@@ -18,9 +18,14 @@ import numpy as np
 def mean_err(a: np.ndarray, axis: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """Mean over independent blocks and its standard error (NaN-aware)."""
     a = np.asarray(a, dtype=np.float64)
-    n = np.sum(np.isfinite(a), axis=axis)
-    m = np.nanmean(a, axis=axis)
-    s = np.nanstd(a, axis=axis, ddof=1) / np.sqrt(np.maximum(n, 1))
+    ok = np.isfinite(a)
+    n = ok.sum(axis=axis)
+    z = np.where(ok, a, 0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        m = np.where(n > 0, z.sum(axis=axis) / np.maximum(n, 1), np.nan)
+        dev = np.where(ok, a - np.expand_dims(m, axis), 0.0)
+        var = (dev ** 2).sum(axis=axis) / np.maximum(n - 1, 1)
+        s = np.where(n > 1, np.sqrt(var / np.maximum(n, 1)), np.nan)
     return m, s
 
 

@@ -66,6 +66,11 @@ from .walls import BoundaryForce
 #: TransportTable from the full run replaces them (``transport=``).
 MD_TRANSPORT = {"eta": 1.34, "eta_bulk": 0.44, "kappa": 6.5}
 
+#: Fewest atoms the buffer must hold.  The kick spreads each interval's momentum over the
+#: buffer mass M_B, and the thermostat must absorb its energy, about dP^2/2M_B + vbar dP.
+#: With 5 atoms a fluctuation asked for more heat than they held (1.5 sigma buffer, nx = 8).
+MIN_BUFFER_ATOMS = 20
+
 
 def md_transport() -> Transport:
     """Constant transport law at the current MD estimate :data:`MD_TRANSPORT`."""
@@ -77,7 +82,11 @@ class ChannelParams:
     """Geometry, material and numerics of a coupled channel (reduced units; module doc).
 
     ``kT_profile`` (optional, (kT at y = 0, kT at y_top)) starts both zones on a linear
-    temperature profile instead of uniform ``kT``.
+    temperature profile instead of uniform ``kT``.  ``viscosity`` is the SPH's viscous form
+    (:class:`sph.system.SPHParams`).  The default 'pair' is the one-step form: with the
+    paper's two-step stress the SPH rows of a Couette flow pair up (the odd-even mode) and
+    slip at walls, and the coupled demo measured an SPH viscosity 18% above its input
+    (1.58 for 1.34).  The pair form gives 1.35 in the same channel.
     """
 
     nx: int = 12
@@ -98,6 +107,7 @@ class ChannelParams:
     u_top: float = 0.0
     eos: object = PAPER
     transport: object = field(default_factory=md_transport)
+    viscosity: str = "pair"
     kT_profile: tuple | None = None
     bin_width: float = 0.5
     fluxes: bool = True
@@ -113,7 +123,10 @@ class ChannelParams:
              f"an integer with nx * spacing > max(2 sigma, 2 dr) = {max(2 * r_cut, 2 * self.dr):g}"),
             ("spacing", np.isfinite(self.spacing) and 0.5 <= self.spacing <= self.dr / 1.5,
              f"in [0.5, dr/1.5 = {self.dr / 1.5:.3g}]"),
-            ("buffer", np.isfinite(self.buffer) and self.buffer >= r_cut, f">= the potential range {r_cut:g}"),
+            ("buffer", np.isfinite(self.buffer) and self.buffer >= r_cut
+             and self.buffer * self.nx * self.spacing * self.rho >= MIN_BUFFER_ATOMS,
+             f">= the potential range {r_cut:g} and hold >= {MIN_BUFFER_ATOMS} atoms "
+             f"(buffer * nx * spacing * rho)"),
             ("md_height", np.isfinite(self.md_height) and self.md_height >= ng * self.spacing + self.dr + 3.0,
              f">= ghost depth + dr + 3 = {ng * self.spacing + self.dr + 3.0:g}"),
             ("sph_rows", isinstance(self.sph_rows, (int, np.integer)) and self.sph_rows * self.spacing
@@ -183,7 +196,7 @@ class ChannelParams:
         return lo + (hi - lo) * np.asarray(y, dtype=np.float64) / self.y_top
 
     def todict(self) -> dict:
-        out = {k: v for k, v in asdict(self).items() if k not in ("outer", "eos", "transport")}
+        out = {k: v for k, v in asdict(self).items() if k not in ("outer", "eos", "transport", "_weight")}
         out.update(outer=self.outer.todict(), eos=self.eos.todict(), transport=self.transport.todict(),
                    lx=self.lx, y_interface=self.y_interface, y_edge=self.y_edge, y_top=self.y_top,
                    band=list(self.band), h=self.h)
@@ -232,7 +245,7 @@ class CoupledChannel:
         v = maxwell_velocities(m, 2, 1.0, rng) * np.sqrt(p.temperature_at(x[:, 1]))[:, None]
         self.md = MDZone(x, v, m, p.lx, p.y_edge, p.y_interface, Posch(), boundary_force, p.outer, p.dt,
                          seed=p.seed)
-        sph_params = SPHParams(p.weight, p.eos, p.transport)
+        sph_params = SPHParams(p.weight, p.eos, p.transport, viscosity=p.viscosity)
         self.sph = SPHZone(sph_params, p.spacing, p.nx, p.sph_rows, p.y_interface, p.rho, p.kT,
                            p.kT_top, p.u_top)
         s = self.sph
@@ -240,6 +253,10 @@ class CoupledChannel:
         kT0 = p.temperature_at(y_sph)
         s.e[:] = s.energy(p.rho, kT0)
         s.kT_set[s.ghost] = kT0[s.ghost]
+        limit = s.stable_step()
+        if p.h > limit.dt:
+            raise ValueError(f"interval: the coupling step interval*dt = {p.h:g} must be <= the SPH "
+                             f"stable step {limit.dt:.4g} (set by {limit.limiting}), got {p.interval}")
         self.sampler = GhostSampler(s.ghost_row_y, p.nx, p.spacing, p.weight)
         self.bins = SlabBins(self.md.box.lengths[1], p.bin_width)
         self._deficit = 0.0
@@ -248,6 +265,7 @@ class CoupledChannel:
         self._bulk_modulus = float(rho_ * dP / (0.002 * rho_))
         self._decay = math.exp(-p.h / p.window)
         self._moments = None
+        self.last_sample = None  # the latest interval's ghost sums, before averaging
         self.ledger = Ledger()
         self.steps = 0
         self.sph_profile = None
@@ -354,7 +372,7 @@ class CoupledChannel:
         z.advance(p.interval, self.sampler, self.bins, p.sample_every, p.fluxes)
         self.bins.samples += (step0 + p.interval) // p.sample_every - step0 // p.sample_every
         db = z.book - book0
-        raw = self.sampler.take()
+        raw = self.last_sample = self.sampler.take()
         if self._moments is None:
             self._moments = self._prior(raw)
         self._moments = self._decay * self._moments + (1.0 - self._decay) * raw
@@ -382,7 +400,7 @@ class CoupledChannel:
         then moves by :math:`\delta y_e = (h/\tau_p)\,w\,\overline{\Delta P}/K_T` per step
         (w: buffer width, :math:`K_T = \rho\,\partial P/\partial\rho|_T` of the SPH EOS),
         which restores the buffer density that carries the pressure.  The move is kept in
-        ``[y_I + sigma, box top]``.
+        ``[y_I + buffer/2, y_I + 2 buffer]``.
         """
         p, z = self.params, self.md
         if p.piston == 0:
@@ -391,7 +409,7 @@ class CoupledChannel:
         self._deficit += a * (kick_y / (p.lx * p.h) - self._deficit)
         w = z.y_edge - z.y_interface
         y_new = z.y_edge + (p.h / p.piston) * w * self._deficit / self._bulk_modulus
-        y_new = min(max(y_new, z.y_interface + z.potential.r_cut), z.box.lengths[1])
+        y_new = min(max(y_new, z.y_interface + 0.5 * p.buffer), z.box.lengths[1])
         return z.move_edge(y_new)
 
     def run(self, nsteps: int, progress: bool = False, desc: str = "coupled",

@@ -31,8 +31,11 @@ def _progress(total: int, desc: str, progress: bool):
     return tqdm(total=total, desc=desc, unit="step", disable=not progress, leave=False)
 
 
-def run_blocks(ch: CoupledChannel, nblocks: int, block_time: float, bar, sph_every: int = 10) -> dict:
+def run_blocks(ch: CoupledChannel, nblocks: int, block_time: float, bar, sph_every: int = 10,
+               callback=None) -> dict:
     """Run ``nblocks`` blocks of ``block_time``; per-block profiles and ledger flux means.
+
+    ``callback(ch)`` (optional) runs after every coupling step.
 
     Fluxes per area and time, upward (+y) positive for the energy ``E`` and
     momentum components ``Px``, ``Py``: ``outer`` (what the MD outer wall gave the MD),
@@ -47,7 +50,7 @@ def run_blocks(ch: CoupledChannel, nblocks: int, block_time: float, bar, sph_eve
     for b in range(nblocks):
         ch.reset_profiles()
         n0 = len(ch.ledger)
-        ch.run(steps, sph_profile_every=sph_every, bar=bar)
+        ch.run(steps, sph_profile_every=sph_every, bar=bar, callback=callback)
         pr = ch.profiles()
         for zone in ("md", "sph"):
             for key, val in pr[zone].items():
@@ -146,9 +149,9 @@ def run_heat(demo: HeatDemo, boundary_force, progress: bool = False) -> dict:
     kappa_sph_err = abs(kappa_sph) * np.hypot(Qe / Q, ts["slope_err"] / ts["slope"])
     jump = ts["at"] - tm["at"]
     jump_err = float(np.hypot(ts["at_err"], tm["at_err"]))
-    ratio = values["Q_md"] / values["Q_sph"]
-    ratio_err = abs(ratio) * np.hypot(values["Q_md_err"] / values["Q_md"], values["Q_sph_err"] / values["Q_sph"])
+    ratio, ratio_err = mean_err(q_md_blocks / flux["plane"][:, 2])  # per block: shared noise cancels
     kappa_gk = _coefficient(ch, 2)
+    ratio, ratio_err = float(ratio), float(ratio_err)
     values.update(kappa_md=kappa_md, kappa_md_err=kappa_md_err, kappa_sph=kappa_sph,
                   kappa_sph_err=kappa_sph_err, kappa_input=kappa_gk, jump=jump, jump_err=jump_err,
                   flux_ratio=ratio, flux_ratio_err=ratio_err, slope_md=tm["slope"], slope_md_err=tm["slope_err"],
@@ -309,10 +312,10 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False) -> di
     eta_md_err = abs(eta_md) * np.hypot(Se / S, um["slope_err"] / um["slope"])
     eta_sph = S / us["slope"]
     eta_sph_err = abs(eta_sph) * np.hypot(Se / S, us["slope_err"] / us["slope"])
-    ratio = values["s_md"] / values["s_sph"]
-    ratio_err = abs(ratio) * np.hypot(values["s_md_err"] / values["s_md"], values["s_sph_err"] / values["s_sph"])
+    ratio, ratio_err = mean_err(s_md_blocks / -flux["plane"][:, 0])  # per block: shared noise cancels
     jump = us["at"] - um["at"]
     jump_err = float(np.hypot(us["at_err"], um["at_err"]))
+    ratio, ratio_err = float(ratio), float(ratio_err)
     values.update(eta_md=eta_md, eta_md_err=eta_md_err, eta_sph=eta_sph, eta_sph_err=eta_sph_err,
                   eta_input=eta, stress_ratio=ratio, stress_ratio_err=ratio_err, jump=jump, jump_err=jump_err,
                   rate_md=um["slope"], rate_md_err=um["slope_err"], rate_sph=us["slope"],

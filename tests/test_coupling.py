@@ -151,9 +151,10 @@ def test_exchange_kick_gives_exactly_the_momentum_and_energy():
 
 
 # --- the SPH side of the patch tests (deterministic) ---------------------------------------
-def patch_zone(dr, kernel, case, rows=16):
+def patch_zone(dr, kernel, case, viscosity="stress", rows=16):
     tr = Transport(eta=1.3, eta_bulk=0.4, kappa=6.5)
-    z = SPHZone(SPHParams(WeightFunction(kernel, dr), PAPER, tr), 1.0, 12, rows, 10.0, 1.0, 1.0, 1.0)
+    params = SPHParams(WeightFunction(kernel, dr), PAPER, tr, viscosity=viscosity)
+    z = SPHZone(params, 1.0, 12, rows, 10.0, 1.0, 1.0, 1.0)
     y = z.x[:, 1] + z.y0
     g = z.ghost_index
     u, kT = np.zeros((len(g), 2)), np.ones(len(g))
@@ -169,13 +170,14 @@ def patch_zone(dr, kernel, case, rows=16):
     return z
 
 
+@pytest.mark.parametrize("viscosity", ["stress", "pair"])
 @pytest.mark.parametrize("kernel, dr", [("lucy", 2.5), ("lucy", 3.5), ("monaghan", 2.5)])
 @pytest.mark.parametrize("case", ["uniform", "shear", "gradient"])
-def test_patch_sph_side_interface_is_invisible(kernel, dr, case):
+def test_patch_sph_side_interface_is_invisible(kernel, dr, case, viscosity):
     """Ghosts holding the exact uniform / uniform-shear / linear-temperature fields: every
     fluid row has the interior rates (no spurious force or heating near the band), and
     the flux the ghosts hand over equals the SPH's own flux across an interior plane."""
-    z = patch_zone(dr, kernel, case)
+    z = patch_zone(dr, kernel, case, viscosity)
     f = z.fields()
     row = np.round(f["y"] - 10.5).astype(int)
     near = row < int(np.ceil(dr))
@@ -193,14 +195,16 @@ def test_patch_sph_side_interface_is_invisible(kernel, dr, case):
         assert P_if[1] == pytest.approx(P_in[1], rel=1e-12)
     if case != "shear":  # the work sigma . u varies along the shear
         assert E_if == pytest.approx(E_in, abs=1e-12 * scale)
+    # the continuum value, up to the lattice-sum factor of the SPH operators (measured: shear
+    # 0.3-3.1% low, conduction 0.2-1.5% low, for these kernels, ranges and viscous forms)
     expected = {"uniform": (0.0, 0.0), "shear": (-1.3 * 0.05 * 12, 0.0), "gradient": (0.0, -6.5 * 0.01 * 12)}[case]
-    assert P_if[0] == pytest.approx(expected[0], rel=0.03, abs=1e-12)  # lattice factor of the SPH sums
-    assert E_if == pytest.approx(expected[1], rel=0.03, abs=1e-12)
+    assert P_if[0] == pytest.approx(expected[0], rel=0.05, abs=1e-12)
+    assert E_if == pytest.approx(expected[1], rel=0.05, abs=1e-12)
 
 
 # --- the coupled channel ----------------------------------------------------------------
 def small_channel(**kw):
-    base = dict(nx=8, md_height=11.0, buffer=2.0, sph_rows=8, dr=2.5, window=1.0)
+    base = dict(nx=8, md_height=11.0, buffer=2.5, sph_rows=8, dr=2.5, window=1.0)
     base.update(kw)
     return ChannelParams(**base)
 
@@ -241,7 +245,7 @@ def coupled_patch(edge, buffer, dr, case, blocks=5, block_time=15.0):
     """
     from coupling.experiments import run_blocks
 
-    kw = dict(buffer=buffer, dr=dr, md_height=2 * np.ceil(2 * dr) + 2.0,
+    kw = dict(nx=12, buffer=buffer, dr=dr, md_height=2 * np.ceil(2 * dr) + 2.0,
               sph_rows=int(np.ceil(buffer + 2 * dr)) + 2)
     if case == "uniform":
         p = small_channel(**kw)
@@ -286,16 +290,17 @@ def mean_se(a):
     return a.mean(), a.std(ddof=1) / np.sqrt(a.size)
 
 
-@pytest.mark.parametrize("buffer, dr", [(1.5, 2.5), (3.0, 2.5), (1.5, 3.5), (3.0, 3.5)])
+@pytest.mark.parametrize("buffer, dr", [(2.0, 2.5), (3.5, 2.5), (2.0, 3.5), (3.5, 3.5)])
 def test_patch_coupled_uniform_state(edge, buffer, dr):
     """Uniform rho = kT = 1 at rest, two band widths x two ranges: no mean tangential force
     on the fluid, no heat flux and no temperature jump across the interface, each within
     4 standard errors of its block mean."""
     ch, res = coupled_patch(edge, buffer, dr, "uniform")
-    for series in (res["flux"]["cross"][:, 0], res["flux"]["cross"][:, 2],
-                   np.nanmean(res["sph"]["ay"][:, :2], axis=1)):
+    for name, series in (("x-momentum flux", res["flux"]["cross"][:, 0]),
+                         ("heat flux", res["flux"]["cross"][:, 2]),
+                         ("normal acceleration", np.nanmean(res["sph"]["ay"][:, :2], axis=1))):
         m, e = mean_se(series)
-        assert abs(m) < 4 * e, (m, e)
+        assert abs(m) < 4 * e, (name, m, e)
     m, e = mean_se(res["sph"]["kT"][:, 0]
                    - np.nanmean(res["md"]["kT"][:, (res["md"]["y"] > ch.params.y_interface - 1.0)
                                                & (res["md"]["y"] < ch.params.y_interface)], axis=1))
@@ -307,7 +312,7 @@ def test_patch_coupled_shear_and_gradient(edge, case):
     """Uniform shear / linear temperature across the band: the flux handed over equals the
     SPH's own mid-plane flux, and the MD and SPH profiles meet at the interface, within
     4 standard errors."""
-    ch, res = coupled_patch(edge, 2.0, 2.5, case, blocks=5, block_time=30.0)
+    ch, res = coupled_patch(edge, 2.5, 2.5, case, blocks=5, block_time=30.0)
     col, key = (0, "ux") if case == "shear" else (2, "kT")
     m, e = mean_se(res["flux"]["cross"][:, col] - res["flux"]["plane"][:, col])
     assert abs(m) < 4 * e, (m, e)
@@ -333,7 +338,7 @@ def test_short_equilibrium_is_uniform(edge):
 
 # --- parameters -------------------------------------------------------------------------
 @pytest.mark.parametrize("kw, name", [
-    ({"buffer": 0.5}, "buffer"), ({"nx": 2}, "nx"), ({"md_height": 5.0}, "md_height"),
+    ({"buffer": 0.5}, "buffer"), ({"buffer": 1.5, "nx": 8}, "buffer"), ({"nx": 2}, "nx"), ({"md_height": 5.0}, "md_height"),
     ({"dt": 0.01}, "dt"), ({"interval": 35}, "interval"), ({"window": 0.0}, "window"),
     ({"dr": -1.0}, "dr"), ({"kernel": "gauss"}, "kernel"), ({"piston": -1.0}, "piston")])
 def test_channel_params_refuse_bad_values(kw, name):

@@ -1,0 +1,75 @@
+"""``hybrid demo``: bad input is one line and exit 2; a tiny run writes the documented HDF5 and PNG."""
+
+import json
+
+import h5py
+import numpy as np
+import pytest
+
+from hybrid.cli import main
+from hybrid.commands.demo import boundary_force
+
+
+@pytest.fixture(scope="module")
+def cache(tmp_path_factory):
+    """An edge-force cache holding the quick fit the demos look up (fitted once)."""
+    path = tmp_path_factory.mktemp("edge-cache")
+    bf = boundary_force(1.0, 1.0, path, quick=True)
+    assert len(list(path.glob("*.json"))) == 1
+    again = boundary_force(1.0, 1.0, path, quick=True)  # from the cache
+    np.testing.assert_array_equal(again.F, bf.F)
+    return path
+
+
+@pytest.mark.parametrize("args, name", [
+    (["coupled-heat", "--dr", "-1"], "dr"),
+    (["coupled-heat", "--hot", "10"], "kT_hot"),
+    (["coupled-heat", "--buffer", "0.2"], "buffer"),
+    (["coupled-heat", "--nx", "2"], "nx"),
+    (["coupled-heat", "--kernel", "gauss"], "kernel"),
+    (["coupled-couette", "--u-top", "0"], "u_top"),
+    (["coupled-couette", "--runs", "0"], "runs"),
+    (["coupled-couette", "--interval", "33"], "interval"),
+])
+def test_bad_input_is_one_line_and_exit_2(args, name, capsys, cache, tmp_path):
+    code = main(["demo", *args, "--cache", str(cache), "--out", str(tmp_path / "x.h5")])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 2
+    assert len(err) == 1 and err[0].startswith(f"hybrid: error: {name}: must be"), err
+    assert not (tmp_path / "x.h5").exists()
+
+
+def test_unknown_demo_is_an_argparse_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["demo", "coupled-nothing"])
+    assert exc.value.code == 2
+
+
+def test_missing_transport_file_is_one_line(capsys, cache, tmp_path):
+    code = main(["demo", "coupled-heat", "--transport", str(tmp_path / "none.h5"), "--cache", str(cache)])
+    assert code == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+@pytest.mark.parametrize("demo", ["coupled-heat", "coupled-couette"])
+def test_tiny_demo_writes_file_and_plot(demo, cache, tmp_path, capsys):
+    out = tmp_path / f"{demo}.h5"
+    extra = ["--runs", "1", "--startup-time", "2"] if demo == "coupled-couette" else []
+    code = main(["demo", demo, "--quick", "--blocks", "4", "--block-time", "1", "--nx", "8",
+                 "--md-height", "11", "--sph-rows", "8", "--buffer", "2.5", *extra,
+                 "--cache", str(cache), "--out", str(out)])
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "ledger balance" in text and f"wrote {out}" in text
+    assert out.with_suffix(".png").stat().st_size > 10_000
+    with h5py.File(out, "r") as f:
+        assert f.attrs["layout"] == "hybrid-coupled/1"
+        for key in ("git_revision", "numba", "command_line", "summary"):
+            assert key in f.attrs
+        assert max(json.loads(f.attrs["balance"]).values()) < 1e-10
+        assert json.loads(f.attrs["demo"])["channel"]["nx"] == 8
+        for group in ("values", "md", "sph", "ledger", "boundary_force", "flux_blocks", "geometry"):
+            assert group in f
+        assert f["ledger/t"].shape == f["ledger/md_E"].shape
+        if demo == "coupled-couette":
+            assert f["startup/runs"].shape[0] == 1
