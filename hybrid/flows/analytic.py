@@ -83,7 +83,8 @@ def viscous_heating_profile(y, H: float, eta: float, kappa: float, u_bottom: flo
 
 
 def viscous_heating_rise(eta: float, kappa: float, u_bottom: float, u_top: float) -> float:
-    """Mid-channel rise of :func:`viscous_heating_profile` above the linear profile, :math:`\\eta\\Delta u^2/(8\\kappa)`."""
+    """Mid-channel rise of :func:`viscous_heating_profile` above the linear profile,
+    :math:`\\eta\\Delta u^2/(8\\kappa)`."""
     return eta * (u_top - u_bottom) ** 2 / (8.0 * kappa)
 
 
@@ -158,7 +159,8 @@ def rayleigh_number(g: float, alpha: float, dT: float, H: float, nu: float, chi:
 
 
 def adiabatic_difference(g: float, alpha: float, kT: float, cp: float, H: float) -> float:
-    """Temperature drop of an adiabatic layer of depth ``H``, :math:`g\\alpha T H/c_p` (``g/c_p`` per length for a gas)."""
+    """Temperature drop of an adiabatic layer of depth ``H``, :math:`g\\alpha T H/c_p`
+    (``g H/c_p`` for an ideal gas)."""
     return g * alpha * kT * H / cp
 
 

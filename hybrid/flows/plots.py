@@ -14,7 +14,6 @@ from pathlib import Path
 import numpy as np
 
 from .output import Run
-from .validation import profile
 
 
 def _pyplot():
@@ -124,7 +123,7 @@ def plot_snapshot(run: Run, png: Path, step: int | None = None) -> Path:
                 fontsize=9)
     f.colorbar(sc, ax=a, label=r"$kT/\epsilon$", shrink=0.8)
     f.tight_layout()
-    f.savefig(png, dpi=100)
+    f.savefig(png, dpi=85)
     plt.close(f)
     return png
 

@@ -15,9 +15,11 @@ spacing); it is fitted and reported, not used: it is part of the deviation.
   (steady, averaged over the last ``window``); ``dev_heating``: max interior
   ``|T - T_parabola|`` in % of the viscous-heating rise; ``startup``: per analysis
   time, max interior ``|u - u_series|`` in % of u;
-* rayleigh_benard: Rayleigh numbers, the Nusselt number at the end, the
-  growth rate of the kinetic energy in the second half of the run in units of
-  :math:`\\chi/H^2`, the number of rolls, and whether it convects.
+* rayleigh_benard: Rayleigh numbers, the Nusselt number (mean over the last 20 %
+  of the run), the growth rate of the kinetic energy (twice the amplitude's) in the
+  second half of the run in units of :math:`\\chi_p/H^2`, the number of rolls
+  (sign changes of the mid-height vertical velocity along x), and whether it
+  convects (Nu > 1.05, or the kinetic energy grown tenfold while still growing).
 """
 
 from __future__ import annotations
