@@ -86,7 +86,12 @@ class ChannelParams:
     (:class:`sph.system.SPHParams`).  The default 'pair' is the one-step form: with the
     paper's two-step stress the SPH rows of a Couette flow pair up (the odd-even mode) and
     slip at walls, and the coupled demo measured an SPH viscosity 18% above its input
-    (1.58 for 1.34).  The pair form gives 1.35 in the same channel.
+    (1.58 for 1.34).  The pair form gives 1.35 in the same channel.  ``ghost_rows``:
+    'follow' (default) moves the ghost rows with the MD material along y, relaxing to
+    their lattice heights over ``relax`` (:meth:`coupling.sph_zone.SPHZone.set_ghosts`).
+    'fixed' keeps their heights.  To fixed rows the fluid's normal motion meets a rigid
+    wall: a compression pulse reflects 30-37% of its energy, against at most 5% within
+    the errors when the rows follow (``examples/coupled_pulse.py``).
     """
 
     nx: int = 12
@@ -108,6 +113,8 @@ class ChannelParams:
     eos: object = PAPER
     transport: object = field(default_factory=md_transport)
     viscosity: str = "pair"
+    ghost_rows: str = "follow"
+    relax: float = 20.0
     kT_profile: tuple | None = None
     bin_width: float = 0.5
     fluxes: bool = True
@@ -139,6 +146,8 @@ class ChannelParams:
             ("sample_every", isinstance(self.sample_every, (int, np.integer)) and self.sample_every >= 1, ">= 1"),
             ("window", np.isfinite(self.window) and self.window > 0, "> 0"),
             ("piston", np.isfinite(self.piston) and self.piston >= 0, ">= 0 (0: fixed band edge)"),
+            ("ghost_rows", self.ghost_rows in ("fixed", "follow"), "'fixed' or 'follow'"),
+            ("relax", np.isfinite(self.relax) and self.relax > 0, "> 0"),
             ("kT_top", np.isfinite(self.kT_top) and self.kT_top > 0, "> 0"),
             ("u_top", np.isfinite(self.u_top), "finite"),
             ("bin_width", np.isfinite(self.bin_width) and 0.05 <= self.bin_width <= 2, "in [0.05, 2]"),
@@ -368,6 +377,7 @@ class CoupledChannel:
         p, z, s = self.params, self.md, self.sph
         book0 = z.book.copy()
         self.sampler.row_x0[:] = s.ghost_row_x0()
+        self.sampler.row_y[:] = s.ghost_rows_y()
         step0 = z.step
         z.advance(p.interval, self.sampler, self.bins, p.sample_every, p.fluxes)
         self.bins.samples += (step0 + p.interval) // p.sample_every - step0 // p.sample_every
@@ -377,7 +387,7 @@ class CoupledChannel:
             self._moments = self._prior(raw)
         self._moments = self._decay * self._moments + (1.0 - self._decay) * raw
         g = self.ghost_fields()
-        s.set_ghosts(g["rho"], g["u"], g["kT"])
+        s.set_ghosts(g["rho"], g["u"], g["kT"], p.ghost_rows == "follow", p.relax)
         self.sampler.u_ref[:] = g["u"]
         e_pre = z.totals()["energy"]
         booked = s.step(p.h)

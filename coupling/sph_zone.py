@@ -10,8 +10,10 @@ Three kinds of particles share one square lattice of spacing ``s``, periodic in 
   Its velocity is the sampled :math:`\mathbf u_g` and its temperature the sampled
   :math:`kT_g`.  Its energy is :math:`e(\rho_g, kT_g)` at its summation density.  Its
   mass is :math:`m\,\rho^{MD}_g/\rho_0`, so that its summation density follows the MD
-  density.  A ghost row moves along x with the row's mean sampled velocity and keeps its
-  height.
+  density.  A ghost row moves along x with the row's mean sampled velocity.  It keeps its
+  height, or with ``follow`` moves with the MD material along y as well
+  (:meth:`SPHZone.set_ghosts`).  Moving is what lets a sound wave pass: to fixed rows the
+  fluid's normal motion meets a rigid wall.
 
 Wall and ghost energies invert the EOS temperature (:meth:`SPHZone.energy`), so all
 three kinds share one temperature scale.
@@ -174,6 +176,7 @@ class SPHZone:
         self.drift[self.wall, 0] = u_top
         self.ghost_index = np.flatnonzero(self.ghost)
         self.ghost_row_y = self.y0 + (np.arange(self.n_ghost_rows) + 0.5) * s  # channel coordinates
+        self._row_y0 = self.ghost_row_y - self.y0  # lattice heights of the rows (local)
         self.t = 0.0
         self.rebuilds = 0
         self._list = None
@@ -190,14 +193,35 @@ class SPHZone:
         self._de_g = np.empty(n)
 
     # ghosts ------------------------------------------------------------------
-    def set_ghosts(self, rho: np.ndarray, u: np.ndarray, kT: np.ndarray) -> None:
-        """Ghost data from the MD, in ghost order (row-major, as :class:`coupling.md_zone.GhostSampler`)."""
+    def set_ghosts(self, rho: np.ndarray, u: np.ndarray, kT: np.ndarray, follow: bool = False,
+                   relax: float = 20.0) -> None:
+        r"""Ghost data from the MD, in ghost order (row-major, as :class:`coupling.md_zone.GhostSampler`).
+
+        Rows always move along x with their mean :math:`u_x`.  With ``follow`` they also
+        move along y with the MD material, :math:`\dot y_r = \bar u_{y,r} - (y_r - y_r^0)/\tau`
+        (``relax`` = :math:`\tau` pulls them back to their lattice heights over long times).
+        The masses are then :math:`m\rho^{MD}_g/\rho^{kin}_r`, with
+        :math:`\rho^{kin}_r = \rho_0 s/\Delta y_r` the density that the rows' spacing alone
+        gives.  Either way the ghosts' summation density is the MD's.
+        """
         g = self.ghost_index
-        self.m[g] = self.m0 * rho / self.rho0
+        nr, nx = self.n_ghost_rows, self.nx
+        rows_u = u.reshape(nr, nx, 2).mean(axis=1)
         self.v[g] = u
         self.kT_set[g] = kT
-        rows = u[:, 0].reshape(self.n_ghost_rows, self.nx).mean(axis=1)
-        self.drift[g, 0] = np.repeat(rows, self.nx)
+        self.drift[g, 0] = np.repeat(rows_u[:, 0], nx)
+        if follow:
+            y = self.x[g, 1].reshape(nr, nx).mean(axis=1)
+            rho_kin = self.rho0 * self.spacing / np.gradient(y)
+            self.m[g] = self.m0 * rho / np.repeat(rho_kin, nx)
+            self.drift[g, 1] = np.repeat(rows_u[:, 1] - (y - self._row_y0) / relax, nx)
+        else:
+            self.m[g] = self.m0 * rho / self.rho0
+
+    def ghost_rows_y(self) -> np.ndarray:
+        """Current height of each ghost row (channel coordinates), for the MD sampler."""
+        g = self.ghost_index
+        return self.x[g, 1].reshape(self.n_ghost_rows, self.nx).mean(axis=1) + self.y0
 
     def ghost_row_x0(self) -> np.ndarray:
         """x of the first ghost of each row (channel coordinates), for the MD sampler."""

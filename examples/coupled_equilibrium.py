@@ -43,9 +43,10 @@ def main(argv=None) -> int:
     ap.add_argument("--blocks", type=int, default=10)
     ap.add_argument("--block-time", type=float, default=100.0)
     ap.add_argument("--window", type=float, default=2.0)
+    ap.add_argument("--ghost-rows", default="follow", help="fixed or follow (default follow)")
     args = ap.parse_args(argv)
     demo = EquilibriumDemo(blocks=args.blocks, block_time=args.block_time)
-    p = replace(demo.channel, md_height=20.0, window=args.window)
+    p = replace(demo.channel, md_height=20.0, window=args.window, ghost_rows=args.ghost_rows)
     print("fitting the MD edge force (g(r) + 3 slab refinements) ...")
     bf = fit_boundary_force(1.0, 1.0)
     ch = CoupledChannel(p, bf)
@@ -70,7 +71,8 @@ def main(argv=None) -> int:
                "MD buffer": (md, (md["y"] >= p.y_interface) & (md["y"] < ch.md.y_edge - bf.d_max)),
                "SPH next to the interface": (sph, sph["y"] < p.y_interface + p.dr),
                "SPH interior": (sph, (sph["y"] >= p.y_interface + p.dr) & (sph["y"] <= p.y_top - p.dr))}
-    print(f"\nequilibrium rho = 1, kT = 1: {args.blocks} blocks of {args.block_time:g}, window {p.window:g}")
+    print(f"\nequilibrium rho = 1, kT = 1: {args.blocks} blocks of {args.block_time:g}, window {p.window:g}, "
+          f"ghost rows {p.ghost_rows}")
     rhos, kTs = [], []
     for name, (zone, sel) in regions.items():
         r, re = mean_err(np.nanmean(zone["rho"][:, sel], axis=1))

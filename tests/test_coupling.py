@@ -209,10 +209,11 @@ def small_channel(**kw):
     return ChannelParams(**base)
 
 
-def test_ledger_balances_to_round_off(edge):
+@pytest.mark.parametrize("rows", ["follow", "fixed"])
+def test_ledger_balances_to_round_off(edge, rows):
     """A moving, heated MD wall and a moving, cooler SPH wall: every impulse and joule is
     booked on both sides (1e-10 relative); the SPH's own residual is its RK4 error."""
-    p = small_channel(outer=OuterWall("diffuse", 1.1, -0.3), kT_top=0.9, u_top=0.5)
+    p = small_channel(outer=OuterWall("diffuse", 1.1, -0.3), kT_top=0.9, u_top=0.5, ghost_rows=rows)
     ch = CoupledChannel(p, edge, thermalize=200)
     ch.run(60)
     b = ch.ledger.balance()
@@ -236,7 +237,7 @@ def test_md_residual_is_the_verlet_error(edge):
     assert 2.5 < rms[0] / rms[1] < 6.5
 
 
-def coupled_patch(edge, buffer, dr, case, blocks=5, block_time=15.0):
+def coupled_patch(edge, buffer, dr, case, blocks=5, block_time=15.0, md_height=None):
     """A coupled channel started on the patch state, then run in blocks.
 
     Blocks must outlast the channel's slowest relaxation (thermal, about 10 time units
@@ -245,7 +246,7 @@ def coupled_patch(edge, buffer, dr, case, blocks=5, block_time=15.0):
     """
     from coupling.experiments import run_blocks
 
-    kw = dict(nx=12, buffer=buffer, dr=dr, md_height=2 * np.ceil(2 * dr) + 2.0,
+    kw = dict(nx=12, buffer=buffer, dr=dr, md_height=md_height or 2 * np.ceil(2 * dr) + 2.0,
               sph_rows=int(np.ceil(buffer + 2 * dr)) + 2)
     if case == "uniform":
         p = small_channel(**kw)
@@ -312,7 +313,7 @@ def test_patch_coupled_shear_and_gradient(edge, case):
     """Uniform shear / linear temperature across the band: the flux handed over equals the
     SPH's own mid-plane flux, and the MD and SPH profiles meet at the interface, within
     4 standard errors."""
-    ch, res = coupled_patch(edge, 2.5, 2.5, case, blocks=5, block_time=30.0)
+    ch, res = coupled_patch(edge, 2.5, 2.5, case, blocks=8, block_time=30.0, md_height=16.0)
     col, key = (0, "ux") if case == "shear" else (2, "kT")
     m, e = mean_se(res["flux"]["cross"][:, col] - res["flux"]["plane"][:, col])
     assert abs(m) < 4 * e, (m, e)
