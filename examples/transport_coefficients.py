@@ -23,7 +23,7 @@ Output ``--out`` (HDF5, default ``transport.h5``)::
     /transport        the SPH transport table, layout hybrid-transport/1
                       (:class:`sph.transport_table.TransportTable`): rho, kT, eta, eta_bulk,
                       kappa and *_err on the grid, at cutoffs t_cut_eta, t_cut_kappa (attrs)
-    /runs/<k>         provenance of each invocation (hybrid.eos.table.provenance)
+    /runs/<k>         provenance of each invocation (hybrid.provenance.provenance)
     /gk/<label>       one Green-Kubo run; attrs engine, rho, kT_target, kT, n, box, steps,
                       dt, sample_every, seed, n_blocks, seconds; datasets t (cutoff times),
                       eta, eta_err, eta_bulk, eta_bulk_err, kappa, kappa_err (running

@@ -14,7 +14,7 @@ at ``y = y0``, the user's height is ``x[:, 1] - y0``)::
                         attrs step, t
     /series             t, step, kinetic, internal, vmax, Nu (k,): fluid totals every
                         sample_every steps (Nu is NaN without a temperature difference)
-    /runs/<k>           attrs: provenance of the k-th invocation (hybrid.eos.table.provenance:
+    /runs/<k>           attrs: provenance of the k-th invocation (hybrid.provenance.provenance:
                         utc, command_line, versions, git revision) and start_step
 
 Crash safety: every snapshot is written to a copy of the file, flushed and renamed

@@ -92,7 +92,7 @@ def run_flow(cfg: FlowConfig, out, steps: int | None = None, progress: bool = Tr
 
     from tqdm.auto import tqdm
 
-    from hybrid.eos.table import provenance
+    from hybrid.provenance import provenance
     from sph import SPHSimulation, SPHUnstable
 
     name = Path(cfg.source).name
