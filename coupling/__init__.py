@@ -23,8 +23,12 @@ time constant ``window`` (:math:`\tau_w`).  Its length follows from the measured
 the window average has variance :math:`\sigma_1^2\tau_{int}/\tau_w`, where
 :math:`\sigma_1` is the spread of one coupling interval's sample and :math:`\tau_{int}`
 its integrated correlation time (``examples/coupled_equilibrium.py`` measures both).  The
-ghost carries :math:`\mathbf u_g`, :math:`kT_g`, the mass :math:`m\rho_g/\rho_0` and the
-energy that inverts the EOS temperature at its summation density.
+ghost carries :math:`\mathbf u_g`, :math:`kT_g`, and the energy that inverts the EOS
+temperature at its summation density.  Its mass is :math:`m\rho_g/\rho^{kin}`, so its
+summation density is the MD's.  The ghost rows move with the row-mean MD velocity,
+along x and (default ``ghost_rows='follow'``) along y, relaxing slowly to their lattice
+heights.  Rows held at fixed heights are a rigid wall to the fluid's normal motion: a
+compression pulse then reflects 30-37% of its energy.
 
 **SPH -> MD: fluxes, handed over as equal and opposite pair exchanges** (Flekkoy, Wagner
 and Feder [1]).  One RK4 step of the SPH (:mod:`coupling.sph_zone`) books what the
@@ -54,7 +58,13 @@ mean-field force :math:`2\rho\int_d g(r)(-\phi')\sqrt{r^2 - d^2}\,dr` from the M
 :math:`g(r)` and is refined in an MD slab until the density near the edge is flat.  The
 measured dip falls from 0.42 of the bulk at contact (with +-18% layering) to within 7%
 at contact and the noise beyond.  A slow piston moves :math:`y_e` so that the MD zone's
-fixed atom count carries the SPH pressure with a uniform buffer.
+fixed atom count carries the SPH pressure with a uniform buffer, and its work is taken
+out by the same thermostat.  The buffer must hold at least 20 atoms.
+
+**SPH viscosity.**  The channel uses the SPH's one-step pair form of the viscous force
+(``viscosity='pair'``).  With the paper's two-step stress the SPH rows of a Couette flow
+pair up (the odd-even mode) and slip at walls, and the measured SPH viscosity came out
+18% above its input.
 
 **Time steps.**  MD ``dt = 0.002``; SPH and coupling step :math:`h = k\,dt` with
 ``k = 40``.  The SPH's explicit conduction limits it to :math:`h \lesssim 0.06\,dr^2\rho

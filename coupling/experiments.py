@@ -196,7 +196,7 @@ def _geometry(ch: CoupledChannel) -> dict:
     p = ch.params
     lo, hi = p.band
     return {"y_interface": p.y_interface, "band_lo": lo, "y_edge": ch.md.y_edge, "y_top": p.y_top,
-            "lx": p.lx, "dr": p.dr}
+            "lx": p.lx, "dr": p.dr, "y_plane": ch.y_plane}
 
 
 # ---------------------------------------------------------------------------------------

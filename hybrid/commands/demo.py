@@ -196,7 +196,10 @@ def _plot_heat(res: dict, png: str) -> None:
     ax = axes[1]
     _shade(ax, geo)
     ax.errorbar(md["y"][sel], md["qy"][sel], md["qy_err"][sel], fmt="o", ms=3, label="MD (IK, slabs)")
-    ax.errorbar(sph["y"], sph["qy"], sph["qy_err"], fmt="s", ms=3, label="SPH -kappa<grad T>")
+    ax.errorbar(sph["y"], sph["qy"], sph["qy_err"], fmt="s", ms=3, mfc="none",
+                label="SPH -kappa<grad T> (two-step diagnostic)")
+    ax.errorbar([geo["y_plane"]], [v["Q_sph"]], [v["Q_sph_err"]], fmt="D", ms=7, color="C1",
+                label="SPH flux across its mid-plane (dynamics)")
     ax.axhline(v["Q_interface"], color="k", lw=1, label="flux across the interface (ledger)")
     ax.set_xlabel("y")
     ax.set_ylabel("heat flux q_y")
