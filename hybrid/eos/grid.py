@@ -33,6 +33,7 @@ import numpy as np
 
 from hybrid.eos.point import PointParams
 from hybrid.eos import table as _table
+from hybrid.provenance import provenance
 
 
 def parse_grid(spec: str, name: str) -> tuple[float, ...]:
@@ -209,7 +210,7 @@ def run_grid(spec: GridSpec, path, workers: int | None = None, scheduler: str | 
         except ImportError as exc:
             raise ValueError(f"engine: 'lammps' is not available here: {exc}") from None
     t0 = time.perf_counter()
-    table, run = _table.open_for_grid(path, spec.todict(), _table.provenance(command_line))
+    table, run = _table.open_for_grid(path, spec.todict(), provenance(command_line))
     done = table.keys()
     todo = [p for p in spec.points() if _table.point_key(dict(p.todict(), N=p.n)) not in done]
     stored_before = len(table)

@@ -33,17 +33,16 @@ table at a time.
 
 from __future__ import annotations
 
-import contextlib
 import os
-import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
 import h5py
 import numpy as np
 
-from hybrid.provenance import provenance, utc_now  # noqa: F401  (re-exported)
+from hybrid.atomic import h5_edit
 from hybrid.eos.fit import FORMS, QuadraticFit, eos_from_fits, paper_coefficients
+from hybrid.provenance import utc_now
 from sph.eos import QuadraticEOS
 
 LAYOUT = "hybrid-eos-table/1"
@@ -163,27 +162,6 @@ def read_table(path) -> EOSTable:
     return EOSTable(path, grid, points, fits, fit_info, runs, created)
 
 
-@contextlib.contextmanager
-def _edit(path: Path, new: bool = False):
-    """Yield an ``h5py.File`` on a copy of ``path``; on success the copy replaces ``path`` atomically."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        if not new:
-            shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "w" if new else "r+") as f:
-            yield f
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-        dfd = os.open(path.parent, os.O_RDONLY)
-        try:
-            os.fsync(dfd)
-        finally:
-            os.close(dfd)
-    finally:
-        tmp.unlink(missing_ok=True)
-
-
 def _grid_differences(stored: dict, grid: dict) -> list[str]:
     diffs = []
     for k in GRID_KEYS:
@@ -218,12 +196,12 @@ def open_for_grid(path, grid: dict, prov: dict) -> tuple[EOSTable, int]:
         if diffs:
             raise ValueError(f"{path}: holds a table of another grid or run settings ({'; '.join(diffs)}); "
                              "refusing to overwrite it, choose another --out")
-        with _edit(path) as f:
+        with h5_edit(path) as f:
             run = _add_run(f, prov)
         return read_table(path), run
     if not path.parent.is_dir():
         raise FileNotFoundError(f"{path}: directory {path.parent} does not exist")
-    with _edit(path, new=True) as f:
+    with h5_edit(path, new=True) as f:
         f.attrs["layout"] = LAYOUT
         f.attrs["created"] = prov["utc"]
         for k in GRID_KEYS:
@@ -243,7 +221,7 @@ def append_point(path, record: dict, run: int) -> None:
     missing = set(POINT_COLUMNS) - set(row)
     if missing:
         raise KeyError(f"point record lacks {sorted(missing)}")
-    with _edit(Path(path)) as f:
+    with h5_edit(Path(path)) as f:
         pts = f["points"]
         n = pts["rho"].shape[0]
         for k in POINT_COLUMNS:
@@ -254,7 +232,7 @@ def append_point(path, record: dict, run: int) -> None:
 def write_fits(path, fits: dict[str, QuadraticFit], run: int, table: EOSTable) -> None:
     """Store the fits of all of ``table``'s points (replacing an earlier fit)."""
     pts = table.points
-    with _edit(Path(path)) as f:
+    with h5_edit(Path(path)) as f:
         if "fit" in f:
             del f["fit"]
         g = f.create_group("fit")

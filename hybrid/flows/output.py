@@ -24,36 +24,17 @@ snapshots only; an interrupted run resumes from the last one.
 
 from __future__ import annotations
 
-import contextlib
 import json
-import os
-import shutil
 from pathlib import Path
 
 import h5py
 import numpy as np
 
+from hybrid.atomic import h5_edit
+
 LAYOUT = "hybrid-flow/1"
 SERIES = ("t", "step", "kinetic", "internal", "vmax", "Nu")
 FIELDS = ("x", "v", "e", "rho", "kT", "P")
-
-
-@contextlib.contextmanager
-def _edit(path: Path, new: bool = False):
-    """An ``h5py.File`` on a copy of ``path``; on success the copy replaces ``path`` atomically."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    try:
-        if not new:
-            shutil.copyfile(path, tmp)
-        with h5py.File(tmp, "w" if new else "r+") as f:
-            yield f
-            f.flush()
-        with open(tmp, "rb+") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
 
 
 def _json(obj) -> str:
@@ -64,7 +45,7 @@ def create(path, flow, config_text: str) -> None:
     """A new file holding the static data and config of ``flow`` (a :class:`~hybrid.flows.cases.Flow`)."""
     path = Path(path)
     st = flow.state
-    with _edit(path, new=True) as f:
+    with h5_edit(path, new=True) as f:
         f.attrs.update({"layout": LAYOUT, "case": flow.cfg.case, "config_toml": config_text,
                         "config": _json(flow.cfg.todict()), "params": _json(flow.params.todict()),
                         "reference": _json(flow.reference), "y0": flow.y0, "dt": flow.cfg.run.dt})
@@ -86,7 +67,7 @@ def stored_config(path) -> dict:
 
 
 def add_run(path, provenance: dict, start_step: int) -> None:
-    with _edit(Path(path)) as f:
+    with h5_edit(Path(path)) as f:
         g = f["runs"].create_group(str(len(f["runs"])))
         g.attrs.update({k: str(v) for k, v in provenance.items()})
         g.attrs["start_step"] = start_step
@@ -95,7 +76,7 @@ def add_run(path, provenance: dict, start_step: int) -> None:
 def write_snapshot(path, flow, fields, series: dict) -> None:
     """Append the current state of ``flow`` (with its ``fields``) and the series up to now."""
     st = flow.state
-    with _edit(Path(path)) as f:
+    with h5_edit(Path(path)) as f:
         g = f["snapshots"].create_group(f"{st.step:09d}")
         for key, val in zip(FIELDS, (st.x, st.v, st.e, fields.rho, fields.kT, fields.P)):
             g.create_dataset(key, data=np.asarray(val, dtype=np.float64))
