@@ -84,8 +84,20 @@ def _flux_line(name: str, blocks: np.ndarray, col: int, unit: str = "") -> tuple
 
 
 # ---------------------------------------------------------------------------------------
+class _WarmupBlocks:
+    """Run length and parameter record of a demo made of a warm-up and averaging blocks."""
+
+    @property
+    def steps(self) -> int:
+        return int(round((self.warmup + self.blocks * self.block_time) / self.channel.h))
+
+    def todict(self) -> dict:
+        d = {k: v for k, v in asdict(self).items() if k != "channel"}
+        return {**d, "channel": self.channel.todict()}
+
+
 @dataclass(frozen=True)
-class HeatDemo:
+class HeatDemo(_WarmupBlocks):
     """Coupled heat conduction: hot diffuse MD wall at ``kT_hot``, cold SPH wall at ``kT_cold``."""
 
     kT_hot: float = 1.2
@@ -111,13 +123,6 @@ class HeatDemo:
                      kT=0.5 * (self.kT_hot + self.kT_cold))
         object.__setattr__(self, "channel", ch)
 
-    @property
-    def steps(self) -> int:
-        return int(round((self.warmup + self.blocks * self.block_time) / self.channel.h))
-
-    def todict(self) -> dict:
-        d = {k: v for k, v in asdict(self).items() if k != "channel"}
-        return {**d, "channel": self.channel.todict()}
 
 
 def run_heat(demo: HeatDemo, boundary_force, progress: bool = False) -> dict:
@@ -346,7 +351,7 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False) -> di
 
 # ---------------------------------------------------------------------------------------
 @dataclass(frozen=True)
-class EquilibriumDemo:
+class EquilibriumDemo(_WarmupBlocks):
     """Both walls at ``kT`` and at rest: density and temperature across the interface."""
 
     kT: float = 1.0
@@ -362,13 +367,6 @@ class EquilibriumDemo:
                      u_top=0.0, kT_profile=None)
         object.__setattr__(self, "channel", ch)
 
-    @property
-    def steps(self) -> int:
-        return int(round((self.warmup + self.blocks * self.block_time) / self.channel.h))
-
-    def todict(self) -> dict:
-        d = {k: v for k, v in asdict(self).items() if k != "channel"}
-        return {**d, "channel": self.channel.todict()}
 
 
 def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = False) -> dict:

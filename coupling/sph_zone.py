@@ -67,7 +67,8 @@ N_BOOK = 6
 @njit(cache=True)
 def cross_pairs(kind, a, b, pstart, pj, pf, pd):
     """Sub-list, in the compact layout of :func:`sph.equations.summation_density`, of the
-    pairs joining a particle of kind ``a`` to one of kind ``b``."""
+    pairs joining a particle labelled ``a`` to one labelled ``b`` (labels ``kind``: particle
+    kinds, or which side of a plane a particle is on)."""
     n = pstart.shape[0] - 1
     s2 = np.empty(n + 1, np.int64)
     cap = pstart[n]
@@ -80,29 +81,6 @@ def cross_pairs(kind, a, b, pstart, pj, pf, pd):
         for k in range(pstart[i], pstart[i + 1]):
             j = pj[k]
             if (kind[i] == a and kind[j] == b) or (kind[i] == b and kind[j] == a):
-                j2[c] = j
-                f2[c] = pf[k]
-                d2[c] = pd[k]
-                c += 1
-    s2[n] = c
-    return s2, j2[:c], f2[:c], d2[:c]
-
-
-@njit(cache=True)
-def straddling_pairs(y, y_plane, pstart, pj, pf, pd):
-    """Sub-list (compact layout) of the pairs with one particle below ``y_plane`` and one above."""
-    n = pstart.shape[0] - 1
-    s2 = np.empty(n + 1, np.int64)
-    cap = pstart[n]
-    j2 = np.empty(cap, np.int64)
-    f2 = np.empty(cap)
-    d2 = np.empty((cap, pd.shape[1]))
-    c = 0
-    for i in range(n):
-        s2[i] = c
-        for k in range(pstart[i], pstart[i + 1]):
-            j = pj[k]
-            if (y[i] < y_plane) != (y[j] < y_plane):
                 j2[c] = j
                 f2[c] = pf[k]
                 d2[c] = pd[k]
@@ -375,7 +353,7 @@ class SPHZone:
         k = self.kernel
         self._evaluate(self.x, self.v, self.e, gradients=False)
         y = self.x[:, 1] + self.y0
-        sub = straddling_pairs(y, float(y_plane), *self._pairs)
+        sub = cross_pairs((y < y_plane).astype(np.int64), 1, 0, *self._pairs)
         acc, de = np.empty_like(self._acc), np.empty_like(self._de)
         eps2 = (self.params.softening * k.dr) ** 2
         stress = bool(self.transport.viscous) and self.params.viscosity != "pair"
