@@ -308,12 +308,13 @@ def test_patch_coupled_uniform_state(edge, buffer, dr):
     assert abs(m) < 4 * e, (m, e)
 
 
+@pytest.mark.parametrize("buffer, dr", [(2.0, 2.5), (3.5, 2.5), (2.0, 3.5), (3.5, 3.5)])
 @pytest.mark.parametrize("case", ["shear", "gradient"])
-def test_patch_coupled_shear_and_gradient(edge, case):
-    """Uniform shear / linear temperature across the band: the flux handed over equals the
-    SPH's own mid-plane flux, and the MD and SPH profiles meet at the interface, within
-    4 standard errors."""
-    ch, res = coupled_patch(edge, 2.5, 2.5, case, blocks=8, block_time=30.0, md_height=16.0)
+def test_patch_coupled_shear_and_gradient(edge, case, buffer, dr):
+    """Uniform shear / linear temperature across the band, two band widths x two ranges:
+    the flux handed over equals the SPH's own mid-plane flux, and the MD and SPH profiles
+    meet at the interface, within 4 standard errors."""
+    ch, res = coupled_patch(edge, buffer, dr, case, blocks=8, block_time=30.0, md_height=16.0)
     col, key = (0, "ux") if case == "shear" else (2, "kT")
     m, e = mean_se(res["flux"]["cross"][:, col] - res["flux"]["plane"][:, col])
     assert abs(m) < 4 * e, (m, e)
