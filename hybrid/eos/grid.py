@@ -26,6 +26,9 @@ from __future__ import annotations
 import contextlib
 import multiprocessing
 import os
+import signal
+import sys
+import threading
 import time
 from dataclasses import asdict, dataclass
 
@@ -178,6 +181,36 @@ def _dask(todo, address):
         client.close()
 
 
+@contextlib.contextmanager
+def _interruptible():
+    """Ctrl-C that cannot be lost: the SIGINT handler also leaves a note, checked after each
+    stored point.  (A KeyboardInterrupt raised while Python runs a finaliser, e.g. a weakref
+    callback, is swallowed with an "Exception ignored" message, and the run went on; such
+    messages are silenced here since the note acts on the interrupt.)"""
+    interrupted: list = []
+    if threading.current_thread() is not threading.main_thread():
+        yield interrupted
+        return
+
+    def handler(signum, frame):
+        interrupted.append(signum)
+        raise KeyboardInterrupt
+
+    previous_hook = sys.unraisablehook
+
+    def unraisable(u):
+        if not issubclass(u.exc_type, KeyboardInterrupt):  # ours: noted above, acted on later
+            previous_hook(u)
+
+    previous = signal.signal(signal.SIGINT, handler)
+    sys.unraisablehook = unraisable
+    try:
+        yield interrupted
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        sys.unraisablehook = previous_hook
+
+
 @dataclass(frozen=True)
 class GridRun:
     """What :func:`run_grid` did: the table as stored, points found and computed, wall time."""
@@ -220,12 +253,15 @@ def run_grid(spec: GridSpec, path, workers: int | None = None, scheduler: str | 
         else:
             workers = min(workers or len(os.sched_getaffinity(0)), len(todo))
             results = _serial(todo) if workers == 1 else _process_pool(todo, workers)
-        with contextlib.closing(results), tqdm(total=spec.size, initial=stored_before, unit="point",
-                                               desc="eos table", disable=not progress) as bar:
+        with contextlib.closing(results), _interruptible() as interrupted, \
+                tqdm(total=spec.size, initial=stored_before, unit="point", desc="eos table",
+                     disable=not progress) as bar:
             for rec in results:
                 _table.append_point(path, rec, run)
                 bar.set_postfix_str(f"rho={rec['rho']:g} kT={rec['kT']:g} P_err={rec['P_err']:.4f}")
                 bar.update()
+                if interrupted:
+                    raise KeyboardInterrupt
     table = _table.read_table(path)
     pts = table.points
     fits = fit_eos(pts["rho"], pts["kT"], pts["P"], pts["P_err"], pts["E"], pts["E_err"], pts["P_E_corr"])
