@@ -54,8 +54,9 @@ from numba import njit
 from hybrid.core.box import Box
 from hybrid.core.neighbours import build_half_list
 from md.forces import pair_forces
+from md.transport import atom_pair_terms
 
-from .sampling import atom_pair_terms, bin_columns, ghost_columns, sample_bins, sample_ghosts
+from .sampling import bin_columns, ghost_columns, sample_bins, sample_ghosts
 from .walls import BoundaryForce, edge_force
 
 OK, NOT_FINITE, STEP_TOO_LARGE = 0, 1, 2

@@ -23,7 +23,7 @@ and heat flux are averaged too, with peculiar velocities
 with each pair's share split equally between its two atoms: :math:`u_a = \tfrac12\sum_b\phi_{ab}`,
 :math:`W_a = \tfrac12\sum_b \mathbf d_{ab}\mathbf F_{ab}` and
 :math:`\mathbf j_a = \tfrac14\sum_b \mathbf d_{ab}\,[\mathbf F_{ab}\cdot(\mathbf v_a + \mathbf v_b)]`
-(:mod:`md.transport` gives the heat current).  Over the atoms these sum to the
+(:func:`md.transport.atom_pair_terms`, which the heat current also sums).  Over the atoms these sum to the
 microscopic pressure tensor :math:`PV` and heat current :math:`\mathbf J`.  The
 stress is :math:`\sigma = -P`.
 
@@ -38,7 +38,6 @@ import numpy as np
 from numba import njit
 
 from hybrid.core.kernels import weight
-from md.potentials import pair_kernel
 
 #: Columns of the ghost accumulator (2D layout; ``d`` = dimension): mass, momentum (d),
 #: temperature numerator and denominator, samples, then with fluxes P (d*d) and q (d).
@@ -52,40 +51,6 @@ def ghost_columns(dim: int) -> int:
 def bin_columns(dim: int) -> int:
     """mass, m v (d), m v v (d*d), W (d*d), u, jkin (d), jpair (d)."""
     return 1 + dim + 2 * dim * dim + 1 + 2 * dim
-
-
-@njit(cache=True)
-def atom_pair_terms(kind, params, x, v, lengths, start, jlist, image, shifts, u, W, jp):
-    """Per-atom shares ``u`` (n,), ``W`` (n, d, d), ``j`` (n, d) of the pair terms (module doc); overwrites."""
-    n, dim = x.shape
-    u[:] = 0.0
-    W[:, :, :] = 0.0
-    jp[:, :] = 0.0
-    d = np.empty(dim)
-    for i in range(n):
-        for p in range(start[i], start[i + 1]):
-            j = jlist[p]
-            s = image[p]
-            r2 = 0.0
-            for a in range(dim):
-                d[a] = x[i, a] - x[j, a] - shifts[s, a] * lengths[a]
-                r2 += d[a] * d[a]
-            phi, fr = pair_kernel(kind, r2, params)
-            if fr == 0.0 and phi == 0.0:
-                continue
-            u[i] += 0.5 * phi
-            u[j] += 0.5 * phi
-            fv = 0.0
-            for a in range(dim):
-                fv += d[a] * (v[i, a] + v[j, a])
-            for a in range(dim):
-                for b in range(dim):
-                    t = 0.5 * fr * d[a] * d[b]
-                    W[i, a, b] += t
-                    W[j, a, b] += t
-                t = 0.25 * fr * fv * d[a]
-                jp[i, a] += t
-                jp[j, a] += t
 
 
 @njit(cache=True)

@@ -61,6 +61,46 @@ from .potentials import pair_kernel
 
 
 @njit(cache=True)
+def atom_pair_terms(kind, params, x, v, lengths, start, jlist, image, shifts, u, W, jp):
+    r"""Per-atom shares of the pair terms, each pair's split half and half; overwrites the outputs.
+
+    ``u`` (n,): :math:`\tfrac12\sum_j\phi_{ij}`; ``W`` (n, d, d): :math:`\tfrac12\sum_j
+    f_{ij} d_a d_b / r`; ``jp`` (n, d): the share of the collisional heat current
+    :math:`\tfrac12\sum_{i<j}\mathbf r_{ij}[\mathbf F_{ij}\cdot(\mathbf v_i+\mathbf v_j)]`.
+    Used for the heat current here and for the slab profiles of :mod:`coupling`.
+    """
+    n, dim = x.shape
+    u[:] = 0.0
+    W[:, :, :] = 0.0
+    jp[:, :] = 0.0
+    d = np.empty(dim)
+    for i in range(n):
+        for p in range(start[i], start[i + 1]):
+            j = jlist[p]
+            s = image[p]
+            r2 = 0.0
+            for a in range(dim):
+                d[a] = x[i, a] - x[j, a] - shifts[s, a] * lengths[a]
+                r2 += d[a] * d[a]
+            phi, fr = pair_kernel(kind, r2, params)
+            if fr == 0.0 and phi == 0.0:
+                continue
+            u[i] += 0.5 * phi
+            u[j] += 0.5 * phi
+            fv = 0.0
+            for a in range(dim):
+                fv += d[a] * (v[i, a] + v[j, a])
+            for a in range(dim):
+                for b in range(dim):
+                    t = 0.5 * fr * d[a] * d[b]
+                    W[i, a, b] += t
+                    W[j, a, b] += t
+                t = 0.25 * fr * fv * d[a]
+                jp[i, a] += t
+                jp[j, a] += t
+
+
+@njit(cache=True)
 def heat_current(kind, params, r_cut, x, v, m, lengths, periodic):
     r"""Microscopic heat current of a pair potential, split into its three terms.
 
@@ -84,27 +124,14 @@ def heat_current(kind, params, r_cut, x, v, m, lengths, periodic):
     n, dim = x.shape
     xw = x.copy()
     start, jlist, image, shifts = build_half_list(xw, lengths, periodic, r_cut)
-    rc2 = r_cut * r_cut
-    u = np.zeros(n)
+    u = np.empty(n)
+    jp = np.empty((n, dim))
+    atom_pair_terms(kind, params, xw, v, lengths, start, jlist, image, shifts, u,
+                    np.empty((n, dim, dim)), jp)
     out = np.zeros((3, dim))
-    d = np.empty(dim)
     for i in range(n):
-        for p in range(start[i], start[i + 1]):
-            j = jlist[p]
-            s = image[p]
-            r2 = 0.0
-            for a in range(dim):
-                d[a] = xw[i, a] - xw[j, a] - shifts[s, a] * lengths[a]
-                r2 += d[a] * d[a]
-            if r2 < rc2:
-                phi, fr = pair_kernel(kind, r2, params)
-                u[i] += 0.5 * phi
-                u[j] += 0.5 * phi
-                fv = 0.0
-                for a in range(dim):
-                    fv += d[a] * (v[i, a] + v[j, a])
-                for a in range(dim):
-                    out[2, a] += 0.5 * fr * fv * d[a]
+        for a in range(dim):
+            out[2, a] += jp[i, a]
     for i in range(n):
         ke = 0.0
         for a in range(dim):
