@@ -38,7 +38,7 @@ from .equations import momentum_energy, scalar_gradient, stress_over_rho2, summa
 from .state import SPHState, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
-from .viscosity import FORMS, pair_diffusivity, pair_viscosity
+from .viscosity import FORMS, check_pair_transport, pair_diffusivity, pair_viscosity
 
 
 @dataclass(frozen=True, eq=False)
@@ -108,6 +108,8 @@ class SPHParams:
             raise ValueError(f"softening: must be in [0, 1), got {self.softening}")
         if self.viscosity not in FORMS:
             raise ValueError(f"viscosity: must be one of {', '.join(FORMS)}, got {self.viscosity!r}")
+        if self.viscosity == "pair":
+            check_pair_transport(self.transport, dim)
         if not (isinstance(self.background_pressure, (int, float)) and np.isfinite(self.background_pressure)):
             raise ValueError(f"background_pressure: must be a finite number, got {self.background_pressure!r}")
         object.__setattr__(self, "background_pressure", float(self.background_pressure))

@@ -35,6 +35,9 @@ is the conduction operator with :math:`\chi \to \nu`, and its RK4 stability limi
 is the conductive one for the diffusivity :math:`(\eta + \bar\zeta)/\rho`
 (measured: 2.0-3.1 times :math:`C_\chi dr^2 (\eta + \bar\zeta)^{-1}\rho` for the
 three weight functions at ``dr`` = 2 and 3 spacings, with and without bulk viscosity).
+Since :math:`a_{ij} = \bar\eta(1 + 2/d) - \bar\eta_b`, the heating is non-negative only
+for :math:`\eta_b \le (1 + 2/d)\,\eta`; :class:`sph.SPHParams` refuses other laws
+(:func:`check_pair_transport`).
 
 References
 ----------
@@ -51,6 +54,33 @@ from numba import njit
 
 #: The viscous-force forms :class:`sph.SPHParams` accepts.
 FORMS = ("stress", "pair")
+
+#: Pairs of attribute names (shear, bulk) under which the transport laws hold their viscosities.
+_VISCOSITY_ATTRS = (("eta", "eta_bulk"), ("nu", "nu_bulk"))
+
+
+def check_pair_transport(transport, dim: int) -> None:
+    r"""Refuse a transport law whose pair-form heating can be negative.
+
+    :math:`b_{ij} \ge 0` always, but :math:`a_{ij} = \bar\eta(1 + 2/d) - \bar\eta_b` is
+    negative when :math:`\eta_b > (1 + 2/d)\,\eta`, and then a pair moving apart
+    sideways cools both particles.  The check reads the law's constants (``eta``,
+    ``eta_bulk`` of :class:`sph.transport.Transport` and of a tabulated law, whose
+    interpolation keeps the bound between its nodes; ``nu``, ``nu_bulk`` of
+    :class:`sph.transport.KinematicTransport`).  Raises a one-line ``ValueError``.
+    """
+    limit = 1.0 + 2.0 / dim
+    for shear, bulk in _VISCOSITY_ATTRS:
+        if hasattr(transport, shear) and hasattr(transport, bulk):
+            s = np.asarray(getattr(transport, shear), dtype=np.float64)
+            b = np.asarray(getattr(transport, bulk), dtype=np.float64)
+            excess = b - limit * s
+            if np.any(excess > 1e-12 * np.maximum(np.abs(b), 1.0)):
+                k = int(np.argmax(excess))
+                raise ValueError(f"transport.{bulk}: must be <= (1 + 2/d) {shear} = {limit * s.flat[k]:.4g} "
+                                 f"(d = {dim}) for the pair viscosity, whose heating is negative beyond; "
+                                 f"got {b.flat[k]:.4g} (use viscosity='stress' or a smaller {bulk})")
+            return
 
 
 def pair_diffusivity(eta: np.ndarray, eta_bulk: np.ndarray, rho: np.ndarray, dim: int) -> np.ndarray:
