@@ -77,6 +77,23 @@ def md_transport() -> Transport:
     return Transport(**MD_TRANSPORT)
 
 
+def _real(x) -> bool:
+    """A finite real number (not a bool, not a string)."""
+    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool) and bool(np.isfinite(x))
+
+
+def _count(x) -> bool:
+    """An integer >= 1 (not a bool)."""
+    return isinstance(x, (int, np.integer)) and not isinstance(x, bool) and x >= 1
+
+
+def _check_fields(obj, checks) -> None:
+    """Raise a one-line ``ValueError`` for the first ``(name, ok, allowed)`` that fails."""
+    for name, ok, allowed in checks:
+        if not ok:
+            raise ValueError(f"{name}: must be {allowed}, got {getattr(obj, name)!r}")
+
+
 @dataclass(frozen=True, eq=False)
 class ChannelParams:
     """Geometry, material and numerics of a coupled channel (reduced units; module doc).
@@ -122,44 +139,50 @@ class ChannelParams:
     seed: int = 1
 
     def __post_init__(self):
-        w = WeightFunction(self.kernel, self.dr, 2)
-        ng = math.ceil(2.0 * self.dr / self.spacing - 1e-12)
         r_cut = Posch().r_cut
-        checks = [
-            ("nx", isinstance(self.nx, (int, np.integer)) and self.nx * self.spacing > max(2 * r_cut, 2 * self.dr),
-             f"an integer with nx * spacing > max(2 sigma, 2 dr) = {max(2 * r_cut, 2 * self.dr):g}"),
-            ("spacing", np.isfinite(self.spacing) and 0.5 <= self.spacing <= self.dr / 1.5,
+        w = WeightFunction(self.kernel, self.dr, 2)  # checks kernel and dr
+        # plain ranges first, so that the geometric checks below never divide by a bad value
+        _check_fields(self, [
+            ("spacing", _real(self.spacing) and 0.5 <= self.spacing <= self.dr / 1.5,
              f"in [0.5, dr/1.5 = {self.dr / 1.5:.3g}]"),
-            ("buffer", np.isfinite(self.buffer) and self.buffer >= r_cut
-             and self.buffer * self.nx * self.spacing * self.rho >= MIN_BUFFER_ATOMS,
+            ("rho", _real(self.rho) and 0.5 <= self.rho <= 1.5, "in [0.5, 1.5]"),
+            ("kT", _real(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
+            ("dt", _real(self.dt) and 0 < self.dt <= 0.005, "in (0, 0.005]"),
+            ("sample_every", _count(self.sample_every), "an integer >= 1"),
+            ("interval", _count(self.interval), "an integer >= 1"),
+            ("window", _real(self.window) and self.window > 0, "> 0"),
+            ("piston", _real(self.piston) and self.piston >= 0, ">= 0 (0: fixed band edge)"),
+            ("ghost_rows", self.ghost_rows in ("fixed", "follow"), "'fixed' or 'follow'"),
+            ("relax", _real(self.relax) and self.relax > 0, "> 0"),
+            ("kT_top", _real(self.kT_top) and self.kT_top > 0, "> 0"),
+            ("u_top", _real(self.u_top), "finite"),
+            ("bin_width", _real(self.bin_width) and 0.05 <= self.bin_width <= 2, "in [0.05, 2]"),
+            ("fluxes", isinstance(self.fluxes, (bool, np.bool_)), "True or False"),
+            ("seed", isinstance(self.seed, (int, np.integer)) and not isinstance(self.seed, bool)
+             and self.seed >= 0, "an integer >= 0"),
+            ("nx", _count(self.nx), "an integer >= 1"),
+            ("sph_rows", _count(self.sph_rows), "an integer >= 1"),
+            ("buffer", _real(self.buffer) and self.buffer > 0, "> 0"),
+            ("md_height", _real(self.md_height) and self.md_height > 0, "> 0"),
+        ])
+        ng = math.ceil(2.0 * self.dr / self.spacing - 1e-12)
+        _check_fields(self, [
+            ("nx", self.nx * self.spacing > max(2 * r_cut, 2 * self.dr),
+             f"an integer with nx * spacing > max(2 sigma, 2 dr) = {max(2 * r_cut, 2 * self.dr):g}"),
+            ("buffer", self.buffer >= r_cut and self.buffer * self.nx * self.spacing * self.rho >= MIN_BUFFER_ATOMS,
              f">= the potential range {r_cut:g} and hold >= {MIN_BUFFER_ATOMS} atoms "
              f"(buffer * nx * spacing * rho)"),
-            ("md_height", np.isfinite(self.md_height) and self.md_height >= ng * self.spacing + self.dr + 3.0,
+            ("md_height", self.md_height >= ng * self.spacing + self.dr + 3.0,
              f">= ghost depth + dr + 3 = {ng * self.spacing + self.dr + 3.0:g}"),
-            ("sph_rows", isinstance(self.sph_rows, (int, np.integer)) and self.sph_rows * self.spacing
-             >= self.buffer + 2 * self.dr, "an integer with sph_rows * spacing >= buffer + 2 dr"),
-            ("rho", np.isfinite(self.rho) and 0.5 <= self.rho <= 1.5, "in [0.5, 1.5]"),
-            ("kT", np.isfinite(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
-            ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.005, "in (0, 0.005]"),
-            ("interval", isinstance(self.interval, (int, np.integer)) and self.interval >= 1
-             and self.interval % self.sample_every == 0, f"a multiple of sample_every = {self.sample_every}"),
-            ("sample_every", isinstance(self.sample_every, (int, np.integer)) and self.sample_every >= 1, ">= 1"),
-            ("window", np.isfinite(self.window) and self.window > 0, "> 0"),
-            ("piston", np.isfinite(self.piston) and self.piston >= 0, ">= 0 (0: fixed band edge)"),
-            ("ghost_rows", self.ghost_rows in ("fixed", "follow"), "'fixed' or 'follow'"),
-            ("relax", np.isfinite(self.relax) and self.relax > 0, "> 0"),
-            ("kT_top", np.isfinite(self.kT_top) and self.kT_top > 0, "> 0"),
-            ("u_top", np.isfinite(self.u_top), "finite"),
-            ("bin_width", np.isfinite(self.bin_width) and 0.05 <= self.bin_width <= 2, "in [0.05, 2]"),
-        ]
-        for name, ok, allowed in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+            ("sph_rows", self.sph_rows * self.spacing >= self.buffer + 2 * self.dr,
+             "an integer with sph_rows * spacing >= buffer + 2 dr"),
+            ("interval", self.interval % self.sample_every == 0, f"a multiple of sample_every = {self.sample_every}"),
+        ])
         if not isinstance(self.outer, OuterWall):
             raise ValueError(f"outer: must be an OuterWall, got {type(self.outer).__name__}")
         if self.kT_profile is not None:
-            lo, hi = self.kT_profile
-            if not (lo > 0 and hi > 0):
+            prof = np.asarray(self.kT_profile, dtype=object).ravel()
+            if not (prof.size == 2 and all(_real(t) and t > 0 for t in prof)):
                 raise ValueError(f"kT_profile: must be two temperatures > 0, got {self.kT_profile!r}")
         object.__setattr__(self, "_weight", w)
 
@@ -394,7 +417,6 @@ class CoupledChannel:
         cross_P, cross_E, wall_P, wall_E = booked[0:2], booked[2], booked[3:5], booked[5]
         band_P = db[B_BAND_P:B_BAND_P + 2]
         kick_P = -cross_P - band_P
-        kick_E = -cross_E
         edge_V = self._piston(kick_P[1])
         kick_E = -cross_E - edge_V
         nb, dk, heat = z.kick(kick_P, kick_E)

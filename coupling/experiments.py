@@ -21,8 +21,15 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from .analysis import block_fits, couette_series, mean_err
-from .channel import ChannelParams, CoupledChannel
+from .channel import ChannelParams, CoupledChannel, _check_fields, _count, _real
 from .md_zone import OuterWall
+
+
+def _check_demo(demo, checks) -> None:
+    """One-line ``ValueError`` for the first failed check, after checking ``demo.channel``'s type."""
+    if not isinstance(demo.channel, ChannelParams):
+        raise ValueError(f"channel: must be a ChannelParams, got {type(demo.channel).__name__}")
+    _check_fields(demo, checks)
 
 
 def _progress(total: int, desc: str, progress: bool):
@@ -108,16 +115,12 @@ class HeatDemo(_WarmupBlocks):
     channel: ChannelParams = field(default_factory=ChannelParams)
 
     def __post_init__(self):
-        for name in ("kT_hot", "kT_cold"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and 0.3 <= v <= 3):
-                raise ValueError(f"{name}: must be in [0.3, 3], got {v}")
-        if not (np.isfinite(self.warmup) and self.warmup >= 0):
-            raise ValueError(f"warmup: must be >= 0, got {self.warmup}")
-        if not (isinstance(self.blocks, int) and self.blocks >= 4):
-            raise ValueError(f"blocks: must be an integer >= 4, got {self.blocks!r}")
-        if not (np.isfinite(self.block_time) and self.block_time >= 1):
-            raise ValueError(f"block_time: must be >= 1, got {self.block_time}")
+        _check_demo(self, [
+            ("kT_hot", _real(self.kT_hot) and 0.3 <= self.kT_hot <= 3, "in [0.3, 3]"),
+            ("kT_cold", _real(self.kT_cold) and 0.3 <= self.kT_cold <= 3, "in [0.3, 3]"),
+            ("warmup", _real(self.warmup) and self.warmup >= 0, ">= 0"),
+            ("blocks", _count(self.blocks) and self.blocks >= 4, "an integer >= 4"),
+            ("block_time", _real(self.block_time) and self.block_time >= 1, ">= 1")])
         ch = replace(self.channel, outer=OuterWall("diffuse", self.kT_hot), kT_top=self.kT_cold,
                      u_top=0.0, kT_profile=(self.kT_hot, self.kT_cold),
                      kT=0.5 * (self.kT_hot + self.kT_cold))
@@ -225,20 +228,18 @@ class CouetteDemo:
     channel: ChannelParams = field(default_factory=ChannelParams)
 
     def __post_init__(self):
-        if not (np.isfinite(self.u_top) and 0 < abs(self.u_top) <= 3):
-            raise ValueError(f"u_top: must be in (0, 3] in magnitude, got {self.u_top}")
-        if not (isinstance(self.runs, int) and self.runs >= 1):
-            raise ValueError(f"runs: must be an integer >= 1, got {self.runs!r}")
-        if not (isinstance(self.blocks, int) and self.blocks >= 4):
-            raise ValueError(f"blocks: must be an integer >= 4, got {self.blocks!r}")
-        for name in ("startup_time", "sample_time", "block_time"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name}: must be > 0, got {v}")
-        if self.sample_time > self.startup_time:
-            raise ValueError(f"sample_time: must be <= startup_time {self.startup_time}, got {self.sample_time}")
-        if not (np.isfinite(self.settle) and self.settle >= 0):
-            raise ValueError(f"settle: must be >= 0, got {self.settle}")
+        h = self.channel.h if isinstance(self.channel, ChannelParams) else 0.0
+        _check_demo(self, [
+            ("u_top", _real(self.u_top) and 0 < abs(self.u_top) <= 3, "in (0, 3] in magnitude"),
+            ("kT", _real(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
+            ("runs", _count(self.runs), "an integer >= 1"),
+            ("blocks", _count(self.blocks) and self.blocks >= 4, "an integer >= 4"),
+            ("sample_time", _real(self.sample_time) and self.sample_time >= h,
+             f">= the coupling step {h:g}"),
+            ("startup_time", _real(self.startup_time) and self.startup_time >= self.sample_time,
+             f">= sample_time {self.sample_time}"),
+            ("block_time", _real(self.block_time) and self.block_time >= h, f">= the coupling step {h:g}"),
+            ("settle", _real(self.settle) and self.settle >= 0, ">= 0")])
         ch = replace(self.channel, outer=OuterWall("diffuse", self.kT, 0.0), kT_top=self.kT,
                      u_top=self.u_top, kT=self.kT, kT_profile=None)
         object.__setattr__(self, "channel", ch)
@@ -361,8 +362,12 @@ class EquilibriumDemo(_WarmupBlocks):
     channel: ChannelParams = field(default_factory=ChannelParams)
 
     def __post_init__(self):
-        if not (isinstance(self.blocks, int) and self.blocks >= 4):
-            raise ValueError(f"blocks: must be an integer >= 4, got {self.blocks!r}")
+        h = self.channel.h if isinstance(self.channel, ChannelParams) else 0.0
+        _check_demo(self, [
+            ("kT", _real(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
+            ("warmup", _real(self.warmup) and self.warmup >= 0, ">= 0"),
+            ("blocks", _count(self.blocks) and self.blocks >= 4, "an integer >= 4"),
+            ("block_time", _real(self.block_time) and self.block_time >= h, f">= the coupling step {h:g}")])
         ch = replace(self.channel, outer=OuterWall("diffuse", self.kT), kT_top=self.kT, kT=self.kT,
                      u_top=0.0, kT_profile=None)
         object.__setattr__(self, "channel", ch)

@@ -1,0 +1,84 @@
+"""Bad input and silent failures of issue 9: each test failed before its fix.
+
+References: the sign of the pair heating computed by hand from its two coefficients,
+the one-line message contract of the developers' guide (parameter name and range),
+and the random streams of single zones run alone.
+"""
+
+import numpy as np
+import pytest
+
+from hybrid.core.kernels import WeightFunction
+from sph.eos import IdealGas2D, IsentropicGas
+from sph.system import SPHParams, SPHSystem
+from sph.state import SPHState
+from sph.transport import KinematicTransport, Transport
+from hybrid.core.box import Box
+
+
+# --- pair viscosity: heating >= 0 needs eta_bulk <= (1 + 2/d) eta --------------------------
+@pytest.mark.parametrize("dim", [2, 3])
+def test_pair_viscosity_refuses_bulk_beyond_the_heating_bound(dim):
+    W = WeightFunction("lucy", 1.6, dim)
+    eta = 0.5
+    bound = (1 + 2 / dim) * eta
+    SPHParams(W, IsentropicGas(K=1e-300), Transport(eta=eta, eta_bulk=bound), viscosity="pair")
+    for law in (Transport(eta=eta, eta_bulk=1.01 * bound), KinematicTransport(nu=eta, nu_bulk=1.01 * bound)):
+        with pytest.raises(ValueError, match=r"^transport\.(eta|nu)_bulk: must be <= \(1 \+ 2/d\)") as e:
+            SPHParams(W, IsentropicGas(K=1e-300), law, viscosity="pair")
+        assert "\n" not in str(e.value)
+    # the stress form has no such bound
+    SPHParams(W, IsentropicGas(K=1e-300), Transport(eta=eta, eta_bulk=2 * bound), viscosity="stress")
+
+
+def test_pair_heating_is_negative_beyond_the_bound():
+    """Why the bound: two particles sliding past each other (v_ij normal to d) are heated by
+    a_ij v_ij^2 alone, a_ij = eta (1 + 2/d) - eta_b; just beyond the bound they cool."""
+    from sph.viscosity import pair_viscosity
+
+    W = WeightFunction("lucy", 2.0, 2)
+    x = np.array([[1.0, 1.0], [2.0, 1.0]])
+    v = np.array([[0.0, 0.5], [0.0, -0.5]])  # relative velocity normal to the separation
+    st = SPHState(x, v, 1.0, np.ones(2), Box([10.0, 10.0], periodic=[True, True]))
+    sys_ = SPHSystem(st, SPHParams(W, IsentropicGas(K=1e-300), Transport(eta=1.0), viscosity="pair"))
+    sys_.fields(st.pack())
+    cp = sys_._pairs
+    rho = sys_._rho
+    for eta_b, sign in ((1.9, 1.0), (2.1, -1.0)):  # bound = 2 in 2D
+        acc, de = np.zeros((2, 2)), np.zeros(2)
+        pair_viscosity(*cp, v, np.ones(2), rho, np.ones(2), np.full(2, eta_b), 0.0, acc, de)
+        assert np.all(sign * de > 0), (eta_b, de)
+
+
+# --- ChannelParams and the demo parameters: one line, never ZeroDivisionError ------------
+@pytest.mark.parametrize("kw, name", [
+    ({"sample_every": 0}, "sample_every"), ({"sample_every": -10}, "sample_every"),
+    ({"interval": 0}, "interval"), ({"interval": -40}, "interval"), ({"spacing": 0.0}, "spacing"),
+    ({"spacing": float("nan")}, "spacing"), ({"nx": 0}, "nx"), ({"nx": 12.5}, "nx"),
+    ({"sph_rows": 0}, "sph_rows"), ({"buffer": 0.0}, "buffer"), ({"md_height": -1.0}, "md_height"),
+    ({"bin_width": 0.0}, "bin_width"), ({"relax": 0.0}, "relax"), ({"seed": -1}, "seed"),
+    ({"kT_profile": (1.0,)}, "kT_profile"), ({"kT_profile": (1.0, 0.0)}, "kT_profile"),
+    ({"dt": "0.002"}, "dt"), ({"interval": 35}, "interval")])
+def test_channel_params_refuse_zero_and_negative_counts(kw, name):
+    from coupling.channel import ChannelParams
+
+    with pytest.raises(ValueError, match=rf"^{name}: must be") as e:
+        ChannelParams(**kw)
+    assert "\n" not in str(e.value)
+
+
+@pytest.mark.parametrize("cls, kw, name", [
+    ("HeatDemo", {"blocks": 0}, "blocks"), ("HeatDemo", {"block_time": 0.0}, "block_time"),
+    ("HeatDemo", {"warmup": -1.0}, "warmup"), ("HeatDemo", {"kT_hot": float("nan")}, "kT_hot"),
+    ("CouetteDemo", {"runs": 0}, "runs"), ("CouetteDemo", {"sample_time": 0.01}, "sample_time"),
+    ("CouetteDemo", {"block_time": 0.0}, "block_time"), ("CouetteDemo", {"kT": 0.0}, "kT"),
+    ("CouetteDemo", {"startup_time": 1.0}, "startup_time"), ("CouetteDemo", {"settle": -1.0}, "settle"),
+    ("EquilibriumDemo", {"kT": -1.0}, "kT"), ("EquilibriumDemo", {"warmup": -5.0}, "warmup"),
+    ("EquilibriumDemo", {"block_time": 0.0}, "block_time"), ("EquilibriumDemo", {"blocks": 2}, "blocks"),
+    ("HeatDemo", {"channel": None}, "channel")])
+def test_demo_params_refuse_bad_values(cls, kw, name):
+    from coupling import experiments
+
+    with pytest.raises(ValueError, match=rf"^{name}: must be") as e:
+        getattr(experiments, cls)(**kw)
+    assert "\n" not in str(e.value)
