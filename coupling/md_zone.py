@@ -59,17 +59,11 @@ from md.transport import atom_pair_terms
 from .sampling import bin_columns, ghost_columns, sample_bins, sample_ghosts
 from .walls import BoundaryForce, edge_force
 
-OK, NOT_FINITE, STEP_TOO_LARGE = 0, 1, 2
+OK, NOT_FINITE, STEP_TOO_LARGE, NEED_DRAWS = 0, 1, 2, 3
 
 #: Layout of the ``book`` array of :func:`md_interval` (dim = 2): outer-wall impulse (x, y),
 #: outer-wall energy, band-edge impulse (x, y).
 B_OUTER_P, B_OUTER_E, B_BAND_P = 0, 2, 3
-
-
-@njit(cache=True)
-def seed_rng(seed):
-    """Seed numba's generator (used by the diffuse wall)."""
-    np.random.seed(seed)
 
 
 @njit(cache=True)
@@ -119,11 +113,15 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
                 start, jlist, image, shifts, x_ref, f,
                 y_edge, outer_diffuse, kT_outer, u_outer, d_max, bf_F, bf_V, outer_force,
                 sample_every, step0, row_y, row_x0, spacing, nx, code, dr, norm, u_ref, fluxes,
-                g_acc, g_tmp, bin_width, b_acc, book, fbuf, wbuf):
+                g_acc, g_tmp, bin_width, b_acc, book, fbuf, wbuf, draws, drawn):
     """Advance the zone ``nsteps`` velocity-Verlet steps (module doc); ``x, v, f, x_ref`` in place.
 
     ``book`` accumulates (see ``B_*``); ``g_acc``, ``b_acc`` accumulate samples taken when
-    ``(step0 + step + 1) % sample_every == 0``.  Returns
+    ``(step0 + step + 1) % sample_every == 0``.  ``draws`` (k, 2) holds pre-drawn random
+    numbers of the diffuse wall, one row per re-emitted atom: a standard normal (tangential)
+    and a standard Rayleigh variate :math:`\\sqrt{-2\\ln\\xi}` (normal); ``drawn[0]`` counts
+    the rows used.  A step starts only with at least ``n`` rows left, else the call returns
+    ``NEED_DRAWS`` after the steps done (the caller refills and goes on).  Returns
     ``(status, steps_done, start, jlist, image, shifts, U, V_edges, rebuilds)``.
     """
     n, dim = x.shape
@@ -148,6 +146,8 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
             fo += edge_force(y, d_max, bf_F, bf_V)[0]
     rebuilds = 0
     for step in range(nsteps):
+        if outer_diffuse and draws.shape[0] - drawn[0] < n:
+            return NEED_DRAWS, step, start, jlist, image, shifts, u, vtot, rebuilds
         for i in range(n):
             for a in range(dim):
                 v[i, a] += 0.5 * dt * minv[i] * f[i, a]
@@ -205,9 +205,10 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
                     k0 += v[i, a] * v[i, a]
                 sd = np.sqrt(kT_outer * minv[i])
                 k1 = 0.0
-                for a in range(dim):
-                    v[i, a] = sd * np.random.standard_normal() + (u_outer if a == 0 else 0.0)
-                v[i, 1] = sd * np.sqrt(-2.0 * np.log(1.0 - np.random.random()))
+                k = drawn[0]
+                drawn[0] += 1
+                v[i, 0] = sd * draws[k, 0] + u_outer
+                v[i, 1] = sd * draws[k, 1]
                 for a in range(dim):
                     k1 += v[i, a] * v[i, a]
                 book[B_OUTER_P] += m[i] * (v[i, 0] - p0x)
@@ -312,7 +313,10 @@ class MDZone:
     skin : float
         Verlet skin.
     seed : int
-        Seed of the diffuse wall's generator.
+        Seed of the zone's own generator (``self.rng``, a numpy ``Generator`` on PCG64) that
+        feeds the diffuse wall.  Its ``bit_generator.state`` between :meth:`advance` calls
+        is the zone's whole random state (a checkpoint saves it), and zones in one process
+        do not share a stream.
     """
 
     def __init__(self, x, v, m, lx: float, y_edge: float, y_interface: float, potential,
@@ -342,7 +346,7 @@ class MDZone:
         self.skin = float(skin)
         self.step = 0
         self.rebuilds = 0
-        seed_rng(int(seed))
+        self.rng = np.random.Generator(np.random.PCG64(int(seed)))
         self._fbuf = np.zeros((1, 1, dim))
         self._wbuf = np.zeros((1, dim, dim))
         self._x_ref = self.x.copy()
@@ -371,24 +375,35 @@ class MDZone:
     def advance(self, nsteps: int, sampler, bins, sample_every: int, fluxes: bool) -> None:
         """Run ``nsteps`` steps; add samples to ``sampler`` (ghost accumulators) and ``bins``."""
         pot, bf = self.potential, self.bf
-        status, done, *nl, U, V, rebuilds = md_interval(
-            pot.kind, pot.params, pot.r_cut, self.x, self.v, self.m, self.lengths, self.periodic,
-            self.skin, self.dt, nsteps, *self._list, self._x_ref, self.f, self.y_edge,
-            self.outer.kind == "diffuse", self.outer.kT, self.outer.u, bf.d_max, bf.F, bf.V, True,
-            sample_every, self.step, sampler.row_y, sampler.row_x0, sampler.spacing, sampler.nx,
-            sampler.code, sampler.dr, sampler.norm, sampler.u_ref, fluxes, sampler.acc, sampler.tmp,
-            bins.width, bins.acc, self.book, self._fbuf, self._wbuf)
-        self._list = tuple(nl)
-        self.rebuilds += rebuilds
-        if status != OK:
-            from md.simulation import SimulationUnstable
+        diffuse = self.outer.kind == "diffuse"
+        drawn = np.zeros(1, np.int64)
+        draws = np.empty((0, 2))
+        left = nsteps
+        while True:
+            if diffuse:  # 2n rows (a step uses at most n), drawn afresh: no pool outlives the call
+                draws = np.column_stack([self.rng.standard_normal(2 * self.n), self.rng.rayleigh(1.0, 2 * self.n)])
+                drawn[0] = 0
+            status, done, *nl, U, V, rebuilds = md_interval(
+                pot.kind, pot.params, pot.r_cut, self.x, self.v, self.m, self.lengths, self.periodic,
+                self.skin, self.dt, left, *self._list, self._x_ref, self.f, self.y_edge,
+                diffuse, self.outer.kT, self.outer.u, bf.d_max, bf.F, bf.V, True,
+                sample_every, self.step, sampler.row_y, sampler.row_x0, sampler.spacing, sampler.nx,
+                sampler.code, sampler.dr, sampler.norm, sampler.u_ref, fluxes, sampler.acc, sampler.tmp,
+                bins.width, bins.acc, self.book, self._fbuf, self._wbuf, draws, drawn)
+            self._list = tuple(nl)
+            self.rebuilds += rebuilds
+            if status not in (OK, NEED_DRAWS):
+                from md.simulation import SimulationUnstable
 
-            why = "non-finite forces or velocities" if status == NOT_FINITE else \
-                "an atom moved more than 0.2 r_cut in one step"
-            raise SimulationUnstable(f"MD step {self.step + done + 1}: {why} (dt={self.dt}); reduce "
-                                     f"the MD time step or the coupling forces")
-        self.step += nsteps
-        self.U, self.V_edges = float(U), float(V)
+                why = "non-finite forces or velocities" if status == NOT_FINITE else \
+                    "an atom moved more than 0.2 r_cut in one step"
+                raise SimulationUnstable(f"MD step {self.step + done + 1}: {why} (dt={self.dt}); reduce "
+                                         f"the MD time step or the coupling forces")
+            self.step += done
+            left -= done
+            self.U, self.V_edges = float(U), float(V)
+            if status == OK:
+                return
 
     def move_edge(self, y_new: float) -> float:
         """Move the band edge to ``y_new`` (within the box); returns the change of ``V_edges``."""

@@ -82,3 +82,63 @@ def test_demo_params_refuse_bad_values(cls, kw, name):
     with pytest.raises(ValueError, match=rf"^{name}: must be") as e:
         getattr(experiments, cls)(**kw)
     assert "\n" not in str(e.value)
+
+
+# --- per-zone random generators -------------------------------------------------------------
+def _diffuse_zone(seed, kT_wall=1.3):
+    from coupling.md_zone import MDZone, OuterWall
+    from coupling.walls import BoundaryForce
+    from md import Posch, lattice_state
+
+    st = lattice_state(100, 0.8, 1.0, seed=5)
+    lx, ly = st.box.lengths
+    bf = BoundaryForce(1.0, np.linspace(0.5, 0.0, 11))
+    return MDZone(st.x, st.v, st.m, lx, ly, 0.5 * ly, Posch(), bf, OuterWall("diffuse", kT_wall), 0.002,
+                  seed=seed)
+
+
+def _advance(zone, steps):
+    from coupling.md_zone import GhostSampler, SlabBins
+    from coupling.walls import _NoKernel
+
+    zone.advance(steps, GhostSampler(np.zeros(0), 1, 1.0, _NoKernel), SlabBins(zone.box.lengths[1], 0.5),
+                 10, False)
+
+
+def test_two_md_zones_in_one_process_draw_as_each_alone():
+    """The diffuse wall's numbers come from the zone's own generator: interleaving two zones
+    (built one after the other, advanced in turn) gives each the trajectory it has alone."""
+    alone = {}
+    for seed in (1, 2):
+        z = _diffuse_zone(seed)
+        for _ in range(4):
+            _advance(z, 200)
+        alone[seed] = z
+    assert alone[1].book[2] != 0.0  # the diffuse wall did exchange energy (atoms were re-emitted)
+    a, b = _diffuse_zone(1), _diffuse_zone(2)
+    for _ in range(4):
+        _advance(a, 200)
+        _advance(b, 200)
+    for z, ref in ((a, alone[1]), (b, alone[2])):
+        np.testing.assert_array_equal(z.v, ref.v)
+        np.testing.assert_array_equal(z.book, ref.book)
+    assert not np.array_equal(a.v, b.v)
+
+
+def test_md_zone_random_state_restores_the_continuation():
+    """Positions, velocities, forces and ``rng.bit_generator.state`` are all a resume needs."""
+    z = _diffuse_zone(3)
+    _advance(z, 300)
+    saved = (z.x.copy(), z.v.copy(), z.f.copy(), z.rng.bit_generator.state)
+    _advance(z, 500)
+    r = _diffuse_zone(99)
+    r.x[:], r.v[:], r.f[:] = saved[0], saved[1], saved[2]
+    r.rng.bit_generator.state = saved[3]
+    r.step = 300
+    r._x_ref[:] = r.x
+    from hybrid.core.neighbours import build_half_list
+
+    r._list = build_half_list(r.x, r.lengths, r.periodic, r.potential.r_cut + r.skin)
+    _advance(r, 500)
+    np.testing.assert_allclose(r.v, z.v, rtol=0, atol=1e-9)
+
