@@ -49,7 +49,7 @@ import numpy as np
 from hybrid.core.kernels import WeightFunction
 from md import Posch
 from md.state import maxwell_velocities
-from sph.eos import PAPER
+from sph.eos import PAPER, UnphysicalState
 from sph.system import SPHParams
 from sph.transport import Transport
 
@@ -413,7 +413,15 @@ class CoupledChannel:
         s.set_ghosts(g["rho"], g["u"], g["kT"], p.ghost_rows == "follow", p.relax)
         self.sampler.u_ref[:] = g["u"]
         e_pre = z.totals()["energy"]
-        booked = s.step(p.h)
+        try:
+            booked = s.step(p.h)
+        except UnphysicalState as exc:
+            from md.simulation import SimulationUnstable
+
+            raise SimulationUnstable(
+                f"coupling step {self.steps + 1} (t = {self.steps * p.h:g}): SPH zone: {exc}; the ghost "
+                f"or fluid state left the equation of state's range: lengthen the ghost window or "
+                f"use an EOS fitted over the run's range") from None
         cross_P, cross_E, wall_P, wall_E = booked[0:2], booked[2], booked[3:5], booked[5]
         band_P = db[B_BAND_P:B_BAND_P + 2]
         kick_P = -cross_P - band_P

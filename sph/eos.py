@@ -31,6 +31,13 @@ defines and otherwise never uses.  Inverting its kT fit to first order gives
 printed, so we read the printed line as the fit in :math:`\delta\tau`.
 :data:`PAPER` holds the printed coefficients; :func:`hybrid.eos.table.load_eos`
 builds the same object from a fitted table file.
+
+A fit is only a fit: far from its data it can give :math:`kT \le 0`,
+:math:`c_v \le 0` or :math:`c^2 < 0` (a thermodynamically unstable state).  Every law
+passes its kT, :math:`c^2` and :math:`c_v` through :func:`check_state`, which raises
+:class:`UnphysicalState` naming the particle (its index in the arrays passed) and the
+values, so that a run stops there (:class:`sph.SPHSimulation` adds the step) instead of
+clamping :math:`c^2` to zero and running on with a loosened time step.
 """
 
 from __future__ import annotations
@@ -41,6 +48,42 @@ from dataclasses import dataclass, field
 import numpy as np
 
 RHO0, E0, KT0 = 1.0, 1.443, 1.0
+
+
+class UnphysicalState(ArithmeticError):
+    """The equation of state was evaluated at a state with kT <= 0, c_v <= 0 or c^2 < 0.
+
+    ``index`` is the particle's position in the arrays the law was called with; callers
+    that know the particle's own number replace it (:meth:`at`).
+    """
+
+    def __init__(self, what: str, index: int, rho: float, e: float, value: float, where: str = ""):
+        self.what, self.index, self.rho, self.e, self.value = what, int(index), rho, e, value
+        self.where = where or f"particle {self.index}"
+        bound = "< 0 (thermodynamically unstable)" if what == "c^2" else "<= 0"
+        super().__init__(f"unphysical state at {self.where}: {what} = {value:.4g} {bound} at rho = "
+                         f"{rho:.4g}, e = {e:.4g}; the equation of state does not hold there")
+
+    def at(self, where: str) -> "UnphysicalState":
+        """The same error with the particle named by the caller (e.g. 'fluid particle 17')."""
+        return UnphysicalState(self.what, self.index, self.rho, self.e, self.value, where)
+
+
+def check_state(what: str, value, rho, e, strict: bool = True) -> np.ndarray:
+    """Return ``value`` if it is ``> 0`` everywhere (``>= 0`` with ``strict=False``), else raise.
+
+    One vectorised test on the arrays; the first offending particle, with its rho, e and
+    value, is named in :class:`UnphysicalState`.  NaN passes: a non-finite state is a
+    blow-up, which the integrators report as such.
+    """
+    value = np.asarray(value, dtype=np.float64)
+    bad = value <= 0 if strict else value < 0
+    if np.any(bad):
+        rho_b, e_b, v_b, bad = np.broadcast_arrays(np.asarray(rho, dtype=np.float64),
+                                                   np.asarray(e, dtype=np.float64), value, bad)
+        k = int(np.flatnonzero(bad.ravel())[0])
+        raise UnphysicalState(what, k, float(rho_b.ravel()[k]), float(e_b.ravel()[k]), float(v_b.ravel()[k]))
+    return value
 
 
 def _quad(c, x, y):
@@ -65,13 +108,13 @@ class IdealGas2D:
         return np.asarray(rho) * np.asarray(e)
 
     def temperature(self, rho, e):
-        return np.asarray(e) + 0.0 * np.asarray(rho)
+        return check_state("kT", np.asarray(e) + 0.0 * np.asarray(rho), rho, e)
 
     def energy(self, rho, kT):
         return np.asarray(kT) + 0.0 * np.asarray(rho)
 
     def sound_speed(self, rho, e):
-        return np.sqrt(2.0 * np.asarray(e) + 0.0 * np.asarray(rho))
+        return np.sqrt(check_state("c^2", 2.0 * np.asarray(e) + 0.0 * np.asarray(rho), rho, e, strict=False))
 
     def heat_capacity(self, rho, e):
         return np.ones(np.broadcast(np.asarray(rho), np.asarray(e)).shape)
@@ -172,7 +215,8 @@ class QuadraticEOS:
 
     def temperature(self, rho, e):
         self._check(rho, e)
-        return _quad(self.t, np.asarray(rho, dtype=np.float64) - RHO0, np.asarray(e) - E0)
+        return check_state("kT", _quad(self.t, np.asarray(rho, dtype=np.float64) - RHO0, np.asarray(e) - E0),
+                           rho, e)
 
     def energy(self, rho, kT):
         self._check(rho, None)
@@ -185,13 +229,13 @@ class QuadraticEOS:
         g = _quad(self.p, dr, de)
         p_rho = g + rho * _quad_dx(self.p, dr, de)
         p_e = rho * _quad_dy(self.p, dr, de)
-        c2 = p_rho + g * p_e / rho
-        return np.sqrt(np.maximum(c2, 0.0))
+        return np.sqrt(check_state("c^2", p_rho + g * p_e / rho, rho, e, strict=False))
 
     def heat_capacity(self, rho, e):
         r""":math:`c_v = 1/(\partial kT/\partial e)_\rho = 1/(t_2 + t_4\delta\rho)` from the kT fit."""
         dr = np.asarray(rho, dtype=np.float64) - RHO0
-        return 1.0 / (_quad_dy(self.t, dr, np.asarray(e) - E0))
+        with np.errstate(divide="ignore"):
+            return check_state("c_v", 1.0 / (_quad_dy(self.t, dr, np.asarray(e) - E0)), rho, e)
 
     def todict(self) -> dict:
         return {"name": self.name, "p": self.p.tolist(), "t": self.t.tolist(), "e": self.e.tolist(),

@@ -4,10 +4,11 @@ Step 7 of the paper's program: the whole flat state ``(x, v, e)`` advances by
 :func:`hybrid.core.rk4.rk4_step`, four right-hand-side evaluations per step.
 Positions are wrapped into the periodic box after each step.  The time step is
 checked against :meth:`SPHSystem.stable_step` when the run is set up (a
-``ValueError`` naming the limit); during the run a non-finite state, or a
-particle moving more than half the weight-function range in one step, raises
-:class:`SPHUnstable` with the step number and leaves the state at the last good
-step.
+``ValueError`` naming the limit); during the run a non-finite state, a
+particle moving more than half the weight-function range in one step, or a state
+outside the equation of state's physical range (:class:`sph.eos.UnphysicalState`:
+kT or c_v <= 0, c^2 < 0) raises :class:`SPHUnstable` with the step number and the
+particle, and leaves the state at the last step reached.
 """
 
 from __future__ import annotations
@@ -19,6 +20,7 @@ import numpy as np
 
 from hybrid.core.rk4 import rk4_step
 
+from .eos import UnphysicalState
 from .state import SPHState, unpack
 from .system import Fields, SPHParams, SPHSystem
 
@@ -60,7 +62,12 @@ class SPHSimulation:
         self.system = SPHSystem(state, params)
         self.y = state.pack()
         self.system.wrap(self.y)
-        self.limit = self.system.stable_step(self.y)
+        try:
+            self.limit = self.system.stable_step(self.y)
+        except UnphysicalState as exc:
+            if state.step == 0:
+                raise ValueError(f"state: {exc}") from None
+            raise SPHUnstable(f"step {state.step}: {exc}") from None
         if check_dt:
             self.limit.check(dt)
         elif not (np.isfinite(dt) and dt > 0):
@@ -85,7 +92,10 @@ class SPHSimulation:
     def step(self) -> None:
         """One RK4 step; raises :class:`SPHUnstable` (state unchanged) on blow-up."""
         st = self.state
-        y = rk4_step(self.system.rhs, st.t, self.y, self.dt)
+        try:
+            y = rk4_step(self.system.rhs, st.t, self.y, self.dt)
+        except UnphysicalState as exc:
+            self._fail(str(exc), "reduce dt, or keep the flow inside the range of the equation of state")
         n, dim = self.system.n, self.system.dim
         if not np.all(np.isfinite(y)):
             self._fail("non-finite positions, velocities or energies")
@@ -97,11 +107,11 @@ class SPHSimulation:
         st.step += 1
         st.t = st.step * self.dt
 
-    def _fail(self, why: str) -> None:
+    def _fail(self, why: str, advice: str = "reduce dt") -> None:
         st = self.state
         self.sync()
         raise SPHUnstable(f"step {st.step + 1}: {why} (dt={self.dt:g}, stable estimate at start "
-                          f"{self.limit.dt:.4g}); reduce dt; state kept at step {st.step}")
+                          f"{self.limit.dt:.4g}); {advice}; state kept at step {st.step}")
 
     def run(self, nsteps: int, sample_every: int = 10, progress: bool = False,
             desc: str = "SPH") -> History:

@@ -24,6 +24,7 @@ the list was built (pairs beyond ``dr`` contribute nothing).
 
 from __future__ import annotations
 
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,7 +34,7 @@ from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
 
 from .boundaries import boundary_energies, wall_contacts
-from .eos import IdealGas2D
+from .eos import IdealGas2D, UnphysicalState
 from .equations import momentum_energy, scalar_gradient, stress_over_rho2, summation_density
 from .state import SPHState, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
@@ -283,18 +284,35 @@ class SPHSystem:
         """
         p = self.params
         if not self.has_boundary:
-            eta, eta_b, kappa = p.transport.coefficients(rho, e, p.eos)
-            return (e, np.asarray(p.eos.pressure(rho, e), dtype=np.float64),
-                    np.asarray(p.eos.temperature(rho, e), dtype=np.float64), eta, eta_b, kappa)
+            with self._naming(None, self._perm):
+                eta, eta_b, kappa = p.transport.coefficients(rho, e, p.eos)
+                return (e, np.asarray(p.eos.pressure(rho, e), dtype=np.float64),
+                        np.asarray(p.eos.temperature(rho, e), dtype=np.float64), eta, eta_b, kappa)
         live, walls, fluid = self._live, self._walls, self._fluid
         e[walls] = boundary_energies(p.eos, rho[walls], self._kT_wall[walls])
         n = self.n
         P, kT = np.zeros(n), self._kT_wall.copy()
         eta, eta_b, kappa = np.zeros(n), np.zeros(n), np.zeros(n)
-        P[live] = p.eos.pressure(rho[live], e[live])
-        kT[fluid] = p.eos.temperature(rho[fluid], e[fluid])
-        eta[live], eta_b[live], kappa[live] = p.transport.coefficients(rho[live], e[live], p.eos)
+        with self._naming(live, self._perm):
+            P[live] = p.eos.pressure(rho[live], e[live])
+            eta[live], eta_b[live], kappa[live] = p.transport.coefficients(rho[live], e[live], p.eos)
+        with self._naming(fluid, self._perm):
+            kT[fluid] = p.eos.temperature(rho[fluid], e[fluid])
         return e, P, kT, eta, eta_b, kappa
+
+    @contextmanager
+    def _naming(self, mask, perm=None):
+        """Re-raise an :class:`UnphysicalState` of the law, called on ``a[mask]``, with the particle's number.
+
+        ``perm`` maps the arrays' order to the state's (cell order inside the step).
+        """
+        try:
+            yield
+        except UnphysicalState as exc:
+            k = exc.index if mask is None else int(np.flatnonzero(mask)[exc.index])
+            k = k if perm is None else int(perm[k])
+            kind = "wall particle" if self.boundary[k] else "particle"
+            raise exc.at(f"{kind} {k}") from None
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``dy/dt`` of flat state ``y`` (shape (n_state,) or (k, n_state)); ``t`` is unused.
@@ -317,7 +335,8 @@ class SPHSystem:
         rho, e, P, kT, eta, eta_b, kappa, pairs = self._evaluate(y, gradients=True)
         live = self._live if self.has_boundary else np.ones(self.n, np.bool_)
         c = np.zeros(self.n)
-        c[live] = self.params.eos.sound_speed(rho[live], e[live])
+        with self._naming(live, self._perm):
+            c[live] = self.params.eos.sound_speed(rho[live], e[live])
         u = self._unsort
         return Fields(rho=u(rho), e=u(e), P=u(P), kT=u(kT), c=u(c), eta=u(eta), eta_bulk=u(eta_b),
                       kappa=u(kappa), grad_v=u(self._gv), grad_kT=u(self._gT),
@@ -331,7 +350,8 @@ class SPHSystem:
         f = self.fields(y)
         v = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)[1]
         fl = self.fluid
-        cv = np.asarray(self.params.eos.heat_capacity(f.rho[fl], f.e[fl]), dtype=np.float64)
+        with self._naming(fl):
+            cv = np.asarray(self.params.eos.heat_capacity(f.rho[fl], f.e[fl]), dtype=np.float64)
         nu = np.maximum(f.eta, f.eta_bulk)[fl] / f.rho[fl]
         if self.params.viscosity == "pair":  # the conduction operator's limit (sph.viscosity)
             nu = pair_diffusivity(f.eta[fl], f.eta_bulk[fl], f.rho[fl], self.dim) * (C_VISCOUS / C_CONDUCTIVE)

@@ -5,6 +5,8 @@ the one-line message contract of the developers' guide (parameter name and range
 and the random streams of single zones run alone.
 """
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -142,3 +144,79 @@ def test_md_zone_random_state_restores_the_continuation():
     _advance(r, 500)
     np.testing.assert_allclose(r.v, z.v, rtol=0, atol=1e-9)
 
+
+
+# --- equation of state out of its physical range: stop with particle, step, values ---------
+def _paper():
+    """A fresh copy of the paper's EOS (its far-from-the-fit warning fires once per object)."""
+    from sph.eos import PAPER, QuadraticEOS
+
+    return QuadraticEOS(p=PAPER.p, t=PAPER.t, e=PAPER.e, name="paper copy")
+
+
+def _quadratic_lattice(e_kick=None, transport=None):
+    """A 6 x 6 periodic lattice of the paper's fluid at rho = 1, kT = 1."""
+    from sph import lattice_mass, square_lattice
+
+    PAPER = _paper()
+
+    W = WeightFunction("lucy", 2.5, 2)
+    x = square_lattice(6, 6, 1.0)
+    e = np.full(36, float(PAPER.energy(1.0, 1.0)))
+    v = np.zeros_like(x)
+    if e_kick is not None:
+        v[e_kick[0]] = e_kick[1]
+    st = SPHState(x, v, lattice_mass(W, 1.0, 1.0), e, Box([6.0, 6.0]))
+    return st, SPHParams(W, PAPER, transport or Transport(eta=0.5, kappa=0.5))
+
+
+def test_paper_eos_unstable_region_is_refused_not_clamped():
+    """By hand from the printed coefficients: c^2 = P_rho + P P_e/rho^2 = -0.488 at rho = 0.3,
+    e = -1; kT = 1 + 0.7 (e - 1.443) = -0.0101 at rho = 1, e = 0; c_v = 1/(0.7 - 0.5 dr) = -20 at
+    rho = 2.5.  Each is refused with the particle and values (c^2 was clamped to 0 before)."""
+    from sph.eos import UnphysicalState
+
+    PAPER = _paper()
+    rho, e = np.array([1.0, 0.3]), np.array([1.443, -1.0])
+    dr, de = rho - 1, e - 1.443
+    g = 5 + 8 * dr + 2.5 * de + 9 * dr ** 2 + 2 * dr * de
+    c2 = g + rho * (8 + 18 * dr + 2 * de) + g * (2.5 + 2 * dr)  # P_rho + (P/rho^2) P_e, P = rho g
+    assert c2[0] > 0 > c2[1]
+    warnings.simplefilter("ignore", RuntimeWarning)  # far outside the fit: that is the point
+    with pytest.raises(UnphysicalState, match=r"particle 1: c\^2 = -[\d.]+ < 0 \(thermodynamically "
+                                              r"unstable\) at rho = 0\.3, e = -1") as exc:
+        PAPER.sound_speed(rho, e)
+    assert exc.value.value == pytest.approx(c2[1])
+    with pytest.raises(UnphysicalState, match=r"particle 2: kT = -0\.0101 <= 0 at rho = 1, e = 0"):
+        PAPER.temperature(np.ones(3), np.array([1.4, 1.0, 0.0]))
+    with pytest.raises(UnphysicalState, match=r"particle 0: c_v = -20 <= 0 at rho = 2\.5"):
+        PAPER.heat_capacity(np.array([2.5]), np.array([1.443]))
+    assert np.all(PAPER.sound_speed(np.array([0.9, 1.1]), np.array([1.3, 1.6])) > 0)
+
+
+def test_unphysical_state_stops_the_run_with_step_and_particle():
+    """A particle thrown at its neighbour compresses the paper's fluid beyond its fit: the run
+    stops at that step naming the particle and its values; the state is the last step reached."""
+    from sph import SPHSimulation, SPHUnstable
+
+    warnings.simplefilter("ignore", RuntimeWarning)
+
+    st, params = _quadratic_lattice(e_kick=(14, [0.0, 0.0]))
+    sim = SPHSimulation(st, params, 0.01)
+    # drive particle 14's energy down until kT(rho, e) < 0 there (as a bad fit would)
+    sim.y[-36 + 14] = -3.0
+    with pytest.raises(SPHUnstable, match=r"^step 1: unphysical state at particle 14: kT = -[\d.]+ <= 0 "
+                                          r"at rho = [\d.]+, e = -3;.*state kept at step 0"):
+        sim.step()
+    assert sim.state.step == 0
+
+
+def test_unphysical_initial_state_is_bad_input():
+    from sph import SPHSimulation
+
+    warnings.simplefilter("ignore", RuntimeWarning)
+
+    st, params = _quadratic_lattice()
+    st.e[3] = -5.0
+    with pytest.raises(ValueError, match=r"^state: unphysical state at particle 3: kT"):
+        SPHSimulation(st, params, 0.01)
