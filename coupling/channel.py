@@ -47,6 +47,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from hybrid.core.kernels import WeightFunction
+from hybrid.core.progress import progress_bar
 from md import Posch
 from md.state import maxwell_velocities
 from sph.eos import PAPER, UnphysicalState
@@ -456,15 +457,13 @@ class CoupledChannel:
             sph_profile_every: int = 0, callback=None, callback_every: int = 1, bar=None) -> None:
         """Advance ``nsteps`` coupling steps; sample SPH profiles every ``sph_profile_every`` (0: never).
 
-        ``bar``: an open tqdm bar to advance instead of a new one (``progress``).
+        ``bar``: an open bar (:func:`hybrid.core.progress.progress_bar`) to advance instead of a new one (``progress``).
         """
         if not (isinstance(nsteps, (int, np.integer)) and nsteps >= 0):
             raise ValueError(f"steps: must be an integer >= 0, got {nsteps!r}")
-        from tqdm.auto import tqdm
-
         own = bar is None
         if own:
-            bar = tqdm(total=nsteps, desc=desc, unit="step", disable=not progress, leave=False)
+            bar = progress_bar(nsteps, desc, "step", progress, leave=False)
         try:
             for k in range(nsteps):
                 self.step()

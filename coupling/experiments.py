@@ -33,9 +33,9 @@ def _check_demo(demo, checks) -> None:
 
 
 def _progress(total: int, desc: str, progress: bool):
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
-    return tqdm(total=total, desc=desc, unit="step", disable=not progress, leave=False)
+    return progress_bar(total, desc, "step", progress, leave=False)
 
 
 def run_blocks(ch: CoupledChannel, nblocks: int, block_time: float, bar, sph_every: int = 10,

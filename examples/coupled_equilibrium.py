@@ -28,13 +28,12 @@ from dataclasses import replace
 
 import numpy as np
 
-from tqdm.auto import tqdm
-
 from coupling.analysis import mean_err
 from coupling.channel import CoupledChannel
 from coupling.experiments import EquilibriumDemo, run_blocks
 from coupling.sampling import ghost_fields
 from coupling.walls import fit_boundary_force
+from hybrid.core.progress import progress_bar
 from hybrid.core.stats import block_average
 
 
@@ -61,7 +60,7 @@ def main(argv=None) -> int:
         win_u.append(g["u"][:, 0])
 
     total = int(round((demo.warmup + args.blocks * args.block_time) / p.h))
-    with tqdm(total=total, desc="coupled equilibrium", unit="step") as bar:
+    with progress_bar(total, "coupled equilibrium", "step") as bar:
         ch.run(int(round(demo.warmup / p.h)), bar=bar)
         res = run_blocks(ch, args.blocks, args.block_time, bar, callback=record)
     md, sph = res["md"], res["sph"]

@@ -36,9 +36,9 @@ OK, NOT_FINITE, STEP_TOO_LARGE, EXPLOSION = 0, 1, 2, 3
 
 
 def _progress(total: int, desc: str):
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
-    return tqdm(total=total, desc=desc, unit="step", leave=False)
+    return progress_bar(total, desc, "step", leave=False)
 
 
 class SimulationUnstable(RuntimeError):

@@ -364,7 +364,7 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
     of ``sample_every`` steps; after each the pressure tensor comes from the run's
     trajectory and :math:`\\mathbf J` from :func:`heat_current` on the new state.
     """
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
     if nsamples < 1:
         raise ValueError(f"nsamples: must be >= 1, got {nsamples}")
@@ -380,14 +380,16 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
     heat = np.empty((nsamples, d))
     kT = np.empty(nsamples)
     lengths = np.asarray(st.box.lengths, dtype=np.float64)
-    for k in tqdm(range(nsamples), desc=desc, unit="sample", disable=not progress, leave=False):
-        tr = sim.run(sample_every, sample_every=sample_every, segment=sample_every)
-        t[k] = tr.t[-1]
-        pressure[k] = tr.pressure_tensor[-1]
-        kinetic[k] = tr.Kin[-1] / st.box.volume
-        kT[k] = tr.kT[-1]
-        heat[k] = heat_current(pot.kind, pot.params, pot.r_cut, st.x, st.v, st.m, lengths,
-                               st.box.periodic).sum(axis=0)
+    with progress_bar(nsamples, desc, "sample", progress, leave=False) as bar:
+        for k in range(nsamples):
+            tr = sim.run(sample_every, sample_every=sample_every, segment=sample_every)
+            t[k] = tr.t[-1]
+            pressure[k] = tr.pressure_tensor[-1]
+            kinetic[k] = tr.Kin[-1] / st.box.volume
+            kT[k] = tr.kT[-1]
+            heat[k] = heat_current(pot.kind, pot.params, pot.r_cut, st.x, st.v, st.m, lengths,
+                                   st.box.periodic).sum(axis=0)
+            bar.update(1)
     return CurrentSeries(t, pressure, kinetic, heat, kT, st.n, st.box.volume,
                          sample_every * sim.integrator.dt)
 

@@ -18,6 +18,7 @@ from typing import Callable
 
 import numpy as np
 
+from hybrid.core.progress import progress_bar
 from hybrid.core.rk4 import rk4_step
 
 from .eos import UnphysicalState
@@ -120,10 +121,8 @@ class SPHSimulation:
             raise ValueError(f"steps: must be an integer >= 0, got {nsteps!r}")
         if not (isinstance(sample_every, int) and sample_every >= 1):
             raise ValueError(f"sample_every: must be an integer >= 1, got {sample_every!r}")
-        from tqdm.auto import tqdm
-
         t, kin, internal, mom = [], [], [], []
-        bar = tqdm(total=nsteps, desc=desc, unit="step", disable=not progress, leave=False)
+        bar = progress_bar(nsteps, desc, "step", progress, leave=False)
         try:
             for _ in range(nsteps):
                 self.step()

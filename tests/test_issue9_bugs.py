@@ -220,3 +220,61 @@ def test_unphysical_initial_state_is_bad_input():
     st.e[3] = -5.0
     with pytest.raises(ValueError, match=r"^state: unphysical state at particle 3: kT"):
         SPHSimulation(st, params, 0.01)
+
+
+# --- progress bars: live on a terminal, a line a minute in a log ------------------------------
+class _Stream:
+    def __init__(self, tty):
+        self.tty, self.parts = tty, []
+
+    def isatty(self):
+        return self.tty
+
+    def write(self, s):
+        self.parts.append(s)
+
+    def flush(self):
+        pass
+
+
+def test_progress_bar_in_a_log_writes_lines_not_refreshes():
+    """10^4 fast updates into a log stream: a start line and an end line (at most one a minute),
+    no carriage returns; on a terminal the bar refreshes in place as tqdm does."""
+    from hybrid.core.progress import progress_bar
+
+    log = _Stream(False)
+    with progress_bar(10_000, "demo", "step", stream=log) as bar:
+        for _ in range(10_000):
+            bar.update(1)
+    text = "".join(log.parts)
+    assert "\r" not in text
+    lines = text.splitlines()
+    assert 1 <= len(lines) <= 3, lines
+    assert "10000/10000" in lines[-1]
+    tty = _Stream(True)
+    with progress_bar(100, "demo", "step", stream=tty) as bar:
+        bar.update(100)
+    assert "\r" in "".join(tty.parts)
+    off = _Stream(False)
+    with progress_bar(100, "demo", "step", enabled=False, stream=off) as bar:
+        bar.update(100)
+    assert off.parts == []
+
+
+def test_every_progress_bar_comes_from_the_one_helper():
+    """No module but hybrid.core.progress builds a tqdm bar itself."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    users = []
+    for path in sorted(root.glob("[a-z]*/**/*.py")):
+        if path.name == "progress.py" or ".venv" in path.parts or "tests" in path.parts:
+            continue
+        tree = ast.parse(path.read_text())
+        for node in ast.walk(tree):
+            mod = (node.module or "") if isinstance(node, ast.ImportFrom) else ""
+            names = [a.name for a in node.names] if isinstance(node, (ast.Import, ast.ImportFrom)) else []
+            if mod.startswith("tqdm") or any(n.startswith("tqdm") for n in names if isinstance(node, ast.Import)):
+                users.append(str(path.relative_to(root)))
+    assert users == [], users

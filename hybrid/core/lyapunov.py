@@ -372,7 +372,7 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     -------
     Spectrum
     """
-    from tqdm.auto import tqdm
+    from .progress import progress_bar
 
     p = params
     y0 = np.asarray(y0, dtype=np.float64)
@@ -406,7 +406,7 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     div = np.empty(m) if divergence is not None else None
     obs = None
     t = t0
-    bar = tqdm(total=p.transient + p.steps, desc=desc, unit="step", disable=not progress, leave=False)
+    bar = progress_bar(p.transient + p.steps, desc, "step", progress, leave=False)
     y_start = None
     for interval in range(m_transient + m):
         k = interval - m_transient

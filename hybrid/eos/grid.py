@@ -228,7 +228,7 @@ def run_grid(spec: GridSpec, path, workers: int | None = None, scheduler: str | 
     ``workers`` local processes (default: all cores; 1 runs in this process), or
     the dask.distributed cluster whose scheduler is at ``scheduler``.
     """
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
     from hybrid.eos.fit import fit_eos
 
@@ -254,8 +254,7 @@ def run_grid(spec: GridSpec, path, workers: int | None = None, scheduler: str | 
             workers = min(workers or len(os.sched_getaffinity(0)), len(todo))
             results = _serial(todo) if workers == 1 else _process_pool(todo, workers)
         with contextlib.closing(results), _interruptible() as interrupted, \
-                tqdm(total=spec.size, initial=stored_before, unit="point", desc="eos table",
-                     disable=not progress) as bar:
+                progress_bar(spec.size, "eos table", "point", progress, initial=stored_before) as bar:
             for rec in results:
                 _table.append_point(path, rec, run)
                 bar.set_postfix_str(f"rho={rec['rho']:g} kT={rec['kT']:g} P_err={rec['P_err']:.4f}")

@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hybrid.core.progress import progress_bar
 from sph.state import unpack
 
 from . import analytic, cases, output
@@ -90,8 +91,6 @@ def run_flow(cfg: FlowConfig, out, steps: int | None = None, progress: bool = Tr
     """Run (or continue) the flow ``cfg`` to ``steps`` steps (default ``[run] steps``), writing ``out``."""
     import time
 
-    from tqdm.auto import tqdm
-
     from hybrid.provenance import provenance
     from sph import SPHSimulation, SPHUnstable
 
@@ -134,8 +133,7 @@ def run_flow(cfg: FlowConfig, out, steps: int | None = None, progress: bool = Tr
     sample = _sampler(flow)
     every = cfg.run.sample_every
     t0 = time.perf_counter()
-    bar = tqdm(total=target, initial=start, desc=f"{cfg.case} N={st.fluid.sum()}", unit="step",
-               disable=not progress, dynamic_ncols=True)
+    bar = progress_bar(target, f"{cfg.case} N={st.fluid.sum()}", "step", progress, initial=start)
     last_good = start
     try:
         for mark in [c for c in checkpoints(cfg, target) if c > start]:

@@ -250,7 +250,7 @@ def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
     ``P = 2K/(dV) + tr(W)/(dV)`` (kinetic part with LAMMPS's own :math:`K = \\sum m v^2/2`,
     which ``fix nvk`` holds at the initial :math:`N kT`), ``E = (K + U)/N`` and ``U/N``.
     """
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
     from md import Posch, lattice_state
     from md.simulation import SimulationUnstable
@@ -259,8 +259,7 @@ def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
     n, dim, volume = state.n, state.dim, state.box.volume
     every = p.sample_every
     lmp = build_lammps(state, Posch(), style, dt=p.dt)
-    bar = tqdm(total=p.equil + p.steps, desc=f"LAMMPS ({style})", unit="step",
-               disable=not progress, leave=False)
+    bar = progress_bar(p.equil + p.steps, f"LAMMPS ({style})", "step", progress, leave=False)
     try:
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "samples.txt"

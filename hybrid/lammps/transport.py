@@ -75,7 +75,7 @@ def nve_currents(state, potential, steps: int, sample_every: int = 10, dt: float
     pair-force error of 8e-7 of the peak force (:func:`hybrid.lammps.md.table_force_error`).
     Returns a :class:`md.transport.CurrentSeries` (``t`` from 0 at the start).
     """
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
     from md.transport import CurrentSeries
 
@@ -83,8 +83,7 @@ def nve_currents(state, potential, steps: int, sample_every: int = 10, dt: float
         raise ValueError(f"steps: must be >= sample_every = {sample_every} >= 1, got {steps}")
     n, dim, volume = state.n, state.dim, state.box.volume
     lmp = build_lammps(state, potential, style, dt=dt)
-    bar = tqdm(total=steps, desc=f"LAMMPS NVE ({style})", unit="step", disable=not progress,
-               leave=False)
+    bar = progress_bar(steps, f"LAMMPS NVE ({style})", "step", progress, leave=False)
     try:
         _nve(lmp)
         with tempfile.TemporaryDirectory() as tmp:
@@ -195,7 +194,7 @@ def muller_plathe(state, potential, quantity: str, swap_every: int, steps: int, 
         Profile sampling interval (raised to a multiple of ``swap_every``, when LAMMPS
         updates the transferred total) and blocks for the error bar.
     """
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
     checks = [("quantity", quantity in QUANTITIES, f"one of {', '.join(QUANTITIES)}"),
               ("swap_every", swap_every >= 1, ">= 1"),
@@ -215,8 +214,8 @@ def muller_plathe(state, potential, quantity: str, swap_every: int, steps: int, 
             else f"fix mp all thermal/conductivity {swap_every} y {nbins}")
     value = "vx" if quantity == "viscosity" else "c_kea"
     lmp = build_lammps(state, potential, style, dt=dt)
-    bar = tqdm(total=equil + steps, desc=f"LAMMPS Muller-Plathe {quantity} /{swap_every}",
-               unit="step", disable=not progress, leave=False)
+    bar = progress_bar(equil + steps, f"LAMMPS Muller-Plathe {quantity} /{swap_every}", "step", progress,
+                       leave=False)
     try:
         _nve(lmp)
         lmp.commands_list(["compute kea all ke/atom", swap,
@@ -322,7 +321,7 @@ def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sll
     ``kT`` is our temperature (:math:`K = (d/2)NkT`); samples every ``sample_every`` steps;
     ``segment`` chunks only the equilibration (the production is one ``run``).
     """
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
     from hybrid.core.stats import block_average
 
@@ -336,8 +335,8 @@ def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sll
     ly = float(state.box.lengths[1])
     t_l = lammps_temperature(kT, n, dim)
     lmp = build_lammps(state, potential, style, dt=dt)
-    bar = tqdm(total=equil + steps, desc=f"LAMMPS shear {'sllod' if sllod else 'nvt'} {rate}",
-               unit="step", disable=not progress, leave=False)
+    bar = progress_bar(equil + steps, f"LAMMPS shear {'sllod' if sllod else 'nvt'} {rate}", "step",
+                       progress, leave=False)
     try:
         thermostat = ([f"fix th all nvt/sllod temp {t_l!r} {t_l!r} {tdamp!r}"] if sllod else
                       [f"fix th all nvt temp {t_l!r} {t_l!r} {tdamp!r}", "fix_modify th temp tdef"])
