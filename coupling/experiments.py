@@ -374,13 +374,17 @@ class EquilibriumDemo(_WarmupBlocks):
 
 
 
-def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = False) -> dict:
-    """Run :class:`EquilibriumDemo`; mean density and temperature of MD interior, band and SPH."""
+def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = False, callback=None) -> dict:
+    """Run :class:`EquilibriumDemo`; mean density and temperature of MD interior, band and SPH.
+
+    ``callback(ch)`` (optional) runs after every coupling step of the averaging blocks
+    (``examples/coupled_equilibrium.py`` records the ghost noise with it).
+    """
     p = demo.channel
     ch = CoupledChannel(p, boundary_force)
     with _progress(demo.steps, "coupled equilibrium", progress) as bar:
         ch.run(int(round(demo.warmup / p.h)), bar=bar)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar)
+        res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=callback)
     md, sph = res["md"], res["sph"]
     lo = p.band[0]
     regions = {"MD interior": (md, (md["y"] >= boundary_force.d_max + 1.0) & (md["y"] < lo)),

@@ -28,12 +28,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from coupling.analysis import mean_err
-from coupling.channel import CoupledChannel
-from coupling.experiments import EquilibriumDemo, run_blocks
+from coupling.channel import ChannelParams
+from coupling.experiments import EquilibriumDemo, run_equilibrium
 from coupling.sampling import ghost_fields
 from coupling.walls import fit_boundary_force
-from hybrid.core.progress import progress_bar
 from hybrid.core.stats import block_average
 
 
@@ -44,11 +42,11 @@ def main(argv=None) -> int:
     ap.add_argument("--window", type=float, default=2.0)
     ap.add_argument("--ghost-rows", default="follow", help="fixed or follow (default follow)")
     args = ap.parse_args(argv)
-    demo = EquilibriumDemo(blocks=args.blocks, block_time=args.block_time)
-    p = replace(demo.channel, md_height=20.0, window=args.window, ghost_rows=args.ghost_rows)
+    channel = replace(ChannelParams(), md_height=20.0, window=args.window, ghost_rows=args.ghost_rows)
+    demo = EquilibriumDemo(blocks=args.blocks, block_time=args.block_time, channel=channel)
+    p = demo.channel
     print("fitting the MD edge force (g(r) + 3 slab refinements) ...")
     bf = fit_boundary_force(1.0, 1.0)
-    ch = CoupledChannel(p, bf)
     raw_T, raw_u, win_T, win_u = [], [], [], []
 
     def record(c):
@@ -59,35 +57,17 @@ def main(argv=None) -> int:
         win_T.append(g["kT"])
         win_u.append(g["u"][:, 0])
 
-    total = int(round((demo.warmup + args.blocks * args.block_time) / p.h))
-    with progress_bar(total, "coupled equilibrium", "step") as bar:
-        ch.run(int(round(demo.warmup / p.h)), bar=bar)
-        res = run_blocks(ch, args.blocks, args.block_time, bar, callback=record)
-    md, sph = res["md"], res["sph"]
-    lo = p.band[0]
-    regions = {"MD interior": (md, (md["y"] >= bf.d_max + 1.0) & (md["y"] < lo)),
-               "MD under the ghost rows": (md, (md["y"] >= lo) & (md["y"] < p.y_interface)),
-               "MD buffer": (md, (md["y"] >= p.y_interface) & (md["y"] < ch.md.y_edge - bf.d_max)),
-               "SPH next to the interface": (sph, sph["y"] < p.y_interface + p.dr),
-               "SPH interior": (sph, (sph["y"] >= p.y_interface + p.dr) & (sph["y"] <= p.y_top - p.dr))}
+    res = run_equilibrium(demo, bf, progress=True, callback=record)
     print(f"\nequilibrium rho = 1, kT = 1: {args.blocks} blocks of {args.block_time:g}, window {p.window:g}, "
           f"ghost rows {p.ghost_rows}")
-    rhos, kTs = [], []
-    for name, (zone, sel) in regions.items():
-        r, re = mean_err(np.nanmean(zone["rho"][:, sel], axis=1))
-        t, te = mean_err(np.nanmean(zone["kT"][:, sel], axis=1))
-        rhos.append(r)
-        kTs.append(t)
-        print(f"  {name:28s} rho {r:.4f} +- {re:.4f}   kT {t:.4f} +- {te:.4f}")
-    print(f"  largest difference between regions: rho {100 * (max(rhos) - min(rhos)) / np.mean(rhos):.2f}%,"
-          f" kT {100 * (max(kTs) - min(kTs)) / np.mean(kTs):.2f}%  (goal: 2%)")
-    dens = md["rho"].mean(0)
-    y = md["y"]
-    interior = rhos[0]
-    print("  density below the band edge / MD interior (edge at y_e = %.2f):" % ch.md.y_edge)
-    for k in np.flatnonzero((y > ch.md.y_edge - 2.0) & (y < ch.md.y_edge)):
-        print(f"    y_e - y = {ch.md.y_edge - y[k]:.2f}: {dens[k] / interior:.3f}")
-    print("  ledger balance:", ", ".join(f"{k} {v:.1e}" for k, v in ch.ledger.balance().items()))
+    for line in res["summary"]:
+        print("  " + line)
+    md, y_edge = res["md"], res["geometry"]["y_edge"]
+    interior = res["values"]["regions"]["MD interior"]["rho"]
+    print("  density below the band edge / MD interior (edge at y_e = %.2f):" % y_edge)
+    for k in np.flatnonzero((md["y"] > y_edge - 2.0) & (md["y"] < y_edge)):
+        print(f"    y_e - y = {y_edge - md['y'][k]:.2f}: {md['rho'][k] / interior:.3f}")
+    print("  ledger balance:", ", ".join(f"{k} {v:.1e}" for k, v in res["balance"].items()))
     _noise(np.array(raw_T), np.array(raw_u), np.array(win_T), np.array(win_u), p)
     return 0
 

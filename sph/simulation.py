@@ -14,7 +14,6 @@ particle, and leaves the state at the last step reached.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
@@ -74,13 +73,6 @@ class SPHSimulation:
         elif not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt: must be finite and > 0, got {dt}")
         self.dt = float(dt)
-        self._observers: list[tuple[int, Callable]] = []
-
-    def attach(self, fn: Callable[["SPHSimulation"], None], every: int) -> None:
-        """Call ``fn(sim)`` every ``every`` steps during :meth:`run` (state synced first)."""
-        if not (isinstance(every, int) and every >= 1):
-            raise ValueError(f"every: must be an integer >= 1, got {every!r}")
-        self._observers.append((every, fn))
 
     def fields(self) -> Fields:
         """Per-particle fields at the current state."""
@@ -134,11 +126,6 @@ class SPHSimulation:
                     kin.append(tot["kinetic"])
                     internal.append(tot["internal"])
                     mom.append(tot["momentum"])
-                if self._observers and any(step % every == 0 for every, _ in self._observers):
-                    self.sync()
-                    for every, fn in self._observers:
-                        if step % every == 0:
-                            fn(self)
         finally:
             bar.close()
             self.sync()

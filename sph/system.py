@@ -12,7 +12,7 @@ r"""The SPH right-hand side: parameters, neighbour list upkeep, and per-particle
 6. stress, accelerations (plus gravity) and :math:`de/dt` (:mod:`sph.equations`).
 
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
-``de/dt = 0``.  ``rhs(t, y)`` also takes a stack of states, shape (k, n_state),
+``de/dt = 0``.  ``rhs(t, y)`` also takes a stack of states, shape (k, n (2 dim + 1)),
 e.g. the perturbed copies of a Lyapunov calculation.
 
 Neighbours come from :func:`hybrid.core.neighbours.build_half_list` with a skin:
@@ -192,11 +192,6 @@ class SPHSystem:
         self._acc = np.empty((n, d))
         self._de = np.empty(n)
 
-    @property
-    def n_state(self) -> int:
-        """Length of the flat state, ``n (2 dim + 1)``."""
-        return self.n * (2 * self.dim + 1)
-
     # neighbour list --------------------------------------------------------
     def _frame(self, x: np.ndarray) -> np.ndarray:
         """Positions in the frame of the current list, in cell order, rebuilding the list if needed."""
@@ -315,7 +310,7 @@ class SPHSystem:
             raise exc.at(f"{kind} {k}") from None
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
-        """``dy/dt`` of flat state ``y`` (shape (n_state,) or (k, n_state)); ``t`` is unused.
+        """``dy/dt`` of flat state ``y`` (shape (n (2 dim + 1),) or (k, that)); ``t`` is unused.
 
         The layout is that of :func:`sph.state.pack`: ``(dx/dt = v, dv/dt, de/dt)``.
         """

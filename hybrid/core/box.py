@@ -38,14 +38,6 @@ def wrap_inplace(x, lengths, periodic):
                 x[i, a] = y
 
 
-@njit(cache=True)
-def minimum_image(d, lengths, periodic):
-    """Minimum-image form of one displacement vector ``d`` (shape (dim,)), in place."""
-    for a in range(d.shape[0]):
-        if periodic[a]:
-            d[a] -= lengths[a] * np.round(d[a] / lengths[a])
-
-
 @dataclass(frozen=True)
 class Box:
     """An axis-aligned box ``[0, L_x) x [0, L_y) (x [0, L_z))``.

@@ -91,12 +91,6 @@ def weight(code, r, dr, norm):
 
 
 @njit(cache=True)
-def weight_derivative(code, r, dr, norm):
-    r"""Radial derivative :math:`dw/dr = (\mathrm{norm}/dr) f'(r/dr)`."""
-    return norm / dr * shape_derivative(code, r / dr)
-
-
-@njit(cache=True)
 def weight_and_derivative(code, r, dr, norm):
     """``(w(r), dw/dr)`` in one call (the pair loops need both)."""
     x = r / dr

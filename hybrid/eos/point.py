@@ -77,10 +77,6 @@ class StatePoint:
     PE_err: float
     seconds: float
 
-    @property
-    def PV_N(self) -> float:
-        return self.P / self.rho
-
     def todict(self) -> dict:
         return asdict(self)
 
