@@ -52,7 +52,8 @@ peculiar velocities by :math:`\lambda^2 = 1 + (\Delta E - \Delta K_{mean})/K_{th
 energy through its conduction terms.  Nothing is lost: the totals are conserved by
 construction, to round-off (:mod:`coupling.ledger`).
 
-**The band edge** :math:`y_e` (:mod:`coupling.walls`): atoms are reflected there and feel
+**The band edge** :math:`y_e` (:mod:`coupling.walls`): atoms that cross it have their normal
+velocity reversed (the position is left as it is, see :mod:`coupling.md_zone`) and feel
 a boundary force :math:`F_b(d)` that replaces their missing neighbours.  It starts as the
 mean-field force :math:`2\rho\int_d g(r)(-\phi')\sqrt{r^2 - d^2}\,dr` from the MD's
 :math:`g(r)` and is refined in an MD slab until the density near the edge is flat.  The

@@ -34,7 +34,8 @@ the ``sigma + dr`` the scheme needs.  One coupling step advances both zones by
 6. the ledger books everything (:mod:`coupling.ledger`).
 
 ``k`` is set by the SPH's stable step: the conduction limit
-:math:`0.06\,dr^2\rho c_v/\kappa` is about 0.09 for ``dr = 2.5`` and kappa = 6.5, while
+:math:`0.06\,dr^2\rho c_v/\kappa` is 0.082 for ``dr = 2.5``, kappa = 6.5 and the paper's
+:math:`c_v = 1/0.7`, while
 MD needs ``dt = 0.002``.  So ``k = 40`` (h = 0.08), and the Python part of a coupling
 step is spread over 40 compiled MD steps.
 """

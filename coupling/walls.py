@@ -16,8 +16,9 @@ directed away from the edge, zero for :math:`d \ge r_c`.  Integrated over a unif
 density it carries the configurational pressure exactly,
 :math:`\rho\int_0^{r_c} F_b\,dd = -(\pi\rho^2/2)\int r^2\phi' g\,dr = P - \rho kT`.
 The kinetic part :math:`\rho kT` is carried by specular reflection at the edge: an atom
-that crosses it gets :math:`y \to 2y_e - y`, :math:`v_y \to -v_y`.  Reflection keeps the
-kinetic energy.  The force derives from the potential
+that crosses it gets :math:`v_y \to -v_y` at the end of that step, its position left where
+it is, at most one step's travel beyond the edge, where :func:`edge_force` continues the
+contact values (:mod:`coupling.md_zone`).  Reflection keeps the kinetic energy.  The force derives from the potential
 :math:`V_b(d) = \int_d^{r_c} F_b`, which we count in the MD energy.  So the edge adds no
 energy, and the ledger books its momentum (:mod:`coupling.ledger`).
 
