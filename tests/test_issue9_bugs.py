@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from hybrid.core.kernels import WeightFunction
-from sph.eos import IdealGas2D, IsentropicGas
+from sph.eos import IsentropicGas
 from sph.system import SPHParams, SPHSystem
 from sph.state import SPHState
 from sph.transport import KinematicTransport, Transport
@@ -278,3 +278,18 @@ def test_every_progress_bar_comes_from_the_one_helper():
             if mod.startswith("tqdm") or any(n.startswith("tqdm") for n in names if isinstance(node, ast.Import)):
                 users.append(str(path.relative_to(root)))
     assert users == [], users
+
+
+def test_coupled_channel_stops_with_the_coupling_step_on_an_unphysical_sph_state():
+    from coupling.channel import ChannelParams, CoupledChannel
+    from coupling.walls import BoundaryForce
+    from md.simulation import SimulationUnstable
+
+    warnings.simplefilter("ignore", RuntimeWarning)
+    p = ChannelParams(nx=8, md_height=11.0, buffer=2.5, sph_rows=8, dr=2.5, window=1.0, eos=_paper())
+    ch = CoupledChannel(p, BoundaryForce(2.0, np.linspace(1.0, 0.0, 21)), thermalize=0)
+    k = int(np.flatnonzero(ch.sph.fluid)[5])
+    ch.sph.e[k] = -3.0  # kT(rho, e) < 0 there
+    with pytest.raises(SimulationUnstable, match=r"^coupling step 1 \(t = 0\): SPH zone: unphysical state at "
+                                                 r"particle \d+: kT = -[\d.]+ <= 0 at rho = [\d.]+, e = -3"):
+        ch.step()
