@@ -4,21 +4,23 @@ Step 7 of the paper's program: the whole flat state ``(x, v, e)`` advances by
 :func:`hybrid.core.rk4.rk4_step`, four right-hand-side evaluations per step.
 Positions are wrapped into the periodic box after each step.  The time step is
 checked against :meth:`SPHSystem.stable_step` when the run is set up (a
-``ValueError`` naming the limit); during the run a non-finite state, or a
-particle moving more than half the weight-function range in one step, raises
-:class:`SPHUnstable` with the step number and leaves the state at the last good
-step.
+``ValueError`` naming the limit); during the run a non-finite state, a
+particle moving more than half the weight-function range in one step, or a state
+outside the equation of state's physical range (:class:`sph.eos.UnphysicalState`:
+kT or c_v <= 0, c^2 < 0) raises :class:`SPHUnstable` with the step number and the
+particle, and leaves the state at the last step reached.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
+from hybrid.core.progress import progress_bar
 from hybrid.core.rk4 import rk4_step
 
+from .eos import UnphysicalState
 from .state import SPHState, unpack
 from .system import Fields, SPHParams, SPHSystem
 
@@ -60,19 +62,17 @@ class SPHSimulation:
         self.system = SPHSystem(state, params)
         self.y = state.pack()
         self.system.wrap(self.y)
-        self.limit = self.system.stable_step(self.y)
+        try:
+            self.limit = self.system.stable_step(self.y)
+        except UnphysicalState as exc:
+            if state.step == 0:
+                raise ValueError(f"state: {exc}") from None
+            raise SPHUnstable(f"step {state.step}: {exc}") from None
         if check_dt:
             self.limit.check(dt)
         elif not (np.isfinite(dt) and dt > 0):
             raise ValueError(f"dt: must be finite and > 0, got {dt}")
         self.dt = float(dt)
-        self._observers: list[tuple[int, Callable]] = []
-
-    def attach(self, fn: Callable[["SPHSimulation"], None], every: int) -> None:
-        """Call ``fn(sim)`` every ``every`` steps during :meth:`run` (state synced first)."""
-        if not (isinstance(every, int) and every >= 1):
-            raise ValueError(f"every: must be an integer >= 1, got {every!r}")
-        self._observers.append((every, fn))
 
     def fields(self) -> Fields:
         """Per-particle fields at the current state."""
@@ -85,7 +85,10 @@ class SPHSimulation:
     def step(self) -> None:
         """One RK4 step; raises :class:`SPHUnstable` (state unchanged) on blow-up."""
         st = self.state
-        y = rk4_step(self.system.rhs, st.t, self.y, self.dt)
+        try:
+            y = rk4_step(self.system.rhs, st.t, self.y, self.dt)
+        except UnphysicalState as exc:
+            self._fail(str(exc), "reduce dt, or keep the flow inside the range of the equation of state")
         n, dim = self.system.n, self.system.dim
         if not np.all(np.isfinite(y)):
             self._fail("non-finite positions, velocities or energies")
@@ -97,11 +100,11 @@ class SPHSimulation:
         st.step += 1
         st.t = st.step * self.dt
 
-    def _fail(self, why: str) -> None:
+    def _fail(self, why: str, advice: str = "reduce dt") -> None:
         st = self.state
         self.sync()
         raise SPHUnstable(f"step {st.step + 1}: {why} (dt={self.dt:g}, stable estimate at start "
-                          f"{self.limit.dt:.4g}); reduce dt; state kept at step {st.step}")
+                          f"{self.limit.dt:.4g}); {advice}; state kept at step {st.step}")
 
     def run(self, nsteps: int, sample_every: int = 10, progress: bool = False,
             desc: str = "SPH") -> History:
@@ -110,10 +113,8 @@ class SPHSimulation:
             raise ValueError(f"steps: must be an integer >= 0, got {nsteps!r}")
         if not (isinstance(sample_every, int) and sample_every >= 1):
             raise ValueError(f"sample_every: must be an integer >= 1, got {sample_every!r}")
-        from tqdm.auto import tqdm
-
         t, kin, internal, mom = [], [], [], []
-        bar = tqdm(total=nsteps, desc=desc, unit="step", disable=not progress, leave=False)
+        bar = progress_bar(nsteps, desc, "step", progress, leave=False)
         try:
             for _ in range(nsteps):
                 self.step()
@@ -125,11 +126,6 @@ class SPHSimulation:
                     kin.append(tot["kinetic"])
                     internal.append(tot["internal"])
                     mom.append(tot["momentum"])
-                if self._observers and any(step % every == 0 for every, _ in self._observers):
-                    self.sync()
-                    for every, fn in self._observers:
-                        if step % every == 0:
-                            fn(self)
         finally:
             bar.close()
             self.sync()
