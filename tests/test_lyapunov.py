@@ -155,14 +155,27 @@ def md_fluid():
     return posch_system(16, 1.0, 1.0, seed=1, equil=2000, dt=0.005)
 
 
+#: README claim for the N = 16 fluid at rho = kT = 1, from T = 200 (``hybrid lyapunov md
+#: --state fluid --n 16 --steps 40000``); the full-length run is for ``hybrid validate physics``.
+LAMBDA1_FLUID = (3.45, 0.07)
+
+
 def test_hamiltonian_md_conjugate_pairing(md_fluid):
-    """NVE, 16 atoms: lambda_k + lambda_(65-k) = 0 within error; total = 0 up to RK4's O(h^4) volume error."""
+    """NVE, 16 atoms, T = 50 (a quarter of the README's run): lambda_1 agrees with the
+    README's 3.45(7) within 3 combined standard errors; lambda_k + lambda_(65-k) = 0 within
+    error; total = 0 up to RK4's O(h^4) volume error."""
     ode, y0 = md_fluid
     p = LyapunovParams(dt=0.005, steps=10_000, renorm_every=10, transient=400, offset=1e-7, seed=1)
     s = lyapunov_spectrum(ode.rhs, y0, p)
     sums, errs = s.pair_sums()
+    assert errs.max() < 0.25, errs.max()  # measured 0.02-0.19: the pairing is resolved to < 10% of lambda_1
     assert np.all(np.abs(sums) < 4 * errs)
-    assert s.exponents[0] > 1.0  # a chaotic dense fluid
+    # measured SE of lambda_1 at T = 50: 0.14 (twice the README's at T = 200, as 1/sqrt(T));
+    # bounded so that a noisier run cannot pass by its own width: with SE <= 0.2 the test
+    # separates 3.45 from the solid's 1.15 or a 20% error by more than 3 sigma
+    lam, err = LAMBDA1_FLUID
+    assert s.errors[0] < 0.2, s.errors[0]
+    assert abs(s.exponents[0] - lam) < 3 * np.hypot(s.errors[0], err), (s.exponents[0], s.errors[0])
     assert abs(s.total().mean) < 1e-4 * s.exponents[0]
     nz, gap = s.near_zero()
     assert nz.size == 6 and gap > 2.5  # energy, time, P_x, P_y, and the centre of mass (x, y)
