@@ -111,17 +111,44 @@ def test_nve_energy_conservation_and_dt2_scaling(dim):
 
 
 @pytest.mark.parametrize("dim", [2, 3])
-def test_isokinetic_keeps_kinetic_energy(dim):
-    st = dense_state(dim, seed=9)
-    k0 = st.kinetic_energy()
-    sim = Simulation(st, Posch(), GaussianIsokinetic(0.002))
-    tr = sim.run(3000, sample_every=1)
-    assert np.max(np.abs(tr.K - k0)) / k0 < 1e-12
-    assert np.abs((st.m[:, None] * st.v).sum(axis=0)).max() < 1e-10
-    assert np.ptp(tr.U) > 0  # it did move
-    av = tr.averages()
-    assert av["kT"].err < 1e-12 and av["E"].mean == pytest.approx(av["PE"].mean + k0 / st.n)
-    assert av["P"].err > 0
+def test_isokinetic_trajectory_matches_a_tight_ode_solution(dim):
+    """36 atoms (2D) or 64 (3D) over t = 0.2: Zhang's isokinetic splitting against scipy's DOP853 (rtol =
+    atol = 1e-12) of dx/dt = v, dv/dt = F/m - zeta v, zeta = sum F.v / sum m v^2, with F
+    from the force engine (itself checked against finite differences above).  The
+    splitting's global error is O(dt^2): measured max |dv| 1.9e-3, 4.8e-4, 1.2e-4 at
+    dt = 0.004, 0.002, 0.001 in 2D.  The friction matters: plain velocity Verlet from the same
+    start is off by 2.3 (2D)."""
+    from scipy.integrate import solve_ivp
+
+    st0 = dense_state(dim, n_side=6 if dim == 2 else 4, seed=9)
+    n = st0.n
+    box, m = st0.box, st0.m[:, None]
+    forces = Simulation(st0.copy(), Posch(), VelocityVerlet(0.002))
+
+    def rhs(t, y):
+        x, v = y[:n * dim].reshape(n, dim), y[n * dim:].reshape(n, dim)
+        f = forces.compute(box.wrap(x))[1]
+        zeta = (f * v).sum() / (m * v * v).sum()
+        return np.concatenate([v.ravel(), (f / m - zeta * v).ravel()])
+
+    T = 0.2
+    sol = solve_ivp(rhs, (0.0, T), np.concatenate([st0.x.ravel(), st0.v.ravel()]), method="DOP853",
+                    rtol=1e-12, atol=1e-12)
+    assert sol.success
+    x_ref, v_ref = sol.y[:n * dim, -1].reshape(n, dim), sol.y[n * dim:, -1].reshape(n, dim)
+    assert 0.5 * (m * v_ref ** 2).sum() == pytest.approx(st0.kinetic_energy(), rel=1e-10)
+
+    def error(integrator):
+        st = st0.copy()
+        Simulation(st, Posch(), integrator).run(int(round(T / integrator.dt)), sample_every=1)
+        dx = st.x - x_ref
+        dx -= box.lengths * np.round(dx / box.lengths)
+        return np.abs(dx).max(), np.abs(st.v - v_ref).max()
+
+    (ex1, ev1), (ex2, ev2) = error(GaussianIsokinetic(0.002)), error(GaussianIsokinetic(0.001))
+    assert ev1 < 1e-3 and ex1 < 1e-4
+    assert 3.5 < ev1 / ev2 < 4.5 and 3.5 < ex1 / ex2 < 4.5  # second order
+    assert error(VelocityVerlet(0.002))[1] > 100 * ev1
 
 
 def test_isokinetic_matches_gaussian_equations_of_motion():
