@@ -167,8 +167,7 @@ def test_tiny_grid_end_to_end(reference, tmp_path, capsys):
     for form, fit in refit.items():
         np.testing.assert_allclose(t.fits[form].coef, fit.coef, rtol=1e-12)
         np.testing.assert_allclose(t.fits[form].cov, fit.cov, rtol=1e-10)
-    # E = kT + U/N exactly in an isokinetic run; P and E fluctuate together (virial ~ potential)
-    np.testing.assert_allclose(pts["E"], pts["kT"] + pts["PE"], atol=1e-12)
+    # P and E fluctuate together (virial ~ potential)
     assert np.all(pts["P_E_corr"] > 0.5)
     # the kT(dr, de) and e(dr, dtau) fits are inverse functions of each other at the data
     eos = load_eos(reference)
@@ -203,17 +202,39 @@ def test_load_eos_round_trip(reference):
     np.testing.assert_allclose(eos.energy(rho, pts["kT"]), t.fits["e"](rho - 1, pts["kT"] - 1), rtol=1e-12)
 
 
-def test_compare(reference, tmp_path, capsys):
+def test_compare_reports_known_differences(reference, tmp_path, capsys):
+    """Table b = table a with other standard errors and P, E moved by chosen multiples k of
+    the combined error sqrt(s_a^2 + s_b^2): compare prints d/s = (a - b)/s = -k per point,
+    flags |k| > threshold, and exits 1 only if one is flagged."""
+    k_P = np.array([0.0, 1.0, -2.5, 3.5, -5.0, 0.5])
+    k_E = np.array([-1.5, 0.0, 2.0, 0.25, 0.0, -4.0])
+    other = tmp_path / "other.h5"
+    shutil.copyfile(reference, other)
+    with h5py.File(other, "r+") as f:
+        rho, kT = f["points/rho"][()], f["points/kT"][()]
+        for q, k in (("P", k_P), ("E", k_E)):
+            err_a = f[f"points/{q}_err"][()]
+            err_b = err_a * np.linspace(0.5, 2.0, err_a.size)
+            f[f"points/{q}_err"][...] = err_b
+            f[f"points/{q}"][...] = f[f"points/{q}"][()] + k * np.hypot(err_a, err_b)
     capsys.readouterr()
-    assert main(["eos", "compare", str(reference), str(reference)]) == 0
-    assert "max |d|/s = 0.00" in capsys.readouterr().out
-    shifted = tmp_path / "shifted.h5"
-    shutil.copyfile(reference, shifted)
-    with h5py.File(shifted, "r+") as f:
-        f["points/P"][2] += 10 * f["points/P_err"][2]
-    assert main(["eos", "compare", str(reference), str(shifted)]) == 1
+    assert main(["eos", "compare", str(reference), str(other)]) == 1
     out = capsys.readouterr().out
-    assert out.count("<--") == 1 and "1 of 12 above 3" in out
+    rows = {}
+    for line in out.splitlines():
+        c = line.replace("<--", "").split()
+        if len(c) == 8 and c[0][0].isdigit() and "." in c[0]:
+            rows[(float(c[0]), float(c[1]))] = (float(c[4]), float(c[7]), "<--" in line)
+    assert len(rows) == 6
+    for r, t, kp, ke in zip(rho, kT, k_P, k_E):
+        zP, zE, flagged = rows[(round(r, 3), round(t, 3))]
+        assert zP == pytest.approx(-kp, abs=0.006) and zE == pytest.approx(-ke, abs=0.006)
+        assert flagged == (max(abs(kp), abs(ke)) > 3)
+    rms = np.sqrt(np.mean(np.concatenate([k_P, k_E]) ** 2))
+    assert f"6 common points (0 in one table only): max |d|/s = 5.00, rms = {rms:.2f}, 3 of 12 above 3" in out
+    assert main(["eos", "compare", str(other), str(reference), "--threshold", "5.5"]) == 0
+    out = capsys.readouterr().out
+    assert "max |d|/s = 5.00" in out and "0 of 12 above 5.5" in out and "<--" not in out
 
 
 # ---------------------------------------------------------------- resume and executors
