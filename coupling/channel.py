@@ -47,14 +47,16 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 from hybrid.core.kernels import WeightFunction
+from hybrid.core.neighbours import build_half_list
 from md import Posch
+from md.forces import pair_forces
 from md.state import maxwell_velocities
 from sph.eos import PAPER
 from sph.system import SPHParams
 from sph.transport import Transport
 
 from .ledger import Ledger
-from .md_zone import B_BAND_P, B_OUTER_E, B_OUTER_P, GhostSampler, MDZone, OuterWall, SlabBins
+from .md_zone import B_BAND_P, B_OUTER_E, B_OUTER_P, GhostSampler, MDZone, OuterWall, SlabBins, edge_forces
 from .sampling import ghost_fields
 from .sph_zone import SPHZone
 from .walls import BoundaryForce
@@ -338,20 +340,52 @@ class CoupledChannel:
         mv = z.m[sel, None] * z.v[sel]
         fl = s.fluid & (s.x[:, 1] + s.y0 <= hi)
         sv = s.m[fl, None] * s.v[fl]
+        sk = float(0.5 * (sv * s.v[fl]).sum())
         return (float(z.m[sel].sum()), mv.sum(axis=0), float(0.5 * (mv * z.v[sel]).sum()),
-                float(s.m[fl].sum()), sv.sum(axis=0), float(0.5 * (sv * s.v[fl]).sum()))
+                float(s.m[fl].sum()), sv.sum(axis=0), sk, sk + float(s.m[fl] @ s.e[fl]))
+
+    def recount(self) -> dict:
+        """Zone totals counted afresh from the particle data, for :meth:`coupling.ledger.Ledger.audit`.
+
+        Mass: atoms inside ``[0, y_e]`` and fluid particles between the top ghost row and the
+        bottom wall row (a particle that leaked through a boundary is not counted).  Energy:
+        kinetic energy plus the pair and edge energies evaluated from the positions with a
+        new neighbour list (the zone's own ``U``, ``V_edges`` are carried along its steps);
+        the fluid's :math:`\\sum m(v^2/2 + e)`.
+        """
+        z, s = self.md, self.sph
+        y = z.x[:, 1]
+        inside = (y >= 0.0) & (y <= z.y_edge)
+        pot = z.potential
+        nl = build_half_list(z.x, z.lengths, z.periodic, pot.r_cut + z.skin)
+        f = np.zeros_like(z.x)
+        U = pair_forces(pot.kind, pot.params, z.x, z.lengths, *nl, f, np.zeros((2, 2)),
+                        np.zeros((1, 1, 2)), np.zeros((1, 2, 2)))
+        V = edge_forces(z.x, f, z.y_edge, z.bf.d_max, z.bf.F, z.bf.V, True)[0]
+        ys = s.x[:, 1] + s.y0
+        lo, hi = ys[s.ghost].max(), ys[~(s.fluid | s.ghost)].min()
+        fl = s.fluid & (ys > lo) & (ys < hi)
+        return {"md": {"mass": float(z.m[inside].sum()), "momentum": z.m @ z.v,
+                       "energy": z.kinetic() + float(U) + float(V)},
+                "sph": {"mass": float(s.m[fl].sum()), "momentum": s.m[s.fluid] @ s.v[s.fluid],
+                        "energy": float(0.5 * s.m[s.fluid] @ (s.v[s.fluid] ** 2).sum(axis=1)
+                                        + s.m[s.fluid] @ s.e[s.fluid])}}
+
+    def balance(self) -> dict:
+        """The ledger's checks (:meth:`Ledger.balance`) and its audit against :meth:`recount`."""
+        return self.ledger.balance() | self.ledger.audit(self.recount())
 
     def _record(self, outer_P, outer_E, band_P, kick_P, kick_E, kick_K, kick_Q, wall_P, wall_E,
                 cross_P, cross_E, md_E_pre, n_buffer, edge_V) -> None:
         md, sph = self.md.totals(), self.sph.totals()
-        bm, bp, bk, sm, sp, sk = self._band_totals()
+        bm, bp, bk, sm, sp, sk, se = self._band_totals()
         self.ledger.record(
             t=self.steps * self.params.h, md_mass=md["mass"], md_P=md["momentum"], md_E=md["energy"],
             md_E_pre=md_E_pre, outer_P=outer_P, outer_E=outer_E, band_P=band_P, kick_P=kick_P,
             kick_E=kick_E, kick_K=kick_K, kick_Q=kick_Q, sph_mass=sph["mass"], sph_P=sph["momentum"],
             sph_E=sph["energy"], wall_P=wall_P, wall_E=wall_E, cross_P=cross_P, cross_E=cross_E,
             band_md_mass=bm, band_md_P=bp, band_md_K=bk, band_sph_mass=sm, band_sph_P=sp,
-            band_sph_K=sk, n_buffer=n_buffer, edge_y=self.md.y_edge, edge_V=edge_V)
+            band_sph_K=sk, band_sph_E=se, n_buffer=n_buffer, edge_y=self.md.y_edge, edge_V=edge_V)
 
     # ------------------------------------------------------------------------
     def ghost_fields(self) -> dict:

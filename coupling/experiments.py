@@ -179,7 +179,7 @@ def run_heat(demo: HeatDemo, boundary_force, progress: bool = False) -> dict:
     return {"kind": "heat", "demo": demo.todict(), "values": values, "summary": lines,
             "md": _profile_summary(md), "sph": _profile_summary(sph),
             "flux_blocks": flux, "analytic": {"slope": -Q / kappa_gk, "offset": offset},
-            "ledger": ch.ledger, "balance": ch.ledger.balance(), "geometry": _geometry(ch)}
+            "ledger": ch.ledger, "balance": ch.balance(), "geometry": _geometry(ch)}
 
 
 def _coefficient(ch: CoupledChannel, which: int) -> float:
@@ -346,7 +346,7 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False) -> di
             "md": _profile_summary(md), "sph": _profile_summary(sph), "flux_blocks": flux,
             "startup": {"t": s0["t"], "y": y, "runs": runs, "exact": exact, "nu": nu},
             "analytic": {"H": p.y_top, "u0": 0.0, "u1": demo.u_top},
-            "ledger": ch.ledger, "balance": ch.ledger.balance(), "geometry": _geometry(ch)}
+            "ledger": ch.ledger, "balance": ch.balance(), "geometry": _geometry(ch)}
 
 
 # ---------------------------------------------------------------------------------------
@@ -402,5 +402,5 @@ def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = Fals
     return {"kind": "equilibrium", "demo": demo.todict(),
             "values": {"regions": values, "spread_rho": spread_rho, "spread_kT": spread_kT, "dip": dip},
             "summary": lines, "md": _profile_summary(md), "sph": _profile_summary(sph),
-            "flux_blocks": res["flux"], "ledger": ch.ledger, "balance": ch.ledger.balance(),
+            "flux_blocks": res["flux"], "ledger": ch.ledger, "balance": ch.balance(),
             "geometry": _geometry(ch)}

@@ -20,26 +20,39 @@ SPH zone (fluid particles, :math:`E = \sum m(v^2/2 + e)`):
 * ``wall_P``, ``wall_E`` -- what the top wall gave;
 * ``cross_P``, ``cross_E`` -- what crossed the interface from the MD side (the ghosts) into the fluid.
 
-Band (for the record): the mass, momentum and kinetic energy of the atoms and of the
-fluid particles inside it.
+Band: the mass, momentum and kinetic energy of the atoms and of the fluid particles inside
+it, and the energy ``band_sph_E`` of the fluid particles below the band edge.
 
-Identities, each checked by :meth:`Ledger.balance`:
+The zones overlap: the buffer :math:`[y_I, y_e]` holds both atoms and fluid particles, so
+:math:`M_{MD} + M_{SPH}` counts it twice.  :meth:`Ledger.channel_totals` counts it once, by
+the atoms (the MD zone :math:`[0, y_e]` plus the fluid above :math:`y_e`).
+
+Checks, each a comparison of two independently obtained numbers (:meth:`Ledger.balance`):
+the totals measured from the particles after each step against the ones before plus what
+was booked in between,
 
 .. math::
     \Delta\mathbf P_{MD} = \mathbf P_{outer} + \mathbf I_{band} + \mathbf P_{kick},\quad
     \Delta\mathbf P_{SPH} = \mathbf P_{wall} + \mathbf P_{G\to F},\quad
-    \mathbf P_{kick} + \mathbf I_{band} + \mathbf P_{G\to F} = 0,
+    E^{post}_{MD} - E^{pre}_{MD} = E_{kick} + V_{edge}.
 
-    E^{post}_{MD} - E^{pre}_{MD} = E_{kick} + V_{edge} = -E_{G\to F},
-
-so :math:`\Delta(\mathbf P_{MD} + \mathbf P_{SPH}) = \mathbf P_{outer} + \mathbf P_{wall}` and no
-momentum or energy is made or lost at the interface.  The engines' own time integration
+The exchange itself, :math:`\mathbf P_{kick} + \mathbf I_{band} + \mathbf P_{G\to F} = 0` and
+:math:`E_{kick} + V_{edge} + E_{G\to F} = 0`, holds by construction (the kick is *defined*
+as the complement of what the SPH booked; :class:`coupling.channel.CoupledChannel`), and so
+does the zones' fixed mass: neither is reported as a check.  Together with the three checks
+it gives :math:`\Delta(\mathbf P_{MD} + \mathbf P_{SPH}) = \mathbf P_{outer} + \mathbf P_{wall}`:
+no momentum or energy is made or lost at the interface.  The engines' own time integration
 is not exactly energy conserving (velocity Verlet: bounded :math:`O(dt^2)` error; RK4:
 :math:`O(h^5)` per step).  The ledger books it as each zone's residual,
 
 .. math::
     R_{MD} = E^{pre}_{MD,k} - E^{post}_{MD,k-1} - E_{outer},\qquad
     R_{SPH} = \Delta E_{SPH} - E_{wall} - E_{G\to F}.
+
+:meth:`Ledger.audit` compares the totals the ledger accumulates (row 0 plus every booked
+exchange and residual) with a recount from the particle data
+(:meth:`coupling.channel.CoupledChannel.recount`): atoms counted inside :math:`[0, y_e]`
+and fluid inside its rows, the energies evaluated afresh from the positions.
 """
 
 from __future__ import annotations
@@ -52,7 +65,8 @@ FIELDS = {
     "outer_P": 2, "outer_E": 1, "band_P": 2, "kick_P": 2, "kick_E": 1, "kick_K": 1, "kick_Q": 1,
     "sph_mass": 1, "sph_P": 2, "sph_E": 1, "wall_P": 2, "wall_E": 1, "cross_P": 2, "cross_E": 1,
     "band_md_mass": 1, "band_md_P": 2, "band_md_K": 1,
-    "band_sph_mass": 1, "band_sph_P": 2, "band_sph_K": 1, "n_buffer": 1, "edge_y": 1, "edge_V": 1,
+    "band_sph_mass": 1, "band_sph_P": 2, "band_sph_K": 1, "band_sph_E": 1, "n_buffer": 1, "edge_y": 1,
+    "edge_V": 1,
 }
 
 
@@ -93,37 +107,75 @@ class Ledger:
         return {"md": self["md_E_pre"][1:] - self["md_E"][:-1] - self["outer_E"][1:],
                 "sph": np.diff(self["sph_E"]) - self["wall_E"][1:] - self["cross_E"][1:]}
 
-    def balance(self) -> dict:
-        """Largest violation of each identity of the module docstring, relative to its scale.
-
-        Momentum is scaled by :math:`\\sum m\\,\\sqrt{\\langle v^2\\rangle}` of each zone
-        (its thermal momentum), energies by the zone's total energy.
-        """
-        if len(self) < 2:
-            raise ValueError("ledger: need at least one coupling step")
-        d = lambda name: np.diff(self[name], axis=0)
+    def _scales(self) -> tuple[float, float, float, float]:
+        """Momentum scales :math:`\\sum m\\,\\sqrt{\\langle v^2\\rangle}` (thermal momentum) and
+        energy scales (largest total energy) of the MD and SPH zones."""
         e_md = np.abs(self["md_E"]).max()
         e_sph = np.abs(self["sph_E"]).max()
         p_md = self["md_mass"][0] * np.sqrt(2.0 * e_md / self["md_mass"][0])
         p_sph = self["sph_mass"][0] * np.sqrt(2.0 * e_sph / self["sph_mass"][0])
+        return p_md, p_sph, e_md, e_sph
+
+    def balance(self) -> dict:
+        """Largest violation of each check of the module docstring, relative to its scale.
+
+        Momentum is scaled by each zone's thermal momentum, energies by the zone's total
+        energy.  ``total_momentum`` is the sum of the first two over the run.
+        """
+        if len(self) < 2:
+            raise ValueError("ledger: need at least one coupling step")
+        d = lambda name: np.diff(self[name], axis=0)
+        p_md, p_sph, e_md, _ = self._scales()
         rows = slice(1, None)
         md_p = d("md_P") - self["outer_P"][rows] - self["band_P"][rows] - self["kick_P"][rows]
         sph_p = d("sph_P") - self["wall_P"][rows] - self["cross_P"][rows]
-        cross_p = self["kick_P"][rows] + self["band_P"][rows] + self["cross_P"][rows]
         kick_e = self["md_E"][rows] - self["md_E_pre"][rows] - self["kick_E"][rows] - self["edge_V"][rows]
-        cross_e = self["kick_E"][rows] + self["edge_V"][rows] + self["cross_E"][rows]
         total_p = (self["md_P"][-1] + self["sph_P"][-1] - self["md_P"][0] - self["sph_P"][0]
                    - self["outer_P"][rows].sum(0) - self["wall_P"][rows].sum(0))
         return {
-            "mass": float(max(np.abs(d("md_mass")).max() / self["md_mass"][0],
-                              np.abs(d("sph_mass")).max() / self["sph_mass"][0])),
             "md_momentum": float(np.abs(md_p).max() / p_md),
             "sph_momentum": float(np.abs(sph_p).max() / p_sph),
-            "exchange_momentum": float(np.abs(cross_p).max() / min(p_md, p_sph)),
             "total_momentum": float(np.abs(total_p).max() / min(p_md, p_sph)),
             "kick_energy": float(np.abs(kick_e).max() / e_md),
-            "exchange_energy": float(np.abs(cross_e).max() / min(e_md, e_sph)),
         }
+
+    def accumulated(self) -> dict:
+        """Zone totals after the last step as the ledger books them: row 0 plus every exchange and residual."""
+        rows = slice(1, None)
+        r = self.residuals()
+        return {
+            "md": {"mass": float(self["md_mass"][0]),
+                   "momentum": self["md_P"][0] + (self["outer_P"][rows] + self["band_P"][rows]
+                                                  + self["kick_P"][rows]).sum(0),
+                   "energy": float(self["md_E"][0] + (self["outer_E"][rows] + r["md"] + self["kick_E"][rows]
+                                                      + self["edge_V"][rows]).sum())},
+            "sph": {"mass": float(self["sph_mass"][0]),
+                    "momentum": self["sph_P"][0] + (self["wall_P"][rows] + self["cross_P"][rows]).sum(0),
+                    "energy": float(self["sph_E"][0] + (self["wall_E"][rows] + self["cross_E"][rows]
+                                                        + r["sph"]).sum())},
+        }
+
+    def audit(self, recount: dict) -> dict:
+        """Relative differences between :meth:`accumulated` and ``recount`` (``{"md": totals, "sph":
+        totals}`` counted from the particle data now, :meth:`CoupledChannel.recount`)."""
+        if len(self) < 2:
+            raise ValueError("ledger: need at least one coupling step")
+        p_md, p_sph, e_md, e_sph = self._scales()
+        acc = self.accumulated()
+        out = {}
+        for zone, p, e in (("md", p_md, e_md), ("sph", p_sph, e_sph)):
+            a, b = acc[zone], recount[zone]
+            out[f"recount_{zone}_mass"] = float(abs(a["mass"] - b["mass"]) / a["mass"])
+            out[f"recount_{zone}_momentum"] = float(np.abs(a["momentum"] - b["momentum"]).max() / p)
+            out[f"recount_{zone}_energy"] = float(abs(a["energy"] - b["energy"]) / e)
+        return out
+
+    def channel_totals(self) -> dict:
+        """Per row: mass, momentum and energy of the channel with the overlap counted once
+        (the MD zone, then the fluid above the band edge; module docstring)."""
+        return {"mass": self["md_mass"] + self["sph_mass"] - self["band_sph_mass"],
+                "momentum": self["md_P"] + self["sph_P"] - self["band_sph_P"],
+                "energy": self["md_E"] + self["sph_E"] - self["band_sph_E"]}
 
     def write(self, group) -> None:
         """Store every field as a dataset of the h5py group ``group``."""

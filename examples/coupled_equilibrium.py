@@ -88,7 +88,7 @@ def main(argv=None) -> int:
     print("  density below the band edge / MD interior (edge at y_e = %.2f):" % ch.md.y_edge)
     for k in np.flatnonzero((y > ch.md.y_edge - 2.0) & (y < ch.md.y_edge)):
         print(f"    y_e - y = {ch.md.y_edge - y[k]:.2f}: {dens[k] / interior:.3f}")
-    print("  ledger balance:", ", ".join(f"{k} {v:.1e}" for k, v in ch.ledger.balance().items()))
+    print("  ledger balance:", ", ".join(f"{k} {v:.1e}" for k, v in ch.balance().items()))
     _noise(np.array(raw_T), np.array(raw_u), np.array(win_T), np.array(win_u), p)
     return 0
 

@@ -209,20 +209,93 @@ def small_channel(**kw):
     return ChannelParams(**base)
 
 
+def brute_totals(ch):
+    """Zone totals from the particle arrays by direct numpy sums (no engine kernel, no ledger):
+    O(N^2) minimum-image Posch energy, the edge potentials at both edges, sum m(v^2/2 + e)."""
+    z, s = ch.md, ch.sph
+    x, v, m = z.x, z.v, z.m
+    d = x[:, None] - x[None]
+    d[..., 0] -= z.lengths[0] * np.round(d[..., 0] / z.lengths[0])
+    r2 = (d ** 2).sum(-1)[np.triu_indices(len(x), 1)]
+    U = (100.0 * (1.0 - r2[r2 < 1.0]) ** 4).sum()
+    y = x[:, 1]
+    near_edge, near_outer = z.y_edge - y < z.bf.d_max, y < z.bf.d_max
+    V = z.bf(z.y_edge - y[near_edge])[1].sum() + z.bf(y[near_outer])[1].sum()
+    fl = s.fluid
+    ys = s.x[:, 1] + s.y0
+    md = {"mass": m[(y >= 0) & (y <= z.y_edge)].sum(), "momentum": m @ v, "energy": 0.5 * m @ (v * v).sum(1) + U + V}
+    sph = {"mass": s.m[fl].sum(), "momentum": s.m[fl] @ s.v[fl],
+           "energy": 0.5 * s.m[fl] @ (s.v[fl] ** 2).sum(1) + s.m[fl] @ s.e[fl]}
+    above = fl & (ys > z.y_edge)
+    once = {"mass": md["mass"] + s.m[above].sum(), "momentum": md["momentum"] + s.m[above] @ s.v[above],
+            "energy": md["energy"] + 0.5 * s.m[above] @ (s.v[above] ** 2).sum(1) + s.m[above] @ s.e[above]}
+    return {"md": md, "sph": sph}, once
+
+
 @pytest.mark.parametrize("rows", ["follow", "fixed"])
-def test_ledger_balances_to_round_off(edge, rows):
-    """A moving, heated MD wall and a moving, cooler SPH wall: every impulse and joule is
-    booked on both sides (1e-10 relative); the SPH's own residual is its RK4 error."""
+def test_ledger_balances_and_matches_a_recount(edge, rows):
+    """A moving, heated MD wall and a moving, cooler SPH wall, with the piston on.
+
+    Each zone received exactly what was booked (1e-10 relative); the SPH's own residual is
+    its RK4 error, the MD's its Verlet error.  The totals the ledger accumulates over the
+    run (start + booked exchanges + residuals) equal a recount from the particle data, by
+    the channel (fresh neighbour list) and by direct numpy sums here (1e-10).  The
+    exchange identities P_kick + I_band + P_GF = 0, E_kick + V_edge + E_GF = 0 and the fixed
+    masses hold by construction and are not reported as checks."""
     p = small_channel(outer=OuterWall("diffuse", 1.1, -0.3), kT_top=0.9, u_top=0.5, ghost_rows=rows)
     ch = CoupledChannel(p, edge, thermalize=200)
     ch.run(60)
-    b = ch.ledger.balance()
+    b = ch.balance()
+    assert set(b) == {"md_momentum", "sph_momentum", "total_momentum", "kick_energy",
+                      *(f"recount_{z}_{q}" for z in ("md", "sph") for q in ("mass", "momentum", "energy"))}
     assert max(b.values()) < 1e-10, b
     L = ch.ledger
-    assert np.abs(L["kick_P"] + L["band_P"] + L["cross_P"]).max() < 1e-12
-    r = ch.ledger.residuals()
+    assert np.ptp(L["edge_y"]) > 1e-3  # the piston moved the edge: V_edge was booked
+    r = L.residuals()
     assert np.abs(r["sph"]).max() < 1e-6 * np.abs(L["sph_E"]).max()
     assert np.abs(r["md"]).max() < 1e-3 * np.abs(L["md_E"]).max()
+    brute, _ = brute_totals(ch)
+    acc = L.accumulated()
+    for zone in ("md", "sph"):
+        scale = abs(acc[zone]["energy"])
+        assert acc[zone]["mass"] == brute[zone]["mass"], zone
+        np.testing.assert_allclose(acc[zone]["momentum"], brute[zone]["momentum"], rtol=0,
+                                   atol=1e-10 * np.sqrt(2 * scale * acc[zone]["mass"]))
+        assert acc[zone]["energy"] == pytest.approx(brute[zone]["energy"], rel=1e-10), zone
+
+
+def test_ledger_audit_sees_a_leak(edge):
+    """The audit is not true by construction: energy taken from the atoms behind the
+    ledger's back (a 1% kinetic-energy loss) and an atom moved out of the MD zone show."""
+    ch = CoupledChannel(small_channel(), edge, thermalize=200)
+    ch.run(5)
+    assert max(ch.balance().values()) < 1e-10
+    ch.md.v *= np.sqrt(0.99)
+    ch.md.x[0, 1] = ch.md.y_edge + 0.5
+    a = ch.ledger.audit(ch.recount())
+    K = ch.md.kinetic()
+    assert a["recount_md_energy"] > 0.5 * 0.01 / 0.99 * K / np.abs(ch.ledger["md_E"]).max()
+    assert a["recount_md_mass"] == pytest.approx(1.0 / ch.md.n, rel=1e-12)
+
+
+def test_channel_totals_count_the_overlap_once(edge):
+    """The buffer [y_I, y_e] holds atoms and fluid: md + sph counts it twice, by about
+    rho lx buffer.  The channel totals equal a direct count (atoms, then fluid above the
+    band edge), and their mass is that of the channel rho lx y_top to within one row."""
+    p = small_channel()
+    ch = CoupledChannel(p, edge, thermalize=200)
+    ch.run(20)
+    _, once = brute_totals(ch)
+    c = ch.ledger.channel_totals()
+    assert c["mass"][-1] == pytest.approx(once["mass"], rel=1e-14)
+    np.testing.assert_allclose(c["momentum"][-1], once["momentum"], rtol=1e-12, atol=1e-12)
+    assert c["energy"][-1] == pytest.approx(once["energy"], rel=1e-12)
+    row = p.rho * p.lx * p.spacing
+    full = p.rho * p.lx * p.y_top
+    L = ch.ledger
+    assert np.abs(c["mass"] - full).max() < row
+    double = L["md_mass"] + L["sph_mass"]
+    assert np.all(double - full > p.rho * p.lx * p.buffer - row)
 
 
 def test_md_residual_is_the_verlet_error(edge):

@@ -10,7 +10,7 @@ File layout ``hybrid-coupled/1``::
 
     /                    attrs: layout, kind, provenance (hybrid.provenance), demo (JSON of
                          the parameters), summary (the printed lines), balance (JSON of
-                         Ledger.balance)
+                         CoupledChannel.balance: the ledger checks and its recount audit)
     /values              attrs: every measured number (and its _err)
     /md, /sph            profile means and block standard errors (y, rho, ux, kT, sxy, qy, ...)
     /flux_blocks/<name>  (blocks, 3) per-block fluxes Px, Py, E per area and time
