@@ -190,17 +190,22 @@ def test_green_kubo_rejects_bad_input():
 
 @needs_lammps
 def test_short_viscosity_agrees_native_lammps_green_kubo_and_muller_plathe():
-    """eta at rho = 1, kT = 1 (N = 400, 100 time units each): native GK, LAMMPS GK and
-    LAMMPS Muller-Plathe agree within 3 combined standard errors."""
+    """eta at rho = 1, kT = 1 (N = 400, 300 time units each): native GK, LAMMPS GK and
+    LAMMPS Muller-Plathe agree within 3 combined standard errors (20 blocks of 15 time
+    units each).  Measured: 1.284 +- 0.070, 1.290 +- 0.076, 1.354 +- 0.057.  Each SE must
+    stay below 0.1 (7% of eta), so that the comparison resolves a 30% disagreement whatever
+    the run's noise (at 100 time units with 10 blocks the SEs were 0.07-0.16 and the 3-SE
+    test passed anything within 0.6)."""
     from hybrid.lammps.transport import muller_plathe, nve_currents
 
     st, _ = nve_from_isokinetic(lattice_state(400, 1.0, 1.0, seed=5), Posch(), 0.002, 10_000)
     sim = Simulation(st.copy(), Posch(), VelocityVerlet(0.002))
-    tr = sim.run(50_000, sample_every=10)
+    tr = sim.run(150_000, sample_every=10)
     assert tr.kT.mean() == pytest.approx(1.0, abs=0.02)  # NVE at the isokinetic mean energy
-    native = shear_viscosity(tr.pressure_tensor, st.box.volume, tr.kT.mean(), 0.02, 0.5, 10).at(0.5)
-    lmp = nve_currents(st, Posch(), 50_000, 10).viscosity(0.5, 10).at(0.5)
-    mp = muller_plathe(st, Posch(), "viscosity", 300, 50_000, 10_000, n_blocks=10)
+    native = shear_viscosity(tr.pressure_tensor, st.box.volume, tr.kT.mean(), 0.02, 0.5, 20).at(0.5)
+    lmp = nve_currents(st, Posch(), 150_000, 10).viscosity(0.5, 20).at(0.5)
+    mp = muller_plathe(st, Posch(), "viscosity", 300, 150_000, 10_000, n_blocks=20)
+    assert max(native[1], lmp[1], mp.err) < 0.1, (native, lmp, mp.value, mp.err)
     for a, b in ((native, lmp), (native, (mp.value, mp.err)), (lmp, (mp.value, mp.err))):
         assert abs(a[0] - b[0]) < 3 * np.hypot(a[1], b[1]), (native, lmp, mp.value, mp.err)
     assert mp.gradient > 5 * mp.gradient_err  # a resolved linear response
