@@ -103,8 +103,11 @@ def test_lorenz_spectrum(lorenz_start):
 
     The sum misses -(S+1+B) only by the RK4 map's phase-volume error, O(h^4).
     """
-    p = LyapunovParams(dt=0.01, steps=10_000, renorm_every=10, transient=1000, offset=1e-6, seed=3)
+    p = LyapunovParams(dt=0.01, steps=40_000, renorm_every=10, transient=1000, offset=1e-6, seed=3)
     s = lyapunov_spectrum(lorenz, lorenz_start, p)
+    # measured SEs at T = 400: 0.098, 0.049, 0.076 (at T = 100: 0.18, 0.09, 0.15, when a
+    # 3-SE test let lambda_1 anywhere in 0.35-1.46); bounded so that lambda_1 is tested to 15%
+    assert np.all(s.errors < [0.13, 0.07, 0.11]), s.errors
     assert abs(s.exponents[0] - 0.9056) < 3 * s.errors[0]
     assert abs(s.exponents[1]) < 3 * s.errors[1]
     assert abs(s.exponents[2] + 14.5723) < 3 * s.errors[2]
