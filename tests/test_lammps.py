@@ -127,8 +127,11 @@ def test_isokinetic_run_agrees_with_native():
     k = p.n * (E - PE)
     assert np.abs(k / (p.n * p.kT) - 1).max() < 1e-12  # K = N kT held by fix nvk
     P2, E2, _ = run_native(PointParams(rho=1.0, kT=1.0, n=200, steps=10_000, equil=1_000, seed=5))
-    for a, b in ((P, P2), (E, E2)):
+    # measured SEs 0.024, 0.023 (P) and 0.0034, 0.0033 (E/N); bounded at 0.7% of P and 0.35%
+    # of E/N so that the comparison resolves a 2.8% (P) or 1.4% (E) disagreement
+    for a, b, se_max in ((P, P2, 0.035), (E, E2, 0.005)):
         ea, eb = block_average(a), block_average(b)
+        assert max(ea.err, eb.err) < se_max, (ea, eb)
         assert abs(ea.mean - eb.mean) < 4 * np.hypot(ea.err, eb.err)
 
 
