@@ -18,7 +18,7 @@ pytest.importorskip("lammps")
 from hybrid.core.box import Box  # noqa: E402
 from hybrid.core.stats import block_average  # noqa: E402
 from hybrid.eos.point import PointParams, run_native  # noqa: E402
-from hybrid.lammps.md import (TABLE_INNER, TABLE_POINTS, build_lammps, lammps_compute,  # noqa: E402
+from hybrid.lammps.md import (TABLE_INNER, TABLE_POINTS, _gather, build_lammps, lammps_compute,  # noqa: E402
                               lammps_temperature, run_isokinetic_series, start_isokinetic,
                               table_force_error, table_model)
 from md import GaussianIsokinetic, MDState, Posch, Simulation, lattice_state, maxwell_velocities  # noqa: E402
@@ -113,11 +113,14 @@ def test_temperature_convention_and_force_free_start():
     k = lmp.extract_compute("ke", 0, 0)
     temp = lmp.extract_compute("thermo_temp", 0, 0)
     pe = lmp.extract_compute("thermo_pe", 0, 0)
+    x = _gather(lmp, "x", 2)
     lmp.close()
     assert k == pytest.approx(st.kinetic_energy(), rel=1e-12)
     assert temp == pytest.approx(lammps_temperature(1.1, 100), rel=1e-12)
     assert temp == pytest.approx(100 * 1.1 / 99, rel=1e-12)
-    assert pe > 0
+    # the energy LAMMPS reports is the native engine's at LAMMPS's positions (was: pe > 0)
+    native = Simulation(MDState(st.box.wrap(x), st.v, st.m, st.box), Posch(), GaussianIsokinetic(0.002))
+    assert pe == pytest.approx(native.compute()[0], rel=1e-10) and pe > 1.0
 
 
 def test_isokinetic_run_agrees_with_native():
