@@ -49,8 +49,10 @@ continuum drives only the mean motion: every buffer atom gets the same velocity
 of the band edge.  The thermal part is a local thermostat, a rescale of the buffer's
 peculiar velocities by :math:`\lambda^2 = 1 + (\Delta E - \Delta K_{mean})/K_{th}` with
 :math:`\Delta E = -E_{G\to F}`.  It adds exactly the heat the SPH took up as internal
-energy through its conduction terms.  Nothing is lost: the totals are conserved by
-construction, to round-off (:mod:`coupling.ledger`).
+energy through its conduction terms.  Nothing is lost: the exchange is opposite by
+construction, and the ledger checks, to round-off, that each zone's measured totals
+changed by what was booked, and that the totals it accumulates match a recount from the
+particles (:mod:`coupling.ledger`).
 
 **The band edge** :math:`y_e` (:mod:`coupling.walls`): atoms are reflected there and feel
 a boundary force :math:`F_b(d)` that replaces their missing neighbours.  It starts as the
