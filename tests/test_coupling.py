@@ -310,7 +310,7 @@ def test_md_residual_is_the_verlet_error(edge):
     assert 2.5 < rms[0] / rms[1] < 6.5
 
 
-def coupled_patch(edge, buffer, dr, case, blocks=5, block_time=15.0, md_height=None):
+def coupled_patch(edge, buffer, dr, case, blocks, block_time, md_height=None):
     """A coupled channel started on the patch state, then run in blocks.
 
     Blocks must outlast the channel's slowest relaxation (thermal, about 10 time units
@@ -364,21 +364,73 @@ def mean_se(a):
     return a.mean(), a.std(ddof=1) / np.sqrt(a.size)
 
 
+def assert_resolved_zero(name, series, se_max):
+    """Block mean of ``series`` within 4 of its standard errors of zero, with the standard
+    error itself below ``se_max``: a noisier run cannot pass by its own width."""
+    m, e = mean_se(series)
+    assert e < se_max, f"{name}: SE {e:.3g} above {se_max:g}: too noisy to test"
+    assert abs(m) < 4 * e, (name, m, e)
+
+
+#: Uniform patch, 20 blocks of 15 time units.  SE bound per quantity = (smallest effect the
+#: test must detect) / 4.  Measured SEs at (buffer, dr) = (2.0, 2.5), (3.5, 3.5):
+#: x-momentum flux 0.0056, 0.0046 (effect 0.04: 75% of the shear patch's stress 0.053);
+#: heat flux 0.014, 0.0088 (effect 0.08: 1.2 x the gradient patch's flux 0.068);
+#: normal acceleration 0.0016, 0.0006 (effect 0.016: 1% of P/(rho dr));
+#: temperature jump 0.0067, 0.0055 (effect 0.04 = 4% of kT).
+UNIFORM_SE_MAX = {"x-momentum flux": 0.01, "heat flux": 0.02, "normal acceleration": 0.004,
+                  "temperature jump": 0.01}
+
+
+@pytest.fixture(scope="module")
+def uniform_patch(edge):
+    """The uniform patch runs, one per (buffer, dr), shared by the two tests below."""
+    return {}
+
+
+def _uniform(edge, cache, buffer, dr):
+    if (buffer, dr) not in cache:
+        cache[buffer, dr] = coupled_patch(edge, buffer, dr, "uniform", blocks=20, block_time=15.0)
+    return cache[buffer, dr]
+
+
 @pytest.mark.parametrize("buffer, dr", [(2.0, 2.5), (3.5, 2.5), (2.0, 3.5), (3.5, 3.5)])
-def test_patch_coupled_uniform_state(edge, buffer, dr):
+def test_patch_coupled_uniform_state(edge, uniform_patch, buffer, dr):
     """Uniform rho = kT = 1 at rest, two band widths x two ranges: no mean tangential force
-    on the fluid, no heat flux and no temperature jump across the interface, each within
-    4 standard errors of its block mean."""
-    ch, res = coupled_patch(edge, buffer, dr, "uniform")
+    on the fluid, no heat flux across the interface and no mean normal acceleration of the
+    first fluid rows, each within 4 standard errors of its block mean, the SEs bounded by
+    :data:`UNIFORM_SE_MAX`."""
+    ch, res = _uniform(edge, uniform_patch, buffer, dr)
     for name, series in (("x-momentum flux", res["flux"]["cross"][:, 0]),
                          ("heat flux", res["flux"]["cross"][:, 2]),
                          ("normal acceleration", np.nanmean(res["sph"]["ay"][:, :2], axis=1))):
-        m, e = mean_se(series)
-        assert abs(m) < 4 * e, (name, m, e)
-    m, e = mean_se(res["sph"]["kT"][:, 0]
-                   - np.nanmean(res["md"]["kT"][:, (res["md"]["y"] > ch.params.y_interface - 1.0)
-                                               & (res["md"]["y"] < ch.params.y_interface)], axis=1))
-    assert abs(m) < 4 * e, (m, e)
+        assert_resolved_zero(name, series, UNIFORM_SE_MAX[name])
+
+
+@pytest.mark.parametrize("buffer, dr", [(2.0, 2.5), (3.5, 2.5), (2.0, 3.5), (3.5, 3.5)])
+def test_patch_coupled_uniform_has_no_temperature_jump(edge, uniform_patch, buffer, dr):
+    """Uniform state: the first SPH row's kT equals the MD's in the last sigma below the
+    interface within 4 SE, the SE bounded (0.01).  Measured with 20 blocks (this bound):
+    +0.023 +- 0.007, +0.032 +- 0.006 and +0.015 +- 0.006 at (2.0, 2.5), (2.0, 3.5) and
+    (3.5, 3.5); with the earlier 5 blocks (SE 0.01-0.02) the jump passed unseen.  The MD
+    zone settles near kT = 0.955 while the SPH stays at 0.976-0.998: a defect of the
+    coupling, not of the test."""
+    ch, res = _uniform(edge, uniform_patch, buffer, dr)
+    md = res["md"]
+    below = (md["y"] > ch.params.y_interface - 1.0) & (md["y"] < ch.params.y_interface)
+    jump = res["sph"]["kT"][:, 0] - np.nanmean(md["kT"][:, below], axis=1)
+    assert_resolved_zero("temperature jump", jump, UNIFORM_SE_MAX["temperature jump"])
+
+
+#: Shear / gradient patch, 10 blocks of 30 time units.  SE bound = 1.5 x the largest SE
+#: measured over the four (buffer, dr); the test then resolves 4 x the bound:
+#: flux mismatch, shear 0.0022-0.0034 -> 0.005 (38% of the stress 0.053 handed over);
+#: gradient 0.0032-0.0052 -> 0.0075 (44% of the heat flux 0.068);
+#: interface jump, u_x 0.016-0.025 -> 0.035 (a slip of 14% of u_top);
+#: kT 0.0074-0.0144 -> 0.02 (27% of the 0.3 drop; measured jumps +0.016 to +0.029, 2.2-3.3 SE,
+#: the same sign as the uniform patch's jump).
+PATCH_SE_MAX = {("shear", "flux"): 0.005, ("gradient", "flux"): 0.0075,
+                ("shear", "jump"): 0.035, ("gradient", "jump"): 0.02}
 
 
 @pytest.mark.parametrize("buffer, dr", [(2.0, 2.5), (3.5, 2.5), (2.0, 3.5), (3.5, 3.5)])
@@ -386,13 +438,12 @@ def test_patch_coupled_uniform_state(edge, buffer, dr):
 def test_patch_coupled_shear_and_gradient(edge, case, buffer, dr):
     """Uniform shear / linear temperature across the band, two band widths x two ranges:
     the flux handed over equals the SPH's own mid-plane flux, and the MD and SPH profiles
-    meet at the interface, within 4 standard errors."""
-    ch, res = coupled_patch(edge, buffer, dr, case, blocks=8, block_time=30.0, md_height=16.0)
+    meet at the interface, within 4 standard errors bounded by :data:`PATCH_SE_MAX`."""
+    ch, res = coupled_patch(edge, buffer, dr, case, blocks=10, block_time=30.0, md_height=16.0)
     col, key = (0, "ux") if case == "shear" else (2, "kT")
-    m, e = mean_se(res["flux"]["cross"][:, col] - res["flux"]["plane"][:, col])
-    assert abs(m) < 4 * e, (m, e)
-    m, e = mean_se(interface_jump(ch, res, key))
-    assert abs(m) < 4 * e, (m, e)
+    assert_resolved_zero("flux mismatch", res["flux"]["cross"][:, col] - res["flux"]["plane"][:, col],
+                         PATCH_SE_MAX[case, "flux"])
+    assert_resolved_zero("interface jump", interface_jump(ch, res, key), PATCH_SE_MAX[case, "jump"])
 
 
 def test_short_equilibrium_is_uniform(edge):
