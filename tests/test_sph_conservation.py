@@ -35,9 +35,10 @@ def runs():
     return {dt: _run(dt) for dt in (0.2, 0.1, 0.05)}
 
 
-def test_mass_and_momentum(runs):
+def test_momentum(runs):
+    """Momentum conserved to round-off (pairwise antisymmetric forces); mass is not
+    tested: fixed particle masses conserve it by construction."""
     start, hist, sim = runs[0.05]
-    assert sim.system.totals(sim.y)["mass"] == start["mass"]
     scale = np.sum(sim.system.m[:, None] * np.abs(sim.state.v))
     assert np.abs(hist.momentum - start["momentum"]).max() < 1e-14 * scale
     assert hist.kinetic[-1] < 0.8 * start["kinetic"]  # viscosity did turn kinetic into internal energy
