@@ -33,12 +33,21 @@ amplitude of the measured :math:`U_d(s, t_m)` on the template,
 .. math::
     r = \frac{\sum_s U_d(s)\,T(s)}{\sum_s T(s)^2},\qquad T(s) = D_d(c_{eff}(t_m - t_1) - s,\ t_1),
 
-is linear in the noise, so its mean over runs is unbiased, and ``R = r^2`` is the
-reflected energy fraction of the incident wave shape.  ``c_eff`` is the speed of the
-incident wave's centroid between launch and :math:`t_1` (the SPH's own, a little off
-the EOS sound speed).  An upper bound on the whole reflected energy, of any shape, is
-:math:`W = \sum_{window} U_d^2 / \sum_s D_d(s, t_1)^2` over ``s`` in
-``[dr, 3 dr + lambda]``; it is biased upward by the twins' decorrelated noise.
+is linear in the noise, so its mean over runs is unbiased.  ``c_eff`` is the speed of the
+incident wave's centroid between launch and :math:`t_1` (the SPH's own, about 6% above
+the EOS sound speed).  The template is lossless, but on its way from :math:`t_1` to
+:math:`t_m` the wave is damped by the fluid's viscosity and conduction, most at short
+wavelengths.  :func:`_free_attenuation` measures that: the same hump, in a taller SPH
+zone, runs the same path :math:`c(t_m - t_1)` through open fluid and keeps the amplitude
+``a`` of its own template (``mirror=False``).  The band's reflection coefficient is
+:math:`r = r_{band}/a`, and :math:`R = r^2` is the reflected energy fraction of the wave
+that reached the band.  ``a`` comes from one seed: the open run meets no MD noise.
+
+Diagnostics: :math:`W = \sum_{window} U_d^2 / \sum_s D_d(s, t_1)^2` over ``s`` in
+``[dr, 3 dr + lambda]`` holds the reflected energy of any shape, but also the twins'
+decorrelated noise.  ``r_wall`` is the SPH top wall's own reflection of the same hump run
+up over the same path (:func:`_wall_reflection`), divided by ``a``: measured 0.5-0.8, not the 1 of a
+rigid wall, so that wall is no reference for the band.
 
 The estimate over ``runs`` seeds decides ``R < 5%`` at two standard errors: 'yes' if
 :math:`(|\bar r| + 2\,SE)^2 < 0.05`, 'no' if :math:`(|\bar r| - 2\,SE)^2 > 0.05`,
@@ -95,22 +104,35 @@ def riemann_rows(ch: CoupledChannel, rho0: float, c0: float, P0: float):
     return s, 0.5 * (a - uy), 0.5 * (a + uy)
 
 
-def launch(ch: CoupledChannel, lam: float, amp: float, y0: float, c0: float) -> None:
-    """Lay the down-running compression hump (front at ``y0``, length ``lam``) into the SPH fluid."""
+def launch(ch: CoupledChannel, lam: float, amp: float, y0: float, c0: float, up: bool = False,
+           keep: str = "below") -> None:
+    r"""Lay a compression hump on ``[y0, y0 + lam]`` into the SPH fluid, running down (or ``up``).
+
+    The hump is made by displacing rows, which leaves the rows on one side shifted by
+    ``A lam / 2``.  ``keep='below'``: the rows below stay, those above move down,
+    :math:`\xi = -\int_{y_0}^y\delta\rho/\rho` (the MD is untouched until the wave
+    arrives; the top wall answers with a rarefaction).  ``keep='above'``: the rows above stay,
+    those below move up, :math:`\xi = \int_y^{y_0+\lambda}\delta\rho/\rho` (the top wall is
+    untouched; the band answers).
+    """
+    if keep not in ("below", "above"):
+        raise ValueError(f"keep: must be 'below' or 'above', got {keep!r}")
     s = ch.sph
     fl = s.fluid
     y = s.x[fl, 1] + s.y0
     sfrac = np.clip((y - y0) / lam, 0.0, 1.0)
     drho = amp * np.sin(np.pi * sfrac) ** 2
-    # xi(y) = -int_{y0}^{y} drho dy: the rows above the hump move down by A lam/2
-    s.x[fl, 1] -= amp * lam * (sfrac / 2 - np.sin(2 * np.pi * sfrac) / (4 * np.pi))
+    if keep == "above":
+        s.x[fl, 1] += amp * lam * ((1 - sfrac) / 2 + np.sin(2 * np.pi * sfrac) / (4 * np.pi))
+    else:
+        s.x[fl, 1] -= amp * lam * (sfrac / 2 - np.sin(2 * np.pi * sfrac) / (4 * np.pi))
     P = np.asarray(ch.params.eos.pressure(ch.params.rho, s.e[fl]))
     s.e[fl] += P / ch.params.rho * drho  # de = (P / rho^2) d rho, isentropic
-    s.v[fl, 1] += -c0 * drho
+    s.v[fl, 1] += (c0 if up else -c0) * drho
 
 
 def reflection_estimates(s0, D0, s1, D1, sm, Um, t1: float, tm: float, dr: float, lam: float,
-                         front: float, c: float) -> dict:
+                         front: float, c: float, mirror: bool = True) -> dict:
     r"""Reflection of one paired run from its paired differences (module doc).
 
     ``s0, D0``: row heights above the interface and :math:`D_d` at launch; ``s1, D1`` at
@@ -121,6 +143,8 @@ def reflection_estimates(s0, D0, s1, D1, sm, Um, t1: float, tm: float, dr: float
     (amplitude on the template), ``W`` (windowed difference energy over the incident
     energy at ``t1``), ``c_eff`` (speed of the incident wave's centroid) and ``template``
     (``T`` on the rows of ``sm``, zero on the rows within ``dr`` of the interface).
+    ``mirror=False``: the template is the incident wave run on down by ``c_eff (tm - t1)``,
+    for a wave that meets nothing (``Um`` is then its own D at ``tm``).
     """
     def centroid(s, D, lo):
         w = D * ((s >= lo) & (s <= lo + lam + 2 * dr))
@@ -130,7 +154,8 @@ def reflection_estimates(s0, D0, s1, D1, sm, Um, t1: float, tm: float, dr: float
     c1, inc = centroid(s1, D1, front - dr - c * t1)
     c_eff = (c0 - c1) / t1
     order = np.argsort(s1)
-    q = c_eff * (tm - t1) - sm  # where the template's rows were at t1
+    # where the template's rows were at t1: reflected at s = 0, or (not mirror) run on down
+    q = c_eff * (tm - t1) - sm if mirror else sm + c_eff * (tm - t1)
     inside = (q >= s1[order[0]]) & (q <= s1[order[-1]])
     T = np.where(inside, CubicSpline(s1[order], inc[order])(np.clip(q, s1[order[0]], s1[order[-1]])), 0.0)
     free = sm >= dr  # rows clear of the ghosts
@@ -138,6 +163,67 @@ def reflection_estimates(s0, D0, s1, D1, sm, Um, t1: float, tm: float, dr: float
     window = free & (sm <= 3 * dr + lam)
     W = float(np.sum(Um[window] ** 2) / np.sum(inc ** 2))
     return {"r": r, "W": W, "c_eff": float(c_eff), "template": np.where(free, T, 0.0)}
+
+
+def _wall_reflection(ch: CoupledChannel, twin: dict, lam: float, amp: float, gap: float, c0: float,
+                     state: tuple, n1: int, nm: int, bar) -> float:
+    r"""Amplitude ratio of the same hump reflected by the SPH's rigid top wall over the same path.
+
+    The hump runs up from ``gap`` below the top wall; in the distance below the wall,
+    :math:`\tilde s = L - s`, the geometry is the band's, with U incident and D reflected.
+    Its reflection never meets the MD's noise (the rows below, moved up by ``A lam/2``, send
+    their disturbance up behind it), so one seed gives it.
+    """
+    p = ch.params
+    L = p.sph_rows * p.spacing
+    pc = copy.deepcopy(ch)
+    launch(pc, lam, amp, p.y_interface + L - gap - lam, c0, up=True, keep="above")
+    got = {0: riemann_rows(pc, *state)}
+    pc.run(n1, bar=bar)
+    got[n1] = riemann_rows(pc, *state)
+    pc.run(nm - n1, bar=bar)
+    got[nm] = riemann_rows(pc, *state)
+    (s0, _, Up0), (s1, _, Up1), (sm, Dpm, _) = got[0], got[n1], got[nm]
+    est = reflection_estimates(L - s0, Up0 - twin[0][2], L - s1, Up1 - twin[n1][2], L - sm,
+                               Dpm - twin[nm][1], n1 * p.h, nm * p.h, p.dr, lam, gap, c0)
+    return est["r"]
+
+
+def _free_attenuation(base: ChannelParams, bf, lambdas, amp: float, gap: float, c0: float, state: tuple,
+                      n1: int, nm: dict, n_eq: int, seed: int, bar) -> dict:
+    r"""Amplitude ratio of each hump after the band run's path, ``c (t_m - t_1)``, through open fluid.
+
+    A taller SPH zone holds the hump ``H = lam + 4 dr`` higher than in the band run, so that
+    at ``t_m`` it is still ``2 dr`` above the interface.  It runs down with the top wall
+    untouched (``keep='above'``); what the band answers runs up behind it as U and never
+    enters its D.  The ratio is the fluid's own attenuation (viscosity and conduction, which
+    damp the short waves most) that the band run's measured amplitude carries too.
+    """
+    lam_max = max(lambdas)
+    rows = int(math.ceil((gap + 2 * lam_max + 5 * base.dr + 1.0) / base.spacing))
+    ch = CoupledChannel(replace(base, sph_rows=max(rows, base.sph_rows), seed=seed), bf)
+    ch.run(n_eq, bar=bar)
+    dr, h = base.dr, base.h
+    out = {}
+    for lam in lambdas:
+        H = lam + 4 * dr
+        front = gap + H
+        got = {}
+        for label, pulse in (("p", True), ("n", False)):
+            pc = copy.deepcopy(ch)
+            if pulse:
+                launch(pc, lam, amp, base.y_interface + front, c0, keep="above")
+            got[label, 0] = riemann_rows(pc, *state)
+            pc.run(n1, bar=bar)
+            got[label, n1] = riemann_rows(pc, *state)
+            pc.run(nm[lam] - n1, bar=bar)
+            got[label, nm[lam]] = riemann_rows(pc, *state)
+        (s0, Dp0, _), (s1, Dp1, _), (sm, Dpm, _) = got["p", 0], got["p", n1], got["p", nm[lam]]
+        est = reflection_estimates(s0, Dp0 - got["n", 0][1], s1, Dp1 - got["n", n1][1], sm,
+                                   Dpm - got["n", nm[lam]][1], n1 * h, nm[lam] * h, dr, lam, front, c0,
+                                   mirror=False)
+        out[lam] = est["r"]
+    return out
 
 
 def _mean_se(a) -> tuple[float, float]:
@@ -155,7 +241,7 @@ def decide(r: float, se: float, limit: float = R_LIMIT) -> str:
     return "undecided"
 
 
-def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.02,
+def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
                      channel: ChannelParams | None = None, boundary_force=None,
                      equilibrate: float = 20.0, gap: float = 6.0, progress: bool = False) -> dict:
     r"""Reflected fraction of a compression pulse at each wavelength, over ``runs`` paired runs.
@@ -218,11 +304,12 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.02,
     n1 = int(round((gap - dr) / c0 / h))
     nm = {lam: int(round((gap + lam + 2 * dr) / c0 / h)) for lam in lambdas}
     n_eq = int(round(equilibrate / h))
-    total = runs * (n_eq + max(nm.values()) + sum(nm.values()))
+    total = (runs + 1) * n_eq + (runs + 3) * sum(nm.values()) + runs * max(nm.values())
     bar = tqdm(total=total, desc="pulse", unit="step", disable=not progress, leave=False)
     keys = ("r", "r_twin", "W", "c_eff", "energy_difference", "amplitude_difference")
     per_run = {lam: {k: [] for k in keys} for lam in lambdas}
     y0 = base.y_interface + gap
+    wall = {}
     try:
         for k in range(runs):
             ch = CoupledChannel(replace(base, seed=seed + k), bf)
@@ -230,10 +317,14 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.02,
             # the twin without the pulse, sampled at launch, t1 and every t_m
             twin = copy.deepcopy(ch)
             marks = sorted({0, n1, *nm.values()})
-            ref = {}
+            tw = {}
             for i, n in enumerate(marks):
                 twin.run(n - (marks[i - 1] if i else 0), bar=bar)
-                ref[n] = riemann_rows(twin, rho0, c0, P0)
+                tw[n] = riemann_rows(twin, rho0, c0, P0)
+            if k == 0:
+                for lam in lambdas:
+                    wall[lam] = _wall_reflection(ch, tw, lam, amplitude, gap, c0, (rho0, c0, P0),
+                                                 n1, nm[lam], bar)
             for lam in lambdas:
                 pc = copy.deepcopy(ch)
                 launch(pc, lam, amplitude, y0, c0)
@@ -243,7 +334,7 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.02,
                 pc.run(nm[lam] - n1, bar=bar)
                 got[nm[lam]] = riemann_rows(pc, rho0, c0, P0)
                 (s0, Dp0, _), (s1, Dp1, _), (sm, _, Upm) = got[0], got[n1], got[nm[lam]]
-                Dn0, Dn1, Unm = ref[0][1], ref[n1][1], ref[nm[lam]][2]
+                Dn0, Dn1, Unm = tw[0][1], tw[n1][1], tw[nm[lam]][2]
                 est = reflection_estimates(s0, Dp0 - Dn0, s1, Dp1 - Dn1, sm, Upm - Unm,
                                            n1 * h, nm[lam] * h, dr, lam, gap, c0)
                 T = est.pop("template")
@@ -254,6 +345,8 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.02,
                 est["amplitude_difference"] = float(np.sum((Upm - Unm)[above] ** 2) / inc)
                 for key in keys:
                     per_run[lam][key].append(est[key])
+        free = _free_attenuation(base, bf, lambdas, amplitude, gap, c0, (rho0, c0, P0), n1, nm, n_eq,
+                                 seed, bar)
     finally:
         bar.close()
     rows = []
@@ -262,9 +355,12 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.02,
         row = {"lam": lam, "lam_dr": lam / dr, "t1": n1 * h, "t_meas": nm[lam] * h}
         for key in keys:
             row[key], row[key + "_se"] = _mean_se(pr[key])
-        row["R"] = row["r"] ** 2
-        row["R_hi"] = (abs(row["r"]) + 2 * row["r_se"]) ** 2
-        row["decided"] = decide(row["r"], row["r_se"])
+        a = row["attenuation"] = free[lam]
+        row["r_wall"] = wall[lam] / a
+        row["r_rel"], row["r_rel_se"] = row["r"] / a, row["r_se"] / abs(a)
+        row["R"] = row["r_rel"] ** 2
+        row["R_hi"] = (abs(row["r_rel"]) + 2 * row["r_rel_se"]) ** 2
+        row["decided"] = decide(row["r_rel"], row["r_rel_se"])
         row["per_run"] = {key: v.tolist() for key, v in pr.items()}
         rows.append(row)
     return {"c": c0, "P": P0, "channel": base.todict(), "runs": int(runs), "seed": int(seed),

@@ -39,6 +39,18 @@ def test_projection_recovers_a_known_reflection(r):
     assert est["W"] == pytest.approx(r * r, rel=1e-6, abs=1e-12)
 
 
+def test_open_fluid_template_gives_the_attenuation():
+    """mirror=False: a hump that runs on down and keeps a fraction a of its shape gives r = a."""
+    s = np.arange(60) + 0.5
+    c, lam, dr, front = 5.0, 10.0, 2.5, 30.0
+    t1, tm = (front - 20.0) / c, (front - 5.0) / c
+    D0, D1 = hump(s, front, lam, 0.1), hump(s, front - c * t1, lam, 0.1)
+    Dm = 0.6 * hump(s, front - c * tm, lam, 0.1)
+    est = reflection_estimates(s, D0, s, D1, s, Dm, t1, tm, dr, lam, front, c, mirror=False)
+    assert est["c_eff"] == pytest.approx(c, rel=1e-9)
+    assert est["r"] == pytest.approx(0.6, rel=1e-9)  # an integer shift of 15 rows: no interpolation
+
+
 def test_projection_is_unbiased_with_the_least_squares_variance():
     """White noise sigma on every row: the mean of r over 400 realisations is r within 4 SE, and its
     spread is the least-squares sigma / |T| (to 10%), far below the noise energy's effect on W."""
