@@ -294,7 +294,7 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
     lam_max = min(top - gap - 2 * dr, 2 * base.md_height - 2 * dr)
     for lam in lambdas:
         if not (np.isfinite(lam) and base.spacing <= lam <= lam_max):
-            raise ValueError(f"lambdas: each must be in [spacing, {lam_max:g}] (the hump and its "
+            raise ValueError(f"lambdas: must be in [spacing, {lam_max:g}] each (the hump and its "
                              f"reflection stay in the SPH zone, clear of the MD floor's echo), got {lam!r}")
     bf = boundary_force if boundary_force is not None else fit_boundary_force(base.rho, base.kT)
     probe = CoupledChannel(replace(base, seed=seed), bf, thermalize=0)

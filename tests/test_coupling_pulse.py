@@ -118,3 +118,17 @@ def test_launched_hump_is_a_down_running_simple_wave(small):
     assert np.sum((Dp - Dn)[hump_rows]) * ch.params.spacing == pytest.approx(expect, rel=3 * amp)
     assert abs(np.sum((Up - Un)[hump_rows])) < 0.05 * expect
     assert np.max(np.abs(Dn)) > 0.02 * np.max(Dp - Dn)  # the twin's rows do carry noise
+
+
+@pytest.mark.parametrize("kw, name", [(dict(runs=1), "runs"), (dict(runs=2.5), "runs"), (dict(amplitude=0.0), "amplitude"),
+                                      (dict(amplitude=float("nan")), "amplitude"), (dict(lambdas=[40.0]), "lambdas"),
+                                      (dict(lambdas=[0.5]), "lambdas"), (dict(gap=1.0), "gap"),
+                                      (dict(equilibrate=-1.0), "equilibrate")])
+def test_bad_input_names_the_parameter(kw, name):
+    """Refused before any run, with the parameter's name and its allowed range."""
+    from coupling.pulse import pulse_reflection
+
+    args = dict(lambdas=[5.0], runs=2)
+    args.update(kw)
+    with pytest.raises(ValueError, match=f"^{name}: must be"):
+        pulse_reflection(**args)
