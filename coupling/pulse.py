@@ -41,7 +41,8 @@ wavelengths.  :func:`_free_attenuation` measures that: the same hump, in a talle
 zone, runs the same path :math:`c(t_m - t_1)` through open fluid and keeps the amplitude
 ``a`` of its own template (``mirror=False``).  The band's reflection coefficient is
 :math:`r = r_{band}/a`, and :math:`R = r^2` is the reflected energy fraction of the wave
-that reached the band.  ``a`` comes from one seed: the open run meets no MD noise.
+that reached the band.  ``a`` is the mean over ``attenuation_runs`` seeds: the open run
+is paired too, but its value still varies between seeds (by about 15% at lambda = 2 dr).
 
 Diagnostics: :math:`W = \sum_{window} U_d^2 / \sum_s D_d(s, t_1)^2` over ``s`` in
 ``[dr, 3 dr + lambda]`` holds the reflected energy of any shape, but also the twins'
@@ -193,20 +194,20 @@ def _free_attenuation(base: ChannelParams, bf, lambdas, amp: float, gap: float, 
                       n1: int, nm: dict, n_eq: int, seed: int, bar) -> dict:
     r"""Amplitude ratio of each hump after the band run's path, ``c (t_m - t_1)``, through open fluid.
 
-    A taller SPH zone holds the hump ``H = lam + 4 dr`` higher than in the band run, so that
-    at ``t_m`` it is still ``2 dr`` above the interface.  It runs down with the top wall
+    A taller SPH zone holds the hump ``H = lam + 6 dr`` higher than in the band run, so that
+    at ``t_m`` it is still about ``4 dr`` above the interface.  It runs down with the top wall
     untouched (``keep='above'``); what the band answers runs up behind it as U and never
     enters its D.  The ratio is the fluid's own attenuation (viscosity and conduction, which
     damp the short waves most) that the band run's measured amplitude carries too.
     """
     lam_max = max(lambdas)
-    rows = int(math.ceil((gap + 2 * lam_max + 5 * base.dr + 1.0) / base.spacing))
+    rows = int(math.ceil((gap + 2 * lam_max + 7 * base.dr + 1.0) / base.spacing))
     ch = CoupledChannel(replace(base, sph_rows=max(rows, base.sph_rows), seed=seed), bf)
     ch.run(n_eq, bar=bar)
     dr, h = base.dr, base.h
     out = {}
     for lam in lambdas:
-        H = lam + 4 * dr
+        H = lam + 6 * dr
         front = gap + H
         got = {}
         for label, pulse in (("p", True), ("n", False)):
@@ -243,7 +244,8 @@ def decide(r: float, se: float, limit: float = R_LIMIT) -> str:
 
 def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
                      channel: ChannelParams | None = None, boundary_force=None,
-                     equilibrate: float = 20.0, gap: float = 6.0, progress: bool = False) -> dict:
+                     equilibrate: float = 20.0, gap: float = 6.0, attenuation_runs: int = 4,
+                     progress: bool = False) -> dict:
     r"""Reflected fraction of a compression pulse at each wavelength, over ``runs`` paired runs.
 
     Parameters
@@ -262,19 +264,24 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
         Coupled run before the pulse [time].
     gap : float
         Height of the hump's front above the interface at launch.
+    attenuation_runs : int
+        Seeds ``seed, seed + 1, ...`` of the open-fluid runs that give the attenuation
+        ``a`` (mean +- SE); at least 2.
 
     Returns
     -------
     dict
         ``c``, ``P`` (EOS sound speed and pressure of the fluid), ``channel`` (its
         ``todict``), ``runs``, ``seed``, ``amplitude`` and ``rows``: one dict per wavelength
-        with ``lam``, ``lam_dr``, ``r``/``r_se`` (amplitude ratio on the incident wave shape),
-        ``R = r^2``, ``R_hi = (|r| + 2 SE)^2``, ``decided`` (:func:`decide`), ``W``/``W_se``
-        (windowed difference energy, an upper bound), ``r_twin``/``r_twin_se`` (the twin's
+        with ``lam``, ``lam_dr``, ``r``/``r_se`` (``r_band``: amplitude ratio on the lossless
+        incident wave shape), ``attenuation``/``_se`` (``a``), ``r_rel``/``_se`` (``r =
+        r_band / a``, the band's reflection coefficient), ``R = r^2``, ``R_hi = (|r| + 2
+        SE)^2``, ``decided`` (:func:`decide`), ``r_wall`` (the top wall's, over ``a``),
+        ``W``/``W_se`` (windowed difference energy, noise included), ``r_twin``/``r_twin_se`` (the twin's
         own projection on the template: its mean is the static part the pairing removes,
         its spread the noise of one run), ``c_eff``/``c_eff_se``, the first
         example's ``energy_difference``/``_se`` and ``amplitude_difference``/``_se``, and
-        ``per_run`` (the per-seed values).
+        ``per_run`` (the per-seed values; :func:`summary` turns them into the row).
     """
     from tqdm.auto import tqdm
 
@@ -283,6 +290,8 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
     lambdas = [float(v) for v in lambdas]
     if not (isinstance(runs, (int, np.integer)) and runs >= 2):
         raise ValueError(f"runs: must be an integer >= 2 (standard errors over runs), got {runs!r}")
+    if not (isinstance(attenuation_runs, (int, np.integer)) and attenuation_runs >= 2):
+        raise ValueError(f"attenuation_runs: must be an integer >= 2, got {attenuation_runs!r}")
     if not (np.isfinite(amplitude) and 0 < amplitude <= 0.1):
         raise ValueError(f"amplitude: must be in (0, 0.1] (a linear wave), got {amplitude!r}")
     if not (np.isfinite(equilibrate) and equilibrate >= 0):
@@ -304,7 +313,8 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
     n1 = int(round((gap - dr) / c0 / h))
     nm = {lam: int(round((gap + lam + 2 * dr) / c0 / h)) for lam in lambdas}
     n_eq = int(round(equilibrate / h))
-    total = (runs + 1) * n_eq + (runs + 3) * sum(nm.values()) + runs * max(nm.values())
+    total = ((runs + attenuation_runs) * n_eq + (runs + 1 + 2 * attenuation_runs) * sum(nm.values())
+             + runs * max(nm.values()))
     bar = tqdm(total=total, desc="pulse", unit="step", disable=not progress, leave=False)
     keys = ("r", "r_twin", "W", "c_eff", "energy_difference", "amplitude_difference")
     per_run = {lam: {k: [] for k in keys} for lam in lambdas}
@@ -345,24 +355,35 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
                 est["amplitude_difference"] = float(np.sum((Upm - Unm)[above] ** 2) / inc)
                 for key in keys:
                     per_run[lam][key].append(est[key])
-        free = _free_attenuation(base, bf, lambdas, amplitude, gap, c0, (rho0, c0, P0), n1, nm, n_eq,
-                                 seed, bar)
+        free = [_free_attenuation(base, bf, lambdas, amplitude, gap, c0, (rho0, c0, P0), n1, nm, n_eq,
+                                  seed + j, bar) for j in range(attenuation_runs)]
     finally:
         bar.close()
-    rows = []
-    for lam in lambdas:
-        pr = {key: np.array(v) for key, v in per_run[lam].items()}
-        row = {"lam": lam, "lam_dr": lam / dr, "t1": n1 * h, "t_meas": nm[lam] * h}
-        for key in keys:
-            row[key], row[key + "_se"] = _mean_se(pr[key])
-        a = row["attenuation"] = free[lam]
-        row["r_wall"] = wall[lam] / a
-        row["r_rel"], row["r_rel_se"] = row["r"] / a, row["r_se"] / abs(a)
-        row["R"] = row["r_rel"] ** 2
-        row["R_hi"] = (abs(row["r_rel"]) + 2 * row["r_rel_se"]) ** 2
-        row["decided"] = decide(row["r_rel"], row["r_rel_se"])
-        row["per_run"] = {key: v.tolist() for key, v in pr.items()}
-        rows.append(row)
+    rows = [summary(lam, dr, per_run[lam], [f[lam] for f in free], wall[lam]) for lam in lambdas]
+    for row in rows:
+        row.update(t1=n1 * h, t_meas=nm[row["lam"]] * h)
     return {"c": c0, "P": P0, "channel": base.todict(), "runs": int(runs), "seed": int(seed),
             "amplitude": float(amplitude), "equilibrate": float(equilibrate), "gap": float(gap),
-            "rows": rows}
+            "attenuation_runs": int(attenuation_runs), "rows": rows}
+
+
+def summary(lam: float, dr: float, per_run: dict, attenuation: list, wall: float) -> dict:
+    r"""One wavelength's figures from the per-run values (keys of :func:`pulse_reflection`'s ``per_run``).
+
+    :math:`r = \bar r_{band}/\bar a`, its standard error from both:
+    :math:`SE_r^2 = (SE_{band}/\bar a)^2 + (\bar r_{band} SE_a/\bar a^2)^2`.
+    """
+    pr = {key: np.asarray(v, dtype=np.float64) for key, v in per_run.items()}
+    row = {"lam": float(lam), "lam_dr": float(lam / dr)}
+    for key, v in pr.items():
+        row[key], row[key + "_se"] = _mean_se(v)
+    a, a_se = _mean_se(attenuation)
+    row.update(attenuation=a, attenuation_se=a_se, attenuation_per_seed=[float(x) for x in attenuation],
+               r_wall=float(wall) / a)
+    row["r_rel"] = row["r"] / a
+    row["r_rel_se"] = math.hypot(row["r_se"] / a, row["r"] * a_se / a ** 2)
+    row["R"] = row["r_rel"] ** 2
+    row["R_hi"] = (abs(row["r_rel"]) + 2 * row["r_rel_se"]) ** 2
+    row["decided"] = decide(row["r_rel"], row["r_rel_se"])
+    row["per_run"] = {key: v.tolist() for key, v in pr.items()}
+    return row

@@ -31,21 +31,25 @@ from coupling.pulse import R_LIMIT, pulse_channel, pulse_reflection
 
 def table(res: dict) -> list[str]:
     """Lines of the result table of :func:`coupling.pulse.pulse_reflection`."""
-    ch = res["channel"]
-    out = [f"sound speed c = {res['c']:.3f}, P = {res['P']:.3f}; dr = {ch['dr']}, h = {ch['h']:g}, ghost "
-           f"window {ch['window']:g}, ghost rows {ch['ghost_rows']}, amplitude {res['amplitude']:g}, "
-           f"{res['runs']} paired runs (seeds {res['seed']}-{res['seed'] + res['runs'] - 1})",
-           "r = r_band / a: amplitude ratio at the band (r_band on the lossless incident shape, a = the same "
-           "path's attenuation in open fluid); R = r^2, R_hi = (|r| + 2 SE)^2",
-           f"{'lambda':>6} {'/dr':>4} | {'r_band +- SE':>16} {'a':>5} | {'r +- SE':>16} | {'R':>6} {'R_hi':>6} | "
-           f"{'R<' + format(R_LIMIT, '.0%') + '?':>9} | {'W +- SE':>15} {'r_wall':>6} {'c_eff':>5} | "
+    ch, s0, lim = res["channel"], res["seed"], format(R_LIMIT, ".0%")
+    out = [f"sound speed c = {res['c']:.3f}, P = {res['P']:.3f}; dr = {ch['dr']}, h = {ch['h']:g}, "
+           f"ghost window {ch['window']:g}, ghost rows {ch['ghost_rows']}, amplitude {res['amplitude']:g}, "
+           f"{res['runs']} paired runs (seeds {s0}-{s0 + res['runs'] - 1})",
+           "r = r_band / a: amplitude ratio at the band (r_band on the lossless incident shape, a = the "
+           f"same path's attenuation in open fluid, seeds {s0}-{s0 + res['attenuation_runs'] - 1}); "
+           "R = r^2, R_hi = (|r| + 2 SE)^2",
+           f"{'lambda':>6} {'/dr':>4} | {'r_band +- SE':>16} {'a +- SE':>14} | {'r +- SE':>16} | "
+           f"{'R':>6} {'R_hi':>6} | {'R<' + lim + '?':>9} | {'W +- SE':>15} {'r_wall':>6} {'c_eff':>5} | "
            f"{'energy diff':>15} {'ampl diff':>15}"]
+
+    def pm(r, key, fmt):
+        return f"{format(r[key], fmt)} +- {r[key + '_se']:.3f}"
+
     for r in res["rows"]:
-        out.append(f"{r['lam']:6.1f} {r['lam_dr']:4.1f} | {r['r']:+7.3f} +- {r['r_se']:.3f} {r['attenuation']:5.3f} | "
-                   f"{r['r_rel']:+7.3f} +- {r['r_rel_se']:.3f} | {r['R']:6.4f} {r['R_hi']:6.4f} | "
-                   f"{r['decided']:>9} | {r['W']:6.3f} +- {r['W_se']:.3f} {r['r_wall']:6.3f} {r['c_eff']:5.2f} | "
-                   f"{r['energy_difference']:+6.3f} +- {r['energy_difference_se']:.3f} "
-                   f"{r['amplitude_difference']:6.3f} +- {r['amplitude_difference_se']:.3f}")
+        out.append(f"{r['lam']:6.1f} {r['lam_dr']:4.1f} | {pm(r, 'r', '+7.3f')} {pm(r, 'attenuation', '5.3f')} | "
+                   f"{pm(r, 'r_rel', '+7.3f')} | {r['R']:6.4f} {r['R_hi']:6.4f} | {r['decided']:>9} | "
+                   f"{pm(r, 'W', '6.3f')} {r['r_wall']:6.3f} {r['c_eff']:5.2f} | "
+                   f"{pm(r, 'energy_difference', '+6.3f')} {pm(r, 'amplitude_difference', '6.3f')}")
     return out
 
 
@@ -54,16 +58,20 @@ def main(argv=None) -> int:
     ap.add_argument("--wavelengths", type=float, nargs="+", default=[5.0, 10.0, 20.0])
     ap.add_argument("--runs", type=int, default=16, help="paired runs (seeds), >= 2")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--amplitude", type=float, default=0.05, help="crest delta rho / rho (signal over the MD noise grows with it)")
+    ap.add_argument("--amplitude", type=float, default=0.05,
+                    help="crest delta rho / rho (the signal over the MD noise grows with it)")
     ap.add_argument("--window", type=float, default=0.1, help="ghost window (must follow the wave)")
     ap.add_argument("--ghost-rows", default="follow", help="fixed or follow (default follow)")
     ap.add_argument("--equilibrate", type=float, default=20.0, help="coupled run before the pulse")
+    ap.add_argument("--attenuation-runs", type=int, default=4,
+                    help="seeds of the open-fluid runs that give a")
     ap.add_argument("--json", default=None, help="also write the result (with per-run values) to this file")
     args = ap.parse_args(argv)
     try:
         ch = pulse_channel(window=args.window, ghost_rows=args.ghost_rows)
         res = pulse_reflection(args.wavelengths, args.runs, seed=args.seed, amplitude=args.amplitude,
-                               channel=ch, equilibrate=args.equilibrate, progress=sys.stderr.isatty())
+                               channel=ch, equilibrate=args.equilibrate,
+                               attenuation_runs=args.attenuation_runs, progress=sys.stderr.isatty())
     except ValueError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

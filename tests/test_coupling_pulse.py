@@ -123,7 +123,8 @@ def test_launched_hump_is_a_down_running_simple_wave(small):
 @pytest.mark.parametrize("kw, name", [(dict(runs=1), "runs"), (dict(runs=2.5), "runs"), (dict(amplitude=0.0), "amplitude"),
                                       (dict(amplitude=float("nan")), "amplitude"), (dict(lambdas=[40.0]), "lambdas"),
                                       (dict(lambdas=[0.5]), "lambdas"), (dict(gap=1.0), "gap"),
-                                      (dict(equilibrate=-1.0), "equilibrate")])
+                                      (dict(equilibrate=-1.0), "equilibrate"),
+                                      (dict(attenuation_runs=1), "attenuation_runs")])
 def test_bad_input_names_the_parameter(kw, name):
     """Refused before any run, with the parameter's name and its allowed range."""
     from coupling.pulse import pulse_reflection
