@@ -15,9 +15,17 @@ decorrelated noise), the SPH top wall's own reflection ``r_wall`` (same normalis
 wave's measured speed, and the first example's two estimators over all rows (energy
 difference, which can come out negative; squared amplitude difference, biased up).
 
+Measured (``--runs 32``, seeds 1-32, amplitude 0.05; a from seeds 1-4): R = 0.065 +- 0.010,
+0.054 +- 0.010 and 0.045 +- 0.006 at lambda = 2, 4 and 8 dr (r = 0.255 +- 0.020, 0.232 +- 0.022,
+0.213 +- 0.013; a = 0.62, 0.70, 0.82).  The reflected energy is at the 5% level: at two SE it is
+below 8.7%, 7.6% and 5.7%, and 32 runs do not decide whether it is below 5%.  The first
+example's estimators on 16 runs at amplitude 0.02 (its default): energy difference +0.22 +- 0.30,
+-0.01 +- 0.15, +0.01 +- 0.10; squared amplitude difference 0.17 +- 0.12, 0.18 +- 0.04,
+0.27 +- 0.03.
+
 Example::
 
-    python examples/coupled_pulse.py --runs 16 --amplitude 0.05
+    python examples/coupled_pulse.py --runs 32
 """
 
 from __future__ import annotations
@@ -56,7 +64,7 @@ def table(res: dict) -> list[str]:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--wavelengths", type=float, nargs="+", default=[5.0, 10.0, 20.0])
-    ap.add_argument("--runs", type=int, default=16, help="paired runs (seeds), >= 2")
+    ap.add_argument("--runs", type=int, default=32, help="paired runs (seeds), >= 2")
     ap.add_argument("--seed", type=int, default=1)
     ap.add_argument("--amplitude", type=float, default=0.05,
                     help="crest delta rho / rho (the signal over the MD noise grows with it)")
