@@ -34,21 +34,22 @@ amplitude of the measured :math:`U_d(s, t_m)` on the template,
     r = \frac{\sum_s U_d(s)\,T(s)}{\sum_s T(s)^2},\qquad T(s) = D_d(c_{eff}(t_m - t_1) - s,\ t_1),
 
 is linear in the noise, so its mean over runs is unbiased.  ``c_eff`` is the speed of the
-incident wave's centroid between launch and :math:`t_1` (the SPH's own, about 6% above
-the EOS sound speed).  The template is lossless, but on its way from :math:`t_1` to
+incident wave's centroid between launch and :math:`t_1` (the SPH's own, 6-10% above
+the EOS sound speed at A = 0.05).  The template is lossless, but on its way from :math:`t_1` to
 :math:`t_m` the wave is damped by the fluid's viscosity and conduction, most at short
 wavelengths.  :func:`_free_attenuation` measures that: the same hump, in a taller SPH
 zone, runs the same path :math:`c(t_m - t_1)` through open fluid and keeps the amplitude
 ``a`` of its own template (``mirror=False``).  The band's reflection coefficient is
 :math:`r = r_{band}/a`, and :math:`R = r^2` is the reflected energy fraction of the wave
-that reached the band.  ``a`` is the mean over ``attenuation_runs`` seeds: the open run
-is paired too, but its value still varies between seeds (by about 15% at lambda = 2 dr).
+that reached the band.  ``a`` is the mean over ``attenuation_runs`` seeds.  The open run
+is paired too; with the hump ``6 dr`` clear of the band at ``t_m`` its spread over seeds
+is about 1.5% (at ``4 dr`` the band's noise reached the hump's front and it was 15%).
 
 Diagnostics: :math:`W = \sum_{window} U_d^2 / \sum_s D_d(s, t_1)^2` over ``s`` in
 ``[dr, 3 dr + lambda]`` holds the reflected energy of any shape, but also the twins'
 decorrelated noise.  ``r_wall`` is the SPH top wall's own reflection of the same hump run
-up over the same path (:func:`_wall_reflection`), divided by ``a``: measured 0.5-0.8, not the 1 of a
-rigid wall, so that wall is no reference for the band.
+up over the same path (:func:`_wall_reflection`), divided by ``a``: measured 0.5-0.7,
+not the 1 of a rigid wall, so that wall is no reference for the band.
 
 The estimate over ``runs`` seeds decides ``R < 5%`` at two standard errors: 'yes' if
 :math:`(|\bar r| + 2\,SE)^2 < 0.05`, 'no' if :math:`(|\bar r| - 2\,SE)^2 > 0.05`,
