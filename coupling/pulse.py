@@ -1,0 +1,390 @@
+r"""Reflection of a compression pulse at the MD/SPH band: paired runs and projection on the incident wave.
+
+A channel with a tall SPH zone above an MD zone with a specular floor is equilibrated at
+rho = kT = 1.  A single compression hump of length :math:`\lambda` moving down is then laid
+into the SPH fluid (:func:`launch`):
+
+.. math::
+    \frac{\delta\rho}{\rho} = A\sin^2\!\Big(\pi\frac{y - y_0}{\lambda}\Big),\quad
+    u_y = -c\,\frac{\delta\rho}{\rho},\quad \delta e = \frac{P}{\rho^2}\,\delta\rho\quad
+    (y_0 \le y \le y_0 + \lambda),
+
+by displacing the fluid rows by :math:`\xi(y) = -\int\delta\rho/\rho\,dy`.  Row by row
+(the particles of one initial lattice row, averaged over x) the down- and up-running
+Riemann amplitudes are :math:`D = \tfrac12(\delta P/\rho c - u_y)` and
+:math:`U = \tfrac12(\delta P/\rho c + u_y)` (:func:`riemann_rows`).
+
+**Paired runs.**  Each seed's equilibrated state is copied: one copy gets the pulse, its
+twin does not.  The twins carry the same MD noise until the pulse reaches the MD, and
+the SPH itself is deterministic, so the difference of the two runs' amplitudes
+(:math:`D_d = D^{pulse} - D^{twin}`, :math:`U_d` likewise) is the pulse alone.  After the
+pulse has entered the MD the twins' thermal noise decorrelates (MD chaos) and the
+difference carries that noise as well.
+
+**Projection.**  The incident wave is measured at :math:`t_1 = (g - dr)/c` (``g`` = gap
+between the interface and the hump's front), when its front is ``dr`` above the
+interface and the twins are still identical: :math:`D_d(s, t_1)`, with ``s`` the height
+above the interface.  A plane at ``s = 0`` reflecting a fraction ``r`` of the amplitude
+returns :math:`U(s, t) = r\,D_d(c(t - t_1) - s, t_1)`.  At
+:math:`t_m = (g + \lambda + 2dr)/c` this template lies on ``[2 dr, 2 dr + lambda]``,
+clear of the band, of the top wall and of the MD floor's echo.  The least-squares
+amplitude of the measured :math:`U_d(s, t_m)` on the template,
+
+.. math::
+    r = \frac{\sum_s U_d(s)\,T(s)}{\sum_s T(s)^2},\qquad T(s) = D_d(c_{eff}(t_m - t_1) - s,\ t_1),
+
+is linear in the noise, so its mean over runs is unbiased.  ``c_eff`` is the speed of the
+incident wave's centroid between launch and :math:`t_1` (the SPH's own, 6-10% above
+the EOS sound speed at A = 0.05).  The template is lossless, but on its way from :math:`t_1` to
+:math:`t_m` the wave is damped by the fluid's viscosity and conduction, most at short
+wavelengths.  :func:`_free_attenuation` measures that: the same hump, in a taller SPH
+zone, runs the same path :math:`c(t_m - t_1)` through open fluid and keeps the amplitude
+``a`` of its own template (``mirror=False``).  The band's reflection coefficient is
+:math:`r = r_{band}/a`, and :math:`R = r^2` is the reflected energy fraction of the wave
+that reached the band.  ``a`` is the mean over ``attenuation_runs`` seeds.  The open run
+is paired too; with the hump ``6 dr`` clear of the band at ``t_m`` its spread over seeds
+is about 1.5% (at ``4 dr`` the band's noise reached the hump's front and it was 15%).
+
+Diagnostics: :math:`W = \sum_{window} U_d^2 / \sum_s D_d(s, t_1)^2` over ``s`` in
+``[dr, 3 dr + lambda]`` holds the reflected energy of any shape, but also the twins'
+decorrelated noise.  ``r_wall`` is the SPH top wall's own reflection of the same hump run
+up over the same path (:func:`_wall_reflection`), divided by ``a``: measured 0.5-0.7,
+not the 1 of a rigid wall, so that wall is no reference for the band.
+
+The estimate over ``runs`` seeds decides ``R < 5%`` at two standard errors: 'yes' if
+:math:`(|\bar r| + 2\,SE)^2 < 0.05`, 'no' if :math:`(|\bar r| - 2\,SE)^2 > 0.05`,
+'undecided' otherwise.
+
+For comparison the result also holds the estimators of the first pulse example, over
+all fluid rows more than ``dr`` above the interface: the energy difference
+:math:`(\sum U_p^2 - \sum U_n^2)/(\sum D_p^2 - \sum D_n^2)|_{t=0}` (unbiased, but the
+difference of two noisy energies: it can come out negative) and the squared amplitude
+difference :math:`\sum (U_p - U_n)^2 / \ldots` (all rows' decorrelated noise biases it up).
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+from dataclasses import replace
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from .channel import ChannelParams, CoupledChannel
+from .md_zone import OuterWall
+
+#: The reflected energy fraction that the claim bounds.
+R_LIMIT = 0.05
+
+
+def pulse_channel(**kw) -> ChannelParams:
+    """The pulse channel: tall SPH zone (44 rows) over a 30 sigma MD zone, specular floor.
+
+    The ghost window is short (0.1) so that the ghosts follow the wave; ``interval = 20``
+    (h = 0.04) resolves the shortest wave, lambda = 2 dr, in time.
+    """
+    base = dict(nx=12, md_height=30.0, sph_rows=44, buffer=3.0, window=0.1, interval=20,
+                outer=OuterWall("specular"))
+    base.update(kw)
+    return ChannelParams(**base)
+
+
+def riemann_rows(ch: CoupledChannel, rho0: float, c0: float, P0: float):
+    """Height above the interface ``s``, and the (D, U) amplitudes of each fluid row (module doc).
+
+    Rows are Lagrangian, the particles of one initial lattice row: the hump displaces rows
+    by up to ``A lambda / 2``, which would empty fixed height bins.
+    """
+    p = ch.params
+    f = ch.sph.fields()
+    k = np.arange(f["y"].size) // p.nx  # the lattice row each fluid particle started in
+    n = np.bincount(k, minlength=p.sph_rows)
+    s = np.bincount(k, f["y"], p.sph_rows) / n - p.y_interface
+    a = (np.bincount(k, f["P"], p.sph_rows) / n - P0) / (rho0 * c0)
+    uy = np.bincount(k, f["u"][:, 1], p.sph_rows) / n
+    return s, 0.5 * (a - uy), 0.5 * (a + uy)
+
+
+def launch(ch: CoupledChannel, lam: float, amp: float, y0: float, c0: float, up: bool = False,
+           keep: str = "below") -> None:
+    r"""Lay a compression hump on ``[y0, y0 + lam]`` into the SPH fluid, running down (or ``up``).
+
+    The hump is made by displacing rows, which leaves the rows on one side shifted by
+    ``A lam / 2``.  ``keep='below'``: the rows below stay, those above move down,
+    :math:`\xi = -\int_{y_0}^y\delta\rho/\rho` (the MD is untouched until the wave
+    arrives; the top wall answers with a rarefaction).  ``keep='above'``: the rows above stay,
+    those below move up, :math:`\xi = \int_y^{y_0+\lambda}\delta\rho/\rho` (the top wall is
+    untouched; the band answers).
+    """
+    if keep not in ("below", "above"):
+        raise ValueError(f"keep: must be 'below' or 'above', got {keep!r}")
+    s = ch.sph
+    fl = s.fluid
+    y = s.x[fl, 1] + s.y0
+    sfrac = np.clip((y - y0) / lam, 0.0, 1.0)
+    drho = amp * np.sin(np.pi * sfrac) ** 2
+    if keep == "above":
+        s.x[fl, 1] += amp * lam * ((1 - sfrac) / 2 + np.sin(2 * np.pi * sfrac) / (4 * np.pi))
+    else:
+        s.x[fl, 1] -= amp * lam * (sfrac / 2 - np.sin(2 * np.pi * sfrac) / (4 * np.pi))
+    P = np.asarray(ch.params.eos.pressure(ch.params.rho, s.e[fl]))
+    s.e[fl] += P / ch.params.rho * drho  # de = (P / rho^2) d rho, isentropic
+    s.v[fl, 1] += (c0 if up else -c0) * drho
+
+
+def reflection_estimates(s0, D0, s1, D1, sm, Um, t1: float, tm: float, dr: float, lam: float,
+                         front: float, c: float, mirror: bool = True) -> dict:
+    r"""Reflection of one paired run from its paired differences (module doc).
+
+    ``s0, D0``: row heights above the interface and :math:`D_d` at launch; ``s1, D1`` at
+    ``t1``; ``sm, Um``: heights and :math:`U_d` at ``tm``; ``front``: the hump's front at
+    launch; ``c``: the EOS sound speed.  The incident wave is taken on ``[front - dr, front +
+    lam + dr]`` at launch, moved down by ``c t1`` at ``t1`` (what lies outside, as the
+    top wall's answer to the rows' displacement, is not the hump).  Returns ``r``
+    (amplitude on the template), ``W`` (windowed difference energy over the incident
+    energy at ``t1``), ``c_eff`` (speed of the incident wave's centroid) and ``template``
+    (``T`` on the rows of ``sm``, zero on the rows within ``dr`` of the interface).
+    ``mirror=False``: the template is the incident wave run on down by ``c_eff (tm - t1)``,
+    for a wave that meets nothing (``Um`` is then its own D at ``tm``).
+    """
+    def centroid(s, D, lo):
+        w = D * ((s >= lo) & (s <= lo + lam + 2 * dr))
+        return np.sum(s * w) / np.sum(w), w
+
+    c0, _ = centroid(s0, D0, front - dr)
+    c1, inc = centroid(s1, D1, front - dr - c * t1)
+    c_eff = (c0 - c1) / t1
+    order = np.argsort(s1)
+    # where the template's rows were at t1: reflected at s = 0, or (not mirror) run on down
+    q = c_eff * (tm - t1) - sm if mirror else sm + c_eff * (tm - t1)
+    inside = (q >= s1[order[0]]) & (q <= s1[order[-1]])
+    T = np.where(inside, CubicSpline(s1[order], inc[order])(np.clip(q, s1[order[0]], s1[order[-1]])), 0.0)
+    free = sm >= dr  # rows clear of the ghosts
+    r = float(np.sum((Um * T)[free]) / np.sum(T[free] ** 2))
+    window = free & (sm <= 3 * dr + lam)
+    W = float(np.sum(Um[window] ** 2) / np.sum(inc ** 2))
+    return {"r": r, "W": W, "c_eff": float(c_eff), "template": np.where(free, T, 0.0)}
+
+
+def _wall_reflection(ch: CoupledChannel, twin: dict, lam: float, amp: float, gap: float, c0: float,
+                     state: tuple, n1: int, nm: int, bar) -> float:
+    r"""Amplitude ratio of the same hump reflected by the SPH's rigid top wall over the same path.
+
+    The hump runs up from ``gap`` below the top wall; in the distance below the wall,
+    :math:`\tilde s = L - s`, the geometry is the band's, with U incident and D reflected.
+    Its reflection never meets the MD's noise (the rows below, moved up by ``A lam/2``, send
+    their disturbance up behind it), so one seed gives it.
+    """
+    p = ch.params
+    L = p.sph_rows * p.spacing
+    pc = copy.deepcopy(ch)
+    launch(pc, lam, amp, p.y_interface + L - gap - lam, c0, up=True, keep="above")
+    got = {0: riemann_rows(pc, *state)}
+    pc.run(n1, bar=bar)
+    got[n1] = riemann_rows(pc, *state)
+    pc.run(nm - n1, bar=bar)
+    got[nm] = riemann_rows(pc, *state)
+    (s0, _, Up0), (s1, _, Up1), (sm, Dpm, _) = got[0], got[n1], got[nm]
+    est = reflection_estimates(L - s0, Up0 - twin[0][2], L - s1, Up1 - twin[n1][2], L - sm,
+                               Dpm - twin[nm][1], n1 * p.h, nm * p.h, p.dr, lam, gap, c0)
+    return est["r"]
+
+
+def _free_attenuation(base: ChannelParams, bf, lambdas, amp: float, gap: float, c0: float, state: tuple,
+                      n1: int, nm: dict, n_eq: int, seed: int, bar) -> dict:
+    r"""Amplitude ratio of each hump after the band run's path, ``c (t_m - t_1)``, through open fluid.
+
+    A taller SPH zone holds the hump ``H = lam + 6 dr`` higher than in the band run, so that
+    at ``t_m`` it is still about ``4 dr`` above the interface.  It runs down with the top wall
+    untouched (``keep='above'``); what the band answers runs up behind it as U and never
+    enters its D.  The ratio is the fluid's own attenuation (viscosity and conduction, which
+    damp the short waves most) that the band run's measured amplitude carries too.
+    """
+    lam_max = max(lambdas)
+    rows = int(math.ceil((gap + 2 * lam_max + 7 * base.dr + 1.0) / base.spacing))
+    ch = CoupledChannel(replace(base, sph_rows=max(rows, base.sph_rows), seed=seed), bf)
+    ch.run(n_eq, bar=bar)
+    dr, h = base.dr, base.h
+    out = {}
+    for lam in lambdas:
+        H = lam + 6 * dr
+        front = gap + H
+        got = {}
+        for label, pulse in (("p", True), ("n", False)):
+            pc = copy.deepcopy(ch)
+            if pulse:
+                launch(pc, lam, amp, base.y_interface + front, c0, keep="above")
+            got[label, 0] = riemann_rows(pc, *state)
+            pc.run(n1, bar=bar)
+            got[label, n1] = riemann_rows(pc, *state)
+            pc.run(nm[lam] - n1, bar=bar)
+            got[label, nm[lam]] = riemann_rows(pc, *state)
+        (s0, Dp0, _), (s1, Dp1, _), (sm, Dpm, _) = got["p", 0], got["p", n1], got["p", nm[lam]]
+        est = reflection_estimates(s0, Dp0 - got["n", 0][1], s1, Dp1 - got["n", n1][1], sm,
+                                   Dpm - got["n", nm[lam]][1], n1 * h, nm[lam] * h, dr, lam, front, c0,
+                                   mirror=False)
+        out[lam] = est["r"]
+    return out
+
+
+def _mean_se(a) -> tuple[float, float]:
+    a = np.asarray(a, dtype=np.float64)
+    return float(a.mean()), float(a.std(ddof=1) / np.sqrt(a.size))
+
+
+def decide(r: float, se: float, limit: float = R_LIMIT) -> str:
+    """'yes' if R = r^2 < limit at 2 SE of r, 'no' if R > limit at 2 SE, else 'undecided'."""
+    a = math.sqrt(limit)
+    if abs(r) + 2 * se < a:
+        return "yes"
+    if abs(r) - 2 * se > a:
+        return "no"
+    return "undecided"
+
+
+def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
+                     channel: ChannelParams | None = None, boundary_force=None,
+                     equilibrate: float = 20.0, gap: float = 6.0, attenuation_runs: int = 4,
+                     progress: bool = False) -> dict:
+    r"""Reflected fraction of a compression pulse at each wavelength, over ``runs`` paired runs.
+
+    Parameters
+    ----------
+    lambdas : sequence of float
+        Pulse lengths [sigma].
+    runs : int
+        Seeds ``seed, seed + 1, ...``; at least 2 (standard errors over runs).
+    amplitude : float
+        :math:`A = \delta\rho/\rho` at the hump's crest.
+    channel : ChannelParams
+        The channel (default :func:`pulse_channel`); its ``seed`` is replaced.
+    boundary_force : BoundaryForce
+        MD edge force (default ``fit_boundary_force(rho, kT)``).
+    equilibrate : float
+        Coupled run before the pulse [time].
+    gap : float
+        Height of the hump's front above the interface at launch.
+    attenuation_runs : int
+        Seeds ``seed, seed + 1, ...`` of the open-fluid runs that give the attenuation
+        ``a`` (mean +- SE); at least 2.
+
+    Returns
+    -------
+    dict
+        ``c``, ``P`` (EOS sound speed and pressure of the fluid), ``channel`` (its
+        ``todict``), ``runs``, ``seed``, ``amplitude`` and ``rows``: one dict per wavelength
+        with ``lam``, ``lam_dr``, ``r``/``r_se`` (``r_band``: amplitude ratio on the lossless
+        incident wave shape), ``attenuation``/``_se`` (``a``), ``r_rel``/``_se`` (``r =
+        r_band / a``, the band's reflection coefficient), ``R = r^2``, ``R_hi = (|r| + 2
+        SE)^2``, ``decided`` (:func:`decide`), ``r_wall`` (the top wall's, over ``a``),
+        ``W``/``W_se`` (windowed difference energy, noise included), ``r_twin``/``r_twin_se`` (the twin's
+        own projection on the template: its mean is the static part the pairing removes,
+        its spread the noise of one run), ``c_eff``/``c_eff_se``, the first
+        example's ``energy_difference``/``_se`` and ``amplitude_difference``/``_se``, and
+        ``per_run`` (the per-seed values; :func:`summary` turns them into the row).
+    """
+    from tqdm.auto import tqdm
+
+    from .walls import fit_boundary_force
+
+    lambdas = [float(v) for v in lambdas]
+    if not (isinstance(runs, (int, np.integer)) and runs >= 2):
+        raise ValueError(f"runs: must be an integer >= 2 (standard errors over runs), got {runs!r}")
+    if not (isinstance(attenuation_runs, (int, np.integer)) and attenuation_runs >= 2):
+        raise ValueError(f"attenuation_runs: must be an integer >= 2, got {attenuation_runs!r}")
+    if not (np.isfinite(amplitude) and 0 < amplitude <= 0.1):
+        raise ValueError(f"amplitude: must be in (0, 0.1] (a linear wave), got {amplitude!r}")
+    if not (np.isfinite(equilibrate) and equilibrate >= 0):
+        raise ValueError(f"equilibrate: must be >= 0, got {equilibrate!r}")
+    base = channel if channel is not None else pulse_channel()
+    dr, top = base.dr, base.sph_rows * base.spacing
+    if not (np.isfinite(gap) and 2 * dr <= gap <= top):
+        raise ValueError(f"gap: must be in [2 dr, sph_rows * spacing] = [{2 * dr:g}, {top:g}], got {gap!r}")
+    lam_max = min(top - gap - 2 * dr, 2 * base.md_height - 2 * dr)
+    for lam in lambdas:
+        if not (np.isfinite(lam) and base.spacing <= lam <= lam_max):
+            raise ValueError(f"lambdas: must be in [spacing, {lam_max:g}] each (the hump and its "
+                             f"reflection stay in the SPH zone, clear of the MD floor's echo), got {lam!r}")
+    bf = boundary_force if boundary_force is not None else fit_boundary_force(base.rho, base.kT)
+    probe = CoupledChannel(replace(base, seed=seed), bf, thermalize=0)
+    e0 = float(probe.sph.energy(base.rho, base.kT))
+    rho0, c0, P0 = base.rho, float(base.eos.sound_speed(base.rho, e0)), float(base.eos.pressure(base.rho, e0))
+    h = base.h
+    n1 = int(round((gap - dr) / c0 / h))
+    nm = {lam: int(round((gap + lam + 2 * dr) / c0 / h)) for lam in lambdas}
+    n_eq = int(round(equilibrate / h))
+    total = ((runs + attenuation_runs) * n_eq + (runs + 1 + 2 * attenuation_runs) * sum(nm.values())
+             + runs * max(nm.values()))
+    bar = tqdm(total=total, desc="pulse", unit="step", disable=not progress, leave=False)
+    keys = ("r", "r_twin", "W", "c_eff", "energy_difference", "amplitude_difference")
+    per_run = {lam: {k: [] for k in keys} for lam in lambdas}
+    y0 = base.y_interface + gap
+    wall = {}
+    try:
+        for k in range(runs):
+            ch = CoupledChannel(replace(base, seed=seed + k), bf)
+            ch.run(n_eq, bar=bar)
+            # the twin without the pulse, sampled at launch, t1 and every t_m
+            twin = copy.deepcopy(ch)
+            marks = sorted({0, n1, *nm.values()})
+            tw = {}
+            for i, n in enumerate(marks):
+                twin.run(n - (marks[i - 1] if i else 0), bar=bar)
+                tw[n] = riemann_rows(twin, rho0, c0, P0)
+            if k == 0:
+                for lam in lambdas:
+                    wall[lam] = _wall_reflection(ch, tw, lam, amplitude, gap, c0, (rho0, c0, P0),
+                                                 n1, nm[lam], bar)
+            for lam in lambdas:
+                pc = copy.deepcopy(ch)
+                launch(pc, lam, amplitude, y0, c0)
+                got = {0: riemann_rows(pc, rho0, c0, P0)}
+                pc.run(n1, bar=bar)
+                got[n1] = riemann_rows(pc, rho0, c0, P0)
+                pc.run(nm[lam] - n1, bar=bar)
+                got[nm[lam]] = riemann_rows(pc, rho0, c0, P0)
+                (s0, Dp0, _), (s1, Dp1, _), (sm, _, Upm) = got[0], got[n1], got[nm[lam]]
+                Dn0, Dn1, Unm = tw[0][1], tw[n1][1], tw[nm[lam]][2]
+                est = reflection_estimates(s0, Dp0 - Dn0, s1, Dp1 - Dn1, sm, Upm - Unm,
+                                           n1 * h, nm[lam] * h, dr, lam, gap, c0)
+                T = est.pop("template")
+                est["r_twin"] = float(np.sum(Unm * T) / np.sum(T ** 2))  # the twin's noise alone
+                above = sm >= dr
+                inc = np.sum(Dp0[above] ** 2) - np.sum(Dn0[above] ** 2)
+                est["energy_difference"] = float((np.sum(Upm[above] ** 2) - np.sum(Unm[above] ** 2)) / inc)
+                est["amplitude_difference"] = float(np.sum((Upm - Unm)[above] ** 2) / inc)
+                for key in keys:
+                    per_run[lam][key].append(est[key])
+        free = [_free_attenuation(base, bf, lambdas, amplitude, gap, c0, (rho0, c0, P0), n1, nm, n_eq,
+                                  seed + j, bar) for j in range(attenuation_runs)]
+    finally:
+        bar.close()
+    rows = [summary(lam, dr, per_run[lam], [f[lam] for f in free], wall[lam]) for lam in lambdas]
+    for row in rows:
+        row.update(t1=n1 * h, t_meas=nm[row["lam"]] * h)
+    return {"c": c0, "P": P0, "channel": base.todict(), "runs": int(runs), "seed": int(seed),
+            "amplitude": float(amplitude), "equilibrate": float(equilibrate), "gap": float(gap),
+            "attenuation_runs": int(attenuation_runs), "rows": rows}
+
+
+def summary(lam: float, dr: float, per_run: dict, attenuation: list, wall: float) -> dict:
+    r"""One wavelength's figures from the per-run values (keys of :func:`pulse_reflection`'s ``per_run``).
+
+    :math:`r = \bar r_{band}/\bar a`, its standard error from both:
+    :math:`SE_r^2 = (SE_{band}/\bar a)^2 + (\bar r_{band} SE_a/\bar a^2)^2`.
+    """
+    pr = {key: np.asarray(v, dtype=np.float64) for key, v in per_run.items()}
+    row = {"lam": float(lam), "lam_dr": float(lam / dr)}
+    for key, v in pr.items():
+        row[key], row[key + "_se"] = _mean_se(v)
+    a, a_se = _mean_se(attenuation)
+    row.update(attenuation=a, attenuation_se=a_se, attenuation_per_seed=[float(x) for x in attenuation],
+               r_wall=float(wall) / a)
+    row["r_rel"] = row["r"] / a
+    row["r_rel_se"] = math.hypot(row["r_se"] / a, row["r"] * a_se / a ** 2)
+    row["R"] = row["r_rel"] ** 2
+    row["R_hi"] = (abs(row["r_rel"]) + 2 * row["r_rel_se"]) ** 2
+    row["decided"] = decide(row["r_rel"], row["r_rel_se"])
+    row["per_run"] = {key: v.tolist() for key, v in pr.items()}
+    return row
