@@ -28,7 +28,7 @@ temperature at its summation density.  Its mass is :math:`m\rho_g/\rho^{kin}`, s
 summation density is the MD's.  The ghost rows move with the row-mean MD velocity,
 along x and (default ``ghost_rows='follow'``) along y, relaxing slowly to their lattice
 heights.  Rows held at fixed heights are a rigid wall to the fluid's normal motion: a
-compression pulse then reflects 30-37% of its energy.
+compression pulse then reflects 30-52% of its energy.
 
 **SPH -> MD: fluxes, handed over as equal and opposite pair exchanges** (Flekkoy, Wagner
 and Feder [1]).  One RK4 step of the SPH (:mod:`coupling.sph_zone`) books what the

@@ -111,8 +111,8 @@ class ChannelParams:
     'follow' (default) moves the ghost rows with the MD material along y, relaxing to
     their lattice heights over ``relax`` (:meth:`coupling.sph_zone.SPHZone.set_ghosts`).
     'fixed' keeps their heights.  To fixed rows the fluid's normal motion meets a rigid
-    wall: a compression pulse reflects 30-37% of its energy, against at most 5% within
-    the errors when the rows follow (``examples/coupled_pulse.py``).
+    wall: a compression pulse reflects 30-52% of its energy, against 4.5-6.5 +- 1% when
+    the rows follow (``examples/coupled_pulse.py``, :mod:`coupling.pulse`).
     """
 
     nx: int = 12
