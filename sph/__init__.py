@@ -2,7 +2,8 @@
 
 Public names are re-exported here: the state (:mod:`sph.state`), parameters and
 right-hand side (:mod:`sph.system`), the RK4 driver (:mod:`sph.simulation`),
-transport laws, equations of state and wall geometries.  Weight functions live in
+materials (:mod:`sph.material`: equation of state plus stress law), transport laws,
+equations of state and wall geometries.  Weight functions live in
 :mod:`hybrid.core.kernels` (shared with ``md`` and ``coupling``).
 """
 
@@ -10,15 +11,17 @@ from hybrid.core.kernels import WeightFunction
 
 from .boundaries import boundary_energies, channel, lattice_mass, square_lattice
 from .eos import PAPER, IdealGas2D, IsentropicGas, QuadraticEOS
+from .material import Material, StressLaw, newtonian, relaxation
 from .simulation import History, SPHSimulation, SPHUnstable
-from .state import SPHState, pack, unpack
+from .state import SPHState, history, pack, unpack
 from .system import Fields, SPHParams, SPHSystem
 from .timestep import StableStep, stable_step
 from .transport import KinematicTransport, Transport
 
 __all__ = [
     "WeightFunction", "boundary_energies", "channel", "lattice_mass", "square_lattice", "PAPER",
-    "IdealGas2D", "IsentropicGas", "QuadraticEOS", "History", "SPHSimulation", "SPHUnstable",
-    "SPHState", "pack", "unpack", "Fields", "SPHParams", "SPHSystem", "StableStep", "stable_step",
+    "IdealGas2D", "IsentropicGas", "QuadraticEOS", "Material", "StressLaw", "newtonian", "relaxation",
+    "History", "SPHSimulation", "SPHUnstable", "SPHState", "history", "pack", "unpack", "Fields",
+    "SPHParams", "SPHSystem", "StableStep", "stable_step",
     "KinematicTransport", "Transport",
 ]

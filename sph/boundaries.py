@@ -8,7 +8,8 @@ velocities and temperatures (:class:`sph.state.SPHState` fields ``boundary`` and
 * their energy is not integrated: at every evaluation it is set to
   :math:`e_b = e(\rho_b, kT_\mathrm{wall})` from the equation of state at the
   boundary particle's *observed* summation density (step 3 of the paper,
-  :func:`boundary_energies`), and their temperature in the conduction sum is
+  :func:`boundary_energies`, or the inverse of the EOS temperature there), and
+  their temperature in the conduction sum is
   :math:`kT_\mathrm{wall}` itself.
 
 A bare wall halves the summation density of the fluid next to it, so the
@@ -54,9 +55,30 @@ def wall_contacts(boundary, start, jlist):
     return live
 
 
-def boundary_energies(eos, rho: np.ndarray, kT_wall: np.ndarray) -> np.ndarray:
-    """Step 3 of the paper: :math:`e_b = e(\\rho_b, kT_\\mathrm{wall})` for boundary particles."""
-    return np.asarray(eos.energy(rho, kT_wall), dtype=np.float64)
+#: The rules :func:`boundary_energies` knows (``SPHParams.wall_energy``).
+WALL_ENERGY_RULES = ("eos", "temperature")
+
+
+def boundary_energies(eos, rho: np.ndarray, kT_wall: np.ndarray, rule: str = "eos") -> np.ndarray:
+    r"""Energies of boundary particles at observed density ``rho`` and temperature ``kT_wall``.
+
+    * ``'eos'``: step 3 of the paper, :math:`e_b = e(\rho_b, kT_\mathrm{wall})` from the
+      equation of state's energy function;
+    * ``'temperature'``: the :math:`e_b` with :math:`kT(\rho_b, e_b) = kT_\mathrm{wall}`,
+      four Newton steps on the EOS temperature from the former.  For the paper's fits the
+      two differ away from (1, 1) (the e-fit's slope in kT is 1.5, the inverse of the
+      kT-fit's 0.7 is 1.43).  A boundary particle and a fluid particle at the same
+      temperature then carry different pressures, and a linear temperature field heats
+      the first fluid row (found by the coupling's patch test), so the coupled channel
+      uses this rule for its walls and ghosts: all particles share one temperature scale.
+    """
+    rho = np.asarray(rho, dtype=np.float64)
+    kT_wall = np.asarray(kT_wall, dtype=np.float64)
+    e = np.asarray(eos.energy(rho, kT_wall), dtype=np.float64)
+    if rule == "temperature":
+        for _ in range(4):
+            e = e + (kT_wall - eos.temperature(rho, e)) * eos.heat_capacity(rho, e)
+    return e
 
 
 def square_lattice(nx: int, ny: int, spacing: float, origin=(0.0, 0.0)) -> np.ndarray:

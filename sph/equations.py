@@ -13,7 +13,8 @@ to round-off, not to discretisation error.
 * stress: :math:`\sigma = -P I + \eta(L + L^T - \tfrac{2}{d}(\nabla\cdot v) I) + \eta_b (\nabla\cdot v) I`,
   with ``L = gv``.  In 2D (``d = 2``) this is the paper's
   :math:`-P I + \eta(\nabla v + \nabla v^T) + (\eta_b - \eta)(\nabla\cdot v) I`;
-  in 3D it is the usual Newtonian stress with traceless shear part.
+  in 3D it is the usual Newtonian stress with traceless shear part.  A stress law with
+  history (:mod:`sph.material`) adds its tensor :math:`S` to :math:`\sigma`.
 * motion (Monaghan 1992, section 7 of the paper):
   :math:`\dot{\mathbf v}_i = \sum_j m_j [(\sigma/\rho^2)_i + (\sigma/\rho^2)_j]\cdot\nabla_i w_{ij}`
 * energy: :math:`\dot e_i = -\sum_j m_j\, \mathbf v_{ij}\cdot(\sigma/\rho^2)_i\cdot\nabla_i w_{ij}
@@ -49,6 +50,8 @@ import numpy as np
 from numba import njit
 
 from hybrid.core.kernels import shape, shape_derivative
+
+from .material import STRESS_DEVIATORIC
 
 
 @njit(cache=True)
@@ -171,13 +174,16 @@ def scalar_gradient(pstart, pj, pf, pd, phi, m, rho, out):
 
 
 @njit(cache=True)
-def stress_over_rho2(P, rho, gv, eta, eta_bulk, viscous, S):
+def stress_over_rho2(P, rho, gv, eta, eta_bulk, viscous, kind, h, S):
     r"""Overwrite ``S`` (n, dim, dim) with :math:`\sigma_i/\rho_i^2` (stress of the module docstring).
 
     With ``viscous`` False, ``gv``, ``eta`` and ``eta_bulk`` are not read and
-    :math:`\sigma = -P I`.
+    :math:`\sigma = -P I`.  A stress law's history (:mod:`sph.material`) adds to it:
+    with ``kind`` ``STRESS_DEVIATORIC``, :math:`\sigma_{ab}` gains ``h[i, a dim + b]``;
+    with ``STRESS_NONE`` ``h`` is not read.
     """
     n, dim = S.shape[0], S.shape[1]
+    history = kind == STRESS_DEVIATORIC
     for i in range(n):
         inv2 = 1.0 / (rho[i] * rho[i])
         div = 0.0
@@ -192,9 +198,57 @@ def stress_over_rho2(P, rho, gv, eta, eta_bulk, viscous, S):
                 sab = 0.0
                 if viscous:
                     sab = eta[i] * (gv[i, a, b] + gv[i, b, a])
+                if history:
+                    sab += h[i, a * dim + b]
                 if a == b:
                     sab += iso
                 S[i, a, b] = sab * inv2
+
+
+@njit(cache=True)
+def compression_work(pstart, pj, pf, pd, v, m, c, de):
+    r"""Add :math:`-c_i\rho_i\langle\nabla\cdot v\rangle_i = c_i\sum_j m_j\,\mathbf v_{ij}\cdot\nabla_i w_{ij}` to ``de``.
+
+    With :math:`c = P_b/\rho^2` this is the work :math:`-(P_b/\rho)\nabla\cdot v` of a
+    background pressure that the motion does not see (:class:`sph.SPHParams`), written
+    as a pair sum so that it splits over pairs like every other rate.
+    """
+    n, dim = v.shape
+    for i in range(n):
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            t = 0.0
+            for a in range(dim):
+                t += pd[k, a] * (v[i, a] - v[j, a])
+            t *= pf[k]
+            de[i] += c[i] * m[j] * t
+            de[j] += c[j] * m[i] * t
+
+
+@njit(cache=True)
+def pair_subset(label, a, b, pstart, pj, pf, pd):
+    """Sub-list, in the compact layout of :func:`summation_density`, of the pairs joining a
+    particle labelled ``a`` to one labelled ``b`` (``label`` (n,) integers: particle
+    groups, or the side of a plane a particle is on).  Running the pair kernels on it
+    gives the rates that those pairs alone contribute."""
+    n = pstart.shape[0] - 1
+    s2 = np.empty(n + 1, np.int64)
+    cap = pstart[n]
+    j2 = np.empty(cap, np.int64)
+    f2 = np.empty(cap)
+    d2 = np.empty((cap, pd.shape[1]))
+    c = 0
+    for i in range(n):
+        s2[i] = c
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            if (label[i] == a and label[j] == b) or (label[i] == b and label[j] == a):
+                j2[c] = j
+                f2[c] = pf[k]
+                d2[c] = pd[k]
+                c += 1
+    s2[n] = c
+    return s2, j2[:c], f2[:c], d2[:c]
 
 
 @njit(cache=True)

@@ -1,6 +1,6 @@
 r"""SPH run driver: classic RK4 steps of :class:`sph.system.SPHSystem`, observers, blow-up guard.
 
-Step 7 of the paper's program: the whole flat state ``(x, v, e)`` advances by
+Step 7 of the paper's program: the whole flat state ``(x, v, e, h)`` advances by
 :func:`hybrid.core.rk4.rk4_step`, four right-hand-side evaluations per step.
 Positions are wrapped into the periodic box after each step.  The time step is
 checked against :meth:`SPHSystem.stable_step` when the run is set up (a
@@ -86,10 +86,10 @@ class SPHSimulation:
         """One RK4 step; raises :class:`SPHUnstable` (state unchanged) on blow-up."""
         st = self.state
         y = rk4_step(self.system.rhs, st.t, self.y, self.dt)
-        n, dim = self.system.n, self.system.dim
+        n, dim, nh = self.system.n, self.system.dim, self.system.n_history
         if not np.all(np.isfinite(y)):
-            self._fail("non-finite positions, velocities or energies")
-        move = unpack(y, n, dim)[0] - unpack(self.y, n, dim)[0]
+            self._fail("non-finite positions, velocities, energies or history values")
+        move = unpack(y, n, dim, nh)[0] - unpack(self.y, n, dim, nh)[0]
         if np.max(np.einsum("ia,ia->i", move, move)) > (0.5 * self.system.kernel.dr) ** 2:
             self._fail("a particle moved more than dr/2 in one step")
         self.system.wrap(y)

@@ -1,7 +1,8 @@
 r"""SPH particle state and its flat vector form.
 
 Every particle carries a position, a velocity, a specific internal energy ``e``
-(energy per unit mass) and a fixed mass.  *Boundary* particles (``boundary[i]``
+(energy per unit mass), a fixed mass, and the history values ``h`` of the
+material's stress law (none for a fluid; :mod:`sph.material`).  *Boundary* particles (``boundary[i]``
 True) have individually programmed motion: they move with their (constant)
 velocity, feel no force, and their energy is not integrated but recomputed at
 every evaluation from the observed density and the prescribed wall temperature
@@ -10,11 +11,13 @@ every evaluation from the observed density and the prescribed wall temperature
 The flat state used by the integrator (and by Lyapunov tools) is the block vector
 
 .. math::
-    y = (x_{0}, y_{0}, x_{1}, y_{1}, \dots,\; v_{x0}, v_{y0}, \dots,\; e_0, e_1, \dots),
+    y = (x_{0}, y_{0}, x_{1}, y_{1}, \dots,\; v_{x0}, v_{y0}, \dots,\; e_0, e_1, \dots,\;
+         h_{0,0}, \dots, h_{0,k-1}, h_{1,0}, \dots),
 
-``n dim`` positions, ``n dim`` velocities, ``n`` energies: ``n (2 dim + 1)``
-numbers for all particles, boundary particles included (their velocity part of
-``dy/dt`` is zero and their energy part is zero).
+``n dim`` positions, ``n dim`` velocities, ``n`` energies and ``n k`` history values
+(``k`` per particle, particle by particle; ``k = 0`` for a fluid):
+``n (2 dim + 1 + k)`` numbers for all particles, boundary particles included (their
+velocity, energy and history parts of ``dy/dt`` are zero).
 """
 
 from __future__ import annotations
@@ -26,18 +29,34 @@ import numpy as np
 from hybrid.core.box import Box
 
 
-def pack(x: np.ndarray, v: np.ndarray, e: np.ndarray) -> np.ndarray:
-    """Flat state ``(x.ravel(), v.ravel(), e)`` of length ``n (2 dim + 1)``."""
-    return np.concatenate([np.ravel(x), np.ravel(v), np.ravel(e)]).astype(np.float64)
+def pack(x: np.ndarray, v: np.ndarray, e: np.ndarray, h: np.ndarray | None = None) -> np.ndarray:
+    """Flat state ``(x.ravel(), v.ravel(), e, h.ravel())`` of length ``n (2 dim + 1 + k)``."""
+    parts = [np.ravel(x), np.ravel(v), np.ravel(e)] + ([] if h is None else [np.ravel(h)])
+    return np.concatenate(parts).astype(np.float64)
 
 
-def unpack(y: np.ndarray, n: int, dim: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Views ``(x (n, dim), v (n, dim), e (n,))`` into a flat state ``y``."""
+def state_size(n: int, dim: int, n_history: int = 0) -> int:
+    """Length of the flat state, ``n (2 dim + 1 + n_history)``."""
+    return n * (2 * dim + 1 + n_history)
+
+
+def unpack(y: np.ndarray, n: int, dim: int, n_history: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Views ``(x (n, dim), v (n, dim), e (n,))`` into a flat state ``y`` (history: :func:`history`)."""
     nd = n * dim
-    if y.shape[-1] != n * (2 * dim + 1):
-        raise ValueError(f"y: must have {n * (2 * dim + 1)} entries for n={n}, dim={dim}, "
+    size = state_size(n, dim, n_history)
+    if y.shape[-1] != size:
+        raise ValueError(f"y: must have {size} entries for n={n}, dim={dim}, n_history={n_history}, "
                          f"got {y.shape[-1]}")
-    return y[:nd].reshape(n, dim), y[nd:2 * nd].reshape(n, dim), y[2 * nd:]
+    return y[:nd].reshape(n, dim), y[nd:2 * nd].reshape(n, dim), y[2 * nd:2 * nd + n]
+
+
+def history(y: np.ndarray, n: int, dim: int, n_history: int) -> np.ndarray:
+    """View ``h (n, n_history)`` of the history values in a flat state ``y``."""
+    size = state_size(n, dim, n_history)
+    if y.shape[-1] != size:
+        raise ValueError(f"y: must have {size} entries for n={n}, dim={dim}, n_history={n_history}, "
+                         f"got {y.shape[-1]}")
+    return y[n * (2 * dim + 1):].reshape(n, n_history)
 
 
 @dataclass
@@ -59,6 +78,9 @@ class SPHState:
         Programmed (wall) particles; none by default.
     kT_wall : ndarray, shape (n,), optional
         Prescribed temperature of each boundary particle (NaN for fluid ones).
+    h : ndarray, shape (n, k), optional
+        History values of the stress law (default none, ``k = 0``; e.g.
+        ``law.initial_history(n, dim)``, :mod:`sph.material`).
     t : float
         Time.
     step : int
@@ -72,6 +94,7 @@ class SPHState:
     box: Box
     boundary: np.ndarray = field(default=None)
     kT_wall: np.ndarray = field(default=None)
+    h: np.ndarray = field(default=None)
     t: float = 0.0
     step: int = 0
 
@@ -93,7 +116,10 @@ class SPHState:
         if bad.any():
             raise ValueError(f"kT_wall: must be finite and > 0 for every boundary particle, "
                              f"got {self.kT_wall[bad][0]} at particle {np.flatnonzero(bad)[0]}")
-        for name in ("x", "v", "e"):
+        self.h = (np.zeros((n, 0)) if self.h is None else np.array(self.h, dtype=np.float64, ndmin=2))
+        if self.h.shape[0] != n:
+            raise ValueError(f"h: must have one row per particle ({n}), got shape {self.h.shape}")
+        for name in ("x", "v", "e", "h"):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"{name}: must be finite")
 
@@ -112,13 +138,16 @@ class SPHState:
 
     def pack(self) -> np.ndarray:
         """The flat state vector (see module docstring)."""
-        return pack(self.x, self.v, self.e)
+        return pack(self.x, self.v, self.e, self.h)
 
     def set_flat(self, y: np.ndarray) -> None:
-        """Copy a flat state vector back into ``x``, ``v``, ``e``."""
-        x, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)
+        """Copy a flat state vector back into ``x``, ``v``, ``e``, ``h``."""
+        y = np.asarray(y, dtype=np.float64)
+        k = self.h.shape[1]
+        x, v, e = unpack(y, self.n, self.dim, k)
         self.x, self.v, self.e = x.copy(), v.copy(), e.copy()
+        self.h = history(y, self.n, self.dim, k).copy()
 
     def copy(self) -> "SPHState":
         return SPHState(self.x.copy(), self.v.copy(), self.e.copy(), self.m.copy(), self.box,
-                        self.boundary.copy(), self.kT_wall.copy(), self.t, self.step)
+                        self.boundary.copy(), self.kT_wall.copy(), self.h.copy(), self.t, self.step)

@@ -9,10 +9,14 @@ r"""The SPH right-hand side: parameters, neighbour list upkeep, and per-particle
 4. :math:`P(\rho, e)`, :math:`kT(\rho, e)` from the equation of state and
    :math:`\eta, \eta_b, \kappa` from the transport law;
 5. :math:`\langle\nabla kT\rangle` for output only (:meth:`SPHSystem.fields`);
-6. stress, accelerations (plus gravity) and :math:`de/dt` (:mod:`sph.equations`).
+6. stress of the material (:mod:`sph.material`: equation of state, transport law and
+   stress law), accelerations (plus gravity), :math:`de/dt` (:mod:`sph.equations`) and
+   the rates of the stress law's history values, if it has any.
 
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
-``de/dt = 0``.  ``rhs(t, y)`` also takes a stack of states, shape (k, n_state),
+``de/dt = 0`` and a zero history rate.  :meth:`SPHSystem.pair_rates` splits the pair
+terms of the last evaluation by particle groups (e.g. the momentum and energy that one
+group hands another, which the coupling's ledger books).  ``rhs(t, y)`` also takes a stack of states, shape (k, n_state),
 e.g. the perturbed copies of a Lyapunov calculation.
 
 Neighbours come from :func:`hybrid.core.neighbours.build_half_list` with a skin:
@@ -32,10 +36,12 @@ from hybrid.core.box import wrap_inplace
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
 
-from .boundaries import boundary_energies, wall_contacts
+from .boundaries import WALL_ENERGY_RULES, boundary_energies, wall_contacts
 from .eos import IdealGas2D
-from .equations import momentum_energy, scalar_gradient, stress_over_rho2, summation_density
-from .state import SPHState, unpack
+from .equations import (compression_work, momentum_energy, pair_subset, scalar_gradient, stress_over_rho2,
+                        summation_density)
+from .material import STRESS_NONE, Material, StressLaw, history_rate, newtonian
+from .state import SPHState, history, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
 from .viscosity import FORMS, pair_diffusivity, pair_viscosity
@@ -73,6 +79,18 @@ class SPHParams:
         :math:`-(P/\\rho)\\langle\\nabla\\cdot v\\rangle` (an added
         :math:`-(P_b/\\rho)\\langle\\nabla\\cdot v\\rangle`), so
         :math:`\\sum m(v^2/2 + e) + P_b\\sum m/\\rho` is the conserved total.
+    law : StressLaw
+        The stress law of the material (:mod:`sph.material`; default
+        :func:`sph.material.newtonian`, no history).  Its history values are part of the
+        state (``SPHState.h``); the transport law's viscous stress is added to it.
+    wall_energy : str
+        How boundary particles get their energy from their temperature
+        (:func:`sph.boundaries.boundary_energies`): 'eos' (default, the paper's
+        :math:`e(\\rho_b, kT_\\mathrm{wall})`) or 'temperature' (the inverse of the EOS
+        temperature, the coupled channel's rule).
+
+    ``material`` (set from ``eos`` and ``law``) is the :class:`sph.material.Material` the
+    engine evaluates.
     """
 
     kernel: WeightFunction
@@ -83,14 +101,14 @@ class SPHParams:
     softening: float = 0.01
     viscosity: str = "stress"
     background_pressure: float = 0.0
+    law: StressLaw = field(default_factory=newtonian)
+    wall_energy: str = "eos"
+    material: Material = field(init=False, repr=False)
 
     def __post_init__(self):
         if not isinstance(self.kernel, WeightFunction):
             raise ValueError(f"kernel: must be a WeightFunction, got {type(self.kernel).__name__}")
-        for attr in ("pressure", "temperature", "energy", "sound_speed", "heat_capacity"):
-            if not callable(getattr(self.eos, attr, None)):
-                raise ValueError(f"eos: must provide {attr}(rho, e) (see sph.eos), "
-                                 f"got {type(self.eos).__name__}")
+        object.__setattr__(self, "material", Material(self.eos, self.law))
         for attr in ("coefficients", "viscous", "conducting", "todict"):
             if not hasattr(self.transport, attr):
                 raise ValueError(f"transport: must provide {attr} (see sph.transport), "
@@ -111,12 +129,16 @@ class SPHParams:
         if not (isinstance(self.background_pressure, (int, float)) and np.isfinite(self.background_pressure)):
             raise ValueError(f"background_pressure: must be a finite number, got {self.background_pressure!r}")
         object.__setattr__(self, "background_pressure", float(self.background_pressure))
+        if self.wall_energy not in WALL_ENERGY_RULES:
+            raise ValueError(f"wall_energy: must be one of {', '.join(WALL_ENERGY_RULES)}, "
+                             f"got {self.wall_energy!r}")
 
     def todict(self) -> dict:
         return {"kernel": self.kernel.todict(), "eos": self.eos.todict(),
                 "transport": self.transport.todict(), "gravity": list(self.gravity),
                 "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity,
-                "background_pressure": self.background_pressure}
+                "background_pressure": self.background_pressure, "law": self.law.todict(),
+                "wall_energy": self.wall_energy}
 
 
 @dataclass
@@ -152,7 +174,8 @@ class SPHSystem:
     """Right-hand side of the SPH equations for the particles of ``state``.
 
     The static data (masses, box, boundary mask and wall temperatures) come from
-    ``state``; the dynamic data from the ``y`` passed to :meth:`rhs`.  Inside,
+    ``state`` (boundary masses and temperatures may be changed later,
+    :meth:`set_boundary`); the dynamic data from the ``y`` passed to :meth:`rhs`.  Inside,
     particles are processed in cell order (re-sorted at every list rebuild, as
     LAMMPS sorts atoms): a shuffled order made the pair loops 2.4 times slower at
     N = 10^5.  Inputs and outputs are always in the state's own order.
@@ -167,7 +190,12 @@ class SPHSystem:
         if state.dim != params.kernel.dim:
             raise ValueError(f"kernel.dim: must equal the state's dimension {state.dim}, "
                              f"got {params.kernel.dim}")
+        nh = params.material.n_history(state.dim)
+        if state.h.shape[1] != nh:
+            raise ValueError(f"h: the stress law '{params.law.name}' carries {nh} history values per "
+                             f"particle, the state has {state.h.shape[1]} (use law.initial_history(n, dim))")
         self.params = params
+        self.n_history = nh
         self.kernel = params.kernel
         self.box = state.box
         self.n, self.dim = state.n, state.dim
@@ -188,11 +216,31 @@ class SPHSystem:
         self._S = np.empty((n, d, d))
         self._acc = np.empty((n, d))
         self._de = np.empty(n)
+        self._dh = np.empty((n, nh))
+        self._last = None
 
     @property
     def n_state(self) -> int:
-        """Length of the flat state, ``n (2 dim + 1)``."""
-        return self.n * (2 * self.dim + 1)
+        """Length of the flat state, ``n (2 dim + 1 + n_history)``."""
+        return state_size(self.n, self.dim, self.n_history)
+
+    def set_boundary(self, m: np.ndarray, kT_wall: np.ndarray) -> None:
+        """New masses and temperatures of the boundary particles (arrays in their state order).
+
+        The coupling's ghosts take theirs from the atoms at every coupling step.
+        """
+        b = self.boundary
+        nb = int(b.sum())
+        m = np.asarray(m, dtype=np.float64)
+        kT_wall = np.asarray(kT_wall, dtype=np.float64)
+        for key, val in (("m", m), ("kT_wall", kT_wall)):
+            if val.shape != (nb,) or not np.all(np.isfinite(val) & (val > 0)):
+                raise ValueError(f"{key}: must be {nb} finite numbers > 0, one per boundary particle")
+        self.m[b] = m
+        self.kT_wall[b] = kT_wall
+        if self._list is not None:
+            self._m = self.m[self._perm]
+            self._kT_wall = self.kT_wall[self._perm]
 
     # neighbour list --------------------------------------------------------
     def _frame(self, x: np.ndarray) -> np.ndarray:
@@ -233,7 +281,7 @@ class SPHSystem:
 
     def wrap(self, y: np.ndarray) -> None:
         """Wrap the positions of flat state ``y`` into the box, in place, keeping the list valid."""
-        x = unpack(y, self.n, self.dim)[0]
+        x = unpack(y, self.n, self.dim, self.n_history)[0]
         before = x.copy()
         wrap_inplace(x, self.box.lengths, self.box.periodic)
         if self._offset is not None:
@@ -243,9 +291,12 @@ class SPHSystem:
     def _evaluate(self, y: np.ndarray, gradients: bool):
         """Steps 2-6 at flat state ``y``; returns the intermediate arrays, in cell order."""
         k, p = self.kernel, self.params
-        x, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)
+        law, nh = p.law, self.n_history
+        y = np.asarray(y, dtype=np.float64)
+        x, v, e = unpack(y, self.n, self.dim, nh)
         xs = self._frame(x)
         v, e = v[self._perm], e[self._perm]
+        h = history(y, self.n, self.dim, nh)[self._perm]
         start, jlist, image, shifts = self._list
         rho, m, cp = self._rho, self._m, self._pairs
         viscous, conduct = bool(p.transport.viscous), bool(p.transport.conducting)
@@ -253,24 +304,52 @@ class SPHSystem:
         stress = viscous and not pair
         Pb = p.background_pressure
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
-                                  shifts, rho, *cp, v, stress or gradients or Pb != 0.0, self._gv)
+                                  shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv)
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
-        stress_over_rho2(P - Pb if Pb else P, rho, self._gv, eta, eta_b, stress, self._S)
+        stress_over_rho2(P - Pb if Pb else P, rho, self._gv, eta, eta_b, stress, law.stress, h, self._S)
+        isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
-        momentum_energy(*cp, v, m, rho, self._S, not stress, kT, kappa, conduct, eps2,
-                        self._acc, self._de)
-        if Pb:  # the compression work of the subtracted pressure, -(P_b/rho) div v
-            self._de -= Pb / rho * np.trace(self._gv, axis1=1, axis2=2)
-        if pair:
-            pair_viscosity(*cp, v, m, rho, eta, eta_b, eps2, self._acc, self._de)
+        work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
+        self._last = (v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work)
+        self._pair_terms(cp, self._acc, self._de)
+        if nh:
+            history_rate(law.rate, law.params, self._gv, h, self._boundary, self._dh)
         acc, de = self._acc, self._de
         acc += self.gravity
         if self.has_boundary:
             acc[self._boundary] = 0.0
             de[self._boundary] = 0.0
         return rho, e, P, kT, eta, eta_b, kappa, pairs
+
+    def _pair_terms(self, pairs, acc: np.ndarray, de: np.ndarray) -> None:
+        """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation."""
+        v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work = self._last
+        m = self._m
+        momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de)
+        if work is not None:
+            compression_work(*pairs, v, m, work, de)
+        if pair:
+            pair_viscosity(*pairs, v, m, rho, eta, eta_b, eps2, acc, de)
+
+    def pair_rates(self, label: np.ndarray, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
+        r"""``dv/dt`` (n, dim) and ``de/dt`` (n,) that the pairs joining label ``a`` to label ``b`` give.
+
+        At the state of the last evaluation (:meth:`rhs` or :meth:`fields`), in the
+        state's order, boundary particles included (not zeroed); no gravity.  ``label``
+        (n,) integers, in the state's order: particle groups, or the side of a plane.
+        Summed with the masses, e.g. :math:`\sum_{i\in a} m_i(\dot{\mathbf v}_i,
+        \mathbf v_i\cdot\dot{\mathbf v}_i + \dot e_i)` is the momentum and energy per unit
+        time that group ``b`` hands group ``a`` through the pair forces.
+        """
+        if self._last is None:
+            raise RuntimeError("pair_rates: evaluate a state first (rhs or fields)")
+        label = np.asarray(label, dtype=np.int64).reshape(self.n)[self._perm]
+        sub = pair_subset(label, int(a), int(b), *self._pairs)
+        acc, de = np.empty((self.n, self.dim)), np.empty(self.n)
+        self._pair_terms(sub, acc, de)
+        return self._unsort(acc), self._unsort(de)
 
     def _material(self, rho: np.ndarray, e: np.ndarray):
         """Steps 3-4 (cell order): boundary energies, then P, kT and transport coefficients.
@@ -285,7 +364,7 @@ class SPHSystem:
             return (e, np.asarray(p.eos.pressure(rho, e), dtype=np.float64),
                     np.asarray(p.eos.temperature(rho, e), dtype=np.float64), eta, eta_b, kappa)
         live, walls, fluid = self._live, self._walls, self._fluid
-        e[walls] = boundary_energies(p.eos, rho[walls], self._kT_wall[walls])
+        e[walls] = boundary_energies(p.eos, rho[walls], self._kT_wall[walls], p.wall_energy)
         n = self.n
         P, kT = np.zeros(n), self._kT_wall.copy()
         eta, eta_b, kappa = np.zeros(n), np.zeros(n), np.zeros(n)
@@ -297,17 +376,19 @@ class SPHSystem:
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """``dy/dt`` of flat state ``y`` (shape (n_state,) or (k, n_state)); ``t`` is unused.
 
-        The layout is that of :func:`sph.state.pack`: ``(dx/dt = v, dv/dt, de/dt)``.
+        The layout is that of :func:`sph.state.pack`: ``(dx/dt = v, dv/dt, de/dt, dh/dt)``.
         """
         y = np.asarray(y, dtype=np.float64)
         if y.ndim == 2:
             return np.stack([self.rhs(t, row) for row in y])
         self._evaluate(y, gradients=False)
         n, nd = self.n, self.n * self.dim
-        out = np.empty(n * (2 * self.dim + 1))
+        out = np.empty(self.n_state)
         out[:nd] = y[nd:2 * nd]
         out[nd:2 * nd].reshape(n, self.dim)[self._perm] = self._acc
-        out[2 * nd:][self._perm] = self._de
+        out[2 * nd:2 * nd + n][self._perm] = self._de
+        if self.n_history:
+            out[2 * nd + n:].reshape(n, self.n_history)[self._perm] = self._dh
         return out
 
     def fields(self, y: np.ndarray) -> Fields:
@@ -327,7 +408,7 @@ class SPHSystem:
     def stable_step(self, y: np.ndarray) -> StableStep:
         """Stable-step estimate at flat state ``y`` (fluid particles; see :mod:`sph.timestep`)."""
         f = self.fields(y)
-        v = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)[1]
+        v = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim, self.n_history)[1]
         fl = self.fluid
         cv = np.asarray(self.params.eos.heat_capacity(f.rho[fl], f.e[fl]), dtype=np.float64)
         nu = np.maximum(f.eta, f.eta_bulk)[fl] / f.rho[fl]
@@ -339,7 +420,7 @@ class SPHSystem:
     # conserved quantities ----------------------------------------------------
     def totals(self, y: np.ndarray) -> dict:
         """Mass, momentum, kinetic and internal energy of the fluid particles at ``y``."""
-        _, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim)
+        _, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim, self.n_history)
         m, fl = self.m[self.fluid], self.fluid
         kin = 0.5 * float(np.sum(m[:, None] * v[fl] ** 2))
         internal = float(np.sum(m * e[fl]))
