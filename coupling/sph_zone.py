@@ -15,13 +15,18 @@ Three kinds of particles share one square lattice of spacing ``s``, periodic in 
   (:meth:`SPHZone.set_ghosts`).  Moving is what lets a sound wave pass: to fixed rows the
   fluid's normal motion meets a rigid wall.
 
-Wall and ghost energies invert the EOS temperature (:meth:`SPHZone.energy`), so all
-three kinds share one temperature scale.
+Wall and ghost energies invert the EOS temperature (:meth:`SPHZone.energy`,
+the ``'temperature'`` rule of :func:`sph.boundaries.boundary_energies`), so all three
+kinds share one temperature scale.
 
-The right-hand side is assembled from the public kernels of :mod:`sph.equations`,
-with the material of :mod:`sph.eos` and :mod:`sph.transport`.  It also returns the part
-of the fluid's rates that comes from fluid-ghost pairs.  Summed over the fluid, these
-are the momentum and energy that cross the interface into the SPH zone:
+The right-hand side is that of :class:`sph.SPHSystem` on these particles (walls and
+ghosts are its boundary particles): one implementation of the SPH equations, with
+its gravity, background pressure and cell-order sorting.  The zone adds only what the
+coupling needs: the ghosts' masses and temperatures from the atoms
+(:meth:`sph.SPHSystem.set_boundary`), their row motion, and the part of the fluid's
+rates that comes from fluid-ghost pairs (:meth:`sph.SPHSystem.pair_rates`).  Summed
+over the fluid, these are the momentum and energy that cross the interface into the
+SPH zone:
 
 .. math::
     \dot{\mathbf P}_{G\to F} = \sum_{i\in F}\sum_{j\in G} m_i m_j
@@ -34,59 +39,45 @@ are the momentum and energy that cross the interface into the SPH zone:
 These are the SPH forms of :math:`\oint\sigma\cdot\mathbf n` and
 :math:`\oint(\sigma\cdot\mathbf v - \mathbf Q)\cdot\mathbf n`.  The fluid-fluid pair
 terms cancel exactly (:mod:`sph.equations`), so whatever else the fluid gains comes
-from the wall: :math:`\dot{\mathbf P}_W = \sum_F m\dot{\mathbf v} - \dot{\mathbf P}_{G\to F}`,
-and likewise for the energy.  These rates are integrated as four extra components
-of the RK4 state with the RK4 weights.  The momentum booked this way is exactly the
-fluid's momentum change, since momentum is linear in the state.  The energy differs
-from the fluid's energy change only by the RK4 truncation error, which the ledger
-books as the zone's integration residual.
+from the wall (and gravity, if any): :math:`\dot{\mathbf P}_W = \sum_F m\dot{\mathbf v} -
+\dot{\mathbf P}_{G\to F}`, and likewise for the energy.  These rates are integrated as
+four extra components of the RK4 state with the RK4 weights.  The momentum booked this
+way is exactly the fluid's momentum change, since momentum is linear in the state.  The
+energy differs from the fluid's energy change only by the RK4 truncation error, which
+the ledger books as the zone's integration residual.
+
+A ghost row moving with the MD material must stay above the one below it: rows whose
+spacing falls below half the lattice spacing (the rows' own density would exceed
+twice the MD's, and at zero spacing the ghost masses diverge, then turn negative) stop
+the run (:class:`ZoneUnstable`, with the step, the rows and their heights).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
-from numba import njit
 
-from hybrid.core.box import Box, wrap_inplace
-from hybrid.core.neighbours import build_half_list, max_displacement2
+from hybrid.core.box import Box
 from hybrid.core.rk4 import rk4_step
-from sph.boundaries import lattice_mass, square_lattice, wall_contacts
-from sph.equations import momentum_energy, scalar_gradient, stress_over_rho2, summation_density
-from sph.state import unpack
-from sph.timestep import C_CONDUCTIVE, C_VISCOUS, stable_step
-from sph.viscosity import pair_diffusivity, pair_viscosity
+from md.simulation import SimulationUnstable
+from sph.boundaries import boundary_energies, lattice_mass, square_lattice
+from sph.simulation import SPHUnstable
+from sph.state import SPHState, pack, unpack
+from sph.system import SPHSystem
 
 FLUID, WALL, GHOST = 0, 1, 2
 
 #: Extra RK4 components: P_G->F (dim), E_G->F, P_wall (dim), E_wall.
 N_BOOK = 6
 
+#: Smallest spacing of neighbouring ghost rows, in lattice spacings, that moving rows may reach.
+MIN_ROW_SPACING = 0.5
 
-@njit(cache=True)
-def cross_pairs(kind, a, b, pstart, pj, pf, pd):
-    """Sub-list, in the compact layout of :func:`sph.equations.summation_density`, of the
-    pairs joining a particle labelled ``a`` to one labelled ``b`` (labels ``kind``: particle
-    kinds, or which side of a plane a particle is on)."""
-    n = pstart.shape[0] - 1
-    s2 = np.empty(n + 1, np.int64)
-    cap = pstart[n]
-    j2 = np.empty(cap, np.int64)
-    f2 = np.empty(cap)
-    d2 = np.empty((cap, pd.shape[1]))
-    c = 0
-    for i in range(n):
-        s2[i] = c
-        for k in range(pstart[i], pstart[i + 1]):
-            j = pj[k]
-            if (kind[i] == a and kind[j] == b) or (kind[i] == b and kind[j] == a):
-                j2[c] = j
-                f2[c] = pf[k]
-                d2[c] = pd[k]
-                c += 1
-    s2[n] = c
-    return s2, j2[:c], f2[:c], d2[:c]
+
+class ZoneUnstable(SPHUnstable, SimulationUnstable):
+    """The SPH zone of a coupled run went unstable; the message names the step and the values."""
 
 
 class SPHZone:
@@ -95,7 +86,9 @@ class SPHZone:
     Parameters
     ----------
     params : sph.SPHParams
-        Weight function, equation of state, transport law, softening, skin.
+        Weight function, equation of state, transport law, softening, skin, gravity,
+        background pressure.  Its ``wall_energy`` is taken as 'temperature' (module
+        docstring).
     spacing : float
         Lattice spacing ``s``.
     nx, ny : int
@@ -117,7 +110,7 @@ class SPHZone:
             raise ValueError(f"nx: the periodic width nx*spacing must be >= 2 dr = {2 * k.dr:g}, got {nx}")
         if not (isinstance(ny, (int, np.integer)) and ny >= 2):
             raise ValueError(f"ny: must be an integer >= 2 fluid rows, got {ny}")
-        self.params = params
+        self.params = params = replace(params, wall_energy="temperature")
         self.kernel = k
         self.eos = params.eos
         self.transport = params.transport
@@ -156,19 +149,9 @@ class SPHZone:
         self.ghost_row_y = self.y0 + (np.arange(self.n_ghost_rows) + 0.5) * s  # channel coordinates
         self._row_y0 = self.ghost_row_y - self.y0  # lattice heights of the rows (local)
         self.t = 0.0
-        self.rebuilds = 0
-        self._list = None
-        self._offset = None
-        self._x_build = None
-        d = 2
-        self._rho = np.empty(n)
-        self._gv = np.zeros((n, d, d))
-        self._gT = np.zeros((n, d))
-        self._S = np.empty((n, d, d))
-        self._acc = np.empty((n, d))
-        self._de = np.empty(n)
-        self._acc_g = np.empty((n, d))
-        self._de_g = np.empty(n)
+        self.steps = 0
+        self.system = SPHSystem(SPHState(self.x, self.v, self.e, self.m, self.box, ~self.fluid,
+                                         self.kT_set), params)
 
     # ghosts ------------------------------------------------------------------
     def set_ghosts(self, rho: np.ndarray, u: np.ndarray, kT: np.ndarray, follow: bool = False,
@@ -180,16 +163,29 @@ class SPHZone:
         (``relax`` = :math:`\tau` pulls them back to their lattice heights over long times).
         The masses are then :math:`m\rho^{MD}_g/\rho^{kin}_r`, with
         :math:`\rho^{kin}_r = \rho_0 s/\Delta y_r` the density that the rows' spacing alone
-        gives.  Either way the ghosts' summation density is the MD's.
+        gives (:math:`\Delta y_r` central differences of the row heights, one-sided at the
+        ends).  Either way the ghosts' summation density is the MD's.  Neighbouring rows
+        closer than ``MIN_ROW_SPACING`` lattice spacings (or crossed) raise
+        :class:`ZoneUnstable`.
         """
         g = self.ghost_index
         nr, nx = self.n_ghost_rows, self.nx
+        y = self.x[g, 1].reshape(nr, nx).mean(axis=1)
+        if follow:
+            gap = np.diff(y)
+            bad = ~(gap >= MIN_ROW_SPACING * self.spacing)
+            if bad.any():
+                r = int(np.flatnonzero(bad)[0])
+                raise ZoneUnstable(
+                    f"SPH step {self.steps} (t = {self.t:g}): ghost rows {r} and {r + 1} at y = "
+                    f"{y[r] + self.y0:.6g} and {y[r + 1] + self.y0:.6g} are {gap[r]:.3g} apart, below "
+                    f"{MIN_ROW_SPACING:g} spacings (their masses would diverge); the MD band collapsed: "
+                    f"use a shorter relax, a longer window or ghost_rows 'fixed'")
         rows_u = u.reshape(nr, nx, 2).mean(axis=1)
         self.v[g] = u
         self.kT_set[g] = kT
         self.drift[g, 0] = np.repeat(rows_u[:, 0], nx)
         if follow:
-            y = self.x[g, 1].reshape(nr, nx).mean(axis=1)
             rho_kin = self.rho0 * self.spacing / np.gradient(y)
             self.m[g] = self.m0 * rho / np.repeat(rho_kin, nx)
             self.drift[g, 1] = np.repeat(rows_u[:, 1] - (y - self._row_y0) / relax, nx)
@@ -206,98 +202,32 @@ class SPHZone:
         g = self.ghost_index[::self.nx]
         return self.x[g, 0] - self.box.lengths[0] * np.floor(self.x[g, 0] / self.box.lengths[0])
 
-    # neighbour list ------------------------------------------------------------
-    def _frame(self, x: np.ndarray) -> np.ndarray:
-        half_skin2 = 0.25 * self.params.skin ** 2
-        if self._list is not None:
-            xf = x - self._offset
-            if max_displacement2(xf, self._x_build) <= half_skin2:
-                return xf
-        xb = np.array(x, dtype=np.float64)
-        self._list = build_half_list(xb, self.box.lengths, self.box.periodic,
-                                     self.kernel.dr + self.params.skin)
-        self._offset = x - xb
-        self._x_build = xb
-        self.rebuilds += 1
-        cap = max(1, self._list[1].shape[0])
-        self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
-                       np.empty((cap, 2)))
-        return xb
-
     # the equations -----------------------------------------------------------
     def energy(self, rho, kT) -> np.ndarray:
-        r"""Specific energy with :math:`kT(\rho, e) = kT`: Newton on the EOS temperature, from ``eos.energy``.
+        r"""Specific energy with :math:`kT(\rho, e) = kT` (the rule of the walls and ghosts, module docstring)."""
+        return boundary_energies(self.eos, rho, kT, "temperature")
 
-        Wall and ghost particles take this rather than ``eos.energy`` itself.  For the
-        paper's fits the two differ (the e-fit's slope in kT is 1.5, the inverse of the
-        kT-fit's 0.7 is 1.43).  A ghost and a fluid particle at the same temperature would
-        then carry different pressures, and a linear temperature field would heat the
-        first fluid row (found by the patch test).
-        """
-        rho = np.asarray(rho, dtype=np.float64)
-        kT = np.asarray(kT, dtype=np.float64)
-        e = np.asarray(self.eos.energy(rho, kT), dtype=np.float64)
-        for _ in range(4):
-            e = e + (kT - self.eos.temperature(rho, e)) * self.eos.heat_capacity(rho, e)
-        return e
-
-    def _material(self, rho, e):
-        """Boundary/ghost energies from their temperature, then P, kT, transport (live particles)."""
-        e = e.copy()
-        live, bnd = self._live, self._bnd
-        e[bnd] = self.energy(rho[bnd], self.kT_set[bnd])
-        n = self.n
-        P = np.zeros(n)
-        kT = np.where(self.fluid, 0.0, self.kT_set)
-        eta, eta_b, kappa = np.zeros(n), np.zeros(n), np.zeros(n)
-        P[live] = self.eos.pressure(rho[live], e[live])
-        kT[self.fluid] = self.eos.temperature(rho[self.fluid], e[self.fluid])
-        eta[live], eta_b[live], kappa[live] = self.transport.coefficients(rho[live], e[live], self.eos)
-        return e, P, kT, eta, eta_b, kappa
-
-    def _evaluate(self, x, v, e, gradients: bool):
-        k, p = self.kernel, self.params
-        xf = self._frame(x)
-        start, jlist, image, shifts = self._list
-        rho, m, cp = self._rho, self.m, self._pairs
-        viscous, conduct = bool(self.transport.viscous), bool(self.transport.conducting)
-        pair = viscous and p.viscosity == "pair"
-        stress = viscous and not pair
-        summation_density(k.code, k.dr, k.norm, xf, m, self.box.lengths, start, jlist, image, shifts,
-                          rho, *cp, v, stress or gradients, self._gv)
-        contact = wall_contacts(~self.fluid, cp[0], cp[1])  # within dr of the fluid
-        self._live = self.fluid | contact
-        self._bnd = contact & ~self.fluid
-        e, P, kT, eta, eta_b, kappa = self._material(rho, e)
-        if gradients:
-            scalar_gradient(*cp, kT, m, rho, self._gT)
-        stress_over_rho2(P, rho, self._gv, eta, eta_b, stress, self._S)
-        eps2 = (p.softening * k.dr) ** 2
-        cross = cross_pairs(self.kind, FLUID, GHOST, *cp)
-        for pairs, acc, de in ((cp, self._acc, self._de), (cross, self._acc_g, self._de_g)):
-            momentum_energy(*pairs, v, m, rho, self._S, not stress, kT, kappa, conduct, eps2, acc, de)
-            if pair:
-                pair_viscosity(*pairs, v, m, rho, eta, eta_b, eps2, acc, de)
-        return rho, e, P, kT, eta, eta_b, kappa
+    def _sync(self) -> np.ndarray:
+        """Hand the current boundary masses and temperatures to the engine; the flat state ``(x, v, e)``."""
+        b = ~self.fluid
+        self.system.set_boundary(self.m[b], self.kT_set[b])
+        return pack(self.x, self.v, self.e)
 
     def rhs(self, t: float, y: np.ndarray) -> np.ndarray:
         """Rates of the flat state ``(x, v, e, book)`` (module docstring)."""
         n = self.n
-        ns = n * 5
-        x, v, e = unpack(y[:ns], n, 2)
-        self._evaluate(x, v, e, gradients=False)
-        fl = self.fluid
-        mf = self.m[fl]
-        acc, de, ag, dg = self._acc[fl], self._de[fl], self._acc_g[fl], self._de_g[fl]
-        vf = v[fl]
+        ns = self.system.n_state
+        b = ~self.fluid
+        self.system.set_boundary(self.m[b], self.kT_set[b])
         out = np.empty_like(y)
+        out[:ns] = self.system.rhs(t, y[:ns])
+        ag, dg = self.system.pair_rates(self.kind, FLUID, GHOST)
+        fl = self.fluid
         dx, dv, dedt = unpack(out[:ns], n, 2)
-        dx[:] = self.drift
-        dx[fl] = vf
-        dv[:] = 0.0
-        dv[fl] = acc
-        dedt[:] = 0.0
-        dedt[fl] = de
+        dx[~fl] = self.drift[~fl]
+        mf = self.m[fl]
+        vf = unpack(y[:ns], n, 2)[1][fl]
+        acc, de, ag, dg = dv[fl], dedt[fl], ag[fl], dg[fl]
         pg = mf @ ag
         eg = float(mf @ (np.einsum("ia,ia->i", vf, ag) + dg))
         pt = mf @ acc
@@ -307,22 +237,22 @@ class SPHZone:
 
     def step(self, h: float) -> np.ndarray:
         """One RK4 step of size ``h``; returns the booked ``(P_G->F (2), E_G->F, P_wall (2), E_wall)``."""
-        y = np.concatenate([self.x.ravel(), self.v.ravel(), self.e, np.zeros(N_BOOK)])
+        y = np.concatenate([self._sync(), np.zeros(N_BOOK)])
         y1 = rk4_step(self.rhs, self.t, y, h)
         n = self.n
-        x, v, e = unpack(y1[:n * 5], n, 2)
         if not np.all(np.isfinite(y1)):
-            raise ValueError(f"SPH: non-finite state at t = {self.t + h:g}; reduce the SPH step")
-        before = x.copy()
-        wrap_inplace(x, self.box.lengths, self.box.periodic)
-        if self._offset is not None:
-            self._offset -= before - x
+            raise ZoneUnstable(f"SPH step {self.steps + 1} (t = {self.t + h:g}): non-finite state; "
+                               f"reduce the SPH step (interval)")
+        flat = y1[:self.system.n_state]
+        self.system.wrap(flat)
+        x, v, e = unpack(flat, n, 2)
         fl = self.fluid
         self.x = x.copy()
         self.v[fl] = v[fl]
         self.e[fl] = e[fl]
         self.t += h
-        return y1[n * 5:].copy()
+        self.steps += 1
+        return y1[self.system.n_state:].copy()
 
     # diagnostics ---------------------------------------------------------------
     def totals(self) -> dict:
@@ -334,13 +264,11 @@ class SPHZone:
 
     def fields(self) -> dict:
         """Per-particle fields of the fluid (channel coordinates): y, rho, u, kT, P, stress, heat flux."""
-        rho, e, P, kT, eta, eta_b, kappa = self._evaluate(self.x, self.v, self.e, gradients=True)
+        f = self.system.fields(self._sync())
         fl = self.fluid
-        S = self._S[fl] * (rho[fl] ** 2)[:, None, None]
-        return {"y": self.x[fl, 1] + self.y0, "rho": rho[fl].copy(), "u": self.v[fl].copy(),
-                "kT": kT[fl].copy(), "e": self.e[fl].copy(), "P": P[fl].copy(), "stress": S,
-                "heat_flux": -kappa[fl, None] * self._gT[fl], "accel": self._acc[fl].copy(),
-                "de_dt": self._de[fl].copy(), "eta": eta[fl].copy(), "kappa": kappa[fl].copy()}
+        return {"y": self.x[fl, 1] + self.y0, "rho": f.rho[fl], "u": self.v[fl].copy(), "kT": f.kT[fl],
+                "e": self.e[fl].copy(), "P": f.P[fl], "stress": f.stress[fl], "heat_flux": f.heat_flux[fl],
+                "accel": f.accel[fl], "de_dt": f.de_dt[fl], "eta": f.eta[fl], "kappa": f.kappa[fl]}
 
     def plane_flux(self, y_plane: float) -> tuple[np.ndarray, float]:
         r"""Momentum and energy per unit time that the pair terms carry upward across ``y_plane``.
@@ -350,30 +278,13 @@ class SPHZone:
         At the interface this is the rate the ghosts give the fluid.  In the fluid's
         interior it is the SPH's own discrete flux, the reference of the patch tests.
         """
-        k = self.kernel
-        self._evaluate(self.x, self.v, self.e, gradients=False)
+        self.system.rhs(self.t, self._sync())
         y = self.x[:, 1] + self.y0
-        sub = cross_pairs((y < y_plane).astype(np.int64), 1, 0, *self._pairs)
-        acc, de = np.empty_like(self._acc), np.empty_like(self._de)
-        eps2 = (self.params.softening * k.dr) ** 2
-        stress = bool(self.transport.viscous) and self.params.viscosity != "pair"
-        e, P, kT, eta, eta_b, kappa = self._material(self._rho, self.e)
-        momentum_energy(*sub, self.v, self.m, self._rho, self._S, not stress, kT, kappa,
-                        bool(self.transport.conducting), eps2, acc, de)
-        if bool(self.transport.viscous) and not stress:
-            pair_viscosity(*sub, self.v, self.m, self._rho, eta, eta_b, eps2, acc, de)
+        acc, de = self.system.pair_rates((y < y_plane).astype(np.int64), 1, 0)
         up = y >= y_plane
         m = self.m[up]
         return m @ acc[up], float(m @ (np.einsum("ia,ia->i", self.v[up], acc[up]) + de[up]))
 
     def stable_step(self):
-        """Stable-step estimate (:func:`sph.timestep.stable_step`) at the current fluid state."""
-        f = self.fields()
-        cv = np.asarray(self.eos.heat_capacity(f["rho"], f["e"]), dtype=np.float64)
-        c = np.asarray(self.eos.sound_speed(f["rho"], f["e"]), dtype=np.float64)
-        eta_b = self.transport.coefficients(f["rho"], f["e"], self.eos)[1]
-        nu = np.maximum(f["eta"], eta_b) / f["rho"]
-        if self.params.viscosity == "pair":  # the conduction operator's limit (sph.viscosity)
-            nu = pair_diffusivity(f["eta"], eta_b, f["rho"], 2) * (C_VISCOUS / C_CONDUCTIVE)
-        return stable_step(self.kernel.dr, c, np.linalg.norm(f["u"], axis=1), nu,
-                           f["kappa"] / (f["rho"] * cv), np.linalg.norm(f["accel"], axis=1))
+        """Stable-step estimate (:meth:`sph.SPHSystem.stable_step`) at the current fluid state."""
+        return self.system.stable_step(self._sync())
