@@ -204,7 +204,7 @@ class SPHZone:
 
     # the equations -----------------------------------------------------------
     def energy(self, rho, kT) -> np.ndarray:
-        r"""Specific energy with :math:`kT(\rho, e) = kT` (the rule of the walls and ghosts, module docstring)."""
+        r"""Specific energy with :math:`kT(\rho, e) = kT`: the walls' and ghosts' rule (module docstring)."""
         return boundary_energies(self.eos, rho, kT, "temperature")
 
     def _sync(self) -> np.ndarray:

@@ -207,7 +207,8 @@ def stress_over_rho2(P, rho, gv, eta, eta_bulk, viscous, kind, h, S):
 
 @njit(cache=True)
 def compression_work(pstart, pj, pf, pd, v, m, c, de):
-    r"""Add :math:`-c_i\rho_i\langle\nabla\cdot v\rangle_i = c_i\sum_j m_j\,\mathbf v_{ij}\cdot\nabla_i w_{ij}` to ``de``.
+    r"""Add :math:`-c_i\rho_i\langle\nabla\cdot v\rangle_i = c_i\sum_j m_j\,\mathbf v_{ij}\cdot\nabla_i w_{ij}`
+    to ``de`` (n,).
 
     With :math:`c = P_b/\rho^2` this is the work :math:`-(P_b/\rho)\nabla\cdot v` of a
     background pressure that the motion does not see (:class:`sph.SPHParams`), written

@@ -16,8 +16,8 @@ r"""The SPH right-hand side: parameters, neighbour list upkeep, and per-particle
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
 ``de/dt = 0`` and a zero history rate.  :meth:`SPHSystem.pair_rates` splits the pair
 terms of the last evaluation by particle groups (e.g. the momentum and energy that one
-group hands another, which the coupling's ledger books).  ``rhs(t, y)`` also takes a stack of states, shape (k, n_state),
-e.g. the perturbed copies of a Lyapunov calculation.
+group hands another, which the coupling's ledger books).  ``rhs(t, y)`` also takes a
+stack of states, shape (k, n_state), e.g. the perturbed copies of a Lyapunov calculation.
 
 Neighbours come from :func:`hybrid.core.neighbours.build_half_list` with a skin:
 the list (and the frame it was built in, ``x - offset``) is kept while no particle
