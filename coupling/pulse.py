@@ -284,7 +284,7 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
         example's ``energy_difference``/``_se`` and ``amplitude_difference``/``_se``, and
         ``per_run`` (the per-seed values; :func:`summary` turns them into the row).
     """
-    from tqdm.auto import tqdm
+    from hybrid.core.progress import progress_bar
 
     from .walls import fit_boundary_force
 
@@ -316,7 +316,7 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
     n_eq = int(round(equilibrate / h))
     total = ((runs + attenuation_runs) * n_eq + (runs + 1 + 2 * attenuation_runs) * sum(nm.values())
              + runs * max(nm.values()))
-    bar = tqdm(total=total, desc="pulse", unit="step", disable=not progress, leave=False)
+    bar = progress_bar(total, "pulse", "step", progress, leave=False)
     keys = ("r", "r_twin", "W", "c_eff", "energy_difference", "amplitude_difference")
     per_run = {lam: {k: [] for k in keys} for lam in lambdas}
     y0 = base.y_interface + gap

@@ -366,7 +366,7 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     t0 : float
         Initial time.
     progress : bool
-        Show a tqdm progress bar.
+        Show a progress bar (:func:`hybrid.core.progress.progress_bar`).
 
     Returns
     -------
