@@ -35,6 +35,24 @@ Errors: the per-interval ("local") exponents
 averaged as series of their own, so their errors include the correlations
 between exponents.
 
+Removing known exponents (``project``, :func:`quotient_projection`)
+------------------------------------------------------------------
+Constants of the motion :math:`C_a` and continuous symmetries give exponents
+that vanish, but their perturbations grow linearly (a changed energy shifts the
+phase at a constant rate), so a run of length T measures them as
+:math:`\sim\ln T/T`, of the order of the smallest non-zero exponents.  Both are
+removed exactly.  The tangent space :math:`K = \ker dC` of a level set of all
+the :math:`C_a` is invariant under the linearised flow, and the flow induced on
+the quotient :math:`\mathbb R^{\dim}/K` is the identity (:math:`dC\cdot\delta`
+is conserved), so the spectrum is the restriction to K plus c exact zeros.
+Inside K, directions that the flow maps onto themselves (the flow direction
+:math:`F(y)`, a translation of every particle) span an invariant subspace whose
+b exponents vanish (bounded vectors), and the rest of the spectrum is that of
+the quotient of K by them.  Projecting the offsets onto K and orthogonally to
+the invariant directions before every orthonormalisation (what Gram-Schmidt
+would do with those directions placed first) measures exactly the ``dim - c - b``
+remaining exponents, without the zeros among them.
+
 Choosing the satellite offset (:func:`offset_scan`)
 ---------------------------------------------------
 A satellite's offset :math:`\delta_0` must be small enough that the flow between
@@ -344,6 +362,7 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
                       jvp: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
                       divergence: Callable[[float, np.ndarray], float] | None = None,
                       observe: Callable[[float, np.ndarray], np.ndarray] | None = None,
+                      project: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
                       t0: float = 0.0, progress: bool = False, desc: str = "lyapunov") -> Spectrum:
     """Lyapunov spectrum of :math:`\\dot y = F(t, y)` from ``y0`` (see the module docstring).
 
@@ -363,6 +382,11 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
         ``divergence(t, y)`` = :math:`\\nabla\\cdot F`, recorded along the reference.
     observe : callable, optional
         ``observe(t, y) -> 1-d array`` recorded at the end of every interval.
+    project : callable, optional
+        ``project(t, y, D)``: a linear projection of the offsets (rows of ``D``)
+        applied to the initial frame and before every orthonormalisation, e.g.
+        :func:`quotient_projection`: the exponents are then those of the flow on
+        the projected subspace (module docstring, "Removing known exponents").
     t0 : float
         Initial time.
     progress : bool
@@ -398,6 +422,8 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     z = np.empty((n + 1, dim))
     z[0] = y0
     frame = random_frame(n, dim, p.seed)
+    if project is not None:
+        frame = orthonormalise(project(t0, y0, frame))[0]
     z[1:] = y0 + scale * frame if satellite else frame
     h = p.dt
     m_transient = p.transient // p.renorm_every
@@ -421,6 +447,8 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
             if div is not None:
                 dsum += 0.5 * divergence(t, z[0])
         d = z[1:] - z[0] if satellite else z[1:]
+        if project is not None:
+            d = project(t, z[0], d)
         frame, norms = orthonormalise(d)
         if not np.all(np.isfinite(norms)) or np.any(norms == 0):
             bar.close()
@@ -442,6 +470,30 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     return Spectrum(np.array([e.mean for e in est]), np.array([e.err for e in est]),
                     np.array([e.converged for e in est]), p.tau * np.arange(1, m + 1), local,
                     div, obs, dim, p, y_start, z[0].copy())
+
+
+def quotient_projection(gradients: np.ndarray, invariant: np.ndarray | None = None,
+                        offsets: np.ndarray | None = None) -> np.ndarray:
+    r"""Project the rows of ``offsets`` onto :math:`K = \ker dC` and orthogonally to ``invariant``.
+
+    ``gradients`` (c, dim): the gradients :math:`\nabla C_a(y)` of constants of
+    the motion; ``invariant`` (b, dim): tangent directions inside :math:`K`
+    that the linearised flow maps onto themselves (the flow direction
+    :math:`F(y)`, symmetry generators).  With :math:`Q_g` and :math:`Q_b`
+    orthonormal bases of the two sets, the projection is
+    :math:`P = (I - Q_b^T Q_b)(I - Q_g^T Q_g)`.  Without ``offsets`` returns
+    the matrix :math:`P` (dim, dim).  See the module docstring, "Removing known
+    exponents".
+    """
+    g = np.atleast_2d(np.asarray(gradients, dtype=np.float64))
+    d = np.eye(g.shape[1]) if offsets is None else np.array(offsets, dtype=np.float64, ndmin=2)
+    qg = orthonormalise(g)[0]
+    d = d - (d @ qg.T) @ qg
+    if invariant is not None:
+        b = np.atleast_2d(np.asarray(invariant, dtype=np.float64))
+        qb = orthonormalise(b - (b @ qg.T) @ qg)[0]
+        d = d - (d @ qb.T) @ qb
+    return d
 
 
 @dataclass(frozen=True, eq=False)
