@@ -25,6 +25,17 @@ Two exact properties of this flow, used as checks:
 So the spectrum has 16 vanishing exponents from the entropies, 6 from energy,
 time translation, momentum and centre-of-mass translation (as in MD), and 29
 conjugate pairs :math:`\pm\lambda`.
+
+Resolving the zeros (:func:`zero_exponents`): :func:`jvp` is the exact tangent
+map (forward-mode linearisation of the pair sums, checked against finite
+differences), for ``method="tangent"`` without a satellite offset.  The 22 zeros
+approach 0 only like :math:`\ln T/T`, and the smallest non-zero exponents are
+about 0.01, so they are also removed exactly: the 19 constants of motion
+(:func:`conserved_gradients`) by restricting the tangent vectors to
+:math:`\ker dC`, the flow direction and the two translations
+(:func:`invariant_directions`) by projecting them out
+(:func:`hybrid.core.lyapunov.quotient_projection`); the 58 exponents left are
+the 29 non-zero pairs.
 """
 
 from __future__ import annotations
@@ -291,8 +302,8 @@ class ZeroExponents:
         middle pair of ``reduced`` (:math:`\lambda_{f} - \lambda_{f+1}`, f =
         half its size), averaged as one series, and its standard error.
     gap : float
-        ``smallest`` over the largest :math:`|\lambda|` of the ``expected``
-        smallest ones of ``full``.
+        ``smallest`` over the largest :math:`|\lambda|` of the zero block of
+        ``full`` (:attr:`block`).
     """
 
     full: object
@@ -305,16 +316,22 @@ class ZeroExponents:
     gap: float
 
     @property
+    def block(self) -> slice:
+        """Ranks of the zero block in the full spectrum: between the positive and negative halves of ``reduced``."""
+        h = self.reduced.n // 2
+        return slice(h, h + self.expected)
+
+    @property
     def count(self) -> int:
         """Number of exponents of the full spectrum consistent with zero (``|lambda| < z SE``)."""
         return int(self.zero.sum())
 
     def summary(self) -> dict:
         f = self.full
-        a = np.sort(np.abs(f.exponents))
+        block = np.abs(f.exponents[self.block])
         return {"T": float(f.t[-1]), "count": self.count, "expected": self.expected, "z": self.z,
                 "threshold_max": float(self.z * f.errors[self.zero].max()) if self.count else 0.0,
-                "largest_zero": float(a[self.expected - 1]), "smallest_nonzero": self.smallest,
+                "largest_zero": float(block.max()), "smallest_nonzero": self.smallest,
                 "smallest_nonzero_err": self.smallest_err, "gap": self.gap,
                 "floor": float(np.log1p(abs(f.exponents[0]) * f.t[-1]) / f.t[-1]),
                 "reduced_min_z": float(np.min(np.abs(self.reduced.exponents) / self.reduced.errors))}
@@ -325,12 +342,13 @@ class ZeroExponents:
         return "\n".join([
             f"T = {s['T']:g}: {s['count']} of {self.full.n} exponents with |lambda| < {self.z:g} SE "
             f"(largest such threshold {s['threshold_max']:.5f}); expected {self.expected}",
-            f"the {self.expected} smallest |lambda| of the full spectrum: at most {s['largest_zero']:.5f} "
+            f"zero block (ranks {self.block.start + 1}-{self.block.stop}) of the full spectrum: |lambda| at most "
+            f"{s['largest_zero']:.5f} "
             f"(linear-growth floor ln(1 + lambda_1 T)/T = {s['floor']:.5f})",
             f"reduced spectrum ({red.n} exponents, the {self.expected} known zeros removed): every "
             f"|lambda| >= {s['reduced_min_z']:.1f} SE",
             f"smallest non-zero |lambda| = {self.smallest:.5f} +/- {self.smallest_err:.5f}; gap ratio "
-            f"(to the largest of the {self.expected} smallest) = {self.gap:.2f}"])
+            f"(to the largest of the zero block) = {self.gap:.2f}"])
 
 
 def zero_exponents(dr: float = 2.5, internal: float = 16.0, kinetic: float = 1.0, T: float = 4000.0,
@@ -378,5 +396,5 @@ def zero_exponents(dr: float = 2.5, internal: float = 16.0, kinetic: float = 1.0
     zero = np.abs(full.exponents) < z * full.errors
     h = n_reduced // 2
     mid = block_average(0.5 * (reduced.local[:, h - 1] - reduced.local[:, h]), p.min_blocks)
-    largest_zero = np.sort(np.abs(full.exponents))[expected - 1]
+    largest_zero = np.abs(full.exponents[h:h + expected]).max()
     return ZeroExponents(full, reduced, expected, z, zero, mid.mean, mid.err, mid.mean / largest_zero)

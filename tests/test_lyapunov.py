@@ -326,3 +326,102 @@ def test_cli_rejects_bad_input(tmp_path, capsys):
     assert main(["lyapunov", "md", "--offset", "small", "--out", str(tmp_path / "x.h5")]) == 2
     assert main(["lyapunov", "md", "--state", "fluid", "solid", "--rho", "1.1",
                  "--out", str(tmp_path / "x.h5")]) == 2
+
+
+# ---------------------------------------------------------------- exact tangent map and known zeros
+
+def test_quotient_projection_removes_known_zeros_of_a_linear_flow():
+    """dy/dt = A y, A = S diag(0.7, -0.4, 0, 0) S^-1: c = row 3 of S^-1 is conserved, b = column 4 of S invariant.
+
+    Restricted to ker c and projected orthogonally to b, the two exponents left are
+    exactly those of the RK4 map, ln|P(0.7 h)|/h and ln|P(-0.4 h)|/h.
+    """
+    S = np.array([[1.0, 0.4, -0.3, 0.2], [0.1, 1.0, 0.5, -0.2], [0.3, -0.2, 1.0, 0.6], [-0.4, 0.1, 0.2, 1.0]])
+    Si = np.linalg.inv(S)
+    A = S @ np.diag([0.7, -0.4, 0.0, 0.0]) @ Si
+    from hybrid.core.lyapunov import quotient_projection
+
+    h = 0.01
+    p = LyapunovParams(dt=h, steps=2000, renorm_every=10, transient=2000, method="tangent", n_exponents=2)
+    s = lyapunov_spectrum(lambda t, y: y @ A.T, np.zeros(4), p, jvp=lambda t, y, v: v @ A.T,
+                          project=lambda t, y, d: quotient_projection(Si[2], S[:, 3], d))
+    exact = np.log(np.abs(rk4_growth(h * np.array([0.7, -0.4])))) / h
+    np.testing.assert_allclose(s.exponents, exact, rtol=0, atol=1e-9)
+    P = quotient_projection(Si[2], S[:, 3])
+    np.testing.assert_allclose(P @ P, P, atol=1e-14)  # a projection
+    np.testing.assert_allclose(Si[2] @ P.T, 0.0, atol=1e-14)  # onto ker c ...
+    np.testing.assert_allclose(P @ S[:, 3], 0.0, atol=1e-14)  # ... orthogonal to b
+
+
+@pytest.fixture(scope="module")
+def sph_gas_state():
+    from sph.ode import paper_gas
+
+    system, y0 = paper_gas(2.5, internal=16.0, kinetic=1.0, seed=2)
+    rng = np.random.default_rng(1)
+    y = y0 + np.r_[0.1 * rng.standard_normal(64), 0.3 * y0[64:] * rng.standard_normal(16)]
+    return system, y
+
+
+def test_sph_jvp_is_the_derivative_of_the_rhs(sph_gas_state):
+    """jvp equals central differences of SPHSystem.rhs, the error falling as h^2 (x, v and e directions)."""
+    from sph.ode import jvp
+
+    system, y = sph_gas_state
+    V = np.random.default_rng(2).standard_normal((6, 80))
+    V[3:, :64] = 0.0  # pure energy directions
+    J = jvp(system, y, V)
+    err = {}
+    for h in (1e-3, 1e-4):
+        fd = np.array([(system.rhs(0.0, y + h * v) - system.rhs(0.0, y - h * v)) / (2 * h) for v in V])
+        err[h] = np.abs(fd - J).max() / np.abs(J).max()
+    assert err[1e-4] < 1e-6 and err[1e-3] / err[1e-4] > 90
+
+
+def test_sph_conserved_gradients_and_invariant_directions(sph_gas_state):
+    """Gradients of s_i, E, P against central differences; F(y) and translations lie in ker dC; J T = 0, J B = T."""
+    from sph.ode import conserved_gradients, entropies, invariant_directions, jvp
+
+    system, y = sph_gas_state
+
+    def consts(z):
+        tot = system.totals(z)
+        return np.r_[entropies(system, z), tot["energy"], tot["momentum"]]
+
+    G = conserved_gradients(system, y)
+    h = 1e-6
+    fd = np.array([(consts(y + h * u) - consts(y - h * u)) / (2 * h) for u in np.eye(80)]).T
+    np.testing.assert_allclose(G, fd, rtol=0, atol=1e-8 * np.abs(G).max())
+    B = invariant_directions(system, y)
+    assert np.abs(G @ B.T).max() < 1e-12 * np.abs(G).max() * np.abs(B).max()
+    boost = np.zeros((2, 80))
+    boost[0, 32:64:2] = boost[1, 33:64:2] = 1.0
+    np.testing.assert_array_equal(jvp(system, y, B[1:]), 0.0)  # translation invariance
+    np.testing.assert_allclose(jvp(system, y, boost), B[1:], atol=1e-13)  # Galilean invariance
+
+
+def test_sph_tangent_spectrum_equals_satellite_spectrum():
+    """Over one reference trajectory the exact-jvp tangent spectrum equals the satellites' (offset 1e-7)."""
+    from sph.ode import jvp, paper_gas
+
+    system, y0 = paper_gas(2.5, internal=16.0, kinetic=1.0, seed=1)
+    p = LyapunovParams(dt=0.1, steps=40, renorm_every=2, offset=1e-7, seed=1)
+    sat = lyapunov_spectrum(system.rhs, y0, p)
+    tan = lyapunov_spectrum(system.rhs, y0, LyapunovParams(**{**p.todict(), "method": "tangent"}),
+                            jvp=lambda t, y, V: jvp(system, y, V))
+    np.testing.assert_allclose(tan.exponents, sat.exponents, rtol=0, atol=1e-4 * sat.exponents[0])
+    exact = np.log(system.fields(tan.y_final).rho / system.fields(y0).rho).sum() / tan.t[-1]
+    assert tan.total().mean == pytest.approx(exact, rel=1e-3)
+
+
+def test_sph_zero_exponents_removes_22_and_keeps_the_rest():
+    """zero_exponents: 80 and 58 exponents over one trajectory; the reduced spectrum keeps the large ones."""
+    from sph.ode import expected_zeros, zero_exponents
+
+    r = zero_exponents(T=20.0, transient=2.0)
+    assert r.expected == expected_zeros() == 22 and r.full.n == 80 and r.reduced.n == 58
+    assert r.block == slice(29, 51)
+    np.testing.assert_allclose(r.reduced.exponents[:5], r.full.exponents[:5], atol=3 * r.full.errors[:5].max())
+    s = r.summary()
+    assert s["count"] == int(np.sum(np.abs(r.full.exponents) < 3 * r.full.errors))
+    assert s["gap"] == pytest.approx(r.smallest / np.abs(r.full.exponents[29:51]).max())
