@@ -18,8 +18,8 @@ offset) over one reference trajectory (:func:`sph.ode.zero_exponents`):
   estimates at T/16 .. T, a power-law fit) against the smallest non-zero one,
   which stays.
 
-Run:  python examples/lyapunov_sph_zeros.py                    (T = 4000, about 5 minutes on one core)
-      python examples/lyapunov_sph_zeros.py --T 400            (a 30-second run; does not separate them)
+Run:  python examples/lyapunov_sph_zeros.py                    (T = 4000, about 2.5 minutes of one core)
+      python examples/lyapunov_sph_zeros.py --T 400            (20 s; too short to separate them)
       python examples/lyapunov_sph_zeros.py --case e1k16       (E_int = 1, K = 16, dt = 0.05)
 """
 

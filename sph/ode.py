@@ -295,8 +295,10 @@ class ZeroExponents:
         :func:`conserved_gradients` and :func:`invariant_directions`).
     expected : int
         :func:`expected_zeros`.
+    z : float
+        Threshold in standard errors.
     zero : ndarray of bool, shape (5n,)
-        Exponents of ``full`` with :math:`|\lambda_i| < z\,\sigma_i` (``z`` = 3).
+        Exponents of ``full`` with :math:`|\lambda_i| < z\,\sigma_i`.
     smallest, smallest_err : float
         The smallest non-zero :math:`|\lambda|`: half the difference of the
         middle pair of ``reduced`` (:math:`\lambda_{f} - \lambda_{f+1}`, f =
@@ -333,6 +335,9 @@ class ZeroExponents:
                 "threshold_max": float(self.z * f.errors[self.zero].max()) if self.count else 0.0,
                 "largest_zero": float(block.max()), "smallest_nonzero": self.smallest,
                 "smallest_nonzero_err": self.smallest_err, "gap": self.gap,
+                "gap_err": self.gap * self.smallest_err / self.smallest,
+                "zero_set_is_block": bool(np.array_equal(np.flatnonzero(self.zero),
+                                                         np.arange(self.block.start, self.block.stop))),
                 "floor": float(np.log1p(abs(f.exponents[0]) * f.t[-1]) / f.t[-1]),
                 "reduced_min_z": float(np.min(np.abs(self.reduced.exponents) / self.reduced.errors))}
 
@@ -341,14 +346,15 @@ class ZeroExponents:
         red = self.reduced
         return "\n".join([
             f"T = {s['T']:g}: {s['count']} of {self.full.n} exponents with |lambda| < {self.z:g} SE "
-            f"(largest such threshold {s['threshold_max']:.5f}); expected {self.expected}",
-            f"zero block (ranks {self.block.start + 1}-{self.block.stop}) of the full spectrum: |lambda| at most "
+            f"(largest such threshold {s['threshold_max']:.5f}); expected {self.expected}; "
+            f"{'exactly' if s['zero_set_is_block'] else 'not'} the zero block,",
+            f"ranks {self.block.start + 1}-{self.block.stop} (between the 2 x {red.n // 2} non-zero ones): |lambda| at most "
             f"{s['largest_zero']:.5f} "
             f"(linear-growth floor ln(1 + lambda_1 T)/T = {s['floor']:.5f})",
             f"reduced spectrum ({red.n} exponents, the {self.expected} known zeros removed): every "
             f"|lambda| >= {s['reduced_min_z']:.1f} SE",
             f"smallest non-zero |lambda| = {self.smallest:.5f} +/- {self.smallest_err:.5f}; gap ratio "
-            f"(to the largest of the zero block) = {self.gap:.2f}"])
+            f"(to the largest of the zero block) = {self.gap:.2f} +/- {s['gap_err']:.2f}"])
 
 
 def zero_exponents(dr: float = 2.5, internal: float = 16.0, kinetic: float = 1.0, T: float = 4000.0,
@@ -397,4 +403,4 @@ def zero_exponents(dr: float = 2.5, internal: float = 16.0, kinetic: float = 1.0
     h = n_reduced // 2
     mid = block_average(0.5 * (reduced.local[:, h - 1] - reduced.local[:, h]), p.min_blocks)
     largest_zero = np.abs(full.exponents[h:h + expected]).max()
-    return ZeroExponents(full, reduced, expected, z, zero, mid.mean, mid.err, mid.mean / largest_zero)
+    return ZeroExponents(full, reduced, expected, z, zero, mid.mean, mid.err, float(mid.mean / largest_zero))
