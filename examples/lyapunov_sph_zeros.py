@@ -79,6 +79,8 @@ def main(argv=None) -> int:
           f"{'smallest non-zero':>18s} {'gap':>6s}")
     for j in (16, 8, 4, 2, 1):
         mm = m // j
+        if mm < 4 * full.params.min_blocks:
+            continue
         lam, err = running(full, mm)
         red_mid = block_average(0.5 * (red.local[:mm, h - 1] - red.local[:mm, h]), red.params.min_blocks)
         zmax = np.abs(lam[r.block]).max()
@@ -86,6 +88,8 @@ def main(argv=None) -> int:
         rows.append((T, zmax, red_mid.mean, red_mid.err))
         print(f"{T:7g} {int(np.sum(np.abs(lam) < r.z * err)):9d} {zmax:18.5f} {zmax * T:7.2f} "
               f"{red_mid.mean:10.5f} +/- {red_mid.err:.5f} {red_mid.mean / zmax:6.2f}")
+    if len(rows) < 2:
+        return 0
     Ts, zm = np.array([q[0] for q in rows]), np.array([q[1] for q in rows])
     slope, icpt = np.polyfit(np.log(Ts), np.log(zm), 1)
     lam_min = rows[-1][2]

@@ -45,9 +45,10 @@ removed exactly.  The tangent space :math:`K = \ker dC` of a level set of all
 the :math:`C_a` is invariant under the linearised flow, and the flow induced on
 the quotient :math:`\mathbb R^{\dim}/K` is the identity (:math:`dC\cdot\delta`
 is conserved), so the spectrum is the restriction to K plus c exact zeros.
-Inside K, directions that the flow maps onto themselves (the flow direction
-:math:`F(y)`, a translation of every particle) span an invariant subspace whose
-b exponents vanish (bounded vectors), and the rest of the spectrum is that of
+Inside K, directions that the linearised flow carries into the same
+directions at the new state (the flow direction :math:`F(y)`, a translation of
+every particle) span an invariant subspace whose b exponents vanish (bounded
+vectors), and the rest of the spectrum is that of
 the quotient of K by them.  Projecting the offsets onto K and orthogonally to
 the invariant directions before every orthonormalisation (what Gram-Schmidt
 would do with those directions placed first) measures exactly the ``dim - c - b``
@@ -478,7 +479,7 @@ def quotient_projection(gradients: np.ndarray, invariant: np.ndarray | None = No
 
     ``gradients`` (c, dim): the gradients :math:`\nabla C_a(y)` of constants of
     the motion; ``invariant`` (b, dim): tangent directions inside :math:`K`
-    that the linearised flow maps onto themselves (the flow direction
+    that the linearised flow carries into the same directions at the new state (the flow direction
     :math:`F(y)`, symmetry generators).  With :math:`Q_g` and :math:`Q_b`
     orthonormal bases of the two sets, the projection is
     :math:`P = (I - Q_b^T Q_b)(I - Q_g^T Q_g)`.  Without ``offsets`` returns
