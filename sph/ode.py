@@ -126,7 +126,8 @@ def _linearised_rhs(code, dr, norm, pstart, pj, pf, pd, m, rho, e, v, V, out):
     :math:`\mathbf g = (w'/r)\,\mathbf d`:
 
     .. math::
-        \delta\mathbf g = \frac{w'}{r}\delta\mathbf d + \frac{w'' - w'/r}{r^2}(\mathbf d\cdot\delta\mathbf d)\,\mathbf d,\quad
+        \delta\mathbf g = \frac{w'}{r}\delta\mathbf d
+            + \frac{w'' - w'/r}{r^2}(\mathbf d\cdot\delta\mathbf d)\,\mathbf d,\quad
         \delta\rho_i = \sum_j m_j\,\mathbf g\cdot\delta\mathbf d,\quad
         \delta s_i = (\delta e_i - s_i\,\delta\rho_i)/\rho_i,
 
@@ -348,7 +349,8 @@ class ZeroExponents:
             f"T = {s['T']:g}: {s['count']} of {self.full.n} exponents with |lambda| < {self.z:g} SE "
             f"(largest such threshold {s['threshold_max']:.5f}); expected {self.expected}; "
             f"{'exactly' if s['zero_set_is_block'] else 'not'} the zero block,",
-            f"ranks {self.block.start + 1}-{self.block.stop} (between the 2 x {red.n // 2} non-zero ones): |lambda| at most "
+            f"ranks {self.block.start + 1}-{self.block.stop} (between the 2 x {red.n // 2} non-zero ones): "
+            f"|lambda| at most "
             f"{s['largest_zero']:.5f} "
             f"(linear-growth floor ln(1 + lambda_1 T)/T = {s['floor']:.5f})",
             f"reduced spectrum ({red.n} exponents, the {self.expected} known zeros removed): every "
