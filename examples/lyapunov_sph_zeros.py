@@ -15,12 +15,13 @@ offset) over one reference trajectory (:func:`sph.ode.zero_exponents`):
   :func:`hybrid.core.lyapunov.quotient_projection`): 58 exponents, 29 pairs, its
   smallest |lambda| (the middle pair) is the first non-zero exponent;
 * how the zero block of the full spectrum (ranks 30-51) falls with T (running
-  estimates at T/16 .. T, a power-law fit) against the smallest non-zero one,
-  which stays.
+  estimates at T/16 .. T, a power-law fit over T/4 .. T) against the smallest
+  non-zero one, which stays, and the T at which they would separate.
 
 Run:  python examples/lyapunov_sph_zeros.py                    (T = 4000, about 2.5 minutes of one core)
       python examples/lyapunov_sph_zeros.py --T 400            (20 s; too short to separate them)
-      python examples/lyapunov_sph_zeros.py --case e1k16       (E_int = 1, K = 16, dt = 0.05)
+      python examples/lyapunov_sph_zeros.py --case e1k16       (E_int = 1, K = 16, dt = 0.05: about 5 minutes;
+                                                               its smallest exponents are not resolved at T = 4000)
 """
 
 from __future__ import annotations
@@ -91,14 +92,20 @@ def main(argv=None) -> int:
     if len(rows) < 2:
         return 0
     Ts, zm = np.array([q[0] for q in rows]), np.array([q[1] for q in rows])
-    slope, icpt = np.polyfit(np.log(Ts), np.log(zm), 1)
-    lam_min = rows[-1][2]
-    t_sep = float(np.exp((np.log(lam_min / 3) - icpt) / slope))
-    print(f"fit max|lambda| of the zero block = {np.exp(icpt):.3f} T^{slope:.2f} (zeros: ~ ln T / T); it "
+    slope, icpt = np.polyfit(np.log(Ts[-3:]), np.log(zm[-3:]), 1)  # T/4 .. T: past the early mixing
+    lam_min, lam_err = rows[-1][2], rows[-1][3]
+    t_sep = float(np.exp((np.log(abs(lam_min) / 3) - icpt) / slope))
+    print(f"fit max|lambda| of the zero block = {np.exp(icpt):.3f} T^{slope:.2f} over T >= {Ts[-3:][0]:g} "
+          f"(zeros: ~ ln T / T); it "
           f"falls below a third of the smallest non-zero |lambda| ({lam_min:.4f}) at T = {t_sep:.0f}")
+    t_res = float(full.t[-1] * (3 * lam_err / abs(lam_min)) ** 2)
+    if abs(lam_min) < 3 * lam_err:
+        print(f"NOT separated at T = {full.t[-1]:g}: the smallest non-zero |lambda| is {lam_min:.4f} +/- "
+              f"{lam_err:.4f}, below 3 SE; with errors ~ T^-1/2 a value this small needs T ~ {t_res:.0f} "
+              f"for 3 SE")
     if args.json:
-        print(json.dumps({**r.summary(), "slope": slope, "T_separated": t_sep, "case": args.case,
-                          "dr": args.dr, "dt": dt}))
+        print(json.dumps({**r.summary(), "slope": slope, "T_separated": t_sep, "T_resolved": t_res,
+                          "case": args.case, "dr": args.dr, "dt": dt}))
     return 0
 
 
