@@ -46,7 +46,7 @@ import numpy as np
 from numba import njit
 
 from hybrid.core.box import Box
-from hybrid.core.kernels import LUCY, MONAGHAN, WeightFunction
+from hybrid.core.kernels import WeightFunction, shape_second
 from hybrid.core.neighbours import build_half_list
 
 from .eos import IdealGas2D
@@ -102,20 +102,6 @@ def entropies(system: SPHSystem, y: np.ndarray) -> np.ndarray:
 
 # ---------------------------------------------------------------- exact tangent map (jvp)
 
-@njit(cache=True, inline="always")
-def _shape_second(code, x):
-    """``d^2f/dx^2`` of weight function ``code`` (the shapes of :mod:`hybrid.core.kernels`); 0 for ``x >= 1``."""
-    if x >= 1.0:
-        return 0.0
-    if code == MONAGHAN:
-        if x < 0.5:
-            return 36.0 * x - 12.0
-        return 12.0 * (1.0 - x)
-    if code == LUCY:
-        return -12.0 * (1.0 - x) * (1.0 - 3.0 * x)
-    return 6.0 * (1.0 - x)
-
-
 @njit(cache=True)
 def _linearised_rhs(code, dr, norm, pstart, pj, pf, pd, m, rho, e, v, V, out):
     r"""Forward-mode linearisation of the inviscid ideal-gas SPH equations, for every row of ``V``.
@@ -149,7 +135,7 @@ def _linearised_rhs(code, dr, norm, pstart, pj, pf, pd, m, rho, e, v, V, out):
         r2 = 0.0
         for a in range(dim):
             r2 += pd[k, a] * pd[k, a]
-        w2 = norm * inv_dr * inv_dr * _shape_second(code, np.sqrt(r2) * inv_dr)
+        w2 = norm * inv_dr * inv_dr * shape_second(code, np.sqrt(r2) * inv_dr)
         hh[k] = (w2 - pf[k]) / r2
     drho = np.empty(n)
     ds = np.empty(n)

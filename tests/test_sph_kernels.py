@@ -53,6 +53,18 @@ def test_gradient_matches_finite_differences(name, dim):
 
 
 @pytest.mark.parametrize("name", NAMES)
+def test_second_derivative_matches_finite_differences(name):
+    """``shape_second`` (the exact tangent map's w'') against central differences of f'."""
+    code = K.kernel_code(name)
+    x = np.linspace(0.01, 0.99, 97)
+    x = x[np.abs(x - 0.5) > 1e-3]  # Monaghan's second derivative jumps at x = 1/2
+    h = 1e-6
+    fd = np.array([(K.shape_derivative(code, t + h) - K.shape_derivative(code, t - h)) / (2 * h) for t in x])
+    exact = np.array([K.shape_second(code, t) for t in x])
+    np.testing.assert_allclose(exact, fd, rtol=1e-6, atol=1e-7)
+
+
+@pytest.mark.parametrize("name", NAMES)
 def test_compact_support_and_smoothness(name):
     """w and dw/dr vanish at dr; Monaghan's pieces join with matching value and slope."""
     w = WeightFunction(name, 1.0, 2)

@@ -84,6 +84,20 @@ def shape_derivative(code, x):
     return -3.0 * u * u
 
 
+@njit(cache=True, inline="always")
+def shape_second(code, x):
+    """``d^2f/dx^2`` of weight function ``code`` (exact tangent maps need it); 0 for ``x >= 1``."""
+    if x >= 1.0:
+        return 0.0
+    if code == MONAGHAN:
+        if x < 0.5:
+            return 36.0 * x - 12.0
+        return 12.0 * (1.0 - x)
+    if code == LUCY:
+        return -12.0 * (1.0 - x) * (1.0 - 3.0 * x)
+    return 6.0 * (1.0 - x)
+
+
 @njit(cache=True)
 def weight(code, r, dr, norm):
     r""":math:`w(r) = \mathrm{norm}\, f(r/dr)` with ``norm = C_d/dr^d``."""
