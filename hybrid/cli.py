@@ -2,25 +2,60 @@
 
 Each command group lives in its own module under :mod:`hybrid.commands` with a
 ``register(subparsers)`` function; parsers import nothing heavy, handlers import
-the engines when they run.  Errors in user input (``ValueError``) print one line
-and exit 2; an unstable simulation exits 3; Ctrl-C exits 130.
+the engines when they run.
+
+Exit status and what goes to stderr:
+
+* 2, bad input: one line ``hybrid: error: PARAMETER: must be ..., got ...``.  Only
+  deliberate input errors count: :class:`InputError`, and the ``ValueError`` /
+  ``FileNotFoundError`` that the parameter dataclasses and file readers raise
+  after checking what the user gave (argparse's own errors are one line too).
+  Any other exception (``KeyError``, ``TypeError``, an ``OSError`` nobody
+  checked for) is a bug in the program and ends with its traceback.
+* 3, an unstable simulation (``SimulationUnstable``), with the step and what to change.
+* 130 after Ctrl-C (SIGINT), 143 after SIGTERM (a batch system's kill), which is
+  handled the same way.  The line printed then says truthfully what was kept:
+  a command that stores its work as it goes declares it with
+  ``set_defaults(on_interrupt="...")`` (``eos table``: the finished points;
+  ``run``: the snapshots); for every other command nothing was written.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 import importlib
 import os
+import signal
 import sys
+import threading
 
 from hybrid import __version__
 
 #: Command modules, each adding one top-level subcommand.
 COMMANDS = ("eos", "validate", "run", "lyapunov", "demo")
 
+#: What an interrupted command says it kept unless it declares otherwise.
+NOTHING_SAVED = "nothing was saved (this command writes its output only when it finishes)"
+
+
+class InputError(ValueError):
+    """Bad user input: the message is one line naming the parameter and what it must be."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, turned into the same orderly stop as Ctrl-C (``args[0]`` is the signal number)."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse with one-line errors (the usage lines are a ``--help`` away)."""
+
+    def error(self, message: str):
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = Parser(
         prog="hybrid", description="Hybrid MD + SPH toolkit (reduced units: eps = sigma = m = k = 1)")
     parser.add_argument("--version", action="version", version=f"hybrid {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -35,28 +70,78 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _raise_terminated(signum, frame):
+    raise Terminated(signum)
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt():
+    """While a command runs, SIGTERM raises :class:`Terminated` (a ``KeyboardInterrupt``)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
+def input_error_message(exc: BaseException) -> str | None:
+    """The one line for a deliberate input error, or None when ``exc`` is not one (a bug)."""
+    if not isinstance(exc, (ValueError, FileNotFoundError)):
+        return None
+    if isinstance(exc, FileNotFoundError) and exc.strerror:  # errno style, from open() or h5py
+        msg = f"{exc.filename}: {exc.strerror}" if exc.filename else exc.strerror
+    else:
+        msg = str(exc.args[0]) if exc.args else type(exc).__name__
+    return " ".join(line.strip() for line in msg.splitlines() if line.strip())
+
+
+def _interrupt_cause(exc: BaseException) -> KeyboardInterrupt | None:
+    """The interrupt behind ``exc``, if any: a signal handler's exception raised inside a C call
+    (a numba dispatcher, say) comes back wrapped, as the cause of a ``SystemError``."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        if isinstance(exc, KeyboardInterrupt):
+            return exc
+        seen.add(id(exc))
+        exc = exc.__cause__ or exc.__context__
+    return None
+
+
+def _interrupted(args, exc: KeyboardInterrupt) -> int:
+    term = isinstance(exc, Terminated)
+    kept = getattr(args, "on_interrupt", NOTHING_SAVED)
+    print(f"hybrid: {'terminated (SIGTERM)' if term else 'interrupted'}; {kept}", file=sys.stderr)
+    return 128 + (signal.SIGTERM if term else signal.SIGINT)
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
-        return int(args.handler(args) or 0)
+        with _sigterm_as_interrupt():
+            return int(args.handler(args) or 0)
     except BrokenPipeError:  # output piped into e.g. head (recipe of the signal module docs)
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 1
-    except KeyboardInterrupt:
-        print("hybrid: interrupted; finished work was saved", file=sys.stderr)
-        return 130
-    except Exception as exc:  # map known failures to one line, no traceback
+    except KeyboardInterrupt as exc:
+        return _interrupted(args, exc)
+    except Exception as exc:
         from md.simulation import SimulationUnstable
 
+        cause = _interrupt_cause(exc)
+        if cause is not None:
+            return _interrupted(args, cause)
         if isinstance(exc, SimulationUnstable):
             print(f"hybrid: unstable: {exc}", file=sys.stderr)
             return 3
-        if isinstance(exc, (ValueError, FileNotFoundError, KeyError, OSError)):
-            msg = exc.args[0] if exc.args else str(exc)
-            print(f"hybrid: error: {msg}", file=sys.stderr)
-            return 2
-        raise
+        msg = input_error_message(exc)
+        if msg is None:
+            raise  # a programming error: the traceback is the report
+        print(f"hybrid: error: {msg}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -256,11 +256,14 @@ def test_killed_run_resumes_without_recomputing(reference, tmp_path):
     assert run_grid(TINY_SPEC, path, workers=1, progress=False).computed == 0
 
 
-def test_ctrl_c_exits_130_and_keeps_points(tmp_path):
+@pytest.mark.parametrize("sig, code, what", [(signal.SIGINT, 130, "interrupted"),
+                                             (signal.SIGTERM, 143, "terminated (SIGTERM)")])
+def test_ctrl_c_and_sigterm_stop_cleanly_and_keep_points(sig, code, what, tmp_path):
     path = tmp_path / "interrupted.h5"
-    rc, out, err = _start_and_stop_after_first_point(path, signal.SIGINT)
-    assert rc == 130, err
-    assert err.strip().splitlines() == ["hybrid: interrupted; finished work was saved"]
+    rc, out, err = _start_and_stop_after_first_point(path, sig)
+    assert rc == code, err
+    assert err.strip().splitlines() == [f"hybrid: {what}; the finished state points are stored in the "
+                                        "--out table; the same command resumes it"]
     assert 1 <= len(read_table(path)) < 6
 
 

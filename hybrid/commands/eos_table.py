@@ -31,7 +31,9 @@ def register(esub) -> None:
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",
                        help="run on the dask.distributed cluster with this scheduler address")
     table.add_argument("--quiet", action="store_true", help="no progress bar")
-    table.set_defaults(handler=table_command)
+    table.set_defaults(handler=table_command,
+                       on_interrupt="the finished state points are stored in the --out table; "
+                                    "the same command resumes it")
 
     show = esub.add_parser("show", help="fitted coefficients beside the paper's, residuals in standard errors")
     show.add_argument("table", help="EOS table file")

@@ -23,7 +23,9 @@ def register(sub) -> None:
     p.add_argument("--steps", type=int, help="total steps (default [run] steps of the case)")
     p.add_argument("--no-plots", action="store_true", help="write no PNG files")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.set_defaults(handler=run_command)
+    p.set_defaults(handler=run_command,
+                   on_interrupt="any snapshots written so far are kept in the output file; "
+                                "the same command continues from the last one")
 
 
 def _pct(x: float) -> str:

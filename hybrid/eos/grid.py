@@ -181,20 +181,32 @@ def _dask(todo, address):
         client.close()
 
 
+def _stop(note) -> None:
+    """Act on a noted signal ``(signum, the handler it replaced)``: that handler's exception
+    (the CLI's SIGTERM handler raises its own ``KeyboardInterrupt``), else ``KeyboardInterrupt``."""
+    signum, replaced = note
+    if callable(replaced):
+        replaced(signum, None)
+    raise KeyboardInterrupt
+
+
 @contextlib.contextmanager
 def _interruptible():
     """Ctrl-C that cannot be lost: the SIGINT handler also leaves a note, checked after each
     stored point.  (A KeyboardInterrupt raised while Python runs a finaliser, e.g. a weakref
     callback, is swallowed with an "Exception ignored" message, and the run went on; such
-    messages are silenced here since the note acts on the interrupt.)"""
+    messages are silenced here since the note acts on the interrupt.)  SIGTERM gets the same
+    treatment when a Python handler is installed for it (the CLI turns it into an interrupt)."""
     interrupted: list = []
     if threading.current_thread() is not threading.main_thread():
         yield interrupted
         return
+    signals = [signal.SIGINT] + [signal.SIGTERM] * callable(signal.getsignal(signal.SIGTERM))
+    previous = {}
 
     def handler(signum, frame):
-        interrupted.append(signum)
-        raise KeyboardInterrupt
+        interrupted.append((signum, previous[signum]))
+        _stop(interrupted[-1])
 
     previous_hook = sys.unraisablehook
 
@@ -202,12 +214,14 @@ def _interruptible():
         if not issubclass(u.exc_type, KeyboardInterrupt):  # ours: noted above, acted on later
             previous_hook(u)
 
-    previous = signal.signal(signal.SIGINT, handler)
+    for sig in signals:
+        previous[sig] = signal.signal(sig, handler)
     sys.unraisablehook = unraisable
     try:
         yield interrupted
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for sig in signals:
+            signal.signal(sig, previous[sig])
         sys.unraisablehook = previous_hook
 
 
@@ -261,7 +275,7 @@ def run_grid(spec: GridSpec, path, workers: int | None = None, scheduler: str | 
                 bar.set_postfix_str(f"rho={rec['rho']:g} kT={rec['kT']:g} P_err={rec['P_err']:.4f}")
                 bar.update()
                 if interrupted:
-                    raise KeyboardInterrupt
+                    _stop(interrupted[0])
     table = _table.read_table(path)
     pts = table.points
     fits = fit_eos(pts["rho"], pts["kT"], pts["P"], pts["P_err"], pts["E"], pts["E_err"], pts["P_E_corr"])

@@ -118,7 +118,7 @@ def _read_group_attrs(g) -> dict:
 
 
 def read_table(path) -> EOSTable:
-    """Read and validate a table; one-line ``ValueError``/``OSError`` if it is not a readable one."""
+    """Read and validate a table; one-line ``FileNotFoundError``/``ValueError`` if it is not a readable one."""
     path = str(path)
     if not os.path.exists(path):
         raise FileNotFoundError(f"{path}: no such file")
@@ -128,7 +128,7 @@ def read_table(path) -> EOSTable:
         f = h5py.File(path, "r")
     except OSError as exc:
         reason = str(exc).split("(", 1)[-1].rstrip(")") if "(" in str(exc) else str(exc)
-        raise OSError(f"{path}: cannot be read as HDF5 ({reason}): a truncated or damaged file") from None
+        raise ValueError(f"{path}: cannot be read as HDF5 ({reason}): a truncated or damaged file") from None
     with f:
         layout = _attr(f.attrs.get("layout"))
         if layout is None:
