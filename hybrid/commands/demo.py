@@ -73,8 +73,17 @@ def register(sub) -> None:
 
 # ---------------------------------------------------------------------------------------
 def _channel(args):
+    """The channel the options describe; checks the options the dataclasses do not see first."""
     from coupling.channel import ChannelParams, md_transport
 
+    from hybrid.commands import check_hdf5_input, check_output
+
+    if args.seed < 0:
+        raise ValueError(f"seed: must be >= 0, got {args.seed}")
+    check_output(args.out, "--out")
+    check_output(args.png, "--png")
+    if args.transport:
+        check_hdf5_input(args.transport, "--transport")
     eos = None
     if args.eos_table:
         from hybrid.eos.table import load_eos

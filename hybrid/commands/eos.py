@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from hybrid.commands import check_output
+
 
 def register(sub) -> None:
     eos = sub.add_parser("eos", help="equation of state from isokinetic MD")
@@ -33,6 +35,7 @@ def point_command(args: argparse.Namespace) -> int:
 
     p = PointParams(rho=args.rho, kT=args.kT, n=args.n, steps=args.steps, equil=args.equil,
                     dt=args.dt, seed=args.seed, engine=args.engine)
+    check_output(args.xyz, "--xyz")
     res = run_state_point(p, progress=not args.json, xyz=args.xyz)
     pred = paper_prediction(p.rho, p.kT)
     if args.json:

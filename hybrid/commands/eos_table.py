@@ -10,7 +10,10 @@ point-by-point differences of two tables in combined standard errors and exits
 from __future__ import annotations
 
 import argparse
+import math
 import os
+
+from hybrid.commands import check_output
 
 COEF_NAMES = {"PV/N": "p", "kT": "t", "e": "e"}
 
@@ -57,6 +60,7 @@ def table_command(args: argparse.Namespace) -> int:
 
     spec = GridSpec(parse_grid(args.rho, "--rho"), parse_grid(args.kT, "--kT"), n=args.n, steps=args.steps,
                     equil=args.equil, dt=args.dt, seed=args.seed, engine=args.engine)
+    check_output(args.out, "--out")
     res = run_grid(spec, args.out, workers=args.workers, scheduler=args.scheduler, progress=not args.quiet)
     t = res.table
     pts = t.points
@@ -140,6 +144,7 @@ def plot_command(args: argparse.Namespace) -> int:
 
     t = read_table(args.table)
     t.eos()  # a table without a fit has nothing to draw: say so
+    check_output(args.out, "--out")
     pts, fits = t.points, t.fits
     fig, ax = plt.subplots(2, 2, figsize=(10, 7.5), sharex=True, gridspec_kw={"height_ratios": [2.2, 1]})
     rho_fine = np.linspace(pts["rho"].min(), pts["rho"].max(), 101)
@@ -184,6 +189,8 @@ def compare_command(args: argparse.Namespace) -> int:
 
     from hybrid.eos.table import read_table
 
+    if not (math.isfinite(args.threshold) and args.threshold > 0):
+        raise ValueError(f"threshold: must be > 0 (combined standard errors), got {args.threshold:g}")
     a, b = read_table(args.a), read_table(args.b)
     index_b = {(round(r, 9), round(k, 9)): i for i, (r, k) in enumerate(zip(b.points["rho"], b.points["kT"]))}
     pairs = [(i, index_b[(round(r, 9), round(k, 9))])

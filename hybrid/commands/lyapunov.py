@@ -112,10 +112,13 @@ class SPHCase:
     system: str = "sph"
 
     def __post_init__(self):
+        from hybrid.core.kernels import NAMES
+
         checks = [
             ("internal", np.isfinite(self.internal) and self.internal > 0, "> 0"),
             ("kinetic", np.isfinite(self.kinetic) and self.kinetic > 0, "> 0"),
             ("dr", np.isfinite(self.dr) and self.dr > 0, "> 0"),
+            ("kernel", str(self.kernel).lower() in NAMES, f"one of {', '.join(NAMES)}"),
             ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.2, "in (0, 0.2]"),
             ("label", self.label.isidentifier(), "a name of letters, digits and _"),
         ]
@@ -294,6 +297,9 @@ def read_cases(path: str) -> list[dict]:
     """Cases of a ``hybrid-lyapunov/1`` file: dicts of attrs plus exponents, errors, pair sums."""
     import h5py
 
+    from hybrid.commands import check_hdf5_input
+
+    check_hdf5_input(path, "file")
     out = []
     with h5py.File(path, "r") as f:
         if f.attrs.get("layout") != LAYOUT:
@@ -404,9 +410,21 @@ def _offset(args) -> tuple[float, bool]:
         raise ValueError(f"offset: must be a length > 0 or 'auto', got {args.offset!r}") from None
 
 
+def _png(args) -> str:
+    return args.png or (args.out.rsplit(".", 1)[0] + ".png")
+
+
+def _check_outputs(args) -> None:
+    """Before any case runs: both output files can be written (they are written at the end)."""
+    from hybrid.commands import check_output
+
+    check_output(args.out, "--out")
+    check_output(_png(args), "--png")
+
+
 def _finish(args, results: list[CaseResult]) -> int:
     write_h5(args.out, results)
-    png = args.png or (args.out.rsplit(".", 1)[0] + ".png")
+    png = _png(args)
     plot_spectra([r.plot_case() for r in results], png)
     print(f"wrote {args.out} and {png}")
     return 0
@@ -423,6 +441,7 @@ def md_command(args: argparse.Namespace) -> int:
                     kT=STATES[state]["kT"] if args.kT is None else args.kT, steps=args.steps,
                     transient=args.transient, equil=args.equil, dt=args.dt, renorm_every=args.renorm_every,
                     offset=offset, seed=args.seed, isokinetic=args.isokinetic) for state in args.state]
+    _check_outputs(args)
     results = []
     for case in cases:
         results.append(run_md_case(case, scan_offsets=auto, progress=not args.quiet))
@@ -436,6 +455,7 @@ def sph_command(args: argparse.Namespace) -> int:
                      kinetic=SPH_CASES[name][1], dr=dr, kernel=args.kernel, steps=args.steps,
                      transient=args.transient, dt=args.dt, renorm_every=args.renorm_every, offset=offset,
                      seed=args.seed) for name in args.case for dr in args.dr]
+    _check_outputs(args)
     results = []
     for case in cases:
         results.append(run_sph_case(case, scan_offsets=auto, progress=not args.quiet))
@@ -444,7 +464,10 @@ def sph_command(args: argparse.Namespace) -> int:
 
 
 def plot_command(args: argparse.Namespace) -> int:
+    from hybrid.commands import check_output
+
     cases = [c for path in args.files for c in read_cases(path)]
+    check_output(args.png, "--png")
     plot_spectra(cases, args.png, args.title, args.normalise)
     print(f"wrote {args.png} ({len(cases)} cases)")
     return 0

@@ -67,10 +67,14 @@ def report_lines(fig: dict, case: str) -> list[str]:
 
 
 def run_command(args: argparse.Namespace) -> int:
+    from hybrid.commands import check_hdf5_input, check_output
     from hybrid.flows import config, output, runner, validation
 
     cfg = config.load(args.case)
     out = Path(args.out) if args.out else Path(Path(args.case).stem + ".h5")
+    check_output(out, "--out")
+    if out.exists():  # to be continued: it must be a flow file (its layout is checked on reading)
+        check_hdf5_input(out, "--out")
     try:
         res = runner.run_flow(cfg, out, steps=args.steps, progress=not args.quiet)
     except runner.FlowUnstable as exc:

@@ -53,6 +53,8 @@ def lammps_command(args: argparse.Namespace) -> int:
 
     from hybrid.eos.point import PointParams, run_state_point
 
+    params = [PointParams(rho=rho, kT=kT, n=args.n, steps=args.steps, equil=args.equil,
+                          dt=args.dt, seed=args.seed) for rho, kT in args.points]
     try:
         from hybrid.lammps import lammps_version
 
@@ -60,8 +62,6 @@ def lammps_command(args: argparse.Namespace) -> int:
     except ImportError as exc:
         print(f"hybrid: error: {exc}", file=sys.stderr)
         return 2
-    params = [PointParams(rho=rho, kT=kT, n=args.n, steps=args.steps, equil=args.equil,
-                          dt=args.dt, seed=args.seed) for rho, kT in args.points]
     print(f"native engine vs {version} (pair_style lepton, fix nvk): N = {args.n}, "
           f"{args.steps} steps after {args.equil} of dt = {args.dt:g}, seeds {args.seed} / "
           f"{args.seed + 1}")

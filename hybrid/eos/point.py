@@ -45,6 +45,7 @@ class PointParams:
             ("kT", self.kT > 0 and np.isfinite(self.kT), "> 0"),
             ("dt", 0 < self.dt <= 0.01, "in (0, 0.01]"),
             ("n", self.n >= 16, ">= 16"),
+            ("sample_every", self.sample_every >= 1, ">= 1"),
             ("steps", self.steps >= 16 * self.sample_every, f">= {16 * self.sample_every} (16 samples)"),
             ("equil", self.equil >= 0, ">= 0"),
             ("seed", self.seed >= 0, ">= 0"),

@@ -315,10 +315,32 @@ class FlowConfig:
         if not path.is_absolute():
             path = Path(self.source).parent / path
         try:
-            return load_eos(path)
+            eos = load_eos(path)
         except (OSError, ValueError, KeyError) as exc:
             raise ValueError(f"{Path(self.source).name}: [fluid] eos: cannot read EOS table {path}: "
                              f"{exc.args[0] if exc.args else exc}") from None
+        self._check_table_range(eos)
+        return eos
+
+    def _check_table_range(self, eos) -> None:
+        """Refuse a state far outside a fitted table's grid (where :class:`sph.eos.QuadraticEOS` would
+        warn: more than half the fitted range's width beyond an edge), e.g. a table of another grid."""
+        name, rho = Path(self.source).name, self.fluid.rho
+        lo, hi = eos.rho_range
+        pad = 0.5 * (hi - lo)
+        if not lo - pad <= rho <= hi + pad:
+            raise ValueError(f"{name}: [fluid] rho: must be in [{lo - pad:.4g}, {hi + pad:.4g}] for the EOS "
+                             f"table {Path(self.fluid.eos).name} (fitted over rho in [{lo:.4g}, {hi:.4g}]), "
+                             f"got {rho:g}")
+        lo, hi = eos.e_range
+        pad = 0.5 * (hi - lo)
+        for where, kT in (("[walls.bottom] kT", self.bottom.kT), ("[walls.top] kT", self.top.kT),
+                          ("[fluid] kT", self.fluid.kT)):
+            e = None if kT is None else float(eos.energy(rho, kT))
+            if e is not None and not lo - pad <= e <= hi + pad:
+                raise ValueError(f"{name}: {where}: must give e(rho, kT) in [{lo - pad:.4g}, {hi + pad:.4g}] "
+                                 f"for the EOS table {Path(self.fluid.eos).name} (fitted over e in "
+                                 f"[{lo:.4g}, {hi:.4g}]), got kT = {kT:g}: e = {e:.4g} at rho = {rho:g}")
 
     def todict(self) -> dict:
         out = {"case": self.case}
