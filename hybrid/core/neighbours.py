@@ -56,7 +56,8 @@ def bin_particles(x, lengths, ncell):
 
     Returns ``(cell_of, start, order)``: particle ``order[start[c]:start[c+1]]``
     lie in flat cell ``c``; ``cell_of[i]`` is the flat cell of particle ``i``.
-    Cell coordinates are clamped to the grid (see module docstring).
+    Cell coordinates are clamped to the grid on both sides (see module docstring): a
+    coordinate anywhere below the grid goes to the first cell, anywhere above to the last.
     """
     n, dim = x.shape
     ntot = 1
@@ -68,8 +69,16 @@ def bin_particles(x, lengths, ncell):
     for a in range(dim):
         top = ncell[a] - 1
         for i in range(n):
-            k = int(x[i, a] * scale[a])  # truncation: x < 0 lands in cell 0 as required
-            cell_of[i] += min(k, top) * stride
+            f = x[i, a] * scale[a]
+            # clamp before the integer conversion, both sides alike: below the grid (also f < -1,
+            # where truncation gave a negative cell that corrupted the sort) -> cell 0, above -> top;
+            # NaN fails every comparison and lands in cell 0 (no pair: its distances are NaN)
+            k = 0
+            if f >= top:
+                k = top
+            elif f >= 1.0:
+                k = int(f)
+            cell_of[i] += k * stride
         stride *= ncell[a]
     count = np.zeros(ntot + 1, np.int64)
     for i in range(n):
