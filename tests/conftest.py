@@ -1,7 +1,10 @@
 """Shared test configuration.
 
-With ``CI=true`` a skipped test is reported as a failure: CI installs every
-dependency (LAMMPS included), so a skip there means a missing install step.
+With ``CI=true`` a skip is reported as a failure: CI installs every dependency
+(LAMMPS included), so a skip there means a missing install step.  That holds for
+a test skipped while it runs (``pytest.skip``, a skipping fixture, ``skipif``) and
+for a whole module skipped while it is collected (``pytest.importorskip`` at module
+level), which becomes a collection error.  ``tests/test_ci_skips.py`` checks both.
 """
 
 import os
@@ -9,11 +12,27 @@ import os
 import pytest
 
 
+def _in_ci() -> bool:
+    return os.environ.get("CI", "").lower() == "true"
+
+
+def _reason(report) -> str:
+    return report.longrepr[-1] if isinstance(report.longrepr, tuple) else str(report.longrepr)
+
+
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_makereport(item, call):
     outcome = yield
     report = outcome.get_result()
-    if os.environ.get("CI", "").lower() == "true" and report.skipped:
-        reason = report.longrepr[-1] if isinstance(report.longrepr, tuple) else report.longrepr
+    if _in_ci() and report.skipped:
         report.outcome = "failed"
-        report.longrepr = f"skipped in CI (CI=true): {reason}"
+        report.longrepr = f"skipped in CI (CI=true): {_reason(report)}"
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_make_collect_report(collector):
+    outcome = yield
+    report = outcome.get_result()
+    if _in_ci() and report.skipped:
+        report.outcome = "failed"
+        report.longrepr = f"{collector.nodeid} skipped at collection in CI (CI=true): {_reason(report)}"
