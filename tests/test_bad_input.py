@@ -147,8 +147,10 @@ def files(tmp_path_factory):
     (d / "notes.h5").write_text("a text file named .h5\n")
     with h5py.File(d / "plain.h5", "w") as f:
         f["x"] = np.arange(3)
+    with h5py.File(d / "spectrum.h5", "w") as f:  # the Lyapunov layout, but nothing in it
+        f.attrs["layout"] = "hybrid-lyapunov/1"
     return {"dir": str(d), "text": str(d / "notes.txt"), "texth5": str(d / "notes.h5"),
-            "plain": str(d / "plain.h5"), "missing": str(d / "missing.h5"), "nodir": str(d / "no" / "such"),
+            "plain": str(d / "plain.h5"), "spectrum": str(d / "spectrum.h5"), "missing": str(d / "missing.h5"), "nodir": str(d / "no" / "such"),
             "empty_table": str(_table(d / "empty_table.h5", fitted=False)),
             "table": str(_table(d / "table.h5", fitted=True))}
 
@@ -202,6 +204,7 @@ CLI_CASES = [
     (["eos", "show", "{text}"], "not an EOS table (not an HDF5 file)"),
     (["eos", "show", "{plain}"], "no 'layout' attribute"),
     (["eos", "plot", "{empty_table}", "-o", "{dir}/x.png"], "has no fit yet"),
+    (["eos", "plot", "{texth5}", "-o", "{dir}/x.png"], "not an EOS table (not an HDF5 file)"),
     (["eos", "plot", "{table}", "-o", "{nodir}/x.png"], "--out: directory"),
     (["eos", "compare", "{table}", "{table}", "--threshold", "-1"], "threshold: must be > 0"),
     (["eos", "compare", "{table}", "{table}", "--threshold", "nan"], "threshold: must be > 0"),
@@ -228,6 +231,9 @@ CLI_CASES = [
     (["lyapunov", "show", "{missing}"], "file: "),
     (["lyapunov", "show", "{text}"], "file: "),
     (["lyapunov", "show", "{plain}"], "is not a hybrid-lyapunov/1 file"),
+    (["lyapunov", "show", "{spectrum}"], "holds no cases (a damaged hybrid-lyapunov/1 file)"),
+    (["lyapunov", "plot", "{plain}", "--png", "{dir}/p.png"], "is not a hybrid-lyapunov/1 file"),
+    (["lyapunov", "plot", "{missing}", "--png", "{dir}/p.png"], "file: "),
     # demo (every check runs before the edge-force fit)
     (["demo", "coupled-heat", "--transport", "{text}", "--out", "{dir}/d.h5"], "--transport: "),
     (["demo", "coupled-heat", "--transport", "{missing}", "--out", "{dir}/d.h5"], "--transport: "),

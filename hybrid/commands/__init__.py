@@ -11,7 +11,7 @@ import os
 
 
 def check_output(path, name: str) -> None:
-    """``path`` (option ``name``) can be written: its directory exists and it is not a directory."""
+    """``path`` (option ``name``) can be written: its directory exists, is writable, and it is not a directory."""
     if path is None:
         return
     path = os.fspath(path)
@@ -20,6 +20,8 @@ def check_output(path, name: str) -> None:
         raise ValueError(f"{name}: must be a file name, got the directory {path}")
     if not os.path.isdir(folder):
         raise FileNotFoundError(f"{name}: directory {folder} does not exist (for {path})")
+    if not os.access(folder, os.W_OK) or (os.path.exists(path) and not os.access(path, os.W_OK)):
+        raise ValueError(f"{name}: {path} is not writable")
 
 
 def check_hdf5_input(path, name: str) -> None:

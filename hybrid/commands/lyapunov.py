@@ -304,7 +304,13 @@ def read_cases(path: str) -> list[dict]:
     with h5py.File(path, "r") as f:
         if f.attrs.get("layout") != LAYOUT:
             raise ValueError(f"file: {path} is not a {LAYOUT} file")
+        if "cases" not in f or not len(f["cases"]):
+            raise ValueError(f"file: {path} holds no cases (a damaged {LAYOUT} file)")
         for label, g in f["cases"].items():
+            missing = [k for k in ("exponents", "errors", "pair_sums", "pair_sum_errors") if k not in g]
+            missing += [k for k in ("title", "report") if k not in g.attrs]
+            if missing:
+                raise ValueError(f"file: {path}: case {label} lacks {', '.join(missing)} (a damaged {LAYOUT} file)")
             d = {k: (v.item() if hasattr(v, "item") and np.ndim(v) == 0 else v) for k, v in g.attrs.items()}
             for name in ("exponents", "errors", "pair_sums", "pair_sum_errors"):
                 d[name] = g[name][()]
