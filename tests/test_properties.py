@@ -119,13 +119,14 @@ def test_nan_coordinates_are_binned_not_written_out_of_bounds():
 def test_weight_integrates_to_one(name, dim, dr, offset):
     """A lattice sum h^d sum_i w(|x_i|) over a grid of spacing h = dr/m, shifted by a random offset."""
     W = WeightFunction(name, dr, dim)
-    m = {1: 400, 2: 60, 3: 24}[dim]
+    m = {1: 1000, 2: 60, 3: 24}[dim]
     h = dr / m
     axis = (np.arange(-m - 1, m + 2))
     grids = np.meshgrid(*[(axis + offset[a]) * h for a in range(dim)], indexing="ij")
     r = np.sqrt(sum(g * g for g in grids))
     total = W(r).sum() * h ** dim
-    assert total == pytest.approx(1.0, abs={1: 1e-5, 2: 2e-4, 3: 1e-3}[dim])
+    # largest errors seen over 600 random cases: 9e-7 (1D), 8e-6 (2D), 6e-6 (3D); a wrong C_d is off by %
+    assert total == pytest.approx(1.0, abs={1: 1e-5, 2: 5e-5, 3: 5e-5}[dim])
 
 
 @PROPERTY

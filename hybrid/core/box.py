@@ -35,6 +35,8 @@ def wrap_inplace(x, lengths, periodic):
                 y -= L * np.floor(y / L)
                 if y >= L:  # floor round-off at the upper edge
                     y -= L
+                elif y < 0.0:  # ... and at the lower edge (x a multiple of L, x/L rounded down)
+                    y = y + L if y + L < L else 0.0
                 x[i, a] = y
 
 
