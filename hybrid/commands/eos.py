@@ -33,9 +33,9 @@ def register(sub) -> None:
 def point_command(args: argparse.Namespace) -> int:
     from hybrid.eos.point import PAPER_RHO1_KT1, PointParams, paper_prediction, run_state_point
 
+    check_output(args.xyz, "--xyz")  # before the run: the file is written at its end
     p = PointParams(rho=args.rho, kT=args.kT, n=args.n, steps=args.steps, equil=args.equil,
                     dt=args.dt, seed=args.seed, engine=args.engine)
-    check_output(args.xyz, "--xyz")
     res = run_state_point(p, progress=not args.json, xyz=args.xyz)
     pred = paper_prediction(p.rho, p.kT)
     if args.json:
