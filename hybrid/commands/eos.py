@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import json
 
+from hybrid.commands import check_output
+
 
 def register(sub) -> None:
     eos = sub.add_parser("eos", help="equation of state from isokinetic MD")
@@ -31,6 +33,7 @@ def register(sub) -> None:
 def point_command(args: argparse.Namespace) -> int:
     from hybrid.eos.point import PAPER_RHO1_KT1, PointParams, paper_prediction, run_state_point
 
+    check_output(args.xyz, "--xyz")  # before the run: the file is written at its end
     p = PointParams(rho=args.rho, kT=args.kT, n=args.n, steps=args.steps, equil=args.equil,
                     dt=args.dt, seed=args.seed, engine=args.engine)
     res = run_state_point(p, progress=not args.json, xyz=args.xyz)
