@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
-from .potentials import POSCH, TABLE, WEIGHT, pair_kernel
+from .potentials import HOLIAN_LJ, LJ, POSCH, TABLE, WEIGHT, pair_kernel
 
 
 @njit(cache=True)
@@ -34,6 +34,10 @@ def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, 
     """
     if kind == POSCH:
         return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+    if kind == LJ:
+        return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+    if kind == HOLIAN_LJ:
+        return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
     if kind == WEIGHT:
         return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
     return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)

@@ -11,7 +11,10 @@ The force loop calls :func:`pair_kernel`, which dispatches on ``kind``.  We use 
 code rather than passing the kernel function itself into the compiled loop
 because numba cannot cache functions that take other functions as arguments:
 that cost about 10 s of compilation in every process.  Adding a potential means a
-kernel, one branch in :func:`pair_kernel`, and a constructor here.
+kernel, one branch in :func:`pair_kernel` and in :func:`md.forces.accumulate_pairs`,
+and a constructor here.  Every analytic potential keeps ``(epsilon, sigma)`` as its
+first two parameters; :func:`make_potential` builds one by name (``posch``,
+``lj``, ``holian-lj``).
 """
 
 from __future__ import annotations
@@ -58,6 +61,44 @@ def table_kernel(r2, params):
     return phi, f / r
 
 
+@njit(cache=True, inline="always")
+def lj_kernel(r2, params):
+    r"""Lennard-Jones truncated and shifted at :math:`r_c`:
+    :math:`\phi = 4\epsilon[(\sigma/r)^{12} - (\sigma/r)^6] - \phi_{LJ}(r_c)` for :math:`r < r_c`.
+
+    ``params = (epsilon, sigma, r_c, sigma^2, 4 epsilon, 24 epsilon, r_c^2, phi_LJ(r_c))``
+    (see :func:`LennardJones`).  :math:`-\phi'/r = 24\epsilon(2 s^{12} - s^6)/r^2`,
+    :math:`s = \sigma/r`; no square root.  The force jumps to zero at :math:`r_c`.
+    """
+    inside = r2 < params[6]
+    q = params[3] / r2
+    q6 = q * q * q
+    phi = params[4] * q6 * (q6 - 1.0) - params[7]
+    fr = params[5] * q6 * (2.0 * q6 - 1.0) / r2
+    return (phi if inside else 0.0), (fr if inside else 0.0)
+
+
+@njit(cache=True, inline="always")
+def holian_lj_kernel(r2, params):
+    r"""Holian-Ravelo splined Lennard-Jones (see :func:`HolianLJ` for the form and A, B).
+
+    ``params = (epsilon, sigma, r_c, sigma^2, 4 epsilon, 24 epsilon, r_s^2, A, B, r_c^2)``.
+    Lennard-Jones for :math:`r < r_s`, :math:`A (r_c - r)^2 + B (r_c - r)^3` for
+    :math:`r_s \le r < r_c`, zero beyond; both branches are computed and one selected
+    (no branch the predictor loses).
+    """
+    q = params[3] / r2
+    q6 = q * q * q
+    phi_lj = params[4] * q6 * (q6 - 1.0)
+    fr_lj = params[5] * q6 * (2.0 * q6 - 1.0) / r2
+    r = np.sqrt(r2)
+    s = max(params[2] - r, 0.0)
+    phi_sp = s * s * (params[7] + params[8] * s)
+    fr_sp = s * (2.0 * params[7] + 3.0 * params[8] * s) / r
+    inner = r2 < params[6]
+    return (phi_lj if inner else phi_sp), (fr_lj if inner else fr_sp)
+
+
 @njit(cache=True)
 def weight_kernel(r2, params):
     r"""An SPH weight function as a pair potential, :math:`\phi = A\,w(r)` (section 7 of the paper).
@@ -72,7 +113,7 @@ def weight_kernel(r2, params):
     return params[0] * w, (-params[0] * dw / r if r > 0.0 else 0.0)
 
 
-POSCH, TABLE, WEIGHT = 0, 1, 2
+POSCH, TABLE, WEIGHT, LJ, HOLIAN_LJ = 0, 1, 2, 3, 4
 
 
 @njit(cache=True, inline="always")
@@ -84,6 +125,10 @@ def pair_kernel(kind, r2, params):
     """
     if kind == POSCH:
         return posch_kernel(r2, params)
+    if kind == LJ:
+        return lj_kernel(r2, params)
+    if kind == HOLIAN_LJ:
+        return holian_lj_kernel(r2, params)
     if kind == WEIGHT:
         return weight_kernel(r2, params)
     return table_kernel(r2, params)
@@ -131,12 +176,116 @@ def Posch(epsilon: float = 1.0, sigma: float = 1.0) -> PairPotential:
     1. H. A. Posch and W. G. Hoover, Phys. Rev. A 39, 2175 (1989),
        doi:10.1103/PhysRevA.39.2175
     """
+    _check_eps_sigma(epsilon, sigma)
+    params = [epsilon, sigma, 1.0 / sigma**2, 100.0 * epsilon, 800.0 * epsilon / sigma**2]
+    return PairPotential(POSCH, np.array(params, dtype=np.float64), float(sigma), "posch")
+
+
+def _check_eps_sigma(epsilon: float, sigma: float) -> None:
     if not (epsilon > 0 and np.isfinite(epsilon)):
         raise ValueError(f"epsilon: must be > 0, got {epsilon}")
     if not (sigma > 0 and np.isfinite(sigma)):
         raise ValueError(f"sigma: must be > 0, got {sigma}")
-    params = [epsilon, sigma, 1.0 / sigma**2, 100.0 * epsilon, 800.0 * epsilon / sigma**2]
-    return PairPotential(POSCH, np.array(params, dtype=np.float64), float(sigma), "posch")
+
+
+def lj_energy(r, epsilon: float = 1.0, sigma: float = 1.0):
+    """The untruncated Lennard-Jones energy ``4 eps [(sigma/r)^12 - (sigma/r)^6]``."""
+    s6 = (sigma / np.asarray(r, dtype=np.float64)) ** 6
+    return 4.0 * epsilon * s6 * (s6 - 1.0)
+
+
+def LennardJones(epsilon: float = 1.0, sigma: float = 1.0, r_cut: float = 2.5) -> PairPotential:
+    r"""Lennard-Jones truncated and shifted at ``r_cut`` [sigma units times sigma]:
+
+    .. math::
+        \phi(r) = 4\epsilon[(\sigma/r)^{12} - (\sigma/r)^6] - \phi_{LJ}(r_c),\quad r < r_c,
+
+    zero beyond (LAMMPS ``pair_style lj/cut`` with ``pair_modify shift yes``).  The
+    energy is continuous at :math:`r_c`; the force jumps there by
+    :math:`-\phi_{LJ}'(r_c)` (0.039 eps/sigma at the default 2.5 sigma).
+    """
+    _check_eps_sigma(epsilon, sigma)
+    if not (np.isfinite(r_cut) and r_cut > 2.0 ** (1.0 / 6.0) * sigma):
+        raise ValueError(f"r_cut: must be > 2^(1/6) sigma = {2.0 ** (1 / 6) * sigma:.6g} "
+                         f"(beyond the minimum), got {r_cut}")
+    shift = float(lj_energy(r_cut, epsilon, sigma))
+    params = [epsilon, sigma, r_cut, sigma ** 2, 4.0 * epsilon, 24.0 * epsilon, r_cut ** 2, shift]
+    return PairPotential(LJ, np.array(params, dtype=np.float64), float(r_cut), "lj")
+
+
+#: Holian-Ravelo constants: r_s = (26/7)^(1/6) sigma, r_c = (67/48) r_s and
+#: A = -(24192/3211) eps/r_s^2, B = (387072/61009) eps/r_s^3 (derivation in :func:`HolianLJ`).
+HOLIAN_RS = (26.0 / 7.0) ** (1.0 / 6.0)
+HOLIAN_RC_OVER_RS = 67.0 / 48.0
+HOLIAN_A = -24192.0 / 3211.0
+HOLIAN_B = 387072.0 / 61009.0
+
+
+def HolianLJ(epsilon: float = 1.0, sigma: float = 1.0) -> PairPotential:
+    r"""Holian and Ravelo's splined Lennard-Jones potential [1], the potential of the 2D
+    fracture runs of Abraham et al. [2]:
+
+    .. math::
+        \phi(r) = 4\epsilon[(\sigma/r)^{12} - (\sigma/r)^6],\ r < r_s;\qquad
+        \phi(r) = A (r_c - r)^2 + B (r_c - r)^3,\ r_s \le r < r_c;\qquad 0,\ r \ge r_c,
+
+    with the inflection point :math:`r_s = (26/7)^{1/6}\sigma \approx 1.2445\sigma` and
+    :math:`r_c = (67/48) r_s \approx 1.7371\sigma`.
+
+    Derivation.  The cubic vanishes with its slope at :math:`r_c` by construction.  With
+    :math:`h = r_c - r_s`, :math:`p = \phi_{LJ}(r_s) = -(133/169)\epsilon` and
+    :math:`q = \phi_{LJ}'(r_s) = (504/169)\epsilon/r_s`, matching value and slope at
+    :math:`r_s` gives
+
+    .. math::
+        A = (3p + q h)/h^2, \qquad B = -(2p + q h)/h^3 .
+
+    The spline's second derivative at :math:`r_s` is :math:`-(6p + 4 q h)/h^2`; the
+    Lennard-Jones one is zero (inflection point), so it is continuous only if
+    :math:`h = -3p/(2q) = (19/48) r_s`, i.e. :math:`r_c = (67/48) r_s`: that is where
+    the 67/48 comes from.  Then
+
+    .. math::
+        A = -\frac{24192}{3211}\frac{\epsilon}{r_s^2} \approx -4.8649\,\epsilon/\sigma^2,\qquad
+        B = \frac{387072}{61009}\frac{\epsilon}{r_s^3} \approx 3.2920\,\epsilon/\sigma^3 .
+
+    (In powers of ``r - r_c`` the cubic coefficient changes sign.)  Only
+    the nearest neighbours of the triangular crystal (``a = 2^(1/6) sigma``) interact:
+    the second shell at ``sqrt(3) a = 1.944 sigma`` lies beyond r_c.
+
+    References
+    ----------
+    1. B. L. Holian and R. Ravelo, Phys. Rev. B 51, 11275 (1995), doi:10.1103/PhysRevB.51.11275
+    2. F. F. Abraham, D. Brodbeck, R. A. Rafey and W. E. Rudge, Phys. Rev. Lett. 73, 272
+       (1994), doi:10.1103/PhysRevLett.73.272
+    """
+    _check_eps_sigma(epsilon, sigma)
+    r_s = HOLIAN_RS * sigma
+    r_c = HOLIAN_RC_OVER_RS * r_s
+    a = HOLIAN_A * epsilon / r_s ** 2
+    b = HOLIAN_B * epsilon / r_s ** 3
+    params = [epsilon, sigma, r_c, sigma ** 2, 4.0 * epsilon, 24.0 * epsilon, r_s ** 2, a, b, r_c ** 2]
+    return PairPotential(HOLIAN_LJ, np.array(params, dtype=np.float64), float(r_c), "holian-lj")
+
+
+#: Names accepted by :func:`make_potential` (and ``--potential`` on the command line).
+POTENTIAL_NAMES = ("posch", "lj", "holian-lj")
+
+
+def make_potential(name: str, epsilon: float = 1.0, sigma: float = 1.0,
+                   r_cut: float | None = None) -> PairPotential:
+    """The potential called ``name`` (one of :data:`POTENTIAL_NAMES`).
+
+    ``r_cut`` is the user cutoff of ``lj`` (default 2.5 sigma); the other two fix
+    their own range, and giving it there is an error.
+    """
+    if name not in POTENTIAL_NAMES:
+        raise ValueError(f"potential: must be one of {', '.join(POTENTIAL_NAMES)}, got {name!r}")
+    if name == "lj":
+        return LennardJones(epsilon, sigma, 2.5 * sigma if r_cut is None else r_cut)
+    if r_cut is not None:
+        raise ValueError(f"r_cut: only the 'lj' potential takes a cutoff; {name!r} fixes its own")
+    return Posch(epsilon, sigma) if name == "posch" else HolianLJ(epsilon, sigma)
 
 
 def Tabulated(r: np.ndarray, phi: np.ndarray, force: np.ndarray, name: str = "table") -> PairPotential:

@@ -29,10 +29,11 @@ from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_l
 
 from .forces import pair_forces
 from .integrators import kick, kick_drift
+from .loading import Langevin, first_outside, grip_power, langevin_step
 from .potentials import PairPotential
 from .state import MDState
 
-OK, NOT_FINITE, STEP_TOO_LARGE, EXPLOSION = 0, 1, 2, 3
+OK, NOT_FINITE, STEP_TOO_LARGE, EXPLOSION, LEFT_BOX = 0, 1, 2, 3, 4
 
 
 def _progress(total: int, desc: str):
@@ -47,12 +48,20 @@ class SimulationUnstable(RuntimeError):
 
 @njit(cache=True)
 def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
-                nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin):
-    """Advance ``x, v`` (in place) by ``nsteps``; return ``(status, steps_done, rebuilds)``.
+                nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
+                gripped, slot, noise, bath, ledger, out_work, out_heat):
+    """Advance ``x, v`` (in place) by ``nsteps``; return ``(status, steps_done, rebuilds, atom)``.
 
     Samples go to ``out_u[s]``, ``out_k[s]`` (potential and kinetic energy) and
     ``out_w[s]``, ``out_kin[s]`` (configurational virial and kinetic tensors,
     ``sum m v_a v_b``) for ``s = 0, 1, ...`` after every ``sample_every`` steps.
+
+    Loading (:mod:`md.loading`): ``gripped`` (n,) marks grip atoms (forces zeroed,
+    velocity kept); ``slot`` (n,) is each thermostatted atom's row in ``noise[step]``
+    (nsteps, n_bath, dim), -1 for the others; ``bath = (c1, kT)``.  ``ledger``
+    ``= (work, heat, grip power)`` is carried in place; its running work and heat
+    are sampled into ``out_work``, ``out_heat``.  ``atom`` is the atom (caller's
+    index) that left a bounded box, else -1.
 
     The atoms are put in cell order for the segment (as LAMMPS's ``atom_modify
     sort``): neighbours then sit close in memory, which keeps large systems in
@@ -65,25 +74,35 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
     xs = np.empty_like(x)
     vs = np.empty_like(v)
     ms = np.empty_like(m)
+    gs = np.empty_like(gripped)
+    ss = np.empty_like(slot)
     for k in range(n):
         xs[k] = x[order[k]]
         vs[k] = v[order[k]]
         ms[k] = m[order[k]]
-    result = _advance(kind, params, r_cut, isokinetic, xs, vs, ms, k_target, lengths, periodic,
-                      skin, dt, nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin)
+        gs[k] = gripped[order[k]]
+        ss[k] = slot[order[k]]
+    status, steps, rebuilds, atom = _advance(
+        kind, params, r_cut, isokinetic, xs, vs, ms, k_target, lengths, periodic, skin, dt, nsteps,
+        sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin, gs, ss, noise, bath, ledger,
+        out_work, out_heat)
     for k in range(n):
         x[order[k]] = xs[k]
         v[order[k]] = vs[k]
-    return result
+    return status, steps, rebuilds, (order[atom] if atom >= 0 else -1)
 
 
 @njit(cache=True)
 def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
-             nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin):
+             nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
+             gripped, slot, noise, bath, ledger, out_work, out_heat):
     """The segment loop of :func:`run_segment` on arrays already in cell order."""
     n, dim = x.shape
     minv = 1.0 / m
     rc2 = r_cut * r_cut
+    grips = gripped.any()
+    thermo = noise.shape[1] > 0
+    bounded = not periodic.all()
     ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_cut + skin)
     start, jlist, image, shifts = build_half_list_planned(x, lengths, periodic, r_cut + skin, ncell,
                                                           shifts, fwd_cells, fwd_images)
@@ -91,6 +110,8 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
     u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
+    if grips:
+        ledger[2] = grip_power(f, v, gripped)
     half_skin2 = 0.25 * skin * skin
     step_max2 = 0.04 * rc2
     rebuilds = 0
@@ -98,9 +119,13 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref)
     for step in range(nsteps):
         if not np.isfinite(move2):
-            return NOT_FINITE, step, rebuilds
+            return NOT_FINITE, step, rebuilds, -1
         if move2 > step_max2:
-            return STEP_TOO_LARGE, step, rebuilds
+            return STEP_TOO_LARGE, step, rebuilds, -1
+        if bounded:
+            out = first_outside(x, lengths, periodic)
+            if out >= 0:
+                return LEFT_BOX, step, rebuilds, out
         if far2 > half_skin2:
             start, jlist, image, shifts = build_half_list_planned(
                 x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images)
@@ -108,17 +133,23 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
             rebuilds += 1
         u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
         if not np.isfinite(u):
-            return NOT_FINITE, step, rebuilds
+            return NOT_FINITE, step, rebuilds, -1
         if u > u_max:
-            return EXPLOSION, step, rebuilds
+            return EXPLOSION, step, rebuilds, -1
+        if grips:  # trapezoid rule for the grips' work over this step
+            p = grip_power(f, v, gripped)
+            ledger[0] += 0.5 * dt * (ledger[2] + p)
+            ledger[2] = p
         sample = (step + 1) % sample_every == 0
         last = step == nsteps - 1
-        if not (sample or last):
+        if not (sample or last or thermo):
             # closing half kick of this step + opening half kick of the next, with the
             # same forces: one kick of dt (exact for both kicks, see md.integrators)
             move2, far2 = kick_drift(isokinetic, v, f, m, minv, dt, k_target, x, dt, x_ref)
             continue
         kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
+        if thermo:
+            ledger[1] += langevin_step(v, m, slot, noise[step], bath[0], bath[1])
         if sample:
             s = (step + 1) // sample_every - 1
             k = 0.0
@@ -132,9 +163,11 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
             out_u[s] = u
             out_k[s] = k
             out_w[s] = w
+            out_work[s] = ledger[0]
+            out_heat[s] = ledger[1]
         if not last:
             move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref)
-    return OK, nsteps, rebuilds
+    return OK, nsteps, rebuilds, -1
 
 
 @dataclass
@@ -142,7 +175,9 @@ class Trajectory:
     """Time series sampled during a run (reduced units).
 
     ``U``, ``K``: potential and kinetic energy; ``W`` (ns, dim, dim): configurational
-    virial :math:`\\sum_{pairs} F_a d_b`; ``Kin`` (ns, dim, dim): :math:`\\sum m v_a v_b`.
+    virial :math:`\\sum_{pairs} F_a d_b`; ``Kin`` (ns, dim, dim): :math:`\\sum m v_a v_b`;
+    ``work``, ``heat``: work done by the grips and heat taken by the thermostat since
+    the :class:`Simulation` was made (zero without loading; see :mod:`md.loading`).
     """
 
     t: np.ndarray
@@ -152,6 +187,14 @@ class Trajectory:
     Kin: np.ndarray
     n: int
     volume: float
+    work: np.ndarray | None = None
+    heat: np.ndarray | None = None
+
+    def __post_init__(self):
+        if self.work is None:
+            self.work = np.zeros_like(self.U)
+        if self.heat is None:
+            self.heat = np.zeros_like(self.U)
 
     @property
     def dim(self) -> int:
@@ -190,26 +233,38 @@ class Trajectory:
     def concatenate(parts: list["Trajectory"]) -> "Trajectory":
         p0 = parts[0]
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts])
-        return Trajectory(cat("t"), cat("U"), cat("K"), cat("W"), cat("Kin"), p0.n, p0.volume)
+        return Trajectory(cat("t"), cat("U"), cat("K"), cat("W"), cat("Kin"), p0.n, p0.volume,
+                          cat("work"), cat("heat"))
+
+
+#: Thermostat noise per compiled call is at most this many numbers (16 MiB); longer
+#: segments are cut into pieces of whole sample intervals.
+NOISE_BUDGET = 2 ** 21
 
 
 class Simulation:
-    """An MD run: state + pair potential + integrator.
+    """An MD run: state + pair potential + integrator, optionally grips and a thermostat.
 
     Parameters
     ----------
     state : MDState
-        Modified in place as the run advances.
+        Modified in place as the run advances.  Along bounded axes of its box every
+        atom must stay inside ``[0, L)``: one that leaves stops the run
+        (:class:`SimulationUnstable` naming the atom and step), never a wrap.
     potential : PairPotential
     integrator : VelocityVerlet or GaussianIsokinetic
     skin : float
         Verlet-list skin [sigma].
     threads : int
         Threads for the force loop (numba); 1 runs serial code.
+    grips : sequence of md.loading.Grip
+        Atoms with programmed velocities (NVE integrator only).
+    thermostat : md.loading.Langevin, optional
+        Heat bath on its atoms (NVE integrator only; disjoint from the grips).
     """
 
     def __init__(self, state: MDState, potential: PairPotential, integrator, skin: float = 0.3,
-                 threads: int = 1):
+                 threads: int = 1, grips=(), thermostat: Langevin | None = None):
         if not skin > 0:
             raise ValueError(f"skin: must be > 0, got {skin}")
         lmin = float(np.min(state.box.lengths))
@@ -224,10 +279,57 @@ class Simulation:
         self.integrator = integrator
         self.skin = float(skin)
         self.threads = int(threads)
+        self._check_inside(state.x, "initial state")
+        self._setup_loading(list(grips), thermostat)
         self.k_target = state.kinetic_energy()
         self.rebuilds = 0
         u0 = self.compute()[0]
         self.u_max = 100.0 * (abs(u0) / state.n + state.kT() + 1.0) * state.n
+
+    def _check_inside(self, x, where: str) -> None:
+        box = self.state.box
+        i = first_outside(np.ascontiguousarray(x, dtype=np.float64), box.lengths, box.periodic)
+        if i >= 0:
+            raise ValueError(f"x: atom {i} of the {where} lies outside the bounded box "
+                             f"(position {np.asarray(x)[i].tolist()}, lengths {box.lengths.tolist()})")
+
+    def _setup_loading(self, grips: list, thermostat) -> None:
+        st = self.state
+        n, dim = st.n, st.dim
+        if (grips or thermostat is not None) and self.integrator.isokinetic:
+            raise ValueError("integrator: grips and thermostats need the NVE integrator "
+                             "(VelocityVerlet), got the isokinetic one")
+        self.grips = grips
+        self.thermostat = thermostat
+        self.gripped = np.zeros(n, dtype=np.bool_)
+        self.v_grip = np.zeros((n, dim))
+        for g in grips:
+            idx, vg = g.resolve(n, dim)
+            if self.gripped[idx].any():
+                raise ValueError("grips: the grip groups overlap")
+            self.gripped[idx] = True
+            self.v_grip[idx] = vg
+        self.slot = np.full(n, -1, dtype=np.int64)
+        self.bath_atoms = np.zeros(0, dtype=np.int64)
+        if thermostat is not None:
+            from .loading import group_indices
+
+            self.bath_atoms = group_indices(thermostat.atoms, n, "thermostat atoms")
+            if self.gripped[self.bath_atoms].any():
+                raise ValueError("thermostat atoms: must not overlap the grips")
+            self.slot[self.bath_atoms] = np.arange(self.bath_atoms.size)
+        st.v[self.gripped] = self.v_grip[self.gripped]
+        self.ledger = np.zeros(3)  # work, heat, last grip power
+
+    @property
+    def work(self) -> float:
+        """Work done by the grips since the simulation was made."""
+        return float(self.ledger[0])
+
+    @property
+    def heat(self) -> float:
+        """Heat taken out by the thermostat since the simulation was made."""
+        return float(self.ledger[1])
 
     def _buffers(self):
         n, dim = self.state.x.shape
@@ -235,7 +337,10 @@ class Simulation:
         return fbuf, np.zeros((self.threads, dim, dim))
 
     def compute(self, x: np.ndarray | None = None) -> tuple[float, np.ndarray, np.ndarray]:
-        """Potential energy, forces (n, dim) and virial tensor (dim, dim) at ``x``."""
+        """Potential energy, forces (n, dim) and virial tensor (dim, dim) at ``x``.
+
+        The forces are the pair forces on every atom, grip atoms included.
+        """
         x = np.array(self.state.x if x is None else x, dtype=np.float64)
         box, pot = self.state.box, self.potential
         nl = build_half_list(x, box.lengths, box.periodic, pot.r_cut + self.skin)
@@ -245,6 +350,14 @@ class Simulation:
         u = pair_forces(pot.kind, pot.params, x, box.lengths, *nl, f, w,
                         *self._buffers())
         return float(u), f, w
+
+    def _chunk(self, chunk: int, sample_every: int) -> int:
+        """Steps of one compiled call: the whole ``chunk`` unless thermostat noise needs cutting."""
+        per_step = self.bath_atoms.size * self.state.dim
+        if per_step == 0:
+            return chunk
+        most = max(sample_every, NOISE_BUDGET // per_step // sample_every * sample_every)
+        return min(chunk, most)
 
     def run(self, nsteps: int, sample_every: int = 10, segment: int = 1000,
             progress: bool = False, desc: str = "MD") -> Trajectory:
@@ -258,24 +371,36 @@ class Simulation:
             raise ValueError(f"sample_every: must divide segment={segment}, got {sample_every}")
         st = self.state
         dt = self.integrator.dt
+        self._check_inside(st.x, "state")
+        st.v[self.gripped] = self.v_grip[self.gripped]
+        bath = (self.thermostat.coefficients(dt) if self.thermostat is not None else np.zeros(2))
         parts = []
         done = 0
         bar = _progress(nsteps, desc) if progress else None
         while done < nsteps:
-            chunk = min(segment - st.step % segment, nsteps - done)
+            chunk = self._chunk(min(segment - st.step % segment, nsteps - done), sample_every)
             x, v = st.x.copy(), st.v.copy()
             ns = chunk // sample_every
-            u, k = np.zeros(ns), np.zeros(ns)
+            u, k, work, heat = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
             w, kin = np.zeros((ns, st.dim, st.dim)), np.zeros((ns, st.dim, st.dim))
+            noise = (self.thermostat.rng.standard_normal((chunk, self.bath_atoms.size, st.dim))
+                     if self.thermostat is not None else np.zeros((chunk, 0, st.dim)))
+            ledger = self.ledger.copy()
             numba.set_num_threads(self.threads)
-            status, steps, rebuilds = run_segment(
+            status, steps, rebuilds, atom = run_segment(
                 self.potential.kind, self.potential.params, self.potential.r_cut,
                 self.integrator.isokinetic, x, v, st.m, self.k_target, st.box.lengths,
                 st.box.periodic, self.skin, dt, chunk, sample_every, self.u_max,
-                *self._buffers(), u, k, w, kin)
+                *self._buffers(), u, k, w, kin, self.gripped, self.slot, noise, bath, ledger,
+                work, heat)
             if status != OK:
                 if bar is not None:
                     bar.close()
+                if status == LEFT_BOX:
+                    raise SimulationUnstable(
+                        f"step {st.step + steps + 1}: atom {atom} left the box along a bounded axis "
+                        f"(lengths {st.box.lengths.tolist()}, periodic {st.box.periodic.tolist()}); "
+                        f"enlarge the box or hold the surface atoms; state kept at step {st.step}")
                 why = {NOT_FINITE: "non-finite forces or velocities",
                        STEP_TOO_LARGE: "an atom moved more than 0.2 r_cut in one step",
                        EXPLOSION: "the potential energy exploded"}[status]
@@ -283,11 +408,12 @@ class Simulation:
                     f"step {st.step + steps + 1}: {why} (dt={dt}); reduce --dt or check the "
                     f"initial state; state kept at step {st.step}")
             self.rebuilds += rebuilds
+            self.ledger = ledger
             ts = dt * (st.step + sample_every * np.arange(1, ns + 1))
             st.x, st.v = st.box.wrap(x), v
             st.step += chunk
             st.t = st.step * dt
-            parts.append(Trajectory(ts, u, k, w, kin, st.n, st.box.volume))
+            parts.append(Trajectory(ts, u, k, w, kin, st.n, st.box.volume, work, heat))
             done += chunk
             if bar is not None:
                 bar.update(chunk)
