@@ -1,6 +1,8 @@
 """One isokinetic MD state point: P and E/N with standard errors.
 
-A Gaussian-isokinetic run (:class:`md.GaussianIsokinetic`) of the Posch fluid at
+A Gaussian-isokinetic run (:class:`md.GaussianIsokinetic`) of the Posch fluid (or
+another potential of :func:`md.make_potential`: ``potential``, ``epsilon``, ``sigma``,
+``r_cut``) at
 number density ``rho`` and kinetic temperature ``kT`` (K = N kT in 2D), started
 from a jittered triangular lattice with Maxwell velocities.  After ``equil``
 steps, ``steps`` production steps are sampled every ``sample_every`` steps and
@@ -38,6 +40,10 @@ class PointParams:
     seed: int = 1
     engine: str = "native"
     sample_every: int = 10
+    potential: str = "posch"
+    epsilon: float = 1.0
+    sigma: float = 1.0
+    r_cut: float | None = None
 
     def __post_init__(self):
         checks = [
@@ -53,6 +59,13 @@ class PointParams:
         for name, ok, allowed in checks:
             if not ok:
                 raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+        self.make_potential()  # names the bad parameter
+
+    def make_potential(self):
+        """The pair potential of this state point (:func:`md.make_potential`)."""
+        from md import make_potential
+
+        return make_potential(self.potential, self.epsilon, self.sigma, self.r_cut)
 
     def todict(self) -> dict:
         return asdict(self)
@@ -76,6 +89,7 @@ class StatePoint:
     PE: float
     PE_err: float
     seconds: float
+    potential: str = "posch"
 
     @property
     def PV_N(self) -> float:
@@ -98,10 +112,10 @@ def run_native(p: PointParams, progress: bool = False,
 
     With ``xyz`` the final configuration is written there as extended XYZ (OVITO, ASE).
     """
-    from md import GaussianIsokinetic, Posch, Simulation, lattice_state
+    from md import GaussianIsokinetic, Simulation, lattice_state
 
     state = lattice_state(p.n, p.rho, p.kT, seed=p.seed)
-    sim = Simulation(state, Posch(), GaussianIsokinetic(p.dt))
+    sim = Simulation(state, p.make_potential(), GaussianIsokinetic(p.dt))
     sim.run(p.equil, sample_every=p.sample_every, progress=progress, desc="equilibrate")
     traj = sim.run(p.steps, sample_every=p.sample_every, progress=progress, desc="production")
     if xyz:
@@ -133,4 +147,4 @@ def run_state_point(p: PointParams | None = None, progress: bool = False, xyz: s
     est = [block_average(s) for s in (P, E, PE)]
     return StatePoint(p.rho, p.kT, p.n, p.steps, p.dt, p.seed, p.engine,
                       est[0].mean, est[0].err, est[1].mean, est[1].err, est[2].mean, est[2].err,
-                      time.perf_counter() - t0)
+                      time.perf_counter() - t0, p.potential)

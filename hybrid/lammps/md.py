@@ -2,13 +2,18 @@ r"""The native MD system rebuilt in LAMMPS, for force, energy, virial and EOS cr
 
 The system is identical to the native one: ``units lj``, ``dimension`` from the
 state (2D: a thin periodic slab ``-0.5 < z < 0.5`` with ``fix enforce2d``),
-``boundary p p p`` with the box edges of :class:`hybrid.core.box.Box` (origin 0),
+``boundary`` ``p`` along periodic axes and ``f`` (fixed, non-periodic) along
+bounded ones, with the box edges of :class:`hybrid.core.box.Box` (origin 0),
 ``atom_style atomic``, one atom type of the state's mass, atoms created at our
 exact positions with our velocities and ids ``1..N`` in our order (so forces
 compare index by index).  The pair potential is either
 
-* ``style='lepton'``: ``pair_style lepton`` with the exact Posch expression
-  :math:`100\epsilon(1 - r^2/\sigma^2)^4`, or
+* ``style='lepton'``: ``pair_style lepton`` with the exact expression of the potential
+  (:func:`lepton_expression`): the Posch form :math:`100\epsilon(1 - r^2/\sigma^2)^4`,
+  truncated-shifted Lennard-Jones, or the Holian-Ravelo spline written piecewise
+  with lepton's ``step()``;
+* ``style='exact'``: the fastest exact style, ``pair_style lj/cut`` with
+  ``pair_modify shift yes`` for Lennard-Jones, ``lepton`` otherwise; or
 * ``style='table'``: ``pair_style table linear 2000`` from a file written here with
   ``N 2000 RSQ r_in r_c``: values on a grid uniform in :math:`r^2`, which LAMMPS
   then uses as they are (its internal grid coincides) and interpolates linearly in
@@ -58,7 +63,7 @@ TABLE_POINTS = 2000
 #: Inner end of the table [sigma]; LAMMPS stops with an error for a pair closer than
 #: this (phi(0.01) = 99.96 eps: never reached at the temperatures studied).
 TABLE_INNER = 0.01
-STYLES = ("lepton", "table")
+STYLES = ("exact", "lepton", "table")
 
 
 def lammps_temperature(kT: float, n: int, dim: int = 2) -> float:
@@ -69,6 +74,32 @@ def lammps_temperature(kT: float, n: int, dim: int = 2) -> float:
 def posch_expression(epsilon: float, sigma: float) -> str:
     """Lepton expression of the Posch potential ``100 eps (1 - r^2/sigma^2)^4`` (numbers exact)."""
     return f"{100.0 * epsilon!r}*(1-r^2/{sigma * sigma!r})^4"
+
+
+def _lj_expression(epsilon: float, sigma: float) -> str:
+    return f"{4.0 * epsilon!r}*(({sigma!r}/r)^12-({sigma!r}/r)^6)"
+
+
+def lepton_expression(potential) -> str:
+    """Lepton expression of an analytic potential of :mod:`md.potentials` (numbers exact).
+
+    Lennard-Jones: the LJ form minus its value at r_c; Holian-Ravelo:
+    ``step(r_s - r) * LJ + (1 - step(r_s - r)) * (A (r_c - r)^2 + B (r_c - r)^3)``
+    (``step(x) = 1`` for ``x >= 0``).  Lepton differentiates it analytically.
+    """
+    from md.potentials import HOLIAN_LJ, LJ, POSCH
+
+    p = [float(v) for v in potential.params]
+    if potential.kind == POSCH:
+        return posch_expression(p[0], p[1])
+    if potential.kind == LJ:
+        return f"{_lj_expression(p[0], p[1])}-({p[7]!r})"
+    if potential.kind == HOLIAN_LJ:
+        rs, rc, a, b = float(np.sqrt(p[6])), p[2], p[7], p[8]
+        return (f"step({rs!r}-r)*{_lj_expression(p[0], p[1])}"
+                f"+(1-step({rs!r}-r))*(({a!r})*({rc!r}-r)^2+({b!r})*({rc!r}-r)^3)")
+    raise ValueError(f"style: 'lepton' needs the Posch potential or a Lennard-Jones form "
+                     f"(posch, lj, holian-lj), got {potential.name!r}; use style='table'")
 
 
 def table_grid(r_cut: float, n_points: int = TABLE_POINTS, r_inner: float = TABLE_INNER) -> np.ndarray:
@@ -116,25 +147,28 @@ def table_force_error(potential, n_points: int = TABLE_POINTS, r_inner: float = 
 
 
 def _check_state(state) -> None:
-    if not state.box.periodic.all():
-        raise ValueError("box: the LAMMPS bridge needs a box periodic along every axis")
     if state.dim not in (2, 3):
         raise ValueError(f"dim: must be 2 or 3 for LAMMPS, got {state.dim}")
     if not np.all(state.m == state.m[0]):
         raise ValueError("m: the LAMMPS bridge needs equal masses (one atom type)")
+    bounded = ~state.box.periodic
+    inside = (state.x >= 0.0) & (state.x < state.box.lengths)
+    if not inside[:, bounded].all():
+        raise ValueError("x: along bounded axes every atom must lie inside [0, L) for LAMMPS "
+                         "(boundary f loses atoms outside the box)")
 
 
 def _pair_commands(potential, style: str, workdir: Path) -> list[str]:
-    from md.potentials import POSCH
+    from md.potentials import LJ
 
     rc = float(potential.r_cut)
-    if style == "lepton":
-        if potential.kind != POSCH:
-            raise ValueError(f"style: 'lepton' needs the Posch potential, got {potential.name!r}; "
-                             "use style='table'")
-        eps, sigma = float(potential.params[0]), float(potential.params[1])  # (eps, sigma, ...)
+    if style == "exact" and potential.kind == LJ:
+        eps, sigma = float(potential.params[0]), float(potential.params[1])
+        return [f"pair_style lj/cut {rc!r}", f"pair_coeff * * {eps!r} {sigma!r} {rc!r}",
+                "pair_modify shift yes"]
+    if style in ("exact", "lepton"):
         return [f"pair_style lepton {rc!r}",
-                f'pair_coeff * * "{posch_expression(eps, sigma)}" {rc!r}']
+                f'pair_coeff * * "{lepton_expression(potential)}" {rc!r}']
     path = workdir / "pair.table"
     keyword = write_table(path, potential)
     return [f"pair_style table linear {TABLE_POINTS}", f"pair_coeff * * {path} {keyword} {rc!r}"]
@@ -162,7 +196,8 @@ def build_lammps(state, potential, style: str = "lepton", dt: float = 0.002, ski
     try:
         lmp.commands_list([
             "units lj", f"dimension {dim}", "atom_style atomic", "atom_modify map array",
-            "boundary p p p",
+            "boundary " + " ".join("p" if p else "f" for p in state.box.periodic)
+            + (" p" if dim == 2 else ""),
             f"region box block 0 {lengths[0]!r} 0 {lengths[1]!r} {lo_z!r} {lo_z + lengths[2]!r}",
             "create_box 1 box", f"mass 1 {float(state.m[0])!r}"])
         x = np.zeros((n, 3))
@@ -252,13 +287,13 @@ def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
     """
     from tqdm.auto import tqdm
 
-    from md import Posch, lattice_state
+    from md import lattice_state
     from md.simulation import SimulationUnstable
 
     state = lattice_state(p.n, p.rho, p.kT, seed=p.seed)
     n, dim, volume = state.n, state.dim, state.box.volume
     every = p.sample_every
-    lmp = build_lammps(state, Posch(), style, dt=p.dt)
+    lmp = build_lammps(state, p.make_potential(), style, dt=p.dt)
     bar = tqdm(total=p.equil + p.steps, desc=f"LAMMPS ({style})", unit="step",
                disable=not progress, leave=False)
     try:
