@@ -141,3 +141,18 @@ def test_nve_crystal_conserves_energy(pot):
         spread.append(np.std(tr.E))
     assert spread[0] / spread[1] == pytest.approx(4.0, rel=0.1)
     assert spread[1] < 2e-6
+
+
+@pytest.mark.parametrize("pot", [HolianLJ(), LennardJones(r_cut=2.5), Posch()], ids=["holian", "lj", "posch"])
+def test_lyapunov_ode_takes_any_potential(pot):
+    # the ODE's all-pairs minimum-image forces against the engine's neighbour-list forces
+    from md.ode import MDODE
+
+    n = 16 if pot.r_cut < 2 else 36
+    st = lattice_state(n, 0.9 if pot.r_cut > 2 else 1.0, 0.5, seed=2, jitter=0.1)
+    ode = MDODE.from_state(st, pot)
+    y = ode.pack(st)
+    pdot = ode.unpack(ode.rhs(0.0, y))[1]
+    u, f, _ = Simulation(st.copy(), pot, VelocityVerlet(0.001)).compute()
+    np.testing.assert_allclose(pdot, f, rtol=1e-12, atol=1e-12 * np.abs(f).max())
+    assert ode.energies(y)[1][0] == pytest.approx(u, rel=1e-12)
