@@ -63,6 +63,18 @@ TABLE_POINTS = 2000
 #: Inner end of the table [sigma]; LAMMPS stops with an error for a pair closer than
 #: this (phi(0.01) = 99.96 eps: never reached at the temperatures studied).
 TABLE_INNER = 0.01
+#: Inner end of the table for the Lennard-Jones forms [sigma]: their r^-12 core makes a
+#: table from 0.01 sigma useless; phi(0.75 sigma) = 104 eps is never reached in a solid.
+TABLE_INNER_LJ = 0.75
+
+
+def table_inner(potential) -> float:
+    """Inner end of the LAMMPS table of ``potential`` [sigma units of the potential]."""
+    from md.potentials import HOLIAN_LJ, LJ
+
+    if potential.kind in (LJ, HOLIAN_LJ):
+        return TABLE_INNER_LJ * float(potential.params[1])
+    return TABLE_INNER
 STYLES = ("exact", "lepton", "table")
 
 
@@ -108,8 +120,12 @@ def table_grid(r_cut: float, n_points: int = TABLE_POINTS, r_inner: float = TABL
 
 
 def write_table(path: Path, potential, n_points: int = TABLE_POINTS,
-                r_inner: float = TABLE_INNER) -> str:
-    """Write a LAMMPS ``pair_style table`` file of ``potential`` (``RSQ`` grid); return its keyword."""
+                r_inner: float | None = None) -> str:
+    """Write a LAMMPS ``pair_style table`` file of ``potential`` (``RSQ`` grid); return its keyword.
+
+    ``r_inner`` defaults to :func:`table_inner`.
+    """
+    r_inner = table_inner(potential) if r_inner is None else r_inner
     r = table_grid(potential.r_cut, n_points, r_inner)
     phi, force = potential(r)
     header = (f"# {potential.name} pair potential, {n_points} points uniform in r^2 (hybrid.lammps.md)"
@@ -120,9 +136,10 @@ def write_table(path: Path, potential, n_points: int = TABLE_POINTS,
 
 
 def table_model(potential, r: np.ndarray, n_points: int = TABLE_POINTS,
-                r_inner: float = TABLE_INNER) -> tuple[np.ndarray, np.ndarray]:
+                r_inner: float | None = None) -> tuple[np.ndarray, np.ndarray]:
     """``(phi, F)`` at ``r`` as LAMMPS's linear table computes them: linear in ``r^2`` for
     ``phi`` and ``F/r`` between the grid values of :func:`table_grid`."""
+    r_inner = table_inner(potential) if r_inner is None else r_inner
     grid = table_grid(potential.r_cut, n_points, r_inner)
     phi_k, f_k = potential(grid)
     r = np.asarray(r, dtype=np.float64)
@@ -133,13 +150,14 @@ def table_model(potential, r: np.ndarray, n_points: int = TABLE_POINTS,
     return np.where(outside, 0.0, phi), np.where(outside, 0.0, f)
 
 
-def table_force_error(potential, n_points: int = TABLE_POINTS, r_inner: float = TABLE_INNER,
+def table_force_error(potential, n_points: int = TABLE_POINTS, r_inner: float | None = None,
                       samples: int = 200_001) -> tuple[float, float]:
     """Largest pair-force error of the linear table against the exact potential.
 
     Returns ``(max |F_table - F|, max |F_table - F| / max |F|)`` over
     ``r_inner <= r <= r_cut`` sampled at ``samples`` points.
     """
+    r_inner = table_inner(potential) if r_inner is None else r_inner
     r = np.linspace(r_inner, potential.r_cut, samples)
     exact = potential(r)[1]
     err = np.abs(table_model(potential, r, n_points, r_inner)[1] - exact)
