@@ -305,6 +305,7 @@ class MDZone:
     y_edge, y_interface : float
         Band edge and the interface (lower end of the buffer).
     potential : md.PairPotential
+        Any potential of :mod:`md.potentials` (Posch, Lennard-Jones, Holian-LJ, ...).
     boundary_force : BoundaryForce
     outer : OuterWall
     dt : float

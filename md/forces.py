@@ -47,15 +47,23 @@ def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, 
 def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w):
     """The pair loop of :func:`accumulate_pairs`.
 
-    Kernels return zero beyond their cutoff, so the loop has no cutoff branch (a
-    listed pair is inside the cutoff about two times in three: a branch the
-    predictor loses).  Coordinates are carried as three scalars, the third zero
-    in 2D, so one loop serves both dimensions.
+    Kernels return zero beyond their cutoff, so the Posch, weight and table loops
+    have no cutoff branch: in a fluid a listed pair is inside the cutoff about two
+    times in three, a branch the predictor loses.  The Lennard-Jones kinds (with
+    ``r_c^2`` at ``params[6]``) do skip listed pairs beyond the cutoff: in a crystal
+    the list holds whole shells, in range or not, so the test is predictable, and
+    skipping the out-of-range half of the pairs doubled the speed of the triangular
+    crystal's loop (measured, ``benchmarks/md_throughput.py --potential holian-lj``).
+    ``kind`` is a constant in every copy, so the test is compiled only into those.
+    Coordinates are carried as three scalars, the third zero in 2D, so one loop
+    serves both dimensions.
     """
     dim = x.shape[1]
     three = dim == 3
     sl = np.zeros((shifts.shape[0], 3))
     sl[:, :dim] = shifts * lengths
+    skip_beyond = kind == LJ or kind == HOLIAN_LJ
+    rc2 = params[6] if skip_beyond else 0.0
     u = 0.0
     w00 = w01 = w02 = w11 = w12 = w22 = 0.0
     for i in range(i0, i1):
@@ -68,7 +76,10 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
             d0 = xi0 - x[j, 0] - sl[s, 0]
             d1 = xi1 - x[j, 1] - sl[s, 1]
             d2 = xi2 - x[j, 2] - sl[s, 2] if three else 0.0
-            phi, fr = pair_kernel(kind, d0 * d0 + d1 * d1 + d2 * d2, params)
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if skip_beyond and not r2 < rc2:
+                continue
+            phi, fr = pair_kernel(kind, r2, params)
             u += phi
             g0, g1, g2 = fr * d0, fr * d1, fr * d2
             fi0 += g0

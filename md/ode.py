@@ -52,7 +52,8 @@ def md_rhs(Y, minv, kind, params, rc2, lengths, isokinetic, out):
     minv : ndarray, shape (N,)
         Inverse masses.
     kind, params, rc2
-        Pair potential code, parameters and squared cutoff (:mod:`md.potentials`).
+        Pair potential code, parameters and squared cutoff (any potential of
+        :mod:`md.potentials`).
     lengths : ndarray, shape (d,)
         Periodic box edges, each > 2 r_cut.
     isokinetic : bool
@@ -256,7 +257,8 @@ def posch_system(n: int, rho: float, kT: float, seed: int, equil: int, dt: float
     half.  The momenta are then scaled so that the total energy is
     :math:`E = (d/2) N kT + \langle U\rangle_{kT}`, so that the NVE run that
     follows has, by equipartition, the mean kinetic temperature ``kT``.
-    Returns the NVE system and the state ``y0``.
+    Returns the NVE system and the state ``y0``.  ``potential`` defaults to the
+    paper's Posch potential; any potential of :mod:`md.potentials` works.
     """
     from .potentials import Posch
 

@@ -68,13 +68,14 @@ def lj_kernel(r2, params):
 
     ``params = (epsilon, sigma, r_c, sigma^2, 4 epsilon, 24 epsilon, r_c^2, phi_LJ(r_c))``
     (see :func:`LennardJones`).  :math:`-\phi'/r = 24\epsilon(2 s^{12} - s^6)/r^2`,
-    :math:`s = \sigma/r`; no square root.  The force jumps to zero at :math:`r_c`.
+    :math:`s = \sigma/r`; one division, no square root.  The force jumps to zero at :math:`r_c`.
     """
     inside = r2 < params[6]
-    q = params[3] / r2
+    inv = 1.0 / r2
+    q = params[3] * inv
     q6 = q * q * q
     phi = params[4] * q6 * (q6 - 1.0) - params[7]
-    fr = params[5] * q6 * (2.0 * q6 - 1.0) / r2
+    fr = params[5] * q6 * (2.0 * q6 - 1.0) * inv
     return (phi if inside else 0.0), (fr if inside else 0.0)
 
 
@@ -82,20 +83,22 @@ def lj_kernel(r2, params):
 def holian_lj_kernel(r2, params):
     r"""Holian-Ravelo splined Lennard-Jones (see :func:`HolianLJ` for the form and A, B).
 
-    ``params = (epsilon, sigma, r_c, sigma^2, 4 epsilon, 24 epsilon, r_s^2, A, B, r_c^2)``.
-    Lennard-Jones for :math:`r < r_s`, :math:`A (r_c - r)^2 + B (r_c - r)^3` for
-    :math:`r_s \le r < r_c`, zero beyond; both branches are computed and one selected
-    (no branch the predictor loses).
+    ``params = (epsilon, sigma, r_c, sigma^2, 4 epsilon, 24 epsilon, r_c^2, r_s^2, A, B)``
+    (``r_c^2`` at the same place as in :func:`lj_kernel`).  Lennard-Jones for
+    :math:`r < r_s`, :math:`A (r_c - r)^2 + B (r_c - r)^3` for :math:`r_s \le r < r_c`,
+    zero beyond; both branches are computed and one selected, with one division
+    (:math:`1/r = r \cdot r^{-2}`) and one square root.
     """
-    q = params[3] / r2
+    inv = 1.0 / r2
+    q = params[3] * inv
     q6 = q * q * q
     phi_lj = params[4] * q6 * (q6 - 1.0)
-    fr_lj = params[5] * q6 * (2.0 * q6 - 1.0) / r2
+    fr_lj = params[5] * q6 * (2.0 * q6 - 1.0) * inv
     r = np.sqrt(r2)
     s = max(params[2] - r, 0.0)
-    phi_sp = s * s * (params[7] + params[8] * s)
-    fr_sp = s * (2.0 * params[7] + 3.0 * params[8] * s) / r
-    inner = r2 < params[6]
+    phi_sp = s * s * (params[8] + params[9] * s)
+    fr_sp = s * (2.0 * params[8] + 3.0 * params[9] * s) * (r * inv)
+    inner = r2 < params[7]
     return (phi_lj if inner else phi_sp), (fr_lj if inner else fr_sp)
 
 
@@ -264,7 +267,7 @@ def HolianLJ(epsilon: float = 1.0, sigma: float = 1.0) -> PairPotential:
     r_c = HOLIAN_RC_OVER_RS * r_s
     a = HOLIAN_A * epsilon / r_s ** 2
     b = HOLIAN_B * epsilon / r_s ** 3
-    params = [epsilon, sigma, r_c, sigma ** 2, 4.0 * epsilon, 24.0 * epsilon, r_s ** 2, a, b, r_c ** 2]
+    params = [epsilon, sigma, r_c, sigma ** 2, 4.0 * epsilon, 24.0 * epsilon, r_c ** 2, r_s ** 2, a, b]
     return PairPotential(HOLIAN_LJ, np.array(params, dtype=np.float64), float(r_c), "holian-lj")
 
 

@@ -11,7 +11,8 @@ pressure tensor :math:`P_{ab} V = \sum_i m v_a v_b + W_{ab}`, using every compon
 which in 2D is the mean of the :math:`P_{xy}` and :math:`(P_{xx} - P_{yy})/2` autocorrelations;
 the bulk viscosity from the scalar pressure fluctuation,
 :math:`\eta_b = (V/kT)\int\langle\delta P(0)\,\delta P(t)\rangle dt`.
-Thermal conductivity from the microscopic heat current of a pair potential,
+Thermal conductivity from the microscopic heat current of a pair potential (any of
+:mod:`md.potentials`),
 
 .. math::
     \mathbf J = \sum_i e_i \mathbf v_i + \tfrac12 \sum_{i<j} \mathbf r_{ij}\,

@@ -107,7 +107,7 @@ def lepton_expression(potential) -> str:
     if potential.kind == LJ:
         return f"{_lj_expression(p[0], p[1])}-({p[7]!r})"
     if potential.kind == HOLIAN_LJ:
-        rs, rc, a, b = float(np.sqrt(p[6])), p[2], p[7], p[8]
+        rs, rc, a, b = float(np.sqrt(p[7])), p[2], p[8], p[9]
         return (f"step({rs!r}-r)*{_lj_expression(p[0], p[1])}"
                 f"+(1-step({rs!r}-r))*(({a!r})*({rc!r}-r)^2+({b!r})*({rc!r}-r)^3)")
     raise ValueError(f"style: 'lepton' needs the Posch potential or a Lennard-Jones form "
