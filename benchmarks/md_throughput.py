@@ -31,7 +31,9 @@ triangular crystal (spacing 2^(1/6) sigma) with Maxwell velocities at kT = 0.01,
 (velocity Verlet, dt = 0.005; LAMMPS ``fix nve``), N = 10,000 and 100,000 by default,
 native 1 thread against LAMMPS 1 thread with ``pair_style table`` of the same potential
 (linear, 2000 points in r^2) and ``pair_style lj/cut`` at the same cutoff (a plain LJ of
-that range: a speed reference, not the same forces), same skin and rebuild rule.  The
+that range: a speed reference, not the same forces), same skin and rebuild rule.  Rates
+here are per CPU second of this process (``time.process_time``; both engines run in it,
+one thread each), so that other processes on a shared machine do not count.  The
 goals printed beside the ratios are those of issue 11: native >= 1.5x the table and
 >= 1.0x lj/cut.  Example::
 
@@ -133,9 +135,9 @@ def measure_crystal(state, potential, steps: int, repeats: int) -> tuple[dict, f
     try:
         for _ in range(repeats):
             for name, run in runs.items():
-                t0 = time.perf_counter()
+                t0 = time.process_time()
                 run(steps)
-                rates[name].append(state.n * steps / (time.perf_counter() - t0))
+                rates[name].append(state.n * steps / (time.process_time() - t0))
     finally:
         for lmp in lmps:
             lmp.close()
@@ -153,7 +155,7 @@ def main_crystal(args) -> None:
           f"{load[2]:.2f} at start; {lammps_version()}; numba {numba.__version__}")
     print(f"LAMMPS table: linear, {TABLE_POINTS} points in r^2; max pair-force error "
           f"{df:.2e} eps/sigma = {df_rel:.2e} of the peak pair force; lj/cut at r_cut {pot.r_cut:.4f}")
-    print("atom-steps per second (median of %d runs); ratios native / LAMMPS, goal in brackets"
+    print("atom-steps per CPU second (median of %d runs); ratios native / LAMMPS, goal in brackets"
           % args.repeats)
     print(f"{'N':>7s} {'steps':>6s} {'native':>10s} {'LMP table':>10s} {'LMP lj/cut':>11s} "
           f"{'/table':>13s} {'/lj-cut':>13s} {'rebuild/step':>13s}")

@@ -75,26 +75,31 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
             s = image[p]
             d0 = xi0 - x[j, 0] - sl[s, 0]
             d1 = xi1 - x[j, 1] - sl[s, 1]
-            d2 = xi2 - x[j, 2] - sl[s, 2] if three else 0.0
-            r2 = d0 * d0 + d1 * d1 + d2 * d2
+            if three:
+                d2 = xi2 - x[j, 2] - sl[s, 2]
+                r2 = d0 * d0 + d1 * d1 + d2 * d2
+            else:
+                d2 = 0.0
+                r2 = d0 * d0 + d1 * d1
             if skip_beyond and not r2 < rc2:
                 continue
             phi, fr = pair_kernel(kind, r2, params)
             u += phi
-            g0, g1, g2 = fr * d0, fr * d1, fr * d2
+            g0, g1 = fr * d0, fr * d1
             fi0 += g0
             fi1 += g1
             f[j, 0] -= g0
             f[j, 1] -= g1
-            if three:
-                fi2 += g2
-                f[j, 2] -= g2
             w00 += g0 * d0
             w01 += g0 * d1
-            w02 += g0 * d2
             w11 += g1 * d1
-            w12 += g1 * d2
-            w22 += g2 * d2
+            if three:  # the 3D terms are not even computed in 2D
+                g2 = fr * d2
+                fi2 += g2
+                f[j, 2] -= g2
+                w02 += g0 * d2
+                w12 += g1 * d2
+                w22 += g2 * d2
         f[i, 0] += fi0
         f[i, 1] += fi1
         if three:

@@ -86,20 +86,18 @@ def holian_lj_kernel(r2, params):
     ``params = (epsilon, sigma, r_c, sigma^2, 4 epsilon, 24 epsilon, r_c^2, r_s^2, A, B)``
     (``r_c^2`` at the same place as in :func:`lj_kernel`).  Lennard-Jones for
     :math:`r < r_s`, :math:`A (r_c - r)^2 + B (r_c - r)^3` for :math:`r_s \le r < r_c`,
-    zero beyond; both branches are computed and one selected, with one division
-    (:math:`1/r = r \cdot r^{-2}`) and one square root.
+    zero beyond.  One division; the square root only in the spline's range.  The
+    branch at :math:`r_s` is predictable in a solid (nearest neighbours sit below
+    :math:`r_s`), so it beats computing both forms and selecting one.
     """
     inv = 1.0 / r2
     q = params[3] * inv
     q6 = q * q * q
-    phi_lj = params[4] * q6 * (q6 - 1.0)
-    fr_lj = params[5] * q6 * (2.0 * q6 - 1.0) * inv
+    if r2 < params[7]:
+        return params[4] * q6 * (q6 - 1.0), params[5] * q6 * (2.0 * q6 - 1.0) * inv
     r = np.sqrt(r2)
     s = max(params[2] - r, 0.0)
-    phi_sp = s * s * (params[8] + params[9] * s)
-    fr_sp = s * (2.0 * params[8] + 3.0 * params[9] * s) * (r * inv)
-    inner = r2 < params[7]
-    return (phi_lj if inner else phi_sp), (fr_lj if inner else fr_sp)
+    return s * s * (params[8] + params[9] * s), s * (2.0 * params[8] + 3.0 * params[9] * s) * (r * inv)
 
 
 @njit(cache=True)
