@@ -24,7 +24,7 @@ from .potentials import HOLIAN_LJ, LJ, POSCH, TABLE, WEIGHT, pair_kernel
 
 
 @njit(cache=True)
-def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w):
+def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally):
     """Add forces of pairs with first index in ``[i0, i1)`` into ``f`` and ``w``; return U.
 
     One copy of :func:`_pair_loop` is inlined per potential kind, each with its
@@ -33,18 +33,23 @@ def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, 
     doubled the cost of the Posch loop.)  A new potential kind adds a line here.
     """
     if kind == POSCH:
-        return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+        return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
+                          tally)
     if kind == LJ:
-        return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+        return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
+                          tally)
     if kind == HOLIAN_LJ:
-        return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+        return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
+                          tally)
     if kind == WEIGHT:
-        return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
-    return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w)
+        return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
+                          tally)
+    return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
+                          tally)
 
 
 @njit(inline="always")
-def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w):
+def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally):
     """The pair loop of :func:`accumulate_pairs`.
 
     Kernels return zero beyond their cutoff, so the Posch, weight and table loops
@@ -56,7 +61,10 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
     crystal's loop (measured, ``benchmarks/md_throughput.py --potential holian-lj``).
     ``kind`` is a constant in every copy, so the test is compiled only into those.
     Coordinates are carried as three scalars, the third zero in 2D, so one loop
-    serves both dimensions.
+    serves both dimensions.  With ``tally`` false the energy and virial are not
+    accumulated (returns 0; ``w`` untouched): the steps between samples need forces
+    only, as in LAMMPS (25 % of the loop's time, measured on the crystal).  The
+    virial ``w`` then gets zeros.
     """
     dim = x.shape[1]
     three = dim == 3
@@ -84,22 +92,24 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
             if skip_beyond and not r2 < rc2:
                 continue
             phi, fr = pair_kernel(kind, r2, params)
-            u += phi
             g0, g1 = fr * d0, fr * d1
             fi0 += g0
             fi1 += g1
             f[j, 0] -= g0
             f[j, 1] -= g1
-            w00 += g0 * d0
-            w01 += g0 * d1
-            w11 += g1 * d1
             if three:  # the 3D terms are not even computed in 2D
                 g2 = fr * d2
                 fi2 += g2
                 f[j, 2] -= g2
-                w02 += g0 * d2
-                w12 += g1 * d2
-                w22 += g2 * d2
+            if tally:
+                u += phi
+                w00 += g0 * d0
+                w01 += g0 * d1
+                w11 += g1 * d1
+                if three:
+                    w02 += g0 * d2
+                    w12 += g1 * d2
+                    w22 += fr * d2 * d2
         f[i, 0] += fi0
         f[i, 1] += fi1
         if three:
@@ -131,32 +141,33 @@ def chunk_bounds(start, nchunks):
 
 
 @njit(parallel=True, cache=True)
-def _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds):
+def _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds, tally):
     nchunks = fbuf.shape[0]
     ubuf = np.zeros(nchunks)
     for c in prange(nchunks):
         fbuf[c, :, :] = 0.0
         wbuf[c, :, :] = 0.0
         ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
-                                   bounds[c], bounds[c + 1], fbuf[c], wbuf[c])
+                                   bounds[c], bounds[c + 1], fbuf[c], wbuf[c], tally)
     return ubuf.sum()
 
 
 @njit(cache=True)
-def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf):
+def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf, tally=True):
     """Overwrite ``f`` (n, dim) and ``w`` (dim, dim) with the pair forces and virial; return U.
 
     ``fbuf`` (nthreads, n, dim) and ``wbuf`` (nthreads, dim, dim) are work buffers;
-    with ``nthreads == 1`` they are unused.
+    with ``nthreads == 1`` they are unused.  ``tally=False``: forces only (``w`` zero,
+    returns 0).
     """
     f[:, :] = 0.0
     w[:, :] = 0.0
     nchunks = fbuf.shape[0]
     if nchunks == 1:
         return accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
-                                0, x.shape[0], f, w)
+                                0, x.shape[0], f, w, tally)
     bounds = chunk_bounds(start, nchunks)
-    u = _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds)
+    u = _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds, tally)
     for c in range(nchunks):
         f += fbuf[c]
         w += wbuf[c]

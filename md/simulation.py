@@ -131,17 +131,21 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                 x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images)
             x_ref[:, :] = x
             rebuilds += 1
-        u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
-        if not np.isfinite(u):
-            return NOT_FINITE, step, rebuilds, -1
-        if u > u_max:
-            return EXPLOSION, step, rebuilds, -1
+        sample = (step + 1) % sample_every == 0
+        last = step == nsteps - 1
+        # energy and virial only where sampled (forces alone elsewhere, as LAMMPS);
+        # a non-finite force shows in the next drift's move2
+        u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
+                        sample or last)
+        if sample or last:
+            if not np.isfinite(u):
+                return NOT_FINITE, step, rebuilds, -1
+            if u > u_max:
+                return EXPLOSION, step, rebuilds, -1
         if grips:  # trapezoid rule for the grips' work over this step
             p = grip_power(f, v, gripped)
             ledger[0] += 0.5 * dt * (ledger[2] + p)
             ledger[2] = p
-        sample = (step + 1) % sample_every == 0
-        last = step == nsteps - 1
         if not (sample or last or thermo):
             # closing half kick of this step + opening half kick of the next, with the
             # same forces: one kick of dt (exact for both kicks, see md.integrators)
