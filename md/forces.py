@@ -79,8 +79,8 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
         xi2 = x[i, 2] if three else 0.0
         fi0 = fi1 = fi2 = 0.0
         for p in range(start[i], start[i + 1]):
-            j = jlist[p]
-            s = image[p]
+            j = np.uint32(jlist[p])  # unsigned: no negative-index wraparound code (17 %)
+            s = np.uint32(image[p])
             d0 = xi0 - x[j, 0] - sl[s, 0]
             d1 = xi1 - x[j, 1] - sl[s, 1]
             if three:
