@@ -156,3 +156,30 @@ def test_lyapunov_ode_takes_any_potential(pot):
     u, f, _ = Simulation(st.copy(), pot, VelocityVerlet(0.001)).compute()
     np.testing.assert_allclose(pdot, f, rtol=1e-12, atol=1e-12 * np.abs(f).max())
     assert ode.energies(y)[1][0] == pytest.approx(u, rel=1e-12)
+
+
+def run_cli(*args):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=os.getcwd() + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    return subprocess.run([sys.executable, "-m", "hybrid.cli", *args], capture_output=True, text=True, env=env)
+
+
+def test_eos_point_takes_the_cohesive_potentials():
+    # harmonic crystal: with nearest neighbours only (the spline), U/N = -3 eps + kT in 2D
+    import json
+
+    rho = 2.0 / (np.sqrt(3.0) * 2.0 ** (1 / 3))
+    out = run_cli("eos", "point", "--potential", "holian-lj", "--rho", repr(float(rho)), "--kT", "0.001",
+                  "--n", "400", "--steps", "10000", "--equil", "2000", "--json")
+    assert out.returncode == 0, out.stderr
+    res = json.loads(out.stdout)
+    assert res["potential"] == "holian-lj" and "paper" not in res
+    # (U/N + 3 eps)/kT -> 1 as kT -> 0; at kT = 0.001 the anharmonic correction is about 5 %
+    assert (res["PE"] + 3.0) / 0.001 == pytest.approx(1.0, abs=0.1)
+    assert res["PE_err"] < 0.02 * 0.001
+    bad = run_cli("eos", "point", "--potential", "morse")
+    assert bad.returncode == 2 and bad.stderr.strip().count("\n") == 0
+    assert "potential: must be one of posch, lj, holian-lj" in bad.stderr
