@@ -7,7 +7,11 @@ closing half kick of one step and the opening half kick of the next are done as
 one kick of dt (leapfrog form), which is exact for both integrators.  Segments begin at global
 step multiples of ``segment`` and rebuild the list at their start, so a run that
 is stopped and resumed at a segment boundary reproduces the uninterrupted run bit
-for bit.
+for bit (without a thermostat: its noise comes from the thermostat's generator, in
+pieces of at most ``NOISE_BUDGET`` numbers).  Energy and virial are tallied only on
+sampled steps; between them the pair loop computes forces alone.  Grips, the
+Langevin bath and their work/heat ledger are described in :mod:`md.loading`; along
+bounded axes an atom that leaves ``[0, L)`` stops the run (no wrap).
 
 Neighbour policy (measured, see ``benchmarks/md_throughput.py``): a Verlet half
 list with skin 0.3 sigma rebuilt on the skin/2 criterion beats rebuilding cell
