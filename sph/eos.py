@@ -245,3 +245,87 @@ class QuadraticEOS:
 #: The coefficients printed in section 6 of Hoover & Hoover (energy form read in dtau).
 PAPER = QuadraticEOS(p=[5.0, 8.0, 2.5, 9.0, 2.0], t=[1.0, -1.0, 0.7, -0.8, -0.5],
                      e=[1.443, 1.5, 1.5, 2.4, 1.2], name="paper")
+
+
+@dataclass(frozen=True, eq=False)
+class MieGruneisen:
+    r"""Mie-Grueneisen solid: a cold curve plus a thermal part linear in energy,
+
+    .. math::
+        P = P_c(\rho) + \Gamma(\rho)\,\rho\,[e - e_c(\rho)],\qquad kT = [e - e_c(\rho)]/c_v,\qquad
+        P_c = \rho^2\, de_c/d\rho,
+
+    with the cold (kT = 0 lattice) energy per particle :math:`e_c` a polynomial in
+    :math:`x = \rho/\rho_r - 1` (``cold`` lowest power first), :math:`\Gamma = g_0 + g_1 x`
+    (``gamma``) and a constant :math:`c_v` (per particle, k = 1; 2 for a classical harmonic
+    2D crystal).  The pressure of the cold curve follows from its energy, so the law is
+    thermodynamically consistent (free energy :math:`e_c + c_v T(1 - \ln T) + c_v T\ln\theta(\rho)`,
+    :math:`d\ln\theta/d\ln\rho = \Gamma`).  Adiabatic sound speed
+
+    .. math::
+        c^2 = \left.\frac{\partial P}{\partial\rho}\right|_e + \frac{P}{\rho^2}\Gamma\rho,\qquad
+        \left.\frac{\partial P}{\partial\rho}\right|_e = P_c' + (\Gamma'\rho + \Gamma)(e - e_c) - \Gamma\rho\, e_c' .
+
+    Tension (P < 0) is allowed; ``c^2 < 0`` (beyond the spinodal) and kT < 0 raise
+    :class:`UnphysicalState`; kT = 0 is a valid state (the cold solid).  Built by
+    ``hybrid solid props`` (:mod:`hybrid.solid`), fitted over ``rho_range``.
+    """
+
+    rho_ref: float
+    cold: np.ndarray
+    gamma: np.ndarray
+    c_v: float = 2.0
+    rho_range: tuple = (0.0, np.inf)
+    name: str = "mie-grueneisen"
+
+    def __post_init__(self):
+        if not (np.isfinite(self.rho_ref) and self.rho_ref > 0):
+            raise ValueError(f"eos.rho_ref: must be > 0, got {self.rho_ref}")
+        if not (np.isfinite(self.c_v) and self.c_v > 0):
+            raise ValueError(f"eos.c_v: must be > 0, got {self.c_v}")
+        for key, size in (("cold", None), ("gamma", 2)):
+            c = np.asarray(getattr(self, key), dtype=np.float64).ravel()
+            if c.size < 2 or (size and c.size != size) or not np.all(np.isfinite(c)):
+                raise ValueError(f"eos.{key}: needs {size or 'at least 2'} finite coefficients, got {c.tolist()}")
+            object.__setattr__(self, key, c)
+
+    def _cold(self, rho):
+        """``e_c``, ``de_c/drho`` and ``d2e_c/drho2`` at ``rho``."""
+        x = np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0
+        p = np.polynomial.Polynomial(self.cold)
+        d1, d2 = p.deriv(1), p.deriv(2)
+        return p(x), d1(x) / self.rho_ref, d2(x) / self.rho_ref ** 2
+
+    def grueneisen(self, rho):
+        return self.gamma[0] + self.gamma[1] * (np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0)
+
+    def cold_pressure(self, rho):
+        rho = np.asarray(rho, dtype=np.float64)
+        return rho * rho * self._cold(rho)[1]
+
+    def pressure(self, rho, e):
+        rho = np.asarray(rho, dtype=np.float64)
+        ec, d1, _ = self._cold(rho)
+        return rho * rho * d1 + self.grueneisen(rho) * rho * (np.asarray(e) - ec)
+
+    def temperature(self, rho, e):
+        return check_state("kT", (np.asarray(e) - self._cold(rho)[0]) / self.c_v, rho, e, strict=False)
+
+    def energy(self, rho, kT):
+        return self._cold(rho)[0] + self.c_v * np.asarray(kT, dtype=np.float64)
+
+    def sound_speed(self, rho, e):
+        rho = np.asarray(rho, dtype=np.float64)
+        ec, d1, d2 = self._cold(rho)
+        g = self.grueneisen(rho)
+        eth = np.asarray(e) - ec
+        p = rho * rho * d1 + g * rho * eth
+        p_rho = 2.0 * rho * d1 + rho * rho * d2 + (self.gamma[1] * rho / self.rho_ref + g) * eth - g * rho * d1
+        return np.sqrt(check_state("c^2", p_rho + p * g / rho, rho, e, strict=False))
+
+    def heat_capacity(self, rho, e):
+        return np.full(np.broadcast(np.asarray(rho), np.asarray(e)).shape, float(self.c_v))
+
+    def todict(self) -> dict:
+        return {"name": self.name, "rho_ref": self.rho_ref, "cold": self.cold.tolist(),
+                "gamma": self.gamma.tolist(), "c_v": self.c_v, "rho_range": list(self.rho_range)}
