@@ -16,7 +16,7 @@ import sys
 from hybrid import __version__
 
 #: Command modules, each adding one top-level subcommand.
-COMMANDS = ("eos", "validate", "run", "lyapunov", "demo")
+COMMANDS = ("eos", "validate", "run", "lyapunov", "demo", "solid")
 
 
 def build_parser() -> argparse.ArgumentParser:

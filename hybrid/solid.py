@@ -44,8 +44,9 @@ import numpy as np
 
 LAYOUT = "hybrid-solid/1"
 POTENTIALS = ("holian-lj", "lj")
-#: Densities of the thermal runs, in units of the cold zero-pressure density.
-EOS_POINTS = (0.93, 0.965, 1.0, 1.03)
+#: Densities of the thermal runs, in units of the cold zero-pressure density: they cover
+#: 0.93..1.03 rho_0(kT) while thermal expansion keeps rho_0(kT) within 3% of the cold one.
+EOS_POINTS = (0.90, 0.935, 0.97, 1.0, 1.03)
 #: Densities of the cold-curve fit, in units of the cold zero-pressure density (covers
 #: 0.93..1.03 rho_0 for any rho_0(kT) within 3% below the cold one).
 COLD_RANGE = (0.89, 1.07)
@@ -201,8 +202,7 @@ def _eos_fit(potential, rho_c, cold, kT, runs):
     cv_i, cv_err = eth / kT, runs["e_err"] / kT
     wts = 1 / cv_err ** 2
     c_v = float(np.sum(wts * cv_i) / wts.sum())
-    lo, hi = COLD_RANGE
-    return MieGruneisen(rho_c, cold, g, c_v, (lo * rho_c, hi * rho_c)), cov
+    return MieGruneisen(rho_c, cold, g, c_v, (float(rho.min()), float(rho.max()))), cov
 
 
 def compute_props(p: SolidParams, progress: bool = False) -> dict:

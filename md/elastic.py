@@ -260,3 +260,50 @@ def sample_nvt(state, potential: PairPotential, kT: float, steps: int, equil: in
         tr = sim.run(ns * sample_every, sample_every=sample_every)
         out["U"], out["K"], out["W"] = tr.U, tr.K, tr.W
     return out
+
+
+def strain_stress(potential: PairPotential, rho: float, kT: float, n: int, strain: float = 0.005,
+                  steps: int = 20_000, seed: int = 0, **run) -> dict:
+    r"""Stress-strain coefficients by fourth-order central finite differences of canonical runs.
+
+    The crystal at ``rho`` is stretched along axis ``b`` by :math:`1 + k\epsilon`,
+    :math:`k = \pm1, \pm2` (box and positions, affinely), and
+
+    .. math::  B_{ab} = -\frac{8[P_{aa}(\epsilon) - P_{aa}(-\epsilon)] - [P_{aa}(2\epsilon) - P_{aa}(-2\epsilon)]}{12\epsilon},
+
+    which removes the :math:`O(\epsilon^2)` bias of the two-point difference (at kT = 0 and
+    :math:`\epsilon = 0.01` that bias is +0.4 in C11 = 74 for the spline).  Returns ``B11, B21,
+    B22, B12`` with their errors (independent runs, block errors).  An independent check of
+    the fluctuation formula (and at kT = 0 of the lattice sums).  ``run`` goes to
+    :func:`sample_nvt`.
+    """
+    from hybrid.core.box import Box
+    from hybrid.core.stats import block_average
+
+    from .state import MDState, maxwell_velocities, triangular_lattice
+
+    x0, box0 = triangular_lattice(n, rho)
+    out = {}
+    rng = np.random.default_rng(seed)
+    weights = {1: 8.0, -1: -8.0, 2: -1.0, -2: 1.0}
+    for b in range(2):
+        mean, var = np.zeros(2), np.zeros(2)
+        for k, wk in weights.items():
+            scale = np.ones(2)
+            scale[b] += k * strain
+            box = Box(box0.lengths * scale)
+            x = x0 * scale
+            if kT == 0:
+                mean += wk * np.diag(configuration_sums(x, box, potential)[1]) / box.volume
+                continue
+            m = np.ones(n)
+            st = MDState(x, maxwell_velocities(m, 2, kT, rng), m, box)
+            r = sample_nvt(st, potential, kT, steps, seed=int(rng.integers(2 ** 31)), born=False, **run)
+            est = [block_average(r["W"][:, a, a] / box.volume) for a in range(2)]
+            mean += wk * (np.array([e.mean for e in est]) + n * kT / box.volume)
+            var += wk * wk * np.array([e.err for e in est]) ** 2
+        for a in range(2):
+            key = f"B{a + 1}{b + 1}"
+            out[key] = float(-mean[a] / (12 * strain))
+            out[key + "_err"] = float(np.sqrt(var[a]) / (12 * strain))
+    return out
