@@ -39,6 +39,10 @@ def register(sub) -> None:
     lmp.add_argument("--equil", type=int, default=5_000, help="equilibration steps (default 5000)")
     lmp.add_argument("--dt", type=float, default=0.002, help="time step (default 0.002)")
     lmp.add_argument("--seed", type=int, default=1, help="native seed; LAMMPS uses seed + 1 (default 1)")
+    lmp.add_argument("--solid", action="store_true",
+                     help="instead: elastic constants (stress fluctuations) and surface energy of the "
+                          "triangular crystal at --kT (hybrid solid props) in both engines")
+    lmp.add_argument("--kT", type=float, default=0.01, help="temperature of --solid (default 0.01)")
     lmp.set_defaults(handler=lammps_command)
 
 
@@ -46,6 +50,28 @@ def z_score(a: float, a_err: float, b: float, b_err: float) -> float:
     """Difference of two independent estimates in combined standard errors."""
     s = (a_err * a_err + b_err * b_err) ** 0.5
     return (a - b) / s if s > 0 else (0.0 if a == b else float("inf"))
+
+
+def solid_command(args: argparse.Namespace, version: str) -> int:
+    """``--solid``: C11, C12, C66 and gamma of the Holian-Ravelo crystal, native vs LAMMPS (lepton)."""
+    from hybrid.lammps.solid import lammps_solid
+    from hybrid.solid import SolidParams, compute_props
+
+    p = SolidParams(potential="holian-lj", kT=args.kT, n=args.n, steps=args.steps,
+                    equil=args.equil, dt=args.dt, seed=args.seed)
+    print(f"holian-lj crystal at kT = {p.kT:g}, native vs {version} (pair_style lepton, fix langevin, "
+          f"compute born/matrix numdiff): N = {p.n}, {p.steps} steps after {p.equil} of dt = {p.dt:g}")
+    ours = compute_props(p)
+    theirs = lammps_solid(ours, p)
+    worst = 0.0
+    for key in ("C11", "C12", "C66", "gamma"):
+        z = z_score(ours[key], ours[key + "_err"], theirs[key], theirs[key + "_err"])
+        worst = max(worst, abs(z))
+        print(f"{key:6s}{ours[key]:12.5f} +/- {ours[key + '_err']:7.5f}"
+              f"{theirs[key]:12.5f} +/- {theirs[key + '_err']:7.5f}{z:+8.2f}", flush=True)
+    ok = worst <= 3.0
+    print(f"largest |difference| = {worst:.2f} combined standard errors: {'PASS' if ok else 'FAIL'} (limit 3)")
+    return 0 if ok else 1
 
 
 def lammps_command(args: argparse.Namespace) -> int:
@@ -60,6 +86,8 @@ def lammps_command(args: argparse.Namespace) -> int:
     except ImportError as exc:
         print(f"hybrid: error: {exc}", file=sys.stderr)
         return 2
+    if args.solid:
+        return solid_command(args, version)
     params = [PointParams(rho=rho, kT=kT, n=args.n, steps=args.steps, equil=args.equil,
                           dt=args.dt, seed=args.seed) for rho, kT in args.points]
     print(f"native engine vs {version} (pair_style lepton, fix nvk): N = {args.n}, "
