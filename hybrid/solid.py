@@ -7,7 +7,9 @@ potential (``holian-lj`` or ``lj``) at a temperature kT:
   kT = 0: the zero of the lattice-sum pressure (= the lattice-energy minimum).  kT > 0:
   canonical runs at :data:`EOS_POINTS` times the cold density give the thermal pressure
   and energy; the Mie-Grueneisen fit through them (:class:`sph.eos.MieGruneisen`) is
-  solved for P = 0, with the error of the fit propagated;
+  solved for P = 0 (``rho_eos``, the fit's error propagated); the fluctuation run there
+  measures P once more and one Newton step with the EOS's :math:`(\partial P/\partial\rho)_T`
+  gives ``rho`` (its error from that P's error);
 * elastic constants (stress-strain coefficients) C11, C12, C66 at :math:`\rho_0`: lattice
   sums at kT = 0, the stress-fluctuation formula at kT > 0 (:mod:`md.elastic`; canonical,
   so **isothermal**).  The adiabatic ones add :math:`\Gamma^2\rho c_v kT` to C11 and C12
@@ -185,10 +187,14 @@ def relaxed_energy(x, box, potential) -> float:
 
 
 def _eos_fit(potential, rho_c, cold, kT, runs):
-    """Mie-Grueneisen thermal part from the runs: Gamma = g0 + g1 x (weighted), constant c_v."""
+    """Mie-Grueneisen thermal part from the runs: Gamma quadratic in x (weighted), constant c_v.
+
+    (A linear Gamma misses the thermal pressure at rho_0 by about 1.5% at kT = 0.01, four
+    times the runs' error bar.)
+    """
     from sph.eos import MieGruneisen
 
-    base = MieGruneisen(rho_c, cold, [1.0, 0.0], 2.0)
+    base = MieGruneisen(rho_c, cold, [1.0], 2.0)
     rho = runs["rho"]
     ec = base._cold(rho)[0]
     pc = base.cold_pressure(rho)
@@ -196,7 +202,7 @@ def _eos_fit(potential, rho_c, cold, kT, runs):
     y = (runs["P"] - pc) / (rho * eth)
     y_err = np.hypot(runs["P_err"] / (rho * eth), y * runs["e_err"] / eth)
     x = rho / rho_c - 1
-    A = np.column_stack([np.ones_like(x), x]) / y_err[:, None]
+    A = np.column_stack([np.ones_like(x), x, x * x]) / y_err[:, None]
     g, *_ = np.linalg.lstsq(A, y / y_err, rcond=None)
     cov = np.linalg.inv(A.T @ A)
     cv_i, cv_err = eth / kT, runs["e_err"] / kT
@@ -237,7 +243,7 @@ def compute_props(p: SolidParams, progress: bool = False) -> dict:
 
     if p.kT == 0:
         rho0, rho0_err = rho_c, 0.0
-        eos = MieGruneisen(rho_c, cold, [0.0, 0.0], 2.0, (COLD_RANGE[0] * rho_c, COLD_RANGE[1] * rho_c))
+        eos = MieGruneisen(rho_c, cold, [0.0], 2.0, (COLD_RANGE[0] * rho_c, COLD_RANGE[1] * rho_c))
         lat = lattice_sums(pot, rho0)
         c11 = 0.5 * (lat["B"][0] + lat["B"][3])
         c12, c66 = lat["B"][1], lat["B"][2]
@@ -271,7 +277,7 @@ def compute_props(p: SolidParams, progress: bool = False) -> dict:
         # error: the fitted thermal pressure's error at rho0 over dP/drho at constant kT
         x0 = rho0 / rho_c - 1
         eth0 = eos.c_v * p.kT
-        dP = rho0 * eth0 * np.sqrt(np.array([1, x0]) @ cov @ np.array([1, x0]))
+        dP = rho0 * eth0 * np.sqrt(np.array([1, x0, x0 * x0]) @ cov @ np.array([1, x0, x0 * x0]))
         slope = (p_of(rho0 * (1 + 1e-6)) - p_of(rho0 * (1 - 1e-6))) / (2e-6 * rho0)
         rho0_err = float(dP / abs(slope))
         st = thermal_state(rho0)
@@ -284,10 +290,16 @@ def compute_props(p: SolidParams, progress: bool = False) -> dict:
         c66, c66e = _mean_err(ser[:, 2])
         errs = (c11e, c12e, c66e)
         out["P"], out["P_err"] = _mean_err(mod["P"])
+        # the fluctuation run measures P(rho_eos) directly: one Newton step to P = 0 (the
+        # constants, stress-strain coefficients under the measured P, stay those of rho_eos)
+        out["rho_eos"], out["rho_eos_err"] = float(rho0), rho0_err
+        rho_run = rho0
+        rho0 = rho_run - out["P"] / slope
+        rho0_err = float(out["P_err"] / abs(slope))
         u_bulk, u_bulk_err = _mean_err(r["U"])
-        say(f"  fluctuation run at rho0 = {rho0:.5f}: P = {out['P']:+.5f} +/- {out['P_err']:.5f}")
-        x, box, xs, sbox = slab(p.n, rho0, p.vacuum)
-        st = thermal_state(rho0, xs, sbox)
+        say(f"  fluctuation run at rho = {rho_run:.6f}: P = {out['P']:+.5f} +/- {out['P_err']:.5f}")
+        x, box, xs, sbox = slab(p.n, rho_run, p.vacuum)
+        st = thermal_state(rho_run, xs, sbox)
         rs = sample_nvt(st, pot, p.kT, p.steps, p.equil, p.dt, p.sample_every, p.damping,
                         int(seeds[-1]), born=False)
         u_slab, u_slab_err = _mean_err(rs["U"])

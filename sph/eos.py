@@ -256,8 +256,8 @@ class MieGruneisen:
         P_c = \rho^2\, de_c/d\rho,
 
     with the cold (kT = 0 lattice) energy per particle :math:`e_c` a polynomial in
-    :math:`x = \rho/\rho_r - 1` (``cold`` lowest power first), :math:`\Gamma = g_0 + g_1 x`
-    (``gamma``) and a constant :math:`c_v` (per particle, k = 1; 2 for a classical harmonic
+    :math:`x = \rho/\rho_r - 1` (``cold`` lowest power first), the Grueneisen parameter
+    :math:`\Gamma(\rho)` a polynomial in :math:`x` too (``gamma``) and a constant :math:`c_v` (per particle, k = 1; 2 for a classical harmonic
     2D crystal).  The pressure of the cold curve follows from its energy, so the law is
     thermodynamically consistent (free energy :math:`e_c + c_v T(1 - \ln T) + c_v T\ln\theta(\rho)`,
     :math:`d\ln\theta/d\ln\rho = \Gamma`).  Adiabatic sound speed
@@ -283,10 +283,10 @@ class MieGruneisen:
             raise ValueError(f"eos.rho_ref: must be > 0, got {self.rho_ref}")
         if not (np.isfinite(self.c_v) and self.c_v > 0):
             raise ValueError(f"eos.c_v: must be > 0, got {self.c_v}")
-        for key, size in (("cold", None), ("gamma", 2)):
+        for key in ("cold", "gamma"):
             c = np.asarray(getattr(self, key), dtype=np.float64).ravel()
-            if c.size < 2 or (size and c.size != size) or not np.all(np.isfinite(c)):
-                raise ValueError(f"eos.{key}: needs {size or 'at least 2'} finite coefficients, got {c.tolist()}")
+            if c.size < 1 or not np.all(np.isfinite(c)):
+                raise ValueError(f"eos.{key}: needs finite polynomial coefficients, got {c.tolist()}")
             object.__setattr__(self, key, c)
 
     def _cold(self, rho):
@@ -296,8 +296,10 @@ class MieGruneisen:
         d1, d2 = p.deriv(1), p.deriv(2)
         return p(x), d1(x) / self.rho_ref, d2(x) / self.rho_ref ** 2
 
-    def grueneisen(self, rho):
-        return self.gamma[0] + self.gamma[1] * (np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0)
+    def grueneisen(self, rho, derivative: int = 0):
+        """:math:`\Gamma(\rho)` (or its ``derivative``-th derivative in rho)."""
+        x = np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0
+        return np.polynomial.Polynomial(self.gamma).deriv(derivative)(x) / self.rho_ref ** derivative
 
     def cold_pressure(self, rho):
         rho = np.asarray(rho, dtype=np.float64)
@@ -320,7 +322,7 @@ class MieGruneisen:
         g = self.grueneisen(rho)
         eth = np.asarray(e) - ec
         p = rho * rho * d1 + g * rho * eth
-        p_rho = 2.0 * rho * d1 + rho * rho * d2 + (self.gamma[1] * rho / self.rho_ref + g) * eth - g * rho * d1
+        p_rho = 2.0 * rho * d1 + rho * rho * d2 + (self.grueneisen(rho, 1) * rho + g) * eth - g * rho * d1
         return np.sqrt(check_state("c^2", p_rho + p * g / rho, rho, e, strict=False))
 
     def heat_capacity(self, rho, e):

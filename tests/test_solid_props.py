@@ -171,7 +171,9 @@ def test_props_kT_001_eos_and_zero_pressure():
     from hybrid.solid import SolidParams, compute_props
 
     res = compute_props(SolidParams(potential="holian-lj", kT=0.01, n=100, steps=10_000, equil=2000))
-    assert abs(res["P"]) < 3 * res["P_err"] + 3 * res["rho_err"] * 50
+    dp_drho = res["K_S_eos"] / res["rho"]  # (dP/drho)_T differs by 1%: fine for an error bar
+    assert abs(res["P"]) < 3 * np.hypot(res["P_err"], dp_drho * res["rho_eos_err"])
+    assert abs(res["rho"] - res["rho_eos"]) < 3 * np.hypot(res["rho_err"], res["rho_eos_err"])
     assert abs(res["K_S_rel_diff"]) < 0.01
     assert res["rho"] < 2 / (np.sqrt(3) * A_NN ** 2)  # thermal expansion
     eos = res["eos"]
