@@ -143,7 +143,8 @@ def test_lj_surface_relaxes_below_unrelaxed():
 
 def test_fluctuation_constants_match_strain_stress_at_kT_001():
     """Stress-fluctuation C11, C12 (isothermal, NVT) = fourth-order strain-stress differences of
-    independent NVT runs, within 3 combined standard errors; isotropy C66 = (C11 - C12)/2."""
+    independent NVT runs, within 3 combined standard errors; fluctuation C66 = (C11 - C12)/2 of
+    the differences and of the fluctuations (isotropy)."""
     from hybrid.core.stats import block_average
     from md.elastic import sample_nvt, stress_strain_moduli
     from md.state import lattice_state
@@ -158,6 +159,11 @@ def test_fluctuation_constants_match_strain_stress_at_kT_001():
     for k, key in ((0, "B11"), (1, "B21"), (1, "B12"), (3, "B22")):
         z = (fl[k].mean - fd[key]) / np.hypot(fl[k].err, fd[key + "_err"])
         assert abs(z) < 3, (key, fl[k], fd[key], fd[key + "_err"])
+    # C66 needs a shear, which an axis-aligned box cannot apply; by isotropy it equals
+    # (C11 - C12)/2 of the finite differences
+    c66_fd = 0.25 * (fd["B11"] + fd["B22"] - fd["B12"] - fd["B21"])
+    c66_fd_err = 0.25 * np.sqrt(sum(fd[k + "_err"] ** 2 for k in ("B11", "B22", "B12", "B21")))
+    assert abs(fl[2].mean - c66_fd) < 3 * np.hypot(fl[2].err, c66_fd_err)
     c11 = 0.5 * (fl[0].mean + fl[3].mean)
     iso = fl[2].mean - 0.5 * (c11 - fl[1].mean)
     assert abs(iso) < 3 * np.sqrt(fl[2].err ** 2 + 0.25 * (fl[0].err ** 2 + fl[1].err ** 2))
