@@ -21,7 +21,7 @@ potential (``holian-lj`` or ``lj``) at a temperature kT:
   (box bounded along y) against the periodic crystal, :math:`\gamma = (U_{slab} - U_{bulk})/(2L_x)`
   (kT = 0: relaxed by L-BFGS; kT > 0: canonical averages, the surface excess energy),
   :math:`G_c = 2\gamma` and the Griffith strain of a strip of height h between fixed grips,
-  :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}`;
+  :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` (isothermal C11: slow loading in a bath);
 * the Mie-Grueneisen EOS, cold curve from lattice sums fitted over
   :data:`COLD_RANGE`, thermal part from the runs, and the check
   :math:`\rho\,(\partial P/\partial\rho)_s = (C^S_{11} + C^S_{12})/2` at :math:`\rho_0`.
