@@ -297,7 +297,7 @@ class MieGruneisen:
         return p(x), d1(x) / self.rho_ref, d2(x) / self.rho_ref ** 2
 
     def grueneisen(self, rho, derivative: int = 0):
-        """:math:`\Gamma(\rho)` (or its ``derivative``-th derivative in rho)."""
+        r""":math:`\Gamma(\rho)` (or its ``derivative``-th derivative in rho)."""
         x = np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0
         return np.polynomial.Polynomial(self.gamma).deriv(derivative)(x) / self.rho_ref ** derivative
 

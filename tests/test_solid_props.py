@@ -214,6 +214,10 @@ def test_cli_json_hdf5_round_trip_and_show(tmp_path):
     eos, mod = load(out)
     assert mod["C11"] == obj["C11"] and mod["rho"] == obj["rho"]
     assert float(eos.pressure(obj["rho"], eos.energy(obj["rho"], 0.0))) == pytest.approx(0.0, abs=1e-8)
+    from hybrid.core.kernels import WeightFunction
+    from sph.system import SPHParams
+
+    assert SPHParams(kernel=WeightFunction("lucy", 2.5, 2), eos=eos).eos is eos  # SPH takes it
     s = cli("solid", "show", str(out), "--json")
     assert s.returncode == 0 and json.loads(s.stdout) == obj
     s = cli("solid", "show", str(out))
