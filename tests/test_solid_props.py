@@ -249,3 +249,25 @@ def test_lammps_constants_and_surface_energy():
     for key in ("C11", "C12", "C66", "gamma"):
         z = (ours[key] - theirs[key]) / np.hypot(ours[key + "_err"], theirs[key + "_err"])
         assert abs(z) < 3, (key, ours[key], theirs[key])
+
+
+def test_impulsive_cutoff_term_matches_strain_energy_of_a_pair_ensemble():
+    """Truncated-shifted LJ: the force jump at r_c adds F(r_c^-) delta(r - r_c) to phi''.  For pairs
+    spread uniformly across r_c, the Born sum with the window term equals the second strain
+    derivative of their total energy (finite differences of phi itself); without it, it does not."""
+    from hybrid.core.box import Box
+
+    pot = LennardJones(r_cut=2.5)
+    r = np.linspace(2.4, 2.6, 20_001)
+    E = lambda eta: pot(r * np.sqrt(1 + 2 * eta))[0].sum()
+    h = 2e-3
+    d2 = (E(h) - 2 * E(0.0) + E(-h)) / h ** 2
+    k = np.arange(r.size)
+    x = np.zeros((2 * r.size, 2))
+    x[0::2, 0], x[1::2, 0] = 1.0, 1.0 + r
+    x[0::2, 1] = x[1::2, 1] = 5.0 + 8.0 * k
+    box = Box([10.0, 8.0 * r.size + 10.0], periodic=[False, False])
+    with_jump = configuration_sums(x, box, pot, window=0.05)[2][0, 0, 0, 0]
+    smooth = configuration_sums(x, box, pot)[2][0, 0, 0, 0]
+    assert with_jump == pytest.approx(d2, rel=0.02)
+    assert abs(smooth - d2) > 0.5 * abs(d2)
