@@ -33,7 +33,8 @@ A force that jumps at the cutoff (truncated-and-shifted Lennard-Jones) puts
 :math:`\Delta\phi' = -\phi'(r_c^-) = F(r_c^-)`: an impulsive Born term
 :math:`F(r_c^-)\,r_c^{-2}\sum_{pairs}\delta(r - r_c)\, r_a r_b r_c r_d`.  We count it with
 the pairs in the window :math:`r_c - w \le r < r_c` as
-:math:`F(r_c^-)/(w r^2)\, r_a r_b r_c r_d` (bias :math:`O(w)` in :math:`g'(r_c)`).  It is
+:math:`F(r_c^-)\,r_c^2/w\; n_a n_b n_c n_d` (:math:`\mathbf n = \mathbf r/r`; exact for a uniform
+pair density across the window, bias :math:`O(w)` in :math:`g'(r_c)`).  It is
 zero in the perfect lattice unless a shell sits at :math:`r_c`; in the thermal LJ
 crystal it is a few tenths of a percent of :math:`C_{11}` per unit :math:`g(r_c)`
 (:math:`-(3\pi/8)\rho^2 r_c^3 \phi'(r_c) g(r_c) \approx -0.6\,g(r_c)` at :math:`r_c = 2.5`).
@@ -91,7 +92,7 @@ def born_virial(kind, params, x, lengths, start, jlist, image, shifts, jump, win
 
     Sums over the half list; the Born sum is :math:`\\sum \\kappa\\, d_a d_b d_c d_d`
     (divide by the volume for :math:`C^B`), plus the impulsive cutoff term
-    ``jump / (window r^2) d_a d_b d_c d_d`` for pairs with ``r_c - window <= r < r_c``
+    ``jump r_c^2 / (window r^4) d_a d_b d_c d_d`` for pairs with ``r_c - window <= r < r_c``
     (``jump`` = F(r_c^-), module docstring).
     """
     n, dim = x.shape
@@ -113,7 +114,7 @@ def born_virial(kind, params, x, lengths, start, jlist, image, shifts, jump, win
             phi, fr = pair_kernel(kind, r2, params)
             kap = curvature_kernel(kind, r2, params)
             if r2 >= rin2:
-                kap += jump / (window * r2)
+                kap += jump * rc2 / (window * r2 * r2)
             u += phi
             for a in range(dim):
                 for b in range(dim):

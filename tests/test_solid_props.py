@@ -269,5 +269,5 @@ def test_impulsive_cutoff_term_matches_strain_energy_of_a_pair_ensemble():
     box = Box([10.0, 8.0 * r.size + 10.0], periodic=[False, False])
     with_jump = configuration_sums(x, box, pot, window=0.05)[2][0, 0, 0, 0]
     smooth = configuration_sums(x, box, pot)[2][0, 0, 0, 0]
-    assert with_jump == pytest.approx(d2, rel=0.02)
+    assert with_jump == pytest.approx(d2, rel=2e-3)
     assert abs(smooth - d2) > 0.5 * abs(d2)
