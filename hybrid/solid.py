@@ -231,15 +231,16 @@ def compute_props(p: SolidParams, progress: bool = False) -> dict:
     cold = cold_eos_coefficients(pot, rho_c)
     out = {"potential": p.potential, "r_cut": pot.r_cut, "kT": p.kT, "n": p.n}
     rng = np.random.default_rng(p.seed)
-    seeds = rng.integers(1, 2 ** 31, size=len(EOS_POINTS) + 2)
+    seeds = rng.integers(1, 2 ** 31, size=len(EOS_POINTS) + 2)  # one per run: bath and velocities
 
-    def thermal_state(rho, x=None, box=None):
+    def thermal_state(rho, seed, x=None, box=None):
         from md.state import triangular_lattice
 
         if x is None:
             x, box = triangular_lattice(p.n, rho)
         m = np.ones(len(x))
-        return MDState(np.array(x), maxwell_velocities(m, 2, p.kT, np.random.default_rng(seeds[-1])), m, box)
+        v = maxwell_velocities(m, 2, p.kT, np.random.default_rng([seed, 1]))
+        return MDState(np.array(x), v, m, box)
 
     if p.kT == 0:
         rho0, rho0_err = rho_c, 0.0
@@ -258,7 +259,7 @@ def compute_props(p: SolidParams, progress: bool = False) -> dict:
         runs = {k: [] for k in ("rho", "P", "P_err", "e", "e_err")}
         for k, s in enumerate(EOS_POINTS):
             rho = rho_c * s
-            st = thermal_state(rho)
+            st = thermal_state(rho, seeds[k])
             r = sample_nvt(st, pot, p.kT, p.steps // 2, p.equil, p.dt, p.sample_every, p.damping,
                            int(seeds[k]), born=False)
             v = st.box.volume
@@ -280,7 +281,7 @@ def compute_props(p: SolidParams, progress: bool = False) -> dict:
         dP = rho0 * eth0 * np.sqrt(np.array([1, x0, x0 * x0]) @ cov @ np.array([1, x0, x0 * x0]))
         slope = (p_of(rho0 * (1 + 1e-6)) - p_of(rho0 * (1 - 1e-6))) / (2e-6 * rho0)
         rho0_err = float(dP / abs(slope))
-        st = thermal_state(rho0)
+        st = thermal_state(rho0, seeds[-2])
         r = sample_nvt(st, pot, p.kT, p.steps, p.equil, p.dt, p.sample_every, p.damping,
                        int(seeds[-2]), born=True)
         mod = stress_strain_moduli(r["born"], r["W"], st.box.volume, p.n, p.kT)
@@ -299,7 +300,7 @@ def compute_props(p: SolidParams, progress: bool = False) -> dict:
         u_bulk, u_bulk_err = _mean_err(r["U"])
         say(f"  fluctuation run at rho = {rho_run:.6f}: P = {out['P']:+.5f} +/- {out['P_err']:.5f}")
         x, box, xs, sbox = slab(p.n, rho_run, p.vacuum)
-        st = thermal_state(rho_run, xs, sbox)
+        st = thermal_state(rho_run, seeds[-1], xs, sbox)
         rs = sample_nvt(st, pot, p.kT, p.steps, p.equil, p.dt, p.sample_every, p.damping,
                         int(seeds[-1]), born=False)
         u_slab, u_slab_err = _mean_err(rs["U"])
