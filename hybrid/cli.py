@@ -33,7 +33,7 @@ import threading
 from hybrid import __version__
 
 #: Command modules, each adding one top-level subcommand.
-COMMANDS = ("eos", "validate", "run", "lyapunov", "demo")
+COMMANDS = ("eos", "validate", "run", "lyapunov", "demo", "solid")
 
 #: What an interrupted command says it kept unless it declares otherwise.
 NOTHING_SAVED = "nothing was saved (this command writes its output only when it finishes)"
