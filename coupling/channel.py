@@ -102,6 +102,10 @@ def _check_fields(obj, checks) -> None:
 class ChannelParams:
     """Geometry, material and numerics of a coupled channel (reduced units; module doc).
 
+    ``potential`` is the atoms' pair potential (any of :mod:`md.potentials`, default Posch);
+    ``eos`` and ``transport`` must describe the same material, and the band edge's boundary
+    force must be fitted with it (:func:`coupling.walls.fit_boundary_force`, ``potential=``).
+
     ``kT_profile`` (optional, (kT at y = 0, kT at y_top)) starts both zones on a linear
     temperature profile instead of uniform ``kT``.  ``viscosity`` is the SPH's viscous form
     (:class:`sph.system.SPHParams`).  The default 'pair' is the one-step form: with the
@@ -131,6 +135,7 @@ class ChannelParams:
     outer: OuterWall = field(default_factory=OuterWall)
     kT_top: float = 1.0
     u_top: float = 0.0
+    potential: object = field(default_factory=Posch)
     eos: object = PAPER
     transport: object = field(default_factory=md_transport)
     viscosity: str = "pair"
@@ -143,7 +148,7 @@ class ChannelParams:
     seed: int = 1
 
     def __post_init__(self):
-        r_cut = Posch().r_cut
+        r_cut = self.potential.r_cut
         w = WeightFunction(self.kernel, self.dr, 2)  # checks kernel and dr
         # plain ranges first, so that the geometric checks below never divide by a bad value
         _check_fields(self, [
@@ -232,8 +237,9 @@ class ChannelParams:
         return lo + (hi - lo) * np.asarray(y, dtype=np.float64) / self.y_top
 
     def todict(self) -> dict:
-        out = {k: v for k, v in asdict(self).items() if k not in ("outer", "eos", "transport", "_weight")}
-        out.update(outer=self.outer.todict(), eos=self.eos.todict(), transport=self.transport.todict(),
+        out = {k: v for k, v in asdict(self).items() if k not in ("outer", "potential", "eos", "transport", "_weight")}
+        out.update(outer=self.outer.todict(), potential=self.potential.todict(), eos=self.eos.todict(),
+                   transport=self.transport.todict(),
                    lx=self.lx, y_interface=self.y_interface, y_edge=self.y_edge, y_top=self.y_top,
                    band=list(self.band), h=self.h)
         if out["kT_profile"] is None:
@@ -279,7 +285,7 @@ class CoupledChannel:
         x = md_lattice(p.lx, p.y_edge, p.rho, rng)
         m = np.ones(len(x))
         v = maxwell_velocities(m, 2, 1.0, rng) * np.sqrt(p.temperature_at(x[:, 1]))[:, None]
-        self.md = MDZone(x, v, m, p.lx, p.y_edge, p.y_interface, Posch(), boundary_force, p.outer, p.dt,
+        self.md = MDZone(x, v, m, p.lx, p.y_edge, p.y_interface, p.potential, boundary_force, p.outer, p.dt,
                          seed=p.seed)
         sph_params = SPHParams(p.weight, p.eos, p.transport, viscosity=p.viscosity)
         self.sph = SPHZone(sph_params, p.spacing, p.nx, p.sph_rows, p.y_interface, p.rho, p.kT,
