@@ -7,6 +7,10 @@ standard errors :math:`z = (a - b)/\\sqrt{\\sigma_a^2 + \\sigma_b^2}`; it exits 
 series are independent, as the combined error assumes (identical starts would stay
 correlated for the first few thousand steps; force equality on one configuration is
 tested in ``tests/test_lammps.py``).
+
+``hybrid validate physics [--quick] [--json] [--only NAME ...]`` checks the README's
+quantitative claims (:mod:`hybrid.validation`, registry in :mod:`hybrid.validation_claims`):
+one table row per claim, exit 1 if any fails.
 """
 
 from __future__ import annotations
@@ -40,6 +44,13 @@ def register(sub) -> None:
     lmp.add_argument("--dt", type=float, default=0.002, help="time step (default 0.002)")
     lmp.add_argument("--seed", type=int, default=1, help="native seed; LAMMPS uses seed + 1 (default 1)")
     lmp.set_defaults(handler=lammps_command)
+    phy = vsub.add_parser("physics", help="the README's quantitative claims: measured, tolerance, pass")
+    phy.add_argument("--quick", action="store_true",
+                     help="short runs with their own tolerances (CI, a few minutes); default: full runs")
+    phy.add_argument("--json", action="store_true", help="print the rows as JSON instead of the table")
+    phy.add_argument("--only", nargs="+", metavar="NAME", help="claims to check (names or patterns such as 'gk_*')")
+    phy.add_argument("--list", action="store_true", help="list the claims and exit")
+    phy.set_defaults(handler=physics_command)
 
 
 def z_score(a: float, a_err: float, b: float, b_err: float) -> float:
@@ -82,3 +93,34 @@ def lammps_command(args: argparse.Namespace) -> int:
     print(f"largest |difference| = {worst:.2f} combined standard errors: "
           f"{'PASS' if ok else 'FAIL'} (limit {Z_MAX:g})")
     return 0 if ok else 1
+
+
+def physics_command(args: argparse.Namespace) -> int:
+    import json
+    import time
+
+    from hybrid.validation import Table, run_claims, select
+
+    claims = select(args.only)
+    if args.list:
+        for c in claims:
+            print(f"{c.name:36s} {c.readme}")
+        return 0
+    mode = "quick" if args.quick else "full"
+    table = Table()
+    t0 = time.perf_counter()
+    if not args.json:
+        print(f"hybrid validate physics ({mode} mode): {len(claims)} claims; tolerance: "
+              "|d| <= 3 combined standard errors + half the README's last digit unless stated")
+        print(table.header(), flush=True)
+    rows = run_claims(mode, args.only, None if args.json else (lambda r: print(table.row(r), flush=True)))
+    failed = [r.name for r in rows if r.failed]
+    if args.json:
+        print(json.dumps({"mode": mode, "rows": [r.todict() for r in rows], "failed": failed,
+                          "seconds": time.perf_counter() - t0}, indent=1))
+    else:
+        counts = {s: sum(r.status == s for r in rows) for s in ("PASS", "FAIL", "tested", "full mode only")}
+        print(f"{counts['PASS']} pass, {counts['FAIL']} fail, {counts['tested']} asserted by tests, "
+              f"{counts['full mode only']} full mode only; {time.perf_counter() - t0:.0f} s"
+              + (f"; failed: {', '.join(failed)}" if failed else ""))
+    return 1 if failed else 0
