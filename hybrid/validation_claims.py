@@ -393,14 +393,14 @@ claim("coupled_couette_startup_bias", "start-up bias part 3.1 %",
 # --------------------------------------------------------------------------- Lyapunov
 @functools.lru_cache(maxsize=None)
 def lyapunov_md(mode: str, state: str):
-    """``examples/lyapunov_md.py``'s N = 16 case (T = 200; quick T = 40); the fluid run also scans
+    """``examples/lyapunov_md.py``'s N = 16 case (T = 200; quick T = 80); the fluid run also scans
     the offsets (1000 steps each, as the example)."""
     from hybrid.commands.lyapunov import MDCase, run_md_case
     from md.ode import STATES
 
     d = STATES[state]
     case = MDCase(label=f"{state}_16", n=16, rho=d["rho"], kT=d["kT"],
-                  steps=40_000 if mode == "full" else 8_000, transient=2_000, equil=20_000)
+                  steps=40_000 if mode == "full" else 16_000, transient=2_000, equil=20_000)
     return run_md_case(case, scan_offsets=(state == "fluid"))
 
 
@@ -423,11 +423,15 @@ def _lambda1(res) -> Value:
 
 
 def _shape(res, q: float) -> Value:
-    """lambda_i/lambda_1 at i = q f, with the errors of both exponents combined."""
-    lam, err = res.spectrum.exponents, res.spectrum.errors
-    i = int(q * (lam.size // 2)) - 1
-    r = lam[i] / lam[0]
-    return Value(float(r), float(abs(r) * math.hypot(err[i] / lam[i], err[0] / lam[0])))
+    r"""lambda_i/lambda_1 at i = q f; error by the delta method on the per-interval exponents,
+    the block error of :math:`(\lambda_i(t) - r\lambda_1(t))/\lambda_1` (their correlation kept)."""
+    from hybrid.core.stats import block_average
+
+    s = res.spectrum
+    i = int(q * (s.exponents.size // 2)) - 1
+    r = s.exponents[i] / s.exponents[0]
+    dev = (s.local[:, i] - r * s.local[:, 0]) / s.exponents[0]
+    return Value(float(r), block_average(dev, s.params.min_blocks).err)
 
 
 def _offset_end(scan, which: int) -> Value:
