@@ -30,7 +30,7 @@ from __future__ import annotations
 import fnmatch
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Callable
 
 MODES = ("quick", "full")
@@ -208,7 +208,6 @@ class Table:
     """Fixed-width printing of rows as they come."""
 
     widths: tuple = (32, 46, 30, 28)
-    header_done: bool = field(default=False)
 
     def line(self, *cols) -> str:
         w = self.widths

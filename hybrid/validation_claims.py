@@ -25,8 +25,9 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 import tempfile
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -289,7 +290,6 @@ claim("rb_nusselt_1e4", "Nu = 2.36 at Ra = 1e4", lambda m: Value(flow("rayleigh_
 def edge_force():
     """The demos' fitted edge force at rho = kT = 1 (3 refinements; cached as the demos cache it)."""
     from hybrid.commands.demo import boundary_force
-    import os
 
     base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
     return boundary_force(1.0, 1.0, Path(base) / "hybrid", quick=False)
