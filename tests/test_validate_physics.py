@@ -31,7 +31,8 @@ def test_rules():
     rule = Agree(1.0, 0.1, 0.05)
     assert rule.passes(Value(1.0 + 3 * 0.1 + 0.049)) and not rule.passes(Value(1.0 + 3 * 0.1 + 0.051))
     assert rule.passes(Value(1.45, 0.1)) and not rule.passes(Value(1.45))  # 3 hypot(0.1, 0.1) + 0.05 = 0.474
-    assert Agree(1.0, shift=0.2).passes(Value(1.2)) and not Agree(1.0, shift=0.2).passes(Value(1.0))
+    shifted = Agree(1.0, precision=0.01, shift=0.2)
+    assert shifted.passes(Value(1.2)) and not shifted.passes(Value(1.0))
     assert Within(13, 15).passes(Value(13)) and not Within(13, 15).passes(Value(12))
     assert Flag(True).passes(Value(1.0)) and not Flag(False).passes(Value(1.0))
 
