@@ -45,8 +45,13 @@ class Value:
     note: str = ""
 
     def text(self) -> str:
-        v = f"{self.value:.4g}"
-        return (f"{v} +- {self.err:.2g}" if self.err > 0 else v) + (f" ({self.note})" if self.note else "")
+        """The value to two significant digits of its error (five digits when exact)."""
+        if self.err > 0 and math.isfinite(self.err):
+            dec = max(0, 1 - math.floor(math.log10(self.err)))
+            v = f"{self.value:.{dec}f} +- {self.err:.{dec}f}"
+        else:
+            v = f"{self.value:.5g}"
+        return v + (f" ({self.note})" if self.note else "")
 
 
 @dataclass(frozen=True)
