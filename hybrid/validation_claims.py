@@ -250,7 +250,8 @@ claim("sph_section7", "isentropic gas = MD with phi = 2 K m^2 w (round-off; LAMM
 # --------------------------------------------------------------------------- SPH flows
 @functools.lru_cache(maxsize=None)
 def flow(case: str) -> dict:
-    """Run ``examples/<case>.toml`` to its end and return its validation figures."""
+    """Run ``examples/<case>.toml`` to its end and return its validation figures (deterministic:
+    the same in both modes; only the heat-conduction case is short enough for quick mode)."""
     from hybrid.flows import config, output, runner, validation
 
     cfg = config.load(EXAMPLES / f"{case}.toml")
@@ -260,9 +261,8 @@ def flow(case: str) -> dict:
         return validation.validate(output.Run(out))
 
 
-claim("heat_conduction_dev", "interior deviation 1.48 % of dT",
-      lambda m: Value(flow("heat_conduction")["dev_T"]), agree("1.48"),
-      group="flows")
+claim("heat_conduction_dev", "interior deviation 1.48 % of dT",  # the whole case: 20 s, so also quick
+      lambda m: Value(flow("heat_conduction")["dev_T"]), agree("1.48"), agree("1.48"), group="flows")
 claim("couette_steady", "steady 0.78 % of u", lambda m: Value(flow("couette")["dev_u"]), agree("0.78"),
       group="flows")
 claim("couette_heating", "viscous heating 2.8 % of its rise", lambda m: Value(flow("couette")["dev_heating"]),
