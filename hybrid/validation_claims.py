@@ -321,15 +321,26 @@ claim("coupled_ledger", "every exchange balances to < 1e-10",
       tested="tests/test_coupling.py::test_ledger_balances_to_round_off", group="coupling")
 
 
+def demo_channel(command: str):
+    """The channel of ``hybrid demo COMMAND`` with the command line's defaults (they differ from
+    :class:`coupling.channel.ChannelParams`'s, e.g. an MD zone 20 high, not 12)."""
+    import argparse
+
+    from hybrid.commands import demo
+
+    parser = argparse.ArgumentParser()
+    demo.register(parser.add_subparsers())
+    return demo._channel(parser.parse_args(["demo", command]))
+
+
 @functools.lru_cache(maxsize=None)
 def coupled_heat(mode: str) -> dict:
     """``hybrid demo coupled-heat`` (walls 1.2 / 0.8; warm-up 100 + 20 x 100; quick 100 + 4 x 50:
     the same warm-up, about 8 thermal relaxation times H^2/pi^2 chi, so both measure the steady state)."""
-    from coupling.channel import ChannelParams, md_transport
     from coupling.experiments import HeatDemo, run_heat
 
     kw = {} if mode == "full" else {"blocks": 4, "block_time": 50.0}
-    demo = HeatDemo(channel=ChannelParams(transport=md_transport()), **kw)
+    demo = HeatDemo(channel=demo_channel("coupled-heat"), **kw)
     return run_heat(demo, edge_force())["values"]
 
 
@@ -337,11 +348,10 @@ def coupled_heat(mode: str) -> dict:
 def coupled_couette(mode: str) -> dict:
     """``hybrid demo coupled-couette`` (U = 1.5, 4 start-ups of 100, settle 100, 16 x 100;
     quick: 2 start-ups of 100, settle 100, 4 x 50)."""
-    from coupling.channel import ChannelParams, md_transport
     from coupling.experiments import CouetteDemo, run_couette
 
     kw = {} if mode == "full" else {"runs": 2, "blocks": 4, "block_time": 50.0}
-    demo = CouetteDemo(channel=ChannelParams(transport=md_transport()), **kw)
+    demo = CouetteDemo(channel=demo_channel("coupled-couette"), **kw)
     return run_couette(demo, edge_force())["values"]
 
 
