@@ -298,16 +298,11 @@ def edge_force():
 @functools.lru_cache(maxsize=None)
 def edge_contact(mode: str, refined: bool) -> Value:
     """rho(contact)/rho_bulk in the first 0.02-sigma bin of the slab between two edges: the g(r)
-    force alone or the refined fit; mean and error over 4 seeds of 1e5 (quick 2.5e4) steps."""
-    from coupling.walls import BoundaryForce, boundary_force_from_rdf, density_profile_near_walls
-    from md import Posch
+    force alone (the fit's first stage, same g(r) run) or the refined fit; mean and error over
+    4 seeds of 1e5 (quick 2.5e4) steps."""
+    from coupling.walls import density_profile_near_walls, fit_boundary_force
 
-    bf = edge_force()
-    if not refined:
-        pot = Posch()
-        F0 = boundary_force_from_rdf(bf.r, bf.g, bf.rho, pot)
-        F = np.interp(bf.d, np.linspace(0.0, pot.r_cut, F0.size), F0, right=0.0)
-        bf = BoundaryForce(bf.d_max, F, bf.rho, bf.kT, bf.r, bf.g)
+    bf = edge_force() if refined else fit_boundary_force(1.0, 1.0, iterations=0)
     steps = 100_000 if mode == "full" else 25_000
     c = [density_profile_near_walls(bf, 1.0, 1.0, steps, seed=21 + k)[1][0] for k in range(4)]
     return Value(float(np.mean(c)), float(np.std(c, ddof=1) / 2.0))
