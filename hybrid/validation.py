@@ -18,8 +18,12 @@ A claim whose figure a test in ``tests/`` already asserts is listed with that te
 ``full mode only``.  Adding a claim is one :func:`claim` call in
 :mod:`hybrid.validation_claims`::
 
-    claim("eta_bulk", "0.460 +- 0.016", lambda mode: gk(mode).eta_bulk,
-          Agree(0.460, 0.016, 0.0005), Agree(0.460, 0.016, 0.0005), group="transport")
+    claim("gk_eta_bulk", "eta_bulk = 0.460 +- 0.016 (t_c = 1)", lambda mode: green_kubo(mode).eta_bulk,
+          full=Agree(0.460, 0.016, 0.0005), quick=Agree(0.460, 0.016, 0.0005), group="transport")
+
+(``green_kubo(mode)`` is a cached run that several claims read; a rule left out, e.g.
+``quick=None``, makes the claim full-mode only; ``tested="tests/test_x.py::name"``
+points to the test that asserts it.)
 
 ``run_claims`` measures the selected claims; a measurement that raises counts as a
 failure with its message.  The command prints a table and exits 1 if any claim fails.
