@@ -279,7 +279,8 @@ for _ra, _case, _rolls in (("1000", "rayleigh_benard_ra1000", False), ("1500", "
                            ("1e4", "rayleigh_benard", True), ("1e5", "rayleigh_benard_ra1e5", True)):
     claim(f"rb_ra{_ra}", f"Ra = {_ra}: {'rolls' if _rolls else 'decay'}",
           functools.partial(lambda m, c: Value(float(flow(c)["convecting"]), 0.0,
-                                               f"Nu {flow(c)['Nu_end']:.3f}, rolls {flow(c)['rolls']}"), c=_case),
+                                               f"Nu {flow(c)['Nu_end']:.3f}, kinetic energy end/start "
+                                               f"{flow(c)['ke_end'] / flow(c)['ke_start']:.1e}"), c=_case),
           Flag(_rolls), group="flows")
 claim("rb_nusselt_1e4", "Nu = 2.36 at Ra = 1e4", lambda m: Value(flow("rayleigh_benard")["Nu_end"]),
       agree("2.36"), group="flows")
