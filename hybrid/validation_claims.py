@@ -161,12 +161,12 @@ claim("gk_eta_tail", "d eta/d ln t_c = 0.002 +- 0.041 (t_c 1-8)", lambda m: gree
       agree("0.002", 0.041), group="transport")
 claim("gk_kappa_plateau_N400", "kappa plateaus at N = 400 (d kappa/d ln t_c = 0, t_c 2-8)",
       lambda m: green_kubo(m).kappa_tail, Agree(0.0), group="transport")
-claim("gk_kappa_N1600_tc2", "N = 1600: kappa = 7.9 at t_c = 2", lambda m: green_kubo(m, 1600).kappa_tc2,
-      agree("7.9"), group="transport")
-claim("gk_kappa_N1600_tc10", "N = 1600: kappa = 11.5 at t_c = 10", lambda m: green_kubo(m, 1600).kappa_tc10,
-      agree("11.5"), group="transport")
-claim("gk_kappa_N1600_tail", "N = 1600: A = d kappa/d ln t_c = 2.3 +- 0.7",
-      lambda m: green_kubo(m, 1600).kappa_tail, agree("2.3", 0.7), group="transport")
+claim("gk_kappa_N1600_tc2", "N = 1600: kappa = 7.1 +- 0.6 at t_c = 2", lambda m: green_kubo(m, 1600).kappa_tc2,
+      agree("7.1", 0.56), group="transport")
+claim("gk_kappa_N1600_tc10", "N = 1600: kappa = 8.4 +- 1.0 at t_c = 10", lambda m: green_kubo(m, 1600).kappa_tc10,
+      agree("8.4", 0.98), group="transport")
+claim("gk_kappa_N1600_tail", "N = 1600: A = d kappa/d ln t_c = 0.7 +- 0.5 (tail not resolved)",
+      lambda m: green_kubo(m, 1600).kappa_tail, agree("0.7", 0.51), group="transport")
 
 
 # --------------------------------------------------------------------------- SPH lattices
@@ -229,8 +229,8 @@ def cusp_gradient_error(ratio: float) -> Value:
 
 
 for _name, _text, _args, _ref in (
-        ("shear_modulus_lucy", "0.08 P (Lucy, dr = 2.5 spacings, square)", ("lucy", 2.5, "square"), "0.08"),
-        ("shear_modulus_cusp_hex", "0.015 P (cusp, hexagonal, dr = 4)", ("cusp", 4.0, "hexagonal"), "0.015")):
+        ("shear_modulus_lucy", "0.085 P (Lucy, dr = 2.5 spacings, square)", ("lucy", 2.5, "square"), "0.085"),
+        ("shear_modulus_cusp_hex", "0.016 P (cusp, hexagonal, dr = 4)", ("cusp", 4.0, "hexagonal"), "0.016")):
     claim(_name, _text, functools.partial(lambda m, a: shear_modulus(*a), a=_args), agree(_ref), agree(_ref),
           group="sph")
 claim("cusp_gradient_dr3", "cusp gradients 11% low at dr = 3 spacings",
@@ -309,12 +309,12 @@ def edge_contact(mode: str, refined: bool) -> Value:
     return Value(float(np.mean(c)), float(np.std(c, ddof=1) / 2.0))
 
 
-claim("edge_contact_gr", "edge contact density 0.42 (g(r) force alone)", lambda m: edge_contact(m, False),
-      agree("0.42"), agree("0.42"), group="coupling")
-claim("edge_contact_fit", "edge contact density 0.93 (refined fit)", lambda m: edge_contact(m, True),
-      agree("0.93"), agree("0.93"), group="coupling")
+claim("edge_contact_gr", "edge contact density 0.51 (g(r) force alone)", lambda m: edge_contact(m, False),
+      agree("0.51"), agree("0.51"), group="coupling")
+claim("edge_contact_fit", "edge contact density 0.905 (refined fit)", lambda m: edge_contact(m, True),
+      agree("0.905"), agree("0.905"), group="coupling")
 claim("coupled_ledger", "every exchange balances to < 1e-10",
-      tested="tests/test_coupling.py::test_ledger_balances_to_round_off", group="coupling")
+      tested="tests/test_coupling.py::test_ledger_balances_and_matches_a_recount", group="coupling")
 
 
 def demo_channel(command: str):

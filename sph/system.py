@@ -75,7 +75,7 @@ class SPHParams:
         :math:`P_b` subtracted from the pressure in the equation of motion only
         (default 0).  A constant does not change :math:`\\nabla P`, but it removes
         most of the lattice's spurious shear stiffness, which is proportional to the
-        pressure (particles at rest form a solid with shear modulus ~0.01-0.08 P).
+        pressure (particles at rest form a solid with shear modulus ~0.016-0.085 P).
         The energy equation keeps the full compression work
         :math:`-(P/\\rho)\\langle\\nabla\\cdot v\\rangle` (an added
         :math:`-(P_b/\\rho)\\langle\\nabla\\cdot v\\rangle`), so
