@@ -476,3 +476,90 @@ for _which, _ref in ((0, "-11"), (1, "-3")):
           Agree(float(_ref)), Agree(float(_ref)), group="lyapunov")
 claim("lyapunov_md_pairs_total", "MD pairs sum to zero, total -1e-4 (RK4 phase-volume error)",
       tested="tests/test_lyapunov.py::test_hamiltonian_md_conjugate_pairing", group="lyapunov")
+
+
+# --------------------------------------------------------------------------- the SPH gas's zero exponents
+@functools.lru_cache(maxsize=None)
+def lyapunov_zeros(mode: str) -> dict:
+    """``examples/lyapunov_sph_zeros.py``: tangent spectra of the E_int/K = 16 gas at dr = 2.5, T = 4000."""
+    from sph.ode import zero_exponents
+
+    return zero_exponents(T=4000.0).summary()
+
+
+claim("lyapunov_sph_zero_count", "SPH gas: 22 of 80 exponents within 3 SE of zero (T = 4000)",
+      lambda m: Value(float(lyapunov_zeros(m)["count"])), full=Agree(22.0), group="lyapunov")
+claim("lyapunov_sph_zero_block", "SPH gas: the zeros are exactly ranks 30-51",
+      lambda m: Value(float(lyapunov_zeros(m)["zero_set_is_block"])), full=Flag(True), group="lyapunov")
+claim("lyapunov_sph_smallest_nonzero", "SPH gas: smallest non-zero |lambda| = 0.0094 +- 0.0018",
+      lambda m: Value(lyapunov_zeros(m)["smallest_nonzero"], lyapunov_zeros(m)["smallest_nonzero_err"]),
+      full=agree("0.0094", 0.0018), group="lyapunov")
+claim("lyapunov_sph_gap", "SPH gas: gap ratio 4.1 +- 0.8",
+      lambda m: Value(lyapunov_zeros(m)["gap"], lyapunov_zeros(m)["gap_err"]), full=agree("4.1", 0.8),
+      group="lyapunov")
+
+
+# --------------------------------------------------------------------------- pulse reflection
+@functools.lru_cache(maxsize=None)
+def pulse(mode: str) -> dict:
+    """``python examples/coupled_pulse.py --runs 32``: lambda = 2, 4, 8 dr (dr = 2.5)."""
+    from coupling.pulse import pulse_reflection
+
+    return {row["lam"]: row for row in pulse_reflection([5.0, 10.0, 20.0], runs=32)["rows"]}
+
+
+def _reflected(mode: str, lam: float) -> Value:
+    row = pulse(mode)[lam]
+    return Value(row["R"], 2.0 * abs(row["r_rel"]) * row["r_rel_se"])
+
+
+for _lam, _ref, _err in ((5.0, "0.065", 0.010), (10.0, "0.054", 0.010), (20.0, "0.045", 0.006)):
+    claim(f"pulse_reflection_{int(_lam / 2.5)}dr", f"pulse: reflected energy {_ref} +- {_err} (lambda = {int(_lam / 2.5)} dr)",
+          functools.partial(_reflected, lam=_lam), full=agree(_ref, _err), group="coupling")
+
+
+# --------------------------------------------------------------------------- cohesive MD and solid data
+claim("holian_lj_constants", "Holian-Ravelo spline: A = -(24192/3211)/r_s^2, B = (387072/61009)/r_s^3, C2 at r_s",
+      tested="tests/test_md_potentials.py::test_holian_constants_closed_form", group="md")
+claim("cohesive_lammps", "LJ and the spline: forces, energy, virial equal LAMMPS's to 1e-10",
+      tested="tests/test_lammps_cohesive.py", group="lammps")
+claim("grip_ledger", "grip work = dK + dU + heat to 5.5e-7 of the work at dt = 5e-4",
+      tested="tests/test_md_loading.py::test_grip_work_closes_the_energy_ledger", group="md")
+claim("solid_kT0_spline", "spline at kT = 0: a = 2^(1/6), C11 = 3 C12 = 3 C66, gamma = eps/a",
+      tested="tests/test_solid_props.py::test_spline_constants_nearest_neighbour_formulas", group="solid")
+
+
+@functools.lru_cache(maxsize=None)
+def solid(mode: str, kT: float, potential: str = "holian-lj") -> dict:
+    """``hybrid solid props --potential P --kT T --steps 100000`` (N = 400; kT = 0: lattice sums)."""
+    from hybrid.solid import SolidParams, compute_props
+
+    return compute_props(SolidParams(potential=potential, kT=kT, steps=100_000 if kT > 0 else 40_000))
+
+
+def _solid_value(mode: str, kT: float, key: str, potential: str = "holian-lj") -> Value:
+    d = solid(mode, kT, potential)
+    return Value(d[key], d.get(key + "_err", 0.0))
+
+
+for _kT, _refs in ((0.0, {"C11": ("74.235", 0), "c_R": ("4.777", 0), "gamma": ("0.8909", 0)}),
+                   (0.01, {"C11": ("72.74", 0.03), "C12": ("24.14", 0.03), "C66": ("24.287", 0.007),
+                           "gamma": ("0.8900", 0.0003)}),
+                   (0.1, {"C11": ("59.1", 0.3), "C12": ("18.3", 0.3), "C66": ("20.23", 0.07),
+                          "gamma": ("0.889", 0.003)})):
+    for _key, (_ref, _err) in _refs.items():
+        _rule = agree(_ref, _err)
+        claim(f"solid_spline_kT{_kT:g}_{_key}".replace(".", "p"), f"holian-lj crystal, kT = {_kT:g}: {_key} = {_ref}",
+              functools.partial(_solid_value, kT=_kT, key=_key), full=_rule,
+              quick=_rule if _kT == 0 else None, group="solid")
+for _key, _ref in (("C11", "83.499"), ("c_R", "5.025"), ("gamma", "1.0177")):
+    claim(f"solid_lj_kT0_{_key}", f"LJ (r_c 2.5) crystal, kT = 0: {_key} = {_ref}",
+          functools.partial(_solid_value, kT=0.0, key=_key, potential="lj"), full=agree(_ref), quick=agree(_ref),
+          group="solid")
+claim("solid_eos_isentropic_kT0p1", "Mie-Grueneisen: rho (dP/drho)_s = (C11_S + C12_S)/2 within 1% (kT = 0.1)",
+      lambda m: Value(abs(solid(m, 0.1)["K_S_rel_diff"])), full=Within(0.0, 0.01), group="solid")
+claim("sph_history_rk4", "stress law with history: RK4 error 4.9e-7 at dt = tau/10, order 4.1",
+      tested="tests/test_sph_material.py::test_rk4_integrates_the_history_to_the_analytic_solution", group="sph")
+claim("coupled_one_engine", "coupled SPH zone = SPHSystem right-hand side to 1e-13",
+      tested="tests/test_coupling_engine.py::test_zone_rhs_is_the_engine_rhs_with_gravity_and_background_pressure",
+      group="coupling")

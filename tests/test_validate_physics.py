@@ -58,3 +58,19 @@ def test_unknown_claim_is_one_line_exit_2():
 @pytest.mark.parametrize("pattern, names", [("eos_point_*", {"eos_point_PV_N", "eos_point_E_N"})])
 def test_only_selects_by_pattern(pattern, names):
     assert {c.name for c in select([pattern])} == names
+
+
+def test_every_tested_reference_names_an_existing_test():
+    """A claim that points to a test must point to a file (and function) that exists."""
+    import ast
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parent.parent
+    for c in select(None):
+        for ref in filter(None, (s.strip() for s in c.tested.split(","))):
+            path, _, func = ref.partition("::")
+            f = root / path
+            assert f.is_file(), (c.name, ref)
+            if func:
+                names = {n.name for n in ast.walk(ast.parse(f.read_text())) if isinstance(n, ast.FunctionDef)}
+                assert func in names, (c.name, ref)
