@@ -43,6 +43,7 @@ step is spread over 40 compiled MD steps.
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -275,8 +276,10 @@ class CoupledChannel:
     boundary_force : BoundaryForce
         Edge force of the MD zone (:func:`coupling.walls.fit_boundary_force`).
     thermalize : int
-        MD steps run before coupling with the atoms' peculiar velocities rescaled to the
-        initial temperature profile every 100 steps (not part of the ledger).
+        Fewest MD steps run before coupling with the atoms' peculiar velocities rescaled to
+        the initial temperature profile every 100 steps, continued until the lattice start
+        has relaxed (:meth:`_thermalize`; not part of the ledger).  The ghost fields start
+        from the MD's samples over the second half of it (:meth:`_prior`).
     """
 
     def __init__(self, params: ChannelParams, boundary_force: BoundaryForce, thermalize: int = 2000):
@@ -307,6 +310,8 @@ class CoupledChannel:
         self._bulk_modulus = float(rho_ * dP / (0.002 * rho_))
         self._decay = math.exp(-p.h / p.window)
         self._moments = None
+        self._start_sample = None  # the MD's ghost samples while thermalizing (_prior)
+        self.thermalization = np.zeros(0)  # per 100-step block: kinetic energy before the rescale / target
         self.last_sample = None  # the latest interval's ghost sums, before averaging
         self.ledger = Ledger()
         self.steps = 0
@@ -319,16 +324,42 @@ class CoupledChannel:
 
     # ------------------------------------------------------------------------
     def _thermalize(self, nsteps: int) -> None:
+        r"""Rescale the atoms to the initial profile every 100 steps, for at least ``nsteps``
+        steps and until the lattice start has relaxed.
+
+        From the lattice the potential energy rises as the structure melts, at the cost
+        of the kinetic energy: 100 steps after a rescale the kinetic energy is 4.6% short
+        of its target over the first 2 time units (rho = kT = 1), then 0.3% +- 0.4%.  A
+        coupled run started inside that relaxation began with the MD about 5% cold
+        (thermalize = 400: kT 0.945), and the walls took some 100 time units to reheat it.
+        The rescaling goes on until the ratio :math:`r` of the kinetic energy before a
+        rescale to its target has :math:`|\bar r - 1| < 0.01` over the last 10 blocks
+        (relaxed: within 0.013 of 1 in 9 sets of 10, so it may go on a few blocks more;
+        the first 10 blocks: 0.954); at most 200 blocks beyond ``nsteps`` (then a warning).
+        The ghost samples of the second half of the blocks are the ghosts' start (:meth:`_prior`).
+        """
         z, p = self.md, self.params
         nslab = int(math.ceil(p.y_edge))
-        for _ in range(max(1, nsteps // 100)):
+        blocks = max(1, nsteps // 100)
+        ratios, samples = [], []
+        while True:
             z.advance(100, self.sampler, self.bins, 100, False)
+            samples.append(self.sampler.take())
             k = np.minimum(z.x[:, 1].astype(np.int64), nslab - 1)
             kin = np.bincount(k, 0.5 * (z.v ** 2).sum(axis=1), nslab)
             cnt = np.maximum(np.bincount(k, minlength=nslab), 1)
             target = p.temperature_at(np.arange(nslab) + 0.5)
+            ratios.append(float(kin.sum() / (target * cnt).sum()))
             z.v *= np.sqrt(target * cnt / np.maximum(kin, 1e-12))[k, None]
-        self.sampler.take()
+            relaxed = len(ratios) >= 10 and abs(np.mean(ratios[-10:]) - 1.0) < 0.01
+            if len(ratios) >= blocks and (relaxed or len(ratios) >= blocks + 200):
+                break
+        if not relaxed:
+            warnings.warn(f"thermalize: the MD's kinetic energy still drifts after {len(ratios) * 100} steps "
+                          f"(last 10 blocks at {np.mean(ratios[-10:]):.4f} of the target)", RuntimeWarning,
+                          stacklevel=3)
+        self.thermalization = np.array(ratios)
+        self._start_sample = np.sum(samples[len(samples) // 2:], axis=0)
         self.bins.acc[:] = 0.0
         self.bins.samples = 0
 
@@ -424,14 +455,21 @@ class CoupledChannel:
         return ghost_fields(self._moments, 2)
 
     def _prior(self, raw: np.ndarray) -> np.ndarray:
-        """Window contents standing for the initial state (the ghosts' initial rho, u = 0, kT).
+        """Window contents standing for the state before coupling, with the weight of one interval.
 
-        The averaging window starts from it, so the ghost fields relax from the initial
-        state to the MD's over ``window`` rather than jumping to one interval's noisy sample.
+        After a thermalization, the MD's own samples over its second half (the MD's
+        equilibrated state; 10 samples per ghost with the default 2000 steps); without one, the ghosts'
+        initial rho, u = 0 and kT.  The averaging window starts from it, so the ghost
+        fields start from the MD's state rather than from one interval's noisy sample.
+        The stress and heat-flux columns (not sampled while thermalizing) are the interval's.
         """
         p, s = self.params, self.sph
         prior = raw.copy()
         count = raw[:, 5]
+        start = self._start_sample
+        if start is not None and np.all(start[:, 5] > 0):
+            prior[:, :6] = start[:, :6] * (count / start[:, 5])[:, None]
+            return prior
         prior[:, 0] = p.rho * count
         prior[:, 1:3] = 0.0
         prior[:, 3] = s.kT_set[s.ghost_index] * raw[:, 4]

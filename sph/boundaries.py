@@ -71,11 +71,18 @@ def boundary_energies(eos, rho: np.ndarray, kT_wall: np.ndarray, rule: str = "eo
       temperature then carry different pressures, and a linear temperature field heats
       the first fluid row (found by the coupling's patch test), so the coupled channel
       uses this rule for its walls and ghosts: all particles share one temperature scale.
+      Newton starts from ``eos.energy`` moved into the EOS's fitted ``e_range`` (where it
+      declares one), so the range check of ``eos.temperature`` sees converged energies
+      only: the e-fit's steeper slope overshoots them (a ghost at kT = 1.425, e = 2.050,
+      warned about e = 2.081).
     """
     rho = np.asarray(rho, dtype=np.float64)
     kT_wall = np.asarray(kT_wall, dtype=np.float64)
     e = np.asarray(eos.energy(rho, kT_wall), dtype=np.float64)
     if rule == "temperature":
+        fitted = getattr(eos, "e_range", None)
+        if fitted is not None:  # the starting point only: the range check then sees converged energies
+            e = np.clip(e, *fitted)
         for _ in range(4):
             e = e + (kT_wall - eos.temperature(rho, e)) * eos.heat_capacity(rho, e)
     return e

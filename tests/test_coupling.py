@@ -202,6 +202,59 @@ def test_patch_sph_side_interface_is_invisible(kernel, dr, case, viscosity):
     assert E_if == pytest.approx(expected[1], rel=0.05, abs=1e-12)
 
 
+# --- the EOS inversion of the ghost temperatures ---------------------------------------------
+def test_ghost_energy_inversion_warns_only_for_converged_energies_outside_the_fit():
+    """The paper EOS warns beyond e = 1.78 + 0.3.  kT = 1.425 at rho = 1 inverts to
+    e = 1.443 + 0.425/0.7 = 2.050, inside: no warning (the e-fit's starting guess, 2.081,
+    used to warn).  kT = 1.5 inverts to 2.157, outside: the warning names that value."""
+    import warnings
+
+    from sph.eos import QuadraticEOS
+
+    from sph.boundaries import boundary_energies
+
+    eos = QuadraticEOS(p=PAPER.p, t=PAPER.t, e=PAPER.e, name="paper")  # fresh warn-once state
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        e = boundary_energies(eos, np.array([1.0]), np.array([1.425]), "temperature")
+        assert e[0] == pytest.approx(1.443 + 0.425 / 0.7, rel=1e-12)
+        assert not caught, [str(w.message) for w in caught]
+        e = boundary_energies(eos, np.array([1.0]), np.array([1.5]), "temperature")
+    assert e[0] == pytest.approx(1.443 + 0.5 / 0.7, rel=1e-12)
+    assert len(caught) == 1 and "e in [2.157, 2.157]" in str(caught[0].message), [str(w.message) for w in caught]
+
+
+# --- the MD zone's walls alone ------------------------------------------------------------
+def test_md_slab_between_diffuse_wall_and_band_edge_takes_the_wall_temperature(edge):
+    """MD only (no SPH, no exchange): 99 atoms between the diffuse outer wall at kT_w and the
+    reflecting band edge with its boundary force, started cold (kT = 0.8).  After 20 time
+    units the slab's kinetic temperature <v^2>/2 over 2000 time units (10 blocks; the zone's
+    energy relaxes over about 60) is kT_w within 4 SE, the SE below 0.0125 (a bias of 5%
+    is then 4 SE).  Measured: 1.007 +- 0.010 at kT_w = 1."""
+    from coupling.channel import md_lattice
+    from coupling.md_zone import GhostSampler, MDZone, SlabBins
+    from coupling.walls import _NoKernel
+    from md.state import maxwell_velocities
+
+    kT_w, lx, h = 1.0, 10.0, 10.0
+    rng = np.random.default_rng(3)
+    x = md_lattice(lx, h, 1.0, rng)
+    m = np.ones(len(x))
+    z = MDZone(x, maxwell_velocities(m, 2, 0.8, rng), m, lx, h, h - 2.0, Posch(), edge,
+               OuterWall("diffuse", kT_w), 0.002, seed=3)
+    none = GhostSampler(np.zeros(0), 1, 1.0, _NoKernel)
+    bins = SlabBins(z.box.lengths[1], 1.0)
+    z.advance(10_000, none, bins, 10, False)
+    kT = []
+    for _ in range(10):
+        bins.acc[:] = 0.0
+        z.advance(100_000, none, bins, 10, False)
+        kT.append(0.5 * (bins.acc[:, 3] + bins.acc[:, 6]).sum() / bins.acc[:, 0].sum())
+    mean, se = mean_se(kT)
+    assert se < 0.0125, se
+    assert abs(mean - kT_w) < 4 * se, (mean, se)
+
+
 # --- the coupled channel ----------------------------------------------------------------
 def small_channel(**kw):
     base = dict(nx=8, md_height=11.0, buffer=2.5, sph_rows=8, dr=2.5, window=1.0)
@@ -460,6 +513,32 @@ def test_short_equilibrium_is_uniform(edge):
         m, s = np.nanmean(md[key][sel]), np.nanmean(sph[key])
         assert m == pytest.approx(s, rel=0.03), key
         assert m == pytest.approx(1.0, rel=0.04), key
+
+
+def test_thermalization_outlasts_the_lattice_relaxation(edge):
+    """Patch-test channel (216 atoms): from the lattice the kinetic energy 100 steps after
+    each rescale falls short of its target while the structure melts (measured 0.954 and
+    0.962 over the first 10 blocks, seeds 1 and 2; 0.997-1.013 from 2 time units on): a
+    thermalization asked for 400 steps goes on until the last 10 blocks are within 1% of
+    the target, and the ghosts start from the MD's samples over the second half of it, with
+    the weight of one coupling interval (issue 9: not from the nominal ghost state)."""
+    from coupling.sampling import ghost_fields
+
+    ch = CoupledChannel(small_channel(nx=12, buffer=2.0, dr=3.5, md_height=16.0, sph_rows=11), edge,
+                        thermalize=400)
+    r = ch.thermalization
+    assert r.size > 10 and r[:10].mean() < 0.975, r
+    assert abs(r[-10:].mean() - 1.0) < 0.01, r
+    start = ch._start_sample
+    np.testing.assert_array_equal(start[:, 5], r.size - r.size // 2)
+    ch.step()
+    raw = ch.last_sample
+    prior = ch._prior(raw)
+    np.testing.assert_array_equal(prior[:, 5], raw[:, 5])
+    a, b = ghost_fields(prior, 2), ghost_fields(start, 2)
+    for key in ("rho", "u", "kT"):
+        np.testing.assert_allclose(a[key], b[key], rtol=1e-12, atol=1e-15)
+    assert np.abs(b["kT"] - 1.0).max() > 1e-3  # sampled, not the nominal kT = 1
 
 
 # --- parameters -------------------------------------------------------------------------
