@@ -10,8 +10,8 @@ equations of state and wall geometries.  Weight functions live in
 from hybrid.core.kernels import WeightFunction
 
 from .boundaries import boundary_energies, channel, lattice_mass, square_lattice
-from .eos import PAPER, IdealGas2D, IsentropicGas, QuadraticEOS
-from .material import Material, StressLaw, newtonian, relaxation
+from .eos import PAPER, IdealGas2D, IsentropicGas, LinearEOS, MieGruneisen, QuadraticEOS
+from .material import Material, StressLaw, elastic, newtonian, relaxation
 from .simulation import History, SPHSimulation, SPHUnstable
 from .state import SPHState, history, pack, unpack
 from .system import Fields, SPHParams, SPHSystem
@@ -20,7 +20,8 @@ from .transport import KinematicTransport, Transport
 
 __all__ = [
     "WeightFunction", "boundary_energies", "channel", "lattice_mass", "square_lattice", "PAPER",
-    "IdealGas2D", "IsentropicGas", "QuadraticEOS", "Material", "StressLaw", "newtonian", "relaxation",
+    "IdealGas2D", "IsentropicGas", "LinearEOS", "MieGruneisen", "QuadraticEOS", "Material", "StressLaw",
+    "elastic", "newtonian", "relaxation",
     "History", "SPHSimulation", "SPHUnstable", "SPHState", "history", "pack", "unpack", "Fields",
     "SPHParams", "SPHSystem", "StableStep", "stable_step",
     "KinematicTransport", "Transport",

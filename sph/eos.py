@@ -331,3 +331,44 @@ class MieGruneisen:
     def todict(self) -> dict:
         return {"name": self.name, "rho_ref": self.rho_ref, "cold": self.cold.tolist(),
                 "gamma": self.gamma.tolist(), "c_v": self.c_v, "rho_range": list(self.rho_range)}
+
+
+@dataclass(frozen=True, eq=False)
+class LinearEOS:
+    r"""Barotropic linear solid, :math:`P = K(\rho/\rho_0 - 1)` whatever the carried ``e`` (valid in tension).
+
+    The bulk modulus at :math:`\rho_0` is :math:`\rho\,dP/d\rho = K`; :math:`c^2 = K/\rho_0`.
+    Athermal: kT = 0; ``energy(rho, kT)`` is the stored compression energy
+    :math:`e_c = \int P/\rho^2\,d\rho = K[\ln(\rho/\rho_0)/\rho_0 + 1/\rho - 1/\rho_0]`;
+    ``c_v = 1`` is nominal (nothing in the dynamics reads it).  The test material of the
+    elastic solid (:func:`sph.material.elastic`), with ``K = (C11 + C12)/2``.
+    """
+
+    K: float
+    rho0: float
+    name: str = "linear"
+
+    def __post_init__(self):
+        for key in ("K", "rho0"):
+            val = getattr(self, key)
+            if not (isinstance(val, (int, float)) and np.isfinite(val) and val > 0):
+                raise ValueError(f"eos.{key}: must be a finite number > 0, got {val!r}")
+
+    def pressure(self, rho, e):
+        return self.K * (np.asarray(rho, dtype=np.float64) / self.rho0 - 1.0) + 0.0 * np.asarray(e)
+
+    def temperature(self, rho, e):
+        return 0.0 * np.asarray(rho, dtype=np.float64) + 0.0 * np.asarray(e)
+
+    def energy(self, rho, kT):
+        rho = np.asarray(rho, dtype=np.float64)
+        return self.K * (np.log(rho / self.rho0) / self.rho0 + 1.0 / rho - 1.0 / self.rho0) + 0.0 * np.asarray(kT)
+
+    def sound_speed(self, rho, e):
+        return np.full(np.broadcast(np.asarray(rho), np.asarray(e)).shape, np.sqrt(self.K / self.rho0))
+
+    def heat_capacity(self, rho, e):
+        return np.ones(np.broadcast(np.asarray(rho), np.asarray(e)).shape)
+
+    def todict(self) -> dict:
+        return {"name": self.name, "K": self.K, "rho0": self.rho0}

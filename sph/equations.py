@@ -323,3 +323,91 @@ def momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, cond
         if three:
             acc[i, 2] += ai2
         de[i] += dei
+
+
+@njit(cache=True)
+def artificial_stress_tensor(epsilon, S, R):
+    r"""Overwrite ``R`` (n, 2, 2) with Monaghan's artificial stress :math:`R_i/\rho_i^2` from ``S`` = :math:`\sigma/\rho^2`.
+
+    In the principal frame of :math:`\sigma_i` each tensile principal stress
+    :math:`\sigma_a > 0` gives :math:`R_a = -\epsilon\sigma_a` (compressive ones nothing);
+    rotated back, :math:`R = -\epsilon\sum_a \max(\sigma_a, 0)\,\mathbf n_a\mathbf n_a^T`
+    (Monaghan 2000; Gray, Monaghan and Swift 2001, eq. 4.7).  2D closed form.
+    """
+    for i in range(S.shape[0]):
+        a, c = S[i, 0, 0], S[i, 1, 1]
+        b = 0.5 * (S[i, 0, 1] + S[i, 1, 0])
+        mean, half = 0.5 * (a + c), 0.5 * (a - c)
+        rad = np.sqrt(half * half + b * b)
+        l1, l2 = mean + rad, mean - rad
+        t1, t2 = -epsilon * max(l1, 0.0), -epsilon * max(l2, 0.0)
+        if rad > 0.0:  # projector on the first principal axis, (S - l2 I) / (l1 - l2)
+            p00, p01, p11 = (a - l2) / (2.0 * rad), b / (2.0 * rad), (c - l2) / (2.0 * rad)
+        else:
+            p00, p01, p11 = 1.0, 0.0, 0.0
+        R[i, 0, 0] = t1 * p00 + t2 * (1.0 - p00)
+        R[i, 1, 1] = t1 * p11 + t2 * (1.0 - p11)
+        R[i, 0, 1] = R[i, 1, 0] = (t1 - t2) * p01
+
+
+@njit(cache=True)
+def solid_pair_terms(pstart, pj, pf, pd, v, m, rho, code, dr, w_dp, exponent, R, alpha, beta, c, acc, de):
+    r"""Add a solid's artificial stress and artificial viscosity pair terms to ``acc`` (n, dim) and ``de`` (n,).
+
+    Artificial stress (Monaghan 2000; Gray, Monaghan and Swift 2001), with ``R`` the
+    :math:`R/\rho^2` of :func:`artificial_stress_tensor` (``R`` unread when ``w_dp`` is 0):
+
+    .. math::
+        \dot{\mathbf v}_i \mathrel{+}= \sum_j m_j f_{ij}^n (R_i + R_j)\cdot\nabla_i w_{ij},\qquad
+        \dot e_i \mathrel{-}= \sum_j m_j f_{ij}^n\,\mathbf v_{ij}\cdot R_i\cdot\nabla_i w_{ij},\qquad
+        f_{ij} = w(r_{ij})/w(\Delta p),
+
+    ``w_dp`` the shape :math:`w(\Delta p)/\mathrm{norm}` at the initial spacing.  Monaghan's
+    artificial viscosity (Monaghan 1992), for approaching pairs
+    (:math:`\mathbf v_{ij}\cdot\mathbf d < 0`),
+    :math:`\Pi_{ij} = (-\alpha\bar c\mu_{ij} + \beta\mu_{ij}^2)/\bar\rho`,
+    :math:`\mu_{ij} = h\,\mathbf v_{ij}\cdot\mathbf d/(r^2 + 0.01h^2)`, :math:`h = dr/2`:
+    :math:`\dot{\mathbf v}_i \mathrel{-}= \sum_j m_j\Pi_{ij}\nabla_i w_{ij}`,
+    :math:`\dot e_i \mathrel{+}= \tfrac12\sum_j m_j\Pi_{ij}\,\mathbf v_{ij}\cdot\nabla_i w_{ij}`
+    (``c`` unread when ``alpha`` and ``beta`` are 0).  Both conserve momentum and
+    :math:`\sum m(v^2/2 + e)` pair by pair.
+    """
+    n, dim = v.shape
+    stress = w_dp > 0.0
+    visc = alpha > 0.0 or beta > 0.0
+    hs = 0.5 * dr
+    inv_dr = 1.0 / dr
+    for i in range(n):
+        mi = m[i]
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            mj = m[j]
+            f = pf[k]
+            r2 = 0.0
+            ud = 0.0
+            for a in range(dim):
+                r2 += pd[k, a] * pd[k, a]
+                ud += (v[i, a] - v[j, a]) * pd[k, a]
+            if stress:
+                fn = (shape(code, np.sqrt(r2) * inv_dr) / w_dp) ** exponent
+                for a in range(dim):
+                    pa = qa = 0.0
+                    for b in range(dim):
+                        g = f * pd[k, b]
+                        pa += R[i, a, b] * g
+                        qa += R[j, a, b] * g
+                    acc[i, a] += mj * fn * (pa + qa)
+                    acc[j, a] -= mi * fn * (pa + qa)
+                    u = v[i, a] - v[j, a]
+                    de[i] -= mj * fn * u * pa
+                    de[j] -= mi * fn * u * qa
+            if visc and ud < 0.0:
+                mu = hs * ud / (r2 + 0.01 * hs * hs)
+                pi = (-alpha * 0.5 * (c[i] + c[j]) * mu + beta * mu * mu) / (0.5 * (rho[i] + rho[j]))
+                for a in range(dim):
+                    g = f * pd[k, a]
+                    acc[i, a] -= mj * pi * g
+                    acc[j, a] += mi * pi * g
+                w = 0.5 * pi * f * ud
+                de[i] += mj * w
+                de[j] += mi * w

@@ -49,7 +49,7 @@ from numba import njit
 #: Stress kinds: how a law's history enters the stress (:func:`sph.equations.stress_over_rho2`).
 STRESS_NONE, STRESS_DEVIATORIC = 0, 1
 #: Rate kinds: the history's time derivative (:func:`history_rate`).
-RATE_NONE, RATE_RELAXATION = 0, 1
+RATE_NONE, RATE_RELAXATION, RATE_JAUMANN = 0, 1, 2
 
 
 @njit(cache=True)
@@ -61,8 +61,12 @@ def history_rate(rate, params, gv, h, boundary, out):
     ``boundary`` the particles whose history is held (rate zero).
 
     * ``RATE_RELAXATION``: :math:`\dot h = -h/\tau`, ``params = (tau,)``.
+    * ``RATE_JAUMANN``: :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`,
+      :math:`D = (L + L^T)/2`, :math:`W = (L - L^T)/2`, :math:`L_{ab} = ` ``gv[i, b, a]``,
+      ``params = (mu,)``.
     """
     n, nh = h.shape
+    dim = gv.shape[1]
     for i in range(n):
         for k in range(nh):
             out[i, k] = 0.0
@@ -72,6 +76,20 @@ def history_rate(rate, params, gv, h, boundary, out):
             inv_tau = 1.0 / params[0]
             for k in range(nh):
                 out[i, k] = -h[i, k] * inv_tau
+        elif rate == RATE_JAUMANN:
+            two_mu = 2.0 * params[0]
+            tr = 0.0
+            for a in range(dim):
+                tr += gv[i, a, a]
+            for a in range(dim):
+                for b in range(dim):
+                    r = two_mu * 0.5 * (gv[i, b, a] + gv[i, a, b])
+                    if a == b:
+                        r -= two_mu * tr / dim
+                    for c in range(dim):  # W_ac S_cb - S_ac W_cb, W_ac = (gv[c, a] - gv[a, c]) / 2
+                        r += (0.5 * (gv[i, c, a] - gv[i, a, c]) * h[i, c * dim + b]
+                              - h[i, a * dim + c] * 0.5 * (gv[i, b, c] - gv[i, c, b]))
+                    out[i, a * dim + b] = r
 
 
 @dataclass(frozen=True, eq=False)
@@ -91,6 +109,14 @@ class StressLaw:
         Whether the law carries a :math:`d \\times d` tensor per particle.
     needs_gradient : bool
         Whether the rate reads :math:`\\langle\\nabla v\\rangle`.
+    shear_modulus : float
+        :math:`\\mu` of an elastic law (0 otherwise): the stable step's wave speed
+        :math:`c_l^2 = c^2 + 2(1 - 1/d)\\mu/\\rho` (:meth:`sph.SPHSystem.stable_step`).
+    artificial_stress : tuple
+        ``(epsilon, n, spacing)`` of Monaghan's artificial stress
+        (:func:`sph.equations.solid_pair_terms`); ``epsilon = 0``: none.
+    artificial_viscosity : tuple
+        ``(alpha, beta)`` of Monaghan's artificial viscosity; ``(0, 0)``: none.
     """
 
     name: str
@@ -99,10 +125,18 @@ class StressLaw:
     params: np.ndarray = field(default_factory=lambda: np.zeros(0))
     history: bool = False
     needs_gradient: bool = False
+    shear_modulus: float = 0.0
+    artificial_stress: tuple = (0.0, 4.0, 0.0)
+    artificial_viscosity: tuple = (0.0, 0.0)
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
         object.__setattr__(self, "params", np.asarray(self.params, dtype=np.float64).ravel())
+
+    @property
+    def pair_terms(self) -> bool:
+        """Whether the law adds artificial stress or viscosity pair terms."""
+        return self.artificial_stress[0] > 0 or any(a > 0 for a in self.artificial_viscosity)
 
     def n_history(self, dim: int) -> int:
         """History values per particle in ``dim`` dimensions (0 or ``dim * dim``)."""
@@ -127,6 +161,44 @@ def relaxation(tau: float) -> StressLaw:
         raise ValueError(f"tau: must be a finite number > 0, got {tau!r}")
     return StressLaw("relaxation", STRESS_DEVIATORIC, RATE_RELAXATION, np.array([float(tau)]),
                      history=True, meta={"tau": float(tau)})
+
+
+def _number(name, value, low, strict=True):
+    ok = isinstance(value, (int, float)) and np.isfinite(value) and (value > low if strict else value >= low)
+    if not ok:
+        raise ValueError(f"{name}: must be a finite number {'>' if strict else '>='} {low}, got {value!r}")
+    return float(value)
+
+
+def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, spacing: float | None = None,
+            alpha: float = 0.0, beta: float = 0.0) -> StressLaw:
+    r"""Hypoelastic solid with the Jaumann rate (Libersky and Petschek 1991; Gray, Monaghan and Swift 2001).
+
+    :math:`\sigma = -P(\rho, e)I + S`, :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`
+    (:func:`history_rate`); the pressure comes from the material's equation of state,
+    which must hold in tension (:class:`sph.eos.MieGruneisen`, :class:`sph.eos.LinearEOS`).
+    From the MD's 2D constants: ``mu = C66``, the EOS's bulk modulus
+    :math:`K_2 = (C_{11} + C_{12})/2`, so that :math:`c_l^2 = (K_2 + \mu)/\rho = C_{11}/\rho`.
+
+    ``artificial_stress`` (Monaghan's :math:`\epsilon`, typically 0.3), ``exponent``
+    (:math:`n`, 4) and ``spacing`` (the initial particle spacing :math:`\Delta p`) switch
+    on the artificial stress against the tensile instability; ``alpha``, ``beta``
+    Monaghan's artificial viscosity (:func:`sph.equations.solid_pair_terms`).
+    """
+    mu = _number("mu", mu, 0.0)
+    eps = _number("artificial_stress", artificial_stress, 0.0, strict=False)
+    n = _number("exponent", exponent, 0.0)
+    dp = 0.0
+    if eps > 0:
+        if spacing is None:
+            raise ValueError("spacing: the artificial stress needs the initial particle spacing (> 0), got None")
+        dp = _number("spacing", spacing, 0.0)
+    alpha = _number("alpha", alpha, 0.0, strict=False)
+    beta = _number("beta", beta, 0.0, strict=False)
+    meta = {"mu": mu, "artificial_stress": eps, "exponent": n, "spacing": dp, "alpha": alpha, "beta": beta}
+    return StressLaw("elastic", STRESS_DEVIATORIC, RATE_JAUMANN, np.array([mu]), history=True,
+                     needs_gradient=True, shear_modulus=mu, artificial_stress=(eps, n, dp),
+                     artificial_viscosity=(alpha, beta), meta=meta)
 
 
 #: What every equation of state must provide (:mod:`sph.eos`).

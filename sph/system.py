@@ -34,13 +34,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybrid.core.box import wrap_inplace
-from hybrid.core.kernels import WeightFunction
+from hybrid.core.kernels import WeightFunction, shape
 from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
 
 from .boundaries import WALL_ENERGY_RULES, boundary_energies, wall_contacts
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (compression_work, momentum_energy, pair_subset, scalar_gradient, stress_over_rho2,
-                        summation_density)
+from .equations import (artificial_stress_tensor, compression_work, momentum_energy, pair_subset,
+                        scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density)
 from .material import STRESS_NONE, Material, StressLaw, history_rate, newtonian
 from .state import SPHState, history, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
@@ -220,6 +220,8 @@ class SPHSystem:
         self._acc = np.empty((n, d))
         self._de = np.empty(n)
         self._dh = np.empty((n, nh))
+        self._R = np.zeros((n, d, d))
+        self._c = np.zeros(n)
         self._last = None
 
     @property
@@ -315,7 +317,8 @@ class SPHSystem:
         isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
-        self._last = (v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work)
+        solid = self._solid_terms(rho, e) if law.pair_terms else None
+        self._last = (v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid)
         self._pair_terms(cp, self._acc, self._de)
         if nh:
             history_rate(law.rate, law.params, self._gv, h, self._boundary, self._dh)
@@ -328,13 +331,35 @@ class SPHSystem:
 
     def _pair_terms(self, pairs, acc: np.ndarray, de: np.ndarray) -> None:
         """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation."""
-        v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work = self._last
+        v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid = self._last
         m = self._m
         momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de)
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:
             pair_viscosity(*pairs, v, m, rho, eta, eta_b, eps2, acc, de)
+        if solid is not None:
+            k = self.kernel
+            solid_pair_terms(*pairs, v, m, rho, k.code, k.dr, *solid, acc, de)
+
+    def _solid_terms(self, rho: np.ndarray, e: np.ndarray):
+        """Arguments of :func:`solid_pair_terms` after ``dr``: artificial stress and viscosity (cell order)."""
+        law, k = self.params.law, self.kernel
+        eps, n, dp = law.artificial_stress
+        alpha, beta = law.artificial_viscosity
+        R, w_dp = self._R, 0.0
+        if eps > 0:
+            if self.dim != 2:
+                raise ValueError(f"artificial_stress: implemented in 2D only, the system is {self.dim}D")
+            w_dp = shape(k.code, dp / k.dr)
+            if not w_dp > 0:
+                raise ValueError(f"spacing: must be < the kernel range dr = {k.dr}, got {dp}")
+            artificial_stress_tensor(eps, self._S, R)
+        c = self._c
+        if alpha > 0 or beta > 0:
+            with self._naming(None, self._perm):
+                c = np.asarray(self.params.eos.sound_speed(rho, e), dtype=np.float64)
+        return w_dp, n, R, alpha, beta, c
 
     def pair_rates(self, label: np.ndarray, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
         r"""``dv/dt`` (n, dim) and ``de/dt`` (n,) that the pairs joining label ``a`` to label ``b`` give.
@@ -433,10 +458,12 @@ class SPHSystem:
         fl = self.fluid
         with self._naming(fl):
             cv = np.asarray(self.params.eos.heat_capacity(f.rho[fl], f.e[fl]), dtype=np.float64)
+        mu = self.params.law.shear_modulus  # elastic waves: c_l^2 = c^2 + 2 (1 - 1/d) mu / rho
+        c = np.sqrt(f.c[fl] ** 2 + 2.0 * (1.0 - 1.0 / self.dim) * mu / f.rho[fl]) if mu else f.c[fl]
         nu = np.maximum(f.eta, f.eta_bulk)[fl] / f.rho[fl]
         if self.params.viscosity == "pair":  # the conduction operator's limit (sph.viscosity)
             nu = pair_diffusivity(f.eta[fl], f.eta_bulk[fl], f.rho[fl], self.dim) * (C_VISCOUS / C_CONDUCTIVE)
-        return stable_step(self.kernel.dr, f.c[fl], np.linalg.norm(v[fl], axis=1), nu,
+        return stable_step(self.kernel.dr, c, np.linalg.norm(v[fl], axis=1), nu,
                            f.kappa[fl] / (f.rho[fl] * cv), np.linalg.norm(f.accel[fl], axis=1))
 
     # conserved quantities ----------------------------------------------------

@@ -1,0 +1,150 @@
+"""Elastic solid (sph.material.elastic): hypoelastic Jaumann-rate law, waves, conservation, tension.
+
+Material: the Holian-LJ triangular crystal at kT = 0 (reduced units eps = sigma = m = 1),
+rho = 0.9164864, C11 = 74.2354, C12 = C66 = 24.7451 (``hybrid solid props``), with the 2D
+moduli mu = C66 and K_2 = (C11 + C12)/2 in a linear EOS P = K_2 (rho/rho0 - 1), so that
+c_l^2 = (K_2 + mu)/rho = C11/rho and c_t^2 = C66/rho.
+"""
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+from scipy.optimize import curve_fit
+
+from hybrid.core.box import Box
+from hybrid.core.rk4 import rk4_step
+from sph import (LinearEOS, SPHParams, SPHState, SPHSystem, WeightFunction, elastic, lattice_mass,
+                 square_lattice, unpack)
+from sph.material import RATE_JAUMANN, history_rate
+
+RHO0, C11, C12, C66 = 0.9164864, 74.2354, 24.7451, 24.7451
+K2 = 0.5 * (C11 + C12)
+EOS = LinearEOS(K2, RHO0)
+#: Cubic spline with full range 2.5 spacings (the range with the smallest lattice dispersion).
+W = WeightFunction("monaghan", 2.5, 2)
+
+
+def test_jaumann_rate_is_objective_under_rigid_rotation():
+    """v = omega x r: L = [[0, -w], [w, 0]], D = 0, so S(t) = R(t) S0 R(t)^T exactly; RK4 through
+    30 degrees of the rate kernel alone, per component to 1e-6 (2D; and 3D about an axis)."""
+    omega = 0.7
+    t_end = np.pi / 6 / omega
+    steps = 100
+    dt = t_end / steps
+    rng = np.random.default_rng(1)
+    for dim in (2, 3):
+        axis = np.array([0.0, 0.0, 1.0]) if dim == 2 else rng.normal(size=3) / np.sqrt(3)
+        W3 = omega * np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        L = W3[:dim, :dim]
+        gv = np.repeat(L.T[None], 3, axis=0).copy()  # gv[i, a, b] = dv_b/dx_a = L_ba
+        s0 = rng.normal(size=(3, dim, dim))
+        s0 = s0 + s0.transpose(0, 2, 1)
+        h = s0.reshape(3, dim * dim).copy()
+        out = np.empty_like(h)
+
+        def rate(t, y):
+            history_rate(RATE_JAUMANN, np.array([C66]), gv, y.reshape(h.shape), np.zeros(3, np.bool_), out)
+            return out.ravel().copy()
+
+        y = h.ravel()
+        for k in range(steps):
+            y = rk4_step(rate, k * dt, y, dt)
+        R = expm(L * t_end)
+        exact = np.einsum("ab,ibc,dc->iad", R, s0, R)
+        np.testing.assert_allclose(y.reshape(3, dim, dim), exact, rtol=0, atol=1e-6 * np.abs(s0).max())
+
+
+def test_jaumann_rate_of_a_pure_shear_is_twice_mu_times_the_deviatoric_strain_rate():
+    """S = 0, L symmetric: dS/dt = 2 mu (D - tr D I / d), by hand for one gradient."""
+    L = np.array([[0.3, 0.1], [0.1, -0.1]])
+    out = np.empty((1, 4))
+    history_rate(RATE_JAUMANN, np.array([2.0]), L.T[None].copy(), np.zeros((1, 4)), np.zeros(1, np.bool_), out)
+    np.testing.assert_allclose(out.reshape(2, 2), 4.0 * (L - 0.1 * np.eye(2)), rtol=1e-15)
+
+
+def strip(n_lambda, ny=4, spacing=1.0):
+    x = square_lattice(n_lambda, ny, spacing)
+    return x, lattice_mass(W, spacing, RHO0), Box([n_lambda * spacing, ny * spacing])
+
+
+def standing_wave_speed(n_lambda, transverse, periods=3, per_period=40, amp=1e-4):
+    """Phase speed of a standing plane wave v = a sin(kx) (along x or y), one wavelength
+    n_lambda spacings along a periodic strip: the frequency fitted to the mode's amplitude."""
+    x, m, box = strip(n_lambda)
+    k = 2 * np.pi / box.lengths[0]
+    comp = 1 if transverse else 0
+    c_exp = np.sqrt((C66 if transverse else C11) / RHO0)
+    v = np.zeros_like(x)
+    v[:, comp] = amp * c_exp * np.sin(k * x[:, 0])
+    law = elastic(C66)
+    st = SPHState(x, v, 0.0, m, box, h=law.initial_history(len(x), 2))
+    sys = SPHSystem(st, SPHParams(W, EOS, law=law))
+    y = st.pack()
+    period = 2 * np.pi / (k * c_exp)
+    per_period = max(per_period, int(np.ceil(period / sys.stable_step(y).dt)))
+    dt = period / per_period
+    proj = np.sin(k * x[:, 0])
+    amps = [proj @ v[:, comp]]
+    for s in range(periods * per_period):
+        y = rk4_step(sys.rhs, s * dt, y, dt)
+        amps.append(proj @ unpack(y, len(x), 2, 4)[1][:, comp])
+    t = dt * np.arange(len(amps))
+    p = curve_fit(lambda t, a, w, ph: a * np.cos(w * t + ph), t, np.array(amps), p0=[amps[0], k * c_exp, 0.0])[0]
+    return abs(p[1]) / k, c_exp
+
+
+@pytest.mark.parametrize("transverse", [False, True])
+def test_plane_wave_speed_within_one_percent_at_32_spacings(transverse):
+    """c_l = sqrt(C11/rho), c_t = sqrt(C66/rho) within 1% at lambda = 32 s; at 8 s the lattice
+    dispersion slows it by more than 5% (the README table), so the test resolves the difference."""
+    c, c_exp = standing_wave_speed(32, transverse)
+    assert abs(c / c_exp - 1) < 0.01
+    c8, _ = standing_wave_speed(8, transverse)
+    assert c8 / c_exp - 1 < -0.05
+
+
+def body(seed=2, nx=8, ny=6, jitter=0.05, vel=0.05):
+    """A free jittered block (no periodic neighbours) with random velocities and stresses."""
+    rng = np.random.default_rng(seed)
+    x = square_lattice(nx, ny, 1.0) + rng.normal(0, jitter, (nx * ny, 2)) + 10.0
+    c_l = np.sqrt(C11 / RHO0)
+    v = rng.normal(0, vel * c_l, x.shape)
+    s = rng.normal(0, 0.02 * C66, (nx * ny, 2, 2))
+    s = s + s.transpose(0, 2, 1)
+    return SPHState(x, v, 0.0, lattice_mass(W, 1.0, RHO0), Box([40.0, 40.0]), h=s.reshape(-1, 4))
+
+
+@pytest.mark.parametrize("remedies", [{}, {"artificial_stress": 0.3, "spacing": 1.0, "alpha": 1.0, "beta": 2.0}])
+def test_isolated_body_conserves_momentum_and_energy_to_rk4_order(remedies):
+    """Momentum to round-off; the energy error of RK4 falls as dt^4 (ratio near 16 on halving)."""
+    st = body()
+    sys = SPHSystem(st, SPHParams(W, EOS, law=elastic(C66, **remedies)))
+    y0 = st.pack()
+    t_end = 0.5
+    tot0 = sys.totals(y0)
+    errors = []
+    for nsteps in (20, 40):
+        y, dt = y0.copy(), t_end / nsteps
+        for s in range(nsteps):
+            y = rk4_step(sys.rhs, s * dt, y, dt)
+        tot = sys.totals(y)
+        p_scale = tot0["mass"] * np.abs(unpack(y0, st.n, 2, 4)[1]).max()
+        np.testing.assert_allclose(tot["momentum"], tot0["momentum"], rtol=0, atol=1e-13 * p_scale)
+        errors.append(abs(tot["energy"] - tot0["energy"]))
+    assert errors[1] > 0 and 10 < errors[0] / errors[1] < 24
+
+
+def test_stable_step_uses_the_longitudinal_elastic_wave_speed():
+    """dt_sound = 0.4 dr / (c_l + |v|) with c_l^2 = c^2 + mu/rho (2D) = C11/rho at rest."""
+    x, m, box = strip(8)
+    law = elastic(C66)
+    st = SPHState(x, 0.0, 0.0, m, box, h=law.initial_history(len(x), 2))
+    est = SPHSystem(st, SPHParams(W, EOS, law=law)).stable_step(st.pack())
+    assert np.isclose(est.sound, 0.4 * W.dr / np.sqrt(C11 / RHO0), rtol=1e-6)
+
+
+def test_bad_elastic_parameters_are_refused_with_the_parameter_named():
+    for kwargs, name in (({"mu": -1.0}, "mu"), ({"mu": 1.0, "artificial_stress": 0.3}, "spacing"),
+                         ({"mu": 1.0, "alpha": -1.0}, "alpha")):
+        with pytest.raises(ValueError, match=name):
+            elastic(**kwargs)
