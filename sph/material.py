@@ -63,7 +63,8 @@ def history_rate(rate, params, gv, h, boundary, out):
     * ``RATE_RELAXATION``: :math:`\dot h = -h/\tau`, ``params = (tau,)``.
     * ``RATE_JAUMANN``: :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`,
       :math:`D = (L + L^T)/2`, :math:`W = (L - L^T)/2`, :math:`L_{ab} = ` ``gv[i, b, a]``,
-      ``params = (mu,)``.
+      ``params = (mu,)``; with a carried density (``h[i, d d]``, the law's
+      ``density = 'continuity'``) also :math:`\dot\rho = -\rho\,\mathrm{tr}L`.
     """
     n, nh = h.shape
     dim = gv.shape[1]
@@ -90,6 +91,8 @@ def history_rate(rate, params, gv, h, boundary, out):
                         r += (0.5 * (gv[i, c, a] - gv[i, a, c]) * h[i, c * dim + b]
                               - h[i, a * dim + c] * 0.5 * (gv[i, b, c] - gv[i, c, b]))
                     out[i, a * dim + b] = r
+            if nh > dim * dim:  # the carried density: d(rho)/dt = -rho tr(L)
+                out[i, dim * dim] = -h[i, dim * dim] * tr
 
 
 @dataclass(frozen=True, eq=False)
@@ -117,6 +120,11 @@ class StressLaw:
         (:func:`sph.equations.solid_pair_terms`); ``epsilon = 0``: none.
     artificial_viscosity : tuple
         ``(alpha, beta)`` of Monaghan's artificial viscosity; ``(0, 0)``: none.
+    density : str
+        'summation' (the engine's :math:`\\rho_i = \\sum_j m_j w_{ij}`) or 'continuity':
+        the law carries :math:`\\rho` as one more history value, ``h[i, d d]``, with
+        :math:`\\dot\\rho = -\\rho\\,\\mathrm{tr}\\langle\\nabla v\\rangle`, and the engine
+        uses it in place of the summation density (a free surface keeps its density).
     """
 
     name: str
@@ -128,6 +136,7 @@ class StressLaw:
     shear_modulus: float = 0.0
     artificial_stress: tuple = (0.0, 4.0, 0.0)
     artificial_viscosity: tuple = (0.0, 0.0)
+    density: str = "summation"
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -139,12 +148,19 @@ class StressLaw:
         return self.artificial_stress[0] > 0 or any(a > 0 for a in self.artificial_viscosity)
 
     def n_history(self, dim: int) -> int:
-        """History values per particle in ``dim`` dimensions (0 or ``dim * dim``)."""
-        return dim * dim if self.history else 0
+        """History values per particle in ``dim`` dimensions (0, ``dim * dim``, or one more with a carried density)."""
+        return (dim * dim if self.history else 0) + (self.density == "continuity")
 
-    def initial_history(self, n: int, dim: int) -> np.ndarray:
-        """The history of an unstressed material, shape (n, n_history): zeros."""
-        return np.zeros((n, self.n_history(dim)))
+    def initial_history(self, n: int, dim: int, rho=None) -> np.ndarray:
+        """The history of an unstressed material, shape (n, n_history): zeros (and ``rho``, the
+        initial density, scalar or (n,), where the law carries the density)."""
+        h = np.zeros((n, self.n_history(dim)))
+        if self.density == "continuity":
+            if rho is None or not np.all(np.isfinite(rho) & (np.asarray(rho) > 0)):
+                raise ValueError(f"rho: the law '{self.name}' carries the density; give the initial "
+                                 f"density (> 0), got {rho!r}")
+            h[:, dim * dim] = rho
+        return h
 
     def todict(self) -> dict:
         return {"law": self.name, **self.meta}
@@ -171,7 +187,7 @@ def _number(name, value, low, strict=True):
 
 
 def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, spacing: float | None = None,
-            alpha: float = 0.0, beta: float = 0.0) -> StressLaw:
+            alpha: float = 0.0, beta: float = 0.0, density: str = "continuity") -> StressLaw:
     r"""Hypoelastic solid with the Jaumann rate (Libersky and Petschek 1991; Gray, Monaghan and Swift 2001).
 
     :math:`\sigma = -P(\rho, e)I + S`, :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`
@@ -184,6 +200,10 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
     (:math:`n`, 4) and ``spacing`` (the initial particle spacing :math:`\Delta p`) switch
     on the artificial stress against the tensile instability; ``alpha``, ``beta``
     Monaghan's artificial viscosity (:func:`sph.equations.solid_pair_terms`).
+    ``density`` 'continuity' (default) carries :math:`\rho` in the history
+    (:class:`StressLaw`): the summation density of a free surface's particles lacks the
+    missing neighbours' share, and in a solid, whose EOS holds in tension, that deficit
+    is a tension that pulls the surface in; 'summation' for periodic bodies.
     """
     mu = _number("mu", mu, 0.0)
     eps = _number("artificial_stress", artificial_stress, 0.0, strict=False)
@@ -193,12 +213,15 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
         if spacing is None:
             raise ValueError("spacing: the artificial stress needs the initial particle spacing (> 0), got None")
         dp = _number("spacing", spacing, 0.0)
+    if density not in ("summation", "continuity"):
+        raise ValueError(f"density: must be 'summation' or 'continuity', got {density!r}")
     alpha = _number("alpha", alpha, 0.0, strict=False)
     beta = _number("beta", beta, 0.0, strict=False)
-    meta = {"mu": mu, "artificial_stress": eps, "exponent": n, "spacing": dp, "alpha": alpha, "beta": beta}
+    meta = {"mu": mu, "artificial_stress": eps, "exponent": n, "spacing": dp, "alpha": alpha, "beta": beta,
+            "density": density}
     return StressLaw("elastic", STRESS_DEVIATORIC, RATE_JAUMANN, np.array([mu]), history=True,
                      needs_gradient=True, shear_modulus=mu, artificial_stress=(eps, n, dp),
-                     artificial_viscosity=(alpha, beta), meta=meta)
+                     artificial_viscosity=(alpha, beta), density=density, meta=meta)
 
 
 #: What every equation of state must provide (:mod:`sph.eos`).

@@ -310,6 +310,8 @@ class SPHSystem:
         Pb = p.background_pressure
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
                                   shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv)
+        if law.density == "continuity":  # the law's carried density replaces the summation density
+            rho = np.ascontiguousarray(h[:, self.dim * self.dim])
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)

@@ -77,7 +77,7 @@ def standing_wave_speed(n_lambda, transverse, periods=3, per_period=40, amp=1e-4
     v = np.zeros_like(x)
     v[:, comp] = amp * c_exp * np.sin(k * x[:, 0])
     law = elastic(C66)
-    st = SPHState(x, v, 0.0, m, box, h=law.initial_history(len(x), 2))
+    st = SPHState(x, v, 0.0, m, box, h=law.initial_history(len(x), 2, RHO0))
     sys = SPHSystem(st, SPHParams(W, EOS, law=law))
     y = st.pack()
     period = 2 * np.pi / (k * c_exp)
@@ -87,7 +87,7 @@ def standing_wave_speed(n_lambda, transverse, periods=3, per_period=40, amp=1e-4
     amps = [proj @ v[:, comp]]
     for s in range(periods * per_period):
         y = rk4_step(sys.rhs, s * dt, y, dt)
-        amps.append(proj @ unpack(y, len(x), 2, 4)[1][:, comp])
+        amps.append(proj @ unpack(y, len(x), 2, 5)[1][:, comp])
     t = dt * np.arange(len(amps))
     p = curve_fit(lambda t, a, w, ph: a * np.cos(w * t + ph), t, np.array(amps), p0=[amps[0], k * c_exp, 0.0])[0]
     return abs(p[1]) / k, c_exp
@@ -111,34 +111,39 @@ def body(seed=2, nx=8, ny=6, jitter=0.05, vel=0.05):
     v = rng.normal(0, vel * c_l, x.shape)
     s = rng.normal(0, 0.02 * C66, (nx * ny, 2, 2))
     s = s + s.transpose(0, 2, 1)
-    return SPHState(x, v, 0.0, lattice_mass(W, 1.0, RHO0), Box([40.0, 40.0]), h=s.reshape(-1, 4))
+    rho = RHO0 * rng.uniform(0.98, 1.02, nx * ny)
+    return SPHState(x, v, 0.0, lattice_mass(W, 1.0, RHO0), Box([40.0, 40.0]), h=np.column_stack([s.reshape(-1, 4), rho]))
 
 
-@pytest.mark.parametrize("remedies", [{}, {"artificial_stress": 0.3, "spacing": 1.0, "alpha": 1.0, "beta": 2.0}])
-def test_isolated_body_conserves_momentum_and_energy_to_rk4_order(remedies):
-    """Momentum to round-off; the energy error of RK4 falls as dt^4 (ratio near 16 on halving)."""
+@pytest.mark.parametrize("options", [{}, {"artificial_stress": 0.3, "spacing": 1.0, "alpha": 1.0, "beta": 2.0},
+                                     {"density": "summation"}])
+def test_isolated_body_conserves_momentum_and_energy_to_rk4_order(options):
+    """Momentum to round-off; the energy error of RK4 falls as dt^4 (ratio 14-16 measured on halving
+    80 -> 160 steps; at 10 -> 20 steps the error still changes sign)."""
     st = body()
-    sys = SPHSystem(st, SPHParams(W, EOS, law=elastic(C66, **remedies)))
+    law = elastic(C66, **options)
+    st.h = st.h[:, :law.n_history(2)]
+    sys = SPHSystem(st, SPHParams(W, EOS, law=law))
     y0 = st.pack()
     t_end = 0.5
     tot0 = sys.totals(y0)
     errors = []
-    for nsteps in (20, 40):
+    for nsteps in (80, 160):
         y, dt = y0.copy(), t_end / nsteps
         for s in range(nsteps):
             y = rk4_step(sys.rhs, s * dt, y, dt)
         tot = sys.totals(y)
-        p_scale = tot0["mass"] * np.abs(unpack(y0, st.n, 2, 4)[1]).max()
-        np.testing.assert_allclose(tot["momentum"], tot0["momentum"], rtol=0, atol=1e-13 * p_scale)
+        p_scale = tot0["mass"] * np.abs(unpack(y0, st.n, 2, law.n_history(2))[1]).max()
+        np.testing.assert_allclose(tot["momentum"], tot0["momentum"], rtol=0, atol=1e-14 * p_scale)
         errors.append(abs(tot["energy"] - tot0["energy"]))
-    assert errors[1] > 0 and 10 < errors[0] / errors[1] < 24
+    assert errors[1] > 0 and 11 < errors[0] / errors[1] < 21
 
 
 def test_stable_step_uses_the_longitudinal_elastic_wave_speed():
     """dt_sound = 0.4 dr / (c_l + |v|) with c_l^2 = c^2 + mu/rho (2D) = C11/rho at rest."""
     x, m, box = strip(8)
     law = elastic(C66)
-    st = SPHState(x, 0.0, 0.0, m, box, h=law.initial_history(len(x), 2))
+    st = SPHState(x, 0.0, 0.0, m, box, h=law.initial_history(len(x), 2, RHO0))
     est = SPHSystem(st, SPHParams(W, EOS, law=law)).stable_step(st.pack())
     assert np.isclose(est.sound, 0.4 * W.dr / np.sqrt(C11 / RHO0), rtol=1e-6)
 
