@@ -33,10 +33,16 @@ Laws today:
   \tau^{visc} + S`, :math:`\dot S = -S/\tau`, so :math:`S(t) = S(0)e^{-t/\tau}`
   exactly (a stress that decays without an elastic source; the test of the history
   machinery, and the layout of a hypoelastic solid, whose rate
-  :math:`2\mu(D - \mathrm{tr}D\,I/d) + WS - SW` reads :math:`\langle\nabla v\rangle`).
+  :math:`2\mu(D - \mathrm{tr}D\,I/d) + WS - SW` reads :math:`\langle\nabla v\rangle`);
+* :func:`elastic` -- the hypoelastic solid, :math:`\sigma = -P(\rho, e)I + S` with the
+  Jaumann rate above (and, by default, the density carried as one more history value).
 
 History values are stored row-major per particle: ``h[i, a * dim + b]`` is
-:math:`S_{ab}`.  Boundary particles keep theirs (rate zero).
+:math:`S_{ab}`.  Boundary particles keep theirs (rate zero), except under the elastic
+law: there a boundary particle is solid held in place (a clamp), whose stress and
+density follow the velocity gradient its moving neighbours give it; with a stress-free
+clamp the plate of :func:`hybrid.flows.elastic.cantilever` rang at 0.39 of its
+frequency at L/H = 5 (0.76 with the evolving clamp stress).
 """
 
 from __future__ import annotations
@@ -58,7 +64,8 @@ def history_rate(rate, params, gv, h, boundary, out):
 
     ``gv[i, a, b]`` is :math:`\partial v_b/\partial x_a` (the transpose of
     :math:`L_{ab} = \partial v_a/\partial x_b`), ``h`` the history values,
-    ``boundary`` the particles whose history is held (rate zero).
+    ``boundary`` the particles whose history is held (rate zero; not for ``RATE_JAUMANN``,
+    module docstring).
 
     * ``RATE_RELAXATION``: :math:`\dot h = -h/\tau`, ``params = (tau,)``.
     * ``RATE_JAUMANN``: :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`,
@@ -71,7 +78,7 @@ def history_rate(rate, params, gv, h, boundary, out):
     for i in range(n):
         for k in range(nh):
             out[i, k] = 0.0
-        if boundary[i]:
+        if boundary[i] and rate != RATE_JAUMANN:
             continue
         if rate == RATE_RELAXATION:
             inv_tau = 1.0 / params[0]

@@ -14,7 +14,7 @@ r"""The SPH right-hand side: parameters, neighbour list upkeep, and per-particle
    the rates of the stress law's history values, if it has any.
 
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
-``de/dt = 0`` and a zero history rate.  :meth:`SPHSystem.pair_rates` splits the pair
+``de/dt = 0`` and a zero history rate (a solid's clamp excepted, :mod:`sph.material`).  :meth:`SPHSystem.pair_rates` splits the pair
 terms of the last evaluation by particle groups (e.g. the momentum and energy that one
 group hands another, which the coupling's ledger books).  ``rhs(t, y)`` also takes a
 stack of states, shape (k, n_state), e.g. the perturbed copies of a Lyapunov calculation.
@@ -310,12 +310,15 @@ class SPHSystem:
         Pb = p.background_pressure
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
                                   shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv)
+        rho_s = rho  # the stress enters the pair sums as sigma / rho^2 (sigma / (rho rho_s), below)
         if law.density == "continuity":  # the law's carried density replaces the summation density
             rho = np.ascontiguousarray(h[:, self.dim * self.dim])
+            rho_s = np.sqrt(rho * rho_s)
+        self._rho_stress = rho_s
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
-        stress_over_rho2(P - Pb if Pb else P, rho, self._gv, eta, eta_b, stress, law.stress, h, self._S)
+        stress_over_rho2(P - Pb if Pb else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
         isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
@@ -448,7 +451,7 @@ class SPHSystem:
         u = self._unsort
         return Fields(rho=u(rho), e=u(e), P=u(P), kT=u(kT), c=u(c), eta=u(eta), eta_bulk=u(eta_b),
                       kappa=u(kappa), grad_v=u(self._gv), grad_kT=u(self._gT),
-                      stress=u(self._S * (rho * rho)[:, None, None]
+                      stress=u(self._S * (self._rho_stress ** 2)[:, None, None]
                                - self.params.background_pressure * np.eye(self.dim)),
                       heat_flux=u(-kappa[:, None] * self._gT), accel=u(self._acc), de_dt=u(self._de),
                       active=u(live), pairs=int(pairs))

@@ -13,11 +13,13 @@ from scipy.optimize import brentq, curve_fit
 
 from hybrid.core.box import Box
 from hybrid.core.rk4 import rk4_step
+from hybrid.flows.elastic import HOLIAN_LJ, moduli, standing_wave
 from sph import (LinearEOS, SPHParams, SPHState, SPHSystem, WeightFunction, elastic, lattice_mass,
                  square_lattice, unpack)
 from sph.material import RATE_JAUMANN, history_rate
 
-RHO0, C11, C12, C66 = 0.9164864, 74.2354, 24.7451, 24.7451
+MATERIAL = {"rho": 0.9164864, "C11": 74.2354, "C12": 24.7451, "C66": 24.7451}
+RHO0, C11, C12, C66 = MATERIAL["rho"], MATERIAL["C11"], MATERIAL["C12"], MATERIAL["C66"]
 K2 = 0.5 * (C11 + C12)
 EOS = LinearEOS(K2, RHO0)
 #: Cubic spline with full range 2.5 spacings (the range with the smallest lattice dispersion).
@@ -67,40 +69,16 @@ def strip(n_lambda, ny=4, spacing=1.0):
     return x, lattice_mass(W, spacing, RHO0), Box([n_lambda * spacing, ny * spacing])
 
 
-def standing_wave_speed(n_lambda, transverse, periods=3, per_period=40, amp=1e-4):
-    """Phase speed of a standing plane wave v = a sin(kx) (along x or y), one wavelength
-    n_lambda spacings along a periodic strip: the frequency fitted to the mode's amplitude."""
-    x, m, box = strip(n_lambda)
-    k = 2 * np.pi / box.lengths[0]
-    comp = 1 if transverse else 0
-    c_exp = np.sqrt((C66 if transverse else C11) / RHO0)
-    v = np.zeros_like(x)
-    v[:, comp] = amp * c_exp * np.sin(k * x[:, 0])
-    law = elastic(C66)
-    st = SPHState(x, v, 0.0, m, box, h=law.initial_history(len(x), 2, RHO0))
-    sys = SPHSystem(st, SPHParams(W, EOS, law=law))
-    y = st.pack()
-    period = 2 * np.pi / (k * c_exp)
-    per_period = max(per_period, int(np.ceil(period / sys.stable_step(y).dt)))
-    dt = period / per_period
-    proj = np.sin(k * x[:, 0])
-    amps = [proj @ v[:, comp]]
-    for s in range(periods * per_period):
-        y = rk4_step(sys.rhs, s * dt, y, dt)
-        amps.append(proj @ unpack(y, len(x), 2, 5)[1][:, comp])
-    t = dt * np.arange(len(amps))
-    p = curve_fit(lambda t, a, w, ph: a * np.cos(w * t + ph), t, np.array(amps), p0=[amps[0], k * c_exp, 0.0])[0]
-    return abs(p[1]) / k, c_exp
-
-
 @pytest.mark.parametrize("transverse", [False, True])
 def test_plane_wave_speed_within_one_percent_at_32_spacings(transverse):
     """c_l = sqrt(C11/rho), c_t = sqrt(C66/rho) within 1% at lambda = 32 s; at 8 s the lattice
     dispersion slows it by more than 5% (the README table), so the test resolves the difference."""
-    c, c_exp = standing_wave_speed(32, transverse)
-    assert abs(c / c_exp - 1) < 0.01
-    c8, _ = standing_wave_speed(8, transverse)
-    assert c8 / c_exp - 1 < -0.05
+    w = standing_wave(32, transverse, MATERIAL, W)
+    assert np.isclose(w["c_expected"], np.sqrt((C66 if transverse else C11) / RHO0))
+    assert abs(w["c"] / w["c_expected"] - 1) < 0.01
+    assert abs(w["decay_per_period"]) < 1e-4
+    w8 = standing_wave(8, transverse, MATERIAL, W)
+    assert w8["c"] / w8["c_expected"] - 1 < -0.05
 
 
 def body(seed=2, nx=8, ny=6, jitter=0.05, vel=0.05):
@@ -146,6 +124,15 @@ def test_stable_step_uses_the_longitudinal_elastic_wave_speed():
     st = SPHState(x, 0.0, 0.0, m, box, h=law.initial_history(len(x), 2, RHO0))
     est = SPHSystem(st, SPHParams(W, EOS, law=law)).stable_step(st.pack())
     assert np.isclose(est.sound, 0.4 * W.dr / np.sqrt(C11 / RHO0), rtol=1e-6)
+
+
+def test_the_md_constants_enter_as_the_2d_moduli():
+    """mu = C66, K_2 = (C11 + C12)/2, E_2 = (C11^2 - C12^2)/C11, and the library's default material
+    is the Holian-LJ crystal at kT = 0; K_2 + mu = C11 for this isotropic crystal (C66 = (C11 - C12)/2)."""
+    md = moduli(C11, C12, C66)
+    assert md == {"mu": C66, "K2": K2, "E2": (C11 ** 2 - C12 ** 2) / C11}
+    assert HOLIAN_LJ == MATERIAL
+    assert np.isclose(md["K2"] + md["mu"], C11, rtol=1e-6)
 
 
 def test_bad_elastic_parameters_are_refused_with_the_parameter_named():

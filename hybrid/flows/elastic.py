@@ -1,0 +1,138 @@
+r"""Elastic-solid checks of the SPH engine: plane standing waves and the clamped plate.
+
+The material is the 2D crystal of ``hybrid solid props`` (reduced units eps = sigma = m = 1;
+default: Holian-LJ at kT = 0, :data:`HOLIAN_LJ`).  Its constants enter the SPH solid
+(:func:`sph.material.elastic`) as
+
+* shear modulus :math:`\mu = C_{66}`,
+* bulk modulus :math:`K_2 = (C_{11} + C_{12})/2` of the pressure
+  :math:`P = K_2(\rho/\rho_0 - 1)` (:class:`sph.eos.LinearEOS`), so that
+  :math:`c_l^2 = (K_2 + \mu)/\rho = C_{11}/\rho` and :math:`c_t^2 = C_{66}/\rho`,
+* where a Young's modulus appears (the plate), the 2D one,
+  :math:`E_2 = (C_{11}^2 - C_{12}^2)/C_{11}` (uniaxial stress, :math:`\sigma_{yy} = 0`).
+
+:func:`standing_wave` measures the phase speed of a plane wave of wavelength
+:math:`\lambda` on a square lattice of spacing ``s`` (one wavelength along a periodic
+strip, a few rows across; the frequency fitted to the mode's amplitude over a few
+periods).  :func:`cantilever` measures the first frequency of a plate of length ``L``
+and thickness ``H`` clamped at ``x = 0`` (three columns of programmed particles at
+rest), started with the velocity of its first mode (Gray, Monaghan and Swift 2001,
+section 5.3), against thin-plate theory :math:`\omega = 1.875^2\sqrt{E_2H^2/(12\rho L^4)}`,
+and the decay of the mode's amplitude per period.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import curve_fit
+
+from hybrid.core.box import Box
+from hybrid.core.rk4 import rk4_step
+
+#: Holian-LJ triangular crystal at kT = 0 (``hybrid solid props --potential holian-lj --kT 0``).
+HOLIAN_LJ = {"rho": 0.9164864, "C11": 74.2354, "C12": 24.7451, "C66": 24.7451}
+#: First root of 1 + cos(kL) cosh(kL) = 0.
+BETA1 = 1.875104068711961
+
+
+def moduli(C11: float, C12: float, C66: float) -> dict:
+    """The 2D moduli of the module docstring: mu, K_2, E_2."""
+    return {"mu": C66, "K2": 0.5 * (C11 + C12), "E2": (C11 ** 2 - C12 ** 2) / C11}
+
+
+def material(mat: dict, **options):
+    """``(eos, law)`` of the SPH solid for constants ``mat`` (keys rho, C11, C12, C66)."""
+    from sph import LinearEOS, elastic
+
+    md = moduli(mat["C11"], mat["C12"], mat["C66"])
+    return LinearEOS(md["K2"], mat["rho"]), elastic(md["mu"], **options)
+
+
+def _fit_frequency(t, a, omega0):
+    """Angular frequency and decay rate of ``a(t) = A cos(omega t + phi) exp(-gamma t)``."""
+    f = lambda s, A, w, ph, g: A * np.cos(w * s + ph) * np.exp(-g * s)  # s = omega0 t, a / max|a|
+    a = a / np.abs(a).max()
+    p = curve_fit(f, omega0 * t, a, p0=[a[0], 1.0, 0.0, 0.0])[0]
+    return abs(p[1]) * omega0, p[3] * omega0
+
+
+def standing_wave(n_lambda: int, transverse: bool, mat: dict = HOLIAN_LJ, kernel=None, rows: int = 4,
+                  periods: int = 3, per_period: int = 40, amplitude: float = 1e-4, **options) -> dict:
+    """Phase speed ``c`` of a standing wave ``v = a c sin(kx)`` (along y if ``transverse``),
+    wavelength ``n_lambda`` spacings, and the expected ``sqrt(C11/rho)`` or ``sqrt(C66/rho)``."""
+    from sph import SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
+
+    W = kernel or WeightFunction("monaghan", 2.5, 2)
+    eos, law = material(mat, **options)
+    rho = mat["rho"]
+    x = square_lattice(n_lambda, rows, 1.0)
+    k = 2 * np.pi / n_lambda
+    comp = 1 if transverse else 0
+    c_exp = float(np.sqrt((mat["C66"] if transverse else mat["C11"]) / rho))
+    v = np.zeros_like(x)
+    v[:, comp] = amplitude * c_exp * np.sin(k * x[:, 0])
+    st = SPHState(x, v, 0.0, lattice_mass(W, 1.0, rho), Box([n_lambda, rows]),
+                  h=law.initial_history(len(x), 2, rho))
+    sys = SPHSystem(st, SPHParams(W, eos, law=law))
+    y = st.pack()
+    period = 2 * np.pi / (k * c_exp)
+    per_period = max(per_period, int(np.ceil(period / sys.stable_step(y).dt)))
+    dt = period / per_period
+    proj = np.sin(k * x[:, 0])
+    amps = [proj @ v[:, comp]]
+    for s in range(periods * per_period):
+        y = rk4_step(sys.rhs, s * dt, y, dt)
+        amps.append(proj @ unpack(y, len(x), 2, sys.n_history)[1][:, comp])
+    omega, decay = _fit_frequency(dt * np.arange(len(amps)), np.array(amps), k * c_exp)
+    return {"c": omega / k, "c_expected": c_exp, "wavelength_over_spacing": n_lambda,
+            "decay_per_period": 1.0 - np.exp(-decay * period)}
+
+
+def mode_shape(x, L):
+    """First clamped-free mode of a thin plate, 0 at the clamp, 2 at the free end."""
+    b = BETA1 / L
+    bl = BETA1
+    return ((np.cos(bl) + np.cosh(bl)) * (np.cosh(b * x) - np.cos(b * x))
+            + (np.sin(bl) - np.sinh(bl)) * (np.sinh(b * x) - np.sin(b * x))) / (np.cos(bl) + np.cosh(bl))
+
+
+def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, periods: float = 2.0,
+               tip_speed: float = 0.01, dt_factor: float = 1.0, progress=None, **options) -> dict:
+    """First frequency of a clamped plate ``length`` x ``thickness`` spacings (module docstring):
+    ``frequency`` (angular), ``frequency_expected``, ``decay_per_period`` of the mode's amplitude."""
+    from sph import SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
+
+    W = kernel or WeightFunction("monaghan", 2.5, 2)
+    eos, law = material(mat, **options)
+    rho = mat["rho"]
+    clamp_cols = int(np.ceil(W.dr))
+    margin = 2.0 * length
+    xy = square_lattice(length + clamp_cols, thickness, 1.0) + [1.0, margin]
+    xy[:, 0] -= clamp_cols + 1.0  # plate 0 < x < L, clamp -clamp_cols < x < 0
+    clamp = xy[:, 0] < 0
+    c_exp_l = np.sqrt(mat["C11"] / rho)
+    v = np.zeros_like(xy)
+    v[~clamp, 1] = 0.5 * tip_speed * c_exp_l * mode_shape(xy[~clamp, 0], length)
+    n = len(xy)
+    box = Box([length + clamp_cols + 2 * margin, thickness + 2 * margin], periodic=[False, False])
+    xy[:, 0] += margin
+    st = SPHState(xy, v, 0.0, lattice_mass(W, 1.0, rho), box, boundary=clamp,
+                  kT_wall=np.where(clamp, 1.0, np.nan), h=law.initial_history(n, 2, rho))
+    sys = SPHSystem(st, SPHParams(W, eos, law=law))
+    md = moduli(mat["C11"], mat["C12"], mat["C66"])
+    omega_exp = BETA1 ** 2 * np.sqrt(md["E2"] * thickness ** 2 / (12 * rho * length ** 4))
+    y = st.pack()
+    dt = dt_factor * sys.stable_step(y).dt
+    period = 2 * np.pi / omega_exp
+    nsteps = int(np.ceil(periods * period / dt))
+    shape = np.where(clamp, 0.0, mode_shape(xy[:, 0] - margin, length))
+    amps = [shape @ v[:, 1]]
+    for s in range(nsteps):
+        y = rk4_step(sys.rhs, s * dt, y, dt)
+        amps.append(shape @ unpack(y, n, 2, sys.n_history)[1][:, 1])
+        if progress is not None:
+            progress(s + 1, nsteps)
+    omega, decay = _fit_frequency(dt * np.arange(len(amps)), np.array(amps), omega_exp)
+    return {"frequency": omega, "frequency_expected": float(omega_exp), "length": length,
+            "thickness": thickness, "decay_per_period": 1.0 - np.exp(-decay * 2 * np.pi / omega),
+            "steps": nsteps, "dt": dt}
