@@ -6,6 +6,8 @@ moduli mu = C66 and K_2 = (C11 + C12)/2 in a linear EOS P = K_2 (rho/rho0 - 1), 
 c_l^2 = (K_2 + mu)/rho = C11/rho and c_t^2 = C66/rho.
 """
 
+import json
+
 import numpy as np
 import pytest
 from scipy.linalg import expm
@@ -196,3 +198,35 @@ def test_uniaxial_tension_is_stable_and_uniform_with_the_artificial_stress():
     row_means = np.array([stress[rows == r, 0].mean() for r in np.unique(rows)])
     assert np.abs(row_means - 1).max() < 0.01
     assert abs(stress[:, 1].mean()) < 0.01
+
+
+def test_hybrid_run_elastic_wave_prints_the_speeds_as_json(capsys):
+    """`hybrid run examples/elastic_wave.toml --json`: one object with the issue's keys, speeds
+    within 1% of sqrt(C11/rho) and sqrt(C66/rho) at 32 spacings."""
+    from pathlib import Path
+
+    from hybrid.cli import main
+
+    case = Path(__file__).resolve().parents[1] / "examples" / "elastic_wave.toml"
+    assert main(["run", str(case), "--json"]) == 0
+    fig = json.loads(capsys.readouterr().out)
+    assert {"c_l", "c_t", "c_l_expected", "c_t_expected", "wavelength_over_spacing"} <= set(fig)
+    assert fig["wavelength_over_spacing"] == 32
+    assert np.isclose(fig["c_l_expected"], np.sqrt(C11 / RHO0)) and np.isclose(fig["c_t_expected"], np.sqrt(C66 / RHO0))
+    assert abs(fig["c_l"] / fig["c_l_expected"] - 1) < 0.01 and abs(fig["c_t"] / fig["c_t_expected"] - 1) < 0.01
+
+
+@pytest.mark.parametrize("text, line", [
+    ('case = "elastic_wave"\n[wave]\nwavelength = 32\nfoo = 1\n', "[wave] foo: unknown key"),
+    ('case = "elastic_wave"\n[wave]\nwavelength = 32\n[walls]\n', "walls: unknown key"),
+    ('case = "cantilever"\n[plate]\nlength = 30\nthickness = 4\n', "[plate] length: must be >= 40"),
+    ('case = "elastic_wave"\n[wave]\nwavelength = 32\n[law]\nalpha = -1\n', "[law] alpha: must be >= 0"),
+])
+def test_bad_elastic_case_files_exit_2_with_one_line(tmp_path, capsys, text, line):
+    from hybrid.cli import main
+
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert line in err and len(err.splitlines()) == 1

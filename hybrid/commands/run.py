@@ -2,7 +2,9 @@
 
 Cases (see :mod:`hybrid.flows.config` for the file format and ``examples/*.toml``):
 heat conduction between fixed walls, plane Couette flow (steady profile, viscous
-heating, start-up transient) and Rayleigh-Benard convection.  On an existing
+heating, start-up transient) and Rayleigh-Benard convection; and the SPH elastic
+solid's checks (:mod:`hybrid.flows.elastic`: elastic_wave, cantilever), which print
+their figures (``--json``: one object) and write no file.  On an existing
 output file the run continues from its last snapshot.  Exit status: 0 done,
 2 bad input (one line naming the key), 3 blow-up (the last good snapshot is kept).
 """
@@ -10,6 +12,7 @@ output file the run continues from its last snapshot.  Exit status: 0 done,
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 from pathlib import Path
 
@@ -23,6 +26,8 @@ def register(sub) -> None:
     p.add_argument("--steps", type=int, help="total steps (default [run] steps of the case)")
     p.add_argument("--no-plots", action="store_true", help="write no PNG files")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--json", action="store_true", help="elastic-solid cases (elastic_wave, cantilever): "
+                                                       "print the figures as one JSON object")
     p.set_defaults(handler=run_command,
                    on_interrupt="any snapshots written so far are kept in the output file; "
                                 "the same command continues from the last one")
@@ -70,6 +75,12 @@ def run_command(args: argparse.Namespace) -> int:
     from hybrid.commands import check_hdf5_input, check_output
     from hybrid.flows import config, output, runner, validation
 
+    from hybrid.flows import elastic
+
+    if elastic.is_case(args.case):  # the SPH solid's checks: figures only, no output file
+        fig = elastic.run_case(elastic.load_case(args.case))
+        print(json.dumps(fig) if args.json else "\n".join(elastic.report_lines(fig)))
+        return 0
     cfg = config.load(args.case)
     out = Path(args.out) if args.out else Path(Path(args.case).stem + ".h5")
     check_output(out, "--out")

@@ -23,11 +23,16 @@ and the decay of the mode's amplitude per period.
 
 from __future__ import annotations
 
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+
 import numpy as np
 from scipy.optimize import curve_fit
 
 from hybrid.core.box import Box
 from hybrid.core.rk4 import rk4_step
+from hybrid.flows.config import _number
 
 #: Holian-LJ triangular crystal at kT = 0 (``hybrid solid props --potential holian-lj --kT 0``).
 HOLIAN_LJ = {"rho": 0.9164864, "C11": 74.2354, "C12": 24.7451, "C66": 24.7451}
@@ -136,3 +141,162 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
     return {"frequency": omega, "frequency_expected": float(omega_exp), "length": length,
             "thickness": thickness, "decay_per_period": 1.0 - np.exp(-decay * 2 * np.pi / omega),
             "steps": nsteps, "dt": dt}
+
+
+# TOML cases (``hybrid run examples/elastic_wave.toml``, ``examples/cantilever.toml``) -------------
+#: Case names of the elastic solid; the other cases are the flows of :mod:`hybrid.flows.config`.
+CASES = ("elastic_wave", "cantilever")
+
+
+@dataclass(frozen=True)
+class MaterialConfig:
+    """[material]: the 2D constants and density (default Holian-LJ at kT = 0)."""
+
+    rho: float = HOLIAN_LJ["rho"]
+    C11: float = HOLIAN_LJ["C11"]
+    C12: float = HOLIAN_LJ["C12"]
+    C66: float = HOLIAN_LJ["C66"]
+
+    def __post_init__(self):
+        for key in ("rho", "C11", "C66"):
+            object.__setattr__(self, key, _number(key, getattr(self, key), low=0, low_open=True))
+        object.__setattr__(self, "C12", _number("C12", self.C12, high=self.C11))
+
+
+@dataclass(frozen=True)
+class LawConfig:
+    """[law]: the remedies of :func:`sph.material.elastic` (all off by default)."""
+
+    artificial_stress: float = 0.0
+    exponent: float = 4.0
+    alpha: float = 0.0
+    beta: float = 0.0
+
+    def __post_init__(self):
+        for key in ("artificial_stress", "alpha", "beta"):
+            object.__setattr__(self, key, _number(key, getattr(self, key), low=0))
+        object.__setattr__(self, "exponent", _number("exponent", self.exponent, low=0, low_open=True))
+
+    def options(self) -> dict:
+        opts = {"alpha": self.alpha, "beta": self.beta}
+        if self.artificial_stress > 0:
+            opts.update(artificial_stress=self.artificial_stress, exponent=self.exponent, spacing=1.0)
+        return opts
+
+
+@dataclass(frozen=True)
+class WaveConfig:
+    """[wave]: wavelength (in spacings), rows across the periodic strip, periods fitted, amplitude (of c)."""
+
+    wavelength: int
+    rows: int = 4
+    periods: int = 3
+    amplitude: float = 1e-4
+
+    def __post_init__(self):
+        object.__setattr__(self, "wavelength", _number("wavelength", self.wavelength, low=4, integer=True))
+        object.__setattr__(self, "rows", _number("rows", self.rows, low=1, integer=True))
+        object.__setattr__(self, "periods", _number("periods", self.periods, low=1, integer=True))
+        object.__setattr__(self, "amplitude", _number("amplitude", self.amplitude, low=0, low_open=True,
+                                                      high=0.01))
+
+
+@dataclass(frozen=True)
+class PlateConfig:
+    """[plate]: length and thickness (in spacings, length >= 10 thickness), periods run, tip speed (of c_l)."""
+
+    length: int
+    thickness: int
+    periods: float = 2.0
+    tip_speed: float = 0.01
+
+    def __post_init__(self):
+        object.__setattr__(self, "thickness", _number("thickness", self.thickness, low=2, integer=True))
+        object.__setattr__(self, "length", _number("length", self.length, low=10 * self.thickness, integer=True))
+        object.__setattr__(self, "periods", _number("periods", self.periods, low=1))
+        object.__setattr__(self, "tip_speed", _number("tip_speed", self.tip_speed, low=0, low_open=True,
+                                                      high=0.1))
+
+
+TABLES = {"elastic_wave": ("wave", WaveConfig), "cantilever": ("plate", PlateConfig)}
+
+
+@dataclass(frozen=True)
+class SolidCase:
+    """One elastic-solid case file: its tables as checked dataclasses."""
+
+    case: str
+    kernel: object
+    material: MaterialConfig
+    law: LawConfig
+    geometry: object
+    source: str = "<config>"
+
+
+def is_case(path) -> bool:
+    """Whether the TOML file at ``path`` names an elastic-solid case (False if unreadable: the flow
+    reader reports that)."""
+    try:
+        return tomllib.loads(Path(path).read_text()).get("case") in CASES
+    except (OSError, tomllib.TOMLDecodeError, UnicodeDecodeError):
+        return False
+
+
+def load_case(path) -> SolidCase:
+    """Read and check an elastic-solid case file: tables [kernel], [material], [law] (optional) and
+    [wave] (elastic_wave) or [plate] (cantilever); unknown keys refused, one line naming them."""
+    from hybrid.flows.config import KernelConfig, _build
+
+    path = Path(path)
+    name = path.name
+    data = tomllib.loads(path.read_text())
+    case = data.get("case")
+    if case not in CASES:
+        raise ValueError(f"{name}: case: must be one of {', '.join(CASES)}, got {case!r}")
+    table, cls = TABLES[case]
+    allowed = ("case", "kernel", "material", "law", table)
+    for key in data:
+        if key not in allowed:
+            raise ValueError(f"{name}: {key}: unknown key (allowed: {', '.join(allowed)})")
+    if table not in data:
+        raise ValueError(f"{name}: [{table}]: missing table")
+    kernel = _build(KernelConfig, data.get("kernel", {"name": "monaghan", "dr": 2.5}), f"{name}: [kernel]")
+    return SolidCase(case, kernel, _build(MaterialConfig, data.get("material", {}), f"{name}: [material]"),
+                     _build(LawConfig, data.get("law", {}), f"{name}: [law]"),
+                     _build(cls, data[table], f"{name}: [{table}]"), str(path))
+
+
+def run_case(cfg: SolidCase) -> dict:
+    """The figures of a case: wave speeds (keys c_l, c_t, c_l_expected, c_t_expected,
+    wavelength_over_spacing, decay_l, decay_t) or the plate's (frequency, frequency_expected,
+    decay_per_period, length, thickness)."""
+    from sph import WeightFunction
+
+    W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
+    mat = {"rho": cfg.material.rho, "C11": cfg.material.C11, "C12": cfg.material.C12, "C66": cfg.material.C66}
+    g = cfg.geometry
+    if cfg.case == "elastic_wave":
+        out = {"wavelength_over_spacing": g.wavelength}
+        for mode, transverse in (("l", False), ("t", True)):
+            w = standing_wave(g.wavelength, transverse, mat, W, rows=g.rows, periods=g.periods,
+                              amplitude=g.amplitude, **cfg.law.options())
+            out[f"c_{mode}"], out[f"c_{mode}_expected"] = float(w["c"]), w["c_expected"]
+            out[f"decay_{mode}"] = float(w["decay_per_period"])
+        return out
+    r = cantilever(g.length, g.thickness, mat, W, periods=g.periods, tip_speed=g.tip_speed, **cfg.law.options())
+    return {"frequency": float(r["frequency"]), "frequency_expected": r["frequency_expected"],
+            "decay_per_period": float(r["decay_per_period"]), "length": g.length, "thickness": g.thickness}
+
+
+def report_lines(fig: dict) -> list[str]:
+    """Human-readable figures of :func:`run_case`."""
+    if "c_l" in fig:
+        return [f"elastic wave, lambda = {fig['wavelength_over_spacing']} spacings: c_l = {fig['c_l']:.5g} "
+                f"(expected sqrt(C11/rho) = {fig['c_l_expected']:.5g}, {fig['c_l'] / fig['c_l_expected'] - 1:+.3%}), "
+                f"c_t = {fig['c_t']:.5g} (expected sqrt(C66/rho) = {fig['c_t_expected']:.5g}, "
+                f"{fig['c_t'] / fig['c_t_expected'] - 1:+.3%})",
+                f"  amplitude lost per period: longitudinal {fig['decay_l']:.3%}, transverse {fig['decay_t']:.3%}"]
+    return [f"cantilever plate {fig['length']} x {fig['thickness']} spacings: first frequency {fig['frequency']:.5g} "
+            f"(thin-plate theory {fig['frequency_expected']:.5g}, "
+            f"{fig['frequency'] / fig['frequency_expected'] - 1:+.2%}); amplitude lost per period "
+            f"{fig['decay_per_period']:.3%}"]
