@@ -102,7 +102,8 @@ def mode_shape(x, L):
 
 
 def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, periods: float = 2.0,
-               tip_speed: float = 0.01, dt_factor: float = 1.0, progress=None, **options) -> dict:
+               tip_speed: float = 0.01, dt_factor: float = 1.0, clamp_columns: int | None = None,
+               progress=None, **options) -> dict:
     """First frequency of a clamped plate ``length`` x ``thickness`` spacings (module docstring):
     ``frequency`` (angular), ``frequency_expected``, ``decay_per_period`` of the mode's amplitude."""
     from sph import SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
@@ -110,7 +111,7 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
     W = kernel or WeightFunction("monaghan", 2.5, 2)
     eos, law = material(mat, **options)
     rho = mat["rho"]
-    clamp_cols = int(np.ceil(W.dr))
+    clamp_cols = int(np.ceil(W.dr)) if clamp_columns is None else int(clamp_columns)
     margin = 2.0 * length
     xy = square_lattice(length + clamp_cols, thickness, 1.0) + [1.0, margin]
     xy[:, 0] -= clamp_cols + 1.0  # plate 0 < x < L, clamp -clamp_cols < x < 0
