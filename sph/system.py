@@ -13,8 +13,20 @@ r"""The SPH right-hand side: parameters, neighbour list upkeep, and per-particle
    stress law), accelerations (plus gravity), :math:`de/dt` (:mod:`sph.equations`) and
    the rates of the stress law's history values, if it has any.
 
+An elastic solid (:func:`sph.material.elastic`) may carry its density in the history
+(``density = 'continuity'``): then that density replaces the summation density
+:math:`\rho^\Sigma` in the equation of state and the pair sums, and the stress enters
+them as :math:`\sigma_i/(\rho_i\rho^\Sigma_i)` instead of :math:`\sigma_i/\rho_i^2`.
+With :math:`\langle\nabla v\rangle` normalised by :math:`\rho^\Sigma` this keeps the
+energy rate :math:`\sigma:\langle\nabla v\rangle/\rho` and makes the divergence of a
+linear stress field exact at a free surface too, where :math:`\rho^\Sigma` lacks the
+missing neighbours' share (a plate 40 x 4 spacings rang 17 % below theory with
+:math:`\sigma/\rho^2`, 7 % with this form).  Its artificial stress and viscosity are
+pair terms of :func:`sph.equations.solid_pair_terms`, evaluated only when the law asks.
+
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
-``de/dt = 0`` and a zero history rate (a solid's clamp excepted, :mod:`sph.material`).  :meth:`SPHSystem.pair_rates` splits the pair
+``de/dt = 0`` and a zero history rate (a solid's clamp excepted, :mod:`sph.material`).
+:meth:`SPHSystem.pair_rates` splits the pair
 terms of the last evaluation by particle groups (e.g. the momentum and energy that one
 group hands another, which the coupling's ledger books).  ``rhs(t, y)`` also takes a
 stack of states, shape (k, n_state), e.g. the perturbed copies of a Lyapunov calculation.
@@ -197,6 +209,11 @@ class SPHSystem:
         if state.h.shape[1] != nh:
             raise ValueError(f"h: the stress law '{params.law.name}' carries {nh} history values per "
                              f"particle, the state has {state.h.shape[1]} (use law.initial_history(n, dim))")
+        eps, _, dp = params.law.artificial_stress
+        if eps > 0 and state.dim != 2:
+            raise ValueError(f"artificial_stress: implemented in 2D only, the state is {state.dim}D")
+        if eps > 0 and not shape(params.kernel.code, dp / params.kernel.dr) > 0:
+            raise ValueError(f"spacing: must be < the weight function's range dr = {params.kernel.dr}, got {dp}")
         self.params = params
         self.n_history = nh
         self.kernel = params.kernel
@@ -354,11 +371,7 @@ class SPHSystem:
         alpha, beta = law.artificial_viscosity
         R, w_dp = self._R, 0.0
         if eps > 0:
-            if self.dim != 2:
-                raise ValueError(f"artificial_stress: implemented in 2D only, the system is {self.dim}D")
             w_dp = shape(k.code, dp / k.dr)
-            if not w_dp > 0:
-                raise ValueError(f"spacing: must be < the kernel range dr = {k.dr}, got {dp}")
             artificial_stress_tensor(eps, self._S, R)
         c = self._c
         if alpha > 0 or beta > 0:

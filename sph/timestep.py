@@ -9,7 +9,10 @@ radius of the weight function:
     dt_\mathrm{cond} = C_\chi\,\frac{dr^2}{\chi},\qquad
     dt_\mathrm{force} = C_a\sqrt{dr/|a|},
 
-with :math:`\nu = \max(\eta, \eta_b)/\rho`, :math:`\chi = \kappa/(\rho c_v)`.
+with :math:`\nu = \max(\eta, \eta_b)/\rho`, :math:`\chi = \kappa/(\rho c_v)`; for an
+elastic solid ``c`` is the longitudinal wave speed, :math:`c_l^2 = c^2 + 2(1 - 1/d)\mu/\rho`
+(:meth:`sph.SPHSystem.stable_step`; the solid's checks run at or below it, its margin was not
+measured).
 The constants (:math:`C_s = 0.4`, :math:`C_\nu = 0.25`, :math:`C_\chi = 0.06`,
 :math:`C_a = 0.25`) were set against the measured RK4 stability limits of a
 perturbed 10 x 10 square lattice (ideal gas, ``dr`` = 2 and 3 spacings, all three

@@ -230,3 +230,39 @@ def test_bad_elastic_case_files_exit_2_with_one_line(tmp_path, capsys, text, lin
     assert main(["run", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert line in err and len(err.splitlines()) == 1
+
+
+def test_artificial_stress_tensor_is_minus_epsilon_times_the_tensile_principal_stresses():
+    """R = -eps sum_a max(sigma_a, 0) n_a n_a^T, against numpy's eigendecomposition."""
+    from sph.equations import artificial_stress_tensor
+
+    rng = np.random.default_rng(7)
+    s = rng.normal(size=(50, 2, 2))
+    s = s + s.transpose(0, 2, 1)
+    s[0] = np.diag([2.0, 2.0])  # equal principal stresses
+    s[1] = np.diag([-1.0, -3.0])  # all compressive: no artificial stress
+    R = np.empty_like(s)
+    artificial_stress_tensor(0.3, s, R)
+    lam, vec = np.linalg.eigh(s)
+    expected = -0.3 * np.einsum("iak,ik,ibk->iab", vec, np.maximum(lam, 0.0), vec)
+    np.testing.assert_allclose(R, expected, rtol=0, atol=1e-13)
+    assert np.all(R[1] == 0.0)
+
+
+def test_artificial_stress_refuses_3d_and_a_spacing_beyond_the_range():
+    x = np.array([[0.5, 0.5, 0.5]])
+    law = elastic(C66, artificial_stress=0.3, spacing=1.0)
+    st = SPHState(x, 0.0, 0.0, 1.0, Box([4.0, 4.0, 4.0]), h=law.initial_history(1, 3, RHO0))
+    with pytest.raises(ValueError, match="artificial_stress: implemented in 2D only"):
+        SPHSystem(st, SPHParams(WeightFunction("monaghan", 2.5, 3), EOS, law=law))
+    xs, m, box = strip(8)
+    law = elastic(C66, artificial_stress=0.3, spacing=3.0)
+    with pytest.raises(ValueError, match="spacing: must be < the weight function's range"):
+        SPHSystem(SPHState(xs, 0.0, 0.0, m, box, h=law.initial_history(len(xs), 2, RHO0)), SPHParams(W, EOS, law=law))
+
+
+def test_artificial_viscosity_damps_the_longitudinal_wave():
+    """Monaghan's viscosity (alpha = 1, beta = 2) takes 11% of the amplitude per period at 32 spacings
+    (README); without it the wave keeps its amplitude (test above)."""
+    w = standing_wave(32, False, MATERIAL, W, alpha=1.0, beta=2.0)
+    assert 0.08 < w["decay_per_period"] < 0.15
