@@ -266,3 +266,16 @@ def test_artificial_viscosity_damps_the_longitudinal_wave():
     (README); without it the wave keeps its amplitude (test above)."""
     w = standing_wave(32, False, MATERIAL, W, alpha=1.0, beta=2.0)
     assert 0.08 < w["decay_per_period"] < 0.15
+
+
+def test_clamped_plate_rings_at_the_thin_plate_frequency():
+    """Plate 80 x 4 spacings (L/H = 20) clamped at one end, one period: omega within 3% of
+    1.875^2 sqrt(E_2 H^2 / (12 rho L^4)) with E_2 = (C11^2 - C12^2)/C11 (measured -0.3%), and
+    the mode loses less than 1% of its amplitude per period.  (At L/H = 10: 6.8% low, README.)"""
+    from hybrid.flows.elastic import cantilever
+
+    r = cantilever(80, 4, MATERIAL, W, periods=1.0)
+    E2 = (C11 ** 2 - C12 ** 2) / C11
+    assert np.isclose(r["frequency_expected"], 1.875104068711961 ** 2 * np.sqrt(E2 * 16 / (12 * RHO0 * 80 ** 4)))
+    assert abs(r["frequency"] / r["frequency_expected"] - 1) < 0.03
+    assert abs(r["decay_per_period"]) < 0.01
