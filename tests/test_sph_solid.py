@@ -279,3 +279,20 @@ def test_clamped_plate_rings_at_the_thin_plate_frequency():
     assert np.isclose(r["frequency_expected"], 1.875104068711961 ** 2 * np.sqrt(E2 * 16 / (12 * RHO0 * 80 ** 4)))
     assert abs(r["frequency"] / r["frequency_expected"] - 1) < 0.03
     assert abs(r["decay_per_period"]) < 0.01
+
+
+def test_mie_grueneisen_pressure_gives_the_same_longitudinal_wave():
+    """A Mie-Grueneisen EOS (sph.eos.MieGruneisen, the form `hybrid solid props` fits) whose cold
+    curve has the bulk modulus K_2 at rho0 (e_c = K_2/(2 rho0) x^2, x = rho/rho0 - 1, Gamma = 1):
+    its sound speed is sqrt(K_2/rho0) and the wave runs within 1% of sqrt(C11/rho) as with the
+    linear EOS.  Started at kT = 1e-4: at kT = 0 the RK4 truncation error of e - e_c(rho) gives
+    kT ~ -1e-9 in the first step, which the EOS refuses."""
+    from sph import MieGruneisen
+    from sph.eos import UnphysicalState
+
+    eos = MieGruneisen(RHO0, [0.0, 0.0, K2 / (2 * RHO0)], [1.0], c_v=2.0)
+    assert np.isclose(eos.sound_speed(RHO0, eos.energy(RHO0, 0.0)), np.sqrt(K2 / RHO0), rtol=1e-12)
+    w = standing_wave(32, False, MATERIAL, W, eos=eos, e=float(eos.energy(RHO0, 1e-4)))
+    assert abs(w["c"] / w["c_expected"] - 1) < 0.01
+    with pytest.raises(UnphysicalState, match="kT"):
+        standing_wave(32, False, MATERIAL, W, eos=eos, e=float(eos.energy(RHO0, 0.0)), periods=1)

@@ -62,13 +62,17 @@ def _fit_frequency(t, a, omega0):
 
 
 def standing_wave(n_lambda: int, transverse: bool, mat: dict = HOLIAN_LJ, kernel=None, rows: int = 4,
-                  periods: int = 3, per_period: int = 40, amplitude: float = 1e-4, **options) -> dict:
+                  periods: int = 3, per_period: int = 40, amplitude: float = 1e-4, eos=None, e: float = 0.0,
+                  **options) -> dict:
     """Phase speed ``c`` of a standing wave ``v = a c sin(kx)`` (along y if ``transverse``),
-    wavelength ``n_lambda`` spacings, and the expected ``sqrt(C11/rho)`` or ``sqrt(C66/rho)``."""
+    wavelength ``n_lambda`` spacings, and the expected ``sqrt(C11/rho)`` or ``sqrt(C66/rho)``.
+    ``eos`` (default the linear one of :func:`material`) and the initial specific energy ``e``
+    replace the pressure law, e.g. a :class:`sph.eos.MieGruneisen` fit."""
     from sph import SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
 
     W = kernel or WeightFunction("monaghan", 2.5, 2)
-    eos, law = material(mat, **options)
+    linear, law = material(mat, **options)
+    eos = linear if eos is None else eos
     rho = mat["rho"]
     x = square_lattice(n_lambda, rows, 1.0)
     k = 2 * np.pi / n_lambda
@@ -76,7 +80,7 @@ def standing_wave(n_lambda: int, transverse: bool, mat: dict = HOLIAN_LJ, kernel
     c_exp = float(np.sqrt((mat["C66"] if transverse else mat["C11"]) / rho))
     v = np.zeros_like(x)
     v[:, comp] = amplitude * c_exp * np.sin(k * x[:, 0])
-    st = SPHState(x, v, 0.0, lattice_mass(W, 1.0, rho), Box([n_lambda, rows]),
+    st = SPHState(x, v, e, lattice_mass(W, 1.0, rho), Box([n_lambda, rows]),
                   h=law.initial_history(len(x), 2, rho))
     sys = SPHSystem(st, SPHParams(W, eos, law=law))
     y = st.pack()
