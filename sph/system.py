@@ -18,10 +18,13 @@ An elastic solid (:func:`sph.material.elastic`) may carry its density in the his
 :math:`\rho^\Sigma` in the equation of state and the pair sums, and the stress enters
 them as :math:`\sigma_i/(\rho_i\rho^\Sigma_i)` instead of :math:`\sigma_i/\rho_i^2`.
 With :math:`\langle\nabla v\rangle` normalised by :math:`\rho^\Sigma` this keeps the
-energy rate :math:`\sigma:\langle\nabla v\rangle/\rho` and makes the divergence of a
-linear stress field exact at a free surface too, where :math:`\rho^\Sigma` lacks the
-missing neighbours' share (a plate 40 x 4 spacings rang 17 % below theory with
-:math:`\sigma/\rho^2`, 7 % with this form).  Its artificial stress and viscosity are
+energy rate :math:`\sigma:\langle\nabla v\rangle/\rho`; in the continuum limit of the pair
+sums (uniform :math:`\rho`) the force per mass is
+:math:`(\nabla\cdot\sigma + \sigma\cdot\nabla\rho^\Sigma/\rho^\Sigma)/\rho`, which is
+:math:`\nabla\cdot\sigma/\rho` at a traction-free surface, where :math:`\rho^\Sigma` lacks
+the missing neighbours' share, while :math:`\sigma/\rho^2` gives
+:math:`(\rho^\Sigma/\rho)\nabla\cdot\sigma/\rho` there (a plate 40 x 4 spacings rang 17 %
+below theory with :math:`\sigma/\rho^2`, 7 % with this form).  Its artificial stress and viscosity are
 pair terms of :func:`sph.equations.solid_pair_terms`, evaluated only when the law asks.
 
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
