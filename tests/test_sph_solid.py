@@ -271,7 +271,9 @@ def test_artificial_viscosity_damps_the_longitudinal_wave():
 def test_clamped_plate_rings_at_the_thin_plate_frequency():
     """Plate 80 x 4 spacings (L/H = 20) clamped at one end, one period: omega within 3% of
     1.875^2 sqrt(E_2 H^2 / (12 rho L^4)) with E_2 = (C11^2 - C12^2)/C11 (measured -0.3%), and
-    the mode loses less than 1% of its amplitude per period.  (At L/H = 10: 6.8% low, README.)"""
+    the mode loses less than 1% of its amplitude per period.  Not a converged result: at L/H = 10
+    the plate rings 6.8% (40 x 4), 7.6% (60 x 6) and 12.3% (80 x 8) low (README); this test
+    guards the figure, it does not show the method converges."""
     from hybrid.flows.elastic import cantilever
 
     r = cantilever(80, 4, MATERIAL, W, periods=1.0)
