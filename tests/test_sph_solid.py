@@ -298,3 +298,25 @@ def test_mie_grueneisen_pressure_gives_the_same_longitudinal_wave():
     assert abs(w["c"] / w["c_expected"] - 1) < 0.01
     with pytest.raises(UnphysicalState, match="kT"):
         standing_wave(32, False, MATERIAL, W, eos=eos, e=float(eos.energy(RHO0, 0.0)), periods=1)
+
+
+def test_solid_runs_at_the_stable_step_and_a_blow_up_names_the_step():
+    """A periodic strip with random velocities (0.5, about 0.06 c_l): 200 steps at the estimate stay
+    finite (measured: also at 3 times it); at 5 times it the state blows up within a few steps and
+    the checks' stepper says at which step, what to change (``hybrid run`` exits 3)."""
+    from hybrid.flows.elastic import SolidUnstable, _advance
+
+    x, m, box = strip(8)
+    law = elastic(C66)
+    v = np.random.default_rng(0).normal(0, 0.5, x.shape)
+    st = SPHState(x, v, 0.0, m, box, h=law.initial_history(len(x), 2, RHO0))
+    sys = SPHSystem(st, SPHParams(W, EOS, law=law))
+    y0 = st.pack()
+    dt = sys.stable_step(y0).dt
+    y = y0
+    for s in range(200):
+        y = _advance(sys, y, s * dt, dt, s + 1)
+    with pytest.raises(SolidUnstable, match=r"step \d+: the state is no longer finite .* reduce dt"):
+        y = y0
+        for s in range(50):
+            y = _advance(sys, y, s * 5 * dt, 5 * dt, s + 1)

@@ -78,7 +78,11 @@ def run_command(args: argparse.Namespace) -> int:
     from hybrid.flows import elastic
 
     if elastic.is_case(args.case):  # the SPH solid's checks: figures only, no output file
-        fig = elastic.run_case(elastic.load_case(args.case))
+        try:
+            fig = elastic.run_case(elastic.load_case(args.case))
+        except elastic.SolidUnstable as exc:
+            print(f"hybrid: unstable: {exc}", file=sys.stderr)
+            return 3
         print(json.dumps(fig) if args.json else "\n".join(elastic.report_lines(fig)))
         return 0
     cfg = config.load(args.case)

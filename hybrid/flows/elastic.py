@@ -53,6 +53,20 @@ def material(mat: dict, **options):
     return LinearEOS(md["K2"], mat["rho"]), elastic(md["mu"], **options)
 
 
+class SolidUnstable(RuntimeError):
+    """The state went non-finite (a blow-up); the message names the step and what to change."""
+
+
+def _advance(sys, y, t, dt, step):
+    """One RK4 step of ``sys`` from ``y``; :class:`SolidUnstable` if the result is not finite."""
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
+        y = rk4_step(sys.rhs, t, y, dt)
+    if not np.all(np.isfinite(y)):
+        raise SolidUnstable(f"step {step}: the state is no longer finite (dt = {dt:.4g}); reduce dt "
+                            f"or switch on the artificial stress or viscosity")
+    return y
+
+
 def _fit_frequency(t, a, omega0):
     """Angular frequency and decay rate of ``a(t) = A cos(omega t + phi) exp(-gamma t)``."""
     f = lambda s, A, w, ph, g: A * np.cos(w * s + ph) * np.exp(-g * s)  # s = omega0 t, a / max|a|
@@ -90,7 +104,7 @@ def standing_wave(n_lambda: int, transverse: bool, mat: dict = HOLIAN_LJ, kernel
     proj = np.sin(k * x[:, 0])
     amps = [proj @ v[:, comp]]
     for s in range(periods * per_period):
-        y = rk4_step(sys.rhs, s * dt, y, dt)
+        y = _advance(sys, y, s * dt, dt, s + 1)
         amps.append(proj @ unpack(y, len(x), 2, sys.n_history)[1][:, comp])
     omega, decay = _fit_frequency(dt * np.arange(len(amps)), np.array(amps), k * c_exp)
     return {"c": omega / k, "c_expected": c_exp, "wavelength_over_spacing": n_lambda,
@@ -138,7 +152,7 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
     shape = np.where(clamp, 0.0, mode_shape(xy[:, 0] - margin, length))
     amps = [shape @ v[:, 1]]
     for s in range(nsteps):
-        y = rk4_step(sys.rhs, s * dt, y, dt)
+        y = _advance(sys, y, s * dt, dt, s + 1)
         amps.append(shape @ unpack(y, n, 2, sys.n_history)[1][:, 1])
         if progress is not None:
             progress(s + 1, nsteps)
