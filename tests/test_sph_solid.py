@@ -11,7 +11,7 @@ import json
 import numpy as np
 import pytest
 from scipy.linalg import expm
-from scipy.optimize import brentq, curve_fit
+from scipy.optimize import brentq
 
 from hybrid.core.box import Box
 from hybrid.core.rk4 import rk4_step
