@@ -13,8 +13,23 @@ r"""The SPH right-hand side: parameters, neighbour list upkeep, and per-particle
    stress law), accelerations (plus gravity), :math:`de/dt` (:mod:`sph.equations`) and
    the rates of the stress law's history values, if it has any.
 
+An elastic solid (:func:`sph.material.elastic`) may carry its density in the history
+(``density = 'continuity'``): then that density replaces the summation density
+:math:`\rho^\Sigma` in the equation of state and the pair sums, and the stress enters
+them as :math:`\sigma_i/(\rho_i\rho^\Sigma_i)` instead of :math:`\sigma_i/\rho_i^2`.
+With :math:`\langle\nabla v\rangle` normalised by :math:`\rho^\Sigma` this keeps the
+energy rate :math:`\sigma:\langle\nabla v\rangle/\rho`; in the continuum limit of the pair
+sums (uniform :math:`\rho`) the force per mass is
+:math:`(\nabla\cdot\sigma + \sigma\cdot\nabla\rho^\Sigma/\rho^\Sigma)/\rho`, which is
+:math:`\nabla\cdot\sigma/\rho` at a traction-free surface, where :math:`\rho^\Sigma` lacks
+the missing neighbours' share, while :math:`\sigma/\rho^2` gives
+:math:`(\rho^\Sigma/\rho)\nabla\cdot\sigma/\rho` there (a plate 40 x 4 spacings rang 17 %
+below theory with :math:`\sigma/\rho^2`, 7 % with this form).  Its artificial stress and viscosity are
+pair terms of :func:`sph.equations.solid_pair_terms`, evaluated only when the law asks.
+
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
-``de/dt = 0`` and a zero history rate.  :meth:`SPHSystem.pair_rates` splits the pair
+``de/dt = 0`` and a zero history rate (a solid's clamp excepted, :mod:`sph.material`).
+:meth:`SPHSystem.pair_rates` splits the pair
 terms of the last evaluation by particle groups (e.g. the momentum and energy that one
 group hands another, which the coupling's ledger books).  ``rhs(t, y)`` also takes a
 stack of states, shape (k, n_state), e.g. the perturbed copies of a Lyapunov calculation.
@@ -34,13 +49,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from hybrid.core.box import wrap_inplace
-from hybrid.core.kernels import WeightFunction
+from hybrid.core.kernels import WeightFunction, shape
 from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
 
 from .boundaries import WALL_ENERGY_RULES, boundary_energies, wall_contacts
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (compression_work, momentum_energy, pair_subset, scalar_gradient, stress_over_rho2,
-                        summation_density)
+from .equations import (artificial_stress_tensor, compression_work, momentum_energy, pair_subset,
+                        scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density)
 from .material import STRESS_NONE, Material, StressLaw, history_rate, newtonian
 from .state import SPHState, history, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
@@ -197,6 +212,11 @@ class SPHSystem:
         if state.h.shape[1] != nh:
             raise ValueError(f"h: the stress law '{params.law.name}' carries {nh} history values per "
                              f"particle, the state has {state.h.shape[1]} (use law.initial_history(n, dim))")
+        eps, _, dp = params.law.artificial_stress
+        if eps > 0 and state.dim != 2:
+            raise ValueError(f"artificial_stress: implemented in 2D only, the state is {state.dim}D")
+        if eps > 0 and not shape(params.kernel.code, dp / params.kernel.dr) > 0:
+            raise ValueError(f"spacing: must be < the weight function's range dr = {params.kernel.dr}, got {dp}")
         self.params = params
         self.n_history = nh
         self.kernel = params.kernel
@@ -220,6 +240,8 @@ class SPHSystem:
         self._acc = np.empty((n, d))
         self._de = np.empty(n)
         self._dh = np.empty((n, nh))
+        self._R = np.zeros((n, d, d))
+        self._c = np.zeros(n)
         self._last = None
 
     @property
@@ -308,14 +330,20 @@ class SPHSystem:
         Pb = p.background_pressure
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
                                   shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv)
+        rho_s = rho  # the stress enters the pair sums as sigma / rho^2 (sigma / (rho rho_s), below)
+        if law.density == "continuity":  # the law's carried density replaces the summation density
+            rho = np.ascontiguousarray(h[:, self.dim * self.dim])
+            rho_s = np.sqrt(rho * rho_s)
+        self._rho_stress = rho_s
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
-        stress_over_rho2(P - Pb if Pb else P, rho, self._gv, eta, eta_b, stress, law.stress, h, self._S)
+        stress_over_rho2(P - Pb if Pb else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
         isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
-        self._last = (v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work)
+        solid = self._solid_terms(rho, e) if law.pair_terms else None
+        self._last = (v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid)
         self._pair_terms(cp, self._acc, self._de)
         if nh:
             history_rate(law.rate, law.params, self._gv, h, self._boundary, self._dh)
@@ -328,13 +356,31 @@ class SPHSystem:
 
     def _pair_terms(self, pairs, acc: np.ndarray, de: np.ndarray) -> None:
         """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation."""
-        v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work = self._last
+        v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid = self._last
         m = self._m
         momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de)
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:
             pair_viscosity(*pairs, v, m, rho, eta, eta_b, eps2, acc, de)
+        if solid is not None:
+            k = self.kernel
+            solid_pair_terms(*pairs, v, m, rho, k.code, k.dr, *solid, acc, de)
+
+    def _solid_terms(self, rho: np.ndarray, e: np.ndarray):
+        """Arguments of :func:`solid_pair_terms` after ``dr``: artificial stress and viscosity (cell order)."""
+        law, k = self.params.law, self.kernel
+        eps, n, dp = law.artificial_stress
+        alpha, beta = law.artificial_viscosity
+        R, w_dp = self._R, 0.0
+        if eps > 0:
+            w_dp = shape(k.code, dp / k.dr)
+            artificial_stress_tensor(eps, self._S, R)
+        c = self._c
+        if alpha > 0 or beta > 0:
+            with self._naming(None, self._perm):
+                c = np.asarray(self.params.eos.sound_speed(rho, e), dtype=np.float64)
+        return w_dp, n, R, alpha, beta, c
 
     def pair_rates(self, label: np.ndarray, a: int, b: int) -> tuple[np.ndarray, np.ndarray]:
         r"""``dv/dt`` (n, dim) and ``de/dt`` (n,) that the pairs joining label ``a`` to label ``b`` give.
@@ -421,7 +467,7 @@ class SPHSystem:
         u = self._unsort
         return Fields(rho=u(rho), e=u(e), P=u(P), kT=u(kT), c=u(c), eta=u(eta), eta_bulk=u(eta_b),
                       kappa=u(kappa), grad_v=u(self._gv), grad_kT=u(self._gT),
-                      stress=u(self._S * (rho * rho)[:, None, None]
+                      stress=u(self._S * (self._rho_stress ** 2)[:, None, None]
                                - self.params.background_pressure * np.eye(self.dim)),
                       heat_flux=u(-kappa[:, None] * self._gT), accel=u(self._acc), de_dt=u(self._de),
                       active=u(live), pairs=int(pairs))
@@ -433,10 +479,12 @@ class SPHSystem:
         fl = self.fluid
         with self._naming(fl):
             cv = np.asarray(self.params.eos.heat_capacity(f.rho[fl], f.e[fl]), dtype=np.float64)
+        mu = self.params.law.shear_modulus  # elastic waves: c_l^2 = c^2 + 2 (1 - 1/d) mu / rho
+        c = np.sqrt(f.c[fl] ** 2 + 2.0 * (1.0 - 1.0 / self.dim) * mu / f.rho[fl]) if mu else f.c[fl]
         nu = np.maximum(f.eta, f.eta_bulk)[fl] / f.rho[fl]
         if self.params.viscosity == "pair":  # the conduction operator's limit (sph.viscosity)
             nu = pair_diffusivity(f.eta[fl], f.eta_bulk[fl], f.rho[fl], self.dim) * (C_VISCOUS / C_CONDUCTIVE)
-        return stable_step(self.kernel.dr, f.c[fl], np.linalg.norm(v[fl], axis=1), nu,
+        return stable_step(self.kernel.dr, c, np.linalg.norm(v[fl], axis=1), nu,
                            f.kappa[fl] / (f.rho[fl] * cv), np.linalg.norm(f.accel[fl], axis=1))
 
     # conserved quantities ----------------------------------------------------

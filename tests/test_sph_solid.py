@@ -1,0 +1,322 @@
+"""Elastic solid (sph.material.elastic): hypoelastic Jaumann-rate law, waves, conservation, tension.
+
+Material: the Holian-LJ triangular crystal at kT = 0 (reduced units eps = sigma = m = 1),
+rho = 0.9164864, C11 = 74.2354, C12 = C66 = 24.7451 (``hybrid solid props``), with the 2D
+moduli mu = C66 and K_2 = (C11 + C12)/2 in a linear EOS P = K_2 (rho/rho0 - 1), so that
+c_l^2 = (K_2 + mu)/rho = C11/rho and c_t^2 = C66/rho.
+"""
+
+import json
+
+import numpy as np
+import pytest
+from scipy.linalg import expm
+from scipy.optimize import brentq
+
+from hybrid.core.box import Box
+from hybrid.core.rk4 import rk4_step
+from hybrid.flows.elastic import HOLIAN_LJ, moduli, standing_wave
+from sph import (LinearEOS, SPHParams, SPHState, SPHSystem, WeightFunction, elastic, lattice_mass,
+                 square_lattice, unpack)
+from sph.material import RATE_JAUMANN, history_rate
+
+MATERIAL = {"rho": 0.9164864, "C11": 74.2354, "C12": 24.7451, "C66": 24.7451}
+RHO0, C11, C12, C66 = MATERIAL["rho"], MATERIAL["C11"], MATERIAL["C12"], MATERIAL["C66"]
+K2 = 0.5 * (C11 + C12)
+EOS = LinearEOS(K2, RHO0)
+#: Cubic spline with full range 2.5 spacings (the range with the smallest lattice dispersion).
+W = WeightFunction("monaghan", 2.5, 2)
+
+
+def test_jaumann_rate_is_objective_under_rigid_rotation():
+    """v = omega x r: L = [[0, -w], [w, 0]], D = 0, so S(t) = R(t) S0 R(t)^T exactly; RK4 through
+    30 degrees of the rate kernel alone, per component to 1e-6 (2D; and 3D about an axis)."""
+    omega = 0.7
+    t_end = np.pi / 6 / omega
+    steps = 100
+    dt = t_end / steps
+    rng = np.random.default_rng(1)
+    for dim in (2, 3):
+        axis = np.array([0.0, 0.0, 1.0]) if dim == 2 else rng.normal(size=3) / np.sqrt(3)
+        W3 = omega * np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
+        L = W3[:dim, :dim]
+        gv = np.repeat(L.T[None], 3, axis=0).copy()  # gv[i, a, b] = dv_b/dx_a = L_ba
+        s0 = rng.normal(size=(3, dim, dim))
+        s0 = s0 + s0.transpose(0, 2, 1)
+        h = s0.reshape(3, dim * dim).copy()
+        out = np.empty_like(h)
+
+        def rate(t, y):
+            history_rate(RATE_JAUMANN, np.array([C66]), gv, y.reshape(h.shape), np.zeros(3, np.bool_), out)
+            return out.ravel().copy()
+
+        y = h.ravel()
+        for k in range(steps):
+            y = rk4_step(rate, k * dt, y, dt)
+        R = expm(L * t_end)
+        exact = np.einsum("ab,ibc,dc->iad", R, s0, R)
+        np.testing.assert_allclose(y.reshape(3, dim, dim), exact, rtol=0, atol=1e-6 * np.abs(s0).max())
+
+
+def test_jaumann_rate_of_a_pure_shear_is_twice_mu_times_the_deviatoric_strain_rate():
+    """S = 0, L symmetric: dS/dt = 2 mu (D - tr D I / d), by hand for one gradient."""
+    L = np.array([[0.3, 0.1], [0.1, -0.1]])
+    out = np.empty((1, 4))
+    history_rate(RATE_JAUMANN, np.array([2.0]), L.T[None].copy(), np.zeros((1, 4)), np.zeros(1, np.bool_), out)
+    np.testing.assert_allclose(out.reshape(2, 2), 4.0 * (L - 0.1 * np.eye(2)), rtol=1e-15)
+
+
+def strip(n_lambda, ny=4, spacing=1.0):
+    x = square_lattice(n_lambda, ny, spacing)
+    return x, lattice_mass(W, spacing, RHO0), Box([n_lambda * spacing, ny * spacing])
+
+
+@pytest.mark.parametrize("transverse", [False, True])
+def test_plane_wave_speed_within_one_percent_at_32_spacings(transverse):
+    """c_l = sqrt(C11/rho), c_t = sqrt(C66/rho) within 1% at lambda = 32 s; at 8 s the lattice
+    dispersion slows it by more than 5% (the README table), so the test resolves the difference."""
+    w = standing_wave(32, transverse, MATERIAL, W)
+    assert np.isclose(w["c_expected"], np.sqrt((C66 if transverse else C11) / RHO0))
+    assert abs(w["c"] / w["c_expected"] - 1) < 0.01
+    assert abs(w["decay_per_period"]) < 1e-4
+    w8 = standing_wave(8, transverse, MATERIAL, W)
+    assert w8["c"] / w8["c_expected"] - 1 < -0.05
+
+
+def body(seed=2, nx=8, ny=6, jitter=0.05, vel=0.05):
+    """A free jittered block (no periodic neighbours) with random velocities and stresses."""
+    rng = np.random.default_rng(seed)
+    x = square_lattice(nx, ny, 1.0) + rng.normal(0, jitter, (nx * ny, 2)) + 10.0
+    c_l = np.sqrt(C11 / RHO0)
+    v = rng.normal(0, vel * c_l, x.shape)
+    s = rng.normal(0, 0.02 * C66, (nx * ny, 2, 2))
+    s = s + s.transpose(0, 2, 1)
+    rho = RHO0 * rng.uniform(0.98, 1.02, nx * ny)
+    return SPHState(x, v, 0.0, lattice_mass(W, 1.0, RHO0), Box([40.0, 40.0]), h=np.column_stack([s.reshape(-1, 4), rho]))
+
+
+@pytest.mark.parametrize("options", [{}, {"artificial_stress": 0.3, "spacing": 1.0, "alpha": 1.0, "beta": 2.0},
+                                     {"density": "summation"}])
+def test_isolated_body_conserves_momentum_and_energy_to_rk4_order(options):
+    """Momentum to round-off; the energy error of RK4 falls as dt^4 (ratio 14-16 measured on halving
+    80 -> 160 steps; at 10 -> 20 steps the error still changes sign)."""
+    st = body()
+    law = elastic(C66, **options)
+    st.h = st.h[:, :law.n_history(2)]
+    sys = SPHSystem(st, SPHParams(W, EOS, law=law))
+    y0 = st.pack()
+    t_end = 0.5
+    tot0 = sys.totals(y0)
+    errors = []
+    for nsteps in (80, 160):
+        y, dt = y0.copy(), t_end / nsteps
+        for s in range(nsteps):
+            y = rk4_step(sys.rhs, s * dt, y, dt)
+        tot = sys.totals(y)
+        p_scale = tot0["mass"] * np.abs(unpack(y0, st.n, 2, law.n_history(2))[1]).max()
+        np.testing.assert_allclose(tot["momentum"], tot0["momentum"], rtol=0, atol=1e-14 * p_scale)
+        errors.append(abs(tot["energy"] - tot0["energy"]))
+    assert errors[1] > 0 and 11 < errors[0] / errors[1] < 21
+
+
+def test_stable_step_uses_the_longitudinal_elastic_wave_speed():
+    """dt_sound = 0.4 dr / (c_l + |v|) with c_l^2 = c^2 + mu/rho (2D) = C11/rho at rest."""
+    x, m, box = strip(8)
+    law = elastic(C66)
+    st = SPHState(x, 0.0, 0.0, m, box, h=law.initial_history(len(x), 2, RHO0))
+    est = SPHSystem(st, SPHParams(W, EOS, law=law)).stable_step(st.pack())
+    assert np.isclose(est.sound, 0.4 * W.dr / np.sqrt(C11 / RHO0), rtol=1e-6)
+
+
+def test_the_md_constants_enter_as_the_2d_moduli():
+    """mu = C66, K_2 = (C11 + C12)/2, E_2 = (C11^2 - C12^2)/C11, and the library's default material
+    is the Holian-LJ crystal at kT = 0; K_2 + mu = C11 for this isotropic crystal (C66 = (C11 - C12)/2)."""
+    md = moduli(C11, C12, C66)
+    assert md == {"mu": C66, "K2": K2, "E2": (C11 ** 2 - C12 ** 2) / C11}
+    assert HOLIAN_LJ == MATERIAL
+    assert np.isclose(md["K2"] + md["mu"], C11, rtol=1e-6)
+
+
+def test_bad_elastic_parameters_are_refused_with_the_parameter_named():
+    for kwargs, name in (({"mu": -1.0}, "mu"), ({"mu": 1.0, "artificial_stress": 0.3}, "spacing"),
+                         ({"mu": 1.0, "alpha": -1.0}, "alpha")):
+        with pytest.raises(ValueError, match=name):
+            elastic(**kwargs)
+
+
+def uniaxial_stretch(strain):
+    """Stretches (lambda_x, lambda_y), density and S_xx of hypoelastic uniaxial stress: S_xx = -S_yy =
+    mu ln(lambda_x/lambda_y) (the Jaumann law integrated along the stretch), rho = rho0/(lambda_x lambda_y),
+    lambda_y from sigma_yy = -P + S_yy = 0; then sigma_xx = 2 S_xx."""
+    lx = 1.0 + strain
+    ly = brentq(lambda ly: -K2 * (1 / (lx * ly) - 1) - C66 * np.log(lx / ly), 0.8, 1.0)
+    return lx, ly, RHO0 / (lx * ly), C66 * np.log(lx / ly)
+
+
+def tension(options, nx=16, ny=8, strain=0.05, jitter=0.02, transits=20, seed=5):
+    """A strip periodic along x, free lateral surfaces, stretched to ``strain`` in uniaxial stress,
+    positions jittered by up to ``jitter`` spacings, held for ``transits`` lateral transit times:
+    the smallest pair distance (in spacings) over the run, and sigma_xx, sigma_yy (time averages over
+    the second half) per particle in units of sigma_xx, with the rows' heights."""
+    lx, ly, rho, sxx = uniaxial_stretch(strain)
+    rng = np.random.default_rng(seed)
+    x = (square_lattice(nx, ny, 1.0) + rng.uniform(-jitter, jitter, (nx * ny, 2))) * [lx, ly] + [0.0, 5.0]
+    law = elastic(C66, **options)
+    h = law.initial_history(nx * ny, 2, rho)
+    h[:, 0], h[:, 3] = sxx, -sxx
+    st = SPHState(x, 0.0, 0.0, lattice_mass(W, 1.0, RHO0), Box([nx * lx, ny + 10.0], periodic=[True, False]), h=h)
+    sys = SPHSystem(st, SPHParams(W, EOS, law=law))
+    y = st.pack()
+    t_end = transits * ny * ly / np.sqrt(C11 / RHO0)
+    nsteps = int(np.ceil(t_end / (0.5 * sys.stable_step(y).dt)))
+    dt, n, period = t_end / nsteps, nx * ny, nx * lx
+    dmin, stress = np.inf, np.zeros((n, 2))
+    for s in range(nsteps):
+        y = rk4_step(sys.rhs, s * dt, y, dt)
+        xs = unpack(y, n, 2, 5)[0]
+        d = xs[:, None, :] - xs[None, :, :]
+        d[..., 0] -= np.round(d[..., 0] / period) * period
+        dmin = min(dmin, np.sqrt((d ** 2).sum(-1) + 1e9 * np.eye(n)).min())
+        if s >= nsteps // 2:
+            sig = sys.fields(y).stress
+            stress += np.column_stack([sig[:, 0, 0], sig[:, 1, 1]])
+    return dmin / min(lx, ly), stress / (nsteps - nsteps // 2) / (2 * sxx), x[:, 1]
+
+
+def test_uniaxial_tension_is_stable_and_uniform_with_the_artificial_stress():
+    """5% strain, 2% jitter, 20 transit times.  Without the artificial stress the tensile instability
+    clumps particles (smallest distance < 0.1 spacing); with Monaghan's (epsilon = 0.3, n = 4) the
+    smallest distance stays above 0.9 spacing, the mean sigma_xx is the analytic one within 0.2%,
+    every row's mean within 1%, sigma_yy (free surfaces) below 1% of sigma_xx on average.  (Per
+    particle the jitter leaves a 2% spread, README.)"""
+    dmin, _, _ = tension({})
+    assert dmin < 0.1
+    dmin, stress, y0 = tension({"artificial_stress": 0.3, "spacing": 1.0})
+    assert dmin > 0.9
+    assert abs(stress[:, 0].mean() - 1) < 0.002
+    rows = np.round(y0 - y0.min()).astype(int)
+    row_means = np.array([stress[rows == r, 0].mean() for r in np.unique(rows)])
+    assert np.abs(row_means - 1).max() < 0.01
+    assert abs(stress[:, 1].mean()) < 0.01
+
+
+def test_hybrid_run_elastic_wave_prints_the_speeds_as_json(capsys):
+    """`hybrid run examples/elastic_wave.toml --json`: one object with the issue's keys, speeds
+    within 1% of sqrt(C11/rho) and sqrt(C66/rho) at 32 spacings."""
+    from pathlib import Path
+
+    from hybrid.cli import main
+
+    case = Path(__file__).resolve().parents[1] / "examples" / "elastic_wave.toml"
+    assert main(["run", str(case), "--json"]) == 0
+    fig = json.loads(capsys.readouterr().out)
+    assert {"c_l", "c_t", "c_l_expected", "c_t_expected", "wavelength_over_spacing"} <= set(fig)
+    assert fig["wavelength_over_spacing"] == 32
+    assert np.isclose(fig["c_l_expected"], np.sqrt(C11 / RHO0)) and np.isclose(fig["c_t_expected"], np.sqrt(C66 / RHO0))
+    assert abs(fig["c_l"] / fig["c_l_expected"] - 1) < 0.01 and abs(fig["c_t"] / fig["c_t_expected"] - 1) < 0.01
+
+
+@pytest.mark.parametrize("text, line", [
+    ('case = "elastic_wave"\n[wave]\nwavelength = 32\nfoo = 1\n', "[wave] foo: unknown key"),
+    ('case = "elastic_wave"\n[wave]\nwavelength = 32\n[walls]\n', "walls: unknown key"),
+    ('case = "cantilever"\n[plate]\nlength = 30\nthickness = 4\n', "[plate] length: must be >= 40"),
+    ('case = "elastic_wave"\n[wave]\nwavelength = 32\n[law]\nalpha = -1\n', "[law] alpha: must be >= 0"),
+])
+def test_bad_elastic_case_files_exit_2_with_one_line(tmp_path, capsys, text, line):
+    from hybrid.cli import main
+
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert line in err and len(err.splitlines()) == 1
+
+
+def test_artificial_stress_tensor_is_minus_epsilon_times_the_tensile_principal_stresses():
+    """R = -eps sum_a max(sigma_a, 0) n_a n_a^T, against numpy's eigendecomposition."""
+    from sph.equations import artificial_stress_tensor
+
+    rng = np.random.default_rng(7)
+    s = rng.normal(size=(50, 2, 2))
+    s = s + s.transpose(0, 2, 1)
+    s[0] = np.diag([2.0, 2.0])  # equal principal stresses
+    s[1] = np.diag([-1.0, -3.0])  # all compressive: no artificial stress
+    R = np.empty_like(s)
+    artificial_stress_tensor(0.3, s, R)
+    lam, vec = np.linalg.eigh(s)
+    expected = -0.3 * np.einsum("iak,ik,ibk->iab", vec, np.maximum(lam, 0.0), vec)
+    np.testing.assert_allclose(R, expected, rtol=0, atol=1e-13)
+    assert np.all(R[1] == 0.0)
+
+
+def test_artificial_stress_refuses_3d_and_a_spacing_beyond_the_range():
+    x = np.array([[0.5, 0.5, 0.5]])
+    law = elastic(C66, artificial_stress=0.3, spacing=1.0)
+    st = SPHState(x, 0.0, 0.0, 1.0, Box([4.0, 4.0, 4.0]), h=law.initial_history(1, 3, RHO0))
+    with pytest.raises(ValueError, match="artificial_stress: implemented in 2D only"):
+        SPHSystem(st, SPHParams(WeightFunction("monaghan", 2.5, 3), EOS, law=law))
+    xs, m, box = strip(8)
+    law = elastic(C66, artificial_stress=0.3, spacing=3.0)
+    with pytest.raises(ValueError, match="spacing: must be < the weight function's range"):
+        SPHSystem(SPHState(xs, 0.0, 0.0, m, box, h=law.initial_history(len(xs), 2, RHO0)), SPHParams(W, EOS, law=law))
+
+
+def test_artificial_viscosity_damps_the_longitudinal_wave():
+    """Monaghan's viscosity (alpha = 1, beta = 2) takes 11% of the amplitude per period at 32 spacings
+    (README); without it the wave keeps its amplitude (test above)."""
+    w = standing_wave(32, False, MATERIAL, W, alpha=1.0, beta=2.0)
+    assert 0.08 < w["decay_per_period"] < 0.15
+
+
+def test_clamped_plate_rings_at_the_thin_plate_frequency():
+    """Plate 80 x 4 spacings (L/H = 20) clamped at one end, one period: omega within 3% of
+    1.875^2 sqrt(E_2 H^2 / (12 rho L^4)) with E_2 = (C11^2 - C12^2)/C11 (measured -0.3%), and
+    the mode loses less than 1% of its amplitude per period.  Not a converged result: at L/H = 10
+    the plate rings 6.8% (40 x 4), 7.6% (60 x 6) and 12.3% (80 x 8) low (README); this test
+    guards the figure, it does not show the method converges."""
+    from hybrid.flows.elastic import cantilever
+
+    r = cantilever(80, 4, MATERIAL, W, periods=1.0)
+    E2 = (C11 ** 2 - C12 ** 2) / C11
+    assert np.isclose(r["frequency_expected"], 1.875104068711961 ** 2 * np.sqrt(E2 * 16 / (12 * RHO0 * 80 ** 4)))
+    assert abs(r["frequency"] / r["frequency_expected"] - 1) < 0.03
+    assert abs(r["decay_per_period"]) < 0.01
+
+
+def test_mie_grueneisen_pressure_gives_the_same_longitudinal_wave():
+    """A Mie-Grueneisen EOS (sph.eos.MieGruneisen, the form `hybrid solid props` fits) whose cold
+    curve has the bulk modulus K_2 at rho0 (e_c = K_2/(2 rho0) x^2, x = rho/rho0 - 1, Gamma = 1):
+    its sound speed is sqrt(K_2/rho0) and the wave runs within 1% of sqrt(C11/rho) as with the
+    linear EOS.  Started at kT = 1e-4: at kT = 0 the RK4 truncation error of e - e_c(rho) gives
+    kT ~ -1e-9 in the first step, which the EOS refuses."""
+    from sph import MieGruneisen
+    from sph.eos import UnphysicalState
+
+    eos = MieGruneisen(RHO0, [0.0, 0.0, K2 / (2 * RHO0)], [1.0], c_v=2.0)
+    assert np.isclose(eos.sound_speed(RHO0, eos.energy(RHO0, 0.0)), np.sqrt(K2 / RHO0), rtol=1e-12)
+    w = standing_wave(32, False, MATERIAL, W, eos=eos, e=float(eos.energy(RHO0, 1e-4)))
+    assert abs(w["c"] / w["c_expected"] - 1) < 0.01
+    with pytest.raises(UnphysicalState, match="kT"):
+        standing_wave(32, False, MATERIAL, W, eos=eos, e=float(eos.energy(RHO0, 0.0)), periods=1)
+
+
+def test_solid_runs_at_the_stable_step_and_a_blow_up_names_the_step():
+    """A periodic strip with random velocities (0.5, about 0.06 c_l): 200 steps at the estimate stay
+    finite (measured: also at 3 times it); at 5 times it the state blows up within a few steps and
+    the checks' stepper says at which step, what to change (``hybrid run`` exits 3)."""
+    from hybrid.flows.elastic import SolidUnstable, _advance
+
+    x, m, box = strip(8)
+    law = elastic(C66)
+    v = np.random.default_rng(0).normal(0, 0.5, x.shape)
+    st = SPHState(x, v, 0.0, m, box, h=law.initial_history(len(x), 2, RHO0))
+    sys = SPHSystem(st, SPHParams(W, EOS, law=law))
+    y0 = st.pack()
+    dt = sys.stable_step(y0).dt
+    y = y0
+    for s in range(200):
+        y = _advance(sys, y, s * dt, dt, s + 1)
+    with pytest.raises(SolidUnstable, match=r"step \d+: the state is no longer finite .* reduce dt"):
+        y = y0
+        for s in range(50):
+            y = _advance(sys, y, s * 5 * dt, 5 * dt, s + 1)
