@@ -485,7 +485,8 @@ def test_patch_coupled_uniform_has_no_temperature_jump(edge, uniform_patch, buff
 KNOWN_JUMP_BOUND = 0.04
 
 
-#: Shear / gradient patch, 10 blocks of 30 time units.  SE bound = 1.5 x the largest SE
+#: Shear / gradient patch, 16 blocks of 30 time units (10 gave SE 0.0058 > 0.005 for the shear flux at
+#: (3.5, 2.5) once the MD started relaxed).  SE bound = 1.5 x the largest SE
 #: measured over the four (buffer, dr); the test then resolves 4 x the bound:
 #: flux mismatch, shear 0.0022-0.0034 -> 0.005 (38% of the stress 0.053 handed over);
 #: gradient 0.0032-0.0052 -> 0.0075 (44% of the heat flux 0.068);
@@ -502,7 +503,7 @@ def test_patch_coupled_shear_and_gradient(edge, case, buffer, dr):
     """Uniform shear / linear temperature across the band, two band widths x two ranges:
     the flux handed over equals the SPH's own mid-plane flux, and the MD and SPH profiles
     meet at the interface, within 4 standard errors bounded by :data:`PATCH_SE_MAX`."""
-    ch, res = coupled_patch(edge, buffer, dr, case, blocks=10, block_time=30.0, md_height=16.0)
+    ch, res = coupled_patch(edge, buffer, dr, case, blocks=16, block_time=30.0, md_height=16.0)
     col, key = (0, "ux") if case == "shear" else (2, "kT")
     assert_resolved_zero("flux mismatch", res["flux"]["cross"][:, col] - res["flux"]["plane"][:, col],
                          PATCH_SE_MAX[case, "flux"])
