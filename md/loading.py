@@ -153,3 +153,31 @@ def first_outside(x, lengths, periodic):
             if not (0.0 <= y < L):  # also catches NaN
                 return i
     return -1
+
+
+@njit(cache=True)
+def cut_pairs(start, jlist, image, side):
+    """The half list without the pairs across a seed crack: ``side[i] * side[j] < 0``.
+
+    ``side`` (n,) labels the atoms on the two faces of a seed crack +1 and -1 (0 for
+    all others), fixed when the crack is made, as LAMMPS's ``neigh_modify exclude``
+    between two groups does in ``examples/crack``.  Applied when the list is built,
+    so the force loop itself is unchanged and a run without a crack pays nothing.
+    """
+    n = start.shape[0] - 1
+    new_start = np.empty_like(start)
+    nj = np.empty_like(jlist)
+    ni = np.empty_like(image)
+    q = 0
+    for i in range(n):
+        new_start[i] = q
+        si = side[i]
+        for p in range(start[i], start[i + 1]):
+            j = jlist[p]
+            if si * side[j] < 0:
+                continue
+            nj[q] = j
+            ni[q] = image[p]
+            q += 1
+    new_start[n] = q
+    return new_start, nj[:q].copy(), ni[:q].copy()

@@ -33,7 +33,7 @@ from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_l
 
 from .forces import pair_forces
 from .integrators import kick, kick_drift
-from .loading import Langevin, first_outside, grip_power, langevin_step
+from .loading import Langevin, cut_pairs, first_outside, grip_power, langevin_step
 from .potentials import PairPotential
 from .state import MDState
 
@@ -53,7 +53,7 @@ class SimulationUnstable(RuntimeError):
 @njit(cache=True)
 def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
                 nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
-                gripped, slot, noise, bath, ledger, out_work, out_heat):
+                gripped, slot, noise, bath, ledger, out_work, out_heat, side):
     """Advance ``x, v`` (in place) by ``nsteps``; return ``(status, steps_done, rebuilds, atom)``.
 
     Samples go to ``out_u[s]``, ``out_k[s]`` (potential and kinetic energy) and
@@ -65,7 +65,8 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
     (nsteps, n_bath, dim), -1 for the others; ``bath = (c1, kT)``.  ``ledger``
     ``= (work, heat, grip power)`` is carried in place; its running work and heat
     are sampled into ``out_work``, ``out_heat``.  ``atom`` is the atom (caller's
-    index) that left a bounded box, else -1.
+    index) that left a bounded box, else -1.  ``side`` (n,) labels the faces of a
+    seed crack (:func:`md.loading.cut_pairs`), or has length 0 for none.
 
     The atoms are put in cell order for the segment (as LAMMPS's ``atom_modify
     sort``): neighbours then sit close in memory, which keeps large systems in
@@ -80,16 +81,19 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
     ms = np.empty_like(m)
     gs = np.empty_like(gripped)
     ss = np.empty_like(slot)
+    cs = np.empty_like(side)
     for k in range(n):
         xs[k] = x[order[k]]
         vs[k] = v[order[k]]
         ms[k] = m[order[k]]
         gs[k] = gripped[order[k]]
         ss[k] = slot[order[k]]
+        if side.shape[0] > 0:
+            cs[k] = side[order[k]]
     status, steps, rebuilds, atom = _advance(
         kind, params, r_cut, isokinetic, xs, vs, ms, k_target, lengths, periodic, skin, dt, nsteps,
         sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin, gs, ss, noise, bath, ledger,
-        out_work, out_heat)
+        out_work, out_heat, cs)
     for k in range(n):
         x[order[k]] = xs[k]
         v[order[k]] = vs[k]
@@ -99,7 +103,7 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
 @njit(cache=True)
 def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
              nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
-             gripped, slot, noise, bath, ledger, out_work, out_heat):
+             gripped, slot, noise, bath, ledger, out_work, out_heat, side):
     """The segment loop of :func:`run_segment` on arrays already in cell order."""
     n, dim = x.shape
     minv = 1.0 / m
@@ -107,9 +111,12 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     grips = gripped.any()
     thermo = noise.shape[1] > 0
     bounded = not periodic.all()
+    cracked = side.shape[0] > 0
     ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_cut + skin)
     start, jlist, image, shifts = build_half_list_planned(x, lengths, periodic, r_cut + skin, ncell,
                                                           shifts, fwd_cells, fwd_images)
+    if cracked:
+        start, jlist, image = cut_pairs(start, jlist, image, side)
     x_ref = x.copy()
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
@@ -133,6 +140,8 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
         if far2 > half_skin2:
             start, jlist, image, shifts = build_half_list_planned(
                 x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images)
+            if cracked:
+                start, jlist, image = cut_pairs(start, jlist, image, side)
             x_ref[:, :] = x
             rebuilds += 1
         sample = (step + 1) % sample_every == 0
@@ -269,10 +278,13 @@ class Simulation:
         Atoms with programmed velocities (NVE integrator only).
     thermostat : md.loading.Langevin, optional
         Heat bath on its atoms (NVE integrator only; disjoint from the grips).
+    crack : array (n,) of -1, 0, +1, optional
+        Faces of a seed crack: pairs of atoms labelled -1 and +1 do not interact
+        (:func:`md.loading.cut_pairs`).
     """
 
     def __init__(self, state: MDState, potential: PairPotential, integrator, skin: float = 0.3,
-                 threads: int = 1, grips=(), thermostat: Langevin | None = None):
+                 threads: int = 1, grips=(), thermostat: Langevin | None = None, crack=None):
         if not skin > 0:
             raise ValueError(f"skin: must be > 0, got {skin}")
         lmin = float(np.min(state.box.lengths))
@@ -287,6 +299,12 @@ class Simulation:
         self.integrator = integrator
         self.skin = float(skin)
         self.threads = int(threads)
+        self.side = np.zeros(0, dtype=np.int8)
+        if crack is not None:
+            side = np.asarray(crack)
+            if side.shape != (state.n,) or not np.isin(side, (-1, 0, 1)).all():
+                raise ValueError(f"crack: must be {state.n} labels in (-1, 0, +1)")
+            self.side = side.astype(np.int8)
         self._check_inside(state.x, "initial state")
         self._setup_loading(list(grips), thermostat)
         self.k_target = state.kinetic_energy()
@@ -352,6 +370,8 @@ class Simulation:
         x = np.array(self.state.x if x is None else x, dtype=np.float64)
         box, pot = self.state.box, self.potential
         nl = build_half_list(x, box.lengths, box.periodic, pot.r_cut + self.skin)
+        if self.side.size:
+            nl = (*cut_pairs(*nl[:3], self.side), nl[3])
         f = np.zeros_like(x)
         w = np.zeros((x.shape[1], x.shape[1]))
         numba.set_num_threads(self.threads)
@@ -400,7 +420,7 @@ class Simulation:
                 self.integrator.isokinetic, x, v, st.m, self.k_target, st.box.lengths,
                 st.box.periodic, self.skin, dt, chunk, sample_every, self.u_max,
                 *self._buffers(), u, k, w, kin, self.gripped, self.slot, noise, bath, ledger,
-                work, heat)
+                work, heat, self.side)
             if status != OK:
                 if bar is not None:
                     bar.close()

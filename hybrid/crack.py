@@ -1,0 +1,468 @@
+r"""Full-MD brittle crack in a 2D triangular strip (``hybrid demo crack``).
+
+Geometry (reduced units, sigma = eps = m = 1): a triangular crystal of the kT = 0
+lattice constant ``a`` with close-packed rows along x, ``length`` L by ``height`` h,
+free ends in x and y (box bounded on both axes with a vacuum margin).  A seed crack of
+length a0 runs from the left edge along the mid-plane, between two close-packed rows:
+atoms below it and above it with x < a0 carry the labels -1 and +1 and pairs of
+opposite labels do not interact (:func:`md.loading.cut_pairs`, as
+``neigh_modify exclude`` between two groups in LAMMPS's ``examples/crack``).
+
+Protocol: the top and bottom ``grip`` (3 sigma) rows are grips (:class:`md.loading.Grip`,
+x velocity zero: eps_xx = 0 at the grips).  The strip is thermalised at kT by a Langevin
+bath on every free atom with the grips at rest; then the grips move apart at
+:math:`\pm\dot\epsilon h/2` and every free atom gets the homogeneous profile
+:math:`v_y \mathrel{+}= \dot\epsilon (y - y_c)`, so that no shock leaves the grips.  During
+loading the bath acts only on a ``bath`` (3 sigma) layer next to each grip; the interior
+is NVE.  ``hold_at``: the grips stop at that strain and hold.
+
+Crack tip (sampled every ``sample_time``): an atom is bonded to the atoms within
+``r_bond`` = 1.5 sigma (between the first shell, a = 1.12, and the second, 1.94), pairs
+across the seed crack not counted.  Surface atoms are those with fewer than 6 bonds;
+those within ``band`` = h/4 of the mid-plane and farther than 2 sigma from the right
+end are linked when closer than 2 a.  The tip is the largest x of the linked clusters
+that contain a seed-crack face atom (the left end and the crack faces are one cluster;
+a void ahead of the tip joins it only once linked).
+
+Ledger (from the start of loading): grip work :math:`W = \Delta K + \Delta U + Q +
+\delta_{int}`, with Q the heat taken by the bath and :math:`\delta_{int}` the
+integrator's error, booked as the residual and reported beside W
+(:mod:`md.loading`; it shrinks as dt^2).
+
+Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` with gamma and C11 of
+:mod:`hybrid.solid` at kT = 0 (lattice sums, relaxed slab): the finite-kT values differ by
+a few per cent at kT = 0.01.  Initiation strain: the grip strain when the tip is 5 sigma
+beyond the seed tip.  Lattice trapping eps_+ (``quasistatic``): kT = 0, L-BFGS relaxation
+of the free atoms with the grips displaced affinely, strain raised in steps ``qs_step``:
+the first strain at which the relaxed tip has advanced by more than a/2.
+
+File layout ``hybrid-crack/1``::
+
+    /             attrs: layout, provenance, params (JSON), summary (JSON of the JSON keys + more)
+    /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int;
+                  attrs eps_init, v_tip, left_midplane, ledger_rel
+    /quasistatic  strain, tip_x; attr eps_plus
+    /final_<k>    x (n, 2), coordination (n,) of the last frame
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+POTENTIALS = ("holian-lj", "lj")
+JSON_KEYS = ("eps_init", "eps_init_err", "eps_griffith", "eps_plus", "v_tip_over_cR",
+             "v_tip_over_cR_err", "engine", "seeds")
+R_BOND = 1.5
+ADVANCE = 5.0
+
+
+@dataclass(frozen=True)
+class CrackParams:
+    """Settings of ``hybrid demo crack`` (each checked: a bad one is a one-line ValueError)."""
+
+    potential: str = "holian-lj"
+    height: float = 40.0
+    length: float = 160.0
+    crack_length: float = 40.0
+    kT: float = 0.01
+    strain_rate: float = 2e-4
+    hold_at: float | None = None
+    hold_time: float = 100.0
+    max_strain: float = 0.1
+    seeds: int = 4
+    seed: int = 1
+    dt: float = 0.005
+    damping: float = 1.0
+    therm_time: float = 10.0
+    sample_time: float = 1.0
+    grip: float = 3.0
+    bath: float = 3.0
+    engine: str = "native"
+    qs_step: float = 0.001
+
+    def __post_init__(self):
+        if self.potential not in POTENTIALS:
+            raise ValueError(f"potential: must be one of {', '.join(POTENTIALS)} (cohesive), got {self.potential!r}")
+        if self.engine != "native":
+            raise ValueError(f"engine: must be 'native' (the LAMMPS engine is not built yet), got {self.engine!r}")
+        pos = lambda name, v: None if (np.isfinite(v) and v > 0) else (_ for _ in ()).throw(
+            ValueError(f"{name}: must be > 0, got {v}"))
+        for name in ("strain_rate", "dt", "damping", "sample_time", "height", "length", "crack_length",
+                     "hold_time", "max_strain", "qs_step"):
+            pos(name.replace("_", "-"), getattr(self, name))
+        if not (np.isfinite(self.kT) and 0 <= self.kT <= 0.3):
+            raise ValueError(f"kT: must be in [0, 0.3] (the crystal melts near 0.4), got {self.kT}")
+        if self.therm_time < 0:
+            raise ValueError(f"therm-time: must be >= 0, got {self.therm_time}")
+        if not self.crack_length < self.length - 2 * ADVANCE - 4:
+            raise ValueError(f"crack-length: must be < length - {2 * ADVANCE + 4:g} = "
+                             f"{self.length - 2 * ADVANCE - 4:g}, got {self.crack_length}")
+        r_cut = self.make_potential().r_cut
+        h_min = 2 * (self.grip + self.bath) + 4 * r_cut
+        if self.height < h_min:
+            raise ValueError(f"height: must be >= {h_min:.3g} sigma (grips {self.grip:g} + bath {self.bath:g} "
+                             f"on each side and 2 r_cut = {2 * r_cut:.3g} either side of the crack), got {self.height}")
+        if not (isinstance(self.seeds, (int, np.integer)) and 1 <= self.seeds <= 64):
+            raise ValueError(f"seeds: must be an integer in 1..64, got {self.seeds}")
+        if self.hold_at is not None and not (np.isfinite(self.hold_at) and 0 < self.hold_at <= self.max_strain):
+            raise ValueError(f"hold-at: must be in (0, max-strain = {self.max_strain:g}], got {self.hold_at}")
+        if self.sample_time < self.dt:
+            raise ValueError(f"sample-time: must be >= dt = {self.dt:g}, got {self.sample_time}")
+
+    def make_potential(self):
+        from md.potentials import make_potential
+
+        return make_potential(self.potential)
+
+    def todict(self) -> dict:
+        return asdict(self)
+
+
+# ---------------------------------------------------------------------------------- geometry
+@dataclass
+class Strip:
+    """The crystal strip: positions, box, crack labels and groups (boolean masks)."""
+
+    x: np.ndarray
+    box: object
+    side: np.ndarray
+    bottom: np.ndarray
+    top: np.ndarray
+    bath: np.ndarray
+    y_mid: float
+    x_left: float
+    x_right: float
+    a: float
+    seed_tip: float
+
+
+def build_strip(p: CrackParams, a: float) -> Strip:
+    """Rows j of ``round(L/a)`` atoms at y = j a sqrt(3)/2, odd rows shifted by a/2; even row count."""
+    from hybrid.core.box import Box
+
+    dy = a * np.sqrt(3.0) / 2
+    nx = int(round(p.length / a))
+    ny = 2 * int(round(p.height / dy / 2)) + 2  # even: the mid-plane lies between two rows
+    r_cut = p.make_potential().r_cut
+    margin_x = 2 * r_cut + 4.0
+    margin_y = 2 * r_cut + 4.0 + 0.5 * p.max_strain * (ny - 1) * dy
+    i, j = np.meshgrid(np.arange(nx), np.arange(ny))
+    x = np.column_stack([(i + 0.5 * (j % 2)).ravel() * a + margin_x, j.ravel() * dy + margin_y])
+    box = Box([nx * a + 2 * margin_x, (ny - 1) * dy + 2 * margin_y], periodic=[False, False])
+    y_lo, y_hi = margin_y, margin_y + (ny - 1) * dy
+    y_mid = 0.5 * (y_lo + y_hi)
+    x_left = margin_x
+    bottom = x[:, 1] < y_lo + p.grip
+    top = x[:, 1] > y_hi - p.grip
+    bath = ~(bottom | top) & ((x[:, 1] < y_lo + p.grip + p.bath) | (x[:, 1] > y_hi - p.grip - p.bath))
+    in_crack = x[:, 0] < x_left + p.crack_length
+    side = np.where(in_crack, np.where(x[:, 1] > y_mid, 1, -1), 0).astype(np.int8)
+    seed_tip = float(x[side != 0, 0].max())
+    return Strip(x, box, side, bottom, top, bath, y_mid, x_left, x_left + (nx - 0.5) * a, a, seed_tip)
+
+
+# ---------------------------------------------------------------------------------- tip tracking
+def coordination(x: np.ndarray, side: np.ndarray, r_bond: float = R_BOND) -> np.ndarray:
+    """Bonds (pairs within r_bond) of every atom, pairs across the seed crack not counted."""
+    from scipy.spatial import cKDTree
+
+    pairs = cKDTree(x).query_pairs(r_bond, output_type="ndarray")
+    keep = side[pairs[:, 0]].astype(int) * side[pairs[:, 1]] >= 0
+    pairs = pairs[keep]
+    return np.bincount(pairs.ravel(), minlength=len(x))
+
+
+def crack_tip(x: np.ndarray, strip: Strip, coord: np.ndarray | None = None,
+              band: float | None = None) -> tuple[float, float]:
+    """Tip ``(x, y)`` of the crack connected to the seed (module docstring)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
+    if coord is None:
+        coord = coordination(x, strip.side)
+    band = 0.25 * (strip.x[:, 1].max() - strip.x[:, 1].min()) if band is None else band
+    cand = np.flatnonzero((coord < 6) & (np.abs(x[:, 1] - strip.y_mid) < band)
+                          & (x[:, 0] < strip.x_right - 2.0))
+    xc = x[cand]
+    pairs = cKDTree(xc).query_pairs(2.0 * strip.a, output_type="ndarray")
+    m = len(cand)
+    g = coo_matrix((np.ones(len(pairs)), (pairs[:, 0], pairs[:, 1])), shape=(m, m))
+    _, lab = connected_components(g, directed=False)
+    seeded = np.unique(lab[strip.side[cand] != 0])
+    on = np.isin(lab, seeded)
+    if not on.any():
+        return float("nan"), float("nan")
+    k = np.argmax(np.where(on, xc[:, 0], -np.inf))
+    return float(xc[k, 0]), float(xc[k, 1])
+
+
+# ---------------------------------------------------------------------------------- material
+def material(p: CrackParams) -> dict:
+    """kT = 0 lattice constant, C11, gamma, c_R and eps_G of the strip (hybrid.solid)."""
+    from hybrid.solid import SolidParams, compute_props
+
+    return compute_props(SolidParams(potential=p.potential, kT=0.0, height=p.height))
+
+
+# ---------------------------------------------------------------------------------- dynamic run
+def _gap(x, strip):
+    return x[strip.top, 1].mean() - x[strip.bottom, 1].mean()
+
+
+def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict:
+    """One loading run; returns its time series and figures (module docstring)."""
+    from md.integrators import VelocityVerlet
+    from md.loading import Grip, Langevin
+    from md.simulation import Simulation
+    from md.state import MDState, maxwell_velocities
+
+    pot = p.make_potential()
+    rng = np.random.default_rng([p.seed, seed])
+    n = len(strip.x)
+    m = np.ones(n)
+    grips = strip.bottom | strip.top
+    v = maxwell_velocities(m, 2, p.kT, rng) if p.kT > 0 else np.zeros((n, 2))
+    v[grips] = 0.0
+    st = MDState(strip.x.copy(), v, m, strip.box)
+    integ = VelocityVerlet(p.dt)
+    n_therm = int(round(p.therm_time / p.dt))
+    if n_therm > 0 and p.kT > 0:
+        sim = Simulation(st, pot, integ, grips=[Grip(grips, np.zeros(2))],
+                         thermostat=Langevin(p.kT, p.damping, ~grips, seed=int(rng.integers(2 ** 31))),
+                         crack=strip.side)
+        sim.run(n_therm)
+    gap0 = _gap(st.x, strip)
+    yc = 0.5 * (st.x[strip.top, 1].mean() + st.x[strip.bottom, 1].mean())
+    vg = 0.5 * p.strain_rate * gap0
+    free = ~grips
+    st.v[free, 1] += p.strain_rate * (st.x[free, 1] - yc)
+    bath_seed = int(rng.integers(2 ** 31))
+
+    def make(speed):
+        th = Langevin(p.kT, p.damping, strip.bath, seed=bath_seed) if p.kT > 0 else None
+        return Simulation(st, pot, integ, grips=[Grip(strip.bottom, [0.0, -speed]), Grip(strip.top, [0.0, speed])],
+                          thermostat=th, crack=strip.side)
+
+    sim = make(vg)
+    chunk = max(1, int(round(p.sample_time / p.dt)))
+    u0, f0, _ = sim.compute()
+    k0 = st.kinetic_energy()
+    rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat")}
+    book = np.zeros(2)  # work, heat of finished phases
+    held = False
+    t_hold = None
+    strain = 0.0
+    tip0 = crack_tip(st.x, strip)[0]
+    t = 0.0
+    from hybrid.core.progress import progress_bar
+
+    bar = progress_bar(int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time))), f"crack seed {seed}",
+                       "sample", leave=False) if progress else None
+    while True:
+        tr = sim.run(chunk, sample_every=chunk, segment=chunk)
+        t += chunk * p.dt
+        x = st.x
+        strain = _gap(x, strip) / gap0 - 1.0
+        u, f, _ = sim.compute()
+        coord = coordination(x, strip.side)
+        tx, ty = crack_tip(x, strip, coord)
+        rows["t"].append(t)
+        rows["strain"].append(strain)
+        rows["stress"].append(0.5 * (-f[strip.top, 1].sum() + f[strip.bottom, 1].sum()) / p.length)
+        rows["tip_x"].append(tx)
+        rows["tip_y"].append(ty)
+        rows["U"].append(tr.U[-1])
+        rows["K"].append(tr.K[-1])
+        rows["work"].append(book[0] + sim.work)
+        rows["heat"].append(book[1] + sim.heat)
+        if bar is not None:
+            bar.update(1)
+        through = tx > strip.x_right - 2 * ADVANCE
+        if through or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):
+            break
+        if p.hold_at is not None and not held and strain >= p.hold_at:
+            book += (sim.work, sim.heat)
+            held, t_hold = True, t
+            st.v[free, 1] -= p.strain_rate * (st.x[free, 1] - yc)  # the ramp stops with the grips
+            sim = make(0.0)
+    if bar is not None:
+        bar.close()
+    out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    out["delta_int"] = out["work"] - (out["K"] - k0) - (out["U"] - u0) - out["heat"]
+    out["tip0"] = tip0
+    out["final_x"] = st.x.copy()
+    out["final_coord"] = coord
+    out.update(analyse(out, tip0, strip))
+    return out
+
+
+def analyse(run: dict, tip0: float, strip: Strip) -> dict:
+    """Initiation strain, tip speed (least squares over the propagation) and mid-plane departure."""
+    tip, t = run["tip_x"], run["t"]
+    beyond = np.flatnonzero(tip >= tip0 + ADVANCE)
+    eps_init = float(run["strain"][beyond[0]]) if beyond.size else float("nan")
+    v_tip = float("nan")
+    if beyond.size:
+        sel = beyond[(tip[beyond] <= strip.x_right - 2 * ADVANCE)]
+        if sel.size >= 3:
+            v_tip = float(np.polyfit(t[sel], tip[sel], 1)[0])
+    speed = np.gradient(tip, t) if len(t) > 1 else np.zeros_like(t)
+    dev = np.nanmax(np.abs(run["tip_y"] - strip.y_mid)) if np.isfinite(run["tip_y"]).any() else 0.0
+    w = np.abs(run["work"]).max() if len(t) else 0.0
+    rel = float(np.abs(run["delta_int"]).max() / w) if w > 0 else 0.0
+    return {"eps_init": eps_init, "v_tip": v_tip, "v_tip_series": speed,
+            "left_midplane": bool(dev > 2.0 * strip.a), "tip_y_dev": float(dev), "ledger_rel": rel}
+
+
+# ---------------------------------------------------------------------------------- quasistatic
+def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float) -> dict:
+    """Lattice-trapping bound eps_+: kT = 0 relaxations at rising strain (module docstring)."""
+    from scipy.optimize import minimize
+
+    from md.integrators import VelocityVerlet
+    from md.simulation import Simulation
+    from md.state import MDState
+
+    pot = p.make_potential()
+    x0 = strip.x.copy()
+    st = MDState(x0.copy(), np.zeros_like(x0), np.ones(len(x0)), strip.box)
+    sim = Simulation(st, pot, VelocityVerlet(p.dt), crack=strip.side)
+    free = ~(strip.bottom | strip.top)
+    yc = 0.5 * (x0[strip.top, 1].mean() + x0[strip.bottom, 1].mean())
+    x = x0.copy()
+
+    def relax(x):
+        def fun(flat):
+            y = x.copy()
+            y[free] = flat.reshape(-1, 2)
+            u, f, _ = sim.compute(y)
+            return u, -f[free].ravel()
+
+        res = minimize(fun, x[free].ravel(), jac=True, method="L-BFGS-B",
+                       options={"gtol": 1e-6, "ftol": 1e-14, "maxiter": 20000})
+        y = x.copy()
+        y[free] = res.x.reshape(-1, 2)
+        return y
+
+    x = relax(x)
+    tip0 = crack_tip(x, strip)[0]
+    strains, tips = [], []
+    eps_prev, eps = 0.0, eps_start
+    eps_plus = float("nan")
+    while eps <= eps_stop + 1e-12:
+        x = x.copy()
+        x[:, 1] = yc + (x[:, 1] - yc) * (1 + eps) / (1 + eps_prev)
+        x[~free, 1] = yc + (x0[~free, 1] - yc) * (1 + eps)
+        x = relax(x)
+        tip = crack_tip(x, strip)[0]
+        strains.append(eps)
+        tips.append(tip)
+        if tip > tip0 + 0.5 * strip.a:
+            eps_plus = eps
+            break
+        eps_prev, eps = eps, eps + p.qs_step
+    return {"strain": np.array(strains), "tip_x": np.array(tips), "eps_plus": eps_plus, "tip0": tip0}
+
+
+# ---------------------------------------------------------------------------------- demo
+def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = False,
+              say=lambda msg: None) -> dict:
+    """All seeds (and the quasistatic bound if asked); returns runs, material and the summary."""
+    mat = material(p)
+    strip = build_strip(p, mat["a"])
+    say(f"strip: {len(strip.x)} atoms, a = {mat['a']:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
+    runs = [run_seed(p, strip, k, progress) for k in range(p.seeds)]
+    qs = None
+    if quasistatic_bound:
+        qs = quasistatic(p, strip, 0.8 * mat["eps_G"], p.max_strain)
+    eps = np.array([r["eps_init"] for r in runs])
+    vt = np.array([r["v_tip"] for r in runs]) / mat["c_R"]
+    err = lambda a: float(np.std(a[np.isfinite(a)], ddof=1) / np.sqrt(np.isfinite(a).sum())) \
+        if np.isfinite(a).sum() > 1 else float("nan")
+    mean = lambda a: float(np.nanmean(a)) if np.isfinite(a).any() else float("nan")
+    summary = {"eps_init": mean(eps), "eps_init_err": err(eps), "eps_griffith": float(mat["eps_G"]),
+               "eps_plus": float(qs["eps_plus"]) if qs else None,
+               "v_tip_over_cR": mean(vt), "v_tip_over_cR_err": err(vt), "engine": p.engine,
+               "seeds": p.seeds,
+               "eps_init_seeds": eps.tolist(), "v_tip_over_cR_seeds": vt.tolist(),
+               "eps_init_spread": float(np.nanstd(eps, ddof=1)) if np.isfinite(eps).sum() > 1 else float("nan"),
+               "left_midplane": [r["left_midplane"] for r in runs],
+               "ledger_rel": max(r["ledger_rel"] for r in runs),
+               "c_R": float(mat["c_R"]), "C11": float(mat["C11"]), "gamma": float(mat["gamma"]),
+               "a": float(mat["a"]), "n_atoms": len(strip.x)}
+    return {"runs": runs, "quasistatic": qs, "strip": strip, "material": mat, "summary": summary}
+
+
+def json_summary(res: dict) -> dict:
+    return {k: res["summary"][k] for k in JSON_KEYS}
+
+
+def write(path: str, res: dict, p: CrackParams, prov: dict) -> None:
+    import h5py
+
+    with h5py.File(path, "w") as f:
+        f.attrs["layout"] = "hybrid-crack/1"
+        for k, v in prov.items():
+            f.attrs[k] = v
+        f.attrs["params"] = json.dumps(p.todict())
+        f.attrs["summary"] = json.dumps(res["summary"], default=float)
+        for k, r in enumerate(res["runs"]):
+            g = f.create_group(f"seed_{k}")
+            for name in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat", "delta_int"):
+                g.create_dataset(name, data=r[name])
+            g.create_dataset("v_tip", data=r["v_tip_series"])
+            g.attrs.update({"eps_init": r["eps_init"], "v_tip": r["v_tip"], "tip0": r["tip0"],
+                            "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"]})
+            g = f.create_group(f"final_{k}")
+            g.create_dataset("x", data=r["final_x"])
+            g.create_dataset("coordination", data=r["final_coord"])
+        if res["quasistatic"] is not None:
+            q = res["quasistatic"]
+            g = f.create_group("quasistatic")
+            g.create_dataset("strain", data=q["strain"])
+            g.create_dataset("tip_x", data=q["tip_x"])
+            g.attrs["eps_plus"] = q["eps_plus"]
+
+
+def plot(res: dict, png: str) -> None:
+    """Last frame of seed 0 coloured by coordination with the tip marked; tip and stress curves."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    r, strip = res["runs"][0], res["strip"]
+    fig, axs = plt.subplots(3, 1, figsize=(9, 9), gridspec_kw={"height_ratios": [2, 1, 1]})
+    x = r["final_x"]
+    sc = axs[0].scatter(x[:, 0], x[:, 1], c=np.minimum(r["final_coord"], 6), s=1.5, cmap="viridis", vmin=2, vmax=6)
+    axs[0].plot(r["tip_x"][-1], r["tip_y"][-1], "r+", ms=12, mew=2, label="tip")
+    axs[0].set_aspect("equal")
+    axs[0].legend(loc="upper right")
+    fig.colorbar(sc, ax=axs[0], label="bonds")
+    for k, run in enumerate(res["runs"]):
+        axs[1].plot(run["t"], run["tip_x"] - strip.x_left, label=f"seed {k}")
+        axs[2].plot(run["strain"], run["stress"])
+    axs[1].set_xlabel("t")
+    axs[1].set_ylabel("tip x")
+    axs[2].axvline(res["summary"]["eps_griffith"], color="k", ls=":", label="eps_G")
+    axs[2].set_xlabel("grip strain")
+    axs[2].set_ylabel("grip stress")
+    axs[2].legend()
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def write_xyz(path: str, res: dict) -> None:
+    """Last frame of every seed as extxyz frames (ASE), with the bond count as a column."""
+    from hybrid.atomsio import write_extxyz
+
+    strip = res["strip"]
+    for k, r in enumerate(res["runs"]):
+        write_extxyz(path, r["final_x"], strip.box.lengths, strip.box.periodic, append=k > 0,
+                     info={"seed": k, "tip_x": r["tip_x"][-1], "tip_y": r["tip_y"][-1]},
+                     coordination=r["final_coord"], crack_side=strip.side)
