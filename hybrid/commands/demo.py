@@ -1,4 +1,5 @@
-r"""``hybrid demo coupled-heat | coupled-couette``: the coupled MD + SPH channel end to end.
+r"""``hybrid demo coupled-heat | coupled-couette | crack``: the coupled MD + SPH channel end to end,
+and the full-MD crack of :mod:`hybrid.crack`.
 
 Each demo fits (or reuses from its cache) the MD edge force at the band's state point
 (:func:`coupling.walls.fit_boundary_force`) and runs the experiment of
@@ -69,6 +70,81 @@ def register(sub) -> None:
     cou.add_argument("--startup-time", type=float, default=100.0, help="start-up duration sampled (default 100)")
     _common(cou, "coupled-couette.h5")
     cou.set_defaults(handler=couette_command)
+    _crack_parser(dsub)
+
+
+def _crack_parser(dsub) -> None:
+    from hybrid.crack import CrackParams
+
+    d = CrackParams()
+    c = dsub.add_parser("crack", help="full-MD brittle crack in a triangular strip pulled by grips (hybrid.crack)")
+    c.add_argument("--potential", default=d.potential, help=f"holian-lj or lj (default {d.potential})")
+    c.add_argument("--height", type=float, default=d.height, help=f"strip height h [sigma] (default {d.height:g})")
+    c.add_argument("--length", type=float, default=d.length, help=f"strip length L [sigma] (default {d.length:g})")
+    c.add_argument("--crack-length", type=float, default=d.crack_length,
+                   help=f"seed crack a0 from the left edge [sigma] (default {d.crack_length:g})")
+    c.add_argument("--kT", type=float, default=d.kT, help=f"temperature (default {d.kT:g})")
+    c.add_argument("--strain-rate", type=float, default=d.strain_rate,
+                   help=f"grip strain rate (default {d.strain_rate:g})")
+    c.add_argument("--hold-at", type=float, default=None, help="stop the ramp at this strain and hold")
+    c.add_argument("--hold-time", type=float, default=d.hold_time, help=f"time held (default {d.hold_time:g})")
+    c.add_argument("--max-strain", type=float, default=d.max_strain,
+                   help=f"end of the ramp if the crack has not run through (default {d.max_strain:g})")
+    c.add_argument("--seeds", type=int, default=d.seeds, help=f"independent runs (default {d.seeds})")
+    c.add_argument("--seed", type=int, default=d.seed, help=f"random seed (default {d.seed})")
+    c.add_argument("--dt", type=float, default=d.dt, help=f"time step (default {d.dt:g})")
+    c.add_argument("--therm-time", type=float, default=d.therm_time,
+                   help=f"Langevin thermalisation before loading (default {d.therm_time:g})")
+    c.add_argument("--engine", default=d.engine, help="native (lammps: not built yet)")
+    c.add_argument("--quasistatic", action="store_true",
+                   help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
+    c.add_argument("--qs-step", type=float, default=d.qs_step,
+                   help=f"strain step of --quasistatic (default {d.qs_step:g})")
+    c.add_argument("--json", action="store_true", help="print one JSON object only")
+    c.add_argument("--out", default="crack.h5", help="HDF5 output (default crack.h5)")
+    c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
+    c.add_argument("--xyz", default=None, help="extxyz of the last frames (default: --out with .xyz)")
+    c.set_defaults(handler=crack_command)
+
+
+def crack_command(args: argparse.Namespace) -> int:
+    import time
+
+    from hybrid.crack import CrackParams, json_summary, plot, run_crack, write, write_xyz
+    from hybrid.provenance import provenance
+
+    p = CrackParams(potential=args.potential, height=args.height, length=args.length,
+                    crack_length=args.crack_length, kT=args.kT, strain_rate=args.strain_rate,
+                    hold_at=args.hold_at, hold_time=args.hold_time, max_strain=args.max_strain,
+                    seeds=args.seeds, seed=args.seed, dt=args.dt, therm_time=args.therm_time,
+                    engine=args.engine, qs_step=args.qs_step)
+    if not Path(args.out).resolve().parent.is_dir():
+        raise ValueError(f"out: directory of {args.out} does not exist")
+    say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
+    t0 = time.time()
+    res = run_crack(p, args.quasistatic, progress=not args.json, say=say)
+    png = args.png or str(Path(args.out).with_suffix(".png"))
+    xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
+    write(args.out, res, p, provenance())
+    plot(res, png)
+    write_xyz(xyz, res)
+    s = res["summary"]
+    if args.json:
+        print(json.dumps(json_summary(res)))
+        return 0
+    f = lambda v: "n/a" if v is None or not np.isfinite(v) else f"{v:.4g}"
+    print(f"eps_init per seed: {', '.join(f(e) for e in s['eps_init_seeds'])}")
+    print(f"eps_init = {f(s['eps_init'])} +/- {f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}); "
+          f"eps_G = {f(s['eps_griffith'])} (kT = 0 gamma and C11); eps_+ = {f(s['eps_plus'])}")
+    if s["eps_plus"] is not None:
+        ok = s["eps_griffith"] <= s["eps_init"] <= s["eps_plus"]
+        print(f"  eps_G <= eps_init <= eps_+: {'yes' if ok else 'NO'}")
+    print(f"v_tip / c_R = {f(s['v_tip_over_cR'])} +/- {f(s['v_tip_over_cR_err'])} (c_R = {s['c_R']:.4g}; "
+          f"Abraham et al.: limit near 0.57, instability near 0.33)")
+    print(f"crack left the mid-plane: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}")
+    print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
+    print(f"{s['n_atoms']} atoms, wall {time.time() - t0:.0f} s; wrote {args.out}, {png}, {xyz}")
+    return 0
 
 
 # ---------------------------------------------------------------------------------------

@@ -1,0 +1,113 @@
+"""``hybrid demo crack`` (hybrid.crack) on a tiny strip: bad input, the seed-crack exclusion,
+the tip tracker on a constructed crack, the energy ledger, initiation against Griffith."""
+
+import json
+
+import ase.io
+import h5py
+import numpy as np
+import pytest
+
+from hybrid.cli import main
+from hybrid.crack import CrackParams, build_strip, coordination, crack_tip, material, run_seed
+
+TINY = dict(height=20.0, length=60.0, crack_length=20.0, seeds=1)
+A = 2 ** (1 / 6)  # kT = 0 lattice constant of holian-lj (hybrid solid props)
+
+
+@pytest.mark.parametrize("args, name", [
+    (["--strain-rate=-1e-4"], "strain-rate"),
+    (["--length", "60", "--crack-length", "60"], "crack-length"),
+    (["--height", "10"], "height"),
+    (["--potential", "posch"], "potential"),
+    (["--potential", "nosuch"], "potential"),
+    (["--seeds", "0"], "seeds"),
+])
+def test_bad_input_one_line_exit_2(args, name, capsys):
+    assert main(["demo", "crack", *args]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith(f"hybrid: error: {name}:")
+
+
+def test_seed_crack_cuts_only_pairs_across_it():
+    """The energy of the strip with the seed crack is that of the perfect strip less the
+    pairs across the crack, counted independently by brute force."""
+    from md.integrators import VelocityVerlet
+    from md.potentials import make_potential
+    from md.simulation import Simulation
+    from md.state import MDState
+
+    p = CrackParams(**TINY)
+    s = build_strip(p, A)
+    pot = make_potential("holian-lj")
+    st = MDState(s.x.copy(), np.zeros_like(s.x), np.ones(len(s.x)), s.box)
+    u_cut = Simulation(st, pot, VelocityVerlet(0.005), crack=s.side).compute()[0]
+    u_full = Simulation(st, pot, VelocityVerlet(0.005)).compute()[0]
+    i, j = np.triu_indices(len(s.x), 1)
+    across = s.side[i].astype(int) * s.side[j] < 0
+    r = np.linalg.norm(s.x[i[across]] - s.x[j[across]], axis=1)
+    assert across.sum() > 0
+    assert u_full - u_cut == pytest.approx(pot(r)[0].sum(), rel=1e-12)
+
+
+def test_tip_tracker_on_constructed_crack():
+    """Seed tip at rest; a crack opened by hand to a known x is found within one spacing."""
+    p = CrackParams(**TINY)
+    s = build_strip(p, A)
+    tip, ty = crack_tip(s.x, s)
+    assert abs(tip - s.seed_tip) < A and abs(ty - s.y_mid) < A
+    for x_t in (35.0, 50.0):
+        x = s.x.copy()
+        upper = (x[:, 1] > s.y_mid) & (x[:, 0] < s.x_left + x_t)
+        x[upper, 1] += 1.0  # the rows facing each other are 1.97 apart there: bonds broken
+        tip, ty = crack_tip(x, s)
+        assert abs(tip - (s.x_left + x_t)) < A
+        assert abs(ty - s.y_mid) < 2 * A
+    assert coordination(s.x, s.side).max() == 6
+
+
+@pytest.fixture(scope="module")
+def tiny_strip():
+    p = CrackParams(**TINY)
+    return p, build_strip(p, material(p)["a"])
+
+
+def _ledger(p, s):
+    r = run_seed(p, s, 0)
+    return r, np.abs(r["delta_int"]).max() / np.abs(r["work"]).max()
+
+
+def test_ledger_closes_with_integrator_error_of_order_dt2(tiny_strip):
+    """W = dK + dU + Q + delta: with the bath on, delta/W is small; at kT = 0 (deterministic)
+    delta scales as dt^2 (halving dt divides it by about 4)."""
+    p, s = tiny_strip
+    kw = dict(TINY, strain_rate=1e-3, max_strain=0.02)
+    r, rel = _ledger(CrackParams(**kw, dt=0.005), s)
+    assert r["heat"][-1] != 0 and r["work"][-1] > 0
+    assert rel < 2e-4
+    rel1 = _ledger(CrackParams(**kw, kT=0.0, dt=0.004), s)[1]
+    rel2 = _ledger(CrackParams(**kw, kT=0.0, dt=0.002), s)[1]
+    assert 2.5 < rel1 / rel2 < 6.0
+
+
+def test_initiation_above_griffith_and_json(tmp_path, capsys):
+    """Griffith is a lower bound: the tiny strip breaks above eps_G, below 2 eps_G; the
+    kT = 0 trapping bound eps_+ lies above eps_G too.  JSON keys, HDF5 layout, extxyz."""
+    out = tmp_path / "c.h5"
+    rc = main(["demo", "crack", "--height", "20", "--length", "60", "--crack-length", "20",
+               "--seeds", "2", "--strain-rate", "1e-3", "--quasistatic", "--qs-step", "0.005",
+               "--json", "--out", str(out)])
+    assert rc == 0
+    res = json.loads(capsys.readouterr().out)
+    assert set(res) == {"eps_init", "eps_init_err", "eps_griffith", "eps_plus", "v_tip_over_cR",
+                        "v_tip_over_cR_err", "engine", "seeds"}
+    assert res["engine"] == "native" and res["seeds"] == 2
+    assert res["eps_griffith"] < res["eps_init"] < 2 * res["eps_griffith"]
+    assert res["eps_griffith"] < res["eps_plus"]
+    assert 0 < res["v_tip_over_cR"] < 1
+    with h5py.File(out) as f:
+        assert f.attrs["layout"] == "hybrid-crack/1" and "git_revision" in f.attrs
+        assert f["seed_1/tip_x"].shape == f["seed_1/strain"].shape
+    frames = ase.io.read(str(out.with_suffix(".xyz")), index=":")
+    assert len(frames) == 2 and "coordination" in frames[0].arrays
+    assert out.with_suffix(".png").stat().st_size > 0
