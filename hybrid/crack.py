@@ -33,7 +33,7 @@ Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` with gamma and C11 of
 :mod:`hybrid.solid` at kT = 0 (lattice sums, relaxed slab): the finite-kT values differ by
 a few per cent at kT = 0.01.  Initiation strain: the grip strain when the tip is 5 sigma
 beyond the seed tip.  Lattice trapping eps_+ (``quasistatic``): kT = 0, L-BFGS relaxation
-of the free atoms with the grips displaced affinely, strain raised in steps ``qs_step``:
+of the free atoms with the grips displaced affinely (scipy conjugate gradients, |F| < 1e-6 per component), strain raised in steps ``qs_step``:
 the first strain at which the relaxed tip has advanced by more than a/2.
 
 File layout ``hybrid-crack/1``::
@@ -342,8 +342,7 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float)
             u, f, _ = sim.compute(y)
             return u, -f[free].ravel()
 
-        res = minimize(fun, x[free].ravel(), jac=True, method="L-BFGS-B",
-                       options={"gtol": 1e-6, "ftol": 1e-14, "maxiter": 20000})
+        res = minimize(fun, x[free].ravel(), jac=True, method="CG", options={"gtol": 1e-6, "maxiter": 20000})
         y = x.copy()
         y[free] = res.x.reshape(-1, 2)
         return y
@@ -375,10 +374,16 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
     mat = material(p)
     strip = build_strip(p, mat["a"])
     say(f"strip: {len(strip.x)} atoms, a = {mat['a']:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
-    runs = [run_seed(p, strip, k, progress) for k in range(p.seeds)]
+    runs = []
+    for k in range(p.seeds):
+        runs.append(run_seed(p, strip, k, progress))
+        r = runs[-1]
+        say(f"seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
+            f"tip left the mid-plane: {'yes' if r['left_midplane'] else 'no'}, ledger {r['ledger_rel']:.2g}")
     qs = None
     if quasistatic_bound:
         qs = quasistatic(p, strip, 0.8 * mat["eps_G"], p.max_strain)
+        say(f"quasistatic (kT = 0): eps_+ = {qs['eps_plus']:.4g}")
     eps = np.array([r["eps_init"] for r in runs])
     vt = np.array([r["v_tip"] for r in runs]) / mat["c_R"]
     err = lambda a: float(np.std(a[np.isfinite(a)], ddof=1) / np.sqrt(np.isfinite(a).sum())) \
