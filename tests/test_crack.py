@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from hybrid.cli import main
-from hybrid.crack import CrackParams, build_strip, coordination, crack_tip, material, run_seed
+from hybrid.crack import ADVANCE, CrackParams, build_strip, coordination, crack_tip, material, run_seed
 
 TINY = dict(height=20.0, length=60.0, crack_length=20.0, seeds=1)
 A = 2 ** (1 / 6)  # kT = 0 lattice constant of holian-lj (hybrid solid props)
@@ -111,3 +111,16 @@ def test_initiation_above_griffith_and_json(tmp_path, capsys):
     frames = ase.io.read(str(out.with_suffix(".xyz")), index=":")
     assert len(frames) == 2 and "coordination" in frames[0].arrays
     assert out.with_suffix(".png").stat().st_size > 0
+
+
+def test_hold_at_stops_the_grips(tiny_strip):
+    """--hold-at: the grip strain stops there (to one sample's increment) and stays; below
+    eps_G the seed crack does not grow."""
+    p0, s = tiny_strip
+    p = CrackParams(**TINY, strain_rate=1e-3, hold_at=0.02, hold_time=10.0)
+    r = run_seed(p, s, 0)
+    held = r["t"] > r["t"][np.argmax(r["strain"] >= 0.02)]
+    assert held.sum() >= 9
+    assert np.allclose(r["strain"][held], r["strain"][held][0], atol=1e-9)
+    assert abs(r["strain"][held][0] - 0.02) <= 1e-3 + 1e-9
+    assert np.nanmax(r["tip_x"]) < r["tip0"] + ADVANCE
