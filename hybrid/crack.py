@@ -300,22 +300,51 @@ def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False) ->
     return out
 
 
-def analyse(run: dict, tip0: float, strip: Strip) -> dict:
-    """Initiation strain, tip speed (least squares over the propagation) and mid-plane departure."""
+def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
+    """Initiation strain, tip speed and mid-plane departure over the run of the crack.
+
+    Initiation: the strain interpolated linearly to the tip's crossing of ``tip0 + ADVANCE``
+    between the two samples around it.
+
+    The run of the crack: from initiation (tip ``ADVANCE`` beyond ``tip0``) to the first
+    sample after which the tip gains less than 1 sigma in ``stall`` samples (arrest,
+    deflection out of the tracked band or the right end).  Speed: least-squares slope of
+    tip x against t over it.  Left the mid-plane: the tip farther than 2 a from it while
+    running (before the stall); ``kinked_at_stop``: the same including the stall samples.
+    """
     tip, t = run["tip_x"], run["t"]
     beyond = np.flatnonzero(tip >= tip0 + ADVANCE)
-    eps_init = float(run["strain"][beyond[0]]) if beyond.size else float("nan")
-    v_tip = float("nan")
-    if beyond.size:
-        sel = beyond[(tip[beyond] <= strip.x_right - 2 * ADVANCE)]
-        if sel.size >= 3:
-            v_tip = float(np.polyfit(t[sel], tip[sel], 1)[0])
-    speed = np.gradient(tip, t) if len(t) > 1 else np.zeros_like(t)
-    dev = np.nanmax(np.abs(run["tip_y"] - strip.y_mid)) if np.isfinite(run["tip_y"]).any() else 0.0
+    out = {"eps_init": float("nan"), "v_tip": float("nan"), "left_midplane": False,
+           "tip_y_dev": float("nan"), "run_window": (0, 0)}
+    out["v_tip_series"] = np.gradient(tip, t) if len(t) > 1 else np.zeros_like(t)
     w = np.abs(run["work"]).max() if len(t) else 0.0
-    rel = float(np.abs(run["delta_int"]).max() / w) if w > 0 else 0.0
-    return {"eps_init": eps_init, "v_tip": v_tip, "v_tip_series": speed,
-            "left_midplane": bool(dev > 2.0 * strip.a), "tip_y_dev": float(dev), "ledger_rel": rel}
+    out["ledger_rel"] = float(np.abs(run["delta_int"]).max() / w) if w > 0 else 0.0
+    if not beyond.size:
+        return out
+    i0 = int(beyond[0])
+    reach = np.fmax.accumulate(np.nan_to_num(tip, nan=-np.inf))
+    i1 = i0
+    while i1 + stall < len(t) and reach[i1 + stall] - reach[i1] >= 1.0:
+        i1 += 1
+    i1 = min(i1 + stall, len(t) - 1) if i1 + stall < len(t) else len(t) - 1
+    sel = np.arange(i0, i1 + 1)
+    sel = sel[np.isfinite(tip[sel]) & (tip[sel] <= reach[i1])]
+    e = run["strain"]
+    if i0 > 0 and np.isfinite(tip[i0 - 1]) and tip[i0] > tip[i0 - 1]:  # linear in the crossing
+        w = (tip0 + ADVANCE - tip[i0 - 1]) / (tip[i0] - tip[i0 - 1])
+        out["eps_init"] = float(e[i0 - 1] + w * (e[i0] - e[i0 - 1]))
+    else:
+        out["eps_init"] = float(e[i0])
+    out["run_window"] = (i0, int(i1))
+    if sel.size >= 3:
+        out["v_tip"] = float(np.polyfit(t[sel], tip[sel], 1)[0])
+    dy = np.abs(run["tip_y"] - strip.y_mid)
+    running = sel[sel <= max(i1 - stall, i0)]
+    out["tip_y_dev"] = float(np.nanmax(dy[running]))
+    out["left_midplane"] = bool(out["tip_y_dev"] > 2.0 * strip.a)
+    out["kinked_at_stop"] = bool(np.nanmax(dy[sel]) > 2.0 * strip.a)
+    out["arrest_x"] = float(reach[i1] - strip.x_left)
+    return out
 
 
 # ---------------------------------------------------------------------------------- quasistatic
@@ -364,7 +393,8 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float)
             eps_plus = eps
             break
         eps_prev, eps = eps, eps + p.qs_step
-    return {"strain": np.array(strains), "tip_x": np.array(tips), "eps_plus": eps_plus, "tip0": tip0}
+    return {"strain": np.array(strains), "tip_x": np.array(tips), "eps_plus": eps_plus, "tip0": tip0,
+            "eps_plus_lower": eps_prev if np.isfinite(eps_plus) else float("nan")}
 
 
 # ---------------------------------------------------------------------------------- demo
@@ -391,11 +421,14 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
     mean = lambda a: float(np.nanmean(a)) if np.isfinite(a).any() else float("nan")
     summary = {"eps_init": mean(eps), "eps_init_err": err(eps), "eps_griffith": float(mat["eps_G"]),
                "eps_plus": float(qs["eps_plus"]) if qs else None,
+               "eps_plus_lower": float(qs["eps_plus_lower"]) if qs else None,
                "v_tip_over_cR": mean(vt), "v_tip_over_cR_err": err(vt), "engine": p.engine,
                "seeds": p.seeds,
                "eps_init_seeds": eps.tolist(), "v_tip_over_cR_seeds": vt.tolist(),
                "eps_init_spread": float(np.nanstd(eps, ddof=1)) if np.isfinite(eps).sum() > 1 else float("nan"),
                "left_midplane": [r["left_midplane"] for r in runs],
+               "kinked_at_stop": [r.get("kinked_at_stop", False) for r in runs],
+               "stop_x": [r.get("arrest_x", float("nan")) for r in runs],
                "ledger_rel": max(r["ledger_rel"] for r in runs),
                "c_R": float(mat["c_R"]), "C11": float(mat["C11"]), "gamma": float(mat["gamma"]),
                "a": float(mat["a"]), "n_atoms": len(strip.x)}
@@ -421,6 +454,8 @@ def write(path: str, res: dict, p: CrackParams, prov: dict) -> None:
                 g.create_dataset(name, data=r[name])
             g.create_dataset("v_tip", data=r["v_tip_series"])
             g.attrs.update({"eps_init": r["eps_init"], "v_tip": r["v_tip"], "tip0": r["tip0"],
+                            "run_window": r["run_window"], "tip_y_dev": r["tip_y_dev"],
+                            "kinked_at_stop": r.get("kinked_at_stop", False),
                             "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"]})
             g = f.create_group(f"final_{k}")
             g.create_dataset("x", data=r["final_x"])
@@ -431,6 +466,7 @@ def write(path: str, res: dict, p: CrackParams, prov: dict) -> None:
             g.create_dataset("strain", data=q["strain"])
             g.create_dataset("tip_x", data=q["tip_x"])
             g.attrs["eps_plus"] = q["eps_plus"]
+            g.attrs["eps_plus_lower"] = q["eps_plus_lower"]
 
 
 def plot(res: dict, png: str) -> None:

@@ -136,12 +136,18 @@ def crack_command(args: argparse.Namespace) -> int:
     print(f"eps_init per seed: {', '.join(f(e) for e in s['eps_init_seeds'])}")
     print(f"eps_init = {f(s['eps_init'])} +/- {f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}); "
           f"eps_G = {f(s['eps_griffith'])} (kT = 0 gamma and C11); eps_+ = {f(s['eps_plus'])}")
+    print(f"  Griffith is a lower bound: eps_G <= eps_init in every seed: "
+          f"{'yes' if all(e >= s['eps_griffith'] for e in s['eps_init_seeds']) else 'NO'}")
     if s["eps_plus"] is not None:
-        ok = s["eps_griffith"] <= s["eps_init"] <= s["eps_plus"]
-        print(f"  eps_G <= eps_init <= eps_+: {'yes' if ok else 'NO'}")
+        print(f"  lattice trapping (kT = 0 relaxations): the crack first advances between strain "
+              f"{f(s['eps_plus_lower'])} and {f(s['eps_plus'])}; eps_init - eps_+ = {s['eps_init'] - s['eps_plus']:+.2g} "
+              f"(the ramp adds rate * 5 / v_tip = {p.strain_rate * 5 / (s['v_tip_over_cR'] * s['c_R']):.2g} "
+              f"while the tip runs the 5 sigma)")
     print(f"v_tip / c_R = {f(s['v_tip_over_cR'])} +/- {f(s['v_tip_over_cR_err'])} (c_R = {s['c_R']:.4g}; "
           f"Abraham et al.: limit near 0.57, instability near 0.33)")
-    print(f"crack left the mid-plane: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}")
+    print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
+          f"kinked where it stopped: {', '.join('yes' if v else 'no' for v in s['kinked_at_stop'])} "
+          f"(at x = {', '.join(f'{v:.0f}' for v in s['stop_x'])} of L = {p.length:g})")
     print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
     print(f"{s['n_atoms']} atoms, wall {time.time() - t0:.0f} s; wrote {args.out}, {png}, {xyz}")
     return 0
