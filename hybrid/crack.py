@@ -86,8 +86,8 @@ class CrackParams:
     def __post_init__(self):
         if self.potential not in POTENTIALS:
             raise ValueError(f"potential: must be one of {', '.join(POTENTIALS)} (cohesive), got {self.potential!r}")
-        if self.engine != "native":
-            raise ValueError(f"engine: must be 'native' (the LAMMPS engine is not built yet), got {self.engine!r}")
+        if self.engine not in ("native", "lammps"):
+            raise ValueError(f"engine: must be native or lammps, got {self.engine!r}")
         pos = lambda name, v: None if (np.isfinite(v) and v > 0) else (_ for _ in ()).throw(
             ValueError(f"{name}: must be > 0, got {v}"))
         for name in ("strain_rate", "dt", "damping", "sample_time", "height", "length", "crack_length",
@@ -300,6 +300,102 @@ def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False) ->
     return out
 
 
+def _ids(mask) -> list[str]:
+    """LAMMPS ids (1-based, our order) of ``mask`` in chunks of 400 for ``group ... id``."""
+    ids = np.flatnonzero(mask) + 1
+    return [" ".join(map(str, c)) for c in np.array_split(ids, max(1, len(ids) // 400 + 1)) if len(c)]
+
+
+def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict:
+    """:func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups and protocol.
+
+    ``pair_style`` exact (:func:`hybrid.lammps.md.build_lammps`), ``neigh_modify exclude
+    group lower upper`` for the seed crack, ``fix nve`` + ``fix setforce 0 0 0`` with
+    ``velocity ... set`` on the grips, ``fix langevin`` on the bath (``tally yes``).  The
+    same initial velocities and ramp as the native run; the thermostat noise is LAMMPS's.
+    The ledger is not booked here (``work`` is the grip power sampled, ``delta_int`` NaN).
+    """
+    from hybrid.lammps.md import _gather, build_lammps
+    from md.state import MDState, maxwell_velocities
+
+    pot = p.make_potential()
+    rng = np.random.default_rng([p.seed, seed])
+    n = len(strip.x)
+    m = np.ones(n)
+    grips = strip.bottom | strip.top
+    v = maxwell_velocities(m, 2, p.kT, rng) if p.kT > 0 else np.zeros((n, 2))
+    v[grips] = 0.0
+    st = MDState(strip.x.copy(), v, m, strip.box)
+    lmp = build_lammps(st, pot, "exact", dt=p.dt)
+    seeds = rng.integers(1, 2 ** 30, size=2)
+    try:
+        for name, mask in (("bottom", strip.bottom), ("top", strip.top), ("bath", strip.bath),
+                           ("lower", strip.side < 0), ("upper", strip.side > 0)):
+            for chunk in _ids(mask):
+                lmp.command(f"group {name} id {chunk}")
+        lmp.commands_list(["group grips union bottom top", "group free subtract all grips",
+                           "neigh_modify exclude group lower upper", "fix nve free nve"])
+        n_therm = int(round(p.therm_time / p.dt))
+        if n_therm > 0 and p.kT > 0:
+            lmp.commands_list([f"fix therm free langevin {p.kT!r} {p.kT!r} {p.damping!r} {int(seeds[0])}",
+                               "unfix 2d", "fix 2d all enforce2d", f"run {n_therm} post no", "unfix therm"])
+        x = _gather(lmp, "x", 2)
+        vv = _gather(lmp, "v", 2)
+        gap0 = _gap(x, strip)
+        yc = 0.5 * (x[strip.top, 1].mean() + x[strip.bottom, 1].mean())
+        vg = 0.5 * p.strain_rate * gap0
+        free = ~grips
+        vv[free, 1] += p.strain_rate * (x[free, 1] - yc)
+        vv[strip.top] = (0.0, vg)
+        vv[strip.bottom] = (0.0, -vg)
+        v3 = np.zeros((n, 3))
+        v3[:, :2] = vv
+        lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+        lmp.commands_list(["unfix nve", "fix nve all nve", "fix holdtop top setforce 0 0 0",
+                           "fix holdbot bottom setforce 0 0 0"]
+                          + ([f"fix bath bath langevin {p.kT!r} {p.kT!r} {p.damping!r} {int(seeds[1])} tally yes"]
+                             if p.kT > 0 else [])
+                          + ["unfix 2d", "fix 2d all enforce2d",
+                             "thermo_style custom step pe c_ke f_holdtop[2] f_holdbot[2]", "run 0 post no"])
+        chunk = max(1, int(round(p.sample_time / p.dt)))
+        rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat")}
+        tip0 = crack_tip(x, strip)[0]
+        t, work, held, t_hold, speed = 0.0, 0.0, False, None, vg
+        while True:
+            lmp.command(f"run {chunk} post no")
+            t += chunk * p.dt
+            x = _gather(lmp, "x", 2)
+            ft, fb = lmp.get_thermo("f_holdtop[2]"), lmp.get_thermo("f_holdbot[2]")
+            work += -(ft - fb) * speed * chunk * p.dt
+            strain = _gap(x, strip) / gap0 - 1.0
+            coord = coordination(x, strip.side)
+            tx, ty = crack_tip(x, strip, coord)
+            for k, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
+                           ("tip_x", tx), ("tip_y", ty), ("U", lmp.get_thermo("pe") * n),
+                           ("K", lmp.get_thermo("c_ke")), ("work", work),
+                           ("heat", -lmp.extract_fix("bath", 0, 0) if p.kT > 0 else 0.0)):
+                rows[k].append(val)
+            if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):
+                break
+            if p.hold_at is not None and not held and strain >= p.hold_at:
+                held, t_hold, speed = True, t, 0.0
+                vv = _gather(lmp, "v", 2)
+                vv[free, 1] -= p.strain_rate * (x[free, 1] - yc)
+                vv[grips] = 0.0
+                v3[:, :2] = vv
+                lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+    finally:
+        lmp.close()
+    out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    out["delta_int"] = np.full_like(out["t"], np.nan)
+    out["tip0"] = tip0
+    out["final_x"] = x
+    out["final_coord"] = coord
+    out.update(analyse(out, tip0, strip))
+    out["ledger_rel"] = float("nan")
+    return out
+
+
 def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     """Initiation strain, tip speed and mid-plane departure over the run of the crack.
 
@@ -406,7 +502,7 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
     say(f"strip: {len(strip.x)} atoms, a = {mat['a']:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
     runs = []
     for k in range(p.seeds):
-        runs.append(run_seed(p, strip, k, progress))
+        runs.append((run_seed_lammps if p.engine == "lammps" else run_seed)(p, strip, k, progress))
         r = runs[-1]
         say(f"seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
             f"tip left the mid-plane: {'yes' if r['left_midplane'] else 'no'}, ledger {r['ledger_rel']:.2g}")
@@ -429,7 +525,7 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
                "left_midplane": [r["left_midplane"] for r in runs],
                "kinked_at_stop": [r.get("kinked_at_stop", False) for r in runs],
                "stop_x": [r.get("arrest_x", float("nan")) for r in runs],
-               "ledger_rel": max(r["ledger_rel"] for r in runs),
+               "ledger_rel": float(np.max([r["ledger_rel"] for r in runs])),
                "c_R": float(mat["c_R"]), "C11": float(mat["C11"]), "gamma": float(mat["gamma"]),
                "a": float(mat["a"]), "n_atoms": len(strip.x)}
     return {"runs": runs, "quasistatic": qs, "strip": strip, "material": mat, "summary": summary}

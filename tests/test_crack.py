@@ -124,3 +124,34 @@ def test_hold_at_stops_the_grips(tiny_strip):
     assert np.allclose(r["strain"][held], r["strain"][held][0], atol=1e-9)
     assert abs(r["strain"][held][0] - 0.02) <= 1e-3 + 1e-9
     assert np.nanmax(r["tip_x"]) < r["tip0"] + ADVANCE
+
+
+def test_lammps_seed_crack_exclusion_matches_native():
+    """LAMMPS with ``neigh_modify exclude group lower upper`` (as --engine lammps sets it up)
+    gives the native energy and forces of the cracked strip, strained so that pairs act."""
+    from hybrid.crack import _ids
+    from hybrid.lammps.md import _gather, build_lammps
+    from md.integrators import VelocityVerlet
+    from md.potentials import make_potential
+    from md.simulation import Simulation
+    from md.state import MDState
+
+    p = CrackParams(**TINY)
+    s = build_strip(p, A)
+    x = s.x.copy()
+    x[:, 1] = s.y_mid + 1.02 * (x[:, 1] - s.y_mid) + 0.01 * np.sin(x[:, 0])
+    pot = make_potential("holian-lj")
+    st = MDState(x, np.zeros_like(x), np.ones(len(x)), s.box)
+    u, f, _ = Simulation(st, pot, VelocityVerlet(0.005), crack=s.side).compute()
+    lmp = build_lammps(st, pot, "exact", dt=0.005)
+    try:
+        for name, mask in (("lower", s.side < 0), ("upper", s.side > 0)):
+            for chunk in _ids(mask):
+                lmp.command(f"group {name} id {chunk}")
+        lmp.commands_list(["neigh_modify exclude group lower upper", "run 0 post no"])
+        u_l = lmp.get_thermo("pe") * len(x)
+        f_l = _gather(lmp, "f", 2)
+    finally:
+        lmp.close()
+    assert u_l == pytest.approx(u, rel=1e-10)
+    assert np.abs(f_l - f).max() < 1e-9 * np.abs(f).max()

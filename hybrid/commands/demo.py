@@ -95,7 +95,7 @@ def _crack_parser(dsub) -> None:
     c.add_argument("--dt", type=float, default=d.dt, help=f"time step (default {d.dt:g})")
     c.add_argument("--therm-time", type=float, default=d.therm_time,
                    help=f"Langevin thermalisation before loading (default {d.therm_time:g})")
-    c.add_argument("--engine", default=d.engine, help="native (lammps: not built yet)")
+    c.add_argument("--engine", default=d.engine, help="native or lammps (default native)")
     c.add_argument("--quasistatic", action="store_true",
                    help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
     c.add_argument("--qs-step", type=float, default=d.qs_step,
@@ -148,7 +148,10 @@ def crack_command(args: argparse.Namespace) -> int:
     print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
           f"kinked where it stopped: {', '.join('yes' if v else 'no' for v in s['kinked_at_stop'])} "
           f"(at x = {', '.join(f'{v:.0f}' for v in s['stop_x'])} of L = {p.length:g})")
-    print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
+    if np.isfinite(s["ledger_rel"]):
+        print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
+    else:
+        print("ledger: not booked by the LAMMPS engine")
     print(f"{s['n_atoms']} atoms, wall {time.time() - t0:.0f} s; wrote {args.out}, {png}, {xyz}")
     return 0
 
