@@ -33,8 +33,13 @@ Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` with gamma and C11 of
 :mod:`hybrid.solid` at kT = 0 (lattice sums, relaxed slab): the finite-kT values differ by
 a few per cent at kT = 0.01.  Initiation strain: the grip strain when the tip is 5 sigma
 beyond the seed tip.  Lattice trapping eps_+ (``quasistatic``): kT = 0, L-BFGS relaxation
-of the free atoms with the grips displaced affinely (scipy conjugate gradients, |F| < 1e-6 per component), strain raised in steps ``qs_step``:
-the first strain at which the relaxed tip has advanced by more than a/2.
+of the free atoms with the grips displaced affinely (scipy conjugate gradients to
+|F| < 1e-6 per component), strain raised in steps ``qs_step``: the first strain at
+which the relaxed tip has advanced by more than a/2 (bracketed by the step below it).
+
+Engines: ``native`` (:class:`md.simulation.Simulation`) or ``lammps``
+(:func:`run_seed_lammps`: the same strip, groups, initial velocities and protocol;
+LAMMPS's own thermostat noise; no ledger).
 
 File layout ``hybrid-crack/1``::
 
