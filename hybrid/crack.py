@@ -332,7 +332,7 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
     v[grips] = 0.0
     st = MDState(strip.x.copy(), v, m, strip.box)
     lmp = build_lammps(st, pot, "exact", dt=p.dt)
-    seeds = rng.integers(1, 2 ** 30, size=2)
+    seeds = rng.integers(1, 900_000_000, size=2)  # Marsaglia: 0 < seed < 900000000
     try:
         for name, mask in (("bottom", strip.bottom), ("top", strip.top), ("bath", strip.bath),
                            ("lower", strip.side < 0), ("upper", strip.side > 0)):
