@@ -411,7 +411,8 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     sample after which the tip gains less than 1 sigma in ``stall`` samples (arrest,
     deflection out of the tracked band or the right end).  Speed: least-squares slope of
     tip x against t over it.  Left the mid-plane: the tip farther than 2 a from it while
-    running (before the stall); ``kinked_at_stop``: the same including the stall samples.
+    running (until 2 ADVANCE short of where it stops); ``kinked_at_stop``: the same
+    over the whole run, stop included.
     """
     tip, t = run["tip_x"], run["t"]
     beyond = np.flatnonzero(tip >= tip0 + ADVANCE)
@@ -440,7 +441,7 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     if sel.size >= 3:
         out["v_tip"] = float(np.polyfit(t[sel], tip[sel], 1)[0])
     dy = np.abs(run["tip_y"] - strip.y_mid)
-    running = sel[sel <= max(i1 - stall, i0)]
+    running = sel[tip[sel] <= max(reach[i1] - 2 * ADVANCE, tip0 + ADVANCE)]
     out["tip_y_dev"] = float(np.nanmax(dy[running]))
     out["left_midplane"] = bool(out["tip_y_dev"] > 2.0 * strip.a)
     out["kinked_at_stop"] = bool(np.nanmax(dy[sel]) > 2.0 * strip.a)
