@@ -563,3 +563,41 @@ claim("sph_history_rk4", "stress law with history: RK4 error 4.9e-7 at dt = tau/
 claim("coupled_one_engine", "coupled SPH zone = SPHSystem right-hand side to 1e-13",
       tested="tests/test_coupling_engine.py::test_zone_rhs_is_the_engine_rhs_with_gravity_and_background_pressure",
       group="coupling")
+
+
+# --------------------------------------------------------------------------- full-MD crack
+@functools.lru_cache(maxsize=None)
+def crack(mode: str) -> dict:
+    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~7 min)."""
+    from hybrid.crack import CrackParams, run_crack
+
+    return run_crack(CrackParams(), quasistatic_bound=True)["summary"]
+
+
+claim("crack_eps_init", "crack: initiation strain 0.04085 +- 0.00005 (4 seeds)",
+      lambda m: Value(crack(m)["eps_init"], crack(m)["eps_init_err"]), full=agree("0.04085", 0.00005),
+      group="crack")
+claim("crack_eps_griffith", "crack: Griffith strain 0.0346", lambda m: Value(crack(m)["eps_griffith"]),
+      full=agree("0.0346"), group="crack")
+claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.0407", lambda m: Value(crack(m)["eps_plus"]),
+      full=agree("0.0407"), group="crack")
+claim("crack_speed", "crack: speed 0.210 +- 0.003 c_R",
+      lambda m: Value(crack(m)["v_tip_over_cR"], crack(m)["v_tip_over_cR_err"]), full=agree("0.210", 0.003),
+      group="crack")
+claim("crack_small_strip", "crack: eps_G < eps_init < 2 eps_G, ledger residual ~ dt^2",
+      tested="tests/test_crack.py::test_initiation_above_griffith_and_json", group="crack")
+
+
+# --------------------------------------------------------------------------- SPH elastic solids
+claim("sph_solid_wave_32s", "SPH solid: c_l and c_t within 1% at lambda = 32 s (-0.80%)",
+      tested="tests/test_sph_solid.py::test_plane_wave_speed_within_one_percent_at_32_spacings", group="sph")
+claim("sph_solid_objectivity", "SPH solid: S = R S0 R^T to 8e-11 (rigid rotation through 30 degrees)",
+      tested="tests/test_sph_solid.py::test_jaumann_rate_is_objective_under_rigid_rotation", group="sph")
+claim("sph_solid_conservation", "SPH solid: momentum to round-off, energy error at RK4's order",
+      tested="tests/test_sph_solid.py::test_isolated_body_conserves_momentum_and_energy_to_rk4_order",
+      group="sph")
+claim("sph_solid_tension", "SPH solid: 5% tension with artificial stress: no clumping, rows within 0.43%",
+      tested="tests/test_sph_solid.py::test_uniaxial_tension_is_stable_and_uniform_with_the_artificial_stress",
+      group="sph")
+claim("sph_solid_plate", "SPH solid: 80 x 4 plate 0.26-0.33% below the thin-plate frequency",
+      tested="tests/test_sph_solid.py::test_clamped_plate_rings_at_the_thin_plate_frequency", group="sph")
