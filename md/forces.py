@@ -12,7 +12,9 @@ The potential enters only through its kernel code and parameters (see :mod:`md.p
 
 Threads: the i-range is cut into chunks with equal pair counts; each chunk adds
 into its own force buffer (no scatter race across threads), then the buffers are
-summed.  One thread runs the same chunk kernel directly.
+summed in chunk order, the threads splitting the atoms (static ranges; energy and
+virial partial sums too are added in chunk order), so a given thread count
+reproduces bit for bit.  One thread runs the same chunk kernel directly.
 """
 
 from __future__ import annotations
@@ -149,7 +151,23 @@ def _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf,
         wbuf[c, :, :] = 0.0
         ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
                                    bounds[c], bounds[c + 1], fbuf[c], wbuf[c], tally)
-    return ubuf.sum()
+    u = 0.0
+    for c in range(nchunks):  # fixed order
+        u += ubuf[c]
+    return u
+
+
+@njit(parallel=True, cache=True)
+def _reduce(fbuf, f):
+    """``f = fbuf[0] + fbuf[1] + ...`` in this order, threads over equal row ranges."""
+    nchunks, n, dim = fbuf.shape
+    for k in prange(nchunks):
+        for i in range(n * k // nchunks, n * (k + 1) // nchunks):
+            for a in range(dim):
+                t = fbuf[0, i, a]
+                for c in range(1, nchunks):
+                    t += fbuf[c, i, a]
+                f[i, a] = t
 
 
 @njit(cache=True)
@@ -168,7 +186,7 @@ def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbu
                                 0, x.shape[0], f, w, tally)
     bounds = chunk_bounds(start, nchunks)
     u = _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds, tally)
+    _reduce(fbuf, f)
     for c in range(nchunks):
-        f += fbuf[c]
         w += wbuf[c]
     return u

@@ -33,7 +33,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 
 @njit(cache=True)
@@ -42,24 +42,51 @@ def _sinhc(q):
 
 
 @njit(cache=True)
-def kick_coefficients(isokinetic, v, f, m, minv, h, k_target):
+def _kick_sums(v, f, m, minv, i0, i1):
+    """``(sum m v^2, sum F.v, sum F^2/m)`` over atoms ``[i0, i1)``."""
+    dim = v.shape[1]
+    mvv = 0.0
+    fv = 0.0
+    ffm = 0.0
+    for i in range(i0, i1):
+        for a in range(dim):
+            mvv += m[i] * v[i, a] * v[i, a]
+            fv += f[i, a] * v[i, a]
+            ffm += f[i, a] * f[i, a] * minv[i]
+    return mvv, fv, ffm
+
+
+@njit(parallel=True, cache=True)
+def _kick_sums_threaded(v, f, m, minv, nchunks):
+    n = v.shape[0]
+    part = np.zeros((nchunks, 3))
+    for c in prange(nchunks):
+        part[c, 0], part[c, 1], part[c, 2] = _kick_sums(v, f, m, minv, n * c // nchunks,
+                                                        n * (c + 1) // nchunks)
+    mvv = fv = ffm = 0.0
+    for c in range(nchunks):  # fixed order: reproducible for a given thread count
+        mvv += part[c, 0]
+        fv += part[c, 1]
+        ffm += part[c, 2]
+    return mvv, fv, ffm
+
+
+@njit(cache=True)
+def kick_coefficients(isokinetic, v, f, m, minv, h, k_target, nchunks=1):
     """``(c, cs)`` of the velocity update ``v <- c v + cs F/m`` over a time ``h``.
 
     NVE: ``c = 1, cs = h``.  Isokinetic: Zhang's solution ``v <- (v + s F/m)/sdot``
     (module docstring), with the rescale to ``k_target`` folded into ``c``:
     ``sum m v'^2`` follows from the same three sums, so no second pass is needed.
+    With ``nchunks > 1`` (threads) the sums are per-chunk partial sums (equal atom
+    ranges) added in a fixed order, so a given chunk count reproduces bit for bit.
     """
     if not isokinetic:
         return 1.0, h
-    n, dim = v.shape
-    mvv = 0.0
-    fv = 0.0
-    ffm = 0.0
-    for i in range(n):
-        for a in range(dim):
-            mvv += m[i] * v[i, a] * v[i, a]
-            fv += f[i, a] * v[i, a]
-            ffm += f[i, a] * f[i, a] * minv[i]
+    if nchunks == 1:
+        mvv, fv, ffm = _kick_sums(v, f, m, minv, 0, v.shape[0])
+    else:
+        mvv, fv, ffm = _kick_sums_threaded(v, f, m, minv, nchunks)
     a_ = fv / mvv
     q = np.sqrt(ffm / mvv) * h
     # s = a h^2/2 sinhc(q/2)^2 + h sinhc(q);  sdot = a h sinhc(q) + cosh(q)  (stable as b -> 0)
@@ -72,9 +99,9 @@ def kick_coefficients(isokinetic, v, f, m, minv, h, k_target):
 
 
 @njit(cache=True)
-def kick(isokinetic, v, f, m, minv, h, k_target):
+def kick(isokinetic, v, f, m, minv, h, k_target, nchunks=1):
     """Velocity update of either integrator over ``h`` (``k_target`` used if isokinetic)."""
-    c, cs = kick_coefficients(isokinetic, v, f, m, minv, h, k_target)
+    c, cs = kick_coefficients(isokinetic, v, f, m, minv, h, k_target, nchunks)
     n, dim = v.shape
     for i in range(n):
         for a in range(dim):
@@ -82,17 +109,12 @@ def kick(isokinetic, v, f, m, minv, h, k_target):
 
 
 @njit(cache=True)
-def kick_drift(isokinetic, v, f, m, minv, h, k_target, x, dt, x_ref):
-    """:func:`kick` over ``h``, then ``x += dt v``, in one pass.
-
-    Returns the largest squared move of this drift and the largest squared
-    displacement from ``x_ref`` (the neighbour-list reference positions).
-    """
-    c, cs = kick_coefficients(isokinetic, v, f, m, minv, h, k_target)
-    n, dim = v.shape
+def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1):
+    """Kick and drift atoms ``[i0, i1)``; their largest squared move and displacement."""
+    dim = v.shape[1]
     move2 = 0.0
     far2 = 0.0
-    for i in range(n):
+    for i in range(i0, i1):
         d2 = 0.0
         r2 = 0.0
         for a in range(dim):
@@ -106,6 +128,31 @@ def kick_drift(isokinetic, v, f, m, minv, h, k_target, x, dt, x_ref):
         move2 = max(move2, d2)
         far2 = max(far2, r2)
     return move2, far2
+
+
+@njit(parallel=True, cache=True)
+def _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, nchunks):
+    n = v.shape[0]
+    part = np.zeros((nchunks, 2))
+    for k in prange(nchunks):
+        part[k, 0], part[k, 1] = _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref,
+                                                   n * k // nchunks, n * (k + 1) // nchunks)
+    return part[:, 0].max(), part[:, 1].max()
+
+
+@njit(cache=True)
+def kick_drift(isokinetic, v, f, m, minv, h, k_target, x, dt, x_ref, nchunks=1):
+    """:func:`kick` over ``h``, then ``x += dt v``, in one pass.
+
+    Returns the largest squared move of this drift and the largest squared
+    displacement from ``x_ref`` (the neighbour-list reference positions).
+    ``nchunks > 1``: that many threads (numba's count must be at least that) take
+    equal contiguous atom ranges.
+    """
+    c, cs = kick_coefficients(isokinetic, v, f, m, minv, h, k_target, nchunks)
+    if nchunks == 1:
+        return _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, 0, v.shape[0])
+    return _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, nchunks)
 
 
 @dataclass(frozen=True)

@@ -108,8 +108,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     thermo = noise.shape[1] > 0
     bounded = not periodic.all()
     ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_cut + skin)
+    nt = fbuf.shape[0]  # threads
     start, jlist, image, shifts = build_half_list_planned(x, lengths, periodic, r_cut + skin, ncell,
-                                                          shifts, fwd_cells, fwd_images)
+                                                          shifts, fwd_cells, fwd_images, nt)
     x_ref = x.copy()
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
@@ -120,7 +121,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     step_max2 = 0.04 * rc2
     rebuilds = 0
     # opening half kick and first drift; every later drift is fused with the kick before it
-    move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref)
+    move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref, nt)
     for step in range(nsteps):
         if not np.isfinite(move2):
             return NOT_FINITE, step, rebuilds, -1
@@ -132,7 +133,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                 return LEFT_BOX, step, rebuilds, out
         if far2 > half_skin2:
             start, jlist, image, shifts = build_half_list_planned(
-                x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images)
+                x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images, nt)
             x_ref[:, :] = x
             rebuilds += 1
         sample = (step + 1) % sample_every == 0
@@ -153,9 +154,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
         if not (sample or last or thermo):
             # closing half kick of this step + opening half kick of the next, with the
             # same forces: one kick of dt (exact for both kicks, see md.integrators)
-            move2, far2 = kick_drift(isokinetic, v, f, m, minv, dt, k_target, x, dt, x_ref)
+            move2, far2 = kick_drift(isokinetic, v, f, m, minv, dt, k_target, x, dt, x_ref, nt)
             continue
-        kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
+        kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target, nt)
         if thermo:
             ledger[1] += langevin_step(v, m, slot, noise[step], bath[0], bath[1])
         if sample:
@@ -174,7 +175,8 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
             out_work[s] = ledger[0]
             out_heat[s] = ledger[1]
         if not last:
-            move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref)
+            move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref,
+                                     nt)
     return OK, nsteps, rebuilds, -1
 
 
@@ -263,8 +265,12 @@ class Simulation:
     integrator : VelocityVerlet or GaussianIsokinetic
     skin : float
         Verlet-list skin [sigma].
-    threads : int
-        Threads for the force loop (numba); 1 runs serial code.
+    threads : int, optional
+        Threads for the whole step (list build, forces, kicks and drifts; numba),
+        default ``numba.get_num_threads()`` (``NUMBA_NUM_THREADS``, or the CLI's
+        ``--threads``); 1 runs serial code.  Reductions are per-thread partial sums
+        added in a fixed order: a run with a given thread count is reproducible bit
+        for bit; different counts agree to round-off.
     grips : sequence of md.loading.Grip
         Atoms with programmed velocities (NVE integrator only).
     thermostat : md.loading.Langevin, optional
@@ -272,7 +278,7 @@ class Simulation:
     """
 
     def __init__(self, state: MDState, potential: PairPotential, integrator, skin: float = 0.3,
-                 threads: int = 1, grips=(), thermostat: Langevin | None = None):
+                 threads: int | None = None, grips=(), thermostat: Langevin | None = None):
         if not skin > 0:
             raise ValueError(f"skin: must be > 0, got {skin}")
         lmin = float(np.min(state.box.lengths))
@@ -280,6 +286,8 @@ class Simulation:
             raise ValueError(
                 f"n: box edge {lmin:.3f} must exceed 2 r_cut = {2 * potential.r_cut:.3f} "
                 f"(an atom would meet its own image); use more particles")
+        if threads is None:
+            threads = numba.get_num_threads()
         if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
             raise ValueError(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
         self.state = state
@@ -351,7 +359,7 @@ class Simulation:
         """
         x = np.array(self.state.x if x is None else x, dtype=np.float64)
         box, pot = self.state.box, self.potential
-        nl = build_half_list(x, box.lengths, box.periodic, pot.r_cut + self.skin)
+        nl = build_half_list(x, box.lengths, box.periodic, pot.r_cut + self.skin, self.threads)
         f = np.zeros_like(x)
         w = np.zeros((x.shape[1], x.shape[1]))
         numba.set_num_threads(self.threads)

@@ -22,7 +22,7 @@ into the edge cells, which stays correct because the cells there reach to infini
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from .box import wrap_inplace
 
@@ -189,7 +189,7 @@ def cell_plan(lengths, periodic, r_list):
 
 
 @njit(cache=True)
-def build_half_list(x, lengths, periodic, r_list):
+def build_half_list(x, lengths, periodic, r_list, nchunks=1):
     """Wrap ``x`` in place and build the half neighbour list for radius ``r_list``.
 
     Parameters
@@ -199,6 +199,8 @@ def build_half_list(x, lengths, periodic, r_list):
     lengths, periodic : ndarray, shape (dim,)
     r_list : float
         List radius (interaction range plus skin).
+    nchunks : int
+        Threads that build it (rows in equal ranges; the list is the same for any count).
 
     Returns
     -------
@@ -216,26 +218,74 @@ def build_half_list(x, lengths, periodic, r_list):
     """
     ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_list)
     return build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cells,
-                                   fwd_images)
+                                   fwd_images, nchunks)
 
 
 @njit(cache=True)
-def build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cells, fwd_images):
-    """:func:`build_half_list` with the grid from :func:`cell_plan` supplied."""
+def build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cells, fwd_images,
+                            nchunks=1):
+    """:func:`build_half_list` with the grid from :func:`cell_plan` supplied.
+
+    With ``nchunks = T > 1`` each of T threads lists the rows of an equal contiguous
+    range of particles into its own buffer, and the buffers are joined in range
+    order: the list is the same as with one thread, whatever ``T``.
+    """
     n, dim = x.shape
-    three = dim == 3
     wrap_inplace(x, lengths, periodic)
     shift_l = np.zeros((shifts.shape[0], 3))
     shift_l[:, :dim] = shifts * lengths
-    zero = shifts.shape[0] // 2
     cell_of, cstart, order = bin_particles(x, lengths, ncell)
-    rl2 = r_list * r_list
-    cap = 4 * n + 64
-    jlist = np.empty(cap, np.int32)
-    image = np.empty(cap, np.int32)
     start = np.empty(n + 1, np.int64)
+    # room: 1.5 x the expected half-list rows of a uniform density, plus a cell's candidates
+    # (a short buffer is detected and the build redone with twice the room)
+    ball = np.pi * r_list * r_list if dim == 2 else 4.0 / 3.0 * np.pi * r_list ** 3
+    per_row = 0.75 * n / np.prod(lengths) * ball
+    slack = 2 * np.max(cstart[1:] - cstart[:-1]) + 64
+    if nchunks == 1:
+        cap = int(per_row * n) + slack
+        while True:
+            jlist = np.empty(cap, np.int32)
+            image = np.empty(cap, np.int32)
+            npair = _list_rows(x, r_list, shift_l, fwd_cells, fwd_images, cell_of, cstart, order,
+                               0, n, start, jlist, image)
+            if npair >= 0:
+                break
+            cap *= 2
+        start[n] = npair
+        return start, jlist[:npair].copy(), image[:npair].copy(), shifts
+    cap = int(per_row * n / nchunks) + slack
+    while True:
+        jbuf = np.empty((nchunks, cap), np.int32)
+        ibuf = np.empty((nchunks, cap), np.int32)
+        counts = _list_rows_threaded(x, r_list, shift_l, fwd_cells, fwd_images, cell_of, cstart,
+                                     order, start, jbuf, ibuf)
+        if counts.min() >= 0:
+            break
+        cap *= 2
+    offset = np.zeros(nchunks + 1, np.int64)
+    for c in range(nchunks):
+        offset[c + 1] = offset[c] + counts[c]
+    jlist = np.empty(offset[nchunks], np.int32)
+    image = np.empty(offset[nchunks], np.int32)
+    _join_rows(jbuf, ibuf, offset, start, jlist, image)
+    start[n] = offset[nchunks]
+    return start, jlist, image, shifts
+
+
+@njit(cache=True)
+def _list_rows(x, r_list, shift_l, fwd_cells, fwd_images, cell_of, cstart, order, i0, i1, start,
+               jlist, image):
+    """List the pairs of rows ``[i0, i1)`` into ``jlist``, ``image`` (from 0); ``start[i0:i1]``.
+
+    Returns the pair count, or -1 if the buffers were too short.  The candidate loop is
+    branch-free (see :func:`build_half_list`).
+    """
+    three = x.shape[1] == 3
+    zero = shift_l.shape[0] // 2
+    rl2 = r_list * r_list
+    cap = jlist.shape[0]
     npair = 0
-    for i in range(n):
+    for i in range(i0, i1):
         start[i] = npair
         c = cell_of[i]
         xi0, xi1 = x[i, 0], x[i, 1]
@@ -247,12 +297,7 @@ def build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cel
             s = zero if q < 0 else fwd_images[c, q]
             p0, p1 = cstart[c2], cstart[c2 + 1]
             if npair + (p1 - p0) >= cap:  # room for every candidate of this cell
-                cap = 2 * cap + (p1 - p0)
-                jn = np.empty(cap, np.int32)
-                im = np.empty(cap, np.int32)
-                jn[:npair] = jlist[:npair]
-                im[:npair] = image[:npair]
-                jlist, image = jn, im
+                return -1
             s0, s1, s2 = shift_l[s, 0], shift_l[s, 1], shift_l[s, 2]
             for p in range(p0, p1):
                 j = order[p]
@@ -263,8 +308,33 @@ def build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cel
                 jlist[npair] = j
                 image[npair] = s
                 npair += keep
-    start[n] = npair
-    return start, jlist[:npair].copy(), image[:npair].copy(), shifts
+    return npair
+
+
+@njit(parallel=True, cache=True)
+def _list_rows_threaded(x, r_list, shift_l, fwd_cells, fwd_images, cell_of, cstart, order, start,
+                        jbuf, ibuf):
+    nchunks = jbuf.shape[0]
+    n = x.shape[0]
+    counts = np.empty(nchunks, np.int64)
+    for c in prange(nchunks):
+        counts[c] = _list_rows(x, r_list, shift_l, fwd_cells, fwd_images, cell_of, cstart, order,
+                               n * c // nchunks, n * (c + 1) // nchunks, start, jbuf[c], ibuf[c])
+    return counts
+
+
+@njit(parallel=True, cache=True)
+def _join_rows(jbuf, ibuf, offset, start, jlist, image):
+    """Concatenate the per-thread row buffers; shift their ``start`` entries to global offsets."""
+    nchunks = jbuf.shape[0]
+    n = start.shape[0] - 1
+    for c in prange(nchunks):
+        o = offset[c]
+        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
+            start[i] += o
+        for p in range(offset[c + 1] - o):
+            jlist[o + p] = jbuf[c, p]
+            image[o + p] = ibuf[c, p]
 
 
 @njit(cache=True)
