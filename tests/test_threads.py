@@ -1,0 +1,114 @@
+"""Threads: the MD step on 1 and 2 threads against independent references and each other.
+
+References: a direct O(N^2) minimum-image force sum (forces), the brute-force pair set
+(neighbour list).  Between thread counts, round-off differs (partial sums are added in
+another grouping), so short runs agree to 1e-12 and long, chaotic runs in their
+statistics; a given thread count reproduces bit for bit (fixed-order reductions).
+"""
+
+import numba
+import numpy as np
+import pytest
+
+from hybrid.core.box import Box
+from hybrid.core.neighbours import build_half_list
+from md import GaussianIsokinetic, MDState, Posch, Simulation, VelocityVerlet, lattice_state
+from md import maxwell_velocities
+
+pytestmark = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
+                                reason="needs NUMBA_NUM_THREADS >= 2")
+
+
+def state(dim, seed=0):
+    if dim == 2:
+        return lattice_state(400, 1.0, 1.0, seed=seed, jitter=0.2)
+    rng = np.random.default_rng(seed)
+    g = np.arange(7) + 0.5
+    x = np.stack(np.meshgrid(g, g, g, indexing="ij"), -1).reshape(-1, 3)
+    box = Box([7.0] * 3)
+    x = box.wrap(x + 0.15 * rng.uniform(-1, 1, x.shape))
+    m = np.ones(len(x))
+    return MDState(x, maxwell_velocities(m, 3, 1.0, rng), m, box)
+
+
+def direct_forces(st):
+    """O(N^2) minimum-image Posch forces, phi = 100 (1 - r^2)^4 for r < 1."""
+    d = st.x[:, None, :] - st.x[None, :, :]
+    d -= st.box.lengths * np.round(d / st.box.lengths)
+    r2 = (d ** 2).sum(-1)
+    inside = (r2 < 1.0) & ~np.eye(st.n, dtype=bool)
+    fr = np.where(inside, 800.0 * (1.0 - r2) ** 3, 0.0)  # -dphi/dr / r
+    return (fr[:, :, None] * d).sum(axis=1)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_forces_one_and_two_threads_match_direct_sum(dim):
+    st = state(dim)
+    ref = direct_forces(st)
+    scale = np.abs(ref).max()
+    for threads in (1, 2):
+        _, f, _ = Simulation(st.copy(), Posch(), VelocityVerlet(0.002), threads=threads).compute()
+        np.testing.assert_allclose(f, ref, rtol=0, atol=1e-12 * scale)
+
+
+def test_threaded_list_is_the_pair_set_also_when_the_buffers_overflow():
+    """Clustered atoms (all in a corner of a large box) overflow the density-based buffer
+    estimate: the build must redo itself, and list exactly the pairs within range."""
+    rng = np.random.default_rng(3)
+    x = rng.uniform(0.0, 3.0, (300, 2))
+    lengths, periodic = np.array([30.0, 30.0]), np.array([True, True])
+    d = x[:, None, :] - x[None, :, :]
+    d -= lengths * np.round(d / lengths)
+    i, j = np.nonzero(np.triu((d ** 2).sum(-1) < 1.3 ** 2, 1))
+    want = set(zip(i.tolist(), j.tolist()))
+    lists = []
+    for nchunks in (1, 2, 3):
+        start, jl, _, _ = build_half_list(x.copy(), lengths, periodic, 1.3, nchunks)
+        got = {tuple(sorted((a, int(b)))) for a in range(300) for b in jl[start[a]:start[a + 1]]}
+        assert got == want and start[-1] == len(want)
+        lists.append((start, jl))
+    for start, jl in lists[1:]:
+        assert np.array_equal(start, lists[0][0]) and np.array_equal(jl, lists[0][1])
+
+
+def run(st, integrator, threads, steps, sample_every=10):
+    sim = Simulation(st.copy(), Posch(), integrator, threads=threads)
+    tr = sim.run(steps, sample_every=sample_every)
+    return sim, tr
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+@pytest.mark.parametrize("integrator", [VelocityVerlet(0.002), GaussianIsokinetic(0.002)],
+                         ids=["nve", "isokinetic"])
+def test_hundred_steps_agree_between_one_and_two_threads(dim, integrator):
+    st = state(dim, seed=1)
+    s1, t1 = run(st, integrator, 1, 100)
+    s2, t2 = run(st, integrator, 2, 100)
+    assert s1.rebuilds > 0  # the list was rebuilt on the way (threaded build exercised)
+    np.testing.assert_allclose(s2.state.x, s1.state.x, rtol=1e-12, atol=0)
+    vmax = np.abs(s1.state.v).max()
+    np.testing.assert_allclose(s2.state.v, s1.state.v, rtol=0, atol=1e-12 * vmax)
+    np.testing.assert_allclose(t2.U, t1.U, rtol=1e-12)
+    np.testing.assert_allclose(t2.W, t1.W, rtol=1e-12, atol=1e-12 * np.abs(t1.W).max())
+
+
+def test_two_threads_reproduce_bit_for_bit():
+    st = state(2, seed=2)
+    s_a, t_a = run(st, GaussianIsokinetic(0.002), 2, 300)
+    s_b, t_b = run(st, GaussianIsokinetic(0.002), 2, 300)
+    assert s_a.rebuilds > 0
+    assert np.array_equal(s_a.state.x, s_b.state.x) and np.array_equal(s_a.state.v, s_b.state.v)
+    assert np.array_equal(t_a.U, t_b.U) and np.array_equal(t_a.W, t_b.W)
+
+
+def test_long_runs_agree_in_statistics():
+    """Mean PE/N over 4000 isokinetic steps: 1 and 2 threads within 3 combined standard errors
+    (the trajectories themselves part after a few hundred steps: chaos amplifies round-off)."""
+    st = state(2, seed=5)
+    means = []
+    for threads in (1, 2):
+        _, tr = run(st, GaussianIsokinetic(0.002), threads, 4000, sample_every=10)
+        means.append(tr.averages()["PE"])
+    (m1, e1), (m2, e2) = [(a.mean, a.err) for a in means]
+    assert m1 != m2  # different round-off did change the trajectory ...
+    assert abs(m1 - m2) < 3.0 * np.hypot(e1, e2)  # ... but not its statistics
