@@ -58,6 +58,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser = Parser(
         prog="hybrid", description="Hybrid MD + SPH toolkit (reduced units: eps = sigma = m = k = 1)")
     parser.add_argument("--version", action="version", version=f"hybrid {__version__}")
+    parser.add_argument("--threads", type=int, default=None, metavar="T",
+                        help="threads of the compiled kernels, 1..NUMBA_NUM_THREADS "
+                             "(default: NUMBA_NUM_THREADS, itself the core count unless set)")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     for name in COMMANDS:
         try:
@@ -117,8 +120,23 @@ def _interrupted(args, exc: KeyboardInterrupt) -> int:
     return 128 + (signal.SIGTERM if term else signal.SIGINT)
 
 
+def _set_threads(parser, threads: int | None) -> None:
+    """``--threads``: numba's thread count for this process and the ones it spawns."""
+    if threads is None:
+        return
+    import numba
+
+    top = numba.config.NUMBA_NUM_THREADS
+    if not 1 <= threads <= top:
+        parser.error(f"threads: must be in 1..{top} (NUMBA_NUM_THREADS), got {threads}")
+    numba.set_num_threads(threads)
+    os.environ["NUMBA_NUM_THREADS"] = str(threads)  # worker processes (eos grid) follow
+
+
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    _set_threads(parser, args.threads)
     try:
         with _sigterm_as_interrupt():
             return int(args.handler(args) or 0)
