@@ -109,15 +109,24 @@ def measure_point(p: PointParams) -> dict:
     Like :func:`hybrid.eos.point.run_state_point`, plus the correlation of the
     errors of the means of P and E (:func:`mean_correlation`), which the PV/N
     fit needs (see :mod:`hybrid.eos.fit`); ``run_state_point`` returns no
-    series, so the engines are called here directly.
+    series, so the engines are called here directly.  A point runs on one thread
+    (the grid's parallelism is its points): its numbers then do not depend on the
+    executor's thread count (MD round-off does, see :class:`md.Simulation`).
     """
+    import numba
+
     from hybrid.core.stats import block_average
 
     t0 = time.perf_counter()
     if p.engine == "native":
         from hybrid.eos.point import run_native
 
-        P, E, PE = run_native(p)
+        threads = numba.get_num_threads()  # per OS thread in numba: restored below
+        numba.set_num_threads(1)
+        try:
+            P, E, PE = run_native(p)
+        finally:
+            numba.set_num_threads(threads)
     else:
         from hybrid.lammps.md import run_isokinetic_series
 
