@@ -20,8 +20,18 @@ Each figure is the median over ``--repeats`` timed runs of ``steps`` steps after
 warm-up run (numba compilation, LAMMPS setup); the four engines take turns within
 each repeat so that load changes on a shared machine hit them alike.  Example::
 
-    python benchmarks/md_throughput.py                      # N = 1600 10000 40000
+    python benchmarks/md_throughput.py                      # N = 1600 10000 40000 100000
     python benchmarks/md_throughput.py --n 10000 --steps 2000 --repeats 5
+    python benchmarks/md_throughput.py --n 40000 100000 --profile   # where the time goes
+
+The goals of issue 12 are printed beside the ratios: native 1 thread >= 3x lepton and
+>= 2x table (at N = 10,000), native ``--threads`` >= 1.7x native 1 thread (N >= 40,000).
+Wall-clock rates: on a loaded machine a threaded run waits at each synchronisation
+point for its slowest thread, so the load averages are printed at start and end.
+``--profile`` times the parts of a step alone (wall and CPU seconds, 1 thread and
+``--threads``): force loop (forces only, as on unsampled steps), list build
+(amortised: cost x rebuilds per step), cell sort (the binning inside each build) and
+integration (kick + drift).
 
 Reference figures measured before the native engine existed: LAMMPS single thread at
 N = 10,000 reached about 1.1e7 atom-steps/s with lepton and 1.7e7 with the table.
@@ -61,6 +71,8 @@ SAMPLE_EVERY = 100
 A_CRYSTAL, KT_CRYSTAL, DT_CRYSTAL = 2.0 ** (1.0 / 6.0), 0.01, 0.005
 #: Goals of issue 11 for the cohesive crystal: native / LAMMPS table and native / lj/cut.
 GOALS = {"table": 1.5, "lj/cut": 1.0}
+#: Goals of issue 12 for the fluid: native 1 thread / LAMMPS, and threaded / 1 thread (N >= 4e4).
+GOALS_FLUID = {"lepton": 3.0, "table": 2.0, "threads": 1.7}
 
 
 def fluid_state(n: int, seed: int = 1):
@@ -110,6 +122,63 @@ def measure(state, steps: int, repeats: int, threads: int) -> tuple[dict, float]
             lmp.close()
     return ({name: statistics.median(r) for name, r in rates.items()},
             sim1.rebuilds / (steps * repeats))
+
+
+def profile(state, threads: int, repeats: int) -> dict:
+    """Microseconds per step of each part of the native step, ``(wall, cpu)`` per part.
+
+    Each part runs ``repeats`` times on the benchmark configuration with numba set to
+    ``threads``; the list build is weighted by the measured rebuilds per step.
+    """
+    import numpy as np
+
+    from hybrid.core.neighbours import bin_particles, build_half_list_planned, cell_plan
+    from md.forces import pair_forces
+    from md.integrators import kick_drift
+
+    pot, n = Posch(), state.n
+    x, v, m = state.x.copy(), state.v.copy(), state.m
+    lengths, periodic = state.box.lengths, state.box.periodic
+    r_list = pot.r_cut + SKIN
+    numba.set_num_threads(threads)
+    sim = Simulation(state.copy(), pot, GaussianIsokinetic(DT), skin=SKIN, threads=threads)
+    sim.run(10 * SAMPLE_EVERY, sample_every=SAMPLE_EVERY)
+    per_step = sim.rebuilds / (10 * SAMPLE_EVERY)
+    plan = cell_plan(lengths, periodic, r_list)
+    nl = build_half_list_planned(x, lengths, periodic, r_list, *plan, threads)
+    f, w = np.zeros_like(x), np.zeros((2, 2))
+    fbuf = np.zeros((threads, n, 2) if threads > 1 else (1, 1, 2))
+    wbuf = np.zeros((threads, 2, 2))
+    x_ref = x.copy()
+    parts = {
+        "force loop": (1.0, lambda: pair_forces(pot.kind, pot.params, x, lengths, *nl, f, w, fbuf,
+                                                wbuf, False)),
+        "list build": (per_step, lambda: build_half_list_planned(x, lengths, periodic, r_list,
+                                                                 *plan, threads)),
+        "cell sort": (per_step, lambda: bin_particles(x, lengths, plan[0])),  # inside the build
+        # a kick of zero length and a drift of zero: the cost without changing the state
+        "integration": (1.0, lambda: kick_drift(True, v, f, m, 1.0 / m, 0.0, 0.5 * n * 2 * KT, x,
+                                                0.0, x_ref, threads)),
+    }
+    out = {}
+    for name, (weight, fn) in parts.items():
+        fn()
+        w0, c0 = time.perf_counter(), time.process_time()
+        for _ in range(repeats):
+            fn()
+        out[name] = (1e6 * weight * (time.perf_counter() - w0) / repeats,
+                     1e6 * weight * (time.process_time() - c0) / repeats)
+    return out
+
+
+def print_profile(n: int, threads: int, repeats: int) -> None:
+    state = fluid_state(n)
+    rows = {t: profile(state, t, repeats) for t in sorted({1, threads})}
+    print(f"  profile N = {n}: microseconds per step, wall (CPU), {repeats} calls of each part")
+    for name in rows[1]:
+        cells = "  ".join(f"{t}T {rows[t][name][0]:9.1f} ({rows[t][name][1]:9.1f})" for t in rows)
+        print(f"    {name:12s} {cells}")
+    numba.set_num_threads(threads)
 
 
 def crystal_state(n: int, seed: int = 1):
@@ -180,7 +249,11 @@ def main(argv: list[str] | None = None) -> None:
                     help="timed steps per run (default: about 1e7 atom-steps per run)")
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per figure (median)")
     ap.add_argument("--threads", type=int, default=2, help="threads of the multi-threaded native run")
+    ap.add_argument("--profile", action="store_true",
+                    help="also time the parts of a step (force loop, list build, sort, integration)")
     args = ap.parse_args(argv)
+    if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
+        ap.error(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {args.threads}")
     for name in ("steps", "repeats"):
         value = getattr(args, name)
         if value is not None and value < 1:
@@ -190,22 +263,34 @@ def main(argv: list[str] | None = None) -> None:
         return
 
     df, df_rel = table_force_error(Posch())
+    load = os.getloadavg()
     print(f"MD throughput, Posch fluid 2D, rho = {RHO:g}, kT = {KT:g}, dt = {DT:g}, isokinetic; "
           f"skin {SKIN:g}, rebuild at skin/2")
-    print(f"machine: {cpu_name()}, {numba.config.NUMBA_NUM_THREADS} "
-          f"numba threads available; {lammps_version()}; numba {numba.__version__}")
+    print(f"machine: {cpu_name()}, {os.cpu_count()} CPUs, {numba.config.NUMBA_NUM_THREADS} numba "
+          f"threads available, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at start; {lammps_version()}; "
+          f"numba {numba.__version__}")
     print(f"LAMMPS table: linear, {TABLE_POINTS} points in r^2; max pair-force error "
           f"{df:.2e} eps/sigma = {df_rel:.2e} of the peak pair force")
-    print("atom-steps per second (median of %d runs); ratios: native 1 thread / LAMMPS" % args.repeats)
-    head = (f"{'N':>7s} {'steps':>6s} {'native 1T':>10s} {f'native {args.threads}T':>10s} "
-            f"{'LMP lepton':>11s} {'LMP table':>10s} {'/lepton':>8s} {'/table':>7s} {'rebuild/step':>13s}")
-    print(head)
-    for n in args.n or [1600, 10_000, 40_000]:
+    print(f"atom-steps per second, wall clock (median of {args.repeats} runs); ratios native 1 thread "
+          f"/ LAMMPS and native {args.threads}T / 1T, goal in brackets (issue 12)")
+    t = args.threads
+    print(f"{'N':>7s} {'steps':>6s} {'native 1T':>10s} {f'native {t}T':>10s} {'LMP lepton':>11s} "
+          f"{'LMP table':>10s} {'/lepton':>13s} {'/table':>13s} {f'{t}T/1T':>13s} {'rebuild/step':>13s}")
+    g = GOALS_FLUID
+    for n in args.n or [1600, 10_000, 40_000, 100_000]:
         steps = args.steps or max(100, int(1e7 / n))
-        r, rebuild = measure(fluid_state(n), steps, args.repeats, args.threads)
+        r, rebuild = measure(fluid_state(n), steps, args.repeats, t)
+        speedup = r["native_t"] / r["native1"]
+        goal_t = f"(>={g['threads']:.1f})" if n >= 40_000 else "      "
         print(f"{n:7d} {steps:6d} {r['native1']:10.3e} {r['native_t']:10.3e} {r['lepton']:11.3e} "
-              f"{r['table']:10.3e} {r['native1'] / r['lepton']:8.2f} {r['native1'] / r['table']:7.2f} "
+              f"{r['table']:10.3e} {r['native1'] / r['lepton']:6.2f} (>={g['lepton']:.1f}) "
+              f"{r['native1'] / r['table']:6.2f} (>={g['table']:.1f}) {speedup:6.2f} {goal_t} "
               f"{rebuild:13.3f}", flush=True)
+        if args.profile:
+            print_profile(n, t, max(3, min(50, int(2e6 / n))))
+    load = os.getloadavg()
+    layer = numba.threading_layer() if t > 1 else "none"
+    print(f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; numba threading layer {layer}")
 
 
 if __name__ == "__main__":
