@@ -143,31 +143,67 @@ def chunk_bounds(start, nchunks):
 
 
 @njit(parallel=True, cache=True)
-def _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds, tally):
+def _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wbuf, bounds, tally):
     nchunks = fbuf.shape[0]
     ubuf = np.zeros(nchunks)
     for c in prange(nchunks):
-        fbuf[c, :, :] = 0.0
         wbuf[c, :, :] = 0.0
-        ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
-                                   bounds[c], bounds[c + 1], fbuf[c], wbuf[c], tally)
+        if c == 0:  # chunk 0 adds into f itself: one buffer fewer to clear and read
+            f[:, :] = 0.0
+            ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
+                                       bounds[c], bounds[c + 1], f, wbuf[c], tally)
+        else:
+            fbuf[c, :, :] = 0.0
+            ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
+                                       bounds[c], bounds[c + 1], fbuf[c], wbuf[c], tally)
     u = 0.0
     for c in range(nchunks):  # fixed order
         u += ubuf[c]
     return u
 
 
+@njit(cache=True)
+def add_force_parts(fbuf, f, i0, i1):
+    """Rows ``[i0, i1)``: ``f <- f + fbuf[1] + fbuf[2] + ...``, in this order (see :func:`pair_forces_parts`)."""
+    nchunks, _, dim = fbuf.shape
+    for i in range(i0, i1):
+        for a in range(dim):
+            t = f[i, a]
+            for c in range(1, nchunks):
+                t += fbuf[c, i, a]
+            f[i, a] = t
+
+
 @njit(parallel=True, cache=True)
 def _reduce(fbuf, f):
-    """``f = fbuf[0] + fbuf[1] + ...`` in this order, threads over equal row ranges."""
-    nchunks, n, dim = fbuf.shape
+    nchunks, n, _ = fbuf.shape
     for k in prange(nchunks):
-        for i in range(n * k // nchunks, n * (k + 1) // nchunks):
-            for a in range(dim):
-                t = fbuf[0, i, a]
-                for c in range(1, nchunks):
-                    t += fbuf[c, i, a]
-                f[i, a] = t
+        add_force_parts(fbuf, f, n * k // nchunks, n * (k + 1) // nchunks)
+
+
+@njit(cache=True)
+def pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
+                      tally=True):
+    """:func:`pair_forces` without the final sum over threads; return U.
+
+    With ``fbuf.shape[0] = T > 1`` the forces are left in parts: ``f`` holds those
+    of the first chunk of pairs and ``fbuf[c]`` those of chunk ``c >= 1``; the force
+    is ``f + fbuf[1] + ... + fbuf[T-1]`` in this order (:func:`add_force_parts`), a
+    pass the caller can fuse with its own (:func:`md.integrators.reduce_kick_drift`).
+    ``w`` is complete.  One thread: the same as :func:`pair_forces`.
+    """
+    w[:, :] = 0.0
+    nchunks = fbuf.shape[0]
+    if nchunks == 1:
+        f[:, :] = 0.0
+        return accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
+                                0, x.shape[0], f, w, tally)
+    bounds = chunk_bounds(start, nchunks)
+    u = _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wbuf, bounds,
+                  tally)
+    for c in range(nchunks):
+        w += wbuf[c]
+    return u
 
 
 @njit(cache=True)
@@ -178,15 +214,8 @@ def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbu
     with ``nthreads == 1`` they are unused.  ``tally=False``: forces only (``w`` zero,
     returns 0).
     """
-    f[:, :] = 0.0
-    w[:, :] = 0.0
-    nchunks = fbuf.shape[0]
-    if nchunks == 1:
-        return accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
-                                0, x.shape[0], f, w, tally)
-    bounds = chunk_bounds(start, nchunks)
-    u = _threaded(kind, params, x, lengths, start, jlist, image, shifts, fbuf, wbuf, bounds, tally)
-    _reduce(fbuf, f)
-    for c in range(nchunks):
-        w += wbuf[c]
+    u = pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
+                          tally)
+    if fbuf.shape[0] > 1:
+        _reduce(fbuf, f)
     return u

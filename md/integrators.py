@@ -35,6 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
+from .forces import add_force_parts
+
 
 @njit(cache=True)
 def _sinhc(q):
@@ -87,6 +89,12 @@ def kick_coefficients(isokinetic, v, f, m, minv, h, k_target, nchunks=1):
         mvv, fv, ffm = _kick_sums(v, f, m, minv, 0, v.shape[0])
     else:
         mvv, fv, ffm = _kick_sums_threaded(v, f, m, minv, nchunks)
+    return _zhang(mvv, fv, ffm, h, k_target)
+
+
+@njit(cache=True)
+def _zhang(mvv, fv, ffm, h, k_target):
+    """Isokinetic ``(c, cs)`` from the sums ``sum m v^2, sum F.v, sum F^2/m``."""
     a_ = fv / mvv
     q = np.sqrt(ffm / mvv) * h
     # s = a h^2/2 sinhc(q/2)^2 + h sinhc(q);  sdot = a h sinhc(q) + cosh(q)  (stable as b -> 0)
@@ -153,6 +161,47 @@ def kick_drift(isokinetic, v, f, m, minv, h, k_target, x, dt, x_ref, nchunks=1):
     if nchunks == 1:
         return _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, 0, v.shape[0])
     return _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, nchunks)
+
+
+@njit(parallel=True, cache=True)
+def _reduce_sums_threaded(v, f, fbuf, m, minv):
+    nchunks, n = fbuf.shape[0], v.shape[0]
+    part = np.zeros((nchunks, 3))
+    for c in prange(nchunks):
+        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+        add_force_parts(fbuf, f, i0, i1)
+        part[c, 0], part[c, 1], part[c, 2] = _kick_sums(v, f, m, minv, i0, i1)
+    mvv = fv = ffm = 0.0
+    for c in range(nchunks):  # the order of _kick_sums_threaded: the same sums
+        mvv += part[c, 0]
+        fv += part[c, 1]
+        ffm += part[c, 2]
+    return mvv, fv, ffm
+
+
+@njit(parallel=True, cache=True)
+def _reduce_kick_drift_threaded(c, cs, v, f, fbuf, minv, x, dt, x_ref):
+    nchunks, n = fbuf.shape[0], v.shape[0]
+    part = np.zeros((nchunks, 2))
+    for k in prange(nchunks):
+        i0, i1 = n * k // nchunks, n * (k + 1) // nchunks
+        add_force_parts(fbuf, f, i0, i1)
+        part[k, 0], part[k, 1] = _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1)
+    return part[:, 0].max(), part[:, 1].max()
+
+
+@njit(cache=True)
+def reduce_kick_drift(isokinetic, v, f, fbuf, m, minv, h, k_target, x, dt, x_ref):
+    """:func:`kick_drift` with ``nchunks = fbuf.shape[0]``, on forces left in parts by
+    :func:`md.forces.pair_forces_parts`: the sum of the parts (into ``f``) is done in
+    the same threaded pass as the kick and drift (NVE) or as the isokinetic sums.
+    Same numbers as :func:`md.forces.pair_forces` followed by :func:`kick_drift`.
+    """
+    if not isokinetic:
+        return _reduce_kick_drift_threaded(1.0, h, v, f, fbuf, minv, x, dt, x_ref)
+    mvv, fv, ffm = _reduce_sums_threaded(v, f, fbuf, m, minv)
+    c, cs = _zhang(mvv, fv, ffm, h, k_target)
+    return _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, fbuf.shape[0])
 
 
 @dataclass(frozen=True)

@@ -31,8 +31,8 @@ from hybrid.core.box import wrap_inplace
 from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_list_planned,
                                     cell_grid, cell_plan)
 
-from .forces import pair_forces
-from .integrators import kick, kick_drift
+from .forces import pair_forces, pair_forces_parts
+from .integrators import kick, kick_drift, reduce_kick_drift
 from .loading import Langevin, first_outside, grip_power, langevin_step
 from .potentials import PairPotential
 from .state import MDState
@@ -138,6 +138,13 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
             rebuilds += 1
         sample = (step + 1) % sample_every == 0
         last = step == nsteps - 1
+        if nt > 1 and not (sample or last or thermo or grips):
+            # threads, a plain step: the forces' sum over threads fused with the kick-drift
+            pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf,
+                              wbuf, False)
+            move2, far2 = reduce_kick_drift(isokinetic, v, f, fbuf, m, minv, dt, k_target, x, dt,
+                                            x_ref)
+            continue
         # energy and virial only where sampled (forces alone elsewhere, as LAMMPS);
         # a non-finite force shows in the next drift's move2
         u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
