@@ -47,7 +47,7 @@ References
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from hybrid.core.kernels import shape, shape_derivative
 
@@ -56,7 +56,7 @@ from .material import STRESS_DEVIATORIC
 
 @njit(cache=True)
 def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
-                      pstart, pj, pf, pd, v, with_gv, gv):
+                      pstart, pj, pf, pd, v, with_gv, gv, nchunks=1):
     r"""Overwrite ``rho`` with :math:`m_i w(0) + \sum_j m_j w_{ij}` and fill the compact pair list.
 
     ``pstart`` (n + 1,), ``pj``, ``pf`` (capacity >= listed pairs) and ``pd``
@@ -65,20 +65,83 @@ def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts
     velocity gradient (it needs no partner density), overwriting ``gv`` (n, dim,
     dim) with :math:`\langle\partial v_b/\partial x_a\rangle_i =
     -\rho_i^{-1}\sum_j m_j (\nabla_i w_{ij})_a (v_{ij})_b`.
+
+    ``nchunks > 1``: that many threads walk equal row ranges, each adding into its
+    own density and gradient buffers (summed in chunk order) and writing its compact
+    pairs from its rows' listed offset on; the chunks are then moved together in
+    order.  The compact list is the same for any ``nchunks``; sums differ in round-off.
     """
     n, dim = x.shape
-    three = dim == 3
     sl = np.zeros((shifts.shape[0], 3))
     sl[:, :dim] = shifts * lengths
+    w0 = norm * shape(code, 0.0)
+    if nchunks == 1:
+        for i in range(n):
+            rho[i] = m[i] * w0
+        if with_gv:
+            gv[:, :, :] = 0.0
+        k = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd,
+                          v, with_gv, gv, 0, n, 0)
+    else:
+        k = _density_threaded(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf,
+                              pd, v, with_gv, gv, w0, nchunks)
+    pstart[n] = k
+    if with_gv:
+        for i in range(n):
+            gv[i] *= 1.0 / rho[i]
+    return k
+
+
+@njit(parallel=True, cache=True)
+def _density_threaded(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd, v,
+                      with_gv, gv, w0, nchunks):
+    n, dim = x.shape
+    rbuf = np.empty((nchunks, n))
+    gbuf = np.empty((nchunks, n if with_gv else 0, dim, dim))
+    end = np.empty(nchunks, np.int64)
+    for c in prange(nchunks):
+        rbuf[c, :] = 0.0
+        gbuf[c, :, :, :] = 0.0
+        i0 = n * c // nchunks
+        end[c] = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rbuf[c], pstart, pj,
+                               pf, pd, v, with_gv, gbuf[c], i0, n * (c + 1) // nchunks, start[i0])
+    k = end[0]
+    for c in range(1, nchunks):  # move chunk c down to the end of chunk c - 1 (dest <= source)
+        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+        src = start[i0]
+        shift = src - k
+        for q in range(src, end[c]):
+            pj[q - shift] = pj[q]
+            pf[q - shift] = pf[q]
+            pd[q - shift] = pd[q]
+        for i in range(i0, i1):
+            pstart[i] -= shift
+        k += end[c] - src
+    for c in prange(nchunks):  # fixed-order sums over the chunks, threads over rows
+        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
+            t = m[i] * w0
+            for b in range(nchunks):
+                t += rbuf[b, i]
+            rho[i] = t
+            if with_gv:
+                for a in range(dim):
+                    for e in range(dim):
+                        g = 0.0
+                        for b in range(nchunks):
+                            g += gbuf[b, i, a, e]
+                        gv[i, a, e] = g
+    return k
+
+
+@njit(cache=True)
+def _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd, v,
+                  with_gv, gv, i0, i1, k):
+    """The walk of :func:`summation_density` over rows ``[i0, i1)``: adds the pair terms to
+    ``rho`` and ``gv``, writes compact pairs from index ``k`` on; returns the next index."""
+    three = x.shape[1] == 3
     dr2 = dr * dr
     inv_dr = 1.0 / dr
-    w0 = norm * shape(code, 0.0)
-    for i in range(n):
-        rho[i] = m[i] * w0
-    if with_gv:
-        gv[:, :, :] = 0.0
-    k = 0
-    for i in range(n):
+    for i in range(i0, i1):
         pstart[i] = k
         xi0, xi1 = x[i, 0], x[i, 1]
         xi2 = x[i, 2] if three else 0.0
@@ -147,10 +210,6 @@ def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts
                 gv[i, 2, 0] += a20
                 gv[i, 2, 1] += a21
                 gv[i, 2, 2] += a22
-    pstart[n] = k
-    if with_gv:
-        for i in range(n):
-            gv[i] *= 1.0 / rho[i]
     return k
 
 
@@ -253,18 +312,58 @@ def pair_subset(label, a, b, pstart, pj, pf, pd):
 
 
 @njit(cache=True)
-def momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de):
+def momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de,
+                    nchunks=1):
     r"""Overwrite ``acc`` (n, dim) and ``de`` (n,) with the pair sums of the module docstring.
 
     ``S`` is :math:`\sigma/\rho^2` (n, dim, dim); with ``isotropic`` only its
     ``[i, 0, 0]`` entries are read (inviscid :math:`\sigma = -P I`).  The
     conduction sum is skipped when ``conduct`` is False (``kT``, ``kappa`` unread).
+    ``nchunks > 1``: threads over equal row ranges, each adding into its own buffers
+    (the first chunk into ``acc``, ``de``), summed in chunk order.
     """
+    if nchunks == 1:
+        acc[:, :] = 0.0
+        de[:] = 0.0
+        _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
+                              acc, de, 0, v.shape[0])
+        return
+    _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
+                              eps2, acc, de, nchunks)
+
+
+@njit(parallel=True, cache=True)
+def _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
+                              acc, de, nchunks):
     n, dim = v.shape
-    three = dim == 3
-    acc[:, :] = 0.0
-    de[:] = 0.0
-    for i in range(n):
+    abuf = np.empty((nchunks, n, dim))
+    dbuf = np.empty((nchunks, n))
+    for c in prange(nchunks):
+        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+        if c == 0:
+            acc[:, :] = 0.0
+            de[:] = 0.0
+            _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
+                                  eps2, acc, de, i0, i1)
+        else:
+            abuf[c, :, :] = 0.0
+            dbuf[c, :] = 0.0
+            _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
+                                  eps2, abuf[c], dbuf[c], i0, i1)
+    for c in prange(nchunks):  # fixed-order sums over the chunks, threads over rows
+        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
+            for b in range(1, nchunks):
+                for a in range(dim):
+                    acc[i, a] += abuf[b, i, a]
+                de[i] += dbuf[b, i]
+
+
+@njit(cache=True)
+def _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
+                          acc, de, i0, i1):
+    """Add the pair terms of rows ``[i0, i1)`` of :func:`momentum_energy` to ``acc``, ``de``."""
+    three = v.shape[1] == 3
+    for i in range(i0, i1):
         vi0, vi1 = v[i, 0], v[i, 1]
         vi2 = v[i, 2] if three else 0.0
         mi = m[i]

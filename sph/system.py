@@ -31,6 +31,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from hybrid.core.box import wrap_inplace
@@ -259,7 +260,8 @@ class SPHSystem:
         ncell = cell_grid(self.box.lengths, self.box.periodic, r_list)[0]
         perm = bin_particles(xb, self.box.lengths, ncell)[2]
         xs = xb[perm]
-        self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list)
+        self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list,
+                                     numba.get_num_threads())
         cap = max(1, self._list[1].shape[0])
         self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
                        np.empty((cap, self.dim)))
@@ -307,7 +309,8 @@ class SPHSystem:
         stress = viscous and not pair
         Pb = p.background_pressure
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
-                                  shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv)
+                                  shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
+                                  numba.get_num_threads())
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
@@ -330,7 +333,8 @@ class SPHSystem:
         """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation."""
         v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work = self._last
         m = self._m
-        momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de)
+        momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de,
+                        numba.get_num_threads())
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:

@@ -112,3 +112,32 @@ def test_long_runs_agree_in_statistics():
     (m1, e1), (m2, e2) = [(a.mean, a.err) for a in means]
     assert m1 != m2  # different round-off did change the trajectory ...
     assert abs(m1 - m2) < 3.0 * np.hypot(e1, e2)  # ... but not its statistics
+
+
+@pytest.mark.parametrize("transport", [(0.0, 0.0, 0.0), (0.1, 0.1, 0.1)], ids=["ideal", "nsf"])
+def test_sph_rates_agree_between_one_and_two_threads(transport):
+    """SPH right-hand side (density, velocity gradient, momentum, energy, conduction passes)
+    on 1 and 2 threads; total momentum rate zero (pairwise antisymmetry) on both."""
+    from hybrid.core.kernels import WeightFunction
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport, lattice_mass
+    from sph import square_lattice
+
+    rng = np.random.default_rng(4)
+    x = square_lattice(20, 20, 1.0) + rng.normal(0.0, 0.05, (400, 2))
+    v = rng.normal(0.0, 0.1, x.shape)
+    e = 1.0 + 0.1 * rng.uniform(size=400)
+    W = WeightFunction("lucy", 2.585, 2)
+    rates = []
+    for threads in (1, 2, 2):
+        numba.set_num_threads(threads)
+        try:
+            st = SPHState(x, v, e, lattice_mass(W, 1.0, 1.0), Box([20.0, 20.0]))
+            system = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(*transport), skin=0.6))
+            rates.append(system.rhs(0.0, st.pack()))
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    r1, r2, r2b = rates
+    assert np.array_equal(r2, r2b)  # a given thread count reproduces bit for bit
+    np.testing.assert_allclose(r2, r1, rtol=1e-12, atol=1e-12 * np.abs(r1).max())
+    acc = r2[800:1600].reshape(400, 2)
+    assert np.abs(acc.sum(axis=0)).max() < 1e-12 * np.abs(acc).max() * 400
