@@ -21,7 +21,11 @@ skin/2.  Figures:
 * pair interactions/s: (pairs within dr) x (right-hand-side evaluations) / s, one
   evaluation being everything one time derivative needs (native: 2 or 3 pair passes;
   LAMMPS: rhosum + idealgas, 2 passes);
-* their ratio native/LAMMPS, both single-threaded ("per thread").
+* their ratio native/LAMMPS, both single-threaded ("per thread");
+* native on ``--threads`` threads (default 2) against one thread, with the goal of
+  issue 12 beside it (>= 1.6x at N = 10^5).  The machine (CPU, cores) and its load
+  averages at start and end are printed: on a loaded machine a threaded run waits at
+  each synchronisation point for its slowest thread.
 
 Each figure is the median over ``--repeats`` timed runs after a warm-up (numba
 compilation, LAMMPS setup); the engines take turns within each repeat so that load
@@ -34,9 +38,11 @@ changes on a shared machine hit them alike.  Example::
 from __future__ import annotations
 
 import argparse
+import os
 import statistics
 import time
 
+import numba
 import numpy as np
 
 from hybrid.core.box import Box
@@ -49,6 +55,8 @@ from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport, lattice_m
 DR = float(np.sqrt(21.0 / np.pi))
 SKIN = 0.25 * DR
 DT = 0.02
+#: Goal of issue 12: native on 2 threads / 1 thread at N = 10^5.
+GOAL_THREADS = 1.6
 
 
 def configuration(n: int, seed: int = 1):
@@ -65,7 +73,9 @@ class Native:
 
     rhs_per_step = 4
 
-    def __init__(self, x, v, box, transport):
+    def __init__(self, x, v, box, transport, threads=1):
+        self.threads = threads
+        numba.set_num_threads(threads)
         W = WeightFunction("lucy", DR, 2)
         state = SPHState(x, v, 1.0, lattice_mass(W, 1.0, 1.0), box)
         self.system = SPHSystem(state, SPHParams(W, IdealGas2D(), transport, skin=SKIN))
@@ -73,6 +83,7 @@ class Native:
         self.pairs = self.system.fields(self.y).pairs
 
     def run(self, steps: int) -> float:
+        numba.set_num_threads(self.threads)
         t0 = time.perf_counter()
         for _ in range(steps):
             self.y = rk4_step(self.system.rhs, 0.0, self.y, DT)
@@ -110,10 +121,14 @@ class Lammps:
         return time.perf_counter() - t0
 
 
-def measure(n: int, steps: int, repeats: int) -> None:
+def measure(n: int, steps: int, repeats: int, threads: int) -> None:
     x, v, box = configuration(n)
     engines = {"native ideal gas": Native(x, v, box, Transport()),
                "native Navier-Stokes-Fourier": Native(x, v, box, Transport(0.1, 0.1, 0.1))}
+    if threads > 1:
+        engines[f"native ideal gas {threads}T"] = Native(x, v, box, Transport(), threads)
+        engines[f"native Navier-Stokes-Fourier {threads}T"] = Native(x, v, box,
+                                                                   Transport(0.1, 0.1, 0.1), threads)
     pairs = engines["native ideal gas"].pairs
     engines["LAMMPS sph/rhosum+idealgas"] = Lammps(x, v, box, pairs)
     for eng in engines.values():  # warm-up: compilation, first list builds
@@ -133,6 +148,11 @@ def measure(n: int, steps: int, repeats: int) -> None:
     ref = rate["LAMMPS sph/rhosum+idealgas"]
     for name in list(engines)[:2]:
         print(f"  ratio {name} / LAMMPS, pair interactions per second per thread: {rate[name] / ref:.2f}")
+    if threads > 1:
+        for name in list(engines)[:2]:
+            goal = f" (goal >= {GOAL_THREADS:.1f} at N = 10^5)" if n >= 100_000 else ""
+            print(f"  ratio {name} {threads} threads / 1 thread: "
+                  f"{rate[f'{name} {threads}T'] / rate[name]:.2f}{goal}")
     engines["LAMMPS sph/rhosum+idealgas"].lmp.close()
 
 
@@ -142,10 +162,19 @@ def main(argv=None) -> None:
     ap.add_argument("--steps", type=int, default=None, help="steps per timed run (default 20 for "
                     "N <= 10^4, 4 above)")
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per engine (default 3)")
+    ap.add_argument("--threads", type=int, default=2, help="threads of the threaded native runs "
+                    "(1: none)")
     args = ap.parse_args(argv)
-    print(f"SPH throughput on {cpu_name()}, {lammps_version()}, 1 thread per engine")
+    if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
+        ap.error(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {args.threads}")
+    load = os.getloadavg()
+    print(f"SPH throughput on {cpu_name()}, {os.cpu_count()} CPUs, load average {load[0]:.2f} "
+          f"{load[1]:.2f} {load[2]:.2f} at start; {lammps_version()}; LAMMPS 1 thread, native 1 "
+          f"and {args.threads} threads")
     for n in args.n:
-        measure(n, args.steps or (20 if n <= 10_000 else 4), args.repeats)
+        measure(n, args.steps or (20 if n <= 10_000 else 4), args.repeats, args.threads)
+    load = os.getloadavg()
+    print(f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
 
 if __name__ == "__main__":

@@ -141,3 +141,24 @@ def test_sph_rates_agree_between_one_and_two_threads(transport):
     np.testing.assert_allclose(r2, r1, rtol=1e-12, atol=1e-12 * np.abs(r1).max())
     acc = r2[800:1600].reshape(400, 2)
     assert np.abs(acc.sum(axis=0)).max() < 1e-12 * np.abs(acc).max() * 400
+
+
+def test_cli_threads_option(capsys, monkeypatch):
+    """``hybrid --threads T``: sets numba's count for the command; outside 1..NUMBA_NUM_THREADS
+    one line and exit 2."""
+    from hybrid.cli import main
+
+    top = numba.config.NUMBA_NUM_THREADS
+    monkeypatch.setenv("NUMBA_NUM_THREADS", str(top))  # restored after the test
+    for bad in (0, top + 1):
+        with pytest.raises(SystemExit) as exc:
+            main(["--threads", str(bad), "eos", "show", "missing.h5"])
+        assert exc.value.code == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert err == [f"hybrid: error: threads: must be in 1..{top} (NUMBA_NUM_THREADS), "
+                       f"got {bad} (see hybrid --help)"]
+    try:
+        assert main(["--threads", "1", "eos", "show", "missing.h5"]) == 2  # the missing file
+        assert numba.get_num_threads() == 1
+    finally:
+        numba.set_num_threads(top)
