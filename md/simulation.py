@@ -13,6 +13,14 @@ sampled steps; between them the pair loop computes forces alone.  Grips, the
 Langevin bath and their work/heat ledger are described in :mod:`md.loading`; along
 bounded axes an atom that leaves ``[0, L)`` stops the run (no wrap).
 
+Threads (``Simulation(threads=T)``, default numba's count): the list build, the pair
+loop, the kicks and drifts run on T threads over static contiguous ranges; the half
+list's scattered forces go to per-thread buffers summed in a fixed order (on plain
+steps in the same pass as the kick-drift), and every reduction adds per-thread
+partial sums in a fixed order, so a run with a given T is reproducible bit for bit;
+different T agree to round-off (and, over long chaotic runs, in their statistics).
+Per step: 2 parallel regions (NVE) or 3 (isokinetic), 2 more on a rebuild.
+
 Neighbour policy (measured, see ``benchmarks/md_throughput.py``): a Verlet half
 list with skin 0.3 sigma rebuilt on the skin/2 criterion beats rebuilding cell
 lists every step, because at rho = 1 an atom has only about 3 neighbours within
