@@ -262,6 +262,10 @@ class Trajectory:
                           cat("work"), cat("heat"))
 
 
+#: With ``threads`` left to its default, a thread gets at least this many atoms: below,
+#: a parallel region's start and join cost more than the thread saves.
+MIN_ATOMS_PER_THREAD = 2000
+
 #: Thermostat noise per compiled call is at most this many numbers (16 MiB); longer
 #: segments are cut into pieces of whole sample intervals.
 NOISE_BUDGET = 2 ** 21
@@ -283,7 +287,8 @@ class Simulation:
     threads : int, optional
         Threads for the whole step (list build, forces, kicks and drifts; numba),
         default ``numba.get_num_threads()`` (``NUMBA_NUM_THREADS``, or the CLI's
-        ``--threads``); 1 runs serial code.  Reductions are per-thread partial sums
+        ``--threads``) but at most one per ``MIN_ATOMS_PER_THREAD`` atoms; 1 runs
+        serial code.  Reductions are per-thread partial sums
         added in a fixed order: a run with a given thread count is reproducible bit
         for bit; different counts agree to round-off.
     grips : sequence of md.loading.Grip
@@ -301,8 +306,8 @@ class Simulation:
             raise ValueError(
                 f"n: box edge {lmin:.3f} must exceed 2 r_cut = {2 * potential.r_cut:.3f} "
                 f"(an atom would meet its own image); use more particles")
-        if threads is None:
-            threads = numba.get_num_threads()
+        if threads is None:  # numba's count, but no thread with fewer than MIN_ATOMS_PER_THREAD
+            threads = max(1, min(numba.get_num_threads(), state.n // MIN_ATOMS_PER_THREAD))
         if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
             raise ValueError(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
         self.state = state

@@ -174,6 +174,10 @@ class Fields:
     pairs: int
 
 
+#: Fewest particles per thread of the pair passes (:attr:`SPHSystem.threads`).
+MIN_PARTICLES_PER_THREAD = 500
+
+
 class SPHSystem:
     """Right-hand side of the SPH equations for the particles of ``state``.
 
@@ -189,6 +193,14 @@ class SPHSystem:
     state : SPHState
     params : SPHParams
     """
+
+    @property
+    def threads(self) -> int:
+        """Threads of the pair passes: numba's count now, at most one per
+        ``MIN_PARTICLES_PER_THREAD`` particles (fewer cost more to start than they save).
+        Sums are per-thread partial sums added in a fixed order: reproducible bit for
+        bit for a given count, other counts agree to round-off."""
+        return max(1, min(numba.get_num_threads(), self.n // MIN_PARTICLES_PER_THREAD))
 
     def __init__(self, state: SPHState, params: SPHParams):
         if state.dim != params.kernel.dim:
@@ -261,7 +273,7 @@ class SPHSystem:
         perm = bin_particles(xb, self.box.lengths, ncell)[2]
         xs = xb[perm]
         self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list,
-                                     numba.get_num_threads())
+                                     self.threads)
         cap = max(1, self._list[1].shape[0])
         self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
                        np.empty((cap, self.dim)))
@@ -310,7 +322,7 @@ class SPHSystem:
         Pb = p.background_pressure
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
                                   shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
-                                  numba.get_num_threads())
+                                  self.threads)
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
@@ -334,7 +346,7 @@ class SPHSystem:
         v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work = self._last
         m = self._m
         momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de,
-                        numba.get_num_threads())
+                        self.threads)
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:

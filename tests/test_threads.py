@@ -123,24 +123,26 @@ def test_sph_rates_agree_between_one_and_two_threads(transport):
     from sph import square_lattice
 
     rng = np.random.default_rng(4)
-    x = square_lattice(20, 20, 1.0) + rng.normal(0.0, 0.05, (400, 2))
+    n = 40 * 40  # > 2 MIN_PARTICLES_PER_THREAD: both threads work
+    x = square_lattice(40, 40, 1.0) + rng.normal(0.0, 0.05, (n, 2))
     v = rng.normal(0.0, 0.1, x.shape)
-    e = 1.0 + 0.1 * rng.uniform(size=400)
+    e = 1.0 + 0.1 * rng.uniform(size=n)
     W = WeightFunction("lucy", 2.585, 2)
     rates = []
     for threads in (1, 2, 2):
         numba.set_num_threads(threads)
         try:
-            st = SPHState(x, v, e, lattice_mass(W, 1.0, 1.0), Box([20.0, 20.0]))
+            st = SPHState(x, v, e, lattice_mass(W, 1.0, 1.0), Box([40.0, 40.0]))
             system = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(*transport), skin=0.6))
+            assert system.threads == threads
             rates.append(system.rhs(0.0, st.pack()))
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     r1, r2, r2b = rates
     assert np.array_equal(r2, r2b)  # a given thread count reproduces bit for bit
     np.testing.assert_allclose(r2, r1, rtol=1e-12, atol=1e-12 * np.abs(r1).max())
-    acc = r2[800:1600].reshape(400, 2)
-    assert np.abs(acc.sum(axis=0)).max() < 1e-12 * np.abs(acc).max() * 400
+    acc = r2[2 * n:4 * n].reshape(n, 2)
+    assert np.abs(acc.sum(axis=0)).max() < 1e-12 * np.abs(acc).max() * n
 
 
 def test_cli_threads_option(capsys, monkeypatch):
