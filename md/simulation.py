@@ -13,6 +13,14 @@ sampled steps; between them the pair loop computes forces alone.  Grips, the
 Langevin bath and their work/heat ledger are described in :mod:`md.loading`; along
 bounded axes an atom that leaves ``[0, L)`` stops the run (no wrap).
 
+Threads (``Simulation(threads=T)``, default numba's count): the list build, the pair
+loop, the kicks and drifts run on T threads over static contiguous ranges; the half
+list's scattered forces go to per-thread buffers summed in a fixed order (on plain
+steps in the same pass as the kick-drift), and every reduction adds per-thread
+partial sums in a fixed order, so a run with a given T is reproducible bit for bit;
+different T agree to round-off (and, over long chaotic runs, in their statistics).
+Per step: 2 parallel regions (NVE) or 3 (isokinetic), 2 more on a rebuild.
+
 Neighbour policy (measured, see ``benchmarks/md_throughput.py``): a Verlet half
 list with skin 0.3 sigma rebuilt on the skin/2 criterion beats rebuilding cell
 lists every step, because at rho = 1 an atom has only about 3 neighbours within
@@ -31,8 +39,8 @@ from hybrid.core.box import wrap_inplace
 from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_list_planned,
                                     cell_grid, cell_plan)
 
-from .forces import pair_forces
-from .integrators import kick, kick_drift
+from .forces import pair_forces, pair_forces_parts
+from .integrators import kick, kick_drift, reduce_kick_drift
 from .loading import Langevin, cut_pairs, first_outside, grip_power, langevin_step
 from .potentials import PairPotential
 from .state import MDState
@@ -113,8 +121,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     bounded = not periodic.all()
     cracked = side.shape[0] > 0
     ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_cut + skin)
+    nt = fbuf.shape[0]  # threads
     start, jlist, image, shifts = build_half_list_planned(x, lengths, periodic, r_cut + skin, ncell,
-                                                          shifts, fwd_cells, fwd_images)
+                                                          shifts, fwd_cells, fwd_images, nt)
     if cracked:
         start, jlist, image = cut_pairs(start, jlist, image, side)
     x_ref = x.copy()
@@ -127,7 +136,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     step_max2 = 0.04 * rc2
     rebuilds = 0
     # opening half kick and first drift; every later drift is fused with the kick before it
-    move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref)
+    move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref, nt)
     for step in range(nsteps):
         if not np.isfinite(move2):
             return NOT_FINITE, step, rebuilds, -1
@@ -139,13 +148,20 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                 return LEFT_BOX, step, rebuilds, out
         if far2 > half_skin2:
             start, jlist, image, shifts = build_half_list_planned(
-                x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images)
+                x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images, nt)
             if cracked:
                 start, jlist, image = cut_pairs(start, jlist, image, side)
             x_ref[:, :] = x
             rebuilds += 1
         sample = (step + 1) % sample_every == 0
         last = step == nsteps - 1
+        if nt > 1 and not (sample or last or thermo or grips):
+            # threads, a plain step: the forces' sum over threads fused with the kick-drift
+            pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf,
+                              wbuf, False)
+            move2, far2 = reduce_kick_drift(isokinetic, v, f, fbuf, m, minv, dt, k_target, x, dt,
+                                            x_ref)
+            continue
         # energy and virial only where sampled (forces alone elsewhere, as LAMMPS);
         # a non-finite force shows in the next drift's move2
         u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
@@ -162,9 +178,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
         if not (sample or last or thermo):
             # closing half kick of this step + opening half kick of the next, with the
             # same forces: one kick of dt (exact for both kicks, see md.integrators)
-            move2, far2 = kick_drift(isokinetic, v, f, m, minv, dt, k_target, x, dt, x_ref)
+            move2, far2 = kick_drift(isokinetic, v, f, m, minv, dt, k_target, x, dt, x_ref, nt)
             continue
-        kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target)
+        kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target, nt)
         if thermo:
             ledger[1] += langevin_step(v, m, slot, noise[step], bath[0], bath[1])
         if sample:
@@ -183,7 +199,8 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
             out_work[s] = ledger[0]
             out_heat[s] = ledger[1]
         if not last:
-            move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref)
+            move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref,
+                                     nt)
     return OK, nsteps, rebuilds, -1
 
 
@@ -254,6 +271,10 @@ class Trajectory:
                           cat("work"), cat("heat"))
 
 
+#: With ``threads`` left to its default, a thread gets at least this many atoms: below,
+#: a parallel region's start and join cost more than the thread saves.
+MIN_ATOMS_PER_THREAD = 2000
+
 #: Thermostat noise per compiled call is at most this many numbers (16 MiB); longer
 #: segments are cut into pieces of whole sample intervals.
 NOISE_BUDGET = 2 ** 21
@@ -272,8 +293,13 @@ class Simulation:
     integrator : VelocityVerlet or GaussianIsokinetic
     skin : float
         Verlet-list skin [sigma].
-    threads : int
-        Threads for the force loop (numba); 1 runs serial code.
+    threads : int, optional
+        Threads for the whole step (list build, forces, kicks and drifts; numba),
+        default ``numba.get_num_threads()`` (``NUMBA_NUM_THREADS``, or the CLI's
+        ``--threads``) but at most one per ``MIN_ATOMS_PER_THREAD`` atoms; 1 runs
+        serial code.  Reductions are per-thread partial sums
+        added in a fixed order: a run with a given thread count is reproducible bit
+        for bit; different counts agree to round-off.
     grips : sequence of md.loading.Grip
         Atoms with programmed velocities (NVE integrator only).
     thermostat : md.loading.Langevin, optional
@@ -284,7 +310,7 @@ class Simulation:
     """
 
     def __init__(self, state: MDState, potential: PairPotential, integrator, skin: float = 0.3,
-                 threads: int = 1, grips=(), thermostat: Langevin | None = None, crack=None):
+                 threads: int | None = None, grips=(), thermostat: Langevin | None = None, crack=None):
         if not skin > 0:
             raise ValueError(f"skin: must be > 0, got {skin}")
         lmin = float(np.min(state.box.lengths))
@@ -292,6 +318,8 @@ class Simulation:
             raise ValueError(
                 f"n: box edge {lmin:.3f} must exceed 2 r_cut = {2 * potential.r_cut:.3f} "
                 f"(an atom would meet its own image); use more particles")
+        if threads is None:  # numba's count, but no thread with fewer than MIN_ATOMS_PER_THREAD
+            threads = max(1, min(numba.get_num_threads(), state.n // MIN_ATOMS_PER_THREAD))
         if not 1 <= threads <= numba.config.NUMBA_NUM_THREADS:
             raise ValueError(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {threads}")
         self.state = state
@@ -369,7 +397,7 @@ class Simulation:
         """
         x = np.array(self.state.x if x is None else x, dtype=np.float64)
         box, pot = self.state.box, self.potential
-        nl = build_half_list(x, box.lengths, box.periodic, pot.r_cut + self.skin)
+        nl = build_half_list(x, box.lengths, box.periodic, pot.r_cut + self.skin, self.threads)
         if self.side.size:
             nl = (*cut_pairs(*nl[:3], self.side), nl[3])
         f = np.zeros_like(x)

@@ -46,6 +46,7 @@ from __future__ import annotations
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 
 from hybrid.core.box import wrap_inplace
@@ -188,6 +189,10 @@ class Fields:
     pairs: int
 
 
+#: Fewest particles per thread of the pair passes (:attr:`SPHSystem.threads`).
+MIN_PARTICLES_PER_THREAD = 500
+
+
 class SPHSystem:
     """Right-hand side of the SPH equations for the particles of ``state``.
 
@@ -203,6 +208,14 @@ class SPHSystem:
     state : SPHState
     params : SPHParams
     """
+
+    @property
+    def threads(self) -> int:
+        """Threads of the pair passes: numba's count now, at most one per
+        ``MIN_PARTICLES_PER_THREAD`` particles (fewer cost more to start than they save).
+        Sums are per-thread partial sums added in a fixed order: reproducible bit for
+        bit for a given count, other counts agree to round-off."""
+        return max(1, min(numba.get_num_threads(), self.n // MIN_PARTICLES_PER_THREAD))
 
     def __init__(self, state: SPHState, params: SPHParams):
         if state.dim != params.kernel.dim:
@@ -281,7 +294,8 @@ class SPHSystem:
         ncell = cell_grid(self.box.lengths, self.box.periodic, r_list)[0]
         perm = bin_particles(xb, self.box.lengths, ncell)[2]
         xs = xb[perm]
-        self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list)
+        self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list,
+                                     self.threads)
         cap = max(1, self._list[1].shape[0])
         self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
                        np.empty((cap, self.dim)))
@@ -329,7 +343,8 @@ class SPHSystem:
         stress = viscous and not pair
         Pb = p.background_pressure
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
-                                  shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv)
+                                  shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
+                                  self.threads)
         rho_s = rho  # the stress enters the pair sums as sigma / rho^2 (sigma / (rho rho_s), below)
         if law.density == "continuity":  # the law's carried density replaces the summation density
             rho = np.ascontiguousarray(h[:, self.dim * self.dim])
@@ -358,7 +373,8 @@ class SPHSystem:
         """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation."""
         v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid = self._last
         m = self._m
-        momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de)
+        momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de,
+                        self.threads)
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:
