@@ -356,21 +356,21 @@ def _v(values: dict, key: str, scale: float = 1.0) -> Value:
 
 
 for _key, _text, _ref, _err in (
-        ("Q_hot", "Q = 0.0601 +- 0.004 (hot wall)", "0.0601", 0.004),
-        ("Q_interface", "Q = 0.0600 +- 0.004 (interface)", "0.0600", 0.004),
-        ("Q_cold", "Q = 0.0607 +- 0.004 (cold wall)", "0.0607", 0.004),
-        ("flux_ratio", "MD/SPH interior flux 0.999 +- 0.051", "0.999", 0.051),
-        ("kappa_md", "kappa_MD 5.66 +- 0.51", "5.66", 0.51),
-        ("jump", "interface jump +0.016 +- 0.010", "0.016", 0.010)):
+        ("Q_hot", "Q = 0.0632 +- 0.0036 (hot wall)", "0.0632", 0.0036),
+        ("Q_interface", "Q = 0.0635 +- 0.0032 (interface)", "0.0635", 0.0032),
+        ("Q_cold", "Q = 0.0635 +- 0.0026 (cold wall)", "0.0635", 0.0026),
+        ("flux_ratio", "MD/SPH interior flux 0.995 +- 0.053", "0.995", 0.053),
+        ("kappa_md", "kappa_MD 6.43 +- 0.59", "6.43", 0.59),
+        ("jump", "interface jump -0.001 +- 0.010", "-0.001", 0.010)):
     claim(f"coupled_heat_{_key}", _text, functools.partial(lambda m, k: _v(coupled_heat(m), k), k=_key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
-claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.10",
-      lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.10"), group="coupling")
+claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.09",
+      lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.09"), group="coupling")
 for _key, _text, _ref, _err in (
-        ("stress_ratio", "shear stress MD/SPH 0.974 +- 0.025", "0.974", 0.025),
-        ("eta_md", "eta_MD = 1.280 +- 0.038", "1.280", 0.038),
-        ("eta_sph", "SPH zone's eta 1.446 +- 0.038", "1.446", 0.038),
-        ("jump", "interface jump -0.011 +- 0.010", "-0.011", 0.010)):
+        ("stress_ratio", "shear stress MD/SPH 0.991 +- 0.019", "0.991", 0.019),
+        ("eta_md", "eta_MD = 1.221 +- 0.046", "1.221", 0.046),
+        ("eta_sph", "SPH zone's eta 1.454 +- 0.055", "1.454", 0.055),
+        ("jump", "interface jump -0.007 +- 0.020", "-0.007", 0.020)):
     claim(f"coupled_couette_{_key}", _text, functools.partial(lambda m, k: _v(coupled_couette(m), k), k=_key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
 
@@ -387,13 +387,13 @@ def _startup_ensemble(mode: str, key: str) -> Value:
     return Value(100 * float(v[key]), float(r.std(ddof=1) / math.sqrt(r.size)))
 
 
-# 9.4-10.6 % over 4 runs: mean 10.0, scatter ~0.6, standard error of the mean 0.3
-claim("coupled_couette_startup_single", "start-up RMS 9.4-10.6 % per run",
-      _startup_single, Agree(10.0, 0.3, 0.05), Agree(10.0, 0.3, 0.05), group="coupling")
-claim("coupled_couette_startup_ensemble", "start-up RMS 5.9 % for 4 runs",
-      lambda m: _startup_ensemble(m, "rms_ensemble"), agree("5.9"), group="coupling")
-claim("coupled_couette_startup_bias", "start-up bias part 3.1 %",
-      lambda m: _startup_ensemble(m, "rms_bias"), agree("3.1"), group="coupling")
+# 9.1-10.3 % over 4 runs: mean 9.85, scatter ~0.55, standard error of the mean 0.28
+claim("coupled_couette_startup_single", "start-up RMS 9.1-10.3 % per run",
+      _startup_single, Agree(9.85, 0.28, 0.05), Agree(9.85, 0.28, 0.05), group="coupling")
+claim("coupled_couette_startup_ensemble", "start-up RMS 5.6 % for 4 runs",
+      lambda m: _startup_ensemble(m, "rms_ensemble"), agree("5.6"), group="coupling")
+claim("coupled_couette_startup_bias", "start-up bias part 2.6 %",
+      lambda m: _startup_ensemble(m, "rms_bias"), agree("2.6"), group="coupling")
 
 
 # --------------------------------------------------------------------------- Lyapunov
