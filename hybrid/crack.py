@@ -218,21 +218,30 @@ def _gap(x, strip):
     return x[strip.top, 1].mean() - x[strip.bottom, 1].mean()
 
 
-def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict:
-    """One loading run; returns its time series and figures (module docstring)."""
-    from md.integrators import VelocityVerlet
-    from md.loading import Grip, Langevin
-    from md.simulation import Simulation
+def _initial_state(p: CrackParams, strip: Strip, seed: int):
+    """The strip at rest with Maxwell velocities at ``p.kT`` (grips at rest), and the run's generator.
+
+    Both engines start from it, so a native and a LAMMPS run of one seed share their start.
+    """
     from md.state import MDState, maxwell_velocities
 
-    pot = p.make_potential()
     rng = np.random.default_rng([p.seed, seed])
     n = len(strip.x)
     m = np.ones(n)
     grips = strip.bottom | strip.top
     v = maxwell_velocities(m, 2, p.kT, rng) if p.kT > 0 else np.zeros((n, 2))
     v[grips] = 0.0
-    st = MDState(strip.x.copy(), v, m, strip.box)
+    return MDState(strip.x.copy(), v, m, strip.box), grips, rng
+
+
+def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict:
+    """One loading run; returns its time series and figures (module docstring)."""
+    from md.integrators import VelocityVerlet
+    from md.loading import Grip, Langevin
+    from md.simulation import Simulation
+
+    pot = p.make_potential()
+    st, grips, rng = _initial_state(p, strip, seed)
     integ = VelocityVerlet(p.dt)
     n_therm = int(round(p.therm_time / p.dt))
     if n_therm > 0 and p.kT > 0:
@@ -321,16 +330,10 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
     The ledger is not booked here (``work`` is the grip power sampled, ``delta_int`` NaN).
     """
     from hybrid.lammps.md import _gather, build_lammps
-    from md.state import MDState, maxwell_velocities
 
     pot = p.make_potential()
-    rng = np.random.default_rng([p.seed, seed])
-    n = len(strip.x)
-    m = np.ones(n)
-    grips = strip.bottom | strip.top
-    v = maxwell_velocities(m, 2, p.kT, rng) if p.kT > 0 else np.zeros((n, 2))
-    v[grips] = 0.0
-    st = MDState(strip.x.copy(), v, m, strip.box)
+    st, grips, rng = _initial_state(p, strip, seed)
+    n = st.n
     lmp = build_lammps(st, pot, "exact", dt=p.dt)
     seeds = rng.integers(1, 900_000_000, size=2)  # Marsaglia: 0 < seed < 900000000
     try:
