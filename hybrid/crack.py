@@ -93,11 +93,11 @@ class CrackParams:
             raise ValueError(f"potential: must be one of {', '.join(POTENTIALS)} (cohesive), got {self.potential!r}")
         if self.engine not in ("native", "lammps"):
             raise ValueError(f"engine: must be native or lammps, got {self.engine!r}")
-        pos = lambda name, v: None if (np.isfinite(v) and v > 0) else (_ for _ in ()).throw(
-            ValueError(f"{name}: must be > 0, got {v}"))
         for name in ("strain_rate", "dt", "damping", "sample_time", "height", "length", "crack_length",
                      "hold_time", "max_strain", "qs_step"):
-            pos(name.replace("_", "-"), getattr(self, name))
+            v = getattr(self, name)
+            if not (np.isfinite(v) and v > 0):
+                raise ValueError(f"{name.replace('_', '-')}: must be > 0, got {v}")
         if not (np.isfinite(self.kT) and 0 <= self.kT <= 0.3):
             raise ValueError(f"kT: must be in [0, 0.3] (the crystal melts near 0.4), got {self.kT}")
         if self.therm_time < 0:
