@@ -17,7 +17,10 @@ Exit status and what goes to stderr:
   handled the same way.  The line printed then says truthfully what was kept:
   a command that stores its work as it goes declares it with
   ``set_defaults(on_interrupt="...")`` (``eos table``: the finished points;
-  ``run``: the snapshots); for every other command nothing was written.
+  ``run``: the snapshots); for every other command nothing was written.  A run that keeps a
+  checkpoint (:mod:`hybrid.core.checkpoint`) defers both signals to its next boundary, saves
+  there and stops with :class:`~hybrid.core.checkpoint.RunInterrupted`: the line names the
+  step and the checkpoint file.
 """
 
 from __future__ import annotations
@@ -114,6 +117,15 @@ def _interrupt_cause(exc: BaseException) -> KeyboardInterrupt | None:
 
 
 def _interrupted(args, exc: KeyboardInterrupt) -> int:
+    from hybrid.core.checkpoint import RunInterrupted
+
+    if isinstance(exc, RunInterrupted):
+        how = "terminated (SIGTERM)" if exc.signum == signal.SIGTERM else "interrupted"
+        kept = (NOTHING_SAVED if exc.path is None else
+                f"step {exc.step} is kept in the checkpoint {exc.path}; the same command continues "
+                "from it (--restart starts over)")
+        print(f"hybrid: {how}; {kept}", file=sys.stderr)
+        return 128 + exc.signum
     term = isinstance(exc, Terminated)
     kept = getattr(args, "on_interrupt", NOTHING_SAVED)
     print(f"hybrid: {'terminated (SIGTERM)' if term else 'interrupted'}; {kept}", file=sys.stderr)

@@ -341,8 +341,8 @@ def json_summary(res: dict) -> dict:
 
 
 def write(path, res: dict, params: SolidParams, prov: dict) -> None:
-    """Write the ``hybrid-solid/1`` file (crash-safe, :func:`hybrid.atomic.h5_edit`)."""
-    from hybrid.atomic import h5_edit
+    """Write the ``hybrid-solid/1`` file (crash-safe, :func:`hybrid.core.atomic.h5_edit`)."""
+    from hybrid.core.atomic import h5_edit
 
     path = Path(path)
     if not path.parent.is_dir():

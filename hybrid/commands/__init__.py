@@ -2,12 +2,15 @@
 
 The two checks below run before any work starts, so that a mistyped path costs
 one line and exit 2 (:mod:`hybrid.cli`) instead of a finished run with nowhere to
-write it, or a traceback from deep inside h5py.
+write it, or a traceback from deep inside h5py.  The checkpoint options and their
+opening are shared by every long run (:mod:`hybrid.core.checkpoint`).
 """
 
 from __future__ import annotations
 
 import os
+import sys
+from pathlib import Path
 
 
 def check_output(path, name: str) -> None:
@@ -33,3 +36,32 @@ def check_hdf5_input(path, name: str) -> None:
         raise FileNotFoundError(f"{name}: {path}: no such file")
     if os.path.isdir(path) or not h5py.is_hdf5(path):
         raise ValueError(f"{name}: {path}: not an HDF5 file")
+
+
+def add_checkpoint_options(p) -> None:
+    """``--checkpoint-every SECONDS`` and ``--restart`` on the parser ``p`` of a long run."""
+    p.add_argument("--checkpoint-every", type=float, default=300.0, metavar="SECONDS",
+                   help="wall time between two checkpoints beside --out (OUT.ckpt.0/.1); one is "
+                        "also written at SIGINT/SIGTERM and the same command continues from it "
+                        "(default 300)")
+    p.add_argument("--restart", action="store_true",
+                   help="discard the checkpoint of --out and start over")
+
+
+def open_checkpoint(args, out, kind: str, params: dict):
+    """The checkpoint of output ``out`` and the state to continue from (None: a fresh start).
+
+    ``--restart`` discards it first; a checkpoint of other ``kind`` or ``params`` is refused
+    (:class:`~hybrid.core.checkpoint.CheckpointMismatch`, exit 2).  A continuation says so on stderr.
+    """
+    from hybrid.core.checkpoint import Checkpoint
+
+    out = Path(out)
+    ckpt = Checkpoint(out.with_name(out.name + ".ckpt"), kind, params, args.checkpoint_every)
+    if args.restart:
+        ckpt.discard()
+    state = ckpt.load()
+    if state is not None:
+        print(f"hybrid: continuing from the checkpoint {ckpt.latest} (step {ckpt.step})",
+              file=sys.stderr, flush=True)
+    return ckpt, state

@@ -40,7 +40,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from hybrid.atomic import h5_edit
+from hybrid.core.atomic import h5_edit
 from hybrid.eos.fit import FORMS, QuadraticFit, eos_from_fits, paper_coefficients
 from hybrid.provenance import utc_now
 from sph.eos import QuadraticEOS

@@ -30,7 +30,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from hybrid.atomic import h5_edit
+from hybrid.core.atomic import h5_edit
 
 LAYOUT = "hybrid-flow/1"
 SERIES = ("t", "step", "kinetic", "internal", "vmax", "Nu")
