@@ -323,6 +323,37 @@ class CoupledChannel:
                      np.zeros(2), 0.0, np.zeros(2), 0.0, self.md.totals()["energy"], 0, 0.0)
 
     # ------------------------------------------------------------------------
+    def get_state(self) -> dict:
+        """The complete dynamic state, for a checkpoint (:mod:`hybrid.core.checkpoint`).
+
+        Both zones (atoms with their list, reference positions and generator; fluid with its
+        engine's cell order), the sampler's rows and sums, the ghost window, the piston, the
+        profiles since :meth:`reset_profiles`, the ledger and the step count.  A channel
+        built from the same parameters and given this state (:meth:`restored`) continues bit
+        for bit as this one would.
+        """
+        return {"md": self.md.get_state(), "sph": self.sph.get_state(), "sampler": self.sampler.get_state(),
+                "bins": self.bins.get_state(), "ledger": self.ledger.get_state(), "steps": self.steps,
+                "deficit": self._deficit, "moments": self._moments, "start_sample": self._start_sample,
+                "last_sample": self.last_sample,
+                "thermalization": self.thermalization, "sph_profile": self.sph_profile}
+
+    @classmethod
+    def restored(cls, params: ChannelParams, boundary_force: BoundaryForce, state: dict) -> CoupledChannel:
+        """The channel of ``params`` in the :meth:`get_state` ``state`` (no thermalization run)."""
+        ch = cls(params, boundary_force, thermalize=0)
+        ch.md.set_state(state["md"])
+        ch.sph.set_state(state["sph"])
+        ch.sampler.set_state(state["sampler"])
+        ch.bins.set_state(state["bins"])
+        ch.ledger.set_state(state["ledger"])
+        ch.steps, ch._deficit = int(state["steps"]), float(state["deficit"])
+        ch._moments, ch._start_sample = state["moments"], state["start_sample"]
+        ch.last_sample = state["last_sample"]
+        ch.thermalization = state["thermalization"]
+        ch.sph_profile = state["sph_profile"]
+        return ch
+
     def _thermalize(self, nsteps: int) -> None:
         r"""Rescale the atoms to the initial profile every 100 steps, for at least ``nsteps``
         steps and until the lattice start has relaxed.

@@ -32,17 +32,71 @@ def _check_demo(demo, checks) -> None:
     _check_fields(demo, checks)
 
 
-def _progress(total: int, desc: str, progress: bool):
+def _progress(total: int, desc: str, progress: bool, done: int = 0):
     from hybrid.core.progress import progress_bar
 
-    return progress_bar(total, desc, "step", progress, leave=False)
+    return progress_bar(total, desc, "step", progress, leave=False, initial=done)
+
+
+class _Saver:
+    """The ``callback`` of every coupling step of an experiment: its checkpoint's chance to save.
+
+    ``state()`` is the experiment's whole state, ``count()`` the coupling steps done so far; with
+    ``checkpoint`` None (no checkpoint) it only calls ``then(ch)``, if given.
+    """
+
+    def __init__(self, checkpoint, state, count, then=None):
+        self.checkpoint, self.state, self.count, self.then = checkpoint, state, count, then
+
+    def __call__(self, ch: CoupledChannel) -> None:
+        if self.then is not None:
+            self.then(ch)
+        if self.checkpoint is not None and self.checkpoint.due():
+            self.checkpoint.save(self.state(), self.count())
+
+
+def _run_to(ch: CoupledChannel, target: int, bar, hook) -> None:
+    """Run ``ch`` up to its coupling step ``target`` (no SPH profiles), calling ``hook`` after each."""
+    ch.run(max(target - ch.steps, 0), bar=bar, callback=hook)
+
+
+def _segments(ch: CoupledChannel, begin: int, count: int, length: int, done: list, record, bar,
+              hook, sph_every: int) -> None:
+    """Segments ``len(done)..count-1`` of ``length`` coupling steps, the k-th from the channel's step
+    ``begin + k length``, each profiled afresh; ``record(ch, length)`` of each is appended to ``done``.
+
+    A channel restored part-way through a segment (its profiles since the segment began are part
+    of its state, :meth:`CoupledChannel.get_state`) runs only that segment's remaining steps.
+    """
+    for k in range(len(done), count):
+        start = begin + k * length
+        if ch.steps == start:
+            ch.reset_profiles()
+        ch.run(start + length - ch.steps, sph_profile_every=sph_every, bar=bar, callback=hook)
+        done.append(record(ch, length))
+
+
+def _block_record(ch: CoupledChannel, length: int) -> dict:
+    """Profiles of the block just run and the means of its ``length`` ledger rows (:func:`run_blocks`)."""
+    p, L = ch.params, ch.ledger
+    pr = ch.profiles()
+    rec = {zone: {k: v for k, v in pr[zone].items() if isinstance(v, np.ndarray)} for zone in ("md", "sph")}
+    sl = slice(len(L) - length, None)
+    norm = p.lx * p.h
+    rec["flux"] = {"outer": np.append(L["outer_P"][sl].mean(0), L["outer_E"][sl].mean()) / norm,
+                   "cross": np.append(L["cross_P"][sl].mean(0), L["cross_E"][sl].mean()) / norm,
+                   "wall": -np.append(L["wall_P"][sl].mean(0), L["wall_E"][sl].mean()) / norm,
+                   "plane": pr["sph"]["plane_flux"]}
+    return rec
 
 
 def run_blocks(ch: CoupledChannel, nblocks: int, block_time: float, bar, sph_every: int = 10,
-               callback=None) -> dict:
+               callback=None, done: list | None = None, begin: int | None = None) -> dict:
     """Run ``nblocks`` blocks of ``block_time``; per-block profiles and ledger flux means.
 
-    ``callback(ch)`` (optional) runs after every coupling step.
+    ``callback(ch)`` (optional) runs after every coupling step.  To resume: ``done``, the
+    blocks' records so far (appended to as blocks finish), and ``begin``, the channel step
+    where the first block began (default: now).
 
     Fluxes per area and time, upward (+y) positive for the energy ``E`` and
     momentum components ``Px``, ``Py``: ``outer`` (what the MD outer wall gave the MD),
@@ -53,29 +107,14 @@ def run_blocks(ch: CoupledChannel, nblocks: int, block_time: float, bar, sph_eve
     steps = int(round(block_time / p.h))
     if steps < 1:
         raise ValueError(f"block time: must be >= the coupling step {p.h:g}, got {block_time}")
-    out = {"md": {}, "sph": {}, "flux": {k: [] for k in ("outer", "cross", "wall", "plane")}}
-    for b in range(nblocks):
-        ch.reset_profiles()
-        n0 = len(ch.ledger)
-        ch.run(steps, sph_profile_every=sph_every, bar=bar, callback=callback)
-        pr = ch.profiles()
-        for zone in ("md", "sph"):
-            for key, val in pr[zone].items():
-                if isinstance(val, np.ndarray) and key not in ("y",):
-                    out[zone].setdefault(key, []).append(val)
-            out[zone]["y"] = pr[zone]["y"]
-        L = ch.ledger
-        sl = slice(n0, None)
-        norm = p.lx * p.h
-        out["flux"]["outer"].append(np.append(L["outer_P"][sl].mean(0), L["outer_E"][sl].mean()) / norm)
-        out["flux"]["cross"].append(np.append(L["cross_P"][sl].mean(0), L["cross_E"][sl].mean()) / norm)
-        out["flux"]["wall"].append(-np.append(L["wall_P"][sl].mean(0), L["wall_E"][sl].mean()) / norm)
-        out["flux"]["plane"].append(pr["sph"]["plane_flux"])
+    done = [] if done is None else done
+    _segments(ch, ch.steps if begin is None else begin, nblocks, steps, done, _block_record, bar,
+              callback, sph_every)
+    out = {zone: {key: np.array([r[zone][key] for r in done]) for key in done[0][zone] if key != "y"}
+           for zone in ("md", "sph")}
     for zone in ("md", "sph"):
-        for key, val in out[zone].items():
-            if key != "y":
-                out[zone][key] = np.array(val)
-    out["flux"] = {k: np.array(v) for k, v in out["flux"].items()}
+        out[zone]["y"] = done[-1][zone]["y"]
+    out["flux"] = {k: np.array([r["flux"][k] for r in done]) for k in ("outer", "cross", "wall", "plane")}
     return out
 
 
@@ -128,13 +167,23 @@ class HeatDemo(_WarmupBlocks):
 
 
 
-def run_heat(demo: HeatDemo, boundary_force, progress: bool = False) -> dict:
-    """Run :class:`HeatDemo`; fluxes, profiles, conductivities, temperature jumps (module doc)."""
+def run_heat(demo: HeatDemo, boundary_force, progress: bool = False, checkpoint=None,
+             resume: dict | None = None) -> dict:
+    """Run :class:`HeatDemo`; fluxes, profiles, conductivities, temperature jumps (module doc).
+
+    ``checkpoint`` (a :class:`hybrid.core.checkpoint.Checkpoint`, optional) is offered the whole
+    state after every coupling step; ``resume``, a state it saved, continues that run.
+    """
     p = demo.channel
-    ch = CoupledChannel(p, boundary_force)
-    with _progress(demo.steps, "coupled heat", progress) as bar:
-        ch.run(int(round(demo.warmup / p.h)), bar=bar)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar)
+    if resume is None:
+        ch, blocks = CoupledChannel(p, boundary_force), []
+    else:
+        ch, blocks = CoupledChannel.restored(p, boundary_force, resume["channel"]), resume["blocks"]
+    warmup = int(round(demo.warmup / p.h))
+    hook = _Saver(checkpoint, lambda: {"channel": ch.get_state(), "blocks": blocks}, lambda: ch.steps)
+    with _progress(demo.steps, "coupled heat", progress, ch.steps) as bar:
+        _run_to(ch, warmup, bar, hook)
+        res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=hook, done=blocks, begin=warmup)
     md, sph, flux = res["md"], res["sph"], res["flux"]
     mfit, sfit = _fit_ranges(p, md["y"], sph["y"], boundary_force.d_max)
     tm = block_fits(md["y"][mfit], md["kT"][:, mfit], p.y_interface)
@@ -254,40 +303,68 @@ class CouetteDemo:
         return {**d, "channel": self.channel.todict()}
 
 
-def _startup(demo: CouetteDemo, boundary_force, seed: int, bar) -> tuple[CoupledChannel, dict]:
-    """One start-up run from rest; velocity profiles averaged over each sampling window."""
-    p = replace(demo.channel, seed=seed)
-    ch = CoupledChannel(p, boundary_force)
-    nwin = int(round(demo.startup_time / demo.sample_time))
-    steps = int(round(demo.sample_time / p.h))
-    md_u, sph_u, t = [], [], []
-    for k in range(nwin):
-        ch.reset_profiles()
-        ch.run(steps, sph_profile_every=5, bar=bar)
-        pr = ch.profiles()
-        md_u.append(pr["md"]["ux"])
-        sph_u.append(pr["sph"]["ux"])
-        t.append((k + 0.5) * demo.sample_time)
-    return ch, {"t": np.array(t), "md": np.array(md_u), "sph": np.array(sph_u),
-                "md_y": pr["md"]["y"], "sph_y": pr["sph"]["y"]}
+def _window_record(ch: CoupledChannel, length: int) -> dict:
+    """Velocity profiles of the start-up sampling window just run."""
+    pr = ch.profiles()
+    return {"md": pr["md"]["ux"], "sph": pr["sph"]["ux"], "md_y": pr["md"]["y"], "sph_y": pr["sph"]["y"]}
 
 
-def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False) -> dict:
-    """Run :class:`CouetteDemo`; start-up RMS error against the series and steady-state stresses."""
+def _startup_series(demo: CouetteDemo, windows: list) -> dict:
+    """One start-up's profiles, window by window, at the windows' mid-times."""
+    return {"t": (np.arange(len(windows)) + 0.5) * demo.sample_time,
+            "md": np.array([w["md"] for w in windows]), "sph": np.array([w["sph"] for w in windows]),
+            "md_y": windows[-1]["md_y"], "sph_y": windows[-1]["sph_y"]}
+
+
+def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, checkpoint=None,
+                resume: dict | None = None) -> dict:
+    """Run :class:`CouetteDemo`; start-up RMS error against the series and steady-state stresses.
+
+    The start-ups run one after the other, run ``k`` from rest with seed ``seed + k``, its
+    velocity profiles averaged over each sampling window; the first run's channel then goes
+    on to the steady state.  ``checkpoint`` and ``resume`` as for :func:`run_heat`; the state
+    holds the start-up in progress, the first run's channel and what is measured so far.
+    """
     p = demo.channel
     eta = _coefficient(CoupledChannel(p, boundary_force, thermalize=0), 0)
     nu = eta / p.rho
-    with _progress(demo.steps, "coupled Couette", progress) as bar:
-        starts = []
-        first = None
-        for k in range(demo.runs):
-            ch, s = _startup(demo, boundary_force, p.seed + k, bar)
-            starts.append(s)
-            if k == 0:
-                first = ch
-        ch = first
-        ch.run(int(round(demo.settle / p.h)), bar=bar)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar)
+    window = int(round(demo.sample_time / p.h))
+    nwin = int(round(demo.startup_time / demo.sample_time))
+    settled = nwin * window + int(round(demo.settle / p.h))  # first run's step where the blocks begin
+    seed = lambda k: replace(p, seed=p.seed + k % demo.runs)  # noqa: E731  (k = runs: the first again)
+    if resume is None:
+        st = {"run": 0, "current": CoupledChannel(seed(0), boundary_force), "first": None,
+              "windows": [], "starts": [], "blocks": []}
+    else:
+        st = dict(resume)
+        st["current"] = CoupledChannel.restored(seed(st["run"]), boundary_force, resume["current"])
+        if resume["first"] is not None:
+            st["first"] = CoupledChannel.restored(seed(0), boundary_force, resume["first"])
+
+    def state() -> dict:
+        cur, first = st["current"], st["first"]
+        return {**st, "current": cur.get_state(),
+                "first": None if first is None or first is cur else first.get_state()}
+
+    def count() -> int:
+        return st["run"] * nwin * window + st["current"].steps - (st["run"] == demo.runs) * nwin * window
+
+    hook = _Saver(checkpoint, state, count)
+    with _progress(demo.steps, "coupled Couette", progress, count()) as bar:
+        while st["run"] < demo.runs:
+            _segments(st["current"], 0, nwin, window, st["windows"], _window_record, bar, hook, 5)
+            st["starts"].append(_startup_series(demo, st["windows"]))
+            if st["run"] == 0:
+                st["first"] = st["current"]
+            st["run"] += 1
+            st["windows"] = []
+            st["current"] = (st["first"] if st["run"] == demo.runs
+                             else CoupledChannel(seed(st["run"]), boundary_force))
+        ch = st["current"]
+        _run_to(ch, settled, bar, hook)
+        res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=hook, done=st["blocks"],
+                         begin=settled)
+    starts = st["starts"]
     md, sph, flux = res["md"], res["sph"], res["flux"]
     # start-up against the series: MD slabs below the buffer and SPH rows
     s0 = starts[0]

@@ -177,6 +177,13 @@ class Ledger:
                 "momentum": self["md_P"] + self["sph_P"] - self["band_sph_P"],
                 "energy": self["md_E"] + self["sph_E"] - self["band_sph_E"]}
 
+    def get_state(self) -> dict:
+        """The rows as one (rows, width) array, for a checkpoint."""
+        return {"rows": np.array(self._rows).reshape(len(self._rows), self.width)}
+
+    def set_state(self, state: dict) -> None:
+        self._rows = [row.copy() for row in np.asarray(state["rows"], dtype=np.float64)]
+
     def write(self, group) -> None:
         """Store every field as a dataset of the h5py group ``group``."""
         for name, val in self.as_dict().items():

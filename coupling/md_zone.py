@@ -406,6 +406,24 @@ class MDZone:
             if status == OK:
                 return
 
+    def get_state(self) -> dict:
+        """Everything :meth:`advance` reads: atoms, forces, the list with its reference positions,
+        the band edge, energies, booked impulses, counters and the generator's state."""
+        return {"x": self.x, "v": self.v, "f": self.f, "x_ref": self._x_ref, "list": list(self._list),
+                "y_edge": self.y_edge, "U": self.U, "V_edges": self.V_edges, "book": self.book,
+                "step": self.step, "rebuilds": self.rebuilds, "rng": self.rng.bit_generator.state}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state` of a zone of the same atoms and parameters."""
+        for key in ("x", "v", "f"):
+            getattr(self, key)[:] = state[key]
+        self._x_ref[:] = state["x_ref"]
+        self._list = tuple(np.array(a) for a in state["list"])
+        self.y_edge, self.U, self.V_edges = float(state["y_edge"]), float(state["U"]), float(state["V_edges"])
+        self.book[:] = state["book"]
+        self.step, self.rebuilds = int(state["step"]), int(state["rebuilds"])
+        self.rng.bit_generator.state = state["rng"]
+
     def move_edge(self, y_new: float) -> float:
         """Move the band edge to ``y_new`` (within the box); returns the change of ``V_edges``."""
         if not (self.y_interface < y_new <= self.box.lengths[1]):
@@ -445,6 +463,14 @@ class GhostSampler:
         self.acc[:] = 0.0
         return out
 
+    def get_state(self) -> dict:
+        """Row positions, reference velocities and the sums so far (``tmp`` is scratch)."""
+        return {"row_y": self.row_y, "row_x0": self.row_x0, "u_ref": self.u_ref, "acc": self.acc}
+
+    def set_state(self, state: dict) -> None:
+        for key in ("row_y", "row_x0", "u_ref", "acc"):
+            getattr(self, key)[:] = state[key]
+
 
 class SlabBins:
     """Slab-profile accumulators of width ``width`` over ``[0, height)``."""
@@ -455,3 +481,10 @@ class SlabBins:
         self.width = float(width)
         self.acc = np.zeros((int(np.ceil(height / width)), bin_columns(dim)))
         self.samples = 0
+
+    def get_state(self) -> dict:
+        return {"acc": self.acc, "samples": self.samples}
+
+    def set_state(self, state: dict) -> None:
+        self.acc[:] = state["acc"]
+        self.samples = int(state["samples"])

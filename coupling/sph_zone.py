@@ -202,6 +202,20 @@ class SPHZone:
         g = self.ghost_index[::self.nx]
         return self.x[g, 0] - self.box.lengths[0] * np.floor(self.x[g, 0] / self.box.lengths[0])
 
+    # checkpoints ---------------------------------------------------------------
+    def get_state(self) -> dict:
+        """The zone's dynamic state, the engine's included (:meth:`sph.SPHSystem.get_state`)."""
+        return {"x": self.x, "v": self.v, "e": self.e, "m": self.m, "kT_set": self.kT_set,
+                "drift": self.drift, "t": self.t, "steps": self.steps, "system": self.system.get_state()}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state` of a zone built with the same parameters."""
+        self.x = np.array(state["x"], dtype=np.float64)
+        for key in ("v", "e", "m", "kT_set", "drift"):
+            getattr(self, key)[:] = state[key]
+        self.t, self.steps = float(state["t"]), int(state["steps"])
+        self.system.set_state(state["system"])
+
     # the equations -----------------------------------------------------------
     def energy(self, rho, kT) -> np.ndarray:
         r"""Specific energy with :math:`kT(\rho, e) = kT`: the walls' and ghosts' rule (module docstring)."""

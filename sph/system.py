@@ -288,9 +288,16 @@ class SPHSystem:
             xf = x - self._offset
             if max_displacement2(xf, self._x_build) <= half_skin2:
                 return xf[self._perm]
-        r_list = self.kernel.dr + self.params.skin
         xb = np.array(x, dtype=np.float64)
         wrap_inplace(xb, self.box.lengths, self.box.periodic)
+        xs = self._build(xb)
+        self._offset = x - xb
+        self.rebuilds += 1
+        return xs
+
+    def _build(self, xb: np.ndarray) -> np.ndarray:
+        """The list and cell order of wrapped positions ``xb``; returns them in cell order."""
+        r_list = self.kernel.dr + self.params.skin
         ncell = cell_grid(self.box.lengths, self.box.periodic, r_list)[0]
         perm = bin_particles(xb, self.box.lengths, ncell)[2]
         xs = xb[perm]
@@ -299,7 +306,6 @@ class SPHSystem:
         cap = max(1, self._list[1].shape[0])
         self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
                        np.empty((cap, self.dim)))
-        self._offset = x - xb
         self._x_build = xb
         self._perm = perm
         self._m = self.m[perm]
@@ -309,8 +315,31 @@ class SPHSystem:
         if self.has_boundary:
             self._walls = wall_contacts(self._boundary, self._list[0], self._list[1])
             self._live = self._fluid | self._walls
-        self.rebuilds += 1
         return xs
+
+    def get_state(self) -> dict:
+        """What the next evaluation reads besides ``y``: boundary data, the list's build positions.
+
+        The list and cell order are rebuilt from those positions by :meth:`set_state` (the same
+        code path, so the pair order and every sum come out bit for bit); the last gradients
+        are kept, as a law that reads them between evaluations would see them.
+        """
+        built = self._x_build is not None
+        return {"m": self.m, "kT_wall": self.kT_wall, "rebuilds": self.rebuilds,
+                "x_build": self._x_build if built else np.zeros((0, self.dim)),
+                "offset": self._offset if built else np.zeros((0, self.dim)),
+                "grad_v": self._gv, "grad_kT": self._gT}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state` of a system of the same particles and parameters."""
+        self.m[:] = state["m"]
+        self.kT_wall[:] = state["kT_wall"]
+        self.rebuilds = int(state["rebuilds"])
+        self._gv[:], self._gT[:] = state["grad_v"], state["grad_kT"]
+        self._x_build = self._offset = self._list = self._last = None
+        if len(state["x_build"]):
+            self._build(np.array(state["x_build"], dtype=np.float64))
+            self._offset = np.array(state["offset"], dtype=np.float64)
 
     def _unsort(self, a: np.ndarray) -> np.ndarray:
         """A per-particle array in cell order, back in the state's order."""

@@ -14,7 +14,8 @@ import pytest
 
 from hybrid.core.checkpoint import Checkpoint, CheckpointMismatch, RunInterrupted
 
-PARAMS = {"n": 64, "dt": 0.005, "seed": 7, "thermostat": True, "mode": "heat"}
+PARAMS = {"n": 64, "dt": 0.005, "seed": 7, "thermostat": True, "mode": "heat",
+          "wall": {"kind": "diffuse", "kT": 1.2}}
 
 
 def _state(seed: int = 1) -> dict:
@@ -28,7 +29,7 @@ def _state(seed: int = 1) -> dict:
         "z": np.array([1 + 2j]), "scalar": np.float64(0.1) + np.zeros(()),
         "empty": np.zeros((0, 2)),
         "step": 12345, "big": 2**127 + 3, "t": 0.1 + 0.2, "nan": math.nan, "inf": -math.inf,
-        "negzero": -0.0, "flag": False, "name": "zone-a", "npint": np.int64(-4),
+        "negzero": -0.0, "flag": False, "unset": None, "name": "zone-a", "npint": np.int64(-4),
         "blocks": [np.ones(3), {"sum": 2.5, "n": 3}, [1, 2.0, "three"]],
         "rng": rng.bit_generator.state, "mt": mt.bit_generator.state,
         "zones": {"md": {"x": np.linspace(0, 1, 4)}, "sph": {}},
@@ -89,7 +90,7 @@ def test_slots_alternate_and_load_takes_newest(tmp_path):
 
 @pytest.mark.parametrize("change, first", [
     ({"dt": 0.004}, "dt"), ({"seed": 8, "n": 100}, "n"), ({"thermostat": 1}, "thermostat"),
-    ({"extra": 1}, "extra"), (None, "mode"),
+    ({"extra": 1}, "extra"), (None, "mode"), ({"wall": {"kind": "diffuse", "kT": 1.3}}, "wall.kT"),
 ])
 def test_other_parameters_are_refused_naming_the_first(tmp_path, change, first):
     Checkpoint(tmp_path / "c", "demo", PARAMS).save({"a": 1}, 1)

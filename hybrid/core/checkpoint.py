@@ -20,7 +20,8 @@ order, and every random generator (``rng.bit_generator.state``).  ::
 Files.  The slots are two HDF5 files, ``PATH.0`` and ``PATH.1``; :meth:`~Checkpoint.save` writes
 the older one whole through :func:`hybrid.core.atomic.h5_edit` (a fresh copy, fsynced, renamed
 over), so writing costs the state's size and a kill at any moment leaves the other slot, and
-usually the one being replaced too, readable.  Each slot records ``kind``, ``params`` (JSON),
+usually the one being replaced too, readable.  Each slot records ``kind``, ``params`` (JSON;
+nested dicts flattened to dotted names, so that a refusal names the leaf that differs),
 ``step``, a ``serial`` number (which slot is newer) and, written last, ``complete``;
 :meth:`~Checkpoint.load` takes the complete slot of highest serial and ignores one that is
 missing, unreadable or incomplete.
@@ -32,7 +33,7 @@ Layout ``hybrid-checkpoint/1`` of a slot::
 
 ``tree`` is the state as JSON text with each array replaced by ``{"__array__": i}``.  JSON keeps
 Python ints of any size (a PCG64 state has 128-bit ones), floats to the last bit (``repr``
-round-trips, NaN and infinities included), bools and strings; tuples come back as lists and
+round-trips, NaN and infinities included), bools, strings and None; tuples come back as lists and
 numpy scalars as Python numbers of the same value.
 
 Signals.  Inside :meth:`~Checkpoint.guard` (main thread only) the first SIGINT or SIGTERM is only
@@ -99,10 +100,10 @@ def _encode(obj, arrays: list, where: str):
         return int(obj)
     if isinstance(obj, (float, np.floating)):
         return float(obj)
-    if isinstance(obj, str):
+    if obj is None or isinstance(obj, str):
         return obj
     raise TypeError(f"checkpoint state: {where} is a {type(obj).__name__}; "
-                    "arrays, numbers, bools, str, dict and list only")
+                    "arrays, numbers, bools, str, None, dict and list only")
 
 
 def _decode(obj, arrays):
@@ -115,9 +116,21 @@ def _decode(obj, arrays):
     return obj
 
 
+def _flat(params: dict, prefix: str = "") -> dict:
+    """Nested dicts flattened to dotted names: ``{"channel": {"nx": 8}}`` -> ``{"channel.nx": 8}``."""
+    out = {}
+    for key, val in params.items():
+        if isinstance(val, dict) and val:
+            out.update(_flat(val, f"{prefix}{key}."))
+        else:
+            out[f"{prefix}{key}"] = val
+    return out
+
+
 def _normal(params: dict) -> dict:
-    """``params`` as they read back from JSON (so a stored and a fresh copy compare equal)."""
-    return json.loads(json.dumps(params, default=lambda o: o.tolist() if hasattr(o, "tolist")
+    """``params`` flattened (:func:`_flat`) and as they read back from JSON, so that a stored and
+    a fresh copy compare equal and a difference is named by its leaf."""
+    return json.loads(json.dumps(_flat(params), default=lambda o: o.tolist() if hasattr(o, "tolist")
                                  else str(o)))
 
 
