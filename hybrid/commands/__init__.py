@@ -38,9 +38,22 @@ def check_hdf5_input(path, name: str) -> None:
         raise ValueError(f"{name}: {path}: not an HDF5 file")
 
 
+def _seconds(text: str) -> float:
+    """``--checkpoint-every``'s value: seconds >= 0 (argparse reports a bad one in one line)."""
+    import argparse
+
+    try:
+        val = float(text)
+    except ValueError:
+        val = float("nan")
+    if not val >= 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0 seconds, got {text}")
+    return val
+
+
 def add_checkpoint_options(p) -> None:
     """``--checkpoint-every SECONDS`` and ``--restart`` on the parser ``p`` of a long run."""
-    p.add_argument("--checkpoint-every", type=float, default=300.0, metavar="SECONDS",
+    p.add_argument("--checkpoint-every", type=_seconds, default=300.0, metavar="SECONDS",
                    help="wall time between two checkpoints beside --out (OUT.ckpt.0/.1); one is "
                         "also written at SIGINT/SIGTERM and the same command continues from it "
                         "(default 300)")

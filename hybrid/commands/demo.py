@@ -20,6 +20,11 @@ File layout ``hybrid-coupled/1``::
     /startup             (Couette) t, y, runs (runs, nt, ny), exact (nt, ny), attr nu
     /analytic            attrs of the analytic solution plotted
 
+Checkpoints: the coupled demos keep their whole state in ``OUT.ckpt.0``/``.1`` beside
+``--out`` (:mod:`hybrid.core.checkpoint`), every ``--checkpoint-every`` seconds and at
+SIGINT/SIGTERM; the same command continues from it to the same numbers, bit for bit at the
+same thread count.  The file is removed once the output is written.
+
 The edge-force fit takes about 20 s.  It is cached as JSON under ``--cache``
 (default ``$XDG_CACHE_HOME/hybrid`` or ``~/.cache/hybrid``), keyed by its settings.
 """
@@ -32,6 +37,8 @@ import os
 from pathlib import Path
 
 import numpy as np
+
+from hybrid.commands import add_checkpoint_options, open_checkpoint
 
 
 def _common(p: argparse.ArgumentParser, out: str) -> None:
@@ -54,6 +61,7 @@ def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--png", default=None, help="PNG of the profiles (default: --out with .png)")
     p.add_argument("--cache", default=None, help="directory of the edge-force fit cache")
     p.add_argument("--quick", action="store_true", help="a short smoke run (numbers are not converged)")
+    add_checkpoint_options(p)
 
 
 def register(sub) -> None:
@@ -194,25 +202,38 @@ def _cache_dir(args) -> Path:
     return Path(base) / "hybrid"
 
 
+def _fit_settings(rho: float, kT: float, quick: bool) -> dict:
+    return {"rho": round(float(rho), 6), "kT": round(float(kT), 6), "iterations": 1 if quick else 3,
+            "steps": 10_000 if quick else 20_000, "slab_steps": 40_000 if quick else 100_000,
+            "version": 1}
+
+
+def edge_force_cache(rho: float, kT: float, cache: Path, quick: bool = False) -> Path:
+    """The cache file of the edge-force fit at ``(rho, kT)`` (named by its settings)."""
+    settings = _fit_settings(rho, kT, quick)
+    return Path(cache) / ("edge_force_" + "_".join(f"{k}{v}" for k, v in settings.items()) + ".json")
+
+
+def store_edge_force(bf, path: Path) -> None:
+    """Write ``bf`` as :func:`boundary_force` reads it back (floats as JSON: exact)."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(json.dumps({**bf.todict(), "r": bf.r.tolist(), "g": bf.g.tolist()}))
+
+
 def boundary_force(rho: float, kT: float, cache: Path, quick: bool = False):
     """The fitted edge force at ``(rho, kT)``, from the JSON cache when present."""
     from coupling.walls import BoundaryForce, fit_boundary_force
 
-    settings = {"rho": round(float(rho), 6), "kT": round(float(kT), 6), "iterations": 1 if quick else 3,
-                "steps": 10_000 if quick else 20_000, "slab_steps": 40_000 if quick else 100_000,
-                "version": 1}
-    name = "edge_force_" + "_".join(f"{k}{v}" for k, v in settings.items()) + ".json"
-    path = cache / name
+    path = edge_force_cache(rho, kT, cache, quick)
     if path.exists():
         data = json.loads(path.read_text())
         return BoundaryForce(data["d_max"], np.array(data["F"]), data["rho"], data["kT"],
                              np.array(data["r"]), np.array(data["g"]))
+    settings = _fit_settings(rho, kT, quick)
     bf = fit_boundary_force(rho, kT, iterations=settings["iterations"], steps=settings["steps"],
                             slab_steps=settings["slab_steps"])
     try:
-        cache.mkdir(parents=True, exist_ok=True)
-        data = {**bf.todict(), "r": bf.r.tolist(), "g": bf.g.tolist()}
-        path.write_text(json.dumps(data))
+        store_edge_force(bf, path)
     except OSError:
         pass  # an unwritable cache only costs the refit next time
     return bf
@@ -356,6 +377,31 @@ def _report(res: dict, out: str, png: str) -> None:
     print(f"wrote {out} and {png}")
 
 
+def _run_params(demo, bf) -> dict:
+    """What a checkpoint of a coupled demo must agree on: the demo, the edge force, the threads."""
+    import hashlib
+
+    import numba
+
+    from hybrid import __version__
+
+    return {"demo": demo.todict(), "edge_force_sha256": hashlib.sha256(bf.F.tobytes()).hexdigest(),
+            "threads": numba.get_num_threads(), "version": __version__}
+
+
+def _run_demo(args, kind: str, run, demo, bf, plot) -> int:
+    """Run ``run(demo, bf)`` under the checkpoint of ``--out``, then write, plot and report."""
+    ckpt, state = open_checkpoint(args, args.out, kind, _run_params(demo, bf))
+    with ckpt.guard():
+        res = run(demo, bf, progress=True, checkpoint=ckpt, resume=state)
+    png = args.png or str(Path(args.out).with_suffix(".png"))
+    _write(args.out, res, bf, demo)
+    plot(res, png)
+    ckpt.discard()
+    _report(res, args.out, png)
+    return 0
+
+
 def heat_command(args: argparse.Namespace) -> int:
     from coupling.experiments import HeatDemo, run_heat
 
@@ -365,12 +411,7 @@ def heat_command(args: argparse.Namespace) -> int:
         kw["warmup"] = 5.0
     demo = HeatDemo(kT_hot=args.hot, kT_cold=args.cold, channel=ch, **kw)
     bf = boundary_force(ch.rho, demo.channel.kT, _cache_dir(args), args.quick)
-    res = run_heat(demo, bf, progress=True)
-    png = args.png or str(Path(args.out).with_suffix(".png"))
-    _write(args.out, res, bf, demo)
-    _plot_heat(res, png)
-    _report(res, args.out, png)
-    return 0
+    return _run_demo(args, "coupled-heat", run_heat, demo, bf, _plot_heat)
 
 
 def couette_command(args: argparse.Namespace) -> int:
@@ -383,9 +424,4 @@ def couette_command(args: argparse.Namespace) -> int:
     demo = CouetteDemo(u_top=args.u_top, runs=args.runs, startup_time=args.startup_time if not args.quick
                        else min(args.startup_time, 10.0), channel=ch, **kw)
     bf = boundary_force(ch.rho, ch.kT, _cache_dir(args), args.quick)
-    res = run_couette(demo, bf, progress=True)
-    png = args.png or str(Path(args.out).with_suffix(".png"))
-    _write(args.out, res, bf, demo)
-    _plot_couette(res, png)
-    _report(res, args.out, png)
-    return 0
+    return _run_demo(args, "coupled-couette", run_couette, demo, bf, _plot_couette)
