@@ -208,3 +208,25 @@ def test_due_follows_the_wall_clock_interval(tmp_path, monkeypatch):
     assert Checkpoint(tmp_path / "c", "demo", PARAMS, every_s=0).due()
     with pytest.raises(ValueError, match=r"^checkpoint_every: must be >= 0 seconds, got -1"):
         Checkpoint(tmp_path / "c", "demo", PARAMS, every_s=-1)
+
+
+def test_command_line_restart_discards_and_a_continuation_says_so(tmp_path, capsys):
+    from argparse import Namespace
+
+    from hybrid.cli import main
+    from hybrid.commands import open_checkpoint
+
+    out = tmp_path / "run.h5"
+    keep, restart = Namespace(restart=False, checkpoint_every=300.0), Namespace(restart=True, checkpoint_every=1.0)
+    ck, state = open_checkpoint(keep, out, "demo", PARAMS)
+    assert state is None and ck.path == tmp_path / "run.h5.ckpt" and ck.every_s == 300.0
+    ck.save({"step": 5}, 5)
+    assert open_checkpoint(keep, out, "demo", PARAMS)[1] == {"step": 5}
+    assert f"continuing from the checkpoint {ck.slots[0]} (step 5)" in capsys.readouterr().err
+    ck, state = open_checkpoint(restart, out, "demo", {**PARAMS, "n": 100})  # other params: no refusal
+    assert state is None and not any(s.exists() for s in ck.slots)
+    with pytest.raises(SystemExit) as exc:
+        main(["demo", "coupled-heat", "--checkpoint-every", "-1"])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--checkpoint-every: must be >= 0 seconds, got -1" in err[0]
