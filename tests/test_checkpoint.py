@@ -58,11 +58,13 @@ def _assert_equal(a, b, where="state"):
 
 
 def test_round_trip_is_exact_and_rng_continues(tmp_path):
-    ck = Checkpoint(tmp_path / "out.h5.ckpt", "demo", PARAMS)
+    big = {**PARAMS, "table": list(np.linspace(0, 1, 20_000))}  # JSON beyond HDF5's 64 kB attributes
+    ck = Checkpoint(tmp_path / "out.h5.ckpt", "demo", big)
     assert ck.load() is None
     state = _state()
+    state["many"] = [{"a": np.full(i % 3, float(i)), "t": float(i)} for i in range(3000)]
     ck.save(state, step=40)
-    back = Checkpoint(tmp_path / "out.h5.ckpt", "demo", dict(PARAMS)).load()
+    back = Checkpoint(tmp_path / "out.h5.ckpt", "demo", dict(big)).load()
     _assert_equal(state, back)
     # the restored generators continue with the very draws the originals give
     for key, bitgen in (("rng", np.random.PCG64), ("mt", np.random.MT19937)):

@@ -131,7 +131,7 @@ def test_couette_kill_and_a_write_killed_half_way_resume_bit_for_bit(edge, tmp_p
     real, created = h5py.Group.create_dataset, itertools.count()
 
     def dies(self, name, **kw):
-        if next(created) == 5:
+        if next(created) == 1:  # after the first of its datasets
             raise OSError("killed while writing the checkpoint")
         return real(self, name, **kw)
 

@@ -28,10 +28,15 @@ missing, unreadable or incomplete.
 
 Layout ``hybrid-checkpoint/1`` of a slot::
 
-    /           attrs: layout, kind, params (JSON), step, serial, utc, tree, complete
-    /arrays/<i> the i-th numpy array of the state
+    /           attrs: layout, kind, step, serial, utc, complete
+    /params     JSON text of the params (a string dataset: no attribute size limit)
+    /tree       JSON text of the state
+    /arrays/<t> the state's arrays of dtype ``t`` (``f8``, ``i8``, ``b1``, ...) end to end, 1-D
 
-``tree`` is the state as JSON text with each array replaced by ``{"__array__": i}``.  JSON keeps
+``tree`` is the state as JSON text with each array replaced by ``{"__array__": [t, offset,
+shape]}``: one dataset per dtype, so that a state of many small arrays (block sums) is written
+as a few HDF5 objects (creating one costs about a millisecond) and arrays come back in native
+byte order.  JSON keeps
 Python ints of any size (a PCG64 state has 128-bit ones), floats to the last bit (``repr``
 round-trips, NaN and infinities included), bools, strings and None; tuples come back as lists and
 numpy scalars as Python numbers of the same value.
@@ -76,24 +81,27 @@ class RunInterrupted(KeyboardInterrupt):
         self.signum, self.step, self.path = signum, step, path
 
 
-def _encode(obj, arrays: list, where: str):
-    """``obj`` as JSON-ready data, its numpy arrays appended to ``arrays``."""
+def _encode(obj, pools: dict, where: str):
+    """``obj`` as JSON-ready data, its numpy arrays appended to ``pools`` (dtype name -> parts)."""
     if isinstance(obj, dict):
         out = {}
         for key, val in obj.items():
             if not isinstance(key, str) or key == _ARRAY:
                 raise TypeError(f"checkpoint state: key {key!r} at {where or '/'} must be a str "
                                 f"other than {_ARRAY!r}")
-            out[key] = _encode(val, arrays, f"{where}/{key}")
+            out[key] = _encode(val, pools, f"{where}/{key}")
         return out
     if isinstance(obj, (list, tuple)):
-        return [_encode(v, arrays, f"{where}/{i}") for i, v in enumerate(obj)]
+        return [_encode(v, pools, f"{where}/{i}") for i, v in enumerate(obj)]
     if isinstance(obj, np.ndarray):
         if obj.dtype.kind not in "biufc":
             raise TypeError(f"checkpoint state: array {where} has dtype {obj.dtype}, "
                             "numbers or bools only")
-        arrays.append(obj)
-        return {_ARRAY: len(arrays) - 1}
+        name = f"{obj.dtype.kind}{obj.dtype.itemsize}"
+        pool = pools.setdefault(name, {"parts": [], "size": 0})
+        pool["parts"].append(obj.ravel())
+        pool["size"] += obj.size
+        return {_ARRAY: [name, pool["size"] - obj.size, list(obj.shape)]}
     if isinstance(obj, (bool, np.bool_)):
         return bool(obj)
     if isinstance(obj, (int, np.integer)):
@@ -106,13 +114,14 @@ def _encode(obj, arrays: list, where: str):
                     "arrays, numbers, bools, str, None, dict and list only")
 
 
-def _decode(obj, arrays):
+def _decode(obj, pools: dict):
     if isinstance(obj, dict):
         if set(obj) == {_ARRAY}:
-            return arrays[obj[_ARRAY]]
-        return {k: _decode(v, arrays) for k, v in obj.items()}
+            name, offset, shape = obj[_ARRAY]
+            return pools[name][offset:offset + math.prod(shape)].reshape(shape).copy()
+        return {k: _decode(v, pools) for k, v in obj.items()}
     if isinstance(obj, list):
-        return [_decode(v, arrays) for v in obj]
+        return [_decode(v, pools) for v in obj]
     return obj
 
 
@@ -175,7 +184,7 @@ class Checkpoint:
                 a = f.attrs
                 if a.get("layout") != LAYOUT or not a.get("complete", False):
                     return None
-                return {"kind": str(a["kind"]), "params": json.loads(a["params"]),
+                return {"kind": str(a["kind"]), "params": json.loads(f["params"].asstr()[()]),
                         "step": int(a["step"]), "serial": int(a["serial"])}
         except (OSError, KeyError, ValueError):
             return None
@@ -206,15 +215,14 @@ class Checkpoint:
             self._check(slot, head)
             try:
                 with h5py.File(slot, "r") as f:
-                    arrays = [f["arrays"][str(k)][()] for k in range(len(f["arrays"]))]
-                    tree = json.loads(f.attrs["tree"])
+                    pools = {name: f["arrays"][name][()] for name in f["arrays"]}
+                    tree = json.loads(f["tree"].asstr()[()])
             except (OSError, KeyError, ValueError):
                 continue  # damaged below its header: fall back to the other slot
-            arrays = [np.asarray(a) for a in arrays]
             self._serial, self._next = serial, 1 - i
             self.step, self.latest = head["step"], slot
             self._last = time.monotonic()
-            return _decode(tree, arrays)
+            return _decode(tree, pools)
         return None
 
     # ------------------------------------------------------------------ writing
@@ -228,15 +236,18 @@ class Checkpoint:
 
         Then raises :class:`RunInterrupted` if a stop signal was received meanwhile.
         """
-        arrays: list = []
-        tree = json.dumps(_encode(state, arrays, ""), allow_nan=True)
+        pools: dict = {}
+        tree = json.dumps(_encode(state, pools, ""), allow_nan=True)
         slot = self.slots[self._next]
         with h5_edit(slot, new=True) as f:
             g = f.create_group("arrays")
-            for k, a in enumerate(arrays):
-                g.create_dataset(str(k), data=a)
-            f.attrs.update({"layout": LAYOUT, "kind": self.kind, "params": json.dumps(self.params),
-                            "step": int(step), "serial": self._serial + 1, "tree": tree,
+            for name, pool in pools.items():
+                dtype = pool["parts"][0].dtype.newbyteorder("=")
+                g.create_dataset(name, data=np.concatenate(pool["parts"]).astype(dtype, copy=False))
+            f.create_dataset("params", data=json.dumps(self.params))
+            f.create_dataset("tree", data=tree)
+            f.attrs.update({"layout": LAYOUT, "kind": self.kind, "step": int(step),
+                            "serial": self._serial + 1,
                             "utc": datetime.datetime.now(datetime.timezone.utc).isoformat()})
             f.flush()
             f.attrs["complete"] = True
