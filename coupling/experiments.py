@@ -41,16 +41,14 @@ def _progress(total: int, desc: str, progress: bool, done: int = 0):
 class _Saver:
     """The ``callback`` of every coupling step of an experiment: its checkpoint's chance to save.
 
-    ``state()`` is the experiment's whole state, ``count()`` the coupling steps done so far; with
-    ``checkpoint`` None (no checkpoint) it only calls ``then(ch)``, if given.
+    ``state()`` is the experiment's whole state, ``count()`` the coupling steps done so far;
+    ``checkpoint`` None: nothing to do.
     """
 
-    def __init__(self, checkpoint, state, count, then=None):
-        self.checkpoint, self.state, self.count, self.then = checkpoint, state, count, then
+    def __init__(self, checkpoint, state, count):
+        self.checkpoint, self.state, self.count = checkpoint, state, count
 
     def __call__(self, ch: CoupledChannel) -> None:
-        if self.then is not None:
-            self.then(ch)
         if self.checkpoint is not None and self.checkpoint.due():
             self.checkpoint.save(self.state(), self.count())
 
@@ -331,15 +329,19 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, check
     window = int(round(demo.sample_time / p.h))
     nwin = int(round(demo.startup_time / demo.sample_time))
     settled = nwin * window + int(round(demo.settle / p.h))  # first run's step where the blocks begin
-    seed = lambda k: replace(p, seed=p.seed + k % demo.runs)  # noqa: E731  (k = runs: the first again)
+
+    def params_of(k: int) -> ChannelParams:
+        """The channel of start-up ``k`` (``k = runs``: the first again, going on to the steady state)."""
+        return replace(p, seed=p.seed + k % demo.runs)
+
     if resume is None:
-        st = {"run": 0, "current": CoupledChannel(seed(0), boundary_force), "first": None,
+        st = {"run": 0, "current": CoupledChannel(params_of(0), boundary_force), "first": None,
               "windows": [], "starts": [], "blocks": []}
     else:
         st = dict(resume)
-        st["current"] = CoupledChannel.restored(seed(st["run"]), boundary_force, resume["current"])
+        st["current"] = CoupledChannel.restored(params_of(st["run"]), boundary_force, resume["current"])
         if resume["first"] is not None:
-            st["first"] = CoupledChannel.restored(seed(0), boundary_force, resume["first"])
+            st["first"] = CoupledChannel.restored(params_of(0), boundary_force, resume["first"])
 
     def state() -> dict:
         cur, first = st["current"], st["first"]
@@ -359,7 +361,7 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, check
             st["run"] += 1
             st["windows"] = []
             st["current"] = (st["first"] if st["run"] == demo.runs
-                             else CoupledChannel(seed(st["run"]), boundary_force))
+                             else CoupledChannel(params_of(st["run"]), boundary_force))
         ch = st["current"]
         _run_to(ch, settled, bar, hook)
         res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=hook, done=st["blocks"],

@@ -195,4 +195,4 @@ def test_cli_sigterm_exit_143_then_same_command_continues(edge, heat_reference, 
             assert_bitwise(ref[zone], {k: f[zone][k][()] for k in f[zone]})
         assert_bitwise(ref["flux_blocks"], {k: f["flux_blocks"][k][()] for k in f["flux_blocks"]})
         assert_bitwise(ref["ledger"].as_dict(), {k: f["ledger"][k][()] for k in f["ledger"]})
-        assert f.attrs["summary"] == "\n".join(ref["summary"])
+        assert f.attrs["summary"] == "\n".join(ref["summary"]) and f.attrs["resumed_from_step"] == step

@@ -11,7 +11,9 @@ File layout ``hybrid-coupled/1``::
 
     /                    attrs: layout, kind, provenance (hybrid.provenance), demo (JSON of
                          the parameters), summary (the printed lines), balance (JSON of
-                         CoupledChannel.balance: the ledger checks and its recount audit)
+                         CoupledChannel.balance: the ledger checks and its recount audit),
+                         resumed_from_step (the checkpoint's step this invocation went on
+                         from; 0: it ran from the start)
     /values              attrs: every measured number (and its _err)
     /md, /sph            profile means and block standard errors (y, rho, ux, kT, sxy, qy, ...)
     /flux_blocks/<name>  (blocks, 3) per-block fluxes Px, Py, E per area and time
@@ -239,7 +241,7 @@ def boundary_force(rho: float, kT: float, cache: Path, quick: bool = False):
     return bf
 
 
-def _write(path: str, res: dict, bf, demo) -> None:
+def _write(path: str, res: dict, bf, demo, resumed_from: int = 0) -> None:
     import h5py
 
     from hybrid.provenance import provenance
@@ -252,6 +254,7 @@ def _write(path: str, res: dict, bf, demo) -> None:
         f.attrs["demo"] = json.dumps(demo.todict(), default=float)
         f.attrs["summary"] = "\n".join(res["summary"])
         f.attrs["balance"] = json.dumps(res["balance"])
+        f.attrs["resumed_from_step"] = resumed_from
         g = f.create_group("values")
         for k, v in res["values"].items():
             g.attrs[k] = json.dumps(v) if isinstance(v, dict) else v
@@ -392,10 +395,11 @@ def _run_params(demo, bf) -> dict:
 def _run_demo(args, kind: str, run, demo, bf, plot) -> int:
     """Run ``run(demo, bf)`` under the checkpoint of ``--out``, then write, plot and report."""
     ckpt, state = open_checkpoint(args, args.out, kind, _run_params(demo, bf))
+    resumed_from = 0 if state is None else ckpt.step
     with ckpt.guard():
         res = run(demo, bf, progress=True, checkpoint=ckpt, resume=state)
     png = args.png or str(Path(args.out).with_suffix(".png"))
-    _write(args.out, res, bf, demo)
+    _write(args.out, res, bf, demo, resumed_from)
     plot(res, png)
     ckpt.discard()
     _report(res, args.out, png)
