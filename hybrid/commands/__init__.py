@@ -59,6 +59,9 @@ def add_checkpoint_options(p) -> None:
                         "(default 300)")
     p.add_argument("--restart", action="store_true",
                    help="discard the checkpoint of --out and start over")
+    # an interrupt outside the checkpointed loop (edge-force fit, writing the output)
+    p.set_defaults(on_interrupt="a checkpoint beside --out, if one was written, is kept; the same "
+                                "command continues from it")
 
 
 def open_checkpoint(args, out, kind: str, params: dict):
