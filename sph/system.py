@@ -288,18 +288,20 @@ class SPHSystem:
             xf = x - self._offset
             if max_displacement2(xf, self._x_build) <= half_skin2:
                 return xf[self._perm]
-        r_list = self.kernel.dr + self.params.skin
         xb = np.array(x, dtype=np.float64)
         wrap_inplace(xb, self.box.lengths, self.box.periodic)
-        ncell = cell_grid(self.box.lengths, self.box.periodic, r_list)[0]
-        perm = bin_particles(xb, self.box.lengths, ncell)[2]
+        ncell = cell_grid(self.box.lengths, self.box.periodic, self.kernel.dr + self.params.skin)[0]
+        return self._build(xb, x - xb, bin_particles(xb, self.box.lengths, ncell)[2])
+
+    def _build(self, xb: np.ndarray, offset: np.ndarray, perm: np.ndarray) -> np.ndarray:
+        """The list of wrapped positions ``xb`` in cell order ``perm``; returns them in that order."""
         xs = xb[perm]
-        self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list,
-                                     self.threads)
+        self._list = build_half_list(xs, self.box.lengths, self.box.periodic,
+                                     self.kernel.dr + self.params.skin, self.threads)
         cap = max(1, self._list[1].shape[0])
         self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
                        np.empty((cap, self.dim)))
-        self._offset = x - xb
+        self._offset = offset
         self._x_build = xb
         self._perm = perm
         self._m = self.m[perm]
@@ -311,6 +313,27 @@ class SPHSystem:
             self._live = self._fluid | self._walls
         self.rebuilds += 1
         return xs
+
+    def list_state(self) -> dict:
+        """The neighbour list's reference, for an exact resume: wrapped positions at the build
+        (``x_build``), their unwrapping ``offset``, the cell order ``perm`` and the rebuild count.
+
+        Which list a state is evaluated with (built where, in which order) changes the
+        sums in their last bits; :meth:`restore_list` on a fresh system rebuilds the same
+        list, so that it continues bit for bit.  Empty before the first evaluation.
+        """
+        if self._list is None:
+            return {"rebuilds": self.rebuilds}
+        return {"x_build": self._x_build.copy(), "offset": self._offset.copy(), "perm": self._perm.copy(),
+                "rebuilds": self.rebuilds}
+
+    def restore_list(self, state: dict) -> None:
+        """Rebuild the neighbour list that :meth:`list_state` describes."""
+        self._list = None
+        if "x_build" in state:
+            self._build(np.array(state["x_build"], dtype=np.float64), np.array(state["offset"], dtype=np.float64),
+                        np.asarray(state["perm"], dtype=np.int64).copy())
+        self.rebuilds = int(state["rebuilds"])
 
     def _unsort(self, a: np.ndarray) -> np.ndarray:
         """A per-particle array in cell order, back in the state's order."""

@@ -16,7 +16,7 @@ File layout ``hybrid-lyapunov/1`` (h5py, reduced units)::
     /                       attrs: layout, and the provenance of the run: utc, command_line,
                             hybrid, git_revision, python, numpy, numba, h5py, hdf5, lammps, platform
     /cases/<label>          attrs: the case settings (system = "md" or "sph", label, title, steps,
-                            transient, dt, renorm_every, offset, seed; md: n, rho, kT, equil,
+                            transient, dt, renorm_every, offset, seed, scan_steps; md: n, rho, kT, equil,
                             isokinetic; sph: internal, kinetic, dr, kernel), dim, T, total,
                             total_err, near_zero (1-based indices), gap, E_drift (per particle),
                             seconds, report (the text report); md: kT_mean, kT_err, psi6_mean,
@@ -63,6 +63,7 @@ class MDCase:
     offset: float = 1e-7
     seed: int = 1
     isokinetic: bool = False
+    scan_steps: int = 1000
     system: str = "md"
 
     def __post_init__(self):
@@ -72,6 +73,7 @@ class MDCase:
             ("kT", np.isfinite(self.kT) and self.kT > 0, "> 0"),
             ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.02, "in (0, 0.02]"),
             ("equil", self.equil >= 20, ">= 20"),
+            ("scan_steps", self.scan_steps >= 1, ">= 1"),
             ("label", self.label.isidentifier(), "a name of letters, digits and _"),
         ]
         for name, ok, allowed in checks:
@@ -109,6 +111,7 @@ class SPHCase:
     renorm_every: int = 2
     offset: float = 1e-7
     seed: int = 1
+    scan_steps: int = 100
     system: str = "sph"
 
     def __post_init__(self):
@@ -120,6 +123,7 @@ class SPHCase:
             ("dr", np.isfinite(self.dr) and self.dr > 0, "> 0"),
             ("kernel", str(self.kernel).lower() in NAMES, f"one of {', '.join(NAMES)}"),
             ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.2, "in (0, 0.2]"),
+            ("scan_steps", self.scan_steps >= 1, ">= 1"),
             ("label", self.label.isidentifier(), "a name of letters, digits and _"),
         ]
         for name, ok, allowed in checks:
@@ -144,47 +148,89 @@ SPH_CASES = {"e16k1": (16.0, 1.0), "e1k16": (1.0, 16.0)}
 
 @dataclass(frozen=True, eq=False)
 class CaseResult:
-    """A finished case: settings, spectrum, summary numbers, observation names, optional offset scan."""
+    """A finished case: settings, spectrum, summary numbers, observation names, optional offset
+    scan, and the case's final state (``state``: resuming from it rebuilds this result)."""
 
     case: MDCase | SPHCase
     spectrum: object
     summary: dict
     columns: tuple
     scan: object = None
+    state: dict | None = None
 
     def plot_case(self) -> dict:
         """What :func:`plot_spectra` needs: the case's fields, title, exponents and errors."""
         return {**self.case.todict(), "exponents": self.spectrum.exponents, "errors": self.spectrum.errors}
 
 
-def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False) -> CaseResult:
-    """Equilibrate, optionally choose the offset by :func:`offset_scan`, and measure the spectrum."""
+def _stage(at_boundary, t0: float, wrap, steps_before: int = 0):
+    """A :data:`hybrid.core.lyapunov.Boundary` for one stage of a case: it offers the case's
+    state, ``wrap(stage state)`` plus the seconds spent so far and the case's steps done
+    (``steps_before`` those of the stages before), to ``at_boundary``."""
+    if at_boundary is None:
+        return None
+
+    def hook(capture, step):
+        at_boundary(lambda: {**wrap(capture()), "seconds": time.perf_counter() - t0,
+                             "step": steps_before + step}, steps_before + step)
+
+    return hook
+
+
+def _spectrum_stage(rhs, y0, case, scan_offsets, progress, resume, at_boundary, t0, extra=dict, **kw):
+    """The stages every case shares: the optional offset scan, then the spectrum.
+
+    ``resume`` is the case's state (``scan``: the scan's, ``run``: the spectrum run's);
+    ``extra()`` adds the state of the system the stages drive (the SPH neighbour list).
+    Returns the case with its chosen offset, the spectrum, the scan and the final state.
+    """
     from dataclasses import replace
 
-    from hybrid.core.lyapunov import lyapunov_spectrum, offset_scan
+    from hybrid.core.lyapunov import LyapunovRun, offset_scan
+
+    scan, scan_state, scan_steps = None, {}, 0
+    if scan_offsets:
+        short = replace(case.lyapunov_params(), steps=max(case.scan_steps // case.renorm_every, 16)
+                        * case.renorm_every, transient=0)
+        scan = offset_scan(rhs, y0, short, progress=progress, resume=resume.get("scan"),
+                           at_boundary=_stage(at_boundary, t0, lambda s: {"scan": s, **extra()}))
+        case = replace(case, offset=scan.chosen)
+        scan_state = {"scan": {"spectra": scan.spectra}}
+        scan_steps = scan.offsets.size * short.steps
+    run = LyapunovRun(rhs, y0, case.lyapunov_params(), **kw)
+    if "run" in resume:
+        run.restore(resume["run"])
+    wrap = lambda s: {**scan_state, "run": s, **extra()}
+    run.run(progress, f"lyapunov {case.label}", _stage(at_boundary, t0, wrap, scan_steps))
+    return case, run.spectrum(), scan, {**wrap(run.capture()), "seconds": time.perf_counter() - t0}
+
+
+def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False, resume: dict | None = None,
+                at_boundary=None) -> CaseResult:
+    """Equilibrate, optionally choose the offset by :func:`offset_scan`, and measure the spectrum.
+
+    ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is offered the case's state
+    after every interval of the scan and of the spectrum; ``resume`` continues from one
+    (the equilibration is deterministic and repeated).
+    """
     from hybrid.core.stats import block_average
     from md.ode import MDODE, posch_system
 
-    t0 = time.perf_counter()
+    resume = resume or {}
+    t0 = time.perf_counter() - resume.get("seconds", 0.0)
     ode, y0 = posch_system(case.n, case.rho, case.kT, case.seed, case.equil, case.dt)
     if case.isokinetic:
         ode = MDODE(ode.potential, ode.box, ode.m, isokinetic=True)
         ode.unpack(y0)[1][:] *= np.sqrt(case.n * case.kT / ode.energies(y0)[0][0])  # K = N kT (2D)
-    scan = None
-    if scan_offsets:
-        short = replace(case.lyapunov_params(), steps=max(1000 // case.renorm_every, 16) * case.renorm_every,
-                        transient=0)
-        scan = offset_scan(ode.rhs, y0, short, progress=progress)
-        case = replace(case, offset=scan.chosen)
     q0 = ode.unpack(y0)[0].copy()
 
     def observe(t, y):
         msd = np.mean(np.sum((ode.unpack(y)[0] - q0) ** 2, axis=1))
         return np.concatenate([ode.observe(t, y), [ode.psi6(y), msd]])
 
-    spec = lyapunov_spectrum(ode.rhs, y0, case.lyapunov_params(), observe=observe,
-                             divergence=ode.divergence if case.isokinetic else None,
-                             progress=progress, desc=f"lyapunov {case.label}")
+    case, spec, scan, state = _spectrum_stage(ode.rhs, y0, case, scan_offsets, progress, resume, at_boundary, t0,
+                                              observe=observe,
+                                              divergence=ode.divergence if case.isokinetic else None)
     obs = spec.observations
     kin, pot = obs[:, 0], obs[:, 1]
     e0 = float(np.sum(ode.energies(y0)))
@@ -194,39 +240,39 @@ def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False
     summary = {"dim": spec.dim, "T": float(spec.t[-1]), "total": tot.mean, "total_err": tot.err,
                "near_zero": (nz + 1).tolist(), "gap": gap, "kT_mean": kt.mean, "kT_err": kt.err,
                "E_drift": float((kin[-1] + pot[-1] - e0) / case.n), "psi6_mean": float(obs[:, -2].mean()),
-               "msd_final": float(obs[-1, -1]), "seconds": time.perf_counter() - t0,
+               "msd_final": float(obs[-1, -1]), "seconds": state["seconds"],
                "report": spec.report(expected_total=None if case.isokinetic else 0.0)}
     c = spec.contraction()
     if c is not None:
         summary["contraction"], summary["contraction_err"] = c.mean, c.err
-    return CaseResult(case, spec, summary, ("K", "U", "Px", "Py", "psi6", "msd"), scan)
+    return CaseResult(case, spec, summary, ("K", "U", "Px", "Py", "psi6", "msd"), scan, state)
 
 
-def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = False) -> CaseResult:
-    """The SPH spectrum of one Figure-5 case, with the exact-sum and entropy checks of :mod:`sph.ode`."""
-    from dataclasses import replace
+def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = False, resume: dict | None = None,
+                 at_boundary=None) -> CaseResult:
+    """The SPH spectrum of one Figure-5 case, with the exact-sum and entropy checks of :mod:`sph.ode`.
 
-    from hybrid.core.lyapunov import lyapunov_spectrum, offset_scan
+    ``resume``, ``at_boundary``: as for :func:`run_md_case`; the case's state includes the
+    neighbour list of the system (:meth:`sph.SPHSystem.list_state`), whose build position
+    and cell order the sums depend on in their last bits.
+    """
     from sph.ode import divergence, entropies, paper_gas
 
-    t0 = time.perf_counter()
+    resume = resume or {}
+    t0 = time.perf_counter() - resume.get("seconds", 0.0)
     system, y0 = paper_gas(case.dr, case.internal, case.kinetic, case.seed, case.kernel)
-    scan = None
-    if scan_offsets:
-        short = replace(case.lyapunov_params(), steps=max(100 // case.renorm_every, 16) * case.renorm_every,
-                        transient=0)
-        scan = offset_scan(system.rhs, y0, short, progress=progress)
-        case = replace(case, offset=scan.chosen)
-    s0 = entropies(system, y0)
+    s0 = entropies(system, y0)  # on the fresh system, before any stage: the same on resume
+    if "system" in resume:
+        system.restore_list(resume["system"])
 
     def observe(t, y):
         tot = system.totals(y)
         return np.concatenate([[tot["kinetic"], tot["internal"]], tot["momentum"],
                                [np.abs(entropies(system, y) / s0 - 1).max()]])
 
-    spec = lyapunov_spectrum(system.rhs, y0, case.lyapunov_params(), observe=observe,
-                             divergence=lambda t, y: divergence(system, y), progress=progress,
-                             desc=f"lyapunov {case.label}")
+    case, spec, scan, state = _spectrum_stage(system.rhs, y0, case, scan_offsets, progress, resume, at_boundary,
+                                              t0, extra=lambda: {"system": system.list_state()},
+                                              observe=observe, divergence=lambda t, y: divergence(system, y))
     obs = spec.observations
     nz, gap = spec.near_zero()
     tot, c = spec.total(), spec.contraction()
@@ -234,12 +280,12 @@ def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = Fal
                "contraction": c.mean, "contraction_err": c.err,
                "near_zero": (nz + 1).tolist(), "gap": gap,
                "E_drift": float((obs[-1, 0] + obs[-1, 1] - case.internal - case.kinetic) / 16),
-               "entropy_drift": float(obs[:, -1].max()), "seconds": time.perf_counter() - t0,
+               "entropy_drift": float(obs[:, -1].max()), "seconds": state["seconds"],
                "report": spec.report(),
                # the exact sum over the measured span: sum_i ln(rho_i(end)/rho_i(start)) / T
                "total_exact": float(np.log(system.fields(spec.y_final).rho / system.fields(spec.y_start).rho)
                                     .sum() / spec.t[-1])}
-    return CaseResult(case, spec, summary, ("K", "E_internal", "Px", "Py", "max_rel_entropy_change"), scan)
+    return CaseResult(case, spec, summary, ("K", "E_internal", "Px", "Py", "max_rel_entropy_change"), scan, state)
 
 
 def format_case(res: CaseResult) -> str:
@@ -436,6 +482,29 @@ def _finish(args, results: list[CaseResult]) -> int:
     return 0
 
 
+def run_cases(cases: list, scan_offsets: bool, progress: bool, resume: dict | None = None, at_boundary=None,
+              say=lambda text: print(text, flush=True)) -> list[CaseResult]:
+    """Run the cases in order, printing each one's block (:func:`format_case`) as it ends.
+
+    The state offered to ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is
+    ``{"cases": {"0": ..., "1": ...}}``: the final state of every finished case and the
+    state of the one running; ``resume`` continues from it (finished cases are rebuilt
+    from their final states without running again).
+    """
+    begun = dict((resume or {}).get("cases", {}))
+    results: list[CaseResult] = []
+    for k, case in enumerate(cases):
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step, k=k):
+                at_boundary(lambda: {"cases": {**{str(j): r.state for j, r in enumerate(results)},
+                                               str(k): capture()}}, step)
+        runner = run_md_case if case.system == "md" else run_sph_case
+        results.append(runner(case, scan_offsets, progress, begun.get(str(k)), hook))
+        say(format_case(results[-1]))
+    return results
+
+
 def md_command(args: argparse.Namespace) -> int:
     from md.ode import STATES
 
@@ -448,11 +517,7 @@ def md_command(args: argparse.Namespace) -> int:
                     transient=args.transient, equil=args.equil, dt=args.dt, renorm_every=args.renorm_every,
                     offset=offset, seed=args.seed, isokinetic=args.isokinetic) for state in args.state]
     _check_outputs(args)
-    results = []
-    for case in cases:
-        results.append(run_md_case(case, scan_offsets=auto, progress=not args.quiet))
-        print(format_case(results[-1]), flush=True)
-    return _finish(args, results)
+    return _finish(args, run_cases(cases, auto, not args.quiet))
 
 
 def sph_command(args: argparse.Namespace) -> int:
@@ -462,11 +527,7 @@ def sph_command(args: argparse.Namespace) -> int:
                      transient=args.transient, dt=args.dt, renorm_every=args.renorm_every, offset=offset,
                      seed=args.seed) for name in args.case for dr in args.dr]
     _check_outputs(args)
-    results = []
-    for case in cases:
-        results.append(run_sph_case(case, scan_offsets=auto, progress=not args.quiet))
-        print(format_case(results[-1]), flush=True)
-    return _finish(args, results)
+    return _finish(args, run_cases(cases, auto, not args.quiet))
 
 
 def plot_command(args: argparse.Namespace) -> int:

@@ -359,12 +359,175 @@ def orthonormalise(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return gram_schmidt(np.ascontiguousarray(d, dtype=np.float64))
 
 
+#: A loop's offer of its state at a boundary: ``at_boundary(capture, step)``, where
+#: ``capture()`` returns the loop's complete state (a dict of arrays and numbers; called
+#: only when the state is wanted, e.g. by a checkpoint that is due) and ``step`` counts
+#: the steps done.  A loop restored from ``capture()`` into a fresh object ends bit for
+#: bit as the uninterrupted one.
+Boundary = Callable[[Callable[[], dict], int], None]
+
+
+class LyapunovRun:
+    """The loop of :func:`lyapunov_spectrum`, one orthonormalisation interval at a time.
+
+    Its complete state (:meth:`capture`) is the stacked reference and companions, the
+    time, the intervals done, the measured local exponents, divergences and
+    observations, and the reference state at the start of measurement; :meth:`restore`
+    puts it into a fresh run built with the same arguments, which then continues bit
+    for bit as the uninterrupted run (the dynamics is deterministic and the random
+    initial frame is drawn only at construction).  Arguments as for
+    :func:`lyapunov_spectrum`.
+    """
+
+    def __init__(self, rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
+                 jvp: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
+                 divergence: Callable[[float, np.ndarray], float] | None = None,
+                 observe: Callable[[float, np.ndarray], np.ndarray] | None = None,
+                 project: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
+                 t0: float = 0.0):
+        p = params
+        y0 = np.asarray(y0, dtype=np.float64)
+        if y0.ndim != 1:
+            raise ValueError(f"y0: must be a flat state vector, got shape {y0.shape}")
+        dim = y0.size
+        n = p.n_exponents or dim
+        if n > dim:
+            raise ValueError(f"n_exponents: must be <= dim = {dim}, got {n}")
+        self.satellite = p.method == "satellite"
+        if not self.satellite and jvp is None:
+            raise ValueError("jvp: method 'tangent' needs a Jacobian-vector product")
+        if self.satellite:
+            self.scale = p.offset
+            self.step_rhs = rhs
+        else:
+            self.scale = 1.0
+
+            def step_rhs(t, z):
+                return np.concatenate([rhs(t, z[:1]), jvp(t, z[0], z[1:])])
+
+            self.step_rhs = step_rhs
+        self.params, self.dim, self.n = p, dim, n
+        self.divergence, self.observe, self.project = divergence, observe, project
+        z = np.empty((n + 1, dim))
+        z[0] = y0
+        frame = random_frame(n, dim, p.seed)
+        if project is not None:
+            frame = orthonormalise(project(t0, y0, frame))[0]
+        z[1:] = y0 + self.scale * frame if self.satellite else frame
+        self.z, self.t, self.interval = z, t0, 0
+        self.m_transient = p.transient // p.renorm_every
+        self.m = p.steps // p.renorm_every
+        self.local = np.empty((self.m, n))
+        self.div = np.empty(self.m) if divergence is not None else None
+        self.obs = None
+        self.y_start = None
+
+    @property
+    def intervals(self) -> int:
+        """Intervals of the whole run, transient included."""
+        return self.m_transient + self.m
+
+    @property
+    def done(self) -> bool:
+        return self.interval >= self.intervals
+
+    @property
+    def steps_done(self) -> int:
+        return self.interval * self.params.renorm_every
+
+    def advance(self) -> None:
+        """One interval: ``renorm_every`` RK4 steps, then Gram-Schmidt and the records."""
+        p, z, t, h = self.params, self.z, self.t, self.params.dt
+        k = self.interval - self.m_transient
+        if k == 0:
+            self.y_start = z[0].copy()
+        dsum = 0.0
+        for _ in range(p.renorm_every):
+            if self.div is not None:
+                dsum += 0.5 * self.divergence(t, z[0])
+            z = rk4_step(self.step_rhs, t, z, h)
+            t += h
+            if self.div is not None:
+                dsum += 0.5 * self.divergence(t, z[0])
+        d = z[1:] - z[0] if self.satellite else z[1:]
+        if self.project is not None:
+            d = self.project(t, z[0], d)
+        frame, norms = orthonormalise(d)
+        if not np.all(np.isfinite(norms)) or np.any(norms == 0):
+            raise FloatingPointError(f"lyapunov: offsets degenerate or not finite at t = {t:g} "
+                                     "(time step too large or offset out of range)")
+        z[1:] = z[0] + self.scale * frame if self.satellite else frame
+        if k >= 0:
+            self.local[k] = np.log(norms / self.scale) / p.tau
+            if self.div is not None:
+                self.div[k] = dsum / p.renorm_every
+            if self.observe is not None:
+                o = np.atleast_1d(np.asarray(self.observe(t, z[0]), dtype=np.float64))
+                if self.obs is None:
+                    self.obs = np.empty((self.m, o.size))
+                self.obs[k] = o
+        self.z, self.t = z, t
+        self.interval += 1
+
+    def capture(self) -> dict:
+        """The complete state (copies): see the class docstring."""
+        k = max(self.interval - self.m_transient, 0)
+        out = {"z": self.z.copy(), "t": self.t, "interval": self.interval, "local": self.local[:k].copy()}
+        if self.div is not None:
+            out["divergence"] = self.div[:k].copy()
+        if self.obs is not None:
+            out["observations"] = self.obs[:k].copy()
+        if self.y_start is not None:
+            out["y_start"] = self.y_start.copy()
+        return out
+
+    def restore(self, state: dict) -> None:
+        """Continue from :meth:`capture` of a run with the same arguments."""
+        z = np.asarray(state["z"], dtype=np.float64)
+        if z.shape != self.z.shape:
+            raise ValueError(f"state: companions of shape {z.shape}, this run has {self.z.shape}")
+        self.z, self.t, self.interval = z.copy(), float(state["t"]), int(state["interval"])
+        k = max(self.interval - self.m_transient, 0)
+        self.local[:k] = state["local"]
+        if self.div is not None:
+            self.div[:k] = state["divergence"]
+        if "observations" in state:
+            obs = np.asarray(state["observations"], dtype=np.float64)
+            self.obs = np.empty((self.m, obs.shape[1]))
+            self.obs[:k] = obs
+        self.y_start = np.array(state["y_start"], dtype=np.float64) if "y_start" in state else None
+
+    def run(self, progress: bool = False, desc: str = "lyapunov", at_boundary: Boundary | None = None) -> None:
+        """Advance to the end, offering the state to ``at_boundary`` after every interval."""
+        from .progress import progress_bar
+
+        p = self.params
+        with progress_bar(p.transient + p.steps, desc, "step", progress, leave=False,
+                          initial=self.steps_done) as bar:
+            while not self.done:
+                self.advance()
+                bar.update(p.renorm_every)
+                if at_boundary is not None:
+                    at_boundary(self.capture, self.steps_done)
+
+    def spectrum(self) -> Spectrum:
+        """The result of the finished run."""
+        if not self.done:
+            raise RuntimeError(f"spectrum: the run has done {self.interval} of {self.intervals} intervals")
+        p = self.params
+        est = [block_average(self.local[:, j], p.min_blocks) for j in range(self.n)]
+        return Spectrum(np.array([e.mean for e in est]), np.array([e.err for e in est]),
+                        np.array([e.converged for e in est]), p.tau * np.arange(1, self.m + 1), self.local,
+                        self.div, self.obs, self.dim, p, self.y_start, self.z[0].copy())
+
+
 def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
                       jvp: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
                       divergence: Callable[[float, np.ndarray], float] | None = None,
                       observe: Callable[[float, np.ndarray], np.ndarray] | None = None,
                       project: Callable[[float, np.ndarray, np.ndarray], np.ndarray] | None = None,
-                      t0: float = 0.0, progress: bool = False, desc: str = "lyapunov") -> Spectrum:
+                      t0: float = 0.0, progress: bool = False, desc: str = "lyapunov",
+                      resume: dict | None = None, at_boundary: Boundary | None = None) -> Spectrum:
     """Lyapunov spectrum of :math:`\\dot y = F(t, y)` from ``y0`` (see the module docstring).
 
     Parameters
@@ -392,85 +555,21 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
         Initial time.
     progress : bool
         Show a progress bar (:func:`hybrid.core.progress.progress_bar`).
+    resume : dict, optional
+        :meth:`LyapunovRun.capture` of an interrupted run with the same arguments.
+    at_boundary : Boundary, optional
+        Offered the run's state after every interval (:data:`Boundary`).
 
     Returns
     -------
     Spectrum
     """
-    from .progress import progress_bar
-
-    p = params
-    y0 = np.asarray(y0, dtype=np.float64)
-    if y0.ndim != 1:
-        raise ValueError(f"y0: must be a flat state vector, got shape {y0.shape}")
-    dim = y0.size
-    n = p.n_exponents or dim
-    if n > dim:
-        raise ValueError(f"n_exponents: must be <= dim = {dim}, got {n}")
-    satellite = p.method == "satellite"
-    if not satellite and jvp is None:
-        raise ValueError("jvp: method 'tangent' needs a Jacobian-vector product")
-
-    if satellite:
-        scale = p.offset
-        step_rhs = rhs
-    else:
-        scale = 1.0
-
-        def step_rhs(t, z):
-            return np.concatenate([rhs(t, z[:1]), jvp(t, z[0], z[1:])])
-
-    z = np.empty((n + 1, dim))
-    z[0] = y0
-    frame = random_frame(n, dim, p.seed)
-    if project is not None:
-        frame = orthonormalise(project(t0, y0, frame))[0]
-    z[1:] = y0 + scale * frame if satellite else frame
-    h = p.dt
-    m_transient = p.transient // p.renorm_every
-    m = p.steps // p.renorm_every
-    local = np.empty((m, n))
-    div = np.empty(m) if divergence is not None else None
-    obs = None
-    t = t0
-    bar = progress_bar(p.transient + p.steps, desc, "step", progress, leave=False)
-    y_start = None
-    for interval in range(m_transient + m):
-        k = interval - m_transient
-        if k == 0:
-            y_start = z[0].copy()
-        dsum = 0.0
-        for _ in range(p.renorm_every):
-            if div is not None:
-                dsum += 0.5 * divergence(t, z[0])
-            z = rk4_step(step_rhs, t, z, h)
-            t += h
-            if div is not None:
-                dsum += 0.5 * divergence(t, z[0])
-        d = z[1:] - z[0] if satellite else z[1:]
-        if project is not None:
-            d = project(t, z[0], d)
-        frame, norms = orthonormalise(d)
-        if not np.all(np.isfinite(norms)) or np.any(norms == 0):
-            bar.close()
-            raise FloatingPointError(f"lyapunov: offsets degenerate or not finite at t = {t:g} "
-                                     "(time step too large or offset out of range)")
-        z[1:] = z[0] + scale * frame if satellite else frame
-        if k >= 0:
-            local[k] = np.log(norms / scale) / p.tau
-            if div is not None:
-                div[k] = dsum / p.renorm_every
-            if observe is not None:
-                o = np.atleast_1d(np.asarray(observe(t, z[0]), dtype=np.float64))
-                if obs is None:
-                    obs = np.empty((m, o.size))
-                obs[k] = o
-        bar.update(p.renorm_every)
-    bar.close()
-    est = [block_average(local[:, j], p.min_blocks) for j in range(n)]
-    return Spectrum(np.array([e.mean for e in est]), np.array([e.err for e in est]),
-                    np.array([e.converged for e in est]), p.tau * np.arange(1, m + 1), local,
-                    div, obs, dim, p, y_start, z[0].copy())
+    run = LyapunovRun(rhs, y0, params, jvp=jvp, divergence=divergence, observe=observe, project=project,
+                      t0=t0)
+    if resume is not None:
+        run.restore(resume)
+    run.run(progress, desc, at_boundary)
+    return run.spectrum()
 
 
 def quotient_projection(gradients: np.ndarray, invariant: np.ndarray | None = None,
@@ -535,7 +634,8 @@ class OffsetScan:
 
 
 def offset_scan(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, offsets=None, rtol: float = 1e-3,
-                progress: bool = False) -> OffsetScan:
+                progress: bool = False, resume: dict | None = None,
+                at_boundary: Boundary | None = None) -> OffsetScan:
     """Measure the spectrum for a range of satellite offsets and choose one (module docstring).
 
     Parameters
@@ -546,6 +646,10 @@ def offset_scan(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, offsets=None, 
         Offsets to try, ascending with a constant ratio; default ``10**-13 .. 10**-1``.
     rtol : float
         Window tolerance relative to the largest |exponent| found.
+    resume, at_boundary
+        The scan's state, offered after every interval (:data:`Boundary`): the spectra
+        of the offsets done (``spectra``, one row each) and the run of the next one
+        (``run``, :meth:`LyapunovRun.capture`); ``resume`` continues from it.
     """
     from dataclasses import replace
 
@@ -554,13 +658,26 @@ def offset_scan(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, offsets=None, 
         raise ValueError("offsets: must be at least 3 increasing positive values")
     if not (rtol > 0):
         raise ValueError(f"rtol: must be > 0, got {rtol}")
-    spectra = []
-    for d in offs:
+    n = params.n_exponents or np.size(y0)
+    spectra = [] if resume is None else list(np.asarray(resume["spectra"], dtype=np.float64).reshape(-1, n))
+    inner = None if resume is None else resume.get("run")
+    per_offset = params.transient + params.steps
+    for d in offs[len(spectra):]:
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step, j=len(spectra)):
+                at_boundary(lambda: {"spectra": np.array(spectra).reshape(j, n), "run": capture()},
+                            j * per_offset + step)
         try:
             spectra.append(lyapunov_spectrum(rhs, y0, replace(params, offset=float(d), method="satellite"),
-                                             progress=progress, desc=f"offset {d:.0e}").exponents)
+                                             progress=progress, desc=f"offset {d:.0e}", resume=inner,
+                                             at_boundary=hook).exponents)
         except FloatingPointError:  # offsets lost to round-off or blown up: outside any window
-            spectra.append(np.full(params.n_exponents or np.size(y0), np.nan))
+            spectra.append(np.full(n, np.nan))
+        inner = None
+        if at_boundary is not None:  # the offset done, its run not needed any more
+            at_boundary(lambda j=len(spectra): {"spectra": np.array(spectra).reshape(j, n)},
+                        len(spectra) * per_offset)
     spectra = np.array(spectra)
     deltas = np.abs(np.diff(spectra, axis=0)).max(axis=1)
     tol = rtol * np.nanmax(np.abs(np.nanmedian(spectra, axis=0)))
