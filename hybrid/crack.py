@@ -234,84 +234,168 @@ def _initial_state(p: CrackParams, strip: Strip, seed: int):
     return MDState(strip.x.copy(), v, m, strip.box), grips, rng
 
 
-def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict:
-    """One loading run; returns its time series and figures (module docstring)."""
-    from md.integrators import VelocityVerlet
-    from md.loading import Grip, Langevin
-    from md.simulation import Simulation
+#: Steps of one thermalisation call (a boundary where the run offers its state).
+THERM_SEGMENT = 1000
 
-    pot = p.make_potential()
-    st, grips, rng = _initial_state(p, strip, seed)
-    integ = VelocityVerlet(p.dt)
-    n_therm = int(round(p.therm_time / p.dt))
-    if n_therm > 0 and p.kT > 0:
-        sim = Simulation(st, pot, integ, grips=[Grip(grips, np.zeros(2))],
-                         thermostat=Langevin(p.kT, p.damping, ~grips, seed=int(rng.integers(2 ** 31))),
-                         crack=strip.side)
-        sim.run(n_therm)
-    gap0 = _gap(st.x, strip)
-    yc = 0.5 * (st.x[strip.top, 1].mean() + st.x[strip.bottom, 1].mean())
-    vg = 0.5 * p.strain_rate * gap0
-    free = ~grips
-    st.v[free, 1] += p.strain_rate * (st.x[free, 1] - yc)
-    bath_seed = int(rng.integers(2 ** 31))
+ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat")
 
-    def make(speed):
-        th = Langevin(p.kT, p.damping, strip.bath, seed=bath_seed) if p.kT > 0 else None
-        return Simulation(st, pot, integ, grips=[Grip(strip.bottom, [0.0, -speed]), Grip(strip.top, [0.0, speed])],
+
+class SeedRun:
+    """One native loading run (module docstring), one sample at a time, with its complete state.
+
+    Phases: ``therm`` (the Langevin thermalisation, in calls of :data:`THERM_SEGMENT`
+    steps), ``load`` (one sample per call), ``done``.  :meth:`capture` holds the
+    simulation's state (:meth:`md.Simulation.capture`: atoms, clock, ledger, the bath's
+    generator), the loading protocol's numbers (initial gap, centre, grip speed, energies
+    at the start of loading, seed tip) and the rows so far (the tip history);
+    :meth:`restore` into a fresh run of the same settings continues bit for bit.
+    """
+
+    def __init__(self, p: CrackParams, strip: Strip, seed: int):
+        from md.integrators import VelocityVerlet
+
+        self.p, self.strip, self.seed = p, strip, seed
+        self.pot = p.make_potential()
+        self.st, self.grips, rng = _initial_state(p, strip, seed)
+        self.integ = VelocityVerlet(p.dt)
+        self.n_therm = int(round(p.therm_time / p.dt)) if p.kT > 0 else 0
+        # both seeds now, in the order drawn before: nothing else draws from rng in between
+        self.therm_seed = int(rng.integers(2 ** 31)) if self.n_therm > 0 else None
+        self.bath_seed = int(rng.integers(2 ** 31))
+        self.chunk = max(1, int(round(p.sample_time / p.dt)))
+        self.rows = {k: [] for k in ROWS}
+        self.book = np.zeros(2)  # work, heat of finished phases
+        self.held, self.t_hold, self.t = False, None, 0.0
+        self.phase = "therm"
+        self.sim = self._therm_sim() if self.n_therm > 0 else None
+        if self.sim is None:
+            self._start_loading()
+
+    # the protocol ------------------------------------------------------------------------
+    def _therm_sim(self):
+        from md.loading import Grip, Langevin
+        from md.simulation import Simulation
+
+        return Simulation(self.st, self.pot, self.integ, grips=[Grip(self.grips, np.zeros(2))],
+                          thermostat=Langevin(self.p.kT, self.p.damping, ~self.grips, seed=self.therm_seed),
+                          crack=self.strip.side)
+
+    def _load_sim(self, speed: float):
+        from md.loading import Grip, Langevin
+        from md.simulation import Simulation
+
+        p, strip = self.p, self.strip
+        th = Langevin(p.kT, p.damping, strip.bath, seed=self.bath_seed) if p.kT > 0 else None
+        return Simulation(self.st, self.pot, self.integ,
+                          grips=[Grip(strip.bottom, [0.0, -speed]), Grip(strip.top, [0.0, speed])],
                           thermostat=th, crack=strip.side)
 
-    sim = make(vg)
-    chunk = max(1, int(round(p.sample_time / p.dt)))
-    u0, f0, _ = sim.compute()
-    k0 = st.kinetic_energy()
-    rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat")}
-    book = np.zeros(2)  # work, heat of finished phases
-    held = False
-    t_hold = None
-    strain = 0.0
-    tip0 = crack_tip(st.x, strip)[0]
-    t = 0.0
-    from hybrid.core.progress import progress_bar
+    def _start_loading(self) -> None:
+        """The grips start to move and the free atoms get the homogeneous velocity profile."""
+        st, strip, p = self.st, self.strip, self.p
+        self.gap0 = _gap(st.x, strip)
+        self.yc = 0.5 * (st.x[strip.top, 1].mean() + st.x[strip.bottom, 1].mean())
+        self.vg = 0.5 * p.strain_rate * self.gap0
+        free = ~self.grips
+        st.v[free, 1] += p.strain_rate * (st.x[free, 1] - self.yc)
+        self.sim = self._load_sim(self.vg)
+        self.u0 = self.sim.compute()[0]
+        self.k0 = st.kinetic_energy()
+        self.tip0 = crack_tip(st.x, strip)[0]
+        self.phase = "load"
 
-    bar = progress_bar(int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time))), f"crack seed {seed}",
-                       "sample", leave=False) if progress else None
-    while True:
-        tr = sim.run(chunk, sample_every=chunk, segment=chunk)
-        t += chunk * p.dt
+    @property
+    def samples(self) -> int:
+        return len(self.rows["t"])
+
+    def advance(self) -> None:
+        """One thermalisation call or one sample of the loading."""
+        p, st, strip, sim = self.p, self.st, self.strip, self.sim
+        if self.phase == "therm":
+            sim.run(min(THERM_SEGMENT, self.n_therm - st.step))
+            if st.step >= self.n_therm:
+                self._start_loading()
+            return
+        tr = sim.run(self.chunk, sample_every=self.chunk, segment=self.chunk)
+        self.t += self.chunk * p.dt
         x = st.x
-        strain = _gap(x, strip) / gap0 - 1.0
-        u, f, _ = sim.compute()
-        coord = coordination(x, strip.side)
-        tx, ty = crack_tip(x, strip, coord)
-        rows["t"].append(t)
-        rows["strain"].append(strain)
-        rows["stress"].append(0.5 * (-f[strip.top, 1].sum() + f[strip.bottom, 1].sum()) / p.length)
-        rows["tip_x"].append(tx)
-        rows["tip_y"].append(ty)
-        rows["U"].append(tr.U[-1])
-        rows["K"].append(tr.K[-1])
-        rows["work"].append(book[0] + sim.work)
-        rows["heat"].append(book[1] + sim.heat)
-        if bar is not None:
-            bar.update(1)
+        strain = _gap(x, strip) / self.gap0 - 1.0
+        f = sim.compute()[1]
+        tx, ty = crack_tip(x, strip, coordination(x, strip.side))
+        for k, val in (("t", self.t), ("strain", strain),
+                       ("stress", 0.5 * (-f[strip.top, 1].sum() + f[strip.bottom, 1].sum()) / p.length),
+                       ("tip_x", tx), ("tip_y", ty), ("U", tr.U[-1]), ("K", tr.K[-1]),
+                       ("work", self.book[0] + sim.work), ("heat", self.book[1] + sim.heat)):
+            self.rows[k].append(val)
         through = tx > strip.x_right - 2 * ADVANCE
-        if through or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):
-            break
-        if p.hold_at is not None and not held and strain >= p.hold_at:
-            book += (sim.work, sim.heat)
-            held, t_hold = True, t
-            st.v[free, 1] -= p.strain_rate * (st.x[free, 1] - yc)  # the ramp stops with the grips
-            sim = make(0.0)
-    if bar is not None:
-        bar.close()
-    out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    out["delta_int"] = out["work"] - (out["K"] - k0) - (out["U"] - u0) - out["heat"]
-    out["tip0"] = tip0
-    out["final_x"] = st.x.copy()
-    out["final_coord"] = coord
-    out.update(analyse(out, tip0, strip))
-    return out
+        if through or strain >= p.max_strain or (self.held and self.t - self.t_hold >= p.hold_time):
+            self.phase = "done"
+        elif p.hold_at is not None and not self.held and strain >= p.hold_at:
+            self.book += (sim.work, sim.heat)
+            self.held, self.t_hold = True, self.t
+            free = ~self.grips
+            st.v[free, 1] -= p.strain_rate * (st.x[free, 1] - self.yc)  # the ramp stops with the grips
+            self.sim = self._load_sim(0.0)
+
+    # state ---------------------------------------------------------------------------------
+    def capture(self) -> dict:
+        out = {"phase": self.phase, "sim": self.sim.capture()}
+        if self.phase != "therm":
+            out.update({"gap0": self.gap0, "yc": self.yc, "vg": self.vg, "u0": self.u0, "k0": self.k0,
+                        "tip0": self.tip0, "t": self.t, "held": self.held, "book": self.book.copy(),
+                        "rows": {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}})
+            if self.held:
+                out["t_hold"] = self.t_hold
+        return out
+
+    def restore(self, state: dict) -> None:
+        self.phase = str(state["phase"])
+        if self.phase != "therm":
+            for k in ("gap0", "yc", "vg", "u0", "k0", "tip0", "t"):
+                setattr(self, k, float(state[k]))
+            self.held = bool(state["held"])
+            self.t_hold = float(state["t_hold"]) if self.held else None
+            self.book = np.array(state["book"], dtype=float)
+            self.rows = {k: [float(v) for v in state["rows"][k]] for k in ROWS}
+            self.sim = self._load_sim(0.0 if self.held else self.vg)
+        elif self.sim is None:
+            raise ValueError("state: a thermalisation state for a run without thermalisation")
+        self.sim.restore(state["sim"])
+
+    def run(self, progress: bool = False, at_boundary=None) -> dict:
+        """Advance to the end, offering the state after every call (:data:`hybrid.core.lyapunov.Boundary`);
+        return the time series and figures."""
+        from hybrid.core.progress import progress_bar
+
+        p = self.p
+        total = int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time)))
+        with progress_bar(total, f"crack seed {self.seed}", "sample", progress, leave=False,
+                          initial=self.samples) as bar:
+            while self.phase != "done":
+                before = self.samples
+                self.advance()
+                bar.update(self.samples - before)
+                if at_boundary is not None:
+                    at_boundary(self.capture, self.st.step)
+        return self.result()
+
+    def result(self) -> dict:
+        out = {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}
+        out["delta_int"] = out["work"] - (out["K"] - self.k0) - (out["U"] - self.u0) - out["heat"]
+        out["tip0"] = self.tip0
+        out["final_x"] = self.st.x.copy()
+        out["final_coord"] = coordination(self.st.x, self.strip.side)
+        out.update(analyse(out, self.tip0, self.strip))
+        return out
+
+
+def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False, resume: dict | None = None,
+             at_boundary=None) -> dict:
+    """One loading run (:class:`SeedRun`); returns its time series and figures (module docstring)."""
+    run = SeedRun(p, strip, seed)
+    if resume is not None:
+        run.restore(resume)
+    return run.run(progress, at_boundary)
 
 
 def _ids(mask) -> list[str]:
@@ -320,7 +404,8 @@ def _ids(mask) -> list[str]:
     return [" ".join(map(str, c)) for c in np.array_split(ids, max(1, len(ids) // 400 + 1)) if len(c)]
 
 
-def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict:
+def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False, resume: dict | None = None,
+                    at_boundary=None) -> dict:
     """:func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups and protocol.
 
     ``pair_style`` exact (:func:`hybrid.lammps.md.build_lammps`), ``neigh_modify exclude
@@ -328,47 +413,73 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
     ``velocity ... set`` on the grips, ``fix langevin`` on the bath (``tally yes``).  The
     same initial velocities and ramp as the native run; the thermostat noise is LAMMPS's.
     The ledger is not booked here (``work`` is the grip power sampled, ``delta_int`` NaN).
+
+    ``at_boundary`` is offered the state after every sample during loading (positions and
+    velocities gathered from LAMMPS, the protocol's numbers and the rows so far);
+    ``resume`` rebuilds the LAMMPS instance from it and goes on loading.  That
+    continuation is statistical, not exact: the bath's noise restarts from a new seed
+    (LAMMPS's ``fix langevin`` generator state is not restored) and LAMMPS's force sums
+    follow its own atom order.
     """
     from hybrid.lammps.md import _gather, build_lammps
 
     pot = p.make_potential()
     st, grips, rng = _initial_state(p, strip, seed)
-    n = st.n
-    lmp = build_lammps(st, pot, "exact", dt=p.dt)
     seeds = rng.integers(1, 900_000_000, size=2)  # Marsaglia: 0 < seed < 900000000
+    if resume is not None:
+        st.x, st.v = np.array(resume["x"], dtype=float), np.array(resume["v"], dtype=float)
+    n = st.n
+    free = ~grips
+    chunk = max(1, int(round(p.sample_time / p.dt)))
+    lmp = build_lammps(st, pot, "exact", dt=p.dt)
     try:
         for name, mask in (("bottom", strip.bottom), ("top", strip.top), ("bath", strip.bath),
                            ("lower", strip.side < 0), ("upper", strip.side > 0)):
-            for chunk in _ids(mask):
-                lmp.command(f"group {name} id {chunk}")
+            for ids in _ids(mask):
+                lmp.command(f"group {name} id {ids}")
         lmp.commands_list(["group grips union bottom top", "group free subtract all grips",
                            "neigh_modify exclude group lower upper", "fix nve free nve"])
-        n_therm = int(round(p.therm_time / p.dt))
-        if n_therm > 0 and p.kT > 0:
-            lmp.commands_list([f"fix therm free langevin {p.kT!r} {p.kT!r} {p.damping!r} {int(seeds[0])}",
-                               "unfix 2d", "fix 2d all enforce2d", f"run {n_therm} post no", "unfix therm"])
-        x = _gather(lmp, "x", 2)
-        vv = _gather(lmp, "v", 2)
-        gap0 = _gap(x, strip)
-        yc = 0.5 * (x[strip.top, 1].mean() + x[strip.bottom, 1].mean())
-        vg = 0.5 * p.strain_rate * gap0
-        free = ~grips
-        vv[free, 1] += p.strain_rate * (x[free, 1] - yc)
-        vv[strip.top] = (0.0, vg)
-        vv[strip.bottom] = (0.0, -vg)
         v3 = np.zeros((n, 3))
-        v3[:, :2] = vv
-        lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+        if resume is None:
+            n_therm = int(round(p.therm_time / p.dt))
+            if n_therm > 0 and p.kT > 0:
+                lmp.commands_list([f"fix therm free langevin {p.kT!r} {p.kT!r} {p.damping!r} {int(seeds[0])}",
+                                   "unfix 2d", "fix 2d all enforce2d", f"run {n_therm} post no", "unfix therm"])
+            x = _gather(lmp, "x", 2)
+            vv = _gather(lmp, "v", 2)
+            gap0 = _gap(x, strip)
+            yc = 0.5 * (x[strip.top, 1].mean() + x[strip.bottom, 1].mean())
+            vg = 0.5 * p.strain_rate * gap0
+            vv[free, 1] += p.strain_rate * (x[free, 1] - yc)
+            vv[strip.top] = (0.0, vg)
+            vv[strip.bottom] = (0.0, -vg)
+            v3[:, :2] = vv
+            lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+            rows = {k: [] for k in ROWS}
+            tip0 = crack_tip(x, strip)[0]
+            t, work, held, t_hold, speed, heat0, bath_seed = 0.0, 0.0, False, None, vg, 0.0, int(seeds[1])
+        else:
+            x = st.x
+            gap0, yc, vg, tip0, t, work, speed = (float(resume[k]) for k in
+                                                  ("gap0", "yc", "vg", "tip0", "t", "work", "speed"))
+            held = bool(resume["held"])
+            t_hold = float(resume["t_hold"]) if held else None
+            rows = {k: [float(v) for v in resume["rows"][k]] for k in ROWS}
+            heat0 = rows["heat"][-1] if rows["heat"] else 0.0
+            bath_seed = int(np.random.default_rng([int(seeds[1]), len(rows["t"])]).integers(1, 900_000_000))
         lmp.commands_list(["unfix nve", "fix nve all nve", "fix holdtop top setforce 0 0 0",
                            "fix holdbot bottom setforce 0 0 0"]
-                          + ([f"fix bath bath langevin {p.kT!r} {p.kT!r} {p.damping!r} {int(seeds[1])} tally yes"]
+                          + ([f"fix bath bath langevin {p.kT!r} {p.kT!r} {p.damping!r} {bath_seed} tally yes"]
                              if p.kT > 0 else [])
                           + ["unfix 2d", "fix 2d all enforce2d",
                              "thermo_style custom step pe c_ke f_holdtop[2] f_holdbot[2]", "run 0 post no"])
-        chunk = max(1, int(round(p.sample_time / p.dt)))
-        rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat")}
-        tip0 = crack_tip(x, strip)[0]
-        t, work, held, t_hold, speed = 0.0, 0.0, False, None, vg
+
+        def capture():
+            out = {"x": _gather(lmp, "x", 2), "v": _gather(lmp, "v", 2), "gap0": gap0, "yc": yc, "vg": vg,
+                   "tip0": tip0, "t": t, "work": work, "speed": speed, "held": held,
+                   "rows": {k: np.asarray(v, dtype=float) for k, v in rows.items()}}
+            return {**out, "t_hold": t_hold} if held else out
+
         while True:
             lmp.command(f"run {chunk} post no")
             t += chunk * p.dt
@@ -381,7 +492,7 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
             for k, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
                            ("tip_x", tx), ("tip_y", ty), ("U", lmp.get_thermo("pe") * n),
                            ("K", lmp.get_thermo("c_ke")), ("work", work),
-                           ("heat", -lmp.extract_fix("bath", 0, 0) if p.kT > 0 else 0.0)):
+                           ("heat", heat0 - lmp.extract_fix("bath", 0, 0) if p.kT > 0 else 0.0)):
                 rows[k].append(val)
             if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):
                 break
@@ -392,6 +503,8 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
                 vv[grips] = 0.0
                 v3[:, :2] = vv
                 lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+            if at_boundary is not None:
+                at_boundary(capture, len(rows["t"]) * chunk)
     finally:
         lmp.close()
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
@@ -453,8 +566,14 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
 
 
 # ---------------------------------------------------------------------------------- quasistatic
-def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float) -> dict:
-    """Lattice-trapping bound eps_+: kT = 0 relaxations at rising strain (module docstring)."""
+def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float, resume: dict | None = None,
+                at_boundary=None) -> dict:
+    """Lattice-trapping bound eps_+: kT = 0 relaxations at rising strain (module docstring).
+
+    ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is offered the state after every
+    relaxed strain (positions, the strains and tips so far, the next strain); ``resume``
+    continues from it (the relaxations are deterministic).
+    """
     from scipy.optimize import minimize
 
     from md.integrators import VelocityVerlet
@@ -467,7 +586,6 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float)
     sim = Simulation(st, pot, VelocityVerlet(p.dt), crack=strip.side)
     free = ~(strip.bottom | strip.top)
     yc = 0.5 * (x0[strip.top, 1].mean() + x0[strip.bottom, 1].mean())
-    x = x0.copy()
 
     def relax(x):
         def fun(flat):
@@ -481,12 +599,19 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float)
         y[free] = res.x.reshape(-1, 2)
         return y
 
-    x = relax(x)
-    tip0 = crack_tip(x, strip)[0]
-    strains, tips = [], []
-    eps_prev, eps = 0.0, eps_start
+    if resume is None:
+        x = relax(x0.copy())
+        tip0 = crack_tip(x, strip)[0]
+        strains, tips = [], []
+        eps_prev, eps = 0.0, eps_start
+    else:
+        x, tip0 = np.array(resume["x"], dtype=float), float(resume["tip0"])
+        strains, tips = [float(v) for v in resume["strain"]], [float(v) for v in resume["tip_x"]]
+        eps_prev, eps = float(resume["eps_prev"]), float(resume["eps"])
     eps_plus = float("nan")
-    while eps <= eps_stop + 1e-12:
+    if strains and tips[-1] > tip0 + 0.5 * strip.a:  # resumed after the last relaxation
+        eps_plus = strains[-1]
+    while np.isnan(eps_plus) and eps <= eps_stop + 1e-12:
         x = x.copy()
         x[:, 1] = yc + (x[:, 1] - yc) * (1 + eps) / (1 + eps_prev)
         x[~free, 1] = yc + (x0[~free, 1] - yc) * (1 + eps)
@@ -496,28 +621,72 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float)
         tips.append(tip)
         if tip > tip0 + 0.5 * strip.a:
             eps_plus = eps
-            break
-        eps_prev, eps = eps, eps + p.qs_step
+        else:
+            eps_prev, eps = eps, eps + p.qs_step
+        if at_boundary is not None:
+            at_boundary(lambda: {"x": x.copy(), "tip0": tip0, "strain": np.array(strains), "tip_x": np.array(tips),
+                                 "eps_prev": eps_prev, "eps": eps}, len(strains))
     return {"strain": np.array(strains), "tip_x": np.array(tips), "eps_plus": eps_plus, "tip0": tip0,
             "eps_plus_lower": eps_prev if np.isfinite(eps_plus) else float("nan")}
 
 
 # ---------------------------------------------------------------------------------- demo
+def _storable(run: dict) -> dict:
+    """A seed's result as checkpoint state (tuples as arrays)."""
+    return {k: (np.asarray(v) if isinstance(v, tuple) else v) for k, v in run.items()}
+
+
+def _result(state: dict) -> dict:
+    """:func:`_storable` undone."""
+    out = dict(state)
+    out["run_window"] = tuple(int(i) for i in out["run_window"])
+    return out
+
+
 def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = False,
-              say=lambda msg: None) -> dict:
-    """All seeds (and the quasistatic bound if asked); returns runs, material and the summary."""
+              say=lambda msg: None, resume: dict | None = None, at_boundary=None) -> dict:
+    """All seeds (and the quasistatic bound if asked); returns runs, material and the summary.
+
+    ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is offered the demo's state
+    after every sample: ``seeds`` (the final state of every finished seed and the state
+    of the one running, :meth:`SeedRun.capture`) and ``quasistatic`` (its state, once
+    begun); ``resume`` continues from it (finished seeds are rebuilt from their final
+    states, or for LAMMPS from their results).  Native runs continue bit for bit, LAMMPS
+    runs (``engine = lammps``) only statistically (:func:`run_seed_lammps`).
+    """
     mat = material(p)
     strip = build_strip(p, mat["a"])
     say(f"strip: {len(strip.x)} atoms, a = {mat['a']:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
+    resume = resume or {}
+    begun = dict(resume.get("seeds", {}))
+    finals: dict = {}  # final states of the finished seeds (native) or their results (LAMMPS)
     runs = []
     for k in range(p.seeds):
-        runs.append((run_seed_lammps if p.engine == "lammps" else run_seed)(p, strip, k, progress))
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step, k=k):
+                at_boundary(lambda: {"seeds": {**finals, str(k): capture()}}, step)
+        if p.engine == "lammps":
+            done = begun.get(str(k), {}).get("result")
+            runs.append(_result(done) if done is not None else
+                        run_seed_lammps(p, strip, k, progress, begun.get(str(k)), hook))
+            finals[str(k)] = {"result": _storable(runs[-1])}
+        else:
+            run = SeedRun(p, strip, k)
+            if str(k) in begun:
+                run.restore(begun[str(k)])
+            runs.append(run.run(progress, hook))
+            finals[str(k)] = run.capture()
         r = runs[-1]
         say(f"seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
             f"tip left the mid-plane: {'yes' if r['left_midplane'] else 'no'}, ledger {r['ledger_rel']:.2g}")
     qs = None
     if quasistatic_bound:
-        qs = quasistatic(p, strip, 0.8 * mat["eps_G"], p.max_strain)
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step):
+                at_boundary(lambda: {"seeds": dict(finals), "quasistatic": capture()}, step)
+        qs = quasistatic(p, strip, 0.8 * mat["eps_G"], p.max_strain, resume.get("quasistatic"), hook)
         say(f"quasistatic (kT = 0): eps_+ = {qs['eps_plus']:.4g}")
     eps = np.array([r["eps_init"] for r in runs])
     vt = np.array([r["v_tip"] for r in runs]) / mat["c_R"]

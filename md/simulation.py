@@ -375,6 +375,39 @@ class Simulation:
         st.v[self.gripped] = self.v_grip[self.gripped]
         self.ledger = np.zeros(3)  # work, heat, last grip power
 
+    def capture(self) -> dict:
+        """The run's complete dynamic state, for an exact resume between two :meth:`run` calls.
+
+        Positions, velocities, clock, the isokinetic target ``k_target``, the blow-up
+        bound ``u_max``, the rebuild count, the work/heat ledger and the thermostat's
+        generator.  The neighbour list and cell order are not part of it: every
+        :meth:`run` call rebuilds them at its start (module docstring), so a run restored
+        into a fresh :class:`Simulation` (same potential, integrator, grips, thermostat
+        and crack) continues bit for bit as the uninterrupted one, provided that one
+        also had a call boundary there.
+        """
+        st = self.state
+        out = {"x": st.x.copy(), "v": st.v.copy(), "t": st.t, "step": st.step, "k_target": self.k_target,
+               "u_max": self.u_max, "rebuilds": self.rebuilds, "ledger": self.ledger.copy()}
+        if self.thermostat is not None:
+            out["rng"] = self.thermostat.rng.bit_generator.state
+        return out
+
+    def restore(self, state: dict) -> None:
+        """Continue from :meth:`capture` (of a simulation set up the same way)."""
+        st = self.state
+        x, v = np.array(state["x"], dtype=np.float64), np.array(state["v"], dtype=np.float64)
+        if x.shape != st.x.shape or v.shape != st.v.shape:
+            raise ValueError(f"state: positions of shape {x.shape}, this simulation has {st.x.shape}")
+        st.x, st.v, st.t, st.step = x, v, float(state["t"]), int(state["step"])
+        self.k_target, self.u_max = float(state["k_target"]), float(state["u_max"])
+        self.rebuilds = int(state["rebuilds"])
+        self.ledger = np.array(state["ledger"], dtype=np.float64)
+        if (self.thermostat is not None) != ("rng" in state):
+            raise ValueError("state: a thermostat's generator must be restored into a simulation with one")
+        if self.thermostat is not None:
+            self.thermostat.rng.bit_generator.state = state["rng"]
+
     @property
     def work(self) -> float:
         """Work done by the grips since the simulation was made."""

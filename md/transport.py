@@ -358,12 +358,17 @@ class CurrentSeries:
 
 
 def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = False,
-                    desc: str = "currents") -> CurrentSeries:
+                    desc: str = "currents", resume: dict | None = None, at_boundary=None) -> CurrentSeries:
     """Run ``sim`` for ``nsamples * sample_every`` steps, sampling P and J every ``sample_every``.
 
     ``sim`` is an :class:`md.Simulation` (NVE for Green-Kubo).  It advances in calls
     of ``sample_every`` steps; after each the pressure tensor comes from the run's
     trajectory and :math:`\\mathbf J` from :func:`heat_current` on the new state.
+
+    ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is offered the run's state
+    after every sample: the simulation's (:meth:`md.Simulation.capture`) and the samples
+    so far; ``resume`` continues from it, into a fresh ``sim`` set up the same way, bit
+    for bit (each sample is a call of :meth:`md.Simulation.run`, which rebuilds the list).
     """
     from hybrid.core.progress import progress_bar
 
@@ -372,17 +377,25 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
     if sample_every < 1:
         raise ValueError(f"sample_every: must be >= 1, got {sample_every}")
     st, pot = sim.state, sim.potential
+    d = st.dim
+    series = {"t": np.empty(nsamples), "pressure": np.empty((nsamples, d, d)),
+              "kinetic": np.empty((nsamples, d, d)), "heat": np.empty((nsamples, d)), "kT": np.empty(nsamples)}
+    done = 0
+    if resume is not None:
+        sim.restore(resume["sim"])
+        done = int(resume["samples"])
+        for name, a in series.items():
+            a[:done] = resume[name]
     if st.step % sample_every:
         raise ValueError(f"sample_every: must divide the state's step {st.step}, got {sample_every}")
-    d = st.dim
-    t = np.empty(nsamples)
-    pressure = np.empty((nsamples, d, d))
-    kinetic = np.empty((nsamples, d, d))
-    heat = np.empty((nsamples, d))
-    kT = np.empty(nsamples)
+    t, pressure, kinetic, heat, kT = (series[k] for k in ("t", "pressure", "kinetic", "heat", "kT"))
     lengths = np.asarray(st.box.lengths, dtype=np.float64)
-    with progress_bar(nsamples, desc, "sample", progress, leave=False) as bar:
-        for k in range(nsamples):
+
+    def capture():
+        return {"sim": sim.capture(), "samples": k + 1, **{name: a[:k + 1].copy() for name, a in series.items()}}
+
+    with progress_bar(nsamples, desc, "sample", progress, leave=False, initial=done) as bar:
+        for k in range(done, nsamples):
             tr = sim.run(sample_every, sample_every=sample_every, segment=sample_every)
             t[k] = tr.t[-1]
             pressure[k] = tr.pressure_tensor[-1]
@@ -391,6 +404,8 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
             heat[k] = heat_current(pot.kind, pot.params, pot.r_cut, st.x, st.v, st.m, lengths,
                                    st.box.periodic).sum(axis=0)
             bar.update(1)
+            if at_boundary is not None:
+                at_boundary(capture, st.step)
     return CurrentSeries(t, pressure, kinetic, heat, kT, st.n, st.box.volume,
                          sample_every * sim.integrator.dt)
 

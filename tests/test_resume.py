@@ -1,9 +1,9 @@
-"""Exact continuation of the long runs: a run stopped at a random boundary, its state captured
-and restored into fresh objects, ends bit for bit as the uninterrupted run.
+"""Exact continuation of the long runs: the state a run offers at a random boundary,
+restored into fresh objects, ends bit for bit as the uninterrupted run.
 
-The reference is the uninterrupted run itself: bitwise equality of every recorded number
-(not closeness) is the claim, so any state the capture missed (a generator, a neighbour
-list's build position or cell order, a ledger, a counter) shows as a difference.
+The reference is the uninterrupted run; bitwise equality of every recorded number (not
+closeness) is the claim, so any state the capture missed (a generator, a neighbour list's
+build position or cell order, a ledger, a counter) shows as a difference.
 """
 
 import copy
@@ -12,34 +12,22 @@ import numpy as np
 import pytest
 
 
-class Stop(Exception):
-    """Raised by a boundary hook to end a run where a kill would."""
+def capturing(run):
+    """Run ``run(at_boundary=...)`` to the end, keeping the state offered at every boundary
+    (deep-copied, as a checkpoint file would hand it back); return the result and the states.
+
+    Resuming from a kept state in fresh objects is what a process started after a kill
+    there does; the run that kept them is the uninterrupted reference (keeping a state
+    must not disturb it, which the comparison checks too).
+    """
+    kept = []
+    out = run(at_boundary=lambda capture, step: kept.append(copy.deepcopy(capture())))
+    return out, kept
 
 
-def interrupted(run, boundary: int):
-    """Run ``run(at_boundary=...)`` until its ``boundary``-th boundary; return the state offered there
-    (deep-copied, as a checkpoint file would hand it back) and the number of boundaries seen."""
-    seen, kept = [0], {}
-
-    def hook(capture, step):
-        seen[0] += 1
-        if seen[0] == boundary:
-            kept["state"] = copy.deepcopy(capture())
-            raise Stop
-
-    with pytest.raises(Stop):
-        run(at_boundary=hook)
-    return kept["state"]
-
-
-def count_boundaries(run) -> int:
-    seen = [0]
-
-    def hook(capture, step):
-        seen[0] += 1
-
-    out = run(at_boundary=hook)
-    return out, seen[0]
+def pick(rng_seed: int, lo: int, hi: int) -> int:
+    """A random boundary index in ``[lo, hi)`` (reproducible)."""
+    return int(np.random.default_rng(rng_seed).integers(lo, hi))
 
 
 def assert_same(a, b, path=""):
@@ -89,10 +77,10 @@ def test_lyapunov_run_resumes_exactly(method):
         return lyapunov_spectrum(_lorenz, y0, p, jvp=_lorenz_jvp, divergence=lambda t, y: -(11.0 + 8.0 / 3.0),
                                  observe=lambda t, y: y ** 2, **kw)
 
-    ref, total = count_boundaries(run)
-    assert total == 50
-    for boundary in (1, 10, 11, int(np.random.default_rng(1).integers(12, 50))):  # in and after the transient
-        assert_same(_spectrum_numbers(ref), _spectrum_numbers(run(resume=interrupted(run, boundary))))
+    ref, states = capturing(run)
+    assert len(states) == 50
+    for k in (0, 9, 10, pick(1, 11, 49)):  # in the transient, at its end, in the measurement
+        assert_same(_spectrum_numbers(ref), _spectrum_numbers(run(resume=states[k])))
 
 
 def test_offset_scan_resumes_exactly():
@@ -105,10 +93,10 @@ def test_offset_scan_resumes_exactly():
     def run(**kw):
         return offset_scan(_lorenz, y0, p, offsets=offsets, **kw)
 
-    ref, total = count_boundaries(run)
-    assert total == 4 * (16 + 1)
-    for boundary in (16, 17, int(np.random.default_rng(2).integers(18, total))):
-        res = run(resume=interrupted(run, boundary))
+    ref, states = capturing(run)
+    assert len(states) == 4 * (16 + 1)
+    for k in (15, 16, pick(2, 17, len(states))):  # the first offset's end, done, in a later one
+        res = run(resume=states[k])
         assert_same([ref.spectra, ref.chosen, ref.window], [res.spectra, res.chosen, res.window])
 
 
@@ -133,11 +121,11 @@ def test_lyapunov_md_cases_resume_exactly():
     def run(**kw):
         return run_cases(cases, True, False, say=lambda text: None, **kw)
 
-    ref, total = count_boundaries(run)
+    ref, states = capturing(run)
     first = 13 * 17 + 18
-    assert total == first + 13 * 17 + 16
-    boundary = int(np.random.default_rng(14).integers(first + 1, total))
-    assert_same(_lyapunov_numbers(ref), _lyapunov_numbers(run(resume=interrupted(run, boundary))))
+    assert len(states) == first + 13 * 17 + 16
+    for k in (pick(14, first, first + 13 * 17), pick(14, first + 13 * 17, len(states))):  # scan, spectrum
+        assert_same(_lyapunov_numbers(ref), _lyapunov_numbers(run(resume=states[k])))
 
 
 def test_lyapunov_sph_case_resumes_exactly():
@@ -149,10 +137,9 @@ def test_lyapunov_sph_case_resumes_exactly():
     def run(**kw):
         return run_cases(cases, False, False, say=lambda text: None, **kw)
 
-    ref, total = count_boundaries(run)
-    assert total == 18
-    boundary = int(np.random.default_rng(15).integers(1, total))
-    state = interrupted(run, boundary)
+    ref, states = capturing(run)
+    assert len(states) == 18
+    state = states[pick(15, 0, 17)]
     assert set(state["cases"]["0"]["system"]) == {"x_build", "offset", "perm", "rebuilds"}
     assert_same(_lyapunov_numbers(ref), _lyapunov_numbers(run(resume=state)))
 
@@ -174,3 +161,55 @@ def test_sph_neighbour_list_state_makes_a_fresh_system_exact():
         differs += not np.array_equal(fresh.rhs(0.0, y), f)
         y = y + 0.01 * f
     assert differs > 0 and restored.rebuilds == system.rebuilds
+
+
+# ---------------------------------------------------------------- transport example (native Green-Kubo)
+
+def test_green_kubo_sampling_resumes_exactly():
+    """The currents of a native NVE run (examples/transport_coefficients.py), split at a random sample."""
+    from md import Posch, Simulation, VelocityVerlet, lattice_state
+    from md.transport import nve_from_isokinetic, sample_currents
+
+    st0, _ = nve_from_isokinetic(lattice_state(64, 1.0, 1.0, seed=1), Posch(), 0.002, 200)
+
+    def run(**kw):  # a fresh simulation every time, as a new process would make
+        return sample_currents(Simulation(st0.copy(), Posch(), VelocityVerlet(0.002)), 40, 5, **kw)
+
+    ref, states = capturing(run)
+    assert len(states) == 40
+    res = run(resume=states[pick(16, 0, 39)])
+    assert_same(*({k: getattr(c, k) for k in ("t", "pressure", "kinetic", "heat", "kT")} for c in (ref, res)))
+
+
+# ---------------------------------------------------------------- hybrid demo crack (native engine)
+
+CRACK = dict(height=20.0, length=50.0, crack_length=15.0, seeds=2, therm_time=5.5, strain_rate=0.02,
+             max_strain=0.03, hold_at=0.015, hold_time=1.0, sample_time=0.5)
+
+
+def test_crack_demo_resumes_exactly():
+    """Two seeds with a Langevin thermalisation (two calls), the ramp, the hold (a new
+    simulation with its own bath generator), the ledger and the tip history; split in the
+    second seed's thermalisation and at a random sample of its loading."""
+    from hybrid.crack import CrackParams, run_crack
+
+    ref, states = capturing(lambda **kw: run_crack(CrackParams(**CRACK), **kw))
+    second = [k for k, s in enumerate(states) if "1" in s["seeds"]]
+    assert [states[k]["seeds"]["1"]["phase"] for k in second[:2]] == ["therm", "load"]
+    assert states[second[0]]["seeds"]["0"]["phase"] == "done"
+    for k in (second[0], pick(17, second[1], second[-1])):
+        res = run_crack(CrackParams(**CRACK), resume=states[k])
+        assert_same(ref["runs"], res["runs"])
+    r = ref["runs"][1]
+    assert r["heat"][-1] != 0.0 and np.isfinite(r["ledger_rel"]) and r["t"].size >= 4
+
+
+def test_crack_quasistatic_resumes_exactly():
+    """The kT = 0 relaxations of ``--quasistatic`` at rising strain, split after the first."""
+    from hybrid.crack import CrackParams, build_strip, material, quasistatic
+
+    p = CrackParams(**CRACK, qs_step=0.01)
+    strip = build_strip(p, material(p)["a"])
+    ref, states = capturing(lambda **kw: quasistatic(p, strip, 0.01, 0.03, **kw))
+    assert len(states) == 3
+    assert_same(ref, quasistatic(p, strip, 0.01, 0.03, resume=states[0]))
