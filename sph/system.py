@@ -290,18 +290,22 @@ class SPHSystem:
                 return xf[self._perm]
         xb = np.array(x, dtype=np.float64)
         wrap_inplace(xb, self.box.lengths, self.box.periodic)
-        ncell = cell_grid(self.box.lengths, self.box.periodic, self.kernel.dr + self.params.skin)[0]
-        return self._build(xb, x - xb, bin_particles(xb, self.box.lengths, ncell)[2])
+        xs = self._build(xb)
+        self._offset = x - xb
+        self.rebuilds += 1
+        return xs
 
-    def _build(self, xb: np.ndarray, offset: np.ndarray, perm: np.ndarray) -> np.ndarray:
-        """The list of wrapped positions ``xb`` in cell order ``perm``; returns them in that order."""
+    def _build(self, xb: np.ndarray) -> np.ndarray:
+        """The list and cell order of wrapped positions ``xb``; returns them in cell order."""
+        r_list = self.kernel.dr + self.params.skin
+        ncell = cell_grid(self.box.lengths, self.box.periodic, r_list)[0]
+        perm = bin_particles(xb, self.box.lengths, ncell)[2]
         xs = xb[perm]
-        self._list = build_half_list(xs, self.box.lengths, self.box.periodic,
-                                     self.kernel.dr + self.params.skin, self.threads)
+        self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list,
+                                     self.threads)
         cap = max(1, self._list[1].shape[0])
         self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
                        np.empty((cap, self.dim)))
-        self._offset = offset
         self._x_build = xb
         self._perm = perm
         self._m = self.m[perm]
@@ -311,29 +315,31 @@ class SPHSystem:
         if self.has_boundary:
             self._walls = wall_contacts(self._boundary, self._list[0], self._list[1])
             self._live = self._fluid | self._walls
-        self.rebuilds += 1
         return xs
 
-    def list_state(self) -> dict:
-        """The neighbour list's reference, for an exact resume: wrapped positions at the build
-        (``x_build``), their unwrapping ``offset``, the cell order ``perm`` and the rebuild count.
+    def get_state(self) -> dict:
+        """What the next evaluation reads besides ``y``: boundary data, the list's build positions.
 
-        Which list a state is evaluated with (built where, in which order) changes the
-        sums in their last bits; :meth:`restore_list` on a fresh system rebuilds the same
-        list, so that it continues bit for bit.  Empty before the first evaluation.
+        The list and cell order are rebuilt from those positions by :meth:`set_state` (the same
+        code path, so the pair order and every sum come out bit for bit); the last gradients
+        are kept, as a law that reads them between evaluations would see them.
         """
-        if self._list is None:
-            return {"rebuilds": self.rebuilds}
-        return {"x_build": self._x_build.copy(), "offset": self._offset.copy(), "perm": self._perm.copy(),
-                "rebuilds": self.rebuilds}
+        built = self._x_build is not None
+        return {"m": self.m, "kT_wall": self.kT_wall, "rebuilds": self.rebuilds,
+                "x_build": self._x_build if built else np.zeros((0, self.dim)),
+                "offset": self._offset if built else np.zeros((0, self.dim)),
+                "grad_v": self._gv, "grad_kT": self._gT}
 
-    def restore_list(self, state: dict) -> None:
-        """Rebuild the neighbour list that :meth:`list_state` describes."""
-        self._list = None
-        if "x_build" in state:
-            self._build(np.array(state["x_build"], dtype=np.float64), np.array(state["offset"], dtype=np.float64),
-                        np.asarray(state["perm"], dtype=np.int64).copy())
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state` of a system of the same particles and parameters."""
+        self.m[:] = state["m"]
+        self.kT_wall[:] = state["kT_wall"]
         self.rebuilds = int(state["rebuilds"])
+        self._gv[:], self._gT[:] = state["grad_v"], state["grad_kT"]
+        self._x_build = self._offset = self._list = self._last = None
+        if len(state["x_build"]):
+            self._build(np.array(state["x_build"], dtype=np.float64))
+            self._offset = np.array(state["offset"], dtype=np.float64)
 
     def _unsort(self, a: np.ndarray) -> np.ndarray:
         """A per-particle array in cell order, back in the state's order."""
