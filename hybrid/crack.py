@@ -244,11 +244,11 @@ class SeedRun:
     """One native loading run (module docstring), one sample at a time, with its complete state.
 
     Phases: ``therm`` (the Langevin thermalisation, in calls of :data:`THERM_SEGMENT`
-    steps), ``load`` (one sample per call), ``done``.  :meth:`capture` holds the
-    simulation's state (:meth:`md.Simulation.capture`: atoms, clock, ledger, the bath's
+    steps), ``load`` (one sample per call), ``done``.  :meth:`get_state` holds the
+    simulation's state (:meth:`md.Simulation.get_state`: atoms, clock, ledger, the bath's
     generator), the loading protocol's numbers (initial gap, centre, grip speed, energies
     at the start of loading, seed tip) and the rows so far (the tip history);
-    :meth:`restore` into a fresh run of the same settings continues bit for bit.
+    :meth:`set_state` into a fresh run of the same settings continues bit for bit.
     """
 
     def __init__(self, p: CrackParams, strip: Strip, seed: int):
@@ -338,8 +338,8 @@ class SeedRun:
             self.sim = self._load_sim(0.0)
 
     # state ---------------------------------------------------------------------------------
-    def capture(self) -> dict:
-        out = {"phase": self.phase, "sim": self.sim.capture()}
+    def get_state(self) -> dict:
+        out = {"phase": self.phase, "sim": self.sim.get_state()}
         if self.phase != "therm":
             out.update({"gap0": self.gap0, "yc": self.yc, "vg": self.vg, "u0": self.u0, "k0": self.k0,
                         "tip0": self.tip0, "t": self.t, "held": self.held, "book": self.book.copy(),
@@ -348,7 +348,7 @@ class SeedRun:
                 out["t_hold"] = self.t_hold
         return out
 
-    def restore(self, state: dict) -> None:
+    def set_state(self, state: dict) -> None:
         self.phase = str(state["phase"])
         if self.phase != "therm":
             for k in ("gap0", "yc", "vg", "u0", "k0", "tip0", "t"):
@@ -360,10 +360,10 @@ class SeedRun:
             self.sim = self._load_sim(0.0 if self.held else self.vg)
         elif self.sim is None:
             raise ValueError("state: a thermalisation state for a run without thermalisation")
-        self.sim.restore(state["sim"])
+        self.sim.set_state(state["sim"])
 
     def run(self, progress: bool = False, at_boundary=None) -> dict:
-        """Advance to the end, offering the state after every call (:data:`hybrid.core.lyapunov.Boundary`);
+        """Advance to the end, offering the state after every call (:data:`hybrid.core.resumable.Boundary`);
         return the time series and figures."""
         from hybrid.core.progress import progress_bar
 
@@ -376,7 +376,7 @@ class SeedRun:
                 self.advance()
                 bar.update(self.samples - before)
                 if at_boundary is not None:
-                    at_boundary(self.capture, self.st.step)
+                    at_boundary(self.get_state, self.st.step)
         return self.result()
 
     def result(self) -> dict:
@@ -394,7 +394,7 @@ def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False, re
     """One loading run (:class:`SeedRun`); returns its time series and figures (module docstring)."""
     run = SeedRun(p, strip, seed)
     if resume is not None:
-        run.restore(resume)
+        run.set_state(resume)
     return run.run(progress, at_boundary)
 
 
@@ -570,7 +570,7 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float,
                 at_boundary=None) -> dict:
     """Lattice-trapping bound eps_+: kT = 0 relaxations at rising strain (module docstring).
 
-    ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is offered the state after every
+    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the state after every
     relaxed strain (positions, the strains and tips so far, the next strain); ``resume``
     continues from it (the relaxations are deterministic).
     """
@@ -647,9 +647,9 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
               say=lambda msg: None, resume: dict | None = None, at_boundary=None) -> dict:
     """All seeds (and the quasistatic bound if asked); returns runs, material and the summary.
 
-    ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is offered the demo's state
+    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the demo's state
     after every sample: ``seeds`` (the final state of every finished seed and the state
-    of the one running, :meth:`SeedRun.capture`) and ``quasistatic`` (its state, once
+    of the one running, :meth:`SeedRun.get_state`) and ``quasistatic`` (its state, once
     begun); ``resume`` continues from it (finished seeds are rebuilt from their final
     states, or for LAMMPS from their results).  Native runs continue bit for bit, LAMMPS
     runs (``engine = lammps``) only statistically (:func:`run_seed_lammps`).
@@ -674,9 +674,9 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
         else:
             run = SeedRun(p, strip, k)
             if str(k) in begun:
-                run.restore(begun[str(k)])
+                run.set_state(begun[str(k)])
             runs.append(run.run(progress, hook))
-            finals[str(k)] = run.capture()
+            finals[str(k)] = run.get_state()
         r = runs[-1]
         say(f"seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
             f"tip left the mid-plane: {'yes' if r['left_midplane'] else 'no'}, ledger {r['ledger_rel']:.2g}")

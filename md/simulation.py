@@ -375,7 +375,7 @@ class Simulation:
         st.v[self.gripped] = self.v_grip[self.gripped]
         self.ledger = np.zeros(3)  # work, heat, last grip power
 
-    def capture(self) -> dict:
+    def get_state(self) -> dict:
         """The run's complete dynamic state, for an exact resume between two :meth:`run` calls.
 
         Positions, velocities, clock, the isokinetic target ``k_target``, the blow-up
@@ -393,8 +393,8 @@ class Simulation:
             out["rng"] = self.thermostat.rng.bit_generator.state
         return out
 
-    def restore(self, state: dict) -> None:
-        """Continue from :meth:`capture` (of a simulation set up the same way)."""
+    def set_state(self, state: dict) -> None:
+        """Continue from :meth:`get_state` (of a simulation set up the same way)."""
         st = self.state
         x, v = np.array(state["x"], dtype=np.float64), np.array(state["v"], dtype=np.float64)
         if x.shape != st.x.shape or v.shape != st.v.shape:

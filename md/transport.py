@@ -365,8 +365,8 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
     of ``sample_every`` steps; after each the pressure tensor comes from the run's
     trajectory and :math:`\\mathbf J` from :func:`heat_current` on the new state.
 
-    ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is offered the run's state
-    after every sample: the simulation's (:meth:`md.Simulation.capture`) and the samples
+    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the run's state
+    after every sample: the simulation's (:meth:`md.Simulation.get_state`) and the samples
     so far; ``resume`` continues from it, into a fresh ``sim`` set up the same way, bit
     for bit (each sample is a call of :meth:`md.Simulation.run`, which rebuilds the list).
     """
@@ -382,7 +382,7 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
               "kinetic": np.empty((nsamples, d, d)), "heat": np.empty((nsamples, d)), "kT": np.empty(nsamples)}
     done = 0
     if resume is not None:
-        sim.restore(resume["sim"])
+        sim.set_state(resume["sim"])
         done = int(resume["samples"])
         for name, a in series.items():
             a[:done] = resume[name]
@@ -392,7 +392,7 @@ def sample_currents(sim, nsamples: int, sample_every: int = 5, progress: bool = 
     lengths = np.asarray(st.box.lengths, dtype=np.float64)
 
     def capture():
-        return {"sim": sim.capture(), "samples": k + 1, **{name: a[:k + 1].copy() for name, a in series.items()}}
+        return {"sim": sim.get_state(), "samples": k + 1, **{name: a[:k + 1].copy() for name, a in series.items()}}
 
     with progress_bar(nsamples, desc, "sample", progress, leave=False, initial=done) as bar:
         for k in range(done, nsamples):

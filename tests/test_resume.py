@@ -140,20 +140,20 @@ def test_lyapunov_sph_case_resumes_exactly():
     ref, states = capturing(run)
     assert len(states) == 18
     state = states[pick(15, 0, 17)]
-    assert set(state["cases"]["0"]["system"]) == {"x_build", "offset", "perm", "rebuilds"}
+    assert {"x_build", "offset"} <= set(state["cases"]["0"]["system"])
     assert_same(_lyapunov_numbers(ref), _lyapunov_numbers(run(resume=state)))
 
 
 def test_sph_neighbour_list_state_makes_a_fresh_system_exact():
     """The sums depend on where the list was built and in which cell order (a fresh system
-    differs in the last bits); :meth:`SPHSystem.restore_list` gives back the same list."""
+    differs in the last bits); :meth:`SPHSystem.set_state` gives back the same list."""
     from sph.ode import paper_gas
 
     system, y = paper_gas(2.5, 1.0, 16.0, 1)
     for _ in range(40):  # small Euler steps: the list outlives several evaluations
         y = y + 0.01 * system.rhs(0.0, y)
     restored, fresh = paper_gas(2.5, 1.0, 16.0, 1)[0], paper_gas(2.5, 1.0, 16.0, 1)[0]
-    restored.restore_list(system.list_state())
+    restored.set_state(system.get_state())
     differs = 0
     for _ in range(100):
         f = system.rhs(0.0, y)

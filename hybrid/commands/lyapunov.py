@@ -31,15 +31,25 @@ File layout ``hybrid-lyapunov/1`` (h5py, reduced units)::
         divergence                        (m,)   interval-mean phase-space divergence (if any)
         offset_scan/                      (with --offset auto) offsets, spectra, deltas; attrs
                                           window, chosen, tol
+
+Checkpoints: every ``--checkpoint-every`` seconds (default 300) and at SIGINT/SIGTERM, at the
+end of an orthonormalisation interval, the state of every case begun (companions, time,
+local exponents and observations so far, the offset scan's spectra, the SPH system's
+neighbour list) goes to ``OUT.ckpt.0``/``.1`` beside ``--out`` (:mod:`hybrid.core.checkpoint`);
+the same command continues from it to the same numbers, bit for bit, and removes it once the
+output is written.  ``--restart`` starts over; other settings are refused.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from hybrid.commands import add_checkpoint_options, open_checkpoint
 
 LAYOUT = "hybrid-lyapunov/1"
 
@@ -164,7 +174,7 @@ class CaseResult:
 
 
 def _stage(at_boundary, t0: float, wrap, steps_before: int = 0):
-    """A :data:`hybrid.core.lyapunov.Boundary` for one stage of a case: it offers the case's
+    """A :data:`hybrid.core.resumable.Boundary` for one stage of a case: it offers the case's
     state, ``wrap(stage state)`` plus the seconds spent so far and the case's steps done
     (``steps_before`` those of the stages before), to ``at_boundary``."""
     if at_boundary is None:
@@ -199,17 +209,18 @@ def _spectrum_stage(rhs, y0, case, scan_offsets, progress, resume, at_boundary, 
         scan_steps = scan.offsets.size * short.steps
     run = LyapunovRun(rhs, y0, case.lyapunov_params(), **kw)
     if "run" in resume:
-        run.restore(resume["run"])
+        run.set_state(resume["run"])
     wrap = lambda s: {**scan_state, "run": s, **extra()}
     run.run(progress, f"lyapunov {case.label}", _stage(at_boundary, t0, wrap, scan_steps))
-    return case, run.spectrum(), scan, {**wrap(run.capture()), "seconds": time.perf_counter() - t0}
+    final = copy.deepcopy({**wrap(run.get_state()), "seconds": time.perf_counter() - t0})  # no live arrays
+    return case, run.spectrum(), scan, final
 
 
 def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False, resume: dict | None = None,
                 at_boundary=None) -> CaseResult:
     """Equilibrate, optionally choose the offset by :func:`offset_scan`, and measure the spectrum.
 
-    ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is offered the case's state
+    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the case's state
     after every interval of the scan and of the spectrum; ``resume`` continues from one
     (the equilibration is deterministic and repeated).
     """
@@ -253,8 +264,8 @@ def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = Fal
     """The SPH spectrum of one Figure-5 case, with the exact-sum and entropy checks of :mod:`sph.ode`.
 
     ``resume``, ``at_boundary``: as for :func:`run_md_case`; the case's state includes the
-    neighbour list of the system (:meth:`sph.SPHSystem.list_state`), whose build position
-    and cell order the sums depend on in their last bits.
+    state of the system (:meth:`sph.SPHSystem.get_state`: its neighbour list's build position
+    and cell order, which the sums depend on in their last bits).
     """
     from sph.ode import divergence, entropies, paper_gas
 
@@ -263,7 +274,7 @@ def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = Fal
     system, y0 = paper_gas(case.dr, case.internal, case.kinetic, case.seed, case.kernel)
     s0 = entropies(system, y0)  # on the fresh system, before any stage: the same on resume
     if "system" in resume:
-        system.restore_list(resume["system"])
+        system.set_state(resume["system"])
 
     def observe(t, y):
         tot = system.totals(y)
@@ -271,7 +282,7 @@ def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = Fal
                                [np.abs(entropies(system, y) / s0 - 1).max()]])
 
     case, spec, scan, state = _spectrum_stage(system.rhs, y0, case, scan_offsets, progress, resume, at_boundary,
-                                              t0, extra=lambda: {"system": system.list_state()},
+                                              t0, extra=lambda: {"system": system.get_state()},
                                               observe=observe, divergence=lambda t, y: divergence(system, y))
     obs = spec.observations
     nz, gap = spec.near_zero()
@@ -396,7 +407,7 @@ def plot_spectra(cases: list[dict], png: str, title: str | None = None, normalis
     plt.close(fig)
 
 
-def _add_common(p, steps: int, transient: int, dt: float, renorm: int) -> None:
+def _add_common(p, steps: int, transient: int, dt: float, renorm: int, scan_steps: int) -> None:
     p.add_argument("--steps", type=int, default=steps, help=f"measured RK4 steps (default {steps})")
     p.add_argument("--transient", type=int, default=transient,
                    help=f"steps before measuring, for the frame to align (default {transient})")
@@ -405,10 +416,13 @@ def _add_common(p, steps: int, transient: int, dt: float, renorm: int) -> None:
                    help=f"steps between Gram-Schmidt orthonormalisations (default {renorm})")
     p.add_argument("--offset", default="1e-7",
                    help="satellite offset length, or 'auto' to choose it by an offset scan (default 1e-7)")
+    p.add_argument("--scan-steps", type=int, default=scan_steps,
+                   help=f"steps of each of the 13 runs of the offset scan (default {scan_steps})")
     p.add_argument("--seed", type=int, default=1, help="seed of the initial velocities and frame (default 1)")
     p.add_argument("--out", required=True, help="HDF5 output file (spectrum.h5)")
     p.add_argument("--png", default=None, help="figure (default: OUT with .png)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_checkpoint_options(p)
 
 
 def register(sub) -> None:
@@ -429,7 +443,7 @@ def register(sub) -> None:
                     help="isokinetic equilibration steps; U is averaged over the second half (default 20000)")
     md.add_argument("--isokinetic", action="store_true",
                     help="Gaussian isokinetic dynamics (K = N kT) instead of Newtonian")
-    _add_common(md, 20_000, 2_000, 0.005, 10)
+    _add_common(md, 20_000, 2_000, 0.005, 10, MDCase.scan_steps)
     md.set_defaults(handler=md_command)
 
     sph = lsub.add_parser("sph", help="16-particle periodic SPH ideal gas, Lucy weight function (Figure 5)")
@@ -438,7 +452,7 @@ def register(sub) -> None:
     sph.add_argument("--dr", type=float, nargs="+", default=[2.5],
                      help="weight-function range(s), one case each (default 2.5)")
     sph.add_argument("--kernel", default="lucy", help="weight function: lucy, monaghan or cusp (default lucy)")
-    _add_common(sph, 1_000, 100, 0.1, 2)
+    _add_common(sph, 1_000, 100, 0.1, 2, SPHCase.scan_steps)
     sph.set_defaults(handler=sph_command)
 
     plot = lsub.add_parser("plot", help="draw the spectra of one or more files on one plot")
@@ -482,11 +496,26 @@ def _finish(args, results: list[CaseResult]) -> int:
     return 0
 
 
+def _run(args, kind: str, cases: list, scan_offsets: bool) -> int:
+    """Run the cases under the checkpoint of ``--out`` (module docstring), then write the output."""
+    from hybrid import __version__
+    from hybrid.core.resumable import saver
+
+    _check_outputs(args)
+    params = {"cases": {c.label: c.todict() for c in cases}, "offset_auto": scan_offsets, "version": __version__}
+    ckpt, state = open_checkpoint(args, args.out, kind, params)
+    with ckpt.guard():
+        results = run_cases(cases, scan_offsets, not args.quiet, resume=state, at_boundary=saver(ckpt))
+    rc = _finish(args, results)
+    ckpt.discard()
+    return rc
+
+
 def run_cases(cases: list, scan_offsets: bool, progress: bool, resume: dict | None = None, at_boundary=None,
               say=lambda text: print(text, flush=True)) -> list[CaseResult]:
     """Run the cases in order, printing each one's block (:func:`format_case`) as it ends.
 
-    The state offered to ``at_boundary`` (:data:`hybrid.core.lyapunov.Boundary`) is
+    The state offered to ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is
     ``{"cases": {"0": ..., "1": ...}}``: the final state of every finished case and the
     state of the one running; ``resume`` continues from it (finished cases are rebuilt
     from their final states without running again).
@@ -515,9 +544,9 @@ def md_command(args: argparse.Namespace) -> int:
     cases = [MDCase(label=state, n=args.n, rho=STATES[state]["rho"] if args.rho is None else args.rho,
                     kT=STATES[state]["kT"] if args.kT is None else args.kT, steps=args.steps,
                     transient=args.transient, equil=args.equil, dt=args.dt, renorm_every=args.renorm_every,
-                    offset=offset, seed=args.seed, isokinetic=args.isokinetic) for state in args.state]
-    _check_outputs(args)
-    return _finish(args, run_cases(cases, auto, not args.quiet))
+                    offset=offset, seed=args.seed, isokinetic=args.isokinetic, scan_steps=args.scan_steps)
+             for state in args.state]
+    return _run(args, "lyapunov-md", cases, auto)
 
 
 def sph_command(args: argparse.Namespace) -> int:
@@ -525,9 +554,8 @@ def sph_command(args: argparse.Namespace) -> int:
     cases = [SPHCase(label=f"{name}_dr{dr:g}".replace(".", "p"), internal=SPH_CASES[name][0],
                      kinetic=SPH_CASES[name][1], dr=dr, kernel=args.kernel, steps=args.steps,
                      transient=args.transient, dt=args.dt, renorm_every=args.renorm_every, offset=offset,
-                     seed=args.seed) for name in args.case for dr in args.dr]
-    _check_outputs(args)
-    return _finish(args, run_cases(cases, auto, not args.quiet))
+                     seed=args.seed, scan_steps=args.scan_steps) for name in args.case for dr in args.dr]
+    return _run(args, "lyapunov-sph", cases, auto)
 
 
 def plot_command(args: argparse.Namespace) -> int:

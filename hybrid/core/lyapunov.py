@@ -88,6 +88,7 @@ from typing import Callable
 import numpy as np
 from numba import njit
 
+from .resumable import Boundary
 from .rk4 import rk4_step
 from .stats import Estimate, block_average
 
@@ -359,20 +360,12 @@ def orthonormalise(d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return gram_schmidt(np.ascontiguousarray(d, dtype=np.float64))
 
 
-#: A loop's offer of its state at a boundary: ``at_boundary(capture, step)``, where
-#: ``capture()`` returns the loop's complete state (a dict of arrays and numbers; called
-#: only when the state is wanted, e.g. by a checkpoint that is due) and ``step`` counts
-#: the steps done.  A loop restored from ``capture()`` into a fresh object ends bit for
-#: bit as the uninterrupted one.
-Boundary = Callable[[Callable[[], dict], int], None]
-
-
 class LyapunovRun:
     """The loop of :func:`lyapunov_spectrum`, one orthonormalisation interval at a time.
 
-    Its complete state (:meth:`capture`) is the stacked reference and companions, the
+    Its complete state (:meth:`get_state`) is the stacked reference and companions, the
     time, the intervals done, the measured local exponents, divergences and
-    observations, and the reference state at the start of measurement; :meth:`restore`
+    observations, and the reference state at the start of measurement; :meth:`set_state`
     puts it into a fresh run built with the same arguments, which then continues bit
     for bit as the uninterrupted run (the dynamics is deterministic and the random
     initial frame is drawn only at construction).  Arguments as for
@@ -469,7 +462,7 @@ class LyapunovRun:
         self.z, self.t = z, t
         self.interval += 1
 
-    def capture(self) -> dict:
+    def get_state(self) -> dict:
         """The complete state (copies): see the class docstring."""
         k = max(self.interval - self.m_transient, 0)
         out = {"z": self.z.copy(), "t": self.t, "interval": self.interval, "local": self.local[:k].copy()}
@@ -481,8 +474,8 @@ class LyapunovRun:
             out["y_start"] = self.y_start.copy()
         return out
 
-    def restore(self, state: dict) -> None:
-        """Continue from :meth:`capture` of a run with the same arguments."""
+    def set_state(self, state: dict) -> None:
+        """Continue from :meth:`get_state` of a run with the same arguments."""
         z = np.asarray(state["z"], dtype=np.float64)
         if z.shape != self.z.shape:
             raise ValueError(f"state: companions of shape {z.shape}, this run has {self.z.shape}")
@@ -508,7 +501,7 @@ class LyapunovRun:
                 self.advance()
                 bar.update(p.renorm_every)
                 if at_boundary is not None:
-                    at_boundary(self.capture, self.steps_done)
+                    at_boundary(self.get_state, self.steps_done)
 
     def spectrum(self) -> Spectrum:
         """The result of the finished run."""
@@ -556,9 +549,9 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     progress : bool
         Show a progress bar (:func:`hybrid.core.progress.progress_bar`).
     resume : dict, optional
-        :meth:`LyapunovRun.capture` of an interrupted run with the same arguments.
+        :meth:`LyapunovRun.get_state` of an interrupted run with the same arguments.
     at_boundary : Boundary, optional
-        Offered the run's state after every interval (:data:`Boundary`).
+        Offered the run's state after every interval (:data:`hybrid.core.resumable.Boundary`).
 
     Returns
     -------
@@ -567,7 +560,7 @@ def lyapunov_spectrum(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, *,
     run = LyapunovRun(rhs, y0, params, jvp=jvp, divergence=divergence, observe=observe, project=project,
                       t0=t0)
     if resume is not None:
-        run.restore(resume)
+        run.set_state(resume)
     run.run(progress, desc, at_boundary)
     return run.spectrum()
 
@@ -647,9 +640,9 @@ def offset_scan(rhs: Rhs, y0: np.ndarray, params: LyapunovParams, offsets=None, 
     rtol : float
         Window tolerance relative to the largest |exponent| found.
     resume, at_boundary
-        The scan's state, offered after every interval (:data:`Boundary`): the spectra
+        The scan's state, offered after every interval (:data:`hybrid.core.resumable.Boundary`): the spectra
         of the offsets done (``spectra``, one row each) and the run of the next one
-        (``run``, :meth:`LyapunovRun.capture`); ``resume`` continues from it.
+        (``run``, :meth:`LyapunovRun.get_state`); ``resume`` continues from it.
     """
     from dataclasses import replace
 
