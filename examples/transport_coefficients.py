@@ -32,7 +32,12 @@ Output ``--out`` (HDF5, default ``transport.h5``)::
     /mp/<quantity>_<swap_every>   a Muller-Plathe run: attrs as MullerPlathe.todict()
     /shear/<sllod|nvt>_<rate>     a planar-shear run: attrs as HomogeneousShear.todict()
 
-Finished runs are reused from ``--out`` when their settings match (``--fresh`` reruns).
+Finished runs are reused from ``--out`` when their settings match (``--fresh`` reruns).  A
+native Green-Kubo run in progress keeps its state in a checkpoint beside ``--out``
+(``OUT.<label>.ckpt.0``/``.1``) every ``--checkpoint-every`` seconds (default 300) and at
+SIGINT/SIGTERM, which stop it with exit status 130/143; the same command continues it, bit for
+bit, and refuses a checkpoint of other settings (exit 2; ``--restart`` or ``--fresh`` starts it
+over).  LAMMPS runs in progress start again.
 ``--quick`` runs everything ten times shorter with cutoffs up to 2 (a smoke test).
 
 Example::
@@ -43,6 +48,7 @@ Example::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import sys
 import time
@@ -50,6 +56,8 @@ import time
 import h5py
 import numpy as np
 
+from hybrid.commands import add_checkpoint_options, open_checkpoint
+from hybrid.core.checkpoint import CheckpointMismatch, RunInterrupted
 from hybrid.provenance import provenance
 from md import Posch, Simulation, VelocityVerlet, lattice_state
 from md.transport import nve_from_isokinetic, sample_currents
@@ -115,7 +123,16 @@ def store(f, path: str, settings: dict, attrs: dict, data: dict):
     return g
 
 
-def run_gk(f, engine: str, n: int, rho: float, kT: float, steps: int, fresh: bool, t_max: float):
+def run_gk(f, engine: str, n: int, rho: float, kT: float, steps: int, fresh: bool, t_max: float,
+           checkpoint=None):
+    """One Green-Kubo run, stored in ``f`` (or the stored one, when its settings match).
+
+    ``checkpoint(label, kind, params)`` (optional) opens the checkpoint of a native run
+    (:func:`hybrid.commands.open_checkpoint`, one per run label): the run's state (the NVE run and the currents
+    sampled so far, :func:`md.transport.sample_currents`) is saved there when due and at
+    SIGINT/SIGTERM, the next invocation continues from it bit for bit, and it is discarded
+    once the run is stored.  LAMMPS runs start again.
+    """
     label = f"{engine}_N{n}_rho{rho:.3f}_kT{kT:.3f}"
     settings = {"engine": engine, "n": n, "rho": rho, "kT_target": kT, "steps": steps, "dt": DT,
                 "sample_every": EVERY, "seed": SEED, "equil": EQUIL, "t_max": t_max}
@@ -123,18 +140,37 @@ def run_gk(f, engine: str, n: int, rho: float, kT: float, steps: int, fresh: boo
     if g is not None:
         return g
     t0 = time.perf_counter()
-    st, e_mean = nve_from_isokinetic(lattice_state(n, rho, kT, seed=SEED), Posch(), DT, EQUIL)
     if engine == "native":
+        import numba
+
+        from hybrid import __version__
+        from hybrid.core.resumable import saver
+
+        ckpt, state = (None, None) if checkpoint is None else checkpoint(
+            label, "transport-gk", {**settings, "threads": numba.get_num_threads(), "version": __version__})
+        if state is None:
+            st, e_mean = nve_from_isokinetic(lattice_state(n, rho, kT, seed=SEED), Posch(), DT, EQUIL)
+        else:  # the simulation's state replaces the lattice's
+            st, e_mean = lattice_state(n, rho, kT, seed=SEED), state["e_mean"]
+            t0 -= state["seconds"]
         sim = Simulation(st, Posch(), VelocityVerlet(DT))
-        cs = sample_currents(sim, steps // EVERY, EVERY, progress=True, desc=label)
+        hook = None if ckpt is None else saver(ckpt, lambda s: {"currents": s, "e_mean": e_mean,
+                                                                 "seconds": time.perf_counter() - t0})
+        with contextlib.nullcontext() if ckpt is None else ckpt.guard():
+            cs = sample_currents(sim, steps // EVERY, EVERY, progress=True, desc=label,
+                                 resume=None if state is None else state["currents"], at_boundary=hook)
     else:
         from hybrid.lammps.transport import nve_currents
 
+        st, e_mean = nve_from_isokinetic(lattice_state(n, rho, kT, seed=SEED), Posch(), DT, EQUIL)
         cs = nve_currents(st, Posch(), steps, EVERY, DT, progress=True)
     data, attrs = gk_record(cs, t_max)
     attrs.update({"box": np.asarray(st.box.lengths), "e_mean_isokinetic": e_mean,
                   "seconds": time.perf_counter() - t0})
-    return store(f, f"gk/{label}", settings, attrs, data)
+    g = store(f, f"gk/{label}", settings, attrs, data)
+    if engine == "native" and ckpt is not None:
+        ckpt.discard()
+    return g
 
 
 def value(g, name: str, t_cut: float) -> tuple[float, float]:
@@ -217,7 +253,27 @@ def main(argv=None) -> int:
     ap.add_argument("--png", default=None, help="plot the running integrals to this PNG")
     ap.add_argument("--eos-table", default=None,
                     help="also write the /transport group into this HDF5 file (an EOS table)")
+    add_checkpoint_options(ap)
     args = ap.parse_args(argv)
+    args.restart = args.restart or args.fresh
+    try:
+        return run(args)
+    except CheckpointMismatch as exc:  # a checkpoint of other settings: kept, never overwritten
+        print(f"transport_coefficients: error: {exc}", file=sys.stderr)
+        return 2
+    except RunInterrupted as exc:
+        print(f"transport_coefficients: stopped by signal {exc.signum}; step {exc.step} is kept in the "
+              f"checkpoint {exc.path}; the same command continues from it (--restart starts over)",
+              file=sys.stderr)
+        return 128 + exc.signum
+
+
+def run(args) -> int:
+    """Every run of the module docstring (finished ones reused from ``--out``), the table, the plot."""
+
+    def checkpoint(label: str, kind: str, params: dict):
+        return open_checkpoint(args, f"{args.out}.{label}", kind, params)
+
     scale = 10 if args.quick else 1
     steps, lsteps, gsteps, msteps, bsteps, ssteps = (s // scale for s in (
         args.steps, args.lammps_steps, args.grid_steps, args.mp_steps, args.big_steps,
@@ -234,11 +290,11 @@ def main(argv=None) -> int:
         g = runs.create_group(str(len(runs)))
         for k, v in provenance().items():
             g.attrs[k] = v
-        centre = run_gk(f, "native", 400, 1.0, 1.0, steps, args.fresh, t_max)
+        centre = run_gk(f, "native", 400, 1.0, 1.0, steps, args.fresh, t_max, checkpoint)
         print_gk(centre, "Native Green-Kubo, rho = 1, kT = 1")
         eta_c, kap_c = value(centre, "eta", args.tc_eta), value(centre, "kappa", args.tc_kappa)
         if not args.no_lammps:
-            lmp = run_gk(f, "lammps", 400, 1.0, 1.0, lsteps, args.fresh, t_max)
+            lmp = run_gk(f, "lammps", 400, 1.0, 1.0, lsteps, args.fresh, t_max, checkpoint)
             print_gk(lmp, "LAMMPS Green-Kubo (pair_style table), rho = 1, kT = 1")
             print("\nnative - LAMMPS, in combined standard errors:")
             for tc in (0.5, 1.0, 2.0):
@@ -272,7 +328,7 @@ def main(argv=None) -> int:
                 ref = (eta_c[0] + cross[0], np.hypot(eta_c[1], cross[1])) if sllod else eta_c
                 print(f"      vs GK{' + cross integral' if sllod else ''} = {ref[0]:.4f} +- "
                       f"{ref[1]:.4f}: {sigma_diff((a['eta'], a['err']), ref):+.2f} sigma")
-        big = run_gk(f, "native", 1600, 1.0, 1.0, bsteps, args.fresh, t_max)
+        big = run_gk(f, "native", 1600, 1.0, 1.0, bsteps, args.fresh, t_max, checkpoint)
         print_gk(big, "Native Green-Kubo, N = 1600 (box size)")
         shape = (len(GRID_RHO), len(GRID_KT))
         tab = {q: np.zeros(shape) for q in ("eta", "eta_bulk", "kappa")}
@@ -284,7 +340,7 @@ def main(argv=None) -> int:
         for i, rho in enumerate(GRID_RHO):
             for j, kT in enumerate(GRID_KT):
                 g = centre if (rho, kT) == (1.0, 1.0) else run_gk(f, "native", 400, rho, kT, gsteps,
-                                                                  args.fresh, t_grid)
+                                                                  args.fresh, t_grid, checkpoint)
                 for q in tab:
                     tab[q][i, j], err[q][i, j] = value(g, q, args.tc_kappa if q == "kappa" else args.tc_eta)
                 kT_meas[i, j] = g.attrs["kT"]

@@ -41,9 +41,16 @@ Engines: ``native`` (:class:`md.simulation.Simulation`) or ``lammps``
 (:func:`run_seed_lammps`: the same strip, groups, initial velocities and protocol;
 LAMMPS's own thermostat noise; no ledger).
 
+Checkpoints (``hybrid demo crack --checkpoint-every``, :func:`run_crack`): after every
+sample (and every thermalisation segment, every quasistatic strain) the state of the seeds
+begun goes to a checkpoint beside the output; the same command continues from it.  Native
+runs continue bit for bit (:class:`SeedRun`); LAMMPS runs only statistically, their bath
+noise restarting from a new seed (:func:`run_seed_lammps`).
+
 File layout ``hybrid-crack/1``::
 
-    /             attrs: layout, provenance, params (JSON), summary (JSON of the JSON keys + more)
+    /             attrs: layout, provenance, params (JSON), summary (JSON of the JSON keys + more),
+                  resumed_from_step (the checkpoint's step this invocation went on from; 0: none)
     /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int;
                   attrs eps_init, v_tip, left_midplane, ledger_rel
     /quasistatic  strain, tip_x; attr eps_plus
@@ -291,8 +298,13 @@ class SeedRun:
                           thermostat=th, crack=strip.side)
 
     def _start_loading(self) -> None:
-        """The grips start to move and the free atoms get the homogeneous velocity profile."""
+        """The grips start to move and the free atoms get the homogeneous velocity profile.
+
+        The clock restarts, so that every sample is one whole segment of the simulation
+        whatever the length of the thermalisation.
+        """
         st, strip, p = self.st, self.strip, self.p
+        st.step, st.t = 0, 0.0
         self.gap0 = _gap(st.x, strip)
         self.yc = 0.5 * (st.x[strip.top, 1].mean() + st.x[strip.bottom, 1].mean())
         self.vg = 0.5 * p.strain_rate * self.gap0
@@ -713,13 +725,14 @@ def json_summary(res: dict) -> dict:
     return {k: res["summary"][k] for k in JSON_KEYS}
 
 
-def write(path: str, res: dict, p: CrackParams, prov: dict) -> None:
+def write(path: str, res: dict, p: CrackParams, prov: dict, resumed_from: int = 0) -> None:
     import h5py
 
     with h5py.File(path, "w") as f:
         f.attrs["layout"] = "hybrid-crack/1"
         for k, v in prov.items():
             f.attrs[k] = v
+        f.attrs["resumed_from_step"] = resumed_from
         f.attrs["params"] = json.dumps(p.todict())
         f.attrs["summary"] = json.dumps(res["summary"], default=float)
         for k, r in enumerate(res["runs"]):

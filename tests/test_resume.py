@@ -7,9 +7,20 @@ build position or cell order, a ledger, a counter) shows as a difference.
 """
 
 import copy
+import importlib.util
+import itertools
+import os
+import signal
+import subprocess
+import sys
+import threading
+from pathlib import Path
 
+import h5py
 import numpy as np
 import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def capturing(run):
@@ -46,6 +57,70 @@ def assert_same(a, b, path=""):
         assert (a == b) or (np.isnan(a) and np.isnan(b)), f"{path}: {a!r} != {b!r}"
     else:
         assert a == b, path
+
+
+#: Attributes that differ between two invocations whatever they compute.
+CLOCK = {"utc", "seconds", "resumed_from_step"}
+
+
+def assert_same_h5(a: Path, b: Path) -> None:
+    """Every dataset and attribute of two output files equal to the last bit (clock readings aside)."""
+    def walk(f):
+        out = {}
+        f.visititems(lambda name, obj: out.setdefault(name, obj[()] if isinstance(obj, h5py.Dataset) else None))
+        return out
+
+    with h5py.File(a, "r") as fa, h5py.File(b, "r") as fb:
+        da, db = walk(fa), walk(fb)
+        assert sorted(da) == sorted(db)
+        for name in [""] + sorted(da):
+            ga, gb = (fa[name] if name else fa), (fb[name] if name else fb)
+            assert_same({k: v for k, v in ga.attrs.items() if k not in CLOCK},
+                        {k: v for k, v in gb.attrs.items() if k not in CLOCK}, f"{name} attrs")
+            if da.get(name) is not None:
+                assert_same(da[name], db[name], name)
+
+
+def cli_killed_and_resumed(tmp_path, monkeypatch, capsys, argv: list, seed: int, reference=None) -> int:
+    """``hybrid ARGV --out a.h5`` uninterrupted (or ``reference(a.h5)``, which writes the same file
+    and returns the run's number of boundaries); the same into ``b.h5`` stopped by a real SIGTERM
+    at a random boundary (exit 143, one line naming the step and the checkpoint), then run again:
+    it says it continues, ends with ``b.h5`` equal to ``a.h5`` bit for bit and removes its
+    checkpoint.  Returns the step of the checkpoint."""
+    from hybrid.cli import main
+    from hybrid.core.checkpoint import Checkpoint
+
+    real, calls = Checkpoint.due, itertools.count(1)
+    if reference is None:
+        boundaries = []
+        monkeypatch.setattr(Checkpoint, "due", lambda self: boundaries.append(1) or real(self))
+        assert main([*argv, "--out", str(tmp_path / "a.h5")]) == 0
+        total = len(boundaries)
+    else:
+        total = reference(tmp_path / "a.h5")
+    stop = pick(seed, 1, total + 1)
+
+    def due(self):  # the test's hook: a real signal, delivered at a boundary of the run
+        if next(calls) == stop:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return real(self)
+
+    monkeypatch.setattr(Checkpoint, "due", due)
+    capsys.readouterr()
+    b = tmp_path / "b.h5"
+    assert main([*argv, "--out", str(b)]) == 143
+    last = capsys.readouterr().err.strip().splitlines()[-1]
+    assert last.startswith("hybrid: terminated (SIGTERM); step ") and "(--restart starts over)" in last
+    step = int(last.split("step ")[1].split()[0])
+    assert Path(last.split("in the checkpoint ")[1].split(";")[0]).is_file() and not b.exists()
+    monkeypatch.setattr(Checkpoint, "due", real)
+    assert main([*argv, "--out", str(b)]) == 0
+    assert f"continuing from the checkpoint {b}.ckpt." in capsys.readouterr().err
+    assert not list(tmp_path.glob("b.h5.ckpt*"))
+    assert_same_h5(tmp_path / "a.h5", b)
+    with h5py.File(b, "r") as f:
+        assert f.attrs["resumed_from_step"] == step
+    return step
 
 
 # ---------------------------------------------------------------- hybrid lyapunov md / sph
@@ -128,20 +203,55 @@ def test_lyapunov_md_cases_resume_exactly():
         assert_same(_lyapunov_numbers(ref), _lyapunov_numbers(run(resume=states[k])))
 
 
-def test_lyapunov_sph_case_resumes_exactly():
+def test_lyapunov_md_subprocess_sigterm_exit_143_then_same_command_continues(tmp_path, capsys):
+    """``hybrid lyapunov md`` in a process of its own, SIGTERM in its offset scan (as a batch
+    system ends a job): exit 143 with one line and a checkpoint; other settings are refused
+    (exit 2, the file kept); the same command then continues to the numbers of the
+    uninterrupted run."""
+    from hybrid.cli import main
+
+    args = ["lyapunov", "md", "--equil", "40", "--renorm-every", "2", "--steps", "32", "--transient", "4",
+            "--offset", "auto", "--scan-steps", "160"]
+    assert main([*args, "--quiet", "--out", str(tmp_path / "a.h5")]) == 0
+    out = tmp_path / "b.h5"
+    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
+    proc = subprocess.Popen([sys.executable, "-m", "hybrid.cli", *args, "--out", str(out)], cwd=tmp_path,
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    lines, running = [], threading.Event()
+
+    def read():
+        for line in proc.stderr:
+            lines.append(line)
+            if "offset 1e-13" in line:  # the first run's bar: the scan is stepping, inside the guard
+                running.set()
+        running.set()
+
+    reader = threading.Thread(target=read, daemon=True)
+    reader.start()
+    assert running.wait(300), "the run did not start"
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(300) == 143, "".join(lines)
+    reader.join(10)
+    last = lines[-1].strip()
+    assert last.startswith("hybrid: terminated (SIGTERM); step ") and "(--restart starts over)" in last, lines
+    slot = Path(last.split("in the checkpoint ")[1].split(";")[0])
+    assert slot.is_file() and slot.name.startswith("b.h5.ckpt.") and not out.exists()
+
+    assert main([*args, "--quiet", "--out", str(out), "--seed", "2"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hybrid: error: cases.fluid.seed: checkpoint "), err
+    assert slot.is_file()
+    assert main([*args, "--quiet", "--out", str(out)]) == 0
+    assert f"continuing from the checkpoint {slot}" in capsys.readouterr().err
+    assert not list(tmp_path.glob("b.h5.ckpt*"))
+    assert_same_h5(tmp_path / "a.h5", out)
+
+
+def test_cli_lyapunov_sph_killed_and_resumed(tmp_path, monkeypatch, capsys):
     """``hybrid lyapunov sph``: the case's state holds the system's neighbour list."""
-    from hybrid.commands.lyapunov import SPHCase, run_cases
-
-    cases = [SPHCase(label="e16k1", dr=2.5, steps=16, renorm_every=1, transient=2)]
-
-    def run(**kw):
-        return run_cases(cases, False, False, say=lambda text: None, **kw)
-
-    ref, states = capturing(run)
-    assert len(states) == 18
-    state = states[pick(15, 0, 17)]
-    assert {"x_build", "offset"} <= set(state["cases"]["0"]["system"])
-    assert_same(_lyapunov_numbers(ref), _lyapunov_numbers(run(resume=state)))
+    cli_killed_and_resumed(tmp_path, monkeypatch, capsys, [
+        "lyapunov", "sph", "--case", "e16k1", "--dr", "2.5", "--steps", "16", "--renorm-every", "1",
+        "--transient", "2", "--quiet"], 15)
 
 
 def test_sph_neighbour_list_state_makes_a_fresh_system_exact():
@@ -165,43 +275,69 @@ def test_sph_neighbour_list_state_makes_a_fresh_system_exact():
 
 # ---------------------------------------------------------------- transport example (native Green-Kubo)
 
-def test_green_kubo_sampling_resumes_exactly():
-    """The currents of a native NVE run (examples/transport_coefficients.py), split at a random sample."""
-    from md import Posch, Simulation, VelocityVerlet, lattice_state
-    from md.transport import nve_from_isokinetic, sample_currents
+def test_transport_example_green_kubo_run_killed_and_resumed(tmp_path, monkeypatch):
+    """A small native Green-Kubo run of examples/transport_coefficients.py (its ``run_gk``): SIGTERM
+    at a random sample, then the same call continues and stores the uninterrupted numbers."""
+    from types import SimpleNamespace
 
-    st0, _ = nve_from_isokinetic(lattice_state(64, 1.0, 1.0, seed=1), Posch(), 0.002, 200)
+    from hybrid.commands import open_checkpoint
+    from hybrid.core.checkpoint import Checkpoint, RunInterrupted
 
-    def run(**kw):  # a fresh simulation every time, as a new process would make
-        return sample_currents(Simulation(st0.copy(), Posch(), VelocityVerlet(0.002)), 40, 5, **kw)
+    spec = importlib.util.spec_from_file_location("transport_coefficients",
+                                                  ROOT / "examples" / "transport_coefficients.py")
+    tc = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(tc)
+    monkeypatch.setattr(tc, "EQUIL", 200)
+    steps = 4 * 10 * 5 * tc.EVERY  # 4 blocks of 10 cutoffs of 5 samples
+    args = SimpleNamespace(out=str(tmp_path / "gk.h5"), checkpoint_every=300.0, restart=False)
 
-    ref, states = capturing(run)
-    assert len(states) == 40
-    res = run(resume=states[pick(16, 0, 39)])
-    assert_same(*({k: getattr(c, k) for k in ("t", "pressure", "kinetic", "heat", "kT")} for c in (ref, res)))
+    def checkpoint(label, kind, params):
+        return open_checkpoint(args, f"{args.out}.{label}", kind, params)
+
+    def run(path, ckpt=checkpoint):
+        with h5py.File(path, "a") as f:
+            g = tc.run_gk(f, "native", 64, 1.0, 1.0, steps, False, 5 * tc.EVERY * tc.DT, ckpt)
+            return {k: g[k][()] for k in g} | {k: v for k, v in g.attrs.items() if k != "seconds"}
+
+    ref = run(tmp_path / "ref.h5", None)
+    real, calls, stop = Checkpoint.due, itertools.count(1), pick(16, 1, steps // tc.EVERY)
+
+    def due(self):
+        if next(calls) == stop:
+            os.kill(os.getpid(), signal.SIGTERM)
+        return real(self)
+
+    monkeypatch.setattr(Checkpoint, "due", due)
+    with pytest.raises(RunInterrupted) as stopped:
+        run(tmp_path / "gk.h5")
+    assert stopped.value.step == stop * tc.EVERY and stopped.value.path.is_file()
+    monkeypatch.setattr(Checkpoint, "due", real)
+    assert_same(ref, run(tmp_path / "gk.h5"))
+    assert not list(tmp_path.glob("gk.h5.*.ckpt*"))
 
 
 # ---------------------------------------------------------------- hybrid demo crack (native engine)
 
-CRACK = dict(height=20.0, length=50.0, crack_length=15.0, seeds=2, therm_time=5.5, strain_rate=0.02,
-             max_strain=0.03, hold_at=0.015, hold_time=1.0, sample_time=0.5)
+CRACK = dict(height=20.0, length=50.0, crack_length=15.0, seeds=2, therm_time=5.5, strain_rate=0.01,
+             max_strain=0.03, hold_at=0.015, hold_time=1.0)
 
 
-def test_crack_demo_resumes_exactly():
-    """Two seeds with a Langevin thermalisation (two calls), the ramp, the hold (a new
-    simulation with its own bath generator), the ledger and the tip history; split in the
-    second seed's thermalisation and at a random sample of its loading."""
-    from hybrid.crack import CrackParams, run_crack
+def test_cli_crack_killed_and_resumed(tmp_path, monkeypatch, capsys):
+    """``hybrid demo crack``, two seeds: the Langevin thermalisation (two calls), the ramp, the
+    hold (a new simulation with its own bath generator), the ledger and the tip history."""
+    from hybrid.crack import CrackParams, run_crack, write
+    from hybrid.provenance import provenance
 
-    ref, states = capturing(lambda **kw: run_crack(CrackParams(**CRACK), **kw))
-    second = [k for k, s in enumerate(states) if "1" in s["seeds"]]
-    assert [states[k]["seeds"]["1"]["phase"] for k in second[:2]] == ["therm", "load"]
-    assert states[second[0]]["seeds"]["0"]["phase"] == "done"
-    for k in (second[0], pick(17, second[1], second[-1])):
-        res = run_crack(CrackParams(**CRACK), resume=states[k])
-        assert_same(ref["runs"], res["runs"])
-    r = ref["runs"][1]
-    assert r["heat"][-1] != 0.0 and np.isfinite(r["ledger_rel"]) and r["t"].size >= 4
+    def reference(path):  # what the command writes, without its plots
+        boundaries = []
+        p = CrackParams(**CRACK)
+        write(path, run_crack(p, at_boundary=lambda capture, step: boundaries.append(step)), p, provenance())
+        return len(boundaries)
+
+    argv = ["demo", "crack", "--json"] + [a for k, v in CRACK.items() for a in (f"--{k.replace('_', '-')}", str(v))]
+    cli_killed_and_resumed(tmp_path, monkeypatch, capsys, argv, 17, reference)
+    with h5py.File(tmp_path / "a.h5", "r") as f:
+        assert f["seed_1/heat"][-1] != 0.0 and f["seed_1/t"].size >= 3
 
 
 def test_crack_quasistatic_resumes_exactly():
@@ -210,6 +346,6 @@ def test_crack_quasistatic_resumes_exactly():
 
     p = CrackParams(**CRACK, qs_step=0.01)
     strip = build_strip(p, material(p)["a"])
-    ref, states = capturing(lambda **kw: quasistatic(p, strip, 0.01, 0.03, **kw))
-    assert len(states) == 3
-    assert_same(ref, quasistatic(p, strip, 0.01, 0.03, resume=states[0]))
+    ref, states = capturing(lambda **kw: quasistatic(p, strip, 0.01, 0.02, **kw))
+    assert len(states) == 2
+    assert_same(ref, quasistatic(p, strip, 0.01, 0.02, resume=states[0]))

@@ -25,7 +25,9 @@ File layout ``hybrid-coupled/1``::
 Checkpoints: the coupled demos keep their whole state in ``OUT.ckpt.0``/``.1`` beside
 ``--out`` (:mod:`hybrid.core.checkpoint`), every ``--checkpoint-every`` seconds and at
 SIGINT/SIGTERM; the same command continues from it to the same numbers, bit for bit at the
-same thread count.  The file is removed once the output is written.
+same thread count.  The file is removed once the output is written.  ``crack`` does the same
+at every sample of its loading runs (:func:`hybrid.crack.run_crack`): bit for bit with the
+native engine, statistically with LAMMPS.
 
 The edge-force fit takes about 20 s.  It is cached as JSON under ``--cache``
 (default ``$XDG_CACHE_HOME/hybrid`` or ``~/.cache/hybrid``), keyed by its settings.
@@ -105,7 +107,9 @@ def _crack_parser(dsub) -> None:
     c.add_argument("--dt", type=float, default=d.dt, help=f"time step (default {d.dt:g})")
     c.add_argument("--therm-time", type=float, default=d.therm_time,
                    help=f"Langevin thermalisation before loading (default {d.therm_time:g})")
-    c.add_argument("--engine", default=d.engine, help="native or lammps (default native)")
+    c.add_argument("--engine", default=d.engine,
+                   help="native or lammps (default native); a checkpointed native run continues bit for "
+                        "bit, a LAMMPS one only statistically (its bath noise restarts from a new seed)")
     c.add_argument("--quasistatic", action="store_true",
                    help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
     c.add_argument("--qs-step", type=float, default=d.qs_step,
@@ -114,12 +118,17 @@ def _crack_parser(dsub) -> None:
     c.add_argument("--out", default="crack.h5", help="HDF5 output (default crack.h5)")
     c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
     c.add_argument("--xyz", default=None, help="extxyz of the last frames (default: --out with .xyz)")
+    add_checkpoint_options(c)
     c.set_defaults(handler=crack_command)
 
 
 def crack_command(args: argparse.Namespace) -> int:
     import time
 
+    import numba
+
+    from hybrid import __version__
+    from hybrid.core.resumable import saver
     from hybrid.crack import CrackParams, json_summary, plot, run_crack, write, write_xyz
     from hybrid.provenance import provenance
 
@@ -132,12 +141,18 @@ def crack_command(args: argparse.Namespace) -> int:
         raise ValueError(f"out: directory of {args.out} does not exist")
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
     t0 = time.time()
-    res = run_crack(p, args.quasistatic, progress=not args.json, say=say)
+    ckpt, state = open_checkpoint(args, args.out, "crack", {
+        "crack": p.todict(), "quasistatic": args.quasistatic, "threads": numba.get_num_threads(),
+        "version": __version__})
+    with ckpt.guard():
+        res = run_crack(p, args.quasistatic, progress=not args.json, say=say, resume=state,
+                        at_boundary=saver(ckpt))
     png = args.png or str(Path(args.out).with_suffix(".png"))
     xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
-    write(args.out, res, p, provenance())
+    write(args.out, res, p, provenance(), 0 if state is None else ckpt.step)
     plot(res, png)
     write_xyz(xyz, res)
+    ckpt.discard()
     s = res["summary"]
     if args.json:
         print(json.dumps(json_summary(res)))

@@ -14,7 +14,9 @@ each case, and write every case to one HDF5 file and one PNG (exponent
 File layout ``hybrid-lyapunov/1`` (h5py, reduced units)::
 
     /                       attrs: layout, and the provenance of the run: utc, command_line,
-                            hybrid, git_revision, python, numpy, numba, h5py, hdf5, lammps, platform
+                            hybrid, git_revision, python, numpy, numba, h5py, hdf5, lammps, platform;
+                            resumed_from_step (the checkpoint's step this invocation went on from;
+                            0: it ran from the start)
     /cases/<label>          attrs: the case settings (system = "md" or "sph", label, title, steps,
                             transient, dt, renorm_every, offset, seed, scan_steps; md: n, rho, kT, equil,
                             isokinetic; sph: internal, kinetic, dr, kernel), dim, T, total,
@@ -319,7 +321,8 @@ def format_case(res: CaseResult) -> str:
     return "\n".join(lines)
 
 
-def write_h5(path: str, results: list[CaseResult], command_line: str | None = None) -> None:
+def write_h5(path: str, results: list[CaseResult], command_line: str | None = None,
+             resumed_from: int = 0) -> None:
     """Write every case to ``path`` (layout in the module docstring)."""
     import h5py
 
@@ -329,6 +332,7 @@ def write_h5(path: str, results: list[CaseResult], command_line: str | None = No
         f.attrs["layout"] = LAYOUT
         for k, v in provenance(command_line).items():
             f.attrs[k] = v
+        f.attrs["resumed_from_step"] = resumed_from
         for res in results:
             g = f.create_group(f"cases/{res.case.label}")
             for k, v in {**res.case.todict(), **res.summary}.items():
@@ -488,8 +492,8 @@ def _check_outputs(args) -> None:
     check_output(_png(args), "--png")
 
 
-def _finish(args, results: list[CaseResult]) -> int:
-    write_h5(args.out, results)
+def _finish(args, results: list[CaseResult], resumed_from: int = 0) -> int:
+    write_h5(args.out, results, resumed_from=resumed_from)
     png = _png(args)
     plot_spectra([r.plot_case() for r in results], png)
     print(f"wrote {args.out} and {png}")
@@ -506,7 +510,7 @@ def _run(args, kind: str, cases: list, scan_offsets: bool) -> int:
     ckpt, state = open_checkpoint(args, args.out, kind, params)
     with ckpt.guard():
         results = run_cases(cases, scan_offsets, not args.quiet, resume=state, at_boundary=saver(ckpt))
-    rc = _finish(args, results)
+    rc = _finish(args, results, 0 if state is None else ckpt.step)
     ckpt.discard()
     return rc
 
