@@ -177,14 +177,13 @@ class CaseResult:
 
 def _stage(at_boundary, t0: float, wrap, steps_before: int = 0):
     """A :data:`hybrid.core.resumable.Boundary` for one stage of a case: it offers the case's
-    state, ``wrap(stage state)`` plus the seconds spent so far and the case's steps done
-    (``steps_before`` those of the stages before), to ``at_boundary``."""
+    state, ``wrap(stage state)`` plus the seconds spent so far, to ``at_boundary``, at the
+    case's step (``steps_before``: those of the stages before)."""
     if at_boundary is None:
         return None
 
     def hook(capture, step):
-        at_boundary(lambda: {**wrap(capture()), "seconds": time.perf_counter() - t0,
-                             "step": steps_before + step}, steps_before + step)
+        at_boundary(lambda: {**wrap(capture()), "seconds": time.perf_counter() - t0}, steps_before + step)
 
     return hook
 
