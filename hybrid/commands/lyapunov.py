@@ -14,9 +14,11 @@ each case, and write every case to one HDF5 file and one PNG (exponent
 File layout ``hybrid-lyapunov/1`` (h5py, reduced units)::
 
     /                       attrs: layout, and the provenance of the run: utc, command_line,
-                            hybrid, git_revision, python, numpy, numba, h5py, hdf5, lammps, platform
+                            hybrid, git_revision, python, numpy, numba, h5py, hdf5, lammps, platform;
+                            resumed_from_step (the checkpoint's step this invocation went on from;
+                            0: it ran from the start)
     /cases/<label>          attrs: the case settings (system = "md" or "sph", label, title, steps,
-                            transient, dt, renorm_every, offset, seed; md: n, rho, kT, equil,
+                            transient, dt, renorm_every, offset, seed, scan_steps; md: n, rho, kT, equil,
                             isokinetic; sph: internal, kinetic, dr, kernel), dim, T, total,
                             total_err, near_zero (1-based indices), gap, E_drift (per particle),
                             seconds, report (the text report); md: kT_mean, kT_err, psi6_mean,
@@ -31,15 +33,25 @@ File layout ``hybrid-lyapunov/1`` (h5py, reduced units)::
         divergence                        (m,)   interval-mean phase-space divergence (if any)
         offset_scan/                      (with --offset auto) offsets, spectra, deltas; attrs
                                           window, chosen, tol
+
+Checkpoints: every ``--checkpoint-every`` seconds (default 300) and at SIGINT/SIGTERM, at the
+end of an orthonormalisation interval, the state of every case begun (companions, time,
+local exponents and observations so far, the offset scan's spectra, the SPH system's
+neighbour list) goes to ``OUT.ckpt.0``/``.1`` beside ``--out`` (:mod:`hybrid.core.checkpoint`);
+the same command continues from it to the same numbers, bit for bit, and removes it once the
+output is written.  ``--restart`` starts over; other settings are refused.
 """
 
 from __future__ import annotations
 
 import argparse
+import copy
 import time
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from hybrid.commands import add_checkpoint_options, open_checkpoint
 
 LAYOUT = "hybrid-lyapunov/1"
 
@@ -63,6 +75,7 @@ class MDCase:
     offset: float = 1e-7
     seed: int = 1
     isokinetic: bool = False
+    scan_steps: int = 1000
     system: str = "md"
 
     def __post_init__(self):
@@ -72,6 +85,7 @@ class MDCase:
             ("kT", np.isfinite(self.kT) and self.kT > 0, "> 0"),
             ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.02, "in (0, 0.02]"),
             ("equil", self.equil >= 20, ">= 20"),
+            ("scan_steps", self.scan_steps >= 1, ">= 1"),
             ("label", self.label.isidentifier(), "a name of letters, digits and _"),
         ]
         for name, ok, allowed in checks:
@@ -109,6 +123,7 @@ class SPHCase:
     renorm_every: int = 2
     offset: float = 1e-7
     seed: int = 1
+    scan_steps: int = 100
     system: str = "sph"
 
     def __post_init__(self):
@@ -120,6 +135,7 @@ class SPHCase:
             ("dr", np.isfinite(self.dr) and self.dr > 0, "> 0"),
             ("kernel", str(self.kernel).lower() in NAMES, f"one of {', '.join(NAMES)}"),
             ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.2, "in (0, 0.2]"),
+            ("scan_steps", self.scan_steps >= 1, ">= 1"),
             ("label", self.label.isidentifier(), "a name of letters, digits and _"),
         ]
         for name, ok, allowed in checks:
@@ -144,47 +160,89 @@ SPH_CASES = {"e16k1": (16.0, 1.0), "e1k16": (1.0, 16.0)}
 
 @dataclass(frozen=True, eq=False)
 class CaseResult:
-    """A finished case: settings, spectrum, summary numbers, observation names, optional offset scan."""
+    """A finished case: settings, spectrum, summary numbers, observation names, optional offset
+    scan, and the case's final state (``state``: resuming from it rebuilds this result)."""
 
     case: MDCase | SPHCase
     spectrum: object
     summary: dict
     columns: tuple
     scan: object = None
+    state: dict | None = None
 
     def plot_case(self) -> dict:
         """What :func:`plot_spectra` needs: the case's fields, title, exponents and errors."""
         return {**self.case.todict(), "exponents": self.spectrum.exponents, "errors": self.spectrum.errors}
 
 
-def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False) -> CaseResult:
-    """Equilibrate, optionally choose the offset by :func:`offset_scan`, and measure the spectrum."""
+def _stage(at_boundary, t0: float, wrap, steps_before: int = 0):
+    """A :data:`hybrid.core.resumable.Boundary` for one stage of a case: it offers the case's
+    state, ``wrap(stage state)`` plus the seconds spent so far, to ``at_boundary``, at the
+    case's step (``steps_before``: those of the stages before)."""
+    if at_boundary is None:
+        return None
+
+    def hook(capture, step):
+        at_boundary(lambda: {**wrap(capture()), "seconds": time.perf_counter() - t0}, steps_before + step)
+
+    return hook
+
+
+def _spectrum_stage(rhs, y0, case, scan_offsets, progress, resume, at_boundary, t0, extra=dict, **kw):
+    """The stages every case shares: the optional offset scan, then the spectrum.
+
+    ``resume`` is the case's state (``scan``: the scan's, ``run``: the spectrum run's);
+    ``extra()`` adds the state of the system the stages drive (the SPH neighbour list).
+    Returns the case with its chosen offset, the spectrum, the scan and the final state.
+    """
     from dataclasses import replace
 
-    from hybrid.core.lyapunov import lyapunov_spectrum, offset_scan
+    from hybrid.core.lyapunov import LyapunovRun, offset_scan
+
+    scan, scan_state, scan_steps = None, {}, 0
+    if scan_offsets:
+        short = replace(case.lyapunov_params(), steps=max(case.scan_steps // case.renorm_every, 16)
+                        * case.renorm_every, transient=0)
+        scan = offset_scan(rhs, y0, short, progress=progress, resume=resume.get("scan"),
+                           at_boundary=_stage(at_boundary, t0, lambda s: {"scan": s, **extra()}))
+        case = replace(case, offset=scan.chosen)
+        scan_state = {"scan": {"spectra": scan.spectra}}
+        scan_steps = scan.offsets.size * short.steps
+    run = LyapunovRun(rhs, y0, case.lyapunov_params(), **kw)
+    if "run" in resume:
+        run.set_state(resume["run"])
+    wrap = lambda s: {**scan_state, "run": s, **extra()}
+    run.run(progress, f"lyapunov {case.label}", _stage(at_boundary, t0, wrap, scan_steps))
+    final = copy.deepcopy({**wrap(run.get_state()), "seconds": time.perf_counter() - t0})  # no live arrays
+    return case, run.spectrum(), scan, final
+
+
+def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False, resume: dict | None = None,
+                at_boundary=None) -> CaseResult:
+    """Equilibrate, optionally choose the offset by :func:`offset_scan`, and measure the spectrum.
+
+    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the case's state
+    after every interval of the scan and of the spectrum; ``resume`` continues from one
+    (the equilibration is deterministic and repeated).
+    """
     from hybrid.core.stats import block_average
     from md.ode import MDODE, posch_system
 
-    t0 = time.perf_counter()
+    resume = resume or {}
+    t0 = time.perf_counter() - resume.get("seconds", 0.0)
     ode, y0 = posch_system(case.n, case.rho, case.kT, case.seed, case.equil, case.dt)
     if case.isokinetic:
         ode = MDODE(ode.potential, ode.box, ode.m, isokinetic=True)
         ode.unpack(y0)[1][:] *= np.sqrt(case.n * case.kT / ode.energies(y0)[0][0])  # K = N kT (2D)
-    scan = None
-    if scan_offsets:
-        short = replace(case.lyapunov_params(), steps=max(1000 // case.renorm_every, 16) * case.renorm_every,
-                        transient=0)
-        scan = offset_scan(ode.rhs, y0, short, progress=progress)
-        case = replace(case, offset=scan.chosen)
     q0 = ode.unpack(y0)[0].copy()
 
     def observe(t, y):
         msd = np.mean(np.sum((ode.unpack(y)[0] - q0) ** 2, axis=1))
         return np.concatenate([ode.observe(t, y), [ode.psi6(y), msd]])
 
-    spec = lyapunov_spectrum(ode.rhs, y0, case.lyapunov_params(), observe=observe,
-                             divergence=ode.divergence if case.isokinetic else None,
-                             progress=progress, desc=f"lyapunov {case.label}")
+    case, spec, scan, state = _spectrum_stage(ode.rhs, y0, case, scan_offsets, progress, resume, at_boundary, t0,
+                                              observe=observe,
+                                              divergence=ode.divergence if case.isokinetic else None)
     obs = spec.observations
     kin, pot = obs[:, 0], obs[:, 1]
     e0 = float(np.sum(ode.energies(y0)))
@@ -194,39 +252,39 @@ def run_md_case(case: MDCase, scan_offsets: bool = False, progress: bool = False
     summary = {"dim": spec.dim, "T": float(spec.t[-1]), "total": tot.mean, "total_err": tot.err,
                "near_zero": (nz + 1).tolist(), "gap": gap, "kT_mean": kt.mean, "kT_err": kt.err,
                "E_drift": float((kin[-1] + pot[-1] - e0) / case.n), "psi6_mean": float(obs[:, -2].mean()),
-               "msd_final": float(obs[-1, -1]), "seconds": time.perf_counter() - t0,
+               "msd_final": float(obs[-1, -1]), "seconds": state["seconds"],
                "report": spec.report(expected_total=None if case.isokinetic else 0.0)}
     c = spec.contraction()
     if c is not None:
         summary["contraction"], summary["contraction_err"] = c.mean, c.err
-    return CaseResult(case, spec, summary, ("K", "U", "Px", "Py", "psi6", "msd"), scan)
+    return CaseResult(case, spec, summary, ("K", "U", "Px", "Py", "psi6", "msd"), scan, state)
 
 
-def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = False) -> CaseResult:
-    """The SPH spectrum of one Figure-5 case, with the exact-sum and entropy checks of :mod:`sph.ode`."""
-    from dataclasses import replace
+def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = False, resume: dict | None = None,
+                 at_boundary=None) -> CaseResult:
+    """The SPH spectrum of one Figure-5 case, with the exact-sum and entropy checks of :mod:`sph.ode`.
 
-    from hybrid.core.lyapunov import lyapunov_spectrum, offset_scan
+    ``resume``, ``at_boundary``: as for :func:`run_md_case`; the case's state includes the
+    state of the system (:meth:`sph.SPHSystem.get_state`: its neighbour list's build position
+    and cell order, which the sums depend on in their last bits).
+    """
     from sph.ode import divergence, entropies, paper_gas
 
-    t0 = time.perf_counter()
+    resume = resume or {}
+    t0 = time.perf_counter() - resume.get("seconds", 0.0)
     system, y0 = paper_gas(case.dr, case.internal, case.kinetic, case.seed, case.kernel)
-    scan = None
-    if scan_offsets:
-        short = replace(case.lyapunov_params(), steps=max(100 // case.renorm_every, 16) * case.renorm_every,
-                        transient=0)
-        scan = offset_scan(system.rhs, y0, short, progress=progress)
-        case = replace(case, offset=scan.chosen)
-    s0 = entropies(system, y0)
+    s0 = entropies(system, y0)  # on the fresh system, before any stage: the same on resume
+    if "system" in resume:
+        system.set_state(resume["system"])
 
     def observe(t, y):
         tot = system.totals(y)
         return np.concatenate([[tot["kinetic"], tot["internal"]], tot["momentum"],
                                [np.abs(entropies(system, y) / s0 - 1).max()]])
 
-    spec = lyapunov_spectrum(system.rhs, y0, case.lyapunov_params(), observe=observe,
-                             divergence=lambda t, y: divergence(system, y), progress=progress,
-                             desc=f"lyapunov {case.label}")
+    case, spec, scan, state = _spectrum_stage(system.rhs, y0, case, scan_offsets, progress, resume, at_boundary,
+                                              t0, extra=lambda: {"system": system.get_state()},
+                                              observe=observe, divergence=lambda t, y: divergence(system, y))
     obs = spec.observations
     nz, gap = spec.near_zero()
     tot, c = spec.total(), spec.contraction()
@@ -234,12 +292,12 @@ def run_sph_case(case: SPHCase, scan_offsets: bool = False, progress: bool = Fal
                "contraction": c.mean, "contraction_err": c.err,
                "near_zero": (nz + 1).tolist(), "gap": gap,
                "E_drift": float((obs[-1, 0] + obs[-1, 1] - case.internal - case.kinetic) / 16),
-               "entropy_drift": float(obs[:, -1].max()), "seconds": time.perf_counter() - t0,
+               "entropy_drift": float(obs[:, -1].max()), "seconds": state["seconds"],
                "report": spec.report(),
                # the exact sum over the measured span: sum_i ln(rho_i(end)/rho_i(start)) / T
                "total_exact": float(np.log(system.fields(spec.y_final).rho / system.fields(spec.y_start).rho)
                                     .sum() / spec.t[-1])}
-    return CaseResult(case, spec, summary, ("K", "E_internal", "Px", "Py", "max_rel_entropy_change"), scan)
+    return CaseResult(case, spec, summary, ("K", "E_internal", "Px", "Py", "max_rel_entropy_change"), scan, state)
 
 
 def format_case(res: CaseResult) -> str:
@@ -262,7 +320,8 @@ def format_case(res: CaseResult) -> str:
     return "\n".join(lines)
 
 
-def write_h5(path: str, results: list[CaseResult], command_line: str | None = None) -> None:
+def write_h5(path: str, results: list[CaseResult], command_line: str | None = None,
+             resumed_from: int = 0) -> None:
     """Write every case to ``path`` (layout in the module docstring)."""
     import h5py
 
@@ -272,6 +331,7 @@ def write_h5(path: str, results: list[CaseResult], command_line: str | None = No
         f.attrs["layout"] = LAYOUT
         for k, v in provenance(command_line).items():
             f.attrs[k] = v
+        f.attrs["resumed_from_step"] = resumed_from
         for res in results:
             g = f.create_group(f"cases/{res.case.label}")
             for k, v in {**res.case.todict(), **res.summary}.items():
@@ -350,7 +410,7 @@ def plot_spectra(cases: list[dict], png: str, title: str | None = None, normalis
     plt.close(fig)
 
 
-def _add_common(p, steps: int, transient: int, dt: float, renorm: int) -> None:
+def _add_common(p, steps: int, transient: int, dt: float, renorm: int, scan_steps: int) -> None:
     p.add_argument("--steps", type=int, default=steps, help=f"measured RK4 steps (default {steps})")
     p.add_argument("--transient", type=int, default=transient,
                    help=f"steps before measuring, for the frame to align (default {transient})")
@@ -359,10 +419,13 @@ def _add_common(p, steps: int, transient: int, dt: float, renorm: int) -> None:
                    help=f"steps between Gram-Schmidt orthonormalisations (default {renorm})")
     p.add_argument("--offset", default="1e-7",
                    help="satellite offset length, or 'auto' to choose it by an offset scan (default 1e-7)")
+    p.add_argument("--scan-steps", type=int, default=scan_steps,
+                   help=f"steps of each of the 13 runs of the offset scan (default {scan_steps})")
     p.add_argument("--seed", type=int, default=1, help="seed of the initial velocities and frame (default 1)")
     p.add_argument("--out", required=True, help="HDF5 output file (spectrum.h5)")
     p.add_argument("--png", default=None, help="figure (default: OUT with .png)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_checkpoint_options(p)
 
 
 def register(sub) -> None:
@@ -383,7 +446,7 @@ def register(sub) -> None:
                     help="isokinetic equilibration steps; U is averaged over the second half (default 20000)")
     md.add_argument("--isokinetic", action="store_true",
                     help="Gaussian isokinetic dynamics (K = N kT) instead of Newtonian")
-    _add_common(md, 20_000, 2_000, 0.005, 10)
+    _add_common(md, 20_000, 2_000, 0.005, 10, MDCase.scan_steps)
     md.set_defaults(handler=md_command)
 
     sph = lsub.add_parser("sph", help="16-particle periodic SPH ideal gas, Lucy weight function (Figure 5)")
@@ -392,7 +455,7 @@ def register(sub) -> None:
     sph.add_argument("--dr", type=float, nargs="+", default=[2.5],
                      help="weight-function range(s), one case each (default 2.5)")
     sph.add_argument("--kernel", default="lucy", help="weight function: lucy, monaghan or cusp (default lucy)")
-    _add_common(sph, 1_000, 100, 0.1, 2)
+    _add_common(sph, 1_000, 100, 0.1, 2, SPHCase.scan_steps)
     sph.set_defaults(handler=sph_command)
 
     plot = lsub.add_parser("plot", help="draw the spectra of one or more files on one plot")
@@ -428,12 +491,50 @@ def _check_outputs(args) -> None:
     check_output(_png(args), "--png")
 
 
-def _finish(args, results: list[CaseResult]) -> int:
-    write_h5(args.out, results)
+def _finish(args, results: list[CaseResult], resumed_from: int = 0) -> int:
+    write_h5(args.out, results, resumed_from=resumed_from)
     png = _png(args)
     plot_spectra([r.plot_case() for r in results], png)
     print(f"wrote {args.out} and {png}")
     return 0
+
+
+def _run(args, kind: str, cases: list, scan_offsets: bool) -> int:
+    """Run the cases under the checkpoint of ``--out`` (module docstring), then write the output."""
+    from hybrid import __version__
+    from hybrid.core.resumable import saver
+
+    _check_outputs(args)
+    params = {"cases": {c.label: c.todict() for c in cases}, "offset_auto": scan_offsets, "version": __version__}
+    ckpt, state = open_checkpoint(args, args.out, kind, params)
+    with ckpt.guard():
+        results = run_cases(cases, scan_offsets, not args.quiet, resume=state, at_boundary=saver(ckpt))
+    rc = _finish(args, results, 0 if state is None else ckpt.step)
+    ckpt.discard()
+    return rc
+
+
+def run_cases(cases: list, scan_offsets: bool, progress: bool, resume: dict | None = None, at_boundary=None,
+              say=lambda text: print(text, flush=True)) -> list[CaseResult]:
+    """Run the cases in order, printing each one's block (:func:`format_case`) as it ends.
+
+    The state offered to ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is
+    ``{"cases": {"0": ..., "1": ...}}``: the final state of every finished case and the
+    state of the one running; ``resume`` continues from it (finished cases are rebuilt
+    from their final states without running again).
+    """
+    begun = dict((resume or {}).get("cases", {}))
+    results: list[CaseResult] = []
+    for k, case in enumerate(cases):
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step, k=k):
+                at_boundary(lambda: {"cases": {**{str(j): r.state for j, r in enumerate(results)},
+                                               str(k): capture()}}, step)
+        runner = run_md_case if case.system == "md" else run_sph_case
+        results.append(runner(case, scan_offsets, progress, begun.get(str(k)), hook))
+        say(format_case(results[-1]))
+    return results
 
 
 def md_command(args: argparse.Namespace) -> int:
@@ -446,13 +547,9 @@ def md_command(args: argparse.Namespace) -> int:
     cases = [MDCase(label=state, n=args.n, rho=STATES[state]["rho"] if args.rho is None else args.rho,
                     kT=STATES[state]["kT"] if args.kT is None else args.kT, steps=args.steps,
                     transient=args.transient, equil=args.equil, dt=args.dt, renorm_every=args.renorm_every,
-                    offset=offset, seed=args.seed, isokinetic=args.isokinetic) for state in args.state]
-    _check_outputs(args)
-    results = []
-    for case in cases:
-        results.append(run_md_case(case, scan_offsets=auto, progress=not args.quiet))
-        print(format_case(results[-1]), flush=True)
-    return _finish(args, results)
+                    offset=offset, seed=args.seed, isokinetic=args.isokinetic, scan_steps=args.scan_steps)
+             for state in args.state]
+    return _run(args, "lyapunov-md", cases, auto)
 
 
 def sph_command(args: argparse.Namespace) -> int:
@@ -460,13 +557,8 @@ def sph_command(args: argparse.Namespace) -> int:
     cases = [SPHCase(label=f"{name}_dr{dr:g}".replace(".", "p"), internal=SPH_CASES[name][0],
                      kinetic=SPH_CASES[name][1], dr=dr, kernel=args.kernel, steps=args.steps,
                      transient=args.transient, dt=args.dt, renorm_every=args.renorm_every, offset=offset,
-                     seed=args.seed) for name in args.case for dr in args.dr]
-    _check_outputs(args)
-    results = []
-    for case in cases:
-        results.append(run_sph_case(case, scan_offsets=auto, progress=not args.quiet))
-        print(format_case(results[-1]), flush=True)
-    return _finish(args, results)
+                     seed=args.seed, scan_steps=args.scan_steps) for name in args.case for dr in args.dr]
+    return _run(args, "lyapunov-sph", cases, auto)
 
 
 def plot_command(args: argparse.Namespace) -> int:
