@@ -21,7 +21,42 @@ and a uniform fluid at the wall temperature is in exact mechanical equilibrium
 (fluid accelerations 2e-16 with Lucy's function at dr = 2.5 spacings, against
 6e-4 with the minimum of ``ceil(dr/spacing)`` rows, whose wall particles see
 densities down to 0.99).
+
+Where is the wall?  With these *fixed* values (the paper's rule, ``SPHParams(walls=
+'fixed')``) a fluid particle sees the whole wall block at the wall's velocity and
+temperature, as if the wall surface sat inside the block: a Couette flow or a
+conduction profile fitted to the interior meets the wall values about one spacing
+behind the surface (1.03 spacings for Lucy's function at dr = 2.5 spacings), which
+costs 2-4 % of the wall speed in a 64-spacing channel.  The *extrapolated* rule
+(``walls='extrapolated'``, Morris, Fox and Zhu 1997, section 3.2) puts the wall values
+on the wall's geometric surface: in the pair of a fluid particle ``a`` at distance
+:math:`d_a` in front of the surface and a wall particle ``B`` at depth :math:`d_B`
+behind it, ``B`` carries the linear continuation of ``a``'s field through the wall
+value, :math:`v_B = u_w - (d_B/d_a)(v_a - u_w)`, so the pair's differences are
+
+.. math:: \mathbf v_a - \mathbf v_B = \beta_{aB}(\mathbf v_a - \mathbf u_w),\qquad
+          T_a - T_B = \beta_{aB}(T_a - T_w),\qquad
+          \beta_{aB} = \min\big(\beta_\max,\ 1 + d_B/d_a\big)
+
+(:func:`wall_factors`; ``u_w`` and ``T_w`` are the wall particle's programmed velocity
+and temperature).  A field linear in the distance from the wall with the wall value on
+the surface is then continued exactly into the wall, and a fluid particle with a full
+range of neighbours feels no viscous force and no heat flux divergence from it.  The
+factor enters the difference terms that are linear in them: the one-step pair
+viscosity (:mod:`sph.viscosity`; its heating :math:`\beta` times the pair's, the
+fluid's half of the power :math:`-\beta(\mathbf v_a - \mathbf u_w)\cdot\mathbf F`
+the pair dissipates, the other half going to the wall) and the conduction sum.  The
+pressure forces, the compression work and the summation density keep the particles'
+true positions and velocities.  ``beta_max`` only guards a fluid particle that comes
+very close to the surface (:math:`\beta \to dr/d_a`); Morris, Fox and Zhu took 1.5,
+which would cut the first row's pairs (:math:`\beta` up to 4 at dr = 2.5 spacings).
+
+References
+----------
+1. J. P. Morris, P. J. Fox and Y. Zhu, J. Comput. Phys. 136, 214 (1997),
+   doi:10.1006/jcph.1997.5776
 """
+
 
 from __future__ import annotations
 
@@ -53,6 +88,42 @@ def wall_contacts(boundary, start, jlist):
             if boundary[i] != boundary[j]:
                 live[i if boundary[i] else j] = True
     return live
+
+
+#: The wall rules ``SPHParams.walls`` knows (module docstring).
+WALL_RULES = ("fixed", "extrapolated")
+
+
+@njit(cache=True)
+def wall_factors(pstart, pj, pf, pd, planar, x, normal, surface, beta_max):
+    r"""``(beta - 1) * pf`` for the fluid-wall pairs of a compact sub-list (module docstring).
+
+    ``pstart``, ``pj``, ``pf``, ``pd``: pairs of a fluid particle and a wall particle
+    with a surface (``planar`` True; :func:`sph.equations.pair_subset`), ``pd`` the
+    separation of the row particle from its partner.  ``x`` positions, ``normal``
+    (n, dim) and ``surface`` (n,) the wall planes of :class:`sph.state.SPHState`.  A
+    fluid particle on or behind the surface gets ``beta_max``.  Running a difference
+    term that is linear in the pair's difference on these factors adds the
+    :math:`(\beta - 1)` times its plain value that makes the pair's difference
+    :math:`\beta` times the plain one.
+    """
+    n, dim = x.shape
+    out = np.empty(pf.shape[0])
+    for i in range(n):
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            w, sign = (i, -1.0) if planar[i] else (j, 1.0)
+            depth = surface[w]
+            front = 0.0  # n_w . (x_fluid - x_wall), from the listed (minimum-image) separation
+            for a in range(dim):
+                depth -= normal[w, a] * x[w, a]
+                front += sign * normal[w, a] * pd[k, a]
+            d_fluid = front - depth
+            beta = beta_max
+            if d_fluid > 0.0 and 1.0 + depth / d_fluid < beta_max:
+                beta = 1.0 + depth / d_fluid
+            out[k] = (beta - 1.0) * pf[k]
+    return out
 
 
 #: The rules :func:`boundary_energies` knows (``SPHParams.wall_energy``).
@@ -128,7 +199,8 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
     bottom (top) wall moves along x at ``u_bottom`` (``u_top``) and is held at
     ``kT_bottom`` (``kT_top``).  The box is ``Box([nx s, (ny + 2 wall_rows) s],
     periodic=[True, False])``; the fluid's walls are at ``y = wall_rows s`` and
-    ``y = (wall_rows + ny) s``.  The masses are :func:`lattice_mass`, so the initial
+    ``y = (wall_rows + ny) s``, the wall particles' surfaces (``SPHState.wall_normal``,
+    ``wall_surface``, for ``SPHParams(walls='extrapolated')``).  The masses are :func:`lattice_mass`, so the initial
     density is ``rho`` in the fluid and ``rho_bottom`` (``rho_top``) in the walls;
     the fluid starts at rest with energy ``e``.
 
@@ -194,4 +266,11 @@ def channel(kernel: WeightFunction, nx: int, ny: int, spacing: float, rho: float
     for sl, density in ((slice(0, n_f), rho), (slice(n_f, n_f + n_w), rho_bottom),
                         (slice(n_f + n_w, None), rho_top)):
         m[sl] = lattice_mass(kernel, spacing, density)
-    return SPHState(x, v, np.full(x.shape[0], float(e)), m, box, boundary, kT_wall)
+    normal = np.zeros_like(x)
+    normal[n_f:n_f + n_w, 1] = 1.0
+    normal[n_f + n_w:, 1] = -1.0
+    surface = np.zeros(x.shape[0])
+    surface[n_f:n_f + n_w] = rows * spacing
+    surface[n_f + n_w:] = -(rows + ny) * spacing
+    return SPHState(x, v, np.full(x.shape[0], float(e)), m, box, boundary, kT_wall,
+                    wall_normal=normal, wall_surface=surface)

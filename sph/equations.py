@@ -408,20 +408,44 @@ def _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa
             dei -= mj * (u0 * p0 + u1 * p1 + u2 * p2)
             de[j] -= mi * (u0 * q0 + u1 * q1 + u2 * q2)
             if conduct:
-                ksum = kappa[i] + kappa[j]
-                if ksum > 0.0:
-                    d0, d1 = pd[k, 0], pd[k, 1]
-                    d2 = pd[k, 2] if three else 0.0
-                    r2 = d0 * d0 + d1 * d1 + d2 * d2
-                    h = (4.0 * kappa[i] * kappa[j] / ksum * (kT[i] - kT[j]) * f * r2
-                         / ((r2 + eps2) * rho[i] * rho[j]))
-                    dei += mj * h
-                    de[j] -= mi * h
+                d0, d1 = pd[k, 0], pd[k, 1]
+                d2 = pd[k, 2] if three else 0.0
+                h = _heat(kappa[i], kappa[j], kT[i] - kT[j], f, d0 * d0 + d1 * d1 + d2 * d2, eps2,
+                          rho[i], rho[j])
+                dei += mj * h
+                de[j] -= mi * h
         acc[i, 0] += ai0
         acc[i, 1] += ai1
         if three:
             acc[i, 2] += ai2
         de[i] += dei
+
+
+@njit(cache=True)
+def _heat(kappa_i, kappa_j, dT, f, r2, eps2, rho_i, rho_j):
+    r"""One pair's conduction term of the module docstring, per unit partner mass:
+    :math:`\frac{4\kappa_i\kappa_j}{\kappa_i + \kappa_j}\frac{\Delta T\,f\,r^2}{(r^2 + \epsilon^2)\rho_i\rho_j}`
+    with ``f`` :math:`= w'(r)/r` (zero when both conductivities are)."""
+    ksum = kappa_i + kappa_j
+    if ksum > 0.0:
+        return 4.0 * kappa_i * kappa_j / ksum * dT * f * r2 / ((r2 + eps2) * rho_i * rho_j)
+    return 0.0
+
+
+@njit(cache=True)
+def conduction(pstart, pj, pf, pd, m, rho, kT, kappa, eps2, de):
+    """Add the conduction sum of :func:`momentum_energy` alone to ``de`` (n,) (e.g. over a
+    sub-list with scaled ``pf``, :func:`sph.boundaries.wall_factors`)."""
+    dim = pd.shape[1]
+    for i in range(pstart.shape[0] - 1):
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            r2 = 0.0
+            for a in range(dim):
+                r2 += pd[k, a] * pd[k, a]
+            h = _heat(kappa[i], kappa[j], kT[i] - kT[j], pf[k], r2, eps2, rho[i], rho[j])
+            de[i] += m[j] * h
+            de[j] -= m[i] * h
 
 
 @njit(cache=True)

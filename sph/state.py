@@ -6,7 +6,10 @@ material's stress law (none for a fluid; :mod:`sph.material`).  *Boundary* parti
 True) have individually programmed motion: they move with their (constant)
 velocity, feel no force, and their energy is not integrated but recomputed at
 every evaluation from the observed density and the prescribed wall temperature
-``kT_wall[i]`` (step 3 of the paper, see :mod:`sph.boundaries`).
+``kT_wall[i]`` (step 3 of the paper, see :mod:`sph.boundaries`).  A boundary particle
+may belong to a planar wall surface (``wall_normal``, ``wall_surface``): then the
+extrapolated wall rule (:mod:`sph.boundaries`, ``SPHParams(walls='extrapolated')``)
+puts the wall's velocity and temperature on that surface.
 
 The flat state used by the integrator (and by Lyapunov tools) is the block vector
 
@@ -81,6 +84,14 @@ class SPHState:
     h : ndarray, shape (n, k), optional
         History values of the stress law (default none, ``k = 0``; e.g.
         ``law.initial_history(n, dim)``, :mod:`sph.material`).
+    wall_normal : ndarray, shape (n, dim), optional
+        Unit normal, pointing into the fluid, of the planar wall surface a boundary
+        particle belongs to; zero rows (the default) for fluid particles and for
+        boundary particles without a surface (e.g. the coupling's ghosts).  Normals
+        must have no component along a periodic axis.
+    wall_surface : ndarray, shape (n,), optional
+        :math:`\mathbf n\cdot\mathbf x` on that surface (default 0); a wall
+        particle lies behind it, at depth ``wall_surface - n . x >= 0``.
     t : float
         Time.
     step : int
@@ -95,6 +106,8 @@ class SPHState:
     boundary: np.ndarray = field(default=None)
     kT_wall: np.ndarray = field(default=None)
     h: np.ndarray = field(default=None)
+    wall_normal: np.ndarray = field(default=None)
+    wall_surface: np.ndarray = field(default=None)
     t: float = 0.0
     step: int = 0
 
@@ -122,6 +135,40 @@ class SPHState:
         for name in ("x", "v", "e", "h"):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"{name}: must be finite")
+        self._check_walls()
+
+    def _check_walls(self) -> None:
+        n, dim = self.x.shape
+        self.wall_normal = (np.zeros((n, dim)) if self.wall_normal is None
+                            else np.array(np.broadcast_to(np.asarray(self.wall_normal, float), (n, dim))))
+        self.wall_surface = (np.zeros(n) if self.wall_surface is None
+                             else np.array(np.broadcast_to(np.asarray(self.wall_surface, float), (n,))))
+        if not (np.all(np.isfinite(self.wall_normal)) and np.all(np.isfinite(self.wall_surface))):
+            raise ValueError("wall_normal, wall_surface: must be finite")
+        norm = np.linalg.norm(self.wall_normal, axis=1)
+        planar = norm > 0
+        bad = planar & ~self.boundary
+        if bad.any():
+            raise ValueError(f"wall_normal: only boundary particles belong to a wall surface, "
+                             f"got a normal at fluid particle {np.flatnonzero(bad)[0]}")
+        bad = planar & (np.abs(norm - 1.0) > 1e-12)
+        if bad.any():
+            raise ValueError(f"wall_normal: must be a unit vector or zero, got length {norm[bad][0]:.6g} "
+                             f"at particle {np.flatnonzero(bad)[0]}")
+        along = np.abs(self.wall_normal[:, np.asarray(self.box.periodic, bool)]).sum(axis=1)
+        if np.any(along[planar] > 0):
+            raise ValueError("wall_normal: must have no component along a periodic axis")
+        depth = self.wall_surface - np.einsum("ia,ia->i", self.wall_normal, self.x)
+        bad = planar & (depth < -1e-12 * np.maximum(1.0, np.abs(self.wall_surface)))
+        if bad.any():
+            k = int(np.flatnonzero(bad)[0])
+            raise ValueError(f"wall_surface: wall particle {k} lies {-depth[k]:.3g} in front of its "
+                             f"surface (it must lie behind it)")
+
+    @property
+    def planar(self) -> np.ndarray:
+        """Mask of the boundary particles that belong to a planar wall surface."""
+        return np.any(self.wall_normal != 0, axis=1)
 
     @property
     def n(self) -> int:
@@ -150,4 +197,5 @@ class SPHState:
 
     def copy(self) -> "SPHState":
         return SPHState(self.x.copy(), self.v.copy(), self.e.copy(), self.m.copy(), self.box,
-                        self.boundary.copy(), self.kT_wall.copy(), self.h.copy(), self.t, self.step)
+                        self.boundary.copy(), self.kT_wall.copy(), self.h.copy(), self.wall_normal.copy(),
+                        self.wall_surface.copy(), self.t, self.step)

@@ -53,9 +53,9 @@ from hybrid.core.box import wrap_inplace
 from hybrid.core.kernels import WeightFunction, shape
 from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
 
-from .boundaries import WALL_ENERGY_RULES, boundary_energies, wall_contacts
+from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_contacts, wall_factors
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (artificial_stress_tensor, compression_work, momentum_energy, pair_subset,
+from .equations import (artificial_stress_tensor, compression_work, conduction, momentum_energy, pair_subset,
                         scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density)
 from .material import STRESS_NONE, Material, StressLaw, history_rate, newtonian
 from .state import SPHState, history, state_size, unpack
@@ -105,6 +105,15 @@ class SPHParams:
         (:func:`sph.boundaries.boundary_energies`): 'eos' (default, the paper's
         :math:`e(\\rho_b, kT_\\mathrm{wall})`) or 'temperature' (the inverse of the EOS
         temperature, the coupled channel's rule).
+    walls : str
+        Where the wall values act (:mod:`sph.boundaries`): 'fixed' (default, the paper's
+        boundary particles at their programmed velocity and temperature) or
+        'extrapolated' (Morris, Fox and Zhu: the velocity and temperature differences of a
+        fluid particle and a wall particle with a surface, ``SPHState.wall_normal``,
+        continue the fluid's field linearly through the wall value on the surface).
+        With a viscous fluid 'extrapolated' needs ``viscosity='pair'``.
+    wall_beta_max : float
+        Cap of the extrapolation factor :math:`\\beta = 1 + d_B/d_a` (default 8; > 1).
 
     ``material`` (set from ``eos`` and ``law``) is the :class:`sph.material.Material` the
     engine evaluates.
@@ -120,6 +129,8 @@ class SPHParams:
     background_pressure: float = 0.0
     law: StressLaw = field(default_factory=newtonian)
     wall_energy: str = "eos"
+    walls: str = "fixed"
+    wall_beta_max: float = 8.0
     material: Material = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -151,13 +162,23 @@ class SPHParams:
         if self.wall_energy not in WALL_ENERGY_RULES:
             raise ValueError(f"wall_energy: must be one of {', '.join(WALL_ENERGY_RULES)}, "
                              f"got {self.wall_energy!r}")
+        if self.walls not in WALL_RULES:
+            raise ValueError(f"walls: must be one of {', '.join(WALL_RULES)}, got {self.walls!r}")
+        if self.walls == "extrapolated" and self.transport.viscous and self.viscosity != "pair":
+            raise ValueError("walls: 'extrapolated' needs viscosity='pair' for a viscous fluid (the "
+                             "two-step stress of a wall particle has no extrapolated velocity); use "
+                             "walls='fixed' with viscosity='stress'")
+        if not (isinstance(self.wall_beta_max, (int, float)) and np.isfinite(self.wall_beta_max)
+                and self.wall_beta_max > 1):
+            raise ValueError(f"wall_beta_max: must be a finite number > 1, got {self.wall_beta_max!r}")
+        object.__setattr__(self, "wall_beta_max", float(self.wall_beta_max))
 
     def todict(self) -> dict:
         return {"kernel": self.kernel.todict(), "eos": self.eos.todict(),
                 "transport": self.transport.todict(), "gravity": list(self.gravity),
                 "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity,
                 "background_pressure": self.background_pressure, "law": self.law.todict(),
-                "wall_energy": self.wall_energy}
+                "wall_energy": self.wall_energy, "walls": self.walls, "wall_beta_max": self.wall_beta_max}
 
 
 @dataclass
@@ -240,6 +261,12 @@ class SPHSystem:
         self.kT_wall = state.kT_wall.copy()
         self.fluid = ~self.boundary
         self.has_boundary = bool(self.boundary.any())
+        self.wall_normal = state.wall_normal.copy()
+        self.wall_surface = state.wall_surface.copy()
+        self.planar = state.planar
+        # fluid 0, wall particle with a surface 1, other boundary particles 2 (pair_subset labels)
+        self._wall_label = np.where(self.planar, 1, np.where(self.boundary, 2, 0)).astype(np.int64)
+        self.extrapolate = params.walls == "extrapolated" and bool(self.planar.any())
         self.gravity = np.array(params.gravity)
         self.rebuilds = 0
         self._x_build = None
@@ -306,6 +333,9 @@ class SPHSystem:
         self._fluid = self.fluid[perm]
         self._boundary = self.boundary[perm]
         self._kT_wall = self.kT_wall[perm]
+        if self.extrapolate:
+            self._planes = (self._wall_label[perm], self.planar[perm], self.wall_normal[perm],
+                            self.wall_surface[perm])
         if self.has_boundary:
             self._walls = wall_contacts(self._boundary, self._list[0], self._list[1])
             self._live = self._fluid | self._walls
@@ -358,7 +388,7 @@ class SPHSystem:
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
         solid = self._solid_terms(rho, e) if law.pair_terms else None
-        self._last = (v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid)
+        self._last = (xs, v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid)
         self._pair_terms(cp, self._acc, self._de)
         if nh:
             history_rate(law.rate, law.params, self._gv, h, self._boundary, self._dh)
@@ -371,7 +401,7 @@ class SPHSystem:
 
     def _pair_terms(self, pairs, acc: np.ndarray, de: np.ndarray) -> None:
         """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation."""
-        v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid = self._last
+        xs, v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid = self._last
         m = self._m
         momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de,
                         self.threads)
@@ -379,6 +409,15 @@ class SPHSystem:
             compression_work(*pairs, v, m, work, de)
         if pair:
             pair_viscosity(*pairs, v, m, rho, eta, eta_b, eps2, acc, de)
+        if self.extrapolate and (pair or conduct):  # the wall pairs' differences times beta (sph.boundaries)
+            label, planar, normal, surface = self._planes
+            start, pj, pf, pd = pair_subset(label, 0, 1, *pairs)
+            scaled = (start, pj, wall_factors(start, pj, pf, pd, planar, xs, normal, surface,
+                                              self.params.wall_beta_max), pd)
+            if pair:
+                pair_viscosity(*scaled, v, m, rho, eta, eta_b, eps2, acc, de)
+            if conduct:
+                conduction(*scaled, m, rho, kT, kappa, eps2, de)
         if solid is not None:
             k = self.kernel
             solid_pair_terms(*pairs, v, m, rho, k.code, k.dr, *solid, acc, de)

@@ -39,6 +39,7 @@ row, ``y_engine = y + y0``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
@@ -271,8 +272,11 @@ def build(cfg: FlowConfig) -> Flow:
         rho_top = hydrostatic_profile(cfg, eos, np.linspace(0.0, cfg.height, 401))[-1:]
         Pb = float(_pressure(eos, rho_top, np.array([float(temperature_profile(cfg, cfg.height))]),
                              np.array([False]))[0]) - 0.5 * cfg.fluid.rho * cfg.fluid.g * cfg.height
-    params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
-                       viscosity=cfg.fluid.viscosity, background_pressure=Pb)
+    try:
+        params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
+                           viscosity=cfg.fluid.viscosity, background_pressure=Pb, walls=cfg.channel.walls)
+    except ValueError as exc:
+        raise ValueError(f"{Path(cfg.source).name}: [channel] {exc.args[0]}") from None
     fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
     rows_y = np.concatenate([fluid_y, bottom_y, top_y])
     kind = np.repeat([0, 1, 2], [fluid_y.size, bottom_y.size, top_y.size])
@@ -294,7 +298,10 @@ def build(cfg: FlowConfig) -> Flow:
     kT0 = temperature_profile(cfg, x[:, 1])
     e = np.asarray(eos.energy(np.full(x.shape[0], cfg.fluid.rho), kT0), dtype=np.float64)
     x_engine = x + [0.0, y0]
-    state = SPHState(x_engine, v, e, m, box, boundary, kT_wall)
+    normal = np.zeros_like(x)  # the wall surfaces y = 0 and y = H (engine y0 and y0 + H)
+    normal[kind == 1, 1], normal[kind == 2, 1] = 1.0, -1.0
+    surface = np.where(kind == 1, y0, np.where(kind == 2, -(y0 + cfg.height), 0.0))
+    state = SPHState(x_engine, v, e, m, box, boundary, kT_wall, wall_normal=normal, wall_surface=surface)
     rho = SPHSystem(state, params).fields(state.pack()).rho
     state.e[fl] = analytic.fluid_energy(eos, rho[fl], kT0[fl])
     flow = Flow(cfg=cfg, state=state, params=params, y0=y0)

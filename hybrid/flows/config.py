@@ -11,7 +11,10 @@ are horizontal, x is periodic, gravity points along -y)::
                       ("square", default, or "hexagonal": rows spacing*sqrt(3)/2 apart,
                       alternate rows shifted by spacing/2, the row spacing adjusted so
                       that a whole number of rows fills the height), wall_rows (optional,
-                      default ceil(2 dr/row spacing))
+                      default ceil(2 dr/row spacing)), walls ("extrapolated", default: the
+                      wall velocity and temperature act on the wall surface, Morris, Fox and
+                      Zhu; "fixed": the paper's boundary particles at the wall values, which
+                      act about one spacing behind the surface; see sph.boundaries)
     [walls.bottom]    y (wall surface), kT (wall temperature), u (x velocity, default 0)
     [walls.top]       the same for the top wall
     [fluid]           eos ("ideal-gas-2d", "paper" or an EOS table .h5 from `hybrid eos table`),
@@ -88,9 +91,14 @@ class ChannelConfig:
     spacing: float
     lattice: str = "square"
     wall_rows: int | None = None
+    walls: str = "extrapolated"
 
     def __post_init__(self):
+        from sph.boundaries import WALL_RULES
+
         object.__setattr__(self, "spacing", _number("spacing", self.spacing, low=0, low_open=True))
+        if self.walls not in WALL_RULES:
+            raise ValueError(f"walls: must be one of {', '.join(WALL_RULES)}, got {self.walls!r}")
         if self.lattice not in LATTICES:
             raise ValueError(f"lattice: must be one of {', '.join(LATTICES)}, got {self.lattice!r}")
         object.__setattr__(self, "width", _number("width", self.width, low=0, low_open=True))
