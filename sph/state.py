@@ -90,7 +90,7 @@ class SPHState:
         boundary particles without a surface (e.g. the coupling's ghosts).  Normals
         must have no component along a periodic axis.
     wall_surface : ndarray, shape (n,), optional
-        :math:`\mathbf n\cdot\mathbf x` on that surface (default 0); a wall
+        ``n . x`` on that surface (default 0); a wall
         particle lies behind it, at depth ``wall_surface - n . x >= 0``.
     t : float
         Time.

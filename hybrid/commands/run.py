@@ -4,7 +4,9 @@ Cases (see :mod:`hybrid.flows.config` for the file format and ``examples/*.toml`
 heat conduction between fixed walls, plane Couette flow (steady profile, viscous
 heating, start-up transient) and Rayleigh-Benard convection; and the SPH elastic
 solid's checks (:mod:`hybrid.flows.elastic`: elastic_wave, cantilever), which print
-their figures (``--json``: one object) and write no file.  On an existing
+their figures and write no file.  ``--json`` prints a case's validation figures as
+one JSON object (:data:`hybrid.flows.validation.JSON_FIGURES`) and nothing else on
+stdout.  On an existing
 output file the run continues from its last snapshot.  Exit status: 0 done,
 2 bad input (one line naming the key), 3 blow-up (the last good snapshot is kept).
 """
@@ -26,8 +28,8 @@ def register(sub) -> None:
     p.add_argument("--steps", type=int, help="total steps (default [run] steps of the case)")
     p.add_argument("--no-plots", action="store_true", help="write no PNG files")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="elastic-solid cases (elastic_wave, cantilever): "
-                                                       "print the figures as one JSON object")
+    p.add_argument("--json", action="store_true", help="print the validation figures as one JSON object "
+                                                       "(nothing else on stdout)")
     p.set_defaults(handler=run_command,
                    on_interrupt="any snapshots written so far are kept in the output file; "
                                 "the same command continues from the last one")
@@ -96,14 +98,18 @@ def run_command(args: argparse.Namespace) -> int:
         print(f"hybrid: unstable: {exc}", file=sys.stderr)
         return 3
     run = output.Run(out)
-    print(f"{cfg.case}: {run.reference['N_fluid']} fluid particles, steps {res.start_step} -> {res.end_step} "
-          f"({res.seconds:.1f} s), {len(run.steps)} snapshots in {out}")
     fig = validation.validate(run)
-    for line in report_lines(fig, cfg.case):
-        print(line)
+    say = (lambda line: print(line, file=sys.stderr)) if args.json else print
+    say(f"{cfg.case}: {run.reference['N_fluid']} fluid particles, steps {res.start_step} -> {res.end_step} "
+        f"({res.seconds:.1f} s), {len(run.steps)} snapshots in {out}")
+    if args.json:
+        print(json.dumps(validation.json_figures(cfg.case, fig)))
+    else:
+        for line in report_lines(fig, cfg.case):
+            print(line)
     if not args.no_plots:
         from hybrid.flows import plots
 
         for png in plots.plot_run(run, fig, out.with_suffix("")):
-            print(f"wrote {png}")
+            say(f"wrote {png}")
     return 0

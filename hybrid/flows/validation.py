@@ -5,9 +5,10 @@ spacing high (the particle rows), compared with the analytic solution at each
 bin's mean height; the walls of the continuum problem are the wall surfaces
 ``y = 0`` and ``y = H`` (half a spacing beyond the outermost fluid rows).  The
 *interior* leaves out ``margin`` (default one weight-function range) next to each
-wall.  The SPH walls act as if they sat a distance ``delta`` inside the wall
-blocks (a discretisation effect of fixed-value wall particles, roughly half a
-spacing); it is fitted and reported, not used: it is part of the deviation.
+wall.  Where the interior's straight-line fit reaches the wall values, a distance
+``delta`` behind each surface, is reported, not used: it is part of the deviation
+(about one spacing with the paper's fixed-value walls, a few hundredths with the
+extrapolated ones, :mod:`sph.boundaries`).
 
 * heat_conduction: ``dev_T``: max interior ``|T - T_linear|`` in % of the wall
   temperature difference;
@@ -160,3 +161,25 @@ def validate(run: Run) -> dict:
     """The validation figures of ``run`` (a :class:`~hybrid.flows.output.Run`), by case."""
     return {"heat_conduction": heat_conduction, "couette": couette,
             "rayleigh_benard": rayleigh_benard}[run.case](run)
+
+
+def _startup_json(fig: dict) -> list[dict]:
+    return [{"t": s["t"], "t_nu_H2": s["t_nu_H2"], "dev": s["dev"]} for s in fig["startup"]]
+
+
+#: Per case, the object ``hybrid run CASE.toml --json`` prints, from the figures of
+#: :func:`validate` (percentages as in the module docstring; ``wall_offset`` the fitted
+#: ``delta``, bottom and top, in length units).  A case without an entry prints its
+#: scalar figures.
+JSON_FIGURES = {
+    "heat_conduction": lambda fig: {"dev_T": fig["dev_T"], "wall_offset": list(fig["delta"])},
+    "couette": lambda fig: {"startup": _startup_json(fig), "steady": fig["dev_u"],
+                            "heating": fig["dev_heating"], "wall_offset": list(fig["delta"])},
+}
+
+
+def json_figures(case: str, fig: dict) -> dict:
+    """The validation figures of a run of ``case`` for ``hybrid run --json`` (see :data:`JSON_FIGURES`)."""
+    if case in JSON_FIGURES:
+        return JSON_FIGURES[case](fig)
+    return {k: v for k, v in fig.items() if isinstance(v, (bool, int, float, str))}
