@@ -39,11 +39,12 @@ snapshot_every = 500
 COUETTE = """\
 case = "couette"
 [kernel]
-name = "lucy"
+name = "{kernel}"
 dr = 2.5
 [channel]
 width = 3.0
 spacing = 1.0
+walls = "{walls}"
 [walls.bottom]
 y = 0.0
 kT = 1.0
@@ -58,6 +59,7 @@ rho = 1.0
 kT = 1.0
 eta = {eta}
 kappa = {eta}
+background_pressure = {Pb}
 [run]
 dt = {dt}
 steps = {steps}
@@ -66,6 +68,18 @@ snapshot_every = {every}
 times = {times}
 window = {window}
 """
+
+
+def _couette(H, Re, fractions, end, kernel="lucy", walls="extrapolated", Pb='"auto"', window=0.0):
+    """A Couette case at Re = 2 u H/nu (u = 0.3), start-up profiles at t nu/H^2 = ``fractions``,
+    ``end`` diffusion times H^2/nu long, dt near the stable estimate."""
+    nu = 2 * 0.3 * H / Re
+    tau = H * H / nu
+    dt = min(0.45, 0.35 / nu)  # sound (0.47 at dr = 2.5) or the pair viscosity (0.36/nu)
+    steps = int(round(end * tau / dt))
+    times = [round(f * tau / dt) * dt for f in fractions]
+    return COUETTE.format(kernel=kernel, walls=walls, H=float(H), eta=nu, Pb=Pb, dt=dt, steps=steps,
+                          every=steps, times=[round(t, 9) for t in times], window=window * tau)
 
 
 def _write(tmp_path, text, name="case.toml"):
@@ -121,9 +135,15 @@ def test_viscous_heating_parabola_and_ideal_gas_thermodynamics():
 # -- the flows ------------------------------------------------------------------------------------
 
 def test_heat_conduction_reaches_the_linear_profile(tmp_path):
-    run = _run(tmp_path, HEAT)
+    """Walls at 1.02 / 0.98: the interior within 0.5 % of dT of the linear profile between the wall
+    surfaces, the fitted line meeting the wall temperatures within 0.1 spacing of them (1.5 % and 0.85
+    spacings with the paper's fixed wall values).  The small dT keeps the rows' thermal stretch at
+    +-2 %: the conduction sum of Lucy's function at 2.5 spacings changes by 8 % per 20 % stretch, a
+    bow of 0.8 % of dT at 1.1 / 0.9 (README)."""
+    run = _run(tmp_path, HEAT.replace("kT = 1.1", "kT = 1.02").replace("kT = 0.9", "kT = 0.98"))
     fig = validation.validate(run)
-    assert fig["dev_T"] < 2.0  # interior (one dr from each wall), % of the temperature difference
+    assert fig["dev_T"] < 0.5  # interior (one dr from each wall), % of the temperature difference
+    assert np.abs(fig["delta"]).max() < 0.1
     assert fig["vmax"] < 1e-4 and fig["last_change_T"] < 0.05  # at rest and steady
     from hybrid.flows import plots
 
@@ -131,29 +151,33 @@ def test_heat_conduction_reaches_the_linear_profile(tmp_path):
     assert png.stat().st_size > 10_000
 
 
-def test_couette_steady_profile_and_viscous_heating(tmp_path):
-    """eta = kappa = 50: steady after 0.6 H^2/nu; velocity linear within 2 % of u, the temperature
-    on the parabola within 5 % of its rise (interior, one dr from the walls)."""
-    run = _run(tmp_path, COUETTE.format(H=64.0, eta=50.0, dt=0.0074, steps=6700, every=2000, times="[]",
-                                        window=14.0))
-    fig = validation.validate(run)
-    assert fig["dev_u"] < 2.0 and fig["linearity_u"] < 0.5
-    assert fig["dev_heating"] < 5.0
-    assert fig["rise_sph"] == pytest.approx(fig["rise"], rel=0.05)
-
-
-def test_couette_startup_follows_the_series_solution(tmp_path):
-    """H = 128: within 2 % of u at t nu/H^2 = 0.02, 0.05 and 0.1 (the MFZ series, two moving walls)."""
-    H, eta, dt = 128.0, 100.0, 0.0037
-    tau = H * H * 1.0 / eta
-    times = [0.02 * tau, 0.05 * tau, 0.1 * tau]
-    steps = int(round(times[-1] / dt))
-    run = _run(tmp_path, COUETTE.format(H=H, eta=eta, dt=dt, steps=steps, every=steps,
-                                        times=[round(t, 6) for t in times], window=0.0))
+@pytest.mark.parametrize("kernel", ["lucy", "monaghan"])
+def test_couette_startup_follows_the_series_with_the_walls_on_their_surfaces(tmp_path, kernel):
+    """Re = 50, H = 32: every row beyond dr from the walls within 1 % of u of the series solution
+    (walls at y = 0 and H, no fitted offset) at t nu/H^2 = 0.02, 0.05, 0.1, with the background
+    pressure that removes the lattice's shear stiffness.  Without it the lattice's elastic shear
+    wave runs ahead of the diffusion (several % of u), and the paper's fixed wall values act
+    about a spacing behind the surface (the same bound fails)."""
+    run = _run(tmp_path, _couette(32, 50, [0.02, 0.05, 0.1], 0.1, kernel))
     fig = validation.validate(run)
     assert [round(s["t_nu_H2"], 3) for s in fig["startup"]] == [0.02, 0.05, 0.1]
     for s in fig["startup"]:
-        assert s["dev"] < 2.0, s
+        assert s["dev"] < 1.0, s
+    for name, kw, low in (("stiff", dict(Pb=0.0), 3.0), ("fixed", dict(walls="fixed"), 2.0)):
+        fig = validation.validate(_run(tmp_path, _couette(32, 50, [0.05], 0.05, kernel, **kw), f"{name}.toml"))
+        assert fig["startup"][0]["dev"] > low, (kw, fig["startup"][0])
+
+
+def test_couette_steady_profile_and_viscous_heating(tmp_path):
+    """Re = 50, H = 32, 0.7 H^2/nu: the velocity linear between the wall surfaces within 0.5 % of u,
+    the interior's line meeting the wall speeds within 0.1 spacing of the surfaces, the temperature on
+    the viscous-heating parabola within 5 % of its rise (interior, one dr from the walls)."""
+    run = _run(tmp_path, _couette(32, 50, [], 0.7, window=0.07))
+    fig = validation.validate(run)
+    assert fig["dev_u"] < 0.5 and fig["linearity_u"] < 0.5
+    assert np.abs(fig["delta"]).max() < 0.1
+    assert fig["dev_heating"] < 5.0
+    assert fig["rise_sph"] == pytest.approx(fig["rise"], rel=0.05)
 
 
 def test_rayleigh_benard_starts_in_hydrostatic_balance(tmp_path):
