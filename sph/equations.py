@@ -286,29 +286,6 @@ def compression_work(pstart, pj, pf, pd, v, m, c, de):
 
 
 @njit(cache=True)
-def background_force(pstart, pj, pf, pd, m, rho, Pb, acc):
-    r"""Add :math:`P_{b,i}\sum_j m_j(\rho_i^{-2} + \rho_j^{-2})\nabla_i w_{ij}` to ``acc`` (n, dim).
-
-    With :math:`\sigma = -P I` in :func:`momentum_energy` this replaces :math:`P_i` and
-    :math:`P_j` in particle ``i``'s pressure force by :math:`P_i - P_{b,i}` and
-    :math:`P_j - P_{b,i}`: ``i``'s own background ``Pb[i]`` on both sides of each of its
-    pairs.  The sum is the SPH estimate of :math:`\nabla\rho/\rho^2 + \nabla(1/\rho) = 0`;
-    what it leaves on particles is the zeroth-order lattice term that makes particles at
-    rest a solid with shear modulus :math:`\propto P` (:class:`sph.SPHParams`).
-    """
-    n, dim = acc.shape
-    for i in range(n):
-        mi, ri = m[i], 1.0 / (rho[i] * rho[i])
-        for k in range(pstart[i], pstart[i + 1]):
-            j = pj[k]
-            c = pf[k] * (ri + 1.0 / (rho[j] * rho[j]))
-            for a in range(dim):
-                g = c * pd[k, a]
-                acc[i, a] += Pb[i] * m[j] * g
-                acc[j, a] -= Pb[j] * mi * g
-
-
-@njit(cache=True)
 def pair_subset(label, a, b, pstart, pj, pf, pd):
     """Sub-list, in the compact layout of :func:`summation_density`, of the pairs joining a
     particle labelled ``a`` to one labelled ``b`` (``label`` (n,) integers: particle

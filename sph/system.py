@@ -55,8 +55,7 @@ from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, ma
 
 from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_contacts, wall_factors
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (artificial_stress_tensor, background_force, compression_work, conduction,
-                        momentum_energy, pair_subset,
+from .equations import (artificial_stress_tensor, compression_work, conduction, momentum_energy, pair_subset,
                         scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density)
 from .material import STRESS_NONE, Material, StressLaw, history_rate, newtonian
 from .state import SPHState, history, state_size, unpack
@@ -97,16 +96,6 @@ class SPHParams:
         :math:`-(P/\\rho)\\langle\\nabla\\cdot v\\rangle` (an added
         :math:`-(P_b/\\rho)\\langle\\nabla\\cdot v\\rangle`), so
         :math:`\\sum m(v^2/2 + e) + P_b\\sum m/\\rho` is the conserved total.
-    local_background : float
-        :math:`\\alpha` in [0, 1] (default 0): each particle's own pressure times
-        :math:`\\alpha` is subtracted as the background of its own equation of motion,
-        :math:`\\dot{\\mathbf v}_i \\mathrel{+}= \\alpha P_i\\sum_j m_j(\\rho_i^{-2} +
-        \\rho_j^{-2})\\nabla_i w_{ij}` (:func:`sph.equations.background_force`; zero in the
-        continuum limit, so it removes the lattice's shear stiffness :math:`\\propto P`
-        also where the pressure is stratified).  It is not antisymmetric: momentum and
-        :math:`\\sum m(v^2/2 + e)` change at the rates :math:`\\sum m_i \\mathbf f_i` and
-        :math:`\\sum m_i \\mathbf v_i\\cdot\\mathbf f_i` of this force, which
-        ``Fields.accel_background`` books.  Exclusive with ``background_pressure``.
     law : StressLaw
         The stress law of the material (:mod:`sph.material`; default
         :func:`sph.material.newtonian`, no history).  Its history values are part of the
@@ -138,7 +127,6 @@ class SPHParams:
     softening: float = 0.01
     viscosity: str = "stress"
     background_pressure: float = 0.0
-    local_background: float = 0.0
     law: StressLaw = field(default_factory=newtonian)
     wall_energy: str = "eos"
     walls: str = "fixed"
@@ -171,13 +159,6 @@ class SPHParams:
         if not (isinstance(self.background_pressure, (int, float)) and np.isfinite(self.background_pressure)):
             raise ValueError(f"background_pressure: must be a finite number, got {self.background_pressure!r}")
         object.__setattr__(self, "background_pressure", float(self.background_pressure))
-        a = self.local_background
-        if not (isinstance(a, (int, float)) and np.isfinite(a) and 0 <= a <= 1):
-            raise ValueError(f"local_background: must be a number in [0, 1], got {a!r}")
-        object.__setattr__(self, "local_background", float(a))
-        if a and self.background_pressure:
-            raise ValueError("local_background: give it or background_pressure, not both "
-                             f"(background_pressure = {self.background_pressure:g})")
         if self.wall_energy not in WALL_ENERGY_RULES:
             raise ValueError(f"wall_energy: must be one of {', '.join(WALL_ENERGY_RULES)}, "
                              f"got {self.wall_energy!r}")
@@ -196,8 +177,7 @@ class SPHParams:
         return {"kernel": self.kernel.todict(), "eos": self.eos.todict(),
                 "transport": self.transport.todict(), "gravity": list(self.gravity),
                 "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity,
-                "background_pressure": self.background_pressure,
-                "local_background": self.local_background, "law": self.law.todict(),
+                "background_pressure": self.background_pressure, "law": self.law.todict(),
                 "wall_energy": self.wall_energy, "walls": self.walls, "wall_beta_max": self.wall_beta_max}
 
 
@@ -209,10 +189,7 @@ class Fields:
     two-step :math:`Q = -\\kappa\\langle\\nabla kT\\rangle` (for output only: the
     dynamics uses the one-step pair form).  ``active`` marks the particles whose
     material was evaluated: the fluid and the wall particles within reach of it
-    (the others have ``P = c = 0`` and zero transport coefficients).  ``accel_background``
-    is the part of ``accel`` that ``SPHParams.local_background`` adds (zero without it;
-    its power :math:`\\sum m\\,\\mathbf v\\cdot\\mathbf f` is the energy the remedy
-    books).
+    (the others have ``P = c = 0`` and zero transport coefficients).
     """
 
     rho: np.ndarray
@@ -231,7 +208,6 @@ class Fields:
     de_dt: np.ndarray
     active: np.ndarray
     pairs: int
-    accel_background: np.ndarray
 
 
 #: Fewest particles per thread of the pair passes (:attr:`SPHSystem.threads`).
@@ -412,9 +388,7 @@ class SPHSystem:
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
         solid = self._solid_terms(rho, e) if law.pair_terms else None
-        local = p.local_background * P if p.local_background else None
-        self._last = (xs, v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid,
-                      local)
+        self._last = (xs, v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid)
         self._pair_terms(cp, self._acc, self._de)
         if nh:
             history_rate(law.rate, law.params, self._gv, h, self._boundary, self._dh)
@@ -427,12 +401,10 @@ class SPHSystem:
 
     def _pair_terms(self, pairs, acc: np.ndarray, de: np.ndarray) -> None:
         """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation."""
-        xs, v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, local = self._last
+        xs, v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid = self._last
         m = self._m
         momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de,
                         self.threads)
-        if local is not None:
-            background_force(*pairs, m, self._rho_stress, local, acc)
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:
@@ -548,18 +520,12 @@ class SPHSystem:
         with self._naming(live, self._perm):
             c[live] = self.params.eos.sound_speed(rho[live], e[live])
         u = self._unsort
-        bg = np.zeros((self.n, self.dim))
-        local = self._last[-1]
-        if local is not None:
-            background_force(*self._pairs, self._m, self._rho_stress, local, bg)
-            if self.has_boundary:
-                bg[self._boundary] = 0.0
         return Fields(rho=u(rho), e=u(e), P=u(P), kT=u(kT), c=u(c), eta=u(eta), eta_bulk=u(eta_b),
                       kappa=u(kappa), grad_v=u(self._gv), grad_kT=u(self._gT),
                       stress=u(self._S * (self._rho_stress ** 2)[:, None, None]
                                - self.params.background_pressure * np.eye(self.dim)),
                       heat_flux=u(-kappa[:, None] * self._gT), accel=u(self._acc), de_dt=u(self._de),
-                      active=u(live), pairs=int(pairs), accel_background=u(bg))
+                      active=u(live), pairs=int(pairs))
 
     def stable_step(self, y: np.ndarray) -> StableStep:
         """Stable-step estimate at flat state ``y`` (fluid particles; see :mod:`sph.timestep`)."""

@@ -1,13 +1,11 @@
-"""Walls at their geometric surface (extrapolated wall values, Morris, Fox and Zhu 1997) and the
-local background pressure that removes the lattice's shear stiffness."""
+"""Walls at their geometric surface: extrapolated wall values (Morris, Fox and Zhu 1997)."""
 
 import numpy as np
 import pytest
 
 from hybrid.core.box import Box
 from hybrid.core.kernels import WeightFunction
-from sph import (IdealGas2D, IsentropicGas, SPHParams, SPHState, SPHSystem, Transport, channel,
-                 lattice_mass, square_lattice)
+from sph import IdealGas2D, IsentropicGas, SPHParams, SPHState, SPHSystem, Transport, channel
 
 NY, U, TB, TT = 12, 0.3, 1.2, 0.8
 
@@ -105,61 +103,3 @@ def test_bad_wall_params():
         SPHParams(W, transport=Transport(eta=1.0), walls="extrapolated")
     with pytest.raises(ValueError, match="^wall_beta_max: must be a finite number > 1"):
         SPHParams(W, wall_beta_max=1.0)
-    with pytest.raises(ValueError, match="^local_background: must be a number in"):
-        SPHParams(W, local_background=1.5)
-    with pytest.raises(ValueError, match="^local_background: give it or background_pressure"):
-        SPHParams(W, local_background=1.0, background_pressure=0.5)
-
-
-# -- the local background pressure ------------------------------------------------------------------
-
-def _shear_modulus(W, local):
-    """G/P of a long shear wave u_x = A sin(k y) on a periodic lattice of the 2D ideal gas at rest:
-    rho a_x = -G k^2 u_x (the lattice's spurious solid, 0.085 P for Lucy at 2.5 spacings)."""
-    ny, A = 48, 1e-6
-    x = square_lattice(12, ny, 1.0)
-    m = lattice_mass(W, 1.0, 1.0)
-    p = SPHParams(W, IdealGas2D(), local_background=local)
-
-    def accel(pos):
-        st = SPHState(pos, 0.0, 1.0, m, Box([12.0, float(ny)]))
-        return SPHSystem(st, p).fields(st.pack()).accel[:, 0]
-
-    k = 2 * np.pi / ny
-    s = np.sin(k * x[:, 1])
-    moved = x.copy()
-    moved[:, 0] += A * s
-    a = accel(moved) - accel(x)
-    return -np.dot(a, s) / (k * k * A * np.dot(s, s))  # rho = P = 1
-
-
-def test_local_background_removes_the_lattice_shear_stiffness():
-    W = WeightFunction("lucy", 2.5, 2)
-    assert _shear_modulus(W, 0.0) == pytest.approx(0.085, abs=0.005)
-    assert abs(_shear_modulus(W, 1.0)) < 1e-6
-    assert _shear_modulus(W, 0.5) == pytest.approx(0.5 * _shear_modulus(W, 0.0), rel=1e-6)
-
-
-def test_local_background_books_its_momentum_and_energy():
-    """A disordered periodic gas: the rest of the equations conserve momentum and sum m (v^2/2 + e) to
-    round-off, so their rates of change are exactly those of the booked background force, which vanishes
-    on a uniform lattice at uniform pressure."""
-    W = WeightFunction("lucy", 2.0, 2)
-    rng = np.random.default_rng(5)
-    x = square_lattice(6, 6, 1.0) + rng.uniform(-0.2, 0.2, (36, 2))
-    st = SPHState(x, rng.normal(0, 0.3, (36, 2)), rng.uniform(0.8, 1.2, 36), 1.0, Box([6.0, 6.0]))
-    p = SPHParams(W, IdealGas2D(), Transport(eta=0.5, kappa=0.4), viscosity="pair", local_background=1.0)
-    f = SPHSystem(st, p).fields(st.pack())
-    m = st.m[:, None]
-    f0 = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(eta=0.5, kappa=0.4), viscosity="pair")
-                   ).fields(st.pack())
-    np.testing.assert_allclose(f.accel - f.accel_background, f0.accel, rtol=1e-12, atol=1e-14)
-    np.testing.assert_array_equal(f.de_dt, f0.de_dt)
-    momentum = (m * f.accel).sum(0)
-    np.testing.assert_allclose(momentum, (m * f.accel_background).sum(0), rtol=1e-10, atol=1e-14)
-    assert np.abs(momentum).max() > 1e-3  # not antisymmetric: a real change, booked
-    power = np.sum(st.m * (np.einsum("ia,ia->i", st.v, f.accel) + f.de_dt))
-    booked = np.sum(st.m * np.einsum("ia,ia->i", st.v, f.accel_background))
-    assert power == pytest.approx(booked, rel=1e-10)
-    lattice = SPHState(square_lattice(6, 6, 1.0), 0.0, 1.0, 1.0, Box([6.0, 6.0]))
-    assert np.abs(SPHSystem(lattice, p).fields(lattice.pack()).accel_background).max() < 1e-13

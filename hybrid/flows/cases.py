@@ -274,8 +274,7 @@ def build(cfg: FlowConfig) -> Flow:
                              np.array([False]))[0]) - 0.5 * cfg.fluid.rho * cfg.fluid.g * cfg.height
     try:
         params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
-                           viscosity=cfg.fluid.viscosity, background_pressure=Pb,
-                           local_background=cfg.fluid.local_background, walls=cfg.channel.walls)
+                           viscosity=cfg.fluid.viscosity, background_pressure=Pb, walls=cfg.channel.walls)
     except ValueError as exc:
         raise ValueError(f"{Path(cfg.source).name}: [channel] {exc.args[0]}") from None
     fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)

@@ -26,10 +26,7 @@ are horizontal, x is periodic, gravity points along -y)::
                       "stress": the paper's two-step form, see sph.viscosity),
                       background_pressure (subtracted in the equation of motion, see
                       sph.SPHParams; a number or "auto": the initial pressure at the top
-                      wall less rho g H/2, so that P - P_b stays positive; default 0),
-                      local_background (alpha in [0, 1]: each particle's own pressure times
-                      alpha as the background of its own equation of motion, see
-                      sph.SPHParams; default 0; not with background_pressure)
+                      wall less rho g H/2, so that P - P_b stays positive; default 0)
     [perturbation]    optional: amplitude (peak vertical speed of a roll seed), rolls
                       (number of rolls across the width, even), noise (rms random
                       velocity), seed
@@ -141,7 +138,6 @@ class FluidConfig:
     chi: float | None = None
     viscosity: str = "pair"
     background_pressure: float | str = 0.0
-    local_background: float = 0.0
 
     def __post_init__(self):
         from sph.viscosity import FORMS
@@ -158,11 +154,6 @@ class FluidConfig:
         if self.background_pressure != "auto":
             object.__setattr__(self, "background_pressure",
                                _number("background_pressure (a number or \"auto\")", self.background_pressure))
-        object.__setattr__(self, "local_background",
-                           _number("local_background", self.local_background, low=0, high=1))
-        if self.local_background and self.background_pressure:
-            raise ValueError(f"local_background: give it or background_pressure, not both "
-                             f"(background_pressure = {self.background_pressure})")
         constant = [k for k in ("eta", "eta_bulk", "kappa") if getattr(self, k) is not None]
         kinematic = [k for k in ("nu", "nu_bulk", "chi") if getattr(self, k) is not None]
         if constant and kinematic:
