@@ -249,29 +249,86 @@ claim("sph_section7", "isentropic gas = MD with phi = 2 K m^2 w (round-off; LAMM
 
 # --------------------------------------------------------------------------- SPH flows
 @functools.lru_cache(maxsize=None)
-def flow(case: str) -> dict:
+def flow(case: str, edits: tuple = ()) -> dict:
     """Run ``examples/<case>.toml`` to its end and return its validation figures (deterministic:
-    the same in both modes; only the heat-conduction case is short enough for quick mode)."""
+    the same in both modes; only the heat-conduction case is short enough for quick mode).
+    ``edits``: ``(old, new)`` text replacements in the case file (a variant of it)."""
+    import tomllib
+
     from hybrid.flows import config, output, runner, validation
 
-    cfg = config.load(EXAMPLES / f"{case}.toml")
+    path = EXAMPLES / f"{case}.toml"
+    text = path.read_text()
+    for old, new in edits:
+        if old not in text:
+            raise ValueError(f"flow: {old!r} is not in {path.name}")
+        text = text.replace(old, new)
+    cfg = config.parse(tomllib.loads(text), str(path))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / f"{case}.h5"
-        runner.run_flow(cfg, out, progress=False, command_line="hybrid validate physics")
+        runner.run_flow(cfg, out, progress=False, command_line="hybrid validate physics", config_text=text)
         return validation.validate(output.Run(out))
 
 
-claim("heat_conduction_dev", "interior deviation 1.48 % of dT",  # the whole case: 20 s, so also quick
-      lambda m: Value(flow("heat_conduction")["dev_T"]), agree("1.48"), agree("1.48"), group="flows")
-claim("couette_steady", "steady 0.78 % of u", lambda m: Value(flow("couette")["dev_u"]), agree("0.78"),
+def conduction_stretch(name: str, dr: float) -> Value:
+    r"""Change (%) of the conduction sum's effective conductivity between square lattices whose rows are
+    0.9 and 1.1 spacings apart (columns 1 apart), relative to the unstretched one: a long temperature
+    wave along y on a periodic lattice of 12 x 60 sites, :math:`\rho\dot e = -\kappa_\mathrm{eff}k^2\delta T`."""
+    from hybrid.core.box import Box
+    from hybrid.core.kernels import WeightFunction
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport
+
+    W = WeightFunction(name, dr, 2)
+
+    def kappa(stretch: float) -> float:
+        i, j = np.meshgrid(np.arange(12), np.arange(60), indexing="xy")
+        x = np.column_stack([i.ravel() + 0.5, (j.ravel() + 0.5) * stretch])
+        box = Box([12.0, 60.0 * stretch])
+        unit = SPHState(x, 0.0, 1.0, 1.0, box)
+        m = 1.0 / SPHSystem(unit, SPHParams(W)).fields(unit.pack()).rho[0]
+        k = 2 * np.pi / box.lengths[1]
+        s = np.sin(k * x[:, 1])
+        st = SPHState(x, 0.0, 1.0 + 1e-3 * s, m, box)
+        f = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(kappa=1.0))).fields(st.pack())
+        return float(-np.dot(f.de_dt * f.rho, s) / (1e-3 * k * k * np.dot(s, s)))
+
+    k0 = kappa(1.0)
+    return Value(100 * (kappa(0.9) - kappa(1.1)) / k0, 0.0, f"kappa_eff/kappa = {k0:.4f} unstretched")
+
+
+_LUCY_25 = (("dr = 3.5 ", "dr = 2.5 "), ("margin = 3.5 ", "margin = 2.5 "))
+_FLAT = (('background_pressure = "auto"', "background_pressure = 0.0"),)
+_FIXED = (('walls = "extrapolated"', 'walls = "fixed"'),)
+claim("heat_conduction_dev", "interior deviation 0.09 % of dT (Lucy, dr = 3.5)",  # 40 s, so also quick
+      lambda m: Value(flow("heat_conduction")["dev_T"]), agree("0.09"), agree("0.09"), group="flows")
+claim("heat_conduction_cusp_dev", "interior deviation 0.30 % of dT (cusp, hexagonal)",
+      lambda m: Value(flow("heat_conduction_cusp")["dev_T"]), agree("0.30"), group="flows")
+claim("heat_conduction_lucy25_dev", "0.84 % of dT with Lucy at 2.5 spacings",
+      lambda m: Value(flow("heat_conduction", _LUCY_25)["dev_T"]), agree("0.84"), group="flows")
+claim("heat_conduction_offsets", "the line meets the wall temperatures within 0.05 spacing of the surfaces",
+      lambda m: Value(float(np.abs(flow("heat_conduction")["delta"]).max())), Within(0.0, 0.05),
+      Within(0.0, 0.05), group="flows")
+for _name, _dr, _ref in (("lucy", 2.5, "8"), ("lucy", 3.5, "1.2")):
+    claim(f"conduction_stretch_{_name}_{_dr}", f"conduction sum changes by {_ref} % per 20 % row stretch "
+          f"({_name}, dr = {_dr})", functools.partial(lambda m, a: conduction_stretch(*a), a=(_name, _dr)),
+          agree(_ref), agree(_ref), group="sph")
+
+#: README's Couette table: case, start-up at t nu/H^2 = 0.02, 0.05, 0.1, 0.2, steady, heating (% of u, % of rise)
+COUETTE_TABLE = (("couette", ("0.55", "0.42", "0.14", "0.25"), "0.25", "0.74"),
+                 )
+for _case, _startup, _steady, _heating in COUETTE_TABLE:
+    for _k, _ref in enumerate(_startup):
+        claim(f"{_case}_startup_{_k + 1}", f"{_case}: start-up vs series {_ref} % of u (time {_k + 1} of 4)",
+              functools.partial(lambda m, c, k: Value(flow(c)["startup"][k]["dev"]), c=_case, k=_k),
+              agree(_ref), group="flows")
+    claim(f"{_case}_steady", f"{_case}: steady {_steady} % of u",
+          functools.partial(lambda m, c: Value(flow(c)["dev_u"]), c=_case), agree(_steady), group="flows")
+    claim(f"{_case}_heating", f"{_case}: viscous heating {_heating} % of its rise",
+          functools.partial(lambda m, c: Value(flow(c)["dev_heating"]), c=_case), agree(_heating), group="flows")
+claim("couette_offsets", "Couette: the line meets the wall speeds within 0.1 spacing of the surfaces",
+      lambda m: Value(float(max(np.abs(flow(c[0])["delta"]).max() for c in COUETTE_TABLE))), Within(0.0, 0.1),
       group="flows")
-claim("couette_heating", "viscous heating 2.8 % of its rise", lambda m: Value(flow("couette")["dev_heating"]),
-      agree("2.8"), group="flows")
-for _k, _ref in enumerate(("1.8", "1.1", "0.9")):
-    claim(f"couette_startup_{_k + 1}", f"start-up vs series {_ref} % of u (time {_k + 1} of 3)",
-          functools.partial(lambda m, k: Value(flow("couette")["startup"][k]["dev"]), k=_k), agree(_ref),
-          group="flows")
-claim("flows_short_versions", "heat conduction < 2 %, Couette < 2 % (shorter channels)",
+claim("flows_short_versions", "heat conduction < 0.5 %, Couette start-up < 1 %, steady < 0.5 % (H = 32)",
       tested="tests/test_sph_flows.py", group="flows")
 for _ra, _case, _rolls in (("1000", "rayleigh_benard_ra1000", False), ("1500", "rayleigh_benard_ra1500", False),
                            ("2000", "rayleigh_benard_ra2000", False), ("3000", "rayleigh_benard_ra3000", False),

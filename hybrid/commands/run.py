@@ -43,23 +43,24 @@ def report_lines(fig: dict, case: str) -> list[str]:
     """Human-readable validation figures (``fig`` from :func:`hybrid.flows.validation.validate`)."""
     if case == "heat_conduction":
         lines = [f"heat conduction: interior |T - T_linear| max {_pct(fig['dev_T'])} of the temperature "
-                 f"difference (all rows {_pct(fig['dev_T_all'])}; criterion < 2 %)",
-                 f"  effective wall offsets (fit): bottom {fig['delta'][0]:.3f}, top {fig['delta'][1]:.3f}"
-                 f" inside the walls; fluid speed max {fig['vmax']:.2e}"]
+                 f"difference (all rows {_pct(fig['dev_T_all'])}; goal < 0.5 %)",
+                 f"  where the interior's line meets the wall values: {fig['delta'][0]:.3f} behind the bottom surface,"
+                 f" {fig['delta'][1]:.3f} behind the top one; fluid speed max {fig['vmax']:.2e}"]
         if "last_change_T" in fig:
             lines.append(f"  change over the last snapshot interval: {_pct(fig['last_change_T'])}")
         return lines
     if case == "couette":
         lines = [f"Couette steady velocity: interior |u - u_linear| max {_pct(fig['dev_u'])} of u (all rows "
-                 f"{_pct(fig['dev_u_all'])}; criterion < 2 %); departure from its own straight line "
+                 f"{_pct(fig['dev_u_all'])}; goal < 0.5 %); departure from its own straight line "
                  f"{_pct(fig['linearity_u'])}",
-                 f"  effective wall offsets (fit): bottom {fig['delta'][0]:.3f}, top {fig['delta'][1]:.3f}",
+                 f"  where the interior's line meets the wall speeds: {fig['delta'][0]:.3f} behind the bottom surface, "
+                 f"{fig['delta'][1]:.3f} behind the top one",
                  f"viscous heating: interior |T - T_parabola| max {_pct(fig['dev_heating'])} of the rise "
                  f"{fig['rise']:.4g} (all rows {_pct(fig['dev_heating_all'])}; criterion < 5 %); "
                  f"SPH rise {fig['rise_sph']:.4g}"]
         for s in fig["startup"]:
             lines.append(f"start-up t = {s['t']:.4g} (t nu/H^2 = {s['t_nu_H2']:.4f}): interior |u - u_series| "
-                         f"max {_pct(s['dev'])} of u (all rows {_pct(s['dev_all'])}; criterion < 2 %)")
+                         f"max {_pct(s['dev'])} of u (all rows {_pct(s['dev_all'])}; goal < 1 % from t nu/H^2 = 0.02)")
         return lines
     modes = ", ".join(f"{k} {v['Ra_c']:.1f}" for k, v in fig["modes"].items())
     lines = [f"Rayleigh-Benard: Ra = {fig['Ra']:.4g} (superadiabatic {fig['Ra_superadiabatic']:.4g}), "
