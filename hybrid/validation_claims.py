@@ -315,7 +315,10 @@ for _name, _dr, _ref in (("lucy", 2.5, "8"), ("lucy", 3.5, "1.2")):
 
 #: README's Couette table: case, start-up at t nu/H^2 = 0.02, 0.05, 0.1, 0.2, steady, heating (% of u, % of rise)
 COUETTE_TABLE = (("couette", ("0.55", "0.42", "0.14", "0.25"), "0.25", "0.74"),
-                 )
+                 ("couette_re10", ("0.36", "0.42", "0.20", "0.17"), "0.24", "0.26"),
+                 ("couette_re1", ("0.41", "0.29", "0.11", "0.04"), "0.09", "1.58"),
+                 ("couette_monaghan", ("0.15", "0.12", "0.16", "0.23"), "0.10", "0.43"),
+                 ("couette_monaghan_re1", ("0.02", "0.01", "0.02", "0.05"), "0.05", "2.28"))
 for _case, _startup, _steady, _heating in COUETTE_TABLE:
     for _k, _ref in enumerate(_startup):
         claim(f"{_case}_startup_{_k + 1}", f"{_case}: start-up vs series {_ref} % of u (time {_k + 1} of 4)",
@@ -328,6 +331,13 @@ for _case, _startup, _steady, _heating in COUETTE_TABLE:
 claim("couette_offsets", "Couette: the line meets the wall speeds within 0.1 spacing of the surfaces",
       lambda m: Value(float(max(np.abs(flow(c[0])["delta"]).max() for c in COUETTE_TABLE))), Within(0.0, 0.1),
       group="flows")
+for _k, _ref in enumerate(("10.9", "7.4", "5.5", "2.7")):
+    claim(f"couette_stiff_startup_{_k + 1}", f"couette.toml without the background pressure: start-up {_ref} % "
+          f"of u (time {_k + 1} of 4)",
+          functools.partial(lambda m, k: Value(flow("couette", _FLAT)["startup"][k]["dev"]), k=_k), agree(_ref),
+          group="flows")
+claim("couette_stiff_steady", "couette.toml without the background pressure: steady 2.3 % of u",
+      lambda m: Value(flow("couette", _FLAT)["dev_u"]), agree("2.3"), group="flows")
 claim("flows_short_versions", "heat conduction < 0.5 %, Couette start-up < 1 %, steady < 0.5 % (H = 32)",
       tested="tests/test_sph_flows.py", group="flows")
 for _ra, _case, _rolls in (("1000", "rayleigh_benard_ra1000", False), ("1500", "rayleigh_benard_ra1500", False),

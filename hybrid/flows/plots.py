@@ -49,11 +49,11 @@ def plot_heat(run: Run, fig: dict, png: Path) -> Path:
     b.plot(p["dev"], p["y"], "o-", ms=3, color="C0")
     margin = cfg["analysis"].get("margin", cfg["kernel"]["dr"])
     b.axhspan(margin, H - margin, color="C2", alpha=0.1, label="interior")
-    for s in (-2, 2):
+    for s in (-0.5, 0.5):
         b.axvline(s, color="C3", ls="--", lw=0.8)
     b.axvline(0, color="k", lw=0.6)
     b.set_xlabel(r"$(T - T_\mathrm{linear})/\Delta T$  [%]")
-    b.set_title(f"interior max {fig['dev_T']:.2f} % (criterion 2 %)", fontsize=10)
+    b.set_title(f"interior max {fig['dev_T']:.2f} % (goal 0.5 %)", fontsize=10)
     b.legend(fontsize=8)
     f.tight_layout()
     f.savefig(png, dpi=100)
