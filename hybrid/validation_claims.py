@@ -299,15 +299,15 @@ def conduction_stretch(name: str, dr: float) -> Value:
 _LUCY_25 = (("dr = 3.5 ", "dr = 2.5 "), ("margin = 3.5 ", "margin = 2.5 "))
 _FLAT = (('background_pressure = "auto"', "background_pressure = 0.0"),)
 _FIXED = (('walls = "extrapolated"', 'walls = "fixed"'),)
-claim("heat_conduction_dev", "interior deviation 0.09 % of dT (Lucy, dr = 3.5)",  # 40 s, so also quick
-      lambda m: Value(flow("heat_conduction")["dev_T"]), agree("0.09"), agree("0.09"), group="flows")
+claim("heat_conduction_dev", "interior deviation 0.09 % of dT (Lucy, dr = 3.5)",
+      lambda m: Value(flow("heat_conduction")["dev_T"]), agree("0.09"), group="flows")
 claim("heat_conduction_cusp_dev", "interior deviation 0.30 % of dT (cusp, hexagonal)",
       lambda m: Value(flow("heat_conduction_cusp")["dev_T"]), agree("0.30"), group="flows")
 claim("heat_conduction_lucy25_dev", "0.84 % of dT with Lucy at 2.5 spacings",
       lambda m: Value(flow("heat_conduction", _LUCY_25)["dev_T"]), agree("0.84"), group="flows")
 claim("heat_conduction_offsets", "the line meets the wall temperatures within 0.05 spacing of the surfaces",
       lambda m: Value(float(np.abs(flow("heat_conduction")["delta"]).max())), Within(0.0, 0.05),
-      Within(0.0, 0.05), group="flows")
+      group="flows")
 for _name, _dr, _ref in (("lucy", 2.5, "8"), ("lucy", 3.5, "1.2")):
     claim(f"conduction_stretch_{_name}_{_dr}", f"conduction sum changes by {_ref} % per 20 % row stretch "
           f"({_name}, dr = {_dr})", functools.partial(lambda m, a: conduction_stretch(*a), a=(_name, _dr)),
@@ -338,6 +338,19 @@ for _k, _ref in enumerate(("10.9", "7.4", "5.5", "2.7")):
           group="flows")
 claim("couette_stiff_steady", "couette.toml without the background pressure: steady 2.3 % of u",
       lambda m: Value(flow("couette", _FLAT)["dev_u"]), agree("2.3"), group="flows")
+for _k, _ref in enumerate(("3.6", "2.3", "1.7", "1.6")):
+    claim(f"couette_fixed_startup_{_k + 1}", f"couette.toml with fixed walls: start-up {_ref} % of u "
+          f"(time {_k + 1} of 4)",
+          functools.partial(lambda m, k: Value(flow("couette", _FIXED)["startup"][k]["dev"]), k=_k), agree(_ref),
+          group="flows")
+claim("couette_fixed_steady", "couette.toml with fixed walls: steady 1.4 % of u",
+      lambda m: Value(flow("couette", _FIXED)["dev_u"]), agree("1.4"), group="flows")
+claim("couette_fixed_offset", "fixed walls act 0.47 spacings behind the surface (Couette)",
+      lambda m: Value(float(np.mean(flow("couette", _FIXED)["delta"]))), agree("0.47"), group="flows")
+claim("heat_fixed_dev", "heat_conduction.toml with fixed walls: 1.38 % of dT",
+      lambda m: Value(flow("heat_conduction", _FIXED)["dev_T"]), agree("1.38"), group="flows")
+claim("heat_fixed_offset", "fixed walls act 0.74 spacings behind the surface (conduction, the larger side)",
+      lambda m: Value(float(np.max(flow("heat_conduction", _FIXED)["delta"]))), agree("0.74"), group="flows")
 claim("flows_short_versions", "heat conduction < 0.5 %, Couette start-up < 1 %, steady < 0.5 % (H = 32)",
       tested="tests/test_sph_flows.py", group="flows")
 for _ra, _case, _rolls in (("1000", "rayleigh_benard_ra1000", False), ("1500", "rayleigh_benard_ra1500", False),

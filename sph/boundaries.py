@@ -25,9 +25,10 @@ densities down to 0.99).
 Where is the wall?  With these *fixed* values (the paper's rule, ``SPHParams(walls=
 'fixed')``) a fluid particle sees the whole wall block at the wall's velocity and
 temperature, as if the wall surface sat inside the block: a Couette flow or a
-conduction profile fitted to the interior meets the wall values about one spacing
-behind the surface (1.03 spacings for Lucy's function at dr = 2.5 spacings), which
-costs 2-4 % of the wall speed in a 64-spacing channel.  The *extrapolated* rule
+conduction profile fitted to the interior meets the wall values about half a spacing
+behind the surface (0.47 spacings in ``examples/couette.toml``, Lucy's function at
+dr = 2.5 spacings, 0.74 in ``examples/heat_conduction.toml``), which costs 1.4 % of the
+wall speed in that 64-spacing channel.  The *extrapolated* rule
 (``walls='extrapolated'``, Morris, Fox and Zhu 1997, section 3.2) puts the wall values
 on the wall's geometric surface: in the pair of a fluid particle ``a`` at distance
 :math:`d_a` in front of the surface and a wall particle ``B`` at depth :math:`d_B`

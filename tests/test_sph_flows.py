@@ -136,8 +136,7 @@ def test_viscous_heating_parabola_and_ideal_gas_thermodynamics():
 
 def test_heat_conduction_reaches_the_linear_profile(tmp_path):
     """Walls at 1.02 / 0.98: the interior within 0.5 % of dT of the linear profile between the wall
-    surfaces, the fitted line meeting the wall temperatures within 0.1 spacing of them (1.5 % and 0.85
-    spacings with the paper's fixed wall values).  The small dT keeps the rows' thermal stretch at
+    surfaces, the fitted line meeting the wall temperatures within 0.1 spacing of them.  The small dT keeps the rows' thermal stretch at
     +-2 %: the conduction sum of Lucy's function at 2.5 spacings changes by 8 % per 20 % stretch, a
     bow of 0.8 % of dT at 1.1 / 0.9 (README)."""
     run = _run(tmp_path, HEAT.replace("kT = 1.1", "kT = 1.02").replace("kT = 0.9", "kT = 0.98"))
@@ -156,8 +155,8 @@ def test_couette_startup_follows_the_series_with_the_walls_on_their_surfaces(tmp
     """Re = 50, H = 32: every row beyond dr from the walls within 1 % of u of the series solution
     (walls at y = 0 and H, no fitted offset) at t nu/H^2 = 0.02, 0.05, 0.1, with the background
     pressure that removes the lattice's shear stiffness.  Without it the lattice's elastic shear
-    wave runs ahead of the diffusion (several % of u), and the paper's fixed wall values act
-    about a spacing behind the surface (the same bound fails)."""
+    wave runs ahead of the diffusion, and the paper's fixed wall values act about half a
+    spacing behind the surface: the same case is then several % of u off."""
     run = _run(tmp_path, _couette(32, 50, [0.02, 0.05, 0.1], 0.1, kernel))
     fig = validation.validate(run)
     assert [round(s["t_nu_H2"], 3) for s in fig["startup"]] == [0.02, 0.05, 0.1]

@@ -14,7 +14,7 @@ are horizontal, x is periodic, gravity points along -y)::
                       default ceil(2 dr/row spacing)), walls ("extrapolated", default: the
                       wall velocity and temperature act on the wall surface, Morris, Fox and
                       Zhu; "fixed": the paper's boundary particles at the wall values, which
-                      act about one spacing behind the surface; see sph.boundaries)
+                      act about half a spacing behind the surface; see sph.boundaries)
     [walls.bottom]    y (wall surface), kT (wall temperature), u (x velocity, default 0)
     [walls.top]       the same for the top wall
     [fluid]           eos ("ideal-gas-2d", "paper" or an EOS table .h5 from `hybrid eos table`),

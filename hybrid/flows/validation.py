@@ -7,7 +7,7 @@ bin's mean height; the walls of the continuum problem are the wall surfaces
 *interior* leaves out ``margin`` (default one weight-function range) next to each
 wall.  Where the interior's straight-line fit reaches the wall values, a distance
 ``delta`` behind each surface, is reported, not used: it is part of the deviation
-(about one spacing with the paper's fixed-value walls, a few hundredths with the
+(about half a spacing with the paper's fixed-value walls, under 0.1 spacing with the
 extrapolated ones, :mod:`sph.boundaries`).
 
 * heat_conduction: ``dev_T``: max interior ``|T - T_linear|`` in % of the wall
