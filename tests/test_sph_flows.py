@@ -1,6 +1,7 @@
 """The paper's SPH test flows at reduced size: heat conduction, Couette flow, Rayleigh-Benard set-up,
 continuum references, config errors through the CLI, checkpoint/resume and blow-up handling."""
 
+import json
 import re
 
 import h5py
@@ -162,6 +163,9 @@ def test_couette_startup_follows_the_series_with_the_walls_on_their_surfaces(tmp
     assert [round(s["t_nu_H2"], 3) for s in fig["startup"]] == [0.02, 0.05, 0.1]
     for s in fig["startup"]:
         assert s["dev"] < 1.0, s
+    shown = json.loads(json.dumps(validation.json_figures("couette", fig)))  # what `hybrid run --json` prints
+    assert set(shown) == {"startup", "steady", "heating", "wall_offset"}
+    assert [s["dev"] for s in shown["startup"]] == [s["dev"] for s in fig["startup"]]
     for name, kw, low in (("stiff", dict(Pb=0.0), 3.0), ("fixed", dict(walls="fixed"), 2.0)):
         fig = validation.validate(_run(tmp_path, _couette(32, 50, [0.05], 0.05, kernel, **kw), f"{name}.toml"))
         assert fig["startup"][0]["dev"] > low, (kw, fig["startup"][0])
@@ -214,6 +218,15 @@ def test_resume_from_a_checkpoint_reproduces_the_uninterrupted_run(tmp_path):
         np.testing.assert_array_equal(a[key], b[key])
     for key in output.SERIES:
         np.testing.assert_array_equal(whole.series[key], part.series[key])
+
+
+def test_run_json_prints_the_figures_as_one_object(tmp_path, capsys):
+    path = _write(tmp_path, SMALL, "small.toml")
+    code = main(["run", str(path), "--out", str(tmp_path / "small.h5"), "--quiet", "--no-plots", "--json"])
+    out = capsys.readouterr().out
+    fig = json.loads(out)  # stdout holds the object and nothing else
+    assert code == 0 and set(fig) == {"dev_T", "wall_offset"} and len(fig["wall_offset"]) == 2
+    assert fig["dev_T"] == pytest.approx(validation.validate(output.Run(tmp_path / "small.h5"))["dev_T"])
 
 
 def test_resume_refuses_a_changed_config(tmp_path, capsys):
