@@ -50,7 +50,8 @@ the pair dissipates, the other half going to the wall) and the conduction sum.  
 pressure forces, the compression work and the summation density keep the particles'
 true positions and velocities.  ``beta_max`` only guards a fluid particle that comes
 very close to the surface (:math:`\beta \to dr/d_a`); Morris, Fox and Zhu took 1.5,
-which would cut the first row's pairs (:math:`\beta` up to 4 at dr = 2.5 spacings).
+which would cut the first row's pairs (:math:`\beta` up to 4 at dr = 2.5 spacings).  The
+flows of ``examples/`` run stably at 0.95 of the stable-step estimate with it.
 
 References
 ----------

@@ -113,7 +113,10 @@ class SPHParams:
         continue the fluid's field linearly through the wall value on the surface).
         With a viscous fluid 'extrapolated' needs ``viscosity='pair'``.
     wall_beta_max : float
-        Cap of the extrapolation factor :math:`\\beta = 1 + d_B/d_a` (default 8; > 1).
+        Cap of the extrapolation factor :math:`\\beta = 1 + d_B/d_a` (default 10; > 1): on
+        a lattice the first fluid row, half a row spacing from the surface, has
+        :math:`\\beta < dr/d_a`, 5 for 2.5 spacings on the square lattice, 9.2 for the cusp
+        function's 4 spacings on the hexagonal one, so the default cuts none of its pairs.
 
     ``material`` (set from ``eos`` and ``law``) is the :class:`sph.material.Material` the
     engine evaluates.
@@ -130,7 +133,7 @@ class SPHParams:
     law: StressLaw = field(default_factory=newtonian)
     wall_energy: str = "eos"
     walls: str = "fixed"
-    wall_beta_max: float = 8.0
+    wall_beta_max: float = 10.0
     material: Material = field(init=False, repr=False)
 
     def __post_init__(self):
