@@ -4,7 +4,10 @@ All three are the channel of Figure 2: fluid between two horizontal walls, perio
 along x, each wall a block of ``wall_rows`` rows of boundary particles (default
 ``ceil(2 dr/spacing)``: every fluid particle and every wall particle within reach
 of the fluid sees a full weight-function range, so no density deficit at the
-walls; a bare wall would halve the summation density next to it).
+walls; a bare wall would halve the summation density next to it).  The wall
+particles carry the planes of the wall surfaces ``y = 0`` and ``y = H``
+(``SPHState.wall_normal``, ``wall_surface``), on which ``[channel] walls =
+"extrapolated"`` puts the wall velocity and temperature (:mod:`sph.boundaries`).
 
 * ``heat_conduction``: walls at rest at ``T_bottom`` and ``T_top``;
 * ``couette``: walls moving along x at ``u_bottom`` and ``u_top``;
