@@ -38,6 +38,7 @@ row, ``y_engine = y + y0``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -72,12 +73,26 @@ class Flow:
 
 def temperature_profile(cfg: FlowConfig, y: np.ndarray) -> np.ndarray:
     """Initial temperature at heights ``y``: walls at their own temperature, the fluid at
-    ``[fluid] kT`` or on the linear conduction profile."""
+    ``[fluid] kT`` or on the conduction profile: linear, except for rayleigh_benard, whose
+    profile is the steady hydrostatic conduction state of its transport law
+    (:func:`hybrid.flows.stability.base_state`; with constant ``chi`` the conductivity
+    follows the density and the profile is nearly exponential)."""
     y = np.asarray(y, dtype=np.float64)
     H = cfg.height
-    inside = (cfg.fluid.kT if cfg.fluid.kT is not None
-              else analytic.conduction_profile(np.clip(y, 0, H), H, cfg.bottom.kT, cfg.top.kT))
+    if cfg.fluid.kT is not None:
+        inside = cfg.fluid.kT
+    elif cfg.case == "rayleigh_benard":
+        inside = _conduction_state(cfg).temperature(np.clip(y, 0, H))
+    else:
+        inside = analytic.conduction_profile(np.clip(y, 0, H), H, cfg.bottom.kT, cfg.top.kT)
     return np.where(y < 0, cfg.bottom.kT, np.where(y > H, cfg.top.kT, inside))
+
+
+@functools.lru_cache(maxsize=8)
+def _conduction_state(cfg: FlowConfig):
+    from .stability import Layer, base_state
+
+    return base_state(Layer.from_config(cfg))
 
 
 def _pressure(eos, rho, kT, wall):
@@ -204,7 +219,7 @@ def balance_rows(cfg: FlowConfig, eos, params, m: float, fluid_y: np.ndarray, bo
     gap_b = bottom_y[-2] - bottom_y[-1] if nb > 1 else s
     gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
     y0 = 0.5 * gap_b - bottom_y[-1]
-    box = Box([ncol * s, top_y[-1] + 0.5 * gap_t + y0], periodic=[True, False])
+    box = Box([ncol * cfg.channel.spacing, top_y[-1] + 0.5 * gap_t + y0], periodic=[True, False])
     walls_y = np.concatenate([bottom_y, top_y])
     kind = np.repeat([0, 1, 2], [ny, nb, top_y.size])
     kT_wall = np.repeat(np.where(kind == 1, cfg.bottom.kT, np.where(kind == 2, cfg.top.kT, np.nan)), ncol)
