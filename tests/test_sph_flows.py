@@ -157,7 +157,8 @@ def test_couette_startup_follows_the_series_solution(tmp_path):
 
 
 def test_rayleigh_benard_starts_in_hydrostatic_balance(tmp_path):
-    """The conduction state: rows balanced so that every fluid acceleration vanishes, T linear."""
+    """The conduction state: rows balanced so that every fluid acceleration vanishes, T that of
+    the linear-stability solver's conduction state of constant chi (tests/test_rb_stability.py)."""
     text = HEAT.replace('"heat_conduction"', '"rayleigh_benard"').replace('name = "lucy"', 'name = "cusp"')
     text = text.replace("kT = 1.0\neta = 0.5\nkappa = 0.5", "g = 0.01\nnu = 0.05\nchi = 0.05")
     text = text.replace("width = 3.0", "width = 6.0").replace("y = 32.0", "y = 12.0")
@@ -168,7 +169,9 @@ def test_rayleigh_benard_starts_in_hydrostatic_balance(tmp_path):
     fl = flow.state.fluid
     assert np.abs(f.accel[fl]).max() < 1e-12
     y = flow.y(flow.state.x)[fl]
-    np.testing.assert_allclose(f.kT[fl], analytic.conduction_profile(y, 12.0, 1.1, 0.9), rtol=1e-12)
+    from hybrid.flows.stability import Layer, base_state
+
+    np.testing.assert_allclose(f.kT[fl], base_state(Layer.from_config(flow.cfg)).temperature(y), rtol=1e-12)
     assert f.rho[fl][np.argmax(y)] > f.rho[fl][np.argmin(y)]  # cold and compressed at the top
     ref = flow.reference
     assert ref["Ra"] == pytest.approx(0.01 * 1.0 * 0.2 * 12 ** 3 / (0.05 * 0.05 / 2), rel=1e-6)

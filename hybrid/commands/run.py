@@ -26,8 +26,8 @@ def register(sub) -> None:
     p.add_argument("--steps", type=int, help="total steps (default [run] steps of the case)")
     p.add_argument("--no-plots", action="store_true", help="write no PNG files")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
-    p.add_argument("--json", action="store_true", help="elastic-solid cases (elastic_wave, cantilever): "
-                                                       "print the figures as one JSON object")
+    p.add_argument("--json", action="store_true", help="elastic-solid cases (elastic_wave, cantilever) and "
+                                                       "rayleigh_benard: print the figures as one JSON object")
     p.set_defaults(handler=run_command,
                    on_interrupt="any snapshots written so far are kept in the output file; "
                                 "the same command continues from the last one")
@@ -61,12 +61,18 @@ def report_lines(fig: dict, case: str) -> list[str]:
         return lines
     modes = ", ".join(f"{k} {v['Ra_c']:.1f}" for k, v in fig["modes"].items())
     lines = [f"Rayleigh-Benard: Ra = {fig['Ra']:.4g} (superadiabatic {fig['Ra_superadiabatic']:.4g}), "
-             f"Pr = {fig['Pr']:.3g}, gH/c^2 = {fig['gH_over_c2']:.3g}; rigid-wall onset for this box: {modes}"]
+             f"Pr = {fig['Pr']:.3g}, gH/c^2 = {fig['gH_over_c2']:.3g}; Boussinesq rigid-wall onset for this box: {modes}",
+             f"  linear stability of this compressible layer: Ra_c = {fig['Ra_c']:.1f} (superadiabatic "
+             f"{fig['Ra_superadiabatic_c']:.1f}) at kH = {fig['kH_c']:.3f}; seeded rolls (kH = {fig['kH_seed']:.3f}) "
+             f"grow at {fig['growth_rate_linear']:+.3g} chi/H^2"]
     if "Nu_end" in fig:
         verdict = "convection" if fig["convecting"] else "conduction (velocities decay)"
         lines += [f"  t = {fig['t_end']:.4g} = {fig['t_end_over_diffusion']:.3f} H^2/chi: kinetic energy "
-                  f"{fig['ke_start']:.3g} -> {fig['ke_end']:.3g} (max {fig['ke_max']:.3g}), growth rate "
-                  f"{fig['growth_rate']:+.3g} chi/H^2 in the second half",
+                  f"{fig['ke_start']:.3g} -> {fig['ke_end']:.3g} (max {fig['ke_max']:.3g}), its growth rate "
+                  f"{fig['ke_rate']:+.3g} chi/H^2 in the second half",
+                  f"  SPH seeded rolls grow at {fig['growth_rate']:+.3g} chi/H^2 (oscillating at {fig['growth_frequency']:.3g}"
+                  f"; fitted over t chi/H^2 = {fig['growth_window'][0]:.3g}-{fig['growth_window'][1]:.3g}, halves differ by "
+                  f"{fig['growth_spread']:.2g}); linear theory {fig['growth_rate_linear']:+.3g}",
                   f"  Nu = {fig['Nu_end']:.4f} at the end (max {fig['Nu_max']:.4f}), {fig['rolls']} rolls: {verdict}"]
     return lines
 
@@ -96,14 +102,18 @@ def run_command(args: argparse.Namespace) -> int:
         print(f"hybrid: unstable: {exc}", file=sys.stderr)
         return 3
     run = output.Run(out)
+    log = sys.stderr if args.json else sys.stdout  # --json: stdout holds the one object
     print(f"{cfg.case}: {run.reference['N_fluid']} fluid particles, steps {res.start_step} -> {res.end_step} "
-          f"({res.seconds:.1f} s), {len(run.steps)} snapshots in {out}")
+          f"({res.seconds:.1f} s), {len(run.steps)} snapshots in {out}", file=log)
     fig = validation.validate(run)
-    for line in report_lines(fig, cfg.case):
-        print(line)
+    if args.json and cfg.case == "rayleigh_benard":
+        print(json.dumps(validation.rayleigh_benard_summary(fig)))
+    else:
+        for line in report_lines(fig, cfg.case):
+            print(line)
     if not args.no_plots:
         from hybrid.flows import plots
 
         for png in plots.plot_run(run, fig, out.with_suffix("")):
-            print(f"wrote {png}")
+            print(f"wrote {png}", file=log)
     return 0

@@ -213,7 +213,11 @@ def nusselt(m, vy, h, area: float, H: float, kappa: float, dT: float) -> float:
     :math:`h = e + P/\rho` the specific enthalpy, :math:`\bar h` its mass average
     and ``A`` the fluid's area (``W H`` in 2D): the layer average of the steady
     energy flux :math:`-\kappa\,\partial_y T + \rho v_y h` over the conductive
-    :math:`\kappa\Delta T/H` (kinetic-energy and viscous fluxes neglected).
+    :math:`\kappa\Delta T/H` (kinetic-energy and viscous fluxes neglected).  Where
+    :math:`\kappa` varies, ``kappa`` is the conduction state's :math:`q_0 H/\Delta T`
+    (:func:`hybrid.flows.stability.conduction_flux`): for the ideal gas with constant
+    :math:`\chi` the layer mean of :math:`-\kappa\partial_y T = -c_v\chi P\,\partial_y\ln T`
+    is :math:`q_0` in any state of nearly uniform pressure, so Nu is the ratio of fluxes.
     """
     m = np.asarray(m, dtype=np.float64)
     h = np.asarray(h, dtype=np.float64)

@@ -347,4 +347,7 @@ def reference_numbers(cfg: FlowConfig, eos) -> dict:
                     "Pr": nu / chi_p, "gH_over_c2": f.g * H / th.c ** 2,
                     "free_fall_mach": float(np.sqrt(f.g * th.alpha * dT * H)) / th.c,
                     "diffusion_time": H * H / chi_p, "modes": modes})
+        from .stability import reference
+
+        ref.update(reference(cfg))
     return ref

@@ -79,7 +79,7 @@ def _sampler(flow):
         if flow.cfg.case == "rayleigh_benard" and dT != 0:
             f = sim.fields()
             h = f.e[fl] + f.P[fl] / f.rho[fl]
-            nu = analytic.nusselt(m, v[:, 1], h, area, ref["H"], ref["kappa"], dT)
+            nu = analytic.nusselt(m, v[:, 1], h, area, ref["H"], ref["kappa_conduction"], dT)
         return {"t": sim.state.t, "step": sim.state.step, "kinetic": tot["kinetic"],
                 "internal": tot["internal"], "vmax": float(np.sqrt(np.max(np.sum(v * v, axis=1)))),
                 "Nu": nu}

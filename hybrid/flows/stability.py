@@ -75,7 +75,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.linalg import eig
-from scipy.optimize import brentq, minimize_scalar
+from scipy.optimize import minimize_scalar
 
 from . import analytic
 
@@ -328,26 +328,27 @@ def growth_rate(layer: Layer, k: float, s: float = 1.0, n: int = 24) -> complex:
 
 
 def neutral_scale(layer: Layer, k: float, n: int = 24) -> float:
-    """The scale ``s`` of the transport coefficients at which wavenumber ``k`` is neutral
-    (Re sigma = 0); Ra is ``Ra(1)/s^2``.  Bracketed from Ra = 2000 by factors of 2 in Ra
-    (up to 1e7, down to 100), then Brent's method on ``log s``."""
+    """The scale ``s`` of the transport coefficients at which wavenumber ``k`` is neutral; Ra is
+    ``Ra(1)/s^2``.
+
+    A stationary neutral mode solves :math:`(A_0 + sA_1)q = 0`, a generalised eigenproblem
+    in ``s``: the largest real ``s`` (lowest Ra) in the Ra range 100 to 1e7 is the onset,
+    checked by a negative growth rate 1 % above it (a layer whose onset is oscillatory
+    is refused: this solver looks for stationary rolls).
+    """
+    A0, A1, _ = _matrices(layer, n, float(k))
     Ra1 = layer.mean_state()["Ra"]
-
-    def f(logs):
-        return growth_rate(layer, k, float(np.exp(logs)), n).real
-
-    a = 0.5 * np.log(Ra1 / 2000.0)
-    fa = f(a)
-    step = 0.5 * np.log(2.0) * (1.0 if fa > 0 else -1.0)   # unstable: raise s (lower Ra)
-    for _ in range(12):
-        b = a + step
-        if not 100.0 <= Ra1 / np.exp(2 * b) <= 1e7:
-            break
-        fb = f(b)
-        if (fa > 0) != (fb > 0):
-            return float(np.exp(brentq(f, min(a, b), max(a, b), xtol=1e-12, rtol=1e-12)))
-        a, fa = b, fb
-    raise ValueError(f"k: no neutral Rayleigh number between 100 and 1e7 for k = {k:g}")
+    alpha, beta = eig(A0, -A1, right=False, homogeneous_eigvals=True)
+    ok = np.abs(beta) > 1e-12 * np.abs(alpha)
+    s = alpha[ok] / beta[ok]
+    s = s.real[(np.abs(s.imag) < 1e-9 * np.abs(s)) & (s.real > 0)]
+    s = np.sort(s[(Ra1 / s ** 2 >= 100.0) & (Ra1 / s ** 2 <= 1e7)])
+    if s.size == 0:
+        raise ValueError(f"k: no neutral Rayleigh number between 100 and 1e7 for k = {k:g}")
+    if growth_rate(layer, k, 1.01 * s[-1], n).real >= 0:
+        raise ValueError(f"k: the layer is unstable below its lowest stationary neutral point for k = {k:g} "
+                         f"(oscillatory onset, which this solver does not follow)")
+    return float(s[-1])
 
 
 def neutral_rayleigh(layer: Layer, k: float, n: int = 24) -> float:
@@ -385,3 +386,24 @@ def growth_rate_at(layer: Layer, Ra: float, k: float, n: int = 24) -> float:
     ms = layer.mean_state()
     s = np.sqrt(ms["Ra"] / Ra)
     return growth_rate(layer, k, s, n).real * ms["diffusion_time"] / s
+
+
+def conduction_flux(layer: Layer, n: int = 24) -> float:
+    """Heat flux :math:`q_0 = -\\kappa_0 T_0'` of the conduction state (uniform in y; the
+    collocation mean), the reference of the Nusselt number."""
+    b = base_state(layer, n)
+    return float(-np.mean(b.kappa * (b.D @ b.T)))
+
+
+def reference(cfg, n: int = 24) -> dict:
+    """The solver's numbers for a ``rayleigh_benard`` case (:func:`hybrid.flows.cases.reference_numbers`):
+    the onset (``Ra_c``, ``Ra_superadiabatic_c``, ``kH_c``), the growth rate of the seeded
+    rolls (``growth_rate_linear``, units :math:`\\chi_p/H^2`, at ``kH_seed``) and the
+    conduction flux as an effective conductivity ``kappa_conduction`` = :math:`q_0 H/\\Delta T`."""
+    layer = Layer.from_config(cfg)
+    c = critical(layer, n)
+    kH = np.pi * cfg.perturbation.rolls * cfg.height / cfg.channel.width
+    sigma = growth_rate(layer, kH / cfg.height, 1.0, n)
+    return {"Ra_c": c["Ra_c"], "Ra_superadiabatic_c": c["Ra_superadiabatic_c"], "kH_c": c["kH_c"],
+            "kH_seed": kH, "growth_rate_linear": sigma.real * layer.mean_state()["diffusion_time"],
+            "kappa_conduction": conduction_flux(layer, n) * cfg.height / (cfg.bottom.kT - cfg.top.kT)}

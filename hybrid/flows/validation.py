@@ -17,9 +17,12 @@ spacing); it is fitted and reported, not used: it is part of the deviation.
   time, max interior ``|u - u_series|`` in % of u;
 * rayleigh_benard: Rayleigh numbers, the Nusselt number (mean over the last 20 %
   of the run), the growth rate of the kinetic energy (twice the amplitude's) in the
-  second half of the run in units of :math:`\\chi_p/H^2`, the number of rolls
-  (sign changes of the mid-height vertical velocity along x), and whether it
-  convects (Nu > 1.05, or the kinetic energy grown tenfold while still growing).
+  second half of the run (``ke_rate``), the growth rate of the seeded rolls
+  (``growth_rate``, :func:`roll_growth`) beside the linear-stability solver's
+  (``growth_rate_linear``, :mod:`hybrid.flows.stability`), both in units of
+  :math:`\\chi_p/H^2`, the number of rolls (sign changes of the mid-height vertical
+  velocity along x), and whether it convects (Nu > 1.05, or the kinetic energy grown
+  tenfold while still growing).
 """
 
 from __future__ import annotations
@@ -126,10 +129,81 @@ def couette(run: Run) -> dict:
     return out
 
 
+def roll_amplitude(run: Run) -> tuple[np.ndarray, np.ndarray]:
+    r"""Times and amplitude of the seeded rolls in the snapshots ``snapshot_every`` apart.
+
+    :math:`a = \mathrm{Re}[e^{-i\phi}\sum_i m_i v_{y,i}\sin(\pi y_i/H)e^{-ikx_i}]
+    /\sum_i m_i\sin^2(\pi y_i/H)\cos^2(kx_i)`, :math:`k = \pi\,\mathrm{rolls}/W`,
+    projected on the phase :math:`\phi` of the first snapshot (the seed), so that a
+    standing oscillation shows as one; the peak vertical speed of a pure roll pattern.
+    A horizontally uniform motion (the rows adjusting to the temperature) gives zero.
+    """
+    cfg, H, W = run.config, run.reference["H"], run.reference["width"]
+    k = np.pi * cfg["perturbation"]["rolls"] / W
+    every = cfg["run"]["snapshot_every"]
+    fl = run.fluid
+    m = run.m[fl]
+    t, amp = [], []
+    for step, time in zip(run.steps, run.times):
+        if step % every:
+            continue
+        sn = run.snapshot(step)
+        x, vy = sn["x"][fl, 0], sn["v"][fl, 1]
+        sy = np.sin(np.pi * (sn["x"][fl, 1] - run.y0) / H)
+        amp.append(np.sum(m * vy * sy * np.exp(-1j * k * x)) / np.sum(m * (sy * np.cos(k * x)) ** 2))
+        t.append(time)
+    amp = np.asarray(amp)
+    return np.asarray(t), (amp * np.exp(-1j * np.angle(amp[0]))).real if amp.size else amp.real
+
+
+def matrix_pencil(a: np.ndarray, dt: float, order: int = 2) -> np.ndarray:
+    r"""Complex exponents :math:`\lambda` of :math:`a(t) \approx \sum_j c_j e^{\lambda_j t}` from
+    equally spaced samples (the matrix-pencil method of Hua and Sarkar, IEEE Trans. Acoust.
+    Speech Signal Process. 38, 814 (1990): Hankel matrix, SVD truncated to ``order``)."""
+    n = a.size
+    L = n // 2
+    Y = np.array([a[i:i + L + 1] for i in range(n - L)])
+    V = np.linalg.svd(Y)[2][:order].conj().T
+    z = np.linalg.eigvals(np.linalg.pinv(V[:-1]) @ V[1:])
+    return np.log(z.astype(complex)) / dt
+
+
+def roll_growth(t: np.ndarray, a: np.ndarray, tau: float, a_linear: float, start: float = 0.1) -> dict:
+    r"""Growth rate of the roll amplitude ``a(t)`` in units of ``1/tau``.
+
+    The window starts at ``start * tau`` (after the components of the seed that are not
+    the growing mode have decayed) and ends before :math:`|a|` first exceeds ``a_linear``
+    (the linear regime: :func:`rayleigh_benard` passes :math:`0.5\chi_p/H`, a roll
+    Peclet number of 0.5).  Exponents by :func:`matrix_pencil` (two: a damped
+    oscillation, as the lattice's elasticity gives, or two real exponentials); the rate
+    is the larger real part, ``frequency`` its imaginary part, ``spread`` the difference
+    of the rates fitted on the window's halves (NaN with fewer than 8 points).
+    """
+    nan = {"rate": float("nan"), "frequency": float("nan"), "spread": float("nan"), "window": [np.nan, np.nan]}
+    i0 = int(np.searchsorted(t, start * tau))
+    big = np.abs(a) > a_linear
+    big[:i0] = False
+    i1 = int(np.argmax(big)) if big.any() else t.size
+    if i1 - i0 < 8:
+        return nan
+    dt = t[1] - t[0]
+
+    def fit(lo, hi):
+        lam = matrix_pencil(a[lo:hi], dt)
+        return lam[np.argmax(lam.real)]
+
+    lam = fit(i0, i1)
+    mid = (i0 + i1) // 2
+    spread = abs(fit(i0, mid).real - fit(mid, i1).real) * tau if i1 - i0 >= 16 else float("nan")
+    return {"rate": float(lam.real * tau), "frequency": float(abs(lam.imag) * tau), "spread": float(spread),
+            "window": [float(t[i0] / tau), float(t[i1 - 1] / tau)]}
+
+
 def rayleigh_benard(run: Run) -> dict:
     ref, s = run.reference, run.series
     t, ke, nu_t = s["t"], s["kinetic"], s["Nu"]
-    out = {k: ref[k] for k in ("Ra", "Ra_superadiabatic", "Pr", "gH_over_c2", "dT_adiabatic", "diffusion_time")}
+    out = {k: ref[k] for k in ("Ra", "Ra_superadiabatic", "Pr", "gH_over_c2", "dT_adiabatic", "diffusion_time",
+                               "Ra_c", "Ra_superadiabatic_c", "kH_c", "kH_seed", "growth_rate_linear")}
     out["modes"] = ref["modes"]
     if t.size < 4:
         return out
@@ -147,13 +221,26 @@ def rayleigh_benard(run: Run) -> dict:
     vy = np.bincount(k, sn["v"][mid, 1], minlength=nbin) / np.maximum(np.bincount(k, minlength=nbin), 1)
     signs = np.sign(vy[np.abs(vy) > 0.2 * np.abs(vy).max()]) if np.abs(vy).max() > 0 else np.zeros(0)
     rolls = int(np.sum(signs != np.roll(signs, 1))) if signs.size else 0
+    t_a, amp = roll_amplitude(run)
+    growth = roll_growth(t_a, amp, tau, 0.5 * ref["chi_p"] / H)
     out.update({"t_end": float(t[-1]), "t_end_over_diffusion": float(t[-1] / tau),
                 "ke_start": float(ke[0]), "ke_end": float(ke[-1]), "ke_max": float(ke.max()),
-                "growth_rate": float(rate * tau),
+                "ke_rate": float(rate * tau), "growth_rate": growth["rate"],
+                "growth_frequency": growth["frequency"], "growth_spread": growth["spread"],
+                "growth_window": growth["window"], "roll_amplitude": {"t": t_a, "a": amp},
                 "Nu_end": float(np.nanmean(nu_t[tail])), "Nu_max": float(np.nanmax(nu_t)),
                 "vmax_end": float(s["vmax"][-1]), "rolls": rolls})
     out["convecting"] = bool(out["Nu_end"] > 1.05 or (rate > 0 and ke[-1] > 10 * ke[0]))
     return out
+
+
+def rayleigh_benard_summary(fig: dict) -> dict:
+    """The figures ``hybrid run CASE.toml --json`` prints for a rayleigh_benard run."""
+    keys = {"Ra": "Ra", "Ra_superadiabatic": "Ra_superadiabatic", "Ra_c": "Ra_c",
+            "Ra_superadiabatic_c": "Ra_superadiabatic_c", "growth_rate": "growth_rate",
+            "growth_rate_linear": "growth_rate_linear", "convects": "convecting", "Nu": "Nu_end",
+            "rolls": "rolls"}
+    return {k: fig.get(v) for k, v in keys.items()}
 
 
 def validate(run: Run) -> dict:
