@@ -112,11 +112,14 @@ def chebyshev(n: int, H: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 @dataclass(frozen=True, eq=False)
 class Layer:
-    """The fluid layer of a Rayleigh-Benard case: material, gravity, walls (reduced units).
+    r"""The fluid layer of a Rayleigh-Benard case: material, gravity, walls (reduced units).
 
     ``transport`` is any law of :mod:`sph.transport` (its ``coefficients(rho, e, eos)``);
     ``viscosity`` the engine's viscous form; ``walls`` 'rigid' (no slip, the cases) or
-    'free' (stress-free); both walls at fixed temperature.
+    'free' (stress-free); both walls at fixed temperature.  ``shear_modulus`` G (default
+    0, a fluid) makes the medium a Kelvin-Voigt solid, the model of the SPH lattice's
+    spurious stiffness (README): an elastic shear stress :math:`G(\nabla\xi + \nabla\xi^T
+    - (\nabla\cdot\xi)I)` of the displacement :math:`\xi` beside the viscous one.
     """
 
     eos: object
@@ -129,6 +132,7 @@ class Layer:
     viscosity: str = "pair"
     walls: str = "rigid"
     dim: int = 2
+    shear_modulus: float = 0.0
 
     def __post_init__(self):
         for key in ("g", "H", "rho_mean", "T_bottom", "T_top"):
@@ -144,6 +148,8 @@ class Layer:
             raise ValueError(f"walls: must be one of {', '.join(WALLS)}, got {self.walls!r}")
         if self.dim != 2:
             raise ValueError(f"dim: must be 2 (the layer of the 2D cases), got {self.dim!r}")
+        if not (np.isfinite(self.shear_modulus) and self.shear_modulus >= 0):
+            raise ValueError(f"shear_modulus: must be a finite number >= 0, got {self.shear_modulus!r}")
 
     @classmethod
     def from_config(cls, cfg, walls: str = "rigid") -> "Layer":
@@ -280,28 +286,74 @@ def _matrices(layer: Layer, n: int, k: float) -> tuple[np.ndarray, np.ndarray, n
     if layer.viscosity == "pair":
         zeta = eb + eta * (1.0 - 2.0 / layer.dim)
         lap = dd(eta, True) - k * k * di(eta)
-        vxu, vxw = lap - k * k * di(zeta), k * di(zeta, D)
-        vyu, vyw = -k * dd(zeta), lap + dd(zeta, True)
+        visc = [[lap - k * k * di(zeta), k * di(zeta, D)], [-k * dd(zeta), lap + dd(zeta, True)]]
     else:
-        lam = eb - 2.0 * eta / layer.dim
-        vxu, vxw = dd(eta, True) - k * k * di(2 * eta + lam), k * di(lam, D) + k * dd(eta)
-        vyu, vyw = -k * di(eta, D) - k * dd(lam), dd(2 * eta + lam, True) - k * k * di(eta)
+        visc = _divergence_of_stress(D, k, eta, eb - 2.0 * eta / layer.dim)
     A1 = np.block([
         [Z, Z, Z, Z],
-        [Z, vxu, vxw, Z],
-        [Z, vyu, vyw, Z],
+        [Z, visc[0][0], visc[0][1], Z],
+        [Z, visc[1][0], visc[1][1], Z],
         [dd(dT0 * b.kappa_rho), Z, Z, dd(b.kappa, True) - k * k * di(b.kappa) + dd(dT0 * b.kappa_T)]])
     B = np.block([
         [I, Z, Z, Z],
         [Z, di(b.rho), Z, Z],
         [Z, Z, di(b.rho), Z],
         [di(b.rho * b.e_rho), Z, Z, di(b.rho * b.e_T)]])
+    if layer.shear_modulus > 0:
+        A0, A1, B = _with_elasticity(layer, b, k, A0, A1, B)
     for j in (0, n):  # wall rows: u^ = 0 (rigid) or u^' = 0 (free), w = 0, T1 = 0
         for blk in (1, 2, 3):
             r = blk * m + j
             A0[r], A1[r], B[r] = 0.0, 0.0, 0.0
             if blk == 1 and layer.walls == "free":
                 A0[r, m:2 * m] = D[j]
+            else:
+                A0[r, r] = 1.0
+    return A0, A1, B
+
+
+def _divergence_of_stress(D, k, eta, lam):
+    r"""Blocks ``[[xu, xw], [yu, yw]]`` of :math:`\nabla\cdot\sigma` for
+    :math:`\sigma = \eta(\nabla q + \nabla q^T) + \lambda(\nabla\cdot q)I` acting on
+    :math:`(\hat q_x, q_y)`, :math:`q_x = i\hat q_x` (the x row divided by i)."""
+    def dd(f, right=False):
+        out = D * f[None, :]
+        return out @ D if right else out
+
+    return [[dd(eta, True) - k * k * np.diag(2 * eta + lam), k * lam[:, None] * D + k * dd(eta)],
+            [-k * eta[:, None] * D - k * dd(lam), dd(2 * eta + lam, True) - k * k * np.diag(eta)]]
+
+
+def _with_elasticity(layer: Layer, b: BaseState, k: float, A0, A1, B):
+    r"""Add the displacement :math:`\xi` (``sigma xi = v``) and the force of a shear modulus G,
+    :math:`\nabla\cdot[G(\nabla\xi + \nabla\xi^T - \tfrac{2}{d}(\nabla\cdot\xi)I)]`.
+
+    The continuity rows become :math:`\rho_1 = -\nabla\cdot(\rho_0\xi)` (their time
+    integral): written as a rate, :math:`\rho_1 + \nabla\cdot(\rho_0\xi)` would be a
+    conserved quantity, one spurious neutral mode per point, that an elastic medium
+    cannot have (the displacement fixes the density)."""
+    m = b.y.size
+    G = np.full(m, float(layer.shear_modulus))
+    el = _divergence_of_stress(b.D, k, G, -2.0 * G / layer.dim)
+    big = [np.zeros((6 * m, 6 * m)) for _ in range(3)]
+    for new, old in zip(big, (A0, A1, B)):
+        new[:4 * m, :4 * m] = old
+    A0, A1, B = big
+    A0[:m], B[:m] = 0.0, 0.0
+    A0[:m, :m] = np.eye(m)
+    A0[:m, 4 * m:5 * m] = -k * np.diag(b.rho)           # rho1 + div(rho0 xi) = 0, xi_x = i xi^_x
+    A0[:m, 5 * m:] = b.D * b.rho[None, :]
+    for r, blk in ((1, 0), (2, 1)):
+        A0[r * m:(r + 1) * m, 4 * m:5 * m] = el[blk][0]
+        A0[r * m:(r + 1) * m, 5 * m:] = el[blk][1]
+    for r in (4, 5):                                    # sigma xi = v
+        A0[r * m:(r + 1) * m, (r - 3) * m:(r - 2) * m] = np.eye(m)
+        B[r * m:(r + 1) * m, r * m:(r + 1) * m] = np.eye(m)
+    for j in (0, m - 1):  # the walls' conditions on v hold for xi (else xi there is a neutral mode)
+        for r in (4 * m + j, 5 * m + j):
+            A0[r], B[r] = 0.0, 0.0
+            if r < 5 * m and layer.walls == "free":
+                A0[r, 4 * m:5 * m] = b.D[j]
             else:
                 A0[r, r] = 1.0
     return A0, A1, B
