@@ -10,6 +10,10 @@ two Nusselt cases ``rayleigh_benard_ra5000.toml`` and ``rayleigh_benard.toml`` (
 * the onset from the zero of a straight-line fit of the growth rate against Ra, for the SPH
   and for the solver's own rates at the same three Ra (the fit is biased: the growth rate is
   concave in Ra), and against sqrt(Ra) (nearly straight for the solver);
+* the shear modulus G of a Kelvin-Voigt layer (hybrid.flows.stability.Layer(shear_modulus=G)) whose
+  growth rates fit the SPH's best, the rates and frequencies it predicts, and the largest G at
+  which the growth rate at each Ra stays within 10 % of the fluid's (what a remedy of the
+  lattice's stiffness must reach);
 * Nu at Ra = 5000 and 1e4 beside Clever & Busse (1974), Table 1 (rigid walls, rolls of
   wavenumber 3.117, Boussinesq): Pr = 0.71 gives 2.116 and 2.661, Pr = 7 gives 2.112 and 2.618.
 
@@ -24,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid.flows import config, output, runner, validation
+from hybrid.flows import config, output, runner, stability, validation
 
 HERE = Path(__file__).resolve().parent
 ONSET = ("rayleigh_benard_onset_15", "rayleigh_benard_onset_20", "rayleigh_benard_onset_30")
@@ -55,6 +59,17 @@ def onset_table(figs: list[dict]) -> dict:
             "sph_sqrt": zero_of_line(np.sqrt(Ra), sph) ** 2, "linear_sqrt": zero_of_line(np.sqrt(Ra), lin) ** 2}
 
 
+def lattice_model(figs: list[dict]) -> dict:
+    """The Kelvin-Voigt fit of the docstring: ``G`` (least squares on the three growth rates),
+    its predictions, and per case the largest G with a growth rate within 10 % of the fluid's."""
+    layer = stability.Layer.from_config(config.load(HERE / f"{ONSET[0]}.toml"))
+    Ra, kH = [f["Ra"] for f in figs], figs[0]["kH_seed"]
+    G = stability.fit_shear_modulus(layer, Ra, kH, [f["growth_rate"] for f in figs])
+    return {"G": G, "P_mean": float(np.mean(stability.base_state(layer).P)),
+            "predicted": stability.solid_rates(layer, G, Ra, kH),
+            "G_max": [stability.max_shear_modulus(layer, ra, kH) for ra in Ra]}
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out-dir", default=".", help="where the HDF5 files go (default: here)")
@@ -77,6 +92,13 @@ def main(argv=None) -> None:
           f"({t['linear_line'] / t['Ra_c']:.2f} Ra_c)")
     print(f"onset, zero of a line against sqrt(Ra): SPH {t['sph_sqrt']:.0f} ({t['sph_sqrt'] / t['Ra_c']:.2f} Ra_c), "
           f"linear theory {t['linear_sqrt']:.0f} ({t['linear_sqrt'] / t['Ra_c']:.3f} Ra_c)")
+    lm = lattice_model(figs)
+    print(f"Kelvin-Voigt fit: the SPH rates are those of the layer with a shear modulus G = {lm['G']:.3g} "
+          f"({lm['G'] / lm['P_mean']:.2g} of the mean pressure):")
+    for f, (rate, freq), gm in zip(figs, lm["predicted"], lm["G_max"]):
+        print(f"  Ra/Ra_c = {f['Ra'] / f['Ra_c']:.2f}: predicted {rate:+.2f} at frequency {freq:.1f} (SPH "
+              f"{f['growth_rate']:+.2f} at {f['growth_frequency']:.1f}); within 10 % of the fluid's "
+              f"{f['growth_rate_linear']:+.2f} needs G < {gm:.2g}")
     print("| Ra | SPH Nu | rolls | Clever & Busse Pr = 0.71 | Pr = 7 |")
     print("|---|---|---|---|---|")
     for case, ref in NUSSELT.items():

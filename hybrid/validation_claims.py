@@ -286,6 +286,57 @@ claim("rb_nusselt_1e4", "Nu = 2.36 at Ra = 1e4", lambda m: Value(flow("rayleigh_
       agree("2.36"), group="flows")
 
 
+@functools.lru_cache(maxsize=None)
+def rb_linear():
+    """The linear-stability solver on the layer of examples/rayleigh_benard.toml (a few seconds):
+    the onset and the growth rates of the box's two rolls at 1.5, 2 and 3 times it."""
+    from hybrid.flows import config, stability
+
+    layer = stability.Layer.from_config(config.load(EXAMPLES / "rayleigh_benard.toml"))
+    c = stability.critical(layer)
+    c["rates"] = [stability.growth_rate_at(layer, f * c["Ra_c"], np.pi / layer.H) for f in (1.5, 2.0, 3.0)]
+    return c
+
+
+claim("rb_linear_onset", "linear stability of the examples' layer: Ra_c = 1707.2",
+      lambda m: Value(rb_linear()["Ra_c"]), agree("1707.2"), agree("1707.2"), group="flows")
+claim("rb_linear_onset_superadiabatic", "superadiabatic Ra_c = 1621.9",
+      lambda m: Value(rb_linear()["Ra_superadiabatic_c"]), agree("1621.9"), agree("1621.9"), group="flows")
+claim("rb_linear_kc", "at kH = 3.122", lambda m: Value(rb_linear()["kH_c"]), agree("3.122"), agree("3.122"),
+      group="flows")
+for _k, (_f, _ref) in enumerate((("1.5", "5.91"), ("2", "10.98"), ("3", "19.56"))):
+    claim(f"rb_linear_rate_{_k + 1}", f"linear growth rate {_ref} chi_p/H^2 at {_f} Ra_c",
+          functools.partial(lambda m, k: Value(rb_linear()["rates"][k]), k=_k), agree(_ref), agree(_ref),
+          group="flows")
+claim("rb_linear_limits", "Boussinesq limits 1707.76 at kH 3.116 (rigid), 657.51 at 2.221 (stress-free); "
+      "thin layer: superadiabatic Ra_c 1707.76; Kirchhoff's acoustic boundary layer",
+      tested="tests/test_rb_stability.py", group="flows")
+RB_ONSET = ("rayleigh_benard_onset_15", "rayleigh_benard_onset_20", "rayleigh_benard_onset_30")
+for _k, (_case, _ref) in enumerate(zip(RB_ONSET, ("-3.36", "-1.88", "0.55"))):
+    claim(f"rb_sph_rate_{_k + 1}", f"SPH growth rate {_ref} chi_p/H^2 ({_case})",
+          functools.partial(lambda m, c: Value(flow(c)["growth_rate"]), c=_case), agree(_ref), group="flows")
+
+
+@functools.lru_cache(maxsize=None)
+def rb_sph_onset() -> dict:
+    """The SPH onset from the three onset cases: the zero of a straight line through the growth
+    rates against Ra, over the solver's Ra_c; and the Kelvin-Voigt shear modulus that fits them."""
+    from hybrid.flows import config, stability
+
+    figs = [flow(c) for c in RB_ONSET]
+    Ra, rates = np.array([f["Ra"] for f in figs]), np.array([f["growth_rate"] for f in figs])
+    b, a = np.polyfit(Ra, rates, 1)
+    layer = stability.Layer.from_config(config.load(EXAMPLES / f"{RB_ONSET[0]}.toml"))
+    G = stability.fit_shear_modulus(layer, Ra, figs[0]["kH_seed"], rates)
+    return {"ratio": float(-a / b / figs[0]["Ra_c"]), "G": G}
+
+
+claim("rb_sph_onset", "SPH onset (zero of a line through its rates) at 2.8 Ra_c",
+      lambda m: Value(rb_sph_onset()["ratio"]), agree("2.8"), group="flows")
+claim("rb_sph_shear_modulus", "the SPH rates are those of a Kelvin-Voigt layer with G = 7.0e-4",
+      lambda m: Value(rb_sph_onset()["G"] * 1e4), agree("7.0"), group="flows")
+
+
 # --------------------------------------------------------------------------- coupling
 @functools.lru_cache(maxsize=None)
 def edge_force():

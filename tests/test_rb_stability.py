@@ -64,6 +64,21 @@ def test_horizontal_sound_wave_has_the_thermal_boundary_layer_of_isothermal_wall
     assert -mode.real == pytest.approx(omega * bl + k * k * (nu + gm1 * chi_p) / 2, rel=0.03)
 
 
+def test_shear_waves_of_the_kelvin_voigt_layer_are_exact():
+    """With a shear modulus G the uniform layer between stress-free walls carries the transverse
+    waves psi = sin(n pi y/H) e^(ikx), divergence-free (no pressure, no heat): sigma^2 + nu K^2 sigma
+    + (G/rho) K^2 = 0, K^2 = k^2 + (n pi/H)^2; and no spurious neutral mode."""
+    G, k, s = 0.05, 2.0, 1e-2
+    layer = stability.Layer(IdealGas2D(), KinematicTransport(nu=1.0, chi=2.0), g=1e-6, H=1.0, rho_mean=1.0,
+                            T_bottom=1 + 1e-6, T_top=1 - 1e-6, walls="free", shear_modulus=G)
+    sig = stability.spectrum(layer, k, s)
+    for n in (1, 2, 3):
+        K2 = k * k + (n * np.pi) ** 2
+        exact = -s * K2 / 2 + 1j * np.sqrt(G * K2 - (s * K2 / 2) ** 2)
+        assert np.min(np.abs(sig - exact)) < 1e-9 * abs(exact)
+    assert np.min(np.abs(sig)) > 1e-3
+
+
 def test_conduction_state_of_constant_chi_is_geometric_and_hydrostatic():
     # kappa = rho c_v chi with rho T = P nearly uniform: (P chi ln T')' = 0 -> T = T_b (T_t/T_b)^(y/H)
     layer = stability.Layer(IdealGas2D(), KinematicTransport(nu=1.0, chi=2.0), g=1e-9, H=1.0, rho_mean=1.0,
@@ -126,6 +141,26 @@ def test_rayleigh_benard_case_starts_in_the_solvers_conduction_state_and_balance
     linear = SPHSystem(st, flow.params).fields(st.pack())
     assert np.abs(f.de_dt[fl][inside]).max() < 0.25 * scale < 0.3 * np.abs(linear.de_dt[fl][inside]).max()
     assert flow.reference["Ra_c"] == pytest.approx(1707.2, abs=0.1)
+
+
+def test_hybrid_run_json_prints_the_rayleigh_benard_figures(tmp_path, capsys):
+    import json
+
+    from hybrid.cli import main
+
+    text = _example("rayleigh_benard.toml").read_text().replace("width = 40.0", "width = 8.0")
+    text = text.replace("snapshot_every = 300", "snapshot_every = 10")
+    path = tmp_path / "rb.toml"
+    path.write_text(text)
+    code = main(["run", str(path), "--out", str(tmp_path / "rb.h5"), "--steps", "100", "--json", "--quiet",
+                 "--no-plots"])
+    fig = json.loads(capsys.readouterr().out)
+    assert code == 0
+    assert set(fig) == {"Ra", "Ra_superadiabatic", "Ra_c", "Ra_superadiabatic_c", "growth_rate",
+                        "growth_rate_linear", "convects", "Nu", "rolls"}
+    assert fig["Ra"] == pytest.approx(1e4, rel=1e-4) and fig["Ra_c"] == pytest.approx(1707.2, abs=0.1)
+    assert fig["growth_rate"] is None and fig["convects"] is False   # 0.01 H^2/chi_p: no linear stage to fit
+    assert fig["growth_rate_linear"] < -100   # two rolls in a width of 8: kH = 5 pi, far beyond the unstable band
 
 
 def test_roll_growth_recovers_a_damped_oscillation_and_a_growing_exponential():

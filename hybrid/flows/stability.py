@@ -70,6 +70,7 @@ References
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 from dataclasses import dataclass
 
@@ -379,14 +380,14 @@ def growth_rate(layer: Layer, k: float, s: float = 1.0, n: int = 24) -> complex:
     return complex(spectrum(layer, k, s, n)[0])
 
 
-def neutral_scale(layer: Layer, k: float, n: int = 24) -> float:
+def neutral_scale(layer: Layer, k: float, n: int = 24, check: bool = True) -> float:
     """The scale ``s`` of the transport coefficients at which wavenumber ``k`` is neutral; Ra is
     ``Ra(1)/s^2``.
 
     A stationary neutral mode solves :math:`(A_0 + sA_1)q = 0`, a generalised eigenproblem
     in ``s``: the largest real ``s`` (lowest Ra) in the Ra range 100 to 1e7 is the onset,
-    checked by a negative growth rate 1 % above it (a layer whose onset is oscillatory
-    is refused: this solver looks for stationary rolls).
+    checked (``check``) by a negative growth rate 1 % above it (a layer whose onset is
+    oscillatory is refused: this solver looks for stationary rolls).
     """
     A0, A1, _ = _matrices(layer, n, float(k))
     Ra1 = layer.mean_state()["Ra"]
@@ -397,15 +398,15 @@ def neutral_scale(layer: Layer, k: float, n: int = 24) -> float:
     s = np.sort(s[(Ra1 / s ** 2 >= 100.0) & (Ra1 / s ** 2 <= 1e7)])
     if s.size == 0:
         raise ValueError(f"k: no neutral Rayleigh number between 100 and 1e7 for k = {k:g}")
-    if growth_rate(layer, k, 1.01 * s[-1], n).real >= 0:
+    if check and growth_rate(layer, k, 1.01 * s[-1], n).real >= 0:
         raise ValueError(f"k: the layer is unstable below its lowest stationary neutral point for k = {k:g} "
                          f"(oscillatory onset, which this solver does not follow)")
     return float(s[-1])
 
 
-def neutral_rayleigh(layer: Layer, k: float, n: int = 24) -> float:
+def neutral_rayleigh(layer: Layer, k: float, n: int = 24, check: bool = True) -> float:
     """Marginal Rayleigh number (at the mean state, as the cases define it) of wavenumber ``k``."""
-    return layer.mean_state()["Ra"] / neutral_scale(layer, k, n) ** 2
+    return layer.mean_state()["Ra"] / neutral_scale(layer, k, n, check) ** 2
 
 
 def critical(layer: Layer, n: int = 24) -> dict:
@@ -419,8 +420,8 @@ def critical(layer: Layer, n: int = 24) -> dict:
     """
     H = layer.H
 
-    def ra(kH):
-        return neutral_rayleigh(layer, kH / H, n)
+    def ra(kH, check=False):
+        return neutral_rayleigh(layer, kH / H, n, check)
 
     kH = float(minimize_scalar(ra, bounds=(1.2, 6.0), method="bounded", options={"xatol": 1e-2}).x)
     h = 0.01
@@ -428,7 +429,7 @@ def critical(layer: Layer, n: int = 24) -> dict:
         lo, mid, hi = ra(kH - h), ra(kH), ra(kH + h)
         kH -= 0.5 * h * (hi - lo) / (hi - 2 * mid + lo)
     ms = layer.mean_state()
-    Ra_c = ra(kH)
+    Ra_c = ra(kH, check=True)
     return {"Ra_c": Ra_c, "Ra_superadiabatic_c": Ra_c * ms["Ra_superadiabatic"] / ms["Ra"],
             "k_c": kH / H, "kH_c": kH, "s_c": float(np.sqrt(ms["Ra"] / Ra_c))}
 
@@ -447,11 +448,12 @@ def conduction_flux(layer: Layer, n: int = 24) -> float:
     return float(-np.mean(b.kappa * (b.D @ b.T)))
 
 
-def reference(cfg, n: int = 24) -> dict:
+def reference(cfg, n: int = 16) -> dict:
     """The solver's numbers for a ``rayleigh_benard`` case (:func:`hybrid.flows.cases.reference_numbers`):
     the onset (``Ra_c``, ``Ra_superadiabatic_c``, ``kH_c``), the growth rate of the seeded
     rolls (``growth_rate_linear``, units :math:`\\chi_p/H^2`, at ``kH_seed``) and the
-    conduction flux as an effective conductivity ``kappa_conduction`` = :math:`q_0 H/\\Delta T`."""
+    conduction flux as an effective conductivity ``kappa_conduction`` = :math:`q_0 H/\\Delta T`
+    (``n`` = 16: converged to 1e-11 in Ra_c for the examples' layer, tests/test_rb_stability.py)."""
     layer = Layer.from_config(cfg)
     c = critical(layer, n)
     kH = np.pi * cfg.perturbation.rolls * cfg.height / cfg.channel.width
@@ -459,3 +461,37 @@ def reference(cfg, n: int = 24) -> dict:
     return {"Ra_c": c["Ra_c"], "Ra_superadiabatic_c": c["Ra_superadiabatic_c"], "kH_c": c["kH_c"],
             "kH_seed": kH, "growth_rate_linear": sigma.real * layer.mean_state()["diffusion_time"],
             "kappa_conduction": conduction_flux(layer, n) * cfg.height / (cfg.bottom.kT - cfg.top.kT)}
+
+
+def solid_rates(layer: Layer, G: float, Ra, kH: float, n: int = 24) -> np.ndarray:
+    r"""Growth rates and frequencies (rows ``(rate, frequency)``, units :math:`\chi_p/H^2`) of wavenumber
+    ``kH/H`` at the Rayleigh numbers ``Ra`` of ``layer`` made a Kelvin-Voigt solid of shear modulus ``G``."""
+    solid = dataclasses.replace(layer, shear_modulus=float(G))
+    ms = layer.mean_state()
+    out = []
+    for ra in np.atleast_1d(Ra):
+        s = np.sqrt(ms["Ra"] / ra)
+        sigma = growth_rate(solid, kH / layer.H, s, n)
+        out.append((sigma.real * ms["diffusion_time"] / s, abs(sigma.imag) * ms["diffusion_time"] / s))
+    return np.array(out)
+
+
+def fit_shear_modulus(layer: Layer, Ra, kH: float, rates, n: int = 24) -> float:
+    """The shear modulus G (between 1e-7 and 1e-2) whose :func:`solid_rates` fit measured growth
+    ``rates`` at ``Ra`` best (least squares): how stiff a lattice behaves in the layer."""
+    rates = np.asarray(rates, dtype=np.float64)
+    res = minimize_scalar(lambda lg: np.sum((solid_rates(layer, np.exp(lg), Ra, kH, n)[:, 0] - rates) ** 2),
+                          bounds=(np.log(1e-7), np.log(1e-2)), method="bounded", options={"xatol": 1e-4})
+    return float(np.exp(res.x))
+
+
+def max_shear_modulus(layer: Layer, Ra: float, kH: float, fraction: float = 0.9, n: int = 24) -> float:
+    """The largest shear modulus at which the growth rate at ``Ra`` is still ``fraction`` of the fluid's
+    (Ra above the onset): what a remedy of the lattice's stiffness must reach."""
+    from scipy.optimize import brentq
+
+    fluid = solid_rates(layer, 0.0, Ra, kH, n)[0, 0]
+    if fluid <= 0:
+        raise ValueError(f"Ra: must be above the onset (the fluid's growth rate is {fluid:.3g}), got {Ra:g}")
+    return float(brentq(lambda G: solid_rates(layer, G, Ra, kH, n)[0, 0] - fraction * fluid, 0.0, 1e-2,
+                        xtol=1e-12))

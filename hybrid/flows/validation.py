@@ -235,12 +235,14 @@ def rayleigh_benard(run: Run) -> dict:
 
 
 def rayleigh_benard_summary(fig: dict) -> dict:
-    """The figures ``hybrid run CASE.toml --json`` prints for a rayleigh_benard run."""
+    r"""The figures ``hybrid run CASE.toml --json`` prints for a rayleigh_benard run (growth rates in
+    :math:`\chi_p/H^2`; a figure the run cannot give, e.g. a growth rate without a linear stage, is null)."""
     keys = {"Ra": "Ra", "Ra_superadiabatic": "Ra_superadiabatic", "Ra_c": "Ra_c",
             "Ra_superadiabatic_c": "Ra_superadiabatic_c", "growth_rate": "growth_rate",
             "growth_rate_linear": "growth_rate_linear", "convects": "convecting", "Nu": "Nu_end",
             "rolls": "rolls"}
-    return {k: fig.get(v) for k, v in keys.items()}
+    out = {k: fig.get(v) for k, v in keys.items()}
+    return {k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in out.items()}
 
 
 def validate(run: Run) -> dict:
