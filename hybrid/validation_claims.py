@@ -292,9 +292,19 @@ def rb_linear():
     the onset and the growth rates of the box's two rolls at 1.5, 2 and 3 times it."""
     from hybrid.flows import config, stability
 
-    layer = stability.Layer.from_config(config.load(EXAMPLES / "rayleigh_benard.toml"))
+    cfg = config.load(EXAMPLES / "rayleigh_benard.toml")
+    layer = stability.Layer.from_config(cfg)
     c = stability.critical(layer)
-    c["rates"] = [stability.growth_rate_at(layer, f * c["Ra_c"], np.pi / layer.H) for f in (1.5, 2.0, 3.0)]
+    Ra = np.array([1.5, 2.0, 3.0]) * c["Ra_c"]
+    c["rates"] = [stability.growth_rate_at(layer, ra, np.pi / layer.H) for ra in Ra]
+    b, a = np.polyfit(Ra, c["rates"], 1)
+    c["line"] = -a / b / c["Ra_c"]
+    b, a = np.polyfit(np.sqrt(Ra), c["rates"], 1)
+    c["sqrt_line"] = (a / b) ** 2 / c["Ra_c"]
+    c["T_mid"] = float(stability.base_state(layer).temperature(0.5 * layer.H))
+    kappa = layer.rho_mean * layer.mean_state()["thermo"].cv * cfg.fluid.chi   # at the mean state
+    c["q_ratio"] = stability.conduction_flux(layer) * layer.H / (kappa * (layer.T_bottom - layer.T_top))
+    c["layer"] = layer
     return c
 
 
@@ -308,13 +318,32 @@ for _k, (_f, _ref) in enumerate((("1.5", "5.91"), ("2", "10.98"), ("3", "19.56")
     claim(f"rb_linear_rate_{_k + 1}", f"linear growth rate {_ref} chi_p/H^2 at {_f} Ra_c",
           functools.partial(lambda m, k: Value(rb_linear()["rates"][k]), k=_k), agree(_ref), agree(_ref),
           group="flows")
+claim("rb_linear_line", "the same line through the theory's own rates: 0.82 Ra_c",
+      lambda m: Value(rb_linear()["line"]), agree("0.82"), agree("0.82"), group="flows")
+claim("rb_linear_sqrt_line", "against sqrt(Ra): 1.011 Ra_c", lambda m: Value(rb_linear()["sqrt_line"]),
+      agree("1.011"), agree("1.011"), group="flows")
+claim("rb_conduction_T_mid", "conduction state T(H/2) = 0.925", lambda m: Value(rb_linear()["T_mid"]),
+      agree("0.925"), agree("0.925"), group="flows")
+claim("rb_conduction_flux", "q0 = 0.953 kappa dT/H", lambda m: Value(rb_linear()["q_ratio"]), agree("0.953"),
+      agree("0.953"), group="flows")
+def rb_goal_modulus() -> float:
+    """The largest shear modulus with a growth rate within 10 % of the fluid's at 1.5 Ra_c (10 s)."""
+    from hybrid.flows.stability import max_shear_modulus
+
+    return max_shear_modulus(rb_linear()["layer"], 1.5 * rb_linear()["Ra_c"], np.pi)
+
+
+claim("rb_shear_modulus_goal", "rates within 10 % at 1.5 Ra_c need G < 5.4e-6",
+      lambda m: Value(rb_goal_modulus() * 1e6), agree("5.4"), group="flows")
 claim("rb_linear_limits", "Boussinesq limits 1707.76 at kH 3.116 (rigid), 657.51 at 2.221 (stress-free); "
       "thin layer: superadiabatic Ra_c 1707.76; Kirchhoff's acoustic boundary layer",
       tested="tests/test_rb_stability.py", group="flows")
 RB_ONSET = ("rayleigh_benard_onset_15", "rayleigh_benard_onset_20", "rayleigh_benard_onset_30")
-for _k, (_case, _ref) in enumerate(zip(RB_ONSET, ("-3.36", "-1.88", "0.55"))):
+for _k, (_case, _ref, _freq) in enumerate(zip(RB_ONSET, ("-3.36", "-1.88", "0.55"), ("18.1", "20.1", "23.2"))):
     claim(f"rb_sph_rate_{_k + 1}", f"SPH growth rate {_ref} chi_p/H^2 ({_case})",
           functools.partial(lambda m, c: Value(flow(c)["growth_rate"]), c=_case), agree(_ref), group="flows")
+    claim(f"rb_sph_frequency_{_k + 1}", f"SPH frequency {_freq} chi_p/H^2 ({_case})",
+          functools.partial(lambda m, c: Value(flow(c)["growth_frequency"]), c=_case), agree(_freq), group="flows")
 
 
 @functools.lru_cache(maxsize=None)
@@ -328,13 +357,20 @@ def rb_sph_onset() -> dict:
     b, a = np.polyfit(Ra, rates, 1)
     layer = stability.Layer.from_config(config.load(EXAMPLES / f"{RB_ONSET[0]}.toml"))
     G = stability.fit_shear_modulus(layer, Ra, figs[0]["kH_seed"], rates)
-    return {"ratio": float(-a / b / figs[0]["Ra_c"]), "G": G}
+    model = stability.solid_rates(layer, G, Ra, figs[0]["kH_seed"])
+    freq = np.array([f["growth_frequency"] for f in figs])
+    return {"ratio": float(-a / b / figs[0]["Ra_c"]), "G": G, "rate_misfit": float(np.max(np.abs(model[:, 0] - rates))),
+            "frequency_misfit": float(np.max(np.abs(model[:, 1] / freq - 1)))}
 
 
 claim("rb_sph_onset", "SPH onset (zero of a line through its rates) at 2.8 Ra_c",
       lambda m: Value(rb_sph_onset()["ratio"]), agree("2.8"), group="flows")
 claim("rb_sph_shear_modulus", "the SPH rates are those of a Kelvin-Voigt layer with G = 7.0e-4",
       lambda m: Value(rb_sph_onset()["G"] * 1e4), agree("7.0"), group="flows")
+claim("rb_sph_kelvin_voigt_rates", "which reproduces the SPH rates to 0.3 chi_p/H^2",
+      lambda m: Value(rb_sph_onset()["rate_misfit"]), Within(hi=0.3), group="flows")
+claim("rb_sph_kelvin_voigt_frequencies", "and its frequencies to 15 %",
+      lambda m: Value(rb_sph_onset()["frequency_misfit"] * 100), Within(hi=15.0), group="flows")
 
 
 # --------------------------------------------------------------------------- coupling

@@ -61,7 +61,8 @@ def report_lines(fig: dict, case: str) -> list[str]:
         return lines
     modes = ", ".join(f"{k} {v['Ra_c']:.1f}" for k, v in fig["modes"].items())
     lines = [f"Rayleigh-Benard: Ra = {fig['Ra']:.4g} (superadiabatic {fig['Ra_superadiabatic']:.4g}), "
-             f"Pr = {fig['Pr']:.3g}, gH/c^2 = {fig['gH_over_c2']:.3g}; Boussinesq rigid-wall onset for this box: {modes}",
+             f"Pr = {fig['Pr']:.3g}, gH/c^2 = {fig['gH_over_c2']:.3g}; Boussinesq rigid-wall onset for this box: "
+             f"{modes}",
              f"  linear stability of this compressible layer: Ra_c = {fig['Ra_c']:.1f} (superadiabatic "
              f"{fig['Ra_superadiabatic_c']:.1f}) at kH = {fig['kH_c']:.3f}; seeded rolls (kH = {fig['kH_seed']:.3f}) "
              f"grow at {fig['growth_rate_linear']:+.3g} chi/H^2"]
@@ -70,9 +71,10 @@ def report_lines(fig: dict, case: str) -> list[str]:
         lines += [f"  t = {fig['t_end']:.4g} = {fig['t_end_over_diffusion']:.3f} H^2/chi: kinetic energy "
                   f"{fig['ke_start']:.3g} -> {fig['ke_end']:.3g} (max {fig['ke_max']:.3g}), its growth rate "
                   f"{fig['ke_rate']:+.3g} chi/H^2 in the second half",
-                  f"  SPH seeded rolls grow at {fig['growth_rate']:+.3g} chi/H^2 (oscillating at {fig['growth_frequency']:.3g}"
-                  f"; fitted over t chi/H^2 = {fig['growth_window'][0]:.3g}-{fig['growth_window'][1]:.3g}, halves differ by "
-                  f"{fig['growth_spread']:.2g}); linear theory {fig['growth_rate_linear']:+.3g}",
+                  f"  SPH seeded rolls grow at {fig['growth_rate']:+.3g} chi/H^2 (oscillating at "
+                  f"{fig['growth_frequency']:.3g}; fitted over t chi/H^2 = {fig['growth_window'][0]:.3g}-"
+                  f"{fig['growth_window'][1]:.3g}, halves differ by {fig['growth_spread']:.2g}); linear theory "
+                  f"{fig['growth_rate_linear']:+.3g}",
                   f"  Nu = {fig['Nu_end']:.4f} at the end (max {fig['Nu_max']:.4f}), {fig['rolls']} rolls: {verdict}"]
     return lines
 
