@@ -26,8 +26,8 @@ force is the engine's: ``"pair"`` (:mod:`sph.viscosity`, the cases' default)
 
 With constant :math:`\chi` the conductivity :math:`\kappa = \rho c_v\chi` follows the
 density, so :math:`T_0` is not linear: for the ideal gas :math:`\rho T'` is nearly
-constant and :math:`T_0` nearly exponential (mid-layer 0.917 instead of 1.0 for walls
-at 1.4 and 0.6).
+constant and :math:`T_0` nearly geometric (mid-layer 0.925 instead of 1.0 for the
+examples' walls at 1.4 and 0.6, 0.917 without gravity).
 
 **Perturbations** :math:`\propto e^{ikx + \sigma t}` of :math:`(\rho_1, u, w, T_1)`, with
 :math:`u = i\hat u` so that the problem is real, linearised about the base state:
@@ -55,10 +55,17 @@ the largest real part of its finite eigenvalues.
 with :math:`\Delta T - g\alpha\bar T H/c_p` (Spiegel & Veronis 1960).  The cases vary Ra
 by scaling all transport coefficients by one factor ``s`` at fixed Prandtl number;
 then :math:`Ra(s) = Ra(1)/s^2` and the base state does not change.
-:func:`critical` finds the neutral ``s`` for each wavenumber and minimises
-:math:`Ra` over k.  Boussinesq limit (:math:`\Delta T/T, gH/c^2 \to 0`): 1707.76 at
+:func:`neutral_scale` finds the neutral ``s`` of a wavenumber as the eigenvalue of
+:math:`(A_0 + sA_1)q = 0` and :func:`critical` minimises :math:`Ra` over k.  Boussinesq limit (:math:`\Delta T/T, gH/c^2 \to 0`): 1707.76 at
 :math:`kH = 3.117` for rigid walls, :math:`27\pi^4/4` at :math:`\pi/\sqrt2` for
 stress-free ones (Chandrasekhar 1961, sections 15-16).
+
+**The SPH lattice as a solid.** ``Layer(shear_modulus=G)`` adds the displacement
+:math:`\xi` (:math:`\sigma\xi = \mathbf v`) and an elastic shear stress
+:math:`G(\nabla\xi + \nabla\xi^T - (\nabla\cdot\xi)I)`: a Kelvin-Voigt medium, the model of
+the particles' spurious stiffness at rest (README).  :func:`fit_shear_modulus` finds the
+G whose growth rates match measured ones; :func:`max_shear_modulus` the largest G that
+keeps a growth rate within a fraction of the fluid's.
 
 References
 ----------
