@@ -70,9 +70,38 @@ def lattice_model(figs: list[dict]) -> dict:
             "G_max": [stability.max_shear_modulus(layer, ra, kH) for ra in Ra]}
 
 
+def plot(figs: list[dict], lm: dict, png: Path) -> None:
+    """Roll amplitude of each onset case against time, with the fluid's and the Kelvin-Voigt layer's
+    exponentials drawn from the start of the fitted window."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    f, ax = plt.subplots(figsize=(7, 4.2))
+    for i, (fig, (rate, freq)) in enumerate(zip(figs, lm["predicted"])):
+        tau = fig["diffusion_time"]
+        t, a = fig["roll_amplitude"]["t"] / tau, np.abs(fig["roll_amplitude"]["a"])
+        ax.semilogy(t, a, "-", color=f"C{i}", lw=1.2, label=f"SPH, Ra = {fig['Ra'] / fig['Ra_c']:.1f} Ra_c")
+        t0 = fig["growth_window"][0]
+        a0 = np.interp(t0, t, a)
+        tt = np.linspace(t0, t[-1], 50)
+        ax.semilogy(tt, a0 * np.exp(fig["growth_rate_linear"] * (tt - t0)), "--", color=f"C{i}", lw=0.8)
+        ax.semilogy(tt, a0 * np.exp(rate * (tt - t0)), ":", color=f"C{i}", lw=1.0)
+    ax.set_ylim(1e-8, 1e-2)
+    ax.set_xlabel(r"time $t\chi_p/H^2$")
+    ax.set_ylabel("roll amplitude |a| (peak vertical speed)")
+    ax.set_title(f"dashed: linear theory of the fluid; dotted: Kelvin-Voigt layer, G = {lm['G']:.2g}", fontsize=9)
+    ax.legend(fontsize=8, loc="lower left")
+    f.tight_layout()
+    f.savefig(png, dpi=100)
+    plt.close(f)
+
+
 def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--out-dir", default=".", help="where the HDF5 files go (default: here)")
+    p.add_argument("--plot", help="write the roll amplitudes against time to this PNG")
     args = p.parse_args(argv)
     out_dir = Path(args.out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -99,11 +128,14 @@ def main(argv=None) -> None:
         print(f"  Ra/Ra_c = {f['Ra'] / f['Ra_c']:.2f}: predicted {rate:+.2f} at frequency {freq:.1f} (SPH "
               f"{f['growth_rate']:+.2f} at {f['growth_frequency']:.1f}); within 10 % of the fluid's "
               f"{f['growth_rate_linear']:+.2f} needs G < {gm:.2g}")
+    if args.plot:
+        plot(figs, lm, Path(args.plot))
+        print(f"wrote {args.plot}")
     print("| Ra | SPH Nu | rolls | Clever & Busse Pr = 0.71 | Pr = 7 |")
     print("|---|---|---|---|---|")
     for case, ref in NUSSELT.items():
         f = figures(case, out_dir)
-        print(f"| {f['Ra']:.0f} | {f['Nu_end']:.3f} | {f['rolls']} | {ref[0.71]} | {ref[7.0]} |")
+        print(f"| {f['Ra']:.0f} | {f['Nu_end']:.3f} +- {f['Nu_err']:.3f} | {f['rolls']} | {ref[0.71]} | {ref[7.0]} |")
 
 
 if __name__ == "__main__":

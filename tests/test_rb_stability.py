@@ -157,7 +157,7 @@ def test_hybrid_run_json_prints_the_rayleigh_benard_figures(tmp_path, capsys):
     fig = json.loads(capsys.readouterr().out)
     assert code == 0
     assert set(fig) == {"Ra", "Ra_superadiabatic", "Ra_c", "Ra_superadiabatic_c", "growth_rate",
-                        "growth_rate_linear", "convects", "Nu", "rolls"}
+                        "growth_rate_linear", "convects", "Nu", "Nu_err", "rolls"}
     assert fig["Ra"] == pytest.approx(1e4, rel=1e-4) and fig["Ra_c"] == pytest.approx(1707.2, abs=0.1)
     assert fig["growth_rate"] is None and fig["convects"] is False   # 0.01 H^2/chi_p: no linear stage to fit
     assert fig["growth_rate_linear"] < -100   # two rolls in a width of 8: kH = 5 pi, far beyond the unstable band

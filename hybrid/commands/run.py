@@ -75,7 +75,8 @@ def report_lines(fig: dict, case: str) -> list[str]:
                   f"{fig['growth_frequency']:.3g}; fitted over t chi/H^2 = {fig['growth_window'][0]:.3g}-"
                   f"{fig['growth_window'][1]:.3g}, halves differ by {fig['growth_spread']:.2g}); linear theory "
                   f"{fig['growth_rate_linear']:+.3g}",
-                  f"  Nu = {fig['Nu_end']:.4f} at the end (max {fig['Nu_max']:.4f}), {fig['rolls']} rolls: {verdict}"]
+                  f"  Nu = {fig['Nu_end']:.4f} +- {fig['Nu_err']:.4f} at the end (max {fig['Nu_max']:.4f}), "
+                  f"{fig['rolls']} rolls: {verdict}"]
     return lines
 
 

@@ -16,7 +16,7 @@ spacing); it is fitted and reported, not used: it is part of the deviation.
   ``|T - T_parabola|`` in % of the viscous-heating rise; ``startup``: per analysis
   time, max interior ``|u - u_series|`` in % of u;
 * rayleigh_benard: Rayleigh numbers, the Nusselt number (mean over the last 20 %
-  of the run), the growth rate of the kinetic energy (twice the amplitude's) in the
+  of the run, ``Nu_err`` its standard error from 5 block means), the growth rate of the kinetic energy (twice the amplitude's) in the
   second half of the run (``ke_rate``), the growth rate of the seeded rolls
   (``growth_rate``, :func:`roll_growth`) beside the linear-stability solver's
   (``growth_rate_linear``, :mod:`hybrid.flows.stability`), both in units of
@@ -199,6 +199,15 @@ def roll_growth(t: np.ndarray, a: np.ndarray, tau: float, a_linear: float, start
             "window": [float(t[i0] / tau), float(t[i1 - 1] / tau)]}
 
 
+def _block_error(x: np.ndarray, blocks: int = 5) -> float:
+    """Standard error of the mean of a correlated series from ``blocks`` block means (NaN if too short)."""
+    x = x[np.isfinite(x)]
+    if x.size < 2 * blocks:
+        return float("nan")
+    means = np.array([b.mean() for b in np.array_split(x, blocks)])
+    return float(means.std(ddof=1) / np.sqrt(blocks))
+
+
 def rayleigh_benard(run: Run) -> dict:
     ref, s = run.reference, run.series
     t, ke, nu_t = s["t"], s["kinetic"], s["Nu"]
@@ -228,7 +237,8 @@ def rayleigh_benard(run: Run) -> dict:
                 "ke_rate": float(rate * tau), "growth_rate": growth["rate"],
                 "growth_frequency": growth["frequency"], "growth_spread": growth["spread"],
                 "growth_window": growth["window"], "roll_amplitude": {"t": t_a, "a": amp},
-                "Nu_end": float(np.nanmean(nu_t[tail])), "Nu_max": float(np.nanmax(nu_t)),
+                "Nu_end": float(np.nanmean(nu_t[tail])), "Nu_err": _block_error(nu_t[tail]),
+                "Nu_max": float(np.nanmax(nu_t)),
                 "vmax_end": float(s["vmax"][-1]), "rolls": rolls})
     out["convecting"] = bool(out["Nu_end"] > 1.05 or (rate > 0 and ke[-1] > 10 * ke[0]))
     return out
@@ -240,7 +250,7 @@ def rayleigh_benard_summary(fig: dict) -> dict:
     keys = {"Ra": "Ra", "Ra_superadiabatic": "Ra_superadiabatic", "Ra_c": "Ra_c",
             "Ra_superadiabatic_c": "Ra_superadiabatic_c", "growth_rate": "growth_rate",
             "growth_rate_linear": "growth_rate_linear", "convects": "convecting", "Nu": "Nu_end",
-            "rolls": "rolls"}
+            "Nu_err": "Nu_err", "rolls": "rolls"}
     out = {k: fig.get(v) for k, v in keys.items()}
     return {k: None if isinstance(v, float) and not np.isfinite(v) else v for k, v in out.items()}
 
