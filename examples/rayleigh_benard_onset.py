@@ -72,7 +72,7 @@ def lattice_model(figs: list[dict]) -> dict:
 
 def plot(figs: list[dict], lm: dict, png: Path) -> None:
     """Roll amplitude of each onset case against time, with the fluid's and the Kelvin-Voigt layer's
-    exponentials drawn from the start of the fitted window."""
+    exponentials drawn from the amplitude's first peak in the fitted window."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -83,8 +83,9 @@ def plot(figs: list[dict], lm: dict, png: Path) -> None:
         tau = fig["diffusion_time"]
         t, a = fig["roll_amplitude"]["t"] / tau, np.abs(fig["roll_amplitude"]["a"])
         ax.semilogy(t, a, "-", color=f"C{i}", lw=1.2, label=f"SPH, Ra = {fig['Ra'] / fig['Ra_c']:.1f} Ra_c")
-        t0 = fig["growth_window"][0]
-        a0 = np.interp(t0, t, a)
+        near = (t >= fig["growth_window"][0]) & (t <= fig["growth_window"][0] + 0.1)   # an envelope peak
+        j = np.flatnonzero(near)[np.argmax(a[near])]
+        t0, a0 = t[j], a[j]
         tt = np.linspace(t0, t[-1], 50)
         ax.semilogy(tt, a0 * np.exp(fig["growth_rate_linear"] * (tt - t0)), "--", color=f"C{i}", lw=0.8)
         ax.semilogy(tt, a0 * np.exp(rate * (tt - t0)), ":", color=f"C{i}", lw=1.0)

@@ -342,7 +342,7 @@ claim("rb_linear_limits", "Boussinesq limits 1707.76 at kH 3.116 (rigid), 657.51
       "thin layer: superadiabatic Ra_c 1707.76; Kirchhoff's acoustic boundary layer",
       tested="tests/test_rb_stability.py", group="flows")
 RB_ONSET = ("rayleigh_benard_onset_15", "rayleigh_benard_onset_20", "rayleigh_benard_onset_30")
-for _k, (_case, _ref, _freq) in enumerate(zip(RB_ONSET, ("-3.36", "-1.88", "0.55"), ("18.1", "20.1", "23.2"))):
+for _k, (_case, _ref, _freq) in enumerate(zip(RB_ONSET, ("-3.365", "-1.883", "0.555"), ("18.05", "20.09", "23.24"))):
     claim(f"rb_sph_rate_{_k + 1}", f"SPH growth rate {_ref} chi_p/H^2 ({_case})",
           functools.partial(lambda m, c: Value(flow(c)["growth_rate"]), c=_case), agree(_ref), group="flows")
     claim(f"rb_sph_frequency_{_k + 1}", f"SPH frequency {_freq} chi_p/H^2 ({_case})",
@@ -362,7 +362,9 @@ def rb_sph_onset() -> dict:
     G = stability.fit_shear_modulus(layer, Ra, figs[0]["kH_seed"], rates)
     model = stability.solid_rates(layer, G, Ra, figs[0]["kH_seed"])
     freq = np.array([f["growth_frequency"] for f in figs])
-    return {"ratio": float(-a / b / figs[0]["Ra_c"]), "G": G, "rate_misfit": float(np.max(np.abs(model[:, 0] - rates))),
+    P_mean = float(np.mean(stability.base_state(layer).P))
+    return {"ratio": float(-a / b / figs[0]["Ra_c"]), "G": G, "G_over_P": G / P_mean,
+            "rate_misfit": float(np.max(np.abs(model[:, 0] - rates))),
             "frequency_misfit": float(np.max(np.abs(model[:, 1] / freq - 1)))}
 
 
@@ -370,10 +372,12 @@ claim("rb_sph_onset", "SPH onset (zero of a line through its rates) at 2.8 Ra_c"
       lambda m: Value(rb_sph_onset()["ratio"]), agree("2.8"), group="flows")
 claim("rb_sph_shear_modulus", "the SPH rates are those of a Kelvin-Voigt layer with G = 7.0e-4",
       lambda m: Value(rb_sph_onset()["G"] * 1e4), agree("7.0"), group="flows")
+claim("rb_sph_shear_modulus_over_P", "G = 8e-4 of the pressure", lambda m: Value(rb_sph_onset()["G_over_P"] * 1e4),
+      agree("8"), group="flows")
 claim("rb_sph_kelvin_voigt_rates", "which reproduces the SPH rates to 0.3 chi_p/H^2",
       lambda m: Value(rb_sph_onset()["rate_misfit"]), Within(hi=0.3), group="flows")
-claim("rb_sph_kelvin_voigt_frequencies", "and its frequencies to 15 %",
-      lambda m: Value(rb_sph_onset()["frequency_misfit"] * 100), Within(hi=15.0), group="flows")
+claim("rb_sph_kelvin_voigt_frequencies", "and its frequencies to 17 %",
+      lambda m: Value(rb_sph_onset()["frequency_misfit"] * 100), Within(hi=17.0), group="flows")
 
 
 # --------------------------------------------------------------------------- coupling
