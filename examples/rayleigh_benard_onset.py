@@ -65,7 +65,8 @@ def lattice_model(figs: list[dict]) -> dict:
     layer = stability.Layer.from_config(config.load(HERE / f"{ONSET[0]}.toml"))
     Ra, kH = [f["Ra"] for f in figs], figs[0]["kH_seed"]
     G = stability.fit_shear_modulus(layer, Ra, kH, [f["growth_rate"] for f in figs])
-    return {"G": G, "P_mean": float(np.mean(stability.base_state(layer).P)),
+    base = stability.base_state(layer)
+    return {"G": G, "P_mean": float(base.w @ base.P) / layer.H,
             "predicted": stability.solid_rates(layer, G, Ra, kH),
             "G_max": [stability.max_shear_modulus(layer, ra, kH) for ra in Ra]}
 

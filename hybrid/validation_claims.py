@@ -362,7 +362,8 @@ def rb_sph_onset() -> dict:
     G = stability.fit_shear_modulus(layer, Ra, figs[0]["kH_seed"], rates)
     model = stability.solid_rates(layer, G, Ra, figs[0]["kH_seed"])
     freq = np.array([f["growth_frequency"] for f in figs])
-    P_mean = float(np.mean(stability.base_state(layer).P))
+    base = stability.base_state(layer)
+    P_mean = float(base.w @ base.P) / layer.H
     return {"ratio": float(-a / b / figs[0]["Ra_c"]), "G": G, "G_over_P": G / P_mean,
             "rate_misfit": float(np.max(np.abs(model[:, 0] - rates))),
             "frequency_misfit": float(np.max(np.abs(model[:, 1] / freq - 1)))}
