@@ -76,7 +76,7 @@ def temperature_profile(cfg: FlowConfig, y: np.ndarray) -> np.ndarray:
     ``[fluid] kT`` or on the conduction profile: linear, except for rayleigh_benard, whose
     profile is the steady hydrostatic conduction state of its transport law
     (:func:`hybrid.flows.stability.base_state`; with constant ``chi`` the conductivity
-    follows the density and the profile is nearly exponential)."""
+    follows the density and the profile is nearly geometric)."""
     y = np.asarray(y, dtype=np.float64)
     H = cfg.height
     if cfg.fluid.kT is not None:
@@ -90,6 +90,8 @@ def temperature_profile(cfg: FlowConfig, y: np.ndarray) -> np.ndarray:
 
 @functools.lru_cache(maxsize=8)
 def _conduction_state(cfg: FlowConfig):
+    """The linear-stability solver's conduction state of a rayleigh_benard case (cached: every
+    row placement asks for it)."""
     from .stability import Layer, base_state
 
     return base_state(Layer.from_config(cfg))

@@ -16,8 +16,9 @@ spacing); it is fitted and reported, not used: it is part of the deviation.
   ``|T - T_parabola|`` in % of the viscous-heating rise; ``startup``: per analysis
   time, max interior ``|u - u_series|`` in % of u;
 * rayleigh_benard: Rayleigh numbers, the Nusselt number (mean over the last 20 %
-  of the run, ``Nu_err`` its standard error from 5 block means), the growth rate of the kinetic energy (twice the amplitude's) in the
-  second half of the run (``ke_rate``), the growth rate of the seeded rolls
+  of the run, ``Nu_err`` its standard error from 5 block means), the growth rate of
+  the kinetic energy (twice the amplitude's) in the second half of the run
+  (``ke_rate``), the growth rate of the seeded rolls
   (``growth_rate``, :func:`roll_growth`) beside the linear-stability solver's
   (``growth_rate_linear``, :mod:`hybrid.flows.stability`), both in units of
   :math:`\\chi_p/H^2`, the number of rolls (sign changes of the mid-height vertical
