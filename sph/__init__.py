@@ -10,6 +10,7 @@ equations of state and wall geometries.  Weight functions live in
 from hybrid.core.kernels import WeightFunction
 
 from .boundaries import boundary_energies, channel, lattice_mass, square_lattice
+from .clamp import Clamp
 from .eos import PAPER, IdealGas2D, IsentropicGas, LinearEOS, MieGruneisen, QuadraticEOS
 from .material import Material, StressLaw, elastic, newtonian, relaxation
 from .simulation import History, SPHSimulation, SPHUnstable
@@ -19,7 +20,7 @@ from .timestep import StableStep, stable_step
 from .transport import KinematicTransport, Transport
 
 __all__ = [
-    "WeightFunction", "boundary_energies", "channel", "lattice_mass", "square_lattice", "PAPER",
+    "WeightFunction", "Clamp", "boundary_energies", "channel", "lattice_mass", "square_lattice", "PAPER",
     "IdealGas2D", "IsentropicGas", "LinearEOS", "MieGruneisen", "QuadraticEOS", "Material", "StressLaw",
     "elastic", "newtonian", "relaxation",
     "History", "SPHSimulation", "SPHUnstable", "SPHState", "history", "pack", "unpack", "Fields",

@@ -39,10 +39,12 @@ Laws today:
 
 History values are stored row-major per particle: ``h[i, a * dim + b]`` is
 :math:`S_{ab}`.  Boundary particles keep theirs (rate zero), except under the elastic
-law: there a boundary particle is solid held in place (a clamp), whose stress and
-density follow the velocity gradient its moving neighbours give it; with a stress-free
-clamp the plate of :func:`hybrid.flows.elastic.cantilever` rang at 0.39 of its
-frequency at L/H = 5 (0.76 with the evolving clamp stress).
+law without a :class:`sph.clamp.Clamp`: there a boundary particle is solid held in place,
+whose stress and density follow the velocity gradient its moving neighbours give it (with
+a stress-free block of held particles the plate of :func:`hybrid.flows.elastic.cantilever`
+rang at 0.39 of its frequency at L/H = 5, 0.76 with the evolving stress).  With a clamp
+the block is rigid and the solid's velocity is continued through the clamped face
+(:mod:`sph.clamp`).
 """
 
 from __future__ import annotations
@@ -59,13 +61,13 @@ RATE_NONE, RATE_RELAXATION, RATE_JAUMANN = 0, 1, 2
 
 
 @njit(cache=True)
-def history_rate(rate, params, gv, h, boundary, out):
+def history_rate(rate, params, gv, h, held, out):
     r"""Overwrite ``out`` (n, n_history) with :math:`\dot h` of rate kind ``rate`` (cell order).
 
     ``gv[i, a, b]`` is :math:`\partial v_b/\partial x_a` (the transpose of
     :math:`L_{ab} = \partial v_a/\partial x_b`), ``h`` the history values,
-    ``boundary`` the particles whose history is held (rate zero; not for ``RATE_JAUMANN``,
-    module docstring).
+    ``held`` the particles whose history is held (rate zero; the engine holds the boundary
+    particles' except an elastic law's without a clamp, module docstring).
 
     * ``RATE_RELAXATION``: :math:`\dot h = -h/\tau`, ``params = (tau,)``.
     * ``RATE_JAUMANN``: :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`,
@@ -78,7 +80,7 @@ def history_rate(rate, params, gv, h, boundary, out):
     for i in range(n):
         for k in range(nh):
             out[i, k] = 0.0
-        if boundary[i] and rate != RATE_JAUMANN:
+        if held[i]:
             continue
         if rate == RATE_RELAXATION:
             inv_tau = 1.0 / params[0]
@@ -132,6 +134,9 @@ class StressLaw:
         the law carries :math:`\\rho` as one more history value, ``h[i, d d]``, with
         :math:`\\dot\\rho = -\\rho\\,\\mathrm{tr}\\langle\\nabla v\\rangle`, and the engine
         uses it in place of the summation density (a free surface keeps its density).
+    corrected : bool
+        Bonet and Lok's corrected kernel gradients (:mod:`sph.correction`): the velocity
+        gradient exact for linear fields and angular momentum conserved.
     """
 
     name: str
@@ -144,6 +149,7 @@ class StressLaw:
     artificial_stress: tuple = (0.0, 4.0, 0.0)
     artificial_viscosity: tuple = (0.0, 0.0)
     density: str = "summation"
+    corrected: bool = False
     meta: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -194,7 +200,7 @@ def _number(name, value, low, strict=True):
 
 
 def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, spacing: float | None = None,
-            alpha: float = 0.0, beta: float = 0.0, density: str = "continuity") -> StressLaw:
+            alpha: float = 0.0, beta: float = 0.0, density: str = "continuity", corrected: bool = False) -> StressLaw:
     r"""Hypoelastic solid with the Jaumann rate (Libersky and Petschek 1991; Gray, Monaghan and Swift 2001).
 
     :math:`\sigma = -P(\rho, e)I + S`, :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`
@@ -211,6 +217,10 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
     (:class:`StressLaw`): the summation density of a free surface's particles lacks the
     missing neighbours' share, and in a solid, whose EOS holds in tension, that deficit
     is a tension that pulls the surface in; 'summation' for periodic bodies.
+    ``corrected`` uses Bonet and Lok's corrected kernel gradients (:mod:`sph.correction`):
+    angular momentum conserved to round-off and rigid rotations strain-free, but a bending
+    plate 20 % too soft at 4 particles across (its surface strain is the one at the centre of
+    the surface particles' one-sided neighbourhood), so off by default.
     """
     mu = _number("mu", mu, 0.0)
     eps = _number("artificial_stress", artificial_stress, 0.0, strict=False)
@@ -224,11 +234,13 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
         raise ValueError(f"density: must be 'summation' or 'continuity', got {density!r}")
     alpha = _number("alpha", alpha, 0.0, strict=False)
     beta = _number("beta", beta, 0.0, strict=False)
+    if not isinstance(corrected, bool):
+        raise ValueError(f"corrected: must be True or False, got {corrected!r}")
     meta = {"mu": mu, "artificial_stress": eps, "exponent": n, "spacing": dp, "alpha": alpha, "beta": beta,
-            "density": density}
+            "density": density, "corrected": corrected}
     return StressLaw("elastic", STRESS_DEVIATORIC, RATE_JAUMANN, np.array([mu]), history=True,
                      needs_gradient=True, shear_modulus=mu, artificial_stress=(eps, n, dp),
-                     artificial_viscosity=(alpha, beta), density=density, meta=meta)
+                     artificial_viscosity=(alpha, beta), density=density, corrected=corrected, meta=meta)
 
 
 #: What every equation of state must provide (:mod:`sph.eos`).

@@ -54,10 +54,12 @@ from hybrid.core.kernels import WeightFunction, shape
 from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
 
 from .boundaries import WALL_ENERGY_RULES, boundary_energies, wall_contacts
+from .clamp import Clamp, add_velocity_gradient, clamp_pairs
+from .correction import gradient_correction, right_multiply
 from .eos import IdealGas2D, UnphysicalState
 from .equations import (artificial_stress_tensor, compression_work, momentum_energy, pair_subset,
                         scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density)
-from .material import STRESS_NONE, Material, StressLaw, history_rate, newtonian
+from .material import RATE_JAUMANN, STRESS_NONE, Material, StressLaw, history_rate, newtonian
 from .state import SPHState, history, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
@@ -100,6 +102,12 @@ class SPHParams:
         The stress law of the material (:mod:`sph.material`; default
         :func:`sph.material.newtonian`, no history).  Its history values are part of the
         state (``SPHState.h``); the transport law's viscous stress is added to it.
+    clamp : Clamp, optional
+        A clamped face of an elastic solid (:class:`sph.clamp.Clamp`): the boundary
+        particles are a rigid clamp behind the plane, the solid's velocity is continued
+        through it in the gradient and stress pair terms.  Default none: boundary
+        particles enter the pair sums with their programmed velocity (and a solid's
+        boundary particles evolve their stress, :mod:`sph.material`).
     wall_energy : str
         How boundary particles get their energy from their temperature
         (:func:`sph.boundaries.boundary_energies`): 'eos' (default, the paper's
@@ -119,6 +127,7 @@ class SPHParams:
     viscosity: str = "stress"
     background_pressure: float = 0.0
     law: StressLaw = field(default_factory=newtonian)
+    clamp: Clamp | None = None
     wall_energy: str = "eos"
     material: Material = field(init=False, repr=False)
 
@@ -148,6 +157,10 @@ class SPHParams:
         if not (isinstance(self.background_pressure, (int, float)) and np.isfinite(self.background_pressure)):
             raise ValueError(f"background_pressure: must be a finite number, got {self.background_pressure!r}")
         object.__setattr__(self, "background_pressure", float(self.background_pressure))
+        if self.clamp is not None and not isinstance(self.clamp, Clamp):
+            raise ValueError(f"clamp: must be a sph.clamp.Clamp or None, got {type(self.clamp).__name__}")
+        if self.clamp is not None and len(self.clamp.normal) != dim:
+            raise ValueError(f"clamp: must have {dim} components, got {len(self.clamp.normal)}")
         if self.wall_energy not in WALL_ENERGY_RULES:
             raise ValueError(f"wall_energy: must be one of {', '.join(WALL_ENERGY_RULES)}, "
                              f"got {self.wall_energy!r}")
@@ -157,7 +170,7 @@ class SPHParams:
                 "transport": self.transport.todict(), "gravity": list(self.gravity),
                 "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity,
                 "background_pressure": self.background_pressure, "law": self.law.todict(),
-                "wall_energy": self.wall_energy}
+                "clamp": None if self.clamp is None else self.clamp.todict(), "wall_energy": self.wall_energy}
 
 
 @dataclass
@@ -230,6 +243,13 @@ class SPHSystem:
             raise ValueError(f"artificial_stress: implemented in 2D only, the state is {state.dim}D")
         if eps > 0 and not shape(params.kernel.code, dp / params.kernel.dr) > 0:
             raise ValueError(f"spacing: must be < the weight function's range dr = {params.kernel.dr}, got {dp}")
+        clamp = params.clamp
+        if clamp is not None:
+            if np.any(np.asarray(clamp.normal)[np.asarray(state.box.periodic, bool)] != 0):
+                raise ValueError("clamp: the normal must have no component along a periodic axis")
+            behind = clamp.distance(state.x[state.boundary])
+            if not state.boundary.any() or behind.max() >= 0:
+                raise ValueError("clamp: every boundary particle must lie behind the face (and there must be one)")
         self.params = params
         self.n_history = nh
         self.kernel = params.kernel
@@ -254,8 +274,13 @@ class SPHSystem:
         self._de = np.empty(n)
         self._dh = np.empty((n, nh))
         self._R = np.zeros((n, d, d))
+        self._B = np.zeros((n, d, d) if params.law.corrected else (0, d, d))
+        self._SB = np.empty_like(self._B)
         self._c = np.zeros(n)
         self._last = None
+        # history held at boundary particles: all but an elastic law's without a clamp (sph.material)
+        self._held = params.law.rate != RATE_JAUMANN or clamp is not None
+        self._no_boundary = np.zeros(n, np.bool_)
 
     @property
     def n_state(self) -> int:
@@ -374,6 +399,13 @@ class SPHSystem:
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
                                   shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
                                   self.threads)
+        clamped = None
+        if p.clamp is not None:  # the solid's velocity continued through the clamped face (sph.clamp)
+            c = p.clamp
+            clamped = clamp_pairs(*cp, self._boundary, xs, np.array(c.point), np.array(c.normal), c.beta_max)
+            add_velocity_gradient(*clamped, v, m, rho, self._gv)
+        if law.corrected:  # Bonet-Lok: gv <- B gv, sigma/rho^2 <- (sigma/rho^2) B in the pair sums
+            gradient_correction(*cp, m, rho, self._B, self._gv)
         rho_s = rho  # the stress enters the pair sums as sigma / rho^2 (sigma / (rho rho_s), below)
         if law.density == "continuity":  # the law's carried density replaces the summation density
             rho = np.ascontiguousarray(h[:, self.dim * self.dim])
@@ -387,10 +419,15 @@ class SPHSystem:
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
         solid = self._solid_terms(rho, e) if law.pair_terms else None
-        self._last = (v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid)
-        self._pair_terms(cp, self._acc, self._de)
+        S = self._S
+        if law.corrected:
+            right_multiply(self._S, self._B, self._SB)
+            S = self._SB
+        self._last = (v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, clamped)
+        self._pair_terms(cp, self._acc, self._de, clamped)
         if nh:
-            history_rate(law.rate, law.params, self._gv, h, self._boundary, self._dh)
+            history_rate(law.rate, law.params, self._gv, h, self._boundary if self._held else self._no_boundary,
+                         self._dh)
         acc, de = self._acc, self._de
         acc += self.gravity
         if self.has_boundary:
@@ -398,12 +435,18 @@ class SPHSystem:
             de[self._boundary] = 0.0
         return rho, e, P, kT, eta, eta_b, kappa, pairs
 
-    def _pair_terms(self, pairs, acc: np.ndarray, de: np.ndarray) -> None:
-        """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation."""
-        v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid = self._last
+    def _pair_terms(self, pairs, acc: np.ndarray, de: np.ndarray, clamped=None) -> None:
+        """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation
+        (and ``clamped``, their solid-clamp pairs of :func:`sph.clamp.clamp_pairs`)."""
+        v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, _ = self._last
         m = self._m
-        momentum_energy(*pairs, v, m, rho, self._S, isotropic, kT, kappa, conduct, eps2, acc, de,
+        momentum_energy(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de,
                         self.threads)
+        if clamped is not None:  # beta - 1 times the stress terms of the solid-clamp pairs
+            a2, d2 = np.empty_like(acc), np.empty_like(de)
+            momentum_energy(*clamped, v, m, rho, S, isotropic, kT, kappa, False, eps2, a2, d2)
+            acc += a2
+            de += d2
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:
@@ -441,8 +484,10 @@ class SPHSystem:
             raise RuntimeError("pair_rates: evaluate a state first (rhs or fields)")
         label = np.asarray(label, dtype=np.int64).reshape(self.n)[self._perm]
         sub = pair_subset(label, int(a), int(b), *self._pairs)
+        clamped = self._last[-1]
+        clamped = None if clamped is None else pair_subset(label, int(a), int(b), *clamped)
         acc, de = np.empty((self.n, self.dim)), np.empty(self.n)
-        self._pair_terms(sub, acc, de)
+        self._pair_terms(sub, acc, de, clamped)
         return self._unsort(acc), self._unsort(de)
 
     def _material(self, rho: np.ndarray, e: np.ndarray):

@@ -111,6 +111,10 @@ def standing_wave(n_lambda: int, transverse: bool, mat: dict = HOLIAN_LJ, kernel
             "decay_per_period": 1.0 - np.exp(-decay * period)}
 
 
+#: Clamp rules of :func:`cantilever`.
+CLAMPS = ("extrapolated", "held")
+
+
 def mode_shape(x, L):
     """First clamped-free mode of a thin plate, 0 at the clamp, 2 at the free end."""
     b = BETA1 / L
@@ -120,11 +124,16 @@ def mode_shape(x, L):
 
 
 def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, periods: float = 2.0,
-               tip_speed: float = 0.01, dt_factor: float = 1.0, clamp_columns: int | None = None,
-               progress=None, **options) -> dict:
+               tip_speed: float = 0.001, dt_factor: float = 1.0, clamp_columns: int | None = None,
+               clamp: str = "extrapolated", progress=None, **options) -> dict:
     """First frequency of a clamped plate ``length`` x ``thickness`` spacings (module docstring):
-    ``frequency`` (angular), ``frequency_expected``, ``decay_per_period`` of the mode's amplitude."""
-    from sph import SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
+    ``frequency`` (angular), ``frequency_expected``, ``decay_per_period`` of the mode's amplitude.
+    ``clamp`` 'extrapolated' (:class:`sph.clamp.Clamp` on the face x = 0) or 'held' (the block of
+    boundary particles at rest, their stress evolving)."""
+    from sph import Clamp, SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
+
+    if clamp not in CLAMPS:
+        raise ValueError(f"clamp: must be one of {', '.join(CLAMPS)}, got {clamp!r}")
 
     W = kernel or WeightFunction("monaghan", 2.5, 2)
     eos, law = material(mat, **options)
@@ -133,23 +142,24 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
     margin = 2.0 * length
     xy = square_lattice(length + clamp_cols, thickness, 1.0) + [1.0, margin]
     xy[:, 0] -= clamp_cols + 1.0  # plate 0 < x < L, clamp -clamp_cols < x < 0
-    clamp = xy[:, 0] < 0
+    held = xy[:, 0] < 0
     c_exp_l = np.sqrt(mat["C11"] / rho)
     v = np.zeros_like(xy)
-    v[~clamp, 1] = 0.5 * tip_speed * c_exp_l * mode_shape(xy[~clamp, 0], length)
+    v[~held, 1] = 0.5 * tip_speed * c_exp_l * mode_shape(xy[~held, 0], length)
     n = len(xy)
     box = Box([length + clamp_cols + 2 * margin, thickness + 2 * margin], periodic=[False, False])
     xy[:, 0] += margin
-    st = SPHState(xy, v, 0.0, lattice_mass(W, 1.0, rho), box, boundary=clamp,
-                  kT_wall=np.where(clamp, 1.0, np.nan), h=law.initial_history(n, 2, rho))
-    sys = SPHSystem(st, SPHParams(W, eos, law=law))
+    st = SPHState(xy, v, 0.0, lattice_mass(W, 1.0, rho), box, boundary=held,
+                  kT_wall=np.where(held, 1.0, np.nan), h=law.initial_history(n, 2, rho))
+    face = Clamp((margin, 0.0), (1.0, 0.0)) if clamp == "extrapolated" else None
+    sys = SPHSystem(st, SPHParams(W, eos, law=law, clamp=face))
     md = moduli(mat["C11"], mat["C12"], mat["C66"])
     omega_exp = BETA1 ** 2 * np.sqrt(md["E2"] * thickness ** 2 / (12 * rho * length ** 4))
     y = st.pack()
     dt = dt_factor * sys.stable_step(y).dt
     period = 2 * np.pi / omega_exp
     nsteps = int(np.ceil(periods * period / dt))
-    shape = np.where(clamp, 0.0, mode_shape(xy[:, 0] - margin, length))
+    shape = np.where(held, 0.0, mode_shape(xy[:, 0] - margin, length))
     amps = [shape @ v[:, 1]]
     for s in range(nsteps):
         y = _advance(sys, y, s * dt, dt, s + 1)
