@@ -29,10 +29,23 @@ skin/2.  Figures:
 
 Each figure is the median over ``--repeats`` timed runs after a warm-up (numba
 compilation, LAMMPS setup); the engines take turns within each repeat so that load
-changes on a shared machine hit them alike.  Example::
+changes on a shared machine hit them alike.
+
+``--material solid``: the elastic solid (:func:`sph.material.elastic`, Holian-LJ constants of
+:data:`hybrid.flows.elastic.HOLIAN_LJ`: linear EOS with K_2 = (C11 + C12)/2, mu = C66, density
+carried by continuity) on the same jittered lattice at the crystal's density, Monaghan's cubic
+spline of range dr = 2.5 spacings (about 20 neighbours within dr), against LAMMPS MACHDYN
+``pair_style smd/ulsph *DENSITY_CONTINUITY *VELOCITY_GRADIENT *NO_GRADIENT_CORRECTION`` with
+``*EOS_LINEAR *STRENGTH_LINEAR`` (the same hypoelastic Jaumann-rate solid), kernel range 2.5 (the sum of the two particles' radii, ``set diameter 2.5``),
+no artificial viscosity or hourglass control, ``fix smd/integrate_ulsph`` (one force evaluation
+per step).  Native engines: the plain updated-Lagrangian solid and the one with corrected
+gradients (``corrected=True``); a native evaluation is the density/gradient pass plus the
+momentum/energy pass (and the correction pass), LAMMPS's smd/ulsph its PreCompute and force
+loops.  Example::
 
     python benchmarks/sph_throughput.py                       # N = 10^4 and 10^5
     python benchmarks/sph_throughput.py --n 10000 --steps 20 --repeats 5
+    python benchmarks/sph_throughput.py --material solid --n 10000 --threads 1
 """
 
 from __future__ import annotations
@@ -50,13 +63,17 @@ from hybrid.core.kernels import WeightFunction
 from hybrid.core.rk4 import rk4_step
 from hybrid.lammps import lammps_version, new_lammps
 from hybrid.provenance import cpu_name
-from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport, lattice_mass, square_lattice
+from hybrid.flows.elastic import HOLIAN_LJ, moduli
+from sph import (IdealGas2D, LinearEOS, SPHParams, SPHState, SPHSystem, Transport, elastic, lattice_mass,
+                 square_lattice)
 
 DR = float(np.sqrt(21.0 / np.pi))
 SKIN = 0.25 * DR
 DT = 0.02
 #: Goal of issue 12: native on 2 threads / 1 thread at N = 10^5.
 GOAL_THREADS = 1.6
+#: The solid's weight-function range (spacings) and time step (about 0.4 of the stable one).
+DR_SOLID, DT_SOLID = 2.5, 0.05
 
 
 def configuration(n: int, seed: int = 1):
@@ -91,6 +108,66 @@ class Native:
         return time.perf_counter() - t0
 
 
+class NativeSolid(Native):
+    """RK4 steps of the native elastic solid (module docstring); ``rhs_per_step`` = 4."""
+
+    def __init__(self, x, v, box, corrected=False, threads=1):
+        self.threads = threads
+        numba.set_num_threads(threads)
+        W = WeightFunction("monaghan", DR_SOLID, 2)
+        rho = HOLIAN_LJ["rho"]
+        md = moduli(HOLIAN_LJ["C11"], HOLIAN_LJ["C12"], HOLIAN_LJ["C66"])
+        law = elastic(md["mu"], corrected=corrected)
+        state = SPHState(x, v, 0.0, lattice_mass(W, 1.0, rho), box, h=law.initial_history(len(x), 2, rho))
+        self.system = SPHSystem(state, SPHParams(W, LinearEOS(md["K2"], rho), law=law, skin=0.25 * DR_SOLID))
+        self.y = state.pack()
+        self.pairs = self.system.fields(self.y).pairs
+
+    def run(self, steps: int) -> float:
+        numba.set_num_threads(self.threads)
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            self.y = rk4_step(self.system.rhs, 0.0, self.y, DT_SOLID)
+            self.system.wrap(self.y)
+        return time.perf_counter() - t0
+
+
+class LammpsSolid:
+    """LAMMPS MACHDYN smd/ulsph on the same particles (module docstring); ``rhs_per_step`` = 1."""
+
+    rhs_per_step = 1
+
+    def __init__(self, x, v, box, pairs):
+        n = x.shape[0]
+        lx, ly = (float(a) for a in box.lengths)
+        rho = HOLIAN_LJ["rho"]
+        md = moduli(HOLIAN_LJ["C11"], HOLIAN_LJ["C12"], HOLIAN_LJ["C66"])
+        self.lmp = new_lammps(1)
+        self.lmp.commands_list([
+            "units lj", "dimension 2", "atom_style smd", "boundary p p p", "atom_modify map array",
+            f"region box block 0 {lx!r} 0 {ly!r} -0.5 0.5", "create_box 1 box"])
+        x3, v3 = np.zeros((n, 3)), np.zeros((n, 3))
+        x3[:, :2], v3[:, :2] = box.wrap(x), v
+        self.lmp.create_atoms(n, np.arange(1, n + 1), np.ones(n, dtype=np.int32), x3.ravel(), v3.ravel())
+        self.lmp.commands_list([
+            "set group all volume 1.0", f"set group all mass {rho!r}", f"set group all diameter {DR_SOLID!r}",  # smd: kernel range = radius_i + radius_j
+            "set group all smd/contact/radius 0.5",
+            "pair_style smd/ulsph *DENSITY_CONTINUITY *VELOCITY_GRADIENT *NO_GRADIENT_CORRECTION",
+            f"pair_coeff 1 1 *COMMON {rho!r} {float(np.sqrt(md['K2'] / rho))!r} 0.0 1.0 0.0 *EOS_LINEAR "
+            f"*STRENGTH_LINEAR {md['mu']!r} *END",
+            "fix integrate all smd/integrate_ulsph", "fix 2d all enforce2d",
+            "compute nn all smd/ulsph/num/neighs", f"neighbor {0.25 * DR_SOLID!r} bin",
+            "neigh_modify every 1 delay 0 check yes", f"timestep {DT_SOLID!r}", "thermo 0", "run 1 post no"])
+        self.pairs = pairs
+        from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR
+        self.lammps_neighbours = float(self.lmp.numpy.extract_compute("nn", LMP_STYLE_ATOM, LMP_TYPE_VECTOR).mean())
+
+    def run(self, steps: int) -> float:
+        t0 = time.perf_counter()
+        self.lmp.command(f"run {steps} pre no post no")
+        return time.perf_counter() - t0
+
+
 class Lammps:
     """LAMMPS SPH package on the same particles; ``rhs_per_step`` = 1."""
 
@@ -121,16 +198,33 @@ class Lammps:
         return time.perf_counter() - t0
 
 
-def measure(n: int, steps: int, repeats: int, threads: int) -> None:
-    x, v, box = configuration(n)
+def engines_fluid(x, v, box, threads):
     engines = {"native ideal gas": Native(x, v, box, Transport()),
                "native Navier-Stokes-Fourier": Native(x, v, box, Transport(0.1, 0.1, 0.1))}
     if threads > 1:
         engines[f"native ideal gas {threads}T"] = Native(x, v, box, Transport(), threads)
         engines[f"native Navier-Stokes-Fourier {threads}T"] = Native(x, v, box,
                                                                    Transport(0.1, 0.1, 0.1), threads)
-    pairs = engines["native ideal gas"].pairs
-    engines["LAMMPS sph/rhosum+idealgas"] = Lammps(x, v, box, pairs)
+    engines["LAMMPS sph/rhosum+idealgas"] = Lammps(x, v, box, engines["native ideal gas"].pairs)
+    return engines
+
+
+def engines_solid(x, v, box, threads):
+    engines = {"native elastic solid": NativeSolid(x, v, box), "native elastic solid, corrected gradients":
+               NativeSolid(x, v, box, corrected=True)}
+    if threads > 1:
+        engines[f"native elastic solid {threads}T"] = NativeSolid(x, v, box, threads=threads)
+        engines[f"native elastic solid, corrected gradients {threads}T"] = NativeSolid(x, v, box, True, threads)
+    engines["LAMMPS smd/ulsph"] = lmp = LammpsSolid(x, v, box, engines["native elastic solid"].pairs)
+    print(f"  neighbours within the range: native {2 * lmp.pairs / x.shape[0]:.2f}, LAMMPS smd/ulsph "
+          f"{lmp.lammps_neighbours:.2f}")
+    return engines
+
+
+def measure(n: int, steps: int, repeats: int, threads: int, material: str = "fluid") -> None:
+    x, v, box = configuration(n)
+    engines = (engines_solid if material == "solid" else engines_fluid)(x, v, box, threads)
+    pairs = next(iter(engines.values())).pairs
     for eng in engines.values():  # warm-up: compilation, first list builds
         eng.run(1)
     times = {name: [] for name in engines}
@@ -145,7 +239,8 @@ def measure(n: int, steps: int, repeats: int, threads: int) -> None:
         rate[name] = pairs * eng.rhs_per_step * steps / t
         print(f"  {name:30s} {t / steps * 1e3:9.2f} ms/step {x.shape[0] * steps / t:11.3e} particle-steps/s"
               f" {rate[name]:11.3e} pair interactions/s")
-    ref = rate["LAMMPS sph/rhosum+idealgas"]
+    lammps = [name for name in engines if name.startswith("LAMMPS")][0]
+    ref = rate[lammps]
     for name in list(engines)[:2]:
         print(f"  ratio {name} / LAMMPS, pair interactions per second per thread: {rate[name] / ref:.2f}")
     if threads > 1:
@@ -153,7 +248,7 @@ def measure(n: int, steps: int, repeats: int, threads: int) -> None:
             goal = f" (goal >= {GOAL_THREADS:.1f} at N = 10^5)" if n >= 100_000 else ""
             print(f"  ratio {name} {threads} threads / 1 thread: "
                   f"{rate[f'{name} {threads}T'] / rate[name]:.2f}{goal}")
-    engines["LAMMPS sph/rhosum+idealgas"].lmp.close()
+    engines[lammps].lmp.close()
 
 
 def main(argv=None) -> None:
@@ -164,6 +259,9 @@ def main(argv=None) -> None:
     ap.add_argument("--repeats", type=int, default=3, help="timed runs per engine (default 3)")
     ap.add_argument("--threads", type=int, default=2, help="threads of the threaded native runs "
                     "(1: none)")
+    ap.add_argument("--material", choices=("fluid", "solid"), default="fluid",
+                    help="fluid: ideal gas and Navier-Stokes-Fourier vs LAMMPS SPH; solid: the elastic "
+                    "solid vs LAMMPS MACHDYN smd/ulsph (module docstring)")
     args = ap.parse_args(argv)
     if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
         ap.error(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {args.threads}")
@@ -172,7 +270,7 @@ def main(argv=None) -> None:
           f"{load[1]:.2f} {load[2]:.2f} at start; {lammps_version()}; LAMMPS 1 thread, native 1 "
           f"and {args.threads} threads")
     for n in args.n:
-        measure(n, args.steps or (20 if n <= 10_000 else 4), args.repeats, args.threads)
+        measure(n, args.steps or (20 if n <= 10_000 else 4), args.repeats, args.threads, args.material)
     load = os.getloadavg()
     print(f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 

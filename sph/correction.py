@@ -74,16 +74,7 @@ def gradient_correction(pstart, pj, pf, pd, m, rho, B, gv):
                     M[j, a, c] -= mi * t
     g = np.empty((dim, dim))
     for i in range(n):
-        Mi = M[i] / rho[i]
-        tr = 0.0
-        for a in range(dim):
-            tr += Mi[a, a]
-        scale = (tr / dim) ** dim
-        det = np.linalg.det(Mi) if tr > 0.0 else 0.0
-        if det > SINGULAR * scale:
-            B[i] = np.linalg.inv(Mi)
-        else:
-            B[i] = np.eye(dim)
+        _invert(M[i], 1.0 / rho[i], B[i])
         for a in range(dim):
             for b in range(dim):
                 t = 0.0
@@ -91,6 +82,37 @@ def gradient_correction(pstart, pj, pf, pd, m, rho, B, gv):
                     t += B[i, a, c] * gv[i, c, b]
                 g[a, b] = t
         gv[i] = g
+
+
+@njit(cache=True, inline="always")
+def _invert(M, scale, out):
+    """``out`` = (scale M)^-1 for a 2 x 2 or 3 x 3 ``M`` (closed form), or I where it is singular."""
+    dim = M.shape[0]
+    if dim == 2:
+        a, b, c, d = M[0, 0] * scale, M[0, 1] * scale, M[1, 0] * scale, M[1, 1] * scale
+        det, tr = a * d - b * c, a + d
+        if tr > 0.0 and det > SINGULAR * (0.5 * tr) ** 2:
+            out[0, 0], out[0, 1], out[1, 0], out[1, 1] = d / det, -b / det, -c / det, a / det
+            return
+    else:
+        A = M * scale
+        c00 = A[1, 1] * A[2, 2] - A[1, 2] * A[2, 1]
+        c01 = A[1, 2] * A[2, 0] - A[1, 0] * A[2, 2]
+        c02 = A[1, 0] * A[2, 1] - A[1, 1] * A[2, 0]
+        det = A[0, 0] * c00 + A[0, 1] * c01 + A[0, 2] * c02
+        tr = A[0, 0] + A[1, 1] + A[2, 2]
+        if tr > 0.0 and det > SINGULAR * (tr / 3.0) ** 3:
+            out[0, 0], out[1, 0], out[2, 0] = c00 / det, c01 / det, c02 / det
+            out[0, 1] = (A[0, 2] * A[2, 1] - A[0, 1] * A[2, 2]) / det
+            out[1, 1] = (A[0, 0] * A[2, 2] - A[0, 2] * A[2, 0]) / det
+            out[2, 1] = (A[0, 1] * A[2, 0] - A[0, 0] * A[2, 1]) / det
+            out[0, 2] = (A[0, 1] * A[1, 2] - A[0, 2] * A[1, 1]) / det
+            out[1, 2] = (A[0, 2] * A[1, 0] - A[0, 0] * A[1, 2]) / det
+            out[2, 2] = (A[0, 0] * A[1, 1] - A[0, 1] * A[1, 0]) / det
+            return
+    out[:, :] = 0.0
+    for a in range(dim):
+        out[a, a] = 1.0
 
 
 @njit(cache=True)
