@@ -96,7 +96,7 @@ def body(seed=2, nx=8, ny=6, jitter=0.05, vel=0.05):
 
 
 @pytest.mark.parametrize("options", [{}, {"artificial_stress": 0.3, "spacing": 1.0, "alpha": 1.0, "beta": 2.0},
-                                     {"density": "summation"}])
+                                     {"density": "summation"}, {"corrected": True}])
 def test_isolated_body_conserves_momentum_and_energy_to_rk4_order(options):
     """Momentum to round-off; the energy error of RK4 falls as dt^4 (ratio 14-16 measured on halving
     80 -> 160 steps; at 10 -> 20 steps the error still changes sign)."""
@@ -268,21 +268,6 @@ def test_artificial_viscosity_damps_the_longitudinal_wave():
     assert 0.08 < w["decay_per_period"] < 0.15
 
 
-def test_clamped_plate_rings_at_the_thin_plate_frequency():
-    """Plate 80 x 4 spacings (L/H = 20) clamped at one end, one period: omega within 3% of
-    1.875^2 sqrt(E_2 H^2 / (12 rho L^4)) with E_2 = (C11^2 - C12^2)/C11 (measured -0.3%), and
-    the mode loses less than 1% of its amplitude per period.  Not a converged result: at L/H = 10
-    the plate rings 6.8% (40 x 4), 7.6% (60 x 6) and 12.3% (80 x 8) low (README); this test
-    guards the figure, it does not show the method converges."""
-    from hybrid.flows.elastic import cantilever
-
-    r = cantilever(80, 4, MATERIAL, W, periods=1.0)
-    E2 = (C11 ** 2 - C12 ** 2) / C11
-    assert np.isclose(r["frequency_expected"], 1.875104068711961 ** 2 * np.sqrt(E2 * 16 / (12 * RHO0 * 80 ** 4)))
-    assert abs(r["frequency"] / r["frequency_expected"] - 1) < 0.03
-    assert abs(r["decay_per_period"]) < 0.01
-
-
 def test_mie_grueneisen_pressure_gives_the_same_longitudinal_wave():
     """A Mie-Grueneisen EOS (sph.eos.MieGruneisen, the form `hybrid solid props` fits) whose cold
     curve has the bulk modulus K_2 at rho0 (e_c = K_2/(2 rho0) x^2, x = rho/rho0 - 1, Gamma = 1):
@@ -320,3 +305,57 @@ def test_solid_runs_at_the_stable_step_and_a_blow_up_names_the_step():
         y = y0
         for s in range(50):
             y = _advance(sys, y, s * 5 * dt, 5 * dt, s + 1)
+
+
+def angular_momentum(y, st, nh):
+    x, v, _ = unpack(y, st.n, 2, nh)
+    return float(np.sum(st.m * (x[:, 0] * v[:, 1] - x[:, 1] * v[:, 0])))
+
+
+def test_corrected_gradients_conserve_angular_momentum():
+    """The free, jittered, stressed body: with Bonet-Lok corrected gradients the torque sum x x m a
+    vanishes to round-off (1e-17 of sum m |x| |a|) and the angular momentum error of RK4 falls 16-17
+    times when dt halves (80 -> 160 steps); the plain gradient's torque is 1e-2 of that scale and its
+    angular momentum drifts by the same 3 % of L whatever dt (README); so does the artificial stress's
+    (not a central pair term), with the correction on."""
+    drift = {}
+    for key, options in (("plain", {}), ("corrected", {"corrected": True}),
+                         ("artificial stress", {"corrected": True, "artificial_stress": 0.3, "spacing": 1.0})):
+        st = body()
+        law = elastic(C66, **options)
+        sys = SPHSystem(st, SPHParams(W, EOS, law=law))
+        y0 = st.pack()
+        xc = st.x - st.x.mean(0)
+        acc = sys.fields(y0).accel
+        torque = np.sum(st.m * (xc[:, 0] * acc[:, 1] - xc[:, 1] * acc[:, 0]))
+        scale = np.sum(st.m * np.linalg.norm(xc, axis=1) * np.linalg.norm(acc, axis=1))
+        errors = []
+        for nsteps in (80, 160):
+            y, dt = y0.copy(), 0.5 / nsteps
+            for s in range(nsteps):
+                y = rk4_step(sys.rhs, s * dt, y, dt)
+            errors.append(angular_momentum(y, st, 5) / angular_momentum(y0, st, 5) - 1)
+        drift[key] = (abs(torque) / scale, errors)
+    assert drift["corrected"][0] < 1e-15
+    assert abs(drift["corrected"][1][1]) < 1e-9 and 12 < drift["corrected"][1][0] / drift["corrected"][1][1] < 21
+    for key in ("plain", "artificial stress"):
+        assert drift[key][0] > 1e-4 and abs(drift[key][1][1]) > 0.01
+        assert drift[key][1][0] == pytest.approx(drift[key][1][1], rel=1e-3)
+
+
+def test_corrected_gradient_is_exact_for_a_linear_velocity_field_at_every_particle():
+    """v = A x + b on the free jittered block: the corrected <grad v> is A^T at every particle, corners
+    and surfaces included, to 1e-12; the plain one is off by more than 10 % at the surface."""
+    A = np.array([[0.3, -0.8], [0.5, 0.1]])
+    for corrected in (True, False):
+        st = body()
+        law = elastic(C66, corrected=corrected)
+        sys = SPHSystem(st, SPHParams(W, EOS, law=law))
+        y = st.pack()
+        y[2 * st.n:4 * st.n] = (st.x @ A.T + [0.2, -0.1]).ravel()
+        g = sys.fields(y).grad_v
+        err = np.abs(g - A.T).max(axis=(1, 2)) / np.abs(A).max()
+        if corrected:
+            assert err.max() < 1e-12
+        else:
+            assert err.max() > 0.1

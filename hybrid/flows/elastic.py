@@ -15,10 +15,29 @@ default: Holian-LJ at kT = 0, :data:`HOLIAN_LJ`).  Its constants enter the SPH s
 :math:`\lambda` on a square lattice of spacing ``s`` (one wavelength along a periodic
 strip, a few rows across; the frequency fitted to the mode's amplitude over a few
 periods).  :func:`cantilever` measures the first frequency of a plate of length ``L``
-and thickness ``H`` clamped at ``x = 0`` (three columns of programmed particles at
-rest), started with the velocity of its first mode (Gray, Monaghan and Swift 2001,
-section 5.3), against thin-plate theory :math:`\omega = 1.875^2\sqrt{E_2H^2/(12\rho L^4)}`,
-and the decay of the mode's amplitude per period.
+and thickness ``H`` clamped at ``x = 0`` (a block of boundary particles at rest behind
+the face, ``ceil(dr)`` columns), started with the velocity of its first mode (Gray,
+Monaghan and Swift 2001, section 5.3), against thin-plate theory
+:math:`\omega = 1.875^2\sqrt{E_2H^2/(12\rho L^4)}` and Timoshenko's
+(:mod:`hybrid.flows.plate`), and the decay of the mode's amplitude per period.
+
+What the plate's frequency measures (L/H = 10; the plane-elastic continuum rings 0.65 %
+below thin-plate theory, Timoshenko 0.79 %):
+
+* the clamp: a block of held particles is a root about one spacing too soft (the face
+  sits inside the block), 6.8 % low at 4 particles across, falling as s/H (3.6 % at 8,
+  2.4 % at 12); the extrapolated clamp (:class:`sph.clamp.Clamp`, the default) puts the
+  face on its plane: 3.0 %, 1.9 %, 1.5 % low;
+* the free surfaces and the plain gradient: a rigid rotation gives the surface rows a
+  spurious shear strain (their moment matrix is not the identity), which stiffens a long
+  plate (at 4 across with the extrapolated clamp, +1 % at L/H = 20, +4 % at 30 against the
+  continuum); corrected gradients (``corrected=True``) remove it but evaluate the surface
+  strain at the centre of a one-sided neighbourhood: 20 % low at 4 across, converging as
+  (s/H)^2;
+* the amplitude: at 8 particles across a tip speed of 1e-3 c_l (tip deflection 1 % of L)
+  already disorders the particles near the root on the tension side (nearest distance
+  0.93 spacings, against strains of 0.4 %): the frequency drops 8 % and the mode loses 3 %
+  per period, so the check runs at 1e-4 c_l, where it is the linear frequency to 1e-4.
 """
 
 from __future__ import annotations
@@ -33,11 +52,10 @@ from scipy.optimize import curve_fit
 from hybrid.core.box import Box
 from hybrid.core.rk4 import rk4_step
 from hybrid.flows.config import _number
+from hybrid.flows.plate import BETA1, euler_bernoulli, timoshenko
 
 #: Holian-LJ triangular crystal at kT = 0 (``hybrid solid props --potential holian-lj --kT 0``).
 HOLIAN_LJ = {"rho": 0.9164864, "C11": 74.2354, "C12": 24.7451, "C66": 24.7451}
-#: First root of 1 + cos(kL) cosh(kL) = 0.
-BETA1 = 1.875104068711961
 
 
 def moduli(C11: float, C12: float, C66: float) -> dict:
@@ -124,11 +142,11 @@ def mode_shape(x, L):
 
 
 def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, periods: float = 2.0,
-               tip_speed: float = 0.001, dt_factor: float = 1.0, clamp_columns: int | None = None,
+               tip_speed: float = 1e-4, dt_factor: float = 1.0, clamp_columns: int | None = None,
                clamp: str = "extrapolated", progress=None, **options) -> dict:
     """First frequency of a clamped plate ``length`` x ``thickness`` spacings (module docstring):
-    ``frequency`` (angular), ``frequency_expected``, ``decay_per_period`` of the mode's amplitude.
-    ``clamp`` 'extrapolated' (:class:`sph.clamp.Clamp` on the face x = 0) or 'held' (the block of
+    ``frequency`` (angular), ``frequency_expected`` (thin-plate theory), ``frequency_timoshenko``,
+    ``decay_per_period`` of the mode's amplitude; ``tip_speed`` in units of c_l.  ``clamp`` 'extrapolated' (:class:`sph.clamp.Clamp` on the face x = 0) or 'held' (the block of
     boundary particles at rest, their stress evolving)."""
     from sph import Clamp, SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
 
@@ -153,8 +171,7 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
                   kT_wall=np.where(held, 1.0, np.nan), h=law.initial_history(n, 2, rho))
     face = Clamp((margin, 0.0), (1.0, 0.0)) if clamp == "extrapolated" else None
     sys = SPHSystem(st, SPHParams(W, eos, law=law, clamp=face))
-    md = moduli(mat["C11"], mat["C12"], mat["C66"])
-    omega_exp = BETA1 ** 2 * np.sqrt(md["E2"] * thickness ** 2 / (12 * rho * length ** 4))
+    omega_exp = euler_bernoulli(length, thickness, mat["C11"], mat["C12"], rho)
     y = st.pack()
     dt = dt_factor * sys.stable_step(y).dt
     period = 2 * np.pi / omega_exp
@@ -167,7 +184,9 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
         if progress is not None:
             progress(s + 1, nsteps)
     omega, decay = _fit_frequency(dt * np.arange(len(amps)), np.array(amps), omega_exp)
-    return {"frequency": omega, "frequency_expected": float(omega_exp), "length": length,
+    return {"frequency": omega, "frequency_expected": float(omega_exp),
+            "frequency_timoshenko": timoshenko(length, thickness, mat["C11"], mat["C12"], mat["C66"], rho),
+            "length": length,
             "thickness": thickness, "decay_per_period": 1.0 - np.exp(-decay * 2 * np.pi / omega),
             "steps": nsteps, "dt": dt}
 
@@ -232,14 +251,18 @@ class WaveConfig:
 
 @dataclass(frozen=True)
 class PlateConfig:
-    """[plate]: length and thickness (in spacings, length >= 10 thickness), periods run, tip speed (of c_l)."""
+    """[plate]: length and thickness (in spacings, length >= 10 thickness), periods run, tip speed (of
+    c_l; above about 1e-3 the particles near the root disorder, module docstring), clamp rule."""
 
     length: int
     thickness: int
     periods: float = 2.0
-    tip_speed: float = 0.01
+    tip_speed: float = 1e-4
+    clamp: str = "extrapolated"
 
     def __post_init__(self):
+        if self.clamp not in CLAMPS:
+            raise ValueError(f"clamp: must be one of {', '.join(CLAMPS)}, got {self.clamp!r}")
         object.__setattr__(self, "thickness", _number("thickness", self.thickness, low=2, integer=True))
         object.__setattr__(self, "length", _number("length", self.length, low=10 * self.thickness, integer=True))
         object.__setattr__(self, "periods", _number("periods", self.periods, low=1))
@@ -298,7 +321,7 @@ def load_case(path) -> SolidCase:
 def run_case(cfg: SolidCase) -> dict:
     """The figures of a case: wave speeds (keys c_l, c_t, c_l_expected, c_t_expected,
     wavelength_over_spacing, decay_l, decay_t) or the plate's (frequency, frequency_expected,
-    decay_per_period, length, thickness)."""
+    frequency_timoshenko, clamp, decay_per_period, length, thickness)."""
     from sph import WeightFunction
 
     W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
@@ -312,8 +335,10 @@ def run_case(cfg: SolidCase) -> dict:
             out[f"c_{mode}"], out[f"c_{mode}_expected"] = float(w["c"]), w["c_expected"]
             out[f"decay_{mode}"] = float(w["decay_per_period"])
         return out
-    r = cantilever(g.length, g.thickness, mat, W, periods=g.periods, tip_speed=g.tip_speed, **cfg.law.options())
+    r = cantilever(g.length, g.thickness, mat, W, periods=g.periods, tip_speed=g.tip_speed, clamp=g.clamp,
+                   **cfg.law.options())
     return {"frequency": float(r["frequency"]), "frequency_expected": r["frequency_expected"],
+            "frequency_timoshenko": r["frequency_timoshenko"], "clamp": g.clamp,
             "decay_per_period": float(r["decay_per_period"]), "length": g.length, "thickness": g.thickness}
 
 
@@ -325,7 +350,8 @@ def report_lines(fig: dict) -> list[str]:
                 f"c_t = {fig['c_t']:.5g} (expected sqrt(C66/rho) = {fig['c_t_expected']:.5g}, "
                 f"{fig['c_t'] / fig['c_t_expected'] - 1:+.3%})",
                 f"  amplitude lost per period: longitudinal {fig['decay_l']:.3%}, transverse {fig['decay_t']:.3%}"]
-    return [f"cantilever plate {fig['length']} x {fig['thickness']} spacings: first frequency {fig['frequency']:.5g} "
-            f"(thin-plate theory {fig['frequency_expected']:.5g}, "
-            f"{fig['frequency'] / fig['frequency_expected'] - 1:+.2%}); amplitude lost per period "
+    return [f"cantilever plate {fig['length']} x {fig['thickness']} spacings, {fig['clamp']} clamp: first frequency "
+            f"{fig['frequency']:.5g} (thin-plate theory {fig['frequency_expected']:.5g}, "
+            f"{fig['frequency'] / fig['frequency_expected'] - 1:+.2%}; Timoshenko {fig['frequency_timoshenko']:.5g}, "
+            f"{fig['frequency'] / fig['frequency_timoshenko'] - 1:+.2%}); amplitude lost per period "
             f"{fig['decay_per_period']:.3%}"]
