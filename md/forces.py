@@ -34,24 +34,26 @@ def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, 
     (With the kind a run-time value the heavier kernels' code in the loop body
     doubled the cost of the Posch loop.)  A new potential kind adds a line here.
     """
+    none = params[:0]  # no weights, no site energies (compiled out: ``weighted`` is a constant)
     if kind == POSCH:
         return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally)
+                          tally, none, none, False)
     if kind == LJ:
         return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally)
+                          tally, none, none, False)
     if kind == HOLIAN_LJ:
         return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally)
+                          tally, none, none, False)
     if kind == WEIGHT:
         return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally)
+                          tally, none, none, False)
     return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally)
+                      tally, none, none, False)
 
 
 @njit(inline="always")
-def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally):
+def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally,
+               weight, site, weighted):
     """The pair loop of :func:`accumulate_pairs`.
 
     Kernels return zero beyond their cutoff, so the Posch, weight and table loops
@@ -67,6 +69,11 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
     accumulated (returns 0; ``w`` untouched): the steps between samples need forces
     only, as in LAMMPS (25 % of the loop's time, measured on the crystal).  The
     virial ``w`` then gets zeros.
+
+    ``weighted`` (a constant in every copy): each pair's energy and force are scaled by
+    :math:`(c_i + c_j)/2` with ``weight`` (n,) :math:`c`, and, if ``site`` has length n,
+    half of each scaled pair energy is added to each partner's ``site`` entry
+    (:func:`weighted_pair_forces`).  The unweighted copies compile none of it.
     """
     dim = x.shape[1]
     three = dim == 3
@@ -94,6 +101,13 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
             if skip_beyond and not r2 < rc2:
                 continue
             phi, fr = pair_kernel(kind, r2, params)
+            if weighted:
+                c = 0.5 * (weight[i] + weight[j])
+                phi *= c
+                fr *= c
+                if site.shape[0] > 0:
+                    site[i] += 0.5 * phi
+                    site[j] += 0.5 * phi
             g0, g1 = fr * d0, fr * d1
             fi0 += g0
             fi1 += g1
@@ -219,3 +233,29 @@ def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbu
     if fbuf.shape[0] > 1:
         _reduce(fbuf, f)
     return u
+
+
+@njit(cache=True)
+def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, weight, f, w, site):
+    r"""Forces, virial and energy of the site-weighted pair energy; overwrites ``f``, ``w``, returns U.
+
+    .. math::
+        U_c = \sum_i c_i E_i = \sum_{i<j} \tfrac12 (c_i + c_j)\,\phi(r_{ij}),\qquad
+        E_i = \tfrac12 \sum_{j \ne i} \phi(r_{ij}),
+
+    with fixed per-atom weights ``weight`` :math:`c_i` (n,), so that
+    :math:`\mathbf F_i = -\partial U_c/\partial\mathbf x_i` is the sum of the pair forces
+    each scaled by :math:`(c_i + c_j)/2`: Newton's third law holds pair by pair.  The
+    energy weights of a bridging-domain handshake (:mod:`coupling.bridging`): atoms
+    deep in the atomistic zone have :math:`c = 1`, those in the overlap a share that falls
+    to 0 at the continuum side.  ``site`` (n,) receives the weighted site energies
+    :math:`\tfrac12\sum_j \tfrac12(c_i + c_j)\phi_{ij}` (overwritten; length 0: not
+    computed), whose sum is U.  The same pair loop and kernels as :func:`pair_forces`
+    (one thread; the kind is a run-time value here).
+    """
+    f[:, :] = 0.0
+    w[:, :] = 0.0
+    if site.shape[0] > 0:
+        site[:] = 0.0
+    return _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, 0, x.shape[0], f, w,
+                      True, weight, site, True)

@@ -27,6 +27,22 @@ the missing neighbours' share, while :math:`\sigma/\rho^2` gives
 below theory with :math:`\sigma/\rho^2`, 7 % with this form).  Its artificial stress and viscosity are
 pair terms of :func:`sph.equations.solid_pair_terms`, evaluated only when the law asks.
 
+**Energy weights** (``SPHSystem(..., weight=alpha)``, the bridging-domain handshake of
+:mod:`coupling.bridging`): particle :math:`i` carries the share :math:`\alpha_i \in [0, 1]` of
+its own energy, :math:`E = \sum_i \alpha_i m_i (v_i^2/2 + e_i)`.  With the energy equation
+in the form above (each particle's own :math:`\sigma_i/\rho_i^2`), scaling every stress by its
+particle's weight in the pair sums, :math:`\sigma_i \to \alpha_i\sigma_i`, gives the forces
+:math:`\mathbf F_i = \sum_j m_i m_j(\alpha_i\sigma_i/\rho_i^2 + \alpha_j\sigma_j/\rho_j^2)\cdot
+\nabla_i w_{ij}` (pair by pair opposite) and :math:`\alpha_i m_i\dot e_i` of the weighted energy;
+the rates are :math:`\dot{\mathbf v}_i = \mathbf F_i/(\alpha_i m_i)` and the unweighted
+:math:`\dot e_i`, so :math:`E` is conserved exactly as before.  A weightless particle
+(:math:`\alpha_i = 0`) gets :math:`\mathbf F_i/m_i` (the force its weighted neighbours exert on
+it, for a coupling that moves it) and :math:`\dot e_i = 0`.  Densities, velocity gradients and
+the stress law are unweighted (the material is the same; only its energy is shared).  The
+artificial stress scales with the stress (it is positively homogeneous in it); the pair terms
+that are not a particle's own stress (pair viscosity, conduction, artificial viscosity,
+background pressure) have no weighted form and are refused with weights.
+
 Boundary particles get ``dx/dt = v`` (their programmed velocity), ``dv/dt = 0``,
 ``de/dt = 0`` and a zero history rate (a solid's clamp excepted, :mod:`sph.material`).
 :meth:`SPHSystem.pair_rates` splits the pair
@@ -207,6 +223,8 @@ class SPHSystem:
     ----------
     state : SPHState
     params : SPHParams
+    weight : ndarray (n,), optional
+        Energy weights :math:`\\alpha_i \\in [0, 1]` (module docstring); default none (all 1).
     """
 
     @property
@@ -217,7 +235,7 @@ class SPHSystem:
         bit for a given count, other counts agree to round-off."""
         return max(1, min(numba.get_num_threads(), self.n // MIN_PARTICLES_PER_THREAD))
 
-    def __init__(self, state: SPHState, params: SPHParams):
+    def __init__(self, state: SPHState, params: SPHParams, weight: np.ndarray | None = None):
         if state.dim != params.kernel.dim:
             raise ValueError(f"kernel.dim: must equal the state's dimension {state.dim}, "
                              f"got {params.kernel.dim}")
@@ -256,6 +274,34 @@ class SPHSystem:
         self._R = np.zeros((n, d, d))
         self._c = np.zeros(n)
         self._last = None
+        self.weight = None if weight is None else self._check_weight(weight, params)
+
+    def _check_weight(self, weight, params: SPHParams) -> np.ndarray:
+        a = np.asarray(weight, dtype=np.float64)
+        if a.shape != (self.n,) or not np.all((a >= 0) & (a <= 1)):
+            raise ValueError(f"weight: must be {self.n} numbers in [0, 1], one per particle")
+        alpha, beta = params.law.artificial_viscosity
+        refused = (("viscosity='pair'", params.viscosity == "pair" and params.transport.viscous),
+                   ("background_pressure", params.background_pressure != 0.0),
+                   ("heat conduction", bool(params.transport.conducting)),
+                   ("artificial viscosity", alpha > 0 or beta > 0))
+        for what, on in refused:
+            if on:
+                raise ValueError(f"weight: energy weights have no form for {what}; switch it off")
+        return a.copy()
+
+    def _weigh(self, S: np.ndarray) -> None:
+        """Scale the stresses (cell order) by the particles' energy weights, in place (module doc)."""
+        if self.weight is not None:
+            S *= self._alpha[:, None, None]
+
+    def _unweigh(self, acc: np.ndarray, de: np.ndarray) -> None:
+        """Pair rates of the weighted stresses (cell order) to rates per weighted mass, in place."""
+        if self.weight is not None:
+            a = self._alpha
+            pos = a > 0
+            acc[pos] /= a[pos, None]
+            de[pos] /= a[pos]
 
     @property
     def n_state(self) -> int:
@@ -303,6 +349,8 @@ class SPHSystem:
         self._x_build = xb
         self._perm = perm
         self._m = self.m[perm]
+        if self.weight is not None:
+            self._alpha = self.weight[perm]
         self._fluid = self.fluid[perm]
         self._boundary = self.boundary[perm]
         self._kT_wall = self.kT_wall[perm]
@@ -354,12 +402,15 @@ class SPHSystem:
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
         stress_over_rho2(P - Pb if Pb else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
+        self._S_own = self._S.copy() if self.weight is not None else self._S
+        self._weigh(self._S)
         isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
         solid = self._solid_terms(rho, e) if law.pair_terms else None
         self._last = (v, rho, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid)
         self._pair_terms(cp, self._acc, self._de)
+        self._unweigh(self._acc, self._de)
         if nh:
             history_rate(law.rate, law.params, self._gv, h, self._boundary, self._dh)
         acc, de = self._acc, self._de
@@ -414,6 +465,7 @@ class SPHSystem:
         sub = pair_subset(label, int(a), int(b), *self._pairs)
         acc, de = np.empty((self.n, self.dim)), np.empty(self.n)
         self._pair_terms(sub, acc, de)
+        self._unweigh(acc, de)
         return self._unsort(acc), self._unsort(de)
 
     def _material(self, rho: np.ndarray, e: np.ndarray):
@@ -483,7 +535,7 @@ class SPHSystem:
         u = self._unsort
         return Fields(rho=u(rho), e=u(e), P=u(P), kT=u(kT), c=u(c), eta=u(eta), eta_bulk=u(eta_b),
                       kappa=u(kappa), grad_v=u(self._gv), grad_kT=u(self._gT),
-                      stress=u(self._S * (self._rho_stress ** 2)[:, None, None]
+                      stress=u(self._S_own * (self._rho_stress ** 2)[:, None, None]
                                - self.params.background_pressure * np.eye(self.dim)),
                       heat_flux=u(-kappa[:, None] * self._gT), accel=u(self._acc), de_dt=u(self._de),
                       active=u(live), pairs=int(pairs))
@@ -505,9 +557,11 @@ class SPHSystem:
 
     # conserved quantities ----------------------------------------------------
     def totals(self, y: np.ndarray) -> dict:
-        """Mass, momentum, kinetic and internal energy of the fluid particles at ``y``."""
+        """Mass, momentum, kinetic and internal energy of the fluid particles at ``y``
+        (with energy weights, every one weighted: the conserved totals)."""
         _, v, e = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim, self.n_history)
-        m, fl = self.m[self.fluid], self.fluid
+        fl = self.fluid
+        m = self.m[fl] * (1.0 if self.weight is None else self.weight[fl])
         kin = 0.5 * float(np.sum(m[:, None] * v[fl] ** 2))
         internal = float(np.sum(m * e[fl]))
         return {"mass": float(m.sum()), "momentum": (m[:, None] * v[fl]).sum(axis=0),

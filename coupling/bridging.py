@@ -1,0 +1,341 @@
+r"""Bridging-domain algebra: blending weights, the coarse scale of the atoms, slaved SPH particles.
+
+The handshake of :mod:`coupling.solid_band` joins atoms and an SPH elastic solid in an overlap
+(Xiao and Belytschko [1]).  This module holds its linear algebra, on fixed (reference)
+positions, so every operator here is a constant matrix built once.
+
+**Energy weights.**  Across an overlap of width :math:`L_o` the SPH particles carry the
+share :math:`\alpha` of their energy and the atoms :math:`1 - \alpha`, with the smooth step
+
+.. math::
+    \alpha(\xi) = 3\xi^2 - 2\xi^3,\qquad \xi = (y - y_0)/(y_1 - y_0) \in [0, 1],
+
+(:func:`blend`) from the atoms' side :math:`y_0` to the SPH side :math:`y_1`; its slope
+vanishes at both ends, so the ghost forces the weights cause (:math:`\sigma\nabla\alpha`,
+equal and opposite in the two descriptions) have no jump for the SPH's weight function to
+smear onto particles that do not take part in the coupling.  The atoms' weights enter
+:func:`md.forces.weighted_pair_forces` and their masses, :math:`\mu_i = (1 - \alpha_i) m_i`;
+the SPH's enter :class:`sph.system.SPHSystem` (``weight=``) and their masses.  The overlap is
+counted once: :math:`\alpha + (1 - \alpha) = 1` everywhere.
+
+**Coarse scale.**  The SPH's reference lattice (spacing ``s``) carries bilinear hat functions
+:math:`N_K(\mathbf X)` (:func:`hat_basis`; partition of unity, linear fields exact).  The coarse
+part of the atoms' velocities is their mass-weighted least-squares fit,
+
+.. math::
+    \mathbf V = \phi\,\mathbf v,\qquad \phi = G^{-1} N^T M_a,\qquad G = N^T M_a N,
+
+(:meth:`Bridge.coarse`) with :math:`M_a = \mathrm{diag}(\mu_i)`, and the fine part is
+:math:`\mathbf v' = (I - N\phi)\mathbf v`.  :math:`P = N\phi` is an :math:`M_a`-orthogonal
+projector: :math:`N^T M_a \mathbf v' = 0`.
+
+**Constraints: slaved SPH particles.**  Every SPH particle :math:`K` of the overlap (and of
+the weightless *ghost* rows just inside the atoms, which complete the SPH's neighbourhoods)
+moves with the coarse velocity of the atoms around it, :math:`\mathbf V_K = (\phi\mathbf v)_K`:
+kernel-weighted averages, never single atoms, are tied, so the fine (thermal, short-wave)
+motion stays free.  These are the bridging domain's Lagrange-multiplier constraints solved
+by elimination: the atoms carry the slaved particles' weighted masses
+:math:`D = \mathrm{diag}(\alpha_K m_K)` and the SPH forces on them,
+
+.. math::
+    M_{eff}\,\dot{\mathbf v} = \mathbf f + \phi^T\mathbf F_C,\qquad
+    M_{eff} = M_a + \phi^T D\phi,\qquad
+    M_{eff}^{-1}\mathbf g = M_a^{-1}\mathbf g - N(G + D)^{-1}D\,G^{-1}N^T\mathbf g
+
+(Woodbury, with :math:`M_a^{-1}\phi^T = N G^{-1}`; :meth:`Bridge.accelerate`).  The SPH forces
+reach the atoms only through :math:`\phi^T\mathbf F_C = M_a N G^{-1}\mathbf F_C`, which changes
+their velocities only in the coarse space: no fine-scale motion is excited by the coupling.
+The constraint forces do no work (the multipliers are eliminated exactly), so the energy
+the atoms and the SPH exchange balances pair by pair in time.
+
+**Fine-scale damping.**  Waves shorter than the SPH can carry reach the overlap as fine-scale
+motion.  A Rayleigh dissipation :math:`R = \tfrac12\mathbf v'^T\Gamma\mathbf v'`,
+:math:`\Gamma = \mathrm{diag}(\gamma_i\mu_i)`, gives the force
+
+.. math::
+    \mathbf f_d = -(I - P)^T\Gamma(I - P)\mathbf v,\qquad \mathbf v\cdot\mathbf f_d = -2R \le 0,
+
+(:meth:`Bridge.damp`) with :math:`N^T\mathbf f_d = 0`: it never touches the coarse motion or the
+slaved SPH particles, and the energy it takes out is booked as absorbed.  At a temperature
+kT the matching noise (covariance :math:`2kT\,h\,(I-P)^T\Gamma(I-P)` per step ``h``) makes it a
+thermostat of the fine scale only.
+
+References
+----------
+1. S. P. Xiao and T. Belytschko, Comput. Methods Appl. Mech. Eng. 193, 1645 (2004),
+   doi:10.1016/j.cma.2003.12.053
+2. G. J. Wagner and W. K. Liu, J. Comput. Phys. 190, 249 (2003), doi:10.1016/S0021-9991(03)00273-0
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.sparse as sp
+from numba import njit
+
+
+def blend(y, y0: float, y1: float, derivative: int = 0) -> np.ndarray:
+    r"""SPH energy weight :math:`\alpha = 10\xi^3 - 15\xi^4 + 6\xi^5`, :math:`\xi = (y - y_0)/(y_1 - y_0)`
+    clipped to [0, 1], or its first or second derivative in y (``derivative`` 1, 2)."""
+    L = y1 - y0
+    xi = np.clip((np.asarray(y, dtype=np.float64) - y0) / L, 0.0, 1.0)
+    if derivative == 0:
+        return xi * xi * xi * (10.0 - 15.0 * xi + 6.0 * xi * xi)
+    if derivative == 1:
+        return 30.0 * xi * xi * (1.0 - xi) ** 2 / L
+    return 60.0 * xi * (1.0 - xi) * (1.0 - 2.0 * xi) / (L * L)
+
+
+def hat_basis(X: np.ndarray, nodes: np.ndarray, spacing: float, lx: float) -> sp.csr_matrix:
+    r"""Bilinear hats :math:`N_K(\mathbf X)` of the square lattice ``nodes`` (spacing ``s``), periodic in x.
+
+    ``X`` (n, 2) reference positions of atoms; ``nodes`` (k, 2) sites of a square lattice,
+    whole rows (not necessarily adjacent ones), each with every column of the period ``lx``
+    (``lx / s`` columns).  Returns a CSR matrix (n, k):
+    :math:`N_K = h(\Delta x/s)\,h(\Delta y/s)`, :math:`h(t) = \max(1 - |t|, 0)`, the x distance
+    taken to the nearest image.  Only atoms between two present rows get hats (a partition of
+    unity, :math:`\sum_K N_K = 1`); the rows of the others are empty.  So the fit reproduces
+    constants, :math:`\phi\mathbf 1 = \mathbf 1`, and forces handed over through
+    :math:`\phi^T` keep their sum (momentum).
+    """
+    X = np.asarray(X, dtype=np.float64)
+    nodes = np.asarray(nodes, dtype=np.float64)
+    ncol = int(round(lx / spacing))
+    if ncol < 1 or not np.isclose(ncol * spacing, lx):
+        raise ValueError(f"lx: must be a whole number of spacings {spacing}, got {lx}")
+    y0, x0 = nodes[:, 1].min(), nodes[:, 0].min()
+    row = np.rint((nodes[:, 1] - y0) / spacing).astype(np.int64)
+    col = np.rint((nodes[:, 0] - x0) / spacing).astype(np.int64) % ncol
+    dx = (nodes[:, 0] - x0 - col * spacing + 0.5 * lx) % lx - 0.5 * lx
+    if not (np.allclose(y0 + row * spacing, nodes[:, 1]) and np.allclose(dx, 0.0)):
+        raise ValueError("nodes: must be sites of a square lattice of the given spacing")
+    nrow = int(row.max()) + 1
+    index = np.full((nrow, ncol), -1, np.int64)
+    index[row, col] = np.arange(nodes.shape[0])
+    present = (index >= 0).any(axis=1)
+    if ((index >= 0).sum(axis=1) % ncol)[present].any():
+        raise ValueError("nodes: every present row must have all its columns")
+    ty = (X[:, 1] - y0) / spacing
+    tx = (X[:, 0] - x0) / spacing
+    r0 = np.floor(ty).astype(np.int64)
+    c0 = np.floor(tx).astype(np.int64)
+    fy, fx = ty - r0, tx - c0
+    rows, cols, vals = [], [], []
+    for dr, wy in ((0, 1.0 - fy), (1, fy)):
+        r = r0 + dr
+        inside = (r >= 0) & (r < nrow)
+        for dc, wx in ((0, 1.0 - fx), (1, fx)):
+            k = np.where(inside, index[np.clip(r, 0, nrow - 1), (c0 + dc) % ncol], -1)
+            ok = (k >= 0) & (wx * wy > 0)
+            rows.append(np.flatnonzero(ok))
+            cols.append(k[ok])
+            vals.append((wx * wy)[ok])
+    N = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                      shape=(X.shape[0], nodes.shape[0]))
+    N.sum_duplicates()  # one column of period: the two x neighbours are the same node
+    partial = np.abs(np.asarray(N.sum(axis=1)).ravel() - 1.0) > 1e-12
+    return sp.csr_matrix(sp.diags((~partial).astype(np.float64)) @ N)
+
+
+@njit(cache=True)
+def _banded_solve(U, b):
+    r"""Solve :math:`U^TU\mathbf x = \mathbf b` in place on ``b`` (k, dim); ``U`` the upper Cholesky factor in
+    LAPACK banded storage (bw + 1, k), :math:`U_{ij}` at ``U[bw + i - j, j]``."""
+    bw = U.shape[0] - 1
+    k, dim = b.shape
+    for a in range(dim):
+        for j in range(k):  # U^T y = b
+            t = b[j, a]
+            for i in range(max(0, j - bw), j):
+                t -= U[bw + i - j, j] * b[i, a]
+            b[j, a] = t / U[bw, j]
+        for i in range(k - 1, -1, -1):  # U x = y
+            t = b[i, a]
+            for j in range(i + 1, min(k, i + bw + 1)):
+                t -= U[bw + i - j, j] * b[j, a]
+            b[i, a] = t / U[bw, i]
+
+
+@njit(cache=True)
+def _csr_mul(indptr, indices, data, u, out):
+    """``out = A u`` for CSR ``A`` and ``u`` (m, dim)."""
+    n, dim = out.shape
+    for r in range(n):
+        for a in range(dim):
+            t = 0.0
+            for q in range(indptr[r], indptr[r + 1]):
+                t += data[q] * u[indices[q], a]
+            out[r, a] = t
+
+
+@njit(cache=True)
+def coarse_velocity(ops, v, out):
+    r"""``out`` (k, dim) = :math:`\phi\mathbf v = G^{-1}N^T M_a\mathbf v` (module docstring)."""
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled = ops
+    w = np.empty_like(v)
+    for i in range(v.shape[0]):
+        for a in range(v.shape[1]):
+            w[i, a] = mu[i] * v[i, a]
+    _csr_mul(Tp, Ti, Td, w, out)
+    _banded_solve(UG, out)
+
+
+@njit(cache=True)
+def accelerate(ops, g, out):
+    r"""``out`` = :math:`M_{eff}^{-1}\mathbf g = M_a^{-1}\mathbf g - N(G + D)^{-1}D G^{-1}N^T\mathbf g`."""
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled = ops
+    n, dim = g.shape
+    k = d.shape[0]
+    z = np.empty((k, dim))
+    _csr_mul(Tp, Ti, Td, g, z)
+    _banded_solve(UG, z)
+    for K in range(k):
+        for a in range(dim):
+            z[K, a] *= d[K]
+    _banded_solve(UGD, z)
+    _csr_mul(Np, Ni, Nd, z, out)
+    for i in range(n):
+        for a in range(dim):
+            out[i, a] = g[i, a] / mu[i] - out[i, a]
+
+
+@njit(cache=True)
+def _fine_transpose(ops, u):
+    r""":math:`(I - P)^T\mathbf u = \mathbf u - M_a N G^{-1}N^T\mathbf u`, in place (zero outside the coupling)."""
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled = ops
+    n, dim = u.shape
+    z = np.empty((d.shape[0], dim))
+    _csr_mul(Tp, Ti, Td, u, z)
+    _banded_solve(UG, z)
+    w = np.empty_like(u)
+    _csr_mul(Np, Ni, Nd, z, w)
+    for i in range(n):
+        for a in range(dim):
+            u[i, a] = (u[i, a] - mu[i] * w[i, a]) if coupled[i] else 0.0
+
+
+@njit(cache=True)
+def damp(ops, v, h, kT, eta):
+    r"""Fine-scale damping over ``h`` in place on ``v``; returns the kinetic energy it took out.
+
+    :math:`\Delta\mathbf v = M_a^{-1}[h\mathbf f_d + (I - P)^T\sqrt{2kT h\Gamma}\,\boldsymbol\eta]`, with
+    :math:`\mathbf f_d = -(I - P)^T\Gamma(I - P)\mathbf v` (module docstring); ``eta`` (n, dim) standard
+    normals, read only if ``kT > 0``.  Neither part has a coarse component (:math:`N^T\Delta\mathbf p = 0`).
+    """
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled = ops
+    n, dim = v.shape
+    z = np.empty((d.shape[0], dim))
+    coarse_velocity(ops, v, z)
+    u = np.empty_like(v)
+    _csr_mul(Np, Ni, Nd, z, u)
+    for i in range(n):
+        for a in range(dim):
+            u[i, a] = -h * gamma[i] * mu[i] * (v[i, a] - u[i, a]) if coupled[i] else 0.0
+    if kT > 0.0:
+        for i in range(n):
+            amp = np.sqrt(2.0 * kT * h * gamma[i] * mu[i])
+            for a in range(dim):
+                u[i, a] += amp * eta[i, a]
+    _fine_transpose(ops, u)
+    k = 0.0
+    for i in range(n):
+        for a in range(dim):
+            new = v[i, a] + u[i, a] / mu[i]
+            k += 0.5 * mu[i] * (v[i, a] * v[i, a] - new * new)
+            v[i, a] = new
+    return k
+
+
+def _banded_cholesky(A: sp.spmatrix) -> np.ndarray:
+    """Upper Cholesky factor of the banded SPD matrix ``A`` in LAPACK storage (:func:`scipy.linalg.cholesky_banded`)."""
+    from scipy.linalg import cholesky_banded
+
+    A = sp.csr_matrix(A)
+    r, c = A.nonzero()
+    bw = int(np.max(np.abs(r - c))) if r.size else 0
+    k = A.shape[0]
+    ab = np.zeros((bw + 1, k))
+    upper = c >= r
+    ab[bw + r[upper] - c[upper], c[upper]] = np.asarray(A[r[upper], c[upper]]).ravel()
+    return cholesky_banded(ab, lower=False)
+
+
+class Bridge:
+    """The operators of the module docstring for coupled atoms and slaved SPH particles.
+
+    Parameters
+    ----------
+    N : sparse (n_atoms, n_slaved)
+        Hat functions of the slaved SPH particles at the atoms' reference positions
+        (:func:`hat_basis`); rows of atoms outside the coupling are empty.  The slaved particles
+        are numbered row by row, so :math:`G` is banded.
+    mu : ndarray (n_atoms,)
+        Weighted atom masses :math:`(1 - \\alpha_i) m_i`, all > 0.
+    d : ndarray (n_slaved,)
+        Weighted masses :math:`\\alpha_K m_K` of the slaved SPH particles (0 for ghosts).
+    gamma : ndarray (n_atoms,)
+        Fine-scale damping rates :math:`\\gamma_i` [1/time] (0 outside the overlap).
+
+    ``ops`` is the tuple of arrays the compiled operators (:func:`coarse_velocity`,
+    :func:`accelerate`, :func:`damp`) take; the methods are their Python faces.
+    """
+
+    def __init__(self, N: sp.csr_matrix, mu: np.ndarray, d: np.ndarray, gamma: np.ndarray):
+        N = sp.csr_matrix(N)
+        mu = np.asarray(mu, dtype=np.float64)
+        d = np.asarray(d, dtype=np.float64)
+        gamma = np.asarray(gamma, dtype=np.float64)
+        n, k = N.shape
+        if mu.shape != (n,) or not np.all(mu > 0):
+            raise ValueError(f"mu: must be {n} weighted masses > 0")
+        if d.shape != (k,) or not np.all(d >= 0):
+            raise ValueError(f"d: must be {k} weighted masses >= 0")
+        if gamma.shape != (n,) or not np.all(gamma >= 0):
+            raise ValueError(f"gamma: must be {n} damping rates >= 0")
+        NT = N.T.tocsr()
+        G = NT @ sp.diags(mu) @ N
+        if np.any(G.diagonal() <= 0):
+            raise ValueError("N: every slaved particle needs atoms inside its hat function")
+        coupled = np.asarray(abs(N).sum(axis=1)).ravel() > 0
+        self.N, self.mu, self.d, self.gamma = N, mu, d, gamma
+        self.ops = (N.indptr.astype(np.int64), N.indices.astype(np.int64), N.data, NT.indptr.astype(np.int64),
+                    NT.indices.astype(np.int64), NT.data, _banded_cholesky(G), _banded_cholesky(G + sp.diags(d)),
+                    mu, d, gamma, coupled)
+
+    @property
+    def n_slaved(self) -> int:
+        return int(self.d.shape[0])
+
+    def coarse(self, v: np.ndarray) -> np.ndarray:
+        r"""Slaved velocities :math:`\\phi\\mathbf v`, shape (n_slaved, dim)."""
+        out = np.empty((self.n_slaved, v.shape[1]))
+        coarse_velocity(self.ops, np.ascontiguousarray(v, dtype=np.float64), out)
+        return out
+
+    def fine(self, v: np.ndarray) -> np.ndarray:
+        r"""Fine part :math:`(I - N\\phi)\\mathbf v` (zero where no hat reaches)."""
+        return np.where(self.ops[-1][:, None], v - self.N @ self.coarse(v), 0.0)
+
+    def transfer(self, F: np.ndarray) -> np.ndarray:
+        """Generalized force on the atoms of forces ``F`` (n_slaved, dim) on the slaved
+        particles: :math:`\\phi^T\\mathbf F = M_a N G^{-1}\\mathbf F`."""
+        z = np.array(F, dtype=np.float64)
+        _banded_solve(self.ops[6], z)
+        return self.mu[:, None] * (self.N @ z)
+
+    def accelerate(self, g: np.ndarray) -> np.ndarray:
+        r""":math:`M_{eff}^{-1}\\mathbf g` (Woodbury form of the module docstring), shape (n_atoms, dim)."""
+        out = np.empty_like(g)
+        accelerate(self.ops, np.ascontiguousarray(g, dtype=np.float64), out)
+        return out
+
+    def fine_transpose(self, u: np.ndarray) -> np.ndarray:
+        r""":math:`(I - P)^T\\mathbf u` (zero outside the coupling)."""
+        u = np.array(u, dtype=np.float64)
+        _fine_transpose(self.ops, u)
+        return u
+
+    def damp(self, v: np.ndarray, h: float, kT: float = 0.0, rng: np.random.Generator | None = None) -> float:
+        """:func:`damp` on ``v`` in place (noise from ``rng`` when ``kT > 0``); the kinetic energy taken out."""
+        eta = rng.standard_normal(v.shape) if kT > 0 else np.zeros((1, v.shape[1]))
+        return float(damp(self.ops, v, h, kT, eta))

@@ -1,0 +1,572 @@
+r"""A crystal band joined to coarse SPH elastic solid above and below: the solid handshake.
+
+Geometry (2D, periodic in x with width :math:`l_x = n_c s`, bounded in y), bottom to top:
+
+.. code-block:: text
+
+    top boundary rows    (programmed velocity: the drive)      SPH
+    free SPH rows                                             SPH, alpha = 1
+    y_top    ----------- last atom row below, last slaved row ----------
+             top overlap, L_o: alpha 1 -> 0 (smooth step)     atoms + slaved SPH
+             ghost rows (alpha = 0), dr + s deep              atoms + slaved SPH
+             pure MD                                           atoms
+             ghost rows, bottom overlap (alpha 0 -> 1)        atoms + slaved SPH
+    y_bottom ----------- first atom row above, first slaved row --------
+    free SPH rows, bottom boundary rows (the drive)            SPH
+
+The SPH spacing is ``spacing`` lattice constants (s = 4..8 a) and its weight function
+reaches ``dr`` spacings (:math:`\le 3`).  Every SPH row between an atom edge and the end of
+its ghost rows is *slaved* to the atoms (:mod:`coupling.bridging`: the bridging domain,
+energies blended by :math:`\alpha`, kernel-averaged velocities tied by eliminated Lagrange
+multipliers, fine-scale damping).  The engines do the physics: the atoms' weighted pair forces
+are :func:`md.forces.weighted_pair_forces`, the SPH's weighted rates
+:class:`sph.system.SPHSystem` (``weight=alpha``).
+
+**Time steps (r-RESPA, Tuckerman, Berne and Martyna 1992).**  One SPH step :math:`\Delta t = k\,dt`
+(default k = 10 MD steps of dt = 0.005):
+
+1. half kick by the SPH forces: free SPH particles :math:`\mathbf v \mathrel{+}= \tfrac12\Delta t\,\mathbf a`,
+   atoms :math:`\tfrac12\Delta t\,M_{eff}^{-1}\phi^T\mathbf F_C` (the forces on the slaved particles);
+2. k velocity-Verlet steps of the atoms (with the slaved particles' inertia, :math:`M_{eff}`), the
+   fine-scale damping split symmetrically around each drift;
+3. free and boundary SPH particles drift over :math:`\Delta t`; slaved ones follow the atoms,
+   :math:`\mathbf x_C = \mathbf X_C + \phi(\mathbf x - \mathbf X)` (exactly the integral of their velocity);
+4. energies and stresses by the midpoint rule: the SPH rates at the mid positions with the step's
+   mean velocities advance :math:`e` and the history (deviatoric stress, carried density);
+5. the SPH forces at the new state; the closing half kick.
+
+**Ledger.**  :math:`E = \sum_i \tfrac12\mu_i v_i^2 + U_c + \sum_K \alpha_K m_K(\tfrac12 V_K^2 + e_K)`
+(atoms' weighted kinetic and pair energy, SPH's weighted energy, the overlap counted once by the
+weights).  The drive's work :math:`W` is booked from the pair rates between the boundary rows and
+the rest (:meth:`sph.system.SPHSystem.pair_rates`), exactly as the kicks and the midpoint rule
+apply them; the damping's take :math:`A` as the kinetic energy it removed.  Then
+:math:`W = \Delta E + A + \delta` with :math:`\delta` the integrators' own error (velocity Verlet
+and the midpoint rule: :math:`O(dt^2)`), reported as the residual.
+
+References
+----------
+1. M. Tuckerman, B. J. Berne and G. J. Martyna, J. Chem. Phys. 97, 1990 (1992), doi:10.1063/1.463137
+2. S. P. Xiao and T. Belytschko, Comput. Methods Appl. Mech. Eng. 193, 1645 (2004),
+   doi:10.1016/j.cma.2003.12.053
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from numba import njit
+
+from hybrid.core.box import Box, wrap_inplace
+from hybrid.core.kernels import WeightFunction
+from hybrid.core.neighbours import build_half_list, max_displacement2
+from md.forces import weighted_pair_forces
+from md.potentials import PairPotential, evaluate
+from sph.eos import LinearEOS
+from sph.material import elastic
+from sph.state import SPHState, history, unpack
+from sph.system import SPHParams, SPHSystem
+
+from .bridging import Bridge, accelerate, blend, damp, hat_basis
+
+SYSTEM, BOUNDARY = 0, 1
+
+
+@njit(cache=True)
+def md_substeps(kind, params, r_list, skin, x, v, f, c, lengths, periodic, ops, dt, nsub, kT, noise, lst):
+    r"""``nsub`` velocity-Verlet steps of the atoms with the slaved inertia and the fine-scale damping.
+
+    Per step: half kick :math:`\tfrac{dt}{2}M_{eff}^{-1}\mathbf f` (:func:`coupling.bridging.accelerate`),
+    damping over dt/2, drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`), damping
+    over dt/2, half kick.  ``x`` stays unwrapped; the list ``lst = (start, jlist, image, shifts,
+    x_ref, offset)`` is rebuilt on the skin rule from a wrapped copy (``offset = x - wrapped``).
+    ``noise`` (nsub, 2, n, dim) standard normals of the bath (read only if ``kT > 0``).  Returns
+    ``(lst, U, absorbed)``.
+    """
+    start, jlist, image, shifts, x_ref, offset = lst
+    n, dim = x.shape
+    a = np.empty_like(x)
+    w = np.zeros((dim, dim))
+    none = np.zeros(0)
+    half2 = 0.25 * skin * skin
+    absorbed = 0.0
+    u = 0.0
+    for step in range(nsub):
+        accelerate(ops, f, a)
+        for i in range(n):
+            for k in range(dim):
+                v[i, k] += 0.5 * dt * a[i, k]
+        absorbed += damp(ops, v, 0.5 * dt, kT, noise[step, 0])
+        far = 0.0
+        for i in range(n):
+            r2 = 0.0
+            for k in range(dim):
+                x[i, k] += dt * v[i, k]
+                e = x[i, k] - x_ref[i, k]
+                r2 += e * e
+            far = max(far, r2)
+        if far > half2:
+            xw = x.copy()
+            wrap_inplace(xw, lengths, periodic)
+            offset = x - xw
+            start, jlist, image, shifts = build_half_list(xw, lengths, periodic, r_list)
+            x_ref = x.copy()
+        u = weighted_pair_forces(kind, params, x - offset, lengths, start, jlist, image, shifts, c, f, w, none)
+        absorbed += damp(ops, v, 0.5 * dt, kT, noise[step, 1])
+        accelerate(ops, f, a)
+        for i in range(n):
+            for k in range(dim):
+                v[i, k] += 0.5 * dt * a[i, k]
+    return (start, jlist, image, shifts, x_ref, offset), u, absorbed
+
+
+@dataclass(frozen=True)
+class SolidData:
+    """The crystal's continuum data: number density ``rho`` [sigma^-2] (m = 1), lattice constant
+    ``a`` [sigma], 2D elastic constants [eps/sigma^2] (adiabatic ones at kT > 0)."""
+
+    rho: float
+    a: float
+    C11: float
+    C12: float
+    C66: float
+
+    @property
+    def K2(self) -> float:
+        """2D bulk modulus (C11 + C12)/2."""
+        return 0.5 * (self.C11 + self.C12)
+
+    @property
+    def c_l(self) -> float:
+        return math.sqrt(self.C11 / self.rho)
+
+    @property
+    def c_t(self) -> float:
+        return math.sqrt(self.C66 / self.rho)
+
+
+def cold_solid(potential: PairPotential) -> SolidData:
+    """:class:`SolidData` of the potential's triangular crystal at kT = 0 (lattice sums, :mod:`md.elastic`)."""
+    from md.elastic import lattice_sums, zero_pressure_density
+
+    rho = zero_pressure_density(potential)
+    B = lattice_sums(potential, rho)["B"]
+    return SolidData(rho, math.sqrt(2.0 / (math.sqrt(3.0) * rho)), float(0.5 * (B[0] + B[3])), float(B[1]),
+                     float(B[2]))
+
+
+def gradient_factor(kernel: WeightFunction, spacing: float, rho: float) -> float:
+    r"""The SPH lattice's velocity-gradient factor :math:`\kappa`: :math:`\langle\nabla v\rangle = \kappa\nabla v`
+    for a linear field on the square lattice of ``spacing`` (masses :math:`\rho s^2`).
+
+    Measured with the engine (:meth:`sph.system.SPHSystem.fields`) at the centre of a periodic
+    block.  The same lattice sum sets the traction a uniform stress passes across a plane,
+    :math:`\kappa\sigma`, so the SPH solid's long-wave moduli are :math:`\kappa^2` times its
+    input (1.0032 for Monaghan's function at dr = 2.5 s, 1.0246 at 2 s); :class:`SolidBand` divides
+    its moduli by :math:`\kappa^2` so that SPH and atoms have the same stiffness.
+    """
+    n = 4 * int(math.ceil(kernel.dr / spacing)) + 4
+    x = (np.stack(np.meshgrid(np.arange(n), np.arange(n), indexing="xy"), -1).reshape(-1, 2) + 0.5) * spacing
+    law = elastic(1.0)
+    st = SPHState(x, 0.0, 0.0, rho * spacing ** 2, Box([n * spacing] * 2), h=law.initial_history(n * n, 2, rho))
+    sys = SPHSystem(st, SPHParams(kernel, LinearEOS(1.0, rho), law=law))
+    c = int(np.argmin(((x - 0.5 * n * spacing) ** 2).sum(axis=1)))
+    st.v[:, 1] = x[:, 1] - x[c, 1]
+    return float(sys.fields(st.pack()).grad_v[c, 1, 1])
+
+
+def smear_difference(potential: PairPotential, solid: SolidData, dr: float, kernel: str, spacing: float) -> float:
+    r""":math:`\delta = c_S - c_M` [sigma^2]: how much further the SPH's pair sums smear a weight gradient
+    than the atoms' bonds (third over first y moment of each, over 6).
+
+    A weight :math:`\alpha(y)` gives the SPH particles the force density
+    :math:`\sigma\,d(\alpha + c_S\alpha'')/dy` (Taylor expansion of the pair sum, even moments
+    vanish), with :math:`c_S = \sum_J \Delta y^3\partial_y w / (6\sum_J \Delta y\,\partial_y w)` on
+    the square lattice, and the atoms :math:`-\sigma\,d(\alpha + c_M\alpha'')/dy` with the same
+    moments of the bonds' force response to a strain along y.  Stress weights
+    :math:`\tilde\alpha = \alpha - \delta\alpha''` on the SPH side make the two cancel to this
+    order, so the coupling zone carries a uniform stress uniformly.
+    """
+    W = WeightFunction(kernel, dr, 2)
+    k = int(math.ceil(dr / spacing))
+    g = np.arange(-k, k + 1) * spacing
+    X, Y = np.meshgrid(g, g, indexing="xy")
+    r = np.hypot(X, Y).ravel()
+    dy = Y.ravel()
+    ok = r > 0
+    dwy = W.derivative(r[ok]) * dy[ok] / r[ok]
+    c_s = np.sum(dy[ok] ** 3 * dwy) / (6.0 * np.sum(dy[ok] * dwy))
+    # bonds of the triangular crystal within the cutoff, and their force response to a strain eps_yy
+    a = solid.a
+    n = int(math.ceil(potential.r_cut / a)) + 1
+    i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(-n, n + 1), indexing="xy")
+    bx = (a * (i + 0.5 * (j % 2))).ravel()
+    by = (a * math.sqrt(3.0) / 2.0 * j).ravel()
+    h = 1e-6
+
+    def fy(e):
+        y = by * (1.0 + e)
+        rr = np.hypot(bx, y)
+        use = (rr > 0) & (rr < potential.r_cut)
+        F = np.zeros_like(rr)
+        F[use] = potential(rr[use])[1]
+        return np.where(use, F * y / np.where(rr > 0, rr, 1.0), 0.0)
+
+    dfy = (fy(h) - fy(-h)) / (2.0 * h)
+    c_m = np.sum(by ** 3 * dfy) / (6.0 * np.sum(by * dfy))
+    return float(c_s - c_m)
+
+
+@dataclass(frozen=True, eq=False)
+class BandParams:
+    """Geometry, material and numerics of the band (reduced units eps = sigma = m = 1).
+
+    Lengths are in SPH spacings ``s = spacing * a`` unless said otherwise.  ``eos`` defaults to
+    :class:`sph.eos.LinearEOS` with :math:`K_2` of ``solid``; the SPH solid's shear modulus is
+    ``C66`` (:func:`sph.material.elastic`).  ``kT`` is the fine-scale bath's temperature (0: the
+    damping only absorbs).
+    """
+
+    potential: PairPotential
+    solid: SolidData
+    eos: object = None
+    kT: float = 0.0
+    spacing: int = 4
+    kernel: str = "monaghan"
+    dr: float = 2.5
+    columns: int = 1
+    sph_rows: int = 12
+    sph_rows_top: int | None = None
+    overlap: int = 6
+    md_rows: int = 4
+    dt: float = 0.005
+    substeps: int = 10
+    damping: float = 2.0
+    artificial_stress: float = 0.0
+    skin: float = 0.3
+    seed: int = 1
+    moment_correction: bool = True
+
+    def __post_init__(self):
+        checks = (("spacing", isinstance(self.spacing, int) and 4 <= self.spacing <= 8, "an integer in 4..8"),
+                  ("dr", 1.0 < self.dr <= 3.0, "in (1, 3] SPH spacings"),
+                  ("columns", isinstance(self.columns, int) and self.columns >= 1, "an integer >= 1"),
+                  ("sph_rows", isinstance(self.sph_rows, int) and self.sph_rows >= 1, "an integer >= 1"),
+                  ("sph_rows_top", self.sph_rows_top is None or (isinstance(self.sph_rows_top, int)
+                                                                  and self.sph_rows_top >= 1), "None or an integer >= 1"),
+                  ("overlap", isinstance(self.overlap, int) and self.overlap >= 2, "an integer >= 2"),
+                  ("md_rows", isinstance(self.md_rows, int) and self.md_rows >= 0, "an integer >= 0"),
+                  ("dt", 0 < self.dt <= 0.02, "in (0, 0.02]"),
+                  ("substeps", isinstance(self.substeps, int) and self.substeps >= 1, "an integer >= 1"),
+                  ("damping", self.damping >= 0 and self.damping * self.dt <= 0.5, f"in [0, {0.5 / self.dt:g}] (damping dt <= 0.5)"),
+                  ("kT", self.kT >= 0, ">= 0"),
+                  ("artificial_stress", self.artificial_stress >= 0, ">= 0"),
+                  ("skin", self.skin > 0, "> 0"))
+        for name, ok, allowed in checks:
+            if not ok:
+                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+        if self.kernel not in ("monaghan", "lucy", "cusp"):
+            raise ValueError(f"kernel: must be one of monaghan, lucy, cusp, got {self.kernel!r}")
+
+    @property
+    def s(self) -> float:
+        """SPH spacing [sigma]."""
+        return self.spacing * self.solid.a
+
+    @property
+    def boundary_rows(self) -> int:
+        return int(math.ceil(self.dr))
+
+    @property
+    def ghost_rows(self) -> int:
+        """Weightless slaved rows inside the atoms: the weight function's reach plus one hat."""
+        return int(math.ceil(self.dr)) + 1
+
+    def todict(self) -> dict:
+        out = {k: getattr(self, k) for k in ("kT", "spacing", "kernel", "dr", "columns", "sph_rows", "sph_rows_top", "overlap",
+                                             "md_rows", "dt", "substeps", "damping", "artificial_stress", "skin",
+                                             "seed")}
+        out.update(potential=self.potential.todict(), solid=vars(self.solid),
+                   eos=(self.eos.todict() if self.eos is not None else "linear"))
+        return out
+
+
+@dataclass
+class Layout:
+    """Rows of the band (heights in sigma): SPH rows ``y_rows``, the atom edges, the overlaps."""
+
+    lx: float
+    ly: float
+    y_rows: np.ndarray
+    y_bottom: float
+    y_top: float
+    overlap: float
+    ghost: float
+
+    def alpha(self, y, derivative: int = 0) -> np.ndarray:
+        """SPH energy weight at height ``y``: 1 outside the atoms, 0 in the MD, smooth steps between
+        (or its y derivative of order ``derivative``)."""
+        y = np.asarray(y, dtype=np.float64)
+        up = blend(y, self.y_top - self.overlap, self.y_top, derivative)
+        down = blend(y, self.y_bottom + self.overlap, self.y_bottom, derivative)
+        mid = np.where(y > 0.5 * (self.y_bottom + self.y_top), up, down)
+        outside = (y >= self.y_top) | (y <= self.y_bottom)
+        return np.where(outside, 1.0 if derivative == 0 else 0.0, mid)
+
+    def slaved(self, y) -> np.ndarray:
+        """Heights inside a coupling zone (an atom edge to the end of its ghost rows)."""
+        y = np.asarray(y, dtype=np.float64)
+        reach = self.overlap + self.ghost
+        eps = 1e-9
+        return (((y >= self.y_bottom - eps) & (y <= self.y_bottom + reach + eps))
+                | ((y <= self.y_top + eps) & (y >= self.y_top - reach - eps)))
+
+
+def layout(p: BandParams) -> Layout:
+    """Row heights of :class:`BandParams` (module docstring)."""
+    s = p.s
+    nb, ns = p.boundary_rows, p.sph_rows
+    nt = ns if p.sph_rows_top is None else p.sph_rows_top
+    n_atoms_rows = 2 * p.overlap + p.md_rows
+    nrows = 2 * nb + ns + nt + n_atoms_rows + 1
+    y_rows = (np.arange(nrows) + 0.5) * s
+    y_bottom = y_rows[nb + ns]
+    y_top = y_rows[nb + ns + n_atoms_rows]
+    return Layout(p.columns * s, nrows * s, y_rows, float(y_bottom), float(y_top), p.overlap * s,
+                  p.ghost_rows * s)
+
+
+def _strain_map(x: np.ndarray, strain: np.ndarray, origin: np.ndarray) -> np.ndarray:
+    r"""Affine positions :math:`\\mathbf x + \\varepsilon(\\mathbf x - \\mathbf o)` (``strain`` 2 x 2 displacement gradient)."""
+    return x + (x - origin) @ np.asarray(strain, dtype=np.float64).T
+
+
+class SolidBand:
+    """The coupled band of the module docstring, optionally under a uniform strain.
+
+    ``strain`` (2 x 2 displacement gradient :math:`\\partial u_a/\\partial x_b`; only
+    :math:`\\varepsilon_{yy}` and :math:`\\varepsilon_{xy}` keep the periodic width) maps every
+    particle affinely about the band's centre; the SPH starts with the stress of its law at that
+    strain.  ``drive(t)`` returns the programmed velocities (bottom, top) of the boundary rows,
+    each (2,) (default at rest).
+    """
+
+    def __init__(self, p: BandParams, strain=None, drive=None):
+        self.p = p
+        self.lay = lay = layout(p)
+        self.drive = drive if drive is not None else (lambda t: (np.zeros(2), np.zeros(2)))
+        sol = p.solid
+        strain = np.zeros((2, 2)) if strain is None else np.asarray(strain, dtype=np.float64)
+        if abs(strain[0, 0]) > 0 or abs(strain[1, 0]) > 0:
+            raise ValueError("strain: only eps_yy and eps_xy (d u_x/d y) keep the periodic width")
+        self.strain = strain
+        origin = np.array([0.0, 0.5 * (lay.y_bottom + lay.y_top)])
+        self.rng = np.random.default_rng(p.seed)
+        # atoms: close-packed rows along x between the two atom edges
+        a, d = sol.a, sol.a * math.sqrt(3.0) / 2.0
+        nx = p.columns * p.spacing
+        nrow = int(math.floor((lay.y_top - lay.y_bottom) / d))
+        i, j = np.meshgrid(np.arange(nx), np.arange(nrow), indexing="xy")
+        X = np.column_stack([(a * (i + 0.5 * (j % 2) + 0.25)).ravel(),
+                             (lay.y_bottom + 0.5 * (lay.y_top - lay.y_bottom - (nrow - 1) * d) + d * j).ravel()])
+        self.c = 1.0 - lay.alpha(X[:, 1])  # atoms' energy weights
+        self.mu = self.c.copy()  # weighted masses (m = 1)
+        X_ref = X
+        X = _strain_map(X, strain, origin)
+        self.X = X.copy()
+        self.x = X.copy()
+        self.v = np.zeros_like(X)
+        self.md_box = Box([lay.lx, lay.ly], periodic=[True, False])
+        self.pot = p.potential
+        # SPH: square lattice rows, the deep MD interior left out
+        s = p.s
+        ys = lay.y_rows
+        inside = (ys > lay.y_bottom + 1e-9) & (ys < lay.y_top - 1e-9)
+        keep = ~inside | lay.slaved(ys)
+        cols = (np.arange(p.columns) + 0.5) * s
+        xs = np.array([[cx, y] for y in ys[keep] for cx in cols])
+        nb = p.boundary_rows
+        self.boundary = (xs[:, 1] < ys[nb] - 1e-9) | (xs[:, 1] > ys[-nb - 1] + 1e-9)
+        self.alpha = lay.alpha(xs[:, 1])
+        self.smear = smear_difference(self.pot, sol, p.dr * p.s, p.kernel, p.s) if p.moment_correction else 0.0
+        self.beta = np.clip(self.alpha - self.smear * lay.alpha(xs[:, 1], 2), 0.0, 1.0)
+        self.slaved = lay.slaved(xs[:, 1]) & ~self.boundary
+        self.free = ~self.slaved & ~self.boundary
+        xs_ref = xs
+        xs = _strain_map(xs, strain, origin)
+        self.Xs = xs.copy()
+        mass = sol.rho * s * s
+        self.kernel = WeightFunction(p.kernel, p.dr * s, 2)
+        self.kappa = kap = gradient_factor(self.kernel, s, sol.rho)
+        eos = p.eos if p.eos is not None else LinearEOS(sol.K2 / kap ** 2, sol.rho)
+        law = elastic(sol.C66 / kap ** 2, artificial_stress=p.artificial_stress,
+                      spacing=(s if p.artificial_stress > 0 else None))
+        ns = xs.shape[0]
+        h = law.initial_history(ns, 2, sol.rho)
+        eps = 0.5 * (strain + strain.T)
+        tr = kap * np.trace(eps)  # the state the SPH's own gradients would have built
+        S = 2.0 * sol.C66 / kap * (eps - 0.5 * np.trace(eps) * np.eye(2))
+        h[:, :4] = S.ravel()
+        h[:, 4] = sol.rho / (1.0 + tr)
+        st = SPHState(xs, 0.0, 0.0, mass, Box([lay.lx, lay.ly], periodic=[True, False]),
+                      boundary=self.boundary, kT_wall=np.where(self.boundary, 1.0, np.nan), h=h)
+        self.sph = SPHSystem(st, SPHParams(self.kernel, eos, law=law), weight=self.beta)
+        self.y = st.pack()
+        self.ms = st.m.copy()
+        self.label = np.where(self.boundary, BOUNDARY, SYSTEM)
+        # the bridge between the atoms and the slaved SPH particles
+        Cidx = np.flatnonzero(self.slaved)
+        self.Cidx = Cidx
+        N = hat_basis(X_ref, xs_ref[Cidx], s, lay.lx)  # on the unstrained lattice: the map is affine
+        self.gamma = p.damping * lay.alpha(self.X[:, 1]) * (N.getnnz(axis=1) > 0)
+        self.bridge = Bridge(N, self.mu, self.alpha[Cidx] * self.ms[Cidx], self.gamma)
+        # state of the integrator
+        self.t = 0.0
+        self.steps = 0
+        self.work = 0.0
+        self.absorbed = 0.0
+        self.f = self._md_forces()
+        nh = self.sph.n_history
+        self._dh = np.zeros((ns, nh))
+        self._evaluate_forces()
+        self.E0 = self.energy()["total"]
+
+    # ---------------------------------------------------------------- engines
+    def _md_forces(self) -> np.ndarray:
+        """Weighted pair forces at the atoms' positions, with a fresh neighbour list."""
+        p, box = self.p, self.md_box
+        xw = box.wrap(self.x)
+        offset = self.x - xw
+        self._lst = (*build_half_list(xw, box.lengths, box.periodic, self.pot.r_cut + p.skin),
+                     self.x.copy(), offset)
+        f = np.empty_like(self.x)
+        self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - offset, box.lengths,
+                                      *self._lst[:4], self.c, f, np.zeros((2, 2)), np.zeros(0))
+        return f
+
+    def site_energies(self) -> np.ndarray:
+        """Weighted potential energy of each atom (sums to the weighted pair energy)."""
+        e = np.empty(self.x.shape[0])
+        weighted_pair_forces(self.pot.kind, self.pot.params, self.x - self._lst[5], self.md_box.lengths,
+                             *self._lst[:4], self.c, np.empty_like(self.x), np.zeros((2, 2)), e)
+        return e
+
+    def _views(self, y):
+        n, nh = self.sph.n, self.sph.n_history
+        x, v, e = unpack(y, n, 2, nh)
+        return x, v, e, history(y, n, 2, nh)
+
+    def _sph_eval(self, y):
+        """SPH rates at flat state ``y`` and the pair rates the boundary rows give the rest."""
+        d = self.sph.rhs(self.t, y)
+        acc_b, de_b = self.sph.pair_rates(self.label, SYSTEM, BOUNDARY)
+        return d, acc_b, de_b
+
+    def _evaluate_forces(self) -> None:
+        """SPH forces at the current state: free accelerations, forces on the slaved particles."""
+        _, v, _, _ = self._views(self.y)
+        v[self.Cidx] = self.bridge.coarse(self.v)
+        d, self._acc_b, _ = self._sph_eval(self.y)
+        _, acc, _, dh = self._views(d)
+        self.acc = acc.copy()
+        if self.steps == 0:
+            self._dh = dh.copy()
+        b = self.beta[self.Cidx]
+        self.F_C = (np.where(b > 0, b, 1.0) * self.ms[self.Cidx])[:, None] * acc[self.Cidx]
+
+    def _slow_kick(self, h: float) -> None:
+        """Half kick by the SPH forces (free particles and, through the slaved ones, the atoms); books the drive's work."""
+        _, v, _, _ = self._views(self.y)
+        fr = self.free
+        v0 = v[fr].copy()
+        v[fr] += h * self.acc[fr]
+        mw = (self.alpha * self.ms)[fr]
+        self.work += h * float(np.sum(mw[:, None] * self._acc_b[fr] * 0.5 * (v0 + v[fr])))
+        self.v += h * self.bridge.accelerate(self.bridge.transfer(self.F_C))
+
+    def _md_substeps(self) -> None:
+        p, box = self.p, self.md_box
+        n = self.x.shape[0]
+        noise = (self.rng.standard_normal((p.substeps, 2, n, 2)) if p.kT > 0 else np.zeros((p.substeps, 2, 1, 2)))
+        self._lst, self.U, absorbed = md_substeps(
+            self.pot.kind, self.pot.params, self.pot.r_cut + p.skin, p.skin, self.x, self.v, self.f, self.c,
+            box.lengths, box.periodic, self.bridge.ops, p.dt, p.substeps, p.kT, noise, self._lst)
+        self.absorbed += absorbed
+
+    def step(self) -> None:
+        """One SPH step (``substeps`` MD steps; module docstring)."""
+        p = self.p
+        Dt = p.dt * p.substeps
+        x, v, e, h = self._views(self.y)
+        x0 = x.copy()
+        self._slow_kick(0.5 * Dt)
+        self._md_substeps()
+        vbot, vtop = self.drive(self.t + 0.5 * Dt)
+        top = self.boundary & (self.Xs[:, 1] > 0.5 * self.lay.ly)
+        v[self.boundary & ~top] = vbot
+        v[top] = vtop
+        moving = self.free | self.boundary
+        x[moving] += Dt * v[moving]
+        C = self.Cidx
+        x[C] = self.Xs[C] + self.bridge.coarse(self.x - self.X)
+        # midpoint rule for e and the history
+        ym = self.y.copy()
+        xm, vm, em, hm = self._views(ym)
+        xm[:] = 0.5 * (x0 + x)
+        vm[C] = (x[C] - x0[C]) / Dt
+        hm += 0.5 * Dt * self._dh
+        d, _, de_b = self._sph_eval(ym)
+        _, _, de, dh = self._views(d)
+        sysm = ~self.boundary
+        e[sysm] += Dt * de[sysm]
+        h += Dt * dh
+        self._dh = dh.copy()
+        self.work += Dt * float(np.sum((self.beta * self.ms)[sysm] * de_b[sysm]))
+        self.t += Dt
+        self.steps += 1
+        self._evaluate_forces()
+        self._slow_kick(0.5 * Dt)
+        if not (np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.y))):
+            raise FloatingPointError(f"step {self.steps}: the coupled state is no longer finite "
+                                     f"(dt = {p.dt}, substeps = {p.substeps}); reduce dt or the substeps")
+
+    def set_motion(self, u: np.ndarray, v: np.ndarray) -> None:
+        """Displace the atoms by ``u`` and give them velocities ``v`` (each (n, 2)), e.g. a wave packet in
+        the pure MD; forces and the ledger's reference energy are recomputed (the ledger restarts)."""
+        self.x = self.X + np.asarray(u, dtype=np.float64)
+        self.v = np.array(v, dtype=np.float64)
+        self.f = self._md_forces()
+        self._evaluate_forces()
+        self.work = self.absorbed = 0.0
+        self.E0 = self.energy()["total"]
+
+    def run(self, nsteps: int, every: int = 0, observe=None) -> None:
+        """``nsteps`` SPH steps; ``observe(self)`` after every ``every`` steps (0: never)."""
+        for k in range(nsteps):
+            self.step()
+            if every and observe is not None and (k + 1) % every == 0:
+                observe(self)
+
+    # ---------------------------------------------------------------- observables
+    def slaved_velocities(self) -> np.ndarray:
+        return self.bridge.coarse(self.v)
+
+    def energy(self) -> dict:
+        """Energies of the ledger (module docstring): atoms kinetic and potential, SPH kinetic and internal."""
+        _, v, e, _ = self._views(self.y)
+        v = v.copy()
+        v[self.Cidx] = self.bridge.coarse(self.v)
+        sysm = ~self.boundary
+        mk, me = (self.alpha * self.ms)[sysm], (self.beta * self.ms)[sysm]
+        out = {"md_kinetic": 0.5 * float(np.sum(self.mu[:, None] * self.v ** 2)), "md_potential": float(self.U),
+               "sph_kinetic": 0.5 * float(np.sum(mk[:, None] * v[sysm] ** 2)),
+               "sph_internal": float(np.sum(me * e[sysm]))}
+        out["total"] = sum(out.values())
+        return out
+
+    def ledger(self) -> dict:
+        r"""Drive work, energy change, absorbed energy and the residual :math:`W - \\Delta E - A`."""
+        dE = self.energy()["total"] - self.E0
+        return {"work": self.work, "dE": dE, "absorbed": self.absorbed, "residual": self.work - dE - self.absorbed}
