@@ -171,7 +171,7 @@ def _csr_mul(indptr, indices, data, u, out):
 @njit(cache=True)
 def coarse_velocity(ops, v, out):
     r"""``out`` (k, dim) = :math:`\phi\mathbf v = G^{-1}N^T M_a\mathbf v` (module docstring)."""
-    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled = ops
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
     w = np.empty_like(v)
     for i in range(v.shape[0]):
         for a in range(v.shape[1]):
@@ -183,7 +183,7 @@ def coarse_velocity(ops, v, out):
 @njit(cache=True)
 def accelerate(ops, g, out):
     r"""``out`` = :math:`M_{eff}^{-1}\mathbf g = M_a^{-1}\mathbf g - N(G + D)^{-1}D G^{-1}N^T\mathbf g`."""
-    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled = ops
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
     n, dim = g.shape
     k = d.shape[0]
     z = np.empty((k, dim))
@@ -200,50 +200,110 @@ def accelerate(ops, g, out):
 
 
 @njit(cache=True)
-def _fine_transpose(ops, u):
-    r""":math:`(I - P)^T\mathbf u = \mathbf u - M_a N G^{-1}N^T\mathbf u`, in place (zero outside the coupling)."""
-    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled = ops
-    n, dim = u.shape
+def _kinetic(ops, v):
+    r""":math:`\tfrac12\mathbf v^T M_{eff}\mathbf v`: the atoms' weighted kinetic energy and the slaved particles'."""
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
+    n, dim = v.shape
     z = np.empty((d.shape[0], dim))
-    _csr_mul(Tp, Ti, Td, u, z)
-    _banded_solve(UG, z)
-    w = np.empty_like(u)
-    _csr_mul(Np, Ni, Nd, z, w)
+    coarse_velocity(ops, v, z)
+    k = 0.0
     for i in range(n):
         for a in range(dim):
-            u[i, a] = (u[i, a] - mu[i] * w[i, a]) if coupled[i] else 0.0
+            k += 0.5 * mu[i] * v[i, a] * v[i, a]
+    for K in range(d.shape[0]):
+        for a in range(dim):
+            k += 0.5 * d[K] * z[K, a] * z[K, a]
+    return k
 
 
 @njit(cache=True)
 def damp(ops, v, h, kT, eta):
-    r"""Fine-scale damping over ``h`` in place on ``v``; returns the kinetic energy it took out.
+    r"""Damping of the part of the motion the SPH does not carry, over ``h``, in place on ``v``;
+    returns the kinetic energy (atoms and slaved particles) it took out.
 
-    :math:`\Delta\mathbf v = M_a^{-1}[h\mathbf f_d + (I - P)^T\sqrt{2kT h\Gamma}\,\boldsymbol\eta]`, with
-    :math:`\mathbf f_d = -(I - P)^T\Gamma(I - P)\mathbf v` (module docstring); ``eta`` (n, dim) standard
-    normals, read only if ``kT > 0``.  Neither part has a coarse component (:math:`N^T\Delta\mathbf p = 0`).
+    With the carried velocity :math:`\tilde{\mathbf v} = P_F\mathbf v = NF\phi\mathbf v` (the coarse fit,
+    low-passed along the rows by :math:`F`, interpolated back to the atoms) the force is
+    :math:`\mathbf f_d = -(I - P_F)^T\Gamma(I - P_F)\mathbf v` and the kick
+    :math:`\Delta\mathbf v = M_{eff}^{-1}[h\mathbf f_d + (I - P_F)^T\sqrt{2kT h\Gamma}\,\boldsymbol\eta]`
+    (:func:`accelerate`); ``eta`` (n, dim) standard normals, read only if ``kT > 0``.
     """
-    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled = ops
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
     n, dim = v.shape
-    z = np.empty((d.shape[0], dim))
+    k = d.shape[0]
+    k0 = _kinetic(ops, v)
+    z = np.empty((k, dim))
     coarse_velocity(ops, v, z)
+    zf = np.empty((k, dim))
+    _csr_mul(Fp, Fi, Fd, z, zf)
     u = np.empty_like(v)
-    _csr_mul(Np, Ni, Nd, z, u)
+    _csr_mul(Np, Ni, Nd, zf, u)
     for i in range(n):
         for a in range(dim):
             u[i, a] = -h * gamma[i] * mu[i] * (v[i, a] - u[i, a]) if coupled[i] else 0.0
     if kT > 0.0:
         for i in range(n):
-            amp = np.sqrt(2.0 * kT * h * gamma[i] * mu[i])
+            amp = np.sqrt(2.0 * kT * h * gamma[i] * mu[i]) if coupled[i] else 0.0
             for a in range(dim):
                 u[i, a] += amp * eta[i, a]
-    _fine_transpose(ops, u)
-    k = 0.0
+    # (I - P_F)^T u = u - M_a N G^-1 F^T N^T u
+    _csr_mul(Tp, Ti, Td, u, z)
+    _csr_mul(FTp, FTi, FTd, z, zf)
+    _banded_solve(UG, zf)
+    w = np.empty_like(v)
+    _csr_mul(Np, Ni, Nd, zf, w)
     for i in range(n):
         for a in range(dim):
-            new = v[i, a] + u[i, a] / mu[i]
-            k += 0.5 * mu[i] * (v[i, a] * v[i, a] - new * new)
-            v[i, a] = new
-    return k
+            u[i, a] -= mu[i] * w[i, a]
+    accelerate(ops, u, w)
+    for i in range(n):
+        for a in range(dim):
+            v[i, a] += w[i, a]
+    return k0 - _kinetic(ops, v)
+
+
+def lowpass_taps(k: int, pass_rows: float = 8.0, stop_rows: float = 4.0, weight: float = 1000.0) -> np.ndarray:
+    r"""Taps :math:`h_0..h_k` of a symmetric low-pass filter over :math:`\pm k` rows,
+    :math:`H(\theta) = h_0 + 2\sum_j h_j\cos j\theta`, with :math:`H(0) = 1` (it keeps uniform and,
+    being symmetric, linear fields): least squares of :math:`H` in the stop band (wavelengths up to
+    ``stop_rows``) plus ``weight`` times that of :math:`H - 1` in the pass band (``pass_rows`` and
+    longer).  ``k = 0``: no filter.  For k = 4: H = 0.990 at 8 rows, 0.48 at 4, |H| < 0.14 below 3.
+    """
+    if k == 0:
+        return np.ones(1)
+    j = np.arange(1, k + 1)
+    ths = np.linspace(2 * np.pi / stop_rows, np.pi, 400)
+    thp = np.linspace(0.0, 2 * np.pi / pass_rows, 200)
+    CS = np.hstack([np.ones((ths.size, 1)), 2 * np.cos(np.outer(ths, j))])
+    CP = np.hstack([np.ones((thp.size, 1)), 2 * np.cos(np.outer(thp, j))])
+    A = np.r_[1.0, 2.0 * np.ones(k)][None, :]
+    Q = 2.0 * (CS.T @ CS + weight * CP.T @ CP)
+    M = np.block([[Q, A.T], [A, np.zeros((1, 1))]])
+    return np.linalg.solve(M, np.r_[2.0 * weight * CP.T @ np.ones(thp.size), 1.0])[:k + 1]
+
+
+def row_filter(nodes: np.ndarray, spacing: float, k: int) -> sp.csr_matrix:
+    """:func:`lowpass_taps` along y applied to node values: each node's column, within its run of
+    adjacent present rows, half-width ``min(k, rows to the run's ends)`` (symmetric, so uniform and
+    linear fields pass unchanged); shape (n_nodes, n_nodes), rows sum to 1."""
+    nodes = np.asarray(nodes, dtype=np.float64)
+    key = np.round(nodes[:, 0] / spacing, 6)
+    rows, cols, vals = [], [], []
+    for xc in np.unique(key):
+        idx = np.flatnonzero(key == xc)
+        idx = idx[np.argsort(nodes[idx, 1])]
+        r = np.rint((nodes[idx, 1] - nodes[idx, 1].min()) / spacing).astype(np.int64)
+        breaks = np.flatnonzero(np.diff(r) != 1) + 1
+        for run in np.split(np.arange(idx.size), breaks):
+            m = run.size
+            for q in range(m):
+                keff = min(k, q, m - 1 - q)
+                taps = lowpass_taps(keff)
+                for off in range(-keff, keff + 1):
+                    rows.append(idx[run[q]])
+                    cols.append(idx[run[q + off]])
+                    vals.append(taps[abs(off)])
+    n = nodes.shape[0]
+    return sp.csr_matrix((vals, (rows, cols)), shape=(n, n))
 
 
 def _banded_cholesky(A: sp.spmatrix) -> np.ndarray:
@@ -280,7 +340,7 @@ class Bridge:
     :func:`accelerate`, :func:`damp`) take; the methods are their Python faces.
     """
 
-    def __init__(self, N: sp.csr_matrix, mu: np.ndarray, d: np.ndarray, gamma: np.ndarray):
+    def __init__(self, N: sp.csr_matrix, mu: np.ndarray, d: np.ndarray, gamma: np.ndarray, F=None):
         N = sp.csr_matrix(N)
         mu = np.asarray(mu, dtype=np.float64)
         d = np.asarray(d, dtype=np.float64)
@@ -297,24 +357,29 @@ class Bridge:
         if np.any(G.diagonal() <= 0):
             raise ValueError("N: every slaved particle needs atoms inside its hat function")
         coupled = np.asarray(abs(N).sum(axis=1)).ravel() > 0
-        self.N, self.mu, self.d, self.gamma = N, mu, d, gamma
+        F = sp.identity(k, format="csr") if F is None else sp.csr_matrix(F)
+        if F.shape != (k, k) or np.abs(np.asarray(F.sum(axis=1)).ravel() - 1.0).max() > 1e-12:
+            raise ValueError(f"F: must be a ({k}, {k}) filter whose rows sum to 1")
+        FT = F.T.tocsr()
+        self.N, self.mu, self.d, self.gamma, self.F = N, mu, d, gamma, F
         self.ops = (N.indptr.astype(np.int64), N.indices.astype(np.int64), N.data, NT.indptr.astype(np.int64),
                     NT.indices.astype(np.int64), NT.data, _banded_cholesky(G), _banded_cholesky(G + sp.diags(d)),
-                    mu, d, gamma, coupled)
+                    mu, d, gamma, coupled, F.indptr.astype(np.int64), F.indices.astype(np.int64), F.data,
+                    FT.indptr.astype(np.int64), FT.indices.astype(np.int64), FT.data)
 
     @property
     def n_slaved(self) -> int:
         return int(self.d.shape[0])
 
     def coarse(self, v: np.ndarray) -> np.ndarray:
-        r"""Slaved velocities :math:`\\phi\\mathbf v`, shape (n_slaved, dim)."""
+        r"""Slaved velocities :math:`\phi\mathbf v`, shape (n_slaved, dim)."""
         out = np.empty((self.n_slaved, v.shape[1]))
         coarse_velocity(self.ops, np.ascontiguousarray(v, dtype=np.float64), out)
         return out
 
     def fine(self, v: np.ndarray) -> np.ndarray:
-        r"""Fine part :math:`(I - N\\phi)\\mathbf v` (zero where no hat reaches)."""
-        return np.where(self.ops[-1][:, None], v - self.N @ self.coarse(v), 0.0)
+        r"""The part the damping acts on, :math:`(I - P_F)\mathbf v` (zero where no hat reaches)."""
+        return np.where(self.ops[11][:, None], v - self.N @ (self.F @ self.coarse(v)), 0.0)
 
     def transfer(self, F: np.ndarray) -> np.ndarray:
         """Generalized force on the atoms of forces ``F`` (n_slaved, dim) on the slaved
@@ -324,16 +389,10 @@ class Bridge:
         return self.mu[:, None] * (self.N @ z)
 
     def accelerate(self, g: np.ndarray) -> np.ndarray:
-        r""":math:`M_{eff}^{-1}\\mathbf g` (Woodbury form of the module docstring), shape (n_atoms, dim)."""
+        r""":math:`M_{eff}^{-1}\mathbf g` (Woodbury form of the module docstring), shape (n_atoms, dim)."""
         out = np.empty_like(g)
         accelerate(self.ops, np.ascontiguousarray(g, dtype=np.float64), out)
         return out
-
-    def fine_transpose(self, u: np.ndarray) -> np.ndarray:
-        r""":math:`(I - P)^T\\mathbf u` (zero outside the coupling)."""
-        u = np.array(u, dtype=np.float64)
-        _fine_transpose(self.ops, u)
-        return u
 
     def damp(self, v: np.ndarray, h: float, kT: float = 0.0, rng: np.random.Generator | None = None) -> float:
         """:func:`damp` on ``v`` in place (noise from ``rng`` when ``kT > 0``); the kinetic energy taken out."""

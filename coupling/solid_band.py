@@ -15,33 +15,48 @@ Geometry (2D, periodic in x with width :math:`l_x = n_c s`, bounded in y), botto
     free SPH rows, bottom boundary rows (the drive)            SPH
 
 The SPH spacing is ``spacing`` lattice constants (s = 4..8 a) and its weight function
-reaches ``dr`` spacings (:math:`\le 3`).  Every SPH row between an atom edge and the end of
-its ghost rows is *slaved* to the atoms (:mod:`coupling.bridging`: the bridging domain,
-energies blended by :math:`\alpha`, kernel-averaged velocities tied by eliminated Lagrange
-multipliers, fine-scale damping).  The engines do the physics: the atoms' weighted pair forces
-are :func:`md.forces.weighted_pair_forces`, the SPH's weighted rates
-:class:`sph.system.SPHSystem` (``weight=alpha``).
+reaches ``dr`` spacings (:math:`\le 3`; default 2, Monaghan's cubic spline).  Every SPH row between
+an atom edge and the end of its ghost rows is *slaved* to the atoms (:mod:`coupling.bridging`: the
+bridging domain, energies blended by :math:`\alpha`, kernel-averaged velocities tied by eliminated
+Lagrange multipliers, fine-scale damping).  The engines do the physics: the atoms' weighted pair
+forces are :func:`md.forces.weighted_pair_forces`, the SPH's weighted rates
+:class:`sph.system.SPHSystem` (``weight=``).
+
+**Matching the two solids.**  The SPH solid takes the crystal's constants (:math:`\mu = C_{66}`,
+:math:`K_2 = (C_{11} + C_{12})/2`, :mod:`sph.material`) divided by :math:`\kappa^2`, the square of
+its lattice's velocity-gradient factor (:func:`gradient_factor`; 1.0122 at dr = 2 s), so that its
+long waves and the stress it passes across a plane (:math:`\kappa` times its law's) are the
+crystal's; mass :math:`\rho s^2` per particle.  The stress weights of the SPH particles are
+:math:`\tilde\alpha = \alpha - \delta\alpha''` (:func:`smear_difference`): the SPH's pair sums smear a
+weight gradient further than the atoms' bonds, and the correction makes the two ghost-force
+densities cancel to third order; inertia keeps :math:`\alpha`.
 
 **Time steps (r-RESPA, Tuckerman, Berne and Martyna 1992).**  One SPH step :math:`\Delta t = k\,dt`
-(default k = 10 MD steps of dt = 0.005):
+(default k = 10 MD steps of dt = 0.005, so :math:`\Delta t = 0.05`):
 
-1. half kick by the SPH forces: free SPH particles :math:`\mathbf v \mathrel{+}= \tfrac12\Delta t\,\mathbf a`,
+1. fine-scale damping over :math:`\Delta t/2` (:func:`coupling.bridging.damp`; applied where the
+   atoms' velocities are in step with the SPH's: inside the sub-steps the atoms feel their own forces
+   only, and the balance with the SPH's comes with the outer kicks);
+2. half kick by the SPH forces: free SPH particles :math:`\mathbf v \mathrel{+}= \tfrac12\Delta t\,\mathbf a`,
    atoms :math:`\tfrac12\Delta t\,M_{eff}^{-1}\phi^T\mathbf F_C` (the forces on the slaved particles);
-2. k velocity-Verlet steps of the atoms (with the slaved particles' inertia, :math:`M_{eff}`), the
-   fine-scale damping split symmetrically around each drift;
-3. free and boundary SPH particles drift over :math:`\Delta t`; slaved ones follow the atoms,
+3. k velocity-Verlet steps of the atoms with the slaved particles' inertia (:func:`md_substeps`);
+4. free and boundary SPH particles drift over :math:`\Delta t`; slaved ones follow the atoms,
    :math:`\mathbf x_C = \mathbf X_C + \phi(\mathbf x - \mathbf X)` (exactly the integral of their velocity);
-4. energies and stresses by the midpoint rule: the SPH rates at the mid positions with the step's
-   mean velocities advance :math:`e` and the history (deviatoric stress, carried density);
-5. the SPH forces at the new state; the closing half kick.
+5. energies and history (deviatoric stress, carried density) by the midpoint rule: the SPH rates at
+   the mid positions with the step's mean velocities, the mid history iterated to
+   :math:`(h_n + h_{n+1})/2` (one pass left an energy drift of 2e-4 of a wave's energy per time unit);
+6. the SPH forces at the new state, the closing half kick, damping over :math:`\Delta t/2`.
 
-**Ledger.**  :math:`E = \sum_i \tfrac12\mu_i v_i^2 + U_c + \sum_K \alpha_K m_K(\tfrac12 V_K^2 + e_K)`
+For the linear waves this is the Stoermer-Verlet scheme with the stresses as positions: the SPH's
+energy error stays bounded, :math:`O(\Delta t^2)`, without drift.
+
+**Ledger.**  :math:`E = \sum_i \tfrac12\mu_i v_i^2 + U_c + \sum_K m_K(\tfrac12\alpha_K V_K^2 + \tilde\alpha_K e_K)`
 (atoms' weighted kinetic and pair energy, SPH's weighted energy, the overlap counted once by the
 weights).  The drive's work :math:`W` is booked from the pair rates between the boundary rows and
 the rest (:meth:`sph.system.SPHSystem.pair_rates`), exactly as the kicks and the midpoint rule
 apply them; the damping's take :math:`A` as the kinetic energy it removed.  Then
-:math:`W = \Delta E + A + \delta` with :math:`\delta` the integrators' own error (velocity Verlet
-and the midpoint rule: :math:`O(dt^2)`), reported as the residual.
+:math:`W = \Delta E + A + \delta` with :math:`\delta` the integrators' own error
+(:math:`O(\Delta t^2)`), reported as the residual.
 
 References
 ----------
@@ -69,21 +84,19 @@ from sph.material import elastic
 from sph.state import SPHState, history, unpack
 from sph.system import SPHParams, SPHSystem
 
-from .bridging import Bridge, accelerate, blend, damp, hat_basis
+from .bridging import Bridge, accelerate, blend, damp, hat_basis, row_filter
 
 SYSTEM, BOUNDARY = 0, 1
 
 
 @njit(cache=True)
-def md_substeps(kind, params, r_list, skin, x, v, f, c, lengths, periodic, ops, dt, nsub, kT, noise, lst):
-    r"""``nsub`` velocity-Verlet steps of the atoms with the slaved inertia and the fine-scale damping.
+def md_substeps(kind, params, r_list, skin, x, v, f, c, lengths, periodic, ops, dt, nsub, lst):
+    r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
     Per step: half kick :math:`\tfrac{dt}{2}M_{eff}^{-1}\mathbf f` (:func:`coupling.bridging.accelerate`),
-    damping over dt/2, drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`), damping
-    over dt/2, half kick.  ``x`` stays unwrapped; the list ``lst = (start, jlist, image, shifts,
-    x_ref, offset)`` is rebuilt on the skin rule from a wrapped copy (``offset = x - wrapped``).
-    ``noise`` (nsub, 2, n, dim) standard normals of the bath (read only if ``kT > 0``).  Returns
-    ``(lst, U, absorbed)``.
+    drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`), half kick.  ``x`` stays
+    unwrapped; the list ``lst = (start, jlist, image, shifts, x_ref, offset)`` is rebuilt on the skin
+    rule from a wrapped copy (``offset = x - wrapped``).  Returns ``(lst, U)``.
     """
     start, jlist, image, shifts, x_ref, offset = lst
     n, dim = x.shape
@@ -91,14 +104,12 @@ def md_substeps(kind, params, r_list, skin, x, v, f, c, lengths, periodic, ops, 
     w = np.zeros((dim, dim))
     none = np.zeros(0)
     half2 = 0.25 * skin * skin
-    absorbed = 0.0
     u = 0.0
     for step in range(nsub):
         accelerate(ops, f, a)
         for i in range(n):
             for k in range(dim):
                 v[i, k] += 0.5 * dt * a[i, k]
-        absorbed += damp(ops, v, 0.5 * dt, kT, noise[step, 0])
         far = 0.0
         for i in range(n):
             r2 = 0.0
@@ -114,12 +125,11 @@ def md_substeps(kind, params, r_list, skin, x, v, f, c, lengths, periodic, ops, 
             start, jlist, image, shifts = build_half_list(xw, lengths, periodic, r_list)
             x_ref = x.copy()
         u = weighted_pair_forces(kind, params, x - offset, lengths, start, jlist, image, shifts, c, f, w, none)
-        absorbed += damp(ops, v, 0.5 * dt, kT, noise[step, 1])
         accelerate(ops, f, a)
         for i in range(n):
             for k in range(dim):
                 v[i, k] += 0.5 * dt * a[i, k]
-    return (start, jlist, image, shifts, x_ref, offset), u, absorbed
+    return (start, jlist, image, shifts, x_ref, offset), u
 
 
 @dataclass(frozen=True)
@@ -235,19 +245,22 @@ class BandParams:
     kT: float = 0.0
     spacing: int = 4
     kernel: str = "monaghan"
-    dr: float = 2.5
+    dr: float = 2.0
     columns: int = 1
     sph_rows: int = 12
     sph_rows_top: int | None = None
-    overlap: int = 6
+    overlap: int = 8
     md_rows: int = 4
     dt: float = 0.005
     substeps: int = 10
-    damping: float = 2.0
+    damping: float = 1.0
     artificial_stress: float = 0.0
     skin: float = 0.3
     seed: int = 1
     moment_correction: bool = True
+    midpoint_iterations: int = 2
+    filter_rows: int = 4
+    damping_ramp: float = 8.0
 
     def __post_init__(self):
         checks = (("spacing", isinstance(self.spacing, int) and 4 <= self.spacing <= 8, "an integer in 4..8"),
@@ -260,7 +273,12 @@ class BandParams:
                   ("md_rows", isinstance(self.md_rows, int) and self.md_rows >= 0, "an integer >= 0"),
                   ("dt", 0 < self.dt <= 0.02, "in (0, 0.02]"),
                   ("substeps", isinstance(self.substeps, int) and self.substeps >= 1, "an integer >= 1"),
-                  ("damping", self.damping >= 0 and self.damping * self.dt <= 0.5, f"in [0, {0.5 / self.dt:g}] (damping dt <= 0.5)"),
+                  ("damping_ramp", self.damping_ramp > 0, "> 0 SPH spacings"),
+                  ("filter_rows", isinstance(self.filter_rows, int) and 0 <= self.filter_rows <= 8, "an integer in 0..8"),
+                  ("midpoint_iterations", isinstance(self.midpoint_iterations, int) and self.midpoint_iterations >= 1,
+                   "an integer >= 1"),
+                  ("damping", self.damping >= 0 and self.damping * self.dt * self.substeps <= 0.5,
+                   f"in [0, {0.5 / (self.dt * self.substeps):g}] (damping times the SPH step <= 0.5)"),
                   ("kT", self.kT >= 0, ">= 0"),
                   ("artificial_stress", self.artificial_stress >= 0, ">= 0"),
                   ("skin", self.skin > 0, "> 0"))
@@ -315,6 +333,15 @@ class Layout:
         outside = (y >= self.y_top) | (y <= self.y_bottom)
         return np.where(outside, 1.0 if derivative == 0 else 0.0, mid)
 
+    def damping(self, y, ramp: float) -> np.ndarray:
+        """Profile of the fine-scale damping: 0 at the MD end of each coupling zone, rising over ``ramp``
+        (the same smooth step) to 1, and 1 on to the atom edge."""
+        y = np.asarray(y, dtype=np.float64)
+        reach = self.overlap + self.ghost
+        up = blend(y, self.y_top - reach, self.y_top - reach + ramp)
+        down = blend(y, self.y_bottom + reach, self.y_bottom + reach - ramp)
+        return np.where(y > 0.5 * (self.y_bottom + self.y_top), up, down)
+
     def slaved(self, y) -> np.ndarray:
         """Heights inside a coupling zone (an atom edge to the end of its ghost rows)."""
         y = np.asarray(y, dtype=np.float64)
@@ -339,7 +366,7 @@ def layout(p: BandParams) -> Layout:
 
 
 def _strain_map(x: np.ndarray, strain: np.ndarray, origin: np.ndarray) -> np.ndarray:
-    r"""Affine positions :math:`\\mathbf x + \\varepsilon(\\mathbf x - \\mathbf o)` (``strain`` 2 x 2 displacement gradient)."""
+    r"""Affine positions :math:`\mathbf x + \varepsilon(\mathbf x - \mathbf o)` (``strain`` 2 x 2 displacement gradient)."""
     return x + (x - origin) @ np.asarray(strain, dtype=np.float64).T
 
 
@@ -420,8 +447,9 @@ class SolidBand:
         Cidx = np.flatnonzero(self.slaved)
         self.Cidx = Cidx
         N = hat_basis(X_ref, xs_ref[Cidx], s, lay.lx)  # on the unstrained lattice: the map is affine
-        self.gamma = p.damping * lay.alpha(self.X[:, 1]) * (N.getnnz(axis=1) > 0)
-        self.bridge = Bridge(N, self.mu, self.alpha[Cidx] * self.ms[Cidx], self.gamma)
+        self.gamma = p.damping * lay.damping(self.X[:, 1], p.damping_ramp * s) * (N.getnnz(axis=1) > 0)
+        F = row_filter(xs_ref[Cidx], s, p.filter_rows)
+        self.bridge = Bridge(N, self.mu, self.alpha[Cidx] * self.ms[Cidx], self.gamma, F)
         # state of the integrator
         self.t = 0.0
         self.steps = 0
@@ -488,12 +516,15 @@ class SolidBand:
 
     def _md_substeps(self) -> None:
         p, box = self.p, self.md_box
-        n = self.x.shape[0]
-        noise = (self.rng.standard_normal((p.substeps, 2, n, 2)) if p.kT > 0 else np.zeros((p.substeps, 2, 1, 2)))
-        self._lst, self.U, absorbed = md_substeps(
+        self._lst, self.U = md_substeps(
             self.pot.kind, self.pot.params, self.pot.r_cut + p.skin, p.skin, self.x, self.v, self.f, self.c,
-            box.lengths, box.periodic, self.bridge.ops, p.dt, p.substeps, p.kT, noise, self._lst)
-        self.absorbed += absorbed
+            box.lengths, box.periodic, self.bridge.ops, p.dt, p.substeps, self._lst)
+
+    def _damp(self, h: float) -> None:
+        """Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`), booked."""
+        p = self.p
+        eta = self.rng.standard_normal(self.v.shape) if p.kT > 0 else np.zeros((1, 2))
+        self.absorbed += damp(self.bridge.ops, self.v, h, p.kT, eta)
 
     def step(self) -> None:
         """One SPH step (``substeps`` MD steps; module docstring)."""
@@ -501,6 +532,7 @@ class SolidBand:
         Dt = p.dt * p.substeps
         x, v, e, h = self._views(self.y)
         x0 = x.copy()
+        self._damp(0.5 * Dt)
         self._slow_kick(0.5 * Dt)
         self._md_substeps()
         vbot, vtop = self.drive(self.t + 0.5 * Dt)
@@ -511,23 +543,28 @@ class SolidBand:
         x[moving] += Dt * v[moving]
         C = self.Cidx
         x[C] = self.Xs[C] + self.bridge.coarse(self.x - self.X)
-        # midpoint rule for e and the history
+        # midpoint rule for e and the history, the mid history iterated to (h_n + h_n+1)/2
         ym = self.y.copy()
         xm, vm, em, hm = self._views(ym)
         xm[:] = 0.5 * (x0 + x)
         vm[C] = (x[C] - x0[C]) / Dt
-        hm += 0.5 * Dt * self._dh
-        d, _, de_b = self._sph_eval(ym)
-        _, _, de, dh = self._views(d)
+        h0 = h.copy()
+        dh = self._dh
+        for _ in range(self.p.midpoint_iterations):
+            hm[:] = h0 + 0.5 * Dt * dh
+            d, _, de_b = self._sph_eval(ym)
+            _, _, de, dh = self._views(d)
+            dh = dh.copy()
         sysm = ~self.boundary
         e[sysm] += Dt * de[sysm]
-        h += Dt * dh
-        self._dh = dh.copy()
+        h[:] = h0 + Dt * dh
+        self._dh = dh
         self.work += Dt * float(np.sum((self.beta * self.ms)[sysm] * de_b[sysm]))
         self.t += Dt
         self.steps += 1
         self._evaluate_forces()
         self._slow_kick(0.5 * Dt)
+        self._damp(0.5 * Dt)
         if not (np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.y))):
             raise FloatingPointError(f"step {self.steps}: the coupled state is no longer finite "
                                      f"(dt = {p.dt}, substeps = {p.substeps}); reduce dt or the substeps")
@@ -537,8 +574,14 @@ class SolidBand:
         the pure MD; forces and the ledger's reference energy are recomputed (the ledger restarts)."""
         self.x = self.X + np.asarray(u, dtype=np.float64)
         self.v = np.array(v, dtype=np.float64)
+        self.restart()
+
+    def restart(self) -> None:
+        """Forces, history rates and the ledger afresh at the current state (after it was set by hand)."""
         self.f = self._md_forces()
+        steps, self.steps = self.steps, 0
         self._evaluate_forces()
+        self.steps = steps
         self.work = self.absorbed = 0.0
         self.E0 = self.energy()["total"]
 
@@ -567,6 +610,6 @@ class SolidBand:
         return out
 
     def ledger(self) -> dict:
-        r"""Drive work, energy change, absorbed energy and the residual :math:`W - \\Delta E - A`."""
+        r"""Drive work, energy change, absorbed energy and the residual :math:`W - \Delta E - A`."""
         dE = self.energy()["total"] - self.E0
         return {"work": self.work, "dE": dE, "absorbed": self.absorbed, "residual": self.work - dE - self.absorbed}
