@@ -13,6 +13,9 @@ Exit status and what goes to stderr:
   Any other exception (``KeyError``, ``TypeError``, an ``OSError`` nobody
   checked for) is a bug in the program and ends with its traceback.
 * 3, an unstable simulation (``SimulationUnstable``), with the step and what to change.
+* under ``mpirun -np K`` (K > 1) rank 0 runs the command and the other ranks serve its
+  LAMMPS calls (:mod:`hybrid.lammps.parallel`); a command without an ``--engine`` (nothing
+  to spread over ranks) is refused there, exit 2.
 * 130 after Ctrl-C (SIGINT), 143 after SIGTERM (a batch system's kill), which is
   handled the same way.  The line printed then says truthfully what was kept:
   a command that stores its work as it goes declares it with
@@ -134,8 +137,21 @@ def _set_threads(parser, threads: int | None) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from hybrid.lammps.parallel import launched_size, run_as_root
+
+    if launched_size() > 1:
+        return run_as_root(_main, argv)
+    return _main(argv)
+
+
+def _main(argv: list[str] | None) -> int:
+    from hybrid.lammps.parallel import launched_size
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    if launched_size() > 1 and not getattr(args, "mpi", False):
+        parser.error(f"{args.command}: runs in one process, got {launched_size()} MPI ranks; under mpirun "
+                     f"use a command with --engine lammps (eos point, demo crack, demo coupled-*)")
     _set_threads(parser, args.threads)
     try:
         with _sigterm_as_interrupt():

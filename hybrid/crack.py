@@ -38,8 +38,9 @@ of the free atoms with the grips displaced affinely (scipy conjugate gradients t
 which the relaxed tip has advanced by more than a/2 (bracketed by the step below it).
 
 Engines: ``native`` (:class:`md.simulation.Simulation`) or ``lammps``
-(:func:`run_seed_lammps`: the same strip, groups, initial velocities and protocol;
-LAMMPS's own thermostat noise; no ledger).
+(:func:`run_seed_lammps`: the same strip, groups, initial velocities, protocol, bath and
+ledger, LAMMPS integrating; under ``mpirun -np K`` its atoms are spread over the ranks,
+:mod:`hybrid.lammps.parallel`).
 
 File layout ``hybrid-crack/1``::
 
@@ -56,6 +57,8 @@ import json
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from hybrid.lammps.parallel import bcast, collective, world
 
 POTENTIALS = ("holian-lj", "lj")
 JSON_KEYS = ("eps_init", "eps_init_err", "eps_griffith", "eps_plus", "v_tip_over_cR",
@@ -320,87 +323,113 @@ def _ids(mask) -> list[str]:
     return [" ".join(map(str, c)) for c in np.array_split(ids, max(1, len(ids) // 400 + 1)) if len(c)]
 
 
-def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict:
-    """:func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups and protocol.
+def _by_id(mask) -> np.ndarray:
+    """``mask`` indexed by LAMMPS atom id (entry 0 unused)."""
+    return np.concatenate([[False], np.asarray(mask, dtype=bool)])
+
+
+def _set_velocities(lmp, v: np.ndarray) -> None:
+    """Every atom's velocity (n, 2) in our order (``scatter_atoms``: each rank keeps its own)."""
+    v3 = np.zeros((len(v), 3))
+    v3[:, :2] = v
+    lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+
+
+@collective
+def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict | None:
+    """:func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups, protocol and ledger.
 
     ``pair_style`` exact (:func:`hybrid.lammps.md.build_lammps`), ``neigh_modify exclude
-    group lower upper`` for the seed crack, ``fix nve`` + ``fix setforce 0 0 0`` with
-    ``velocity ... set`` on the grips, ``fix langevin`` on the bath (``tally yes``).  The
-    same initial velocities and ramp as the native run; the thermostat noise is LAMMPS's.
-    The ledger is not booked here (``work`` is the grip power sampled, ``delta_int`` NaN).
-    """
-    from hybrid.lammps.md import _gather, build_lammps
+    group lower upper`` for the seed crack, ``fix nve`` + ``fix setforce 0 0 0`` with the
+    velocities set on the grips.  The Langevin bath and the grips' work are the native
+    ones, applied inside LAMMPS's steps by :class:`hybrid.lammps.hook.GripBathHook` on
+    each rank's own atoms, so the ledger :math:`W = \Delta K + \Delta U + Q + \delta_{int}`
+    is booked as in :func:`run_seed`; the bath's random numbers are each rank's own.
 
+    Collective (:mod:`hybrid.lammps.parallel`): under ``mpirun -np K`` every rank runs it
+    with LAMMPS spread over the ranks; the crack tip is found on rank 0 (which alone gets
+    the result; the others return None) and broadcast, so all ranks stop together.
+    """
+    from hybrid.core.progress import progress_bar
+    from hybrid.lammps.hook import GripBathHook
+    from hybrid.lammps.md import _gather, build_lammps, total_energy
+
+    w = world()
     pot = p.make_potential()
     st, grips, rng = _initial_state(p, strip, seed)
     n = st.n
+    free = ~grips
     lmp = build_lammps(st, pot, "exact", dt=p.dt)
-    seeds = rng.integers(1, 900_000_000, size=2)  # Marsaglia: 0 < seed < 900000000
+    hook_rng = np.random.default_rng([int(rng.integers(2 ** 31)), w.rank])
     try:
-        for name, mask in (("bottom", strip.bottom), ("top", strip.top), ("bath", strip.bath),
+        for name, mask in (("bottom", strip.bottom), ("top", strip.top),
                            ("lower", strip.side < 0), ("upper", strip.side > 0)):
             for chunk in _ids(mask):
                 lmp.command(f"group {name} id {chunk}")
         lmp.commands_list(["group grips union bottom top", "group free subtract all grips",
                            "neigh_modify exclude group lower upper", "fix nve free nve"])
+        hook = GripBathHook(lmp, 2, _by_id(grips), _by_id(free), p.kT, p.damping, hook_rng)
         n_therm = int(round(p.therm_time / p.dt))
         if n_therm > 0 and p.kT > 0:
-            lmp.commands_list([f"fix therm free langevin {p.kT!r} {p.kT!r} {p.damping!r} {int(seeds[0])}",
-                               "unfix 2d", "fix 2d all enforce2d", f"run {n_therm} post no", "unfix therm"])
+            lmp.command(f"run {n_therm} post no")
+            hook.check()
         x = _gather(lmp, "x", 2)
         vv = _gather(lmp, "v", 2)
         gap0 = _gap(x, strip)
         yc = 0.5 * (x[strip.top, 1].mean() + x[strip.bottom, 1].mean())
         vg = 0.5 * p.strain_rate * gap0
-        free = ~grips
         vv[free, 1] += p.strain_rate * (x[free, 1] - yc)
         vv[strip.top] = (0.0, vg)
         vv[strip.bottom] = (0.0, -vg)
-        v3 = np.zeros((n, 3))
-        v3[:, :2] = vv
-        lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+        _set_velocities(lmp, vv)
+        hook.bath = _by_id(strip.bath)
         lmp.commands_list(["unfix nve", "fix nve all nve", "fix holdtop top setforce 0 0 0",
-                           "fix holdbot bottom setforce 0 0 0"]
-                          + ([f"fix bath bath langevin {p.kT!r} {p.kT!r} {p.damping!r} {int(seeds[1])} tally yes"]
-                             if p.kT > 0 else [])
-                          + ["unfix 2d", "fix 2d all enforce2d",
-                             "thermo_style custom step pe c_ke f_holdtop[2] f_holdbot[2]", "run 0 post no"])
+                           "fix holdbot bottom setforce 0 0 0", "unfix 2d", "fix 2d all enforce2d",
+                           "thermo_style custom step pe c_ke f_holdtop[2] f_holdbot[2]", "run 0 post no"])
+        hook.work = hook.heat = 0.0  # the ledger starts with the loading (run_seed)
+        u0, k0 = total_energy(lmp)
         chunk = max(1, int(round(p.sample_time / p.dt)))
         rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat")}
-        tip0 = crack_tip(x, strip)[0]
-        t, work, held, t_hold, speed = 0.0, 0.0, False, None, vg
+        tip0 = crack_tip(x, strip)[0] if w.root else None
+        t, held, t_hold = 0.0, False, None
+        bar = progress_bar(int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time))), f"crack seed {seed}",
+                           "sample", leave=False) if progress and w.root else None
         while True:
             lmp.command(f"run {chunk} post no")
+            hook.check()
             t += chunk * p.dt
             x = _gather(lmp, "x", 2)
             ft, fb = lmp.get_thermo("f_holdtop[2]"), lmp.get_thermo("f_holdbot[2]")
-            work += -(ft - fb) * speed * chunk * p.dt
             strain = _gap(x, strip) / gap0 - 1.0
-            coord = coordination(x, strip.side)
-            tx, ty = crack_tip(x, strip, coord)
-            for k, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
-                           ("tip_x", tx), ("tip_y", ty), ("U", lmp.get_thermo("pe") * n),
-                           ("K", lmp.get_thermo("c_ke")), ("work", work),
-                           ("heat", -lmp.extract_fix("bath", 0, 0) if p.kT > 0 else 0.0)):
-                rows[k].append(val)
+            coord = coordination(x, strip.side) if w.root else None
+            tx, ty = bcast(crack_tip(x, strip, coord) if w.root else None)
+            u, k = total_energy(lmp)
+            work, heat = hook.totals()
+            for key, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
+                             ("tip_x", tx), ("tip_y", ty), ("U", u), ("K", k), ("work", work), ("heat", heat)):
+                rows[key].append(val)
+            if bar is not None:
+                bar.update(1)
             if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):
                 break
             if p.hold_at is not None and not held and strain >= p.hold_at:
-                held, t_hold, speed = True, t, 0.0
+                held, t_hold = True, t
                 vv = _gather(lmp, "v", 2)
-                vv[free, 1] -= p.strain_rate * (x[free, 1] - yc)
+                vv[free, 1] -= p.strain_rate * (x[free, 1] - yc)  # the ramp stops with the grips
                 vv[grips] = 0.0
-                v3[:, :2] = vv
-                lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+                _set_velocities(lmp, vv)
+        if bar is not None:
+            bar.close()
     finally:
         lmp.close()
+    if not w.root:
+        return None
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    out["delta_int"] = np.full_like(out["t"], np.nan)
+    out["delta_int"] = out["work"] - (out["K"] - k0) - (out["U"] - u0) - out["heat"]
     out["tip0"] = tip0
     out["final_x"] = x
     out["final_coord"] = coord
     out.update(analyse(out, tip0, strip))
-    out["ledger_rel"] = float("nan")
     return out
 
 

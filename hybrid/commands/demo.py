@@ -33,6 +33,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hybrid.commands import add_engine_option, checked_engine
+
 
 def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--nx", type=int, default=12, help="SPH particles per row; width = nx * spacing (default 12)")
@@ -95,7 +97,7 @@ def _crack_parser(dsub) -> None:
     c.add_argument("--dt", type=float, default=d.dt, help=f"time step (default {d.dt:g})")
     c.add_argument("--therm-time", type=float, default=d.therm_time,
                    help=f"Langevin thermalisation before loading (default {d.therm_time:g})")
-    c.add_argument("--engine", default=d.engine, help="native or lammps (default native)")
+    add_engine_option(c)
     c.add_argument("--quasistatic", action="store_true",
                    help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
     c.add_argument("--qs-step", type=float, default=d.qs_step,
@@ -117,7 +119,7 @@ def crack_command(args: argparse.Namespace) -> int:
                     crack_length=args.crack_length, kT=args.kT, strain_rate=args.strain_rate,
                     hold_at=args.hold_at, hold_time=args.hold_time, max_strain=args.max_strain,
                     seeds=args.seeds, seed=args.seed, dt=args.dt, therm_time=args.therm_time,
-                    engine=args.engine, qs_step=args.qs_step)
+                    engine=checked_engine(args.engine), qs_step=args.qs_step)
     if not Path(args.out).resolve().parent.is_dir():
         raise ValueError(f"out: directory of {args.out} does not exist")
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
@@ -148,10 +150,7 @@ def crack_command(args: argparse.Namespace) -> int:
     print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
           f"kinked where it stopped: {', '.join('yes' if v else 'no' for v in s['kinked_at_stop'])} "
           f"(at x = {', '.join(f'{v:.0f}' for v in s['stop_x'])} of L = {p.length:g})")
-    if np.isfinite(s["ledger_rel"]):
-        print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
-    else:
-        print("ledger: not booked by the LAMMPS engine")
+    print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
     print(f"{s['n_atoms']} atoms, wall {time.time() - t0:.0f} s; wrote {args.out}, {png}, {xyz}")
     return 0
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from hybrid.commands import check_output
+from hybrid.commands import add_engine_option, check_output, checked_engine
 
 
 def register(sub) -> None:
@@ -20,7 +20,7 @@ def register(sub) -> None:
     point.add_argument("--equil", type=int, default=10_000, help="equilibration steps (default 10000)")
     point.add_argument("--dt", type=float, default=0.002, help="time step (default 0.002)")
     point.add_argument("--seed", type=int, default=1, help="random seed (default 1)")
-    point.add_argument("--engine", default="native", help="native or lammps (default native)")
+    add_engine_option(point)
     point.add_argument("--potential", default="posch",
                        help="pair potential: posch, lj or holian-lj (default posch)")
     point.add_argument("--epsilon", type=float, default=1.0, help="potential energy scale (default 1)")
@@ -41,7 +41,7 @@ def point_command(args: argparse.Namespace) -> int:
 
     check_output(args.xyz, "--xyz")  # before the run: the file is written at its end
     p = PointParams(rho=args.rho, kT=args.kT, n=args.n, steps=args.steps, equil=args.equil,
-                    dt=args.dt, seed=args.seed, engine=args.engine, potential=args.potential,
+                    dt=args.dt, seed=args.seed, engine=checked_engine(args.engine), potential=args.potential,
                     epsilon=args.epsilon, sigma=args.sigma, r_cut=args.r_cut)
     res = run_state_point(p, progress=not args.json, xyz=args.xyz)
     pred = paper_prediction(p.rho, p.kT) if p.potential == "posch" else None  # the paper's fit is Posch's

@@ -13,7 +13,7 @@ import argparse
 import math
 import os
 
-from hybrid.commands import check_output
+from hybrid.commands import add_engine_option, check_output
 
 COEF_NAMES = {"PV/N": "p", "kT": "t", "e": "e"}
 
@@ -28,7 +28,7 @@ def register(esub) -> None:
     table.add_argument("--equil", type=int, default=10_000, help="equilibration steps (default 10000)")
     table.add_argument("--dt", type=float, default=0.002, help="time step (default 0.002)")
     table.add_argument("--seed", type=int, default=1, help="base seed; each point derives its own (default 1)")
-    table.add_argument("--engine", default="native", help="native or lammps (default native)")
+    add_engine_option(table, mpi=False)  # grids spread by points: --workers or --scheduler, not mpirun
     where = table.add_mutually_exclusive_group()
     where.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     where.add_argument("--scheduler", default=None, metavar="ADDRESS",

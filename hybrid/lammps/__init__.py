@@ -9,7 +9,8 @@ cannot open shared object file".  :func:`load_mpi` preloads the library with
 which ``liblammps.so`` resolves its MPI symbols without ``LD_LIBRARY_PATH``.
 
 Public API: :func:`new_lammps` (a quiet instance), :func:`lammps_version`
-(provenance string); the system builder and runs are in :mod:`hybrid.lammps.md`.
+(provenance string); the system builder and runs are in :mod:`hybrid.lammps.md`, the
+runs under ``mpirun`` in :mod:`hybrid.lammps.parallel`.
 """
 
 from __future__ import annotations
@@ -72,7 +73,9 @@ def new_lammps(threads: int = 1):
     """A quiet LAMMPS instance (no log file, no screen output, no citation file).
 
     ``threads > 1`` runs the OPENMP package's styles (``-sf omp -pk omp threads``)
-    where they exist; ``threads = 1`` is plain serial LAMMPS.
+    where they exist; ``threads = 1`` is plain serial LAMMPS.  Under ``mpirun -np K`` the
+    instance spans the ranks of the collective call that makes it
+    (:func:`hybrid.lammps.parallel.lammps_comm`).
     """
     if not (isinstance(threads, int) and threads >= 1):
         raise ValueError(f"threads: must be an integer >= 1, got {threads!r}")
@@ -80,7 +83,10 @@ def new_lammps(threads: int = 1):
     args = ["-log", "none", "-screen", "none", "-nocite"]
     if threads > 1:
         args += ["-sf", "omp", "-pk", "omp", str(threads)]
-    return lammps.lammps(cmdargs=args)
+    from .parallel import lammps_comm
+
+    comm = lammps_comm()
+    return lammps.lammps(cmdargs=args) if comm is None else lammps.lammps(comm=comm, cmdargs=args)
 
 
 def lammps_version() -> str:

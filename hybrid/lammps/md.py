@@ -55,6 +55,7 @@ from pathlib import Path
 import numpy as np
 
 from . import new_lammps
+from .parallel import bcast, collective, world
 
 #: Verlet skin [sigma], the native default.
 SKIN = 0.3
@@ -193,12 +194,16 @@ def _pair_commands(potential, style: str, workdir: Path) -> list[str]:
 
 
 def build_lammps(state, potential, style: str = "lepton", dt: float = 0.002, skin: float = SKIN,
-                 threads: int = 1):
+                 threads: int = 1, shrink: bool = False):
     """A LAMMPS instance holding ``state`` with ``potential``, time step ``dt``, no integrator yet.
 
     See the module docstring for the settings; :func:`start_isokinetic` adds ``fix nvk``.  Computes defined: ``vir``
     (``pressure NULL virial``: :math:`W_{ab}/V`) and ``ke`` (:math:`\\sum m v^2/2`);
-    ``thermo_pe`` is LAMMPS's own.  The caller closes the instance (``lmp.close()``).
+    ``thermo_pe`` is LAMMPS's own.  ``shrink``: bounded axes are shrink-wrapped with the
+    box as minimum (``boundary m``) instead of fixed (``f``, where an atom that leaves is an
+    error), for walls that let an atom stand one step beyond them.  Inside a collective call
+    (``mpirun``) the atoms are rank 0's and LAMMPS spreads them over the ranks.  The caller
+    closes the instance (``lmp.close()``).
     """
     if style not in STYLES:
         raise ValueError(f"style: must be one of {', '.join(STYLES)}, got {style!r}")
@@ -214,7 +219,7 @@ def build_lammps(state, potential, style: str = "lepton", dt: float = 0.002, ski
     try:
         lmp.commands_list([
             "units lj", f"dimension {dim}", "atom_style atomic", "atom_modify map array",
-            "boundary " + " ".join("p" if p else "f" for p in state.box.periodic)
+            "boundary " + " ".join("p" if p else "m" if shrink else "f" for p in state.box.periodic)
             + (" p" if dim == 2 else ""),
             f"region box block 0 {lengths[0]!r} 0 {lengths[1]!r} {lo_z!r} {lo_z + lengths[2]!r}",
             "create_box 1 box", f"mass 1 {float(state.m[0])!r}"])
@@ -222,6 +227,7 @@ def build_lammps(state, potential, style: str = "lepton", dt: float = 0.002, ski
         v = np.zeros((n, 3))
         x[:, :dim] = state.box.wrap(state.x)
         v[:, :dim] = state.v
+        x, v = bcast((x, v))  # every rank passes the same atoms; each keeps those in its domain
         created = lmp.create_atoms(n, np.arange(1, n + 1), np.ones(n, dtype=np.int32),
                                    x.ravel(), v.ravel())
         if created != n:
@@ -243,6 +249,14 @@ def _gather(lmp, name: str, dim: int) -> np.ndarray:
     """Per-atom vector ``name`` (x, v, f) ordered by atom id, shape (n, dim)."""
     data = np.ctypeslib.as_array(lmp.gather_atoms(name, 1, 3))
     return data.reshape(-1, 3)[:, :dim].copy()
+
+
+def total_energy(lmp) -> tuple[float, float]:
+    """Potential and kinetic energy of all atoms (totals, not per atom) where the last run ended."""
+    from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
+
+    return (float(lmp.extract_compute("thermo_pe", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)),
+            float(lmp.extract_compute("ke", LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR)))
 
 
 def _virial(lmp, dim: int, volume: float) -> np.ndarray:
@@ -293,8 +307,9 @@ def lammps_compute(state, potential, style: str = "lepton") -> tuple[float, np.n
     return u, f, w
 
 
+@collective
 def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
-                          segment: int = 2_000) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                          segment: int = 2_000) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """LAMMPS isokinetic run of state point ``p`` (:class:`hybrid.eos.point.PointParams`).
 
     Starts from the native initial state ``md.lattice_state(p.n, p.rho, p.kT, seed=p.seed)``,
@@ -302,6 +317,10 @@ def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
     ``fix ave/time`` (full precision, to a temporary file).  Returns the series
     ``P = 2K/(dV) + tr(W)/(dV)`` (kinetic part with LAMMPS's own :math:`K = \\sum m v^2/2`,
     which ``fix nvk`` holds at the initial :math:`N kT`), ``E = (K + U)/N`` and ``U/N``.
+
+    Collective (:mod:`hybrid.lammps.parallel`): under ``mpirun -np K`` every rank takes part
+    and LAMMPS spreads the atoms; rank 0 (where LAMMPS writes the samples) gets the series,
+    the other ranks None.
     """
     from hybrid.core.progress import progress_bar
 
@@ -312,7 +331,8 @@ def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
     n, dim, volume = state.n, state.dim, state.box.volume
     every = p.sample_every
     lmp = build_lammps(state, p.make_potential(), style, dt=p.dt)
-    bar = progress_bar(p.equil + p.steps, f"LAMMPS ({style})", "step", progress, leave=False)
+    root = world().root
+    bar = progress_bar(p.equil + p.steps, f"LAMMPS ({style})", "step", progress and root, leave=False)
     try:
         with tempfile.TemporaryDirectory() as tmp:
             out = Path(tmp) / "samples.txt"
@@ -329,10 +349,12 @@ def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
                 done += chunk
                 bar.update(chunk)
             lmp.command("unfix samples")
-            data = np.atleast_2d(np.loadtxt(out, comments="#"))
+            data = np.atleast_2d(np.loadtxt(out, comments="#")) if root else None
     finally:
         bar.close()
         lmp.close()
+    if not root:
+        return None
     step, u, k, w = data[:, 0], data[:, 1], data[:, 2], data[:, 3]
     keep = step > p.equil  # ave/time also samples step p.equil itself
     u, k, w = u[keep], k[keep], w[keep]

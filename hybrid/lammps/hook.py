@@ -1,0 +1,152 @@
+r"""Python work on each rank's own atoms inside every LAMMPS step, through ``fix external``.
+
+LAMMPS integrates with ``fix nve`` (velocity Verlet): ``initial_integrate`` gives
+:math:`\mathbf v^{n+1/2} = \mathbf v^n + \tfrac{dt}{2}\mathbf a^n` and
+:math:`\mathbf x^{n+1} = \mathbf x^n + dt\,\mathbf v^{n+1/2}`; the pair forces follow;
+``fix external`` calls :meth:`StepHook._callback` in ``post_force``, with the atoms this
+rank owns; ``final_integrate`` closes the step with
+:math:`\mathbf v^{n+1} = \mathbf v^{n+1/2} + \tfrac{dt}{2}\mathbf a^{n+1}`.  Inside the
+callback the force of the step is known (the pair force plus what the hook adds), so the
+end-of-step velocity is too, and an operation that the native engines apply to
+:math:`\mathbf v^{n+1}` *after* the step (a thermostat's Ornstein-Uhlenbeck update, a
+wall's reflection or re-emission) is applied exactly by changing the half-step velocity:
+
+.. math::
+    \mathbf v^{n+1} = \mathbf v^{n+1/2} + \tfrac{dt}{2}\mathbf a^{n+1} \;\to\; \mathbf v'
+    \quad\Longleftrightarrow\quad
+    \mathbf v^{n+1/2} \;\to\; \mathbf v^{n+1/2} + (\mathbf v' - \mathbf v^{n+1}),
+
+(:meth:`StepHook.end_velocity`, :meth:`StepHook.set_end_velocity`).  The hook therefore
+carries the native thermostat, grips' work and walls into LAMMPS unchanged, each rank on
+its own atoms (no gather), and the energy it books is exactly the change of the kinetic
+energy that LAMMPS's own ``ke`` then reports.
+
+LAMMPS also calls ``post_force`` once in the setup of every ``run`` (at the step the
+previous run ended); the hook tells the two apart by the step number and then only
+supplies its forces (:meth:`StepHook.setup`).  An exception inside the callback cannot
+cross LAMMPS; it is kept and raised after the run by :meth:`StepHook.check` on every rank.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .parallel import allreduce_sum
+
+
+class StepHook:
+    """Base of a ``fix external`` callback (module docstring); subclasses override :meth:`step` and :meth:`setup`.
+
+    ``dim`` components of the local ``x``, ``v``, ``f`` (pair forces) and ``fext`` (forces
+    the hook adds; zeroed before each call) are passed as views; ``tag`` are the atom ids.
+    """
+
+    def __init__(self, lmp, dim: int, fix_id: str = "hook", group: str = "all"):
+        self.lmp = lmp
+        self.dim = int(dim)
+        self.fix_id = fix_id
+        self.dt = float(lmp.extract_global("dt"))
+        masses = lmp.numpy.extract_atom("mass")
+        self.m = float(masses[1])  # one atom type (hybrid.lammps.md.build_lammps)
+        self.last = int(lmp.extract_global("ntimestep"))
+        self.error: BaseException | None = None
+        lmp.command(f"fix {fix_id} {group} external pf/callback 1 1")
+        lmp.set_fix_external_callback(fix_id, self._callback, None)
+
+    def _callback(self, caller, step, nlocal, tag, x, fext):
+        try:
+            d = self.dim
+            v = self.lmp.numpy.extract_atom("v")[:nlocal, :d]
+            f = self.lmp.numpy.extract_atom("f")[:nlocal, :d]
+            fext[:, :] = 0.0
+            if step == self.last:
+                self.setup(tag, x[:, :d], v, f, fext[:, :d])
+            else:
+                self.last = int(step)
+                self.step(int(step), tag, x[:, :d], v, f, fext[:, :d])
+        except BaseException as exc:  # noqa: BLE001 (raised again after the run, by check)
+            if self.error is None:
+                self.error = exc
+
+    def setup(self, tag, x, v, f, fext) -> None:
+        """Forces only, in the setup of a run (override)."""
+
+    def step(self, step, tag, x, v, f, fext) -> None:
+        """The work of one step (override)."""
+
+    def end_velocity(self, v, f, fext) -> np.ndarray:
+        """:math:`\\mathbf v^{n+1}` of the atoms given (the step's closing half kick applied to a copy)."""
+        return v + (0.5 * self.dt / self.m) * (f + fext)
+
+    @staticmethod
+    def set_end_velocity(v, v_end_old, v_end_new) -> None:
+        """Make the step end at ``v_end_new`` instead of ``v_end_old`` (in place on ``v``)."""
+        v += v_end_new - v_end_old
+
+    def check(self) -> None:
+        """Raise the callback's exception (on every rank, once any rank had one)."""
+        failed = allreduce_sum(1.0 if self.error is not None else 0.0)
+        if failed:
+            exc, self.error = self.error, None
+            if exc is None:
+                raise RuntimeError("LAMMPS step hook: the callback failed on another MPI rank")
+            raise exc
+
+    def remove(self) -> None:
+        self.lmp.command(f"unfix {self.fix_id}")
+
+
+def ornstein_uhlenbeck(v_end: np.ndarray, m: float, c1: float, kT: float, rng) -> tuple[np.ndarray, float]:
+    r"""The exact OU update :math:`\mathbf v \leftarrow c_1\mathbf v + \sqrt{(1 - c_1^2)kT/m}\,\mathbf g`
+    of :mod:`md.loading` (:func:`md.loading.langevin_step`) on ``v_end``; returns the new
+    velocities and the heat taken, :math:`K_{before} - K_{after}`."""
+    new = c1 * v_end + np.sqrt(max(1.0 - c1 * c1, 0.0) * kT / m) * rng.standard_normal(v_end.shape)
+    return new, 0.5 * m * float((v_end * v_end).sum() - (new * new).sum())
+
+
+class GripBathHook(StepHook):
+    r"""Grips' work and a Langevin bath, booked as :class:`md.simulation.Simulation` books them.
+
+    Grips (atoms with ``grip[id]``): their pair forces are zeroed afterwards by ``fix
+    setforce`` (defined after this fix); their power :math:`-\sum\mathbf F_i\cdot\mathbf v_i`
+    before that is booked by the trapezoid rule over each step (:func:`md.loading.grip_power`).
+    Bath (atoms with ``bath[id]``): the OU update at the end of each step with this rank's
+    own generator (:func:`ornstein_uhlenbeck`), its heat booked.  ``work``, ``heat``: this
+    rank's share (sum them over the ranks: :meth:`totals`).
+    """
+
+    def __init__(self, lmp, dim, grip: np.ndarray, bath: np.ndarray, kT: float, damping: float,
+                 rng: np.random.Generator):
+        self.grip = np.asarray(grip, dtype=bool)
+        self.bath = np.asarray(bath, dtype=bool)
+        self.kT = float(kT)
+        self.rng = rng
+        self.work = 0.0
+        self.heat = 0.0
+        self.power = 0.0
+        super().__init__(lmp, dim, fix_id="gripbath")
+        self.c1 = float(np.exp(-self.dt / damping))
+
+    def _power(self, tag, v, f) -> float:
+        g = self.grip[tag]
+        return -float((f[g] * v[g]).sum())
+
+    def setup(self, tag, x, v, f, fext) -> None:
+        self.power = self._power(tag, v, f)
+
+    def step(self, step, tag, x, v, f, fext) -> None:
+        p = self._power(tag, v, f)
+        self.work += 0.5 * self.dt * (self.power + p)
+        self.power = p
+        if self.kT > 0:
+            b = self.bath[tag]
+            if b.any():
+                ve = self.end_velocity(v[b], f[b], fext[b])
+                new, q = ornstein_uhlenbeck(ve, self.m, self.c1, self.kT, self.rng)
+                v[b] += new - ve
+                self.heat += q
+
+    def totals(self) -> tuple[float, float]:
+        """Work and heat summed over the ranks."""
+        w, q = allreduce_sum(np.array([self.work, self.heat]))
+        return float(w), float(q)
