@@ -50,16 +50,14 @@ import numpy as np
 
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.progress import progress_bar
-from hybrid.core.neighbours import build_half_list
 from md import Posch
-from md.forces import pair_forces
 from md.state import maxwell_velocities
 from sph.eos import PAPER, UnphysicalState
 from sph.system import SPHParams
 from sph.transport import Transport
 
 from .ledger import Ledger
-from .md_zone import B_BAND_P, B_OUTER_E, B_OUTER_P, GhostSampler, MDZone, OuterWall, SlabBins, edge_forces
+from .md_zone import B_BAND_P, B_OUTER_E, B_OUTER_P, GhostSampler, MDZone, OuterWall, SlabBins
 from .sampling import ghost_fields
 from .sph_zone import SPHZone
 from .walls import BoundaryForce
@@ -280,15 +278,20 @@ class CoupledChannel:
         the initial temperature profile every 100 steps, continued until the lattice start
         has relaxed (:meth:`_thermalize`; not part of the ledger).  The ghost fields start
         from the MD's samples over the second half of it (:meth:`_prior`).
+    md_zone : callable
+        Builds the MD zone from :class:`coupling.md_zone.MDZone`'s arguments and returns an
+        object with its interface (the engine switch): ``MDZone`` itself (native, default) or
+        a LAMMPS-backed zone (:class:`hybrid.lammps.zone.LammpsZone`).
     """
 
-    def __init__(self, params: ChannelParams, boundary_force: BoundaryForce, thermalize: int = 2000):
+    def __init__(self, params: ChannelParams, boundary_force: BoundaryForce, thermalize: int = 2000,
+                 md_zone=MDZone):
         p = self.params = params
         rng = np.random.default_rng(p.seed)
         x = md_lattice(p.lx, p.y_edge, p.rho, rng)
         m = np.ones(len(x))
         v = maxwell_velocities(m, 2, 1.0, rng) * np.sqrt(p.temperature_at(x[:, 1]))[:, None]
-        self.md = MDZone(x, v, m, p.lx, p.y_edge, p.y_interface, p.potential, boundary_force, p.outer, p.dt,
+        self.md = md_zone(x, v, m, p.lx, p.y_edge, p.y_interface, p.potential, boundary_force, p.outer, p.dt,
                          seed=p.seed)
         sph_params = SPHParams(p.weight, p.eos, p.transport, viscosity=p.viscosity)
         self.sph = SPHZone(sph_params, p.spacing, p.nx, p.sph_rows, p.y_interface, p.rho, p.kT,
@@ -342,15 +345,11 @@ class CoupledChannel:
         nslab = int(math.ceil(p.y_edge))
         blocks = max(1, nsteps // 100)
         ratios, samples = [], []
+        target = p.temperature_at(np.arange(nslab) + 0.5)
         while True:
             z.advance(100, self.sampler, self.bins, 100, False)
             samples.append(self.sampler.take())
-            k = np.minimum(z.x[:, 1].astype(np.int64), nslab - 1)
-            kin = np.bincount(k, 0.5 * (z.v ** 2).sum(axis=1), nslab)
-            cnt = np.maximum(np.bincount(k, minlength=nslab), 1)
-            target = p.temperature_at(np.arange(nslab) + 0.5)
-            ratios.append(float(kin.sum() / (target * cnt).sum()))
-            z.v *= np.sqrt(target * cnt / np.maximum(kin, 1e-12))[k, None]
+            ratios.append(z.rescale_slabs(target))
             relaxed = len(ratios) >= 10 and abs(np.mean(ratios[-10:]) - 1.0) < 0.01
             if len(ratios) >= blocks and (relaxed or len(ratios) >= blocks + 200):
                 break
@@ -362,6 +361,10 @@ class CoupledChannel:
         self._start_sample = np.sum(samples[len(samples) // 2:], axis=0)
         self.bins.acc[:] = 0.0
         self.bins.samples = 0
+
+    def close(self) -> None:
+        """Release the MD zone's engine (a LAMMPS instance, on every MPI rank)."""
+        self.md.close()
 
     @property
     def y_plane(self) -> float:
@@ -397,14 +400,12 @@ class CoupledChannel:
     def _band_totals(self) -> tuple:
         p = self.params
         lo, hi = p.band
-        z, s = self.md, self.sph
-        sel = z.x[:, 1] >= lo
-        mv = z.m[sel, None] * z.v[sel]
+        s = self.sph
         fl = s.fluid & (s.x[:, 1] + s.y0 <= hi)
         sv = s.m[fl, None] * s.v[fl]
         sk = float(0.5 * (sv * s.v[fl]).sum())
-        return (float(z.m[sel].sum()), mv.sum(axis=0), float(0.5 * (mv * z.v[sel]).sum()),
-                float(s.m[fl].sum()), sv.sum(axis=0), sk, sk + float(s.m[fl] @ s.e[fl]))
+        return (*self.md.band_totals(lo), float(s.m[fl].sum()), sv.sum(axis=0), sk,
+                sk + float(s.m[fl] @ s.e[fl]))
 
     def recount(self) -> dict:
         """Zone totals counted afresh from the particle data, for :meth:`coupling.ledger.Ledger.audit`.
@@ -415,20 +416,11 @@ class CoupledChannel:
         new neighbour list (the zone's own ``U``, ``V_edges`` are carried along its steps);
         the fluid's :math:`\\sum m(v^2/2 + e)`.
         """
-        z, s = self.md, self.sph
-        y = z.x[:, 1]
-        inside = (y >= 0.0) & (y <= z.y_edge)
-        pot = z.potential
-        nl = build_half_list(z.x, z.lengths, z.periodic, pot.r_cut + z.skin)
-        f = np.zeros_like(z.x)
-        U = pair_forces(pot.kind, pot.params, z.x, z.lengths, *nl, f, np.zeros((2, 2)),
-                        np.zeros((1, 1, 2)), np.zeros((1, 2, 2)))
-        V = edge_forces(z.x, f, z.y_edge, z.bf.d_max, z.bf.F, z.bf.V, True)[0]
+        s = self.sph
         ys = s.x[:, 1] + s.y0
         lo, hi = ys[s.ghost].max(), ys[~(s.fluid | s.ghost)].min()
         fl = s.fluid & (ys > lo) & (ys < hi)
-        return {"md": {"mass": float(z.m[inside].sum()), "momentum": z.m @ z.v,
-                       "energy": z.kinetic() + float(U) + float(V)},
+        return {"md": self.md.recount(),
                 "sph": {"mass": float(s.m[fl].sum()), "momentum": s.m[s.fluid] @ s.v[s.fluid],
                         "energy": float(0.5 * s.m[s.fluid] @ (s.v[s.fluid] ** 2).sum(axis=1)
                                         + s.m[s.fluid] @ s.e[s.fluid])}}

@@ -16,13 +16,14 @@ above the outer wall.  The SPH interior, the fluid rows ``[y_I, y_top - dr]``.  
 
 from __future__ import annotations
 
+from contextlib import closing
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from .analysis import block_fits, couette_series, mean_err
 from .channel import ChannelParams, CoupledChannel, _check_fields, _count, _real
-from .md_zone import OuterWall
+from .md_zone import MDZone, OuterWall
 
 
 def _check_demo(demo, checks) -> None:
@@ -128,13 +129,16 @@ class HeatDemo(_WarmupBlocks):
 
 
 
-def run_heat(demo: HeatDemo, boundary_force, progress: bool = False) -> dict:
-    """Run :class:`HeatDemo`; fluxes, profiles, conductivities, temperature jumps (module doc)."""
+def run_heat(demo: HeatDemo, boundary_force, progress: bool = False, md_zone=MDZone) -> dict:
+    """Run :class:`HeatDemo`; fluxes, profiles, conductivities, temperature jumps (module doc).
+
+    ``md_zone``: the MD engine (:class:`coupling.channel.CoupledChannel`)."""
     p = demo.channel
-    ch = CoupledChannel(p, boundary_force)
-    with _progress(demo.steps, "coupled heat", progress) as bar:
-        ch.run(int(round(demo.warmup / p.h)), bar=bar)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar)
+    with closing(CoupledChannel(p, boundary_force, md_zone=md_zone)) as ch:
+        with _progress(demo.steps, "coupled heat", progress) as bar:
+            ch.run(int(round(demo.warmup / p.h)), bar=bar)
+            res = run_blocks(ch, demo.blocks, demo.block_time, bar)
+        balance = ch.balance()
     md, sph, flux = res["md"], res["sph"], res["flux"]
     mfit, sfit = _fit_ranges(p, md["y"], sph["y"], boundary_force.d_max)
     tm = block_fits(md["y"][mfit], md["kT"][:, mfit], p.y_interface)
@@ -182,7 +186,7 @@ def run_heat(demo: HeatDemo, boundary_force, progress: bool = False) -> dict:
     return {"kind": "heat", "demo": demo.todict(), "values": values, "summary": lines,
             "md": _profile_summary(md), "sph": _profile_summary(sph),
             "flux_blocks": flux, "analytic": {"slope": -Q / kappa_gk, "offset": offset},
-            "ledger": ch.ledger, "balance": ch.balance(), "geometry": _geometry(ch)}
+            "ledger": ch.ledger, "balance": balance, "geometry": _geometry(ch)}
 
 
 def _coefficient(ch: CoupledChannel, which: int) -> float:
@@ -254,10 +258,10 @@ class CouetteDemo:
         return {**d, "channel": self.channel.todict()}
 
 
-def _startup(demo: CouetteDemo, boundary_force, seed: int, bar) -> tuple[CoupledChannel, dict]:
+def _startup(demo: CouetteDemo, boundary_force, seed: int, bar, md_zone) -> tuple[CoupledChannel, dict]:
     """One start-up run from rest; velocity profiles averaged over each sampling window."""
     p = replace(demo.channel, seed=seed)
-    ch = CoupledChannel(p, boundary_force)
+    ch = CoupledChannel(p, boundary_force, md_zone=md_zone)
     nwin = int(round(demo.startup_time / demo.sample_time))
     steps = int(round(demo.sample_time / p.h))
     md_u, sph_u, t = [], [], []
@@ -272,22 +276,27 @@ def _startup(demo: CouetteDemo, boundary_force, seed: int, bar) -> tuple[Coupled
                 "md_y": pr["md"]["y"], "sph_y": pr["sph"]["y"]}
 
 
-def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False) -> dict:
-    """Run :class:`CouetteDemo`; start-up RMS error against the series and steady-state stresses."""
+def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, md_zone=MDZone) -> dict:
+    """Run :class:`CouetteDemo`; start-up RMS error against the series and steady-state stresses.
+
+    ``md_zone``: the MD engine (:class:`coupling.channel.CoupledChannel`)."""
     p = demo.channel
-    eta = _coefficient(CoupledChannel(p, boundary_force, thermalize=0), 0)
+    eta = _coefficient(CoupledChannel(p, boundary_force, thermalize=0), 0)  # the SPH law only
     nu = eta / p.rho
     with _progress(demo.steps, "coupled Couette", progress) as bar:
         starts = []
         first = None
         for k in range(demo.runs):
-            ch, s = _startup(demo, boundary_force, p.seed + k, bar)
+            ch, s = _startup(demo, boundary_force, p.seed + k, bar, md_zone)
             starts.append(s)
             if k == 0:
                 first = ch
-        ch = first
-        ch.run(int(round(demo.settle / p.h)), bar=bar)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar)
+            else:
+                ch.close()
+        with closing(first) as ch:
+            ch.run(int(round(demo.settle / p.h)), bar=bar)
+            res = run_blocks(ch, demo.blocks, demo.block_time, bar)
+            balance = ch.balance()
     md, sph, flux = res["md"], res["sph"], res["flux"]
     # start-up against the series: MD slabs below the buffer and SPH rows
     s0 = starts[0]
@@ -347,7 +356,7 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False) -> di
             "md": _profile_summary(md), "sph": _profile_summary(sph), "flux_blocks": flux,
             "startup": {"t": s0["t"], "y": y, "runs": runs, "exact": exact, "nu": nu},
             "analytic": {"H": p.y_top, "u0": 0.0, "u1": demo.u_top},
-            "ledger": ch.ledger, "balance": ch.balance(), "geometry": _geometry(ch)}
+            "ledger": ch.ledger, "balance": balance, "geometry": _geometry(ch)}
 
 
 # ---------------------------------------------------------------------------------------
@@ -374,17 +383,20 @@ class EquilibriumDemo(_WarmupBlocks):
 
 
 
-def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = False, callback=None) -> dict:
+def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = False, callback=None,
+                    md_zone=MDZone) -> dict:
     """Run :class:`EquilibriumDemo`; mean density and temperature of MD interior, band and SPH.
 
     ``callback(ch)`` (optional) runs after every coupling step of the averaging blocks
-    (``examples/coupled_equilibrium.py`` records the ghost noise with it).
+    (``examples/coupled_equilibrium.py`` records the ghost noise with it).  ``md_zone``: the
+    MD engine (:class:`coupling.channel.CoupledChannel`).
     """
     p = demo.channel
-    ch = CoupledChannel(p, boundary_force)
-    with _progress(demo.steps, "coupled equilibrium", progress) as bar:
-        ch.run(int(round(demo.warmup / p.h)), bar=bar)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=callback)
+    with closing(CoupledChannel(p, boundary_force, md_zone=md_zone)) as ch:
+        with _progress(demo.steps, "coupled equilibrium", progress) as bar:
+            ch.run(int(round(demo.warmup / p.h)), bar=bar)
+            res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=callback)
+        balance = ch.balance()
     md, sph = res["md"], res["sph"]
     lo = p.band[0]
     regions = {"MD interior": (md, (md["y"] >= boundary_force.d_max + 1.0) & (md["y"] < lo)),
@@ -411,5 +423,5 @@ def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = Fals
     return {"kind": "equilibrium", "demo": demo.todict(),
             "values": {"regions": values, "spread_rho": spread_rho, "spread_kT": spread_kT, "dip": dip},
             "summary": lines, "md": _profile_summary(md), "sph": _profile_summary(sph),
-            "flux_blocks": res["flux"], "ledger": ch.ledger, "balance": ch.balance(),
+            "flux_blocks": res["flux"], "ledger": ch.ledger, "balance": balance,
             "geometry": _geometry(ch)}

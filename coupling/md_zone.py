@@ -109,6 +109,56 @@ def shift_edge(x, f, y_old, y_new, d_max, F, V):
 
 
 @njit(cache=True)
+def hit_code(y, vy, y_edge):
+    """Which edge an atom crossed in the drift just done (velocity ``vy`` of the drift): 1 the band
+    edge (above ``y_edge``, moving up), 2 the outer wall (below 0, moving down), else 0."""
+    if y > y_edge and vy > 0.0:
+        return 1
+    if y < 0.0 and vy < 0.0:
+        return 2
+    return 0
+
+
+@njit(cache=True)
+def collide(v, m, hit, outer_diffuse, kT_outer, u_outer, draws, drawn, book):
+    """The end-of-step collisions (module doc) of the atoms marked in ``hit``, on the full-step
+    velocities ``v`` (in place), booked into ``book``; ``hit`` is reset to 0.
+
+    Band edge (1): reflection if still moving out.  Outer wall (2): reflection if still
+    moving out (specular), or re-emission from the wall's Maxwellian with the next row of
+    ``draws`` (standard normal, standard Rayleigh; ``drawn[0]`` counts the rows used).
+    """
+    dim = v.shape[1]
+    for i in range(v.shape[0]):
+        if hit[i] == 0:
+            continue
+        outward = v[i, 1] > 0.0 if hit[i] == 1 else v[i, 1] < 0.0
+        if hit[i] == 1 and outward:
+            book[B_BAND_P + 1] -= 2.0 * m[i] * v[i, 1]
+            v[i, 1] = -v[i, 1]
+        elif hit[i] == 2 and outward and not outer_diffuse:
+            book[B_OUTER_P + 1] -= 2.0 * m[i] * v[i, 1]
+            v[i, 1] = -v[i, 1]
+        elif hit[i] == 2 and outer_diffuse:
+            k0 = 0.0
+            p0x, p0y = v[i, 0], v[i, 1]
+            for a in range(dim):
+                k0 += v[i, a] * v[i, a]
+            sd = np.sqrt(kT_outer / m[i])
+            k1 = 0.0
+            k = drawn[0]
+            drawn[0] += 1
+            v[i, 0] = sd * draws[k, 0] + u_outer
+            v[i, 1] = sd * draws[k, 1]
+            for a in range(dim):
+                k1 += v[i, a] * v[i, a]
+            book[B_OUTER_P] += m[i] * (v[i, 0] - p0x)
+            book[B_OUTER_P + 1] += m[i] * (v[i, 1] - p0y)
+            book[B_OUTER_E] += 0.5 * m[i] * (k1 - k0)
+        hit[i] = 0
+
+
+@njit(cache=True)
 def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nsteps,
                 start, jlist, image, shifts, x_ref, f,
                 y_edge, outer_diffuse, kT_outer, u_outer, d_max, bf_F, bf_V, outer_force,
@@ -162,10 +212,7 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
                 x[i, a] += dx
                 d2 += dx * dx
             move2 = max(move2, d2)
-            if x[i, 1] > y_edge and v[i, 1] > 0.0:
-                hit[i] = 1
-            elif x[i, 1] < 0.0 and v[i, 1] < 0.0:
-                hit[i] = 2
+            hit[i] = hit_code(x[i, 1], v[i, 1], y_edge)
             r2 = 0.0
             for a in range(dim):
                 e = x[i, a] - x_ref[i, a]
@@ -188,33 +235,7 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
                 v[i, a] += 0.5 * dt * minv[i] * f[i, a]
         book[B_BAND_P + 1] += 0.5 * dt * fb
         book[B_OUTER_P + 1] += 0.5 * dt * fo
-        for i in range(n):
-            if hit[i] == 0:
-                continue
-            outward = v[i, 1] > 0.0 if hit[i] == 1 else v[i, 1] < 0.0
-            if hit[i] == 1 and outward:
-                book[B_BAND_P + 1] -= 2.0 * m[i] * v[i, 1]
-                v[i, 1] = -v[i, 1]
-            elif hit[i] == 2 and outward and not outer_diffuse:
-                book[B_OUTER_P + 1] -= 2.0 * m[i] * v[i, 1]
-                v[i, 1] = -v[i, 1]
-            elif hit[i] == 2 and outer_diffuse:
-                k0 = 0.0
-                p0x, p0y = v[i, 0], v[i, 1]
-                for a in range(dim):
-                    k0 += v[i, a] * v[i, a]
-                sd = np.sqrt(kT_outer * minv[i])
-                k1 = 0.0
-                k = drawn[0]
-                drawn[0] += 1
-                v[i, 0] = sd * draws[k, 0] + u_outer
-                v[i, 1] = sd * draws[k, 1]
-                for a in range(dim):
-                    k1 += v[i, a] * v[i, a]
-                book[B_OUTER_P] += m[i] * (v[i, 0] - p0x)
-                book[B_OUTER_P + 1] += m[i] * (v[i, 1] - p0y)
-                book[B_OUTER_E] += 0.5 * m[i] * (k1 - k0)
-            hit[i] = 0
+        collide(v, m, hit, outer_diffuse, kT_outer, u_outer, draws, drawn, book)
         if (step0 + step + 1) % sample_every == 0:
             if fluxes:
                 atom_pair_terms(kind, params, x, v, lengths, start, jlist, image, shifts, u_at, Wa, jp)
@@ -268,6 +289,38 @@ def exchange_kick(x, v, m, y_lo, dP, dE):
                 vn = v[i, a] + du[a]
                 v[i, a] = vbar[a] + lam * (vn - vbar[a])
     return nb, k1 - k0, heat, lam2
+
+
+def check_zone(x, m, lx: float, y_edge: float, y_interface: float, potential) -> None:
+    """The checks every MD zone makes of its atoms and geometry (one-line ``ValueError``)."""
+    dim = np.shape(x)[1]
+    if dim != 2:
+        raise ValueError(f"x: the coupled channel is two-dimensional, got dim = {dim}")
+    if not np.all(m == m[0]):
+        raise ValueError("m: the sampled temperature assumes equal masses")
+    if not (0 < y_interface < y_edge):
+        raise ValueError(f"y_interface: must be in (0, y_edge = {y_edge:g}), got {y_interface}")
+    if lx <= 2 * potential.r_cut:
+        raise ValueError(f"lx: must exceed 2 r_cut = {2 * potential.r_cut:g}, got {lx}")
+
+
+def zone_sums(y, v, m, y_lo: float, y_hi: float = np.inf) -> np.ndarray:
+    """``[mass, Px, Py, K]`` of the atoms with ``y_lo <= y <= y_hi`` (sums: ranks add theirs)."""
+    sel = (y >= y_lo) & (y <= y_hi)
+    mv = m[sel, None] * v[sel]
+    return np.array([m[sel].sum(), *mv.sum(axis=0), 0.5 * (mv * v[sel]).sum()])
+
+
+def slab_rescale(y, v, target: np.ndarray, total=lambda a: a) -> float:
+    """Rescale ``v`` (in place) in unit-height slabs ``k = floor(y)`` to ``target[k]`` (kT per
+    atom, unit masses); returns the kinetic energy before over its target.  ``total`` sums
+    the per-slab sums over the MPI ranks that hold the atoms (the identity for one)."""
+    nslab = target.size
+    k = np.minimum(y.astype(np.int64), nslab - 1)
+    kin = total(np.bincount(k, 0.5 * (v ** 2).sum(axis=1), nslab))
+    cnt = np.maximum(total(np.bincount(k, minlength=nslab).astype(np.float64)), 1)
+    v *= np.sqrt(target * cnt / np.maximum(kin, 1e-12))[k, None]
+    return float(kin.sum() / (target * cnt).sum())
 
 
 @dataclass(frozen=True)
@@ -327,14 +380,7 @@ class MDZone:
         self.v = np.array(v, dtype=np.float64)
         self.m = np.array(m, dtype=np.float64)
         n, dim = self.x.shape
-        if dim != 2:
-            raise ValueError(f"x: the coupled channel is two-dimensional, got dim = {dim}")
-        if not np.all(self.m == self.m[0]):
-            raise ValueError("m: the sampled temperature assumes equal masses")
-        if not (0 < y_interface < y_edge):
-            raise ValueError(f"y_interface: must be in (0, y_edge = {y_edge:g}), got {y_interface}")
-        if lx <= 2 * potential.r_cut:
-            raise ValueError(f"lx: must exceed 2 r_cut = {2 * potential.r_cut:g}, got {lx}")
+        check_zone(self.x, self.m, lx, y_edge, y_interface, potential)
         self.box = Box([lx, y_interface + 2.0 * (y_edge - y_interface)], periodic=[True, False])
         self.lengths = np.asarray(self.box.lengths)
         self.periodic = np.asarray(self.box.periodic)
@@ -372,6 +418,30 @@ class MDZone:
         """Mass, momentum and energy ``K + U + V_edges`` of the atoms."""
         return {"mass": float(self.m.sum()), "momentum": (self.m[:, None] * self.v).sum(axis=0),
                 "energy": self.kinetic() + self.U + self.V_edges}
+
+    def close(self) -> None:
+        """Release the engine (the native zone holds nothing beyond its arrays)."""
+
+    def band_totals(self, y_lo: float) -> tuple[float, np.ndarray, float]:
+        """Mass, momentum and kinetic energy of the atoms at ``y >= y_lo``."""
+        s = zone_sums(self.x[:, 1], self.v, self.m, y_lo)
+        return float(s[0]), s[1:3], float(s[3])
+
+    def rescale_slabs(self, target: np.ndarray) -> float:
+        """:func:`slab_rescale` of the atoms to ``target`` (kT of each unit-height slab)."""
+        return slab_rescale(self.x[:, 1], self.v, np.asarray(target, dtype=np.float64))
+
+    def recount(self) -> dict:
+        """Mass inside ``[0, y_e]``, momentum and energy, the pair and edge energies evaluated
+        afresh from the positions with a new neighbour list (for the ledger's audit)."""
+        pot = self.potential
+        nl = build_half_list(self.x, self.lengths, self.periodic, pot.r_cut + self.skin)
+        f = np.zeros_like(self.x)
+        U = pair_forces(pot.kind, pot.params, self.x, self.lengths, *nl, f, np.zeros((2, 2)),
+                        np.zeros((1, 1, 2)), np.zeros((1, 2, 2)))
+        V = edge_forces(self.x, f, self.y_edge, self.bf.d_max, self.bf.F, self.bf.V, True)[0]
+        s = zone_sums(self.x[:, 1], self.v, self.m, 0.0, self.y_edge)
+        return {"mass": float(s[0]), "momentum": self.m @ self.v, "energy": self.kinetic() + float(U) + float(V)}
 
     def advance(self, nsteps: int, sampler, bins, sample_every: int, fluxes: bool) -> None:
         """Run ``nsteps`` steps; add samples to ``sampler`` (ghost accumulators) and ``bins``."""

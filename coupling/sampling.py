@@ -59,8 +59,18 @@ def sample_ghosts(x, v, m, lx, row_y, row_x0, spacing, nx, code, dr, norm, u_ref
     """Add one sample of the ghost fields (module doc) into ``acc`` (n_ghost, ghost_columns).
 
     ``tmp`` (n_ghost, 4 + dim) is scratch.  Ghost ``r * nx + j`` sits at
-    ``(row_x0[r] + j spacing, row_y[r])``.
+    ``(row_x0[r] + j spacing, row_y[r])``.  The two halves, :func:`ghost_sums` and
+    :func:`ghost_combine`, let atoms spread over MPI ranks sum their parts in between.
     """
+    ghost_sums(x, v, m, lx, row_y, row_x0, spacing, nx, code, dr, norm, u_ref, fluxes, u_at, W, jp, tmp, acc)
+    ghost_combine(tmp, acc, x.shape[1])
+
+
+@njit(cache=True)
+def ghost_sums(x, v, m, lx, row_y, row_x0, spacing, nx, code, dr, norm, u_ref, fluxes,
+               u_at, W, jp, tmp, acc):
+    """The atoms' sums of one sample: the weighted moments into ``tmp`` (overwritten), the
+    pressure and heat-flux columns (linear in the atoms) straight into ``acc``."""
     n, dim = x.shape
     nrow = row_y.shape[0]
     tmp[:, :] = 0.0
@@ -110,6 +120,12 @@ def sample_ghosts(x, v, m, lx, row_y, row_x0, spacing, nx, code, dr, norm, u_ref
                             acc[g, col_p + a * dim + b] += w * (m[i] * c[a] * c[b] + W[i, a, b])
                             wu += W[i, a, b] * u_ref[g, b]
                         acc[g, col_q + a] += w * (c[a] * ek + jp[i, a] - wu)
+
+
+@njit(cache=True)
+def ghost_combine(tmp, acc, dim):
+    """Add the sample whose summed moments are ``tmp`` (all atoms) into ``acc``: mass, momentum,
+    the temperature's numerator and reliability-weighted denominator, one sample count."""
     for g in range(acc.shape[0]):
         s0 = tmp[g, 0]
         sw = tmp[g, 2 + dim]

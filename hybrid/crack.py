@@ -339,7 +339,7 @@ def _set_velocities(lmp, v: np.ndarray) -> None:
 def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict | None:
     """:func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups, protocol and ledger.
 
-    ``pair_style`` exact (:func:`hybrid.lammps.md.build_lammps`), ``neigh_modify exclude
+    ``pair_style table`` (:data:`hybrid.lammps.md.RUN_STYLE`), ``neigh_modify exclude
     group lower upper`` for the seed crack, ``fix nve`` + ``fix setforce 0 0 0`` with the
     velocities set on the grips.  The Langevin bath and the grips' work are the native
     ones, applied inside LAMMPS's steps by :class:`hybrid.lammps.hook.GripBathHook` on
@@ -352,14 +352,14 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
     """
     from hybrid.core.progress import progress_bar
     from hybrid.lammps.hook import GripBathHook
-    from hybrid.lammps.md import _gather, build_lammps, total_energy
+    from hybrid.lammps.md import RUN_STYLE, _gather, build_lammps, total_energy
 
     w = world()
     pot = p.make_potential()
     st, grips, rng = _initial_state(p, strip, seed)
     n = st.n
     free = ~grips
-    lmp = build_lammps(st, pot, "exact", dt=p.dt)
+    lmp = build_lammps(st, pot, RUN_STYLE, dt=p.dt)
     hook_rng = np.random.default_rng([int(rng.integers(2 ** 31)), w.rank])
     try:
         for name, mask in (("bottom", strip.bottom), ("top", strip.top),

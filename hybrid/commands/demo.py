@@ -9,7 +9,7 @@ solution on one plot, with the band shaded.
 
 File layout ``hybrid-coupled/1``::
 
-    /                    attrs: layout, kind, provenance (hybrid.provenance), demo (JSON of
+    /                    attrs: layout, kind, engine, provenance (hybrid.provenance), demo (JSON of
                          the parameters), summary (the printed lines), balance (JSON of
                          CoupledChannel.balance: the ledger checks and its recount audit)
     /values              attrs: every measured number (and its _err)
@@ -56,6 +56,7 @@ def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--png", default=None, help="PNG of the profiles (default: --out with .png)")
     p.add_argument("--cache", default=None, help="directory of the edge-force fit cache")
     p.add_argument("--quick", action="store_true", help="a short smoke run (numbers are not converged)")
+    add_engine_option(p)
 
 
 def register(sub) -> None:
@@ -217,7 +218,18 @@ def boundary_force(rho: float, kT: float, cache: Path, quick: bool = False):
     return bf
 
 
-def _write(path: str, res: dict, bf, demo) -> None:
+def _md_zone(args):
+    """The MD zone's engine of ``--engine``: the native zone or LAMMPS's (hybrid.lammps.zone)."""
+    if checked_engine(args.engine) == "lammps":
+        from hybrid.lammps.zone import LammpsZone
+
+        return LammpsZone
+    from coupling.md_zone import MDZone
+
+    return MDZone
+
+
+def _write(path: str, res: dict, bf, demo, engine: str) -> None:
     import h5py
 
     from hybrid.provenance import provenance
@@ -225,6 +237,7 @@ def _write(path: str, res: dict, bf, demo) -> None:
     with h5py.File(path, "w") as f:
         f.attrs["layout"] = "hybrid-coupled/1"
         f.attrs["kind"] = res["kind"]
+        f.attrs["engine"] = engine
         for k, v in provenance().items():
             f.attrs[k] = v
         f.attrs["demo"] = json.dumps(demo.todict(), default=float)
@@ -359,14 +372,15 @@ def heat_command(args: argparse.Namespace) -> int:
     from coupling.experiments import HeatDemo, run_heat
 
     ch = _channel(args)
+    md_zone = _md_zone(args)
     kw = {"blocks": args.blocks or (4 if args.quick else 20), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
     if args.quick:
         kw["warmup"] = 5.0
     demo = HeatDemo(kT_hot=args.hot, kT_cold=args.cold, channel=ch, **kw)
     bf = boundary_force(ch.rho, demo.channel.kT, _cache_dir(args), args.quick)
-    res = run_heat(demo, bf, progress=True)
+    res = run_heat(demo, bf, progress=True, md_zone=md_zone)
     png = args.png or str(Path(args.out).with_suffix(".png"))
-    _write(args.out, res, bf, demo)
+    _write(args.out, res, bf, demo, args.engine)
     _plot_heat(res, png)
     _report(res, args.out, png)
     return 0
@@ -376,15 +390,16 @@ def couette_command(args: argparse.Namespace) -> int:
     from coupling.experiments import CouetteDemo, run_couette
 
     ch = _channel(args)
+    md_zone = _md_zone(args)
     kw = {"blocks": args.blocks or (4 if args.quick else 16), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
     if args.quick:
         kw.update(settle=5.0, sample_time=2.0)
     demo = CouetteDemo(u_top=args.u_top, runs=args.runs, startup_time=args.startup_time if not args.quick
                        else min(args.startup_time, 10.0), channel=ch, **kw)
     bf = boundary_force(ch.rho, ch.kT, _cache_dir(args), args.quick)
-    res = run_couette(demo, bf, progress=True)
+    res = run_couette(demo, bf, progress=True, md_zone=md_zone)
     png = args.png or str(Path(args.out).with_suffix(".png"))
-    _write(args.out, res, bf, demo)
+    _write(args.out, res, bf, demo, args.engine)
     _plot_couette(res, png)
     _report(res, args.out, png)
     return 0

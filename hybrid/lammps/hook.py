@@ -16,18 +16,22 @@ wall's reflection or re-emission) is applied exactly by changing the half-step v
     \quad\Longleftrightarrow\quad
     \mathbf v^{n+1/2} \;\to\; \mathbf v^{n+1/2} + (\mathbf v' - \mathbf v^{n+1}),
 
-(:meth:`StepHook.end_velocity`, :meth:`StepHook.set_end_velocity`).  The hook therefore
+(:meth:`StepHook.end_velocity`).  The hook therefore
 carries the native thermostat, grips' work and walls into LAMMPS unchanged, each rank on
 its own atoms (no gather), and the energy it books is exactly the change of the kinetic
 energy that LAMMPS's own ``ke`` then reports.
 
 LAMMPS also calls ``post_force`` once in the setup of every ``run`` (at the step the
 previous run ended); the hook tells the two apart by the step number and then only
-supplies its forces (:meth:`StepHook.setup`).  An exception inside the callback cannot
+supplies its forces (:meth:`StepHook.setup`).  Runs that use a hook keep ``pre yes`` (the
+default): ``run N pre no`` skips that setup call (measured), so forces the hook adds
+would not follow a change made between runs.  An exception inside the callback cannot
 cross LAMMPS; it is kept and raised after the run by :meth:`StepHook.check` on every rank.
 """
 
 from __future__ import annotations
+
+import ctypes
 
 import numpy as np
 
@@ -37,8 +41,10 @@ from .parallel import allreduce_sum
 class StepHook:
     """Base of a ``fix external`` callback (module docstring); subclasses override :meth:`step` and :meth:`setup`.
 
-    ``dim`` components of the local ``x``, ``v``, ``f`` (pair forces) and ``fext`` (forces
-    the hook adds; zeroed before each call) are passed as views; ``tag`` are the atom ids.
+    They get this rank's atoms: ``tag`` (ids), and views (nlocal, 3) of ``x``, ``v``, ``f``
+    (the pair forces) and ``fext`` (the forces the hook adds; zeroed before each call).  In
+    2D (``dim = 2``) the third components stay zero (``fix enforce2d``): a hook changes only
+    the first ``dim``.
     """
 
     def __init__(self, lmp, dim: int, fix_id: str = "hook", group: str = "all"):
@@ -50,20 +56,47 @@ class StepHook:
         self.m = float(masses[1])  # one atom type (hybrid.lammps.md.build_lammps)
         self.last = int(lmp.extract_global("ntimestep"))
         self.error: BaseException | None = None
+        self._views: dict = {}
+        # the library's own entry points, called with raw pointers: the lammps module's
+        # wrappers build new numpy arrays on every call (measured: most of a small zone's step)
+        self._extract = lmp.lib["lammps_extract_atom"]
+        self._extract.argtypes = [ctypes.c_void_p, ctypes.c_char_p]
+        self._extract.restype = ctypes.POINTER(ctypes.c_void_p)
+        self._tag_bytes = ctypes.sizeof(lmp.c_tagint)
+        self._cfunc = lmp.FIX_EXTERNAL_CALLBACK_FUNC(self._callback)  # kept: LAMMPS holds the pointer
         lmp.command(f"fix {fix_id} {group} external pf/callback 1 1")
-        lmp.set_fix_external_callback(fix_id, self._callback, None)
+        lmp.lib.lammps_set_fix_external_callback(lmp.lmp, fix_id.encode(), self._cfunc, None)
 
-    def _callback(self, caller, step, nlocal, tag, x, fext):
+    def _view(self, name: str, address: int, n: int, cols: int, dtype=np.float64) -> np.ndarray:
+        """A numpy view (n, cols) of the per-atom block at ``address``, kept while it stays there."""
+        key = (address, n)
+        view = self._views.get(name)
+        if view is None or view[0] != key:
+            size = n * cols * np.dtype(dtype).itemsize
+            buf = (ctypes.c_char * size).from_address(address) if size else bytearray()
+            view = (key, np.frombuffer(buf, dtype=dtype).reshape(n, cols) if cols > 1 else
+                    np.frombuffer(buf, dtype=dtype))
+            self._views[name] = view
+        return view[1]
+
+    def _atom_array(self, name: str, n: int) -> np.ndarray:
+        """This rank's ``name`` (``v``, ``f``): ``double **`` in LAMMPS, a view (n, 3) here."""
+        rows = self._extract(self.lmp.lmp, name.encode())
+        return self._view(name, rows[0], n, 3)
+
+    def _callback(self, caller, step, nlocal, tag_ptr, x_ptr, fext_ptr):
         try:
-            d = self.dim
-            v = self.lmp.numpy.extract_atom("v")[:nlocal, :d]
-            f = self.lmp.numpy.extract_atom("f")[:nlocal, :d]
+            tag = self._view("tag", ctypes.cast(tag_ptr, ctypes.c_void_p).value, nlocal, 1,
+                             np.int64 if self._tag_bytes == 8 else np.int32)
+            x = self._view("x", ctypes.cast(x_ptr[0], ctypes.c_void_p).value, nlocal, 3)
+            fext = self._view("fext", ctypes.cast(fext_ptr[0], ctypes.c_void_p).value, nlocal, 3)
+            v, f = self._atom_array("v", nlocal), self._atom_array("f", nlocal)
             fext[:, :] = 0.0
             if step == self.last:
-                self.setup(tag, x[:, :d], v, f, fext[:, :d])
+                self.setup(tag, x, v, f, fext)
             else:
                 self.last = int(step)
-                self.step(int(step), tag, x[:, :d], v, f, fext[:, :d])
+                self.step(int(step), tag, x, v, f, fext)
         except BaseException as exc:  # noqa: BLE001 (raised again after the run, by check)
             if self.error is None:
                 self.error = exc
@@ -77,11 +110,6 @@ class StepHook:
     def end_velocity(self, v, f, fext) -> np.ndarray:
         """:math:`\\mathbf v^{n+1}` of the atoms given (the step's closing half kick applied to a copy)."""
         return v + (0.5 * self.dt / self.m) * (f + fext)
-
-    @staticmethod
-    def set_end_velocity(v, v_end_old, v_end_new) -> None:
-        """Make the step end at ``v_end_new`` instead of ``v_end_old`` (in place on ``v``)."""
-        v += v_end_new - v_end_old
 
     def check(self) -> None:
         """Raise the callback's exception (on every rank, once any rank had one)."""
@@ -129,7 +157,8 @@ class GripBathHook(StepHook):
 
     def _power(self, tag, v, f) -> float:
         g = self.grip[tag]
-        return -float((f[g] * v[g]).sum())
+        d = self.dim
+        return -float((f[g, :d] * v[g, :d]).sum())
 
     def setup(self, tag, x, v, f, fext) -> None:
         self.power = self._power(tag, v, f)
@@ -141,9 +170,10 @@ class GripBathHook(StepHook):
         if self.kT > 0:
             b = self.bath[tag]
             if b.any():
-                ve = self.end_velocity(v[b], f[b], fext[b])
+                d = self.dim
+                ve = self.end_velocity(v[b, :d], f[b, :d], fext[b, :d])
                 new, q = ornstein_uhlenbeck(ve, self.m, self.c1, self.kT, self.rng)
-                v[b] += new - ve
+                v[b, :d] += new - ve
                 self.heat += q
 
     def totals(self) -> tuple[float, float]:

@@ -77,6 +77,13 @@ def table_inner(potential) -> float:
         return TABLE_INNER_LJ * float(potential.params[1])
     return TABLE_INNER
 STYLES = ("exact", "lepton", "table")
+#: ``pair_style`` of LAMMPS's production runs (the crack of :mod:`hybrid.crack`, the MD zone
+#: of :mod:`hybrid.lammps.zone`): the table.  ``lepton`` is exact but the PyPI build runs it
+#: about 30 times slower (200 Posch atoms: 1.1 ms against 39 us a step, measured side by
+#: side).  The table's pair force is within 3.0e-7 of its peak for Posch; for the Holian-LJ
+#: spline within 3.5e-5 of its peak (at 0.75 sigma) and 4e-4 eps/sigma beyond r = sigma, its
+#: energy within 2.3e-5 eps there (:func:`table_force_error`, :func:`table_model`).
+RUN_STYLE = "table"
 
 
 def lammps_temperature(kT: float, n: int, dim: int = 2) -> float:

@@ -267,13 +267,14 @@ def reduce_sum(value):
 
 
 def gather_rows(rows):
-    """Rows of every rank stacked on rank 0 in rank order (None on the others) in a collective call."""
+    """Rows of every rank stacked on rank 0 in rank order, and each rank's count (None, None on
+    the others), in a collective call."""
     if not in_collective():
-        return rows
+        return rows, [len(rows)]
     import numpy as np
 
     parts = world().comm.gather(rows, root=0)
-    return np.concatenate(parts) if parts is not None else None
+    return (np.concatenate(parts), [len(q) for q in parts]) if parts is not None else (None, None)
 
 
 def scatter_rows(rows, counts):
