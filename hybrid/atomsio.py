@@ -41,4 +41,6 @@ def write_extxyz(path: str, x, lengths, periodic, v=None, m=None, append: bool =
     atoms = to_atoms(np.asarray(x, float), np.asarray(lengths, float), np.asarray(periodic, bool),
                      v, m, **fields)
     atoms.info.update(info or {})
-    ase.io.write(path, atoms, format="extxyz", append=append)
+    # parallel=False: the caller decides who writes (under mpirun, rank 0 alone); ASE's own
+    # MPI-aware default would call collectives that the other ranks are not taking part in
+    ase.io.write(path, atoms, format="extxyz", append=append, parallel=False)

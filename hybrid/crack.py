@@ -337,7 +337,7 @@ def _set_velocities(lmp, v: np.ndarray) -> None:
 
 @collective
 def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict | None:
-    """:func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups, protocol and ledger.
+    r""":func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups, protocol and ledger.
 
     ``pair_style table`` (:data:`hybrid.lammps.md.RUN_STYLE`), ``neigh_modify exclude
     group lower upper`` for the seed crack, ``fix nve`` + ``fix setforce 0 0 0`` with the
@@ -474,7 +474,7 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
         out["v_tip"] = float(np.polyfit(t[sel], tip[sel], 1)[0])
     dy = np.abs(run["tip_y"] - strip.y_mid)
     running = sel[tip[sel] <= max(reach[i1] - 2 * ADVANCE, tip0 + ADVANCE)]
-    out["tip_y_dev"] = float(np.nanmax(dy[running]))
+    out["tip_y_dev"] = float(np.nanmax(dy[running])) if running.size else float("nan")  # ran through between samples
     out["left_midplane"] = bool(out["tip_y_dev"] > 2.0 * strip.a)
     out["kinked_at_stop"] = bool(np.nanmax(dy[sel]) > 2.0 * strip.a)
     out["arrest_x"] = float(reach[i1] - strip.x_left)

@@ -12,6 +12,17 @@ import os
 import pytest
 
 
+@pytest.fixture(scope="session")
+def cache(tmp_path_factory):
+    """An edge-force cache holding the quick fit the coupled demos look up (fitted once per session;
+    tests/test_coupling_cli.py, tests/test_mpi.py)."""
+    from hybrid.commands.demo import boundary_force
+
+    path = tmp_path_factory.mktemp("edge-cache")
+    boundary_force(1.0, 1.0, path, quick=True)
+    return path
+
+
 def _in_ci() -> bool:
     return os.environ.get("CI", "").lower() == "true"
 

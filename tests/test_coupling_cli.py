@@ -10,15 +10,11 @@ from hybrid.cli import main
 from hybrid.commands.demo import boundary_force
 
 
-@pytest.fixture(scope="module")
-def cache(tmp_path_factory):
-    """An edge-force cache holding the quick fit the demos look up (fitted once)."""
-    path = tmp_path_factory.mktemp("edge-cache")
-    bf = boundary_force(1.0, 1.0, path, quick=True)
-    assert len(list(path.glob("*.json"))) == 1
-    again = boundary_force(1.0, 1.0, path, quick=True)  # from the cache
-    np.testing.assert_array_equal(again.F, bf.F)
-    return path
+def test_edge_force_cache_is_read_back(cache):
+    """The ``cache`` fixture (tests/conftest.py) fitted once; a second look-up reads the file."""
+    assert len(list(cache.glob("*.json"))) == 1
+    a, b = boundary_force(1.0, 1.0, cache, quick=True), boundary_force(1.0, 1.0, cache, quick=True)
+    np.testing.assert_array_equal(a.F, b.F)
 
 
 @pytest.mark.parametrize("args, name", [

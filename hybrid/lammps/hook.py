@@ -34,6 +34,9 @@ from __future__ import annotations
 import ctypes
 
 import numpy as np
+from numba import njit
+
+from md.loading import langevin_step
 
 from .parallel import allreduce_sum
 
@@ -124,12 +127,44 @@ class StepHook:
         self.lmp.command(f"unfix {self.fix_id}")
 
 
-def ornstein_uhlenbeck(v_end: np.ndarray, m: float, c1: float, kT: float, rng) -> tuple[np.ndarray, float]:
-    r"""The exact OU update :math:`\mathbf v \leftarrow c_1\mathbf v + \sqrt{(1 - c_1^2)kT/m}\,\mathbf g`
-    of :mod:`md.loading` (:func:`md.loading.langevin_step`) on ``v_end``; returns the new
-    velocities and the heat taken, :math:`K_{before} - K_{after}`."""
-    new = c1 * v_end + np.sqrt(max(1.0 - c1 * c1, 0.0) * kT / m) * rng.standard_normal(v_end.shape)
-    return new, 0.5 * m * float((v_end * v_end).sum() - (new * new).sum())
+@njit(cache=True)
+def grip_bath_step(tag, v, f, fext, grip, bath, dim, half, m, c1, kT, pool, drawn):
+    """One step of :class:`GripBathHook` on this rank's atoms; returns ``(grip power, heat)``.
+
+    The grips' power :math:`-\\sum\\mathbf F\\cdot\\mathbf v` before ``fix setforce``
+    zeroes their forces; then the bath atoms' end-of-step velocities get the native OU
+    update (:func:`md.loading.langevin_step`) with the next rows of ``pool`` (standard
+    normals; ``drawn[0]`` counts the rows used), applied through ``v`` (module docstring).
+    """
+    n = tag.shape[0]
+    p = 0.0
+    nb = 0
+    for i in range(n):
+        t = tag[i]
+        if grip[t]:
+            for a in range(dim):
+                p -= f[i, a] * v[i, a]
+        if bath[t]:
+            nb += 1
+    if kT <= 0.0 or nb == 0:
+        return p, 0.0
+    idx = np.empty(nb, np.int64)
+    ve = np.empty((nb, dim))
+    k = 0
+    for i in range(n):
+        if bath[tag[i]]:
+            idx[k] = i
+            for a in range(dim):
+                ve[k, a] = v[i, a] + half * (f[i, a] + fext[i, a])
+            k += 1
+    ve0 = ve.copy()
+    start = drawn[0]
+    drawn[0] += nb
+    q = langevin_step(ve, np.full(nb, m), np.arange(nb), pool[start:start + nb], c1, kT)
+    for k in range(nb):
+        for a in range(dim):
+            v[idx[k], a] += ve[k, a] - ve0[k, a]
+    return p, q
 
 
 class GripBathHook(StepHook):
@@ -138,8 +173,9 @@ class GripBathHook(StepHook):
     Grips (atoms with ``grip[id]``): their pair forces are zeroed afterwards by ``fix
     setforce`` (defined after this fix); their power :math:`-\sum\mathbf F_i\cdot\mathbf v_i`
     before that is booked by the trapezoid rule over each step (:func:`md.loading.grip_power`).
-    Bath (atoms with ``bath[id]``): the OU update at the end of each step with this rank's
-    own generator (:func:`ornstein_uhlenbeck`), its heat booked.  ``work``, ``heat``: this
+    Bath (atoms with ``bath[id]``): the OU update at the end of each step
+    (:func:`md.loading.langevin_step`, the native kernel) with normals from a pool of this
+    rank's own generator, its heat booked (:func:`grip_bath_step`).  ``work``, ``heat``: this
     rank's share (sum them over the ranks: :meth:`totals`).
     """
 
@@ -152,29 +188,24 @@ class GripBathHook(StepHook):
         self.work = 0.0
         self.heat = 0.0
         self.power = 0.0
+        self.pool = np.empty((0, dim))
+        self.drawn = np.zeros(1, np.int64)
         super().__init__(lmp, dim, fix_id="gripbath")
         self.c1 = float(np.exp(-self.dt / damping))
 
-    def _power(self, tag, v, f) -> float:
-        g = self.grip[tag]
-        d = self.dim
-        return -float((f[g, :d] * v[g, :d]).sum())
-
     def setup(self, tag, x, v, f, fext) -> None:
-        self.power = self._power(tag, v, f)
+        self.power = grip_bath_step(tag, v, f, fext, self.grip, self.bath, self.dim, 0.0, self.m, 0.0, 0.0,
+                                    self.pool, self.drawn)[0]
 
     def step(self, step, tag, x, v, f, fext) -> None:
-        p = self._power(tag, v, f)
+        if len(self.pool) - self.drawn[0] < len(tag):
+            self.pool = self.rng.standard_normal((max(8 * len(tag), 4096), self.dim))
+            self.drawn[0] = 0
+        p, q = grip_bath_step(tag, v, f, fext, self.grip, self.bath, self.dim, 0.5 * self.dt / self.m, self.m,
+                              self.c1, self.kT, self.pool, self.drawn)
         self.work += 0.5 * self.dt * (self.power + p)
         self.power = p
-        if self.kT > 0:
-            b = self.bath[tag]
-            if b.any():
-                d = self.dim
-                ve = self.end_velocity(v[b, :d], f[b, :d], fext[b, :d])
-                new, q = ornstein_uhlenbeck(ve, self.m, self.c1, self.kT, self.rng)
-                v[b, :d] += new - ve
-                self.heat += q
+        self.heat += q
 
     def totals(self) -> tuple[float, float]:
         """Work and heat summed over the ranks."""

@@ -80,6 +80,8 @@ def world() -> World:
     global _world
     if _world is None:
         if launched_size() > 1:
+            # ASE, finding mpi4py imported, would make its I/O collective; only rank 0 writes here
+            os.environ.setdefault("ASE_PARALLEL_WORLD_HOOK", __name__)
             from . import load_mpi
 
             load_mpi()  # mpi4py and liblammps.so must share the venv's MPICH
@@ -111,10 +113,40 @@ def in_collective() -> bool:
     return world().size > 1 and (_depth > 0 or not world().root)
 
 
+def _bcast_object(comm, obj):
+    """``obj`` from rank 0 on every rank, the others waiting idle rather than spinning.
+
+    MPICH's blocking collectives poll: a worker waiting for rank 0 (which may be running the
+    SPH or the crack-tip analysis) would keep its core busy.  The length goes first by a
+    non-blocking broadcast that the workers test with growing sleeps (50 us steps up to
+    1 ms), then the pickled bytes.
+    """
+    import pickle
+    import time
+
+    import numpy as np
+
+    header = np.zeros(1, np.int64)
+    if comm.Get_rank() == 0:
+        data = bytearray(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
+        header[0] = len(data)
+        comm.Ibcast(header, root=0).Wait()
+        comm.Bcast(np.frombuffer(data, np.uint8), root=0)
+        return obj
+    req = comm.Ibcast(header, root=0)
+    pause = 0.0
+    while not req.Test():
+        time.sleep(pause)
+        pause = min(1e-3, pause + 5e-5)
+    data = np.empty(int(header[0]), np.uint8)
+    comm.Bcast(data, root=0)
+    return pickle.loads(data.tobytes())
+
+
 def _send(message) -> None:
     w = world()
     if w.size > 1 and w.root and _depth == 0:
-        w.comm.bcast(message, root=0)
+        _bcast_object(w.comm, message)
 
 
 def _run(fn, args, kwargs):
@@ -210,7 +242,7 @@ def serve() -> int:
     """
     w = world()
     while True:
-        message = w.comm.bcast(None, root=0)
+        message = _bcast_object(w.comm, None)
         try:
             if not _worker_step(message):
                 return 0
@@ -232,12 +264,12 @@ def run_as_root(main, *args, **kwargs):
     try:
         return main(*args, **kwargs)
     finally:
-        w.comm.bcast(("stop",), root=0)
+        _bcast_object(w.comm, ("stop",))
 
 
 def bcast(value):
     """``value`` from rank 0 on every rank of a collective call (the value itself outside one)."""
-    return world().comm.bcast(value, root=0) if in_collective() else value
+    return _bcast_object(world().comm, value) if in_collective() else value
 
 
 def allreduce_sum(value):
@@ -286,6 +318,11 @@ def scatter_rows(rows, counts):
     w = world()
     parts = np.split(rows, np.cumsum(counts)[:-1]) if w.root else None
     return w.comm.scatter(parts, root=0)
+
+
+def ASE_PARALLEL_WORLD_HOOK():  # noqa: N802 (the name ASE looks up)
+    """ASE's world under ``mpirun``: none (serial ASE), since rank 0 alone reads and writes files."""
+    return None
 
 
 def check_serial(engine: str) -> None:

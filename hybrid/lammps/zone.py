@@ -81,10 +81,11 @@ def zone_post_force(x, v, f, fext, m, dt, y_edge, d_max, F, V, outer_diffuse, kT
         for a in range(2):
             ve[i, a] = v[i, a] + half * (f[i, a] + fext[i, a])
         hit[i] = hit_code(x[i, 1], v[i, 1], y_edge)
+    ve0 = ve.copy()
     collide(ve, m, hit, outer_diffuse, kT_outer, u_outer, draws, drawn, book)
     for i in range(n):
         for a in range(2):
-            v[i, a] = ve[i, a] - half * (f[i, a] + fext[i, a])
+            v[i, a] += ve[i, a] - ve0[i, a]  # exactly 0 for an atom no wall touched
     return ve, move2
 
 
@@ -165,11 +166,12 @@ class LammpsZone(CollectiveObject):
 
     Module docstring for what runs where.  Collective (:mod:`hybrid.lammps.parallel`): built
     on every rank; each method the channel calls runs on every rank, the answer on rank 0.
-    ``seed`` and the rank seed the diffuse wall's generator on each rank.
+    ``seed`` and the rank seed the diffuse wall's generator on each rank.  ``style``: the
+    ``pair_style`` (:func:`hybrid.lammps.md.build_lammps`; ``lepton`` is exact and slow).
     """
 
     def __init__(self, x, v, m, lx: float, y_edge: float, y_interface: float, potential,
-                 boundary_force, outer, dt: float, skin: float = 0.3, seed: int = 1):
+                 boundary_force, outer, dt: float, skin: float = 0.3, seed: int = 1, style: str = RUN_STYLE):
         from md.state import MDState
 
         x, v, m = (np.array(a, dtype=np.float64) for a in (x, v, m))
@@ -187,8 +189,7 @@ class LammpsZone(CollectiveObject):
         self.book = np.zeros(5)
         self.step = 0
         self._tally = 0
-        self.lmp = build_lammps(MDState(x, v, m, self.box), potential, RUN_STYLE, dt=dt, skin=skin,
-                                shrink=True)
+        self.lmp = build_lammps(MDState(x, v, m, self.box), potential, style, dt=dt, skin=skin, shrink=True)
         self.lmp.commands_list(["fix nve all nve", "compute peatom all pe/atom",
                                 "compute satom all stress/atom NULL virial"])
         self.hook = ZoneHook(self.lmp, self, np.random.default_rng([int(seed), world().rank]))
