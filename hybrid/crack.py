@@ -237,6 +237,19 @@ def _initial_state(p: CrackParams, strip: Strip, seed: int):
     return MDState(strip.x.copy(), v, m, strip.box), grips, rng
 
 
+def loading_simulation(p: CrackParams, strip: Strip, st, speed: float, bath_seed: int, threads: int | None = None):
+    """The native loading phase: grips at :math:`\\pm` ``speed`` along y, the bath layers at
+    ``p.kT``, the seed crack cut (``threads``: :class:`md.simulation.Simulation`'s)."""
+    from md.integrators import VelocityVerlet
+    from md.loading import Grip, Langevin
+    from md.simulation import Simulation
+
+    th = Langevin(p.kT, p.damping, strip.bath, seed=bath_seed) if p.kT > 0 else None
+    return Simulation(st, p.make_potential(), VelocityVerlet(p.dt),
+                      grips=[Grip(strip.bottom, [0.0, -speed]), Grip(strip.top, [0.0, speed])],
+                      thermostat=th, crack=strip.side, threads=threads)
+
+
 def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict:
     """One loading run; returns its time series and figures (module docstring)."""
     from md.integrators import VelocityVerlet
@@ -260,9 +273,7 @@ def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False) ->
     bath_seed = int(rng.integers(2 ** 31))
 
     def make(speed):
-        th = Langevin(p.kT, p.damping, strip.bath, seed=bath_seed) if p.kT > 0 else None
-        return Simulation(st, pot, integ, grips=[Grip(strip.bottom, [0.0, -speed]), Grip(strip.top, [0.0, speed])],
-                          thermostat=th, crack=strip.side)
+        return loading_simulation(p, strip, st, speed, bath_seed)
 
     sim = make(vg)
     chunk = max(1, int(round(p.sample_time / p.dt)))
@@ -335,6 +346,41 @@ def _set_velocities(lmp, v: np.ndarray) -> None:
     lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
 
 
+def lammps_strip(p: CrackParams, strip: Strip, st, rng: np.random.Generator):
+    """LAMMPS holding the strip ``st``: groups, the seed crack excluded, ``fix nve`` on the free
+    atoms and the native bath on all of them (thermalisation; :class:`hybrid.lammps.hook.GripBathHook`).
+
+    Returns ``(lmp, hook)``; the caller closes ``lmp``.
+    """
+    from hybrid.lammps.hook import GripBathHook
+    from hybrid.lammps.md import RUN_STYLE, build_lammps
+
+    grips = strip.bottom | strip.top
+    lmp = build_lammps(st, p.make_potential(), RUN_STYLE, dt=p.dt)
+    try:
+        for name, mask in (("bottom", strip.bottom), ("top", strip.top),
+                           ("lower", strip.side < 0), ("upper", strip.side > 0)):
+            for chunk in _ids(mask):
+                lmp.command(f"group {name} id {chunk}")
+        lmp.commands_list(["group grips union bottom top", "group free subtract all grips",
+                           "neigh_modify exclude group lower upper", "fix nve free nve"])
+        hook = GripBathHook(lmp, 2, _by_id(grips), _by_id(~grips), p.kT, p.damping, rng)
+    except Exception:
+        lmp.close()
+        raise
+    return lmp, hook
+
+
+def lammps_loading(lmp, hook, strip: Strip) -> None:
+    """Switch :func:`lammps_strip`'s instance to the loading phase: every atom integrated, the
+    grips held on their set velocities (``fix setforce``, after the hook's fix so that the
+    hook books their power first), the bath on its layers; then ``run 0`` (the forces)."""
+    hook.bath = _by_id(strip.bath)
+    lmp.commands_list(["unfix nve", "fix nve all nve", "fix holdtop top setforce 0 0 0",
+                       "fix holdbot bottom setforce 0 0 0", "unfix 2d", "fix 2d all enforce2d",
+                       "thermo_style custom step pe c_ke f_holdtop[2] f_holdbot[2]", "run 0 post no"])
+
+
 @collective
 def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False) -> dict | None:
     r""":func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups, protocol and ledger.
@@ -351,24 +397,13 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
     the result; the others return None) and broadcast, so all ranks stop together.
     """
     from hybrid.core.progress import progress_bar
-    from hybrid.lammps.hook import GripBathHook
-    from hybrid.lammps.md import RUN_STYLE, _gather, build_lammps, total_energy
+    from hybrid.lammps.md import _gather, total_energy
 
     w = world()
-    pot = p.make_potential()
     st, grips, rng = _initial_state(p, strip, seed)
-    n = st.n
     free = ~grips
-    lmp = build_lammps(st, pot, RUN_STYLE, dt=p.dt)
-    hook_rng = np.random.default_rng([int(rng.integers(2 ** 31)), w.rank])
+    lmp, hook = lammps_strip(p, strip, st, np.random.default_rng([int(rng.integers(2 ** 31)), w.rank]))
     try:
-        for name, mask in (("bottom", strip.bottom), ("top", strip.top),
-                           ("lower", strip.side < 0), ("upper", strip.side > 0)):
-            for chunk in _ids(mask):
-                lmp.command(f"group {name} id {chunk}")
-        lmp.commands_list(["group grips union bottom top", "group free subtract all grips",
-                           "neigh_modify exclude group lower upper", "fix nve free nve"])
-        hook = GripBathHook(lmp, 2, _by_id(grips), _by_id(free), p.kT, p.damping, hook_rng)
         n_therm = int(round(p.therm_time / p.dt))
         if n_therm > 0 and p.kT > 0:
             lmp.command(f"run {n_therm} post no")
@@ -382,10 +417,7 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
         vv[strip.top] = (0.0, vg)
         vv[strip.bottom] = (0.0, -vg)
         _set_velocities(lmp, vv)
-        hook.bath = _by_id(strip.bath)
-        lmp.commands_list(["unfix nve", "fix nve all nve", "fix holdtop top setforce 0 0 0",
-                           "fix holdbot bottom setforce 0 0 0", "unfix 2d", "fix 2d all enforce2d",
-                           "thermo_style custom step pe c_ke f_holdtop[2] f_holdbot[2]", "run 0 post no"])
+        lammps_loading(lmp, hook, strip)
         hook.work = hook.heat = 0.0  # the ledger starts with the loading (run_seed)
         u0, k0 = total_energy(lmp)
         chunk = max(1, int(round(p.sample_time / p.dt)))

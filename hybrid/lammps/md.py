@@ -78,11 +78,13 @@ def table_inner(potential) -> float:
     return TABLE_INNER
 STYLES = ("exact", "lepton", "table")
 #: ``pair_style`` of LAMMPS's production runs (the crack of :mod:`hybrid.crack`, the MD zone
-#: of :mod:`hybrid.lammps.zone`): the table.  ``lepton`` is exact but the PyPI build runs it
-#: about 30 times slower (200 Posch atoms: 1.1 ms against 39 us a step, measured side by
-#: side).  The table's pair force is within 3.0e-7 of its peak for Posch; for the Holian-LJ
-#: spline within 3.5e-5 of its peak (at 0.75 sigma) and 4e-4 eps/sigma beyond r = sigma, its
-#: energy within 2.3e-5 eps there (:func:`table_force_error`, :func:`table_model`).
+#: of :mod:`hybrid.lammps.zone`): the table.  ``lepton`` is exact but slower: twice the
+#: table's time per atom and a fixed cost of about 0.2 ms of CPU a step in the PyPI build,
+#: which dominates small systems (Posch, CPU per step: 215 against 9 us for 200 atoms,
+#: 1.36 against 0.61 ms for 10,000, measured side by side).  The table's pair force is
+#: within 3.0e-7 of its peak for Posch; for the Holian-LJ spline within 3.5e-5 of its peak
+#: (at 0.75 sigma) and 4e-4 eps/sigma beyond r = sigma, its energy within 2.3e-5 eps there
+#: (:func:`table_force_error`, :func:`table_model`).
 RUN_STYLE = "table"
 
 
