@@ -237,8 +237,9 @@ def _worker_step(message) -> bool:
 def serve() -> int:
     """A worker's loop: take part in each collective call rank 0 broadcasts, until it stops.
 
-    An exception in a call (one that rank 0 meets too, see the module docstring) is printed
-    with the rank and the loop goes on; rank 0 reports it and stops the session.
+    An exception in a call (one that rank 0 meets too, see the module docstring) leaves the
+    loop waiting; rank 0 reports it and stops the session.  Bad input and unstable runs are
+    rank 0's one line; anything else is also printed here with the rank.
     """
     w = world()
     while True:
@@ -246,8 +247,11 @@ def serve() -> int:
         try:
             if not _worker_step(message):
                 return 0
-        except Exception:  # rank 0 has the same error and reports it; the loop waits for its stop
-            print(f"hybrid (MPI rank {w.rank}): {traceback.format_exc().splitlines()[-1]}", file=sys.stderr)
+        except Exception as exc:  # rank 0 meets it too and reports it; the loop waits for its stop
+            from md.simulation import SimulationUnstable
+
+            if not isinstance(exc, (ValueError, SimulationUnstable)):  # those rank 0 reports in one line
+                print(f"hybrid (MPI rank {w.rank}): {traceback.format_exc().splitlines()[-1]}", file=sys.stderr)
 
 
 def run_as_root(main, *args, **kwargs):
