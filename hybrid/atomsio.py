@@ -8,7 +8,16 @@ e.g. SPH density or internal energy.  Reading back: ``ase.io.read(path, index=":
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
+
+
+def ASE_PARALLEL_WORLD_HOOK():  # noqa: N802 (the name ASE looks up)
+    """ASE's MPI world: none, serial ASE.  The lammps module imports mpi4py, and ASE, finding it,
+    would otherwise make its I/O collective (and warn); here the caller decides who writes
+    (under ``mpirun``, rank 0 alone: :mod:`hybrid.lammps.parallel`)."""
+    return None
 
 
 def to_atoms(x: np.ndarray, lengths: np.ndarray, periodic: np.ndarray, v: np.ndarray | None = None,
@@ -36,11 +45,11 @@ def to_atoms(x: np.ndarray, lengths: np.ndarray, periodic: np.ndarray, v: np.nda
 def write_extxyz(path: str, x, lengths, periodic, v=None, m=None, append: bool = False,
                  info: dict | None = None, **fields) -> None:
     """Write (or append) one extxyz frame; ``info`` goes into the comment line."""
+    os.environ.setdefault("ASE_PARALLEL_WORLD_HOOK", __name__)  # read when ase.parallel is imported
     import ase.io
 
     atoms = to_atoms(np.asarray(x, float), np.asarray(lengths, float), np.asarray(periodic, bool),
                      v, m, **fields)
     atoms.info.update(info or {})
-    # parallel=False: the caller decides who writes (under mpirun, rank 0 alone); ASE's own
-    # MPI-aware default would call collectives that the other ranks are not taking part in
+    # parallel=False too, should ASE have been imported before the hook was named
     ase.io.write(path, atoms, format="extxyz", append=append, parallel=False)

@@ -80,8 +80,6 @@ def world() -> World:
     global _world
     if _world is None:
         if launched_size() > 1:
-            # ASE, finding mpi4py imported, would make its I/O collective; only rank 0 writes here
-            os.environ.setdefault("ASE_PARALLEL_WORLD_HOOK", __name__)
             from . import load_mpi
 
             load_mpi()  # mpi4py and liblammps.so must share the venv's MPICH
@@ -322,11 +320,6 @@ def scatter_rows(rows, counts):
     w = world()
     parts = np.split(rows, np.cumsum(counts)[:-1]) if w.root else None
     return w.comm.scatter(parts, root=0)
-
-
-def ASE_PARALLEL_WORLD_HOOK():  # noqa: N802 (the name ASE looks up)
-    """ASE's world under ``mpirun``: none (serial ASE), since rank 0 alone reads and writes files."""
-    return None
 
 
 def check_serial(engine: str) -> None:
