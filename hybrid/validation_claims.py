@@ -588,6 +588,36 @@ claim("crack_small_strip", "crack: eps_G < eps_init < 2 eps_G, ledger residual ~
       tested="tests/test_crack.py::test_initiation_above_griffith_and_json", group="crack")
 
 
+@functools.lru_cache(maxsize=None)
+def crack_tiny_lammps(mode: str) -> dict:
+    """The README's tiny strip with ``--engine lammps`` (4 seeds, ~30 s; one process)."""
+    from hybrid.crack import CrackParams, run_crack
+
+    return run_crack(CrackParams(height=20.0, length=60.0, crack_length=20.0, strain_rate=1e-3, seeds=4,
+                                 engine="lammps"))["summary"]
+
+
+claim("crack_tiny_lammps_eps", "crack, tiny strip, --engine lammps: eps_init 0.06608 +- 0.00031",
+      lambda m: Value(crack_tiny_lammps(m)["eps_init"], crack_tiny_lammps(m)["eps_init_err"]),
+      full=agree("0.06608", 0.00031), group="crack")
+claim("crack_tiny_lammps_speed", "crack, tiny strip, --engine lammps: v/c_R 0.153 +- 0.016",
+      lambda m: Value(crack_tiny_lammps(m)["v_tip_over_cR"], crack_tiny_lammps(m)["v_tip_over_cR_err"]),
+      full=agree("0.153", 0.016), group="crack")
+claim("crack_tiny_lammps_ledger", "crack, tiny strip, --engine lammps: ledger 1.1e-4 of the work",
+      lambda m: Value(crack_tiny_lammps(m)["ledger_rel"]), full=Within(0.0, 2e-4), group="crack")
+
+
+# --------------------------------------------------------------------------- under mpirun
+claim("mpi_eos_point", "mpirun -np 1|2 eos point --engine lammps: PV/N as native within 4 SE, K = N kT",
+      tested="tests/test_mpi.py::test_eos_point_under_mpirun_matches_native", group="lammps")
+claim("mpi_zone_trajectory", "LAMMPS MD zone at 1 and 2 ranks on the native trajectory (2e-11; tested 1e-9)",
+      tested="tests/test_mpi.py::test_coupled_lammps_zone_follows_the_native_trajectory", group="lammps")
+claim("mpi_coupled_demo", "mpirun -np 2 demo coupled-heat --engine lammps: ledger to ~1e-14 (tested 1e-10)",
+      tested="tests/test_mpi.py::test_coupled_demo_at_two_ranks", group="lammps")
+claim("mpi_crack", "mpirun -np 2 demo crack: eps_init 0.0776 +- 0.0015 vs native 0.0788 +- 0.0005, ledgers 2e-5",
+      tested="tests/test_mpi.py::test_crack_at_two_ranks_matches_native", group="lammps")
+
+
 # --------------------------------------------------------------------------- SPH elastic solids
 claim("sph_solid_wave_32s", "SPH solid: c_l and c_t within 1% at lambda = 32 s (-0.80%)",
       tested="tests/test_sph_solid.py::test_plane_wave_speed_within_one_percent_at_32_spacings", group="sph")
