@@ -371,6 +371,12 @@ class MDZone:
         feeds the diffuse wall.  Its ``bit_generator.state`` between :meth:`advance` calls
         is the zone's whole random state (a checkpoint saves it), and zones in one process
         do not share a stream.
+
+    The channel (:class:`coupling.channel.CoupledChannel`) uses only this interface, which
+    another engine's zone offers too (:class:`hybrid.lammps.zone.LammpsZone`): the attributes
+    ``y_edge``, ``y_interface``, ``box``, ``book``, ``step``, ``U``, ``V_edges`` and the methods
+    :meth:`advance`, :meth:`move_edge`, :meth:`kick`, :meth:`totals`, :meth:`kinetic`,
+    :meth:`band_totals`, :meth:`rescale_slabs`, :meth:`recount`, :meth:`close`.
     """
 
     def __init__(self, x, v, m, lx: float, y_edge: float, y_interface: float, potential,

@@ -137,9 +137,14 @@ def _set_threads(parser, threads: int | None) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from hybrid.lammps.parallel import launched_size, run_as_root
+    from hybrid.lammps.parallel import launched_size, run_as_root, world
 
     if launched_size() > 1:
+        try:
+            world()
+        except ImportError as exc:
+            print(f"hybrid: error: {exc}", file=sys.stderr)
+            return 2
         return run_as_root(_main, argv)
     return _main(argv)
 

@@ -398,15 +398,17 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
     """
     from hybrid.core.progress import progress_bar
     from hybrid.lammps.md import _gather, total_energy
+    from hybrid.lammps.md import run as lammps_run
 
     w = world()
+    hint = f"reduce --dt (now {p.dt:g}) or --strain-rate"
     st, grips, rng = _initial_state(p, strip, seed)
     free = ~grips
     lmp, hook = lammps_strip(p, strip, st, np.random.default_rng([int(rng.integers(2 ** 31)), w.rank]))
     try:
         n_therm = int(round(p.therm_time / p.dt))
         if n_therm > 0 and p.kT > 0:
-            lmp.command(f"run {n_therm} post no")
+            lammps_run(lmp, f"run {n_therm} post no", hint)
             hook.check()
         x = _gather(lmp, "x", 2)
         vv = _gather(lmp, "v", 2)
@@ -427,7 +429,7 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
         bar = progress_bar(int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time))), f"crack seed {seed}",
                            "sample", leave=False) if progress and w.root else None
         while True:
-            lmp.command(f"run {chunk} post no")
+            lammps_run(lmp, f"run {chunk} post no", hint)
             hook.check()
             t += chunk * p.dt
             x = _gather(lmp, "x", 2)

@@ -260,6 +260,25 @@ def _gather(lmp, name: str, dim: int) -> np.ndarray:
     return data.reshape(-1, 3)[:, :dim].copy()
 
 
+def run(lmp, command: str, hint: str) -> None:
+    """``command`` (a LAMMPS ``run``); an error inside it, an unstable run, becomes
+    :class:`md.simulation.SimulationUnstable` naming LAMMPS's step, its message and ``hint``
+    (what to change).  An error that one MPI rank met alone ends the job (:func:`hybrid.lammps.parallel.abort`).
+    """
+    try:
+        lmp.command(command)
+    except Exception as exc:
+        from md.simulation import SimulationUnstable
+
+        from .parallel import abort, in_collective
+
+        text = str(exc.args[0]) if exc.args else str(exc)
+        message = f"LAMMPS step {int(lmp.extract_global('ntimestep'))}: {text.splitlines()[0]}; {hint}"
+        if type(exc).__name__ == "MPIAbortException" and in_collective():
+            abort(message)
+        raise SimulationUnstable(message) from None
+
+
 def total_energy(lmp) -> tuple[float, float]:
     """Potential and kinetic energy of all atoms (totals, not per atom) where the last run ended."""
     from lammps import LMP_STYLE_GLOBAL, LMP_TYPE_SCALAR
@@ -353,7 +372,7 @@ def run_isokinetic_series(p, progress: bool = False, style: str = "lepton",
             pre = "yes"
             while done < total:  # one setup; later chunks keep fix nvk's K target (pre no)
                 chunk = min(segment, total - done)
-                lmp.command(f"run {chunk} pre {pre} post no")
+                run(lmp, f"run {chunk} pre {pre} post no", f"reduce --dt (now {p.dt:g})")
                 pre = "no"
                 done += chunk
                 bar.update(chunk)

@@ -83,7 +83,11 @@ def world() -> World:
             from . import load_mpi
 
             load_mpi()  # mpi4py and liblammps.so must share the venv's MPICH
-            from mpi4py import MPI
+            try:
+                from mpi4py import MPI
+            except ModuleNotFoundError as exc:
+                raise ImportError(f"mpirun: {launched_size()} ranks need mpi4py; install with "
+                                  f"pip install 'hybrid-sph-md[lammps]'") from exc
 
             comm = MPI.COMM_WORLD
             _world = World(comm, comm.Get_rank(), comm.Get_size())
@@ -322,6 +326,16 @@ def scatter_rows(rows, counts):
     return w.comm.scatter(parts, root=0)
 
 
+def abort(message: str, code: int = 3) -> None:
+    """End the whole MPI job from one rank: the one line ``hybrid: unstable: ...``, then ``MPI_Abort``.
+
+    For an error only this rank met (LAMMPS's ``error->one``): the others wait inside a
+    LAMMPS exchange that will not come, so no orderly stop can reach them.
+    """
+    print(f"hybrid: unstable: {message}", file=sys.stderr, flush=True)
+    world().comm.Abort(code)
+
+
 def check_serial(engine: str) -> None:
     """Refuse the native engine under an MPI launcher with several ranks (one line, exit 2)."""
     size = launched_size()
@@ -332,4 +346,4 @@ def check_serial(engine: str) -> None:
 
 __all__ = ["World", "world", "launched_size", "lammps_comm", "in_collective", "collective",
            "collective_method", "CollectiveObject", "serve", "run_as_root", "bcast", "allreduce_sum",
-           "reduce_sum", "gather_rows", "scatter_rows", "check_serial"]
+           "reduce_sum", "gather_rows", "scatter_rows", "abort", "check_serial"]

@@ -47,7 +47,9 @@ from coupling.sampling import ghost_combine, ghost_sums, sample_bins
 from hybrid.core.box import Box
 
 from .hook import StepHook
-from .md import RUN_STYLE, _gather, build_lammps, total_energy
+from md.simulation import SimulationUnstable
+
+from .md import RUN_STYLE, _gather, build_lammps, run, total_energy
 from .parallel import (CollectiveObject, allreduce_sum, bcast, collective_method, gather_rows,
                        reduce_sum, scatter_rows, world)
 
@@ -129,8 +131,6 @@ class ZoneHook(StepHook):
                                     z.outer.kind == "diffuse", z.outer.kT, z.outer.u, self.draws, self.drawn,
                                     self.book, self.prev)
         if not move2 <= self.max_step2:
-            from md.simulation import SimulationUnstable
-
             why = "an atom moved more than 0.2 r_cut in one step" if np.isfinite(move2) else \
                 "non-finite forces or velocities"
             raise SimulationUnstable(f"MD step {step} (LAMMPS): {why} (dt={self.dt}); reduce the MD time "
@@ -208,8 +208,9 @@ class LammpsZone(CollectiveObject):
     def _run(self, nsteps: int) -> None:
         """``run nsteps`` (with its setup: fresh neighbour list and forces), then the zone's totals."""
         try:
-            self.lmp.command(f"run {int(nsteps)} post no")
-        except Exception:
+            run(self.lmp, f"run {int(nsteps)} post no", f"reduce the MD time step (now {self.dt:g}) or the "
+                f"coupling forces")
+        except SimulationUnstable:
             self.hook.check()  # the hook's own error first: it explains what LAMMPS then met
             raise
         self.hook.check()
