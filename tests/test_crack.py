@@ -113,12 +113,15 @@ def test_initiation_above_griffith_and_json(tmp_path, capsys):
     assert out.with_suffix(".png").stat().st_size > 0
 
 
-def test_hold_at_stops_the_grips(tiny_strip):
-    """--hold-at: the grip strain stops there (to one sample's increment) and stays; below
-    eps_G the seed crack does not grow."""
+@pytest.mark.parametrize("engine", ["native", "lammps"])
+def test_hold_at_stops_the_grips(tiny_strip, engine):
+    """--hold-at (both engines): the grip strain stops there (to one sample's increment) and
+    stays; below eps_G the seed crack does not grow."""
+    from hybrid.crack import run_seed_lammps
+
     p0, s = tiny_strip
-    p = CrackParams(**TINY, strain_rate=1e-3, hold_at=0.02, hold_time=10.0)
-    r = run_seed(p, s, 0)
+    p = CrackParams(**TINY, strain_rate=1e-3, hold_at=0.02, hold_time=10.0, engine=engine)
+    r = (run_seed if engine == "native" else run_seed_lammps)(p, s, 0)
     held = r["t"] > r["t"][np.argmax(r["strain"] >= 0.02)]
     assert held.sum() >= 9
     assert np.allclose(r["strain"][held], r["strain"][held][0], atol=1e-9)

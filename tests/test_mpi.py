@@ -79,6 +79,16 @@ def test_native_engine_is_refused_under_mpirun():
     assert proc.returncode == 2 and len(err) == 1 and err[0].startswith("hybrid: error: engine:"), proc.stderr
 
 
+def test_lammps_blow_up_under_mpirun_is_exit_3():
+    """A time step far too long for the crystal: LAMMPS meets atoms inside the table's inner
+    cutoff within a few steps; the job ends with exit 3, the step and what to change."""
+    proc = hybrid(2, "demo", "crack", "--engine", "lammps", "--height", "20", "--length", "60",
+                  "--crack-length", "20", "--seeds", "1", "--dt", "0.1", "--json")
+    assert proc.returncode == 3, proc.stderr[-2000:]
+    assert "hybrid: unstable: LAMMPS step" in proc.stderr and "reduce --dt (now 0.1)" in proc.stderr
+    assert proc.stdout == ""
+
+
 # --------------------------------------------------------------------------- crack
 CRACK = dict(height=20.0, length=60.0, crack_length=20.0, strain_rate=3e-3, therm_time=5.0, max_strain=0.1,
              seeds=4)
