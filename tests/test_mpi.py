@@ -156,6 +156,42 @@ def test_coupled_lammps_zone_follows_the_native_trajectory(edge, ranks):
     np.testing.assert_allclose(lam["residual_md"], nat["residual_md"], rtol=1e-6, atol=1e-9)
 
 
+def test_lammps_zone_continues_from_its_state(edge):
+    """A LAMMPS zone (specular walls, exact pair style: no random numbers) built afresh and
+    given another's get_state continues its run: after 400 more steps both hold the same atoms
+    to 1e-10, the same totals and booked impulses (measured: bit for bit on one rank; LAMMPS's
+    own atom order may differ elsewhere).  With a diffuse wall the continuation is statistical."""
+    from coupling.md_zone import GhostSampler, OuterWall, SlabBins
+    from coupling.channel import md_lattice
+    from coupling.walls import _NoKernel
+    from hybrid.lammps.zone import LammpsZone
+    from md import Posch
+    from md.state import maxwell_velocities
+
+    rng = np.random.default_rng(3)
+    x = md_lattice(8.0, 10.0, 1.0, rng)
+    m = np.ones(len(x))
+    args = (x, maxwell_velocities(m, 2, 1.0, rng), m, 8.0, 10.0, 8.0, Posch(), edge, OuterWall("specular"), 0.002)
+    none = GhostSampler(np.zeros(0), 1, 1.0, _NoKernel)
+    a, b = LammpsZone(*args, style="lepton"), LammpsZone(*args, style="lepton")
+    try:
+        a.advance(300, none, SlabBins(a.box.lengths[1], 1.0), 10, False)
+        a.move_edge(9.9)
+        b.set_state(a.get_state())
+        assert b.step == a.step == 300 and b.y_edge == 9.9
+        for z in (a, b):
+            z.advance(400, none, SlabBins(z.box.lengths[1], 1.0), 10, True)
+        (xa, va), (xb, vb) = a.state(), b.state()
+        np.testing.assert_allclose(xb, xa, rtol=0, atol=1e-10)
+        np.testing.assert_allclose(vb, va, rtol=0, atol=1e-10)
+        ta, tb = a.totals(), b.totals()
+        assert tb["energy"] == pytest.approx(ta["energy"], rel=1e-12)
+        np.testing.assert_allclose(b.book, a.book, rtol=0, atol=1e-10)
+    finally:
+        a.close()
+        b.close()
+
+
 def test_coupled_demo_at_two_ranks(cache, tmp_path):
     """``hybrid demo coupled-heat --engine lammps`` (diffuse hot wall) at 2 ranks: the file says
     which engine ran, and the ledger closes as the native one does (every check and the

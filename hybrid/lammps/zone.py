@@ -30,9 +30,10 @@ applies :func:`coupling.md_zone.exchange_kick` there and scatters them back; eve
 quantity is a per-rank sum (totals, band totals, the thermalisation's slab rescale) or a
 LAMMPS compute.
 
-Runs resume from checkpoints only statistically: LAMMPS's state is rebuilt from the atoms,
-and the diffuse wall's random numbers are drawn per rank (``seed``, rank), so a continued
-or re-decomposed run follows another trajectory of the same ensemble.
+Runs resume from checkpoints only statistically (:meth:`LammpsZone.get_state`,
+:meth:`LammpsZone.set_state`): LAMMPS's state is rebuilt from the atoms, and the diffuse
+wall's random numbers are drawn per rank (seed, rank, step), so a continued or
+re-decomposed run follows another trajectory of the same ensemble.
 """
 
 from __future__ import annotations
@@ -186,6 +187,7 @@ class LammpsZone(CollectiveObject):
         self.skin = float(skin)
         self.m = m
         self.n = len(x)
+        self.seed = int(seed)
         self.book = np.zeros(5)
         self.step = 0
         self._tally = 0
@@ -316,3 +318,32 @@ class LammpsZone(CollectiveObject):
     def state(self) -> tuple[np.ndarray, np.ndarray]:
         """Positions and velocities (n, 2) in the order the atoms were given (ids)."""
         return _gather(self.lmp, "x", 2), _gather(self.lmp, "v", 2)
+
+    @collective_method
+    def get_state(self) -> dict:
+        """What a continuation needs: the atoms (:meth:`state`), the band edge, the booked
+        impulses and the step.  Not LAMMPS's lists, per-rank order or generators: a zone given
+        it (:meth:`set_state`) continues statistically, as any LAMMPS restart does."""
+        x, v = self.state()
+        return {"x": x, "v": v, "y_edge": self.y_edge, "book": self.book.copy(), "step": self.step}
+
+    @collective_method
+    def set_state(self, state: dict) -> None:
+        """Continue from a :meth:`get_state` of a zone of the same atoms and parameters: the atoms
+        scattered back by id, the step reset, forces and energies evaluated afresh, the diffuse
+        wall's generators seeded anew from (seed, rank, step)."""
+        for name in ("x", "v"):
+            a = np.zeros((self.n, 3))
+            a[:, :2] = state[name]
+            self.lmp.scatter_atoms(name, 1, 3, np.ctypeslib.as_ctypes(a.ravel()))
+        if self._tally:  # a time-averaging fix does not survive reset_timestep
+            self.lmp.command("unfix tally")
+            self._tally = 0
+        step = int(state["step"])
+        self.lmp.command(f"reset_timestep {step}")
+        self.hook.last = step
+        self.y_edge = float(state["y_edge"])
+        self.hook.book[:] = state["book"] if world().root else 0.0  # the ranks' shares sum to it
+        self.hook.rng = np.random.default_rng([self.seed, world().rank, step])
+        self.hook.draws, self.hook.drawn[0] = np.empty((0, 2)), 0
+        self._run(0)
