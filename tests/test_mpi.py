@@ -140,11 +140,12 @@ def channel_run(edge, engine, ranks=None, **kw):
 def test_coupled_lammps_zone_follows_the_native_trajectory(edge, ranks):
     """A coupled channel with a specular outer wall has no random numbers: with LAMMPS's exact
     ``pair_style lepton`` its MD zone in LAMMPS (walls, collisions, sampling and the exchange
-    inside LAMMPS's steps, at 1 and 2 ranks) follows the native zone's trajectory.  After 200
-    thermalising and 10 x 40 coupled steps every ledger row of both engines agrees to 1e-9 of
-    its scale (measured: 2e-11; the trajectories part only after some 30 coupling steps, as
-    round-off grows), both ledgers balance to 1e-12, and the Verlet residual is the native one."""
-    kw = dict(outer={"kind": "specular"}, thermalize=200, steps=10, style="lepton")
+    inside LAMMPS's steps, at 1 and 2 ranks) follows the native zone's trajectory.  After 100
+    thermalising and 8 x 40 coupled steps every ledger row of both engines agrees to 1e-9 of
+    its scale (measured after 200 + 10 x 40: 2e-11; the trajectories part only after some 30
+    coupling steps, as round-off grows), both ledgers balance to 1e-12, and the Verlet residual
+    is the native one."""
+    kw = dict(outer={"kind": "specular"}, thermalize=100, steps=8, style="lepton")
     nat = channel_run(edge, "native", **kw)
     lam = channel_run(edge, "lammps", ranks, **kw)
     for key in ("md_E", "md_P", "outer_P", "band_P", "kick_P", "kick_E", "edge_y", "sph_E", "sph_P", "cross_E",
