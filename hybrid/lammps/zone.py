@@ -3,8 +3,9 @@ r"""The MD zone of a coupled channel in LAMMPS: the interface of :class:`couplin
 ``hybrid demo coupled-heat|coupled-couette --engine lammps`` builds the channel's MD zone
 with :class:`LammpsZone` instead of :class:`coupling.md_zone.MDZone`; the SPH zone, the
 ghosts, the exchange and the ledger (:class:`coupling.channel.CoupledChannel`) do not
-change.  LAMMPS holds the atoms (``pair_style table``, :data:`hybrid.lammps.md.RUN_STYLE`, ``fix nve``, its neighbour lists
-and, under ``mpirun -np K``, its domain decomposition over the ranks); the zone's own
+change.  LAMMPS holds the atoms (``pair_style table``, :data:`hybrid.lammps.md.RUN_STYLE`;
+``fix nve``; its neighbour lists and, under ``mpirun -np K``, its domain decomposition over
+the ranks); the zone's own
 physics enters every step through ``fix external`` (:class:`ZoneHook`,
 :mod:`hybrid.lammps.hook`), on each rank's own atoms, with the native kernels:
 
@@ -39,17 +40,15 @@ re-decomposed run follows another trajectory of the same ensemble.
 from __future__ import annotations
 
 import numpy as np
-
 from numba import njit
 
 from coupling.md_zone import (B_BAND_P, B_OUTER_P, check_zone, collide, edge_forces, exchange_kick,
                               hit_code, shift_edge, slab_rescale, zone_sums)
 from coupling.sampling import ghost_combine, ghost_sums, sample_bins
 from hybrid.core.box import Box
-
-from .hook import StepHook
 from md.simulation import SimulationUnstable
 
+from .hook import StepHook
 from .md import RUN_STYLE, _gather, build_lammps, run, total_energy
 from .parallel import (CollectiveObject, allreduce_sum, bcast, collective_method, gather_rows,
                        reduce_sum, scatter_rows, world)
