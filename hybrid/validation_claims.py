@@ -249,41 +249,216 @@ claim("sph_section7", "isentropic gas = MD with phi = 2 K m^2 w (round-off; LAMM
 
 # --------------------------------------------------------------------------- SPH flows
 @functools.lru_cache(maxsize=None)
-def flow(case: str) -> dict:
+def flow(case: str, edits: tuple = ()) -> dict:
     """Run ``examples/<case>.toml`` to its end and return its validation figures (deterministic:
-    the same in both modes; only the heat-conduction case is short enough for quick mode)."""
+    the same in both modes; only the heat-conduction case is short enough for quick mode).
+    ``edits``: ``(old, new)`` text replacements in the case file (a variant of it)."""
+    import tomllib
+
     from hybrid.flows import config, output, runner, validation
 
-    cfg = config.load(EXAMPLES / f"{case}.toml")
+    path = EXAMPLES / f"{case}.toml"
+    text = path.read_text()
+    for old, new in edits:
+        if old not in text:
+            raise ValueError(f"flow: {old!r} is not in {path.name}")
+        text = text.replace(old, new)
+    cfg = config.parse(tomllib.loads(text), str(path))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / f"{case}.h5"
-        runner.run_flow(cfg, out, progress=False, command_line="hybrid validate physics")
+        runner.run_flow(cfg, out, progress=False, command_line="hybrid validate physics", config_text=text)
         return validation.validate(output.Run(out))
 
 
-claim("heat_conduction_dev", "interior deviation 1.48 % of dT",  # the whole case: 20 s, so also quick
-      lambda m: Value(flow("heat_conduction")["dev_T"]), agree("1.48"), agree("1.48"), group="flows")
-claim("couette_steady", "steady 0.78 % of u", lambda m: Value(flow("couette")["dev_u"]), agree("0.78"),
+def conduction_stretch(name: str, dr: float) -> Value:
+    r"""Change (%) of the conduction sum's effective conductivity between square lattices whose rows are
+    0.9 and 1.1 spacings apart (columns 1 apart), relative to the unstretched one: a long temperature
+    wave along y on a periodic lattice of 12 x 60 sites, :math:`\rho\dot e = -\kappa_\mathrm{eff}k^2\delta T`."""
+    from hybrid.core.box import Box
+    from hybrid.core.kernels import WeightFunction
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport
+
+    W = WeightFunction(name, dr, 2)
+
+    def kappa(stretch: float) -> float:
+        i, j = np.meshgrid(np.arange(12), np.arange(60), indexing="xy")
+        x = np.column_stack([i.ravel() + 0.5, (j.ravel() + 0.5) * stretch])
+        box = Box([12.0, 60.0 * stretch])
+        unit = SPHState(x, 0.0, 1.0, 1.0, box)
+        m = 1.0 / SPHSystem(unit, SPHParams(W)).fields(unit.pack()).rho[0]
+        k = 2 * np.pi / box.lengths[1]
+        s = np.sin(k * x[:, 1])
+        st = SPHState(x, 0.0, 1.0 + 1e-3 * s, m, box)
+        f = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(kappa=1.0))).fields(st.pack())
+        return float(-np.dot(f.de_dt * f.rho, s) / (1e-3 * k * k * np.dot(s, s)))
+
+    k0 = kappa(1.0)
+    return Value(100 * (kappa(0.9) - kappa(1.1)) / k0, 0.0, f"kappa_eff/kappa = {k0:.4f} unstretched")
+
+
+_LUCY_25 = (("dr = 3.5 ", "dr = 2.5 "), ("margin = 3.5 ", "margin = 2.5 "))
+_FLAT = (('background_pressure = "auto"', "background_pressure = 0.0"),)
+_FIXED = (('walls = "extrapolated"', 'walls = "fixed"'),)
+claim("heat_conduction_dev", "interior deviation 0.09 % of dT (Lucy, dr = 3.5)",
+      lambda m: Value(flow("heat_conduction")["dev_T"]), agree("0.09"), group="flows")
+claim("heat_conduction_cusp_dev", "interior deviation 0.30 % of dT (cusp, hexagonal)",
+      lambda m: Value(flow("heat_conduction_cusp")["dev_T"]), agree("0.30"), group="flows")
+claim("heat_conduction_lucy25_dev", "0.84 % of dT with Lucy at 2.5 spacings",
+      lambda m: Value(flow("heat_conduction", _LUCY_25)["dev_T"]), agree("0.84"), group="flows")
+claim("heat_conduction_offsets", "the line meets the wall temperatures within 0.05 spacing of the surfaces",
+      lambda m: Value(float(np.abs(flow("heat_conduction")["delta"]).max())), Within(0.0, 0.05),
       group="flows")
-claim("couette_heating", "viscous heating 2.8 % of its rise", lambda m: Value(flow("couette")["dev_heating"]),
-      agree("2.8"), group="flows")
-for _k, _ref in enumerate(("1.8", "1.1", "0.9")):
-    claim(f"couette_startup_{_k + 1}", f"start-up vs series {_ref} % of u (time {_k + 1} of 3)",
-          functools.partial(lambda m, k: Value(flow("couette")["startup"][k]["dev"]), k=_k), agree(_ref),
+for _name, _dr, _ref in (("lucy", 2.5, "8"), ("lucy", 3.5, "1.2")):
+    claim(f"conduction_stretch_{_name}_{_dr}", f"conduction sum changes by {_ref} % per 20 % row stretch "
+          f"({_name}, dr = {_dr})", functools.partial(lambda m, a: conduction_stretch(*a), a=(_name, _dr)),
+          agree(_ref), agree(_ref), group="sph")
+
+#: README's Couette table: case, start-up at t nu/H^2 = 0.02, 0.05, 0.1, 0.2, steady, heating (% of u, % of rise)
+COUETTE_TABLE = (("couette", ("0.55", "0.42", "0.14", "0.25"), "0.25", "0.74"),
+                 ("couette_re10", ("0.36", "0.42", "0.20", "0.17"), "0.24", "0.26"),
+                 ("couette_re1", ("0.41", "0.29", "0.11", "0.04"), "0.09", "1.58"),
+                 ("couette_monaghan", ("0.15", "0.12", "0.16", "0.23"), "0.10", "0.43"),
+                 ("couette_monaghan_re1", ("0.02", "0.01", "0.02", "0.05"), "0.05", "2.28"))
+for _case, _startup, _steady, _heating in COUETTE_TABLE:
+    for _k, _ref in enumerate(_startup):
+        claim(f"{_case}_startup_{_k + 1}", f"{_case}: start-up vs series {_ref} % of u (time {_k + 1} of 4)",
+              functools.partial(lambda m, c, k: Value(flow(c)["startup"][k]["dev"]), c=_case, k=_k),
+              agree(_ref), group="flows")
+    claim(f"{_case}_steady", f"{_case}: steady {_steady} % of u",
+          functools.partial(lambda m, c: Value(flow(c)["dev_u"]), c=_case), agree(_steady), group="flows")
+    claim(f"{_case}_heating", f"{_case}: viscous heating {_heating} % of its rise",
+          functools.partial(lambda m, c: Value(flow(c)["dev_heating"]), c=_case), agree(_heating), group="flows")
+claim("couette_offsets", "Couette: the line meets the wall speeds within 0.1 spacing of the surfaces",
+      lambda m: Value(float(max(np.abs(flow(c[0])["delta"]).max() for c in COUETTE_TABLE))), Within(0.0, 0.1),
+      group="flows")
+for _k, _ref in enumerate(("10.9", "7.4", "5.5", "2.7")):
+    claim(f"couette_stiff_startup_{_k + 1}", f"couette.toml without the background pressure: start-up {_ref} % "
+          f"of u (time {_k + 1} of 4)",
+          functools.partial(lambda m, k: Value(flow("couette", _FLAT)["startup"][k]["dev"]), k=_k), agree(_ref),
           group="flows")
-claim("flows_short_versions", "heat conduction < 2 %, Couette < 2 % (shorter channels)",
+claim("couette_stiff_steady", "couette.toml without the background pressure: steady 2.3 % of u",
+      lambda m: Value(flow("couette", _FLAT)["dev_u"]), agree("2.3"), group="flows")
+for _k, _ref in enumerate(("3.6", "2.3", "1.7", "1.6")):
+    claim(f"couette_fixed_startup_{_k + 1}", f"couette.toml with fixed walls: start-up {_ref} % of u "
+          f"(time {_k + 1} of 4)",
+          functools.partial(lambda m, k: Value(flow("couette", _FIXED)["startup"][k]["dev"]), k=_k), agree(_ref),
+          group="flows")
+claim("couette_fixed_steady", "couette.toml with fixed walls: steady 1.4 % of u",
+      lambda m: Value(flow("couette", _FIXED)["dev_u"]), agree("1.4"), group="flows")
+claim("couette_fixed_offset", "fixed walls act 0.47 spacings behind the surface (Couette)",
+      lambda m: Value(float(np.mean(flow("couette", _FIXED)["delta"]))), agree("0.47"), group="flows")
+claim("heat_fixed_dev", "heat_conduction.toml with fixed walls: 1.38 % of dT",
+      lambda m: Value(flow("heat_conduction", _FIXED)["dev_T"]), agree("1.38"), group="flows")
+claim("heat_fixed_offset", "fixed walls act 0.74 spacings behind the surface (conduction, the larger side)",
+      lambda m: Value(float(np.max(flow("heat_conduction", _FIXED)["delta"]))), agree("0.74"), group="flows")
+claim("flows_short_versions", "heat conduction < 0.5 %, Couette start-up < 1 %, steady < 0.5 % (H = 32)",
       tested="tests/test_sph_flows.py", group="flows")
 for _ra, _case, _rolls in (("1000", "rayleigh_benard_ra1000", False), ("1500", "rayleigh_benard_ra1500", False),
                            ("2000", "rayleigh_benard_ra2000", False), ("3000", "rayleigh_benard_ra3000", False),
-                           ("5000", "rayleigh_benard_ra5000", True), ("7000", "rayleigh_benard_ra7000", True),
+                           ("5000", "rayleigh_benard_ra5000", False), ("7000", "rayleigh_benard_ra7000", False),
                            ("1e4", "rayleigh_benard", True), ("1e5", "rayleigh_benard_ra1e5", True)):
     claim(f"rb_ra{_ra}", f"Ra = {_ra}: {'rolls' if _rolls else 'decay'}",
           functools.partial(lambda m, c: Value(float(flow(c)["convecting"]), 0.0,
                                                f"Nu {flow(c)['Nu_end']:.3f}, kinetic energy end/start "
                                                f"{flow(c)['ke_end'] / flow(c)['ke_start']:.1e}"), c=_case),
           Flag(_rolls), group="flows")
-claim("rb_nusselt_1e4", "Nu = 2.36 at Ra = 1e4", lambda m: Value(flow("rayleigh_benard")["Nu_end"]),
-      agree("2.36"), group="flows")
+claim("rb_nusselt_1e4", "Nu = 2.363 +- 0.003 at Ra = 1e4",
+      lambda m: Value(flow("rayleigh_benard")["Nu_end"], flow("rayleigh_benard")["Nu_err"]),
+      agree("2.363", 0.003), group="flows")
+claim("rb_nusselt_5000", "Nu = 1.000 at Ra = 5000 (the seed decays)",
+      lambda m: Value(flow("rayleigh_benard_ra5000")["Nu_end"]), agree("1.000"), group="flows")
+
+
+@functools.lru_cache(maxsize=None)
+def rb_linear():
+    """The linear-stability solver on the layer of examples/rayleigh_benard.toml (a few seconds):
+    the onset and the growth rates of the box's two rolls at 1.5, 2 and 3 times it."""
+    from hybrid.flows import config, stability
+
+    cfg = config.load(EXAMPLES / "rayleigh_benard.toml")
+    layer = stability.Layer.from_config(cfg)
+    c = stability.critical(layer)
+    Ra = np.array([1.5, 2.0, 3.0]) * c["Ra_c"]
+    c["rates"] = [stability.growth_rate_at(layer, ra, np.pi / layer.H) for ra in Ra]
+    b, a = np.polyfit(Ra, c["rates"], 1)
+    c["line"] = -a / b / c["Ra_c"]
+    b, a = np.polyfit(np.sqrt(Ra), c["rates"], 1)
+    c["sqrt_line"] = (a / b) ** 2 / c["Ra_c"]
+    c["T_mid"] = float(stability.base_state(layer).temperature(0.5 * layer.H))
+    kappa = layer.rho_mean * layer.mean_state()["thermo"].cv * cfg.fluid.chi   # at the mean state
+    c["q_ratio"] = stability.conduction_flux(layer) * layer.H / (kappa * (layer.T_bottom - layer.T_top))
+    c["layer"] = layer
+    return c
+
+
+claim("rb_linear_onset", "linear stability of the examples' layer: Ra_c = 1707.2",
+      lambda m: Value(rb_linear()["Ra_c"]), agree("1707.2"), agree("1707.2"), group="flows")
+claim("rb_linear_onset_superadiabatic", "superadiabatic Ra_c = 1621.9",
+      lambda m: Value(rb_linear()["Ra_superadiabatic_c"]), agree("1621.9"), agree("1621.9"), group="flows")
+claim("rb_linear_kc", "at kH = 3.122", lambda m: Value(rb_linear()["kH_c"]), agree("3.122"), agree("3.122"),
+      group="flows")
+for _k, (_f, _ref) in enumerate((("1.5", "5.91"), ("2", "10.98"), ("3", "19.56"))):
+    claim(f"rb_linear_rate_{_k + 1}", f"linear growth rate {_ref} chi_p/H^2 at {_f} Ra_c",
+          functools.partial(lambda m, k: Value(rb_linear()["rates"][k]), k=_k), agree(_ref), agree(_ref),
+          group="flows")
+claim("rb_linear_line", "the same line through the theory's own rates: 0.82 Ra_c",
+      lambda m: Value(rb_linear()["line"]), agree("0.82"), agree("0.82"), group="flows")
+claim("rb_linear_sqrt_line", "against sqrt(Ra): 1.011 Ra_c", lambda m: Value(rb_linear()["sqrt_line"]),
+      agree("1.011"), agree("1.011"), group="flows")
+claim("rb_conduction_T_mid", "conduction state T(H/2) = 0.925", lambda m: Value(rb_linear()["T_mid"]),
+      agree("0.925"), agree("0.925"), group="flows")
+claim("rb_conduction_flux", "q0 = 0.953 kappa dT/H", lambda m: Value(rb_linear()["q_ratio"]), agree("0.953"),
+      agree("0.953"), group="flows")
+def rb_goal_modulus() -> float:
+    """The largest shear modulus with a growth rate within 10 % of the fluid's at 1.5 Ra_c (10 s)."""
+    from hybrid.flows.stability import max_shear_modulus
+
+    return max_shear_modulus(rb_linear()["layer"], 1.5 * rb_linear()["Ra_c"], np.pi)
+
+
+claim("rb_shear_modulus_goal", "rates within 10 % at 1.5 Ra_c need G < 5.4e-6",
+      lambda m: Value(rb_goal_modulus() * 1e6), agree("5.4"), group="flows")
+claim("rb_linear_limits", "Boussinesq limits 1707.76 at kH 3.116 (rigid), 657.51 at 2.221 (stress-free); "
+      "thin layer: superadiabatic Ra_c 1707.76; Kirchhoff's acoustic boundary layer",
+      tested="tests/test_rb_stability.py", group="flows")
+RB_ONSET = ("rayleigh_benard_onset_15", "rayleigh_benard_onset_20", "rayleigh_benard_onset_30")
+for _k, (_case, _ref, _freq) in enumerate(zip(RB_ONSET, ("-3.365", "-1.883", "0.555"), ("18.05", "20.09", "23.24"))):
+    claim(f"rb_sph_rate_{_k + 1}", f"SPH growth rate {_ref} chi_p/H^2 ({_case})",
+          functools.partial(lambda m, c: Value(flow(c)["growth_rate"]), c=_case), agree(_ref), group="flows")
+    claim(f"rb_sph_frequency_{_k + 1}", f"SPH frequency {_freq} chi_p/H^2 ({_case})",
+          functools.partial(lambda m, c: Value(flow(c)["growth_frequency"]), c=_case), agree(_freq), group="flows")
+
+
+@functools.lru_cache(maxsize=None)
+def rb_sph_onset() -> dict:
+    """The SPH onset from the three onset cases: the zero of a straight line through the growth
+    rates against Ra, over the solver's Ra_c; and the Kelvin-Voigt shear modulus that fits them."""
+    from hybrid.flows import config, stability
+
+    figs = [flow(c) for c in RB_ONSET]
+    Ra, rates = np.array([f["Ra"] for f in figs]), np.array([f["growth_rate"] for f in figs])
+    b, a = np.polyfit(Ra, rates, 1)
+    layer = stability.Layer.from_config(config.load(EXAMPLES / f"{RB_ONSET[0]}.toml"))
+    G = stability.fit_shear_modulus(layer, Ra, figs[0]["kH_seed"], rates)
+    model = stability.solid_rates(layer, G, Ra, figs[0]["kH_seed"])
+    freq = np.array([f["growth_frequency"] for f in figs])
+    base = stability.base_state(layer)
+    P_mean = float(base.w @ base.P) / layer.H
+    return {"ratio": float(-a / b / figs[0]["Ra_c"]), "G": G, "G_over_P": G / P_mean,
+            "rate_misfit": float(np.max(np.abs(model[:, 0] - rates))),
+            "frequency_misfit": float(np.max(np.abs(model[:, 1] / freq - 1)))}
+
+
+claim("rb_sph_onset", "SPH onset (zero of a line through its rates) at 2.8 Ra_c",
+      lambda m: Value(rb_sph_onset()["ratio"]), agree("2.8"), group="flows")
+claim("rb_sph_shear_modulus", "the SPH rates are those of a Kelvin-Voigt layer with G = 7.0e-4",
+      lambda m: Value(rb_sph_onset()["G"] * 1e4), agree("7.0"), group="flows")
+claim("rb_sph_shear_modulus_over_P", "G = 8e-4 of the pressure", lambda m: Value(rb_sph_onset()["G_over_P"] * 1e4),
+      agree("8"), group="flows")
+claim("rb_sph_kelvin_voigt_rates", "which reproduces the SPH rates to 0.3 chi_p/H^2",
+      lambda m: Value(rb_sph_onset()["rate_misfit"]), Within(hi=0.3), group="flows")
+claim("rb_sph_kelvin_voigt_frequencies", "and its frequencies to 17 %",
+      lambda m: Value(rb_sph_onset()["frequency_misfit"] * 100), Within(hi=17.0), group="flows")
 
 
 # --------------------------------------------------------------------------- coupling

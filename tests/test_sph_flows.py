@@ -1,6 +1,7 @@
 """The paper's SPH test flows at reduced size: heat conduction, Couette flow, Rayleigh-Benard set-up,
 continuum references, config errors through the CLI, checkpoint/resume and blow-up handling."""
 
+import json
 import re
 
 import h5py
@@ -39,11 +40,12 @@ snapshot_every = 500
 COUETTE = """\
 case = "couette"
 [kernel]
-name = "lucy"
+name = "{kernel}"
 dr = 2.5
 [channel]
 width = 3.0
 spacing = 1.0
+walls = "{walls}"
 [walls.bottom]
 y = 0.0
 kT = 1.0
@@ -58,6 +60,7 @@ rho = 1.0
 kT = 1.0
 eta = {eta}
 kappa = {eta}
+background_pressure = {Pb}
 [run]
 dt = {dt}
 steps = {steps}
@@ -66,6 +69,18 @@ snapshot_every = {every}
 times = {times}
 window = {window}
 """
+
+
+def _couette(H, Re, fractions, end, kernel="lucy", walls="extrapolated", Pb='"auto"', window=0.0):
+    """A Couette case at Re = 2 u H/nu (u = 0.3), start-up profiles at t nu/H^2 = ``fractions``,
+    ``end`` diffusion times H^2/nu long, dt near the stable estimate."""
+    nu = 2 * 0.3 * H / Re
+    tau = H * H / nu
+    dt = min(0.45, 0.35 / nu)  # sound (0.47 at dr = 2.5) or the pair viscosity (0.36/nu)
+    steps = int(round(end * tau / dt))
+    times = [round(f * tau / dt) * dt for f in fractions]
+    return COUETTE.format(kernel=kernel, walls=walls, H=float(H), eta=nu, Pb=Pb, dt=dt, steps=steps,
+                          every=steps, times=[round(t, 9) for t in times], window=window * tau)
 
 
 def _write(tmp_path, text, name="case.toml"):
@@ -121,9 +136,14 @@ def test_viscous_heating_parabola_and_ideal_gas_thermodynamics():
 # -- the flows ------------------------------------------------------------------------------------
 
 def test_heat_conduction_reaches_the_linear_profile(tmp_path):
-    run = _run(tmp_path, HEAT)
+    """Walls at 1.02 / 0.98: the interior within 0.5 % of dT of the linear profile between the wall
+    surfaces, the fitted line meeting the wall temperatures within 0.1 spacing of them.  The small dT keeps the rows' thermal stretch at
+    +-2 %: the conduction sum of Lucy's function at 2.5 spacings changes by 8 % per 20 % stretch, a
+    bow of 0.8 % of dT at 1.1 / 0.9 (README)."""
+    run = _run(tmp_path, HEAT.replace("kT = 1.1", "kT = 1.02").replace("kT = 0.9", "kT = 0.98"))
     fig = validation.validate(run)
-    assert fig["dev_T"] < 2.0  # interior (one dr from each wall), % of the temperature difference
+    assert fig["dev_T"] < 0.5  # interior (one dr from each wall), % of the temperature difference
+    assert np.abs(fig["delta"]).max() < 0.1
     assert fig["vmax"] < 1e-4 and fig["last_change_T"] < 0.05  # at rest and steady
     from hybrid.flows import plots
 
@@ -131,33 +151,41 @@ def test_heat_conduction_reaches_the_linear_profile(tmp_path):
     assert png.stat().st_size > 10_000
 
 
-def test_couette_steady_profile_and_viscous_heating(tmp_path):
-    """eta = kappa = 50: steady after 0.6 H^2/nu; velocity linear within 2 % of u, the temperature
-    on the parabola within 5 % of its rise (interior, one dr from the walls)."""
-    run = _run(tmp_path, COUETTE.format(H=64.0, eta=50.0, dt=0.0074, steps=6700, every=2000, times="[]",
-                                        window=14.0))
+@pytest.mark.parametrize("kernel", ["lucy", "monaghan"])
+def test_couette_startup_follows_the_series_with_the_walls_on_their_surfaces(tmp_path, kernel):
+    """Re = 50, H = 32: every row beyond dr from the walls within 1 % of u of the series solution
+    (walls at y = 0 and H, no fitted offset) at t nu/H^2 = 0.02, 0.05, 0.1, with the background
+    pressure that removes the lattice's shear stiffness.  Without it the lattice's elastic shear
+    wave runs ahead of the diffusion, and the paper's fixed wall values act about half a
+    spacing behind the surface: the same case is then several % of u off."""
+    run = _run(tmp_path, _couette(32, 50, [0.02, 0.05, 0.1], 0.1, kernel))
     fig = validation.validate(run)
-    assert fig["dev_u"] < 2.0 and fig["linearity_u"] < 0.5
+    assert [round(s["t_nu_H2"], 3) for s in fig["startup"]] == [0.02, 0.05, 0.1]
+    for s in fig["startup"]:
+        assert s["dev"] < 1.0, s
+    shown = json.loads(json.dumps(validation.json_figures("couette", fig)))  # what `hybrid run --json` prints
+    assert set(shown) == {"startup", "steady", "heating", "wall_offset"}
+    assert [s["dev"] for s in shown["startup"]] == [s["dev"] for s in fig["startup"]]
+    for name, kw, low in (("stiff", dict(Pb=0.0), 3.0), ("fixed", dict(walls="fixed"), 2.0)):
+        fig = validation.validate(_run(tmp_path, _couette(32, 50, [0.05], 0.05, kernel, **kw), f"{name}.toml"))
+        assert fig["startup"][0]["dev"] > low, (kw, fig["startup"][0])
+
+
+def test_couette_steady_profile_and_viscous_heating(tmp_path):
+    """Re = 50, H = 32, 0.7 H^2/nu: the velocity linear between the wall surfaces within 0.5 % of u,
+    the interior's line meeting the wall speeds within 0.1 spacing of the surfaces, the temperature on
+    the viscous-heating parabola within 5 % of its rise (interior, one dr from the walls)."""
+    run = _run(tmp_path, _couette(32, 50, [], 0.7, window=0.07))
+    fig = validation.validate(run)
+    assert fig["dev_u"] < 0.5 and fig["linearity_u"] < 0.5
+    assert np.abs(fig["delta"]).max() < 0.1
     assert fig["dev_heating"] < 5.0
     assert fig["rise_sph"] == pytest.approx(fig["rise"], rel=0.05)
 
 
-def test_couette_startup_follows_the_series_solution(tmp_path):
-    """H = 128: within 2 % of u at t nu/H^2 = 0.02, 0.05 and 0.1 (the MFZ series, two moving walls)."""
-    H, eta, dt = 128.0, 100.0, 0.0037
-    tau = H * H * 1.0 / eta
-    times = [0.02 * tau, 0.05 * tau, 0.1 * tau]
-    steps = int(round(times[-1] / dt))
-    run = _run(tmp_path, COUETTE.format(H=H, eta=eta, dt=dt, steps=steps, every=steps,
-                                        times=[round(t, 6) for t in times], window=0.0))
-    fig = validation.validate(run)
-    assert [round(s["t_nu_H2"], 3) for s in fig["startup"]] == [0.02, 0.05, 0.1]
-    for s in fig["startup"]:
-        assert s["dev"] < 2.0, s
-
-
 def test_rayleigh_benard_starts_in_hydrostatic_balance(tmp_path):
-    """The conduction state: rows balanced so that every fluid acceleration vanishes, T linear."""
+    """The conduction state: rows balanced so that every fluid acceleration vanishes, T that of
+    the linear-stability solver's conduction state of constant chi (tests/test_rb_stability.py)."""
     text = HEAT.replace('"heat_conduction"', '"rayleigh_benard"').replace('name = "lucy"', 'name = "cusp"')
     text = text.replace("kT = 1.0\neta = 0.5\nkappa = 0.5", "g = 0.01\nnu = 0.05\nchi = 0.05")
     text = text.replace("width = 3.0", "width = 6.0").replace("y = 32.0", "y = 12.0")
@@ -168,7 +196,9 @@ def test_rayleigh_benard_starts_in_hydrostatic_balance(tmp_path):
     fl = flow.state.fluid
     assert np.abs(f.accel[fl]).max() < 1e-12
     y = flow.y(flow.state.x)[fl]
-    np.testing.assert_allclose(f.kT[fl], analytic.conduction_profile(y, 12.0, 1.1, 0.9), rtol=1e-12)
+    from hybrid.flows.stability import Layer, base_state
+
+    np.testing.assert_allclose(f.kT[fl], base_state(Layer.from_config(flow.cfg)).temperature(y), rtol=1e-12)
     assert f.rho[fl][np.argmax(y)] > f.rho[fl][np.argmin(y)]  # cold and compressed at the top
     ref = flow.reference
     assert ref["Ra"] == pytest.approx(0.01 * 1.0 * 0.2 * 12 ** 3 / (0.05 * 0.05 / 2), rel=1e-6)
@@ -191,6 +221,15 @@ def test_resume_from_a_checkpoint_reproduces_the_uninterrupted_run(tmp_path):
         np.testing.assert_array_equal(a[key], b[key])
     for key in output.SERIES:
         np.testing.assert_array_equal(whole.series[key], part.series[key])
+
+
+def test_run_json_prints_the_figures_as_one_object(tmp_path, capsys):
+    path = _write(tmp_path, SMALL, "small.toml")
+    code = main(["run", str(path), "--out", str(tmp_path / "small.h5"), "--quiet", "--no-plots", "--json"])
+    out = capsys.readouterr().out
+    fig = json.loads(out)  # stdout holds the object and nothing else
+    assert code == 0 and set(fig) == {"dev_T", "wall_offset"} and len(fig["wall_offset"]) == 2
+    assert fig["dev_T"] == pytest.approx(validation.validate(output.Run(tmp_path / "small.h5"))["dev_T"])
 
 
 def test_resume_refuses_a_changed_config(tmp_path, capsys):

@@ -4,7 +4,10 @@ All three are the channel of Figure 2: fluid between two horizontal walls, perio
 along x, each wall a block of ``wall_rows`` rows of boundary particles (default
 ``ceil(2 dr/spacing)``: every fluid particle and every wall particle within reach
 of the fluid sees a full weight-function range, so no density deficit at the
-walls; a bare wall would halve the summation density next to it).
+walls; a bare wall would halve the summation density next to it).  The wall
+particles carry the planes of the wall surfaces ``y = 0`` and ``y = H``
+(``SPHState.wall_normal``, ``wall_surface``), on which ``[channel] walls =
+"extrapolated"`` puts the wall velocity and temperature (:mod:`sph.boundaries`).
 
 * ``heat_conduction``: walls at rest at ``T_bottom`` and ``T_top``;
 * ``couette``: walls moving along x at ``u_bottom`` and ``u_top``;
@@ -38,7 +41,9 @@ row, ``y_engine = y + y0``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from scipy.optimize import brentq
@@ -72,12 +77,28 @@ class Flow:
 
 def temperature_profile(cfg: FlowConfig, y: np.ndarray) -> np.ndarray:
     """Initial temperature at heights ``y``: walls at their own temperature, the fluid at
-    ``[fluid] kT`` or on the linear conduction profile."""
+    ``[fluid] kT`` or on the conduction profile: linear, except for rayleigh_benard, whose
+    profile is the steady hydrostatic conduction state of its transport law
+    (:func:`hybrid.flows.stability.base_state`; with constant ``chi`` the conductivity
+    follows the density and the profile is nearly geometric)."""
     y = np.asarray(y, dtype=np.float64)
     H = cfg.height
-    inside = (cfg.fluid.kT if cfg.fluid.kT is not None
-              else analytic.conduction_profile(np.clip(y, 0, H), H, cfg.bottom.kT, cfg.top.kT))
+    if cfg.fluid.kT is not None:
+        inside = cfg.fluid.kT
+    elif cfg.case == "rayleigh_benard":
+        inside = _conduction_state(cfg).temperature(np.clip(y, 0, H))
+    else:
+        inside = analytic.conduction_profile(np.clip(y, 0, H), H, cfg.bottom.kT, cfg.top.kT)
     return np.where(y < 0, cfg.bottom.kT, np.where(y > H, cfg.top.kT, inside))
+
+
+@functools.lru_cache(maxsize=8)
+def _conduction_state(cfg: FlowConfig):
+    """The linear-stability solver's conduction state of a rayleigh_benard case (cached: every
+    row placement asks for it)."""
+    from .stability import Layer, base_state
+
+    return base_state(Layer.from_config(cfg))
 
 
 def _pressure(eos, rho, kT, wall):
@@ -204,7 +225,7 @@ def balance_rows(cfg: FlowConfig, eos, params, m: float, fluid_y: np.ndarray, bo
     gap_b = bottom_y[-2] - bottom_y[-1] if nb > 1 else s
     gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
     y0 = 0.5 * gap_b - bottom_y[-1]
-    box = Box([ncol * s, top_y[-1] + 0.5 * gap_t + y0], periodic=[True, False])
+    box = Box([ncol * cfg.channel.spacing, top_y[-1] + 0.5 * gap_t + y0], periodic=[True, False])
     walls_y = np.concatenate([bottom_y, top_y])
     kind = np.repeat([0, 1, 2], [ny, nb, top_y.size])
     kT_wall = np.repeat(np.where(kind == 1, cfg.bottom.kT, np.where(kind == 2, cfg.top.kT, np.nan)), ncol)
@@ -271,8 +292,11 @@ def build(cfg: FlowConfig) -> Flow:
         rho_top = hydrostatic_profile(cfg, eos, np.linspace(0.0, cfg.height, 401))[-1:]
         Pb = float(_pressure(eos, rho_top, np.array([float(temperature_profile(cfg, cfg.height))]),
                              np.array([False]))[0]) - 0.5 * cfg.fluid.rho * cfg.fluid.g * cfg.height
-    params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
-                       viscosity=cfg.fluid.viscosity, background_pressure=Pb)
+    try:
+        params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
+                           viscosity=cfg.fluid.viscosity, background_pressure=Pb, walls=cfg.channel.walls)
+    except ValueError as exc:
+        raise ValueError(f"{Path(cfg.source).name}: [channel] {exc.args[0]}") from None
     fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
     rows_y = np.concatenate([fluid_y, bottom_y, top_y])
     kind = np.repeat([0, 1, 2], [fluid_y.size, bottom_y.size, top_y.size])
@@ -294,7 +318,10 @@ def build(cfg: FlowConfig) -> Flow:
     kT0 = temperature_profile(cfg, x[:, 1])
     e = np.asarray(eos.energy(np.full(x.shape[0], cfg.fluid.rho), kT0), dtype=np.float64)
     x_engine = x + [0.0, y0]
-    state = SPHState(x_engine, v, e, m, box, boundary, kT_wall)
+    normal = np.zeros_like(x)  # the wall surfaces y = 0 and y = H (engine y0 and y0 + H)
+    normal[kind == 1, 1], normal[kind == 2, 1] = 1.0, -1.0
+    surface = np.where(kind == 1, y0, np.where(kind == 2, -(y0 + cfg.height), 0.0))
+    state = SPHState(x_engine, v, e, m, box, boundary, kT_wall, wall_normal=normal, wall_surface=surface)
     rho = SPHSystem(state, params).fields(state.pack()).rho
     state.e[fl] = analytic.fluid_energy(eos, rho[fl], kT0[fl])
     flow = Flow(cfg=cfg, state=state, params=params, y0=y0)
@@ -332,4 +359,7 @@ def reference_numbers(cfg: FlowConfig, eos) -> dict:
                     "Pr": nu / chi_p, "gH_over_c2": f.g * H / th.c ** 2,
                     "free_fall_mach": float(np.sqrt(f.g * th.alpha * dT * H)) / th.c,
                     "diffusion_time": H * H / chi_p, "modes": modes})
+        from .stability import reference
+
+        ref.update(reference(cfg))
     return ref

@@ -171,6 +171,21 @@ def collective(fn):
     return call
 
 
+class RootOnly:
+    """A value of rank 0 alone (a hook, a closure) among a collective call's arguments.
+
+    Rank 0 reads it as ``value``; sent to the workers it arrives as ``RootOnly(None)``, so
+    that what cannot or need not cross the wire (a checkpoint's save) stays on rank 0 while
+    every rank still sees that there is one.
+    """
+
+    def __init__(self, value):
+        self.value = value
+
+    def __reduce__(self):
+        return (RootOnly, (None,))
+
+
 def collective_method(fn):
     """Mark a method of a :class:`CollectiveObject` as collective (see the module docstring)."""
 
