@@ -16,13 +16,14 @@ above the outer wall.  The SPH interior, the fluid rows ``[y_I, y_top - dr]``.  
 
 from __future__ import annotations
 
+from contextlib import closing
 from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from .analysis import block_fits, couette_series, mean_err
 from .channel import ChannelParams, CoupledChannel, _check_fields, _count, _real
-from .md_zone import OuterWall
+from .md_zone import MDZone, OuterWall
 
 
 def _check_demo(demo, checks) -> None:
@@ -166,22 +167,26 @@ class HeatDemo(_WarmupBlocks):
 
 
 def run_heat(demo: HeatDemo, boundary_force, progress: bool = False, checkpoint=None,
-             resume: dict | None = None) -> dict:
+             resume: dict | None = None, md_zone=MDZone) -> dict:
     """Run :class:`HeatDemo`; fluxes, profiles, conductivities, temperature jumps (module doc).
 
     ``checkpoint`` (a :class:`hybrid.core.checkpoint.Checkpoint`, optional) is offered the whole
     state after every coupling step; ``resume``, a state it saved, continues that run.
+    ``md_zone``: the MD engine (:class:`coupling.channel.CoupledChannel`).
     """
     p = demo.channel
     if resume is None:
-        ch, blocks = CoupledChannel(p, boundary_force), []
+        ch, blocks = CoupledChannel(p, boundary_force, md_zone=md_zone), []
     else:
-        ch, blocks = CoupledChannel.restored(p, boundary_force, resume["channel"]), resume["blocks"]
+        ch = CoupledChannel.restored(p, boundary_force, resume["channel"], md_zone=md_zone)
+        blocks = resume["blocks"]
     warmup = int(round(demo.warmup / p.h))
     hook = _Saver(checkpoint, lambda: {"channel": ch.get_state(), "blocks": blocks}, lambda: ch.steps)
-    with _progress(demo.steps, "coupled heat", progress, ch.steps) as bar:
-        _run_to(ch, warmup, bar, hook)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=hook, done=blocks, begin=warmup)
+    with closing(ch):
+        with _progress(demo.steps, "coupled heat", progress, ch.steps) as bar:
+            _run_to(ch, warmup, bar, hook)
+            res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=hook, done=blocks, begin=warmup)
+        balance = ch.balance()
     md, sph, flux = res["md"], res["sph"], res["flux"]
     mfit, sfit = _fit_ranges(p, md["y"], sph["y"], boundary_force.d_max)
     tm = block_fits(md["y"][mfit], md["kT"][:, mfit], p.y_interface)
@@ -229,7 +234,7 @@ def run_heat(demo: HeatDemo, boundary_force, progress: bool = False, checkpoint=
     return {"kind": "heat", "demo": demo.todict(), "values": values, "summary": lines,
             "md": _profile_summary(md), "sph": _profile_summary(sph),
             "flux_blocks": flux, "analytic": {"slope": -Q / kappa_gk, "offset": offset},
-            "ledger": ch.ledger, "balance": ch.balance(), "geometry": _geometry(ch)}
+            "ledger": ch.ledger, "balance": balance, "geometry": _geometry(ch)}
 
 
 def _coefficient(ch: CoupledChannel, which: int) -> float:
@@ -315,16 +320,17 @@ def _startup_series(demo: CouetteDemo, windows: list) -> dict:
 
 
 def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, checkpoint=None,
-                resume: dict | None = None) -> dict:
+                resume: dict | None = None, md_zone=MDZone) -> dict:
     """Run :class:`CouetteDemo`; start-up RMS error against the series and steady-state stresses.
 
     The start-ups run one after the other, run ``k`` from rest with seed ``seed + k``, its
     velocity profiles averaged over each sampling window; the first run's channel then goes
     on to the steady state.  ``checkpoint`` and ``resume`` as for :func:`run_heat`; the state
     holds the start-up in progress, the first run's channel and what is measured so far.
+    ``md_zone``: the MD engine (:class:`coupling.channel.CoupledChannel`).
     """
     p = demo.channel
-    eta = _coefficient(CoupledChannel(p, boundary_force, thermalize=0), 0)
+    eta = _coefficient(CoupledChannel(p, boundary_force, thermalize=0), 0)  # the SPH law only
     nu = eta / p.rho
     window = int(round(demo.sample_time / p.h))
     nwin = int(round(demo.startup_time / demo.sample_time))
@@ -335,13 +341,14 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, check
         return replace(p, seed=p.seed + k % demo.runs)
 
     if resume is None:
-        st = {"run": 0, "current": CoupledChannel(params_of(0), boundary_force), "first": None,
+        st = {"run": 0, "current": CoupledChannel(params_of(0), boundary_force, md_zone=md_zone), "first": None,
               "windows": [], "starts": [], "blocks": []}
     else:
         st = dict(resume)
-        st["current"] = CoupledChannel.restored(params_of(st["run"]), boundary_force, resume["current"])
+        st["current"] = CoupledChannel.restored(params_of(st["run"]), boundary_force, resume["current"],
+                                                md_zone=md_zone)
         if resume["first"] is not None:
-            st["first"] = CoupledChannel.restored(params_of(0), boundary_force, resume["first"])
+            st["first"] = CoupledChannel.restored(params_of(0), boundary_force, resume["first"], md_zone=md_zone)
 
     def state() -> dict:
         cur, first = st["current"], st["first"]
@@ -358,14 +365,17 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, check
             st["starts"].append(_startup_series(demo, st["windows"]))
             if st["run"] == 0:
                 st["first"] = st["current"]
+            else:
+                st["current"].close()
             st["run"] += 1
             st["windows"] = []
             st["current"] = (st["first"] if st["run"] == demo.runs
-                             else CoupledChannel(params_of(st["run"]), boundary_force))
-        ch = st["current"]
-        _run_to(ch, settled, bar, hook)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=hook, done=st["blocks"],
-                         begin=settled)
+                             else CoupledChannel(params_of(st["run"]), boundary_force, md_zone=md_zone))
+        with closing(st["current"]) as ch:
+            _run_to(ch, settled, bar, hook)
+            res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=hook, done=st["blocks"],
+                             begin=settled)
+            balance = ch.balance()
     starts = st["starts"]
     md, sph, flux = res["md"], res["sph"], res["flux"]
     # start-up against the series: MD slabs below the buffer and SPH rows
@@ -426,7 +436,7 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, check
             "md": _profile_summary(md), "sph": _profile_summary(sph), "flux_blocks": flux,
             "startup": {"t": s0["t"], "y": y, "runs": runs, "exact": exact, "nu": nu},
             "analytic": {"H": p.y_top, "u0": 0.0, "u1": demo.u_top},
-            "ledger": ch.ledger, "balance": ch.balance(), "geometry": _geometry(ch)}
+            "ledger": ch.ledger, "balance": balance, "geometry": _geometry(ch)}
 
 
 # ---------------------------------------------------------------------------------------
@@ -453,17 +463,20 @@ class EquilibriumDemo(_WarmupBlocks):
 
 
 
-def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = False, callback=None) -> dict:
+def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = False, callback=None,
+                    md_zone=MDZone) -> dict:
     """Run :class:`EquilibriumDemo`; mean density and temperature of MD interior, band and SPH.
 
     ``callback(ch)`` (optional) runs after every coupling step of the averaging blocks
-    (``examples/coupled_equilibrium.py`` records the ghost noise with it).
+    (``examples/coupled_equilibrium.py`` records the ghost noise with it).  ``md_zone``: the
+    MD engine (:class:`coupling.channel.CoupledChannel`).
     """
     p = demo.channel
-    ch = CoupledChannel(p, boundary_force)
-    with _progress(demo.steps, "coupled equilibrium", progress) as bar:
-        ch.run(int(round(demo.warmup / p.h)), bar=bar)
-        res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=callback)
+    with closing(CoupledChannel(p, boundary_force, md_zone=md_zone)) as ch:
+        with _progress(demo.steps, "coupled equilibrium", progress) as bar:
+            ch.run(int(round(demo.warmup / p.h)), bar=bar)
+            res = run_blocks(ch, demo.blocks, demo.block_time, bar, callback=callback)
+        balance = ch.balance()
     md, sph = res["md"], res["sph"]
     lo = p.band[0]
     regions = {"MD interior": (md, (md["y"] >= boundary_force.d_max + 1.0) & (md["y"] < lo)),
@@ -490,5 +503,5 @@ def run_equilibrium(demo: EquilibriumDemo, boundary_force, progress: bool = Fals
     return {"kind": "equilibrium", "demo": demo.todict(),
             "values": {"regions": values, "spread_rho": spread_rho, "spread_kT": spread_kT, "dip": dip},
             "summary": lines, "md": _profile_summary(md), "sph": _profile_summary(sph),
-            "flux_blocks": res["flux"], "ledger": ch.ledger, "balance": ch.balance(),
+            "flux_blocks": res["flux"], "ledger": ch.ledger, "balance": balance,
             "geometry": _geometry(ch)}

@@ -38,8 +38,9 @@ of the free atoms with the grips displaced affinely (scipy conjugate gradients t
 which the relaxed tip has advanced by more than a/2 (bracketed by the step below it).
 
 Engines: ``native`` (:class:`md.simulation.Simulation`) or ``lammps``
-(:func:`run_seed_lammps`: the same strip, groups, initial velocities and protocol;
-LAMMPS's own thermostat noise; no ledger).
+(:func:`run_seed_lammps`: the same strip, groups, initial velocities, protocol, bath and
+ledger, LAMMPS integrating; under ``mpirun -np K`` its atoms are spread over the ranks,
+:mod:`hybrid.lammps.parallel`).
 
 Checkpoints (``hybrid demo crack --checkpoint-every``, :func:`run_crack`): after every
 sample (and every thermalisation segment, every quasistatic strain) the state of the seeds
@@ -63,6 +64,8 @@ import json
 from dataclasses import asdict, dataclass
 
 import numpy as np
+
+from hybrid.lammps.parallel import RootOnly, bcast, collective, world
 
 POTENTIALS = ("holian-lj", "lj")
 JSON_KEYS = ("eps_init", "eps_init_err", "eps_griffith", "eps_plus", "v_tip_over_cR",
@@ -241,6 +244,19 @@ def _initial_state(p: CrackParams, strip: Strip, seed: int):
     return MDState(strip.x.copy(), v, m, strip.box), grips, rng
 
 
+def loading_simulation(p: CrackParams, strip: Strip, st, speed: float, bath_seed: int, threads: int | None = None):
+    """The native loading phase: grips at :math:`\\pm` ``speed`` along y, the bath layers at
+    ``p.kT``, the seed crack cut (``threads``: :class:`md.simulation.Simulation`'s)."""
+    from md.integrators import VelocityVerlet
+    from md.loading import Grip, Langevin
+    from md.simulation import Simulation
+
+    th = Langevin(p.kT, p.damping, strip.bath, seed=bath_seed) if p.kT > 0 else None
+    return Simulation(st, p.make_potential(), VelocityVerlet(p.dt),
+                      grips=[Grip(strip.bottom, [0.0, -speed]), Grip(strip.top, [0.0, speed])],
+                      thermostat=th, crack=strip.side, threads=threads)
+
+
 #: Steps of one thermalisation call (a boundary where the run offers its state).
 THERM_SEGMENT = 1000
 
@@ -288,14 +304,7 @@ class SeedRun:
                           crack=self.strip.side)
 
     def _load_sim(self, speed: float):
-        from md.loading import Grip, Langevin
-        from md.simulation import Simulation
-
-        p, strip = self.p, self.strip
-        th = Langevin(p.kT, p.damping, strip.bath, seed=self.bath_seed) if p.kT > 0 else None
-        return Simulation(self.st, self.pot, self.integ,
-                          grips=[Grip(strip.bottom, [0.0, -speed]), Grip(strip.top, [0.0, speed])],
-                          thermostat=th, crack=strip.side)
+        return loading_simulation(self.p, self.strip, self.st, speed, self.bath_seed)
 
     def _start_loading(self) -> None:
         """The grips start to move and the free atoms get the homogeneous velocity profile.
@@ -416,47 +425,106 @@ def _ids(mask) -> list[str]:
     return [" ".join(map(str, c)) for c in np.array_split(ids, max(1, len(ids) // 400 + 1)) if len(c)]
 
 
-def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False, resume: dict | None = None,
-                    at_boundary=None) -> dict:
-    """:func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups and protocol.
+def _by_id(mask) -> np.ndarray:
+    """``mask`` indexed by LAMMPS atom id (entry 0 unused)."""
+    return np.concatenate([[False], np.asarray(mask, dtype=bool)])
 
-    ``pair_style`` exact (:func:`hybrid.lammps.md.build_lammps`), ``neigh_modify exclude
-    group lower upper`` for the seed crack, ``fix nve`` + ``fix setforce 0 0 0`` with
-    ``velocity ... set`` on the grips, ``fix langevin`` on the bath (``tally yes``).  The
-    same initial velocities and ramp as the native run; the thermostat noise is LAMMPS's.
-    The ledger is not booked here (``work`` is the grip power sampled, ``delta_int`` NaN).
 
-    ``at_boundary`` is offered the state after every sample during loading (positions and
-    velocities gathered from LAMMPS, the protocol's numbers and the rows so far);
-    ``resume`` rebuilds the LAMMPS instance from it and goes on loading.  That
-    continuation is statistical, not exact: the bath's noise restarts from a new seed
-    (LAMMPS's ``fix langevin`` generator state is not restored) and LAMMPS's force sums
-    follow its own atom order.
+def _set_velocities(lmp, v: np.ndarray) -> None:
+    """Every atom's velocity (n, 2) in our order (``scatter_atoms``: each rank keeps its own)."""
+    v3 = np.zeros((len(v), 3))
+    v3[:, :2] = v
+    lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+
+
+def lammps_strip(p: CrackParams, strip: Strip, st, rng: np.random.Generator):
+    """LAMMPS holding the strip ``st``: groups, the seed crack excluded, ``fix nve`` on the free
+    atoms and the native bath on all of them (thermalisation; :class:`hybrid.lammps.hook.GripBathHook`).
+
+    Returns ``(lmp, hook)``; the caller closes ``lmp``.
     """
-    from hybrid.lammps.md import _gather, build_lammps
+    from hybrid.lammps.hook import GripBathHook
+    from hybrid.lammps.md import RUN_STYLE, build_lammps
 
-    pot = p.make_potential()
-    st, grips, rng = _initial_state(p, strip, seed)
-    seeds = rng.integers(1, 900_000_000, size=2)  # Marsaglia: 0 < seed < 900000000
-    if resume is not None:
-        st.x, st.v = np.array(resume["x"], dtype=float), np.array(resume["v"], dtype=float)
-    n = st.n
-    free = ~grips
-    chunk = max(1, int(round(p.sample_time / p.dt)))
-    lmp = build_lammps(st, pot, "exact", dt=p.dt)
+    grips = strip.bottom | strip.top
+    lmp = build_lammps(st, p.make_potential(), RUN_STYLE, dt=p.dt)
     try:
-        for name, mask in (("bottom", strip.bottom), ("top", strip.top), ("bath", strip.bath),
+        for name, mask in (("bottom", strip.bottom), ("top", strip.top),
                            ("lower", strip.side < 0), ("upper", strip.side > 0)):
             for ids in _ids(mask):
                 lmp.command(f"group {name} id {ids}")
         lmp.commands_list(["group grips union bottom top", "group free subtract all grips",
                            "neigh_modify exclude group lower upper", "fix nve free nve"])
-        v3 = np.zeros((n, 3))
+        hook = GripBathHook(lmp, 2, _by_id(grips), _by_id(~grips), p.kT, p.damping, rng)
+    except Exception:
+        lmp.close()
+        raise
+    return lmp, hook
+
+
+def lammps_loading(lmp, hook, strip: Strip) -> None:
+    """Switch :func:`lammps_strip`'s instance to the loading phase: every atom integrated, the
+    grips held on their set velocities (``fix setforce``, after the hook's fix so that the
+    hook books their power first), the bath on its layers; then ``run 0`` (the forces)."""
+    hook.bath = _by_id(strip.bath)
+    lmp.commands_list(["unfix nve", "fix nve all nve", "fix holdtop top setforce 0 0 0",
+                       "fix holdbot bottom setforce 0 0 0", "unfix 2d", "fix 2d all enforce2d",
+                       "thermo_style custom step pe c_ke f_holdtop[2] f_holdbot[2]", "run 0 post no"])
+
+
+def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = False, resume: dict | None = None,
+                    at_boundary=None) -> dict | None:
+    r""":func:`run_seed` in LAMMPS (``--engine lammps``): the same strip, groups, protocol and ledger.
+
+    ``pair_style table`` (:data:`hybrid.lammps.md.RUN_STYLE`), ``neigh_modify exclude
+    group lower upper`` for the seed crack, ``fix nve`` + ``fix setforce 0 0 0`` with the
+    velocities set on the grips.  The Langevin bath and the grips' work are the native
+    ones, applied inside LAMMPS's steps by :class:`hybrid.lammps.hook.GripBathHook` on
+    each rank's own atoms, so the ledger :math:`W = \Delta K + \Delta U + Q + \delta_{int}`
+    is booked as in :func:`run_seed`; the bath's random numbers are each rank's own.
+
+    Collective (:mod:`hybrid.lammps.parallel`): under ``mpirun -np K`` every rank runs it
+    with LAMMPS spread over the ranks; the crack tip is found on rank 0 (which alone gets
+    the result; the others return None) and broadcast, so all ranks stop together.
+
+    ``at_boundary`` (rank 0's, :data:`hybrid.core.resumable.Boundary`) is offered the state
+    after every sample during loading (positions and velocities gathered from LAMMPS, the
+    protocol's numbers, the energies where the ledger starts and the rows so far);
+    ``resume`` rebuilds the LAMMPS instance from it and goes on loading, the ledger's work
+    and heat carried on.  That continuation is statistical, not exact: the bath's noise
+    restarts from new per-rank streams (seed, rank, samples done) and LAMMPS's force sums
+    follow its own atom order.  A stop signal met in rank 0's save ends every rank there.
+    """
+    return _seed_lammps(p, strip, seed, progress, resume, None if at_boundary is None else RootOnly(at_boundary))
+
+
+@collective
+def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume: dict | None,
+                 offer: RootOnly | None) -> dict | None:
+    """:func:`run_seed_lammps` on every rank (``offer``: its ``at_boundary``, rank 0's alone)."""
+    from hybrid.core.checkpoint import RunInterrupted
+    from hybrid.core.progress import progress_bar
+    from hybrid.lammps.md import _gather, total_energy
+    from hybrid.lammps.md import run as lammps_run
+
+    w = world()
+    hint = f"reduce --dt (now {p.dt:g}) or --strain-rate"
+    st, grips, rng = _initial_state(p, strip, seed)
+    free = ~grips
+    base = int(rng.integers(2 ** 31))
+    if resume is not None:
+        st.x, st.v = np.array(resume["x"], dtype=float), np.array(resume["v"], dtype=float)
+        rows = {k: [float(v) for v in resume["rows"][k]] for k in ROWS}
+        streams = [base, w.rank, len(rows["t"])]  # a new stream for the continuation
+    else:
+        streams = [base, w.rank]
+    lmp, hook = lammps_strip(p, strip, st, np.random.default_rng(streams))
+    try:
         if resume is None:
             n_therm = int(round(p.therm_time / p.dt))
             if n_therm > 0 and p.kT > 0:
-                lmp.commands_list([f"fix therm free langevin {p.kT!r} {p.kT!r} {p.damping!r} {int(seeds[0])}",
-                                   "unfix 2d", "fix 2d all enforce2d", f"run {n_therm} post no", "unfix therm"])
+                lammps_run(lmp, f"run {n_therm} post no", hint)
+                hook.check()
             x = _gather(lmp, "x", 2)
             vv = _gather(lmp, "v", 2)
             gap0 = _gap(x, strip)
@@ -465,67 +533,77 @@ def run_seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool = Fa
             vv[free, 1] += p.strain_rate * (x[free, 1] - yc)
             vv[strip.top] = (0.0, vg)
             vv[strip.bottom] = (0.0, -vg)
-            v3[:, :2] = vv
-            lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
+            _set_velocities(lmp, vv)
+            lammps_loading(lmp, hook, strip)
+            hook.work = hook.heat = 0.0  # the ledger starts with the loading (run_seed)
+            u0, k0 = total_energy(lmp)
             rows = {k: [] for k in ROWS}
-            tip0 = crack_tip(x, strip)[0]
-            t, work, held, t_hold, speed, heat0, bath_seed = 0.0, 0.0, False, None, vg, 0.0, int(seeds[1])
+            tip0 = crack_tip(x, strip)[0] if w.root else None
+            t, held, t_hold = 0.0, False, None
         else:
             x = st.x
-            gap0, yc, vg, tip0, t, work, speed = (float(resume[k]) for k in
-                                                  ("gap0", "yc", "vg", "tip0", "t", "work", "speed"))
+            lammps_loading(lmp, hook, strip)
+            gap0, yc, vg, tip0, t, u0, k0 = (float(resume[k]) for k in ("gap0", "yc", "vg", "tip0", "t", "u0", "k0"))
             held = bool(resume["held"])
             t_hold = float(resume["t_hold"]) if held else None
-            rows = {k: [float(v) for v in resume["rows"][k]] for k in ROWS}
-            heat0 = rows["heat"][-1] if rows["heat"] else 0.0
-            bath_seed = int(np.random.default_rng([int(seeds[1]), len(rows["t"])]).integers(1, 900_000_000))
-        lmp.commands_list(["unfix nve", "fix nve all nve", "fix holdtop top setforce 0 0 0",
-                           "fix holdbot bottom setforce 0 0 0"]
-                          + ([f"fix bath bath langevin {p.kT!r} {p.kT!r} {p.damping!r} {bath_seed} tally yes"]
-                             if p.kT > 0 else [])
-                          + ["unfix 2d", "fix 2d all enforce2d",
-                             "thermo_style custom step pe c_ke f_holdtop[2] f_holdbot[2]", "run 0 post no"])
+            # the books so far, on rank 0 alone (hook.totals sums the ranks)
+            hook.work, hook.heat = (rows["work"][-1], rows["heat"][-1]) if w.root and rows["t"] else (0.0, 0.0)
+        chunk = max(1, int(round(p.sample_time / p.dt)))
 
         def capture():
-            out = {"x": _gather(lmp, "x", 2), "v": _gather(lmp, "v", 2), "gap0": gap0, "yc": yc, "vg": vg,
-                   "tip0": tip0, "t": t, "work": work, "speed": speed, "held": held,
-                   "rows": {k: np.asarray(v, dtype=float) for k, v in rows.items()}}
+            out = {"x": x, "v": v_now, "gap0": gap0, "yc": yc, "vg": vg, "tip0": tip0, "t": t, "u0": u0,
+                   "k0": k0, "held": held, "rows": {k: np.asarray(v, dtype=float) for k, v in rows.items()}}
             return {**out, "t_hold": t_hold} if held else out
 
+        bar = progress_bar(int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time))), f"crack seed {seed}",
+                           "sample", progress and w.root, leave=False, initial=len(rows["t"]))
         while True:
-            lmp.command(f"run {chunk} post no")
+            lammps_run(lmp, f"run {chunk} post no", hint)
+            hook.check()
             t += chunk * p.dt
             x = _gather(lmp, "x", 2)
             ft, fb = lmp.get_thermo("f_holdtop[2]"), lmp.get_thermo("f_holdbot[2]")
-            work += -(ft - fb) * speed * chunk * p.dt
             strain = _gap(x, strip) / gap0 - 1.0
-            coord = coordination(x, strip.side)
-            tx, ty = crack_tip(x, strip, coord)
-            for k, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
-                           ("tip_x", tx), ("tip_y", ty), ("U", lmp.get_thermo("pe") * n),
-                           ("K", lmp.get_thermo("c_ke")), ("work", work),
-                           ("heat", heat0 - lmp.extract_fix("bath", 0, 0) if p.kT > 0 else 0.0)):
-                rows[k].append(val)
+            coord = coordination(x, strip.side) if w.root else None
+            tx, ty = bcast(crack_tip(x, strip, coord) if w.root else None)
+            u, k = total_energy(lmp)
+            work, heat = hook.totals()
+            for key, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
+                             ("tip_x", tx), ("tip_y", ty), ("U", u), ("K", k), ("work", work), ("heat", heat)):
+                rows[key].append(val)
+            bar.update(1)
             if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):
                 break
             if p.hold_at is not None and not held and strain >= p.hold_at:
-                held, t_hold, speed = True, t, 0.0
+                held, t_hold = True, t
                 vv = _gather(lmp, "v", 2)
-                vv[free, 1] -= p.strain_rate * (x[free, 1] - yc)
+                vv[free, 1] -= p.strain_rate * (x[free, 1] - yc)  # the ramp stops with the grips
                 vv[grips] = 0.0
-                v3[:, :2] = vv
-                lmp.scatter_atoms("v", 1, 3, np.ctypeslib.as_ctypes(v3.ravel()))
-            if at_boundary is not None:
-                at_boundary(capture, len(rows["t"]) * chunk)
+                _set_velocities(lmp, vv)
+            if offer is not None:  # every rank gathers; rank 0 decides, and a stop ends all ranks here
+                v_now = _gather(lmp, "v", 2)
+                stop = None
+                if w.root:
+                    try:
+                        offer.value(capture, len(rows["t"]) * chunk)
+                    except RunInterrupted as exc:
+                        stop = exc
+                if bcast(stop is not None):
+                    bar.close()
+                    if w.root:
+                        raise stop
+                    return None
+        bar.close()
     finally:
         lmp.close()
+    if not w.root:
+        return None
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    out["delta_int"] = np.full_like(out["t"], np.nan)
+    out["delta_int"] = out["work"] - (out["K"] - k0) - (out["U"] - u0) - out["heat"]
     out["tip0"] = tip0
     out["final_x"] = x
     out["final_coord"] = coord
     out.update(analyse(out, tip0, strip))
-    out["ledger_rel"] = float("nan")
     return out
 
 
@@ -570,7 +648,7 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
         out["v_tip"] = float(np.polyfit(t[sel], tip[sel], 1)[0])
     dy = np.abs(run["tip_y"] - strip.y_mid)
     running = sel[tip[sel] <= max(reach[i1] - 2 * ADVANCE, tip0 + ADVANCE)]
-    out["tip_y_dev"] = float(np.nanmax(dy[running]))
+    out["tip_y_dev"] = float(np.nanmax(dy[running])) if running.size else float("nan")  # ran through between samples
     out["left_midplane"] = bool(out["tip_y_dev"] > 2.0 * strip.a)
     out["kinked_at_stop"] = bool(np.nanmax(dy[sel]) > 2.0 * strip.a)
     out["arrest_x"] = float(reach[i1] - strip.x_left)

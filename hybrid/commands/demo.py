@@ -9,7 +9,7 @@ solution on one plot, with the band shaded.
 
 File layout ``hybrid-coupled/1``::
 
-    /                    attrs: layout, kind, provenance (hybrid.provenance), demo (JSON of
+    /                    attrs: layout, kind, engine, provenance (hybrid.provenance), demo (JSON of
                          the parameters), summary (the printed lines), balance (JSON of
                          CoupledChannel.balance: the ledger checks and its recount audit),
                          resumed_from_step (the checkpoint's step this invocation went on
@@ -25,7 +25,8 @@ File layout ``hybrid-coupled/1``::
 Checkpoints: the coupled demos keep their whole state in ``OUT.ckpt.0``/``.1`` beside
 ``--out`` (:mod:`hybrid.core.checkpoint`), every ``--checkpoint-every`` seconds and at
 SIGINT/SIGTERM; the same command continues from it to the same numbers, bit for bit at the
-same thread count.  The file is removed once the output is written.  ``crack`` does the same
+same thread count with the native engine, statistically with ``--engine lammps``
+(:meth:`hybrid.lammps.zone.LammpsZone.get_state`).  The file is removed once the output is written.  ``crack`` does the same
 at every sample of its loading runs (:func:`hybrid.crack.run_crack`): bit for bit with the
 native engine, statistically with LAMMPS.
 
@@ -42,7 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
-from hybrid.commands import add_checkpoint_options, open_checkpoint
+from hybrid.commands import add_checkpoint_options, add_engine_option, checked_engine, open_checkpoint
 
 
 def _common(p: argparse.ArgumentParser, out: str) -> None:
@@ -65,6 +66,7 @@ def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--png", default=None, help="PNG of the profiles (default: --out with .png)")
     p.add_argument("--cache", default=None, help="directory of the edge-force fit cache")
     p.add_argument("--quick", action="store_true", help="a short smoke run (numbers are not converged)")
+    add_engine_option(p)
     add_checkpoint_options(p)
 
 
@@ -107,9 +109,7 @@ def _crack_parser(dsub) -> None:
     c.add_argument("--dt", type=float, default=d.dt, help=f"time step (default {d.dt:g})")
     c.add_argument("--therm-time", type=float, default=d.therm_time,
                    help=f"Langevin thermalisation before loading (default {d.therm_time:g})")
-    c.add_argument("--engine", default=d.engine,
-                   help="native or lammps (default native); a checkpointed native run continues bit for "
-                        "bit, a LAMMPS one only statistically (its bath noise restarts from a new seed)")
+    add_engine_option(c)
     c.add_argument("--quasistatic", action="store_true",
                    help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
     c.add_argument("--qs-step", type=float, default=d.qs_step,
@@ -136,7 +136,7 @@ def crack_command(args: argparse.Namespace) -> int:
                     crack_length=args.crack_length, kT=args.kT, strain_rate=args.strain_rate,
                     hold_at=args.hold_at, hold_time=args.hold_time, max_strain=args.max_strain,
                     seeds=args.seeds, seed=args.seed, dt=args.dt, therm_time=args.therm_time,
-                    engine=args.engine, qs_step=args.qs_step)
+                    engine=checked_engine(args.engine), qs_step=args.qs_step)
     if not Path(args.out).resolve().parent.is_dir():
         raise ValueError(f"out: directory of {args.out} does not exist")
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
@@ -173,10 +173,7 @@ def crack_command(args: argparse.Namespace) -> int:
     print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
           f"kinked where it stopped: {', '.join('yes' if v else 'no' for v in s['kinked_at_stop'])} "
           f"(at x = {', '.join(f'{v:.0f}' for v in s['stop_x'])} of L = {p.length:g})")
-    if np.isfinite(s["ledger_rel"]):
-        print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
-    else:
-        print("ledger: not booked by the LAMMPS engine")
+    print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
     print(f"{s['n_atoms']} atoms, wall {time.time() - t0:.0f} s; wrote {args.out}, {png}, {xyz}")
     return 0
 
@@ -256,7 +253,18 @@ def boundary_force(rho: float, kT: float, cache: Path, quick: bool = False):
     return bf
 
 
-def _write(path: str, res: dict, bf, demo, resumed_from: int = 0) -> None:
+def _md_zone(args):
+    """The MD zone's engine of ``--engine``: the native zone or LAMMPS's (hybrid.lammps.zone)."""
+    if checked_engine(args.engine) == "lammps":
+        from hybrid.lammps.zone import LammpsZone
+
+        return LammpsZone
+    from coupling.md_zone import MDZone
+
+    return MDZone
+
+
+def _write(path: str, res: dict, bf, demo, engine: str, resumed_from: int = 0) -> None:
     import h5py
 
     from hybrid.provenance import provenance
@@ -264,6 +272,7 @@ def _write(path: str, res: dict, bf, demo, resumed_from: int = 0) -> None:
     with h5py.File(path, "w") as f:
         f.attrs["layout"] = "hybrid-coupled/1"
         f.attrs["kind"] = res["kind"]
+        f.attrs["engine"] = engine
         for k, v in provenance().items():
             f.attrs[k] = v
         f.attrs["demo"] = json.dumps(demo.todict(), default=float)
@@ -395,8 +404,8 @@ def _report(res: dict, out: str, png: str) -> None:
     print(f"wrote {out} and {png}")
 
 
-def _run_params(demo, bf) -> dict:
-    """What a checkpoint of a coupled demo must agree on: the demo, the edge force, the threads."""
+def _run_params(demo, bf, engine: str) -> dict:
+    """What a checkpoint of a coupled demo must agree on: the demo, the edge force, the engine, the threads."""
     import hashlib
 
     import numba
@@ -404,17 +413,18 @@ def _run_params(demo, bf) -> dict:
     from hybrid import __version__
 
     return {"demo": demo.todict(), "edge_force_sha256": hashlib.sha256(bf.F.tobytes()).hexdigest(),
-            "threads": numba.get_num_threads(), "version": __version__}
+            "engine": engine, "threads": numba.get_num_threads(), "version": __version__}
 
 
-def _run_demo(args, kind: str, run, demo, bf, plot) -> int:
-    """Run ``run(demo, bf)`` under the checkpoint of ``--out``, then write, plot and report."""
-    ckpt, state = open_checkpoint(args, args.out, kind, _run_params(demo, bf))
+def _run_demo(args, kind: str, run, demo, bf, plot, md_zone) -> int:
+    """Run ``run(demo, bf)`` with the MD engine ``md_zone`` under the checkpoint of ``--out``,
+    then write, plot and report."""
+    ckpt, state = open_checkpoint(args, args.out, kind, _run_params(demo, bf, args.engine))
     resumed_from = 0 if state is None else ckpt.step
     with ckpt.guard():
-        res = run(demo, bf, progress=True, checkpoint=ckpt, resume=state)
+        res = run(demo, bf, progress=True, checkpoint=ckpt, resume=state, md_zone=md_zone)
     png = args.png or str(Path(args.out).with_suffix(".png"))
-    _write(args.out, res, bf, demo, resumed_from)
+    _write(args.out, res, bf, demo, args.engine, resumed_from)
     plot(res, png)
     ckpt.discard()
     _report(res, args.out, png)
@@ -425,22 +435,24 @@ def heat_command(args: argparse.Namespace) -> int:
     from coupling.experiments import HeatDemo, run_heat
 
     ch = _channel(args)
+    md_zone = _md_zone(args)
     kw = {"blocks": args.blocks or (4 if args.quick else 20), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
     if args.quick:
         kw["warmup"] = 5.0
     demo = HeatDemo(kT_hot=args.hot, kT_cold=args.cold, channel=ch, **kw)
     bf = boundary_force(ch.rho, demo.channel.kT, _cache_dir(args), args.quick)
-    return _run_demo(args, "coupled-heat", run_heat, demo, bf, _plot_heat)
+    return _run_demo(args, "coupled-heat", run_heat, demo, bf, _plot_heat, md_zone)
 
 
 def couette_command(args: argparse.Namespace) -> int:
     from coupling.experiments import CouetteDemo, run_couette
 
     ch = _channel(args)
+    md_zone = _md_zone(args)
     kw = {"blocks": args.blocks or (4 if args.quick else 16), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
     if args.quick:
         kw.update(settle=5.0, sample_time=2.0)
     demo = CouetteDemo(u_top=args.u_top, runs=args.runs, startup_time=args.startup_time if not args.quick
                        else min(args.startup_time, 10.0), channel=ch, **kw)
     bf = boundary_force(ch.rho, ch.kT, _cache_dir(args), args.quick)
-    return _run_demo(args, "coupled-couette", run_couette, demo, bf, _plot_couette)
+    return _run_demo(args, "coupled-couette", run_couette, demo, bf, _plot_couette, md_zone)
