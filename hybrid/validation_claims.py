@@ -599,5 +599,54 @@ claim("sph_solid_conservation", "SPH solid: momentum to round-off, energy error 
 claim("sph_solid_tension", "SPH solid: 5% tension with artificial stress: no clumping, rows within 0.43%",
       tested="tests/test_sph_solid.py::test_uniaxial_tension_is_stable_and_uniform_with_the_artificial_stress",
       group="sph")
-claim("sph_solid_plate", "SPH solid: 80 x 4 plate 0.26-0.33% below the thin-plate frequency",
-      tested="tests/test_sph_solid.py::test_clamped_plate_rings_at_the_thin_plate_frequency", group="sph")
+claim("sph_solid_plate", "SPH solid: 60 x 6 plate (L/H = 10), extrapolated clamp: 1.9% below thin-plate theory",
+      tested="tests/test_sph_solid_plate.py::test_clamped_plate_rings_within_three_percent_of_thin_plate_theory_at_l_over_h_10",
+      group="sph")
+claim("sph_plate_continuum", "clamped plate L/H = 10: plane-elastic 0.9935, Timoshenko 0.9921 of thin-plate theory",
+      tested="tests/test_sph_solid_plate.py::test_plane_elastic_and_timoshenko_plates_agree_and_approach_thin_plate_theory",
+      group="sph")
+claim("sph_clamp_linear", "extrapolated clamp: a field linear in the distance from the face continued exactly",
+      tested="tests/test_sph_solid_plate.py::test_extrapolated_clamp_continues_a_field_linear_in_the_distance_from_the_face",
+      group="sph")
+claim("sph_solid_angular_momentum", "SPH solid, corrected gradients: torque 1e-17, L error at RK4's order; "
+      "plain: L drifts 3%", tested="tests/test_sph_solid.py::test_corrected_gradients_conserve_angular_momentum",
+      group="sph")
+claim("sph_solid_corrected_linear", "corrected gradient exact for linear fields at every particle (1e-12)",
+      tested="tests/test_sph_solid.py::test_corrected_gradient_is_exact_for_a_linear_velocity_field_at_every_particle",
+      group="sph")
+
+#: README table of the clamped plate at L/H = 10 (examples/cantilever_convergence.py): (H, clamp, corrected) -> figure.
+PLATE_TABLE = {(4, "held", False): "0.9317", (6, "held", False): "0.9521", (8, "held", False): "0.9641",
+               (12, "held", False): "0.9756", (4, "extrapolated", False): "0.9703",
+               (6, "extrapolated", False): "0.9810", (8, "extrapolated", False): "0.9853",
+               (12, "extrapolated", False): "0.9865", (4, "extrapolated", True): "0.7935",
+               (6, "extrapolated", True): "0.8943", (8, "extrapolated", True): "0.9328",
+               (12, "extrapolated", True): "0.9601"}
+#: The 80 x 8 plate at larger tip speeds (over c_l).
+PLATE_AMPLITUDE = {(8, 1e-3): "0.9053", (8, 3e-3): "0.8223"}
+#: The 4-across plate at L/H = 20 and 30 over thin-plate theory.
+PLATE_ASPECT = {}
+
+
+@functools.lru_cache(maxsize=None)
+def plate(mode: str, H: int, clamp: str, tip_speed: float = 1e-4, aspect: int = 10, corrected: bool = False) -> float:
+    """First frequency over thin-plate theory of ``examples/cantilever_convergence.py``'s plates (one period)."""
+    from hybrid.flows.elastic import cantilever
+
+    r = cantilever(aspect * H, H, periods=1.0, tip_speed=tip_speed, clamp=clamp, corrected=corrected)
+    return float(r["frequency"] / r["frequency_expected"])
+
+
+for (_H, _clamp, _corr), _ref in PLATE_TABLE.items():
+    claim(f"sph_plate_H{_H}_{_clamp}{'_corrected' if _corr else ''}",
+          f"plate {10 * _H} x {_H}, {_clamp} clamp{', corrected' if _corr else ''}: {_ref} of thin-plate theory "
+          f"(full mode only)", functools.partial(lambda m, H, c, k: Value(plate(m, H, c, corrected=k)), H=_H, c=_clamp,
+                                                  k=_corr), full=agree(_ref), group="sph")
+for (_H, _tip), _ref in PLATE_AMPLITUDE.items():
+    claim(f"sph_plate_H{_H}_tip{_tip:g}".replace("-", "m"), f"plate {10 * _H} x {_H} at tip speed {_tip:g} c_l: {_ref} "
+          f"(full mode only)", functools.partial(lambda m, H, t: Value(plate(m, H, "extrapolated", t)), H=_H, t=_tip),
+          full=agree(_ref), group="sph")
+for _aspect, _ref in PLATE_ASPECT.items():
+    claim(f"sph_plate_H4_aspect{_aspect}", f"plate {4 * _aspect} x 4 (L/H = {_aspect}), extrapolated clamp: {_ref} "
+          f"(full mode only)", functools.partial(lambda m, a: Value(plate(m, 4, "extrapolated", aspect=a)), a=_aspect),
+          full=agree(_ref), group="sph")

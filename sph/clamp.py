@@ -6,8 +6,8 @@ particle ``a`` in front of it sees the whole block at :math:`\mathbf u_w`, as if
 sat inside the block, and the plate is effectively longer.  The clamped plate of
 :func:`hybrid.flows.elastic.cantilever` (L/H = 10, the block's stress evolving from the
 gradient its neighbours give it) rang 6.8 % (40 x 4 spacings) and 3.6 % (80 x 8) below
-thin-plate theory, against 0.66 % for the plane-elastic continuum; most of the difference
-is this soft root.
+thin-plate theory, against 0.65 % for the plane-elastic continuum; most of the difference
+is this soft root (with the clamp below: 3.0 % and 1.5 %).
 
 :class:`Clamp` puts the face on a plane (a point and the unit normal into the solid) and
 continues the solid's velocity through it (Morris, Fox and Zhu 1997, section 3.2, the rule

@@ -13,8 +13,8 @@ which is :math:`I` inside a regular lattice but not near a free surface, a clamp
 disordered patch.  There a rigid rotation (:math:`A` antisymmetric) gets a symmetric part
 :math:`(M A^T + A M)/2 \ne 0`: a strain rate that the elastic law turns into stress.  A
 bending plate is mostly rotation (rotation over strain ~ 1/(kH)), so that spurious surface
-stress grows with the wavelength; the plate of :func:`hybrid.flows.elastic.cantilever`
-rang 7-12 % low at L/H = 10.
+stress stiffens a long plate (:mod:`hybrid.flows.elastic`: +4 % at L/H = 30, 4 particles
+across), and the plain pair sums do not conserve angular momentum.
 
 The correction :math:`\tilde\nabla_i w_{ij} = B_i\nabla_i w_{ij}`, :math:`B_i = M_i^{-1}`,
 makes the gradient exact for linear fields, :math:`\langle\nabla\mathbf v\rangle_i
@@ -36,6 +36,11 @@ is conserved to round-off as well (Bonet and Lok 1999, section 4), which the pla
 A particle whose neighbours do not span the space (none, or all on one line) has a
 singular :math:`M_i`; it keeps :math:`B_i = I` (its gradient is then the plain one), the
 one case where the correction is not applied.
+
+The price: at a free surface the corrected gradient of a field with curvature is the one at
+the centre of the particle's one-sided neighbourhood, not at the particle (first-order
+consistency), so the outer rows of a bending plate see their strain 20 % low at 4 particles
+across (the plate rings 20 % low), an error falling as :math:`(s/H)^2`.
 
 References
 ----------

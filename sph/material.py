@@ -219,8 +219,8 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
     is a tension that pulls the surface in; 'summation' for periodic bodies.
     ``corrected`` uses Bonet and Lok's corrected kernel gradients (:mod:`sph.correction`):
     angular momentum conserved to round-off and rigid rotations strain-free, but a bending
-    plate 20 % too soft at 4 particles across (its surface strain is the one at the centre of
-    the surface particles' one-sided neighbourhood), so off by default.
+    plate rings 20 % low at 4 particles across (its surface strain is the one at the centre
+    of the surface particles' one-sided neighbourhood), so off by default.
     """
     mu = _number("mu", mu, 0.0)
     eps = _number("artificial_stress", artificial_stress, 0.0, strict=False)

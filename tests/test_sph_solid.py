@@ -220,6 +220,7 @@ def test_hybrid_run_elastic_wave_prints_the_speeds_as_json(capsys):
     ('case = "elastic_wave"\n[wave]\nwavelength = 32\nfoo = 1\n', "[wave] foo: unknown key"),
     ('case = "elastic_wave"\n[wave]\nwavelength = 32\n[walls]\n', "walls: unknown key"),
     ('case = "cantilever"\n[plate]\nlength = 30\nthickness = 4\n', "[plate] length: must be >= 40"),
+    ('case = "cantilever"\n[plate]\nlength = 40\nthickness = 4\nclamp = "glued"\n', "[plate] clamp: must be one of"),
     ('case = "elastic_wave"\n[wave]\nwavelength = 32\n[law]\nalpha = -1\n', "[law] alpha: must be >= 0"),
 ])
 def test_bad_elastic_case_files_exit_2_with_one_line(tmp_path, capsys, text, line):
