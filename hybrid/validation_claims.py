@@ -625,7 +625,7 @@ PLATE_TABLE = {(4, "held", False): "0.9317", (6, "held", False): "0.9521", (8, "
 #: The 80 x 8 plate at larger tip speeds (over c_l).
 PLATE_AMPLITUDE = {(8, 1e-3): "0.9053", (8, 3e-3): "0.8223"}
 #: The 4-across plate at L/H = 20 and 30 over thin-plate theory.
-PLATE_ASPECT = {}
+PLATE_ASPECT = {20: "1.0092", 30: "1.0435"}
 
 
 @functools.lru_cache(maxsize=None)
@@ -643,7 +643,7 @@ for (_H, _clamp, _corr), _ref in PLATE_TABLE.items():
           f"(full mode only)", functools.partial(lambda m, H, c, k: Value(plate(m, H, c, corrected=k)), H=_H, c=_clamp,
                                                   k=_corr), full=agree(_ref), group="sph")
 for (_H, _tip), _ref in PLATE_AMPLITUDE.items():
-    claim(f"sph_plate_H{_H}_tip{_tip:g}".replace("-", "m"), f"plate {10 * _H} x {_H} at tip speed {_tip:g} c_l: {_ref} "
+    claim(f"sph_plate_H{_H}_tip{_tip:g}".replace(".", "p"), f"plate {10 * _H} x {_H} at tip speed {_tip:g} c_l: {_ref} "
           f"(full mode only)", functools.partial(lambda m, H, t: Value(plate(m, H, "extrapolated", t)), H=_H, t=_tip),
           full=agree(_ref), group="sph")
 for _aspect, _ref in PLATE_ASPECT.items():
