@@ -646,6 +646,38 @@ for (_H, _tip), _ref in PLATE_AMPLITUDE.items():
     claim(f"sph_plate_H{_H}_tip{_tip:g}".replace(".", "p"), f"plate {10 * _H} x {_H} at tip speed {_tip:g} c_l: {_ref} "
           f"(full mode only)", functools.partial(lambda m, H, t: Value(plate(m, H, "extrapolated", t)), H=_H, t=_tip),
           full=agree(_ref), group="sph")
+claim("sph_plate_H8_tip0p001_held", "plate 80 x 8 at tip speed 0.001 c_l, held clamp: 0.9640 (full mode only)",
+      lambda m: Value(plate(m, 8, "held", 1e-3)), full=agree("0.9640"), group="sph")
+
+
+def _blows_up(mode: str) -> Value:
+    """1 if the 80 x 8 plate at tip speed 1e-3 c_l with the artificial stress stops within one period."""
+    from hybrid.flows.elastic import SolidUnstable, cantilever
+
+    try:
+        cantilever(80, 8, periods=1.0, tip_speed=1e-3, artificial_stress=0.3, spacing=1.0)
+    except SolidUnstable:
+        return Value(1.0)
+    return Value(0.0)
+
+
+claim("sph_plate_artificial_stress_blows_up", "plate 80 x 8 at 1e-3 c_l with the artificial stress blows up "
+      "within one period (full mode only)", _blows_up, full=Flag(True), group="sph")
+
+
+def _plate_reference(mode: str, which: str) -> Value:
+    from hybrid.flows.elastic import HOLIAN_LJ as m
+    from hybrid.flows.plate import euler_bernoulli, plane_elastic, timoshenko
+
+    eb = euler_bernoulli(10.0, 1.0, m["C11"], m["C12"], m["rho"])
+    if which == "plane_elastic":
+        return Value(float(plane_elastic(10.0, 1.0, m["C11"], m["C12"], m["C66"], m["rho"], across=8)[0] / eb))
+    return Value(timoshenko(10.0, 1.0, m["C11"], m["C12"], m["C66"], m["rho"]) / eb)
+
+
+for _which, _ref in (("plane_elastic", "0.9935"), ("timoshenko", "0.9921")):
+    claim(f"sph_plate_{_which}_L10", f"clamped plate L/H = 10, {_which.replace('_', '-')}: {_ref} of thin-plate theory",
+          functools.partial(_plate_reference, which=_which), full=agree(_ref), quick=agree(_ref), group="sph")
 for _aspect, _ref in PLATE_ASPECT.items():
     claim(f"sph_plate_H4_aspect{_aspect}", f"plate {4 * _aspect} x 4 (L/H = {_aspect}), extrapolated clamp: {_ref} "
           f"(full mode only)", functools.partial(lambda m, a: Value(plate(m, 4, "extrapolated", aspect=a)), a=_aspect),
