@@ -106,6 +106,10 @@ def patch_forces(band: SolidBand, mode: str, strain: float) -> dict:
     """
     if band.steps:
         raise ValueError("band: patch_forces reads the state as built (before any step)")
+    lay, p = band.lay, band.p
+    if lay.y_top - lay.y_bottom < 2 * (lay.overlap + lay.ghost) + p.dr * p.s:
+        raise ValueError(f"md_rows: the two coupling zones must be apart by the SPH's range, need md_rows >= "
+                         f"{2 * p.ghost_rows + int(math.ceil(p.dr))}, got {p.md_rows}")
     sigma = applied_stress(band, mode, strain)
     scale = abs(sigma) * band.lay.lx
     atoms, sph, face = _zone(band)
@@ -145,7 +149,7 @@ def md_stress(band: SolidBand) -> np.ndarray:
 
 
 def stress_profile(band: SolidBand, mode: str, weight_min: float = 0.1) -> dict:
-    """The loaded stress component by height: atoms (mean over each row, rows whose weight is at least
+    r"""The loaded stress component by height: atoms (mean over each row, rows whose weight is at least
     ``weight_min``) and SPH system particles (stress weight at least ``weight_min``), and the far-field
     SPH stress (the median of the bottom free SPH rows) they are compared with.  The SPH's is the
     stress it passes across a plane, :math:`\kappa` times its law's (:func:`coupling.solid_band.gradient_factor`)."""

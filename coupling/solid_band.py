@@ -78,7 +78,8 @@ from hybrid.core.box import Box, wrap_inplace
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import build_half_list, max_displacement2
 from md.forces import weighted_pair_forces
-from md.potentials import PairPotential, evaluate
+from md.potentials import PairPotential
+from md.simulation import SimulationUnstable
 from sph.eos import LinearEOS
 from sph.material import elastic
 from sph.state import SPHState, history, unpack
@@ -90,10 +91,12 @@ SYSTEM, BOUNDARY = 0, 1
 
 
 @njit(cache=True)
-def md_substeps(kind, params, r_list, skin, x, v, f, c, lengths, periodic, ops, dt, nsub, lst):
+def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
-    Per step: half kick :math:`\tfrac{dt}{2}M_{eff}^{-1}\mathbf f` (:func:`coupling.bridging.accelerate`),
+    Per step: half kick :math:`\tfrac{dt}{2}M_{eff}^{-1}(\mathbf f + \mathbf g)`
+    (:func:`coupling.bridging.accelerate`; ``g`` a constant generalized force, the SPH's on the slaved
+    particles handed over),
     drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`), half kick.  ``x`` stays
     unwrapped; the list ``lst = (start, jlist, image, shifts, x_ref, offset)`` is rebuilt on the skin
     rule from a wrapped copy (``offset = x - wrapped``).  Returns ``(lst, U)``.
@@ -101,12 +104,16 @@ def md_substeps(kind, params, r_list, skin, x, v, f, c, lengths, periodic, ops, 
     start, jlist, image, shifts, x_ref, offset = lst
     n, dim = x.shape
     a = np.empty_like(x)
+    fg = np.empty_like(x)
     w = np.zeros((dim, dim))
     none = np.zeros(0)
     half2 = 0.25 * skin * skin
     u = 0.0
     for step in range(nsub):
-        accelerate(ops, f, a)
+        for i in range(n):
+            for k in range(dim):
+                fg[i, k] = f[i, k] + g[i, k]
+        accelerate(ops, fg, a)
         for i in range(n):
             for k in range(dim):
                 v[i, k] += 0.5 * dt * a[i, k]
@@ -125,7 +132,10 @@ def md_substeps(kind, params, r_list, skin, x, v, f, c, lengths, periodic, ops, 
             start, jlist, image, shifts = build_half_list(xw, lengths, periodic, r_list)
             x_ref = x.copy()
         u = weighted_pair_forces(kind, params, x - offset, lengths, start, jlist, image, shifts, c, f, w, none)
-        accelerate(ops, f, a)
+        for i in range(n):
+            for k in range(dim):
+                fg[i, k] = f[i, k] + g[i, k]
+        accelerate(ops, fg, a)
         for i in range(n):
             for k in range(dim):
                 v[i, k] += 0.5 * dt * a[i, k]
@@ -505,19 +515,19 @@ class SolidBand:
         self.F_C = (np.where(b > 0, b, 1.0) * self.ms[self.Cidx])[:, None] * acc[self.Cidx]
 
     def _slow_kick(self, h: float) -> None:
-        """Half kick by the SPH forces (free particles and, through the slaved ones, the atoms); books the drive's work."""
+        """Half kick of the free SPH particles by the SPH forces; books the drive's work."""
         _, v, _, _ = self._views(self.y)
         fr = self.free
         v0 = v[fr].copy()
         v[fr] += h * self.acc[fr]
         mw = (self.alpha * self.ms)[fr]
         self.work += h * float(np.sum(mw[:, None] * self._acc_b[fr] * 0.5 * (v0 + v[fr])))
-        self.v += h * self.bridge.accelerate(self.bridge.transfer(self.F_C))
 
     def _md_substeps(self) -> None:
         p, box = self.p, self.md_box
         self._lst, self.U = md_substeps(
-            self.pot.kind, self.pot.params, self.pot.r_cut + p.skin, p.skin, self.x, self.v, self.f, self.c,
+            self.pot.kind, self.pot.params, self.pot.r_cut + p.skin, p.skin, self.x, self.v, self.f,
+            self.bridge.transfer(self.F_C), self.c,
             box.lengths, box.periodic, self.bridge.ops, p.dt, p.substeps, self._lst)
 
     def _damp(self, h: float) -> None:
@@ -562,11 +572,14 @@ class SolidBand:
         self.work += Dt * float(np.sum((self.beta * self.ms)[sysm] * de_b[sysm]))
         self.t += Dt
         self.steps += 1
+        F_old = self.F_C
         self._evaluate_forces()
         self._slow_kick(0.5 * Dt)
+        # the slaved particles' SPH force acted as a constant through the sub-steps; what it changed by
+        self.v += 0.5 * Dt * self.bridge.accelerate(self.bridge.transfer(self.F_C - F_old))
         self._damp(0.5 * Dt)
         if not (np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.y))):
-            raise FloatingPointError(f"step {self.steps}: the coupled state is no longer finite "
+            raise SimulationUnstable(f"step {self.steps}: the coupled state is no longer finite "
                                      f"(dt = {p.dt}, substeps = {p.substeps}); reduce dt or the substeps")
 
     def set_motion(self, u: np.ndarray, v: np.ndarray) -> None:

@@ -8,10 +8,10 @@ A packet of plane waves at normal incidence, longitudinal (displacement along y)
   that makes every Fourier component travel up, :math:`\hat v(q) = -i\,\omega(q)\,\hat u(q)`
   (:math:`\omega` odd in q) and :math:`\omega(q)` the rows' dispersion (:func:`row_dispersion`),
   so no part of it moves down;
-* **SPH -> MD**: launched by the top boundary rows (the seed's programmed particles), velocity
-  :math:`v_b(t) = A\omega_0\sin(\omega_0(t - t_0))\,e^{-(t - t_0)^2/2\tau^2}`, :math:`\tau = w/c`,
-  at the crystal's frequency :math:`\omega_0 = \omega(q_0)`: a one-way packet whose energy is the
-  drive's booked work.
+* **SPH -> MD**: launched in the free SPH above as a packet of the SPH solid's own modes moving
+  down (:func:`sph_packet`, dispersion :func:`sph_dispersion`) at the crystal's frequency
+  :math:`\omega_0 = \omega(q_0)`.  (A packet driven by the boundary rows would carry, besides, the
+  SPH's short-wave branch of the same frequency, which no crystal wave matches.)
 
 The wavelength :math:`\lambda = 2\pi/q_0` is the crystal's at the packet's frequency (frequency is
 what both sides share; the SPH's own wavelength differs by its dispersion), the envelope ``w``
@@ -239,20 +239,20 @@ def wave_geometry(base: BandParams, wavelength: float, length: float = 16.0) -> 
 
 def transmission(base: BandParams, wavelength: float, polarization: str, direction: str,
                  amplitude: float = 1e-4, band_tol: float = 3e-4, guard_tol: float = 1e-4,
-                 every: int = 10) -> WaveResult:
+                 every: int = 10, length: float = 16.0) -> WaveResult:
     """R, T, A, B of one packet (module docstring) through the top coupling zone of ``base``'s material.
 
     Runs until the band holds less than ``band_tol`` of the incident energy (after the packet's peak
     there), or until a packet reaches a guard (the last 2 w before an end: the top boundary rows or
-    the bottom coupling zone; for the driven packet also a change of the drive's work after the
-    drive stopped) by more than ``guard_tol``: then ``carried`` is False (the packet did not pass
-    in time, e.g. at a frequency the SPH does not carry).
+    the bottom coupling zone) by more than ``guard_tol``: then ``carried`` is False (the packet did not pass
+    in time).  ``length``: of the pure MD and of the top SPH zone, in envelope widths
+    (:func:`wave_geometry`).  At a frequency above the SPH's largest no SPH packet exists: NaN row.
     """
     if polarization not in POLARIZATIONS:
         raise ValueError(f"polarization: must be one of {', '.join(POLARIZATIONS)}, got {polarization!r}")
     if direction not in DIRECTIONS:
         raise ValueError(f"direction: must be one of {', '.join(DIRECTIONS)}, got {direction!r}")
-    p = wave_geometry(base, wavelength)
+    p = wave_geometry(base, wavelength, length)
     q0 = 2.0 * np.pi / wavelength
     w = wavelength
     comp = 1 if polarization == "longitudinal" else 0
@@ -280,3 +280,16 @@ def transmission(base: BandParams, wavelength: float, polarization: str, directi
     f = 1.0 / incident
     return WaveResult(wavelength, polarization, direction, f * en[source], f * en[target], f * band.absorbed,
                       f * en["band"], float(incident), float(band.t), bool(peak > 0.05 * incident and not guarded))
+
+
+def transmission_table(base: BandParams, wavelengths, polarizations=POLARIZATIONS, directions=DIRECTIONS,
+                       progress=None, **options) -> list[WaveResult]:
+    """:func:`transmission` for every wavelength [sigma], polarization and direction (in that nesting);
+    ``progress(done, total)`` after each run."""
+    runs = [(lam, pol, d) for lam in wavelengths for pol in polarizations for d in directions]
+    out = []
+    for k, (lam, pol, d) in enumerate(runs):
+        out.append(transmission(base, lam, pol, d, **options))
+        if progress is not None:
+            progress(k + 1, len(runs))
+    return out

@@ -71,6 +71,7 @@ def register(sub) -> None:
     _common(cou, "coupled-couette.h5")
     cou.set_defaults(handler=couette_command)
     _crack_parser(dsub)
+    _handshake_parsers(dsub)
 
 
 def _crack_parser(dsub) -> None:
@@ -157,6 +158,144 @@ def crack_command(args: argparse.Namespace) -> int:
 
 
 # ---------------------------------------------------------------------------------------
+def _handshake_options(c) -> None:
+    c.add_argument("--potential", default="holian-lj", help="holian-lj or lj (default holian-lj)")
+    c.add_argument("--spacing", type=int, default=4, help="SPH spacing in lattice constants, 4..8 (default 4)")
+    c.add_argument("--dr", type=float, default=2.0, help="SPH weight-function range in SPH spacings, <= 3 (default 2)")
+    c.add_argument("--overlap", type=int, default=8, help="overlap width in SPH spacings (default 8)")
+    c.add_argument("--damping", type=float, default=1.0, help="fine-scale damping rate (default 1)")
+    c.add_argument("--substeps", type=int, default=10, help="MD steps per SPH step (default 10)")
+    c.add_argument("--json", action="store_true", help="print one JSON object only")
+    c.add_argument("--png", default=None, help="PNG (default: --out with .png)")
+
+
+def _handshake_parsers(dsub) -> None:
+    w = dsub.add_parser("wave-transmission", help="reflected, transmitted and absorbed energy of wave packets "
+                                                  "through the solid handshake (coupling.waves)")
+    w.add_argument("--wavelengths", default=None,
+                   help="wavelengths in SPH spacings, comma separated (default 2,4,8,16,32)")
+    w.add_argument("--quick", action="store_true", help="wavelengths 2 and 4 spacings only (a smoke run)")
+    w.add_argument("--out", default="wave-transmission.h5", help="HDF5 output (default wave-transmission.h5)")
+    _handshake_options(w)
+    w.set_defaults(handler=waves_command)
+    pt = dsub.add_parser("solid-patch", help="patch tests of the solid handshake at kT = 0 (coupling.patch)")
+    pt.add_argument("--strain", type=float, default=1e-4, help="patch strain (default 1e-4)")
+    pt.add_argument("--transits", type=float, default=100.0, help="sound transit times held (default 100)")
+    pt.add_argument("--out", default="solid-patch.h5", help="HDF5 output (default solid-patch.h5)")
+    _handshake_options(pt)
+    pt.set_defaults(handler=patch_command)
+
+
+def _handshake_params(args):
+    from hybrid.commands import check_output
+    from hybrid.handshake import band_params
+
+    check_output(args.out, "--out")
+    check_output(args.png, "--png")
+    return band_params(args.potential, spacing=args.spacing, dr=args.dr, overlap=args.overlap,
+                       damping=args.damping, substeps=args.substeps)
+
+
+def waves_command(args: argparse.Namespace) -> int:
+    from hybrid.handshake import QUICK_WAVELENGTHS, WAVELENGTHS, plot_waves, wave_table, write
+    from hybrid.provenance import provenance
+
+    if args.wavelengths is not None:
+        try:
+            lams = tuple(float(v) for v in args.wavelengths.split(","))
+        except ValueError:
+            raise ValueError(f"wavelengths: must be numbers separated by commas, got {args.wavelengths!r}") from None
+        if not lams or min(lams) < 2 or max(lams) > 64:
+            raise ValueError(f"wavelengths: must lie in 2..64 SPH spacings, got {args.wavelengths!r}")
+    else:
+        lams = QUICK_WAVELENGTHS if args.quick else WAVELENGTHS
+    p = _handshake_params(args)
+    tab = wave_table(p, lams, progress=not args.json)
+    png = args.png or str(Path(args.out).with_suffix(".png"))
+    write(args.out, "waves", p, tab, provenance())
+    plot_waves(tab, png)
+    if args.json:
+        print(json.dumps({k: v for k, v in tab.items() if not k.startswith("_")}))
+        return 0
+    f = lambda v: "   n/a" if v is None else f"{100 * v:6.2f}"
+    print(f"SPH spacing s = {p.s:.4g} sigma ({p.spacing} a), dr = {p.dr:g} s, {p.substeps} MD steps per SPH step")
+    print("lambda/s  pol.   direction   R [%]   T [%]   A [%]   B [%]")
+    for r in tab["_rows"]:
+        d = "MD->SPH" if r["direction"] == "md_to_sph" else "SPH->MD"
+        cells = [f(r[k] if np.isfinite(r[k]) else None) for k in ("R", "T", "A", "B")]
+        note = "" if r["carried"] else ("  (no SPH wave at this frequency)" if not np.isfinite(r["R"])
+                                        else "  (not through the band before an end)")
+        print(f"{r['wavelength'] / p.s:8.3g}  {r['polarization'][:5]}  {d:9s} " + "  ".join(cells) + note)
+    g = tab["goals"]
+    long = {True: "met", False: "NOT met", None: "no such rows"}[g["long_waves"]]
+    print(f"goals: lambda >= 8 s R < 2% and T >= 97%: {long}; "
+          f"R < 20% everywhere: {'met' if g['all_R_below_20pc'] else 'NOT met'}; "
+          f"|R + T + A + B - 1| <= {g['max_energy_error']:.1e}")
+    print(f"wrote {args.out}, {png}")
+    return 0
+
+
+def patch_command(args: argparse.Namespace) -> int:
+    from hybrid.handshake import patch_suite, write
+    from hybrid.provenance import provenance
+
+    if not (0 < abs(args.strain) <= 0.01):
+        raise ValueError(f"strain: must be in (0, 0.01] in magnitude, got {args.strain}")
+    if not args.transits > 0:
+        raise ValueError(f"transits: must be > 0, got {args.transits}")
+    p = _handshake_params(args)
+    res = patch_suite(p, strain=args.strain, transits=args.transits,
+                      progress=None if args.json else (lambda m: print(m, flush=True)))
+    arrays = {}
+    for mode, r in res["modes"].items():
+        for key in ("md_y", "md", "sph_y", "sph"):
+            arrays[f"profile/{mode}/{key}"] = r["profile"][key]
+    write(args.out, "patch", p, res, provenance(), arrays)
+    png = args.png or str(Path(args.out).with_suffix(".png"))
+    _plot_patch(res, png)
+    if args.json:
+        print(json.dumps(res, default=float))
+        return 0
+    for mode, r in res["modes"].items():
+        fs, f = r["forces_small"], r["forces"]
+        print(f"{mode}: net force on the band / (sigma Lx) = {fs['net']:.2e} at strain {res['small_strain']:g}, "
+              f"{f['net']:.2e} at {res['strain']:g}; added by the coupling {max(fs['coupling'], f['coupling']):.1e}; "
+              f"largest single force {f['max_particle']:.2e}")
+        pr = r["profile"]
+        print(f"  static equilibrium: atoms' stress within {pr['md_deviation']:.2%}, SPH's within "
+              f"{pr['sph_deviation']:.2%} of the far field")
+        h = r["hold"]
+        print(f"  held {res['transits']:g} transits: drift {h['drift']:.2g} sigma "
+              f"({h['drift_over_strain_displacement']:.1e} of the strain's displacement), speed {h['speed']:.2g}")
+        rp = r["ramp"]
+        print(f"  driven ramp to {10 * res['strain']:g}: W = {rp['work']:.5g}, W - dE - A = {rp['residual']:.2g} "
+              f"({rp['residual_over_work']:.1e} of W); W / (C eps^2 V / 2) = {rp['work_over_strain_energy']:.4f}")
+    print(f"wrote {args.out}, {png}")
+    return 0
+
+
+def _plot_patch(res: dict, png: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, (mode, r) in zip(axs, res["modes"].items()):
+        pr = r["profile"]
+        ref = pr["reference"]
+        ax.plot(np.array(pr["md_y"]), np.array(pr["md"]) / ref, ".", ms=3, label="atoms (row means, weight >= 0.1)")
+        ax.plot(np.array(pr["sph_y"]), np.array(pr["sph"]) / ref, "o", mfc="none", ms=4, label="SPH particles")
+        ax.axhspan(0.99, 1.01, color="0.9")
+        ax.set_xlabel("y [sigma]")
+        ax.set_ylabel("stress / far-field SPH stress")
+        ax.set_title(f"{mode}, strain {res['strain']:g}: static equilibrium")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
 def _channel(args):
     """The channel the options describe; checks the options the dataclasses do not see first."""
     from coupling.channel import ChannelParams, md_transport
