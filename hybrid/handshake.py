@@ -197,3 +197,23 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
         say(f"{mode}: ramp ledger residual {rr['residual'] / rr['work']:.2g} of the work")
         out["modes"][mode] = r
     return out
+
+
+#: The variants of the README's comparison: BandParams options against the defaults.
+VARIANTS = {"no damping": {"damping": 0.0}, "fine scale only": {"filter_rows": 0}, "default": {},
+            "damping 2": {"damping": 2.0}}
+#: Its packets, MD -> SPH: (wavelength in SPH spacings, polarization).
+VARIANT_PACKETS = ((2, "longitudinal"), (4, "longitudinal"), (8, "longitudinal"), (8, "transverse"))
+
+
+def alternatives(p=None) -> dict:
+    """R and T of :data:`VARIANT_PACKETS` for each of :data:`VARIANTS` (about 6 min)."""
+    from coupling.waves import transmission
+
+    p = band_params() if p is None else p
+    out = {}
+    for name, options in VARIANTS.items():
+        q = replace(p, **options)
+        out[name] = {f"{lam}_{pol}": transmission(q, lam * q.s, pol, "md_to_sph").todict()
+                     for lam, pol in VARIANT_PACKETS}
+    return out

@@ -601,3 +601,84 @@ claim("sph_solid_tension", "SPH solid: 5% tension with artificial stress: no clu
       group="sph")
 claim("sph_solid_plate", "SPH solid: 80 x 4 plate 0.26-0.33% below the thin-plate frequency",
       tested="tests/test_sph_solid.py::test_clamped_plate_rings_at_the_thin_plate_frequency", group="sph")
+
+
+# --------------------------------------------------------------------------- solid handshake
+@functools.lru_cache(maxsize=None)
+def wave_table(mode: str) -> dict:
+    """``hybrid demo wave-transmission`` with its defaults (lambda = 2..32 s; about 25 min)."""
+    from hybrid.handshake import WAVELENGTHS, band_params
+    from hybrid.handshake import wave_table as table
+
+    return table(band_params(), WAVELENGTHS)
+
+
+@functools.lru_cache(maxsize=None)
+def solid_patch(mode: str) -> dict:
+    """``hybrid demo solid-patch`` with its defaults (about 12 min)."""
+    from hybrid.handshake import band_params, patch_suite
+
+    return patch_suite(band_params())
+
+
+def _wave(m: str, key: str, lam: int) -> Value:
+    tab = wave_table(m)
+    return Value(tab[key][tab["lambda_over_s"].index(lam)])
+
+
+def _worst(m: str, key: str, lams, largest: bool) -> Value:
+    tab = wave_table(m)
+    vals = [v for k in ("_longitudinal", "_transverse", "_longitudinal_sph_to_md", "_transverse_sph_to_md")
+            for lam, v in zip(tab["lambda_over_s"], tab[key + k]) if lam in lams and v is not None]
+    return Value(max(vals) if largest else min(vals))
+
+
+claim("handshake_waves_long_R", "solid handshake: R < 2% for lambda >= 8 s (both polarizations and directions)",
+      lambda m: _worst(m, "R", (8, 16, 32), True), full=Within(hi=0.02), group="handshake")
+claim("handshake_waves_long_T", "solid handshake: T >= 97% for lambda >= 8 s (closest 97.65%)",
+      lambda m: _worst(m, "T", (8, 16, 32), False), full=Within(lo=0.97), group="handshake")
+claim("handshake_waves_T8_transverse", "solid handshake: T = 97.65% transverse MD -> SPH at 8 s",
+      lambda m: _wave(m, "T_transverse", 8), full=agree("0.9765"), group="handshake")
+claim("handshake_waves_R_all", "solid handshake: R < 20% at every lambda (largest 12.2%, longitudinal at 4 s)",
+      lambda m: _worst(m, "R", (2, 4, 8, 16, 32), True), full=Within(hi=0.2), group="handshake")
+claim("handshake_waves_R4", "solid handshake: R = 12.22% longitudinal MD -> SPH at 4 s",
+      lambda m: _wave(m, "R_longitudinal", 4), full=agree("0.1222"), group="handshake")
+claim("handshake_waves_energy", "solid handshake: R + T + A + B = 1 within 7.9e-4 in every row",
+      lambda m: Value(wave_table(m)["goals"]["max_energy_error"]), full=Within(hi=8e-4), group="handshake")
+claim("handshake_waves_tested", "solid handshake: lambda = 2 s R < 20%, lambda = 8 s R < 2% and T >= 97%",
+      tested="tests/test_solid_handshake.py::test_long_wave_is_transmitted", group="handshake")
+claim("handshake_patch_net", "solid handshake: net force on the band < 1e-6 sigma L_x at strain 1e-7 (-8.6e-7)",
+      lambda m: Value(abs(solid_patch(m)["modes"]["uniaxial"]["forces_small"]["net"])), full=Within(hi=1e-6),
+      group="handshake")
+claim("handshake_patch_stress", "solid handshake: static stress continuous within 1% (0.73% at most)",
+      lambda m: Value(max(max(r["profile"]["md_deviation"], r["profile"]["sph_deviation"])
+                          for r in solid_patch(m)["modes"].values())), full=Within(hi=0.0073 + 5e-5),
+      group="handshake")
+claim("handshake_patch_drift", "solid handshake: held 100 transit times, drift below 1e-11 sigma",
+      lambda m: Value(max(r["hold"]["drift"] for r in solid_patch(m)["modes"].values())), full=Within(hi=1e-11),
+      group="handshake")
+claim("handshake_ledger", "solid handshake: driven ramp W - dE - A below 1e-8 of W (5.9e-9)",
+      lambda m: Value(max(abs(r["ramp"]["residual_over_work"]) for r in solid_patch(m)["modes"].values())),
+      full=Within(hi=1e-8), group="handshake")
+claim("handshake_patch_tested", "solid handshake: patch net force, 1% stress, no drift, ledger 1e-6, overlap once",
+      tested="tests/test_solid_handshake.py::test_ramp_ledger_closes_and_counts_the_overlap_once", group="handshake")
+
+
+@functools.lru_cache(maxsize=None)
+def handshake_variants(mode: str) -> dict:
+    """``python examples/solid_handshake_alternatives.py`` (about 6 min)."""
+    from hybrid.handshake import alternatives
+
+    return alternatives()
+
+
+def _variant(m: str, name: str, packet: str, key: str) -> Value:
+    return Value(handshake_variants(m)[name][packet][key])
+
+
+claim("handshake_alt_none", "solid handshake without damping: R = 99.98% at 2 s",
+      lambda m: _variant(m, "no damping", "2_longitudinal", "R"), full=agree("0.9998"), group="handshake")
+claim("handshake_alt_fine", "solid handshake, fine-scale damping alone: R = 90.5% at 4 s",
+      lambda m: _variant(m, "fine scale only", "4_longitudinal", "R"), full=agree("0.905"), group="handshake")
+claim("handshake_alt_strong", "solid handshake, damping 2: T = 96.85% transverse at 8 s (below 97%)",
+      lambda m: _variant(m, "damping 2", "8_transverse", "T"), full=agree("0.9685"), group="handshake")

@@ -62,20 +62,24 @@ def test_patch_held_band_does_not_drift(relaxed):
     assert abs(h["residual"]) < 1e-6 * 0.5 * sol.C11 * 1e-8 * lay.lx * lay.ly
 
 
-def test_ramp_ledger_closes_to_the_integrators_dt2_error(params):
-    """Boundary rows strain the sample from rest: W = dE + A + delta with delta/W = 1.1e-5 at 10 MD
-    steps per SPH step, falling as the SPH step squared (4x for half the step; the r-RESPA splitting of
-    the ghost forces' balance, 6e-9 without sub-cycling)."""
-    res = []
-    for k in (10, 5):
-        p = BandParams(params.potential, params.solid, md_rows=2, sph_rows=4, substeps=k)
-        band = SolidBand(p)
-        tr = band.lay.ly / p.solid.c_l
-        res.append(ramp(band, "uniaxial", 1e-3, tr, 0.25 * tr))
-    r10, r5 = res
-    assert r10["work"] > 0 and abs(r10["residual"]) < 2e-5 * r10["work"]
-    assert 3.0 < r10["residual"] / r5["residual"] < 5.5
-    assert r10["work"] == pytest.approx(r5["work"], rel=1e-3)
+def _ramp(params, overlap):
+    p = BandParams(params.potential, params.solid, md_rows=2, sph_rows=4, overlap=overlap)
+    band = SolidBand(p)
+    tr = band.lay.ly / p.solid.c_l
+    return ramp(band, "uniaxial", 1e-3, 4 * tr, 0.5 * tr)
+
+
+def test_ramp_ledger_closes_and_counts_the_overlap_once(params):
+    """Boundary rows strain the sample from rest to 1e-3 and hold: W = dE + A to 1e-6 of W.  The work
+    is the crystal's strain energy of the sample less a fixed boundary layer (the clamp rows' share):
+    W / (C11 eps^2 Lx / 2) = l - delta with the same delta for overlaps of 4 and 8 spacings, so the
+    overlap adds no stiffness (counted twice, 8 spacings would add 36 sigma)."""
+    runs = {k: _ramp(params, k) for k in (4, 8)}
+    for r in runs.values():
+        assert r["work"] > 0 and abs(r["residual"]) < 1e-6 * r["work"]
+    delta = {k: r["length"] * (1.0 - r["work"] / r["strain_energy"]) for k, r in runs.items()}
+    assert runs[8]["length"] - runs[4]["length"] > 30.0
+    assert 0 < delta[8] < 20.0 and abs(delta[8] - delta[4]) < 1.0
 
 
 def test_short_wave_is_absorbed_not_reflected(params):
