@@ -74,6 +74,12 @@ pair up (the odd-even mode) and slip at walls, and the measured SPH viscosity ca
 c_v/\kappa \approx 0.08`, forty MD steps, so the per-coupling-step Python work is spread
 over forty compiled MD steps.
 
+**The solid handshake** (:mod:`coupling.solid_band`, :mod:`coupling.bridging`; issue 15) is a
+separate scheme for crystals: a band of atoms between two coarse SPH elastic solids joined by the
+bridging domain (blended energies, kernel-averaged velocity constraints, damping of what the SPH
+cannot carry), with its patch tests (:mod:`coupling.patch`) and wave-transmission measurements
+(:mod:`coupling.waves`).  The README's section "Solid handshake" has its figures.
+
 References
 ----------
 1. E. G. Flekkoy, G. Wagner and J. Feder, Europhys. Lett. 52, 271 (2000),
@@ -89,6 +95,8 @@ from .ledger import Ledger
 from .md_zone import MDZone, OuterWall
 from .sph_zone import SPHZone
 from .walls import BoundaryForce, fit_boundary_force
+from .solid_band import BandParams, SolidBand, SolidData, cold_solid
 
 __all__ = ["MD_TRANSPORT", "ChannelParams", "CoupledChannel", "md_transport", "Ledger", "MDZone",
-           "OuterWall", "SPHZone", "BoundaryForce", "fit_boundary_force"]
+           "OuterWall", "SPHZone", "BoundaryForce", "fit_boundary_force", "BandParams", "SolidBand", "SolidData",
+           "cold_solid"]

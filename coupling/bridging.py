@@ -8,12 +8,14 @@ positions, so every operator here is a constant matrix built once.
 share :math:`\alpha` of their energy and the atoms :math:`1 - \alpha`, with the smooth step
 
 .. math::
-    \alpha(\xi) = 3\xi^2 - 2\xi^3,\qquad \xi = (y - y_0)/(y_1 - y_0) \in [0, 1],
+    \alpha(\xi) = 10\xi^3 - 15\xi^4 + 6\xi^5,\qquad \xi = (y - y_0)/(y_1 - y_0) \in [0, 1],
 
-(:func:`blend`) from the atoms' side :math:`y_0` to the SPH side :math:`y_1`; its slope
-vanishes at both ends, so the ghost forces the weights cause (:math:`\sigma\nabla\alpha`,
-equal and opposite in the two descriptions) have no jump for the SPH's weight function to
-smear onto particles that do not take part in the coupling.  The atoms' weights enter
+(:func:`blend`) from the atoms' side :math:`y_0` to the SPH side :math:`y_1`; its first and
+second derivatives vanish at both ends, so the ghost forces the weights cause
+(:math:`\sigma\nabla\alpha`, equal and opposite in the two descriptions) start and end
+smoothly, with little for the SPH's weight function to smear onto particles outside the
+coupling (what is left is corrected to third order by the stress weights of
+:func:`coupling.solid_band.smear_difference`).  The atoms' weights enter
 :func:`md.forces.weighted_pair_forces` and their masses, :math:`\mu_i = (1 - \alpha_i) m_i`;
 the SPH's enter :class:`sph.system.SPHSystem` (``weight=``) and their masses.  The overlap is
 counted once: :math:`\alpha + (1 - \alpha) = 1` everywhere.
@@ -48,17 +50,24 @@ their velocities only in the coarse space: no fine-scale motion is excited by th
 The constraint forces do no work (the multipliers are eliminated exactly), so the energy
 the atoms and the SPH exchange balances pair by pair in time.
 
-**Fine-scale damping.**  Waves shorter than the SPH can carry reach the overlap as fine-scale
-motion.  A Rayleigh dissipation :math:`R = \tfrac12\mathbf v'^T\Gamma\mathbf v'`,
-:math:`\Gamma = \mathrm{diag}(\gamma_i\mu_i)`, gives the force
+**Damping of what the SPH does not carry.**  Waves shorter than the SPH can carry reach the
+overlap as fine-scale motion, and, between about 2 and 6 SPH spacings, as coarse motion at a
+frequency above the SPH's largest.  The carried velocity is the coarse fit low-passed along the
+rows, :math:`\tilde{\mathbf v} = P_F\mathbf v = NF\phi\mathbf v` (:func:`row_filter`, taps
+:func:`lowpass_taps`: 0.990 at 8 spacings, 0.48 at 4, below 0.14 at 3 and 2; uniform and linear
+fields pass exactly), and a Rayleigh dissipation :math:`R = \tfrac12\mathbf v'^T\Gamma\mathbf v'`
+of the rest, :math:`\mathbf v' = (I - P_F)\mathbf v`, :math:`\Gamma = \mathrm{diag}(\gamma_i\mu_i)`,
+gives the force
 
 .. math::
-    \mathbf f_d = -(I - P)^T\Gamma(I - P)\mathbf v,\qquad \mathbf v\cdot\mathbf f_d = -2R \le 0,
+    \mathbf f_d = -(I - P_F)^T\Gamma(I - P_F)\mathbf v,\qquad \mathbf v\cdot\mathbf f_d = -2R \le 0,
 
-(:meth:`Bridge.damp`) with :math:`N^T\mathbf f_d = 0`: it never touches the coarse motion or the
-slaved SPH particles, and the energy it takes out is booked as absorbed.  At a temperature
-kT the matching noise (covariance :math:`2kT\,h\,(I-P)^T\Gamma(I-P)` per step ``h``) makes it a
-thermostat of the fine scale only.
+(:func:`damp`, kicks through :math:`M_{eff}^{-1}`): dissipative, momentum-free, zero on rigid and
+uniformly strained motion; the energy it takes out is booked as absorbed.  Without the low-pass
+(:math:`F = I`) it acts on the fine part only, :math:`N^T\mathbf f_d = 0`, and a wave of 4
+spacings reflected 90% of its energy (README).  At a temperature kT the matching noise
+(covariance :math:`2kT\,h\,(I - P_F)^T\Gamma(I - P_F)` per step ``h``) makes it a bath of what it
+damps.
 
 References
 ----------

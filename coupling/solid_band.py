@@ -68,7 +68,7 @@ References
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -76,7 +76,7 @@ from numba import njit
 
 from hybrid.core.box import Box, wrap_inplace
 from hybrid.core.kernels import WeightFunction
-from hybrid.core.neighbours import build_half_list, max_displacement2
+from hybrid.core.neighbours import build_half_list
 from md.forces import weighted_pair_forces
 from md.potentials import PairPotential
 from md.simulation import SimulationUnstable

@@ -4,7 +4,6 @@ linear algebra (issue 15)."""
 
 import numpy as np
 import pytest
-import scipy.sparse as sp
 
 from coupling.bridging import Bridge, blend, hat_basis
 from hybrid.core.box import Box

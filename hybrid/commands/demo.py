@@ -1,5 +1,6 @@
-r"""``hybrid demo coupled-heat | coupled-couette | crack``: the coupled MD + SPH channel end to end,
-and the full-MD crack of :mod:`hybrid.crack`.
+r"""``hybrid demo coupled-heat | coupled-couette | crack | wave-transmission | solid-patch``: the coupled
+MD + SPH channel end to end, the full-MD crack of :mod:`hybrid.crack`, and the solid handshake's
+wave transmission and patch tests (:mod:`hybrid.handshake`).
 
 Each demo fits (or reuses from its cache) the MD edge force at the band's state point
 (:func:`coupling.walls.fit_boundary_force`) and runs the experiment of
