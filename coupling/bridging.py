@@ -226,15 +226,19 @@ def _kinetic(ops, v):
 
 
 @njit(cache=True)
-def damp(ops, v, h, kT, eta):
+def damp(ops, v, h, temps, eta):
     r"""Damping of the part of the motion the SPH does not carry, over ``h``, in place on ``v``;
     returns the kinetic energy (atoms and slaved particles) it took out.
 
     With the carried velocity :math:`\tilde{\mathbf v} = P_F\mathbf v = NF\phi\mathbf v` (the coarse fit,
     low-passed along the rows by :math:`F`, interpolated back to the atoms) the force is
     :math:`\mathbf f_d = -(I - P_F)^T\Gamma(I - P_F)\mathbf v` and the kick
-    :math:`\Delta\mathbf v = M_{eff}^{-1}[h\mathbf f_d + (I - P_F)^T\sqrt{2kT h\Gamma}\,\boldsymbol\eta]`
-    (:func:`accelerate`); ``eta`` (n, dim) standard normals, read only if ``kT > 0``.
+    :math:`\Delta\mathbf v = M_{eff}^{-1}[h\mathbf f_d + (I - P_F)^T\sqrt{2T h\Gamma}\,\boldsymbol\eta]`
+    (:func:`accelerate`) with per-atom bath temperatures ``temps`` (n,) :math:`T_i` (length 0: no
+    noise) and ``eta`` (n, dim) standard normals (read only with temperatures).  An atom of energy
+    weight :math:`c_i` takes :math:`T_i = c_i kT`: its weighted kinetic energy :math:`\tfrac12 c_i m v^2`
+    then averages :math:`c_i kT/2` per component, the unweighted one :math:`kT/2` (the crystal's
+    temperature; a uniform :math:`T_i = kT` would heat the weakly weighted atoms as :math:`1/c_i`).
     """
     Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
     n, dim = v.shape
@@ -249,9 +253,9 @@ def damp(ops, v, h, kT, eta):
     for i in range(n):
         for a in range(dim):
             u[i, a] = -h * gamma[i] * mu[i] * (v[i, a] - u[i, a]) if coupled[i] else 0.0
-    if kT > 0.0:
+    if temps.shape[0] > 0:
         for i in range(n):
-            amp = np.sqrt(2.0 * kT * h * gamma[i] * mu[i]) if coupled[i] else 0.0
+            amp = np.sqrt(2.0 * temps[i] * h * gamma[i] * mu[i]) if coupled[i] else 0.0
             for a in range(dim):
                 u[i, a] += amp * eta[i, a]
     # (I - P_F)^T u = u - M_a N G^-1 F^T N^T u
@@ -403,7 +407,9 @@ class Bridge:
         accelerate(self.ops, np.ascontiguousarray(g, dtype=np.float64), out)
         return out
 
-    def damp(self, v: np.ndarray, h: float, kT: float = 0.0, rng: np.random.Generator | None = None) -> float:
-        """:func:`damp` on ``v`` in place (noise from ``rng`` when ``kT > 0``); the kinetic energy taken out."""
-        eta = rng.standard_normal(v.shape) if kT > 0 else np.zeros((1, v.shape[1]))
-        return float(damp(self.ops, v, h, kT, eta))
+    def damp(self, v: np.ndarray, h: float, temps=None, rng: np.random.Generator | None = None) -> float:
+        """:func:`damp` on ``v`` in place (noise at per-atom temperatures ``temps`` from ``rng``); the
+        kinetic energy taken out."""
+        if temps is None:
+            return float(damp(self.ops, v, h, np.zeros(0), np.zeros((1, v.shape[1]))))
+        return float(damp(self.ops, v, h, np.asarray(temps, dtype=np.float64), rng.standard_normal(v.shape)))

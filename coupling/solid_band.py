@@ -246,7 +246,8 @@ class BandParams:
     Lengths are in SPH spacings ``s = spacing * a`` unless said otherwise.  ``eos`` defaults to
     :class:`sph.eos.LinearEOS` with :math:`K_2` of ``solid``; the SPH solid's shear modulus is
     ``C66`` (:func:`sph.material.elastic`).  ``kT`` is the fine-scale bath's temperature (0: the
-    damping only absorbs).
+    damping only absorbs); at kT > 0 ``solid`` and ``eos`` must be the crystal's at that kT (``hybrid
+    solid props``, :func:`hybrid.solid.load`) and the SPH starts with ``eos.energy(rho, kT)``.
     """
 
     potential: PairPotential
@@ -447,7 +448,8 @@ class SolidBand:
         S = 2.0 * sol.C66 / kap * (eps - 0.5 * np.trace(eps) * np.eye(2))
         h[:, :4] = S.ravel()
         h[:, 4] = sol.rho / (1.0 + tr)
-        st = SPHState(xs, 0.0, 0.0, mass, Box([lay.lx, lay.ly], periodic=[True, False]),
+        e0 = np.asarray(eos.energy(h[:, 4], p.kT), dtype=np.float64) if p.kT > 0 else 0.0
+        st = SPHState(xs, 0.0, e0, mass, Box([lay.lx, lay.ly], periodic=[True, False]),
                       boundary=self.boundary, kT_wall=np.where(self.boundary, 1.0, np.nan), h=h)
         self.sph = SPHSystem(st, SPHParams(self.kernel, eos, law=law), weight=self.beta)
         self.y = st.pack()
@@ -531,10 +533,13 @@ class SolidBand:
             box.lengths, box.periodic, self.bridge.ops, p.dt, p.substeps, self._lst)
 
     def _damp(self, h: float) -> None:
-        """Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`), booked."""
+        """Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`); its take,
+        heat net of the noise at kT > 0, booked as absorbed."""
         p = self.p
-        eta = self.rng.standard_normal(self.v.shape) if p.kT > 0 else np.zeros((1, 2))
-        self.absorbed += damp(self.bridge.ops, self.v, h, p.kT, eta)
+        if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp)
+            self.absorbed += damp(self.bridge.ops, self.v, h, p.kT * self.c, self.rng.standard_normal(self.v.shape))
+        else:
+            self.absorbed += damp(self.bridge.ops, self.v, h, np.zeros(0), np.zeros((1, 2)))
 
     def step(self) -> None:
         """One SPH step (``substeps`` MD steps; module docstring)."""
