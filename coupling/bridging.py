@@ -8,12 +8,14 @@ positions, so every operator here is a constant matrix built once.
 share :math:`\alpha` of their energy and the atoms :math:`1 - \alpha`, with the smooth step
 
 .. math::
-    \alpha(\xi) = 3\xi^2 - 2\xi^3,\qquad \xi = (y - y_0)/(y_1 - y_0) \in [0, 1],
+    \alpha(\xi) = 10\xi^3 - 15\xi^4 + 6\xi^5,\qquad \xi = (y - y_0)/(y_1 - y_0) \in [0, 1],
 
-(:func:`blend`) from the atoms' side :math:`y_0` to the SPH side :math:`y_1`; its slope
-vanishes at both ends, so the ghost forces the weights cause (:math:`\sigma\nabla\alpha`,
-equal and opposite in the two descriptions) have no jump for the SPH's weight function to
-smear onto particles that do not take part in the coupling.  The atoms' weights enter
+(:func:`blend`) from the atoms' side :math:`y_0` to the SPH side :math:`y_1`; its first and
+second derivatives vanish at both ends, so the ghost forces the weights cause
+(:math:`\sigma\nabla\alpha`, equal and opposite in the two descriptions) start and end
+smoothly, with little for the SPH's weight function to smear onto particles outside the
+coupling (what is left is corrected to third order by the stress weights of
+:func:`coupling.solid_band.smear_difference`).  The atoms' weights enter
 :func:`md.forces.weighted_pair_forces` and their masses, :math:`\mu_i = (1 - \alpha_i) m_i`;
 the SPH's enter :class:`sph.system.SPHSystem` (``weight=``) and their masses.  The overlap is
 counted once: :math:`\alpha + (1 - \alpha) = 1` everywhere.
@@ -48,17 +50,24 @@ their velocities only in the coarse space: no fine-scale motion is excited by th
 The constraint forces do no work (the multipliers are eliminated exactly), so the energy
 the atoms and the SPH exchange balances pair by pair in time.
 
-**Fine-scale damping.**  Waves shorter than the SPH can carry reach the overlap as fine-scale
-motion.  A Rayleigh dissipation :math:`R = \tfrac12\mathbf v'^T\Gamma\mathbf v'`,
-:math:`\Gamma = \mathrm{diag}(\gamma_i\mu_i)`, gives the force
+**Damping of what the SPH does not carry.**  Waves shorter than the SPH can carry reach the
+overlap as fine-scale motion, and, between about 2 and 6 SPH spacings, as coarse motion at a
+frequency above the SPH's largest.  The carried velocity is the coarse fit low-passed along the
+rows, :math:`\tilde{\mathbf v} = P_F\mathbf v = NF\phi\mathbf v` (:func:`row_filter`, taps
+:func:`lowpass_taps`: 0.990 at 8 spacings, 0.48 at 4, below 0.14 at 3 and 2; uniform and linear
+fields pass exactly), and a Rayleigh dissipation :math:`R = \tfrac12\mathbf v'^T\Gamma\mathbf v'`
+of the rest, :math:`\mathbf v' = (I - P_F)\mathbf v`, :math:`\Gamma = \mathrm{diag}(\gamma_i\mu_i)`,
+gives the force
 
 .. math::
-    \mathbf f_d = -(I - P)^T\Gamma(I - P)\mathbf v,\qquad \mathbf v\cdot\mathbf f_d = -2R \le 0,
+    \mathbf f_d = -(I - P_F)^T\Gamma(I - P_F)\mathbf v,\qquad \mathbf v\cdot\mathbf f_d = -2R \le 0,
 
-(:meth:`Bridge.damp`) with :math:`N^T\mathbf f_d = 0`: it never touches the coarse motion or the
-slaved SPH particles, and the energy it takes out is booked as absorbed.  At a temperature
-kT the matching noise (covariance :math:`2kT\,h\,(I-P)^T\Gamma(I-P)` per step ``h``) makes it a
-thermostat of the fine scale only.
+(:func:`damp`, kicks through :math:`M_{eff}^{-1}`): dissipative, momentum-free, zero on rigid and
+uniformly strained motion; the energy it takes out is booked as absorbed.  Without the low-pass
+(:math:`F = I`) it acts on the fine part only, :math:`N^T\mathbf f_d = 0`, and a wave of 4
+spacings reflected 90% of its energy (README).  At a temperature kT the matching noise
+(covariance :math:`2kT\,h\,(I - P_F)^T\Gamma(I - P_F)` per step ``h``) makes it a bath of what it
+damps.
 
 References
 ----------
@@ -217,15 +226,19 @@ def _kinetic(ops, v):
 
 
 @njit(cache=True)
-def damp(ops, v, h, kT, eta):
+def damp(ops, v, h, temps, eta):
     r"""Damping of the part of the motion the SPH does not carry, over ``h``, in place on ``v``;
     returns the kinetic energy (atoms and slaved particles) it took out.
 
     With the carried velocity :math:`\tilde{\mathbf v} = P_F\mathbf v = NF\phi\mathbf v` (the coarse fit,
     low-passed along the rows by :math:`F`, interpolated back to the atoms) the force is
     :math:`\mathbf f_d = -(I - P_F)^T\Gamma(I - P_F)\mathbf v` and the kick
-    :math:`\Delta\mathbf v = M_{eff}^{-1}[h\mathbf f_d + (I - P_F)^T\sqrt{2kT h\Gamma}\,\boldsymbol\eta]`
-    (:func:`accelerate`); ``eta`` (n, dim) standard normals, read only if ``kT > 0``.
+    :math:`\Delta\mathbf v = M_{eff}^{-1}[h\mathbf f_d + (I - P_F)^T\sqrt{2T h\Gamma}\,\boldsymbol\eta]`
+    (:func:`accelerate`) with per-atom bath temperatures ``temps`` (n,) :math:`T_i` (length 0: no
+    noise) and ``eta`` (n, dim) standard normals (read only with temperatures).  An atom of energy
+    weight :math:`c_i` takes :math:`T_i = c_i kT`: its weighted kinetic energy :math:`\tfrac12 c_i m v^2`
+    then averages :math:`c_i kT/2` per component, the unweighted one :math:`kT/2` (the crystal's
+    temperature; a uniform :math:`T_i = kT` would heat the weakly weighted atoms as :math:`1/c_i`).
     """
     Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
     n, dim = v.shape
@@ -240,9 +253,9 @@ def damp(ops, v, h, kT, eta):
     for i in range(n):
         for a in range(dim):
             u[i, a] = -h * gamma[i] * mu[i] * (v[i, a] - u[i, a]) if coupled[i] else 0.0
-    if kT > 0.0:
+    if temps.shape[0] > 0:
         for i in range(n):
-            amp = np.sqrt(2.0 * kT * h * gamma[i] * mu[i]) if coupled[i] else 0.0
+            amp = np.sqrt(2.0 * temps[i] * h * gamma[i] * mu[i]) if coupled[i] else 0.0
             for a in range(dim):
                 u[i, a] += amp * eta[i, a]
     # (I - P_F)^T u = u - M_a N G^-1 F^T N^T u
@@ -394,7 +407,9 @@ class Bridge:
         accelerate(self.ops, np.ascontiguousarray(g, dtype=np.float64), out)
         return out
 
-    def damp(self, v: np.ndarray, h: float, kT: float = 0.0, rng: np.random.Generator | None = None) -> float:
-        """:func:`damp` on ``v`` in place (noise from ``rng`` when ``kT > 0``); the kinetic energy taken out."""
-        eta = rng.standard_normal(v.shape) if kT > 0 else np.zeros((1, v.shape[1]))
-        return float(damp(self.ops, v, h, kT, eta))
+    def damp(self, v: np.ndarray, h: float, temps=None, rng: np.random.Generator | None = None) -> float:
+        """:func:`damp` on ``v`` in place (noise at per-atom temperatures ``temps`` from ``rng``); the
+        kinetic energy taken out."""
+        if temps is None:
+            return float(damp(self.ops, v, h, np.zeros(0), np.zeros((1, v.shape[1]))))
+        return float(damp(self.ops, v, h, np.asarray(temps, dtype=np.float64), rng.standard_normal(v.shape)))
