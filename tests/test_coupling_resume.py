@@ -177,13 +177,13 @@ def test_cli_sigterm_exit_143_then_same_command_continues(edge, heat_reference, 
     assert 1 <= step <= HEAT_STEPS and slot.is_file() and slot.name.startswith("heat.h5.ckpt.")
     assert not out.exists()
 
-    assert main([*threads, *args, "--hot", "1.3"]) == 2  # other parameters: refused, file kept
+    assert main([*args, "--hot", "1.3"]) == 2  # other parameters: refused, file kept
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"hybrid: error: demo.kT_hot: checkpoint {slot} was "
                                                "written with 1.2, this run has 1.3"), err
     assert slot.is_file()
 
-    assert main([*threads, *args]) == 0
+    assert main(args) == 0  # in process at the same thread count (--threads would set NUMBA_NUM_THREADS for later tests)
     err = capsys.readouterr().err
     assert f"continuing from the checkpoint {slot} (step {step})" in err
     assert not list(tmp_path.glob("heat.h5.ckpt*"))  # removed once the output is written
