@@ -14,7 +14,6 @@ import itertools
 import math
 import os
 import signal
-import struct
 import subprocess
 import sys
 import threading
@@ -24,6 +23,7 @@ import h5py
 import numba
 import numpy as np
 import pytest
+from bitwise import assert_bitwise
 
 from coupling.channel import ChannelParams
 from coupling.experiments import CouetteDemo, HeatDemo, run_couette, run_heat
@@ -71,25 +71,6 @@ def heat_reference(edge):
 def _numbers(res: dict) -> dict:
     """What a run measured (the ledger as its arrays; the parameter record left out)."""
     return {k: v for k, v in res.items() if k not in ("ledger", "demo")} | {"ledger": res["ledger"].as_dict()}
-
-
-def assert_bitwise(a, b, where="result"):
-    if isinstance(a, dict):
-        assert sorted(a) == sorted(b), where
-        for k in a:
-            assert_bitwise(a[k], b[k], f"{where}/{k}")
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b), where
-        for i, (u, v) in enumerate(zip(a, b)):
-            assert_bitwise(u, v, f"{where}/{i}")
-    elif isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        a, b = np.asarray(a), np.asarray(b)
-        assert a.shape == b.shape and a.dtype == b.dtype, where
-        assert a.tobytes() == b.tobytes(), f"{where}: differs by up to {np.nanmax(np.abs(a - b))}"
-    elif isinstance(a, (float, np.floating)):
-        assert struct.pack("<d", a) == struct.pack("<d", b), f"{where}: {a!r} != {b!r}"
-    else:
-        assert a == b, where
 
 
 def _leg(run, demo, bf, path: Path, stop_at: int | None):

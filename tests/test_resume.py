@@ -19,6 +19,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 import pytest
+from bitwise import assert_bitwise as assert_same
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -39,24 +40,6 @@ def capturing(run):
 def pick(rng_seed: int, lo: int, hi: int) -> int:
     """A random boundary index in ``[lo, hi)`` (reproducible)."""
     return int(np.random.default_rng(rng_seed).integers(lo, hi))
-
-
-def assert_same(a, b, path=""):
-    """Bitwise equality of nested results (arrays, numbers, strings, dicts, lists)."""
-    if isinstance(a, dict):
-        assert set(a) == set(b), path
-        for k in a:
-            assert_same(a[k], b[k], f"{path}/{k}")
-    elif isinstance(a, (list, tuple)):
-        assert len(a) == len(b), path
-        for k, (x, y) in enumerate(zip(a, b)):
-            assert_same(x, y, f"{path}[{k}]")
-    elif isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
-        np.testing.assert_array_equal(a, b, err_msg=path, strict=True)
-    elif isinstance(a, float):
-        assert (a == b) or (np.isnan(a) and np.isnan(b)), f"{path}: {a!r} != {b!r}"
-    else:
-        assert a == b, path
 
 
 #: Attributes that differ between two invocations whatever they compute.
