@@ -95,6 +95,22 @@ def test_fit_recovers_known_coefficients(form, sz, sy, corr):
     assert all(f.dof == 10 for f in fits)
 
 
+def test_fit_does_not_depend_on_the_order_of_the_points():
+    """Workers finish in any order; the same points in another order give the same bits."""
+    rng = np.random.default_rng(3)
+    rho, kT = (a.ravel() for a in np.meshgrid(np.linspace(0.9, 1.1, 5), np.linspace(0.9, 1.1, 3)))
+    P = PAPER.pressure(rho, PAPER.energy(rho, kT)) + 0.006 * rng.normal(size=rho.size)
+    E = PAPER.energy(rho, kT) + 0.003 * rng.normal(size=rho.size)
+    cols = (rho, kT, P, np.full_like(P, 0.006), E, np.full_like(E, 0.003), np.full_like(E, 0.9))
+    fits = fit_eos(*cols)
+    for seed in range(5):
+        perm = np.random.default_rng(seed).permutation(rho.size)
+        again = fit_eos(*(c[perm] for c in cols))
+        for form, fit in fits.items():
+            np.testing.assert_array_equal(again[form].coef, fit.coef, err_msg=form)
+            np.testing.assert_array_equal(again[form].err, fit.err, err_msg=form)
+
+
 def test_ignoring_the_correlation_misstates_chi2():
     """The P-E correlation matters: fitted as uncorrelated, the same data give chi2/dof << 1."""
     rng = np.random.default_rng(5)
@@ -300,7 +316,7 @@ def test_process_pool_and_dask_give_identical_numbers(reference, tmp_path):
     dask_table = read_table(tmp_path / "dask.h5")
     assert_same_points(dask_table, read_table(reference))
     for form in dask_table.fits:
-        np.testing.assert_allclose(dask_table.fits[form].coef, pool.fits[form].coef, rtol=1e-12)
+        np.testing.assert_array_equal(dask_table.fits[form].coef, pool.fits[form].coef, err_msg=form)
 
 
 # ---------------------------------------------------------------- bad input

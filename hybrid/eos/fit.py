@@ -181,9 +181,15 @@ def fit_eos(rho, kT, P, P_err, E, E_err, PE_corr=0.0) -> dict[str, QuadraticFit]
     """Fit the three forms to state points (arrays of equal length).
 
     ``PE_corr`` is the correlation of the errors of the means of P and E from
-    the same run (0 when unknown).
+    the same run (0 when unknown).  The points are taken in one canonical order
+    (by rho, kT, P, E), so the fit does not depend on the order in which a
+    process pool or a dask cluster happened to finish them: floating-point sums
+    in another order differ in the last bits, and the iteration then stops elsewhere.
     """
-    rho, kT, P, P_err, E, E_err = (np.asarray(a, dtype=np.float64) for a in (rho, kT, P, P_err, E, E_err))
+    rho, kT, P, P_err, E, E_err, PE_corr = (np.broadcast_to(np.asarray(a, dtype=np.float64), np.shape(rho))
+                                           for a in (rho, kT, P, P_err, E, E_err, PE_corr))
+    order = np.lexsort((E, P, kT, rho))
+    rho, kT, P, P_err, E, E_err, PE_corr = (a[order] for a in (rho, kT, P, P_err, E, E_err, PE_corr))
     dr, de, dtau = rho - RHO0, E - E0, kT - KT0
     return {
         "PV/N": fit_quadratic("PV/N", dr, de, P / rho, P_err / rho, E_err, PE_corr),
