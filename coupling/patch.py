@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from hybrid.core.neighbours import pair_displacements
+from hybrid.core.stats import block_average
 
 from .solid_band import SolidBand
 
@@ -48,6 +49,26 @@ def component(mode: str) -> tuple[int, int]:
 def applied_stress(band: SolidBand, mode: str, strain: float) -> float:
     """:math:`C_{11}\\varepsilon` or :math:`C_{66}\\gamma` of the crystal (linear)."""
     return (band.p.solid.C11 if mode == "uniaxial" else band.p.solid.C66) * strain
+
+
+def crystal_stress(potential, rho: float, strain: float) -> float:
+    r"""The crystal's :math:`\sigma_{yy}` at kT = 0 under the uniform uniaxial strain :math:`\varepsilon_{yy}`, with
+    every nonlinear term: the virial :math:`-W_{yy}/V` of the periodic triangular lattice at ``rho``
+    (:func:`md.elastic.configuration_sums`; rows along x, as in the band) stretched along y with its box.
+    Independent of the band: its second-order part against the SPH law's is the net force of
+    :func:`patch_forces` at finite strain (README)."""
+    from hybrid.core.box import Box
+    from md.elastic import configuration_sums
+    from md.state import triangular_lattice
+
+    a = math.sqrt(2.0 / (math.sqrt(3.0) * rho))
+    nx = int(math.ceil(2.0 * potential.r_cut / a)) + 1
+    ny = 2 * (int(math.ceil(2.0 * potential.r_cut / (math.sqrt(3.0) * a))) + 1)
+    x, box = triangular_lattice(nx * ny, rho)
+    x[:, 1] *= 1.0 + strain
+    box = Box([box.lengths[0], box.lengths[1] * (1.0 + strain)])
+    _, w, _ = configuration_sums(x, box, potential)
+    return float(-w[1, 1] / box.volume)
 
 
 def md_pairs(band: SolidBand):
@@ -123,15 +144,24 @@ def patch_forces(band: SolidBand, mode: str, strain: float) -> dict:
 
 
 def relax(band: SolidBand, steps: int, rate: float = 0.2) -> None:
-    """Damp every velocity (atoms, free SPH) by :math:`e^{-\\mathrm{rate}\\,\\Delta t}` after each step:
+    """Damp every velocity (atoms, free SPH) by :math:`f = e^{-\\mathrm{rate}\\,\\Delta t}` after each step:
     the static equilibrium after ``steps`` steps (an analysis tool, not part of the handshake; the
-    ledger is restarted after)."""
+    ledger is restarted after).  At the band's kT > 0 the atoms' velocities get the matching noise,
+    :math:`\\mathbf v \\to f\\mathbf v + \\sqrt{(1 - f^2)kT/m}\\,\\boldsymbol\\eta` (a Langevin bath at the
+    crystal's kT whatever the weight, as :meth:`SolidBand._maxwell`), and their weighted mean velocity is
+    removed at the end: the static equilibrium at kT in the mean."""
     _, v, _, _ = band._views(band.y)
     f = math.exp(-rate * band.p.dt * band.p.substeps)
+    kT = band.p.kT
+    rng = np.random.default_rng([band.p.seed, 3])
     for _ in range(steps):
         band.step()
         band.v *= f
+        if kT > 0:
+            band.v += math.sqrt((1.0 - f * f) * kT) * rng.standard_normal(band.v.shape)
         v[band.free] *= f
+    if kT > 0:
+        band.v -= (band.mu @ band.v) / band.mu.sum()
     band.restart()
 
 
@@ -221,3 +251,71 @@ def ramp(band: SolidBand, mode: str, strain: float, time: float, hold_time: floa
     band.run(int(math.ceil((time + hold_time) / Dt)))
     sigma = applied_stress(band, mode, strain)
     return {**band.ledger(), "strain_energy": 0.5 * sigma * strain * band.lay.lx * ell, "length": ell}
+
+
+#: Weight classes of the temperature profile (:func:`thermal_average`): lower bounds of the atoms' weight c.
+WEIGHT_CLASSES = (0.95, 0.2, 0.05, 0.0)
+
+
+def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every: int = 5) -> dict:
+    r"""The patch tests at the band's kT > 0: time averages over ``steps`` SPH steps from the present state
+    (relaxed at kT, :func:`relax`), sampled every ``every`` steps, each with its standard error
+    (:func:`hybrid.core.stats.block_average`; ``converged`` False flags a series shorter than its
+    correlation time).
+
+    * ``net``: the resultant on the bottom coupling zone (as :func:`patch_forces`) over :math:`\sigma L_x`,
+      :math:`\sigma` the crystal's isothermal stress :func:`applied_stress`;
+    * ``md_stress``: the loaded component of the atoms' stress (virial and kinetic, :func:`md_stress`)
+      averaged over the pure MD (atoms no hat reaches); ``sph_stress``: the SPH's far field (the free SPH
+      rows, :math:`\kappa` times the law's stress); ``stress_difference``: the series md - sph over
+      :math:`\sigma` (its own standard error, the two share the load's fluctuations);
+    * ``kT``: the atoms' temperature :math:`m\langle v_a^2\rangle` (unweighted) in the
+      :data:`WEIGHT_CLASSES` of weight, over the bath's kT;
+    * ``drift``: the pure MD's mean displacement along the load (y for uniaxial, x for shear) in the
+      first and the last quarter of the run, and their difference over its standard error;
+    * ``sph_kinetic``: the free SPH's kinetic energy per particle over kT (the coarse thermal motion
+      that reaches the SPH as waves).
+    """
+    if band.p.kT <= 0:
+        raise ValueError(f"kT: thermal_average needs a band at kT > 0, got {band.p.kT}")
+    a, b = component(mode)
+    comp = 1 if mode == "uniaxial" else 0
+    sigma = applied_stress(band, mode, strain)
+    scale = abs(sigma) * band.lay.lx
+    atoms, sph, _ = _zone(band)
+    in_zone = np.isin(band.Cidx, np.flatnonzero(sph))
+    pure = ~band.bridge.ops[11]
+    free = band.free
+    classes = [(band.c >= lo) & (band.c < hi) & (band.c > 0) for lo, hi in zip(WEIGHT_CLASSES, (2.0,) + WEIGHT_CLASSES)]
+    rec = {k: [] for k in ("net", "md", "sph", "shift", "sph_kinetic")}
+    rec["kT"] = []
+
+    def sample(bd):
+        rec["net"].append((bd.f[atoms].sum(axis=0) + bd.F_C[in_zone].sum(axis=0))[comp] / scale)
+        rec["md"].append(float(md_stress(bd)[pure, a, b].mean()))
+        rec["sph"].append(float(bd.kappa * np.mean(bd.sph.fields(bd.y).stress[free, a, b])))
+        rec["shift"].append(float(np.mean(bd.x[pure, comp] - bd.X[pure, comp])))
+        _, vs, _, _ = bd._views(bd.y)
+        rec["sph_kinetic"].append(0.5 * float(np.sum(bd.ms[free, None] * vs[free] ** 2)) / free.sum())
+        v2 = 0.5 * np.sum(bd.v ** 2, axis=1)
+        rec["kT"].append([float(v2[m].mean()) for m in classes])
+
+    band.run(steps, every, sample)
+    kT = band.p.kT
+    est = lambda series: block_average(np.asarray(series)).todict()
+    md, sp = np.asarray(rec["md"]), np.asarray(rec["sph"])
+    shift = np.asarray(rec["shift"])
+    q = shift.size // 4
+    first, last = block_average(shift[:q], 8), block_average(shift[-q:], 8)
+    gap = last.mean - first.mean
+    temps = np.asarray(rec["kT"]) / kT
+    Dt = band.p.dt * band.p.substeps
+    series = {"time": band.t - steps * Dt + every * Dt * np.arange(1, md.size + 1), "md": md, "sph": sp, "shift": shift}
+    return {"mode": mode, "strain": strain, "kT": kT, "sigma": sigma, "time": steps * Dt, "series": series,
+            "samples": len(rec["net"]), "net": est(rec["net"]), "md_stress": est(md), "sph_stress": est(sp),
+            "stress_difference": est((md - sp) / sigma),
+            "kT_classes": {f"c >= {lo:g}": {"atoms": int(m.sum()), **est(temps[:, k])}
+                           for k, (lo, m) in enumerate(zip(WEIGHT_CLASSES, classes))},
+            "drift": {"first": first.todict(), "last": last.todict(), "difference": gap,
+                      "over_error": gap / math.hypot(first.err, last.err)},
+            "sph_kinetic": {**est(np.asarray(rec["sph_kinetic"]) / kT)}}

@@ -145,7 +145,9 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
 @dataclass(frozen=True)
 class SolidData:
     """The crystal's continuum data: number density ``rho`` [sigma^-2] (m = 1), lattice constant
-    ``a`` [sigma], 2D elastic constants [eps/sigma^2] (adiabatic ones at kT > 0)."""
+    ``a`` [sigma], 2D elastic constants [eps/sigma^2].  At kT > 0 the zero-pressure density and the
+    isothermal (stress-strain) constants of ``hybrid solid props``: a static strain in the bath is
+    isothermal; the SPH's waves are adiabatic through its EOS (:class:`CalibratedEOS`)."""
 
     rho: float
     a: float
@@ -175,6 +177,53 @@ def cold_solid(potential: PairPotential) -> SolidData:
     B = lattice_sums(potential, rho)["B"]
     return SolidData(rho, math.sqrt(2.0 / (math.sqrt(3.0) * rho)), float(0.5 * (B[0] + B[3])), float(B[1]),
                      float(B[2]))
+
+
+@dataclass(frozen=True, eq=False)
+class CalibratedEOS:
+    r"""The crystal's equation of state as the band's SPH solid takes it:
+    :math:`P(\rho, e) = [P_0(\rho, e) - P_{ref}]/\kappa^2` (``eos`` :math:`P_0`, ``scale`` :math:`1/\kappa^2`).
+
+    The SPH passes :math:`\kappa` times its law's stress across a plane and strains its density by
+    :math:`\kappa` times the true strain (:func:`gradient_factor`), so dividing by :math:`\kappa^2`
+    gives the crystal's bulk response, isothermal for a state built at :math:`e_0(\rho, kT)` and
+    adiabatic for its waves.  ``p_ref`` is the fit's own pressure at the crystal's measured
+    zero-pressure state (:class:`SolidBand`: :math:`P_0(\rho_0, e_0(\rho_0, kT))`), so the unstrained band
+    is unstressed in both engines.  Temperature, energy and heat capacity are those of ``eos``;
+    :math:`c^2 = (\partial P/\partial\rho)_e + (P/\rho^2)(\partial P/\partial e)_\rho` of the scaled law.
+    """
+
+    eos: object
+    scale: float
+    p_ref: float = 0.0
+
+    @property
+    def name(self) -> str:
+        return f"calibrated {getattr(self.eos, 'name', type(self.eos).__name__)}"
+
+    def pressure(self, rho, e):
+        return self.scale * (np.asarray(self.eos.pressure(rho, e), dtype=np.float64) - self.p_ref)
+
+    def temperature(self, rho, e):
+        return self.eos.temperature(rho, e)
+
+    def energy(self, rho, kT):
+        return self.eos.energy(rho, kT)
+
+    def heat_capacity(self, rho, e):
+        return self.eos.heat_capacity(rho, e)
+
+    def sound_speed(self, rho, e):
+        rho, e = np.asarray(rho, dtype=np.float64), np.asarray(e, dtype=np.float64)
+        p0 = np.asarray(self.eos.pressure(rho, e), dtype=np.float64)
+        h = 1e-6 * np.maximum(np.abs(e), 1.0)
+        dpde = (np.asarray(self.eos.pressure(rho, e + h)) - np.asarray(self.eos.pressure(rho, e - h))) / (2.0 * h)
+        c2 = np.asarray(self.eos.sound_speed(rho, e), dtype=np.float64) ** 2
+        c2 = self.scale * (c2 + (self.pressure(rho, e) - p0) * dpde / (rho * rho))
+        return np.sqrt(c2)
+
+    def todict(self) -> dict:
+        return {"name": self.name, "eos": self.eos.todict(), "scale": self.scale, "p_ref": self.p_ref}
 
 
 def gradient_factor(kernel: WeightFunction, spacing: float, rho: float) -> float:
@@ -247,7 +296,9 @@ class BandParams:
     :class:`sph.eos.LinearEOS` with :math:`K_2` of ``solid``; the SPH solid's shear modulus is
     ``C66`` (:func:`sph.material.elastic`).  ``kT`` is the fine-scale bath's temperature (0: the
     damping only absorbs); at kT > 0 ``solid`` and ``eos`` must be the crystal's at that kT (``hybrid
-    solid props``, :func:`hybrid.solid.load`) and the SPH starts with ``eos.energy(rho, kT)``.
+    solid props``, :func:`hybrid.solid.load`: zero-pressure density, isothermal constants, the
+    Mie-Grueneisen EOS), the SPH takes ``eos`` as :class:`CalibratedEOS` and starts with
+    ``eos.energy(rho, kT)``, the atoms with Maxwell velocities at kT.
     """
 
     potential: PairPotential
@@ -415,7 +466,7 @@ class SolidBand:
         X = _strain_map(X, strain, origin)
         self.X = X.copy()
         self.x = X.copy()
-        self.v = np.zeros_like(X)
+        self.v = np.zeros_like(X) if p.kT == 0 else self._maxwell(np.random.default_rng([p.seed, 2]))
         self.md_box = Box([lay.lx, lay.ly], periodic=[True, False])
         self.pot = p.potential
         # SPH: square lattice rows, the deep MD interior left out
@@ -438,7 +489,11 @@ class SolidBand:
         mass = sol.rho * s * s
         self.kernel = WeightFunction(p.kernel, p.dr * s, 2)
         self.kappa = kap = gradient_factor(self.kernel, s, sol.rho)
-        eos = p.eos if p.eos is not None else LinearEOS(sol.K2 / kap ** 2, sol.rho)
+        if p.eos is None:
+            eos = LinearEOS(sol.K2 / kap ** 2, sol.rho)
+        else:
+            eos = CalibratedEOS(p.eos, 1.0 / kap ** 2,
+                                float(p.eos.pressure(sol.rho, p.eos.energy(sol.rho, p.kT))))
         law = elastic(sol.C66 / kap ** 2, artificial_stress=p.artificial_stress,
                       spacing=(s if p.artificial_stress > 0 else None))
         ns = xs.shape[0]
@@ -449,8 +504,10 @@ class SolidBand:
         h[:, :4] = S.ravel()
         h[:, 4] = sol.rho / (1.0 + tr)
         e0 = np.asarray(eos.energy(h[:, 4], p.kT), dtype=np.float64) if p.kT > 0 else 0.0
+        # the boundary rows at the run's kT (their energy is the EOS's there; at kT = 0 the default barotropic
+        # law ignores it, and the state wants kT_wall > 0)
         st = SPHState(xs, 0.0, e0, mass, Box([lay.lx, lay.ly], periodic=[True, False]),
-                      boundary=self.boundary, kT_wall=np.where(self.boundary, 1.0, np.nan), h=h)
+                      boundary=self.boundary, kT_wall=np.where(self.boundary, p.kT if p.kT > 0 else 1.0, np.nan), h=h)
         self.sph = SPHSystem(st, SPHParams(self.kernel, eos, law=law), weight=self.beta)
         self.y = st.pack()
         self.ms = st.m.copy()
@@ -472,6 +529,15 @@ class SolidBand:
         self._dh = np.zeros((ns, nh))
         self._evaluate_forces()
         self.E0 = self.energy()["total"]
+
+    def _maxwell(self, rng: np.random.Generator) -> np.ndarray:
+        r"""Atom velocities for the crystal's kT from the perfect lattice: variance :math:`2kT/m` per component
+        whatever the weight, the weighted momentum :math:`\sum_i\mu_i\mathbf v_i` removed.  Equipartition
+        between kinetic and (harmonic) potential energy leaves kT within a few vibrations, and the thermal
+        pressure with it (at kT the crystal expanded by ``solid.rho`` is then at zero pressure); the bath then
+        holds each atom at :math:`c_i kT` on its weighted mass :math:`c_i m` (:func:`coupling.bridging.damp`)."""
+        v = math.sqrt(2.0 * self.p.kT) * rng.standard_normal(self.X.shape)
+        return v - (self.mu @ v) / self.mu.sum()
 
     # ---------------------------------------------------------------- engines
     def _md_forces(self) -> np.ndarray:

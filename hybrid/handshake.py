@@ -36,13 +36,35 @@ WAVELENGTHS = (2, 4, 8, 16, 32)
 QUICK_WAVELENGTHS = (2, 4)
 
 
-def band_params(potential: str = "holian-lj", spacing: int = 4, **options):
-    """:class:`coupling.solid_band.BandParams` of the crystal of ``potential`` at kT = 0."""
-    from coupling.solid_band import BandParams, cold_solid
+def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0, solid: str | None = None,
+                **options):
+    """:class:`coupling.solid_band.BandParams` of the crystal of ``potential`` at ``kT``: at kT = 0 from
+    lattice sums, at kT > 0 from ``solid``, a ``hybrid solid props`` file at that kT (zero-pressure
+    density, isothermal constants, Mie-Grueneisen EOS; :func:`hybrid.solid.load`)."""
+    from coupling.solid_band import BandParams, SolidData, cold_solid
     from md.potentials import make_potential
 
+    if not (kT >= 0 and math.isfinite(kT)):
+        raise ValueError(f"kT: must be >= 0, got {kT}")
     pot = make_potential(potential)
-    return BandParams(pot, cold_solid(pot), spacing=spacing, **options)
+    if solid is None:
+        if kT > 0:
+            raise ValueError(f"solid: kT = {kT:g} needs the crystal's data at that kT, a file of "
+                             f"'hybrid solid props --potential {potential} --kT {kT:g} --out FILE.h5'")
+        return BandParams(pot, cold_solid(pot), spacing=spacing, **options)
+    from pathlib import Path
+
+    from hybrid.solid import load, read
+
+    if not Path(solid).is_file():
+        raise ValueError(f"solid: {solid} does not exist (write it with 'hybrid solid props --kT {kT:g} --out')")
+    res = read(solid)["result"]
+    if res["potential"] != potential or not math.isclose(res["kT"], kT, rel_tol=1e-9, abs_tol=1e-12):
+        raise ValueError(f"solid: {solid} holds {res['potential']} at kT = {res['kT']:g}, the run asks for "
+                         f"{potential} at kT = {kT:g}")
+    eos, mod = load(solid)
+    data = SolidData(mod["rho"], math.sqrt(2.0 / (math.sqrt(3.0) * mod["rho"])), mod["C11"], mod["C12"], mod["C66"])
+    return BandParams(pot, data, eos=eos if kT > 0 else None, kT=kT, spacing=spacing, **options)
 
 
 def wave_table(p, wavelengths_s, progress: bool = False) -> dict:
@@ -196,6 +218,31 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
                      rr["work"] / rr["strain_energy"]}
         say(f"{mode}: ramp ledger residual {rr['residual'] / rr['work']:.2g} of the work")
         out["modes"][mode] = r
+    return out
+
+
+def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transits: float = 100.0,
+                        md_rows: int = 16, every: int = 5, progress=None) -> dict:
+    """The patch tests at ``p.kT`` > 0 (:func:`coupling.patch.thermal_average`) for uniaxial strain and shear:
+    each band built under ``strain``, relaxed at kT for ``relax_steps`` SPH steps (:func:`coupling.patch.relax`)
+    and then left to the handshake's own bath for ``transits`` sound transit times (:math:`L_y/c_l`), the
+    averages sampled every ``every`` steps.  Geometry: 6 free SPH rows a side, ``md_rows`` pure-MD rows (the
+    pure MD's stress is the atoms' side of the comparison)."""
+    from coupling.patch import relax, strain_tensor, thermal_average
+    from coupling.solid_band import SolidBand
+
+    p = replace(p, md_rows=max(p.md_rows, md_rows), sph_rows=6)
+    out = {"kT": p.kT, "strain": strain, "transits": transits, "relax_steps": relax_steps, "modes": {}}
+    say = progress or (lambda m: None)
+    for mode in ("uniaxial", "shear"):
+        b = SolidBand(p, strain=strain_tensor(mode, strain))
+        relax(b, relax_steps)
+        steps = int(math.ceil(transits * b.lay.ly / p.solid.c_l / (p.dt * p.substeps)))
+        r = thermal_average(b, mode, strain, steps, every)
+        r["ledger"] = b.ledger()
+        out["modes"][mode] = r
+        say(f"{mode}: {r['time']:.0f} time units; MD - SPH stress = ({r['stress_difference']['mean']:+.2%} +/- "
+            f"{r['stress_difference']['err']:.2%}) sigma; net force {r['net']['mean']:+.1e} +/- {r['net']['err']:.1e}")
     return out
 
 

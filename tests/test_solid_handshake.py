@@ -11,7 +11,8 @@ import json
 import numpy as np
 import pytest
 
-from coupling.patch import hold, patch_forces, ramp, relax, stress_profile, strain_tensor
+from coupling.patch import (crystal_stress, hold, patch_forces, ramp, relax, sph_traction, stress_profile,
+                            strain_tensor)
 from coupling.solid_band import BandParams, SolidBand, cold_solid
 from coupling.waves import transmission
 from hybrid.cli import main
@@ -34,6 +35,23 @@ def test_patch_net_force_on_the_band_below_1e6_of_stress_times_area(params, mode
     assert abs(f["net"][comp]) < 1e-6
     assert np.abs(f["coupling"]).max() < 1e-8
     assert 0 < f["max_particle"] < 1e-3
+
+
+def test_patch_net_force_at_finite_strain_is_the_materials_second_order_difference(params):
+    """Uniaxial strain 1e-4 and 2e-4: the net force on the coupling zone is, to 1e-8 of sigma L_x, the
+    crystal's stress (an independent lattice virial with every nonlinear term) less the traction the SPH
+    passes, and it grows as strain^2 (net / (sigma L_x) = -6.87 strain, README): the two materials differ
+    at second order, the handshake adds nothing."""
+    net = {}
+    for eps in (1e-4, 2e-4):
+        band = SolidBand(params, strain=strain_tensor("uniaxial", eps))
+        f = patch_forces(band, "uniaxial", eps)
+        t_sph = sph_traction(band, band.lay.y_bottom - 0.5 * params.s)[1] / band.lay.lx
+        expected = (crystal_stress(params.potential, params.solid.rho, eps) - t_sph) / f["sigma"]
+        assert f["net"][1] == pytest.approx(expected, abs=1e-8)
+        net[eps] = f["net"][1]
+    assert net[2e-4] / net[1e-4] == pytest.approx(2.0, rel=0.01)
+    assert net[1e-4] / 1e-4 == pytest.approx(-6.87, rel=0.01)
 
 
 @pytest.fixture(scope="module")

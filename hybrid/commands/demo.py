@@ -201,8 +201,13 @@ def _handshake_parsers(dsub) -> None:
     w.add_argument("--out", default="wave-transmission.h5", help="HDF5 output (default wave-transmission.h5)")
     _handshake_options(w)
     w.set_defaults(handler=waves_command)
-    pt = dsub.add_parser("solid-patch", help="patch tests of the solid handshake at kT = 0 (coupling.patch)")
-    pt.add_argument("--strain", type=float, default=1e-4, help="patch strain (default 1e-4)")
+    pt = dsub.add_parser("solid-patch", help="patch tests of the solid handshake at kT = 0 or at --kT "
+                                             "(coupling.patch)")
+    pt.add_argument("--strain", type=float, default=None, help="patch strain (default 1e-4 at kT = 0, 1e-2 at kT > 0)")
+    pt.add_argument("--kT", type=float, default=0.0, help="temperature of the run, >= 0 (default 0); kT > 0 needs "
+                                                          "--solid")
+    pt.add_argument("--solid", default=None, metavar="FILE.h5",
+                    help="the crystal at --kT: a file of 'hybrid solid props --kT ... --out FILE.h5'")
     pt.add_argument("--transits", type=float, default=100.0, help="sound transit times held (default 100)")
     pt.add_argument("--out", default="solid-patch.h5", help="HDF5 output (default solid-patch.h5)")
     _handshake_options(pt)
@@ -215,7 +220,8 @@ def _handshake_params(args):
 
     check_output(args.out, "--out")
     check_output(args.png, "--png")
-    return band_params(args.potential, spacing=args.spacing, dr=args.dr, overlap=args.overlap,
+    return band_params(args.potential, spacing=args.spacing, kT=getattr(args, "kT", 0.0),
+                       solid=getattr(args, "solid", None), dr=args.dr, overlap=args.overlap,
                        damping=args.damping, substeps=args.substeps)
 
 
@@ -262,11 +268,17 @@ def patch_command(args: argparse.Namespace) -> int:
     from hybrid.handshake import patch_suite, write
     from hybrid.provenance import provenance
 
+    if not (args.kT >= 0 and np.isfinite(args.kT)):
+        raise ValueError(f"kT: must be >= 0, got {args.kT}")
+    if args.strain is None:
+        args.strain = 1e-4 if args.kT == 0 else 1e-2
     if not (0 < abs(args.strain) <= 0.01):
         raise ValueError(f"strain: must be in (0, 0.01] in magnitude, got {args.strain}")
     if not args.transits > 0:
         raise ValueError(f"transits: must be > 0, got {args.transits}")
     p = _handshake_params(args)
+    if p.kT > 0:
+        return _thermal_patch(args, p)
     res = patch_suite(p, strain=args.strain, transits=args.transits,
                       progress=None if args.json else (lambda m: print(m, flush=True)))
     arrays = {}
@@ -295,6 +307,62 @@ def patch_command(args: argparse.Namespace) -> int:
               f"({rp['residual_over_work']:.1e} of W); W / (C eps^2 V / 2) = {rp['work_over_strain_energy']:.4f}")
     print(f"wrote {args.out}, {png}")
     return 0
+
+
+def _thermal_patch(args, p) -> int:
+    """``hybrid demo solid-patch --kT``: :func:`hybrid.handshake.thermal_patch_suite`, its table, HDF5 and PNG."""
+    from hybrid.handshake import thermal_patch_suite, write
+    from hybrid.provenance import provenance
+
+    res = thermal_patch_suite(p, strain=args.strain, transits=args.transits,
+                              progress=None if args.json else (lambda m: print(m, flush=True)))
+    arrays = {f"series/{mode}/{k}": v for mode, r in res["modes"].items() for k, v in r.pop("series").items()}
+    write(args.out, "patch", p, res, provenance(), arrays)
+    png = args.png or str(Path(args.out).with_suffix(".png"))
+    _plot_thermal(res, arrays, png)
+    if args.json:
+        print(json.dumps(res, default=float))
+        return 0
+    for mode, r in res["modes"].items():
+        e = lambda d, f=".2%": f"{d['mean']:+{f}} +/- {d['err']:{f}}"
+        print(f"{mode} at kT = {res['kT']:g}, strain {res['strain']:g}, {r['time']:.0f} time units "
+              f"({res['transits']:g} transits):")
+        print(f"  net force on the band / (sigma Lx) = {e(r['net'], '.1e')}")
+        print(f"  stress: atoms (pure MD) {e(r['md_stress'], '.4f')}, SPH far field {e(r['sph_stress'], '.4f')}; "
+              f"difference {e(r['stress_difference'])} of sigma = {r['sigma']:.4f}")
+        print(f"  drift of the pure MD along the load: {r['drift']['difference']:+.2g} sigma "
+              f"({r['drift']['over_error']:+.1f} standard errors)")
+        print("  kT / bath kT by atom weight: " + ", ".join(f"{k}: {v['mean']:.3f} +/- {v['err']:.3f}"
+                                                       for k, v in r["kT_classes"].items()))
+        print(f"  free SPH kinetic energy per particle / kT: {e(r['sph_kinetic'], '.2f')}")
+    print(f"wrote {args.out}, {png}")
+    return 0
+
+
+def _plot_thermal(res: dict, arrays: dict, png: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
+    for ax, (mode, r) in zip(axs, res["modes"].items()):
+        t = arrays[f"series/{mode}/time"]
+        k = max(1, t.size // 100)  # block means of k samples
+        m = t.size // k * k
+        block = lambda y: np.asarray(y)[:m].reshape(-1, k).mean(axis=1)
+        for key, label in (("md", "atoms (pure MD)"), ("sph", "SPH far field")):
+            ax.plot(block(t), block(arrays[f"series/{mode}/{key}"]) / r["sigma"], label=label)
+        ax.axhline(1.0, color="k", lw=0.8, ls=":")
+        d = r["stress_difference"]
+        ax.set_title(f"{mode}, kT = {res['kT']:g}, strain {res['strain']:g}: md - sph = "
+                     f"({100 * d['mean']:+.2f} +/- {100 * d['err']:.2f})% sigma", fontsize=9)
+        ax.set_xlabel("time")
+        ax.set_ylabel(f"stress / (C eps), block means of {k} samples")
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
 
 
 def _plot_patch(res: dict, png: str) -> None:
