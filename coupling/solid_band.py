@@ -91,6 +91,20 @@ SYSTEM, BOUNDARY = 0, 1
 
 
 @njit(cache=True)
+def _half_kick(ops, f, g, fg, a, v, h):
+    r""":math:`\mathbf v \mathrel{+}= h\,M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`;
+    ``fg`` and ``a`` are work arrays)."""
+    n, dim = v.shape
+    for i in range(n):
+        for k in range(dim):
+            fg[i, k] = f[i, k] + g[i, k]
+    accelerate(ops, fg, a)
+    for i in range(n):
+        for k in range(dim):
+            v[i, k] += h * a[i, k]
+
+
+@njit(cache=True)
 def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
@@ -110,13 +124,7 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
     half2 = 0.25 * skin * skin
     u = 0.0
     for step in range(nsub):
-        for i in range(n):
-            for k in range(dim):
-                fg[i, k] = f[i, k] + g[i, k]
-        accelerate(ops, fg, a)
-        for i in range(n):
-            for k in range(dim):
-                v[i, k] += 0.5 * dt * a[i, k]
+        _half_kick(ops, f, g, fg, a, v, 0.5 * dt)
         far = 0.0
         for i in range(n):
             r2 = 0.0
@@ -132,13 +140,7 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
             start, jlist, image, shifts = build_half_list(xw, lengths, periodic, r_list)
             x_ref = x.copy()
         u = weighted_pair_forces(kind, params, x - offset, lengths, start, jlist, image, shifts, c, f, w, none)
-        for i in range(n):
-            for k in range(dim):
-                fg[i, k] = f[i, k] + g[i, k]
-        accelerate(ops, fg, a)
-        for i in range(n):
-            for k in range(dim):
-                v[i, k] += 0.5 * dt * a[i, k]
+        _half_kick(ops, f, g, fg, a, v, 0.5 * dt)
     return (start, jlist, image, shifts, x_ref, offset), u
 
 

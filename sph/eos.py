@@ -288,18 +288,22 @@ class MieGruneisen:
             if c.size < 1 or not np.all(np.isfinite(c)):
                 raise ValueError(f"eos.{key}: needs finite polynomial coefficients, got {c.tolist()}")
             object.__setattr__(self, key, c)
+        # the polynomials and their derivatives, built once (the SPH calls the law every step)
+        p, g = np.polynomial.Polynomial(self.cold), np.polynomial.Polynomial(self.gamma)
+        object.__setattr__(self, "_polys", (p, p.deriv(1), p.deriv(2)))
+        object.__setattr__(self, "_gammas", (g, g.deriv(1)))
 
     def _cold(self, rho):
         """``e_c``, ``de_c/drho`` and ``d2e_c/drho2`` at ``rho``."""
         x = np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0
-        p = np.polynomial.Polynomial(self.cold)
-        d1, d2 = p.deriv(1), p.deriv(2)
+        p, d1, d2 = self._polys
         return p(x), d1(x) / self.rho_ref, d2(x) / self.rho_ref ** 2
 
     def grueneisen(self, rho, derivative: int = 0):
         r""":math:`\Gamma(\rho)` (or its ``derivative``-th derivative in rho)."""
         x = np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0
-        return np.polynomial.Polynomial(self.gamma).deriv(derivative)(x) / self.rho_ref ** derivative
+        g = self._gammas[derivative] if derivative < 2 else np.polynomial.Polynomial(self.gamma).deriv(derivative)
+        return g(x) / self.rho_ref ** derivative
 
     def cold_pressure(self, rho):
         rho = np.asarray(rho, dtype=np.float64)

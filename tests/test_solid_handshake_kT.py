@@ -1,0 +1,64 @@
+"""The solid handshake at kT > 0 (issue 15): the calibrated EOS, the thermal start, the bath by weight.
+
+References: the adiabatic sound speed against a finite difference along the law's own adiabat
+(de = P/rho^2 drho); the unstrained band at the crystal's zero-pressure state is unstressed; the
+boundary rows sit at the run's kT; equipartition (the atoms' unweighted temperature is the bath's kT
+where the weight is >= 0.2), each average with its standard error bounded so the test can fail.
+"""
+
+import numpy as np
+import pytest
+
+from coupling.patch import relax, thermal_average
+from coupling.solid_band import BandParams, CalibratedEOS, SolidBand, cold_solid
+from md import HolianLJ
+from sph.eos import MieGruneisen
+
+KT = 0.01
+
+
+@pytest.fixture(scope="module")
+def params():
+    """The cold crystal's constants with a Mie-Grueneisen law through its zero-pressure density (the
+    tests below hold for any consistent material; ``hybrid solid props`` gives the measured one)."""
+    pot = HolianLJ()
+    sol = cold_solid(pot)
+    eos = MieGruneisen(sol.rho, [0.0, 0.0, sol.K2 / sol.rho / 2.0, -20.0], [4.9, -7.5], 2.0)
+    return BandParams(pot, sol, eos=eos, kT=KT, md_rows=8, sph_rows=4)
+
+
+def test_calibrated_eos_sound_speed_is_the_adiabat_slope(params):
+    law = CalibratedEOS(params.eos, 1.0 / 1.0122 ** 2, 0.05)
+    rho, e = 0.91, float(params.eos.energy(0.91, KT))
+    assert law.pressure(rho, e) == pytest.approx((params.eos.pressure(rho, e) - 0.05) / 1.0122 ** 2, rel=1e-14)
+    h = 1e-5 * rho
+    ends = []
+    for sign in (1, -1):  # along the scaled law's adiabat, de = P/rho^2 drho (midpoint rule)
+        r1 = rho + sign * h
+        e_half = e + law.pressure(rho, e) / rho ** 2 * (sign * h / 2)
+        ends.append(law.pressure(r1, e + law.pressure(rho + sign * h / 2, e_half) / (rho + sign * h / 2) ** 2 * sign * h))
+    assert law.sound_speed(rho, e) ** 2 == pytest.approx((ends[0] - ends[1]) / (2 * h), rel=1e-6)
+
+
+def test_band_at_kT_starts_unstressed_with_boundary_rows_at_kT(params):
+    band = SolidBand(params)
+    f = band.sph.fields(band.y)
+    assert np.abs(f.stress[~band.boundary]).max() < 1e-12
+    x, v, e, h = band._views(band.y)
+    T = params.eos.temperature(h[band.boundary, 4], e[band.boundary])
+    assert T == pytest.approx(np.full(T.shape, KT), rel=1e-9)
+    assert np.abs(band.mu @ band.v).max() < 1e-12
+    assert np.mean(band.v ** 2) == pytest.approx(2 * KT, rel=0.1)  # 2 kT from the lattice (equipartition)
+
+
+def test_bath_holds_the_atoms_at_kT_by_weight(params):
+    """Relaxed at kT, then 30 time units under the handshake's own bath: the atoms of weight >= 0.95 and
+    0.2..0.95 at the bath's kT within 5% and 10% (standard errors below 2%); the net force on the coupling
+    zone within 4 standard errors of zero."""
+    band = SolidBand(params)
+    relax(band, 200)
+    r = thermal_average(band, "uniaxial", 1e-2, 600, every=5)
+    full, mid = r["kT_classes"]["c >= 0.95"], r["kT_classes"]["c >= 0.2"]
+    assert full["err"] < 0.02 and mid["err"] < 0.02
+    assert abs(full["mean"] - 1.0) < 0.05 and abs(mid["mean"] - 1.0) < 0.1
+    assert abs(r["net"]["mean"]) < 4 * r["net"]["err"]
