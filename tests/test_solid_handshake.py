@@ -41,14 +41,17 @@ def test_patch_net_force_at_finite_strain_is_the_materials_second_order_differen
     """Uniaxial strain 1e-4 and 2e-4: the net force on the coupling zone is, to 1e-8 of sigma L_x, the
     crystal's stress (an independent lattice virial with every nonlinear term) less the traction the SPH
     passes, and it grows as strain^2 (net / (sigma L_x) = -6.87 strain, README): the two materials differ
-    at second order, the handshake adds nothing."""
+    at second order (crystal C11 eps - 556.5 eps^2, SPH C11 eps - 46.2 eps^2), the handshake adds nothing."""
     net = {}
+    c11 = params.solid.C11
     for eps in (1e-4, 2e-4):
         band = SolidBand(params, strain=strain_tensor("uniaxial", eps))
         f = patch_forces(band, "uniaxial", eps)
         t_sph = sph_traction(band, band.lay.y_bottom - 0.5 * params.s)[1] / band.lay.lx
-        expected = (crystal_stress(params.potential, params.solid.rho, eps) - t_sph) / f["sigma"]
-        assert f["net"][1] == pytest.approx(expected, abs=1e-8)
+        s_md = crystal_stress(params.potential, params.solid.rho, eps)
+        assert f["net"][1] == pytest.approx((s_md - t_sph) / f["sigma"], abs=1e-8)
+        assert (s_md - c11 * eps) / eps ** 2 == pytest.approx(-556.5, rel=1e-3)
+        assert (t_sph - c11 * eps) / eps ** 2 == pytest.approx(-46.2, rel=2e-3)
         net[eps] = f["net"][1]
     assert net[2e-4] / net[1e-4] == pytest.approx(2.0, rel=0.01)
     assert net[1e-4] / 1e-4 == pytest.approx(-6.87, rel=0.01)
