@@ -36,11 +36,11 @@ WAVELENGTHS = (2, 4, 8, 16, 32)
 QUICK_WAVELENGTHS = (2, 4)
 
 
-def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0, solid: str | None = None,
-                **options):
+def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0, solid=None, **options):
     """:class:`coupling.solid_band.BandParams` of the crystal of ``potential`` at ``kT``: at kT = 0 from
     lattice sums, at kT > 0 from ``solid``, a ``hybrid solid props`` file at that kT (zero-pressure
-    density, isothermal constants, Mie-Grueneisen EOS; :func:`hybrid.solid.load`)."""
+    density, isothermal constants, Mie-Grueneisen EOS; :func:`hybrid.solid.load`) or the dict of
+    :func:`hybrid.solid.compute_props`."""
     from coupling.solid_band import BandParams, SolidData, cold_solid
     from md.potentials import make_potential
 
@@ -56,13 +56,17 @@ def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0,
 
     from hybrid.solid import load, read
 
-    if not Path(solid).is_file():
-        raise ValueError(f"solid: {solid} does not exist (write it with 'hybrid solid props --kT {kT:g} --out')")
-    res = read(solid)["result"]
+    if isinstance(solid, dict):
+        res, name = solid, "the props given"
+        eos, mod = solid["eos"], solid
+    else:
+        if not Path(solid).is_file():
+            raise ValueError(f"solid: {solid} does not exist (write it with 'hybrid solid props --kT {kT:g} --out')")
+        res, name = read(solid)["result"], str(solid)
+        eos, mod = load(solid)
     if res["potential"] != potential or not math.isclose(res["kT"], kT, rel_tol=1e-9, abs_tol=1e-12):
-        raise ValueError(f"solid: {solid} holds {res['potential']} at kT = {res['kT']:g}, the run asks for "
+        raise ValueError(f"solid: {name} holds {res['potential']} at kT = {res['kT']:g}, the run asks for "
                          f"{potential} at kT = {kT:g}")
-    eos, mod = load(solid)
     data = SolidData(mod["rho"], math.sqrt(2.0 / (math.sqrt(3.0) * mod["rho"])), mod["C11"], mod["C12"], mod["C66"])
     return BandParams(pot, data, eos=eos if kT > 0 else None, kT=kT, spacing=spacing, **options)
 

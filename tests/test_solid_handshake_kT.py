@@ -12,6 +12,7 @@ import pytest
 from coupling.patch import relax, thermal_average
 from coupling.solid_band import BandParams, CalibratedEOS, SolidBand, cold_solid
 from md import HolianLJ
+from hybrid.cli import main
 from sph.eos import MieGruneisen
 
 KT = 0.01
@@ -62,3 +63,11 @@ def test_bath_holds_the_atoms_at_kT_by_weight(params):
     assert full["err"] < 0.02 and mid["err"] < 0.02
     assert abs(full["mean"] - 1.0) < 0.05 and abs(mid["mean"] - 1.0) < 0.1
     assert abs(r["net"]["mean"]) < 4 * r["net"]["err"]
+
+
+@pytest.mark.parametrize("options, name", [(["--kT", "-1"], "kT"), (["--kT", "0.01"], "solid"),
+                                           (["--kT", "0.01", "--solid", "missing.h5"], "solid")])
+def test_demo_solid_patch_kT_bad_input_is_one_line_exit_2(tmp_path, capsys, options, name):
+    assert main(["demo", "solid-patch", *options, "--out", str(tmp_path / "p.h5")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"hybrid: error: {name}:") and len(err.splitlines()) == 1
