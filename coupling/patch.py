@@ -11,7 +11,11 @@ r"""Patch tests of the solid handshake: a uniform strain through the band (:mod:
 * :func:`hold` -- the relaxed band left to itself for many transit times: no drift;
 * :func:`ramp` -- the band strained from rest by its boundary rows (programmed velocities) and held:
   the drive's work against the change of energy and the damping's take (the ledger), and against
-  the strain energy :math:`\tfrac12 C\varepsilon^2` of the sample between the drives.
+  the strain energy :math:`\tfrac12 C\varepsilon^2` of the sample between the drives;
+* :func:`crystal_stress` -- the crystal's own stress under a finite uniaxial strain (a lattice virial),
+  the reference of the net force's second-order part;
+* :func:`thermal_average` -- the patch tests at kT > 0: time averages with standard errors of the net
+  force, the atoms' and the SPH's stress, the temperature by weight and the drift.
 
 Stresses in reduced units (2D: force per length); the reference force :math:`\sigma L_x` is the
 stress times the band's cross-section (its width in 2D).

@@ -26,7 +26,10 @@ forces are :func:`md.forces.weighted_pair_forces`, the SPH's weighted rates
 :math:`K_2 = (C_{11} + C_{12})/2`, :mod:`sph.material`) divided by :math:`\kappa^2`, the square of
 its lattice's velocity-gradient factor (:func:`gradient_factor`; 1.0122 at dr = 2 s), so that its
 long waves and the stress it passes across a plane (:math:`\kappa` times its law's) are the
-crystal's; mass :math:`\rho s^2` per particle.  The stress weights of the SPH particles are
+crystal's; mass :math:`\rho s^2` per particle.  At kT > 0 the EOS is the crystal's Mie-Grueneisen law
+from ``hybrid solid props``, divided by :math:`\kappa^2` the same way (:class:`CalibratedEOS`): built at
+:math:`e(\rho, kT)` under a strain it gives the isothermal stress (a static strain in the bath),
+its waves are adiabatic.  The stress weights of the SPH particles are
 :math:`\tilde\alpha = \alpha - \delta\alpha''` (:func:`smear_difference`): the SPH's pair sums smear a
 weight gradient further than the atoms' bonds, and the correction makes the two ghost-force
 densities cancel to third order; inertia keeps :math:`\alpha`.

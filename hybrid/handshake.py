@@ -12,14 +12,17 @@ The crystal is the Holian-LJ (or truncated LJ) triangular crystal at kT = 0 (lat
   dr = 2 s), so SPH -> MD has no packet there (NaN).
 * patch tests (:mod:`coupling.patch`) at kT = 0: net and largest forces of the uniformly strained
   band, the stress profile of its static equilibrium, its drift when held, and the ledger of the
-  driven ramp.
+  driven ramp; at kT > 0 (the crystal's data from ``hybrid solid props``): the time averages of
+  :func:`coupling.patch.thermal_average` after a relaxation at kT (:func:`thermal_patch_suite`).
 
 File layout ``hybrid-handshake/1`` (HDF5)::
 
     /        attrs: layout, kind ('waves' or 'patch'), params (JSON of BandParams), summary (JSON),
              provenance
     /waves   wavelength, R, T, A, B, incident, time (rows), polarization, direction (strings), carried
-    /profile md_y, md, sph_y, sph per mode (patch)
+    /profile md_y, md, sph_y, sph per mode (patch, kT = 0)
+    /series  time, md, sph, shift per mode (patch, kT > 0: the sampled atoms' and SPH's stress, the
+             pure MD's mean displacement)
 """
 
 from __future__ import annotations

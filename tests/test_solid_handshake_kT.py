@@ -11,8 +11,8 @@ import pytest
 
 from coupling.patch import relax, thermal_average
 from coupling.solid_band import BandParams, CalibratedEOS, SolidBand, cold_solid
-from md import HolianLJ
 from hybrid.cli import main
+from md import HolianLJ
 from sph.eos import MieGruneisen
 
 KT = 0.01
