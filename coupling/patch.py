@@ -273,6 +273,9 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
       averaged over the pure MD (atoms no hat reaches); ``sph_stress``: the SPH's far field (the free SPH
       rows, :math:`\kappa` times the law's stress); ``stress_difference``: the series md - sph over
       :math:`\sigma` (its own standard error, the two share the load's fluctuations);
+    * ``md_plane``, ``sph_plane``, ``plane_difference``: the same from the forces across a plane (method of
+      planes, :func:`md_traction` at the zone's top face in the pure MD, :func:`sph_traction` half a
+      spacing below the atom edge), over :math:`L_x`; an estimator of the flux independent of the virial;
     * ``kT``: the atoms' temperature :math:`m\langle v_a^2\rangle` (unweighted) in the
       :data:`WEIGHT_CLASSES` of weight, over the bath's kT;
     * ``drift``: the pure MD's mean displacement along the load (y for uniaxial, x for shear) in the
@@ -286,16 +289,19 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     comp = 1 if mode == "uniaxial" else 0
     sigma = applied_stress(band, mode, strain)
     scale = abs(sigma) * band.lay.lx
-    atoms, sph, _ = _zone(band)
+    atoms, sph, face = _zone(band)
     in_zone = np.isin(band.Cidx, np.flatnonzero(sph))
     pure = ~band.bridge.ops[11]
     free = band.free
     classes = [(band.c >= lo) & (band.c < hi) & (band.c > 0) for lo, hi in zip(WEIGHT_CLASSES, (2.0,) + WEIGHT_CLASSES)]
-    rec = {k: [] for k in ("net", "md", "sph", "shift", "sph_kinetic")}
+    rec = {k: [] for k in ("net", "md", "sph", "md_plane", "sph_plane", "shift", "sph_kinetic")}
     rec["kT"] = []
+    lx, below = band.lay.lx, band.lay.y_bottom - 0.5 * band.p.s
 
     def sample(bd):
         rec["net"].append((bd.f[atoms].sum(axis=0) + bd.F_C[in_zone].sum(axis=0))[comp] / scale)
+        rec["md_plane"].append(float(md_traction(bd, face)[comp]) / lx)
+        rec["sph_plane"].append(float(sph_traction(bd, below)[comp]) / lx)
         rec["md"].append(float(md_stress(bd)[pure, a, b].mean()))
         rec["sph"].append(float(bd.kappa * np.mean(bd.sph.fields(bd.y).stress[free, a, b])))
         rec["shift"].append(float(np.mean(bd.x[pure, comp] - bd.X[pure, comp])))
@@ -318,6 +324,8 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     return {"mode": mode, "strain": strain, "kT": kT, "sigma": sigma, "time": steps * Dt, "series": series,
             "samples": len(rec["net"]), "net": est(rec["net"]), "md_stress": est(md), "sph_stress": est(sp),
             "stress_difference": est((md - sp) / sigma),
+            "plane_difference": est((np.asarray(rec["md_plane"]) - np.asarray(rec["sph_plane"])) / sigma),
+            "md_plane": est(rec["md_plane"]), "sph_plane": est(rec["sph_plane"]),
             "kT_classes": {f"c >= {lo:g}": {"atoms": int(m.sum()), **est(temps[:, k])}
                            for k, (lo, m) in enumerate(zip(WEIGHT_CLASSES, classes))},
             "drift": {"first": first.todict(), "last": last.todict(), "difference": gap,

@@ -330,6 +330,8 @@ def _thermal_patch(args, p) -> int:
         print(f"  net force on the band / (sigma Lx) = {e(r['net'], '.1e')}")
         print(f"  stress: atoms (pure MD) {e(r['md_stress'], '.4f')}, SPH far field {e(r['sph_stress'], '.4f')}; "
               f"difference {e(r['stress_difference'])} of sigma = {r['sigma']:.4f}")
+        print(f"  forces across a plane / Lx: atoms {e(r['md_plane'], '.4f')}, SPH {e(r['sph_plane'], '.4f')}; "
+              f"difference {e(r['plane_difference'])} of sigma")
         print(f"  drift of the pure MD along the load: {r['drift']['difference']:+.2g} sigma "
               f"({r['drift']['over_error']:+.1f} standard errors)")
         print("  kT / bath kT by atom weight: " + ", ".join(f"{k}: {v['mean']:.3f} +/- {v['err']:.3f}"
