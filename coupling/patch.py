@@ -270,12 +270,15 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     * ``net``: the resultant on the bottom coupling zone (as :func:`patch_forces`) over :math:`\sigma L_x`,
       :math:`\sigma` the crystal's isothermal stress :func:`applied_stress`;
     * ``md_stress``: the loaded component of the atoms' stress (virial and kinetic, :func:`md_stress`)
-      averaged over the pure MD (atoms no hat reaches); ``sph_stress``: the SPH's far field (the free SPH
-      rows, :math:`\kappa` times the law's stress); ``stress_difference``: the series md - sph over
-      :math:`\sigma` (its own standard error, the two share the load's fluctuations);
-    * ``md_plane``, ``sph_plane``, ``plane_difference``: the same from the forces across a plane (method of
-      planes, :func:`md_traction` at the zone's top face in the pure MD, :func:`sph_traction` half a
-      spacing below the atom edge), over :math:`L_x`; an estimator of the flux independent of the virial;
+      averaged over the pure MD (atoms no hat reaches); ``sph_plane``: the stress the SPH passes, the
+      force across a plane half a spacing below the atom edge over :math:`L_x` (:func:`sph_traction`);
+      ``stress_difference``: the series md - sph_plane over :math:`\sigma` (its own standard error: the two
+      share the load's slow fluctuations);
+    * ``sph_stress``, ``law_difference``: the free SPH rows' :math:`\kappa` times the law's stress and md less
+      it; it is the flux only on a uniform lattice (after the relaxation the boundary rows keep the built
+      stress and the rows next to them differ by percents at strain 1e-2, README);
+    * ``md_plane``, ``plane_difference``: the atoms' force across the zone's top face (:func:`md_traction`)
+      and it less sph_plane: the net force on the zone by the method of planes;
     * ``kT``: the atoms' temperature :math:`m\langle v_a^2\rangle` (unweighted) in the
       :data:`WEIGHT_CLASSES` of weight, over the bath's kT;
     * ``drift``: the pure MD's mean displacement along the load (y for uniaxial, x for shear) in the
@@ -313,18 +316,19 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     band.run(steps, every, sample)
     kT = band.p.kT
     est = lambda series: block_average(np.asarray(series)).todict()
-    md, sp = np.asarray(rec["md"]), np.asarray(rec["sph"])
+    md, sp, sph_plane = np.asarray(rec["md"]), np.asarray(rec["sph"]), np.asarray(rec["sph_plane"])
     shift = np.asarray(rec["shift"])
     q = shift.size // 4
     first, last = block_average(shift[:q], 8), block_average(shift[-q:], 8)
     gap = last.mean - first.mean
     temps = np.asarray(rec["kT"]) / kT
     Dt = band.p.dt * band.p.substeps
-    series = {"time": band.t - steps * Dt + every * Dt * np.arange(1, md.size + 1), "md": md, "sph": sp, "shift": shift}
+    series = {"time": band.t - steps * Dt + every * Dt * np.arange(1, md.size + 1), "md": md, "sph": sp,
+              "md_plane": np.asarray(rec["md_plane"]), "sph_plane": sph_plane, "shift": shift}
     return {"mode": mode, "strain": strain, "kT": kT, "sigma": sigma, "time": steps * Dt, "series": series,
             "samples": len(rec["net"]), "net": est(rec["net"]), "md_stress": est(md), "sph_stress": est(sp),
-            "stress_difference": est((md - sp) / sigma),
-            "plane_difference": est((np.asarray(rec["md_plane"]) - np.asarray(rec["sph_plane"])) / sigma),
+            "stress_difference": est((md - sph_plane) / sigma), "law_difference": est((md - sp) / sigma),
+            "plane_difference": est((np.asarray(rec["md_plane"]) - sph_plane) / sigma),
             "md_plane": est(rec["md_plane"]), "sph_plane": est(rec["sph_plane"]),
             "kT_classes": {f"c >= {lo:g}": {"atoms": int(m.sum()), **est(temps[:, k])}
                            for k, (lo, m) in enumerate(zip(WEIGHT_CLASSES, classes))},

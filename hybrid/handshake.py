@@ -248,7 +248,7 @@ def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transi
         r = thermal_average(b, mode, strain, steps, every)
         r["ledger"] = b.ledger()
         out["modes"][mode] = r
-        say(f"{mode}: {r['time']:.0f} time units; MD - SPH stress = ({r['stress_difference']['mean']:+.2%} +/- "
+        say(f"{mode}: {r['time']:.0f} time units; atoms' - SPH's stress = ({r['stress_difference']['mean']:+.2%} +/- "
             f"{r['stress_difference']['err']:.2%}) sigma; net force {r['net']['mean']:+.1e} +/- {r['net']['err']:.1e}")
     return out
 

@@ -328,10 +328,10 @@ def _thermal_patch(args, p) -> int:
         print(f"{mode} at kT = {res['kT']:g}, strain {res['strain']:g}, {r['time']:.0f} time units "
               f"({res['transits']:g} transits):")
         print(f"  net force on the band / (sigma Lx) = {e(r['net'], '.1e')}")
-        print(f"  stress: atoms (pure MD) {e(r['md_stress'], '.4f')}, SPH far field {e(r['sph_stress'], '.4f')}; "
-              f"difference {e(r['stress_difference'])} of sigma = {r['sigma']:.4f}")
-        print(f"  forces across a plane / Lx: atoms {e(r['md_plane'], '.4f')}, SPH {e(r['sph_plane'], '.4f')}; "
-              f"difference {e(r['plane_difference'])} of sigma")
+        print(f"  stress: atoms (pure MD, virial) {e(r['md_stress'], '.4f')}, SPH (across a plane) "
+              f"{e(r['sph_plane'], '.4f')}; difference {e(r['stress_difference'])} of sigma = {r['sigma']:.4f}")
+        print(f"  atoms across their plane {e(r['md_plane'], '.4f')} (less the SPH's: {e(r['plane_difference'])}); "
+              f"SPH rows' kappa sigma {e(r['sph_stress'], '.4f')} (atoms less it: {e(r['law_difference'])})")
         print(f"  drift of the pure MD along the load: {r['drift']['difference']:+.2g} sigma "
               f"({r['drift']['over_error']:+.1f} standard errors)")
         print("  kT / bath kT by atom weight: " + ", ".join(f"{k}: {v['mean']:.3f} +/- {v['err']:.3f}"
@@ -353,7 +353,7 @@ def _plot_thermal(res: dict, arrays: dict, png: str) -> None:
         k = max(1, t.size // 100)  # block means of k samples
         m = t.size // k * k
         block = lambda y: np.asarray(y)[:m].reshape(-1, k).mean(axis=1)
-        for key, label in (("md", "atoms (pure MD)"), ("sph", "SPH far field")):
+        for key, label in (("md", "atoms (pure MD, virial)"), ("sph_plane", "SPH (force across a plane)")):
             ax.plot(block(t), block(arrays[f"series/{mode}/{key}"]) / r["sigma"], label=label)
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
         d = r["stress_difference"]
