@@ -951,6 +951,37 @@ claim("handshake_patch_tested", "solid handshake: patch net force, 1% stress, no
 
 
 @functools.lru_cache(maxsize=None)
+def solid_patch_kT(mode: str) -> dict:
+    """``hybrid demo solid-patch --kT 0.01 --solid FILE`` with the crystal of :func:`solid` at kT = 0.01
+    (about 25 min after it)."""
+    from hybrid.handshake import band_params, thermal_patch_suite
+
+    return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01)))
+
+
+def _kT_worst(m: str, key: str, sigmas: float) -> Value:
+    """The largest |mean| + ``sigmas`` standard errors of ``key`` over the two modes (``sigmas`` = 0: of
+    |mean| / error)."""
+    rs = [r[key] for r in solid_patch_kT(m)["modes"].values()]
+    return Value(max(abs(r["mean"]) + sigmas * r["err"] if sigmas else abs(r["mean"]) / r["err"] for r in rs))
+
+
+claim("handshake_kT_stress", "solid handshake, kT = 0.01, strain 1e-2: atoms' stress = the SPH's within 1% "
+      "(|mean| + 2 standard errors)", lambda m: _kT_worst(m, "stress_difference", 2.0), full=Within(hi=0.01),
+      group="handshake")
+claim("handshake_kT_net", "solid handshake, kT = 0.01: net force on the band within 3 standard errors of 0",
+      lambda m: _kT_worst(m, "net", 0.0), full=Within(hi=3.0), group="handshake")
+claim("handshake_kT_drift", "solid handshake, kT = 0.01: no drift over 100 transits (within 3 standard errors)",
+      lambda m: Value(max(abs(r["drift"]["over_error"]) for r in solid_patch_kT(m)["modes"].values())),
+      full=Within(hi=3.0), group="handshake")
+claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of weight >= 0.2 at the bath's kT",
+      tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
+claim("handshake_net_finite_strain_tested", "solid handshake: uniaxial net force -6.87 eps, the materials' "
+      "second-order difference", tested="tests/test_solid_handshake.py::"
+      "test_patch_net_force_at_finite_strain_is_the_materials_second_order_difference", group="handshake")
+
+
+@functools.lru_cache(maxsize=None)
 def handshake_variants(mode: str) -> dict:
     """``python examples/solid_handshake_alternatives.py`` (about 6 min)."""
     from hybrid.handshake import alternatives
