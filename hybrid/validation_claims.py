@@ -959,21 +959,48 @@ def solid_patch_kT(mode: str) -> dict:
     return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01)))
 
 
-def _kT_worst(m: str, key: str, sigmas: float) -> Value:
-    """The largest |mean| + ``sigmas`` standard errors of ``key`` over the two modes (``sigmas`` = 0: of
-    |mean| / error)."""
-    rs = [r[key] for r in solid_patch_kT(m)["modes"].values()]
-    return Value(max(abs(r["mean"]) + sigmas * r["err"] if sigmas else abs(r["mean"]) / r["err"] for r in rs))
+def _kT_est(m: str, mode: str, *keys, scale: str | None = None) -> Value:
+    """The estimate at ``keys`` of the kT run's ``mode`` (optionally over the mode's ``scale`` entry)."""
+    d = solid_patch_kT(m)["modes"][mode]
+    r = d
+    for k in keys:
+        r = r[k]
+    f = d[scale] if scale else 1.0
+    return Value(r["mean"] / f, r["err"] / f)
 
 
-claim("handshake_kT_stress", "solid handshake, kT = 0.01, strain 1e-2: atoms' stress = the SPH's within 1% "
-      "(|mean| + 2 standard errors)", lambda m: _kT_worst(m, "stress_difference", 2.0), full=Within(hi=0.01),
-      group="handshake")
-claim("handshake_kT_net", "solid handshake, kT = 0.01: net force on the band within 3 standard errors of 0",
-      lambda m: _kT_worst(m, "net", 0.0), full=Within(hi=3.0), group="handshake")
+def _kT_noise(m: str, key: str) -> Value:
+    """The largest |mean| / standard error of ``key`` over the two modes."""
+    return Value(max(abs(r[key]["mean"]) / r[key]["err"] for r in solid_patch_kT(m)["modes"].values()))
+
+
+claim("handshake_kT_stress", "solid handshake, kT = 0.01, strain 1e-2, uniaxial: atoms' stress = the SPH's within 1% "
+      "with two standard errors (+0.01% +/- 0.32%)",
+      lambda m: Value(abs(_kT_est(m, "uniaxial", "stress_difference").value)
+                      + 2 * _kT_est(m, "uniaxial", "stress_difference").err), full=Within(hi=0.01), group="handshake")
+for _key, _what in (("stress_difference", "atoms' stress - SPH's"), ("net", "net force on the band")):
+    claim(f"handshake_kT_{_key}_noise", f"solid handshake, kT = 0.01: {_what} within 3 standard errors of 0 "
+          f"(both modes)", functools.partial(_kT_noise, key=_key), full=Within(hi=3.0), group="handshake")
 claim("handshake_kT_drift", "solid handshake, kT = 0.01: no drift over 100 transits (within 3 standard errors)",
       lambda m: Value(max(abs(r["drift"]["over_error"]) for r in solid_patch_kT(m)["modes"].values())),
       full=Within(hi=3.0), group="handshake")
+for _mode, _refs in (("uniaxial", (("0.956", 0.006), ("0.990", 0.003), ("1.164", 0.005), ("13.13", 0.12))),
+                     ("shear", (("0.950", 0.005), ("0.995", 0.003), ("1.215", 0.005), ("15.71", 0.14)))):
+    for (_ref, _err), _cls in zip(_refs, ("c >= 0.95", "c >= 0.2", "c >= 0.05", "c >= 0")):
+        claim(f"handshake_kT_temperature_{_mode}_{_cls[5:].replace('.', 'p')}",
+              f"solid handshake, kT = 0.01, {_mode}: atoms of weight class {_cls} at {_ref} kT",
+              functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls), mode=_mode, cls=_cls),
+              full=agree(_ref, _err), group="handshake")
+for _mode, _ref, _err, _carried in (("uniaxial", "0.65", 0.09, "0.93"), ("shear", "0.68", 0.10, "0.77")):
+    claim(f"handshake_kT_sph_kinetic_{_mode}", f"solid handshake, kT = 0.01, {_mode}: free SPH kinetic energy "
+          f"{_ref} kT per particle", functools.partial(lambda m, mode: _kT_est(m, mode, "sph_kinetic"), mode=_mode),
+          full=agree(_ref, _err), group="handshake")
+    claim(f"handshake_kT_carried_{_mode}", f"solid handshake, kT = 0.01, {_mode}: stress carried {_carried} of C eps",
+          functools.partial(lambda m, mode: _kT_est(m, mode, "md_stress", scale="sigma"), mode=_mode),
+          full=agree(_carried), group="handshake")
+claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms' stress less the SPH rows' kappa "
+      "sigma -1.12% +/- 0.29%", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("-0.0112", 0.0029),
+      group="handshake")
 claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of weight >= 0.2 at the bath's kT",
       tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
 claim("handshake_net_finite_strain_tested", "solid handshake: uniaxial net force -6.87 eps, the materials' "
