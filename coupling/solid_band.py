@@ -303,7 +303,7 @@ class BandParams:
     damping only absorbs); at kT > 0 ``solid`` and ``eos`` must be the crystal's at that kT (``hybrid
     solid props``, :func:`hybrid.solid.load`: zero-pressure density, isothermal constants, the
     Mie-Grueneisen EOS), the SPH takes ``eos`` as :class:`CalibratedEOS` and starts with
-    ``eos.energy(rho, kT)``, the atoms with Maxwell velocities at kT.
+    ``eos.energy(rho, kT)``, the atoms with Maxwell velocities at 2 kT on the lattice (:meth:`SolidBand._maxwell`).
     """
 
     potential: PairPotential
