@@ -286,6 +286,58 @@ def compression_work(pstart, pj, pf, pd, v, m, c, de):
 
 
 @njit(cache=True)
+def transport_velocity(pstart, pj, pf, pd, m, rho, c, moving, out):
+    r"""Overwrite ``out`` (n, dim) with the shift :math:`\delta\mathbf v = \tilde{\mathbf v} - \mathbf v`
+    of the transport velocity (Adami, Hu and Adams 2013, eq. 13):
+
+    .. math::
+        \delta\mathbf v_i = -\frac{c}{m_i}\sum_j (V_i^2 + V_j^2)\,\nabla_i w_{ij},\qquad
+        V = m/\rho,\quad c = \tau p_s,
+
+    the push that a background pressure :math:`p_s` acting for a time :math:`\tau` gives
+    a particle.  Continuum limit: :math:`\sum_j V_j^2\nabla_i w_{ij} \to \nabla V` and
+    :math:`V_i^2\sum_j\nabla_i w_{ij} \to -\nabla V`, so the shift vanishes for any smooth
+    density (a stratified layer included) and is left only by the particles' disorder, which
+    it relaxes.  Pair sum antisymmetric: :math:`\sum_i m_i\delta\mathbf v_i = 0` (before
+    the boundary particles, ``moving`` False, are set to zero).
+    """
+    n, dim = out.shape
+    out[:, :] = 0.0
+    for i in range(n):
+        vi = m[i] / rho[i]
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            vj = m[j] / rho[j]
+            t = c * (vi * vi + vj * vj) * pf[k]
+            for a in range(dim):
+                out[i, a] -= t * pd[k, a]
+                out[j, a] += t * pd[k, a]
+    for i in range(n):
+        if moving[i]:
+            out[i] *= 1.0 / m[i]
+        else:
+            out[i] = 0.0
+
+
+@njit(cache=True)
+def add_transport_stress(v, dv, rho, S):
+    r"""Add :math:`A_i/\rho_i^2 = \mathbf v_i\otimes\delta\mathbf v_i/\rho_i` to ``S`` (n, dim, dim) :math:`= \sigma/\rho^2`.
+
+    The momentum flux that the particles, moving with :math:`\mathbf v + \delta\mathbf v`,
+    carry beyond the fluid's, :math:`A = \rho\,\mathbf v\otimes(\tilde{\mathbf v} - \mathbf v)`
+    (Adami, Hu and Adams 2013, eq. 9; :math:`(\nabla\cdot A)_a = \partial_b A_{ab}`), enters the
+    acceleration of :func:`momentum_energy` as a stress (pair by pair opposite: momentum exact;
+    the energy that call returns is not used).
+    """
+    n, dim = v.shape
+    for i in range(n):
+        c = 1.0 / rho[i]
+        for a in range(dim):
+            for b in range(dim):
+                S[i, a, b] += c * v[i, a] * dv[i, b]
+
+
+@njit(cache=True)
 def pair_subset(label, a, b, pstart, pj, pf, pd):
     """Sub-list, in the compact layout of :func:`summation_density`, of the pairs joining a
     particle labelled ``a`` to one labelled ``b`` (``label`` (n,) integers: particle

@@ -73,13 +73,17 @@ from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_c
 from .clamp import Clamp, add_velocity_gradient, clamp_pairs
 from .correction import gradient_correction, right_multiply
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (artificial_stress_tensor, compression_work, conduction, momentum_energy, pair_subset,
-                        scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density)
+from .equations import (add_transport_stress, artificial_stress_tensor, compression_work, conduction,
+                        momentum_energy, pair_subset, scalar_gradient, solid_pair_terms, stress_over_rho2,
+                        summation_density, transport_velocity)
 from .material import RATE_JAUMANN, STRESS_NONE, Material, StressLaw, history_rate, newtonian
 from .state import SPHState, history, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
 from .viscosity import FORMS, check_pair_transport, pair_diffusivity, pair_viscosity
+
+#: Particle-shifting rules (:class:`SPHParams` ``shifting``).
+SHIFTING = ("none", "transport-velocity")
 
 
 @dataclass(frozen=True, eq=False)
@@ -136,6 +140,32 @@ class SPHParams:
         fluid particle and a wall particle with a surface, ``SPHState.wall_normal``,
         continue the fluid's field linearly through the wall value on the surface).
         With a viscous fluid 'extrapolated' needs ``viscosity='pair'``.
+    shifting : str
+        'none' (default, the paper's particles moving with the fluid velocity) or
+        'transport-velocity' (Adami, Hu and Adams 2013): the particles move with
+        :math:`\\tilde{\\mathbf v} = \\mathbf v + \\delta\\mathbf v`, the shift of a
+        background pressure ``shifting_pressure`` :math:`p_s` acting for ``shifting_time``
+        :math:`\\tau` (:func:`sph.equations.transport_velocity`; it relaxes the lattice
+        toward the particle order the pressure sums see no force in, so that the lattice's
+        elastic shear stress decays), and the momentum equation gains the extra momentum
+        flux :math:`A = \\rho\\mathbf v\\otimes\\delta\\mathbf v` as a stress in the
+        equation of motion only (:func:`sph.equations.add_transport_stress`).  Momentum and
+        the centre of mass's motion (:math:`\\sum_i m_i\\delta\\mathbf v_i = 0` in a
+        periodic box) stay exact.  Energy, booked: :math:`A` carries kinetic energy with the
+        shift, it does no work on the internal energy, so
+        :math:`d\\sum m(v^2/2 + e)/dt = \\sum_i m_i\\mathbf v_i\\cdot\\mathbf a^A_i`
+        exactly (``Fields.accel_transport``); put into ``e`` instead (the pair sums' energy
+        form) it heated Couette flow at Re = 50 by 18 % of its viscous rise.  The shift
+        changes the densities without compression work (for the ideal gas :math:`e = kT`
+        does not depend on :math:`\\rho`: no energy changes, but each particle's entropy
+        does).  Under gravity
+        :math:`\\sum m g\\cdot\\delta\\mathbf v` is the rate at which the shift
+        changes the potential energy: zero in a periodic box, not with walls (the wall pairs
+        push). Fluids only; the state's velocity stays the fluid's :math:`\\mathbf v`
+        (``Fields.shift`` holds :math:`\\delta\\mathbf v`).
+    shifting_pressure, shifting_time : float
+        :math:`p_s > 0` and :math:`\\tau > 0` of 'transport-velocity' (Adami: :math:`p_s`
+        several times the pressure, :math:`\\tau` the time step); 0 (unused) otherwise.
     wall_beta_max : float
         Cap of the extrapolation factor :math:`\\beta = 1 + d_B/d_a` (default 10; > 1): on
         a lattice the first fluid row, half a row spacing from the surface, has
@@ -159,6 +189,9 @@ class SPHParams:
     wall_energy: str = "eos"
     walls: str = "fixed"
     wall_beta_max: float = 10.0
+    shifting: str = "none"
+    shifting_pressure: float = 0.0
+    shifting_time: float = 0.0
     material: Material = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -204,6 +237,20 @@ class SPHParams:
                 and self.wall_beta_max > 1):
             raise ValueError(f"wall_beta_max: must be a finite number > 1, got {self.wall_beta_max!r}")
         object.__setattr__(self, "wall_beta_max", float(self.wall_beta_max))
+        self._check_shifting()
+
+    def _check_shifting(self):
+        if self.shifting not in SHIFTING:
+            raise ValueError(f"shifting: must be one of {', '.join(SHIFTING)}, got {self.shifting!r}")
+        on = self.shifting != "none"
+        for key in ("shifting_pressure", "shifting_time"):
+            val = getattr(self, key)
+            if not (isinstance(val, (int, float)) and np.isfinite(val) and (val > 0 if on else val == 0)):
+                raise ValueError(f"{key}: must be a finite number > 0 with shifting='transport-velocity', "
+                                 f"0 without, got {val!r}")
+            object.__setattr__(self, key, float(val))
+        if on and (self.law.stress != STRESS_NONE or self.clamp is not None):
+            raise ValueError("shifting: for fluids only (the stress law carries no history); use shifting='none'")
 
     def todict(self) -> dict:
         return {"kernel": self.kernel.todict(), "eos": self.eos.todict(),
@@ -211,7 +258,10 @@ class SPHParams:
                 "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity,
                 "background_pressure": self.background_pressure, "law": self.law.todict(),
                 "clamp": None if self.clamp is None else self.clamp.todict(), "wall_energy": self.wall_energy,
-                "walls": self.walls, "wall_beta_max": self.wall_beta_max}
+                "walls": self.walls, "wall_beta_max": self.wall_beta_max,
+                **({} if self.shifting == "none" else
+                   {"shifting": self.shifting, "shifting_pressure": self.shifting_pressure,
+                    "shifting_time": self.shifting_time})}
 
 
 @dataclass
@@ -220,7 +270,9 @@ class Fields:
 
     ``grad_v[i, a, b]`` is :math:`\\partial v_b/\\partial x_a`; ``heat_flux`` is the
     two-step :math:`Q = -\\kappa\\langle\\nabla kT\\rangle` (for output only: the
-    dynamics uses the one-step pair form).  ``active`` marks the particles whose
+    dynamics uses the one-step pair form).  ``shift`` is the transport velocity's :math:`\\delta\\mathbf v` and
+    ``accel_transport`` the part of ``accel`` its momentum flux :math:`A` gives (both zero
+    without ``shifting``; boundary particles not zeroed).  ``active`` marks the particles whose
     material was evaluated: the fluid and the wall particles within reach of it
     (the others have ``P = c = 0`` and zero transport coefficients).
     """
@@ -241,6 +293,8 @@ class Fields:
     de_dt: np.ndarray
     active: np.ndarray
     pairs: int
+    shift: np.ndarray
+    accel_transport: np.ndarray
 
 
 #: Fewest particles per thread of the pair passes (:attr:`SPHSystem.threads`).
@@ -326,6 +380,10 @@ class SPHSystem:
         self._B = np.zeros((n, d, d) if params.law.corrected else (0, d, d))
         self._SB = np.empty_like(self._B)
         self._c = np.zeros(n)
+        self._dv = np.zeros((n, d))
+        self._A = np.zeros((n, d, d))
+        self._accel_A = np.zeros((n, d))
+        self.shifting = params.shifting != "none"
         self._last = None
         # history held at boundary particles: all but an elastic law's without a clamp (sph.material)
         self._held = params.law.rate != RATE_JAUMANN or clamp is not None
@@ -340,7 +398,8 @@ class SPHSystem:
         refused = (("viscosity='pair'", params.viscosity == "pair" and params.transport.viscous),
                    ("background_pressure", params.background_pressure != 0.0),
                    ("heat conduction", bool(params.transport.conducting)),
-                   ("artificial viscosity", alpha > 0 or beta > 0))
+                   ("artificial viscosity", alpha > 0 or beta > 0),
+                   ("shifting", params.shifting != "none"))
         for what, on in refused:
             if on:
                 raise ValueError(f"weight: energy weights have no form for {what}; switch it off")
@@ -499,6 +558,12 @@ class SPHSystem:
         stress_over_rho2(P - Pb if Pb else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
         self._S_own = self._S.copy() if self.weight is not None else self._S
         self._weigh(self._S)
+        A = None
+        if self.shifting:  # the particles move with v + dv; A = rho v (x) dv, a momentum flux
+            transport_velocity(*cp, m, rho, p.shifting_time * p.shifting_pressure, self._fluid, self._dv)
+            A = self._A
+            A[:] = 0.0
+            add_transport_stress(v, self._dv, rho, A)
         isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
@@ -507,7 +572,7 @@ class SPHSystem:
         if law.corrected:
             right_multiply(self._S, self._B, self._SB)
             S = self._SB
-        self._last = (xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, clamped)
+        self._last = (xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, clamped)
         self._pair_terms(cp, self._acc, self._de, clamped)
         self._unweigh(self._acc, self._de)
         if nh:
@@ -523,7 +588,7 @@ class SPHSystem:
     def _pair_terms(self, pairs, acc: np.ndarray, de: np.ndarray, clamped=None) -> None:
         """Overwrite ``acc``, ``de`` (cell order) with the pair terms of ``pairs`` at the last evaluation
         (and ``clamped``, their solid-clamp pairs of :func:`sph.clamp.clamp_pairs`)."""
-        xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, _ = self._last
+        xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, _ = self._last
         m = self._m
         momentum_energy(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de,
                         self.threads)
@@ -532,6 +597,12 @@ class SPHSystem:
             momentum_energy(*clamped, v, m, rho, S, isotropic, kT, kappa, False, eps2, a2, d2)
             acc += a2
             de += d2
+        if A is not None:  # the transport velocity's momentum flux: its power is booked, not heat
+            a2, d2 = np.empty_like(acc), np.empty_like(de)
+            momentum_energy(*pairs, v, m, rho, A, False, kT, kappa, False, eps2, a2, d2)
+            acc += a2
+            if pairs is self._pairs:
+                self._accel_A[:] = a2
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:
@@ -636,6 +707,8 @@ class SPHSystem:
         n, nd = self.n, self.n * self.dim
         out = np.empty(self.n_state)
         out[:nd] = y[nd:2 * nd]
+        if self.shifting:
+            out[:nd].reshape(n, self.dim)[self._perm] += self._dv
         out[nd:2 * nd].reshape(n, self.dim)[self._perm] = self._acc
         out[2 * nd:2 * nd + n][self._perm] = self._de
         if self.n_history:
@@ -655,7 +728,7 @@ class SPHSystem:
                       stress=u(self._S_own * (self._rho_stress ** 2)[:, None, None]
                                - self.params.background_pressure * np.eye(self.dim)),
                       heat_flux=u(-kappa[:, None] * self._gT), accel=u(self._acc), de_dt=u(self._de),
-                      active=u(live), pairs=int(pairs))
+                      active=u(live), pairs=int(pairs), shift=u(self._dv), accel_transport=u(self._accel_A))
 
     def stable_step(self, y: np.ndarray) -> StableStep:
         """Stable-step estimate at flat state ``y`` (fluid particles; see :mod:`sph.timestep`)."""

@@ -276,6 +276,15 @@ def _roll_seed(cfg: FlowConfig, x: np.ndarray, y: np.ndarray) -> np.ndarray:
     return v
 
 
+def _shifting(cfg: FlowConfig) -> dict:
+    """The ``shifting`` arguments of :class:`sph.SPHParams` for ``cfg`` (its time: ``[run] dt`` by default)."""
+    f = cfg.fluid
+    if f.shifting in (None, "none"):
+        return {}
+    return {"shifting": f.shifting, "shifting_pressure": f.shifting_pressure,
+            "shifting_time": cfg.run.dt if f.shifting_time is None else f.shifting_time}
+
+
 def build(cfg: FlowConfig) -> Flow:
     """Particles, walls, parameters and reference numbers of the flow ``cfg`` describes."""
     from hybrid.core.box import Box
@@ -294,7 +303,8 @@ def build(cfg: FlowConfig) -> Flow:
                              np.array([False]))[0]) - 0.5 * cfg.fluid.rho * cfg.fluid.g * cfg.height
     try:
         params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
-                           viscosity=cfg.fluid.viscosity, background_pressure=Pb, walls=cfg.channel.walls)
+                           viscosity=cfg.fluid.viscosity, background_pressure=Pb, walls=cfg.channel.walls,
+                           **_shifting(cfg))
     except ValueError as exc:
         raise ValueError(f"{Path(cfg.source).name}: [channel] {exc.args[0]}") from None
     fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)

@@ -26,7 +26,11 @@ are horizontal, x is periodic, gravity points along -y)::
                       "stress": the paper's two-step form, see sph.viscosity),
                       background_pressure (subtracted in the equation of motion, see
                       sph.SPHParams; a number or "auto": the initial pressure at the top
-                      wall less rho g H/2, so that P - P_b stays positive; default 0)
+                      wall less rho g H/2, so that P - P_b stays positive; default 0),
+                      shifting ("none", default, or "transport-velocity": the particles move
+                      with the transport velocity of Adami, Hu and Adams, see sph.SPHParams),
+                      shifting_pressure (its background pressure p_s > 0) and shifting_time
+                      (the time it acts for, default [run] dt)
     [perturbation]    optional: amplitude (peak vertical speed of a roll seed), rolls
                       (number of rolls across the width, even), noise (rms random
                       velocity), seed
@@ -138,8 +142,12 @@ class FluidConfig:
     chi: float | None = None
     viscosity: str = "pair"
     background_pressure: float | str = 0.0
+    shifting: str | None = None
+    shifting_pressure: float | None = None
+    shifting_time: float | None = None
 
     def __post_init__(self):
+        from sph.system import SHIFTING
         from sph.viscosity import FORMS
 
         if not isinstance(self.eos, str) or not (self.eos in EOS_NAMES or self.eos.endswith(".h5")):
@@ -154,6 +162,16 @@ class FluidConfig:
         if self.background_pressure != "auto":
             object.__setattr__(self, "background_pressure",
                                _number("background_pressure (a number or \"auto\")", self.background_pressure))
+        if self.shifting is not None and self.shifting not in SHIFTING:
+            raise ValueError(f"shifting: must be one of {', '.join(SHIFTING)}, got {self.shifting!r}")
+        on = self.shifting not in (None, "none")
+        if on and self.shifting_pressure is None:
+            raise ValueError("shifting_pressure: missing parameter (shifting = \"transport-velocity\" needs it)")
+        for key in ("shifting_pressure", "shifting_time"):
+            if getattr(self, key) is not None:
+                if not on:
+                    raise ValueError(f"{key}: only with shifting = \"transport-velocity\"")
+                object.__setattr__(self, key, _number(key, getattr(self, key), low=0, low_open=True))
         constant = [k for k in ("eta", "eta_bulk", "kappa") if getattr(self, k) is not None]
         kinematic = [k for k in ("nu", "nu_bulk", "chi") if getattr(self, k) is not None]
         if constant and kinematic:
