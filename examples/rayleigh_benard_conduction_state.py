@@ -20,55 +20,19 @@ from __future__ import annotations
 
 import argparse
 import json
-import re
 from pathlib import Path
 
-import numpy as np
 
-from hybrid.flows import config, output, runner
+from hybrid.flows import config, output, runner, validation
 
 HERE = Path(__file__).resolve().parent
 
 
 def narrow_case(src: Path, out_dir: Path, diffusion_times: float) -> Path:
-    """``src`` at width 8, without seed or noise, for ``diffusion_times`` H^2/chi: the new file's path."""
-    cfg = config.load(src)
-    steps = int(round(diffusion_times * cfg.height ** 2 / cfg.fluid.chi / cfg.run.dt))
-    text = src.read_text()
-    for key, val in (("width", "8.0"), ("amplitude", "0.0"), ("noise", "0.0"), ("steps", str(steps)),
-                     ("snapshot_every", str(max(1, steps // 50)))):
-        text, n = re.subn(rf"^{key}\s*=.*$", f"{key} = {val}", text, flags=re.M)
-        if n != 1 and key not in ("noise",):
-            raise ValueError(f"{src.name}: expected one '{key} =' line, found {n}")
+    """``src`` narrowed (:func:`hybrid.flows.validation.conduction_case`): the new file's path."""
     path = out_dir / f"{src.stem}_conduction.toml"
-    path.write_text(text)
+    path.write_text(validation.conduction_case(src.read_text(), config.load(src), diffusion_times))
     return path
-
-
-def stationarity(run: output.Run) -> dict:
-    """The largest changes of the docstring over the snapshots of ``run``."""
-    ref, fl = run.reference, run.fluid
-    H, dT = ref["H"], ref["dT"]
-    first = run.snapshot(run.steps[0])
-    y0 = first["x"][fl, 1]
-    rows = np.unique(np.round(y0, 6), return_inverse=True)[1]
-    count = np.bincount(rows)
-
-    def row_mean(a):
-        return np.bincount(rows, a) / count
-
-    T0, rho0 = row_mean(first["kT"][fl]), row_mean(first["rho"][fl])
-    out = {"v": 0.0, "T": 0.0, "x": 0.0, "rho": 0.0}
-    for step in run.steps[1:]:
-        s = run.snapshot(step)
-        out["v"] = max(out["v"], float(np.linalg.norm(s["v"][fl], axis=1).max() / (ref["chi_p"] / H)))
-        out["T"] = max(out["T"], float(np.abs(row_mean(s["kT"][fl]) - T0).max() / dT))
-        d = s["x"][fl] - first["x"][fl]
-        d[:, 0] -= run.box[0] * np.round(d[:, 0] / run.box[0])
-        out["x"] = max(out["x"], float(np.linalg.norm(d, axis=1).max() / run.config["channel"]["spacing"]))
-        out["rho"] = max(out["rho"], float(np.abs(row_mean(s["rho"][fl]) - rho0).max() / run.config["fluid"]["rho"]))
-    out["t_over_diffusion"] = float(run.times[-1] * run.config["fluid"]["chi"] / H ** 2)
-    return out
 
 
 def main(argv=None) -> None:
@@ -83,7 +47,7 @@ def main(argv=None) -> None:
     out = path.with_suffix(".h5")
     runner.run_flow(config.load(path), out, progress=True,
                     command_line=f"python examples/rayleigh_benard_conduction_state.py {args.case}")
-    print(json.dumps(stationarity(output.Run(out))))
+    print(json.dumps(validation.stationarity(output.Run(out))))
 
 
 if __name__ == "__main__":

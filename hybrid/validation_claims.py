@@ -247,6 +247,76 @@ claim("sph_section7", "isentropic gas = MD with phi = 2 K m^2 w (round-off; LAMM
       tested="tests/test_sph_md_equivalence.py, tests/test_sph_lammps.py", group="sph")
 
 
+
+def _shift(W, x: np.ndarray, box: tuple, m: float) -> np.ndarray:
+    """Transport-velocity shift at tau p_s = 1 of a gas at rest, kT = 1 (flat)."""
+    from hybrid.core.box import Box
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem
+
+    st = SPHState(x, 0.0, 1.0, m, Box(list(box)))
+    p = SPHParams(W, IdealGas2D(), shifting="transport-velocity", shifting_pressure=1.0, shifting_time=1.0)
+    return SPHSystem(st, p).fields(st.pack()).shift.ravel()
+
+
+def _unit_mass(W, kind: str) -> float:
+    from hybrid.core.box import Box
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem
+
+    x, box = _lattice(12, 12, kind)
+    st = SPHState(x, 0.0, 1.0, 1.0, Box(list(box)))
+    return 1.0 / float(SPHSystem(st, SPHParams(W, IdealGas2D())).fields(st.pack()).rho.mean())
+
+
+@functools.lru_cache(maxsize=None)
+def shift_fastest_rate(name: str, dr: float, kind: str) -> float:
+    r"""Fastest relaxation rate of the transport-velocity shift on a 12 x 12 periodic lattice at rest,
+    per unit :math:`\tau p_s/\rho`: :math:`-\min\mathrm{Re}\,\lambda` of its finite-difference
+    Jacobian (RK4 needs :math:`\lambda_1\tau p_s\,dt/\rho < 2.785`)."""
+    from hybrid.core.kernels import WeightFunction
+
+    W = WeightFunction(name, dr, 2)
+    x, box = _lattice(12, 12, kind)
+    m = _unit_mass(W, kind)
+    f0, h = _shift(W, x, box, m), 1e-6
+    J = np.empty((x.size, x.size))
+    for k in range(x.size):
+        xp = x.copy().ravel()
+        xp[k] += h
+        J[:, k] = (_shift(W, xp.reshape(-1, 2), box, m) - f0) / h
+    return float(-np.linalg.eigvals(J).real.min())
+
+
+def shift_stretched_share(name: str, dr: float, kind: str, rows: int = 128, a: float = 0.3) -> float:
+    r"""The shift (:math:`\tau p_s = 1`) on a periodic lattice of 8 columns and ``rows`` rows whose rows
+    are moved from :math:`y_0` to :math:`y_0 + (a/k)\sin ky_0` (density :math:`1/(1 + a\cos ky_0)`,
+    columns not stretched, as in a stratified layer), largest over
+    :math:`\max\,\tau p_s|\nabla\rho|/\rho^2`: zero in the continuum limit, a zeroth-order
+    lattice error here."""
+    from hybrid.core.kernels import WeightFunction
+
+    W = WeightFunction(name, dr, 2)
+    x, box = _lattice(8, rows, kind)
+    k = 2 * np.pi / box[1]
+    y0 = x[:, 1].copy()
+    x[:, 1] += a / k * np.sin(k * y0)
+    s = _shift(W, x, box, _unit_mass(W, kind))
+    return float(np.abs(s).max() / np.max(a * k * np.abs(np.sin(k * y0)) / (1 + a * np.cos(k * y0))))
+
+
+for _args, _rate, _share in ((("lucy", 2.5, "square"), "1.91", "0.53"), (("cusp", 4.0, "hexagonal"), "0.94", "0.14")):
+    _tag = f"{_args[0]}_{_args[2]}"
+    claim(f"shift_fastest_rate_{_tag}", f"transport velocity's fastest rate {_rate} tau p_s/rho "
+          f"({_args[0]}, dr = {_args[1]}, {_args[2]})",
+          functools.partial(lambda m, a: Value(shift_fastest_rate(*a)), a=_args), agree(_rate), agree(_rate),
+          group="sph")
+    claim(f"shift_stretched_{_tag}", f"shift on a stretched lattice {_share} of tau p_s |grad rho|/rho^2 "
+          f"({_args[0]}, dr = {_args[1]}, {_args[2]})",
+          functools.partial(lambda m, a: Value(shift_stretched_share(*a)), a=_args), agree(_share), agree(_share),
+          group="sph")
+claim("shift_conservation", "transport velocity: momentum exact, energy as booked; Maxwell relaxation "
+      "of the lattice's shear wave", tested="tests/test_sph_shifting.py", group="sph")
+
+
 # --------------------------------------------------------------------------- SPH flows
 @functools.lru_cache(maxsize=None)
 def flow(case: str, edits: tuple = ()) -> dict:

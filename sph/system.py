@@ -154,14 +154,14 @@ class SPHParams:
         periodic box) stay exact.  Energy, booked: :math:`A` carries kinetic energy with the
         shift, it does no work on the internal energy, so
         :math:`d\\sum m(v^2/2 + e)/dt = \\sum_i m_i\\mathbf v_i\\cdot\\mathbf a^A_i`
-        exactly (``Fields.accel_transport``); put into ``e`` instead (the pair sums' energy
-        form) it heated Couette flow at Re = 50 by 18 % of its viscous rise.  The shift
-        changes the densities without compression work (for the ideal gas :math:`e = kT`
-        does not depend on :math:`\\rho`: no energy changes, but each particle's entropy
-        does).  Under gravity
-        :math:`\\sum m g\\cdot\\delta\\mathbf v` is the rate at which the shift
-        changes the potential energy: zero in a periodic box, not with walls (the wall pairs
-        push). Fluids only; the state's velocity stays the fluid's :math:`\\mathbf v`
+        exactly (``Fields.accel_transport``).  The shift changes the densities without
+        compression work (for the ideal gas :math:`e = kT` does not depend on :math:`\\rho`:
+        no energy changes, but each particle's entropy does); with a ``background_pressure``
+        the term :math:`P_b\\sum m/\\rho` of the conserved total changes by the shift's
+        compression, :func:`sph.equations.compression_work` with :math:`\\delta\\mathbf v`
+        for :math:`\\mathbf v`.  Under gravity :math:`\\sum m g\\cdot\\delta\\mathbf v`
+        is the rate at which the shift changes the potential energy: zero in a periodic
+        box, not with walls (the wall pairs push). Fluids only; the state's velocity stays the fluid's :math:`\\mathbf v`
         (``Fields.shift`` holds :math:`\\delta\\mathbf v`).
     shifting_pressure, shifting_time : float
         :math:`p_s > 0` and :math:`\\tau > 0` of 'transport-velocity' (Adami: :math:`p_s`

@@ -15,6 +15,7 @@ from hybrid.core.box import Box
 from hybrid.core.kernels import WeightFunction
 from sph import (IdealGas2D, KinematicTransport, SPHParams, SPHSimulation, SPHState, SPHSystem, lattice_mass,
                  square_lattice)
+from hybrid.validation_claims import shift_stretched_share
 from sph.state import unpack
 
 TV = "transport-velocity"
@@ -63,31 +64,17 @@ def test_transport_velocity_run_keeps_momentum():
     assert np.abs(sim.fields().shift).max() > 1e-3
 
 
-def _stretched_shift(W, rows, amplitude):
-    """Largest shift (tau p_s = 1) on an 8-column periodic square lattice of ``rows`` rows moved
-    from y0 to y0 + (amplitude/k) sin(k y0), one wave per box, in uniform flow, over what a
-    pressure p_s would push with that density gradient, max tau p_s |grad rho|/rho^2."""
-    x = square_lattice(8, rows, 1.0)
-    k = 2 * np.pi / rows
-    y0 = x[:, 1].copy()
-    x[:, 1] += amplitude / k * np.sin(k * y0)
-    st = SPHState(x, (0.3, -0.2), 1.0, lattice_mass(W, 1.0, 1.0), Box([8.0, float(rows)]))
-    f = SPHSystem(st, SPHParams(W, IdealGas2D(), shifting=TV, shifting_pressure=1.0,
-                                shifting_time=1.0)).fields(st.pack())
-    stretch = 1 + amplitude * np.cos(k * y0)   # rho = 1/stretch: |d rho/dy|/rho^2 = a k |sin|/stretch
-    push = np.max(amplitude * k * np.abs(np.sin(k * y0)) / stretch)
-    return np.abs(f.shift).max() / push if push else 0.0, f
-
-
 def test_no_shift_on_a_lattice_and_a_zeroth_order_one_on_a_stretched_lattice():
     """A perfect lattice in uniform flow: no shift, no acceleration.  Rows stretched (density
     1/(1 + 0.3 cos k y0), 0.77-1.43) but columns not: the shift does not vanish as the wave
     lengthens (64 and 128 rows: the same share, about half, of tau p_s |grad rho|/rho^2) -- the
     sums' lattice error on an anisotropic lattice, which a stratified layer has."""
     W = WeightFunction("lucy", 2.5, 2)
-    _, f = _stretched_shift(W, 16, 0.0)
+    st = SPHState(square_lattice(16, 16, 1.0), (0.3, -0.2), 1.0, lattice_mass(W, 1.0, 1.0), Box([16.0, 16.0]))
+    f = SPHSystem(st, SPHParams(W, IdealGas2D(), shifting=TV, shifting_pressure=1.0,
+                                shifting_time=1.0)).fields(st.pack())
     assert np.abs(f.shift).max() < 1e-14 and np.abs(f.accel).max() < 1e-14
-    r64, r128 = _stretched_shift(W, 64, 0.3)[0], _stretched_shift(W, 128, 0.3)[0]
+    r64, r128 = (shift_stretched_share("lucy", 2.5, "square", rows) for rows in (64, 128))
     assert 0.3 < r128 < 0.8 and r64 == pytest.approx(r128, rel=0.1)
 
 

@@ -29,6 +29,8 @@ extrapolated ones, :mod:`sph.boundaries`).
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from . import analytic
@@ -284,3 +286,45 @@ def json_figures(case: str, fig: dict) -> dict:
     if case in JSON_FIGURES:
         return JSON_FIGURES[case](fig)
     return {k: v for k, v in fig.items() if isinstance(v, (bool, int, float, str))}
+
+
+def conduction_case(text: str, cfg, diffusion_times: float) -> str:
+    """A Rayleigh-Benard case file's ``text`` (parsed: ``cfg``) narrowed to 8 spacings (no roll fits:
+    the conduction state is linearly stable), without seed or noise, run for ``diffusion_times``
+    :math:`H^2/\\chi` (:math:`\\chi = \\kappa/\\rho c_v`, the engine's), 50 snapshots."""
+    steps = int(round(diffusion_times * cfg.height ** 2 / cfg.fluid.chi / cfg.run.dt))
+    for key, val in (("width", "8.0"), ("amplitude", "0.0"), ("noise", "0.0"), ("steps", str(steps)),
+                     ("snapshot_every", str(max(1, steps // 50)))):
+        text, n = re.subn(rf"^{key}\s*=.*$", f"{key} = {val}", text, flags=re.M)
+        if n > 1 or (n == 0 and key != "noise"):
+            raise ValueError(f"{cfg.source}: expected one '{key} =' line, found {n}")
+    return text
+
+
+def stationarity(run: Run) -> dict:
+    """How far a run that starts in a steady state leaves it: over all snapshots, the largest fluid
+    speed (``v``, in :math:`\\chi_p/H`), change of a row-mean temperature (``T``, in dT) and density
+    (``rho``, in the mean density) from the first snapshot, and particle displacement (``x``, in
+    spacings); ``t_over_diffusion`` the run's length in :math:`H^2/\\chi`."""
+    ref, fl = run.reference, run.fluid
+    H, dT = ref["H"], ref["dT"]
+    first = run.snapshot(run.steps[0])
+    y0 = first["x"][fl, 1]
+    rows = np.unique(np.round(y0, 6), return_inverse=True)[1]
+    count = np.bincount(rows)
+
+    def row_mean(a):
+        return np.bincount(rows, a) / count
+
+    T0, rho0 = row_mean(first["kT"][fl]), row_mean(first["rho"][fl])
+    out = {"v": 0.0, "T": 0.0, "x": 0.0, "rho": 0.0}
+    for step in run.steps[1:]:
+        s = run.snapshot(step)
+        out["v"] = max(out["v"], float(np.linalg.norm(s["v"][fl], axis=1).max() / (ref["chi_p"] / H)))
+        out["T"] = max(out["T"], float(np.abs(row_mean(s["kT"][fl]) - T0).max() / dT))
+        d = s["x"][fl] - first["x"][fl]
+        d[:, 0] -= run.box[0] * np.round(d[:, 0] / run.box[0])
+        out["x"] = max(out["x"], float(np.linalg.norm(d, axis=1).max() / run.config["channel"]["spacing"]))
+        out["rho"] = max(out["rho"], float(np.abs(row_mean(s["rho"][fl]) - rho0).max() / run.config["fluid"]["rho"]))
+    out["t_over_diffusion"] = float(run.times[-1] * run.config["fluid"]["chi"] / H ** 2)
+    return out
