@@ -4,12 +4,9 @@ Takes a Rayleigh-Benard case file (default ``rayleigh_benard_onset_15.toml``, 1.
 layer's threshold), narrows it to 8 spacings (no two-roll mode fits: the conduction state is
 linearly stable there), removes the seed and the noise and runs it for ``--diffusion-times``
 (default 5) H^2/chi, chi = kappa/(rho c_v) the engine's diffusivity (H^2/chi = 2000 for the
-examples' layer, 11 111 steps of 0.9).  Prints, over all snapshots, the largest
-
-* fluid speed, in units of chi_p/H (the scale of the rolls' speed);
-* change of a row-mean temperature from the initial state, in units of the wall difference dT;
-* particle displacement from the initial position, in spacings;
-* the same for the row-mean density, relative to the mean density.
+examples' layer, 11 111 steps of 0.9).  Prints :func:`hybrid.flows.validation.stationarity`: the
+largest fluid speed (chi_p/H), change of a row-mean temperature (dT) and density (mean density)
+and particle displacement (spacings), from the start and over the second half (``*_late``).
 
 Usage: ``python examples/rayleigh_benard_conduction_state.py [CASE.toml] [--out-dir DIR]
 [--diffusion-times 5]`` (one core: about 3 min).  Options of the case (e.g. ``shifting``) are

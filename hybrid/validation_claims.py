@@ -27,6 +27,7 @@ import functools
 import math
 import os
 import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -323,9 +324,20 @@ def flow(case: str, edits: tuple = ()) -> dict:
     """Run ``examples/<case>.toml`` to its end and return its validation figures (deterministic:
     the same in both modes; only the heat-conduction case is short enough for quick mode).
     ``edits``: ``(old, new)`` text replacements in the case file (a variant of it)."""
+    from hybrid.flows import output, validation
+
+    with _ran(case, edits) as out:
+        return validation.validate(output.Run(out))
+
+
+@contextmanager
+def _ran(case: str, edits: tuple, conduction: float = 0.0):
+    """The output file of ``examples/<case>.toml`` with ``edits`` run to its end (in a temporary
+    directory); with ``conduction`` > 0 its conduction state for that many H^2/chi instead
+    (:func:`hybrid.flows.validation.conduction_case`)."""
     import tomllib
 
-    from hybrid.flows import config, output, runner, validation
+    from hybrid.flows import config, runner, validation
 
     path = EXAMPLES / f"{case}.toml"
     text = path.read_text()
@@ -333,11 +345,23 @@ def flow(case: str, edits: tuple = ()) -> dict:
         if old not in text:
             raise ValueError(f"flow: {old!r} is not in {path.name}")
         text = text.replace(old, new)
+    if conduction:
+        text = validation.conduction_case(text, config.parse(tomllib.loads(text), str(path)), conduction)
     cfg = config.parse(tomllib.loads(text), str(path))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / f"{case}.h5"
         runner.run_flow(cfg, out, progress=False, command_line="hybrid validate physics", config_text=text)
-        return validation.validate(output.Run(out))
+        yield out
+
+
+@functools.lru_cache(maxsize=None)
+def conduction_state(case: str, edits: tuple = ()) -> dict:
+    """:func:`hybrid.flows.validation.stationarity` of the conduction state of a Rayleigh-Benard case
+    (``examples/rayleigh_benard_conduction_state.py``: 8 spacings wide, no seed, 5 H^2/chi)."""
+    from hybrid.flows import output, validation
+
+    with _ran(case, edits, conduction=5.0) as out:
+        return validation.stationarity(output.Run(out))
 
 
 def conduction_stretch(name: str, dr: float) -> Value:
@@ -529,6 +553,50 @@ claim("rb_sph_kelvin_voigt_rates", "which reproduces the SPH rates to 0.3 chi_p/
       lambda m: Value(rb_sph_onset()["rate_misfit"]), Within(hi=0.3), group="flows")
 claim("rb_sph_kelvin_voigt_frequencies", "and its frequencies to 17 %",
       lambda m: Value(rb_sph_onset()["frequency_misfit"] * 100), Within(hi=17.0), group="flows")
+
+
+
+def _shifted(pressure: str, background: str = '"auto"') -> tuple:
+    """Case-file edits: the transport velocity at p_s = ``pressure`` (tau = dt), with ``background``."""
+    return (('\nbackground_pressure = "auto"', f'\nbackground_pressure = {background}\nshifting = '
+             f'"transport-velocity"\nshifting_pressure = {pressure}'),)
+
+
+#: Couette (couette.toml) with the transport velocity: edits, start-up, steady (% of u), heating (% of rise)
+COUETTE_TV = (("tv1", _shifted("1.0"), ("0.61", "0.55", "0.32", "0.26"), "0.22", "18.1"),
+              ("tv1_flat", _shifted("1.0", "0.0"), ("9.8", "7.1", "9.2", "6.6"), "7.1", None),
+              ("tv5_flat", _shifted("5.0", "0.0"), ("3.5", "9.8", "5.2", "14.9"), "20.0", None))
+for _tag, _edits, _startup, _steady, _heating in COUETTE_TV:
+    for _k, _ref in enumerate(_startup):
+        claim(f"couette_{_tag}_startup_{_k + 1}", f"couette.toml, transport velocity ({_tag}): start-up "
+              f"{_ref} % of u (time {_k + 1} of 4)",
+              functools.partial(lambda m, e, k: Value(flow("couette", e)["startup"][k]["dev"]), e=_edits, k=_k),
+              full=agree(_ref), group="flows")
+    claim(f"couette_{_tag}_steady", f"couette.toml, transport velocity ({_tag}): steady {_steady} % of u",
+          functools.partial(lambda m, e: Value(flow("couette", e)["dev_u"]), e=_edits), full=agree(_steady),
+          group="flows")
+    if _heating:
+        claim(f"couette_{_tag}_heating", f"couette.toml, transport velocity ({_tag}): heating {_heating} % of "
+              f"its rise", functools.partial(lambda m, e: Value(flow("couette", e)["dev_heating"]), e=_edits),
+              full=agree(_heating), group="flows")
+_RB_TV = _shifted("2.0")
+#: README figures: SPH growth rates (chi_p/H^2) of the onset cases with the transport velocity
+#: (p_s = 2, tau = dt, background pressure "auto"); the conduction state's stationarity
+#: (hybrid.flows.validation.stationarity) without and with it
+RB_TV_RATES = ("-15.5", "-15.2", "-15.0")
+RB_CONDUCTION = (("T", "0.056"), ("rho", "0.037"), ("v_late", "0.0033"), ("T_late", "<1e-7"), ("rho_late", "<1e-7"))
+RB_CONDUCTION_TV = (("T", "0.079"), ("rho", "0.032"), ("v", "6.13"), ("v_late", "6.13"), ("x_late", "<1e-12"),
+                    ("T_late", "<1e-12"))
+for _k, (_case, _ref) in enumerate(zip(RB_ONSET, RB_TV_RATES)):
+    claim(f"rb_tv_rate_{_k + 1}", f"SPH growth rate with the transport velocity {_ref} chi_p/H^2 ({_case})",
+          functools.partial(lambda m, c: Value(flow(c, _RB_TV)["growth_rate"]), c=_case), full=agree(_ref),
+          group="flows")
+for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_CONDUCTION_TV)):
+    for _key, _ref in _figs:
+        claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
+              f"{_key} {_ref}", functools.partial(lambda m, e, k: Value(conduction_state(RB_ONSET[0], e)[k]),
+                                                  e=_edits, k=_key),
+              full=Within(hi=float(_ref[1:])) if _ref.startswith("<") else agree(_ref), group="flows")
 
 
 # --------------------------------------------------------------------------- coupling

@@ -115,3 +115,23 @@ def test_shifting_bad_input():
                     (dict(shifting_pressure=1.0), "shifting_pressure")):
         with pytest.raises(ValueError, match=f"^{key}: "):
             SPHParams(W, IdealGas2D(), **kw)
+
+
+def test_case_file_shifting_keys(tmp_path):
+    """[fluid] shifting in a case file: the engine's option with tau = [run] dt by default; bad keys
+    are one line naming the key."""
+    from pathlib import Path
+
+    from hybrid.flows import cases, config
+
+    text = (Path(__file__).resolve().parent.parent / "examples" / "couette.toml").read_text()
+    path = tmp_path / "c.toml"
+    path.write_text(text.replace('\nbackground_pressure = "auto"', '\nbackground_pressure = "auto"\n'
+                                 'shifting = "transport-velocity"\nshifting_pressure = 2.0'))
+    p = cases.build(config.load(path)).params
+    assert (p.shifting, p.shifting_pressure, p.shifting_time) == (TV, 2.0, 0.46)
+    for edit, key in (('shifting = "fickian"', "shifting"), ("shifting_pressure = 1.0", "shifting_pressure"),
+                      ('shifting = "transport-velocity"', "shifting_pressure")):
+        path.write_text(text.replace('\nbackground_pressure = "auto"', f'\nbackground_pressure = "auto"\n{edit}'))
+        with pytest.raises(ValueError, match=rf"c.toml: \[fluid\] {key}: "):
+            config.load(path)

@@ -302,29 +302,36 @@ def conduction_case(text: str, cfg, diffusion_times: float) -> str:
 
 
 def stationarity(run: Run) -> dict:
-    """How far a run that starts in a steady state leaves it: over all snapshots, the largest fluid
-    speed (``v``, in :math:`\\chi_p/H`), change of a row-mean temperature (``T``, in dT) and density
-    (``rho``, in the mean density) from the first snapshot, and particle displacement (``x``, in
-    spacings); ``t_over_diffusion`` the run's length in :math:`H^2/\\chi`."""
+    """How far a run that starts in a steady state leaves it.  Over all snapshots from the first:
+    the largest fluid speed (``v``, in :math:`\\chi_p/H`), change of a row-mean temperature
+    (``T``, in dT) and density (``rho``, in the mean density), particle displacement (``x``, in
+    spacings); ``*_late``: the same over the second half, from the snapshot at half time (what
+    is left once the start's relaxation to the discrete steady state is over);
+    ``t_over_diffusion``: the run's length in :math:`H^2/\\chi`."""
     ref, fl = run.reference, run.fluid
-    H, dT = ref["H"], ref["dT"]
+    H, dT, spacing = ref["H"], ref["dT"], run.config["channel"]["spacing"]
     first = run.snapshot(run.steps[0])
-    y0 = first["x"][fl, 1]
-    rows = np.unique(np.round(y0, 6), return_inverse=True)[1]
+    rows = np.unique(np.round(first["x"][fl, 1], 6), return_inverse=True)[1]   # by initial row
     count = np.bincount(rows)
 
-    def row_mean(a):
-        return np.bincount(rows, a) / count
+    def changes(start: dict, steps) -> dict:
+        T0 = np.bincount(rows, start["kT"][fl]) / count
+        rho0 = np.bincount(rows, start["rho"][fl]) / count
+        out = {"v": 0.0, "T": 0.0, "x": 0.0, "rho": 0.0}
+        for step in steps:
+            s = run.snapshot(step)
+            d = s["x"][fl] - start["x"][fl]
+            d[:, 0] -= run.box[0] * np.round(d[:, 0] / run.box[0])
+            for key, val in (("v", np.linalg.norm(s["v"][fl], axis=1).max() / (ref["chi_p"] / H)),
+                             ("T", np.abs(np.bincount(rows, s["kT"][fl]) / count - T0).max() / dT),
+                             ("x", np.linalg.norm(d, axis=1).max() / spacing),
+                             ("rho", np.abs(np.bincount(rows, s["rho"][fl]) / count - rho0).max()
+                              / run.config["fluid"]["rho"])):
+                out[key] = max(out[key], float(val))
+        return out
 
-    T0, rho0 = row_mean(first["kT"][fl]), row_mean(first["rho"][fl])
-    out = {"v": 0.0, "T": 0.0, "x": 0.0, "rho": 0.0}
-    for step in run.steps[1:]:
-        s = run.snapshot(step)
-        out["v"] = max(out["v"], float(np.linalg.norm(s["v"][fl], axis=1).max() / (ref["chi_p"] / H)))
-        out["T"] = max(out["T"], float(np.abs(row_mean(s["kT"][fl]) - T0).max() / dT))
-        d = s["x"][fl] - first["x"][fl]
-        d[:, 0] -= run.box[0] * np.round(d[:, 0] / run.box[0])
-        out["x"] = max(out["x"], float(np.linalg.norm(d, axis=1).max() / run.config["channel"]["spacing"]))
-        out["rho"] = max(out["rho"], float(np.abs(row_mean(s["rho"][fl]) - rho0).max() / run.config["fluid"]["rho"]))
+    mid = len(run.steps) // 2
+    out = changes(first, run.steps[1:])
+    out.update({f"{k}_late": v for k, v in changes(run.snapshot(run.steps[mid]), run.steps[mid + 1:]).items()})
     out["t_over_diffusion"] = float(run.times[-1] * run.config["fluid"]["chi"] / H ** 2)
     return out
