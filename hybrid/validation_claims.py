@@ -591,6 +591,8 @@ for _k, (_case, _ref) in enumerate(zip(RB_ONSET, RB_TV_RATES)):
     claim(f"rb_tv_rate_{_k + 1}", f"SPH growth rate with the transport velocity {_ref} chi_p/H^2 ({_case})",
           functools.partial(lambda m, c: Value(flow(c, _RB_TV)["growth_rate"]), c=_case), full=agree(_ref),
           group="flows")
+claim("rb_tv02_rate_1", "with p_s = 0.2: -6.20 chi_p/H^2 at 1.5 Ra_c",
+      lambda m: Value(flow(RB_ONSET[0], _shifted("0.2"))["growth_rate"]), full=agree("-6.20"), group="flows")
 for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_CONDUCTION_TV)):
     for _key, _ref in _figs:
         claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
