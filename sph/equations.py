@@ -320,8 +320,8 @@ def transport_velocity(pstart, pj, pf, pd, m, rho, c, moving, out):
 
 
 @njit(cache=True)
-def add_transport_stress(v, dv, rho, S):
-    r"""Add :math:`A_i/\rho_i^2 = \mathbf v_i\otimes\delta\mathbf v_i/\rho_i` to ``S`` (n, dim, dim) :math:`= \sigma/\rho^2`.
+def transport_stress(v, dv, rho, A):
+    r"""Overwrite ``A`` (n, dim, dim) with :math:`A_i/\rho_i^2 = \mathbf v_i\otimes\delta\mathbf v_i/\rho_i`.
 
     The momentum flux that the particles, moving with :math:`\mathbf v + \delta\mathbf v`,
     carry beyond the fluid's, :math:`A = \rho\,\mathbf v\otimes(\tilde{\mathbf v} - \mathbf v)`
@@ -334,7 +334,7 @@ def add_transport_stress(v, dv, rho, S):
         c = 1.0 / rho[i]
         for a in range(dim):
             for b in range(dim):
-                S[i, a, b] += c * v[i, a] * dv[i, b]
+                A[i, a, b] = c * v[i, a] * dv[i, b]
 
 
 @njit(cache=True)

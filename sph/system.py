@@ -73,9 +73,9 @@ from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_c
 from .clamp import Clamp, add_velocity_gradient, clamp_pairs
 from .correction import gradient_correction, right_multiply
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (add_transport_stress, artificial_stress_tensor, compression_work, conduction,
+from .equations import (artificial_stress_tensor, compression_work, conduction,
                         momentum_energy, pair_subset, scalar_gradient, solid_pair_terms, stress_over_rho2,
-                        summation_density, transport_velocity)
+                        summation_density, transport_stress, transport_velocity)
 from .material import RATE_JAUMANN, STRESS_NONE, Material, StressLaw, history_rate, newtonian
 from .state import SPHState, history, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
@@ -149,7 +149,7 @@ class SPHParams:
         toward the particle order the pressure sums see no force in, so that the lattice's
         elastic shear stress decays), and the momentum equation gains the extra momentum
         flux :math:`A = \\rho\\mathbf v\\otimes\\delta\\mathbf v` as a stress in the
-        equation of motion only (:func:`sph.equations.add_transport_stress`).  Momentum and
+        equation of motion only (:func:`sph.equations.transport_stress`).  Momentum and
         the centre of mass's motion (:math:`\\sum_i m_i\\delta\\mathbf v_i = 0` in a
         periodic box) stay exact.  Energy, booked: :math:`A` carries kinetic energy with the
         shift, it does no work on the internal energy, so
@@ -380,10 +380,10 @@ class SPHSystem:
         self._B = np.zeros((n, d, d) if params.law.corrected else (0, d, d))
         self._SB = np.empty_like(self._B)
         self._c = np.zeros(n)
-        self._dv = np.zeros((n, d))
-        self._A = np.zeros((n, d, d))
-        self._accel_A = np.zeros((n, d))
         self.shifting = params.shifting != "none"
+        self._dv = np.zeros((n, d))
+        self._A = np.zeros((n, d, d) if self.shifting else (0, d, d))
+        self._accel_A = np.zeros((n, d))
         self._last = None
         # history held at boundary particles: all but an elastic law's without a clamp (sph.material)
         self._held = params.law.rate != RATE_JAUMANN or clamp is not None
@@ -562,8 +562,7 @@ class SPHSystem:
         if self.shifting:  # the particles move with v + dv; A = rho v (x) dv, a momentum flux
             transport_velocity(*cp, m, rho, p.shifting_time * p.shifting_pressure, self._fluid, self._dv)
             A = self._A
-            A[:] = 0.0
-            add_transport_stress(v, self._dv, rho, A)
+            transport_stress(v, self._dv, rho, A)
         isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
