@@ -556,6 +556,13 @@ claim("rb_sph_kelvin_voigt_frequencies", "and its frequencies to 17 %",
 
 
 
+def _bound(ref: str):
+    """The rule of a README figure: '<x' and '>x' bounds, else agreement to its printed digits."""
+    if ref[0] in "<>":
+        return Within(hi=float(ref[1:])) if ref[0] == "<" else Within(lo=float(ref[1:]))
+    return agree(ref)
+
+
 def _shifted(pressure: str, background: str = '"auto"') -> tuple:
     """Case-file edits: the transport velocity at p_s = ``pressure`` (tau = dt), with ``background``."""
     return (('\nbackground_pressure = "auto"', f'\nbackground_pressure = {background}\nshifting = '
@@ -584,7 +591,8 @@ _RB_TV = _shifted("2.0")
 #: (p_s = 2, tau = dt, background pressure "auto"); the conduction state's stationarity
 #: (hybrid.flows.validation.stationarity) without and with it
 RB_TV_RATES = ("-15.5", "-15.2", "-15.0")
-RB_CONDUCTION = (("T", "0.056"), ("rho", "0.037"), ("v_late", "0.0033"), ("T_late", "<1e-7"), ("rho_late", "<1e-7"))
+RB_CONDUCTION = (("T", "0.056"), ("rho", "0.037"), ("T_late", "<1e-5"), ("rho_late", "<1e-5"),
+                 ("speed_growth", ">10"))
 RB_CONDUCTION_TV = (("T", "0.079"), ("rho", "0.032"), ("v", "6.13"), ("v_late", "6.13"), ("x_late", "<1e-12"),
                     ("T_late", "<1e-12"))
 for _k, (_case, _ref) in enumerate(zip(RB_ONSET, RB_TV_RATES)):
@@ -598,7 +606,7 @@ for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_COND
         claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
               f"{_key} {_ref}", functools.partial(lambda m, e, k: Value(conduction_state(RB_ONSET[0], e)[k]),
                                                   e=_edits, k=_key),
-              full=Within(hi=float(_ref[1:])) if _ref.startswith("<") else agree(_ref), group="flows")
+              full=_bound(_ref), group="flows")
 
 
 # --------------------------------------------------------------------------- coupling

@@ -307,6 +307,8 @@ def stationarity(run: Run) -> dict:
     (``T``, in dT) and density (``rho``, in the mean density), particle displacement (``x``, in
     spacings); ``*_late``: the same over the second half, from the snapshot at half time (what
     is left once the start's relaxation to the discrete steady state is over);
+    ``speed_growth``: the growth rate of the largest speed over the last 40 % of the run (a fit
+    of its logarithm, in :math:`\\chi_p/H^2`: a mode that grows from round-off shows here);
     ``t_over_diffusion``: the run's length in :math:`H^2/\\chi`."""
     ref, fl = run.reference, run.fluid
     H, dT, spacing = ref["H"], ref["dT"], run.config["channel"]["spacing"]
@@ -330,8 +332,13 @@ def stationarity(run: Run) -> dict:
                 out[key] = max(out[key], float(val))
         return out
 
+    t = np.array([run.snapshot(st)["t"] for st in run.steps])
+    speed = np.array([np.linalg.norm(run.snapshot(st)["v"][fl], axis=1).max() for st in run.steps])
+    late = (t >= 0.6 * t[-1]) & (speed > 0)
     mid = len(run.steps) // 2
     out = changes(first, run.steps[1:])
     out.update({f"{k}_late": v for k, v in changes(run.snapshot(run.steps[mid]), run.steps[mid + 1:]).items()})
+    out["speed_growth"] = (float(np.polyfit(t[late], np.log(speed[late]), 1)[0] * ref["diffusion_time"])
+                           if late.sum() > 2 else float("nan"))
     out["t_over_diffusion"] = float(run.times[-1] * run.config["fluid"]["chi"] / H ** 2)
     return out
