@@ -601,7 +601,10 @@ for _k, (_case, _ref) in enumerate(zip(RB_ONSET, RB_TV_RATES)):
           group="flows")
 claim("rb_tv02_rate_1", "with p_s = 0.2: -6.20 chi_p/H^2 at 1.5 Ra_c",
       lambda m: Value(flow(RB_ONSET[0], _shifted("0.2"))["growth_rate"]), full=agree("-6.20"), group="flows")
-for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_CONDUCTION_TV)):
+RB_CONDUCTION_FLAT = (("T", "0.048"), ("rho", "0.022"), ("T_late", "<1e-9"), ("rho_late", "<1e-9"),
+                      ("speed_growth", "<1"))
+for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_CONDUCTION_TV),
+                            ("flat", _FLAT, RB_CONDUCTION_FLAT)):
     for _key, _ref in _figs:
         claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
               f"{_key} {_ref}", functools.partial(lambda m, e, k: Value(conduction_state(RB_ONSET[0], e)[k]),
