@@ -161,8 +161,9 @@ class SPHParams:
         compression, :func:`sph.equations.compression_work` with :math:`\\delta\\mathbf v`
         for :math:`\\mathbf v`.  Under gravity :math:`\\sum m g\\cdot\\delta\\mathbf v`
         is the rate at which the shift changes the potential energy: zero in a periodic
-        box, not with walls (the wall pairs push). Fluids only; the state's velocity stays the fluid's :math:`\\mathbf v`
-        (``Fields.shift`` holds :math:`\\delta\\mathbf v`).
+        box, not with walls (the wall pairs push).  Fluids only; the state's velocity stays
+        the fluid's :math:`\\mathbf v` (``Fields.shift`` holds :math:`\\delta\\mathbf v`).
+        Measured on the flows and not kept: README, "Transport velocity".
     shifting_pressure, shifting_time : float
         :math:`p_s > 0` and :math:`\\tau > 0` of 'transport-velocity' (Adami: :math:`p_s`
         several times the pressure, :math:`\\tau` the time step); 0 (unused) otherwise.

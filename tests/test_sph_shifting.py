@@ -13,9 +13,9 @@ from scipy.linalg import expm
 
 from hybrid.core.box import Box
 from hybrid.core.kernels import WeightFunction
+from hybrid.validation_claims import shift_stretched_share
 from sph import (IdealGas2D, KinematicTransport, SPHParams, SPHSimulation, SPHState, SPHSystem, lattice_mass,
                  square_lattice)
-from hybrid.validation_claims import shift_stretched_share
 from sph.state import unpack
 
 TV = "transport-velocity"
