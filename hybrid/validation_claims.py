@@ -571,7 +571,7 @@ def _shifted(pressure: str, background: str = '"auto"') -> tuple:
 
 #: Couette (couette.toml) with the transport velocity: edits, start-up, steady (% of u), heating (% of rise)
 COUETTE_TV = (("tv1", _shifted("1.0"), ("0.61", "0.55", "0.32", "0.26"), "0.22", "18.1"),
-              ("tv1_flat", _shifted("1.0", "0.0"), ("9.8", "7.2", "9.1", "4.8"), "3.9", "16.7"),
+              ("tv1_flat", _shifted("1.0", "0.0"), ("9.8", "7.1", "9.1", "4.8"), "3.9", "16.7"),
               ("tv5_flat", _shifted("5.0", "0.0"), ("3.5", "9.1", "6.0", "24.4"), "19.4", "49"))
 for _tag, _edits, _startup, _steady, _heating in COUETTE_TV:
     for _k, _ref in enumerate(_startup):
