@@ -27,6 +27,7 @@ import functools
 import math
 import os
 import tempfile
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -247,15 +248,96 @@ claim("sph_section7", "isentropic gas = MD with phi = 2 K m^2 w (round-off; LAMM
       tested="tests/test_sph_md_equivalence.py, tests/test_sph_lammps.py", group="sph")
 
 
+
+def _shift(W, x: np.ndarray, box: tuple, m: float) -> np.ndarray:
+    """Transport-velocity shift at tau p_s = 1 of a gas at rest, kT = 1 (flat)."""
+    from hybrid.core.box import Box
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem
+
+    st = SPHState(x, 0.0, 1.0, m, Box(list(box)))
+    p = SPHParams(W, IdealGas2D(), shifting="transport-velocity", shifting_pressure=1.0, shifting_time=1.0)
+    return SPHSystem(st, p).fields(st.pack()).shift.ravel()
+
+
+def _unit_mass(W, kind: str) -> float:
+    from hybrid.core.box import Box
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem
+
+    x, box = _lattice(12, 12, kind)
+    st = SPHState(x, 0.0, 1.0, 1.0, Box(list(box)))
+    return 1.0 / float(SPHSystem(st, SPHParams(W, IdealGas2D())).fields(st.pack()).rho.mean())
+
+
+@functools.lru_cache(maxsize=None)
+def shift_fastest_rate(name: str, dr: float, kind: str) -> float:
+    r"""Fastest relaxation rate of the transport-velocity shift on a 12 x 12 periodic lattice at rest,
+    per unit :math:`\tau p_s/\rho`: :math:`-\min\mathrm{Re}\,\lambda` of its finite-difference
+    Jacobian (RK4 needs :math:`\lambda_1\tau p_s\,dt/\rho < 2.785`)."""
+    from hybrid.core.kernels import WeightFunction
+
+    W = WeightFunction(name, dr, 2)
+    x, box = _lattice(12, 12, kind)
+    m = _unit_mass(W, kind)
+    f0, h = _shift(W, x, box, m), 1e-6
+    J = np.empty((x.size, x.size))
+    for k in range(x.size):
+        xp = x.copy().ravel()
+        xp[k] += h
+        J[:, k] = (_shift(W, xp.reshape(-1, 2), box, m) - f0) / h
+    return float(-np.linalg.eigvals(J).real.min())
+
+
+def shift_stretched_share(name: str, dr: float, kind: str, rows: int = 128, a: float = 0.3) -> float:
+    r"""The shift (:math:`\tau p_s = 1`) on a periodic lattice of 8 columns and ``rows`` rows whose rows
+    are moved from :math:`y_0` to :math:`y_0 + (a/k)\sin ky_0` (density :math:`1/(1 + a\cos ky_0)`,
+    columns not stretched, as in a stratified layer), largest over
+    :math:`\max\,\tau p_s|\nabla\rho|/\rho^2`: zero in the continuum limit, a zeroth-order
+    lattice error here."""
+    from hybrid.core.kernels import WeightFunction
+
+    W = WeightFunction(name, dr, 2)
+    x, box = _lattice(8, rows, kind)
+    k = 2 * np.pi / box[1]
+    y0 = x[:, 1].copy()
+    x[:, 1] += a / k * np.sin(k * y0)
+    s = _shift(W, x, box, _unit_mass(W, kind))
+    return float(np.abs(s).max() / np.max(a * k * np.abs(np.sin(k * y0)) / (1 + a * np.cos(k * y0))))
+
+
+for _args, _rate, _share in ((("lucy", 2.5, "square"), "1.91", "0.53"), (("cusp", 4.0, "hexagonal"), "0.94", "0.14")):
+    _tag = f"{_args[0]}_{_args[2]}"
+    claim(f"shift_fastest_rate_{_tag}", f"transport velocity's fastest rate {_rate} tau p_s/rho "
+          f"({_args[0]}, dr = {_args[1]}, {_args[2]})",
+          functools.partial(lambda m, a: Value(shift_fastest_rate(*a)), a=_args), agree(_rate), agree(_rate),
+          group="sph")
+    claim(f"shift_stretched_{_tag}", f"shift on a stretched lattice {_share} of tau p_s |grad rho|/rho^2 "
+          f"({_args[0]}, dr = {_args[1]}, {_args[2]})",
+          functools.partial(lambda m, a: Value(shift_stretched_share(*a)), a=_args), agree(_share), agree(_share),
+          group="sph")
+claim("shift_conservation", "transport velocity: momentum exact, energy as booked; Maxwell relaxation "
+      "of the lattice's shear wave", tested="tests/test_sph_shifting.py", group="sph")
+
+
 # --------------------------------------------------------------------------- SPH flows
 @functools.lru_cache(maxsize=None)
 def flow(case: str, edits: tuple = ()) -> dict:
     """Run ``examples/<case>.toml`` to its end and return its validation figures (deterministic:
     the same in both modes; only the heat-conduction case is short enough for quick mode).
     ``edits``: ``(old, new)`` text replacements in the case file (a variant of it)."""
+    from hybrid.flows import output, validation
+
+    with _ran(case, edits) as out:
+        return validation.validate(output.Run(out))
+
+
+@contextmanager
+def _ran(case: str, edits: tuple, conduction: float = 0.0):
+    """The output file of ``examples/<case>.toml`` with ``edits`` run to its end (in a temporary
+    directory); with ``conduction`` > 0 its conduction state for that many H^2/chi instead
+    (:func:`hybrid.flows.validation.conduction_case`)."""
     import tomllib
 
-    from hybrid.flows import config, output, runner, validation
+    from hybrid.flows import config, runner, validation
 
     path = EXAMPLES / f"{case}.toml"
     text = path.read_text()
@@ -263,11 +345,23 @@ def flow(case: str, edits: tuple = ()) -> dict:
         if old not in text:
             raise ValueError(f"flow: {old!r} is not in {path.name}")
         text = text.replace(old, new)
+    if conduction:
+        text = validation.conduction_case(text, config.parse(tomllib.loads(text), str(path)), conduction)
     cfg = config.parse(tomllib.loads(text), str(path))
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / f"{case}.h5"
         runner.run_flow(cfg, out, progress=False, command_line="hybrid validate physics", config_text=text)
-        return validation.validate(output.Run(out))
+        yield out
+
+
+@functools.lru_cache(maxsize=None)
+def conduction_state(case: str, edits: tuple = ()) -> dict:
+    """:func:`hybrid.flows.validation.stationarity` of the conduction state of a Rayleigh-Benard case
+    (``examples/rayleigh_benard_conduction_state.py``: 8 spacings wide, no seed, 5 H^2/chi)."""
+    from hybrid.flows import output, validation
+
+    with _ran(case, edits, conduction=5.0) as out:
+        return validation.stationarity(output.Run(out))
 
 
 def conduction_stretch(name: str, dr: float) -> Value:
@@ -459,6 +553,63 @@ claim("rb_sph_kelvin_voigt_rates", "which reproduces the SPH rates to 0.3 chi_p/
       lambda m: Value(rb_sph_onset()["rate_misfit"]), Within(hi=0.3), group="flows")
 claim("rb_sph_kelvin_voigt_frequencies", "and its frequencies to 17 %",
       lambda m: Value(rb_sph_onset()["frequency_misfit"] * 100), Within(hi=17.0), group="flows")
+
+
+
+def _bound(ref: str):
+    """The rule of a README figure: '<x' and '>x' bounds, else agreement to its printed digits."""
+    if ref[0] in "<>":
+        return Within(hi=float(ref[1:])) if ref[0] == "<" else Within(lo=float(ref[1:]))
+    return agree(ref)
+
+
+def _shifted(pressure: str, background: str = '"auto"') -> tuple:
+    """Case-file edits: the transport velocity at p_s = ``pressure`` (tau = dt), with ``background``."""
+    return (('\nbackground_pressure = "auto"', f'\nbackground_pressure = {background}\nshifting = '
+             f'"transport-velocity"\nshifting_pressure = {pressure}'),)
+
+
+#: Couette (couette.toml) with the transport velocity: edits, start-up, steady (% of u), heating (% of rise)
+COUETTE_TV = (("tv1", _shifted("1.0"), ("0.61", "0.55", "0.32", "0.26"), "0.22", "18.1"),
+              ("tv1_flat", _shifted("1.0", "0.0"), ("9.8", "7.1", "9.1", "4.8"), "3.9", "16.7"),
+              ("tv5_flat", _shifted("5.0", "0.0"), ("3.5", "9.1", "6.0", "24.4"), "19.4", "49"))
+for _tag, _edits, _startup, _steady, _heating in COUETTE_TV:
+    for _k, _ref in enumerate(_startup):
+        claim(f"couette_{_tag}_startup_{_k + 1}", f"couette.toml, transport velocity ({_tag}): start-up "
+              f"{_ref} % of u (time {_k + 1} of 4)",
+              functools.partial(lambda m, e, k: Value(flow("couette", e)["startup"][k]["dev"]), e=_edits, k=_k),
+              full=agree(_ref), group="flows")
+    claim(f"couette_{_tag}_steady", f"couette.toml, transport velocity ({_tag}): steady {_steady} % of u",
+          functools.partial(lambda m, e: Value(flow("couette", e)["dev_u"]), e=_edits), full=agree(_steady),
+          group="flows")
+    if _heating:
+        claim(f"couette_{_tag}_heating", f"couette.toml, transport velocity ({_tag}): heating {_heating} % of "
+              f"its rise", functools.partial(lambda m, e: Value(flow("couette", e)["dev_heating"]), e=_edits),
+              full=agree(_heating), group="flows")
+_RB_TV = _shifted("2.0")
+#: README figures: SPH growth rates (chi_p/H^2) of the onset cases with the transport velocity
+#: (p_s = 2, tau = dt, background pressure "auto"); the conduction state's stationarity
+#: (hybrid.flows.validation.stationarity) without and with it
+RB_TV_RATES = ("-15.5", "-15.2", "-15.0")
+RB_CONDUCTION = (("T", "0.056"), ("rho", "0.037"), ("T_late", "<1e-5"), ("rho_late", "<1e-5"),
+                 ("speed_growth", ">10"))
+RB_CONDUCTION_TV = (("T", "0.079"), ("rho", "0.032"), ("v", "6.13"), ("v_late", "6.13"), ("x_late", "<1e-12"),
+                    ("T_late", "<1e-12"))
+for _k, (_case, _ref) in enumerate(zip(RB_ONSET, RB_TV_RATES)):
+    claim(f"rb_tv_rate_{_k + 1}", f"SPH growth rate with the transport velocity {_ref} chi_p/H^2 ({_case})",
+          functools.partial(lambda m, c: Value(flow(c, _RB_TV)["growth_rate"]), c=_case), full=agree(_ref),
+          group="flows")
+claim("rb_tv02_rate_1", "with p_s = 0.2: -6.20 chi_p/H^2 at 1.5 Ra_c",
+      lambda m: Value(flow(RB_ONSET[0], _shifted("0.2"))["growth_rate"]), full=agree("-6.20"), group="flows")
+RB_CONDUCTION_FLAT = (("T", "0.048"), ("rho", "0.022"), ("T_late", "<1e-9"), ("rho_late", "<1e-9"),
+                      ("speed_growth", "<1"))
+for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_CONDUCTION_TV),
+                            ("flat", _FLAT, RB_CONDUCTION_FLAT)):
+    for _key, _ref in _figs:
+        claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
+              f"{_key} {_ref}", functools.partial(lambda m, e, k: Value(conduction_state(RB_ONSET[0], e)[k]),
+                                                  e=_edits, k=_key),
+              full=_bound(_ref), group="flows")
 
 
 # --------------------------------------------------------------------------- coupling

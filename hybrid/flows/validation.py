@@ -29,6 +29,8 @@ extrapolated ones, :mod:`sph.boundaries`).
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 
 from . import analytic
@@ -284,3 +286,59 @@ def json_figures(case: str, fig: dict) -> dict:
     if case in JSON_FIGURES:
         return JSON_FIGURES[case](fig)
     return {k: v for k, v in fig.items() if isinstance(v, (bool, int, float, str))}
+
+
+def conduction_case(text: str, cfg, diffusion_times: float) -> str:
+    """A Rayleigh-Benard case file's ``text`` (parsed: ``cfg``) narrowed to 8 spacings (no roll fits:
+    the conduction state is linearly stable), without seed or noise, run for ``diffusion_times``
+    :math:`H^2/\\chi` (:math:`\\chi = \\kappa/\\rho c_v`, the engine's), 50 snapshots."""
+    steps = int(round(diffusion_times * cfg.height ** 2 / cfg.fluid.chi / cfg.run.dt))
+    for key, val in (("width", "8.0"), ("amplitude", "0.0"), ("noise", "0.0"), ("steps", str(steps)),
+                     ("snapshot_every", str(max(1, steps // 50)))):
+        text, n = re.subn(rf"^{key}\s*=.*$", f"{key} = {val}", text, flags=re.M)
+        if n > 1 or (n == 0 and key != "noise"):
+            raise ValueError(f"{cfg.source}: expected one '{key} =' line, found {n}")
+    return text
+
+
+def stationarity(run: Run) -> dict:
+    """How far a run that starts in a steady state leaves it.  Over all snapshots from the first:
+    the largest fluid speed (``v``, in :math:`\\chi_p/H`), change of a row-mean temperature
+    (``T``, in dT) and density (``rho``, in the mean density), particle displacement (``x``, in
+    spacings); ``*_late``: the same over the second half, from the snapshot at half time (what
+    is left once the start's relaxation to the discrete steady state is over);
+    ``speed_growth``: the growth rate of the largest speed over the last 40 % of the run (a fit
+    of its logarithm, in :math:`\\chi_p/H^2`: a mode that grows from round-off shows here);
+    ``t_over_diffusion``: the run's length in :math:`H^2/\\chi`."""
+    ref, fl = run.reference, run.fluid
+    H, dT, spacing = ref["H"], ref["dT"], run.config["channel"]["spacing"]
+    first = run.snapshot(run.steps[0])
+    rows = np.unique(np.round(first["x"][fl, 1], 6), return_inverse=True)[1]   # by initial row
+    count = np.bincount(rows)
+
+    def changes(start: dict, steps) -> dict:
+        T0 = np.bincount(rows, start["kT"][fl]) / count
+        rho0 = np.bincount(rows, start["rho"][fl]) / count
+        out = {"v": 0.0, "T": 0.0, "x": 0.0, "rho": 0.0}
+        for step in steps:
+            s = run.snapshot(step)
+            d = s["x"][fl] - start["x"][fl]
+            d[:, 0] -= run.box[0] * np.round(d[:, 0] / run.box[0])
+            for key, val in (("v", np.linalg.norm(s["v"][fl], axis=1).max() / (ref["chi_p"] / H)),
+                             ("T", np.abs(np.bincount(rows, s["kT"][fl]) / count - T0).max() / dT),
+                             ("x", np.linalg.norm(d, axis=1).max() / spacing),
+                             ("rho", np.abs(np.bincount(rows, s["rho"][fl]) / count - rho0).max()
+                              / run.config["fluid"]["rho"])):
+                out[key] = max(out[key], float(val))
+        return out
+
+    t = np.array([run.snapshot(st)["t"] for st in run.steps])
+    speed = np.array([np.linalg.norm(run.snapshot(st)["v"][fl], axis=1).max() for st in run.steps])
+    late = (t >= 0.6 * t[-1]) & (speed > 0)
+    mid = len(run.steps) // 2
+    out = changes(first, run.steps[1:])
+    out.update({f"{k}_late": v for k, v in changes(run.snapshot(run.steps[mid]), run.steps[mid + 1:]).items()})
+    out["speed_growth"] = (float(np.polyfit(t[late], np.log(speed[late]), 1)[0] * ref["diffusion_time"])
+                           if late.sum() > 2 else float("nan"))
+    out["t_over_diffusion"] = float(run.times[-1] * run.config["fluid"]["chi"] / H ** 2)
+    return out
