@@ -65,7 +65,9 @@ def test_input_errors_are_one_line_and_exit_2(exc, line, monkeypatch, capsys):
 # ------------------------------------------------------------------ Ctrl-C and SIGTERM
 
 def _signal_self(sig):
-    os.kill(os.getpid(), sig)
+    # to this thread: os.kill may hand it to another thread of the process (numba's, dask's,
+    # pytest-xdist's), and then the main thread's sleep is not interrupted
+    signal.raise_signal(sig)
     time.sleep(5)  # the handler interrupts this
     raise AssertionError("the signal did not interrupt the command")
 
