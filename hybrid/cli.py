@@ -135,17 +135,29 @@ def _interrupted(args, exc: KeyboardInterrupt) -> int:
     return 128 + (signal.SIGTERM if term else signal.SIGINT)
 
 
-def _set_threads(parser, threads: int | None) -> None:
-    """``--threads``: numba's thread count for this process and the ones it spawns."""
+@contextlib.contextmanager
+def _threads(parser, threads: int | None):
+    """``--threads``: numba's thread count for the command, the previous one restored after it.
+
+    Only numba's count changes, never ``os.environ``: a command called in process (tests, a
+    notebook) leaves the caller as it was.  No worker needs it: the eos grid's pool workers
+    run each point on one thread (:func:`hybrid.eos.grid.measure_point`), MPI ranks and dask
+    workers are started outside this process.
+    """
     if threads is None:
+        yield
         return
     import numba
 
     top = numba.config.NUMBA_NUM_THREADS
     if not 1 <= threads <= top:
         parser.error(f"threads: must be in 1..{top} (NUMBA_NUM_THREADS), got {threads}")
+    previous = numba.get_num_threads()
     numba.set_num_threads(threads)
-    os.environ["NUMBA_NUM_THREADS"] = str(threads)  # worker processes (eos grid) follow
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -169,7 +181,12 @@ def _main(argv: list[str] | None) -> int:
     if launched_size() > 1 and not getattr(args, "mpi", False):
         parser.error(f"{args.command}: runs in one process, got {launched_size()} MPI ranks; under mpirun "
                      f"use a command with --engine lammps (eos point, demo crack, demo coupled-*)")
-    _set_threads(parser, args.threads)
+    with _threads(parser, args.threads):
+        return _run(args)
+
+
+def _run(args) -> int:
+    """Run the parsed command: its exit code, or the one of its bad input, blow-up or signal."""
     try:
         with _sigterm_as_interrupt():
             return int(args.handler(args) or 0)

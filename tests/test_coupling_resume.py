@@ -164,7 +164,7 @@ def test_cli_sigterm_exit_143_then_same_command_continues(edge, heat_reference, 
                                                "written with 1.2, this run has 1.3"), err
     assert slot.is_file()
 
-    assert main(args) == 0  # in process at the same thread count (--threads would set NUMBA_NUM_THREADS for later tests)
+    assert main([*threads, *args]) == 0  # in process, at the same thread count (restored after it)
     err = capsys.readouterr().err
     assert f"continuing from the checkpoint {slot} (step {step})" in err
     assert not list(tmp_path.glob("heat.h5.ckpt*"))  # removed once the output is written

@@ -6,6 +6,8 @@ another grouping), so short runs agree to 1e-12 and long, chaotic runs in their
 statistics; a given thread count reproduces bit for bit (fixed-order reductions).
 """
 
+import os
+
 import numba
 import numpy as np
 import pytest
@@ -148,10 +150,10 @@ def test_sph_rates_agree_between_one_and_two_threads(transport):
 def test_cli_threads_option(capsys, monkeypatch):
     """``hybrid --threads T``: sets numba's count for the command; outside 1..NUMBA_NUM_THREADS
     one line and exit 2."""
+    import hybrid.commands.eos_table
     from hybrid.cli import main
 
     top = numba.config.NUMBA_NUM_THREADS
-    monkeypatch.setenv("NUMBA_NUM_THREADS", str(top))  # restored after the test
     for bad in (0, top + 1):
         with pytest.raises(SystemExit) as exc:
             main(["--threads", str(bad), "eos", "show", "missing.h5"])
@@ -159,8 +161,27 @@ def test_cli_threads_option(capsys, monkeypatch):
         err = capsys.readouterr().err.strip().splitlines()
         assert err == [f"hybrid: error: threads: must be in 1..{top} (NUMBA_NUM_THREADS), "
                        f"got {bad} (see hybrid --help)"]
-    try:
-        assert main(["--threads", "1", "eos", "show", "missing.h5"]) == 2  # the missing file
-        assert numba.get_num_threads() == 1
-    finally:
-        numba.set_num_threads(top)
+    seen = []
+    monkeypatch.setattr(hybrid.commands.eos_table, "show_command", lambda args: seen.append(numba.get_num_threads()))
+    assert main(["--threads", "1", "eos", "show", "missing.h5"]) == 0
+    assert seen == [1]
+
+
+@pytest.mark.parametrize("handler", ["returns", "raises"])
+def test_cli_threads_in_process_leave_the_caller_as_it_was(handler, capsys, monkeypatch):
+    """``main([..., '--threads', '1', ...])`` in process: afterwards os.environ and numba's count are
+    those from before (the command once set NUMBA_NUM_THREADS for every later test), also after an error."""
+    from hybrid.cli import main
+
+    environ = dict(os.environ)
+    before = numba.get_num_threads()
+    assert before >= 2  # so that a count left at 1 shows
+    argv = ["--threads", "1", "eos", "show", "missing.h5"]
+    if handler == "returns":
+        import hybrid.commands.eos_table
+
+        monkeypatch.setattr(hybrid.commands.eos_table, "show_command", lambda args: 0)
+    assert main(argv) == (0 if handler == "returns" else 2)  # 2: the missing file
+    capsys.readouterr()
+    assert numba.get_num_threads() == before
+    assert dict(os.environ) == environ
