@@ -291,8 +291,12 @@ def exchange_kick(x, v, m, y_lo, dP, dE):
     return nb, k1 - k0, heat, lam2
 
 
-def check_zone(x, m, lx: float, y_edge: float, y_interface: float, potential) -> None:
-    """The checks every MD zone makes of its atoms and geometry (one-line ``ValueError``)."""
+def init_zone(zone, x, m, lx: float, y_edge: float, y_interface: float, potential, boundary_force,
+              outer, dt: float, skin: float) -> None:
+    """Check the atoms and geometry of an MD zone (one-line ``ValueError``), then set the
+    attributes every engine's zone shares: ``box`` (periodic in x, as high as the band edge's
+    mirror image above ``y_edge``), ``y_edge``, ``y_interface``, ``potential``, ``bf``,
+    ``outer``, ``dt`` and ``skin``."""
     dim = np.shape(x)[1]
     if dim != 2:
         raise ValueError(f"x: the coupled channel is two-dimensional, got dim = {dim}")
@@ -302,6 +306,14 @@ def check_zone(x, m, lx: float, y_edge: float, y_interface: float, potential) ->
         raise ValueError(f"y_interface: must be in (0, y_edge = {y_edge:g}), got {y_interface}")
     if lx <= 2 * potential.r_cut:
         raise ValueError(f"lx: must exceed 2 r_cut = {2 * potential.r_cut:g}, got {lx}")
+    zone.box = Box([lx, y_interface + 2.0 * (y_edge - y_interface)], periodic=[True, False])
+    zone.y_edge = float(y_edge)
+    zone.y_interface = float(y_interface)
+    zone.potential = potential
+    zone.bf = boundary_force
+    zone.outer = outer
+    zone.dt = float(dt)
+    zone.skin = float(skin)
 
 
 def zone_sums(y, v, m, y_lo: float, y_hi: float = np.inf) -> np.ndarray:
@@ -386,17 +398,9 @@ class MDZone:
         self.v = np.array(v, dtype=np.float64)
         self.m = np.array(m, dtype=np.float64)
         n, dim = self.x.shape
-        check_zone(self.x, self.m, lx, y_edge, y_interface, potential)
-        self.box = Box([lx, y_interface + 2.0 * (y_edge - y_interface)], periodic=[True, False])
+        init_zone(self, self.x, self.m, lx, y_edge, y_interface, potential, boundary_force, outer, dt, skin)
         self.lengths = np.asarray(self.box.lengths)
         self.periodic = np.asarray(self.box.periodic)
-        self.y_edge = float(y_edge)
-        self.y_interface = float(y_interface)
-        self.potential = potential
-        self.bf = boundary_force
-        self.outer = outer
-        self.dt = float(dt)
-        self.skin = float(skin)
         self.step = 0
         self.rebuilds = 0
         self.rng = np.random.Generator(np.random.PCG64(int(seed)))

@@ -42,10 +42,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from coupling.md_zone import (B_BAND_P, B_OUTER_P, check_zone, collide, edge_forces, exchange_kick,
-                              hit_code, shift_edge, slab_rescale, zone_sums)
+from coupling.md_zone import (B_BAND_P, B_OUTER_P, collide, edge_forces, exchange_kick,
+                              hit_code, init_zone, shift_edge, slab_rescale, zone_sums)
 from coupling.sampling import ghost_combine, ghost_sums, sample_bins
-from hybrid.core.box import Box
 from md.simulation import SimulationUnstable
 
 from .hook import StepHook
@@ -175,15 +174,7 @@ class LammpsZone(CollectiveObject):
         from md.state import MDState
 
         x, v, m = (np.array(a, dtype=np.float64) for a in (x, v, m))
-        check_zone(x, m, lx, y_edge, y_interface, potential)
-        self.box = Box([lx, y_interface + 2.0 * (y_edge - y_interface)], periodic=[True, False])
-        self.y_edge = float(y_edge)
-        self.y_interface = float(y_interface)
-        self.potential = potential
-        self.bf = boundary_force
-        self.outer = outer
-        self.dt = float(dt)
-        self.skin = float(skin)
+        init_zone(self, x, m, lx, y_edge, y_interface, potential, boundary_force, outer, dt, skin)
         self.m = m
         self.n = len(x)
         self.seed = int(seed)
