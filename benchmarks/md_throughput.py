@@ -100,28 +100,33 @@ def lammps_runner(state, style: str):
     return lmp, lambda steps: lmp.command(f"run {steps} pre no post no")
 
 
-def measure(state, steps: int, repeats: int, threads: int) -> tuple[dict, float]:
-    """Median atom-steps/s of each engine, and the native list rebuilds per step.
+def median_rates(runs: dict, n: int, steps: int, repeats: int, clock=time.perf_counter) -> dict:
+    """Median atom-steps per ``clock`` second of each ``runs[name](steps)`` over ``repeats`` runs.
 
     The engines take turns within each repeat, so that a change in the machine's load
     hits all of them alike (the ratios are the robust figures on a shared machine).
     """
+    rates = {name: [] for name in runs}
+    for _ in range(repeats):
+        for name, run in runs.items():
+            t0 = clock()
+            run(steps)
+            rates[name].append(n * steps / (clock() - t0))
+    return {name: statistics.median(r) for name, r in rates.items()}
+
+
+def measure(state, steps: int, repeats: int, threads: int) -> tuple[dict, float]:
+    """Median atom-steps/s (wall clock) of each engine, and the native list rebuilds per step."""
     sim1, native1 = native_runner(state, 1)
     _, native_t = native_runner(state, threads)
     lammps = [lammps_runner(state, style) for style in ("lepton", "table")]
     runs = {"native1": native1, "native_t": native_t, "lepton": lammps[0][1], "table": lammps[1][1]}
-    rates = {name: [] for name in runs}
     try:
-        for _ in range(repeats):
-            for name, run in runs.items():
-                t0 = time.perf_counter()
-                run(steps)
-                rates[name].append(state.n * steps / (time.perf_counter() - t0))
+        rates = median_rates(runs, state.n, steps, repeats)
     finally:
         for lmp, _ in lammps:
             lmp.close()
-    return ({name: statistics.median(r) for name, r in rates.items()},
-            sim1.rebuilds / (steps * repeats))
+    return rates, sim1.rebuilds / (steps * repeats)
 
 
 def profile(state, threads: int, repeats: int) -> dict:
@@ -200,18 +205,12 @@ def measure_crystal(state, potential, steps: int, repeats: int) -> tuple[dict, f
         lmps.append(lmp)
         lmp.commands_list(["fix nve all nve", "thermo 0", f"run {SAMPLE_EVERY} post no"])
         runs[name] = lambda k, lmp=lmp: lmp.command(f"run {k} pre no post no")
-    rates = {name: [] for name in runs}
     try:
-        for _ in range(repeats):
-            for name, run in runs.items():
-                t0 = time.process_time()
-                run(steps)
-                rates[name].append(state.n * steps / (time.process_time() - t0))
+        rates = median_rates(runs, state.n, steps, repeats, time.process_time)
     finally:
         for lmp in lmps:
             lmp.close()
-    return ({name: statistics.median(r) for name, r in rates.items()},
-            sim.rebuilds / (steps * repeats))
+    return rates, sim.rebuilds / (steps * repeats)
 
 
 def main_crystal(args) -> None:

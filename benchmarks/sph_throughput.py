@@ -54,6 +54,7 @@ import argparse
 import os
 import statistics
 import time
+from functools import partial
 
 import numba
 import numpy as np
@@ -85,111 +86,65 @@ def configuration(n: int, seed: int = 1):
     return x, v - v.mean(0), Box([float(side), float(side)])
 
 
+def fluid_system(x, v, box, transport) -> tuple[SPHSystem, np.ndarray]:
+    """The ideal gas with ``transport`` (Lucy, range ``DR``, density 1, e = 1) and its packed state."""
+    W = WeightFunction("lucy", DR, 2)
+    state = SPHState(x, v, 1.0, lattice_mass(W, 1.0, 1.0), box)
+    return SPHSystem(state, SPHParams(W, IdealGas2D(), transport, skin=SKIN)), state.pack()
+
+
+def solid_system(x, v, box, corrected=False) -> tuple[SPHSystem, np.ndarray]:
+    """The Holian-LJ elastic solid of the module docstring (Monaghan, range ``DR_SOLID``) and its packed state."""
+    W = WeightFunction("monaghan", DR_SOLID, 2)
+    rho = HOLIAN_LJ["rho"]
+    md = moduli(HOLIAN_LJ["C11"], HOLIAN_LJ["C12"], HOLIAN_LJ["C66"])
+    law = elastic(md["mu"], corrected=corrected)
+    state = SPHState(x, v, 0.0, lattice_mass(W, 1.0, rho), box, h=law.initial_history(len(x), 2, rho))
+    return SPHSystem(state, SPHParams(W, LinearEOS(md["K2"], rho), law=law, skin=0.25 * DR_SOLID)), state.pack()
+
+
 class Native:
-    """RK4 steps of the native engine; ``rhs_per_step`` = 4."""
+    """RK4 steps of size ``dt`` of the native system ``build()`` on ``threads``; ``rhs_per_step`` = 4.
+
+    The thread count is set before ``build`` (the system picks its per-thread buffers) and
+    again before each timed run (the engines take turns)."""
 
     rhs_per_step = 4
 
-    def __init__(self, x, v, box, transport, threads=1):
-        self.threads = threads
+    def __init__(self, build, dt: float, threads: int = 1):
+        self.threads, self.dt = threads, dt
         numba.set_num_threads(threads)
-        W = WeightFunction("lucy", DR, 2)
-        state = SPHState(x, v, 1.0, lattice_mass(W, 1.0, 1.0), box)
-        self.system = SPHSystem(state, SPHParams(W, IdealGas2D(), transport, skin=SKIN))
-        self.y = state.pack()
+        self.system, self.y = build()
         self.pairs = self.system.fields(self.y).pairs
 
     def run(self, steps: int) -> float:
         numba.set_num_threads(self.threads)
         t0 = time.perf_counter()
         for _ in range(steps):
-            self.y = rk4_step(self.system.rhs, 0.0, self.y, DT)
+            self.y = rk4_step(self.system.rhs, 0.0, self.y, self.dt)
             self.system.wrap(self.y)
-        return time.perf_counter() - t0
-
-
-class NativeSolid(Native):
-    """RK4 steps of the native elastic solid (module docstring); ``rhs_per_step`` = 4."""
-
-    def __init__(self, x, v, box, corrected=False, threads=1):
-        self.threads = threads
-        numba.set_num_threads(threads)
-        W = WeightFunction("monaghan", DR_SOLID, 2)
-        rho = HOLIAN_LJ["rho"]
-        md = moduli(HOLIAN_LJ["C11"], HOLIAN_LJ["C12"], HOLIAN_LJ["C66"])
-        law = elastic(md["mu"], corrected=corrected)
-        state = SPHState(x, v, 0.0, lattice_mass(W, 1.0, rho), box, h=law.initial_history(len(x), 2, rho))
-        self.system = SPHSystem(state, SPHParams(W, LinearEOS(md["K2"], rho), law=law, skin=0.25 * DR_SOLID))
-        self.y = state.pack()
-        self.pairs = self.system.fields(self.y).pairs
-
-    def run(self, steps: int) -> float:
-        numba.set_num_threads(self.threads)
-        t0 = time.perf_counter()
-        for _ in range(steps):
-            self.y = rk4_step(self.system.rhs, 0.0, self.y, DT_SOLID)
-            self.system.wrap(self.y)
-        return time.perf_counter() - t0
-
-
-class LammpsSolid:
-    """LAMMPS MACHDYN smd/ulsph on the same particles (module docstring); ``rhs_per_step`` = 1."""
-
-    rhs_per_step = 1
-
-    def __init__(self, x, v, box, pairs):
-        n = x.shape[0]
-        lx, ly = (float(a) for a in box.lengths)
-        rho = HOLIAN_LJ["rho"]
-        md = moduli(HOLIAN_LJ["C11"], HOLIAN_LJ["C12"], HOLIAN_LJ["C66"])
-        self.lmp = new_lammps(1)
-        self.lmp.commands_list([
-            "units lj", "dimension 2", "atom_style smd", "boundary p p p", "atom_modify map array",
-            f"region box block 0 {lx!r} 0 {ly!r} -0.5 0.5", "create_box 1 box"])
-        x3, v3 = np.zeros((n, 3)), np.zeros((n, 3))
-        x3[:, :2], v3[:, :2] = box.wrap(x), v
-        self.lmp.create_atoms(n, np.arange(1, n + 1), np.ones(n, dtype=np.int32), x3.ravel(), v3.ravel())
-        self.lmp.commands_list([
-            "set group all volume 1.0", f"set group all mass {rho!r}", f"set group all diameter {DR_SOLID!r}",  # smd: kernel range = radius_i + radius_j
-            "set group all smd/contact/radius 0.5",
-            "pair_style smd/ulsph *DENSITY_CONTINUITY *VELOCITY_GRADIENT *NO_GRADIENT_CORRECTION",
-            f"pair_coeff 1 1 *COMMON {rho!r} {float(np.sqrt(md['K2'] / rho))!r} 0.0 1.0 0.0 *EOS_LINEAR "
-            f"*STRENGTH_LINEAR {md['mu']!r} *END",
-            "fix integrate all smd/integrate_ulsph", "fix 2d all enforce2d",
-            "compute nn all smd/ulsph/num/neighs", f"neighbor {0.25 * DR_SOLID!r} bin",
-            "neigh_modify every 1 delay 0 check yes", f"timestep {DT_SOLID!r}", "thermo 0", "run 1 post no"])
-        self.pairs = pairs
-        from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR
-        self.lammps_neighbours = float(self.lmp.numpy.extract_compute("nn", LMP_STYLE_ATOM, LMP_TYPE_VECTOR).mean())
-
-    def run(self, steps: int) -> float:
-        t0 = time.perf_counter()
-        self.lmp.command(f"run {steps} pre no post no")
         return time.perf_counter() - t0
 
 
 class Lammps:
-    """LAMMPS SPH package on the same particles; ``rhs_per_step`` = 1."""
+    """LAMMPS (1 thread) on the same particles, 2D periodic; ``rhs_per_step`` = 1.
+
+    ``atom_style`` and ``types`` (commands after ``create_box``, before the atoms) build the
+    box, ``setup`` the material, pair style, integrator and a first run."""
 
     rhs_per_step = 1
 
-    def __init__(self, x, v, box, pairs):
+    def __init__(self, x, v, box, pairs, atom_style: str, setup: list[str], types: tuple = ()):
         n = x.shape[0]
         lx, ly = (float(a) for a in box.lengths)
         self.lmp = new_lammps(1)
         self.lmp.commands_list([
-            "units lj", "dimension 2", "atom_style sph", "boundary p p p", "atom_modify map array",
-            f"region box block 0 {lx!r} 0 {ly!r} -0.5 0.5", "create_box 1 box", "mass 1 1.0"])
+            "units lj", "dimension 2", f"atom_style {atom_style}", "boundary p p p", "atom_modify map array",
+            f"region box block 0 {lx!r} 0 {ly!r} -0.5 0.5", "create_box 1 box", *types])
         x3, v3 = np.zeros((n, 3)), np.zeros((n, 3))
         x3[:, :2], v3[:, :2] = box.wrap(x), v
         self.lmp.create_atoms(n, np.arange(1, n + 1), np.ones(n, dtype=np.int32), x3.ravel(), v3.ravel())
-        self.lmp.commands_list([
-            "set group all sph/rho 1.0", "set group all sph/e 1.0",
-            "pair_style hybrid/overlay sph/rhosum 1 sph/idealgas",
-            f"pair_coeff * * sph/rhosum {DR!r}", f"pair_coeff * * sph/idealgas 0.1 {DR!r}",
-            "fix integrate all sph", "fix 2d all enforce2d",
-            f"neighbor {SKIN!r} bin", "neigh_modify every 1 delay 0 check yes",
-            f"timestep {DT!r}", "thermo 0", "run 0 post no"])
+        self.lmp.commands_list(setup)
         self.pairs = pairs
 
     def run(self, steps: int) -> float:
@@ -198,24 +153,55 @@ class Lammps:
         return time.perf_counter() - t0
 
 
+def lammps_fluid(x, v, box, pairs) -> Lammps:
+    """The LAMMPS SPH package: ``sph/rhosum`` + ``sph/idealgas`` (module docstring)."""
+    return Lammps(x, v, box, pairs, "sph", [
+        "set group all sph/rho 1.0", "set group all sph/e 1.0",
+        "pair_style hybrid/overlay sph/rhosum 1 sph/idealgas",
+        f"pair_coeff * * sph/rhosum {DR!r}", f"pair_coeff * * sph/idealgas 0.1 {DR!r}",
+        "fix integrate all sph", "fix 2d all enforce2d",
+        f"neighbor {SKIN!r} bin", "neigh_modify every 1 delay 0 check yes",
+        f"timestep {DT!r}", "thermo 0", "run 0 post no"], types=("mass 1 1.0",))
+
+
+def lammps_solid(x, v, box, pairs) -> Lammps:
+    """LAMMPS MACHDYN smd/ulsph (module docstring); ``lammps_neighbours``: its mean neighbour count."""
+    rho = HOLIAN_LJ["rho"]
+    md = moduli(HOLIAN_LJ["C11"], HOLIAN_LJ["C12"], HOLIAN_LJ["C66"])
+    eng = Lammps(x, v, box, pairs, "smd", [
+        "set group all volume 1.0", f"set group all mass {rho!r}", f"set group all diameter {DR_SOLID!r}",  # smd: kernel range = radius_i + radius_j
+        "set group all smd/contact/radius 0.5",
+        "pair_style smd/ulsph *DENSITY_CONTINUITY *VELOCITY_GRADIENT *NO_GRADIENT_CORRECTION",
+        f"pair_coeff 1 1 *COMMON {rho!r} {float(np.sqrt(md['K2'] / rho))!r} 0.0 1.0 0.0 *EOS_LINEAR "
+        f"*STRENGTH_LINEAR {md['mu']!r} *END",
+        "fix integrate all smd/integrate_ulsph", "fix 2d all enforce2d",
+        "compute nn all smd/ulsph/num/neighs", f"neighbor {0.25 * DR_SOLID!r} bin",
+        "neigh_modify every 1 delay 0 check yes", f"timestep {DT_SOLID!r}", "thermo 0", "run 1 post no"])
+    from lammps import LMP_STYLE_ATOM, LMP_TYPE_VECTOR
+    eng.lammps_neighbours = float(eng.lmp.numpy.extract_compute("nn", LMP_STYLE_ATOM, LMP_TYPE_VECTOR).mean())
+    return eng
+
+
 def engines_fluid(x, v, box, threads):
-    engines = {"native ideal gas": Native(x, v, box, Transport()),
-               "native Navier-Stokes-Fourier": Native(x, v, box, Transport(0.1, 0.1, 0.1))}
+    ideal = partial(fluid_system, x, v, box, Transport())
+    nsf = partial(fluid_system, x, v, box, Transport(0.1, 0.1, 0.1))
+    engines = {"native ideal gas": Native(ideal, DT), "native Navier-Stokes-Fourier": Native(nsf, DT)}
     if threads > 1:
-        engines[f"native ideal gas {threads}T"] = Native(x, v, box, Transport(), threads)
-        engines[f"native Navier-Stokes-Fourier {threads}T"] = Native(x, v, box,
-                                                                   Transport(0.1, 0.1, 0.1), threads)
-    engines["LAMMPS sph/rhosum+idealgas"] = Lammps(x, v, box, engines["native ideal gas"].pairs)
+        engines[f"native ideal gas {threads}T"] = Native(ideal, DT, threads)
+        engines[f"native Navier-Stokes-Fourier {threads}T"] = Native(nsf, DT, threads)
+    engines["LAMMPS sph/rhosum+idealgas"] = lammps_fluid(x, v, box, engines["native ideal gas"].pairs)
     return engines
 
 
 def engines_solid(x, v, box, threads):
-    engines = {"native elastic solid": NativeSolid(x, v, box), "native elastic solid, corrected gradients":
-               NativeSolid(x, v, box, corrected=True)}
+    plain = partial(solid_system, x, v, box)
+    corrected = partial(solid_system, x, v, box, corrected=True)
+    engines = {"native elastic solid": Native(plain, DT_SOLID),
+               "native elastic solid, corrected gradients": Native(corrected, DT_SOLID)}
     if threads > 1:
-        engines[f"native elastic solid {threads}T"] = NativeSolid(x, v, box, threads=threads)
-        engines[f"native elastic solid, corrected gradients {threads}T"] = NativeSolid(x, v, box, True, threads)
-    engines["LAMMPS smd/ulsph"] = lmp = LammpsSolid(x, v, box, engines["native elastic solid"].pairs)
+        engines[f"native elastic solid {threads}T"] = Native(plain, DT_SOLID, threads)
+        engines[f"native elastic solid, corrected gradients {threads}T"] = Native(corrected, DT_SOLID, threads)
+    engines["LAMMPS smd/ulsph"] = lmp = lammps_solid(x, v, box, engines["native elastic solid"].pairs)
     print(f"  neighbours within the range: native {2 * lmp.pairs / x.shape[0]:.2f}, LAMMPS smd/ulsph "
           f"{lmp.lammps_neighbours:.2f}")
     return engines
