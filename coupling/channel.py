@@ -48,6 +48,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from hybrid.core.checks import check_fields, in_range, integer_in, positive, real, require
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.progress import progress_bar
 from md import Posch
@@ -78,23 +79,6 @@ MIN_BUFFER_ATOMS = 20
 def md_transport() -> Transport:
     """Constant transport law at the current MD estimate :data:`MD_TRANSPORT`."""
     return Transport(**MD_TRANSPORT)
-
-
-def _real(x) -> bool:
-    """A finite real number (not a bool, not a string)."""
-    return isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, bool) and bool(np.isfinite(x))
-
-
-def _count(x) -> bool:
-    """An integer >= 1 (not a bool)."""
-    return isinstance(x, (int, np.integer)) and not isinstance(x, bool) and x >= 1
-
-
-def _check_fields(obj, checks) -> None:
-    """Raise a one-line ``ValueError`` for the first ``(name, ok, allowed)`` that fails."""
-    for name, ok, allowed in checks:
-        if not ok:
-            raise ValueError(f"{name}: must be {allowed}, got {getattr(obj, name)!r}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -150,31 +134,28 @@ class ChannelParams:
         r_cut = self.potential.r_cut
         w = WeightFunction(self.kernel, self.dr, 2)  # checks kernel and dr
         # plain ranges first, so that the geometric checks below never divide by a bad value
-        _check_fields(self, [
-            ("spacing", _real(self.spacing) and 0.5 <= self.spacing <= self.dr / 1.5,
-             f"in [0.5, dr/1.5 = {self.dr / 1.5:.3g}]"),
-            ("rho", _real(self.rho) and 0.5 <= self.rho <= 1.5, "in [0.5, 1.5]"),
-            ("kT", _real(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
-            ("dt", _real(self.dt) and 0 < self.dt <= 0.005, "in (0, 0.005]"),
-            ("sample_every", _count(self.sample_every), "an integer >= 1"),
-            ("interval", _count(self.interval), "an integer >= 1"),
-            ("window", _real(self.window) and self.window > 0, "> 0"),
-            ("piston", _real(self.piston) and self.piston >= 0, ">= 0 (0: fixed band edge)"),
-            ("ghost_rows", self.ghost_rows in ("fixed", "follow"), "'fixed' or 'follow'"),
-            ("relax", _real(self.relax) and self.relax > 0, "> 0"),
-            ("kT_top", _real(self.kT_top) and self.kT_top > 0, "> 0"),
-            ("u_top", _real(self.u_top), "finite"),
-            ("bin_width", _real(self.bin_width) and 0.05 <= self.bin_width <= 2, "in [0.05, 2]"),
-            ("fluxes", isinstance(self.fluxes, (bool, np.bool_)), "True or False"),
-            ("seed", isinstance(self.seed, (int, np.integer)) and not isinstance(self.seed, bool)
-             and self.seed >= 0, "an integer >= 0"),
-            ("nx", _count(self.nx), "an integer >= 1"),
-            ("sph_rows", _count(self.sph_rows), "an integer >= 1"),
-            ("buffer", _real(self.buffer) and self.buffer > 0, "> 0"),
-            ("md_height", _real(self.md_height) and self.md_height > 0, "> 0"),
-        ])
+        require("spacing", real(self.spacing) and 0.5 <= self.spacing <= self.dr / 1.5,
+                f"in [0.5, dr/1.5 = {self.dr / 1.5:.3g}]", self.spacing)
+        in_range("rho", self.rho, 0.5, 1.5)
+        in_range("kT", self.kT, 0.2, 5)
+        in_range("dt", self.dt, 0, 0.005, low_open=True)
+        integer_in("sample_every", self.sample_every, 1)
+        integer_in("interval", self.interval, 1)
+        positive("window", self.window)
+        require("piston", real(self.piston) and self.piston >= 0, ">= 0 (0: fixed band edge)", self.piston)
+        require("ghost_rows", self.ghost_rows in ("fixed", "follow"), "'fixed' or 'follow'", self.ghost_rows)
+        positive("relax", self.relax)
+        positive("kT_top", self.kT_top)
+        require("u_top", real(self.u_top), "finite", self.u_top)
+        in_range("bin_width", self.bin_width, 0.05, 2)
+        require("fluxes", isinstance(self.fluxes, (bool, np.bool_)), "True or False", self.fluxes)
+        integer_in("seed", self.seed, 0)
+        integer_in("nx", self.nx, 1)
+        integer_in("sph_rows", self.sph_rows, 1)
+        positive("buffer", self.buffer)
+        positive("md_height", self.md_height)
         ng = math.ceil(2.0 * self.dr / self.spacing - 1e-12)
-        _check_fields(self, [
+        check_fields(self, [
             ("nx", self.nx * self.spacing > max(2 * r_cut, 2 * self.dr),
              f"an integer with nx * spacing > max(2 sigma, 2 dr) = {max(2 * r_cut, 2 * self.dr):g}"),
             ("buffer", self.buffer >= r_cut and self.buffer * self.nx * self.spacing * self.rho >= MIN_BUFFER_ATOMS,
@@ -190,7 +171,7 @@ class ChannelParams:
             raise ValueError(f"outer: must be an OuterWall, got {type(self.outer).__name__}")
         if self.kT_profile is not None:
             prof = np.asarray(self.kT_profile, dtype=object).ravel()
-            if not (prof.size == 2 and all(_real(t) and t > 0 for t in prof)):
+            if not (prof.size == 2 and all(real(t) and t > 0 for t in prof)):
                 raise ValueError(f"kT_profile: must be two temperatures > 0, got {self.kT_profile!r}")
         object.__setattr__(self, "_weight", w)
 

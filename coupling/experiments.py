@@ -21,16 +21,23 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
+from hybrid.core.checks import at_least, in_range, integer_in, real, require
+
 from .analysis import block_fits, couette_series, mean_err
-from .channel import ChannelParams, CoupledChannel, _check_fields, _count, _real
+from .channel import ChannelParams, CoupledChannel
 from .md_zone import MDZone, OuterWall
 
 
-def _check_demo(demo, checks) -> None:
-    """One-line ``ValueError`` for the first failed check, after checking ``demo.channel``'s type."""
+def _check_channel(demo) -> float:
+    """One-line ``ValueError`` unless ``demo.channel`` is a :class:`ChannelParams`; its coupling step."""
     if not isinstance(demo.channel, ChannelParams):
         raise ValueError(f"channel: must be a ChannelParams, got {type(demo.channel).__name__}")
-    _check_fields(demo, checks)
+    return demo.channel.h
+
+
+def _at_least_step(name: str, value, h: float) -> None:
+    """A time ``value`` of at least one coupling step ``h``."""
+    require(name, real(value) and value >= h, f">= the coupling step {h:g}", value)
 
 
 def _progress(total: int, desc: str, progress: bool, done: int = 0):
@@ -132,6 +139,10 @@ def _flux_line(name: str, blocks: np.ndarray, col: int, unit: str = "") -> tuple
 class _WarmupBlocks:
     """Run length and parameter record of a demo made of a warm-up and averaging blocks."""
 
+    def _check_blocks(self) -> None:
+        at_least("warmup", self.warmup, 0)
+        integer_in("blocks", self.blocks, 4)
+
     @property
     def steps(self) -> int:
         return int(round((self.warmup + self.blocks * self.block_time) / self.channel.h))
@@ -153,12 +164,11 @@ class HeatDemo(_WarmupBlocks):
     channel: ChannelParams = field(default_factory=ChannelParams)
 
     def __post_init__(self):
-        _check_demo(self, [
-            ("kT_hot", _real(self.kT_hot) and 0.3 <= self.kT_hot <= 3, "in [0.3, 3]"),
-            ("kT_cold", _real(self.kT_cold) and 0.3 <= self.kT_cold <= 3, "in [0.3, 3]"),
-            ("warmup", _real(self.warmup) and self.warmup >= 0, ">= 0"),
-            ("blocks", _count(self.blocks) and self.blocks >= 4, "an integer >= 4"),
-            ("block_time", _real(self.block_time) and self.block_time >= 1, ">= 1")])
+        _check_channel(self)
+        in_range("kT_hot", self.kT_hot, 0.3, 3)
+        in_range("kT_cold", self.kT_cold, 0.3, 3)
+        self._check_blocks()
+        at_least("block_time", self.block_time, 1)
         ch = replace(self.channel, outer=OuterWall("diffuse", self.kT_hot), kT_top=self.kT_cold,
                      u_top=0.0, kT_profile=(self.kT_hot, self.kT_cold),
                      kT=0.5 * (self.kT_hot + self.kT_cold))
@@ -280,18 +290,16 @@ class CouetteDemo:
     channel: ChannelParams = field(default_factory=ChannelParams)
 
     def __post_init__(self):
-        h = self.channel.h if isinstance(self.channel, ChannelParams) else 0.0
-        _check_demo(self, [
-            ("u_top", _real(self.u_top) and 0 < abs(self.u_top) <= 3, "in (0, 3] in magnitude"),
-            ("kT", _real(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
-            ("runs", _count(self.runs), "an integer >= 1"),
-            ("blocks", _count(self.blocks) and self.blocks >= 4, "an integer >= 4"),
-            ("sample_time", _real(self.sample_time) and self.sample_time >= h,
-             f">= the coupling step {h:g}"),
-            ("startup_time", _real(self.startup_time) and self.startup_time >= self.sample_time,
-             f">= sample_time {self.sample_time}"),
-            ("block_time", _real(self.block_time) and self.block_time >= h, f">= the coupling step {h:g}"),
-            ("settle", _real(self.settle) and self.settle >= 0, ">= 0")])
+        h = _check_channel(self)
+        require("u_top", real(self.u_top) and 0 < abs(self.u_top) <= 3, "in (0, 3] in magnitude", self.u_top)
+        in_range("kT", self.kT, 0.2, 5)
+        integer_in("runs", self.runs, 1)
+        integer_in("blocks", self.blocks, 4)
+        _at_least_step("sample_time", self.sample_time, h)
+        require("startup_time", real(self.startup_time) and self.startup_time >= self.sample_time,
+                f">= sample_time {self.sample_time}", self.startup_time)
+        _at_least_step("block_time", self.block_time, h)
+        at_least("settle", self.settle, 0)
         ch = replace(self.channel, outer=OuterWall("diffuse", self.kT, 0.0), kT_top=self.kT,
                      u_top=self.u_top, kT=self.kT, kT_profile=None)
         object.__setattr__(self, "channel", ch)
@@ -451,12 +459,10 @@ class EquilibriumDemo(_WarmupBlocks):
     channel: ChannelParams = field(default_factory=ChannelParams)
 
     def __post_init__(self):
-        h = self.channel.h if isinstance(self.channel, ChannelParams) else 0.0
-        _check_demo(self, [
-            ("kT", _real(self.kT) and 0.2 <= self.kT <= 5, "in [0.2, 5]"),
-            ("warmup", _real(self.warmup) and self.warmup >= 0, ">= 0"),
-            ("blocks", _count(self.blocks) and self.blocks >= 4, "an integer >= 4"),
-            ("block_time", _real(self.block_time) and self.block_time >= h, f">= the coupling step {h:g}")])
+        h = _check_channel(self)
+        in_range("kT", self.kT, 0.2, 5)
+        self._check_blocks()
+        _at_least_step("block_time", self.block_time, h)
         ch = replace(self.channel, outer=OuterWall("diffuse", self.kT), kT_top=self.kT, kT=self.kT,
                      u_top=0.0, kT_profile=None)
         object.__setattr__(self, "channel", ch)

@@ -44,6 +44,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hybrid.core.checks import at_least, in_range, integer_in, one_of, positive
+
 LAYOUT = "hybrid-solid/1"
 POTENTIALS = ("holian-lj", "lj")
 #: Densities of the thermal runs, in units of the cold zero-pressure density: they cover
@@ -75,28 +77,19 @@ class SolidParams:
     vacuum: float = 6.0
 
     def __post_init__(self):
-        if self.potential not in POTENTIALS:
-            raise ValueError(f"potential: must be one of {', '.join(POTENTIALS)}, got {self.potential!r}")
+        one_of("potential", self.potential, POTENTIALS)
         if self.r_cut is not None and self.potential != "lj":
             raise ValueError(f"r-cut: only the 'lj' potential takes a cutoff, got --r-cut with {self.potential!r}")
-        if not (np.isfinite(self.kT) and 0 <= self.kT <= 0.3):
-            raise ValueError(f"kT: must be in [0, 0.3] (the crystal melts near 0.4), got {self.kT}")
-        if not (isinstance(self.n, (int, np.integer)) and 64 <= self.n <= 100_000):
-            raise ValueError(f"n: must be an integer in [64, 100000], got {self.n}")
-        if not (self.steps >= 16 * self.sample_every):
-            raise ValueError(f"steps: must be >= {16 * self.sample_every} (16 samples), got {self.steps}")
-        if self.equil < 0:
-            raise ValueError(f"equil: must be >= 0, got {self.equil}")
-        if not (np.isfinite(self.dt) and 0 < self.dt <= 0.02):
-            raise ValueError(f"dt: must be in (0, 0.02], got {self.dt}")
+        in_range("kT", self.kT, 0, 0.3, note=" (the crystal melts near 0.4)")
+        integer_in("n", self.n, 64, 100_000)
+        at_least("steps", self.steps, 16 * self.sample_every, " (16 samples)")
+        at_least("equil", self.equil, 0)
+        in_range("dt", self.dt, 0, 0.02, low_open=True)
         if not (self.sample_every >= 1 and 1000 % self.sample_every == 0):
             raise ValueError(f"sample-every: must divide 1000, got {self.sample_every}")
-        if not (np.isfinite(self.damping) and self.damping > 0):
-            raise ValueError(f"damping: must be > 0, got {self.damping}")
-        if not (np.isfinite(self.height) and self.height > 0):
-            raise ValueError(f"height: must be > 0, got {self.height}")
-        if not (np.isfinite(self.vacuum) and self.vacuum >= 3.0):
-            raise ValueError(f"vacuum: must be >= 3 sigma (beyond the cutoff), got {self.vacuum}")
+        positive("damping", self.damping)
+        positive("height", self.height)
+        at_least("vacuum", self.vacuum, 3, " sigma (beyond the cutoff)")
         from md.state import lattice_shape
 
         lattice_shape(self.n)  # n = nx * ny with ny even

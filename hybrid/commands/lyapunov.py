@@ -52,11 +52,18 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from hybrid.commands import add_checkpoint_options, open_checkpoint
+from hybrid.core.checks import at_least, in_range, positive, require
 
 LAYOUT = "hybrid-lyapunov/1"
 
 #: Allowed numbers of atoms (the cost grows as N^3: 2f + 1 trajectories of N^2/2 pairs).
 N_RANGE = (16, 36)
+
+
+def _check_label_and_scan(case) -> None:
+    """The checks both kinds of case make of ``scan_steps`` and ``label`` (an HDF5 group name)."""
+    at_least("scan_steps", case.scan_steps, 1)
+    require("label", case.label.isidentifier(), "a name of letters, digits and _", case.label)
 
 
 @dataclass(frozen=True)
@@ -79,18 +86,12 @@ class MDCase:
     system: str = "md"
 
     def __post_init__(self):
-        checks = [
-            ("n", N_RANGE[0] <= self.n <= N_RANGE[1], f"in [{N_RANGE[0]}, {N_RANGE[1]}]"),
-            ("rho", np.isfinite(self.rho) and self.rho > 0, "> 0"),
-            ("kT", np.isfinite(self.kT) and self.kT > 0, "> 0"),
-            ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.02, "in (0, 0.02]"),
-            ("equil", self.equil >= 20, ">= 20"),
-            ("scan_steps", self.scan_steps >= 1, ">= 1"),
-            ("label", self.label.isidentifier(), "a name of letters, digits and _"),
-        ]
-        for name, ok, allowed in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+        in_range("n", self.n, *N_RANGE)
+        positive("rho", self.rho)
+        positive("kT", self.kT)
+        in_range("dt", self.dt, 0, 0.02, low_open=True)
+        at_least("equil", self.equil, 20)
+        _check_label_and_scan(self)
         self.lyapunov_params()  # validates steps, transient, renorm_every, offset, seed
 
     def lyapunov_params(self):
@@ -129,18 +130,12 @@ class SPHCase:
     def __post_init__(self):
         from hybrid.core.kernels import NAMES
 
-        checks = [
-            ("internal", np.isfinite(self.internal) and self.internal > 0, "> 0"),
-            ("kinetic", np.isfinite(self.kinetic) and self.kinetic > 0, "> 0"),
-            ("dr", np.isfinite(self.dr) and self.dr > 0, "> 0"),
-            ("kernel", str(self.kernel).lower() in NAMES, f"one of {', '.join(NAMES)}"),
-            ("dt", np.isfinite(self.dt) and 0 < self.dt <= 0.2, "in (0, 0.2]"),
-            ("scan_steps", self.scan_steps >= 1, ">= 1"),
-            ("label", self.label.isidentifier(), "a name of letters, digits and _"),
-        ]
-        for name, ok, allowed in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+        positive("internal", self.internal)
+        positive("kinetic", self.kinetic)
+        positive("dr", self.dr)
+        require("kernel", str(self.kernel).lower() in NAMES, f"one of {', '.join(NAMES)}", self.kernel)
+        in_range("dt", self.dt, 0, 0.2, low_open=True)
+        _check_label_and_scan(self)
         self.lyapunov_params()
 
     lyapunov_params = MDCase.lyapunov_params

@@ -88,6 +88,7 @@ from typing import Callable
 import numpy as np
 from numba import njit
 
+from .checks import at_least, integer_in, one_of, positive, require
 from .resumable import Boundary
 from .rk4 import rk4_step
 from .stats import Estimate, block_average
@@ -136,23 +137,19 @@ class LyapunovParams:
     min_blocks: int = 16
 
     def __post_init__(self):
-        r = self.renorm_every if isinstance(self.renorm_every, int) and self.renorm_every >= 1 else 1
-        checks = [
-            ("dt", np.isfinite(self.dt) and self.dt > 0, "> 0"),
-            ("renorm_every", isinstance(self.renorm_every, int) and self.renorm_every >= 1, "an integer >= 1"),
-            ("min_blocks", self.min_blocks >= 2, ">= 2"),
-            ("steps", self.steps >= self.min_blocks * r and self.steps % r == 0,
-             f"a multiple of renorm_every = {r} and >= {self.min_blocks * r} ({self.min_blocks} intervals)"),
-            ("transient", self.transient >= 0 and self.transient % r == 0,
-             f"a multiple of renorm_every = {r} and >= 0"),
-            ("n_exponents", self.n_exponents >= 0, ">= 0 (0 = all)"),
-            ("offset", np.isfinite(self.offset) and self.offset > 0, "> 0"),
-            ("method", self.method in METHODS, f"one of {', '.join(METHODS)}"),
-            ("seed", self.seed >= 0, ">= 0"),
-        ]
-        for name, ok, allowed in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+        positive("dt", self.dt)
+        integer_in("renorm_every", self.renorm_every, 1)
+        r = self.renorm_every
+        at_least("min_blocks", self.min_blocks, 2)
+        require("steps", self.steps >= self.min_blocks * r and self.steps % r == 0,
+                f"a multiple of renorm_every = {r} and >= {self.min_blocks * r} ({self.min_blocks} intervals)",
+                self.steps)
+        require("transient", self.transient >= 0 and self.transient % r == 0,
+                f"a multiple of renorm_every = {r} and >= 0", self.transient)
+        at_least("n_exponents", self.n_exponents, 0, " (0 = all)")
+        positive("offset", self.offset)
+        one_of("method", self.method, METHODS)
+        at_least("seed", self.seed, 0)
 
     @property
     def tau(self) -> float:

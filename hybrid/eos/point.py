@@ -19,6 +19,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from hybrid.core.checks import at_least, in_range, one_of, positive
 from sph.eos import PAPER
 
 ENGINES = ("native", "lammps")
@@ -46,20 +47,15 @@ class PointParams:
     r_cut: float | None = None
 
     def __post_init__(self):
-        checks = [
-            ("rho", self.rho > 0 and np.isfinite(self.rho), "> 0"),
-            ("kT", self.kT > 0 and np.isfinite(self.kT), "> 0"),
-            ("dt", 0 < self.dt <= 0.01, "in (0, 0.01]"),
-            ("n", self.n >= 16, ">= 16"),
-            ("sample_every", self.sample_every >= 1, ">= 1"),
-            ("steps", self.steps >= 16 * self.sample_every, f">= {16 * self.sample_every} (16 samples)"),
-            ("equil", self.equil >= 0, ">= 0"),
-            ("seed", self.seed >= 0, ">= 0"),
-            ("engine", self.engine in ENGINES, f"one of {', '.join(ENGINES)}"),
-        ]
-        for name, ok, allowed in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
+        positive("rho", self.rho)
+        positive("kT", self.kT)
+        in_range("dt", self.dt, 0, 0.01, low_open=True)
+        at_least("n", self.n, 16)
+        at_least("sample_every", self.sample_every, 1)
+        at_least("steps", self.steps, 16 * self.sample_every, " (16 samples)")
+        at_least("equil", self.equil, 0)
+        at_least("seed", self.seed, 0)
+        one_of("engine", self.engine, ENGINES)
         self.make_potential()  # names the bad parameter
 
     def make_potential(self):

@@ -47,6 +47,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hybrid.core.checks import at_least, one_of, require
+
 from .md import build_lammps
 
 QUANTITIES = ("viscosity", "conductivity")
@@ -196,16 +198,13 @@ def muller_plathe(state, potential, quantity: str, swap_every: int, steps: int, 
     """
     from hybrid.core.progress import progress_bar
 
-    checks = [("quantity", quantity in QUANTITIES, f"one of {', '.join(QUANTITIES)}"),
-              ("swap_every", swap_every >= 1, ">= 1"),
-              ("nbins", nbins >= 12 and nbins % 2 == 0, "even and >= 12"),
-              ("sample_every", sample_every >= 1, ">= 1"),
-              ("steps", steps >= n_blocks * 4 * np.lcm(sample_every, swap_every),
-               f">= {n_blocks * 4} sampling intervals lcm(sample_every, swap_every)"),
-              ("equil", equil >= 0, ">= 0")]
-    for name, ok, allowed in checks:
-        if not ok:
-            raise ValueError(f"{name}: must be {allowed}, got {locals()[name]!r}")
+    one_of("quantity", quantity, QUANTITIES)
+    at_least("swap_every", swap_every, 1)
+    require("nbins", nbins >= 12 and nbins % 2 == 0, "even and >= 12", nbins)
+    at_least("sample_every", sample_every, 1)
+    require("steps", steps >= n_blocks * 4 * np.lcm(sample_every, swap_every),
+            f">= {n_blocks * 4} sampling intervals lcm(sample_every, swap_every)", steps)
+    at_least("equil", equil, 0)
     n, dim, volume = state.n, state.dim, state.box.volume
     area = volume / float(state.box.lengths[1])
     every = int(np.lcm(sample_every, swap_every))
