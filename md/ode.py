@@ -41,6 +41,19 @@ from .potentials import PairPotential, pair_kernel
 from .state import MDState, lattice_state
 
 
+@njit(cache=True, inline="always")
+def _separation(Y, s, i, j, lengths, dx):
+    """Minimum-image separation :math:`q_i - q_j` of trajectory ``s`` of ``Y`` into ``dx``; returns its square."""
+    d = lengths.shape[0]
+    r2 = 0.0
+    for a in range(d):
+        x = Y[s, i * d + a] - Y[s, j * d + a]
+        x -= lengths[a] * np.round(x / lengths[a])
+        dx[a] = x
+        r2 += x * x
+    return r2
+
+
 @njit(cache=True)
 def md_rhs(Y, minv, kind, params, rc2, lengths, isokinetic, out):
     """Fill ``out`` (n_traj, 2 N d) with :math:`\\dot y` for every row of ``Y``; return the multipliers zeta.
@@ -72,12 +85,7 @@ def md_rhs(Y, minv, kind, params, rc2, lengths, isokinetic, out):
                 out[s, nd + i * d + a] = 0.0
         for i in range(n - 1):
             for j in range(i + 1, n):
-                r2 = 0.0
-                for a in range(d):
-                    x = Y[s, i * d + a] - Y[s, j * d + a]
-                    x -= lengths[a] * np.round(x / lengths[a])
-                    dx[a] = x
-                    r2 += x * x
+                r2 = _separation(Y, s, i, j, lengths, dx)
                 if r2 < rc2:
                     fr = pair_kernel(kind, r2, params)[1]
                     for a in range(d):
@@ -107,17 +115,14 @@ def md_energies(Y, minv, kind, params, rc2, lengths):
     nd = n * d
     kin = np.zeros(n_traj)
     pot = np.zeros(n_traj)
+    dx = np.empty(d)
     for s in range(n_traj):
         for i in range(n):
             for a in range(d):
                 kin[s] += 0.5 * Y[s, nd + i * d + a] ** 2 * minv[i]
         for i in range(n - 1):
             for j in range(i + 1, n):
-                r2 = 0.0
-                for a in range(d):
-                    x = Y[s, i * d + a] - Y[s, j * d + a]
-                    x -= lengths[a] * np.round(x / lengths[a])
-                    r2 += x * x
+                r2 = _separation(Y, s, i, j, lengths, dx)
                 if r2 < rc2:
                     pot[s] += pair_kernel(kind, r2, params)[0]
     return kin, pot
