@@ -158,6 +158,18 @@ def collide(v, m, hit, outer_diffuse, kT_outer, u_outer, draws, drawn, book):
         hit[i] = 0
 
 
+@njit(cache=True, inline="always")
+def _half_kick(v, f, minv, dt, fb, fo, book):
+    """Half a velocity-Verlet kick :math:`v \mathrel{+}= (dt/2) F/m`, booking the band edge's and the
+    outer wall's y impulses ``(dt/2) fb`` and ``(dt/2) fo``."""
+    n, dim = v.shape
+    for i in range(n):
+        for a in range(dim):
+            v[i, a] += 0.5 * dt * minv[i] * f[i, a]
+    book[B_BAND_P + 1] += 0.5 * dt * fb
+    book[B_OUTER_P + 1] += 0.5 * dt * fo
+
+
 @njit(cache=True)
 def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nsteps,
                 start, jlist, image, shifts, x_ref, f,
@@ -198,11 +210,7 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
     for step in range(nsteps):
         if outer_diffuse and draws.shape[0] - drawn[0] < n:
             return NEED_DRAWS, step, start, jlist, image, shifts, u, vtot, rebuilds
-        for i in range(n):
-            for a in range(dim):
-                v[i, a] += 0.5 * dt * minv[i] * f[i, a]
-        book[B_BAND_P + 1] += 0.5 * dt * fb
-        book[B_OUTER_P + 1] += 0.5 * dt * fo
+        _half_kick(v, f, minv, dt, fb, fo, book)
         move2 = 0.0
         far2 = 0.0
         for i in range(n):
@@ -230,11 +238,7 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
         vtot, fb, fo = edge_forces(x, f, y_edge, d_max, bf_F, bf_V, outer_force)
         if not np.isfinite(u):
             return NOT_FINITE, step, start, jlist, image, shifts, u, vtot, rebuilds
-        for i in range(n):
-            for a in range(dim):
-                v[i, a] += 0.5 * dt * minv[i] * f[i, a]
-        book[B_BAND_P + 1] += 0.5 * dt * fb
-        book[B_OUTER_P + 1] += 0.5 * dt * fo
+        _half_kick(v, f, minv, dt, fb, fo, book)
         collide(v, m, hit, outer_diffuse, kT_outer, u_outer, draws, drawn, book)
         if (step0 + step + 1) % sample_every == 0:
             if fluxes:
