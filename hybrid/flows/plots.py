@@ -25,6 +25,14 @@ def _pyplot():
     return plt
 
 
+def _save(f, png: Path, dpi: int = 100) -> Path:
+    """Lay out, write and close the figure ``f``; returns ``png``."""
+    f.tight_layout()
+    f.savefig(png, dpi=dpi)
+    _pyplot().close(f)
+    return png
+
+
 def _heights(run: Run, snap: dict) -> np.ndarray:
     return snap["x"][:, 1] - run.y0
 
@@ -55,10 +63,7 @@ def plot_heat(run: Run, fig: dict, png: Path) -> Path:
     b.set_xlabel(r"$(T - T_\mathrm{linear})/\Delta T$  [%]")
     b.set_title(f"interior max {fig['dev_T']:.2f} % (goal 0.5 %)", fontsize=10)
     b.legend(fontsize=8)
-    f.tight_layout()
-    f.savefig(png, dpi=100)
-    plt.close(f)
-    return png
+    return _save(f, png)
 
 
 def plot_couette(run: Run, fig: dict, png: Path) -> Path:
@@ -88,10 +93,7 @@ def plot_couette(run: Run, fig: dict, png: Path) -> Path:
     b.set_xlabel(r"temperature $kT/\epsilon$")
     b.set_title(f"viscous heating: max {fig['dev_heating']:.2f} % of the rise {fig['rise']:.3g}", fontsize=10)
     b.legend(fontsize=8)
-    f.tight_layout()
-    f.savefig(png, dpi=100)
-    plt.close(f)
-    return png
+    return _save(f, png)
 
 
 def plot_snapshot(run: Run, png: Path, step: int | None = None) -> Path:
@@ -122,10 +124,7 @@ def plot_snapshot(run: Run, png: Path, step: int | None = None) -> Path:
                 f"{sn['t'] / ref['diffusion_time']:.2f} $H^2/\\chi$; arrows: velocity (max {speed.max():.2g})",
                 fontsize=9)
     f.colorbar(sc, ax=a, label=r"$kT/\epsilon$", shrink=0.8)
-    f.tight_layout()
-    f.savefig(png, dpi=85)
-    plt.close(f)
-    return png
+    return _save(f, png, dpi=85)
 
 
 def plot_nusselt(run: Run, fig: dict, png: Path) -> Path:
@@ -141,10 +140,7 @@ def plot_nusselt(run: Run, fig: dict, png: Path) -> Path:
     b.semilogy(tau, np.maximum(s["kinetic"], 1e-300), "-", color="C0")
     b.set_ylabel(r"kinetic energy $\sum m v^2/2$  [$\epsilon$]")
     b.set_xlabel(r"time $t\chi/H^2$")
-    f.tight_layout()
-    f.savefig(png, dpi=100)
-    plt.close(f)
-    return png
+    return _save(f, png)
 
 
 def plot_run(run: Run, fig: dict, stem) -> list[Path]:
