@@ -42,6 +42,7 @@ References
 from __future__ import annotations
 
 import tempfile
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
@@ -65,6 +66,22 @@ def _run(lmp, steps: int, segment: int, bar) -> None:
         bar.update(chunk)
 
 
+@contextmanager
+def _session(state, potential, style: str, dt: float, steps: int, desc: str, progress: bool):
+    """``(lmp, bar, tmp)``: LAMMPS on ``state``, a progress bar over ``steps`` and a scratch folder
+    for its output files, all closed (removed) on leaving, whatever happens inside."""
+    from hybrid.core.progress import progress_bar
+
+    lmp = build_lammps(state, potential, style, dt=dt)
+    bar = progress_bar(steps, desc, "step", progress, leave=False)
+    try:
+        with tempfile.TemporaryDirectory() as tmp:
+            yield lmp, bar, Path(tmp)
+    finally:
+        bar.close()
+        lmp.close()
+
+
 def _nve(lmp) -> None:
     lmp.command("fix nve all nve")
 
@@ -77,31 +94,23 @@ def nve_currents(state, potential, steps: int, sample_every: int = 10, dt: float
     pair-force error of 8e-7 of the peak force (:func:`hybrid.lammps.md.table_force_error`).
     Returns a :class:`md.transport.CurrentSeries` (``t`` from 0 at the start).
     """
-    from hybrid.core.progress import progress_bar
-
     from md.transport import CurrentSeries
 
     if steps < sample_every or sample_every < 1:
         raise ValueError(f"steps: must be >= sample_every = {sample_every} >= 1, got {steps}")
     n, dim, volume = state.n, state.dim, state.box.volume
-    lmp = build_lammps(state, potential, style, dt=dt)
-    bar = progress_bar(steps, f"LAMMPS NVE ({style})", "step", progress, leave=False)
-    try:
+    with _session(state, potential, style, dt, steps, f"LAMMPS NVE ({style})", progress) as (lmp, bar, tmp):
         _nve(lmp)
-        with tempfile.TemporaryDirectory() as tmp:
-            out = Path(tmp) / "currents.txt"
-            lmp.commands_list([
-                "compute ptens all pressure thermo_temp", "compute kea all ke/atom",
-                "compute pea all pe/atom", "compute sa all stress/atom NULL virial",
-                "compute flux all heat/flux kea pea sa",
-                f"fix samples all ave/time {sample_every} 1 {sample_every} c_ptens[*] c_flux[1] "
-                f'c_flux[2] c_flux[3] c_ke c_vir[*] start 1 file {out} format " %.17g"'])
-            _run(lmp, steps, segment, bar)
-            lmp.command("unfix samples")
-            data = np.atleast_2d(np.loadtxt(out, comments="#"))
-    finally:
-        bar.close()
-        lmp.close()
+        out = tmp / "currents.txt"
+        lmp.commands_list([
+            "compute ptens all pressure thermo_temp", "compute kea all ke/atom",
+            "compute pea all pe/atom", "compute sa all stress/atom NULL virial",
+            "compute flux all heat/flux kea pea sa",
+            f"fix samples all ave/time {sample_every} 1 {sample_every} c_ptens[*] c_flux[1] "
+            f'c_flux[2] c_flux[3] c_ke c_vir[*] start 1 file {out} format " %.17g"'])
+        _run(lmp, steps, segment, bar)
+        lmp.command("unfix samples")
+        data = np.atleast_2d(np.loadtxt(out, comments="#"))
     step, p6, flux, ke, w6 = data[:, 0], data[:, 1:7], data[:, 7:10], data[:, 10], data[:, 11:17]
     if not np.all(np.isfinite(data)):
         raise RuntimeError(f"LAMMPS gave non-finite pressure or heat flux (dt={dt}); reduce dt")
@@ -196,8 +205,6 @@ def muller_plathe(state, potential, quantity: str, swap_every: int, steps: int, 
         Profile sampling interval (raised to a multiple of ``swap_every``, when LAMMPS
         updates the transferred total) and blocks for the error bar.
     """
-    from hybrid.core.progress import progress_bar
-
     one_of("quantity", quantity, QUANTITIES)
     at_least("swap_every", swap_every, 1)
     require("nbins", nbins >= 12 and nbins % 2 == 0, "even and >= 12", nbins)
@@ -212,28 +219,22 @@ def muller_plathe(state, potential, quantity: str, swap_every: int, steps: int, 
     swap = (f"fix mp all viscosity {swap_every} x y {nbins}" if quantity == "viscosity"
             else f"fix mp all thermal/conductivity {swap_every} y {nbins}")
     value = "vx" if quantity == "viscosity" else "c_kea"
-    lmp = build_lammps(state, potential, style, dt=dt)
-    bar = progress_bar(equil + steps, f"LAMMPS Muller-Plathe {quantity} /{swap_every}", "step", progress,
-                       leave=False)
-    try:
+    with _session(state, potential, style, dt, equil + steps, f"LAMMPS Muller-Plathe {quantity} /{swap_every}",
+                  progress) as (lmp, bar, tmp):
         _nve(lmp)
         lmp.commands_list(["compute kea all ke/atom", swap,
                            f"compute layers all chunk/atom bin/1d y lower {1.0 / nbins!r} units reduced"])
         _run(lmp, equil, segment, bar)
-        with tempfile.TemporaryDirectory() as tmp:
-            prof, totals = Path(tmp) / "profile.txt", Path(tmp) / "totals.txt"
-            lmp.commands_list([
-                f"fix prof all ave/chunk {every} 1 {every} layers {value} "
-                f'file {prof} format " %.17g"',
-                f"fix totals all ave/time {every} 1 {every} f_mp c_ke "
-                f'file {totals} format " %.17g"'])
-            _run(lmp, steps, segment, bar)
-            lmp.commands_list(["unfix prof", "unfix totals"])
-            steps_p, counts, q = _read_chunks(prof, nbins)
-            data = np.atleast_2d(np.loadtxt(totals, comments="#"))
-    finally:
-        bar.close()
-        lmp.close()
+        prof, totals = tmp / "profile.txt", tmp / "totals.txt"
+        lmp.commands_list([
+            f"fix prof all ave/chunk {every} 1 {every} layers {value} "
+            f'file {prof} format " %.17g"',
+            f"fix totals all ave/time {every} 1 {every} f_mp c_ke "
+            f'file {totals} format " %.17g"'])
+        _run(lmp, steps, segment, bar)
+        lmp.commands_list(["unfix prof", "unfix totals"])
+        steps_p, counts, q = _read_chunks(prof, nbins)
+        data = np.atleast_2d(np.loadtxt(totals, comments="#"))
     if not (steps_p[0] == data[0, 0] == equil and steps_p.size == data.shape[0]):
         raise RuntimeError("LAMMPS profile and totals samples are not aligned with the production start")
     transferred, ke = data[:, 1], data[:, 2]
@@ -320,8 +321,6 @@ def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sll
     ``kT`` is our temperature (:math:`K = (d/2)NkT`); samples every ``sample_every`` steps;
     ``segment`` chunks only the equilibration (the production is one ``run``).
     """
-    from hybrid.core.progress import progress_bar
-
     from hybrid.core.stats import block_average
 
     from .md import lammps_temperature
@@ -333,10 +332,8 @@ def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sll
     n, dim, volume = state.n, state.dim, state.box.volume
     ly = float(state.box.lengths[1])
     t_l = lammps_temperature(kT, n, dim)
-    lmp = build_lammps(state, potential, style, dt=dt)
-    bar = progress_bar(equil + steps, f"LAMMPS shear {'sllod' if sllod else 'nvt'} {rate}", "step",
-                       progress, leave=False)
-    try:
+    with _session(state, potential, style, dt, equil + steps, f"LAMMPS shear {'sllod' if sllod else 'nvt'} {rate}",
+                  progress) as (lmp, bar, tmp):
         thermostat = ([f"fix th all nvt/sllod temp {t_l!r} {t_l!r} {tdamp!r}"] if sllod else
                       [f"fix th all nvt temp {t_l!r} {t_l!r} {tdamp!r}", "fix_modify th temp tdef"])
         lmp.commands_list([
@@ -346,22 +343,18 @@ def homogeneous_shear(state, potential, rate: float, steps: int, equil: int, sll
             "compute ppec all pressure tdef", "compute plab all pressure thermo_temp",
             f"compute layers all chunk/atom bin/1d y lower {1.0 / nbins!r} units reduced"])
         _run(lmp, equil, segment, bar)
-        with tempfile.TemporaryDirectory() as tmp:
-            out, prof = Path(tmp) / "shear.txt", Path(tmp) / "profile.txt"
-            lmp.commands_list([
-                f"fix s all ave/time {sample_every} 1 {sample_every} c_ppec[4] c_plab[4] c_vir[4] "
-                f'f_th c_tdef c_thermo_pe file {out} format " %.17g"',
-                f"fix prof all ave/chunk {sample_every * 20} 1 {sample_every * 20} layers vx "
-                f'file {prof} format " %.17g"'])
-            # one run command: the Nose-Hoover energy f_th jumps at every new run (even with
-            # 'pre no'; measured: the ledger's surplus grew sevenfold in 10,000-step chunks)
-            _run(lmp, steps, steps, bar)
-            lmp.commands_list(["unfix s", "unfix prof"])
-            data = np.atleast_2d(np.loadtxt(out, comments="#"))
-            _, _, vx = _read_chunks(prof, nbins)
-    finally:
-        bar.close()
-        lmp.close()
+        out, prof = tmp / "shear.txt", tmp / "profile.txt"
+        lmp.commands_list([
+            f"fix s all ave/time {sample_every} 1 {sample_every} c_ppec[4] c_plab[4] c_vir[4] "
+            f'f_th c_tdef c_thermo_pe file {out} format " %.17g"',
+            f"fix prof all ave/chunk {sample_every * 20} 1 {sample_every * 20} layers vx "
+            f'file {prof} format " %.17g"'])
+        # one run command: the Nose-Hoover energy f_th jumps at every new run (even with
+        # 'pre no'; measured: the ledger's surplus grew sevenfold in 10,000-step chunks)
+        _run(lmp, steps, steps, bar)
+        lmp.commands_list(["unfix s", "unfix prof"])
+        data = np.atleast_2d(np.loadtxt(out, comments="#"))
+        _, _, vx = _read_chunks(prof, nbins)
     t = data[:, 0] * dt
     p_pec, p_lab, p_vir, e_th, t_def, u = (data[:, k] for k in range(1, 7))
     eta, eta_lab = block_average(-p_pec / rate), block_average(-p_lab / rate)
