@@ -95,16 +95,20 @@ def blend(y, y0: float, y1: float, derivative: int = 0) -> np.ndarray:
     return 60.0 * xi * (1.0 - xi) * (1.0 - 2.0 * xi) / (L * L)
 
 
-def hat_basis(X: np.ndarray, nodes: np.ndarray, spacing: float, lx: float) -> sp.csr_matrix:
-    r"""Bilinear hats :math:`N_K(\mathbf X)` of the square lattice ``nodes`` (spacing ``s``), periodic in x.
+def hat_basis(X: np.ndarray, nodes: np.ndarray, spacing: float, lx: float, periodic: bool = True) -> sp.csr_matrix:
+    r"""Bilinear hats :math:`N_K(\mathbf X)` of the square lattice ``nodes`` (spacing ``s``), periodic in x
+    or (``periodic=False``) with free ends.
 
     ``X`` (n, 2) reference positions of atoms; ``nodes`` (k, 2) sites of a square lattice,
-    whole rows (not necessarily adjacent ones), each with every column of the period ``lx``
+    whole rows (not necessarily adjacent ones), each with every column of the width ``lx``
     (``lx / s`` columns).  Returns a CSR matrix (n, k):
     :math:`N_K = h(\Delta x/s)\,h(\Delta y/s)`, :math:`h(t) = \max(1 - |t|, 0)`, the x distance
-    taken to the nearest image.  Only atoms between two present rows get hats (a partition of
-    unity, :math:`\sum_K N_K = 1`); the rows of the others are empty.  So the fit reproduces
-    constants, :math:`\phi\mathbf 1 = \mathbf 1`, and forces handed over through
+    taken to the nearest image.  With free ends the columns sit at the centres of cells of width
+    ``s`` and the material reaches s/2 beyond the outer ones: there the hats are truncated, the x
+    factor of an outer column is 1 out to the end (still a partition of unity; linear fields
+    along x are exact up to s/2 from the ends).  Only atoms between two present rows get hats
+    (a partition of unity, :math:`\sum_K N_K = 1`); the rows of the others are empty.  So the fit
+    reproduces constants, :math:`\phi\mathbf 1 = \mathbf 1`, and forces handed over through
     :math:`\phi^T` keep their sum (momentum).
     """
     X = np.asarray(X, dtype=np.float64)
@@ -114,8 +118,12 @@ def hat_basis(X: np.ndarray, nodes: np.ndarray, spacing: float, lx: float) -> sp
         raise ValueError(f"lx: must be a whole number of spacings {spacing}, got {lx}")
     y0, x0 = nodes[:, 1].min(), nodes[:, 0].min()
     row = np.rint((nodes[:, 1] - y0) / spacing).astype(np.int64)
-    col = np.rint((nodes[:, 0] - x0) / spacing).astype(np.int64) % ncol
-    dx = (nodes[:, 0] - x0 - col * spacing + 0.5 * lx) % lx - 0.5 * lx
+    col = np.rint((nodes[:, 0] - x0) / spacing).astype(np.int64)
+    if periodic:
+        col %= ncol
+        dx = (nodes[:, 0] - x0 - col * spacing + 0.5 * lx) % lx - 0.5 * lx
+    else:
+        dx = np.where(col < ncol, nodes[:, 0] - x0 - col * spacing, np.inf)
     if not (np.allclose(y0 + row * spacing, nodes[:, 1]) and np.allclose(dx, 0.0)):
         raise ValueError("nodes: must be sites of a square lattice of the given spacing")
     nrow = int(row.max()) + 1
@@ -126,6 +134,8 @@ def hat_basis(X: np.ndarray, nodes: np.ndarray, spacing: float, lx: float) -> sp
         raise ValueError("nodes: every present row must have all its columns")
     ty = (X[:, 1] - y0) / spacing
     tx = (X[:, 0] - x0) / spacing
+    if not periodic:  # truncated hats: the outer columns' x factor is 1 out to the ends
+        tx = np.clip(tx, 0.0, ncol - 1.0)
     r0 = np.floor(ty).astype(np.int64)
     c0 = np.floor(tx).astype(np.int64)
     fy, fx = ty - r0, tx - c0
@@ -134,7 +144,12 @@ def hat_basis(X: np.ndarray, nodes: np.ndarray, spacing: float, lx: float) -> sp
         r = r0 + dr
         inside = (r >= 0) & (r < nrow)
         for dc, wx in ((0, 1.0 - fx), (1, fx)):
-            k = np.where(inside, index[np.clip(r, 0, nrow - 1), (c0 + dc) % ncol], -1)
+            c = c0 + dc
+            if periodic:
+                c = c % ncol
+            else:
+                inside = inside & (c < ncol)
+            k = np.where(inside, index[np.clip(r, 0, nrow - 1), np.clip(c, 0, ncol - 1)], -1)
             ok = (k >= 0) & (wx * wy > 0)
             rows.append(np.flatnonzero(ok))
             cols.append(k[ok])

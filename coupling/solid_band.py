@@ -78,6 +78,7 @@ from hybrid.core.box import Box, wrap_inplace
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import build_half_list
 from md.forces import weighted_pair_forces
+from md.loading import cut_pairs
 from md.potentials import PairPotential
 from md.simulation import SimulationUnstable
 from sph.eos import LinearEOS
@@ -91,7 +92,7 @@ SYSTEM, BOUNDARY = 0, 1
 
 
 @njit(cache=True)
-def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst):
+def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
     Per step: half kick :math:`\tfrac{dt}{2}M_{eff}^{-1}(\mathbf f + \mathbf g)`
@@ -99,7 +100,8 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
     particles handed over),
     drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`), half kick.  ``x`` stays
     unwrapped; the list ``lst = (start, jlist, image, shifts, x_ref, offset)`` is rebuilt on the skin
-    rule from a wrapped copy (``offset = x - wrapped``).  Returns ``(lst, U)``.
+    rule from a wrapped copy (``offset = x - wrapped``), the pairs across a seed crack cut
+    (``side``, :func:`md.loading.cut_pairs`; length 0: none).  Returns ``(lst, U)``.
     """
     start, jlist, image, shifts, x_ref, offset = lst
     n, dim = x.shape
@@ -130,6 +132,8 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
             wrap_inplace(xw, lengths, periodic)
             offset = x - xw
             start, jlist, image, shifts = build_half_list(xw, lengths, periodic, r_list)
+            if side.shape[0] > 0:
+                start, jlist, image = cut_pairs(start, jlist, image, side)
             x_ref = x.copy()
         u = weighted_pair_forces(kind, params, x - offset, lengths, start, jlist, image, shifts, c, f, w, none)
         for i in range(n):
@@ -248,6 +252,7 @@ class BandParams:
     ``C66`` (:func:`sph.material.elastic`).  ``kT`` is the fine-scale bath's temperature (0: the
     damping only absorbs); at kT > 0 ``solid`` and ``eos`` must be the crystal's at that kT (``hybrid
     solid props``, :func:`hybrid.solid.load`) and the SPH starts with ``eos.energy(rho, kT)``.
+    ``free_x``: free ends along x instead of the period (:class:`Layout`).
     """
 
     potential: PairPotential
@@ -272,6 +277,7 @@ class BandParams:
     midpoint_iterations: int = 2
     filter_rows: int = 4
     damping_ramp: float = 8.0
+    free_x: bool = False
 
     def __post_init__(self):
         checks = (("spacing", isinstance(self.spacing, int) and 4 <= self.spacing <= 8, "an integer in 4..8"),
@@ -292,7 +298,8 @@ class BandParams:
                    f"in [0, {0.5 / (self.dt * self.substeps):g}] (damping times the SPH step <= 0.5)"),
                   ("kT", self.kT >= 0, ">= 0"),
                   ("artificial_stress", self.artificial_stress >= 0, ">= 0"),
-                  ("skin", self.skin > 0, "> 0"))
+                  ("skin", self.skin > 0, "> 0"),
+                  ("free_x", isinstance(self.free_x, bool), "True or False"))
         for name, ok, allowed in checks:
             if not ok:
                 raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
@@ -316,7 +323,7 @@ class BandParams:
     def todict(self) -> dict:
         out = {k: getattr(self, k) for k in ("kT", "spacing", "kernel", "dr", "columns", "sph_rows", "sph_rows_top", "overlap",
                                              "md_rows", "dt", "substeps", "damping", "artificial_stress", "skin",
-                                             "seed")}
+                                             "seed", "free_x")}
         out.update(potential=self.potential.todict(), solid=vars(self.solid),
                    eos=(self.eos.todict() if self.eos is not None else "linear"))
         return out
@@ -324,7 +331,13 @@ class BandParams:
 
 @dataclass
 class Layout:
-    """Rows of the band (heights in sigma): SPH rows ``y_rows``, the atom edges, the overlaps."""
+    """Rows of the band (heights in sigma): SPH rows ``y_rows``, the atom edges, the overlaps.
+
+    The material spans ``x0 <= x <= x0 + lx``: periodic in x (``periodic_x``, ``x0 = 0``) or with free
+    ends, then inside a box ``box_x`` wide with a vacuum margin ``x0`` on either side (the SPH's
+    range plus a spacing), the SPH columns at the centres of cells ``s`` wide, the atoms' rows
+    across the same width.
+    """
 
     lx: float
     ly: float
@@ -333,6 +346,12 @@ class Layout:
     y_top: float
     overlap: float
     ghost: float
+    x0: float = 0.0
+    periodic_x: bool = True
+
+    @property
+    def box_x(self) -> float:
+        return self.lx + 2.0 * self.x0
 
     def alpha(self, y, derivative: int = 0) -> np.ndarray:
         """SPH energy weight at height ``y``: 1 outside the atoms, 0 in the MD, smooth steps between
@@ -372,8 +391,9 @@ def layout(p: BandParams) -> Layout:
     y_rows = (np.arange(nrows) + 0.5) * s
     y_bottom = y_rows[nb + ns]
     y_top = y_rows[nb + ns + n_atoms_rows]
+    x0 = (math.ceil(p.dr) + 1) * s if p.free_x else 0.0
     return Layout(p.columns * s, nrows * s, y_rows, float(y_bottom), float(y_top), p.overlap * s,
-                  p.ghost_rows * s)
+                  p.ghost_rows * s, x0, not p.free_x)
 
 
 def _strain_map(x: np.ndarray, strain: np.ndarray, origin: np.ndarray) -> np.ndarray:
@@ -384,30 +404,38 @@ def _strain_map(x: np.ndarray, strain: np.ndarray, origin: np.ndarray) -> np.nda
 class SolidBand:
     """The coupled band of the module docstring, optionally under a uniform strain.
 
-    ``strain`` (2 x 2 displacement gradient :math:`\\partial u_a/\\partial x_b`; only
-    :math:`\\varepsilon_{yy}` and :math:`\\varepsilon_{xy}` keep the periodic width) maps every
+    ``strain`` (2 x 2 displacement gradient :math:`\\partial u_a/\\partial x_b`; periodic in x, only
+    :math:`\\varepsilon_{yy}` and :math:`\\varepsilon_{xy}` keep the width) maps every
     particle affinely about the band's centre; the SPH starts with the stress of its law at that
     strain.  ``drive(t)`` returns the programmed velocities (bottom, top) of the boundary rows,
-    each (2,) (default at rest).
+    each (2,) (default at rest).  ``crack_length`` (free ends only): a seed crack on the mid-plane
+    from the left end, ``crack_length`` sigma long from the first atom column: the atoms of the
+    faces carry ``side`` = -1 below, +1 above (0 the others) and pairs of opposite labels do not
+    interact (:func:`md.loading.cut_pairs`, as :mod:`hybrid.crack`); the atom rows are then of
+    even number, so that the mid-plane lies between two.
     """
 
-    def __init__(self, p: BandParams, strain=None, drive=None):
+    def __init__(self, p: BandParams, strain=None, drive=None, crack_length: float | None = None):
         self.p = p
         self.lay = lay = layout(p)
         self.drive = drive if drive is not None else (lambda t: (np.zeros(2), np.zeros(2)))
         sol = p.solid
         strain = np.zeros((2, 2)) if strain is None else np.asarray(strain, dtype=np.float64)
-        if abs(strain[0, 0]) > 0 or abs(strain[1, 0]) > 0:
+        if lay.periodic_x and (abs(strain[0, 0]) > 0 or abs(strain[1, 0]) > 0):
             raise ValueError("strain: only eps_yy and eps_xy (d u_x/d y) keep the periodic width")
+        if crack_length is not None and (lay.periodic_x or not 0 < crack_length < lay.lx):
+            raise ValueError(f"crack_length: needs free ends (free_x) and must be in (0, {lay.lx:g}), got {crack_length}")
         self.strain = strain
-        origin = np.array([0.0, 0.5 * (lay.y_bottom + lay.y_top)])
+        origin = np.array([lay.x0 + 0.5 * lay.lx, 0.5 * (lay.y_bottom + lay.y_top)])
         self.rng = np.random.default_rng(p.seed)
         # atoms: close-packed rows along x between the two atom edges
         a, d = sol.a, sol.a * math.sqrt(3.0) / 2.0
         nx = p.columns * p.spacing
         nrow = int(math.floor((lay.y_top - lay.y_bottom) / d))
+        if crack_length is not None:
+            nrow -= nrow % 2
         i, j = np.meshgrid(np.arange(nx), np.arange(nrow), indexing="xy")
-        X = np.column_stack([(a * (i + 0.5 * (j % 2) + 0.25)).ravel(),
+        X = np.column_stack([(lay.x0 + a * (i + 0.5 * (j % 2) + 0.25)).ravel(),
                              (lay.y_bottom + 0.5 * (lay.y_top - lay.y_bottom - (nrow - 1) * d) + d * j).ravel()])
         self.c = 1.0 - lay.alpha(X[:, 1])  # atoms' energy weights
         self.mu = self.c.copy()  # weighted masses (m = 1)
@@ -416,14 +444,18 @@ class SolidBand:
         self.X = X.copy()
         self.x = X.copy()
         self.v = np.zeros_like(X)
-        self.md_box = Box([lay.lx, lay.ly], periodic=[True, False])
+        self.md_box = Box([lay.box_x, lay.ly], periodic=[lay.periodic_x, False])
+        self.side = np.zeros(0, np.int64)
+        if crack_length is not None:
+            face = X_ref[:, 0] < X_ref[:, 0].min() + crack_length
+            self.side = np.where(face, np.where(X[:, 1] > origin[1], 1, -1), 0).astype(np.int64)
         self.pot = p.potential
         # SPH: square lattice rows, the deep MD interior left out
         s = p.s
         ys = lay.y_rows
         inside = (ys > lay.y_bottom + 1e-9) & (ys < lay.y_top - 1e-9)
         keep = ~inside | lay.slaved(ys)
-        cols = (np.arange(p.columns) + 0.5) * s
+        cols = lay.x0 + (np.arange(p.columns) + 0.5) * s
         xs = np.array([[cx, y] for y in ys[keep] for cx in cols])
         nb = p.boundary_rows
         self.boundary = (xs[:, 1] < ys[nb] - 1e-9) | (xs[:, 1] > ys[-nb - 1] + 1e-9)
@@ -449,7 +481,7 @@ class SolidBand:
         h[:, :4] = S.ravel()
         h[:, 4] = sol.rho / (1.0 + tr)
         e0 = np.asarray(eos.energy(h[:, 4], p.kT), dtype=np.float64) if p.kT > 0 else 0.0
-        st = SPHState(xs, 0.0, e0, mass, Box([lay.lx, lay.ly], periodic=[True, False]),
+        st = SPHState(xs, 0.0, e0, mass, Box([lay.box_x, lay.ly], periodic=[lay.periodic_x, False]),
                       boundary=self.boundary, kT_wall=np.where(self.boundary, 1.0, np.nan), h=h)
         self.sph = SPHSystem(st, SPHParams(self.kernel, eos, law=law), weight=self.beta)
         self.y = st.pack()
@@ -458,7 +490,7 @@ class SolidBand:
         # the bridge between the atoms and the slaved SPH particles
         Cidx = np.flatnonzero(self.slaved)
         self.Cidx = Cidx
-        N = hat_basis(X_ref, xs_ref[Cidx], s, lay.lx)  # on the unstrained lattice: the map is affine
+        N = hat_basis(X_ref, xs_ref[Cidx], s, lay.lx, lay.periodic_x)  # on the unstrained lattice: the map is affine
         self.gamma = p.damping * lay.damping(self.X[:, 1], p.damping_ramp * s) * (N.getnnz(axis=1) > 0)
         F = row_filter(xs_ref[Cidx], s, p.filter_rows)
         self.bridge = Bridge(N, self.mu, self.alpha[Cidx] * self.ms[Cidx], self.gamma, F)
@@ -479,8 +511,10 @@ class SolidBand:
         p, box = self.p, self.md_box
         xw = box.wrap(self.x)
         offset = self.x - xw
-        self._lst = (*build_half_list(xw, box.lengths, box.periodic, self.pot.r_cut + p.skin),
-                     self.x.copy(), offset)
+        start, jlist, image, shifts = build_half_list(xw, box.lengths, box.periodic, self.pot.r_cut + p.skin)
+        if self.side.shape[0] > 0:
+            start, jlist, image = cut_pairs(start, jlist, image, self.side)
+        self._lst = (start, jlist, image, shifts, self.x.copy(), offset)
         f = np.empty_like(self.x)
         self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - offset, box.lengths,
                                       *self._lst[:4], self.c, f, np.zeros((2, 2)), np.zeros(0))
@@ -530,7 +564,7 @@ class SolidBand:
         self._lst, self.U = md_substeps(
             self.pot.kind, self.pot.params, self.pot.r_cut + p.skin, p.skin, self.x, self.v, self.f,
             self.bridge.transfer(self.F_C), self.c,
-            box.lengths, box.periodic, self.bridge.ops, p.dt, p.substeps, self._lst)
+            box.lengths, box.periodic, self.bridge.ops, p.dt, p.substeps, self._lst, self.side)
 
     def _damp(self, h: float) -> None:
         """Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`); its take,

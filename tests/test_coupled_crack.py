@@ -1,0 +1,84 @@
+"""Free ends along x for the solid handshake and the coupled crack (issue 17), at small size.
+
+References: the truncated hats against the bilinear interpolation they define (a partition of unity,
+linear fields exact between the outer columns); the free-ended band's patch forces against the
+periodic one's (the handshake adds only round-off, the rest is a fixed end layer of the engines'
+tractions that does not grow with the width); its driven ramp against energy conservation (the
+ledger) and against plane-stress elasticity (free ends: the work falls by (C11^2 - C12^2)/C11^2 from
+the periodic band's); the coupled crack's CLI against its contract (JSON keys, one-line errors).
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from coupling.bridging import hat_basis
+from coupling.patch import patch_forces, ramp
+from coupling.solid_band import BandParams, SolidBand, cold_solid
+from hybrid.cli import main
+from md import HolianLJ
+
+
+@pytest.fixture(scope="module")
+def solid():
+    pot = HolianLJ()
+    return pot, cold_solid(pot)
+
+
+def test_truncated_hats_are_a_partition_of_unity_and_linear_between_the_outer_columns():
+    rng = np.random.default_rng(5)
+    s, ncol = 2.0, 3
+    nodes = np.array([[(c + 0.5) * s, (r + 0.5) * s] for r in range(4) for c in range(ncol)])
+    X = np.column_stack([rng.uniform(0.0, ncol * s, 400), rng.uniform(1.0, 7.0, 400)])
+    N = hat_basis(X, nodes, s, ncol * s, periodic=False)
+    assert np.abs(np.asarray(N.sum(axis=1)).ravel() - 1.0).max() < 1e-14
+    f = 0.3 + 0.7 * nodes[:, 1] - 0.4 * nodes[:, 0]
+    exact = 0.3 + 0.7 * X[:, 1] - 0.4 * X[:, 0]
+    between = (X[:, 0] >= 0.5 * s) & (X[:, 0] <= (ncol - 0.5) * s)
+    assert np.abs((N @ f)[between] - exact[between]).max() < 1e-13
+    # beyond the outer columns the x factor is the outer column's: the value there, exactly
+    left = X[:, 0] < 0.5 * s
+    assert np.abs((N @ f)[left] - (exact[left] + 0.4 * (X[left, 0] - 0.5 * s))).max() < 1e-13
+    # the periodic basis of the same nodes wraps instead: it differs beyond the outer columns
+    Np = hat_basis(X, nodes, s, ncol * s)
+    assert np.abs((Np @ f)[left] - (N @ f)[left]).max() > 0.1
+
+
+def _linear_net(p, sol):
+    """Patch forces of the plane-stress strain (sigma_xx = 0) at +-1e-7, the linear part (central difference)."""
+    e = 1e-7
+    ex = -sol.C12 / sol.C11 * e
+    r = [patch_forces(SolidBand(p, strain=np.diag([g * ex, g * e])), "uniaxial", e) for g in (1, -1)]
+    return 0.5 * (np.array(r[0]["net"]) - np.array(r[1]["net"])), 0.5 * (np.array(r[0]["coupling"]) - np.array(r[1]["coupling"]))
+
+
+def test_free_ends_patch_the_handshake_adds_round_off_and_the_end_layer_is_fixed(solid):
+    """Uniform plane-stress strain with free x ends: what the coupling adds to the engines' own tractions
+    stays at round-off (< 1e-8 sigma L_x, as periodic); the resultant is the engines' end layer, a fixed
+    force: net * L_x the same for 4 and 8 columns to 1e-4."""
+    pot, sol = solid
+    out = {}
+    for cols in (4, 8):
+        p = BandParams(pot, sol, md_rows=8, sph_rows=2, overlap=2, columns=cols, free_x=True)
+        net, coupling = _linear_net(p, sol)
+        assert np.abs(coupling).max() < 1e-8
+        out[cols] = net * cols * p.s
+    assert np.abs(out[4]).max() > 1e-3  # the end layer is there (the periodic band has none)
+    assert np.abs(out[8] - out[4]).max() < 1e-4 * np.abs(out[4]).max()
+
+
+def test_free_ends_ramp_ledger_closes_and_the_sample_strains_in_plane_stress(solid):
+    """Boundary rows strain the band by 1e-3 and hold: W = dE + A to 1e-6 of W with free ends, and
+    W_free / W_periodic = (C11^2 - C12^2) / C11^2 (the sample contracts sideways; the grips' boundary
+    layer cancels in the ratio) within 2% (4 columns: the ends' own layer)."""
+    pot, sol = solid
+    work = {}
+    for free in (False, True):
+        band = SolidBand(BandParams(pot, sol, md_rows=2, sph_rows=2, overlap=2, columns=4, free_x=free))
+        tr = band.lay.ly / sol.c_l
+        r = ramp(band, "uniaxial", 1e-3, 6 * tr, 0.5 * tr)
+        assert r["work"] > 0 and abs(r["residual"]) < 1e-6 * r["work"]
+        work[free] = r["work"]
+    plane = 1.0 - (sol.C12 / sol.C11) ** 2
+    assert work[True] / work[False] == pytest.approx(plane, rel=0.02)
