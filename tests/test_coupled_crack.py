@@ -82,3 +82,54 @@ def test_free_ends_ramp_ledger_closes_and_the_sample_strains_in_plane_stress(sol
         work[free] = r["work"]
     plane = 1.0 - (sol.C12 / sol.C11) ** 2
     assert work[True] / work[False] == pytest.approx(plane, rel=0.02)
+
+
+QUICK_STRIP = ["--height", "90", "--length", "60", "--crack-length", "20", "--strain-rate", "1e-3", "--seeds", "1",
+               "--therm-time", "2", "--max-strain", "0.004"]
+
+
+def test_coupled_crack_quick_json_beside_a_stored_full_strip(tmp_path, capsys):
+    """The full strip stored by ``demo crack``, reused by ``coupled-crack --quick --full-md-file`` (same options):
+    the JSON keys, fewer atoms than the full strip, the HDF5 layout with provenance, and the full strip's
+    seeds copied in."""
+    import h5py
+
+    full = tmp_path / "full.h5"
+    assert main(["demo", "crack", *QUICK_STRIP, "--json", "--out", str(full)]) == 0
+    capsys.readouterr()
+    out = tmp_path / "cc.h5"
+    assert main(["demo", "coupled-crack", "--quick", "--therm-time", "2", "--max-strain", "0.004", "--json",
+                 "--full-md-file", str(full), "--out", str(out)]) == 0
+    res = json.loads(capsys.readouterr().out)
+    from hybrid.coupled_crack import JSON_KEYS
+
+    assert list(res) == list(JSON_KEYS)
+    assert 0 < res["atoms"] < res["atoms_full"] and res["wall_s"] > 0 and res["wall_s_full"] > 0
+    assert res["eps_init"] is None  # no initiation below strain 0.004
+    with h5py.File(out) as f:
+        assert f.attrs["layout"] == "hybrid-coupled-crack/1" and "hybrid" in f.attrs
+        assert 0.004 - 1e-6 <= f["seed_0/strain"][-1] <= 0.005 + 1e-6  # the first sample at max-strain (1e-3 apart)
+        assert f["full/seed_0/strain"].shape == h5py.File(full)["seed_0/strain"].shape
+    assert out.with_suffix(".png").exists() and out.with_suffix(".xyz").exists()
+    # the stored strip must be of the same options
+    assert main(["demo", "coupled-crack", "--quick", "--therm-time", "2", "--max-strain", "0.004", "--seed", "2",
+                 "--full-md-file", str(full), "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "full-md-file" in err[0] and "seed" in err[0]
+
+
+@pytest.mark.parametrize("option,value,name", [("--band", "10", "band"), ("--spacing", "3", "spacing"),
+                                               ("--band", "80", "band")])
+def test_coupled_crack_bad_input_is_one_line_exit_2(tmp_path, capsys, option, value, name):
+    assert main(["demo", "coupled-crack", option, value, "--out", str(tmp_path / "x.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].split(": ")[2].startswith(name)
+
+
+def test_coupled_crack_that_leaves_the_band_stops_with_exit_3(tmp_path, capsys):
+    """Pulled at 1e-2 at kT = 0 the strip breaks up and the damage reaches the handshake: exit 3, one line
+    naming the band and what to change."""
+    assert main(["demo", "coupled-crack", "--quick", "--kT", "0", "--strain-rate", "1e-2", "--json",
+                 "--out", str(tmp_path / "x.h5")]) == 3
+    err = capsys.readouterr().err
+    assert "the crack left the band" in err and "--band" in err

@@ -89,11 +89,8 @@ def register(sub) -> None:
     _handshake_parsers(dsub)
 
 
-def _crack_parser(dsub) -> None:
-    from hybrid.crack import CrackParams
-
-    d = CrackParams()
-    c = dsub.add_parser("crack", help="full-MD brittle crack in a triangular strip pulled by grips (hybrid.crack)")
+def _crack_options(c, d) -> None:
+    """The strip's options of ``crack`` and ``coupled-crack`` (defaults from the CrackParams ``d``)."""
     c.add_argument("--potential", default=d.potential, help=f"holian-lj or lj (default {d.potential})")
     c.add_argument("--height", type=float, default=d.height, help=f"strip height h [sigma] (default {d.height:g})")
     c.add_argument("--length", type=float, default=d.length, help=f"strip length L [sigma] (default {d.length:g})")
@@ -111,6 +108,14 @@ def _crack_parser(dsub) -> None:
     c.add_argument("--dt", type=float, default=d.dt, help=f"time step (default {d.dt:g})")
     c.add_argument("--therm-time", type=float, default=d.therm_time,
                    help=f"Langevin thermalisation before loading (default {d.therm_time:g})")
+
+
+def _crack_parser(dsub) -> None:
+    from hybrid.crack import CrackParams
+
+    d = CrackParams()
+    c = dsub.add_parser("crack", help="full-MD brittle crack in a triangular strip pulled by grips (hybrid.crack)")
+    _crack_options(c, d)
     add_engine_option(c)
     c.add_argument("--quasistatic", action="store_true",
                    help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
@@ -122,6 +127,91 @@ def _crack_parser(dsub) -> None:
     c.add_argument("--xyz", default=None, help="extxyz of the last frames (default: --out with .xyz)")
     add_checkpoint_options(c)
     c.set_defaults(handler=crack_command)
+    _coupled_crack_parser(dsub)
+
+
+#: ``coupled-crack --quick``: a strip just tall enough for the least band, loaded fast, one seed each.
+QUICK_COUPLED_CRACK = {"height": 90.0, "length": 60.0, "crack_length": 20.0, "strain_rate": 1e-3, "seeds": 1,
+                       "therm_time": 5.0, "band": 32.0}
+
+
+def _coupled_crack_parser(dsub) -> None:
+    from hybrid.coupled_crack import CoupledCrackParams
+
+    d = CoupledCrackParams()
+    c = dsub.add_parser("coupled-crack", help="the crack through an atom band, coarse SPH solid above and below, "
+                                              "beside the full-MD strip (hybrid.coupled_crack)")
+    _crack_options(c, d.crack)
+    c.add_argument("--band", type=float, default=d.band, help=f"half-width of the atom band [sigma] (default {d.band:g})")
+    c.add_argument("--spacing", type=int, default=d.spacing, help=f"SPH spacing in lattice constants, 4..8 (default {d.spacing})")
+    c.add_argument("--overlap", type=int, default=d.overlap, help=f"overlap width in SPH spacings (default {d.overlap})")
+    c.add_argument("--dr", type=float, default=d.dr, help=f"SPH weight-function range in SPH spacings (default {d.dr:g})")
+    c.add_argument("--substeps", type=int, default=d.substeps, help=f"MD steps per SPH step (default {d.substeps})")
+    c.add_argument("--full-md-file", default=None,
+                   help="HDF5 of a hybrid demo crack run of the same options, reused instead of running the full strip")
+    c.add_argument("--quick", action="store_true",
+                   help="smoke run, where not given: " + ", ".join(f"{k.replace('_', '-')} {v:g}" for k, v in QUICK_COUPLED_CRACK.items())
+                        + " (numbers are not converged)")
+    c.add_argument("--json", action="store_true", help="print one JSON object only")
+    c.add_argument("--out", default="coupled-crack.h5", help="HDF5 output (default coupled-crack.h5)")
+    c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
+    c.add_argument("--xyz", default=None, help="extxyz of the MD zone's last frames (default: --out with .xyz)")
+    c.set_defaults(handler=coupled_crack_command)
+
+
+def coupled_crack_command(args: argparse.Namespace) -> int:
+    from hybrid.commands import check_output
+    from hybrid.coupled_crack import (CoupledCrackParams, TOLERANCES, json_summary, plot, run_coupled_crack,
+                                      write, write_xyz)
+    from hybrid.crack import CrackParams
+    from hybrid.provenance import provenance
+
+    opts = vars(args).copy()
+    if args.quick:  # the quick sizes where the option was left at its default
+        d = CoupledCrackParams()
+        default = {**d.crack.todict(), "band": d.band}
+        opts.update({k: v for k, v in QUICK_COUPLED_CRACK.items() if opts[k] == default[k]})
+    p = CrackParams(potential=opts["potential"], height=opts["height"], length=opts["length"],
+                    crack_length=opts["crack_length"], kT=opts["kT"], strain_rate=opts["strain_rate"],
+                    hold_at=opts["hold_at"], hold_time=opts["hold_time"], max_strain=opts["max_strain"],
+                    seeds=opts["seeds"], seed=opts["seed"], dt=opts["dt"], therm_time=opts["therm_time"])
+    cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
+                            substeps=args.substeps)
+    for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz")):
+        check_output(path, name)
+    if args.full_md_file is not None and not Path(args.full_md_file).is_file():
+        raise ValueError(f"full-md-file: no such file {args.full_md_file}")
+    say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
+    res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say)
+    png = args.png or str(Path(args.out).with_suffix(".png"))
+    xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
+    write(args.out, res, cp, provenance())
+    plot(res, png)
+    write_xyz(xyz, res)
+    if args.json:
+        print(json.dumps(json_summary(res)))
+        return 0
+    s = res["summary"]
+    f = lambda v: "n/a" if v is None or not np.isfinite(v) else f"{v:.4g}"
+    pm = lambda k: f"{f(s[k])} +/- {f(s[k + '_err'])}"
+    print(f"{'':22s} {'coupled':>22s} {'full MD':>22s}  difference (tolerance)")
+    for label, key, tol in (("grip stress / strain", "modulus", TOLERANCES["modulus"]),
+                            ("initiation strain", "eps_init", TOLERANCES["eps_init"]),
+                            ("crack speed / c_R", "v_tip_over_cR", TOLERANCES["v_tip"])):
+        c = s["checks"][key]
+        verdict = "n/a" if not np.isfinite(c["relative_difference"]) else \
+            f"{100 * c['relative_difference']:+.2f}% ({'within' if c['within'] else 'NOT within'} {100 * tol:g}%)"
+        print(f"{label:22s} {pm(key):>22s} {pm(key + '_full'):>22s}  {verdict}")
+    print(f"{'atoms':22s} {s['atoms']:>22d} {s['atoms_full']:>22d}  ratio {s['atoms'] / s['atoms_full']:.3f} "
+          f"(+ {s['sph_particles']} SPH particles)")
+    print(f"{'wall [s]':22s} {s['wall_s']:>22.0f} {s['wall_s_full']:>22.0f}  ratio "
+          f"{s['wall_s'] / s['wall_s_full']:.3f}" if np.isfinite(s["wall_s_full"]) else "wall: the full run's not stored")
+    print(f"tip advance against time: largest difference of the means {s['tip_max_deviation']:.3g} sigma, "
+          f"{'within' if s['checks']['tip']['within'] else 'NOT within'} max(3 a, 5% of the run) + the seeds' spread")
+    print(f"seeds: {s['seeds']} coupled, {s['seeds_full']} full; coupled crack left the mid-plane: "
+          f"{', '.join('yes' if v else 'no' for v in s['left_midplane'])}; ledger |W - dE - A| / W <= {s['ledger_rel']:.2g}")
+    print(f"wrote {args.out}, {png}, {xyz}")
+    return 0
 
 
 def crack_command(args: argparse.Namespace) -> int:
@@ -149,6 +239,7 @@ def crack_command(args: argparse.Namespace) -> int:
     with ckpt.guard():
         res = run_crack(p, args.quasistatic, progress=not args.json, say=say, resume=state,
                         at_boundary=saver(ckpt))
+    res["summary"]["wall_s"] = time.time() - t0  # read by coupled-crack --full-md-file
     png = args.png or str(Path(args.out).with_suffix(".png"))
     xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
     write(args.out, res, p, provenance(), 0 if state is None else ckpt.step)

@@ -1,0 +1,505 @@
+r"""The coupled crack (``hybrid demo coupled-crack``): the crack runs through atoms, the far field is SPH.
+
+The strip of :mod:`hybrid.crack` (same material, options and protocol), with atoms only in a band
+of half-width ``band`` around the mid-plane and the coarse SPH elastic solid of the solid handshake
+(:class:`coupling.solid_band.SolidBand`, free ends along x) above and below it; the grips are the
+SPH's boundary rows with programmed velocities.  Reduced units sigma = eps = m = 1.
+
+Geometry (``s`` = ``spacing`` lattice constants, the kT = 0 lattice constant ``a`` of
+:func:`hybrid.crack.material`):
+
+* columns: ``round(L / s)`` (so the band's rows hold ``spacing`` times that many atoms, within
+  a/2 per end of the full strip's ``round(L / a)``); the atoms' seed crack as the full strip's
+  (``crack_length`` from the first atom column, pairs across the mid-plane cut);
+* heights: the atoms fill ``2 * band`` rounded to whole spacings (two overlaps of ``overlap``
+  spacings, the ghost rows, and the pure MD about the mid-plane, at least two spacings either side
+  beyond the ghost rows); SPH rows above and below up to the grips; the deformable height between
+  the grips, ``h_free``, is the full strip's between its grips rounded to whole spacings;
+* the grips move apart at the speed that strains the deformable height at the full strip's rate,
+  and the coupled run's grip strain is quoted on the full strip's scale,
+  :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(h_{free}\,h^{full}_{free})` with :math:`g_0` the full
+  strip's grip gap: the two strains are equal when the two deformable regions are strained alike.
+
+Protocol: the atoms start at their lattice sites with Maxwell velocities at 2 kT, their coarse part
+removed (equipartition halves a harmonic crystal's kinetic energy; the SPH carries no thermal
+motion), and the band runs ``therm_time`` with the grips at rest and the handshake's fine-scale
+bath at kT (each atom's at its weight times kT, :mod:`coupling.bridging`).  Loading: the grips
+move, every particle gets the homogeneous velocity profile :math:`v_y = \dot\epsilon_{free}(y - y_c)`,
+and the ledger starts (:meth:`coupling.solid_band.SolidBand.ledger`: the grips' work = change of
+energy + the bath's take + the integrators' error, booked as ``delta_int``).  The full strip keeps
+its Langevin layers next to the grips; the coupled one its bath in the coupling zones, away from
+the crack in both.  The SPH solid has the kT = 0 constants (:func:`coupling.solid_band.cold_solid`;
+the finite-kT ones differ by a few per cent at kT = 0.01).
+
+Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
+``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
+inside a coupling zone (where the hats reach) has lost a bond since the start: the run stops with
+:class:`md.simulation.SimulationUnstable` (exit 3) and what to change.  Figures
+(:func:`hybrid.crack.analyse`): initiation strain, tip speed over the run of the crack.
+
+File layout ``hybrid-coupled-crack/1``::
+
+    /              attrs: layout, provenance, params (JSON), summary (JSON: the --json keys and more)
+    /seed_<k>      t, strain, stress, tip_x, tip_y, work, dE, absorbed, delta_int; attrs eps_init, v_tip,
+                   left_midplane, ledger_rel
+    /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
+    /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from dataclasses import asdict, dataclass, field, replace
+
+import numpy as np
+
+from hybrid.crack import ADVANCE, CrackParams, Strip
+
+LAYOUT = "hybrid-coupled-crack/1"
+JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "v_tip_over_cR",
+             "v_tip_over_cR_err", "v_tip_over_cR_full", "v_tip_over_cR_full_err", "atoms", "atoms_full",
+             "wall_s", "wall_s_full")
+#: Tolerances of the comparison (issue 17): relative, relative, relative, and the tip's absolute floor in a.
+TOLERANCES = {"modulus": 0.03, "eps_init": 0.05, "v_tip": 0.05, "tip_lattice": 3.0, "tip_fraction": 0.05}
+
+
+@dataclass(frozen=True)
+class CoupledCrackParams:
+    """Settings of ``hybrid demo coupled-crack``: the full strip's (``crack``) and the band's."""
+
+    crack: CrackParams = field(default_factory=lambda: CrackParams(height=100.0))
+    band: float = 32.0
+    spacing: int = 4
+    dr: float = 2.0
+    overlap: int = 2
+    substeps: int = 10
+    damping: float = 1.0
+
+    def __post_init__(self):
+        if not (isinstance(self.spacing, (int, np.integer)) and 4 <= self.spacing <= 8):
+            raise ValueError(f"spacing: must be an integer in 4..8 lattice constants, got {self.spacing}")
+        if not (isinstance(self.overlap, (int, np.integer)) and 2 <= self.overlap <= 16):
+            raise ValueError(f"overlap: must be an integer in 2..16 SPH spacings, got {self.overlap}")
+        if not (np.isfinite(self.dr) and 1.0 < self.dr <= 3.0):
+            raise ValueError(f"dr: must be in (1, 3] SPH spacings, got {self.dr}")
+        if not (isinstance(self.substeps, (int, np.integer)) and 1 <= self.substeps <= 40):
+            raise ValueError(f"substeps: must be an integer in 1..40, got {self.substeps}")
+        if not np.isfinite(self.band) or self.band <= 0:
+            raise ValueError(f"band: must be > 0 sigma, got {self.band}")
+
+    @property
+    def ghost_rows(self) -> int:
+        return int(math.ceil(self.dr)) + 1
+
+    def min_band(self, s: float) -> float:
+        """Least half-width: overlap, ghost rows and two spacings of pure MD beyond them, either side."""
+        return (self.overlap + self.ghost_rows + 2) * s
+
+    def todict(self) -> dict:
+        out = asdict(self)
+        out["crack"] = self.crack.todict()
+        return out
+
+
+@dataclass
+class Geometry:
+    """The coupled strip: the band's parameters and how its heights map onto the full strip's."""
+
+    band: object  # coupling.solid_band.BandParams
+    md_rows: int
+    sph_rows: int
+    h_free: float
+    h_free_full: float
+    gap0_full: float
+    ell: float  # reference length of the quoted strain: gap0_full * h_free / h_free_full
+    track: float  # half-width of the tip tracker
+
+
+def full_heights(strip: Strip) -> tuple[float, float]:
+    """Deformable height between the grips (rows times their spacing) and the grips' gap of the full strip."""
+    free = ~(strip.bottom | strip.top)
+    dy = strip.a * math.sqrt(3.0) / 2.0
+    y = strip.x[:, 1]
+    return float(y[free].max() - y[free].min() + dy), float(y[strip.top].mean() - y[strip.bottom].mean())
+
+
+def geometry(cp: CoupledCrackParams, solid, strip_full: Strip) -> Geometry:
+    """:class:`Geometry` of ``cp`` with the SPH solid ``solid`` (:class:`coupling.solid_band.SolidData`);
+    a one-line ValueError if the band does not fit."""
+    from coupling.solid_band import BandParams
+
+    p = cp.crack
+    s = cp.spacing * solid.a
+    w_min = cp.min_band(s)
+    if cp.band < w_min:
+        raise ValueError(f"band: must be >= {w_min:.4g} sigma (overlap {cp.overlap} + ghost rows {cp.ghost_rows} "
+                         f"+ 2 SPH spacings of {s:.4g} either side of the crack), got {cp.band}")
+    n_atom_rows = int(round(2 * cp.band / s))
+    md_rows = n_atom_rows - 2 * cp.overlap
+    h_free_full, gap0 = full_heights(strip_full)
+    ns = int(round(0.5 * (h_free_full / s - n_atom_rows - 1)))
+    if ns < 1:
+        raise ValueError(f"band: must leave an SPH row above and below it, at most "
+                         f"{0.5 * (h_free_full - 3 * s):.4g} sigma at height {p.height:g}, got {cp.band}")
+    h_free = (2 * ns + n_atom_rows + 1) * s
+    columns = int(round(p.length / s))
+    bp = BandParams(p.make_potential(), solid, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
+                    sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
+                    damping=cp.damping, seed=p.seed, free_x=True)
+    track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
+    return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
+
+
+def band_strip(band) -> Strip:
+    """The band's atoms as a :class:`hybrid.crack.Strip` for the tip tracker (no grips or bath among them)."""
+    X, side = band.X, band.side
+    none = np.zeros(len(X), bool)
+    y_mid = 0.5 * (band.lay.y_bottom + band.lay.y_top)
+    return Strip(X.copy(), band.md_box, side.astype(np.int8), none, none, none, y_mid, float(X[:, 0].min()),
+                 float(X[:, 0].max()), band.p.solid.a, float(X[side != 0, 0].max()))
+
+
+def _grip_stress(band, lx: float) -> float:
+    """Tension on the grips per length: the pair forces the boundary rows exert on the rest, top less bottom, halved."""
+    ys = band.Xs[:, 1]
+    top = ys > 0.5 * band.lay.ly
+    f = (band.alpha * band.ms)[:, None] * band._acc_b
+    sysm = ~band.boundary
+    return float(0.5 * (f[sysm & top, 1].sum() - f[sysm & ~top, 1].sum()) / lx)
+
+
+def _gap(band) -> float:
+    x = band._views(band.y)[0]
+    top = band.boundary & (band.Xs[:, 1] > 0.5 * band.lay.ly)
+    bot = band.boundary & ~top
+    return float(x[top, 1].mean() - x[bot, 1].mean())
+
+
+def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = False) -> dict:
+    """One coupled loading run (module docstring): its time series, figures and last frame."""
+    from coupling.solid_band import SolidBand
+    from hybrid.core.progress import progress_bar
+    from hybrid.crack import analyse, coordination, crack_tip
+    from md.simulation import SimulationUnstable
+    from md.state import maxwell_velocities
+
+    p = cp.crack
+    bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
+    speed = [0.0]
+    band = SolidBand(bp, drive=lambda t: (np.array([0.0, -speed[0]]), np.array([0.0, speed[0]])),
+                     crack_length=p.crack_length)
+    strip = band_strip(band)
+    n = len(band.x)
+    rng = np.random.default_rng([p.seed, seed])
+    coupled = band.bridge.ops[11]
+    if p.kT > 0:
+        v = maxwell_velocities(np.ones(n), 2, 2.0 * p.kT, rng)
+        band.v[:] = np.where(coupled[:, None], band.bridge.fine(v), v)
+        band.restart()
+    Dt = bp.dt * bp.substeps
+    n_therm = int(round(p.therm_time / Dt)) if p.kT > 0 else 0
+    band.run(n_therm)
+    coord0 = coordination(band.x, strip.side)
+    watch = coupled & (band.c > 0.5)
+    # loading: grips, homogeneous profile, the ledger from here
+    lx = band.lay.lx
+    rate_free = p.strain_rate * geo.ell / geo.h_free
+    yc = 0.5 * band.lay.ly
+    speed[0] = 0.5 * rate_free * geo.h_free
+    band.v[:, 1] += rate_free * (band.x[:, 1] - yc)
+    xs, vs = band._views(band.y)[:2]
+    vs[band.free, 1] += rate_free * (xs[band.free, 1] - yc)
+    band.restart()
+    band.t = 0.0
+    gap0 = _gap(band)
+    tip0 = crack_tip(band.x, strip, band=geo.track)[0]
+    chunk = max(1, int(round(p.sample_time / Dt)))
+    rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed")}
+    held, t_hold = False, None
+    total = int(np.ceil(p.max_strain / (p.strain_rate * chunk * Dt)))
+    with progress_bar(total, f"coupled crack seed {seed}", "sample", progress, leave=False) as bar:
+        while True:
+            band.run(chunk)
+            strain = (_gap(band) - gap0) / geo.ell
+            coord = coordination(band.x, strip.side)
+            tx, ty = crack_tip(band.x, strip, coord, band=geo.track)
+            led = band.ledger()
+            for k, val in (("t", band.t), ("strain", strain), ("stress", _grip_stress(band, lx)), ("tip_x", tx),
+                           ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"])):
+                rows[k].append(val)
+            bar.update(1)
+            lost = np.flatnonzero(watch & (coord < coord0))
+            if lost.size:
+                x_lost = band.x[lost]
+                raise SimulationUnstable(
+                    f"sample {len(rows['t'])} (t = {band.t:.4g}, strain {strain:.4g}): the crack left the band "
+                    f"(broken bonds in the handshake at x = {x_lost[0, 0] - strip.x_left:.1f}, "
+                    f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
+                    f"{ty - strip.y_mid:+.1f}); widen --band (now {cp.band:g}) "
+                    f"or lower --strain-rate")
+            if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and band.t - t_hold >= p.hold_time):
+                break
+            if p.hold_at is not None and not held and strain >= p.hold_at:
+                held, t_hold = True, band.t
+                speed[0] = 0.0
+                band.v[:, 1] -= rate_free * (band.x[:, 1] - yc)
+                xs, vs = band._views(band.y)[:2]
+                vs[band.free, 1] -= rate_free * (xs[band.free, 1] - yc)
+    out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
+    out["delta_int"] = out["work"] - out["dE"] - out["absorbed"]
+    out["tip0"] = tip0
+    out["final_x"] = band.x.copy()
+    out["final_coord"] = coordination(band.x, strip.side)
+    xs = band._views(band.y)[0]
+    out["sph_x"] = xs.copy()
+    out["sph_syy"] = band.kappa * band.sph.fields(band.y).stress[:, 1, 1]
+    out.update(analyse(out, tip0, strip))
+    out["strip"] = strip
+    out["lay"] = band.lay
+    out["atoms"] = n
+    out["sph"] = band.sph.n
+    return out
+
+
+def _mean_err(a) -> tuple[float, float]:
+    a = np.asarray(a, dtype=float)
+    a = a[np.isfinite(a)]
+    if not a.size:
+        return float("nan"), float("nan")
+    return float(a.mean()), (float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else float("nan"))
+
+
+def modulus(run: dict, eps_init: float) -> float:
+    """Secant stiffness of the grip stress against strain before initiation: least squares through the
+    samples with strain in (0.2, 0.8) eps_init (the start's transient and the tip's advance left out)."""
+    e, s = run["strain"], run["stress"]
+    sel = (e > 0.2 * eps_init) & (e < 0.8 * eps_init) & np.isfinite(s)
+    if sel.sum() < 3:
+        return float("nan")
+    return float(np.polyfit(e[sel], s[sel], 1)[0])
+
+
+def tip_comparison(runs: list[dict], full: list[dict], strip: Strip, strip_full: Strip) -> dict:
+    """Mean tip advance (from each run's seed tip) against time, coupled less full, over the times both cover
+    after the first initiation; the allowance max(3 a, 5% of the distance run) plus the seed spread."""
+    def grid(rs):
+        return [(r["t"], r["tip_x"] - r["tip0"]) for r in rs]
+
+    a = grid(runs)
+    b = grid(full)
+    t_end = min(min(t[-1] for t, _ in a), min(t[-1] for t, _ in b))
+    t0 = min(r["t"][r["run_window"][0]] for r in runs + full if r["run_window"][1] > 0) \
+        if any(r["run_window"][1] > 0 for r in runs + full) else t_end
+    t = np.linspace(t0, t_end, 50) if t_end > t0 else np.array([t_end])
+    A = np.array([np.interp(t, tt, np.nan_to_num(xx)) for tt, xx in a])
+    B = np.array([np.interp(t, tt, np.nan_to_num(xx)) for tt, xx in b])
+    dev = np.abs(A.mean(0) - B.mean(0))
+    spread = np.zeros_like(t)
+    for M in (A, B):
+        if len(M) > 1:
+            spread = np.maximum(spread, M.std(0, ddof=1))
+    run = np.maximum(A.mean(0), B.mean(0))
+    allow = np.maximum(TOLERANCES["tip_lattice"] * strip.a, TOLERANCES["tip_fraction"] * run) + spread
+    return {"t": t, "coupled": A.mean(0), "full": B.mean(0), "deviation": dev, "allowance": allow,
+            "max_deviation": float(dev.max()), "within": bool(np.all(dev <= allow))}
+
+
+def load_full(path: str, p: CrackParams) -> dict:
+    """A stored ``hybrid demo crack`` result (``hybrid-crack/1``) of the same options: runs and summary."""
+    import h5py
+
+    try:
+        f = h5py.File(path, "r")
+    except OSError as exc:
+        raise ValueError(f"full-md-file: cannot read {path} as HDF5 ({exc})") from None
+    with f:
+        if f.attrs.get("layout") != "hybrid-crack/1":
+            raise ValueError(f"full-md-file: {path} is not a hybrid demo crack result (layout hybrid-crack/1)")
+        stored = json.loads(f.attrs["params"])
+        ours = p.todict()
+        diff = [k for k in ours if k not in ("engine",) and stored.get(k) != ours[k]]
+        if diff:
+            k = diff[0]
+            raise ValueError(f"full-md-file: {path} was run with {k.replace('_', '-')} = {stored.get(k)!r}, "
+                             f"this run has {ours[k]!r}; give the same options or drop --full-md-file")
+        summary = json.loads(f.attrs["summary"])
+        runs = []
+        for k in range(stored["seeds"]):
+            g = f[f"seed_{k}"]
+            r = {name: g[name][()] for name in ("t", "strain", "stress", "tip_x", "tip_y")}
+            r.update(tip0=float(g.attrs["tip0"]), eps_init=float(g.attrs["eps_init"]), v_tip=float(g.attrs["v_tip"]),
+                     run_window=tuple(int(i) for i in g.attrs["run_window"]))
+            runs.append(r)
+    return {"runs": runs, "summary": summary, "wall_s": summary.get("wall_s", float("nan"))}
+
+
+def run_full(p: CrackParams, progress: bool, say) -> dict:
+    from hybrid.crack import run_crack
+
+    t0 = time.time()
+    res = run_crack(p, progress=progress, say=say)
+    res["wall_s"] = time.time() - t0
+    res["summary"]["wall_s"] = res["wall_s"]
+    return res
+
+
+def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, strip_full: Strip,
+            wall_s: float) -> dict:
+    """The side-by-side summary: the --json keys, the moduli, the tip comparison and the verdicts."""
+    c_R = float(mat["c_R"])
+    eps = [r["eps_init"] for r in runs]
+    vt = [r["v_tip"] / c_R for r in runs]
+    eps_f = [r["eps_init"] for r in full["runs"]]
+    vt_f = [r["v_tip"] / c_R for r in full["runs"]]
+    out = {}
+    out["eps_init"], out["eps_init_err"] = _mean_err(eps)
+    out["eps_init_full"], out["eps_init_full_err"] = _mean_err(eps_f)
+    out["v_tip_over_cR"], out["v_tip_over_cR_err"] = _mean_err(vt)
+    out["v_tip_over_cR_full"], out["v_tip_over_cR_full_err"] = _mean_err(vt_f)
+    mod = [modulus(r, r["eps_init"] if np.isfinite(r["eps_init"]) else cp.crack.max_strain) for r in runs]
+    mod_f = [modulus(r, r["eps_init"] if np.isfinite(r["eps_init"]) else cp.crack.max_strain) for r in full["runs"]]
+    out["modulus"], out["modulus_err"] = _mean_err(mod)
+    out["modulus_full"], out["modulus_full_err"] = _mean_err(mod_f)
+    out["atoms"] = int(runs[0]["atoms"])
+    out["sph_particles"] = int(runs[0]["sph"])
+    out["atoms_full"] = int(len(strip_full.x))
+    out["wall_s"] = float(wall_s)
+    out["wall_s_full"] = float(full["wall_s"])
+    tip = tip_comparison(runs, full["runs"], runs[0]["strip"], strip_full)
+    out["tip_max_deviation"] = tip["max_deviation"]
+    out["tip_within"] = tip["within"]
+    out["eps_init_seeds"], out["eps_init_full_seeds"] = eps, eps_f
+    out["v_tip_over_cR_seeds"], out["v_tip_over_cR_full_seeds"] = vt, vt_f
+    out["ledger_rel"] = float(max(r["ledger_rel"] for r in runs))
+    out["left_midplane"] = [bool(r["left_midplane"]) for r in runs]
+    out["c_R"] = c_R
+    out["seeds"] = cp.crack.seeds
+    out["seeds_full"] = len(full["runs"])
+    checks = {}
+    for key, tol in (("modulus", TOLERANCES["modulus"]), ("eps_init", TOLERANCES["eps_init"]),
+                     ("v_tip_over_cR", TOLERANCES["v_tip"])):
+        c, f = out[key], out[f"{key}_full"]
+        rel = (c - f) / f if np.isfinite(c) and np.isfinite(f) and f != 0 else float("nan")
+        checks[key] = {"relative_difference": rel, "tolerance": tol,
+                       "within": bool(np.isfinite(rel) and abs(rel) <= tol)}
+    checks["tip"] = {"max_deviation": tip["max_deviation"], "within": tip["within"]}
+    out["checks"] = checks
+    return out, tip
+
+
+def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, progress: bool = False,
+                      say=lambda msg: None) -> dict:
+    """Every coupled seed, then the full strip (run or read), and the comparison."""
+    from coupling.solid_band import cold_solid
+    from hybrid.crack import build_strip, material
+
+    mat = material(cp.crack)
+    strip_full = build_strip(cp.crack, mat["a"])
+    geo = geometry(cp, cold_solid(cp.crack.make_potential()), strip_full)
+    full = load_full(full_md_file, cp.crack) if full_md_file else None
+    t0 = time.time()
+    runs = []
+    for k in range(cp.crack.seeds):
+        runs.append(run_seed(cp, geo, k, progress))
+        r = runs[-1]
+        say(f"coupled seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
+            f"{r['atoms']} atoms + {r['sph']} SPH particles, ledger {r['ledger_rel']:.2g}")
+    wall = time.time() - t0
+    if full is None:
+        say(f"full-MD strip ({len(strip_full.x)} atoms), {cp.crack.seeds} seeds")
+        full = run_full(cp.crack, progress, say)
+    summary, tip = compare(cp, runs, full, mat, strip_full, wall)
+    summary["geometry"] = {"spacing_sigma": geo.band.s, "columns": geo.band.columns, "md_rows": geo.md_rows,
+                           "sph_rows": geo.sph_rows, "h_free": geo.h_free, "h_free_full": geo.h_free_full,
+                           "strain_scale": geo.ell, "track": geo.track}
+    return {"runs": runs, "full": full, "summary": summary, "tip": tip, "geometry": geo, "material": mat,
+            "strip_full": strip_full}
+
+
+def json_summary(res: dict) -> dict:
+    """The --json object: :data:`JSON_KEYS`, a figure that could not be measured as null."""
+    num = lambda v: None if isinstance(v, float) and not math.isfinite(v) else v
+    return {k: num(res["summary"][k]) for k in JSON_KEYS}
+
+
+def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
+    import h5py
+
+    with h5py.File(path, "w") as f:
+        f.attrs["layout"] = LAYOUT
+        for k, v in prov.items():
+            f.attrs[k] = v
+        f.attrs["params"] = json.dumps(cp.todict())
+        f.attrs["summary"] = json.dumps(res["summary"], default=float)
+        for k, r in enumerate(res["runs"]):
+            g = f.create_group(f"seed_{k}")
+            for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "delta_int"):
+                g.create_dataset(name, data=r[name])
+            g.attrs.update({"eps_init": r["eps_init"], "v_tip": r["v_tip"], "tip0": r["tip0"],
+                            "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"]})
+            g = f.create_group(f"final_{k}")
+            g.create_dataset("atoms_x", data=r["final_x"])
+            g.create_dataset("coordination", data=r["final_coord"])
+            g.create_dataset("sph_x", data=r["sph_x"])
+            g.create_dataset("sph_syy", data=r["sph_syy"])
+        for k, r in enumerate(res["full"]["runs"]):
+            g = f.create_group(f"full/seed_{k}")
+            for name in ("t", "strain", "stress", "tip_x"):
+                g.create_dataset(name, data=r[name])
+            g.attrs["eps_init"], g.attrs["v_tip"] = r["eps_init"], r["v_tip"]
+
+
+def plot(res: dict, png: str) -> None:
+    """Last frame of coupled seed 0 (atoms by bond count, SPH by sigma_yy, the band shaded, the tip marked),
+    grip stress against strain and tip advance against time beside the full strip's."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    r = res["runs"][0]
+    lay = r["lay"]
+    fig, axs = plt.subplots(3, 1, figsize=(9, 10), gridspec_kw={"height_ratios": [2, 1, 1]})
+    ax = axs[0]
+    ax.axhspan(lay.y_bottom, lay.y_top, color="0.92", zorder=0, label="atom band")
+    xs = r["sph_x"]
+    sc2 = ax.scatter(xs[:, 0], xs[:, 1], c=r["sph_syy"], s=12, cmap="coolwarm", marker="s", zorder=1)
+    x = r["final_x"]
+    sc = ax.scatter(x[:, 0], x[:, 1], c=np.minimum(r["final_coord"], 6), s=1.0, cmap="viridis", vmin=2, vmax=6,
+                    zorder=2)
+    ax.plot(r["tip_x"][-1], r["tip_y"][-1], "r+", ms=12, mew=2, label="tip", zorder=3)
+    ax.set_aspect("equal")
+    ax.legend(loc="upper right", fontsize=8)
+    fig.colorbar(sc, ax=ax, label="bonds")
+    fig.colorbar(sc2, ax=ax, label="SPH sigma_yy")
+    for k, run in enumerate(res["runs"]):
+        axs[1].plot(run["strain"], run["stress"], color="C0", label="coupled" if k == 0 else None)
+    for k, run in enumerate(res["full"]["runs"]):
+        axs[1].plot(run["strain"], run["stress"], color="C1", ls="--", label="full MD" if k == 0 else None)
+    axs[1].set_xlabel("grip strain")
+    axs[1].set_ylabel("grip stress")
+    axs[1].legend()
+    tip = res["tip"]
+    axs[2].plot(tip["t"], tip["coupled"], label="coupled (mean)")
+    axs[2].plot(tip["t"], tip["full"], "--", label="full MD (mean)")
+    axs[2].fill_between(tip["t"], tip["full"] - tip["allowance"], tip["full"] + tip["allowance"], color="C1",
+                        alpha=0.2, label="allowance")
+    axs[2].set_xlabel("t")
+    axs[2].set_ylabel("tip advance")
+    axs[2].legend()
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+
+
+def write_xyz(path: str, res: dict) -> None:
+    """Last frame of every coupled seed's MD zone as extxyz frames (ASE), bond count and crack labels as columns."""
+    from hybrid.atomsio import write_extxyz
+
+    for k, r in enumerate(res["runs"]):
+        strip = r["strip"]
+        write_extxyz(path, r["final_x"], strip.box.lengths, strip.box.periodic, append=k > 0,
+                     info={"seed": k, "tip_x": r["tip_x"][-1], "tip_y": r["tip_y"][-1]},
+                     coordination=r["final_coord"], crack_side=strip.side)
