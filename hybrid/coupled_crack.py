@@ -281,7 +281,7 @@ def modulus(run: dict, eps_init: float) -> float:
     return float(np.polyfit(e[sel], s[sel], 1)[0])
 
 
-def tip_comparison(runs: list[dict], full: list[dict], strip: Strip, strip_full: Strip) -> dict:
+def tip_comparison(runs: list[dict], full: list[dict], strip: Strip) -> dict:
     """Mean tip advance (from each run's seed tip) against time, coupled less full, over the times both cover
     after the first initiation; the allowance max(3 a, 5% of the distance run) plus the seed spread."""
     def grid(rs):
@@ -346,8 +346,8 @@ def run_full(p: CrackParams, progress: bool, say) -> dict:
 
 
 def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, strip_full: Strip,
-            wall_s: float) -> dict:
-    """The side-by-side summary: the --json keys, the moduli, the tip comparison and the verdicts."""
+            wall_s: float) -> tuple[dict, dict]:
+    """The side-by-side summary (the --json keys, the moduli, the verdicts) and the tip comparison."""
     c_R = float(mat["c_R"])
     eps = [r["eps_init"] for r in runs]
     vt = [r["v_tip"] / c_R for r in runs]
@@ -367,7 +367,7 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
     out["atoms_full"] = int(len(strip_full.x))
     out["wall_s"] = float(wall_s)
     out["wall_s_full"] = float(full["wall_s"])
-    tip = tip_comparison(runs, full["runs"], runs[0]["strip"], strip_full)
+    tip = tip_comparison(runs, full["runs"], runs[0]["strip"])
     out["tip_max_deviation"] = tip["max_deviation"]
     out["tip_within"] = tip["within"]
     out["eps_init_seeds"], out["eps_init_full_seeds"] = eps, eps_f

@@ -1,6 +1,7 @@
-r"""``hybrid demo coupled-heat | coupled-couette | crack | wave-transmission | solid-patch``: the coupled
-MD + SPH channel end to end, the full-MD crack of :mod:`hybrid.crack`, and the solid handshake's
-wave transmission and patch tests (:mod:`hybrid.handshake`).
+r"""``hybrid demo coupled-heat | coupled-couette | crack | coupled-crack | wave-transmission | solid-patch``:
+the coupled MD + SPH channel end to end, the full-MD crack of :mod:`hybrid.crack`, the coupled crack
+of :mod:`hybrid.coupled_crack` beside it, and the solid handshake's wave transmission and patch tests
+(:mod:`hybrid.handshake`).
 
 Each demo fits (or reuses from its cache) the MD edge force at the band's state point
 (:func:`coupling.walls.fit_boundary_force`) and runs the experiment of
