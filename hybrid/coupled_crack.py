@@ -40,7 +40,7 @@ inside a coupling zone (where the hats reach) has lost a bond since the start: t
 File layout ``hybrid-coupled-crack/1``::
 
     /              attrs: layout, provenance, params (JSON), summary (JSON: the --json keys and more)
-    /seed_<k>      t, strain, stress, tip_x, tip_y, work, dE, absorbed, delta_int; attrs eps_init, v_tip,
+    /seed_<k>      t, strain, stress, tip_x, tip_y, work, dE, absorbed, delta_int, sph_min_spacing; attrs eps_init, v_tip,
                    left_midplane, ledger_rel
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
     /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
@@ -170,6 +170,16 @@ def _grip_stress(band, lx: float) -> float:
     return float(0.5 * (f[sysm & top, 1].sum() - f[sysm & ~top, 1].sum()) / lx)
 
 
+def sph_min_spacing(band) -> float:
+    """Least distance between two SPH particles: the SPH lattice's order (``s`` at the start; a particle
+    pair far closer than ``s`` is the SPH breaking down, e.g. its tensile instability)."""
+    from scipy.spatial import cKDTree
+
+    x = band._views(band.y)[0]
+    d, _ = cKDTree(x).query(x, 2)
+    return float(d[:, 1].min())
+
+
 def _gap(band) -> float:
     x = band._views(band.y)[0]
     top = band.boundary & (band.Xs[:, 1] > 0.5 * band.lay.ly)
@@ -216,7 +226,7 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     gap0 = _gap(band)
     tip0 = crack_tip(band.x, strip, band=geo.track)[0]
     chunk = max(1, int(round(p.sample_time / Dt)))
-    rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed")}
+    rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "sph_min_spacing")}
     held, t_hold = False, None
     total = int(np.ceil(p.max_strain / (p.strain_rate * chunk * Dt)))
     with progress_bar(total, f"coupled crack seed {seed}", "sample", progress, leave=False) as bar:
@@ -227,7 +237,8 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
             tx, ty = crack_tip(band.x, strip, coord, band=geo.track)
             led = band.ledger()
             for k, val in (("t", band.t), ("strain", strain), ("stress", _grip_stress(band, lx)), ("tip_x", tx),
-                           ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"])):
+                           ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"]),
+                           ("sph_min_spacing", sph_min_spacing(band))):
                 rows[k].append(val)
             bar.update(1)
             lost = np.flatnonzero(watch & (coord < coord0))
@@ -260,6 +271,8 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     out["lay"] = band.lay
     out["atoms"] = n
     out["sph"] = band.sph.n
+    broken = np.flatnonzero(out["sph_min_spacing"] < 0.5 * bp.s)
+    out["sph_disorder_t"] = float(out["t"][broken[0]]) if broken.size else float("nan")
     return out
 
 
@@ -319,20 +332,23 @@ def load_full(path: str, p: CrackParams) -> dict:
             raise ValueError(f"full-md-file: {path} is not a hybrid demo crack result (layout hybrid-crack/1)")
         stored = json.loads(f.attrs["params"])
         ours = p.todict()
-        diff = [k for k in ours if k not in ("engine",) and stored.get(k) != ours[k]]
+        diff = [k for k in ours if k not in ("engine", "seeds") and stored.get(k) != ours[k]]
         if diff:
             k = diff[0]
             raise ValueError(f"full-md-file: {path} was run with {k.replace('_', '-')} = {stored.get(k)!r}, "
                              f"this run has {ours[k]!r}; give the same options or drop --full-md-file")
         summary = json.loads(f.attrs["summary"])
         runs = []
-        for k in range(stored["seeds"]):
+        if stored["seeds"] < p.seeds:
+            raise ValueError(f"full-md-file: {path} holds {stored['seeds']} seeds, this run asks for {p.seeds}")
+        for k in range(p.seeds):
             g = f[f"seed_{k}"]
             r = {name: g[name][()] for name in ("t", "strain", "stress", "tip_x", "tip_y")}
             r.update(tip0=float(g.attrs["tip0"]), eps_init=float(g.attrs["eps_init"]), v_tip=float(g.attrs["v_tip"]),
                      run_window=tuple(int(i) for i in g.attrs["run_window"]))
             runs.append(r)
-    return {"runs": runs, "summary": summary, "wall_s": summary.get("wall_s", float("nan"))}
+    # the stored wall time, the share of the seeds used (seeds of one run take about the same time)
+    return {"runs": runs, "summary": summary, "wall_s": summary.get("wall_s", float("nan")) * p.seeds / stored["seeds"]}
 
 
 def run_full(p: CrackParams, progress: bool, say) -> dict:
@@ -374,6 +390,8 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
     out["v_tip_over_cR_seeds"], out["v_tip_over_cR_full_seeds"] = vt, vt_f
     out["ledger_rel"] = float(max(r["ledger_rel"] for r in runs))
     out["left_midplane"] = [bool(r["left_midplane"]) for r in runs]
+    out["sph_disorder_t"] = [r["sph_disorder_t"] for r in runs]
+    out["tip_end_t"] = [float(r["t"][r["run_window"][1]]) if r["run_window"][1] > 0 else float("nan") for r in runs]
     out["c_R"] = c_R
     out["seeds"] = cp.crack.seeds
     out["seeds_full"] = len(full["runs"])
@@ -435,7 +453,8 @@ def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
         f.attrs["summary"] = json.dumps(res["summary"], default=float)
         for k, r in enumerate(res["runs"]):
             g = f.create_group(f"seed_{k}")
-            for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "delta_int"):
+            for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "delta_int",
+                         "sph_min_spacing"):
                 g.create_dataset(name, data=r[name])
             g.attrs.update({"eps_init": r["eps_init"], "v_tip": r["v_tip"], "tip0": r["tip0"],
                             "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"]})

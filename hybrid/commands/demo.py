@@ -211,6 +211,9 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
           f"{'within' if s['checks']['tip']['within'] else 'NOT within'} max(3 a, 5% of the run) + the seeds' spread")
     print(f"seeds: {s['seeds']} coupled, {s['seeds_full']} full; coupled crack left the mid-plane: "
           f"{', '.join('yes' if v else 'no' for v in s['left_midplane'])}; ledger |W - dE - A| / W <= {s['ledger_rel']:.2g}")
+    dis = ", ".join("never" if not np.isfinite(v) else f"t = {v:.0f}" for v in s["sph_disorder_t"])
+    end = ", ".join(f"{v:.0f}" for v in s["tip_end_t"])
+    print(f"SPH lattice disordered (two particles closer than s/2): {dis}; the crack's run ended at t = {end}")
     print(f"wrote {args.out}, {png}, {xyz}")
     return 0
 
