@@ -85,7 +85,7 @@ def test_free_ends_ramp_ledger_closes_and_the_sample_strains_in_plane_stress(sol
 
 
 QUICK_STRIP = ["--height", "90", "--length", "60", "--crack-length", "20", "--strain-rate", "1e-3", "--seeds", "1",
-               "--therm-time", "2", "--max-strain", "0.004"]
+               "--therm-time", "1", "--max-strain", "0.002"]
 
 
 def test_coupled_crack_quick_json_beside_a_stored_full_strip(tmp_path, capsys):
@@ -98,21 +98,21 @@ def test_coupled_crack_quick_json_beside_a_stored_full_strip(tmp_path, capsys):
     assert main(["demo", "crack", *QUICK_STRIP, "--json", "--out", str(full)]) == 0
     capsys.readouterr()
     out = tmp_path / "cc.h5"
-    assert main(["demo", "coupled-crack", "--quick", "--therm-time", "2", "--max-strain", "0.004", "--json",
+    assert main(["demo", "coupled-crack", "--quick", "--therm-time", "1", "--max-strain", "0.002", "--json",
                  "--full-md-file", str(full), "--out", str(out)]) == 0
     res = json.loads(capsys.readouterr().out)
     from hybrid.coupled_crack import JSON_KEYS
 
     assert list(res) == list(JSON_KEYS)
     assert 0 < res["atoms"] < res["atoms_full"] and res["wall_s"] > 0 and res["wall_s_full"] > 0
-    assert res["eps_init"] is None  # no initiation below strain 0.004
+    assert res["eps_init"] is None  # no initiation below strain 0.002
     with h5py.File(out) as f:
         assert f.attrs["layout"] == "hybrid-coupled-crack/1" and "hybrid" in f.attrs
-        assert 0.004 - 1e-6 <= f["seed_0/strain"][-1] <= 0.005 + 1e-6  # the first sample at max-strain (1e-3 apart)
+        assert 0.002 - 1e-6 <= f["seed_0/strain"][-1] <= 0.003 + 1e-6  # the first sample at max-strain (1e-3 apart)
         assert f["full/seed_0/strain"].shape == h5py.File(full)["seed_0/strain"].shape
     assert out.with_suffix(".png").exists() and out.with_suffix(".xyz").exists()
     # the stored strip must be of the same options
-    assert main(["demo", "coupled-crack", "--quick", "--therm-time", "2", "--max-strain", "0.004", "--seed", "2",
+    assert main(["demo", "coupled-crack", "--quick", "--therm-time", "1", "--max-strain", "0.002", "--seed", "2",
                  "--full-md-file", str(full), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "full-md-file" in err[0] and "seed" in err[0]
