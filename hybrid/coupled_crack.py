@@ -76,6 +76,7 @@ class CoupledCrackParams:
     overlap: int = 2
     substeps: int = 10
     damping: float = 1.0
+    artificial_stress: float = 0.0
 
     def __post_init__(self):
         if not (isinstance(self.spacing, (int, np.integer)) and 4 <= self.spacing <= 8):
@@ -86,6 +87,9 @@ class CoupledCrackParams:
             raise ValueError(f"dr: must be in (1, 3] SPH spacings, got {self.dr}")
         if not (isinstance(self.substeps, (int, np.integer)) and 1 <= self.substeps <= 40):
             raise ValueError(f"substeps: must be an integer in 1..40, got {self.substeps}")
+        if not (np.isfinite(self.artificial_stress) and 0 <= self.artificial_stress <= 1):
+            raise ValueError(f"artificial-stress: must be in [0, 1] (Monaghan's epsilon, typically 0.3), "
+                             f"got {self.artificial_stress}")
         if not np.isfinite(self.band) or self.band <= 0:
             raise ValueError(f"band: must be > 0 sigma, got {self.band}")
 
@@ -147,7 +151,7 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip) -> Geometry:
     columns = int(round(p.length / s))
     bp = BandParams(p.make_potential(), solid, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
-                    damping=cp.damping, seed=p.seed, free_x=True)
+                    damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
 

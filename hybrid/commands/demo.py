@@ -148,6 +148,9 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--overlap", type=int, default=d.overlap, help=f"overlap width in SPH spacings (default {d.overlap})")
     c.add_argument("--dr", type=float, default=d.dr, help=f"SPH weight-function range in SPH spacings (default {d.dr:g})")
     c.add_argument("--substeps", type=int, default=d.substeps, help=f"MD steps per SPH step (default {d.substeps})")
+    c.add_argument("--artificial-stress", type=float, default=d.artificial_stress,
+                   help=f"Monaghan's artificial stress of the SPH solid against its tensile instability "
+                        f"(default {d.artificial_stress:g}; typically 0.3)")
     c.add_argument("--full-md-file", default=None,
                    help="HDF5 of a hybrid demo crack run of the same options, reused instead of running the full strip")
     c.add_argument("--quick", action="store_true",
@@ -177,7 +180,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
                     hold_at=opts["hold_at"], hold_time=opts["hold_time"], max_strain=opts["max_strain"],
                     seeds=opts["seeds"], seed=opts["seed"], dt=opts["dt"], therm_time=opts["therm_time"])
     cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
-                            substeps=args.substeps)
+                            substeps=args.substeps, artificial_stress=args.artificial_stress)
     for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz")):
         check_output(path, name)
     if args.full_md_file is not None and not Path(args.full_md_file).is_file():
