@@ -44,6 +44,9 @@ File layout ``hybrid-coupled-crack/1``::
                    left_midplane, ledger_rel
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
     /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
+
+A run stopped because the crack left the band (exit 3) writes the seeds so far (the last one up to
+the stop) and ``summary`` ``{"stopped": message}``, without the full strip.
 """
 
 from __future__ import annotations
@@ -56,6 +59,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from hybrid.crack import ADVANCE, CrackParams, Strip
+from md.simulation import SimulationUnstable
 
 LAYOUT = "hybrid-coupled-crack/1"
 JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "v_tip_over_cR",
@@ -195,8 +199,7 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     """One coupled loading run (module docstring): its time series, figures and last frame."""
     from coupling.solid_band import SolidBand
     from hybrid.core.progress import progress_bar
-    from hybrid.crack import analyse, coordination, crack_tip
-    from md.simulation import SimulationUnstable
+    from hybrid.crack import coordination, crack_tip
     from md.state import maxwell_velocities
 
     p = cp.crack
@@ -248,7 +251,8 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
             lost = np.flatnonzero(watch & (coord < coord0))
             if lost.size:
                 x_lost = band.x[lost]
-                raise SimulationUnstable(
+                raise CrackLeftBand(
+                    _package(rows, tip0, band, strip),
                     f"sample {len(rows['t'])} (t = {band.t:.4g}, strain {strain:.4g}): the crack left the band "
                     f"(broken bonds in the handshake at x = {x_lost[0, 0] - strip.x_left:.1f}, "
                     f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
@@ -262,6 +266,13 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
                 band.v[:, 1] -= rate_free * (band.x[:, 1] - yc)
                 xs, vs = band._views(band.y)[:2]
                 vs[band.free, 1] -= rate_free * (xs[band.free, 1] - yc)
+    return _package(rows, tip0, band, strip)
+
+
+def _package(rows: dict, tip0: float, band, strip: Strip) -> dict:
+    """A seed's rows, figures (:func:`hybrid.crack.analyse`) and last frame."""
+    from hybrid.crack import analyse, coordination
+
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     out["delta_int"] = out["work"] - out["dE"] - out["absorbed"]
     out["tip0"] = tip0
@@ -273,11 +284,21 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     out.update(analyse(out, tip0, strip))
     out["strip"] = strip
     out["lay"] = band.lay
-    out["atoms"] = n
+    out["atoms"] = len(band.x)
     out["sph"] = band.sph.n
-    broken = np.flatnonzero(out["sph_min_spacing"] < 0.5 * bp.s)
+    broken = np.flatnonzero(out["sph_min_spacing"] < 0.5 * band.p.s)
     out["sph_disorder_t"] = float(out["t"][broken[0]]) if broken.size else float("nan")
     return out
+
+
+class CrackLeftBand(SimulationUnstable):
+    """The crack reached a coupling zone (exit 3); ``partial`` holds the seed's rows and last frame so far,
+    ``runs`` (set by :func:`run_coupled_crack`) the seeds finished before it and that one."""
+
+    def __init__(self, partial: dict, message: str):
+        super().__init__(message)
+        self.partial = partial
+        self.runs = [partial]
 
 
 def _mean_err(a) -> tuple[float, float]:
@@ -424,7 +445,11 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
     t0 = time.time()
     runs = []
     for k in range(cp.crack.seeds):
-        runs.append(run_seed(cp, geo, k, progress))
+        try:
+            runs.append(run_seed(cp, geo, k, progress))
+        except CrackLeftBand as exc:
+            exc.runs = runs + [exc.partial]
+            raise
         r = runs[-1]
         say(f"coupled seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
             f"{r['atoms']} atoms + {r['sph']} SPH particles, ledger {r['ledger_rel']:.2g}")
@@ -467,7 +492,7 @@ def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
             g.create_dataset("coordination", data=r["final_coord"])
             g.create_dataset("sph_x", data=r["sph_x"])
             g.create_dataset("sph_syy", data=r["sph_syy"])
-        for k, r in enumerate(res["full"]["runs"]):
+        for k, r in enumerate(res["full"]["runs"] if res.get("full") else []):
             g = f.create_group(f"full/seed_{k}")
             for name in ("t", "strain", "stress", "tip_x"):
                 g.create_dataset(name, data=r[name])

@@ -128,8 +128,14 @@ def test_coupled_crack_bad_input_is_one_line_exit_2(tmp_path, capsys, option, va
 
 def test_coupled_crack_that_leaves_the_band_stops_with_exit_3(tmp_path, capsys):
     """Pulled at 1e-2 at kT = 0 the strip breaks up and the damage reaches the handshake: exit 3, one line
-    naming the band and what to change."""
+    naming the band and what to change, and the run so far written."""
+    import h5py
+
+    out = tmp_path / "x.h5"
     assert main(["demo", "coupled-crack", "--quick", "--kT", "0", "--strain-rate", "1e-2", "--json",
-                 "--out", str(tmp_path / "x.h5")]) == 3
+                 "--out", str(out)]) == 3
     err = capsys.readouterr().err
     assert "the crack left the band" in err and "--band" in err
+    with h5py.File(out) as f:  # what ran is kept, up to the stop
+        assert "left the band" in json.loads(f.attrs["summary"])["stopped"]
+        assert f["seed_0/t"].size > 2 and "full" not in f

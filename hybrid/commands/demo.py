@@ -165,8 +165,8 @@ def _coupled_crack_parser(dsub) -> None:
 
 def coupled_crack_command(args: argparse.Namespace) -> int:
     from hybrid.commands import check_output
-    from hybrid.coupled_crack import (CoupledCrackParams, TOLERANCES, json_summary, plot, run_coupled_crack,
-                                      write, write_xyz)
+    from hybrid.coupled_crack import (CoupledCrackParams, CrackLeftBand, TOLERANCES, json_summary, plot,
+                                      run_coupled_crack, write, write_xyz)
     from hybrid.crack import CrackParams
     from hybrid.provenance import provenance
 
@@ -186,7 +186,11 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
     if args.full_md_file is not None and not Path(args.full_md_file).is_file():
         raise ValueError(f"full-md-file: no such file {args.full_md_file}")
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
-    res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say)
+    try:
+        res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say)
+    except CrackLeftBand as exc:  # what ran is kept: the seeds so far, the last up to the stop
+        write(args.out, {"runs": exc.runs, "full": None, "summary": {"stopped": str(exc)}}, cp, provenance())
+        raise
     png = args.png or str(Path(args.out).with_suffix(".png"))
     xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
     write(args.out, res, cp, provenance())
