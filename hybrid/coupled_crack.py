@@ -363,6 +363,7 @@ def load_full(path: str, p: CrackParams) -> dict:
             raise ValueError(f"full-md-file: {path} was run with {k.replace('_', '-')} = {stored.get(k)!r}, "
                              f"this run has {ours[k]!r}; give the same options or drop --full-md-file")
         summary = json.loads(f.attrs["summary"])
+        wall_s = float(f.attrs.get("wall_s", float("nan")))
         runs = []
         if stored["seeds"] < p.seeds:
             raise ValueError(f"full-md-file: {path} holds {stored['seeds']} seeds, this run asks for {p.seeds}")
@@ -373,7 +374,7 @@ def load_full(path: str, p: CrackParams) -> dict:
                      run_window=tuple(int(i) for i in g.attrs["run_window"]))
             runs.append(r)
     # the stored wall time, the share of the seeds used (seeds of one run take about the same time)
-    return {"runs": runs, "summary": summary, "wall_s": summary.get("wall_s", float("nan")) * p.seeds / stored["seeds"]}
+    return {"runs": runs, "summary": summary, "wall_s": wall_s * p.seeds / stored["seeds"]}
 
 
 def run_full(p: CrackParams, progress: bool, say) -> dict:

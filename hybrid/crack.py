@@ -51,7 +51,8 @@ noise restarting from a new seed (:func:`run_seed_lammps`).
 File layout ``hybrid-crack/1``::
 
     /             attrs: layout, provenance, params (JSON), summary (JSON of the JSON keys + more),
-                  resumed_from_step (the checkpoint's step this invocation went on from; 0: none)
+                  resumed_from_step (the checkpoint's step this invocation went on from; 0: none),
+                  wall_s (this invocation's wall time, a clock reading kept out of the summary)
     /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int;
                   attrs eps_init, v_tip, left_midplane, ledger_rel
     /quasistatic  strain, tip_x; attr eps_plus
@@ -803,7 +804,7 @@ def json_summary(res: dict) -> dict:
     return {k: res["summary"][k] for k in JSON_KEYS}
 
 
-def write(path: str, res: dict, p: CrackParams, prov: dict, resumed_from: int = 0) -> None:
+def write(path: str, res: dict, p: CrackParams, prov: dict, resumed_from: int = 0, wall_s: float | None = None) -> None:
     import h5py
 
     with h5py.File(path, "w") as f:
@@ -811,6 +812,8 @@ def write(path: str, res: dict, p: CrackParams, prov: dict, resumed_from: int = 
         for k, v in prov.items():
             f.attrs[k] = v
         f.attrs["resumed_from_step"] = resumed_from
+        if wall_s is not None:
+            f.attrs["wall_s"] = wall_s
         f.attrs["params"] = json.dumps(p.todict())
         f.attrs["summary"] = json.dumps(res["summary"], default=float)
         for k, r in enumerate(res["runs"]):

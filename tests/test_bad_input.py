@@ -72,6 +72,16 @@ def _signal_self(sig):
     raise AssertionError("the signal did not interrupt the command")
 
 
+@pytest.fixture
+def python_sigint():
+    """Python's own SIGINT handler (KeyboardInterrupt), as a shell starts the command with: in a cold,
+    full CI run the test process had another disposition by this test (seen twice, not traced), and the
+    command's answer to Ctrl-C is what is tested here, not the test runner's."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    yield
+    signal.signal(signal.SIGINT, previous)
+
+
 @pytest.mark.parametrize("sig, code, what", [(signal.SIGINT, 130, "interrupted"),
                                              (signal.SIGTERM, 143, "terminated (SIGTERM)")])
 @pytest.mark.parametrize("module, name, argv, kept", [
@@ -79,7 +89,8 @@ def _signal_self(sig):
     (hybrid.commands.run, "run_command", ["run", "case.toml"],
      "any snapshots written so far are kept in the output file; the same command continues from the last one"),
 ])
-def test_signals_stop_with_what_was_kept(sig, code, what, module, name, argv, kept, monkeypatch, capsys):
+def test_signals_stop_with_what_was_kept(sig, code, what, module, name, argv, kept, monkeypatch, capsys,
+                                        python_sigint):
     _stub(monkeypatch, module, name, lambda: _signal_self(sig))
     before = signal.getsignal(signal.SIGTERM)
     assert main(argv) == code

@@ -435,6 +435,12 @@ UNIFORM_SE_MAX = {"x-momentum flux": 0.01, "heat flux": 0.02, "normal accelerati
                   "temperature jump": 0.01}
 
 
+#: (buffer, dr) of the patch tests: the narrow band with the short range and the wide band with the
+#: long one.  The mixed corners (3.5, 2.5) and (2.0, 3.5) met the same bounds when the bounds were set
+#: (the comments at UNIFORM_SE_MAX and PATCH_SE_MAX) and left CI for its time budget (25-35 s each).
+BAND_CORNERS = [(2.0, 2.5), (3.5, 3.5)]
+
+
 @pytest.fixture(scope="module")
 def uniform_patch(edge):
     """The uniform patch runs, one per (buffer, dr), shared by the two tests below."""
@@ -447,7 +453,7 @@ def _uniform(edge, cache, buffer, dr):
     return cache[buffer, dr]
 
 
-@pytest.mark.parametrize("buffer, dr", [(2.0, 2.5), (3.5, 2.5), (2.0, 3.5), (3.5, 3.5)])
+@pytest.mark.parametrize("buffer, dr", BAND_CORNERS)
 def test_patch_coupled_uniform_state(edge, uniform_patch, buffer, dr):
     """Uniform rho = kT = 1 at rest, two band widths x two ranges: no mean tangential force
     on the fluid, no heat flux across the interface and no mean normal acceleration of the
@@ -460,7 +466,7 @@ def test_patch_coupled_uniform_state(edge, uniform_patch, buffer, dr):
         assert_resolved_zero(name, series, UNIFORM_SE_MAX[name])
 
 
-@pytest.mark.parametrize("buffer, dr", [(2.0, 2.5), (3.5, 2.5), (2.0, 3.5), (3.5, 3.5)])
+@pytest.mark.parametrize("buffer, dr", BAND_CORNERS)
 def test_patch_coupled_uniform_has_no_temperature_jump(edge, uniform_patch, buffer, dr):
     """Uniform state: the jump between the first SPH row's kT and the MD's in the last sigma
     below the interface, with its SE bounded (0.01, 20 blocks).
@@ -497,7 +503,7 @@ PATCH_SE_MAX = {("shear", "flux"): 0.005, ("gradient", "flux"): 0.0075,
                 ("shear", "jump"): 0.035, ("gradient", "jump"): 0.02}
 
 
-@pytest.mark.parametrize("buffer, dr", [(2.0, 2.5), (3.5, 2.5), (2.0, 3.5), (3.5, 3.5)])
+@pytest.mark.parametrize("buffer, dr", BAND_CORNERS)
 @pytest.mark.parametrize("case", ["shear", "gradient"])
 def test_patch_coupled_shear_and_gradient(edge, case, buffer, dr):
     """Uniform shear / linear temperature across the band, two band widths x two ranges:

@@ -43,7 +43,7 @@ def pick(rng_seed: int, lo: int, hi: int) -> int:
 
 
 #: Attributes that differ between two invocations whatever they compute.
-CLOCK = {"utc", "seconds", "resumed_from_step"}
+CLOCK = {"utc", "seconds", "resumed_from_step", "wall_s"}
 
 
 def assert_same_h5(a: Path, b: Path) -> None:

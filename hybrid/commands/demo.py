@@ -250,10 +250,10 @@ def crack_command(args: argparse.Namespace) -> int:
     with ckpt.guard():
         res = run_crack(p, args.quasistatic, progress=not args.json, say=say, resume=state,
                         at_boundary=saver(ckpt))
-    res["summary"]["wall_s"] = time.time() - t0  # read by coupled-crack --full-md-file
+    wall_s = time.time() - t0  # read by coupled-crack --full-md-file
     png = args.png or str(Path(args.out).with_suffix(".png"))
     xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
-    write(args.out, res, p, provenance(), 0 if state is None else ckpt.step)
+    write(args.out, res, p, provenance(), 0 if state is None else ckpt.step, wall_s)
     plot(res, png)
     write_xyz(xyz, res)
     ckpt.discard()
