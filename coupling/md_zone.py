@@ -160,7 +160,7 @@ def collide(v, m, hit, outer_diffuse, kT_outer, u_outer, draws, drawn, book):
 
 @njit(cache=True, inline="always")
 def _half_kick(v, f, minv, dt, fb, fo, book):
-    """Half a velocity-Verlet kick :math:`v \mathrel{+}= (dt/2) F/m`, booking the band edge's and the
+    r"""Half a velocity-Verlet kick :math:`v \mathrel{+}= (dt/2) F/m`, booking the band edge's and the
     outer wall's y impulses ``(dt/2) fb`` and ``(dt/2) fo``."""
     n, dim = v.shape
     for i in range(n):

@@ -58,6 +58,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
+from hybrid.core.checks import in_range, integer_in, positive
 from hybrid.crack import ADVANCE, CrackParams, Strip
 from md.simulation import SimulationUnstable
 
@@ -83,19 +84,12 @@ class CoupledCrackParams:
     artificial_stress: float = 0.0
 
     def __post_init__(self):
-        if not (isinstance(self.spacing, (int, np.integer)) and 4 <= self.spacing <= 8):
-            raise ValueError(f"spacing: must be an integer in 4..8 lattice constants, got {self.spacing}")
-        if not (isinstance(self.overlap, (int, np.integer)) and 2 <= self.overlap <= 16):
-            raise ValueError(f"overlap: must be an integer in 2..16 SPH spacings, got {self.overlap}")
-        if not (np.isfinite(self.dr) and 1.0 < self.dr <= 3.0):
-            raise ValueError(f"dr: must be in (1, 3] SPH spacings, got {self.dr}")
-        if not (isinstance(self.substeps, (int, np.integer)) and 1 <= self.substeps <= 40):
-            raise ValueError(f"substeps: must be an integer in 1..40, got {self.substeps}")
-        if not (np.isfinite(self.artificial_stress) and 0 <= self.artificial_stress <= 1):
-            raise ValueError(f"artificial-stress: must be in [0, 1] (Monaghan's epsilon, typically 0.3), "
-                             f"got {self.artificial_stress}")
-        if not np.isfinite(self.band) or self.band <= 0:
-            raise ValueError(f"band: must be > 0 sigma, got {self.band}")
+        integer_in("spacing", self.spacing, 4, 8, " lattice constants")
+        integer_in("overlap", self.overlap, 2, 16, " SPH spacings")
+        in_range("dr", self.dr, 1.0, 3.0, low_open=True, note=" SPH spacings")
+        integer_in("substeps", self.substeps, 1, 40)
+        in_range("artificial-stress", self.artificial_stress, 0.0, 1.0, note=" (Monaghan's epsilon, typically 0.3)")
+        positive("band", self.band, " sigma")
 
     @property
     def ghost_rows(self) -> int:

@@ -64,11 +64,11 @@ def in_range(name: str, value, low, high, *, low_open: bool = False, note: str =
     require(name, ok, f"in {'(' if low_open else '['}{_number(low)}, {_number(high)}]{note}", value)
 
 
-def integer_in(name: str, value, low, high=None) -> None:
-    """An integer >= ``low`` (and <= ``high``, if given)."""
+def integer_in(name: str, value, low, high=None, note: str = "") -> None:
+    """An integer >= ``low`` (and <= ``high``, if given); ``note`` follows the range (units, why)."""
     ok = integer(value) and value >= low and (high is None or value <= high)
     allowed = f"an integer >= {low}" if high is None else f"an integer in [{low}, {high}]"
-    require(name, ok, allowed, value)
+    require(name, ok, allowed + note, value)
 
 
 def one_of(name: str, value, choices) -> None:
