@@ -66,6 +66,7 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
+from hybrid.core.checks import at_least, in_range, positive
 from hybrid.lammps.parallel import RootOnly, bcast, collective, world
 
 POTENTIALS = ("holian-lj", "lj")
@@ -106,13 +107,9 @@ class CrackParams:
             raise ValueError(f"engine: must be native or lammps, got {self.engine!r}")
         for name in ("strain_rate", "dt", "damping", "sample_time", "height", "length", "crack_length",
                      "hold_time", "max_strain", "qs_step"):
-            v = getattr(self, name)
-            if not (np.isfinite(v) and v > 0):
-                raise ValueError(f"{name.replace('_', '-')}: must be > 0, got {v}")
-        if not (np.isfinite(self.kT) and 0 <= self.kT <= 0.3):
-            raise ValueError(f"kT: must be in [0, 0.3] (the crystal melts near 0.4), got {self.kT}")
-        if self.therm_time < 0:
-            raise ValueError(f"therm-time: must be >= 0, got {self.therm_time}")
+            positive(name.replace("_", "-"), getattr(self, name))
+        in_range("kT", self.kT, 0, 0.3, note=" (the crystal melts near 0.4)")
+        at_least("therm-time", self.therm_time, 0)
         if not self.crack_length < self.length - 2 * ADVANCE - 4:
             raise ValueError(f"crack-length: must be < length - {2 * ADVANCE + 4:g} = "
                              f"{self.length - 2 * ADVANCE - 4:g}, got {self.crack_length}")
