@@ -14,9 +14,6 @@ import itertools
 import math
 import os
 import signal
-import subprocess
-import sys
-import threading
 from pathlib import Path
 
 import h5py
@@ -24,6 +21,7 @@ import numba
 import numpy as np
 import pytest
 from bitwise import assert_bitwise
+from sigterm import terminate_when_running
 
 from coupling.channel import ChannelParams
 from coupling.experiments import CouetteDemo, HeatDemo, run_couette, run_heat
@@ -32,7 +30,6 @@ from hybrid.cli import main
 from hybrid.commands.demo import edge_force_cache, store_edge_force
 from hybrid.core.checkpoint import Checkpoint, RunInterrupted
 
-ROOT = Path(__file__).resolve().parents[1]
 #: The tiny channel of ``hybrid demo ... --quick`` with the options of :data:`CLI`.
 CHANNEL = ChannelParams(nx=8, md_height=11.0, sph_rows=8, buffer=2.5)
 CLI = ["--quick", "--blocks", "4", "--block-time", "1", "--nx", "8", "--md-height", "11",
@@ -133,28 +130,8 @@ def test_cli_sigterm_exit_143_then_same_command_continues(edge, heat_reference, 
     out = tmp_path / "heat.h5"
     threads = ["--threads", str(numba.get_num_threads())]
     args = ["demo", "coupled-heat", *CLI, "--cache", str(edge[1]), "--out", str(out)]
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.Popen([sys.executable, "-m", "hybrid.cli", *threads, *args], cwd=tmp_path, env=env,
-                            stderr=subprocess.PIPE, text=True)
-    lines, running = [], threading.Event()
-
-    def read():
-        for line in proc.stderr:
-            lines.append(line)
-            if "coupled heat" in line:  # the bar: the run is stepping, inside the signal guard
-                running.set()
-        running.set()
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    assert running.wait(300), "the run did not start"
-    proc.send_signal(signal.SIGTERM)
-    assert proc.wait(300) == 143, "".join(lines)
-    reader.join(10)
-    last = lines[-1].strip()
-    assert last.startswith("hybrid: terminated (SIGTERM); step ") and "(--restart starts over)" in last
-    step = int(last.split("step ")[1].split()[0])
-    slot = Path(last.split("in the checkpoint ")[1].split(";")[0])
+    # the bar: the run is stepping, inside the signal guard
+    step, slot = terminate_when_running([*threads, *args], tmp_path, "coupled heat")
     assert 1 <= step <= HEAT_STEPS and slot.is_file() and slot.name.startswith("heat.h5.ckpt.")
     assert not out.exists()
 

@@ -11,15 +11,13 @@ import importlib.util
 import itertools
 import os
 import signal
-import subprocess
-import sys
-import threading
 from pathlib import Path
 
 import h5py
 import numpy as np
 import pytest
 from bitwise import assert_bitwise as assert_same
+from sigterm import terminate_when_running
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -197,27 +195,8 @@ def test_lyapunov_md_subprocess_sigterm_exit_143_then_same_command_continues(tmp
             "--offset", "auto", "--scan-steps", "160"]
     assert main([*args, "--quiet", "--out", str(tmp_path / "a.h5")]) == 0
     out = tmp_path / "b.h5"
-    env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(ROOT), os.environ.get("PYTHONPATH", "")]))
-    proc = subprocess.Popen([sys.executable, "-m", "hybrid.cli", *args, "--out", str(out)], cwd=tmp_path,
-                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    lines, running = [], threading.Event()
-
-    def read():
-        for line in proc.stderr:
-            lines.append(line)
-            if "offset 1e-13" in line:  # the first run's bar: the scan is stepping, inside the guard
-                running.set()
-        running.set()
-
-    reader = threading.Thread(target=read, daemon=True)
-    reader.start()
-    assert running.wait(300), "the run did not start"
-    proc.send_signal(signal.SIGTERM)
-    assert proc.wait(300) == 143, "".join(lines)
-    reader.join(10)
-    last = lines[-1].strip()
-    assert last.startswith("hybrid: terminated (SIGTERM); step ") and "(--restart starts over)" in last, lines
-    slot = Path(last.split("in the checkpoint ")[1].split(";")[0])
+    # the first run's bar: the scan is stepping, inside the guard
+    _, slot = terminate_when_running([*args, "--out", str(out)], tmp_path, "offset 1e-13")
     assert slot.is_file() and slot.name.startswith("b.h5.ckpt.") and not out.exists()
 
     assert main([*args, "--quiet", "--out", str(out), "--seed", "2"]) == 2
