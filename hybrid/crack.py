@@ -258,7 +258,7 @@ def loading_simulation(p: CrackParams, strip: Strip, st, speed: float, bath_seed
 #: Steps of one thermalisation call (a boundary where the run offers its state).
 THERM_SEGMENT = 1000
 
-ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat")
+ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat", "delta_int")
 
 
 class SeedRun:
@@ -285,7 +285,7 @@ class SeedRun:
         self.bath_seed = int(rng.integers(2 ** 31))
         self.chunk = max(1, int(round(p.sample_time / p.dt)))
         self.rows = {k: [] for k in ROWS}
-        self.book = np.zeros(2)  # work, heat of finished phases
+        self.book = np.zeros(3)  # work, heat, integrator error of finished phases
         self.held, self.t_hold, self.t = False, None, 0.0
         self.phase = "therm"
         self.sim = self._therm_sim() if self.n_therm > 0 else None
@@ -344,17 +344,19 @@ class SeedRun:
         for k, val in (("t", self.t), ("strain", strain),
                        ("stress", 0.5 * (-f[strip.top, 1].sum() + f[strip.bottom, 1].sum()) / p.length),
                        ("tip_x", tx), ("tip_y", ty), ("U", tr.U[-1]), ("K", tr.K[-1]),
-                       ("work", self.book[0] + sim.work), ("heat", self.book[1] + sim.heat)):
+                       ("work", self.book[0] + sim.work), ("heat", self.book[1] + sim.heat),
+                       ("delta_int", self.book[2] + tr.delta_int[-1])):
             self.rows[k].append(val)
         through = tx > strip.x_right - 2 * ADVANCE
         if through or strain >= p.max_strain or (self.held and self.t - self.t_hold >= p.hold_time):
             self.phase = "done"
         elif p.hold_at is not None and not self.held and strain >= p.hold_at:
-            self.book += (sim.work, sim.heat)
             self.held, self.t_hold = True, self.t
             free = ~self.grips
             st.v[free, 1] -= p.strain_rate * (st.x[free, 1] - self.yc)  # the ramp stops with the grips
             self.sim = self._load_sim(0.0)
+            # the stop's change of K (grips and ramp profile) is work of the loading device
+            self.book += (sim.work + st.kinetic_energy() - tr.K[-1], sim.heat, tr.delta_int[-1])
 
     # state ---------------------------------------------------------------------------------
     def get_state(self) -> dict:
@@ -399,13 +401,19 @@ class SeedRun:
         return self.result()
 
     def result(self) -> dict:
-        out = {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}
-        out["delta_int"] = out["work"] - (out["K"] - self.k0) - (out["U"] - self.u0) - out["heat"]
+        out = _with_residual({k: np.asarray(v, dtype=float) for k, v in self.rows.items()}, self.u0, self.k0)
         out["tip0"] = self.tip0
         out["final_x"] = self.st.x.copy()
         out["final_coord"] = coordination(self.st.x, self.strip.side)
         out.update(analyse(out, self.tip0, self.strip))
         return out
+
+
+def _with_residual(rows: dict, u0: float, k0: float) -> dict:
+    r"""``rows`` with the ledger's residual :math:`W - \Delta K - \Delta U - Q - \delta_{int}` added
+    (round-off: every other term is exact bookkeeping, :mod:`md.loading`)."""
+    rows["residual"] = rows["work"] - (rows["K"] - k0) - (rows["U"] - u0) - rows["heat"] - rows["delta_int"]
+    return rows
 
 
 def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False, resume: dict | None = None,
@@ -533,24 +541,30 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
             vv[strip.bottom] = (0.0, -vg)
             _set_velocities(lmp, vv)
             lammps_loading(lmp, hook, strip)
-            hook.work = hook.heat = 0.0  # the ledger starts with the loading (run_seed)
+            hook.work = hook.heat = hook.force_work = 0.0  # the ledger starts with the loading (run_seed)
             u0, k0 = total_energy(lmp)
+            b0 = hook.totals()[3]
+            books = (0.0, 0.0, 0.0, b0)
             rows = {k: [] for k in ROWS}
             tip0 = crack_tip(x, strip)[0] if w.root else None
             t, held, t_hold = 0.0, False, None
         else:
             x = st.x
             lammps_loading(lmp, hook, strip)
-            gap0, yc, vg, tip0, t, u0, k0 = (float(resume[k]) for k in ("gap0", "yc", "vg", "tip0", "t", "u0", "k0"))
+            gap0, yc, vg, tip0, t, u0, k0, b0 = (float(resume[k]) for k in
+                                                 ("gap0", "yc", "vg", "tip0", "t", "u0", "k0", "b0"))
             held = bool(resume["held"])
             t_hold = float(resume["t_hold"]) if held else None
             # the books so far, on rank 0 alone (hook.totals sums the ranks)
-            hook.work, hook.heat = (rows["work"][-1], rows["heat"][-1]) if w.root and rows["t"] else (0.0, 0.0)
+            books = tuple(float(b) for b in resume["books"])
+            if w.root:
+                hook.work, hook.heat, hook.force_work = books[:3]
         chunk = max(1, int(round(p.sample_time / p.dt)))
 
         def capture():
             out = {"x": x, "v": v_now, "gap0": gap0, "yc": yc, "vg": vg, "tip0": tip0, "t": t, "u0": u0,
-                   "k0": k0, "held": held, "rows": {k: np.asarray(v, dtype=float) for k, v in rows.items()}}
+                   "k0": k0, "b0": b0, "books": np.array(books), "held": held,
+                   "rows": {k: np.asarray(v, dtype=float) for k, v in rows.items()}}
             return {**out, "t_hold": t_hold} if held else out
 
         bar = progress_bar(int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time))), f"crack seed {seed}",
@@ -565,9 +579,11 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
             coord = coordination(x, strip.side) if w.root else None
             tx, ty = bcast(crack_tip(x, strip, coord) if w.root else None)
             u, k = total_energy(lmp)
-            work, heat = hook.totals()
+            books = hook.totals()
+            work, heat, force_work, offset = books
             for key, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
-                             ("tip_x", tx), ("tip_y", ty), ("U", u), ("K", k), ("work", work), ("heat", heat)):
+                             ("tip_x", tx), ("tip_y", ty), ("U", u), ("K", k), ("work", work), ("heat", heat),
+                             ("delta_int", -((u - u0) + force_work + (offset - b0)))):  # md.loading
                 rows[key].append(val)
             bar.update(1)
             if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):
@@ -575,9 +591,14 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
             if p.hold_at is not None and not held and strain >= p.hold_at:
                 held, t_hold = True, t
                 vv = _gather(lmp, "v", 2)
+                k_run = 0.5 * hook.m * float(np.sum(vv * vv))
                 vv[free, 1] -= p.strain_rate * (x[free, 1] - yc)  # the ramp stops with the grips
                 vv[grips] = 0.0
                 _set_velocities(lmp, vv)
+                dk = 0.5 * hook.m * float(np.sum(vv * vv)) - k_run  # work of the loading device (run_seed)
+                books = (books[0] + dk, *books[1:])
+                if w.root:
+                    hook.work += dk
             if offer is not None:  # every rank gathers; rank 0 decides, and a stop ends all ranks here
                 v_now = _gather(lmp, "v", 2)
                 stop = None
@@ -596,8 +617,7 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
         lmp.close()
     if not w.root:
         return None
-    out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    out["delta_int"] = out["work"] - (out["K"] - k0) - (out["U"] - u0) - out["heat"]
+    out = _with_residual({k: np.asarray(v, dtype=float) for k, v in rows.items()}, u0, k0)
     out["tip0"] = tip0
     out["final_x"] = x
     out["final_coord"] = coord
@@ -613,7 +633,9 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
 
     The run of the crack: from initiation (tip ``ADVANCE`` beyond ``tip0``) to the first
     sample after which the tip gains less than 1 sigma in ``stall`` samples (arrest,
-    deflection out of the tracked band or the right end).  Speed: least-squares slope of
+    deflection out of the tracked band or the right end).  Ledger: ``ledger_rel``, the
+    largest residual over the largest work (and ``integrator_rel``, the same of
+    ``delta_int``, where the rows book it apart from a ``residual``).  Speed: least-squares slope of
     tip x against t over it.  Left the mid-plane: the tip farther than 2 a from it while
     running (until 2 ADVANCE short of where it stops); ``kinked_at_stop``: the same
     over the whole run, stop included.
@@ -624,7 +646,11 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
            "tip_y_dev": float("nan"), "run_window": (0, 0)}
     out["v_tip_series"] = np.gradient(tip, t) if len(t) > 1 else np.zeros_like(t)
     w = np.abs(run["work"]).max() if len(t) else 0.0
-    out["ledger_rel"] = float(np.abs(run["delta_int"]).max() / w) if w > 0 else 0.0
+    rel = lambda row: float(np.abs(row).max() / w) if w > 0 else 0.0
+    if "residual" in run:  # the integrator's error booked as its own row (md.loading)
+        out["ledger_rel"], out["integrator_rel"] = rel(run["residual"]), rel(run["delta_int"])
+    else:  # rows whose delta_int is what is left of W - dE - Q (hybrid.coupled_crack)
+        out["ledger_rel"] = rel(run["delta_int"])
     if not beyond.size:
         return out
     i0 = int(beyond[0])

@@ -8,7 +8,7 @@ r"""Mechanical loading and heat baths on groups of atoms: grips and a Langevin t
 
   .. math::  \dot W = -\sum_{i\in\mathrm{grips}} \mathbf F_i\cdot\mathbf v_i ,
 
-  booked by the trapezoid rule over each step (:func:`grip_power`).
+  booked by the trapezoid rule over each step (:func:`force_powers`).
 * :class:`Langevin`: after each velocity-Verlet step, the velocities of the chosen
   atoms are updated exactly by the Ornstein-Uhlenbeck part of Langevin's equation
   :math:`\dot{\mathbf v} = -\mathbf v/\tau + \sqrt{2kT/(m\tau)}\,\boldsymbol\xi(t)` over the
@@ -19,12 +19,32 @@ r"""Mechanical loading and heat baths on groups of atoms: grips and a Langevin t
   with standard normal :math:`\mathbf g` drawn from the thermostat's own
   ``numpy.random.Generator`` (seeded) and passed into the compiled loop as an array
   (never numba's global generator).  The kinetic energy this removes is booked as
-  heat :math:`Q` (:func:`langevin_step`), so the energy ledger reads
+  heat :math:`Q` (:func:`langevin_step`).
 
-  .. math::  W = \Delta K + \Delta U + Q + \delta_{\mathrm{int}},
+The energy ledger :math:`W = \Delta K + \Delta U + Q + \delta_{\mathrm{int}}` separates what
+is exact bookkeeping of the discrete scheme from the integrator's own error.  A step
+:math:`h` kicks the free atoms with :math:`\mathbf F^n`, drifts every atom by
+:math:`h\mathbf v^{n+1/2}` (the grips by :math:`h\mathbf v_g` exactly), kicks with
+:math:`\mathbf F^{n+1}`, then applies the bath.  Exactly, in the algebra of the kicks,
 
-  where :math:`\delta_{\mathrm{int}}` is the integrator's own error (velocity Verlet:
-  bounded, :math:`O(h^2)`).
+.. math::
+    K^{n+1} - K^n = \tfrac h2\sum_{\mathrm{free}}(\mathbf F^n + \mathbf F^{n+1})\cdot\mathbf v^{n+1/2}
+    + B^{n+1} - B^n - q_n,\qquad B = \tfrac{h^2}{8}\sum_{\mathrm{free}} |\mathbf F|^2/m,
+
+and the grips' trapezoid work :math:`W_n = -\tfrac h2\sum_{\mathrm{grips}}(\mathbf F^n +
+\mathbf F^{n+1})\cdot\mathbf v_g` is the pair forces' work on the grips' actual displacement.
+With :math:`D = \sum_n \tfrac h2\sum_{\mathrm{all}}(\mathbf F^n + \mathbf F^{n+1})\cdot\mathbf
+v^{n+1/2}`, the pair forces' work along the path the scheme took, the ledger closes with
+
+.. math::  \delta_{\mathrm{int}} = -(\Delta U + D + \Delta B):
+
+the change of U that the forces' trapezoid work along the discrete path misses
+(:math:`O(h^3)` per step, :math:`O(h^2)` over a run) and the change of the kinetic offset B
+(bounded, :math:`O(h^2)`), both the integrator's.  Everything else is exact, so
+:math:`W - \Delta K - \Delta U - Q - \delta_{\mathrm{int}}` is round-off: it checks that the
+kicks, the grips and the bath do what the ledger books.  :func:`force_powers` gives the
+grips' power, the pair forces' power on all atoms and :math:`\sum|\mathbf F|^2/m` at each
+force evaluation; :func:`power` the forces' power after the opening kick.
 
 Groups are index arrays (or boolean masks) into the state's atoms; grips and thermostat
 groups must not overlap.
@@ -106,15 +126,38 @@ class Langevin:
 
 
 @njit(cache=True)
-def grip_power(f, v, gripped):
-    """Zero the forces on gripped atoms (in place); return their power ``-sum F . v`` before that."""
+def force_powers(f, v, minv, gripped):
+    """At a force evaluation, with ``v`` the half-step velocities: ``(P, Fv, G)``, then the
+    forces on gripped atoms zeroed (in place).
+
+    ``P = -sum_grips F.v`` (the grips' power), ``Fv = sum_all F.v`` (the pair forces' power on
+    every atom, grips included) and ``G = sum_free |F|^2 / m`` (module docstring).
+    """
     n, dim = f.shape
     p = 0.0
+    fv = 0.0
+    g = 0.0
     for i in range(n):
+        for a in range(dim):
+            fv += f[i, a] * v[i, a]
         if gripped[i]:
             for a in range(dim):
                 p -= f[i, a] * v[i, a]
                 f[i, a] = 0.0
+        else:
+            for a in range(dim):
+                g += f[i, a] * f[i, a] * minv[i]
+    return p, fv, g
+
+
+@njit(cache=True)
+def power(f, v):
+    """``sum F . v`` over all atoms."""
+    n, dim = f.shape
+    p = 0.0
+    for i in range(n):
+        for a in range(dim):
+            p += f[i, a] * v[i, a]
     return p
 
 

@@ -41,7 +41,7 @@ from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_l
 
 from .forces import pair_forces, pair_forces_parts
 from .integrators import kick, kick_drift, reduce_kick_drift
-from .loading import Langevin, cut_pairs, first_outside, grip_power, langevin_step
+from .loading import Langevin, cut_pairs, first_outside, force_powers, langevin_step, power
 from .potentials import PairPotential
 from .state import MDState
 
@@ -61,7 +61,7 @@ class SimulationUnstable(RuntimeError):
 @njit(cache=True)
 def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
                 nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
-                gripped, slot, noise, bath, ledger, out_work, out_heat, side):
+                gripped, slot, noise, bath, ledger, out_ledger, side):
     """Advance ``x, v`` (in place) by ``nsteps``; return ``(status, steps_done, rebuilds, atom)``.
 
     Samples go to ``out_u[s]``, ``out_k[s]`` (potential and kinetic energy) and
@@ -71,8 +71,9 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
     Loading (:mod:`md.loading`): ``gripped`` (n,) marks grip atoms (forces zeroed,
     velocity kept); ``slot`` (n,) is each thermostatted atom's row in ``noise[step]``
     (nsteps, n_bath, dim), -1 for the others; ``bath = (c1, kT)``.  ``ledger``
-    ``= (work, heat, grip power)`` is carried in place; its running work and heat
-    are sampled into ``out_work``, ``out_heat``.  ``atom`` is the atom (caller's
+    ``= (work, heat, grip power, force work D, ...)`` is carried in place (its first four
+    entries; :mod:`md.loading`); ``out_ledger[s]`` gets the running work, heat, D and the
+    kinetic offset B at each sample.  ``atom`` is the atom (caller's
     index) that left a bounded box, else -1.  ``side`` (n,) labels the faces of a
     seed crack (:func:`md.loading.cut_pairs`), or has length 0 for none.
 
@@ -101,7 +102,7 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
     status, steps, rebuilds, atom = _advance(
         kind, params, r_cut, isokinetic, xs, vs, ms, k_target, lengths, periodic, skin, dt, nsteps,
         sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin, gs, ss, noise, bath, ledger,
-        out_work, out_heat, cs)
+        out_ledger, cs)
     for k in range(n):
         x[order[k]] = xs[k]
         v[order[k]] = vs[k]
@@ -111,13 +112,14 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
 @njit(cache=True)
 def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
              nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
-             gripped, slot, noise, bath, ledger, out_work, out_heat, side):
+             gripped, slot, noise, bath, ledger, out_ledger, side):
     """The segment loop of :func:`run_segment` on arrays already in cell order."""
     n, dim = x.shape
     minv = 1.0 / m
     rc2 = r_cut * r_cut
     grips = gripped.any()
     thermo = noise.shape[1] > 0
+    loading = grips or thermo  # the ledger is booked (md.loading)
     bounded = not periodic.all()
     cracked = side.shape[0] > 0
     ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_cut + skin)
@@ -130,13 +132,15 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
     u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
-    if grips:
-        ledger[2] = grip_power(f, v, gripped)
+    g = 0.0
+    if loading:
+        ledger[2], _, g = force_powers(f, v, minv, gripped)
     half_skin2 = 0.25 * skin * skin
     step_max2 = 0.04 * rc2
     rebuilds = 0
     # opening half kick and first drift; every later drift is fused with the kick before it
     move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref, nt)
+    fv_open = power(f, v) - ledger[2] if loading else 0.0  # F^n . v^(n+1/2), grips' pair forces in
     for step in range(nsteps):
         if not np.isfinite(move2):
             return NOT_FINITE, step, rebuilds, -1
@@ -171,14 +175,17 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                 return NOT_FINITE, step, rebuilds, -1
             if u > u_max:
                 return EXPLOSION, step, rebuilds, -1
-        if grips:  # trapezoid rule for the grips' work over this step
-            p = grip_power(f, v, gripped)
+        if loading:  # trapezoid rule for the grips' work and the forces' work D over this step
+            p, fv, g = force_powers(f, v, minv, gripped)
             ledger[0] += 0.5 * dt * (ledger[2] + p)
             ledger[2] = p
+            ledger[3] += 0.5 * dt * (fv_open + fv)
         if not (sample or last or thermo):
             # closing half kick of this step + opening half kick of the next, with the
             # same forces: one kick of dt (exact for both kicks, see md.integrators)
             move2, far2 = kick_drift(isokinetic, v, f, m, minv, dt, k_target, x, dt, x_ref, nt)
+            if loading:
+                fv_open = power(f, v) - ledger[2]
             continue
         kick(isokinetic, v, f, m, minv, 0.5 * dt, k_target, nt)
         if thermo:
@@ -196,22 +203,29 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
             out_u[s] = u
             out_k[s] = k
             out_w[s] = w
-            out_work[s] = ledger[0]
-            out_heat[s] = ledger[1]
+            out_ledger[s, 0] = ledger[0]
+            out_ledger[s, 1] = ledger[1]
+            out_ledger[s, 2] = ledger[3]
+            out_ledger[s, 3] = 0.125 * dt * dt * g
         if not last:
             move2, far2 = kick_drift(isokinetic, v, f, m, minv, 0.5 * dt, k_target, x, dt, x_ref,
                                      nt)
+            if loading:
+                fv_open = power(f, v) - ledger[2]
     return OK, nsteps, rebuilds, -1
 
 
 @dataclass
 class Trajectory:
-    """Time series sampled during a run (reduced units).
+    r"""Time series sampled during a run (reduced units).
 
     ``U``, ``K``: potential and kinetic energy; ``W`` (ns, dim, dim): configurational
-    virial :math:`\\sum_{pairs} F_a d_b`; ``Kin`` (ns, dim, dim): :math:`\\sum m v_a v_b`;
+    virial :math:`\sum_{pairs} F_a d_b`; ``Kin`` (ns, dim, dim): :math:`\sum m v_a v_b`;
     ``work``, ``heat``: work done by the grips and heat taken by the thermostat since
-    the :class:`Simulation` was made (zero without loading; see :mod:`md.loading`).
+    the :class:`Simulation` was made; ``delta_int``: the integrator's own error of the
+    energy ledger :math:`W = \Delta K + \Delta U + Q + \delta_{int}` since then, measured
+    from the forces' work along the discrete path (:mod:`md.loading`).  All three are zero
+    without grips or a thermostat (then the energy drift is the integrator's error itself).
     """
 
     t: np.ndarray
@@ -223,12 +237,12 @@ class Trajectory:
     volume: float
     work: np.ndarray | None = None
     heat: np.ndarray | None = None
+    delta_int: np.ndarray | None = None
 
     def __post_init__(self):
-        if self.work is None:
-            self.work = np.zeros_like(self.U)
-        if self.heat is None:
-            self.heat = np.zeros_like(self.U)
+        for name in ("work", "heat", "delta_int"):
+            if getattr(self, name) is None:
+                setattr(self, name, np.zeros_like(self.U))
 
     @property
     def dim(self) -> int:
@@ -268,7 +282,7 @@ class Trajectory:
         p0 = parts[0]
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts])
         return Trajectory(cat("t"), cat("U"), cat("K"), cat("W"), cat("Kin"), p0.n, p0.volume,
-                          cat("work"), cat("heat"))
+                          cat("work"), cat("heat"), cat("delta_int"))
 
 
 #: With ``threads`` left to its default, a thread gets at least this many atoms: below,
@@ -337,7 +351,11 @@ class Simulation:
         self._setup_loading(list(grips), thermostat)
         self.k_target = state.kinetic_energy()
         self.rebuilds = 0
-        u0 = self.compute()[0]
+        u0, f0, _ = self.compute()
+        f0[self.gripped] = 0.0
+        # the ledger's start: U and the kinetic offset B = (dt^2/8) sum_free |F|^2/m (md.loading)
+        self.ledger[4] = u0
+        self.ledger[5] = 0.125 * integrator.dt ** 2 * float(np.sum(f0 * f0 / state.m[:, None]))
         self.u_max = 100.0 * (abs(u0) / state.n + state.kT() + 1.0) * state.n
 
     def _check_inside(self, x, where: str) -> None:
@@ -373,7 +391,7 @@ class Simulation:
                 raise ValueError("thermostat atoms: must not overlap the grips")
             self.slot[self.bath_atoms] = np.arange(self.bath_atoms.size)
         st.v[self.gripped] = self.v_grip[self.gripped]
-        self.ledger = np.zeros(3)  # work, heat, last grip power
+        self.ledger = np.zeros(6)  # work, heat, last grip power, force work D; U and B at the start
 
     def get_state(self) -> dict:
         """The run's complete dynamic state, for an exact resume between two :meth:`run` calls.
@@ -417,6 +435,12 @@ class Simulation:
     def heat(self) -> float:
         """Heat taken out by the thermostat since the simulation was made."""
         return float(self.ledger[1])
+
+    def _delta_int(self, u, force_work, offset) -> np.ndarray:
+        """The integrator's error ``-(U - U_0 + D + B - B_0)`` of the ledger (md.loading)."""
+        if not (self.gripped.any() or self.bath_atoms.size):
+            return np.zeros_like(u)
+        return -((u - self.ledger[4]) + force_work + (offset - self.ledger[5]))
 
     def _buffers(self):
         n, dim = self.state.x.shape
@@ -470,7 +494,7 @@ class Simulation:
             chunk = self._chunk(min(segment - st.step % segment, nsteps - done), sample_every)
             x, v = st.x.copy(), st.v.copy()
             ns = chunk // sample_every
-            u, k, work, heat = np.zeros(ns), np.zeros(ns), np.zeros(ns), np.zeros(ns)
+            u, k, books = np.zeros(ns), np.zeros(ns), np.zeros((ns, 4))
             w, kin = np.zeros((ns, st.dim, st.dim)), np.zeros((ns, st.dim, st.dim))
             noise = (self.thermostat.rng.standard_normal((chunk, self.bath_atoms.size, st.dim))
                      if self.thermostat is not None else np.zeros((chunk, 0, st.dim)))
@@ -481,7 +505,7 @@ class Simulation:
                 self.integrator.isokinetic, x, v, st.m, self.k_target, st.box.lengths,
                 st.box.periodic, self.skin, dt, chunk, sample_every, self.u_max,
                 *self._buffers(), u, k, w, kin, self.gripped, self.slot, noise, bath, ledger,
-                work, heat, self.side)
+                books, self.side)
             if status != OK:
                 if bar is not None:
                     bar.close()
@@ -502,7 +526,8 @@ class Simulation:
             st.x, st.v = st.box.wrap(x), v
             st.step += chunk
             st.t = st.step * dt
-            parts.append(Trajectory(ts, u, k, w, kin, st.n, st.box.volume, work, heat))
+            parts.append(Trajectory(ts, u, k, w, kin, st.n, st.box.volume, books[:, 0], books[:, 1],
+                                    self._delta_int(u, books[:, 2], books[:, 3])))
             done += chunk
             if bar is not None:
                 bar.update(chunk)

@@ -1,5 +1,6 @@
 """``hybrid demo crack`` (hybrid.crack) on a tiny strip: bad input, the seed-crack exclusion,
-the tip tracker on a constructed crack, the energy ledger, initiation against Griffith."""
+the tip tracker on a constructed crack, the energy ledger (residual and integrator row),
+initiation against Griffith."""
 
 import json
 
@@ -72,22 +73,22 @@ def tiny_strip():
     return p, build_strip(p, material(p)["a"])
 
 
-def _ledger(p, s):
-    r = run_seed(p, s, 0)
-    return r, np.abs(r["delta_int"]).max() / np.abs(r["work"]).max()
-
-
-def test_ledger_closes_with_integrator_error_of_order_dt2(tiny_strip):
-    """W = dK + dU + Q + delta: with the bath on, delta/W is small; at kT = 0 (deterministic)
-    delta scales as dt^2 (halving dt divides it by about 4)."""
+def test_ledger_closes_to_round_off_with_the_integrator_error_booked_apart(tiny_strip):
+    """W = dK + dU + Q + delta_int, with delta_int measured on its own from the forces' work
+    along the discrete path and the kinetic offset (md.loading): what is left is round-off
+    (below 1e-6 of W; it was Verlet's 1e-4 before that row), with the bath on and at kT = 0;
+    at kT = 0 (deterministic) delta_int falls as dt^2 (halving dt divides it by about 4)."""
     p, s = tiny_strip
     kw = dict(TINY, strain_rate=1e-3, max_strain=0.02)
-    r, rel = _ledger(CrackParams(**kw, dt=0.005), s)
+    r = run_seed(CrackParams(**kw, dt=0.005), s, 0)
     assert r["heat"][-1] != 0 and r["work"][-1] > 0
-    assert rel < 2e-4
-    rel1 = _ledger(CrackParams(**kw, kT=0.0, dt=0.004), s)[1]
-    rel2 = _ledger(CrackParams(**kw, kT=0.0, dt=0.002), s)[1]
-    assert 2.5 < rel1 / rel2 < 6.0
+    assert r["ledger_rel"] < 1e-6 < r["integrator_rel"]
+    rel = []
+    for dt in (0.004, 0.002):
+        r = run_seed(CrackParams(**kw, kT=0.0, dt=dt), s, 0)
+        assert r["ledger_rel"] < 1e-6
+        rel.append(r["integrator_rel"])
+    assert 2.5 < rel[0] / rel[1] < 6.0
 
 
 def test_initiation_above_griffith_and_json(tmp_path, capsys):
@@ -127,6 +128,7 @@ def test_hold_at_stops_the_grips(tiny_strip, engine):
     assert np.allclose(r["strain"][held], r["strain"][held][0], atol=1e-9)
     assert abs(r["strain"][held][0] - 0.02) <= 1e-3 + 1e-9
     assert np.nanmax(r["tip_x"]) < r["tip0"] + ADVANCE
+    assert r["ledger_rel"] < 1e-6  # the stop's change of K booked as work; LAMMPS's steps as the native ones
 
 
 def test_lammps_seed_crack_exclusion_matches_native():

@@ -111,7 +111,8 @@ def test_nve_interior_between_fixed_grips_conserves_energy_to_verlet_order():
 
 
 def ledger_residual(dt, t_end=2.0):
-    """Largest |W - (Delta K + Delta U + Q)| over a pulled, interior-thermostatted strip, and W."""
+    """Largest |W - (Delta K + Delta U + Q)| over a pulled, interior-thermostatted strip, the
+    largest |that - delta_int| (the integrator's row, md.loading), and W."""
     st, grips, inner = gripped_strip(rate=0.01, kT=0.001)
     bath = Langevin(0.001, 1.0, inner, seed=3)
     sim = Simulation(st, HolianLJ(), VelocityVerlet(dt), grips=grips, thermostat=bath)
@@ -119,15 +120,18 @@ def ledger_residual(dt, t_end=2.0):
     tr = sim.run(int(round(t_end / dt)), sample_every=10)
     resid = tr.work - (tr.K + tr.U - e0 + tr.heat)
     assert tr.heat[-1] != 0.0 and sim.work == tr.work[-1]
-    return np.abs(resid).max(), tr.work[-1]
+    return np.abs(resid).max(), np.abs(resid - tr.delta_int).max(), tr.work[-1]
 
 
 def test_grip_work_closes_the_energy_ledger():
-    r1, w1 = ledger_residual(0.001)
-    r2, w2 = ledger_residual(0.0005)
+    """W - dK - dU - Q is Verlet's O(dt^2) error, and the integrator row (the forces' work along
+    the discrete path against dU, and the kinetic offset) books it to round-off."""
+    r1, left1, w1 = ledger_residual(0.001)
+    r2, left2, w2 = ledger_residual(0.0005)
     assert w2 > 1.0  # the grips did real work (elastic energy of about 2 % strain)
     assert r2 < 1e-6 * w2
     assert r1 / r2 == pytest.approx(4.0, rel=0.25)  # what is left is Verlet's O(dt^2) error
+    assert max(left1 / w1, left2 / w2) < 1e-11
 
 
 def test_loading_bad_input_names_the_parameter():

@@ -129,25 +129,35 @@ class StepHook:
 
 @njit(cache=True)
 def grip_bath_step(tag, v, f, fext, grip, bath, dim, half, m, c1, kT, pool, drawn):
-    """One step of :class:`GripBathHook` on this rank's atoms; returns ``(grip power, heat)``.
+    """One step of :class:`GripBathHook` on this rank's atoms; returns ``(P, Q, Fv, G, R)``.
 
-    The grips' power :math:`-\\sum\\mathbf F\\cdot\\mathbf v` before ``fix setforce``
-    zeroes their forces; then the bath atoms' end-of-step velocities get the native OU
-    update (:func:`md.loading.langevin_step`) with the next rows of ``pool`` (standard
-    normals; ``drawn[0]`` counts the rows used), applied through ``v`` (module docstring).
+    Before anything changes: the grips' power ``P = -sum_grips F.v`` (before ``fix setforce``
+    zeroes their forces), the forces' power on every atom ``Fv = sum F.v`` and
+    ``G = sum_free |F|^2/m`` (:func:`md.loading.force_powers`; ``F`` the step's force
+    ``f + fext``).  Then the bath atoms' end-of-step velocities get the native OU update
+    (:func:`md.loading.langevin_step`) with the next rows of ``pool`` (standard normals;
+    ``drawn[0]`` counts the rows used), applied through ``v`` (module docstring): its heat
+    ``Q`` and ``R = sum_bath F . (v' - v)``, the forces' power on the change it makes.
     """
     n = tag.shape[0]
     p = 0.0
+    fv = 0.0
+    g = 0.0
     nb = 0
     for i in range(n):
         t = tag[i]
+        for a in range(dim):
+            fv += (f[i, a] + fext[i, a]) * v[i, a]
         if grip[t]:
             for a in range(dim):
                 p -= f[i, a] * v[i, a]
+        else:
+            for a in range(dim):
+                g += (f[i, a] + fext[i, a]) ** 2 / m
         if bath[t]:
             nb += 1
     if kT <= 0.0 or nb == 0:
-        return p, 0.0
+        return p, 0.0, fv, g, 0.0
     idx = np.empty(nb, np.int64)
     ve = np.empty((nb, dim))
     k = 0
@@ -161,22 +171,33 @@ def grip_bath_step(tag, v, f, fext, grip, bath, dim, half, m, c1, kT, pool, draw
     start = drawn[0]
     drawn[0] += nb
     q = langevin_step(ve, np.full(nb, m), np.arange(nb), pool[start:start + nb], c1, kT)
+    r = 0.0
     for k in range(nb):
+        i = idx[k]
         for a in range(dim):
-            v[idx[k], a] += ve[k, a] - ve0[k, a]
-    return p, q
+            dv = ve[k, a] - ve0[k, a]
+            v[i, a] += dv
+            r += (f[i, a] + fext[i, a]) * dv
+    return p, q, fv, g, r
 
 
 class GripBathHook(StepHook):
-    r"""Grips' work and a Langevin bath, booked as :class:`md.simulation.Simulation` books them.
+    r"""Grips' work, a Langevin bath and the integrator's error, booked as :class:`md.simulation.Simulation` books them.
 
     Grips (atoms with ``grip[id]``): their pair forces are zeroed afterwards by ``fix
     setforce`` (defined after this fix); their power :math:`-\sum\mathbf F_i\cdot\mathbf v_i`
-    before that is booked by the trapezoid rule over each step (:func:`md.loading.grip_power`).
-    Bath (atoms with ``bath[id]``): the OU update at the end of each step
-    (:func:`md.loading.langevin_step`, the native kernel) with normals from a pool of this
-    rank's own generator, its heat booked (:func:`grip_bath_step`).  ``work``, ``heat``: this
-    rank's share (sum them over the ranks: :meth:`totals`).
+    before that is booked by the trapezoid rule over each step.  Bath (atoms with
+    ``bath[id]``): the OU update at the end of each step (:func:`md.loading.langevin_step`,
+    the native kernel) with normals from a pool of this rank's own generator, its heat
+    booked (:func:`grip_bath_step`).  ``force_work``: the forces' work D along the discrete
+    path (:mod:`md.loading`): at the callback of step n+1, ``v`` is
+    :math:`\mathbf v^{n+1/2}` and ``f`` is :math:`\mathbf F^{n+1}`, so the step adds
+    :math:`\tfrac h2(\mathbf F^n\cdot\mathbf v^{n+1/2} + \mathbf F^{n+1}\cdot\mathbf v^{n+1/2})`;
+    the next step's first term is :math:`\mathbf F^{n+1}\cdot\mathbf v^{n+3/2} = Fv + R + hG`
+    (the bath's change, then LAMMPS's closing and opening half kicks with the same forces),
+    and in a run's setup (``v`` the full-step :math:`\mathbf v^n`) :math:`Fv + \tfrac h2 G`.
+    ``offset``: the kinetic offset :math:`B = \tfrac{h^2}{8}G` at the last force evaluation.
+    All are this rank's share (sum them over the ranks: :meth:`totals`).
     """
 
     def __init__(self, lmp, dim, grip: np.ndarray, bath: np.ndarray, kT: float, damping: float,
@@ -187,27 +208,37 @@ class GripBathHook(StepHook):
         self.rng = rng
         self.work = 0.0
         self.heat = 0.0
+        self.force_work = 0.0
+        self.offset = 0.0
         self.power = 0.0
+        self.fv_open = 0.0  # F^n . v^(n+1/2) of the step under way
         self.pool = np.empty((0, dim))
         self.drawn = np.zeros(1, np.int64)
         super().__init__(lmp, dim, fix_id="gripbath")
         self.c1 = float(np.exp(-self.dt / damping))
 
     def setup(self, tag, x, v, f, fext) -> None:
-        self.power = grip_bath_step(tag, v, f, fext, self.grip, self.bath, self.dim, 0.0, self.m, 0.0, 0.0,
-                                    self.pool, self.drawn)[0]
+        p, _, fv, g, _ = grip_bath_step(tag, v, f, fext, self.grip, self.bath, self.dim, 0.0, self.m, 0.0, 0.0,
+                                        self.pool, self.drawn)
+        self.power = p
+        self.fv_open = fv + 0.5 * self.dt * g
+        self.offset = 0.125 * self.dt ** 2 * g
 
     def step(self, step, tag, x, v, f, fext) -> None:
         if len(self.pool) - self.drawn[0] < len(tag):
             self.pool = self.rng.standard_normal((max(8 * len(tag), 4096), self.dim))
             self.drawn[0] = 0
-        p, q = grip_bath_step(tag, v, f, fext, self.grip, self.bath, self.dim, 0.5 * self.dt / self.m, self.m,
-                              self.c1, self.kT, self.pool, self.drawn)
-        self.work += 0.5 * self.dt * (self.power + p)
+        h = self.dt
+        p, q, fv, g, r = grip_bath_step(tag, v, f, fext, self.grip, self.bath, self.dim, 0.5 * h / self.m, self.m,
+                                        self.c1, self.kT, self.pool, self.drawn)
+        self.work += 0.5 * h * (self.power + p)
         self.power = p
         self.heat += q
+        self.force_work += 0.5 * h * (self.fv_open + fv)
+        self.fv_open = fv + r + h * g
+        self.offset = 0.125 * h * h * g
 
-    def totals(self) -> tuple[float, float]:
-        """Work and heat summed over the ranks."""
-        w, q = allreduce_sum(np.array([self.work, self.heat]))
-        return float(w), float(q)
+    def totals(self) -> tuple[float, float, float, float]:
+        """Work, heat, force work D and kinetic offset B, summed over the ranks."""
+        w, q, d, b = allreduce_sum(np.array([self.work, self.heat, self.force_work, self.offset]))
+        return float(w), float(q), float(d), float(b)
