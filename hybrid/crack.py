@@ -26,12 +26,19 @@ a void ahead of the tip joins it only once linked).
 
 Ledger (from the start of loading): grip work :math:`W = \Delta K + \Delta U + Q +
 \delta_{int}`, with Q the heat taken by the bath and :math:`\delta_{int}` the
-integrator's error, booked as the residual and reported beside W
-(:mod:`md.loading`; it shrinks as dt^2).
+integrator's own error, measured on its own as the change of U that the forces'
+trapezoid work along the discrete path misses plus the change of the kinetic offset
+:math:`\tfrac{h^2}{8}\sum|F|^2/m` (:mod:`md.loading`; it shrinks as dt^2).  The rest is
+exact bookkeeping, so the residual :math:`W - \Delta K - \Delta U - Q - \delta_{int}` is
+round-off.  At ``hold_at`` the change of K that stopping the grips and the ramp profile
+makes is booked as work of the loading device.
 
-Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` with gamma and C11 of
-:mod:`hybrid.solid` at kT = 0 (lattice sums, relaxed slab): the finite-kT values differ by
-a few per cent at kT = 0.01.  Initiation strain: the grip strain when the tip is 5 sigma
+Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` (:func:`griffith`): with ``solid``
+(a ``hybrid solid props --kT`` file) the run's-kT isothermal C11 and gamma (the surface
+excess energy at kT), and the run's-kT c_R for the crack speed; without it the kT = 0
+ones of :mod:`hybrid.solid` (lattice sums, relaxed slab), which the demo computes in a
+second (the finite-kT ones take minutes; at kT = 0.01 they move eps_G by +1%).  The
+strip is built with the kT = 0 lattice constant in either case.  Initiation strain: the grip strain when the tip is 5 sigma
 beyond the seed tip.  Lattice trapping eps_+ (``quasistatic``): kT = 0, L-BFGS relaxation
 of the free atoms with the grips displaced affinely (scipy conjugate gradients to
 |F| < 1e-6 per component), strain raised in steps ``qs_step``: the first strain at
@@ -53,8 +60,8 @@ File layout ``hybrid-crack/1``::
     /             attrs: layout, provenance, params (JSON), summary (JSON of the JSON keys + more),
                   resumed_from_step (the checkpoint's step this invocation went on from; 0: none),
                   wall_s (this invocation's wall time, a clock reading kept out of the summary)
-    /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int;
-                  attrs eps_init, v_tip, left_midplane, ledger_rel
+    /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int, residual;
+                  attrs eps_init, v_tip, left_midplane, ledger_rel (residual), integrator_rel
     /quasistatic  strain, tip_x; attr eps_plus
     /final_<k>    x (n, 2), coordination (n,) of the last frame
 """
@@ -62,7 +69,9 @@ File layout ``hybrid-crack/1``::
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -99,6 +108,7 @@ class CrackParams:
     bath: float = 3.0
     engine: str = "native"
     qs_step: float = 0.001
+    solid: str | None = None
 
     def __post_init__(self):
         if self.potential not in POTENTIALS:
@@ -124,11 +134,29 @@ class CrackParams:
             raise ValueError(f"hold-at: must be in (0, max-strain = {self.max_strain:g}], got {self.hold_at}")
         if self.sample_time < self.dt:
             raise ValueError(f"sample-time: must be >= dt = {self.dt:g}, got {self.sample_time}")
+        if self.solid is not None:
+            self.solid_result()
 
     def make_potential(self):
         from md.potentials import make_potential
 
         return make_potential(self.potential)
+
+    def solid_result(self) -> dict:
+        """The ``hybrid-solid/1`` result of ``solid``, checked to be this run's potential and kT."""
+        from hybrid.solid import read
+
+        if not Path(self.solid).is_file():
+            raise ValueError(f"solid: {self.solid} does not exist (write it with 'hybrid solid props "
+                             f"--potential {self.potential} --kT {self.kT:g} --out FILE.h5')")
+        try:
+            res = read(self.solid)["result"]
+        except ValueError as exc:
+            raise ValueError(f"solid: {exc}") from None
+        if res["potential"] != self.potential or not math.isclose(res["kT"], self.kT, rel_tol=1e-9, abs_tol=1e-12):
+            raise ValueError(f"solid: {self.solid} holds {res['potential']} at kT = {res['kT']:g}, the run is "
+                             f"{self.potential} at kT = {self.kT:g}")
+        return res
 
     def todict(self) -> dict:
         return asdict(self)
@@ -219,6 +247,26 @@ def material(p: CrackParams) -> dict:
     from hybrid.solid import SolidParams, compute_props
 
     return compute_props(SolidParams(potential=p.potential, kT=0.0, height=p.height))
+
+
+def griffith(p: CrackParams, cold: dict) -> dict:
+    """The Griffith strain (module docstring) and the c_R that speeds are reported in, with their source.
+
+    ``cold``: :func:`material`'s kT = 0 data, used without ``p.solid``; with it, the file's
+    (:meth:`CrackParams.solid_result`).  The error of eps_G propagates those of C11 and gamma.
+    """
+    if p.solid is None:
+        return {"eps_G": float(cold["eps_G"]), "eps_G_err": 0.0, "C11": float(cold["C11"]),
+                "gamma": float(cold["gamma"]), "c_R": float(cold["c_R"]),
+                "source": "kT = 0 C11 and gamma (lattice sums; --solid FILE gives the run's kT)"}
+    from hybrid.solid import griffith_strain
+
+    res = p.solid_result()
+    eps = griffith_strain(res["gamma"], res["C11"], p.height)
+    rel = 0.5 * math.hypot(res.get("gamma_err", 0.0) / res["gamma"], res["C11_err"] / res["C11"])
+    return {"eps_G": eps, "eps_G_err": eps * rel, "C11": float(res["C11"]), "gamma": float(res["gamma"]),
+            "c_R": float(res["c_R"]),
+            "source": f"kT = {p.kT:g} isothermal C11 and gamma, c_R of {Path(p.solid).name}"}
 
 
 # ---------------------------------------------------------------------------------- dynamic run
@@ -769,6 +817,7 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
     runs (``engine = lammps``) only statistically (:func:`run_seed_lammps`).
     """
     mat = material(p)
+    grif = griffith(p, mat)
     strip = build_strip(p, mat["a"])
     say(f"strip: {len(strip.x)} atoms, a = {mat['a']:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
     resume = resume or {}
@@ -792,8 +841,9 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
             runs.append(run.run(progress, hook))
             finals[str(k)] = run.get_state()
         r = runs[-1]
-        say(f"seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
-            f"tip left the mid-plane: {'yes' if r['left_midplane'] else 'no'}, ledger {r['ledger_rel']:.2g}")
+        say(f"seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / grif['c_R']:.3g}, "
+            f"tip left the mid-plane: {'yes' if r['left_midplane'] else 'no'}, ledger residual {r['ledger_rel']:.2g}, "
+            f"integrator {r['integrator_rel']:.2g}")
     qs = None
     if quasistatic_bound:
         hook = None
@@ -803,11 +853,13 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
         qs = quasistatic(p, strip, 0.8 * mat["eps_G"], p.max_strain, resume.get("quasistatic"), hook)
         say(f"quasistatic (kT = 0): eps_+ = {qs['eps_plus']:.4g}")
     eps = np.array([r["eps_init"] for r in runs])
-    vt = np.array([r["v_tip"] for r in runs]) / mat["c_R"]
+    vt = np.array([r["v_tip"] for r in runs]) / grif["c_R"]
     err = lambda a: float(np.std(a[np.isfinite(a)], ddof=1) / np.sqrt(np.isfinite(a).sum())) \
         if np.isfinite(a).sum() > 1 else float("nan")
     mean = lambda a: float(np.nanmean(a)) if np.isfinite(a).any() else float("nan")
-    summary = {"eps_init": mean(eps), "eps_init_err": err(eps), "eps_griffith": float(mat["eps_G"]),
+    summary = {"eps_init": mean(eps), "eps_init_err": err(eps), "eps_griffith": grif["eps_G"],
+               "eps_griffith_err": grif["eps_G_err"], "eps_griffith_source": grif["source"],
+               "eps_griffith_kT0": float(mat["eps_G"]),
                "eps_plus": float(qs["eps_plus"]) if qs else None,
                "eps_plus_lower": float(qs["eps_plus_lower"]) if qs else None,
                "v_tip_over_cR": mean(vt), "v_tip_over_cR_err": err(vt), "engine": p.engine,
@@ -818,7 +870,8 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
                "kinked_at_stop": [r.get("kinked_at_stop", False) for r in runs],
                "stop_x": [r.get("arrest_x", float("nan")) for r in runs],
                "ledger_rel": float(np.max([r["ledger_rel"] for r in runs])),
-               "c_R": float(mat["c_R"]), "C11": float(mat["C11"]), "gamma": float(mat["gamma"]),
+               "integrator_rel": float(np.max([r["integrator_rel"] for r in runs])),
+               "c_R": grif["c_R"], "C11": grif["C11"], "gamma": grif["gamma"],
                "a": float(mat["a"]), "n_atoms": len(strip.x)}
     return {"runs": runs, "quasistatic": qs, "strip": strip, "material": mat, "summary": summary}
 
@@ -841,13 +894,15 @@ def write(path: str, res: dict, p: CrackParams, prov: dict, resumed_from: int = 
         f.attrs["summary"] = json.dumps(res["summary"], default=float)
         for k, r in enumerate(res["runs"]):
             g = f.create_group(f"seed_{k}")
-            for name in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat", "delta_int"):
+            for name in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat", "delta_int",
+                         "residual"):
                 g.create_dataset(name, data=r[name])
             g.create_dataset("v_tip", data=r["v_tip_series"])
             g.attrs.update({"eps_init": r["eps_init"], "v_tip": r["v_tip"], "tip0": r["tip0"],
                             "run_window": r["run_window"], "tip_y_dev": r["tip_y_dev"],
                             "kinked_at_stop": r.get("kinked_at_stop", False),
-                            "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"]})
+                            "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"],
+                            "integrator_rel": r["integrator_rel"]})
             g = f.create_group(f"final_{k}")
             g.create_dataset("x", data=r["final_x"])
             g.create_dataset("coordination", data=r["final_coord"])

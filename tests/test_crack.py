@@ -23,11 +23,20 @@ A = 2 ** (1 / 6)  # kT = 0 lattice constant of holian-lj (hybrid solid props)
     (["--potential", "posch"], "potential"),
     (["--potential", "nosuch"], "potential"),
     (["--seeds", "0"], "seeds"),
+    (["--solid", "/nonexistent.h5"], "solid"),
 ])
 def test_bad_input_one_line_exit_2(args, name, capsys):
     assert main(["demo", "crack", *args]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].startswith(f"hybrid: error: {name}:")
+
+
+def test_solid_file_of_another_kT_is_refused(solid_kT001, capsys):
+    path, _ = solid_kT001
+    assert main(["demo", "crack", *map(str, ("--height", 20, "--length", 60, "--crack-length", 20)),
+                 "--kT", "0.02", "--solid", str(path)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == [f"hybrid: error: solid: {path} holds holian-lj at kT = 0.01, the run is holian-lj at kT = 0.02"]
 
 
 def test_seed_crack_cuts_only_pairs_across_it():
@@ -91,24 +100,45 @@ def test_ledger_closes_to_round_off_with_the_integrator_error_booked_apart(tiny_
     assert 2.5 < rel[0] / rel[1] < 6.0
 
 
-def test_initiation_above_griffith_and_json(tmp_path, capsys):
+@pytest.fixture(scope="module")
+def solid_kT001(tmp_path_factory):
+    """A ``hybrid solid props --kT 0.01`` file (short runs) and its result."""
+    from hybrid.provenance import provenance
+    from hybrid.solid import SolidParams, compute_props, write
+
+    sp = SolidParams(potential="holian-lj", kT=0.01, n=100, steps=2000, equil=500)
+    res = compute_props(sp)
+    path = tmp_path_factory.mktemp("solid") / "hr01.h5"
+    write(path, res, sp, provenance())
+    return path, res
+
+
+def test_initiation_above_griffith_and_json(tmp_path, capsys, solid_kT001):
     """Griffith is a lower bound: the tiny strip breaks above eps_G, below 2 eps_G; the
-    kT = 0 trapping bound eps_+ lies above eps_G too.  JSON keys, HDF5 layout, extxyz."""
+    kT = 0 trapping bound eps_+ lies above eps_G too.  eps_G and c_R from the --solid file's
+    kT = 0.01 constants, not the kT = 0 ones.  JSON keys, HDF5 layout, extxyz."""
+    from hybrid.solid import griffith_strain
+
     out = tmp_path / "c.h5"
+    path, sol = solid_kT001
     rc = main(["demo", "crack", "--height", "20", "--length", "60", "--crack-length", "20",
                "--seeds", "2", "--strain-rate", "1e-3", "--quasistatic", "--qs-step", "0.005",
-               "--json", "--out", str(out)])
+               "--solid", str(path), "--json", "--out", str(out)])
     assert rc == 0
     res = json.loads(capsys.readouterr().out)
     assert set(res) == {"eps_init", "eps_init_err", "eps_griffith", "eps_plus", "v_tip_over_cR",
                         "v_tip_over_cR_err", "engine", "seeds"}
     assert res["engine"] == "native" and res["seeds"] == 2
+    assert res["eps_griffith"] == pytest.approx(griffith_strain(sol["gamma"], sol["C11"], 20.0), rel=1e-12)
+    assert abs(res["eps_griffith"] / material(CrackParams(**TINY))["eps_G"] - 1) > 1e-3  # not the kT = 0 one
     assert res["eps_griffith"] < res["eps_init"] < 2 * res["eps_griffith"]
     assert res["eps_griffith"] < res["eps_plus"]
     assert 0 < res["v_tip_over_cR"] < 1
     with h5py.File(out) as f:
         assert f.attrs["layout"] == "hybrid-crack/1" and "git_revision" in f.attrs
         assert f["seed_1/tip_x"].shape == f["seed_1/strain"].shape
+        summary = json.loads(f.attrs["summary"])
+        assert summary["c_R"] == sol["c_R"] and "kT = 0.01" in summary["eps_griffith_source"]
     frames = ase.io.read(str(out.with_suffix(".xyz")), index=":")
     assert len(frames) == 2 and "coordination" in frames[0].arrays
     assert out.with_suffix(".png").stat().st_size > 0

@@ -122,6 +122,9 @@ def _crack_parser(dsub) -> None:
                    help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
     c.add_argument("--qs-step", type=float, default=d.qs_step,
                    help=f"strain step of --quasistatic (default {d.qs_step:g})")
+    c.add_argument("--solid", default=None, metavar="FILE.h5",
+                   help="the crystal at --kT ('hybrid solid props --kT ... --out FILE.h5'): eps_G and c_R from its "
+                        "constants (default: the kT = 0 ones)")
     c.add_argument("--json", action="store_true", help="print one JSON object only")
     c.add_argument("--out", default="crack.h5", help="HDF5 output (default crack.h5)")
     c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
@@ -239,7 +242,7 @@ def crack_command(args: argparse.Namespace) -> int:
                     crack_length=args.crack_length, kT=args.kT, strain_rate=args.strain_rate,
                     hold_at=args.hold_at, hold_time=args.hold_time, max_strain=args.max_strain,
                     seeds=args.seeds, seed=args.seed, dt=args.dt, therm_time=args.therm_time,
-                    engine=checked_engine(args.engine), qs_step=args.qs_step)
+                    engine=checked_engine(args.engine), qs_step=args.qs_step, solid=args.solid)
     if not Path(args.out).resolve().parent.is_dir():
         raise ValueError(f"out: directory of {args.out} does not exist")
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
@@ -264,7 +267,8 @@ def crack_command(args: argparse.Namespace) -> int:
     f = lambda v: "n/a" if v is None or not np.isfinite(v) else f"{v:.4g}"
     print(f"eps_init per seed: {', '.join(f(e) for e in s['eps_init_seeds'])}")
     print(f"eps_init = {f(s['eps_init'])} +/- {f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}); "
-          f"eps_G = {f(s['eps_griffith'])} (kT = 0 gamma and C11); eps_+ = {f(s['eps_plus'])}")
+          f"eps_G = {f(s['eps_griffith'])} +/- {f(s['eps_griffith_err'])} ({s['eps_griffith_source']}); "
+          f"eps_+ = {f(s['eps_plus'])}")
     print(f"  Griffith is a lower bound: eps_G <= eps_init in every seed: "
           f"{'yes' if all(e >= s['eps_griffith'] for e in s['eps_init_seeds']) else 'NO'}")
     if s["eps_plus"] is not None:
@@ -277,7 +281,8 @@ def crack_command(args: argparse.Namespace) -> int:
     print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
           f"kinked where it stopped: {', '.join('yes' if v else 'no' for v in s['kinked_at_stop'])} "
           f"(at x = {', '.join(f'{v:.0f}' for v in s['stop_x'])} of L = {p.length:g})")
-    print(f"ledger: |W - dK - dU - Q| / W <= {s['ledger_rel']:.2g} (the integrator's error, O(dt^2))")
+    print(f"ledger: |W - dK - dU - Q - delta_int| / W <= {s['ledger_rel']:.2g} (round-off); the integrator's "
+          f"own error |delta_int| / W <= {s['integrator_rel']:.2g} (O(dt^2))")
     print(f"{s['n_atoms']} atoms, wall {time.time() - t0:.0f} s; wrote {args.out}, {png}, {xyz}")
     return 0
 
