@@ -113,6 +113,23 @@ def solid_kT001(tmp_path_factory):
     return path, res
 
 
+def test_lammps_integrator_row_is_the_native_one(tiny_strip, monkeypatch):
+    """--engine lammps books the ledger inside LAMMPS's steps: with the exact (lepton) pair
+    style its integrator row at kT = 0 is the native one (the same dynamics, an independent
+    integration), its residual round-off.  (The runs' ``pair_style table`` adds its own
+    interpolation error to that row, about 2e-4 of W, whatever dt.)"""
+    import hybrid.lammps.md
+    from hybrid.crack import run_seed_lammps
+
+    p0, s = tiny_strip
+    p = CrackParams(**TINY, strain_rate=1e-3, max_strain=0.005, kT=0.0, dt=0.004)
+    nat = run_seed(p, s, 0)
+    monkeypatch.setattr(hybrid.lammps.md, "RUN_STYLE", "exact")
+    lam = run_seed_lammps(p, s, 0)
+    assert lam["ledger_rel"] < 1e-6
+    assert lam["integrator_rel"] == pytest.approx(nat["integrator_rel"], rel=1e-3)
+
+
 def test_initiation_above_griffith_and_json(tmp_path, capsys, solid_kT001):
     """Griffith is a lower bound: the tiny strip breaks above eps_G, below 2 eps_G; the
     kT = 0 trapping bound eps_+ lies above eps_G too.  eps_G and c_R from the --solid file's

@@ -98,8 +98,8 @@ def test_crack_at_two_ranks_matches_native(tmp_path):
     """``hybrid demo crack --engine lammps`` at 2 ranks against the native engine, 4 seeds each:
     the initiation strain within 4 combined SE (measured: LAMMPS 0.0776 +- 0.0015, native
     0.0788 +- 0.0005; each SE bounded at 0.003); every seed's between eps_G and 2 eps_G; both
-    ledgers W = dK + dU + Q closed to 2e-4 of W (the native test's bound for the integrator's
-    error at dt = 0.005; measured 2e-5 for both)."""
+    ledgers W = dK + dU + Q + delta_int closed to 1e-6 of W with the integrator's error booked
+    as its own row (round-off: each rank books its own atoms' share)."""
     from hybrid.crack import CrackParams, run_crack
 
     out = tmp_path / "c.h5"
@@ -113,7 +113,7 @@ def test_crack_at_two_ranks_matches_native(tmp_path):
     assert lam["eps_griffith"] == pytest.approx(nat["eps_griffith"], rel=1e-12)
     for s in (lam, nat):
         assert all(s["eps_griffith"] < e < 2 * s["eps_griffith"] for e in s["eps_init_seeds"]), s["eps_init_seeds"]
-        assert s["ledger_rel"] < 2e-4, s["ledger_rel"]
+        assert s["ledger_rel"] < 1e-6, s["ledger_rel"]
     assert_same_mean("eps_init", lam["eps_init"], lam["eps_init_err"], nat["eps_init"], nat["eps_init_err"], 0.003)
 
 
