@@ -258,7 +258,7 @@ def griffith(p: CrackParams, cold: dict) -> dict:
     if p.solid is None:
         return {"eps_G": float(cold["eps_G"]), "eps_G_err": 0.0, "C11": float(cold["C11"]),
                 "gamma": float(cold["gamma"]), "c_R": float(cold["c_R"]),
-                "source": "kT = 0 C11 and gamma (lattice sums; --solid FILE gives the run's kT)"}
+                "source": "kT = 0 C11 and gamma from lattice sums; --solid FILE for the run's kT"}
     from hybrid.solid import griffith_strain
 
     res = p.solid_result()

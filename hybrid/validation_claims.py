@@ -910,8 +910,73 @@ claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.0407", lambda m
 claim("crack_speed", "crack: speed 0.210 +- 0.003 c_R",
       lambda m: Value(crack(m)["v_tip_over_cR"], crack(m)["v_tip_over_cR_err"]), full=agree("0.210", 0.003),
       group="crack")
-claim("crack_small_strip", "crack: eps_G < eps_init < 2 eps_G, ledger residual ~ dt^2",
+claim("crack_small_strip", "crack: eps_G < eps_init < 2 eps_G (eps_G of the --solid kT = 0.01 constants)",
       tested="tests/test_crack.py::test_initiation_above_griffith_and_json", group="crack")
+claim("crack_small_ledger", "crack: ledger residual below 1e-6 of W, integrator row ~ dt^2 (both engines)",
+      tested="tests/test_crack.py::test_ledger_closes_to_round_off_with_the_integrator_error_booked_apart",
+      group="crack")
+claim("crack_lammps_integrator_row", "crack, --engine lammps with lepton: the native integrator row (table: ~2e-4)",
+      tested="tests/test_crack.py::test_lammps_integrator_row_is_the_native_one", group="crack")
+@functools.lru_cache(maxsize=None)
+def crack_lammps_table_rows(mode: str) -> tuple[float, float]:
+    """The tiny strip at kT = 0 in LAMMPS (``pair_style table``), 0.02 strain: the integrator row at
+    dt = 0.004 and 0.002 (a few seconds)."""
+    from hybrid.crack import CrackParams, build_strip, material, run_seed_lammps
+
+    kw = dict(height=20.0, length=60.0, crack_length=20.0, seeds=1, strain_rate=1e-3, max_strain=0.02, kT=0.0)
+    strip = build_strip(CrackParams(**kw), material(CrackParams(**kw))["a"])
+    return tuple(run_seed_lammps(CrackParams(**kw, dt=dt), strip, 0)["integrator_rel"] for dt in (0.004, 0.002))
+
+
+claim("crack_lammps_table_row", "crack, --engine lammps (table), tiny strip, kT = 0: integrator row 1.9e-4 of W",
+      lambda m: Value(crack_lammps_table_rows(m)[0]), full=Within(1.5e-4, 2.5e-4), group="crack")
+claim("crack_lammps_table_row_dt", "... the same at dt = 0.004 and 0.002 (the table's error, not Verlet's)",
+      lambda m: Value(crack_lammps_table_rows(m)[0] / crack_lammps_table_rows(m)[1]), full=Within(0.95, 1.05),
+      group="crack")
+claim("crack_ledger_residual", "crack: ledger residual W - dK - dU - Q - delta_int below 1e-6 of W",
+      lambda m: Value(crack(m)["ledger_rel"]), full=Within(0.0, 1e-6), group="crack")
+claim("crack_integrator_row", "crack: the integrator's row delta_int 1.6e-4 of W at dt = 0.005",
+      lambda m: Value(crack(m)["integrator_rel"]), full=Within(1.0e-4, 2.0e-4), group="crack")
+
+
+def crack_griffith_kT(mode: str) -> Value:
+    """eps_G of the default strip (h = 40) from the kT = 0.01 constants (``--solid``: C11, gamma)."""
+    from hybrid.crack import CrackParams
+    from hybrid.solid import griffith_strain
+
+    d = solid(mode, 0.01)
+    eps = griffith_strain(d["gamma"], d["C11"], CrackParams().height)
+    return Value(eps, 0.5 * eps * math.hypot(d["gamma_err"] / d["gamma"], d["C11_err"] / d["C11"]))
+
+
+claim("crack_eps_griffith_kT", "crack: Griffith strain from the kT = 0.01 C11 and gamma: 0.03496 +- 0.00001",
+      crack_griffith_kT, full=agree("0.03496", 0.000014), group="crack")
+
+
+@functools.lru_cache(maxsize=None)
+def crack_lammps(mode: str) -> dict:
+    """``hybrid demo crack --engine lammps`` with its defaults (4 seeds; ~10 min)."""
+    from hybrid.crack import CrackParams, run_crack
+
+    return run_crack(CrackParams(engine="lammps"))["summary"]
+
+
+def _engines_apart(mode: str, key: str) -> float:
+    """|native - LAMMPS| of ``key`` over their combined standard error (default strip)."""
+    a, b = crack(mode), crack_lammps(mode)
+    return abs(a[key] - b[key]) / math.hypot(a[key + "_err"], b[key + "_err"])
+
+
+claim("crack_lammps_eps_init", "crack, --engine lammps: initiation strain 0.04073 +- 0.00010",
+      lambda m: Value(crack_lammps(m)["eps_init"], crack_lammps(m)["eps_init_err"]),
+      full=agree("0.04073", 0.00010), group="crack")
+claim("crack_lammps_speed", "crack, --engine lammps: speed 0.203 +- 0.003 c_R",
+      lambda m: Value(crack_lammps(m)["v_tip_over_cR"], crack_lammps(m)["v_tip_over_cR_err"]),
+      full=agree("0.203", 0.003), group="crack")
+claim("crack_engines_eps_init", "crack: native and LAMMPS initiation strains 1.05 combined SE apart (goal 3)",
+      lambda m: Value(_engines_apart(m, "eps_init")), full=Within(0.0, 3.0), group="crack")
+claim("crack_engines_speed", "crack: native and LAMMPS crack speeds 1.93 combined SE apart (goal 3)",
+      lambda m: Value(_engines_apart(m, "v_tip_over_cR")), full=Within(0.0, 3.0), group="crack")
 
 
 @functools.lru_cache(maxsize=None)
@@ -929,8 +994,10 @@ claim("crack_tiny_lammps_eps", "crack, tiny strip, --engine lammps: eps_init 0.0
 claim("crack_tiny_lammps_speed", "crack, tiny strip, --engine lammps: v/c_R 0.153 +- 0.016",
       lambda m: Value(crack_tiny_lammps(m)["v_tip_over_cR"], crack_tiny_lammps(m)["v_tip_over_cR_err"]),
       full=agree("0.153", 0.016), group="crack")
-claim("crack_tiny_lammps_ledger", "crack, tiny strip, --engine lammps: ledger 1.1e-4 of the work",
-      lambda m: Value(crack_tiny_lammps(m)["ledger_rel"]), full=Within(0.0, 2e-4), group="crack")
+claim("crack_tiny_lammps_ledger", "crack, tiny strip, --engine lammps: integrator row 1.1e-4 of the work",
+      lambda m: Value(crack_tiny_lammps(m)["integrator_rel"]), full=Within(0.0, 2e-4), group="crack")
+claim("crack_tiny_lammps_residual", "crack, tiny strip, --engine lammps: ledger residual below 1e-6 of the work",
+      lambda m: Value(crack_tiny_lammps(m)["ledger_rel"]), full=Within(0.0, 1e-6), group="crack")
 
 
 # --------------------------------------------------------------------------- under mpirun
@@ -940,7 +1007,7 @@ claim("mpi_zone_trajectory", "LAMMPS MD zone at 1 and 2 ranks on the native traj
       tested="tests/test_mpi.py::test_coupled_lammps_zone_follows_the_native_trajectory", group="lammps")
 claim("mpi_coupled_demo", "mpirun -np 2 demo coupled-heat --engine lammps: ledger to ~1e-14 (tested 1e-10)",
       tested="tests/test_mpi.py::test_coupled_demo_at_two_ranks", group="lammps")
-claim("mpi_crack", "mpirun -np 2 demo crack: eps_init 0.0776 +- 0.0015 vs native 0.0788 +- 0.0005, ledgers 2e-5",
+claim("mpi_crack", "mpirun -np 2 demo crack: eps_init 0.0776 +- 0.0015 vs native 0.0788 +- 0.0005, residuals < 1e-6",
       tested="tests/test_mpi.py::test_crack_at_two_ranks_matches_native", group="lammps")
 
 

@@ -266,8 +266,9 @@ def crack_command(args: argparse.Namespace) -> int:
         return 0
     f = lambda v: "n/a" if v is None or not np.isfinite(v) else f"{v:.4g}"
     print(f"eps_init per seed: {', '.join(f(e) for e in s['eps_init_seeds'])}")
+    eps_g = f(s["eps_griffith"]) + (f" +/- {f(s['eps_griffith_err'])}" if s["eps_griffith_err"] else "")
     print(f"eps_init = {f(s['eps_init'])} +/- {f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}); "
-          f"eps_G = {f(s['eps_griffith'])} +/- {f(s['eps_griffith_err'])} ({s['eps_griffith_source']}); "
+          f"eps_G = {eps_g} ({s['eps_griffith_source']}); "
           f"eps_+ = {f(s['eps_plus'])}")
     print(f"  Griffith is a lower bound: eps_G <= eps_init in every seed: "
           f"{'yes' if all(e >= s['eps_griffith'] for e in s['eps_init_seeds']) else 'NO'}")
