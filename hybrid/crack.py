@@ -38,8 +38,9 @@ Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` (:func:`griffith`): wit
 excess energy at kT), and the run's-kT c_R for the crack speed; without it the kT = 0
 ones of :mod:`hybrid.solid` (lattice sums, relaxed slab), which the demo computes in a
 second (the finite-kT ones take minutes; at kT = 0.01 they move eps_G by +1%).  The
-strip is built with the kT = 0 lattice constant in either case.  Initiation strain: the grip strain when the tip is 5 sigma
-beyond the seed tip.  Lattice trapping eps_+ (``quasistatic``): kT = 0, L-BFGS relaxation
+strip is built with the kT = 0 lattice constant in either case.  Initiation strain: the
+grip strain when the tip is 5 sigma beyond the seed tip.  Lattice trapping eps_+
+(``quasistatic``): kT = 0, L-BFGS relaxation
 of the free atoms with the grips displaced affinely (scipy conjugate gradients to
 |F| < 1e-6 per component), strain raised in steps ``qs_step``: the first strain at
 which the relaxed tip has advanced by more than a/2 (bracketed by the step below it).
