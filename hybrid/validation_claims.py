@@ -933,7 +933,7 @@ claim("crack_lammps_table_row", "crack, --engine lammps (table), tiny strip, kT 
 claim("crack_lammps_table_row_dt", "... the same at dt = 0.004 and 0.002 (the table's error, not Verlet's)",
       lambda m: Value(crack_lammps_table_rows(m)[0] / crack_lammps_table_rows(m)[1]), full=Within(0.95, 1.05),
       group="crack")
-claim("crack_ledger_residual", "crack: ledger residual W - dK - dU - Q - delta_int below 1e-6 of W",
+claim("crack_ledger_residual", "crack: ledger residual W - dK - dU - Q - delta_int below 1e-6 of W (6e-14)",
       lambda m: Value(crack(m)["ledger_rel"]), full=Within(0.0, 1e-6), group="crack")
 claim("crack_integrator_row", "crack: the integrator's row delta_int 1.6e-4 of W at dt = 0.005",
       lambda m: Value(crack(m)["integrator_rel"]), full=Within(1.0e-4, 2.0e-4), group="crack")
@@ -973,6 +973,20 @@ claim("crack_lammps_eps_init", "crack, --engine lammps: initiation strain 0.0407
 claim("crack_lammps_speed", "crack, --engine lammps: speed 0.203 +- 0.003 c_R",
       lambda m: Value(crack_lammps(m)["v_tip_over_cR"], crack_lammps(m)["v_tip_over_cR_err"]),
       full=agree("0.203", 0.003), group="crack")
+claim("crack_lammps_residual", "crack, --engine lammps: ledger residual below 1e-6 of W (2.5e-13)",
+      lambda m: Value(crack_lammps(m)["ledger_rel"]), full=Within(0.0, 1e-6), group="crack")
+claim("crack_lammps_integrator_row_default", "crack, --engine lammps: integrator row 1.5e-4 of W",
+      lambda m: Value(crack_lammps(m)["integrator_rel"]), full=Within(1.0e-4, 2.0e-4), group="crack")
+def _speed_in_kT_cR(run: dict, mode: str) -> Value:
+    """v_tip over the kT = 0.01 c_R (``--solid``) from a run reported in the kT = 0 one."""
+    scale = run["c_R"] / solid(mode, 0.01)["c_R"]
+    return Value(run["v_tip_over_cR"] * scale, run["v_tip_over_cR_err"] * scale)
+
+
+claim("crack_speed_kT_cR", "crack, native: speed 0.212 +- 0.003 of the kT = 0.01 c_R (--solid)",
+      lambda m: _speed_in_kT_cR(crack(m), m), full=agree("0.212", 0.003), group="crack")
+claim("crack_lammps_speed_kT_cR", "crack, --engine lammps: speed 0.205 +- 0.003 of the kT = 0.01 c_R (--solid)",
+      lambda m: _speed_in_kT_cR(crack_lammps(m), m), full=agree("0.205", 0.003), group="crack")
 claim("crack_engines_eps_init", "crack: native and LAMMPS initiation strains 1.05 combined SE apart (goal 3)",
       lambda m: Value(_engines_apart(m, "eps_init")), full=Within(0.0, 3.0), group="crack")
 claim("crack_engines_speed", "crack: native and LAMMPS crack speeds 1.93 combined SE apart (goal 3)",
