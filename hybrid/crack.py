@@ -561,6 +561,7 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
     from hybrid.core.progress import progress_bar
     from hybrid.lammps.md import _gather, total_energy
     from hybrid.lammps.md import run as lammps_run
+    from md.loading import integrator_error
 
     w = world()
     hint = f"reduce --dt (now {p.dt:g}) or --strain-rate"
@@ -632,7 +633,7 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
             work, heat, force_work, offset = books
             for key, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
                              ("tip_x", tx), ("tip_y", ty), ("U", u), ("K", k), ("work", work), ("heat", heat),
-                             ("delta_int", -((u - u0) + force_work + (offset - b0)))):  # md.loading
+                             ("delta_int", integrator_error(u, u0, force_work, offset, b0))):
                 rows[key].append(val)
             bar.update(1)
             if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):

@@ -161,6 +161,11 @@ def power(f, v):
     return p
 
 
+def integrator_error(u, u0, force_work, offset, offset0):
+    r"""The ledger's :math:`\delta_{int} = -(\Delta U + D + \Delta B)` (module docstring), elementwise."""
+    return -((u - u0) + force_work + (offset - offset0))
+
+
 @njit(cache=True)
 def langevin_step(v, m, slot, noise, c1, kT):
     """Ornstein-Uhlenbeck update of atoms with ``slot[i] >= 0`` using ``noise[slot[i]]``; return the heat.

@@ -41,7 +41,7 @@ from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_l
 
 from .forces import pair_forces, pair_forces_parts
 from .integrators import kick, kick_drift, reduce_kick_drift
-from .loading import Langevin, cut_pairs, first_outside, force_powers, langevin_step, power
+from .loading import Langevin, cut_pairs, first_outside, force_powers, integrator_error, langevin_step, power
 from .potentials import PairPotential
 from .state import MDState
 
@@ -440,7 +440,7 @@ class Simulation:
         """The integrator's error ``-(U - U_0 + D + B - B_0)`` of the ledger (md.loading)."""
         if not (self.gripped.any() or self.bath_atoms.size):
             return np.zeros_like(u)
-        return -((u - self.ledger[4]) + force_work + (offset - self.ledger[5]))
+        return integrator_error(u, self.ledger[4], force_work, offset, self.ledger[5])
 
     def _buffers(self):
         n, dim = self.state.x.shape
