@@ -26,13 +26,21 @@ a void ahead of the tip joins it only once linked).
 
 Ledger (from the start of loading): grip work :math:`W = \Delta K + \Delta U + Q +
 \delta_{int}`, with Q the heat taken by the bath and :math:`\delta_{int}` the
-integrator's error, booked as the residual and reported beside W
-(:mod:`md.loading`; it shrinks as dt^2).
+integrator's own error, measured on its own as the change of U that the forces'
+trapezoid work along the discrete path misses plus the change of the kinetic offset
+:math:`\tfrac{h^2}{8}\sum|F|^2/m` (:mod:`md.loading`; it shrinks as dt^2).  The rest is
+exact bookkeeping, so the residual :math:`W - \Delta K - \Delta U - Q - \delta_{int}` is
+round-off.  At ``hold_at`` the change of K that stopping the grips and the ramp profile
+makes is booked as work of the loading device.
 
-Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` with gamma and C11 of
-:mod:`hybrid.solid` at kT = 0 (lattice sums, relaxed slab): the finite-kT values differ by
-a few per cent at kT = 0.01.  Initiation strain: the grip strain when the tip is 5 sigma
-beyond the seed tip.  Lattice trapping eps_+ (``quasistatic``): kT = 0, L-BFGS relaxation
+Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` (:func:`griffith`): with ``solid``
+(a ``hybrid solid props --kT`` file) the run's-kT isothermal C11 and gamma (the surface
+excess energy at kT), and the run's-kT c_R for the crack speed; without it the kT = 0
+ones of :mod:`hybrid.solid` (lattice sums, relaxed slab), which the demo computes in a
+second (the finite-kT ones take minutes; at kT = 0.01 they move eps_G by +1%).  The
+strip is built with the kT = 0 lattice constant in either case.  Initiation strain: the
+grip strain when the tip is 5 sigma beyond the seed tip.  Lattice trapping eps_+
+(``quasistatic``): kT = 0, L-BFGS relaxation
 of the free atoms with the grips displaced affinely (scipy conjugate gradients to
 |F| < 1e-6 per component), strain raised in steps ``qs_step``: the first strain at
 which the relaxed tip has advanced by more than a/2 (bracketed by the step below it).
@@ -53,8 +61,8 @@ File layout ``hybrid-crack/1``::
     /             attrs: layout, provenance, params (JSON), summary (JSON of the JSON keys + more),
                   resumed_from_step (the checkpoint's step this invocation went on from; 0: none),
                   wall_s (this invocation's wall time, a clock reading kept out of the summary)
-    /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int;
-                  attrs eps_init, v_tip, left_midplane, ledger_rel
+    /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int, residual;
+                  attrs eps_init, v_tip, left_midplane, ledger_rel (residual), integrator_rel
     /quasistatic  strain, tip_x; attr eps_plus
     /final_<k>    x (n, 2), coordination (n,) of the last frame
 """
@@ -62,7 +70,9 @@ File layout ``hybrid-crack/1``::
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import asdict, dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -99,6 +109,7 @@ class CrackParams:
     bath: float = 3.0
     engine: str = "native"
     qs_step: float = 0.001
+    solid: str | None = None
 
     def __post_init__(self):
         if self.potential not in POTENTIALS:
@@ -124,11 +135,29 @@ class CrackParams:
             raise ValueError(f"hold-at: must be in (0, max-strain = {self.max_strain:g}], got {self.hold_at}")
         if self.sample_time < self.dt:
             raise ValueError(f"sample-time: must be >= dt = {self.dt:g}, got {self.sample_time}")
+        if self.solid is not None:
+            self.solid_result()
 
     def make_potential(self):
         from md.potentials import make_potential
 
         return make_potential(self.potential)
+
+    def solid_result(self) -> dict:
+        """The ``hybrid-solid/1`` result of ``solid``, checked to be this run's potential and kT."""
+        from hybrid.solid import read
+
+        if not Path(self.solid).is_file():
+            raise ValueError(f"solid: {self.solid} does not exist (write it with 'hybrid solid props "
+                             f"--potential {self.potential} --kT {self.kT:g} --out FILE.h5')")
+        try:
+            res = read(self.solid)["result"]
+        except ValueError as exc:
+            raise ValueError(f"solid: {exc}") from None
+        if res["potential"] != self.potential or not math.isclose(res["kT"], self.kT, rel_tol=1e-9, abs_tol=1e-12):
+            raise ValueError(f"solid: {self.solid} holds {res['potential']} at kT = {res['kT']:g}, the run is "
+                             f"{self.potential} at kT = {self.kT:g}")
+        return res
 
     def todict(self) -> dict:
         return asdict(self)
@@ -221,6 +250,26 @@ def material(p: CrackParams) -> dict:
     return compute_props(SolidParams(potential=p.potential, kT=0.0, height=p.height))
 
 
+def griffith(p: CrackParams, cold: dict) -> dict:
+    """The Griffith strain (module docstring) and the c_R that speeds are reported in, with their source.
+
+    ``cold``: :func:`material`'s kT = 0 data, used without ``p.solid``; with it, the file's
+    (:meth:`CrackParams.solid_result`).  The error of eps_G propagates those of C11 and gamma.
+    """
+    if p.solid is None:
+        return {"eps_G": float(cold["eps_G"]), "eps_G_err": 0.0, "C11": float(cold["C11"]),
+                "gamma": float(cold["gamma"]), "c_R": float(cold["c_R"]),
+                "source": "kT = 0 C11 and gamma from lattice sums; --solid FILE for the run's kT"}
+    from hybrid.solid import griffith_strain
+
+    res = p.solid_result()
+    eps = griffith_strain(res["gamma"], res["C11"], p.height)
+    rel = 0.5 * math.hypot(res.get("gamma_err", 0.0) / res["gamma"], res["C11_err"] / res["C11"])
+    return {"eps_G": eps, "eps_G_err": eps * rel, "C11": float(res["C11"]), "gamma": float(res["gamma"]),
+            "c_R": float(res["c_R"]),
+            "source": f"kT = {p.kT:g} isothermal C11 and gamma, c_R of {Path(p.solid).name}"}
+
+
 # ---------------------------------------------------------------------------------- dynamic run
 def _gap(x, strip):
     return x[strip.top, 1].mean() - x[strip.bottom, 1].mean()
@@ -258,7 +307,7 @@ def loading_simulation(p: CrackParams, strip: Strip, st, speed: float, bath_seed
 #: Steps of one thermalisation call (a boundary where the run offers its state).
 THERM_SEGMENT = 1000
 
-ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat")
+ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat", "delta_int")
 
 
 class SeedRun:
@@ -285,7 +334,7 @@ class SeedRun:
         self.bath_seed = int(rng.integers(2 ** 31))
         self.chunk = max(1, int(round(p.sample_time / p.dt)))
         self.rows = {k: [] for k in ROWS}
-        self.book = np.zeros(2)  # work, heat of finished phases
+        self.book = np.zeros(3)  # work, heat, integrator error of finished phases
         self.held, self.t_hold, self.t = False, None, 0.0
         self.phase = "therm"
         self.sim = self._therm_sim() if self.n_therm > 0 else None
@@ -344,17 +393,19 @@ class SeedRun:
         for k, val in (("t", self.t), ("strain", strain),
                        ("stress", 0.5 * (-f[strip.top, 1].sum() + f[strip.bottom, 1].sum()) / p.length),
                        ("tip_x", tx), ("tip_y", ty), ("U", tr.U[-1]), ("K", tr.K[-1]),
-                       ("work", self.book[0] + sim.work), ("heat", self.book[1] + sim.heat)):
+                       ("work", self.book[0] + sim.work), ("heat", self.book[1] + sim.heat),
+                       ("delta_int", self.book[2] + tr.delta_int[-1])):
             self.rows[k].append(val)
         through = tx > strip.x_right - 2 * ADVANCE
         if through or strain >= p.max_strain or (self.held and self.t - self.t_hold >= p.hold_time):
             self.phase = "done"
         elif p.hold_at is not None and not self.held and strain >= p.hold_at:
-            self.book += (sim.work, sim.heat)
             self.held, self.t_hold = True, self.t
             free = ~self.grips
             st.v[free, 1] -= p.strain_rate * (st.x[free, 1] - self.yc)  # the ramp stops with the grips
             self.sim = self._load_sim(0.0)
+            # the stop's change of K (grips and ramp profile) is work of the loading device
+            self.book += (sim.work + st.kinetic_energy() - tr.K[-1], sim.heat, tr.delta_int[-1])
 
     # state ---------------------------------------------------------------------------------
     def get_state(self) -> dict:
@@ -399,13 +450,19 @@ class SeedRun:
         return self.result()
 
     def result(self) -> dict:
-        out = {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}
-        out["delta_int"] = out["work"] - (out["K"] - self.k0) - (out["U"] - self.u0) - out["heat"]
+        out = _with_residual({k: np.asarray(v, dtype=float) for k, v in self.rows.items()}, self.u0, self.k0)
         out["tip0"] = self.tip0
         out["final_x"] = self.st.x.copy()
         out["final_coord"] = coordination(self.st.x, self.strip.side)
         out.update(analyse(out, self.tip0, self.strip))
         return out
+
+
+def _with_residual(rows: dict, u0: float, k0: float) -> dict:
+    r"""``rows`` with the ledger's residual :math:`W - \Delta K - \Delta U - Q - \delta_{int}` added
+    (round-off: every other term is exact bookkeeping, :mod:`md.loading`)."""
+    rows["residual"] = rows["work"] - (rows["K"] - k0) - (rows["U"] - u0) - rows["heat"] - rows["delta_int"]
+    return rows
 
 
 def run_seed(p: CrackParams, strip: Strip, seed: int, progress: bool = False, resume: dict | None = None,
@@ -504,6 +561,7 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
     from hybrid.core.progress import progress_bar
     from hybrid.lammps.md import _gather, total_energy
     from hybrid.lammps.md import run as lammps_run
+    from md.loading import integrator_error
 
     w = world()
     hint = f"reduce --dt (now {p.dt:g}) or --strain-rate"
@@ -533,24 +591,30 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
             vv[strip.bottom] = (0.0, -vg)
             _set_velocities(lmp, vv)
             lammps_loading(lmp, hook, strip)
-            hook.work = hook.heat = 0.0  # the ledger starts with the loading (run_seed)
+            hook.work = hook.heat = hook.force_work = 0.0  # the ledger starts with the loading (run_seed)
             u0, k0 = total_energy(lmp)
+            b0 = hook.totals()[3]
+            books = (0.0, 0.0, 0.0, b0)
             rows = {k: [] for k in ROWS}
             tip0 = crack_tip(x, strip)[0] if w.root else None
             t, held, t_hold = 0.0, False, None
         else:
             x = st.x
             lammps_loading(lmp, hook, strip)
-            gap0, yc, vg, tip0, t, u0, k0 = (float(resume[k]) for k in ("gap0", "yc", "vg", "tip0", "t", "u0", "k0"))
+            gap0, yc, vg, tip0, t, u0, k0, b0 = (float(resume[k]) for k in
+                                                 ("gap0", "yc", "vg", "tip0", "t", "u0", "k0", "b0"))
             held = bool(resume["held"])
             t_hold = float(resume["t_hold"]) if held else None
             # the books so far, on rank 0 alone (hook.totals sums the ranks)
-            hook.work, hook.heat = (rows["work"][-1], rows["heat"][-1]) if w.root and rows["t"] else (0.0, 0.0)
+            books = tuple(float(b) for b in resume["books"])
+            if w.root:
+                hook.work, hook.heat, hook.force_work = books[:3]
         chunk = max(1, int(round(p.sample_time / p.dt)))
 
         def capture():
             out = {"x": x, "v": v_now, "gap0": gap0, "yc": yc, "vg": vg, "tip0": tip0, "t": t, "u0": u0,
-                   "k0": k0, "held": held, "rows": {k: np.asarray(v, dtype=float) for k, v in rows.items()}}
+                   "k0": k0, "b0": b0, "books": np.array(books), "held": held,
+                   "rows": {k: np.asarray(v, dtype=float) for k, v in rows.items()}}
             return {**out, "t_hold": t_hold} if held else out
 
         bar = progress_bar(int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time))), f"crack seed {seed}",
@@ -565,9 +629,11 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
             coord = coordination(x, strip.side) if w.root else None
             tx, ty = bcast(crack_tip(x, strip, coord) if w.root else None)
             u, k = total_energy(lmp)
-            work, heat = hook.totals()
+            books = hook.totals()
+            work, heat, force_work, offset = books
             for key, val in (("t", t), ("strain", strain), ("stress", 0.5 * (-ft + fb) / p.length),
-                             ("tip_x", tx), ("tip_y", ty), ("U", u), ("K", k), ("work", work), ("heat", heat)):
+                             ("tip_x", tx), ("tip_y", ty), ("U", u), ("K", k), ("work", work), ("heat", heat),
+                             ("delta_int", integrator_error(u, u0, force_work, offset, b0))):
                 rows[key].append(val)
             bar.update(1)
             if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and t - t_hold >= p.hold_time):
@@ -575,9 +641,14 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
             if p.hold_at is not None and not held and strain >= p.hold_at:
                 held, t_hold = True, t
                 vv = _gather(lmp, "v", 2)
+                k_run = 0.5 * hook.m * float(np.sum(vv * vv))
                 vv[free, 1] -= p.strain_rate * (x[free, 1] - yc)  # the ramp stops with the grips
                 vv[grips] = 0.0
                 _set_velocities(lmp, vv)
+                dk = 0.5 * hook.m * float(np.sum(vv * vv)) - k_run  # work of the loading device (run_seed)
+                books = (books[0] + dk, *books[1:])
+                if w.root:
+                    hook.work += dk
             if offer is not None:  # every rank gathers; rank 0 decides, and a stop ends all ranks here
                 v_now = _gather(lmp, "v", 2)
                 stop = None
@@ -596,8 +667,7 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
         lmp.close()
     if not w.root:
         return None
-    out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    out["delta_int"] = out["work"] - (out["K"] - k0) - (out["U"] - u0) - out["heat"]
+    out = _with_residual({k: np.asarray(v, dtype=float) for k, v in rows.items()}, u0, k0)
     out["tip0"] = tip0
     out["final_x"] = x
     out["final_coord"] = coord
@@ -613,7 +683,9 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
 
     The run of the crack: from initiation (tip ``ADVANCE`` beyond ``tip0``) to the first
     sample after which the tip gains less than 1 sigma in ``stall`` samples (arrest,
-    deflection out of the tracked band or the right end).  Speed: least-squares slope of
+    deflection out of the tracked band or the right end).  Ledger: ``ledger_rel``, the
+    largest residual over the largest work (and ``integrator_rel``, the same of
+    ``delta_int``, where the rows book it apart from a ``residual``).  Speed: least-squares slope of
     tip x against t over it.  Left the mid-plane: the tip farther than 2 a from it while
     running (until 2 ADVANCE short of where it stops); ``kinked_at_stop``: the same
     over the whole run, stop included.
@@ -624,7 +696,11 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
            "tip_y_dev": float("nan"), "run_window": (0, 0)}
     out["v_tip_series"] = np.gradient(tip, t) if len(t) > 1 else np.zeros_like(t)
     w = np.abs(run["work"]).max() if len(t) else 0.0
-    out["ledger_rel"] = float(np.abs(run["delta_int"]).max() / w) if w > 0 else 0.0
+    rel = lambda row: float(np.abs(row).max() / w) if w > 0 else 0.0
+    if "residual" in run:  # the integrator's error booked as its own row (md.loading)
+        out["ledger_rel"], out["integrator_rel"] = rel(run["residual"]), rel(run["delta_int"])
+    else:  # rows whose delta_int is what is left of W - dE - Q (hybrid.coupled_crack)
+        out["ledger_rel"] = rel(run["delta_int"])
     if not beyond.size:
         return out
     i0 = int(beyond[0])
@@ -743,6 +819,7 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
     runs (``engine = lammps``) only statistically (:func:`run_seed_lammps`).
     """
     mat = material(p)
+    grif = griffith(p, mat)
     strip = build_strip(p, mat["a"])
     say(f"strip: {len(strip.x)} atoms, a = {mat['a']:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
     resume = resume or {}
@@ -766,8 +843,9 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
             runs.append(run.run(progress, hook))
             finals[str(k)] = run.get_state()
         r = runs[-1]
-        say(f"seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
-            f"tip left the mid-plane: {'yes' if r['left_midplane'] else 'no'}, ledger {r['ledger_rel']:.2g}")
+        say(f"seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / grif['c_R']:.3g}, "
+            f"tip left the mid-plane: {'yes' if r['left_midplane'] else 'no'}, ledger residual {r['ledger_rel']:.2g}, "
+            f"integrator {r['integrator_rel']:.2g}")
     qs = None
     if quasistatic_bound:
         hook = None
@@ -777,11 +855,13 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
         qs = quasistatic(p, strip, 0.8 * mat["eps_G"], p.max_strain, resume.get("quasistatic"), hook)
         say(f"quasistatic (kT = 0): eps_+ = {qs['eps_plus']:.4g}")
     eps = np.array([r["eps_init"] for r in runs])
-    vt = np.array([r["v_tip"] for r in runs]) / mat["c_R"]
+    vt = np.array([r["v_tip"] for r in runs]) / grif["c_R"]
     err = lambda a: float(np.std(a[np.isfinite(a)], ddof=1) / np.sqrt(np.isfinite(a).sum())) \
         if np.isfinite(a).sum() > 1 else float("nan")
     mean = lambda a: float(np.nanmean(a)) if np.isfinite(a).any() else float("nan")
-    summary = {"eps_init": mean(eps), "eps_init_err": err(eps), "eps_griffith": float(mat["eps_G"]),
+    summary = {"eps_init": mean(eps), "eps_init_err": err(eps), "eps_griffith": grif["eps_G"],
+               "eps_griffith_err": grif["eps_G_err"], "eps_griffith_source": grif["source"],
+               "eps_griffith_kT0": float(mat["eps_G"]),
                "eps_plus": float(qs["eps_plus"]) if qs else None,
                "eps_plus_lower": float(qs["eps_plus_lower"]) if qs else None,
                "v_tip_over_cR": mean(vt), "v_tip_over_cR_err": err(vt), "engine": p.engine,
@@ -792,7 +872,8 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
                "kinked_at_stop": [r.get("kinked_at_stop", False) for r in runs],
                "stop_x": [r.get("arrest_x", float("nan")) for r in runs],
                "ledger_rel": float(np.max([r["ledger_rel"] for r in runs])),
-               "c_R": float(mat["c_R"]), "C11": float(mat["C11"]), "gamma": float(mat["gamma"]),
+               "integrator_rel": float(np.max([r["integrator_rel"] for r in runs])),
+               "c_R": grif["c_R"], "C11": grif["C11"], "gamma": grif["gamma"],
                "a": float(mat["a"]), "n_atoms": len(strip.x)}
     return {"runs": runs, "quasistatic": qs, "strip": strip, "material": mat, "summary": summary}
 
@@ -815,13 +896,15 @@ def write(path: str, res: dict, p: CrackParams, prov: dict, resumed_from: int = 
         f.attrs["summary"] = json.dumps(res["summary"], default=float)
         for k, r in enumerate(res["runs"]):
             g = f.create_group(f"seed_{k}")
-            for name in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat", "delta_int"):
+            for name in ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat", "delta_int",
+                         "residual"):
                 g.create_dataset(name, data=r[name])
             g.create_dataset("v_tip", data=r["v_tip_series"])
             g.attrs.update({"eps_init": r["eps_init"], "v_tip": r["v_tip"], "tip0": r["tip0"],
                             "run_window": r["run_window"], "tip_y_dev": r["tip_y_dev"],
                             "kinked_at_stop": r.get("kinked_at_stop", False),
-                            "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"]})
+                            "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"],
+                            "integrator_rel": r["integrator_rel"]})
             g = f.create_group(f"final_{k}")
             g.create_dataset("x", data=r["final_x"])
             g.create_dataset("coordination", data=r["final_coord"])
