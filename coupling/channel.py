@@ -425,8 +425,9 @@ class CoupledChannel:
     def recount(self) -> dict:
         """Zone totals counted afresh from the particle data, for :meth:`coupling.ledger.Ledger.audit`.
 
-        Mass: atoms inside ``[0, y_e]`` and fluid particles between the top ghost row and the
-        bottom wall row (a particle that leaked through a boundary is not counted).  Energy:
+        Mass: atoms inside the MD zone (:func:`coupling.md_zone.recount_window`) and fluid
+        particles between the top ghost row and the bottom wall row (a particle that leaked
+        through a boundary is not counted).  Energy:
         kinetic energy plus the pair and edge energies evaluated from the positions with a
         new neighbour list (the zone's own ``U``, ``V_edges`` are carried along its steps);
         the fluid's :math:`\\sum m(v^2/2 + e)`.

@@ -65,6 +65,11 @@ OK, NOT_FINITE, STEP_TOO_LARGE, NEED_DRAWS = 0, 1, 2, 3
 #: outer-wall energy, band-edge impulse (x, y).
 B_OUTER_P, B_OUTER_E, B_BAND_P = 0, 2, 3
 
+#: Longest move of an atom in one step, in units of the potential's range: a longer one
+#: stops the run (dt too large), in the native zone and in LAMMPS's
+#: (:class:`hybrid.lammps.zone.ZoneHook`).
+MAX_STEP = 0.2
+
 
 @njit(cache=True)
 def edge_forces(x, f, y_edge, d_max, F, V, outer_force):
@@ -190,7 +195,7 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
     minv = 1.0 / m
     rc2 = r_cut * r_cut
     half_skin2 = 0.25 * skin * skin
-    step_max2 = 0.04 * rc2
+    step_max2 = MAX_STEP * MAX_STEP * rc2
     w = np.zeros((dim, dim))
     u_at = np.zeros(n)
     Wa = np.zeros((n, dim, dim))
@@ -320,6 +325,19 @@ def init_zone(zone, x, m, lx: float, y_edge: float, y_interface: float, potentia
     zone.skin = float(skin)
 
 
+def recount_window(y_edge: float, r_cut: float) -> tuple[float, float]:
+    """Heights between which an atom is inside the zone for the ledger's mass audit.
+
+    A collision acts at the end of the step in which the atom crossed an edge and leaves
+    it where it is (module docstring), up to one step's travel beyond the edge: at most
+    ``MAX_STEP * r_cut``.  Such an atom is in the zone and on its way back; counting only
+    ``[0, y_e]`` reported ``1/N`` of the mass as lost (seen in 1 of 13 seeds of a 20-time-unit
+    heat channel, nx = 8).  An atom further out has leaked.
+    """
+    margin = MAX_STEP * r_cut
+    return -margin, y_edge + margin
+
+
 def zone_sums(y, v, m, y_lo: float, y_hi: float = np.inf) -> np.ndarray:
     """``[mass, Px, Py, K]`` of the atoms with ``y_lo <= y <= y_hi`` (sums: ranks add theirs)."""
     sel = (y >= y_lo) & (y <= y_hi)
@@ -446,15 +464,15 @@ class MDZone:
         return slab_rescale(self.x[:, 1], self.v, np.asarray(target, dtype=np.float64))
 
     def recount(self) -> dict:
-        """Mass inside ``[0, y_e]``, momentum and energy, the pair and edge energies evaluated
-        afresh from the positions with a new neighbour list (for the ledger's audit)."""
+        """Mass inside the zone (:func:`recount_window`), momentum and energy, the pair and edge
+        energies evaluated afresh from the positions with a new neighbour list (for the ledger's audit)."""
         pot = self.potential
         nl = build_half_list(self.x, self.lengths, self.periodic, pot.r_cut + self.skin)
         f = np.zeros_like(self.x)
         U = pair_forces(pot.kind, pot.params, self.x, self.lengths, *nl, f, np.zeros((2, 2)),
                         np.zeros((1, 1, 2)), np.zeros((1, 2, 2)))
         V = edge_forces(self.x, f, self.y_edge, self.bf.d_max, self.bf.F, self.bf.V, True)[0]
-        s = zone_sums(self.x[:, 1], self.v, self.m, 0.0, self.y_edge)
+        s = zone_sums(self.x[:, 1], self.v, self.m, *recount_window(self.y_edge, pot.r_cut))
         return {"mass": float(s[0]), "momentum": self.m @ self.v, "energy": self.kinetic() + float(U) + float(V)}
 
     def advance(self, nsteps: int, sampler, bins, sample_every: int, fluxes: bool) -> None:

@@ -42,8 +42,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from coupling.md_zone import (B_BAND_P, B_OUTER_P, collide, edge_forces, exchange_kick,
-                              hit_code, init_zone, shift_edge, slab_rescale, zone_sums)
+from coupling.md_zone import (B_BAND_P, B_OUTER_P, MAX_STEP, collide, edge_forces, exchange_kick,
+                              hit_code, init_zone, recount_window, shift_edge, slab_rescale, zone_sums)
 from coupling.sampling import ghost_combine, ghost_sums, sample_bins
 from md.simulation import SimulationUnstable
 
@@ -105,7 +105,7 @@ class ZoneHook(StepHook):
         self.book = np.zeros(5)
         self.prev = np.zeros(3)
         self.sampling = None
-        self.max_step2 = 0.04 * zone.potential.r_cut ** 2
+        self.max_step2 = (MAX_STEP * zone.potential.r_cut) ** 2
         self.draws = np.empty((0, 2))
         self.drawn = np.zeros(1, np.int64)
         super().__init__(lmp, 2, fix_id="zone")
@@ -297,10 +297,11 @@ class LammpsZone(CollectiveObject):
 
     @collective_method
     def recount(self) -> dict:
-        """Mass inside ``[0, y_e]``, momentum and energy, the pair and edge energies evaluated
-        afresh (``run 0``: a new neighbour list and forces) for the ledger's audit."""
+        """Mass inside the zone (:func:`coupling.md_zone.recount_window`), momentum and energy, the
+        pair and edge energies evaluated afresh (``run 0``: a new neighbour list and forces) for
+        the ledger's audit."""
         self._run(0)
-        inside, every = self._sums(0.0, self.y_edge), self._sums()
+        inside, every = self._sums(*recount_window(self.y_edge, self.potential.r_cut)), self._sums()
         return {"mass": float(inside[0]), "momentum": every[1:3],
                 "energy": float(every[3]) + self.U + self.V_edges}
 
