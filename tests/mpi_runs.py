@@ -2,6 +2,9 @@
 
 ``python tests/mpi_runs.py channel '{"style": "lepton", ...}'``: a coupled channel with a
 LAMMPS MD zone, its ledger rows after a short run.
+
+``python tests/mpi_runs.py heat '{"seeds": [...], ...}'``: independent replicas of a small
+coupled-heat channel (diffuse hot wall), each one's observables and ledger balance.
 """
 
 import json
@@ -11,16 +14,25 @@ from functools import partial
 import numpy as np
 
 
-def channel(opts: dict) -> dict:
-    from coupling.channel import ChannelParams, CoupledChannel
-    from coupling.md_zone import MDZone, OuterWall
+def _edge_and_zone(opts: dict):
+    """The edge force of ``opts`` and the MD zone of its engine (LAMMPS with its ``style``)."""
+    from coupling.md_zone import MDZone
     from coupling.walls import BoundaryForce
     from hybrid.lammps.zone import LammpsZone
 
     bf = BoundaryForce(opts["d_max"], np.array(opts["F"]))
+    if opts["engine"] == "native":
+        return bf, MDZone
+    return bf, partial(LammpsZone, style=opts["style"]) if "style" in opts else LammpsZone
+
+
+def channel(opts: dict) -> dict:
+    from coupling.channel import ChannelParams, CoupledChannel
+    from coupling.md_zone import OuterWall
+
+    bf, zone = _edge_and_zone(opts)
     p = ChannelParams(nx=8, md_height=11.0, buffer=2.5, sph_rows=8, dr=2.5, window=1.0,
                       outer=OuterWall(**opts["outer"]), kT_top=0.9, u_top=0.5)
-    zone = MDZone if opts["engine"] == "native" else partial(LammpsZone, style=opts["style"])
     ch = CoupledChannel(p, bf, thermalize=opts["thermalize"], md_zone=zone)
     try:
         ch.run(opts["steps"])
@@ -32,10 +44,53 @@ def channel(opts: dict) -> dict:
     return out
 
 
+def heat(opts: dict) -> dict:
+    """Replicas (one per seed of ``opts["seeds"]``) of ``hybrid demo coupled-heat``'s channel
+    (:class:`coupling.experiments.HeatDemo`: diffuse wall at kT 1.2, SPH wall at 0.8), ``nx``
+    columns wide: each thermalised for ``thermalize`` steps, then ``blocks`` x ``block_time``
+    coupled (:func:`coupling.experiments.run_blocks`).  Per replica, averaged over the blocks:
+    the MD temperature in the hot wall's layer ``y < d_max + 1`` and in the interior up to
+    ``y_I`` (the demo's fit range), the SPH fluid's, the heat flux out at the cold wall, and
+    the ledger's largest violation (:meth:`coupling.channel.CoupledChannel.balance`).
+
+    ``resume_after`` (optional, a number of blocks): after them the channel's state (what a
+    checkpoint saves, :meth:`CoupledChannel.get_state`) goes into a channel built afresh
+    (:meth:`CoupledChannel.restored`, a new LAMMPS instance and decomposition), which runs
+    the remaining blocks."""
+    from coupling.channel import ChannelParams, CoupledChannel
+    from coupling.experiments import HeatDemo, run_blocks
+    from hybrid.core.progress import progress_bar
+
+    bf, zone = _edge_and_zone(opts)
+    out = {k: [] for k in ("kT_wall", "kT_md", "kT_sph", "Q_cold", "balance")}
+    for seed in opts["seeds"]:
+        p = ChannelParams(nx=opts["nx"], md_height=11.0, buffer=2.5, sph_rows=8, seed=seed)
+        demo = HeatDemo(channel=p, warmup=0.0, blocks=opts["blocks"], block_time=opts["block_time"])
+        bar, done = progress_bar(enabled=False), []
+        ch = CoupledChannel(demo.channel, bf, thermalize=opts["thermalize"], md_zone=zone)
+        try:
+            begin = ch.steps
+            if opts.get("resume_after"):
+                run_blocks(ch, opts["resume_after"], demo.block_time, bar, done=done)
+                state = ch.get_state()
+                ch.close()
+                ch = CoupledChannel.restored(demo.channel, bf, state, md_zone=zone)
+            res = run_blocks(ch, demo.blocks, demo.block_time, bar, done=done, begin=begin)
+            out["balance"].append(max(ch.balance().values()))
+        finally:
+            ch.close()
+        y, kT = res["md"]["y"], res["md"]["kT"].mean(axis=0)
+        out["kT_wall"].append(np.nanmean(kT[y < bf.d_max + 1.0]))
+        out["kT_md"].append(np.nanmean(kT[(y >= bf.d_max + 1.0) & (y <= p.y_interface)]))
+        out["kT_sph"].append(np.nanmean(res["sph"]["kT"]))
+        out["Q_cold"].append(res["flux"]["wall"][:, 2].mean())
+    return {k: [float(v) for v in vals] for k, vals in out.items()}
+
+
 if __name__ == "__main__":
     from hybrid.lammps.parallel import run_as_root
 
     kind, opts = sys.argv[1], json.loads(sys.argv[2])
-    result = run_as_root({"channel": channel}[kind], opts)
+    result = run_as_root({"channel": channel, "heat": heat}[kind], opts)
     if isinstance(result, dict):
         print(json.dumps(result))

@@ -125,15 +125,15 @@ def edge(cache):
     return boundary_force(1.0, 1.0, cache, quick=True)
 
 
-def channel_run(edge, engine, ranks=None, **kw):
-    """The coupled channel of tests/mpi_runs.py: in this process (native) or under mpirun (LAMMPS zone)."""
+def channel_run(edge, engine, ranks=None, kind="channel", **kw):
+    """A coupled run of tests/mpi_runs.py (``kind``): in this process (native) or under mpirun (LAMMPS zone)."""
     opts = {"d_max": edge.d_max, "F": edge.F.tolist(), "engine": engine, **kw}
     if ranks is None:
         sys.path.insert(0, str(ROOT / "tests"))
-        from mpi_runs import channel
+        import mpi_runs
 
-        return channel(opts)
-    return one_json(mpi(ranks, "tests/mpi_runs.py", "channel", json.dumps(opts)))
+        return getattr(mpi_runs, kind)(opts)
+    return one_json(mpi(ranks, "tests/mpi_runs.py", kind, json.dumps(opts)))
 
 
 @pytest.mark.parametrize("ranks", [1, 2])
@@ -155,6 +155,55 @@ def test_coupled_lammps_zone_follows_the_native_trajectory(edge, ranks):
     for res in (nat, lam):
         assert max(res["balance"].values()) < 1e-12, res["balance"]
     np.testing.assert_allclose(lam["residual_md"], nat["residual_md"], rtol=1e-6, atol=1e-9)
+
+
+#: The heat replicas (tests/mpi_runs.py heat): 16 columns (~220 atoms), 100 (in effect
+#: ~1200) thermalising steps, then 4 x 1 time unit; independent seeds per engine.
+HEAT = dict(nx=16, thermalize=100, blocks=4, block_time=1.0)
+HEAT_SEEDS = {"native": range(1, 9), 1: range(101, 105), 2: range(201, 203)}
+#: Largest scatter s of one native replica allowed: 1.75x the measured (test docstring).
+HEAT_SCATTER = {"kT_wall": 0.13, "kT_md": 0.06, "kT_sph": 0.023, "Q_cold": 0.105}
+
+
+@pytest.fixture(scope="module")
+def native_heat(edge):
+    return channel_run(edge, "native", kind="heat", seeds=list(HEAT_SEEDS["native"]), **HEAT)
+
+
+@pytest.mark.parametrize("ranks", [1, 2])
+def test_coupled_heat_lammps_zone_resumed_gives_the_native_statistics(edge, native_heat, ranks):
+    """The coupled-heat channel (diffuse hot wall at kT 1.2, SPH wall at 0.8) with its MD zone
+    in LAMMPS at 1 and 2 ranks, against the native zone, from independent seeds: replicas of
+    4 time units after thermalising, 8 native, 4 (1 rank) and 2 (2 ranks) in LAMMPS.  Each
+    LAMMPS replica is resumed half-way from its state (what a checkpoint saves) in a new
+    LAMMPS instance, so its second half is a statistical continuation (README).
+
+    The MD temperature in the hot wall's layer y < d_max + 1 and in the interior, the SPH's,
+    and the heat flux out at the cold wall agree within 4 combined standard errors.  Under
+    the null hypothesis the engines share one ensemble, so the error of either mean is the
+    native replicas' scatter s over the root of its count, and s is bounded (HEAT_SCATTER);
+    the LAMMPS replicas' rms deviation from the native mean must stay below 2.5 s, so a
+    noisier LAMMPS zone fails rather than passing more easily.  Every replica's ledger
+    closes to 1e-10 (every check and the recount audit), in both engines.
+
+    Measured, 20 replicas each (native / LAMMPS at 1 rank, not resumed; mean +- SE, s):
+    kT_wall 1.074 +- 0.020 / 1.079 +- 0.013 (s 0.087 / 0.059), kT_md 0.996 +- 0.007 /
+    1.003 +- 0.007 (0.029 / 0.033), kT_sph 0.906 +- 0.003 / 0.901 +- 0.003 (0.014 / 0.013),
+    Q_cold 0.247 +- 0.013 / 0.236 +- 0.012 (0.060 / 0.053); ledgers to 2e-14.  With the
+    test's counts and s = 0.075, 0.033, 0.013, 0.06 the 4-SE bands are 0.18, 0.08, 0.03,
+    0.15 at 1 rank and 0.24, 0.11, 0.04, 0.19 at 2 ranks.
+    """
+    lam = channel_run(edge, "lammps", ranks, kind="heat", seeds=list(HEAT_SEEDS[ranks]), resume_after=2, **HEAT)
+    nat = native_heat
+    for res in (nat, lam):
+        assert max(res["balance"]) < 1e-10, res["balance"]
+    for name, s_max in HEAT_SCATTER.items():
+        a, b = np.asarray(lam[name]), np.asarray(nat[name])
+        s = b.std(ddof=1)
+        assert s < s_max, (name, s)
+        err = s * np.sqrt(1 / a.size + 1 / b.size)
+        assert abs(a.mean() - b.mean()) < 4 * err, (name, a, b.mean(), err)
+        assert np.sqrt(np.mean((a - b.mean()) ** 2)) < 2.5 * s, (name, a, b.mean(), s)
 
 
 def test_lammps_zone_continues_from_its_state(edge):
