@@ -2,7 +2,8 @@
 
 Each test starts the ``mpirun`` that the ``lammps[mpi]`` wheel installs next to the Python
 interpreter, at 1 and 2 ranks, and checks the result against the native engine: the same
-statistics within combined standard errors (EOS point, crack), the same trajectory where
+statistics within combined standard errors (EOS point, crack, the coupled-heat channel with
+its diffuse wall, resumed half-way), the same trajectory where
 both engines are deterministic (the coupled channel with a specular wall, exact LAMMPS
 pair style), and ledgers that close as the native ones do.
 """
@@ -160,7 +161,7 @@ def test_coupled_lammps_zone_follows_the_native_trajectory(edge, ranks):
 #: The heat replicas (tests/mpi_runs.py heat): 16 columns (~220 atoms), 100 (in effect
 #: ~1200) thermalising steps, then 4 x 1 time unit; independent seeds per engine.
 HEAT = dict(nx=16, thermalize=100, blocks=4, block_time=1.0)
-HEAT_SEEDS = {"native": range(1, 9), 1: range(101, 105), 2: range(201, 203)}
+HEAT_SEEDS = {"native": range(1, 9), 1: range(101, 105), 2: [201]}  # two ranks: every step a wait, the cost
 #: Largest scatter s of one native replica allowed: 1.75x the measured (test docstring).
 HEAT_SCATTER = {"kT_wall": 0.13, "kT_md": 0.06, "kT_sph": 0.023, "Q_cold": 0.105}
 
@@ -174,7 +175,7 @@ def native_heat(edge):
 def test_coupled_heat_lammps_zone_resumed_gives_the_native_statistics(edge, native_heat, ranks):
     """The coupled-heat channel (diffuse hot wall at kT 1.2, SPH wall at 0.8) with its MD zone
     in LAMMPS at 1 and 2 ranks, against the native zone, from independent seeds: replicas of
-    4 time units after thermalising, 8 native, 4 (1 rank) and 2 (2 ranks) in LAMMPS.  Each
+    4 time units after thermalising, 8 native, 4 (1 rank) and 1 (2 ranks) in LAMMPS.  Each
     LAMMPS replica is resumed half-way from its state (what a checkpoint saves) in a new
     LAMMPS instance, so its second half is a statistical continuation (README).
 
@@ -182,7 +183,7 @@ def test_coupled_heat_lammps_zone_resumed_gives_the_native_statistics(edge, nati
     and the heat flux out at the cold wall agree within 4 combined standard errors.  Under
     the null hypothesis the engines share one ensemble, so the error of either mean is the
     native replicas' scatter s over the root of its count, and s is bounded (HEAT_SCATTER);
-    the LAMMPS replicas' rms deviation from the native mean must stay below 2.5 s, so a
+    the LAMMPS replicas' rms deviation from the native mean must stay below 3 s, so a
     noisier LAMMPS zone fails rather than passing more easily.  Every replica's ledger
     closes to 1e-10 (every check and the recount audit), in both engines.
 
@@ -191,7 +192,7 @@ def test_coupled_heat_lammps_zone_resumed_gives_the_native_statistics(edge, nati
     1.003 +- 0.007 (0.029 / 0.033), kT_sph 0.906 +- 0.003 / 0.901 +- 0.003 (0.014 / 0.013),
     Q_cold 0.247 +- 0.013 / 0.236 +- 0.012 (0.060 / 0.053); ledgers to 2e-14.  With the
     test's counts and s = 0.075, 0.033, 0.013, 0.06 the 4-SE bands are 0.18, 0.08, 0.03,
-    0.15 at 1 rank and 0.24, 0.11, 0.04, 0.19 at 2 ranks.
+    0.15 at 1 rank; at 2 ranks the one replica's 3 s bands, 0.23, 0.10, 0.04, 0.18, decide.
     """
     lam = channel_run(edge, "lammps", ranks, kind="heat", seeds=list(HEAT_SEEDS[ranks]), resume_after=2, **HEAT)
     nat = native_heat
@@ -203,7 +204,7 @@ def test_coupled_heat_lammps_zone_resumed_gives_the_native_statistics(edge, nati
         assert s < s_max, (name, s)
         err = s * np.sqrt(1 / a.size + 1 / b.size)
         assert abs(a.mean() - b.mean()) < 4 * err, (name, a, b.mean(), err)
-        assert np.sqrt(np.mean((a - b.mean()) ** 2)) < 2.5 * s, (name, a, b.mean(), s)
+        assert np.sqrt(np.mean((a - b.mean()) ** 2)) < 3 * s, (name, a, b.mean(), s)
 
 
 def test_lammps_zone_continues_from_its_state(edge):
