@@ -158,3 +158,30 @@ def test_lammps_seed_crack_exclusion_matches_native():
         lmp.close()
     assert u_l == pytest.approx(u, rel=1e-10)
     assert np.abs(f_l - f).max() < 1e-9 * np.abs(f).max()
+
+
+def test_lammps_seed_resumes_statistically(tiny_strip):
+    """``--engine lammps``: a seed's loading resumed half-way from the state a checkpoint saves
+    (a new LAMMPS instance; the bath on a new stream, README "Beyond one machine") keeps the
+    rows before the resume bit for bit and the grips' time and strain after it; its ledger
+    W = dK + dU + Q + delta closes across the resume to 2e-4 of W, the native bound
+    (measured 1.5e-4; uninterrupted 1.0e-4), and the grips' work, which the new noise
+    changes by its thermal part only, ends within 1% of the uninterrupted run's (measured
+    0.08%; the work carried over wrongly, or the strip's state, would show as a jump)."""
+    import copy
+
+    from hybrid.crack import run_seed_lammps
+
+    p = CrackParams(**TINY, strain_rate=1e-3, max_strain=0.02, engine="lammps")
+    kept = []
+    ref = run_seed_lammps(p, tiny_strip[1], 0, at_boundary=lambda capture, step: kept.append(copy.deepcopy(capture())))
+    state = kept[len(kept) // 2]
+    res = run_seed_lammps(p, tiny_strip[1], 0, resume=state)
+    n = len(state["rows"]["t"])
+    assert 0 < n < len(ref["t"]) == len(res["t"])
+    for key in ("t", "strain", "work", "heat", "U", "K", "delta_int"):
+        np.testing.assert_array_equal(res[key][:n], ref[key][:n], err_msg=key)
+    np.testing.assert_allclose(res["strain"], ref["strain"], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(res["t"], ref["t"], rtol=1e-12)
+    assert np.abs(res["delta_int"]).max() < 2e-4 * np.abs(res["work"]).max()
+    assert res["work"][-1] == pytest.approx(ref["work"][-1], rel=1e-2)

@@ -187,11 +187,12 @@ def test_coupled_heat_lammps_zone_resumed_gives_the_native_statistics(edge, nati
     noisier LAMMPS zone fails rather than passing more easily.  Every replica's ledger
     closes to 1e-10 (every check and the recount audit), in both engines.
 
-    Measured, 20 replicas each (native / LAMMPS at 1 rank, not resumed; mean +- SE, s):
-    kT_wall 1.074 +- 0.020 / 1.079 +- 0.013 (s 0.087 / 0.059), kT_md 0.996 +- 0.007 /
-    1.003 +- 0.007 (0.029 / 0.033), kT_sph 0.906 +- 0.003 / 0.901 +- 0.003 (0.014 / 0.013),
-    Q_cold 0.247 +- 0.013 / 0.236 +- 0.012 (0.060 / 0.053); ledgers to 2e-14.  With the
-    test's counts and s = 0.075, 0.033, 0.013, 0.06 the 4-SE bands are 0.18, 0.08, 0.03,
+    Measured (native 20 replicas / LAMMPS resumed, 20 at 1 rank / 6 at 2 ranks; mean +- SE):
+    kT_wall 1.074 +- 0.020 / 1.082 +- 0.017 / 1.084 +- 0.031, kT_md 0.996 +- 0.007 /
+    1.004 +- 0.007 / 0.989 +- 0.021, kT_sph 0.906 +- 0.003 / 0.901 +- 0.003 / 0.901 +- 0.003,
+    Q_cold 0.247 +- 0.013 / 0.236 +- 0.012 / 0.225 +- 0.017 (each within 1.1 combined SE);
+    native scatter s 0.087, 0.029, 0.014, 0.060; ledgers to 2e-14.  With the test's counts
+    and s = 0.075, 0.033, 0.013, 0.06 the 4-SE bands are 0.18, 0.08, 0.03,
     0.15 at 1 rank; at 2 ranks the one replica's 3 s bands, 0.23, 0.10, 0.04, 0.18, decide.
     """
     lam = channel_run(edge, "lammps", ranks, kind="heat", seeds=list(HEAT_SEEDS[ranks]), resume_after=2, **HEAT)
