@@ -15,7 +15,7 @@ from .eos import PAPER, IdealGas2D, IsentropicGas, LinearEOS, MieGruneisen, Quad
 from .material import Material, StressLaw, elastic, newtonian, relaxation
 from .simulation import History, SPHSimulation, SPHUnstable
 from .state import SPHState, history, pack, unpack
-from .system import Fields, SPHParams, SPHSystem
+from .system import Fields, SPHParams, SPHSystem, make_system
 from .timestep import StableStep, stable_step
 from .transport import KinematicTransport, Transport
 
@@ -24,6 +24,6 @@ __all__ = [
     "IdealGas2D", "IsentropicGas", "LinearEOS", "MieGruneisen", "QuadraticEOS", "Material", "StressLaw",
     "elastic", "newtonian", "relaxation",
     "History", "SPHSimulation", "SPHUnstable", "SPHState", "history", "pack", "unpack", "Fields",
-    "SPHParams", "SPHSystem", "StableStep", "stable_step",
+    "SPHParams", "SPHSystem", "make_system", "StableStep", "stable_step",
     "KinematicTransport", "Transport",
 ]

@@ -84,6 +84,8 @@ from .viscosity import FORMS, check_pair_transport, pair_diffusivity, pair_visco
 
 #: Particle-shifting rules (:class:`SPHParams` ``shifting``).
 SHIFTING = ("none", "transport-velocity")
+#: Formulations of an SPH solid (:class:`SPHParams` ``formulation``).
+FORMULATIONS = ("updated-lagrangian", "total-lagrangian")
 
 
 @dataclass(frozen=True, eq=False)
@@ -172,6 +174,13 @@ class SPHParams:
         a lattice the first fluid row, half a row spacing from the surface, has
         :math:`\\beta < dr/d_a`, 5 for 2.5 spacings on the square lattice, 9.2 for the cusp
         function's 4 spacings on the hexagonal one, so the default cuts none of its pairs.
+    formulation : str
+        'updated-lagrangian' (default, this module: current neighbours and gradients) or
+        'total-lagrangian' (:mod:`sph.total_lagrangian`: an elastic solid on its reference
+        configuration, as LAMMPS ``smd/tlsph``); :func:`make_system` builds the system of either.
+    hourglass : float
+        Ganzenmueller's hourglass coefficient :math:`\\alpha \\ge 0` of the total-Lagrangian solid
+        (default 0; 0 with 'updated-lagrangian').
 
     ``material`` (set from ``eos`` and ``law``) is the :class:`sph.material.Material` the
     engine evaluates.
@@ -193,6 +202,8 @@ class SPHParams:
     shifting: str = "none"
     shifting_pressure: float = 0.0
     shifting_time: float = 0.0
+    formulation: str = "updated-lagrangian"
+    hourglass: float = 0.0
     material: Material = field(init=False, repr=False)
 
     def __post_init__(self):
@@ -239,6 +250,14 @@ class SPHParams:
             raise ValueError(f"wall_beta_max: must be a finite number > 1, got {self.wall_beta_max!r}")
         object.__setattr__(self, "wall_beta_max", float(self.wall_beta_max))
         self._check_shifting()
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation: must be one of {', '.join(FORMULATIONS)}, got {self.formulation!r}")
+        total = self.formulation == "total-lagrangian"
+        if not (isinstance(self.hourglass, (int, float)) and np.isfinite(self.hourglass)
+                and (self.hourglass >= 0 if total else self.hourglass == 0)):
+            raise ValueError(f"hourglass: must be a finite number >= 0 with formulation='total-lagrangian', "
+                             f"0 without, got {self.hourglass!r}")
+        object.__setattr__(self, "hourglass", float(self.hourglass))
 
     def _check_shifting(self):
         if self.shifting not in SHIFTING:
@@ -262,7 +281,9 @@ class SPHParams:
                 "walls": self.walls, "wall_beta_max": self.wall_beta_max,
                 **({} if self.shifting == "none" else
                    {"shifting": self.shifting, "shifting_pressure": self.shifting_pressure,
-                    "shifting_time": self.shifting_time})}
+                    "shifting_time": self.shifting_time}),
+                **({} if self.formulation == "updated-lagrangian" else
+                   {"formulation": self.formulation, "hourglass": self.hourglass})}
 
 
 @dataclass
@@ -329,6 +350,9 @@ class SPHSystem:
         return max(1, min(numba.get_num_threads(), self.n // MIN_PARTICLES_PER_THREAD))
 
     def __init__(self, state: SPHState, params: SPHParams, weight: np.ndarray | None = None):
+        if params.formulation != "updated-lagrangian":
+            raise ValueError(f"formulation: SPHSystem is the updated-Lagrangian engine, got "
+                             f"{params.formulation!r}; use sph.make_system(state, params)")
         if state.dim != params.kernel.dim:
             raise ValueError(f"kernel.dim: must equal the state's dimension {state.dim}, "
                              f"got {params.kernel.dim}")
@@ -756,3 +780,13 @@ class SPHSystem:
         internal = float(np.sum(m * e[fl]))
         return {"mass": float(m.sum()), "momentum": (m[:, None] * v[fl]).sum(axis=0),
                 "kinetic": kin, "internal": internal, "energy": kin + internal}
+
+
+def make_system(state: SPHState, params: SPHParams):
+    """The right-hand side of ``params.formulation``: :class:`SPHSystem` or
+    :class:`sph.total_lagrangian.TotalLagrangianSystem` (same interface for a solid's drivers)."""
+    if params.formulation == "total-lagrangian":
+        from .total_lagrangian import TotalLagrangianSystem  # it builds on this module
+
+        return TotalLagrangianSystem(state, params)
+    return SPHSystem(state, params)
