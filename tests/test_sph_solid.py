@@ -11,11 +11,11 @@ import json
 import numpy as np
 import pytest
 from scipy.linalg import expm
-from scipy.optimize import brentq
 
 from hybrid.core.box import Box
 from hybrid.core.rk4 import rk4_step
 from hybrid.flows.elastic import HOLIAN_LJ, moduli, standing_wave
+from hybrid.flows.elastic import tension as flows_tension
 from sph import (LinearEOS, SPHParams, SPHState, SPHSystem, WeightFunction, elastic, lattice_mass,
                  square_lattice, unpack)
 from sph.material import RATE_JAUMANN, history_rate
@@ -144,43 +144,8 @@ def test_bad_elastic_parameters_are_refused_with_the_parameter_named():
             elastic(**kwargs)
 
 
-def uniaxial_stretch(strain):
-    """Stretches (lambda_x, lambda_y), density and S_xx of hypoelastic uniaxial stress: S_xx = -S_yy =
-    mu ln(lambda_x/lambda_y) (the Jaumann law integrated along the stretch), rho = rho0/(lambda_x lambda_y),
-    lambda_y from sigma_yy = -P + S_yy = 0; then sigma_xx = 2 S_xx."""
-    lx = 1.0 + strain
-    ly = brentq(lambda ly: -K2 * (1 / (lx * ly) - 1) - C66 * np.log(lx / ly), 0.8, 1.0)
-    return lx, ly, RHO0 / (lx * ly), C66 * np.log(lx / ly)
-
-
-def tension(options, nx=16, ny=8, strain=0.05, jitter=0.02, transits=20, seed=5):
-    """A strip periodic along x, free lateral surfaces, stretched to ``strain`` in uniaxial stress,
-    positions jittered by up to ``jitter`` spacings, held for ``transits`` lateral transit times:
-    the smallest pair distance (in spacings) over the run, and sigma_xx, sigma_yy (time averages over
-    the second half) per particle in units of sigma_xx, with the rows' heights."""
-    lx, ly, rho, sxx = uniaxial_stretch(strain)
-    rng = np.random.default_rng(seed)
-    x = (square_lattice(nx, ny, 1.0) + rng.uniform(-jitter, jitter, (nx * ny, 2))) * [lx, ly] + [0.0, 5.0]
-    law = elastic(C66, **options)
-    h = law.initial_history(nx * ny, 2, rho)
-    h[:, 0], h[:, 3] = sxx, -sxx
-    st = SPHState(x, 0.0, 0.0, lattice_mass(W, 1.0, RHO0), Box([nx * lx, ny + 10.0], periodic=[True, False]), h=h)
-    sys = SPHSystem(st, SPHParams(W, EOS, law=law))
-    y = st.pack()
-    t_end = transits * ny * ly / np.sqrt(C11 / RHO0)
-    nsteps = int(np.ceil(t_end / (0.5 * sys.stable_step(y).dt)))
-    dt, n, period = t_end / nsteps, nx * ny, nx * lx
-    dmin, stress = np.inf, np.zeros((n, 2))
-    for s in range(nsteps):
-        y = rk4_step(sys.rhs, s * dt, y, dt)
-        xs = unpack(y, n, 2, 5)[0]
-        d = xs[:, None, :] - xs[None, :, :]
-        d[..., 0] -= np.round(d[..., 0] / period) * period
-        dmin = min(dmin, np.sqrt((d ** 2).sum(-1) + 1e9 * np.eye(n)).min())
-        if s >= nsteps // 2:
-            sig = sys.fields(y).stress
-            stress += np.column_stack([sig[:, 0, 0], sig[:, 1, 1]])
-    return dmin / min(lx, ly), stress / (nsteps - nsteps // 2) / (2 * sxx), x[:, 1]
+def tension(options):
+    return flows_tension(options, MATERIAL, W)
 
 
 def test_uniaxial_tension_is_stable_and_uniform_with_the_artificial_stress():

@@ -47,7 +47,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from scipy.optimize import curve_fit
+from scipy.optimize import brentq, curve_fit
 
 from hybrid.core.box import Box
 from hybrid.core.rk4 import rk4_step
@@ -63,12 +63,23 @@ def moduli(C11: float, C12: float, C66: float) -> dict:
     return {"mu": C66, "K2": 0.5 * (C11 + C12), "E2": (C11 ** 2 - C12 ** 2) / C11}
 
 
+#: Options of :func:`standing_wave` and :func:`cantilever` that go to :class:`sph.SPHParams`, not the law.
+FORMULATION_OPTIONS = ("formulation", "hourglass")
+
+
 def material(mat: dict, **options):
     """``(eos, law)`` of the SPH solid for constants ``mat`` (keys rho, C11, C12, C66)."""
     from sph import LinearEOS, elastic
 
     md = moduli(mat["C11"], mat["C12"], mat["C66"])
     return LinearEOS(md["K2"], mat["rho"]), elastic(md["mu"], **options)
+
+
+def _solid(mat: dict, options: dict):
+    """``(eos, law, formulation)``: :func:`material` of ``options`` less :data:`FORMULATION_OPTIONS`,
+    which come back as the keywords of :class:`sph.SPHParams`."""
+    formulation = {k: options.pop(k) for k in FORMULATION_OPTIONS if k in options}
+    return (*material(mat, **options), formulation)
 
 
 class SolidUnstable(RuntimeError):
@@ -100,10 +111,10 @@ def standing_wave(n_lambda: int, transverse: bool, mat: dict = HOLIAN_LJ, kernel
     wavelength ``n_lambda`` spacings, and the expected ``sqrt(C11/rho)`` or ``sqrt(C66/rho)``.
     ``eos`` (default the linear one of :func:`material`) and the initial specific energy ``e``
     replace the pressure law, e.g. a :class:`sph.eos.MieGruneisen` fit."""
-    from sph import SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
+    from sph import SPHParams, SPHState, WeightFunction, lattice_mass, make_system, square_lattice, unpack
 
     W = kernel or WeightFunction("monaghan", 2.5, 2)
-    linear, law = material(mat, **options)
+    linear, law, formulation = _solid(mat, options)
     eos = linear if eos is None else eos
     rho = mat["rho"]
     x = square_lattice(n_lambda, rows, 1.0)
@@ -114,7 +125,7 @@ def standing_wave(n_lambda: int, transverse: bool, mat: dict = HOLIAN_LJ, kernel
     v[:, comp] = amplitude * c_exp * np.sin(k * x[:, 0])
     st = SPHState(x, v, e, lattice_mass(W, 1.0, rho), Box([n_lambda, rows]),
                   h=law.initial_history(len(x), 2, rho))
-    sys = SPHSystem(st, SPHParams(W, eos, law=law))
+    sys = make_system(st, SPHParams(W, eos, law=law, **formulation))
     y = st.pack()
     period = 2 * np.pi / (k * c_exp)
     per_period = max(per_period, int(np.ceil(period / sys.stable_step(y).dt)))
@@ -127,6 +138,53 @@ def standing_wave(n_lambda: int, transverse: bool, mat: dict = HOLIAN_LJ, kernel
     omega, decay = _fit_frequency(dt * np.arange(len(amps)), np.array(amps), k * c_exp)
     return {"c": omega / k, "c_expected": c_exp, "wavelength_over_spacing": n_lambda,
             "decay_per_period": 1.0 - np.exp(-decay * period)}
+
+
+def uniaxial_stretch(strain: float, mat: dict = HOLIAN_LJ):
+    """Stretches (lambda_x, lambda_y), density and S_xx of hypoelastic uniaxial stress: S_xx = -S_yy =
+    mu ln(lambda_x/lambda_y) (the Jaumann law integrated along the stretch), rho = rho0/(lambda_x lambda_y),
+    lambda_y from sigma_yy = -P + S_yy = 0 (:func:`material`'s linear EOS); then sigma_xx = 2 S_xx."""
+    md = moduli(mat["C11"], mat["C12"], mat["C66"])
+    lx = 1.0 + strain
+    ly = brentq(lambda ly: -md["K2"] * (1 / (lx * ly) - 1) - md["mu"] * np.log(lx / ly), 0.8, 1.0)
+    return lx, ly, mat["rho"] / (lx * ly), md["mu"] * np.log(lx / ly)
+
+
+def tension(options: dict, mat: dict = HOLIAN_LJ, kernel=None, nx: int = 16, ny: int = 8, strain: float = 0.05,
+            jitter: float = 0.02, transits: float = 20, seed: int = 5):
+    """A strip periodic along x, free lateral surfaces, stretched to ``strain`` in uniaxial stress
+    (:func:`uniaxial_stretch`), positions jittered by up to ``jitter`` spacings, held for ``transits``
+    lateral transit times: the smallest pair distance (in spacings) over the run, and sigma_xx, sigma_yy
+    (time averages over the second half) per particle in units of sigma_xx, with the rows' heights.
+    ``options`` as :func:`standing_wave`'s (the law's, ``formulation``, ``hourglass``)."""
+    from sph import SPHParams, SPHState, WeightFunction, lattice_mass, make_system, square_lattice, unpack
+
+    W = kernel or WeightFunction("monaghan", 2.5, 2)
+    eos, law, formulation = _solid(mat, dict(options))
+    lx, ly, rho, sxx = uniaxial_stretch(strain, mat)
+    rng = np.random.default_rng(seed)
+    x = (square_lattice(nx, ny, 1.0) + rng.uniform(-jitter, jitter, (nx * ny, 2))) * [lx, ly] + [0.0, 5.0]
+    n = nx * ny
+    h = law.initial_history(n, 2, rho)
+    h[:, 0], h[:, 3] = sxx, -sxx
+    st = SPHState(x, 0.0, 0.0, lattice_mass(W, 1.0, mat["rho"]), Box([nx * lx, ny + 10.0], periodic=[True, False]),
+                  h=h)
+    sys = make_system(st, SPHParams(W, eos, law=law, **formulation))
+    y = st.pack()
+    t_end = transits * ny * ly / np.sqrt(mat["C11"] / mat["rho"])
+    nsteps = int(np.ceil(t_end / (0.5 * sys.stable_step(y).dt)))
+    dt, period = t_end / nsteps, nx * lx
+    dmin, stress = np.inf, np.zeros((n, 2))
+    for s in range(nsteps):
+        y = rk4_step(sys.rhs, s * dt, y, dt)
+        xs = unpack(y, n, 2, sys.n_history)[0]
+        d = xs[:, None, :] - xs[None, :, :]
+        d[..., 0] -= np.round(d[..., 0] / period) * period
+        dmin = min(dmin, np.sqrt((d ** 2).sum(-1) + 1e9 * np.eye(n)).min())
+        if s >= nsteps // 2:
+            sig = sys.fields(y).stress
+            stress += np.column_stack([sig[:, 0, 0], sig[:, 1, 1]])
+    return dmin / min(lx, ly), stress / (nsteps - nsteps // 2) / (2 * sxx), x[:, 1]
 
 
 #: Clamp rules of :func:`cantilever`.
@@ -148,13 +206,16 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
     ``frequency`` (angular), ``frequency_expected`` (thin-plate theory), ``frequency_timoshenko``,
     ``decay_per_period`` of the mode's amplitude; ``tip_speed`` in units of c_l.  ``clamp`` 'extrapolated' (:class:`sph.clamp.Clamp` on the face x = 0) or 'held' (the block of
     boundary particles at rest, their stress evolving)."""
-    from sph import Clamp, SPHParams, SPHState, SPHSystem, WeightFunction, lattice_mass, square_lattice, unpack
+    from sph import Clamp, SPHParams, SPHState, WeightFunction, lattice_mass, make_system, square_lattice, unpack
 
     if clamp not in CLAMPS:
         raise ValueError(f"clamp: must be one of {', '.join(CLAMPS)}, got {clamp!r}")
 
     W = kernel or WeightFunction("monaghan", 2.5, 2)
-    eos, law = material(mat, **options)
+    eos, law, formulation = _solid(mat, options)
+    if formulation.get("formulation") == "total-lagrangian" and clamp != "held":
+        raise ValueError("clamp: the total-Lagrangian solid is clamped by a held block (clamp='held'), "
+                         f"got {clamp!r}")
     rho = mat["rho"]
     clamp_cols = int(np.ceil(W.dr)) if clamp_columns is None else int(clamp_columns)
     margin = 2.0 * length
@@ -170,7 +231,7 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
     st = SPHState(xy, v, 0.0, lattice_mass(W, 1.0, rho), box, boundary=held,
                   kT_wall=np.where(held, 1.0, np.nan), h=law.initial_history(n, 2, rho))
     face = Clamp((margin, 0.0), (1.0, 0.0)) if clamp == "extrapolated" else None
-    sys = SPHSystem(st, SPHParams(W, eos, law=law, clamp=face))
+    sys = make_system(st, SPHParams(W, eos, law=law, clamp=face, **formulation))
     omega_exp = euler_bernoulli(length, thickness, mat["C11"], mat["C12"], rho)
     y = st.pack()
     dt = dt_factor * sys.stable_step(y).dt
