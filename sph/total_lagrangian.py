@@ -353,11 +353,18 @@ class TotalLagrangianSystem:
         return self._F.copy()
 
     def stable_step(self, y: np.ndarray) -> StableStep:
-        """Stable-step estimate at ``y`` with the longitudinal wave speed :math:`c_l^2 = c^2 + 2(1 - 1/d)\\mu/\\rho`."""
+        r"""Stable-step estimate at ``y`` (:func:`sph.timestep.stable_step`) with the wave speed
+        :math:`c^2 = c_l^2 + \alpha E/(2\rho^0)`, :math:`c_l^2 = c^2_{EOS} + 2(1 - 1/d)\mu/\rho`.
+
+        The hourglass term's share is measured: a periodic strip with random velocities (0.06 c_l)
+        stays finite for 400 steps up to 3.5, 2.75, 1.5, 0.8 and 0.45 times the :math:`c_l` step at
+        :math:`\alpha` = 0, 3, 10, 30, 100; with the :math:`\alpha E/2\rho^0` term it stays finite up
+        to 2.5-3.5 times this estimate at every :math:`\alpha` (3-4 at 0)."""
         f = self.fields(y)
         v = unpack(np.asarray(y, dtype=np.float64), self.n, self.dim, self.n_history)[1]
         fl = self.fluid
-        c = np.sqrt(f.c[fl] ** 2 + 2.0 * (1.0 - 1.0 / self.dim) * self.params.law.shear_modulus / f.rho[fl])
+        c2 = f.c[fl] ** 2 + 2.0 * (1.0 - 1.0 / self.dim) * self.params.law.shear_modulus / f.rho[fl]
+        c = np.sqrt(c2 + 0.5 * self.params.hourglass * self.youngs[fl] / self.rho0[fl])
         z = np.zeros(int(fl.sum()))
         return stable_step(self.kernel.dr, c, np.linalg.norm(v[fl], axis=1), z, z,
                            np.linalg.norm(f.accel[fl], axis=1))

@@ -1,0 +1,158 @@
+"""Total-Lagrangian SPH solid (sph.total_lagrangian): F, forces, conservation, tension, waves.
+
+Material as tests/test_sph_solid.py: the Holian-LJ crystal at kT = 0 (reduced units), mu = C66,
+P = K_2 (rho/rho0 - 1), K_2 = (C11 + C12)/2.
+"""
+
+import numpy as np
+import pytest
+from test_sph_solid import C11, C66, EOS, MATERIAL, RHO0, W, angular_momentum, body
+
+from hybrid.core.box import Box
+from hybrid.core.rk4 import rk4_step
+from hybrid.flows.elastic import standing_wave, tension
+from sph import SPHParams, SPHState, SPHSystem, elastic, lattice_mass, make_system, square_lattice, unpack
+from sph.total_lagrangian import TotalLagrangianSystem
+
+LAW = elastic(C66)
+
+
+def tl(state, hourglass=10.0, law=LAW):
+    return make_system(state, SPHParams(W, EOS, law=law, formulation="total-lagrangian", hourglass=hourglass))
+
+
+def test_deformation_gradient_is_exact_for_an_affine_motion_at_every_particle():
+    """x = A X + b, v = G X on the free jittered block: F = A and dF/dt = G at every particle, corners
+    and surfaces included, to 1e-13; rho = rho0/det A; the hourglass error is zero, so the hourglass
+    force changes nothing (forces with and without it agree to round-off)."""
+    st = body()
+    A = np.array([[1.05, 0.12], [-0.07, 0.96]])
+    G = np.array([[0.3, -0.8], [0.5, 0.1]])
+    y = st.pack()
+    n = st.n
+    y[:2 * n] = (st.x @ A.T + [0.3, -0.2]).ravel()
+    y[2 * n:4 * n] = (st.x @ G.T).ravel()
+    sys = tl(st)
+    F = sys.deformation_gradient(y)
+    np.testing.assert_allclose(F, np.broadcast_to(A, F.shape), rtol=0, atol=1e-13)
+    f = sys.fields(y)
+    np.testing.assert_allclose(f.rho, st.h[:, 4] / np.linalg.det(A), rtol=1e-13)
+    L = G @ np.linalg.inv(A)  # grad_v[i, a, b] = dv_b/dx_a = L_ba
+    np.testing.assert_allclose(f.grad_v, np.broadcast_to(L.T, f.grad_v.shape), rtol=0, atol=1e-13)
+    plain = tl(st, hourglass=0.0).fields(y).accel
+    np.testing.assert_allclose(f.accel, plain, rtol=0, atol=1e-12 * np.abs(plain).max())
+
+
+def test_uniform_stretch_gives_no_force_on_interior_particles():
+    """A regular 16 x 16 block stretched uniformly (x = A X): particles farther than 2 dr from the free
+    surfaces (whose neighbours' corrections are the identity) feel no force (to 1e-12 of the surface
+    particles' force), the body as a whole none (momentum); the surface is pulled inward by the tension."""
+    x = square_lattice(16, 16, 1.0) + 10.0
+    st = SPHState(x, 0.0, 0.0, lattice_mass(W, 1.0, RHO0), Box([40.0, 40.0]), h=LAW.initial_history(256, 2, RHO0))
+    y = st.pack()
+    A = np.diag([1.03, 1.01])
+    y[:512] = (x @ A.T).ravel()
+    acc = tl(st).fields(y).accel
+    c = x - x.mean(0)
+    inner = np.all(np.abs(c) < 7.5 - 2 * W.dr, axis=1)
+    scale = np.abs(acc[~inner]).max()
+    assert np.abs(acc[inner]).max() < 1e-12 * scale
+    assert np.abs((st.m[:, None] * acc).sum(0)).max() < 1e-13 * scale * st.m.sum()
+    right = c[:, 0] > 7.0
+    assert np.all(acc[right, 0] < 0)
+
+
+def test_isolated_body_conserves_momentum_and_angular_momentum_and_energy_to_rk4_order():
+    """The free, jittered, stressed body of test_sph_solid (random velocities, stresses, densities),
+    hourglass control 1: momentum to round-off; the torque sum to round-off (1e-15 of sum m|x||a|:
+    P F^T = J sigma is symmetric and the hourglass force central); the angular momentum and energy
+    errors of RK4 fall 12-21 times when dt halves (80 -> 160 steps over 0.5; measured 17.0 and 13.1).
+    (With hourglass 10 the random velocities excite its stiff modes and the energy error reaches
+    RK4's order only from 160 steps on.)"""
+    st = body()
+    sys = tl(st, hourglass=1.0)
+    y0 = st.pack()
+    xc = st.x - st.x.mean(0)
+    acc = sys.fields(y0).accel
+    torque = np.sum(st.m * (xc[:, 0] * acc[:, 1] - xc[:, 1] * acc[:, 0]))
+    assert abs(torque) < 1e-15 * np.sum(st.m * np.linalg.norm(xc, axis=1) * np.linalg.norm(acc, axis=1))
+    tot0 = sys.totals(y0)
+    L0 = angular_momentum(y0, st, 5)
+    p_scale = tot0["mass"] * np.abs(unpack(y0, st.n, 2, 5)[1]).max()
+    dE, dL = [], []
+    for nsteps in (80, 160):
+        y, dt = y0.copy(), 0.5 / nsteps
+        for s in range(nsteps):
+            y = rk4_step(sys.rhs, s * dt, y, dt)
+        tot = sys.totals(y)
+        np.testing.assert_allclose(tot["momentum"], tot0["momentum"], rtol=0, atol=1e-14 * p_scale)
+        dE.append(abs(tot["energy"] / tot0["energy"] - 1))
+        dL.append(abs(angular_momentum(y, st, 5) / L0 - 1))
+    assert dL[1] < 1e-9 and 12 < dL[0] / dL[1] < 21
+    assert dE[1] < 1e-8 and 12 < dE[0] / dE[1] < 21
+
+
+def test_uniaxial_tension_is_stable_and_uniform_with_hourglass_control():
+    """5 % strain, 2 % jitter, free lateral surfaces, 20 transit times (the check of the updated-
+    Lagrangian solid with artificial stress, tests/test_sph_solid.py): with hourglass control 10 the
+    smallest distance stays above 0.9 spacing, the mean sigma_xx is the analytic one within 0.1 %,
+    every row's mean within 0.1 %, the per-particle spread below 1 %; without hourglass control the
+    zero-energy modes grow (smallest distance below 0.6 spacing, spread above 3 %)."""
+    dmin, stress, y0 = tension({"formulation": "total-lagrangian", "hourglass": 10.0}, MATERIAL, W)
+    assert dmin > 0.9
+    assert abs(stress[:, 0].mean() - 1) < 0.001
+    rows = np.round(y0 - y0.min()).astype(int)
+    row_means = np.array([stress[rows == r, 0].mean() for r in np.unique(rows)])
+    assert np.abs(row_means - 1).max() < 0.001
+    assert stress[:, 0].std() < 0.01
+    assert abs(stress[:, 1].mean()) < 0.001
+    dmin, stress, _ = tension({"formulation": "total-lagrangian"}, MATERIAL, W)
+    assert dmin < 0.6 and stress[:, 0].std() > 0.03
+
+
+@pytest.mark.parametrize("transverse", [False, True])
+def test_plane_wave_speed_within_one_percent_at_32_spacings(transverse):
+    """c_l = sqrt(C11/rho), c_t = sqrt(C66/rho) within 1 % at lambda = 32 s with hourglass control 10
+    (measured -0.07 % and -0.54 %), undamped (< 1e-4 of the amplitude per period)."""
+    w = standing_wave(32, transverse, MATERIAL, W, formulation="total-lagrangian", hourglass=10.0)
+    assert np.isclose(w["c_expected"], np.sqrt((C66 if transverse else C11) / RHO0))
+    assert abs(w["c"] / w["c_expected"] - 1) < 0.01
+    assert abs(w["decay_per_period"]) < 1e-4
+
+
+def test_bad_formulation_parameters_are_refused_with_the_parameter_named():
+    st = body()
+    for kwargs, name in (({"formulation": "eulerian"}, "formulation"), ({"hourglass": 1.0}, "hourglass"),
+                         ({"formulation": "total-lagrangian", "hourglass": -1.0}, "hourglass")):
+        with pytest.raises(ValueError, match=name):
+            SPHParams(W, EOS, law=LAW, **kwargs)
+    with pytest.raises(ValueError, match="formulation.*make_system"):
+        SPHSystem(st, SPHParams(W, EOS, law=LAW, formulation="total-lagrangian"))
+    with pytest.raises(ValueError, match="artificial_stress"):
+        tl(st, law=elastic(C66, artificial_stress=0.3, spacing=1.0))
+    with pytest.raises(ValueError, match="density"):
+        TotalLagrangianSystem(st.__class__(st.x, 0.0, 0.0, st.m, st.box, h=np.zeros((st.n, 4))),
+                              SPHParams(W, EOS, law=elastic(C66, density="summation"), formulation="total-lagrangian"))
+
+
+def test_stable_step_counts_the_hourglass_stiffness():
+    """A periodic strip with random velocities (0.06 c_l), hourglass control 30: 200 steps at the
+    estimate (c^2 = c_l^2 + alpha E/(2 rho0)) stay finite; at the plain c_l step the state blows up."""
+    from test_sph_solid import strip
+
+    from hybrid.flows.elastic import SolidUnstable, _advance
+
+    x, m, box = strip(8)
+    v = np.random.default_rng(0).normal(0, 0.5, x.shape)
+    st = SPHState(x, v, 0.0, m, box, h=LAW.initial_history(len(x), 2, RHO0))
+    sys = tl(st, hourglass=30.0)
+    y0 = st.pack()
+    dt = sys.stable_step(y0).dt
+    y = y0
+    for s in range(200):
+        y = _advance(sys, y, s * dt, dt, s + 1)
+    dt_l = tl(st, hourglass=0.0).stable_step(y0).dt
+    with pytest.raises(SolidUnstable, match=r"step \d+"):
+        y = y0
+        for s in range(200):
+            y = _advance(sys, y, s * dt_l, dt_l, s + 1)
