@@ -110,14 +110,42 @@ def test_uniaxial_tension_is_stable_and_uniform_with_hourglass_control():
     assert dmin < 0.6 and stress[:, 0].std() > 0.03
 
 
-@pytest.mark.parametrize("transverse", [False, True])
-def test_plane_wave_speed_within_one_percent_at_32_spacings(transverse):
-    """c_l = sqrt(C11/rho), c_t = sqrt(C66/rho) within 1 % at lambda = 32 s with hourglass control 10
-    (measured -0.07 % and -0.54 %), undamped (< 1e-4 of the amplitude per period)."""
-    w = standing_wave(32, transverse, MATERIAL, W, formulation="total-lagrangian", hourglass=10.0)
-    assert np.isclose(w["c_expected"], np.sqrt((C66 if transverse else C11) / RHO0))
-    assert abs(w["c"] / w["c_expected"] - 1) < 0.01
-    assert abs(w["decay_per_period"]) < 1e-4
+WAVE_TL = 'case = "elastic_wave"\n[wave]\nwavelength = 32\n[law]\nformulation = "total-lagrangian"\nhourglass = 10\n'
+
+
+def test_hybrid_run_total_lagrangian_wave_within_one_percent_at_32_spacings(tmp_path, capsys):
+    """`hybrid run` of an elastic_wave case with [law] formulation = "total-lagrangian", hourglass = 10
+    (--json): c_l = sqrt(C11/rho) and c_t = sqrt(C66/rho) within 1 % at lambda = 32 s (measured -0.07 %
+    and -0.54 %), undamped (< 1e-4 of the amplitude per period)."""
+    import json
+
+    from hybrid.cli import main
+
+    path = tmp_path / "wave.toml"
+    path.write_text(WAVE_TL)
+    assert main(["run", str(path), "--json"]) == 0
+    fig = json.loads(capsys.readouterr().out)
+    assert np.isclose(fig["c_l_expected"], np.sqrt(C11 / RHO0)) and np.isclose(fig["c_t_expected"], np.sqrt(C66 / RHO0))
+    for mode in ("l", "t"):
+        assert abs(fig[f"c_{mode}"] / fig[f"c_{mode}_expected"] - 1) < 0.01
+        assert abs(fig[f"decay_{mode}"]) < 1e-4
+
+
+@pytest.mark.parametrize("text, line", [
+    (WAVE_TL.replace("total-lagrangian", "eulerian"), "[law] formulation: must be one of"),
+    ('case = "elastic_wave"\n[wave]\nwavelength = 32\n[law]\nhourglass = 1\n', "[law] hourglass: only with"),
+    (WAVE_TL + "alpha = 1\n", "[law] formulation: 'total-lagrangian' has no artificial"),
+    ('case = "cantilever"\n[plate]\nlength = 40\nthickness = 4\n[law]\nformulation = "total-lagrangian"\n',
+     "[plate] clamp: the total-Lagrangian solid is clamped by its held block"),
+])
+def test_bad_total_lagrangian_case_files_exit_2_with_one_line(tmp_path, capsys, text, line):
+    from hybrid.cli import main
+
+    path = tmp_path / "case.toml"
+    path.write_text(text)
+    assert main(["run", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert line in err and len(err.splitlines()) == 1
 
 
 def test_bad_formulation_parameters_are_refused_with_the_parameter_named():

@@ -274,19 +274,33 @@ class MaterialConfig:
 
 @dataclass(frozen=True)
 class LawConfig:
-    """[law]: the remedies of :func:`sph.material.elastic` (all off by default)."""
+    """[law]: the remedies of :func:`sph.material.elastic` (all off by default) and the formulation
+    (:class:`sph.SPHParams` ``formulation``, ``hourglass``: 'total-lagrangian' with hourglass control)."""
 
     artificial_stress: float = 0.0
     exponent: float = 4.0
     alpha: float = 0.0
     beta: float = 0.0
+    formulation: str = "updated-lagrangian"
+    hourglass: float = 0.0
 
     def __post_init__(self):
-        for key in ("artificial_stress", "alpha", "beta"):
+        from sph.system import FORMULATIONS
+
+        for key in ("artificial_stress", "alpha", "beta", "hourglass"):
             object.__setattr__(self, key, _number(key, getattr(self, key), low=0))
         object.__setattr__(self, "exponent", _number("exponent", self.exponent, low=0, low_open=True))
+        if self.formulation not in FORMULATIONS:
+            raise ValueError(f"formulation: must be one of {', '.join(FORMULATIONS)}, got {self.formulation!r}")
+        if self.formulation == "updated-lagrangian" and self.hourglass > 0:
+            raise ValueError("hourglass: only with formulation = 'total-lagrangian' (allowed: 0 here)")
+        if self.formulation == "total-lagrangian" and (self.artificial_stress > 0 or self.alpha > 0 or self.beta > 0):
+            raise ValueError("formulation: 'total-lagrangian' has no artificial stress or viscosity "
+                             "(allowed: artificial_stress = alpha = beta = 0)")
 
     def options(self) -> dict:
+        if self.formulation == "total-lagrangian":
+            return {"formulation": self.formulation, "hourglass": self.hourglass}
         opts = {"alpha": self.alpha, "beta": self.beta}
         if self.artificial_stress > 0:
             opts.update(artificial_stress=self.artificial_stress, exponent=self.exponent, spacing=1.0)
@@ -374,9 +388,13 @@ def load_case(path) -> SolidCase:
     if table not in data:
         raise ValueError(f"{name}: [{table}]: missing table")
     kernel = _build(KernelConfig, data.get("kernel", {"name": "monaghan", "dr": 2.5}), f"{name}: [kernel]")
+    law = _build(LawConfig, data.get("law", {}), f"{name}: [law]")
+    geometry = _build(cls, data[table], f"{name}: [{table}]")
+    if law.formulation == "total-lagrangian" and case == "cantilever" and geometry.clamp != "held":
+        raise ValueError(f"{name}: [plate] clamp: the total-Lagrangian solid is clamped by its held block "
+                         f"(allowed: 'held'), got {geometry.clamp!r}")
     return SolidCase(case, kernel, _build(MaterialConfig, data.get("material", {}), f"{name}: [material]"),
-                     _build(LawConfig, data.get("law", {}), f"{name}: [law]"),
-                     _build(cls, data[table], f"{name}: [{table}]"), str(path))
+                     law, geometry, str(path))
 
 
 def run_case(cfg: SolidCase) -> dict:
