@@ -14,11 +14,15 @@ spacings, square lattice, for each variant:
   worst row mean, per-particle spread (standard deviation) and maximum deviation;
 * the clamped plate 80 x 8 (L/H = 10), one period, tip speeds 1e-4, 1e-3 and 3e-3 c_l
   (:func:`hybrid.flows.elastic.cantilever`): first frequency over thin-plate theory and the
-  amplitude lost per period (a blow-up is reported with its step).
+  amplitude lost per period (a blow-up is reported with its step);
+* ``--only convergence``: the total-Lagrangian plate (hourglass 10, held block) at H = 4, 6, 8, 12
+  spacings across, L = 10 H, tip speed 1e-4 c_l (the updated-Lagrangian columns are
+  ``examples/cantilever_convergence.py``'s).
 
-Run:  python examples/tlsph_comparison.py            (about 15 minutes of one core)
+Run:  python examples/tlsph_comparison.py            (about 25 minutes of one core)
       python examples/tlsph_comparison.py --json
       python examples/tlsph_comparison.py --only waves tension
+      python examples/tlsph_comparison.py --only convergence   (about 15 minutes)
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ PLATES = {"UL, extrapolated clamp": ({}, "extrapolated"), "UL, held block": ({},
           "TL, no hourglass control, held block": (TL, "held"),
           "TL, hourglass 10, held block": ({**TL, "hourglass": 10.0}, "held")}
 WAVELENGTHS = (16, 32, 64)
+THICKNESSES = (4, 6, 8, 12)
 TIP_SPEEDS = (1e-4, 1e-3, 3e-3)
 
 
@@ -59,9 +64,9 @@ def tension_figures(options: dict) -> dict:
             "max": float(np.abs(stress[:, 0] - 1).max()), "sigma_yy": float(stress[:, 1].mean())}
 
 
-def plate(options: dict, clamp: str, tip_speed: float) -> dict:
+def plate(options: dict, clamp: str, tip_speed: float, H: int = 8) -> dict:
     try:
-        r = cantilever(80, 8, periods=1.0, tip_speed=tip_speed, clamp=clamp, **options)
+        r = cantilever(10 * H, H, periods=1.0, tip_speed=tip_speed, clamp=clamp, **options)
     except SolidUnstable as exc:
         return {"blow_up": str(exc).split(":")[0]}
     return {"ratio": float(r["frequency"] / r["frequency_expected"]), "decay_per_period": float(r["decay_per_period"])}
@@ -70,7 +75,8 @@ def plate(options: dict, clamp: str, tip_speed: float) -> dict:
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--json", action="store_true", help="print one JSON object")
-    ap.add_argument("--only", nargs="+", choices=("waves", "tension", "plate"), default=("waves", "tension", "plate"))
+    ap.add_argument("--only", nargs="+", choices=("waves", "tension", "plate", "convergence"),
+                    default=("waves", "tension", "plate"))
     args = ap.parse_args(argv)
     out = {}
     if "waves" in args.only:
@@ -80,6 +86,9 @@ def main(argv=None) -> int:
     if "plate" in args.only:
         out["plate"] = {name: {f"{v:g}": plate(opts, clamp, v) for v in TIP_SPEEDS}
                         for name, (opts, clamp) in PLATES.items()}
+    if "convergence" in args.only:
+        opts, clamp = PLATES["TL, hourglass 10, held block"]
+        out["convergence"] = {str(H): plate(opts, clamp, 1e-4, H) for H in THICKNESSES}
     if args.json:
         print(json.dumps(out))
         return 0
@@ -92,6 +101,8 @@ def main(argv=None) -> int:
         cells = [f"{v} c_l: " + (f"{r['ratio']:.4f} ({r['decay_per_period']:.2%}/period)" if "ratio" in r
                                  else f"blows up at {r['blow_up']}") for v, r in p.items()]
         print(f"plate 80 x 8, {name}: " + "; ".join(cells))
+    for H, r in out.get("convergence", {}).items():
+        print(f"plate {10 * int(H)} x {H}, TL, hourglass 10, held block, 1e-4 c_l: {r.get('ratio', r)}")
     return 0
 
 
