@@ -42,6 +42,7 @@ VARIANTS = {"UL": {}, "UL + artificial stress": AS, "TL, no hourglass control": 
 #: The plates: variant -> (options, clamp).
 PLATES = {"UL, extrapolated clamp": ({}, "extrapolated"), "UL, held block": ({}, "held"),
           "UL + artificial stress, extrapolated clamp": (AS, "extrapolated"),
+          "UL + artificial stress, held block": (AS, "held"),
           "TL, no hourglass control, held block": (TL, "held"),
           "TL, hourglass 10, held block": ({**TL, "hourglass": 10.0}, "held")}
 WAVELENGTHS = (16, 32, 64)
