@@ -1021,6 +1021,72 @@ claim("sph_plate_artificial_stress_blows_up", "plate 80 x 8 at 1e-3 c_l with the
       "within one period (full mode only)", _blows_up, full=Flag(True), group="sph")
 
 
+# the total-Lagrangian solid against the updated-Lagrangian one (examples/tlsph_comparison.py)
+T_TL = "tests/test_sph_solid_tl.py::"
+claim("sph_tl_affine", "total-Lagrangian solid: F = A at every particle for x = A X + b (1e-13)",
+      tested=T_TL + "test_deformation_gradient_is_exact_for_an_affine_motion_at_every_particle", group="sph")
+claim("sph_tl_conservation", "total-Lagrangian solid: momentum to round-off, torque 1e-15, L and energy at RK4's order",
+      tested=T_TL + "test_isolated_body_conserves_momentum_and_angular_momentum_and_energy_to_rk4_order", group="sph")
+claim("sph_tl_tension", "total-Lagrangian solid, hourglass 10: 5% tension, smallest distance 0.96, rows within 0.03%",
+      tested=T_TL + "test_uniaxial_tension_is_stable_and_uniform_with_hourglass_control", group="sph")
+claim("sph_tl_wave_32s", "total-Lagrangian solid, hourglass 10: c_l -0.07%, c_t -0.54% at lambda = 32 s",
+      tested=T_TL + "test_hybrid_run_total_lagrangian_wave_within_one_percent_at_32_spacings", group="sph")
+#: README comparison, waves: (variant options key, mode, lambda/s) -> c/c_expected - 1.
+TL_WAVES = {("tl10", "l", 16): "-0.0026", ("tl10", "t", 16): "-0.0212", ("tl10", "l", 64): "-0.0002",
+            ("tl10", "t", 64): "-0.0014", ("tl0", "l", 32): "-0.0096", ("as", "l", 16): "-0.0703"}
+_WAVE_OPTIONS = {"tl10": {"formulation": "total-lagrangian", "hourglass": 10.0},
+                 "tl0": {"formulation": "total-lagrangian"}, "as": {"artificial_stress": 0.3, "spacing": 1.0}}
+
+
+def _solid_wave(mode: str, key: str, polarization: str, n: int) -> Value:
+    """c/c_expected - 1 of the standing wave of ``examples/tlsph_comparison.py`` (variant ``key``)."""
+    from hybrid.flows.elastic import standing_wave
+
+    w = standing_wave(n, polarization == "t", **_WAVE_OPTIONS[key])
+    return Value(float(w["c"] / w["c_expected"] - 1))
+
+
+for (_key, _mode, _n), _ref in TL_WAVES.items():
+    claim(f"sph_wave_{_key}_{_mode}{_n}", f"SPH solid wave ({_key}), c_{_mode} at {_n} s: {float(_ref):+.2%}",
+          functools.partial(_solid_wave, key=_key, polarization=_mode, n=_n), full=agree(_ref), quick=agree(_ref),
+          group="sph")
+#: README comparison, plate 80 x 8 and the convergence: (H, tip speed, hourglass) -> TL frequency / thin-plate theory.
+TL_PLATE = {(8, 1e-4, 10.0): "0.9688", (8, 1e-3, 10.0): "0.9688", (8, 3e-3, 10.0): "0.9688",
+            (8, 1e-4, 0.0): "0.9134", (8, 3e-3, 0.0): "0.9134"}
+
+
+@functools.lru_cache(maxsize=None)
+def tl_plate(mode: str, H: int, tip_speed: float, hourglass: float) -> float:
+    """The total-Lagrangian plate (held block) of ``examples/tlsph_comparison.py``, one period."""
+    from hybrid.flows.elastic import cantilever
+
+    r = cantilever(10 * H, H, periods=1.0, tip_speed=tip_speed, clamp="held", formulation="total-lagrangian",
+                   hourglass=hourglass)
+    return float(r["frequency"] / r["frequency_expected"])
+
+
+for (_H, _tip, _hg), _ref in TL_PLATE.items():
+    claim(f"sph_plate_tl_H{_H}_tip{_tip:g}_hg{_hg:g}".replace(".", "p"),
+          f"total-Lagrangian plate {10 * _H} x {_H}, hourglass {_hg:g}, tip speed {_tip:g} c_l: {_ref} (full mode only)",
+          functools.partial(lambda m, H, t, g: Value(tl_plate(m, H, t, g)), H=_H, t=_tip, g=_hg),
+          full=agree(_ref), group="sph")
+
+
+def _blows_up_small(mode: str, clamp: str) -> Value:
+    """1 if the 80 x 8 plate at tip speed 1e-4 c_l with the artificial stress stops within one period."""
+    from hybrid.flows.elastic import SolidUnstable, cantilever
+
+    try:
+        cantilever(80, 8, periods=1.0, tip_speed=1e-4, clamp=clamp, artificial_stress=0.3, spacing=1.0)
+    except SolidUnstable:
+        return Value(1.0)
+    return Value(0.0)
+
+
+claim("sph_plate_artificial_stress_blows_up_small", "plate 80 x 8 at 1e-4 c_l with the artificial stress and the "
+      "extrapolated clamp blows up within one period (full mode only)",
+      functools.partial(_blows_up_small, clamp="extrapolated"), full=Flag(True), group="sph")
+
 def _plate_reference(mode: str, which: str) -> Value:
     from hybrid.flows.elastic import HOLIAN_LJ as m
     from hybrid.flows.plate import euler_bernoulli, plane_elastic, timoshenko
