@@ -1047,8 +1047,8 @@ def _solid_wave(mode: str, key: str, polarization: str, n: int) -> Value:
 
 
 for (_key, _mode, _n), _ref in TL_WAVES.items():
-    claim(f"sph_wave_{_key}_{_mode}{_n}", f"SPH solid wave ({_key}), c_{_mode} at {_n} s: {float(_ref):+.2%}",
-          functools.partial(_solid_wave, key=_key, polarization=_mode, n=_n), full=agree(_ref), quick=agree(_ref),
+    claim(f"sph_wave_{_key}_{_mode}{_n}", f"SPH solid wave ({_key}), c_{_mode} at {_n} s: {float(_ref):+.2%} (full mode only)",
+          functools.partial(_solid_wave, key=_key, polarization=_mode, n=_n), full=agree(_ref),
           group="sph")
 #: README comparison, plate 80 x 8 and the convergence: (H, tip speed, hourglass) -> TL frequency / thin-plate theory.
 TL_PLATE = {(8, 1e-4, 10.0): "0.9688", (8, 1e-3, 10.0): "0.9688", (8, 3e-3, 10.0): "0.9688",
