@@ -1047,9 +1047,9 @@ def _solid_wave(mode: str, key: str, polarization: str, n: int) -> Value:
 
 
 for (_key, _mode, _n), _ref in TL_WAVES.items():
-    claim(f"sph_wave_{_key}_{_mode}{_n}", f"SPH solid wave ({_key}), c_{_mode} at {_n} s: {float(_ref):+.2%} (full mode only)",
-          functools.partial(_solid_wave, key=_key, polarization=_mode, n=_n), full=agree(_ref),
-          group="sph")
+    claim(f"sph_wave_{_key}_{_mode}{_n}",
+          f"SPH solid wave ({_key}), c_{_mode} at {_n} s: {float(_ref):+.2%} (full mode only)",
+          functools.partial(_solid_wave, key=_key, polarization=_mode, n=_n), full=agree(_ref), group="sph")
 #: README comparison, plate 80 x 8 and the convergence: (H, tip speed, hourglass) -> TL frequency / thin-plate theory.
 TL_PLATE = {(8, 1e-4, 10.0): "0.9688", (8, 1e-3, 10.0): "0.9688", (8, 3e-3, 10.0): "0.9688",
             (8, 1e-4, 0.0): "0.9134", (8, 3e-3, 0.0): "0.9134"}
@@ -1067,7 +1067,8 @@ def tl_plate(mode: str, H: int, tip_speed: float, hourglass: float) -> float:
 
 for (_H, _tip, _hg), _ref in TL_PLATE.items():
     claim(f"sph_plate_tl_H{_H}_tip{_tip:g}_hg{_hg:g}".replace(".", "p"),
-          f"total-Lagrangian plate {10 * _H} x {_H}, hourglass {_hg:g}, tip speed {_tip:g} c_l: {_ref} (full mode only)",
+          f"total-Lagrangian plate {10 * _H} x {_H}, hourglass {_hg:g}, tip speed {_tip:g} c_l: {_ref} "
+          f"(full mode only)",
           functools.partial(lambda m, H, t, g: Value(tl_plate(m, H, t, g)), H=_H, t=_tip, g=_hg),
           full=agree(_ref), group="sph")
 
