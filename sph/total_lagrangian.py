@@ -60,8 +60,8 @@ the current bond, :math:`\delta^i_{ij} = \boldsymbol\epsilon^i_{ij}\cdot\hat{\ma
 central (momentum and angular momentum exact) and zero for affine motion.  :math:`E` is the
 2D Young's modulus :math:`E_2 = 4K\mu/(K + \mu)` (:math:`= (C_{11}^2 - C_{12}^2)/C_{11}`) with
 :math:`K = \rho^0c^2` of the EOS at each particle's reference state (a pair takes the mean).  Its
-work is booked as heat, half to each particle, :math:`m_i\dot e_i \mathrel{-}= \tfrac12\mathbf f^{HG}_i\cdot\mathbf v_{ij}`, so
-the total energy stays exact.
+work is booked as heat, half to each particle,
+:math:`m_i\dot e_i \mathrel{-}= \tfrac12\mathbf f^{HG}_i\cdot\mathbf v_{ij}`, so the total energy stays exact.
 
 Boundary particles move with their programmed velocity (dv/dt = 0, de/dt = 0) and are part of the
 reference body: a block of them held at :math:`X` is a clamp with zero displacement whose stress
