@@ -1031,6 +1031,19 @@ claim("sph_tl_tension", "total-Lagrangian solid, hourglass 10: 5% tension, small
       tested=T_TL + "test_uniaxial_tension_is_stable_and_uniform_with_hourglass_control", group="sph")
 claim("sph_tl_wave_32s", "total-Lagrangian solid, hourglass 10: c_l -0.07%, c_t -0.54% at lambda = 32 s",
       tested=T_TL + "test_hybrid_run_total_lagrangian_wave_within_one_percent_at_32_spacings", group="sph")
+
+
+def _tension_no_hourglass(mode: str) -> Value:
+    """1 if the TL strip in tension without hourglass control shows its zero-energy modes."""
+    from hybrid.flows.elastic import tension
+
+    dmin, stress, _ = tension({"formulation": "total-lagrangian"})
+    return Value(float(dmin < 0.6 and stress[:, 0].std() > 0.03))
+
+
+claim("sph_tl_tension_no_hourglass", "total-Lagrangian solid without hourglass control, 5% tension: smallest "
+      "distance 0.505, spread 4.6% (below 0.6, above 3%; full mode only)", _tension_no_hourglass, full=Flag(True),
+      group="sph")
 #: README comparison, waves: (variant options key, mode, lambda/s) -> c/c_expected - 1.
 TL_WAVES = {("tl10", "l", 16): "-0.0026", ("tl10", "t", 16): "-0.0212", ("tl10", "l", 64): "-0.0002",
             ("tl10", "t", 64): "-0.0014", ("tl0", "l", 32): "-0.0096", ("as", "l", 16): "-0.0703"}

@@ -96,8 +96,8 @@ def test_uniaxial_tension_is_stable_and_uniform_with_hourglass_control():
     """5 % strain, 2 % jitter, free lateral surfaces, 20 transit times (the check of the updated-
     Lagrangian solid with artificial stress, tests/test_sph_solid.py): with hourglass control 10 the
     smallest distance stays above 0.9 spacing, the mean sigma_xx is the analytic one within 0.1 %,
-    every row's mean within 0.1 %, the per-particle spread below 1 %; without hourglass control the
-    zero-energy modes grow (smallest distance below 0.6 spacing, spread above 3 %)."""
+    every row's mean within 0.1 %, the per-particle spread below 1 % (without hourglass control the
+    zero-energy modes grow: `hybrid validate physics --only sph_tl_tension_no_hourglass`)."""
     dmin, stress, y0 = tension({"formulation": "total-lagrangian", "hourglass": 10.0}, MATERIAL, W)
     assert dmin > 0.9
     assert abs(stress[:, 0].mean() - 1) < 0.001
@@ -106,8 +106,6 @@ def test_uniaxial_tension_is_stable_and_uniform_with_hourglass_control():
     assert np.abs(row_means - 1).max() < 0.001
     assert stress[:, 0].std() < 0.01
     assert abs(stress[:, 1].mean()) < 0.001
-    dmin, stress, _ = tension({"formulation": "total-lagrangian"}, MATERIAL, W)
-    assert dmin < 0.6 and stress[:, 0].std() > 0.03
 
 
 WAVE_TL = 'case = "elastic_wave"\n[wave]\nwavelength = 32\n[law]\nformulation = "total-lagrangian"\nhourglass = 10\n'
