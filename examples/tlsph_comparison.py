@@ -15,7 +15,7 @@ spacings, square lattice, for each variant:
 * the clamped plate 80 x 8 (L/H = 10), one period, tip speeds 1e-4, 1e-3 and 3e-3 c_l
   (:func:`hybrid.flows.elastic.cantilever`): first frequency over thin-plate theory and the
   amplitude lost per period (a blow-up is reported with its step);
-* ``--only convergence``: the total-Lagrangian plate (hourglass 10, held block) at H = 4, 6, 8, 12
+* ``--only convergence``: the total-Lagrangian plate (hourglass 10, held block and extrapolated clamp) at H = 4, 6, 8, 12
   spacings across, L = 10 H, tip speed 1e-4 c_l (the updated-Lagrangian columns are
   ``examples/cantilever_convergence.py``'s).
 
@@ -44,7 +44,9 @@ PLATES = {"UL, extrapolated clamp": ({}, "extrapolated"), "UL, held block": ({},
           "UL + artificial stress, extrapolated clamp": (AS, "extrapolated"),
           "UL + artificial stress, held block": (AS, "held"),
           "TL, no hourglass control, held block": (TL, "held"),
-          "TL, hourglass 10, held block": ({**TL, "hourglass": 10.0}, "held")}
+          "TL, hourglass 10, held block": ({**TL, "hourglass": 10.0}, "held"),
+          "TL, no hourglass control, extrapolated clamp": (TL, "extrapolated"),
+          "TL, hourglass 10, extrapolated clamp": ({**TL, "hourglass": 10.0}, "extrapolated")}
 WAVELENGTHS = (16, 32, 64)
 THICKNESSES = (4, 6, 8, 12)
 TIP_SPEEDS = (1e-4, 1e-3, 3e-3)
@@ -88,8 +90,8 @@ def main(argv=None) -> int:
         out["plate"] = {name: {f"{v:g}": plate(opts, clamp, v) for v in TIP_SPEEDS}
                         for name, (opts, clamp) in PLATES.items()}
     if "convergence" in args.only:
-        opts, clamp = PLATES["TL, hourglass 10, held block"]
-        out["convergence"] = {str(H): plate(opts, clamp, 1e-4, H) for H in THICKNESSES}
+        out["convergence"] = {name: {str(H): plate(*PLATES[name], 1e-4, H) for H in THICKNESSES}
+                              for name in ("TL, hourglass 10, held block", "TL, hourglass 10, extrapolated clamp")}
     if args.json:
         print(json.dumps(out))
         return 0
@@ -102,8 +104,9 @@ def main(argv=None) -> int:
         cells = [f"{v} c_l: " + (f"{r['ratio']:.4f} ({r['decay_per_period']:.2%}/period)" if "ratio" in r
                                  else f"blows up at {r['blow_up']}") for v, r in p.items()]
         print(f"plate 80 x 8, {name}: " + "; ".join(cells))
-    for H, r in out.get("convergence", {}).items():
-        print(f"plate {10 * int(H)} x {H}, TL, hourglass 10, held block, 1e-4 c_l: {r.get('ratio', r)}")
+    for name, col in out.get("convergence", {}).items():
+        for H, r in col.items():
+            print(f"plate {10 * int(H)} x {H}, {name}, 1e-4 c_l: {r.get('ratio', r)}")
     return 0
 
 

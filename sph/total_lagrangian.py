@@ -63,10 +63,16 @@ central (momentum and angular momentum exact) and zero for affine motion.  :math
 work is booked as heat, half to each particle,
 :math:`m_i\dot e_i \mathrel{-}= \tfrac12\mathbf f^{HG}_i\cdot\mathbf v_{ij}`, so the total energy stays exact.
 
-Boundary particles move with their programmed velocity (dv/dt = 0, de/dt = 0) and are part of the
-reference body: a block of them held at :math:`X` is a clamp with zero displacement whose stress
-follows from its :math:`F` (no extrapolation needed: the reference neighbours and :math:`F` carry
-the field through the face).  Positions are never wrapped: the pairs keep the periodic image
+Boundary particles move with their programmed velocity (dv/dt = 0, de/dt = 0).  Without a clamp
+they are part of the reference body: a block of them held at :math:`X` is a clamp with zero
+displacement whose stress follows from its :math:`F` (the held block).  With a
+:class:`sph.clamp.Clamp` they are rigid (no stress, no history rate, left out of the hourglass
+pairs) and the solid's displacement and velocity are continued through the face as in
+:mod:`sph.clamp`: in the pair of a solid particle ``a`` and a clamp particle ``B``,
+:math:`\mathbf u_a - \mathbf u_B \to \beta_{aB}(\mathbf u_a - \mathbf u_B)`,
+:math:`\beta = 1 + d_B/d_a` (:func:`sph.clamp.clamp_pairs` on the reference pairs), in
+:math:`F_a` and :math:`\dot F_a`; the adjoint force is the pair force of those pairs with
+:math:`w'/r` replaced by :math:`(\beta - 1)w'/r`, so the energy stays exact.  Positions are never wrapped: the pairs keep the periodic image
 they had in the reference.
 
 References
@@ -83,6 +89,7 @@ from numba import njit
 from hybrid.core.box import wrap_inplace
 from hybrid.core.neighbours import build_half_list
 
+from .clamp import clamp_pairs
 from .correction import gradient_correction
 from .equations import summation_density
 from .material import RATE_JAUMANN, history_rate
@@ -148,17 +155,20 @@ def piola_forces(pstart, pj, pf, pd, V0, PB, f):
 
 
 @njit(cache=True)
-def hourglass(pstart, pj, pd, shift, wref, x, v, V0, F, E, coeff, f, power):
+def hourglass(pstart, pj, pd, shift, wref, x, v, V0, F, E, coeff, skip, f, power):
     r"""Add Ganzenmueller's hourglass force (module docstring) to ``f`` (n, dim) and its heating to ``power`` (n,).
 
     ``wref`` (pairs,) the reference :math:`W_{ij}`, ``E`` (n,) the Young's modulus (the pair takes
-    :math:`(E_i + E_j)/2`), ``coeff`` :math:`\alpha/2`; ``power`` receives
+    :math:`(E_i + E_j)/2`), ``coeff`` :math:`\alpha/2`, ``skip`` (n,) particles whose pairs are left out
+    (a rigid clamp's); ``power`` receives
     :math:`m_i\dot e_i` (energy per time), :math:`-\tfrac12\mathbf f^{HG}_{ij}\cdot\mathbf v_{ij}` on each side.
     """
     n, dim = x.shape
     for i in range(n):
         for k in range(pstart[i], pstart[i + 1]):
             j = pj[k]
+            if skip[i] or skip[j]:
+                continue
             r2 = R2 = 0.0
             for a in range(dim):  # x_ij = x_j - x_i, X_ij = X_j - X_i = -pd
                 xa = x[j, a] - x[i, a] - shift[k, a]
@@ -258,10 +268,13 @@ class TotalLagrangianSystem:
         if law.pair_terms:
             raise ValueError("artificial_stress, alpha, beta: the total-Lagrangian solid has neither "
                              "(its remedy is the hourglass control, SPHParams(hourglass=...)); set them to 0")
-        if params.clamp is not None or params.gravity != (0.0,) * state.dim or params.transport.viscous \
+        if params.gravity != (0.0,) * state.dim or params.transport.viscous \
                 or params.transport.conducting or params.background_pressure != 0.0:
-            raise ValueError("formulation: 'total-lagrangian' takes a solid without clamp (hold boundary "
-                             "particles instead), gravity, transport or background pressure")
+            raise ValueError("formulation: 'total-lagrangian' takes a solid without gravity, transport or "
+                             "background pressure")
+        clamp = params.clamp
+        if clamp is not None and (not state.boundary.any() or clamp.distance(state.x[state.boundary]).max() >= 0):
+            raise ValueError("clamp: every boundary particle must lie behind the face (and there must be one)")
         nh = law.n_history(state.dim)
         if state.h.shape[1] != nh:
             raise ValueError(f"h: the stress law '{law.name}' carries {nh} history values per particle, "
@@ -293,7 +306,14 @@ class TotalLagrangianSystem:
         c0 = np.asarray(params.eos.sound_speed(self.rho0, state.e), dtype=np.float64)
         K, mu = self.rho0 * c0 ** 2, law.shear_modulus
         self.youngs = 4.0 * K * mu / (K + mu)
-        self._no_boundary = np.zeros(n, np.bool_)
+        self._clamped = None
+        self._rigid = np.zeros(n, np.bool_)  # the clamp's particles: no stress, no history rate, no hourglass
+        if clamp is not None:
+            self._clamped = clamp_pairs(*self._pairs, self.boundary, xb, np.array(clamp.point), np.array(clamp.normal),
+                                        clamp.beta_max)
+            self._rigid = self.boundary.copy()
+        self._no_shift = np.zeros((self._clamped[1].shape[0] if clamp is not None else 0, d))
+        self._dF, self._dFdot, self._df = np.empty((n, d, d)), np.empty((n, d, d)), np.empty((n, d))
         self._F, self._Fdot = np.empty((n, d, d)), np.empty((n, d, d))
         self._sigma, self._PB, self._gv = np.empty((n, d, d)), np.empty((n, d, d)), np.empty((n, d, d))
         self._P1, self._f, self._power = np.empty((n, d, d)), np.empty((n, d)), np.empty(n)
@@ -306,18 +326,31 @@ class TotalLagrangianSystem:
         h = np.ascontiguousarray(history(y, n, d, nh))
         ps, pj, pf, pd = self._pairs
         deformation(ps, pj, pf, pd, self._shift, x, v, self.V0, self.B, self._F, self._Fdot)
+        rigid = self._rigid
+        if self._clamped is not None:  # displacement and velocity continued through the face (module docstring)
+            deformation(*self._clamped, self._no_shift, x - self.X, v, self.V0, self.B, self._dF, self._dFdot)
+            self._F += self._dF
+            self._Fdot += self._dFdot
+            self._F[rigid] = np.eye(d)
+            self._Fdot[rigid] = 0.0
         J = np.linalg.det(self._F)
         with np.errstate(invalid="ignore", divide="ignore"):  # an inverted particle: NaN, a blow-up for the driver
             rho = np.where(J > 0, self.rho0 / J, np.nan)
             P = np.asarray(self.params.eos.pressure(rho, e), dtype=np.float64)
         piola_stress(self._F, self._Fdot, h, P, self.B, self._sigma, self._P1, self._PB, self._gv)
         f, power = self._f, self._power
+        for a in (self._sigma, self._P1, self._PB):
+            a[rigid] = 0.0
         piola_forces(ps, pj, pf, pd, self.V0, self._PB, f)
+        if self._clamped is not None:  # the adjoint: (beta - 1) times the pair force of the solid-clamp pairs
+            piola_forces(*self._clamped, self.V0, self._PB, self._df)
+            f += self._df
         power[:] = self.V0 * np.einsum("iab,iab->i", self._P1, self._Fdot)
         alpha = self.params.hourglass
         if alpha > 0:
-            hourglass(ps, pj, pd, self._shift, self._wref, x, v, self.V0, self._F, self.youngs, 0.5 * alpha, f, power)
-        history_rate(RATE_JAUMANN, self.params.law.params, self._gv, h, self._no_boundary, self._dh)
+            hourglass(ps, pj, pd, self._shift, self._wref, x, v, self.V0, self._F, self.youngs, 0.5 * alpha, rigid,
+                      f, power)
+        history_rate(RATE_JAUMANN, self.params.law.params, self._gv, h, rigid, self._dh)
         acc, de = f / self.m[:, None], power / self.m
         acc[self.boundary] = 0.0
         de[self.boundary] = 0.0

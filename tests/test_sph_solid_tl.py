@@ -133,8 +133,6 @@ def test_hybrid_run_total_lagrangian_wave_within_one_percent_at_32_spacings(tmp_
     (WAVE_TL.replace("total-lagrangian", "eulerian"), "[law] formulation: must be one of"),
     ('case = "elastic_wave"\n[wave]\nwavelength = 32\n[law]\nhourglass = 1\n', "[law] hourglass: only with"),
     (WAVE_TL + "alpha = 1\n", "[law] formulation: 'total-lagrangian' has no artificial"),
-    ('case = "cantilever"\n[plate]\nlength = 40\nthickness = 4\n[law]\nformulation = "total-lagrangian"\n',
-     "[plate] clamp: the total-Lagrangian solid is clamped by its held block"),
 ])
 def test_bad_total_lagrangian_case_files_exit_2_with_one_line(tmp_path, capsys, text, line):
     from hybrid.cli import main
@@ -182,3 +180,54 @@ def test_stable_step_counts_the_hourglass_stiffness():
         y = y0
         for s in range(200):
             y = _advance(sys, y, s * dt_l, dt_l, s + 1)
+
+
+def clamped_block(seed=4):
+    """A free 10 x 6 block (jittered 5 %) in front of the face x = 10 with a 3-column clamp behind it."""
+    from sph import Clamp
+
+    rng = np.random.default_rng(seed)
+    x = square_lattice(13, 6, 1.0) + [7.0, 10.0]
+    held = x[:, 0] < 10.0
+    x[~held] += rng.uniform(-0.05, 0.05, (int((~held).sum()), 2))
+    st = SPHState(x, 0.0, 0.0, lattice_mass(W, 1.0, RHO0), Box([40.0, 40.0]), boundary=held,
+                  kT_wall=np.where(held, 1.0, np.nan), h=LAW.initial_history(len(x), 2, RHO0))
+    return st, Clamp((10.0, 0.0), (1.0, 0.0))
+
+
+def test_clamp_continues_a_displacement_linear_in_the_distance_from_the_face():
+    """u = G (X - X_face) . n-linear, zero on the face, clamp at rest: with the extrapolated clamp F = I + G
+    at every solid particle, those next to the face included, to 1e-12; without it (the held block as
+    part of the body) the first columns see a different F."""
+    st, face = clamped_block()
+    G = np.array([[0.02, 0.0], [-0.03, 0.0]])  # u = G (x - x_face): depends on the distance from the face only
+    y = st.pack()
+    u = (st.x - [10.0, 0.0]) @ G.T
+    u[st.boundary] = 0.0
+    y[:2 * st.n] = (st.x + u).ravel()
+    solid = ~st.boundary
+    for clamp, exact in ((face, True), (None, False)):
+        sys = make_system(st, SPHParams(W, EOS, law=LAW, clamp=clamp, formulation="total-lagrangian", hourglass=10.0))
+        err = np.abs(sys.deformation_gradient(y)[solid] - (np.eye(2) + G)).max()
+        assert (err < 1e-12) if exact else (err > 1e-3)
+
+
+def test_clamped_body_conserves_energy_to_rk4_order():
+    """The clamped block with random velocities and stresses (the clamp at rest does no work): the
+    energy error of RK4 falls 12-21 times when dt halves (80 -> 160 steps over 0.5)."""
+    st, face = clamped_block()
+    rng = np.random.default_rng(1)
+    solid = ~st.boundary
+    st.v[solid] = rng.normal(0, 0.05 * np.sqrt(C11 / RHO0), (int(solid.sum()), 2))
+    s = rng.normal(0, 0.02 * C66, (int(solid.sum()), 2, 2))
+    st.h[solid, :4] = (s + s.transpose(0, 2, 1)).reshape(-1, 4)
+    sys = make_system(st, SPHParams(W, EOS, law=LAW, clamp=face, formulation="total-lagrangian", hourglass=1.0))
+    y0 = st.pack()
+    E0 = sys.totals(y0)["energy"]
+    errors = []
+    for nsteps in (80, 160):
+        y, dt = y0.copy(), 0.5 / nsteps
+        for k in range(nsteps):
+            y = rk4_step(sys.rhs, k * dt, y, dt)
+        errors.append(abs(sys.totals(y)["energy"] / E0 - 1))
+    assert errors[1] < 1e-8 and 12 < errors[0] / errors[1] < 21

@@ -213,9 +213,6 @@ def cantilever(length: int, thickness: int, mat: dict = HOLIAN_LJ, kernel=None, 
 
     W = kernel or WeightFunction("monaghan", 2.5, 2)
     eos, law, formulation = _solid(mat, options)
-    if formulation.get("formulation") == "total-lagrangian" and clamp != "held":
-        raise ValueError("clamp: the total-Lagrangian solid is clamped by a held block (clamp='held'), "
-                         f"got {clamp!r}")
     rho = mat["rho"]
     clamp_cols = int(np.ceil(W.dr)) if clamp_columns is None else int(clamp_columns)
     margin = 2.0 * length
@@ -388,13 +385,9 @@ def load_case(path) -> SolidCase:
     if table not in data:
         raise ValueError(f"{name}: [{table}]: missing table")
     kernel = _build(KernelConfig, data.get("kernel", {"name": "monaghan", "dr": 2.5}), f"{name}: [kernel]")
-    law = _build(LawConfig, data.get("law", {}), f"{name}: [law]")
-    geometry = _build(cls, data[table], f"{name}: [{table}]")
-    if law.formulation == "total-lagrangian" and case == "cantilever" and geometry.clamp != "held":
-        raise ValueError(f"{name}: [plate] clamp: the total-Lagrangian solid is clamped by its held block "
-                         f"(allowed: 'held'), got {geometry.clamp!r}")
     return SolidCase(case, kernel, _build(MaterialConfig, data.get("material", {}), f"{name}: [material]"),
-                     law, geometry, str(path))
+                     _build(LawConfig, data.get("law", {}), f"{name}: [law]"),
+                     _build(cls, data[table], f"{name}: [{table}]"), str(path))
 
 
 def run_case(cfg: SolidCase) -> dict:
