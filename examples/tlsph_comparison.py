@@ -15,8 +15,8 @@ spacings, square lattice, for each variant:
 * the clamped plate 80 x 8 (L/H = 10), one period, tip speeds 1e-4, 1e-3 and 3e-3 c_l
   (:func:`hybrid.flows.elastic.cantilever`): first frequency over thin-plate theory and the
   amplitude lost per period (a blow-up is reported with its step);
-* ``--only convergence``: the total-Lagrangian plate (hourglass 10, held block and extrapolated clamp) at H = 4, 6, 8, 12
-  spacings across, L = 10 H, tip speed 1e-4 c_l (the updated-Lagrangian columns are
+* ``--only convergence``: the total-Lagrangian plate (hourglass 10, held block and extrapolated
+  clamp) at H = 4, 6, 8, 12 spacings across, L = 10 H, tip speed 1e-4 c_l (the updated-Lagrangian columns are
   ``examples/cantilever_convergence.py``'s).
 
 Run:  python examples/tlsph_comparison.py            (about 25 minutes of one core)

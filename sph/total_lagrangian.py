@@ -72,7 +72,9 @@ pairs) and the solid's displacement and velocity are continued through the face 
 :math:`\mathbf u_a - \mathbf u_B \to \beta_{aB}(\mathbf u_a - \mathbf u_B)`,
 :math:`\beta = 1 + d_B/d_a` (:func:`sph.clamp.clamp_pairs` on the reference pairs), in
 :math:`F_a` and :math:`\dot F_a`; the adjoint force is the pair force of those pairs with
-:math:`w'/r` replaced by :math:`(\beta - 1)w'/r`, so the energy stays exact.  Positions are never wrapped: the pairs keep the periodic image
+:math:`w'/r` replaced by :math:`(\beta - 1)w'/r`, so the energy stays exact.
+
+Positions are never wrapped: the pairs keep the periodic image
 they had in the reference.
 
 References
