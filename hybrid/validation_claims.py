@@ -1063,28 +1063,32 @@ for (_key, _mode, _n), _ref in TL_WAVES.items():
     claim(f"sph_wave_{_key}_{_mode}{_n}",
           f"SPH solid wave ({_key}), c_{_mode} at {_n} s: {float(_ref):+.2%} (full mode only)",
           functools.partial(_solid_wave, key=_key, polarization=_mode, n=_n), full=agree(_ref), group="sph")
-#: README comparison, plate 80 x 8 and the convergence: (H, tip speed, hourglass) -> TL frequency / thin-plate theory.
-TL_PLATE = {(8, 1e-4, 10.0): "0.9688", (8, 1e-3, 10.0): "0.9688", (8, 3e-3, 10.0): "0.9688",
-            (8, 1e-4, 0.0): "0.9134", (8, 3e-3, 0.0): "0.9134"}
+#: README comparison, plate 80 x 8 and the convergence: (H, tip speed, hourglass, clamp) -> TL frequency over
+#: thin-plate theory.
+TL_PLATE = {(8, 1e-4, 10.0, "held"): "0.9688", (8, 1e-3, 10.0, "held"): "0.9688", (8, 3e-3, 10.0, "held"): "0.9688",
+            (8, 1e-4, 0.0, "held"): "0.9134", (8, 3e-3, 0.0, "held"): "0.9134", (4, 1e-4, 10.0, "held"): "0.9367",
+            (6, 1e-4, 10.0, "held"): "0.9575", (12, 1e-4, 10.0, "held"): "0.9793",
+            (4, 1e-4, 10.0, "extrapolated"): "0.9461", (6, 1e-4, 10.0, "extrapolated"): "0.9678",
+            (8, 1e-4, 10.0, "extrapolated"): "0.9776", (8, 3e-3, 10.0, "extrapolated"): "0.9776",
+            (8, 1e-4, 0.0, "extrapolated"): "0.9329"}
 
 
 @functools.lru_cache(maxsize=None)
-def tl_plate(mode: str, H: int, tip_speed: float, hourglass: float) -> float:
-    """The total-Lagrangian plate (held block) of ``examples/tlsph_comparison.py``, one period."""
+def tl_plate(mode: str, H: int, tip_speed: float, hourglass: float, clamp: str) -> float:
+    """The total-Lagrangian plate of ``examples/tlsph_comparison.py``, one period."""
     from hybrid.flows.elastic import cantilever
 
-    r = cantilever(10 * H, H, periods=1.0, tip_speed=tip_speed, clamp="held", formulation="total-lagrangian",
+    r = cantilever(10 * H, H, periods=1.0, tip_speed=tip_speed, clamp=clamp, formulation="total-lagrangian",
                    hourglass=hourglass)
     return float(r["frequency"] / r["frequency_expected"])
 
 
-for (_H, _tip, _hg), _ref in TL_PLATE.items():
-    claim(f"sph_plate_tl_H{_H}_tip{_tip:g}_hg{_hg:g}".replace(".", "p"),
-          f"total-Lagrangian plate {10 * _H} x {_H}, hourglass {_hg:g}, tip speed {_tip:g} c_l: {_ref} "
-          f"(full mode only)",
-          functools.partial(lambda m, H, t, g: Value(tl_plate(m, H, t, g)), H=_H, t=_tip, g=_hg),
+for (_H, _tip, _hg, _clamp), _ref in TL_PLATE.items():
+    claim(f"sph_plate_tl_H{_H}_tip{_tip:g}_hg{_hg:g}_{_clamp}".replace(".", "p"),
+          f"total-Lagrangian plate {10 * _H} x {_H}, hourglass {_hg:g}, {_clamp} clamp, tip speed {_tip:g} c_l: "
+          f"{_ref} (full mode only)",
+          functools.partial(lambda m, H, t, g, c: Value(tl_plate(m, H, t, g, c)), H=_H, t=_tip, g=_hg, c=_clamp),
           full=agree(_ref), group="sph")
-
 
 def _blows_up_small(mode: str, clamp: str) -> Value:
     """1 if the 80 x 8 plate at tip speed 1e-4 c_l with the artificial stress stops within one period."""
