@@ -1070,7 +1070,8 @@ TL_PLATE = {(8, 1e-4, 10.0, "held"): "0.9688", (8, 1e-3, 10.0, "held"): "0.9688"
             (6, 1e-4, 10.0, "held"): "0.9575", (12, 1e-4, 10.0, "held"): "0.9793",
             (4, 1e-4, 10.0, "extrapolated"): "0.9461", (6, 1e-4, 10.0, "extrapolated"): "0.9678",
             (8, 1e-4, 10.0, "extrapolated"): "0.9776", (8, 3e-3, 10.0, "extrapolated"): "0.9776",
-            (8, 1e-4, 0.0, "extrapolated"): "0.9329"}
+            (8, 1e-4, 0.0, "extrapolated"): "0.9329", (8, 1e-3, 10.0, "extrapolated"): "0.9776",
+            (8, 1e-3, 0.0, "extrapolated"): "0.9329"}
 
 
 @functools.lru_cache(maxsize=None)
@@ -1101,6 +1102,15 @@ def _blows_up_small(mode: str, clamp: str) -> Value:
     return Value(0.0)
 
 
+def _artificial_stress_held(mode: str) -> Value:
+    from hybrid.flows.elastic import cantilever
+
+    r = cantilever(80, 8, periods=1.0, tip_speed=1e-4, clamp="held", artificial_stress=0.3, spacing=1.0)
+    return Value(float(r["frequency"] / r["frequency_expected"]))
+
+
+claim("sph_plate_artificial_stress_held", "plate 80 x 8 at 1e-4 c_l with the artificial stress, held block: 0.9074 "
+      "(full mode only)", _artificial_stress_held, full=agree("0.9074"), group="sph")
 claim("sph_plate_artificial_stress_blows_up_small", "plate 80 x 8 at 1e-4 c_l with the artificial stress and the "
       "extrapolated clamp blows up within one period (full mode only)",
       functools.partial(_blows_up_small, clamp="extrapolated"), full=Flag(True), group="sph")
