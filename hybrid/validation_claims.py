@@ -1071,7 +1071,8 @@ TL_PLATE = {(8, 1e-4, 10.0, "held"): "0.9688", (8, 1e-3, 10.0, "held"): "0.9688"
             (4, 1e-4, 10.0, "extrapolated"): "0.9461", (6, 1e-4, 10.0, "extrapolated"): "0.9678",
             (8, 1e-4, 10.0, "extrapolated"): "0.9776", (8, 3e-3, 10.0, "extrapolated"): "0.9776",
             (8, 1e-4, 0.0, "extrapolated"): "0.9329", (8, 1e-3, 10.0, "extrapolated"): "0.9776",
-            (8, 1e-3, 0.0, "extrapolated"): "0.9329"}
+            (8, 1e-3, 0.0, "extrapolated"): "0.9329", (8, 3e-3, 0.0, "extrapolated"): "0.9329",
+            (12, 1e-4, 10.0, "extrapolated"): "0.9858"}
 
 
 @functools.lru_cache(maxsize=None)
