@@ -19,10 +19,10 @@ spacings, square lattice, for each variant:
   clamp) at H = 4, 6, 8, 12 spacings across, L = 10 H, tip speed 1e-4 c_l (the updated-Lagrangian columns are
   ``examples/cantilever_convergence.py``'s).
 
-Run:  python examples/tlsph_comparison.py            (about 25 minutes of one core)
+Run:  python examples/tlsph_comparison.py            (about 30 minutes of one core)
       python examples/tlsph_comparison.py --json
       python examples/tlsph_comparison.py --only waves tension
-      python examples/tlsph_comparison.py --only convergence   (about 15 minutes)
+      python examples/tlsph_comparison.py --only convergence   (about 30 minutes)
 """
 
 from __future__ import annotations
