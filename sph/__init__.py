@@ -1,7 +1,8 @@
 """Smoothed-particle hydrodynamics engine after Hoover & Hoover (sections 3, 4, 6, 7).
 
 Public names are re-exported here: the state (:mod:`sph.state`), parameters and
-right-hand side (:mod:`sph.system`), the RK4 driver (:mod:`sph.simulation`),
+right-hand side (:mod:`sph.system`; :func:`make_system` also builds the total-Lagrangian solid of
+:mod:`sph.total_lagrangian`), the RK4 driver (:mod:`sph.simulation`),
 materials (:mod:`sph.material`: equation of state plus stress law), transport laws,
 equations of state and wall geometries.  Weight functions live in
 :mod:`hybrid.core.kernels` (shared with ``md`` and ``coupling``).
