@@ -1,7 +1,8 @@
 """Smoothed-particle hydrodynamics engine after Hoover & Hoover (sections 3, 4, 6, 7).
 
 Public names are re-exported here: the state (:mod:`sph.state`), parameters and
-right-hand side (:mod:`sph.system`), the RK4 driver (:mod:`sph.simulation`),
+right-hand side (:mod:`sph.system`; :func:`make_system` also builds the total-Lagrangian solid of
+:mod:`sph.total_lagrangian`), the RK4 driver (:mod:`sph.simulation`),
 materials (:mod:`sph.material`: equation of state plus stress law), transport laws,
 equations of state and wall geometries.  Weight functions live in
 :mod:`hybrid.core.kernels` (shared with ``md`` and ``coupling``).
@@ -15,7 +16,7 @@ from .eos import PAPER, IdealGas2D, IsentropicGas, LinearEOS, MieGruneisen, Quad
 from .material import Material, StressLaw, elastic, newtonian, relaxation
 from .simulation import History, SPHSimulation, SPHUnstable
 from .state import SPHState, history, pack, unpack
-from .system import Fields, SPHParams, SPHSystem
+from .system import Fields, SPHParams, SPHSystem, make_system
 from .timestep import StableStep, stable_step
 from .transport import KinematicTransport, Transport
 
@@ -24,6 +25,6 @@ __all__ = [
     "IdealGas2D", "IsentropicGas", "LinearEOS", "MieGruneisen", "QuadraticEOS", "Material", "StressLaw",
     "elastic", "newtonian", "relaxation",
     "History", "SPHSimulation", "SPHUnstable", "SPHState", "history", "pack", "unpack", "Fields",
-    "SPHParams", "SPHSystem", "StableStep", "stable_step",
+    "SPHParams", "SPHSystem", "make_system", "StableStep", "stable_step",
     "KinematicTransport", "Transport",
 ]
