@@ -77,13 +77,13 @@ import numpy as np
 
 from numba import njit
 
-from hybrid.core.box import Box, wrap_inplace
+from hybrid.core.box import Box
 from hybrid.core.kernels import WeightFunction
-from hybrid.core.neighbours import build_half_list
+from hybrid.core.neighbours import cell_plan
 from md.forces import weighted_pair_forces
-from md.loading import cut_pairs
+from md.integrators import kick, kick_drift
 from md.potentials import PairPotential
-from md.simulation import SimulationUnstable
+from md.simulation import SimulationUnstable, skin_list
 from sph.eos import LinearEOS
 from sph.material import elastic
 from sph.state import SPHState, history, unpack
@@ -95,59 +95,57 @@ SYSTEM, BOUNDARY = 0, 1
 
 
 @njit(cache=True)
-def _half_kick(ops, f, g, fg, a, v, h):
-    r""":math:`\mathbf v \mathrel{+}= h\,M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`;
-    ``fg`` and ``a`` are work arrays)."""
-    n, dim = v.shape
+def _effective_acceleration(ops, f, g, fg, a):
+    r"""``a`` = :math:`M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`; ``fg`` a work array)."""
+    n, dim = f.shape
     for i in range(n):
         for k in range(dim):
             fg[i, k] = f[i, k] + g[i, k]
     accelerate(ops, fg, a)
-    for i in range(n):
-        for k in range(dim):
-            v[i, k] += h * a[i, k]
 
 
 @njit(cache=True)
 def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
-    Per step: half kick :math:`\tfrac{dt}{2}M_{eff}^{-1}(\mathbf f + \mathbf g)`
+    Per step: half kick :math:`\tfrac{dt}{2}\mathbf a`, :math:`\mathbf a = M_{eff}^{-1}(\mathbf f + \mathbf g)`
     (:func:`coupling.bridging.accelerate`; ``g`` a constant generalized force, the SPH's on the slaved
-    particles handed over),
-    drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`), half kick.  ``x`` stays
-    unwrapped; the list ``lst = (start, jlist, image, shifts, x_ref, offset)`` is rebuilt on the skin
-    rule from a wrapped copy (``offset = x - wrapped``), the pairs across a seed crack cut
-    (``side``, :func:`md.loading.cut_pairs`; length 0: none).  Returns ``(lst, U)``.
+    particles handed over), drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`, the
+    energy only on the last step), half kick.  The engine's kernels do all but the effective mass:
+    the kicks and drift are :func:`md.integrators.kick_drift` and :func:`md.integrators.kick` on the
+    accelerations (unit masses: :math:`\mathbf v + h\,\mathbf a` exactly), the list
+    :func:`md.simulation.skin_list` on the skin rule; the acceleration of a step's closing kick is
+    the next step's opening one.  ``x`` stays unwrapped; the list
+    ``lst = (start, jlist, image, shifts, x_ref, offset)`` is built from the wrapped positions
+    ``x - offset`` (its reference ``x_ref`` and ``offset`` updated in place); the pairs across a seed
+    crack cut (``side``; length 0: none).  Work arrays are made once per call.  Returns ``(lst, U)``.
     """
     start, jlist, image, shifts, x_ref, offset = lst
     n, dim = x.shape
     a = np.empty_like(x)
     fg = np.empty_like(x)
+    xw = np.empty_like(x)
+    ones = np.ones(n)
     w = np.zeros((dim, dim))
     none = np.zeros(0)
+    plan = cell_plan(lengths, periodic, r_list)
     half2 = 0.25 * skin * skin
     u = 0.0
+    _effective_acceleration(ops, f, g, fg, a)
     for step in range(nsub):
-        _half_kick(ops, f, g, fg, a, v, 0.5 * dt)
-        far = 0.0
-        for i in range(n):
-            r2 = 0.0
-            for k in range(dim):
-                x[i, k] += dt * v[i, k]
-                e = x[i, k] - x_ref[i, k]
-                r2 += e * e
-            far = max(far, r2)
+        far = kick_drift(False, v, a, ones, ones, 0.5 * dt, 0.0, x, dt, x_ref)[1]
         if far > half2:
-            xw = x.copy()
-            wrap_inplace(xw, lengths, periodic)
-            offset = x - xw
-            start, jlist, image, shifts = build_half_list(xw, lengths, periodic, r_list)
-            if side.shape[0] > 0:
-                start, jlist, image = cut_pairs(start, jlist, image, side)
-            x_ref = x.copy()
-        u = weighted_pair_forces(kind, params, x - offset, lengths, start, jlist, image, shifts, c, f, w, none)
-        _half_kick(ops, f, g, fg, a, v, 0.5 * dt)
+            xw[:, :] = x
+            start, jlist, image, shifts = skin_list(xw, lengths, periodic, r_list, plan, side)
+            offset[:, :] = x - xw
+            x_ref[:, :] = x
+        for i in range(n):
+            for k in range(dim):
+                xw[i, k] = x[i, k] - offset[i, k]
+        u = weighted_pair_forces(kind, params, xw, lengths, start, jlist, image, shifts, c, f, w, none,
+                                 step == nsub - 1)
+        _effective_acceleration(ops, f, g, fg, a)
+        kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
     return (start, jlist, image, shifts, x_ref, offset), u
 
 
@@ -580,14 +578,12 @@ class SolidBand:
     def _md_forces(self) -> np.ndarray:
         """Weighted pair forces at the atoms' positions, with a fresh neighbour list."""
         p, box = self.p, self.md_box
-        xw = box.wrap(self.x)
-        offset = self.x - xw
-        start, jlist, image, shifts = build_half_list(xw, box.lengths, box.periodic, self.pot.r_cut + p.skin)
-        if self.side.shape[0] > 0:
-            start, jlist, image = cut_pairs(start, jlist, image, self.side)
-        self._lst = (start, jlist, image, shifts, self.x.copy(), offset)
+        xw = self.x.copy()
+        r_list = self.pot.r_cut + p.skin
+        nl = skin_list(xw, box.lengths, box.periodic, r_list, cell_plan(box.lengths, box.periodic, r_list), self.side)
+        self._lst = (*nl, self.x.copy(), self.x - xw)
         f = np.empty_like(self.x)
-        self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - offset, box.lengths,
+        self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - self._lst[5], box.lengths,
                                       *self._lst[:4], self.c, f, np.zeros((2, 2)), np.zeros(0))
         return f
 

@@ -29,26 +29,36 @@ from .potentials import HOLIAN_LJ, LJ, POSCH, TABLE, WEIGHT, pair_kernel
 def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally):
     """Add forces of pairs with first index in ``[i0, i1)`` into ``f`` and ``w``; return U.
 
-    One copy of :func:`_pair_loop` is inlined per potential kind, each with its
-    kind a constant, so every copy compiles to a loop with a single kernel in it.
-    (With the kind a run-time value the heavier kernels' code in the loop body
-    doubled the cost of the Posch loop.)  A new potential kind adds a line here.
+    The unweighted copies of :func:`_kinds` (no weights, no site energies: compiled out).
     """
-    none = params[:0]  # no weights, no site energies (compiled out: ``weighted`` is a constant)
+    none = params[:0]
+    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, none, none, False)
+
+
+@njit(inline="always")
+def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, weight, site, weighted):
+    """:func:`_pair_loop` dispatched on ``kind``.
+
+    One copy of the loop is inlined per potential kind, each with its kind a constant,
+    so every copy compiles to a loop with a single kernel in it.  (With the kind a
+    run-time value the heavier kernels' code in the loop body doubled the cost of the
+    Posch loop, and made the weighted loop of the crystal 1.7x slower.)  A new potential
+    kind adds a line here.
+    """
     if kind == POSCH:
         return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, none, none, False)
+                          tally, weight, site, weighted)
     if kind == LJ:
         return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, none, none, False)
+                          tally, weight, site, weighted)
     if kind == HOLIAN_LJ:
         return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, none, none, False)
+                          tally, weight, site, weighted)
     if kind == WEIGHT:
         return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, none, none, False)
+                          tally, weight, site, weighted)
     return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                      tally, none, none, False)
+                      tally, weight, site, weighted)
 
 
 @njit(inline="always")
@@ -236,7 +246,8 @@ def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbu
 
 
 @njit(cache=True)
-def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, weight, f, w, site):
+def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, weight, f, w, site,
+                         tally=True):
     r"""Forces, virial and energy of the site-weighted pair energy; overwrites ``f``, ``w``, returns U.
 
     .. math::
@@ -251,11 +262,12 @@ def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, 
     to 0 at the continuum side.  ``site`` (n,) receives the weighted site energies
     :math:`\tfrac12\sum_j \tfrac12(c_i + c_j)\phi_{ij}` (overwritten; length 0: not
     computed), whose sum is U.  The same pair loop and kernels as :func:`pair_forces`
-    (one thread; the kind is a run-time value here).
+    (one thread).  ``tally=False``: no energy and virial (returns 0, ``w`` zero), the same forces bit
+    for bit: the steps between samples.
     """
     f[:, :] = 0.0
     w[:, :] = 0.0
     if site.shape[0] > 0:
         site[:] = 0.0
-    return _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, 0, x.shape[0], f, w,
-                      True, weight, site, True)
+    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, 0, x.shape[0], f, w,
+                  tally, weight, site, True)

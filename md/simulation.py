@@ -36,8 +36,7 @@ import numpy as np
 from numba import njit
 
 from hybrid.core.box import wrap_inplace
-from hybrid.core.neighbours import (bin_particles, build_half_list, build_half_list_planned,
-                                    cell_grid, cell_plan)
+from hybrid.core.neighbours import bin_particles, build_half_list_planned, cell_grid, cell_plan
 
 from .forces import pair_forces, pair_forces_parts
 from .integrators import kick, kick_drift, reduce_kick_drift
@@ -56,6 +55,20 @@ def _progress(total: int, desc: str):
 
 class SimulationUnstable(RuntimeError):
     """A run went unstable; the message names the step and what to change."""
+
+
+@njit(cache=True)
+def skin_list(x, lengths, periodic, r_list, plan, side, nchunks=1):
+    """The half list of the engine's rebuilds: ``x`` wrapped in place, radius ``r_list`` (cutoff + skin)
+    on the cell ``plan`` (:func:`hybrid.core.neighbours.cell_plan`), the pairs across a seed crack cut
+    (``side``, :func:`md.loading.cut_pairs`; length 0: none).  Returns ``(start, jlist, image, shifts)``.
+    The caller rebuilds it when an atom has moved more than skin/2 since the last build."""
+    ncell, shifts, fwd_cells, fwd_images = plan
+    start, jlist, image, shifts = build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts,
+                                                          fwd_cells, fwd_images, nchunks)
+    if side.shape[0] > 0:
+        start, jlist, image = cut_pairs(start, jlist, image, side)
+    return start, jlist, image, shifts
 
 
 @njit(cache=True)
@@ -119,13 +132,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     grips = gripped.any()
     thermo = noise.shape[1] > 0
     bounded = not periodic.all()
-    cracked = side.shape[0] > 0
-    ncell, shifts, fwd_cells, fwd_images = cell_plan(lengths, periodic, r_cut + skin)
+    plan = cell_plan(lengths, periodic, r_cut + skin)
     nt = fbuf.shape[0]  # threads
-    start, jlist, image, shifts = build_half_list_planned(x, lengths, periodic, r_cut + skin, ncell,
-                                                          shifts, fwd_cells, fwd_images, nt)
-    if cracked:
-        start, jlist, image = cut_pairs(start, jlist, image, side)
+    start, jlist, image, shifts = skin_list(x, lengths, periodic, r_cut + skin, plan, side, nt)
     x_ref = x.copy()
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
@@ -147,10 +156,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
             if out >= 0:
                 return LEFT_BOX, step, rebuilds, out
         if far2 > half_skin2:
-            start, jlist, image, shifts = build_half_list_planned(
-                x, lengths, periodic, r_cut + skin, ncell, shifts, fwd_cells, fwd_images, nt)
-            if cracked:
-                start, jlist, image = cut_pairs(start, jlist, image, side)
+            start, jlist, image, shifts = skin_list(x, lengths, periodic, r_cut + skin, plan, side, nt)
             x_ref[:, :] = x
             rebuilds += 1
         sample = (step + 1) % sample_every == 0
@@ -430,9 +436,9 @@ class Simulation:
         """
         x = np.array(self.state.x if x is None else x, dtype=np.float64)
         box, pot = self.state.box, self.potential
-        nl = build_half_list(x, box.lengths, box.periodic, pot.r_cut + self.skin, self.threads)
-        if self.side.size:
-            nl = (*cut_pairs(*nl[:3], self.side), nl[3])
+        r_list = pot.r_cut + self.skin
+        nl = skin_list(x, box.lengths, box.periodic, r_list, cell_plan(box.lengths, box.periodic, r_list),
+                       self.side, self.threads)
         f = np.zeros_like(x)
         w = np.zeros((x.shape[1], x.shape[1]))
         numba.set_num_threads(self.threads)
