@@ -6,8 +6,10 @@ kT = 0.01 (fine part only in the coupling zones, as :func:`hybrid.coupled_crack.
 0.005.  Timed, each per CPU second of this process (``time.process_time``: other processes on a shared
 machine do not count), one thread:
 
-* ``substeps``: :func:`coupling.solid_band.md_substeps` (``SolidBand._md_substeps``, 10 steps a call,
-  the SPH's force held), the part of a coupled step that scales with the atoms;
+* ``substeps``: :func:`coupling.solid_band.md_substeps` (``SolidBand._md_substeps``, 10 steps a call),
+  timed inside coupled steps (``SolidBand.run``: the damping and bath keep the light atoms of the
+  coupling zones at their temperature), the part of a coupled step that scales with the atoms; the
+  whole coupled step too;
 * ``md engine``: :class:`md.simulation.Simulation` (velocity Verlet, samples every 100 steps) on the
   same positions, velocities, box and crack;
 * with ``--profile``, the parts of a sub-step alone: the effective-mass kick
@@ -49,12 +51,27 @@ def quick_band():
     return band
 
 
-def time_substeps(band, steps: int) -> float:
+def time_substeps(band, steps: int) -> tuple[float, float, float]:
+    """CPU seconds per atom-step of the sub-steps and of the whole coupled step (the SPH, damping and
+    bath included) over ``steps`` MD steps of ``band.run``, and list rebuilds per MD step."""
     calls = max(1, steps // band.p.substeps)
+    inner = [0.0, 0]
+    substeps = band._md_substeps
+
+    def timed():
+        p = band._lst[0].ctypes.data
+        t = time.process_time()
+        substeps()
+        inner[0] += time.process_time() - t
+        inner[1] += band._lst[0].ctypes.data != p
+
+    band._md_substeps = timed
     t0 = time.process_time()
-    for _ in range(calls):
-        band._md_substeps()
-    return (time.process_time() - t0) / (calls * band.p.substeps * len(band.x))
+    band.run(calls)
+    whole = time.process_time() - t0
+    del band._md_substeps
+    per = calls * band.p.substeps * len(band.x)
+    return inner[0] / per, whole / per, inner[1] / (calls * band.p.substeps)
 
 
 def md_engine(band):
@@ -114,19 +131,24 @@ def main(argv=None) -> None:
     n = len(band.x)
     time_substeps(band, 10 * band.p.substeps)  # compile
     time_engine(sim, 100)
-    sub, eng = [], []
+    sub, whole, eng = [], [], []
+    rebuilds = 0.0
     for _ in range(args.repeats):  # interleaved: load changes hit both alike
-        sub.append(time_substeps(band, args.steps))
+        s, c, rebuilds = time_substeps(band, args.steps)
+        sub.append(s)
+        whole.append(c)
         eng.append(time_engine(sim, args.steps))
-    s, e = statistics.median(sub), statistics.median(eng)
-    print(f"atoms {n}, dt {band.p.dt}, {args.steps} steps x {args.repeats}, 1 thread, CPU time")
-    print(f"md_substeps      {1e6 * s:7.3f} us per atom-step")
-    print(f"md engine step   {1e6 * e:7.3f} us per atom-step")
-    print(f"ratio            {s / e:7.2f}")
+    s, c, e = statistics.median(sub), statistics.median(whole), statistics.median(eng)
+    print(f"atoms {n}, SPH particles {band.sph.n}, dt {band.p.dt}, {args.steps} steps x {args.repeats}, "
+          f"1 thread, CPU time")
+    print(f"md_substeps      {1e6 * s:7.3f} us per atom-step  (list rebuilds per step {rebuilds:.3f})")
+    print(f"coupled step     {1e6 * c:7.3f} us per atom-step  (SPH, damping, bath included)")
+    print(f"md engine step   {1e6 * e:7.3f} us per atom-step  (list rebuilds per step "
+          f"{sim.rebuilds / max(1, sim.state.step):.3f})")
+    print(f"ratio substeps / engine {s / e:7.2f}")
     if args.profile:
         for name, t in profile(band).items():
             print(f"  {name:24s} {1e6 * t:7.3f} us per atom")
-        print(f"  md engine list rebuilds per step: {sim.rebuilds / sim.state.step:.3f}")
 
 
 if __name__ == "__main__":

@@ -78,6 +78,7 @@ import numpy as np
 from numba import njit
 
 from hybrid.core.box import Box
+from hybrid.core.checks import at_least, count, in_range, integer_in, one_of, positive, require
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import cell_plan
 from md.forces import weighted_pair_forces
@@ -233,6 +234,14 @@ class CalibratedEOS:
         return {"name": self.name, "eos": self.eos.todict(), "scale": self.scale, "p_ref": self.p_ref}
 
 
+def check_scales(spacing, dr) -> None:
+    """The scale separation of the handshake (issue 15): an SPH spacing of 4 to 8 lattice constants and
+    a weight-function range in (1, 3] spacings; one-line ValueErrors (:mod:`hybrid.core.checks`).
+    :class:`BandParams` checks its own with it, and so may a caller that sets them before building one."""
+    integer_in("spacing", spacing, 4, 8, " lattice constants")
+    in_range("dr", dr, 1.0, 3.0, low_open=True, note=" SPH spacings")
+
+
 def gradient_factor(kernel: WeightFunction, spacing: float, rho: float) -> float:
     r"""The SPH lattice's velocity-gradient factor :math:`\kappa`: :math:`\langle\nabla v\rangle = \kappa\nabla v`
     for a linear field on the square lattice of ``spacing`` (masses :math:`\rho s^2`).
@@ -334,31 +343,25 @@ class BandParams:
     free_x: bool = False
 
     def __post_init__(self):
-        checks = (("spacing", isinstance(self.spacing, int) and 4 <= self.spacing <= 8, "an integer in 4..8"),
-                  ("dr", 1.0 < self.dr <= 3.0, "in (1, 3] SPH spacings"),
-                  ("columns", isinstance(self.columns, int) and self.columns >= 1, "an integer >= 1"),
-                  ("sph_rows", isinstance(self.sph_rows, int) and self.sph_rows >= 1, "an integer >= 1"),
-                  ("sph_rows_top", self.sph_rows_top is None or (isinstance(self.sph_rows_top, int)
-                                                                  and self.sph_rows_top >= 1), "None or an integer >= 1"),
-                  ("overlap", isinstance(self.overlap, int) and self.overlap >= 2, "an integer >= 2"),
-                  ("md_rows", isinstance(self.md_rows, int) and self.md_rows >= 0, "an integer >= 0"),
-                  ("dt", 0 < self.dt <= 0.02, "in (0, 0.02]"),
-                  ("substeps", isinstance(self.substeps, int) and self.substeps >= 1, "an integer >= 1"),
-                  ("damping_ramp", self.damping_ramp > 0, "> 0 SPH spacings"),
-                  ("filter_rows", isinstance(self.filter_rows, int) and 0 <= self.filter_rows <= 8, "an integer in 0..8"),
-                  ("midpoint_iterations", isinstance(self.midpoint_iterations, int) and self.midpoint_iterations >= 1,
-                   "an integer >= 1"),
-                  ("damping", self.damping >= 0 and self.damping * self.dt * self.substeps <= 0.5,
-                   f"in [0, {0.5 / (self.dt * self.substeps):g}] (damping times the SPH step <= 0.5)"),
-                  ("kT", self.kT >= 0, ">= 0"),
-                  ("artificial_stress", self.artificial_stress >= 0, ">= 0"),
-                  ("skin", self.skin > 0, "> 0"),
-                  ("free_x", isinstance(self.free_x, bool), "True or False"))
-        for name, ok, allowed in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
-        if self.kernel not in ("monaghan", "lucy", "cusp"):
-            raise ValueError(f"kernel: must be one of monaghan, lucy, cusp, got {self.kernel!r}")
+        check_scales(self.spacing, self.dr)
+        integer_in("columns", self.columns, 1)
+        integer_in("sph_rows", self.sph_rows, 1)
+        require("sph_rows_top", self.sph_rows_top is None or count(self.sph_rows_top), "None or an integer >= 1",
+                self.sph_rows_top)
+        integer_in("overlap", self.overlap, 2)
+        integer_in("md_rows", self.md_rows, 0)
+        in_range("dt", self.dt, 0.0, 0.02, low_open=True)
+        integer_in("substeps", self.substeps, 1)
+        positive("damping_ramp", self.damping_ramp, " SPH spacings")
+        integer_in("filter_rows", self.filter_rows, 0, 8)
+        integer_in("midpoint_iterations", self.midpoint_iterations, 1)
+        in_range("damping", self.damping, 0.0, 0.5 / (self.dt * self.substeps),
+                 note=" (damping times the SPH step <= 0.5)")
+        at_least("kT", self.kT, 0.0)
+        at_least("artificial_stress", self.artificial_stress, 0.0)
+        positive("skin", self.skin)
+        require("free_x", isinstance(self.free_x, bool), "True or False", self.free_x)
+        one_of("kernel", self.kernel, ("monaghan", "lucy", "cusp"))
 
     @property
     def s(self) -> float:

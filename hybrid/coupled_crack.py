@@ -84,9 +84,10 @@ class CoupledCrackParams:
     artificial_stress: float = 0.0
 
     def __post_init__(self):
-        integer_in("spacing", self.spacing, 4, 8, " lattice constants")
+        from coupling.solid_band import check_scales  # the band's own check, before the band is built
+
+        check_scales(self.spacing, self.dr)
         integer_in("overlap", self.overlap, 2, 16, " SPH spacings")
-        in_range("dr", self.dr, 1.0, 3.0, low_open=True, note=" SPH spacings")
         integer_in("substeps", self.substeps, 1, 40)
         in_range("artificial-stress", self.artificial_stress, 0.0, 1.0, note=" (Monaghan's epsilon, typically 0.3)")
         positive("band", self.band, " sigma")
