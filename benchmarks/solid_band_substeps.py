@@ -1,10 +1,9 @@
 """The solid handshake's MD sub-steps against the plain MD engine, per atom-step, on the same atoms.
 
 System: the band of ``hybrid demo coupled-crack --quick`` (Holian LJ triangular crystal, SPH spacing
-4 a, dr = 2 s, overlap 2 s, free ends along x, a seed crack), the atoms given Maxwell velocities at
-kT = 0.01 (fine part only in the coupling zones, as :func:`hybrid.coupled_crack.run_seed` does), dt =
-0.005.  Timed, each per CPU second of this process (``time.process_time``: other processes on a shared
-machine do not count), one thread:
+4 a, dr = 2 s, overlap 2 s, free ends along x, a seed crack), the band's thermal start at kT = 0.01
+(:meth:`coupling.solid_band.SolidBand._maxwell`), dt = 0.005.  Timed, each per CPU second of this
+process (``time.process_time``: other processes on a shared machine do not count), one thread:
 
 * ``substeps``: :func:`coupling.solid_band.md_substeps` (``SolidBand._md_substeps``, 10 steps a call),
   timed inside coupled steps (``SolidBand.run``: the damping and bath keep the light atoms of the
@@ -37,18 +36,12 @@ def quick_band():
     from hybrid.coupled_crack import CoupledCrackParams, geometry
     from hybrid.crack import CrackParams, build_strip
     from coupling.solid_band import SolidBand, cold_solid
-    from md.state import maxwell_velocities
 
     p = CrackParams(height=Q["height"], length=Q["length"], crack_length=Q["crack_length"], kT=0.01)
     cp = CoupledCrackParams(p, band=Q["band"])
     solid = cold_solid(p.make_potential())
     geo = geometry(cp, solid, build_strip(p, solid.a))
-    band = SolidBand(geo.band, crack_length=p.crack_length)
-    v = maxwell_velocities(np.ones(len(band.x)), 2, 2.0 * p.kT, np.random.default_rng(3))
-    coupled = band.bridge.ops[11]
-    band.v[:] = np.where(coupled[:, None], band.bridge.fine(v), v)
-    band.restart()
-    return band
+    return SolidBand(geo.band, crack_length=p.crack_length)
 
 
 def time_substeps(band, steps: int) -> tuple[float, float, float]:

@@ -500,7 +500,7 @@ class SolidBand:
         X = _strain_map(X, strain, origin)
         self.X = X.copy()
         self.x = X.copy()
-        self.v = np.zeros_like(X) if p.kT == 0 else self._maxwell(np.random.default_rng([p.seed, 2]))
+        self.v = np.zeros_like(X)
         self.md_box = Box([lay.box_x, lay.ly], periodic=[lay.periodic_x, False])
         self.side = np.zeros(0, np.int64)
         if crack_length is not None:
@@ -557,6 +557,8 @@ class SolidBand:
         self.gamma = p.damping * lay.damping(self.X[:, 1], p.damping_ramp * s) * (N.getnnz(axis=1) > 0)
         F = row_filter(xs_ref[Cidx], s, p.filter_rows)
         self.bridge = Bridge(N, self.mu, self.alpha[Cidx] * self.ms[Cidx], self.gamma, F)
+        if p.kT > 0:
+            self.v = self._maxwell(np.random.default_rng([p.seed, 2]))
         # state of the integrator
         self.t = 0.0
         self.steps = 0
@@ -569,13 +571,32 @@ class SolidBand:
         self.E0 = self.energy()["total"]
 
     def _maxwell(self, rng: np.random.Generator) -> np.ndarray:
-        r"""Atom velocities for the crystal's kT from the perfect lattice: variance :math:`2kT/m` per component
-        whatever the weight, the weighted momentum :math:`\sum_i\mu_i\mathbf v_i` removed.  Equipartition
-        between kinetic and (harmonic) potential energy leaves kT within a few vibrations, and the thermal
-        pressure with it (at kT the crystal expanded by ``solid.rho`` is then at zero pressure); the bath then
-        holds each atom at :math:`c_i kT` on its weighted mass :math:`c_i m` (:func:`coupling.bridging.damp`)."""
+        r"""Atom velocities for the crystal's kT from the perfect lattice, the thermal start of every band.
+
+        Variance :math:`2kT/m` per component whatever the weight: equipartition between kinetic and
+        (harmonic) potential energy leaves kT within a few vibrations, and the thermal pressure with it
+        (at kT the crystal expanded by ``solid.rho`` is then at zero pressure).  In the coupling zones only
+        the fine part, :math:`(I - N\phi)\mathbf v` (:mod:`coupling.bridging`), scaled by
+        :math:`\sqrt{n_c/(n_c - n_K)}` for the :math:`n_K` coarse degrees of freedom per axis it takes from
+        the :math:`n_c` coupled atoms: the atoms' thermal motion is not SPH kinetic energy, the slaved
+        particles start at rest.  Measured with :func:`coupling.patch.thermal_average` from the start (the
+        kT patch band of ``tests/test_solid_handshake_kT.py``, 300 SPH steps, 2 seeds): a full draw gave
+        the slaved particles a coarse kinetic energy of 160 to 250 kT and the free SPH 4 to 7 kT per
+        particle, this start 0.02 kT; the atoms' temperature 0.93 to 1.00 kT (full draw 0.98 to 1.05), the
+        net force on the coupling zone within its standard error of zero for both.  The other atoms'
+        weighted momentum removed (the coupled ones' is zero with their coarse part).  The bath then holds each
+        atom at :math:`c_i kT` on its weighted mass :math:`c_i m` (:func:`coupling.bridging.damp`).
+        """
         v = math.sqrt(2.0 * self.p.kT) * rng.standard_normal(self.X.shape)
-        return v - (self.mu @ v) / self.mu.sum()
+        coupled = self.bridge.ops[11]
+        nc = int(coupled.sum())
+        if nc > 0:
+            fine = (v - self.bridge.N @ self.bridge.coarse(v)) * math.sqrt(nc / (nc - self.bridge.n_slaved))
+            v = np.where(coupled[:, None], fine, v)
+        rest = ~coupled
+        if rest.any():
+            v[rest] -= (self.mu[rest] @ v[rest]) / self.mu[rest].sum()
+        return v
 
     # ---------------------------------------------------------------- engines
     def _md_forces(self) -> np.ndarray:

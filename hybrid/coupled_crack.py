@@ -21,7 +21,7 @@ Geometry (``s`` = ``spacing`` lattice constants, the kT = 0 lattice constant ``a
   strip's grip gap: the two strains are equal when the two deformable regions are strained alike.
 
 Protocol: the atoms start at their lattice sites with Maxwell velocities at 2 kT, their coarse part
-removed (equipartition halves a harmonic crystal's kinetic energy; the SPH carries no thermal
+removed (the band's thermal start, :meth:`coupling.solid_band.SolidBand._maxwell`; equipartition halves a harmonic crystal's kinetic energy; the SPH carries no thermal
 motion), and the band runs ``therm_time`` with the grips at rest and the handshake's fine-scale
 bath at kT (each atom's at its weight times kT, :mod:`coupling.bridging`).  Loading: the grips
 move, every particle gets the homogeneous velocity profile :math:`v_y = \dot\epsilon_{free}(y - y_c)`,
@@ -195,7 +195,6 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     from coupling.solid_band import SolidBand
     from hybrid.core.progress import progress_bar
     from hybrid.crack import coordination, crack_tip
-    from md.state import maxwell_velocities
 
     p = cp.crack
     bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
@@ -203,13 +202,7 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     band = SolidBand(bp, drive=lambda t: (np.array([0.0, -speed[0]]), np.array([0.0, speed[0]])),
                      crack_length=p.crack_length)
     strip = band_strip(band)
-    n = len(band.x)
-    rng = np.random.default_rng([p.seed, seed])
-    coupled = band.bridge.ops[11]
-    if p.kT > 0:
-        v = maxwell_velocities(np.ones(n), 2, 2.0 * p.kT, rng)
-        band.v[:] = np.where(coupled[:, None], band.bridge.fine(v), v)
-        band.restart()
+    coupled = band.bridge.ops[11]  # the band's own thermal start at kT (SolidBand._maxwell)
     Dt = bp.dt * bp.substeps
     n_therm = int(round(p.therm_time / Dt)) if p.kT > 0 else 0
     band.run(n_therm)

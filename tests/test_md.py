@@ -90,6 +90,29 @@ def test_all_pairs_reference_2d():
     assert u == pytest.approx(ref, rel=1e-12)
 
 
+def test_skin_list_is_every_pair_in_range_but_those_across_the_crack():
+    """:func:`md.simulation.skin_list` against a direct O(N^2) minimum-image search: every pair closer
+    than r_list once, none of opposite crack labels, positions wrapped in place."""
+    from hybrid.core.neighbours import cell_plan
+    from md.simulation import skin_list
+
+    st = dense_state(2, n_side=8)
+    rng = np.random.default_rng(2)
+    side = rng.integers(-1, 2, st.n).astype(np.int8)
+    lengths, periodic, r_list = st.box.lengths, st.box.periodic, 1.3
+    x = st.x + lengths * rng.integers(-1, 2, st.x.shape)  # unwrapped by whole periods
+    start, jlist, image, shifts = skin_list(x, lengths, periodic, r_list, cell_plan(lengths, periodic, r_list), side)
+    assert np.allclose(x, st.box.wrap(st.x), atol=1e-12)
+    i = np.repeat(np.arange(st.n), np.diff(start))
+    d = x[i] - x[jlist] - shifts[image] * lengths
+    assert (np.einsum("pa,pa->p", d, d) < r_list ** 2).all()
+    d = st.x[:, None, :] - st.x[None, :, :]
+    d -= lengths * np.round(d / lengths)
+    ii, jj = np.triu_indices(st.n, 1)
+    near = ((d ** 2).sum(-1)[ii, jj] < r_list ** 2) & (side[ii] * side[jj] >= 0)
+    assert sorted(map(tuple, np.sort(np.c_[i, jlist], axis=1))) == sorted(zip(ii[near], jj[near]))
+
+
 def energy_drift(dt, t_total=2.0, dim=2):
     st = dense_state(dim, n_side=10 if dim == 2 else 6, seed=4)
     sim = Simulation(st, Posch(), VelocityVerlet(dt))
