@@ -42,8 +42,8 @@ def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, 
     One copy of the loop is inlined per potential kind, each with its kind a constant,
     so every copy compiles to a loop with a single kernel in it.  (With the kind a
     run-time value the heavier kernels' code in the loop body doubled the cost of the
-    Posch loop, and made the weighted loop of the crystal 1.7x slower.)  A new potential
-    kind adds a line here.
+    Posch loop, and made the crystal's weighted loop 2.3x slower,
+    ``benchmarks/solid_band_substeps.py --profile``.)  A new potential kind adds a line here.
     """
     if kind == POSCH:
         return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
