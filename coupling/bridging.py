@@ -163,33 +163,49 @@ def hat_basis(X: np.ndarray, nodes: np.ndarray, spacing: float, lx: float, perio
 
 @njit(cache=True)
 def _banded_solve(U, b):
-    r"""Solve :math:`U^TU\mathbf x = \mathbf b` in place on ``b`` (k, dim); ``U`` the upper Cholesky factor in
-    LAPACK banded storage (bw + 1, k), :math:`U_{ij}` at ``U[bw + i - j, j]``."""
+    r"""Solve :math:`U^TU\mathbf x = \mathbf b` in place on ``b`` (k, 2); ``U`` the upper Cholesky factor in
+    LAPACK banded storage (bw + 1, k), :math:`U_{ij}` at ``U[bw + i - j, j]``.
+
+    The handshake is 2D (:func:`hat_basis`): the two columns are carried together, two independent
+    sums in each loop (each column's in the same order as alone), which cut the solve's time by a
+    third (``benchmarks/solid_band_substeps.py``); so are those of :func:`_csr_mul`."""
     bw = U.shape[0] - 1
-    k, dim = b.shape
-    for a in range(dim):
-        for j in range(k):  # U^T y = b
-            t = b[j, a]
-            for i in range(max(0, j - bw), j):
-                t -= U[bw + i - j, j] * b[i, a]
-            b[j, a] = t / U[bw, j]
-        for i in range(k - 1, -1, -1):  # U x = y
-            t = b[i, a]
-            for j in range(i + 1, min(k, i + bw + 1)):
-                t -= U[bw + i - j, j] * b[j, a]
-            b[i, a] = t / U[bw, i]
+    k = b.shape[0]
+    if b.shape[1] != 2:
+        raise ValueError("b: the bridging operators are 2D, (k, 2)")
+    for j in range(k):  # U^T y = b
+        t0, t1 = b[j, 0], b[j, 1]
+        for i in range(max(0, j - bw), j):
+            u = U[bw + i - j, j]
+            t0 -= u * b[i, 0]
+            t1 -= u * b[i, 1]
+        b[j, 0] = t0 / U[bw, j]
+        b[j, 1] = t1 / U[bw, j]
+    for i in range(k - 1, -1, -1):  # U x = y
+        t0, t1 = b[i, 0], b[i, 1]
+        for j in range(i + 1, min(k, i + bw + 1)):
+            u = U[bw + i - j, j]
+            t0 -= u * b[j, 0]
+            t1 -= u * b[j, 1]
+        b[i, 0] = t0 / U[bw, i]
+        b[i, 1] = t1 / U[bw, i]
 
 
 @njit(cache=True)
 def _csr_mul(indptr, indices, data, u, out):
-    """``out = A u`` for CSR ``A`` and ``u`` (m, dim)."""
-    n, dim = out.shape
-    for r in range(n):
-        for a in range(dim):
-            t = 0.0
-            for q in range(indptr[r], indptr[r + 1]):
-                t += data[q] * u[indices[q], a]
-            out[r, a] = t
+    """``out = A u`` for CSR ``A`` and ``u`` (m, 2) (2D, the two columns together: :func:`_banded_solve`)."""
+    if u.shape[1] != 2 or out.shape[1] != 2:
+        raise ValueError("u: the bridging operators are 2D, (m, 2)")
+    for r in range(out.shape[0]):
+        t0 = 0.0
+        t1 = 0.0
+        for q in range(indptr[r], indptr[r + 1]):
+            w = data[q]
+            c = indices[q]
+            t0 += w * u[c, 0]
+            t1 += w * u[c, 1]
+        out[r, 0] = t0
+        out[r, 1] = t1
 
 
 @njit(cache=True)
