@@ -128,6 +128,7 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
     xw = np.empty_like(x)
     ones = np.ones(n)
     w = np.zeros((dim, dim))
+    w_none = np.zeros((0, 0))  # forces only
     none = np.zeros(0)
     plan = cell_plan(lengths, periodic, r_list)
     half2 = 0.25 * skin * skin
@@ -143,8 +144,8 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
         for i in range(n):
             for k in range(dim):
                 xw[i, k] = x[i, k] - offset[i, k]
-        u = weighted_pair_forces(kind, params, xw, lengths, start, jlist, image, shifts, c, f, w, none,
-                                 step == nsub - 1)
+        u = weighted_pair_forces(kind, params, xw, lengths, start, jlist, image, shifts, c, f,
+                                 w if step == nsub - 1 else w_none, none)
         _effective_acceleration(ops, f, g, fg, a)
         kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
     return (start, jlist, image, shifts, x_ref, offset), u

@@ -77,8 +77,7 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
     Coordinates are carried as three scalars, the third zero in 2D, so one loop
     serves both dimensions.  With ``tally`` false the energy and virial are not
     accumulated (returns 0; ``w`` untouched): the steps between samples need forces
-    only, as in LAMMPS (25 % of the loop's time, measured on the crystal).  The
-    virial ``w`` then gets zeros.
+    only, as in LAMMPS (25 % of the loop's time, measured on the crystal).
 
     ``weighted`` (a constant in every copy): each pair's energy and force are scaled by
     :math:`(c_i + c_j)/2` with ``weight`` (n,) :math:`c`, and, if ``site`` has length n,
@@ -140,6 +139,8 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
         f[i, 1] += fi1
         if three:
             f[i, 2] += fi2
+    if not tally:
+        return u
     w[0, 0] += w00
     w[0, 1] += w01
     w[1, 0] += w01
@@ -246,8 +247,7 @@ def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbu
 
 
 @njit(cache=True)
-def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, weight, f, w, site,
-                         tally=True):
+def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, weight, f, w, site):
     r"""Forces, virial and energy of the site-weighted pair energy; overwrites ``f``, ``w``, returns U.
 
     .. math::
@@ -262,9 +262,10 @@ def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, 
     to 0 at the continuum side.  ``site`` (n,) receives the weighted site energies
     :math:`\tfrac12\sum_j \tfrac12(c_i + c_j)\phi_{ij}` (overwritten; length 0: not
     computed), whose sum is U.  The same pair loop and kernels as :func:`pair_forces`
-    (one thread).  ``tally=False``: no energy and virial (returns 0, ``w`` zero), the same forces bit
-    for bit: the steps between samples.
+    (one thread).  ``w`` of shape (0, 0): forces only (the steps between samples; returns 0), the
+    same forces bit for bit (a flag in the arrays' shapes, as ``site``'s: one compiled signature).
     """
+    tally = w.shape[0] > 0
     f[:, :] = 0.0
     w[:, :] = 0.0
     if site.shape[0] > 0:

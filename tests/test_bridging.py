@@ -40,9 +40,9 @@ def test_weighted_pair_forces_reduce_to_pair_forces_and_are_the_weighted_energy_
     u, f, _ = _weighted(pot, x, box, nl, c, site)
     assert site.sum() == pytest.approx(u, rel=1e-13)
     assert np.abs(f.sum(axis=0)).max() < 1e-12  # third law pair by pair
-    fo, wo = np.empty_like(x), np.ones((2, 2))  # forces only (the steps between samples): the same forces
-    assert weighted_pair_forces(pot.kind, pot.params, x, box.lengths, *nl, c, fo, wo, np.zeros(0), False) == 0.0
-    assert np.array_equal(fo, f) and not wo.any()
+    fo = np.empty_like(x)  # forces only (the steps between samples): the same forces
+    assert weighted_pair_forces(pot.kind, pot.params, x, box.lengths, *nl, c, fo, np.zeros((0, 0)), np.zeros(0)) == 0.0
+    assert np.array_equal(fo, f)
     h = 1e-6
     for i in (3, 57):
         for a in (0, 1):
