@@ -77,13 +77,14 @@ import numpy as np
 
 from numba import njit
 
-from hybrid.core.box import Box, wrap_inplace
+from hybrid.core.box import Box
+from hybrid.core.checks import at_least, count, in_range, integer_in, one_of, positive, require
 from hybrid.core.kernels import WeightFunction
-from hybrid.core.neighbours import build_half_list
+from hybrid.core.neighbours import cell_plan
 from md.forces import weighted_pair_forces
-from md.loading import cut_pairs
+from md.integrators import kick, kick_drift
 from md.potentials import PairPotential
-from md.simulation import SimulationUnstable
+from md.simulation import SimulationUnstable, skin_list
 from sph.eos import LinearEOS
 from sph.material import elastic
 from sph.state import SPHState, history, unpack
@@ -95,59 +96,58 @@ SYSTEM, BOUNDARY = 0, 1
 
 
 @njit(cache=True)
-def _half_kick(ops, f, g, fg, a, v, h):
-    r""":math:`\mathbf v \mathrel{+}= h\,M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`;
-    ``fg`` and ``a`` are work arrays)."""
-    n, dim = v.shape
+def _effective_acceleration(ops, f, g, fg, a):
+    r"""``a`` = :math:`M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`; ``fg`` a work array)."""
+    n, dim = f.shape
     for i in range(n):
         for k in range(dim):
             fg[i, k] = f[i, k] + g[i, k]
     accelerate(ops, fg, a)
-    for i in range(n):
-        for k in range(dim):
-            v[i, k] += h * a[i, k]
 
 
 @njit(cache=True)
 def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
-    Per step: half kick :math:`\tfrac{dt}{2}M_{eff}^{-1}(\mathbf f + \mathbf g)`
+    Per step: half kick :math:`\tfrac{dt}{2}\mathbf a`, :math:`\mathbf a = M_{eff}^{-1}(\mathbf f + \mathbf g)`
     (:func:`coupling.bridging.accelerate`; ``g`` a constant generalized force, the SPH's on the slaved
-    particles handed over),
-    drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`), half kick.  ``x`` stays
-    unwrapped; the list ``lst = (start, jlist, image, shifts, x_ref, offset)`` is rebuilt on the skin
-    rule from a wrapped copy (``offset = x - wrapped``), the pairs across a seed crack cut
-    (``side``, :func:`md.loading.cut_pairs`; length 0: none).  Returns ``(lst, U)``.
+    particles handed over), drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`, the
+    energy only on the last step), half kick.  The engine's kernels do all but the effective mass:
+    the kicks and drift are :func:`md.integrators.kick_drift` and :func:`md.integrators.kick` on the
+    accelerations (unit masses: :math:`\mathbf v + h\,\mathbf a` exactly), the list
+    :func:`md.simulation.skin_list` on the skin rule; the acceleration of a step's closing kick is
+    the next step's opening one.  ``x`` stays unwrapped; the list
+    ``lst = (start, jlist, image, shifts, x_ref, offset)`` is built from the wrapped positions
+    ``x - offset`` (its reference ``x_ref`` and ``offset`` updated in place); the pairs across a seed
+    crack cut (``side``; length 0: none).  Work arrays are made once per call.  Returns ``(lst, U)``.
     """
     start, jlist, image, shifts, x_ref, offset = lst
     n, dim = x.shape
     a = np.empty_like(x)
     fg = np.empty_like(x)
+    xw = np.empty_like(x)
+    ones = np.ones(n)
     w = np.zeros((dim, dim))
+    w_none = np.zeros((0, 0))  # forces only
     none = np.zeros(0)
+    plan = cell_plan(lengths, periodic, r_list)
     half2 = 0.25 * skin * skin
     u = 0.0
+    _effective_acceleration(ops, f, g, fg, a)
     for step in range(nsub):
-        _half_kick(ops, f, g, fg, a, v, 0.5 * dt)
-        far = 0.0
-        for i in range(n):
-            r2 = 0.0
-            for k in range(dim):
-                x[i, k] += dt * v[i, k]
-                e = x[i, k] - x_ref[i, k]
-                r2 += e * e
-            far = max(far, r2)
+        far = kick_drift(False, v, a, ones, ones, 0.5 * dt, 0.0, x, dt, x_ref)[1]
         if far > half2:
-            xw = x.copy()
-            wrap_inplace(xw, lengths, periodic)
-            offset = x - xw
-            start, jlist, image, shifts = build_half_list(xw, lengths, periodic, r_list)
-            if side.shape[0] > 0:
-                start, jlist, image = cut_pairs(start, jlist, image, side)
-            x_ref = x.copy()
-        u = weighted_pair_forces(kind, params, x - offset, lengths, start, jlist, image, shifts, c, f, w, none)
-        _half_kick(ops, f, g, fg, a, v, 0.5 * dt)
+            xw[:, :] = x
+            start, jlist, image, shifts = skin_list(xw, lengths, periodic, r_list, plan, side)
+            offset[:, :] = x - xw
+            x_ref[:, :] = x
+        for i in range(n):
+            for k in range(dim):
+                xw[i, k] = x[i, k] - offset[i, k]
+        u = weighted_pair_forces(kind, params, xw, lengths, start, jlist, image, shifts, c, f,
+                                 w if step == nsub - 1 else w_none, none)
+        _effective_acceleration(ops, f, g, fg, a)
+        kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
     return (start, jlist, image, shifts, x_ref, offset), u
 
 
@@ -233,6 +233,14 @@ class CalibratedEOS:
 
     def todict(self) -> dict:
         return {"name": self.name, "eos": self.eos.todict(), "scale": self.scale, "p_ref": self.p_ref}
+
+
+def check_scales(spacing, dr) -> None:
+    """The scale separation of the handshake (issue 15): an SPH spacing of 4 to 8 lattice constants and
+    a weight-function range in (1, 3] spacings; one-line ValueErrors (:mod:`hybrid.core.checks`).
+    :class:`BandParams` checks its own with it, and so may a caller that sets them before building one."""
+    integer_in("spacing", spacing, 4, 8, " lattice constants")
+    in_range("dr", dr, 1.0, 3.0, low_open=True, note=" SPH spacings")
 
 
 def gradient_factor(kernel: WeightFunction, spacing: float, rho: float) -> float:
@@ -336,31 +344,25 @@ class BandParams:
     free_x: bool = False
 
     def __post_init__(self):
-        checks = (("spacing", isinstance(self.spacing, int) and 4 <= self.spacing <= 8, "an integer in 4..8"),
-                  ("dr", 1.0 < self.dr <= 3.0, "in (1, 3] SPH spacings"),
-                  ("columns", isinstance(self.columns, int) and self.columns >= 1, "an integer >= 1"),
-                  ("sph_rows", isinstance(self.sph_rows, int) and self.sph_rows >= 1, "an integer >= 1"),
-                  ("sph_rows_top", self.sph_rows_top is None or (isinstance(self.sph_rows_top, int)
-                                                                  and self.sph_rows_top >= 1), "None or an integer >= 1"),
-                  ("overlap", isinstance(self.overlap, int) and self.overlap >= 2, "an integer >= 2"),
-                  ("md_rows", isinstance(self.md_rows, int) and self.md_rows >= 0, "an integer >= 0"),
-                  ("dt", 0 < self.dt <= 0.02, "in (0, 0.02]"),
-                  ("substeps", isinstance(self.substeps, int) and self.substeps >= 1, "an integer >= 1"),
-                  ("damping_ramp", self.damping_ramp > 0, "> 0 SPH spacings"),
-                  ("filter_rows", isinstance(self.filter_rows, int) and 0 <= self.filter_rows <= 8, "an integer in 0..8"),
-                  ("midpoint_iterations", isinstance(self.midpoint_iterations, int) and self.midpoint_iterations >= 1,
-                   "an integer >= 1"),
-                  ("damping", self.damping >= 0 and self.damping * self.dt * self.substeps <= 0.5,
-                   f"in [0, {0.5 / (self.dt * self.substeps):g}] (damping times the SPH step <= 0.5)"),
-                  ("kT", self.kT >= 0, ">= 0"),
-                  ("artificial_stress", self.artificial_stress >= 0, ">= 0"),
-                  ("skin", self.skin > 0, "> 0"),
-                  ("free_x", isinstance(self.free_x, bool), "True or False"))
-        for name, ok, allowed in checks:
-            if not ok:
-                raise ValueError(f"{name}: must be {allowed}, got {getattr(self, name)!r}")
-        if self.kernel not in ("monaghan", "lucy", "cusp"):
-            raise ValueError(f"kernel: must be one of monaghan, lucy, cusp, got {self.kernel!r}")
+        check_scales(self.spacing, self.dr)
+        integer_in("columns", self.columns, 1)
+        integer_in("sph_rows", self.sph_rows, 1)
+        require("sph_rows_top", self.sph_rows_top is None or count(self.sph_rows_top), "None or an integer >= 1",
+                self.sph_rows_top)
+        integer_in("overlap", self.overlap, 2)
+        integer_in("md_rows", self.md_rows, 0)
+        in_range("dt", self.dt, 0.0, 0.02, low_open=True)
+        integer_in("substeps", self.substeps, 1)
+        positive("damping_ramp", self.damping_ramp, " SPH spacings")
+        integer_in("filter_rows", self.filter_rows, 0, 8)
+        integer_in("midpoint_iterations", self.midpoint_iterations, 1)
+        in_range("damping", self.damping, 0.0, 0.5 / (self.dt * self.substeps),
+                 note=" (damping times the SPH step <= 0.5)")
+        at_least("kT", self.kT, 0.0)
+        at_least("artificial_stress", self.artificial_stress, 0.0)
+        positive("skin", self.skin)
+        require("free_x", isinstance(self.free_x, bool), "True or False", self.free_x)
+        one_of("kernel", self.kernel, ("monaghan", "lucy", "cusp"))
 
     @property
     def s(self) -> float:
@@ -499,7 +501,7 @@ class SolidBand:
         X = _strain_map(X, strain, origin)
         self.X = X.copy()
         self.x = X.copy()
-        self.v = np.zeros_like(X) if p.kT == 0 else self._maxwell(np.random.default_rng([p.seed, 2]))
+        self.v = np.zeros_like(X)
         self.md_box = Box([lay.box_x, lay.ly], periodic=[lay.periodic_x, False])
         self.side = np.zeros(0, np.int64)
         if crack_length is not None:
@@ -556,6 +558,8 @@ class SolidBand:
         self.gamma = p.damping * lay.damping(self.X[:, 1], p.damping_ramp * s) * (N.getnnz(axis=1) > 0)
         F = row_filter(xs_ref[Cidx], s, p.filter_rows)
         self.bridge = Bridge(N, self.mu, self.alpha[Cidx] * self.ms[Cidx], self.gamma, F)
+        if p.kT > 0:
+            self.v = self._maxwell(np.random.default_rng([p.seed, 2]))
         # state of the integrator
         self.t = 0.0
         self.steps = 0
@@ -568,26 +572,43 @@ class SolidBand:
         self.E0 = self.energy()["total"]
 
     def _maxwell(self, rng: np.random.Generator) -> np.ndarray:
-        r"""Atom velocities for the crystal's kT from the perfect lattice: variance :math:`2kT/m` per component
-        whatever the weight, the weighted momentum :math:`\sum_i\mu_i\mathbf v_i` removed.  Equipartition
-        between kinetic and (harmonic) potential energy leaves kT within a few vibrations, and the thermal
-        pressure with it (at kT the crystal expanded by ``solid.rho`` is then at zero pressure); the bath then
-        holds each atom at :math:`c_i kT` on its weighted mass :math:`c_i m` (:func:`coupling.bridging.damp`)."""
+        r"""Atom velocities for the crystal's kT from the perfect lattice, the thermal start of every band.
+
+        Variance :math:`2kT/m` per component whatever the weight: equipartition between kinetic and
+        (harmonic) potential energy leaves kT within a few vibrations, and the thermal pressure with it
+        (at kT the crystal expanded by ``solid.rho`` is then at zero pressure).  In the coupling zones only
+        the fine part, :math:`(I - N\phi)\mathbf v` (:mod:`coupling.bridging`), scaled by
+        :math:`\sqrt{n_c/(n_c - n_K)}` for the :math:`n_K` coarse degrees of freedom per axis it takes from
+        the :math:`n_c` coupled atoms: the atoms' thermal motion is not SPH kinetic energy, the slaved
+        particles start at rest.  Measured with :func:`coupling.patch.thermal_average` from the start (the
+        kT patch band of ``tests/test_solid_handshake_kT.py``, 300 SPH steps, 2 seeds): a full draw gave
+        the slaved particles a coarse kinetic energy of 160 to 250 kT and the free SPH 4 to 7 kT per
+        particle, this start 0.02 kT; the atoms' temperature 0.93 to 1.00 kT (full draw 0.98 to 1.05), the
+        net force on the coupling zone within its standard error of zero for both.  The other atoms'
+        weighted momentum removed (the coupled ones' is zero with their coarse part).  The bath then holds each
+        atom at :math:`c_i kT` on its weighted mass :math:`c_i m` (:func:`coupling.bridging.damp`).
+        """
         v = math.sqrt(2.0 * self.p.kT) * rng.standard_normal(self.X.shape)
-        return v - (self.mu @ v) / self.mu.sum()
+        coupled = self.bridge.ops[11]
+        nc = int(coupled.sum())
+        if nc > 0:
+            fine = (v - self.bridge.N @ self.bridge.coarse(v)) * math.sqrt(nc / (nc - self.bridge.n_slaved))
+            v = np.where(coupled[:, None], fine, v)
+        rest = ~coupled
+        if rest.any():
+            v[rest] -= (self.mu[rest] @ v[rest]) / self.mu[rest].sum()
+        return v
 
     # ---------------------------------------------------------------- engines
     def _md_forces(self) -> np.ndarray:
         """Weighted pair forces at the atoms' positions, with a fresh neighbour list."""
         p, box = self.p, self.md_box
-        xw = box.wrap(self.x)
-        offset = self.x - xw
-        start, jlist, image, shifts = build_half_list(xw, box.lengths, box.periodic, self.pot.r_cut + p.skin)
-        if self.side.shape[0] > 0:
-            start, jlist, image = cut_pairs(start, jlist, image, self.side)
-        self._lst = (start, jlist, image, shifts, self.x.copy(), offset)
+        xw = self.x.copy()
+        r_list = self.pot.r_cut + p.skin
+        nl = skin_list(xw, box.lengths, box.periodic, r_list, cell_plan(box.lengths, box.periodic, r_list), self.side)
+        self._lst = (*nl, self.x.copy(), self.x - xw)
         f = np.empty_like(self.x)
-        self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - offset, box.lengths,
+        self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - self._lst[5], box.lengths,
                                       *self._lst[:4], self.c, f, np.zeros((2, 2)), np.zeros(0))
         return f
 

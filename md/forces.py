@@ -29,26 +29,36 @@ from .potentials import HOLIAN_LJ, LJ, POSCH, TABLE, WEIGHT, pair_kernel
 def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally):
     """Add forces of pairs with first index in ``[i0, i1)`` into ``f`` and ``w``; return U.
 
-    One copy of :func:`_pair_loop` is inlined per potential kind, each with its
-    kind a constant, so every copy compiles to a loop with a single kernel in it.
-    (With the kind a run-time value the heavier kernels' code in the loop body
-    doubled the cost of the Posch loop.)  A new potential kind adds a line here.
+    The unweighted copies of :func:`_kinds` (no weights, no site energies: compiled out).
     """
-    none = params[:0]  # no weights, no site energies (compiled out: ``weighted`` is a constant)
+    none = params[:0]
+    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, none, none, False)
+
+
+@njit(inline="always")
+def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, weight, site, weighted):
+    """:func:`_pair_loop` dispatched on ``kind``.
+
+    One copy of the loop is inlined per potential kind, each with its kind a constant,
+    so every copy compiles to a loop with a single kernel in it.  (With the kind a
+    run-time value the heavier kernels' code in the loop body doubled the cost of the
+    Posch loop, and made the crystal's weighted loop 2.3x slower,
+    ``benchmarks/solid_band_substeps.py --profile``.)  A new potential kind adds a line here.
+    """
     if kind == POSCH:
         return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, none, none, False)
+                          tally, weight, site, weighted)
     if kind == LJ:
         return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, none, none, False)
+                          tally, weight, site, weighted)
     if kind == HOLIAN_LJ:
         return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, none, none, False)
+                          tally, weight, site, weighted)
     if kind == WEIGHT:
         return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, none, none, False)
+                          tally, weight, site, weighted)
     return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                      tally, none, none, False)
+                      tally, weight, site, weighted)
 
 
 @njit(inline="always")
@@ -67,8 +77,7 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
     Coordinates are carried as three scalars, the third zero in 2D, so one loop
     serves both dimensions.  With ``tally`` false the energy and virial are not
     accumulated (returns 0; ``w`` untouched): the steps between samples need forces
-    only, as in LAMMPS (25 % of the loop's time, measured on the crystal).  The
-    virial ``w`` then gets zeros.
+    only, as in LAMMPS (25 % of the loop's time, measured on the crystal).
 
     ``weighted`` (a constant in every copy): each pair's energy and force are scaled by
     :math:`(c_i + c_j)/2` with ``weight`` (n,) :math:`c`, and, if ``site`` has length n,
@@ -130,6 +139,8 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
         f[i, 1] += fi1
         if three:
             f[i, 2] += fi2
+    if not tally:
+        return u
     w[0, 0] += w00
     w[0, 1] += w01
     w[1, 0] += w01
@@ -251,11 +262,13 @@ def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, 
     to 0 at the continuum side.  ``site`` (n,) receives the weighted site energies
     :math:`\tfrac12\sum_j \tfrac12(c_i + c_j)\phi_{ij}` (overwritten; length 0: not
     computed), whose sum is U.  The same pair loop and kernels as :func:`pair_forces`
-    (one thread; the kind is a run-time value here).
+    (one thread).  ``w`` of shape (0, 0): forces only (the steps between samples; returns 0), the
+    same forces bit for bit (a flag in the arrays' shapes, as ``site``'s: one compiled signature).
     """
+    tally = w.shape[0] > 0
     f[:, :] = 0.0
     w[:, :] = 0.0
     if site.shape[0] > 0:
         site[:] = 0.0
-    return _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, 0, x.shape[0], f, w,
-                      True, weight, site, True)
+    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, 0, x.shape[0], f, w,
+                  tally, weight, site, True)
