@@ -5,7 +5,7 @@ of half-width ``band`` around the mid-plane and the coarse SPH elastic solid of 
 (:class:`coupling.solid_band.SolidBand`, free ends along x) above and below it; the grips are the
 SPH's boundary rows with programmed velocities.  Reduced units sigma = eps = m = 1.
 
-Geometry (``s`` = ``spacing`` lattice constants, the kT = 0 lattice constant ``a`` of
+Geometry (``s`` = ``spacing`` lattice constants, the full strip's lattice constant ``a``, the kT = 0 one of
 :func:`hybrid.crack.material`):
 
 * columns: ``round(L / s)`` (so the band's rows hold ``spacing`` times that many atoms, within
@@ -20,6 +20,15 @@ Geometry (``s`` = ``spacing`` lattice constants, the kT = 0 lattice constant ``a
   :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(h_{free}\,h^{full}_{free})` with :math:`g_0` the full
   strip's grip gap: the two strains are equal when the two deformable regions are strained alike.
 
+The two solids at the run's kT (:func:`sph_solid`, through :func:`hybrid.handshake.crystal`, the source of
+``hybrid demo solid-patch --kT --solid``): at kT > 0 the crystal's zero-pressure density, isothermal
+constants and Mie-Grueneisen EOS from ``hybrid solid props`` at that kT (``--solid FILE``, or computed
+at the start, about a minute); at kT = 0 the lattice sums.  The band is laid out on that solid's
+lattice (``a_T``, 0.09% wider than ``a`` at kT = 0.01) and mapped affinely onto the full strip's
+lattice, :math:`\mathbf x \to (a/a_T)\mathbf x` (:class:`coupling.solid_band.SolidBand`'s ``strain``), so
+that atoms and SPH start where the full strip's atoms do: at the cold lattice, heated at fixed grips,
+under the crystal's thermal pressure (the SPH's from its EOS at :math:`e(\rho, kT)`).
+
 Protocol: the atoms start at their lattice sites with Maxwell velocities at 2 kT, their coarse part
 removed (equipartition halves a harmonic crystal's kinetic energy; the SPH carries no thermal
 motion), and the band runs ``therm_time`` with the grips at rest and the handshake's fine-scale
@@ -28,8 +37,7 @@ move, every particle gets the homogeneous velocity profile :math:`v_y = \dot\eps
 and the ledger starts (:meth:`coupling.solid_band.SolidBand.ledger`: the grips' work = change of
 energy + the bath's take + the integrators' error, booked as ``delta_int``).  The full strip keeps
 its Langevin layers next to the grips; the coupled one its bath in the coupling zones, away from
-the crack in both.  The SPH solid has the kT = 0 constants (:func:`coupling.solid_band.cold_solid`;
-the finite-kT ones differ by a few per cent at kT = 0.01).
+the crack in both.
 
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
@@ -39,7 +47,8 @@ inside a coupling zone (where the hats reach) has lost a bond since the start: t
 
 File layout ``hybrid-coupled-crack/1``::
 
-    /              attrs: layout, provenance, params (JSON), summary (JSON: the --json keys and more)
+    /              attrs: layout, provenance, params (JSON), summary (JSON: the --json keys and more),
+                   solid (JSON: the SPH solid's data and EOS, and where they came from)
     /seed_<k>      t, strain, stress, tip_x, tip_y, work, dE, absorbed, delta_int, sph_min_spacing; attrs eps_init, v_tip,
                    left_midplane, ledger_rel
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
@@ -117,6 +126,7 @@ class Geometry:
     gap0_full: float
     ell: float  # reference length of the quoted strain: gap0_full * h_free / h_free_full
     track: float  # half-width of the tip tracker
+    prestrain: float  # a / a_T - 1: the band's lattice mapped onto the full strip's
 
 
 def full_heights(strip: Strip) -> tuple[float, float]:
@@ -127,13 +137,14 @@ def full_heights(strip: Strip) -> tuple[float, float]:
     return float(y[free].max() - y[free].min() + dy), float(y[strip.top].mean() - y[strip.bottom].mean())
 
 
-def geometry(cp: CoupledCrackParams, solid, strip_full: Strip) -> Geometry:
-    """:class:`Geometry` of ``cp`` with the SPH solid ``solid`` (:class:`coupling.solid_band.SolidData`);
-    a one-line ValueError if the band does not fit."""
+def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geometry:
+    """:class:`Geometry` of ``cp`` with the SPH solid ``solid`` (:class:`coupling.solid_band.SolidData`) and
+    its ``eos`` (None: linear, kT = 0), heights on the full strip's lattice; a one-line ValueError if the
+    band does not fit."""
     from coupling.solid_band import BandParams
 
     p = cp.crack
-    s = cp.spacing * solid.a
+    s = cp.spacing * strip_full.a
     w_min = cp.min_band(s)
     if cp.band < w_min:
         raise ValueError(f"band: must be >= {w_min:.4g} sigma (overlap {cp.overlap} + ghost rows {cp.ghost_rows} "
@@ -147,20 +158,40 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip) -> Geometry:
                          f"{0.5 * (h_free_full - 3 * s):.4g} sigma at height {p.height:g}, got {cp.band}")
     h_free = (2 * ns + n_atom_rows + 1) * s
     columns = int(round(p.length / s))
-    bp = BandParams(p.make_potential(), solid, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
+    bp = BandParams(p.make_potential(), solid, eos=eos, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
-    return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
+    return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track,
+                    strip_full.a / solid.a - 1.0)
+
+
+def sph_solid(p: CrackParams, solid=None, say=lambda msg: None) -> tuple:
+    """``(SolidData, eos, source)`` of the crystal at ``p.kT`` (:func:`hybrid.handshake.crystal`): at kT > 0
+    ``solid`` is a ``hybrid solid props`` file at that kT, its dict, or the :class:`hybrid.solid.SolidParams`
+    to compute it with (None: the defaults at the strip's height); at kT = 0 the lattice sums."""
+    from hybrid.handshake import crystal
+    from hybrid.solid import SolidParams, compute_props
+
+    source = "lattice sums (kT = 0)"
+    if p.kT > 0 and (solid is None or isinstance(solid, SolidParams)):
+        sp = solid if solid is not None else SolidParams(potential=p.potential, kT=p.kT, height=p.height)
+        say(f"the crystal at kT = {p.kT:g} (hybrid solid props, N = {sp.n}, {sp.steps} steps)")
+        solid, source = compute_props(sp), {"computed": sp.todict()}
+    elif p.kT > 0:
+        source = "the props given" if isinstance(solid, dict) else str(solid)
+    data, eos = crystal(p.potential, p.kT, solid if p.kT > 0 else None)
+    return data, eos, source
 
 
 def band_strip(band) -> Strip:
-    """The band's atoms as a :class:`hybrid.crack.Strip` for the tip tracker (no grips or bath among them)."""
+    """The band's atoms as a :class:`hybrid.crack.Strip` for the tip tracker (no grips or bath among them;
+    the lattice constant as mapped, :func:`geometry`'s ``prestrain``)."""
     X, side = band.X, band.side
     none = np.zeros(len(X), bool)
     y_mid = 0.5 * (band.lay.y_bottom + band.lay.y_top)
     return Strip(X.copy(), band.md_box, side.astype(np.int8), none, none, none, y_mid, float(X[:, 0].min()),
-                 float(X[:, 0].max()), band.p.solid.a, float(X[side != 0, 0].max()))
+                 float(X[:, 0].max()), band.p.solid.a * (1.0 + band.strain[1, 1]), float(X[side != 0, 0].max()))
 
 
 def _grip_stress(band, lx: float) -> float:
@@ -199,8 +230,9 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     p = cp.crack
     bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
     speed = [0.0]
-    band = SolidBand(bp, drive=lambda t: (np.array([0.0, -speed[0]]), np.array([0.0, speed[0]])),
-                     crack_length=p.crack_length)
+    band = SolidBand(bp, strain=geo.prestrain * np.eye(2),
+                     drive=lambda t: (np.array([0.0, -speed[0]]), np.array([0.0, speed[0]])),
+                     crack_length=p.crack_length / (1.0 + geo.prestrain))
     strip = band_strip(band)
     n = len(band.x)
     rng = np.random.default_rng([p.seed, seed])
@@ -215,7 +247,7 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     coord0 = coordination(band.x, strip.side)
     watch = coupled & (band.c > 0.5)
     # loading: grips, homogeneous profile, the ledger from here
-    lx = band.lay.lx
+    lx = band.lay.lx * (1.0 + geo.prestrain)
     rate_free = p.strain_rate * geo.ell / geo.h_free
     yc = 0.5 * band.lay.ly
     speed[0] = 0.5 * rate_free * geo.h_free
@@ -428,14 +460,15 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
 
 
 def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, progress: bool = False,
-                      say=lambda msg: None) -> dict:
-    """Every coupled seed, then the full strip (run or read), and the comparison."""
-    from coupling.solid_band import cold_solid
+                      say=lambda msg: None, solid=None) -> dict:
+    """Every coupled seed, then the full strip (run or read), and the comparison; ``solid`` as
+    :func:`sph_solid`'s."""
     from hybrid.crack import build_strip, material
 
     mat = material(cp.crack)
     strip_full = build_strip(cp.crack, mat["a"])
-    geo = geometry(cp, cold_solid(cp.crack.make_potential()), strip_full)
+    data, eos, source = sph_solid(cp.crack, solid, say)
+    geo = geometry(cp, data, strip_full, eos)
     full = load_full(full_md_file, cp.crack) if full_md_file else None
     t0 = time.time()
     runs = []
@@ -455,9 +488,16 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
     summary, tip = compare(cp, runs, full, mat, strip_full, wall)
     summary["geometry"] = {"spacing_sigma": geo.band.s, "columns": geo.band.columns, "md_rows": geo.md_rows,
                            "sph_rows": geo.sph_rows, "h_free": geo.h_free, "h_free_full": geo.h_free_full,
-                           "strain_scale": geo.ell, "track": geo.track}
+                           "strain_scale": geo.ell, "track": geo.track, "prestrain": geo.prestrain}
     return {"runs": runs, "full": full, "summary": summary, "tip": tip, "geometry": geo, "material": mat,
-            "strip_full": strip_full}
+            "strip_full": strip_full, "solid": solid_record(geo, source)}
+
+
+def solid_record(geo: Geometry, source) -> dict:
+    """The SPH solid of the run as recorded in the HDF5 (``solid`` attribute): data, EOS, source."""
+    bp = geo.band
+    return {"source": source, "data": vars(bp.solid), "eos": bp.eos.todict() if bp.eos is not None else "linear",
+            "prestrain": geo.prestrain}
 
 
 def json_summary(res: dict) -> dict:
@@ -475,6 +515,8 @@ def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
             f.attrs[k] = v
         f.attrs["params"] = json.dumps(cp.todict())
         f.attrs["summary"] = json.dumps(res["summary"], default=float)
+        if res.get("solid") is not None:
+            f.attrs["solid"] = json.dumps(res["solid"], default=float)
         for k, r in enumerate(res["runs"]):
             g = f.create_group(f"seed_{k}")
             for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "delta_int",

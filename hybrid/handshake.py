@@ -39,22 +39,24 @@ WAVELENGTHS = (2, 4, 8, 16, 32)
 QUICK_WAVELENGTHS = (2, 4)
 
 
-def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0, solid=None, **options):
-    """:class:`coupling.solid_band.BandParams` of the crystal of ``potential`` at ``kT``: at kT = 0 from
-    lattice sums, at kT > 0 from ``solid``, a ``hybrid solid props`` file at that kT (zero-pressure
-    density, isothermal constants, Mie-Grueneisen EOS; :func:`hybrid.solid.load`) or the dict of
-    :func:`hybrid.solid.compute_props`."""
-    from coupling.solid_band import BandParams, SolidData, cold_solid
+def crystal(potential: str = "holian-lj", kT: float = 0.0, solid=None):
+    """The SPH solid's data of the crystal of ``potential`` at ``kT``: ``(SolidData, eos)``.
+
+    At kT = 0 from lattice sums (:func:`coupling.solid_band.cold_solid`, ``eos`` None: the band's linear
+    law); at kT > 0 from ``solid``, a ``hybrid solid props`` file at that kT (zero-pressure density,
+    isothermal constants, Mie-Grueneisen EOS; :func:`hybrid.solid.load`) or the dict of
+    :func:`hybrid.solid.compute_props`.  The one source of the SPH solid for the handshake's demos and
+    the coupled crack."""
+    from coupling.solid_band import SolidData, cold_solid
     from md.potentials import make_potential
 
     if not (kT >= 0 and math.isfinite(kT)):
         raise ValueError(f"kT: must be >= 0, got {kT}")
-    pot = make_potential(potential)
     if solid is None:
         if kT > 0:
             raise ValueError(f"solid: kT = {kT:g} needs the crystal's data at that kT, a file of "
                              f"'hybrid solid props --potential {potential} --kT {kT:g} --out FILE.h5'")
-        return BandParams(pot, cold_solid(pot), spacing=spacing, **options)
+        return cold_solid(make_potential(potential)), None
     from pathlib import Path
 
     from hybrid.solid import load, read
@@ -71,7 +73,16 @@ def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0,
         raise ValueError(f"solid: {name} holds {res['potential']} at kT = {res['kT']:g}, the run asks for "
                          f"{potential} at kT = {kT:g}")
     data = SolidData(mod["rho"], math.sqrt(2.0 / (math.sqrt(3.0) * mod["rho"])), mod["C11"], mod["C12"], mod["C66"])
-    return BandParams(pot, data, eos=eos if kT > 0 else None, kT=kT, spacing=spacing, **options)
+    return data, (eos if kT > 0 else None)
+
+
+def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0, solid=None, **options):
+    """:class:`coupling.solid_band.BandParams` of the crystal of ``potential`` at ``kT`` (:func:`crystal`)."""
+    from coupling.solid_band import BandParams
+    from md.potentials import make_potential
+
+    data, eos = crystal(potential, kT, solid)
+    return BandParams(make_potential(potential), data, eos=eos, kT=kT, spacing=spacing, **options)
 
 
 def wave_table(p, wavelengths_s, progress: bool = False) -> dict:

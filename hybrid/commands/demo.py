@@ -134,6 +134,8 @@ def _crack_parser(dsub) -> None:
 #: ``coupled-crack --quick``: a strip just tall enough for the least band, loaded fast, one seed each.
 QUICK_COUPLED_CRACK = {"height": 90.0, "length": 60.0, "crack_length": 20.0, "strain_rate": 1e-3, "seeds": 1,
                        "therm_time": 5.0, "band": 32.0}
+#: ``coupled-crack --quick`` without ``--solid``: the crystal at kT from a small ``hybrid solid props`` run.
+QUICK_SOLID = {"n": 64, "steps": 1600, "equil": 400}
 
 
 def _coupled_crack_parser(dsub) -> None:
@@ -151,6 +153,10 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--artificial-stress", type=float, default=d.artificial_stress,
                    help=f"Monaghan's artificial stress of the SPH solid against its tensile instability "
                         f"(default {d.artificial_stress:g}; typically 0.3)")
+    c.add_argument("--solid", default=None, metavar="FILE.h5",
+                   help="the crystal at --kT for the SPH solid: a file of 'hybrid solid props --kT ... --out FILE.h5' "
+                        "(default: computed at the start, about a minute; --quick: a small run, "
+                        + ", ".join(f"{k} {v}" for k, v in QUICK_SOLID.items()) + ")")
     c.add_argument("--full-md-file", default=None,
                    help="HDF5 of a hybrid demo crack run of the same options, reused instead of running the full strip")
     c.add_argument("--quick", action="store_true",
@@ -185,9 +191,16 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         check_output(path, name)
     if args.full_md_file is not None and not Path(args.full_md_file).is_file():
         raise ValueError(f"full-md-file: no such file {args.full_md_file}")
+    if args.solid is not None and not Path(args.solid).is_file():
+        raise ValueError(f"solid: no such file {args.solid}")
+    solid = args.solid
+    if solid is None and args.quick and p.kT > 0:
+        from hybrid.solid import SolidParams
+
+        solid = SolidParams(potential=p.potential, kT=p.kT, height=p.height, **QUICK_SOLID)
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
     try:
-        res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say)
+        res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say, solid=solid)
     except CrackLeftBand as exc:  # what ran is kept: the seeds so far, the last up to the stop
         write(args.out, {"runs": exc.runs, "full": None, "summary": {"stopped": str(exc)}}, cp, provenance())
         raise
