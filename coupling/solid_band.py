@@ -708,6 +708,30 @@ class SolidBand:
         self.work = self.absorbed = 0.0
         self.E0 = self.energy()["total"]
 
+    def get_state(self) -> dict:
+        """Everything the next :meth:`step` reads besides the parameters: atoms (positions, velocities,
+        forces, pair energy, the neighbour list as built), the SPH's flat state and its list's build
+        (:meth:`sph.system.SPHSystem.get_state`), the forces of the last evaluation, the history rates,
+        clock, ledger and the bath's generator.  :meth:`set_state` into a band of the same parameters
+        (and the same ``drive``) continues bit for bit."""
+        return {"x": self.x.copy(), "v": self.v.copy(), "f": self.f.copy(), "U": float(self.U),
+                "lst": [np.array(a, copy=True) for a in self._lst], "y": self.y.copy(),
+                "sph": self.sph.get_state(), "acc": self.acc.copy(), "acc_b": self._acc_b.copy(),
+                "F_C": self.F_C.copy(), "dh": self._dh.copy(), "t": self.t, "steps": self.steps,
+                "work": self.work, "absorbed": self.absorbed, "E0": self.E0, "rng": self.rng.bit_generator.state}
+
+    def set_state(self, state: dict) -> None:
+        """Restore a :meth:`get_state`."""
+        for key in ("x", "v", "f", "y", "acc", "F_C"):
+            setattr(self, key, np.array(state[key], dtype=np.float64))
+        self._acc_b = np.array(state["acc_b"], dtype=np.float64)
+        self._dh = np.array(state["dh"], dtype=np.float64)
+        self._lst = tuple(np.asarray(a) for a in state["lst"])
+        self.sph.set_state(state["sph"])
+        self.U, self.t, self.steps = float(state["U"]), float(state["t"]), int(state["steps"])
+        self.work, self.absorbed, self.E0 = float(state["work"]), float(state["absorbed"]), float(state["E0"])
+        self.rng.bit_generator.state = state["rng"]
+
     def run(self, nsteps: int, every: int = 0, observe=None) -> None:
         """``nsteps`` SPH steps; ``observe(self)`` after every ``every`` steps (0: never)."""
         for k in range(nsteps):

@@ -220,79 +220,158 @@ def _gap(band) -> float:
     return float(x[top, 1].mean() - x[bot, 1].mean())
 
 
-def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = False) -> dict:
-    """One coupled loading run (module docstring): its time series, figures and last frame."""
-    from coupling.solid_band import SolidBand
-    from hybrid.core.progress import progress_bar
-    from hybrid.crack import coordination, crack_tip
-    from md.state import maxwell_velocities
+#: SPH steps of one thermalisation call (a boundary where the run offers its state).
+THERM_SEGMENT = 20
 
-    p = cp.crack
-    bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
-    speed = [0.0]
-    band = SolidBand(bp, strain=geo.prestrain * np.eye(2),
-                     drive=lambda t: (np.array([0.0, -speed[0]]), np.array([0.0, speed[0]])),
-                     crack_length=p.crack_length / (1.0 + geo.prestrain))
-    strip = band_strip(band)
-    n = len(band.x)
-    rng = np.random.default_rng([p.seed, seed])
-    coupled = band.bridge.ops[11]
-    if p.kT > 0:
-        v = maxwell_velocities(np.ones(n), 2, 2.0 * p.kT, rng)
-        band.v[:] = np.where(coupled[:, None], band.bridge.fine(v), v)
+ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "sph_min_spacing")
+
+
+class CoupledSeedRun:
+    """One coupled loading run (module docstring), one sample at a time, with its complete state.
+
+    Phases as :class:`hybrid.crack.SeedRun`'s: ``therm`` (the band at rest in its bath, in calls of
+    :data:`THERM_SEGMENT` SPH steps), ``load`` (one sample per call), ``done``.  :meth:`get_state` holds
+    the band's state (:meth:`coupling.solid_band.SolidBand.get_state`), the grips' speed, the loading
+    protocol's numbers (bond counts after the thermalisation, initial gap, seed tip, hold) and the rows
+    so far; :meth:`set_state` into a fresh run of the same settings continues bit for bit.
+    """
+
+    def __init__(self, cp: CoupledCrackParams, geo: Geometry, seed: int):
+        from coupling.solid_band import SolidBand
+        from md.state import maxwell_velocities
+
+        p = cp.crack
+        self.cp, self.geo, self.seed = cp, geo, seed
+        bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
+        self.speed = 0.0
+        self.band = band = SolidBand(bp, strain=geo.prestrain * np.eye(2),
+                                     drive=lambda t: (np.array([0.0, -self.speed]), np.array([0.0, self.speed])),
+                                     crack_length=p.crack_length / (1.0 + geo.prestrain))
+        self.strip = band_strip(band)
+        self.coupled = band.bridge.ops[11]
+        if p.kT > 0:
+            v = maxwell_velocities(np.ones(len(band.x)), 2, 2.0 * p.kT, np.random.default_rng([p.seed, seed]))
+            band.v[:] = np.where(self.coupled[:, None], band.bridge.fine(v), v)
+            band.restart()
+        self.Dt = bp.dt * bp.substeps
+        self.n_therm = int(round(p.therm_time / self.Dt)) if p.kT > 0 else 0
+        self.chunk = max(1, int(round(p.sample_time / self.Dt)))
+        self.lx = band.lay.lx * (1.0 + geo.prestrain)
+        self.rate_free = p.strain_rate * geo.ell / geo.h_free
+        self.yc = 0.5 * band.lay.ly
+        self.rows = {k: [] for k in ROWS}
+        self.held, self.t_hold = False, None
+        self.phase = "therm"
+        if self.n_therm == 0:
+            self._start_loading()
+
+    @property
+    def samples(self) -> int:
+        return len(self.rows["t"])
+
+    def _profile(self, sign: float) -> None:
+        """Add (``sign`` +1) or take away (-1) the homogeneous velocity profile of the loading."""
+        band, r = self.band, sign * self.rate_free
+        band.v[:, 1] += r * (band.x[:, 1] - self.yc)
+        xs, vs = band._views(band.y)[:2]
+        vs[band.free, 1] += r * (xs[band.free, 1] - self.yc)
+
+    def _start_loading(self) -> None:
+        """Bond counts for the band's watch, the grips and the velocity profile, the ledger and the clock from here."""
+        from hybrid.crack import coordination, crack_tip
+
+        band = self.band
+        self.coord0 = coordination(band.x, self.strip.side)
+        self.speed = 0.5 * self.rate_free * self.geo.h_free
+        self._profile(1.0)
         band.restart()
-    Dt = bp.dt * bp.substeps
-    n_therm = int(round(p.therm_time / Dt)) if p.kT > 0 else 0
-    band.run(n_therm)
-    coord0 = coordination(band.x, strip.side)
-    watch = coupled & (band.c > 0.5)
-    # loading: grips, homogeneous profile, the ledger from here
-    lx = band.lay.lx * (1.0 + geo.prestrain)
-    rate_free = p.strain_rate * geo.ell / geo.h_free
-    yc = 0.5 * band.lay.ly
-    speed[0] = 0.5 * rate_free * geo.h_free
-    band.v[:, 1] += rate_free * (band.x[:, 1] - yc)
-    xs, vs = band._views(band.y)[:2]
-    vs[band.free, 1] += rate_free * (xs[band.free, 1] - yc)
-    band.restart()
-    band.t = 0.0
-    gap0 = _gap(band)
-    tip0 = crack_tip(band.x, strip, band=geo.track)[0]
-    chunk = max(1, int(round(p.sample_time / Dt)))
-    rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "sph_min_spacing")}
-    held, t_hold = False, None
-    total = int(np.ceil(p.max_strain / (p.strain_rate * chunk * Dt)))
-    with progress_bar(total, f"coupled crack seed {seed}", "sample", progress, leave=False) as bar:
-        while True:
-            band.run(chunk)
-            strain = (_gap(band) - gap0) / geo.ell
-            coord = coordination(band.x, strip.side)
-            tx, ty = crack_tip(band.x, strip, coord, band=geo.track)
-            led = band.ledger()
-            for k, val in (("t", band.t), ("strain", strain), ("stress", _grip_stress(band, lx)), ("tip_x", tx),
-                           ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"]),
-                           ("sph_min_spacing", sph_min_spacing(band))):
-                rows[k].append(val)
-            bar.update(1)
-            lost = np.flatnonzero(watch & (coord < coord0))
-            if lost.size:
-                x_lost = band.x[lost]
-                raise CrackLeftBand(
-                    _package(rows, tip0, band, strip),
-                    f"sample {len(rows['t'])} (t = {band.t:.4g}, strain {strain:.4g}): the crack left the band "
-                    f"(broken bonds in the handshake at x = {x_lost[0, 0] - strip.x_left:.1f}, "
-                    f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
-                    f"{ty - strip.y_mid:+.1f}); widen --band (now {cp.band:g}) "
-                    f"or lower --strain-rate")
-            if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and band.t - t_hold >= p.hold_time):
-                break
-            if p.hold_at is not None and not held and strain >= p.hold_at:
-                held, t_hold = True, band.t
-                speed[0] = 0.0
-                band.v[:, 1] -= rate_free * (band.x[:, 1] - yc)
-                xs, vs = band._views(band.y)[:2]
-                vs[band.free, 1] -= rate_free * (xs[band.free, 1] - yc)
-    return _package(rows, tip0, band, strip)
+        band.t = 0.0
+        self.gap0 = _gap(band)
+        self.tip0 = crack_tip(band.x, self.strip, band=self.geo.track)[0]
+        self.phase = "load"
+
+    def advance(self) -> None:
+        """One thermalisation call or one sample of the loading; :class:`CrackLeftBand` when the crack
+        reaches a coupling zone."""
+        from hybrid.crack import coordination, crack_tip
+
+        band, strip, geo, p = self.band, self.strip, self.geo, self.cp.crack
+        if self.phase == "therm":
+            band.run(min(THERM_SEGMENT, self.n_therm - band.steps))
+            if band.steps >= self.n_therm:
+                self._start_loading()
+            return
+        band.run(self.chunk)
+        strain = (_gap(band) - self.gap0) / geo.ell
+        coord = coordination(band.x, strip.side)
+        tx, ty = crack_tip(band.x, strip, coord, band=geo.track)
+        led = band.ledger()
+        for k, val in (("t", band.t), ("strain", strain), ("stress", _grip_stress(band, self.lx)), ("tip_x", tx),
+                       ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"]),
+                       ("sph_min_spacing", sph_min_spacing(band))):
+            self.rows[k].append(val)
+        lost = np.flatnonzero(self.coupled & (band.c > 0.5) & (coord < self.coord0))
+        if lost.size:
+            x_lost = band.x[lost]
+            raise CrackLeftBand(
+                self.result(),
+                f"sample {self.samples} (t = {band.t:.4g}, strain {strain:.4g}): the crack left the band "
+                f"(broken bonds in the handshake at x = {x_lost[0, 0] - strip.x_left:.1f}, "
+                f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
+                f"{ty - strip.y_mid:+.1f}); widen --band (now {self.cp.band:g}) "
+                f"or lower --strain-rate")
+        if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or \
+                (self.held and band.t - self.t_hold >= p.hold_time):
+            self.phase = "done"
+        elif p.hold_at is not None and not self.held and strain >= p.hold_at:
+            self.held, self.t_hold = True, band.t
+            self.speed = 0.0
+            self._profile(-1.0)
+
+    def get_state(self) -> dict:
+        out = {"phase": self.phase, "band": self.band.get_state(), "speed": self.speed}
+        if self.phase != "therm":
+            out.update({"coord0": self.coord0, "gap0": self.gap0, "tip0": self.tip0, "held": self.held,
+                        "rows": {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}})
+            if self.held:
+                out["t_hold"] = self.t_hold
+        return out
+
+    def set_state(self, state: dict) -> None:
+        self.phase = str(state["phase"])
+        self.speed = float(state["speed"])
+        if self.phase != "therm":
+            self.coord0 = np.asarray(state["coord0"])
+            self.gap0, self.tip0 = float(state["gap0"]), float(state["tip0"])
+            self.held = bool(state["held"])
+            self.t_hold = float(state["t_hold"]) if self.held else None
+            self.rows = {k: [float(v) for v in state["rows"][k]] for k in ROWS}
+        self.band.set_state(state["band"])
+
+    def run(self, progress: bool = False, at_boundary=None) -> dict:
+        """Advance to the end, offering the state after every call (:data:`hybrid.core.resumable.Boundary`,
+        the step its SPH steps); return the time series, figures and last frame (:func:`_package`)."""
+        from hybrid.core.progress import progress_bar
+
+        p = self.cp.crack
+        total = int(np.ceil(p.max_strain / (p.strain_rate * self.chunk * self.Dt)))
+        with progress_bar(total, f"coupled crack seed {self.seed}", "sample", progress, leave=False,
+                          initial=self.samples) as bar:
+            while self.phase != "done":
+                before = self.samples
+                self.advance()
+                bar.update(self.samples - before)
+                if at_boundary is not None:
+                    at_boundary(self.get_state, self.band.steps)
+        return self.result()
+
+    def result(self) -> dict:
+        return _package(self.rows, self.tip0, self.band, self.strip)
+
+
+def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = False) -> dict:
+    """One coupled loading run (:class:`CoupledSeedRun`): its time series, figures and last frame."""
+    return CoupledSeedRun(cp, geo, seed).run(progress)
 
 
 def _package(rows: dict, tip0: float, band, strip: Strip) -> dict:
@@ -389,7 +468,7 @@ def load_full(path: str, p: CrackParams) -> dict:
             raise ValueError(f"full-md-file: {path} was run with {k.replace('_', '-')} = {stored.get(k)!r}, "
                              f"this run has {ours[k]!r}; give the same options or drop --full-md-file")
         summary = json.loads(f.attrs["summary"])
-        wall_s = float(f.attrs.get("wall_s", float("nan")))
+        wall_s = float(f.attrs.get("wall_s", summary.get("wall_s", float("nan"))))
         runs = []
         if stored["seeds"] < p.seeds:
             raise ValueError(f"full-md-file: {path} holds {stored['seeds']} seeds, this run asks for {p.seeds}")
@@ -403,12 +482,15 @@ def load_full(path: str, p: CrackParams) -> dict:
     return {"runs": runs, "summary": summary, "wall_s": wall_s * p.seeds / stored["seeds"]}
 
 
-def run_full(p: CrackParams, progress: bool, say) -> dict:
+def run_full(p: CrackParams, progress: bool, say, resume: dict | None = None, at_boundary=None,
+             wall0: float = 0.0) -> dict:
+    """The full strip (:func:`hybrid.crack.run_crack`, resumable the same way); ``wall_s`` its wall time,
+    ``wall0`` that of the invocations before a resume included."""
     from hybrid.crack import run_crack
 
     t0 = time.time()
-    res = run_crack(p, progress=progress, say=say)
-    res["wall_s"] = time.time() - t0
+    res = run_crack(p, progress=progress, say=say, resume=resume, at_boundary=at_boundary)
+    res["wall_s"] = wall0 + time.time() - t0
     res["summary"]["wall_s"] = res["wall_s"]
     return res
 
@@ -459,32 +541,62 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
     return out, tip
 
 
-def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, progress: bool = False,
-                      say=lambda msg: None, solid=None) -> dict:
-    """Every coupled seed, then the full strip (run or read), and the comparison; ``solid`` as
-    :func:`sph_solid`'s."""
+def prepare(cp: CoupledCrackParams, solid=None, say=lambda msg: None) -> tuple:
+    """``(material, full strip, Geometry, source of the SPH solid)`` of ``cp`` (:func:`sph_solid`'s ``solid``)."""
     from hybrid.crack import build_strip, material
 
     mat = material(cp.crack)
     strip_full = build_strip(cp.crack, mat["a"])
     data, eos, source = sph_solid(cp.crack, solid, say)
-    geo = geometry(cp, data, strip_full, eos)
+    return mat, strip_full, geometry(cp, data, strip_full, eos), source
+
+
+def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, progress: bool = False,
+                      say=lambda msg: None, solid=None, resume: dict | None = None, at_boundary=None,
+                      prepared: tuple | None = None) -> dict:
+    """Every coupled seed, then the full strip (run or read), and the comparison; ``solid`` as
+    :func:`sph_solid`'s (or ``prepared``, :func:`prepare`'s result).
+
+    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the demo's state after every
+    sample: ``coupled`` (the final state of every finished coupled seed and the state of the one running,
+    :meth:`CoupledSeedRun.get_state`), then ``full`` (:func:`hybrid.crack.run_crack`'s), and the wall
+    times so far; ``resume`` continues from it, bit for bit (wall times aside).
+    """
+    mat, strip_full, geo, source = prepared if prepared is not None else prepare(cp, solid, say)
     full = load_full(full_md_file, cp.crack) if full_md_file else None
-    t0 = time.time()
+    resume = resume or {}
+    begun = dict(resume.get("coupled", {}))
+    finals: dict = {}
+    t0, wall0 = time.time(), float(resume.get("wall_s", 0.0))
+    clock = lambda: wall0 + time.time() - t0
     runs = []
     for k in range(cp.crack.seeds):
+        run = CoupledSeedRun(cp, geo, k)
+        if str(k) in begun:
+            run.set_state(begun[str(k)])
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step, k=k):
+                at_boundary(lambda: {"coupled": {**finals, str(k): capture()}, "wall_s": clock()}, step)
         try:
-            runs.append(run_seed(cp, geo, k, progress))
+            runs.append(run.run(progress, hook))
         except CrackLeftBand as exc:
             exc.runs = runs + [exc.partial]
             raise
+        finals[str(k)] = run.get_state()
         r = runs[-1]
         say(f"coupled seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
             f"{r['atoms']} atoms + {r['sph']} SPH particles, ledger {r['ledger_rel']:.2g}")
-    wall = time.time() - t0
+    wall = clock()
     if full is None:
         say(f"full-MD strip ({len(strip_full.x)} atoms), {cp.crack.seeds} seeds")
-        full = run_full(cp.crack, progress, say)
+        t1, wall0_full = time.time(), float(resume.get("wall_s_full", 0.0))
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step):
+                at_boundary(lambda: {"coupled": dict(finals), "wall_s": wall, "full": capture(),
+                                     "wall_s_full": wall0_full + time.time() - t1}, step)
+        full = run_full(cp.crack, progress, say, resume.get("full"), hook, wall0_full)
     summary, tip = compare(cp, runs, full, mat, strip_full, wall)
     summary["geometry"] = {"spacing_sigma": geo.band.s, "columns": geo.band.columns, "md_rows": geo.md_rows,
                            "sph_rows": geo.sph_rows, "h_free": geo.h_free, "h_free_full": geo.h_free_full,
@@ -506,7 +618,11 @@ def json_summary(res: dict) -> dict:
     return {k: num(res["summary"][k]) for k in JSON_KEYS}
 
 
-def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
+#: Summary keys written as attributes of their own: clock readings, which differ between a run and its resume.
+CLOCK_KEYS = ("wall_s", "wall_s_full")
+
+
+def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict, resumed_from_step: int = 0) -> None:
     import h5py
 
     with h5py.File(path, "w") as f:
@@ -514,7 +630,12 @@ def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
         for k, v in prov.items():
             f.attrs[k] = v
         f.attrs["params"] = json.dumps(cp.todict())
-        f.attrs["summary"] = json.dumps(res["summary"], default=float)
+        f.attrs["summary"] = json.dumps({k: v for k, v in res["summary"].items() if k not in CLOCK_KEYS},
+                                        default=float)
+        for k in CLOCK_KEYS:
+            if k in res["summary"]:
+                f.attrs[k] = float(res["summary"][k])
+        f.attrs["resumed_from_step"] = int(resumed_from_step)
         if res.get("solid") is not None:
             f.attrs["solid"] = json.dumps(res["solid"], default=float)
         for k, r in enumerate(res["runs"]):

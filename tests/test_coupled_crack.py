@@ -139,3 +139,38 @@ def test_coupled_crack_that_leaves_the_band_stops_with_exit_3(tmp_path, capsys):
     with h5py.File(out) as f:  # what ran is kept, up to the stop
         assert "left the band" in json.loads(f.attrs["summary"])["stopped"]
         assert f["seed_0/t"].size > 2 and "full" not in f
+
+
+def test_coupled_crack_resumes_bit_for_bit_from_a_checkpoint_file(tmp_path):
+    """A coupled seed at kT = 0.01 (bath noise, thermalisation in two calls, the ramp), then the full strip:
+    the demo's state offered inside the thermalisation, between two samples and at a random boundary of
+    the full strip, written to a checkpoint file and read back,
+    continues in fresh objects to the uninterrupted run's numbers bit for bit (the wall times aside); in
+    the full strip's part the finished coupled seed comes back from its final state."""
+    import copy
+
+    from bitwise import assert_bitwise
+    from hybrid.core.checkpoint import Checkpoint
+    from hybrid.coupled_crack import CoupledCrackParams, THERM_SEGMENT, prepare, run_coupled_crack
+    from hybrid.crack import CrackParams
+    from hybrid.solid import SolidParams
+
+    p = CrackParams(height=90.0, length=40.0, crack_length=12.0, strain_rate=1e-3, seeds=1, therm_time=1.5,
+                    max_strain=0.001)
+    cp = CoupledCrackParams(p)
+    prep = prepare(cp, SolidParams(kT=p.kT, height=p.height, n=64, steps=1600, equil=400))
+    assert int(round(p.therm_time / (p.dt * cp.substeps))) > THERM_SEGMENT  # two thermalisation calls
+    kept = []
+    ref = run_coupled_crack(cp, prepared=prep, at_boundary=lambda capture, step: kept.append(
+        (step, copy.deepcopy(capture()))))
+    coupled = [i for i, (_, s) in enumerate(kept) if "full" not in s]
+    full = [i for i, (_, s) in enumerate(kept) if "full" in s]
+    assert len(coupled) == 4 and len(full) >= 2  # 2 thermalisation calls + 2 samples, then the full strip's
+    numbers = lambda res: ([{k: v for k, v in r.items() if k not in ("strip", "lay")} for r in res["runs"]],
+                           res["full"]["runs"], {k: v for k, v in res["summary"].items() if not k.startswith("wall")})
+    # within the thermalisation, between two samples, within the full strip's run
+    for i in (coupled[0], coupled[2], full[int(np.random.default_rng(3).integers(0, len(full) - 1))]):
+        ck = Checkpoint(tmp_path / f"c{i}.ckpt", "coupled-crack", {"case": i})
+        ck.save(kept[i][1], kept[i][0])
+        state = Checkpoint(tmp_path / f"c{i}.ckpt", "coupled-crack", {"case": i}).load()
+        assert_bitwise(numbers(ref), numbers(run_coupled_crack(cp, prepared=prep, resume=state)))

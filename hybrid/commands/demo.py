@@ -166,13 +166,18 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--out", default="coupled-crack.h5", help="HDF5 output (default coupled-crack.h5)")
     c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
     c.add_argument("--xyz", default=None, help="extxyz of the MD zone's last frames (default: --out with .xyz)")
+    add_checkpoint_options(c)
     c.set_defaults(handler=coupled_crack_command)
 
 
 def coupled_crack_command(args: argparse.Namespace) -> int:
+    import numba
+
+    from hybrid import __version__
     from hybrid.commands import check_output
-    from hybrid.coupled_crack import (CoupledCrackParams, CrackLeftBand, TOLERANCES, json_summary, plot,
-                                      run_coupled_crack, write, write_xyz)
+    from hybrid.core.resumable import saver
+    from hybrid.coupled_crack import (CoupledCrackParams, CrackLeftBand, TOLERANCES, json_summary, plot, prepare,
+                                      run_coupled_crack, solid_record, write, write_xyz)
     from hybrid.crack import CrackParams
     from hybrid.provenance import provenance
 
@@ -199,16 +204,24 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
 
         solid = SolidParams(potential=p.potential, kT=p.kT, height=p.height, **QUICK_SOLID)
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
+    prepared = prepare(cp, solid, say)
+    ckpt, state = open_checkpoint(args, args.out, "coupled-crack", {
+        "coupled_crack": cp.todict(), "solid": solid_record(prepared[2], None)["data"],
+        "full_md_file": None if args.full_md_file is None else str(Path(args.full_md_file).resolve()),
+        "threads": numba.get_num_threads(), "version": __version__})
     try:
-        res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say, solid=solid)
-    except CrackLeftBand as exc:  # what ran is kept: the seeds so far, the last up to the stop
+        with ckpt.guard():
+            res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say, resume=state,
+                                    at_boundary=saver(ckpt), prepared=prepared)
+    except CrackLeftBand as exc:  # what ran is kept: the seeds so far, the last up to the stop (and the checkpoint)
         write(args.out, {"runs": exc.runs, "full": None, "summary": {"stopped": str(exc)}}, cp, provenance())
         raise
     png = args.png or str(Path(args.out).with_suffix(".png"))
     xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
-    write(args.out, res, cp, provenance())
+    write(args.out, res, cp, provenance(), 0 if state is None else ckpt.step)
     plot(res, png)
     write_xyz(xyz, res)
+    ckpt.discard()
     if args.json:
         print(json.dumps(json_summary(res)))
         return 0
