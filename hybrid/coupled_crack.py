@@ -54,8 +54,9 @@ File layout ``hybrid-coupled-crack/1``::
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
     /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
 
-A run stopped because the crack left the band (exit 3) writes the seeds so far (the last one up to
-the stop) and ``summary`` ``{"stopped": message}``, without the full strip.
+A run stopped because the crack left the band or the SPH solid left its equation of state (its
+tensile instability; exit 3) writes the seeds so far (the last one up to the stop) and ``summary``
+``{"stopped": message}``, without the full strip; the checkpoint stays.
 """
 
 from __future__ import annotations
@@ -70,6 +71,7 @@ import numpy as np
 from hybrid.core.checks import in_range, integer_in, positive
 from hybrid.crack import ADVANCE, CrackParams, Strip
 from md.simulation import SimulationUnstable
+from sph.eos import UnphysicalState
 
 LAYOUT = "hybrid-coupled-crack/1"
 JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "v_tip_over_cR",
@@ -77,6 +79,8 @@ JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "
              "wall_s", "wall_s_full")
 #: Tolerances of the comparison (issue 17): relative, relative, relative, and the tip's absolute floor in a.
 TOLERANCES = {"modulus": 0.03, "eps_init": 0.05, "v_tip": 0.05, "tip_lattice": 3.0, "tip_fraction": 0.05}
+#: Cost goals at the validation size (issue 17: h >= 400 sigma, SPH spacing 8 a), coupled over full: atoms, wall time.
+COST_GOALS = {"atoms": 0.2, "wall": 0.25}
 
 
 @dataclass(frozen=True)
@@ -291,8 +295,8 @@ class CoupledSeedRun:
         self.phase = "load"
 
     def advance(self) -> None:
-        """One thermalisation call or one sample of the loading; :class:`CrackLeftBand` when the crack
-        reaches a coupling zone."""
+        """One thermalisation call or one sample of the loading; :class:`SeedStopped` when the crack
+        reaches a coupling zone or the SPH solid leaves its equation of state."""
         from hybrid.crack import coordination, crack_tip
 
         band, strip, geo, p = self.band, self.strip, self.geo, self.cp.crack
@@ -301,7 +305,14 @@ class CoupledSeedRun:
             if band.steps >= self.n_therm:
                 self._start_loading()
             return
-        band.run(self.chunk)
+        try:
+            band.run(self.chunk)
+        except UnphysicalState as exc:
+            raise SeedStopped(
+                self.result(),
+                f"sample {self.samples + 1} (t = {band.t:.4g}): the SPH solid left its equation of state ({exc}); "
+                f"it breaks up under tension (the tensile instability): raise --artificial-stress (now "
+                f"{self.cp.artificial_stress:g}) or lower --strain-rate") from None
         strain = (_gap(band) - self.gap0) / geo.ell
         coord = coordination(band.x, strip.side)
         tx, ty = crack_tip(band.x, strip, coord, band=geo.track)
@@ -313,7 +324,7 @@ class CoupledSeedRun:
         lost = np.flatnonzero(self.coupled & (band.c > 0.5) & (coord < self.coord0))
         if lost.size:
             x_lost = band.x[lost]
-            raise CrackLeftBand(
+            raise SeedStopped(
                 self.result(),
                 f"sample {self.samples} (t = {band.t:.4g}, strain {strain:.4g}): the crack left the band "
                 f"(broken bonds in the handshake at x = {x_lost[0, 0] - strip.x_left:.1f}, "
@@ -385,7 +396,10 @@ def _package(rows: dict, tip0: float, band, strip: Strip) -> dict:
     out["final_coord"] = coordination(band.x, strip.side)
     xs = band._views(band.y)[0]
     out["sph_x"] = xs.copy()
-    out["sph_syy"] = band.kappa * band.sph.fields(band.y).stress[:, 1, 1]
+    try:
+        out["sph_syy"] = band.kappa * band.sph.fields(band.y).stress[:, 1, 1]
+    except UnphysicalState:  # a seed stopped by the SPH's breakdown: no stress at its last state
+        out["sph_syy"] = np.full(band.sph.n, np.nan)
     out.update(analyse(out, tip0, strip))
     out["strip"] = strip
     out["lay"] = band.lay
@@ -396,9 +410,10 @@ def _package(rows: dict, tip0: float, band, strip: Strip) -> dict:
     return out
 
 
-class CrackLeftBand(SimulationUnstable):
-    """The crack reached a coupling zone (exit 3); ``partial`` holds the seed's rows and last frame so far,
-    ``runs`` (set by :func:`run_coupled_crack`) the seeds finished before it and that one."""
+class SeedStopped(SimulationUnstable):
+    """A seed stopped (exit 3): the crack reached a coupling zone, or the SPH solid left its equation of
+    state; ``partial`` holds the seed's rows and last frame so far, ``runs`` (set by
+    :func:`run_coupled_crack`) the seeds finished before it and that one."""
 
     def __init__(self, partial: dict, message: str):
         super().__init__(message)
@@ -580,7 +595,7 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
                 at_boundary(lambda: {"coupled": {**finals, str(k): capture()}, "wall_s": clock()}, step)
         try:
             runs.append(run.run(progress, hook))
-        except CrackLeftBand as exc:
+        except SeedStopped as exc:
             exc.runs = runs + [exc.partial]
             raise
         finals[str(k)] = run.get_state()

@@ -176,8 +176,8 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
     from hybrid import __version__
     from hybrid.commands import check_output
     from hybrid.core.resumable import saver
-    from hybrid.coupled_crack import (CoupledCrackParams, CrackLeftBand, TOLERANCES, json_summary, plot, prepare,
-                                      run_coupled_crack, solid_record, write, write_xyz)
+    from hybrid.coupled_crack import (COST_GOALS, CoupledCrackParams, SeedStopped, TOLERANCES, json_summary, plot,
+                                      prepare, run_coupled_crack, solid_record, write, write_xyz)
     from hybrid.crack import CrackParams
     from hybrid.provenance import provenance
 
@@ -213,7 +213,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         with ckpt.guard():
             res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say, resume=state,
                                     at_boundary=saver(ckpt), prepared=prepared)
-    except CrackLeftBand as exc:  # what ran is kept: the seeds so far, the last up to the stop (and the checkpoint)
+    except SeedStopped as exc:  # what ran is kept: the seeds so far, the last up to the stop (and the checkpoint)
         write(args.out, {"runs": exc.runs, "full": None, "summary": {"stopped": str(exc)}}, cp, provenance())
         raise
     png = args.png or str(Path(args.out).with_suffix(".png"))
@@ -236,10 +236,13 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         verdict = "n/a" if not np.isfinite(c["relative_difference"]) else \
             f"{100 * c['relative_difference']:+.2f}% ({'within' if c['within'] else 'NOT within'} {100 * tol:g}%)"
         print(f"{label:22s} {pm(key):>22s} {pm(key + '_full'):>22s}  {verdict}")
-    print(f"{'atoms':22s} {s['atoms']:>22d} {s['atoms_full']:>22d}  ratio {s['atoms'] / s['atoms_full']:.3f} "
-          f"(+ {s['sph_particles']} SPH particles)")
-    print(f"{'wall [s]':22s} {s['wall_s']:>22.0f} {s['wall_s_full']:>22.0f}  ratio "
-          f"{s['wall_s'] / s['wall_s_full']:.3f}" if np.isfinite(s["wall_s_full"]) else "wall: the full run's not stored")
+    goal = lambda r, g: f"(goal at the validation size <= {g:g}: {'met' if r <= g else 'NOT met'})"
+    ra = s['atoms'] / s['atoms_full']
+    print(f"{'atoms':22s} {s['atoms']:>22d} {s['atoms_full']:>22d}  ratio {ra:.3f} {goal(ra, COST_GOALS['atoms'])}, "
+          f"+ {s['sph_particles']} SPH particles")
+    rw = s['wall_s'] / s['wall_s_full']
+    print(f"{'wall [s]':22s} {s['wall_s']:>22.0f} {s['wall_s_full']:>22.0f}  ratio {rw:.3f} "
+          f"{goal(rw, COST_GOALS['wall'])}" if np.isfinite(s["wall_s_full"]) else "wall: the full run's not stored")
     print(f"tip advance against time: largest difference of the means {s['tip_max_deviation']:.3g} sigma, "
           f"{'within' if s['checks']['tip']['within'] else 'NOT within'} max(3 a, 5% of the run) + the seeds' spread")
     print(f"seeds: {s['seeds']} coupled, {s['seeds_full']} full; coupled crack left the mid-plane: "

@@ -1,0 +1,66 @@
+r"""The coupled crack at the validation size (issue 17): both runs in one process, their cost side by side.
+
+``hybrid demo coupled-crack`` with the strip ``--height 800`` sigma (default here) and the SPH spacing
+``--spacing 8`` lattice constants, the band at its least half-width for that spacing
+(:meth:`hybrid.coupled_crack.CoupledCrackParams.min_band`: overlap, ghost rows and two spacings of pure
+MD either side, 62.9 sigma), the full-MD strip of the same options run after it in the same process
+(no ``--full-md-file``), so that the atoms and the wall times are measured in the same run; the
+command prints them with their ratios beside the goals (coupled over full: atoms <= 1/5, wall time
+<= 1/4) under the side-by-side table of the figures.  The issue's least height, 400 sigma, cannot meet
+the atom goal at this spacing: the least band holds 2 x 62.9 / 400 = 0.31 of the strip's atoms
+(without the ghost rows); at 800 sigma 0.16.
+
+Checkpoints: the command's, ``OUT.ckpt.0/.1`` beside ``--out``, every ``--checkpoint-every`` seconds
+(default 300 s) and at SIGINT/SIGTERM (exit 130/143); the same command continues from the last one, bit
+for bit (the wall times add up over the invocations); ``--restart`` starts over.
+
+Cost (estimated from the h = 100 runs: the full strip 0.24 us per atom-step, the coupled band about
+0.9 us, :mod:`coupling.solid_band`'s sub-steps; shared 2-core machine): at h = 800, L = 160 about
+117,000 atoms against 18,400 in the band (+ SPH), the crack initiating near strain 0.0095 (t ~ 50) and
+running through by t ~ 150: about 15 min of full MD and 9 min coupled per seed.
+
+Example::
+
+    python examples/coupled_crack_validation.py --seeds 4 --out validation.h5
+    python examples/coupled_crack_validation.py --seeds 4 --out validation.h5   # after a stop: continues
+    python examples/coupled_crack_validation.py --height 400 --out v400.h5       # the issue's least height
+
+Any other option of ``hybrid demo coupled-crack`` passes through (``--kT``, ``--length``, ...).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+
+from hybrid.cli import main
+
+#: The validation size: height [sigma], SPH spacing [lattice constants].
+HEIGHT, SPACING = 800.0, 8
+
+
+def least_band(spacing: int, potential: str = "holian-lj") -> float:
+    """The least band half-width [sigma] for ``spacing`` (the kT = 0 lattice, as the strip's), rounded up to 0.1."""
+    from hybrid.coupled_crack import CoupledCrackParams
+    from hybrid.crack import CrackParams, material
+
+    a = material(CrackParams(potential=potential))["a"]
+    return math.ceil(10.0 * CoupledCrackParams(spacing=spacing).min_band(spacing * a)) / 10.0
+
+
+def argv(args: argparse.Namespace, rest: list) -> list:
+    band = args.band if args.band is not None else least_band(args.spacing)
+    return ["demo", "coupled-crack", "--height", f"{args.height:g}", "--spacing", str(args.spacing),
+            "--band", f"{band:g}", "--seeds", str(args.seeds), "--out", args.out, *rest]
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--height", type=float, default=HEIGHT, help=f"strip height [sigma] (default {HEIGHT:g})")
+    ap.add_argument("--spacing", type=int, default=SPACING, help=f"SPH spacing in lattice constants (default {SPACING})")
+    ap.add_argument("--band", type=float, default=None, help="band half-width [sigma] (default: the least)")
+    ap.add_argument("--seeds", type=int, default=1, help="seeds of each run (default 1)")
+    ap.add_argument("--out", default="coupled-crack-validation.h5", help="HDF5 output (checkpoints beside it)")
+    args, rest = ap.parse_known_args()
+    sys.exit(main(argv(args, rest)))
