@@ -520,6 +520,7 @@ class SolidBand:
         self.beta = np.clip(self.alpha - self.smear * lay.alpha(xs[:, 1], 2), 0.0, 1.0)
         self.slaved = lay.slaved(xs[:, 1]) & ~self.boundary
         self.free = ~self.slaved & ~self.boundary
+        self.weightless = self.slaved & (self.beta == 0.0)
         xs_ref = xs
         xs = _strain_map(xs, strain, origin)
         self.Xs = xs.copy()
@@ -678,6 +679,10 @@ class SolidBand:
         sysm = ~self.boundary
         e[sysm] += Dt * de[sysm]
         h[:] = h0 + Dt * dh
+        if p.kT > 0:  # weightless rows (beta = 0: no energy in the ledger, no stress in the forces) follow the
+            # atoms on the bath's isotherm, so that their equation of state holds however far they are strained
+            w = self.weightless
+            e[w] = self.sph.params.eos.energy(h[w, self.sph.dim * self.sph.dim], p.kT)
         self._dh = dh
         self.work += Dt * float(np.sum((self.beta * self.ms)[sysm] * de_b[sysm]))
         self.t += Dt

@@ -52,6 +52,8 @@ File layout ``hybrid-coupled-crack/1``::
     /seed_<k>      t, strain, stress, tip_x, tip_y, work, dE, absorbed, delta_int, sph_min_spacing; attrs eps_init, v_tip,
                    left_midplane, ledger_rel
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
+    /frames_0      t, tip_x, tip_y, atoms_x, coordination, sph_x, sph_syy of seed 0 every FRAME_EVERY samples
+                   (the animation's frames, with the last one)
     /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
 
 A run stopped because the crack left the band or the SPH solid left its equation of state (its
@@ -228,6 +230,20 @@ def _gap(band) -> float:
 THERM_SEGMENT = 20
 
 ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "sph_min_spacing")
+#: Samples between two frames of seed 0's animation (the first sample, then every FRAME_EVERY-th).
+FRAME_EVERY = 10
+FRAME_KEYS = ("t", "tip_x", "tip_y", "atoms_x", "coordination", "sph_x", "sph_syy")
+
+
+def snapshot(band, coord: np.ndarray) -> dict:
+    """One frame: atom positions and bond counts ``coord``, SPH positions and :math:`\sigma_{yy}` as passed across
+    a plane (:math:`\kappa` times the law's; NaN where the SPH left its equation of state)."""
+    xs = band._views(band.y)[0]
+    try:
+        syy = band.kappa * band.sph.fields(band.y).stress[:, 1, 1]
+    except UnphysicalState:  # a seed stopped by the SPH's breakdown: no stress at its last state
+        syy = np.full(band.sph.n, np.nan)
+    return {"atoms_x": band.x.copy(), "coordination": np.asarray(coord), "sph_x": xs.copy(), "sph_syy": syy}
 
 
 class CoupledSeedRun:
@@ -264,6 +280,7 @@ class CoupledSeedRun:
         self.rate_free = p.strain_rate * geo.ell / geo.h_free
         self.yc = 0.5 * band.lay.ly
         self.rows = {k: [] for k in ROWS}
+        self.frames = [] if seed == 0 else None
         self.held, self.t_hold = False, None
         self.phase = "therm"
         if self.n_therm == 0:
@@ -321,6 +338,8 @@ class CoupledSeedRun:
                        ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"]),
                        ("sph_min_spacing", sph_min_spacing(band))):
             self.rows[k].append(val)
+        if self.frames is not None and (self.samples - 1) % FRAME_EVERY == 0:
+            self.frames.append({"t": band.t, "tip_x": tx, "tip_y": ty, **snapshot(band, coord)})
         lost = np.flatnonzero(self.coupled & (band.c > 0.5) & (coord < self.coord0))
         if lost.size:
             x_lost = band.x[lost]
@@ -343,7 +362,8 @@ class CoupledSeedRun:
         out = {"phase": self.phase, "band": self.band.get_state(), "speed": self.speed}
         if self.phase != "therm":
             out.update({"coord0": self.coord0, "gap0": self.gap0, "tip0": self.tip0, "held": self.held,
-                        "rows": {k: np.asarray(v, dtype=float) for k, v in self.rows.items()}})
+                        "rows": {k: np.asarray(v, dtype=float) for k, v in self.rows.items()},
+                        "frames": [] if self.frames is None else [dict(f) for f in self.frames]})
             if self.held:
                 out["t_hold"] = self.t_hold
         return out
@@ -357,6 +377,9 @@ class CoupledSeedRun:
             self.held = bool(state["held"])
             self.t_hold = float(state["t_hold"]) if self.held else None
             self.rows = {k: [float(v) for v in state["rows"][k]] for k in ROWS}
+            if self.frames is not None:
+                self.frames = [{k: (float(f[k]) if k in ("t", "tip_x", "tip_y") else np.asarray(f[k]))
+                                for k in FRAME_KEYS} for f in state["frames"]]
         self.band.set_state(state["band"])
 
     def run(self, progress: bool = False, at_boundary=None) -> dict:
@@ -377,7 +400,7 @@ class CoupledSeedRun:
         return self.result()
 
     def result(self) -> dict:
-        return _package(self.rows, self.tip0, self.band, self.strip)
+        return _package(self.rows, self.tip0, self.band, self.strip, self.frames)
 
 
 def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = False) -> dict:
@@ -385,21 +408,18 @@ def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = 
     return CoupledSeedRun(cp, geo, seed).run(progress)
 
 
-def _package(rows: dict, tip0: float, band, strip: Strip) -> dict:
-    """A seed's rows, figures (:func:`hybrid.crack.analyse`) and last frame."""
+def _package(rows: dict, tip0: float, band, strip: Strip, frames: list | None = None) -> dict:
+    """A seed's rows, figures (:func:`hybrid.crack.analyse`), last frame and its ``frames`` stacked (if any)."""
     from hybrid.crack import analyse, coordination
 
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     out["delta_int"] = out["work"] - out["dE"] - out["absorbed"]
     out["tip0"] = tip0
-    out["final_x"] = band.x.copy()
-    out["final_coord"] = coordination(band.x, strip.side)
-    xs = band._views(band.y)[0]
-    out["sph_x"] = xs.copy()
-    try:
-        out["sph_syy"] = band.kappa * band.sph.fields(band.y).stress[:, 1, 1]
-    except UnphysicalState:  # a seed stopped by the SPH's breakdown: no stress at its last state
-        out["sph_syy"] = np.full(band.sph.n, np.nan)
+    last = snapshot(band, coordination(band.x, strip.side))
+    out["final_x"], out["final_coord"], out["sph_x"], out["sph_syy"] = (last[k] for k in ("atoms_x", "coordination",
+                                                                                          "sph_x", "sph_syy"))
+    if frames:
+        out["frames"] = {k: np.array([f[k] for f in frames]) for k in FRAME_KEYS}
     out.update(analyse(out, tip0, strip))
     out["strip"] = strip
     out["lay"] = band.lay
@@ -665,6 +685,8 @@ def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict, resumed_from
             g.create_dataset("coordination", data=r["final_coord"])
             g.create_dataset("sph_x", data=r["sph_x"])
             g.create_dataset("sph_syy", data=r["sph_syy"])
+            for name, data in r.get("frames", {}).items():
+                f.create_dataset(f"frames_{k}/{name}", data=data)
         for k, r in enumerate(res["full"]["runs"] if res.get("full") else []):
             g = f.create_group(f"full/seed_{k}")
             for name in ("t", "strain", "stress", "tip_x"):
@@ -713,6 +735,61 @@ def plot(res: dict, png: str) -> None:
     fig.tight_layout()
     fig.savefig(png, dpi=110)
     plt.close(fig)
+
+
+def animate(res: dict, path: str) -> str | None:
+    """Seed 0's frames and its last one as an animated GIF (matplotlib's FuncAnimation, PillowWriter): atoms by
+    bond count, SPH by sigma_yy, the band shaded, the tip marked.  Returns None, or the note why nothing
+    was written (no frames, or no Pillow writer)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    r = res["runs"][0]
+    if "frames" not in r:
+        return "no animation: seed 0 kept no frames"
+    if not animation.writers.is_available("pillow"):
+        return "no animation: matplotlib's Pillow writer is not available (pip install pillow)"
+    fr = r["frames"]
+    last = {"t": r["t"][-1], "tip_x": r["tip_x"][-1], "tip_y": r["tip_y"][-1], "atoms_x": r["final_x"],
+            "coordination": r["final_coord"], "sph_x": r["sph_x"], "sph_syy": r["sph_syy"]}
+    frames = [{k: fr[k][i] for k in FRAME_KEYS} for i in range(len(fr["t"]))] + [last]
+    lay = r["lay"]
+    syy = np.concatenate([f["sph_syy"] for f in frames])
+    lim = float(np.nanmax(np.abs(syy))) if np.isfinite(syy).any() else 1.0
+    fig, ax = plt.subplots(figsize=(9, 6))
+    ax.axhspan(lay.y_bottom, lay.y_top, color="0.92", zorder=0)
+    f0 = frames[0]
+    sph = ax.scatter(f0["sph_x"][:, 0], f0["sph_x"][:, 1], c=f0["sph_syy"], s=12, cmap="coolwarm", marker="s",
+                     vmin=-lim, vmax=lim, zorder=1)
+    atoms = ax.scatter(f0["atoms_x"][:, 0], f0["atoms_x"][:, 1], c=np.minimum(f0["coordination"], 6), s=1.0,
+                       cmap="viridis", vmin=2, vmax=6, zorder=2)
+    tip, = ax.plot([f0["tip_x"]], [f0["tip_y"]], "r+", ms=12, mew=2, zorder=3)
+    ax.set_aspect("equal")
+    fig.colorbar(atoms, ax=ax, label="bonds")
+    fig.colorbar(sph, ax=ax, label="SPH sigma_yy")
+    title = ax.set_title("")
+
+    def show(i):
+        f = frames[i]
+        sph.set_offsets(f["sph_x"])
+        sph.set_array(f["sph_syy"])
+        atoms.set_offsets(f["atoms_x"])
+        atoms.set_array(np.minimum(f["coordination"], 6))
+        tip.set_data([f["tip_x"]], [f["tip_y"]])
+        title.set_text(f"coupled crack, seed 0, t = {f['t']:.0f}")
+        return sph, atoms, tip, title
+
+    anim = animation.FuncAnimation(fig, show, frames=len(frames), blit=False)
+    try:
+        anim.save(path, writer=animation.PillowWriter(fps=4), dpi=80)
+    except (OSError, ValueError, RuntimeError) as exc:  # the animation is an extra: never the run's failure
+        return f"no animation: {exc}"
+    finally:
+        plt.close(fig)
+    return None
 
 
 def write_xyz(path: str, res: dict) -> None:

@@ -166,6 +166,7 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--out", default="coupled-crack.h5", help="HDF5 output (default coupled-crack.h5)")
     c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
     c.add_argument("--xyz", default=None, help="extxyz of the MD zone's last frames (default: --out with .xyz)")
+    c.add_argument("--gif", default=None, help="animation of seed 0 (default: --out with .gif; needs Pillow)")
     add_checkpoint_options(c)
     c.set_defaults(handler=coupled_crack_command)
 
@@ -176,8 +177,8 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
     from hybrid import __version__
     from hybrid.commands import check_output
     from hybrid.core.resumable import saver
-    from hybrid.coupled_crack import (COST_GOALS, CoupledCrackParams, SeedStopped, TOLERANCES, json_summary, plot,
-                                      prepare, run_coupled_crack, solid_record, write, write_xyz)
+    from hybrid.coupled_crack import (COST_GOALS, CoupledCrackParams, SeedStopped, TOLERANCES, animate, json_summary,
+                                      plot, prepare, run_coupled_crack, solid_record, write, write_xyz)
     from hybrid.crack import CrackParams
     from hybrid.provenance import provenance
 
@@ -192,7 +193,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
                     seeds=opts["seeds"], seed=opts["seed"], dt=opts["dt"], therm_time=opts["therm_time"])
     cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
                             substeps=args.substeps, artificial_stress=args.artificial_stress)
-    for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz")):
+    for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz"), (args.gif, "--gif")):
         check_output(path, name)
     if args.full_md_file is not None and not Path(args.full_md_file).is_file():
         raise ValueError(f"full-md-file: no such file {args.full_md_file}")
@@ -218,9 +219,11 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         raise
     png = args.png or str(Path(args.out).with_suffix(".png"))
     xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
+    gif = args.gif or str(Path(args.out).with_suffix(".gif"))
     write(args.out, res, cp, provenance(), 0 if state is None else ckpt.step)
     plot(res, png)
     write_xyz(xyz, res)
+    note = animate(res, gif)
     ckpt.discard()
     if args.json:
         print(json.dumps(json_summary(res)))
@@ -250,7 +253,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
     dis = ", ".join("never" if not np.isfinite(v) else f"t = {v:.0f}" for v in s["sph_disorder_t"])
     end = ", ".join(f"{v:.0f}" for v in s["tip_end_t"])
     print(f"SPH lattice disordered (two particles closer than s/2): {dis}; the crack's run ended at t = {end}")
-    print(f"wrote {args.out}, {png}, {xyz}")
+    print(f"wrote {args.out}, {png}, {xyz}" + (f"; {note}" if note else f", {gif}"))
     return 0
 
 
