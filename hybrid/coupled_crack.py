@@ -143,12 +143,9 @@ def full_heights(strip: Strip) -> tuple[float, float]:
     return float(y[free].max() - y[free].min() + dy), float(y[strip.top].mean() - y[strip.bottom].mean())
 
 
-def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geometry:
-    """:class:`Geometry` of ``cp`` with the SPH solid ``solid`` (:class:`coupling.solid_band.SolidData`) and
-    its ``eos`` (None: linear, kT = 0), heights on the full strip's lattice; a one-line ValueError if the
-    band does not fit."""
-    from coupling.solid_band import BandParams
-
+def rows(cp: CoupledCrackParams, strip_full: Strip) -> tuple[int, int]:
+    """Atom rows (in SPH spacings, on the full strip's lattice) and SPH rows either side of the band; a
+    one-line ValueError if the band does not fit (checked before anything is computed)."""
     p = cp.crack
     s = cp.spacing * strip_full.a
     w_min = cp.min_band(s)
@@ -156,12 +153,25 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
         raise ValueError(f"band: must be >= {w_min:.4g} sigma (overlap {cp.overlap} + ghost rows {cp.ghost_rows} "
                          f"+ 2 SPH spacings of {s:.4g} either side of the crack), got {cp.band}")
     n_atom_rows = int(round(2 * cp.band / s))
-    md_rows = n_atom_rows - 2 * cp.overlap
-    h_free_full, gap0 = full_heights(strip_full)
+    h_free_full = full_heights(strip_full)[0]
     ns = int(round(0.5 * (h_free_full / s - n_atom_rows - 1)))
     if ns < 1:
         raise ValueError(f"band: must leave an SPH row above and below it, at most "
                          f"{0.5 * (h_free_full - 3 * s):.4g} sigma at height {p.height:g}, got {cp.band}")
+    return n_atom_rows, ns
+
+
+def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geometry:
+    """:class:`Geometry` of ``cp`` (:func:`rows`) with the SPH solid ``solid``
+    (:class:`coupling.solid_band.SolidData`) and its ``eos`` (None: linear, kT = 0), heights on the full
+    strip's lattice."""
+    from coupling.solid_band import BandParams
+
+    p = cp.crack
+    s = cp.spacing * strip_full.a
+    n_atom_rows, ns = rows(cp, strip_full)
+    md_rows = n_atom_rows - 2 * cp.overlap
+    h_free_full, gap0 = full_heights(strip_full)
     h_free = (2 * ns + n_atom_rows + 1) * s
     columns = int(round(p.length / s))
     bp = BandParams(p.make_potential(), solid, eos=eos, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
@@ -236,8 +246,8 @@ FRAME_KEYS = ("t", "tip_x", "tip_y", "atoms_x", "coordination", "sph_x", "sph_sy
 
 
 def snapshot(band, coord: np.ndarray) -> dict:
-    """One frame: atom positions and bond counts ``coord``, SPH positions and :math:`\sigma_{yy}` as passed across
-    a plane (:math:`\kappa` times the law's; NaN where the SPH left its equation of state)."""
+    """One frame: atom positions and bond counts ``coord``, SPH positions and sigma_yy as passed across a plane
+    (kappa times the law's; NaN where the SPH left its equation of state)."""
     xs = band._views(band.y)[0]
     try:
         syy = band.kappa * band.sph.fields(band.y).stress[:, 1, 1]
@@ -582,6 +592,7 @@ def prepare(cp: CoupledCrackParams, solid=None, say=lambda msg: None) -> tuple:
 
     mat = material(cp.crack)
     strip_full = build_strip(cp.crack, mat["a"])
+    rows(cp, strip_full)
     data, eos, source = sph_solid(cp.crack, solid, say)
     return mat, strip_full, geometry(cp, data, strip_full, eos), source
 
