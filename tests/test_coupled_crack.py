@@ -110,7 +110,9 @@ def test_coupled_crack_quick_json_beside_a_stored_full_strip(tmp_path, capsys):
         assert f.attrs["layout"] == "hybrid-coupled-crack/1" and "hybrid" in f.attrs
         assert 0.002 - 1e-6 <= f["seed_0/strain"][-1] <= 0.003 + 1e-6  # the first sample at max-strain (1e-3 apart)
         assert f["full/seed_0/strain"].shape == h5py.File(full)["seed_0/strain"].shape
-    assert out.with_suffix(".png").exists() and out.with_suffix(".xyz").exists()
+        assert f["frames_0/atoms_x"].shape[1:] == f["final_0/atoms_x"].shape  # the animation's frames
+    assert out.with_suffix(".png").exists() and out.with_suffix(".xyz").exists() and out.with_suffix(".gif").exists()
+    assert not list(tmp_path.glob("cc.h5.ckpt*"))  # the finished run's checkpoint is gone
     # the stored strip must be of the same options
     assert main(["demo", "coupled-crack", "--quick", "--therm-time", "1", "--max-strain", "0.002", "--seed", "2",
                  "--full-md-file", str(full), "--out", str(out)]) == 2

@@ -2,7 +2,7 @@
 
 References: the adiabatic sound speed against a finite difference along the law's own adiabat
 (de = P/rho^2 drho); the unstrained band at the crystal's zero-pressure state is unstressed; the
-boundary rows sit at the run's kT; equipartition (the atoms' unweighted temperature is the bath's kT
+boundary rows sit at the run's kT; the weightless rows on the bath's isotherm; equipartition (the atoms' unweighted temperature is the bath's kT
 where the weight is >= 0.2), each average with its standard error bounded so the test can fail.
 """
 
@@ -63,6 +63,24 @@ def test_bath_holds_the_atoms_at_kT_by_weight(params):
     assert full["err"] < 0.02 and mid["err"] < 0.02
     assert abs(full["mean"] - 1.0) < 0.05 and abs(mid["mean"] - 1.0) < 0.1
     assert abs(r["net"]["mean"]) < 4 * r["net"]["err"]
+
+
+def test_weightless_rows_follow_the_atoms_on_the_bath_isotherm(params):
+    """The atoms' thermal motion strains the slaved rows: the weightless ones (no energy, no stress) sit on
+    the bath's isotherm at their carried density after every step (the EOS's temperature = kT to 1e-9),
+    however far the atoms strain them (a frozen energy gave kT < 0 near the coupled crack); the weighted
+    ones keep their own energy equation."""
+    band = SolidBand(params)
+    w = band.weightless
+    assert w.any() and (band.slaved & ~w).any()
+    rho0 = band._views(band.y)[3][w, 4].copy()
+    for _ in range(4):
+        band.step()
+        x, v, e, h = band._views(band.y)
+        T = params.eos.temperature(h[w, 4], e[w])
+        assert T == pytest.approx(np.full(T.shape, KT), rel=1e-9)
+    assert np.abs(h[w, 4] / rho0 - 1).max() > 1e-5  # strained: a frozen energy would be off the isotherm
+    assert np.abs(params.eos.temperature(h[band.slaved & ~w, 4], e[band.slaved & ~w]) / KT - 1).max() > 1e-6
 
 
 @pytest.mark.parametrize("options, name", [(["--kT", "-1"], "kT"), (["--kT", "0.01"], "solid"),

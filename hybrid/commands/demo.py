@@ -178,7 +178,8 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
     from hybrid.commands import check_output
     from hybrid.core.resumable import saver
     from hybrid.coupled_crack import (COST_GOALS, CoupledCrackParams, SeedStopped, TOLERANCES, animate, json_summary,
-                                      plot, prepare, run_coupled_crack, solid_record, write, write_xyz)
+                                      load_full, plot, prepare, run_coupled_crack, solid_record, write,
+                                      write_xyz)
     from hybrid.crack import CrackParams
     from hybrid.provenance import provenance
 
@@ -204,6 +205,8 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         from hybrid.solid import SolidParams
 
         solid = SolidParams(potential=p.potential, kT=p.kT, height=p.height, **QUICK_SOLID)
+    if args.full_md_file is not None:
+        load_full(args.full_md_file, p)  # a stored strip of other options is refused before the run
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
     prepared = prepare(cp, solid, say)
     ckpt, state = open_checkpoint(args, args.out, "coupled-crack", {
