@@ -37,7 +37,10 @@ move, every particle gets the homogeneous velocity profile :math:`v_y = \dot\eps
 and the ledger starts (:meth:`coupling.solid_band.SolidBand.ledger`: the grips' work = change of
 energy + the bath's take + the integrators' error, booked as ``delta_int``).  The full strip keeps
 its Langevin layers next to the grips; the coupled one its bath in the coupling zones, away from
-the crack in both.
+the crack in both.  The SPH solid carries Monaghan's artificial stress (``artificial_stress``, default
+0.3, :func:`sph.material.elastic`): without it the SPH breaks up under the tension around the running
+crack (its tensile instability: at h = 100, kT = 0.01 two SPH particles came within 0.44 sigma and one
+left its equation of state at t = 213, exit 3; with 0.3 the least distance stayed at 4.34 sigma = 0.97 s).
 
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
@@ -96,7 +99,7 @@ class CoupledCrackParams:
     overlap: int = 2
     substeps: int = 10
     damping: float = 1.0
-    artificial_stress: float = 0.0
+    artificial_stress: float = 0.3
 
     def __post_init__(self):
         integer_in("spacing", self.spacing, 4, 8, " lattice constants")
