@@ -5,8 +5,7 @@ of half-width ``band`` around the mid-plane and the coarse SPH elastic solid of 
 (:class:`coupling.solid_band.SolidBand`, free ends along x) above and below it; the grips are the
 SPH's boundary rows with programmed velocities.  Reduced units sigma = eps = m = 1.
 
-Geometry (``s`` = ``spacing`` lattice constants, the full strip's lattice constant ``a``, the kT = 0 one of
-:func:`hybrid.crack.material`):
+Geometry (``s`` = ``spacing`` lattice constants ``a`` of the SPH solid's crystal, :func:`sph_solid`):
 
 * columns: ``round(L / s)`` (so the band's rows hold ``spacing`` times that many atoms, within
   a/2 per end of the full strip's ``round(L / a)``); the atoms' seed crack as the full strip's
@@ -23,11 +22,11 @@ Geometry (``s`` = ``spacing`` lattice constants, the full strip's lattice consta
 The two solids at the run's kT (:func:`sph_solid`, through :func:`hybrid.handshake.crystal`, the source of
 ``hybrid demo solid-patch --kT --solid``): at kT > 0 the crystal's zero-pressure density, isothermal
 constants and Mie-Grueneisen EOS from ``hybrid solid props`` at that kT (``--solid FILE``, or computed
-at the start, about a minute); at kT = 0 the lattice sums.  The band is laid out on that solid's
-lattice (``a_T``, 0.09% wider than ``a`` at kT = 0.01) and mapped affinely onto the full strip's
-lattice, :math:`\mathbf x \to (a/a_T)\mathbf x` (:class:`coupling.solid_band.SolidBand`'s ``strain``), so
-that atoms and SPH start where the full strip's atoms do: at the cold lattice, heated at fixed grips,
-under the crystal's thermal pressure (the SPH's from its EOS at :math:`e(\rho, kT)`).
+at the start, about a minute); at kT = 0 the lattice sums.  The band is laid out on that crystal's
+lattice (at kT = 0.01 0.09% wider than the full strip's cold one): atoms and SPH start unstressed.  (Mapped
+onto the full strip's cold lattice instead, both started under the crystal's thermal pressure and the
+initiation strain came out 4.4% above the full strip's, against 2.7% laid out so, 1 seed each at
+h = 100; the full strip's own grip stress starts near zero.)
 
 Protocol: the atoms start at their lattice sites with Maxwell velocities at 2 kT, their coarse part
 removed (equipartition halves a harmonic crystal's kinetic energy; the SPH carries no thermal
@@ -135,7 +134,6 @@ class Geometry:
     gap0_full: float
     ell: float  # reference length of the quoted strain: gap0_full * h_free / h_free_full
     track: float  # half-width of the tip tracker
-    prestrain: float  # a / a_T - 1: the band's lattice mapped onto the full strip's
 
 
 def full_heights(strip: Strip) -> tuple[float, float]:
@@ -146,11 +144,12 @@ def full_heights(strip: Strip) -> tuple[float, float]:
     return float(y[free].max() - y[free].min() + dy), float(y[strip.top].mean() - y[strip.bottom].mean())
 
 
-def rows(cp: CoupledCrackParams, strip_full: Strip) -> tuple[int, int]:
-    """Atom rows (in SPH spacings, on the full strip's lattice) and SPH rows either side of the band; a
-    one-line ValueError if the band does not fit (checked before anything is computed)."""
+def rows(cp: CoupledCrackParams, strip_full: Strip, a: float) -> tuple[int, int]:
+    """Atom rows (in SPH spacings of ``spacing`` lattice constants ``a``) and SPH rows either side of the band;
+    a one-line ValueError if the band does not fit (checked first at the full strip's ``a``, before the SPH
+    solid is computed)."""
     p = cp.crack
-    s = cp.spacing * strip_full.a
+    s = cp.spacing * a
     w_min = cp.min_band(s)
     if cp.band < w_min:
         raise ValueError(f"band: must be >= {w_min:.4g} sigma (overlap {cp.overlap} + ghost rows {cp.ghost_rows} "
@@ -166,13 +165,12 @@ def rows(cp: CoupledCrackParams, strip_full: Strip) -> tuple[int, int]:
 
 def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geometry:
     """:class:`Geometry` of ``cp`` (:func:`rows`) with the SPH solid ``solid``
-    (:class:`coupling.solid_band.SolidData`) and its ``eos`` (None: linear, kT = 0), heights on the full
-    strip's lattice."""
+    (:class:`coupling.solid_band.SolidData`, its lattice the band's) and its ``eos`` (None: linear, kT = 0)."""
     from coupling.solid_band import BandParams
 
     p = cp.crack
-    s = cp.spacing * strip_full.a
-    n_atom_rows, ns = rows(cp, strip_full)
+    s = cp.spacing * solid.a
+    n_atom_rows, ns = rows(cp, strip_full, solid.a)
     md_rows = n_atom_rows - 2 * cp.overlap
     h_free_full, gap0 = full_heights(strip_full)
     h_free = (2 * ns + n_atom_rows + 1) * s
@@ -181,8 +179,7 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
-    return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track,
-                    strip_full.a / solid.a - 1.0)
+    return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
 
 
 def sph_solid(p: CrackParams, solid=None, say=lambda msg: None) -> tuple:
@@ -204,13 +201,12 @@ def sph_solid(p: CrackParams, solid=None, say=lambda msg: None) -> tuple:
 
 
 def band_strip(band) -> Strip:
-    """The band's atoms as a :class:`hybrid.crack.Strip` for the tip tracker (no grips or bath among them;
-    the lattice constant as mapped, :func:`geometry`'s ``prestrain``)."""
+    """The band's atoms as a :class:`hybrid.crack.Strip` for the tip tracker (no grips or bath among them)."""
     X, side = band.X, band.side
     none = np.zeros(len(X), bool)
     y_mid = 0.5 * (band.lay.y_bottom + band.lay.y_top)
     return Strip(X.copy(), band.md_box, side.astype(np.int8), none, none, none, y_mid, float(X[:, 0].min()),
-                 float(X[:, 0].max()), band.p.solid.a * (1.0 + band.strain[1, 1]), float(X[side != 0, 0].max()))
+                 float(X[:, 0].max()), band.p.solid.a, float(X[side != 0, 0].max()))
 
 
 def _grip_stress(band, lx: float) -> float:
@@ -277,9 +273,8 @@ class CoupledSeedRun:
         self.cp, self.geo, self.seed = cp, geo, seed
         bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
         self.speed = 0.0
-        self.band = band = SolidBand(bp, strain=geo.prestrain * np.eye(2),
-                                     drive=lambda t: (np.array([0.0, -self.speed]), np.array([0.0, self.speed])),
-                                     crack_length=p.crack_length / (1.0 + geo.prestrain))
+        self.band = band = SolidBand(bp, drive=lambda t: (np.array([0.0, -self.speed]), np.array([0.0, self.speed])),
+                                     crack_length=p.crack_length)
         self.strip = band_strip(band)
         self.coupled = band.bridge.ops[11]
         if p.kT > 0:
@@ -289,7 +284,7 @@ class CoupledSeedRun:
         self.Dt = bp.dt * bp.substeps
         self.n_therm = int(round(p.therm_time / self.Dt)) if p.kT > 0 else 0
         self.chunk = max(1, int(round(p.sample_time / self.Dt)))
-        self.lx = band.lay.lx * (1.0 + geo.prestrain)
+        self.lx = band.lay.lx
         self.rate_free = p.strain_rate * geo.ell / geo.h_free
         self.yc = 0.5 * band.lay.ly
         self.rows = {k: [] for k in ROWS}
@@ -595,7 +590,7 @@ def prepare(cp: CoupledCrackParams, solid=None, say=lambda msg: None) -> tuple:
 
     mat = material(cp.crack)
     strip_full = build_strip(cp.crack, mat["a"])
-    rows(cp, strip_full)
+    rows(cp, strip_full, strip_full.a)
     data, eos, source = sph_solid(cp.crack, solid, say)
     return mat, strip_full, geometry(cp, data, strip_full, eos), source
 
@@ -649,7 +644,7 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
     summary, tip = compare(cp, runs, full, mat, strip_full, wall)
     summary["geometry"] = {"spacing_sigma": geo.band.s, "columns": geo.band.columns, "md_rows": geo.md_rows,
                            "sph_rows": geo.sph_rows, "h_free": geo.h_free, "h_free_full": geo.h_free_full,
-                           "strain_scale": geo.ell, "track": geo.track, "prestrain": geo.prestrain}
+                           "strain_scale": geo.ell, "track": geo.track}
     return {"runs": runs, "full": full, "summary": summary, "tip": tip, "geometry": geo, "material": mat,
             "strip_full": strip_full, "solid": solid_record(geo, source)}
 
@@ -657,8 +652,7 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
 def solid_record(geo: Geometry, source) -> dict:
     """The SPH solid of the run as recorded in the HDF5 (``solid`` attribute): data, EOS, source."""
     bp = geo.band
-    return {"source": source, "data": vars(bp.solid), "eos": bp.eos.todict() if bp.eos is not None else "linear",
-            "prestrain": geo.prestrain}
+    return {"source": source, "data": vars(bp.solid), "eos": bp.eos.todict() if bp.eos is not None else "linear"}
 
 
 def json_summary(res: dict) -> dict:

@@ -158,7 +158,7 @@ def test_coupled_crack_resumes_bit_for_bit_from_a_checkpoint_file(tmp_path):
     from hybrid.solid import SolidParams
 
     p = CrackParams(height=90.0, length=40.0, crack_length=12.0, strain_rate=1e-3, seeds=1, therm_time=1.5,
-                    max_strain=0.001)
+                    max_strain=0.0015)
     cp = CoupledCrackParams(p)
     prep = prepare(cp, SolidParams(kT=p.kT, height=p.height, n=64, steps=1600, equil=400))
     assert int(round(p.therm_time / (p.dt * cp.substeps))) > THERM_SEGMENT  # two thermalisation calls
