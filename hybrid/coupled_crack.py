@@ -411,11 +411,6 @@ class CoupledSeedRun:
         return _package(self.rows, self.tip0, self.band, self.strip, self.frames)
 
 
-def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = False) -> dict:
-    """One coupled loading run (:class:`CoupledSeedRun`): its time series, figures and last frame."""
-    return CoupledSeedRun(cp, geo, seed).run(progress)
-
-
 def _package(rows: dict, tip0: float, band, strip: Strip, frames: list | None = None) -> dict:
     """A seed's rows, figures (:func:`hybrid.crack.analyse`), last frame and its ``frames`` stacked (if any)."""
     from hybrid.crack import analyse, coordination
