@@ -14,10 +14,12 @@ Checkpoints: the command's, ``OUT.ckpt.0/.1`` beside ``--out``, every ``--checkp
 (default 300 s) and at SIGINT/SIGTERM (exit 130/143); the same command continues from the last one, bit
 for bit (the wall times add up over the invocations); ``--restart`` starts over.
 
-Cost (estimated from the h = 100 runs: the full strip 0.24 us per atom-step, the coupled band about
-0.9 us, :mod:`coupling.solid_band`'s sub-steps; shared 2-core machine): at h = 800, L = 160 about
-117,000 atoms against 18,400 in the band (+ SPH), the crack initiating near strain 0.0095 (t ~ 50) and
-running through by t ~ 150: about 15 min of full MD and 9 min coupled per seed.
+Cost, measured for a start only (the run checkpointed, stopped on SIGTERM and continued): 18,432 atoms
+in the band (+ SPH) against about 117,700 in the full strip (0.157); 6.0-6.4 s per sample (200 MD steps
+of the band, about 1.6 us per atom-step with three other runs on the shared 2 cores).  The crack
+initiating near strain 0.0095 (t ~ 50) and through by t ~ 150: about 16 min coupled per seed at that
+rate and about 15 min of full MD (the h = 100 strip's 0.24 us per atom-step): a wall ratio near 1 until
+the handshake's MD sub-steps are faster.
 
 Example::
 
