@@ -185,19 +185,20 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
 def sph_solid(p: CrackParams, solid=None, say=lambda msg: None) -> tuple:
     """``(SolidData, eos, source)`` of the crystal at ``p.kT`` (:func:`hybrid.handshake.crystal`): at kT > 0
     ``solid`` is a ``hybrid solid props`` file at that kT, its dict, or the :class:`hybrid.solid.SolidParams`
-    to compute it with (None: the defaults at the strip's height); at kT = 0 the lattice sums."""
+    to compute it with (None: the defaults at the strip's height); at kT = 0 the lattice sums (a file or
+    dict given must then be at kT = 0 too)."""
     from hybrid.handshake import crystal
     from hybrid.solid import SolidParams, compute_props
 
-    source = "lattice sums (kT = 0)"
-    if p.kT > 0 and (solid is None or isinstance(solid, SolidParams)):
+    if isinstance(solid, SolidParams) or solid is None:
+        if p.kT == 0:
+            return (*crystal(p.potential, 0.0), "lattice sums (kT = 0)")
         sp = solid if solid is not None else SolidParams(potential=p.potential, kT=p.kT, height=p.height)
         say(f"the crystal at kT = {p.kT:g} (hybrid solid props, N = {sp.n}, {sp.steps} steps)")
         solid, source = compute_props(sp), {"computed": sp.todict()}
-    elif p.kT > 0:
+    else:
         source = "the props given" if isinstance(solid, dict) else str(solid)
-    data, eos = crystal(p.potential, p.kT, solid if p.kT > 0 else None)
-    return data, eos, source
+    return (*crystal(p.potential, p.kT, solid), source)
 
 
 def band_strip(band) -> Strip:
