@@ -3,7 +3,7 @@ r"""The coupled crack at the validation size (issue 17): both runs in one proces
 ``hybrid demo coupled-crack`` with the strip ``--height 800`` sigma (default here) and the SPH spacing
 ``--spacing 8`` lattice constants, the band at its least half-width for that spacing
 (:meth:`hybrid.coupled_crack.CoupledCrackParams.min_band`: overlap, ghost rows and two spacings of pure
-MD either side, 62.9 sigma), the full-MD strip of the same options run after it in the same process
+MD either side, 62.9 sigma on the cold lattice: 64 here), the full-MD strip of the same options run after it in the same process
 (no ``--full-md-file``), so that the atoms and the wall times are measured in the same run; the
 command prints them with their ratios beside the goals (coupled over full: atoms <= 1/5, wall time
 <= 1/4) under the side-by-side table of the figures.  The issue's least height, 400 sigma, cannot meet
@@ -14,12 +14,12 @@ Checkpoints: the command's, ``OUT.ckpt.0/.1`` beside ``--out``, every ``--checkp
 (default 300 s) and at SIGINT/SIGTERM (exit 130/143); the same command continues from the last one, bit
 for bit (the wall times add up over the invocations); ``--restart`` starts over.
 
-Cost, measured for a start only (the run checkpointed, stopped on SIGTERM and continued): 18,432 atoms
-in the band (+ SPH) against about 117,700 in the full strip (0.157); 6.0-6.4 s per sample (200 MD steps
-of the band, about 1.6 us per atom-step with three other runs on the shared 2 cores).  The crack
-initiating near strain 0.0095 (t ~ 50) and through by t ~ 150: about 16 min coupled per seed at that
-rate and about 15 min of full MD (the h = 100 strip's 0.24 us per atom-step): a wall ratio near 1 until
-the handshake's MD sub-steps are faster.
+Measured (quiet 2-core machine, 1 seed, ``--solid`` a ``hybrid solid props --kT 0.01`` file): 18,432 atoms
+in the band (+ SPH) against 117,832 in the full strip (0.156); the band at 1.06 s per sample (200 MD
+steps: 0.29 us per atom-step), the full strip at 0.077 us per atom-step: a wall ratio near 0.6.  The
+crack left the least band at t = 126 (broken bonds 19.8 sigma below the mid-plane, exit 3): the h = 800
+crack wanders farther from the mid-plane than the least band allows; ``--band 100`` (0.25 of the atoms)
+or a taller strip is the next try.
 
 Example::
 
@@ -43,12 +43,13 @@ HEIGHT, SPACING = 800.0, 8
 
 
 def least_band(spacing: int, potential: str = "holian-lj") -> float:
-    """The least band half-width [sigma] for ``spacing`` (the kT = 0 lattice, as the strip's), rounded up to 0.1."""
+    """The least band half-width [sigma] for ``spacing``: the kT = 0 lattice's plus 1% (the band is laid out
+    on the crystal's lattice at the run's kT, expanded by less than that up to kT ~ 0.1), rounded up."""
     from hybrid.coupled_crack import CoupledCrackParams
     from hybrid.crack import CrackParams, material
 
     a = material(CrackParams(potential=potential))["a"]
-    return math.ceil(10.0 * CoupledCrackParams(spacing=spacing).min_band(spacing * a)) / 10.0
+    return float(math.ceil(1.01 * CoupledCrackParams(spacing=spacing).min_band(spacing * a)))
 
 
 def argv(args: argparse.Namespace, rest: list) -> list:
