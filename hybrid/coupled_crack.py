@@ -5,8 +5,7 @@ of half-width ``band`` around the mid-plane and the coarse SPH elastic solid of 
 (:class:`coupling.solid_band.SolidBand`, free ends along x) above and below it; the grips are the
 SPH's boundary rows with programmed velocities.  Reduced units sigma = eps = m = 1.
 
-Geometry (``s`` = ``spacing`` lattice constants, the kT = 0 lattice constant ``a`` of
-:func:`hybrid.crack.material`):
+Geometry (``s`` = ``spacing`` lattice constants ``a`` of the SPH solid's crystal, :func:`sph_solid`):
 
 * columns: ``round(L / s)`` (so the band's rows hold ``spacing`` times that many atoms, within
   a/2 per end of the full strip's ``round(L / a)``); the atoms' seed crack as the full strip's
@@ -20,6 +19,15 @@ Geometry (``s`` = ``spacing`` lattice constants, the kT = 0 lattice constant ``a
   :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(h_{free}\,h^{full}_{free})` with :math:`g_0` the full
   strip's grip gap: the two strains are equal when the two deformable regions are strained alike.
 
+The two solids at the run's kT (:func:`sph_solid`, through :func:`hybrid.handshake.crystal`, the source of
+``hybrid demo solid-patch --kT --solid``): at kT > 0 the crystal's zero-pressure density, isothermal
+constants and Mie-Grueneisen EOS from ``hybrid solid props`` at that kT (``--solid FILE``, or computed
+at the start, about a minute); at kT = 0 the lattice sums.  The band is laid out on that crystal's
+lattice (at kT = 0.01 0.09% wider than the full strip's cold one): atoms and SPH start unstressed.  (Mapped
+onto the full strip's cold lattice instead, both started under the crystal's thermal pressure and the
+initiation strain came out 4.4% above the full strip's, against 2.7% laid out so, 1 seed each at
+h = 100; the full strip's own grip stress starts near zero.)
+
 Protocol: the atoms start at their lattice sites with Maxwell velocities at 2 kT, their coarse part
 removed (the band's thermal start, :meth:`coupling.solid_band.SolidBand._maxwell`; equipartition halves a harmonic crystal's kinetic energy; the SPH carries no thermal
 motion), and the band runs ``therm_time`` with the grips at rest and the handshake's fine-scale
@@ -28,8 +36,10 @@ move, every particle gets the homogeneous velocity profile :math:`v_y = \dot\eps
 and the ledger starts (:meth:`coupling.solid_band.SolidBand.ledger`: the grips' work = change of
 energy + the bath's take + the integrators' error, booked as ``delta_int``).  The full strip keeps
 its Langevin layers next to the grips; the coupled one its bath in the coupling zones, away from
-the crack in both.  The SPH solid has the kT = 0 constants (:func:`coupling.solid_band.cold_solid`;
-the finite-kT ones differ by a few per cent at kT = 0.01).
+the crack in both.  The SPH solid carries Monaghan's artificial stress (``artificial_stress``, default
+0.3, :func:`sph.material.elastic`): without it the SPH breaks up under the tension around the running
+crack (its tensile instability: at h = 100, kT = 0.01 two SPH particles came within 0.44 sigma and one
+left its equation of state at t = 213, exit 3; with 0.3 the least distance stayed at 4.34 sigma = 0.97 s).
 
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
@@ -39,14 +49,18 @@ inside a coupling zone (where the hats reach) has lost a bond since the start: t
 
 File layout ``hybrid-coupled-crack/1``::
 
-    /              attrs: layout, provenance, params (JSON), summary (JSON: the --json keys and more)
+    /              attrs: layout, provenance, params (JSON), summary (JSON: the --json keys and more),
+                   solid (JSON: the SPH solid's data and EOS, and where they came from)
     /seed_<k>      t, strain, stress, tip_x, tip_y, work, dE, absorbed, delta_int, sph_min_spacing; attrs eps_init, v_tip,
                    left_midplane, ledger_rel
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
+    /frames_0      t, tip_x, tip_y, atoms_x, coordination, sph_x, sph_syy of seed 0 every FRAME_EVERY samples
+                   (the animation's frames, with the last one)
     /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
 
-A run stopped because the crack left the band (exit 3) writes the seeds so far (the last one up to
-the stop) and ``summary`` ``{"stopped": message}``, without the full strip.
+A run stopped because the crack left the band or the SPH solid left its equation of state (its
+tensile instability; exit 3) writes the seeds so far (the last one up to the stop) and ``summary``
+``{"stopped": message}``, without the full strip; the checkpoint stays.
 """
 
 from __future__ import annotations
@@ -61,6 +75,7 @@ import numpy as np
 from hybrid.core.checks import in_range, integer_in, positive
 from hybrid.crack import ADVANCE, CrackParams, Strip
 from md.simulation import SimulationUnstable
+from sph.eos import UnphysicalState
 
 LAYOUT = "hybrid-coupled-crack/1"
 JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "v_tip_over_cR",
@@ -68,6 +83,8 @@ JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "
              "wall_s", "wall_s_full")
 #: Tolerances of the comparison (issue 17): relative, relative, relative, and the tip's absolute floor in a.
 TOLERANCES = {"modulus": 0.03, "eps_init": 0.05, "v_tip": 0.05, "tip_lattice": 3.0, "tip_fraction": 0.05}
+#: Cost goals at the validation size (issue 17: h >= 400 sigma, SPH spacing 8 a), coupled over full: atoms, wall time.
+COST_GOALS = {"atoms": 0.2, "wall": 0.25}
 
 
 @dataclass(frozen=True)
@@ -81,7 +98,7 @@ class CoupledCrackParams:
     overlap: int = 2
     substeps: int = 10
     damping: float = 1.0
-    artificial_stress: float = 0.0
+    artificial_stress: float = 0.3
 
     def __post_init__(self):
         from coupling.solid_band import check_scales  # the band's own check, before the band is built
@@ -128,31 +145,61 @@ def full_heights(strip: Strip) -> tuple[float, float]:
     return float(y[free].max() - y[free].min() + dy), float(y[strip.top].mean() - y[strip.bottom].mean())
 
 
-def geometry(cp: CoupledCrackParams, solid, strip_full: Strip) -> Geometry:
-    """:class:`Geometry` of ``cp`` with the SPH solid ``solid`` (:class:`coupling.solid_band.SolidData`);
-    a one-line ValueError if the band does not fit."""
-    from coupling.solid_band import BandParams
-
+def rows(cp: CoupledCrackParams, strip_full: Strip, a: float) -> tuple[int, int]:
+    """Atom rows (in SPH spacings of ``spacing`` lattice constants ``a``) and SPH rows either side of the band;
+    a one-line ValueError if the band does not fit (checked first at the full strip's ``a``, before the SPH
+    solid is computed)."""
     p = cp.crack
-    s = cp.spacing * solid.a
+    s = cp.spacing * a
     w_min = cp.min_band(s)
     if cp.band < w_min:
         raise ValueError(f"band: must be >= {w_min:.4g} sigma (overlap {cp.overlap} + ghost rows {cp.ghost_rows} "
                          f"+ 2 SPH spacings of {s:.4g} either side of the crack), got {cp.band}")
     n_atom_rows = int(round(2 * cp.band / s))
-    md_rows = n_atom_rows - 2 * cp.overlap
-    h_free_full, gap0 = full_heights(strip_full)
+    h_free_full = full_heights(strip_full)[0]
     ns = int(round(0.5 * (h_free_full / s - n_atom_rows - 1)))
     if ns < 1:
         raise ValueError(f"band: must leave an SPH row above and below it, at most "
                          f"{0.5 * (h_free_full - 3 * s):.4g} sigma at height {p.height:g}, got {cp.band}")
+    return n_atom_rows, ns
+
+
+def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geometry:
+    """:class:`Geometry` of ``cp`` (:func:`rows`) with the SPH solid ``solid``
+    (:class:`coupling.solid_band.SolidData`, its lattice the band's) and its ``eos`` (None: linear, kT = 0)."""
+    from coupling.solid_band import BandParams
+
+    p = cp.crack
+    s = cp.spacing * solid.a
+    n_atom_rows, ns = rows(cp, strip_full, solid.a)
+    md_rows = n_atom_rows - 2 * cp.overlap
+    h_free_full, gap0 = full_heights(strip_full)
     h_free = (2 * ns + n_atom_rows + 1) * s
     columns = int(round(p.length / s))
-    bp = BandParams(p.make_potential(), solid, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
+    bp = BandParams(p.make_potential(), solid, eos=eos, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
+
+
+def sph_solid(p: CrackParams, solid=None, say=lambda msg: None) -> tuple:
+    """``(SolidData, eos, source)`` of the crystal at ``p.kT`` (:func:`hybrid.handshake.crystal`): at kT > 0
+    ``solid`` is a ``hybrid solid props`` file at that kT, its dict, or the :class:`hybrid.solid.SolidParams`
+    to compute it with (None: the defaults at the strip's height); at kT = 0 the lattice sums (a file or
+    dict given must then be at kT = 0 too)."""
+    from hybrid.handshake import crystal
+    from hybrid.solid import SolidParams, compute_props
+
+    if isinstance(solid, SolidParams) or solid is None:
+        if p.kT == 0:
+            return (*crystal(p.potential, 0.0), "lattice sums (kT = 0)")
+        sp = solid if solid is not None else SolidParams(potential=p.potential, kT=p.kT, height=p.height)
+        say(f"the crystal at kT = {p.kT:g} (hybrid solid props, N = {sp.n}, {sp.steps} steps)")
+        solid, source = compute_props(sp), {"computed": sp.todict()}
+    else:
+        source = "the props given" if isinstance(solid, dict) else str(solid)
+    return (*crystal(p.potential, p.kT, solid), source)
 
 
 def band_strip(band) -> Strip:
@@ -190,85 +237,189 @@ def _gap(band) -> float:
     return float(x[top, 1].mean() - x[bot, 1].mean())
 
 
-def run_seed(cp: CoupledCrackParams, geo: Geometry, seed: int, progress: bool = False) -> dict:
-    """One coupled loading run (module docstring): its time series, figures and last frame."""
-    from coupling.solid_band import SolidBand
-    from hybrid.core.progress import progress_bar
-    from hybrid.crack import coordination, crack_tip
+#: SPH steps of one thermalisation call (a boundary where the run offers its state).
+THERM_SEGMENT = 20
 
-    p = cp.crack
-    bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
-    speed = [0.0]
-    band = SolidBand(bp, drive=lambda t: (np.array([0.0, -speed[0]]), np.array([0.0, speed[0]])),
-                     crack_length=p.crack_length)
-    strip = band_strip(band)
-    coupled = band.bridge.ops[11]  # the band's own thermal start at kT (SolidBand._maxwell)
-    Dt = bp.dt * bp.substeps
-    n_therm = int(round(p.therm_time / Dt)) if p.kT > 0 else 0
-    band.run(n_therm)
-    coord0 = coordination(band.x, strip.side)
-    watch = coupled & (band.c > 0.5)
-    # loading: grips, homogeneous profile, the ledger from here
-    lx = band.lay.lx
-    rate_free = p.strain_rate * geo.ell / geo.h_free
-    yc = 0.5 * band.lay.ly
-    speed[0] = 0.5 * rate_free * geo.h_free
-    band.v[:, 1] += rate_free * (band.x[:, 1] - yc)
-    xs, vs = band._views(band.y)[:2]
-    vs[band.free, 1] += rate_free * (xs[band.free, 1] - yc)
-    band.restart()
-    band.t = 0.0
-    gap0 = _gap(band)
-    tip0 = crack_tip(band.x, strip, band=geo.track)[0]
-    chunk = max(1, int(round(p.sample_time / Dt)))
-    rows = {k: [] for k in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "sph_min_spacing")}
-    held, t_hold = False, None
-    total = int(np.ceil(p.max_strain / (p.strain_rate * chunk * Dt)))
-    with progress_bar(total, f"coupled crack seed {seed}", "sample", progress, leave=False) as bar:
-        while True:
-            band.run(chunk)
-            strain = (_gap(band) - gap0) / geo.ell
-            coord = coordination(band.x, strip.side)
-            tx, ty = crack_tip(band.x, strip, coord, band=geo.track)
-            led = band.ledger()
-            for k, val in (("t", band.t), ("strain", strain), ("stress", _grip_stress(band, lx)), ("tip_x", tx),
-                           ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"]),
-                           ("sph_min_spacing", sph_min_spacing(band))):
-                rows[k].append(val)
-            bar.update(1)
-            lost = np.flatnonzero(watch & (coord < coord0))
-            if lost.size:
-                x_lost = band.x[lost]
-                raise CrackLeftBand(
-                    _package(rows, tip0, band, strip),
-                    f"sample {len(rows['t'])} (t = {band.t:.4g}, strain {strain:.4g}): the crack left the band "
-                    f"(broken bonds in the handshake at x = {x_lost[0, 0] - strip.x_left:.1f}, "
-                    f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
-                    f"{ty - strip.y_mid:+.1f}); widen --band (now {cp.band:g}) "
-                    f"or lower --strain-rate")
-            if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or (held and band.t - t_hold >= p.hold_time):
-                break
-            if p.hold_at is not None and not held and strain >= p.hold_at:
-                held, t_hold = True, band.t
-                speed[0] = 0.0
-                band.v[:, 1] -= rate_free * (band.x[:, 1] - yc)
-                xs, vs = band._views(band.y)[:2]
-                vs[band.free, 1] -= rate_free * (xs[band.free, 1] - yc)
-    return _package(rows, tip0, band, strip)
+ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "sph_min_spacing")
+#: Samples between two frames of seed 0's animation (the first sample, then every FRAME_EVERY-th).
+FRAME_EVERY = 10
+FRAME_KEYS = ("t", "tip_x", "tip_y", "atoms_x", "coordination", "sph_x", "sph_syy")
 
 
-def _package(rows: dict, tip0: float, band, strip: Strip) -> dict:
-    """A seed's rows, figures (:func:`hybrid.crack.analyse`) and last frame."""
+def snapshot(band, coord: np.ndarray) -> dict:
+    """One frame: atom positions and bond counts ``coord``, SPH positions and sigma_yy as passed across a plane
+    (kappa times the law's; NaN where the SPH left its equation of state)."""
+    xs = band._views(band.y)[0]
+    try:
+        syy = band.kappa * band.sph.fields(band.y).stress[:, 1, 1]
+    except UnphysicalState:  # a seed stopped by the SPH's breakdown: no stress at its last state
+        syy = np.full(band.sph.n, np.nan)
+    return {"atoms_x": band.x.copy(), "coordination": np.asarray(coord), "sph_x": xs.copy(), "sph_syy": syy}
+
+
+class CoupledSeedRun:
+    """One coupled loading run (module docstring), one sample at a time, with its complete state.
+
+    Phases as :class:`hybrid.crack.SeedRun`'s: ``therm`` (the band at rest in its bath, in calls of
+    :data:`THERM_SEGMENT` SPH steps), ``load`` (one sample per call), ``done``.  :meth:`get_state` holds
+    the band's state (:meth:`coupling.solid_band.SolidBand.get_state`), the grips' speed, the loading
+    protocol's numbers (bond counts after the thermalisation, initial gap, seed tip, hold) and the rows
+    so far; :meth:`set_state` into a fresh run of the same settings continues bit for bit.
+    """
+
+    def __init__(self, cp: CoupledCrackParams, geo: Geometry, seed: int):
+        from coupling.solid_band import SolidBand
+
+        p = cp.crack
+        self.cp, self.geo, self.seed = cp, geo, seed
+        bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
+        self.speed = 0.0
+        self.band = band = SolidBand(bp, drive=lambda t: (np.array([0.0, -self.speed]), np.array([0.0, self.speed])),
+                                     crack_length=p.crack_length)
+        self.strip = band_strip(band)
+        self.coupled = band.bridge.ops[11]  # the band's own thermal start at kT (SolidBand._maxwell)
+        self.Dt = bp.dt * bp.substeps
+        self.n_therm = int(round(p.therm_time / self.Dt)) if p.kT > 0 else 0
+        self.chunk = max(1, int(round(p.sample_time / self.Dt)))
+        self.lx = band.lay.lx
+        self.rate_free = p.strain_rate * geo.ell / geo.h_free
+        self.yc = 0.5 * band.lay.ly
+        self.rows = {k: [] for k in ROWS}
+        self.frames = [] if seed == 0 else None
+        self.held, self.t_hold = False, None
+        self.phase = "therm"
+        if self.n_therm == 0:
+            self._start_loading()
+
+    @property
+    def samples(self) -> int:
+        return len(self.rows["t"])
+
+    def _profile(self, sign: float) -> None:
+        """Add (``sign`` +1) or take away (-1) the homogeneous velocity profile of the loading."""
+        band, r = self.band, sign * self.rate_free
+        band.v[:, 1] += r * (band.x[:, 1] - self.yc)
+        xs, vs = band._views(band.y)[:2]
+        vs[band.free, 1] += r * (xs[band.free, 1] - self.yc)
+
+    def _start_loading(self) -> None:
+        """Bond counts for the band's watch, the grips and the velocity profile, the ledger and the clock from here."""
+        from hybrid.crack import coordination, crack_tip
+
+        band = self.band
+        self.coord0 = coordination(band.x, self.strip.side)
+        self.speed = 0.5 * self.rate_free * self.geo.h_free
+        self._profile(1.0)
+        band.restart()
+        band.t = 0.0
+        self.gap0 = _gap(band)
+        self.tip0 = crack_tip(band.x, self.strip, band=self.geo.track)[0]
+        self.phase = "load"
+
+    def advance(self) -> None:
+        """One thermalisation call or one sample of the loading; :class:`SeedStopped` when the crack
+        reaches a coupling zone or the SPH solid leaves its equation of state."""
+        from hybrid.crack import coordination, crack_tip
+
+        band, strip, geo, p = self.band, self.strip, self.geo, self.cp.crack
+        if self.phase == "therm":
+            band.run(min(THERM_SEGMENT, self.n_therm - band.steps))
+            if band.steps >= self.n_therm:
+                self._start_loading()
+            return
+        try:
+            band.run(self.chunk)
+        except UnphysicalState as exc:
+            raise SeedStopped(
+                self.result(),
+                f"sample {self.samples + 1} (t = {band.t:.4g}): the SPH solid left its equation of state ({exc}); "
+                f"it breaks up under tension (the tensile instability): raise --artificial-stress (now "
+                f"{self.cp.artificial_stress:g}) or lower --strain-rate") from None
+        strain = (_gap(band) - self.gap0) / geo.ell
+        coord = coordination(band.x, strip.side)
+        tx, ty = crack_tip(band.x, strip, coord, band=geo.track)
+        led = band.ledger()
+        for k, val in (("t", band.t), ("strain", strain), ("stress", _grip_stress(band, self.lx)), ("tip_x", tx),
+                       ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"]),
+                       ("sph_min_spacing", sph_min_spacing(band))):
+            self.rows[k].append(val)
+        if self.frames is not None and (self.samples - 1) % FRAME_EVERY == 0:
+            self.frames.append({"t": band.t, "tip_x": tx, "tip_y": ty, **snapshot(band, coord)})
+        lost = np.flatnonzero(self.coupled & (band.c > 0.5) & (coord < self.coord0))
+        if lost.size:
+            x_lost = band.x[lost]
+            raise SeedStopped(
+                self.result(),
+                f"sample {self.samples} (t = {band.t:.4g}, strain {strain:.4g}): the crack left the band "
+                f"(broken bonds in the handshake at x = {x_lost[0, 0] - strip.x_left:.1f}, "
+                f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
+                f"{ty - strip.y_mid:+.1f}); widen --band (now {self.cp.band:g}) "
+                f"or lower --strain-rate")
+        if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or \
+                (self.held and band.t - self.t_hold >= p.hold_time):
+            self.phase = "done"
+        elif p.hold_at is not None and not self.held and strain >= p.hold_at:
+            self.held, self.t_hold = True, band.t
+            self.speed = 0.0
+            self._profile(-1.0)
+
+    def get_state(self) -> dict:
+        out = {"phase": self.phase, "band": self.band.get_state(), "speed": self.speed}
+        if self.phase != "therm":
+            out.update({"coord0": self.coord0, "gap0": self.gap0, "tip0": self.tip0, "held": self.held,
+                        "rows": {k: np.asarray(v, dtype=float) for k, v in self.rows.items()},
+                        "frames": [] if self.frames is None else [dict(f) for f in self.frames]})
+            if self.held:
+                out["t_hold"] = self.t_hold
+        return out
+
+    def set_state(self, state: dict) -> None:
+        self.phase = str(state["phase"])
+        self.speed = float(state["speed"])
+        if self.phase != "therm":
+            self.coord0 = np.asarray(state["coord0"])
+            self.gap0, self.tip0 = float(state["gap0"]), float(state["tip0"])
+            self.held = bool(state["held"])
+            self.t_hold = float(state["t_hold"]) if self.held else None
+            self.rows = {k: [float(v) for v in state["rows"][k]] for k in ROWS}
+            if self.frames is not None:
+                self.frames = [{k: (float(f[k]) if k in ("t", "tip_x", "tip_y") else np.asarray(f[k]))
+                                for k in FRAME_KEYS} for f in state["frames"]]
+        self.band.set_state(state["band"])
+
+    def run(self, progress: bool = False, at_boundary=None) -> dict:
+        """Advance to the end, offering the state after every call (:data:`hybrid.core.resumable.Boundary`,
+        the step its SPH steps); return the time series, figures and last frame (:func:`_package`)."""
+        from hybrid.core.progress import progress_bar
+
+        p = self.cp.crack
+        total = int(np.ceil(p.max_strain / (p.strain_rate * self.chunk * self.Dt)))
+        with progress_bar(total, f"coupled crack seed {self.seed}", "sample", progress, leave=False,
+                          initial=self.samples) as bar:
+            while self.phase != "done":
+                before = self.samples
+                self.advance()
+                bar.update(self.samples - before)
+                if at_boundary is not None:
+                    at_boundary(self.get_state, self.band.steps)
+        return self.result()
+
+    def result(self) -> dict:
+        return _package(self.rows, self.tip0, self.band, self.strip, self.frames)
+
+
+def _package(rows: dict, tip0: float, band, strip: Strip, frames: list | None = None) -> dict:
+    """A seed's rows, figures (:func:`hybrid.crack.analyse`), last frame and its ``frames`` stacked (if any)."""
     from hybrid.crack import analyse, coordination
 
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
     out["delta_int"] = out["work"] - out["dE"] - out["absorbed"]
     out["tip0"] = tip0
-    out["final_x"] = band.x.copy()
-    out["final_coord"] = coordination(band.x, strip.side)
-    xs = band._views(band.y)[0]
-    out["sph_x"] = xs.copy()
-    out["sph_syy"] = band.kappa * band.sph.fields(band.y).stress[:, 1, 1]
+    last = snapshot(band, coordination(band.x, strip.side))
+    out["final_x"], out["final_coord"], out["sph_x"], out["sph_syy"] = (last[k] for k in ("atoms_x", "coordination",
+                                                                                          "sph_x", "sph_syy"))
+    if frames:
+        out["frames"] = {k: np.array([f[k] for f in frames]) for k in FRAME_KEYS}
     out.update(analyse(out, tip0, strip))
     out["strip"] = strip
     out["lay"] = band.lay
@@ -279,9 +430,10 @@ def _package(rows: dict, tip0: float, band, strip: Strip) -> dict:
     return out
 
 
-class CrackLeftBand(SimulationUnstable):
-    """The crack reached a coupling zone (exit 3); ``partial`` holds the seed's rows and last frame so far,
-    ``runs`` (set by :func:`run_coupled_crack`) the seeds finished before it and that one."""
+class SeedStopped(SimulationUnstable):
+    """A seed stopped (exit 3): the crack reached a coupling zone, or the SPH solid left its equation of
+    state; ``partial`` holds the seed's rows and last frame so far, ``runs`` (set by
+    :func:`run_coupled_crack`) the seeds finished before it and that one."""
 
     def __init__(self, partial: dict, message: str):
         super().__init__(message)
@@ -351,7 +503,7 @@ def load_full(path: str, p: CrackParams) -> dict:
             raise ValueError(f"full-md-file: {path} was run with {k.replace('_', '-')} = {stored.get(k)!r}, "
                              f"this run has {ours[k]!r}; give the same options or drop --full-md-file")
         summary = json.loads(f.attrs["summary"])
-        wall_s = float(f.attrs.get("wall_s", float("nan")))
+        wall_s = float(f.attrs.get("wall_s", summary.get("wall_s", float("nan"))))
         runs = []
         if stored["seeds"] < p.seeds:
             raise ValueError(f"full-md-file: {path} holds {stored['seeds']} seeds, this run asks for {p.seeds}")
@@ -365,12 +517,15 @@ def load_full(path: str, p: CrackParams) -> dict:
     return {"runs": runs, "summary": summary, "wall_s": wall_s * p.seeds / stored["seeds"]}
 
 
-def run_full(p: CrackParams, progress: bool, say) -> dict:
+def run_full(p: CrackParams, progress: bool, say, resume: dict | None = None, at_boundary=None,
+             wall0: float = 0.0) -> dict:
+    """The full strip (:func:`hybrid.crack.run_crack`, resumable the same way); ``wall_s`` its wall time,
+    ``wall0`` that of the invocations before a resume included."""
     from hybrid.crack import run_crack
 
     t0 = time.time()
-    res = run_crack(p, progress=progress, say=say)
-    res["wall_s"] = time.time() - t0
+    res = run_crack(p, progress=progress, say=say, resume=resume, at_boundary=at_boundary)
+    res["wall_s"] = wall0 + time.time() - t0
     res["summary"]["wall_s"] = res["wall_s"]
     return res
 
@@ -421,37 +576,75 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
     return out, tip
 
 
-def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, progress: bool = False,
-                      say=lambda msg: None) -> dict:
-    """Every coupled seed, then the full strip (run or read), and the comparison."""
-    from coupling.solid_band import cold_solid
+def prepare(cp: CoupledCrackParams, solid=None, say=lambda msg: None) -> tuple:
+    """``(material, full strip, Geometry, source of the SPH solid)`` of ``cp`` (:func:`sph_solid`'s ``solid``)."""
     from hybrid.crack import build_strip, material
 
     mat = material(cp.crack)
     strip_full = build_strip(cp.crack, mat["a"])
-    geo = geometry(cp, cold_solid(cp.crack.make_potential()), strip_full)
+    rows(cp, strip_full, strip_full.a)
+    data, eos, source = sph_solid(cp.crack, solid, say)
+    return mat, strip_full, geometry(cp, data, strip_full, eos), source
+
+
+def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, progress: bool = False,
+                      say=lambda msg: None, solid=None, resume: dict | None = None, at_boundary=None,
+                      prepared: tuple | None = None) -> dict:
+    """Every coupled seed, then the full strip (run or read), and the comparison; ``solid`` as
+    :func:`sph_solid`'s (or ``prepared``, :func:`prepare`'s result).
+
+    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the demo's state after every
+    sample: ``coupled`` (the final state of every finished coupled seed and the state of the one running,
+    :meth:`CoupledSeedRun.get_state`), then ``full`` (:func:`hybrid.crack.run_crack`'s), and the wall
+    times so far; ``resume`` continues from it, bit for bit (wall times aside).
+    """
+    mat, strip_full, geo, source = prepared if prepared is not None else prepare(cp, solid, say)
     full = load_full(full_md_file, cp.crack) if full_md_file else None
-    t0 = time.time()
+    resume = resume or {}
+    begun = dict(resume.get("coupled", {}))
+    finals: dict = {}
+    t0, wall0 = time.time(), float(resume.get("wall_s", 0.0))
+    clock = lambda: wall0 + time.time() - t0
     runs = []
     for k in range(cp.crack.seeds):
+        run = CoupledSeedRun(cp, geo, k)
+        if str(k) in begun:
+            run.set_state(begun[str(k)])
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step, k=k):
+                at_boundary(lambda: {"coupled": {**finals, str(k): capture()}, "wall_s": clock()}, step)
         try:
-            runs.append(run_seed(cp, geo, k, progress))
-        except CrackLeftBand as exc:
+            runs.append(run.run(progress, hook))
+        except SeedStopped as exc:
             exc.runs = runs + [exc.partial]
             raise
+        finals[str(k)] = run.get_state()
         r = runs[-1]
         say(f"coupled seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
             f"{r['atoms']} atoms + {r['sph']} SPH particles, ledger {r['ledger_rel']:.2g}")
-    wall = time.time() - t0
+    wall = clock()
     if full is None:
         say(f"full-MD strip ({len(strip_full.x)} atoms), {cp.crack.seeds} seeds")
-        full = run_full(cp.crack, progress, say)
+        t1, wall0_full = time.time(), float(resume.get("wall_s_full", 0.0))
+        hook = None
+        if at_boundary is not None:
+            def hook(capture, step):
+                at_boundary(lambda: {"coupled": dict(finals), "wall_s": wall, "full": capture(),
+                                     "wall_s_full": wall0_full + time.time() - t1}, step)
+        full = run_full(cp.crack, progress, say, resume.get("full"), hook, wall0_full)
     summary, tip = compare(cp, runs, full, mat, strip_full, wall)
     summary["geometry"] = {"spacing_sigma": geo.band.s, "columns": geo.band.columns, "md_rows": geo.md_rows,
                            "sph_rows": geo.sph_rows, "h_free": geo.h_free, "h_free_full": geo.h_free_full,
                            "strain_scale": geo.ell, "track": geo.track}
     return {"runs": runs, "full": full, "summary": summary, "tip": tip, "geometry": geo, "material": mat,
-            "strip_full": strip_full}
+            "strip_full": strip_full, "solid": solid_record(geo, source)}
+
+
+def solid_record(geo: Geometry, source) -> dict:
+    """The SPH solid of the run as recorded in the HDF5 (``solid`` attribute): data, EOS, source."""
+    bp = geo.band
+    return {"source": source, "data": vars(bp.solid), "eos": bp.eos.todict() if bp.eos is not None else "linear"}
 
 
 def json_summary(res: dict) -> dict:
@@ -460,7 +653,11 @@ def json_summary(res: dict) -> dict:
     return {k: num(res["summary"][k]) for k in JSON_KEYS}
 
 
-def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
+#: Summary keys written as attributes of their own: clock readings, which differ between a run and its resume.
+CLOCK_KEYS = ("wall_s", "wall_s_full")
+
+
+def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict, resumed_from_step: int = 0) -> None:
     import h5py
 
     with h5py.File(path, "w") as f:
@@ -468,7 +665,14 @@ def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
         for k, v in prov.items():
             f.attrs[k] = v
         f.attrs["params"] = json.dumps(cp.todict())
-        f.attrs["summary"] = json.dumps(res["summary"], default=float)
+        f.attrs["summary"] = json.dumps({k: v for k, v in res["summary"].items() if k not in CLOCK_KEYS},
+                                        default=float)
+        for k in CLOCK_KEYS:
+            if k in res["summary"]:
+                f.attrs[k] = float(res["summary"][k])
+        f.attrs["resumed_from_step"] = int(resumed_from_step)
+        if res.get("solid") is not None:
+            f.attrs["solid"] = json.dumps(res["solid"], default=float)
         for k, r in enumerate(res["runs"]):
             g = f.create_group(f"seed_{k}")
             for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "delta_int",
@@ -481,6 +685,8 @@ def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict) -> None:
             g.create_dataset("coordination", data=r["final_coord"])
             g.create_dataset("sph_x", data=r["sph_x"])
             g.create_dataset("sph_syy", data=r["sph_syy"])
+            for name, data in r.get("frames", {}).items():
+                f.create_dataset(f"frames_{k}/{name}", data=data)
         for k, r in enumerate(res["full"]["runs"] if res.get("full") else []):
             g = f.create_group(f"full/seed_{k}")
             for name in ("t", "strain", "stress", "tip_x"):
@@ -529,6 +735,61 @@ def plot(res: dict, png: str) -> None:
     fig.tight_layout()
     fig.savefig(png, dpi=110)
     plt.close(fig)
+
+
+def animate(res: dict, path: str) -> str | None:
+    """Seed 0's frames and its last one as an animated GIF (matplotlib's FuncAnimation, PillowWriter): atoms by
+    bond count, SPH by sigma_yy, the band shaded, the tip marked.  Returns None, or the note why nothing
+    was written (no frames, or no Pillow writer)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    r = res["runs"][0]
+    if "frames" not in r:
+        return "no animation: seed 0 kept no frames"
+    if not animation.writers.is_available("pillow"):
+        return "no animation: matplotlib's Pillow writer is not available (pip install pillow)"
+    fr = r["frames"]
+    last = {"t": r["t"][-1], "tip_x": r["tip_x"][-1], "tip_y": r["tip_y"][-1], "atoms_x": r["final_x"],
+            "coordination": r["final_coord"], "sph_x": r["sph_x"], "sph_syy": r["sph_syy"]}
+    frames = [{k: fr[k][i] for k in FRAME_KEYS} for i in range(len(fr["t"]))] + [last]
+    lay = r["lay"]
+    syy = np.concatenate([f["sph_syy"] for f in frames])
+    lim = float(np.nanmax(np.abs(syy))) if np.isfinite(syy).any() else 1.0
+    fig, ax = plt.subplots(figsize=(9, 6))
+    ax.axhspan(lay.y_bottom, lay.y_top, color="0.92", zorder=0)
+    f0 = frames[0]
+    sph = ax.scatter(f0["sph_x"][:, 0], f0["sph_x"][:, 1], c=f0["sph_syy"], s=12, cmap="coolwarm", marker="s",
+                     vmin=-lim, vmax=lim, zorder=1)
+    atoms = ax.scatter(f0["atoms_x"][:, 0], f0["atoms_x"][:, 1], c=np.minimum(f0["coordination"], 6), s=1.0,
+                       cmap="viridis", vmin=2, vmax=6, zorder=2)
+    tip, = ax.plot([f0["tip_x"]], [f0["tip_y"]], "r+", ms=12, mew=2, zorder=3)
+    ax.set_aspect("equal")
+    fig.colorbar(atoms, ax=ax, label="bonds")
+    fig.colorbar(sph, ax=ax, label="SPH sigma_yy")
+    title = ax.set_title("")
+
+    def show(i):
+        f = frames[i]
+        sph.set_offsets(f["sph_x"])
+        sph.set_array(f["sph_syy"])
+        atoms.set_offsets(f["atoms_x"])
+        atoms.set_array(np.minimum(f["coordination"], 6))
+        tip.set_data([f["tip_x"]], [f["tip_y"]])
+        title.set_text(f"coupled crack, seed 0, t = {f['t']:.0f}")
+        return sph, atoms, tip, title
+
+    anim = animation.FuncAnimation(fig, show, frames=len(frames), blit=False)
+    try:
+        anim.save(path, writer=animation.PillowWriter(fps=4), dpi=80)
+    except (OSError, ValueError, RuntimeError) as exc:  # the animation is an extra: never the run's failure
+        return f"no animation: {exc}"
+    finally:
+        plt.close(fig)
+    return None
 
 
 def write_xyz(path: str, res: dict) -> None:

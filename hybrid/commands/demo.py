@@ -137,6 +137,8 @@ def _crack_parser(dsub) -> None:
 #: ``coupled-crack --quick``: a strip just tall enough for the least band, loaded fast, one seed each.
 QUICK_COUPLED_CRACK = {"height": 90.0, "length": 60.0, "crack_length": 20.0, "strain_rate": 1e-3, "seeds": 1,
                        "therm_time": 5.0, "band": 32.0}
+#: ``coupled-crack --quick`` without ``--solid``: the crystal at kT from a small ``hybrid solid props`` run.
+QUICK_SOLID = {"n": 64, "steps": 1600, "equil": 400}
 
 
 def _coupled_crack_parser(dsub) -> None:
@@ -154,6 +156,10 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--artificial-stress", type=float, default=d.artificial_stress,
                    help=f"Monaghan's artificial stress of the SPH solid against its tensile instability "
                         f"(default {d.artificial_stress:g}; typically 0.3)")
+    c.add_argument("--solid", default=None, metavar="FILE.h5",
+                   help="the crystal at --kT for the SPH solid: a file of 'hybrid solid props --kT ... --out FILE.h5' "
+                        "(default: computed at the start, about a minute; --quick: a small run, "
+                        + ", ".join(f"{k} {v}" for k, v in QUICK_SOLID.items()) + ")")
     c.add_argument("--full-md-file", default=None,
                    help="HDF5 of a hybrid demo crack run of the same options, reused instead of running the full strip")
     c.add_argument("--quick", action="store_true",
@@ -163,13 +169,20 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--out", default="coupled-crack.h5", help="HDF5 output (default coupled-crack.h5)")
     c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
     c.add_argument("--xyz", default=None, help="extxyz of the MD zone's last frames (default: --out with .xyz)")
+    c.add_argument("--gif", default=None, help="animation of seed 0 (default: --out with .gif; needs Pillow)")
+    add_checkpoint_options(c)
     c.set_defaults(handler=coupled_crack_command)
 
 
 def coupled_crack_command(args: argparse.Namespace) -> int:
+    import numba
+
+    from hybrid import __version__
     from hybrid.commands import check_output
-    from hybrid.coupled_crack import (CoupledCrackParams, CrackLeftBand, TOLERANCES, json_summary, plot,
-                                      run_coupled_crack, write, write_xyz)
+    from hybrid.core.resumable import saver
+    from hybrid.coupled_crack import (COST_GOALS, CoupledCrackParams, SeedStopped, TOLERANCES, animate, json_summary,
+                                      load_full, plot, prepare, run_coupled_crack, solid_record, write,
+                                      write_xyz)
     from hybrid.crack import CrackParams
     from hybrid.provenance import provenance
 
@@ -184,21 +197,40 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
                     seeds=opts["seeds"], seed=opts["seed"], dt=opts["dt"], therm_time=opts["therm_time"])
     cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
                             substeps=args.substeps, artificial_stress=args.artificial_stress)
-    for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz")):
+    for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz"), (args.gif, "--gif")):
         check_output(path, name)
     if args.full_md_file is not None and not Path(args.full_md_file).is_file():
         raise ValueError(f"full-md-file: no such file {args.full_md_file}")
+    if args.solid is not None and not Path(args.solid).is_file():
+        raise ValueError(f"solid: no such file {args.solid}")
+    solid = args.solid
+    if solid is None and args.quick and p.kT > 0:
+        from hybrid.solid import SolidParams
+
+        solid = SolidParams(potential=p.potential, kT=p.kT, height=p.height, **QUICK_SOLID)
+    if args.full_md_file is not None:
+        load_full(args.full_md_file, p)  # a stored strip of other options is refused before the run
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
+    prepared = prepare(cp, solid, say)
+    ckpt, state = open_checkpoint(args, args.out, "coupled-crack", {
+        "coupled_crack": cp.todict(), "solid": solid_record(prepared[2], None)["data"],
+        "full_md_file": None if args.full_md_file is None else str(Path(args.full_md_file).resolve()),
+        "threads": numba.get_num_threads(), "version": __version__})
     try:
-        res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say)
-    except CrackLeftBand as exc:  # what ran is kept: the seeds so far, the last up to the stop
+        with ckpt.guard():
+            res = run_coupled_crack(cp, args.full_md_file, progress=not args.json, say=say, resume=state,
+                                    at_boundary=saver(ckpt), prepared=prepared)
+    except SeedStopped as exc:  # what ran is kept: the seeds so far, the last up to the stop (and the checkpoint)
         write(args.out, {"runs": exc.runs, "full": None, "summary": {"stopped": str(exc)}}, cp, provenance())
         raise
     png = args.png or str(Path(args.out).with_suffix(".png"))
     xyz = args.xyz or str(Path(args.out).with_suffix(".xyz"))
-    write(args.out, res, cp, provenance())
+    gif = args.gif or str(Path(args.out).with_suffix(".gif"))
+    write(args.out, res, cp, provenance(), 0 if state is None else ckpt.step)
     plot(res, png)
     write_xyz(xyz, res)
+    note = animate(res, gif)
+    ckpt.discard()
     if args.json:
         print(json.dumps(json_summary(res)))
         return 0
@@ -213,10 +245,13 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         verdict = "n/a" if not np.isfinite(c["relative_difference"]) else \
             f"{100 * c['relative_difference']:+.2f}% ({'within' if c['within'] else 'NOT within'} {100 * tol:g}%)"
         print(f"{label:22s} {pm(key):>22s} {pm(key + '_full'):>22s}  {verdict}")
-    print(f"{'atoms':22s} {s['atoms']:>22d} {s['atoms_full']:>22d}  ratio {s['atoms'] / s['atoms_full']:.3f} "
-          f"(+ {s['sph_particles']} SPH particles)")
-    print(f"{'wall [s]':22s} {s['wall_s']:>22.0f} {s['wall_s_full']:>22.0f}  ratio "
-          f"{s['wall_s'] / s['wall_s_full']:.3f}" if np.isfinite(s["wall_s_full"]) else "wall: the full run's not stored")
+    goal = lambda r, g: f"(goal at the validation size <= {g:g}: {'met' if r <= g else 'NOT met'})"
+    ra = s['atoms'] / s['atoms_full']
+    print(f"{'atoms':22s} {s['atoms']:>22d} {s['atoms_full']:>22d}  ratio {ra:.3f} {goal(ra, COST_GOALS['atoms'])}, "
+          f"+ {s['sph_particles']} SPH particles")
+    rw = s['wall_s'] / s['wall_s_full']
+    print(f"{'wall [s]':22s} {s['wall_s']:>22.0f} {s['wall_s_full']:>22.0f}  ratio {rw:.3f} "
+          f"{goal(rw, COST_GOALS['wall'])}" if np.isfinite(s["wall_s_full"]) else "wall: the full run's not stored")
     print(f"tip advance against time: largest difference of the means {s['tip_max_deviation']:.3g} sigma, "
           f"{'within' if s['checks']['tip']['within'] else 'NOT within'} max(3 a, 5% of the run) + the seeds' spread")
     print(f"seeds: {s['seeds']} coupled, {s['seeds_full']} full; coupled crack left the mid-plane: "
@@ -224,7 +259,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
     dis = ", ".join("never" if not np.isfinite(v) else f"t = {v:.0f}" for v in s["sph_disorder_t"])
     end = ", ".join(f"{v:.0f}" for v in s["tip_end_t"])
     print(f"SPH lattice disordered (two particles closer than s/2): {dis}; the crack's run ended at t = {end}")
-    print(f"wrote {args.out}, {png}, {xyz}")
+    print(f"wrote {args.out}, {png}, {xyz}" + (f"; {note}" if note else f", {gif}"))
     return 0
 
 
