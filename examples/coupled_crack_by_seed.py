@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import json
 import pickle
-import time
 
 
 def params(args):
@@ -33,22 +32,17 @@ def params(args):
 
 
 def run(args) -> None:
-    from hybrid.coupled_crack import CoupledSeedRun, SeedStopped, prepare
+    from hybrid.coupled_crack import prepare, run_seeds_kept
 
     cp = params(args)
     geo = prepare(cp, args.solid, print)[2]
-    out = {}
-    for k in (int(s) for s in args.seeds.split(",")):
-        t0, stop = time.time(), None
-        try:
-            r = CoupledSeedRun(cp, geo, k).run(progress=True)
-        except SeedStopped as exc:  # its figures up to the stop
-            r, stop = exc.partial, str(exc)
-        out[k] = {"run": {key: v for key, v in r.items() if key not in ("strip", "lay")}, "stopped": stop,
-                  "wall_s": time.time() - t0}
-        print(f"seed {k}: eps_init {r['eps_init']:.5g}, v_tip {r['v_tip']:.4g}, {stop or 'ran through'}", flush=True)
+    kept = {}
+    for k in (int(s) for s in args.seeds.split(",")):  # stored after every seed
+        kept.update(run_seeds_kept(cp, geo, [k], progress=True, say=lambda msg: print(msg, flush=True)))
+        # the strip and layout are rebuilt by compare
+        kept[k]["run"] = {key: v for key, v in kept[k]["run"].items() if key not in ("strip", "lay")}
         with open(args.out, "wb") as f:
-            pickle.dump(out, f)
+            pickle.dump(kept, f)
 
 
 def compare(args) -> None:
@@ -56,19 +50,11 @@ def compare(args) -> None:
 
     cp = params(args)
     mat, strip_full, geo, _ = cc.prepare(cp, args.solid)
-    seeds = {}
+    kept = {}
     for path in args.parts:
         with open(path, "rb") as f:
-            seeds.update(pickle.load(f))
-    ks = sorted(seeds)
-    runs = [{**seeds[k]["run"], "strip": cc.band_strip(cc.CoupledSeedRun(cp, geo, k).band)} for k in ks[:1]] + \
-        [seeds[k]["run"] for k in ks[1:]]
-    cp_n = cc.CoupledCrackParams(cc.CrackParams(height=args.height, seeds=len(ks)), band=args.band,
-                                 artificial_stress=args.artificial_stress)
-    s, _ = cc.compare(cp_n, runs, cc.load_full(args.full_md_file, cp.crack), mat, strip_full,
-                      sum(seeds[k]["wall_s"] for k in ks))
-    s["stopped"] = {k: seeds[k]["stopped"] for k in ks}
-    s["wall_s_seeds"] = [seeds[k]["wall_s"] for k in ks]
+            kept.update(pickle.load(f))
+    s = cc.compare_kept(cp, geo, kept, cc.load_full(args.full_md_file, cp.crack), mat, strip_full)
     print(json.dumps(s, default=float, indent=1))
 
 

@@ -73,7 +73,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from hybrid.core.checks import in_range, integer_in, positive
-from hybrid.crack import ADVANCE, CrackParams, Strip
+from hybrid.crack import ADVANCE, CrackParams, Strip, advance_to_end
 from md.simulation import SimulationUnstable
 from sph.eos import UnphysicalState
 
@@ -390,18 +390,9 @@ class CoupledSeedRun:
     def run(self, progress: bool = False, at_boundary=None) -> dict:
         """Advance to the end, offering the state after every call (:data:`hybrid.core.resumable.Boundary`,
         the step its SPH steps); return the time series, figures and last frame (:func:`_package`)."""
-        from hybrid.core.progress import progress_bar
-
         p = self.cp.crack
         total = int(np.ceil(p.max_strain / (p.strain_rate * self.chunk * self.Dt)))
-        with progress_bar(total, f"coupled crack seed {self.seed}", "sample", progress, leave=False,
-                          initial=self.samples) as bar:
-            while self.phase != "done":
-                before = self.samples
-                self.advance()
-                bar.update(self.samples - before)
-                if at_boundary is not None:
-                    at_boundary(self.get_state, self.band.steps)
+        advance_to_end(self, total, f"coupled crack seed {self.seed}", progress, at_boundary, lambda: self.band.steps)
         return self.result()
 
     def result(self) -> dict:
@@ -574,6 +565,42 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
     checks["tip"] = {"max_deviation": tip["max_deviation"], "within": tip["within"]}
     out["checks"] = checks
     return out, tip
+
+
+def run_seeds_kept(cp: CoupledCrackParams, geo: Geometry, seeds, progress: bool = False,
+                   say=lambda msg: None) -> dict:
+    """The coupled seeds ``seeds`` (indices; the command's seeds and streams), each run to its end, a seed
+    that stops (:class:`SeedStopped`) kept with its figures up to the stop.
+
+    ``hybrid demo coupled-crack`` stops at the first seed that ends with exit 3; for a comparison where
+    the cracks of some seeds leave the band near the far end this keeps them all.  Returns
+    ``{k: {"run", "stopped" (the message or None), "wall_s"}}``.
+    """
+    out = {}
+    for k in seeds:
+        t0, stop = time.time(), None
+        try:
+            r = CoupledSeedRun(cp, geo, k).run(progress=progress)
+        except SeedStopped as exc:
+            r, stop = exc.partial, str(exc)
+        out[k] = {"run": r, "stopped": stop, "wall_s": time.time() - t0}
+        say(f"seed {k}: eps_init {r['eps_init']:.5g}, v_tip {r['v_tip']:.4g}, {stop or 'ran through'}")
+    return out
+
+
+def compare_kept(cp: CoupledCrackParams, geo: Geometry, kept: dict, full: dict, mat: dict,
+                 strip_full: Strip) -> dict:
+    """:func:`compare` of the seeds of :func:`run_seeds_kept` (merged from several processes or not:
+    a run whose ``strip`` was dropped for storage gets it back), with their stops and wall times."""
+    ks = sorted(kept)
+    runs = [kept[k]["run"] for k in ks]
+    if "strip" not in runs[0]:
+        runs[0] = {**runs[0], "strip": band_strip(CoupledSeedRun(cp, geo, ks[0]).band)}
+    cp_n = replace(cp, crack=replace(cp.crack, seeds=len(ks)))
+    out = compare(cp_n, runs, full, mat, strip_full, sum(kept[k]["wall_s"] for k in ks))[0]
+    out["stopped"] = {k: kept[k]["stopped"] for k in ks}
+    out["wall_s_seeds"] = [kept[k]["wall_s"] for k in ks]
+    return out
 
 
 def prepare(cp: CoupledCrackParams, solid=None, say=lambda msg: None) -> tuple:

@@ -310,6 +310,22 @@ THERM_SEGMENT = 1000
 ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "U", "K", "work", "heat", "delta_int")
 
 
+def advance_to_end(run, total: int, label: str, progress: bool, at_boundary, step) -> None:
+    """Call ``run.advance()`` (one sample or one segment of a seed's run) until ``run.phase`` is
+    ``"done"``, with a progress bar over ``total`` samples (``run.samples`` so far), offering
+    ``run.get_state`` after every call at step ``step()`` (:data:`hybrid.core.resumable.Boundary`).
+    Shared by the full strip's :class:`SeedRun` and the coupled crack's seed runs."""
+    from hybrid.core.progress import progress_bar
+
+    with progress_bar(total, label, "sample", progress, leave=False, initial=run.samples) as bar:
+        while run.phase != "done":
+            before = run.samples
+            run.advance()
+            bar.update(run.samples - before)
+            if at_boundary is not None:
+                at_boundary(run.get_state, step())
+
+
 class SeedRun:
     """One native loading run (module docstring), one sample at a time, with its complete state.
 
@@ -435,18 +451,9 @@ class SeedRun:
     def run(self, progress: bool = False, at_boundary=None) -> dict:
         """Advance to the end, offering the state after every call (:data:`hybrid.core.resumable.Boundary`);
         return the time series and figures."""
-        from hybrid.core.progress import progress_bar
-
         p = self.p
         total = int(np.ceil(p.max_strain / (p.strain_rate * p.sample_time)))
-        with progress_bar(total, f"crack seed {self.seed}", "sample", progress, leave=False,
-                          initial=self.samples) as bar:
-            while self.phase != "done":
-                before = self.samples
-                self.advance()
-                bar.update(self.samples - before)
-                if at_boundary is not None:
-                    at_boundary(self.get_state, self.st.step)
+        advance_to_end(self, total, f"crack seed {self.seed}", progress, at_boundary, lambda: self.st.step)
         return self.result()
 
     def result(self) -> dict:
