@@ -1014,6 +1014,50 @@ claim("crack_tiny_lammps_residual", "crack, tiny strip, --engine lammps: ledger 
       lambda m: Value(crack_tiny_lammps(m)["ledger_rel"]), full=Within(0.0, 1e-6), group="crack")
 
 
+# --------------------------------------------------------------------------- coupled crack
+@functools.lru_cache(maxsize=None)
+def coupled_crack(mode: str) -> dict:
+    """The README's coupled-crack table, artificial stress 0.3 column: h = 100, the SPH solid at kT = 0.01
+    (``hybrid solid props`` defaults, computed here), 4 coupled seeds each kept to its end or stop
+    (:func:`hybrid.coupled_crack.run_seeds_kept`), against the full strip's 4 seeds run here (~8 min)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4))
+    mat, strip_full, geo, _ = cc.prepare(cp)
+    kept = cc.run_seeds_kept(cp, geo, range(4))
+    return cc.compare_kept(cp, geo, kept, cc.run_full(cp.crack, False, lambda msg: None), mat, strip_full)
+
+
+def _coupled(key: str):
+    return lambda m: Value(coupled_crack(m)[key], coupled_crack(m)[key + "_err"])
+
+
+def _coupled_rel(key: str):
+    return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
+
+
+claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 42.041 +- 0.003 (full MD 47.03 +- 0.45)",
+      _coupled("modulus"), full=agree("42.041", 0.003), group="coupled crack")
+claim("coupled_crack_modulus_full", "... full MD strip's 47.03 +- 0.45", _coupled("modulus_full"),
+      full=agree("47.03", 0.45), group="coupled crack")
+claim("coupled_crack_modulus_miss", "coupled crack: modulus -10.6% from full MD (goal 3%: not met)",
+      _coupled_rel("modulus"), full=Within(-0.12, -0.09), group="coupled crack")
+claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.02763 +- 0.00003", _coupled("eps_init"),
+      full=agree("0.02763", 0.00003), group="coupled crack")
+claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +2.6% from full MD (goal 5%: met)",
+      _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
+claim("coupled_crack_speed", "coupled crack: speed 0.2864 +- 0.0026 c_R", _coupled("v_tip_over_cR"),
+      full=agree("0.2864", 0.0026), group="coupled crack")
+claim("coupled_crack_speed_miss", "coupled crack: speed +9.4% from full MD (goal 5%: not met)",
+      _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
+claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 18.9 sigma)",
+      lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
+claim("coupled_crack_atoms", "coupled crack, h = 100: 9216 atoms against 14872 (0.62)",
+      lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.619, 0.621),
+      group="coupled crack")
+
+
 # --------------------------------------------------------------------------- under mpirun
 claim("mpi_eos_point", "mpirun -np 1|2 eos point --engine lammps: PV/N as native within 4 SE, K = N kT",
       tested="tests/test_mpi.py::test_eos_point_under_mpirun_matches_native", group="lammps")
