@@ -92,7 +92,7 @@ from hybrid.core.box import wrap_inplace
 from hybrid.core.neighbours import build_half_list
 
 from .clamp import clamp_pairs
-from .correction import gradient_correction
+from .correction import gradient_correction, right_multiply
 from .equations import summation_density
 from .material import RATE_JAUMANN, history_rate
 from .state import SPHState, history, unpack
@@ -196,11 +196,11 @@ def hourglass(pstart, pj, pd, shift, wref, x, v, V0, F, E, coeff, skip, f, power
 
 
 @njit(cache=True)
-def piola_stress(F, Fdot, h, P_eos, B, sigma, P1, PB, gv):
+def piola_stress(F, Fdot, h, P_eos, sigma, P1, gv):
     r"""From ``F``, ``Fdot`` and the history ``h`` (:math:`S` row-major) with the EOS pressure ``P_eos``:
-    Cauchy ``sigma`` :math:`= -PI + S`, ``P1`` :math:`= J\sigma F^{-T}`, ``PB`` :math:`= P L^{-1}`,
+    Cauchy ``sigma`` :math:`= -PI + S`, ``P1`` :math:`= J\sigma F^{-T}`,
     ``gv`` :math:`= L^T` (:math:`L = \dot FF^{-1}`, ``gv[i, a, b]`` :math:`= \partial v_b/\partial x_a`);
-    2D or 3D."""
+    2D or 3D.  The pair sums' :math:`P L^{-1}` is :func:`sph.correction.right_multiply`."""
     n, dim = F.shape[0], F.shape[1]
     Finv = np.empty((dim, dim))
     for i in range(n):
@@ -221,12 +221,6 @@ def piola_stress(F, Fdot, h, P_eos, B, sigma, P1, PB, gv):
                     l += Fdot[i, a, c] * Finv[c, b]
                 P1[i, a, b] = J * t
                 gv[i, b, a] = l
-        for a in range(dim):
-            for b in range(dim):
-                t = 0.0
-                for c in range(dim):
-                    t += P1[i, a, c] * B[i, c, b]
-                PB[i, a, b] = t
 
 
 @njit(cache=True, inline="always")
@@ -339,7 +333,8 @@ class TotalLagrangianSystem:
         with np.errstate(invalid="ignore", divide="ignore"):  # an inverted particle: NaN, a blow-up for the driver
             rho = np.where(J > 0, self.rho0 / J, np.nan)
             P = np.asarray(self.params.eos.pressure(rho, e), dtype=np.float64)
-        piola_stress(self._F, self._Fdot, h, P, self.B, self._sigma, self._P1, self._PB, self._gv)
+        piola_stress(self._F, self._Fdot, h, P, self._sigma, self._P1, self._gv)
+        right_multiply(self._P1, self.B, self._PB)
         f, power = self._f, self._power
         for a in (self._sigma, self._P1, self._PB):
             a[rigid] = 0.0
