@@ -48,6 +48,11 @@ def agree(text: str, err: float = 0.0, **kw) -> Agree:
     return Agree(float(text), err, _half_digit(text), **kw)
 
 
+def with_err(source, key: str):
+    """The measurement ``source(mode)[key]`` with its standard error ``source(mode)[key + "_err"]``."""
+    return lambda m: Value(source(m)[key], source(m)[key + "_err"])
+
+
 # --------------------------------------------------------------------------- EOS point
 @functools.lru_cache(maxsize=None)
 def eos_point(mode: str):
@@ -818,10 +823,10 @@ claim("lyapunov_sph_zero_count", "SPH gas: 22 of 80 exponents within 3 SE of zer
 claim("lyapunov_sph_zero_block", "SPH gas: the zeros are exactly ranks 30-51",
       lambda m: Value(float(lyapunov_zeros(m)["zero_set_is_block"])), full=Flag(True), group="lyapunov")
 claim("lyapunov_sph_smallest_nonzero", "SPH gas: smallest non-zero |lambda| = 0.0094 +- 0.0018",
-      lambda m: Value(lyapunov_zeros(m)["smallest_nonzero"], lyapunov_zeros(m)["smallest_nonzero_err"]),
+      with_err(lyapunov_zeros, "smallest_nonzero"),
       full=agree("0.0094", 0.0018), group="lyapunov")
 claim("lyapunov_sph_gap", "SPH gas: gap ratio 4.1 +- 0.8",
-      lambda m: Value(lyapunov_zeros(m)["gap"], lyapunov_zeros(m)["gap_err"]), full=agree("4.1", 0.8),
+      with_err(lyapunov_zeros, "gap"), full=agree("4.1", 0.8),
       group="lyapunov")
 
 
@@ -901,14 +906,14 @@ def crack(mode: str) -> dict:
 
 
 claim("crack_eps_init", "crack: initiation strain 0.04085 +- 0.00005 (4 seeds)",
-      lambda m: Value(crack(m)["eps_init"], crack(m)["eps_init_err"]), full=agree("0.04085", 0.00005),
+      with_err(crack, "eps_init"), full=agree("0.04085", 0.00005),
       group="crack")
 claim("crack_eps_griffith", "crack: Griffith strain 0.0346", lambda m: Value(crack(m)["eps_griffith"]),
       full=agree("0.0346"), group="crack")
 claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.0407", lambda m: Value(crack(m)["eps_plus"]),
       full=agree("0.0407"), group="crack")
 claim("crack_speed", "crack: speed 0.210 +- 0.003 c_R",
-      lambda m: Value(crack(m)["v_tip_over_cR"], crack(m)["v_tip_over_cR_err"]), full=agree("0.210", 0.003),
+      with_err(crack, "v_tip_over_cR"), full=agree("0.210", 0.003),
       group="crack")
 claim("crack_small_strip", "crack: eps_G < eps_init < 2 eps_G (eps_G of the --solid kT = 0.01 constants)",
       tested="tests/test_crack.py::test_initiation_above_griffith_and_json", group="crack")
@@ -968,15 +973,17 @@ def _engines_apart(mode: str, key: str) -> float:
 
 
 claim("crack_lammps_eps_init", "crack, --engine lammps: initiation strain 0.04073 +- 0.00010",
-      lambda m: Value(crack_lammps(m)["eps_init"], crack_lammps(m)["eps_init_err"]),
+      with_err(crack_lammps, "eps_init"),
       full=agree("0.04073", 0.00010), group="crack")
 claim("crack_lammps_speed", "crack, --engine lammps: speed 0.203 +- 0.003 c_R",
-      lambda m: Value(crack_lammps(m)["v_tip_over_cR"], crack_lammps(m)["v_tip_over_cR_err"]),
+      with_err(crack_lammps, "v_tip_over_cR"),
       full=agree("0.203", 0.003), group="crack")
 claim("crack_lammps_residual", "crack, --engine lammps: ledger residual below 1e-6 of W (2.5e-13)",
       lambda m: Value(crack_lammps(m)["ledger_rel"]), full=Within(0.0, 1e-6), group="crack")
 claim("crack_lammps_integrator_row_default", "crack, --engine lammps: integrator row 1.5e-4 of W",
       lambda m: Value(crack_lammps(m)["integrator_rel"]), full=Within(1.0e-4, 2.0e-4), group="crack")
+
+
 def _speed_in_kT_cR(run: dict, mode: str) -> Value:
     """v_tip over the kT = 0.01 c_R (``--solid``) from a run reported in the kT = 0 one."""
     scale = run["c_R"] / solid(mode, 0.01)["c_R"]
@@ -1003,10 +1010,10 @@ def crack_tiny_lammps(mode: str) -> dict:
 
 
 claim("crack_tiny_lammps_eps", "crack, tiny strip, --engine lammps: eps_init 0.06608 +- 0.00031",
-      lambda m: Value(crack_tiny_lammps(m)["eps_init"], crack_tiny_lammps(m)["eps_init_err"]),
+      with_err(crack_tiny_lammps, "eps_init"),
       full=agree("0.06608", 0.00031), group="crack")
 claim("crack_tiny_lammps_speed", "crack, tiny strip, --engine lammps: v/c_R 0.153 +- 0.016",
-      lambda m: Value(crack_tiny_lammps(m)["v_tip_over_cR"], crack_tiny_lammps(m)["v_tip_over_cR_err"]),
+      with_err(crack_tiny_lammps, "v_tip_over_cR"),
       full=agree("0.153", 0.016), group="crack")
 claim("crack_tiny_lammps_ledger", "crack, tiny strip, --engine lammps: integrator row 1.1e-4 of the work",
       lambda m: Value(crack_tiny_lammps(m)["integrator_rel"]), full=Within(0.0, 2e-4), group="crack")
@@ -1029,25 +1036,22 @@ def coupled_crack(mode: str) -> dict:
     return cc.compare_kept(cp, geo, kept, cc.run_full(cp.crack, False, lambda msg: None), mat, strip_full)
 
 
-def _coupled(key: str):
-    return lambda m: Value(coupled_crack(m)[key], coupled_crack(m)[key + "_err"])
-
-
 def _coupled_rel(key: str):
     return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
 
 
 claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 42.041 +- 0.003 (full MD 47.03 +- 0.45)",
-      _coupled("modulus"), full=agree("42.041", 0.003), group="coupled crack")
-claim("coupled_crack_modulus_full", "... full MD strip's 47.03 +- 0.45", _coupled("modulus_full"),
+      with_err(coupled_crack, "modulus"), full=agree("42.041", 0.003), group="coupled crack")
+claim("coupled_crack_modulus_full", "... full MD strip's 47.03 +- 0.45", with_err(coupled_crack, "modulus_full"),
       full=agree("47.03", 0.45), group="coupled crack")
 claim("coupled_crack_modulus_miss", "coupled crack: modulus -10.6% from full MD (goal 3%: not met)",
       _coupled_rel("modulus"), full=Within(-0.12, -0.09), group="coupled crack")
-claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.02763 +- 0.00003", _coupled("eps_init"),
+claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.02763 +- 0.00003",
+      with_err(coupled_crack, "eps_init"),
       full=agree("0.02763", 0.00003), group="coupled crack")
 claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +2.6% from full MD (goal 5%: met)",
       _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
-claim("coupled_crack_speed", "coupled crack: speed 0.2864 +- 0.0026 c_R", _coupled("v_tip_over_cR"),
+claim("coupled_crack_speed", "coupled crack: speed 0.2864 +- 0.0026 c_R", with_err(coupled_crack, "v_tip_over_cR"),
       full=agree("0.2864", 0.0026), group="coupled crack")
 claim("coupled_crack_speed_miss", "coupled crack: speed +9.4% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
