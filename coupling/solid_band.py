@@ -243,6 +243,12 @@ def check_scales(spacing, dr) -> None:
     in_range("dr", dr, 1.0, 3.0, low_open=True, note=" SPH spacings")
 
 
+def ghost_rows(dr: float) -> int:
+    """Weightless slaved rows inside the atoms for a weight-function range ``dr`` (SPH spacings): its
+    reach plus one hat."""
+    return int(math.ceil(dr)) + 1
+
+
 def gradient_factor(kernel: WeightFunction, spacing: float, rho: float) -> float:
     r"""The SPH lattice's velocity-gradient factor :math:`\kappa`: :math:`\langle\nabla v\rangle = \kappa\nabla v`
     for a linear field on the square lattice of ``spacing`` (masses :math:`\rho s^2`).
@@ -375,8 +381,7 @@ class BandParams:
 
     @property
     def ghost_rows(self) -> int:
-        """Weightless slaved rows inside the atoms: the weight function's reach plus one hat."""
-        return int(math.ceil(self.dr)) + 1
+        return ghost_rows(self.dr)
 
     def todict(self) -> dict:
         out = {k: getattr(self, k) for k in ("kT", "spacing", "kernel", "dr", "columns", "sph_rows", "sph_rows_top", "overlap",

@@ -111,7 +111,9 @@ class CoupledCrackParams:
 
     @property
     def ghost_rows(self) -> int:
-        return int(math.ceil(self.dr)) + 1
+        from coupling.solid_band import ghost_rows
+
+        return ghost_rows(self.dr)
 
     def min_band(self, s: float) -> float:
         """Least half-width: overlap, ghost rows and two spacings of pure MD beyond them, either side."""
@@ -277,7 +279,7 @@ class CoupledSeedRun:
         self.band = band = SolidBand(bp, drive=lambda t: (np.array([0.0, -self.speed]), np.array([0.0, self.speed])),
                                      crack_length=p.crack_length)
         self.strip = band_strip(band)
-        self.coupled = band.bridge.ops[11]  # the band's own thermal start at kT (SolidBand._maxwell)
+        self.coupled = band.bridge.ops[11]  # the coupling zones' atoms: a bond broken there stops the seed
         self.Dt = bp.dt * bp.substeps
         self.n_therm = int(round(p.therm_time / self.Dt)) if p.kT > 0 else 0
         self.chunk = max(1, int(round(p.sample_time / self.Dt)))
