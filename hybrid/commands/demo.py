@@ -111,6 +111,18 @@ def _crack_options(c, d) -> None:
                    help=f"Langevin thermalisation before loading (default {d.therm_time:g})")
 
 
+#: CrackParams fields set by :func:`_crack_options` (the options' dests).
+STRIP_OPTIONS = ("potential", "height", "length", "crack_length", "kT", "strain_rate", "hold_at", "hold_time",
+                 "max_strain", "seeds", "seed", "dt", "therm_time")
+
+
+def _strip_params(opts: dict, **extra):
+    """The :class:`hybrid.crack.CrackParams` of the parsed :func:`_crack_options` ``opts`` (``vars(args)``)."""
+    from hybrid.crack import CrackParams
+
+    return CrackParams(**{k: opts[k] for k in STRIP_OPTIONS}, **extra)
+
+
 def _crack_parser(dsub) -> None:
     from hybrid.crack import CrackParams
 
@@ -183,7 +195,6 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
     from hybrid.coupled_crack import (COST_GOALS, CoupledCrackParams, SeedStopped, TOLERANCES, animate, json_summary,
                                       load_full, plot, prepare, run_coupled_crack, solid_record, write,
                                       write_xyz)
-    from hybrid.crack import CrackParams
     from hybrid.provenance import provenance
 
     opts = vars(args).copy()
@@ -191,10 +202,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         d = CoupledCrackParams()
         default = {**d.crack.todict(), "band": d.band}
         opts.update({k: v for k, v in QUICK_COUPLED_CRACK.items() if opts[k] == default[k]})
-    p = CrackParams(potential=opts["potential"], height=opts["height"], length=opts["length"],
-                    crack_length=opts["crack_length"], kT=opts["kT"], strain_rate=opts["strain_rate"],
-                    hold_at=opts["hold_at"], hold_time=opts["hold_time"], max_strain=opts["max_strain"],
-                    seeds=opts["seeds"], seed=opts["seed"], dt=opts["dt"], therm_time=opts["therm_time"])
+    p = _strip_params(opts)
     cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
                             substeps=args.substeps, artificial_stress=args.artificial_stress)
     for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz"), (args.gif, "--gif")):
@@ -270,14 +278,10 @@ def crack_command(args: argparse.Namespace) -> int:
 
     from hybrid import __version__
     from hybrid.core.resumable import saver
-    from hybrid.crack import CrackParams, json_summary, plot, run_crack, write, write_xyz
+    from hybrid.crack import json_summary, plot, run_crack, write, write_xyz
     from hybrid.provenance import provenance
 
-    p = CrackParams(potential=args.potential, height=args.height, length=args.length,
-                    crack_length=args.crack_length, kT=args.kT, strain_rate=args.strain_rate,
-                    hold_at=args.hold_at, hold_time=args.hold_time, max_strain=args.max_strain,
-                    seeds=args.seeds, seed=args.seed, dt=args.dt, therm_time=args.therm_time,
-                    engine=checked_engine(args.engine), qs_step=args.qs_step, solid=args.solid)
+    p = _strip_params(vars(args), engine=checked_engine(args.engine), qs_step=args.qs_step, solid=args.solid)
     if not Path(args.out).resolve().parent.is_dir():
         raise ValueError(f"out: directory of {args.out} does not exist")
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
