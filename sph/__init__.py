@@ -1,7 +1,7 @@
 """Smoothed-particle hydrodynamics engine after Hoover & Hoover (sections 3, 4, 6, 7).
 
 Public names are re-exported here: the state (:mod:`sph.state`), parameters and
-right-hand side (:mod:`sph.system`; :func:`make_system` also builds the total-Lagrangian solid of
+right-hand side (:mod:`sph.system`; a background pressure that varies in space, :mod:`sph.background`; :func:`make_system` also builds the total-Lagrangian solid of
 :mod:`sph.total_lagrangian`), the RK4 driver (:mod:`sph.simulation`),
 materials (:mod:`sph.material`: equation of state plus stress law), transport laws,
 equations of state and wall geometries.  Weight functions live in
@@ -10,6 +10,7 @@ equations of state and wall geometries.  Weight functions live in
 
 from hybrid.core.kernels import WeightFunction
 
+from .background import BackgroundProfile
 from .boundaries import boundary_energies, channel, lattice_mass, square_lattice
 from .clamp import Clamp
 from .eos import PAPER, IdealGas2D, IsentropicGas, LinearEOS, MieGruneisen, QuadraticEOS
@@ -21,7 +22,7 @@ from .timestep import StableStep, stable_step
 from .transport import KinematicTransport, Transport
 
 __all__ = [
-    "WeightFunction", "Clamp", "boundary_energies", "channel", "lattice_mass", "square_lattice", "PAPER",
+    "WeightFunction", "BackgroundProfile", "Clamp", "boundary_energies", "channel", "lattice_mass", "square_lattice", "PAPER",
     "IdealGas2D", "IsentropicGas", "LinearEOS", "MieGruneisen", "QuadraticEOS", "Material", "StressLaw",
     "elastic", "newtonian", "relaxation",
     "History", "SPHSimulation", "SPHUnstable", "SPHState", "history", "pack", "unpack", "Fields",

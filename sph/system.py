@@ -69,6 +69,7 @@ from hybrid.core.box import wrap_inplace
 from hybrid.core.kernels import WeightFunction, shape
 from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
 
+from .background import BackgroundProfile
 from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_contacts, wall_factors
 from .clamp import Clamp, add_velocity_gradient, clamp_pairs
 from .correction import gradient_correction, right_multiply
@@ -111,7 +112,7 @@ class SPHParams:
         'stress' (default): the paper's two-step viscous stress; 'pair': the
         one-step pair form of :mod:`sph.viscosity` (then ``Fields.stress`` is
         :math:`-P I` only).
-    background_pressure : float
+    background_pressure : float or BackgroundProfile
         :math:`P_b` subtracted from the pressure in the equation of motion only
         (default 0).  A constant does not change :math:`\\nabla P`, but it removes
         most of the lattice's spurious shear stiffness, which is proportional to the
@@ -120,6 +121,11 @@ class SPHParams:
         :math:`-(P/\\rho)\\langle\\nabla\\cdot v\\rangle` (an added
         :math:`-(P_b/\\rho)\\langle\\nabla\\cdot v\\rangle`), so
         :math:`\\sum m(v^2/2 + e) + P_b\\sum m/\\rho` is the conserved total.
+        A :class:`sph.background.BackgroundProfile` :math:`B(\\mathbf x)` (e.g. the hydrostatic
+        pressure of a stratified layer) is subtracted particle by particle, and its exact
+        gradient comes back as the external force :math:`-\\nabla B_i/\\rho_i`; then
+        :math:`\\sum m(v^2/2 + e) + \\sum B_i m_i/\\rho_i` is conserved (module of the profile).
+        Fluids without shifting only, along an axis that is not periodic.
     law : StressLaw
         The stress law of the material (:mod:`sph.material`; default
         :func:`sph.material.newtonian`, no history).  Its history values are part of the
@@ -229,9 +235,7 @@ class SPHParams:
             raise ValueError(f"viscosity: must be one of {', '.join(FORMS)}, got {self.viscosity!r}")
         if self.viscosity == "pair":
             check_pair_transport(self.transport, dim)
-        if not (isinstance(self.background_pressure, (int, float)) and np.isfinite(self.background_pressure)):
-            raise ValueError(f"background_pressure: must be a finite number, got {self.background_pressure!r}")
-        object.__setattr__(self, "background_pressure", float(self.background_pressure))
+        self._check_background()
         if self.clamp is not None and not isinstance(self.clamp, Clamp):
             raise ValueError(f"clamp: must be a sph.clamp.Clamp or None, got {type(self.clamp).__name__}")
         if self.clamp is not None and len(self.clamp.normal) != dim:
@@ -259,6 +263,19 @@ class SPHParams:
                              f"0 without, got {self.hourglass!r}")
         object.__setattr__(self, "hourglass", float(self.hourglass))
 
+    def _check_background(self):
+        Pb = self.background_pressure
+        if isinstance(Pb, BackgroundProfile):
+            if Pb.axis >= self.kernel.dim:
+                raise ValueError(f"background_pressure: the profile's axis must be < {self.kernel.dim}, got {Pb.axis}")
+            if self.shifting != "none":
+                raise ValueError("background_pressure: a profile has no form with shifting (the particles "
+                                 "must move with v); use shifting='none' or a constant")
+            return
+        if not (isinstance(Pb, (int, float)) and np.isfinite(Pb)):
+            raise ValueError(f"background_pressure: must be a finite number or a BackgroundProfile, got {Pb!r}")
+        object.__setattr__(self, "background_pressure", float(Pb))
+
     def _check_shifting(self):
         if self.shifting not in SHIFTING:
             raise ValueError(f"shifting: must be one of {', '.join(SHIFTING)}, got {self.shifting!r}")
@@ -276,7 +293,10 @@ class SPHParams:
         return {"kernel": self.kernel.todict(), "eos": self.eos.todict(),
                 "transport": self.transport.todict(), "gravity": list(self.gravity),
                 "skin": self.skin, "softening": self.softening, "viscosity": self.viscosity,
-                "background_pressure": self.background_pressure, "law": self.law.todict(),
+                "background_pressure": (self.background_pressure.todict()
+                                        if isinstance(self.background_pressure, BackgroundProfile)
+                                        else self.background_pressure),
+                "law": self.law.todict(),
                 "clamp": None if self.clamp is None else self.clamp.todict(), "wall_energy": self.wall_energy,
                 "walls": self.walls, "wall_beta_max": self.wall_beta_max,
                 **({} if self.shifting == "none" else
@@ -372,6 +392,11 @@ class SPHSystem:
             behind = clamp.distance(state.x[state.boundary])
             if not state.boundary.any() or behind.max() >= 0:
                 raise ValueError("clamp: every boundary particle must lie behind the face (and there must be one)")
+        profile = params.background_pressure
+        if isinstance(profile, BackgroundProfile) and state.box.periodic[profile.axis]:
+            raise ValueError(f"background_pressure: the profile's axis {profile.axis} must not be periodic "
+                             "(its B(x) would jump where the box wraps)")
+        self.profile = profile if isinstance(profile, BackgroundProfile) else None
         self.params = params
         self.n_history = nh
         self.kernel = params.kernel
@@ -561,7 +586,11 @@ class SPHSystem:
         viscous, conduct = bool(p.transport.viscous), bool(p.transport.conducting)
         pair = viscous and p.viscosity == "pair"
         stress = viscous and not pair
-        Pb = p.background_pressure
+        Pb, grad_Pb = p.background_pressure, None
+        if self.profile is not None:  # P_b(x_i), cell order; its gradient is added back below
+            Pb, grad_Pb = self.profile.evaluate(x[self._perm])
+        self._Pb = Pb
+        subtract = grad_Pb is not None or Pb != 0.0
         pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
                                   shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
                                   self.threads)
@@ -580,7 +609,7 @@ class SPHSystem:
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT)
-        stress_over_rho2(P - Pb if Pb else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
+        stress_over_rho2(P - Pb if subtract else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
         self._S_own = self._S.copy() if self.weight is not None else self._S
         self._weigh(self._S)
         A = None
@@ -590,7 +619,7 @@ class SPHSystem:
             transport_stress(v, self._dv, rho, A)
         isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
-        work = Pb / (rho * rho) if Pb else None  # the compression work of the subtracted pressure
+        work = Pb / (rho * rho) if subtract else None  # the compression work of the subtracted pressure
         solid = self._solid_terms(rho, e) if law.pair_terms else None
         S = self._S
         if law.corrected:
@@ -604,6 +633,8 @@ class SPHSystem:
                          self._dh)
         acc, de = self._acc, self._de
         acc += self.gravity
+        if grad_Pb is not None:  # the background's exact force, an external force like gravity
+            acc -= grad_Pb / rho[:, None]
         if self.has_boundary:
             acc[self._boundary] = 0.0
             de[self._boundary] = 0.0
@@ -750,7 +781,7 @@ class SPHSystem:
         return Fields(rho=u(rho), e=u(e), P=u(P), kT=u(kT), c=u(c), eta=u(eta), eta_bulk=u(eta_b),
                       kappa=u(kappa), grad_v=u(self._gv), grad_kT=u(self._gT),
                       stress=u(self._S_own * (self._rho_stress ** 2)[:, None, None]
-                               - self.params.background_pressure * np.eye(self.dim)),
+                               - np.multiply.outer(self._Pb, np.eye(self.dim))),
                       heat_flux=u(-kappa[:, None] * self._gT), accel=u(self._acc), de_dt=u(self._de),
                       active=u(live), pairs=int(pairs), shift=u(self._dv), accel_transport=u(self._accel_A))
 

@@ -42,7 +42,7 @@ row, ``y_engine = y + y0``.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -289,7 +289,7 @@ def build(cfg: FlowConfig) -> Flow:
     """Particles, walls, parameters and reference numbers of the flow ``cfg`` describes."""
     from hybrid.core.box import Box
     from hybrid.core.kernels import WeightFunction
-    from sph import SPHParams, SPHState, SPHSystem
+    from sph import BackgroundProfile, SPHParams, SPHState, SPHSystem
 
     eos = cfg.eos()
     W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
@@ -301,10 +301,11 @@ def build(cfg: FlowConfig) -> Flow:
         rho_top = hydrostatic_profile(cfg, eos, np.linspace(0.0, cfg.height, 401))[-1:]
         Pb = float(_pressure(eos, rho_top, np.array([float(temperature_profile(cfg, cfg.height))]),
                              np.array([False]))[0]) - 0.5 * cfg.fluid.rho * cfg.fluid.g * cfg.height
+    hydrostatic = Pb == "hydrostatic"  # balanced with the paper form, then P_b(y) from the rows
     try:
         params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
-                           viscosity=cfg.fluid.viscosity, background_pressure=Pb, walls=cfg.channel.walls,
-                           **_shifting(cfg))
+                           viscosity=cfg.fluid.viscosity, background_pressure=0.0 if hydrostatic else Pb,
+                           walls=cfg.channel.walls, **_shifting(cfg))
     except ValueError as exc:
         raise ValueError(f"{Path(cfg.source).name}: [channel] {exc.args[0]}") from None
     fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
@@ -334,6 +335,11 @@ def build(cfg: FlowConfig) -> Flow:
     state = SPHState(x_engine, v, e, m, box, boundary, kT_wall, wall_normal=normal, wall_surface=surface)
     rho = SPHSystem(state, params).fields(state.pack()).rho
     state.e[fl] = analytic.fluid_energy(eos, rho[fl], kT0[fl])
+    if hydrostatic:
+        f = SPHSystem(state, params).fields(state.pack())
+        profile = BackgroundProfile.hydrostatic(state.x[f.active], f.P[f.active], f.rho[f.active],
+                                                params.gravity, axis=1)
+        params = replace(params, background_pressure=profile)
     flow = Flow(cfg=cfg, state=state, params=params, y0=y0)
     flow.reference = reference_numbers(cfg, eos)
     return flow

@@ -25,8 +25,10 @@ are horizontal, x is periodic, gravity points along -y)::
                       diffusivity kappa/(rho c_v) --, viscosity ("pair", default, or
                       "stress": the paper's two-step form, see sph.viscosity),
                       background_pressure (subtracted in the equation of motion, see
-                      sph.SPHParams; a number or "auto": the initial pressure at the top
-                      wall less rho g H/2, so that P - P_b stays positive; default 0),
+                      sph.SPHParams; a number, "auto": the initial pressure at the top
+                      wall less rho g H/2, so that P - P_b stays positive, or "hydrostatic":
+                      each row's initial pressure, P_b(y) through them with slope -rho g,
+                      sph.background; default 0),
                       shifting ("none", default, or "transport-velocity": the particles move
                       with the transport velocity of Adami, Hu and Adams, see sph.SPHParams),
                       shifting_pressure (its background pressure p_s > 0) and shifting_time
@@ -159,9 +161,11 @@ class FluidConfig:
         object.__setattr__(self, "g", _number("g", self.g, low=0))
         if self.viscosity not in FORMS:
             raise ValueError(f"viscosity: must be one of {', '.join(FORMS)}, got {self.viscosity!r}")
-        if self.background_pressure != "auto":
-            object.__setattr__(self, "background_pressure",
-                               _number("background_pressure (a number or \"auto\")", self.background_pressure))
+        if self.background_pressure not in ("auto", "hydrostatic"):
+            object.__setattr__(self, "background_pressure", _number(
+                "background_pressure (a number, \"auto\" or \"hydrostatic\")", self.background_pressure))
+        if self.background_pressure == "hydrostatic" and self.shifting not in (None, "none"):
+            raise ValueError("background_pressure: \"hydrostatic\" has no form with shifting; use \"auto\"")
         if self.shifting is not None and self.shifting not in SHIFTING:
             raise ValueError(f"shifting: must be one of {', '.join(SHIFTING)}, got {self.shifting!r}")
         on = self.shifting not in (None, "none")
