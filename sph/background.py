@@ -25,9 +25,10 @@ perturbation :math:`P - B` pushes on them.
 
 :math:`B` is the piecewise cubic Hermite interpolant (C1, its derivative exact) through nodes
 :math:`(h_k, B_k, B'_k)` along axis ``axis``; beyond the end nodes the end cubics continue.
-:meth:`BackgroundProfile.hydrostatic` takes them from rows of particles at rest in balance
-(:math:`B_k` the row's pressure, :math:`B'_k = \rho_k g_a`): then every particle starts with
-:math:`P_i - B_i = 0` and :math:`-\nabla B_i/\rho_i + \mathbf g = 0` to round-off.
+For a hydrostatic background the nodes are the continuum profile, :math:`B'_k = \rho_k g_a`
+(``background_pressure = "hydrostatic"`` of :mod:`hybrid.flows.cases`, whose rows are then
+balanced for this form: a particle with :math:`\rho_i = \rho_h(x_i)` and :math:`P_i = B_i`
+feels :math:`-\nabla B_i/\rho_i + \mathbf g = 0`).
 """
 
 from __future__ import annotations
@@ -71,29 +72,6 @@ class BackgroundProfile:
         spline = CubicHermiteSpline(h, P, s)
         object.__setattr__(self, "_spline", spline)
         object.__setattr__(self, "_gradient", spline.derivative())
-
-    @classmethod
-    def hydrostatic(cls, x: np.ndarray, P: np.ndarray, rho: np.ndarray, gravity, axis: int,
-                    rtol: float = 1e-9) -> "BackgroundProfile":
-        r"""The profile of particles at rest in hydrostatic balance, one node per row.
-
-        ``x`` (n, dim) positions, ``P``, ``rho`` (n,) their pressures and densities (e.g. the
-        fluid's and the wall particles' within reach, :attr:`sph.Fields.active`); a row is the
-        particles of one height along ``axis``: the node is its pressure and
-        :math:`B' = \rho g_a`.  A row whose pressures or densities differ by more than
-        ``rtol`` is refused (the state is not stratified along ``axis`` alone).
-        """
-        y = np.asarray(x, dtype=np.float64)[:, axis]
-        g = float(np.asarray(gravity, dtype=np.float64)[axis])
-        heights, row = np.unique(y, return_inverse=True)
-        out = []
-        for a in (np.asarray(P, dtype=np.float64), np.asarray(rho, dtype=np.float64)):
-            mean = np.bincount(row, a) / np.bincount(row)
-            if np.max(np.abs(a - mean[row])) > rtol * np.max(np.abs(a)):
-                raise ValueError("background_pressure: 'hydrostatic' needs rows of equal pressure and density "
-                                 "along the background's axis (a state at rest, stratified along it)")
-            out.append(mean)
-        return cls(axis, heights, out[0], out[1] * g)
 
     def evaluate(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """:math:`B` (n,) and :math:`\\nabla B` (n, dim) at positions ``x`` (n, dim)."""

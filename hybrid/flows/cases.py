@@ -42,7 +42,7 @@ row, ``y_engine = y + y0``.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -155,14 +155,35 @@ def hydrostatic_profile(cfg: FlowConfig, eos, y: np.ndarray) -> np.ndarray:
     raise ValueError("fluid: hydrostatic profile did not converge; reduce g")
 
 
+def profile_grid(cfg: FlowConfig, per: int = 40) -> np.ndarray:
+    """The grid of :func:`hydrostatic_profile` for the rows: ``per`` points per spacing, from
+    ``2 (wall_rows + 2)`` spacings below the bottom wall surface to as far above the top one."""
+    s, H = cfg.row_spacing, cfg.height
+    reach = 2.0 * (cfg.wall_rows + 2) * s
+    nw, nf = int(np.ceil(reach / s)) * per, int(round(H / s)) * per
+    return np.concatenate([np.linspace(-reach, 0.0, nw + 1), np.linspace(0.0, H, nf + 1)[1:],
+                           np.linspace(H, H + reach, nw + 1)[1:]])
+
+
+def hydrostatic_background(cfg: FlowConfig, eos, y0: float):
+    r"""``background_pressure = "hydrostatic"``: the continuum pressure :math:`P_h(y)` of the
+    initial state (:func:`hydrostatic_profile`, walls included), as a
+    :class:`sph.BackgroundProfile` in the engine frame (``y + y0``): every tenth point of the
+    rows' grid (four per spacing), with the exact slope :math:`-\rho g`.  :func:`balance_rows`
+    then places the rows so that this form's forces vanish: their summation densities and
+    pressures follow the profile, so :math:`P - P_h` starts near zero."""
+    from sph import BackgroundProfile
+
+    y = profile_grid(cfg)
+    rho = hydrostatic_profile(cfg, eos, y)
+    P = _pressure(eos, rho, temperature_profile(cfg, y), (y < 0) | (y > cfg.height))
+    return BackgroundProfile(1, y[::10] + y0, P[::10], -cfg.fluid.g * rho[::10])
+
+
 def row_heights(cfg: FlowConfig, eos) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Heights of the fluid rows, the bottom wall rows and the top wall rows (user frame)."""
-    s, H, rows, ny = cfg.row_spacing, cfg.height, cfg.wall_rows, cfg.ny
-    reach = 2.0 * (rows + 2) * s
-    per = 40                                           # grid points per spacing
-    nw, nf = int(np.ceil(reach / s)) * per, int(round(H / s)) * per
-    y = np.concatenate([np.linspace(-reach, 0.0, nw + 1), np.linspace(0.0, H, nf + 1)[1:],
-                        np.linspace(H, H + reach, nw + 1)[1:]])
+    s, rows, ny = cfg.row_spacing, cfg.wall_rows, cfg.ny
+    y = profile_grid(cfg)
     rho = hydrostatic_profile(cfg, eos, y)
     count = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(y))]) / (cfg.fluid.rho * s)
     count -= np.interp(0.0, y, count)                  # rows below y: 0 at the bottom wall surface
@@ -289,23 +310,28 @@ def build(cfg: FlowConfig) -> Flow:
     """Particles, walls, parameters and reference numbers of the flow ``cfg`` describes."""
     from hybrid.core.box import Box
     from hybrid.core.kernels import WeightFunction
-    from sph import BackgroundProfile, SPHParams, SPHState, SPHSystem
+    from sph import SPHParams, SPHState, SPHSystem
 
     eos = cfg.eos()
     W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
     s, nx = cfg.row_spacing, cfg.channel.nx
     fluid_y, bottom_y, top_y = row_heights(cfg, eos)
     m = lattice_mass(cfg, W)
+    # the box edges lie half a local row spacing beyond the outermost wall rows
+    gap_b = bottom_y[-2] - bottom_y[-1] if bottom_y.size > 1 else s
+    gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
+    y0 = 0.5 * gap_b - bottom_y[-1]
     Pb = cfg.fluid.background_pressure
-    if Pb == "auto":  # the pressure at the top wall less the hydrostatic head of half the layer
+    if Pb == "hydrostatic":
+        Pb = hydrostatic_background(cfg, eos, y0)
+    elif Pb == "auto":  # the pressure at the top wall less the hydrostatic head of half the layer
         rho_top = hydrostatic_profile(cfg, eos, np.linspace(0.0, cfg.height, 401))[-1:]
         Pb = float(_pressure(eos, rho_top, np.array([float(temperature_profile(cfg, cfg.height))]),
                              np.array([False]))[0]) - 0.5 * cfg.fluid.rho * cfg.fluid.g * cfg.height
-    hydrostatic = Pb == "hydrostatic"  # balanced with the paper form, then P_b(y) from the rows
     try:
         params = SPHParams(W, eos, cfg.fluid.transport(), gravity=(0.0, -cfg.fluid.g),
-                           viscosity=cfg.fluid.viscosity, background_pressure=0.0 if hydrostatic else Pb,
-                           walls=cfg.channel.walls, **_shifting(cfg))
+                           viscosity=cfg.fluid.viscosity, background_pressure=Pb, walls=cfg.channel.walls,
+                           **_shifting(cfg))
     except ValueError as exc:
         raise ValueError(f"{Path(cfg.source).name}: [channel] {exc.args[0]}") from None
     fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
@@ -313,10 +339,6 @@ def build(cfg: FlowConfig) -> Flow:
     kind = np.repeat([0, 1, 2], [fluid_y.size, bottom_y.size, top_y.size])
     x = np.column_stack([row_sites(cfg, nx, rows_y.size, bottom_y.size), np.repeat(rows_y, nx)])
     kind = np.repeat(kind, nx)
-    # the box edges lie half a local row spacing beyond the outermost wall rows
-    gap_b = bottom_y[-2] - bottom_y[-1] if bottom_y.size > 1 else s
-    gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
-    y0 = 0.5 * gap_b - bottom_y[-1]
     box = Box([cfg.channel.width, top_y[-1] + 0.5 * gap_t + y0], periodic=[True, False])
     boundary = kind > 0
     kT_wall = np.where(kind == 1, cfg.bottom.kT, np.where(kind == 2, cfg.top.kT, np.nan))
@@ -335,11 +357,6 @@ def build(cfg: FlowConfig) -> Flow:
     state = SPHState(x_engine, v, e, m, box, boundary, kT_wall, wall_normal=normal, wall_surface=surface)
     rho = SPHSystem(state, params).fields(state.pack()).rho
     state.e[fl] = analytic.fluid_energy(eos, rho[fl], kT0[fl])
-    if hydrostatic:
-        f = SPHSystem(state, params).fields(state.pack())
-        profile = BackgroundProfile.hydrostatic(state.x[f.active], f.P[f.active], f.rho[f.active],
-                                                params.gravity, axis=1)
-        params = replace(params, background_pressure=profile)
     flow = Flow(cfg=cfg, state=state, params=params, y0=y0)
     flow.reference = reference_numbers(cfg, eos)
     return flow

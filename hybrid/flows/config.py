@@ -27,8 +27,8 @@ are horizontal, x is periodic, gravity points along -y)::
                       background_pressure (subtracted in the equation of motion, see
                       sph.SPHParams; a number, "auto": the initial pressure at the top
                       wall less rho g H/2, so that P - P_b stays positive, or "hydrostatic":
-                      each row's initial pressure, P_b(y) through them with slope -rho g,
-                      sph.background; default 0),
+                      the initial state's continuum pressure P_h(y), sph.background, with
+                      its gradient added back exactly; default 0),
                       shifting ("none", default, or "transport-velocity": the particles move
                       with the transport velocity of Adami, Hu and Adams, see sph.SPHParams),
                       shifting_pressure (its background pressure p_s > 0) and shifting_time
