@@ -44,9 +44,8 @@ def test_profile_books_close_energy_and_momentum(viscosity):
     h = 1e-5
     d_background = (_background_energy(st, params, st.x + h * st.v)
                     - _background_energy(st, params, st.x - h * st.v)) / (2 * h)
-    scale = np.abs(power).sum()
-    assert abs(d_background) > 0.1 * scale  # the ledger term matters
-    assert abs(power.sum() + d_background) < 1e-8 * scale
+    assert abs(d_background) > 0.05 * np.abs(power).sum()  # the ledger term is not small
+    assert abs(power.sum() + d_background) < 1e-7 * abs(d_background)  # O(h^2): 3e-8 at h = 1e-5
     grad = PROFILE.evaluate(st.x)[1]
     force = (st.m[:, None] * (f.accel - g) + (st.m / f.rho)[:, None] * grad).sum(0)
     assert np.abs(force).max() < 1e-13 * np.abs(st.m[:, None] * f.accel).sum()

@@ -42,7 +42,7 @@ row, ``y_engine = y + y0``.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -308,9 +308,8 @@ def _shifting(cfg: FlowConfig) -> dict:
 
 def build(cfg: FlowConfig) -> Flow:
     """Particles, walls, parameters and reference numbers of the flow ``cfg`` describes."""
-    from hybrid.core.box import Box
     from hybrid.core.kernels import WeightFunction
-    from sph import SPHParams, SPHState, SPHSystem
+    from sph import BackgroundProfile, SPHParams
 
     eos = cfg.eos()
     W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
@@ -334,7 +333,47 @@ def build(cfg: FlowConfig) -> Flow:
                            **_shifting(cfg))
     except ValueError as exc:
         raise ValueError(f"{Path(cfg.source).name}: [channel] {exc.args[0]}") from None
-    fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
+    for second in (False, True):
+        fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
+        state = _place(cfg, eos, params, m, fluid_y, bottom_y, top_y, y0, gap_t)
+        if not isinstance(Pb, BackgroundProfile) or second:
+            break
+        params = replace(params, background_pressure=wall_rows_background(Pb, state, params, y0, cfg.height))
+    flow = Flow(cfg=cfg, state=state, params=params, y0=y0)
+    flow.reference = reference_numbers(cfg, eos)
+    return flow
+
+
+def wall_rows_background(profile, state, params, y0: float, H: float):
+    """``profile`` inside the fluid (engine y0 to y0 + H) and, beyond, a node at each wall row within
+    reach of the fluid at its own pressure (slope -rho g): the wall particles start with P - P_b = 0.
+
+    The wall blocks are held at the wall temperatures, and their outer rows lack neighbours: their
+    pressures differ from the fluid's continuum profile continued (by up to 2 % of P in the
+    rayleigh_benard examples), and next to the hot wall that difference set a slip of the first
+    fluid row growing from round-off (README, Rayleigh-Benard onset)."""
+    from sph import BackgroundProfile, SPHSystem
+
+    f = SPHSystem(state, params).fields(state.pack())
+    walls = state.boundary & f.active
+    y, row = np.unique(state.x[walls, 1], return_inverse=True)
+    count = np.bincount(row)
+    P, rho = np.bincount(row, f.P[walls]) / count, np.bincount(row, f.rho[walls]) / count
+    h = np.asarray(profile.height)
+    inside = (h >= y0) & (h <= y0 + H)
+    heights = np.concatenate([h[inside], y])
+    order = np.argsort(heights)
+    return BackgroundProfile(1, heights[order], np.concatenate([np.asarray(profile.pressure)[inside], P])[order],
+                             np.concatenate([np.asarray(profile.slope)[inside], params.gravity[1] * rho])[order])
+
+
+def _place(cfg: FlowConfig, eos, params, m: float, fluid_y, bottom_y, top_y, y0: float, gap_t: float):
+    """The engine state of the rows: lattice, walls, seed, the fluid's energies from its summation
+    densities and the temperature profile."""
+    from hybrid.core.box import Box
+    from sph import SPHState, SPHSystem
+
+    nx = cfg.channel.nx
     rows_y = np.concatenate([fluid_y, bottom_y, top_y])
     kind = np.repeat([0, 1, 2], [fluid_y.size, bottom_y.size, top_y.size])
     x = np.column_stack([row_sites(cfg, nx, rows_y.size, bottom_y.size), np.repeat(rows_y, nx)])
@@ -357,9 +396,7 @@ def build(cfg: FlowConfig) -> Flow:
     state = SPHState(x_engine, v, e, m, box, boundary, kT_wall, wall_normal=normal, wall_surface=surface)
     rho = SPHSystem(state, params).fields(state.pack()).rho
     state.e[fl] = analytic.fluid_energy(eos, rho[fl], kT0[fl])
-    flow = Flow(cfg=cfg, state=state, params=params, y0=y0)
-    flow.reference = reference_numbers(cfg, eos)
-    return flow
+    return state
 
 
 def reference_numbers(cfg: FlowConfig, eos) -> dict:
