@@ -617,6 +617,36 @@ for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_COND
               full=_bound(_ref), group="flows")
 
 
+_HYDROSTATIC = (('background_pressure = "auto"', 'background_pressure = "hydrostatic"'),)
+
+
+@functools.lru_cache(maxsize=None)
+def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> float:
+    r"""The lattice's shear modulus G in the stratified conduction state of ``examples/<case>.toml``:
+    its initial state at rest with every fluid row moved along x by :math:`u = A\sin(\pi y/H)`
+    (a row moved as a whole keeps its density to first order; the walls stay), and
+    :math:`\rho a_x = -G (\pi/H)^2 u` projected on :math:`u`."""
+    import tomllib
+
+    from hybrid.flows import cases, config
+    from sph import SPHSystem
+
+    path = EXAMPLES / f"{case}.toml"
+    text = path.read_text()
+    for old, new in edits:
+        text = text.replace(old, new)
+    flow = cases.build(config.parse(tomllib.loads(text), str(path)))
+    st = flow.state
+    st.v[:] = 0.0
+    fl = st.fluid
+    u = amplitude * np.sin(np.pi * flow.y(st.x)[fl] / flow.H)
+    f0 = SPHSystem(st, flow.params).fields(st.pack())
+    st.x[fl, 0] += u
+    f1 = SPHSystem(st, flow.params).fields(st.pack())
+    rho_a = f0.rho[fl] * (f1.accel[fl, 0] - f0.accel[fl, 0])
+    return float(-np.dot(rho_a, u) / ((np.pi / flow.H) ** 2 * np.dot(u, u)))
+
+
 # --------------------------------------------------------------------------- coupling
 @functools.lru_cache(maxsize=None)
 def edge_force():

@@ -337,6 +337,8 @@ TOML_CASES = [
     ({"fluid.kappa": DELETE}, "[fluid] kappa: missing parameter"),
     ({"fluid.viscosty": "pair"}, "[fluid] viscosty: unknown key"),
     ({"fluid.background_pressure": "high"}, "[fluid] background_pressure"),
+    ({"fluid.background_pressure": "hydrostatic", "fluid.shifting": "transport-velocity",
+      "fluid.shifting_pressure": 1.0}, '[fluid] background_pressure: "hydrostatic" has no form with shifting'),
     ({"fluid.eos": "vdw"}, "[fluid] eos: must be one of ideal-gas-2d, paper or an EOS table file"),
     ({"fluid.eos": "{missing}"}, "[fluid] eos: cannot read EOS table"),
     ({"fluid.eos": "{texth5}"}, "[fluid] eos: cannot read EOS table"),
