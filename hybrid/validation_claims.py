@@ -647,6 +647,68 @@ def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> f
     return float(-np.dot(rho_a, u) / ((np.pi / flow.H) ** 2 * np.dot(u, u)))
 
 
+@functools.lru_cache(maxsize=None)
+def rb_start_residual(case: str, edits: tuple = ()) -> float:
+    """Largest |P - P_b| over the particles within reach of the fluid at the start of ``examples/<case>.toml``."""
+    import tomllib
+
+    from hybrid.flows import cases, config
+    from sph import SPHSystem
+
+    path = EXAMPLES / f"{case}.toml"
+    text = path.read_text()
+    for old, new in edits:
+        text = text.replace(old, new)
+    flow = cases.build(config.parse(tomllib.loads(text), str(path)))
+    f = SPHSystem(flow.state, flow.params).fields(flow.state.pack())
+    P_b = flow.params.background_pressure.evaluate(flow.state.x)[0]
+    return float(np.abs(f.P - P_b)[f.active].max())
+
+
+def rb_onset_ratio(edits: tuple) -> float:
+    """The zero of a straight line through the onset cases' SPH growth rates against Ra, over Ra_c
+    (``edits``: one tuple of case-file edits per case)."""
+    figs = [flow(c, e) for c, e in zip(RB_ONSET, edits)]
+    b, a = np.polyfit([f["Ra"] for f in figs], [f["growth_rate"] for f in figs], 1)
+    return float(-a / b / figs[0]["Ra_c"])
+
+
+#: README, "Hydrostatic background pressure": the lattice's G in the conduction state of the 1.5 Ra_c case
+#: (P_b = 0, "auto", "hydrostatic"), the onset cases' growth rates with "hydrostatic" (the case files'
+#: fixed walls; and with extrapolated walls at 1.5 Ra_c), their conduction states
+_FLAT_RB = (('background_pressure = "auto"', "background_pressure = 0.0"),)
+_HYDRO_EX = _HYDROSTATIC + (('walls = "fixed"', 'walls = "extrapolated"'),)
+for _tag, _edits, _ref in (("flat", _FLAT_RB, "6.6"), ("auto", (), "0.46"), ("hydrostatic", _HYDROSTATIC, "0.0023")):
+    claim(f"rb_lattice_shear_{_tag}", f"lattice G = {_ref}e-3 in the stratified conduction state ({_tag})",
+          functools.partial(lambda m, e: Value(rb_lattice_shear(RB_ONSET[0], e) * 1e3), e=_edits),
+          full=agree(_ref), group="flows")
+claim("rb_hydro_start_residual", "hydrostatic background: |P - P_b| < 8.8e-4 at the start (1.5 Ra_c case)",
+      lambda m: Value(rb_start_residual(RB_ONSET[0], _HYDROSTATIC) * 1e4), full=agree("8.8"), group="flows")
+#: (edits of the case, growth rate, frequency, spread): at 3 Ra_c the seed is 1e-5 (with the case's 1e-4 the
+#: roll passes 0.5 chi_p/H before the fit window has 8 points) and the run stops at 0.4 H^2/chi_p
+_HYDRO_30 = _HYDROSTATIC + (("amplitude = 1e-4 ", "amplitude = 1e-5 "), ("steps = 5029 ", "steps = 2600 "))
+RB_HYDRO = ((_HYDROSTATIC, "7.282", "0.000", "2.21"), (_HYDROSTATIC, "14.267", "3.146", "5.66"),
+            (_HYDRO_30, "RATE3", "FREQ3", "SPREAD3"))
+for _k, (_case, (_edits, _ref, _freq, _spread)) in enumerate(zip(RB_ONSET, RB_HYDRO)):
+    for _key, _val in (("rate", _ref), ("frequency", _freq), ("spread", _spread)):
+        claim(f"rb_hydro_{_key}_{_k + 1}", f"hydrostatic background: growth {_key} {_val} chi_p/H^2 ({_case})",
+              functools.partial(lambda m, c, e, k: Value(flow(c, e)[f"growth_{k}"]), c=_case, e=_edits, k=_key),
+              full=agree(_val), group="flows")
+claim("rb_hydro_onset", "hydrostatic background: onset (zero of a line through its rates) at ONSET Ra_c",
+      lambda m: Value(rb_onset_ratio(tuple(h[0] for h in RB_HYDRO))), full=agree("ONSET"), group="flows")
+claim("rb_hydro_ex_rate_1", "hydrostatic background, extrapolated walls: 1.669 chi_p/H^2 at 1.5 Ra_c",
+      lambda m: Value(flow(RB_ONSET[0], _HYDRO_EX)["growth_rate"]), full=agree("1.669"), group="flows")
+RB_CONDUCTION_HYDRO = (("T", "0.064"), ("rho", "0.070"), ("v_late", "0.30"), ("T_late", "0.023"),
+                       ("rho_late", "0.030"))
+RB_CONDUCTION_HYDRO_EX = (("T", "0.034"), ("rho", "0.037"), ("v_late", "0.28"), ("T_late", "0.022"),
+                          ("rho_late", "0.024"))
+for _tag, _edits, _figs in (("hydro", _HYDROSTATIC, RB_CONDUCTION_HYDRO), ("hydro_ex", _HYDRO_EX, RB_CONDUCTION_HYDRO_EX)):
+    for _key, _ref in _figs:
+        claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
+              f"{_key} {_ref}", functools.partial(lambda m, e, k: Value(conduction_state(RB_ONSET[0], e)[k]),
+                                                  e=_edits, k=_key),
+              full=_bound(_ref), group="flows")
+
 # --------------------------------------------------------------------------- coupling
 @functools.lru_cache(maxsize=None)
 def edge_force():
