@@ -665,6 +665,21 @@ def rb_start_residual(case: str, edits: tuple = ()) -> float:
     return float(np.abs(f.P - P_b)[f.active].max())
 
 
+def rb_thick_layer_rate(case: str, thicker: float = 1.0) -> float:
+    """The solver's growth rate (chi_p/H^2 of the nominal layer) of the seeded mode (kH = 2 pi H/width) in the
+    layer of ``examples/<case>.toml`` made ``thicker`` (spacings) with the same g, wall temperatures,
+    nu and chi: walls that act half a spacing behind each surface."""
+    import dataclasses
+
+    from hybrid.flows import config, stability
+
+    cfg = config.load(EXAMPLES / f"{case}.toml")
+    layer = stability.Layer.from_config(cfg)
+    thick = dataclasses.replace(layer, H=layer.H + thicker * cfg.channel.spacing)
+    sigma = stability.growth_rate(thick, 2 * np.pi / cfg.channel.width, 1.0).real
+    return float(sigma * layer.H ** 2 / layer.mean_state()["chi_p"])
+
+
 def rb_onset_ratio(edits: tuple) -> float:
     """The zero of a straight line through the onset cases' SPH growth rates against Ra, over Ra_c
     (``edits``: one tuple of case-file edits per case)."""
@@ -688,14 +703,18 @@ claim("rb_hydro_start_residual", "hydrostatic background: |P - P_b| < 8.8e-4 at 
 #: roll passes 0.5 chi_p/H before the fit window has 8 points) and the run stops at 0.4 H^2/chi_p
 _HYDRO_30 = _HYDROSTATIC + (("amplitude = 1e-4 ", "amplitude = 1e-5 "), ("steps = 5029 ", "steps = 2600 "))
 RB_HYDRO = ((_HYDROSTATIC, "7.282", "0.000", "2.21"), (_HYDROSTATIC, "14.267", "3.146", "5.66"),
-            (_HYDRO_30, "RATE3", "FREQ3", "SPREAD3"))
+            (_HYDRO_30, "21.813", "0.000", "11.70"))
 for _k, (_case, (_edits, _ref, _freq, _spread)) in enumerate(zip(RB_ONSET, RB_HYDRO)):
     for _key, _val in (("rate", _ref), ("frequency", _freq), ("spread", _spread)):
         claim(f"rb_hydro_{_key}_{_k + 1}", f"hydrostatic background: growth {_key} {_val} chi_p/H^2 ({_case})",
               functools.partial(lambda m, c, e, k: Value(flow(c, e)[f"growth_{k}"]), c=_case, e=_edits, k=_key),
               full=agree(_val), group="flows")
-claim("rb_hydro_onset", "hydrostatic background: onset (zero of a line through its rates) at ONSET Ra_c",
-      lambda m: Value(rb_onset_ratio(tuple(h[0] for h in RB_HYDRO))), full=agree("ONSET"), group="flows")
+for _k, (_case, _ref) in enumerate(zip(RB_ONSET, ("7.76", "12.87", "21.52"))):
+    claim(f"rb_thick_layer_rate_{_k + 1}", f"the solver's layer one spacing thicker grows at {_ref} chi_p/H^2 "
+          f"({_case})", functools.partial(lambda m, c: Value(rb_thick_layer_rate(c)), c=_case),
+          full=agree(_ref), group="flows")
+claim("rb_hydro_onset", "hydrostatic background: onset (zero of a line through its rates) at 0.63 Ra_c",
+      lambda m: Value(rb_onset_ratio(tuple(h[0] for h in RB_HYDRO))), full=agree("0.63"), group="flows")
 claim("rb_hydro_ex_rate_1", "hydrostatic background, extrapolated walls: 1.669 chi_p/H^2 at 1.5 Ra_c",
       lambda m: Value(flow(RB_ONSET[0], _HYDRO_EX)["growth_rate"]), full=agree("1.669"), group="flows")
 RB_CONDUCTION_HYDRO = (("T", "0.064"), ("rho", "0.070"), ("v_late", "0.30"), ("T_late", "0.023"),

@@ -349,9 +349,8 @@ def wall_rows_background(profile, state, params, y0: float, H: float):
     reach of the fluid at its own pressure (slope -rho g): the wall particles start with P - P_b = 0.
 
     The wall blocks are held at the wall temperatures, and their outer rows lack neighbours: their
-    pressures differ from the fluid's continuum profile continued (by up to 2 % of P in the
-    rayleigh_benard examples), and next to the hot wall that difference set a slip of the first
-    fluid row growing from round-off (README, Rayleigh-Benard onset)."""
+    pressures differ from the fluid's continuum profile continued, and that difference would enter
+    the fluid's pair sums next to the walls."""
     from sph import BackgroundProfile, SPHSystem
 
     f = SPHSystem(state, params).fields(state.pack())
