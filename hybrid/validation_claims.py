@@ -718,10 +718,10 @@ claim("rb_hydro_onset", "hydrostatic background: onset (zero of a line through i
 claim("rb_hydro_ex_rate_1", "hydrostatic background, extrapolated walls: 1.669 chi_p/H^2 at 1.5 Ra_c",
       lambda m: Value(flow(RB_ONSET[0], _HYDRO_EX)["growth_rate"]), full=agree("1.669"), group="flows")
 #: (bounds where the figure comes after the wall row's mode has grown from round-off: two runs of the same
-#: command differ there, e.g. rho 0.070 and 0.059)
+#: command differ there, e.g. rho 0.070 and 0.059; with extrapolated walls the largest T change too)
 RB_CONDUCTION_HYDRO = (("T", "0.064"), ("rho", ">0.05"), ("v_late", ">0.1"), ("T_late", ">0.01"),
                        ("rho_late", ">0.01"))
-RB_CONDUCTION_HYDRO_EX = (("T", "0.034"), ("rho", ">0.02"), ("v_late", ">0.1"), ("T_late", ">0.01"),
+RB_CONDUCTION_HYDRO_EX = (("T", ">0.02"), ("rho", ">0.02"), ("v_late", ">0.1"), ("T_late", ">0.01"),
                           ("rho_late", ">0.01"))
 for _tag, _edits, _figs in (("hydro", _HYDROSTATIC, RB_CONDUCTION_HYDRO), ("hydro_ex", _HYDRO_EX, RB_CONDUCTION_HYDRO_EX)):
     for _key, _ref in _figs:
