@@ -617,6 +617,119 @@ for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_COND
               full=_bound(_ref), group="flows")
 
 
+_HYDROSTATIC = (('background_pressure = "auto"', 'background_pressure = "hydrostatic"'),)
+
+
+@functools.lru_cache(maxsize=None)
+def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> float:
+    r"""The lattice's shear modulus G in the stratified conduction state of ``examples/<case>.toml``:
+    its initial state at rest with every fluid row moved along x by :math:`u = A\sin(\pi y/H)`
+    (a row moved as a whole keeps its density to first order; the walls stay), and
+    :math:`\rho a_x = -G (\pi/H)^2 u` projected on :math:`u`."""
+    import tomllib
+
+    from hybrid.flows import cases, config
+    from sph import SPHSystem
+
+    path = EXAMPLES / f"{case}.toml"
+    text = path.read_text()
+    for old, new in edits:
+        text = text.replace(old, new)
+    flow = cases.build(config.parse(tomllib.loads(text), str(path)))
+    st = flow.state
+    st.v[:] = 0.0
+    fl = st.fluid
+    u = amplitude * np.sin(np.pi * flow.y(st.x)[fl] / flow.H)
+    f0 = SPHSystem(st, flow.params).fields(st.pack())
+    st.x[fl, 0] += u
+    f1 = SPHSystem(st, flow.params).fields(st.pack())
+    rho_a = f0.rho[fl] * (f1.accel[fl, 0] - f0.accel[fl, 0])
+    return float(-np.dot(rho_a, u) / ((np.pi / flow.H) ** 2 * np.dot(u, u)))
+
+
+@functools.lru_cache(maxsize=None)
+def rb_start_residual(case: str, edits: tuple = ()) -> float:
+    """Largest |P - P_b| over the particles within reach of the fluid at the start of ``examples/<case>.toml``."""
+    import tomllib
+
+    from hybrid.flows import cases, config
+    from sph import SPHSystem
+
+    path = EXAMPLES / f"{case}.toml"
+    text = path.read_text()
+    for old, new in edits:
+        text = text.replace(old, new)
+    flow = cases.build(config.parse(tomllib.loads(text), str(path)))
+    f = SPHSystem(flow.state, flow.params).fields(flow.state.pack())
+    P_b = flow.params.background_pressure.evaluate(flow.state.x)[0]
+    return float(np.abs(f.P - P_b)[f.active].max())
+
+
+def rb_thick_layer_rate(case: str, thicker: float = 1.0) -> float:
+    """The solver's growth rate (chi_p/H^2 of the nominal layer) of the seeded mode (kH = 2 pi H/width) in the
+    layer of ``examples/<case>.toml`` made ``thicker`` (spacings) with the same g, wall temperatures,
+    nu and chi: walls that act half a spacing behind each surface."""
+    import dataclasses
+
+    from hybrid.flows import config, stability
+
+    cfg = config.load(EXAMPLES / f"{case}.toml")
+    layer = stability.Layer.from_config(cfg)
+    thick = dataclasses.replace(layer, H=layer.H + thicker * cfg.channel.spacing)
+    sigma = stability.growth_rate(thick, 2 * np.pi / cfg.channel.width, 1.0).real
+    return float(sigma * layer.H ** 2 / layer.mean_state()["chi_p"])
+
+
+def rb_onset_ratio(edits: tuple) -> float:
+    """The zero of a straight line through the onset cases' SPH growth rates against Ra, over Ra_c
+    (``edits``: one tuple of case-file edits per case)."""
+    figs = [flow(c, e) for c, e in zip(RB_ONSET, edits)]
+    b, a = np.polyfit([f["Ra"] for f in figs], [f["growth_rate"] for f in figs], 1)
+    return float(-a / b / figs[0]["Ra_c"])
+
+
+#: README, "Hydrostatic background pressure": the lattice's G in the conduction state of the 1.5 Ra_c case
+#: (P_b = 0, "auto", "hydrostatic"), the onset cases' growth rates with "hydrostatic" (the case files'
+#: fixed walls; and with extrapolated walls at 1.5 Ra_c), their conduction states
+_FLAT_RB = (('background_pressure = "auto"', "background_pressure = 0.0"),)
+_HYDRO_EX = _HYDROSTATIC + (('walls = "fixed"', 'walls = "extrapolated"'),)
+for _tag, _edits, _ref in (("flat", _FLAT_RB, "6.6"), ("auto", (), "0.46"), ("hydrostatic", _HYDROSTATIC, "0.0023")):
+    claim(f"rb_lattice_shear_{_tag}", f"lattice G = {_ref}e-3 in the stratified conduction state ({_tag})",
+          functools.partial(lambda m, e: Value(rb_lattice_shear(RB_ONSET[0], e) * 1e3), e=_edits),
+          full=agree(_ref), group="flows")
+claim("rb_hydro_start_residual", "hydrostatic background: |P - P_b| < 8.8e-4 at the start (1.5 Ra_c case)",
+      lambda m: Value(rb_start_residual(RB_ONSET[0], _HYDROSTATIC) * 1e4), full=agree("8.8"), group="flows")
+#: (edits of the case, growth rate, frequency, spread): at 3 Ra_c the seed is 1e-5 (with the case's 1e-4 the
+#: roll passes 0.5 chi_p/H before the fit window has 8 points) and the run stops at 0.4 H^2/chi_p
+_HYDRO_30 = _HYDROSTATIC + (("amplitude = 1e-4 ", "amplitude = 1e-5 "), ("steps = 5029 ", "steps = 2600 "))
+RB_HYDRO = ((_HYDROSTATIC, "7.282", "0.000", "2.21"), (_HYDROSTATIC, "14.267", "3.146", "5.66"),
+            (_HYDRO_30, "21.813", "0.000", "11.70"))
+for _k, (_case, (_edits, _ref, _freq, _spread)) in enumerate(zip(RB_ONSET, RB_HYDRO)):
+    for _key, _val in (("rate", _ref), ("frequency", _freq), ("spread", _spread)):
+        claim(f"rb_hydro_{_key}_{_k + 1}", f"hydrostatic background: growth {_key} {_val} chi_p/H^2 ({_case})",
+              functools.partial(lambda m, c, e, k: Value(flow(c, e)[f"growth_{k}"]), c=_case, e=_edits, k=_key),
+              full=agree(_val), group="flows")
+for _k, (_case, _ref) in enumerate(zip(RB_ONSET, ("7.76", "12.87", "21.52"))):
+    claim(f"rb_thick_layer_rate_{_k + 1}", f"the solver's layer one spacing thicker grows at {_ref} chi_p/H^2 "
+          f"({_case})", functools.partial(lambda m, c: Value(rb_thick_layer_rate(c)), c=_case),
+          full=agree(_ref), group="flows")
+claim("rb_hydro_onset", "hydrostatic background: onset (zero of a line through its rates) at 0.63 Ra_c",
+      lambda m: Value(rb_onset_ratio(tuple(h[0] for h in RB_HYDRO))), full=agree("0.63"), group="flows")
+claim("rb_hydro_ex_rate_1", "hydrostatic background, extrapolated walls: 1.669 chi_p/H^2 at 1.5 Ra_c",
+      lambda m: Value(flow(RB_ONSET[0], _HYDRO_EX)["growth_rate"]), full=agree("1.669"), group="flows")
+#: (bounds where the figure comes after the wall row's mode has grown from round-off: two runs of the same
+#: command differ there, e.g. rho 0.070 and 0.059; with extrapolated walls the largest T change too)
+RB_CONDUCTION_HYDRO = (("T", "0.064"), ("rho", ">0.05"), ("v_late", ">0.1"), ("T_late", ">0.01"),
+                       ("rho_late", ">0.01"))
+RB_CONDUCTION_HYDRO_EX = (("T", ">0.02"), ("rho", ">0.02"), ("v_late", ">0.1"), ("T_late", ">0.01"),
+                          ("rho_late", ">0.01"))
+for _tag, _edits, _figs in (("hydro", _HYDROSTATIC, RB_CONDUCTION_HYDRO), ("hydro_ex", _HYDRO_EX, RB_CONDUCTION_HYDRO_EX)):
+    for _key, _ref in _figs:
+        claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
+              f"{_key} {_ref}", functools.partial(lambda m, e, k: Value(conduction_state(RB_ONSET[0], e)[k]),
+                                                  e=_edits, k=_key),
+              full=_bound(_ref), group="flows")
+
 # --------------------------------------------------------------------------- coupling
 @functools.lru_cache(maxsize=None)
 def edge_force():

@@ -42,7 +42,7 @@ row, ``y_engine = y + y0``.
 from __future__ import annotations
 
 import functools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -155,14 +155,35 @@ def hydrostatic_profile(cfg: FlowConfig, eos, y: np.ndarray) -> np.ndarray:
     raise ValueError("fluid: hydrostatic profile did not converge; reduce g")
 
 
+def profile_grid(cfg: FlowConfig, per: int = 40) -> np.ndarray:
+    """The grid of :func:`hydrostatic_profile` for the rows: ``per`` points per spacing, from
+    ``2 (wall_rows + 2)`` spacings below the bottom wall surface to as far above the top one."""
+    s, H = cfg.row_spacing, cfg.height
+    reach = 2.0 * (cfg.wall_rows + 2) * s
+    nw, nf = int(np.ceil(reach / s)) * per, int(round(H / s)) * per
+    return np.concatenate([np.linspace(-reach, 0.0, nw + 1), np.linspace(0.0, H, nf + 1)[1:],
+                           np.linspace(H, H + reach, nw + 1)[1:]])
+
+
+def hydrostatic_background(cfg: FlowConfig, eos, y0: float):
+    r"""``background_pressure = "hydrostatic"``: the continuum pressure :math:`P_h(y)` of the
+    initial state (:func:`hydrostatic_profile`, walls included), as a
+    :class:`sph.BackgroundProfile` in the engine frame (``y + y0``): every tenth point of the
+    rows' grid (four per spacing), with the exact slope :math:`-\rho g`.  :func:`balance_rows`
+    then places the rows so that this form's forces vanish: their summation densities and
+    pressures follow the profile, so :math:`P - P_h` starts near zero."""
+    from sph import BackgroundProfile
+
+    y = profile_grid(cfg)
+    rho = hydrostatic_profile(cfg, eos, y)
+    P = _pressure(eos, rho, temperature_profile(cfg, y), (y < 0) | (y > cfg.height))
+    return BackgroundProfile(1, y[::10] + y0, P[::10], -cfg.fluid.g * rho[::10])
+
+
 def row_heights(cfg: FlowConfig, eos) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Heights of the fluid rows, the bottom wall rows and the top wall rows (user frame)."""
-    s, H, rows, ny = cfg.row_spacing, cfg.height, cfg.wall_rows, cfg.ny
-    reach = 2.0 * (rows + 2) * s
-    per = 40                                           # grid points per spacing
-    nw, nf = int(np.ceil(reach / s)) * per, int(round(H / s)) * per
-    y = np.concatenate([np.linspace(-reach, 0.0, nw + 1), np.linspace(0.0, H, nf + 1)[1:],
-                        np.linspace(H, H + reach, nw + 1)[1:]])
+    s, rows, ny = cfg.row_spacing, cfg.wall_rows, cfg.ny
+    y = profile_grid(cfg)
     rho = hydrostatic_profile(cfg, eos, y)
     count = np.concatenate([[0.0], np.cumsum(0.5 * (rho[1:] + rho[:-1]) * np.diff(y))]) / (cfg.fluid.rho * s)
     count -= np.interp(0.0, y, count)                  # rows below y: 0 at the bottom wall surface
@@ -287,17 +308,22 @@ def _shifting(cfg: FlowConfig) -> dict:
 
 def build(cfg: FlowConfig) -> Flow:
     """Particles, walls, parameters and reference numbers of the flow ``cfg`` describes."""
-    from hybrid.core.box import Box
     from hybrid.core.kernels import WeightFunction
-    from sph import SPHParams, SPHState, SPHSystem
+    from sph import BackgroundProfile, SPHParams
 
     eos = cfg.eos()
     W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
     s, nx = cfg.row_spacing, cfg.channel.nx
     fluid_y, bottom_y, top_y = row_heights(cfg, eos)
     m = lattice_mass(cfg, W)
+    # the box edges lie half a local row spacing beyond the outermost wall rows
+    gap_b = bottom_y[-2] - bottom_y[-1] if bottom_y.size > 1 else s
+    gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
+    y0 = 0.5 * gap_b - bottom_y[-1]
     Pb = cfg.fluid.background_pressure
-    if Pb == "auto":  # the pressure at the top wall less the hydrostatic head of half the layer
+    if Pb == "hydrostatic":
+        Pb = hydrostatic_background(cfg, eos, y0)
+    elif Pb == "auto":  # the pressure at the top wall less the hydrostatic head of half the layer
         rho_top = hydrostatic_profile(cfg, eos, np.linspace(0.0, cfg.height, 401))[-1:]
         Pb = float(_pressure(eos, rho_top, np.array([float(temperature_profile(cfg, cfg.height))]),
                              np.array([False]))[0]) - 0.5 * cfg.fluid.rho * cfg.fluid.g * cfg.height
@@ -307,15 +333,50 @@ def build(cfg: FlowConfig) -> Flow:
                            **_shifting(cfg))
     except ValueError as exc:
         raise ValueError(f"{Path(cfg.source).name}: [channel] {exc.args[0]}") from None
-    fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
+    for second in (False, True):
+        fluid_y = balance_rows(cfg, eos, params, m, fluid_y, bottom_y, top_y)
+        state = _place(cfg, eos, params, m, fluid_y, bottom_y, top_y, y0, gap_t)
+        if not isinstance(Pb, BackgroundProfile) or second:
+            break
+        params = replace(params, background_pressure=wall_rows_background(Pb, state, params, y0, cfg.height))
+    flow = Flow(cfg=cfg, state=state, params=params, y0=y0)
+    flow.reference = reference_numbers(cfg, eos)
+    return flow
+
+
+def wall_rows_background(profile, state, params, y0: float, H: float):
+    """``profile`` inside the fluid (engine y0 to y0 + H) and, beyond, a node at each wall row within
+    reach of the fluid at its own pressure (slope -rho g): the wall particles start with P - P_b = 0.
+
+    The wall blocks are held at the wall temperatures, and their outer rows lack neighbours: their
+    pressures differ from the fluid's continuum profile continued, and that difference would enter
+    the fluid's pair sums next to the walls."""
+    from sph import BackgroundProfile, SPHSystem
+
+    f = SPHSystem(state, params).fields(state.pack())
+    walls = state.boundary & f.active
+    y, row = np.unique(state.x[walls, 1], return_inverse=True)
+    count = np.bincount(row)
+    P, rho = np.bincount(row, f.P[walls]) / count, np.bincount(row, f.rho[walls]) / count
+    h = np.asarray(profile.height)
+    inside = (h >= y0) & (h <= y0 + H)
+    heights = np.concatenate([h[inside], y])
+    order = np.argsort(heights)
+    return BackgroundProfile(1, heights[order], np.concatenate([np.asarray(profile.pressure)[inside], P])[order],
+                             np.concatenate([np.asarray(profile.slope)[inside], params.gravity[1] * rho])[order])
+
+
+def _place(cfg: FlowConfig, eos, params, m: float, fluid_y, bottom_y, top_y, y0: float, gap_t: float):
+    """The engine state of the rows: lattice, walls, seed, the fluid's energies from its summation
+    densities and the temperature profile."""
+    from hybrid.core.box import Box
+    from sph import SPHState, SPHSystem
+
+    nx = cfg.channel.nx
     rows_y = np.concatenate([fluid_y, bottom_y, top_y])
     kind = np.repeat([0, 1, 2], [fluid_y.size, bottom_y.size, top_y.size])
     x = np.column_stack([row_sites(cfg, nx, rows_y.size, bottom_y.size), np.repeat(rows_y, nx)])
     kind = np.repeat(kind, nx)
-    # the box edges lie half a local row spacing beyond the outermost wall rows
-    gap_b = bottom_y[-2] - bottom_y[-1] if bottom_y.size > 1 else s
-    gap_t = top_y[-1] - top_y[-2] if top_y.size > 1 else s
-    y0 = 0.5 * gap_b - bottom_y[-1]
     box = Box([cfg.channel.width, top_y[-1] + 0.5 * gap_t + y0], periodic=[True, False])
     boundary = kind > 0
     kT_wall = np.where(kind == 1, cfg.bottom.kT, np.where(kind == 2, cfg.top.kT, np.nan))
@@ -334,9 +395,7 @@ def build(cfg: FlowConfig) -> Flow:
     state = SPHState(x_engine, v, e, m, box, boundary, kT_wall, wall_normal=normal, wall_surface=surface)
     rho = SPHSystem(state, params).fields(state.pack()).rho
     state.e[fl] = analytic.fluid_energy(eos, rho[fl], kT0[fl])
-    flow = Flow(cfg=cfg, state=state, params=params, y0=y0)
-    flow.reference = reference_numbers(cfg, eos)
-    return flow
+    return state
 
 
 def reference_numbers(cfg: FlowConfig, eos) -> dict:
