@@ -294,7 +294,7 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     scale = abs(sigma) * band.lay.lx
     atoms, sph, face = _zone(band)
     in_zone = np.isin(band.Cidx, np.flatnonzero(sph))
-    pure = ~band.bridge.ops[11]
+    pure = ~band.coupled
     free = band.free
     classes = [(band.c >= lo) & (band.c < hi) & (band.c > 0) for lo, hi in zip(WEIGHT_CLASSES, (2.0,) + WEIGHT_CLASSES)]
     rec = {k: [] for k in ("net", "md", "sph", "md_plane", "sph_plane", "shift", "sph_kinetic")}

@@ -151,6 +151,94 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
     return (start, jlist, image, shifts, x_ref, offset), u
 
 
+class NativeAtoms:
+    r"""The band's atoms in the native engine, the default of :class:`SolidBand` (its engine seam).
+
+    The seam: :class:`SolidBand` holds the SPH, the bridge and the ledger and drives the atoms only
+    through these members; ``hybrid.lammps.band.LammpsBand`` is the other engine behind it.
+
+    * ``coupled_only`` (class attribute): False: the bridge's operators act on every atom (rows of
+      atoms no hat reaches are empty, so they act as the identity there); True: on the coupled atoms
+      only (those with hats), which are then all that crosses between the engine and the coupling.
+    * built with keywords ``X`` (reference positions, the start), ``v`` (velocities), ``c`` (energy
+      weights), ``mu`` (weighted masses), ``side`` (seed-crack labels, length 0: none), ``box``,
+      ``potential``, ``dt``, ``skin``, ``index`` (the atoms the operators act on: None for all, else
+      their indices) and ``ops`` (:attr:`coupling.bridging.Bridge.ops` over those atoms);
+    * ``coupled_x()``, ``coupled_v()``: positions (unwrapped) and velocities of the operators' atoms;
+      ``put_v(v)`` writes the latter back after the coupling changed them;
+    * ``forces()``: weighted pair forces and energy ``U`` afresh (a new neighbour list);
+      ``substeps(g, nsub)``: :func:`md_substeps` with the generalized force ``g`` on the operators' atoms;
+    * ``kinetic()`` (:math:`\tfrac12\sum_i\mu_i v_i^2`), ``U`` (weighted pair energy), ``site_energies()``,
+      ``finite()``; ``x``, ``v`` (every atom, band order; settable), ``f`` (weighted pair forces);
+    * ``get_state()``, ``set_state(state)``, ``close()``.
+
+    Here everything is the engine's own arrays: ``coupled_v()`` is ``v`` itself, changed in place.
+    """
+
+    coupled_only = False
+
+    def __init__(self, X, v, c, mu, side, box, potential, dt, skin, index, ops):
+        self.x = np.array(X, dtype=np.float64)
+        self.v = np.array(v, dtype=np.float64)
+        self.c, self.mu, self.side, self.box, self.pot = c, mu, side, box, potential
+        self.dt, self.skin, self.ops = dt, skin, ops
+        self.forces()
+
+    def coupled_x(self) -> np.ndarray:
+        return self.x
+
+    def coupled_v(self) -> np.ndarray:
+        return self.v
+
+    def put_v(self, v: np.ndarray) -> None:
+        self.v = v
+
+    def forces(self) -> None:
+        """Weighted pair forces at the atoms' positions, with a fresh neighbour list."""
+        box = self.box
+        xw = self.x.copy()
+        r_list = self.pot.r_cut + self.skin
+        nl = skin_list(xw, box.lengths, box.periodic, r_list, cell_plan(box.lengths, box.periodic, r_list), self.side)
+        self._lst = (*nl, self.x.copy(), self.x - xw)
+        self.f = np.empty_like(self.x)
+        self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - self._lst[5], box.lengths,
+                                      *self._lst[:4], self.c, self.f, np.zeros((2, 2)), np.zeros(0))
+
+    def substeps(self, g: np.ndarray, nsub: int) -> None:
+        box = self.box
+        self._lst, self.U = md_substeps(
+            self.pot.kind, self.pot.params, self.pot.r_cut + self.skin, self.skin, self.x, self.v, self.f, g, self.c,
+            box.lengths, box.periodic, self.ops, self.dt, nsub, self._lst, self.side)
+
+    def kinetic(self) -> float:
+        return 0.5 * float(np.sum(self.mu[:, None] * self.v ** 2))
+
+    def site_energies(self) -> np.ndarray:
+        """Weighted potential energy of each atom (sums to the weighted pair energy)."""
+        e = np.empty(self.x.shape[0])
+        weighted_pair_forces(self.pot.kind, self.pot.params, self.x - self._lst[5], self.box.lengths,
+                             *self._lst[:4], self.c, np.empty_like(self.x), np.zeros((2, 2)), e)
+        return e
+
+    def finite(self) -> bool:
+        return bool(np.all(np.isfinite(self.v)))
+
+    def get_state(self) -> dict:
+        """Positions, velocities, forces, pair energy and the neighbour list as built: a band restored
+        from it continues bit for bit."""
+        return {"x": self.x.copy(), "v": self.v.copy(), "f": self.f.copy(), "U": float(self.U),
+                "lst": [np.array(a, copy=True) for a in self._lst]}
+
+    def set_state(self, state: dict) -> None:
+        for key in ("x", "v", "f"):
+            setattr(self, key, np.array(state[key], dtype=np.float64))
+        self._lst = tuple(np.asarray(a) for a in state["lst"])
+        self.U = float(state["U"])
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+
 @dataclass(frozen=True)
 class SolidData:
     """The crystal's continuum data: number density ``rho`` [sigma^-2] (m = 1), lattice constant
@@ -478,7 +566,8 @@ class SolidBand:
     even number, so that the mid-plane lies between two.
     """
 
-    def __init__(self, p: BandParams, strain=None, drive=None, crack_length: float | None = None):
+    def __init__(self, p: BandParams, strain=None, drive=None, crack_length: float | None = None,
+                 atoms=NativeAtoms):
         self.p = p
         self.lay = lay = layout(p)
         self.drive = drive if drive is not None else (lambda t: (np.zeros(2), np.zeros(2)))
@@ -505,8 +594,6 @@ class SolidBand:
         X_ref = X
         X = _strain_map(X, strain, origin)
         self.X = X.copy()
-        self.x = X.copy()
-        self.v = np.zeros_like(X)
         self.md_box = Box([lay.box_x, lay.ly], periodic=[lay.periodic_x, False])
         self.side = np.zeros(0, np.int64)
         if crack_length is not None:
@@ -563,15 +650,23 @@ class SolidBand:
         N = hat_basis(X_ref, xs_ref[Cidx], s, lay.lx, lay.periodic_x)  # on the unstrained lattice: the map is affine
         self.gamma = p.damping * lay.damping(self.X[:, 1], p.damping_ramp * s) * (N.getnnz(axis=1) > 0)
         F = row_filter(xs_ref[Cidx], s, p.filter_rows)
-        self.bridge = Bridge(N, self.mu, self.alpha[Cidx] * self.ms[Cidx], self.gamma, F)
-        if p.kT > 0:
-            self.v = self._maxwell(np.random.default_rng([p.seed, 2]))
+        # the atoms the bridge's operators act on: every one (rows no hat reaches are empty), or the coupled
+        # ones alone for an engine that hands only those across (NativeAtoms)
+        self.coupled = np.asarray(abs(N).sum(axis=1)).ravel() > 0  # as Bridge's own mask
+        index = np.flatnonzero(self.coupled) if atoms.coupled_only else None
+        self.atom_index = np.arange(len(X)) if index is None else index
+        if index is not None:
+            N = N[index]
+        ia = self.atom_index
+        self.bridge = Bridge(N, self.mu[ia], self.alpha[Cidx] * self.ms[Cidx], self.gamma[ia], F)
+        v0 = self._maxwell(np.random.default_rng([p.seed, 2])) if p.kT > 0 else np.zeros_like(X)
+        self.atoms = atoms(X=X, v=v0, c=self.c, mu=self.mu, side=self.side, box=self.md_box, potential=self.pot,
+                           dt=p.dt, skin=p.skin, index=index, ops=self.bridge.ops)
         # state of the integrator
         self.t = 0.0
         self.steps = 0
         self.work = 0.0
         self.absorbed = 0.0
-        self.f = self._md_forces()
         nh = self.sph.n_history
         self._dh = np.zeros((ns, nh))
         self._evaluate_forces()
@@ -595,35 +690,56 @@ class SolidBand:
         atom at :math:`c_i kT` on its weighted mass :math:`c_i m` (:func:`coupling.bridging.damp`).
         """
         v = math.sqrt(2.0 * self.p.kT) * rng.standard_normal(self.X.shape)
-        coupled = self.bridge.ops[11]
+        coupled = self.coupled
         nc = int(coupled.sum())
         if nc > 0:
-            fine = (v - self.bridge.N @ self.bridge.coarse(v)) * math.sqrt(nc / (nc - self.bridge.n_slaved))
-            v = np.where(coupled[:, None], fine, v)
+            vc = v[self.atom_index]
+            fine = (vc - self.bridge.N @ self.bridge.coarse(vc)) * math.sqrt(nc / (nc - self.bridge.n_slaved))
+            v[self.atom_index] = np.where(self.bridge.ops[11][:, None], fine, vc)
         rest = ~coupled
         if rest.any():
             v[rest] -= (self.mu[rest] @ v[rest]) / self.mu[rest].sum()
         return v
 
-    # ---------------------------------------------------------------- engines
-    def _md_forces(self) -> np.ndarray:
-        """Weighted pair forces at the atoms' positions, with a fresh neighbour list."""
-        p, box = self.p, self.md_box
-        xw = self.x.copy()
-        r_list = self.pot.r_cut + p.skin
-        nl = skin_list(xw, box.lengths, box.periodic, r_list, cell_plan(box.lengths, box.periodic, r_list), self.side)
-        self._lst = (*nl, self.x.copy(), self.x - xw)
-        f = np.empty_like(self.x)
-        self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - self._lst[5], box.lengths,
-                                      *self._lst[:4], self.c, f, np.zeros((2, 2)), np.zeros(0))
-        return f
+    # ---------------------------------------------------------------- the atoms (the engine seam, NativeAtoms)
+    @property
+    def x(self) -> np.ndarray:
+        """Atom positions (n, 2), unwrapped, in the band's order."""
+        return self.atoms.x
+
+    @x.setter
+    def x(self, value) -> None:
+        self.atoms.x = value
+
+    @property
+    def v(self) -> np.ndarray:
+        return self.atoms.v
+
+    @v.setter
+    def v(self, value) -> None:
+        self.atoms.v = value
+
+    @property
+    def f(self) -> np.ndarray:
+        """Weighted pair forces on the atoms (n, 2)."""
+        return self.atoms.f
+
+    @property
+    def U(self) -> float:
+        """Weighted pair energy of the atoms."""
+        return self.atoms.U
+
+    @property
+    def _lst(self):
+        return self.atoms._lst
 
     def site_energies(self) -> np.ndarray:
         """Weighted potential energy of each atom (sums to the weighted pair energy)."""
-        e = np.empty(self.x.shape[0])
-        weighted_pair_forces(self.pot.kind, self.pot.params, self.x - self._lst[5], self.md_box.lengths,
-                             *self._lst[:4], self.c, np.empty_like(self.x), np.zeros((2, 2)), e)
-        return e
+        return self.atoms.site_energies()
+
+    def close(self) -> None:
+        """Release the atoms' engine (a LAMMPS instance)."""
+        self.atoms.close()
 
     def _views(self, y):
         n, nh = self.sph.n, self.sph.n_history
@@ -639,7 +755,7 @@ class SolidBand:
     def _evaluate_forces(self) -> None:
         """SPH forces at the current state: free accelerations, forces on the slaved particles."""
         _, v, _, _ = self._views(self.y)
-        v[self.Cidx] = self.bridge.coarse(self.v)
+        v[self.Cidx] = self.bridge.coarse(self.atoms.coupled_v())
         d, self._acc_b, _ = self._sph_eval(self.y)
         _, acc, _, dh = self._views(d)
         self.acc = acc.copy()
@@ -658,20 +774,19 @@ class SolidBand:
         self.work += h * float(np.sum(mw[:, None] * self._acc_b[fr] * 0.5 * (v0 + v[fr])))
 
     def _md_substeps(self) -> None:
-        p, box = self.p, self.md_box
-        self._lst, self.U = md_substeps(
-            self.pot.kind, self.pot.params, self.pot.r_cut + p.skin, p.skin, self.x, self.v, self.f,
-            self.bridge.transfer(self.F_C), self.c,
-            box.lengths, box.periodic, self.bridge.ops, p.dt, p.substeps, self._lst, self.side)
+        self.atoms.substeps(self.bridge.transfer(self.F_C), self.p.substeps)
 
     def _damp(self, h: float) -> None:
         """Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`); its take,
         heat net of the noise at kT > 0, booked as absorbed."""
         p = self.p
+        v = self.atoms.coupled_v()
         if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp)
-            self.absorbed += damp(self.bridge.ops, self.v, h, p.kT * self.c, self.rng.standard_normal(self.v.shape))
+            self.absorbed += damp(self.bridge.ops, v, h, p.kT * self.c[self.atom_index],
+                                  self.rng.standard_normal(v.shape))
         else:
-            self.absorbed += damp(self.bridge.ops, self.v, h, np.zeros(0), np.zeros((1, 2)))
+            self.absorbed += damp(self.bridge.ops, v, h, np.zeros(0), np.zeros((1, 2)))
+        self.atoms.put_v(v)
 
     def step(self) -> None:
         """One SPH step (``substeps`` MD steps; module docstring)."""
@@ -689,7 +804,7 @@ class SolidBand:
         moving = self.free | self.boundary
         x[moving] += Dt * v[moving]
         C = self.Cidx
-        x[C] = self.Xs[C] + self.bridge.coarse(self.x - self.X)
+        x[C] = self.Xs[C] + self.bridge.coarse(self.atoms.coupled_x() - self.X[self.atom_index])
         # midpoint rule for e and the history, the mid history iterated to (h_n + h_n+1)/2
         ym = self.y.copy()
         xm, vm, em, hm = self._views(ym)
@@ -717,9 +832,11 @@ class SolidBand:
         self._evaluate_forces()
         self._slow_kick(0.5 * Dt)
         # the slaved particles' SPH force acted as a constant through the sub-steps; what it changed by
-        self.v += 0.5 * Dt * self.bridge.accelerate(self.bridge.transfer(self.F_C - F_old))
+        v = self.atoms.coupled_v()
+        v += 0.5 * Dt * self.bridge.accelerate(self.bridge.transfer(self.F_C - F_old))
+        self.atoms.put_v(v)
         self._damp(0.5 * Dt)
-        if not (np.all(np.isfinite(self.v)) and np.all(np.isfinite(self.y))):
+        if not (self.atoms.finite() and np.all(np.isfinite(self.y))):
             raise SimulationUnstable(f"step {self.steps}: the coupled state is no longer finite "
                                      f"(dt = {p.dt}, substeps = {p.substeps}); reduce dt or the substeps")
 
@@ -732,7 +849,7 @@ class SolidBand:
 
     def restart(self) -> None:
         """Forces, history rates and the ledger afresh at the current state (after it was set by hand)."""
-        self.f = self._md_forces()
+        self.atoms.forces()
         steps, self.steps = self.steps, 0
         self._evaluate_forces()
         self.steps = steps
@@ -745,21 +862,20 @@ class SolidBand:
         (:meth:`sph.system.SPHSystem.get_state`), the forces of the last evaluation, the history rates,
         clock, ledger and the bath's generator.  :meth:`set_state` into a band of the same parameters
         (and the same ``drive``) continues bit for bit."""
-        return {"x": self.x.copy(), "v": self.v.copy(), "f": self.f.copy(), "U": float(self.U),
-                "lst": [np.array(a, copy=True) for a in self._lst], "y": self.y.copy(),
+        return {**self.atoms.get_state(), "y": self.y.copy(),
                 "sph": self.sph.get_state(), "acc": self.acc.copy(), "acc_b": self._acc_b.copy(),
                 "F_C": self.F_C.copy(), "dh": self._dh.copy(), "t": self.t, "steps": self.steps,
                 "work": self.work, "absorbed": self.absorbed, "E0": self.E0, "rng": self.rng.bit_generator.state}
 
     def set_state(self, state: dict) -> None:
         """Restore a :meth:`get_state`."""
-        for key in ("x", "v", "f", "y", "acc", "F_C"):
+        self.atoms.set_state(state)
+        for key in ("y", "acc", "F_C"):
             setattr(self, key, np.array(state[key], dtype=np.float64))
         self._acc_b = np.array(state["acc_b"], dtype=np.float64)
         self._dh = np.array(state["dh"], dtype=np.float64)
-        self._lst = tuple(np.asarray(a) for a in state["lst"])
         self.sph.set_state(state["sph"])
-        self.U, self.t, self.steps = float(state["U"]), float(state["t"]), int(state["steps"])
+        self.t, self.steps = float(state["t"]), int(state["steps"])
         self.work, self.absorbed, self.E0 = float(state["work"]), float(state["absorbed"]), float(state["E0"])
         self.rng.bit_generator.state = state["rng"]
 
@@ -772,16 +888,16 @@ class SolidBand:
 
     # ---------------------------------------------------------------- observables
     def slaved_velocities(self) -> np.ndarray:
-        return self.bridge.coarse(self.v)
+        return self.bridge.coarse(self.atoms.coupled_v())
 
     def energy(self) -> dict:
         """Energies of the ledger (module docstring): atoms kinetic and potential, SPH kinetic and internal."""
         _, v, e, _ = self._views(self.y)
         v = v.copy()
-        v[self.Cidx] = self.bridge.coarse(self.v)
+        v[self.Cidx] = self.slaved_velocities()
         sysm = ~self.boundary
         mk, me = (self.alpha * self.ms)[sysm], (self.beta * self.ms)[sysm]
-        out = {"md_kinetic": 0.5 * float(np.sum(self.mu[:, None] * self.v ** 2)), "md_potential": float(self.U),
+        out = {"md_kinetic": self.atoms.kinetic(), "md_potential": float(self.U),
                "sph_kinetic": 0.5 * float(np.sum(mk[:, None] * v[sysm] ** 2)),
                "sph_internal": float(np.sum(me * e[sysm]))}
         out["total"] = sum(out.values())

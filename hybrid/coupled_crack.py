@@ -279,7 +279,7 @@ class CoupledSeedRun:
         self.band = band = SolidBand(bp, drive=lambda t: (np.array([0.0, -self.speed]), np.array([0.0, self.speed])),
                                      crack_length=p.crack_length)
         self.strip = band_strip(band)
-        self.coupled = band.bridge.ops[11]  # the coupling zones' atoms: a bond broken there stops the seed
+        self.coupled = band.coupled  # the coupling zones' atoms: a bond broken there stops the seed
         self.Dt = bp.dt * bp.substeps
         self.n_therm = int(round(p.therm_time / self.Dt)) if p.kT > 0 else 0
         self.chunk = max(1, int(round(p.sample_time / self.Dt)))
@@ -300,7 +300,9 @@ class CoupledSeedRun:
     def _profile(self, sign: float) -> None:
         """Add (``sign`` +1) or take away (-1) the homogeneous velocity profile of the loading."""
         band, r = self.band, sign * self.rate_free
-        band.v[:, 1] += r * (band.x[:, 1] - self.yc)
+        v = band.v.copy()  # the engine's (a copy from LAMMPS): set back whole
+        v[:, 1] += r * (band.x[:, 1] - self.yc)
+        band.v = v
         xs, vs = band._views(band.y)[:2]
         vs[band.free, 1] += r * (xs[band.free, 1] - self.yc)
 
