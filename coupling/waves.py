@@ -31,7 +31,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .solid_band import BandParams, SolidBand
+from .solid_band import BandParams, NativeAtoms, SolidBand
 
 POLARIZATIONS = ("longitudinal", "transverse")
 DIRECTIONS = ("md_to_sph", "sph_to_md")
@@ -239,7 +239,7 @@ def wave_geometry(base: BandParams, wavelength: float, length: float = 16.0) -> 
 
 def transmission(base: BandParams, wavelength: float, polarization: str, direction: str,
                  amplitude: float = 1e-4, band_tol: float = 3e-4, guard_tol: float = 1e-4,
-                 every: int = 10, length: float = 16.0) -> WaveResult:
+                 every: int = 10, length: float = 16.0, atoms=NativeAtoms) -> WaveResult:
     """R, T, A, B of one packet (module docstring) through the top coupling zone of ``base``'s material.
 
     Runs until the band holds less than ``band_tol`` of the incident energy (after the packet's peak
@@ -247,16 +247,24 @@ def transmission(base: BandParams, wavelength: float, polarization: str, directi
     the bottom coupling zone) by more than ``guard_tol``: then ``carried`` is False (the packet did not pass
     in time).  ``length``: of the pure MD and of the top SPH zone, in envelope widths
     (:func:`wave_geometry`).  At a frequency above the SPH's largest no SPH packet exists: NaN row.
+    ``atoms``: the band's engine for its atoms (:class:`coupling.solid_band.SolidBand`).
     """
     if polarization not in POLARIZATIONS:
         raise ValueError(f"polarization: must be one of {', '.join(POLARIZATIONS)}, got {polarization!r}")
     if direction not in DIRECTIONS:
         raise ValueError(f"direction: must be one of {', '.join(DIRECTIONS)}, got {direction!r}")
     p = wave_geometry(base, wavelength, length)
+    band = SolidBand(p, atoms=atoms)
+    try:
+        return _transmit(band, p, wavelength, polarization, direction, amplitude, band_tol, guard_tol, every)
+    finally:
+        band.close()
+
+
+def _transmit(band, p, wavelength, polarization, direction, amplitude, band_tol, guard_tol, every) -> WaveResult:
+    """:func:`transmission` on the band built for it."""
     q0 = 2.0 * np.pi / wavelength
     w = wavelength
-    comp = 1 if polarization == "longitudinal" else 0
-    band = SolidBand(p)
     lay = band.lay
     reg = Regions(band, guard=2.0 * w)  # the rest state's energies, before the packet
     if direction == "sph_to_md":

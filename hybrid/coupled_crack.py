@@ -271,13 +271,14 @@ class CoupledSeedRun:
 
     def __init__(self, cp: CoupledCrackParams, geo: Geometry, seed: int):
         from coupling.solid_band import SolidBand
+        from hybrid.handshake import band_atoms
 
         p = cp.crack
         self.cp, self.geo, self.seed = cp, geo, seed
         bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
         self.speed = 0.0
         self.band = band = SolidBand(bp, drive=lambda t: (np.array([0.0, -self.speed]), np.array([0.0, self.speed])),
-                                     crack_length=p.crack_length)
+                                     crack_length=p.crack_length, atoms=band_atoms(p.engine))
         self.strip = band_strip(band)
         self.coupled = band.coupled  # the coupling zones' atoms: a bond broken there stops the seed
         self.Dt = bp.dt * bp.substeps
@@ -583,10 +584,13 @@ def run_seeds_kept(cp: CoupledCrackParams, geo: Geometry, seeds, progress: bool 
     out = {}
     for k in seeds:
         t0, stop = time.time(), None
+        run = CoupledSeedRun(cp, geo, k)
         try:
-            r = CoupledSeedRun(cp, geo, k).run(progress=progress)
+            r = run.run(progress=progress)
         except SeedStopped as exc:
             r, stop = exc.partial, str(exc)
+        finally:
+            run.band.close()
         out[k] = {"run": r, "stopped": stop, "wall_s": time.time() - t0}
         say(f"seed {k}: eps_init {r['eps_init']:.5g}, v_tip {r['v_tip']:.4g}, {stop or 'ran through'}")
     return out
@@ -599,7 +603,9 @@ def compare_kept(cp: CoupledCrackParams, geo: Geometry, kept: dict, full: dict, 
     ks = sorted(kept)
     runs = [kept[k]["run"] for k in ks]
     if "strip" not in runs[0]:
-        runs[0] = {**runs[0], "strip": band_strip(CoupledSeedRun(cp, geo, ks[0]).band)}
+        run = CoupledSeedRun(cp, geo, ks[0])
+        runs[0] = {**runs[0], "strip": band_strip(run.band)}
+        run.band.close()
     cp_n = replace(cp, crack=replace(cp.crack, seeds=len(ks)))
     out = compare(cp_n, runs, full, mat, strip_full, sum(kept[k]["wall_s"] for k in ks))[0]
     out["stopped"] = {k: kept[k]["stopped"] for k in ks}
@@ -647,10 +653,12 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
                 at_boundary(lambda: {"coupled": {**finals, str(k): capture()}, "wall_s": clock()}, step)
         try:
             runs.append(run.run(progress, hook))
+            finals[str(k)] = run.get_state()
         except SeedStopped as exc:
             exc.runs = runs + [exc.partial]
             raise
-        finals[str(k)] = run.get_state()
+        finally:
+            run.band.close()
         r = runs[-1]
         say(f"coupled seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
             f"{r['atoms']} atoms + {r['sph']} SPH particles, ledger {r['ledger_rel']:.2g}")

@@ -76,6 +76,23 @@ def crystal(potential: str = "holian-lj", kT: float = 0.0, solid=None):
     return data, (eos if kT > 0 else None)
 
 
+def band_atoms(engine: str, style: str = "lepton"):
+    """The band's engine for its atoms (:class:`coupling.solid_band.SolidBand`'s ``atoms``) of ``--engine``:
+    :class:`coupling.solid_band.NativeAtoms`, or LAMMPS (:class:`hybrid.lammps.band.LammpsBand`) with
+    ``pair_style`` ``style``, ``lepton`` (exact) by default: the kT = 0 handshake's packets of amplitude 1e-4
+    would drown in a table's force error (4e-4 eps/sigma beyond r = sigma for Holian-LJ, :mod:`hybrid.lammps.md`),
+    and a table's energy is not its force's integral, so the band's ledger would not close as the native one
+    does (``coupled-crack --quick --kT 0 --max-strain 0.002``: ``delta_int`` -7.6e-3 of a work of 0.93 with
+    the table, 1.57e-5 with lepton and natively)."""
+    if engine == "native":
+        from coupling.solid_band import NativeAtoms
+
+        return NativeAtoms
+    from hybrid.lammps.band import LammpsBand
+
+    return LammpsBand(style)
+
+
 def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0, solid=None, **options):
     """:class:`coupling.solid_band.BandParams` of the crystal of ``potential`` at ``kT`` (:func:`crystal`)."""
     from coupling.solid_band import BandParams
@@ -85,16 +102,18 @@ def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0,
     return BandParams(make_potential(potential), data, eos=eos, kT=kT, spacing=spacing, **options)
 
 
-def wave_table(p, wavelengths_s, progress: bool = False) -> dict:
-    """The transmission table (module docstring) as lists, the ``--json`` object's keys first."""
+def wave_table(p, wavelengths_s, progress: bool = False, atoms=None) -> dict:
+    """The transmission table (module docstring) as lists, the ``--json`` object's keys first; ``atoms``
+    the band's engine for its atoms (None: native; :func:`band_atoms`)."""
     from hybrid.core.progress import progress_bar
+    from coupling.solid_band import NativeAtoms
     from coupling.waves import DIRECTIONS, POLARIZATIONS, transmission
 
     runs = [(lam, pol, d) for lam in wavelengths_s for pol in POLARIZATIONS for d in DIRECTIONS]
     bar = progress_bar(len(runs), "wave packets", "packet", leave=False) if progress else None
     rows = []
     for lam, pol, d in runs:
-        rows.append(transmission(p, lam * p.s, pol, d))
+        rows.append(transmission(p, lam * p.s, pol, d, atoms=atoms or NativeAtoms))
         if bar is not None:
             bar.update(1)
     if bar is not None:

@@ -5,6 +5,10 @@ LAMMPS MD zone, its ledger rows after a short run.
 
 ``python tests/mpi_runs.py heat '{"seeds": [...], ...}'``: independent replicas of a small
 coupled-heat channel (diffuse hot wall), each one's observables and ledger balance.
+
+``python tests/mpi_runs.py band '{"engine": "lammps", "style": "lepton", "steps": 20}'``: a solid
+handshake band at kT = 0 with a longitudinal packet in its pure MD, its state and ledger after a
+short run.
 """
 
 import json
@@ -87,10 +91,40 @@ def heat(opts: dict) -> dict:
     return {k: [float(v) for v in vals] for k, vals in out.items()}
 
 
+def band(opts: dict) -> dict:
+    """:class:`coupling.solid_band.SolidBand` (Holian-LJ, kT = 0, the small band of
+    ``tests/test_solid_handshake.py``) with a packet of wavelength 4 s, amplitude 1e-4, in its pure MD below
+    the top coupling zone, run ``steps`` SPH steps with the native atoms or LAMMPS's (``style``): atom and
+    SPH positions, the atoms' velocities, the ledger and the energies."""
+    from coupling.solid_band import BandParams, SolidBand, cold_solid
+    from coupling.waves import md_packet
+    from md.potentials import make_potential
+
+    pot = make_potential("holian-lj")
+    p = BandParams(pot, cold_solid(pot), md_rows=8, sph_rows=4)
+    if opts["engine"] == "native":
+        b = SolidBand(p)
+    else:
+        from hybrid.lammps.band import LammpsBand
+
+        b = SolidBand(p, atoms=LammpsBand(opts["style"]))
+    try:
+        lay, w = b.lay, 4 * p.s
+        b.set_motion(*md_packet(b, "longitudinal", 2 * np.pi / w, lay.y_top - lay.overlap - lay.ghost - 1.5 * w,
+                                w, 1e-4))
+        e0 = b.energy()
+        b.run(opts["steps"])
+        out = {"x": b.x.tolist(), "v": b.v.tolist(), "y": b.y.tolist(), "ledger": b.ledger(), "energy": b.energy(),
+               "energy0": e0, "atoms": len(b.x), "coupled": int(b.coupled.sum())}
+    finally:
+        b.close()
+    return out
+
+
 if __name__ == "__main__":
     from hybrid.lammps.parallel import run_as_root
 
     kind, opts = sys.argv[1], json.loads(sys.argv[2])
-    result = run_as_root({"channel": channel, "heat": heat}[kind], opts)
+    result = run_as_root({"channel": channel, "heat": heat, "band": band}[kind], opts)
     if isinstance(result, dict):
         print(json.dumps(result))

@@ -182,6 +182,7 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
     c.add_argument("--xyz", default=None, help="extxyz of the MD zone's last frames (default: --out with .xyz)")
     c.add_argument("--gif", default=None, help="animation of seed 0 (default: --out with .gif; needs Pillow)")
+    add_engine_option(c)
     add_checkpoint_options(c)
     c.set_defaults(handler=coupled_crack_command)
 
@@ -202,7 +203,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         d = CoupledCrackParams()
         default = {**d.crack.todict(), "band": d.band}
         opts.update({k: v for k, v in QUICK_COUPLED_CRACK.items() if opts[k] == default[k]})
-    p = _strip_params(opts)
+    p = _strip_params(opts, engine=checked_engine(args.engine))
     cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
                             substeps=args.substeps, artificial_stress=args.artificial_stress)
     for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz"), (args.gif, "--gif")):
@@ -337,6 +338,7 @@ def _handshake_options(c) -> None:
     c.add_argument("--substeps", type=int, default=10, help="MD steps per SPH step (default 10)")
     c.add_argument("--json", action="store_true", help="print one JSON object only")
     c.add_argument("--png", default=None, help="PNG (default: --out with .png)")
+    add_engine_option(c)
 
 
 def _handshake_parsers(dsub) -> None:
@@ -373,7 +375,7 @@ def _handshake_params(args):
 
 
 def waves_command(args: argparse.Namespace) -> int:
-    from hybrid.handshake import QUICK_WAVELENGTHS, WAVELENGTHS, plot_waves, wave_table, write
+    from hybrid.handshake import QUICK_WAVELENGTHS, WAVELENGTHS, band_atoms, plot_waves, wave_table, write
     from hybrid.provenance import provenance
 
     if args.wavelengths is not None:
@@ -386,7 +388,7 @@ def waves_command(args: argparse.Namespace) -> int:
     else:
         lams = QUICK_WAVELENGTHS if args.quick else WAVELENGTHS
     p = _handshake_params(args)
-    tab = wave_table(p, lams, progress=not args.json)
+    tab = wave_table(p, lams, progress=not args.json, atoms=band_atoms(checked_engine(args.engine)))
     png = args.png or str(Path(args.out).with_suffix(".png"))
     write(args.out, "waves", p, tab, provenance())
     plot_waves(tab, png)
@@ -423,6 +425,9 @@ def patch_command(args: argparse.Namespace) -> int:
         raise ValueError(f"strain: must be in (0, 0.01] in magnitude, got {args.strain}")
     if not args.transits > 0:
         raise ValueError(f"transits: must be > 0, got {args.transits}")
+    if checked_engine(args.engine) != "native":  # its stress profiles read the native neighbour list
+        raise ValueError("engine: solid-patch runs the native engine only; --engine lammps is for "
+                         "wave-transmission and coupled-crack")
     p = _handshake_params(args)
     if p.kT > 0:
         return _thermal_patch(args, p)
