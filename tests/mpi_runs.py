@@ -6,9 +6,9 @@ LAMMPS MD zone, its ledger rows after a short run.
 ``python tests/mpi_runs.py heat '{"seeds": [...], ...}'``: independent replicas of a small
 coupled-heat channel (diffuse hot wall), each one's observables and ledger balance.
 
-``python tests/mpi_runs.py band '{"engine": "lammps", "style": "lepton", "steps": 20}'``: a solid
+``python tests/mpi_runs.py solid '{"engine": "lammps", "style": "lepton", "steps": 20}'``: a solid
 handshake band at kT = 0 with a longitudinal packet in its pure MD, its state and ledger after a
-short run.
+short run; and one seed of the quick coupled crack at kT = 0, its rows and last atom positions.
 """
 
 import json
@@ -107,7 +107,7 @@ def band(opts: dict) -> dict:
     else:
         from hybrid.lammps.band import LammpsBand
 
-        b = SolidBand(p, atoms=LammpsBand(opts["style"]))
+        b = SolidBand(p, atoms=LammpsBand(opts.get("style", "lepton")))
     try:
         lay, w = b.lay, 4 * p.s
         b.set_motion(*md_packet(b, "longitudinal", 2 * np.pi / w, lay.y_top - lay.overlap - lay.ghost - 1.5 * w,
@@ -121,10 +121,38 @@ def band(opts: dict) -> dict:
     return out
 
 
+def crack(opts: dict) -> dict:
+    """Seed 0 of ``hybrid demo coupled-crack --quick --kT 0`` at half its length (30 sigma, crack 10), to strain
+    ``opts["max_strain"]`` (its band: the seed crack's cut pairs, free ends, the grips' drive) with the engine
+    ``opts["engine"]``: its rows (ledger included), the atoms' last positions and the band's total energy."""
+    from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, prepare
+    from hybrid.crack import CrackParams
+
+    p = CrackParams(height=90.0, length=30.0, crack_length=10.0, strain_rate=1e-3, seeds=1, kT=0.0,
+                    max_strain=opts["max_strain"], engine=opts["engine"])
+    cp = CoupledCrackParams(p, band=32.0)
+    geo = prepare(cp)[2]
+    run = CoupledSeedRun(cp, geo, 0)
+    try:
+        r = run.run()
+        energy = run.band.energy()["total"]
+    finally:
+        run.band.close()
+    out = {k: np.asarray(r[k]).tolist() for k in ("t", "strain", "stress", "work", "dE", "absorbed", "delta_int")}
+    out.update(final_x=np.asarray(r["final_x"]).tolist(), atoms=int(r["atoms"]), ledger_rel=float(r["ledger_rel"]),
+               energy=energy)
+    return out
+
+
+def solid(opts: dict) -> dict:
+    """:func:`band` and :func:`crack` in one process (one mpirun start)."""
+    return {"band": band(opts), "crack": crack(opts)}
+
+
 if __name__ == "__main__":
     from hybrid.lammps.parallel import run_as_root
 
     kind, opts = sys.argv[1], json.loads(sys.argv[2])
-    result = run_as_root({"channel": channel, "heat": heat, "band": band}[kind], opts)
+    result = run_as_root({"channel": channel, "heat": heat, "solid": solid}[kind], opts)
     if isinstance(result, dict):
         print(json.dumps(result))
