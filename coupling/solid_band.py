@@ -563,7 +563,9 @@ class SolidBand:
     from the left end, ``crack_length`` sigma long from the first atom column: the atoms of the
     faces carry ``side`` = -1 below, +1 above (0 the others) and pairs of opposite labels do not
     interact (:func:`md.loading.cut_pairs`, as :mod:`hybrid.crack`); the atom rows are then of
-    even number, so that the mid-plane lies between two.
+    even number, so that the mid-plane lies between two.  ``atoms``: the engine of the atoms
+    (:class:`NativeAtoms`, the seam's members; ``hybrid.lammps.band.LammpsBand`` for LAMMPS); the band
+    reaches them only through it, the coupled atoms' velocities and positions per SPH step.
     """
 
     def __init__(self, p: BandParams, strain=None, drive=None, crack_length: float | None = None,

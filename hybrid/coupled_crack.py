@@ -58,6 +58,11 @@ File layout ``hybrid-coupled-crack/1``::
                    (the animation's frames, with the last one)
     /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
 
+Engines (``--engine``, :class:`hybrid.crack.CrackParams`): ``native``, or ``lammps`` for the atoms of both
+the band (:class:`hybrid.lammps.band.LammpsBand`, ``pair_style lepton``: exact forces, so that the band's
+ledger closes as the native one does) and the full strip (:func:`hybrid.crack.run_seed_lammps`), under
+``mpirun -np K`` too; the SPH and the coupling run on rank 0 (:mod:`hybrid.lammps.parallel`).
+
 A run stopped because the crack left the band or the SPH solid left its equation of state (its
 tensile instability; exit 3) writes the seeds so far (the last one up to the stop) and ``summary``
 ``{"stopped": message}``, without the full strip; the checkpoint stays.
