@@ -21,12 +21,14 @@ the coupled atoms' ids, positions and pair forces are gathered onto rank 0
     \mathbf f_c = \mathbf f + [\mathbf f_c - \mathbf f]_{coupled},\qquad
     \mathbf f^{ext} = m\,M_{eff}^{-1}(\mathbf f_c + \mathbf g) - \mathbf f,
 
-the bracket the difference of two :func:`md.forces.weighted_pair_forces` calls over the coupled atoms alone
-(weights :math:`c` and 1: every pair with :math:`\bar c < 1` lies among them, checked at the start: the
-atoms outside are :math:`c = 1` and further than the cutoff plus skin from any :math:`c < 1` atom), and
-scatters :math:`\mathbf f^{ext}` back.  LAMMPS's own velocity Verlet then integrates exactly the native
+the bracket one :func:`md.forces.weighted_pair_forces` call over the coupled atoms alone with the weights
+:math:`c - 1` (the weighted sum is linear in the weights: its pairs carry :math:`\bar c - 1`, zero where
+both atoms have :math:`c = 1`; every pair with :math:`\bar c < 1` lies among the coupled atoms, checked at
+the start: the atoms outside are :math:`c = 1` and further than the cutoff plus skin from any
+:math:`c < 1` atom; its neighbour list follows the native skin rule, :func:`md.simulation.skin_list`, on
+the unwrapped positions), and scatters :math:`\mathbf f^{ext}` back.  LAMMPS's own velocity Verlet then integrates exactly the native
 accelerations; the atoms away from the coupling zones move by LAMMPS alone.  The energy is
-:math:`U_c = U + [U_c - U]_{coupled}` (LAMMPS's ``pe`` and the same two calls).  Each ``run`` of a
+:math:`U_c = U + [U_c - U]_{coupled}` (LAMMPS's ``pe`` and the same call).  Each ``run`` of a
 sub-cycle begins with LAMMPS's setup, whose ``post_force`` applies the new :math:`\mathbf g`, as the
 native sub-cycle's first acceleration does.
 
@@ -121,7 +123,9 @@ class LammpsAtoms(CollectiveObject):
         self.in_T[self.index + 1] = True
         self.pos = np.full(n + 1, -1, np.int64)
         self.pos[self.index + 1] = np.arange(len(self.index))
-        self.cT = self.c[self.index]
+        self.wT = self.c[self.index] - 1.0  # the correction's weights (module docstring)
+        self.XT = X[self.index]
+        self._lst = None
         side = np.asarray(side)
         self.sideT = side[self.index].astype(np.int64) if side.shape[0] else np.zeros(0, np.int64)
         self.r_list = potential.r_cut + self.skin
@@ -152,16 +156,19 @@ class LammpsAtoms(CollectiveObject):
     # ---------------------------------------------------------------- inside LAMMPS's steps
     def _correction(self, xT: np.ndarray, site: bool = False):
         """:math:`[\\mathbf f_c - \\mathbf f]` and :math:`[U_c - U]` over the coupled atoms at (wrapped) ``xT``
-        (rank 0), and with ``site`` the weighted less the plain site energies."""
+        (rank 0), and with ``site`` the weighted less the plain site energies: the pair sum with the
+        weights :math:`c - 1` on a list kept by the skin rule (module docstring)."""
         pot, box = self.pot, self.box
-        xw = np.array(xT)
-        nl = skin_list(xw, box.lengths, box.periodic, self.r_list, self.plan, self.sideT)
-        k = len(xw)
-        fw, f1, w = np.empty((k, 2)), np.empty((k, 2)), np.zeros((2, 2))
-        sw, s1 = (np.empty(k), np.empty(k)) if site else (np.zeros(0), np.zeros(0))
-        uw = weighted_pair_forces(pot.kind, pot.params, xw, box.lengths, *nl, self.cT, fw, w, sw)
-        u1 = weighted_pair_forces(pot.kind, pot.params, xw, box.lengths, *nl, np.ones(k), f1, w, s1)
-        return fw - f1, uw - u1, (sw - s1 if site else None)
+        xu = self._unwrap(xT, self.XT)
+        if self._lst is None or np.max(np.sum((xu - self._lst[4]) ** 2, axis=1)) > 0.25 * self.skin ** 2:
+            xw = xu.copy()
+            nl = skin_list(xw, box.lengths, box.periodic, self.r_list, self.plan, self.sideT)
+            self._lst = (*nl, xu.copy(), xu - xw)
+        k = len(xu)
+        df, s = np.empty((k, 2)), (np.empty(k) if site else np.zeros(0))
+        du = weighted_pair_forces(pot.kind, pot.params, xu - self._lst[5], box.lengths, *self._lst[:4], self.wT, df,
+                                  np.zeros((2, 2)), s)
+        return df, du, (s if site else None)
 
     def _apply(self, tag, x, f, fext) -> None:
         """``post_force`` on this rank's atoms (module docstring): gather, evaluate on rank 0, scatter."""
