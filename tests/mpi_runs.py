@@ -124,7 +124,10 @@ def band(opts: dict) -> dict:
 def crack(opts: dict) -> dict:
     """Seed 0 of ``hybrid demo coupled-crack --quick --kT 0`` at half its length (30 sigma, crack 10), to strain
     ``opts["max_strain"]`` (its band: the seed crack's cut pairs, free ends, the grips' drive) with the engine
-    ``opts["engine"]``: its rows (ledger included), the atoms' last positions and the band's total energy."""
+    ``opts["engine"]``: its rows (ledger included), the atoms' last positions and the band's total energy.
+    ``resume_after`` (optional, samples): after them the seed's state (what a checkpoint saves,
+    :meth:`hybrid.coupled_crack.CoupledSeedRun.get_state`) goes into a seed built afresh (a new LAMMPS
+    instance), which runs on to the end."""
     from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, prepare
     from hybrid.crack import CrackParams
 
@@ -133,6 +136,15 @@ def crack(opts: dict) -> dict:
     cp = CoupledCrackParams(p, band=32.0)
     geo = prepare(cp)[2]
     run = CoupledSeedRun(cp, geo, 0)
+    if opts.get("resume_after"):
+        try:
+            for _ in range(opts["resume_after"]):
+                run.advance()
+            state = run.get_state()
+        finally:
+            run.band.close()
+        run = CoupledSeedRun(cp, geo, 0)
+        run.set_state(state)
     try:
         r = run.run()
         energy = run.band.energy()["total"]

@@ -6,7 +6,10 @@ kernels on the coupled atoms.  So the LAMMPS band (in this process, and under ``
 atoms spread over two ranks) must follow the native trajectory, and its ledger must close as the native
 one does, up to round-off: (a) a wave packet through the top coupling zone of the small periodic band
 (tests/mpi_runs.py ``band``), (b) the quick coupled crack's band at half length (free ends, the seed
-crack's cut pairs, the grips' drive; ``crack``).
+crack's cut pairs, the grips' drive; ``crack``).  In this process the crack band is also resumed
+half-way from its saved state (:meth:`hybrid.coupled_crack.CoupledSeedRun.get_state`) in a new LAMMPS
+instance: at kT = 0 the continuation stays on the trajectory to round-off (at kT > 0 it is statistical,
+as LAMMPS's lists and per-rank order are rebuilt and the bath's noise goes on from the band's generator).
 
 Tolerances.  Positions: 1e-10 sigma absolute (measured 2.7e-13 for the packet of amplitude 1e-4 after
 20 SPH steps, 2.5e-13 for the crack band after 40, at 1 and 2 ranks); a single pair left uncorrected
@@ -42,7 +45,7 @@ def native():
 def lammps(request):
     opts = {"engine": "lammps", "style": "lepton", **OPTS}
     if request.param == 1:
-        return mpi_runs.solid(opts)
+        return mpi_runs.solid({**opts, "resume_after": 1})
     return one_json(mpi(2, "tests/mpi_runs.py", "solid", json.dumps(opts)))
 
 
@@ -67,8 +70,8 @@ def test_lammps_band_follows_the_native_wave_packet(native, lammps):
 
 
 def test_lammps_band_follows_the_native_coupled_crack(native, lammps):
-    """The coupled crack's band under load: grip stress, books and atoms as natively; its ledger closes
-    (|W - dE - A| below 1e-4 of W, measured 1.5e-5) the same way."""
+    """The coupled crack's band under load (at 1 rank resumed after its first sample): grip stress, books
+    and atoms as natively; its ledger closes (|W - dE - A| below 1e-4 of W, measured 1.5e-5) the same way."""
     nat, lam = native["crack"], lammps["crack"]
     assert lam["atoms"] == nat["atoms"] and len(lam["t"]) == len(nat["t"]) >= 2
     close(lam["final_x"], nat["final_x"], 1e-10, "atoms")

@@ -125,7 +125,7 @@ class LammpsAtoms(CollectiveObject):
         self.pos[self.index + 1] = np.arange(len(self.index))
         self.wT = self.c[self.index] - 1.0  # the correction's weights (module docstring)
         self.XT = X[self.index]
-        self._lst = None
+        self._tlist = None
         side = np.asarray(side)
         self.sideT = side[self.index].astype(np.int64) if side.shape[0] else np.zeros(0, np.int64)
         self.r_list = potential.r_cut + self.skin
@@ -160,13 +160,13 @@ class LammpsAtoms(CollectiveObject):
         weights :math:`c - 1` on a list kept by the skin rule (module docstring)."""
         pot, box = self.pot, self.box
         xu = self._unwrap(xT, self.XT)
-        if self._lst is None or np.max(np.sum((xu - self._lst[4]) ** 2, axis=1)) > 0.25 * self.skin ** 2:
+        if self._tlist is None or np.max(np.sum((xu - self._tlist[4]) ** 2, axis=1)) > 0.25 * self.skin ** 2:
             xw = xu.copy()
             nl = skin_list(xw, box.lengths, box.periodic, self.r_list, self.plan, self.sideT)
-            self._lst = (*nl, xu.copy(), xu - xw)
+            self._tlist = (*nl, xu.copy(), xu - xw)
         k = len(xu)
         df, s = np.empty((k, 2)), (np.empty(k) if site else np.zeros(0))
-        du = weighted_pair_forces(pot.kind, pot.params, xu - self._lst[5], box.lengths, *self._lst[:4], self.wT, df,
+        du = weighted_pair_forces(pot.kind, pot.params, xu - self._tlist[5], box.lengths, *self._tlist[:4], self.wT, df,
                                   np.zeros((2, 2)), s)
         return df, du, (s if site else None)
 
