@@ -78,9 +78,9 @@ def crystal_stress(potential, rho: float, strain: float) -> float:
 def md_pairs(band: SolidBand):
     """Unweighted pair data of the atoms at their positions: ``(i, j, d, f)``, ``d = x_i - x_j`` and
     ``f`` the pair force on i (the potential's own evaluation, :class:`md.potentials.PairPotential`)."""
-    start, jlist, image, shifts, _, offset = band._lst
-    d = pair_displacements(band.x - offset, band.md_box.lengths, start, jlist, image, shifts)
-    i = np.repeat(np.arange(band.x.shape[0]), np.diff(start))
+    start, jlist, image, shifts, xw = band.atoms.pair_list()
+    d = pair_displacements(xw, band.md_box.lengths, start, jlist, image, shifts)
+    i = np.repeat(np.arange(xw.shape[0]), np.diff(start))
     j = np.asarray(jlist, dtype=np.int64)
     r = np.linalg.norm(d, axis=1)
     F = np.zeros_like(r)
@@ -141,7 +141,7 @@ def patch_forces(band: SolidBand, mode: str, strain: float) -> dict:
     in_zone = np.isin(band.Cidx, np.flatnonzero(sph))
     net = band.f[atoms].sum(axis=0) + band.F_C[in_zone].sum(axis=0)
     outside = md_traction(band, face) - sph_traction(band, band.lay.y_bottom - 0.5 * band.p.s)
-    g = band.f + band.bridge.transfer(band.F_C)
+    g = band.f + band.generalized_force()
     return {"mode": mode, "strain": strain, "sigma": sigma, "net": (net / scale).tolist(),
             "coupling": ((net - outside) / scale).tolist(),
             "max_particle": float(np.abs(g[atoms]).max() / scale)}

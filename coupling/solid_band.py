@@ -170,6 +170,8 @@ class NativeAtoms:
       ``substeps(g, nsub)``: :func:`md_substeps` with the generalized force ``g`` on the operators' atoms;
     * ``kinetic()`` (:math:`\tfrac12\sum_i\mu_i v_i^2`), ``U`` (weighted pair energy), ``site_energies()``,
       ``finite()``; ``x``, ``v`` (every atom, band order; settable), ``f`` (weighted pair forces);
+      ``pair_list()``: a half list of every atom's pairs within the cutoff and the positions it was built
+      on, ``(start, jlist, image, shifts, xw)`` (observables that sum pair terms: :mod:`coupling.patch`);
     * ``get_state()``, ``set_state(state)``, ``close()``.
 
     Here everything is the engine's own arrays: ``coupled_v()`` is ``v`` itself, changed in place.
@@ -222,6 +224,10 @@ class NativeAtoms:
 
     def finite(self) -> bool:
         return bool(np.all(np.isfinite(self.v)))
+
+    def pair_list(self):
+        start, jlist, image, shifts, _, offset = self._lst
+        return start, jlist, image, shifts, self.x - offset
 
     def get_state(self) -> dict:
         """Positions, velocities, forces, pair energy and the neighbour list as built: a band restored
@@ -738,6 +744,12 @@ class SolidBand:
     def site_energies(self) -> np.ndarray:
         """Weighted potential energy of each atom (sums to the weighted pair energy)."""
         return self.atoms.site_energies()
+
+    def generalized_force(self) -> np.ndarray:
+        r"""The SPH's force on the atoms, :math:`\phi^T\mathbf F_C` (n, 2), zero on those the hats do not reach."""
+        g = np.zeros_like(self.X)
+        g[self.atom_index] = self.bridge.transfer(self.F_C)
+        return g
 
     def close(self) -> None:
         """Release the atoms' engine (a LAMMPS instance)."""

@@ -219,13 +219,15 @@ def plot_waves(tab: dict, png: str) -> None:
 
 
 def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps: int = 3000,
-                transits: float = 100.0, ramp_transits: float = 10.0, progress=None) -> dict:
+                transits: float = 100.0, ramp_transits: float = 10.0, progress=None, atoms=None) -> dict:
     """The kT = 0 patch tests of :mod:`coupling.patch` for uniaxial strain and shear, on ``p``'s
     material and numerics with a compact geometry (6 free SPH rows a side, the pure MD just wide
     enough to keep the coupling zones apart).  The ramp goes to ten times ``strain`` over
-    ``ramp_transits`` and holds two."""
+    ``ramp_transits`` and holds two.  ``atoms``: the bands' engine (:func:`band_atoms`; None: native)."""
     from coupling.patch import hold, patch_forces, ramp, relax, stress_profile, strain_tensor
-    from coupling.solid_band import SolidBand
+    from coupling.solid_band import NativeAtoms, SolidBand
+
+    atoms = atoms or NativeAtoms
 
     p = replace(p, md_rows=max(p.md_rows, 2 * p.ghost_rows + int(math.ceil(p.dr))), sph_rows=6)
     out = {"strain": strain, "small_strain": small_strain, "transits": transits, "modes": {}}
@@ -233,12 +235,14 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
     for mode in ("uniaxial", "shear"):
         r = {}
         for eps, key in ((small_strain, "forces_small"), (strain, "forces")):
-            f = patch_forces(SolidBand(p, strain=strain_tensor(mode, eps)), mode, eps)
+            fb = SolidBand(p, strain=strain_tensor(mode, eps), atoms=atoms)
+            f = patch_forces(fb, mode, eps)
+            fb.close()
             comp = 1 if mode == "uniaxial" else 0
             r[key] = {"net": f["net"][comp], "coupling": float(np.max(np.abs(f["coupling"]))),
                       "max_particle": f["max_particle"]}
         say(f"{mode}: forces done")
-        b = SolidBand(p, strain=strain_tensor(mode, strain))
+        b = SolidBand(p, strain=strain_tensor(mode, strain), atoms=atoms)
         relax(b, relax_steps)
         prof = stress_profile(b, mode)
         r["profile"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in prof.items()}
@@ -247,10 +251,12 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
         scale = abs(strain) * 0.5 * b.lay.ly
         r["hold"] = {**h, "drift_over_strain_displacement": h["drift"] / scale}
         say(f"{mode}: held {transits:g} transits; drift {h['drift']:.2g}")
-        rb = SolidBand(p)
+        b.close()
+        rb = SolidBand(p, atoms=atoms)
         c = p.solid.c_l if mode == "uniaxial" else p.solid.c_t
         tr = rb.lay.ly / c
         rr = ramp(rb, mode, 10 * strain, ramp_transits * tr, 2 * tr)
+        rb.close()
         r["ramp"] = {**rr, "residual_over_work": rr["residual"] / rr["work"], "work_over_strain_energy":
                      rr["work"] / rr["strain_energy"]}
         say(f"{mode}: ramp ledger residual {rr['residual'] / rr['work']:.2g} of the work")
@@ -259,24 +265,27 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
 
 
 def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transits: float = 100.0,
-                        md_rows: int = 16, every: int = 5, progress=None) -> dict:
+                        md_rows: int = 16, every: int = 5, progress=None, atoms=None) -> dict:
     """The patch tests at ``p.kT`` > 0 (:func:`coupling.patch.thermal_average`) for uniaxial strain and shear:
     each band built under ``strain``, relaxed at kT for ``relax_steps`` SPH steps (:func:`coupling.patch.relax`)
     and then left to the handshake's own bath for ``transits`` sound transit times (:math:`L_y/c_l`), the
     averages sampled every ``every`` steps.  Geometry: 6 free SPH rows a side, ``md_rows`` pure-MD rows (the
-    pure MD's stress is the atoms' side of the comparison)."""
+    pure MD's stress is the atoms' side of the comparison).  ``atoms``: as :func:`patch_suite`'s."""
     from coupling.patch import relax, strain_tensor, thermal_average
-    from coupling.solid_band import SolidBand
+    from coupling.solid_band import NativeAtoms, SolidBand
+
+    atoms = atoms or NativeAtoms
 
     p = replace(p, md_rows=max(p.md_rows, md_rows), sph_rows=6)
     out = {"kT": p.kT, "strain": strain, "transits": transits, "relax_steps": relax_steps, "modes": {}}
     say = progress or (lambda m: None)
     for mode in ("uniaxial", "shear"):
-        b = SolidBand(p, strain=strain_tensor(mode, strain))
+        b = SolidBand(p, strain=strain_tensor(mode, strain), atoms=atoms)
         relax(b, relax_steps)
         steps = int(math.ceil(transits * b.lay.ly / p.solid.c_l / (p.dt * p.substeps)))
         r = thermal_average(b, mode, strain, steps, every)
         r["ledger"] = b.ledger()
+        b.close()
         out["modes"][mode] = r
         say(f"{mode}: {r['time']:.0f} time units; atoms' - SPH's stress = ({r['stress_difference']['mean']:+.2%} +/- "
             f"{r['stress_difference']['err']:.2%}) sigma; net force {r['net']['mean']:+.1e} +/- {r['net']['err']:.1e}")

@@ -1071,6 +1071,48 @@ claim("mpi_coupled_demo", "mpirun -np 2 demo coupled-heat --engine lammps: ledge
       tested="tests/test_mpi.py::test_coupled_demo_at_two_ranks", group="lammps")
 claim("mpi_crack", "mpirun -np 2 demo crack: eps_init 0.0776 +- 0.0015 vs native 0.0788 +- 0.0005, residuals < 1e-6",
       tested="tests/test_mpi.py::test_crack_at_two_ranks_matches_native", group="lammps")
+T_BAND = "tests/test_lammps_band.py::"
+claim("lammps_band_packet", "LAMMPS band at 1 and 2 ranks on the native trajectory: atoms 2.7e-13 (tested 1e-10), "
+      "energy changes 3.4e-14 |E| (tested 3e-13)", tested=T_BAND + "test_lammps_band_follows_the_native_wave_packet",
+      group="lammps")
+claim("lammps_band_patch", "LAMMPS band: patch net forces within 2.7e-9 sigma L_x of native (tested 1e-8), -8.6e-7",
+      tested=T_BAND + "test_lammps_band_patch_forces_are_the_native_ones", group="lammps")
+claim("lammps_band_crack", "LAMMPS coupled-crack band, resumed half-way: ledger |W - dE - A|/W = 1.5e-5 as native",
+      tested=T_BAND + "test_lammps_band_follows_the_native_coupled_crack", group="lammps")
+
+
+@functools.lru_cache(maxsize=None)
+def lammps_band_runs(mode: str) -> dict:
+    """The README's runs of the solid handshake with its atoms in LAMMPS (``--engine lammps``, one rank) beside the
+    native ones: ``hybrid demo wave-transmission --quick`` (largest difference of R, T, A, B over the table) and
+    the seed of ``coupled-crack --quick --kT 0 --therm-time 1 --max-strain 0.002`` (its ledger), about 4 min."""
+    from coupling.solid_band import NativeAtoms
+    from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, prepare
+    from hybrid.crack import CrackParams
+    from hybrid.handshake import QUICK_WAVELENGTHS, band_params, wave_table as table
+    from hybrid.lammps.band import LammpsBand
+
+    p = band_params()
+    tabs = [table(p, QUICK_WAVELENGTHS, atoms=a) for a in (NativeAtoms, LammpsBand("lepton"))]
+    diff = max(abs(x - y) for k in tabs[0] if k[:2] in ("R_", "T_", "A_", "B_")
+               for x, y in zip(tabs[0][k], tabs[1][k]) if x is not None)
+    led = {}
+    for engine in ("native", "lammps"):
+        cp = CoupledCrackParams(CrackParams(height=90.0, length=60.0, crack_length=20.0, strain_rate=1e-3, seeds=1,
+                                            kT=0.0, therm_time=1.0, max_strain=0.002, engine=engine), band=32.0)
+        run = CoupledSeedRun(cp, prepare(cp)[2], 0)
+        try:
+            led[engine] = run.run()["ledger_rel"]
+        finally:
+            run.band.close()
+    return {"waves": diff, "ledger": led}
+
+
+claim("lammps_band_waves", "wave-transmission --quick --engine lammps: R, T, A, B within 2.6e-8 of native (full mode only)",
+      lambda m: Value(lammps_band_runs(m)["waves"]), full=Within(hi=1e-7), group="lammps")
+claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: ledger 1.68118e-5, native 1.68118e-5 "
+      "(full mode only)", lambda m: Value(lammps_band_runs(m)["ledger"]["lammps"] / lammps_band_runs(m)["ledger"]["native"]),
+      full=Within(1 - 1e-5, 1 + 1e-5), group="lammps")
 
 
 # --------------------------------------------------------------------------- SPH elastic solids

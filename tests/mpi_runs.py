@@ -121,6 +121,35 @@ def band(opts: dict) -> dict:
     return out
 
 
+def _band_atoms(opts: dict):
+    from coupling.solid_band import NativeAtoms
+
+    if opts["engine"] == "native":
+        return NativeAtoms
+    from hybrid.lammps.band import LammpsBand
+
+    return LammpsBand(opts.get("style", "lepton"))
+
+
+def patch(opts: dict) -> dict:
+    """:func:`coupling.patch.patch_forces` of the small band of :func:`band` under a uniform uniaxial strain
+    and a shear of 1e-7, each relative to sigma L_x."""
+    from coupling.patch import patch_forces, strain_tensor
+    from coupling.solid_band import BandParams, SolidBand, cold_solid
+    from md.potentials import make_potential
+
+    pot = make_potential("holian-lj")
+    p = BandParams(pot, cold_solid(pot), md_rows=8, sph_rows=4)
+    out = {}
+    for mode in ("uniaxial", "shear"):
+        b = SolidBand(p, strain=strain_tensor(mode, 1e-7), atoms=_band_atoms(opts))
+        try:
+            out[mode] = patch_forces(b, mode, 1e-7)
+        finally:
+            b.close()
+    return out
+
+
 def crack(opts: dict) -> dict:
     """Seed 0 of ``hybrid demo coupled-crack --quick --kT 0`` at half its length (30 sigma, crack 10), to strain
     ``opts["max_strain"]`` (its band: the seed crack's cut pairs, free ends, the grips' drive) with the engine
@@ -157,8 +186,8 @@ def crack(opts: dict) -> dict:
 
 
 def solid(opts: dict) -> dict:
-    """:func:`band` and :func:`crack` in one process (one mpirun start)."""
-    return {"band": band(opts), "crack": crack(opts)}
+    """:func:`band`, :func:`patch` and :func:`crack` in one process (one mpirun start)."""
+    return {"band": band(opts), "patch": patch(opts), "crack": crack(opts)}
 
 
 if __name__ == "__main__":

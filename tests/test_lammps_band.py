@@ -5,7 +5,8 @@ native ones to round-off; the correction of the weighted pairs and the effective
 kernels on the coupled atoms.  So the LAMMPS band (in this process, and under ``mpirun -np 2`` with the
 atoms spread over two ranks) must follow the native trajectory, and its ledger must close as the native
 one does, up to round-off: (a) a wave packet through the top coupling zone of the small periodic band
-(tests/mpi_runs.py ``band``), (b) the quick coupled crack's band at half length (free ends, the seed
+(tests/mpi_runs.py ``band``), (b) the patch test's forces on the band under a uniform strain of 1e-7
+(``patch``), (c) the quick coupled crack's band at half length (free ends, the seed
 crack's cut pairs, the grips' drive; ``crack``).  In this process the crack band is also resumed
 half-way from its saved state (:meth:`hybrid.coupled_crack.CoupledSeedRun.get_state`) in a new LAMMPS
 instance: at kT = 0 the continuation stays on the trajectory to round-off (at kT > 0 it is statistical,
@@ -69,6 +70,19 @@ def test_lammps_band_follows_the_native_wave_packet(native, lammps):
     assert nat["ledger"]["absorbed"] > 0  # the damping took part
 
 
+def test_lammps_band_patch_forces_are_the_native_ones(native, lammps):
+    """Uniform uniaxial strain and shear 1e-7: the net force on the coupling zone below 1e-6 sigma L_x (the
+    issue's bound) and, with what the coupling adds and the largest single force, the native figures within
+    1e-8 sigma L_x: the round-off of the zone's forces (its atoms' pair forces, O(1) each, against
+    sigma L_x = 3e-5; measured differences up to 2.7e-9)."""
+    for mode, comp in (("uniaxial", 1), ("shear", 0)):
+        nat, lam = native["patch"][mode], lammps["patch"][mode]
+        assert abs(lam["net"][comp]) < 1e-6, (mode, lam["net"])
+        close(lam["net"], nat["net"], 1e-8, f"{mode} net")
+        close(lam["coupling"], nat["coupling"], 1e-8, f"{mode} coupling")
+        close(lam["max_particle"], nat["max_particle"], 1e-8, f"{mode} max_particle")
+
+
 def test_lammps_band_follows_the_native_coupled_crack(native, lammps):
     """The coupled crack's band under load (at 1 rank resumed after its first sample): grip stress, books
     and atoms as natively; its ledger closes (|W - dE - A| below 1e-4 of W, measured 1.5e-5) the same way."""
@@ -90,9 +104,3 @@ def test_engine_switch_bad_input_is_one_line_exit_2(tmp_path, capsys, demo, extr
     assert main(["demo", demo, "--engine", "gromacs", *extra, "--out", str(tmp_path / "x.h5")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "engine" in err[0] and "gromacs" in err[0], err
-
-
-def test_solid_patch_refuses_the_lammps_engine_in_one_line(tmp_path, capsys):
-    assert main(["demo", "solid-patch", "--engine", "lammps", "--out", str(tmp_path / "x.h5")]) == 2
-    err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and err[0].startswith("hybrid: error: engine:"), err

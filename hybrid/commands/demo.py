@@ -414,7 +414,7 @@ def waves_command(args: argparse.Namespace) -> int:
 
 
 def patch_command(args: argparse.Namespace) -> int:
-    from hybrid.handshake import patch_suite, write
+    from hybrid.handshake import band_atoms, patch_suite, write
     from hybrid.provenance import provenance
 
     if not (args.kT >= 0 and np.isfinite(args.kT)):
@@ -425,14 +425,12 @@ def patch_command(args: argparse.Namespace) -> int:
         raise ValueError(f"strain: must be in (0, 0.01] in magnitude, got {args.strain}")
     if not args.transits > 0:
         raise ValueError(f"transits: must be > 0, got {args.transits}")
-    if checked_engine(args.engine) != "native":  # its stress profiles read the native neighbour list
-        raise ValueError("engine: solid-patch runs the native engine only; --engine lammps is for "
-                         "wave-transmission and coupled-crack")
     p = _handshake_params(args)
+    atoms = band_atoms(checked_engine(args.engine))
     if p.kT > 0:
-        return _thermal_patch(args, p)
+        return _thermal_patch(args, p, atoms)
     res = patch_suite(p, strain=args.strain, transits=args.transits,
-                      progress=None if args.json else (lambda m: print(m, flush=True)))
+                      progress=None if args.json else (lambda m: print(m, flush=True)), atoms=atoms)
     arrays = {}
     for mode, r in res["modes"].items():
         for key in ("md_y", "md", "sph_y", "sph"):
@@ -461,13 +459,13 @@ def patch_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _thermal_patch(args, p) -> int:
+def _thermal_patch(args, p, atoms) -> int:
     """``hybrid demo solid-patch --kT``: :func:`hybrid.handshake.thermal_patch_suite`, its table, HDF5 and PNG."""
     from hybrid.handshake import thermal_patch_suite, write
     from hybrid.provenance import provenance
 
     res = thermal_patch_suite(p, strain=args.strain, transits=args.transits,
-                              progress=None if args.json else (lambda m: print(m, flush=True)))
+                              progress=None if args.json else (lambda m: print(m, flush=True)), atoms=atoms)
     arrays = {f"series/{mode}/{k}": v for mode, r in res["modes"].items() for k, v in r.pop("series").items()}
     write(args.out, "patch", p, res, provenance(), arrays)
     png = args.png or str(Path(args.out).with_suffix(".png"))

@@ -127,6 +127,7 @@ class LammpsAtoms(CollectiveObject):
         self.XT = X[self.index]
         self._tlist = None
         side = np.asarray(side)
+        self.side = side.astype(np.int64)
         self.sideT = side[self.index].astype(np.int64) if side.shape[0] else np.zeros(0, np.int64)
         self.r_list = potential.r_cut + self.skin
         self.plan = cell_plan(box.lengths, box.periodic, self.r_list)
@@ -311,6 +312,14 @@ class LammpsAtoms(CollectiveObject):
         f = self._get("f")
         f[self.index] = self.fcT
         return f
+
+    def pair_list(self):
+        """A half list of every atom's pairs, built here on the gathered positions (an observation, rank 0)."""
+        x = self.x
+        xw = x.copy()
+        plan = cell_plan(self.box.lengths, self.box.periodic, self.r_list)
+        side = self.side if self.side.shape[0] else np.zeros(0, np.int64)
+        return (*skin_list(xw, self.box.lengths, self.box.periodic, self.r_list, plan, side), xw)
 
     def get_state(self) -> dict:
         """Positions and velocities: a band given them continues statistically (module docstring)."""
