@@ -115,7 +115,10 @@ class LammpsAtoms(CollectiveObject):
             raise ValueError("atoms: LAMMPS needs weight 1 and unit mass on every atom the hats do not reach")
         light = ~outside & (self.c < 1.0)
         if light.any() and outside.any():
-            gap = np.abs(X[outside, 1][:, None] - X[light, 1][None, :]).min()
+            yl = np.sort(X[light, 1])  # each outside atom's nearest weighted one in y
+            yo = X[outside, 1]
+            k = np.clip(np.searchsorted(yl, yo), 1, len(yl) - 1)
+            gap = float(np.minimum(np.abs(yo - yl[k - 1]), np.abs(yo - yl[k])).min())
             if gap <= potential.r_cut + self.skin:
                 raise ValueError(f"atoms: an atom outside the coupling zones lies {gap:.3g} sigma from a weighted one "
                                  f"(needs > r_cut + skin = {potential.r_cut + self.skin:.3g}); add ghost rows (--dr)")
