@@ -35,8 +35,9 @@ native sub-cycle's first acceleration does.
 **What crosses per SPH step.**  Only the coupled atoms: their velocities for the damping, the SPH's
 kicks and the slaved velocities (gathered onto rank 0 by id, and broadcast back), their positions for
 the slaved SPH particles; the weighted kinetic energy is a sum over each rank's own atoms.  Every atom
-crosses only where a caller asks for all of them (``x``, ``v``, :meth:`LammpsAtoms.site_energies`: the
-wave regions' energies, the crack's tip and bonds, a checkpoint).  Positions from LAMMPS are wrapped
+crosses only where a caller asks for all of them (``x``, ``v``, :meth:`LammpsAtoms.site_energies`,
+:meth:`LammpsAtoms.pair_list`: the wave regions' energies, the crack's tip and bonds, the patch tests'
+tractions, a checkpoint, :func:`coupling.patch.relax`'s velocity scaling).  Positions from LAMMPS are wrapped
 into its box; the band's are unwrapped, taken to the nearest image of the reference lattice along a
 periodic x (a solid's displacements are a small fraction of the width).
 
