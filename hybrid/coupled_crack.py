@@ -58,6 +58,11 @@ File layout ``hybrid-coupled-crack/1``::
                    (the animation's frames, with the last one)
     /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
 
+Engines (``--engine``, :class:`hybrid.crack.CrackParams`): ``native``, or ``lammps`` for the atoms of both
+the band (:class:`hybrid.lammps.band.LammpsBand`, ``pair_style lepton``: exact forces, so that the band's
+ledger closes as the native one does) and the full strip (:func:`hybrid.crack.run_seed_lammps`), under
+``mpirun -np K`` too; the SPH and the coupling run on rank 0 (:mod:`hybrid.lammps.parallel`).
+
 A run stopped because the crack left the band or the SPH solid left its equation of state (its
 tensile instability; exit 3) writes the seeds so far (the last one up to the stop) and ``summary``
 ``{"stopped": message}``, without the full strip; the checkpoint stays.
@@ -271,15 +276,16 @@ class CoupledSeedRun:
 
     def __init__(self, cp: CoupledCrackParams, geo: Geometry, seed: int):
         from coupling.solid_band import SolidBand
+        from hybrid.handshake import band_atoms
 
         p = cp.crack
         self.cp, self.geo, self.seed = cp, geo, seed
         bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
         self.speed = 0.0
         self.band = band = SolidBand(bp, drive=lambda t: (np.array([0.0, -self.speed]), np.array([0.0, self.speed])),
-                                     crack_length=p.crack_length)
+                                     crack_length=p.crack_length, atoms=band_atoms(p.engine))
         self.strip = band_strip(band)
-        self.coupled = band.bridge.ops[11]  # the coupling zones' atoms: a bond broken there stops the seed
+        self.coupled = band.coupled  # the coupling zones' atoms: a bond broken there stops the seed
         self.Dt = bp.dt * bp.substeps
         self.n_therm = int(round(p.therm_time / self.Dt)) if p.kT > 0 else 0
         self.chunk = max(1, int(round(p.sample_time / self.Dt)))
@@ -300,7 +306,9 @@ class CoupledSeedRun:
     def _profile(self, sign: float) -> None:
         """Add (``sign`` +1) or take away (-1) the homogeneous velocity profile of the loading."""
         band, r = self.band, sign * self.rate_free
-        band.v[:, 1] += r * (band.x[:, 1] - self.yc)
+        v = band.v.copy()  # the engine's (a copy from LAMMPS): set back whole
+        v[:, 1] += r * (band.x[:, 1] - self.yc)
+        band.v = v
         xs, vs = band._views(band.y)[:2]
         vs[band.free, 1] += r * (xs[band.free, 1] - self.yc)
 
@@ -581,10 +589,13 @@ def run_seeds_kept(cp: CoupledCrackParams, geo: Geometry, seeds, progress: bool 
     out = {}
     for k in seeds:
         t0, stop = time.time(), None
+        run = CoupledSeedRun(cp, geo, k)
         try:
-            r = CoupledSeedRun(cp, geo, k).run(progress=progress)
+            r = run.run(progress=progress)
         except SeedStopped as exc:
             r, stop = exc.partial, str(exc)
+        finally:
+            run.band.close()
         out[k] = {"run": r, "stopped": stop, "wall_s": time.time() - t0}
         say(f"seed {k}: eps_init {r['eps_init']:.5g}, v_tip {r['v_tip']:.4g}, {stop or 'ran through'}")
     return out
@@ -597,7 +608,9 @@ def compare_kept(cp: CoupledCrackParams, geo: Geometry, kept: dict, full: dict, 
     ks = sorted(kept)
     runs = [kept[k]["run"] for k in ks]
     if "strip" not in runs[0]:
-        runs[0] = {**runs[0], "strip": band_strip(CoupledSeedRun(cp, geo, ks[0]).band)}
+        run = CoupledSeedRun(cp, geo, ks[0])
+        runs[0] = {**runs[0], "strip": band_strip(run.band)}
+        run.band.close()
     cp_n = replace(cp, crack=replace(cp.crack, seeds=len(ks)))
     out = compare(cp_n, runs, full, mat, strip_full, sum(kept[k]["wall_s"] for k in ks))[0]
     out["stopped"] = {k: kept[k]["stopped"] for k in ks}
@@ -645,10 +658,12 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
                 at_boundary(lambda: {"coupled": {**finals, str(k): capture()}, "wall_s": clock()}, step)
         try:
             runs.append(run.run(progress, hook))
+            finals[str(k)] = run.get_state()
         except SeedStopped as exc:
             exc.runs = runs + [exc.partial]
             raise
-        finals[str(k)] = run.get_state()
+        finally:
+            run.band.close()
         r = runs[-1]
         say(f"coupled seed {k}: eps_init = {r['eps_init']:.4g}, v_tip/c_R = {r['v_tip'] / mat['c_R']:.3g}, "
             f"{r['atoms']} atoms + {r['sph']} SPH particles, ledger {r['ledger_rel']:.2g}")

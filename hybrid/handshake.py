@@ -76,6 +76,23 @@ def crystal(potential: str = "holian-lj", kT: float = 0.0, solid=None):
     return data, (eos if kT > 0 else None)
 
 
+def band_atoms(engine: str, style: str = "lepton"):
+    """The band's engine for its atoms (:class:`coupling.solid_band.SolidBand`'s ``atoms``) of ``--engine``:
+    :class:`coupling.solid_band.NativeAtoms`, or LAMMPS (:class:`hybrid.lammps.band.LammpsBand`) with
+    ``pair_style`` ``style``, ``lepton`` (exact) by default: the kT = 0 handshake's packets of amplitude 1e-4
+    would drown in a table's force error (4e-4 eps/sigma beyond r = sigma for Holian-LJ, :mod:`hybrid.lammps.md`),
+    and a table's energy is not its force's integral, so the band's ledger would not close as the native one
+    does (``coupled-crack --quick --kT 0 --max-strain 0.002``: ``delta_int`` -7.6e-3 of a work of 0.93 with
+    the table, 1.57e-5 with lepton and natively)."""
+    if engine == "native":
+        from coupling.solid_band import NativeAtoms
+
+        return NativeAtoms
+    from hybrid.lammps.band import LammpsBand
+
+    return LammpsBand(style)
+
+
 def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0, solid=None, **options):
     """:class:`coupling.solid_band.BandParams` of the crystal of ``potential`` at ``kT`` (:func:`crystal`)."""
     from coupling.solid_band import BandParams
@@ -85,16 +102,18 @@ def band_params(potential: str = "holian-lj", spacing: int = 4, kT: float = 0.0,
     return BandParams(make_potential(potential), data, eos=eos, kT=kT, spacing=spacing, **options)
 
 
-def wave_table(p, wavelengths_s, progress: bool = False) -> dict:
-    """The transmission table (module docstring) as lists, the ``--json`` object's keys first."""
+def wave_table(p, wavelengths_s, progress: bool = False, atoms=None) -> dict:
+    """The transmission table (module docstring) as lists, the ``--json`` object's keys first; ``atoms``
+    the band's engine for its atoms (None: native; :func:`band_atoms`)."""
     from hybrid.core.progress import progress_bar
+    from coupling.solid_band import NativeAtoms
     from coupling.waves import DIRECTIONS, POLARIZATIONS, transmission
 
     runs = [(lam, pol, d) for lam in wavelengths_s for pol in POLARIZATIONS for d in DIRECTIONS]
     bar = progress_bar(len(runs), "wave packets", "packet", leave=False) if progress else None
     rows = []
     for lam, pol, d in runs:
-        rows.append(transmission(p, lam * p.s, pol, d))
+        rows.append(transmission(p, lam * p.s, pol, d, atoms=atoms or NativeAtoms))
         if bar is not None:
             bar.update(1)
     if bar is not None:
@@ -200,13 +219,15 @@ def plot_waves(tab: dict, png: str) -> None:
 
 
 def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps: int = 3000,
-                transits: float = 100.0, ramp_transits: float = 10.0, progress=None) -> dict:
+                transits: float = 100.0, ramp_transits: float = 10.0, progress=None, atoms=None) -> dict:
     """The kT = 0 patch tests of :mod:`coupling.patch` for uniaxial strain and shear, on ``p``'s
     material and numerics with a compact geometry (6 free SPH rows a side, the pure MD just wide
     enough to keep the coupling zones apart).  The ramp goes to ten times ``strain`` over
-    ``ramp_transits`` and holds two."""
+    ``ramp_transits`` and holds two.  ``atoms``: the bands' engine (:func:`band_atoms`; None: native)."""
     from coupling.patch import hold, patch_forces, ramp, relax, stress_profile, strain_tensor
-    from coupling.solid_band import SolidBand
+    from coupling.solid_band import NativeAtoms, SolidBand
+
+    atoms = atoms or NativeAtoms
 
     p = replace(p, md_rows=max(p.md_rows, 2 * p.ghost_rows + int(math.ceil(p.dr))), sph_rows=6)
     out = {"strain": strain, "small_strain": small_strain, "transits": transits, "modes": {}}
@@ -214,12 +235,14 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
     for mode in ("uniaxial", "shear"):
         r = {}
         for eps, key in ((small_strain, "forces_small"), (strain, "forces")):
-            f = patch_forces(SolidBand(p, strain=strain_tensor(mode, eps)), mode, eps)
+            fb = SolidBand(p, strain=strain_tensor(mode, eps), atoms=atoms)
+            f = patch_forces(fb, mode, eps)
+            fb.close()
             comp = 1 if mode == "uniaxial" else 0
             r[key] = {"net": f["net"][comp], "coupling": float(np.max(np.abs(f["coupling"]))),
                       "max_particle": f["max_particle"]}
         say(f"{mode}: forces done")
-        b = SolidBand(p, strain=strain_tensor(mode, strain))
+        b = SolidBand(p, strain=strain_tensor(mode, strain), atoms=atoms)
         relax(b, relax_steps)
         prof = stress_profile(b, mode)
         r["profile"] = {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in prof.items()}
@@ -228,10 +251,12 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
         scale = abs(strain) * 0.5 * b.lay.ly
         r["hold"] = {**h, "drift_over_strain_displacement": h["drift"] / scale}
         say(f"{mode}: held {transits:g} transits; drift {h['drift']:.2g}")
-        rb = SolidBand(p)
+        b.close()
+        rb = SolidBand(p, atoms=atoms)
         c = p.solid.c_l if mode == "uniaxial" else p.solid.c_t
         tr = rb.lay.ly / c
         rr = ramp(rb, mode, 10 * strain, ramp_transits * tr, 2 * tr)
+        rb.close()
         r["ramp"] = {**rr, "residual_over_work": rr["residual"] / rr["work"], "work_over_strain_energy":
                      rr["work"] / rr["strain_energy"]}
         say(f"{mode}: ramp ledger residual {rr['residual'] / rr['work']:.2g} of the work")
@@ -240,24 +265,27 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
 
 
 def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transits: float = 100.0,
-                        md_rows: int = 16, every: int = 5, progress=None) -> dict:
+                        md_rows: int = 16, every: int = 5, progress=None, atoms=None) -> dict:
     """The patch tests at ``p.kT`` > 0 (:func:`coupling.patch.thermal_average`) for uniaxial strain and shear:
     each band built under ``strain``, relaxed at kT for ``relax_steps`` SPH steps (:func:`coupling.patch.relax`)
     and then left to the handshake's own bath for ``transits`` sound transit times (:math:`L_y/c_l`), the
     averages sampled every ``every`` steps.  Geometry: 6 free SPH rows a side, ``md_rows`` pure-MD rows (the
-    pure MD's stress is the atoms' side of the comparison)."""
+    pure MD's stress is the atoms' side of the comparison).  ``atoms``: as :func:`patch_suite`'s."""
     from coupling.patch import relax, strain_tensor, thermal_average
-    from coupling.solid_band import SolidBand
+    from coupling.solid_band import NativeAtoms, SolidBand
+
+    atoms = atoms or NativeAtoms
 
     p = replace(p, md_rows=max(p.md_rows, md_rows), sph_rows=6)
     out = {"kT": p.kT, "strain": strain, "transits": transits, "relax_steps": relax_steps, "modes": {}}
     say = progress or (lambda m: None)
     for mode in ("uniaxial", "shear"):
-        b = SolidBand(p, strain=strain_tensor(mode, strain))
+        b = SolidBand(p, strain=strain_tensor(mode, strain), atoms=atoms)
         relax(b, relax_steps)
         steps = int(math.ceil(transits * b.lay.ly / p.solid.c_l / (p.dt * p.substeps)))
         r = thermal_average(b, mode, strain, steps, every)
         r["ledger"] = b.ledger()
+        b.close()
         out["modes"][mode] = r
         say(f"{mode}: {r['time']:.0f} time units; atoms' - SPH's stress = ({r['stress_difference']['mean']:+.2%} +/- "
             f"{r['stress_difference']['err']:.2%}) sigma; net force {r['net']['mean']:+.1e} +/- {r['net']['err']:.1e}")

@@ -182,6 +182,7 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
     c.add_argument("--xyz", default=None, help="extxyz of the MD zone's last frames (default: --out with .xyz)")
     c.add_argument("--gif", default=None, help="animation of seed 0 (default: --out with .gif; needs Pillow)")
+    add_engine_option(c)
     add_checkpoint_options(c)
     c.set_defaults(handler=coupled_crack_command)
 
@@ -202,7 +203,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         d = CoupledCrackParams()
         default = {**d.crack.todict(), "band": d.band}
         opts.update({k: v for k, v in QUICK_COUPLED_CRACK.items() if opts[k] == default[k]})
-    p = _strip_params(opts)
+    p = _strip_params(opts, engine=checked_engine(args.engine))
     cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
                             substeps=args.substeps, artificial_stress=args.artificial_stress)
     for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz"), (args.gif, "--gif")):
@@ -337,6 +338,7 @@ def _handshake_options(c) -> None:
     c.add_argument("--substeps", type=int, default=10, help="MD steps per SPH step (default 10)")
     c.add_argument("--json", action="store_true", help="print one JSON object only")
     c.add_argument("--png", default=None, help="PNG (default: --out with .png)")
+    add_engine_option(c)
 
 
 def _handshake_parsers(dsub) -> None:
@@ -373,7 +375,7 @@ def _handshake_params(args):
 
 
 def waves_command(args: argparse.Namespace) -> int:
-    from hybrid.handshake import QUICK_WAVELENGTHS, WAVELENGTHS, plot_waves, wave_table, write
+    from hybrid.handshake import QUICK_WAVELENGTHS, WAVELENGTHS, band_atoms, plot_waves, wave_table, write
     from hybrid.provenance import provenance
 
     if args.wavelengths is not None:
@@ -386,7 +388,7 @@ def waves_command(args: argparse.Namespace) -> int:
     else:
         lams = QUICK_WAVELENGTHS if args.quick else WAVELENGTHS
     p = _handshake_params(args)
-    tab = wave_table(p, lams, progress=not args.json)
+    tab = wave_table(p, lams, progress=not args.json, atoms=band_atoms(checked_engine(args.engine)))
     png = args.png or str(Path(args.out).with_suffix(".png"))
     write(args.out, "waves", p, tab, provenance())
     plot_waves(tab, png)
@@ -412,7 +414,7 @@ def waves_command(args: argparse.Namespace) -> int:
 
 
 def patch_command(args: argparse.Namespace) -> int:
-    from hybrid.handshake import patch_suite, write
+    from hybrid.handshake import band_atoms, patch_suite, write
     from hybrid.provenance import provenance
 
     if not (args.kT >= 0 and np.isfinite(args.kT)):
@@ -424,10 +426,11 @@ def patch_command(args: argparse.Namespace) -> int:
     if not args.transits > 0:
         raise ValueError(f"transits: must be > 0, got {args.transits}")
     p = _handshake_params(args)
+    atoms = band_atoms(checked_engine(args.engine))
     if p.kT > 0:
-        return _thermal_patch(args, p)
+        return _thermal_patch(args, p, atoms)
     res = patch_suite(p, strain=args.strain, transits=args.transits,
-                      progress=None if args.json else (lambda m: print(m, flush=True)))
+                      progress=None if args.json else (lambda m: print(m, flush=True)), atoms=atoms)
     arrays = {}
     for mode, r in res["modes"].items():
         for key in ("md_y", "md", "sph_y", "sph"):
@@ -456,13 +459,13 @@ def patch_command(args: argparse.Namespace) -> int:
     return 0
 
 
-def _thermal_patch(args, p) -> int:
+def _thermal_patch(args, p, atoms) -> int:
     """``hybrid demo solid-patch --kT``: :func:`hybrid.handshake.thermal_patch_suite`, its table, HDF5 and PNG."""
     from hybrid.handshake import thermal_patch_suite, write
     from hybrid.provenance import provenance
 
     res = thermal_patch_suite(p, strain=args.strain, transits=args.transits,
-                              progress=None if args.json else (lambda m: print(m, flush=True)))
+                              progress=None if args.json else (lambda m: print(m, flush=True)), atoms=atoms)
     arrays = {f"series/{mode}/{k}": v for mode, r in res["modes"].items() for k, v in r.pop("series").items()}
     write(args.out, "patch", p, res, provenance(), arrays)
     png = args.png or str(Path(args.out).with_suffix(".png"))
