@@ -40,10 +40,10 @@ ones of :mod:`hybrid.solid` (lattice sums, relaxed slab), which the demo compute
 second (the finite-kT ones take minutes; at kT = 0.01 they move eps_G by +1%).  The
 strip is built with the kT = 0 lattice constant in either case.  Initiation strain: the
 grip strain when the tip is 5 sigma beyond the seed tip.  Lattice trapping eps_+
-(``quasistatic``): kT = 0, L-BFGS relaxation
-of the free atoms with the grips displaced affinely (scipy conjugate gradients to
-|F| < 1e-6 per component), strain raised in steps ``qs_step``: the first strain at
-which the relaxed tip has advanced by more than a/2 (bracketed by the step below it).
+(``quasistatic``): kT = 0 relaxations of the free atoms (:func:`relaxer`) with the grips
+moved apart rigidly as in the dynamic run (:func:`pulled`), strain raised in steps ``qs_step`` until the relaxed tip has advanced by more than
+a/2, then the bracket halved (each try relaxed from the last trapped state) to ``qs_tol``:
+eps_+ is its upper end, the last trapped strain its lower end.
 
 Engines: ``native`` (:class:`md.simulation.Simulation`) or ``lammps``
 (:func:`run_seed_lammps`: the same strip, groups, initial velocities, protocol, bath and
@@ -62,7 +62,7 @@ File layout ``hybrid-crack/1``::
                   resumed_from_step (the checkpoint's step this invocation went on from; 0: none),
                   wall_s (this invocation's wall time, a clock reading kept out of the summary)
     /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int, residual;
-                  attrs eps_init, v_tip, left_midplane, ledger_rel (residual), integrator_rel
+                  attrs eps_init, eps_advance, v_tip, left_midplane, ledger_rel (residual), integrator_rel
     /quasistatic  strain, tip_x; attr eps_plus
     /final_<k>    x (n, 2), coordination (n,) of the last frame
 """
@@ -109,6 +109,7 @@ class CrackParams:
     bath: float = 3.0
     engine: str = "native"
     qs_step: float = 0.001
+    qs_tol: float = 1e-4
     solid: str | None = None
 
     def __post_init__(self):
@@ -117,7 +118,7 @@ class CrackParams:
         if self.engine not in ("native", "lammps"):
             raise ValueError(f"engine: must be native or lammps, got {self.engine!r}")
         for name in ("strain_rate", "dt", "damping", "sample_time", "height", "length", "crack_length",
-                     "hold_time", "max_strain", "qs_step"):
+                     "hold_time", "max_strain", "qs_step", "qs_tol"):
             positive(name.replace("_", "-"), getattr(self, name))
         in_range("kT", self.kT, 0, 0.3, note=" (the crystal melts near 0.4)")
         at_least("therm-time", self.therm_time, 0)
@@ -686,7 +687,9 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     """Initiation strain, tip speed and mid-plane departure over the run of the crack.
 
     Initiation: the strain interpolated linearly to the tip's crossing of ``tip0 + ADVANCE``
-    between the two samples around it.
+    between the two samples around it.  First advance ``eps_advance``: the same at the tip's
+    last crossing of ``tip0 + a`` (one lattice spacing, two bonds) before initiation, so that
+    a thermal flicker of the tip that falls back is not counted.
 
     The run of the crack: from initiation (tip ``ADVANCE`` beyond ``tip0``) to the first
     sample after which the tip gains less than 1 sigma in ``stall`` samples (arrest,
@@ -699,7 +702,7 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     """
     tip, t = run["tip_x"], run["t"]
     beyond = np.flatnonzero(tip >= tip0 + ADVANCE)
-    out = {"eps_init": float("nan"), "v_tip": float("nan"), "left_midplane": False,
+    out = {"eps_init": float("nan"), "eps_advance": float("nan"), "v_tip": float("nan"), "left_midplane": False,
            "tip_y_dev": float("nan"), "run_window": (0, 0)}
     out["v_tip_series"] = np.gradient(tip, t) if len(t) > 1 else np.zeros_like(t)
     w = np.abs(run["work"]).max() if len(t) else 0.0
@@ -719,11 +722,16 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     sel = np.arange(i0, i1 + 1)
     sel = sel[np.isfinite(tip[sel]) & (tip[sel] <= reach[i1])]
     e = run["strain"]
-    if i0 > 0 and np.isfinite(tip[i0 - 1]) and tip[i0] > tip[i0 - 1]:  # linear in the crossing
-        w = (tip0 + ADVANCE - tip[i0 - 1]) / (tip[i0] - tip[i0 - 1])
-        out["eps_init"] = float(e[i0 - 1] + w * (e[i0] - e[i0 - 1]))
-    else:
-        out["eps_init"] = float(e[i0])
+
+    def crossing(i, level):  # strain linear in the tip between samples i - 1 and i
+        if i > 0 and np.isfinite(tip[i - 1]) and tip[i] > tip[i - 1]:
+            return float(e[i - 1] + (level - tip[i - 1]) / (tip[i] - tip[i - 1]) * (e[i] - e[i - 1]))
+        return float(e[i])
+
+    out["eps_init"] = crossing(i0, tip0 + ADVANCE)
+    ahead = np.nan_to_num(tip[:i0 + 1], nan=-np.inf) >= tip0 + strip.a
+    j = int(np.flatnonzero(~ahead)[-1]) + 1 if not ahead.all() else 0  # the last crossing before initiation
+    out["eps_advance"] = crossing(j, tip0 + strip.a)
     out["run_window"] = (i0, int(i1))
     if sel.size >= 3:
         out["v_tip"] = float(np.polyfit(t[sel], tip[sel], 1)[0])
@@ -737,13 +745,11 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
 
 
 # ---------------------------------------------------------------------------------- quasistatic
-def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float, resume: dict | None = None,
-                at_boundary=None) -> dict:
-    """Lattice-trapping bound eps_+: kT = 0 relaxations at rising strain (module docstring).
+def relaxer(p: CrackParams, strip: Strip):
+    """kT = 0 relaxation of the strip's free atoms, the grips held where they are (scipy
+    conjugate gradients to |F| < 1e-6 per component, the seed crack cut).
 
-    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the state after every
-    relaxed strain (positions, the strains and tips so far, the next strain); ``resume``
-    continues from it (the relaxations are deterministic).
+    Returns ``relax(x) -> (x relaxed, U)``.
     """
     from scipy.optimize import minimize
 
@@ -751,12 +757,10 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float,
     from md.simulation import Simulation
     from md.state import MDState
 
-    pot = p.make_potential()
-    x0 = strip.x.copy()
-    st = MDState(x0.copy(), np.zeros_like(x0), np.ones(len(x0)), strip.box)
-    sim = Simulation(st, pot, VelocityVerlet(p.dt), crack=strip.side)
+    x0 = strip.x
+    sim = Simulation(MDState(x0.copy(), np.zeros_like(x0), np.ones(len(x0)), strip.box), p.make_potential(),
+                     VelocityVerlet(p.dt), crack=strip.side)
     free = ~(strip.bottom | strip.top)
-    yc = 0.5 * (x0[strip.top, 1].mean() + x0[strip.bottom, 1].mean())
 
     def relax(x):
         def fun(flat):
@@ -768,37 +772,97 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float,
         res = minimize(fun, x[free].ravel(), jac=True, method="CG", options={"gtol": 1e-6, "maxiter": 20000})
         y = x.copy()
         y[free] = res.x.reshape(-1, 2)
-        return y
+        return y, float(res.fun)
 
+    return relax
+
+
+def pulled(strip: Strip, x: np.ndarray, eps: float, eps_prev: float = 0.0) -> np.ndarray:
+    r"""``x`` (at grip strain ``eps_prev``) with the grips at grip strain ``eps``: each grip
+    moved rigidly by :math:`\pm\epsilon\,g_0/2` from the built strip (g_0 the gap of the grips'
+    centroids), as the dynamic run's grips move, and the free atoms stretched affinely
+    between the grips' inner rows (a start for :func:`relaxer`)."""
+    x0, grips = strip.x, strip.bottom | strip.top
+    g0 = _gap(x0, strip)
+    lo, hi = x0[strip.bottom, 1].max(), x0[strip.top, 1].min()
+    yc, inner = 0.5 * (lo + hi), hi - lo
+    y = x.copy()
+    y[~grips, 1] = yc + (x[~grips, 1] - yc) * (inner + eps * g0) / (inner + eps_prev * g0)
+    y[strip.top, 1] = x0[strip.top, 1] + 0.5 * eps * g0
+    y[strip.bottom, 1] = x0[strip.bottom, 1] - 0.5 * eps * g0
+    return y
+
+
+def release_rate(p: CrackParams, a: float, strains: tuple = (0.02, 0.03), da: float = 10.0) -> dict:
+    r"""The strip's energy release rate at kT = 0 against the long-strip formula behind eps_G.
+
+    Relaxed energies U(a0 -+ da/2) at fixed grip strain (:func:`pulled`, then relaxed;
+    strains below eps_G, so the seed stays put): cutting the pairs along a crack
+    longer by :math:`\Delta a` costs :math:`2\gamma\,\Delta a` and releases
+    :math:`G\,\Delta a`, so :math:`\Delta U/\Delta a = 2\gamma - k\epsilon^2` (G quadratic in
+    the strain).  Two strains give k and gamma; a crack longer than h in a long strip has
+    :math:`k = C_{11} h/2`, and :math:`\sqrt{2\gamma/k}` is the Griffith strain of the strip
+    as built (``eps_G``) against :func:`griffith`'s formula.  ``a``: the lattice constant.
+    """
+    from dataclasses import replace
+
+    du, tips = {e: [] for e in strains}, []
+    for c in (p.crack_length - da / 2, p.crack_length + da / 2):
+        strip = build_strip(replace(p, crack_length=c), a)
+        relax = relaxer(p, strip)
+        tips.append(strip.seed_tip)
+        for e in strains:
+            du[e].append(relax(pulled(strip, strip.x, e))[1])
+    dadx = tips[1] - tips[0]
+    slope = [(du[e][1] - du[e][0]) / dadx for e in strains]  # 2 gamma - k eps^2
+    (e1, e2), (s1, s2) = strains, slope
+    k = (s1 - s2) / (e2 ** 2 - e1 ** 2)
+    gamma = 0.5 * (s1 + k * e1 ** 2)
+    return {"k": k, "gamma": gamma, "eps_G": math.sqrt(2 * gamma / k), "da": dadx, "strains": list(strains)}
+
+
+def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float, resume: dict | None = None,
+                at_boundary=None) -> dict:
+    """Lattice-trapping bound eps_+: kT = 0 relaxations at rising strain, the bracket then
+    bisected to ``p.qs_tol`` (module docstring).
+
+    ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the state after every
+    relaxed strain (positions, the strains and tips so far, the next strain); ``resume``
+    continues from it (the relaxations are deterministic).
+    """
+    x0 = strip.x.copy()
+    relax = relaxer(p, strip)
     if resume is None:
-        x = relax(x0.copy())
+        x = relax(x0.copy())[0]
         tip0 = crack_tip(x, strip)[0]
         strains, tips = [], []
-        eps_prev, eps = 0.0, eps_start
+        eps_prev, eps, eps_hi = 0.0, eps_start, float("nan")
     else:
         x, tip0 = np.array(resume["x"], dtype=float), float(resume["tip0"])
         strains, tips = [float(v) for v in resume["strain"]], [float(v) for v in resume["tip_x"]]
-        eps_prev, eps = float(resume["eps_prev"]), float(resume["eps"])
-    eps_plus = float("nan")
-    if strains and tips[-1] > tip0 + 0.5 * strip.a:  # resumed after the last relaxation
-        eps_plus = strains[-1]
-    while np.isnan(eps_plus) and eps <= eps_stop + 1e-12:
-        x = x.copy()
-        x[:, 1] = yc + (x[:, 1] - yc) * (1 + eps) / (1 + eps_prev)
-        x[~free, 1] = yc + (x0[~free, 1] - yc) * (1 + eps)
-        x = relax(x)
-        tip = crack_tip(x, strip)[0]
+        eps_prev, eps, eps_hi = float(resume["eps_prev"]), float(resume["eps"]), float(resume["eps_hi"])
+
+    def more():  # the next strain to relax at, or None when done
+        if np.isnan(eps_hi):
+            return eps if eps <= eps_stop + 1e-12 else None
+        return 0.5 * (eps_prev + eps_hi) if eps_hi - eps_prev > p.qs_tol * (1 + 1e-9) else None
+
+    while (eps := more()) is not None:
+        y = relax(pulled(strip, x, eps, eps_prev))[0]  # from the last trapped state
+        tip = crack_tip(y, strip)[0]
         strains.append(eps)
         tips.append(tip)
         if tip > tip0 + 0.5 * strip.a:
-            eps_plus = eps
+            eps_hi = eps
         else:
-            eps_prev, eps = eps, eps + p.qs_step
+            x, eps_prev = y, eps
+            eps = eps + p.qs_step
         if at_boundary is not None:
             at_boundary(lambda: {"x": x.copy(), "tip0": tip0, "strain": np.array(strains), "tip_x": np.array(tips),
-                                 "eps_prev": eps_prev, "eps": eps}, len(strains))
-    return {"strain": np.array(strains), "tip_x": np.array(tips), "eps_plus": eps_plus, "tip0": tip0,
-            "eps_plus_lower": eps_prev if np.isfinite(eps_plus) else float("nan")}
+                                 "eps_prev": eps_prev, "eps": eps, "eps_hi": eps_hi}, len(strains))
+    found = np.isfinite(eps_hi)
+    return {"strain": np.array(strains), "tip_x": np.array(tips), "eps_plus": eps_hi, "tip0": tip0,
+            "eps_plus_lower": eps_prev if found else float("nan")}
 
 
 # ---------------------------------------------------------------------------------- demo
@@ -862,6 +926,7 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
         qs = quasistatic(p, strip, 0.8 * mat["eps_G"], p.max_strain, resume.get("quasistatic"), hook)
         say(f"quasistatic (kT = 0): eps_+ = {qs['eps_plus']:.4g}")
     eps = np.array([r["eps_init"] for r in runs])
+    eps_adv = np.array([r["eps_advance"] for r in runs])
     vt = np.array([r["v_tip"] for r in runs]) / grif["c_R"]
     err = lambda a: float(np.std(a[np.isfinite(a)], ddof=1) / np.sqrt(np.isfinite(a).sum())) \
         if np.isfinite(a).sum() > 1 else float("nan")
@@ -873,7 +938,8 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
                "eps_plus_lower": float(qs["eps_plus_lower"]) if qs else None,
                "v_tip_over_cR": mean(vt), "v_tip_over_cR_err": err(vt), "engine": p.engine,
                "seeds": p.seeds,
-               "eps_init_seeds": eps.tolist(), "v_tip_over_cR_seeds": vt.tolist(),
+               "eps_advance": mean(eps_adv), "eps_advance_err": err(eps_adv),
+               "eps_init_seeds": eps.tolist(), "eps_advance_seeds": eps_adv.tolist(), "v_tip_over_cR_seeds": vt.tolist(),
                "eps_init_spread": float(np.nanstd(eps, ddof=1)) if np.isfinite(eps).sum() > 1 else float("nan"),
                "left_midplane": [r["left_midplane"] for r in runs],
                "kinked_at_stop": [r.get("kinked_at_stop", False) for r in runs],
@@ -907,7 +973,8 @@ def write(path: str, res: dict, p: CrackParams, prov: dict, resumed_from: int = 
                          "residual"):
                 g.create_dataset(name, data=r[name])
             g.create_dataset("v_tip", data=r["v_tip_series"])
-            g.attrs.update({"eps_init": r["eps_init"], "v_tip": r["v_tip"], "tip0": r["tip0"],
+            g.attrs.update({"eps_init": r["eps_init"], "eps_advance": r["eps_advance"], "v_tip": r["v_tip"],
+                            "tip0": r["tip0"],
                             "run_window": r["run_window"], "tip_y_dev": r["tip_y_dev"],
                             "kinked_at_stop": r.get("kinked_at_stop", False),
                             "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"],

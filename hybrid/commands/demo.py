@@ -134,6 +134,8 @@ def _crack_parser(dsub) -> None:
                    help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
     c.add_argument("--qs-step", type=float, default=d.qs_step,
                    help=f"strain step of --quasistatic (default {d.qs_step:g})")
+    c.add_argument("--qs-tol", type=float, default=d.qs_tol,
+                   help=f"width to which --quasistatic bisects the bracket of eps_+ (default {d.qs_tol:g})")
     c.add_argument("--solid", default=None, metavar="FILE.h5",
                    help="the crystal at --kT ('hybrid solid props --kT ... --out FILE.h5'): eps_G and c_R from its "
                         "constants (default: the kT = 0 ones)")
@@ -281,7 +283,8 @@ def crack_command(args: argparse.Namespace) -> int:
     from hybrid.crack import json_summary, plot, run_crack, write, write_xyz
     from hybrid.provenance import provenance
 
-    p = _strip_params(vars(args), engine=checked_engine(args.engine), qs_step=args.qs_step, solid=args.solid)
+    p = _strip_params(vars(args), engine=checked_engine(args.engine), qs_step=args.qs_step,
+                      qs_tol=args.qs_tol, solid=args.solid)
     if not Path(args.out).resolve().parent.is_dir():
         raise ValueError(f"out: directory of {args.out} does not exist")
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
