@@ -749,7 +749,8 @@ def relaxer(p: CrackParams, strip: Strip):
     """kT = 0 relaxation of the strip's free atoms, the grips held where they are (scipy
     conjugate gradients to |F| < 1e-6 per component, the seed crack cut).
 
-    Returns ``relax(x) -> (x relaxed, U)``.
+    Returns ``relax(x, stop=None) -> (x relaxed, U)``; ``stop(y)``, asked every 200
+    iterations, ends the relaxation early when true (a crack running away).
     """
     from scipy.optimize import minimize
 
@@ -762,17 +763,26 @@ def relaxer(p: CrackParams, strip: Strip):
                      VelocityVerlet(p.dt), crack=strip.side)
     free = ~(strip.bottom | strip.top)
 
-    def relax(x):
-        def fun(flat):
+    def relax(x, stop=None):
+        def at(flat):
             y = x.copy()
             y[free] = flat.reshape(-1, 2)
-            u, f, _ = sim.compute(y)
+            return y
+
+        def fun(flat):
+            u, f, _ = sim.compute(at(flat))
             return u, -f[free].ravel()
 
-        res = minimize(fun, x[free].ravel(), jac=True, method="CG", options={"gtol": 1e-6, "maxiter": 20000})
-        y = x.copy()
-        y[free] = res.x.reshape(-1, 2)
-        return y, float(res.fun)
+        calls = [0]
+
+        def check(intermediate_result):
+            calls[0] += 1
+            if stop is not None and calls[0] % 200 == 0 and stop(at(intermediate_result.x)):
+                raise StopIteration
+
+        res = minimize(fun, x[free].ravel(), jac=True, method="CG", callback=check,
+                       options={"gtol": 1e-6, "maxiter": 20000})
+        return at(res.x), float(res.fun)
 
     return relax
 
@@ -842,13 +852,16 @@ def quasistatic(p: CrackParams, strip: Strip, eps_start: float, eps_stop: float,
         strains, tips = [float(v) for v in resume["strain"]], [float(v) for v in resume["tip_x"]]
         eps_prev, eps, eps_hi = float(resume["eps_prev"]), float(resume["eps"]), float(resume["eps_hi"])
 
+    def runaway(y):  # a crack 2 ADVANCE on is advancing: the rest of its run is not needed
+        return crack_tip(y, strip)[0] > tip0 + 2 * ADVANCE
+
     def more():  # the next strain to relax at, or None when done
         if np.isnan(eps_hi):
             return eps if eps <= eps_stop + 1e-12 else None
         return 0.5 * (eps_prev + eps_hi) if eps_hi - eps_prev > p.qs_tol * (1 + 1e-9) else None
 
     while (eps := more()) is not None:
-        y = relax(pulled(strip, x, eps, eps_prev))[0]  # from the last trapped state
+        y = relax(pulled(strip, x, eps, eps_prev), runaway)[0]  # from the last trapped state
         tip = crack_tip(y, strip)[0]
         strains.append(eps)
         tips.append(tip)

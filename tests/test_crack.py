@@ -236,3 +236,51 @@ def test_lammps_seed_resumes_statistically(tiny_strip):
     assert np.abs(res["residual"]).max() < 1e-6 * np.abs(res["work"]).max()
     assert np.abs(res["delta_int"]).max() < 2e-4 * np.abs(res["work"]).max()
     assert res["work"][-1] == pytest.approx(ref["work"][-1], rel=1e-2)
+
+
+def test_quasistatic_grips_move_rigidly_as_the_dynamic_grips():
+    """--quasistatic's strain is the dynamic run's: each grip translated rigidly (its rows'
+    spacing kept, x untouched), the gap of the grips' centroids (1 + eps) times the built one;
+    the free atoms stretched affinely between the grips' inner rows, so that none crosses them."""
+    from hybrid.crack import _gap, pulled
+
+    s = build_strip(CrackParams(**TINY), A)
+    y = pulled(s, s.x, 0.05)
+    for grip in (s.top, s.bottom):
+        d = y[grip] - s.x[grip]
+        assert np.ptp(d[:, 1]) < 1e-12 and np.abs(d[:, 0]).max() == 0
+    assert _gap(y, s) / _gap(s.x, s) - 1 == pytest.approx(0.05, rel=1e-12)
+    free = ~(s.top | s.bottom)
+    assert y[free, 1].max() < y[s.top, 1].min() and y[free, 1].min() > y[s.bottom, 1].max()
+    np.testing.assert_allclose(pulled(s, pulled(s, s.x, 0.02), 0.05, 0.02), y, rtol=0, atol=1e-12)
+
+
+def test_first_advance_is_the_last_crossing_of_one_spacing_before_initiation():
+    """eps_advance: the strain interpolated to the tip's last crossing of tip0 + a before the
+    5-sigma crossing (a flicker ahead that falls back is not the advance), on a made-up history."""
+    from hybrid.crack import analyse
+
+    s = build_strip(CrackParams(**TINY), A)
+    tip0 = 10.0
+    tip = tip0 + np.array([0.0, 0.6, 1.3, 0.6, 0.6, 0.9, 1.5, 3.0, 6.0, 9.0, 12.0, 15.0, 18.0, 21.0])
+    t = np.arange(tip.size, dtype=float)
+    z = np.zeros_like(t)
+    run = {"t": t, "strain": 1e-3 * t, "tip_x": tip, "tip_y": np.full_like(t, s.y_mid), "work": t,
+           "residual": z, "delta_int": z}
+    got = analyse(run, tip0, s)
+    assert got["eps_advance"] == pytest.approx(1e-3 * (5 + (A - 0.9) / 0.6), rel=1e-12)
+    assert got["eps_init"] == pytest.approx(1e-3 * (7 + 2 / 3), rel=1e-12)
+
+
+def test_release_rate_books_the_surface_energy_of_the_cut():
+    """The strip's kT = 0 energy against crack length (release_rate): the cost per length of
+    the cut, 2 gamma, is the relaxed slab's surface energy (hybrid.solid, an independent
+    calculation) to 2%, and the energy released per length, k eps^2, is below the long-strip
+    C11 h / 2 (the tiny strip's crack is as long as the strip is high)."""
+    from hybrid.crack import release_rate
+
+    p = CrackParams(**TINY)
+    mat = material(p)
+    r = release_rate(p, mat["a"])
+    assert r["gamma"] == pytest.approx(mat["gamma"], rel=0.02)
+    assert 0.7 * 0.5 * mat["C11"] * p.height < r["k"] < 0.5 * mat["C11"] * p.height  # affine grips: 0.60
