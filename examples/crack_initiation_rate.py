@@ -11,7 +11,7 @@ import argparse
 import json
 
 from hybrid.crack import CrackParams
-from hybrid.crack_rate import FIGURES, run_rates
+from hybrid.crack_rate import FIGURES, POWERS, run_rates
 
 
 def main(argv=None) -> int:
@@ -31,10 +31,11 @@ def main(argv=None) -> int:
     for key in FIGURES:
         for rate, m, e in zip(res["rates"], res["mean"][key], res["err"][key]):
             print(f"{key:12s} rate {rate:8.3g}: {m:.5f} +- {e:.5f}")
-        if key in res["fits"]:
-            f = res["fits"][key]
-            print(f"{key:12s} rate -> 0: {f['eps_0']:.5f} +- {f['eps_0_err']:.5f}; delay tau = {f['tau']:.1f} +- "
-                  f"{f['tau_err']:.1f}; chi2 {f['chi2']:.2f} for {f['dof']} dof")
+        for law, power in POWERS.items():
+            if res["fits"]:
+                f = res["fits"][law][key]
+                print(f"{key:12s} rate -> 0, overshoot ~ rate^{power:.3g}: {f['eps_0']:.5f} +- {f['eps_0_err']:.5f}; "
+                      f"slope {f['tau']:.4g} +- {f['tau_err']:.2g}; chi2 {f['chi2']:.2f} for {f['dof']} dof")
     if args.out:
         with open(args.out, "w") as f:
             json.dump({"params": vars(args), **res}, f, indent=1)

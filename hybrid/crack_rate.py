@@ -12,6 +12,9 @@ rate, weighted by their standard errors over the seeds:
 
 The intercept eps_0 is the strain to set beside the rate-free bracket [eps_G, eps_+]; tau
 the delay (time units) between the strain that starts the crack and the figure's event.
+At kT = 0 a trapped tip whose barrier vanishes as the ramp passes eps_+ is a slow passage
+through a saddle-node, whose delay grows as rate^(-1/3): the overshoot goes as rate^(2/3)
+(:data:`POWERS`), and both laws are fitted.
 """
 
 from __future__ import annotations
@@ -51,10 +54,11 @@ def mean_err(v) -> tuple[float, float]:
     return float(v.mean()), (float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else float("nan"))
 
 
-def extrapolate(rates, means, errs) -> dict:
-    """Weighted least squares of the means against the rates: intercept ``eps_0``, slope ``tau``,
-    their standard errors and chi^2 (with its degrees of freedom)."""
+def extrapolate(rates, means, errs, power: float = 1.0) -> dict:
+    """Weighted least squares of the means against rate**power: intercept ``eps_0``, slope
+    ``tau`` (a delay for power 1), their standard errors and chi^2 (with its degrees of freedom)."""
     r, m, s = (np.asarray(a, dtype=float) for a in (rates, means, errs))
+    r = r ** power
     if not np.all(np.isfinite(s) & (s > 0)):  # one seed: unweighted
         s = np.ones_like(m)
     w = 1 / s
@@ -83,5 +87,16 @@ def run_rates(p: CrackParams, rates, say=lambda msg: None) -> dict:
             out["mean"].setdefault(key, []).append(m)
             out["err"].setdefault(key, []).append(e)
     if len(rates) >= 2:
-        out["fits"] = {key: extrapolate(rates, out["mean"][key], out["err"][key]) for key in FIGURES}
+        out["fits"] = fits(out)
     return out
+
+
+#: Laws of the overshoot: linear (a fixed delay) and a slow passage through a saddle-node
+#: (the trapped tip's barrier vanishing at eps_+ with the ramp: delay ~ rate^(-1/3)).
+POWERS = {"linear": 1.0, "saddle-node": 2.0 / 3.0}
+
+
+def fits(res: dict) -> dict:
+    """:func:`extrapolate` of every figure of :func:`run_rates`'s ``res`` under each law of :data:`POWERS`."""
+    return {law: {key: extrapolate(res["rates"], res["mean"][key], res["err"][key], power)
+                  for key in FIGURES} for law, power in POWERS.items()}
