@@ -803,22 +803,24 @@ def pulled(strip: Strip, x: np.ndarray, eps: float, eps_prev: float = 0.0) -> np
     return y
 
 
-def release_rate(p: CrackParams, a: float, strains: tuple = (0.02, 0.03), da: float = 10.0) -> dict:
+def release_rate(p: CrackParams, mat: dict, fractions: tuple = (0.85, 1.04), da: float = 10.0) -> dict:
     r"""The strip's energy release rate at kT = 0 against the long-strip formula behind eps_G.
 
-    Relaxed energies U(a0 -+ da/2) at fixed grip strain (:func:`pulled`, then relaxed;
-    strains below eps_G, so the seed stays put): cutting the pairs along a crack
+    Relaxed energies U(a0 -+ da/2) at fixed grip strains ``fractions`` of the formula's eps_G
+    (:func:`pulled`, then relaxed; below eps_+, so the seed stays put, and close to the strip's
+    own Griffith strain, which is where the quadratic law is used): cutting the pairs along a crack
     longer by :math:`\Delta a` costs :math:`2\gamma\,\Delta a` and releases
     :math:`G\,\Delta a`, so :math:`\Delta U/\Delta a = 2\gamma - k\epsilon^2` (G quadratic in
     the strain).  Two strains give k and gamma; a crack longer than h in a long strip has
     :math:`k = C_{11} h/2`, and :math:`\sqrt{2\gamma/k}` is the Griffith strain of the strip
-    as built (``eps_G``) against :func:`griffith`'s formula.  ``a``: the lattice constant.
+    as built (``eps_G``) against :func:`griffith`'s formula.  ``mat``: :func:`material`'s data.
     """
     from dataclasses import replace
 
+    strains = tuple(float(f * mat["eps_G"]) for f in fractions)
     du, tips = {e: [] for e in strains}, []
     for c in (p.crack_length - da / 2, p.crack_length + da / 2):
-        strip = build_strip(replace(p, crack_length=c), a)
+        strip = build_strip(replace(p, crack_length=c), mat["a"])
         relax = relaxer(p, strip)
         tips.append(strip.seed_tip)
         for e in strains:

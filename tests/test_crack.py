@@ -273,14 +273,18 @@ def test_first_advance_is_the_last_crossing_of_one_spacing_before_initiation():
 
 
 def test_release_rate_books_the_surface_energy_of_the_cut():
-    """The strip's kT = 0 energy against crack length (release_rate): the cost per length of
-    the cut, 2 gamma, is the relaxed slab's surface energy (hybrid.solid, an independent
-    calculation) to 2%, and the energy released per length, k eps^2, is below the long-strip
-    C11 h / 2 (the tiny strip's crack is as long as the strip is high)."""
-    from hybrid.crack import release_rate
+    """The strip's kT = 0 energy against crack length (release_rate) at small strains (linear
+    elasticity): the cost per length of the cut, 2 gamma, is the relaxed slab's surface energy
+    (hybrid.solid, an independent calculation) to 1% (measured 0.06%), and the energy released
+    per length, k eps^2, is below the long strip's C11 h_eff / 2 with the rigid grips'
+    h_eff = g0^2 / h_inner (the tiny strip's crack is as long as the strip is high; measured
+    0.91), above 0.8 of it (the grips strained with the strip, as --quasistatic once did: 0.6)."""
+    from hybrid.crack import _gap, release_rate
 
     p = CrackParams(**TINY)
     mat = material(p)
-    r = release_rate(p, mat["a"])
-    assert r["gamma"] == pytest.approx(mat["gamma"], rel=0.02)
-    assert 0.7 * 0.5 * mat["C11"] * p.height < r["k"] < 0.5 * mat["C11"] * p.height  # affine grips: 0.60
+    r = release_rate(p, mat, fractions=(0.1, 0.3))
+    assert r["gamma"] == pytest.approx(mat["gamma"], rel=0.01)
+    s = build_strip(p, mat["a"])
+    h_eff = _gap(s.x, s) ** 2 / (s.x[s.top, 1].min() - s.x[s.bottom, 1].max())
+    assert 0.8 < r["k"] / (0.5 * mat["C11"] * h_eff) < 1.0

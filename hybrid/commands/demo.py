@@ -307,18 +307,22 @@ def crack_command(args: argparse.Namespace) -> int:
         print(json.dumps(json_summary(res)))
         return 0
     f = lambda v: "n/a" if v is None or not np.isfinite(v) else f"{v:.4g}"
-    print(f"eps_init per seed: {', '.join(f(e) for e in s['eps_init_seeds'])}")
+    seeds = lambda key: ", ".join(f(e) for e in s[key + "_seeds"])
+    print(f"per seed: first advance (tip one spacing on) {seeds('eps_advance')}; initiation (5 sigma) {seeds('eps_init')}")
     eps_g = f(s["eps_griffith"]) + (f" +/- {f(s['eps_griffith_err'])}" if s["eps_griffith_err"] else "")
-    print(f"eps_init = {f(s['eps_init'])} +/- {f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}); "
-          f"eps_G = {eps_g} ({s['eps_griffith_source']}); "
-          f"eps_+ = {f(s['eps_plus'])}")
-    print(f"  Griffith is a lower bound: eps_G <= eps_init in every seed: "
-          f"{'yes' if all(e >= s['eps_griffith'] for e in s['eps_init_seeds']) else 'NO'}")
+    print(f"eps_advance = {f(s['eps_advance'])} +/- {f(s['eps_advance_err'])}; eps_init = {f(s['eps_init'])} +/- "
+          f"{f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}): the grips pulled "
+          f"{s['eps_init'] - s['eps_advance']:.2g} on while the tip ran from one spacing to 5 sigma "
+          f"({(s['eps_init'] - s['eps_advance']) / p.strain_rate:.3g} time units at rate {p.strain_rate:g})")
+    print(f"eps_G = {eps_g} ({s['eps_griffith_source']})")
+    print(f"  Griffith is a lower bound: eps_G <= eps_advance in every seed: "
+          f"{'yes' if all(e >= s['eps_griffith'] for e in s['eps_advance_seeds']) else 'NO'}")
     if s["eps_plus"] is not None:
-        print(f"  lattice trapping (kT = 0 relaxations): the crack first advances between strain "
-              f"{f(s['eps_plus_lower'])} and {f(s['eps_plus'])}; eps_init - eps_+ = {s['eps_init'] - s['eps_plus']:+.2g} "
-              f"(the ramp adds rate * 5 / v_tip = {p.strain_rate * 5 / (s['v_tip_over_cR'] * s['c_R']):.2g} "
-              f"while the tip runs the 5 sigma)")
+        below = all(e <= s["eps_plus"] for e in s["eps_advance_seeds"])
+        print(f"  lattice trapping (kT = 0 relaxations, the grips moved rigidly as here): the crack first advances "
+              f"between strain {f(s['eps_plus_lower'])} and eps_+ = {f(s['eps_plus'])}; eps_advance <= eps_+ in every "
+              f"seed: {'yes' if below else 'NO'} (eps_advance - eps_+ = {s['eps_advance'] - s['eps_plus']:+.2g}; "
+              f"the rate -> 0 limit: examples/crack_initiation_rate.py)")
     print(f"v_tip / c_R = {f(s['v_tip_over_cR'])} +/- {f(s['v_tip_over_cR_err'])} (c_R = {s['c_R']:.4g}; "
           f"Abraham et al.: limit near 0.57, instability near 0.33)")
     print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
