@@ -683,13 +683,27 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
     return out
 
 
+def zero_stress_strain(strain: np.ndarray, stress: np.ndarray, eps_init: float) -> float:
+    """The grip strain of zero grip stress on the parabola fitted to the stress against the
+    strain between 0.05 and 0.8 ``eps_init`` (elastic, the tip at rest; the crystal softens as
+    it stretches, hence the parabola).  A strip built with the kT = 0 lattice constant and
+    thermalised at kT > 0 between the grips starts compressed: this is the strain it takes to
+    undo that (0 at kT = 0 up to the fit's own error)."""
+    el = (strain > 0.05 * eps_init) & (strain < 0.8 * eps_init) & np.isfinite(stress)
+    if el.sum() < 4:
+        return float("nan")
+    _, c1, c0 = np.polyfit(strain[el], stress[el], 2)
+    return float(-c0 / c1)
+
+
 def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     """Initiation strain, tip speed and mid-plane departure over the run of the crack.
 
     Initiation: the strain interpolated linearly to the tip's crossing of ``tip0 + ADVANCE``
     between the two samples around it.  First advance ``eps_advance``: the same at the tip's
     last crossing of ``tip0 + a`` (one lattice spacing, two bonds) before initiation, so that
-    a thermal flicker of the tip that falls back is not counted.
+    a thermal flicker of the tip that falls back is not counted.  ``eps_zero_stress``
+    (:func:`zero_stress_strain`): the grip strain at which the strip would carry no stress.
 
     The run of the crack: from initiation (tip ``ADVANCE`` beyond ``tip0``) to the first
     sample after which the tip gains less than 1 sigma in ``stall`` samples (arrest,
@@ -702,7 +716,8 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     """
     tip, t = run["tip_x"], run["t"]
     beyond = np.flatnonzero(tip >= tip0 + ADVANCE)
-    out = {"eps_init": float("nan"), "eps_advance": float("nan"), "v_tip": float("nan"), "left_midplane": False,
+    out = {"eps_init": float("nan"), "eps_advance": float("nan"), "eps_zero_stress": float("nan"),
+           "v_tip": float("nan"), "left_midplane": False,
            "tip_y_dev": float("nan"), "run_window": (0, 0)}
     out["v_tip_series"] = np.gradient(tip, t) if len(t) > 1 else np.zeros_like(t)
     w = np.abs(run["work"]).max() if len(t) else 0.0
@@ -732,6 +747,8 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     ahead = np.nan_to_num(tip[:i0 + 1], nan=-np.inf) >= tip0 + strip.a
     j = int(np.flatnonzero(~ahead)[-1]) + 1 if not ahead.all() else 0  # the last crossing before initiation
     out["eps_advance"] = crossing(j, tip0 + strip.a)
+    if "stress" in run:
+        out["eps_zero_stress"] = zero_stress_strain(e, run["stress"], out["eps_init"])
     out["run_window"] = (i0, int(i1))
     if sel.size >= 3:
         out["v_tip"] = float(np.polyfit(t[sel], tip[sel], 1)[0])
@@ -942,6 +959,7 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
         say(f"quasistatic (kT = 0): eps_+ = {qs['eps_plus']:.4g}")
     eps = np.array([r["eps_init"] for r in runs])
     eps_adv = np.array([r["eps_advance"] for r in runs])
+    eps_0 = np.array([r.get("eps_zero_stress", float("nan")) for r in runs])
     vt = np.array([r["v_tip"] for r in runs]) / grif["c_R"]
     err = lambda a: float(np.std(a[np.isfinite(a)], ddof=1) / np.sqrt(np.isfinite(a).sum())) \
         if np.isfinite(a).sum() > 1 else float("nan")
@@ -954,6 +972,7 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
                "v_tip_over_cR": mean(vt), "v_tip_over_cR_err": err(vt), "engine": p.engine,
                "seeds": p.seeds,
                "eps_advance": mean(eps_adv), "eps_advance_err": err(eps_adv),
+               "eps_zero_stress": mean(eps_0), "eps_zero_stress_err": err(eps_0),
                "eps_init_seeds": eps.tolist(), "eps_advance_seeds": eps_adv.tolist(), "v_tip_over_cR_seeds": vt.tolist(),
                "eps_init_spread": float(np.nanstd(eps, ddof=1)) if np.isfinite(eps).sum() > 1 else float("nan"),
                "left_midplane": [r["left_midplane"] for r in runs],

@@ -29,10 +29,8 @@ FIGURES = ("eps_advance", "eps_init", "eps_zero_stress")
 
 
 def seed_figures(p: CrackParams, strip, k: int, past: float = 2.0) -> dict:
-    """eps_advance and eps_init of seed ``k``, its run stopped ``past`` sigma beyond initiation,
-    and ``eps_zero_stress``: the grip strain of zero grip stress on the parabola fitted to
-    the stress against strain between 0.05 and 0.8 eps_init (the thermal stress of a strip
-    built with the kT = 0 lattice constant shows there)."""
+    """eps_advance, eps_init and eps_zero_stress (:func:`hybrid.crack.analyse`) of seed ``k``,
+    its run stopped ``past`` sigma beyond initiation."""
     run = SeedRun(p, strip, k)
     while run.phase != "done":
         run.advance()
@@ -41,10 +39,6 @@ def seed_figures(p: CrackParams, strip, k: int, past: float = 2.0) -> dict:
     rows = {key: np.asarray(v, dtype=float) for key, v in run.rows.items()}
     rows["residual"] = np.zeros_like(rows["t"])  # the ledger is not wanted here
     got = analyse(rows, run.tip0, strip)
-    e, st = rows["strain"], rows["stress"]
-    el = (e > 0.05 * got["eps_init"]) & (e < 0.8 * got["eps_init"])  # elastic, before the tip moves
-    c2, c1, c0 = np.polyfit(e[el], st[el], 2)  # the strip softens as it stretches
-    got["eps_zero_stress"] = float(-c0 / c1)
     return {key: got[key] for key in FIGURES}
 
 
