@@ -38,8 +38,13 @@ Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` (:func:`griffith`): wit
 excess energy at kT), and the run's-kT c_R for the crack speed; without it the kT = 0
 ones of :mod:`hybrid.solid` (lattice sums, relaxed slab), which the demo computes in a
 second (the finite-kT ones take minutes; at kT = 0.01 they move eps_G by +1%).  The
-strip is built with the kT = 0 lattice constant in either case.  Initiation strain: the
-grip strain when the tip is 5 sigma beyond the seed tip.  Lattice trapping eps_+
+strip is built with the kT = 0 lattice constant in either case (at kT > 0 it starts
+compressed between the grips: ``eps_zero_stress``, the grip strain of zero grip stress,
+says by how much).  Initiation strain: the grip strain when the tip is 5 sigma beyond the
+seed tip; first advance ``eps_advance``: when it was one lattice spacing on (the grips pull
+on while the tip runs between the two: :mod:`hybrid.crack_rate` takes both to rate -> 0).
+The strip's own Griffith strain, against the formula's (crack and ligament finite, the
+crystal softening as it stretches): :func:`release_rate`.  Lattice trapping eps_+
 (``quasistatic``): kT = 0 relaxations of the free atoms (:func:`relaxer`) with the grips
 moved apart rigidly as in the dynamic run (:func:`pulled`), strain raised in steps ``qs_step`` until the relaxed tip has advanced by more than
 a/2, then the bracket halved (each try relaxed from the last trapped state) to ``qs_tol``:

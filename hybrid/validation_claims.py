@@ -899,7 +899,7 @@ claim("coupled_one_engine", "coupled SPH zone = SPHSystem right-hand side to 1e-
 # --------------------------------------------------------------------------- full-MD crack
 @functools.lru_cache(maxsize=None)
 def crack(mode: str) -> dict:
-    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~7 min)."""
+    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~25 min busy)."""
     from hybrid.crack import CrackParams, run_crack
 
     return run_crack(CrackParams(), quasistatic_bound=True)["summary"]
@@ -910,8 +910,48 @@ claim("crack_eps_init", "crack: initiation strain 0.04085 +- 0.00005 (4 seeds)",
       group="crack")
 claim("crack_eps_griffith", "crack: Griffith strain 0.0346", lambda m: Value(crack(m)["eps_griffith"]),
       full=agree("0.0346"), group="crack")
-claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.0407", lambda m: Value(crack(m)["eps_plus"]),
-      full=agree("0.0407"), group="crack")
+claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.03755 +- 0.00004 (rigid grips, bisected)",
+      lambda m: Value(crack(m)["eps_plus"]), full=agree("0.03755", 0.00004), group="crack")
+claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03952 +- 0.00006",
+      with_err(crack, "eps_advance"), full=agree("0.03952", 0.00006), group="crack")
+claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0.00107 +- 0.00003 (kT = 0.01, kT = 0 lattice)",
+      with_err(crack, "eps_zero_stress"), full=agree("0.00107", 0.00003), group="crack")
+claim("crack_quasistatic_rigid_grips", "crack: --quasistatic moves the grips rigidly, as the dynamic run",
+      tested="tests/test_crack.py::test_quasistatic_grips_move_rigidly_as_the_dynamic_grips", group="crack")
+claim("crack_first_advance", "crack: eps_advance is the last crossing of one spacing before initiation",
+      tested="tests/test_crack.py::test_first_advance_is_the_last_crossing_of_one_spacing_before_initiation",
+      group="crack")
+claim("crack_release_rate_gamma", "crack: release_rate's cost of the cut is the slab's 2 gamma (tiny strip)",
+      tested="tests/test_crack.py::test_release_rate_books_the_surface_energy_of_the_cut", group="crack")
+
+
+@functools.lru_cache(maxsize=None)
+def crack_rates(mode: str) -> dict:
+    """The default strip's 4 seeds at rates 2e-4, 1e-4, 5e-5, stopped past initiation
+    (``examples/crack_initiation_rate.py``; ~30 min busy)."""
+    from hybrid.crack import CrackParams
+    from hybrid.crack_rate import run_rates
+
+    return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5))
+
+
+def _at_rate(key: str, i: int):
+    return lambda m: Value(crack_rates(m)["mean"][key][i], crack_rates(m)["err"][key][i])
+
+
+def _rate_to_0(key: str, law: str):
+    return lambda m: Value(crack_rates(m)["fits"][law][key]["eps_0"], crack_rates(m)["fits"][law][key]["eps_0_err"])
+
+
+@functools.lru_cache(maxsize=None)
+def crack_release(mode: str, length: float = 160.0, crack_length: float = 40.0) -> dict:
+    """``hybrid.crack.release_rate`` of the default strip (or another length and seed crack; ~4 min)."""
+    from hybrid.crack import CrackParams, material, release_rate
+
+    p = CrackParams(length=length, crack_length=crack_length)
+    return release_rate(p, material(p))
+
+
 claim("crack_speed", "crack: speed 0.210 +- 0.003 c_R",
       with_err(crack, "v_tip_over_cR"), full=agree("0.210", 0.003),
       group="crack")
