@@ -314,15 +314,18 @@ def crack_command(args: argparse.Namespace) -> int:
           f"{f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}): the grips pulled "
           f"{s['eps_init'] - s['eps_advance']:.2g} on while the tip ran from one spacing to 5 sigma "
           f"({(s['eps_init'] - s['eps_advance']) / p.strain_rate:.3g} time units at rate {p.strain_rate:g})")
-    print(f"eps_G = {eps_g} ({s['eps_griffith_source']})")
-    print(f"  Griffith is a lower bound: eps_G <= eps_advance in every seed: "
-          f"{'yes' if all(e >= s['eps_griffith'] for e in s['eps_advance_seeds']) else 'NO'}")
+    z = s["eps_zero_stress"] if np.isfinite(s["eps_zero_stress"]) else 0.0
+    print(f"zero grip stress at grip strain eps_zero_stress = {f(s['eps_zero_stress'])} +/- "
+          f"{f(s['eps_zero_stress_err'])} (the strip, built with the kT = 0 lattice constant, starts compressed at "
+          f"kT > 0); eps_G = {eps_g} ({s['eps_griffith_source']})")
+    print(f"  Griffith is a lower bound: eps_G <= eps_advance - eps_zero_stress in every seed: "
+          f"{'yes' if all(e - z >= s['eps_griffith'] for e in s['eps_advance_seeds']) else 'NO'}")
     if s["eps_plus"] is not None:
-        below = all(e <= s["eps_plus"] for e in s["eps_advance_seeds"])
+        below = all(e - z <= s["eps_plus"] for e in s["eps_advance_seeds"])
         print(f"  lattice trapping (kT = 0 relaxations, the grips moved rigidly as here): the crack first advances "
-              f"between strain {f(s['eps_plus_lower'])} and eps_+ = {f(s['eps_plus'])}; eps_advance <= eps_+ in every "
-              f"seed: {'yes' if below else 'NO'} (eps_advance - eps_+ = {s['eps_advance'] - s['eps_plus']:+.2g}; "
-              f"the rate -> 0 limit: examples/crack_initiation_rate.py)")
+              f"between strain {f(s['eps_plus_lower'])} and eps_+ = {f(s['eps_plus'])}; eps_advance - eps_zero_stress "
+              f"<= eps_+ in every seed: {'yes' if below else 'NO'} (by {s['eps_advance'] - z - s['eps_plus']:+.2g}: "
+              f"the ramp's overshoot at this rate; its rate -> 0 limit: examples/crack_initiation_rate.py)")
     print(f"v_tip / c_R = {f(s['v_tip_over_cR'])} +/- {f(s['v_tip_over_cR_err'])} (c_R = {s['c_R']:.4g}; "
           f"Abraham et al.: limit near 0.57, instability near 0.33)")
     print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
