@@ -943,6 +943,32 @@ def _rate_to_0(key: str, law: str):
     return lambda m: Value(crack_rates(m)["fits"][law][key]["eps_0"], crack_rates(m)["fits"][law][key]["eps_0_err"])
 
 
+def _initiation_from_zero_stress(m: str) -> Value:
+    """Rate -> 0 (saddle-node law) initiation strain less the zero-stress grip strain of all the seeds."""
+    r = crack_rates(m)
+    fit = r["fits"]["saddle-node"]["eps_init"]
+    z = np.ravel(r["seeds"]["eps_zero_stress"])
+    z_err = float(np.std(z, ddof=1) / np.sqrt(z.size))
+    return Value(fit["eps_0"] - float(z.mean()), math.hypot(fit["eps_0_err"], z_err))
+
+
+for _i, _rate, _adv, _init in ((1, "1e-4", ("0.03933", 0.00019), ("0.04005", 0.00015)),
+                               (2, "5e-5", ("0.03888", 0.00005), ("0.03945", 0.00004))):
+    claim(f"crack_rate_{_rate}_eps_advance", f"crack, rate {_rate}: eps_advance {_adv[0]} +- {_adv[1]}",
+          _at_rate("eps_advance", _i), full=agree(*_adv), group="crack")
+    claim(f"crack_rate_{_rate}_eps_init", f"crack, rate {_rate}: eps_init {_init[0]} +- {_init[1]}",
+          _at_rate("eps_init", _i), full=agree(*_init), group="crack")
+claim("crack_rate0_eps_init", "crack: eps_init at rate -> 0 (overshoot ~ rate^(2/3)) 0.03853 +- 0.00007",
+      _rate_to_0("eps_init", "saddle-node"), full=agree("0.03853", 0.00007), group="crack")
+claim("crack_rate0_eps_advance", "crack: eps_advance at rate -> 0 (overshoot ~ rate^(2/3)) 0.03847 +- 0.00009",
+      _rate_to_0("eps_advance", "saddle-node"), full=agree("0.03847", 0.00009), group="crack")
+claim("crack_rate0_eps_init_linear", "crack: eps_init at rate -> 0 (fixed delay) 0.03899 +- 0.00005",
+      _rate_to_0("eps_init", "linear"), full=agree("0.03899", 0.00005), group="crack")
+claim("crack_rate0_within_bracket", "crack: rate -> 0 initiation from the thermal zero of stress, "
+      "0.03755 +- 0.00008, is the kT = 0 eps_+ (0.03755 +- 0.00004) within 3 combined SE",
+      _initiation_from_zero_stress, full=agree("0.03755", 0.00004), group="crack")
+
+
 @functools.lru_cache(maxsize=None)
 def crack_release(mode: str, length: float = 160.0, crack_length: float = 40.0) -> dict:
     """``hybrid.crack.release_rate`` of the default strip (or another length and seed crack; ~4 min)."""

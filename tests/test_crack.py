@@ -132,14 +132,14 @@ def test_lammps_integrator_row_is_the_native_one(tiny_strip, monkeypatch):
 
 def test_initiation_above_griffith_and_json(tmp_path, capsys, solid_kT001):
     """Griffith is a lower bound: the tiny strip breaks above eps_G, below 2 eps_G; the
-    kT = 0 trapping bound eps_+ lies above eps_G too.  eps_G and c_R from the --solid file's
+    kT = 0 trapping bound eps_+ lies above eps_G too, its bracket bisected to --qs-tol.  eps_G and c_R from the --solid file's
     kT = 0.01 constants, not the kT = 0 ones.  JSON keys, HDF5 layout, extxyz."""
     from hybrid.solid import griffith_strain
 
     out = tmp_path / "c.h5"
     path, sol = solid_kT001
     rc = main(["demo", "crack", "--height", "20", "--length", "60", "--crack-length", "20",
-               "--seeds", "2", "--strain-rate", "1e-3", "--quasistatic", "--qs-step", "0.005",
+               "--seeds", "2", "--strain-rate", "1e-3", "--quasistatic", "--qs-step", "0.005", "--qs-tol", "0.002",
                "--solid", str(path), "--json", "--out", str(out)])
     assert rc == 0
     res = json.loads(capsys.readouterr().out)
@@ -156,6 +156,11 @@ def test_initiation_above_griffith_and_json(tmp_path, capsys, solid_kT001):
         assert f["seed_1/tip_x"].shape == f["seed_1/strain"].shape
         summary = json.loads(f.attrs["summary"])
         assert summary["c_R"] == sol["c_R"] and "kT = 0.01" in summary["eps_griffith_source"]
+        q = f["quasistatic"]  # the bracket bisected to --qs-tol: trapped at its lower end, advanced at its upper
+        lo, hi = q.attrs["eps_plus_lower"], q.attrs["eps_plus"]
+        assert 0 < hi - lo <= 0.002 + 1e-12 and hi == res["eps_plus"]
+        tips = dict(zip(q["strain"][()], q["tip_x"][()]))
+        assert tips[hi] > tips[lo] + A / 2 and tips[lo] < q["tip_x"][0] + A
     frames = ase.io.read(str(out.with_suffix(".xyz")), index=":")
     assert len(frames) == 2 and "coordination" in frames[0].arrays
     assert out.with_suffix(".png").stat().st_size > 0
