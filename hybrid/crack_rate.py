@@ -53,13 +53,17 @@ def extrapolate(rates, means, errs, power: float = 1.0) -> dict:
     ``tau`` (a delay for power 1), their standard errors and chi^2 (with its degrees of freedom)."""
     r, m, s = (np.asarray(a, dtype=float) for a in (rates, means, errs))
     r = r ** power
-    if not np.all(np.isfinite(s) & (s > 0)):  # one seed: unweighted
+    unweighted = not np.all(np.isfinite(s) & (s > 0))  # one seed: the scatter about the line instead
+    if unweighted:
         s = np.ones_like(m)
     w = 1 / s
     a = np.column_stack([np.ones_like(r), r]) * w[:, None]
     coef = np.linalg.lstsq(a, m * w, rcond=None)[0]
     cov = np.linalg.inv(a.T @ a)
     chi2 = float((((m - coef[0] - coef[1] * r) / s) ** 2).sum())
+    if unweighted:
+        cov = cov * (chi2 / (len(r) - 2) if len(r) > 2 else float("nan"))
+        chi2 = float("nan")
     return {"eps_0": float(coef[0]), "eps_0_err": float(np.sqrt(cov[0, 0])), "tau": float(coef[1]),
             "tau_err": float(np.sqrt(cov[1, 1])), "chi2": chi2, "dof": len(r) - 2}
 

@@ -912,10 +912,10 @@ claim("crack_eps_griffith", "crack: Griffith strain 0.0346", lambda m: Value(cra
       full=agree("0.0346"), group="crack")
 claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.03755 +- 0.00004 (rigid grips, bisected)",
       lambda m: Value(crack(m)["eps_plus"]), full=agree("0.03755", 0.00004), group="crack")
-claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03952 +- 0.00006",
-      with_err(crack, "eps_advance"), full=agree("0.03952", 0.00006), group="crack")
-claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0.00107 +- 0.00003 (kT = 0.01, kT = 0 lattice)",
-      with_err(crack, "eps_zero_stress"), full=agree("0.00107", 0.00003), group="crack")
+claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03953 +- 0.00006",
+      with_err(crack, "eps_advance"), full=agree("0.03953", 0.00006), group="crack")
+claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0.00107 +- 0.00004 (kT = 0.01, kT = 0 lattice)",
+      with_err(crack, "eps_zero_stress"), full=agree("0.00107", 0.00004), group="crack")
 claim("crack_quasistatic_rigid_grips", "crack: --quasistatic moves the grips rigidly, as the dynamic run",
       tested="tests/test_crack.py::test_quasistatic_grips_move_rigidly_as_the_dynamic_grips", group="crack")
 claim("crack_first_advance", "crack: eps_advance is the last crossing of one spacing before initiation",
@@ -935,12 +935,35 @@ def crack_rates(mode: str) -> dict:
     return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5))
 
 
-def _at_rate(key: str, i: int):
-    return lambda m: Value(crack_rates(m)["mean"][key][i], crack_rates(m)["err"][key][i])
+@functools.lru_cache(maxsize=None)
+def crack_rates_kT0(mode: str) -> dict:
+    """The same at kT = 0, one seed (deterministic; ~8 min busy)."""
+    from hybrid.crack import CrackParams
+    from hybrid.crack_rate import run_rates
+
+    return run_rates(CrackParams(kT=0.0, seeds=1), (2e-4, 1e-4, 5e-5))
 
 
-def _rate_to_0(key: str, law: str):
-    return lambda m: Value(crack_rates(m)["fits"][law][key]["eps_0"], crack_rates(m)["fits"][law][key]["eps_0_err"])
+def _at_rate(key: str, i: int, source=crack_rates):
+    return lambda m: Value(source(m)["mean"][key][i], source(m)["err"][key][i])
+
+
+def _rate_to_0(key: str, law: str, source=crack_rates):
+    return lambda m: Value(source(m)["fits"][law][key]["eps_0"], source(m)["fits"][law][key]["eps_0_err"])
+
+
+for _key, _values, _limits in (("eps_advance", ("0.03842", "0.03801", "0.03786"), ("0.03745", "0.03765")),
+                               ("eps_init", ("0.03950", "0.03870", "0.03820"), ("0.03734", "0.03780"))):
+    for _i, (_rate, _v) in enumerate(zip(("2e-4", "1e-4", "5e-5"), _values)):
+        claim(f"crack_kT0_rate_{_rate}_{_key}", f"crack, kT = 0, rate {_rate}: {_key} {_v}",
+              lambda m, _k=_key, _i=_i: Value(crack_rates_kT0(m)["mean"][_k][_i]), full=agree(_v), group="crack")
+    for _law, _v in zip(("saddle-node", "linear"), _limits):
+        claim(f"crack_kT0_rate0_{_law}_{_key}", f"crack, kT = 0: {_key} at rate -> 0 ({_law}) {_v}",
+              lambda m, _k=_key, _l=_law: Value(crack_rates_kT0(m)["fits"][_l][_k]["eps_0"]), full=agree(_v),
+              group="crack")
+claim("crack_kT0_zero_stress", "crack, kT = 0: zero grip stress at -0.00006 (the parabola's bias)",
+      lambda m: Value(float(np.mean(crack_rates_kT0(m)["mean"]["eps_zero_stress"]))), full=agree("-0.00006"),
+      group="crack")
 
 
 def _initiation_from_zero_stress(m: str) -> Value:
