@@ -1001,6 +1001,35 @@ def crack_release(mode: str, length: float = 160.0, crack_length: float = 40.0) 
     return release_rate(p, material(p))
 
 
+@functools.lru_cache(maxsize=None)
+def crack_release_small(mode: str) -> dict:
+    """``release_rate`` of the default strip at small strains (0.1 and 0.3 eps_G: linear elasticity)."""
+    from hybrid.crack import CrackParams, material, release_rate
+
+    p = CrackParams()
+    return release_rate(p, material(p), fractions=(0.1, 0.3))
+
+
+claim("crack_release_eps_G", "crack: the default strip's own Griffith strain 0.03727 (release_rate, kT = 0)",
+      lambda m: Value(crack_release(m)["eps_G"]), full=agree("0.03727"), group="crack")
+def _k_over_strip(r: dict) -> Value:
+    """k of ``release_rate`` over the long strip's C11 h / 2 (kT = 0 C11, the default h)."""
+    from hybrid.crack import CrackParams, material
+
+    p = CrackParams()
+    return Value(r["k"] / (0.5 * material(p)["C11"] * p.height))
+
+
+claim("crack_release_k", "crack: the default strip releases k = 0.807 C11 h / 2 near eps_G",
+      lambda m: _k_over_strip(crack_release(m)), full=agree("0.807"), group="crack")
+claim("crack_release_gamma", "crack: the cut costs 2 gamma with gamma = 0.832 near eps_G",
+      lambda m: Value(crack_release(m)["gamma"]), full=agree("0.832"), group="crack")
+claim("crack_release_a80", "crack: a0 = 80 (L = 200, same ligament): the strip's Griffith strain 0.03727",
+      lambda m: Value(crack_release(m, 200.0, 80.0)["eps_G"]), full=agree("0.03727"), group="crack")
+claim("crack_release_L240", "crack: L = 240 (ligament 5 h): the strip's Griffith strain 0.03726",
+      lambda m: Value(crack_release(m, 240.0, 40.0)["eps_G"]), full=agree("0.03726"), group="crack")
+
+
 claim("crack_speed", "crack: speed 0.210 +- 0.003 c_R",
       with_err(crack, "v_tip_over_cR"), full=agree("0.210", 0.003),
       group="crack")
