@@ -1024,6 +1024,12 @@ claim("crack_release_k", "crack: the default strip releases k = 0.807 C11 h / 2 
       lambda m: _k_over_strip(crack_release(m)), full=agree("0.807"), group="crack")
 claim("crack_release_gamma", "crack: the cut costs 2 gamma with gamma = 0.832 near eps_G",
       lambda m: Value(crack_release(m)["gamma"]), full=agree("0.832"), group="crack")
+claim("crack_release_small_k", "crack: at 0.1-0.3 eps_G the default strip releases k = 0.989 C11 h / 2",
+      lambda m: _k_over_strip(crack_release_small(m)), full=agree("0.989"), group="crack")
+claim("crack_release_small_gamma", "crack: at 0.1-0.3 eps_G the cut costs 2 gamma, gamma = 0.8905 (slab 0.8909)",
+      lambda m: Value(crack_release_small(m)["gamma"]), full=agree("0.8905"), group="crack")
+claim("crack_release_small_eps_G", "crack: the linear-elastic sqrt(2 gamma / k) of the default strip 0.03484",
+      lambda m: Value(crack_release_small(m)["eps_G"]), full=agree("0.03484"), group="crack")
 claim("crack_release_a80", "crack: a0 = 80 (L = 200, same ligament): the strip's Griffith strain 0.03727",
       lambda m: Value(crack_release(m, 200.0, 80.0)["eps_G"]), full=agree("0.03727"), group="crack")
 claim("crack_release_L240", "crack: L = 240 (ligament 5 h): the strip's Griffith strain 0.03726",
