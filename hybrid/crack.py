@@ -46,9 +46,10 @@ on while the tip runs between the two: :mod:`hybrid.crack_rate` takes both to ra
 The strip's own Griffith strain, against the formula's (crack and ligament finite, the
 crystal softening as it stretches): :func:`release_rate`.  Lattice trapping eps_+
 (``quasistatic``): kT = 0 relaxations of the free atoms (:func:`relaxer`) with the grips
-moved apart rigidly as in the dynamic run (:func:`pulled`), strain raised in steps ``qs_step`` until the relaxed tip has advanced by more than
-a/2, then the bracket halved (each try relaxed from the last trapped state) to ``qs_tol``:
-eps_+ is its upper end, the last trapped strain its lower end.
+moved apart rigidly as in the dynamic run (:func:`pulled`), the strain raised in steps
+``qs_step`` until the relaxed tip has advanced by more than a/2, then the bracket halved
+(each try relaxed from the last trapped state) to ``qs_tol``: eps_+ is its upper end, the
+last trapped strain its lower end.
 
 Engines: ``native`` (:class:`md.simulation.Simulation`) or ``lammps``
 (:func:`run_seed_lammps`: the same strip, groups, initial velocities, protocol, bath and
@@ -68,7 +69,7 @@ File layout ``hybrid-crack/1``::
                   wall_s (this invocation's wall time, a clock reading kept out of the summary)
     /seed_<k>     t, strain, stress, tip_x, tip_y, v_tip, U, K, work, heat, delta_int, residual;
                   attrs eps_init, eps_advance, v_tip, left_midplane, ledger_rel (residual), integrator_rel
-    /quasistatic  strain, tip_x; attr eps_plus
+    /quasistatic  strain, tip_x (every relaxation, in order); attrs eps_plus, eps_plus_lower
     /final_<k>    x (n, 2), coordination (n,) of the last frame
 """
 
@@ -834,8 +835,10 @@ def release_rate(p: CrackParams, mat: dict, fractions: tuple = (0.85, 1.04), da:
     longer by :math:`\Delta a` costs :math:`2\gamma\,\Delta a` and releases
     :math:`G\,\Delta a`, so :math:`\Delta U/\Delta a = 2\gamma - k\epsilon^2` (G quadratic in
     the strain).  Two strains give k and gamma; a crack longer than h in a long strip has
-    :math:`k = C_{11} h/2`, and :math:`\sqrt{2\gamma/k}` is the Griffith strain of the strip
-    as built (``eps_G``) against :func:`griffith`'s formula.  ``mat``: :func:`material`'s data.
+    :math:`k = C_{11} h/2` in linear elasticity (between rigid grips :math:`C_{11} h_{eff}/2`,
+    :math:`h_{eff} = g_0^2/h_{inner}`), and :math:`\sqrt{2\gamma/k}` is the Griffith strain of
+    the strip as built (``eps_G``) against :func:`griffith`'s formula.  ``mat``:
+    :func:`material`'s data.
     """
     from dataclasses import replace
 
