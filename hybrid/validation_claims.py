@@ -1030,10 +1030,32 @@ claim("crack_release_small_gamma", "crack: at 0.1-0.3 eps_G the cut costs 2 gamm
       lambda m: Value(crack_release_small(m)["gamma"]), full=agree("0.8905"), group="crack")
 claim("crack_release_small_eps_G", "crack: the linear-elastic sqrt(2 gamma / k) of the default strip 0.03484",
       lambda m: Value(crack_release_small(m)["eps_G"]), full=agree("0.03484"), group="crack")
-claim("crack_release_a80", "crack: a0 = 80 (L = 200, same ligament): the strip's Griffith strain 0.03727",
-      lambda m: Value(crack_release(m, 200.0, 80.0)["eps_G"]), full=agree("0.03727"), group="crack")
-claim("crack_release_L240", "crack: L = 240 (ligament 5 h): the strip's Griffith strain 0.03726",
-      lambda m: Value(crack_release(m, 240.0, 40.0)["eps_G"]), full=agree("0.03726"), group="crack")
+for _name, _geom, _eps in (("a80", (200.0, 80.0), "0.03727"), ("L240", (240.0, 40.0), "0.03726")):
+    claim(f"crack_release_{_name}", f"crack: L, a0 = {_geom}: the strip's Griffith strain {_eps}",
+          lambda m, _g=_geom: Value(crack_release(m, *_g)["eps_G"]), full=agree(_eps), group="crack")
+    claim(f"crack_release_{_name}_k", f"crack: L, a0 = {_geom}: k = 0.807 C11 h / 2 near eps_G",
+          lambda m, _g=_geom: _k_over_strip(crack_release(m, *_g)), full=agree("0.807"), group="crack")
+    claim(f"crack_release_{_name}_gamma", f"crack: L, a0 = {_geom}: gamma = 0.832 near eps_G",
+          lambda m, _g=_geom: Value(crack_release(m, *_g)["gamma"]), full=agree("0.832"), group="crack")
+
+
+def _grip_geometry(mode: str) -> dict:
+    """g0 (the gap of the grips' centroids), h_inner (of their inner rows) of the default strip and h = 20's."""
+    from hybrid.crack import CrackParams, _gap, build_strip, material
+
+    out = {}
+    for h in (40.0, 20.0):
+        p = CrackParams(height=h, length=4 * h, crack_length=h)
+        s = build_strip(p, material(p)["a"])
+        g0, inner = _gap(s.x, s), s.x[s.top, 1].min() - s.x[s.bottom, 1].max()
+        out[h] = {"g0": g0, "inner": inner, "ratio": g0 / inner, "h_eff": g0 ** 2 / inner}
+    return out
+
+
+for _key, _h, _v in (("g0", 40.0, "38.88"), ("inner", 40.0, "35.97"), ("ratio", 40.0, "1.081"),
+                     ("ratio", 20.0, "1.20"), ("h_eff", 40.0, "42.04")):
+    claim(f"crack_grips_{_key}_h{_h:g}", f"crack, h = {_h:g}: rigid grips' {_key} = {_v}",
+          lambda m, _k=_key, _h=_h: Value(_grip_geometry(m)[_h][_k]), full=agree(_v), group="crack")
 
 
 claim("crack_speed", "crack: speed 0.210 +- 0.003 c_R",
