@@ -927,12 +927,12 @@ claim("crack_release_rate_gamma", "crack: release_rate's cost of the cut is the 
 
 @functools.lru_cache(maxsize=None)
 def crack_rates(mode: str) -> dict:
-    """The default strip's 4 seeds at rates 2e-4, 1e-4, 5e-5, stopped past initiation
-    (``examples/crack_initiation_rate.py``; ~30 min busy)."""
+    """The default strip's 4 seeds at rates 2e-4, 1e-4, 5e-5, 2.5e-5, stopped past initiation
+    (``examples/crack_initiation_rate.py``; ~35 min busy)."""
     from hybrid.crack import CrackParams
     from hybrid.crack_rate import run_rates
 
-    return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5))
+    return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5, 2.5e-5))
 
 
 @functools.lru_cache(maxsize=None)
@@ -966,30 +966,41 @@ claim("crack_kT0_zero_stress", "crack, kT = 0: zero grip stress at -0.00006 (the
       group="crack")
 
 
-def _initiation_from_zero_stress(m: str) -> Value:
-    """Rate -> 0 (saddle-node law) initiation strain less the zero-stress grip strain of all the seeds."""
+def _initiation_from_zero_stress(m: str, law: str) -> Value:
+    """Rate -> 0 initiation strain (under ``law``) less the zero-stress grip strain of all the seeds."""
     r = crack_rates(m)
-    fit = r["fits"]["saddle-node"]["eps_init"]
+    fit = r["fits"][law]["eps_init"]
     z = np.ravel(r["seeds"]["eps_zero_stress"])
     z_err = float(np.std(z, ddof=1) / np.sqrt(z.size))
     return Value(fit["eps_0"] - float(z.mean()), math.hypot(fit["eps_0_err"], z_err))
 
 
 for _i, _rate, _adv, _init in ((1, "1e-4", ("0.03933", 0.00019), ("0.04005", 0.00015)),
-                               (2, "5e-5", ("0.03888", 0.00005), ("0.03945", 0.00004))):
+                               (2, "5e-5", ("0.03888", 0.00005), ("0.03945", 0.00004)),
+                               (3, "2.5e-5", ("0.03892", 0.00006), ("0.03926", 0.00006))):
     claim(f"crack_rate_{_rate}_eps_advance", f"crack, rate {_rate}: eps_advance {_adv[0]} +- {_adv[1]}",
           _at_rate("eps_advance", _i), full=agree(*_adv), group="crack")
     claim(f"crack_rate_{_rate}_eps_init", f"crack, rate {_rate}: eps_init {_init[0]} +- {_init[1]}",
           _at_rate("eps_init", _i), full=agree(*_init), group="crack")
-claim("crack_rate0_eps_init", "crack: eps_init at rate -> 0 (overshoot ~ rate^(2/3)) 0.03853 +- 0.00007",
-      _rate_to_0("eps_init", "saddle-node"), full=agree("0.03853", 0.00007), group="crack")
-claim("crack_rate0_eps_advance", "crack: eps_advance at rate -> 0 (overshoot ~ rate^(2/3)) 0.03847 +- 0.00009",
-      _rate_to_0("eps_advance", "saddle-node"), full=agree("0.03847", 0.00009), group="crack")
-claim("crack_rate0_eps_init_linear", "crack: eps_init at rate -> 0 (fixed delay) 0.03899 +- 0.00005",
-      _rate_to_0("eps_init", "linear"), full=agree("0.03899", 0.00005), group="crack")
-claim("crack_rate0_within_bracket", "crack: rate -> 0 initiation from the thermal zero of stress, "
-      "0.03755 +- 0.00008, is the kT = 0 eps_+ (0.03755 +- 0.00004) within 3 combined SE",
-      _initiation_from_zero_stress, full=agree("0.03755", 0.00004), group="crack")
+for _key, _law, _v in (("eps_init", "saddle-node", ("0.03861", 0.00006)), ("eps_advance", "saddle-node", ("0.03862", 0.00006)),
+                       ("eps_init", "linear", ("0.03900", 0.00004)), ("eps_advance", "linear", ("0.03876", 0.00005))):
+    claim(f"crack_rate0_{_law}_{_key}", f"crack: {_key} at rate -> 0 ({_law}, 4 rates) {_v[0]} +- {_v[1]}",
+          _rate_to_0(_key, _law), full=agree(*_v), group="crack")
+for _i, _rate, _v in ((1, "1e-4", "0.00085"), (2, "5e-5", "0.00102"), (3, "2.5e-5", "0.00096")):
+    claim(f"crack_rate_{_rate}_zero_stress", f"crack, rate {_rate}: eps_zero_stress {_v} +- 0.00004",
+          _at_rate("eps_zero_stress", _i), full=agree(_v, 0.00004), group="crack")
+claim("crack_rate0_delay", "crack: eps_init's fixed delay (linear law, 4 rates) 9.3 +- 0.4 time units",
+      lambda m: Value(crack_rates(m)["fits"]["linear"]["eps_init"]["tau"],
+                      crack_rates(m)["fits"]["linear"]["eps_init"]["tau_err"]), full=agree("9.3", 0.4), group="crack")
+claim("crack_rate0_zero_stress", "crack: zero grip stress at 0.00098 +- 0.00003 (16 seeds, kT = 0.01)",
+      lambda m: Value(float(np.mean(crack_rates(m)["seeds"]["eps_zero_stress"])),
+                      float(np.std(crack_rates(m)["seeds"]["eps_zero_stress"], ddof=1) / 4)),
+      full=agree("0.00098", 0.00003), group="crack")
+claim("crack_rate0_from_zero_stress", "crack: rate -> 0 initiation from the thermal zero of stress, "
+      "0.03763 +- 0.00007 (rate^(2/3)), the kT = 0 eps_+ (0.03755 +- 0.00004) within 3 combined SE",
+      lambda m: _initiation_from_zero_stress(m, "saddle-node"), full=agree("0.03755", 0.00004), group="crack")
+claim("crack_rate0_from_zero_stress_linear", "crack: the same under the linear law, 0.03802 +- 0.00005",
+      lambda m: _initiation_from_zero_stress(m, "linear"), full=agree("0.03802", 0.00005), group="crack")
 
 
 @functools.lru_cache(maxsize=None)
