@@ -1012,7 +1012,7 @@ claim("coupled_one_engine", "coupled SPH zone = SPHSystem right-hand side to 1e-
 # --------------------------------------------------------------------------- full-MD crack
 @functools.lru_cache(maxsize=None)
 def crack(mode: str) -> dict:
-    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~7 min)."""
+    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~25 min busy)."""
     from hybrid.crack import CrackParams, run_crack
 
     return run_crack(CrackParams(), quasistatic_bound=True)["summary"]
@@ -1023,8 +1023,165 @@ claim("crack_eps_init", "crack: initiation strain 0.04085 +- 0.00005 (4 seeds)",
       group="crack")
 claim("crack_eps_griffith", "crack: Griffith strain 0.0346", lambda m: Value(crack(m)["eps_griffith"]),
       full=agree("0.0346"), group="crack")
-claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.0407", lambda m: Value(crack(m)["eps_plus"]),
-      full=agree("0.0407"), group="crack")
+claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.03755 +- 0.00004 (rigid grips, bisected)",
+      lambda m: Value(crack(m)["eps_plus"]), full=agree("0.03755", 0.00004), group="crack")
+claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03953 +- 0.00006",
+      with_err(crack, "eps_advance"), full=agree("0.03953", 0.00006), group="crack")
+claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0.00107 +- 0.00004 (kT = 0.01, kT = 0 lattice)",
+      with_err(crack, "eps_zero_stress"), full=agree("0.00107", 0.00004), group="crack")
+claim("crack_quasistatic_rigid_grips", "crack: --quasistatic moves the grips rigidly, as the dynamic run",
+      tested="tests/test_crack.py::test_quasistatic_grips_move_rigidly_as_the_dynamic_grips", group="crack")
+claim("crack_first_advance", "crack: eps_advance is the last crossing of one spacing before initiation",
+      tested="tests/test_crack.py::test_first_advance_is_the_last_crossing_of_one_spacing_before_initiation",
+      group="crack")
+claim("crack_release_rate_gamma", "crack: release_rate's cost of the cut is the slab's 2 gamma (tiny strip)",
+      tested="tests/test_crack.py::test_release_rate_books_the_surface_energy_of_the_cut", group="crack")
+
+
+@functools.lru_cache(maxsize=None)
+def crack_rates(mode: str) -> dict:
+    """The default strip's 4 seeds at rates 2e-4, 1e-4, 5e-5, 2.5e-5, stopped past initiation
+    (``examples/crack_initiation_rate.py``; ~35 min busy)."""
+    from hybrid.crack import CrackParams
+    from hybrid.crack_rate import run_rates
+
+    return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5, 2.5e-5))
+
+
+@functools.lru_cache(maxsize=None)
+def crack_rates_kT0(mode: str) -> dict:
+    """The same at kT = 0, one seed (deterministic; ~8 min busy)."""
+    from hybrid.crack import CrackParams
+    from hybrid.crack_rate import run_rates
+
+    return run_rates(CrackParams(kT=0.0, seeds=1), (2e-4, 1e-4, 5e-5))
+
+
+def _at_rate(key: str, i: int, source=crack_rates):
+    return lambda m: Value(source(m)["mean"][key][i], source(m)["err"][key][i])
+
+
+def _rate_to_0(key: str, law: str, source=crack_rates):
+    return lambda m: Value(source(m)["fits"][law][key]["eps_0"], source(m)["fits"][law][key]["eps_0_err"])
+
+
+for _key, _values, _limits in (("eps_advance", ("0.03842", "0.03801", "0.03786"), ("0.03745", "0.03765")),
+                               ("eps_init", ("0.03950", "0.03870", "0.03820"), ("0.03734", "0.03780"))):
+    for _i, (_rate, _v) in enumerate(zip(("2e-4", "1e-4", "5e-5"), _values)):
+        claim(f"crack_kT0_rate_{_rate}_{_key}", f"crack, kT = 0, rate {_rate}: {_key} {_v}",
+              lambda m, _k=_key, _i=_i: Value(crack_rates_kT0(m)["mean"][_k][_i]), full=agree(_v), group="crack")
+    for _law, _v in zip(("saddle-node", "linear"), _limits):
+        claim(f"crack_kT0_rate0_{_law}_{_key}", f"crack, kT = 0: {_key} at rate -> 0 ({_law}) {_v}",
+              lambda m, _k=_key, _l=_law: Value(crack_rates_kT0(m)["fits"][_l][_k]["eps_0"]), full=agree(_v),
+              group="crack")
+claim("crack_kT0_zero_stress", "crack, kT = 0: zero grip stress at -0.00006 (the parabola's bias)",
+      lambda m: Value(float(np.mean(crack_rates_kT0(m)["mean"]["eps_zero_stress"]))), full=agree("-0.00006"),
+      group="crack")
+
+
+def _initiation_from_zero_stress(m: str, law: str) -> Value:
+    """Rate -> 0 initiation strain (under ``law``) less the zero-stress grip strain of all the seeds."""
+    r = crack_rates(m)
+    fit = r["fits"][law]["eps_init"]
+    z = np.ravel(r["seeds"]["eps_zero_stress"])
+    z_err = float(np.std(z, ddof=1) / np.sqrt(z.size))
+    return Value(fit["eps_0"] - float(z.mean()), math.hypot(fit["eps_0_err"], z_err))
+
+
+for _i, _rate, _adv, _init in ((1, "1e-4", ("0.03933", 0.00019), ("0.04005", 0.00015)),
+                               (2, "5e-5", ("0.03888", 0.00005), ("0.03945", 0.00004)),
+                               (3, "2.5e-5", ("0.03892", 0.00006), ("0.03926", 0.00006))):
+    claim(f"crack_rate_{_rate}_eps_advance", f"crack, rate {_rate}: eps_advance {_adv[0]} +- {_adv[1]}",
+          _at_rate("eps_advance", _i), full=agree(*_adv), group="crack")
+    claim(f"crack_rate_{_rate}_eps_init", f"crack, rate {_rate}: eps_init {_init[0]} +- {_init[1]}",
+          _at_rate("eps_init", _i), full=agree(*_init), group="crack")
+for _key, _law, _v in (("eps_init", "saddle-node", ("0.03861", 0.00006)), ("eps_advance", "saddle-node", ("0.03862", 0.00006)),
+                       ("eps_init", "linear", ("0.03900", 0.00004)), ("eps_advance", "linear", ("0.03876", 0.00005))):
+    claim(f"crack_rate0_{_law}_{_key}", f"crack: {_key} at rate -> 0 ({_law}, 4 rates) {_v[0]} +- {_v[1]}",
+          _rate_to_0(_key, _law), full=agree(*_v), group="crack")
+for _i, _rate, _v in ((1, "1e-4", "0.00085"), (2, "5e-5", "0.00102"), (3, "2.5e-5", "0.00096")):
+    claim(f"crack_rate_{_rate}_zero_stress", f"crack, rate {_rate}: eps_zero_stress {_v} +- 0.00004",
+          _at_rate("eps_zero_stress", _i), full=agree(_v, 0.00004), group="crack")
+claim("crack_rate0_delay", "crack: eps_init's fixed delay (linear law, 4 rates) 9.3 +- 0.4 time units",
+      lambda m: Value(crack_rates(m)["fits"]["linear"]["eps_init"]["tau"],
+                      crack_rates(m)["fits"]["linear"]["eps_init"]["tau_err"]), full=agree("9.3", 0.4), group="crack")
+claim("crack_rate0_zero_stress", "crack: zero grip stress at 0.00098 +- 0.00003 (16 seeds, kT = 0.01)",
+      lambda m: Value(float(np.mean(crack_rates(m)["seeds"]["eps_zero_stress"])),
+                      float(np.std(crack_rates(m)["seeds"]["eps_zero_stress"], ddof=1) / 4)),
+      full=agree("0.00098", 0.00003), group="crack")
+claim("crack_rate0_from_zero_stress", "crack: rate -> 0 initiation from the thermal zero of stress, "
+      "0.03763 +- 0.00007 (rate^(2/3)), the kT = 0 eps_+ (0.03755 +- 0.00004) within 3 combined SE",
+      lambda m: _initiation_from_zero_stress(m, "saddle-node"), full=agree("0.03755", 0.00004), group="crack")
+claim("crack_rate0_from_zero_stress_linear", "crack: the same under the linear law, 0.03802 +- 0.00005",
+      lambda m: _initiation_from_zero_stress(m, "linear"), full=agree("0.03802", 0.00005), group="crack")
+
+
+@functools.lru_cache(maxsize=None)
+def crack_release(mode: str, length: float = 160.0, crack_length: float = 40.0) -> dict:
+    """``hybrid.crack.release_rate`` of the default strip (or another length and seed crack; ~4 min)."""
+    from hybrid.crack import CrackParams, material, release_rate
+
+    p = CrackParams(length=length, crack_length=crack_length)
+    return release_rate(p, material(p))
+
+
+@functools.lru_cache(maxsize=None)
+def crack_release_small(mode: str) -> dict:
+    """``release_rate`` of the default strip at small strains (0.1 and 0.3 eps_G: linear elasticity)."""
+    from hybrid.crack import CrackParams, material, release_rate
+
+    p = CrackParams()
+    return release_rate(p, material(p), fractions=(0.1, 0.3))
+
+
+claim("crack_release_eps_G", "crack: the default strip's own Griffith strain 0.03727 (release_rate, kT = 0)",
+      lambda m: Value(crack_release(m)["eps_G"]), full=agree("0.03727"), group="crack")
+def _k_over_strip(r: dict) -> Value:
+    """k of ``release_rate`` over the long strip's C11 h / 2 (kT = 0 C11, the default h)."""
+    from hybrid.crack import CrackParams, material
+
+    p = CrackParams()
+    return Value(r["k"] / (0.5 * material(p)["C11"] * p.height))
+
+
+claim("crack_release_k", "crack: the default strip releases k = 0.807 C11 h / 2 near eps_G",
+      lambda m: _k_over_strip(crack_release(m)), full=agree("0.807"), group="crack")
+claim("crack_release_gamma", "crack: the cut costs 2 gamma with gamma = 0.832 near eps_G",
+      lambda m: Value(crack_release(m)["gamma"]), full=agree("0.832"), group="crack")
+claim("crack_release_small_k", "crack: at 0.1-0.3 eps_G the default strip releases k = 0.989 C11 h / 2",
+      lambda m: _k_over_strip(crack_release_small(m)), full=agree("0.989"), group="crack")
+claim("crack_release_small_gamma", "crack: at 0.1-0.3 eps_G the cut costs 2 gamma, gamma = 0.8905 (slab 0.8909)",
+      lambda m: Value(crack_release_small(m)["gamma"]), full=agree("0.8905"), group="crack")
+claim("crack_release_small_eps_G", "crack: the linear-elastic sqrt(2 gamma / k) of the default strip 0.03484",
+      lambda m: Value(crack_release_small(m)["eps_G"]), full=agree("0.03484"), group="crack")
+for _name, _geom, _eps in (("a80", (200.0, 80.0), "0.03727"), ("L240", (240.0, 40.0), "0.03726")):
+    claim(f"crack_release_{_name}", f"crack: L, a0 = {_geom}: the strip's Griffith strain {_eps}",
+          lambda m, _g=_geom: Value(crack_release(m, *_g)["eps_G"]), full=agree(_eps), group="crack")
+    claim(f"crack_release_{_name}_k", f"crack: L, a0 = {_geom}: k = 0.807 C11 h / 2 near eps_G",
+          lambda m, _g=_geom: _k_over_strip(crack_release(m, *_g)), full=agree("0.807"), group="crack")
+    claim(f"crack_release_{_name}_gamma", f"crack: L, a0 = {_geom}: gamma = 0.832 near eps_G",
+          lambda m, _g=_geom: Value(crack_release(m, *_g)["gamma"]), full=agree("0.832"), group="crack")
+
+
+def _grip_geometry(mode: str) -> dict:
+    """g0 (the gap of the grips' centroids), h_inner (of their inner rows) of the default strip and h = 20's."""
+    from hybrid.crack import CrackParams, _gap, build_strip, material
+
+    out = {}
+    for h in (40.0, 20.0):
+        p = CrackParams(height=h, length=4 * h, crack_length=h)
+        s = build_strip(p, material(p)["a"])
+        g0, inner = _gap(s.x, s), s.x[s.top, 1].min() - s.x[s.bottom, 1].max()
+        out[h] = {"g0": g0, "inner": inner, "ratio": g0 / inner, "h_eff": g0 ** 2 / inner}
+    return out
+
+
+for _key, _h, _v in (("g0", 40.0, "38.88"), ("inner", 40.0, "35.97"), ("ratio", 40.0, "1.081"),
+                     ("ratio", 20.0, "1.20"), ("h_eff", 40.0, "42.04")):
+    claim(f"crack_grips_{_key}_h{_h:g}", f"crack, h = {_h:g}: rigid grips' {_key} = {_v}",
+          lambda m, _k=_key, _h=_h: Value(_grip_geometry(m)[_h][_k]), full=agree(_v), group="crack")
+
+
 claim("crack_speed", "crack: speed 0.210 +- 0.003 c_R",
       with_err(crack, "v_tip_over_cR"), full=agree("0.210", 0.003),
       group="crack")

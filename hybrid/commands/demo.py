@@ -134,6 +134,8 @@ def _crack_parser(dsub) -> None:
                    help="also find the lattice-trapping bound eps_+ by kT = 0 relaxations at rising strain")
     c.add_argument("--qs-step", type=float, default=d.qs_step,
                    help=f"strain step of --quasistatic (default {d.qs_step:g})")
+    c.add_argument("--qs-tol", type=float, default=d.qs_tol,
+                   help=f"width to which --quasistatic bisects the bracket of eps_+ (default {d.qs_tol:g})")
     c.add_argument("--solid", default=None, metavar="FILE.h5",
                    help="the crystal at --kT ('hybrid solid props --kT ... --out FILE.h5'): eps_G and c_R from its "
                         "constants (default: the kT = 0 ones)")
@@ -282,7 +284,8 @@ def crack_command(args: argparse.Namespace) -> int:
     from hybrid.crack import json_summary, plot, run_crack, write, write_xyz
     from hybrid.provenance import provenance
 
-    p = _strip_params(vars(args), engine=checked_engine(args.engine), qs_step=args.qs_step, solid=args.solid)
+    p = _strip_params(vars(args), engine=checked_engine(args.engine), qs_step=args.qs_step,
+                      qs_tol=args.qs_tol, solid=args.solid)
     if not Path(args.out).resolve().parent.is_dir():
         raise ValueError(f"out: directory of {args.out} does not exist")
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
@@ -305,18 +308,25 @@ def crack_command(args: argparse.Namespace) -> int:
         print(json.dumps(json_summary(res)))
         return 0
     f = lambda v: "n/a" if v is None or not np.isfinite(v) else f"{v:.4g}"
-    print(f"eps_init per seed: {', '.join(f(e) for e in s['eps_init_seeds'])}")
+    seeds = lambda key: ", ".join(f(e) for e in s[key + "_seeds"])
+    print(f"per seed: first advance (tip one spacing on) {seeds('eps_advance')}; initiation (5 sigma) {seeds('eps_init')}")
     eps_g = f(s["eps_griffith"]) + (f" +/- {f(s['eps_griffith_err'])}" if s["eps_griffith_err"] else "")
-    print(f"eps_init = {f(s['eps_init'])} +/- {f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}); "
-          f"eps_G = {eps_g} ({s['eps_griffith_source']}); "
-          f"eps_+ = {f(s['eps_plus'])}")
-    print(f"  Griffith is a lower bound: eps_G <= eps_init in every seed: "
-          f"{'yes' if all(e >= s['eps_griffith'] for e in s['eps_init_seeds']) else 'NO'}")
+    print(f"eps_advance = {f(s['eps_advance'])} +/- {f(s['eps_advance_err'])}; eps_init = {f(s['eps_init'])} +/- "
+          f"{f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}): the grips pulled "
+          f"{s['eps_init'] - s['eps_advance']:.2g} on while the tip ran from one spacing to 5 sigma "
+          f"({(s['eps_init'] - s['eps_advance']) / p.strain_rate:.3g} time units at rate {p.strain_rate:g})")
+    z = s["eps_zero_stress"] if np.isfinite(s["eps_zero_stress"]) else 0.0
+    print(f"zero grip stress at grip strain eps_zero_stress = {f(s['eps_zero_stress'])} +/- "
+          f"{f(s['eps_zero_stress_err'])} (the strip, built with the kT = 0 lattice constant, starts compressed at "
+          f"kT > 0); eps_G = {eps_g} ({s['eps_griffith_source']})")
+    print(f"  Griffith is a lower bound: eps_G <= eps_advance - eps_zero_stress in every seed: "
+          f"{'yes' if all(e - z >= s['eps_griffith'] for e in s['eps_advance_seeds']) else 'NO'}")
     if s["eps_plus"] is not None:
-        print(f"  lattice trapping (kT = 0 relaxations): the crack first advances between strain "
-              f"{f(s['eps_plus_lower'])} and {f(s['eps_plus'])}; eps_init - eps_+ = {s['eps_init'] - s['eps_plus']:+.2g} "
-              f"(the ramp adds rate * 5 / v_tip = {p.strain_rate * 5 / (s['v_tip_over_cR'] * s['c_R']):.2g} "
-              f"while the tip runs the 5 sigma)")
+        below = all(e - z <= s["eps_plus"] for e in s["eps_advance_seeds"])
+        print(f"  lattice trapping (kT = 0 relaxations, the grips moved rigidly as here): the crack first advances "
+              f"between strain {f(s['eps_plus_lower'])} and eps_+ = {f(s['eps_plus'])}; eps_advance - eps_zero_stress "
+              f"<= eps_+ in every seed: {'yes' if below else 'NO'} (by {s['eps_advance'] - z - s['eps_plus']:+.2g}: "
+              f"the ramp's overshoot at this rate; its rate -> 0 limit: examples/crack_initiation_rate.py)")
     print(f"v_tip / c_R = {f(s['v_tip_over_cR'])} +/- {f(s['v_tip_over_cR_err'])} (c_R = {s['c_R']:.4g}; "
           f"Abraham et al.: limit near 0.57, instability near 0.33)")
     print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
