@@ -36,7 +36,8 @@ import numpy as np
 from numba import njit
 
 from hybrid.core.box import wrap_inplace
-from hybrid.core.neighbours import bin_particles, build_half_list_planned, cell_grid, cell_plan
+from hybrid.core.neighbours import (bin_particles, build_half_list_planned, cell_grid, cell_plan,
+                                    max_displacement2, prune_half_list)
 
 from .forces import pair_forces, pair_forces_parts
 from .integrators import kick, kick_drift, reduce_kick_drift
@@ -72,10 +73,10 @@ def skin_list(x, lengths, periodic, r_list, plan, side, nchunks=1):
 
 
 @njit(cache=True)
-def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
+def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, prune, dt,
                 nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
                 gripped, slot, noise, bath, ledger, out_ledger, side):
-    """Advance ``x, v`` (in place) by ``nsteps``; return ``(status, steps_done, rebuilds, atom)``.
+    """Advance ``x, v`` (in place) by ``nsteps``; return ``(status, steps_done, rebuilds, prunes, atom)``.
 
     Samples go to ``out_u[s]``, ``out_k[s]`` (potential and kinetic energy) and
     ``out_w[s]``, ``out_kin[s]`` (configurational virial and kinetic tensors,
@@ -112,18 +113,18 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
         ss[k] = slot[order[k]]
         if side.shape[0] > 0:
             cs[k] = side[order[k]]
-    status, steps, rebuilds, atom = _advance(
-        kind, params, r_cut, isokinetic, xs, vs, ms, k_target, lengths, periodic, skin, dt, nsteps,
+    status, steps, rebuilds, prunes, atom = _advance(
+        kind, params, r_cut, isokinetic, xs, vs, ms, k_target, lengths, periodic, skin, prune, dt, nsteps,
         sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin, gs, ss, noise, bath, ledger,
         out_ledger, cs)
     for k in range(n):
         x[order[k]] = xs[k]
         v[order[k]] = vs[k]
-    return status, steps, rebuilds, (order[atom] if atom >= 0 else -1)
+    return status, steps, rebuilds, prunes, (order[atom] if atom >= 0 else -1)
 
 
 @njit(cache=True)
-def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, dt,
+def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, prune, dt,
              nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
              gripped, slot, noise, bath, ledger, out_ledger, side):
     """The segment loop of :func:`run_segment` on arrays already in cell order."""
@@ -136,7 +137,11 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     bounded = not periodic.all()
     plan = cell_plan(lengths, periodic, r_cut + skin)
     nt = fbuf.shape[0]  # threads
-    start, jlist, image, shifts = skin_list(x, lengths, periodic, r_cut + skin, plan, side, nt)
+    # the outer list (radius r_c + skin, built at x_build) and the inner one pruned from it
+    # (r_c + prune, at x_ref); see hybrid.core.neighbours.prune_half_list
+    start_o, jlist_o, image_o, shifts = skin_list(x, lengths, periodic, r_cut + skin, plan, side, nt)
+    start, jlist, image = prune_half_list(x, lengths, start_o, jlist_o, image_o, shifts, r_cut + prune, nt)
+    x_build = x.copy()
     x_ref = x.copy()
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
@@ -145,6 +150,8 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     if loading:
         ledger[2], _, g = force_powers(f, v, minv, gripped)
     half_skin2 = 0.25 * skin * skin
+    event2 = 0.25 * prune * prune  # a drift from x_ref beyond this: prune again (or rebuild)
+    prunes = 0
     step_max2 = 0.04 * rc2
     rebuilds = 0
     # opening half kick and first drift; every later drift is fused with the kick before it
@@ -152,17 +159,29 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     fv_open = power(f, v) - ledger[2] if loading else 0.0  # F^n . v^(n+1/2), grips' pair forces in
     for step in range(nsteps):
         if not np.isfinite(move2):
-            return NOT_FINITE, step, rebuilds, -1
+            return NOT_FINITE, step, rebuilds, prunes, -1
         if move2 > step_max2:
-            return STEP_TOO_LARGE, step, rebuilds, -1
+            return STEP_TOO_LARGE, step, rebuilds, prunes, -1
         if bounded:
             out = first_outside(x, lengths, periodic)
             if out >= 0:
-                return LEFT_BOX, step, rebuilds, out
-        if far2 > half_skin2:
-            start, jlist, image, shifts = skin_list(x, lengths, periodic, r_cut + skin, plan, side, nt)
+                return LEFT_BOX, step, rebuilds, prunes, out
+        if far2 > event2:
+            # the outer list is rebuilt exactly when an atom has moved more than skin/2 since its
+            # build: between events that drift is at most sqrt(d2) + sqrt(event2) <= skin/2
+            d2 = max_displacement2(x, x_build)
+            if d2 > half_skin2:
+                start_o, jlist_o, image_o, shifts = skin_list(x, lengths, periodic, r_cut + skin, plan,
+                                                              side, nt)
+                x_build[:, :] = x
+                rebuilds += 1
+                d2 = 0.0
+            start, jlist, image = prune_half_list(x, lengths, start_o, jlist_o, image_o, shifts,
+                                                  r_cut + prune, nt)
             x_ref[:, :] = x
-            rebuilds += 1
+            prunes += 1
+            reach = min(0.5 * prune, 0.5 * skin - np.sqrt(d2))
+            event2 = reach * reach
         sample = (step + 1) % sample_every == 0
         last = step == nsteps - 1
         if nt > 1 and not (sample or last or thermo or grips):
@@ -178,9 +197,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                         sample or last)
         if sample or last:
             if not np.isfinite(u):
-                return NOT_FINITE, step, rebuilds, -1
+                return NOT_FINITE, step, rebuilds, prunes, -1
             if u > u_max:
-                return EXPLOSION, step, rebuilds, -1
+                return EXPLOSION, step, rebuilds, prunes, -1
         if loading:  # trapezoid rule for the grips' work and the forces' work D over this step
             p, fv, g = force_powers(f, v, minv, gripped)
             ledger[0] += 0.5 * dt * (ledger[2] + p)
@@ -218,7 +237,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                                      nt)
             if loading:
                 fv_open = power(f, v) - ledger[2]
-    return OK, nsteps, rebuilds, -1
+    return OK, nsteps, rebuilds, prunes, -1
 
 
 @dataclass
@@ -295,6 +314,9 @@ class Trajectory:
 #: a parallel region's start and join cost more than the thread saves.
 MIN_ATOMS_PER_THREAD = 2000
 
+#: Default inner skin of the pruned list, as a fraction of the skin (see :class:`Simulation`).
+PRUNE_FRACTION = 1.0 / 3.0
+
 #: Thermostat noise per compiled call is at most this many numbers (16 MiB); longer
 #: segments are cut into pieces of whole sample intervals.
 NOISE_BUDGET = 2 ** 21
@@ -312,7 +334,14 @@ class Simulation:
     potential : PairPotential
     integrator : VelocityVerlet or GaussianIsokinetic
     skin : float
-        Verlet-list skin [sigma].
+        Verlet-list skin [sigma]: the list of radius ``r_cut + skin`` is rebuilt when an
+        atom has moved more than ``skin/2`` since its build (LAMMPS ``neighbor skin bin``,
+        ``neigh_modify every 1 delay 0 check yes``).
+    prune : float, optional
+        Inner skin ``s`` [sigma] of the pruned list the force loop reads, in ``(0, skin]``,
+        default ``PRUNE_FRACTION * skin``: pairs within ``r_cut + s`` are picked out of the
+        outer list again whenever an atom has moved more than ``s/2`` since the last pick
+        (:func:`hybrid.core.neighbours.prune_half_list`).  The forces do not depend on it.
     threads : int, optional
         Threads for the whole step (list build, forces, kicks and drifts; numba),
         default ``numba.get_num_threads()`` (``NUMBA_NUM_THREADS``, or the CLI's
@@ -330,9 +359,13 @@ class Simulation:
     """
 
     def __init__(self, state: MDState, potential: PairPotential, integrator, skin: float = 0.3,
-                 threads: int | None = None, grips=(), thermostat: Langevin | None = None, crack=None):
+                 threads: int | None = None, grips=(), thermostat: Langevin | None = None, crack=None,
+                 prune: float | None = None):
         if not skin > 0:
             raise ValueError(f"skin: must be > 0, got {skin}")
+        prune = PRUNE_FRACTION * skin if prune is None else prune
+        if not 0 < prune <= skin:
+            raise ValueError(f"prune: must be in (0, skin = {skin}], got {prune}")
         lmin = float(np.min(state.box.lengths))
         if state.box.periodic.all() and lmin <= 2.0 * potential.r_cut:
             raise ValueError(
@@ -346,6 +379,7 @@ class Simulation:
         self.potential = potential
         self.integrator = integrator
         self.skin = float(skin)
+        self.prune = float(prune)
         self.threads = int(threads)
         self.side = np.zeros(0, dtype=np.int8)
         if crack is not None:
@@ -357,6 +391,7 @@ class Simulation:
         self._setup_loading(list(grips), thermostat)
         self.k_target = state.kinetic_energy()
         self.rebuilds = 0
+        self.prunes = 0
         u0, f0, _ = self.compute()
         f0[self.gripped] = 0.0
         # the ledger's start: U and the kinetic offset B = (dt^2/8) sum_free |F|^2/m (md.loading)
@@ -506,10 +541,10 @@ class Simulation:
                      if self.thermostat is not None else np.zeros((chunk, 0, st.dim)))
             ledger = self.ledger.copy()
             numba.set_num_threads(self.threads)
-            status, steps, rebuilds, atom = run_segment(
+            status, steps, rebuilds, prunes, atom = run_segment(
                 self.potential.kind, self.potential.params, self.potential.r_cut,
                 self.integrator.isokinetic, x, v, st.m, self.k_target, st.box.lengths,
-                st.box.periodic, self.skin, dt, chunk, sample_every, self.u_max,
+                st.box.periodic, self.skin, self.prune, dt, chunk, sample_every, self.u_max,
                 *self._buffers(), u, k, w, kin, self.gripped, self.slot, noise, bath, ledger,
                 books, self.side)
             if status != OK:
@@ -527,6 +562,7 @@ class Simulation:
                     f"step {st.step + steps + 1}: {why} (dt={dt}); reduce --dt or check the "
                     f"initial state; state kept at step {st.step}")
             self.rebuilds += rebuilds
+            self.prunes += prunes
             self.ledger = ledger
             ts = dt * (st.step + sample_every * np.arange(1, ns + 1))
             st.x, st.v = st.box.wrap(x), v

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hybrid.core.box import Box
-from hybrid.core.neighbours import build_half_list, pair_displacements
+from hybrid.core.neighbours import build_half_list, pair_displacements, prune_half_list
 from hybrid.core.stats import block_average
 
 
@@ -80,6 +80,27 @@ def test_pair_displacements_are_minimum_image_in_large_box():
     ref = x[i] - x[jlist]
     ref -= box.lengths * np.round(ref / box.lengths)
     np.testing.assert_allclose(d, ref, atol=1e-12)
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_pruned_list_is_the_pair_set_within_its_radius_in_list_order(dim):
+    """Outer list at radius 1.3, atoms then moved by up to 0.07 (< (1.3 - 1.1)/2), pruned at 1.1:
+    exactly the brute-force pairs within 1.1 at the new positions, in the outer list's order,
+    the same list from 1, 2 and 3 threads."""
+    rng = np.random.default_rng(13)
+    box = Box(np.full(dim, 4.2))
+    x = rng.uniform(0, 1, (60 if dim == 2 else 70, dim)) * box.lengths
+    _, (start, jlist, image, shifts) = listed_pairs(x, box, 1.3)
+    moved = x + rng.uniform(-0.04, 0.04, x.shape)  # |dx| < 0.07 in 3D too
+    lists = [prune_half_list(moved, box.lengths, start, jlist, image, shifts, 1.1, k) for k in (1, 2, 3)]
+    s1, j1, i1 = lists[0]
+    got = {canonical(i, int(j1[p]), tuple(shifts[i1[p]])) for i in range(len(x)) for p in range(s1[i], s1[i + 1])}
+    assert got == brute_force_pairs(moved, box, 1.1) and len(got) == len(j1)
+    d = pair_displacements(moved, box.lengths, start, jlist, image, shifts)
+    keep = (d * d).sum(1) < 1.1 ** 2
+    assert np.array_equal(j1, jlist[keep]) and np.array_equal(i1, image[keep])
+    for s, j, i in lists[1:]:
+        assert np.array_equal(s, s1) and np.array_equal(j, j1) and np.array_equal(i, i1)
 
 
 def test_block_average_of_ar1_process():

@@ -211,6 +211,22 @@ def test_resume_at_segment_boundary_is_bitwise():
     assert np.array_equal(a.x, b.x) and np.array_equal(a.v, b.v)
 
 
+def test_pruned_inner_list_changes_nothing():
+    """The force loop reads a list pruned to r_c + s, picked again whenever an atom has moved
+    s/2 (s = 0.03: a pick every few steps); s = skin is the plain Verlet list.  Pairs summed
+    in the same order: the same run bit for bit, the outer list rebuilt at the same steps."""
+    runs = []
+    for prune in (0.03, 0.3):
+        sim = Simulation(lattice_state(400, 1.0, 1.0, seed=4), Posch(), GaussianIsokinetic(0.002),
+                         skin=0.3, prune=prune, threads=1)
+        tr = sim.run(300)
+        runs.append((sim, tr))
+    (a, ta), (b, tb) = runs
+    assert a.prunes > 3 * a.rebuilds > 0 and a.rebuilds == b.rebuilds
+    assert np.array_equal(a.state.x, b.state.x) and np.array_equal(a.state.v, b.state.v)
+    assert np.array_equal(ta.U, tb.U) and np.array_equal(ta.W, tb.W)
+
+
 def test_tabulated_potential_matches_exact():
     r = np.linspace(0.05, 1.0, 20001)
     u, f = Posch()(r)
@@ -257,6 +273,8 @@ def test_bad_run_parameters():
         Simulation(lattice_state(4, 1.0, 1.0), Posch(), VelocityVerlet(0.002))
     with pytest.raises(ValueError, match="^skin:"):
         Simulation(st, Posch(), VelocityVerlet(0.002), skin=0)
+    with pytest.raises(ValueError, match="^prune:"):
+        Simulation(st, Posch(), VelocityVerlet(0.002), skin=0.3, prune=0.4)
 
 
 def test_blow_up_stops_with_step_and_keeps_state():

@@ -267,7 +267,7 @@ def build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cel
         offset[c + 1] = offset[c] + counts[c]
     jlist = np.empty(offset[nchunks], np.int32)
     image = np.empty(offset[nchunks], np.int32)
-    _join_rows(jbuf, ibuf, offset, start, jlist, image)
+    _join_rows(jbuf.ravel(), ibuf.ravel(), cap * np.arange(nchunks), offset, start, jlist, image)
     start[n] = offset[nchunks]
     return start, jlist, image, shifts
 
@@ -324,17 +324,90 @@ def _list_rows_threaded(x, r_list, shift_l, fwd_cells, fwd_images, cell_of, csta
 
 
 @njit(parallel=True, cache=True)
-def _join_rows(jbuf, ibuf, offset, start, jlist, image):
-    """Concatenate the per-thread row buffers; shift their ``start`` entries to global offsets."""
-    nchunks = jbuf.shape[0]
+def _join_rows(jflat, iflat, base, offset, start, jlist, image):
+    """Concatenate per-thread row buffers (chunk ``c``'s pairs at ``jflat[base[c]:]``, ``offset[c+1] -
+    offset[c]`` of them) into ``jlist``, ``image``; shift their ``start`` entries to global offsets."""
+    nchunks = base.shape[0]
     n = start.shape[0] - 1
     for c in prange(nchunks):
         o = offset[c]
         for i in range(n * c // nchunks, n * (c + 1) // nchunks):
             start[i] += o
         for p in range(offset[c + 1] - o):
-            jlist[o + p] = jbuf[c, p]
-            image[o + p] = ibuf[c, p]
+            jlist[o + p] = jflat[base[c] + p]
+            image[o + p] = iflat[base[c] + p]
+
+
+@njit(cache=True)
+def _prune_rows(x, shift_l, start, jlist, image, r2max, i0, i1, start_out, jout, iout):
+    """Keep the pairs of rows ``[i0, i1)`` closer than ``sqrt(r2max)``, in their order, into
+    ``jout``, ``iout`` from ``start[i0]`` (never past ``start[i1]``); ``start_out[i]`` counts
+    from 0.  Returns the pair count."""
+    three = x.shape[1] == 3
+    base = start[i0]
+    k = 0
+    for i in range(i0, i1):
+        start_out[i] = k
+        xi0, xi1 = x[i, 0], x[i, 1]
+        xi2 = x[i, 2] if three else 0.0
+        for p in range(start[i], start[i + 1]):
+            j, s = jlist[p], image[p]
+            d0 = xi0 - x[j, 0] - shift_l[s, 0]
+            d1 = xi1 - x[j, 1] - shift_l[s, 1]
+            d2 = xi2 - x[j, 2] - shift_l[s, 2] if three else 0.0
+            jout[base + k] = j
+            iout[base + k] = s
+            k += d0 * d0 + d1 * d1 + d2 * d2 < r2max  # branch-free, as the build's candidate loop
+    return k
+
+
+@njit(parallel=True, cache=True)
+def _prune_threaded(x, shift_l, start, jlist, image, r2max, start_out, jout, iout, nchunks):
+    n = x.shape[0]
+    counts = np.empty(nchunks, np.int64)
+    for c in prange(nchunks):
+        counts[c] = _prune_rows(x, shift_l, start, jlist, image, r2max, n * c // nchunks,
+                                n * (c + 1) // nchunks, start_out, jout, iout)
+    return counts
+
+
+@njit(cache=True)
+def prune_half_list(x, lengths, start, jlist, image, shifts, r_prune, nchunks=1):
+    r"""The pairs of a half list closer than ``r_prune`` now, in list order: ``(start, jlist, image)``.
+
+    The inner list of a two-level (dynamically pruned) Verlet scheme, as in GROMACS:
+    the outer list (radius ``r_c + skin``) stays valid while no atom has moved more
+    than ``skin/2`` since its build; the inner one, pruned at positions ``x_p`` to
+    ``r_prune = r_c + s``, holds every pair within ``r_c`` while, in addition, no atom
+    has moved more than ``s/2`` since ``x_p``: for such a pair
+    :math:`|\mathbf d_p| \le |\mathbf d| + s < r_c + s`.  Pruning is a pass over the
+    list without the cell search, and the force loop then reads no pair far out of range
+    (a cold crystal's list of radius ``r_c + 0.3`` holds its second shell, half its pairs).
+    The kept pairs keep their order, so forces are summed in the same order as over
+    the outer list.  ``nchunks`` threads take equal row ranges (the same list for any count).
+    """
+    n, dim = x.shape
+    shift_l = np.zeros((shifts.shape[0], 3))
+    shift_l[:, :dim] = shifts * lengths
+    r2max = r_prune * r_prune
+    start_out = np.empty(n + 1, np.int64)
+    jout = np.empty(jlist.shape[0], np.int32)  # a branch-free write at base + k never passes p
+    iout = np.empty(jlist.shape[0], np.int32)
+    if nchunks == 1:
+        k = _prune_rows(x, shift_l, start, jlist, image, r2max, 0, n, start_out, jout, iout)
+        start_out[n] = k
+        return start_out, jout[:k].copy(), iout[:k].copy()
+    counts = _prune_threaded(x, shift_l, start, jlist, image, r2max, start_out, jout, iout, nchunks)
+    offset = np.zeros(nchunks + 1, np.int64)
+    base = np.empty(nchunks, np.int64)
+    for c in range(nchunks):
+        offset[c + 1] = offset[c] + counts[c]
+        base[c] = start[n * c // nchunks]
+    jl = np.empty(offset[nchunks], np.int32)
+    im = np.empty(offset[nchunks], np.int32)
+    _join_rows(jout, iout, base, offset, start_out, jl, im)
+    start_out[n] = offset[nchunks]
+    return start_out, jl, im
 
 
 @njit(cache=True)
