@@ -31,7 +31,16 @@ point for its slowest thread, so the load averages are printed at start and end.
 ``--profile`` times the parts of a step alone (wall and CPU seconds, 1 thread and
 ``--threads``): force loop (forces only, as on unsampled steps), list build
 (amortised: cost x rebuilds per step), cell sort (the binning inside each build) and
-integration (kick + drift).
+integration (kick + drift); with ``--potential holian-lj`` the same parts for the crystal,
+plus the pruning of the force loop's inner list (``md.Simulation(prune=...)``).
+
+``--ceiling`` measures what the machine's cores give independent work at all: two
+one-thread processes of the native fluid MD (N = the largest ``--n``, default 40,000)
+and of a compute-bound numba loop running at the same time, against one alone
+(aggregate rate, wall clock, median [smallest .. largest] over ``--repeats`` pairs).  No
+threading scheme beats that ratio, so it is printed beside the 2T/1T goal.  Example::
+
+    python benchmarks/md_throughput.py --n 40000 --repeats 3 --ceiling
 
 Reference figures measured before the native engine existed: LAMMPS single thread at
 N = 10,000 reached about 1.1e7 atom-steps/s with lepton and 1.7e7 with the table.
@@ -45,7 +54,8 @@ that range: a speed reference, not the same forces), same skin and rebuild rule.
 here are per CPU second of this process (``time.process_time``; both engines run in it,
 one thread each), so that other processes on a shared machine do not count.  The
 goals printed beside the ratios are those of issue 11: native >= 1.5x the table and
->= 1.0x lj/cut.  Example::
+>= 1.0x lj/cut; each ratio is given as the median [smallest .. largest] of the ratios
+within each repeat (the engines take turns).  Example::
 
     python benchmarks/md_throughput.py --potential holian-lj --steps 200 --repeats 3
 """
@@ -100,11 +110,12 @@ def lammps_runner(state, style: str):
     return lmp, lambda steps: lmp.command(f"run {steps} pre no post no")
 
 
-def median_rates(runs: dict, n: int, steps: int, repeats: int, clock=time.perf_counter) -> dict:
-    """Median atom-steps per ``clock`` second of each ``runs[name](steps)`` over ``repeats`` runs.
+def repeated_rates(runs: dict, n: int, steps: int, repeats: int, clock=time.perf_counter) -> dict:
+    """Atom-steps per ``clock`` second of each ``runs[name](steps)``, one figure per repeat.
 
     The engines take turns within each repeat, so that a change in the machine's load
-    hits all of them alike (the ratios are the robust figures on a shared machine).
+    hits all of them alike (the ratios within a repeat are the robust figures on a
+    shared machine).
     """
     rates = {name: [] for name in runs}
     for _ in range(repeats):
@@ -112,7 +123,18 @@ def median_rates(runs: dict, n: int, steps: int, repeats: int, clock=time.perf_c
             t0 = clock()
             run(steps)
             rates[name].append(n * steps / (clock() - t0))
-    return {name: statistics.median(r) for name, r in rates.items()}
+    return rates
+
+
+def median_rates(runs: dict, n: int, steps: int, repeats: int, clock=time.perf_counter) -> dict:
+    """Median over ``repeats`` of :func:`repeated_rates`."""
+    return {name: statistics.median(r) for name, r in repeated_rates(runs, n, steps, repeats, clock).items()}
+
+
+def ratio_spread(a: list, b: list) -> tuple[float, float, float]:
+    """Median, smallest and largest of the per-repeat ratios ``a[k] / b[k]``."""
+    r = [x / y for x, y in zip(a, b)]
+    return statistics.median(r), min(r), max(r)
 
 
 def measure(state, steps: int, repeats: int, threads: int) -> tuple[dict, float]:
@@ -129,41 +151,46 @@ def measure(state, steps: int, repeats: int, threads: int) -> tuple[dict, float]
     return rates, sim1.rebuilds / (steps * repeats)
 
 
-def profile(state, threads: int, repeats: int) -> dict:
+def profile(state, potential, integrator, threads: int, repeats: int) -> dict:
     """Microseconds per step of each part of the native step, ``(wall, cpu)`` per part.
 
     Each part runs ``repeats`` times on the benchmark configuration with numba set to
-    ``threads``; the list build is weighted by the measured rebuilds per step.
+    ``threads``; the list build and the pruning are weighted by the measured events per step.
     """
     import numpy as np
 
-    from hybrid.core.neighbours import bin_particles, build_half_list_planned, cell_plan
+    from hybrid.core.neighbours import (bin_particles, build_half_list_planned, cell_plan,
+                                        prune_half_list)
     from md.forces import pair_forces
     from md.integrators import kick_drift
 
-    pot, n = Posch(), state.n
+    pot, n = potential, state.n
     x, v, m = state.x.copy(), state.v.copy(), state.m
     lengths, periodic = state.box.lengths, state.box.periodic
     r_list = pot.r_cut + SKIN
     numba.set_num_threads(threads)
-    sim = Simulation(state.copy(), pot, GaussianIsokinetic(DT), skin=SKIN, threads=threads)
+    sim = Simulation(state.copy(), pot, integrator, skin=SKIN, threads=threads)
     sim.run(10 * SAMPLE_EVERY, sample_every=SAMPLE_EVERY)
-    per_step = sim.rebuilds / (10 * SAMPLE_EVERY)
+    per_step, prunes = sim.rebuilds / (10 * SAMPLE_EVERY), sim.prunes / (10 * SAMPLE_EVERY)
     plan = cell_plan(lengths, periodic, r_list)
-    nl = build_half_list_planned(x, lengths, periodic, r_list, *plan, threads)
+    outer = build_half_list_planned(x, lengths, periodic, r_list, *plan, threads)
+    nl = (*prune_half_list(x, lengths, *outer, pot.r_cut + sim.prune, threads), outer[3])
     f, w = np.zeros_like(x), np.zeros((2, 2))
     fbuf = np.zeros((threads, n, 2) if threads > 1 else (1, 1, 2))
     wbuf = np.zeros((threads, 2, 2))
     x_ref = x.copy()
+    k_target = 0.5 * float(np.sum(m[:, None] * v * v))
     parts = {
         "force loop": (1.0, lambda: pair_forces(pot.kind, pot.params, x, lengths, *nl, f, w, fbuf,
                                                 wbuf, False)),
         "list build": (per_step, lambda: build_half_list_planned(x, lengths, periodic, r_list,
                                                                  *plan, threads)),
         "cell sort": (per_step, lambda: bin_particles(x, lengths, plan[0])),  # inside the build
+        "pruning": (prunes, lambda: prune_half_list(x, lengths, *outer, pot.r_cut + sim.prune,
+                                                    threads)),
         # a kick of zero length and a drift of zero: the cost without changing the state
-        "integration": (1.0, lambda: kick_drift(True, v, f, m, 1.0 / m, 0.0, 0.5 * n * 2 * KT, x,
-                                                0.0, x_ref, threads)),
+        "integration": (1.0, lambda: kick_drift(integrator.isokinetic, v, f, m, 1.0 / m, 0.0,
+                                                k_target, x, 0.0, x_ref, threads)),
     }
     out = {}
     for name, (weight, fn) in parts.items():
@@ -176,14 +203,90 @@ def profile(state, threads: int, repeats: int) -> dict:
     return out
 
 
-def print_profile(n: int, threads: int, repeats: int) -> None:
-    state = fluid_state(n)
-    rows = {t: profile(state, t, repeats) for t in sorted({1, threads})}
-    print(f"  profile N = {n}: microseconds per step, wall (CPU), {repeats} calls of each part")
+def print_profile(state, potential, integrator, threads: int, repeats: int) -> None:
+    rows = {t: profile(state, potential, integrator, t, repeats) for t in sorted({1, threads})}
+    print(f"  profile N = {state.n}: microseconds per step, wall (CPU), {repeats} calls of each part "
+          f"(list build, sort and pruning times their events per step)")
     for name in rows[1]:
         cells = "  ".join(f"{t}T {rows[t][name][0]:9.1f} ({rows[t][name][1]:9.1f})" for t in rows)
         print(f"    {name:12s} {cells}")
     numba.set_num_threads(threads)
+
+
+@numba.njit(cache=True)
+def _spin(k):
+    """A compute-bound loop (a dependent multiply-add chain, no memory traffic): a probe of
+    what a core gives, free of any cache or memory-bandwidth sharing."""
+    s = 0.0
+    for i in range(k):
+        s = s * 0.999999 + 1e-9 * i
+    return s
+
+
+def _ceiling_worker(job, barrier, queue):
+    """One process of :func:`ceiling`: warm up, wait for the others, time ``job``, report."""
+    numba.set_num_threads(1)
+    kind, state, work = job
+    if kind == "md":
+        sim = Simulation(state, Posch(), GaussianIsokinetic(DT), skin=SKIN, threads=1)
+        sim.run(SAMPLE_EVERY, sample_every=SAMPLE_EVERY)
+        run = lambda: sim.run(work, sample_every=SAMPLE_EVERY)
+        amount = state.n * work
+    else:
+        _spin(10)
+        run = lambda: _spin(work)
+        amount = work
+    barrier.wait()
+    t0 = time.perf_counter()
+    run()
+    queue.put(amount / (time.perf_counter() - t0))
+
+
+def _concurrent(job, copies: int) -> float:
+    """Aggregate rate (work per wall second, summed) of ``copies`` processes running ``job`` at once."""
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    barrier, queue = ctx.Barrier(copies), ctx.Queue()
+    procs = [ctx.Process(target=_ceiling_worker, args=(job, barrier, queue)) for _ in range(copies)]
+    for p in procs:
+        p.start()
+    rates = [queue.get() for _ in procs]
+    for p in procs:
+        p.join()
+    return sum(rates)
+
+
+def ceiling(n: int, steps: int, repeats: int) -> dict:
+    """What a second core gives independent processes: ``(aggregate rate of 2 copies) / (1 copy)``.
+
+    Workloads: the native one-thread MD of the fluid benchmark (N = ``n``) and the
+    compute-bound :func:`_spin`.  Each copy is its own process (no shared memory, no
+    synchronisation inside the timed part); alone and paired runs alternate ``repeats``
+    times; the median ratio of each workload is returned with its spread (min, max).
+    No threading scheme can beat the independent-process ratio on the same machine.
+    """
+    jobs = {f"MD fluid N={n}, 1 thread": ("md", fluid_state(n), steps),
+            "numba compute loop": ("spin", None, 4 * 10 ** 8)}
+    out = {}
+    for name, job in jobs.items():
+        ratios = []
+        for _ in range(repeats):
+            one = _concurrent(job, 1)
+            ratios.append(_concurrent(job, 2) / one)
+        out[name] = (statistics.median(ratios), min(ratios), max(ratios))
+    return out
+
+
+def print_ceiling(n: int, steps: int, repeats: int) -> None:
+    load = os.getloadavg()
+    print(f"ceiling: two independent 1-thread processes at once vs one alone (aggregate rate, wall clock); "
+          f"{cpu_name()}, {os.cpu_count()} CPUs, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    for name, (med, lo, hi) in ceiling(n, steps, repeats).items():
+        print(f"  {name:28s} 2 copies / 1 copy {med:5.2f} [{lo:.2f} .. {hi:.2f}] over {repeats} pairs "
+              f"(threads goal: 2T/1T >= {GOALS_FLUID['threads']:.1f})", flush=True)
+    load = os.getloadavg()
+    print(f"  load average after: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
 
 def crystal_state(n: int, seed: int = 1):
@@ -193,10 +296,11 @@ def crystal_state(n: int, seed: int = 1):
 
 
 def measure_crystal(state, potential, steps: int, repeats: int) -> tuple[dict, float]:
-    """Median atom-steps/s of native (1 thread), LAMMPS table and LAMMPS lj/cut; native rebuilds/step."""
+    """Atom-steps/s of native (1 thread), LAMMPS table and LAMMPS lj/cut, one per repeat; native
+    rebuilds and prunings per step."""
     sim = Simulation(state.copy(), potential, VelocityVerlet(DT_CRYSTAL), skin=SKIN, threads=1)
     sim.run(SAMPLE_EVERY, sample_every=SAMPLE_EVERY)  # compile / warm caches
-    sim.rebuilds = 0
+    sim.rebuilds = sim.prunes = 0
     runs = {"native": lambda k: sim.run(k, sample_every=SAMPLE_EVERY)}
     lmps = []
     for name, pot, style in (("table", potential, "table"),
@@ -206,11 +310,11 @@ def measure_crystal(state, potential, steps: int, repeats: int) -> tuple[dict, f
         lmp.commands_list(["fix nve all nve", "thermo 0", f"run {SAMPLE_EVERY} post no"])
         runs[name] = lambda k, lmp=lmp: lmp.command(f"run {k} pre no post no")
     try:
-        rates = median_rates(runs, state.n, steps, repeats, time.process_time)
+        rates = repeated_rates(runs, state.n, steps, repeats, time.process_time)
     finally:
         for lmp in lmps:
             lmp.close()
-    return rates, sim.rebuilds / (steps * repeats)
+    return rates, (sim.rebuilds / (steps * repeats), sim.prunes / (steps * repeats))
 
 
 def main_crystal(args) -> None:
@@ -223,17 +327,23 @@ def main_crystal(args) -> None:
           f"{load[2]:.2f} at start; {lammps_version()}; numba {numba.__version__}")
     print(f"LAMMPS table: linear, {TABLE_POINTS} points in r^2; max pair-force error "
           f"{df:.2e} eps/sigma = {df_rel:.2e} of the peak pair force; lj/cut at r_cut {pot.r_cut:.4f}")
-    print("atom-steps per CPU second (median of %d runs); ratios native / LAMMPS, goal in brackets"
-          % args.repeats)
+    print(f"atom-steps per CPU second (median of {args.repeats} runs); ratios native / LAMMPS within "
+          f"each run: median [smallest .. largest], goal in brackets")
     print(f"{'N':>7s} {'steps':>6s} {'native':>10s} {'LMP table':>10s} {'LMP lj/cut':>11s} "
-          f"{'/table':>13s} {'/lj-cut':>13s} {'rebuild/step':>13s}")
+          f"{'/table':>26s} {'/lj-cut':>26s} {'rebuild/step':>13s} {'prune/step':>11s}")
     for n in args.n or [10_000, 100_000]:
         steps = args.steps or max(100, int(1e7 / n))
-        r, rebuild = measure_crystal(crystal_state(n), pot, steps, args.repeats)
-        rt, rl = r["native"] / r["table"], r["native"] / r["lj/cut"]
-        print(f"{n:7d} {steps:6d} {r['native']:10.3e} {r['table']:10.3e} {r['lj/cut']:11.3e} "
-              f"{rt:6.2f} (>={GOALS['table']:.1f}) {rl:6.2f} (>={GOALS['lj/cut']:.1f}) {rebuild:13.3f}",
-              flush=True)
+        r, (rebuild, prune) = measure_crystal(crystal_state(n), pot, steps, args.repeats)
+        med = {name: statistics.median(v) for name, v in r.items()}
+        cells = []
+        for other in ("table", "lj/cut"):
+            m, lo, hi = ratio_spread(r["native"], r[other])
+            cells.append(f"{m:5.2f} [{lo:4.2f} .. {hi:4.2f}] (>={GOALS[other]:.1f})")
+        print(f"{n:7d} {steps:6d} {med['native']:10.3e} {med['table']:10.3e} {med['lj/cut']:11.3e} "
+              f"{cells[0]:>26s} {cells[1]:>26s} {rebuild:13.3f} {prune:11.3f}", flush=True)
+        if args.profile:
+            print_profile(crystal_state(n), pot, VelocityVerlet(DT_CRYSTAL), 1,
+                          max(3, min(50, int(2e6 / n))))
     load = os.getloadavg()
     print(f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
 
@@ -250,6 +360,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--threads", type=int, default=2, help="threads of the multi-threaded native run")
     ap.add_argument("--profile", action="store_true",
                     help="also time the parts of a step (force loop, list build, sort, integration)")
+    ap.add_argument("--ceiling", action="store_true",
+                    help="also measure what 2 cores give 2 independent 1-thread processes (the bound "
+                         "of any threading scheme; fluid, N = the largest --n, default 40000)")
     args = ap.parse_args(argv)
     if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
         ap.error(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {args.threads}")
@@ -260,6 +373,9 @@ def main(argv: list[str] | None = None) -> None:
     if args.potential != "posch":
         main_crystal(args)
         return
+    if args.ceiling:
+        n = max(args.n or [40_000])
+        print_ceiling(n, args.steps or max(100, int(1e7 / n)), args.repeats)
 
     df, df_rel = table_force_error(Posch())
     load = os.getloadavg()
@@ -286,7 +402,8 @@ def main(argv: list[str] | None = None) -> None:
               f"{r['native1'] / r['table']:6.2f} (>={g['table']:.1f}) {speedup:6.2f} {goal_t} "
               f"{rebuild:13.3f}", flush=True)
         if args.profile:
-            print_profile(n, t, max(3, min(50, int(2e6 / n))))
+            print_profile(fluid_state(n), Posch(), GaussianIsokinetic(DT), t,
+                          max(3, min(50, int(2e6 / n))))
     load = os.getloadavg()
     layer = numba.threading_layer() if t > 1 else "none"
     print(f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}; numba threading layer {layer}")

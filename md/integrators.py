@@ -118,21 +118,37 @@ def kick(isokinetic, v, f, m, minv, h, k_target, nchunks=1):
 
 @njit(cache=True)
 def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1):
-    """Kick and drift atoms ``[i0, i1)``; their largest squared move and displacement."""
-    dim = v.shape[1]
+    """Kick and drift atoms ``[i0, i1)``; their largest squared move and displacement.
+
+    Components are carried as three scalars, the third zero in 2D (as in the pair
+    loop, :mod:`md.forces`): the loop over the dimension, of a length unknown at compile
+    time, cost 40 % of the pass (4.3 against 2.6 ns per atom in 2D, measured).
+    """
+    three = v.shape[1] == 3
     move2 = 0.0
     far2 = 0.0
     for i in range(i0, i1):
-        d2 = 0.0
-        r2 = 0.0
-        for a in range(dim):
-            vi = c * v[i, a] + cs * minv[i] * f[i, a]
-            v[i, a] = vi
-            dx = dt * vi
-            x[i, a] += dx
-            d2 += dx * dx
-            e = x[i, a] - x_ref[i, a]
-            r2 += e * e
+        h = cs * minv[i]
+        v0 = c * v[i, 0] + h * f[i, 0]
+        v1 = c * v[i, 1] + h * f[i, 1]
+        v[i, 0] = v0
+        v[i, 1] = v1
+        dx0, dx1 = dt * v0, dt * v1
+        x0, x1 = x[i, 0] + dx0, x[i, 1] + dx1
+        x[i, 0] = x0
+        x[i, 1] = x1
+        e0, e1 = x0 - x_ref[i, 0], x1 - x_ref[i, 1]
+        d2 = dx0 * dx0 + dx1 * dx1
+        r2 = e0 * e0 + e1 * e1
+        if three:
+            v2 = c * v[i, 2] + h * f[i, 2]
+            v[i, 2] = v2
+            dx2 = dt * v2
+            x2 = x[i, 2] + dx2
+            x[i, 2] = x2
+            e2 = x2 - x_ref[i, 2]
+            d2 += dx2 * dx2
+            r2 += e2 * e2
         move2 = max(move2, d2)
         far2 = max(far2, r2)
     return move2, far2

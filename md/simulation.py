@@ -98,7 +98,7 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
     n, dim = x.shape
     wrap_inplace(x, lengths, periodic)
     ncell, _ = cell_grid(lengths, periodic, r_cut + skin)
-    order = bin_particles(x, lengths, ncell)[2]
+    order = bin_particles(x, lengths, ncell, fbuf.shape[0])[2]  # threads: fbuf.shape[0]
     xs = np.empty_like(x)
     vs = np.empty_like(v)
     ms = np.empty_like(m)

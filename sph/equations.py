@@ -214,12 +214,41 @@ def _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj
 
 
 @njit(cache=True)
-def scalar_gradient(pstart, pj, pf, pd, phi, m, rho, out):
+def scalar_gradient(pstart, pj, pf, pd, phi, m, rho, out, nchunks=1):
     r"""Overwrite ``out`` (n, dim) with :math:`\langle\nabla\phi\rangle_i =
-    -\rho_i^{-1}\sum_j m_j \nabla_i w_{ij} (\phi_i - \phi_j)` (the temperature gradient)."""
-    n, dim = out.shape
+    -\rho_i^{-1}\sum_j m_j \nabla_i w_{ij} (\phi_i - \phi_j)` (the temperature gradient).
+
+    ``nchunks > 1``: threads over equal row ranges, as :func:`momentum_energy`."""
+    n = out.shape[0]
     out[:, :] = 0.0
+    if nchunks == 1:
+        _scalar_gradient_rows(pstart, pj, pf, pd, phi, m, out, 0, n)
+    else:
+        add_chunk_parts(_scalar_gradient_threaded(pstart, pj, pf, pd, phi, m, out, nchunks), out,
+                        np.zeros((nchunks, 0)), np.zeros(0))
     for i in range(n):
+        out[i] *= 1.0 / rho[i]
+
+
+@njit(parallel=True, cache=True)
+def _scalar_gradient_threaded(pstart, pj, pf, pd, phi, m, out, nchunks):
+    n, dim = out.shape
+    buf = np.empty((nchunks, n, dim))
+    for c in prange(nchunks):
+        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+        if c == 0:
+            _scalar_gradient_rows(pstart, pj, pf, pd, phi, m, out, i0, i1)
+        else:
+            buf[c, :, :] = 0.0
+            _scalar_gradient_rows(pstart, pj, pf, pd, phi, m, buf[c], i0, i1)
+    return buf
+
+
+@njit(cache=True)
+def _scalar_gradient_rows(pstart, pj, pf, pd, phi, m, out, i0, i1):
+    """The pair terms of :func:`scalar_gradient` of rows ``[i0, i1)``, added into ``out``."""
+    dim = out.shape[1]
+    for i in range(i0, i1):
         mi = m[i]
         for k in range(pstart[i], pstart[i + 1]):
             j = pj[k]
@@ -228,8 +257,23 @@ def scalar_gradient(pstart, pj, pf, pd, phi, m, rho, out):
                 t = c * pd[k, a]
                 out[i, a] -= m[j] * t
                 out[j, a] -= mi * t
-    for i in range(n):
-        out[i] *= 1.0 / rho[i]
+
+
+@njit(parallel=True, cache=True)
+def add_chunk_parts(abuf, acc, dbuf, de):
+    """``acc[i] += abuf[1, i] + abuf[2, i] + ...`` and ``de[i] += dbuf[1, i] + ...`` in chunk
+    order (``dbuf`` of width 0: no scalar), threads over equal row ranges: the fixed-order
+    sum of the threaded pair passes, whose chunk 0 adds into ``acc``, ``de`` themselves
+    (so a given thread count reproduces bit for bit)."""
+    nchunks, n, dim = abuf.shape
+    scalar = dbuf.shape[1] > 0
+    for c in prange(nchunks):
+        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
+            for b in range(1, nchunks):
+                for a in range(dim):
+                    acc[i, a] += abuf[b, i, a]
+                if scalar:
+                    de[i] += dbuf[b, i]
 
 
 @njit(cache=True)
@@ -380,8 +424,9 @@ def momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, cond
         _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
                               acc, de, 0, v.shape[0])
         return
-    _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
-                              eps2, acc, de, nchunks)
+    abuf, dbuf = _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa,
+                                           conduct, eps2, acc, de, nchunks)
+    add_chunk_parts(abuf, acc, dbuf, de)
 
 
 @njit(parallel=True, cache=True)
@@ -402,12 +447,7 @@ def _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, k
             dbuf[c, :] = 0.0
             _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
                                   eps2, abuf[c], dbuf[c], i0, i1)
-    for c in prange(nchunks):  # fixed-order sums over the chunks, threads over rows
-        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
-            for b in range(1, nchunks):
-                for a in range(dim):
-                    acc[i, a] += abuf[b, i, a]
-                de[i] += dbuf[b, i]
+    return abuf, dbuf
 
 
 @njit(cache=True)

@@ -485,7 +485,7 @@ class SPHSystem:
         """The list and cell order of wrapped positions ``xb``; returns them in cell order."""
         r_list = self.kernel.dr + self.params.skin
         ncell = cell_grid(self.box.lengths, self.box.periodic, r_list)[0]
-        perm = bin_particles(xb, self.box.lengths, ncell)[2]
+        perm = bin_particles(xb, self.box.lengths, ncell, self.threads)[2]
         xs = xb[perm]
         self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list,
                                      self.threads)
@@ -579,7 +579,7 @@ class SPHSystem:
         self._rho_stress = rho_s
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
-            scalar_gradient(*cp, kT, m, rho, self._gT)
+            scalar_gradient(*cp, kT, m, rho, self._gT, self.threads)
         stress_over_rho2(P - Pb if Pb else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
         self._S_own = self._S.copy() if self.weight is not None else self._S
         self._weigh(self._S)
@@ -630,14 +630,14 @@ class SPHSystem:
         if work is not None:
             compression_work(*pairs, v, m, work, de)
         if pair:
-            pair_viscosity(*pairs, v, m, rho, eta, eta_b, eps2, acc, de)
+            pair_viscosity(*pairs, v, m, rho, eta, eta_b, eps2, acc, de, self.threads)
         if self.extrapolate and (pair or conduct):  # the wall pairs' differences times beta (sph.boundaries)
             label, planar, normal, surface = self._planes
             start, pj, pf, pd = pair_subset(label, 0, 1, *pairs)
             scaled = (start, pj, wall_factors(start, pj, pf, pd, planar, xs, normal, surface,
                                               self.params.wall_beta_max), pd)
             if pair:
-                pair_viscosity(*scaled, v, m, rho, eta, eta_b, eps2, acc, de)
+                pair_viscosity(*scaled, v, m, rho, eta, eta_b, eps2, acc, de, self.threads)
             if conduct:
                 conduction(*scaled, m, rho, kT, kappa, eps2, de)
         if solid is not None:

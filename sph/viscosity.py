@@ -50,7 +50,9 @@ References
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+from .equations import add_chunk_parts
 
 #: The viscous-force forms :class:`sph.SPHParams` accepts.
 FORMS = ("stress", "pair")
@@ -89,15 +91,45 @@ def pair_diffusivity(eta: np.ndarray, eta_bulk: np.ndarray, rho: np.ndarray, dim
 
 
 @njit(cache=True)
-def pair_viscosity(pstart, pj, pf, pd, v, m, rho, eta, eta_bulk, eps2, acc, de):
+def pair_viscosity(pstart, pj, pf, pd, v, m, rho, eta, eta_bulk, eps2, acc, de, nchunks=1):
     r"""Add the pair viscous force to ``acc`` (n, dim) and its heating to ``de`` (n,).
 
     Reads the compact pair list of :func:`sph.equations.summation_density`
-    (``pf`` is :math:`w'(r)/r`, ``pd`` the separation :math:`\mathbf d`).
+    (``pf`` is :math:`w'(r)/r`, ``pd`` the separation :math:`\mathbf d`).  ``nchunks > 1``:
+    threads over equal row ranges, the first adding into ``acc``, ``de``, the others into
+    their own buffers, added in chunk order (:func:`sph.equations.add_chunk_parts`).
     """
+    if nchunks == 1:
+        _pair_viscosity_rows(pstart, pj, pf, pd, v, m, rho, eta, eta_bulk, eps2, acc, de, 0, v.shape[0])
+        return
+    abuf, dbuf = _pair_viscosity_threaded(pstart, pj, pf, pd, v, m, rho, eta, eta_bulk, eps2, acc, de,
+                                          nchunks)
+    add_chunk_parts(abuf, acc, dbuf, de)
+
+
+@njit(parallel=True, cache=True)
+def _pair_viscosity_threaded(pstart, pj, pf, pd, v, m, rho, eta, eta_bulk, eps2, acc, de, nchunks):
     n, dim = v.shape
+    abuf = np.empty((nchunks, n, dim))
+    dbuf = np.empty((nchunks, n))
+    for c in prange(nchunks):
+        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+        if c == 0:
+            _pair_viscosity_rows(pstart, pj, pf, pd, v, m, rho, eta, eta_bulk, eps2, acc, de, i0, i1)
+        else:
+            abuf[c, :, :] = 0.0
+            dbuf[c, :] = 0.0
+            _pair_viscosity_rows(pstart, pj, pf, pd, v, m, rho, eta, eta_bulk, eps2, abuf[c], dbuf[c],
+                                 i0, i1)
+    return abuf, dbuf
+
+
+@njit(cache=True)
+def _pair_viscosity_rows(pstart, pj, pf, pd, v, m, rho, eta, eta_bulk, eps2, acc, de, i0, i1):
+    """The pair terms of :func:`pair_viscosity` of rows ``[i0, i1)``, added into ``acc``, ``de``."""
+    dim = v.shape[1]
     shear = 1.0 - 2.0 / dim
-    for i in range(n):
+    for i in range(i0, i1):
         mi = m[i]
         for k in range(pstart[i], pstart[i + 1]):
             j = pj[k]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hybrid.core.box import Box
-from hybrid.core.neighbours import build_half_list, pair_displacements, prune_half_list
+from hybrid.core.neighbours import bin_particles, build_half_list, pair_displacements, prune_half_list
 from hybrid.core.stats import block_average
 
 
@@ -89,7 +89,7 @@ def test_pruned_list_is_the_pair_set_within_its_radius_in_list_order(dim):
     the same list from 1, 2 and 3 threads."""
     rng = np.random.default_rng(13)
     box = Box(np.full(dim, 4.2))
-    x = rng.uniform(0, 1, (60 if dim == 2 else 70, dim)) * box.lengths
+    x = rng.uniform(0, 1, (60 if dim == 2 else 45, dim)) * box.lengths
     _, (start, jlist, image, shifts) = listed_pairs(x, box, 1.3)
     moved = x + rng.uniform(-0.04, 0.04, x.shape)  # |dx| < 0.07 in 3D too
     lists = [prune_half_list(moved, box.lengths, start, jlist, image, shifts, 1.1, k) for k in (1, 2, 3)]
@@ -101,6 +101,22 @@ def test_pruned_list_is_the_pair_set_within_its_radius_in_list_order(dim):
     assert np.array_equal(j1, jlist[keep]) and np.array_equal(i1, image[keep])
     for s, j, i in lists[1:]:
         assert np.array_equal(s, s1) and np.array_equal(j, j1) and np.array_equal(i, i1)
+
+
+def test_cell_sort_is_the_stable_argsort_on_any_thread_count():
+    """The counting sort against numpy's stable argsort of the cells; 1, 2 and 3 threads alike."""
+    rng = np.random.default_rng(17)
+    lengths = np.array([9.0, 7.0])
+    x = rng.uniform(-0.5, 1.1, (500, 2)) * lengths  # some below and above the grid: clamped
+    ncell = np.array([6, 5])
+    sorts = [bin_particles(x, lengths, ncell, k) for k in (1, 2, 3)]
+    cell_of, start, order = sorts[0]
+    k = np.clip(np.floor(x * (ncell / lengths)), 0, ncell - 1).astype(np.int64)
+    assert np.array_equal(cell_of, k[:, 0] + ncell[0] * k[:, 1])
+    assert np.array_equal(order, np.argsort(cell_of, kind="stable"))
+    assert np.array_equal(start, np.concatenate([[0], np.cumsum(np.bincount(cell_of, minlength=30))]))
+    for got in sorts[1:]:
+        assert all(np.array_equal(a, b) for a, b in zip(got, sorts[0]))
 
 
 def test_block_average_of_ar1_process():

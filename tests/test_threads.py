@@ -116,10 +116,12 @@ def test_long_runs_agree_in_statistics():
     assert abs(m1 - m2) < 3.0 * np.hypot(e1, e2)  # ... but not its statistics
 
 
-@pytest.mark.parametrize("transport", [(0.0, 0.0, 0.0), (0.1, 0.1, 0.1)], ids=["ideal", "nsf"])
-def test_sph_rates_agree_between_one_and_two_threads(transport):
-    """SPH right-hand side (density, velocity gradient, momentum, energy, conduction passes)
-    on 1 and 2 threads; total momentum rate zero (pairwise antisymmetry) on both."""
+@pytest.mark.parametrize("transport, viscosity", [((0.0, 0.0, 0.0), "stress"), ((0.1, 0.1, 0.1), "stress"),
+                                                  ((0.1, 0.1, 0.1), "pair")], ids=["ideal", "nsf", "nsf-pair"])
+def test_sph_rates_agree_between_one_and_two_threads(transport, viscosity):
+    """SPH right-hand side (density, velocity gradient, momentum, energy, conduction and pair
+    viscosity passes) and the temperature gradient of the fields on 1 and 2 threads; total
+    momentum and energy rates zero (pairwise antisymmetry) on both."""
     from hybrid.core.kernels import WeightFunction
     from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport, lattice_mass
     from sph import square_lattice
@@ -130,21 +132,28 @@ def test_sph_rates_agree_between_one_and_two_threads(transport):
     v = rng.normal(0.0, 0.1, x.shape)
     e = 1.0 + 0.1 * rng.uniform(size=n)
     W = WeightFunction("lucy", 2.585, 2)
-    rates = []
+    rates, grads = [], []
     for threads in (1, 2, 2):
         numba.set_num_threads(threads)
         try:
             st = SPHState(x, v, e, lattice_mass(W, 1.0, 1.0), Box([40.0, 40.0]))
-            system = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(*transport), skin=0.6))
+            system = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(*transport), skin=0.6,
+                                             viscosity=viscosity))
             assert system.threads == threads
             rates.append(system.rhs(0.0, st.pack()))
+            grads.append(system.fields(st.pack()).grad_kT)
         finally:
             numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
     r1, r2, r2b = rates
-    assert np.array_equal(r2, r2b)  # a given thread count reproduces bit for bit
+    assert np.array_equal(r2, r2b) and np.array_equal(grads[1], grads[2])  # bit for bit
     np.testing.assert_allclose(r2, r1, rtol=1e-12, atol=1e-12 * np.abs(r1).max())
-    acc = r2[2 * n:4 * n].reshape(n, 2)
-    assert np.abs(acc.sum(axis=0)).max() < 1e-12 * np.abs(acc).max() * n
+    np.testing.assert_allclose(grads[1], grads[0], rtol=1e-12, atol=1e-12 * np.abs(grads[0]).max())
+    m = lattice_mass(W, 1.0, 1.0)
+    for r in (r1, r2):
+        acc, de = r[2 * n:4 * n].reshape(n, 2), r[4 * n:5 * n]
+        assert np.abs(acc.sum(axis=0)).max() < 1e-12 * np.abs(acc).max() * n
+        power = m * ((v * acc).sum(axis=1) + de)  # d/dt sum m (v^2/2 + e)
+        assert abs(power.sum()) < 1e-12 * np.abs(power).sum()
 
 
 def test_cli_threads_option(capsys, monkeypatch):

@@ -51,25 +51,55 @@ def cell_grid(lengths, periodic, r_list):
 
 
 @njit(cache=True)
-def bin_particles(x, lengths, ncell):
+def bin_particles(x, lengths, ncell, nchunks=1):
     """Counting sort of particles into cells.
 
     Returns ``(cell_of, start, order)``: particle ``order[start[c]:start[c+1]]``
-    lie in flat cell ``c``; ``cell_of[i]`` is the flat cell of particle ``i``.
-    Cell coordinates are clamped to the grid on both sides (see module docstring): a
-    coordinate anywhere below the grid goes to the first cell, anywhere above to the last.
+    lie in flat cell ``c``, in increasing index; ``cell_of[i]`` is the flat cell of
+    particle ``i``.  Cell coordinates are clamped to the grid on both sides (see module
+    docstring): a coordinate anywhere below the grid goes to the first cell, anywhere
+    above to the last.  ``nchunks > 1``: that many threads take equal particle ranges,
+    each counting its own cells and filling its own slots (chunk ``c``'s particles of a
+    cell after those of chunks ``< c``): the same sort for any count.
     """
-    n, dim = x.shape
+    n = x.shape[0]
     ntot = 1
-    for a in range(dim):
+    for a in range(ncell.shape[0]):
         ntot *= ncell[a]
-    scale = ncell / lengths
-    cell_of = np.zeros(n, np.int64)
-    stride = 1
-    for a in range(dim):
-        top = ncell[a] - 1
-        for i in range(n):
+    cell_of = np.empty(n, np.int64)
+    count = np.zeros((nchunks, ntot), np.int64)
+    if nchunks == 1:
+        _count_cells(x, ncell / lengths, ncell, cell_of, count[0], 0, n)
+    else:
+        _count_threaded(x, ncell / lengths, ncell, cell_of, count)
+    start = np.empty(ntot + 1, np.int64)
+    fill = np.empty((nchunks, ntot), np.int64)
+    k = 0
+    for c in range(ntot):  # chunk b's slots in cell c follow those of chunks < b
+        start[c] = k
+        for b in range(nchunks):
+            fill[b, c] = k
+            k += count[b, c]
+    start[ntot] = k
+    order = np.empty(n, np.int64)
+    if nchunks == 1:
+        _fill_cells(cell_of, fill[0], order, 0, n)
+    else:
+        _fill_threaded(cell_of, fill, order)
+    return cell_of, start, order
+
+
+@njit(cache=True)
+def _count_cells(x, scale, ncell, cell_of, count, i0, i1):
+    """Flat cells (``scale`` = cells per length) of particles ``[i0, i1)`` into ``cell_of``,
+    counted into ``count``."""
+    dim = x.shape[1]
+    for i in range(i0, i1):
+        cell = 0
+        stride = 1
+        for a in range(dim):
             f = x[i, a] * scale[a]
+            top = ncell[a] - 1
             # clamp before the integer conversion, both sides alike: below the grid (also f < -1,
             # where truncation gave a negative cell that corrupted the sort) -> cell 0, above -> top;
             # NaN fails every comparison and lands in cell 0 (no pair: its distances are NaN)
@@ -78,19 +108,33 @@ def bin_particles(x, lengths, ncell):
                 k = top
             elif f >= 1.0:
                 k = int(f)
-            cell_of[i] += k * stride
-        stride *= ncell[a]
-    count = np.zeros(ntot + 1, np.int64)
-    for i in range(n):
-        count[cell_of[i] + 1] += 1
-    start = np.cumsum(count)
-    fill = start[:-1].copy()
-    order = np.empty(n, np.int64)
-    for i in range(n):
+            cell += k * stride
+            stride *= ncell[a]
+        cell_of[i] = cell
+        count[cell] += 1
+
+
+@njit(parallel=True, cache=True)
+def _count_threaded(x, scale, ncell, cell_of, count):
+    nchunks, n = count.shape[0], x.shape[0]
+    for c in prange(nchunks):
+        _count_cells(x, scale, ncell, cell_of, count[c], n * c // nchunks, n * (c + 1) // nchunks)
+
+
+@njit(cache=True)
+def _fill_cells(cell_of, fill, order, i0, i1):
+    """Put particles ``[i0, i1)`` into their cells' next slots (``fill``, advanced)."""
+    for i in range(i0, i1):
         c = cell_of[i]
         order[fill[c]] = i
         fill[c] += 1
-    return cell_of, start, order
+
+
+@njit(parallel=True, cache=True)
+def _fill_threaded(cell_of, fill, order):
+    nchunks, n = fill.shape[0], cell_of.shape[0]
+    for c in prange(nchunks):
+        _fill_cells(cell_of, fill[c], order, n * c // nchunks, n * (c + 1) // nchunks)
 
 
 @njit(cache=True)
@@ -234,7 +278,7 @@ def build_half_list_planned(x, lengths, periodic, r_list, ncell, shifts, fwd_cel
     wrap_inplace(x, lengths, periodic)
     shift_l = np.zeros((shifts.shape[0], 3))
     shift_l[:, :dim] = shifts * lengths
-    cell_of, cstart, order = bin_particles(x, lengths, ncell)
+    cell_of, cstart, order = bin_particles(x, lengths, ncell, nchunks)
     start = np.empty(n + 1, np.int64)
     # room: 1.5 x the expected half-list rows of a uniform density, plus a cell's candidates
     # (a short buffer is detected and the build redone with twice the room)
