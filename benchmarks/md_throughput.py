@@ -223,57 +223,63 @@ def _spin(k):
     return s
 
 
-def _ceiling_worker(job, barrier, queue):
-    """One process of :func:`ceiling`: warm up, wait for the others, time ``job``, report."""
+def _ceiling_worker(job, barrier, commands, results):
+    """One of the two processes of :func:`ceiling`: set up ``job`` once, then time it on each
+    command (``"alone"``: at once; ``"pair"``: after the other process reaches the barrier)."""
     numba.set_num_threads(1)
-    kind, state, work = job
+    kind, size, work = job
     if kind == "md":
-        sim = Simulation(state, Posch(), GaussianIsokinetic(DT), skin=SKIN, threads=1)
+        sim = Simulation(fluid_state(size), Posch(), GaussianIsokinetic(DT), skin=SKIN, threads=1)
         sim.run(SAMPLE_EVERY, sample_every=SAMPLE_EVERY)
         run = lambda: sim.run(work, sample_every=SAMPLE_EVERY)
-        amount = state.n * work
+        amount = size * work
     else:
         _spin(10)
         run = lambda: _spin(work)
         amount = work
-    barrier.wait()
-    t0 = time.perf_counter()
-    run()
-    queue.put(amount / (time.perf_counter() - t0))
-
-
-def _concurrent(job, copies: int) -> float:
-    """Aggregate rate (work per wall second, summed) of ``copies`` processes running ``job`` at once."""
-    import multiprocessing as mp
-
-    ctx = mp.get_context("spawn")
-    barrier, queue = ctx.Barrier(copies), ctx.Queue()
-    procs = [ctx.Process(target=_ceiling_worker, args=(job, barrier, queue)) for _ in range(copies)]
-    for p in procs:
-        p.start()
-    rates = [queue.get() for _ in procs]
-    for p in procs:
-        p.join()
-    return sum(rates)
+    results.put(None)  # ready
+    for command in iter(commands.get, "stop"):
+        if command == "pair":
+            barrier.wait()
+        t0 = time.perf_counter()
+        run()
+        results.put(amount / (time.perf_counter() - t0))
 
 
 def ceiling(n: int, steps: int, repeats: int) -> dict:
     """What a second core gives independent processes: ``(aggregate rate of 2 copies) / (1 copy)``.
 
     Workloads: the native one-thread MD of the fluid benchmark (N = ``n``) and the
-    compute-bound :func:`_spin`.  Each copy is its own process (no shared memory, no
-    synchronisation inside the timed part); alone and paired runs alternate ``repeats``
-    times; the median ratio of each workload is returned with its spread (min, max).
-    No threading scheme can beat the independent-process ratio on the same machine.
+    compute-bound :func:`_spin`.  Two processes (no shared memory, no synchronisation
+    inside the timed part) are set up once; then ``repeats`` times one of them runs alone
+    and both run at once (aggregate rate: the sum of their rates, wall clock).  Returns
+    the median ratio of each workload with its spread (min, max).  No threading scheme
+    can beat the independent-process ratio on the same machine.
     """
-    jobs = {f"MD fluid N={n}, 1 thread": ("md", fluid_state(n), steps),
-            "numba compute loop": ("spin", None, 4 * 10 ** 8)}
+    import multiprocessing as mp
+
+    ctx = mp.get_context("spawn")
+    jobs = {f"MD fluid N={n}, 1 thread": ("md", n, steps), "numba compute loop": ("spin", 0, 4 * 10 ** 8)}
     out = {}
     for name, job in jobs.items():
+        barrier, results = ctx.Barrier(2), ctx.Queue()
+        commands = [ctx.Queue(), ctx.Queue()]
+        procs = [ctx.Process(target=_ceiling_worker, args=(job, barrier, q, results)) for q in commands]
+        for p in procs:
+            p.start()
+        for _ in procs:
+            results.get()
         ratios = []
         for _ in range(repeats):
-            one = _concurrent(job, 1)
-            ratios.append(_concurrent(job, 2) / one)
+            commands[0].put("alone")
+            one = results.get()
+            for q in commands:
+                q.put("pair")
+            ratios.append((results.get() + results.get()) / one)
+        for q in commands:
+            q.put("stop")
+        for p in procs:
+            p.join()
         out[name] = (statistics.median(ratios), min(ratios), max(ratios))
     return out
 

@@ -19,12 +19,20 @@ list's scattered forces go to per-thread buffers summed in a fixed order (on pla
 steps in the same pass as the kick-drift), and every reduction adds per-thread
 partial sums in a fixed order, so a run with a given T is reproducible bit for bit;
 different T agree to round-off (and, over long chaotic runs, in their statistics).
-Per step: 2 parallel regions (NVE) or 3 (isokinetic), 2 more on a rebuild.
+Per step: 2 parallel regions (NVE) or 3 (isokinetic); a pruning adds 2, a rebuild 4 more
+(threaded cell sort and list build).
 
 Neighbour policy (measured, see ``benchmarks/md_throughput.py``): a Verlet half
 list with skin 0.3 sigma rebuilt on the skin/2 criterion beats rebuilding cell
 lists every step, because at rho = 1 an atom has only about 3 neighbours within
-the cutoff, so the list build costs more than the force loop itself.
+the cutoff, so the list build costs more than the force loop itself.  The force loop
+reads an inner list pruned from it to ``r_cut + prune`` (default skin/3), picked again
+when an atom has moved ``prune/2`` (two-level lists, as GROMACS's dynamic pruning): the
+same pairs in the same order, so the same forces bit for bit, and the outer list is
+rebuilt at the same steps.  A cold crystal's outer list holds its second shell, half
+of its pairs: pruning made the kT = 0.01 crystal's run 1.24x faster (N = 10^4, one thread,
+median of 5), and the Posch fluid's 1.02x (within the noise); an inner skin of skin/6 was
+slower on both (more prunings).
 """
 
 from __future__ import annotations
