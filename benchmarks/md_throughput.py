@@ -259,6 +259,7 @@ def ceiling(n: int, steps: int, repeats: int) -> dict:
     import multiprocessing as mp
 
     ctx = mp.get_context("spawn")
+    fluid_state(1600), _spin(10)  # compile here: two processes compiling at once can corrupt numba's cache
     jobs = {f"MD fluid N={n}, 1 thread": ("md", n, steps), "numba compute loop": ("spin", 0, 4 * 10 ** 8)}
     out = {}
     for name, job in jobs.items():
