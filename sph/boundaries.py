@@ -146,8 +146,8 @@ def boundary_energies(eos, rho: np.ndarray, kT_wall: np.ndarray, rule: str = "eo
       uses this rule for its walls and ghosts: all particles share one temperature scale.
       Newton starts from ``eos.energy`` moved into the EOS's fitted ``e_range`` (where it
       declares one), so the range check of ``eos.temperature`` sees converged energies
-      only: the e-fit's steeper slope overshoots them (a ghost at kT = 1.425, e = 2.050,
-      warned about e = 2.081).
+      only: the e-fit's steeper slope overshoots them (a ghost at kT = 1.425, e = 2.050, with the
+      earlier range e in [1.18, 1.78], warned about e = 2.081).
     """
     rho = np.asarray(rho, dtype=np.float64)
     kT_wall = np.asarray(kT_wall, dtype=np.float64)

@@ -174,14 +174,20 @@ class QuadraticEOS:
         Coefficients of PV/N(dr, de), kT(dr, de) and e(dr, dtau).
     rho_range, e_range : (float, float)
         Region the fit came from; evaluation far outside it (more than half the
-        range's width beyond an edge) warns once.
+        range's width beyond an edge) warns once.  The defaults are the paper's fit's:
+        the region where the MD measures its forms to hold, rho in [0.85, 1.15] and
+        kT in [0.8, 1.4] (e from the MD's E/N at the corners, 1.02 and 2.37): the MD table
+        ``hybrid eos table --rho 0.85:1.15:7 --kT 0.6:1.6:6`` (N = 400) gives PV/N within
+        1.6% and kT(rho, E/N) within 0.013 of the paper's forms there, within 4.4% and 0.02
+        over kT 0.6-1.6 (tests/test_eos_range.py).  The coupled channel's ghosts visit
+        kT 0.6-1.65 (their temperatures sampled from about 20 atoms over a window of 2).
     """
 
     p: np.ndarray
     t: np.ndarray
     e: np.ndarray
-    rho_range: tuple = (0.9, 1.1)
-    e_range: tuple = (1.18, 1.78)  # e(rho, kT) of the paper's fit over rho, kT in [0.9, 1.1]
+    rho_range: tuple = (0.85, 1.15)
+    e_range: tuple = (1.02, 2.37)  # the MD's E/N at (rho, kT) = (0.85, 0.8) and (1.15, 1.4)
     name: str = "quadratic"
     _warned: list = field(default_factory=list, repr=False)
 

@@ -204,9 +204,10 @@ def test_patch_sph_side_interface_is_invisible(kernel, dr, case, viscosity):
 
 # --- the EOS inversion of the ghost temperatures ---------------------------------------------
 def test_ghost_energy_inversion_warns_only_for_converged_energies_outside_the_fit():
-    """The paper EOS warns beyond e = 1.78 + 0.3.  kT = 1.425 at rho = 1 inverts to
-    e = 1.443 + 0.425/0.7 = 2.050, inside: no warning (the e-fit's starting guess, 2.081,
-    used to warn).  kT = 1.5 inverts to 2.157, outside: the warning names that value."""
+    """The paper EOS warns beyond e = 2.37 + 0.675 = 3.045 (its range e in [1.02, 2.37] plus half
+    its width).  kT = 2.1 at rho = 1 inverts to e = 1.443 + 1.1/0.7 = 3.014, inside: no warning
+    (the e-fit's starting guess, 1.443 + 1.5 * 1.1 = 3.093, would warn).  kT = 2.2 inverts to
+    3.157, outside: the warning names that value."""
     import warnings
 
     from sph.eos import QuadraticEOS
@@ -216,12 +217,12 @@ def test_ghost_energy_inversion_warns_only_for_converged_energies_outside_the_fi
     eos = QuadraticEOS(p=PAPER.p, t=PAPER.t, e=PAPER.e, name="paper")  # fresh warn-once state
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        e = boundary_energies(eos, np.array([1.0]), np.array([1.425]), "temperature")
-        assert e[0] == pytest.approx(1.443 + 0.425 / 0.7, rel=1e-12)
+        e = boundary_energies(eos, np.array([1.0]), np.array([2.1]), "temperature")
+        assert e[0] == pytest.approx(1.443 + 1.1 / 0.7, rel=1e-12)
         assert not caught, [str(w.message) for w in caught]
-        e = boundary_energies(eos, np.array([1.0]), np.array([1.5]), "temperature")
-    assert e[0] == pytest.approx(1.443 + 0.5 / 0.7, rel=1e-12)
-    assert len(caught) == 1 and "e in [2.157, 2.157]" in str(caught[0].message), [str(w.message) for w in caught]
+        e = boundary_energies(eos, np.array([1.0]), np.array([2.2]), "temperature")
+    assert e[0] == pytest.approx(1.443 + 1.2 / 0.7, rel=1e-12)
+    assert len(caught) == 1 and "e in [3.157, 3.157]" in str(caught[0].message), [str(w.message) for w in caught]
 
 
 # --- the MD zone's walls alone ------------------------------------------------------------
