@@ -1,4 +1,4 @@
-r"""Reflection of a compression pulse at the MD/SPH band: paired runs and projection on the incident wave.
+r"""Reflection of a compression pulse at the MD/SPH band: antithetic pairs and projection on the incident wave.
 
 A channel with a tall SPH zone above an MD zone with a specular floor is equilibrated at
 rho = kT = 1.  A single compression hump of length :math:`\lambda` moving down is then laid
@@ -14,16 +14,23 @@ by displacing the fluid rows by :math:`\xi(y) = -\int\delta\rho/\rho\,dy`.  Row 
 Riemann amplitudes are :math:`D = \tfrac12(\delta P/\rho c - u_y)` and
 :math:`U = \tfrac12(\delta P/\rho c + u_y)` (:func:`riemann_rows`).
 
-**Paired runs.**  Each seed's equilibrated state is copied: one copy gets the pulse, its
-twin does not.  The twins carry the same MD noise until the pulse reaches the MD, and
-the SPH itself is deterministic, so the difference of the two runs' amplitudes
-(:math:`D_d = D^{pulse} - D^{twin}`, :math:`U_d` likewise) is the pulse alone.  After the
-pulse has entered the MD the twins' thermal noise decorrelates (MD chaos) and the
-difference carries that noise as well.
+**Antithetic pairs.**  Each equilibrated state is copied twice: one copy gets the hump of
+amplitude :math:`+A`, the other the same hump of amplitude :math:`-A` (a rarefaction).  The two
+carry the same SPH and the same MD noise until the waves reach the MD, so the odd part of the
+pair, :math:`D_d = (D^{+} - D^{-})/2` (and :math:`U_d` likewise, on the rows' mean heights), is
+the wave alone; every even order in :math:`A` (the wave's own steepening, the rows' opposite
+displacements) cancels in it, so a larger ``A`` stays linear to :math:`O(A^2)` relative.
+After the waves have entered the MD the two copies' thermal noise decorrelates (MD chaos), and
+the odd part carries half the difference of two independent noises, :math:`1/\sqrt 2` of one
+run's, where a pair of a pulse and a twin without it carries :math:`\sqrt 2` of it: for the
+same signal the antithetic pair has half the standard error.  The signal grows with ``A`` and
+that noise does not, so the standard error of ``r`` falls as :math:`1/A`.  The even part,
+:math:`(U^{+} + U^{-})/2`, projected like the odd one (``r_even``), is the static fluid's
+rows, the noise and the second-order response: a diagnostic.
 
 **Projection.**  The incident wave is measured at :math:`t_1 = (g - dr)/c` (``g`` = gap
 between the interface and the hump's front), when its front is ``dr`` above the
-interface and the twins are still identical: :math:`D_d(s, t_1)`, with ``s`` the height
+interface and the pair's two runs are still identical: :math:`D_d(s, t_1)`, with ``s`` the height
 above the interface.  A plane at ``s = 0`` reflecting a fraction ``r`` of the amplitude
 returns :math:`U(s, t) = r\,D_d(c(t - t_1) - s, t_1)`.  At
 :math:`t_m = (g + \lambda + 2dr)/c` this template lies on ``[2 dr, 2 dr + lambda]``,
@@ -42,11 +49,11 @@ zone, runs the same path :math:`c(t_m - t_1)` through open fluid and keeps the a
 ``a`` of its own template (``mirror=False``).  The band's reflection coefficient is
 :math:`r = r_{band}/a`, and :math:`R = r^2` is the reflected energy fraction of the wave
 that reached the band.  ``a`` is the mean over ``attenuation_runs`` seeds.  The open run
-is paired too; with the hump ``6 dr`` clear of the band at ``t_m`` its spread over seeds
+is an antithetic pair too; with the hump ``6 dr`` clear of the band at ``t_m`` its spread over seeds
 is about 1.5% (at ``4 dr`` the band's noise reached the hump's front and it was 15%).
 
 Diagnostics: :math:`W = \sum_{window} U_d^2 / \sum_s D_d(s, t_1)^2` over ``s`` in
-``[dr, 3 dr + lambda]`` holds the reflected energy of any shape, but also the twins'
+``[dr, 3 dr + lambda]`` holds the reflected energy of any shape, but also the pair's
 decorrelated noise.  ``r_wall`` is the SPH top wall's own reflection of the same hump run
 up over the same path (:func:`_wall_reflection`), divided by ``a``: measured 0.5-0.7,
 not the 1 of a rigid wall, so that wall is no reference for the band.
@@ -55,11 +62,10 @@ The estimate over ``runs`` seeds decides ``R < 5%`` at two standard errors: 'yes
 :math:`(|\bar r| + 2\,SE)^2 < 0.05`, 'no' if :math:`(|\bar r| - 2\,SE)^2 > 0.05`,
 'undecided' otherwise.
 
-For comparison the result also holds the estimators of the first pulse example, over
-all fluid rows more than ``dr`` above the interface: the energy difference
-:math:`(\sum U_p^2 - \sum U_n^2)/(\sum D_p^2 - \sum D_n^2)|_{t=0}` (unbiased, but the
-difference of two noisy energies: it can come out negative) and the squared amplitude
-difference :math:`\sum (U_p - U_n)^2 / \ldots` (all rows' decorrelated noise biases it up).
+**Launches.**  ``launches`` humps are laid, one after the other, on each seed's trajectory,
+``spacing`` apart in time (the unperturbed run goes on between them): the equilibration is paid
+once per seed.  The standard errors are over the seeds' means, whatever the correlation of one
+seed's launches.
 """
 
 from __future__ import annotations
@@ -167,7 +173,32 @@ def reflection_estimates(s0, D0, s1, D1, sm, Um, t1: float, tm: float, dr: float
     return {"r": r, "W": W, "c_eff": float(c_eff), "template": np.where(free, T, 0.0)}
 
 
-def _wall_reflection(ch: CoupledChannel, twin: dict, lam: float, amp: float, gap: float, c0: float,
+def antithetic_pair(ch: CoupledChannel, lam: float, amp: float, y0: float, c0: float, state: tuple,
+                    marks, bar=None, up: bool = False, keep: str = "below") -> dict:
+    r"""Run copies of ``ch`` with the hump of amplitude ``+amp`` and ``-amp`` (:func:`launch`); at each
+    of ``marks`` (coupling steps after launch, ascending) the odd and even parts of the pair.
+
+    Returns ``{mark: (s, D_odd, U_odd, D_even, U_even)}``: ``s`` the rows' mean height above the
+    interface over the two runs, :math:`X_{odd} = (X^+ - X^-)/2`, :math:`X_{even} = (X^+ + X^-)/2`
+    (module doc).  ``ch`` itself does not move.
+    """
+    got = {}
+    for sign in (1.0, -1.0):
+        pc = copy.deepcopy(ch)
+        launch(pc, lam, sign * amp, y0, c0, up=up, keep=keep)
+        done = 0
+        for n in marks:
+            pc.run(n - done, bar=bar)
+            done = n
+            got[sign, n] = riemann_rows(pc, *state)
+    out = {}
+    for n in marks:
+        (sp, Dp, Up), (sm, Dm, Um) = got[1.0, n], got[-1.0, n]
+        out[n] = (0.5 * (sp + sm), 0.5 * (Dp - Dm), 0.5 * (Up - Um), 0.5 * (Dp + Dm), 0.5 * (Up + Um))
+    return out
+
+
+def _wall_reflection(ch: CoupledChannel, lam: float, amp: float, gap: float, c0: float,
                      state: tuple, n1: int, nm: int, bar) -> float:
     r"""Amplitude ratio of the same hump reflected by the SPH's rigid top wall over the same path.
 
@@ -178,16 +209,10 @@ def _wall_reflection(ch: CoupledChannel, twin: dict, lam: float, amp: float, gap
     """
     p = ch.params
     L = p.sph_rows * p.spacing
-    pc = copy.deepcopy(ch)
-    launch(pc, lam, amp, p.y_interface + L - gap - lam, c0, up=True, keep="above")
-    got = {0: riemann_rows(pc, *state)}
-    pc.run(n1, bar=bar)
-    got[n1] = riemann_rows(pc, *state)
-    pc.run(nm - n1, bar=bar)
-    got[nm] = riemann_rows(pc, *state)
-    (s0, _, Up0), (s1, _, Up1), (sm, Dpm, _) = got[0], got[n1], got[nm]
-    est = reflection_estimates(L - s0, Up0 - twin[0][2], L - s1, Up1 - twin[n1][2], L - sm,
-                               Dpm - twin[nm][1], n1 * p.h, nm * p.h, p.dr, lam, gap, c0)
+    got = antithetic_pair(ch, lam, amp, p.y_interface + L - gap - lam, c0, state, (0, n1, nm), bar,
+                          up=True, keep="above")
+    (s0, _, U0, _, _), (s1, _, U1, _, _), (sm, Dm, _, _, _) = got[0], got[n1], got[nm]
+    est = reflection_estimates(L - s0, U0, L - s1, U1, L - sm, Dm, n1 * p.h, nm * p.h, p.dr, lam, gap, c0)
     return est["r"]
 
 
@@ -208,22 +233,11 @@ def _free_attenuation(base: ChannelParams, bf, lambdas, amp: float, gap: float, 
     dr, h = base.dr, base.h
     out = {}
     for lam in lambdas:
-        H = lam + 6 * dr
-        front = gap + H
-        got = {}
-        for label, pulse in (("p", True), ("n", False)):
-            pc = copy.deepcopy(ch)
-            if pulse:
-                launch(pc, lam, amp, base.y_interface + front, c0, keep="above")
-            got[label, 0] = riemann_rows(pc, *state)
-            pc.run(n1, bar=bar)
-            got[label, n1] = riemann_rows(pc, *state)
-            pc.run(nm[lam] - n1, bar=bar)
-            got[label, nm[lam]] = riemann_rows(pc, *state)
-        (s0, Dp0, _), (s1, Dp1, _), (sm, Dpm, _) = got["p", 0], got["p", n1], got["p", nm[lam]]
-        est = reflection_estimates(s0, Dp0 - got["n", 0][1], s1, Dp1 - got["n", n1][1], sm,
-                                   Dpm - got["n", nm[lam]][1], n1 * h, nm[lam] * h, dr, lam, front, c0,
-                                   mirror=False)
+        front = gap + lam + 6 * dr
+        got = antithetic_pair(ch, lam, amp, base.y_interface + front, c0, state, (0, n1, nm[lam]), bar,
+                              keep="above")
+        (s0, D0, _, _, _), (s1, D1, _, _, _), (sm, Dm, _, _, _) = got[0], got[n1], got[nm[lam]]
+        est = reflection_estimates(s0, D0, s1, D1, sm, Dm, n1 * h, nm[lam] * h, dr, lam, front, c0, mirror=False)
         out[lam] = est["r"]
     return out
 
@@ -243,46 +257,46 @@ def decide(r: float, se: float, limit: float = R_LIMIT) -> str:
     return "undecided"
 
 
-def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
+def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.1,
                      channel: ChannelParams | None = None, boundary_force=None,
                      equilibrate: float = 20.0, gap: float = 6.0, attenuation_runs: int = 4,
-                     progress: bool = False) -> dict:
-    r"""Reflected fraction of a compression pulse at each wavelength, over ``runs`` paired runs.
+                     launches: int = 1, spacing: float = 5.0, progress: bool = False) -> dict:
+    r"""Reflected fraction of a compression pulse at each wavelength, over ``runs`` seeds of antithetic pairs.
 
     Parameters
     ----------
     lambdas : sequence of float
         Pulse lengths [sigma].
     runs : int
-        Seeds ``seed, seed + 1, ...``; at least 2 (standard errors over runs).
+        Seeds ``seed, seed + 1, ...``; at least 2 (standard errors over seeds).
     amplitude : float
-        :math:`A = \delta\rho/\rho` at the hump's crest.
+        :math:`A = \delta\rho/\rho` at the hump's crest; each pair runs :math:`\pm A`.
     channel : ChannelParams
         The channel (default :func:`pulse_channel`); its ``seed`` is replaced.
     boundary_force : BoundaryForce
         MD edge force (default ``fit_boundary_force(rho, kT)``).
     equilibrate : float
-        Coupled run before the pulse [time].
+        Coupled run before the first launch [time].
     gap : float
         Height of the hump's front above the interface at launch.
     attenuation_runs : int
         Seeds ``seed, seed + 1, ...`` of the open-fluid runs that give the attenuation
         ``a`` (mean +- SE); at least 2.
+    launches : int
+        Pairs launched on each seed's trajectory, ``spacing`` [time] apart (module doc).
 
     Returns
     -------
     dict
         ``c``, ``P`` (EOS sound speed and pressure of the fluid), ``channel`` (its
-        ``todict``), ``runs``, ``seed``, ``amplitude`` and ``rows``: one dict per wavelength
-        with ``lam``, ``lam_dr``, ``r``/``r_se`` (``r_band``: amplitude ratio on the lossless
-        incident wave shape), ``attenuation``/``_se`` (``a``), ``r_rel``/``_se`` (``r =
+        ``todict``), ``runs``, ``launches``, ``seed``, ``amplitude`` and ``rows``: one dict per
+        wavelength with ``lam``, ``lam_dr``, ``r``/``r_se`` (``r_band``: amplitude ratio on the
+        lossless incident wave shape), ``attenuation``/``_se`` (``a``), ``r_rel``/``_se`` (``r =
         r_band / a``, the band's reflection coefficient), ``R = r^2``, ``R_hi = (|r| + 2
         SE)^2``, ``decided`` (:func:`decide`), ``r_wall`` (the top wall's, over ``a``),
-        ``W``/``W_se`` (windowed difference energy, noise included), ``r_twin``/``r_twin_se`` (the twin's
-        own projection on the template: its mean is the static part the pairing removes,
-        its spread the noise of one run), ``c_eff``/``c_eff_se``, the first
-        example's ``energy_difference``/``_se`` and ``amplitude_difference``/``_se``, and
-        ``per_run`` (the per-seed values; :func:`summary` turns them into the row).
+        ``W``/``W_se`` (windowed odd-part energy, noise included), ``r_even``/``r_even_se`` (the
+        even part's projection on the template), ``c_eff``/``c_eff_se``, and ``per_run`` (per
+        seed, the mean over its launches; :func:`summary` turns them into the row).
     """
     from hybrid.core.progress import progress_bar
 
@@ -293,10 +307,14 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
         raise ValueError(f"runs: must be an integer >= 2 (standard errors over runs), got {runs!r}")
     if not (isinstance(attenuation_runs, (int, np.integer)) and attenuation_runs >= 2):
         raise ValueError(f"attenuation_runs: must be an integer >= 2, got {attenuation_runs!r}")
+    if not (isinstance(launches, (int, np.integer)) and launches >= 1):
+        raise ValueError(f"launches: must be an integer >= 1, got {launches!r}")
     if not (np.isfinite(amplitude) and 0 < amplitude <= 0.1):
         raise ValueError(f"amplitude: must be in (0, 0.1] (a linear wave), got {amplitude!r}")
     if not (np.isfinite(equilibrate) and equilibrate >= 0):
         raise ValueError(f"equilibrate: must be >= 0, got {equilibrate!r}")
+    if not (np.isfinite(spacing) and spacing >= 0):
+        raise ValueError(f"spacing: must be >= 0, got {spacing!r}")
     base = channel if channel is not None else pulse_channel()
     dr, top = base.dr, base.sph_rows * base.spacing
     if not (np.isfinite(gap) and 2 * dr <= gap <= top):
@@ -310,14 +328,15 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
     probe = CoupledChannel(replace(base, seed=seed), bf, thermalize=0)
     e0 = float(probe.sph.energy(base.rho, base.kT))
     rho0, c0, P0 = base.rho, float(base.eos.sound_speed(base.rho, e0)), float(base.eos.pressure(base.rho, e0))
+    state = (rho0, c0, P0)
     h = base.h
     n1 = int(round((gap - dr) / c0 / h))
     nm = {lam: int(round((gap + lam + 2 * dr) / c0 / h)) for lam in lambdas}
-    n_eq = int(round(equilibrate / h))
-    total = ((runs + attenuation_runs) * n_eq + (runs + 1 + 2 * attenuation_runs) * sum(nm.values())
-             + runs * max(nm.values()))
+    n_eq, n_space = int(round(equilibrate / h)), int(round(spacing / h))
+    total = ((runs + attenuation_runs) * n_eq + runs * (launches - 1) * n_space
+             + 2 * (runs * launches + 1 + attenuation_runs) * sum(nm.values()))
     bar = progress_bar(total, "pulse", "step", progress, leave=False)
-    keys = ("r", "r_twin", "W", "c_eff", "energy_difference", "amplitude_difference")
+    keys = ("r", "r_even", "W", "c_eff")
     per_run = {lam: {k: [] for k in keys} for lam in lambdas}
     y0 = base.y_interface + gap
     wall = {}
@@ -325,47 +344,35 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
         for k in range(runs):
             ch = CoupledChannel(replace(base, seed=seed + k), bf)
             ch.run(n_eq, bar=bar)
-            # the twin without the pulse, sampled at launch, t1 and every t_m
-            twin = copy.deepcopy(ch)
-            marks = sorted({0, n1, *nm.values()})
-            tw = {}
-            for i, n in enumerate(marks):
-                twin.run(n - (marks[i - 1] if i else 0), bar=bar)
-                tw[n] = riemann_rows(twin, rho0, c0, P0)
             if k == 0:
                 for lam in lambdas:
-                    wall[lam] = _wall_reflection(ch, tw, lam, amplitude, gap, c0, (rho0, c0, P0),
-                                                 n1, nm[lam], bar)
+                    wall[lam] = _wall_reflection(ch, lam, amplitude, gap, c0, state, n1, nm[lam], bar)
+            mine = {lam: {key: [] for key in keys} for lam in lambdas}
+            for j in range(launches):
+                if j:
+                    ch.run(n_space, bar=bar)
+                for lam in lambdas:
+                    got = antithetic_pair(ch, lam, amplitude, y0, c0, state, (0, n1, nm[lam]), bar)
+                    (s0, D0, _, _, _), (s1, D1, _, _, _), (sm, _, Um, _, Ue) = got[0], got[n1], got[nm[lam]]
+                    est = reflection_estimates(s0, D0, s1, D1, sm, Um, n1 * h, nm[lam] * h, dr, lam, gap, c0)
+                    T = est.pop("template")
+                    est["r_even"] = float(np.sum(Ue * T) / np.sum(T ** 2))
+                    for key in keys:
+                        mine[lam][key].append(est[key])
             for lam in lambdas:
-                pc = copy.deepcopy(ch)
-                launch(pc, lam, amplitude, y0, c0)
-                got = {0: riemann_rows(pc, rho0, c0, P0)}
-                pc.run(n1, bar=bar)
-                got[n1] = riemann_rows(pc, rho0, c0, P0)
-                pc.run(nm[lam] - n1, bar=bar)
-                got[nm[lam]] = riemann_rows(pc, rho0, c0, P0)
-                (s0, Dp0, _), (s1, Dp1, _), (sm, _, Upm) = got[0], got[n1], got[nm[lam]]
-                Dn0, Dn1, Unm = tw[0][1], tw[n1][1], tw[nm[lam]][2]
-                est = reflection_estimates(s0, Dp0 - Dn0, s1, Dp1 - Dn1, sm, Upm - Unm,
-                                           n1 * h, nm[lam] * h, dr, lam, gap, c0)
-                T = est.pop("template")
-                est["r_twin"] = float(np.sum(Unm * T) / np.sum(T ** 2))  # the twin's noise alone
-                above = sm >= dr
-                inc = np.sum(Dp0[above] ** 2) - np.sum(Dn0[above] ** 2)
-                est["energy_difference"] = float((np.sum(Upm[above] ** 2) - np.sum(Unm[above] ** 2)) / inc)
-                est["amplitude_difference"] = float(np.sum((Upm - Unm)[above] ** 2) / inc)
                 for key in keys:
-                    per_run[lam][key].append(est[key])
-        free = [_free_attenuation(base, bf, lambdas, amplitude, gap, c0, (rho0, c0, P0), n1, nm, n_eq,
-                                  seed + j, bar) for j in range(attenuation_runs)]
+                    per_run[lam][key].append(float(np.mean(mine[lam][key])))
+        free = [_free_attenuation(base, bf, lambdas, amplitude, gap, c0, state, n1, nm, n_eq, seed + j, bar)
+                for j in range(attenuation_runs)]
     finally:
         bar.close()
     rows = [summary(lam, dr, per_run[lam], [f[lam] for f in free], wall[lam]) for lam in lambdas]
     for row in rows:
         row.update(t1=n1 * h, t_meas=nm[row["lam"]] * h)
-    return {"c": c0, "P": P0, "channel": base.todict(), "runs": int(runs), "seed": int(seed),
-            "amplitude": float(amplitude), "equilibrate": float(equilibrate), "gap": float(gap),
-            "attenuation_runs": int(attenuation_runs), "rows": rows}
+    return {"c": c0, "P": P0, "channel": base.todict(), "runs": int(runs), "launches": int(launches),
+            "spacing": float(spacing), "seed": int(seed), "amplitude": float(amplitude),
+            "equilibrate": float(equilibrate), "gap": float(gap), "attenuation_runs": int(attenuation_runs),
+            "rows": rows}
 
 
 def summary(lam: float, dr: float, per_run: dict, attenuation: list, wall: float) -> dict:

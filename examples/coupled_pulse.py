@@ -3,25 +3,21 @@ r"""A compression pulse from the SPH zone through the band into the MD zone: ref
 Acceptance item 4 of the coupling issue.  A single compression hump of length lambda runs
 down the SPH zone of :func:`coupling.pulse.pulse_channel` (44 SPH rows over a 30 sigma MD
 zone with a specular floor, ghost rows following the MD material) into the MD zone.  Each
-seed's equilibrated state is copied into a run with the pulse and a twin without it; the
-difference of the two isolates the pulse from the MD noise.  The reflected amplitude is the
-least-squares projection of the up-running difference on the incident wave's shape, measured
-as the wave arrives (``r_band``), divided by the amplitude ``a`` that the same hump keeps
-after the same path through open fluid (the SPH fluid damps short waves strongly), see
-:mod:`coupling.pulse`.  The table gives, per wavelength, r +- SE over seeds, the reflected
-energy fraction R = r^2 with its two-SE upper end, and whether R < 5% is decided at two
-standard errors.  Diagnostics: the windowed difference energy W (biased up by the twins'
-decorrelated noise), the SPH top wall's own reflection ``r_wall`` (same normalisation), the
-wave's measured speed, and the first example's two estimators over all rows (energy
-difference, which can come out negative; squared amplitude difference, biased up).
+seed's equilibrated state is copied into a run with a hump of amplitude +A and one with -A (an
+antithetic pair); half their difference isolates the wave from the MD noise and cancels every
+even order in A.  The reflected amplitude is the least-squares projection of the up-running odd
+part on the incident wave's shape, measured as the wave arrives (``r_band``), divided by the
+amplitude ``a`` that the same hump keeps after the same path through open fluid (the SPH fluid
+damps short waves strongly), see :mod:`coupling.pulse`.  ``--launches`` pairs are laid one after
+the other on each seed's trajectory (``--spacing`` apart).  The table gives, per wavelength,
+r +- SE over seeds, the reflected energy fraction R = r^2 with its two-SE upper end, and whether
+R < 5% is decided at two standard errors.  Diagnostics: the windowed odd-part energy W (biased
+up by the decorrelated noise), the even part's projection ``r_even``, the SPH top wall's own
+reflection ``r_wall`` (same normalisation) and the wave's measured speed.
 
-Measured (``--runs 32``, seeds 1-32, amplitude 0.05; a from seeds 1-4): R = 0.065 +- 0.010,
-0.054 +- 0.010 and 0.045 +- 0.006 at lambda = 2, 4 and 8 dr (r = 0.255 +- 0.020, 0.232 +- 0.022,
-0.213 +- 0.013; a = 0.62, 0.70, 0.82).  The reflected energy is at the 5% level: at two SE it is
-below 8.7%, 7.6% and 5.7%, and 32 runs do not decide whether it is below 5%.  The first
-example's estimators on 16 runs at amplitude 0.02 (its default): energy difference +0.22 +- 0.30,
--0.01 +- 0.15, +0.01 +- 0.10; squared amplitude difference 0.17 +- 0.12, 0.18 +- 0.04,
-0.27 +- 0.03.
+Runs over disjoint seeds (``--seed``, ``--runs``, ``--json``) pool with ``--merge a.json b.json``.
+
+Measured: see the README's coupled-demo table (pulse row).
 
 Example::
 
@@ -34,21 +30,21 @@ import argparse
 import json
 import sys
 
-from coupling.pulse import R_LIMIT, pulse_channel, pulse_reflection
+from coupling.pulse import R_LIMIT, pulse_channel, pulse_reflection, summary
 
 
 def table(res: dict) -> list[str]:
     """Lines of the result table of :func:`coupling.pulse.pulse_reflection`."""
     ch, s0, lim = res["channel"], res["seed"], format(R_LIMIT, ".0%")
     out = [f"sound speed c = {res['c']:.3f}, P = {res['P']:.3f}; dr = {ch['dr']}, h = {ch['h']:g}, "
-           f"ghost window {ch['window']:g}, ghost rows {ch['ghost_rows']}, amplitude {res['amplitude']:g}, "
-           f"{res['runs']} paired runs (seeds {s0}-{s0 + res['runs'] - 1})",
+           f"ghost window {ch['window']:g}, ghost rows {ch['ghost_rows']}, amplitude +-{res['amplitude']:g}, "
+           f"{res['runs']} seeds ({res['seeds']}) x {res['launches']} antithetic pairs {res['spacing']:g} apart",
            "r = r_band / a: amplitude ratio at the band (r_band on the lossless incident shape, a = the "
-           f"same path's attenuation in open fluid, seeds {s0}-{s0 + res['attenuation_runs'] - 1}); "
+           f"same path's attenuation in open fluid, {len(res['rows'][0]['attenuation_per_seed'])} seeds); "
            "R = r^2, R_hi = (|r| + 2 SE)^2",
            f"{'lambda':>6} {'/dr':>4} | {'r_band +- SE':>16} {'a +- SE':>14} | {'r +- SE':>16} | "
-           f"{'R':>6} {'R_hi':>6} | {'R<' + lim + '?':>9} | {'W +- SE':>15} {'r_wall':>6} {'c_eff':>5} | "
-           f"{'energy diff':>15} {'ampl diff':>15}"]
+           f"{'R':>6} {'R_hi':>6} | {'R<' + lim + '?':>9} | {'W +- SE':>15} {'r_even +- SE':>16} {'r_wall':>6} "
+           f"{'c_eff':>5}"]
 
     def pm(r, key, fmt):
         return f"{format(r[key], fmt)} +- {r[key + '_se']:.3f}"
@@ -56,31 +52,73 @@ def table(res: dict) -> list[str]:
     for r in res["rows"]:
         out.append(f"{r['lam']:6.1f} {r['lam_dr']:4.1f} | {pm(r, 'r', '+7.3f')} {pm(r, 'attenuation', '5.3f')} | "
                    f"{pm(r, 'r_rel', '+7.3f')} | {r['R']:6.4f} {r['R_hi']:6.4f} | {r['decided']:>9} | "
-                   f"{pm(r, 'W', '6.3f')} {r['r_wall']:6.3f} {r['c_eff']:5.2f} | "
-                   f"{pm(r, 'energy_difference', '+6.3f')} {pm(r, 'amplitude_difference', '6.3f')}")
+                   f"{pm(r, 'W', '6.3f')} {pm(r, 'r_even', '+7.3f')} {r['r_wall']:6.3f} {r['c_eff']:5.2f}")
     return out
+
+
+def merge(results: list[dict]) -> dict:
+    """One result from runs over disjoint seeds with the same settings (per-seed values and
+    attenuation seeds pooled, the first file's top-wall reflection), as one call over all would
+    give up to which seeds gave the attenuation."""
+    first = results[0]
+    same = ("c", "P", "channel", "amplitude", "launches", "spacing", "equilibrate", "gap")
+    for res in results[1:]:
+        for key in same:
+            if res[key] != first[key]:
+                raise ValueError(f"--merge: the files differ in {key}: {first[key]!r} and {res[key]!r}")
+    seeds = [s for res in results for s in range(res["seed"], res["seed"] + res["runs"])]
+    if len(set(seeds)) != len(seeds):
+        raise ValueError("--merge: the files share seeds")
+    out = {key: first[key] for key in same}
+    rows = []
+    for k, row in enumerate(first["rows"]):
+        per_run = {key: [v for res in results for v in res["rows"][k]["per_run"][key]] for key in row["per_run"]}
+        att = [a for res in results for a in res["rows"][k]["attenuation_per_seed"]]
+        new = summary(row["lam"], row["lam"] / row["lam_dr"], per_run, att, row["r_wall"] * row["attenuation"])
+        new.update(t1=row["t1"], t_meas=row["t_meas"])
+        rows.append(new)
+    out.update(runs=len(seeds), seed=min(seeds), seeds=_ranges(seeds), rows=rows, merged=len(results))
+    return out
+
+
+def _ranges(seeds) -> str:
+    seeds, parts, start = sorted(seeds), [], None
+    for i, s in enumerate(seeds):
+        start = s if start is None else start
+        if i + 1 == len(seeds) or seeds[i + 1] != s + 1:
+            parts.append(f"{start}" if start == s else f"{start}-{s}")
+            start = None
+    return ", ".join(parts)
 
 
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--wavelengths", type=float, nargs="+", default=[5.0, 10.0, 20.0])
-    ap.add_argument("--runs", type=int, default=32, help="paired runs (seeds), >= 2")
+    ap.add_argument("--runs", type=int, default=32, help="seeds, >= 2")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--amplitude", type=float, default=0.05,
-                    help="crest delta rho / rho (the signal over the MD noise grows with it)")
+    ap.add_argument("--amplitude", type=float, default=0.1,
+                    help="crest delta rho / rho of each pair's +- humps (the signal over the MD noise grows with it)")
+    ap.add_argument("--launches", type=int, default=2, help="antithetic pairs per seed, one after the other")
+    ap.add_argument("--spacing", type=float, default=5.0, help="time between a seed's launches")
     ap.add_argument("--window", type=float, default=0.1, help="ghost window (must follow the wave)")
     ap.add_argument("--ghost-rows", default="follow", help="fixed or follow (default follow)")
     ap.add_argument("--equilibrate", type=float, default=20.0, help="coupled run before the pulse")
     ap.add_argument("--attenuation-runs", type=int, default=4,
                     help="seeds of the open-fluid runs that give a")
-    ap.add_argument("--json", default=None, help="also write the result (with per-run values) to this file")
+    ap.add_argument("--json", default=None, help="also write the result (with per-seed values) to this file")
+    ap.add_argument("--merge", nargs="+", default=None, metavar="JSON",
+                    help="print the table of these --json results of disjoint seeds, pooled; runs nothing")
     args = ap.parse_args(argv)
     try:
-        ch = pulse_channel(window=args.window, ghost_rows=args.ghost_rows)
-        res = pulse_reflection(args.wavelengths, args.runs, seed=args.seed, amplitude=args.amplitude,
-                               channel=ch, equilibrate=args.equilibrate,
-                               attenuation_runs=args.attenuation_runs, progress=sys.stderr.isatty())
-    except ValueError as err:
+        if args.merge:
+            res = merge([json.load(open(path)) for path in args.merge])
+        else:
+            ch = pulse_channel(window=args.window, ghost_rows=args.ghost_rows)
+            res = pulse_reflection(args.wavelengths, args.runs, seed=args.seed, amplitude=args.amplitude,
+                                   channel=ch, equilibrate=args.equilibrate, attenuation_runs=args.attenuation_runs,
+                                   launches=args.launches, spacing=args.spacing, progress=sys.stderr.isatty())
+            res["seeds"] = f"{args.seed}-{args.seed + args.runs - 1}"
+    except (ValueError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
     print("\n".join(table(res)))
