@@ -687,16 +687,17 @@ def _v(values: dict, key: str, scale: float = 1.0) -> Value:
 
 
 for _key, _text, _ref, _err in (
-        ("Q_hot", "Q = 0.0632 +- 0.0036 (hot wall)", "0.0632", 0.0036),
-        ("Q_interface", "Q = 0.0635 +- 0.0032 (interface)", "0.0635", 0.0032),
-        ("Q_cold", "Q = 0.0635 +- 0.0026 (cold wall)", "0.0635", 0.0026),
-        ("flux_ratio", "MD/SPH interior flux 0.995 +- 0.053", "0.995", 0.053),
-        ("kappa_md", "kappa_MD 6.43 +- 0.59", "6.43", 0.59),
-        ("jump", "interface jump -0.001 +- 0.010", "-0.001", 0.010)):
+        ("Q_hot", "Q = 0.0724 +- 0.0053 (hot wall)", "0.0724", 0.0053),
+        ("Q_interface", "Q = 0.0704 +- 0.0039 (interface)", "0.0704", 0.0039),
+        ("Q_cold", "Q = 0.0711 +- 0.0023 (cold wall)", "0.0711", 0.0023),
+        ("flux_ratio", "MD/SPH interior flux 0.999 +- 0.051", "0.999", 0.051),
+        ("kappa_md", "kappa_MD 7.64 +- 0.81", "7.64", 0.81),
+        ("kappa_sph", "SPH zone's kappa 7.25 +- 0.50", "7.25", 0.50),
+        ("jump", "interface jump +0.006 +- 0.008", "0.006", 0.008)):
     claim(f"coupled_heat_{_key}", _text, functools.partial(lambda m, k: _v(coupled_heat(m), k), k=_key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
-claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.09",
-      lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.09"), group="coupling")
+claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.10",
+      lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.10"), group="coupling")
 for _key, _text, _ref, _err in (
         ("stress_ratio", "shear stress MD/SPH 0.991 +- 0.019", "0.991", 0.019),
         ("eta_md", "eta_MD = 1.221 +- 0.046", "1.221", 0.046),

@@ -8,7 +8,7 @@ import copy
 import numpy as np
 import pytest
 
-from coupling.pulse import decide, launch, reflection_estimates, riemann_rows
+from coupling.pulse import antithetic_pair, decide, launch, reflection_estimates, riemann_rows
 
 
 def hump(s, front, lam, amp):
@@ -120,11 +120,28 @@ def test_launched_hump_is_a_down_running_simple_wave(small):
     assert np.max(np.abs(Dn)) > 0.02 * np.max(Dp - Dn)  # the twin's rows do carry noise
 
 
+def test_antithetic_pair_is_the_wave_to_second_order(small):
+    """The odd part of the +-A pair at launch, at A = 0.1: sum_s D ds is the hump's c A lam / 2 to
+    3 A^2 (the pulse-minus-twin difference holds it only to 3 A, its even orders uncancelled), the
+    up-running part is below 5% of it, and the pair's mean row heights are the unperturbed rows'
+    (the displacements are odd in A) to round-off."""
+    ch, rho0, c0, P0 = small
+    lam, amp, gap = 5.0, 0.1, 6.0
+    s0, _, _ = riemann_rows(ch, rho0, c0, P0)
+    s, D, U, _, _ = antithetic_pair(ch, lam, amp, ch.params.y_interface + gap, c0, (rho0, c0, P0), (0,))[0]
+    hump_rows = (s >= gap - ch.params.dr) & (s <= gap + lam + ch.params.dr)
+    expect = c0 * amp * lam / 2
+    assert np.sum(D[hump_rows]) * ch.params.spacing == pytest.approx(expect, rel=3 * amp ** 2)
+    assert abs(np.sum(U[hump_rows])) < 0.05 * expect
+    np.testing.assert_allclose(s, s0, rtol=0, atol=1e-12)
+
+
 @pytest.mark.parametrize("kw, name", [(dict(runs=1), "runs"), (dict(runs=2.5), "runs"), (dict(amplitude=0.0), "amplitude"),
                                       (dict(amplitude=float("nan")), "amplitude"), (dict(lambdas=[40.0]), "lambdas"),
                                       (dict(lambdas=[0.5]), "lambdas"), (dict(gap=1.0), "gap"),
                                       (dict(equilibrate=-1.0), "equilibrate"),
-                                      (dict(attenuation_runs=1), "attenuation_runs")])
+                                      (dict(attenuation_runs=1), "attenuation_runs"),
+                                      (dict(launches=0), "launches"), (dict(spacing=-1.0), "spacing")])
 def test_bad_input_names_the_parameter(kw, name):
     """Refused before any run, with the parameter's name and its allowed range."""
     from coupling.pulse import pulse_reflection
