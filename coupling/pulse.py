@@ -21,10 +21,11 @@ pair, :math:`D_d = (D^{+} - D^{-})/2` (and :math:`U_d` likewise, on the rows' me
 the wave alone; every even order in :math:`A` (the wave's own steepening, the rows' opposite
 displacements) cancels in it, so a larger ``A`` stays linear to :math:`O(A^2)` relative.
 After the waves have entered the MD the two copies' thermal noise decorrelates (MD chaos), and
-the odd part carries half the difference of two independent noises, :math:`1/\sqrt 2` of one
-run's, where a pair of a pulse and a twin without it carries :math:`\sqrt 2` of it: for the
-same signal the antithetic pair has half the standard error.  The signal grows with ``A`` and
-that noise does not, so the standard error of ``r`` falls as :math:`1/A`.  The even part,
+the odd part carries half the difference of the two noises: :math:`1/\sqrt 2` of one run's where
+they are independent, where a pulse and a twin without it carry :math:`\sqrt 2` of it.  The
+signal grows with ``A`` and that noise does not, but ``A`` is bounded by the band: at
+``A = 0.1`` a pair asked the buffer (35 atoms) to give up more heat than it held and the run
+stopped (:meth:`coupling.md_zone.MDZone.kick`), so the default stays 0.05.  The even part,
 :math:`(U^{+} + U^{-})/2`, projected like the odd one (``r_even``), is the static fluid's
 rows, the noise and the second-order response: a diagnostic.
 
@@ -257,7 +258,7 @@ def decide(r: float, se: float, limit: float = R_LIMIT) -> str:
     return "undecided"
 
 
-def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.1,
+def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
                      channel: ChannelParams | None = None, boundary_force=None,
                      equilibrate: float = 20.0, gap: float = 6.0, attenuation_runs: int = 4,
                      launches: int = 1, spacing: float = 5.0, progress: bool = False) -> dict:

@@ -96,8 +96,9 @@ def main(argv=None) -> int:
     ap.add_argument("--wavelengths", type=float, nargs="+", default=[5.0, 10.0, 20.0])
     ap.add_argument("--runs", type=int, default=32, help="seeds, >= 2")
     ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--amplitude", type=float, default=0.1,
-                    help="crest delta rho / rho of each pair's +- humps (the signal over the MD noise grows with it)")
+    ap.add_argument("--amplitude", type=float, default=0.05,
+                    help="crest delta rho / rho of each pair's +- humps (0.1 asked the band's buffer for more "
+                         "heat than it held)")
     ap.add_argument("--launches", type=int, default=2, help="antithetic pairs per seed, one after the other")
     ap.add_argument("--spacing", type=float, default=5.0, help="time between a seed's launches")
     ap.add_argument("--window", type=float, default=0.1, help="ghost window (must follow the wave)")
