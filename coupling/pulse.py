@@ -370,7 +370,8 @@ def pulse_reflection(lambdas, runs: int, seed: int = 1, amplitude: float = 0.05,
     rows = [summary(lam, dr, per_run[lam], [f[lam] for f in free], wall[lam]) for lam in lambdas]
     for row in rows:
         row.update(t1=n1 * h, t_meas=nm[row["lam"]] * h)
-    return {"c": c0, "P": P0, "channel": base.todict(), "runs": int(runs), "launches": int(launches),
+    return {"c": c0, "P": P0, "channel": base.todict(), "runs": int(runs), "seeds": f"{seed}-{seed + runs - 1}",
+            "launches": int(launches),
             "spacing": float(spacing), "seed": int(seed), "amplitude": float(amplitude),
             "equilibrate": float(equilibrate), "gap": float(gap), "attenuation_runs": int(attenuation_runs),
             "rows": rows}
@@ -396,3 +397,38 @@ def summary(lam: float, dr: float, per_run: dict, attenuation: list, wall: float
     row["decided"] = decide(row["r_rel"], row["r_rel_se"])
     row["per_run"] = {key: v.tolist() for key, v in pr.items()}
     return row
+
+
+def merge(results: list[dict]) -> dict:
+    """One result from runs over disjoint seeds with the same settings (per-seed values and
+    attenuation seeds pooled, the first file's top-wall reflection), as one call over all would
+    give up to which seeds gave the attenuation."""
+    first = results[0]
+    same = ("c", "P", "channel", "amplitude", "launches", "spacing", "equilibrate", "gap")
+    for res in results[1:]:
+        for key in same:
+            if res[key] != first[key]:
+                raise ValueError(f"merge: the results differ in {key}: {first[key]!r} and {res[key]!r}")
+    seeds = [s for res in results for s in range(res["seed"], res["seed"] + res["runs"])]
+    if len(set(seeds)) != len(seeds):
+        raise ValueError("merge: the results share seeds")
+    out = {key: first[key] for key in same}
+    rows = []
+    for k, row in enumerate(first["rows"]):
+        per_run = {key: [v for res in results for v in res["rows"][k]["per_run"][key]] for key in row["per_run"]}
+        att = [a for res in results for a in res["rows"][k]["attenuation_per_seed"]]
+        new = summary(row["lam"], row["lam"] / row["lam_dr"], per_run, att, row["r_wall"] * row["attenuation"])
+        new.update(t1=row["t1"], t_meas=row["t_meas"])
+        rows.append(new)
+    out.update(runs=len(seeds), seed=min(seeds), seeds=_ranges(seeds), rows=rows, merged=len(results))
+    return out
+
+
+def _ranges(seeds) -> str:
+    seeds, parts, start = sorted(seeds), [], None
+    for i, s in enumerate(seeds):
+        start = s if start is None else start
+        if i + 1 == len(seeds) or seeds[i + 1] != s + 1:
+            parts.append(f"{start}" if start == s else f"{start}-{s}")
+            start = None
+    return ", ".join(parts)

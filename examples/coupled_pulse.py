@@ -30,7 +30,7 @@ import argparse
 import json
 import sys
 
-from coupling.pulse import R_LIMIT, pulse_channel, pulse_reflection, summary
+from coupling.pulse import R_LIMIT, merge, pulse_channel, pulse_reflection
 
 
 def table(res: dict) -> list[str]:
@@ -54,41 +54,6 @@ def table(res: dict) -> list[str]:
                    f"{pm(r, 'r_rel', '+7.3f')} | {r['R']:6.4f} {r['R_hi']:6.4f} | {r['decided']:>9} | "
                    f"{pm(r, 'W', '6.3f')} {pm(r, 'r_even', '+7.3f')} {r['r_wall']:6.3f} {r['c_eff']:5.2f}")
     return out
-
-
-def merge(results: list[dict]) -> dict:
-    """One result from runs over disjoint seeds with the same settings (per-seed values and
-    attenuation seeds pooled, the first file's top-wall reflection), as one call over all would
-    give up to which seeds gave the attenuation."""
-    first = results[0]
-    same = ("c", "P", "channel", "amplitude", "launches", "spacing", "equilibrate", "gap")
-    for res in results[1:]:
-        for key in same:
-            if res[key] != first[key]:
-                raise ValueError(f"--merge: the files differ in {key}: {first[key]!r} and {res[key]!r}")
-    seeds = [s for res in results for s in range(res["seed"], res["seed"] + res["runs"])]
-    if len(set(seeds)) != len(seeds):
-        raise ValueError("--merge: the files share seeds")
-    out = {key: first[key] for key in same}
-    rows = []
-    for k, row in enumerate(first["rows"]):
-        per_run = {key: [v for res in results for v in res["rows"][k]["per_run"][key]] for key in row["per_run"]}
-        att = [a for res in results for a in res["rows"][k]["attenuation_per_seed"]]
-        new = summary(row["lam"], row["lam"] / row["lam_dr"], per_run, att, row["r_wall"] * row["attenuation"])
-        new.update(t1=row["t1"], t_meas=row["t_meas"])
-        rows.append(new)
-    out.update(runs=len(seeds), seed=min(seeds), seeds=_ranges(seeds), rows=rows, merged=len(results))
-    return out
-
-
-def _ranges(seeds) -> str:
-    seeds, parts, start = sorted(seeds), [], None
-    for i, s in enumerate(seeds):
-        start = s if start is None else start
-        if i + 1 == len(seeds) or seeds[i + 1] != s + 1:
-            parts.append(f"{start}" if start == s else f"{start}-{s}")
-            start = None
-    return ", ".join(parts)
 
 
 def main(argv=None) -> int:
@@ -118,7 +83,6 @@ def main(argv=None) -> int:
             res = pulse_reflection(args.wavelengths, args.runs, seed=args.seed, amplitude=args.amplitude,
                                    channel=ch, equilibrate=args.equilibrate, attenuation_runs=args.attenuation_runs,
                                    launches=args.launches, spacing=args.spacing, progress=sys.stderr.isatty())
-            res["seeds"] = f"{args.seed}-{args.seed + args.runs - 1}"
     except (ValueError, OSError) as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

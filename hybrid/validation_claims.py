@@ -834,10 +834,13 @@ claim("lyapunov_sph_gap", "SPH gas: gap ratio 4.1 +- 0.8",
 # --------------------------------------------------------------------------- pulse reflection
 @functools.lru_cache(maxsize=None)
 def pulse(mode: str) -> dict:
-    """``python examples/coupled_pulse.py --runs 32``: lambda = 2, 4, 8 dr (dr = 2.5)."""
-    from coupling.pulse import pulse_reflection
+    """``python examples/coupled_pulse.py --runs 6 --attenuation-runs 2 --seed 101`` and ``--seed 107``,
+    merged (``--merge``): lambda = 2, 4, 8 dr (dr = 2.5), 12 seeds x 2 antithetic pairs."""
+    from coupling.pulse import merge, pulse_reflection
 
-    return {row["lam"]: row for row in pulse_reflection([5.0, 10.0, 20.0], runs=32)["rows"]}
+    res = merge([pulse_reflection([5.0, 10.0, 20.0], runs=6, seed=s, launches=2, attenuation_runs=2)
+                 for s in (101, 107)])
+    return {row["lam"]: row for row in res["rows"]}
 
 
 def _reflected(mode: str, lam: float) -> Value:
