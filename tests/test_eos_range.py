@@ -21,16 +21,16 @@ from sph.eos import PAPER, QuadraticEOS
 def test_declared_range_is_where_the_md_holds_the_paper_forms(rho, kT, end):
     """Isokinetic MD (N = 400, 2e4 steps) at the range's corners: E/N is the declared e bound (to
     4 SE + 0.005, half its last digit), and the paper's forms at the MD's (rho, E/N) give the MD's
-    kT to 0.015 and its PV/N to 2% (the N = 400 table over the range: 0.013 and 1.6%)."""
+    kT to 0.015 and its pressure to 2% (the N = 400 table over the range: 0.013 and 1.6%)."""
     sp = run_state_point(PointParams(rho=rho, kT=kT, n=400, steps=20_000, equil=4_000, seed=3))
     assert abs(sp.E - PAPER.e_range[end]) < 4 * sp.E_err + 0.005
     assert PAPER.rho_range[end] == rho
     with warnings.catch_warnings():
         warnings.simplefilter("error", RuntimeWarning)  # a corner is inside the declared range
         kT_fit = float(PAPER.temperature(rho, sp.E))
-        pv_fit = float(PAPER.pressure(rho, sp.E)) / rho
+        P_fit = float(PAPER.pressure(rho, sp.E))
     assert abs(kT_fit - kT) < 0.015
-    assert abs(pv_fit / sp.P - 1) < 0.02
+    assert abs(P_fit / sp.P - 1) < 0.02  # StatePoint.P is the pressure
 
 
 def test_coupled_heat_ghosts_start_inside_the_eos_range():
