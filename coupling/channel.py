@@ -98,8 +98,8 @@ class ChannelParams:
     'follow' (default) moves the ghost rows with the MD material along y, relaxing to
     their lattice heights over ``relax`` (:meth:`coupling.sph_zone.SPHZone.set_ghosts`).
     'fixed' keeps their heights.  To fixed rows the fluid's normal motion meets a rigid
-    wall: a compression pulse reflects 30-52% of its energy, against 4.5-6.5 +- 1% when
-    the rows follow (``examples/coupled_pulse.py``, :mod:`coupling.pulse`).
+    wall: a compression pulse reflects 30-52% of its energy, against 3-8% when the rows
+    follow (falling with the wavelength; ``examples/coupled_pulse.py``, :mod:`coupling.pulse`).
     """
 
     nx: int = 12

@@ -42,8 +42,8 @@ amplitude of the measured :math:`U_d(s, t_m)` on the template,
     r = \frac{\sum_s U_d(s)\,T(s)}{\sum_s T(s)^2},\qquad T(s) = D_d(c_{eff}(t_m - t_1) - s,\ t_1),
 
 is linear in the noise, so its mean over runs is unbiased.  ``c_eff`` is the speed of the
-incident wave's centroid between launch and :math:`t_1` (the SPH's own, 6-10% above
-the EOS sound speed at A = 0.05).  The template is lossless, but on its way from :math:`t_1` to
+incident wave's centroid between launch and :math:`t_1` (the SPH's own, 3-4% above
+the EOS sound speed, antithetic pairs at A = 0.05).  The template is lossless, but on its way from :math:`t_1` to
 :math:`t_m` the wave is damped by the fluid's viscosity and conduction, most at short
 wavelengths.  :func:`_free_attenuation` measures that: the same hump, in a taller SPH
 zone, runs the same path :math:`c(t_m - t_1)` through open fluid and keeps the amplitude

@@ -834,12 +834,12 @@ claim("lyapunov_sph_gap", "SPH gas: gap ratio 4.1 +- 0.8",
 # --------------------------------------------------------------------------- pulse reflection
 @functools.lru_cache(maxsize=None)
 def pulse(mode: str) -> dict:
-    """``python examples/coupled_pulse.py --runs 6 --attenuation-runs 2 --seed 101`` and ``--seed 107``,
-    merged (``--merge``): lambda = 2, 4, 8 dr (dr = 2.5), 12 seeds x 2 antithetic pairs."""
+    """``python examples/coupled_pulse.py --runs 6 --attenuation-runs 2 --seed S`` for S = 101, 107, 113,
+    merged (``--merge``): lambda = 2, 4, 8 dr (dr = 2.5), 18 seeds x 2 antithetic pairs."""
     from coupling.pulse import merge, pulse_reflection
 
     res = merge([pulse_reflection([5.0, 10.0, 20.0], runs=6, seed=s, launches=2, attenuation_runs=2)
-                 for s in (101, 107)])
+                 for s in (101, 107, 113)])
     return {row["lam"]: row for row in res["rows"]}
 
 
@@ -848,7 +848,7 @@ def _reflected(mode: str, lam: float) -> Value:
     return Value(row["R"], 2.0 * abs(row["r_rel"]) * row["r_rel_se"])
 
 
-for _lam, _ref, _err in ((5.0, "0.065", 0.010), (10.0, "0.054", 0.010), (20.0, "0.045", 0.006)):
+for _lam, _ref, _err in ((5.0, "0.083", 0.011), (10.0, "0.067", 0.008), (20.0, "0.030", 0.003)):
     claim(f"pulse_reflection_{int(_lam / 2.5)}dr", f"pulse: reflected energy {_ref} +- {_err} (lambda = {int(_lam / 2.5)} dr)",
           functools.partial(_reflected, lam=_lam), full=agree(_ref, _err), group="coupling")
 
