@@ -124,6 +124,37 @@ claim("eos_fit_chi2_max", "chi^2/dof 0.75-2.4: largest 2.4", lambda m: _chi2(m, 
       agree("2.4"), Agree(2.4, 0.0, 0.05, shift=(1 - 2.4) / 5), group="eos")
 
 
+
+@functools.lru_cache(maxsize=None)
+def paper_range(mode: str) -> dict:
+    """``hybrid eos table --rho 0.85:1.15:7 --kT 0.6:1.6:6`` (N = 400, 1e5 steps): the paper's forms
+    against the MD, largest |P_fit/P - 1| and |kT(rho, E/N) - kT| inside kT 0.8-1.4 (the range
+    ``sph.eos.PAPER`` declares) and over the whole grid."""
+    import warnings
+
+    from hybrid.eos.grid import GridSpec, parse_grid, run_grid
+    from sph.eos import PAPER
+
+    spec = GridSpec(rho=parse_grid("0.85:1.15:7", "rho"), kT=parse_grid("0.6:1.6:6", "kT"))
+    with tempfile.TemporaryDirectory() as tmp:
+        p = run_grid(spec, Path(tmp) / "eos.h5", progress=False, command_line="hybrid validate physics").table.points
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        dP = np.abs(PAPER.pressure(p["rho"], p["E"]) / p["P"] - 1)
+        dT = np.abs(PAPER.temperature(p["rho"], p["E"]) - p["kT"])
+    core = (p["kT"] > 0.79) & (p["kT"] < 1.41)
+    return {"P_core": float(dP[core].max()), "kT_core": float(dT[core].max()),
+            "P_all": float(dP.max()), "kT_all": float(dT.max())}
+
+
+for _key, _text, _bound in (("P_core", "paper EOS vs MD over rho 0.85-1.15, kT 0.8-1.4: P within 1.6%", 0.0165),
+                            ("kT_core", "... and kT(rho, E/N) within 0.013", 0.0135),
+                            ("P_all", "over kT 0.6-1.6: P within 4.4%", 0.0445),
+                            ("kT_all", "... and kT within 0.02", 0.025)):
+    claim(f"eos_paper_range_{_key}", _text, functools.partial(lambda m, k: Value(paper_range(m)[k]), k=_key),
+          Within(0.0, _bound), group="eos")
+
+
 # --------------------------------------------------------------------------- Green-Kubo
 @dataclass(frozen=True)
 class GK:
