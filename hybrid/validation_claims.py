@@ -879,7 +879,7 @@ def _reflected(mode: str, lam: float) -> Value:
     return Value(row["R"], 2.0 * abs(row["r_rel"]) * row["r_rel_se"])
 
 
-for _lam, _ref, _err in ((5.0, "0.083", 0.011), (10.0, "0.067", 0.008), (20.0, "0.030", 0.003)):
+for _lam, _ref, _err in ((5.0, "0.081", 0.009), (10.0, "0.074", 0.008), (20.0, "0.031", 0.003)):
     claim(f"pulse_reflection_{int(_lam / 2.5)}dr", f"pulse: reflected energy {_ref} +- {_err} (lambda = {int(_lam / 2.5)} dr)",
           functools.partial(_reflected, lam=_lam), full=agree(_ref, _err), group="coupling")
 
