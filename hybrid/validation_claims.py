@@ -865,12 +865,12 @@ claim("lyapunov_sph_gap", "SPH gas: gap ratio 4.1 +- 0.8",
 # --------------------------------------------------------------------------- pulse reflection
 @functools.lru_cache(maxsize=None)
 def pulse(mode: str) -> dict:
-    """``python examples/coupled_pulse.py --runs 6 --attenuation-runs 2 --seed S`` for S = 101, 107, 113,
-    merged (``--merge``): lambda = 2, 4, 8 dr (dr = 2.5), 18 seeds x 2 antithetic pairs."""
+    """``python examples/coupled_pulse.py --runs 6 --attenuation-runs 2 --seed S`` for S = 101, 107, 113, 119,
+    merged (``--merge``): lambda = 2, 4, 8 dr (dr = 2.5), 24 seeds x 2 antithetic pairs."""
     from coupling.pulse import merge, pulse_reflection
 
     res = merge([pulse_reflection([5.0, 10.0, 20.0], runs=6, seed=s, launches=2, attenuation_runs=2)
-                 for s in (101, 107, 113)])
+                 for s in (101, 107, 113, 119)])
     return {row["lam"]: row for row in res["rows"]}
 
 
