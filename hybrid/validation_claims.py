@@ -124,6 +124,37 @@ claim("eos_fit_chi2_max", "chi^2/dof 0.75-2.4: largest 2.4", lambda m: _chi2(m, 
       agree("2.4"), Agree(2.4, 0.0, 0.05, shift=(1 - 2.4) / 5), group="eos")
 
 
+
+@functools.lru_cache(maxsize=None)
+def paper_range(mode: str) -> dict:
+    """``hybrid eos table --rho 0.85:1.15:7 --kT 0.6:1.6:6`` (N = 400, 1e5 steps): the paper's forms
+    against the MD, largest |P_fit/P - 1| and |kT(rho, E/N) - kT| inside kT 0.8-1.4 (the range
+    ``sph.eos.PAPER`` declares) and over the whole grid."""
+    import warnings
+
+    from hybrid.eos.grid import GridSpec, parse_grid, run_grid
+    from sph.eos import PAPER
+
+    spec = GridSpec(rho=parse_grid("0.85:1.15:7", "rho"), kT=parse_grid("0.6:1.6:6", "kT"))
+    with tempfile.TemporaryDirectory() as tmp:
+        p = run_grid(spec, Path(tmp) / "eos.h5", progress=False, command_line="hybrid validate physics").table.points
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        dP = np.abs(PAPER.pressure(p["rho"], p["E"]) / p["P"] - 1)
+        dT = np.abs(PAPER.temperature(p["rho"], p["E"]) - p["kT"])
+    core = (p["kT"] > 0.79) & (p["kT"] < 1.41)
+    return {"P_core": float(dP[core].max()), "kT_core": float(dT[core].max()),
+            "P_all": float(dP.max()), "kT_all": float(dT.max())}
+
+
+for _key, _text, _bound in (("P_core", "paper EOS vs MD over rho 0.85-1.15, kT 0.8-1.4: P within 1.6%", 0.0165),
+                            ("kT_core", "... and kT(rho, E/N) within 0.013", 0.0135),
+                            ("P_all", "over kT 0.6-1.6: P within 4.4%", 0.0445),
+                            ("kT_all", "... and kT within 0.02", 0.025)):
+    claim(f"eos_paper_range_{_key}", _text, functools.partial(lambda m, k: Value(paper_range(m)[k]), k=_key),
+          Within(0.0, _bound), group="eos")
+
+
 # --------------------------------------------------------------------------- Green-Kubo
 @dataclass(frozen=True)
 class GK:
@@ -800,16 +831,17 @@ def _v(values: dict, key: str, scale: float = 1.0) -> Value:
 
 
 for _key, _text, _ref, _err in (
-        ("Q_hot", "Q = 0.0632 +- 0.0036 (hot wall)", "0.0632", 0.0036),
-        ("Q_interface", "Q = 0.0635 +- 0.0032 (interface)", "0.0635", 0.0032),
-        ("Q_cold", "Q = 0.0635 +- 0.0026 (cold wall)", "0.0635", 0.0026),
-        ("flux_ratio", "MD/SPH interior flux 0.995 +- 0.053", "0.995", 0.053),
-        ("kappa_md", "kappa_MD 6.43 +- 0.59", "6.43", 0.59),
-        ("jump", "interface jump -0.001 +- 0.010", "-0.001", 0.010)):
+        ("Q_hot", "Q = 0.0724 +- 0.0053 (hot wall)", "0.0724", 0.0053),
+        ("Q_interface", "Q = 0.0704 +- 0.0039 (interface)", "0.0704", 0.0039),
+        ("Q_cold", "Q = 0.0711 +- 0.0023 (cold wall)", "0.0711", 0.0023),
+        ("flux_ratio", "MD/SPH interior flux 0.999 +- 0.051", "0.999", 0.051),
+        ("kappa_md", "kappa_MD 7.64 +- 0.81", "7.64", 0.81),
+        ("kappa_sph", "SPH zone's kappa 7.25 +- 0.50", "7.25", 0.50),
+        ("jump", "interface jump +0.006 +- 0.008", "0.006", 0.008)):
     claim(f"coupled_heat_{_key}", _text, functools.partial(lambda m, k: _v(coupled_heat(m), k), k=_key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
-claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.09",
-      lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.09"), group="coupling")
+claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.10",
+      lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.10"), group="coupling")
 for _key, _text, _ref, _err in (
         ("stress_ratio", "shear stress MD/SPH 0.991 +- 0.019", "0.991", 0.019),
         ("eta_md", "eta_MD = 1.221 +- 0.046", "1.221", 0.046),
@@ -946,10 +978,13 @@ claim("lyapunov_sph_gap", "SPH gas: gap ratio 4.1 +- 0.8",
 # --------------------------------------------------------------------------- pulse reflection
 @functools.lru_cache(maxsize=None)
 def pulse(mode: str) -> dict:
-    """``python examples/coupled_pulse.py --runs 32``: lambda = 2, 4, 8 dr (dr = 2.5)."""
-    from coupling.pulse import pulse_reflection
+    """``python examples/coupled_pulse.py --runs 6 --attenuation-runs 2 --seed S`` for S = 101, 107, 113, 119,
+    merged (``--merge``): lambda = 2, 4, 8 dr (dr = 2.5), 24 seeds x 2 antithetic pairs."""
+    from coupling.pulse import merge, pulse_reflection
 
-    return {row["lam"]: row for row in pulse_reflection([5.0, 10.0, 20.0], runs=32)["rows"]}
+    res = merge([pulse_reflection([5.0, 10.0, 20.0], runs=6, seed=s, launches=2, attenuation_runs=2)
+                 for s in (101, 107, 113, 119)])
+    return {row["lam"]: row for row in res["rows"]}
 
 
 def _reflected(mode: str, lam: float) -> Value:
@@ -957,7 +992,7 @@ def _reflected(mode: str, lam: float) -> Value:
     return Value(row["R"], 2.0 * abs(row["r_rel"]) * row["r_rel_se"])
 
 
-for _lam, _ref, _err in ((5.0, "0.065", 0.010), (10.0, "0.054", 0.010), (20.0, "0.045", 0.006)):
+for _lam, _ref, _err in ((5.0, "0.081", 0.009), (10.0, "0.074", 0.008), (20.0, "0.031", 0.003)):
     claim(f"pulse_reflection_{int(_lam / 2.5)}dr", f"pulse: reflected energy {_ref} +- {_err} (lambda = {int(_lam / 2.5)} dr)",
           functools.partial(_reflected, lam=_lam), full=agree(_ref, _err), group="coupling")
 
