@@ -851,9 +851,17 @@ for _key, _text, _ref, _err in (
           agree(_ref, _err), agree(_ref, _err), group="coupling")
 
 
+# 9.1-10.3 % over 4 runs: mean 9.85, per-run scatter 0.55 (3 degrees of freedom), standard error of the mean 0.28
+STARTUP_SCATTER, STARTUP_DOF = 0.55, 3
+
+
 def _startup_single(mode: str) -> Value:
+    """Mean single-run start-up RMS in %.  Its error pools the runs' own scatter with the reference's
+    (0.55 per run, 3 degrees of freedom): the quick mode's 2 runs alone give a scatter of one degree of
+    freedom, which comes out below half the true one in 2 of 5 draws."""
     r = 100 * np.asarray(coupled_couette(mode)["rms_single"])
-    return Value(float(r.mean()), float(r.std(ddof=1) / math.sqrt(r.size)), " ".join(f"{x:.1f}" for x in r))
+    s2 = ((r.size - 1) * r.var(ddof=1) + STARTUP_DOF * STARTUP_SCATTER ** 2) / (r.size - 1 + STARTUP_DOF)
+    return Value(float(r.mean()), math.sqrt(s2 / r.size), " ".join(f"{x:.1f}" for x in r))
 
 
 def _startup_ensemble(mode: str, key: str) -> Value:
@@ -863,7 +871,6 @@ def _startup_ensemble(mode: str, key: str) -> Value:
     return Value(100 * float(v[key]), float(r.std(ddof=1) / math.sqrt(r.size)))
 
 
-# 9.1-10.3 % over 4 runs: mean 9.85, scatter ~0.55, standard error of the mean 0.28
 claim("coupled_couette_startup_single", "start-up RMS 9.1-10.3 % per run",
       _startup_single, Agree(9.85, 0.28, 0.05), Agree(9.85, 0.28, 0.05), group="coupling")
 claim("coupled_couette_startup_ensemble", "start-up RMS 5.6 % for 4 runs",
