@@ -826,10 +826,6 @@ def coupled_couette(mode: str) -> dict:
     return run_couette(demo, edge_force())["values"]
 
 
-def _v(values: dict, key: str, scale: float = 1.0) -> Value:
-    return Value(scale * float(values[key]), scale * float(values[key + "_err"]))
-
-
 for _key, _text, _ref, _err in (
         ("Q_hot", "Q = 0.0724 +- 0.0053 (hot wall)", "0.0724", 0.0053),
         ("Q_interface", "Q = 0.0704 +- 0.0039 (interface)", "0.0704", 0.0039),
@@ -838,7 +834,7 @@ for _key, _text, _ref, _err in (
         ("kappa_md", "kappa_MD 7.64 +- 0.81", "7.64", 0.81),
         ("kappa_sph", "SPH zone's kappa 7.25 +- 0.50", "7.25", 0.50),
         ("jump", "interface jump +0.006 +- 0.008", "0.006", 0.008)):
-    claim(f"coupled_heat_{_key}", _text, functools.partial(lambda m, k: _v(coupled_heat(m), k), k=_key),
+    claim(f"coupled_heat_{_key}", _text, with_err(coupled_heat, _key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
 claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.10",
       lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.10"), group="coupling")
@@ -847,7 +843,7 @@ for _key, _text, _ref, _err in (
         ("eta_md", "eta_MD = 1.221 +- 0.046", "1.221", 0.046),
         ("eta_sph", "SPH zone's eta 1.454 +- 0.055", "1.454", 0.055),
         ("jump", "interface jump -0.007 +- 0.020", "-0.007", 0.020)):
-    claim(f"coupled_couette_{_key}", _text, functools.partial(lambda m, k: _v(coupled_couette(m), k), k=_key),
+    claim(f"coupled_couette_{_key}", _text, with_err(coupled_couette, _key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
 
 
