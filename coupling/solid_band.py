@@ -790,11 +790,13 @@ class SolidBand:
     def _md_substeps(self) -> None:
         self.atoms.substeps(self.bridge.transfer(self.F_C), self.p.substeps)
 
-    def _damp(self, h: float) -> None:
-        """Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`); its take,
-        heat net of the noise at kT > 0, booked as absorbed."""
+    def _damp(self, h: float, v: np.ndarray | None = None) -> None:
+        """Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`) of the
+        coupled atoms' velocities ``v`` (default: fetched from the engine), written back; its take, heat net
+        of the noise at kT > 0, booked as absorbed."""
         p = self.p
-        v = self.atoms.coupled_v()
+        if v is None:
+            v = self.atoms.coupled_v()
         if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp)
             self.absorbed += damp(self.bridge.ops, v, h, p.kT * self.c[self.atom_index],
                                   self.rng.standard_normal(v.shape))
@@ -848,8 +850,7 @@ class SolidBand:
         # the slaved particles' SPH force acted as a constant through the sub-steps; what it changed by
         v = self.atoms.coupled_v()
         v += 0.5 * Dt * self.bridge.accelerate(self.bridge.transfer(self.F_C - F_old))
-        self.atoms.put_v(v)
-        self._damp(0.5 * Dt)
+        self._damp(0.5 * Dt, v)  # one fetch and write-back of the coupled velocities for both
         if not (self.atoms.finite() and np.all(np.isfinite(self.y))):
             raise SimulationUnstable(f"step {self.steps}: the coupled state is no longer finite "
                                      f"(dt = {p.dt}, substeps = {p.substeps}); reduce dt or the substeps")
