@@ -93,6 +93,9 @@ from sph.system import SPHParams, SPHSystem
 from .bridging import Bridge, accelerate, blend, damp, hat_basis, row_filter
 
 SYSTEM, BOUNDARY = 0, 1
+#: The SPH solid's stress laws (:class:`BandParams` ``law``): the hypoelastic Jaumann solid with the
+#: crystal's linear constants, or the crystal's Cauchy-Born law (:mod:`coupling.cauchy_born`).
+LAWS = ("jaumann", "cauchy-born")
 
 
 @njit(cache=True)
@@ -442,6 +445,7 @@ class BandParams:
     filter_rows: int = 4
     damping_ramp: float = 8.0
     free_x: bool = False
+    law: str = "jaumann"
 
     def __post_init__(self):
         check_scales(self.spacing, self.dr)
@@ -463,6 +467,9 @@ class BandParams:
         positive("skin", self.skin)
         require("free_x", isinstance(self.free_x, bool), "True or False", self.free_x)
         one_of("kernel", self.kernel, ("monaghan", "lucy", "cusp"))
+        one_of("law", self.law, LAWS)
+        require("law", self.law != "cauchy-born" or (self.kT == 0 and self.eos is None),
+                "'jaumann' at kT > 0 or with an eos ('cauchy-born' is the crystal at kT = 0)", self.law)
 
     @property
     def s(self) -> float:
@@ -480,7 +487,7 @@ class BandParams:
     def todict(self) -> dict:
         out = {k: getattr(self, k) for k in ("kT", "spacing", "kernel", "dr", "columns", "sph_rows", "sph_rows_top", "overlap",
                                              "md_rows", "dt", "substeps", "damping", "artificial_stress", "skin",
-                                             "seed", "free_x")}
+                                             "seed", "free_x", "law")}
         out.update(potential=self.potential.todict(), solid=vars(self.solid),
                    eos=(self.eos.todict() if self.eos is not None else "linear"))
         return out
@@ -629,20 +636,30 @@ class SolidBand:
         mass = sol.rho * s * s
         self.kernel = WeightFunction(p.kernel, p.dr * s, 2)
         self.kappa = kap = gradient_factor(self.kernel, s, sol.rho)
-        if p.eos is None:
-            eos = LinearEOS(sol.K2 / kap ** 2, sol.rho)
-        else:
-            eos = CalibratedEOS(p.eos, 1.0 / kap ** 2,
-                                float(p.eos.pressure(sol.rho, p.eos.energy(sol.rho, p.kT))))
-        law = elastic(sol.C66 / kap ** 2, artificial_stress=p.artificial_stress,
-                      spacing=(s if p.artificial_stress > 0 else None))
         ns = xs.shape[0]
-        h = law.initial_history(ns, 2, sol.rho)
-        eps = 0.5 * (strain + strain.T)
-        tr = kap * np.trace(eps)  # the state the SPH's own gradients would have built
-        S = 2.0 * sol.C66 / kap * (eps - 0.5 * np.trace(eps) * np.eye(2))
-        h[:, :4] = S.ravel()
-        h[:, 4] = sol.rho / (1.0 + tr)
+        artificial = {"artificial_stress": p.artificial_stress, "spacing": (s if p.artificial_stress > 0 else None)}
+        if p.law == "cauchy-born":  # the crystal's bonds carry the whole stress at kT = 0 (coupling.cauchy_born)
+            from .cauchy_born import ThermalPart, crystal_law, gradient_response
+
+            eos = ThermalPart(LinearEOS(sol.K2, sol.rho))
+            law = crystal_law(self.pot, sol.rho, gradient_response(self.kernel, s, sol.rho), **artificial)
+            h = law.initial_history(ns, 2, sol.rho)
+            F = np.eye(2) + strain  # the body's deformation (the law undoes the SPH's gradient factor)
+            h[:, :4] = F.ravel()
+            h[:, 4] = sol.rho / np.linalg.det(F)
+        else:
+            if p.eos is None:
+                eos = LinearEOS(sol.K2 / kap ** 2, sol.rho)
+            else:
+                eos = CalibratedEOS(p.eos, 1.0 / kap ** 2,
+                                    float(p.eos.pressure(sol.rho, p.eos.energy(sol.rho, p.kT))))
+            law = elastic(sol.C66 / kap ** 2, **artificial)
+            h = law.initial_history(ns, 2, sol.rho)
+            eps = 0.5 * (strain + strain.T)
+            tr = kap * np.trace(eps)  # the state the SPH's own gradients would have built
+            S = 2.0 * sol.C66 / kap * (eps - 0.5 * np.trace(eps) * np.eye(2))
+            h[:, :4] = S.ravel()
+            h[:, 4] = sol.rho / (1.0 + tr)
         e0 = np.asarray(eos.energy(h[:, 4], p.kT), dtype=np.float64) if p.kT > 0 else 0.0
         # the boundary rows at the run's kT (their energy is the EOS's there; at kT = 0 the default barotropic
         # law ignores it, and the state wants kT_wall > 0)

@@ -35,7 +35,10 @@ Laws today:
   machinery, and the layout of a hypoelastic solid, whose rate
   :math:`2\mu(D - \mathrm{tr}D\,I/d) + WS - SW` reads :math:`\langle\nabla v\rangle`);
 * :func:`elastic` -- the hypoelastic solid, :math:`\sigma = -P(\rho, e)I + S` with the
-  Jaumann rate above (and, by default, the density carried as one more history value).
+  Jaumann rate above (and, by default, the density carried as one more history value);
+* :func:`cauchy_born` -- the hyperelastic crystal: the history is the deformation gradient
+  :math:`F` (and the density), :math:`\dot F = \langle\nabla v\rangle M^{-1}F`, and the stress
+  the Cauchy-Born stress of a bond energy given as data (:func:`cauchy_born_stress`).
 
 History values are stored row-major per particle: ``h[i, a * dim + b]`` is
 :math:`S_{ab}`.  Boundary particles keep theirs (rate zero), except under the elastic
@@ -55,9 +58,119 @@ import numpy as np
 from numba import njit
 
 #: Stress kinds: how a law's history enters the stress (:func:`sph.equations.stress_over_rho2`).
-STRESS_NONE, STRESS_DEVIATORIC = 0, 1
+STRESS_NONE, STRESS_DEVIATORIC, STRESS_CAUCHY_BORN = 0, 1, 2
 #: Rate kinds: the history's time derivative (:func:`history_rate`).
-RATE_NONE, RATE_RELAXATION, RATE_JAUMANN = 0, 1, 2
+RATE_NONE, RATE_RELAXATION, RATE_JAUMANN, RATE_DEFORMATION = 0, 1, 2, 3
+#: Layout of a Cauchy-Born law's parameters (:func:`cauchy_born`): the header, then the bonds
+#: (nb, 2) and the bond energy's quintic pieces (n_pieces, 6), flat.
+CB_NB, CB_OMEGA, CB_KAPPA, CB_M11, CB_M12, CB_M44, CB_R0, CB_INV_H, CB_NPIECES, CB_HEADER = range(10)
+
+
+@njit(cache=True)
+def bond_energy(params, r):
+    r"""The Cauchy-Born law's bond energy :math:`\phi(r)` and :math:`\phi'(r)` from its quintic pieces
+    (:func:`cauchy_born`): piece ``k`` covers :math:`[r_0 + kh, r_0 + (k+1)h]`,
+    :math:`\phi = \sum_q c_{kq}t^q`, :math:`t = (r - r_0)/h - k`; zero beyond the last piece (the
+    cutoff), NaN below the first (a bond compressed out of the table: the state is lost, not clamped)."""
+    nb = int(params[CB_NB])
+    npc = int(params[CB_NPIECES])
+    u = (r - params[CB_R0]) * params[CB_INV_H]
+    if u < 0.0:
+        return np.nan, np.nan
+    k = int(u)
+    if k >= npc:
+        return 0.0, 0.0
+    t = u - k
+    c = CB_HEADER + 2 * nb + 6 * k
+    phi = params[c] + t * (params[c + 1] + t * (params[c + 2] + t * (params[c + 3] + t * (params[c + 4]
+                                                                                         + t * params[c + 5]))))
+    d = params[c + 1] + t * (2.0 * params[c + 2] + t * (3.0 * params[c + 3] + t * (4.0 * params[c + 4]
+                                                                                  + t * 5.0 * params[c + 5])))
+    return phi, d * params[CB_INV_H]
+
+
+@njit(cache=True)
+def gradient_factor_inverse(params, F):
+    r""":math:`M^{-1}` (2 x 2) of the SPH lattice's velocity-gradient factor at deformation ``F``:
+    :math:`\langle L\rangle = L M`, :math:`M = \kappa[I + m:e]`, :math:`e = (FF^T - I)/2`, with the cubic
+    (square-lattice) response :math:`M_{xx}/\kappa = 1 + m_{11}e_{xx} + m_{12}e_{yy}`, :math:`M_{yy}/\kappa =
+    1 + m_{11}e_{yy} + m_{12}e_{xx}`, :math:`M_{xy}/\kappa = 2m_{44}e_{xy}` (:func:`cauchy_born`)."""
+    exx = 0.5 * (F[0, 0] * F[0, 0] + F[0, 1] * F[0, 1] - 1.0)
+    eyy = 0.5 * (F[1, 0] * F[1, 0] + F[1, 1] * F[1, 1] - 1.0)
+    exy = 0.5 * (F[0, 0] * F[1, 0] + F[0, 1] * F[1, 1])
+    k, m11, m12 = params[CB_KAPPA], params[CB_M11], params[CB_M12]
+    a = k * (1.0 + m11 * exx + m12 * eyy)
+    d = k * (1.0 + m11 * eyy + m12 * exx)
+    b = k * 2.0 * params[CB_M44] * exy
+    inv = 1.0 / (a * d - b * b)
+    out = np.empty((2, 2))
+    out[0, 0], out[1, 1], out[0, 1], out[1, 0] = d * inv, a * inv, -b * inv, -b * inv
+    return out
+
+
+@njit(cache=True)
+def cauchy_born_energy(params, F):
+    r"""Strain energy per reference area :math:`W(F) = \Omega_0^{-1}\sum_k\phi(|F\mathbf b_k|)` (2 x 2 ``F``)."""
+    nb = int(params[CB_NB])
+    w = 0.0
+    for k in range(nb):
+        b0, b1 = params[CB_HEADER + 2 * k], params[CB_HEADER + 2 * k + 1]
+        x0, x1 = F[0, 0] * b0 + F[0, 1] * b1, F[1, 0] * b0 + F[1, 1] * b1
+        w += bond_energy(params, np.sqrt(x0 * x0 + x1 * x1))[0]
+    return w / params[CB_OMEGA]
+
+
+@njit(cache=True)
+def cauchy_born_stress(params, h, P, out):
+    r"""Overwrite ``out`` (n, 4) with the stress a Cauchy-Born law passes to the pair sums, row-major.
+
+    ``h[i, :4]`` is :math:`F_i`; the crystal's Cauchy stress is
+    :math:`\sigma_{CB} = J^{-1}\,\partial W/\partial F\,F^T = (J\Omega_0)^{-1}\sum_k
+    \phi'(r_k)\,\mathbf r_k\mathbf r_k^T/r_k`, :math:`\mathbf r_k = F\mathbf b_k`, and with the equation of
+    state's ``P`` the material's is :math:`\sigma = \sigma_{CB} - PI`.  The SPH passes
+    :math:`\sigma M` across a plane (:func:`gradient_factor_inverse`), so the law hands over
+    :math:`\mathrm{sym}(\sigma M^{-1})`: the traction is the crystal's.
+    """
+    n = h.shape[0]
+    nb = int(params[CB_NB])
+    F = np.empty((2, 2))
+    for i in range(n):
+        F[0, 0], F[0, 1], F[1, 0], F[1, 1] = h[i, 0], h[i, 1], h[i, 2], h[i, 3]
+        s00 = s01 = s11 = 0.0
+        for k in range(nb):
+            b0, b1 = params[CB_HEADER + 2 * k], params[CB_HEADER + 2 * k + 1]
+            x0, x1 = F[0, 0] * b0 + F[0, 1] * b1, F[1, 0] * b0 + F[1, 1] * b1
+            r = np.sqrt(x0 * x0 + x1 * x1)
+            c = bond_energy(params, r)[1] / r
+            s00 += c * x0 * x0
+            s01 += c * x0 * x1
+            s11 += c * x1 * x1
+        c = 1.0 / ((F[0, 0] * F[1, 1] - F[0, 1] * F[1, 0]) * params[CB_OMEGA])
+        s00 = s00 * c - P[i]
+        s11 = s11 * c - P[i]
+        s01 *= c
+        Mi = gradient_factor_inverse(params, F)
+        t00 = s00 * Mi[0, 0] + s01 * Mi[1, 0]
+        t11 = s01 * Mi[0, 1] + s11 * Mi[1, 1]
+        t01 = 0.5 * (s00 * Mi[0, 1] + s01 * Mi[1, 1] + Mi[0, 0] * s01 + Mi[0, 1] * s11)
+        out[i, 0], out[i, 1], out[i, 2], out[i, 3] = t00, t01, t01, t11
+
+
+@njit(cache=True)
+def _deformation_rate(params, g, h, out):
+    """One particle's ``RATE_DEFORMATION`` (:func:`history_rate`; ``g`` its ``gv``, ``h`` its history)."""
+    F = np.empty((2, 2))
+    F[0, 0], F[0, 1], F[1, 0], F[1, 1] = h[0], h[1], h[2], h[3]
+    Mi = gradient_factor_inverse(params, F)
+    L = np.empty((2, 2))  # <L> M^-1, <L>_ab = g[b, a]
+    for a in range(2):
+        for b in range(2):
+            L[a, b] = g[0, a] * Mi[0, b] + g[1, a] * Mi[1, b]
+    for a in range(2):
+        for b in range(2):
+            out[2 * a + b] = L[a, 0] * F[0, b] + L[a, 1] * F[1, b]
+    if h.shape[0] > 4:
+        out[4] = -h[4] * (L[0, 0] + L[1, 1])
 
 
 @njit(cache=True)
@@ -70,6 +183,9 @@ def history_rate(rate, params, gv, h, held, out):
     particles' except an elastic law's without a clamp, module docstring).
 
     * ``RATE_RELAXATION``: :math:`\dot h = -h/\tau`, ``params = (tau,)``.
+    * ``RATE_DEFORMATION``: :math:`\dot F = \langle L\rangle M^{-1}(F) F`,
+      :math:`\dot\rho = -\rho\,\mathrm{tr}(\langle L\rangle M^{-1})` (:func:`cauchy_born`),
+      ``params`` the law's.
     * ``RATE_JAUMANN``: :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`,
       :math:`D = (L + L^T)/2`, :math:`W = (L - L^T)/2`, :math:`L_{ab} = ` ``gv[i, b, a]``,
       ``params = (mu,)``; with a carried density (``h[i, d d]``, the law's
@@ -102,6 +218,8 @@ def history_rate(rate, params, gv, h, held, out):
                     out[i, a * dim + b] = r
             if nh > dim * dim:  # the carried density: d(rho)/dt = -rho tr(L)
                 out[i, dim * dim] = -h[i, dim * dim] * tr
+        elif rate == RATE_DEFORMATION:
+            _deformation_rate(params, gv[i], h[i], out[i])
 
 
 @dataclass(frozen=True, eq=False)
@@ -168,6 +286,8 @@ class StressLaw:
         """The history of an unstressed material, shape (n, n_history): zeros (and ``rho``, the
         initial density, scalar or (n,), where the law carries the density)."""
         h = np.zeros((n, self.n_history(dim)))
+        if self.rate == RATE_DEFORMATION:  # the history is F: the identity
+            h[:, :dim * dim] = np.eye(dim).ravel()
         if self.density == "continuity":
             if rho is None or not np.all(np.isfinite(rho) & (np.asarray(rho) > 0)):
                 raise ValueError(f"rho: the law '{self.name}' carries the density; give the initial "
@@ -241,6 +361,77 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
     return StressLaw("elastic", STRESS_DEVIATORIC, RATE_JAUMANN, np.array([mu]), history=True,
                      needs_gradient=True, shear_modulus=mu, artificial_stress=(eps, n, dp),
                      artificial_viscosity=(alpha, beta), density=density, corrected=corrected, meta=meta)
+
+
+def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradient_factor=(1.0, 0.0, 0.0, 0.0),
+                artificial_stress: float = 0.0, exponent: float = 4.0, spacing: float | None = None,
+                alpha: float = 0.0, beta: float = 0.0) -> StressLaw:
+    r"""Hyperelastic crystal (Cauchy-Born): the stress of a lattice of bonds strained with the continuum, 2D.
+
+    The strain energy per reference area of a lattice whose atoms interact with the pair energy
+    :math:`\phi` is :math:`W(F) = \Omega_0^{-1}\sum_k\phi(|F\mathbf b_k|)`, the sum over the bonds
+    ``bonds`` (nb, 2) of one atom that lie within the cutoff, each pair once (one of
+    :math:`\pm\mathbf b`), :math:`\Omega_0` = ``omega`` the area per atom.  The Cauchy stress
+    :math:`\sigma = J^{-1}(\partial W/\partial F)F^T` (:func:`cauchy_born_stress`) of a homogeneously
+    strained crystal is then exact at kT = 0 to all orders in the strain (with a strain-independent
+    set of bonds inside the cutoff); the equation of state's pressure is added,
+    :math:`\sigma = \sigma_{CB}(F) - P(\rho, e)I` (give an EOS whose pressure is only what the bonds
+    do not carry: zero at kT = 0).  The history is :math:`F` (row-major) and the density, advanced by
+    :math:`\dot F = \langle L\rangle M^{-1}F`, :math:`\dot\rho = -\rho\,\mathrm{tr}(\langle L\rangle M^{-1})`,
+    so that :math:`\rho = \rho_0/\det F`.
+
+    ``table`` (n_pieces, 6): :math:`\phi` as quintic pieces on :math:`[r_0, r_0 + n h]`, ``r0``,
+    ``table_step`` h (:func:`bond_energy`); zero beyond (the cutoff), a bond shorter than ``r0`` makes
+    the stress NaN.  ``gradient_factor`` :math:`(\kappa, m_{11}, m_{12}, m_{44})`: the SPH lattice's
+    velocity-gradient factor and its first-order response to the strain
+    (:func:`gradient_factor_inverse`; the SPH measures :math:`\langle L\rangle = LM` and passes
+    :math:`\sigma M` across a plane on a regular lattice, and the law undoes both, so that :math:`F` is
+    the body's and the traction the crystal's; (1, 0, 0, 0): none).  The energy equation needs nothing
+    new: the work :math:`\sigma:\langle L\rangle/\rho` of :func:`sph.equations.momentum_energy` is
+    :math:`\dot W/\rho_0` (to the symmetrisation of :math:`\sigma M^{-1}`) and
+    :math:`\sum m(v^2/2 + e)` is conserved pair by pair.  ``artificial_stress``, ``exponent``,
+    ``spacing``, ``alpha``, ``beta`` as :func:`elastic`.  ``shear_modulus`` (the stable step's wave
+    speed) is the law's own :math:`C_{66}` at :math:`F = I`.
+    """
+    bonds = np.asarray(bonds, dtype=np.float64)
+    table = np.asarray(table, dtype=np.float64)
+    if bonds.ndim != 2 or bonds.shape[1] != 2 or bonds.shape[0] < 1 or not np.all(np.isfinite(bonds)):
+        raise ValueError(f"bonds: must be a finite (nb >= 1, 2) array of 2D bond vectors, got shape {bonds.shape}")
+    if table.ndim != 2 or table.shape[1] != 6 or table.shape[0] < 1 or not np.all(np.isfinite(table)):
+        raise ValueError(f"table: must be a finite (n_pieces >= 1, 6) array of quintic coefficients, got shape "
+                         f"{table.shape}")
+    omega = _number("omega", omega, 0.0)
+    r0 = _number("r0", r0, 0.0)
+    step = _number("table_step", table_step, 0.0)
+    g = tuple(gradient_factor)
+    if len(g) != 4 or not all(isinstance(x, (int, float)) and np.isfinite(x) for x in g) or not g[0] > 0:
+        raise ValueError(f"gradient_factor: must be (kappa > 0, m11, m12, m44), finite, got {gradient_factor!r}")
+    lengths = np.hypot(bonds[:, 0], bonds[:, 1])
+    if lengths.min() <= r0:
+        raise ValueError(f"r0: the table must start below the shortest bond ({lengths.min():g}), got {r0:g}")
+    params = np.concatenate([[bonds.shape[0], omega, *map(float, g), r0, 1.0 / step, table.shape[0]],
+                             bonds.ravel(), table.ravel()])
+    d = 1e-6  # the law's own C66 (the stable step's wave speed), a central difference in the shear
+    s = np.empty((2, 4))
+    cauchy_born_stress(params, np.array([[1.0, d, 0.0, 1.0], [1.0, -d, 0.0, 1.0]]), np.zeros(2), s)
+    mu = float(params[CB_KAPPA] * (s[0, 1] - s[1, 1]) / (2.0 * d))
+    if not (np.isfinite(mu) and mu > 0):
+        raise ValueError(f"table: the bonds give no shear stiffness at F = I (C66 = {mu:g}); check bonds and table")
+    eps = _number("artificial_stress", artificial_stress, 0.0, strict=False)
+    n = _number("exponent", exponent, 0.0)
+    dp = 0.0
+    if eps > 0:
+        if spacing is None:
+            raise ValueError("spacing: the artificial stress needs the initial particle spacing (> 0), got None")
+        dp = _number("spacing", spacing, 0.0)
+    alpha = _number("alpha", alpha, 0.0, strict=False)
+    beta = _number("beta", beta, 0.0, strict=False)
+    meta = {"bonds": bonds.tolist(), "omega": omega, "r0": r0, "table_step": step, "pieces": int(table.shape[0]),
+            "gradient_factor": list(map(float, g)), "C66": mu, "artificial_stress": eps, "exponent": n,
+            "spacing": dp, "alpha": alpha, "beta": beta}
+    return StressLaw("cauchy-born", STRESS_CAUCHY_BORN, RATE_DEFORMATION, params, history=True,
+                     needs_gradient=True, shear_modulus=mu, artificial_stress=(eps, n, dp),
+                     artificial_viscosity=(alpha, beta), density="continuity", meta=meta)
 
 
 #: What every equation of state must provide (:mod:`sph.eos`).

@@ -77,7 +77,8 @@ from .eos import IdealGas2D, UnphysicalState
 from .equations import (artificial_stress_tensor, compression_work, conduction,
                         momentum_energy, pair_subset, scalar_gradient, solid_pair_terms, stress_over_rho2,
                         summation_density, transport_stress, transport_velocity)
-from .material import RATE_JAUMANN, STRESS_NONE, Material, StressLaw, history_rate, newtonian
+from .material import (RATE_DEFORMATION, RATE_JAUMANN, STRESS_CAUCHY_BORN, STRESS_DEVIATORIC, STRESS_NONE,
+                       Material, StressLaw, cauchy_born_stress, history_rate, newtonian)
 from .state import SPHState, history, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
@@ -436,7 +437,8 @@ class SPHSystem:
         self._accel_A = np.zeros((n, d))
         self._last = None
         # history held at boundary particles: all but an elastic law's without a clamp (sph.material)
-        self._held = params.law.rate != RATE_JAUMANN or clamp is not None
+        self._held = params.law.rate not in (RATE_JAUMANN, RATE_DEFORMATION) or clamp is not None
+        self._cb = np.empty((n, d * d) if params.law.stress == STRESS_CAUCHY_BORN else (0, d * d))
         self._no_boundary = np.zeros(n, np.bool_)
         self.weight = None if weight is None else self._check_weight(weight, params)
 
@@ -609,7 +611,12 @@ class SPHSystem:
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT, self.threads)
-        stress_over_rho2(P - Pb if subtract else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
+        if law.stress == STRESS_CAUCHY_BORN:  # the law's stress, EOS pressure included (sph.material)
+            cauchy_born_stress(law.params, h, P - Pb if subtract else P, self._cb)
+            stress_over_rho2(np.zeros_like(P), rho_s, self._gv, eta, eta_b, stress, STRESS_DEVIATORIC, self._cb,
+                             self._S)
+        else:
+            stress_over_rho2(P - Pb if subtract else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
         self._S_own = self._S.copy() if self.weight is not None else self._S
         self._weigh(self._S)
         A = None
