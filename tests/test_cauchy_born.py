@@ -124,6 +124,13 @@ def test_isolated_body_conserves_momentum_and_energy_to_rk4_order(law):
     assert errors[1] > 0 and 11 < errors[0] / errors[1] < 21
 
 
+def test_cli_laws_are_the_bands():
+    from coupling.solid_band import LAWS
+    from hybrid.commands.demo import LAWS as CLI_LAWS
+
+    assert CLI_LAWS == LAWS
+
+
 def test_bad_input_is_one_line_naming_the_parameter():
     cases = [(lambda: cauchy_born(np.ones(3), np.ones((2, 6)), 1.0, 0.5, 0.1), "bonds"),
              (lambda: cauchy_born(np.ones((1, 2)), np.ones((2, 5)), 1.0, 0.5, 0.1), "table"),

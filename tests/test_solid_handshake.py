@@ -7,6 +7,7 @@ fractions against energy conservation (R + T + A + B = 1) and the issue's goals.
 """
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -40,19 +41,28 @@ def test_patch_net_force_on_the_band_below_1e6_of_stress_times_area(params, mode
 def test_patch_net_force_at_finite_strain_is_the_materials_second_order_difference(params):
     """Uniaxial strain 1e-4 and 2e-4: the net force on the coupling zone is, to 1e-8 of sigma L_x, the
     crystal's stress (an independent lattice virial with every nonlinear term) less the traction the SPH
-    passes, and it grows as strain^2 (net / (sigma L_x) = -6.87 strain, README): the two materials differ
-    at second order (crystal C11 eps - 556.5 eps^2, SPH C11 eps - 46.2 eps^2), the handshake adds nothing."""
+    passes.  With the linear (Jaumann) law it grows as strain^2 (net / (sigma L_x) = -6.87 strain, README):
+    the two materials differ at second order (crystal C11 eps - 556.5 eps^2, SPH C11 eps - 46.2 eps^2), the
+    handshake adds nothing.  With the crystal's Cauchy-Born law (law='cauchy-born') the SPH's traction is
+    the crystal's stress to 1e-6 and the net force below the goal, 1e-6 sigma L_x, at both strains (1.2e-8
+    and 7.3e-8 measured: the third-order rest of the SPH lattice's gradient factor)."""
     net = {}
     c11 = params.solid.C11
+    cb = replace(params, law="cauchy-born")
     for eps in (1e-4, 2e-4):
-        band = SolidBand(params, strain=strain_tensor("uniaxial", eps))
-        f = patch_forces(band, "uniaxial", eps)
-        t_sph = sph_traction(band, band.lay.y_bottom - 0.5 * params.s)[1] / band.lay.lx
         s_md = crystal_stress(params.potential, params.solid.rho, eps)
-        assert f["net"][1] == pytest.approx((s_md - t_sph) / f["sigma"], abs=1e-8)
         assert (s_md - c11 * eps) / eps ** 2 == pytest.approx(-556.5, rel=1e-3)
-        assert (t_sph - c11 * eps) / eps ** 2 == pytest.approx(-46.2, rel=2e-3)
-        net[eps] = f["net"][1]
+        for p in (params, cb):
+            band = SolidBand(p, strain=strain_tensor("uniaxial", eps))
+            f = patch_forces(band, "uniaxial", eps)
+            t_sph = sph_traction(band, band.lay.y_bottom - 0.5 * params.s)[1] / band.lay.lx
+            assert f["net"][1] == pytest.approx((s_md - t_sph) / f["sigma"], abs=1e-8)
+            if p is cb:
+                assert t_sph == pytest.approx(s_md, rel=1e-6) and abs(f["net"][1]) < 1e-6
+                assert np.abs(f["coupling"]).max() < 1e-8
+            else:
+                assert (t_sph - c11 * eps) / eps ** 2 == pytest.approx(-46.2, rel=2e-3)
+                net[eps] = f["net"][1]
     assert net[2e-4] / net[1e-4] == pytest.approx(2.0, rel=0.01)
     assert net[1e-4] / 1e-4 == pytest.approx(-6.87, rel=0.01)
 

@@ -47,6 +47,10 @@ import numpy as np
 
 from hybrid.commands import add_checkpoint_options, add_engine_option, checked_engine, open_checkpoint
 
+#: The solid handshake's stress laws (``--law``), those of :data:`coupling.solid_band.LAWS` (kept here so that
+#: building the parser imports no engine; ``tests/test_cauchy_born.py`` holds them equal).
+LAWS = ("jaumann", "cauchy-born")
+
 
 def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--nx", type=int, default=12, help="SPH particles per row; width = nx * spacing (default 12)")
@@ -358,6 +362,8 @@ def _handshake_parsers(dsub) -> None:
                    help="wavelengths in SPH spacings, comma separated (default 2,4,8,16,32)")
     w.add_argument("--quick", action="store_true", help="wavelengths 2 and 4 spacings only (a smoke run)")
     w.add_argument("--out", default="wave-transmission.h5", help="HDF5 output (default wave-transmission.h5)")
+    w.add_argument("--law", choices=LAWS, default="jaumann",
+                   help="the SPH solid's stress law (default jaumann: the crystal's linear constants)")
     _handshake_options(w)
     w.set_defaults(handler=waves_command)
     pt = dsub.add_parser("solid-patch", help="patch tests of the solid handshake at kT = 0 or at --kT "
@@ -369,6 +375,10 @@ def _handshake_parsers(dsub) -> None:
                     help="the crystal at --kT: a file of 'hybrid solid props --kT ... --out FILE.h5'")
     pt.add_argument("--transits", type=float, default=100.0, help="sound transit times held (default 100)")
     pt.add_argument("--out", default="solid-patch.h5", help="HDF5 output (default solid-patch.h5)")
+    pt.add_argument("--law", choices=LAWS, default=None,
+                    help="the SPH solid's stress law: cauchy-born (the crystal's bonds, every order of the strain; "
+                         "kT = 0 only) or jaumann (the linear constants); default cauchy-born at kT = 0, jaumann at "
+                         "kT > 0")
     _handshake_options(pt)
     pt.set_defaults(handler=patch_command)
 
@@ -379,9 +389,10 @@ def _handshake_params(args):
 
     check_output(args.out, "--out")
     check_output(args.png, "--png")
-    return band_params(args.potential, spacing=args.spacing, kT=getattr(args, "kT", 0.0),
-                       solid=getattr(args, "solid", None), dr=args.dr, overlap=args.overlap,
-                       damping=args.damping, substeps=args.substeps)
+    kT = getattr(args, "kT", 0.0)
+    law = args.law if args.law is not None else ("cauchy-born" if kT == 0 else "jaumann")
+    return band_params(args.potential, spacing=args.spacing, kT=kT, solid=getattr(args, "solid", None), dr=args.dr,
+                       overlap=args.overlap, damping=args.damping, substeps=args.substeps, law=law)
 
 
 def waves_command(args: argparse.Namespace) -> int:
