@@ -13,7 +13,9 @@ crystal of :mod:`md.elastic` (rows along x, as in :class:`coupling.solid_band.So
 * :func:`gradient_response` -- the SPH lattice's velocity-gradient factor :math:`M` at the centre of a
   square block of the band's spacing, measured with the engine (:meth:`sph.system.SPHSystem.fields`)
   under small strains: :math:`\kappa` and its first-order response :math:`(m_{11}, m_{12}, m_{44})`;
-* :func:`crystal_law` -- the law; :class:`ThermalPart` -- the pressure the bonds do not carry.
+* :func:`crystal_law` -- the law (at kT > 0 quasi-harmonic: the bonds of the expanded lattice, the
+  measured isothermal constants kept by a quadratic correction); :class:`ThermalPart` -- the pressure
+  the bonds do not carry.
 
 For the Holian-Ravelo spline (nearest neighbours only inside :math:`r_c`) :math:`W(F) =
 \Omega_0^{-1}\sum_{k=1}^3\phi(|F\mathbf b_k|)` is the crystal's strain energy at kT = 0 exactly, to
@@ -37,7 +39,7 @@ from hybrid.core.box import Box
 from hybrid.core.kernels import WeightFunction
 from md.potentials import PairPotential
 from sph.eos import LinearEOS
-from sph.material import StressLaw, cauchy_born, elastic
+from sph.material import StressLaw, cauchy_born, cauchy_born_stress, elastic
 from sph.state import SPHState
 from sph.system import SPHParams, SPHSystem
 
@@ -115,44 +117,83 @@ def gradient_response(kernel: WeightFunction, spacing: float, rho: float, delta:
 
 
 def crystal_law(potential: PairPotential, rho: float, gradient_factor=(1.0, 0.0, 0.0, 0.0), step: float = 5e-4,
-                **options) -> StressLaw:
-    """:func:`sph.material.cauchy_born` of ``potential``'s triangular crystal at number density ``rho``
-    (m = 1; the table from 0.75 of the nearest-neighbour distance to the cutoff); ``options`` go to it."""
+                constants=None, eos=None, kT: float = 0.0, **options) -> StressLaw:
+    r""":func:`sph.material.cauchy_born` of ``potential``'s triangular crystal at number density ``rho``
+    (m = 1; the table from 0.75 of the nearest-neighbour distance to the cutoff); ``options`` go to it.
+
+    At kT = 0 (``constants`` None) the bonds alone: the crystal at zero pressure, its constants the
+    lattice sums' to every order.  At kT > 0 ``rho`` is the crystal's zero-pressure density there (the
+    lattice expanded by :math:`\lambda = a_{kT}/a_0`, the bonds :math:`\lambda\mathbf b_k`: a
+    quasi-harmonic Cauchy-Born law), ``eos`` the :class:`ThermalPart` of its Mie-Grueneisen law, and
+    ``constants`` ``(C11, C12, C66)`` its isothermal constants (``hybrid solid props``): the free
+    energy per reference area is :math:`W(F) - \rho_0c_vT\ln\theta(\rho)`-like through the EOS, the
+    stress :math:`\sigma_{el}(F) - P_{th}(\rho, e_{th})I`.  ``sigma0`` makes the reference
+    unstressed, :math:`\sigma_{CB}(I) + \sigma_0 = P_{th}(\rho_0, e_{th}(kT))`, and the quadratic
+    correction makes the isothermal small-strain tangent (:math:`e_{th}` fixed: :math:`T` fixed for
+    Mie-Grueneisen) equal ``constants``; the bonds carry the nonlinearity, the EOS the thermal
+    pressure (and, through :math:`e_{th}`, the adiabatic stiffening of the waves)."""
     a = math.sqrt(2.0 / (math.sqrt(3.0) * rho))
     r0 = 0.75 * a
-    return cauchy_born(bonds(potential, a), bond_table(potential, r0, step), 1.0 / rho, r0, step,
-                       gradient_factor=gradient_factor, **options)
+    args = (bonds(potential, a), bond_table(potential, r0, step), 1.0 / rho, r0, step)
+    law = cauchy_born(*args, gradient_factor=gradient_factor, **options)
+    if constants is None:
+        return law
+    if eos is None or not kT > 0:
+        raise ValueError(f"constants: the crystal's constants at kT > 0 need its eos (ThermalPart) and kT > 0, "
+                         f"got eos {eos!r}, kT {kT!r}")
+    e_th = float(eos.energy(rho, kT))
+
+    def stress(law, F):  # the material's Cauchy stress at F on the isotherm, without the gradient factor
+        out = np.empty((1, 4))
+        P = np.atleast_1d(np.asarray(eos.pressure(rho / np.linalg.det(F), e_th), dtype=np.float64))
+        cauchy_born_stress(law.params, np.asarray(F, dtype=np.float64).reshape(1, 4), P, out)
+        return out[0].reshape(2, 2) * gradient_factor[0]
+
+    plain = cauchy_born(*args, **options)
+    sigma0 = -stress(plain, np.eye(2))[0, 0]
+    law = cauchy_born(*args, sigma0=sigma0, **options)
+    d = 1e-6
+    up, dn = stress(law, np.diag([1.0, 1.0 + d])), stress(law, np.diag([1.0, 1.0 - d]))
+    sp, sn = stress(law, np.array([[1.0, d], [0.0, 1.0]])), stress(law, np.array([[1.0, -d], [0.0, 1.0]]))
+    own = ((up[1, 1] - dn[1, 1]) / (2 * d), (up[0, 0] - dn[0, 0]) / (2 * d), (sp[0, 1] - sn[0, 1]) / (2 * d))
+    correction = tuple(float(c - o) for c, o in zip(constants, own))
+    return cauchy_born(*args, gradient_factor=gradient_factor, sigma0=sigma0, correction=correction, **options)
 
 
 @dataclass(frozen=True, eq=False)
 class ThermalPart:
-    r"""The pressure the bonds of a Cauchy-Born law do not carry: :math:`P(\rho, e) = P_0(\rho, e) -
-    P_0(\rho, e_0(\rho, kT))` of ``eos`` (zero on the isotherm ``kT``; for the athermal
-    :class:`sph.eos.LinearEOS` at kT = 0 zero everywhere).  Temperature, energy, heat capacity and the
-    sound speed (the stable step's and the artificial viscosity's bulk part) are ``eos``'s."""
+    r"""The thermal part of an equation of state, for a Cauchy-Born law whose bonds carry the rest:
+    :math:`P_{th}(\rho, e_{th}) = P(\rho, e_c + e_{th}) - P(\rho, e_c)`, :math:`e_c(\rho)` = ``eos.energy(rho, 0)``
+    (Mie-Grueneisen: :math:`\Gamma\rho e_{th}`; the athermal :class:`sph.eos.LinearEOS`: zero).  It reads
+    :math:`e_{th} = e - W(F)/\rho_0` (:func:`sph.material.elastic_energy`); temperature, heat capacity
+    and sound speed (the stable step's and the artificial viscosity's bulk part) are ``eos``'s at
+    :math:`e_c + e_{th}`, ``energy(rho, kT)`` the thermal energy :math:`e(\rho, kT) - e_c(\rho)`."""
 
     eos: object
-    kT: float = 0.0
 
     @property
     def name(self) -> str:
         return f"thermal part of {getattr(self.eos, 'name', type(self.eos).__name__)}"
 
+    def _cold(self, rho):
+        return np.asarray(self.eos.energy(rho, 0.0 * np.asarray(rho)), dtype=np.float64)
+
     def pressure(self, rho, e):
-        p = np.asarray(self.eos.pressure(rho, e), dtype=np.float64)
-        return p - np.asarray(self.eos.pressure(rho, self.eos.energy(rho, self.kT)), dtype=np.float64)
+        ec = self._cold(rho)
+        return (np.asarray(self.eos.pressure(rho, ec + e), dtype=np.float64)
+                - np.asarray(self.eos.pressure(rho, ec), dtype=np.float64))
 
     def temperature(self, rho, e):
-        return self.eos.temperature(rho, e)
+        return self.eos.temperature(rho, self._cold(rho) + e)
 
     def energy(self, rho, kT):
-        return self.eos.energy(rho, kT)
+        return np.asarray(self.eos.energy(rho, kT), dtype=np.float64) - self._cold(rho)
 
     def heat_capacity(self, rho, e):
-        return self.eos.heat_capacity(rho, e)
+        return self.eos.heat_capacity(rho, self._cold(rho) + e)
 
     def sound_speed(self, rho, e):
-        return self.eos.sound_speed(rho, e)
+        return self.eos.sound_speed(rho, self._cold(rho) + e)
 
     def todict(self) -> dict:
-        return {"name": self.name, "eos": self.eos.todict(), "kT": self.kT}
+        return {"name": self.name, "eos": self.eos.todict()}

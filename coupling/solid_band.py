@@ -86,7 +86,7 @@ from md.integrators import kick, kick_drift
 from md.potentials import PairPotential
 from md.simulation import SimulationUnstable, skin_list
 from sph.eos import LinearEOS
-from sph.material import elastic
+from sph.material import elastic, elastic_energy
 from sph.state import SPHState, history, unpack
 from sph.system import SPHParams, SPHSystem
 
@@ -468,8 +468,8 @@ class BandParams:
         require("free_x", isinstance(self.free_x, bool), "True or False", self.free_x)
         one_of("kernel", self.kernel, ("monaghan", "lucy", "cusp"))
         one_of("law", self.law, LAWS)
-        require("law", self.law != "cauchy-born" or (self.kT == 0 and self.eos is None),
-                "'jaumann' at kT > 0 or with an eos ('cauchy-born' is the crystal at kT = 0)", self.law)
+        require("law", self.law != "cauchy-born" or (self.kT > 0) == (self.eos is not None),
+                "'jaumann' where 'cauchy-born' lacks its data: the crystal's eos at kT > 0 (none at kT = 0)", self.law)
 
     @property
     def s(self) -> float:
@@ -638,11 +638,12 @@ class SolidBand:
         self.kappa = kap = gradient_factor(self.kernel, s, sol.rho)
         ns = xs.shape[0]
         artificial = {"artificial_stress": p.artificial_stress, "spacing": (s if p.artificial_stress > 0 else None)}
-        if p.law == "cauchy-born":  # the crystal's bonds carry the whole stress at kT = 0 (coupling.cauchy_born)
+        if p.law == "cauchy-born":  # the crystal's bonds carry the elastic stress (coupling.cauchy_born)
             from .cauchy_born import ThermalPart, crystal_law, gradient_response
 
-            eos = ThermalPart(LinearEOS(sol.K2, sol.rho))
-            law = crystal_law(self.pot, sol.rho, gradient_response(self.kernel, s, sol.rho), **artificial)
+            eos = ThermalPart(LinearEOS(sol.K2, sol.rho) if p.eos is None else p.eos)
+            thermal = {} if p.kT == 0 else {"constants": (sol.C11, sol.C12, sol.C66), "eos": eos, "kT": p.kT}
+            law = crystal_law(self.pot, sol.rho, gradient_response(self.kernel, s, sol.rho), **thermal, **artificial)
             h = law.initial_history(ns, 2, sol.rho)
             F = np.eye(2) + strain  # the body's deformation (the law undoes the SPH's gradient factor)
             h[:, :4] = F.ravel()
@@ -660,7 +661,8 @@ class SolidBand:
             S = 2.0 * sol.C66 / kap * (eps - 0.5 * np.trace(eps) * np.eye(2))
             h[:, :4] = S.ravel()
             h[:, 4] = sol.rho / (1.0 + tr)
-        e0 = np.asarray(eos.energy(h[:, 4], p.kT), dtype=np.float64) if p.kT > 0 else 0.0
+        self._law = law
+        e0 = self._isotherm(eos, h)
         # the boundary rows at the run's kT (their energy is the EOS's there; at kT = 0 the default barotropic
         # law ignores it, and the state wants kT_wall > 0)
         st = SPHState(xs, 0.0, e0, mass, Box([lay.box_x, lay.ly], periodic=[lay.periodic_x, False]),
@@ -696,6 +698,17 @@ class SolidBand:
         self._dh = np.zeros((ns, nh))
         self._evaluate_forces()
         self.E0 = self.energy()["total"]
+
+    def _isotherm(self, eos, h: np.ndarray):
+        """Energy per mass on the bath's isotherm of particles with history ``h``: the EOS's at the carried
+        density (0 at kT = 0 under the Jaumann law), plus the bonds' :math:`W(F)/\\rho_0` under the
+        Cauchy-Born law (:func:`sph.material.elastic_energy`)."""
+        e = np.asarray(eos.energy(h[:, 4], self.p.kT), dtype=np.float64) if self.p.kT > 0 else np.zeros(len(h))
+        if self.p.law == "cauchy-born":
+            w = np.empty(len(h))
+            elastic_energy(self._law.params, np.ascontiguousarray(h), w)
+            e = e + w
+        return e
 
     def _maxwell(self, rng: np.random.Generator) -> np.ndarray:
         r"""Atom velocities for the crystal's kT from the perfect lattice, the thermal start of every band.
@@ -856,7 +869,7 @@ class SolidBand:
         if p.kT > 0:  # weightless rows (beta = 0: no energy in the ledger, no stress in the forces) follow the
             # atoms on the bath's isotherm, so that their equation of state holds however far they are strained
             w = self.weightless
-            e[w] = self.sph.params.eos.energy(h[w, self.sph.dim * self.sph.dim], p.kT)
+            e[w] = self._isotherm(self.sph.params.eos, h[w])
         self._dh = dh
         self.work += Dt * float(np.sum((self.beta * self.ms)[sysm] * de_b[sysm]))
         self.t += Dt

@@ -63,7 +63,8 @@ STRESS_NONE, STRESS_DEVIATORIC, STRESS_CAUCHY_BORN = 0, 1, 2
 RATE_NONE, RATE_RELAXATION, RATE_JAUMANN, RATE_DEFORMATION = 0, 1, 2, 3
 #: Layout of a Cauchy-Born law's parameters (:func:`cauchy_born`): the header, then the bonds
 #: (nb, 2) and the bond energy's quintic pieces (n_pieces, 6), flat.
-CB_NB, CB_OMEGA, CB_KAPPA, CB_M11, CB_M12, CB_M44, CB_R0, CB_INV_H, CB_NPIECES, CB_HEADER = range(10)
+(CB_NB, CB_OMEGA, CB_RHO0, CB_KAPPA, CB_M11, CB_M12, CB_M44, CB_SIGMA0, CB_DC11, CB_DC12, CB_DC66, CB_R0, CB_INV_H,
+ CB_NPIECES, CB_HEADER) = range(15)
 
 
 @njit(cache=True)
@@ -109,46 +110,79 @@ def gradient_factor_inverse(params, F):
 
 
 @njit(cache=True)
-def cauchy_born_energy(params, F):
-    r"""Strain energy per reference area :math:`W(F) = \Omega_0^{-1}\sum_k\phi(|F\mathbf b_k|)` (2 x 2 ``F``)."""
+def _elastic(params, F):
+    r"""``(s00, s01, s11, W)``: the elastic Cauchy stress (2 x 2, symmetric) and the strain energy per
+    reference area of :func:`cauchy_born` at ``F``, without the EOS and the gradient factor:
+    :math:`W = \Omega_0^{-1}\sum_k\phi(|F\mathbf b_k|) + \sigma_0J + \tfrac12\Delta C_{11}(E_{xx}^2 +
+    E_{yy}^2) + \Delta C_{12}E_{xx}E_{yy} + 2\Delta C_{66}E_{xy}^2`, :math:`E = (F^TF - I)/2`, and
+    :math:`\sigma = J^{-1}(\partial W/\partial F)F^T`: the bonds' sum, :math:`\sigma_0I`, and
+    :math:`J^{-1}FS_QF^T` with :math:`S_Q = \partial W_Q/\partial E`."""
     nb = int(params[CB_NB])
-    w = 0.0
+    s00 = s01 = s11 = w = 0.0
     for k in range(nb):
         b0, b1 = params[CB_HEADER + 2 * k], params[CB_HEADER + 2 * k + 1]
         x0, x1 = F[0, 0] * b0 + F[0, 1] * b1, F[1, 0] * b0 + F[1, 1] * b1
-        w += bond_energy(params, np.sqrt(x0 * x0 + x1 * x1))[0]
-    return w / params[CB_OMEGA]
+        r = np.sqrt(x0 * x0 + x1 * x1)
+        phi, dphi = bond_energy(params, r)
+        c = dphi / r
+        s00 += c * x0 * x0
+        s01 += c * x0 * x1
+        s11 += c * x1 * x1
+        w += phi
+    J = F[0, 0] * F[1, 1] - F[0, 1] * F[1, 0]
+    inv = 1.0 / (J * params[CB_OMEGA])
+    s00, s01, s11, w = s00 * inv, s01 * inv, s11 * inv, w / params[CB_OMEGA]
+    sig0, c11, c12, c66 = params[CB_SIGMA0], params[CB_DC11], params[CB_DC12], params[CB_DC66]
+    exx = 0.5 * (F[0, 0] * F[0, 0] + F[1, 0] * F[1, 0] - 1.0)
+    eyy = 0.5 * (F[0, 1] * F[0, 1] + F[1, 1] * F[1, 1] - 1.0)
+    exy = 0.5 * (F[0, 0] * F[0, 1] + F[1, 0] * F[1, 1])
+    q00, q11, q01 = c11 * exx + c12 * eyy, c12 * exx + c11 * eyy, 2.0 * c66 * exy
+    w += sig0 * J + 0.5 * c11 * (exx * exx + eyy * eyy) + c12 * exx * eyy + 2.0 * c66 * exy * exy
+    for a in range(2):  # + J^-1 (F S_Q F^T)_ab
+        for b in range(a, 2):
+            t = (F[a, 0] * (q00 * F[b, 0] + q01 * F[b, 1]) + F[a, 1] * (q01 * F[b, 0] + q11 * F[b, 1])) / J
+            if a == 0 and b == 0:
+                s00 += t
+            elif a == 0:
+                s01 += t
+            else:
+                s11 += t
+    return s00 + sig0, s01, s11 + sig0, w
+
+
+@njit(cache=True)
+def cauchy_born_energy(params, F):
+    r"""Strain energy per reference area :math:`W(F)` of :func:`cauchy_born` (2 x 2 ``F``; :func:`_elastic`)."""
+    return _elastic(params, F)[3]
+
+
+@njit(cache=True)
+def elastic_energy(params, h, out):
+    r"""Overwrite ``out`` (n,) with each particle's elastic energy per mass :math:`W(F_i)/\rho_0`
+    (``h[i, :4]`` its :math:`F`): the part of :math:`e` the equation of state does not see."""
+    F = np.empty((2, 2))
+    for i in range(h.shape[0]):
+        F[0, 0], F[0, 1], F[1, 0], F[1, 1] = h[i, 0], h[i, 1], h[i, 2], h[i, 3]
+        out[i] = _elastic(params, F)[3] / params[CB_RHO0]
 
 
 @njit(cache=True)
 def cauchy_born_stress(params, h, P, out):
     r"""Overwrite ``out`` (n, 4) with the stress a Cauchy-Born law passes to the pair sums, row-major.
 
-    ``h[i, :4]`` is :math:`F_i`; the crystal's Cauchy stress is
-    :math:`\sigma_{CB} = J^{-1}\,\partial W/\partial F\,F^T = (J\Omega_0)^{-1}\sum_k
-    \phi'(r_k)\,\mathbf r_k\mathbf r_k^T/r_k`, :math:`\mathbf r_k = F\mathbf b_k`, and with the equation of
-    state's ``P`` the material's is :math:`\sigma = \sigma_{CB} - PI`.  The SPH passes
-    :math:`\sigma M` across a plane (:func:`gradient_factor_inverse`), so the law hands over
-    :math:`\mathrm{sym}(\sigma M^{-1})`: the traction is the crystal's.
+    ``h[i, :4]`` is :math:`F_i`; the material's Cauchy stress is :math:`\sigma = \sigma_{el}(F) - PI`
+    with :math:`\sigma_{el} = J^{-1}(\partial W/\partial F)F^T` (:func:`_elastic`; for the bonds alone
+    :math:`(J\Omega_0)^{-1}\sum_k \phi'(r_k)\,\mathbf r_k\mathbf r_k^T/r_k`, :math:`\mathbf r_k =
+    F\mathbf b_k`) and ``P`` the equation of state's.  The SPH passes :math:`\sigma M` across a plane
+    (:func:`gradient_factor_inverse`), so the law hands over :math:`\mathrm{sym}(\sigma M^{-1})`: the
+    traction is the material's.
     """
-    n = h.shape[0]
-    nb = int(params[CB_NB])
     F = np.empty((2, 2))
-    for i in range(n):
+    for i in range(h.shape[0]):
         F[0, 0], F[0, 1], F[1, 0], F[1, 1] = h[i, 0], h[i, 1], h[i, 2], h[i, 3]
-        s00 = s01 = s11 = 0.0
-        for k in range(nb):
-            b0, b1 = params[CB_HEADER + 2 * k], params[CB_HEADER + 2 * k + 1]
-            x0, x1 = F[0, 0] * b0 + F[0, 1] * b1, F[1, 0] * b0 + F[1, 1] * b1
-            r = np.sqrt(x0 * x0 + x1 * x1)
-            c = bond_energy(params, r)[1] / r
-            s00 += c * x0 * x0
-            s01 += c * x0 * x1
-            s11 += c * x1 * x1
-        c = 1.0 / ((F[0, 0] * F[1, 1] - F[0, 1] * F[1, 0]) * params[CB_OMEGA])
-        s00 = s00 * c - P[i]
-        s11 = s11 * c - P[i]
-        s01 *= c
+        s00, s01, s11, _ = _elastic(params, F)
+        s00 -= P[i]
+        s11 -= P[i]
         Mi = gradient_factor_inverse(params, F)
         t00 = s00 * Mi[0, 0] + s01 * Mi[1, 0]
         t11 = s01 * Mi[0, 1] + s11 * Mi[1, 1]
@@ -364,6 +398,7 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
 
 
 def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradient_factor=(1.0, 0.0, 0.0, 0.0),
+                rho0: float | None = None, sigma0: float = 0.0, correction=(0.0, 0.0, 0.0),
                 artificial_stress: float = 0.0, exponent: float = 4.0, spacing: float | None = None,
                 alpha: float = 0.0, beta: float = 0.0) -> StressLaw:
     r"""Hyperelastic crystal (Cauchy-Born): the stress of a lattice of bonds strained with the continuum, 2D.
@@ -374,9 +409,14 @@ def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradie
     :math:`\pm\mathbf b`), :math:`\Omega_0` = ``omega`` the area per atom.  The Cauchy stress
     :math:`\sigma = J^{-1}(\partial W/\partial F)F^T` (:func:`cauchy_born_stress`) of a homogeneously
     strained crystal is then exact at kT = 0 to all orders in the strain (with a strain-independent
-    set of bonds inside the cutoff); the equation of state's pressure is added,
-    :math:`\sigma = \sigma_{CB}(F) - P(\rho, e)I` (give an EOS whose pressure is only what the bonds
-    do not carry: zero at kT = 0).  The history is :math:`F` (row-major) and the density, advanced by
+    set of bonds inside the cutoff).  Two terms keep a crystal's measured constants at kT > 0: a constant
+    stress ``sigma0`` (:math:`W \mathrel{+}= \sigma_0J`) and a quadratic ``correction``
+    :math:`(\Delta C_{11}, \Delta C_{12}, \Delta C_{66})` in the Green strain (:func:`_elastic`).
+    The equation of state's pressure is added, :math:`\sigma = \sigma_{el}(F) - P(\rho, e_{th})I`,
+    and it reads the energy the bonds do not hold, :math:`e_{th} = e - W(F)/\rho_0`
+    (:func:`elastic_energy`; ``rho0`` the reference mass density, default :math:`1/\Omega_0`, unit
+    mass), so give it an EOS of the thermal part alone (zero at kT = 0; ``fields().e`` is then
+    :math:`e_{th}`).  The history is :math:`F` (row-major) and the density, advanced by
     :math:`\dot F = \langle L\rangle M^{-1}F`, :math:`\dot\rho = -\rho\,\mathrm{tr}(\langle L\rangle M^{-1})`,
     so that :math:`\rho = \rho_0/\det F`.
 
@@ -409,8 +449,13 @@ def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradie
     lengths = np.hypot(bonds[:, 0], bonds[:, 1])
     if lengths.min() <= r0:
         raise ValueError(f"r0: the table must start below the shortest bond ({lengths.min():g}), got {r0:g}")
-    params = np.concatenate([[bonds.shape[0], omega, *map(float, g), r0, 1.0 / step, table.shape[0]],
-                             bonds.ravel(), table.ravel()])
+    rho0 = 1.0 / omega if rho0 is None else _number("rho0", rho0, 0.0)
+    sigma0 = _number("sigma0", sigma0, -np.inf)
+    dc = tuple(correction)
+    if len(dc) != 3 or not all(isinstance(x, (int, float)) and np.isfinite(x) for x in dc):
+        raise ValueError(f"correction: must be three finite numbers (dC11, dC12, dC66), got {correction!r}")
+    params = np.concatenate([[bonds.shape[0], omega, rho0, *map(float, g), sigma0, *map(float, dc), r0, 1.0 / step,
+                              table.shape[0]], bonds.ravel(), table.ravel()])
     d = 1e-6  # the law's own C66 (the stable step's wave speed), a central difference in the shear
     s = np.empty((2, 4))
     cauchy_born_stress(params, np.array([[1.0, d, 0.0, 1.0], [1.0, -d, 0.0, 1.0]]), np.zeros(2), s)
@@ -426,7 +471,8 @@ def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradie
         dp = _number("spacing", spacing, 0.0)
     alpha = _number("alpha", alpha, 0.0, strict=False)
     beta = _number("beta", beta, 0.0, strict=False)
-    meta = {"bonds": bonds.tolist(), "omega": omega, "r0": r0, "table_step": step, "pieces": int(table.shape[0]),
+    meta = {"bonds": bonds.tolist(), "omega": omega, "rho0": rho0, "sigma0": sigma0,
+            "correction": list(map(float, dc)), "r0": r0, "table_step": step, "pieces": int(table.shape[0]),
             "gradient_factor": list(map(float, g)), "C66": mu, "artificial_stress": eps, "exponent": n,
             "spacing": dp, "alpha": alpha, "beta": beta}
     return StressLaw("cauchy-born", STRESS_CAUCHY_BORN, RATE_DEFORMATION, params, history=True,

@@ -78,7 +78,7 @@ from .equations import (artificial_stress_tensor, compression_work, conduction,
                         momentum_energy, pair_subset, scalar_gradient, solid_pair_terms, stress_over_rho2,
                         summation_density, transport_stress, transport_velocity)
 from .material import (RATE_DEFORMATION, RATE_JAUMANN, STRESS_CAUCHY_BORN, STRESS_DEVIATORIC, STRESS_NONE,
-                       Material, StressLaw, cauchy_born_stress, history_rate, newtonian)
+                       Material, StressLaw, cauchy_born_stress, elastic_energy, history_rate, newtonian)
 from .state import SPHState, history, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
@@ -608,6 +608,10 @@ class SPHSystem:
             rho = np.ascontiguousarray(h[:, self.dim * self.dim])
             rho_s = np.sqrt(rho * rho_s)
         self._rho_stress = rho_s
+        if law.stress == STRESS_CAUCHY_BORN:  # the EOS reads the energy the bonds do not hold (sph.material)
+            w = np.empty(self.n)
+            elastic_energy(law.params, h, w)
+            e = e - w
         e, P, kT, eta, eta_b, kappa = self._material(rho, e)
         if gradients:
             scalar_gradient(*cp, kT, m, rho, self._gT, self.threads)
