@@ -149,9 +149,8 @@ def crystal_law(potential: PairPotential, rho: float, gradient_factor=(1.0, 0.0,
         cauchy_born_stress(law.params, np.asarray(F, dtype=np.float64).reshape(1, 4), P, out)
         return out[0].reshape(2, 2) * gradient_factor[0]
 
-    plain = cauchy_born(*args, **options)
-    sigma0 = -stress(plain, np.eye(2))[0, 0]
-    law = cauchy_born(*args, sigma0=sigma0, **options)
+    sigma0 = -stress(law, np.eye(2))[0, 0]  # (M = kappa I at F = I)
+    law = cauchy_born(*args, gradient_factor=gradient_factor, sigma0=sigma0, **options)
     d = 1e-6
     up, dn = stress(law, np.diag([1.0, 1.0 + d])), stress(law, np.diag([1.0, 1.0 - d]))
     sp, sn = stress(law, np.array([[1.0, d], [0.0, 1.0]])), stress(law, np.array([[1.0, -d], [0.0, 1.0]]))

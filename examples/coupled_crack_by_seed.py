@@ -12,8 +12,8 @@ README's table (h = 100, 4 seeds at artificial stress 0.3, seeds 0 and 1 at 0)::
     python examples/coupled_crack_by_seed.py run --seeds 1,3 --solid solid01.h5 --out b.pkl &
     wait; python examples/coupled_crack_by_seed.py compare a.pkl b.pkl --solid solid01.h5 --full-md-file full100.h5
 
-Options ``--height`` (100), ``--band`` (32), ``--artificial-stress`` (0.3); the rest of the strip at the
-command's defaults.
+Options ``--height`` (100), ``--band`` (32), ``--artificial-stress`` (0.3), ``--law`` (jaumann); the rest of
+the strip at the command's defaults.
 """
 
 from __future__ import annotations
@@ -28,7 +28,7 @@ def params(args):
     from hybrid.crack import CrackParams
 
     return CoupledCrackParams(CrackParams(height=args.height, seeds=4), band=args.band,
-                              artificial_stress=args.artificial_stress)
+                              artificial_stress=args.artificial_stress, law=args.law)
 
 
 def run(args) -> None:
@@ -69,5 +69,6 @@ if __name__ == "__main__":
     ap.add_argument("--height", type=float, default=100.0)
     ap.add_argument("--band", type=float, default=32.0)
     ap.add_argument("--artificial-stress", type=float, default=0.3)
+    ap.add_argument("--law", default="jaumann", help="the SPH solid's stress law: jaumann or cauchy-born")
     a = ap.parse_args()
     run(a) if a.mode == "run" else compare(a)

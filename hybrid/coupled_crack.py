@@ -77,7 +77,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from hybrid.core.checks import in_range, integer_in, positive
+from hybrid.core.checks import in_range, integer_in, one_of, positive
 from hybrid.crack import ADVANCE, CrackParams, Strip, advance_to_end
 from md.simulation import SimulationUnstable
 from sph.eos import UnphysicalState
@@ -104,11 +104,13 @@ class CoupledCrackParams:
     substeps: int = 10
     damping: float = 1.0
     artificial_stress: float = 0.3
+    law: str = "jaumann"
 
     def __post_init__(self):
-        from coupling.solid_band import check_scales  # the band's own check, before the band is built
+        from coupling.solid_band import LAWS, check_scales  # the band's own checks, before the band is built
 
         check_scales(self.spacing, self.dr)
+        one_of("law", self.law, LAWS)
         integer_in("overlap", self.overlap, 2, 16, " SPH spacings")
         integer_in("substeps", self.substeps, 1, 40)
         in_range("artificial-stress", self.artificial_stress, 0.0, 1.0, note=" (Monaghan's epsilon, typically 0.3)")
@@ -185,7 +187,7 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
     columns = int(round(p.length / s))
     bp = BandParams(p.make_potential(), solid, eos=eos, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
-                    damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True)
+                    damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True, law=cp.law)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
 

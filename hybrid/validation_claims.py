@@ -1626,10 +1626,10 @@ def wave_table(mode: str) -> dict:
 
 @functools.lru_cache(maxsize=None)
 def solid_patch(mode: str) -> dict:
-    """``hybrid demo solid-patch`` with its defaults (about 12 min)."""
+    """``hybrid demo solid-patch`` with its defaults (the Cauchy-Born law at kT = 0; about 8 min)."""
     from hybrid.handshake import band_params, patch_suite
 
-    return patch_suite(band_params())
+    return patch_suite(band_params(law="cauchy-born"))
 
 
 def _wave(m: str, key: str, lam: int) -> Value:
@@ -1658,8 +1658,12 @@ claim("handshake_waves_energy", "solid handshake: R + T + A + B = 1 within 7.9e-
       lambda m: Value(wave_table(m)["goals"]["max_energy_error"]), full=Within(hi=8e-4), group="handshake")
 claim("handshake_waves_tested", "solid handshake: lambda = 2 s R < 20%, lambda = 8 s R < 2% and T >= 97%",
       tested="tests/test_solid_handshake.py::test_long_wave_is_transmitted", group="handshake")
-claim("handshake_patch_net", "solid handshake: net force on the band < 1e-6 sigma L_x at strain 1e-7 (-8.6e-7)",
+claim("handshake_patch_net", "solid handshake: net force on the band < 1e-6 sigma L_x at strain 1e-7 (-1.4e-7)",
       lambda m: Value(abs(solid_patch(m)["modes"]["uniaxial"]["forces_small"]["net"])), full=Within(hi=1e-6),
+      group="handshake")
+claim("handshake_patch_net_1e4", "solid handshake, Cauchy-Born law: net force on the band < 1e-6 sigma L_x at "
+      "strain 1e-4 (1.2e-8 uniaxial, 1.3e-9 shear)",
+      lambda m: Value(max(abs(r["forces"]["net"]) for r in solid_patch(m)["modes"].values())), full=Within(hi=1e-6),
       group="handshake")
 claim("handshake_patch_stress", "solid handshake: static stress continuous within 1% (0.73% at most)",
       lambda m: Value(max(max(r["profile"]["md_deviation"], r["profile"]["sph_deviation"])
@@ -1668,7 +1672,7 @@ claim("handshake_patch_stress", "solid handshake: static stress continuous withi
 claim("handshake_patch_drift", "solid handshake: held 100 transit times, drift below 1e-11 sigma",
       lambda m: Value(max(r["hold"]["drift"] for r in solid_patch(m)["modes"].values())), full=Within(hi=1e-11),
       group="handshake")
-claim("handshake_ledger", "solid handshake: driven ramp W - dE - A below 1e-8 of W (5.9e-9)",
+claim("handshake_ledger", "solid handshake: driven ramp W - dE - A below 1e-8 of W (4.3e-9)",
       lambda m: Value(max(abs(r["ramp"]["residual_over_work"]) for r in solid_patch(m)["modes"].values())),
       full=Within(hi=1e-8), group="handshake")
 claim("handshake_patch_tested", "solid handshake: patch net force, 1% stress, no drift, ledger 1e-6, overlap once",
@@ -1731,6 +1735,42 @@ claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of weight >
 claim("handshake_net_finite_strain_tested", "solid handshake: uniaxial net force -6.87 eps, the materials' "
       "second-order difference", tested="tests/test_solid_handshake.py::"
       "test_patch_net_force_at_finite_strain_is_the_materials_second_order_difference", group="handshake")
+claim("handshake_cauchy_born_tested", "Cauchy-Born law: the crystal's stress to 1e-12 at strains 1e-3 and +-3e-2, "
+      "shear to 1e-11, hyperelastic, conserving; the isothermal constants kept at kT > 0",
+      tested="tests/test_cauchy_born.py", group="handshake")
+
+
+@functools.lru_cache(maxsize=None)
+def cauchy_born_kT(mode: str) -> dict:
+    """The Cauchy-Born law of the crystal at kT = 0.01 (:func:`solid`): its constant stress over the thermal
+    pressure, its quadratic correction, and sigma_yy / (C11 eps) at eps = 3e-2."""
+    import numpy as np
+
+    from coupling.cauchy_born import ThermalPart, crystal_law
+    from hybrid.handshake import crystal
+    from md.potentials import make_potential
+    from sph.material import cauchy_born_stress
+
+    data, eos = crystal("holian-lj", 0.01, solid(mode, 0.01))
+    th = ThermalPart(eos)
+    law = crystal_law(make_potential("holian-lj"), data.rho, constants=(data.C11, data.C12, data.C66), eos=th,
+                      kT=0.01)
+    e_th = float(th.energy(data.rho, 0.01))
+    F = np.diag([1.0, 1.03])
+    out = np.empty((1, 4))
+    cauchy_born_stress(law.params, F.reshape(1, 4), np.atleast_1d(th.pressure(data.rho / 1.03, e_th)), out)
+    return {"sigma0_over_P_th": law.meta["sigma0"] / float(th.pressure(data.rho, e_th)),
+            "correction": law.meta["correction"], "softening_3e-2": out[0, 3] / (data.C11 * 0.03)}
+
+
+claim("cauchy_born_kT_balance", "Cauchy-Born law, kT = 0.01: the bonds' tension at the expanded lattice balances "
+      "the Mie-Grueneisen thermal pressure to 1% (-0.5%)",
+      lambda m: Value(abs(cauchy_born_kT(m)["sigma0_over_P_th"])), full=Within(hi=0.01), group="handshake")
+claim("cauchy_born_kT_correction", "Cauchy-Born law, kT = 0.01: the quadratic correction below 0.2 in C11, C12, "
+      "C66 (-0.03, +0.07, -0.05)", lambda m: Value(max(abs(c) for c in cauchy_born_kT(m)["correction"])),
+      full=Within(hi=0.2), group="handshake")
+claim("cauchy_born_kT_softening", "Cauchy-Born law, kT = 0.01: sigma_yy = 0.80 C11 eps at eps = 3e-2",
+      lambda m: Value(cauchy_born_kT(m)["softening_3e-2"]), full=agree("0.80", 0.01), group="handshake")
 
 
 @functools.lru_cache(maxsize=None)

@@ -143,3 +143,36 @@ def test_bad_input_is_one_line_naming_the_parameter():
         with pytest.raises(ValueError) as err:
             make()
         assert str(err.value).startswith(name) and len(str(err.value).splitlines()) == 1
+
+
+def test_at_kT_the_law_keeps_the_isothermal_constants_and_the_band_starts_unstressed():
+    """kT = 0.01 with a Mie-Grueneisen thermal part (the fixture of tests/test_solid_handshake_kT.py): the
+    quasi-harmonic law's isothermal tangent at F = I (e_th fixed) is the given C11, C12, C66 to 1e-6, its
+    stress at the reference zero (the band's SPH unstressed, at the bath's kT); at strain 3e-2 the bonds
+    soften sigma_yy below C11 eps by more than 10%, the nonlinearity the Jaumann law lacks."""
+    from coupling.solid_band import SolidBand
+    from sph.eos import MieGruneisen
+
+    kT = 0.01
+    eos = MieGruneisen(SOLID.rho, [0.0, 0.0, SOLID.K2 / SOLID.rho / 2.0, -20.0], [4.9, -7.5], 2.0)
+    band = SolidBand(BandParams(POT, SOLID, eos=eos, kT=kT, md_rows=8, sph_rows=4, law="cauchy-born"))
+    f = band.sph.fields(band.y)
+    assert np.abs(f.stress[~band.boundary]).max() < 1e-12
+    assert f.kT[~band.boundary] == pytest.approx(np.full((~band.boundary).sum(), kT), rel=1e-9)
+    law, th = band._law, band.sph.params.eos
+    e_th = float(th.energy(SOLID.rho, kT))
+    kap = law.meta["gradient_factor"][0]
+
+    def sig(F):
+        out = np.empty((1, 4))
+        P = np.atleast_1d(np.asarray(th.pressure(SOLID.rho / np.linalg.det(F), e_th), dtype=np.float64))
+        cauchy_born_stress(law.params, np.asarray(F, dtype=np.float64).reshape(1, 4), P, out)
+        return kap * out[0].reshape(2, 2)  # at F near I the law hands over sigma / kappa
+
+    d = 1e-5
+    up, dn = sig(np.diag([1.0, 1.0 + d])), sig(np.diag([1.0, 1.0 - d]))
+    sp, sn = sig(np.array([[1.0, d], [0.0, 1.0]])), sig(np.array([[1.0, -d], [0.0, 1.0]]))
+    assert (up[1, 1] - dn[1, 1]) / (2 * d) == pytest.approx(SOLID.C11, rel=1e-6)
+    assert (up[0, 0] - dn[0, 0]) / (2 * d) == pytest.approx(SOLID.C12, rel=1e-6)
+    assert (sp[0, 1] - sn[0, 1]) / (2 * d) == pytest.approx(SOLID.C66, rel=1e-6)
+    assert sig(np.diag([1.0, 1.03]))[1, 1] < 0.9 * SOLID.C11 * 0.03

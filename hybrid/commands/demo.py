@@ -174,6 +174,9 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--artificial-stress", type=float, default=d.artificial_stress,
                    help=f"Monaghan's artificial stress of the SPH solid against its tensile instability "
                         f"(default {d.artificial_stress:g}; typically 0.3)")
+    c.add_argument("--law", choices=LAWS, default=d.law,
+                   help=f"the SPH solid's stress law: jaumann (the crystal's linear shear, its EOS) or cauchy-born "
+                        f"(the crystal's bonds, every order of the strain; default {d.law})")
     c.add_argument("--solid", default=None, metavar="FILE.h5",
                    help="the crystal at --kT for the SPH solid: a file of 'hybrid solid props --kT ... --out FILE.h5' "
                         "(default: computed at the start, about a minute; --quick: a small run, "
@@ -211,7 +214,7 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         opts.update({k: v for k, v in QUICK_COUPLED_CRACK.items() if opts[k] == default[k]})
     p = _strip_params(opts, engine=checked_engine(args.engine))
     cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
-                            substeps=args.substeps, artificial_stress=args.artificial_stress)
+                            substeps=args.substeps, artificial_stress=args.artificial_stress, law=args.law)
     for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz"), (args.gif, "--gif")):
         check_output(path, name)
     if args.full_md_file is not None and not Path(args.full_md_file).is_file():
