@@ -124,11 +124,17 @@ def test_isolated_body_conserves_momentum_and_energy_to_rk4_order(law):
     assert errors[1] > 0 and 11 < errors[0] / errors[1] < 21
 
 
-def test_cli_laws_are_the_bands():
+@pytest.mark.parametrize("command", ["solid-patch", "wave-transmission", "coupled-crack"])
+def test_cli_laws_are_the_bands_and_another_is_one_line_exit_2(command, tmp_path, capsys):
     from coupling.solid_band import LAWS
+    from hybrid.cli import main
     from hybrid.commands.demo import LAWS as CLI_LAWS
 
     assert CLI_LAWS == LAWS
+    with pytest.raises(SystemExit) as stop:
+        main(["demo", command, "--law", "neo-hookean", "--out", str(tmp_path / "x.h5")])
+    err = capsys.readouterr().err.strip()
+    assert stop.value.code == 2 and "--law" in err and len(err.splitlines()) == 1
 
 
 def test_bad_input_is_one_line_naming_the_parameter():

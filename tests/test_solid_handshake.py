@@ -140,8 +140,7 @@ def test_demo_wave_transmission_json(tmp_path, capsys):
     assert out.exists() and out.with_suffix(".png").exists()
 
 
-@pytest.mark.parametrize("option, value", [("--spacing", "3"), ("--dr", "3.5"), ("--wavelengths", "1,8"),
-                                           ("--law", "neo-hookean")])
+@pytest.mark.parametrize("option, value", [("--spacing", "3"), ("--dr", "3.5"), ("--wavelengths", "1,8")])
 def test_demo_bad_input_is_one_line_exit_2(tmp_path, capsys, option, value):
     assert main(["demo", "wave-transmission", option, value, "--out", str(tmp_path / "w.h5")]) == 2
     err = capsys.readouterr().err.strip()
