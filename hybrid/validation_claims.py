@@ -1341,7 +1341,29 @@ def coupled_crack(mode: str) -> dict:
     cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4))
     mat, strip_full, geo, _ = cc.prepare(cp)
     kept = cc.run_seeds_kept(cp, geo, range(4))
-    return cc.compare_kept(cp, geo, kept, cc.run_full(cp.crack, False, lambda msg: None), mat, strip_full)
+    return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_full(mode: str) -> dict:
+    """The full strip of :func:`coupled_crack` (h = 100, 4 seeds; ~4 min)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    return cc.run_full(CrackParams(height=100.0, seeds=4), False, lambda msg: None)
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_crack_cb(mode: str) -> dict:
+    """:func:`coupled_crack` with the Cauchy-Born SPH solid (``--law cauchy-born``), seeds 0 and 1, against the
+    same full strip (README: ``examples/coupled_crack_by_seed.py --law cauchy-born``; ~5 min)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4), law="cauchy-born")
+    mat, strip_full, geo, _ = cc.prepare(cp)
+    kept = cc.run_seeds_kept(cp, geo, range(2))
+    return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
 
 
 def _coupled_rel(key: str):
@@ -1365,6 +1387,12 @@ claim("coupled_crack_speed_miss", "coupled crack: speed +9.4% from full MD (goal
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
 claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 18.9 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
+claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 39.965 +- 0.007 (-15.0% from "
+      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("39.965", 0.007), group="coupled crack")
+claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.02807 +- 0.00003 (+4.2%)",
+      with_err(coupled_crack_cb, "eps_init"), full=agree("0.02807", 0.00003), group="coupled crack")
+claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2868 +- 0.0035 c_R (+9.5%)",
+      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2868", 0.0035), group="coupled crack")
 claim("coupled_crack_atoms", "coupled crack, h = 100: 9216 atoms against 14872 (0.62)",
       lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.619, 0.621),
       group="coupled crack")
