@@ -14,7 +14,7 @@ from .background import BackgroundProfile
 from .boundaries import boundary_energies, channel, lattice_mass, square_lattice
 from .clamp import Clamp
 from .eos import PAPER, IdealGas2D, IsentropicGas, LinearEOS, MieGruneisen, QuadraticEOS
-from .material import Material, StressLaw, elastic, newtonian, relaxation
+from .material import Material, StressLaw, cauchy_born, elastic, newtonian, relaxation
 from .simulation import History, SPHSimulation, SPHUnstable
 from .state import SPHState, history, pack, unpack
 from .system import Fields, SPHParams, SPHSystem, make_system
@@ -24,7 +24,7 @@ from .transport import KinematicTransport, Transport
 __all__ = [
     "WeightFunction", "BackgroundProfile", "Clamp", "boundary_energies", "channel", "lattice_mass", "square_lattice", "PAPER",
     "IdealGas2D", "IsentropicGas", "LinearEOS", "MieGruneisen", "QuadraticEOS", "Material", "StressLaw",
-    "elastic", "newtonian", "relaxation",
+    "cauchy_born", "elastic", "newtonian", "relaxation",
     "History", "SPHSimulation", "SPHUnstable", "SPHState", "history", "pack", "unpack", "Fields",
     "SPHParams", "SPHSystem", "make_system", "StableStep", "stable_step",
     "KinematicTransport", "Transport",

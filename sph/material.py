@@ -21,7 +21,8 @@ array, and the number of history values per particle.  As with the MD's pair
 potentials (:mod:`md.potentials`) the compiled loops dispatch on integer kinds, since
 numba cannot cache functions that take other functions as arguments.  Adding a law
 means a branch in :func:`history_rate` (and, for a new way of entering the stress, in
-:func:`sph.equations.stress_over_rho2`) and a constructor here.  The energy equation
+:func:`sph.equations.stress_over_rho2`, or a kernel whose tensor it adds, as
+:func:`cauchy_born_stress` for the Cauchy-Born law) and a constructor here.  The energy equation
 needs nothing new: :func:`sph.equations.momentum_energy` pairs the full
 :math:`\sigma/\rho^2` with the motion, so the work :math:`S:\langle\nabla v\rangle/\rho`
 enters :math:`\dot e` and :math:`\sum m(v^2/2 + e)` stays conserved.
