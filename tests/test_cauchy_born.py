@@ -92,7 +92,7 @@ def test_gradient_response_is_the_engines_factor_and_undone_by_the_law():
     kernel = WeightFunction("monaghan", 2 * s, 2)
     g = gradient_response(kernel, s, SOLID.rho)
     assert g[0] == pytest.approx(gradient_factor(kernel, s, SOLID.rho), rel=1e-12)
-    assert g[0] == pytest.approx(1.0122, abs=1e-4) and 0.03 < g[1] < 0.05 and 0.05 < g[2] < 0.07
+    assert g[0] == pytest.approx(1.0122, abs=1e-4) and 0.03 < g[1] < 0.05 and 0.05 < g[2] < 0.07 and 0.04 < g[3] < 0.056
     plain, scaled = crystal_law(POT, SOLID.rho), crystal_law(POT, SOLID.rho, g)
     F = np.diag([1.0, 1.0 + 1e-6])
     assert stress(scaled, F)[1, 1] == pytest.approx(stress(plain, F)[1, 1] / g[0], rel=1e-5)
