@@ -44,19 +44,19 @@ def quick_band():
     return SolidBand(geo.band, crack_length=p.crack_length)
 
 
-def time_substeps(band, steps: int) -> tuple[float, float, float]:
+def time_substeps(band, steps: int) -> tuple[float, float, float, float]:
     """CPU seconds per atom-step of the sub-steps and of the whole coupled step (the SPH, damping and
-    bath included) over ``steps`` MD steps of ``band.run``, and list rebuilds per MD step."""
+    bath included) over ``steps`` MD steps of ``band.run``, and list rebuilds and prunes per MD step
+    (:func:`coupling.solid_band.md_substeps`'s book)."""
     calls = max(1, steps // band.p.substeps)
-    inner = [0.0, 0]
+    inner = [0.0]
     substeps = band._md_substeps
+    book0 = band._lst[-1].copy()
 
     def timed():
-        p = band._lst[0].ctypes.data
         t = time.process_time()
         substeps()
         inner[0] += time.process_time() - t
-        inner[1] += band._lst[0].ctypes.data != p
 
     band._md_substeps = timed
     t0 = time.process_time()
@@ -64,7 +64,8 @@ def time_substeps(band, steps: int) -> tuple[float, float, float]:
     whole = time.process_time() - t0
     del band._md_substeps
     per = calls * band.p.substeps * len(band.x)
-    return inner[0] / per, whole / per, inner[1] / (calls * band.p.substeps)
+    rebuilds, prunes = (band._lst[-1][1:] - book0[1:]) / (calls * band.p.substeps)
+    return inner[0] / per, whole / per, rebuilds, prunes
 
 
 def md_engine(band):
@@ -98,7 +99,7 @@ def profile(band, reps: int = 2000) -> dict:
     for _ in range(reps):
         accelerate(band.bridge.ops, g, a)
     out["kick (accelerate)"] = (time.process_time() - t0) / (reps * n)
-    start, jlist, image, shifts, _, offset = band._lst
+    start, jlist, image, shifts, _, offset = band._lst[:6]
     xw = band.x - offset
     f, w, none = np.empty_like(xw), np.zeros((2, 2)), np.zeros(0)
     t0 = time.process_time()
@@ -125,19 +126,20 @@ def main(argv=None) -> None:
     time_substeps(band, 10 * band.p.substeps)  # compile
     time_engine(sim, 100)
     sub, whole, eng = [], [], []
-    rebuilds = 0.0
+    rebuilds = prunes = 0.0
     for _ in range(args.repeats):  # interleaved: load changes hit both alike
-        s, c, rebuilds = time_substeps(band, args.steps)
+        s, c, rebuilds, prunes = time_substeps(band, args.steps)
         sub.append(s)
         whole.append(c)
         eng.append(time_engine(sim, args.steps))
     s, c, e = statistics.median(sub), statistics.median(whole), statistics.median(eng)
     print(f"atoms {n}, SPH particles {band.sph.n}, dt {band.p.dt}, {args.steps} steps x {args.repeats}, "
           f"1 thread, CPU time")
-    print(f"md_substeps      {1e6 * s:7.3f} us per atom-step  (list rebuilds per step {rebuilds:.3f})")
+    print(f"md_substeps      {1e6 * s:7.3f} us per atom-step  (list rebuilds per step {rebuilds:.3f}, prunes "
+          f"{prunes:.3f})")
     print(f"coupled step     {1e6 * c:7.3f} us per atom-step  (SPH, damping, bath included)")
     print(f"md engine step   {1e6 * e:7.3f} us per atom-step  (list rebuilds per step "
-          f"{sim.rebuilds / max(1, sim.state.step):.3f})")
+          f"{sim.rebuilds / max(1, sim.state.step):.3f}, prunes {sim.prunes / max(1, sim.state.step):.3f})")
     print(f"ratio substeps / engine {s / e:7.2f}")
     if args.profile:
         for name, t in profile(band).items():

@@ -233,18 +233,31 @@ def accelerate(ops, g, out):
         for a in range(dim):
             z[K, a] *= d[K]
     _banded_solve(UGD, z)
-    _csr_mul(Np, Ni, Nd, z, out)
+    # the product N z and the difference in one pass over the atoms (the sums as _csr_mul's); a unit mass
+    # (the atoms of weight 1) divides exactly, so it is skipped
     for i in range(n):
-        for a in range(dim):
-            out[i, a] = g[i, a] / mu[i] - out[i, a]
+        t0 = 0.0
+        t1 = 0.0
+        for q in range(Np[i], Np[i + 1]):
+            w = Nd[q]
+            c = Ni[q]
+            t0 += w * z[c, 0]
+            t1 += w * z[c, 1]
+        m = mu[i]
+        if m == 1.0:
+            out[i, 0] = g[i, 0] - t0
+            out[i, 1] = g[i, 1] - t1
+        else:
+            out[i, 0] = g[i, 0] / m - t0
+            out[i, 1] = g[i, 1] / m - t1
 
 
 @njit(cache=True)
-def _kinetic(ops, v):
-    r""":math:`\tfrac12\mathbf v^T M_{eff}\mathbf v`: the atoms' weighted kinetic energy and the slaved particles'."""
+def _kinetic(ops, v, z):
+    r""":math:`\tfrac12\mathbf v^T M_{eff}\mathbf v`: the atoms' weighted kinetic energy and the slaved particles';
+    the coarse velocity :math:`\phi\mathbf v` it takes is left in ``z`` (k, dim)."""
     Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
     n, dim = v.shape
-    z = np.empty((d.shape[0], dim))
     coarse_velocity(ops, v, z)
     k = 0.0
     for i in range(n):
@@ -274,9 +287,8 @@ def damp(ops, v, h, temps, eta):
     Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
     n, dim = v.shape
     k = d.shape[0]
-    k0 = _kinetic(ops, v)
     z = np.empty((k, dim))
-    coarse_velocity(ops, v, z)
+    k0 = _kinetic(ops, v, z)  # and the coarse velocity in z
     zf = np.empty((k, dim))
     _csr_mul(Fp, Fi, Fd, z, zf)
     u = np.empty_like(v)
@@ -302,7 +314,7 @@ def damp(ops, v, h, temps, eta):
     for i in range(n):
         for a in range(dim):
             v[i, a] += w[i, a]
-    return k0 - _kinetic(ops, v)
+    return k0 - _kinetic(ops, v, z)
 
 
 def lowpass_taps(k: int, pass_rows: float = 8.0, stop_rows: float = 4.0, weight: float = 1000.0) -> np.ndarray:

@@ -80,11 +80,11 @@ from numba import njit
 from hybrid.core.box import Box
 from hybrid.core.checks import at_least, count, in_range, integer_in, one_of, positive, require
 from hybrid.core.kernels import WeightFunction
-from hybrid.core.neighbours import cell_plan
+from hybrid.core.neighbours import cell_plan, max_displacement2, prune_half_list
 from md.forces import weighted_pair_forces
 from md.integrators import kick, kick_drift
 from md.potentials import PairPotential
-from md.simulation import SimulationUnstable, skin_list
+from md.simulation import PRUNE_FRACTION, SimulationUnstable, skin_list
 from sph.eos import LinearEOS
 from sph.material import elastic
 from sph.state import SPHState, history, unpack
@@ -106,7 +106,7 @@ def _effective_acceleration(ops, f, g, fg, a):
 
 
 @njit(cache=True)
-def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side):
+def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
     Per step: half kick :math:`\tfrac{dt}{2}\mathbf a`, :math:`\mathbf a = M_{eff}^{-1}(\mathbf f + \mathbf g)`
@@ -114,14 +114,23 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
     particles handed over), drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`, the
     energy only on the last step), half kick.  The engine's kernels do all but the effective mass:
     the kicks and drift are :func:`md.integrators.kick_drift` and :func:`md.integrators.kick` on the
-    accelerations (unit masses: :math:`\mathbf v + h\,\mathbf a` exactly), the list
-    :func:`md.simulation.skin_list` on the skin rule; the acceleration of a step's closing kick is
-    the next step's opening one.  ``x`` stays unwrapped; the list
-    ``lst = (start, jlist, image, shifts, x_ref, offset)`` is built from the wrapped positions
-    ``x - offset`` (its reference ``x_ref`` and ``offset`` updated in place); the pairs across a seed
-    crack cut (``side``; length 0: none).  Work arrays are made once per call.  Returns ``(lst, U)``.
+    accelerations (unit masses: :math:`\mathbf v + h\,\mathbf a` exactly), the lists the engine's two
+    levels (:mod:`md.simulation`): the outer one :func:`md.simulation.skin_list` (radius
+    ``r_cut + skin``) rebuilt when an atom has moved more than skin/2 since its build, the force loop
+    reading the inner one :func:`hybrid.core.neighbours.prune_half_list` pruned from it to
+    ``r_cut + prune``, picked again when an atom has moved prune/2 (or less, so that the outer list's
+    skin/2 is never passed unseen): the same pairs in the same order as over the outer list, so the
+    same forces bit for bit, and the outer list rebuilt at the same steps.  (The band's crystal holds
+    its second shell in the outer list, half its pairs.)  The acceleration of a step's closing kick is
+    the next step's opening one.  ``x`` stays unwrapped; the lists
+    ``lst = (start, jlist, image, shifts, x_ref, offset, start_o, jlist_o, image_o, x_build, book)``
+    (inner, its shifts and prune positions, the wrap offset, outer, its build positions, and ``book``
+    = (squared drift from ``x_ref`` that calls a prune, rebuilds, prunes)) are built from the wrapped
+    positions ``x - offset`` (``x_ref``, ``offset``, ``x_build``, ``book`` updated in place); the pairs
+    across a seed crack cut (``side``; length 0: none).  Work arrays are made once per call.
+    Returns ``(lst, U)``.
     """
-    start, jlist, image, shifts, x_ref, offset = lst
+    start, jlist, image, shifts, x_ref, offset, start_o, jlist_o, image_o, x_build, book = lst
     n, dim = x.shape
     a = np.empty_like(x)
     fg = np.empty_like(x)
@@ -130,25 +139,49 @@ def md_substeps(kind, params, r_list, skin, x, v, f, g, c, lengths, periodic, op
     w = np.zeros((dim, dim))
     w_none = np.zeros((0, 0))  # forces only
     none = np.zeros(0)
-    plan = cell_plan(lengths, periodic, r_list)
-    half2 = 0.25 * skin * skin
+    plan = cell_plan(lengths, periodic, r_cut + skin)
+    half_skin2 = 0.25 * skin * skin
+    shifted = np.any(offset != 0.0)  # else the wrapped positions are x itself
     u = 0.0
     _effective_acceleration(ops, f, g, fg, a)
     for step in range(nsub):
         far = kick_drift(False, v, a, ones, ones, 0.5 * dt, 0.0, x, dt, x_ref)[1]
-        if far > half2:
-            xw[:, :] = x
-            start, jlist, image, shifts = skin_list(xw, lengths, periodic, r_list, plan, side)
-            offset[:, :] = x - xw
+        if shifted:
+            for i in range(n):
+                for k in range(dim):
+                    xw[i, k] = x[i, k] - offset[i, k]
+        if far > book[0]:
+            d2 = max_displacement2(x, x_build)
+            if d2 > half_skin2:
+                xw[:, :] = x
+                start_o, jlist_o, image_o, shifts = skin_list(xw, lengths, periodic, r_cut + skin, plan, side)
+                offset[:, :] = x - xw
+                shifted = np.any(offset != 0.0)
+                x_build[:, :] = x
+                book[1] += 1
+                d2 = 0.0
+            start, jlist, image = prune_half_list(xw if shifted else x, lengths, start_o, jlist_o, image_o, shifts,
+                                                  r_cut + prune)
             x_ref[:, :] = x
-        for i in range(n):
-            for k in range(dim):
-                xw[i, k] = x[i, k] - offset[i, k]
-        u = weighted_pair_forces(kind, params, xw, lengths, start, jlist, image, shifts, c, f,
+            book[2] += 1
+            reach = min(0.5 * prune, 0.5 * skin - np.sqrt(d2))
+            book[0] = reach * reach
+        u = weighted_pair_forces(kind, params, xw if shifted else x, lengths, start, jlist, image, shifts, c, f,
                                  w if step == nsub - 1 else w_none, none)
         _effective_acceleration(ops, f, g, fg, a)
         kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
-    return (start, jlist, image, shifts, x_ref, offset), u
+    return (start, jlist, image, shifts, x_ref, offset, start_o, jlist_o, image_o, x_build, book), u
+
+
+def band_lists(x, box, r_cut, skin, prune, side):
+    """The lists of :func:`md_substeps` afresh at the atoms' unwrapped positions ``x``: the outer list and
+    the inner one pruned from it, built now."""
+    xw = x.copy()
+    start_o, jlist_o, image_o, shifts = skin_list(xw, box.lengths, box.periodic, r_cut + skin,
+                                                  cell_plan(box.lengths, box.periodic, r_cut + skin), side)
+    start, jlist, image = prune_half_list(xw, box.lengths, start_o, jlist_o, image_o, shifts, r_cut + prune)
+    book = np.array([0.25 * prune * prune, 0.0, 0.0])
+    return (start, jlist, image, shifts, x.copy(), x - xw, start_o, jlist_o, image_o, x.copy(), book)
 
 
 class NativeAtoms:
@@ -184,6 +217,7 @@ class NativeAtoms:
         self.v = np.array(v, dtype=np.float64)
         self.c, self.mu, self.side, self.box, self.pot = c, mu, side, box, potential
         self.dt, self.skin, self.ops = dt, skin, ops
+        self.prune = PRUNE_FRACTION * skin  # the engine's inner skin (md.simulation)
         self.forces()
 
     def coupled_x(self) -> np.ndarray:
@@ -198,10 +232,7 @@ class NativeAtoms:
     def forces(self) -> None:
         """Weighted pair forces at the atoms' positions, with a fresh neighbour list."""
         box = self.box
-        xw = self.x.copy()
-        r_list = self.pot.r_cut + self.skin
-        nl = skin_list(xw, box.lengths, box.periodic, r_list, cell_plan(box.lengths, box.periodic, r_list), self.side)
-        self._lst = (*nl, self.x.copy(), self.x - xw)
+        self._lst = band_lists(self.x, box, self.pot.r_cut, self.skin, self.prune, self.side)
         self.f = np.empty_like(self.x)
         self.U = weighted_pair_forces(self.pot.kind, self.pot.params, self.x - self._lst[5], box.lengths,
                                       *self._lst[:4], self.c, self.f, np.zeros((2, 2)), np.zeros(0))
@@ -209,7 +240,7 @@ class NativeAtoms:
     def substeps(self, g: np.ndarray, nsub: int) -> None:
         box = self.box
         self._lst, self.U = md_substeps(
-            self.pot.kind, self.pot.params, self.pot.r_cut + self.skin, self.skin, self.x, self.v, self.f, g, self.c,
+            self.pot.kind, self.pot.params, self.pot.r_cut, self.skin, self.prune, self.x, self.v, self.f, g, self.c,
             box.lengths, box.periodic, self.ops, self.dt, nsub, self._lst, self.side)
 
     def kinetic(self) -> float:
@@ -226,7 +257,7 @@ class NativeAtoms:
         return bool(np.all(np.isfinite(self.v)))
 
     def pair_list(self):
-        start, jlist, image, shifts, _, offset = self._lst
+        start, jlist, image, shifts, _, offset = self._lst[:6]  # the inner list: every pair within the cutoff
         return start, jlist, image, shifts, self.x - offset
 
     def get_state(self) -> dict:
