@@ -78,7 +78,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from hybrid.core.checks import in_range, integer_in, positive
-from hybrid.crack import ADVANCE, CrackParams, Strip, advance_to_end
+from hybrid.crack import CrackParams, Strip, advance_to_end
 from md.simulation import SimulationUnstable
 from sph.eos import UnphysicalState
 
@@ -90,6 +90,13 @@ JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "
 TOLERANCES = {"modulus": 0.03, "eps_init": 0.05, "v_tip": 0.05, "tip_lattice": 3.0, "tip_fraction": 0.05}
 #: Cost goals at the validation size (issue 17: h >= 400 sigma, SPH spacing 8 a), coupled over full: atoms, wall time.
 COST_GOALS = {"atoms": 0.2, "wall": 0.25}
+#: The measurement ends when the ligament ahead of the tip, from the tip to the strip's last atom column, is
+#: shorter than this [sigma], in both runs (:func:`measured`).  Near the free end the crack no longer runs as
+#: in a long strip: at h = 100 (kT = 0.01, strain rate 2e-4, 4 seeds each) the full strip's cracks broke bonds
+#: 16 to 28 sigma off the mid-plane with 8 to 12 sigma of ligament left (2 of 4 seeds, the other two had
+#: deviated before), and the coupled cracks left the band of 32 sigma with 25, 20, 13 and 9 sigma left,
+#: each 3 to 14 samples after its tip came within 30 sigma of the end.
+END_LIGAMENT = 30.0
 
 
 @dataclass(frozen=True)
@@ -365,7 +372,7 @@ class CoupledSeedRun:
                 f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
                 f"{ty - strip.y_mid:+.1f}); widen --band (now {self.cp.band:g}) "
                 f"or lower --strain-rate")
-        if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or \
+        if tx > strip.x_right - END_LIGAMENT or strain >= p.max_strain or \
                 (self.held and band.t - self.t_hold >= p.hold_time):
             self.phase = "done"
         elif p.hold_at is not None and not self.held and strain >= p.hold_at:
@@ -428,6 +435,26 @@ def _package(rows: dict, tip0: float, band, strip: Strip, frames: list | None = 
     out["sph"] = band.sph.n
     broken = np.flatnonzero(out["sph_min_spacing"] < 0.5 * band.p.s)
     out["sph_disorder_t"] = float(out["t"][broken[0]]) if broken.size else float("nan")
+    return out
+
+
+def measured(run: dict, strip: Strip) -> dict:
+    """A run's rows up to the end of the measurement (:data:`END_LIGAMENT`: the first sample with the tip
+    within it of the strip's last atom column, that sample included) and its figures over them
+    (:func:`hybrid.crack.analyse`); the run itself where its tip never came so far.  The full strip runs
+    on to its own end (2 ADVANCE short of the last column, ``hybrid demo crack``): the comparison takes
+    both runs to the same end."""
+    from hybrid.crack import ROWS as FULL_ROWS, analyse
+
+    tip = np.nan_to_num(np.asarray(run["tip_x"], dtype=float), nan=-np.inf)
+    end = np.flatnonzero(tip > strip.x_right - END_LIGAMENT)
+    n = len(run["t"])
+    if not end.size or end[0] == n - 1:
+        return run
+    k = int(end[0]) + 1
+    rows = set(ROWS) | set(FULL_ROWS) | {"residual"}
+    out = {key: (np.asarray(val)[:k] if key in rows else val) for key, val in run.items()}
+    out.update(analyse(out, run["tip0"], strip))
     return out
 
 
@@ -510,7 +537,7 @@ def load_full(path: str, p: CrackParams) -> dict:
             raise ValueError(f"full-md-file: {path} holds {stored['seeds']} seeds, this run asks for {p.seeds}")
         for k in range(p.seeds):
             g = f[f"seed_{k}"]
-            r = {name: g[name][()] for name in ("t", "strain", "stress", "tip_x", "tip_y")}
+            r = {name: g[name][()] for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "delta_int")}
             r.update(tip0=float(g.attrs["tip0"]), eps_init=float(g.attrs["eps_init"]), v_tip=float(g.attrs["v_tip"]),
                      run_window=tuple(int(i) for i in g.attrs["run_window"]))
             runs.append(r)
@@ -535,6 +562,8 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
             wall_s: float) -> tuple[dict, dict]:
     """The side-by-side summary (the --json keys, the moduli, the verdicts) and the tip comparison."""
     c_R = float(mat["c_R"])
+    full = {**full, "runs": [measured(r, strip_full) for r in full["runs"]]}
+    runs = [measured(r, runs[0]["strip"]) for r in runs]  # the coupled seeds' strips are alike
     eps = [r["eps_init"] for r in runs]
     vt = [r["v_tip"] / c_R for r in runs]
     eps_f = [r["eps_init"] for r in full["runs"]]

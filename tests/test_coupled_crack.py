@@ -176,3 +176,31 @@ def test_coupled_crack_resumes_bit_for_bit_from_a_checkpoint_file(tmp_path):
         ck.save(kept[i][1], kept[i][0])
         state = Checkpoint(tmp_path / f"c{i}.ckpt", "coupled-crack", {"case": i}).load()
         assert_bitwise(numbers(ref), numbers(run_coupled_crack(cp, prepared=prep, resume=state)))
+
+
+def test_the_measurement_ends_with_END_LIGAMENT_of_ligament_left_in_both_runs():
+    """A tip running at a known speed v until its first sample within END_LIGAMENT of the strip's last column,
+    then twice as fast (the free end's own run): the comparison's figures of the run (:func:`hybrid.coupled_crack.measured`) give v
+    from the least-squares fit (exact on a straight line) and the initiation strain of the crossing of tip0 +
+    ADVANCE (linear interpolation, exact on a line), the rows cut at the first sample past the end, that one kept;
+    a run that never comes so far is its own."""
+    from hybrid.coupled_crack import END_LIGAMENT, measured
+    from hybrid.crack import ADVANCE, Strip
+
+    x_right, tip0, v, rate = 160.0, 40.0, 1.3, 2e-4
+    strip = Strip(np.zeros((1, 2)), None, np.zeros(1, np.int8), *(np.zeros(1, bool),) * 3, 0.0, 0.0, x_right, 1.1,
+                  tip0)
+    t = np.arange(0.0, 250.0)
+    t_init = 50.0
+    tip = np.where(t < t_init, tip0, tip0 + v * (t - t_init))
+    t_end = t[np.flatnonzero(tip > x_right - END_LIGAMENT)[0]]  # the first sample past the end of the measurement
+    tip = np.where(t > t_end, tip0 + v * (t_end - t_init) + 2 * v * (t - t_end), tip)
+    run = {"t": t, "strain": rate * t, "stress": 40.0 * rate * t, "tip_x": tip, "tip_y": np.zeros_like(t),
+           "work": 1.0 + t, "delta_int": np.zeros_like(t), "tip0": tip0}
+    m = measured(run, strip)
+    k = int(np.flatnonzero(tip > x_right - END_LIGAMENT)[0])
+    assert len(m["t"]) == k + 1 and m["tip_x"][-1] > x_right - END_LIGAMENT >= m["tip_x"][-2]
+    assert m["v_tip"] == pytest.approx(v, rel=1e-9)
+    assert m["eps_init"] == pytest.approx(rate * (t_init + ADVANCE / v), rel=1e-9)
+    short = {key: (val[:k] if isinstance(val, np.ndarray) else val) for key, val in run.items()}
+    assert measured(short, strip) is short
