@@ -1,8 +1,8 @@
 r"""The coupled crack's seeds one by one, in as many processes as wanted, then the side-by-side figures.
 
-``hybrid demo coupled-crack`` runs its seeds in turn and stops at the first that ends with exit 3 (at the
-default band of 32 sigma most cracks leave the band at the far end of the h = 100 strip, about 20 sigma
-before it).  This runs the given seeds of the same command (:class:`hybrid.coupled_crack.CoupledSeedRun`:
+``hybrid demo coupled-crack`` runs its seeds in turn and stops at the first that ends with exit 3 (before
+the measurement ended with 30 sigma of ligament left, :data:`hybrid.coupled_crack.END_LIGAMENT`, most cracks
+of the h = 100 strip left the default band of 32 sigma 9-25 sigma before the far end).  This runs the given seeds of the same command (:class:`hybrid.coupled_crack.CoupledSeedRun`:
 the same seeds and random streams), keeps a stopped seed's figures up to its stop, and compares the
 seeds of all parts given with a stored full strip (:func:`hybrid.coupled_crack.compare`).  Used for the
 README's table (h = 100, 4 seeds at artificial stress 0.3, seeds 0 and 1 at 0)::

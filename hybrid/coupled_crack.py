@@ -44,7 +44,9 @@ left its equation of state at t = 213, exit 3; with 0.3 the least distance staye
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
 inside a coupling zone (where the hats reach) has lost a bond since the start: the run stops with
-:class:`md.simulation.SimulationUnstable` (exit 3) and what to change.  Figures
+:class:`md.simulation.SimulationUnstable` (exit 3) and what to change.  The measurement ends at the first
+sample with less than :data:`END_LIGAMENT` of ligament left ahead of the tip, in both runs: the coupled seed
+stops there, the full strip's rows are cut there for the comparison (:func:`measured`).  Figures
 (:func:`hybrid.crack.analyse`): initiation strain, tip speed over the run of the crack.
 
 File layout ``hybrid-coupled-crack/1``::
@@ -612,7 +614,7 @@ def run_seeds_kept(cp: CoupledCrackParams, geo: Geometry, seeds, progress: bool 
     that stops (:class:`SeedStopped`) kept with its figures up to the stop.
 
     ``hybrid demo coupled-crack`` stops at the first seed that ends with exit 3; for a comparison where
-    the cracks of some seeds leave the band near the far end this keeps them all.  Returns
+    the cracks of some seeds leave the band this keeps them all.  Returns
     ``{k: {"run", "stopped" (the message or None), "wall_s"}}``.
     """
     out = {}

@@ -1359,11 +1359,11 @@ claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.02763 +- 0.0
       full=agree("0.02763", 0.00003), group="coupled crack")
 claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +2.6% from full MD (goal 5%: met)",
       _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
-claim("coupled_crack_speed", "coupled crack: speed 0.2864 +- 0.0026 c_R", with_err(coupled_crack, "v_tip_over_cR"),
-      full=agree("0.2864", 0.0026), group="coupled crack")
-claim("coupled_crack_speed_miss", "coupled crack: speed +9.4% from full MD (goal 5%: not met)",
+claim("coupled_crack_speed", "coupled crack: speed 0.2824 +- 0.0015 c_R (to 30 sigma before the end)",
+      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2824", 0.0015), group="coupled crack")
+claim("coupled_crack_speed_miss", "coupled crack: speed +7.9% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
-claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 18.9 sigma)",
+claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 16.0 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
 claim("coupled_crack_atoms", "coupled crack, h = 100: 9216 atoms against 14872 (0.62)",
       lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.619, 0.621),
