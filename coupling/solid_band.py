@@ -694,6 +694,8 @@ class SolidBand:
         self.coupled = np.asarray(abs(N).sum(axis=1)).ravel() > 0  # as Bridge's own mask
         index = np.flatnonzero(self.coupled) if atoms.coupled_only else None
         self.atom_index = np.arange(len(X)) if index is None else index
+        self._bath_T = p.kT * self.c[self.atom_index]  # each coupled atom's bath temperature (_damp)
+        self._eta = np.empty((len(self.atom_index), 2))  # the bath's normals, drawn in place
         if index is not None:
             N = N[index]
         ia = self.atom_index
@@ -829,8 +831,7 @@ class SolidBand:
         if v is None:
             v = self.atoms.coupled_v()
         if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp)
-            self.absorbed += damp(self.bridge.ops, v, h, p.kT * self.c[self.atom_index],
-                                  self.rng.standard_normal(v.shape))
+            self.absorbed += damp(self.bridge.ops, v, h, self._bath_T, self.rng.standard_normal(out=self._eta))
         else:
             self.absorbed += damp(self.bridge.ops, v, h, np.zeros(0), np.zeros((1, 2)))
         self.atoms.put_v(v)
