@@ -12,8 +12,9 @@ process (``time.process_time``: other processes on a shared machine do not count
 * ``md engine``: :class:`md.simulation.Simulation` (velocity Verlet, samples every 100 steps) on the
   same positions, velocities, box and crack;
 * with ``--profile``, the parts of a sub-step alone: the effective-mass kick
-  (:func:`coupling.bridging.accelerate`), the weighted pair forces, a list build (per build; the
-  rebuild count per step is printed).
+  (:func:`coupling.bridging.accelerate`), the weighted pair forces over the inner (pruned) list, a list
+  build (per build; the rebuilds and prunes per step are printed, the band's from
+  :func:`coupling.solid_band.md_substeps`'s book).
 
 Each figure is the median of ``--repeats`` runs of ``--steps`` MD steps after a warm-up
 (compilation).  Example::
