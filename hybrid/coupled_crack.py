@@ -80,7 +80,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from hybrid.core.checks import in_range, integer_in, positive
-from hybrid.crack import CrackParams, Strip, advance_to_end
+from hybrid.crack import ADVANCE, CrackParams, Strip, advance_to_end
 from md.simulation import SimulationUnstable
 from sph.eos import UnphysicalState
 
@@ -97,8 +97,15 @@ COST_GOALS = {"atoms": 0.2, "wall": 0.25}
 #: in a long strip: at h = 100 (kT = 0.01, strain rate 2e-4, 4 seeds each) the full strip's cracks broke bonds
 #: 16 to 28 sigma off the mid-plane with 8 to 12 sigma of ligament left (2 of 4 seeds, the other two had
 #: deviated before), and the coupled cracks left the band of 32 sigma with 25, 20, 13 and 9 sigma left,
-#: each 3 to 14 samples after its tip came within 30 sigma of the end.
+#: each 3 to 14 samples after its tip came within 30 sigma of the end.  Not before initiation (:func:`end_line`).
 END_LIGAMENT = 30.0
+
+
+def end_line(strip: Strip, tip0: float) -> float:
+    """Where the measurement ends: a tip beyond this x (:data:`END_LIGAMENT` short of the strip's last atom
+    column, and past initiation, ``tip0 + ADVANCE``: a seed crack that starts nearer the end is loaded to
+    its initiation)."""
+    return max(strip.x_right - END_LIGAMENT, tip0 + ADVANCE)
 
 
 @dataclass(frozen=True)
@@ -374,7 +381,7 @@ class CoupledSeedRun:
                 f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
                 f"{ty - strip.y_mid:+.1f}); widen --band (now {self.cp.band:g}) "
                 f"or lower --strain-rate")
-        if tx > strip.x_right - END_LIGAMENT or strain >= p.max_strain or \
+        if tx > end_line(strip, self.tip0) or strain >= p.max_strain or \
                 (self.held and band.t - self.t_hold >= p.hold_time):
             self.phase = "done"
         elif p.hold_at is not None and not self.held and strain >= p.hold_at:
@@ -441,15 +448,15 @@ def _package(rows: dict, tip0: float, band, strip: Strip, frames: list | None = 
 
 
 def measured(run: dict, strip: Strip) -> dict:
-    """A run's rows up to the end of the measurement (:data:`END_LIGAMENT`: the first sample with the tip
-    within it of the strip's last atom column, that sample included) and its figures over them
+    """A run's rows up to the end of the measurement (the first sample with the tip beyond :func:`end_line`,
+    that sample included) and its figures over them
     (:func:`hybrid.crack.analyse`); the run itself where its tip never came so far.  The full strip runs
     on to its own end (2 ADVANCE short of the last column, ``hybrid demo crack``): the comparison takes
     both runs to the same end."""
     from hybrid.crack import ROWS as FULL_ROWS, analyse
 
     tip = np.nan_to_num(np.asarray(run["tip_x"], dtype=float), nan=-np.inf)
-    end = np.flatnonzero(tip > strip.x_right - END_LIGAMENT)
+    end = np.flatnonzero(tip > end_line(strip, run["tip0"]))
     n = len(run["t"])
     if not end.size or end[0] == n - 1:
         return run

@@ -179,11 +179,14 @@ def test_coupled_crack_resumes_bit_for_bit_from_a_checkpoint_file(tmp_path):
 
 
 def test_the_measurement_ends_with_END_LIGAMENT_of_ligament_left_in_both_runs():
-    """A tip running at a known speed v until its first sample within END_LIGAMENT of the strip's last column,
+    """A tip running at a known speed v until its first sample within END_LIGAMENT of the strip's last column
+    (hybrid.coupled_crack.end_line),
     then twice as fast (the free end's own run): the comparison's figures of the run (:func:`hybrid.coupled_crack.measured`) give v
     from the least-squares fit (exact on a straight line) and the initiation strain of the crossing of tip0 +
     ADVANCE (linear interpolation, exact on a line), the rows cut at the first sample past the end, that one kept;
     a run that never comes so far is its own."""
+    import dataclasses
+
     from hybrid.coupled_crack import END_LIGAMENT, measured
     from hybrid.crack import ADVANCE, Strip
 
@@ -204,3 +207,6 @@ def test_the_measurement_ends_with_END_LIGAMENT_of_ligament_left_in_both_runs():
     assert m["eps_init"] == pytest.approx(rate * (t_init + ADVANCE / v), rel=1e-9)
     short = {key: (val[:k] if isinstance(val, np.ndarray) else val) for key, val in run.items()}
     assert measured(short, strip) is short
+    # a seed crack nearer the end than END_LIGAMENT: loaded to its initiation, that sample the last
+    near = dataclasses.replace(strip, x_right=tip0 + END_LIGAMENT / 2)
+    assert measured(run, near)["t"][-1] == t[np.flatnonzero(tip > tip0 + ADVANCE)[0]]
