@@ -19,7 +19,10 @@ in the band (+ SPH) against 117,832 in the full strip (0.156); the band at 1.06 
 steps: 0.29 us per atom-step), the full strip at 0.077 us per atom-step: a wall ratio near 0.6.  The
 crack left the least band at t = 126 (broken bonds 19.8 sigma below the mid-plane, exit 3): the h = 800
 crack wanders farther from the mid-plane than the least band allows; ``--band 100`` (0.25 of the atoms)
-or a taller strip is the next try.
+or a taller strip is the next try.  (Cut at the end of the measurement, :data:`hybrid.coupled_crack.END_LIGAMENT`,
+that crack still stops with exit 3: it left the band 56 sigma from the free end.)  Reduced (therm-time 2, 10
+samples of the loading, CPU time of one process on the loaded machine, the band's pruned list in): the coupled
+seed 0.674 s per sample, the full strip 1.199 s: 0.56 (README, cost of the coupled crack).
 
 Example::
 
