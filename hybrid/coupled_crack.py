@@ -58,7 +58,8 @@ File layout ``hybrid-coupled-crack/1``::
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
     /frames_0      t, tip_x, tip_y, atoms_x, coordination, sph_x, sph_syy of seed 0 every FRAME_EVERY samples
                    (the animation's frames, with the last one)
-    /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
+    /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file), to its own
+                   end; attrs eps_init, v_tip over them (the summary's are to the end of the measurement)
 
 Engines (``--engine``, :class:`hybrid.crack.CrackParams`): ``native``, or ``lammps`` for the atoms of both
 the band (:class:`hybrid.lammps.band.LammpsBand`, ``pair_style lepton``: exact forces, so that the band's
