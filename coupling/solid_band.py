@@ -146,11 +146,8 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
     _effective_acceleration(ops, f, g, fg, a)
     for step in range(nsub):
         far = kick_drift(False, v, a, ones, ones, 0.5 * dt, 0.0, x, dt, x_ref)[1]
-        if shifted:
-            for i in range(n):
-                for k in range(dim):
-                    xw[i, k] = x[i, k] - offset[i, k]
-        if far > book[0]:
+        event = far > book[0]
+        if event:
             d2 = max_displacement2(x, x_build)
             if d2 > half_skin2:
                 xw[:, :] = x
@@ -160,6 +157,11 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
                 x_build[:, :] = x
                 book[1] += 1
                 d2 = 0.0
+        if shifted:
+            for i in range(n):
+                for k in range(dim):
+                    xw[i, k] = x[i, k] - offset[i, k]
+        if event:
             start, jlist, image = prune_half_list(xw if shifted else x, lengths, start_o, jlist_o, image_o, shifts,
                                                   r_cut + prune)
             x_ref[:, :] = x
