@@ -44,7 +44,9 @@ left its equation of state at t = 213, exit 3; with 0.3 the least distance staye
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
 inside a coupling zone (where the hats reach) has lost a bond since the start: the run stops with
-:class:`md.simulation.SimulationUnstable` (exit 3) and what to change.  Figures
+:class:`md.simulation.SimulationUnstable` (exit 3) and what to change.  The measurement ends at the first
+sample with less than :data:`END_LIGAMENT` of ligament left ahead of the tip, in both runs: the coupled seed
+stops there, the full strip's rows are cut there for the comparison (:func:`measured`).  Figures
 (:func:`hybrid.crack.analyse`): initiation strain, tip speed over the run of the crack.
 
 File layout ``hybrid-coupled-crack/1``::
@@ -56,7 +58,8 @@ File layout ``hybrid-coupled-crack/1``::
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
     /frames_0      t, tip_x, tip_y, atoms_x, coordination, sph_x, sph_syy of seed 0 every FRAME_EVERY samples
                    (the animation's frames, with the last one)
-    /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file)
+    /full/seed_<k> t, strain, stress, tip_x of the full-MD strip (run here or from --full-md-file), to its own
+                   end; attrs eps_init, v_tip over them (the summary's are to the end of the measurement)
 
 Engines (``--engine``, :class:`hybrid.crack.CrackParams`): ``native``, or ``lammps`` for the atoms of both
 the band (:class:`hybrid.lammps.band.LammpsBand`, ``pair_style lepton``: exact forces, so that the band's
@@ -90,6 +93,20 @@ JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "
 TOLERANCES = {"modulus": 0.03, "eps_init": 0.05, "v_tip": 0.05, "tip_lattice": 3.0, "tip_fraction": 0.05}
 #: Cost goals at the validation size (issue 17: h >= 400 sigma, SPH spacing 8 a), coupled over full: atoms, wall time.
 COST_GOALS = {"atoms": 0.2, "wall": 0.25}
+#: The measurement ends when the ligament ahead of the tip, from the tip to the strip's last atom column, is
+#: shorter than this [sigma], in both runs (:func:`measured`).  Near the free end the crack no longer runs as
+#: in a long strip: at h = 100 (kT = 0.01, strain rate 2e-4, 4 seeds each) the full strip's cracks broke bonds
+#: 16 to 28 sigma off the mid-plane with 8 to 12 sigma of ligament left (2 of 4 seeds, the other two had
+#: deviated before), and the coupled cracks left the band of 32 sigma with 25, 20, 13 and 9 sigma left,
+#: each 3 to 14 samples after its tip came within 30 sigma of the end.  Not before initiation (:func:`end_line`).
+END_LIGAMENT = 30.0
+
+
+def end_line(strip: Strip, tip0: float) -> float:
+    """Where the measurement ends: a tip beyond this x (:data:`END_LIGAMENT` short of the strip's last atom
+    column, and past initiation, ``tip0 + ADVANCE``: a seed crack that starts nearer the end is loaded to
+    its initiation)."""
+    return max(strip.x_right - END_LIGAMENT, tip0 + ADVANCE)
 
 
 @dataclass(frozen=True)
@@ -367,7 +384,7 @@ class CoupledSeedRun:
                 f"{x_lost[0, 1] - strip.y_mid:+.1f} from the mid-plane; the tip at x = {tx - strip.x_left:.1f}, "
                 f"{ty - strip.y_mid:+.1f}); widen --band (now {self.cp.band:g}) "
                 f"or lower --strain-rate")
-        if tx > strip.x_right - 2 * ADVANCE or strain >= p.max_strain or \
+        if tx > end_line(strip, self.tip0) or strain >= p.max_strain or \
                 (self.held and band.t - self.t_hold >= p.hold_time):
             self.phase = "done"
         elif p.hold_at is not None and not self.held and strain >= p.hold_at:
@@ -430,6 +447,26 @@ def _package(rows: dict, tip0: float, band, strip: Strip, frames: list | None = 
     out["sph"] = band.sph.n
     broken = np.flatnonzero(out["sph_min_spacing"] < 0.5 * band.p.s)
     out["sph_disorder_t"] = float(out["t"][broken[0]]) if broken.size else float("nan")
+    return out
+
+
+def measured(run: dict, strip: Strip) -> dict:
+    """A run's rows up to the end of the measurement (the first sample with the tip beyond :func:`end_line`,
+    that sample included) and its figures over them
+    (:func:`hybrid.crack.analyse`); the run itself where its tip never came so far.  The full strip runs
+    on to its own end (2 ADVANCE short of the last column, ``hybrid demo crack``): the comparison takes
+    both runs to the same end."""
+    from hybrid.crack import ROWS as FULL_ROWS, analyse
+
+    tip = np.nan_to_num(np.asarray(run["tip_x"], dtype=float), nan=-np.inf)
+    end = np.flatnonzero(tip > end_line(strip, run["tip0"]))
+    n = len(run["t"])
+    if not end.size or end[0] == n - 1:
+        return run
+    k = int(end[0]) + 1
+    rows = set(ROWS) | set(FULL_ROWS) | {"residual"}
+    out = {key: (np.asarray(val)[:k] if key in rows else val) for key, val in run.items()}
+    out.update(analyse(out, run["tip0"], strip))
     return out
 
 
@@ -512,7 +549,7 @@ def load_full(path: str, p: CrackParams) -> dict:
             raise ValueError(f"full-md-file: {path} holds {stored['seeds']} seeds, this run asks for {p.seeds}")
         for k in range(p.seeds):
             g = f[f"seed_{k}"]
-            r = {name: g[name][()] for name in ("t", "strain", "stress", "tip_x", "tip_y")}
+            r = {name: g[name][()] for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "delta_int")}
             r.update(tip0=float(g.attrs["tip0"]), eps_init=float(g.attrs["eps_init"]), v_tip=float(g.attrs["v_tip"]),
                      run_window=tuple(int(i) for i in g.attrs["run_window"]))
             runs.append(r)
@@ -537,6 +574,8 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
             wall_s: float) -> tuple[dict, dict]:
     """The side-by-side summary (the --json keys, the moduli, the verdicts) and the tip comparison."""
     c_R = float(mat["c_R"])
+    full = {**full, "runs": [measured(r, strip_full) for r in full["runs"]]}
+    runs = [measured(r, runs[0]["strip"]) for r in runs]  # the coupled seeds' strips are alike
     eps = [r["eps_init"] for r in runs]
     vt = [r["v_tip"] / c_R for r in runs]
     eps_f = [r["eps_init"] for r in full["runs"]]
@@ -585,7 +624,7 @@ def run_seeds_kept(cp: CoupledCrackParams, geo: Geometry, seeds, progress: bool 
     that stops (:class:`SeedStopped`) kept with its figures up to the stop.
 
     ``hybrid demo coupled-crack`` stops at the first seed that ends with exit 3; for a comparison where
-    the cracks of some seeds leave the band near the far end this keeps them all.  Returns
+    the cracks of some seeds leave the band this keeps them all.  Returns
     ``{k: {"run", "stopped" (the message or None), "wall_s"}}``.
     """
     out = {}
