@@ -4,4 +4,4 @@ This top-level module stays import-light: the foundation layer ``hybrid.core`` i
 imported by ``md`` and ``sph`` and must not pull in the CLI, I/O or the engines.
 """
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
