@@ -54,7 +54,7 @@ def compare(args) -> None:
     for path in args.parts:
         with open(path, "rb") as f:
             kept.update(pickle.load(f))
-    s = cc.compare_kept(cp, geo, kept, cc.load_full(args.full_md_file, cp.crack), mat, strip_full)
+    s = cc.compare_kept(cp, geo, kept, cc.load_full(args.full_md_file, cp.crack, strip_full.a), mat, strip_full)
     print(json.dumps(s, default=float, indent=1))
 
 

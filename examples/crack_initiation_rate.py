@@ -23,10 +23,12 @@ def main(argv=None) -> int:
     ap.add_argument("--length", type=float, default=d.length)
     ap.add_argument("--crack-length", type=float, default=d.crack_length)
     ap.add_argument("--kT", type=float, default=d.kT)
+    ap.add_argument("--solid", default=None, metavar="FILE.h5",
+                    help="the crystal at --kT (hybrid solid props --kT ... --out FILE.h5; default: computed at the start)")
     ap.add_argument("--out", default=None, help="JSON of every seed's figures and the fits")
     args = ap.parse_args(argv)
     p = CrackParams(height=args.height, length=args.length, crack_length=args.crack_length, kT=args.kT,
-                    seeds=args.seeds)
+                    seeds=args.seeds, solid=args.solid)
     res = run_rates(p, args.rates, say=lambda m: print(m, flush=True))
     for key in FIGURES:
         for rate, m, e in zip(res["rates"], res["mean"][key], res["err"][key]):

@@ -23,10 +23,11 @@ The two solids at the run's kT (:func:`sph_solid`, through :func:`hybrid.handsha
 ``hybrid demo solid-patch --kT --solid``): at kT > 0 the crystal's zero-pressure density, isothermal
 constants and Mie-Grueneisen EOS from ``hybrid solid props`` at that kT (``--solid FILE``, or computed
 at the start, about a minute); at kT = 0 the lattice sums.  The band is laid out on that crystal's
-lattice (at kT = 0.01 0.09% wider than the full strip's cold one): atoms and SPH start unstressed.  (Mapped
-onto the full strip's cold lattice instead, both started under the crystal's thermal pressure and the
+lattice (at kT = 0.01 0.09% wider than the cold one), and so is the full-MD reference (:func:`prepare`:
+one :func:`hybrid.crack.crystal` for both): atoms, SPH and full strip start unstressed.  (Mapped
+onto the cold lattice instead, both started under the crystal's thermal pressure and the
 initiation strain came out 4.4% above the full strip's, against 2.7% laid out so, 1 seed each at
-h = 100; the full strip's own grip stress starts near zero.)
+h = 100, when the full strip was still laid on the cold lattice.)
 
 Protocol: the atoms start at their lattice sites with Maxwell velocities at 2 kT, their coarse part
 removed (the band's thermal start, :meth:`coupling.solid_band.SolidBand._maxwell`; equipartition halves a harmonic crystal's kinetic energy; the SPH carries no thermal
@@ -190,23 +191,21 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
 
 
-def sph_solid(p: CrackParams, solid=None, say=lambda msg: None) -> tuple:
-    """``(SolidData, eos, source)`` of the crystal at ``p.kT`` (:func:`hybrid.handshake.crystal`): at kT > 0
-    ``solid`` is a ``hybrid solid props`` file at that kT, its dict, or the :class:`hybrid.solid.SolidParams`
-    to compute it with (None: the defaults at the strip's height); at kT = 0 the lattice sums (a file or
-    dict given must then be at kT = 0 too)."""
-    from hybrid.handshake import crystal
-    from hybrid.solid import SolidParams, compute_props
+#: :func:`hybrid.crack.crystal`'s source at kT = 0 without a file: the SPH solid from lattice sums.
+COLD = "lattice sums (kT = 0)"
 
-    if isinstance(solid, SolidParams) or solid is None:
-        if p.kT == 0:
-            return (*crystal(p.potential, 0.0), "lattice sums (kT = 0)")
-        sp = solid if solid is not None else SolidParams(potential=p.potential, kT=p.kT, height=p.height)
-        say(f"the crystal at kT = {p.kT:g} (hybrid solid props, N = {sp.n}, {sp.steps} steps)")
-        solid, source = compute_props(sp), {"computed": sp.todict()}
-    else:
-        source = "the props given" if isinstance(solid, dict) else str(solid)
-    return (*crystal(p.potential, p.kT, solid), source)
+
+def sph_solid(p: CrackParams, crystal: tuple) -> tuple:
+    """``(SolidData, eos, source)`` of the SPH solid (:func:`hybrid.handshake.crystal`) from
+    :func:`hybrid.crack.crystal`'s ``(props, source)``, the full strip's source: at kT > 0 the props of
+    a ``hybrid solid props`` file at that kT, its dict, or computed at the start; at kT = 0 the lattice
+    sums (or a file or dict at kT = 0 given)."""
+    from hybrid.handshake import crystal as solid_data
+
+    props, source = crystal
+    if source == COLD:
+        return (*solid_data(p.potential, 0.0), COLD)
+    return (*solid_data(p.potential, p.kT, props), source)
 
 
 def band_strip(band) -> Strip:
@@ -485,8 +484,9 @@ def tip_comparison(runs: list[dict], full: list[dict], strip: Strip) -> dict:
             "max_deviation": float(dev.max()), "within": bool(np.all(dev <= allow))}
 
 
-def load_full(path: str, p: CrackParams) -> dict:
-    """A stored ``hybrid demo crack`` result (``hybrid-crack/1``) of the same options: runs and summary."""
+def load_full(path: str, p: CrackParams, a: float | None = None) -> dict:
+    """A stored ``hybrid demo crack`` result (``hybrid-crack/1``) of the same options (its ``--solid``
+    file aside) and, with ``a``, laid on the same lattice constant (:func:`prepare`'s full strip): runs and summary."""
     import h5py
 
     try:
@@ -498,12 +498,15 @@ def load_full(path: str, p: CrackParams) -> dict:
             raise ValueError(f"full-md-file: {path} is not a hybrid demo crack result (layout hybrid-crack/1)")
         stored = json.loads(f.attrs["params"])
         ours = p.todict()
-        diff = [k for k in ours if k not in ("engine", "seeds") and stored.get(k) != ours[k]]
+        diff = [k for k in ours if k not in ("engine", "seeds", "solid") and stored.get(k) != ours[k]]
         if diff:
             k = diff[0]
             raise ValueError(f"full-md-file: {path} was run with {k.replace('_', '-')} = {stored.get(k)!r}, "
                              f"this run has {ours[k]!r}; give the same options or drop --full-md-file")
         summary = json.loads(f.attrs["summary"])
+        if a is not None and not math.isclose(summary["a"], a, rel_tol=1e-12):
+            raise ValueError(f"full-md-file: {path} was laid on the lattice a = {summary['a']:.6f}, this run's crystal "
+                             f"at kT = {p.kT:g} has a = {a:.6f}; run it with the same --solid file")
         wall_s = float(f.attrs.get("wall_s", summary.get("wall_s", float("nan"))))
         runs = []
         if stored["seeds"] < p.seeds:
@@ -519,13 +522,13 @@ def load_full(path: str, p: CrackParams) -> dict:
 
 
 def run_full(p: CrackParams, progress: bool, say, resume: dict | None = None, at_boundary=None,
-             wall0: float = 0.0) -> dict:
-    """The full strip (:func:`hybrid.crack.run_crack`, resumable the same way); ``wall_s`` its wall time,
-    ``wall0`` that of the invocations before a resume included."""
+             wall0: float = 0.0, solid=None) -> dict:
+    """The full strip (:func:`hybrid.crack.run_crack` on the crystal ``solid``, :func:`prepare`'s props,
+    resumable the same way); ``wall_s`` its wall time, ``wall0`` that of the invocations before a resume included."""
     from hybrid.crack import run_crack
 
     t0 = time.time()
-    res = run_crack(p, progress=progress, say=say, resume=resume, at_boundary=at_boundary)
+    res = run_crack(p, progress=progress, say=say, resume=resume, at_boundary=at_boundary, solid=solid)
     res["wall_s"] = wall0 + time.time() - t0
     res["summary"]["wall_s"] = res["wall_s"]
     return res
@@ -619,14 +622,20 @@ def compare_kept(cp: CoupledCrackParams, geo: Geometry, kept: dict, full: dict, 
 
 
 def prepare(cp: CoupledCrackParams, solid=None, say=lambda msg: None) -> tuple:
-    """``(material, full strip, Geometry, source of the SPH solid)`` of ``cp`` (:func:`sph_solid`'s ``solid``)."""
-    from hybrid.crack import build_strip, material
+    """``(crystal, full strip, Geometry, source of the SPH solid)`` of ``cp``: ``crystal`` the props of
+    :func:`hybrid.crack.crystal` of ``solid`` (a file, a dict, :class:`hybrid.solid.SolidParams` or None),
+    the one source of the SPH solid, the band's lattice and the full strip's (:func:`hybrid.crack.lattice`),
+    which :func:`run_full` runs on."""
+    from hybrid.crack import build_strip, crystal, lattice, material
 
-    mat = material(cp.crack)
-    strip_full = build_strip(cp.crack, mat["a"])
+    p = cp.crack
+    a0 = material(p)["a"]
+    rows(cp, build_strip(p, a0), a0)  # the band's fit, checked before the crystal at kT is computed
+    props, source = crystal(p, solid, say)
+    strip_full = build_strip(p, lattice(p, props))
     rows(cp, strip_full, strip_full.a)
-    data, eos, source = sph_solid(cp.crack, solid, say)
-    return mat, strip_full, geometry(cp, data, strip_full, eos), source
+    data, eos, source = sph_solid(p, (props, source))
+    return props, strip_full, geometry(cp, data, strip_full, eos), source
 
 
 def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, progress: bool = False,
@@ -641,7 +650,7 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
     times so far; ``resume`` continues from it, bit for bit (wall times aside).
     """
     mat, strip_full, geo, source = prepared if prepared is not None else prepare(cp, solid, say)
-    full = load_full(full_md_file, cp.crack) if full_md_file else None
+    full = load_full(full_md_file, cp.crack, strip_full.a) if full_md_file else None
     resume = resume or {}
     begun = dict(resume.get("coupled", {}))
     finals: dict = {}
@@ -676,7 +685,7 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
             def hook(capture, step):
                 at_boundary(lambda: {"coupled": dict(finals), "wall_s": wall, "full": capture(),
                                      "wall_s_full": wall0_full + time.time() - t1}, step)
-        full = run_full(cp.crack, progress, say, resume.get("full"), hook, wall0_full)
+        full = run_full(cp.crack, progress, say, resume.get("full"), hook, wall0_full, mat)
     summary, tip = compare(cp, runs, full, mat, strip_full, wall)
     summary["geometry"] = {"spacing_sigma": geo.band.s, "columns": geo.band.columns, "md_rows": geo.md_rows,
                            "sph_rows": geo.sph_rows, "h_free": geo.h_free, "h_free_full": geo.h_free_full,

@@ -1,7 +1,7 @@
 r"""Full-MD brittle crack in a 2D triangular strip (``hybrid demo crack``).
 
-Geometry (reduced units, sigma = eps = m = 1): a triangular crystal of the kT = 0
-lattice constant ``a`` with close-packed rows along x, ``length`` L by ``height`` h,
+Geometry (reduced units, sigma = eps = m = 1): a triangular crystal of the run's-kT
+lattice constant ``a`` (:func:`lattice`) with close-packed rows along x, ``length`` L by ``height`` h,
 free ends in x and y (box bounded on both axes with a vacuum margin).  A seed crack of
 length a0 runs from the left edge along the mid-plane, between two close-packed rows:
 atoms below it and above it with x < a0 carry the labels -1 and +1 and pairs of
@@ -14,7 +14,9 @@ bath on every free atom with the grips at rest; then the grips move apart at
 :math:`\pm\dot\epsilon h/2` and every free atom gets the homogeneous profile
 :math:`v_y \mathrel{+}= \dot\epsilon (y - y_c)`, so that no shock leaves the grips.  During
 loading the bath acts only on a ``bath`` (3 sigma) layer next to each grip; the interior
-is NVE.  ``hold_at``: the grips stop at that strain and hold.
+is NVE.  ``hold_at``: the grips stop at that strain and hold; a crack that initiates while held
+(``init_in_hold``, after ``t_in_hold``) starts at or below that strain whatever the ramp's rate
+(the demo's check against eps_+, :func:`hybrid.commands.demo.bracket_report`).
 
 Crack tip (sampled every ``sample_time``): an atom is bonded to the atoms within
 ``r_bond`` = 1.5 sigma (between the first shell, a = 1.12, and the second, 1.94), pairs
@@ -33,20 +35,22 @@ exact bookkeeping, so the residual :math:`W - \Delta K - \Delta U - Q - \delta_{
 round-off.  At ``hold_at`` the change of K that stopping the grips and the ramp profile
 makes is booked as work of the loading device.
 
-Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` (:func:`griffith`): with ``solid``
-(a ``hybrid solid props --kT`` file) the run's-kT isothermal C11 and gamma (the surface
-excess energy at kT), and the run's-kT c_R for the crack speed; without it the kT = 0
-ones of :mod:`hybrid.solid` (lattice sums, relaxed slab), which the demo computes in a
-second (the finite-kT ones take minutes; at kT = 0.01 they move eps_G by +1%).  The
-strip is built with the kT = 0 lattice constant in either case (at kT > 0 it starts
-compressed between the grips: ``eps_zero_stress``, the grip strain of zero grip stress,
-says by how much).  Initiation strain: the grip strain when the tip is 5 sigma beyond the
+Griffith: :math:`\epsilon_G = \sqrt{4\gamma/(C_{11} h)}` (:func:`griffith`).  The crystal at the
+run's kT (:func:`crystal`, the one source shared with the coupled crack): ``solid`` (a ``hybrid
+solid props --kT`` file) or, without it at kT > 0, ``hybrid solid props`` computed at the start
+(minutes); at kT = 0 the lattice sums of :mod:`hybrid.solid`.  From it the strip's lattice
+constant (its zero-pressure one: the strip starts unstressed between the grips, which
+:func:`rest_stress` measures and ``eps_zero_stress``, the grip strain of zero grip stress,
+confirms; on the kT = 0 lattice the kT = 0.01 strip started compressed, zero stress at grip
+strain 0.001), the isothermal C11 and the surface excess energy gamma of eps_G, and the c_R of
+the crack speed; the kT = 0 eps_G is reported beside it (``eps_griffith_kT0``).  Initiation strain: the grip strain when the tip is 5 sigma beyond the
 seed tip; first advance ``eps_advance``: when it was one lattice spacing on (the grips pull
 on while the tip runs between the two: :mod:`hybrid.crack_rate` takes both to rate -> 0).
 The strip's own Griffith strain, against the formula's (crack and ligament finite, the
 crystal softening as it stretches): :func:`release_rate`.  Lattice trapping eps_+
-(``quasistatic``): kT = 0 relaxations of the free atoms (:func:`relaxer`) with the grips
-moved apart rigidly as in the dynamic run (:func:`pulled`), the strain raised in steps
+(``quasistatic``): kT = 0 relaxations of the free atoms (:func:`relaxer`) of the strip laid on the
+kT = 0 lattice (unstressed at kT = 0, as the run's strip is at its kT: both strains count from
+zero stress), with the grips moved apart rigidly as in the dynamic run (:func:`pulled`), the strain raised in steps
 ``qs_step`` until the relaxed tip has advanced by more than a/2, then the bracket halved
 (each try relaxed from the last trapped state) to ``qs_tol``: eps_+ is its upper end, the
 last trapped strain its lower end.
@@ -77,7 +81,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -257,24 +261,58 @@ def material(p: CrackParams) -> dict:
     return compute_props(SolidParams(potential=p.potential, kT=0.0, height=p.height))
 
 
-def griffith(p: CrackParams, cold: dict) -> dict:
+def crystal(p: CrackParams, solid=None, say=lambda msg: None) -> tuple[dict, object]:
+    """``(props, source)``: the crystal at the run's kT, the one source of the strip's lattice
+    constant (:func:`lattice`), eps_G and c_R for the full strip (:func:`run_crack`) and for the
+    coupled crack's band, SPH solid and full-MD reference (:func:`hybrid.coupled_crack.prepare`).
+
+    kT = 0 without a file: :func:`material` (lattice sums).  Otherwise ``solid`` (or ``p.solid``):
+    a ``hybrid solid props`` file at the run's kT (checked), the dict of
+    :func:`hybrid.solid.compute_props`, or the :class:`hybrid.solid.SolidParams` to compute it
+    with; None at kT > 0: computed at the start with the defaults at the strip's height (minutes;
+    ``--solid FILE`` reuses one).  ``props`` holds the ``hybrid solid props`` keys and ``eos``.
+    """
+    from hybrid.solid import SolidParams, compute_props, load
+
+    solid = p.solid if solid is None else solid
+    if solid is None and p.kT == 0:
+        return material(p), "lattice sums (kT = 0)"
+    if solid is None or isinstance(solid, SolidParams):
+        sp = solid if solid is not None else SolidParams(potential=p.potential, kT=p.kT, height=p.height)
+        say(f"the crystal at kT = {p.kT:g} (hybrid solid props, N = {sp.n}, {sp.steps} steps; --solid FILE reuses one)")
+        return compute_props(sp), {"computed": sp.todict()}
+    if isinstance(solid, dict):
+        return solid, "the props given"
+    res = replace(p, solid=str(solid)).solid_result()
+    return {**res, "eos": load(solid)[0]}, str(solid)
+
+
+def lattice(p: CrackParams, props: dict) -> float:
+    """The strip's lattice constant: the crystal's zero-pressure one at the run's kT (``props``,
+    :func:`crystal`), so that the strip starts unstressed between its grips; at kT = 0 the
+    lattice sums' (:func:`material`)."""
+    return float(props["a"]) if p.kT > 0 else float(material(p)["a"])
+
+
+def griffith(p: CrackParams, cold: dict, props: dict | None = None, source=None) -> dict:
     """The Griffith strain (module docstring) and the c_R that speeds are reported in, with their source.
 
-    ``cold``: :func:`material`'s kT = 0 data, used without ``p.solid``; with it, the file's
-    (:meth:`CrackParams.solid_result`).  The error of eps_G propagates those of C11 and gamma.
+    ``cold``: :func:`material`'s kT = 0 data, used at kT = 0 without ``p.solid``; otherwise
+    ``props`` (:func:`crystal`, from ``source``): the run's-kT isothermal C11, surface excess
+    energy gamma and c_R.  The error of eps_G propagates those of C11 and gamma.
     """
-    if p.solid is None:
+    if p.kT == 0 and p.solid is None:
         return {"eps_G": float(cold["eps_G"]), "eps_G_err": 0.0, "C11": float(cold["C11"]),
                 "gamma": float(cold["gamma"]), "c_R": float(cold["c_R"]),
-                "source": "kT = 0 C11 and gamma from lattice sums; --solid FILE for the run's kT"}
+                "source": "kT = 0 C11 and gamma from lattice sums"}
     from hybrid.solid import griffith_strain
 
-    res = p.solid_result()
+    res = props if props is not None else crystal(p)[0]
     eps = griffith_strain(res["gamma"], res["C11"], p.height)
     rel = 0.5 * math.hypot(res.get("gamma_err", 0.0) / res["gamma"], res["C11_err"] / res["C11"])
+    name = Path(source).name if isinstance(source, str) else "hybrid solid props at the start"
     return {"eps_G": eps, "eps_G_err": eps * rel, "C11": float(res["C11"]), "gamma": float(res["gamma"]),
-            "c_R": float(res["c_R"]),
-            "source": f"kT = {p.kT:g} isothermal C11 and gamma, c_R of {Path(p.solid).name}"}
+            "c_R": float(res["c_R"]), "source": f"kT = {p.kT:g} isothermal C11 and gamma, c_R of {name}"}
 
 
 # ---------------------------------------------------------------------------------- dynamic run
@@ -414,7 +452,7 @@ class SeedRun:
         f = sim.compute()[1]
         tx, ty = crack_tip(x, strip, coordination(x, strip.side))
         for k, val in (("t", self.t), ("strain", strain),
-                       ("stress", 0.5 * (-f[strip.top, 1].sum() + f[strip.bottom, 1].sum()) / p.length),
+                       ("stress", grip_stress(p, strip, f)),
                        ("tip_x", tx), ("tip_y", ty), ("U", tr.U[-1]), ("K", tr.K[-1]),
                        ("work", self.book[0] + sim.work), ("heat", self.book[1] + sim.heat),
                        ("delta_int", self.book[2] + tr.delta_int[-1])):
@@ -468,8 +506,33 @@ class SeedRun:
         out["tip0"] = self.tip0
         out["final_x"] = self.st.x.copy()
         out["final_coord"] = coordination(self.st.x, self.strip.side)
-        out.update(analyse(out, self.tip0, self.strip))
+        out.update(analyse(out, self.tip0, self.strip, self.t_hold))
         return out
+
+
+def grip_stress(p: CrackParams, strip: Strip, f: np.ndarray) -> float:
+    """Tension on the grips per length from the forces ``f`` on the atoms: top less bottom, halved."""
+    return 0.5 * (-f[strip.top, 1].sum() + f[strip.bottom, 1].sum()) / p.length
+
+
+def rest_stress(p: CrackParams, strip: Strip, seed: int, time: float) -> dict:
+    """The grip stress of the strip at rest (grip strain 0) at ``p.kT``: seed ``seed``'s
+    thermalisation (:class:`SeedRun`'s, grips at rest), then ``time`` more of it with the grip
+    stress sampled every ``p.sample_time``; its mean and the block-averaged standard error
+    (:func:`hybrid.core.stats.block_average`).  Zero within its error when the strip is laid on
+    the run's-kT lattice (:func:`lattice`); compressive on the kT = 0 lattice at kT > 0."""
+    from hybrid.core.stats import block_average
+
+    run = SeedRun(p, strip, seed)
+    if run.phase != "therm":
+        raise ValueError(f"kT: the strip at rest needs kT > 0 (a thermalisation), got {p.kT}")
+    run.sim.run(run.n_therm)
+    stress = []
+    for _ in range(int(round(time / p.sample_time))):
+        run.sim.run(run.chunk, sample_every=run.chunk, segment=run.chunk)
+        stress.append(grip_stress(p, strip, run.sim.compute()[1]))
+    e = block_average(np.asarray(stress))
+    return {"mean": float(e.mean), "err": float(e.err), "series": np.asarray(stress)}
 
 
 def _with_residual(rows: dict, u0: float, k0: float) -> dict:
@@ -685,7 +748,7 @@ def _seed_lammps(p: CrackParams, strip: Strip, seed: int, progress: bool, resume
     out["tip0"] = tip0
     out["final_x"] = x
     out["final_coord"] = coord
-    out.update(analyse(out, tip0, strip))
+    out.update(analyse(out, tip0, strip, t_hold))
     return out
 
 
@@ -702,11 +765,13 @@ def zero_stress_strain(strain: np.ndarray, stress: np.ndarray, eps_init: float) 
     return float(-c0 / c1)
 
 
-def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
+def analyse(run: dict, tip0: float, strip: Strip, t_hold: float | None = None, stall: int = 5) -> dict:
     """Initiation strain, tip speed and mid-plane departure over the run of the crack.
 
     Initiation: the strain interpolated linearly to the tip's crossing of ``tip0 + ADVANCE``
-    between the two samples around it.  First advance ``eps_advance``: the same at the tip's
+    between the two samples around it, at time ``t_init``; with the grips held from ``t_hold``
+    (``--hold-at``), ``init_in_hold`` says whether that came during the hold (thermal initiation at
+    the held strain) and ``t_in_hold`` after how long (NaN: trapped for the whole hold).  First advance ``eps_advance``: the same at the tip's
     last crossing of ``tip0 + a`` (one lattice spacing, two bonds) before initiation, so that
     a thermal flicker of the tip that falls back is not counted.  ``eps_zero_stress``
     (:func:`zero_stress_strain`): the grip strain at which the strip would carry no stress.
@@ -723,7 +788,8 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     tip, t = run["tip_x"], run["t"]
     beyond = np.flatnonzero(tip >= tip0 + ADVANCE)
     out = {"eps_init": float("nan"), "eps_advance": float("nan"), "eps_zero_stress": float("nan"),
-           "v_tip": float("nan"), "left_midplane": False,
+           "v_tip": float("nan"), "left_midplane": False, "t_init": float("nan"),
+           "init_in_hold": False, "t_in_hold": float("nan"), "t_hold": float("nan") if t_hold is None else t_hold,
            "tip_y_dev": float("nan"), "run_window": (0, 0)}
     out["v_tip_series"] = np.gradient(tip, t) if len(t) > 1 else np.zeros_like(t)
     w = np.abs(run["work"]).max() if len(t) else 0.0
@@ -744,12 +810,15 @@ def analyse(run: dict, tip0: float, strip: Strip, stall: int = 5) -> dict:
     sel = sel[np.isfinite(tip[sel]) & (tip[sel] <= reach[i1])]
     e = run["strain"]
 
-    def crossing(i, level):  # strain linear in the tip between samples i - 1 and i
+    def crossing(i, level, e=e):  # strain (or time) linear in the tip between samples i - 1 and i
         if i > 0 and np.isfinite(tip[i - 1]) and tip[i] > tip[i - 1]:
             return float(e[i - 1] + (level - tip[i - 1]) / (tip[i] - tip[i - 1]) * (e[i] - e[i - 1]))
         return float(e[i])
 
     out["eps_init"] = crossing(i0, tip0 + ADVANCE)
+    out["t_init"] = crossing(i0, tip0 + ADVANCE, t)
+    if t_hold is not None and out["t_init"] > t_hold:
+        out["init_in_hold"], out["t_in_hold"] = True, out["t_init"] - t_hold
     ahead = np.nan_to_num(tip[:i0 + 1], nan=-np.inf) >= tip0 + strip.a
     j = int(np.flatnonzero(~ahead)[-1]) + 1 if not ahead.all() else 0  # the last crossing before initiation
     out["eps_advance"] = crossing(j, tip0 + strip.a)
@@ -840,8 +909,6 @@ def release_rate(p: CrackParams, mat: dict, fractions: tuple = (0.85, 1.04), da:
     the strip as built (``eps_G``) against :func:`griffith`'s formula.  ``mat``:
     :func:`material`'s data.
     """
-    from dataclasses import replace
-
     strains = tuple(float(f * mat["eps_G"]) for f in fractions)
     du, tips = {e: [] for e in strains}, []
     for c in (p.crack_length - da / 2, p.crack_length + da / 2):
@@ -919,8 +986,12 @@ def _result(state: dict) -> dict:
 
 
 def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = False,
-              say=lambda msg: None, resume: dict | None = None, at_boundary=None) -> dict:
+              say=lambda msg: None, resume: dict | None = None, at_boundary=None, solid=None) -> dict:
     """All seeds (and the quasistatic bound if asked); returns runs, material and the summary.
+
+    The strip is laid on the run's-kT lattice and eps_G, c_R are the run's kT's (:func:`crystal`
+    of ``solid``, by default ``p.solid`` or computed at the start); the quasistatic bound eps_+
+    is a kT = 0 figure, found on the strip laid on the kT = 0 lattice (unstressed at kT = 0).
 
     ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the demo's state
     after every sample: ``seeds`` (the final state of every finished seed and the state
@@ -930,9 +1001,10 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
     runs (``engine = lammps``) only statistically (:func:`run_seed_lammps`).
     """
     mat = material(p)
-    grif = griffith(p, mat)
-    strip = build_strip(p, mat["a"])
-    say(f"strip: {len(strip.x)} atoms, a = {mat['a']:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
+    props, source = crystal(p, solid, say)
+    grif = griffith(p, mat, props, source)
+    strip = build_strip(p, lattice(p, props))
+    say(f"strip: {len(strip.x)} atoms, a = {strip.a:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
     resume = resume or {}
     begun = dict(resume.get("seeds", {}))
     finals: dict = {}  # final states of the finished seeds (native) or their results (LAMMPS)
@@ -963,7 +1035,8 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
         if at_boundary is not None:
             def hook(capture, step):
                 at_boundary(lambda: {"seeds": dict(finals), "quasistatic": capture()}, step)
-        qs = quasistatic(p, strip, 0.8 * mat["eps_G"], p.max_strain, resume.get("quasistatic"), hook)
+        cold = strip if p.kT == 0 else build_strip(p, mat["a"])
+        qs = quasistatic(p, cold, 0.8 * mat["eps_G"], p.max_strain, resume.get("quasistatic"), hook)
         say(f"quasistatic (kT = 0): eps_+ = {qs['eps_plus']:.4g}")
     eps = np.array([r["eps_init"] for r in runs])
     eps_adv = np.array([r["eps_advance"] for r in runs])
@@ -989,7 +1062,14 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
                "ledger_rel": float(np.max([r["ledger_rel"] for r in runs])),
                "integrator_rel": float(np.max([r["integrator_rel"] for r in runs])),
                "c_R": grif["c_R"], "C11": grif["C11"], "gamma": grif["gamma"],
-               "a": float(mat["a"]), "n_atoms": len(strip.x)}
+               "a": strip.a, "a_kT0": float(mat["a"]), "n_atoms": len(strip.x)}
+    if p.hold_at is not None:  # the strain held and, per seed, whether and when the crack initiated while held
+        held = [r["strain"][np.searchsorted(r["t"], r["t_hold"])] for r in runs if np.isfinite(r["t_hold"])]
+        t_in = np.array([r["t_in_hold"] for r in runs])
+        summary.update({"strain_held": float(np.mean(held)) if held else float("nan"),
+                        "held": [bool(np.isfinite(r["t_hold"])) for r in runs],
+                        "init_in_hold": [bool(r["init_in_hold"]) for r in runs],
+                        "t_in_hold": t_in.tolist(), "t_in_hold_mean": mean(t_in), "t_in_hold_err": err(t_in)})
     return {"runs": runs, "quasistatic": qs, "strip": strip, "material": mat, "summary": summary}
 
 

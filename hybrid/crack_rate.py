@@ -23,7 +23,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from hybrid.crack import ADVANCE, CrackParams, SeedRun, analyse, build_strip, material
+from hybrid.crack import ADVANCE, CrackParams, SeedRun, analyse, build_strip, crystal, lattice
 
 FIGURES = ("eps_advance", "eps_init", "eps_zero_stress")
 
@@ -68,10 +68,11 @@ def extrapolate(rates, means, errs, power: float = 1.0) -> dict:
             "tau_err": float(np.sqrt(cov[1, 1])), "chi2": chi2, "dof": len(r) - 2}
 
 
-def run_rates(p: CrackParams, rates, say=lambda msg: None) -> dict:
+def run_rates(p: CrackParams, rates, say=lambda msg: None, solid=None) -> dict:
     """Every seed's figures at each rate (``p`` with ``strain_rate`` replaced), their means and,
-    with two rates or more, the extrapolations (:func:`extrapolate`)."""
-    strip = build_strip(p, material(p)["a"])
+    with two rates or more, the extrapolations (:func:`extrapolate`); the strip laid on the
+    run's-kT lattice as the demo's (:func:`hybrid.crack.crystal` of ``solid``)."""
+    strip = build_strip(p, lattice(p, crystal(p, solid, say)[0]))
     out = {"rates": list(rates), "seeds": {}, "mean": {}, "err": {}, "fits": {}}
     for rate in rates:
         q = replace(p, strain_rate=rate)

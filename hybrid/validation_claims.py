@@ -1050,23 +1050,31 @@ claim("coupled_one_engine", "coupled SPH zone = SPHSystem right-hand side to 1e-
 # --------------------------------------------------------------------------- full-MD crack
 @functools.lru_cache(maxsize=None)
 def crack(mode: str) -> dict:
-    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~25 min busy)."""
+    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~25 min busy), the
+    strip on the kT = 0.01 crystal of :func:`solid` (as ``--solid`` of its file)."""
     from hybrid.crack import CrackParams, run_crack
 
-    return run_crack(CrackParams(), quasistatic_bound=True)["summary"]
+    return run_crack(CrackParams(), quasistatic_bound=True, solid=solid(mode, 0.01))["summary"]
 
 
 claim("crack_eps_init", "crack: initiation strain 0.04085 +- 0.00005 (4 seeds)",
       with_err(crack, "eps_init"), full=agree("0.04085", 0.00005),
       group="crack")
-claim("crack_eps_griffith", "crack: Griffith strain 0.0346", lambda m: Value(crack(m)["eps_griffith"]),
-      full=agree("0.0346"), group="crack")
+claim("crack_eps_griffith", "crack: Griffith strain of the kT = 0 constants 0.0346",
+      lambda m: Value(crack(m)["eps_griffith_kT0"]), full=agree("0.0346"), group="crack")
+claim("crack_eps_griffith_run", "crack: the demo's Griffith strain, of the run's kT = 0.01 constants, 0.03496 +- 0.00001",
+      lambda m: Value(crack(m)["eps_griffith"], crack(m)["eps_griffith_err"]), full=agree("0.03496", 0.000014),
+      group="crack")
 claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.03755 +- 0.00004 (rigid grips, bisected)",
       lambda m: Value(crack(m)["eps_plus"]), full=agree("0.03755", 0.00004), group="crack")
 claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03953 +- 0.00006",
       with_err(crack, "eps_advance"), full=agree("0.03953", 0.00006), group="crack")
-claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0.00107 +- 0.00004 (kT = 0.01, kT = 0 lattice)",
-      with_err(crack, "eps_zero_stress"), full=agree("0.00107", 0.00004), group="crack")
+claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0 within 3 SE (the run's-kT lattice; "
+      "0.00107 +- 0.00004 on the kT = 0 one)",
+      lambda m: Value(crack(m)["eps_zero_stress"] / crack(m)["eps_zero_stress_err"]), full=Within(-3.0, 3.0),
+      group="crack")
+claim("crack_rest_stress", "crack: the strip on the run's-kT lattice starts unstressed (tiny strip, kT = 0.01)",
+      tested="tests/test_crack.py::test_strip_on_the_run_kT_lattice_starts_unstressed", group="crack")
 claim("crack_quasistatic_rigid_grips", "crack: --quasistatic moves the grips rigidly, as the dynamic run",
       tested="tests/test_crack.py::test_quasistatic_grips_move_rigidly_as_the_dynamic_grips", group="crack")
 claim("crack_first_advance", "crack: eps_advance is the last crossing of one spacing before initiation",
@@ -1083,7 +1091,7 @@ def crack_rates(mode: str) -> dict:
     from hybrid.crack import CrackParams
     from hybrid.crack_rate import run_rates
 
-    return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5, 2.5e-5))
+    return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5, 2.5e-5), solid=solid(mode, 0.01))
 
 
 @functools.lru_cache(maxsize=None)
@@ -1271,7 +1279,7 @@ def crack_lammps(mode: str) -> dict:
     """``hybrid demo crack --engine lammps`` with its defaults (4 seeds; ~10 min)."""
     from hybrid.crack import CrackParams, run_crack
 
-    return run_crack(CrackParams(engine="lammps"))["summary"]
+    return run_crack(CrackParams(engine="lammps"), solid=solid(mode, 0.01))["summary"]
 
 
 def _engines_apart(mode: str, key: str) -> float:
@@ -1314,7 +1322,7 @@ def crack_tiny_lammps(mode: str) -> dict:
     from hybrid.crack import CrackParams, run_crack
 
     return run_crack(CrackParams(height=20.0, length=60.0, crack_length=20.0, strain_rate=1e-3, seeds=4,
-                                 engine="lammps"))["summary"]
+                                 engine="lammps"), solid=solid(mode, 0.01))["summary"]
 
 
 claim("crack_tiny_lammps_eps", "crack, tiny strip, --engine lammps: eps_init 0.06608 +- 0.00031",
@@ -1341,7 +1349,8 @@ def coupled_crack(mode: str) -> dict:
     cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4))
     mat, strip_full, geo, _ = cc.prepare(cp)
     kept = cc.run_seeds_kept(cp, geo, range(4))
-    return cc.compare_kept(cp, geo, kept, cc.run_full(cp.crack, False, lambda msg: None), mat, strip_full)
+    return cc.compare_kept(cp, geo, kept, cc.run_full(cp.crack, False, lambda msg: None, solid=mat), mat,
+                            strip_full)
 
 
 def _coupled_rel(key: str):

@@ -23,6 +23,21 @@ def cache(tmp_path_factory):
     return path
 
 
+@pytest.fixture(scope="session")
+def solid_kT001(tmp_path_factory):
+    """A ``hybrid solid props --kT 0.01`` file of holian-lj (short runs) and its result: the crystal that
+    the kT = 0.01 crack strips of the tests are laid on (tests/test_crack.py, test_resume.py, test_mpi.py;
+    without one ``hybrid demo crack`` computes the defaults' at the start, minutes)."""
+    from hybrid.provenance import provenance
+    from hybrid.solid import SolidParams, compute_props, write
+
+    sp = SolidParams(potential="holian-lj", kT=0.01, n=100, steps=2000, equil=500)
+    res = compute_props(sp)
+    path = tmp_path_factory.mktemp("solid") / "hr01.h5"
+    write(path, res, sp, provenance())
+    return path, res
+
+
 def _in_ci() -> bool:
     return os.environ.get("CI", "").lower() == "true"
 

@@ -100,17 +100,19 @@ def test_ledger_closes_to_round_off_with_the_integrator_error_booked_apart(tiny_
     assert 2.5 < rel[0] / rel[1] < 6.0
 
 
-@pytest.fixture(scope="module")
-def solid_kT001(tmp_path_factory):
-    """A ``hybrid solid props --kT 0.01`` file (short runs) and its result."""
-    from hybrid.provenance import provenance
-    from hybrid.solid import SolidParams, compute_props, write
+def test_strip_on_the_run_kT_lattice_starts_unstressed(solid_kT001):
+    """At kT = 0.01 the strip laid on the run's-kT lattice (hybrid.crack.lattice: the --solid file's
+    zero-pressure lattice constant) carries no grip stress at rest, grip strain 0: the mean within
+    REST_SE standard errors of 0 (block averages of the grip stress, seed 0); on the kT = 0 lattice the
+    thermalised strip is compressed between its grips, more than REST_COLD standard errors below 0."""
+    from hybrid.crack import crystal, lattice, rest_stress
 
-    sp = SolidParams(potential="holian-lj", kT=0.01, n=100, steps=2000, equil=500)
-    res = compute_props(sp)
-    path = tmp_path_factory.mktemp("solid") / "hr01.h5"
-    write(path, res, sp, provenance())
-    return path, res
+    p = CrackParams(**TINY, solid=str(solid_kT001[0]))
+    assert lattice(p, crystal(p)[0]) == solid_kT001[1]["a"] > A
+    hot = rest_stress(p, build_strip(p, lattice(p, crystal(p)[0])), 0, REST_TIME)
+    cold = rest_stress(p, build_strip(p, A), 0, REST_TIME)
+    assert abs(hot["mean"]) < REST_SE * hot["err"], hot
+    assert cold["mean"] < -REST_COLD * cold["err"], cold
 
 
 def test_lammps_integrator_row_is_the_native_one(tiny_strip, monkeypatch):

@@ -80,11 +80,11 @@ def test_native_engine_is_refused_under_mpirun():
     assert proc.returncode == 2 and len(err) == 1 and err[0].startswith("hybrid: error: engine:"), proc.stderr
 
 
-def test_lammps_blow_up_under_mpirun_is_exit_3():
+def test_lammps_blow_up_under_mpirun_is_exit_3(solid_kT001):
     """A time step far too long for the crystal: LAMMPS meets atoms inside the table's inner
     cutoff within a few steps; the job ends with exit 3, the step and what to change."""
     proc = hybrid(2, "demo", "crack", "--engine", "lammps", "--height", "20", "--length", "60",
-                  "--crack-length", "20", "--seeds", "1", "--dt", "0.1", "--json")
+                  "--crack-length", "20", "--seeds", "1", "--dt", "0.1", "--solid", str(solid_kT001[0]), "--json")
     assert proc.returncode == 3, proc.stderr[-2000:]
     assert "hybrid: unstable: LAMMPS step" in proc.stderr and "reduce --dt (now 0.1)" in proc.stderr
     assert proc.stdout == ""
@@ -95,7 +95,7 @@ CRACK = dict(height=20.0, length=60.0, crack_length=20.0, strain_rate=3e-3, ther
              seeds=4)
 
 
-def test_crack_at_two_ranks_matches_native(tmp_path):
+def test_crack_at_two_ranks_matches_native(tmp_path, solid_kT001):
     """``hybrid demo crack --engine lammps`` at 2 ranks against the native engine, 4 seeds each:
     the initiation strain within 4 combined SE (measured: LAMMPS 0.0776 +- 0.0015, native
     0.0788 +- 0.0005; each SE bounded at 0.003); every seed's between eps_G and 2 eps_G; both
@@ -104,13 +104,14 @@ def test_crack_at_two_ranks_matches_native(tmp_path):
     from hybrid.crack import CrackParams, run_crack
 
     out = tmp_path / "c.h5"
-    args = [f"--{k.replace('_', '-')}={v}" for k, v in CRACK.items()]
+    opts = {**CRACK, "solid": str(solid_kT001[0])}  # the strip on the kT = 0.01 lattice
+    args = [f"--{k.replace('_', '-')}={v}" for k, v in opts.items()]
     res = one_json(hybrid(2, "demo", "crack", "--engine", "lammps", "--json", *args, "--out", str(out)))
     assert res["engine"] == "lammps" and res["seeds"] == CRACK["seeds"]
     with h5py.File(out) as f:
         lam = json.loads(f.attrs["summary"])
         assert json.loads(f.attrs["params"])["engine"] == "lammps"
-    nat = run_crack(CrackParams(**CRACK))["summary"]
+    nat = run_crack(CrackParams(**opts))["summary"]
     assert lam["eps_griffith"] == pytest.approx(nat["eps_griffith"], rel=1e-12)
     for s in (lam, nat):
         assert all(s["eps_griffith"] < e < 2 * s["eps_griffith"] for e in s["eps_init_seeds"]), s["eps_init_seeds"]

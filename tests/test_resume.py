@@ -284,19 +284,21 @@ CRACK = dict(height=20.0, length=50.0, crack_length=15.0, seeds=2, therm_time=5.
              max_strain=0.03, hold_at=0.015, hold_time=1.0)
 
 
-def test_cli_crack_killed_and_resumed(tmp_path, monkeypatch, capsys):
+def test_cli_crack_killed_and_resumed(tmp_path, monkeypatch, capsys, solid_kT001):
     """``hybrid demo crack``, two seeds: the Langevin thermalisation (two calls), the ramp, the
     hold (a new simulation with its own bath generator), the ledger and the tip history."""
     from hybrid.crack import CrackParams, run_crack, write
     from hybrid.provenance import provenance
 
+    opts = {**CRACK, "solid": str(solid_kT001[0])}  # the strip on the kT = 0.01 lattice
+
     def reference(path):  # what the command writes, without its plots
         boundaries = []
-        p = CrackParams(**CRACK)
+        p = CrackParams(**opts)
         write(path, run_crack(p, at_boundary=lambda capture, step: boundaries.append(step)), p, provenance())
         return len(boundaries)
 
-    argv = ["demo", "crack", "--json"] + [a for k, v in CRACK.items() for a in (f"--{k.replace('_', '-')}", str(v))]
+    argv = ["demo", "crack", "--json"] + [a for k, v in opts.items() for a in (f"--{k.replace('_', '-')}", str(v))]
     cli_killed_and_resumed(tmp_path, monkeypatch, capsys, argv, 17, reference)
     with h5py.File(tmp_path / "a.h5", "r") as f:
         assert f["seed_1/heat"][-1] != 0.0 and f["seed_1/t"].size >= 3

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 from pathlib import Path
 
@@ -137,8 +138,9 @@ def _crack_parser(dsub) -> None:
     c.add_argument("--qs-tol", type=float, default=d.qs_tol,
                    help=f"width to which --quasistatic bisects the bracket of eps_+ (default {d.qs_tol:g})")
     c.add_argument("--solid", default=None, metavar="FILE.h5",
-                   help="the crystal at --kT ('hybrid solid props --kT ... --out FILE.h5'): eps_G and c_R from its "
-                        "constants (default: the kT = 0 ones)")
+                   help="the crystal at --kT ('hybrid solid props --kT ... --out FILE.h5'): the strip's lattice "
+                        "constant, eps_G and c_R from it (default at kT > 0: computed at the start, minutes; "
+                        "kT = 0: lattice sums)")
     c.add_argument("--json", action="store_true", help="print one JSON object only")
     c.add_argument("--out", default="crack.h5", help="HDF5 output (default crack.h5)")
     c.add_argument("--png", default=None, help="PNG snapshot (default: --out with .png)")
@@ -223,6 +225,8 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         load_full(args.full_md_file, p)  # a stored strip of other options is refused before the run
     say = (lambda m: None) if args.json else (lambda m: print(m, flush=True))
     prepared = prepare(cp, solid, say)
+    if args.full_md_file is not None:
+        load_full(args.full_md_file, p, prepared[1].a)  # and one laid on another lattice
     ckpt, state = open_checkpoint(args, args.out, "coupled-crack", {
         "coupled_crack": cp.todict(), "solid": solid_record(prepared[2], None)["data"],
         "full_md_file": None if args.full_md_file is None else str(Path(args.full_md_file).resolve()),
@@ -315,18 +319,11 @@ def crack_command(args: argparse.Namespace) -> int:
           f"{f(s['eps_init_err'])} (spread {f(s['eps_init_spread'])}): the grips pulled "
           f"{s['eps_init'] - s['eps_advance']:.2g} on while the tip ran from one spacing to 5 sigma "
           f"({(s['eps_init'] - s['eps_advance']) / p.strain_rate:.3g} time units at rate {p.strain_rate:g})")
-    z = s["eps_zero_stress"] if np.isfinite(s["eps_zero_stress"]) else 0.0
     print(f"zero grip stress at grip strain eps_zero_stress = {f(s['eps_zero_stress'])} +/- "
-          f"{f(s['eps_zero_stress_err'])} (the strip, built with the kT = 0 lattice constant, starts compressed at "
-          f"kT > 0); eps_G = {eps_g} ({s['eps_griffith_source']})")
-    print(f"  Griffith is a lower bound: eps_G <= eps_advance - eps_zero_stress in every seed: "
-          f"{'yes' if all(e - z >= s['eps_griffith'] for e in s['eps_advance_seeds']) else 'NO'}")
-    if s["eps_plus"] is not None:
-        below = all(e - z <= s["eps_plus"] for e in s["eps_advance_seeds"])
-        print(f"  lattice trapping (kT = 0 relaxations, the grips moved rigidly as here): the crack first advances "
-              f"between strain {f(s['eps_plus_lower'])} and eps_+ = {f(s['eps_plus'])}; eps_advance - eps_zero_stress "
-              f"<= eps_+ in every seed: {'yes' if below else 'NO'} (by {s['eps_advance'] - z - s['eps_plus']:+.2g}: "
-              f"the ramp's overshoot at this rate; its rate -> 0 limit: examples/crack_initiation_rate.py)")
+          f"{f(s['eps_zero_stress_err'])} (the strip is laid on the run's-kT lattice, a = {s['a']:.5f}: it starts "
+          f"unstressed); eps_G = {eps_g} ({s['eps_griffith_source']})")
+    for line in bracket_report(s, p):
+        print("  " + line)
     print(f"v_tip / c_R = {f(s['v_tip_over_cR'])} +/- {f(s['v_tip_over_cR_err'])} (c_R = {s['c_R']:.4g}; "
           f"Abraham et al.: limit near 0.57, instability near 0.33)")
     print(f"crack left the mid-plane while running: {', '.join('yes' if v else 'no' for v in s['left_midplane'])}; "
@@ -336,6 +333,48 @@ def crack_command(args: argparse.Namespace) -> int:
           f"own error |delta_int| / W <= {s['integrator_rel']:.2g} (O(dt^2))")
     print(f"{s['n_atoms']} atoms, wall {time.time() - t0:.0f} s; wrote {args.out}, {png}, {xyz}")
     return 0
+
+
+def bracket_report(s: dict, p) -> list[str]:
+    """The demo's check of the initiation strain against the bracket [eps_G, eps_+] (README, "Initiation
+    against the bracket"), each line decided or saying why not, from the summary ``s`` of
+    :func:`hybrid.crack.run_crack` with ``p`` its :class:`hybrid.crack.CrackParams`.
+
+    Lower end, at any rate: a ramp only delays initiation, so eps_init below eps_G by more than
+    3 combined SE would refute Griffith's bound.  Upper end: eps_init of a ramp overshoots the
+    rate-free strain by the ramp's delay, so a ramp's eps_init above eps_+ decides nothing; a hold
+    (``--hold-at`` at or below eps_+) decides it: a crack that initiates at the held strain in
+    every seed starts at or below it.
+    """
+    fmt = lambda v: "n/a" if v is None or not np.isfinite(v) else f"{v:.5g}"
+    e, de, g, dg = s["eps_init"], s["eps_init_err"], s["eps_griffith"], s["eps_griffith_err"]
+    se = math.hypot(de if np.isfinite(de) else 0.0, dg)
+    out = []
+    if np.isfinite(e):
+        z = (e - g) / se if se > 0 else float("inf") * np.sign(e - g)
+        out.append(f"eps_G <= eps_init (any rate: a ramp only delays initiation): {'yes' if z > -3 else 'NO'} "
+                   f"(eps_init - eps_G = {e - g:+.3g}, {z:+.1f} combined SE)")
+    plus = s.get("eps_plus")
+    if s.get("strain_held") is not None and np.isfinite(s["strain_held"]):
+        h, k, n = s["strain_held"], sum(s["init_in_hold"]), len(s["init_in_hold"])
+        where = "no eps_+ (add --quasistatic)" if plus is None else \
+            f"{'<=' if h <= plus else '>'} eps_+ = {fmt(plus)}"
+        if h < g:
+            where += f", below eps_G = {fmt(g)}"
+        out.append(f"held at strain {fmt(h)} ({where}) for {p.hold_time:g}: the crack initiated during the hold in "
+                   f"{k} of {n} seeds" + (f", after {fmt(s['t_in_hold_mean'])} +/- {fmt(s['t_in_hold_err'])}"
+                                          if k else ""))
+        if h < g:
+            out.append(f"eps_G <= eps_init (no initiation while held below eps_G): {'yes' if k == 0 else 'NO'}")
+        if plus is not None and g <= h <= plus:
+            out.append("eps_init <= eps_+ (initiation at a held strain at or below eps_+): " +
+                       ("yes, decided in every seed" if k == n else
+                        f"not decided: trapped over the hold in {n - k} of {n} seeds (hold longer, or higher)"))
+    elif plus is not None and np.isfinite(e):
+        out.append(f"eps_init <= eps_+ = {fmt(plus)} at rate {p.strain_rate:g}: {'yes' if e <= plus else 'NO'} "
+                   f"(by {e - plus:+.3g}); a ramp overshoots the rate-free strain, so this does not decide the "
+                   f"bracket: --hold-at STRAIN <= eps_+ does (or the rate -> 0 limit, examples/crack_initiation_rate.py)")
+    return out
 
 
 # ---------------------------------------------------------------------------------------
