@@ -14,6 +14,11 @@ from hybrid.crack import ADVANCE, CrackParams, build_strip, coordination, crack_
 
 TINY = dict(height=20.0, length=60.0, crack_length=20.0, seeds=1)
 A = 2 ** (1 / 6)  # kT = 0 lattice constant of holian-lj (hybrid solid props)
+#: The strip at rest (test_strip_on_the_run_kT_lattice_starts_unstressed): time sampled after the
+#: thermalisation; bounds in standard errors (measured, seed 0: the run's-kT lattice 0.0089 +- 0.0098,
+#: 0.9 SE, the kT = 0 one -0.0464 +- 0.0098, -4.7 SE; 40 time units, seeds 0 and 1: 0.011 +- 0.012 and
+#: 0.004 +- 0.015 against -0.044 +- 0.012 and -0.051 +- 0.016).
+REST_TIME, REST_SE, REST_COLD = 60.0, 2.0, 3.0
 
 
 @pytest.mark.parametrize("args, name", [
