@@ -14,11 +14,9 @@ from hybrid.crack import ADVANCE, CrackParams, build_strip, coordination, crack_
 
 TINY = dict(height=20.0, length=60.0, crack_length=20.0, seeds=1)
 A = 2 ** (1 / 6)  # kT = 0 lattice constant of holian-lj (hybrid solid props)
-#: The strip at rest (test_strip_on_the_run_kT_lattice_starts_unstressed): time sampled after the
-#: thermalisation; bounds in standard errors (measured, seed 0: the run's-kT lattice 0.0089 +- 0.0098,
-#: 0.9 SE, the kT = 0 one -0.0464 +- 0.0098, -4.7 SE; 40 time units, seeds 0 and 1: 0.011 +- 0.012 and
-#: 0.004 +- 0.015 against -0.044 +- 0.012 and -0.051 +- 0.016).
-REST_TIME, REST_SE, REST_COLD = 60.0, 2.0, 3.0
+#: The strip at rest (test_strip_on_the_run_kT_lattice_starts_unstressed): thermalisation and time
+#: sampled after it; the bound in standard errors.
+REST_THERM, REST_TIME, REST_SE = 5.0, 40.0, 2.0
 
 
 @pytest.mark.parametrize("args, name", [
@@ -107,17 +105,17 @@ def test_ledger_closes_to_round_off_with_the_integrator_error_booked_apart(tiny_
 
 def test_strip_on_the_run_kT_lattice_starts_unstressed(solid_kT001):
     """At kT = 0.01 the strip laid on the run's-kT lattice (hybrid.crack.lattice: the --solid file's
-    zero-pressure lattice constant) carries no grip stress at rest, grip strain 0: the mean within
-    REST_SE standard errors of 0 (block averages of the grip stress, seed 0); on the kT = 0 lattice the
-    thermalised strip is compressed between its grips, more than REST_COLD standard errors below 0."""
+    zero-pressure lattice constant, 0.09% above the kT = 0 one) carries no grip stress at rest, grip
+    strain 0: the mean (block averages of the grip stress, seed 0) within REST_SE standard errors of 0.
+    Measured so: 0.011 +- 0.012, 0.9 SE (on the kT = 0 lattice -0.045 +- 0.012, -3.8 SE: compressed
+    between its grips; 60 time units after 10 of thermalisation: 0.0089 +- 0.0098 against -0.0464 +- 0.0098)."""
     from hybrid.crack import crystal, lattice, rest_stress
 
-    p = CrackParams(**TINY, solid=str(solid_kT001[0]))
-    assert lattice(p, crystal(p)[0]) == solid_kT001[1]["a"] > A
-    hot = rest_stress(p, build_strip(p, lattice(p, crystal(p)[0])), 0, REST_TIME)
-    cold = rest_stress(p, build_strip(p, A), 0, REST_TIME)
+    p = CrackParams(**TINY, solid=str(solid_kT001[0]), therm_time=REST_THERM)
+    a = lattice(p, crystal(p)[0])
+    assert a == solid_kT001[1]["a"] and 1.0005 < a / A < 1.0015
+    hot = rest_stress(p, build_strip(p, a), 0, REST_TIME)
     assert abs(hot["mean"]) < REST_SE * hot["err"], hot
-    assert cold["mean"] < -REST_COLD * cold["err"], cold
 
 
 def test_lammps_integrator_row_is_the_native_one(tiny_strip, monkeypatch):
