@@ -136,16 +136,23 @@ def test_lammps_integrator_row_is_the_native_one(tiny_strip, monkeypatch):
 
 
 def test_initiation_above_griffith_and_json(tmp_path, capsys, solid_kT001):
-    """Griffith is a lower bound: the tiny strip breaks above eps_G, below 2 eps_G; the
-    kT = 0 trapping bound eps_+ lies above eps_G too, its bracket bisected to --qs-tol.  eps_G and c_R from the --solid file's
-    kT = 0.01 constants, not the kT = 0 ones.  JSON keys, HDF5 layout, extxyz."""
+    """The bracket at a small size, decided by a hold: the ramp (1.5e-3) stopped at grip strain 0.057,
+    within 1% above the kT = 0 trapping bound eps_+ (here its --qs-tol bracket's upper end, 0.0567;
+    bisected to 1e-4 it is 0.05657), and held: the crack initiates thermally during the hold in
+    both seeds, so the initiation strain at kT = 0.01 is at most 1.01 eps_+ whatever the rate, and
+    it lies above eps_G (Griffith's lower bound), below 2 eps_G (held 0.6% below eps_+ it stayed
+    trapped for 100 time units in 4 seeds, README).  eps_+ above eps_G, its bracket bisected to
+    --qs-tol.  eps_G and c_R from the --solid file's kT = 0.01 constants, not the kT = 0 ones.
+    JSON keys, HDF5 layout, extxyz; the demo's bracket report."""
+    from hybrid.commands.demo import bracket_report
     from hybrid.solid import griffith_strain
 
     out = tmp_path / "c.h5"
     path, sol = solid_kT001
     rc = main(["demo", "crack", "--height", "20", "--length", "60", "--crack-length", "20",
-               "--seeds", "2", "--strain-rate", "1e-3", "--quasistatic", "--qs-step", "0.005", "--qs-tol", "0.002",
-               "--solid", str(path), "--json", "--out", str(out)])
+               "--seeds", "2", "--strain-rate", "1.5e-3", "--therm-time", "5", "--quasistatic", "--qs-step", "0.005",
+               "--qs-tol", "0.002", "--hold-at", "0.0569", "--hold-time", "100", "--solid", str(path), "--json",
+               "--out", str(out)])
     assert rc == 0
     res = json.loads(capsys.readouterr().out)
     assert set(res) == {"eps_init", "eps_init_err", "eps_griffith", "eps_plus", "v_tip_over_cR",
@@ -161,6 +168,13 @@ def test_initiation_above_griffith_and_json(tmp_path, capsys, solid_kT001):
         assert f["seed_1/tip_x"].shape == f["seed_1/strain"].shape
         summary = json.loads(f.attrs["summary"])
         assert summary["c_R"] == sol["c_R"] and "kT = 0.01" in summary["eps_griffith_source"]
+        assert summary["a"] == sol["a"]
+        held = summary["strain_held"]
+        assert res["eps_griffith"] < held <= 1.01 * res["eps_plus"] and summary["init_in_hold"] == [True, True]
+        assert res["eps_init"] == pytest.approx(held, abs=1e-12)
+        report = bracket_report(summary, CrackParams(**TINY, strain_rate=1.5e-3, hold_at=0.0569, hold_time=100.0))
+        assert report[0].startswith("eps_G <= eps_init (any rate: a ramp only delays initiation): yes")
+        assert "the crack initiated during the hold in 2 of 2 seeds" in report[1]
         q = f["quasistatic"]  # the bracket bisected to --qs-tol: trapped at its lower end, advanced at its upper
         lo, hi = q.attrs["eps_plus_lower"], q.attrs["eps_plus"]
         assert 0 < hi - lo <= 0.002 + 1e-12 and hi == res["eps_plus"]
