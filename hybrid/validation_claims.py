@@ -1084,6 +1084,38 @@ claim("crack_release_rate_gamma", "crack: release_rate's cost of the cut is the 
       tested="tests/test_crack.py::test_release_rate_books_the_surface_energy_of_the_cut", group="crack")
 
 
+#: The hold ladder of the tiny strip (README, "What the demo compares"): held strains, initiated seeds of 4,
+#: mean wait in the hold and its error (None: trapped in every seed).
+HOLDS = ((0.054, 0, None), (0.056, 0, None), (0.057, 4, ("20.9", 5.9)), (0.058, 4, ("11.1", 1.5)),
+         (0.060, 4, ("5.2", 0.23)))
+
+
+@functools.lru_cache(maxsize=None)
+def crack_hold(mode: str, hold: float) -> dict:
+    """The tiny strip (h = 20, L = 60, a0 = 20) at kT = 0.01, its crystal from a short ``hybrid solid props``
+    (n = 100, 2000 steps, as the tests'), ramped at 1e-3 (samples every 0.25) to ``hold`` and held 100
+    time units, 4 seeds (~1 min busy each); with its kT = 0 eps_+ (``--qs-step 0.001 --qs-tol 1e-4``)."""
+    from hybrid.crack import CrackParams, run_crack
+    from hybrid.solid import SolidParams, compute_props
+
+    p = CrackParams(height=20.0, length=60.0, crack_length=20.0, strain_rate=1e-3, sample_time=0.25, hold_at=hold,
+                    hold_time=100.0, seeds=4, qs_step=0.001, qs_tol=1e-4)
+    props = compute_props(SolidParams(kT=0.01, n=100, steps=2000, equil=500))
+    return run_crack(p, quasistatic_bound=hold == HOLDS[0][0], solid=props)["summary"]
+
+
+claim("crack_tiny_eps_plus", "crack, tiny strip: eps_+ = 0.05657 (kT = 0, bisected to 1e-4), eps_G 0.04949 (kT = 0.01)",
+      lambda m: Value(crack_hold(m, HOLDS[0][0])["eps_plus"]), full=agree("0.05657", 0.00007), group="crack")
+for _h, _k, _t in HOLDS:
+    claim(f"crack_tiny_hold_{_h:g}", f"crack, tiny strip held at {_h:g} + 0.00025 for 100: initiated in {_k} of 4 seeds",
+          lambda m, _h=_h: Value(float(sum(crack_hold(m, _h)["init_in_hold"]))), full=Within(_k, _k), group="crack")
+    if _t is not None:
+        claim(f"crack_tiny_hold_{_h:g}_wait", f"crack, tiny strip held at {_h:g} + 0.00025: initiation after "
+              f"{_t[0]} +- {_t[1]}", lambda m, _h=_h: Value(crack_hold(m, _h)["t_in_hold_mean"],
+                                                            crack_hold(m, _h)["t_in_hold_err"]),
+              full=agree(*_t), group="crack")
+
+
 @functools.lru_cache(maxsize=None)
 def crack_rates(mode: str) -> dict:
     """The default strip's 4 seeds at rates 2e-4, 1e-4, 5e-5, 2.5e-5, stopped past initiation
