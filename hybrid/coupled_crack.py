@@ -632,7 +632,7 @@ def prepare(cp: CoupledCrackParams, solid=None, say=lambda msg: None) -> tuple:
     a0 = material(p)["a"]
     rows(cp, build_strip(p, a0), a0)  # the band's fit, checked before the crystal at kT is computed
     props, source = crystal(p, solid, say)
-    strip_full = build_strip(p, lattice(p, props))
+    strip_full = build_strip(p, lattice(props))
     rows(cp, strip_full, strip_full.a)
     data, eos, source = sph_solid(p, (props, source))
     return props, strip_full, geometry(cp, data, strip_full, eos), source

@@ -287,11 +287,11 @@ def crystal(p: CrackParams, solid=None, say=lambda msg: None) -> tuple[dict, obj
     return {**res, "eos": load(solid)[0]}, str(solid)
 
 
-def lattice(p: CrackParams, props: dict) -> float:
-    """The strip's lattice constant: the crystal's zero-pressure one at the run's kT (``props``,
-    :func:`crystal`), so that the strip starts unstressed between its grips; at kT = 0 the
-    lattice sums' (:func:`material`)."""
-    return float(props["a"]) if p.kT > 0 else float(material(p)["a"])
+def lattice(props: dict) -> float:
+    """The strip's lattice constant: the zero-pressure one of the crystal at the run's kT (``props``,
+    :func:`crystal`), so that the strip starts unstressed between its grips (at kT = 0 the lattice
+    sums', as before)."""
+    return float(props["a"])
 
 
 def griffith(p: CrackParams, cold: dict, props: dict | None = None, source=None) -> dict:
@@ -1003,7 +1003,7 @@ def run_crack(p: CrackParams, quasistatic_bound: bool = False, progress: bool = 
     mat = material(p)
     props, source = crystal(p, solid, say)
     grif = griffith(p, mat, props, source)
-    strip = build_strip(p, lattice(p, props))
+    strip = build_strip(p, lattice(props))
     say(f"strip: {len(strip.x)} atoms, a = {strip.a:.5f}, seed tip at x = {strip.seed_tip - strip.x_left:.2f}")
     resume = resume or {}
     begun = dict(resume.get("seeds", {}))

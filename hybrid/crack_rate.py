@@ -72,7 +72,7 @@ def run_rates(p: CrackParams, rates, say=lambda msg: None, solid=None) -> dict:
     """Every seed's figures at each rate (``p`` with ``strain_rate`` replaced), their means and,
     with two rates or more, the extrapolations (:func:`extrapolate`); the strip laid on the
     run's-kT lattice as the demo's (:func:`hybrid.crack.crystal` of ``solid``)."""
-    strip = build_strip(p, lattice(p, crystal(p, solid, say)[0]))
+    strip = build_strip(p, lattice(crystal(p, solid, say)[0]))
     out = {"rates": list(rates), "seeds": {}, "mean": {}, "err": {}, "fits": {}}
     for rate in rates:
         q = replace(p, strain_rate=rate)

@@ -88,18 +88,20 @@ QUICK_STRIP = ["--height", "90", "--length", "60", "--crack-length", "20", "--st
                "--therm-time", "1", "--max-strain", "0.002"]
 
 
-def test_coupled_crack_quick_json_beside_a_stored_full_strip(tmp_path, capsys):
-    """The full strip stored by ``demo crack``, reused by ``coupled-crack --quick --full-md-file`` (same options):
-    the JSON keys, fewer atoms than the full strip, the HDF5 layout with provenance, and the full strip's
-    seeds copied in."""
+def test_coupled_crack_quick_json_beside_a_stored_full_strip(tmp_path, capsys, solid_kT001):
+    """The full strip stored by ``demo crack``, reused by ``coupled-crack --quick --full-md-file`` (same options,
+    the same ``--solid`` crystal: the same lattice): the JSON keys, fewer atoms than the full strip, the HDF5
+    layout with provenance, and the full strip's seeds copied in; a stored strip of other options, or laid on
+    another crystal's lattice, is refused."""
     import h5py
 
+    solid = ["--solid", str(solid_kT001[0])]
     full = tmp_path / "full.h5"
-    assert main(["demo", "crack", *QUICK_STRIP, "--json", "--out", str(full)]) == 0
+    assert main(["demo", "crack", *QUICK_STRIP, *solid, "--json", "--out", str(full)]) == 0
     capsys.readouterr()
     out = tmp_path / "cc.h5"
     assert main(["demo", "coupled-crack", "--quick", "--therm-time", "1", "--max-strain", "0.002", "--json",
-                 "--full-md-file", str(full), "--out", str(out)]) == 0
+                 *solid, "--full-md-file", str(full), "--out", str(out)]) == 0
     res = json.loads(capsys.readouterr().out)
     from hybrid.coupled_crack import JSON_KEYS
 
@@ -115,9 +117,13 @@ def test_coupled_crack_quick_json_beside_a_stored_full_strip(tmp_path, capsys):
     assert not list(tmp_path.glob("cc.h5.ckpt*"))  # the finished run's checkpoint is gone
     # the stored strip must be of the same options
     assert main(["demo", "coupled-crack", "--quick", "--therm-time", "1", "--max-strain", "0.002", "--seed", "2",
-                 "--full-md-file", str(full), "--out", str(out)]) == 2
+                 *solid, "--full-md-file", str(full), "--out", str(out)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "full-md-file" in err[0] and "seed" in err[0]
+    assert main(["demo", "coupled-crack", "--quick", "--therm-time", "1", "--max-strain", "0.002",
+                 "--full-md-file", str(full), "--out", str(out)]) == 2  # --quick's own small crystal
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("hybrid: error: full-md-file:") and "lattice" in err[0]
 
 
 @pytest.mark.parametrize("option,value,name", [("--band", "10", "band"), ("--spacing", "3", "spacing"),

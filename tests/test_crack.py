@@ -112,7 +112,7 @@ def test_strip_on_the_run_kT_lattice_starts_unstressed(solid_kT001):
     from hybrid.crack import crystal, lattice, rest_stress
 
     p = CrackParams(**TINY, solid=str(solid_kT001[0]), therm_time=REST_THERM)
-    a = lattice(p, crystal(p)[0])
+    a = lattice(crystal(p)[0])
     assert a == solid_kT001[1]["a"] and 1.0005 < a / A < 1.0015
     hot = rest_stress(p, build_strip(p, a), 0, REST_TIME)
     assert abs(hot["mean"]) < REST_SE * hot["err"], hot
