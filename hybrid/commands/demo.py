@@ -320,8 +320,9 @@ def crack_command(args: argparse.Namespace) -> int:
           f"{s['eps_init'] - s['eps_advance']:.2g} on while the tip ran from one spacing to 5 sigma "
           f"({(s['eps_init'] - s['eps_advance']) / p.strain_rate:.3g} time units at rate {p.strain_rate:g})")
     print(f"zero grip stress at grip strain eps_zero_stress = {f(s['eps_zero_stress'])} +/- "
-          f"{f(s['eps_zero_stress_err'])} (the strip is laid on the run's-kT lattice, a = {s['a']:.5f}: it starts "
-          f"unstressed); eps_G = {eps_g} ({s['eps_griffith_source']})")
+          f"{f(s['eps_zero_stress_err'])} (a parabola through the ramp's stress, biased at fast rates; the strip is "
+          f"laid on the run's-kT lattice, a = {s['a']:.5f}, to start unstressed: hybrid.crack.rest_stress); "
+          f"eps_G = {eps_g} ({s['eps_griffith_source']})")
     for line in bracket_report(s, p):
         print("  " + line)
     print(f"v_tip / c_R = {f(s['v_tip_over_cR'])} +/- {f(s['v_tip_over_cR_err'])} (c_R = {s['c_R']:.4g}; "
@@ -370,6 +371,9 @@ def bracket_report(s: dict, p) -> list[str]:
             out.append("eps_init <= eps_+ (initiation at a held strain at or below eps_+): " +
                        ("yes, decided in every seed" if k == n else
                         f"not decided: trapped over the hold in {n - k} of {n} seeds (hold longer, or higher)"))
+        elif plus is not None and h > plus and k == n:
+            out.append(f"eps_init <= {fmt(h)} = {h / plus:.4f} eps_+ (decided by the hold); eps_init <= eps_+ itself "
+                       f"needs a hold at or below eps_+")
     elif plus is not None and np.isfinite(e):
         out.append(f"eps_init <= eps_+ = {fmt(plus)} at rate {p.strain_rate:g}: {'yes' if e <= plus else 'NO'} "
                    f"(by {e - plus:+.3g}); a ramp overshoots the rate-free strain, so this does not decide the "
