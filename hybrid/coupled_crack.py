@@ -79,7 +79,7 @@ from dataclasses import asdict, dataclass, field, replace
 import numpy as np
 
 from hybrid.core.checks import in_range, integer_in, positive
-from hybrid.crack import ADVANCE, CrackParams, Strip, advance_to_end
+from hybrid.crack import ADVANCE, COLD, CrackParams, Strip, advance_to_end
 from md.simulation import SimulationUnstable
 from sph.eos import UnphysicalState
 
@@ -189,10 +189,6 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
                     damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
-
-
-#: :func:`hybrid.crack.crystal`'s source at kT = 0 without a file: the SPH solid from lattice sums.
-COLD = "lattice sums (kT = 0)"
 
 
 def sph_solid(p: CrackParams, crystal: tuple) -> tuple:
@@ -642,7 +638,7 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
                       say=lambda msg: None, solid=None, resume: dict | None = None, at_boundary=None,
                       prepared: tuple | None = None) -> dict:
     """Every coupled seed, then the full strip (run or read), and the comparison; ``solid`` as
-    :func:`sph_solid`'s (or ``prepared``, :func:`prepare`'s result).
+    :func:`prepare`'s (or ``prepared``, its result).
 
     ``at_boundary`` (:data:`hybrid.core.resumable.Boundary`) is offered the demo's state after every
     sample: ``coupled`` (the final state of every finished coupled seed and the state of the one running,

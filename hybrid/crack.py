@@ -261,12 +261,16 @@ def material(p: CrackParams) -> dict:
     return compute_props(SolidParams(potential=p.potential, kT=0.0, height=p.height))
 
 
+#: :func:`crystal`'s source at kT = 0 without a file.
+COLD = "lattice sums (kT = 0)"
+
+
 def crystal(p: CrackParams, solid=None, say=lambda msg: None) -> tuple[dict, object]:
     """``(props, source)``: the crystal at the run's kT, the one source of the strip's lattice
     constant (:func:`lattice`), eps_G and c_R for the full strip (:func:`run_crack`) and for the
     coupled crack's band, SPH solid and full-MD reference (:func:`hybrid.coupled_crack.prepare`).
 
-    kT = 0 without a file: :func:`material` (lattice sums).  Otherwise ``solid`` (or ``p.solid``):
+    kT = 0 without a file or dict: :func:`material` (lattice sums).  Otherwise ``solid`` (or ``p.solid``):
     a ``hybrid solid props`` file at the run's kT (checked), the dict of
     :func:`hybrid.solid.compute_props`, or the :class:`hybrid.solid.SolidParams` to compute it
     with; None at kT > 0: computed at the start with the defaults at the strip's height (minutes;
@@ -275,8 +279,8 @@ def crystal(p: CrackParams, solid=None, say=lambda msg: None) -> tuple[dict, obj
     from hybrid.solid import SolidParams, compute_props, load
 
     solid = p.solid if solid is None else solid
-    if solid is None and p.kT == 0:
-        return material(p), "lattice sums (kT = 0)"
+    if p.kT == 0 and (solid is None or isinstance(solid, SolidParams)):
+        return material(p), COLD
     if solid is None or isinstance(solid, SolidParams):
         sp = solid if solid is not None else SolidParams(potential=p.potential, kT=p.kT, height=p.height)
         say(f"the crystal at kT = {p.kT:g} (hybrid solid props, N = {sp.n}, {sp.steps} steps; --solid FILE reuses one)")
