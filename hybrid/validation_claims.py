@@ -1096,12 +1096,19 @@ def crack_hold(mode: str, hold: float) -> dict:
     (n = 100, 2000 steps, as the tests'), ramped at 1e-3 (samples every 0.25) to ``hold`` and held 100
     time units, 4 seeds (~1 min busy each); with its kT = 0 eps_+ (``--qs-step 0.001 --qs-tol 1e-4``)."""
     from hybrid.crack import CrackParams, run_crack
-    from hybrid.solid import SolidParams, compute_props
 
     p = CrackParams(height=20.0, length=60.0, crack_length=20.0, strain_rate=1e-3, sample_time=0.25, hold_at=hold,
                     hold_time=100.0, seeds=4, qs_step=0.001, qs_tol=1e-4)
-    props = compute_props(SolidParams(kT=0.01, n=100, steps=2000, equil=500))
-    return run_crack(p, quasistatic_bound=hold == HOLDS[0][0], solid=props)["summary"]
+    return run_crack(p, quasistatic_bound=hold == HOLDS[0][0], solid=tiny_crystal(mode))["summary"]
+
+
+@functools.lru_cache(maxsize=None)
+def tiny_crystal(mode: str) -> dict:
+    """The crystal at kT = 0.01 of the tiny strip's claims: ``hybrid solid props --n 100 --steps 2000
+    --equil 500`` (the tests' short run; a few seconds)."""
+    from hybrid.solid import SolidParams, compute_props
+
+    return compute_props(SolidParams(kT=0.01, n=100, steps=2000, equil=500))
 
 
 claim("crack_tiny_eps_plus", "crack, tiny strip: eps_+ = 0.05657 (kT = 0, bisected to 1e-4), eps_G 0.04949 (kT = 0.01)",
@@ -1349,20 +1356,31 @@ claim("crack_engines_speed", "crack: native and LAMMPS crack speeds 1.93 combine
 
 
 @functools.lru_cache(maxsize=None)
-def crack_tiny_lammps(mode: str) -> dict:
-    """The README's tiny strip with ``--engine lammps`` (4 seeds, ~30 s; one process)."""
+def crack_tiny(mode: str, engine: str = "native") -> dict:
+    """The README's tiny strip (4 seeds, ~20 s native, ~35 s LAMMPS busy; one process) on the kT = 0.01
+    crystal of :func:`tiny_crystal`."""
     from hybrid.crack import CrackParams, run_crack
 
     return run_crack(CrackParams(height=20.0, length=60.0, crack_length=20.0, strain_rate=1e-3, seeds=4,
-                                 engine="lammps"), solid=solid(mode, 0.01))["summary"]
+                                 engine=engine), solid=tiny_crystal(mode))["summary"]
 
 
-claim("crack_tiny_lammps_eps", "crack, tiny strip, --engine lammps: eps_init 0.06608 +- 0.00031",
+def crack_tiny_lammps(mode: str) -> dict:
+    return crack_tiny(mode, "lammps")
+
+
+claim("crack_tiny_eps", "crack, tiny strip, native: eps_init 0.06489 +- 0.00041",
+      with_err(crack_tiny, "eps_init"), full=agree("0.06489", 0.00041), group="crack")
+claim("crack_tiny_speed", "crack, tiny strip, native: v/c_R 0.185 +- 0.006 (kT = 0.01 c_R)",
+      with_err(crack_tiny, "v_tip_over_cR"), full=agree("0.185", 0.006), group="crack")
+claim("crack_tiny_zero_stress", "crack, tiny strip, native: zero grip stress at grip strain 0.00017 +- 0.00018",
+      with_err(crack_tiny, "eps_zero_stress"), full=agree("0.00017", 0.00018), group="crack")
+claim("crack_tiny_lammps_eps", "crack, tiny strip, --engine lammps: eps_init 0.06509 +- 0.00031",
       with_err(crack_tiny_lammps, "eps_init"),
-      full=agree("0.06608", 0.00031), group="crack")
-claim("crack_tiny_lammps_speed", "crack, tiny strip, --engine lammps: v/c_R 0.153 +- 0.016",
+      full=agree("0.06509", 0.00031), group="crack")
+claim("crack_tiny_lammps_speed", "crack, tiny strip, --engine lammps: v/c_R 0.163 +- 0.014",
       with_err(crack_tiny_lammps, "v_tip_over_cR"),
-      full=agree("0.153", 0.016), group="crack")
+      full=agree("0.163", 0.014), group="crack")
 claim("crack_tiny_lammps_ledger", "crack, tiny strip, --engine lammps: integrator row 1.1e-4 of the work",
       lambda m: Value(crack_tiny_lammps(m)["integrator_rel"]), full=Within(0.0, 2e-4), group="crack")
 claim("crack_tiny_lammps_residual", "crack, tiny strip, --engine lammps: ledger residual below 1e-6 of the work",
