@@ -1111,6 +1111,24 @@ def tiny_crystal(mode: str) -> dict:
     return compute_props(SolidParams(kT=0.01, n=100, steps=2000, equil=500))
 
 
+def crack_tiny_rest(mode: str, lattice: str) -> Value:
+    """The tiny strip's grip stress at rest at kT = 0.01 (``hybrid.crack.rest_stress``, seed 0, 5 time units
+    of thermalisation, 40 sampled; as tests/test_crack.py) on the ``run`` (kT = 0.01) or ``cold`` lattice."""
+    from hybrid.crack import CrackParams, build_strip, lattice as run_lattice, material, rest_stress
+
+    p = CrackParams(height=20.0, length=60.0, crack_length=20.0, seeds=1, therm_time=5.0)
+    a = run_lattice(tiny_crystal(mode)) if lattice == "run" else material(p)["a"]
+    r = rest_stress(p, build_strip(p, a), 0, 40.0)
+    return Value(r["mean"], r["err"])
+
+
+claim("crack_tiny_lattice", "crack, tiny strip: the kT = 0.01 lattice constant 1.123476 +- 0.000015 (tests' crystal)",
+      lambda m: Value(tiny_crystal(m)["a"], tiny_crystal(m)["a_err"]), full=agree("1.123476", 0.000015),
+      group="crack")
+claim("crack_tiny_rest_run", "crack, tiny strip at rest, kT = 0.01 lattice: grip stress 0.011 +- 0.012",
+      lambda m: crack_tiny_rest(m, "run"), full=agree("0.011", 0.012), group="crack")
+claim("crack_tiny_rest_cold", "crack, tiny strip at rest, kT = 0 lattice: grip stress -0.045 +- 0.012",
+      lambda m: crack_tiny_rest(m, "cold"), full=agree("-0.045", 0.012), group="crack")
 claim("crack_tiny_eps_plus", "crack, tiny strip: eps_+ = 0.05657 (kT = 0, bisected to 1e-4), eps_G 0.04949 (kT = 0.01)",
       lambda m: Value(crack_hold(m, HOLDS[0][0])["eps_plus"]), full=agree("0.05657", 0.00007), group="crack")
 for _h, _k, _t in HOLDS:
