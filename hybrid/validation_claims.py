@@ -1104,8 +1104,8 @@ def crack_hold(mode: str, hold: float) -> dict:
 
 @functools.lru_cache(maxsize=None)
 def tiny_crystal(mode: str) -> dict:
-    """The crystal at kT = 0.01 of the tiny strip's claims: ``hybrid solid props --n 100 --steps 2000
-    --equil 500`` (the tests' short run; a few seconds)."""
+    """The crystal at kT = 0.01 of the tiny strip's claims and the default strip's holds: ``hybrid solid
+    props --n 100 --steps 2000 --equil 500`` (the tests' short run; a few seconds)."""
     from hybrid.solid import SolidParams, compute_props
 
     return compute_props(SolidParams(kT=0.01, n=100, steps=2000, equil=500))
@@ -1138,6 +1138,31 @@ for _h, _k, _t in HOLDS:
         claim(f"crack_tiny_hold_{_h:g}_wait", f"crack, tiny strip held at {_h:g} + 0.00025: initiation after "
               f"{_t[0]} +- {_t[1]}", lambda m, _h=_h: Value(crack_hold(m, _h)["t_in_hold_mean"],
                                                             crack_hold(m, _h)["t_in_hold_err"]),
+              full=agree(*_t), group="crack")
+
+
+#: The default strip's holds: held strain (+ 0.00025), initiated seeds of 4, mean wait and its error.
+DEFAULT_HOLDS = ((0.0373, 1, None), (0.0378, 4, ("12.5", 1.6)))
+
+
+@functools.lru_cache(maxsize=None)
+def crack_default_hold(mode: str, hold: float) -> dict:
+    """The default strip (h = 40, L = 160, a0 = 40) at kT = 0.01 on :func:`tiny_crystal`'s lattice, ramped at
+    1e-3 (samples every 0.25) to ``hold`` and held 100 time units, 4 seeds (~5.5 min busy)."""
+    from hybrid.crack import CrackParams, run_crack
+
+    p = CrackParams(strain_rate=1e-3, sample_time=0.25, hold_at=hold, hold_time=100.0, seeds=4)
+    return run_crack(p, solid=tiny_crystal(mode))["summary"]
+
+
+for _h, _k, _t in DEFAULT_HOLDS:
+    claim(f"crack_default_hold_{_h:g}", f"crack, default strip held at {_h:g} + 0.00025 for 100: initiated in "
+          f"{_k} of 4 seeds", lambda m, _h=_h: Value(float(sum(crack_default_hold(m, _h)["init_in_hold"]))),
+          full=Within(_k, _k), group="crack")
+    if _t is not None:
+        claim(f"crack_default_hold_{_h:g}_wait", f"crack, default strip held at {_h:g} + 0.00025: initiation after "
+              f"{_t[0]} +- {_t[1]}", lambda m, _h=_h: Value(crack_default_hold(m, _h)["t_in_hold_mean"],
+                                                            crack_default_hold(m, _h)["t_in_hold_err"]),
               full=agree(*_t), group="crack")
 
 
