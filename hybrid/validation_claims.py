@@ -1050,23 +1050,31 @@ claim("coupled_one_engine", "coupled SPH zone = SPHSystem right-hand side to 1e-
 # --------------------------------------------------------------------------- full-MD crack
 @functools.lru_cache(maxsize=None)
 def crack(mode: str) -> dict:
-    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~25 min busy)."""
+    """``hybrid demo crack --quasistatic`` with its defaults (h = 40, L = 160, 4 seeds; ~25 min busy), the
+    strip on the kT = 0.01 crystal of :func:`solid` (as ``--solid`` of its file)."""
     from hybrid.crack import CrackParams, run_crack
 
-    return run_crack(CrackParams(), quasistatic_bound=True)["summary"]
+    return run_crack(CrackParams(), quasistatic_bound=True, solid=solid(mode, 0.01))["summary"]
 
 
 claim("crack_eps_init", "crack: initiation strain 0.04085 +- 0.00005 (4 seeds)",
       with_err(crack, "eps_init"), full=agree("0.04085", 0.00005),
       group="crack")
-claim("crack_eps_griffith", "crack: Griffith strain 0.0346", lambda m: Value(crack(m)["eps_griffith"]),
-      full=agree("0.0346"), group="crack")
+claim("crack_eps_griffith", "crack: Griffith strain of the kT = 0 constants 0.0346",
+      lambda m: Value(crack(m)["eps_griffith_kT0"]), full=agree("0.0346"), group="crack")
+claim("crack_eps_griffith_run", "crack: the demo's Griffith strain, of the run's kT = 0.01 constants, 0.03496 +- 0.00001",
+      lambda m: Value(crack(m)["eps_griffith"], crack(m)["eps_griffith_err"]), full=agree("0.03496", 0.000014),
+      group="crack")
 claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.03755 +- 0.00004 (rigid grips, bisected)",
       lambda m: Value(crack(m)["eps_plus"]), full=agree("0.03755", 0.00004), group="crack")
 claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03953 +- 0.00006",
       with_err(crack, "eps_advance"), full=agree("0.03953", 0.00006), group="crack")
-claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0.00107 +- 0.00004 (kT = 0.01, kT = 0 lattice)",
-      with_err(crack, "eps_zero_stress"), full=agree("0.00107", 0.00004), group="crack")
+claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0 within 3 SE (the run's-kT lattice; "
+      "0.00107 +- 0.00004 on the kT = 0 one)",
+      lambda m: Value(crack(m)["eps_zero_stress"] / crack(m)["eps_zero_stress_err"]), full=Within(-3.0, 3.0),
+      group="crack")
+claim("crack_rest_stress", "crack: the strip on the run's-kT lattice starts unstressed (tiny strip, kT = 0.01)",
+      tested="tests/test_crack.py::test_strip_on_the_run_kT_lattice_starts_unstressed", group="crack")
 claim("crack_quasistatic_rigid_grips", "crack: --quasistatic moves the grips rigidly, as the dynamic run",
       tested="tests/test_crack.py::test_quasistatic_grips_move_rigidly_as_the_dynamic_grips", group="crack")
 claim("crack_first_advance", "crack: eps_advance is the last crossing of one spacing before initiation",
@@ -1076,6 +1084,88 @@ claim("crack_release_rate_gamma", "crack: release_rate's cost of the cut is the 
       tested="tests/test_crack.py::test_release_rate_books_the_surface_energy_of_the_cut", group="crack")
 
 
+#: The hold ladder of the tiny strip (README, "What the demo compares"): held strains, initiated seeds of 4,
+#: mean wait in the hold and its error (None: trapped in every seed).
+HOLDS = ((0.054, 0, None), (0.056, 0, None), (0.057, 4, ("20.9", 5.9)), (0.058, 4, ("11.1", 1.5)),
+         (0.060, 4, ("5.2", 0.23)))
+
+
+@functools.lru_cache(maxsize=None)
+def crack_hold(mode: str, hold: float) -> dict:
+    """The tiny strip (h = 20, L = 60, a0 = 20) at kT = 0.01, its crystal from a short ``hybrid solid props``
+    (n = 100, 2000 steps, as the tests'), ramped at 1e-3 (samples every 0.25) to ``hold`` and held 100
+    time units, 4 seeds (~1 min busy each); with its kT = 0 eps_+ (``--qs-step 0.001 --qs-tol 1e-4``)."""
+    from hybrid.crack import CrackParams, run_crack
+
+    p = CrackParams(height=20.0, length=60.0, crack_length=20.0, strain_rate=1e-3, sample_time=0.25, hold_at=hold,
+                    hold_time=100.0, seeds=4, qs_step=0.001, qs_tol=1e-4)
+    return run_crack(p, quasistatic_bound=hold == HOLDS[0][0], solid=tiny_crystal(mode))["summary"]
+
+
+@functools.lru_cache(maxsize=None)
+def tiny_crystal(mode: str) -> dict:
+    """The crystal at kT = 0.01 of the tiny strip's claims and the default strip's holds: ``hybrid solid
+    props --n 100 --steps 2000 --equil 500`` (the tests' short run; a few seconds)."""
+    from hybrid.solid import SolidParams, compute_props
+
+    return compute_props(SolidParams(kT=0.01, n=100, steps=2000, equil=500))
+
+
+def crack_tiny_rest(mode: str, lattice: str) -> Value:
+    """The tiny strip's grip stress at rest at kT = 0.01 (``hybrid.crack.rest_stress``, seed 0, 5 time units
+    of thermalisation, 40 sampled; as tests/test_crack.py) on the ``run`` (kT = 0.01) or ``cold`` lattice."""
+    from hybrid.crack import CrackParams, build_strip, lattice as run_lattice, material, rest_stress
+
+    p = CrackParams(height=20.0, length=60.0, crack_length=20.0, seeds=1, therm_time=5.0)
+    a = run_lattice(tiny_crystal(mode)) if lattice == "run" else material(p)["a"]
+    r = rest_stress(p, build_strip(p, a), 0, 40.0)
+    return Value(r["mean"], r["err"])
+
+
+claim("crack_tiny_lattice", "crack, tiny strip: the kT = 0.01 lattice constant 1.123476 +- 0.000015 (tests' crystal)",
+      lambda m: Value(tiny_crystal(m)["a"], tiny_crystal(m)["a_err"]), full=agree("1.123476", 0.000015),
+      group="crack")
+claim("crack_tiny_rest_run", "crack, tiny strip at rest, kT = 0.01 lattice: grip stress 0.011 +- 0.012",
+      lambda m: crack_tiny_rest(m, "run"), full=agree("0.011", 0.012), group="crack")
+claim("crack_tiny_rest_cold", "crack, tiny strip at rest, kT = 0 lattice: grip stress -0.045 +- 0.012",
+      lambda m: crack_tiny_rest(m, "cold"), full=agree("-0.045", 0.012), group="crack")
+claim("crack_tiny_eps_plus", "crack, tiny strip: eps_+ = 0.05657 (kT = 0, bisected to 1e-4), eps_G 0.04949 (kT = 0.01)",
+      lambda m: Value(crack_hold(m, HOLDS[0][0])["eps_plus"]), full=agree("0.05657", 0.00007), group="crack")
+for _h, _k, _t in HOLDS:
+    claim(f"crack_tiny_hold_{_h:g}", f"crack, tiny strip held at {_h:g} + 0.00025 for 100: initiated in {_k} of 4 seeds",
+          lambda m, _h=_h: Value(float(sum(crack_hold(m, _h)["init_in_hold"]))), full=Within(_k, _k), group="crack")
+    if _t is not None:
+        claim(f"crack_tiny_hold_{_h:g}_wait", f"crack, tiny strip held at {_h:g} + 0.00025: initiation after "
+              f"{_t[0]} +- {_t[1]}", lambda m, _h=_h: Value(crack_hold(m, _h)["t_in_hold_mean"],
+                                                            crack_hold(m, _h)["t_in_hold_err"]),
+              full=agree(*_t), group="crack")
+
+
+#: The default strip's holds: held strain (+ 0.00025), initiated seeds of 4, mean wait and its error.
+DEFAULT_HOLDS = ((0.0373, 1, None), (0.0378, 4, ("12.5", 1.6)))
+
+
+@functools.lru_cache(maxsize=None)
+def crack_default_hold(mode: str, hold: float) -> dict:
+    """The default strip (h = 40, L = 160, a0 = 40) at kT = 0.01 on :func:`tiny_crystal`'s lattice, ramped at
+    1e-3 (samples every 0.25) to ``hold`` and held 100 time units, 4 seeds (~5.5 min busy)."""
+    from hybrid.crack import CrackParams, run_crack
+
+    p = CrackParams(strain_rate=1e-3, sample_time=0.25, hold_at=hold, hold_time=100.0, seeds=4)
+    return run_crack(p, solid=tiny_crystal(mode))["summary"]
+
+
+for _h, _k, _t in DEFAULT_HOLDS:
+    claim(f"crack_default_hold_{_h:g}", f"crack, default strip held at {_h:g} + 0.00025 for 100: initiated in "
+          f"{_k} of 4 seeds", lambda m, _h=_h: Value(float(sum(crack_default_hold(m, _h)["init_in_hold"]))),
+          full=Within(_k, _k), group="crack")
+    if _t is not None:
+        claim(f"crack_default_hold_{_h:g}_wait", f"crack, default strip held at {_h:g} + 0.00025: initiation after "
+              f"{_t[0]} +- {_t[1]}", lambda m, _h=_h: Value(crack_default_hold(m, _h)["t_in_hold_mean"],
+                                                            crack_default_hold(m, _h)["t_in_hold_err"]),
+              full=agree(*_t), group="crack")
+
+
 @functools.lru_cache(maxsize=None)
 def crack_rates(mode: str) -> dict:
     """The default strip's 4 seeds at rates 2e-4, 1e-4, 5e-5, 2.5e-5, stopped past initiation
@@ -1083,7 +1173,7 @@ def crack_rates(mode: str) -> dict:
     from hybrid.crack import CrackParams
     from hybrid.crack_rate import run_rates
 
-    return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5, 2.5e-5))
+    return run_rates(CrackParams(), (2e-4, 1e-4, 5e-5, 2.5e-5), solid=solid(mode, 0.01))
 
 
 @functools.lru_cache(maxsize=None)
@@ -1271,7 +1361,7 @@ def crack_lammps(mode: str) -> dict:
     """``hybrid demo crack --engine lammps`` with its defaults (4 seeds; ~10 min)."""
     from hybrid.crack import CrackParams, run_crack
 
-    return run_crack(CrackParams(engine="lammps"))["summary"]
+    return run_crack(CrackParams(engine="lammps"), solid=solid(mode, 0.01))["summary"]
 
 
 def _engines_apart(mode: str, key: str) -> float:
@@ -1309,20 +1399,31 @@ claim("crack_engines_speed", "crack: native and LAMMPS crack speeds 1.93 combine
 
 
 @functools.lru_cache(maxsize=None)
-def crack_tiny_lammps(mode: str) -> dict:
-    """The README's tiny strip with ``--engine lammps`` (4 seeds, ~30 s; one process)."""
+def crack_tiny(mode: str, engine: str = "native") -> dict:
+    """The README's tiny strip (4 seeds, ~20 s native, ~35 s LAMMPS busy; one process) on the kT = 0.01
+    crystal of :func:`tiny_crystal`."""
     from hybrid.crack import CrackParams, run_crack
 
     return run_crack(CrackParams(height=20.0, length=60.0, crack_length=20.0, strain_rate=1e-3, seeds=4,
-                                 engine="lammps"))["summary"]
+                                 engine=engine), solid=tiny_crystal(mode))["summary"]
 
 
-claim("crack_tiny_lammps_eps", "crack, tiny strip, --engine lammps: eps_init 0.06608 +- 0.00031",
+def crack_tiny_lammps(mode: str) -> dict:
+    return crack_tiny(mode, "lammps")
+
+
+claim("crack_tiny_eps", "crack, tiny strip, native: eps_init 0.06489 +- 0.00041",
+      with_err(crack_tiny, "eps_init"), full=agree("0.06489", 0.00041), group="crack")
+claim("crack_tiny_speed", "crack, tiny strip, native: v/c_R 0.185 +- 0.006 (kT = 0.01 c_R)",
+      with_err(crack_tiny, "v_tip_over_cR"), full=agree("0.185", 0.006), group="crack")
+claim("crack_tiny_zero_stress", "crack, tiny strip, native: zero grip stress at grip strain 0.00017 +- 0.00018",
+      with_err(crack_tiny, "eps_zero_stress"), full=agree("0.00017", 0.00018), group="crack")
+claim("crack_tiny_lammps_eps", "crack, tiny strip, --engine lammps: eps_init 0.06509 +- 0.00031",
       with_err(crack_tiny_lammps, "eps_init"),
-      full=agree("0.06608", 0.00031), group="crack")
-claim("crack_tiny_lammps_speed", "crack, tiny strip, --engine lammps: v/c_R 0.153 +- 0.016",
+      full=agree("0.06509", 0.00031), group="crack")
+claim("crack_tiny_lammps_speed", "crack, tiny strip, --engine lammps: v/c_R 0.163 +- 0.014",
       with_err(crack_tiny_lammps, "v_tip_over_cR"),
-      full=agree("0.153", 0.016), group="crack")
+      full=agree("0.163", 0.014), group="crack")
 claim("crack_tiny_lammps_ledger", "crack, tiny strip, --engine lammps: integrator row 1.1e-4 of the work",
       lambda m: Value(crack_tiny_lammps(m)["integrator_rel"]), full=Within(0.0, 2e-4), group="crack")
 claim("crack_tiny_lammps_residual", "crack, tiny strip, --engine lammps: ledger residual below 1e-6 of the work",
@@ -1339,18 +1440,27 @@ def coupled_crack(mode: str) -> dict:
     from hybrid.crack import CrackParams
 
     cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4))
-    mat, strip_full, geo, _ = cc.prepare(cp)
+    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
     kept = cc.run_seeds_kept(cp, geo, range(4))
     return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_full(mode: str) -> dict:
-    """The full strip of :func:`coupled_crack` (h = 100, 4 seeds; ~4 min)."""
+def coupled_crystal(mode: str) -> dict:
+    """The crystal at kT = 0.01 of :func:`coupled_crack` (:func:`hybrid.crack.crystal`, computed once here)."""
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams
 
-    return cc.run_full(CrackParams(height=100.0, seeds=4), False, lambda msg: None)
+    return cc.prepare(cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4)))[0]
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_full(mode: str) -> dict:
+    """The full strip of :func:`coupled_crack` on its crystal's lattice (h = 100, 4 seeds; ~4 min)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    return cc.run_full(CrackParams(height=100.0, seeds=4), False, lambda msg: None, solid=coupled_crystal(mode))
 
 
 @functools.lru_cache(maxsize=None)
@@ -1361,7 +1471,7 @@ def coupled_crack_cb(mode: str) -> dict:
     from hybrid.crack import CrackParams
 
     cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4), law="cauchy-born")
-    mat, strip_full, geo, _ = cc.prepare(cp)
+    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
     kept = cc.run_seeds_kept(cp, geo, range(2))
     return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
 

@@ -14,6 +14,9 @@ from hybrid.crack import ADVANCE, CrackParams, build_strip, coordination, crack_
 
 TINY = dict(height=20.0, length=60.0, crack_length=20.0, seeds=1)
 A = 2 ** (1 / 6)  # kT = 0 lattice constant of holian-lj (hybrid solid props)
+#: The strip at rest (test_strip_on_the_run_kT_lattice_starts_unstressed): thermalisation and time
+#: sampled after it; the bound in standard errors.
+REST_THERM, REST_TIME, REST_SE = 5.0, 40.0, 2.0
 
 
 @pytest.mark.parametrize("args, name", [
@@ -100,17 +103,19 @@ def test_ledger_closes_to_round_off_with_the_integrator_error_booked_apart(tiny_
     assert 2.5 < rel[0] / rel[1] < 6.0
 
 
-@pytest.fixture(scope="module")
-def solid_kT001(tmp_path_factory):
-    """A ``hybrid solid props --kT 0.01`` file (short runs) and its result."""
-    from hybrid.provenance import provenance
-    from hybrid.solid import SolidParams, compute_props, write
+def test_strip_on_the_run_kT_lattice_starts_unstressed(solid_kT001):
+    """At kT = 0.01 the strip laid on the run's-kT lattice (hybrid.crack.lattice: the --solid file's
+    zero-pressure lattice constant, 0.09% above the kT = 0 one) carries no grip stress at rest, grip
+    strain 0: the mean (block averages of the grip stress, seed 0) within REST_SE standard errors of 0.
+    Measured so: 0.011 +- 0.012, 0.9 SE (on the kT = 0 lattice -0.045 +- 0.012, -3.8 SE: compressed
+    between its grips; 60 time units after 10 of thermalisation: 0.0089 +- 0.0098 against -0.0464 +- 0.0098)."""
+    from hybrid.crack import crystal, lattice, rest_stress
 
-    sp = SolidParams(potential="holian-lj", kT=0.01, n=100, steps=2000, equil=500)
-    res = compute_props(sp)
-    path = tmp_path_factory.mktemp("solid") / "hr01.h5"
-    write(path, res, sp, provenance())
-    return path, res
+    p = CrackParams(**TINY, solid=str(solid_kT001[0]), therm_time=REST_THERM)
+    a = lattice(crystal(p)[0])
+    assert a == solid_kT001[1]["a"] and 1.0005 < a / A < 1.0015
+    hot = rest_stress(p, build_strip(p, a), 0, REST_TIME)
+    assert abs(hot["mean"]) < REST_SE * hot["err"], hot
 
 
 def test_lammps_integrator_row_is_the_native_one(tiny_strip, monkeypatch):
@@ -131,16 +136,23 @@ def test_lammps_integrator_row_is_the_native_one(tiny_strip, monkeypatch):
 
 
 def test_initiation_above_griffith_and_json(tmp_path, capsys, solid_kT001):
-    """Griffith is a lower bound: the tiny strip breaks above eps_G, below 2 eps_G; the
-    kT = 0 trapping bound eps_+ lies above eps_G too, its bracket bisected to --qs-tol.  eps_G and c_R from the --solid file's
-    kT = 0.01 constants, not the kT = 0 ones.  JSON keys, HDF5 layout, extxyz."""
+    """The bracket at a small size, decided by a hold: the ramp (1.5e-3) stopped at grip strain 0.057,
+    within 1% above the kT = 0 trapping bound eps_+ (here its --qs-tol bracket's upper end, 0.0567;
+    bisected to 1e-4 it is 0.05657), and held: the crack initiates thermally during the hold in
+    both seeds, so the initiation strain at kT = 0.01 is at most 1.01 eps_+ whatever the rate, and
+    it lies above eps_G (Griffith's lower bound), below 2 eps_G (held 0.6% below eps_+ it stayed
+    trapped for 100 time units in 4 seeds, README).  eps_+ above eps_G, its bracket bisected to
+    --qs-tol.  eps_G and c_R from the --solid file's kT = 0.01 constants, not the kT = 0 ones.
+    JSON keys, HDF5 layout, extxyz; the demo's bracket report."""
+    from hybrid.commands.demo import bracket_report
     from hybrid.solid import griffith_strain
 
     out = tmp_path / "c.h5"
     path, sol = solid_kT001
     rc = main(["demo", "crack", "--height", "20", "--length", "60", "--crack-length", "20",
-               "--seeds", "2", "--strain-rate", "1e-3", "--quasistatic", "--qs-step", "0.005", "--qs-tol", "0.002",
-               "--solid", str(path), "--json", "--out", str(out)])
+               "--seeds", "2", "--strain-rate", "1.5e-3", "--therm-time", "5", "--quasistatic", "--qs-step", "0.005",
+               "--qs-tol", "0.002", "--hold-at", "0.0569", "--hold-time", "100", "--solid", str(path), "--json",
+               "--out", str(out)])
     assert rc == 0
     res = json.loads(capsys.readouterr().out)
     assert set(res) == {"eps_init", "eps_init_err", "eps_griffith", "eps_plus", "v_tip_over_cR",
@@ -156,6 +168,13 @@ def test_initiation_above_griffith_and_json(tmp_path, capsys, solid_kT001):
         assert f["seed_1/tip_x"].shape == f["seed_1/strain"].shape
         summary = json.loads(f.attrs["summary"])
         assert summary["c_R"] == sol["c_R"] and "kT = 0.01" in summary["eps_griffith_source"]
+        assert summary["a"] == sol["a"]
+        held = summary["strain_held"]
+        assert res["eps_griffith"] < held <= 1.01 * res["eps_plus"] and summary["init_in_hold"] == [True, True]
+        assert res["eps_init"] == pytest.approx(held, abs=1e-12)
+        report = bracket_report(summary, CrackParams(**TINY, strain_rate=1.5e-3, hold_at=0.0569, hold_time=100.0))
+        assert report[0].startswith("eps_G <= eps_init (any rate: a ramp only delays initiation): yes")
+        assert "the crack initiated during the hold in 2 of 2 seeds" in report[1]
         q = f["quasistatic"]  # the bracket bisected to --qs-tol: trapped at its lower end, advanced at its upper
         lo, hi = q.attrs["eps_plus_lower"], q.attrs["eps_plus"]
         assert 0 < hi - lo <= 0.002 + 1e-12 and hi == res["eps_plus"]
