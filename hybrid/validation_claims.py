@@ -651,12 +651,10 @@ for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_COND
 _HYDROSTATIC = (('background_pressure = "auto"', 'background_pressure = "hydrostatic"'),)
 
 
-@functools.lru_cache(maxsize=None)
-def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> float:
-    r"""The lattice's shear modulus G in the stratified conduction state of ``examples/<case>.toml``:
-    its initial state at rest with every fluid row moved along x by :math:`u = A\sin(\pi y/H)`
-    (a row moved as a whole keeps its density to first order; the walls stay), and
-    :math:`\rho a_x = -G (\pi/H)^2 u` projected on :math:`u`."""
+def _row_response(case: str, edits: tuple, axis: int, shape) -> tuple[np.ndarray, np.ndarray, np.ndarray, object]:
+    """The initial state of ``examples/<case>.toml`` (with ``edits``) at rest, every fluid particle moved
+    along ``axis`` by ``u = shape(y, row, H)`` (y above the bottom surface, row its initial row's index):
+    returns ``u``, ``rho (a_1 - a_0)`` along ``axis``, the rows and the flow."""
     import tomllib
 
     from hybrid.flows import cases, config
@@ -670,12 +668,37 @@ def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> f
     st = flow.state
     st.v[:] = 0.0
     fl = st.fluid
-    u = amplitude * np.sin(np.pi * flow.y(st.x)[fl] / flow.H)
+    y = flow.y(st.x)[fl]
+    rows = np.unique(np.round(y, 6), return_inverse=True)[1]
+    u = shape(y, rows, flow.H)
     f0 = SPHSystem(st, flow.params).fields(st.pack())
-    st.x[fl, 0] += u
+    st.x[fl, axis] += u
     f1 = SPHSystem(st, flow.params).fields(st.pack())
-    rho_a = f0.rho[fl] * (f1.accel[fl, 0] - f0.accel[fl, 0])
+    return u, f0.rho[fl] * (f1.accel[fl, axis] - f0.accel[fl, axis]), rows, flow
+
+
+@functools.lru_cache(maxsize=None)
+def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> float:
+    r"""The lattice's shear modulus G in the stratified conduction state of ``examples/<case>.toml``:
+    its initial state at rest with every fluid row moved along x by :math:`u = A\sin(\pi y/H)`
+    (a row moved as a whole keeps its density to first order; the walls stay), and
+    :math:`\rho a_x = -G (\pi/H)^2 u` projected on :math:`u`."""
+    u, rho_a, _, flow = _row_response(case, edits, 0, lambda y, row, H: amplitude * np.sin(np.pi * y / H))
     return float(-np.dot(rho_a, u) / ((np.pi / flow.H) ** 2 * np.dot(u, u)))
+
+
+@functools.lru_cache(maxsize=None)
+def rb_row_pairing(case: str, edits: tuple = (), amplitude: float = 1e-6) -> dict:
+    r"""The stiffness of the rows' pairing mode in the stratified conduction state of
+    ``examples/<case>.toml``: its initial state at rest with the fluid rows moved along y by
+    :math:`u_n = A(-1)^n` (alternate rows up and down, each as a whole), :math:`K_n = -\rho a_y/u`
+    per row (a row with :math:`K_n < 0` is pushed further: the mode is unstable there).  ``K``: the
+    projection on :math:`u`; ``K_min`` the smallest row's; ``negative`` how many rows have
+    :math:`K_n < 0`; ``rows`` the fluid rows."""
+    u, rho_a, rows, _ = _row_response(case, edits, 1, lambda y, row, H: amplitude * (-1.0) ** row)
+    K_row = np.bincount(rows, -rho_a / u) / np.bincount(rows)
+    return {"K": float(-np.dot(rho_a, u) / np.dot(u, u)), "K_min": float(K_row.min()),
+            "negative": int((K_row < 0).sum()), "rows": int(K_row.size)}
 
 
 @functools.lru_cache(maxsize=None)

@@ -301,6 +301,17 @@ def conduction_case(text: str, cfg, diffusion_times: float) -> str:
     return text
 
 
+def row_zigzag(d: np.ndarray) -> float:
+    r"""The largest row-alternating part of per-row displacements ``d`` (rows in order):
+    :math:`\max_n |d_n - (d_{n-1} + d_{n+1})/2|/2` over the inner rows, which is :math:`|A|` for
+    :math:`d_n = A(-1)^n` and zero for a displacement linear in the row index (rows moving or
+    stretching together).  The lattice's row-pairing mode (alternate rows up and down) shows here."""
+    d = np.asarray(d, dtype=np.float64)
+    if d.size < 3:
+        return 0.0
+    return float(np.abs(d[1:-1] - 0.5 * (d[:-2] + d[2:])).max() / 2.0)
+
+
 def stationarity(run: Run) -> dict:
     """How far a run that starts in a steady state leaves it.  Over all snapshots from the first:
     the largest fluid speed (``v``, in :math:`\\chi_p/H`), change of a row-mean temperature
@@ -309,6 +320,8 @@ def stationarity(run: Run) -> dict:
     is left once the start's relaxation to the discrete steady state is over);
     ``speed_growth``: the growth rate of the largest speed over the last 40 % of the run (a fit
     of its logarithm, in :math:`\\chi_p/H^2`: a mode that grows from round-off shows here);
+    ``zigzag``: the largest :func:`row_zigzag` of the row-mean vertical displacements from the
+    start (spacings), the rows' pairing mode;
     ``t_over_diffusion``: the run's length in :math:`H^2/\\chi`."""
     ref, fl = run.reference, run.fluid
     H, dT, spacing = ref["H"], ref["dT"], run.config["channel"]["spacing"]
@@ -319,7 +332,7 @@ def stationarity(run: Run) -> dict:
     def changes(start: dict, steps) -> dict:
         T0 = np.bincount(rows, start["kT"][fl]) / count
         rho0 = np.bincount(rows, start["rho"][fl]) / count
-        out = {"v": 0.0, "T": 0.0, "x": 0.0, "rho": 0.0}
+        out = {"v": 0.0, "T": 0.0, "x": 0.0, "rho": 0.0, "zigzag": 0.0}
         for step in steps:
             s = run.snapshot(step)
             d = s["x"][fl] - start["x"][fl]
@@ -328,7 +341,8 @@ def stationarity(run: Run) -> dict:
                              ("T", np.abs(np.bincount(rows, s["kT"][fl]) / count - T0).max() / dT),
                              ("x", np.linalg.norm(d, axis=1).max() / spacing),
                              ("rho", np.abs(np.bincount(rows, s["rho"][fl]) / count - rho0).max()
-                              / run.config["fluid"]["rho"])):
+                              / run.config["fluid"]["rho"]),
+                             ("zigzag", row_zigzag(np.bincount(rows, d[:, 1]) / count) / spacing)):
                 out[key] = max(out[key], float(val))
         return out
 
