@@ -628,7 +628,7 @@ _RB_TV = _shifted("2.0")
 #: (hybrid.flows.validation.stationarity) without and with it
 RB_TV_RATES = ("-15.5", "-15.2", "-15.0")
 RB_CONDUCTION = (("T", "0.056"), ("rho", "0.037"), ("T_late", "<1e-5"), ("rho_late", "<1e-5"),
-                 ("speed_growth", ">10"))
+                 ("speed_growth", ">10"), ("zigzag", "<0.02"))
 RB_CONDUCTION_TV = (("T", "0.079"), ("rho", "0.032"), ("v", "6.13"), ("v_late", "6.13"), ("x_late", "<1e-12"),
                     ("T_late", "<1e-12"))
 for _k, (_case, _ref) in enumerate(zip(RB_ONSET, RB_TV_RATES)):
@@ -734,6 +734,20 @@ def rb_thick_layer_rate(case: str, thicker: float = 1.0) -> float:
     return float(sigma * layer.H ** 2 / layer.mean_state()["chi_p"])
 
 
+def roll_window(fig: dict, lo: float = 0.0, hi: float = np.inf) -> dict:
+    """The roll amplitude of a Rayleigh-Benard run's figures ``fig`` (:func:`flow`) between ``lo`` and ``hi``
+    H^2/chi_p: ``rate``, the slope of log|a| against t (a straight-line fit, chi_p/H^2), and ``t_peak``,
+    the time of the largest amplitude, and ``t_reversed``, of the first sign change after it (H^2/chi_p;
+    NaN if none)."""
+    tau = fig["t_end"] / fig["t_end_over_diffusion"]
+    t, a = np.asarray(fig["roll_amplitude"]["t"]) / tau, np.asarray(fig["roll_amplitude"]["a"])
+    sel = (t >= lo) & (t <= hi)
+    k = int(np.argmax(np.abs(a)))
+    flips = np.flatnonzero(np.sign(a[k + 1:]) != np.sign(a[k]))
+    return {"rate": float(np.polyfit(t[sel], np.log(np.abs(a[sel])), 1)[0]), "t_peak": float(t[k]),
+            "t_reversed": float(t[k + 1 + flips[0]]) if flips.size else float("nan")}
+
+
 def rb_onset_ratio(edits: tuple) -> float:
     """The zero of a straight line through the onset cases' SPH growth rates against Ra, over Ra_c
     (``edits``: one tuple of case-file edits per case)."""
@@ -771,12 +785,30 @@ claim("rb_hydro_onset", "hydrostatic background: onset (zero of a line through i
       lambda m: Value(rb_onset_ratio(tuple(h[0] for h in RB_HYDRO))), full=agree("0.63"), group="flows")
 claim("rb_hydro_ex_rate_1", "hydrostatic background, extrapolated walls: 1.669 chi_p/H^2 at 1.5 Ra_c",
       lambda m: Value(flow(RB_ONSET[0], _HYDRO_EX)["growth_rate"]), full=agree("1.669"), group="flows")
+#: README, "The rows' pairing mode": the 1.5 Ra_c roll with extrapolated walls, straight-line rates of
+#: log|a| over parts of the window (chi_p/H^2), when it peaks and when it has reversed (H^2/chi_p)
+for _key, (_lo, _hi, _ref) in (("rate_early", (0.1, 0.2, "7.61")), ("rate_late", (0.2, 0.3, "5.15")),
+                               ("rate_both", (0.1, 0.3, "6.31")), ("t_peak", (0.0, np.inf, "0.378")),
+                               ("t_reversed", (0.0, np.inf, "0.729"))):
+    claim(f"rb_hydro_ex_{_key}", f"hydrostatic background, extrapolated walls, 1.5 Ra_c: {_key} {_ref}",
+          functools.partial(lambda m, lo, hi, k: Value(roll_window(flow(RB_ONSET[0], _HYDRO_EX), lo, hi)[
+              "rate" if k.startswith("rate") else k]), lo=_lo, hi=_hi, k=_key),
+          full=agree(_ref), group="flows")
+#: README, "The rows' pairing mode": its stiffness K (rows moved alternately up and down), the smallest row's
+#: and how many of the 23 rows are pushed further, in the 1.5 Ra_c case's conduction state
+for _tag, _edits, _figs in (("flat", _FLAT_RB, (("K", "0.580"), ("K_min", "0.307"), ("negative", "0"))),
+                            ("auto", (), (("K", "0.0590"), ("K_min", "0.0077"), ("negative", "0"))),
+                            ("hydrostatic", _HYDROSTATIC, (("K", "0.0058"), ("K_min", "-0.024"), ("negative", "5")))):
+    for _key, _ref in _figs:
+        claim(f"rb_row_pairing_{_tag}_{_key}", f"rows' pairing mode ({_tag}): {_key} {_ref}",
+              functools.partial(lambda m, e, k: Value(rb_row_pairing(RB_ONSET[0], e)[k]), e=_edits, k=_key),
+              full=agree(_ref), group="flows")
 #: (bounds where the figure comes after the wall row's mode has grown from round-off: two runs of the same
 #: command differ there, e.g. rho 0.070 and 0.059; with extrapolated walls the largest T change too)
 RB_CONDUCTION_HYDRO = (("T", "0.064"), ("rho", ">0.05"), ("v_late", ">0.1"), ("T_late", ">0.01"),
-                       ("rho_late", ">0.01"))
+                       ("rho_late", ">0.01"), ("zigzag", ">0.2"))
 RB_CONDUCTION_HYDRO_EX = (("T", ">0.02"), ("rho", ">0.02"), ("v_late", ">0.1"), ("T_late", ">0.01"),
-                          ("rho_late", ">0.01"))
+                          ("rho_late", ">0.01"), ("zigzag", ">0.2"))
 for _tag, _edits, _figs in (("hydro", _HYDROSTATIC, RB_CONDUCTION_HYDRO), ("hydro_ex", _HYDRO_EX, RB_CONDUCTION_HYDRO_EX)):
     for _key, _ref in _figs:
         claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
