@@ -106,6 +106,16 @@ def test_rigid_rigid_onset_matches_chandrasekhar_and_the_box_modes():
     assert analytic.neutral_rayleigh(2 * np.pi) == pytest.approx(3784, abs=0.5)
 
 
+def test_row_zigzag_sees_alternate_rows_and_not_smooth_motion():
+    n = np.arange(23)
+    smooth = 0.3 + 0.02 * n                                   # rows moving and stretching together
+    assert validation.row_zigzag(smooth) == pytest.approx(0.0, abs=1e-15)
+    assert validation.row_zigzag(smooth + 0.05 * (-1.0) ** n) == pytest.approx(0.05, rel=1e-12)
+    pair = np.zeros(23)
+    pair[[16, 18]], pair[17] = 0.1, -0.1                        # three rows pairing near the top
+    assert validation.row_zigzag(smooth + pair) == pytest.approx(0.1, rel=1e-12)
+
+
 def test_couette_series_solves_the_diffusion_problem():
     H, nu, ub, ut = 10.0, 0.7, -0.4, 0.9
     y = np.linspace(0.5, 9.5, 19)
