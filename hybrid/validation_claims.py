@@ -694,11 +694,16 @@ def rb_row_pairing(case: str, edits: tuple = (), amplitude: float = 1e-6) -> dic
     :math:`u_n = A(-1)^n` (alternate rows up and down, each as a whole), :math:`K_n = -\rho a_y/u`
     per row (a row with :math:`K_n < 0` is pushed further: the mode is unstable there).  ``K``: the
     projection on :math:`u`; ``K_min`` the smallest row's; ``negative`` how many rows have
-    :math:`K_n < 0`; ``rows`` the fluid rows."""
-    u, rho_a, rows, _ = _row_response(case, edits, 1, lambda y, row, H: amplitude * (-1.0) ** row)
-    K_row = np.bincount(rows, -rho_a / u) / np.bincount(rows)
+    :math:`K_n < 0`, ``negative_inside`` how many of them lie farther than ``dr`` from both walls;
+    ``rows`` the fluid rows."""
+    u, rho_a, rows, flow = _row_response(case, edits, 1, lambda y, row, H: amplitude * (-1.0) ** row)
+    count = np.bincount(rows)
+    K_row = np.bincount(rows, -rho_a / u) / count
+    y = np.bincount(rows, flow.y(flow.state.x)[flow.state.fluid]) / count
+    inside = (y > flow.params.kernel.dr) & (y < flow.H - flow.params.kernel.dr)
     return {"K": float(-np.dot(rho_a, u) / np.dot(u, u)), "K_min": float(K_row.min()),
-            "negative": int((K_row < 0).sum()), "rows": int(K_row.size)}
+            "negative": int((K_row < 0).sum()), "negative_inside": int((inside & (K_row < 0)).sum()),
+            "rows": int(K_row.size)}
 
 
 @functools.lru_cache(maxsize=None)
@@ -798,7 +803,10 @@ for _key, (_lo, _hi, _ref) in (("rate_early", (0.1, 0.2, "7.61")), ("rate_late",
 #: and how many of the 23 rows are pushed further, in the 1.5 Ra_c case's conduction state
 for _tag, _edits, _figs in (("flat", _FLAT_RB, (("K", "0.580"), ("K_min", "0.307"), ("negative", "0"))),
                             ("auto", (), (("K", "0.0590"), ("K_min", "0.0077"), ("negative", "0"))),
-                            ("hydrostatic", _HYDROSTATIC, (("K", "0.0058"), ("K_min", "-0.024"), ("negative", "5")))):
+                            ("hydrostatic", _HYDROSTATIC, (("K", "0.0058"), ("K_min", "-0.024"), ("negative", "5"),
+                                                             ("negative_inside", "1"))),
+                            ("hydrostatic_g001", _HYDROSTATIC + (("g = 0.004", "g = 0.001"),),
+                             (("K_min", "-0.022"), ("negative", "5")))):
     for _key, _ref in _figs:
         claim(f"rb_row_pairing_{_tag}_{_key}", f"rows' pairing mode ({_tag}): {_key} {_ref}",
               functools.partial(lambda m, e, k: Value(rb_row_pairing(RB_ONSET[0], e)[k]), e=_edits, k=_key),
