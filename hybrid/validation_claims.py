@@ -753,6 +753,21 @@ def roll_window(fig: dict, lo: float = 0.0, hi: float = np.inf) -> dict:
             "t_reversed": float(t[k + 1 + flips[0]]) if flips.size else float("nan")}
 
 
+def _window_onset(edits: tuple, lo: float = 0.1, hi: float = 0.3) -> float:
+    """The zero of a straight line through the onset cases' :func:`roll_window` rates against Ra, over Ra_c."""
+    figs = [flow(c, e) for c, e in zip(RB_ONSET, edits)]
+    b, a = np.polyfit([f["Ra"] for f in figs], [roll_window(f, lo, hi)["rate"] for f in figs], 1)
+    return float(-a / b / figs[0]["Ra_c"])
+
+
+def _solver_line_onset(edits: tuple) -> float:
+    """The zero of a straight line through the solver's growth rates (``growth_rate_linear``) of the onset
+    cases' seeded mode against Ra, over Ra_c (the runs of ``edits``, which print it)."""
+    figs = [flow(c, e) for c, e in zip(RB_ONSET, edits)]
+    b, a = np.polyfit([f["Ra"] for f in figs], [f["growth_rate_linear"] for f in figs], 1)
+    return float(-a / b / figs[0]["Ra_c"])
+
+
 def rb_onset_ratio(edits: tuple) -> float:
     """The zero of a straight line through the onset cases' SPH growth rates against Ra, over Ra_c
     (``edits``: one tuple of case-file edits per case)."""
@@ -793,12 +808,31 @@ claim("rb_hydro_ex_rate_1", "hydrostatic background, extrapolated walls: 1.669 c
 #: README, "The rows' pairing mode": the 1.5 Ra_c roll with extrapolated walls, straight-line rates of
 #: log|a| over parts of the window (chi_p/H^2), when it peaks and when it has reversed (H^2/chi_p)
 for _key, (_lo, _hi, _ref) in (("rate_early", (0.1, 0.2, "7.61")), ("rate_late", (0.2, 0.3, "5.15")),
-                               ("rate_both", (0.1, 0.3, "6.31")), ("t_peak", (0.0, np.inf, "0.378")),
+                               ("t_peak", (0.0, np.inf, "0.378")),
                                ("t_reversed", (0.0, np.inf, "0.729"))):
     claim(f"rb_hydro_ex_{_key}", f"hydrostatic background, extrapolated walls, 1.5 Ra_c: {_key} {_ref}",
           functools.partial(lambda m, lo, hi, k: Value(roll_window(flow(RB_ONSET[0], _HYDRO_EX), lo, hi)[
               "rate" if k.startswith("rate") else k]), lo=_lo, hi=_hi, k=_key),
           full=agree(_ref), group="flows")
+#: README, "The rows' pairing mode": the onset cases with extrapolated walls (the 3 Ra_c one with the seed and
+#: length of _HYDRO_30): the matrix-pencil rate over the case's window and the straight-line rate of log|a|
+#: over 0.1-0.3 H^2/chi_p, and the zero of a line through the latter against Ra (over Ra_c)
+_HYDRO_30_EX = _HYDRO_30 + _HYDRO_EX[1:]
+RB_HYDRO_EX = ((_HYDRO_EX, "1.669", "6.31"), (_HYDRO_EX, "8.08", "11.43"), (_HYDRO_30_EX, "20.23", "20.59"))
+for _k, (_case, (_edits, _pencil, _line)) in enumerate(zip(RB_ONSET, RB_HYDRO_EX)):
+    claim(f"rb_hydro_ex_window_rate_{_k + 1}", f"hydrostatic background, extrapolated walls ({_case}): straight-line "
+          f"rate {_line} chi_p/H^2 over 0.1-0.3 H^2/chi_p",
+          functools.partial(lambda m, c, e: Value(roll_window(flow(c, e), 0.1, 0.3)["rate"]), c=_case, e=_edits),
+          full=agree(_line), group="flows")
+    if _k:
+        claim(f"rb_hydro_ex_rate_{_k + 1}", f"hydrostatic background, extrapolated walls: {_pencil} chi_p/H^2 ({_case})",
+              functools.partial(lambda m, c, e: Value(flow(c, e)["growth_rate"]), c=_case, e=_edits),
+              full=agree(_pencil), group="flows")
+claim("rb_hydro_ex_window_onset", "hydrostatic background, extrapolated walls: the line through the straight-line "
+      "rates is zero at 0.818 Ra_c", lambda m: Value(_window_onset(tuple(h[0] for h in RB_HYDRO_EX))),
+      full=agree("0.818"), group="flows")
+claim("rb_solver_line_onset", "the line through the solver's own rates at 1.5 / 2 / 3 Ra_c is zero at 0.820 Ra_c",
+      lambda m: Value(_solver_line_onset(tuple(h[0] for h in RB_HYDRO_EX))), full=agree("0.820"), group="flows")
 #: README, "The rows' pairing mode": its stiffness K (rows moved alternately up and down), the smallest row's
 #: and how many of the 23 rows are pushed further, in the 1.5 Ra_c case's conduction state
 for _tag, _edits, _figs in (("flat", _FLAT_RB, (("K", "0.580"), ("K_min", "0.307"), ("negative", "0"))),
