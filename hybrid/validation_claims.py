@@ -828,6 +828,14 @@ for _k, (_case, (_edits, _pencil, _line)) in enumerate(zip(RB_ONSET, RB_HYDRO_EX
         claim(f"rb_hydro_ex_rate_{_k + 1}", f"hydrostatic background, extrapolated walls: {_pencil} chi_p/H^2 ({_case})",
               functools.partial(lambda m, c, e: Value(flow(c, e)["growth_rate"]), c=_case, e=_edits),
               full=agree(_pencil), group="flows")
+for _k, (_case, _edits, _line) in enumerate(zip(RB_ONSET, (h[0] for h in RB_HYDRO), ("9.72", "14.55", "23.13"))):
+    claim(f"rb_hydro_window_rate_{_k + 1}", f"hydrostatic background, fixed walls ({_case}): straight-line rate "
+          f"{_line} chi_p/H^2 over 0.1-0.3 H^2/chi_p",
+          functools.partial(lambda m, c, e: Value(roll_window(flow(c, e), 0.1, 0.3)["rate"]), c=_case, e=_edits),
+          full=agree(_line), group="flows")
+claim("rb_hydro_window_onset", "hydrostatic background, fixed walls: the line through the straight-line rates is "
+      "zero at 0.39 Ra_c", lambda m: Value(_window_onset(tuple(h[0] for h in RB_HYDRO))), full=agree("0.39"),
+      group="flows")
 claim("rb_hydro_ex_window_onset", "hydrostatic background, extrapolated walls: the line through the straight-line "
       "rates is zero at 0.818 Ra_c", lambda m: Value(_window_onset(tuple(h[0] for h in RB_HYDRO_EX))),
       full=agree("0.818"), group="flows")
