@@ -628,7 +628,7 @@ _RB_TV = _shifted("2.0")
 #: (hybrid.flows.validation.stationarity) without and with it
 RB_TV_RATES = ("-15.5", "-15.2", "-15.0")
 RB_CONDUCTION = (("T", "0.056"), ("rho", "0.037"), ("T_late", "<1e-5"), ("rho_late", "<1e-5"),
-                 ("speed_growth", ">10"))
+                 ("speed_growth", ">10"), ("zigzag", "<0.02"))
 RB_CONDUCTION_TV = (("T", "0.079"), ("rho", "0.032"), ("v", "6.13"), ("v_late", "6.13"), ("x_late", "<1e-12"),
                     ("T_late", "<1e-12"))
 for _k, (_case, _ref) in enumerate(zip(RB_ONSET, RB_TV_RATES)):
@@ -651,12 +651,10 @@ for _tag, _edits, _figs in (("paper", (), RB_CONDUCTION), ("tv", _RB_TV, RB_COND
 _HYDROSTATIC = (('background_pressure = "auto"', 'background_pressure = "hydrostatic"'),)
 
 
-@functools.lru_cache(maxsize=None)
-def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> float:
-    r"""The lattice's shear modulus G in the stratified conduction state of ``examples/<case>.toml``:
-    its initial state at rest with every fluid row moved along x by :math:`u = A\sin(\pi y/H)`
-    (a row moved as a whole keeps its density to first order; the walls stay), and
-    :math:`\rho a_x = -G (\pi/H)^2 u` projected on :math:`u`."""
+def _row_response(case: str, edits: tuple, axis: int, shape) -> tuple[np.ndarray, np.ndarray, np.ndarray, object]:
+    """The initial state of ``examples/<case>.toml`` (with ``edits``) at rest, every fluid particle moved
+    along ``axis`` by ``u = shape(y, row, H)`` (y above the bottom surface, row its initial row's index):
+    returns ``u``, ``rho (a_1 - a_0)`` along ``axis``, the rows and the flow."""
     import tomllib
 
     from hybrid.flows import cases, config
@@ -670,12 +668,42 @@ def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> f
     st = flow.state
     st.v[:] = 0.0
     fl = st.fluid
-    u = amplitude * np.sin(np.pi * flow.y(st.x)[fl] / flow.H)
+    y = flow.y(st.x)[fl]
+    rows = np.unique(np.round(y, 6), return_inverse=True)[1]
+    u = shape(y, rows, flow.H)
     f0 = SPHSystem(st, flow.params).fields(st.pack())
-    st.x[fl, 0] += u
+    st.x[fl, axis] += u
     f1 = SPHSystem(st, flow.params).fields(st.pack())
-    rho_a = f0.rho[fl] * (f1.accel[fl, 0] - f0.accel[fl, 0])
+    return u, f0.rho[fl] * (f1.accel[fl, axis] - f0.accel[fl, axis]), rows, flow
+
+
+@functools.lru_cache(maxsize=None)
+def rb_lattice_shear(case: str, edits: tuple = (), amplitude: float = 1e-6) -> float:
+    r"""The lattice's shear modulus G in the stratified conduction state of ``examples/<case>.toml``:
+    its initial state at rest with every fluid row moved along x by :math:`u = A\sin(\pi y/H)`
+    (a row moved as a whole keeps its density to first order; the walls stay), and
+    :math:`\rho a_x = -G (\pi/H)^2 u` projected on :math:`u`."""
+    u, rho_a, _, flow = _row_response(case, edits, 0, lambda y, row, H: amplitude * np.sin(np.pi * y / H))
     return float(-np.dot(rho_a, u) / ((np.pi / flow.H) ** 2 * np.dot(u, u)))
+
+
+@functools.lru_cache(maxsize=None)
+def rb_row_pairing(case: str, edits: tuple = (), amplitude: float = 1e-6) -> dict:
+    r"""The stiffness of the rows' pairing mode in the stratified conduction state of
+    ``examples/<case>.toml``: its initial state at rest with the fluid rows moved along y by
+    :math:`u_n = A(-1)^n` (alternate rows up and down, each as a whole), :math:`K_n = -\rho a_y/u`
+    per row (a row with :math:`K_n < 0` is pushed further: the mode is unstable there).  ``K``: the
+    projection on :math:`u`; ``K_min`` the smallest row's; ``negative`` how many rows have
+    :math:`K_n < 0`, ``negative_inside`` how many of them lie farther than ``dr`` from both walls;
+    ``rows`` the fluid rows."""
+    u, rho_a, rows, flow = _row_response(case, edits, 1, lambda y, row, H: amplitude * (-1.0) ** row)
+    count = np.bincount(rows)
+    K_row = np.bincount(rows, -rho_a / u) / count
+    y = np.bincount(rows, flow.y(flow.state.x)[flow.state.fluid]) / count
+    inside = (y > flow.params.kernel.dr) & (y < flow.H - flow.params.kernel.dr)
+    return {"K": float(-np.dot(rho_a, u) / np.dot(u, u)), "K_min": float(K_row.min()),
+            "negative": int((K_row < 0).sum()), "negative_inside": int((inside & (K_row < 0)).sum()),
+            "rows": int(K_row.size)}
 
 
 @functools.lru_cache(maxsize=None)
@@ -709,6 +737,35 @@ def rb_thick_layer_rate(case: str, thicker: float = 1.0) -> float:
     thick = dataclasses.replace(layer, H=layer.H + thicker * cfg.channel.spacing)
     sigma = stability.growth_rate(thick, 2 * np.pi / cfg.channel.width, 1.0).real
     return float(sigma * layer.H ** 2 / layer.mean_state()["chi_p"])
+
+
+def roll_window(fig: dict, lo: float = 0.0, hi: float = np.inf) -> dict:
+    """The roll amplitude of a Rayleigh-Benard run's figures ``fig`` (:func:`flow`) between ``lo`` and ``hi``
+    H^2/chi_p: ``rate``, the slope of log|a| against t (a straight-line fit, chi_p/H^2), and ``t_peak``,
+    the time of the largest amplitude, and ``t_reversed``, of the first sign change after it (H^2/chi_p;
+    NaN if none)."""
+    tau = fig["t_end"] / fig["t_end_over_diffusion"]
+    t, a = np.asarray(fig["roll_amplitude"]["t"]) / tau, np.asarray(fig["roll_amplitude"]["a"])
+    sel = (t >= lo) & (t <= hi)
+    k = int(np.argmax(np.abs(a)))
+    flips = np.flatnonzero(np.sign(a[k + 1:]) != np.sign(a[k]))
+    return {"rate": float(np.polyfit(t[sel], np.log(np.abs(a[sel])), 1)[0]), "t_peak": float(t[k]),
+            "t_reversed": float(t[k + 1 + flips[0]]) if flips.size else float("nan")}
+
+
+def _window_onset(edits: tuple, lo: float = 0.1, hi: float = 0.3) -> float:
+    """The zero of a straight line through the onset cases' :func:`roll_window` rates against Ra, over Ra_c."""
+    figs = [flow(c, e) for c, e in zip(RB_ONSET, edits)]
+    b, a = np.polyfit([f["Ra"] for f in figs], [roll_window(f, lo, hi)["rate"] for f in figs], 1)
+    return float(-a / b / figs[0]["Ra_c"])
+
+
+def _solver_line_onset(edits: tuple) -> float:
+    """The zero of a straight line through the solver's growth rates (``growth_rate_linear``) of the onset
+    cases' seeded mode against Ra, over Ra_c (the runs of ``edits``, which print it)."""
+    figs = [flow(c, e) for c, e in zip(RB_ONSET, edits)]
+    b, a = np.polyfit([f["Ra"] for f in figs], [f["growth_rate_linear"] for f in figs], 1)
+    return float(-a / b / figs[0]["Ra_c"])
 
 
 def rb_onset_ratio(edits: tuple) -> float:
@@ -748,12 +805,60 @@ claim("rb_hydro_onset", "hydrostatic background: onset (zero of a line through i
       lambda m: Value(rb_onset_ratio(tuple(h[0] for h in RB_HYDRO))), full=agree("0.63"), group="flows")
 claim("rb_hydro_ex_rate_1", "hydrostatic background, extrapolated walls: 1.669 chi_p/H^2 at 1.5 Ra_c",
       lambda m: Value(flow(RB_ONSET[0], _HYDRO_EX)["growth_rate"]), full=agree("1.669"), group="flows")
+#: README, "The rows' pairing mode": the 1.5 Ra_c roll with extrapolated walls, straight-line rates of
+#: log|a| over parts of the window (chi_p/H^2), when it peaks and when it has reversed (H^2/chi_p)
+for _key, (_lo, _hi, _ref) in (("rate_early", (0.1, 0.2, "7.61")), ("rate_late", (0.2, 0.3, "5.15")),
+                               ("t_peak", (0.0, np.inf, "0.378")),
+                               ("t_reversed", (0.0, np.inf, "0.729"))):
+    claim(f"rb_hydro_ex_{_key}", f"hydrostatic background, extrapolated walls, 1.5 Ra_c: {_key} {_ref}",
+          functools.partial(lambda m, lo, hi, k: Value(roll_window(flow(RB_ONSET[0], _HYDRO_EX), lo, hi)[
+              "rate" if k.startswith("rate") else k]), lo=_lo, hi=_hi, k=_key),
+          full=agree(_ref), group="flows")
+#: README, "The rows' pairing mode": the onset cases with extrapolated walls (the 3 Ra_c one with the seed and
+#: length of _HYDRO_30): the matrix-pencil rate over the case's window and the straight-line rate of log|a|
+#: over 0.1-0.3 H^2/chi_p, and the zero of a line through the latter against Ra (over Ra_c)
+_HYDRO_30_EX = _HYDRO_30 + _HYDRO_EX[1:]
+RB_HYDRO_EX = ((_HYDRO_EX, "1.669", "6.31"), (_HYDRO_EX, "8.08", "11.43"), (_HYDRO_30_EX, "20.23", "20.59"))
+for _k, (_case, (_edits, _pencil, _line)) in enumerate(zip(RB_ONSET, RB_HYDRO_EX)):
+    claim(f"rb_hydro_ex_window_rate_{_k + 1}", f"hydrostatic background, extrapolated walls ({_case}): straight-line "
+          f"rate {_line} chi_p/H^2 over 0.1-0.3 H^2/chi_p",
+          functools.partial(lambda m, c, e: Value(roll_window(flow(c, e), 0.1, 0.3)["rate"]), c=_case, e=_edits),
+          full=agree(_line), group="flows")
+    if _k:
+        claim(f"rb_hydro_ex_rate_{_k + 1}", f"hydrostatic background, extrapolated walls: {_pencil} chi_p/H^2 ({_case})",
+              functools.partial(lambda m, c, e: Value(flow(c, e)["growth_rate"]), c=_case, e=_edits),
+              full=agree(_pencil), group="flows")
+for _k, (_case, _edits, _line) in enumerate(zip(RB_ONSET, (h[0] for h in RB_HYDRO), ("9.72", "14.55", "23.13"))):
+    claim(f"rb_hydro_window_rate_{_k + 1}", f"hydrostatic background, fixed walls ({_case}): straight-line rate "
+          f"{_line} chi_p/H^2 over 0.1-0.3 H^2/chi_p",
+          functools.partial(lambda m, c, e: Value(roll_window(flow(c, e), 0.1, 0.3)["rate"]), c=_case, e=_edits),
+          full=agree(_line), group="flows")
+claim("rb_hydro_window_onset", "hydrostatic background, fixed walls: the line through the straight-line rates is "
+      "zero at 0.39 Ra_c", lambda m: Value(_window_onset(tuple(h[0] for h in RB_HYDRO))), full=agree("0.39"),
+      group="flows")
+claim("rb_hydro_ex_window_onset", "hydrostatic background, extrapolated walls: the line through the straight-line "
+      "rates is zero at 0.818 Ra_c", lambda m: Value(_window_onset(tuple(h[0] for h in RB_HYDRO_EX))),
+      full=agree("0.818"), group="flows")
+claim("rb_solver_line_onset", "the line through the solver's own rates at 1.5 / 2 / 3 Ra_c is zero at 0.820 Ra_c",
+      lambda m: Value(_solver_line_onset(tuple(h[0] for h in RB_HYDRO_EX))), full=agree("0.820"), group="flows")
+#: README, "The rows' pairing mode": its stiffness K (rows moved alternately up and down), the smallest row's
+#: and how many of the 23 rows are pushed further, in the 1.5 Ra_c case's conduction state
+for _tag, _edits, _figs in (("flat", _FLAT_RB, (("K", "0.580"), ("K_min", "0.307"), ("negative", "0"))),
+                            ("auto", (), (("K", "0.0590"), ("K_min", "0.0077"), ("negative", "0"))),
+                            ("hydrostatic", _HYDROSTATIC, (("K", "0.0058"), ("K_min", "-0.024"), ("negative", "5"),
+                                                             ("negative_inside", "1"))),
+                            ("hydrostatic_g001", _HYDROSTATIC + (("g = 0.004", "g = 0.001"),),
+                             (("K_min", "-0.022"), ("negative", "5")))):
+    for _key, _ref in _figs:
+        claim(f"rb_row_pairing_{_tag}_{_key}", f"rows' pairing mode ({_tag}): {_key} {_ref}",
+              functools.partial(lambda m, e, k: Value(rb_row_pairing(RB_ONSET[0], e)[k]), e=_edits, k=_key),
+              full=agree(_ref), group="flows")
 #: (bounds where the figure comes after the wall row's mode has grown from round-off: two runs of the same
 #: command differ there, e.g. rho 0.070 and 0.059; with extrapolated walls the largest T change too)
 RB_CONDUCTION_HYDRO = (("T", "0.064"), ("rho", ">0.05"), ("v_late", ">0.1"), ("T_late", ">0.01"),
-                       ("rho_late", ">0.01"))
+                       ("rho_late", ">0.01"), ("zigzag", ">0.2"))
 RB_CONDUCTION_HYDRO_EX = (("T", ">0.02"), ("rho", ">0.02"), ("v_late", ">0.1"), ("T_late", ">0.01"),
-                          ("rho_late", ">0.01"))
+                          ("rho_late", ">0.01"), ("zigzag", ">0.2"))
 for _tag, _edits, _figs in (("hydro", _HYDROSTATIC, RB_CONDUCTION_HYDRO), ("hydro_ex", _HYDRO_EX, RB_CONDUCTION_HYDRO_EX)):
     for _key, _ref in _figs:
         claim(f"rb_conduction_{_tag}_{_key}", f"conduction state of rayleigh_benard_onset_15 ({_tag}), 5 H^2/chi: "
