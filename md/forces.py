@@ -32,11 +32,13 @@ def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, 
     The unweighted copies of :func:`_kinds` (no weights, no site energies: compiled out).
     """
     none = params[:0]
-    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, none, none, False)
+    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, none, none, False,
+                  False)
 
 
 @njit(inline="always")
-def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, weight, site, weighted):
+def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, weight, site, weighted,
+           owned):
     """:func:`_pair_loop` dispatched on ``kind``.
 
     One copy of the loop is inlined per potential kind, each with its kind a constant,
@@ -47,23 +49,23 @@ def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, 
     """
     if kind == POSCH:
         return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, weight, site, weighted)
+                          tally, weight, site, weighted, owned)
     if kind == LJ:
         return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, weight, site, weighted)
+                          tally, weight, site, weighted, owned)
     if kind == HOLIAN_LJ:
         return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, weight, site, weighted)
+                          tally, weight, site, weighted, owned)
     if kind == WEIGHT:
         return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, weight, site, weighted)
+                          tally, weight, site, weighted, owned)
     return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                      tally, weight, site, weighted)
+                      tally, weight, site, weighted, owned)
 
 
 @njit(inline="always")
 def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally,
-               weight, site, weighted):
+               weight, site, weighted, owned):
     """The pair loop of :func:`accumulate_pairs`.
 
     Kernels return zero beyond their cutoff, so the Posch, weight and table loops
@@ -83,6 +85,9 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
     :math:`(c_i + c_j)/2` with ``weight`` (n,) :math:`c`, and, if ``site`` has length n,
     half of each scaled pair energy is added to each partner's ``site`` entry
     (:func:`weighted_pair_forces`).  The unweighted copies compile none of it.
+
+    ``owned`` (a constant in every copy): the partner's share ``F_j -= ...`` is added only
+    for ``j`` in ``[i0, i1)``, the rows of this call (:func:`owned_forces`).
     """
     dim = x.shape[1]
     three = dim == 3
@@ -120,12 +125,15 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
             g0, g1 = fr * d0, fr * d1
             fi0 += g0
             fi1 += g1
-            f[j, 0] -= g0
-            f[j, 1] -= g1
+            mine = not owned or (j >= i0 and j < i1)
+            if mine:
+                f[j, 0] -= g0
+                f[j, 1] -= g1
             if three:  # the 3D terms are not even computed in 2D
                 g2 = fr * d2
                 fi2 += g2
-                f[j, 2] -= g2
+                if mine:
+                    f[j, 2] -= g2
             if tally:
                 u += phi
                 w00 += g0 * d0
@@ -167,10 +175,97 @@ def chunk_bounds(start, nchunks):
     return bounds
 
 
+@njit(cache=True)
+def _cross_rows(start, jlist, image, i0, i1, ci, cj, cs):
+    """The pairs of rows ``[i0, i1)`` whose partner lies outside them, into ``ci, cj, cs``; their count."""
+    k = 0
+    for i in range(i0, i1):
+        for p in range(start[i], start[i + 1]):
+            j = jlist[p]
+            if j < i0 or j >= i1:
+                ci[k] = i
+                cj[k] = j
+                cs[k] = image[p]
+                k += 1
+    return k
+
+
 @njit(parallel=True, cache=True)
-def _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wbuf, bounds, tally):
+def _cross_threaded(start, jlist, image, bounds, ci, cj, cs, counts):
+    for c in prange(bounds.shape[0] - 1):
+        counts[c] = _cross_rows(start, jlist, image, bounds[c], bounds[c + 1], ci[c], cj[c], cs[c])
+
+
+@njit(cache=True)
+def owner_plan(start, jlist, image, nchunks):
+    """Rows and crossing pairs of :func:`owned_forces` for ``nchunks`` threads.
+
+    Returns ``(bounds, ci, cj, cs, counts)``: thread ``c`` owns rows ``[bounds[c],
+    bounds[c+1])`` (equal pair counts, :func:`chunk_bounds`); ``ci[c, :counts[c]]``,
+    ``cj``, ``cs`` are its rows' pairs ``(i, j, image)`` whose partner ``j`` another thread
+    owns.  Made when the list changes (a pruning), in one parallel region.
+    """
+    bounds = chunk_bounds(start, nchunks)
+    cap = 1
+    for c in range(nchunks):
+        cap = max(cap, start[bounds[c + 1]] - start[bounds[c]])
+    ci = np.empty((nchunks, cap), np.int32)
+    cj = np.empty((nchunks, cap), np.int32)
+    cs = np.empty((nchunks, cap), np.int32)
+    counts = np.empty(nchunks, np.int64)
+    _cross_threaded(start, jlist, image, bounds, ci, cj, cs, counts)
+    return bounds, ci, cj, cs, counts
+
+
+@njit(cache=True)
+def owned_forces(kind, params, x, lengths, start, jlist, image, shifts, plan, c, f):
+    r"""The complete pair forces on thread ``c``'s rows (``plan`` of :func:`owner_plan`) into ``f``.
+
+    The rows' own pairs are summed as in :func:`accumulate_pairs`, except that a partner
+    owned by another thread gets no share; then the pairs of other threads' rows that end
+    on one of these rows (their crossing pairs) add the partner's share, in thread order.
+    A crossing pair is so evaluated twice, once by each owner: no thread writes another's
+    rows, and no sum over per-thread buffers is needed before the forces are used (the
+    cost: the pairs across the chunk borders, about a cell row per border).  Forces only
+    (the steps between samples).  Only rows ``[bounds[c], bounds[c+1])`` of ``f`` are written.
+    """
+    bounds, ci, cj, cs, counts = plan
+    i0, i1 = bounds[c], bounds[c + 1]
+    dim = x.shape[1]
+    for i in range(i0, i1):
+        for a in range(dim):
+            f[i, a] = 0.0
+    none = params[:0]
+    _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, f[:0, :0], False, none,
+           none, False, True)
+    sl = shifts * lengths
+    for t in range(counts.shape[0]):
+        if t == c:
+            continue
+        for q in range(counts[t]):
+            j = cj[t, q]
+            if j < i0 or j >= i1:
+                continue
+            i, s = ci[t, q], cs[t, q]
+            r2 = 0.0
+            for a in range(dim):
+                d = x[i, a] - x[j, a] - sl[s, a]
+                r2 += d * d
+            if (kind == LJ or kind == HOLIAN_LJ) and not r2 < params[6]:  # as in _pair_loop
+                continue
+            _, fr = pair_kernel(kind, r2, params)
+            for a in range(dim):
+                f[j, a] -= fr * (x[i, a] - x[j, a] - sl[s, a])
+
+
+@njit(parallel=True, cache=True)
+def _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wbuf, ubuf, bounds,
+              tally):
+    """The pair loop's one parallel region: chunk ``c`` into ``fbuf[c]`` (``c = 0``: into ``f``),
+    ``wbuf[c]``, ``ubuf[c]``.  Nothing else at this level: numba makes every array
+    expression or ``np.zeros`` of a ``parallel=True`` function a parallel region of its
+    own, each a start and join of the threads (see :mod:`md.simulation`)."""
     nchunks = fbuf.shape[0]
-    ubuf = np.zeros(nchunks)
     for c in prange(nchunks):
         wbuf[c, :, :] = 0.0
         if c == 0:  # chunk 0 adds into f itself: one buffer fewer to clear and read
@@ -181,10 +276,6 @@ def _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wb
             fbuf[c, :, :] = 0.0
             ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
                                        bounds[c], bounds[c + 1], fbuf[c], wbuf[c], tally)
-    u = 0.0
-    for c in range(nchunks):  # fixed order
-        u += ubuf[c]
-    return u
 
 
 @njit(cache=True)
@@ -213,8 +304,7 @@ def pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, 
 
     With ``fbuf.shape[0] = T > 1`` the forces are left in parts: ``f`` holds those
     of the first chunk of pairs and ``fbuf[c]`` those of chunk ``c >= 1``; the force
-    is ``f + fbuf[1] + ... + fbuf[T-1]`` in this order (:func:`add_force_parts`), a
-    pass the caller can fuse with its own (:func:`md.integrators.reduce_kick_drift`).
+    is ``f + fbuf[1] + ... + fbuf[T-1]`` in this order (:func:`add_force_parts`).
     ``w`` is complete.  One thread: the same as :func:`pair_forces`.
     """
     w[:, :] = 0.0
@@ -224,9 +314,11 @@ def pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, 
         return accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
                                 0, x.shape[0], f, w, tally)
     bounds = chunk_bounds(start, nchunks)
-    u = _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wbuf, bounds,
-                  tally)
-    for c in range(nchunks):
+    ubuf = np.empty(nchunks)
+    _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wbuf, ubuf, bounds, tally)
+    u = 0.0
+    for c in range(nchunks):  # fixed order
+        u += ubuf[c]
         w += wbuf[c]
     return u
 
@@ -271,4 +363,4 @@ def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, 
     if site.shape[0] > 0:
         site[:] = 0.0
     return _kinds(kind, params, x, lengths, start, jlist, image, shifts, 0, x.shape[0], f, w,
-                  tally, weight, site, True)
+                  tally, weight, site, True, False)

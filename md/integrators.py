@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit, prange
 
-from .forces import add_force_parts
+from .forces import owned_forces
 
 
 @njit(cache=True)
@@ -59,18 +59,32 @@ def _kick_sums(v, f, m, minv, i0, i1):
 
 
 @njit(parallel=True, cache=True)
-def _kick_sums_threaded(v, f, m, minv, nchunks):
-    n = v.shape[0]
-    part = np.zeros((nchunks, 3))
+def _kick_sums_threaded(v, f, m, minv, part):
+    """Chunk ``c``'s :func:`_kick_sums` into ``part[c]``.  Like every ``parallel=True``
+    function of the step, one prange and nothing else (an allocation or array expression
+    there would be a parallel region of its own); the caller allocates and reduces."""
+    nchunks, n = part.shape[0], v.shape[0]
     for c in prange(nchunks):
         part[c, 0], part[c, 1], part[c, 2] = _kick_sums(v, f, m, minv, n * c // nchunks,
                                                         n * (c + 1) // nchunks)
+
+
+@njit(cache=True)
+def _sum_parts(part):
+    """``(sum m v^2, sum F.v, sum F^2/m)`` from per-chunk sums ``part`` (nchunks, 3), in chunk
+    order: reproducible for a given thread count."""
     mvv = fv = ffm = 0.0
-    for c in range(nchunks):  # fixed order: reproducible for a given thread count
+    for c in range(part.shape[0]):
         mvv += part[c, 0]
         fv += part[c, 1]
         ffm += part[c, 2]
     return mvv, fv, ffm
+
+
+@njit(cache=True)
+def _max_parts(part):
+    """Largest move and displacement over the chunks' ``part`` (nchunks, 2); NaN if any is."""
+    return part[:, 0].max(), part[:, 1].max()
 
 
 @njit(cache=True)
@@ -88,7 +102,9 @@ def kick_coefficients(isokinetic, v, f, m, minv, h, k_target, nchunks=1):
     if nchunks == 1:
         mvv, fv, ffm = _kick_sums(v, f, m, minv, 0, v.shape[0])
     else:
-        mvv, fv, ffm = _kick_sums_threaded(v, f, m, minv, nchunks)
+        part = np.empty((nchunks, 3))
+        _kick_sums_threaded(v, f, m, minv, part)
+        mvv, fv, ffm = _sum_parts(part)
     return _zhang(mvv, fv, ffm, h, k_target)
 
 
@@ -117,8 +133,9 @@ def kick(isokinetic, v, f, m, minv, h, k_target, nchunks=1):
 
 
 @njit(cache=True)
-def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1):
-    """Kick and drift atoms ``[i0, i1)``; their largest squared move and displacement.
+def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1, x_out):
+    """Kick and drift atoms ``[i0, i1)`` (``x_out <- x + dt v``, ``x_out`` may be ``x``); their
+    largest squared move and displacement.
 
     Components are carried as three scalars, the third zero in 2D (as in the pair
     loop, :mod:`md.forces`): the loop over the dimension, of a length unknown at compile
@@ -135,8 +152,8 @@ def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1):
         v[i, 1] = v1
         dx0, dx1 = dt * v0, dt * v1
         x0, x1 = x[i, 0] + dx0, x[i, 1] + dx1
-        x[i, 0] = x0
-        x[i, 1] = x1
+        x_out[i, 0] = x0
+        x_out[i, 1] = x1
         e0, e1 = x0 - x_ref[i, 0], x1 - x_ref[i, 1]
         d2 = dx0 * dx0 + dx1 * dx1
         r2 = e0 * e0 + e1 * e1
@@ -145,7 +162,7 @@ def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1):
             v[i, 2] = v2
             dx2 = dt * v2
             x2 = x[i, 2] + dx2
-            x[i, 2] = x2
+            x_out[i, 2] = x2
             e2 = x2 - x_ref[i, 2]
             d2 += dx2 * dx2
             r2 += e2 * e2
@@ -155,13 +172,11 @@ def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1):
 
 
 @njit(parallel=True, cache=True)
-def _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, nchunks):
-    n = v.shape[0]
-    part = np.zeros((nchunks, 2))
+def _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, part, x_out):
+    nchunks, n = part.shape[0], v.shape[0]
     for k in prange(nchunks):
         part[k, 0], part[k, 1] = _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref,
-                                                   n * k // nchunks, n * (k + 1) // nchunks)
-    return part[:, 0].max(), part[:, 1].max()
+                                                   n * k // nchunks, n * (k + 1) // nchunks, x_out)
 
 
 @njit(cache=True)
@@ -175,49 +190,49 @@ def kick_drift(isokinetic, v, f, m, minv, h, k_target, x, dt, x_ref, nchunks=1):
     """
     c, cs = kick_coefficients(isokinetic, v, f, m, minv, h, k_target, nchunks)
     if nchunks == 1:
-        return _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, 0, v.shape[0])
-    return _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, nchunks)
+        return _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, 0, v.shape[0], x)
+    part = np.empty((nchunks, 2))
+    _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, part, x)
+    return _max_parts(part)
 
 
 @njit(parallel=True, cache=True)
-def _reduce_sums_threaded(v, f, fbuf, m, minv):
-    nchunks, n = fbuf.shape[0], v.shape[0]
-    part = np.zeros((nchunks, 3))
-    for c in prange(nchunks):
-        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
-        add_force_parts(fbuf, f, i0, i1)
-        part[c, 0], part[c, 1], part[c, 2] = _kick_sums(v, f, m, minv, i0, i1)
-    mvv = fv = ffm = 0.0
-    for c in range(nchunks):  # the order of _kick_sums_threaded: the same sums
-        mvv += part[c, 0]
-        fv += part[c, 1]
-        ffm += part[c, 2]
-    return mvv, fv, ffm
-
-
-@njit(parallel=True, cache=True)
-def _reduce_kick_drift_threaded(c, cs, v, f, fbuf, minv, x, dt, x_ref):
-    nchunks, n = fbuf.shape[0], v.shape[0]
-    part = np.zeros((nchunks, 2))
-    for k in prange(nchunks):
-        i0, i1 = n * k // nchunks, n * (k + 1) // nchunks
-        add_force_parts(fbuf, f, i0, i1)
-        part[k, 0], part[k, 1] = _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1)
-    return part[:, 0].max(), part[:, 1].max()
+def _owned_threaded(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, plan, f, v, m,
+                    minv, h, x_out, dt, x_ref, part):
+    bounds = plan[0]
+    for t in prange(bounds.shape[0] - 1):
+        owned_forces(kind, params, x, lengths, start, jlist, image, shifts, plan, t, f)
+        i0, i1 = bounds[t], bounds[t + 1]
+        if isokinetic:
+            part[t, 0], part[t, 1], part[t, 2] = _kick_sums(v, f, m, minv, i0, i1)
+        else:
+            part[t, 0], part[t, 1] = _kick_drift_range(1.0, h, v, f, minv, x, dt, x_ref, i0, i1, x_out)
 
 
 @njit(cache=True)
-def reduce_kick_drift(isokinetic, v, f, fbuf, m, minv, h, k_target, x, dt, x_ref):
-    """:func:`kick_drift` with ``nchunks = fbuf.shape[0]``, on forces left in parts by
-    :func:`md.forces.pair_forces_parts`: the sum of the parts (into ``f``) is done in
-    the same threaded pass as the kick and drift (NVE) or as the isokinetic sums.
-    Same numbers as :func:`md.forces.pair_forces` followed by :func:`kick_drift`.
+def forces_kick_drift(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, plan, f, v, m,
+                      minv, h, k_target, x_out, dt, x_ref):
+    """Forces at ``x`` (into ``f``), a kick of ``h`` and a drift of ``dt`` into ``x_out`` (not ``x``).
+
+    The threaded plain step: each of the threads of ``plan``
+    (:func:`md.forces.owner_plan`) computes the complete forces on its own rows
+    (:func:`md.forces.owned_forces`) and, NVE, kicks and drifts them at once, all in one
+    parallel region; positions go to ``x_out`` because other threads are still reading
+    ``x``.  Isokinetic: Zhang's sums need every force first, so the region ends with the
+    threads' partial sums (added in thread order) and a second region kicks and drifts.
+    Returns the largest squared move and displacement from ``x_ref``, as :func:`kick_drift`.
     """
+    nchunks = plan[0].shape[0] - 1
+    part = np.empty((nchunks, 3))
+    _owned_threaded(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, plan, f, v, m,
+                    minv, h, x_out, dt, x_ref, part)
     if not isokinetic:
-        return _reduce_kick_drift_threaded(1.0, h, v, f, fbuf, minv, x, dt, x_ref)
-    mvv, fv, ffm = _reduce_sums_threaded(v, f, fbuf, m, minv)
+        return _max_parts(part)
+    mvv, fv, ffm = _sum_parts(part)
     c, cs = _zhang(mvv, fv, ffm, h, k_target)
-    return _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, fbuf.shape[0])
+    moves = np.empty((nchunks, 2))
+    _kick_drift_threaded(c, cs, v, f, minv, x, dt, x_ref, moves, x_out)
+    return _max_parts(moves)
 
 
 @dataclass(frozen=True)

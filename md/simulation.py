@@ -47,8 +47,8 @@ from hybrid.core.box import wrap_inplace
 from hybrid.core.neighbours import (bin_particles, build_half_list_planned, cell_grid, cell_plan,
                                     max_displacement2, prune_half_list)
 
-from .forces import pair_forces, pair_forces_parts
-from .integrators import kick, kick_drift, reduce_kick_drift
+from .forces import owner_plan, pair_forces
+from .integrators import forces_kick_drift, kick, kick_drift
 from .loading import Langevin, cut_pairs, first_outside, force_powers, integrator_error, langevin_step, power
 from .potentials import PairPotential
 from .state import MDState
@@ -121,21 +121,37 @@ def run_segment(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, per
         ss[k] = slot[order[k]]
         if side.shape[0] > 0:
             cs[k] = side[order[k]]
-    status, steps, rebuilds, prunes, atom = _advance(
-        kind, params, r_cut, isokinetic, xs, vs, ms, k_target, lengths, periodic, skin, prune, dt, nsteps,
-        sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin, gs, ss, noise, bath, ledger,
+    xb = np.empty_like(xs)  # the threaded plain steps drift from one position array into the other
+    status, steps, rebuilds, prunes, atom, flipped = _advance(
+        kind, params, r_cut, isokinetic, xs, xb, vs, ms, k_target, lengths, periodic, skin, prune, dt,
+        nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin, gs, ss, noise, bath, ledger,
         out_ledger, cs)
+    xf = xb if flipped else xs
     for k in range(n):
-        x[order[k]] = xs[k]
+        x[order[k]] = xf[k]
         v[order[k]] = vs[k]
     return status, steps, rebuilds, prunes, (order[atom] if atom >= 0 else -1)
 
 
 @njit(cache=True)
-def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, periodic, skin, prune, dt,
+def _owners(start, jlist, image, nt):
+    """:func:`md.forces.owner_plan` for ``nt > 1`` threads; an empty one (no pass) for one."""
+    if nt > 1:
+        return owner_plan(start, jlist, image, nt)
+    return owner_plan(start[:1], jlist[:0], image[:0], 1)
+
+
+@njit(cache=True)
+def _advance(kind, params, r_cut, isokinetic, x, xb, v, m, k_target, lengths, periodic, skin, prune, dt,
              nsteps, sample_every, u_max, fbuf, wbuf, out_u, out_k, out_w, out_kin,
              gripped, slot, noise, bath, ledger, out_ledger, side):
-    """The segment loop of :func:`run_segment` on arrays already in cell order."""
+    """The segment loop of :func:`run_segment` on arrays already in cell order.
+
+    ``xb`` is a second position array: threaded plain steps drift from one into the other
+    (:func:`md.integrators.forces_kick_drift`).  Returns ``(status, steps, rebuilds, prunes,
+    atom, flipped)``, the positions in ``xb`` if ``flipped``, else in ``x``.
+    """
+    flipped = False
     n, dim = x.shape
     minv = 1.0 / m
     rc2 = r_cut * r_cut
@@ -149,6 +165,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     # (r_c + prune, at x_ref); see hybrid.core.neighbours.prune_half_list
     start_o, jlist_o, image_o, shifts = skin_list(x, lengths, periodic, r_cut + skin, plan, side, nt)
     start, jlist, image = prune_half_list(x, lengths, start_o, jlist_o, image_o, shifts, r_cut + prune, nt)
+    owners = _owners(start, jlist, image, nt)
     x_build = x.copy()
     x_ref = x.copy()
     f = np.zeros_like(x)
@@ -167,13 +184,13 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
     fv_open = power(f, v) - ledger[2] if loading else 0.0  # F^n . v^(n+1/2), grips' pair forces in
     for step in range(nsteps):
         if not np.isfinite(move2):
-            return NOT_FINITE, step, rebuilds, prunes, -1
+            return NOT_FINITE, step, rebuilds, prunes, -1, flipped
         if move2 > step_max2:
-            return STEP_TOO_LARGE, step, rebuilds, prunes, -1
+            return STEP_TOO_LARGE, step, rebuilds, prunes, -1, flipped
         if bounded:
             out = first_outside(x, lengths, periodic)
             if out >= 0:
-                return LEFT_BOX, step, rebuilds, prunes, out
+                return LEFT_BOX, step, rebuilds, prunes, out, flipped
         if far2 > event2:
             # the outer list is rebuilt exactly when an atom has moved more than skin/2 since its
             # build: between events that drift is at most sqrt(d2) + sqrt(event2) <= skin/2
@@ -186,6 +203,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                 d2 = 0.0
             start, jlist, image = prune_half_list(x, lengths, start_o, jlist_o, image_o, shifts,
                                                   r_cut + prune, nt)
+            owners = _owners(start, jlist, image, nt)
             x_ref[:, :] = x
             prunes += 1
             reach = min(0.5 * prune, 0.5 * skin - np.sqrt(d2))
@@ -193,11 +211,11 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
         sample = (step + 1) % sample_every == 0
         last = step == nsteps - 1
         if nt > 1 and not (sample or last or thermo or grips):
-            # threads, a plain step: the forces' sum over threads fused with the kick-drift
-            pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf,
-                              wbuf, False)
-            move2, far2 = reduce_kick_drift(isokinetic, v, f, fbuf, m, minv, dt, k_target, x, dt,
-                                            x_ref)
+            # threads, a plain step: forces, kick and drift in one parallel region (NVE), from x into xb
+            move2, far2 = forces_kick_drift(isokinetic, kind, params, x, lengths, start, jlist, image,
+                                            shifts, owners, f, v, m, minv, dt, k_target, xb, dt, x_ref)
+            x, xb = xb, x
+            flipped = not flipped
             continue
         # energy and virial only where sampled (forces alone elsewhere, as LAMMPS);
         # a non-finite force shows in the next drift's move2
@@ -205,9 +223,9 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                         sample or last)
         if sample or last:
             if not np.isfinite(u):
-                return NOT_FINITE, step, rebuilds, prunes, -1
+                return NOT_FINITE, step, rebuilds, prunes, -1, flipped
             if u > u_max:
-                return EXPLOSION, step, rebuilds, prunes, -1
+                return EXPLOSION, step, rebuilds, prunes, -1, flipped
         if loading:  # trapezoid rule for the grips' work and the forces' work D over this step
             p, fv, g = force_powers(f, v, minv, gripped)
             ledger[0] += 0.5 * dt * (ledger[2] + p)
@@ -245,7 +263,7 @@ def _advance(kind, params, r_cut, isokinetic, x, v, m, k_target, lengths, period
                                      nt)
             if loading:
                 fv_open = power(f, v) - ledger[2]
-    return OK, nsteps, rebuilds, prunes, -1
+    return OK, nsteps, rebuilds, prunes, -1, flipped
 
 
 @dataclass
