@@ -10,11 +10,15 @@ and :math:`r^2 = d^2 < r_c^2`,
 so that the pressure tensor is :math:`P_{ab} V = \sum_i m v_a v_b + W_{ab}`.
 The potential enters only through its kernel code and parameters (see :mod:`md.potentials`).
 
-Threads: the i-range is cut into chunks with equal pair counts; each chunk adds
-into its own force buffer (no scatter race across threads), then the buffers are
-summed in chunk order, the threads splitting the atoms (static ranges; energy and
-virial partial sums too are added in chunk order), so a given thread count
-reproduces bit for bit.  One thread runs the same chunk kernel directly.
+Threads: the i-range is cut into chunks with equal pair counts.  On sampled steps
+(:func:`pair_forces`) each chunk adds into its own force buffer (no scatter race
+across threads), then the buffers are summed in chunk order, the threads splitting
+the atoms (static ranges; energy and virial partial sums too are added in chunk
+order).  On the steps between samples (:func:`owned_forces`) each thread owns its
+chunk's rows and sums their forces completely, a pair across two chunks being
+evaluated once by each owner, so that the thread can kick and drift its rows in the
+same parallel region (:func:`md.integrators.forces_kick_drift`).  Either way a given
+thread count reproduces bit for bit.  One thread runs the same chunk kernel directly.
 """
 
 from __future__ import annotations

@@ -14,13 +14,21 @@ Langevin bath and their work/heat ledger are described in :mod:`md.loading`; alo
 bounded axes an atom that leaves ``[0, L)`` stops the run (no wrap).
 
 Threads (``Simulation(threads=T)``, default numba's count): the list build, the pair
-loop, the kicks and drifts run on T threads over static contiguous ranges; the half
-list's scattered forces go to per-thread buffers summed in a fixed order (on plain
-steps in the same pass as the kick-drift), and every reduction adds per-thread
-partial sums in a fixed order, so a run with a given T is reproducible bit for bit;
-different T agree to round-off (and, over long chaotic runs, in their statistics).
-Per step: 2 parallel regions (NVE) or 3 (isokinetic); a pruning adds 2, a rebuild 4 more
-(threaded cell sort and list build).
+loop, the kicks and drifts run on T threads over static contiguous ranges.  On plain
+steps (no sample, grip or thermostat) each thread computes the complete forces of its
+own rows, the pairs across chunk borders evaluated by both owners, and kicks and
+drifts those rows in the same parallel region, from one position array into the other
+(:func:`md.integrators.forces_kick_drift`): 1 region per NVE step, 2 per isokinetic
+step (Zhang's sums need every force before any kick).  With a half list, fewer is not
+possible without redundant work: a thread may only drift after every force on its rows
+is summed, and may only compute forces after every position it reads has drifted.  On
+sampled steps the scattered forces go to per-thread buffers summed in a fixed order;
+every reduction adds per-thread partial sums in a fixed order, so a run with a given T
+is reproducible bit for bit; different T agree to round-off (and, over long chaotic
+runs, in their statistics).  A pruning adds 3 regions, a rebuild 4 more (threaded cell
+sort and list build).  Every ``parallel=True`` kernel holds its prange and nothing else:
+numba makes each ``np.zeros`` or array expression at that level a parallel region of its
+own (4 hidden ones per NVE step before, 5 per isokinetic one: ``parallel_diagnostics``).
 
 Neighbour policy (measured, see ``benchmarks/md_throughput.py``): a Verlet half
 list with skin 0.3 sigma rebuilt on the skin/2 criterion beats rebuilding cell

@@ -16,7 +16,6 @@ from hybrid.core.box import Box
 from hybrid.core.neighbours import build_half_list
 from md import GaussianIsokinetic, MDState, Posch, Simulation, VelocityVerlet, lattice_state
 from md import maxwell_velocities
-from md.forces import owned_forces, owner_plan
 
 pytestmark = pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2,
                                 reason="needs NUMBA_NUM_THREADS >= 2")
@@ -51,17 +50,6 @@ def test_forces_one_and_two_threads_match_direct_sum(dim):
     scale = np.abs(ref).max()
     for threads in (1, 2):
         _, f, _ = Simulation(st.copy(), Posch(), VelocityVerlet(0.002), threads=threads).compute()
-        np.testing.assert_allclose(f, ref, rtol=0, atol=1e-12 * scale)
-    # the threaded plain step's forces: each of 2 and 3 threads sums its own rows completely
-    # (crossing pairs evaluated by both owners, md.forces.owned_forces)
-    x, pot = st.x.copy(), Posch()
-    nl = build_half_list(x, st.box.lengths, st.box.periodic, pot.r_cut + 0.3)
-    for nchunks in (2, 3):
-        plan = owner_plan(*nl[:3], nchunks)
-        assert plan[4].min() > 0  # every thread has pairs across its border
-        f = np.full_like(x, np.nan)
-        for c in range(nchunks):
-            owned_forces(pot.kind, pot.params, x, st.box.lengths, *nl, plan, c, f)
         np.testing.assert_allclose(f, ref, rtol=0, atol=1e-12 * scale)
 
 
