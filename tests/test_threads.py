@@ -94,10 +94,12 @@ def test_hundred_steps_agree_between_one_and_two_threads(dim, integrator):
     np.testing.assert_allclose(t2.W, t1.W, rtol=1e-12, atol=1e-12 * np.abs(t1.W).max())
 
 
-def test_two_threads_reproduce_bit_for_bit():
+@pytest.mark.parametrize("integrator", [VelocityVerlet(0.002), GaussianIsokinetic(0.002)],
+                         ids=["nve", "isokinetic"])
+def test_two_threads_reproduce_bit_for_bit(integrator):
     st = state(2, seed=2)
-    s_a, t_a = run(st, GaussianIsokinetic(0.002), 2, 300)
-    s_b, t_b = run(st, GaussianIsokinetic(0.002), 2, 300)
+    s_a, t_a = run(st, integrator, 2, 300)
+    s_b, t_b = run(st, integrator, 2, 300)
     assert s_a.rebuilds > 0
     assert np.array_equal(s_a.state.x, s_b.state.x) and np.array_equal(s_a.state.v, s_b.state.v)
     assert np.array_equal(t_a.U, t_b.U) and np.array_equal(t_a.W, t_b.W)
