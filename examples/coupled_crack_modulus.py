@@ -1,0 +1,120 @@
+r"""Where the coupled crack's grip-stress modulus parts from the full strip's (issue 17), at kT = 0.
+
+One deterministic loading run of the full-MD strip (``hybrid demo crack``) or of the coupled one
+(``hybrid demo coupled-crack``), with or without the seed crack, at kT = 0; prints the grip-stress
+modulus (least squares through the samples with strain in (0.2, 0.8) ``--max-strain``, as
+:func:`hybrid.coupled_crack.modulus`) and the strain profile along y: the mean y displacement of the
+material in the middle third of the length, differenced over height bins, against the nominal strain,
+so that the compliance can be located (grips, SPH, handshake, atoms).  Reduced units sigma = eps = m = 1.
+
+    PYTHONPATH=. python examples/coupled_crack_modulus.py full --no-crack
+    PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --law cauchy-born
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, _gap, prepare
+from hybrid.crack import CrackParams, SeedRun, build_strip, material
+
+
+def fit(strain, stress, emax):
+    sel = (strain > 0.2 * emax) & (strain < 0.8 * emax)
+    return float(np.polyfit(strain[sel], stress[sel], 1)[0])
+
+
+def profile(y, uy, lo, hi, bins):
+    """Mean y displacement in ``bins`` equal height bins from ``lo - w/2`` (``w`` = (hi - lo)/(bins - 1): one bin
+    per SPH row when ``lo``, ``hi`` are the outer rows), and the strain between neighbouring bins."""
+    w = (hi - lo) / (bins - 1)
+    edges = lo - 0.5 * w + w * np.arange(bins + 1)
+    k = np.digitize(y, edges) - 1
+    ok = (k >= 0) & (k < bins)
+    ym = np.array([y[ok & (k == i)].mean() for i in range(bins)])
+    um = np.array([uy[ok & (k == i)].mean() for i in range(bins)])
+    return ym, um, np.diff(um) / np.diff(ym)
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument("which", choices=("full", "coupled"))
+    ap.add_argument("--law", default="jaumann")
+    ap.add_argument("--no-crack", action="store_true")
+    ap.add_argument("--height", type=float, default=100.0)
+    ap.add_argument("--length", type=float, default=160.0)
+    ap.add_argument("--crack-length", type=float, default=40.0)
+    ap.add_argument("--max-strain", type=float, default=0.005)
+    ap.add_argument("--strain-rate", type=float, default=2e-4)
+    ap.add_argument("--band", type=float, default=32.0)
+    ap.add_argument("--dr", type=float, default=2.0)
+    a = ap.parse_args()
+    p = CrackParams(height=a.height, length=a.length, crack_length=a.crack_length, kT=0.0, seeds=1,
+                    max_strain=a.max_strain, strain_rate=a.strain_rate)
+    out = {"which": a.which, "law": a.law, "crack": not a.no_crack}
+    if a.which == "full":
+        mat = material(p)
+        strip = build_strip(p, mat["a"])
+        if a.no_crack:
+            strip.side[:] = 0
+        run = SeedRun(p, strip, 0)
+        x0 = run.st.x.copy()
+        while run.phase != "done":
+            run.advance()
+        r = run.rows
+        x = run.st.x
+        mid = (x0[:, 0] > strip.x_left + a.length / 3) & (x0[:, 0] < strip.x_left + 2 * a.length / 3)
+        y, uy = x0[mid, 1], (x - x0)[mid, 1]
+        lo, hi = x0[:, 1].min(), x0[:, 1].max()
+        out["C11"] = float(mat["C11"])
+        material_a = float(mat["a"])
+        out["geometry"] = {"gap0": run.gap0}
+    else:
+        cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr)
+        _, _, geo, _ = prepare(cp)
+        run = CoupledSeedRun(cp, geo, 0)
+        band = run.band
+        if a.no_crack:
+            band.atoms.side = np.zeros(0, np.int64)
+            band.side = band.atoms.side
+            run.strip.side[:] = 0
+            band.restart()
+            run.gap0 = _gap(band)
+        X0 = band.x.copy()
+        XS0 = band._views(band.y)[0].copy()
+        while run.phase != "done":
+            run.advance()
+        r = run.rows
+        xs = band._views(band.y)[0]
+        lx0 = band.lay.x0
+        # SPH particles (every one: boundary, free, slaved) and atoms of the middle third
+        y = np.concatenate([XS0[:, 1], X0[:, 1]])
+        uy = np.concatenate([(xs - XS0)[:, 1], (band.x - X0)[:, 1]])
+        xx = np.concatenate([XS0[:, 0], X0[:, 0]])
+        mid = (xx > lx0 + band.lay.lx / 3) & (xx < lx0 + 2 * band.lay.lx / 3)
+        # the SPH only outside the atoms, the atoms inside
+        inside = (y > band.lay.y_bottom) & (y < band.lay.y_top)
+        is_atom = np.arange(len(y)) >= len(XS0)
+        use = mid & np.where(inside, is_atom, ~is_atom)
+        y, uy = y[use], uy[use]
+        lo, hi = y.min(), y.max()
+        out["geometry"] = {"h_free": geo.h_free, "h_free_full": geo.h_free_full, "gap0_full": geo.gap0_full,
+                           "ell": geo.ell, "gap0": run.gap0, "s": geo.band.s, "lx": band.lay.lx,
+                           "y_bottom": band.lay.y_bottom, "y_top": band.lay.y_top, "kappa": band.kappa}
+    e, s = np.asarray(r["strain"]), np.asarray(r["stress"])
+    out["modulus"] = fit(e, s, a.max_strain)
+    out["strain_end"] = float(e[-1])
+    out["stress_end"] = float(s[-1])
+    bins = int(round((hi - lo) / (4 * material_a))) + 1 if a.which == "full" else int(round((hi - lo) / geo.band.s)) + 1
+    ym, um, eps = profile(y, uy, lo, hi, bins)
+    out["profile_y"] = [round(float(v), 2) for v in ym]
+    out["profile_strain_over_nominal"] = [round(float(v) / float(e[-1]), 3) for v in eps]
+    out["series"] = [[round(float(u), 6), round(float(v), 5)] for u, v in zip(e[::5], s[::5])]
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
