@@ -14,10 +14,16 @@ Geometry (``s`` = ``spacing`` lattice constants ``a`` of the SPH solid's crystal
   spacings, the ghost rows, and the pure MD about the mid-plane, at least two spacings either side
   beyond the ghost rows); SPH rows above and below up to the grips; the deformable height between
   the grips, ``h_free``, is the full strip's between its grips rounded to whole spacings;
-* the grips move apart at the speed that strains the deformable height at the full strip's rate,
+* the grips move apart at the speed that strains the material between them at the full strip's rate,
   and the coupled run's grip strain is quoted on the full strip's scale,
-  :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(h_{free}\,h^{full}_{free})` with :math:`g_0` the full
-  strip's grip gap: the two strains are equal when the two deformable regions are strained alike.
+  :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(d\,d^{full})` with :math:`g_0` the full strip's grip
+  gap and :math:`d = h_{free} + s`, :math:`d^{full} = h^{full}_{free} + a\sqrt3/2` the spans between the
+  grips' inner rows (what a uniform strain of the material between rigid grips stretches): the two
+  strains are equal when the two deformable regions are strained alike.  (Scaled by the heights
+  :math:`h_{free}` instead, the coupled strain read 3.7% high at h = 100, s = 4 a: the coupled strip's
+  one extra spacing is a twentieth of its height, the full strip's a hundredth; at kT = 0 the grip
+  stress modulus came out 9.4% below the full strip's without the crack, 7.3% with it,
+  ``examples/coupled_crack_modulus.py``.)
 
 The two solids at the run's kT (:func:`sph_solid`, through :func:`hybrid.handshake.crystal`, the source of
 ``hybrid demo solid-patch --kT --solid``): at kT > 0 the crystal's zero-pressure density, isothermal
@@ -142,7 +148,9 @@ class Geometry:
     h_free: float
     h_free_full: float
     gap0_full: float
-    ell: float  # reference length of the quoted strain: gap0_full * h_free / h_free_full
+    span: float  # distance between the grips' inner rows: h_free + s
+    span_full: float  # the full strip's: h_free_full + a sqrt(3)/2
+    ell: float  # reference length of the quoted strain: gap0_full * span / span_full
     track: float  # half-width of the tip tracker
 
 
@@ -189,7 +197,8 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True, law=cp.law)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
-    return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, gap0 * h_free / h_free_full, track)
+    span, span_full = h_free + s, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0
+    return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, span, span_full, gap0 * span / span_full, track)
 
 
 def sph_solid(p: CrackParams, solid=None, say=lambda msg: None) -> tuple:
@@ -292,7 +301,7 @@ class CoupledSeedRun:
         self.n_therm = int(round(p.therm_time / self.Dt)) if p.kT > 0 else 0
         self.chunk = max(1, int(round(p.sample_time / self.Dt)))
         self.lx = band.lay.lx
-        self.rate_free = p.strain_rate * geo.ell / geo.h_free
+        self.rate_free = p.strain_rate * geo.ell / geo.span
         self.yc = 0.5 * band.lay.ly
         self.rows = {k: [] for k in ROWS}
         self.frames = [] if seed == 0 else None
@@ -320,7 +329,7 @@ class CoupledSeedRun:
 
         band = self.band
         self.coord0 = coordination(band.x, self.strip.side)
-        self.speed = 0.5 * self.rate_free * self.geo.h_free
+        self.speed = 0.5 * self.rate_free * self.geo.span
         self._profile(1.0)
         band.restart()
         band.t = 0.0

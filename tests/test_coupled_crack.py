@@ -176,3 +176,33 @@ def test_coupled_crack_resumes_bit_for_bit_from_a_checkpoint_file(tmp_path):
         ck.save(kept[i][1], kept[i][0])
         state = Checkpoint(tmp_path / f"c{i}.ckpt", "coupled-crack", {"case": i}).load()
         assert_bitwise(numbers(ref), numbers(run_coupled_crack(cp, prepared=prep, resume=state)))
+
+
+def test_coupled_grip_strain_reads_a_uniform_strain_between_rigid_grips_as_the_full_strip_does(solid):
+    """The coupled run quotes its grip strain on the full strip's scale (:class:`hybrid.coupled_crack.Geometry`
+    ``ell``): the material between rigid grips strained uniformly by eps moves the grips apart by eps times
+    the span between their inner rows, in the full strip (the atom rows of :func:`hybrid.crack.build_strip`)
+    and in the coupled one (the SPH rows of :func:`coupling.solid_band.layout`); both must read the same
+    strain.  (Scaled by the rows-times-spacing heights the coupled one read 3.7% high at h = 100.)"""
+    from coupling.solid_band import layout
+    from hybrid.coupled_crack import CoupledCrackParams, geometry
+    from hybrid.crack import CrackParams, build_strip
+
+    _, sol = solid
+    eps = 1e-3
+
+    def gap_change(y, bottom, top):
+        lo, hi = y[bottom].max(), y[top].min()
+        u = eps * (np.clip(y, lo, hi) - lo)
+        return u[top].mean() - u[bottom].mean()
+
+    for height in (100.0, 140.0):
+        p = CrackParams(height=height, kT=0.0, seeds=1)
+        strip = build_strip(p, sol.a)
+        geo = geometry(CoupledCrackParams(p), sol, strip)
+        y = strip.x[:, 1]
+        full = gap_change(y, strip.bottom, strip.top) / (y[strip.top].mean() - y[strip.bottom].mean())
+        ys = layout(geo.band).y_rows
+        k, nb = np.arange(len(ys)), geo.band.boundary_rows
+        coupled = gap_change(ys, k < nb, k >= len(ys) - nb) / geo.ell
+        assert coupled == pytest.approx(full, rel=1e-9)
