@@ -51,6 +51,7 @@ def main():
     ap.add_argument("--strain-rate", type=float, default=2e-4)
     ap.add_argument("--band", type=float, default=32.0)
     ap.add_argument("--dr", type=float, default=2.0)
+    ap.add_argument("--artificial-stress", type=float, default=0.3)
     a = ap.parse_args()
     p = CrackParams(height=a.height, length=a.length, crack_length=a.crack_length, kT=0.0, seeds=1,
                     max_strain=a.max_strain, strain_rate=a.strain_rate)
@@ -73,7 +74,8 @@ def main():
         material_a = float(mat["a"])
         out["geometry"] = {"gap0": run.gap0}
     else:
-        cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr)
+        cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr,
+                                artificial_stress=a.artificial_stress)
         _, _, geo, _ = prepare(cp)
         run = CoupledSeedRun(cp, geo, 0)
         band = run.band

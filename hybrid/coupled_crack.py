@@ -21,9 +21,9 @@ Geometry (``s`` = ``spacing`` lattice constants ``a`` of the SPH solid's crystal
   grips' inner rows (what a uniform strain of the material between rigid grips stretches): the two
   strains are equal when the two deformable regions are strained alike.  (Scaled by the heights
   :math:`h_{free}` instead, the coupled strain read 3.7% high at h = 100, s = 4 a: the coupled strip's
-  one extra spacing is a twentieth of its height, the full strip's a hundredth; at kT = 0 the grip
-  stress modulus came out 9.4% below the full strip's without the crack, 7.3% with it,
-  ``examples/coupled_crack_modulus.py``.)
+  one extra spacing is a twentieth of its height, the full strip's a hundredth; with that scaling the
+  kT = 0 grip-stress modulus came out 9.4% below the full strip's without the crack, 7.3% with it, and
+  6.1%, 4.1% with this one, ``examples/coupled_crack_modulus.py``, max strain 0.02.)
 
 The two solids at the run's kT (:func:`sph_solid`, through :func:`hybrid.handshake.crystal`, the source of
 ``hybrid demo solid-patch --kT --solid``): at kT > 0 the crystal's zero-pressure density, isothermal
@@ -46,6 +46,8 @@ the crack in both.  The SPH solid carries Monaghan's artificial stress (``artifi
 0.3, :func:`sph.material.elastic`): without it the SPH breaks up under the tension around the running
 crack (its tensile instability: at h = 100, kT = 0.01 two SPH particles came within 0.44 sigma and one
 left its equation of state at t = 213, exit 3; with 0.3 the least distance stayed at 4.34 sigma = 0.97 s).
+It softens the SPH under tension: at kT = 0 (h = 100, no crack, max strain 0.02) the grip-stress modulus
+is 1.5% below the full strip's without it and 6.1% below with 0.3 (``examples/coupled_crack_modulus.py``).
 
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
