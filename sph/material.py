@@ -354,6 +354,19 @@ def _number(name, value, low, strict=True):
     return float(value)
 
 
+def _solid_numbers(artificial_stress, exponent, spacing, alpha, beta) -> tuple:
+    """The checked numbers every solid law shares: Monaghan's artificial stress (epsilon, exponent and
+    the initial spacing it needs when epsilon > 0, else 0) and the artificial viscosity's alpha, beta."""
+    eps = _number("artificial_stress", artificial_stress, 0.0, strict=False)
+    n = _number("exponent", exponent, 0.0)
+    dp = 0.0
+    if eps > 0:
+        if spacing is None:
+            raise ValueError("spacing: the artificial stress needs the initial particle spacing (> 0), got None")
+        dp = _number("spacing", spacing, 0.0)
+    return eps, n, dp, _number("alpha", alpha, 0.0, strict=False), _number("beta", beta, 0.0, strict=False)
+
+
 def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, spacing: float | None = None,
             alpha: float = 0.0, beta: float = 0.0, density: str = "continuity", corrected: bool = False) -> StressLaw:
     r"""Hypoelastic solid with the Jaumann rate (Libersky and Petschek 1991; Gray, Monaghan and Swift 2001).
@@ -378,17 +391,9 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
     of the surface particles' one-sided neighbourhood), so off by default.
     """
     mu = _number("mu", mu, 0.0)
-    eps = _number("artificial_stress", artificial_stress, 0.0, strict=False)
-    n = _number("exponent", exponent, 0.0)
-    dp = 0.0
-    if eps > 0:
-        if spacing is None:
-            raise ValueError("spacing: the artificial stress needs the initial particle spacing (> 0), got None")
-        dp = _number("spacing", spacing, 0.0)
+    eps, n, dp, alpha, beta = _solid_numbers(artificial_stress, exponent, spacing, alpha, beta)
     if density not in ("summation", "continuity"):
         raise ValueError(f"density: must be 'summation' or 'continuity', got {density!r}")
-    alpha = _number("alpha", alpha, 0.0, strict=False)
-    beta = _number("beta", beta, 0.0, strict=False)
     if not isinstance(corrected, bool):
         raise ValueError(f"corrected: must be True or False, got {corrected!r}")
     meta = {"mu": mu, "artificial_stress": eps, "exponent": n, "spacing": dp, "alpha": alpha, "beta": beta,
@@ -463,15 +468,7 @@ def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradie
     mu = float(params[CB_KAPPA] * (s[0, 1] - s[1, 1]) / (2.0 * d))
     if not (np.isfinite(mu) and mu > 0):
         raise ValueError(f"table: the bonds give no shear stiffness at F = I (C66 = {mu:g}); check bonds and table")
-    eps = _number("artificial_stress", artificial_stress, 0.0, strict=False)
-    n = _number("exponent", exponent, 0.0)
-    dp = 0.0
-    if eps > 0:
-        if spacing is None:
-            raise ValueError("spacing: the artificial stress needs the initial particle spacing (> 0), got None")
-        dp = _number("spacing", spacing, 0.0)
-    alpha = _number("alpha", alpha, 0.0, strict=False)
-    beta = _number("beta", beta, 0.0, strict=False)
+    eps, n, dp, alpha, beta = _solid_numbers(artificial_stress, exponent, spacing, alpha, beta)
     meta = {"bonds": bonds.tolist(), "omega": omega, "rho0": rho0, "sigma0": sigma0,
             "correction": list(map(float, dc)), "r0": r0, "table_step": step, "pieces": int(table.shape[0]),
             "gradient_factor": list(map(float, g)), "C66": mu, "artificial_stress": eps, "exponent": n,
