@@ -34,7 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import mpi_runs  # noqa: E402
 from test_mpi import mpi, one_json  # noqa: E402
 
-OPTS = {"steps": 20, "max_strain": 0.001}
+OPTS = {"steps": 20, "max_strain": 0.0015}
 
 
 @pytest.fixture(scope="module")
