@@ -24,8 +24,9 @@ def _numba_cache_dir(root: Path) -> str:
 
     numba's ``cache=True`` checks only the stamp of the file that defines a kernel, not of the
     kernels it calls from other files, so after an edit or an update of one module another
-    module's cached kernel can still carry the old callee (seen here as segfaults in the neighbour
-    build after a partial recompilation).  The key hashes every source file of the four packages
+    module's cached kernel can still carry the old callee.  (The segfaults once seen in the neighbour
+    build after a partial recompilation were more likely the threading-layer start of
+    :mod:`hybrid.core`.)  The key hashes every source file of the four packages
     below ``root`` and the numba version, so any change of the source starts a fresh cache.  A user's
     ``NUMBA_CACHE_DIR`` is kept.
     """
