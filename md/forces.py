@@ -29,11 +29,12 @@ from numba import njit, prange
 from .potentials import HOLIAN_LJ, LJ, POSCH, TABLE, WEIGHT, pair_kernel
 
 
-@njit(cache=True)
+@njit(inline="always")
 def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally):
     """Add forces of pairs with first index in ``[i0, i1)`` into ``f`` and ``w``; return U.
 
     The unweighted copies of :func:`_kinds` (no weights, no site energies: compiled out).
+    Inlined: a call of it adds no compiled copy of its own for each caller's constants.
     """
     none = params[:0]
     return _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, none, none, False,
@@ -45,29 +46,35 @@ def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, 
            owned):
     """:func:`_pair_loop` dispatched on ``kind``.
 
-    One copy of the loop is inlined per potential kind, each with its kind a constant,
-    so every copy compiles to a loop with a single kernel in it.  (With the kind a
+    One compiled copy of the loop per potential kind (and per ``weighted``, ``owned``), each
+    with its kind a constant: numba compiles a jitted call with constant arguments for their
+    literal values, so every copy is a loop with a single kernel in it.  (With the kind a
     run-time value the heavier kernels' code in the loop body doubled the cost of the
     Posch loop, and made the crystal's weighted loop 2.3x slower,
-    ``benchmarks/solid_band_substeps.py --profile``.)  A new potential kind adds a line here.
+    ``benchmarks/solid_band_substeps.py --profile``.)  The rows and ``tally`` are made
+    run-time values here, so that a caller's constant 0 or True does not compile yet another
+    copy.  The copies are called, not inlined into each caller: inlined, every kernel that
+    calls this function compiled all of them again (minutes of compilation in a fresh
+    process).  A new potential kind adds a line here.
     """
+    lo, hi, tal = np.int64(i0), np.int64(i1), bool(tally)
     if kind == POSCH:
-        return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, weight, site, weighted, owned)
+        return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+                          tal, weight, site, weighted, owned)
     if kind == LJ:
-        return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, weight, site, weighted, owned)
+        return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+                          tal, weight, site, weighted, owned)
     if kind == HOLIAN_LJ:
-        return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, weight, site, weighted, owned)
+        return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+                          tal, weight, site, weighted, owned)
     if kind == WEIGHT:
-        return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                          tally, weight, site, weighted, owned)
-    return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w,
-                      tally, weight, site, weighted, owned)
+        return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+                          tal, weight, site, weighted, owned)
+    return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+                      tal, weight, site, weighted, owned)
 
 
-@njit(inline="always")
+@njit(cache=True)
 def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally,
                weight, site, weighted, owned):
     """The pair loop of :func:`accumulate_pairs`.
@@ -336,7 +343,7 @@ def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbu
     returns 0).
     """
     u = pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
-                          tally)
+                          bool(tally))  # a run-time flag below: one compiled copy for every caller
     if fbuf.shape[0] > 1:
         _reduce(fbuf, f)
     return u
