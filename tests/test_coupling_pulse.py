@@ -85,7 +85,10 @@ def small():
     from coupling.walls import fit_boundary_force
 
     p = pulse_channel(md_height=12.0, sph_rows=20)
-    ch = CoupledChannel(p, fit_boundary_force(1.0, 1.0), thermalize=200)
+    # a quickly fitted edge (one refinement, as tests/test_coupling.py's): the launched hump runs in
+    # the SPH, and the twin's copy repeats whatever MD noise the edge leaves
+    edge = fit_boundary_force(1.0, 1.0, iterations=1, n_atoms=200, steps=4000, equil=1000, slab_steps=20_000)
+    ch = CoupledChannel(p, edge, thermalize=200)
     ch.run(25)
     e0 = float(ch.sph.energy(1.0, 1.0))
     return ch, 1.0, float(p.eos.sound_speed(1.0, e0)), float(p.eos.pressure(1.0, e0))
