@@ -7,8 +7,8 @@ the 2T/1T speed ratio (goal of issue 12: >= 1.7 at N = 4e4 and 1e5) and the 2-th
 CPU / (2 x wall).  The CPU figures separate the two ways threads lose: CPU spent beyond the
 1-thread run's is overhead (spinning, sleeping and waking, the pairs across chunk borders);
 wall time beyond CPU / 2 is waiting (a serial part, or on a loaded machine a descheduled
-sibling at a barrier).  ``OMP_WAIT_POLICY`` (``PASSIVE`` unless it or ``GOMP_SPINCOUNT`` is
-set, see ``hybrid/__init__``) and the load averages are printed, and the list events per step
+sibling at a barrier).  ``OMP_WAIT_POLICY`` (``PASSIVE`` unless set, see ``hybrid/__init__``),
+``GOMP_SPINCOUNT`` and the load averages are printed, and the list events per step
 (rebuilds, prunings) with the parallel regions per step they make.
 
 ``--regions`` adds the diagnosis of where two threads lose: the cost of one empty parallel region

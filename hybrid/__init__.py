@@ -16,12 +16,11 @@ __version__ = "0.2.0"
 # shared 2-core machine at load 9 (N = 4e4 fluid, 2 threads against 1, wall clock): libgomp's
 # default spinning 0.08-0.12x, passive waits 0.56-0.73x; a spinning thread burns the share of the
 # CPU that its sibling, descheduled, needs to reach the barrier.  The price: a futex sleep and
-# wake-up per thread and parallel region, 32 us an empty region on this VM against 1.6 us spinning
-# (``benchmarks/md_threads.py --regions``).  A user's OMP_WAIT_POLICY is kept, and so is a
-# GOMP_SPINCOUNT (libgomp then spins that many times before it sleeps: 1000, about 30 us here, gives
-# 1.6 us regions on an idle machine, but 2T/1T 0.65 against passive 0.72-0.76 at load 8).
-if "OMP_WAIT_POLICY" not in os.environ and "GOMP_SPINCOUNT" not in os.environ:
-    os.environ["OMP_WAIT_POLICY"] = "PASSIVE"
+# wake-up per thread and parallel region, 27-45 us an empty region on this VM against 1.6 us spinning
+# (``benchmarks/md_threads.py --regions``).  A user's setting is kept; so is GOMP_SPINCOUNT, which
+# libgomp obeys under either policy: GOMP_SPINCOUNT=1000 (about 30 us of spinning before a thread
+# sleeps) gave 2.4 us regions, but at load 8 a 2T/1T of 0.65 against 0.72-0.76 passive.
+os.environ.setdefault("OMP_WAIT_POLICY", "PASSIVE")
 
 
 def _numba_cache_dir(root: Path) -> str:

@@ -31,3 +31,17 @@ def test_a_users_cache_dir_is_kept(tmp_path):
     out = subprocess.run([sys.executable, "-c", "import hybrid, numba; print(numba.config.CACHE_DIR)"],
                          env=env, capture_output=True, text=True, check=True).stdout.strip()
     assert out == str(tmp_path)
+
+
+def test_threads_wait_passively_unless_the_user_chose_a_policy():
+    """Importing hybrid sets OMP_WAIT_POLICY=PASSIVE (libgomp's default spinning starved a descheduled
+    sibling on the shared machine, README "Threads") and keeps a user's policy."""
+    import subprocess
+    import sys
+
+    probe = "import os, hybrid; print(os.environ.get('OMP_WAIT_POLICY'))"
+    base = {k: v for k, v in os.environ.items() if k != "OMP_WAIT_POLICY"}
+    for extra, want in (({}, "PASSIVE"), ({"OMP_WAIT_POLICY": "ACTIVE"}, "ACTIVE")):
+        out = subprocess.run([sys.executable, "-c", probe], env={**base, **extra}, capture_output=True,
+                             text=True, check=True).stdout.strip()
+        assert out == want, (extra, out)
