@@ -13,9 +13,13 @@ sibling at a barrier).  ``OMP_WAIT_POLICY`` (``PASSIVE`` unless set, see ``hybri
 
 ``--regions`` adds the diagnosis of where two threads lose: the cost of one empty parallel region
 (a serial loop calling it back to back) and the CPU an idle wait burns (a region, then 20 ms
-asleep), and the plain step alone, 1 thread (forces, then kick and drift) against 2 threads in its
-one parallel region (:func:`md.integrators.forces_kick_drift`), on one fixed list: the step with no
-list work, no sample and no other region, wall and CPU.  Example::
+asleep), and the plain NVE step alone on one fixed list (no list work, no sample), 1 thread
+against three 2-thread variants, each timed from compiled loops in 9 rounds right after the
+1-thread step: the engine's step, one parallel region per step
+(:func:`md.integrators.forces_kick_drift`); the two halves of the rows stepped in one region for
+all steps with no barrier (the bound of a region that spans many steps); and each thread a whole
+step on its own copy of the system (what two threads give independent work in one process;
+the same work as two processes, ``md_throughput.py --ceiling``).  Example::
 
     NUMBA_NUM_THREADS=2 python benchmarks/md_threads.py --n 40000 --steps 200 --repeats 5
     NUMBA_NUM_THREADS=2 OMP_WAIT_POLICY=ACTIVE python benchmarks/md_threads.py --integrator nve
@@ -35,6 +39,8 @@ from numba import njit, prange
 
 from hybrid.provenance import cpu_name
 from md import GaussianIsokinetic, Posch, Simulation, VelocityVerlet, lattice_state
+from md.forces import accumulate_pairs, owner_plan
+from md.integrators import _kick_drift_range, forces_kick_drift
 
 GOAL = 1.7
 
@@ -51,65 +57,103 @@ def _empty_regions(part, reps):
         _empty_region(part)
 
 
-def _timed(fn, reps):
-    """Median over 5 rounds of ``reps`` calls: (wall, CPU) microseconds per call."""
-    rounds = []
-    for _ in range(5):
-        w0, c0 = time.perf_counter(), time.process_time()
+@njit(cache=True)
+def _plain_rows(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, i0, i1):
+    """Rows ``[i0, i1)`` of a 1-thread plain NVE step of zero length: forces (all of ``f`` zeroed,
+    pairs of these rows) and the kick and drift of these rows (``h = 1e-12``: the state stays)."""
+    f[:, :] = 0.0
+    accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, f[:0, :0], False)
+    _kick_drift_range(1.0, 1e-12, v, f, minv, x, 1e-12, x, i0, i1, x)
+
+
+@njit(cache=True)
+def _plain_1t(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, reps):
+    for _ in range(reps):
+        _plain_rows(kind, params, x[0], lengths, start[0], jlist[0], image[0], shifts, f[0], v[0], minv, 0,
+                    x.shape[1])
+
+
+@njit(parallel=True, cache=True)
+def _plain_2t(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, reps, private):
+    """Two threads in one region for all ``reps`` steps, no barrier: ``private``, each a whole step
+    on its own copy ``[c]`` of the system; else the two halves of the rows of copy 0."""
+    n = x.shape[1]
+    for c in prange(2):
+        k = np.int64(c) * private
+        i0 = 0 if private == 1 else n * np.int64(c) // 2
+        i1 = n if private == 1 else n * (np.int64(c) + 1) // 2
         for _ in range(reps):
-            fn()
-        rounds.append((1e6 * (time.perf_counter() - w0) / reps, 1e6 * (time.process_time() - c0) / reps))
-    return sorted(rounds)[2]
+            _plain_rows(kind, params, x[k], lengths, start[k], jlist[k], image[k], shifts, f[k], v[k], minv,
+                        i0, i1)
 
 
-def regions(st, integ) -> None:
-    """Print the empty-region cost, the CPU of an idle wait and the plain step alone on 1 and 2 threads."""
-    from hybrid.core.neighbours import cell_plan, prune_half_list
-    from md.forces import owner_plan, pair_forces
-    from md.integrators import forces_kick_drift, kick_drift
+@njit(cache=True)
+def _engine_2t(kind, params, x, lengths, start, jlist, image, shifts, owners, f, v, m, minv, xb, reps):
+    for _ in range(reps):
+        forces_kick_drift(False, kind, params, x, lengths, start, jlist, image, shifts, owners, f, v, m, minv,
+                          1e-12, 1.0, xb, 1e-12, x)
+
+
+def regions(st) -> None:
+    """Print the empty-region cost, the CPU of an idle wait, and the plain NVE step alone on 1 and 2
+    threads in 9 rounds, each 2-thread variant against the 1-thread step timed just before it."""
+    from hybrid.core.neighbours import bin_particles, cell_plan, prune_half_list
     from md.simulation import skin_list
 
     numba.set_num_threads(2)
     part = np.zeros(2)
     _empty_regions(part, 10)
-    wall, _ = _timed(lambda: _empty_regions(part, 1000), 1)
+    w0 = time.perf_counter()
+    _empty_regions(part, 2000)
+    wall = (time.perf_counter() - w0) / 2000
     c0 = time.process_time()
     for _ in range(25):
         _empty_region(part)
         time.sleep(0.02)
     idle = 1e6 * (time.process_time() - c0) / 25
-    print(f"  empty parallel region (2 threads): {wall / 1000:.1f} us; CPU of one region + 20 ms idle: "
+    print(f"  empty parallel region (2 threads): {1e6 * wall:.1f} us; CPU of one region + 20 ms idle: "
           f"{idle:.0f} us")
     pot, box = Posch(), st.box
-    x, v, m = st.x.copy(), st.v.copy(), st.m
-    minv = 1.0 / m
-    plan = cell_plan(box.lengths, box.periodic, pot.r_cut + 0.3)
-    outer = skin_list(x, box.lengths, box.periodic, pot.r_cut + 0.3, plan, np.zeros(0, np.int8), 1)
+    r_list = pot.r_cut + 0.3
+    plan = cell_plan(box.lengths, box.periodic, r_list)
+    x = st.x[bin_particles(st.x, box.lengths, plan[0])[2]]  # cell order, as in a run
+    outer = skin_list(x, box.lengths, box.periodic, r_list, plan, np.zeros(0, np.int8), 1)
     start, jl, im = prune_half_list(x, box.lengths, *outer, pot.r_cut + 0.1, 1)
+    two = lambda a: np.stack([a, a.copy()])
+    X, S, J, I, V = two(x), two(start), two(jl), two(im), two(st.v.copy())
+    F = np.zeros_like(X)
+    minv = 1.0 / st.m
     owners = owner_plan(start, jl, im, 2)
-    f, xb, w = np.zeros_like(x), np.empty_like(x), np.zeros((2, 2))
-    fbuf, wbuf = np.zeros((1, 1, 2)), np.zeros((1, 2, 2))
-    iso = integ.isokinetic
-    k_t = 0.5 * float(np.sum(m[:, None] * v * v))
-    h = 1e-12  # a kick and drift this short leave the state as it is (the isokinetic kick needs h > 0)
-
-    def one():
-        pair_forces(pot.kind, pot.params, x, box.lengths, start, jl, im, outer[3], f, w, fbuf, wbuf, False)
-        kick_drift(iso, v, f, m, minv, h, k_t, x, h, x, 1)
-
-    def two():
-        forces_kick_drift(iso, pot.kind, pot.params, x, box.lengths, start, jl, im, outer[3], owners, f, v, m,
-                          minv, h, k_t, xb, h, x)
-
+    args = (pot.kind, pot.params, X, box.lengths, S, J, I, outer[3], F, V, minv)
+    eargs = (pot.kind, pot.params, X[0], box.lengths, start, jl, im, outer[3], owners, F[0], V[0], st.m, minv,
+             np.empty_like(x))
     reps = max(5, 4_000_000 // st.n)
-    numba.set_num_threads(1)
-    one()
-    w1, c1 = _timed(one, reps)
-    numba.set_num_threads(2)
-    two()
-    w2, c2 = _timed(two, reps)
-    print(f"  plain step alone, fixed list ({start[-1]} pairs, {int(owners[4].sum())} across the border): "
-          f"1T {w1:.0f} us (CPU {c1:.0f}), 2T one region {w2:.0f} us (CPU {c2:.0f}); 2T/1T {w1 / w2:.2f}")
+    _plain_1t(*args, 1)
+    _plain_2t(*args, 1, 0)
+    _plain_2t(*args, 1, 1)
+    _engine_2t(*eargs, 1)
+    ratios = {"engine": [], "halves": [], "private": []}
+    for _ in range(9):
+        w0 = time.perf_counter()
+        _plain_1t(*args, reps)
+        t1 = time.perf_counter() - w0
+        w0 = time.perf_counter()
+        _engine_2t(*eargs, reps)
+        ratios["engine"].append(t1 / (time.perf_counter() - w0))
+        w0 = time.perf_counter()
+        _plain_2t(*args, reps, 0)
+        ratios["halves"].append(t1 / (time.perf_counter() - w0))
+        w0 = time.perf_counter()
+        _plain_2t(*args, reps, 1)
+        ratios["private"].append(2.0 * t1 / (time.perf_counter() - w0))
+    print(f"  plain NVE step alone, fixed list ({start[-1]} pairs, {int(owners[4].sum())} across the border), "
+          f"1T {1e6 * t1 / reps:.0f} us in the last round; 2T/1T median [min .. max] over 9 rounds:")
+    labels = {"engine": "the engine's step, one region per step (forces_kick_drift)",
+              "halves": "halves of the rows, all steps in one region, no barrier",
+              "private": "each thread a whole step on its own copy, one region (throughput)"}
+    for name, label in labels.items():
+        r = ratios[name]
+        print(f"    {label:68s} {statistics.median(r):.2f} [{min(r):.2f} .. {max(r):.2f}]")
 
 
 def main(argv=None) -> None:
@@ -137,7 +181,7 @@ def main(argv=None) -> None:
           f"threading layer "
           f"{numba.threading_layer()}, load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
     if args.regions:
-        regions(sims[1].state.copy(), integ)
+        regions(sims[1].state.copy())
     ratios = []
     for r in range(args.repeats):
         wall, cpu = {}, {}
