@@ -17,7 +17,8 @@ asleep), and the plain NVE step alone on one fixed list (no list work, no sample
 against three 2-thread variants, each timed from compiled loops in 9 rounds right after the
 1-thread step: the engine's step, one parallel region per step
 (:func:`md.integrators.forces_kick_drift`); the two halves of the rows stepped in one region for
-all steps with no barrier (the bound of a region that spans many steps); and each thread a whole
+all steps with no barrier (the bound of a region that spans many steps), and the same with a
+spinning barrier after every step (a prototype of such a region); and each thread a whole
 step on its own copy of the system (what two threads give independent work in one process;
 the same work as two processes, ``md_throughput.py --ceiling``).  Example::
 
@@ -29,6 +30,7 @@ the same work as two processes, ``md_throughput.py --ceiling``).  Example::
 from __future__ import annotations
 
 import argparse
+import ctypes
 import os
 import statistics
 import time
@@ -59,9 +61,10 @@ def _empty_regions(part, reps):
 
 @njit(cache=True)
 def _plain_rows(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, i0, i1):
-    """Rows ``[i0, i1)`` of a 1-thread plain NVE step of zero length: forces (all of ``f`` zeroed,
-    pairs of these rows) and the kick and drift of these rows (``h = 1e-12``: the state stays)."""
-    f[:, :] = 0.0
+    """Rows ``[i0, i1)`` of a 1-thread plain NVE step of zero length: forces (these rows of ``f``
+    zeroed, the pairs of these rows added) and the kick and drift of these rows (``h = 1e-12``: the
+    state stays).  Two threads on the two halves race only on the partners across the border."""
+    f[i0:i1, :] = 0.0
     accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, f[:0, :0], False)
     _kick_drift_range(1.0, 1e-12, v, f, minv, x, 1e-12, x, i0, i1, x)
 
@@ -85,6 +88,33 @@ def _plain_2t(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv,
         for _ in range(reps):
             _plain_rows(kind, params, x[k], lengths, start[k], jlist[k], image[k], shifts, f[k], v[k], minv,
                         i0, i1)
+
+
+_opaque = ctypes.CFUNCTYPE(ctypes.c_long, ctypes.c_long)(("labs", ctypes.CDLL(None)))
+
+
+@njit(parallel=True)  # not cached: numba cannot cache a function holding a ctypes pointer
+def _plain_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, reps, flag):
+    """The two halves of copy 0's rows in one region for all ``reps`` steps, with a spinning barrier
+    after each step: thread ``c`` publishes its step count in ``flag[c]`` (one writer each) and spins
+    until the other's count has caught up.  A call of C's ``labs`` through a pointer in the loops is
+    opaque to the compiler, so the flags are read from memory each time and stores are not moved
+    across it; x86 keeps stores in order.  A prototype of a region spanning many steps; it gives up
+    (``flag[2] = 1``) after 10^9 spins, which only a team of fewer than two threads would reach."""
+    n = x.shape[1]
+    for c in prange(2):
+        i0, i1 = n * np.int64(c) // 2, n * (np.int64(c) + 1) // 2
+        other = 1 - np.int64(c)
+        for r in range(reps):
+            _plain_rows(kind, params, x[0], lengths, start[0], jlist[0], image[0], shifts, f[0], v[0], minv,
+                        i0, i1)
+            _opaque(r)
+            flag[c] = r + 1
+            spins = 0
+            while flag[other] < r + 1 and flag[2] == 0:
+                spins += _opaque(1)
+                if spins > 1_000_000_000:
+                    flag[2] = 1
 
 
 @njit(cache=True)
@@ -132,7 +162,9 @@ def regions(st) -> None:
     _plain_2t(*args, 1, 0)
     _plain_2t(*args, 1, 1)
     _engine_2t(*eargs, 1)
-    ratios = {"engine": [], "halves": [], "private": []}
+    flag = np.zeros(3, np.int64)
+    _plain_2t_barrier(*args, 1, flag)
+    ratios = {"engine": [], "halves": [], "barrier": [], "private": []}
     for _ in range(9):
         w0 = time.perf_counter()
         _plain_1t(*args, reps)
@@ -143,6 +175,12 @@ def regions(st) -> None:
         w0 = time.perf_counter()
         _plain_2t(*args, reps, 0)
         ratios["halves"].append(t1 / (time.perf_counter() - w0))
+        flag[:] = 0
+        w0 = time.perf_counter()
+        _plain_2t_barrier(*args, reps, flag)
+        ratios["barrier"].append(t1 / (time.perf_counter() - w0))
+        if flag[2]:
+            raise RuntimeError("the spinning barrier gave up: fewer than two threads ran the region")
         w0 = time.perf_counter()
         _plain_2t(*args, reps, 1)
         ratios["private"].append(2.0 * t1 / (time.perf_counter() - w0))
@@ -150,6 +188,7 @@ def regions(st) -> None:
           f"1T {1e6 * t1 / reps:.0f} us in the last round; 2T/1T median [min .. max] over 9 rounds:")
     labels = {"engine": "the engine's step, one region per step (forces_kick_drift)",
               "halves": "halves of the rows, all steps in one region, no barrier",
+              "barrier": "halves of the rows, all steps in one region, a spinning barrier per step",
               "private": "each thread a whole step on its own copy, one region (throughput)"}
     for name, label in labels.items():
         r = ratios[name]
