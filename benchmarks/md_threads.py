@@ -18,7 +18,9 @@ against three 2-thread variants, each timed from compiled loops in 9 rounds righ
 1-thread step: the engine's step, one parallel region per step
 (:func:`md.integrators.forces_kick_drift`); the two halves of the rows stepped in one region for
 all steps with no barrier (the bound of a region that spans many steps), and the same with a
-spinning barrier after every step (a prototype of such a region); and each thread a whole
+spinning barrier after every step (a prototype of such a region), also with the engine's own step
+kernels (owned forces, positions into the other array) and with those but positions drifted in
+place; and each thread a whole
 step on its own copy of the system (what two threads give independent work in one process;
 the same work as two processes, ``md_throughput.py --ceiling``).  Example::
 
@@ -30,18 +32,17 @@ the same work as two processes, ``md_throughput.py --ceiling``).  Example::
 from __future__ import annotations
 
 import argparse
-import ctypes
 import os
 import statistics
 import time
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, types
 
 from hybrid.provenance import cpu_name
 from md import GaussianIsokinetic, Posch, Simulation, VelocityVerlet, lattice_state
-from md.forces import accumulate_pairs, owner_plan
+from md.forces import accumulate_pairs, owned_forces, owner_plan
 from md.integrators import _kick_drift_range, forces_kick_drift
 
 GOAL = 1.7
@@ -90,17 +91,18 @@ def _plain_2t(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv,
                         i0, i1)
 
 
-_opaque = ctypes.CFUNCTYPE(ctypes.c_long, ctypes.c_long)(("labs", ctypes.CDLL(None)))
+_yield = types.ExternalFunction("sched_yield", types.int32())  # C's sched_yield, linked by name
 
 
-@njit(parallel=True)  # not cached: numba cannot cache a function holding a ctypes pointer
+@njit(parallel=True, cache=True)
 def _plain_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, reps, flag):
     """The two halves of copy 0's rows in one region for all ``reps`` steps, with a spinning barrier
     after each step: thread ``c`` publishes its step count in ``flag[c]`` (one writer each) and spins
-    until the other's count has caught up.  A call of C's ``labs`` through a pointer in the loops is
-    opaque to the compiler, so the flags are read from memory each time and stores are not moved
-    across it; x86 keeps stores in order.  A prototype of a region spanning many steps; it gives up
-    (``flag[2] = 1``) after 10^9 spins, which only a team of fewer than two threads would reach."""
+    until the other's count has caught up, calling ``sched_yield`` (so that a descheduled sibling can
+    run).  The external call is opaque to the compiler, so the flags are read from memory each time
+    and stores are not moved across it; x86 keeps stores in order.  A prototype of a region spanning
+    many steps; it gives up (``flag[2] = 1``) after 10^8 yields, which only a team of fewer than two
+    threads would reach."""
     n = x.shape[1]
     for c in prange(2):
         i0, i1 = n * np.int64(c) // 2, n * (np.int64(c) + 1) // 2
@@ -108,12 +110,40 @@ def _plain_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, f, 
         for r in range(reps):
             _plain_rows(kind, params, x[0], lengths, start[0], jlist[0], image[0], shifts, f[0], v[0], minv,
                         i0, i1)
-            _opaque(r)
+            _yield()
             flag[c] = r + 1
             spins = 0
             while flag[other] < r + 1 and flag[2] == 0:
-                spins += _opaque(1)
-                if spins > 1_000_000_000:
+                _yield()
+                spins += 1
+                if spins > 100_000_000:
+                    flag[2] = 1
+
+
+@njit(parallel=True, cache=True)
+def _engine_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, owners, f, v, minv, xb, reps,
+                       flag, flip):
+    """The engine's plain-step kernels (:func:`md.forces.owned_forces`, then the kick and drift from
+    one position array into the other, flipped each step) in one region for all ``reps`` steps, with
+    the spinning barrier of :func:`_plain_2t_barrier` after every step.  ``flip = 0``: positions
+    drift in place instead (racing with the other thread's reads across the border: timing only)."""
+    bounds = owners[0]
+    for c in prange(2):
+        i0, i1 = bounds[c], bounds[c + 1]
+        other = 1 - np.int64(c)
+        for r in range(reps):
+            src, dst = (x, xb) if r % 2 == 0 or flip == 0 else (xb, x)
+            if flip == 0:
+                dst = src
+            owned_forces(kind, params, src, lengths, start, jlist, image, shifts, owners, c, f)
+            _kick_drift_range(1.0, 1e-12, v, f, minv, src, 1e-12, src, i0, i1, dst)
+            _yield()
+            flag[c] = r + 1
+            spins = 0
+            while flag[other] < r + 1 and flag[2] == 0:
+                _yield()
+                spins += 1
+                if spins > 100_000_000:
                     flag[2] = 1
 
 
@@ -164,7 +194,11 @@ def regions(st) -> None:
     _engine_2t(*eargs, 1)
     flag = np.zeros(3, np.int64)
     _plain_2t_barrier(*args, 1, flag)
-    ratios = {"engine": [], "halves": [], "barrier": [], "private": []}
+    xb = x.copy()
+    bargs = (pot.kind, pot.params, X[0], box.lengths, start, jl, im, outer[3], owners, F[0], V[0], minv, xb)
+    _engine_2t_barrier(*bargs, 1, flag, 1)
+    _engine_2t_barrier(*bargs, 1, flag, 0)
+    ratios = {"engine": [], "engine_barrier": [], "in_place": [], "halves": [], "barrier": [], "private": []}
     for _ in range(9):
         w0 = time.perf_counter()
         _plain_1t(*args, reps)
@@ -172,6 +206,14 @@ def regions(st) -> None:
         w0 = time.perf_counter()
         _engine_2t(*eargs, reps)
         ratios["engine"].append(t1 / (time.perf_counter() - w0))
+        flag[:] = 0
+        w0 = time.perf_counter()
+        _engine_2t_barrier(*bargs, reps, flag, 1)
+        ratios["engine_barrier"].append(t1 / (time.perf_counter() - w0))
+        flag[:] = 0
+        w0 = time.perf_counter()
+        _engine_2t_barrier(*bargs, reps, flag, 0)
+        ratios["in_place"].append(t1 / (time.perf_counter() - w0))
         w0 = time.perf_counter()
         _plain_2t(*args, reps, 0)
         ratios["halves"].append(t1 / (time.perf_counter() - w0))
@@ -179,7 +221,7 @@ def regions(st) -> None:
         w0 = time.perf_counter()
         _plain_2t_barrier(*args, reps, flag)
         ratios["barrier"].append(t1 / (time.perf_counter() - w0))
-        if flag[2]:
+        if flag[2]:  # either barrier
             raise RuntimeError("the spinning barrier gave up: fewer than two threads ran the region")
         w0 = time.perf_counter()
         _plain_2t(*args, reps, 1)
@@ -187,6 +229,8 @@ def regions(st) -> None:
     print(f"  plain NVE step alone, fixed list ({start[-1]} pairs, {int(owners[4].sum())} across the border), "
           f"1T {1e6 * t1 / reps:.0f} us in the last round; 2T/1T median [min .. max] over 9 rounds:")
     labels = {"engine": "the engine's step, one region per step (forces_kick_drift)",
+              "engine_barrier": "the engine's step kernels, all steps in one region, spinning barrier",
+              "in_place": "the same, positions drifted in place (no second position array)",
               "halves": "halves of the rows, all steps in one region, no barrier",
               "barrier": "halves of the rows, all steps in one region, a spinning barrier per step",
               "private": "each thread a whole step on its own copy, one region (throughput)"}
