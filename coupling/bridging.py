@@ -67,7 +67,17 @@ uniformly strained motion; the energy it takes out is booked as absorbed.  Witho
 (:math:`F = I`) it acts on the fine part only, :math:`N^T\mathbf f_d = 0`, and a wave of 4
 spacings reflected 90% of its energy (README).  At a temperature kT the matching noise
 (covariance :math:`2kT\,h\,(I - P_F)^T\Gamma(I - P_F)` per step ``h``) makes it a bath of what it
-damps.
+damps.  That bath's rate on an atom of weighted mass :math:`\mu_i` is :math:`\gamma_i`, too slow for the
+weakly weighted atoms, whose heavier neighbours' bonds heat them: :func:`bath` adds each atom's exact
+Ornstein-Uhlenbeck step on its fine motion :math:`(I - P)\mathbf v` (:math:`F = I`), kicked within the
+fine space by the Euclidean projector
+
+.. math::
+    Q = I - M_a N S^{-1} N^T M_a,\qquad S = N^T M_a^2 N,
+
+which leaves the coarse velocities (:math:`N^T M_a Q = 0`) and, up to :math:`O(\mu_i)`, the light atoms'
+own updates alone (the :math:`M_a`-orthogonal :math:`I - P` hands a light atom the noise of the fit at
+its hat's node, in the kT patch 1.6 kT on the outermost row).
 
 References
 ----------
@@ -77,6 +87,8 @@ References
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import scipy.sparse as sp
@@ -211,7 +223,7 @@ def _csr_mul(indptr, indices, data, u, out):
 @njit(cache=True)
 def coarse_velocity(ops, v, out):
     r"""``out`` (k, dim) = :math:`\phi\mathbf v = G^{-1}N^T M_a\mathbf v` (module docstring)."""
-    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
     w = np.empty_like(v)
     for i in range(v.shape[0]):
         for a in range(v.shape[1]):
@@ -223,7 +235,7 @@ def coarse_velocity(ops, v, out):
 @njit(cache=True)
 def accelerate(ops, g, out):
     r"""``out`` = :math:`M_{eff}^{-1}\mathbf g = M_a^{-1}\mathbf g - N(G + D)^{-1}D G^{-1}N^T\mathbf g`."""
-    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
     n, dim = g.shape
     k = d.shape[0]
     z = np.empty((k, dim))
@@ -256,7 +268,7 @@ def accelerate(ops, g, out):
 def _kinetic(ops, v, z):
     r""":math:`\tfrac12\mathbf v^T M_{eff}\mathbf v`: the atoms' weighted kinetic energy and the slaved particles';
     the coarse velocity :math:`\phi\mathbf v` it takes is left in ``z`` (k, dim)."""
-    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
     n, dim = v.shape
     coarse_velocity(ops, v, z)
     k = 0.0
@@ -284,7 +296,7 @@ def damp(ops, v, h, temps, eta):
     then averages :math:`c_i kT/2` per component, the unweighted one :math:`kT/2` (the crystal's
     temperature; a uniform :math:`T_i = kT` would heat the weakly weighted atoms as :math:`1/c_i`).
     """
-    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd = ops
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
     n, dim = v.shape
     k = d.shape[0]
     z = np.empty((k, dim))
@@ -314,6 +326,52 @@ def damp(ops, v, h, temps, eta):
     for i in range(n):
         for a in range(dim):
             v[i, a] += w[i, a]
+    return k0 - _kinetic(ops, v, z)
+
+
+@njit(cache=True)
+def bath(ops, v, h, rates, var, eta):
+    r"""The fine-scale bath (module docstring) over ``h``, in place on ``v``; returns the kinetic energy (atoms
+    and slaved particles) it took out (heat, net of its noise).
+
+    Each atom's exact Ornstein-Uhlenbeck step of friction rate :math:`r_i` (``rates``) on its fine velocity
+    :math:`\mathbf v'_i = [(I - P)\mathbf v]_i` (zero where no hat reaches), with the velocity variance
+    ``var`` :math:`= kT/m` whatever the weight, projected into the fine space:
+
+    .. math::
+        \Delta\mathbf v = Q\mathbf w,\qquad
+        w_i = (e^{-r_i h} - 1)\,v'_i + \sqrt{\mathrm{var}\,(1 - e^{-2r_i h})}\;\eta_i
+
+    (``eta`` (n, dim) standard normals).  :math:`N^T M_a\Delta\mathbf v = 0`: the slaved velocities
+    :math:`\phi\mathbf v` do not change, and the kick needs no effective mass
+    (:math:`M_{eff}\Delta\mathbf v = M_a\Delta\mathbf v`).  At a uniform rate the fine part goes exactly to
+    :math:`e^{-rh}\mathbf v'` (:math:`Q\mathbf v' = \mathbf v'`) at any :math:`r h`, where an explicit friction
+    step diverges beyond :math:`r h = 2`, and the noise is stationary at covariance :math:`\mathrm{var}\,Q`:
+    equipartition over the fine space (:math:`\mathrm{tr}\,Q` = coupled atoms less slaved particles, per
+    component), atom i holding :math:`\mathrm{var}\,Q_{ii}`, all of it less :math:`O(\mu_i)` for a light atom.
+    """
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
+    n, dim = v.shape
+    z = np.empty((d.shape[0], dim))
+    k0 = _kinetic(ops, v, z)  # and the coarse velocity phi v in z
+    w = np.empty_like(v)
+    _csr_mul(Np, Ni, Nd, z, w)
+    for i in range(n):
+        r = rates[i] if coupled[i] else 0.0
+        decay = math.exp(-r * h)
+        amp = math.sqrt(var * (1.0 - decay * decay))
+        for a in range(dim):
+            w[i, a] = (decay - 1.0) * (v[i, a] - w[i, a]) + amp * eta[i, a]
+    u = np.empty_like(v)
+    for i in range(n):
+        for a in range(dim):
+            u[i, a] = mu[i] * w[i, a]
+    _csr_mul(Tp, Ti, Td, u, z)
+    _banded_solve(US, z)
+    _csr_mul(Np, Ni, Nd, z, u)
+    for i in range(n):
+        for a in range(dim):
+            v[i, a] += w[i, a] - mu[i] * u[i, a]
     return k0 - _kinetic(ops, v, z)
 
 
@@ -393,7 +451,7 @@ class Bridge:
         Fine-scale damping rates :math:`\\gamma_i` [1/time] (0 outside the overlap).
 
     ``ops`` is the tuple of arrays the compiled operators (:func:`coarse_velocity`,
-    :func:`accelerate`, :func:`damp`) take; the methods are their Python faces.
+    :func:`accelerate`, :func:`damp`, :func:`bath`) take; the methods are their Python faces.
     """
 
     def __init__(self, N: sp.csr_matrix, mu: np.ndarray, d: np.ndarray, gamma: np.ndarray, F=None):
@@ -421,7 +479,8 @@ class Bridge:
         self.ops = (N.indptr.astype(np.int64), N.indices.astype(np.int64), N.data, NT.indptr.astype(np.int64),
                     NT.indices.astype(np.int64), NT.data, _banded_cholesky(G), _banded_cholesky(G + sp.diags(d)),
                     mu, d, gamma, coupled, F.indptr.astype(np.int64), F.indices.astype(np.int64), F.data,
-                    FT.indptr.astype(np.int64), FT.indices.astype(np.int64), FT.data)
+                    FT.indptr.astype(np.int64), FT.indices.astype(np.int64), FT.data,
+                    _banded_cholesky(NT @ sp.diags(mu * mu) @ N))
 
     @property
     def n_slaved(self) -> int:
@@ -456,3 +515,9 @@ class Bridge:
         if temps is None:
             return float(damp(self.ops, v, h, np.zeros(0), np.zeros((1, v.shape[1]))))
         return float(damp(self.ops, v, h, np.asarray(temps, dtype=np.float64), rng.standard_normal(v.shape)))
+
+    def bath(self, v: np.ndarray, h: float, rates, var: float, rng: np.random.Generator | None = None) -> float:
+        """:func:`bath` on ``v`` in place (friction ``rates``, velocity variance ``var``, the noise from ``rng``;
+        none: the friction alone); the kinetic energy taken out."""
+        eta = np.zeros(v.shape) if rng is None else rng.standard_normal(v.shape)
+        return float(bath(self.ops, v, h, np.asarray(rates, dtype=np.float64), float(var), eta))

@@ -90,7 +90,7 @@ from sph.material import elastic, elastic_energy
 from sph.state import SPHState, history, unpack
 from sph.system import SPHParams, SPHSystem
 
-from .bridging import Bridge, accelerate, blend, damp, hat_basis, row_filter
+from .bridging import Bridge, accelerate, bath, blend, damp, hat_basis, row_filter
 
 SYSTEM, BOUNDARY = 0, 1
 #: The SPH solid's stress laws (:class:`BandParams` ``law``): the hypoelastic Jaumann solid with the
@@ -716,6 +716,8 @@ class SolidBand:
         index = np.flatnonzero(self.coupled) if atoms.coupled_only else None
         self.atom_index = np.arange(len(X)) if index is None else index
         self._bath_T = p.kT * self.c[self.atom_index]  # each coupled atom's bath temperature (_damp)
+        ci = self.c[self.atom_index]
+        self._bath_rate = self.gamma[self.atom_index] * (1.0 - ci) / ci  # the fine-scale bath's rates (_damp)
         self._eta = np.empty((len(self.atom_index), 2))  # the bath's normals, drawn in place
         if index is not None:
             N = N[index]
@@ -856,14 +858,23 @@ class SolidBand:
         self.atoms.substeps(self.bridge.transfer(self.F_C), self.p.substeps)
 
     def _damp(self, h: float, v: np.ndarray | None = None) -> None:
-        """Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`) of the
-        coupled atoms' velocities ``v`` (default: fetched from the engine), written back; its take, heat net
-        of the noise at kT > 0, booked as absorbed."""
+        r"""Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`) of the
+        coupled atoms' velocities ``v`` (default: fetched from the engine), written back; at kT > 0 then the
+        fine-scale bath (:func:`coupling.bridging.bath`); their take, heat net of the noise at kT > 0, booked as
+        absorbed.
+
+        The bath's rate :math:`r_i = \gamma_i(1 - c_i)/c_i` tops the damping's :math:`\gamma_i` (on the weighted mass
+        :math:`c_i m`) up to a friction :math:`\gamma_i m` of the atom's own mass: nothing at weight 1, 6600 per time
+        unit on the outermost row of the kT patch (c = 1.5e-4), exact at any :math:`r_i h`.  With the damping alone
+        the atoms of weight < 0.05 sat at 9 kT in the small patch (the outermost row at 40 kT): their heavier
+        neighbours' bonds heat them at their vibration rate (12-13 per time unit; the weights of neighbouring rows
+        there differ by factors 2 to 9), the damping takes it at 1 (README, "Solid handshake")."""
         p = self.p
         if v is None:
             v = self.atoms.coupled_v()
-        if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp)
+        if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp), then the fine-scale bath
             self.absorbed += damp(self.bridge.ops, v, h, self._bath_T, self.rng.standard_normal(out=self._eta))
+            self.absorbed += bath(self.bridge.ops, v, h, self._bath_rate, p.kT, self.rng.standard_normal(out=self._eta))
         else:
             self.absorbed += damp(self.bridge.ops, v, h, np.zeros(0), np.zeros((1, 2)))
         self.atoms.put_v(v)

@@ -1,7 +1,8 @@
-r"""Where the coupled crack's grip-stress modulus parts from the full strip's (issue 17), at kT = 0.
+r"""Where the coupled crack's grip-stress modulus parts from the full strip's (issue 17).
 
-One deterministic loading run of the full-MD strip (``hybrid demo crack``) or of the coupled one
-(``hybrid demo coupled-crack``), with or without the seed crack, at kT = 0; prints the grip-stress
+One loading run of the full-MD strip (``hybrid demo crack``) or of the coupled one
+(``hybrid demo coupled-crack``), with or without the seed crack, at kT = 0 (deterministic) or at ``--kT``
+with the crystal of ``--solid`` (a ``hybrid solid props`` file at that kT; seed index ``--seed``); prints the grip-stress
 modulus (least squares through the samples with strain in (0.2, 0.8) ``--max-strain``, as
 :func:`hybrid.coupled_crack.modulus`) and the strain profile along y: the mean y displacement of the
 material in the middle third of the length, differenced over height bins, against the nominal strain,
@@ -9,6 +10,7 @@ so that the compliance can be located (grips, SPH, handshake, atoms).  Reduced u
 
     PYTHONPATH=. python examples/coupled_crack_modulus.py full --no-crack
     PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --law cauchy-born
+    PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --kT 0.01 --solid solid01.h5 --max-strain 0.02
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import json
 import numpy as np
 
 from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, _gap, prepare
-from hybrid.crack import CrackParams, SeedRun, build_strip, material
+from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
 
 
 def fit(strain, stress, emax):
@@ -52,16 +54,19 @@ def main():
     ap.add_argument("--band", type=float, default=32.0)
     ap.add_argument("--dr", type=float, default=2.0)
     ap.add_argument("--artificial-stress", type=float, default=0.3)
+    ap.add_argument("--kT", type=float, default=0.0)
+    ap.add_argument("--solid", default=None, help="hybrid solid props file at --kT (needed at kT > 0)")
+    ap.add_argument("--seed", type=int, default=0, help="seed index (the demo's seeds 0, 1, ...)")
     a = ap.parse_args()
-    p = CrackParams(height=a.height, length=a.length, crack_length=a.crack_length, kT=0.0, seeds=1,
-                    max_strain=a.max_strain, strain_rate=a.strain_rate)
-    out = {"which": a.which, "law": a.law, "crack": not a.no_crack}
+    p = CrackParams(height=a.height, length=a.length, crack_length=a.crack_length, kT=a.kT, seeds=a.seed + 1,
+                    max_strain=a.max_strain, strain_rate=a.strain_rate, solid=a.solid)
+    out = {"which": a.which, "law": a.law, "crack": not a.no_crack, "kT": a.kT, "seed": a.seed}
     if a.which == "full":
-        mat = material(p)
-        strip = build_strip(p, mat["a"])
+        mat, _ = crystal(p, a.solid)
+        strip = build_strip(p, lattice(mat))
         if a.no_crack:
             strip.side[:] = 0
-        run = SeedRun(p, strip, 0)
+        run = SeedRun(p, strip, a.seed)
         x0 = run.st.x.copy()
         while run.phase != "done":
             run.advance()
@@ -76,8 +81,8 @@ def main():
     else:
         cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr,
                                 artificial_stress=a.artificial_stress)
-        _, _, geo, _ = prepare(cp)
-        run = CoupledSeedRun(cp, geo, 0)
+        _, _, geo, _ = prepare(cp, a.solid)
+        run = CoupledSeedRun(cp, geo, a.seed)
         band = run.band
         if a.no_crack:
             band.atoms.side = np.zeros(0, np.int64)

@@ -151,6 +151,43 @@ def test_bridge_operators_match_dense_linear_algebra():
     assert absorbed == pytest.approx(k(v) - k(v1), rel=1e-12) and absorbed > 0
 
 
+
+def test_bath_is_the_exact_ornstein_uhlenbeck_step_of_the_fine_motion():
+    """At a uniform rate r the bath takes the fine part (I - P) v to exp(-r h) of itself at any r h (0.01 to 50;
+    an explicit friction step diverges beyond 2) and leaves the slaved velocities phi v alone; with noise of
+    variance T the fine motion is at equipartition over the fine space, sum_i <v'_i^2> = T (n_coupled - n_slaved)
+    per component, and the atoms' rows share it as the projector Q's diagonal (dense linear algebra); its take
+    is the kinetic energy it removed."""
+    X, nodes, N, b = _bridge()
+    n = X.shape[0]
+    Nd = N.toarray()
+    Ma = np.diag(b.mu)
+    phi = np.linalg.solve(Nd.T @ Ma @ Nd, Nd.T @ Ma)
+    coupled = Nd.sum(axis=1) > 0
+    IP = np.eye(n) - Nd @ phi
+    IP[~coupled] = 0.0
+    v = np.random.default_rng(5).standard_normal((n, 2))
+    k = lambda u: 0.5 * np.sum(b.mu[:, None] * u * u) + 0.5 * np.sum(b.d[:, None] * (phi @ u) ** 2)
+    for rh in (0.01, 2.5, 50.0):
+        v1 = v.copy()
+        taken = b.bath(v1, rh, np.ones(n), 0.0)  # the friction alone
+        assert np.abs(IP @ v1 - np.exp(-rh) * (IP @ v)).max() < 1e-12
+        assert np.abs(phi @ (v1 - v)).max() < 1e-12
+        assert taken == pytest.approx(k(v) - k(v1), rel=1e-12) and taken > 0
+    Q = np.eye(n) - Ma @ Nd @ np.linalg.solve(Nd.T @ Ma @ Ma @ Nd, Nd.T @ Ma)
+    T, rng, samples = 0.7, np.random.default_rng(6), 2000
+    fine2 = np.empty((samples, n))
+    for q in range(samples):  # r h = 50: every call a fresh draw of the fine motion
+        b.bath(v, 50.0, np.ones(n), T, rng)
+        fine2[q] = 0.5 * np.sum((IP @ v) ** 2, axis=1)  # per component
+    total = fine2.sum(axis=1)
+    dof = coupled.sum() - nodes.shape[0]
+    err = total.std(ddof=1) / np.sqrt(samples)
+    assert err < 0.005 * T * dof and abs(total.mean() - T * dof) < 4 * err
+    share = fine2.mean(axis=0)[coupled] / T
+    assert np.abs(share - np.diag(Q)[coupled]).max() < 5 / np.sqrt(samples)  # each a mean of 2000 exponentials
+
+
 def test_blend_is_a_smooth_step_with_its_derivatives():
     y = np.linspace(-1.0, 11.0, 241)
     a = blend(y, 0.0, 10.0)
