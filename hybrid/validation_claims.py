@@ -1931,9 +1931,19 @@ def solid_patch_kT(mode: str) -> dict:
     return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01)))
 
 
-def _kT_est(m: str, mode: str, *keys, scale: str | None = None) -> Value:
-    """The estimate at ``keys`` of the kT run's ``mode`` (optionally over the mode's ``scale`` entry)."""
-    d = solid_patch_kT(m)["modes"][mode]
+@functools.lru_cache(maxsize=None)
+def solid_patch_kT_bath(mode: str) -> dict:
+    """``hybrid demo solid-patch --kT 0.01 --solid FILE --transits 20`` with the crystal of :func:`solid` at
+    kT = 0.01 (the fine-scale bath's temperatures; about 8 min after it)."""
+    from hybrid.handshake import band_params, thermal_patch_suite
+
+    return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01)), transits=20.0)
+
+
+def _kT_est(m: str, mode: str, *keys, scale: str | None = None, run=None) -> Value:
+    """The estimate at ``keys`` of the kT run's ``mode`` (optionally over the mode's ``scale`` entry); ``run``
+    the suite (default :func:`solid_patch_kT`)."""
+    d = (run or solid_patch_kT)(m)["modes"][mode]
     r = d
     for k in keys:
         r = r[k]
@@ -1956,12 +1966,14 @@ for _key, _what in (("stress_difference", "atoms' stress - SPH's"), ("net", "net
 claim("handshake_kT_drift", "solid handshake, kT = 0.01: no drift over 100 transits (within 3 standard errors)",
       lambda m: Value(max(abs(r["drift"]["over_error"]) for r in solid_patch_kT(m)["modes"].values())),
       full=Within(hi=3.0), group="handshake")
-for _mode, _refs in (("uniaxial", (("0.956", 0.006), ("0.990", 0.003), ("1.164", 0.005), ("13.13", 0.12))),
-                     ("shear", (("0.950", 0.005), ("0.995", 0.003), ("1.215", 0.005), ("15.71", 0.14)))):
+for _mode, _refs in (("uniaxial", (("0.971", 0.007), ("0.994", 0.003), ("1.006", 0.004), ("0.985", 0.005))),
+                     ("shear", (("0.952", 0.007), ("0.994", 0.003), ("1.005", 0.004), ("0.987", 0.004)))):
     for (_ref, _err), _cls in zip(_refs, ("c >= 0.95", "c >= 0.2", "c >= 0.05", "c >= 0")):
         claim(f"handshake_kT_temperature_{_mode}_{_cls[5:].replace('.', 'p')}",
-              f"solid handshake, kT = 0.01, {_mode}: atoms of weight class {_cls} at {_ref} kT",
-              functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls), mode=_mode, cls=_cls),
+              f"solid handshake, kT = 0.01, {_mode}, fine-scale bath, 20 transits: atoms of weight class {_cls} "
+              f"at {_ref} kT",
+              functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls, run=solid_patch_kT_bath),
+                                mode=_mode, cls=_cls),
               full=agree(_ref, _err), group="handshake")
 for _mode, _ref, _err, _carried in (("uniaxial", "0.65", 0.09, "0.93"), ("shear", "0.68", 0.10, "0.77")):
     claim(f"handshake_kT_sph_kinetic_{_mode}", f"solid handshake, kT = 0.01, {_mode}: free SPH kinetic energy "
@@ -1973,11 +1985,16 @@ for _mode, _ref, _err, _carried in (("uniaxial", "0.65", 0.09, "0.93"), ("shear"
 claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms' stress less the SPH rows' kappa "
       "sigma -1.12% +/- 0.29%", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("-0.0112", 0.0029),
       group="handshake")
-claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of weight >= 0.2 at the bath's kT",
+claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of every weight class at the bath's kT "
+      "within 5%",
       tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
 claim("handshake_net_finite_strain_tested", "solid handshake: uniaxial net force -6.87 eps, the materials' "
       "second-order difference", tested="tests/test_solid_handshake.py::"
       "test_patch_net_force_at_finite_strain_is_the_materials_second_order_difference", group="handshake")
+claim("handshake_bath_exact_tested", "fine-scale bath: the exact Ornstein-Uhlenbeck step at any rate, the coarse part "
+      "untouched, equipartition over the fine space",
+      tested="tests/test_bridging.py::test_bath_is_the_exact_ornstein_uhlenbeck_step_of_the_fine_motion",
+      group="handshake")
 claim("handshake_cauchy_born_tested", "Cauchy-Born law: the crystal's stress to 1e-12 at strains 1e-3 and +-3e-2, "
       "shear to 1e-11, hyperelastic, conserving; the isothermal constants kept at kT > 0",
       tested="tests/test_cauchy_born.py", group="handshake")

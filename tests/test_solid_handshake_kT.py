@@ -3,7 +3,7 @@
 References: the adiabatic sound speed against a finite difference along the law's own adiabat
 (de = P/rho^2 drho); the unstrained band at the crystal's zero-pressure state is unstressed; the
 boundary rows sit at the run's kT; the weightless rows on the bath's isotherm; equipartition (the atoms' unweighted temperature is the bath's kT
-where the weight is >= 0.2), each average with its standard error bounded so the test can fail.
+in every weight class), each average with its standard error bounded so the test can fail.
 """
 
 import numpy as np
@@ -53,15 +53,15 @@ def test_band_at_kT_starts_unstressed_with_boundary_rows_at_kT(params):
 
 
 def test_bath_holds_the_atoms_at_kT_by_weight(params):
-    """Relaxed at kT, then 30 time units under the handshake's own bath: the atoms of weight >= 0.95 and
-    0.2..0.95 at the bath's kT within 5% and 10% (standard errors below 2%); the net force on the coupling
-    zone within 4 standard errors of zero."""
+    """Relaxed at kT, then 60 time units under the handshake's own damping and fine-scale bath: the atoms of
+    every weight class (>= 0.95, 0.2..0.95, 0.05..0.2, < 0.05) at the bath's kT within 5% (standard errors
+    below 2%; with the damping's bath alone the last two sat at 1.24 and 9.1 kT); the net force on the
+    coupling zone within 4 standard errors of zero."""
     band = SolidBand(params)
     relax(band, 200)
-    r = thermal_average(band, "uniaxial", 1e-2, 600, every=5)
-    full, mid = r["kT_classes"]["c >= 0.95"], r["kT_classes"]["c >= 0.2"]
-    assert full["err"] < 0.02 and mid["err"] < 0.02
-    assert abs(full["mean"] - 1.0) < 0.05 and abs(mid["mean"] - 1.0) < 0.1
+    r = thermal_average(band, "uniaxial", 1e-2, 1200, every=5)
+    for name, cls in r["kT_classes"].items():
+        assert cls["err"] < 0.02 and abs(cls["mean"] - 1.0) < 0.05, (name, cls)
     assert abs(r["net"]["mean"]) < 4 * r["net"]["err"]
 
 
