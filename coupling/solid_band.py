@@ -866,9 +866,12 @@ class SolidBand:
         The bath's rate :math:`r_i = \gamma_i(1 - c_i)/c_i` tops the damping's :math:`\gamma_i` (on the weighted mass
         :math:`c_i m`) up to a friction :math:`\gamma_i m` of the atom's own mass: nothing at weight 1, 6600 per time
         unit on the outermost row of the kT patch (c = 1.5e-4), exact at any :math:`r_i h`.  With the damping alone
-        the atoms of weight < 0.05 sat at 9 kT in the small patch (the outermost row at 40 kT): their heavier
-        neighbours' bonds heat them at their vibration rate (12-13 per time unit; the weights of neighbouring rows
-        there differ by factors 2 to 9), the damping takes it at 1 (README, "Solid handshake")."""
+        the atoms of weight < 0.05 sat at 9 kT in the band of ``tests/test_solid_handshake_kT.py`` strained 1e-2 (its
+        outermost rows, c = 1.5e-4 to 1.0e-2, at 40, 9.2, 3.3, 2.4 kT): their heavier neighbours' bonds (weights of
+        neighbouring rows 2 to 9 times apart there) heat them at their vibration rate,
+        :math:`\omega_i^2 = \sum_j \tfrac{c_i + c_j}{2c_i}\,k_{ij}`, 14-23 per time unit on those rows (12 in the pure
+        MD), and the damping takes it at 1, so their weighted temperatures :math:`c_i T_i` (0.006 to 0.024 kT)
+        followed their neighbours' instead of :math:`c_i kT` (README, "Solid handshake")."""
         p = self.p
         if v is None:
             v = self.atoms.coupled_v()
