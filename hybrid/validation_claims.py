@@ -1162,8 +1162,8 @@ def crack(mode: str) -> dict:
     return run_crack(CrackParams(), quasistatic_bound=True, solid=solid(mode, 0.01))["summary"]
 
 
-claim("crack_eps_init", "crack: initiation strain 0.04085 +- 0.00005 (4 seeds)",
-      with_err(crack, "eps_init"), full=agree("0.04085", 0.00005),
+claim("crack_eps_init", "crack: initiation strain 0.03988 +- 0.00017 (4 seeds)",
+      with_err(crack, "eps_init"), full=agree("0.03988", 0.00017),
       group="crack")
 claim("crack_eps_griffith", "crack: Griffith strain of the kT = 0 constants 0.0346",
       lambda m: Value(crack(m)["eps_griffith_kT0"]), full=agree("0.0346"), group="crack")
@@ -1172,10 +1172,9 @@ claim("crack_eps_griffith_run", "crack: the demo's Griffith strain, of the run's
       group="crack")
 claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.03755 +- 0.00004 (rigid grips, bisected)",
       lambda m: Value(crack(m)["eps_plus"]), full=agree("0.03755", 0.00004), group="crack")
-claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03953 +- 0.00006",
-      with_err(crack, "eps_advance"), full=agree("0.03953", 0.00006), group="crack")
-claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0 within 3 SE (the run's-kT lattice; "
-      "0.00107 +- 0.00004 on the kT = 0 one)",
+claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03872 +- 0.00017",
+      with_err(crack, "eps_advance"), full=agree("0.03872", 0.00017), group="crack")
+claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0 within 3 SE (the run's-kT lattice: -2.7 SE)",
       lambda m: Value(crack(m)["eps_zero_stress"] / crack(m)["eps_zero_stress_err"]), full=Within(-3.0, 3.0),
       group="crack")
 claim("crack_rest_stress", "crack: the strip on the run's-kT lattice starts unstressed (tiny strip, kT = 0.01)",
@@ -1415,8 +1414,8 @@ for _key, _h, _v in (("g0", 40.0, "38.88"), ("inner", 40.0, "35.97"), ("ratio", 
           lambda m, _k=_key, _h=_h: Value(_grip_geometry(m)[_h][_k]), full=agree(_v), group="crack")
 
 
-claim("crack_speed", "crack: speed 0.210 +- 0.003 c_R",
-      with_err(crack, "v_tip_over_cR"), full=agree("0.210", 0.003),
+claim("crack_speed", "crack: speed 0.2110 +- 0.0026 c_R (kT = 0.01 c_R)",
+      with_err(crack, "v_tip_over_cR"), full=agree("0.2110", 0.0026),
       group="crack")
 claim("crack_small_strip", "crack: eps_G < eps_init < 2 eps_G (eps_G of the --solid kT = 0.01 constants)",
       tested="tests/test_crack.py::test_initiation_above_griffith_and_json", group="crack")
@@ -1441,7 +1440,7 @@ claim("crack_lammps_table_row", "crack, --engine lammps (table), tiny strip, kT 
 claim("crack_lammps_table_row_dt", "... the same at dt = 0.004 and 0.002 (the table's error, not Verlet's)",
       lambda m: Value(crack_lammps_table_rows(m)[0] / crack_lammps_table_rows(m)[1]), full=Within(0.95, 1.05),
       group="crack")
-claim("crack_ledger_residual", "crack: ledger residual W - dK - dU - Q - delta_int below 1e-6 of W (6e-14)",
+claim("crack_ledger_residual", "crack: ledger residual W - dK - dU - Q - delta_int below 1e-6 of W (1.3e-13)",
       lambda m: Value(crack(m)["ledger_rel"]), full=Within(0.0, 1e-6), group="crack")
 claim("crack_integrator_row", "crack: the integrator's row delta_int 1.6e-4 of W at dt = 0.005",
       lambda m: Value(crack(m)["integrator_rel"]), full=Within(1.0e-4, 2.0e-4), group="crack")
