@@ -94,6 +94,20 @@ def _plain_2t(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv,
 _yield = types.ExternalFunction("sched_yield", types.int32())  # C's sched_yield, linked by name
 
 
+@njit(cache=True)
+def _barrier(flag, c, other, count):
+    """Thread ``c`` publishes ``count`` in ``flag[c]`` and yields until ``flag[other]`` has reached it
+    (or ``flag[2]`` is set: after 10^8 yields it gives up and sets it)."""
+    _yield()
+    flag[c] = count
+    spins = 0
+    while flag[other] < count and flag[2] == 0:
+        _yield()
+        spins += 1
+        if spins > 100_000_000:
+            flag[2] = 1
+
+
 @njit(parallel=True, cache=True)
 def _plain_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, reps, flag):
     """The two halves of copy 0's rows in one region for all ``reps`` steps, with a spinning barrier
@@ -110,14 +124,7 @@ def _plain_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, f, 
         for r in range(reps):
             _plain_rows(kind, params, x[0], lengths, start[0], jlist[0], image[0], shifts, f[0], v[0], minv,
                         i0, i1)
-            _yield()
-            flag[c] = r + 1
-            spins = 0
-            while flag[other] < r + 1 and flag[2] == 0:
-                _yield()
-                spins += 1
-                if spins > 100_000_000:
-                    flag[2] = 1
+            _barrier(flag, c, other, r + 1)
 
 
 @njit(parallel=True, cache=True)
@@ -137,14 +144,7 @@ def _engine_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, ow
                 dst = src
             owned_forces(kind, params, src, lengths, start, jlist, image, shifts, owners, c, f)
             _kick_drift_range(1.0, 1e-12, v, f, minv, src, 1e-12, src, i0, i1, dst)
-            _yield()
-            flag[c] = r + 1
-            spins = 0
-            while flag[other] < r + 1 and flag[2] == 0:
-                _yield()
-                spins += 1
-                if spins > 100_000_000:
-                    flag[2] = 1
+            _barrier(flag, c, other, r + 1)
 
 
 @njit(cache=True)
