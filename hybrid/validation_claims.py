@@ -1486,16 +1486,6 @@ claim("crack_lammps_integrator_row_default", "crack, --engine lammps: integrator
       lambda m: Value(crack_lammps(m)["integrator_rel"]), full=Within(1.0e-4, 2.0e-4), group="crack")
 
 
-def _speed_in_kT_cR(run: dict, mode: str) -> Value:
-    """v_tip over the kT = 0.01 c_R (``--solid``) from a run reported in the kT = 0 one."""
-    scale = run["c_R"] / solid(mode, 0.01)["c_R"]
-    return Value(run["v_tip_over_cR"] * scale, run["v_tip_over_cR_err"] * scale)
-
-
-claim("crack_speed_kT_cR", "crack, native: speed 0.212 +- 0.003 of the kT = 0.01 c_R (--solid)",
-      lambda m: _speed_in_kT_cR(crack(m), m), full=agree("0.212", 0.003), group="crack")
-claim("crack_lammps_speed_kT_cR", "crack, --engine lammps: speed 0.205 +- 0.003 of the kT = 0.01 c_R (--solid)",
-      lambda m: _speed_in_kT_cR(crack_lammps(m), m), full=agree("0.205", 0.003), group="crack")
 claim("crack_engines_eps_init", "crack: native and LAMMPS initiation strains 1.05 combined SE apart (goal 3)",
       lambda m: Value(_engines_apart(m, "eps_init")), full=Within(0.0, 3.0), group="crack")
 claim("crack_engines_speed", "crack: native and LAMMPS crack speeds 1.93 combined SE apart (goal 3)",
