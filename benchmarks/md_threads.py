@@ -198,34 +198,25 @@ def regions(st) -> None:
     bargs = (pot.kind, pot.params, X[0], box.lengths, start, jl, im, outer[3], owners, F[0], V[0], minv, xb)
     _engine_2t_barrier(*bargs, 1, flag, 1)
     _engine_2t_barrier(*bargs, 1, flag, 0)
-    ratios = {"engine": [], "engine_barrier": [], "in_place": [], "halves": [], "barrier": [], "private": []}
+    variants = {  # name: (the 2-thread run, its work over the 1-thread step's)
+        "engine": (lambda: _engine_2t(*eargs, reps), 1.0),
+        "engine_barrier": (lambda: _engine_2t_barrier(*bargs, reps, flag, 1), 1.0),
+        "in_place": (lambda: _engine_2t_barrier(*bargs, reps, flag, 0), 1.0),
+        "halves": (lambda: _plain_2t(*args, reps, 0), 1.0),
+        "barrier": (lambda: _plain_2t_barrier(*args, reps, flag), 1.0),
+        "private": (lambda: _plain_2t(*args, reps, 1), 2.0)}
+    ratios = {name: [] for name in variants}
     for _ in range(9):
         w0 = time.perf_counter()
         _plain_1t(*args, reps)
         t1 = time.perf_counter() - w0
-        w0 = time.perf_counter()
-        _engine_2t(*eargs, reps)
-        ratios["engine"].append(t1 / (time.perf_counter() - w0))
-        flag[:] = 0
-        w0 = time.perf_counter()
-        _engine_2t_barrier(*bargs, reps, flag, 1)
-        ratios["engine_barrier"].append(t1 / (time.perf_counter() - w0))
-        flag[:] = 0
-        w0 = time.perf_counter()
-        _engine_2t_barrier(*bargs, reps, flag, 0)
-        ratios["in_place"].append(t1 / (time.perf_counter() - w0))
-        w0 = time.perf_counter()
-        _plain_2t(*args, reps, 0)
-        ratios["halves"].append(t1 / (time.perf_counter() - w0))
-        flag[:] = 0
-        w0 = time.perf_counter()
-        _plain_2t_barrier(*args, reps, flag)
-        ratios["barrier"].append(t1 / (time.perf_counter() - w0))
-        if flag[2]:  # either barrier
-            raise RuntimeError("the spinning barrier gave up: fewer than two threads ran the region")
-        w0 = time.perf_counter()
-        _plain_2t(*args, reps, 1)
-        ratios["private"].append(2.0 * t1 / (time.perf_counter() - w0))
+        for name, (run, work) in variants.items():
+            flag[:] = 0
+            w0 = time.perf_counter()
+            run()
+            ratios[name].append(work * t1 / (time.perf_counter() - w0))
+            if flag[2]:
+                raise RuntimeError(f"{name}: the spinning barrier gave up: fewer than two threads ran the region")
     print(f"  plain NVE step alone, fixed list ({start[-1]} pairs, {int(owners[4].sum())} across the border), "
           f"1T {1e6 * t1 / reps:.0f} us in the last round; 2T/1T median [min .. max] over 9 rounds:")
     labels = {"engine": "the engine's step, one region per step (forces_kick_drift)",
