@@ -715,8 +715,8 @@ class SolidBand:
         self.coupled = np.asarray(abs(N).sum(axis=1)).ravel() > 0  # as Bridge's own mask
         index = np.flatnonzero(self.coupled) if atoms.coupled_only else None
         self.atom_index = np.arange(len(X)) if index is None else index
-        self._bath_T = p.kT * self.c[self.atom_index]  # each coupled atom's bath temperature (_damp)
         ci = self.c[self.atom_index]
+        self._bath_T = p.kT * ci  # each coupled atom's bath temperature (_damp)
         self._bath_rate = self.gamma[self.atom_index] * (1.0 - ci) / ci  # the fine-scale bath's rates (_damp)
         self._eta = np.empty((len(self.atom_index), 2))  # the bath's normals, drawn in place
         if index is not None:
