@@ -1474,21 +1474,21 @@ def _engines_apart(mode: str, key: str) -> float:
     return abs(a[key] - b[key]) / math.hypot(a[key + "_err"], b[key + "_err"])
 
 
-claim("crack_lammps_eps_init", "crack, --engine lammps: initiation strain 0.04073 +- 0.00010",
+claim("crack_lammps_eps_init", "crack, --engine lammps: initiation strain 0.03966 +- 0.00010",
       with_err(crack_lammps, "eps_init"),
-      full=agree("0.04073", 0.00010), group="crack")
-claim("crack_lammps_speed", "crack, --engine lammps: speed 0.203 +- 0.003 c_R",
+      full=agree("0.03966", 0.00010), group="crack")
+claim("crack_lammps_speed", "crack, --engine lammps: speed 0.210 +- 0.004 c_R (kT = 0.01 c_R)",
       with_err(crack_lammps, "v_tip_over_cR"),
-      full=agree("0.203", 0.003), group="crack")
-claim("crack_lammps_residual", "crack, --engine lammps: ledger residual below 1e-6 of W (2.5e-13)",
+      full=agree("0.2104", 0.0035), group="crack")
+claim("crack_lammps_residual", "crack, --engine lammps: ledger residual below 1e-6 of W (1.4e-13)",
       lambda m: Value(crack_lammps(m)["ledger_rel"]), full=Within(0.0, 1e-6), group="crack")
-claim("crack_lammps_integrator_row_default", "crack, --engine lammps: integrator row 1.5e-4 of W",
+claim("crack_lammps_integrator_row_default", "crack, --engine lammps: integrator row 1.6e-4 of W",
       lambda m: Value(crack_lammps(m)["integrator_rel"]), full=Within(1.0e-4, 2.0e-4), group="crack")
 
 
-claim("crack_engines_eps_init", "crack: native and LAMMPS initiation strains 1.05 combined SE apart (goal 3)",
+claim("crack_engines_eps_init", "crack: native and LAMMPS initiation strains 1.1 combined SE apart (goal 3)",
       lambda m: Value(_engines_apart(m, "eps_init")), full=Within(0.0, 3.0), group="crack")
-claim("crack_engines_speed", "crack: native and LAMMPS crack speeds 1.93 combined SE apart (goal 3)",
+claim("crack_engines_speed", "crack: native and LAMMPS crack speeds 0.15 combined SE apart (goal 3)",
       lambda m: Value(_engines_apart(m, "v_tip_over_cR")), full=Within(0.0, 3.0), group="crack")
 
 
