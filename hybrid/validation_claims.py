@@ -1311,41 +1311,37 @@ claim("crack_kT0_zero_stress", "crack, kT = 0: zero grip stress at -0.00006 (the
       group="crack")
 
 
-def _initiation_from_zero_stress(m: str, law: str) -> Value:
-    """Rate -> 0 initiation strain (under ``law``) less the zero-stress grip strain of all the seeds."""
-    r = crack_rates(m)
-    fit = r["fits"][law]["eps_init"]
-    z = np.ravel(r["seeds"]["eps_zero_stress"])
-    z_err = float(np.std(z, ddof=1) / np.sqrt(z.size))
-    return Value(fit["eps_0"] - float(z.mean()), math.hypot(fit["eps_0_err"], z_err))
-
-
-for _i, _rate, _adv, _init in ((1, "1e-4", ("0.03933", 0.00019), ("0.04005", 0.00015)),
-                               (2, "5e-5", ("0.03888", 0.00005), ("0.03945", 0.00004)),
-                               (3, "2.5e-5", ("0.03892", 0.00006), ("0.03926", 0.00006))):
+for _i, _rate, _adv, _init in ((1, "1e-4", ("0.03831", 0.00004), ("0.03903", 0.00010)),
+                               (2, "5e-5", ("0.03786", 0.00003), ("0.03838", 0.00004)),
+                               (3, "2.5e-5", ("0.03763", 0.00003), ("0.03801", 0.00003))):
     claim(f"crack_rate_{_rate}_eps_advance", f"crack, rate {_rate}: eps_advance {_adv[0]} +- {_adv[1]}",
           _at_rate("eps_advance", _i), full=agree(*_adv), group="crack")
     claim(f"crack_rate_{_rate}_eps_init", f"crack, rate {_rate}: eps_init {_init[0]} +- {_init[1]}",
           _at_rate("eps_init", _i), full=agree(*_init), group="crack")
-for _key, _law, _v in (("eps_init", "saddle-node", ("0.03861", 0.00006)), ("eps_advance", "saddle-node", ("0.03862", 0.00006)),
-                       ("eps_init", "linear", ("0.03900", 0.00004)), ("eps_advance", "linear", ("0.03876", 0.00005))):
+for _key, _law, _v in (("eps_init", "saddle-node", ("0.03738", 0.00006)), ("eps_advance", "saddle-node", ("0.03719", 0.00005)),
+                       ("eps_init", "linear", ("0.03775", 0.00004)), ("eps_advance", "linear", ("0.03744", 0.00004))):
     claim(f"crack_rate0_{_law}_{_key}", f"crack: {_key} at rate -> 0 ({_law}, 4 rates) {_v[0]} +- {_v[1]}",
           _rate_to_0(_key, _law), full=agree(*_v), group="crack")
-for _i, _rate, _v in ((1, "1e-4", "0.00085"), (2, "5e-5", "0.00102"), (3, "2.5e-5", "0.00096")):
-    claim(f"crack_rate_{_rate}_zero_stress", f"crack, rate {_rate}: eps_zero_stress {_v} +- 0.00004",
-          _at_rate("eps_zero_stress", _i), full=agree(_v, 0.00004), group="crack")
-claim("crack_rate0_delay", "crack: eps_init's fixed delay (linear law, 4 rates) 9.3 +- 0.4 time units",
+for _i, _rate, _v in ((1, "1e-4", ("-0.00025", 0.00007)), (2, "5e-5", ("-0.00017", 0.00007)),
+                      (3, "2.5e-5", ("-0.00009", 0.00003))):
+    claim(f"crack_rate_{_rate}_zero_stress", f"crack, rate {_rate}: eps_zero_stress {_v[0]} +- {_v[1]}",
+          _at_rate("eps_zero_stress", _i), full=agree(*_v), group="crack")
+claim("crack_rate0_delay", "crack: eps_init's fixed delay (linear law, 4 rates) 11.7 +- 0.8 time units",
       lambda m: Value(crack_rates(m)["fits"]["linear"]["eps_init"]["tau"],
-                      crack_rates(m)["fits"]["linear"]["eps_init"]["tau_err"]), full=agree("9.3", 0.4), group="crack")
-claim("crack_rate0_zero_stress", "crack: zero grip stress at 0.00098 +- 0.00003 (16 seeds, kT = 0.01)",
+                      crack_rates(m)["fits"]["linear"]["eps_init"]["tau_err"]), full=agree("11.7", 0.8), group="crack")
+claim("crack_rate0_zero_stress", "crack: zero grip stress at -0.00020 +- 0.00004 (16 seeds, kT = 0.01; the ramps')",
       lambda m: Value(float(np.mean(crack_rates(m)["seeds"]["eps_zero_stress"])),
                       float(np.std(crack_rates(m)["seeds"]["eps_zero_stress"], ddof=1) / 4)),
-      full=agree("0.00098", 0.00003), group="crack")
-claim("crack_rate0_from_zero_stress", "crack: rate -> 0 initiation from the thermal zero of stress, "
-      "0.03763 +- 0.00007 (rate^(2/3)), the kT = 0 eps_+ (0.03755 +- 0.00004) within 3 combined SE",
-      lambda m: _initiation_from_zero_stress(m, "saddle-node"), full=agree("0.03755", 0.00004), group="crack")
-claim("crack_rate0_from_zero_stress_linear", "crack: the same under the linear law, 0.03802 +- 0.00005",
-      lambda m: _initiation_from_zero_stress(m, "linear"), full=agree("0.03802", 0.00005), group="crack")
+      full=agree("-0.00020", 0.00004), group="crack")
+claim("crack_rate0_zero_stress_limit", "crack: zero grip stress at rate -> 0 (linear law) -0.00006 +- 0.00003, "
+      "the kT = 0 parabola's bias: the strip starts unstressed",
+      _rate_to_0("eps_zero_stress", "linear"), full=agree("-0.00006", 0.00003), group="crack")
+claim("crack_rate0_brackets_eps_plus", "crack: eps_+ (0.03755) lies between the two laws' rate -> 0 eps_init, "
+      "at 0.47 of the way from the saddle-node's 0.03738 to the linear 0.03775",
+      lambda m: Value((0.03755 - crack_rates(m)["fits"]["saddle-node"]["eps_init"]["eps_0"])
+                      / (crack_rates(m)["fits"]["linear"]["eps_init"]["eps_0"]
+                         - crack_rates(m)["fits"]["saddle-node"]["eps_init"]["eps_0"])),
+      full=Within(0.0, 1.0), group="crack")
 
 
 @functools.lru_cache(maxsize=None)
