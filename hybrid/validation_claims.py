@@ -1165,6 +1165,8 @@ def crack(mode: str) -> dict:
 claim("crack_eps_init", "crack: initiation strain 0.03988 +- 0.00017 (4 seeds)",
       with_err(crack, "eps_init"), full=agree("0.03988", 0.00017),
       group="crack")
+claim("crack_atoms", "crack: the default strip holds 6248 atoms on the run's-kT lattice",
+      lambda m: Value(float(crack(m)["n_atoms"])), full=Within(6248, 6248), group="crack")
 claim("crack_eps_griffith", "crack: Griffith strain of the kT = 0 constants 0.0346",
       lambda m: Value(crack(m)["eps_griffith_kT0"]), full=agree("0.0346"), group="crack")
 claim("crack_eps_griffith_run", "crack: the demo's Griffith strain, of the run's kT = 0.01 constants, 0.03496 +- 0.00001",
