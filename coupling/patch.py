@@ -284,7 +284,9 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     * ``drift``: the pure MD's mean displacement along the load (y for uniaxial, x for shear) in the
       first and the last quarter of the run, and their difference over its standard error;
     * ``sph_kinetic``: the free SPH's kinetic energy per particle over kT (the coarse thermal motion
-      that reaches the SPH as waves).
+      that reaches the SPH as waves);
+    * ``series``: the sampled stresses and shift, and the ledger (``work``, ``dE``, ``absorbed``,
+      :meth:`coupling.solid_band.SolidBand.ledger`) at each sample.
     """
     if band.p.kT <= 0:
         raise ValueError(f"kT: thermal_average needs a band at kT > 0, got {band.p.kT}")
@@ -298,7 +300,7 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     free = band.free
     classes = [(band.c >= lo) & (band.c < hi) & (band.c > 0) for lo, hi in zip(WEIGHT_CLASSES, (2.0,) + WEIGHT_CLASSES)]
     rec = {k: [] for k in ("net", "md", "sph", "md_plane", "sph_plane", "shift", "sph_kinetic")}
-    rec["kT"] = []
+    rec["kT"], rec["ledger"] = [], []
     lx, below = band.lay.lx, band.lay.y_bottom - 0.5 * band.p.s
 
     def sample(bd):
@@ -312,6 +314,8 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
         rec["sph_kinetic"].append(0.5 * float(np.sum(bd.ms[free, None] * vs[free] ** 2)) / free.sum())
         v2 = 0.5 * np.sum(bd.v ** 2, axis=1)
         rec["kT"].append([float(v2[m].mean()) for m in classes])
+        led = bd.ledger()
+        rec["ledger"].append([led["work"], led["dE"], led["absorbed"]])
 
     band.run(steps, every, sample)
     kT = band.p.kT
@@ -324,7 +328,8 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     temps = np.asarray(rec["kT"]) / kT
     Dt = band.p.dt * band.p.substeps
     series = {"time": band.t - steps * Dt + every * Dt * np.arange(1, md.size + 1), "md": md, "sph": sp,
-              "md_plane": np.asarray(rec["md_plane"]), "sph_plane": sph_plane, "shift": shift}
+              "md_plane": np.asarray(rec["md_plane"]), "sph_plane": sph_plane, "shift": shift,
+              **dict(zip(("work", "dE", "absorbed"), np.asarray(rec["ledger"]).T))}
     return {"mode": mode, "strain": strain, "kT": kT, "sigma": sigma, "time": steps * Dt, "series": series,
             "samples": len(rec["net"]), "net": est(rec["net"]), "md_stress": est(md), "sph_stress": est(sp),
             "stress_difference": est((md - sph_plane) / sigma), "law_difference": est((md - sp) / sigma),

@@ -414,7 +414,11 @@ def _handshake_parsers(dsub) -> None:
     w.set_defaults(handler=waves_command)
     pt = dsub.add_parser("solid-patch", help="patch tests of the solid handshake at kT = 0 or at --kT "
                                              "(coupling.patch)")
-    pt.add_argument("--strain", type=float, default=None, help="patch strain (default 1e-4 at kT = 0, 1e-2 at kT > 0)")
+    pt.add_argument("--strain", type=float, default=None,
+                    help="patch strain, in (0, 0.01] at kT = 0 and (0, 0.1] at kT > 0 (default 1e-4 at kT = 0; at kT > 0 "
+                         "1e-2 uniaxial and 7e-2 shear, hybrid.handshake.THERMAL_PATCHES)")
+    pt.add_argument("--mode", choices=("uniaxial", "shear"), default=None,
+                    help="kT > 0: run this patch only (default both)")
     pt.add_argument("--kT", type=float, default=0.0, help="temperature of the run, >= 0 (default 0); kT > 0 needs "
                                                           "--solid")
     pt.add_argument("--solid", default=None, metavar="FILE.h5",
@@ -422,9 +426,9 @@ def _handshake_parsers(dsub) -> None:
     pt.add_argument("--transits", type=float, default=100.0, help="sound transit times held (default 100)")
     pt.add_argument("--out", default="solid-patch.h5", help="HDF5 output (default solid-patch.h5)")
     pt.add_argument("--law", choices=LAWS, default=None,
-                    help="the SPH solid's stress law: cauchy-born (the crystal's bonds, every order of the strain; "
-                         "kT = 0 only) or jaumann (the linear constants); default cauchy-born at kT = 0, jaumann at "
-                         "kT > 0")
+                    help="the SPH solid's stress law: cauchy-born (the crystal's bonds, every order of the strain) or "
+                         "jaumann (the linear constants); default cauchy-born at kT = 0; at kT > 0 jaumann for uniaxial, "
+                         "cauchy-born for shear (hybrid.handshake.THERMAL_PATCHES)")
     _handshake_options(pt)
     pt.set_defaults(handler=patch_command)
 
@@ -486,10 +490,13 @@ def patch_command(args: argparse.Namespace) -> int:
 
     if not (args.kT >= 0 and np.isfinite(args.kT)):
         raise ValueError(f"kT: must be >= 0, got {args.kT}")
-    if args.strain is None:
-        args.strain = 1e-4 if args.kT == 0 else 1e-2
-    if not (0 < abs(args.strain) <= 0.01):
-        raise ValueError(f"strain: must be in (0, 0.01] in magnitude, got {args.strain}")
+    if args.strain is None and args.kT == 0:
+        args.strain = 1e-4
+    top = 0.01 if args.kT == 0 else 0.1
+    if args.strain is not None and not (0 < abs(args.strain) <= top):
+        raise ValueError(f"strain: must be in (0, {top:g}] in magnitude at kT = {args.kT:g}, got {args.strain}")
+    if args.mode is not None and args.kT == 0:
+        raise ValueError("mode: kT > 0 only (the kT = 0 suite runs both patches)")
     if not args.transits > 0:
         raise ValueError(f"transits: must be > 0, got {args.transits}")
     p = _handshake_params(args)
@@ -532,7 +539,8 @@ def _thermal_patch(args, p, atoms) -> int:
     from hybrid.provenance import provenance
 
     res = thermal_patch_suite(p, strain=args.strain, transits=args.transits,
-                              progress=None if args.json else (lambda m: print(m, flush=True)), atoms=atoms)
+                              progress=None if args.json else (lambda m: print(m, flush=True)), atoms=atoms,
+                              modes=(args.mode,) if args.mode else ("uniaxial", "shear"), law=args.law)
     arrays = {f"series/{mode}/{k}": v for mode, r in res["modes"].items() for k, v in r.pop("series").items()}
     write(args.out, "patch", p, res, provenance(), arrays)
     png = args.png or str(Path(args.out).with_suffix(".png"))
@@ -542,7 +550,7 @@ def _thermal_patch(args, p, atoms) -> int:
         return 0
     for mode, r in res["modes"].items():
         e = lambda d, f=".2%": f"{d['mean']:+{f}} +/- {d['err']:{f}}"
-        print(f"{mode} at kT = {res['kT']:g}, strain {res['strain']:g}, {r['time']:.0f} time units "
+        print(f"{mode} at kT = {res['kT']:g}, strain {r['strain']:g}, {r['law']} law, {r['time']:.0f} time units "
               f"({res['transits']:g} transits):")
         print(f"  net force on the band / (sigma Lx) = {e(r['net'], '.1e')}")
         print(f"  stress: atoms (pure MD, virial) {e(r['md_stress'], '.4f')}, SPH (across a plane) "
@@ -554,6 +562,9 @@ def _thermal_patch(args, p, atoms) -> int:
         print("  kT / bath kT by atom weight: " + ", ".join(f"{k}: {v['mean']:.3f} +/- {v['err']:.3f}"
                                                        for k, v in r["kT_classes"].items()))
         print(f"  free SPH kinetic energy per particle / kT: {e(r['sph_kinetic'], '.2f')}")
+        led = r["ledger"]
+        print(f"  ledger: W = {led['work']:.4g}, dE = {led['dE']:.4g}, A = {led['absorbed']:.4g}, "
+              f"W - dE - A = {led['residual']:.4g}")
     print(f"wrote {args.out}, {png}")
     return 0
 
@@ -564,8 +575,8 @@ def _plot_thermal(res: dict, arrays: dict, png: str) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axs = plt.subplots(1, 2, figsize=(11, 4))
-    for ax, (mode, r) in zip(axs, res["modes"].items()):
+    fig, axs = plt.subplots(1, len(res["modes"]), figsize=(5.5 * len(res["modes"]), 4), squeeze=False)
+    for ax, (mode, r) in zip(axs[0], res["modes"].items()):
         t = arrays[f"series/{mode}/time"]
         k = max(1, t.size // 100)  # block means of k samples
         m = t.size // k * k
@@ -574,7 +585,7 @@ def _plot_thermal(res: dict, arrays: dict, png: str) -> None:
             ax.plot(block(t), block(arrays[f"series/{mode}/{key}"]) / r["sigma"], label=label)
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
         d = r["stress_difference"]
-        ax.set_title(f"{mode}, kT = {res['kT']:g}, strain {res['strain']:g}: md - sph = "
+        ax.set_title(f"{mode}, kT = {res['kT']:g}, strain {r['strain']:g}: md - sph = "
                      f"({100 * d['mean']:+.2f} +/- {100 * d['err']:.2f})% sigma", fontsize=9)
         ax.set_xlabel("time")
         ax.set_ylabel(f"stress / (C eps), block means of {k} samples")
