@@ -46,8 +46,13 @@ densities cancel to third order; inertia keeps :math:`\alpha`.
 4. free and boundary SPH particles drift over :math:`\Delta t`; slaved ones follow the atoms,
    :math:`\mathbf x_C = \mathbf X_C + \phi(\mathbf x - \mathbf X)` (exactly the integral of their velocity);
 5. energies and history (deviatoric stress, carried density) by the midpoint rule: the SPH rates at
-   the mid positions with the step's mean velocities, the mid history iterated to
-   :math:`(h_n + h_{n+1})/2` (one pass left an energy drift of 2e-4 of a wave's energy per time unit);
+   the mid positions with the step's mean velocities, the mid history and energy iterated to
+   :math:`(h_n + h_{n+1})/2` and :math:`(e_n + e_{n+1})/2` (one pass left an energy drift of 2e-4 of a
+   wave's energy per time unit; the energy at the step's start, read by a Mie-Grueneisen pressure at
+   kT > 0, an error :math:`\tfrac12\Gamma\rho\,\Delta e` in P that the coarse thermal motion's compression
+   rates average to a steady power :math:`\propto \Gamma\sigma\langle(\nabla\cdot v)^2\rangle`, whatever
+   the step: the ledger of the kT patch band of ``tests/test_solid_handshake_kT.py`` drifted by
+   -8.0e-4 per time unit, with the mid energy -6e-6, README);
 6. the SPH forces at the new state, the closing half kick, damping over :math:`\Delta t/2`.
 
 For the linear waves this is the Stoermer-Verlet scheme with the stresses as positions: the SPH's
@@ -899,19 +904,20 @@ class SolidBand:
         x[moving] += Dt * v[moving]
         C = self.Cidx
         x[C] = self.Xs[C] + self.bridge.coarse(self.atoms.coupled_x() - self.X[self.atom_index])
-        # midpoint rule for e and the history, the mid history iterated to (h_n + h_n+1)/2
+        # midpoint rule for e and the history, the mid state iterated to (e_n + e_n+1)/2, (h_n + h_n+1)/2
         ym = self.y.copy()
         xm, vm, em, hm = self._views(ym)
         xm[:] = 0.5 * (x0 + x)
         vm[C] = (x[C] - x0[C]) / Dt
         h0 = h.copy()
         dh = self._dh
+        sysm = ~self.boundary
         for _ in range(self.p.midpoint_iterations):
             hm[:] = h0 + 0.5 * Dt * dh
             d, _, de_b = self._sph_eval(ym)
             _, _, de, dh = self._views(d)
             dh = dh.copy()
-        sysm = ~self.boundary
+            em[sysm] = e[sysm] + 0.5 * Dt * de[sysm]
         e[sysm] += Dt * de[sysm]
         h[:] = h0 + Dt * dh
         if p.kT > 0:  # weightless rows (beta = 0: no energy in the ledger, no stress in the forces) follow the
