@@ -89,7 +89,9 @@ def test_weightless_rows_follow_the_atoms_on_the_bath_isotherm(params):
 
 
 @pytest.mark.parametrize("options, name", [(["--kT", "-1"], "kT"), (["--kT", "0.01"], "solid"),
-                                           (["--kT", "0.01", "--solid", "missing.h5"], "solid")])
+                                           (["--kT", "0.01", "--solid", "missing.h5"], "solid"),
+                                           (["--kT", "0.01", "--strain", "0.2"], "strain"),
+                                           (["--strain", "0.02"], "strain"), (["--mode", "shear"], "mode")])
 def test_demo_solid_patch_kT_bad_input_is_one_line_exit_2(tmp_path, capsys, options, name):
     assert main(["demo", "solid-patch", *options, "--out", str(tmp_path / "p.h5")]) == 2
     err = capsys.readouterr().err.strip()
