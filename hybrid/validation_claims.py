@@ -1913,26 +1913,17 @@ claim("handshake_patch_tested", "solid handshake: patch net force, 1% stress, no
 
 @functools.lru_cache(maxsize=None)
 def solid_patch_kT(mode: str) -> dict:
-    """``hybrid demo solid-patch --kT 0.01 --solid FILE`` with the crystal of :func:`solid` at kT = 0.01
-    (about 25 min after it)."""
+    """``hybrid demo solid-patch --kT 0.01 --solid FILE`` with the crystal of :func:`solid` at kT = 0.01: uniaxial
+    strain 1e-2 (Jaumann law) and shear 7e-2 (Cauchy-Born law), 100 transits each with the fine-scale bath
+    (:data:`hybrid.handshake.THERMAL_PATCHES`; about 35 min after it on one core)."""
     from hybrid.handshake import band_params, thermal_patch_suite
 
     return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01)))
 
 
-@functools.lru_cache(maxsize=None)
-def solid_patch_kT_bath(mode: str) -> dict:
-    """``hybrid demo solid-patch --kT 0.01 --solid FILE --transits 20`` with the crystal of :func:`solid` at
-    kT = 0.01 (the fine-scale bath's temperatures; about 8 min after it)."""
-    from hybrid.handshake import band_params, thermal_patch_suite
-
-    return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01)), transits=20.0)
-
-
-def _kT_est(m: str, mode: str, *keys, scale: str | None = None, run=None) -> Value:
-    """The estimate at ``keys`` of the kT run's ``mode`` (optionally over the mode's ``scale`` entry); ``run``
-    the suite (default :func:`solid_patch_kT`)."""
-    d = (run or solid_patch_kT)(m)["modes"][mode]
+def _kT_est(m: str, mode: str, *keys, scale: str | None = None) -> Value:
+    """The estimate at ``keys`` of the kT run's ``mode`` (optionally over the mode's ``scale`` entry)."""
+    d = solid_patch_kT(m)["modes"][mode]
     r = d
     for k in keys:
         r = r[k]
@@ -1945,34 +1936,71 @@ def _kT_noise(m: str, key: str) -> Value:
     return Value(max(abs(r[key]["mean"]) / r[key]["err"] for r in solid_patch_kT(m)["modes"].values()))
 
 
-claim("handshake_kT_stress", "solid handshake, kT = 0.01, strain 1e-2, uniaxial: atoms' stress = the SPH's within 1% "
-      "with two standard errors (+0.01% +/- 0.32%)",
-      lambda m: Value(abs(_kT_est(m, "uniaxial", "stress_difference").value)
-                      + 2 * _kT_est(m, "uniaxial", "stress_difference").err), full=Within(hi=0.01), group="handshake")
+def _kT_ledger(m: str, mode: str) -> Value:
+    """The kT run's largest |W - dE - A| over its samples, over the absorbed energy A at the end."""
+    s = solid_patch_kT(m)["modes"][mode]["series"]
+    return Value(float(np.abs(s["work"] - s["dE"] - s["absorbed"]).max() / abs(s["absorbed"][-1])))
+
+
+def sheared_lattice_stress(gamma: float, potential: str = "holian-lj") -> tuple[float, float]:
+    """(sigma_xy / (C66 gamma), sigma_yy / (C66 gamma)) of the kT = 0 crystal under the simple shear
+    d u_x / d y = gamma (rows along x, as in the band): the virial of its bonds, a direct sum over the lattice
+    vectors within the cutoff (independent of the SPH and of the band)."""
+    from coupling.solid_band import cold_solid
+    from md.potentials import make_potential
+
+    pot = make_potential(potential)
+    sol = cold_solid(pot)
+    i, j = np.meshgrid(np.arange(-8, 9), np.arange(-8, 9))
+    b = np.stack([sol.a * (i + 0.5 * j), sol.a * math.sqrt(3.0) / 2.0 * j], -1).reshape(-1, 2)
+    b = b[np.hypot(*b.T) > 0] @ np.array([[1.0, gamma], [0.0, 1.0]]).T
+    r = np.hypot(*b.T)
+    b, r = b[r < pot.r_cut], r[r < pot.r_cut]
+    f = pot(r)[1] / r  # pair force over distance
+    sigma = -0.5 * sol.rho * np.einsum("pa,pb,p->ab", b, b, f)
+    return float(sigma[0, 1] / (sol.C66 * gamma)), float(sigma[1, 1] / (sol.C66 * gamma))
+
+
+claim("handshake_kT_shear_linear", "solid handshake, kT patch: the crystal's sigma_xy = C66 gamma to -0.29% at "
+      "gamma = 7e-2 (direct bond sum at kT = 0)", lambda m: Value(sheared_lattice_stress(0.07)[0]),
+      agree("0.9971"), agree("0.9971"), group="handshake")
+claim("handshake_kT_shear_normal", "solid handshake, kT patch: the crystal's sigma_yy = -0.525 C66 gamma at "
+      "gamma = 7e-2 (-7.5 C66 gamma^2; the Jaumann law has none)", lambda m: Value(sheared_lattice_stress(0.07)[1]),
+      agree("-0.525"), agree("-0.525"), group="handshake")
+for _mode, _sd in (("uniaxial", "UNI_SD"), ("shear", "SHE_SD")):
+    claim(f"handshake_kT_stress_{_mode}", f"solid handshake, kT = 0.01, {_mode}: atoms' stress = the SPH's within 1% "
+          f"with two standard errors ({_sd})",
+          functools.partial(lambda m, mode: Value(abs(_kT_est(m, mode, "stress_difference").value)
+                                                  + 2 * _kT_est(m, mode, "stress_difference").err), mode=_mode),
+          full=Within(hi=0.01), group="handshake")
 for _key, _what in (("stress_difference", "atoms' stress - SPH's"), ("net", "net force on the band")):
     claim(f"handshake_kT_{_key}_noise", f"solid handshake, kT = 0.01: {_what} within 3 standard errors of 0 "
           f"(both modes)", functools.partial(_kT_noise, key=_key), full=Within(hi=3.0), group="handshake")
 claim("handshake_kT_drift", "solid handshake, kT = 0.01: no drift over 100 transits (within 3 standard errors)",
       lambda m: Value(max(abs(r["drift"]["over_error"]) for r in solid_patch_kT(m)["modes"].values())),
       full=Within(hi=3.0), group="handshake")
-for _mode, _refs in (("uniaxial", (("0.971", 0.007), ("0.994", 0.003), ("1.006", 0.004), ("0.985", 0.005))),
-                     ("shear", (("0.952", 0.007), ("0.994", 0.003), ("1.005", 0.004), ("0.987", 0.004)))):
+for _mode, _refs in (("uniaxial", (("1.0", 0.01),) * 4), ("shear", (("1.0", 0.01),) * 4)):
     for (_ref, _err), _cls in zip(_refs, ("c >= 0.95", "c >= 0.2", "c >= 0.05", "c >= 0")):
         claim(f"handshake_kT_temperature_{_mode}_{_cls[5:].replace('.', 'p')}",
-              f"solid handshake, kT = 0.01, {_mode}, fine-scale bath, 20 transits: atoms of weight class {_cls} "
+              f"solid handshake, kT = 0.01, {_mode}, fine-scale bath, 100 transits: atoms of weight class {_cls} "
               f"at {_ref} kT",
-              functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls, run=solid_patch_kT_bath),
-                                mode=_mode, cls=_cls),
+              functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls), mode=_mode, cls=_cls),
               full=agree(_ref, _err), group="handshake")
-for _mode, _ref, _err, _carried in (("uniaxial", "0.65", 0.09, "0.93"), ("shear", "0.68", 0.10, "0.77")):
+for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.93", "1e-2"), ("shear", "0.68", 0.10, "0.77", "1e-2")):
     claim(f"handshake_kT_sph_kinetic_{_mode}", f"solid handshake, kT = 0.01, {_mode}: free SPH kinetic energy "
           f"{_ref} kT per particle", functools.partial(lambda m, mode: _kT_est(m, mode, "sph_kinetic"), mode=_mode),
           full=agree(_ref, _err), group="handshake")
     claim(f"handshake_kT_carried_{_mode}", f"solid handshake, kT = 0.01, {_mode}: stress carried {_carried} of C eps",
           functools.partial(lambda m, mode: _kT_est(m, mode, "md_stress", scale="sigma"), mode=_mode),
           full=agree(_carried), group="handshake")
+    claim(f"handshake_kT_ledger_{_mode}", f"solid handshake, kT = 0.01, {_mode}: |W - dE - A| below {_led} of the "
+          f"absorbed energy A over 100 transits", functools.partial(_kT_ledger, mode=_mode),
+          full=Within(hi=float(_led)), group="handshake")
 claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms' stress less the SPH rows' kappa "
-      "sigma -1.12% +/- 0.29%", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("-0.0112", 0.0029),
+      "sigma LAW_TEXT", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("-0.0112", 0.0029),
+      group="handshake")
+claim("handshake_kT_ledger_tested", "solid handshake, kT = 0.01: W - dE - A within 1e-2 of A (the midpoint rule at "
+      "the mid energy)", tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight",
       group="handshake")
 claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of every weight class at the bath's kT "
       "within 5%",
