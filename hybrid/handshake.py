@@ -264,40 +264,28 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
     return out
 
 
-#: The patch tests at kT > 0 by mode (:func:`thermal_patch_suite`): strain and the SPH's stress law.  The thermal
-#: noise of the stress does not scale with the strain and the signal does.  The shear stress is odd in the shear
-#: strain (no second-order term: the crystal's sigma_xy is C66 gamma to -0.29% at 7e-2, its tangent 0.990 C66
-#: there), so the shear runs at 7e-2, with the Cauchy-Born law: it holds the bonds' energy W(F) apart from the
-#: heat and has the crystal's normal stresses (-0.52 C66 gamma at 7e-2); the Jaumann law books the shear work as
-#: heat, and at 7e-2 its particles next to the coupling zone reached kT < 0 in the relaxation (README).
-THERMAL_PATCHES = {"uniaxial": (1e-2, "jaumann"), "shear": (7e-2, "cauchy-born")}
-
-
-def thermal_patch_suite(p, strain: float | None = None, relax_steps: int = 1000, transits: float = 100.0,
+def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transits: float = 100.0,
                         md_rows: int = 16, every: int = 5, progress=None, atoms=None,
-                        modes=("uniaxial", "shear"), law: str | None = None) -> dict:
+                        modes=("uniaxial", "shear")) -> dict:
     """The patch tests at ``p.kT`` > 0 (:func:`coupling.patch.thermal_average`) for uniaxial strain and shear
-    (``modes``): each band built under ``strain`` with the SPH law ``law`` (None: those of
-    :data:`THERMAL_PATCHES` for its mode, else ``p.law``), relaxed at kT for ``relax_steps`` SPH steps (:func:`coupling.patch.relax`) and then left to the handshake's own bath for
-    ``transits`` sound transit times (:math:`L_y/c_l`), the averages sampled every ``every`` steps.  Geometry:
-    6 free SPH rows a side, ``md_rows`` pure-MD rows (the pure MD's stress is the atoms' side of the
-    comparison).  ``atoms``: as :func:`patch_suite`'s."""
+    (``modes``): each band built under ``strain``, relaxed at kT for ``relax_steps`` SPH steps
+    (:func:`coupling.patch.relax`) and then left to the handshake's own bath for ``transits`` sound transit
+    times (:math:`L_y/c_l`), the averages sampled every ``every`` steps.  Geometry: 6 free SPH rows a side,
+    ``md_rows`` pure-MD rows (the pure MD's stress is the atoms' side of the comparison).  ``atoms``: as
+    :func:`patch_suite`'s."""
     from coupling.patch import relax, strain_tensor, thermal_average
     from coupling.solid_band import NativeAtoms, SolidBand
 
     atoms = atoms or NativeAtoms
 
     p = replace(p, md_rows=max(p.md_rows, md_rows), sph_rows=6)
-    out = {"kT": p.kT, "transits": transits, "relax_steps": relax_steps, "modes": {}}
+    out = {"kT": p.kT, "strain": strain, "law": p.law, "transits": transits, "relax_steps": relax_steps, "modes": {}}
     say = progress or (lambda m: None)
     for mode in modes:
-        eps = THERMAL_PATCHES[mode][0] if strain is None else strain
-        q = replace(p, law=THERMAL_PATCHES[mode][1] if law is None else law)
-        b = SolidBand(q, strain=strain_tensor(mode, eps), atoms=atoms)
+        b = SolidBand(p, strain=strain_tensor(mode, strain), atoms=atoms)
         relax(b, relax_steps)
         steps = int(math.ceil(transits * b.lay.ly / p.solid.c_l / (p.dt * p.substeps)))
-        r = thermal_average(b, mode, eps, steps, every)
-        r["law"] = q.law
+        r = thermal_average(b, mode, strain, steps, every)
         r["ledger"] = b.ledger()
         b.close()
         out["modes"][mode] = r

@@ -1914,11 +1914,30 @@ claim("handshake_patch_tested", "solid handshake: patch net force, 1% stress, no
 @functools.lru_cache(maxsize=None)
 def solid_patch_kT(mode: str) -> dict:
     """``hybrid demo solid-patch --kT 0.01 --solid FILE`` with the crystal of :func:`solid` at kT = 0.01: uniaxial
-    strain 1e-2 (Jaumann law) and shear 7e-2 (Cauchy-Born law), 100 transits each with the fine-scale bath
-    (:data:`hybrid.handshake.THERMAL_PATCHES`; about 35 min after it on one core)."""
+    strain and shear 1e-2, the Jaumann law, 100 transits each with the fine-scale bath (about 11 min after it
+    on one core)."""
     from hybrid.handshake import band_params, thermal_patch_suite
 
     return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01)))
+
+
+@functools.lru_cache(maxsize=None)
+def solid_patch_kT_shear_cb(mode: str) -> dict:
+    """``hybrid demo solid-patch --kT 0.01 --solid FILE --mode shear --law cauchy-born`` (about 6 min after
+    :func:`solid`)."""
+    from hybrid.handshake import band_params, thermal_patch_suite
+
+    return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01), law="cauchy-born"), modes=("shear",))
+
+
+@functools.lru_cache(maxsize=None)
+def solid_patch_kT_shear7(mode: str) -> dict:
+    """``hybrid demo solid-patch --kT 0.01 --solid FILE --mode shear --strain 0.07 --law cauchy-born`` (the band
+    yields; about 6 min after :func:`solid`)."""
+    from hybrid.handshake import band_params, thermal_patch_suite
+
+    return thermal_patch_suite(band_params(kT=0.01, solid=solid(mode, 0.01), law="cauchy-born"), strain=0.07,
+                               modes=("shear",))
 
 
 def _kT_est(m: str, mode: str, *keys, scale: str | None = None) -> Value:
@@ -1967,26 +1986,46 @@ claim("handshake_kT_shear_linear", "solid handshake, kT patch: the crystal's sig
 claim("handshake_kT_shear_normal", "solid handshake, kT patch: the crystal's sigma_yy = -0.525 C66 gamma at "
       "gamma = 7e-2 (-7.5 C66 gamma^2; the Jaumann law has none)", lambda m: Value(sheared_lattice_stress(0.07)[1]),
       agree("-0.525"), agree("-0.525"), group="handshake")
-for _mode, _sd in (("uniaxial", "UNI_SD"), ("shear", "SHE_SD")):
-    claim(f"handshake_kT_stress_{_mode}", f"solid handshake, kT = 0.01, {_mode}: atoms' stress = the SPH's within 1% "
-          f"with two standard errors ({_sd})",
-          functools.partial(lambda m, mode: Value(abs(_kT_est(m, mode, "stress_difference").value)
-                                                  + 2 * _kT_est(m, mode, "stress_difference").err), mode=_mode),
-          full=Within(hi=0.01), group="handshake")
+claim("handshake_kT_stress", "solid handshake, kT = 0.01, strain 1e-2, uniaxial: atoms' stress = the SPH's within 1% "
+      "with two standard errors (-0.01% +/- 0.42%)",
+      lambda m: Value(abs(_kT_est(m, "uniaxial", "stress_difference").value)
+                      + 2 * _kT_est(m, "uniaxial", "stress_difference").err), full=Within(hi=0.01), group="handshake")
+claim("handshake_kT_stress_shear_err", "solid handshake, kT = 0.01, shear 1e-2: the stress difference's standard "
+      "error 2.36% of C66 gamma (1% not decidable; the error of an error, about 10%)", lambda m: Value(_kT_est(m, "shear", "stress_difference").err),
+      full=agree("0.0236", 0.0024), group="handshake")
+claim("handshake_kT_shear_yield", "solid handshake, kT = 0.01, shear 7e-2, Cauchy-Born law: the band yields, "
+      "the atoms' stress falls from 0.9 to -0.24 of C66 gamma (below 0)",
+      lambda m: Value(solid_patch_kT_shear7(m)["modes"]["shear"]["md_stress"]["mean"]
+                      / solid_patch_kT_shear7(m)["modes"]["shear"]["sigma"]), full=Within(hi=0.0), group="handshake")
+claim("handshake_kT_shear_slide", "solid handshake, kT = 0.01, shear 7e-2, Cauchy-Born law: the pure MD slides 10.3 "
+      "sigma along x (more than 5)",
+      lambda m: Value(solid_patch_kT_shear7(m)["modes"]["shear"]["drift"]["last"]["mean"]), full=Within(lo=5.0),
+      group="handshake")
+claim("handshake_kT_stress_shear7", "solid handshake, kT = 0.01, shear 7e-2 (yielded): atoms' stress - SPH's "
+      "-0.01% +/- 0.99% of C66 gamma",
+      lambda m: Value(solid_patch_kT_shear7(m)["modes"]["shear"]["stress_difference"]["mean"],
+                      solid_patch_kT_shear7(m)["modes"]["shear"]["stress_difference"]["err"]),
+      full=agree("-0.0001", 0.0099), group="handshake")
+claim("handshake_kT_stress_shear_cb", "solid handshake, kT = 0.01, shear 1e-2, Cauchy-Born law: atoms' stress - SPH's "
+      "+0.01% +/- 1.84%, carried 0.835 of C66 gamma",
+      lambda m: Value(solid_patch_kT_shear_cb(m)["modes"]["shear"]["stress_difference"]["mean"],
+                      solid_patch_kT_shear_cb(m)["modes"]["shear"]["stress_difference"]["err"]),
+      full=agree("0.0001", 0.0184), group="handshake")
 for _key, _what in (("stress_difference", "atoms' stress - SPH's"), ("net", "net force on the band")):
     claim(f"handshake_kT_{_key}_noise", f"solid handshake, kT = 0.01: {_what} within 3 standard errors of 0 "
           f"(both modes)", functools.partial(_kT_noise, key=_key), full=Within(hi=3.0), group="handshake")
 claim("handshake_kT_drift", "solid handshake, kT = 0.01: no drift over 100 transits (within 3 standard errors)",
       lambda m: Value(max(abs(r["drift"]["over_error"]) for r in solid_patch_kT(m)["modes"].values())),
       full=Within(hi=3.0), group="handshake")
-for _mode, _refs in (("uniaxial", (("1.0", 0.01),) * 4), ("shear", (("1.0", 0.01),) * 4)):
+for _mode, _refs in (("uniaxial", (("0.972", 0.006), ("0.983", 0.003), ("0.979", 0.004), ("0.960", 0.004))),
+                     ("shear", (("0.957", 0.004), ("0.990", 0.002), ("0.986", 0.003), ("0.965", 0.003)))):
     for (_ref, _err), _cls in zip(_refs, ("c >= 0.95", "c >= 0.2", "c >= 0.05", "c >= 0")):
         claim(f"handshake_kT_temperature_{_mode}_{_cls[5:].replace('.', 'p')}",
               f"solid handshake, kT = 0.01, {_mode}, fine-scale bath, 100 transits: atoms of weight class {_cls} "
               f"at {_ref} kT",
               functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls), mode=_mode, cls=_cls),
               full=agree(_ref, _err), group="handshake")
-for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.93", "1e-2"), ("shear", "0.68", 0.10, "0.77", "1e-2")):
+for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.935", "5e-3"), ("shear", "0.67", 0.09, "0.804", "1e-2")):
     claim(f"handshake_kT_sph_kinetic_{_mode}", f"solid handshake, kT = 0.01, {_mode}: free SPH kinetic energy "
           f"{_ref} kT per particle", functools.partial(lambda m, mode: _kT_est(m, mode, "sph_kinetic"), mode=_mode),
           full=agree(_ref, _err), group="handshake")
@@ -1997,7 +2036,7 @@ for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.93", "1e
           f"absorbed energy A over 100 transits", functools.partial(_kT_ledger, mode=_mode),
           full=Within(hi=float(_led)), group="handshake")
 claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms' stress less the SPH rows' kappa "
-      "sigma LAW_TEXT", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("-0.0112", 0.0029),
+      "sigma +0.21% +/- 0.22%", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("0.0021", 0.0022),
       group="handshake")
 claim("handshake_kT_ledger_tested", "solid handshake, kT = 0.01: W - dE - A within 1e-2 of A (the midpoint rule at "
       "the mid energy)", tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight",

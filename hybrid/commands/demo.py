@@ -415,8 +415,8 @@ def _handshake_parsers(dsub) -> None:
     pt = dsub.add_parser("solid-patch", help="patch tests of the solid handshake at kT = 0 or at --kT "
                                              "(coupling.patch)")
     pt.add_argument("--strain", type=float, default=None,
-                    help="patch strain, in (0, 0.01] at kT = 0 and (0, 0.1] at kT > 0 (default 1e-4 at kT = 0; at kT > 0 "
-                         "1e-2 uniaxial and 7e-2 shear, hybrid.handshake.THERMAL_PATCHES)")
+                    help="patch strain, in (0, 0.01] at kT = 0 and (0, 0.1] at kT > 0 (default 1e-4 at kT = 0, 1e-2 at "
+                         "kT > 0)")
     pt.add_argument("--mode", choices=("uniaxial", "shear"), default=None,
                     help="kT > 0: run this patch only (default both)")
     pt.add_argument("--kT", type=float, default=0.0, help="temperature of the run, >= 0 (default 0); kT > 0 needs "
@@ -427,8 +427,7 @@ def _handshake_parsers(dsub) -> None:
     pt.add_argument("--out", default="solid-patch.h5", help="HDF5 output (default solid-patch.h5)")
     pt.add_argument("--law", choices=LAWS, default=None,
                     help="the SPH solid's stress law: cauchy-born (the crystal's bonds, every order of the strain) or "
-                         "jaumann (the linear constants); default cauchy-born at kT = 0; at kT > 0 jaumann for uniaxial, "
-                         "cauchy-born for shear (hybrid.handshake.THERMAL_PATCHES)")
+                         "jaumann (the linear constants); default cauchy-born at kT = 0, jaumann at kT > 0")
     _handshake_options(pt)
     pt.set_defaults(handler=patch_command)
 
@@ -490,10 +489,10 @@ def patch_command(args: argparse.Namespace) -> int:
 
     if not (args.kT >= 0 and np.isfinite(args.kT)):
         raise ValueError(f"kT: must be >= 0, got {args.kT}")
-    if args.strain is None and args.kT == 0:
-        args.strain = 1e-4
+    if args.strain is None:
+        args.strain = 1e-4 if args.kT == 0 else 1e-2
     top = 0.01 if args.kT == 0 else 0.1
-    if args.strain is not None and not (0 < abs(args.strain) <= top):
+    if not (0 < abs(args.strain) <= top):
         raise ValueError(f"strain: must be in (0, {top:g}] in magnitude at kT = {args.kT:g}, got {args.strain}")
     if args.mode is not None and args.kT == 0:
         raise ValueError("mode: kT > 0 only (the kT = 0 suite runs both patches)")
@@ -540,7 +539,7 @@ def _thermal_patch(args, p, atoms) -> int:
 
     res = thermal_patch_suite(p, strain=args.strain, transits=args.transits,
                               progress=None if args.json else (lambda m: print(m, flush=True)), atoms=atoms,
-                              modes=(args.mode,) if args.mode else ("uniaxial", "shear"), law=args.law)
+                              modes=(args.mode,) if args.mode else ("uniaxial", "shear"))
     arrays = {f"series/{mode}/{k}": v for mode, r in res["modes"].items() for k, v in r.pop("series").items()}
     write(args.out, "patch", p, res, provenance(), arrays)
     png = args.png or str(Path(args.out).with_suffix(".png"))
@@ -550,7 +549,7 @@ def _thermal_patch(args, p, atoms) -> int:
         return 0
     for mode, r in res["modes"].items():
         e = lambda d, f=".2%": f"{d['mean']:+{f}} +/- {d['err']:{f}}"
-        print(f"{mode} at kT = {res['kT']:g}, strain {r['strain']:g}, {r['law']} law, {r['time']:.0f} time units "
+        print(f"{mode} at kT = {res['kT']:g}, strain {r['strain']:g}, {res['law']} law, {r['time']:.0f} time units "
               f"({res['transits']:g} transits):")
         print(f"  net force on the band / (sigma Lx) = {e(r['net'], '.1e')}")
         print(f"  stress: atoms (pure MD, virial) {e(r['md_stress'], '.4f')}, SPH (across a plane) "
