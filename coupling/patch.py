@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from hybrid.core.neighbours import pair_displacements
-from hybrid.core.stats import block_average
+from hybrid.core.stats import block_average, dominant_period, period_average
 
 from .solid_band import SolidBand
 
@@ -273,7 +273,9 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
       averaged over the pure MD (atoms no hat reaches); ``sph_plane``: the stress the SPH passes, the
       force across a plane half a spacing below the atom edge over :math:`L_x` (:func:`sph_traction`);
       ``stress_difference``: the series md - sph_plane over :math:`\sigma` (its own standard error: the two
-      share the load's slow fluctuations);
+      share the load's slow fluctuations); ``stress_difference_periods``: the same with the error from blocks
+      of whole periods of its dominant oscillation (:func:`hybrid.core.stats.period_average`; ``period`` in
+      time units): the band's lowest shear mode swings the two stresses in antiphase;
     * ``sph_stress``, ``law_difference``: the free SPH rows' :math:`\kappa` times the law's stress and md less
       it; it is the flux only on a uniform lattice (after the relaxation the boundary rows keep the built
       stress and the rows next to them differ by percents at strain 1e-2, README);
@@ -327,12 +329,16 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     gap = last.mean - first.mean
     temps = np.asarray(rec["kT"]) / kT
     Dt = band.p.dt * band.p.substeps
+    diff = (md - sph_plane) / sigma
+    period = dominant_period(diff)
     series = {"time": band.t - steps * Dt + every * Dt * np.arange(1, md.size + 1), "md": md, "sph": sp,
               "md_plane": np.asarray(rec["md_plane"]), "sph_plane": sph_plane, "shift": shift,
               **dict(zip(("work", "dE", "absorbed"), np.asarray(rec["ledger"]).T))}
     return {"mode": mode, "strain": strain, "kT": kT, "sigma": sigma, "time": steps * Dt, "series": series,
             "samples": len(rec["net"]), "net": est(rec["net"]), "md_stress": est(md), "sph_stress": est(sp),
-            "stress_difference": est((md - sph_plane) / sigma), "law_difference": est((md - sp) / sigma),
+            "stress_difference": est(diff), "stress_difference_periods": {**period_average(diff, period).todict(),
+                                                                          "period": period * every * Dt},
+            "law_difference": est((md - sp) / sigma),
             "plane_difference": est((np.asarray(rec["md_plane"]) - sph_plane) / sigma),
             "md_plane": est(rec["md_plane"]), "sph_plane": est(rec["sph_plane"]),
             "kT_classes": {f"c >= {lo:g}": {"atoms": int(m.sum()), **est(temps[:, k])}

@@ -1990,9 +1990,18 @@ claim("handshake_kT_stress", "solid handshake, kT = 0.01, strain 1e-2, uniaxial:
       "with two standard errors (-0.01% +/- 0.42%)",
       lambda m: Value(abs(_kT_est(m, "uniaxial", "stress_difference").value)
                       + 2 * _kT_est(m, "uniaxial", "stress_difference").err), full=Within(hi=0.01), group="handshake")
-claim("handshake_kT_stress_shear_err", "solid handshake, kT = 0.01, shear 1e-2: the stress difference's standard "
-      "error 2.36% of C66 gamma (1% not decidable; the error of an error, about 10%)", lambda m: Value(_kT_est(m, "shear", "stress_difference").err),
-      full=agree("0.0236", 0.0024), group="handshake")
+claim("handshake_kT_stress_shear", "solid handshake, kT = 0.01, shear 1e-2: atoms' stress = the SPH's within 1% with "
+      "two standard errors from blocks of whole periods (+0.07% +/- 0.28%)",
+      lambda m: Value(abs(_kT_est(m, "shear", "stress_difference_periods").value)
+                      + 2 * _kT_est(m, "shear", "stress_difference_periods").err), full=Within(hi=0.01),
+      group="handshake")
+claim("handshake_kT_shear_period", "solid handshake, kT = 0.01, shear 1e-2: the stress difference's oscillation, "
+      "period 41.2 time units (the spectrum's resolution 0.7)",
+      lambda m: Value(solid_patch_kT(m)["modes"]["shear"]["stress_difference_periods"]["period"]),
+      full=agree("41.2", 0.7), group="handshake")
+claim("handshake_kT_stress_shear_err", "solid handshake, kT = 0.01, shear 1e-2: the blocking's largest level 2.36% "
+      "of C66 gamma (the hump at half that period; the error of an error about 10%)",
+      lambda m: Value(_kT_est(m, "shear", "stress_difference").err), full=agree("0.0236", 0.0024), group="handshake")
 claim("handshake_kT_shear_yield", "solid handshake, kT = 0.01, shear 7e-2, Cauchy-Born law: the band yields, "
       "the atoms' stress falls from 0.9 to -0.24 of C66 gamma (below 0)",
       lambda m: Value(solid_patch_kT_shear7(m)["modes"]["shear"]["md_stress"]["mean"]
@@ -2007,10 +2016,16 @@ claim("handshake_kT_stress_shear7", "solid handshake, kT = 0.01, shear 7e-2 (yie
                       solid_patch_kT_shear7(m)["modes"]["shear"]["stress_difference"]["err"]),
       full=agree("-0.0001", 0.0099), group="handshake")
 claim("handshake_kT_stress_shear_cb", "solid handshake, kT = 0.01, shear 1e-2, Cauchy-Born law: atoms' stress - SPH's "
-      "+0.01% +/- 1.84%, carried 0.835 of C66 gamma",
-      lambda m: Value(solid_patch_kT_shear_cb(m)["modes"]["shear"]["stress_difference"]["mean"],
-                      solid_patch_kT_shear_cb(m)["modes"]["shear"]["stress_difference"]["err"]),
-      full=agree("0.0001", 0.0184), group="handshake")
+      "+0.01% +/- 0.21% (whole periods)",
+      lambda m: Value(solid_patch_kT_shear_cb(m)["modes"]["shear"]["stress_difference_periods"]["mean"],
+                      solid_patch_kT_shear_cb(m)["modes"]["shear"]["stress_difference_periods"]["err"]),
+      full=agree("0.0001", 0.0021), group="handshake")
+claim("handshake_kT_carried_shear_cb", "solid handshake, kT = 0.01, shear 1e-2, Cauchy-Born law: stress carried 0.835 "
+      "of C66 gamma",
+      lambda m: Value(solid_patch_kT_shear_cb(m)["modes"]["shear"]["md_stress"]["mean"]
+                      / solid_patch_kT_shear_cb(m)["modes"]["shear"]["sigma"],
+                      solid_patch_kT_shear_cb(m)["modes"]["shear"]["md_stress"]["err"]
+                      / solid_patch_kT_shear_cb(m)["modes"]["shear"]["sigma"]), full=agree("0.835"), group="handshake")
 for _key, _what in (("stress_difference", "atoms' stress - SPH's"), ("net", "net force on the band")):
     claim(f"handshake_kT_{_key}_noise", f"solid handshake, kT = 0.01: {_what} within 3 standard errors of 0 "
           f"(both modes)", functools.partial(_kT_noise, key=_key), full=Within(hi=3.0), group="handshake")

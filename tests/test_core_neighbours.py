@@ -7,7 +7,7 @@ import pytest
 
 from hybrid.core.box import Box
 from hybrid.core.neighbours import bin_particles, build_half_list, pair_displacements, prune_half_list
-from hybrid.core.stats import block_average
+from hybrid.core.stats import block_average, dominant_period, period_average
 
 
 def brute_force_pairs(x, box, r):
@@ -137,6 +137,30 @@ def test_block_average_of_ar1_process():
     assert np.median(errs) == pytest.approx(exact, rel=0.15)
     # the error bars describe the actual scatter of the means
     assert np.std(means, ddof=1) == pytest.approx(exact, rel=0.4)
+
+
+def test_period_average_of_an_underdamped_oscillation():
+    """AR(2) with complex roots r exp(+-i w) (a noise-driven oscillator of period 2 pi / w, decay time 1/(1 - r)
+    = 12 periods) plus white noise: the standard error of the mean is sqrt((1/(1 - a1 - a2)^2 + s^2) / n)
+    exactly (the spectrum at zero frequency).  The blocking's largest level sits on the hump at half a period
+    (five times the error); blocks of whole periods give the error, conservatively, and the means scatter by it."""
+    from scipy.signal import lfilter
+
+    rng = np.random.default_rng(12)
+    r, period, s, n, reps = 0.9995, 165.0, 1.0, 2**15, 32
+    a1, a2 = 2 * r * np.cos(2 * np.pi / period), -r * r
+    exact = np.hypot(1.0 / (1 - a1 - a2), s) / np.sqrt(n)
+    per, blk, means, found = [], [], [], []
+    for _ in range(reps):
+        y = lfilter([1.0], [1.0, -a1, -a2], rng.normal(size=n + 20000))[20000:] + s * rng.normal(size=n)
+        per.append(period_average(y).err)
+        blk.append(block_average(y).err)
+        means.append(y.mean())
+        found.append(dominant_period(y))
+    assert np.median(found) == pytest.approx(period, rel=0.02)
+    assert np.median(blk) > 3 * exact
+    assert np.median(per) == pytest.approx(exact, rel=0.4)
+    assert np.median(per) == pytest.approx(np.std(means, ddof=1), rel=0.35)
 
 
 def test_block_average_needs_samples():

@@ -553,7 +553,9 @@ def _thermal_patch(args, p, atoms) -> int:
               f"({res['transits']:g} transits):")
         print(f"  net force on the band / (sigma Lx) = {e(r['net'], '.1e')}")
         print(f"  stress: atoms (pure MD, virial) {e(r['md_stress'], '.4f')}, SPH (across a plane) "
-              f"{e(r['sph_plane'], '.4f')}; difference {e(r['stress_difference'])} of sigma = {r['sigma']:.4f}")
+              f"{e(r['sph_plane'], '.4f')}; difference {e(r['stress_difference'])} of sigma = {r['sigma']:.4f} "
+              f"(error from blocks of whole periods of its {r['stress_difference_periods']['period']:.1f}-time-unit "
+              f"oscillation: {r['stress_difference_periods']['err']:.2%})")
         print(f"  atoms across their plane {e(r['md_plane'], '.4f')} (less the SPH's: {e(r['plane_difference'])}); "
               f"SPH rows' kappa sigma {e(r['sph_stress'], '.4f')} (atoms less it: {e(r['law_difference'])})")
         print(f"  drift of the pure MD along the load: {r['drift']['difference']:+.2g} sigma "
@@ -583,9 +585,10 @@ def _plot_thermal(res: dict, arrays: dict, png: str) -> None:
         for key, label in (("md", "atoms (pure MD, virial)"), ("sph_plane", "SPH (force across a plane)")):
             ax.plot(block(t), block(arrays[f"series/{mode}/{key}"]) / r["sigma"], label=label)
         ax.axhline(1.0, color="k", lw=0.8, ls=":")
-        d = r["stress_difference"]
-        ax.set_title(f"{mode}, kT = {res['kT']:g}, strain {r['strain']:g}: md - sph = "
-                     f"({100 * d['mean']:+.2f} +/- {100 * d['err']:.2f})% sigma", fontsize=9)
+        d, dp = r["stress_difference"], r["stress_difference_periods"]
+        ax.set_title(f"{mode}, kT = {res['kT']:g}, strain {r['strain']:g}: md - sph = {100 * d['mean']:+.2f}% sigma\n"
+                     f"+/- {100 * d['err']:.2f}% (blocking), {100 * dp['err']:.2f}% (whole periods of "
+                     f"{dp['period']:.1f})", fontsize=9)
         ax.set_xlabel("time")
         ax.set_ylabel(f"stress / (C eps), block means of {k} samples")
         ax.legend(fontsize=8)

@@ -6,7 +6,9 @@ block means rises with block length until blocks are longer than the
 correlation time, then stays on a plateau.  We report the largest estimate among
 the levels that still have at least ``min_blocks`` blocks: conservative when the
 plateau is reached, and visibly too small otherwise (``converged`` is False when
-the last two levels still rise by more than their own uncertainty).
+the last two levels still rise by more than their own uncertainty).  A series that one
+underdamped oscillation dominates has no such plateau (a hump at blocks of half its period):
+:func:`period_average` blocks it in whole periods.
 
 References
 ----------
@@ -16,6 +18,7 @@ References
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -63,3 +66,40 @@ def block_average(series: np.ndarray, min_blocks: int = 16) -> Estimate:
     k = int(np.argmax(se))
     converged = bool(se.size < 2 or se[-1] - se[-2] <= np.hypot(dse[-1], dse[-2]))
     return Estimate(float(y.mean()), float(se[k]), int(y.size), converged)
+
+
+def dominant_period(series: np.ndarray) -> float:
+    """Period, in samples, of the largest peak of the series' power spectrum (zero frequency left out)."""
+    y = np.asarray(series, dtype=np.float64).ravel()
+    power = np.abs(np.fft.rfft(y - y.mean())) ** 2
+    if power.size < 3:
+        raise ValueError(f"series: need at least 4 samples for a spectrum, got {y.size}")
+    return y.size / (1 + int(np.argmax(power[1:])))
+
+
+def period_average(series: np.ndarray, period: float | None = None, min_blocks: int = 8) -> Estimate:
+    """Mean and standard error of a series that one underdamped oscillation dominates: block means over
+    blocks of 1, 2, 4, ... whole periods (``period`` in samples, default :func:`dominant_period`), the largest
+    standard error over the levels with at least ``min_blocks`` blocks.
+
+    Why: the blocking of :func:`block_average` assumes the naive error rises to a plateau.  An oscillation of
+    period P instead puts a hump at blocks of about P/2, whose block means carry half-period swings, and the
+    curve falls beyond it as whole periods cancel; the largest level is then the hump, not the error of the
+    mean.  Blocks of whole periods cancel the oscillation in every block, and what their means scatter by is
+    the slow part, the error of the mean.  ``converged`` as in :func:`block_average`; a series of fewer than
+    ``min_blocks`` whole periods gets the error NaN and ``converged`` False."""
+    y = np.asarray(series, dtype=np.float64).ravel()
+    P = dominant_period(y) if period is None else float(period)
+    se, dse = [], []
+    length = P
+    while int(y.size // length) >= min_blocks:
+        n = int(y.size // length)
+        edges = np.round(np.arange(n + 1) * length).astype(np.int64)
+        means = np.add.reduceat(y[:edges[-1]], edges[:-1]) / np.diff(edges)
+        se.append(float(np.std(means, ddof=1) / math.sqrt(n)))
+        dse.append(se[-1] / math.sqrt(2.0 * (n - 1)))
+        length *= 2.0
+    if not se:  # fewer than min_blocks whole periods: no error bar (NaN), flagged
+        return Estimate(float(y.mean()), math.nan, int(y.size), False)
+    converged = bool(len(se) < 2 or se[-1] - se[-2] <= math.hypot(dse[-1], dse[-2]))
+    return Estimate(float(y.mean()), max(se), int(y.size), converged)
