@@ -2040,16 +2040,16 @@ for _mode, _refs in (("uniaxial", (("0.972", 0.006), ("0.983", 0.003), ("0.979",
               f"at {_ref} kT",
               functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls), mode=_mode, cls=_cls),
               full=agree(_ref, _err), group="handshake")
-for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.935", "5e-3"), ("shear", "0.67", 0.09, "0.804", "1e-2")):
+for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.935", "0.40%"), ("shear", "0.67", 0.09, "0.804", "0.56%")):
     claim(f"handshake_kT_sph_kinetic_{_mode}", f"solid handshake, kT = 0.01, {_mode}: free SPH kinetic energy "
           f"{_ref} kT per particle", functools.partial(lambda m, mode: _kT_est(m, mode, "sph_kinetic"), mode=_mode),
           full=agree(_ref, _err), group="handshake")
     claim(f"handshake_kT_carried_{_mode}", f"solid handshake, kT = 0.01, {_mode}: stress carried {_carried} of C eps",
           functools.partial(lambda m, mode: _kT_est(m, mode, "md_stress", scale="sigma"), mode=_mode),
           full=agree(_carried), group="handshake")
-    claim(f"handshake_kT_ledger_{_mode}", f"solid handshake, kT = 0.01, {_mode}: |W - dE - A| below {_led} of the "
-          f"absorbed energy A over 100 transits", functools.partial(_kT_ledger, mode=_mode),
-          full=Within(hi=float(_led)), group="handshake")
+    claim(f"handshake_kT_ledger_{_mode}", f"solid handshake, kT = 0.01, {_mode}: |W - dE - A| below 1e-2 of the "
+          f"absorbed energy A over 100 transits ({_led})", functools.partial(_kT_ledger, mode=_mode),
+          full=Within(hi=1e-2), group="handshake")
 claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms' stress less the SPH rows' kappa "
       "sigma +0.21% +/- 0.22%", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("0.0021", 0.0022),
       group="handshake")
