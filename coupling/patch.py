@@ -28,7 +28,7 @@ import math
 import numpy as np
 
 from hybrid.core.neighbours import pair_displacements
-from hybrid.core.stats import block_average
+from hybrid.core.stats import block_average, dominant_period, period_average
 
 from .solid_band import SolidBand
 
@@ -273,7 +273,9 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
       averaged over the pure MD (atoms no hat reaches); ``sph_plane``: the stress the SPH passes, the
       force across a plane half a spacing below the atom edge over :math:`L_x` (:func:`sph_traction`);
       ``stress_difference``: the series md - sph_plane over :math:`\sigma` (its own standard error: the two
-      share the load's slow fluctuations);
+      share the load's slow fluctuations); ``stress_difference_periods``: the same with the error from blocks
+      of whole periods of its dominant oscillation (:func:`hybrid.core.stats.period_average`; ``period`` in
+      time units): the band's lowest shear mode swings the two stresses in antiphase;
     * ``sph_stress``, ``law_difference``: the free SPH rows' :math:`\kappa` times the law's stress and md less
       it; it is the flux only on a uniform lattice (after the relaxation the boundary rows keep the built
       stress and the rows next to them differ by percents at strain 1e-2, README);
@@ -284,7 +286,9 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     * ``drift``: the pure MD's mean displacement along the load (y for uniaxial, x for shear) in the
       first and the last quarter of the run, and their difference over its standard error;
     * ``sph_kinetic``: the free SPH's kinetic energy per particle over kT (the coarse thermal motion
-      that reaches the SPH as waves).
+      that reaches the SPH as waves);
+    * ``series``: the sampled stresses and shift, and the ledger (``work``, ``dE``, ``absorbed``,
+      :meth:`coupling.solid_band.SolidBand.ledger`) at each sample.
     """
     if band.p.kT <= 0:
         raise ValueError(f"kT: thermal_average needs a band at kT > 0, got {band.p.kT}")
@@ -298,7 +302,7 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     free = band.free
     classes = [(band.c >= lo) & (band.c < hi) & (band.c > 0) for lo, hi in zip(WEIGHT_CLASSES, (2.0,) + WEIGHT_CLASSES)]
     rec = {k: [] for k in ("net", "md", "sph", "md_plane", "sph_plane", "shift", "sph_kinetic")}
-    rec["kT"] = []
+    rec["kT"], rec["ledger"] = [], []
     lx, below = band.lay.lx, band.lay.y_bottom - 0.5 * band.p.s
 
     def sample(bd):
@@ -312,6 +316,8 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
         rec["sph_kinetic"].append(0.5 * float(np.sum(bd.ms[free, None] * vs[free] ** 2)) / free.sum())
         v2 = 0.5 * np.sum(bd.v ** 2, axis=1)
         rec["kT"].append([float(v2[m].mean()) for m in classes])
+        led = bd.ledger()
+        rec["ledger"].append([led["work"], led["dE"], led["absorbed"]])
 
     band.run(steps, every, sample)
     kT = band.p.kT
@@ -323,11 +329,16 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     gap = last.mean - first.mean
     temps = np.asarray(rec["kT"]) / kT
     Dt = band.p.dt * band.p.substeps
+    diff = (md - sph_plane) / sigma
+    period = dominant_period(diff)
     series = {"time": band.t - steps * Dt + every * Dt * np.arange(1, md.size + 1), "md": md, "sph": sp,
-              "md_plane": np.asarray(rec["md_plane"]), "sph_plane": sph_plane, "shift": shift}
+              "md_plane": np.asarray(rec["md_plane"]), "sph_plane": sph_plane, "shift": shift,
+              **dict(zip(("work", "dE", "absorbed"), np.asarray(rec["ledger"]).T))}
     return {"mode": mode, "strain": strain, "kT": kT, "sigma": sigma, "time": steps * Dt, "series": series,
             "samples": len(rec["net"]), "net": est(rec["net"]), "md_stress": est(md), "sph_stress": est(sp),
-            "stress_difference": est((md - sph_plane) / sigma), "law_difference": est((md - sp) / sigma),
+            "stress_difference": est(diff), "stress_difference_periods": {**period_average(diff, period).todict(),
+                                                                          "period": period * every * Dt},
+            "law_difference": est((md - sp) / sigma),
             "plane_difference": est((np.asarray(rec["md_plane"]) - sph_plane) / sigma),
             "md_plane": est(rec["md_plane"]), "sph_plane": est(rec["sph_plane"]),
             "kT_classes": {f"c >= {lo:g}": {"atoms": int(m.sum()), **est(temps[:, k])}

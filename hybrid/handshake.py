@@ -265,21 +265,23 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
 
 
 def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transits: float = 100.0,
-                        md_rows: int = 16, every: int = 5, progress=None, atoms=None) -> dict:
-    """The patch tests at ``p.kT`` > 0 (:func:`coupling.patch.thermal_average`) for uniaxial strain and shear:
-    each band built under ``strain``, relaxed at kT for ``relax_steps`` SPH steps (:func:`coupling.patch.relax`)
-    and then left to the handshake's own bath for ``transits`` sound transit times (:math:`L_y/c_l`), the
-    averages sampled every ``every`` steps.  Geometry: 6 free SPH rows a side, ``md_rows`` pure-MD rows (the
-    pure MD's stress is the atoms' side of the comparison).  ``atoms``: as :func:`patch_suite`'s."""
+                        md_rows: int = 16, every: int = 5, progress=None, atoms=None,
+                        modes=("uniaxial", "shear")) -> dict:
+    """The patch tests at ``p.kT`` > 0 (:func:`coupling.patch.thermal_average`) for uniaxial strain and shear
+    (``modes``): each band built under ``strain``, relaxed at kT for ``relax_steps`` SPH steps
+    (:func:`coupling.patch.relax`) and then left to the handshake's own bath for ``transits`` sound transit
+    times (:math:`L_y/c_l`), the averages sampled every ``every`` steps.  Geometry: 6 free SPH rows a side,
+    ``md_rows`` pure-MD rows (the pure MD's stress is the atoms' side of the comparison).  ``atoms``: as
+    :func:`patch_suite`'s."""
     from coupling.patch import relax, strain_tensor, thermal_average
     from coupling.solid_band import NativeAtoms, SolidBand
 
     atoms = atoms or NativeAtoms
 
     p = replace(p, md_rows=max(p.md_rows, md_rows), sph_rows=6)
-    out = {"kT": p.kT, "strain": strain, "transits": transits, "relax_steps": relax_steps, "modes": {}}
+    out = {"kT": p.kT, "strain": strain, "law": p.law, "transits": transits, "relax_steps": relax_steps, "modes": {}}
     say = progress or (lambda m: None)
-    for mode in ("uniaxial", "shear"):
+    for mode in modes:
         b = SolidBand(p, strain=strain_tensor(mode, strain), atoms=atoms)
         relax(b, relax_steps)
         steps = int(math.ceil(transits * b.lay.ly / p.solid.c_l / (p.dt * p.substeps)))
