@@ -272,9 +272,12 @@ def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transi
     (:func:`coupling.patch.relax`) and then left to the handshake's own bath for ``transits`` sound transit
     times (:math:`L_y/c_l`), the averages sampled every ``every`` steps.  Geometry: 6 free SPH rows a side,
     ``md_rows`` pure-MD rows (the pure MD's stress is the atoms' side of the comparison).  ``atoms``: as
-    :func:`patch_suite`'s."""
+    :func:`patch_suite`'s.  A band whose SPH solid leaves its equation of state stops with
+    :class:`md.simulation.SimulationUnstable` (exit 3), naming the mode, step and what to change."""
     from coupling.patch import relax, strain_tensor, thermal_average
     from coupling.solid_band import NativeAtoms, SolidBand
+    from md.simulation import SimulationUnstable
+    from sph.eos import UnphysicalState
 
     atoms = atoms or NativeAtoms
 
@@ -283,9 +286,17 @@ def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transi
     say = progress or (lambda m: None)
     for mode in modes:
         b = SolidBand(p, strain=strain_tensor(mode, strain), atoms=atoms)
-        relax(b, relax_steps)
         steps = int(math.ceil(transits * b.lay.ly / p.solid.c_l / (p.dt * p.substeps)))
-        r = thermal_average(b, mode, strain, steps, every)
+        try:
+            relax(b, relax_steps)
+            r = thermal_average(b, mode, strain, steps, every)
+        except UnphysicalState as exc:
+            b.close()
+            raise SimulationUnstable(
+                f"solid-patch {mode} at kT = {p.kT:g}, strain {strain:g}: SPH step {b.steps} (t = {b.t:.4g}): the SPH "
+                f"solid left its equation of state ({exc}); lower --strain"
+                + ("" if p.law == "cauchy-born" else " or use --law cauchy-born (the Jaumann law books shear work "
+                   "as heat)")) from None
         r["ledger"] = b.ledger()
         b.close()
         out["modes"][mode] = r

@@ -96,3 +96,21 @@ def test_demo_solid_patch_kT_bad_input_is_one_line_exit_2(tmp_path, capsys, opti
     assert main(["demo", "solid-patch", *options, "--out", str(tmp_path / "p.h5")]) == 2
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"hybrid: error: {name}:") and len(err.splitlines()) == 1
+
+
+def test_patch_whose_sph_leaves_its_eos_stops_as_unstable_with_the_step(params, monkeypatch):
+    """A band whose SPH solid leaves its equation of state (as the Jaumann law under 7e-2 shear, README)
+    stops with SimulationUnstable (hybrid's exit 3) naming the mode, the step and what to change."""
+    import coupling.patch
+    from hybrid.handshake import thermal_patch_suite
+    from md.simulation import SimulationUnstable
+    from sph.eos import UnphysicalState
+
+    def breaks(band, steps):
+        band.step()
+        raise UnphysicalState("kT", 7, 0.9227, -2.999, -7.8e-5)
+
+    monkeypatch.setattr(coupling.patch, "relax", breaks)
+    with pytest.raises(SimulationUnstable, match=r"solid-patch shear at kT = 0\.01, strain 0\.07: SPH step 1 .*"
+                                                 r"lower --strain or use --law cauchy-born"):
+        thermal_patch_suite(params, strain=0.07, transits=1.0, modes=("shear",))
