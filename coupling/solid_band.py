@@ -399,6 +399,63 @@ def gradient_factor(kernel: WeightFunction, spacing: float, rho: float) -> float
     return float(sys.fields(st.pack()).grad_v[c, 1, 1])
 
 
+def grip_offset(kernel: WeightFunction, spacing: float, rho: float, rows: int = 24) -> float:
+    r"""Where the SPH solid's grips hold it: the distance [sigma] behind a grip's inner row at which the
+    uniform strain of the material it holds, continued, reaches the grip's displacement.
+
+    A grip is ``ceil(dr)`` boundary rows with a programmed velocity (:class:`SolidBand`); under the elastic
+    law without a clamp their stress follows the velocity gradient their neighbours give them
+    (:mod:`sph.material`).  The inner row's gradient sums its rigid neighbour behind it and the moving
+    material in front alike, so it strains as part of the material and the grip acts behind it.  For
+    Monaghan's function at dr = 2 s this is exactly s/2: only the rows at one spacing enter a particle's
+    sums, so in uniaxial strain the rows split into two interleaved chains (the odd-even pattern of the
+    stress-free zigzag); the chain through the inner row ends at it, the other at the inner row's stress
+    (the first free row's displacement over 2 s), and equal stresses in both put the uniform field's zero
+    half a spacing behind the inner row: the rigid grips of an SPH column of N free rows pass
+    :math:`C_{11}\Delta/((N+2)s)`, not :math:`C_{11}\Delta/((N+1)s)`.  (A crystal's grip of rigid atom rows
+    acts at its inner row: with nearest-neighbour bonds the affine field is the equilibrium.)
+
+    Measured with the engine, as :func:`gradient_factor`: a periodic column of ``rows`` free rows between two
+    grips in uniaxial strain (x-uniform y displacements), its static equilibrium solved from the linear
+    forces (:meth:`sph.system.SPHSystem.rhs`) of each row's unit displacement, the stress at every
+    particle, boundary rows included, the one its own gradient of the displacement builds
+    (:meth:`sph.system.SPHSystem.fields`); the free rows' field fitted by a line plus the zigzag
+    :math:`(-1)^k`, away from the grips, and the line continued to the grips' displacements.
+    """
+    s, nb = spacing, int(math.ceil(kernel.dr / spacing))
+    cols = 2 * nb + 2
+    ys = (np.arange(rows + 2 * nb) + 0.5) * s
+    x = np.array([[(c + 0.5) * s, y] for y in ys for c in range(cols)])
+    k_row = np.repeat(np.arange(rows + 2 * nb) - nb, cols)  # free rows 0..rows-1, grips below and above
+    grip = (k_row < 0) | (k_row >= rows)
+    law = elastic(0.5)
+    n = len(x)
+    st = SPHState(x, 0.0, 0.0, rho * s * s, Box([cols * s, (rows + 2 * nb + 8) * s], periodic=[True, False]),
+                  boundary=grip, kT_wall=np.where(grip, 1.0, np.nan), h=law.initial_history(n, 2, rho))
+    sys = SPHSystem(st, SPHParams(kernel, LinearEOS(0.5, rho), law=law))
+
+    def forces(u, amplitude=1e-6):
+        """Mean y force per free row for y displacements ``u`` (n,), per unit displacement (the linear part:
+        the carried density is nonlinear in the gradient)."""
+        y = st.pack()
+        v = unpack(y, n, 2, sys.n_history)[1]
+        v[:, 1] = amplitude * u
+        g = sys.fields(y).grad_v[:, 1, 1]  # d u_y / d y as the SPH sums it, every particle
+        v[:, 1] = 0.0
+        h = history(y, n, 2, sys.n_history)
+        h[:, 0], h[:, 3] = -0.5 * g, 0.5 * g  # deviatoric stress 2 mu (eps - tr eps / 2), mu = 1/2
+        h[:, 4] = rho / (1.0 + g)
+        acc = unpack(sys.rhs(0.0, y), n, 2, sys.n_history)[1][:, 1]
+        return np.array([acc[k_row == k].mean() for k in range(rows)]) / amplitude
+
+    K = np.column_stack([forces((k_row == k).astype(float)) for k in range(rows)])
+    u = np.linalg.solve(K, -forces((k_row >= rows).astype(float)))  # the top grip moved by 1, the bottom at rest
+    k = np.arange(rows)
+    mid = (k >= 2 * nb + 2) & (k < rows - 2 * nb - 2)
+    a, b = np.linalg.lstsq(np.column_stack([np.ones(mid.sum()), k[mid], (-1.0) ** k[mid]]), u[mid], rcond=None)[0][:2]
+    return float(0.5 * ((1.0 - a) / b - rows - (-a / b) - 1.0) * s)  # beyond the inner rows k = -1, rows
+
+
 def smear_difference(potential: PairPotential, solid: SolidData, dr: float, kernel: str, spacing: float) -> float:
     r""":math:`\delta = c_S - c_M` [sigma^2]: how much further the SPH's pair sums smear a weight gradient
     than the atoms' bonds (third over first y moment of each, over 6).

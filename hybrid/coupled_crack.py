@@ -17,13 +17,20 @@ Geometry (``s`` = ``spacing`` lattice constants ``a`` of the SPH solid's crystal
 * the grips move apart at the speed that strains the material between them at the full strip's rate,
   and the coupled run's grip strain is quoted on the full strip's scale,
   :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(d\,d^{full})` with :math:`g_0` the full strip's grip
-  gap and :math:`d = h_{free} + s`, :math:`d^{full} = h^{full}_{free} + a\sqrt3/2` the spans between the
-  grips' inner rows (what a uniform strain of the material between rigid grips stretches): the two
-  strains are equal when the two deformable regions are strained alike.  (Scaled by the heights
-  :math:`h_{free}` instead, the coupled strain read 3.7% high at h = 100, s = 4 a: the coupled strip's
-  one extra spacing is a twentieth of its height, the full strip's a hundredth; with that scaling the
-  kT = 0 grip-stress modulus came out 9.4% below the full strip's without the crack, 7.3% with it, and
-  6.1%, 4.1% with this one, ``examples/coupled_crack_modulus.py``, max strain 0.02.)
+  gap and :math:`d`, :math:`d^{full}` the spans between the planes where the grips hold the material
+  (what a uniform strain of the material between the grips stretches): the two strains are equal when
+  the two deformable regions are strained alike.  The rule is the same for both strips: a grip holds
+  the material where the uniform strain of a periodic column between two such grips, continued,
+  reaches the grip's displacement.  The full strip's rigid atom rows hold it at their inner rows (with
+  nearest-neighbour bonds the affine field is the equilibrium), :math:`d^{full} = h^{full}_{free} +
+  a\sqrt3/2`; the SPH's boundary rows :func:`coupling.solid_band.grip_offset` behind their inner rows
+  (s/2 at dr = 2 s: the inner row's stress follows its own gradient, which counts it as material),
+  :math:`d = h_{free} + s + 2\delta_{grip}`.  (Between the inner rows, :math:`d = h_{free} + s`, the
+  coupled strip read its strain 4.5% high at h = 100, s = 4 a: its grip-stress modulus 4.1% below the
+  full strip's and its initiation strain 4.8% above at kT = 0.01; in a periodic column of the coupled
+  strip's layout, kT = 0, the grips passed 0.948 C11 with that span, the extra 5.44 sigma the same at
+  h = 200, band 40, twice the ramp time or columns, 2.81 and 3.77 sigma at s = 2 a and 3 a.  Scaled
+  by the heights :math:`h_{free}`, before, it read 3.7% higher still.)
 
 The two solids at the run's kT (:func:`sph_solid`, through :func:`hybrid.handshake.crystal`, the source of
 ``hybrid demo solid-patch --kT --solid``): at kT > 0 the crystal's zero-pressure density, isothermal
@@ -168,8 +175,8 @@ class Geometry:
     h_free: float
     h_free_full: float
     gap0_full: float
-    span: float  # distance between the grips' inner rows: h_free + s
-    span_full: float  # the full strip's: h_free_full + a sqrt(3)/2
+    span: float  # distance between the planes where the SPH grips hold the material: h_free + s + 2 grip_offset
+    span_full: float  # the full strip's, between its grips' inner rows: h_free_full + a sqrt(3)/2
     ell: float  # reference length of the quoted strain: gap0_full * span / span_full
     track: float  # half-width of the tip tracker
 
@@ -204,7 +211,8 @@ def rows(cp: CoupledCrackParams, strip_full: Strip, a: float) -> tuple[int, int]
 def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geometry:
     """:class:`Geometry` of ``cp`` (:func:`rows`) with the SPH solid ``solid``
     (:class:`coupling.solid_band.SolidData`, its lattice the band's) and its ``eos`` (None: linear, kT = 0)."""
-    from coupling.solid_band import BandParams
+    from coupling.solid_band import BandParams, grip_offset
+    from hybrid.core.kernels import WeightFunction
 
     p = cp.crack
     s = cp.spacing * solid.a
@@ -217,7 +225,8 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True, law=cp.law)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
-    span, span_full = h_free + s, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0
+    held = grip_offset(WeightFunction(bp.kernel, bp.dr * s, 2), s, solid.rho)
+    span, span_full = h_free + s + 2.0 * held, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, span, span_full, gap0 * span / span_full, track)
 
 
@@ -737,7 +746,7 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
     summary, tip = compare(cp, runs, full, mat, strip_full, wall)
     summary["geometry"] = {"spacing_sigma": geo.band.s, "columns": geo.band.columns, "md_rows": geo.md_rows,
                            "sph_rows": geo.sph_rows, "h_free": geo.h_free, "h_free_full": geo.h_free_full,
-                           "strain_scale": geo.ell, "track": geo.track}
+                           "strain_scale": geo.ell, "span": geo.span, "span_full": geo.span_full, "track": geo.track}
     return {"runs": runs, "full": full, "summary": summary, "tip": tip, "geometry": geo, "material": mat,
             "strip_full": strip_full, "solid": solid_record(geo, source)}
 

@@ -218,23 +218,25 @@ def test_the_measurement_ends_with_END_LIGAMENT_of_ligament_left_in_both_runs():
     assert measured(run, near)["t"][-1] == t[np.flatnonzero(tip > tip0 + ADVANCE)[0]]
 
 
-def test_coupled_grip_strain_reads_a_uniform_strain_between_rigid_grips_as_the_full_strip_does(solid):
+def test_coupled_grip_strain_reads_a_uniform_strain_between_the_grips_as_the_full_strip_does(solid):
     """The coupled run quotes its grip strain on the full strip's scale (:class:`hybrid.coupled_crack.Geometry`
-    ``ell``): the material between rigid grips strained uniformly by eps moves the grips apart by eps times
-    the span between their inner rows, in the full strip (the atom rows of :func:`hybrid.crack.build_strip`)
-    and in the coupled one (the SPH rows of :func:`coupling.solid_band.layout`); both must read the same
-    strain.  (Scaled by the rows-times-spacing heights the coupled one read 3.7% high at h = 100.)"""
-    from coupling.solid_band import layout
+    ``ell``): the material strained uniformly by eps between the planes where the grips hold it moves the
+    grips apart by eps times the span between those planes: the full strip's rigid atom rows hold it at
+    their inner rows (:func:`hybrid.crack.build_strip`), the coupled one's SPH rows
+    (:func:`coupling.solid_band.layout`) :func:`coupling.solid_band.grip_offset` behind theirs; both must read
+    the same strain.  (Between the SPH's inner rows the coupled one read 4.5% high at h = 100; scaled by the
+    rows-times-spacing heights 3.7% higher still.)"""
+    from coupling.solid_band import grip_offset, layout
+    from hybrid.core.kernels import WeightFunction
     from hybrid.coupled_crack import CoupledCrackParams, geometry
     from hybrid.crack import CrackParams, build_strip
 
     _, sol = solid
     eps = 1e-3
 
-    def gap_change(y, bottom, top):
-        lo, hi = y[bottom].max(), y[top].min()
-        u = eps * (np.clip(y, lo, hi) - lo)
-        return u[top].mean() - u[bottom].mean()
+    def gap_change(y, bottom, top, behind=0.0):
+        """Rigid grips held ``behind`` their inner rows: they move apart by eps times the span between."""
+        return eps * (y[top].min() - y[bottom].max() + 2.0 * behind)
 
     for height in (100.0, 140.0):
         p = CrackParams(height=height, kT=0.0, seeds=1)
@@ -243,6 +245,58 @@ def test_coupled_grip_strain_reads_a_uniform_strain_between_rigid_grips_as_the_f
         y = strip.x[:, 1]
         full = gap_change(y, strip.bottom, strip.top) / (y[strip.top].mean() - y[strip.bottom].mean())
         ys = layout(geo.band).y_rows
-        k, nb = np.arange(len(ys)), geo.band.boundary_rows
-        coupled = gap_change(ys, k < nb, k >= len(ys) - nb) / geo.ell
+        k, nb, s = np.arange(len(ys)), geo.band.boundary_rows, geo.band.s
+        behind = grip_offset(WeightFunction(geo.band.kernel, geo.band.dr * s, 2), s, sol.rho)
+        coupled = gap_change(ys, k < nb, k >= len(ys) - nb, behind) / geo.ell
         assert coupled == pytest.approx(full, rel=1e-9)
+
+
+def test_sph_grips_hold_the_solid_half_a_spacing_behind_their_inner_rows(solid):
+    """:func:`coupling.solid_band.grip_offset` against the lattice's own answer and the engine's dynamics.
+    At dr = 2 s only the rows one spacing away enter the sums, so the two interleaved row chains put the
+    uniform field's zero s/2 behind the inner row: exactly s/2 at any spacing; a longer range reaches
+    further into the grip.  An SPH column of 6 free rows between two grips (the band's material,
+    periodic in x: uniaxial strain), ramped by the engine's RK4 to a strain of 1e-4, then held and damped
+    to rest: its grips pass C11 Delta / (7 s + 2 delta) = 7/8 of C11 Delta / (7 s) (the inner rows' span),
+    to 0.1%."""
+    import math
+
+    from coupling.solid_band import gradient_factor, grip_offset
+    from hybrid.core.box import Box
+    from hybrid.core.kernels import WeightFunction
+    from hybrid.core.rk4 import rk4_step
+    from sph import LinearEOS, SPHParams, SPHState, SPHSystem, elastic, unpack
+
+    _, sol = solid
+    for spacing in (4, 8):
+        s = spacing * sol.a
+        assert grip_offset(WeightFunction("monaghan", 2 * s, 2), s, sol.rho) == pytest.approx(0.5 * s, rel=1e-9)
+    s = 4 * sol.a
+    assert grip_offset(WeightFunction("monaghan", 3 * s, 2), s, sol.rho) > 0.6 * s
+    W = WeightFunction("monaghan", 2 * s, 2)
+    kap = gradient_factor(W, s, sol.rho)
+    rows, nb, cols, eps = 6, 2, 4, 1e-4
+    ys = (np.arange(rows + 2 * nb) + 0.5) * s
+    x = np.array([[(c + 0.5) * s, y] for y in ys for c in range(cols)])
+    grip = (x[:, 1] < ys[nb] - 1e-9) | (x[:, 1] > ys[-nb - 1] + 1e-9)
+    top = x[:, 1] > 0.5 * (ys[0] + ys[-1])
+    law = elastic(sol.C66 / kap ** 2)
+    n = len(x)
+    st = SPHState(x, 0.0, 0.0, sol.rho * s * s, Box([cols * s, (rows + 2 * nb + 8) * s], periodic=[True, False]),
+                  boundary=grip, kT_wall=np.where(grip, 1.0, np.nan), h=law.initial_history(n, 2, sol.rho))
+    sph = SPHSystem(st, SPHParams(W, LinearEOS(sol.K2 / kap ** 2, sol.rho), law=law))
+    span, t_c, dt = (rows + 1) * s, len(ys) * s / sol.c_l, 0.1 * s / sol.c_l
+    y = st.pack()
+    v = unpack(y, n, 2, sph.n_history)[1]
+    v[:, 1] = eps / (2 * t_c) * np.clip(x[:, 1] - 0.5 * (ys[0] + ys[-1]), -0.5 * span, 0.5 * span)
+    for _ in range(int(2 * t_c / dt)):
+        y = rk4_step(sph.rhs, 0.0, y, dt)
+    unpack(y, n, 2, sph.n_history)[1][grip] = 0.0
+    for _ in range(int(16 * t_c / dt)):
+        y = rk4_step(sph.rhs, 0.0, y, dt)
+        unpack(y, n, 2, sph.n_history)[1][~grip] *= math.exp(-dt / t_c)
+    sph.rhs(0.0, y)
+    pull = (st.m * sph.pair_rates(grip.astype(np.int64), 0, 1)[0][:, 1])[~grip & top].sum() / (cols * s)
+    xy = unpack(y, n, 2, sph.n_history)[0]
+    gap = np.ptp(np.array([xy[grip & m, 1].mean() - x[grip & m, 1].mean() for m in (~top, top)]))
+    assert pull / (sol.C11 * gap / span) == pytest.approx(span / (span + 2 * grip_offset(W, s, sol.rho)), rel=1e-3)
