@@ -1,6 +1,16 @@
 r"""Where the coupled crack's grip-stress modulus parts from the full strip's (issue 17).
 
-One loading run of the full-MD strip (``hybrid demo crack``) or of the coupled one
+``periodic``: the coupled strip's layout (rows, band, overlaps, SPH grips) periodic in x, at kT = 0, where
+the reference is exact: uniaxial strain between rigid grips passes C11 times the strain of the material
+(the full strip's rigid atom rows hold it at their inner rows: nearest-neighbour bonds, the affine field is
+the equilibrium).  The grips are ramped to ``--max-strain`` over 4 transit times (a quintic smooth step,
+:func:`coupling.patch.ramp_drive`) and held 2 more; prints the grip stress over the hold against C11 times
+the gap change over the span between where the grips hold (:class:`hybrid.coupled_crack.Geometry` ``span``),
+and over the span between their inner rows (the reading before :func:`coupling.solid_band.grip_offset`), and
+the extra span either implies.  ``--any-spacing`` lets ``--spacing`` go below the handshake's 4 a (a
+diagnosis only: the band's scale separation is not checked).
+
+``full``, ``coupled``: one loading run of the full-MD strip (``hybrid demo crack``) or of the coupled one
 (``hybrid demo coupled-crack``), with or without the seed crack, at kT = 0 (deterministic) or at ``--kT``
 with the crystal of ``--solid`` (a ``hybrid solid props`` file at that kT; seed index ``--seed``); prints the grip-stress
 modulus (least squares through the samples with strain in (0.2, 0.8) ``--max-strain``, as
@@ -8,6 +18,7 @@ modulus (least squares through the samples with strain in (0.2, 0.8) ``--max-str
 material in the middle third of the length, differenced over height bins, against the nominal strain,
 so that the compliance can be located (grips, SPH, handshake, atoms).  Reduced units sigma = eps = m = 1.
 
+    PYTHONPATH=. python examples/coupled_crack_modulus.py periodic --artificial-stress 0 --max-strain 1e-3
     PYTHONPATH=. python examples/coupled_crack_modulus.py full --no-crack
     PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --law cauchy-born
     PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --kT 0.01 --solid solid01.h5 --max-strain 0.02
@@ -17,10 +28,11 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 
 import numpy as np
 
-from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, _gap, prepare
+from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, _gap, _grip_stress, geometry, prepare
 from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
 
 
@@ -41,9 +53,40 @@ def profile(y, uy, lo, hi, bins):
     return ym, um, np.diff(um) / np.diff(ym)
 
 
+def periodic(cp: CoupledCrackParams, strain: float) -> dict:
+    """The ``periodic`` run of the module docstring."""
+    import math
+    from dataclasses import replace
+
+    from coupling.patch import ramp_drive
+    from coupling.solid_band import SolidBand
+    from hybrid.handshake import crystal as solid_data
+
+    sol, _ = solid_data(cp.crack.potential, 0.0)
+    geo = geometry(cp, sol, build_strip(cp.crack, sol.a))
+    band = SolidBand(replace(geo.band, free_x=False, columns=4))
+    t_c = band.lay.ly / sol.c_l
+    band.drive = ramp_drive(band, "uniaxial", strain, 4 * t_c)[0]
+    dt = band.p.dt * band.p.substeps
+    gap0 = _gap(band)
+    band.run(int(math.ceil(4 * t_c / dt)))
+    rows = []
+    for _ in range(int(math.ceil(2 * t_c / dt))):
+        band.step()
+        rows.append((_grip_stress(band, band.lay.lx), _gap(band) - gap0))
+    stress, gap = np.mean(rows, axis=0)
+    inner = geo.h_free + geo.band.s
+    out = {"span": geo.span, "span_inner_rows": inner, "s": geo.band.s, "sph_rows": geo.sph_rows}
+    for key, span in (("", geo.span), ("_inner_rows", inner)):
+        k = stress / (gap / span) / sol.C11
+        out[f"stress_over_C11_strain{key}"] = float(k)
+        out[f"extra_span{key}"] = float((1.0 / k - 1.0) * span)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("which", choices=("full", "coupled"))
+    ap.add_argument("which", choices=("full", "coupled", "periodic"))
     ap.add_argument("--law", default="jaumann")
     ap.add_argument("--no-crack", action="store_true")
     ap.add_argument("--height", type=float, default=100.0)
@@ -54,6 +97,9 @@ def main():
     ap.add_argument("--band", type=float, default=32.0)
     ap.add_argument("--dr", type=float, default=2.0)
     ap.add_argument("--artificial-stress", type=float, default=0.3)
+    ap.add_argument("--spacing", type=int, default=4, help="SPH spacing in lattice constants")
+    ap.add_argument("--overlap", type=int, default=2, help="overlap in SPH spacings")
+    ap.add_argument("--any-spacing", action="store_true", help="periodic only: allow --spacing below 4 (diagnosis)")
     ap.add_argument("--kT", type=float, default=0.0)
     ap.add_argument("--solid", default=None, help="hybrid solid props file at --kT (needed at kT > 0)")
     ap.add_argument("--seed", type=int, default=0, help="seed index (the demo's seeds 0, 1, ...)")
@@ -61,6 +107,20 @@ def main():
     p = CrackParams(height=a.height, length=a.length, crack_length=a.crack_length, kT=a.kT, seeds=a.seed + 1,
                     max_strain=a.max_strain, strain_rate=a.strain_rate, solid=a.solid)
     out = {"which": a.which, "law": a.law, "crack": not a.no_crack, "kT": a.kT, "seed": a.seed}
+    cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr, artificial_stress=a.artificial_stress,
+                            spacing=max(a.spacing, 4), overlap=a.overlap)
+    if a.which == "periodic":
+        if a.kT != 0:
+            ap.error("--kT: the periodic column runs at kT = 0 only (its reference is C11 of the lattice sums)")
+        if a.any_spacing:  # a diagnosis below the handshake's scale separation: its check switched off
+            import coupling.solid_band as sb
+
+            sb.check_scales = lambda spacing, dr: None
+        cp = replace(cp, spacing=a.spacing)
+        out.update(crack=False, spacing=a.spacing, overlap=a.overlap, band=a.band, dr=a.dr, artificial_stress=a.artificial_stress,
+                   **periodic(cp, a.max_strain))
+        print(json.dumps(out))
+        return
     if a.which == "full":
         mat, _ = crystal(p, a.solid)
         strip = build_strip(p, lattice(mat))
@@ -79,8 +139,6 @@ def main():
         material_a = float(mat["a"])
         out["geometry"] = {"gap0": run.gap0}
     else:
-        cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr,
-                                artificial_stress=a.artificial_stress)
         _, _, geo, _ = prepare(cp, a.solid)
         run = CoupledSeedRun(cp, geo, a.seed)
         band = run.band
