@@ -54,8 +54,11 @@ the crack in both.  The SPH solid carries Monaghan's artificial stress (``artifi
 0.3, :func:`sph.material.elastic`): without it the SPH breaks up under the tension around the running
 crack (its tensile instability: at h = 100, kT = 0.01 two SPH particles came within 0.44 sigma and one
 left its equation of state at t = 213, exit 3; with 0.3 the least distance stayed at 4.34 sigma = 0.97 s).
-It softens the SPH under tension: at kT = 0 (h = 100, no crack, max strain 0.02) the grip-stress modulus
-is 1.5% below the full strip's without it and 6.1% below with 0.3 (``examples/coupled_crack_modulus.py``).
+It softens the SPH under tension: the term is 1 at the nearest neighbours, which carry 0.674 of the lattice
+sum at dr = 2 s, so 0.3 takes a fifth off the tension the SPH passes; at kT = 0 (h = 100, no crack, max
+strain 0.02) the grip-stress modulus is 2.0% above the full strip's without it and 2.2% below with 0.3
+(over the inner rows' span, before :func:`coupling.solid_band.grip_offset`: 1.5% and 6.1% below;
+``examples/coupled_crack_modulus.py``).
 
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
