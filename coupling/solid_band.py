@@ -409,9 +409,10 @@ def grip_offset(kernel: WeightFunction, spacing: float, rho: float, rows: int = 
     material in front alike, so it strains as part of the material and the grip acts behind it.  For
     Monaghan's function at dr = 2 s this is exactly s/2: only the rows at one spacing enter a particle's
     sums, so in uniaxial strain the rows split into two interleaved chains (the odd-even pattern of the
-    stress-free zigzag); the chain through the inner row ends at it, the other at the inner row's stress
-    (the first free row's displacement over 2 s), and equal stresses in both put the uniform field's zero
-    half a spacing behind the inner row: the rigid grips of an SPH column of N free rows pass
+    stress-free zigzag), each row's stress set by its two neighbours of the other chain.  The chain through
+    the inner row is held at it; the other is held through the inner row's stress, the first free row
+    against the outer row, so one spacing further back, at the outer row; the uniform field's zero lies
+    between them, s/2 behind the inner row: the grips of an SPH column of N free rows pass
     :math:`C_{11}\Delta/((N+2)s)`, not :math:`C_{11}\Delta/((N+1)s)`.  (A crystal's grip of rigid atom rows
     acts at its inner row: with nearest-neighbour bonds the affine field is the equilibrium.)
 
