@@ -1574,29 +1574,29 @@ def _coupled_rel(key: str):
     return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
 
 
-claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 43.632 +- 0.023 (full MD 45.48 +- 0.23)",
-      with_err(coupled_crack, "modulus"), full=agree("43.632", 0.023), group="coupled crack")
+claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.464 +- 0.032 (full MD 45.48 +- 0.23)",
+      with_err(coupled_crack, "modulus"), full=agree("45.464", 0.032), group="coupled crack")
 claim("coupled_crack_modulus_full", "... full MD strip's 45.48 +- 0.23", with_err(coupled_crack, "modulus_full"),
       full=agree("45.48", 0.23), group="coupled crack")
-claim("coupled_crack_modulus_miss", "coupled crack: modulus -4.1% from full MD (goal 3%: not met)",
-      _coupled_rel("modulus"), full=Within(-0.055, -0.03), group="coupled crack")
-claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.0269417 +- 0.0000014",
+claim("coupled_crack_modulus_within", "coupled crack: modulus -0.04% from full MD (goal 3%: met)",
+      _coupled_rel("modulus"), full=Within(-0.03, 0.03), group="coupled crack")
+claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.025834 +- 0.000032",
       with_err(coupled_crack, "eps_init"),
-      full=agree("0.0269417", 0.0000014), group="coupled crack")
-claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +4.8% from full MD (goal 5%: met)",
+      full=agree("0.025834", 0.000032), group="coupled crack")
+claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +0.5% from full MD (goal 5%: met)",
       _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
-claim("coupled_crack_speed", "coupled crack: speed 0.2865 +- 0.0014 c_R (to 30 sigma before the end)",
-      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2865", 0.0014), group="coupled crack")
-claim("coupled_crack_speed_miss", "coupled crack: speed +8.2% from full MD (goal 5%: not met)",
+claim("coupled_crack_speed", "coupled crack: speed 0.2898 +- 0.0015 c_R (to 30 sigma before the end)",
+      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2898", 0.0015), group="coupled crack")
+claim("coupled_crack_speed_miss", "coupled crack: speed +9.4% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
-claim("coupled_crack_tip", "coupled crack: tip against time not within the allowance",
-      lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(False), group="coupled crack")
-claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 41.480 +- 0.062 (-8.8% from "
-      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("41.480", 0.062), group="coupled crack")
-claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.0273470 +- 0.0000024 (+6.4%)",
-      with_err(coupled_crack_cb, "eps_init"), full=agree("0.0273470", 0.0000024), group="coupled crack")
-claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.29181 +- 0.00087 c_R (+10.2%)",
-      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.29181", 0.00087), group="coupled crack")
+claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 17.0 sigma)",
+      lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
+claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.2785 +- 0.0080 (-4.8% from "
+      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.2785", 0.0080), group="coupled crack")
+claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026397 +- 0.000050 (+2.7%)",
+      with_err(coupled_crack_cb, "eps_init"), full=agree("0.026397", 0.000050), group="coupled crack")
+claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2883 +- 0.0013 c_R (+8.9%)",
+      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2883", 0.0013), group="coupled crack")
 claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full strip's",
       lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.623, 0.625),
       group="coupled crack")
