@@ -1,14 +1,9 @@
 r"""Where the coupled crack's grip-stress modulus parts from the full strip's (issue 17).
 
-``periodic``: the coupled strip's layout (rows, band, overlaps, SPH grips) periodic in x, at kT = 0, where
-the reference is exact: uniaxial strain between rigid grips passes C11 times the strain of the material
-(the full strip's rigid atom rows hold it at their inner rows: nearest-neighbour bonds, the affine field is
-the equilibrium).  The grips are ramped to ``--max-strain`` over 4 transit times (a quintic smooth step,
-:func:`coupling.patch.ramp_drive`) and held 2 more; prints the grip stress over the hold against C11 times
-the gap change over the span between where the grips hold (:class:`hybrid.coupled_crack.Geometry` ``span``),
-and over the span between their inner rows (the reading before :func:`coupling.solid_band.grip_offset`), and
-the extra span either implies.  ``--any-spacing`` lets ``--spacing`` go below the handshake's 4 a (a
-diagnosis only: the band's scale separation is not checked).
+``periodic``: :func:`hybrid.coupled_crack.periodic_column`, the coupled strip's layout periodic in x at
+kT = 0, its grip stress against C11 times the strain over the grips' span and over their inner rows'.
+``--any-spacing`` lets ``--spacing`` go below the handshake's 4 a (a diagnosis only: the band's scale
+separation is not checked).
 
 ``full``, ``coupled``: one loading run of the full-MD strip (``hybrid demo crack``) or of the coupled one
 (``hybrid demo coupled-crack``), with or without the seed crack, at kT = 0 (deterministic) or at ``--kT``
@@ -32,7 +27,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, _gap, _grip_stress, geometry, prepare
+from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, _gap, periodic_column, prepare
 from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
 
 
@@ -51,37 +46,6 @@ def profile(y, uy, lo, hi, bins):
     ym = np.array([y[ok & (k == i)].mean() for i in range(bins)])
     um = np.array([uy[ok & (k == i)].mean() for i in range(bins)])
     return ym, um, np.diff(um) / np.diff(ym)
-
-
-def periodic(cp: CoupledCrackParams, strain: float) -> dict:
-    """The ``periodic`` run of the module docstring."""
-    import math
-    from dataclasses import replace
-
-    from coupling.patch import ramp_drive
-    from coupling.solid_band import SolidBand
-    from hybrid.handshake import crystal as solid_data
-
-    sol, _ = solid_data(cp.crack.potential, 0.0)
-    geo = geometry(cp, sol, build_strip(cp.crack, sol.a))
-    band = SolidBand(replace(geo.band, free_x=False, columns=4))
-    t_c = band.lay.ly / sol.c_l
-    band.drive = ramp_drive(band, "uniaxial", strain, 4 * t_c)[0]
-    dt = band.p.dt * band.p.substeps
-    gap0 = _gap(band)
-    band.run(int(math.ceil(4 * t_c / dt)))
-    rows = []
-    for _ in range(int(math.ceil(2 * t_c / dt))):
-        band.step()
-        rows.append((_grip_stress(band, band.lay.lx), _gap(band) - gap0))
-    stress, gap = np.mean(rows, axis=0)
-    inner = geo.h_free + geo.band.s
-    out = {"span": geo.span, "span_inner_rows": inner, "s": geo.band.s, "sph_rows": geo.sph_rows}
-    for key, span in (("", geo.span), ("_inner_rows", inner)):
-        k = stress / (gap / span) / sol.C11
-        out[f"stress_over_C11_strain{key}"] = float(k)
-        out[f"extra_span{key}"] = float((1.0 / k - 1.0) * span)
-    return out
 
 
 def main():
@@ -118,7 +82,7 @@ def main():
             sb.check_scales = lambda spacing, dr: None
         cp = replace(cp, spacing=a.spacing)
         out.update(crack=False, spacing=a.spacing, overlap=a.overlap, band=a.band, dr=a.dr, artificial_stress=a.artificial_stress,
-                   **periodic(cp, a.max_strain))
+                   **periodic_column(cp, a.max_strain))
         print(json.dumps(out))
         return
     if a.which == "full":

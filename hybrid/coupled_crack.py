@@ -233,6 +233,43 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, span, span_full, gap0 * span / span_full, track)
 
 
+def periodic_column(cp: CoupledCrackParams, strain: float = 1e-3) -> dict:
+    """The coupled strip's layout (rows, band, overlaps, SPH grips; 4 columns) periodic in x at kT = 0, where
+    the reference is exact: in uniaxial strain the grips pass C11 times the strain of the material between
+    the planes where they hold it (the full strip's rigid atom rows hold it at their inner rows:
+    nearest-neighbour bonds, the affine field is the equilibrium).  The grips are ramped to ``strain`` over 4
+    transit times (a quintic smooth step, :func:`coupling.patch.ramp_drive`) and held 2 more; returns the
+    grip stress over the hold over C11 times the gap change over the span between where the grips hold
+    (:class:`Geometry` ``span``) and over the span between their inner rows (the reading before
+    :func:`coupling.solid_band.grip_offset`), and the extra height either implies [sigma]."""
+    from coupling.patch import ramp_drive
+    from coupling.solid_band import SolidBand
+    from hybrid.crack import build_strip
+    from hybrid.handshake import crystal as solid_data
+
+    sol, _ = solid_data(cp.crack.potential, 0.0)
+    geo = geometry(cp, sol, build_strip(replace(cp.crack, kT=0.0), sol.a))
+    band = SolidBand(replace(geo.band, free_x=False, columns=4, kT=0.0))
+    t_c = band.lay.ly / sol.c_l
+    band.drive = ramp_drive(band, "uniaxial", strain, 4 * t_c)[0]
+    dt = band.p.dt * band.p.substeps
+    gap0 = _gap(band)
+    band.run(int(math.ceil(4 * t_c / dt)))
+    rows = []
+    for _ in range(int(math.ceil(2 * t_c / dt))):
+        band.step()
+        rows.append((_grip_stress(band, band.lay.lx), _gap(band) - gap0))
+    band.close()
+    stress, gap = np.mean(rows, axis=0)
+    inner = geo.h_free + geo.band.s
+    out = {"span": geo.span, "span_inner_rows": inner, "s": geo.band.s, "sph_rows": geo.sph_rows}
+    for key, span in (("", geo.span), ("_inner_rows", inner)):
+        k = stress / (gap / span) / sol.C11
+        out[f"stress_over_C11_strain{key}"] = float(k)
+        out[f"extra_span{key}"] = float((1.0 / k - 1.0) * span)
+    return out
+
+
 def sph_solid(p: CrackParams, crystal: tuple) -> tuple:
     """``(SolidData, eos, source)`` of the SPH solid (:func:`hybrid.handshake.crystal`) from
     :func:`hybrid.crack.crystal`'s ``(props, source)``, the full strip's source: at kT > 0 the props of

@@ -1602,6 +1602,70 @@ claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full st
       group="coupled crack")
 
 
+#: The periodic columns of the README's table ("What the 4% was"): CrackParams and CoupledCrackParams options
+#: of each row, and its two figures, over the inner rows' span and over the grips' span.
+COLUMN_ROWS = {
+    "default": ({}, {}, "0.9478", "0.9909"),
+    "artificial": ({}, {"artificial_stress": 0.3}, "0.8476", "0.8861"),
+    "s8": ({"height": 200.0}, {"spacing": 8, "band": 64.0}, "0.9476", "0.9906"),
+    "h200": ({"height": 200.0}, {}, "0.9734", "0.9955"),
+    "band40": ({}, {"band": 40.0}, "0.9475", "0.9906"),
+    "overlap3": ({}, {"overlap": 3, "band": 36.0}, "0.9557", "0.9991"),
+    "dr25": ({}, {"dr": 2.5, "band": 36.0}, "0.9396", "0.9981"),
+    "dr3": ({}, {"dr": 3.0, "band": 36.0}, "0.9116", "0.9935"),
+}
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_column(mode: str, row: str) -> dict:
+    """:func:`hybrid.coupled_crack.periodic_column` of a :data:`COLUMN_ROWS` row, kT = 0, strain 1e-3 (README,
+    "What the 4% was": ``examples/coupled_crack_modulus.py periodic --artificial-stress 0 ...``; 10-20 s)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    crack, band = COLUMN_ROWS[row][:2]
+    cp = cc.CoupledCrackParams(CrackParams(**{"height": 100.0, **crack, "kT": 0.0, "seeds": 1}),
+                               **{"artificial_stress": 0.0, **band})
+    return cc.periodic_column(cp, 1e-3)
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3) -> float:
+    """Grip stress / strain over strains 0.004-0.016 of one loading run to 0.02 at kT = 0 (h = 100, the seed
+    crack, rate 2e-4) of the full strip or the coupled one (README, "The free strips at kT = 0":
+    ``examples/coupled_crack_modulus.py full|coupled --max-strain 0.02``; 1-2 min each)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
+
+    p = CrackParams(height=100.0, kT=0.0, seeds=1, max_strain=0.02)
+    if which == "full":
+        run = SeedRun(p, build_strip(p, lattice(crystal(p, None)[0])), 0)
+    else:
+        cp = cc.CoupledCrackParams(crack=p, artificial_stress=artificial_stress)
+        run = cc.CoupledSeedRun(cp, cc.prepare(cp)[2], 0)
+    while run.phase != "done":
+        run.advance()
+    if which != "full":
+        run.band.close()
+    return cc.modulus({k: np.asarray(run.rows[k]) for k in ("strain", "stress")}, p.max_strain)
+
+
+for _row, (_c, _b, _inner, _grips) in COLUMN_ROWS.items():
+    _what = ", ".join(f"{k} {v:g}" for k, v in {**_c, **_b}.items()) or "the default layout"
+    claim(f"coupled_crack_column_{_row}_inner", f"coupled crack's layout periodic, kT = 0 ({_what}): its grips pass "
+          f"{_inner} C11 over the inner rows' span", lambda m, r=_row: Value(coupled_column(m, r)[
+              "stress_over_C11_strain_inner_rows"]), full=agree(_inner), group="coupled crack")
+    claim(f"coupled_crack_column_{_row}", f"coupled crack's layout periodic, kT = 0 ({_what}): its grips pass "
+          f"{_grips} C11 over the grips' span", lambda m, r=_row: Value(coupled_column(m, r)["stress_over_C11_strain"]),
+          full=agree(_grips), group="coupled crack")
+claim("coupled_crack_kT0_full", "coupled crack at kT = 0, to strain 0.02: full strip's grip stress / strain 49.456",
+      lambda m: Value(coupled_kT0_modulus(m, "full")), full=agree("49.456"), group="coupled crack")
+claim("coupled_crack_kT0", "coupled crack at kT = 0, to strain 0.02: coupled 49.350 (-0.2%)",
+      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3)), full=agree("49.350"), group="coupled crack")
+claim("coupled_crack_kT0_artificial0", "coupled crack at kT = 0, to strain 0.02: artificial stress 0, 51.308 (+3.7%)",
+      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.0)), full=agree("51.308"), group="coupled crack")
+
+
 # --------------------------------------------------------------------------- under mpirun
 claim("mpi_eos_point", "mpirun -np 1|2 eos point --engine lammps: PV/N as native within 4 SE, K = N kT",
       tested="tests/test_mpi.py::test_eos_point_under_mpirun_matches_native", group="lammps")
