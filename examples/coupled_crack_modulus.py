@@ -23,7 +23,6 @@ from __future__ import annotations
 
 import argparse
 import json
-from dataclasses import replace
 
 import numpy as np
 
@@ -71,18 +70,19 @@ def main():
     p = CrackParams(height=a.height, length=a.length, crack_length=a.crack_length, kT=a.kT, seeds=a.seed + 1,
                     max_strain=a.max_strain, strain_rate=a.strain_rate, solid=a.solid)
     out = {"which": a.which, "law": a.law, "crack": not a.no_crack, "kT": a.kT, "seed": a.seed}
+    if a.any_spacing:  # a diagnosis below the handshake's scale separation: its check switched off
+        if a.which != "periodic":
+            ap.error("--any-spacing: for the periodic column only")
+        import coupling.solid_band as sb
+
+        sb.check_scales = lambda spacing, dr: None
     cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr, artificial_stress=a.artificial_stress,
-                            spacing=max(a.spacing, 4), overlap=a.overlap)
+                            spacing=a.spacing, overlap=a.overlap)
     if a.which == "periodic":
         if a.kT != 0:
             ap.error("--kT: the periodic column runs at kT = 0 only (its reference is C11 of the lattice sums)")
-        if a.any_spacing:  # a diagnosis below the handshake's scale separation: its check switched off
-            import coupling.solid_band as sb
-
-            sb.check_scales = lambda spacing, dr: None
-        cp = replace(cp, spacing=a.spacing)
-        out.update(crack=False, spacing=a.spacing, overlap=a.overlap, band=a.band, dr=a.dr, artificial_stress=a.artificial_stress,
-                   **periodic_column(cp, a.max_strain))
+        out.update(crack=False, spacing=a.spacing, overlap=a.overlap, band=a.band, dr=a.dr,
+                   artificial_stress=a.artificial_stress, **periodic_column(cp, a.max_strain))
         print(json.dumps(out))
         return
     if a.which == "full":
