@@ -1681,7 +1681,7 @@ claim("lammps_band_packet", "LAMMPS band at 1 and 2 ranks on the native trajecto
       group="lammps")
 claim("lammps_band_patch", "LAMMPS band: patch net forces within 2.7e-9 sigma L_x of native (tested 1e-8), -8.6e-7",
       tested=T_BAND + "test_lammps_band_patch_forces_are_the_native_ones", group="lammps")
-claim("lammps_band_crack", "LAMMPS coupled-crack band, resumed half-way: ledger |W - dE - A|/W = 1.5e-5 as native",
+claim("lammps_band_crack", "LAMMPS coupled-crack band, resumed half-way: ledger |W - dE - A|/W = 3.9e-6 as native",
       tested=T_BAND + "test_lammps_band_follows_the_native_coupled_crack", group="lammps")
 
 
@@ -1714,7 +1714,7 @@ def lammps_band_runs(mode: str) -> dict:
 
 claim("lammps_band_waves", "wave-transmission --quick --engine lammps: R, T, A, B within 2.6e-8 of native (full mode only)",
       lambda m: Value(lammps_band_runs(m)["waves"]), full=Within(hi=1e-7), group="lammps")
-claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: ledger 1.68118e-5, native 1.68118e-5 "
+claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: ledger 5.29899e-6, native 5.29902e-6 "
       "(full mode only)", lambda m: Value(lammps_band_runs(m)["ledger"]["lammps"] / lammps_band_runs(m)["ledger"]["native"]),
       full=Within(1 - 1e-5, 1 + 1e-5), group="lammps")
 

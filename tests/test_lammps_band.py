@@ -85,7 +85,7 @@ def test_lammps_band_patch_forces_are_the_native_ones(native, lammps):
 
 def test_lammps_band_follows_the_native_coupled_crack(native, lammps):
     """The coupled crack's band under load (at 1 rank resumed after its first sample): grip stress, books
-    and atoms as natively; its ledger closes (|W - dE - A| below 1e-4 of W, measured 1.5e-5) the same way."""
+    and atoms as natively; its ledger closes (|W - dE - A| below 1e-4 of W, measured 3.9e-6 natively) the same way."""
     nat, lam = native["crack"], lammps["crack"]
     assert lam["atoms"] == nat["atoms"] and len(lam["t"]) == len(nat["t"]) >= 2
     close(lam["final_x"], nat["final_x"], 1e-10, "atoms")
