@@ -1,6 +1,11 @@
 r"""Where the coupled crack's grip-stress modulus parts from the full strip's (issue 17).
 
-One loading run of the full-MD strip (``hybrid demo crack``) or of the coupled one
+``periodic``: :func:`hybrid.coupled_crack.periodic_column`, the coupled strip's layout periodic in x at
+kT = 0, its grip stress against C11 times the strain over the grips' span and over their inner rows'.
+``--any-spacing`` lets ``--spacing`` go below the handshake's 4 a (a diagnosis only: the band's scale
+separation is not checked).
+
+``full``, ``coupled``: one loading run of the full-MD strip (``hybrid demo crack``) or of the coupled one
 (``hybrid demo coupled-crack``), with or without the seed crack, at kT = 0 (deterministic) or at ``--kT``
 with the crystal of ``--solid`` (a ``hybrid solid props`` file at that kT; seed index ``--seed``); prints the grip-stress
 modulus (least squares through the samples with strain in (0.2, 0.8) ``--max-strain``, as
@@ -8,6 +13,7 @@ modulus (least squares through the samples with strain in (0.2, 0.8) ``--max-str
 material in the middle third of the length, differenced over height bins, against the nominal strain,
 so that the compliance can be located (grips, SPH, handshake, atoms).  Reduced units sigma = eps = m = 1.
 
+    PYTHONPATH=. python examples/coupled_crack_modulus.py periodic --artificial-stress 0 --max-strain 1e-3
     PYTHONPATH=. python examples/coupled_crack_modulus.py full --no-crack
     PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --law cauchy-born
     PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --kT 0.01 --solid solid01.h5 --max-strain 0.02
@@ -20,7 +26,7 @@ import json
 
 import numpy as np
 
-from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, _gap, prepare
+from hybrid.coupled_crack import CoupledCrackParams, CoupledSeedRun, _gap, periodic_column, prepare
 from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
 
 
@@ -43,7 +49,7 @@ def profile(y, uy, lo, hi, bins):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("which", choices=("full", "coupled"))
+    ap.add_argument("which", choices=("full", "coupled", "periodic"))
     ap.add_argument("--law", default="jaumann")
     ap.add_argument("--no-crack", action="store_true")
     ap.add_argument("--height", type=float, default=100.0)
@@ -54,6 +60,9 @@ def main():
     ap.add_argument("--band", type=float, default=32.0)
     ap.add_argument("--dr", type=float, default=2.0)
     ap.add_argument("--artificial-stress", type=float, default=0.3)
+    ap.add_argument("--spacing", type=int, default=4, help="SPH spacing in lattice constants")
+    ap.add_argument("--overlap", type=int, default=2, help="overlap in SPH spacings")
+    ap.add_argument("--any-spacing", action="store_true", help="periodic only: allow --spacing below 4 (diagnosis)")
     ap.add_argument("--kT", type=float, default=0.0)
     ap.add_argument("--solid", default=None, help="hybrid solid props file at --kT (needed at kT > 0)")
     ap.add_argument("--seed", type=int, default=0, help="seed index (the demo's seeds 0, 1, ...)")
@@ -61,6 +70,21 @@ def main():
     p = CrackParams(height=a.height, length=a.length, crack_length=a.crack_length, kT=a.kT, seeds=a.seed + 1,
                     max_strain=a.max_strain, strain_rate=a.strain_rate, solid=a.solid)
     out = {"which": a.which, "law": a.law, "crack": not a.no_crack, "kT": a.kT, "seed": a.seed}
+    if a.any_spacing:  # a diagnosis below the handshake's scale separation: its check switched off
+        if a.which != "periodic":
+            ap.error("--any-spacing: for the periodic column only")
+        import coupling.solid_band as sb
+
+        sb.check_scales = lambda spacing, dr: None
+    cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr, artificial_stress=a.artificial_stress,
+                            spacing=a.spacing, overlap=a.overlap)
+    if a.which == "periodic":
+        if a.kT != 0:
+            ap.error("--kT: the periodic column runs at kT = 0 only (its reference is C11 of the lattice sums)")
+        out.update(crack=False, spacing=a.spacing, overlap=a.overlap, band=a.band, dr=a.dr,
+                   artificial_stress=a.artificial_stress, **periodic_column(cp, a.max_strain))
+        print(json.dumps(out))
+        return
     if a.which == "full":
         mat, _ = crystal(p, a.solid)
         strip = build_strip(p, lattice(mat))
@@ -79,8 +103,6 @@ def main():
         material_a = float(mat["a"])
         out["geometry"] = {"gap0": run.gap0}
     else:
-        cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr,
-                                artificial_stress=a.artificial_stress)
         _, _, geo, _ = prepare(cp, a.solid)
         run = CoupledSeedRun(cp, geo, a.seed)
         band = run.band

@@ -17,13 +17,20 @@ Geometry (``s`` = ``spacing`` lattice constants ``a`` of the SPH solid's crystal
 * the grips move apart at the speed that strains the material between them at the full strip's rate,
   and the coupled run's grip strain is quoted on the full strip's scale,
   :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(d\,d^{full})` with :math:`g_0` the full strip's grip
-  gap and :math:`d = h_{free} + s`, :math:`d^{full} = h^{full}_{free} + a\sqrt3/2` the spans between the
-  grips' inner rows (what a uniform strain of the material between rigid grips stretches): the two
-  strains are equal when the two deformable regions are strained alike.  (Scaled by the heights
-  :math:`h_{free}` instead, the coupled strain read 3.7% high at h = 100, s = 4 a: the coupled strip's
-  one extra spacing is a twentieth of its height, the full strip's a hundredth; with that scaling the
-  kT = 0 grip-stress modulus came out 9.4% below the full strip's without the crack, 7.3% with it, and
-  6.1%, 4.1% with this one, ``examples/coupled_crack_modulus.py``, max strain 0.02.)
+  gap and :math:`d`, :math:`d^{full}` the spans between the planes where the grips hold the material
+  (what a uniform strain of the material between the grips stretches): the two strains are equal when
+  the two deformable regions are strained alike.  The rule is the same for both strips: a grip holds
+  the material where the uniform strain of a periodic column between two such grips, continued,
+  reaches the grip's displacement.  The full strip's rigid atom rows hold it at their inner rows (with
+  nearest-neighbour bonds the affine field is the equilibrium), :math:`d^{full} = h^{full}_{free} +
+  a\sqrt3/2`; the SPH's boundary rows :func:`coupling.solid_band.grip_offset` behind their inner rows
+  (s/2 at dr = 2 s: the inner row's stress follows its own gradient, which counts it as material),
+  :math:`d = h_{free} + s + 2\delta_{grip}`.  (Between the inner rows, :math:`d = h_{free} + s`, the
+  coupled strip read its strain 4.5% high at h = 100, s = 4 a: its grip-stress modulus 4.1% below the
+  full strip's and its initiation strain 4.8% above at kT = 0.01; in a periodic column of the coupled
+  strip's layout, kT = 0, the grips passed 0.948 C11 with that span, the extra 5.44 sigma the same at
+  h = 200, band 40, twice the ramp time or columns, 2.81 and 3.77 sigma at s = 2 a and 3 a.  Scaled
+  by the heights :math:`h_{free}`, before, it read 3.7% higher still.)
 
 The two solids at the run's kT (:func:`sph_solid`, through :func:`hybrid.handshake.crystal`, the source of
 ``hybrid demo solid-patch --kT --solid``): at kT > 0 the crystal's zero-pressure density, isothermal
@@ -47,8 +54,11 @@ the crack in both.  The SPH solid carries Monaghan's artificial stress (``artifi
 0.3, :func:`sph.material.elastic`): without it the SPH breaks up under the tension around the running
 crack (its tensile instability: at h = 100, kT = 0.01 two SPH particles came within 0.44 sigma and one
 left its equation of state at t = 213, exit 3; with 0.3 the least distance stayed at 4.34 sigma = 0.97 s).
-It softens the SPH under tension: at kT = 0 (h = 100, no crack, max strain 0.02) the grip-stress modulus
-is 1.5% below the full strip's without it and 6.1% below with 0.3 (``examples/coupled_crack_modulus.py``).
+It softens the SPH under tension: the term is 1 at the nearest neighbours, which carry 0.674 of the lattice
+sum at dr = 2 s, so 0.3 takes a fifth off the tension the SPH passes; at kT = 0 (h = 100, no crack, max
+strain 0.02) the grip-stress modulus is 2.0% above the full strip's without it and 2.2% below with 0.3
+(over the inner rows' span, before :func:`coupling.solid_band.grip_offset`: 1.5% and 6.1% below;
+``examples/coupled_crack_modulus.py``).
 
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
@@ -168,8 +178,8 @@ class Geometry:
     h_free: float
     h_free_full: float
     gap0_full: float
-    span: float  # distance between the grips' inner rows: h_free + s
-    span_full: float  # the full strip's: h_free_full + a sqrt(3)/2
+    span: float  # distance between the planes where the SPH grips hold the material: h_free + s + 2 grip_offset
+    span_full: float  # the full strip's, between its grips' inner rows: h_free_full + a sqrt(3)/2
     ell: float  # reference length of the quoted strain: gap0_full * span / span_full
     track: float  # half-width of the tip tracker
 
@@ -204,7 +214,8 @@ def rows(cp: CoupledCrackParams, strip_full: Strip, a: float) -> tuple[int, int]
 def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geometry:
     """:class:`Geometry` of ``cp`` (:func:`rows`) with the SPH solid ``solid``
     (:class:`coupling.solid_band.SolidData`, its lattice the band's) and its ``eos`` (None: linear, kT = 0)."""
-    from coupling.solid_band import BandParams
+    from coupling.solid_band import BandParams, grip_offset
+    from hybrid.core.kernels import WeightFunction
 
     p = cp.crack
     s = cp.spacing * solid.a
@@ -217,8 +228,46 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True, law=cp.law)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
-    span, span_full = h_free + s, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0
+    held = grip_offset(WeightFunction(bp.kernel, bp.dr * s, 2), s, solid.rho)
+    span, span_full = h_free + s + 2.0 * held, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, span, span_full, gap0 * span / span_full, track)
+
+
+def periodic_column(cp: CoupledCrackParams, strain: float = 1e-3) -> dict:
+    """The coupled strip's layout (rows, band, overlaps, SPH grips; 4 columns) periodic in x at kT = 0, where
+    the reference is exact: in uniaxial strain the grips pass C11 times the strain of the material between
+    the planes where they hold it (the full strip's rigid atom rows hold it at their inner rows:
+    nearest-neighbour bonds, the affine field is the equilibrium).  The grips are ramped to ``strain`` over 4
+    transit times (a quintic smooth step, :func:`coupling.patch.ramp_drive`) and held 2 more; returns the
+    grip stress over the hold over C11 times the gap change over the span between where the grips hold
+    (:class:`Geometry` ``span``) and over the span between their inner rows (the reading before
+    :func:`coupling.solid_band.grip_offset`), and the extra height either implies [sigma]."""
+    from coupling.patch import ramp_drive
+    from coupling.solid_band import SolidBand
+    from hybrid.crack import build_strip
+    from hybrid.handshake import crystal as solid_data
+
+    sol, _ = solid_data(cp.crack.potential, 0.0)
+    geo = geometry(cp, sol, build_strip(replace(cp.crack, kT=0.0), sol.a))
+    band = SolidBand(replace(geo.band, free_x=False, columns=4, kT=0.0))
+    t_c = band.lay.ly / sol.c_l
+    band.drive = ramp_drive(band, "uniaxial", strain, 4 * t_c)[0]
+    dt = band.p.dt * band.p.substeps
+    gap0 = _gap(band)
+    band.run(int(math.ceil(4 * t_c / dt)))
+    rows = []
+    for _ in range(int(math.ceil(2 * t_c / dt))):
+        band.step()
+        rows.append((_grip_stress(band, band.lay.lx), _gap(band) - gap0))
+    band.close()
+    stress, gap = np.mean(rows, axis=0)
+    inner = geo.h_free + geo.band.s
+    out = {"span": geo.span, "span_inner_rows": inner, "s": geo.band.s, "sph_rows": geo.sph_rows}
+    for key, span in (("", geo.span), ("_inner_rows", inner)):
+        k = stress / (gap / span) / sol.C11
+        out[f"stress_over_C11_strain{key}"] = float(k)
+        out[f"extra_span{key}"] = float((1.0 / k - 1.0) * span)
+    return out
 
 
 def sph_solid(p: CrackParams, crystal: tuple) -> tuple:
@@ -737,7 +786,7 @@ def run_coupled_crack(cp: CoupledCrackParams, full_md_file: str | None = None, p
     summary, tip = compare(cp, runs, full, mat, strip_full, wall)
     summary["geometry"] = {"spacing_sigma": geo.band.s, "columns": geo.band.columns, "md_rows": geo.md_rows,
                            "sph_rows": geo.sph_rows, "h_free": geo.h_free, "h_free_full": geo.h_free_full,
-                           "strain_scale": geo.ell, "track": geo.track}
+                           "strain_scale": geo.ell, "span": geo.span, "span_full": geo.span_full, "track": geo.track}
     return {"runs": runs, "full": full, "summary": summary, "tip": tip, "geometry": geo, "material": mat,
             "strip_full": strip_full, "solid": solid_record(geo, source)}
 

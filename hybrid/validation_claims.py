@@ -1572,32 +1572,96 @@ def _coupled_rel(key: str):
     return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
 
 
-claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 43.632 +- 0.023 (full MD 45.48 +- 0.23)",
-      with_err(coupled_crack, "modulus"), full=agree("43.632", 0.023), group="coupled crack")
+claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.464 +- 0.032 (full MD 45.48 +- 0.23)",
+      with_err(coupled_crack, "modulus"), full=agree("45.464", 0.032), group="coupled crack")
 claim("coupled_crack_modulus_full", "... full MD strip's 45.48 +- 0.23", with_err(coupled_crack, "modulus_full"),
       full=agree("45.48", 0.23), group="coupled crack")
-claim("coupled_crack_modulus_miss", "coupled crack: modulus -4.1% from full MD (goal 3%: not met)",
-      _coupled_rel("modulus"), full=Within(-0.055, -0.03), group="coupled crack")
-claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.0269417 +- 0.0000014",
+claim("coupled_crack_modulus_within", "coupled crack: modulus -0.04% from full MD (goal 3%: met)",
+      _coupled_rel("modulus"), full=Within(-0.03, 0.03), group="coupled crack")
+claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.025834 +- 0.000032",
       with_err(coupled_crack, "eps_init"),
-      full=agree("0.0269417", 0.0000014), group="coupled crack")
-claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +4.8% from full MD (goal 5%: met)",
+      full=agree("0.025834", 0.000032), group="coupled crack")
+claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +0.5% from full MD (goal 5%: met)",
       _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
-claim("coupled_crack_speed", "coupled crack: speed 0.2865 +- 0.0014 c_R (to 30 sigma before the end)",
-      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2865", 0.0014), group="coupled crack")
-claim("coupled_crack_speed_miss", "coupled crack: speed +8.2% from full MD (goal 5%: not met)",
+claim("coupled_crack_speed", "coupled crack: speed 0.2898 +- 0.0015 c_R (to 30 sigma before the end)",
+      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2898", 0.0015), group="coupled crack")
+claim("coupled_crack_speed_miss", "coupled crack: speed +9.4% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
-claim("coupled_crack_tip", "coupled crack: tip against time not within the allowance",
-      lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(False), group="coupled crack")
-claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 41.480 +- 0.062 (-8.8% from "
-      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("41.480", 0.062), group="coupled crack")
-claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.0273470 +- 0.0000024 (+6.4%)",
-      with_err(coupled_crack_cb, "eps_init"), full=agree("0.0273470", 0.0000024), group="coupled crack")
-claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.29181 +- 0.00087 c_R (+10.2%)",
-      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.29181", 0.00087), group="coupled crack")
+claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 17.0 sigma)",
+      lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
+claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.2785 +- 0.0080 (-4.8% from "
+      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.2785", 0.0080), group="coupled crack")
+claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026397 +- 0.000050 (+2.7%)",
+      with_err(coupled_crack_cb, "eps_init"), full=agree("0.026397", 0.000050), group="coupled crack")
+claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2883 +- 0.0013 c_R (+8.9%)",
+      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2883", 0.0013), group="coupled crack")
 claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full strip's",
       lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.623, 0.625),
       group="coupled crack")
+
+
+#: The periodic columns of the README's table ("What the 4% was"): CrackParams and CoupledCrackParams options
+#: of each row, and its two figures, over the inner rows' span and over the grips' span.
+COLUMN_ROWS = {
+    "default": ({}, {}, "0.9478", "0.9909"),
+    "artificial": ({}, {"artificial_stress": 0.3}, "0.8476", "0.8861"),
+    "s8": ({"height": 200.0}, {"spacing": 8, "band": 64.0}, "0.9476", "0.9906"),
+    "h200": ({"height": 200.0}, {}, "0.9734", "0.9955"),
+    "band40": ({}, {"band": 40.0}, "0.9475", "0.9906"),
+    "overlap3": ({}, {"overlap": 3, "band": 36.0}, "0.9557", "0.9991"),
+    "dr25": ({}, {"dr": 2.5, "band": 36.0}, "0.9396", "0.9981"),
+    "dr3": ({}, {"dr": 3.0, "band": 36.0}, "0.9116", "0.9935"),
+}
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_column(mode: str, row: str) -> dict:
+    """:func:`hybrid.coupled_crack.periodic_column` of a :data:`COLUMN_ROWS` row, kT = 0, strain 1e-3 (README,
+    "What the 4% was": ``examples/coupled_crack_modulus.py periodic --artificial-stress 0 ...``; 10-20 s)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    crack, band = COLUMN_ROWS[row][:2]
+    cp = cc.CoupledCrackParams(CrackParams(**{"height": 100.0, **crack, "kT": 0.0, "seeds": 1}),
+                               **{"artificial_stress": 0.0, **band})
+    return cc.periodic_column(cp, 1e-3)
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3) -> float:
+    """Grip stress / strain over strains 0.004-0.016 of one loading run to 0.02 at kT = 0 (h = 100, the seed
+    crack, rate 2e-4) of the full strip or the coupled one (README, "The free strips at kT = 0":
+    ``examples/coupled_crack_modulus.py full|coupled --max-strain 0.02``; 1-2 min each)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
+
+    p = CrackParams(height=100.0, kT=0.0, seeds=1, max_strain=0.02)
+    if which == "full":
+        run = SeedRun(p, build_strip(p, lattice(crystal(p, None)[0])), 0)
+    else:
+        cp = cc.CoupledCrackParams(crack=p, artificial_stress=artificial_stress)
+        run = cc.CoupledSeedRun(cp, cc.prepare(cp)[2], 0)
+    while run.phase != "done":
+        run.advance()
+    if which != "full":
+        run.band.close()
+    return cc.modulus({k: np.asarray(run.rows[k]) for k in ("strain", "stress")}, p.max_strain)
+
+
+for _row, (_c, _b, _inner, _grips) in COLUMN_ROWS.items():
+    _what = ", ".join(f"{k} {v:g}" for k, v in {**_c, **_b}.items()) or "the default layout"
+    claim(f"coupled_crack_column_{_row}_inner", f"coupled crack's layout periodic, kT = 0 ({_what}): its grips pass "
+          f"{_inner} C11 over the inner rows' span", lambda m, r=_row: Value(coupled_column(m, r)[
+              "stress_over_C11_strain_inner_rows"]), full=agree(_inner), group="coupled crack")
+    claim(f"coupled_crack_column_{_row}", f"coupled crack's layout periodic, kT = 0 ({_what}): its grips pass "
+          f"{_grips} C11 over the grips' span", lambda m, r=_row: Value(coupled_column(m, r)["stress_over_C11_strain"]),
+          full=agree(_grips), group="coupled crack")
+claim("coupled_crack_kT0_full", "coupled crack at kT = 0, to strain 0.02: full strip's grip stress / strain 49.456",
+      lambda m: Value(coupled_kT0_modulus(m, "full")), full=agree("49.456"), group="coupled crack")
+claim("coupled_crack_kT0", "coupled crack at kT = 0, to strain 0.02: coupled 49.350 (-0.2%)",
+      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3)), full=agree("49.350"), group="coupled crack")
+claim("coupled_crack_kT0_artificial0", "coupled crack at kT = 0, to strain 0.02: artificial stress 0, 51.308 (+3.7%)",
+      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.0)), full=agree("51.308"), group="coupled crack")
 
 
 # --------------------------------------------------------------------------- under mpirun
@@ -1615,7 +1679,7 @@ claim("lammps_band_packet", "LAMMPS band at 1 and 2 ranks on the native trajecto
       group="lammps")
 claim("lammps_band_patch", "LAMMPS band: patch net forces within 2.7e-9 sigma L_x of native (tested 1e-8), -8.6e-7",
       tested=T_BAND + "test_lammps_band_patch_forces_are_the_native_ones", group="lammps")
-claim("lammps_band_crack", "LAMMPS coupled-crack band, resumed half-way: ledger |W - dE - A|/W = 1.5e-5 as native",
+claim("lammps_band_crack", "LAMMPS coupled-crack band, resumed half-way: ledger |W - dE - A|/W = 3.9e-6 as native",
       tested=T_BAND + "test_lammps_band_follows_the_native_coupled_crack", group="lammps")
 
 
@@ -1648,7 +1712,7 @@ def lammps_band_runs(mode: str) -> dict:
 
 claim("lammps_band_waves", "wave-transmission --quick --engine lammps: R, T, A, B within 2.6e-8 of native (full mode only)",
       lambda m: Value(lammps_band_runs(m)["waves"]), full=Within(hi=1e-7), group="lammps")
-claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: ledger 1.68118e-5, native 1.68118e-5 "
+claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: ledger 5.29899e-6, native 5.29902e-6 "
       "(full mode only)", lambda m: Value(lammps_band_runs(m)["ledger"]["lammps"] / lammps_band_runs(m)["ledger"]["native"]),
       full=Within(1 - 1e-5, 1 + 1e-5), group="lammps")
 
