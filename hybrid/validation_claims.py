@@ -2118,6 +2118,33 @@ claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms'
 claim("handshake_kT_ledger_tested", "solid handshake, kT = 0.01: W - dE - A within 1e-2 of A (the midpoint rule at "
       "the mid energy)", tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight",
       group="handshake")
+@functools.lru_cache(maxsize=None)
+def handshake_kT_ledger_dt(mode: str) -> tuple[float, float]:
+    """Largest |W - dE - A| / A of the kT test band (``tests/test_solid_handshake_kT.py``: the cold crystal with a
+    Mie-Grueneisen law, kT = 0.01, relaxed 1 time unit then 60 under the handshake's bath, uniaxial 1e-2) at
+    dt = 0.005 and 0.0025 (the SPH step with it: 10 MD sub-steps each; about 4 min)."""
+    from coupling.patch import relax, thermal_average
+    from coupling.solid_band import BandParams, SolidBand, cold_solid
+    from md import HolianLJ
+    from sph.eos import MieGruneisen
+
+    pot = HolianLJ()
+    sol = cold_solid(pot)
+    eos = MieGruneisen(sol.rho, [0.0, 0.0, sol.K2 / sol.rho / 2.0, -20.0], [4.9, -7.5], 2.0)
+    out = []
+    for k in (1, 2):
+        band = SolidBand(BandParams(pot, sol, eos=eos, kT=0.01, md_rows=8, sph_rows=4, dt=0.005 / k))
+        relax(band, 200 * k)
+        s = thermal_average(band, "uniaxial", 1e-2, 1200 * k, every=5 * k)["series"]
+        band.close()
+        out.append(float(np.abs(s["work"] - s["dE"] - s["absorbed"]).max() / s["absorbed"][-1]))
+    return out[0], out[1]
+
+
+claim("handshake_kT_ledger_dt", "solid handshake, kT = 0.01: the ledger's residual (1.6e-3 of A in the test band) "
+      "falls 4.6x when dt halves: the integrators' O(dt^2) error, not an exchange left unbooked",
+      lambda m: Value(handshake_kT_ledger_dt(m)[0] / handshake_kT_ledger_dt(m)[1]), full=Within(3.0, 6.0),
+      group="handshake")
 claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of every weight class at the bath's kT "
       "within 5%",
       tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
