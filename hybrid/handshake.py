@@ -290,15 +290,15 @@ def thermal_patch_suite(p, strain: float = 1e-2, relax_steps: int = 1000, transi
         try:
             relax(b, relax_steps)
             r = thermal_average(b, mode, strain, steps, every)
+            r["ledger"] = b.ledger()
         except UnphysicalState as exc:
-            b.close()
             raise SimulationUnstable(
                 f"solid-patch {mode} at kT = {p.kT:g}, strain {strain:g}: SPH step {b.steps} (t = {b.t:.4g}): the SPH "
                 f"solid left its equation of state ({exc}); lower --strain"
                 + ("" if p.law == "cauchy-born" else " or use --law cauchy-born (the Jaumann law books shear work "
                    "as heat)")) from None
-        r["ledger"] = b.ledger()
-        b.close()
+        finally:
+            b.close()
         out["modes"][mode] = r
         say(f"{mode}: {r['time']:.0f} time units; atoms' - SPH's stress = ({r['stress_difference']['mean']:+.2%} +/- "
             f"{r['stress_difference']['err']:.2%}) sigma; net force {r['net']['mean']:+.1e} +/- {r['net']['err']:.1e}")

@@ -1172,8 +1172,10 @@ claim("crack_eps_griffith", "crack: Griffith strain of the kT = 0 constants 0.03
 claim("crack_eps_griffith_run", "crack: the demo's Griffith strain, of the run's kT = 0.01 constants, 0.03496 +- 0.00001",
       lambda m: Value(crack(m)["eps_griffith"], crack(m)["eps_griffith_err"]), full=agree("0.03496", 0.000014),
       group="crack")
-claim("crack_eps_plus", "crack: lattice-trapping bound eps_+ = 0.03755 +- 0.00004 (rigid grips, bisected)",
-      lambda m: Value(crack(m)["eps_plus"]), full=agree("0.03755", 0.00004), group="crack")
+#: The default strip's lattice-trapping bound eps_+ (``--quasistatic``) and its bisection's half-width.
+EPS_PLUS = ("0.03755", 0.00004)
+claim("crack_eps_plus", f"crack: lattice-trapping bound eps_+ = {EPS_PLUS[0]} +- {EPS_PLUS[1]:.5f} (rigid grips, bisected)",
+      lambda m: Value(crack(m)["eps_plus"]), full=agree(*EPS_PLUS), group="crack")
 claim("crack_eps_advance", "crack: first advance (one spacing) at grip strain 0.03872 +- 0.00017",
       with_err(crack, "eps_advance"), full=agree("0.03872", 0.00017), group="crack")
 claim("crack_eps_zero_stress", "crack: zero grip stress at grip strain 0 within 3 SE (the run's-kT lattice: -2.7 SE)",
@@ -1338,9 +1340,9 @@ claim("crack_rate0_zero_stress", "crack: zero grip stress at -0.00020 +- 0.00004
 claim("crack_rate0_zero_stress_limit", "crack: zero grip stress at rate -> 0 (linear law) -0.00006 +- 0.00003, "
       "the kT = 0 parabola's bias: the strip starts unstressed",
       _rate_to_0("eps_zero_stress", "linear"), full=agree("-0.00006", 0.00003), group="crack")
-claim("crack_rate0_brackets_eps_plus", "crack: eps_+ (0.03755) lies between the two laws' rate -> 0 eps_init, "
+claim("crack_rate0_brackets_eps_plus", f"crack: eps_+ ({EPS_PLUS[0]}) lies between the two laws' rate -> 0 eps_init, "
       "at 0.47 of the way from the saddle-node's 0.03738 to the linear 0.03775",
-      lambda m: Value((0.03755 - crack_rates(m)["fits"]["saddle-node"]["eps_init"]["eps_0"])
+      lambda m: Value((float(EPS_PLUS[0]) - crack_rates(m)["fits"]["saddle-node"]["eps_init"]["eps_0"])
                       / (crack_rates(m)["fits"]["linear"]["eps_init"]["eps_0"]
                          - crack_rates(m)["fits"]["saddle-node"]["eps_init"]["eps_0"])),
       full=Within(0.0, 1.0), group="crack")
