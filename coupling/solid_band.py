@@ -114,7 +114,17 @@ def _effective_acceleration(ops, f, g, fg, a):
 
 
 @njit(cache=True)
-def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side):
+def _dot(a, b):
+    """:math:`\sum_{ik} a_{ik} b_{ik}` of two (n, dim) arrays."""
+    s = 0.0
+    for i in range(a.shape[0]):
+        for k in range(a.shape[1]):
+            s += a[i, k] * b[i, k]
+    return s
+
+
+@njit(cache=True)
+def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side, path):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
     Per step: half kick :math:`\tfrac{dt}{2}\mathbf a`, :math:`\mathbf a = M_{eff}^{-1}(\mathbf f + \mathbf g)`
@@ -136,6 +146,14 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
     = (squared drift from ``x_ref`` that calls a prune, rebuilds, prunes)) are built from the wrapped
     positions ``x - offset`` (``x_ref``, ``offset``, ``x_build``, ``book`` updated in place); the pairs
     across a seed crack cut (``side``; length 0: none).  Work arrays are made once per call.
+
+    The ledger's books (:class:`SolidBand`, module docstring), added to ``path`` (2,) in place, bookkeeping
+    only (the trajectory is the same bit for bit): ``path[0]`` the weighted pair forces' trapezoid work along
+    the path the steps took, :math:`D_f = \sum_n \tfrac{dt}2(\mathbf f^n + \mathbf f^{n+1})\cdot\mathbf v^{n+1/2}`,
+    and ``path[1]`` the change of the kicks' kinetic offset over the call,
+    :math:`\Delta B`, :math:`B = \tfrac{dt^2}8(\mathbf f + \mathbf g)\cdot\mathbf a`: exactly in the kicks'
+    algebra the kinetic energy :math:`\tfrac12\mathbf v^T M_{eff}\mathbf v` changes by
+    :math:`D_f + \mathbf g\cdot\Delta\mathbf x + \Delta B`.
     Returns ``(lst, U)``.
     """
     start, jlist, image, shifts, x_ref, offset, start_o, jlist_o, image_o, x_build, book = lst
@@ -152,8 +170,11 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
     shifted = np.any(offset != 0.0)  # else the wrapped positions are x itself
     u = 0.0
     _effective_acceleration(ops, f, g, fg, a)
+    b0 = _dot(fg, a)
+    work = 0.0
     for step in range(nsub):
         far = kick_drift(False, v, a, ones, ones, 0.5 * dt, 0.0, x, dt, x_ref)[1]
+        work += _dot(f, v)  # f^n . v^(n+1/2)
         event = far > book[0]
         if event:
             d2 = max_displacement2(x, x_build)
@@ -179,7 +200,10 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
         u = weighted_pair_forces(kind, params, xw if shifted else x, lengths, start, jlist, image, shifts, c, f,
                                  w if step == nsub - 1 else w_none, none)
         _effective_acceleration(ops, f, g, fg, a)
+        work += _dot(f, v)  # f^(n+1) . v^(n+1/2)
         kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
+    path[0] += 0.5 * dt * work
+    path[1] += 0.125 * dt * dt * (_dot(fg, a) - b0)
     return (start, jlist, image, shifts, x_ref, offset, start_o, jlist_o, image_o, x_build, book), u
 
 
@@ -211,6 +235,9 @@ class NativeAtoms:
       ``put_v(v)`` writes the latter back after the coupling changed them;
     * ``forces()``: weighted pair forces and energy ``U`` afresh (a new neighbour list);
       ``substeps(g, nsub)``: :func:`md_substeps` with the generalized force ``g`` on the operators' atoms;
+    * ``path`` (2,): the ledger's books of every ``substeps`` so far, the weighted pair forces' trapezoid work
+      along the steps' path :math:`D_f` and the change of the kicks' kinetic offset :math:`\Delta B`
+      (:func:`md_substeps`);
     * ``kinetic()`` (:math:`\tfrac12\sum_i\mu_i v_i^2`), ``U`` (weighted pair energy), ``site_energies()``,
       ``finite()``; ``x``, ``v`` (every atom, band order; settable), ``f`` (weighted pair forces);
       ``pair_list()``: a half list of every atom's pairs within the cutoff and the positions it was built
@@ -228,6 +255,7 @@ class NativeAtoms:
         self.c, self.mu, self.side, self.box, self.pot = c, mu, side, box, potential
         self.dt, self.skin, self.ops = dt, skin, ops
         self.prune = PRUNE_FRACTION * skin  # the engine's inner skin (md.simulation)
+        self.path = np.zeros(2)
         self.forces()
 
     def coupled_x(self) -> np.ndarray:
@@ -251,7 +279,7 @@ class NativeAtoms:
         box = self.box
         self._lst, self.U = md_substeps(
             self.pot.kind, self.pot.params, self.pot.r_cut, self.skin, self.prune, self.x, self.v, self.f, g, self.c,
-            box.lengths, box.periodic, self.ops, self.dt, nsub, self._lst, self.side)
+            box.lengths, box.periodic, self.ops, self.dt, nsub, self._lst, self.side, self.path)
 
     def kinetic(self) -> float:
         return 0.5 * float(np.sum(self.mu[:, None] * self.v ** 2))
@@ -274,13 +302,14 @@ class NativeAtoms:
         """Positions, velocities, forces, pair energy and the neighbour list as built: a band restored
         from it continues bit for bit."""
         return {"x": self.x.copy(), "v": self.v.copy(), "f": self.f.copy(), "U": float(self.U),
-                "lst": [np.array(a, copy=True) for a in self._lst]}
+                "lst": [np.array(a, copy=True) for a in self._lst], "path": self.path.copy()}
 
     def set_state(self, state: dict) -> None:
         for key in ("x", "v", "f"):
             setattr(self, key, np.array(state[key], dtype=np.float64))
         self._lst = tuple(np.asarray(a) for a in state["lst"])
         self.U = float(state["U"])
+        self.path = np.array(state["path"], dtype=np.float64)
 
     def close(self) -> None:
         """Nothing to release."""
@@ -797,7 +826,7 @@ class SolidBand:
         nh = self.sph.n_history
         self._dh = np.zeros((ns, nh))
         self._evaluate_forces()
-        self.E0 = self.energy()["total"]
+        self._start_ledger()
 
     def _isotherm(self, eos, h: np.ndarray):
         """Energy per mass on the bath's isotherm of particles with history ``h``: the EOS's at the carried
@@ -908,6 +937,22 @@ class SolidBand:
         b = self.beta[self.Cidx]
         self.F_C = (np.where(b > 0, b, 1.0) * self.ms[self.Cidx])[:, None] * acc[self.Cidx]
 
+    def _start_ledger(self) -> None:
+        """The ledger's reference energy and the integrators' books from here (module docstring, Ledger)."""
+        e = self.energy()
+        self.E0 = e["total"]
+        self._xc = self.bridge.coarse(self.atoms.coupled_x() - self.X[self.atom_index])
+        self._ref = np.array([e["md_potential"], e["sph_internal"], self._kick_offset(), *self.atoms.path])
+        self._books = np.zeros(3)  # the boundary rows' heat, the SPH forces' trapezoid work, the slaved kick's term
+
+    def _kick_offset(self) -> float:
+        r"""The free SPH kicks' kinetic offset :math:`B_S = \tfrac{\Delta t^2}8\sum_{free}\mathbf F_i\cdot\mathbf F/m`
+        (:math:`\mathbf F` the SPH force, :math:`\mathbf F_i` its part from the pairs without a boundary row)."""
+        fr = self.free
+        Dt = self.p.dt * self.p.substeps
+        mw = (self.alpha * self.ms)[fr]
+        return 0.125 * Dt * Dt * float(np.sum(mw[:, None] * (self.acc[fr] - self._acc_b[fr]) * self.acc[fr]))
+
     def _slow_kick(self, h: float) -> None:
         """Half kick of the free SPH particles by the SPH forces; books the drive's work."""
         _, v, _, _ = self._views(self.y)
@@ -959,9 +1004,12 @@ class SolidBand:
         v[self.boundary & ~top] = vbot
         v[top] = vtop
         moving = self.free | self.boundary
+        dX = Dt * v[self.free]  # the free particles' drift, for the ledger
         x[moving] += Dt * v[moving]
         C = self.Cidx
-        x[C] = self.Xs[C] + self.bridge.coarse(self.atoms.coupled_x() - self.X[self.atom_index])
+        xc = self.bridge.coarse(self.atoms.coupled_x() - self.X[self.atom_index])
+        x[C] = self.Xs[C] + xc
+        dXc, self._xc = xc - self._xc, xc  # the slaved particles' move: phi times the atoms'
         # midpoint rule for e and the history, the mid state iterated to (e_n + e_n+1)/2, (h_n + h_n+1)/2
         ym = self.y.copy()
         xm, vm, em, hm = self._views(ym)
@@ -983,15 +1031,26 @@ class SolidBand:
             w = self.weightless
             e[w] = self._isotherm(self.sph.params.eos, h[w])
         self._dh = dh
-        self.work += Dt * float(np.sum((self.beta * self.ms)[sysm] * de_b[sysm]))
+        heat = Dt * float(np.sum((self.beta * self.ms)[sysm] * de_b[sysm]))
+        self.work += heat
         self.t += Dt
         self.steps += 1
-        F_old = self.F_C
+        F_old, fr = self.F_C, self.free
+        Fi_old = self.acc[fr] - self._acc_b[fr]
         self._evaluate_forces()
         self._slow_kick(0.5 * Dt)
         # the slaved particles' SPH force acted as a constant through the sub-steps; what it changed by
         v = self.atoms.coupled_v()
-        v += 0.5 * Dt * self.bridge.accelerate(self.bridge.transfer(self.F_C - F_old))
+        dF = self.F_C - F_old
+        V_before = self._views(self.y)[1][C]  # phi v, set by the force evaluation
+        v += 0.5 * Dt * self.bridge.accelerate(self.bridge.transfer(dF))
+        # the ledger's books (module docstring): the boundary rows' heat, the SPH forces' trapezoid work along
+        # the step, the slaved particles' closing kick less its share of that work
+        mw = (self.alpha * self.ms)[fr][:, None]
+        kick = 0.25 * Dt * float(np.sum(dF * (V_before + self.bridge.coarse(v))))
+        self._books += (heat, 0.5 * float(np.sum(mw * (Fi_old + self.acc[fr] - self._acc_b[fr]) * dX)
+                                          + np.sum((F_old + self.F_C) * dXc)),
+                        kick - 0.5 * float(np.sum(dF * dXc)))
         self._damp(0.5 * Dt, v)  # one fetch and write-back of the coupled velocities for both
         if not (self.atoms.finite() and np.all(np.isfinite(self.y))):
             raise SimulationUnstable(f"step {self.steps}: the coupled state is no longer finite "
@@ -1011,7 +1070,7 @@ class SolidBand:
         self._evaluate_forces()
         self.steps = steps
         self.work = self.absorbed = 0.0
-        self.E0 = self.energy()["total"]
+        self._start_ledger()
 
     def get_state(self) -> dict:
         """Everything the next :meth:`step` reads besides the parameters: atoms (positions, velocities,
@@ -1022,7 +1081,8 @@ class SolidBand:
         return {**self.atoms.get_state(), "y": self.y.copy(),
                 "sph": self.sph.get_state(), "acc": self.acc.copy(), "acc_b": self._acc_b.copy(),
                 "F_C": self.F_C.copy(), "dh": self._dh.copy(), "t": self.t, "steps": self.steps,
-                "work": self.work, "absorbed": self.absorbed, "E0": self.E0, "rng": self.rng.bit_generator.state}
+                "work": self.work, "absorbed": self.absorbed, "E0": self.E0, "rng": self.rng.bit_generator.state,
+                "xc": self._xc.copy(), "ledger_ref": self._ref.copy(), "ledger_books": self._books.copy()}
 
     def set_state(self, state: dict) -> None:
         """Restore a :meth:`get_state`."""
@@ -1034,6 +1094,9 @@ class SolidBand:
         self.sph.set_state(state["sph"])
         self.t, self.steps = float(state["t"]), int(state["steps"])
         self.work, self.absorbed, self.E0 = float(state["work"]), float(state["absorbed"]), float(state["E0"])
+        self._xc = np.array(state["xc"], dtype=np.float64)
+        self._ref = np.array(state["ledger_ref"], dtype=np.float64)
+        self._books = np.array(state["ledger_books"], dtype=np.float64)
         self.rng.bit_generator.state = state["rng"]
 
     def run(self, nsteps: int, every: int = 0, observe=None) -> None:
@@ -1061,6 +1124,18 @@ class SolidBand:
         return out
 
     def ledger(self) -> dict:
-        r"""Drive work, energy change, absorbed energy and the residual :math:`W - \Delta E - A`."""
-        dE = self.energy()["total"] - self.E0
-        return {"work": self.work, "dE": dE, "absorbed": self.absorbed, "residual": self.work - dE - self.absorbed}
+        r"""Drive work :math:`W`, energy change, absorbed energy :math:`A`, the integrators' error
+        :math:`\delta_{int}` with its three parts (module docstring, Ledger: ``delta_md`` the atoms' steps,
+        ``delta_sph`` the SPH's, ``delta_kicks`` the kicks' kinetic offsets) and the residual
+        :math:`W - \Delta E - A - \delta_{int}` (round-off)."""
+        e = self.energy()
+        dE = e["total"] - self.E0
+        U0, I0, B0, D0, dB0 = self._ref
+        heat, D_S, kick = self._books
+        D_f, dB = self.atoms.path[0] - D0, self.atoms.path[1] - dB0
+        md = -(e["md_potential"] - U0 + D_f)
+        sph = -(e["sph_internal"] - I0 - heat + D_S)
+        kicks = -(dB + self._kick_offset() - B0 + kick)
+        delta = md + sph + kicks
+        return {"work": self.work, "dE": dE, "absorbed": self.absorbed, "delta_int": delta, "delta_md": md,
+                "delta_sph": sph, "delta_kicks": kicks, "residual": self.work - dE - self.absorbed - delta}
