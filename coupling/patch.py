@@ -261,6 +261,10 @@ def ramp(band: SolidBand, mode: str, strain: float, time: float, hold_time: floa
 WEIGHT_CLASSES = (0.95, 0.2, 0.05, 0.0)
 
 
+#: The ledger's rows :func:`thermal_average` samples (:meth:`coupling.solid_band.SolidBand.ledger`).
+LEDGER_SERIES = ("work", "dE", "absorbed", "delta_int", "delta_md", "delta_sph", "delta_kicks", "residual")
+
+
 def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every: int = 5) -> dict:
     r"""The patch tests at the band's kT > 0: time averages over ``steps`` SPH steps from the present state
     (relaxed at kT, :func:`relax`), sampled every ``every`` steps, each with its standard error
@@ -287,7 +291,7 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
       first and the last quarter of the run, and their difference over its standard error;
     * ``sph_kinetic``: the free SPH's kinetic energy per particle over kT (the coarse thermal motion
       that reaches the SPH as waves);
-    * ``series``: the sampled stresses and shift, and the ledger (``work``, ``dE``, ``absorbed``,
+    * ``series``: the sampled stresses and shift, and the ledger (:data:`LEDGER_SERIES`,
       :meth:`coupling.solid_band.SolidBand.ledger`) at each sample.
     """
     if band.p.kT <= 0:
@@ -317,7 +321,7 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
         v2 = 0.5 * np.sum(bd.v ** 2, axis=1)
         rec["kT"].append([float(v2[m].mean()) for m in classes])
         led = bd.ledger()
-        rec["ledger"].append([led["work"], led["dE"], led["absorbed"]])
+        rec["ledger"].append([led[k] for k in LEDGER_SERIES])
 
     band.run(steps, every, sample)
     kT = band.p.kT
@@ -333,7 +337,7 @@ def thermal_average(band: SolidBand, mode: str, strain: float, steps: int, every
     period = dominant_period(diff)
     series = {"time": band.t - steps * Dt + every * Dt * np.arange(1, md.size + 1), "md": md, "sph": sp,
               "md_plane": np.asarray(rec["md_plane"]), "sph_plane": sph_plane, "shift": shift,
-              **dict(zip(("work", "dE", "absorbed"), np.asarray(rec["ledger"]).T))}
+              **dict(zip(LEDGER_SERIES, np.asarray(rec["ledger"]).T))}
     return {"mode": mode, "strain": strain, "kT": kT, "sigma": sigma, "time": steps * Dt, "series": series,
             "samples": len(rec["net"]), "net": est(rec["net"]), "md_stress": est(md), "sph_stress": est(sp),
             "stress_difference": est(diff), "stress_difference_periods": {**period_average(diff, period).todict(),

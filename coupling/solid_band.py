@@ -60,11 +60,49 @@ energy error stays bounded, :math:`O(\Delta t^2)`, without drift.
 
 **Ledger.**  :math:`E = \sum_i \tfrac12\mu_i v_i^2 + U_c + \sum_K m_K(\tfrac12\alpha_K V_K^2 + \tilde\alpha_K e_K)`
 (atoms' weighted kinetic and pair energy, SPH's weighted energy, the overlap counted once by the
-weights).  The drive's work :math:`W` is booked from the pair rates between the boundary rows and
-the rest (:meth:`sph.system.SPHSystem.pair_rates`), exactly as the kicks and the midpoint rule
-apply them; the damping's take :math:`A` as the kinetic energy it removed.  Then
-:math:`W = \Delta E + A + \delta` with :math:`\delta` the integrators' own error
-(:math:`O(\Delta t^2)`), reported as the residual.
+weights); the atoms' and the slaved particles' kinetic energy together are :math:`K = \tfrac12\mathbf v^T
+M_{eff}\mathbf v`.  The drive's work :math:`W` is booked from the pair rates between the boundary rows and
+the rest (:meth:`sph.system.SPHSystem.pair_rates`), exactly as the kicks and the midpoint rule apply them:
+:math:`W_{kick}` on the free particles' kinetic energy, the heat :math:`H_b` into the weighted energies; the
+damping's and the bath's take :math:`A` as the kinetic energy they removed.  Then
+:math:`W = \Delta E + A + \delta_{int} + \text{round-off}`, with :math:`\delta_{int}` the integrators' own error,
+booked from the scheme's own quantities as :mod:`md.loading` books the full-MD crack's: the energy change
+that the forces' trapezoid work along the discrete path misses, and the kicks' kinetic offsets,
+
+.. math::
+    \delta_{int} = \underbrace{-(\Delta U_c + D_f)}_{\text{atoms}}
+    \;\underbrace{-\,(\Delta I - H_b + D_S)}_{\text{SPH}}
+    \;\underbrace{-\,(\Delta B + \Delta B_S + C)}_{\text{kicks}},
+
+with :math:`I = \sum_K\tilde\alpha_K m_K e_K` and
+
+* :math:`D_f = \sum_n \tfrac{dt}2(\mathbf f^n + \mathbf f^{n+1})\cdot\mathbf v^{n+1/2}` over every MD sub-step, the
+  weighted pair forces' trapezoid work along the atoms' path, and
+  :math:`B = \tfrac{dt^2}8(\mathbf f + \mathbf g)\cdot M_{eff}^{-1}(\mathbf f + \mathbf g)`, its change
+  :math:`\Delta B` over each sub-cycle (:func:`md_substeps`, in its loop): the k velocity-Verlet steps change
+  :math:`K` by exactly :math:`D_f + \mathbf g\cdot\Delta\mathbf x + \Delta B` (the kicks' algebra);
+* :math:`D_S = \sum_{steps}\tfrac12(\mathbf F_i^n + \mathbf F_i^{n+1})\cdot\Delta t\,\mathbf V^{n+1/2}
+  + \tfrac12(\mathbf F_C^n + \mathbf F_C^{n+1})\cdot\Delta\mathbf X_C`, the SPH forces' trapezoid work along the
+  SPH step: on the free particles (:math:`\mathbf F_i` the force of their pairs without a boundary row) and on the
+  slaved ones (:math:`\Delta\mathbf X_C = \phi\,\Delta\mathbf x`, the atoms' move); :math:`\Delta I - H_b`
+  is what the midpoint rule put into the weighted energies from those pairs, so this row is the
+  midpoint rule's energy against the trapezoid rule's forces;
+* :math:`B_S = \tfrac{\Delta t^2}8\sum_{free}\mathbf F_i\cdot\mathbf F/m` (the two half kicks change the free
+  particles' kinetic energy by :math:`W_{kick} + \tfrac12(\mathbf F_i^n + \mathbf F_i^{n+1})\cdot\Delta\mathbf X
+  + \Delta B_S`), and :math:`C = \tfrac{\Delta t}2\Delta\mathbf F_C\cdot\bar{\mathbf V}_C - \tfrac12\Delta\mathbf F_C\cdot
+  \Delta\mathbf X_C` per step: the slaved particles' force acts as :math:`\mathbf F_C^n` through the sub-steps
+  (work :math:`\mathbf F_C^n\cdot\Delta\mathbf X_C`) and the closing kick by :math:`\Delta\mathbf F_C =
+  \mathbf F_C^{n+1} - \mathbf F_C^n` adds :math:`\tfrac{\Delta t}2\Delta\mathbf F_C\cdot\bar{\mathbf V}_C` (mean slaved
+  velocity over that kick), the trapezoid's share plus :math:`C`.
+
+Each part is :math:`O(dt^2)` over a run (a quadrature error of :math:`O(dt^3)` per step, or a bounded
+offset).  Summing the kicks' exact kinetic changes, :math:`W - \Delta E - A - \delta_{int}` is zero in exact
+arithmetic: the residual (:meth:`SolidBand.ledger`) checks the bookkeeping (the masses of the kicks against the
+kinetic energy, the slaved particles' positions against the atoms', the boundary rows' work, the damping's
+and the bath's take, the overlap once), not true by construction.  It is round-off: at kT = 0.01 in the
+kT patch band of ``tests/test_solid_handshake_kT.py`` (README).  The damping and the bath change only
+velocities, and their take is the kinetic change itself; the midpoint history and energy enter only through
+:math:`\Delta I` (their iteration's error is part of the SPH row): none leaves a term unbooked.
 
 References
 ----------
@@ -115,7 +153,7 @@ def _effective_acceleration(ops, f, g, fg, a):
 
 @njit(cache=True)
 def _dot(a, b):
-    """:math:`\sum_{ik} a_{ik} b_{ik}` of two (n, dim) arrays."""
+    r""":math:`\sum_{ik} a_{ik} b_{ik}` of two (n, dim) arrays."""
     s = 0.0
     for i in range(a.shape[0]):
         for k in range(a.shape[1]):

@@ -48,7 +48,8 @@ motion), and the band runs ``therm_time`` with the grips at rest and the handsha
 bath at kT (each atom's at its weight times kT, :mod:`coupling.bridging`).  Loading: the grips
 move, every particle gets the homogeneous velocity profile :math:`v_y = \dot\epsilon_{free}(y - y_c)`,
 and the ledger starts (:meth:`coupling.solid_band.SolidBand.ledger`: the grips' work = change of
-energy + the bath's take + the integrators' error, booked as ``delta_int``).  The full strip keeps
+energy + the bath's take + the integrators' error ``delta_int``, booked from the band's own quantities, and a
+``residual`` of round-off).  The full strip keeps
 its Langevin layers next to the grips; the coupled one its bath in the coupling zones, away from
 the crack in both.  The SPH solid carries Monaghan's artificial stress (``artificial_stress``, default
 0.3, :func:`sph.material.elastic`): without it the SPH breaks up under the tension around the running
@@ -72,8 +73,8 @@ File layout ``hybrid-coupled-crack/1``::
 
     /              attrs: layout, provenance, params (JSON), summary (JSON: the --json keys and more),
                    solid (JSON: the SPH solid's data and EOS, and where they came from)
-    /seed_<k>      t, strain, stress, tip_x, tip_y, work, dE, absorbed, delta_int, sph_min_spacing; attrs eps_init, v_tip,
-                   left_midplane, ledger_rel
+    /seed_<k>      t, strain, stress, tip_x, tip_y, work, dE, absorbed, delta_int, residual, sph_min_spacing; attrs eps_init, v_tip,
+                   left_midplane, ledger_rel, integrator_rel
     /final_<k>     atoms_x, coordination, sph_x, sph_syy of the last frame
     /frames_0      t, tip_x, tip_y, atoms_x, coordination, sph_x, sph_syy of seed 0 every FRAME_EVERY samples
                    (the animation's frames, with the last one)
@@ -321,7 +322,7 @@ def _gap(band) -> float:
 #: SPH steps of one thermalisation call (a boundary where the run offers its state).
 THERM_SEGMENT = 20
 
-ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "sph_min_spacing")
+ROWS = ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "delta_int", "sph_min_spacing")
 #: Samples between two frames of seed 0's animation (the first sample, then every FRAME_EVERY-th).
 FRAME_EVERY = 10
 FRAME_KEYS = ("t", "tip_x", "tip_y", "atoms_x", "coordination", "sph_x", "sph_syy")
@@ -425,7 +426,7 @@ class CoupledSeedRun:
         led = band.ledger()
         for k, val in (("t", band.t), ("strain", strain), ("stress", _grip_stress(band, self.lx)), ("tip_x", tx),
                        ("tip_y", ty), ("work", led["work"]), ("dE", led["dE"]), ("absorbed", led["absorbed"]),
-                       ("sph_min_spacing", sph_min_spacing(band))):
+                       ("delta_int", led["delta_int"]), ("sph_min_spacing", sph_min_spacing(band))):
             self.rows[k].append(val)
         if self.frames is not None and (self.samples - 1) % FRAME_EVERY == 0:
             self.frames.append({"t": band.t, "tip_x": tx, "tip_y": ty, **snapshot(band, coord)})
@@ -488,7 +489,7 @@ def _package(rows: dict, tip0: float, band, strip: Strip, frames: list | None = 
     from hybrid.crack import analyse, coordination
 
     out = {k: np.asarray(v, dtype=float) for k, v in rows.items()}
-    out["delta_int"] = out["work"] - out["dE"] - out["absorbed"]
+    out["residual"] = out["work"] - out["dE"] - out["absorbed"] - out["delta_int"]  # round-off (the band's ledger)
     out["tip0"] = tip0
     last = snapshot(band, coordination(band.x, strip.side))
     out["final_x"], out["final_coord"], out["sph_x"], out["sph_syy"] = (last[k] for k in ("atoms_x", "coordination",
@@ -659,6 +660,7 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
     out["eps_init_seeds"], out["eps_init_full_seeds"] = eps, eps_f
     out["v_tip_over_cR_seeds"], out["v_tip_over_cR_full_seeds"] = vt, vt_f
     out["ledger_rel"] = float(max(r["ledger_rel"] for r in runs))
+    out["integrator_rel"] = float(max(r["integrator_rel"] for r in runs))
     out["left_midplane"] = [bool(r["left_midplane"]) for r in runs]
     out["sph_disorder_t"] = [r["sph_disorder_t"] for r in runs]
     out["tip_end_t"] = [float(r["t"][r["run_window"][1]]) if r["run_window"][1] > 0 else float("nan") for r in runs]
@@ -825,11 +827,12 @@ def write(path: str, res: dict, cp: CoupledCrackParams, prov: dict, resumed_from
             f.attrs["solid"] = json.dumps(res["solid"], default=float)
         for k, r in enumerate(res["runs"]):
             g = f.create_group(f"seed_{k}")
-            for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "delta_int",
+            for name in ("t", "strain", "stress", "tip_x", "tip_y", "work", "dE", "absorbed", "delta_int", "residual",
                          "sph_min_spacing"):
                 g.create_dataset(name, data=r[name])
             g.attrs.update({"eps_init": r["eps_init"], "v_tip": r["v_tip"], "tip0": r["tip0"],
-                            "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"]})
+                            "left_midplane": r["left_midplane"], "ledger_rel": r["ledger_rel"],
+                            "integrator_rel": r["integrator_rel"]})
             g = f.create_group(f"final_{k}")
             g.create_dataset("atoms_x", data=r["final_x"])
             g.create_dataset("coordination", data=r["final_coord"])

@@ -2019,10 +2019,11 @@ def _kT_noise(m: str, key: str) -> Value:
     return Value(max(abs(r[key]["mean"]) / r[key]["err"] for r in solid_patch_kT(m)["modes"].values()))
 
 
-def _kT_ledger(m: str, mode: str) -> Value:
-    """The kT run's largest |W - dE - A| over its samples, over the absorbed energy A at the end."""
+def _kT_ledger(m: str, mode: str, row: str) -> Value:
+    """The kT run's largest |``row``| (``residual`` W - dE - A - delta_int or ``delta_int``) over its samples, over the
+    absorbed energy A at the end."""
     s = solid_patch_kT(m)["modes"][mode]["series"]
-    return Value(float(np.abs(s["work"] - s["dE"] - s["absorbed"]).max() / abs(s["absorbed"][-1])))
+    return Value(float(np.abs(s[row]).max() / abs(s["absorbed"][-1])))
 
 
 def sheared_lattice_stress(gamma: float, potential: str = "holian-lj") -> tuple[float, float]:
@@ -2111,21 +2112,26 @@ for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.935", "0
     claim(f"handshake_kT_carried_{_mode}", f"solid handshake, kT = 0.01, {_mode}: stress carried {_carried} of C eps",
           functools.partial(lambda m, mode: _kT_est(m, mode, "md_stress", scale="sigma"), mode=_mode),
           full=agree(_carried), group="handshake")
-    claim(f"handshake_kT_ledger_{_mode}", f"solid handshake, kT = 0.01, {_mode}: |W - dE - A| below 1e-2 of the "
-          f"absorbed energy A over 100 transits ({_led})", functools.partial(_kT_ledger, mode=_mode),
-          full=Within(hi=1e-2), group="handshake")
+    claim(f"handshake_kT_ledger_{_mode}", f"solid handshake, kT = 0.01, {_mode}: the integrators' row |delta_int| "
+          f"below 1e-2 of the absorbed energy A over 100 transits ({_led})",
+          functools.partial(_kT_ledger, mode=_mode, row="delta_int"), full=Within(hi=1e-2), group="handshake")
+    claim(f"handshake_kT_ledger_residual_{_mode}", f"solid handshake, kT = 0.01, {_mode}: |W - dE - A - delta_int| "
+          f"below 1e-6 of A over 100 transits (round-off)",
+          functools.partial(_kT_ledger, mode=_mode, row="residual"), full=Within(hi=1e-6), group="handshake")
 claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms' stress less the SPH rows' kappa "
       "sigma +0.21% +/- 0.22%", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("0.0021", 0.0022),
       group="handshake")
-claim("handshake_kT_ledger_tested", "solid handshake, kT = 0.01: W - dE - A within 1e-2 of A (the midpoint rule at "
-      "the mid energy)", tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight",
-      group="handshake")
+claim("handshake_kT_ledger_tested", "solid handshake, kT = 0.01: W - dE - A - delta_int below 1e-6 of A, the "
+      "row delta_int alone above 1e-4 of A and within 1e-2 (the midpoint rule at the mid energy)",
+      tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
 @functools.lru_cache(maxsize=None)
-def handshake_kT_ledger_dt(mode: str) -> tuple[float, float]:
-    """Largest |W - dE - A| / A of the kT test band (``tests/test_solid_handshake_kT.py``: the cold crystal with a
-    Mie-Grueneisen law, kT = 0.01, relaxed 1 time unit then 60 under the handshake's bath, uniaxial 1e-2) at
-    dt = 0.005 and 0.0025 (the SPH step with it: 10 MD sub-steps each; about 4 min)."""
-    from coupling.patch import relax, thermal_average
+def handshake_kT_ledger_dt(mode: str) -> dict:
+    """The ledger of the kT test band (``tests/test_solid_handshake_kT.py``: the cold crystal with a Mie-Grueneisen
+    law, kT = 0.01, relaxed 1 time unit then 60 under the handshake's bath, uniaxial 1e-2) at dt = 0.005 and
+    0.0025 (the SPH step with it: 10 MD sub-steps each; about 4 min): per dt the largest |row| over the samples
+    for each of :data:`coupling.patch.LEDGER_SERIES`' delta_int, its parts and the residual, over the absorbed
+    energy A at the end, and the largest |W|."""
+    from coupling.patch import LEDGER_SERIES, relax, thermal_average
     from coupling.solid_band import BandParams, SolidBand, cold_solid
     from md import HolianLJ
     from sph.eos import MieGruneisen
@@ -2133,19 +2139,26 @@ def handshake_kT_ledger_dt(mode: str) -> tuple[float, float]:
     pot = HolianLJ()
     sol = cold_solid(pot)
     eos = MieGruneisen(sol.rho, [0.0, 0.0, sol.K2 / sol.rho / 2.0, -20.0], [4.9, -7.5], 2.0)
-    out = []
+    out = {}
     for k in (1, 2):
         band = SolidBand(BandParams(pot, sol, eos=eos, kT=0.01, md_rows=8, sph_rows=4, dt=0.005 / k))
         relax(band, 200 * k)
         s = thermal_average(band, "uniaxial", 1e-2, 1200 * k, every=5 * k)["series"]
         band.close()
-        out.append(float(np.abs(s["work"] - s["dE"] - s["absorbed"]).max() / s["absorbed"][-1]))
-    return out[0], out[1]
+        A = s["absorbed"][-1]
+        out[k] = {**{row: float(np.abs(s[row]).max() / A) for row in LEDGER_SERIES[3:]},
+                  "W_max": float(np.abs(s["work"]).max()), "A": float(A),
+                  "residual_of_W": float(np.abs(s["residual"]).max() / np.abs(s["work"]).max())}
+    return out
 
 
-claim("handshake_kT_ledger_dt", "solid handshake, kT = 0.01: the ledger's residual (1.6e-3 of A in the test band) "
-      "falls 4.6x when dt halves: the integrators' O(dt^2) error, not an exchange left unbooked",
-      lambda m: Value(handshake_kT_ledger_dt(m)[0] / handshake_kT_ledger_dt(m)[1]), full=Within(3.0, 6.0),
+claim("handshake_kT_ledger_dt", "solid handshake, kT = 0.01: the integrators' row delta_int (1.6e-3 of A in the test "
+      "band) falls 4.1x when dt halves: O(dt^2)",
+      lambda m: Value(handshake_kT_ledger_dt(m)[1]["delta_int"] / handshake_kT_ledger_dt(m)[2]["delta_int"]),
+      full=Within(3.0, 5.0), group="handshake")
+claim("handshake_kT_ledger_dt_residual", "solid handshake, kT = 0.01: with the row booked the test band's residual "
+      "W - dE - A - delta_int below 1e-6 of A at dt = 0.005 and 0.0025 (round-off)",
+      lambda m: Value(max(r["residual"] for r in handshake_kT_ledger_dt(m).values())), full=Within(hi=1e-6),
       group="handshake")
 claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of every weight class at the bath's kT "
       "within 5%",

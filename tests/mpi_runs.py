@@ -179,7 +179,8 @@ def crack(opts: dict) -> dict:
         energy = run.band.energy()["total"]
     finally:
         run.band.close()
-    out = {k: np.asarray(r[k]).tolist() for k in ("t", "strain", "stress", "work", "dE", "absorbed", "delta_int")}
+    out = {k: np.asarray(r[k]).tolist() for k in ("t", "strain", "stress", "work", "dE", "absorbed", "delta_int",
+                                                   "residual")}
     out.update(final_x=np.asarray(r["final_x"]).tolist(), atoms=int(r["atoms"]), ledger_rel=float(r["ledger_rel"]),
                energy=energy)
     return out

@@ -63,7 +63,7 @@ def test_lammps_band_follows_the_native_wave_packet(native, lammps):
     close(lam["x"], nat["x"], 1e-10, "x")
     close(lam["v"], nat["v"], 1e-8, "v")  # velocities of the packet ~1e-4 omega: 1e-10 / dt
     close(lam["y"], nat["y"], 1e-10, "SPH state")
-    for key in ("dE", "residual"):
+    for key in ("dE", "delta_int", "delta_md", "residual"):
         close(lam["ledger"][key], nat["ledger"][key], 3e-13 * abs(nat["energy"]["total"]), key)
     for key in ("work", "absorbed"):
         close(lam["ledger"][key], nat["ledger"][key], 1e-10 * nat["energy0"]["md_kinetic"], key)
@@ -92,7 +92,7 @@ def test_lammps_band_follows_the_native_coupled_crack(native, lammps):
     close(lam["stress"], nat["stress"], 1e-12 * np.abs(nat["stress"]).max(), "stress")
     for key in ("work", "absorbed"):
         close(lam[key], nat[key], 1e-12 * np.abs(nat["work"]).max(), key)
-    for key in ("dE", "delta_int"):
+    for key in ("dE", "delta_int", "residual"):
         close(lam[key], nat[key], 3e-13 * abs(nat["energy"]), key)
     for res in (nat, lam):
         assert abs(res["delta_int"][-1]) < 1e-4 * res["work"][-1]

@@ -56,9 +56,11 @@ def test_bath_holds_the_atoms_at_kT_by_weight(params):
     """Relaxed at kT, then 60 time units under the handshake's own damping and fine-scale bath: the atoms of
     every weight class (>= 0.95, 0.2..0.95, 0.05..0.2, < 0.05) at the bath's kT within 5% (standard errors
     below 2%; with the damping's bath alone the last two sat at 1.24 and 9.1 kT); the net force on the
-    coupling zone within 4 standard errors of zero.  The ledger (energy conservation): W - dE - A within
-    1e-2 of the absorbed energy A at the end, at every sample (with the energy at the step's start in the
-    midpoint rule the residual grew steadily, to 8% of A; with the mid energy it stays below 0.1%, README)."""
+    coupling zone within 4 standard errors of zero.  The ledger (energy conservation, coupling.solid_band):
+    W - dE - A - delta_int below 1e-6 of the absorbed energy A at the end, at every sample (round-off), with the
+    integrators' row delta_int, booked from the scheme's own forces, energies and velocities, above 1e-4 of A (so
+    W - dE - A alone fails the bound) and within 1e-2 of it (with the energy at the step's start in the midpoint
+    rule W - dE - A grew steadily, to 8% of A; with the mid energy it stays below 0.2%, README)."""
     band = SolidBand(params)
     relax(band, 200)
     r = thermal_average(band, "uniaxial", 1e-2, 1200, every=5)
@@ -66,8 +68,10 @@ def test_bath_holds_the_atoms_at_kT_by_weight(params):
         assert cls["err"] < 0.02 and abs(cls["mean"] - 1.0) < 0.05, (name, cls)
     assert abs(r["net"]["mean"]) < 4 * r["net"]["err"]
     s = r["series"]
-    residual = s["work"] - s["dE"] - s["absorbed"]
-    assert np.abs(residual).max() < 1e-2 * s["absorbed"][-1], (residual.min(), residual.max(), s["absorbed"][-1])
+    A = s["absorbed"][-1]
+    residual = s["work"] - s["dE"] - s["absorbed"] - s["delta_int"]
+    assert np.abs(residual).max() < 1e-6 * A, (residual.min(), residual.max(), A)
+    assert 1e-4 * A < np.abs(s["delta_int"]).max() < 1e-2 * A, (s["delta_int"].min(), s["delta_int"].max(), A)
 
 
 def test_weightless_rows_follow_the_atoms_on_the_bath_isotherm(params):

@@ -277,7 +277,8 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
     print(f"tip advance against time: largest difference of the means {s['tip_max_deviation']:.3g} sigma, "
           f"{'within' if s['checks']['tip']['within'] else 'NOT within'} max(3 a, 5% of the run) + the seeds' spread")
     print(f"seeds: {s['seeds']} coupled, {s['seeds_full']} full; coupled crack left the mid-plane: "
-          f"{', '.join('yes' if v else 'no' for v in s['left_midplane'])}; ledger |W - dE - A| / W <= {s['ledger_rel']:.2g}")
+          f"{', '.join('yes' if v else 'no' for v in s['left_midplane'])}; ledger |W - dE - A - delta_int| / W <= "
+          f"{s['ledger_rel']:.2g} (round-off), the integrators' |delta_int| / W <= {s['integrator_rel']:.2g}")
     dis = ", ".join("never" if not np.isfinite(v) else f"t = {v:.0f}" for v in s["sph_disorder_t"])
     end = ", ".join(f"{v:.0f}" for v in s["tip_end_t"])
     print(f"SPH lattice disordered (two particles closer than s/2): {dis}; the crack's run ended at t = {end}")
@@ -564,8 +565,9 @@ def _thermal_patch(args, p, atoms) -> int:
                                                        for k, v in r["kT_classes"].items()))
         print(f"  free SPH kinetic energy per particle / kT: {e(r['sph_kinetic'], '.2f')}")
         led = r["ledger"]
-        print(f"  ledger: W = {led['work']:.4g}, dE = {led['dE']:.4g}, A = {led['absorbed']:.4g}, "
-              f"W - dE - A = {led['residual']:.4g}")
+        print(f"  ledger: W = {led['work']:.4g}, dE = {led['dE']:.4g}, A = {led['absorbed']:.4g}, the integrators' "
+              f"delta_int = {led['delta_int']:.4g} (atoms {led['delta_md']:.3g}, SPH {led['delta_sph']:.3g}, kicks "
+              f"{led['delta_kicks']:.3g}), W - dE - A - delta_int = {led['residual']:.3g}")
     print(f"wrote {args.out}, {png}")
     return 0
 

@@ -32,6 +32,14 @@ accelerations; the atoms away from the coupling zones move by LAMMPS alone.  The
 sub-cycle begins with LAMMPS's setup, whose ``post_force`` applies the new :math:`\mathbf g`, as the
 native sub-cycle's first acceleration does.
 
+**The ledger's books** (``path``, the seam's; :func:`coupling.solid_band.md_substeps` natively): the weighted
+pair forces' trapezoid work along the sub-steps' path and the change of the kicks' kinetic offset.  The
+hook sees each step's force with the half-step velocity :math:`\mathbf v^{k-1/2}` (and the setup's with
+:math:`\mathbf v^0`), so it sums the trapezoid by the powers it sees,
+:math:`\sum_k \tfrac h2\mathbf f^k\cdot(\mathbf v^{k-1/2} + \mathbf v^{k+1/2})` with
+:math:`\mathbf v^{k+1/2} = \mathbf v^{k-1/2} + h\mathbf a^k` (the first and last halves apart), each rank over its
+own atoms and rank 0 over the coupled ones, no atom's history kept (LAMMPS moves atoms between ranks).
+
 **What crosses per SPH step.**  Only the coupled atoms: their velocities for the damping, the SPH's
 kicks and the slaved velocities (gathered onto rank 0 by id, and broadcast back), their positions for
 the slaved SPH particles; the weighted kinetic energy is a sum over each rank's own atoms.  Every atom
@@ -87,10 +95,10 @@ class BandHook(StepHook):
         super().__init__(lmp, 2, fix_id="band")
 
     def setup(self, tag, x, v, f, fext) -> None:
-        self.atoms._apply(tag, x, f, fext)
+        self.atoms._apply(tag, x, v, f, fext, 0)
 
     def step(self, step, tag, x, v, f, fext) -> None:
-        self.atoms._apply(tag, x, f, fext)
+        self.atoms._apply(tag, x, v, f, fext, 2 if step == self.atoms._end else 1)
 
 
 class LammpsAtoms(CollectiveObject):
@@ -139,6 +147,9 @@ class LammpsAtoms(CollectiveObject):
         self.dU = 0.0
         self.fcT = np.zeros((len(self.index), 2))
         self.xT = X[self.index].copy()
+        self.path = np.zeros(2)  # the ledger's books (the seam; module docstring)
+        self._end = None  # the step at which the sub-steps under way end (None: a setup run)
+        self._tally = np.zeros(3)  # this rank's part of the books of those sub-steps: D_f, Q at start, Q at end
         self.lmp = build_lammps(MDState(X, np.asarray(v, dtype=np.float64), np.ones(n), box), potential, style, dt=dt,
                                 skin=skin)
         try:
@@ -175,22 +186,38 @@ class LammpsAtoms(CollectiveObject):
                                   np.zeros((2, 2)), s)
         return df, du, (s if site else None)
 
-    def _apply(self, tag, x, f, fext) -> None:
-        """``post_force`` on this rank's atoms (module docstring): gather, evaluate on rank 0, scatter."""
+    def _apply(self, tag, x, v, f, fext, phase: int) -> None:
+        """``post_force`` on this rank's atoms (module docstring): gather, evaluate on rank 0, scatter; in the
+        sub-steps (``phase`` 0 their setup, 1 a step, 2 the last) the ledger's tally (:meth:`substeps`)."""
         sel = self.in_T[tag]
-        rows, counts = gather_rows(np.column_stack([tag[sel], x[sel, :2], f[sel, :2]]))
+        rows, counts = gather_rows(np.column_stack([tag[sel], x[sel, :2], f[sel, :2], v[sel, :2]]))
         out = None
+        book = self._end is not None
+        P = R = Q = 0.0
         if world().root:
             order = self.pos[rows[:, 0].astype(np.int64)]
-            xT, fl = np.empty((len(order), 2)), np.empty((len(order), 2))
-            xT[order], fl[order] = rows[:, 1:3], rows[:, 3:5]
+            xT, fl, vT = np.empty((len(order), 2)), np.empty((len(order), 2)), np.empty((len(order), 2))
+            xT[order], fl[order], vT[order] = rows[:, 1:3], rows[:, 3:5], rows[:, 5:7]
             df, self.dU, _ = self._correction(xT)
             self.xT = xT
             self.fcT = fl + df
             a = np.empty_like(fl)
             accelerate(self.ops, self.fcT + self.g, a)
             out = (a - fl)[order]  # unit mass
+            if book:
+                P, R, Q = float(np.sum(self.fcT * vT)), float(np.sum(self.fcT * a)), float(np.sum((self.fcT + self.g) * a))
         fext[sel, :2] = scatter_rows(out, counts)
+        if book:  # the atoms outside: weight 1, unit mass, no SPH force (a = f)
+            fo, vo = f[~sel, :2], v[~sel, :2]
+            P, ff = P + float(np.sum(fo * vo)), float(np.sum(fo * fo))
+            R, Q = R + ff, Q + ff
+            h = self.dt
+            if phase == 0:
+                self._tally += (0.5 * h * P + 0.25 * h * h * R, Q, 0.0)
+            elif phase == 1:
+                self._tally[0] += h * P + 0.5 * h * h * R
+            else:
+                self._tally += (0.5 * h * P, 0.0, Q)
 
     def _run(self, nsteps: int) -> None:
         try:
@@ -252,9 +279,17 @@ class LammpsAtoms(CollectiveObject):
 
     @collective_method
     def substeps(self, g: np.ndarray, nsub: int) -> None:
-        """``nsub`` steps of LAMMPS's velocity Verlet with the SPH's generalized force ``g`` (coupled atoms)."""
+        """``nsub`` steps of LAMMPS's velocity Verlet with the SPH's generalized force ``g`` (coupled atoms), and
+        their books added to ``path`` (module docstring)."""
         self.g = np.array(g, dtype=np.float64)
-        self._run(nsub)
+        self._end = int(self.lmp.extract_global("ntimestep")) + int(nsub)
+        self._tally[:] = 0.0
+        try:
+            self._run(nsub)
+        finally:
+            self._end = None
+        D, q0, q1 = allreduce_sum(self._tally)
+        self.path += (D, 0.125 * self.dt * self.dt * (q1 - q0))
 
     @collective_method
     def kinetic(self) -> float:
@@ -327,11 +362,12 @@ class LammpsAtoms(CollectiveObject):
 
     def get_state(self) -> dict:
         """Positions and velocities: a band given them continues statistically (module docstring)."""
-        return {"x": self.x, "v": self.v}
+        return {"x": self.x, "v": self.v, "path": self.path.copy()}
 
     def set_state(self, state: dict) -> None:
         self.x = state["x"]
         self.v = state["v"]
+        self.path = np.array(state["path"], dtype=np.float64)
         self.forces()
 
     def _close(self) -> None:
