@@ -102,7 +102,10 @@ kinetic energy, the slaved particles' positions against the atoms', the boundary
 and the bath's take, the overlap once), not true by construction.  It is round-off: at kT = 0.01 in the
 kT patch band of ``tests/test_solid_handshake_kT.py`` (README).  The damping and the bath change only
 velocities, and their take is the kinetic change itself; the midpoint history and energy enter only through
-:math:`\Delta I` (their iteration's error is part of the SPH row): none leaves a term unbooked.
+:math:`\Delta I` (their iteration's error is part of the SPH row): none leaves a term unbooked.  One term that
+is not the integrators' lands in the SPH row: :meth:`SolidBand.set_motion` moves the atoms by hand and leaves
+the slaved particles where they were until the first step puts them on :math:`\mathbf X_C + \phi(\mathbf x -
+\mathbf X)`; the midpoint rule books that jump's stress power in their energies, the same at any step (README).
 
 References
 ----------
@@ -1175,5 +1178,6 @@ class SolidBand:
         sph = -(e["sph_internal"] - I0 - heat + D_S)
         kicks = -(dB + self._kick_offset() - B0 + kick)
         delta = md + sph + kicks
-        return {"work": self.work, "dE": dE, "absorbed": self.absorbed, "delta_int": delta, "delta_md": md,
-                "delta_sph": sph, "delta_kicks": kicks, "residual": self.work - dE - self.absorbed - delta}
+        return {"work": self.work, "dE": dE, "absorbed": self.absorbed, "delta_int": float(delta), "delta_md": float(md),
+                "delta_sph": float(sph), "delta_kicks": float(kicks),
+                "residual": float(self.work - dE - self.absorbed - delta)}

@@ -257,9 +257,11 @@ def patch_suite(p, strain: float = 1e-4, small_strain: float = 1e-7, relax_steps
         tr = rb.lay.ly / c
         rr = ramp(rb, mode, 10 * strain, ramp_transits * tr, 2 * tr)
         rb.close()
-        r["ramp"] = {**rr, "residual_over_work": rr["residual"] / rr["work"], "work_over_strain_energy":
+        r["ramp"] = {**rr, "residual_over_work": rr["residual"] / rr["work"],
+                     "delta_int_over_work": rr["delta_int"] / rr["work"], "work_over_strain_energy":
                      rr["work"] / rr["strain_energy"]}
-        say(f"{mode}: ramp ledger residual {rr['residual'] / rr['work']:.2g} of the work")
+        say(f"{mode}: ramp ledger residual {rr['residual'] / rr['work']:.2g} of the work (the integrators' row "
+            f"{rr['delta_int'] / rr['work']:.2g})")
         out["modes"][mode] = r
     return out
 

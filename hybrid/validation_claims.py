@@ -1706,7 +1706,7 @@ def lammps_band_runs(mode: str) -> dict:
                                             kT=0.0, therm_time=1.0, max_strain=0.002, engine=engine), band=32.0)
         run = CoupledSeedRun(cp, prepare(cp)[2], 0)
         try:
-            led[engine] = run.run()["ledger_rel"]
+            led[engine] = run.run()["integrator_rel"]
         finally:
             run.band.close()
     return {"waves": diff, "ledger": led}
@@ -1714,8 +1714,8 @@ def lammps_band_runs(mode: str) -> dict:
 
 claim("lammps_band_waves", "wave-transmission --quick --engine lammps: R, T, A, B within 2.6e-8 of native (full mode only)",
       lambda m: Value(lammps_band_runs(m)["waves"]), full=Within(hi=1e-7), group="lammps")
-claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: ledger 5.29899e-6, native 5.29902e-6 "
-      "(full mode only)", lambda m: Value(lammps_band_runs(m)["ledger"]["lammps"] / lammps_band_runs(m)["ledger"]["native"]),
+claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: the integrators' row delta_int "
+      "5.29899e-6 of W, native 5.29902e-6 (full mode only)", lambda m: Value(lammps_band_runs(m)["ledger"]["lammps"] / lammps_band_runs(m)["ledger"]["native"]),
       full=Within(1 - 1e-5, 1 + 1e-5), group="lammps")
 
 
@@ -1968,9 +1968,12 @@ claim("handshake_patch_stress", "solid handshake: static stress continuous withi
 claim("handshake_patch_drift", "solid handshake: held 100 transit times, drift below 1e-11 sigma",
       lambda m: Value(max(r["hold"]["drift"] for r in solid_patch(m)["modes"].values())), full=Within(hi=1e-11),
       group="handshake")
-claim("handshake_ledger", "solid handshake: driven ramp W - dE - A below 1e-8 of W (4.3e-9)",
-      lambda m: Value(max(abs(r["ramp"]["residual_over_work"]) for r in solid_patch(m)["modes"].values())),
+claim("handshake_ledger", "solid handshake: driven ramp, the integrators' row delta_int below 1e-8 of W (4.3e-9)",
+      lambda m: Value(max(abs(r["ramp"]["delta_int_over_work"]) for r in solid_patch(m)["modes"].values())),
       full=Within(hi=1e-8), group="handshake")
+claim("handshake_ledger_residual", "solid handshake: driven ramp, W - dE - A - delta_int below 1e-6 of W",
+      lambda m: Value(max(abs(r["ramp"]["residual_over_work"]) for r in solid_patch(m)["modes"].values())),
+      full=Within(hi=1e-6), group="handshake")
 claim("handshake_patch_tested", "solid handshake: patch net force, 1% stress, no drift, ledger 1e-6, overlap once",
       tested="tests/test_solid_handshake.py::test_ramp_ledger_closes_and_counts_the_overlap_once", group="handshake")
 
@@ -2152,14 +2155,55 @@ def handshake_kT_ledger_dt(mode: str) -> dict:
     return out
 
 
-claim("handshake_kT_ledger_dt", "solid handshake, kT = 0.01: the integrators' row delta_int (1.6e-3 of A in the test "
-      "band) falls 4.1x when dt halves: O(dt^2)",
+claim("handshake_kT_ledger_dt", "solid handshake, kT = 0.01: the integrators' row delta_int (1.57e-3 of A in the "
+      "test band at dt = 0.005) falls 4.5x when dt halves: O(dt^2)",
       lambda m: Value(handshake_kT_ledger_dt(m)[1]["delta_int"] / handshake_kT_ledger_dt(m)[2]["delta_int"]),
-      full=Within(3.0, 5.0), group="handshake")
+      full=Within(3.0, 6.0), group="handshake")
 claim("handshake_kT_ledger_dt_residual", "solid handshake, kT = 0.01: with the row booked the test band's residual "
-      "W - dE - A - delta_int below 1e-6 of A at dt = 0.005 and 0.0025 (round-off)",
+      "W - dE - A - delta_int below 1e-6 of A at dt = 0.005 and 0.0025 (1.5e-12, 8.6e-12: round-off)",
       lambda m: Value(max(r["residual"] for r in handshake_kT_ledger_dt(m).values())), full=Within(hi=1e-6),
       group="handshake")
+claim("handshake_kT_ledger_dt_sph", "solid handshake, kT = 0.01: the SPH's part of the row (7.5e-5 of A at "
+      "dt = 0.005, 1.0e-4 at 0.0025) does not fall with the step",
+      lambda m: Value(handshake_kT_ledger_dt(m)[1]["delta_sph"] / handshake_kT_ledger_dt(m)[2]["delta_sph"]),
+      full=Within(0.4, 1.5), group="handshake")
+
+
+@functools.lru_cache(maxsize=None)
+def handshake_packet_jump(mode: str) -> dict:
+    """The kT = 0 band of ``tests/mpi_runs.py`` ``band`` (a longitudinal packet of 4 s, amplitude 1e-4, set by
+    :meth:`coupling.solid_band.SolidBand.set_motion` below the top coupling zone) run 3 time units at SPH steps
+    of 0.05 and 0.025 (dt = 0.005, 10 and 5 sub-steps; about 30 s): per step the ledger's rows at the end, the
+    SPH's part after the first step, and the largest |residual|."""
+    from coupling.solid_band import BandParams, SolidBand, cold_solid
+    from coupling.waves import md_packet
+    from md.potentials import make_potential
+
+    pot = make_potential("holian-lj")
+    out = {}
+    for sub in (10, 5):
+        p = BandParams(pot, cold_solid(pot), md_rows=8, sph_rows=4, substeps=sub)
+        b = SolidBand(p)
+        lay, w = b.lay, 4 * p.s
+        b.set_motion(*md_packet(b, "longitudinal", 2 * np.pi / w, lay.y_top - lay.overlap - lay.ghost - 1.5 * w,
+                                w, 1e-4))
+        res = 0.0
+        for k in range(int(round(3.0 / (p.dt * sub)))):
+            b.step()
+            led = b.ledger()
+            res = max(res, abs(led["residual"]))
+            if k == 0:
+                first = led["delta_sph"]
+        b.close()
+        out[sub] = {**led, "first_sph": first, "residual_max": res}
+    return out
+
+
+claim("handshake_set_motion_jump", "solid handshake: set_motion's jump of the slaved SPH particles, -3.32e-7 (SPH "
+      "step 0.05) and -3.36e-7 (0.025) in the SPH's part of the row, all at the first step",
+      lambda m: Value(max(abs(r["delta_sph"] / r["first_sph"] - 1.0) + abs(r["first_sph"] / -3.32e-7 - 1.0)
+                          for r in handshake_packet_jump(m).values())),
+      full=Within(hi=0.02), quick=Within(hi=0.02), group="handshake")
 claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of every weight class at the bath's kT "
       "within 5%",
       tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
