@@ -2108,7 +2108,8 @@ for _mode, _refs in (("uniaxial", (("0.972", 0.006), ("0.983", 0.003), ("0.979",
               f"at {_ref} kT",
               functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls), mode=_mode, cls=_cls),
               full=agree(_ref, _err), group="handshake")
-for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.935", "0.40%"), ("shear", "0.67", 0.09, "0.804", "0.56%")):
+for _mode, _ref, _err, _carried, _led, _res in (("uniaxial", "0.65", 0.09, "0.935", "0.40%", "2.1e-12"),
+                                                ("shear", "0.67", 0.09, "0.804", "0.56%", "2.5e-12")):
     claim(f"handshake_kT_sph_kinetic_{_mode}", f"solid handshake, kT = 0.01, {_mode}: free SPH kinetic energy "
           f"{_ref} kT per particle", functools.partial(lambda m, mode: _kT_est(m, mode, "sph_kinetic"), mode=_mode),
           full=agree(_ref, _err), group="handshake")
@@ -2119,7 +2120,7 @@ for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.935", "0
           f"below 1e-2 of the absorbed energy A over 100 transits ({_led})",
           functools.partial(_kT_ledger, mode=_mode, row="delta_int"), full=Within(hi=1e-2), group="handshake")
     claim(f"handshake_kT_ledger_residual_{_mode}", f"solid handshake, kT = 0.01, {_mode}: |W - dE - A - delta_int| "
-          f"below 1e-6 of A over 100 transits (round-off)",
+          f"below 1e-6 of A over 100 transits ({_res} of A: round-off)",
           functools.partial(_kT_ledger, mode=_mode, row="residual"), full=Within(hi=1e-6), group="handshake")
 claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms' stress less the SPH rows' kappa "
       "sigma +0.21% +/- 0.22%", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("0.0021", 0.0022),
@@ -2203,7 +2204,7 @@ claim("handshake_set_motion_jump", "solid handshake: set_motion's jump of the sl
       "step 0.05) and -3.36e-7 (0.025) in the SPH's part of the row, all at the first step",
       lambda m: Value(max(abs(r["delta_sph"] / r["first_sph"] - 1.0) + abs(r["first_sph"] / -3.32e-7 - 1.0)
                           for r in handshake_packet_jump(m).values())),
-      full=Within(hi=0.02), quick=Within(hi=0.02), group="handshake")
+      full=Within(hi=0.02), group="handshake")
 claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of every weight class at the bath's kT "
       "within 5%",
       tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
