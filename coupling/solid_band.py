@@ -95,12 +95,14 @@ with :math:`I = \sum_K\tilde\alpha_K m_K e_K` and
   \mathbf F_C^{n+1} - \mathbf F_C^n` adds :math:`\tfrac{\Delta t}2\Delta\mathbf F_C\cdot\bar{\mathbf V}_C` (mean slaved
   velocity over that kick), the trapezoid's share plus :math:`C`.
 
-Each part is :math:`O(dt^2)` over a run (a quadrature error of :math:`O(dt^3)` per step, or a bounded
-offset).  Summing the kicks' exact kinetic changes, :math:`W - \Delta E - A - \delta_{int}` is zero in exact
+Each part is a quadrature error of :math:`O(dt^3)` per step or a bounded offset, :math:`O(dt^2)` over a run
+for smooth motion (at kT = 0.01 the row falls 4.5x when dt halves; its SPH part, the smallest, does not:
+README).  Summing the kicks' exact kinetic changes, :math:`W - \Delta E - A - \delta_{int}` is zero in exact
 arithmetic: the residual (:meth:`SolidBand.ledger`) checks the bookkeeping (the masses of the kicks against the
 kinetic energy, the slaved particles' positions against the atoms', the boundary rows' work, the damping's
-and the bath's take, the overlap once), not true by construction.  It is round-off: at kT = 0.01 in the
-kT patch band of ``tests/test_solid_handshake_kT.py`` (README).  The damping and the bath change only
+and the bath's take, the overlap once), not true by construction.  It is round-off: 1.5e-12 of the absorbed
+energy at kT = 0.01 in the kT patch band of ``tests/test_solid_handshake_kT.py``, 2.1e-12 and 2.5e-12 in the
+demo's (README), where the row is 1.6e-3 and 0.40% / 0.56%.  The damping and the bath change only
 velocities, and their take is the kinetic change itself; the midpoint history and energy enter only through
 :math:`\Delta I` (their iteration's error is part of the SPH row): none leaves a term unbooked.  One term that
 is not the integrators' lands in the SPH row: :meth:`SolidBand.set_motion` moves the atoms by hand and leaves
