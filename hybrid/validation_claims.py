@@ -1971,7 +1971,7 @@ claim("handshake_patch_drift", "solid handshake: held 100 transit times, drift b
 claim("handshake_ledger", "solid handshake: driven ramp, the integrators' row delta_int below 1e-8 of W (4.3e-9)",
       lambda m: Value(max(abs(r["ramp"]["delta_int_over_work"]) for r in solid_patch(m)["modes"].values())),
       full=Within(hi=1e-8), group="handshake")
-claim("handshake_ledger_residual", "solid handshake: driven ramp, W - dE - A - delta_int below 1e-6 of W",
+claim("handshake_ledger_residual", "solid handshake: driven ramp, W - dE - A - delta_int below 1e-6 of W (7.3e-12)",
       lambda m: Value(max(abs(r["ramp"]["residual_over_work"]) for r in solid_patch(m)["modes"].values())),
       full=Within(hi=1e-6), group="handshake")
 claim("handshake_patch_tested", "solid handshake: patch net force, 1% stress, no drift, ledger 1e-6, overlap once",
