@@ -89,8 +89,8 @@ with :math:`I = \sum_K\tilde\alpha_K m_K e_K` and
   midpoint rule's energy against the trapezoid rule's forces;
 * :math:`B_S = \tfrac{\Delta t^2}8\sum_{free}\mathbf F_i\cdot\mathbf F/m` (the two half kicks change the free
   particles' kinetic energy by :math:`W_{kick} + \tfrac12(\mathbf F_i^n + \mathbf F_i^{n+1})\cdot\Delta\mathbf X
-  + \Delta B_S`), and :math:`C = \tfrac{\Delta t}2\Delta\mathbf F_C\cdot\bar{\mathbf V}_C - \tfrac12\Delta\mathbf F_C\cdot
-  \Delta\mathbf X_C` per step: the slaved particles' force acts as :math:`\mathbf F_C^n` through the sub-steps
+  + \Delta B_S`), and :math:`C = \tfrac{\Delta t}2\Delta\mathbf F_C\cdot\bar{\mathbf V}_C
+  - \tfrac12\Delta\mathbf F_C\cdot\Delta\mathbf X_C` per step: the slaved particles' force acts as :math:`\mathbf F_C^n` through the sub-steps
   (work :math:`\mathbf F_C^n\cdot\Delta\mathbf X_C`) and the closing kick by :math:`\Delta\mathbf F_C =
   \mathbf F_C^{n+1} - \mathbf F_C^n` adds :math:`\tfrac{\Delta t}2\Delta\mathbf F_C\cdot\bar{\mathbf V}_C` (mean slaved
   velocity over that kick), the trapezoid's share plus :math:`C`.
@@ -1180,6 +1180,6 @@ class SolidBand:
         sph = -(e["sph_internal"] - I0 - heat + D_S)
         kicks = -(dB + self._kick_offset() - B0 + kick)
         delta = md + sph + kicks
-        return {"work": self.work, "dE": dE, "absorbed": self.absorbed, "delta_int": float(delta), "delta_md": float(md),
-                "delta_sph": float(sph), "delta_kicks": float(kicks),
+        return {"work": self.work, "dE": dE, "absorbed": self.absorbed, "delta_int": float(delta),
+                "delta_md": float(md), "delta_sph": float(sph), "delta_kicks": float(kicks),
                 "residual": float(self.work - dE - self.absorbed - delta)}

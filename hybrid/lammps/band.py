@@ -205,7 +205,8 @@ class LammpsAtoms(CollectiveObject):
             accelerate(self.ops, self.fcT + self.g, a)
             out = (a - fl)[order]  # unit mass
             if book:
-                P, R, Q = float(np.sum(self.fcT * vT)), float(np.sum(self.fcT * a)), float(np.sum((self.fcT + self.g) * a))
+                P, R = float(np.sum(self.fcT * vT)), float(np.sum(self.fcT * a))
+                Q = float(np.sum((self.fcT + self.g) * a))
         fext[sel, :2] = scatter_rows(out, counts)
         if book:  # the atoms outside: weight 1, unit mass, no SPH force (a = f)
             fo, vo = f[~sel, :2], v[~sel, :2]
