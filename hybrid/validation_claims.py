@@ -1706,7 +1706,7 @@ def lammps_band_runs(mode: str) -> dict:
                                             kT=0.0, therm_time=1.0, max_strain=0.002, engine=engine), band=32.0)
         run = CoupledSeedRun(cp, prepare(cp)[2], 0)
         try:
-            led[engine] = run.run()["ledger_rel"]
+            led[engine] = run.run()["integrator_rel"]
         finally:
             run.band.close()
     return {"waves": diff, "ledger": led}
@@ -1714,8 +1714,8 @@ def lammps_band_runs(mode: str) -> dict:
 
 claim("lammps_band_waves", "wave-transmission --quick --engine lammps: R, T, A, B within 2.6e-8 of native (full mode only)",
       lambda m: Value(lammps_band_runs(m)["waves"]), full=Within(hi=1e-7), group="lammps")
-claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: ledger 5.29899e-6, native 5.29902e-6 "
-      "(full mode only)", lambda m: Value(lammps_band_runs(m)["ledger"]["lammps"] / lammps_band_runs(m)["ledger"]["native"]),
+claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: the integrators' row delta_int "
+      "5.29899e-6 of W, native 5.29902e-6 (full mode only)", lambda m: Value(lammps_band_runs(m)["ledger"]["lammps"] / lammps_band_runs(m)["ledger"]["native"]),
       full=Within(1 - 1e-5, 1 + 1e-5), group="lammps")
 
 
@@ -1968,9 +1968,12 @@ claim("handshake_patch_stress", "solid handshake: static stress continuous withi
 claim("handshake_patch_drift", "solid handshake: held 100 transit times, drift below 1e-11 sigma",
       lambda m: Value(max(r["hold"]["drift"] for r in solid_patch(m)["modes"].values())), full=Within(hi=1e-11),
       group="handshake")
-claim("handshake_ledger", "solid handshake: driven ramp W - dE - A below 1e-8 of W (4.3e-9)",
-      lambda m: Value(max(abs(r["ramp"]["residual_over_work"]) for r in solid_patch(m)["modes"].values())),
+claim("handshake_ledger", "solid handshake: driven ramp, the integrators' row delta_int below 1e-8 of W (4.3e-9)",
+      lambda m: Value(max(abs(r["ramp"]["delta_int_over_work"]) for r in solid_patch(m)["modes"].values())),
       full=Within(hi=1e-8), group="handshake")
+claim("handshake_ledger_residual", "solid handshake: driven ramp, W - dE - A - delta_int below 1e-6 of W (7.3e-12)",
+      lambda m: Value(max(abs(r["ramp"]["residual_over_work"]) for r in solid_patch(m)["modes"].values())),
+      full=Within(hi=1e-6), group="handshake")
 claim("handshake_patch_tested", "solid handshake: patch net force, 1% stress, no drift, ledger 1e-6, overlap once",
       tested="tests/test_solid_handshake.py::test_ramp_ledger_closes_and_counts_the_overlap_once", group="handshake")
 
@@ -2019,10 +2022,11 @@ def _kT_noise(m: str, key: str) -> Value:
     return Value(max(abs(r[key]["mean"]) / r[key]["err"] for r in solid_patch_kT(m)["modes"].values()))
 
 
-def _kT_ledger(m: str, mode: str) -> Value:
-    """The kT run's largest |W - dE - A| over its samples, over the absorbed energy A at the end."""
+def _kT_ledger(m: str, mode: str, row: str) -> Value:
+    """The kT run's largest |``row``| (``residual`` W - dE - A - delta_int or ``delta_int``) over its samples, over the
+    absorbed energy A at the end."""
     s = solid_patch_kT(m)["modes"][mode]["series"]
-    return Value(float(np.abs(s["work"] - s["dE"] - s["absorbed"]).max() / abs(s["absorbed"][-1])))
+    return Value(float(np.abs(s[row]).max() / abs(s["absorbed"][-1])))
 
 
 def sheared_lattice_stress(gamma: float, potential: str = "holian-lj") -> tuple[float, float]:
@@ -2104,28 +2108,34 @@ for _mode, _refs in (("uniaxial", (("0.972", 0.006), ("0.983", 0.003), ("0.979",
               f"at {_ref} kT",
               functools.partial(lambda m, mode, cls: _kT_est(m, mode, "kT_classes", cls), mode=_mode, cls=_cls),
               full=agree(_ref, _err), group="handshake")
-for _mode, _ref, _err, _carried, _led in (("uniaxial", "0.65", 0.09, "0.935", "0.40%"), ("shear", "0.67", 0.09, "0.804", "0.56%")):
+for _mode, _ref, _err, _carried, _led, _res in (("uniaxial", "0.65", 0.09, "0.935", "0.40%", "2.1e-12"),
+                                                ("shear", "0.67", 0.09, "0.804", "0.56%", "2.5e-12")):
     claim(f"handshake_kT_sph_kinetic_{_mode}", f"solid handshake, kT = 0.01, {_mode}: free SPH kinetic energy "
           f"{_ref} kT per particle", functools.partial(lambda m, mode: _kT_est(m, mode, "sph_kinetic"), mode=_mode),
           full=agree(_ref, _err), group="handshake")
     claim(f"handshake_kT_carried_{_mode}", f"solid handshake, kT = 0.01, {_mode}: stress carried {_carried} of C eps",
           functools.partial(lambda m, mode: _kT_est(m, mode, "md_stress", scale="sigma"), mode=_mode),
           full=agree(_carried), group="handshake")
-    claim(f"handshake_kT_ledger_{_mode}", f"solid handshake, kT = 0.01, {_mode}: |W - dE - A| below 1e-2 of the "
-          f"absorbed energy A over 100 transits ({_led})", functools.partial(_kT_ledger, mode=_mode),
-          full=Within(hi=1e-2), group="handshake")
+    claim(f"handshake_kT_ledger_{_mode}", f"solid handshake, kT = 0.01, {_mode}: the integrators' row |delta_int| "
+          f"below 1e-2 of the absorbed energy A over 100 transits ({_led})",
+          functools.partial(_kT_ledger, mode=_mode, row="delta_int"), full=Within(hi=1e-2), group="handshake")
+    claim(f"handshake_kT_ledger_residual_{_mode}", f"solid handshake, kT = 0.01, {_mode}: |W - dE - A - delta_int| "
+          f"below 1e-6 of A over 100 transits ({_res} of A: round-off)",
+          functools.partial(_kT_ledger, mode=_mode, row="residual"), full=Within(hi=1e-6), group="handshake")
 claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms' stress less the SPH rows' kappa "
       "sigma +0.21% +/- 0.22%", lambda m: _kT_est(m, "uniaxial", "law_difference"), full=agree("0.0021", 0.0022),
       group="handshake")
-claim("handshake_kT_ledger_tested", "solid handshake, kT = 0.01: W - dE - A within 1e-2 of A (the midpoint rule at "
-      "the mid energy)", tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight",
-      group="handshake")
+claim("handshake_kT_ledger_tested", "solid handshake, kT = 0.01: W - dE - A - delta_int below 1e-6 of A, the "
+      "row delta_int alone above 1e-4 of A and within 1e-2 (the midpoint rule at the mid energy)",
+      tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
 @functools.lru_cache(maxsize=None)
-def handshake_kT_ledger_dt(mode: str) -> tuple[float, float]:
-    """Largest |W - dE - A| / A of the kT test band (``tests/test_solid_handshake_kT.py``: the cold crystal with a
-    Mie-Grueneisen law, kT = 0.01, relaxed 1 time unit then 60 under the handshake's bath, uniaxial 1e-2) at
-    dt = 0.005 and 0.0025 (the SPH step with it: 10 MD sub-steps each; about 4 min)."""
-    from coupling.patch import relax, thermal_average
+def handshake_kT_ledger_dt(mode: str) -> dict:
+    """The ledger of the kT test band (``tests/test_solid_handshake_kT.py``: the cold crystal with a Mie-Grueneisen
+    law, kT = 0.01, relaxed 1 time unit then 60 under the handshake's bath, uniaxial 1e-2) at dt = 0.005 and
+    0.0025 (the SPH step with it: 10 MD sub-steps each; about 4 min): per dt the largest |row| over the samples
+    for each of :data:`coupling.patch.LEDGER_SERIES`' delta_int, its parts and the residual, over the absorbed
+    energy A at the end, and the largest |W|."""
+    from coupling.patch import LEDGER_SERIES, relax, thermal_average
     from coupling.solid_band import BandParams, SolidBand, cold_solid
     from md import HolianLJ
     from sph.eos import MieGruneisen
@@ -2133,20 +2143,68 @@ def handshake_kT_ledger_dt(mode: str) -> tuple[float, float]:
     pot = HolianLJ()
     sol = cold_solid(pot)
     eos = MieGruneisen(sol.rho, [0.0, 0.0, sol.K2 / sol.rho / 2.0, -20.0], [4.9, -7.5], 2.0)
-    out = []
+    out = {}
     for k in (1, 2):
         band = SolidBand(BandParams(pot, sol, eos=eos, kT=0.01, md_rows=8, sph_rows=4, dt=0.005 / k))
         relax(band, 200 * k)
         s = thermal_average(band, "uniaxial", 1e-2, 1200 * k, every=5 * k)["series"]
         band.close()
-        out.append(float(np.abs(s["work"] - s["dE"] - s["absorbed"]).max() / s["absorbed"][-1]))
-    return out[0], out[1]
+        A = s["absorbed"][-1]
+        out[k] = {**{row: float(np.abs(s[row]).max() / A) for row in LEDGER_SERIES[3:]},
+                  "W_max": float(np.abs(s["work"]).max()), "A": float(A),
+                  "residual_of_W": float(np.abs(s["residual"]).max() / np.abs(s["work"]).max())}
+    return out
 
 
-claim("handshake_kT_ledger_dt", "solid handshake, kT = 0.01: the ledger's residual (1.6e-3 of A in the test band) "
-      "falls 4.6x when dt halves: the integrators' O(dt^2) error, not an exchange left unbooked",
-      lambda m: Value(handshake_kT_ledger_dt(m)[0] / handshake_kT_ledger_dt(m)[1]), full=Within(3.0, 6.0),
+claim("handshake_kT_ledger_dt", "solid handshake, kT = 0.01: the integrators' row delta_int (1.57e-3 of A in the "
+      "test band at dt = 0.005) falls 4.5x when dt halves: O(dt^2)",
+      lambda m: Value(handshake_kT_ledger_dt(m)[1]["delta_int"] / handshake_kT_ledger_dt(m)[2]["delta_int"]),
+      full=Within(3.0, 6.0), group="handshake")
+claim("handshake_kT_ledger_dt_residual", "solid handshake, kT = 0.01: with the row booked the test band's residual "
+      "W - dE - A - delta_int below 1e-6 of A at dt = 0.005 and 0.0025 (1.5e-12, 8.6e-12: round-off)",
+      lambda m: Value(max(r["residual"] for r in handshake_kT_ledger_dt(m).values())), full=Within(hi=1e-6),
       group="handshake")
+claim("handshake_kT_ledger_dt_sph", "solid handshake, kT = 0.01: the SPH's part of the row (7.5e-5 of A at "
+      "dt = 0.005, 1.0e-4 at 0.0025) does not fall with the step",
+      lambda m: Value(handshake_kT_ledger_dt(m)[1]["delta_sph"] / handshake_kT_ledger_dt(m)[2]["delta_sph"]),
+      full=Within(0.4, 1.5), group="handshake")
+
+
+@functools.lru_cache(maxsize=None)
+def handshake_packet_jump(mode: str) -> dict:
+    """The kT = 0 band of ``tests/mpi_runs.py`` ``band`` (a longitudinal packet of 4 s, amplitude 1e-4, set by
+    :meth:`coupling.solid_band.SolidBand.set_motion` below the top coupling zone) run 3 time units at SPH steps
+    of 0.05 and 0.025 (dt = 0.005, 10 and 5 sub-steps; about 30 s): per step the ledger's rows at the end, the
+    SPH's part after the first step, and the largest |residual|."""
+    from coupling.solid_band import BandParams, SolidBand, cold_solid
+    from coupling.waves import md_packet
+    from md.potentials import make_potential
+
+    pot = make_potential("holian-lj")
+    out = {}
+    for sub in (10, 5):
+        p = BandParams(pot, cold_solid(pot), md_rows=8, sph_rows=4, substeps=sub)
+        b = SolidBand(p)
+        lay, w = b.lay, 4 * p.s
+        b.set_motion(*md_packet(b, "longitudinal", 2 * np.pi / w, lay.y_top - lay.overlap - lay.ghost - 1.5 * w,
+                                w, 1e-4))
+        res = 0.0
+        for k in range(int(round(3.0 / (p.dt * sub)))):
+            b.step()
+            led = b.ledger()
+            res = max(res, abs(led["residual"]))
+            if k == 0:
+                first = led["delta_sph"]
+        b.close()
+        out[sub] = {**led, "first_sph": first, "residual_max": res}
+    return out
+
+
+claim("handshake_set_motion_jump", "solid handshake: set_motion's jump of the slaved SPH particles, -3.32e-7 (SPH "
+      "step 0.05) and -3.36e-7 (0.025) in the SPH's part of the row, all at the first step",
+      lambda m: Value(max(abs(r["delta_sph"] / r["first_sph"] - 1.0) + abs(r["first_sph"] / -3.32e-7 - 1.0)
+                          for r in handshake_packet_jump(m).values())),
+      full=Within(hi=0.02), group="handshake")
 claim("handshake_kT_bath_tested", "solid handshake, kT = 0.01: atoms of every weight class at the bath's kT "
       "within 5%",
       tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")

@@ -63,7 +63,7 @@ def test_lammps_band_follows_the_native_wave_packet(native, lammps):
     close(lam["x"], nat["x"], 1e-10, "x")
     close(lam["v"], nat["v"], 1e-8, "v")  # velocities of the packet ~1e-4 omega: 1e-10 / dt
     close(lam["y"], nat["y"], 1e-10, "SPH state")
-    for key in ("dE", "residual"):
+    for key in ("dE", "delta_int", "delta_md", "residual"):
         close(lam["ledger"][key], nat["ledger"][key], 3e-13 * abs(nat["energy"]["total"]), key)
     for key in ("work", "absorbed"):
         close(lam["ledger"][key], nat["ledger"][key], 1e-10 * nat["energy0"]["md_kinetic"], key)
@@ -85,17 +85,19 @@ def test_lammps_band_patch_forces_are_the_native_ones(native, lammps):
 
 def test_lammps_band_follows_the_native_coupled_crack(native, lammps):
     """The coupled crack's band under load (at 1 rank resumed after its first sample): grip stress, books
-    and atoms as natively; its ledger closes (|W - dE - A| below 1e-4 of W, measured 3.9e-6 natively) the same way."""
+    and atoms as natively; its ledger closes the same way: the integrators' row delta_int below 1e-4 of W (measured
+    3.9e-6 natively), the residual W - dE - A - delta_int below the issue's 1e-6 of W (1.2e-12 natively)."""
     nat, lam = native["crack"], lammps["crack"]
     assert lam["atoms"] == nat["atoms"] and len(lam["t"]) == len(nat["t"]) >= 2
     close(lam["final_x"], nat["final_x"], 1e-10, "atoms")
     close(lam["stress"], nat["stress"], 1e-12 * np.abs(nat["stress"]).max(), "stress")
     for key in ("work", "absorbed"):
         close(lam[key], nat[key], 1e-12 * np.abs(nat["work"]).max(), key)
-    for key in ("dE", "delta_int"):
+    for key in ("dE", "delta_int", "residual"):
         close(lam[key], nat[key], 3e-13 * abs(nat["energy"]), key)
     for res in (nat, lam):
         assert abs(res["delta_int"][-1]) < 1e-4 * res["work"][-1]
+        assert np.abs(res["residual"]).max() < 1e-6 * np.abs(res["work"]).max()  # the issue's bound (1.2e-12 natively)
 
 
 @pytest.mark.parametrize("demo,extra", [("wave-transmission", []), ("coupled-crack", []), ("solid-patch", [])])
