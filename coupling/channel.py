@@ -53,6 +53,7 @@ from hybrid.core.kernels import WeightFunction
 from hybrid.core.progress import progress_bar
 from md import Posch
 from md.state import maxwell_velocities
+from sph.boundaries import boundary_energies
 from sph.eos import PAPER, UnphysicalState
 from sph.system import SPHParams
 from sph.transport import Transport
@@ -94,7 +95,12 @@ class ChannelParams:
     (:class:`sph.system.SPHParams`).  The default 'pair' is the one-step form: with the
     paper's two-step stress the SPH rows of a Couette flow pair up (the odd-even mode) and
     slip at walls, and the coupled demo measured an SPH viscosity 18% above its input
-    (1.58 for 1.34).  The pair form gives 1.35 in the same channel.  ``ghost_rows``:
+    (1.58 for 1.34).  The pair form gives 1.35 in the same channel.  ``background_pressure``:
+    the :math:`P_b` subtracted in the SPH's equation of motion (:class:`sph.SPHParams`), the
+    SPH flows' remedy of the lattice's shear stiffness (particles at rest are a solid with a
+    shear modulus proportional to the pressure, which the pair sums see as :math:`P - P_b`);
+    'auto' (default) is the EOS pressure at (``rho``, ``kT``), 0 the paper's form.  The interface
+    still hands the MD the full pressure's exchange (:mod:`coupling.sph_zone`).  ``ghost_rows``:
     'follow' (default) moves the ghost rows with the MD material along y, relaxing to
     their lattice heights over ``relax`` (:meth:`coupling.sph_zone.SPHZone.set_ghosts`).
     'fixed' keeps their heights.  To fixed rows the fluid's normal motion meets a rigid
@@ -122,6 +128,7 @@ class ChannelParams:
     eos: object = PAPER
     transport: object = field(default_factory=md_transport)
     viscosity: str = "pair"
+    background_pressure: object = "auto"
     ghost_rows: str = "follow"
     relax: float = 20.0
     kT_profile: tuple | None = None
@@ -144,6 +151,9 @@ class ChannelParams:
         positive("window", self.window)
         require("piston", real(self.piston) and self.piston >= 0, ">= 0 (0: fixed band edge)", self.piston)
         require("ghost_rows", self.ghost_rows in ("fixed", "follow"), "'fixed' or 'follow'", self.ghost_rows)
+        Pb = self.background_pressure
+        require("background_pressure", Pb == "auto" or (real(Pb) and Pb >= 0),
+                "'auto' or a number >= 0 (0: the paper's form)", Pb)
         positive("relax", self.relax)
         positive("kT_top", self.kT_top)
         require("u_top", real(self.u_top), "finite", self.u_top)
@@ -178,6 +188,14 @@ class ChannelParams:
     @property
     def weight(self) -> WeightFunction:
         return self._weight
+
+    @property
+    def p_background(self) -> float:
+        """The SPH's background pressure :math:`P_b`: 'auto' is the EOS pressure at (rho, kT)."""
+        if self.background_pressure != "auto":
+            return float(self.background_pressure)
+        e = boundary_energies(self.eos, np.array([self.rho]), np.array([self.kT]), "temperature")
+        return float(self.eos.pressure(np.array([self.rho]), e)[0])
 
     @property
     def lx(self) -> float:
@@ -221,7 +239,7 @@ class ChannelParams:
         out.update(outer=self.outer.todict(), potential=self.potential.todict(), eos=self.eos.todict(),
                    transport=self.transport.todict(),
                    lx=self.lx, y_interface=self.y_interface, y_edge=self.y_edge, y_top=self.y_top,
-                   band=list(self.band), h=self.h)
+                   band=list(self.band), h=self.h, p_background=self.p_background)
         if out["kT_profile"] is None:
             out["kT_profile"] = "none"
         return out
@@ -274,7 +292,8 @@ class CoupledChannel:
         v = maxwell_velocities(m, 2, 1.0, rng) * np.sqrt(p.temperature_at(x[:, 1]))[:, None]
         self.md = md_zone(x, v, m, p.lx, p.y_edge, p.y_interface, p.potential, boundary_force, p.outer, p.dt,
                          seed=p.seed)
-        sph_params = SPHParams(p.weight, p.eos, p.transport, viscosity=p.viscosity)
+        sph_params = SPHParams(p.weight, p.eos, p.transport, viscosity=p.viscosity,
+                               background_pressure=p.p_background)
         self.sph = SPHZone(sph_params, p.spacing, p.nx, p.sph_rows, p.y_interface, p.rho, p.kT,
                            p.kT_top, p.u_top)
         s = self.sph
@@ -446,7 +465,7 @@ class CoupledChannel:
         return self.ledger.balance() | self.ledger.audit(self.recount())
 
     def _record(self, outer_P, outer_E, band_P, kick_P, kick_E, kick_K, kick_Q, wall_P, wall_E,
-                cross_P, cross_E, md_E_pre, n_buffer, edge_V) -> None:
+                cross_P, cross_E, md_E_pre, n_buffer, edge_V, bg_P=np.zeros(2), bg_E=0.0) -> None:
         md, sph = self.md.totals(), self.sph.totals()
         bm, bp, bk, sm, sp, sk, se = self._band_totals()
         self.ledger.record(
@@ -454,6 +473,7 @@ class CoupledChannel:
             md_E_pre=md_E_pre, outer_P=outer_P, outer_E=outer_E, band_P=band_P, kick_P=kick_P,
             kick_E=kick_E, kick_K=kick_K, kick_Q=kick_Q, sph_mass=sph["mass"], sph_P=sph["momentum"],
             sph_E=sph["energy"], wall_P=wall_P, wall_E=wall_E, cross_P=cross_P, cross_E=cross_E,
+            bg_P=bg_P, bg_E=bg_E,
             band_md_mass=bm, band_md_P=bp, band_md_K=bk, band_sph_mass=sm, band_sph_P=sp,
             band_sph_K=sk, band_sph_E=se, n_buffer=n_buffer, edge_y=self.md.y_edge, edge_V=edge_V)
 
@@ -510,7 +530,7 @@ class CoupledChannel:
                 f"coupling step {self.steps + 1} (t = {self.steps * p.h:g}): SPH zone: {exc}; the ghost "
                 f"or fluid state left the equation of state's range: lengthen the ghost window or "
                 f"use an EOS fitted over the run's range") from None
-        cross_P, cross_E, wall_P, wall_E = booked[0:2], booked[2], booked[3:5], booked[5]
+        cross_P, cross_E, wall_P, wall_E, bg_P, bg_E = booked[0:2], booked[2], booked[3:5], booked[5], booked[6:8], booked[8]
         band_P = db[B_BAND_P:B_BAND_P + 2]
         kick_P = -cross_P - band_P
         edge_V = self._piston(kick_P[1])
@@ -518,7 +538,7 @@ class CoupledChannel:
         nb, dk, heat = z.kick(kick_P, kick_E)
         self.steps += 1
         self._record(db[B_OUTER_P:B_OUTER_P + 2], db[B_OUTER_E], band_P, kick_P, kick_E, dk, heat,
-                     wall_P, wall_E, cross_P, cross_E, e_pre, nb, edge_V)
+                     wall_P, wall_E, cross_P, cross_E, e_pre, nb, edge_V, bg_P, bg_E)
 
     def _piston(self, kick_y: float) -> float:
         r"""Move the band edge so that the mean compensation kick vanishes; returns the edge's energy change.

@@ -12,6 +12,18 @@ much longer than the slowest correlation time of the channel (the thermal relaxa
 Zones of the profile fits: the MD interior ``[md_fit_lo, y_I]``, at least ``d_max + 1``
 above the outer wall.  The SPH interior, the fluid rows ``[y_I, y_top - dr]``.  The buffer
 ``[y_I, y_e]`` and the ghost rows are shaded in the plots.
+
+The SPH zone's effective viscosity in the steady Couette flow (``eta_sph_own``) is measured
+from the SPH side alone: per block, the x-momentum that the SPH's pair forces carry down across
+the mid-plane :attr:`coupling.channel.CoupledChannel.y_plane` per area and time
+(:meth:`coupling.sph_zone.SPHZone.plane_flux`, sampled with the velocity profiles) over the
+slope of the SPH rows' mean velocity, :math:`\eta = \sigma_{xy}/(du/dy)`, then the block mean and
+its standard error.  The flux is the whole pair sum, the pressure pairs included, so it holds
+every stress the discrete fluid carries, the elastic stress of a sheared lattice too (particles
+at rest are a solid with a shear modulus proportional to :math:`P - P_b`); no input viscosity
+enters it, and in the steady state it equals the stress at the interface and at the wall on
+average (momentum balance).  ``eta_sph`` divides the interface stress instead, the MD's noisier
+share: the same mean within errors, an error several times larger (README, "Coupling MD and SPH").
 """
 
 from __future__ import annotations
@@ -415,11 +427,14 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, check
     eta_md_err = abs(eta_md) * np.hypot(Se / S, um["slope_err"] / um["slope"])
     eta_sph = S / us["slope"]
     eta_sph_err = abs(eta_sph) * np.hypot(Se / S, us["slope_err"] / us["slope"])
+    # the SPH zone's own: its mid-plane pair flux over its own gradient, per block (shared noise cancels)
+    eta_own, eta_own_err = (float(x) for x in mean_err(-flux["plane"][:, 0] / us["blocks"][:, 0]))
     ratio, ratio_err = mean_err(s_md_blocks / -flux["plane"][:, 0])  # per block: shared noise cancels
     jump = us["at"] - um["at"]
     jump_err = float(np.hypot(us["at_err"], um["at_err"]))
     ratio, ratio_err = float(ratio), float(ratio_err)
     values.update(eta_md=eta_md, eta_md_err=eta_md_err, eta_sph=eta_sph, eta_sph_err=eta_sph_err,
+                  eta_sph_own=eta_own, eta_sph_own_err=eta_own_err, p_background=p.p_background,
                   eta_input=eta, stress_ratio=ratio, stress_ratio_err=ratio_err, jump=jump, jump_err=jump_err,
                   rate_md=um["slope"], rate_md_err=um["slope_err"], rate_sph=us["slope"],
                   rate_sph_err=us["slope_err"], rms_single=single.tolist(), rms_ensemble=ens_rms,
@@ -434,6 +449,8 @@ def run_couette(demo: CouetteDemo, boundary_force, progress: bool = False, check
         f"{'du/dy SPH interior':34s} {us['slope']:9.5f} +- {us['slope_err']:.5f}",
         f"{'eta = sigma/(du/dy) in the MD':34s} {eta_md:9.3f} +- {eta_md_err:.3f}   (Green-Kubo input {eta:g})",
         f"{'eta = sigma/(du/dy) in the SPH':34s} {eta_sph:9.3f} +- {eta_sph_err:.3f}   (SPH law {eta:g})",
+        f"{'SPH zone eta, its own stress/gradient':34s} {eta_own:9.3f} +- {eta_own_err:.3f}   (SPH law {eta:g}, "
+        f"{100 * (eta_own / eta - 1):+.1f}% +- {100 * eta_own_err / eta:.1f}%; P_b = {p.p_background:g})",
         f"{'interface jump u_SPH - u_MD at y_I':34s} {jump:+9.5f} +- {jump_err:.5f}",
         f"{'start-up RMS error / U, single runs':34s} " + ", ".join(f"{v:.3f}" for v in single),
         f"{'start-up RMS error / U, ensemble':34s} {ens_rms:.3f} ({demo.runs} runs, bias part "

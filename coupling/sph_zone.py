@@ -46,6 +46,23 @@ way is exactly the fluid's momentum change, since momentum is linear in the stat
 energy differs from the fluid's energy change only by the RK4 truncation error, which
 the ledger books as the zone's integration residual.
 
+A constant background pressure :math:`P_b` (``params.background_pressure``, the remedy of the
+lattice's shear stiffness, :class:`sph.SPHParams`) leaves the pair force
+:math:`\mathbf a^B` of :math:`\sigma = -P_b I` out of the equation of motion and keeps the
+energy equation's full compression work (:meth:`sph.SPHSystem.background_accel`).  The
+fluid then moves as the full-pressure fluid under an extra force
+:math:`-\mathbf a^B` per unit mass.  The interface hands on the physical exchange, that of
+the full pressure: :math:`\mathbf P_{G\to F}` and :math:`E_{G\to F}` above with
+:math:`\mathbf a^B` of the fluid-ghost pairs added, so that the MD carries the SPH's
+whole pressure.  The wall's share is the physical one likewise, and the extra force is
+booked on its own, :math:`\dot{\mathbf P}_B = -\sum_F m\mathbf a^B` and
+:math:`\dot E_B = -\sum_F m\mathbf v\cdot\mathbf a^B` (all pairs; fluid-fluid pairs cancel
+in the momentum, not in the energy: in a closed box
+:math:`\dot E_B = -P_b\,d(\sum m/\rho)/dt`, the flows' conserved
+:math:`E + P_b\sum m/\rho`).  In the continuum :math:`\mathbf P_B` vanishes (the
+background pushes the fluid up at the interface and down at the wall alike); on the
+lattice it is the force that :math:`P_b` takes off the particles' disorder.
+
 A ghost row moving with the MD material must stay above the one below it: rows whose
 spacing falls below half the lattice spacing (the rows' own density would exceed
 twice the MD's, and at zero spacing the ghost masses diverge, then turn negative) stop
@@ -69,8 +86,8 @@ from sph.system import SPHSystem
 
 FLUID, WALL, GHOST = 0, 1, 2
 
-#: Extra RK4 components: P_G->F (dim), E_G->F, P_wall (dim), E_wall.
-N_BOOK = 6
+#: Extra RK4 components: P_G->F (dim), E_G->F, P_wall (dim), E_wall, P_b's P_B (dim), E_B.
+N_BOOK = 9
 
 #: Smallest spacing of neighbouring ghost rows, in lattice spacings, that moving rows may reach.
 MIN_ROW_SPACING = 0.5
@@ -242,15 +259,22 @@ class SPHZone:
         mf = self.m[fl]
         vf = unpack(y[:ns], n, 2)[1][fl]
         acc, de, ag, dg = dv[fl], dedt[fl], ag[fl], dg[fl]
+        pb, eb = np.zeros(2), 0.0
+        if self.params.background_pressure != 0.0:  # hand on the physical exchange (module docstring)
+            ag = ag + self.system.background_accel(self.kind, FLUID, GHOST)[fl]
+            ab = self.system.background_accel()[fl]
+            pb = -(mf @ ab)
+            eb = -float(mf @ np.einsum("ia,ia->i", vf, ab))
         pg = mf @ ag
         eg = float(mf @ (np.einsum("ia,ia->i", vf, ag) + dg))
         pt = mf @ acc
         et = float(mf @ (np.einsum("ia,ia->i", vf, acc) + de))
-        out[ns:] = [pg[0], pg[1], eg, pt[0] - pg[0], pt[1] - pg[1], et - eg]
+        pw, ew = pt - pg - pb, et - eg - eb
+        out[ns:] = [pg[0], pg[1], eg, pw[0], pw[1], ew, pb[0], pb[1], eb]
         return out
 
     def step(self, h: float) -> np.ndarray:
-        """One RK4 step of size ``h``; returns the booked ``(P_G->F (2), E_G->F, P_wall (2), E_wall)``."""
+        """One RK4 step of size ``h``; returns the booked ``(P_G->F (2), E_G->F, P_wall (2), E_wall, P_B (2), E_B)``."""
         y = np.concatenate([self._sync(), np.zeros(N_BOOK)])
         y1 = rk4_step(self.rhs, self.t, y, h)
         n = self.n

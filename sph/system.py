@@ -722,6 +722,36 @@ class SPHSystem:
         self._unweigh(acc, de)
         return self._unsort(acc), self._unsort(de)
 
+    def background_accel(self, label: np.ndarray | None = None, a: int = 0, b: int = 0) -> np.ndarray:
+        r"""``dv/dt`` (n, dim) that a constant ``background_pressure`` :math:`P_b` gives through the pairs
+        joining label ``a`` to label ``b`` (``label`` None: all pairs), the part that the equation of
+        motion leaves out:
+
+        .. math::
+            \mathbf a^B_i = -P_b\sum_j m_j\Big(\frac{1}{\rho_i\rho_{s,i}} + \frac{1}{\rho_j\rho_{s,j}}\Big)
+                \nabla_i w_{ij},
+
+        the momentum kernel with :math:`\sigma = -P_b I` (:func:`sph.equations.momentum_energy`).
+        The energy equation keeps the full compression work, so the rates with :math:`P_b = 0`
+        are :meth:`pair_rates` plus these and the same ``de/dt``: what a zone must hand on as the
+        physical exchange (:mod:`coupling.sph_zone`).  At the last evaluation, state's order,
+        boundary particles included; constant :math:`P_b` only.
+        """
+        if self._last is None:
+            raise RuntimeError("background_accel: evaluate a state first (rhs or fields)")
+        if self.profile is not None:
+            raise ValueError("background_accel: a constant background_pressure only, got a profile")
+        pairs = self._pairs
+        if label is not None:
+            label = np.asarray(label, dtype=np.int64).reshape(self.n)[self._perm]
+            pairs = pair_subset(label, int(a), int(b), *pairs)
+        rho = self._last[2]
+        S = np.zeros((self.n, self.dim, self.dim))
+        S[:, 0, 0] = -self.params.background_pressure / (rho * self._rho_stress)
+        acc, de = np.empty((self.n, self.dim)), np.empty(self.n)
+        momentum_energy(*pairs, self._last[1], self._m, rho, S, True, rho, rho, False, 0.0, acc, de)
+        return self._unsort(acc)
+
     def _material(self, rho: np.ndarray, e: np.ndarray):
         """Steps 3-4 (cell order): boundary energies, then P, kT and transport coefficients.
 

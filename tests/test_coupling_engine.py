@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import pytest
 
-from coupling.sph_zone import FLUID, GHOST, WALL, SPHZone
+from coupling.sph_zone import FLUID, GHOST, N_BOOK, WALL, SPHZone
 from hybrid.core.kernels import WeightFunction
 from sph import PAPER, QuadraticEOS, SPHParams, SPHState, SPHSystem, SPHUnstable, Transport, unpack
 
@@ -45,7 +45,7 @@ def test_zone_rhs_is_the_engine_rhs_with_gravity_and_background_pressure(viscosi
     sys, y = engine_on_zone_particles(z)
     n = z.n
     ref = unpack(sys.rhs(0.0, y), n, 2)
-    got = unpack(z.rhs(0.0, np.concatenate([y, np.zeros(6)]))[:y.size], n, 2)
+    got = unpack(z.rhs(0.0, np.concatenate([y, np.zeros(N_BOOK)]))[:y.size], n, 2)
     fl = z.fluid
     for a, b, name in zip(got[1:], ref[1:], ("dv/dt", "de/dt")):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-13 * np.abs(b).max(), err_msg=name)
@@ -60,23 +60,29 @@ def test_zone_rhs_is_the_engine_rhs_with_gravity_and_background_pressure(viscosi
         other = SPHZone(SPHParams(p.kernel, p.eos, p.transport, viscosity=viscosity, **args),
                         1.0, 12, 8, 10.0, 1.0, 1.0, 0.9, 0.3)
         other.x, other.v, other.e, other.m, other.kT_set = z.x, z.v, z.e, z.m, z.kT_set
-        alt = unpack(other.rhs(0.0, np.concatenate([y, np.zeros(6)]))[:y.size], n, 2)
+        alt = unpack(other.rhs(0.0, np.concatenate([y, np.zeros(N_BOOK)]))[:y.size], n, 2)
         assert np.abs(alt[1][fl] - ref[1][fl]).max() > 1e-3, kw
 
 
-@pytest.mark.parametrize("viscosity", ["stress", "pair"])
-def test_booked_interface_rates_are_minus_what_the_fluid_gives_the_ghosts(viscosity):
+@pytest.mark.parametrize("viscosity, background", [("stress", 0.0), ("pair", 0.0), ("pair", 0.5)])
+def test_booked_interface_rates_are_minus_what_the_fluid_gives_the_ghosts(viscosity, background):
     """Reference: the same particles with the ghosts set free (fluid, at the energies the
     zone gave them), so the engine computes the pair forces on them; their total pair
     momentum and energy rates are minus the fluid-ghost rates the zone books (ghost-ghost
-    pairs cancel and no ghost reaches a wall).  Gravity on, the body force taken out."""
-    z = disordered_zone(viscosity, background_pressure=0.0)
+    pairs cancel and no ghost reaches a wall).  Gravity on, the body force taken out.
+
+    With a background pressure the reference engine has none (P_b = 0, the full pressure):
+    the zone books the physical exchange, and the fluid's own rate differs from the full
+    pressure's by the booked background force P_B, E_B (coupling.sph_zone)."""
+    z = disordered_zone(viscosity, background_pressure=background)
     sys, y = engine_on_zone_particles(z)
     f = sys.fields(y)  # the zone's rule for the ghosts' energies at their observed density
+    full = SPHParams(sys.params.kernel, sys.params.eos, sys.params.transport, gravity=sys.params.gravity,
+                     viscosity=viscosity, wall_energy="temperature")
     st = SPHState(z.x, z.v, np.where(z.fluid, z.e, f.e), z.m, z.box, z.kind == WALL, z.kT_set)
     with warnings.catch_warnings():  # the deepest free ghosts see half a range: EOS off its fit
         warnings.simplefilter("ignore", RuntimeWarning)
-        free = SPHSystem(st, sys.params).fields(st.pack())
+        free = SPHSystem(st, full).fields(st.pack())
     g = z.ghost
     live = g & f.active
     np.testing.assert_allclose(free.kT[live], z.kT_set[live], rtol=1e-12)  # same temperatures
@@ -85,14 +91,21 @@ def test_booked_interface_rates_are_minus_what_the_fluid_gives_the_ghosts(viscos
     P_ref = -(mg @ acc)
     E_ref = -float(mg @ (np.einsum("ia,ia->i", z.v[g], acc) + free.de_dt[g]))
     ns = y.size
-    book = z.rhs(0.0, np.concatenate([y, np.zeros(6)]))[ns:]
+    book = z.rhs(0.0, np.concatenate([y, np.zeros(N_BOOK)]))[ns:]
     scale = np.abs(z.m[:, None] * f.accel).sum()
     np.testing.assert_allclose(book[:2], P_ref, rtol=0, atol=1e-12 * scale)
     assert book[2] == pytest.approx(E_ref, abs=1e-12 * scale)
     assert np.abs(P_ref).max() > 1e-2 * scale / z.n  # the interface does carry momentum
-    # the rest of the fluid's rate is the wall's and gravity's
     fl = z.fluid
-    np.testing.assert_allclose(book[3:5], z.m[fl] @ f.accel[fl] - book[:2], rtol=1e-12, atol=1e-12 * scale)
+    mf, vf = z.m[fl], z.v[fl]
+    fluid_full = SPHSystem(SPHState(z.x, z.v, z.e, z.m, z.box, ~fl, z.kT_set), full).fields(y)
+    lost = f.accel[fl] - fluid_full.accel[fl]  # what the background leaves out: -a^B
+    np.testing.assert_allclose(f.de_dt[fl], fluid_full.de_dt[fl], rtol=1e-12, atol=1e-12 * np.abs(f.de_dt).max())
+    np.testing.assert_allclose(book[6:8], mf @ lost, rtol=0, atol=1e-12 * scale)
+    assert book[8] == pytest.approx(float(mf @ np.einsum("ia,ia->i", vf, lost)), abs=1e-12 * scale)
+    assert (np.abs(mf @ lost).max() > 1e-3 * scale / z.n) == (background > 0)  # the lattice's P_b force
+    # the rest of the fluid's rate is the wall's and gravity's
+    np.testing.assert_allclose(book[3:5], mf @ f.accel[fl] - book[:2] - book[6:8], rtol=1e-12, atol=1e-12 * scale)
 
 
 @pytest.mark.parametrize("shift, label", [(-1.0, "meet"), (-1.3, "cross"), (-0.6, "closer than s/2")])

@@ -62,6 +62,10 @@ def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--dr", type=float, default=2.5, help="weight-function range (default 2.5)")
     p.add_argument("--window", type=float, default=2.0, help="ghost averaging time constant (default 2)")
     p.add_argument("--interval", type=int, default=40, help="MD steps per coupling step (default 40)")
+    p.add_argument("--background-pressure", default="auto",
+                   help="SPH background pressure P_b subtracted in the equation of motion: 'auto' (default, "
+                        "the EOS pressure at rho, kT: the lattice's shear stiffness removed) or a number >= 0 "
+                        "(0: the paper's form)")
     p.add_argument("--blocks", type=int, default=None, help="averaging blocks")
     p.add_argument("--block-time", type=float, default=None, help="length of each block")
     p.add_argument("--transport", default=None,
@@ -619,6 +623,16 @@ def _plot_patch(res: dict, png: str) -> None:
     plt.close(fig)
 
 
+def _background(text: str):
+    """``--background-pressure``: 'auto' or a number (ChannelParams checks the range)."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"--background-pressure: must be 'auto' or a number >= 0, got {text!r}") from None
+
+
 def _channel(args):
     """The channel the options describe; checks the options the dataclasses do not see first."""
     from coupling.channel import ChannelParams, md_transport
@@ -643,7 +657,7 @@ def _channel(args):
         transport = TransportTable.read(args.transport)
     kw = dict(nx=args.nx, md_height=args.md_height, sph_rows=args.sph_rows, buffer=args.buffer,
               kernel=args.kernel, dr=args.dr, window=args.window, interval=args.interval,
-              transport=transport, seed=args.seed)
+              transport=transport, seed=args.seed, background_pressure=_background(args.background_pressure))
     if eos is not None:
         kw["eos"] = eos
     return ChannelParams(**kw)
