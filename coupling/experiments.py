@@ -297,7 +297,7 @@ class CouetteDemo:
     startup_time: float = 100.0
     sample_time: float = 5.0
     settle: float = 100.0
-    blocks: int = 16
+    blocks: int = 24
     block_time: float = 100.0
     channel: ChannelParams = field(default_factory=ChannelParams)
 

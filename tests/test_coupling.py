@@ -286,9 +286,10 @@ def brute_totals(ch):
     return {"md": md, "sph": sph}, once
 
 
-@pytest.mark.parametrize("rows", ["follow", "fixed"])
-def test_ledger_balances_and_matches_a_recount(edge, rows):
-    """A moving, heated MD wall and a moving, cooler SPH wall, with the piston on.
+@pytest.mark.parametrize("rows, background", [("follow", "auto"), ("fixed", 0.0)])
+def test_ledger_balances_and_matches_a_recount(edge, rows, background):
+    """A moving, heated MD wall and a moving, cooler SPH wall, with the piston on; the SPH with
+    its background pressure (the default, then booked as bg_P, bg_E) and without (the paper's form).
 
     Each zone received exactly what was booked (1e-10 relative); the SPH's own residual is
     its RK4 error, the MD's its Verlet error.  The totals the ledger accumulates over the
@@ -296,14 +297,16 @@ def test_ledger_balances_and_matches_a_recount(edge, rows):
     the channel (fresh neighbour list) and by direct numpy sums here (1e-10).  The
     exchange identities P_kick + I_band + P_GF = 0, E_kick + V_edge + E_GF = 0 and the fixed
     masses hold by construction and are not reported as checks."""
-    p = small_channel(outer=OuterWall("diffuse", 1.1, -0.3), kT_top=0.9, u_top=0.5, ghost_rows=rows)
+    p = small_channel(outer=OuterWall("diffuse", 1.1, -0.3), kT_top=0.9, u_top=0.5, ghost_rows=rows,
+                      background_pressure=background)
     ch = CoupledChannel(p, edge, thermalize=200)
     ch.run(60)
+    L = ch.ledger
+    assert (np.abs(L["bg_E"]).max() > 0) == (background == "auto")  # booked when there is one
     b = ch.balance()
     assert set(b) == {"md_momentum", "sph_momentum", "total_momentum", "kick_energy",
                       *(f"recount_{z}_{q}" for z in ("md", "sph") for q in ("mass", "momentum", "energy"))}
     assert max(b.values()) < 1e-10, b
-    L = ch.ledger
     assert np.ptp(L["edge_y"]) > 1e-3  # the piston moved the edge: V_edge was booked
     r = L.residuals()
     assert np.abs(r["sph"]).max() < 1e-6 * np.abs(L["sph_E"]).max()
@@ -573,7 +576,8 @@ def test_thermalization_outlasts_the_lattice_relaxation(edge):
 @pytest.mark.parametrize("kw, name", [
     ({"buffer": 0.5}, "buffer"), ({"buffer": 1.5, "nx": 8}, "buffer"), ({"nx": 2}, "nx"), ({"md_height": 5.0}, "md_height"),
     ({"dt": 0.01}, "dt"), ({"interval": 35}, "interval"), ({"window": 0.0}, "window"),
-    ({"dr": -1.0}, "dr"), ({"kernel": "gauss"}, "kernel"), ({"piston": -1.0}, "piston")])
+    ({"dr": -1.0}, "dr"), ({"kernel": "gauss"}, "kernel"), ({"piston": -1.0}, "piston"),
+    ({"background_pressure": -1.0}, "background_pressure"), ({"background_pressure": "high"}, "background_pressure")])
 def test_channel_params_refuse_bad_values(kw, name):
     with pytest.raises(ValueError, match=rf"^{name}: must be"):
         ChannelParams(**kw)

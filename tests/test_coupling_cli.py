@@ -26,6 +26,8 @@ def test_edge_force_cache_is_read_back(cache):
     (["coupled-couette", "--u-top", "0"], "u_top"),
     (["coupled-couette", "--runs", "0"], "runs"),
     (["coupled-couette", "--interval", "33"], "interval"),
+    (["coupled-couette", "--background-pressure", "high"], "background_pressure"),
+    (["coupled-heat", "--background-pressure", "-1"], "background_pressure"),
 ])
 def test_bad_input_is_one_line_and_exit_2(args, name, capsys, cache, tmp_path):
     code = main(["demo", *args, "--cache", str(cache), "--out", str(tmp_path / "x.h5")])

@@ -630,7 +630,7 @@ def _background(text: str):
     try:
         return float(text)
     except ValueError:
-        raise ValueError(f"--background-pressure: must be 'auto' or a number >= 0, got {text!r}") from None
+        raise ValueError(f"background_pressure: must be 'auto' or a number >= 0, got {text!r}") from None
 
 
 def _channel(args):
@@ -903,7 +903,7 @@ def couette_command(args: argparse.Namespace) -> int:
 
     ch = _channel(args)
     md_zone = _md_zone(args)
-    kw = {"blocks": args.blocks or (4 if args.quick else 16), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
+    kw = {"blocks": args.blocks or (4 if args.quick else 24), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
     if args.quick:
         kw.update(settle=5.0, sample_time=2.0)
     demo = CouetteDemo(u_top=args.u_top, runs=args.runs, startup_time=args.startup_time if not args.quick
