@@ -99,8 +99,11 @@ class ChannelParams:
     the :math:`P_b` subtracted in the SPH's equation of motion (:class:`sph.SPHParams`), the
     SPH flows' remedy of the lattice's shear stiffness (particles at rest are a solid with a
     shear modulus proportional to the pressure, which the pair sums see as :math:`P - P_b`);
-    'auto' (default) is the EOS pressure at (``rho``, ``kT``), 0 the paper's form.  The interface
-    still hands the MD the full pressure's exchange (:mod:`coupling.sph_zone`).  ``ghost_rows``:
+    'auto' is the EOS pressure at (``rho``, ``kT``), 0 (default) the paper's form.  The interface
+    still hands the MD the full pressure's exchange (:mod:`coupling.sph_zone`).  Not the default:
+    in the coupled Couette flow it moved the SPH zone's effective viscosity by about 1%, not the
+    8-10% it lies above its law, and in the coupled heat conduction it steepened the SPH's
+    temperature profile (README, "Coupling MD and SPH").  ``ghost_rows``:
     'follow' (default) moves the ghost rows with the MD material along y, relaxing to
     their lattice heights over ``relax`` (:meth:`coupling.sph_zone.SPHZone.set_ghosts`).
     'fixed' keeps their heights.  To fixed rows the fluid's normal motion meets a rigid
@@ -128,7 +131,7 @@ class ChannelParams:
     eos: object = PAPER
     transport: object = field(default_factory=md_transport)
     viscosity: str = "pair"
-    background_pressure: object = "auto"
+    background_pressure: object = 0.0
     ghost_rows: str = "follow"
     relax: float = 20.0
     kT_profile: tuple | None = None

@@ -897,16 +897,16 @@ claim("coupled_ledger", "every exchange balances to < 1e-10",
       tested="tests/test_coupling.py::test_ledger_balances_and_matches_a_recount", group="coupling")
 
 
-def demo_channel(command: str):
-    """The channel of ``hybrid demo COMMAND`` with the command line's defaults (they differ from
-    :class:`coupling.channel.ChannelParams`'s, e.g. an MD zone 20 high, not 12)."""
+def demo_channel(command: str, *options: str):
+    """The channel of ``hybrid demo COMMAND [OPTIONS]`` with the command line's defaults (they differ
+    from :class:`coupling.channel.ChannelParams`'s, e.g. an MD zone 20 high, not 12)."""
     import argparse
 
     from hybrid.commands import demo
 
     parser = argparse.ArgumentParser()
     demo.register(parser.add_subparsers())
-    return demo._channel(parser.parse_args(["demo", command]))
+    return demo._channel(parser.parse_args(["demo", command, *options]))
 
 
 @functools.lru_cache(maxsize=None)
@@ -921,14 +921,24 @@ def coupled_heat(mode: str) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_couette(mode: str) -> dict:
-    """``hybrid demo coupled-couette`` (U = 1.5, 4 start-ups of 100, settle 100, 16 x 100;
-    quick: 2 start-ups of 100, settle 100, 4 x 50)."""
+def coupled_couette(mode: str, background: str = "0") -> dict:
+    """``hybrid demo coupled-couette [--background-pressure BACKGROUND]`` (U = 1.5, 4 start-ups of 100,
+    settle 100, 24 x 100; quick: 2 start-ups of 100, settle 100, 4 x 50)."""
     from coupling.experiments import CouetteDemo, run_couette
 
     kw = {} if mode == "full" else {"runs": 2, "blocks": 4, "block_time": 50.0}
-    demo = CouetteDemo(channel=demo_channel("coupled-couette"), **kw)
+    demo = CouetteDemo(channel=demo_channel("coupled-couette", "--background-pressure", background), **kw)
     return run_couette(demo, edge_force())["values"]
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_heat_background(mode: str) -> dict:
+    """``hybrid demo coupled-heat --background-pressure auto`` (full mode only: the defaults of
+    :func:`coupled_heat`)."""
+    from coupling.experiments import HeatDemo, run_heat
+
+    demo = HeatDemo(channel=demo_channel("coupled-heat", "--background-pressure", "auto"))
+    return run_heat(demo, edge_force())["values"]
 
 
 for _key, _text, _ref, _err in (
@@ -947,9 +957,28 @@ for _key, _text, _ref, _err in (
         ("stress_ratio", "shear stress MD/SPH 0.991 +- 0.019", "0.991", 0.019),
         ("eta_md", "eta_MD = 1.221 +- 0.046", "1.221", 0.046),
         ("eta_sph", "SPH zone's eta 1.454 +- 0.055", "1.454", 0.055),
-        ("jump", "interface jump -0.007 +- 0.020", "-0.007", 0.020)):
+        ("jump", "interface jump -0.007 +- 0.020", "-0.007", 0.020),
+        ("eta_sph_own", "SPH zone's own eta 1.466 +- 0.009", "1.466", 0.009)):
     claim(f"coupled_couette_{_key}", _text, with_err(coupled_couette, _key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
+claim("coupled_couette_eta_sph_own_se", "SPH zone's own eta: standard error 0.62 % (<= 0.7 %)",
+      lambda m: Value(100 * coupled_couette(m)["eta_sph_own_err"] / coupled_couette(m)["eta_sph_own"]),
+      full=Within(hi=0.7), group="coupling")
+# the same demos with --background-pressure auto (P_b = 5, the EOS pressure; full mode only)
+for _key, _text, _ref, _err in (
+        ("eta_sph_own", "with the background pressure: SPH zone's own eta 1.453 +- 0.008", "1.453", 0.008),
+        ("eta_md", "with the background pressure: eta_MD = 1.340 +- 0.038", "1.340", 0.038),
+        ("stress_ratio", "with the background pressure: shear stress MD/SPH 0.995 +- 0.022", "0.995", 0.022),
+        ("jump", "with the background pressure: interface jump -0.005 +- 0.013", "-0.005", 0.013)):
+    claim(f"coupled_couette_background_{_key}", _text,
+          functools.partial(lambda m, k: Value(coupled_couette(m, "auto")[k], coupled_couette(m, "auto")[k + "_err"]),
+                            k=_key), full=agree(_ref, _err), group="coupling")
+for _key, _text, _ref, _err in (
+        ("kappa_sph", "coupled-heat with the background pressure: SPH zone's kappa 5.70 +- 0.34", "5.70", 0.34),
+        ("jump", "coupled-heat with the background pressure: interface jump +0.031 +- 0.008", "0.031", 0.008),
+        ("flux_ratio", "coupled-heat with the background pressure: MD/SPH flux 1.063 +- 0.093", "1.063", 0.093)):
+    claim(f"coupled_heat_background_{_key}", _text, with_err(coupled_heat_background, _key),
+          full=agree(_ref, _err), group="coupling")
 
 
 # 9.1-10.3 % over 4 runs: mean 9.85, per-run scatter 0.55 (3 degrees of freedom), standard error of the mean 0.28

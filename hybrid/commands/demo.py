@@ -62,10 +62,10 @@ def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--dr", type=float, default=2.5, help="weight-function range (default 2.5)")
     p.add_argument("--window", type=float, default=2.0, help="ghost averaging time constant (default 2)")
     p.add_argument("--interval", type=int, default=40, help="MD steps per coupling step (default 40)")
-    p.add_argument("--background-pressure", default="auto",
-                   help="SPH background pressure P_b subtracted in the equation of motion: 'auto' (default, "
-                        "the EOS pressure at rho, kT: the lattice's shear stiffness removed) or a number >= 0 "
-                        "(0: the paper's form)")
+    p.add_argument("--background-pressure", default="0",
+                   help="SPH background pressure P_b subtracted in the equation of motion: a number >= 0 "
+                        "(default 0: the paper's form) or 'auto' (the EOS pressure at rho, kT, which takes the "
+                        "lattice's shear stiffness out)")
     p.add_argument("--blocks", type=int, default=None, help="averaging blocks")
     p.add_argument("--block-time", type=float, default=None, help="length of each block")
     p.add_argument("--transport", default=None,
