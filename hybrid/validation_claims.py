@@ -954,10 +954,10 @@ for _key, _text, _ref, _err in (
 claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.10",
       lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.10"), group="coupling")
 for _key, _text, _ref, _err in (
-        ("stress_ratio", "shear stress MD/SPH 0.991 +- 0.019", "0.991", 0.019),
-        ("eta_md", "eta_MD = 1.221 +- 0.046", "1.221", 0.046),
-        ("eta_sph", "SPH zone's eta 1.454 +- 0.055", "1.454", 0.055),
-        ("jump", "interface jump -0.007 +- 0.020", "-0.007", 0.020),
+        ("stress_ratio", "shear stress MD/SPH 0.986 +- 0.023", "0.986", 0.023),
+        ("eta_md", "eta_MD = 1.292 +- 0.043", "1.292", 0.043),
+        ("eta_sph", "SPH zone's eta from the interface stress 1.452 +- 0.041", "1.452", 0.041),
+        ("jump", "interface jump -0.003 +- 0.017", "-0.003", 0.017),
         ("eta_sph_own", "SPH zone's own eta 1.466 +- 0.009", "1.466", 0.009)):
     claim(f"coupled_couette_{_key}", _text, with_err(coupled_couette, _key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
@@ -981,13 +981,13 @@ for _key, _text, _ref, _err in (
           full=agree(_ref, _err), group="coupling")
 
 
-# 9.1-10.3 % over 4 runs: mean 9.85, per-run scatter 0.55 (3 degrees of freedom), standard error of the mean 0.28
-STARTUP_SCATTER, STARTUP_DOF = 0.55, 3
+# 8.6-10.3 % over 4 runs: mean 9.23, per-run scatter 0.75 (3 degrees of freedom), standard error of the mean 0.38
+STARTUP_SCATTER, STARTUP_DOF = 0.75, 3
 
 
 def _startup_single(mode: str) -> Value:
     """Mean single-run start-up RMS in %.  Its error pools the runs' own scatter with the reference's
-    (0.55 per run, 3 degrees of freedom): the quick mode's 2 runs alone give a scatter of one degree of
+    (0.75 per run, 3 degrees of freedom): the quick mode's 2 runs alone give a scatter of one degree of
     freedom, which comes out below half the true one in 2 of 5 draws."""
     r = 100 * np.asarray(coupled_couette(mode)["rms_single"])
     s2 = ((r.size - 1) * r.var(ddof=1) + STARTUP_DOF * STARTUP_SCATTER ** 2) / (r.size - 1 + STARTUP_DOF)
@@ -1001,12 +1001,12 @@ def _startup_ensemble(mode: str, key: str) -> Value:
     return Value(100 * float(v[key]), float(r.std(ddof=1) / math.sqrt(r.size)))
 
 
-claim("coupled_couette_startup_single", "start-up RMS 9.1-10.3 % per run",
-      _startup_single, Agree(9.85, 0.28, 0.05), Agree(9.85, 0.28, 0.05), group="coupling")
+claim("coupled_couette_startup_single", "start-up RMS 8.6-10.3 % per run",
+      _startup_single, Agree(9.23, 0.38, 0.05), Agree(9.23, 0.38, 0.05), group="coupling")
 claim("coupled_couette_startup_ensemble", "start-up RMS 5.6 % for 4 runs",
       lambda m: _startup_ensemble(m, "rms_ensemble"), agree("5.6"), group="coupling")
-claim("coupled_couette_startup_bias", "start-up bias part 2.6 %",
-      lambda m: _startup_ensemble(m, "rms_bias"), agree("2.6"), group="coupling")
+claim("coupled_couette_startup_bias", "start-up bias part 3.2 %",
+      lambda m: _startup_ensemble(m, "rms_bias"), agree("3.2"), group="coupling")
 
 
 # --------------------------------------------------------------------------- Lyapunov
