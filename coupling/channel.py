@@ -533,7 +533,8 @@ class CoupledChannel:
                 f"coupling step {self.steps + 1} (t = {self.steps * p.h:g}): SPH zone: {exc}; the ghost "
                 f"or fluid state left the equation of state's range: lengthen the ghost window or "
                 f"use an EOS fitted over the run's range") from None
-        cross_P, cross_E, wall_P, wall_E, bg_P, bg_E = booked[0:2], booked[2], booked[3:5], booked[5], booked[6:8], booked[8]
+        cross_P, cross_E, wall_P, wall_E = booked[0:2], booked[2], booked[3:5], booked[5]
+        bg_P, bg_E = booked[6:8], booked[8]
         band_P = db[B_BAND_P:B_BAND_P + 2]
         kick_P = -cross_P - band_P
         edge_V = self._piston(kick_P[1])
