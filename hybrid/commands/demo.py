@@ -62,6 +62,10 @@ def _common(p: argparse.ArgumentParser, out: str) -> None:
     p.add_argument("--dr", type=float, default=2.5, help="weight-function range (default 2.5)")
     p.add_argument("--window", type=float, default=2.0, help="ghost averaging time constant (default 2)")
     p.add_argument("--interval", type=int, default=40, help="MD steps per coupling step (default 40)")
+    p.add_argument("--background-pressure", default="0",
+                   help="SPH background pressure P_b subtracted in the equation of motion: a number >= 0 "
+                        "(default 0: the paper's form) or 'auto' (the EOS pressure at rho, kT, which takes the "
+                        "lattice's shear stiffness out)")
     p.add_argument("--blocks", type=int, default=None, help="averaging blocks")
     p.add_argument("--block-time", type=float, default=None, help="length of each block")
     p.add_argument("--transport", default=None,
@@ -621,6 +625,16 @@ def _plot_patch(res: dict, png: str) -> None:
     plt.close(fig)
 
 
+def _background(text: str):
+    """``--background-pressure``: 'auto' or a number (ChannelParams checks the range)."""
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise ValueError(f"background_pressure: must be 'auto' or a number >= 0, got {text!r}") from None
+
+
 def _channel(args):
     """The channel the options describe; checks the options the dataclasses do not see first."""
     from coupling.channel import ChannelParams, md_transport
@@ -645,7 +659,7 @@ def _channel(args):
         transport = TransportTable.read(args.transport)
     kw = dict(nx=args.nx, md_height=args.md_height, sph_rows=args.sph_rows, buffer=args.buffer,
               kernel=args.kernel, dr=args.dr, window=args.window, interval=args.interval,
-              transport=transport, seed=args.seed)
+              transport=transport, seed=args.seed, background_pressure=_background(args.background_pressure))
     if eos is not None:
         kw["eos"] = eos
     return ChannelParams(**kw)
@@ -891,7 +905,7 @@ def couette_command(args: argparse.Namespace) -> int:
 
     ch = _channel(args)
     md_zone = _md_zone(args)
-    kw = {"blocks": args.blocks or (4 if args.quick else 16), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
+    kw = {"blocks": args.blocks or (4 if args.quick else 24), "block_time": args.block_time or (5.0 if args.quick else 100.0)}
     if args.quick:
         kw.update(settle=5.0, sample_time=2.0)
     demo = CouetteDemo(u_top=args.u_top, runs=args.runs, startup_time=args.startup_time if not args.quick
