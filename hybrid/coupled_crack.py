@@ -12,8 +12,10 @@ Geometry (``s`` = ``spacing`` lattice constants ``a`` of the SPH solid's crystal
   (``crack_length`` from the first atom column, pairs across the mid-plane cut);
 * heights: the atoms fill ``2 * band`` rounded to whole spacings (two overlaps of ``overlap``
   spacings, the ghost rows, and the pure MD about the mid-plane, at least two spacings either side
-  beyond the ghost rows); SPH rows above and below up to the grips; the deformable height between
-  the grips, ``h_free``, is the full strip's between its grips rounded to whole spacings;
+  beyond the ghost rows); SPH rows above and below up to the grips, as many either side as bring the
+  span between the planes where the SPH grips hold the solid (:math:`d` below) nearest the full strip's
+  (:func:`rows`: within s, at h = 100 to 0.01 sigma; the rows-times-spacing heights matched before left
+  the coupled strip 9.5% taller there, its crack 9.4% faster);
 * the grips move apart at the speed that strains the material between them at the full strip's rate,
   and the coupled run's grip strain is quoted on the full strip's scale,
   :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(d\,d^{full})` with :math:`g_0` the full strip's grip
@@ -92,6 +94,7 @@ tensile instability; exit 3) writes the seeds so far (the last one up to the sto
 
 from __future__ import annotations
 
+import functools
 import json
 import math
 import time
@@ -192,10 +195,35 @@ def full_heights(strip: Strip) -> tuple[float, float]:
     return float(y[free].max() - y[free].min() + dy), float(y[strip.top].mean() - y[strip.bottom].mean())
 
 
+@functools.lru_cache(maxsize=None)
+def _held(kernel: str, dr: float, s: float, rho: float) -> float:
+    from coupling.solid_band import grip_offset
+    from hybrid.core.kernels import WeightFunction
+
+    return grip_offset(WeightFunction(kernel, dr * s, 2), s, rho)
+
+
+def held_behind(cp: CoupledCrackParams, a: float) -> float:
+    """:func:`coupling.solid_band.grip_offset` of the band's SPH (its kernel, ``dr`` spacings of ``spacing``
+    lattice constants ``a``, the lattice's density): where its grips hold the solid behind their inner rows."""
+    from coupling.solid_band import BandParams
+
+    return _held(BandParams.kernel, cp.dr, cp.spacing * a, 2.0 / (math.sqrt(3.0) * a * a))
+
+
 def rows(cp: CoupledCrackParams, strip_full: Strip, a: float) -> tuple[int, int]:
-    """Atom rows (in SPH spacings of ``spacing`` lattice constants ``a``) and SPH rows either side of the band;
-    a one-line ValueError if the band does not fit (checked first at the full strip's ``a``, before the SPH
-    solid is computed)."""
+    """Atom rows (in SPH spacings ``s`` of ``spacing`` lattice constants ``a``) and SPH rows either side of the
+    band; a one-line ValueError if the band does not fit (checked first at the full strip's ``a``, before the
+    SPH solid is computed).
+
+    The atoms fill ``2 band`` rounded to whole spacings, ``n`` rows; the SPH rows ``ns`` either side are those
+    whose span between where the grips hold the solid, :math:`d = (2 n_s + n + 2)\,s + 2\delta_{grip}`
+    (:class:`Geometry` ``span``), comes nearest the full strip's, between its grips' inner rows: the two strips
+    are then strained over the same height (their elastic energy per length at a strain the same).  It is
+    matched to within ``s`` (steps of 2 s, the rows either side alike); at h = 100, s = 4 a to 0.01 sigma.
+    (Before, the rows-times-spacing heights were matched, :math:`(2 n_s + n + 1)\,s` to the full strip's
+    free rows: the held span 103.27 sigma against 94.29, 9.5% taller, and the crack 9.4% faster at h = 100,
+    kT = 0.01.)"""
     p = cp.crack
     s = cp.spacing * a
     w_min = cp.min_band(s)
@@ -203,19 +231,19 @@ def rows(cp: CoupledCrackParams, strip_full: Strip, a: float) -> tuple[int, int]
         raise ValueError(f"band: must be >= {w_min:.4g} sigma (overlap {cp.overlap} + ghost rows {cp.ghost_rows} "
                          f"+ 2 SPH spacings of {s:.4g} either side of the crack), got {cp.band}")
     n_atom_rows = int(round(2 * cp.band / s))
-    h_free_full = full_heights(strip_full)[0]
-    ns = int(round(0.5 * (h_free_full / s - n_atom_rows - 1)))
+    y = strip_full.x[:, 1]
+    reach = (float(y[strip_full.top].min() - y[strip_full.bottom].max()) - 2.0 * held_behind(cp, a)) / s
+    ns = math.floor(0.5 * (reach - n_atom_rows - 2) + 0.5)
     if ns < 1:
-        raise ValueError(f"band: must leave an SPH row above and below it, at most "
-                         f"{0.5 * (h_free_full - 3 * s):.4g} sigma at height {p.height:g}, got {cp.band}")
+        raise ValueError(f"band: must leave an SPH row above and below it, below "
+                         f"{0.5 * (math.floor(reach - 3) + 0.5) * s:.4g} sigma at height {p.height:g}, got {cp.band}")
     return n_atom_rows, ns
 
 
 def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geometry:
     """:class:`Geometry` of ``cp`` (:func:`rows`) with the SPH solid ``solid``
     (:class:`coupling.solid_band.SolidData`, its lattice the band's) and its ``eos`` (None: linear, kT = 0)."""
-    from coupling.solid_band import BandParams, grip_offset
-    from hybrid.core.kernels import WeightFunction
+    from coupling.solid_band import BandParams
 
     p = cp.crack
     s = cp.spacing * solid.a
@@ -228,7 +256,7 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True, law=cp.law)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
-    held = grip_offset(WeightFunction(bp.kernel, bp.dr * s, 2), s, solid.rho)
+    held = held_behind(cp, solid.a)
     span, span_full = h_free + s + 2.0 * held, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0
     return Geometry(bp, md_rows, ns, h_free, h_free_full, gap0, span, span_full, gap0 * span / span_full, track)
 

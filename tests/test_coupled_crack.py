@@ -218,14 +218,19 @@ def test_the_measurement_ends_with_END_LIGAMENT_of_ligament_left_in_both_runs():
     assert measured(run, near)["t"][-1] == t[np.flatnonzero(tip > tip0 + ADVANCE)[0]]
 
 
-def test_coupled_grip_strain_reads_a_uniform_strain_between_the_grips_as_the_full_strip_does(solid):
-    """The coupled run quotes its grip strain on the full strip's scale (:class:`hybrid.coupled_crack.Geometry`
+def test_coupled_strip_is_held_over_the_full_strips_span_and_reads_its_strain_as_the_full_strip_does(solid):
+    """The coupled strip's layout against the full strip's own grips (:func:`hybrid.crack.build_strip`): the span
+    between the planes where the coupled strip's SPH grips hold the solid (its boundary rows,
+    :func:`coupling.solid_band.layout`, and :func:`coupling.solid_band.grip_offset` behind their inner rows) is
+    the nearest the rows either side can bring to the span between the full strip's grips' inner rows, where
+    its rigid atom rows hold it (one SPH row more or fewer either side moves it by 2 s), within s at any
+    height, spacing, band or range and, at h = 100, s = 4 a, to 0.02 sigma (the two strips then hold the
+    same height of solid: before, the rows-times-spacing heights were matched and the coupled one was 9.5%
+    taller, 103.27 sigma against 94.29).  And its grip strain (:class:`hybrid.coupled_crack.Geometry`
     ``ell``): the material strained uniformly by eps between the planes where the grips hold it moves the
-    grips apart by eps times the span between those planes: the full strip's rigid atom rows hold it at
-    their inner rows (:func:`hybrid.crack.build_strip`), the coupled one's SPH rows
-    (:func:`coupling.solid_band.layout`) :func:`coupling.solid_band.grip_offset` behind theirs; both must read
-    the same strain.  (Between the SPH's inner rows the coupled one read 4.5% high at h = 100; scaled by the
-    rows-times-spacing heights 3.7% higher still.)"""
+    grips apart by eps times that span, and both strips must read the same strain.  (Between the SPH's
+    inner rows the coupled one read 4.5% high at h = 100; scaled by the rows-times-spacing heights 3.7%
+    higher still.)"""
     from coupling.solid_band import grip_offset, layout
     from hybrid.core.kernels import WeightFunction
     from hybrid.coupled_crack import CoupledCrackParams, geometry
@@ -238,15 +243,22 @@ def test_coupled_grip_strain_reads_a_uniform_strain_between_the_grips_as_the_ful
         """Rigid grips held ``behind`` their inner rows: they move apart by eps times the span between."""
         return eps * (y[top].min() - y[bottom].max() + 2.0 * behind)
 
-    for height in (100.0, 140.0):
+    for height, opts in ((100.0, {}), (140.0, {}), (200.0, {"spacing": 8, "band": 64.0}),
+                         (100.0, {"dr": 3.0, "band": 36.0})):
         p = CrackParams(height=height, kT=0.0, seeds=1)
         strip = build_strip(p, sol.a)
-        geo = geometry(CoupledCrackParams(p), sol, strip)
+        geo = geometry(CoupledCrackParams(p, **opts), sol, strip)
         y = strip.x[:, 1]
+        held_full = y[strip.top].min() - y[strip.bottom].max()
         full = gap_change(y, strip.bottom, strip.top) / (y[strip.top].mean() - y[strip.bottom].mean())
         ys = layout(geo.band).y_rows
         k, nb, s = np.arange(len(ys)), geo.band.boundary_rows, geo.band.s
         behind = grip_offset(WeightFunction(geo.band.kernel, geo.band.dr * s, 2), s, sol.rho)
+        held = ys[-nb] - ys[nb - 1] + 2.0 * behind
+        miss = held - held_full
+        assert abs(miss) <= s and abs(miss) <= min(abs(miss + 2 * s), abs(miss - 2 * s)), (height, opts, miss / s)
+        if height == 100.0 and not opts:
+            assert abs(miss) < 0.02
         coupled = gap_change(ys, k < nb, k >= len(ys) - nb, behind) / geo.ell
         assert coupled == pytest.approx(full, rel=1e-9)
 
