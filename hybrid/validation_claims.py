@@ -1574,22 +1574,22 @@ def _coupled_rel(key: str):
     return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
 
 
-claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.464 +- 0.032 (full MD 45.48 +- 0.23)",
-      with_err(coupled_crack, "modulus"), full=agree("45.464", 0.032), group="coupled crack")
+claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.745 +- 0.026 (full MD 45.48 +- 0.23)",
+      with_err(coupled_crack, "modulus"), full=agree("45.745", 0.026), group="coupled crack")
 claim("coupled_crack_modulus_full", "... full MD strip's 45.48 +- 0.23", with_err(coupled_crack, "modulus_full"),
       full=agree("45.48", 0.23), group="coupled crack")
-claim("coupled_crack_modulus_within", "coupled crack: modulus -0.04% from full MD (goal 3%: met)",
+claim("coupled_crack_modulus_within", "coupled crack: modulus +0.6% from full MD (goal 3%: met)",
       _coupled_rel("modulus"), full=Within(-0.03, 0.03), group="coupled crack")
-claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.025834 +- 0.000032",
+claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.026316 +- 0.000018",
       with_err(coupled_crack, "eps_init"),
-      full=agree("0.025834", 0.000032), group="coupled crack")
-claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +0.5% from full MD (goal 5%: met)",
+      full=agree("0.026316", 0.000018), group="coupled crack")
+claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +2.4% from full MD (goal 5%: met)",
       _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
-claim("coupled_crack_speed", "coupled crack: speed 0.2898 +- 0.0015 c_R (to 30 sigma before the end)",
-      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2898", 0.0015), group="coupled crack")
-claim("coupled_crack_speed_miss", "coupled crack: speed +9.4% from full MD (goal 5%: not met)",
+claim("coupled_crack_speed", "coupled crack: speed 0.28470 +- 0.00078 c_R (to 30 sigma before the end)",
+      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.28470", 0.00078), group="coupled crack")
+claim("coupled_crack_speed_miss", "coupled crack: speed +7.5% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
-claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 17.0 sigma)",
+claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 11.4 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
 claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.2785 +- 0.0080 (-4.8% from "
       "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.2785", 0.0080), group="coupled crack")
