@@ -15,7 +15,7 @@ Geometry (``s`` = ``spacing`` lattice constants ``a`` of the SPH solid's crystal
   beyond the ghost rows); SPH rows above and below up to the grips, as many either side as bring the
   span between the planes where the SPH grips hold the solid (:math:`d` below) nearest the full strip's
   (:func:`rows`: within s, at h = 100 to 0.01 sigma; the rows-times-spacing heights matched before left
-  the coupled strip 9.5% taller there, its crack 9.4% faster);
+  the coupled strip 9.5% taller there);
 * the grips move apart at the speed that strains the material between them at the full strip's rate,
   and the coupled run's grip strain is quoted on the full strip's scale,
   :math:`\varepsilon = \Delta\mathrm{gap}\;g_0/(d\,d^{full})` with :math:`g_0` the full strip's grip
@@ -212,18 +212,17 @@ def held_behind(cp: CoupledCrackParams, a: float) -> float:
 
 
 def rows(cp: CoupledCrackParams, strip_full: Strip, a: float) -> tuple[int, int]:
-    """Atom rows (in SPH spacings ``s`` of ``spacing`` lattice constants ``a``) and SPH rows either side of the
+    r"""Atom rows (in SPH spacings ``s`` of ``spacing`` lattice constants ``a``) and SPH rows either side of the
     band; a one-line ValueError if the band does not fit (checked first at the full strip's ``a``, before the
     SPH solid is computed).
 
     The atoms fill ``2 band`` rounded to whole spacings, ``n`` rows; the SPH rows ``ns`` either side are those
     whose span between where the grips hold the solid, :math:`d = (2 n_s + n + 2)\,s + 2\delta_{grip}`
     (:class:`Geometry` ``span``), comes nearest the full strip's, between its grips' inner rows: the two strips
-    are then strained over the same height (their elastic energy per length at a strain the same).  It is
-    matched to within ``s`` (steps of 2 s, the rows either side alike); at h = 100, s = 4 a to 0.01 sigma.
-    (Before, the rows-times-spacing heights were matched, :math:`(2 n_s + n + 1)\,s` to the full strip's
-    free rows: the held span 103.27 sigma against 94.29, 9.5% taller, and the crack 9.4% faster at h = 100,
-    kT = 0.01.)"""
+    then hold the same height of solid.  It is matched to within ``s`` (steps of 2 s, the rows either side
+    alike); at h = 100, s = 4 a to 0.01 sigma.  (Before, the rows-times-spacing heights were matched,
+    :math:`(2 n_s + n + 1)\,s` to the full strip's free rows: the held span 103.27 sigma against 94.29, 9.5%
+    taller; at h = 100, kT = 0.01 the crack ran 9.4% faster than the full strip's, matched 7.5%.)"""
     p = cp.crack
     s = cp.spacing * a
     w_min = cp.min_band(s)

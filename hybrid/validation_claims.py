@@ -1591,12 +1591,12 @@ claim("coupled_crack_speed_miss", "coupled crack: speed +7.5% from full MD (goal
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
 claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 11.4 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
-claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.2785 +- 0.0080 (-4.8% from "
-      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.2785", 0.0080), group="coupled crack")
-claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026397 +- 0.000050 (+2.7%)",
-      with_err(coupled_crack_cb, "eps_init"), full=agree("0.026397", 0.000050), group="coupled crack")
-claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2883 +- 0.0013 c_R (+8.9%)",
-      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2883", 0.0013), group="coupled crack")
+claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.75 +- 0.13 (-3.8% from "
+      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.75", 0.13), group="coupled crack")
+claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026578 +- 0.000092 (+3.4%)",
+      with_err(coupled_crack_cb, "eps_init"), full=agree("0.026578", 0.000092), group="coupled crack")
+claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2808 +- 0.0010 c_R (+6.0%)",
+      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2808", 0.0010), group="coupled crack")
 claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full strip's",
       lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.623, 0.625),
       group="coupled crack")
@@ -1605,14 +1605,14 @@ claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full st
 #: The periodic columns of the README's table ("What the 4% was"): CrackParams and CoupledCrackParams options
 #: of each row, and its two figures, over the inner rows' span and over the grips' span.
 COLUMN_ROWS = {
-    "default": ({}, {}, "0.9478", "0.9909"),
-    "artificial": ({}, {"artificial_stress": 0.3}, "0.8476", "0.8861"),
-    "s8": ({"height": 200.0}, {"spacing": 8, "band": 64.0}, "0.9476", "0.9906"),
-    "h200": ({"height": 200.0}, {}, "0.9734", "0.9955"),
-    "band36": ({}, {"band": 36.0}, "0.9475", "0.9906"),
-    "overlap3": ({}, {"overlap": 3, "band": 36.0}, "0.9557", "0.9991"),
-    "dr25": ({}, {"dr": 2.5, "band": 36.0}, "0.9396", "0.9981"),
-    "dr3": ({}, {"dr": 3.0, "band": 36.0}, "0.9116", "0.9935"),
+    "default": ({}, {}, "0.9520", "0.9996"),
+    "artificial": ({}, {"artificial_stress": 0.3}, "0.8597", "0.9027"),
+    "s8": ({"height": 200.0}, {"spacing": 8, "band": 64.0}, "0.9520", "0.9996"),
+    "h200": ({"height": 200.0}, {}, "0.9700", "0.9931"),
+    "band36": ({}, {"band": 36.0}, "0.9432", "0.9904"),
+    "overlap3": ({}, {"overlap": 3, "band": 36.0}, "0.9525", "1.0001"),
+    "dr25": ({}, {"dr": 2.5, "band": 36.0}, "0.9287", "0.9923"),
+    "dr3": ({}, {"dr": 3.0, "band": 36.0}, "0.9088", "0.9986"),
 }
 
 
@@ -1660,10 +1660,10 @@ for _row, (_c, _b, _inner, _grips) in COLUMN_ROWS.items():
           full=agree(_grips), group="coupled crack")
 claim("coupled_crack_kT0_full", "coupled crack at kT = 0, to strain 0.02: full strip's grip stress / strain 49.456",
       lambda m: Value(coupled_kT0_modulus(m, "full")), full=agree("49.456"), group="coupled crack")
-claim("coupled_crack_kT0", "coupled crack at kT = 0, to strain 0.02: coupled 49.350 (-0.2%)",
-      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3)), full=agree("49.350"), group="coupled crack")
-claim("coupled_crack_kT0_artificial0", "coupled crack at kT = 0, to strain 0.02: artificial stress 0, 51.308 (+3.7%)",
-      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.0)), full=agree("51.308"), group="coupled crack")
+claim("coupled_crack_kT0", "coupled crack at kT = 0, to strain 0.02: coupled 49.480 (+0.05%)",
+      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3)), full=agree("49.480"), group="coupled crack")
+claim("coupled_crack_kT0_artificial0", "coupled crack at kT = 0, to strain 0.02: artificial stress 0, 52.053 (+5.3%)",
+      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.0)), full=agree("52.053"), group="coupled crack")
 
 
 # --------------------------------------------------------------------------- under mpirun
