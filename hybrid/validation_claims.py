@@ -1743,9 +1743,14 @@ def lammps_band_runs(mode: str) -> dict:
 
 claim("lammps_band_waves", "wave-transmission --quick --engine lammps: R, T, A, B within 2.6e-8 of native (full mode only)",
       lambda m: Value(lammps_band_runs(m)["waves"]), full=Within(hi=1e-7), group="lammps")
+# The engines' forces differ in round-off (lepton against the native kernel) and their trajectories with them; the
+# row is a difference of energies of order the band's cohesive energy (8500 = 1.5e4 W here), so the two rows agree
+# to ~1e-10 of W (9.9e-11 measured; 3e-11 before the held spans were matched): compared on W's scale, not relative
+# to the row.
 claim("lammps_band_cc_ledger", "coupled-crack --quick --kT 0 --engine lammps: the integrators' row delta_int "
-      "5.29899e-6 of W, native 5.29902e-6 (full mode only)", lambda m: Value(lammps_band_runs(m)["ledger"]["lammps"] / lammps_band_runs(m)["ledger"]["native"]),
-      full=Within(1 - 1e-5, 1 + 1e-5), group="lammps")
+      "7.68397e-6 of W, native 7.68387e-6: within 1e-9 of W (9.9e-11; full mode only)",
+      lambda m: Value(abs(lammps_band_runs(m)["ledger"]["lammps"] - lammps_band_runs(m)["ledger"]["native"])),
+      full=Within(hi=1e-9), group="lammps")
 
 
 # --------------------------------------------------------------------------- SPH elastic solids
