@@ -1710,7 +1710,7 @@ claim("lammps_band_packet", "LAMMPS band at 1 and 2 ranks on the native trajecto
       group="lammps")
 claim("lammps_band_patch", "LAMMPS band: patch net forces within 2.7e-9 sigma L_x of native (tested 1e-8), -8.6e-7",
       tested=T_BAND + "test_lammps_band_patch_forces_are_the_native_ones", group="lammps")
-claim("lammps_band_crack", "LAMMPS coupled-crack band, resumed half-way: ledger |W - dE - A|/W = 3.9e-6 as native",
+claim("lammps_band_crack", "LAMMPS coupled-crack band, resumed half-way: the integrators' row |delta_int|/W = 7.5e-6 as native, residual below 1e-6",
       tested=T_BAND + "test_lammps_band_follows_the_native_coupled_crack", group="lammps")
 
 

@@ -86,7 +86,7 @@ def test_lammps_band_patch_forces_are_the_native_ones(native, lammps):
 def test_lammps_band_follows_the_native_coupled_crack(native, lammps):
     """The coupled crack's band under load (at 1 rank resumed after its first sample): grip stress, books
     and atoms as natively; its ledger closes the same way: the integrators' row delta_int below 1e-4 of W (measured
-    3.9e-6 natively), the residual W - dE - A - delta_int below the issue's 1e-6 of W (1.2e-12 natively)."""
+    7.5e-6 natively), the residual W - dE - A - delta_int below the issue's 1e-6 of W (3.0e-12 natively)."""
     nat, lam = native["crack"], lammps["crack"]
     assert lam["atoms"] == nat["atoms"] and len(lam["t"]) == len(nat["t"]) >= 2
     close(lam["final_x"], nat["final_x"], 1e-10, "atoms")
@@ -97,7 +97,7 @@ def test_lammps_band_follows_the_native_coupled_crack(native, lammps):
         close(lam[key], nat[key], 3e-13 * abs(nat["energy"]), key)
     for res in (nat, lam):
         assert abs(res["delta_int"][-1]) < 1e-4 * res["work"][-1]
-        assert np.abs(res["residual"]).max() < 1e-6 * np.abs(res["work"]).max()  # the issue's bound (1.2e-12 natively)
+        assert np.abs(res["residual"]).max() < 1e-6 * np.abs(res["work"]).max()  # the issue's bound (3.0e-12 natively)
 
 
 @pytest.mark.parametrize("demo,extra", [("wave-transmission", []), ("coupled-crack", []), ("solid-patch", [])])
