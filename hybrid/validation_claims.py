@@ -1557,14 +1557,16 @@ claim("crack_tiny_lammps_residual", "crack, tiny strip, --engine lammps: ledger 
 @functools.lru_cache(maxsize=None)
 def coupled_crack(mode: str) -> dict:
     """The README's coupled-crack table, artificial stress 0.3 column: h = 100, the SPH solid at kT = 0.01
-    (``hybrid solid props`` defaults, computed here), 4 coupled seeds each kept to its end or stop
-    (:func:`hybrid.coupled_crack.run_seeds_kept`), against the full strip's 4 seeds run here (~8 min)."""
+    (``hybrid solid props`` defaults, computed here), 8 coupled seeds each kept to its end or stop
+    (:func:`hybrid.coupled_crack.run_seeds_kept`), against the full strip's 8 seeds run here (~30 min on one
+    core; 8 seeds each so that the full strip's speed has a standard error below the issue's 2%: 1.3%, 2.7%
+    with 4)."""
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams
 
-    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4))
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8))
     mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
-    kept = cc.run_seeds_kept(cp, geo, range(4))
+    kept = cc.run_seeds_kept(cp, geo, range(8))
     return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
 
 
@@ -1574,16 +1576,16 @@ def coupled_crystal(mode: str) -> dict:
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams
 
-    return cc.prepare(cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4)))[0]
+    return cc.prepare(cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8)))[0]
 
 
 @functools.lru_cache(maxsize=None)
 def coupled_full(mode: str) -> dict:
-    """The full strip of :func:`coupled_crack` on its crystal's lattice (h = 100, 4 seeds; ~4 min)."""
+    """The full strip of :func:`coupled_crack` on its crystal's lattice (h = 100, 8 seeds; ~9 min)."""
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams
 
-    return cc.run_full(CrackParams(height=100.0, seeds=4), False, lambda msg: None, solid=coupled_crystal(mode))
+    return cc.run_full(CrackParams(height=100.0, seeds=8), False, lambda msg: None, solid=coupled_crystal(mode))
 
 
 @functools.lru_cache(maxsize=None)
@@ -1593,7 +1595,7 @@ def coupled_crack_cb(mode: str) -> dict:
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams
 
-    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4), law="cauchy-born")
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8), law="cauchy-born")
     mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
     kept = cc.run_seeds_kept(cp, geo, range(2))
     return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
@@ -1603,28 +1605,28 @@ def _coupled_rel(key: str):
     return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
 
 
-claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.745 +- 0.026 (full MD 45.48 +- 0.23)",
-      with_err(coupled_crack, "modulus"), full=agree("45.745", 0.026), group="coupled crack")
-claim("coupled_crack_modulus_full", "... full MD strip's 45.48 +- 0.23", with_err(coupled_crack, "modulus_full"),
-      full=agree("45.48", 0.23), group="coupled crack")
-claim("coupled_crack_modulus_within", "coupled crack: modulus +0.6% from full MD (goal 3%: met)",
+claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.790 +- 0.032 (full MD 46.18 +- 0.39)",
+      with_err(coupled_crack, "modulus"), full=agree("45.790", 0.032), group="coupled crack")
+claim("coupled_crack_modulus_full", "... full MD strip's 46.18 +- 0.39", with_err(coupled_crack, "modulus_full"),
+      full=agree("46.18", 0.39), group="coupled crack")
+claim("coupled_crack_modulus_within", "coupled crack: modulus -0.8% from full MD (goal 3%: met)",
       _coupled_rel("modulus"), full=Within(-0.03, 0.03), group="coupled crack")
-claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.026316 +- 0.000018",
+claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.026246 +- 0.000035",
       with_err(coupled_crack, "eps_init"),
-      full=agree("0.026316", 0.000018), group="coupled crack")
+      full=agree("0.026246", 0.000035), group="coupled crack")
 claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +2.4% from full MD (goal 5%: met)",
       _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
-claim("coupled_crack_speed", "coupled crack: speed 0.28470 +- 0.00078 c_R (to 30 sigma before the end)",
-      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.28470", 0.00078), group="coupled crack")
-claim("coupled_crack_speed_miss", "coupled crack: speed +7.5% from full MD (goal 5%: not met)",
+claim("coupled_crack_speed", "coupled crack: speed 0.2849 +- 0.0012 c_R (to 30 sigma before the end)",
+      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2849", 0.0012), group="coupled crack")
+claim("coupled_crack_speed_miss", "coupled crack: speed +7.1% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
-claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 11.4 sigma)",
+claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 3.1 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
-claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.75 +- 0.13 (-3.8% from "
+claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.75 +- 0.13 (-5.3% from "
       "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.75", 0.13), group="coupled crack")
-claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026578 +- 0.000092 (+3.4%)",
+claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026578 +- 0.000092 (+3.7%)",
       with_err(coupled_crack_cb, "eps_init"), full=agree("0.026578", 0.000092), group="coupled crack")
-claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2808 +- 0.0010 c_R (+6.0%)",
+claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2808 +- 0.0010 c_R (+5.6%)",
       with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2808", 0.0010), group="coupled crack")
 claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full strip's",
       lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.623, 0.625),
