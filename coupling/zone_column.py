@@ -1,0 +1,165 @@
+r"""The coupled Couette's SPH zone alone: a sheared column whose ghosts carry MD-like noise.
+
+Why: in the coupled Couette flow the SPH zone's own viscosity (the pair momentum flux across its
+mid-plane over the slope of its rows' mean velocity, :mod:`coupling.experiments`) stands about 9 %
+above its law.  This column is that zone (:class:`coupling.sph_zone.SPHZone` with the geometry,
+weight function, step and transport law of :class:`coupling.channel.ChannelParams`) with no MD:
+ghost rows at rest, the top wall at ``u_top``.  The ghosts' velocities, densities and
+temperatures may carry the MD's sampling noise, each an Ornstein-Uhlenbeck process of standard
+deviation ``noise_u``, ``noise_rho``, ``noise_kT`` and correlation time ``tau`` (the channel's
+averaging window), and the rows may follow their mean y-velocity as the coupled run's do.
+
+Per sample, with :math:`\dot\gamma` the slope of the rows' mean velocity (rows binned by the
+particles' heights, fitted over ``[y_I + fit_lo, y_top - dr]`` as in the coupled run), the
+column measures :math:`\sigma/\dot\gamma` for
+
+* ``eta_pair``: the pair flux across the mid-plane (:meth:`coupling.sph_zone.SPHZone.plane_flux`),
+  the coupled run's estimator;
+* ``eta_pressure``: its pressure pairs' share, the same flux with every velocity set to zero
+  (the pair viscosity is linear in the velocities, the pressure terms do not depend on them):
+  the elastic stress of the particle arrangement;
+* ``eta_total``: ``eta_pair`` plus the convective (Reynolds) flux
+  :math:`-\sum_i m_i\,\delta v_{x,i} v_{y,i}/(L_x H)` of the velocity fluctuations about the rows'
+  mean;
+* ``eta_wall``: the momentum the top wall hands the fluid per area and time (the zone's booked
+  :math:`P_W`), equal to the total flux on average in the steady state;
+
+and the fluid's ``disorder``, the RMS height of its particles about their lattice rows' mean
+heights.  Block means and standard errors (:func:`coupling.analysis.mean_err`).
+
+:func:`linear_shear_eta` is the static counterpart: the pair viscosity's flux of an exact linear
+shear on the lattice and on randomly displaced sets, over its rate.  On the lattice it is the
+lattice sum of the pair form (the :math:`\int r\,w'\,dV = -d` of :mod:`sph.viscosity` as a sum).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hybrid.core.checks import at_least, in_range, integer_in, real, require
+from sph import SPHParams
+
+from .analysis import mean_err
+from .channel import ChannelParams
+from .sph_zone import SPHZone
+
+#: The estimators of :func:`run_zone_column`, in their column order.
+ESTIMATORS = ("eta_pair", "eta_total", "eta_wall", "eta_pressure")
+
+
+@dataclass(frozen=True)
+class ZoneColumn:
+    """A noisy SPH-zone column (module docstring); the zone is ``channel``'s, with P_b replaced."""
+
+    u_top: float = 0.5
+    background_pressure: float = 0.0
+    noise_u: float = 0.0
+    noise_rho: float = 0.0
+    noise_kT: float = 0.0
+    tau: float = 2.0
+    follow: bool = False
+    fit_lo: float = 0.0
+    equilibrate: int = 1500
+    blocks: int = 8
+    block: int = 60
+    every: int = 5
+    seed: int = 3
+    channel: ChannelParams = field(default_factory=ChannelParams)
+
+    def __post_init__(self):
+        require("u_top", real(self.u_top) and 0 < abs(self.u_top) <= 3, "in (0, 3] in magnitude", self.u_top)
+        at_least("background_pressure", self.background_pressure, 0.0)
+        in_range("noise_u", self.noise_u, 0.0, 1.0)
+        in_range("noise_rho", self.noise_rho, 0.0, 0.2)
+        in_range("noise_kT", self.noise_kT, 0.0, 0.3)
+        at_least("tau", self.tau, self.channel.h, note=" (the coupling step)")
+        in_range("fit_lo", self.fit_lo, 0.0, self.channel.sph_rows * self.channel.spacing / 2)
+        integer_in("equilibrate", self.equilibrate, 0)
+        integer_in("blocks", self.blocks, 2)
+        integer_in("block", self.block, 1)
+        integer_in("every", self.every, 1)
+
+
+def zone(channel: ChannelParams, u_top: float, background_pressure: float) -> SPHZone:
+    """The SPH zone of ``channel`` at rho = kT = 1 with its top wall at ``u_top``."""
+    params = SPHParams(channel.weight, channel.eos, channel.transport, viscosity=channel.viscosity,
+                       background_pressure=background_pressure)
+    return SPHZone(params, channel.spacing, channel.nx, channel.sph_rows, channel.y_interface, 1.0, 1.0, 1.0,
+                   u_top)
+
+
+def run_zone_column(col: ZoneColumn) -> dict:
+    """Run the column; block means and standard errors of the estimators (module docstring)."""
+    c = col.channel
+    rng = np.random.default_rng(col.seed)
+    z = zone(c, col.u_top, col.background_pressure)
+    fl, ng = z.fluid, len(z.ghost_index)
+    ny, s, y_i, h = c.sph_rows, c.spacing, c.y_interface, c.h
+    lx, height = c.nx * s, ny * s
+    y_mid = y_i + height / 2
+    z.v[fl, 0] = col.u_top * (z.x[fl, 1] + z.y0 - y_i) / height
+    yc = y_i + (np.arange(ny) + 0.5) * s
+    fit = (yc <= y_i + height - c.dr) & (yc >= y_i + col.fit_lo)
+    row = np.repeat(np.arange(ny), c.nx)  # lattice row of each fluid particle (square_lattice: rows first)
+    a = np.exp(-h / col.tau)
+    sd = np.array([col.noise_u, col.noise_u, col.noise_rho, col.noise_kT])
+    noise = np.zeros((ng, 4))  # u_x, u_y, rho, kT
+    samples = []
+    for k in range(col.equilibrate + col.blocks * col.block * col.every):
+        noise = a * noise + np.sqrt(1 - a * a) * sd * rng.normal(size=(ng, 4))
+        z.set_ghosts(1.0 + noise[:, 2], noise[:, :2], 1.0 + noise[:, 3], col.follow)
+        book = z.step(h)
+        if k < col.equilibrate or (k - col.equilibrate) % col.every:
+            continue
+        pair = -z.plane_flux(y_mid)[0][0] / lx
+        v = z.v.copy()
+        z.v[:] = 0.0
+        pressure = -z.plane_flux(y_mid)[0][0] / lx
+        z.v[:] = v
+        y = z.x[fl, 1] + z.y0
+        r = np.clip(((y - y_i) / s).astype(int), 0, ny - 1)
+        um = np.bincount(r, z.v[fl, 0], ny) / np.maximum(np.bincount(r, minlength=ny), 1)
+        slope = np.polyfit(yc[fit], um[fit], 1)[0]
+        reynolds = -float(z.m[fl] @ ((z.v[fl, 0] - np.interp(y, yc, um)) * z.v[fl, 1])) / (lx * height)
+        y_row = np.bincount(row, y, ny) / c.nx
+        disorder = float(np.sqrt(np.mean((y - y_row[row]) ** 2)))
+        samples.append((pair, pair + reynolds, book[3] / (h * lx), pressure, slope, disorder))
+    b = np.array(samples).reshape(col.blocks, col.block, 6).mean(axis=1)
+    out = {}
+    for name, flux in zip(ESTIMATORS, b[:, :4].T):
+        out[name], out[name + "_err"] = (float(x) for x in mean_err(flux / b[:, 4]))
+    for name, x in (("slope", b[:, 4]), ("disorder", b[:, 5])):
+        out[name], out[name + "_err"] = (float(v) for v in mean_err(x))
+    out["eta_law"] = float(c.transport.eta)
+    return out
+
+
+def linear_shear_eta(disorder: float = 0.0, sets: int = 1, seed: int = 3,
+                     channel: ChannelParams | None = None) -> tuple[float, float]:
+    r"""Mean and standard error over ``sets`` displaced sets of the pair viscosity's flux across the
+    zone's mid-plane for :math:`v_x = \dot\gamma (y - y_{mid})` on every particle, over :math:`\dot\gamma`.
+
+    Every particle is displaced by a Gaussian of standard deviation ``disorder`` (lattice spacings
+    times ``channel.spacing``); the pressure pairs' flux (the same set at rest) is subtracted.
+    """
+    at_least("disorder", disorder, 0.0)
+    integer_in("sets", sets, 1)
+    channel = ChannelParams() if channel is None else channel
+    rng = np.random.default_rng(seed)
+    z = zone(channel, 0.0, 0.0)
+    x0 = z.x.copy()
+    y_mid = channel.y_interface + channel.sph_rows * channel.spacing / 2
+    lx, rate = channel.nx * channel.spacing, 0.01
+    eta = []
+    for _ in range(sets):
+        z.x = x0 + rng.normal(0.0, disorder, x0.shape)
+        z.v[:] = 0.0
+        base = z.plane_flux(y_mid)[0][0]
+        z.v[:, 0] = rate * (z.x[:, 1] + z.y0 - y_mid)
+        eta.append(-(z.plane_flux(y_mid)[0][0] - base) / (lx * rate))
+    if sets == 1:
+        return float(eta[0]), 0.0
+    m, e = mean_err(np.array(eta))
+    return float(m), float(e)
