@@ -7,7 +7,9 @@ weight function, step and transport law of :class:`coupling.channel.ChannelParam
 ghost rows at rest, the top wall at ``u_top``.  The ghosts' velocities, densities and
 temperatures may carry the MD's sampling noise, each an Ornstein-Uhlenbeck process of standard
 deviation ``noise_u``, ``noise_rho``, ``noise_kT`` and correlation time ``tau`` (the channel's
-averaging window), and the rows may follow their mean y-velocity as the coupled run's do.
+averaging window), independent from ghost to ghost.  The rows keep their heights: the coupled
+run's rows follow the MD material, whose motion is correlated from row to row, and rows given
+independent noise collide (:class:`coupling.sph_zone.ZoneUnstable`).
 
 Per sample, with :math:`\dot\gamma` the slope of the rows' mean velocity (rows binned by the
 particles' heights, fitted over ``[y_I + fit_lo, y_top - dr]`` as in the coupled run), the
@@ -59,7 +61,6 @@ class ZoneColumn:
     noise_rho: float = 0.0
     noise_kT: float = 0.0
     tau: float = 2.0
-    follow: bool = False
     fit_lo: float = 0.0
     equilibrate: int = 1500
     blocks: int = 8
@@ -90,6 +91,33 @@ def zone(channel: ChannelParams, u_top: float, background_pressure: float) -> SP
                    u_top)
 
 
+def shear_flux(z: SPHZone, y_plane: float) -> tuple[float, float]:
+    """Downward x-momentum flux per length across ``y_plane`` of all pairs and of the pressure pairs alone.
+
+    The pressure pairs' share is the flux of the same positions and energies with every velocity
+    zero (module docstring).  The zone's velocities are restored.
+    """
+    lx = z.box.lengths[0]
+    pair = -z.plane_flux(y_plane)[0][0] / lx
+    v = z.v.copy()
+    z.v[:] = 0.0
+    pressure = -z.plane_flux(y_plane)[0][0] / lx
+    z.v[:] = v
+    return float(pair), float(pressure)
+
+
+def row_slope(z: SPHZone, channel: ChannelParams, fit_lo: float = 0.0) -> tuple[float, np.ndarray]:
+    """Slope of the fluid rows' mean x-velocity (rows binned by height) over ``[y_I + fit_lo, y_top - dr]``,
+    and the rows' means."""
+    c, fl = channel, z.fluid
+    ny, s = c.sph_rows, c.spacing
+    yc = c.y_interface + (np.arange(ny) + 0.5) * s
+    r = np.clip(((z.x[fl, 1] + z.y0 - c.y_interface) / s).astype(int), 0, ny - 1)
+    um = np.bincount(r, z.v[fl, 0], ny) / np.maximum(np.bincount(r, minlength=ny), 1)
+    fit = (yc <= c.y_interface + ny * s - c.dr) & (yc >= c.y_interface + fit_lo)
+    return float(np.polyfit(yc[fit], um[fit], 1)[0]), um
+
+
 def run_zone_column(col: ZoneColumn) -> dict:
     """Run the column; block means and standard errors of the estimators (module docstring)."""
     c = col.channel
@@ -101,7 +129,6 @@ def run_zone_column(col: ZoneColumn) -> dict:
     y_mid = y_i + height / 2
     z.v[fl, 0] = col.u_top * (z.x[fl, 1] + z.y0 - y_i) / height
     yc = y_i + (np.arange(ny) + 0.5) * s
-    fit = (yc <= y_i + height - c.dr) & (yc >= y_i + col.fit_lo)
     row = np.repeat(np.arange(ny), c.nx)  # lattice row of each fluid particle (square_lattice: rows first)
     a = np.exp(-h / col.tau)
     sd = np.array([col.noise_u, col.noise_u, col.noise_rho, col.noise_kT])
@@ -109,19 +136,13 @@ def run_zone_column(col: ZoneColumn) -> dict:
     samples = []
     for k in range(col.equilibrate + col.blocks * col.block * col.every):
         noise = a * noise + np.sqrt(1 - a * a) * sd * rng.normal(size=(ng, 4))
-        z.set_ghosts(1.0 + noise[:, 2], noise[:, :2], 1.0 + noise[:, 3], col.follow)
+        z.set_ghosts(1.0 + noise[:, 2], noise[:, :2], 1.0 + noise[:, 3])
         book = z.step(h)
         if k < col.equilibrate or (k - col.equilibrate) % col.every:
             continue
-        pair = -z.plane_flux(y_mid)[0][0] / lx
-        v = z.v.copy()
-        z.v[:] = 0.0
-        pressure = -z.plane_flux(y_mid)[0][0] / lx
-        z.v[:] = v
+        pair, pressure = shear_flux(z, y_mid)
         y = z.x[fl, 1] + z.y0
-        r = np.clip(((y - y_i) / s).astype(int), 0, ny - 1)
-        um = np.bincount(r, z.v[fl, 0], ny) / np.maximum(np.bincount(r, minlength=ny), 1)
-        slope = np.polyfit(yc[fit], um[fit], 1)[0]
+        slope, um = row_slope(z, c, col.fit_lo)
         reynolds = -float(z.m[fl] @ ((z.v[fl, 0] - np.interp(y, yc, um)) * z.v[fl, 1])) / (lx * height)
         y_row = np.bincount(row, y, ny) / c.nx
         disorder = float(np.sqrt(np.mean((y - y_row[row]) ** 2)))
