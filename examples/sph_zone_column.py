@@ -53,13 +53,19 @@ def coupled(steps: int, equilibrate: int, every: int, blocks: int, background_pr
     return out
 
 
+def _pressure(text: str):
+    """``--background-pressure``: a number, or 'auto' (the EOS pressure; with ``--coupled`` only)."""
+    return text if text == "auto" else float(text)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     for f in dataclasses.fields(ZoneColumn):
         if f.name == "channel":
             continue
         flag = "--" + f.name.replace("_", "-")
-        ap.add_argument(flag, type=int if f.type == "int" else float, default=f.default)
+        kind = _pressure if f.name == "background_pressure" else int if f.type == "int" else float
+        ap.add_argument(flag, type=kind, default=f.default)
     ap.add_argument("--static", type=float, default=None, metavar="DISORDER",
                     help="the pair viscosity of a linear shear on displaced sets, no dynamics")
     ap.add_argument("--coupled", type=int, default=None, metavar="STEPS",

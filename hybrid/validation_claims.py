@@ -981,6 +981,74 @@ for _key, _text, _ref, _err in (
           full=agree(_ref, _err), group="coupling")
 
 
+
+# --------------------------------------------------------------------------- the SPH zone's excess eta
+@functools.lru_cache(maxsize=None)
+def zone_column(mode: str, noise_u: float = 0.0, noise_kT: float = 0.0, noise_rho: float = 0.0,
+                background_pressure: float = 0.0) -> dict:
+    """``python examples/sph_zone_column.py`` with these settings (:mod:`coupling.zone_column`,
+    8 x 60 samples after 1500 steps; about 40 s; full mode only)."""
+    from coupling.zone_column import ZoneColumn, run_zone_column
+
+    return run_zone_column(ZoneColumn(noise_u=noise_u, noise_kT=noise_kT, noise_rho=noise_rho,
+                                      background_pressure=background_pressure))
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_split(mode: str, background: str = "0") -> dict:
+    """``python examples/sph_zone_column.py --coupled 12500 --equilibrate 2500 [--background-pressure auto]``
+    (the coupled Couette demo's channel over t = 200-1000; about 80 s; full mode only)."""
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("sph_zone_column", EXAMPLES / "sph_zone_column.py")
+    example = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(example)
+    return example.coupled(12500, 2500, 5, 8, background if background == "auto" else float(background))
+
+
+#: README rows of the SPH-zone column: name, settings, text, eta and its pressure pairs' share (+- SE).
+ZONE_COLUMN_ROWS = (
+    ("rest", {}, "ghosts at rest", "1.311", 0.012, "0.002", 0.012),
+    ("md_noise", {"noise_u": 0.12, "noise_kT": 0.13, "noise_rho": 0.033}, "the coupled run's noise",
+     "1.353", 0.015, "0.024", 0.016),
+    ("noise", {"noise_u": 0.2}, "velocity noise 0.2", "1.387", 0.018, "0.044", 0.018),
+    ("noise_background", {"noise_u": 0.2, "background_pressure": 5.0}, "velocity noise 0.2, P_b = 5",
+     "1.372", 0.011, "0.097", 0.021))
+#: README rows of the coupled Couette's split: background, text, eta and its pressure pairs' share (+- SE).
+COUPLED_SPLIT_ROWS = (("0", "P_b = 0", "1.385", 0.008, "0.091", 0.010),)
+for _name, _kw, _text, _pair, _pair_err, _press, _press_err in ZONE_COLUMN_ROWS:
+    claim(f"zone_column_{_name}_eta_pair", f"SPH zone column, {_text}: eta {_pair} +- {_pair_err}",
+          functools.partial(lambda m, kw: Value(zone_column(m, **kw)["eta_pair"], zone_column(m, **kw)["eta_pair_err"]),
+                            kw=_kw), full=agree(_pair, _pair_err), group="coupling")
+    claim(f"zone_column_{_name}_eta_pressure", f"SPH zone column, {_text}: pressure pairs' share {_press} +- {_press_err}",
+          functools.partial(lambda m, kw: Value(zone_column(m, **kw)["eta_pressure"],
+                                                zone_column(m, **kw)["eta_pressure_err"]),
+                            kw=_kw), full=agree(_press, _press_err), group="coupling")
+for _bg, _text, _pair, _pair_err, _press, _press_err in COUPLED_SPLIT_ROWS:
+    for _key, _ref, _err, _what in (("eta_pair", _pair, _pair_err, "eta"),
+                                    ("eta_pressure", _press, _press_err, "pressure pairs' share")):
+        claim(f"coupled_split{'_background' if _bg != '0' else ''}_{_key}", f"coupled Couette SPH zone, {_text}: "
+              f"{_what} {_ref} +- {_err}",
+              functools.partial(lambda m, bg, k: Value(coupled_split(m, bg)[k], coupled_split(m, bg)[k + "_err"]),
+                                bg=_bg, k=_key), full=agree(_ref, _err), group="coupling")
+def linear_shear_disordered(mode: str, disorder: float) -> Value:
+    """``python examples/sph_zone_column.py --static DISORDER`` (20 displaced sets; full mode only, as the
+    column's claims, so that the CI's quick run compiles no zone)."""
+    from coupling.zone_column import linear_shear_eta
+
+    return Value(*linear_shear_eta(disorder, 20))
+
+
+for _d, _ref, _err in ((0.1, "1.292", 0.008), (0.2, "1.264", 0.015)):
+    claim(f"zone_column_static_{_d:g}", f"pair viscosity of a linear shear on sets displaced by {_d:g}: {_ref} +- {_err}",
+          functools.partial(linear_shear_disordered, disorder=_d), full=agree(_ref, _err), group="coupling")
+claim("zone_column_reynolds", "Reynolds stress of the stirred particles: below 0.001 (velocity noise 0.2)",
+      lambda m: Value(zone_column(m, noise_u=0.2)["eta_total"] - zone_column(m, noise_u=0.2)["eta_pair"]),
+      full=Within(-0.001, 0.001), group="coupling")
+claim("zone_column_lattice_sum", "the pair viscosity's lattice sum on the zone's lattice: -3.2 %",
+      tested="tests/test_zone_column.py::test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum",
+      group="coupling")
+
 # 8.6-10.3 % over 4 runs: mean 9.23, per-run scatter 0.75 (3 degrees of freedom), standard error of the mean 0.38
 STARTUP_SCATTER, STARTUP_DOF = 0.75, 3
 
