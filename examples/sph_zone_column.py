@@ -30,7 +30,8 @@ from coupling.zone_column import ZoneColumn, linear_shear_eta, row_slope, run_zo
 
 
 def coupled(steps: int, equilibrate: int, every: int, blocks: int, background_pressure: float) -> dict:
-    """The coupled Couette demo's SPH zone: eta_pair and its pressure pairs' share, block means."""
+    """The coupled Couette demo's SPH zone: eta_pair and its pressure pairs' share, block means; the ghosts'
+    noise, the standard deviations over the ghosts of their fields (u_x about its row's mean), averaged."""
     from dataclasses import replace
 
     from coupling.channel import CoupledChannel
@@ -40,14 +41,22 @@ def coupled(steps: int, equilibrate: int, every: int, blocks: int, background_pr
     demo = CouetteDemo()
     ch = CoupledChannel(replace(demo.channel, u_top=demo.u_top, background_pressure=background_pressure),
                         edge_force())
-    rows = []
+    rows, noise = [], []
+    nr, nx = ch.sph.n_ghost_rows, ch.params.nx
     for k in range(steps):
         ch.step()
-        if k >= equilibrate and (k - equilibrate) % every == 0:
+        if k < equilibrate:
+            continue
+        g = ch.ghost_fields()
+        u = g["u"].reshape(nr, nx, 2)
+        noise.append((np.std(u[..., 0] - u[..., 0].mean(axis=1, keepdims=True)), np.std(u[..., 1]),
+                      np.std(g["rho"]), np.std(g["kT"])))
+        if (k - equilibrate) % every == 0:
             rows.append((*shear_flux(ch.sph, ch.y_plane), row_slope(ch.sph, ch.params)[0]))
     a = np.array(rows)
     b = a[: len(a) // blocks * blocks].reshape(blocks, -1, 3).mean(axis=1)
-    out = {"steps": steps, "equilibrate": equilibrate, "background_pressure": background_pressure}
+    out = {"steps": steps, "equilibrate": equilibrate, "background_pressure": background_pressure,
+           **dict(zip(("ghost_sd_ux", "ghost_sd_uy", "ghost_sd_rho", "ghost_sd_kT"), np.mean(noise, axis=0).tolist()))}
     for name, col in (("eta_pair", b[:, 0] / b[:, 2]), ("eta_pressure", b[:, 1] / b[:, 2]), ("slope", b[:, 2])):
         out[name], out[name + "_err"] = (float(x) for x in mean_err(col))
     return out

@@ -1020,7 +1020,8 @@ for _name, _kw, _text, _pair, _pair_err, _press, _press_err in ZONE_COLUMN_ROWS:
     claim(f"zone_column_{_name}_eta_pair", f"SPH zone column, {_text}: eta {_pair} +- {_pair_err}",
           functools.partial(lambda m, kw: Value(zone_column(m, **kw)["eta_pair"], zone_column(m, **kw)["eta_pair_err"]),
                             kw=_kw), full=agree(_pair, _pair_err), group="coupling")
-    claim(f"zone_column_{_name}_eta_pressure", f"SPH zone column, {_text}: pressure pairs' share {_press} +- {_press_err}",
+    claim(f"zone_column_{_name}_eta_pressure",
+          f"SPH zone column, {_text}: pressure pairs' share {_press} +- {_press_err}",
           functools.partial(lambda m, kw: Value(zone_column(m, **kw)["eta_pressure"],
                                                 zone_column(m, **kw)["eta_pressure_err"]),
                             kw=_kw), full=agree(_press, _press_err), group="coupling")
@@ -1040,11 +1041,16 @@ def linear_shear_disordered(mode: str, disorder: float) -> Value:
 
 
 for _d, _ref, _err in ((0.1, "1.292", 0.008), (0.2, "1.264", 0.015)):
-    claim(f"zone_column_static_{_d:g}", f"pair viscosity of a linear shear on sets displaced by {_d:g}: {_ref} +- {_err}",
+    claim(f"zone_column_static_{_d:g}",
+          f"pair viscosity of a linear shear on sets displaced by {_d:g}: {_ref} +- {_err}",
           functools.partial(linear_shear_disordered, disorder=_d), full=agree(_ref, _err), group="coupling")
 claim("zone_column_reynolds", "Reynolds stress of the stirred particles: below 0.001 (velocity noise 0.2)",
       lambda m: Value(zone_column(m, noise_u=0.2)["eta_total"] - zone_column(m, noise_u=0.2)["eta_pair"]),
       full=Within(-0.001, 0.001), group="coupling")
+for _key, _ref in (("ux", "0.11"), ("uy", "0.14"), ("rho", "0.033"), ("kT", "0.13")):
+    claim(f"coupled_split_ghost_sd_{_key}", f"the coupled run's ghosts: sd {_ref} ({_key})",
+          functools.partial(lambda m, k: Value(coupled_split(m)[f"ghost_sd_{k}"]), k=_key), full=agree(_ref),
+          group="coupling")
 claim("zone_column_lattice_sum", "the pair viscosity's lattice sum on the zone's lattice: -3.2 %",
       tested="tests/test_zone_column.py::test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum",
       group="coupling")
