@@ -1015,7 +1015,8 @@ ZONE_COLUMN_ROWS = (
     ("noise_background", {"noise_u": 0.2, "background_pressure": 5.0}, "velocity noise 0.2, P_b = 5",
      "1.372", 0.011, "0.097", 0.021))
 #: README rows of the coupled Couette's split: background, text, eta and its pressure pairs' share (+- SE).
-COUPLED_SPLIT_ROWS = (("0", "P_b = 0", "1.385", 0.008, "0.091", 0.010),)
+COUPLED_SPLIT_ROWS = (("0", "P_b = 0", "1.385", 0.008, "0.091", 0.010),
+                      ("auto", "P_b = auto", "1.458", 0.009, "0.192", 0.009))
 for _name, _kw, _text, _pair, _pair_err, _press, _press_err in ZONE_COLUMN_ROWS:
     claim(f"zone_column_{_name}_eta_pair", f"SPH zone column, {_text}: eta {_pair} +- {_pair_err}",
           functools.partial(lambda m, kw: Value(zone_column(m, **kw)["eta_pair"], zone_column(m, **kw)["eta_pair_err"]),
