@@ -216,6 +216,16 @@ class ChannelParams:
     def y_top(self) -> float:
         return float(self.md_height + self.sph_rows * self.spacing)
 
+    def sph_row(self, y) -> np.ndarray:
+        """The SPH fluid row (0 at the interface, one per lattice spacing) of heights ``y``, clipped to the rows:
+        the bins of the SPH profiles (:meth:`CoupledChannel.profiles`)."""
+        return np.clip(((np.asarray(y) - self.y_interface) / self.spacing).astype(int), 0, self.sph_rows - 1)
+
+    @property
+    def sph_row_y(self) -> np.ndarray:
+        """Mid-heights of the rows of :meth:`sph_row`."""
+        return self.y_interface + (np.arange(self.sph_rows) + 0.5) * self.spacing
+
     @property
     def n_ghost_rows(self) -> int:
         return math.ceil(2.0 * self.dr / self.spacing - 1e-12)
@@ -423,7 +433,7 @@ class CoupledChannel:
         f = self.sph.fields()
         p = self.params
         prof = self.sph_profile
-        k = np.clip(((f["y"] - p.y_interface) / p.spacing).astype(int), 0, prof["n"].size - 1)
+        k = p.sph_row(f["y"])
         for key, val in (("rho", f["rho"]), ("ux", f["u"][:, 0]), ("kT", f["kT"]),
                          ("sxy", f["stress"][:, 0, 1]), ("qy", f["heat_flux"][:, 1]), ("P", f["P"]),
                          ("ay", f["accel"][:, 1])):
@@ -620,7 +630,7 @@ class CoupledChannel:
                   "kT": kT, "sxy": -Pxy, "Pyy": Pyy, "qy": Jy - ux * Pxy, "samples": b.samples}
             sp = self.sph_profile
             n = sp["n"]
-            sph = {"y": p.y_interface + (np.arange(n.size) + 0.5) * p.spacing, "samples": sp["samples"]}
+            sph = {"y": p.sph_row_y, "samples": sp["samples"]}
             for key in ("rho", "ux", "kT", "sxy", "qy", "P", "ay"):
                 sph[key] = np.where(n > 0, sp[key] / n, np.nan)
             area = p.lx * max(sp["samples"], 1)

@@ -36,15 +36,16 @@ lattice sum of the pair form (the :math:`\int r\,w'\,dV = -d` of :mod:`sph.visco
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from hybrid.core.checks import at_least, in_range, integer_in, real, require
 from sph import SPHParams
 
-from .analysis import mean_err
-from .channel import ChannelParams
+from .analysis import line_fit, mean_err
+from .channel import ChannelParams, CoupledChannel
+from .experiments import CouetteDemo
 from .sph_zone import SPHZone
 
 #: The estimators of :func:`run_zone_column`, in their column order.
@@ -110,12 +111,11 @@ def row_slope(z: SPHZone, channel: ChannelParams, fit_lo: float = 0.0) -> tuple[
     """Slope of the fluid rows' mean x-velocity (rows binned by height) over ``[y_I + fit_lo, y_top - dr]``,
     and the rows' means."""
     c, fl = channel, z.fluid
-    ny, s = c.sph_rows, c.spacing
-    yc = c.y_interface + (np.arange(ny) + 0.5) * s
-    r = np.clip(((z.x[fl, 1] + z.y0 - c.y_interface) / s).astype(int), 0, ny - 1)
+    ny, yc = c.sph_rows, c.sph_row_y
+    r = c.sph_row(z.x[fl, 1] + z.y0)
     um = np.bincount(r, z.v[fl, 0], ny) / np.maximum(np.bincount(r, minlength=ny), 1)
-    fit = (yc <= c.y_interface + ny * s - c.dr) & (yc >= c.y_interface + fit_lo)
-    return float(np.polyfit(yc[fit], um[fit], 1)[0]), um
+    fit = (yc <= c.y_top - c.dr) & (yc >= c.y_interface + fit_lo)
+    return line_fit(yc[fit], um[fit])[0], um
 
 
 def run_zone_column(col: ZoneColumn) -> dict:
@@ -128,7 +128,7 @@ def run_zone_column(col: ZoneColumn) -> dict:
     lx, height = c.nx * s, ny * s
     y_mid = y_i + height / 2
     z.v[fl, 0] = col.u_top * (z.x[fl, 1] + z.y0 - y_i) / height
-    yc = y_i + (np.arange(ny) + 0.5) * s
+    yc = c.sph_row_y
     row = np.repeat(np.arange(ny), c.nx)  # lattice row of each fluid particle (square_lattice: rows first)
     a = np.exp(-h / col.tau)
     sd = np.array([col.noise_u, col.noise_u, col.noise_rho, col.noise_kT])
@@ -154,6 +154,38 @@ def run_zone_column(col: ZoneColumn) -> dict:
     for name, x in (("slope", b[:, 4]), ("disorder", b[:, 5])):
         out[name], out[name + "_err"] = (float(v) for v in mean_err(x))
     out["eta_law"] = float(c.transport.eta)
+    return out
+
+
+def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: int, every: int,
+                  blocks: int) -> dict:
+    """The coupled Couette demo's SPH zone (:class:`coupling.experiments.CouetteDemo`'s channel and wall speed,
+    its seed, ``boundary_force`` at the MD edge, ``background_pressure``) split as the column's: ``eta_pair``
+    and its pressure pairs' share ``eta_pressure`` (:func:`shear_flux` across the channel's plane over
+    :func:`row_slope`), sampled every ``every`` of ``steps`` coupling steps after ``equilibrate``, block means
+    over ``blocks`` blocks and their standard errors; and the ghosts' noise, the standard deviations over the
+    ghosts of their fields (u_x about its row's mean), averaged over the steps after ``equilibrate``."""
+    demo = CouetteDemo()
+    channel = replace(demo.channel, u_top=demo.u_top, background_pressure=background_pressure)
+    ch = CoupledChannel(channel, boundary_force)
+    rows, noise = [], []
+    nr, nx = ch.sph.n_ghost_rows, ch.params.nx
+    for k in range(steps):
+        ch.step()
+        if k < equilibrate:
+            continue
+        g = ch.ghost_fields()
+        u = g["u"].reshape(nr, nx, 2)
+        noise.append((np.std(u[..., 0] - u[..., 0].mean(axis=1, keepdims=True)), np.std(u[..., 1]),
+                      np.std(g["rho"]), np.std(g["kT"])))
+        if (k - equilibrate) % every == 0:
+            rows.append((*shear_flux(ch.sph, ch.y_plane), row_slope(ch.sph, ch.params)[0]))
+    a = np.array(rows)
+    b = a[: len(a) // blocks * blocks].reshape(blocks, -1, 3).mean(axis=1)
+    out = {"steps": steps, "equilibrate": equilibrate, "background_pressure": channel.background_pressure,
+           **dict(zip(("ghost_sd_ux", "ghost_sd_uy", "ghost_sd_rho", "ghost_sd_kT"), np.mean(noise, axis=0).tolist()))}
+    for name, col in (("eta_pair", b[:, 0] / b[:, 2]), ("eta_pressure", b[:, 1] / b[:, 2]), ("slope", b[:, 2])):
+        out[name], out[name + "_err"] = (float(x) for x in mean_err(col))
     return out
 
 

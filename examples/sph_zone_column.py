@@ -23,48 +23,8 @@ import argparse
 import dataclasses
 import json
 
-import numpy as np
-
-from coupling.analysis import mean_err
-from coupling.zone_column import ZoneColumn, linear_shear_eta, row_slope, run_zone_column, shear_flux
-
-
-def coupled(steps: int, equilibrate: int, every: int, blocks: int, background_pressure: float) -> dict:
-    """The coupled Couette demo's SPH zone: eta_pair and its pressure pairs' share, block means; the ghosts'
-    noise, the standard deviations over the ghosts of their fields (u_x about its row's mean), averaged."""
-    from dataclasses import replace
-
-    from coupling.channel import CoupledChannel
-    from coupling.experiments import CouetteDemo
-    from hybrid.validation_claims import edge_force
-
-    demo = CouetteDemo()
-    ch = CoupledChannel(replace(demo.channel, u_top=demo.u_top, background_pressure=background_pressure),
-                        edge_force())
-    rows, noise = [], []
-    nr, nx = ch.sph.n_ghost_rows, ch.params.nx
-    for k in range(steps):
-        ch.step()
-        if k < equilibrate:
-            continue
-        g = ch.ghost_fields()
-        u = g["u"].reshape(nr, nx, 2)
-        noise.append((np.std(u[..., 0] - u[..., 0].mean(axis=1, keepdims=True)), np.std(u[..., 1]),
-                      np.std(g["rho"]), np.std(g["kT"])))
-        if (k - equilibrate) % every == 0:
-            rows.append((*shear_flux(ch.sph, ch.y_plane), row_slope(ch.sph, ch.params)[0]))
-    a = np.array(rows)
-    b = a[: len(a) // blocks * blocks].reshape(blocks, -1, 3).mean(axis=1)
-    out = {"steps": steps, "equilibrate": equilibrate, "background_pressure": background_pressure,
-           **dict(zip(("ghost_sd_ux", "ghost_sd_uy", "ghost_sd_rho", "ghost_sd_kT"), np.mean(noise, axis=0).tolist()))}
-    for name, col in (("eta_pair", b[:, 0] / b[:, 2]), ("eta_pressure", b[:, 1] / b[:, 2]), ("slope", b[:, 2])):
-        out[name], out[name + "_err"] = (float(x) for x in mean_err(col))
-    return out
-
-
-def _pressure(text: str):
-    """``--background-pressure``: a number, or 'auto' (the EOS pressure; with ``--coupled`` only)."""
-    return text if text == "auto" else float(text)
+from coupling.zone_column import ZoneColumn, linear_shear_eta, run_zone_column, split_coupled
+from hybrid.commands.demo import background_pressure_option
 
 
 def main(argv=None) -> None:
@@ -73,7 +33,7 @@ def main(argv=None) -> None:
         if f.name == "channel":
             continue
         flag = "--" + f.name.replace("_", "-")
-        kind = _pressure if f.name == "background_pressure" else int if f.type == "int" else float
+        kind = background_pressure_option if f.name == "background_pressure" else int if f.type == "int" else float
         ap.add_argument(flag, type=kind, default=f.default)
     ap.add_argument("--static", type=float, default=None, metavar="DISORDER",
                     help="the pair viscosity of a linear shear on displaced sets, no dynamics")
@@ -82,8 +42,10 @@ def main(argv=None) -> None:
     args = vars(ap.parse_args(argv))
     disorder, steps = args.pop("static"), args.pop("coupled")
     if steps is not None:
-        print(json.dumps(coupled(steps, args["equilibrate"], args["every"], args["blocks"],
-                                 args["background_pressure"])))
+        from hybrid.validation_claims import edge_force
+
+        print(json.dumps(split_coupled(edge_force(), args["background_pressure"], steps, args["equilibrate"],
+                                       args["every"], args["blocks"])))
         return
     if disorder is not None:
         m, e = linear_shear_eta(disorder, 1 if disorder == 0 else 20)

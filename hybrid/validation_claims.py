@@ -998,12 +998,9 @@ def zone_column(mode: str, noise_u: float = 0.0, noise_kT: float = 0.0, noise_rh
 def coupled_split(mode: str, background: str = "0") -> dict:
     """``python examples/sph_zone_column.py --coupled 12500 --equilibrate 2500 [--background-pressure auto]``
     (the coupled Couette demo's channel over t = 200-1000; about 80 s; full mode only)."""
-    import importlib.util
+    from coupling.zone_column import split_coupled
 
-    spec = importlib.util.spec_from_file_location("sph_zone_column", EXAMPLES / "sph_zone_column.py")
-    example = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(example)
-    return example.coupled(12500, 2500, 5, 8, background if background == "auto" else float(background))
+    return split_coupled(edge_force(), background if background == "auto" else float(background), 12500, 2500, 5, 8)
 
 
 #: README rows of the SPH-zone column: name, settings, text, eta and its pressure pairs' share (+- SE).
@@ -2239,6 +2236,8 @@ claim("handshake_kT_law_uniaxial", "solid handshake, kT = 0.01, uniaxial: atoms'
 claim("handshake_kT_ledger_tested", "solid handshake, kT = 0.01: W - dE - A - delta_int below 1e-6 of A, the "
       "row delta_int alone above 1e-4 of A and within 1e-2 (the midpoint rule at the mid energy)",
       tested="tests/test_solid_handshake_kT.py::test_bath_holds_the_atoms_at_kT_by_weight", group="handshake")
+
+
 @functools.lru_cache(maxsize=None)
 def handshake_kT_ledger_dt(mode: str) -> dict:
     """The ledger of the kT test band (``tests/test_solid_handshake_kT.py``: the cold crystal with a Mie-Grueneisen

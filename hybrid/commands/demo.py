@@ -625,8 +625,8 @@ def _plot_patch(res: dict, png: str) -> None:
     plt.close(fig)
 
 
-def _background(text: str):
-    """``--background-pressure``: 'auto' or a number (ChannelParams checks the range)."""
+def background_pressure_option(text: str):
+    """``--background-pressure``: 'auto' (the EOS pressure) or a number (ChannelParams checks the range)."""
     if text == "auto":
         return text
     try:
@@ -659,7 +659,7 @@ def _channel(args):
         transport = TransportTable.read(args.transport)
     kw = dict(nx=args.nx, md_height=args.md_height, sph_rows=args.sph_rows, buffer=args.buffer,
               kernel=args.kernel, dr=args.dr, window=args.window, interval=args.interval,
-              transport=transport, seed=args.seed, background_pressure=_background(args.background_pressure))
+              transport=transport, seed=args.seed, background_pressure=background_pressure_option(args.background_pressure))
     if eos is not None:
         kw["eos"] = eos
     return ChannelParams(**kw)
