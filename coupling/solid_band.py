@@ -988,13 +988,19 @@ class SolidBand:
         self._ref = np.array([e["md_potential"], e["sph_internal"], self._kick_offset(), *self.atoms.path])
         self._books = np.zeros(3)  # the boundary rows' heat, the SPH forces' trapezoid work, the slaved kick's term
 
+    def _inner_acc(self) -> np.ndarray:
+        """The free SPH particles' acceleration from their pairs without a boundary row (the ledger's
+        :math:`\mathbf F_i` per weighted mass; module docstring)."""
+        fr = self.free
+        return self.acc[fr] - self._acc_b[fr]
+
     def _kick_offset(self) -> float:
         r"""The free SPH kicks' kinetic offset :math:`B_S = \tfrac{\Delta t^2}8\sum_{free}\mathbf F_i\cdot\mathbf F/m`
         (:math:`\mathbf F` the SPH force, :math:`\mathbf F_i` its part from the pairs without a boundary row)."""
         fr = self.free
         Dt = self.p.dt * self.p.substeps
         mw = (self.alpha * self.ms)[fr]
-        return 0.125 * Dt * Dt * float(np.sum(mw[:, None] * (self.acc[fr] - self._acc_b[fr]) * self.acc[fr]))
+        return 0.125 * Dt * Dt * float(np.sum(mw[:, None] * self._inner_acc() * self.acc[fr]))
 
     def _slow_kick(self, h: float) -> None:
         """Half kick of the free SPH particles by the SPH forces; books the drive's work."""
@@ -1079,7 +1085,7 @@ class SolidBand:
         self.t += Dt
         self.steps += 1
         F_old, fr = self.F_C, self.free
-        Fi_old = self.acc[fr] - self._acc_b[fr]
+        Fi_old = self._inner_acc()
         self._evaluate_forces()
         self._slow_kick(0.5 * Dt)
         # the slaved particles' SPH force acted as a constant through the sub-steps; what it changed by
@@ -1091,7 +1097,7 @@ class SolidBand:
         # the step, the slaved particles' closing kick less its share of that work
         mw = (self.alpha * self.ms)[fr][:, None]
         kick = 0.25 * Dt * float(np.sum(dF * (V_before + self.bridge.coarse(v))))
-        self._books += (heat, 0.5 * float(np.sum(mw * (Fi_old + self.acc[fr] - self._acc_b[fr]) * dX)
+        self._books += (heat, 0.5 * float(np.sum(mw * (Fi_old + self._inner_acc()) * dX)
                                           + np.sum((F_old + self.F_C) * dXc)),
                         kick - 0.5 * float(np.sum(dF * dXc)))
         self._damp(0.5 * Dt, v)  # one fetch and write-back of the coupled velocities for both
