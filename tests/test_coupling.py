@@ -289,7 +289,8 @@ def brute_totals(ch):
 @pytest.mark.parametrize("rows, background", [("follow", "auto"), ("fixed", 0.0)])
 def test_ledger_balances_and_matches_a_recount(edge, rows, background):
     """A moving, heated MD wall and a moving, cooler SPH wall, with the piston on; the SPH with
-    its background pressure (the default, then booked as bg_P, bg_E) and without (the paper's form).
+    its background pressure ('auto', then booked as bg_P, bg_E) and without (0, the paper's form and the
+    default).
 
     Each zone received exactly what was booked (1e-10 relative); the SPH's own residual is
     its RK4 error, the MD's its Verlet error.  The totals the ledger accumulates over the
