@@ -11,13 +11,14 @@ runs seeds of the full strip (h = 100, L = 160, a0 = 40, kT = 0.01, rate 2e-4 by
 * ``b``: none (NVE from the start of loading; the thermalisation as ``a``);
 * ``c``: damped towards the programmed streaming velocity :math:`u_y = 2 v_g (y - y_c)/g` (g the grips' gap,
   :math:`v_g` their speed), :math:`v \\leftarrow u + c_1 (v - u) + \\sqrt{(1 - c_1^2) kT}\\,g`: no drag, still absorbing
-  (u taken at the start of every compiled chunk of steps; it changes by 1e-4 of itself over one);
+  (u taken at the start of every compiled chunk of steps; it changes by 2e-4 of itself over one);
 * ``d``: ``--slow``-times longer damping time (default 10: a tenth of the drag and of the absorption rate);
 
 each seed from the same thermalised start as ``a`` (the seeds' streams are the command's), and prints per variant the
 speed / c_R, initiation strain and grip-stress modulus over the measurement of the coupled comparison
 (:func:`hybrid.coupled_crack.measured`, :func:`hybrid.coupled_crack.modulus`), and the grip stress less
-46 times the strain averaged over strains 0.004-0.02 (before initiation: the drag shows as an offset).
+46 times the strain averaged over strains 0.004-0.02 (before initiation: the drag shows as an offset) and the
+grip work per length (``--length``) at strain 0.016.
 
     python examples/crack_bath_protocol.py --variants a b c d --seeds 0 1 2 3 --solid solid01.h5 --out bath.json
     # ~1-2 min a seed on a quiet core; the variants and seeds can be split over processes and merged with --merge
@@ -92,6 +93,7 @@ def one(p: CrackParams, strip, c_R: float, seed: int, variant: str, slow: float)
     sel = (r["strain"] > 0.004) & (r["strain"] < 0.02)
     return {"v_tip_over_cR": m["v_tip"] / c_R, "eps_init": m["eps_init"], "modulus": cc.modulus(m, e),
             "stress_offset": float(np.mean(r["stress"][sel] - 46.0 * r["strain"][sel])),
+            "work_per_length": float(np.interp(0.016, r["strain"], r["work"]) / p.length),
             "left_midplane": bool(m["left_midplane"]), "ledger_rel": r["ledger_rel"], "wall_s": time.time() - t0}
 
 
@@ -106,7 +108,7 @@ def report(res: dict) -> dict:
     for v, seeds in sorted(res.items()):
         ks = sorted(seeds, key=int)
         out[v] = {key: mean_err([seeds[k][key] for k in ks])
-                  for key in ("v_tip_over_cR", "eps_init", "modulus", "stress_offset")}
+                  for key in ("v_tip_over_cR", "eps_init", "modulus", "stress_offset", "work_per_length")}
         out[v]["seeds"] = [int(k) for k in ks]
         out[v]["v_tip_over_cR_seeds"] = [seeds[k]["v_tip_over_cR"] for k in ks]
         out[v]["left_midplane"] = sum(seeds[k]["left_midplane"] for k in ks)
