@@ -61,24 +61,24 @@ def _empty_regions(part, reps):
 
 
 @njit(cache=True)
-def _plain_rows(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, i0, i1):
+def _plain_rows(kind, params, x, lengths, start, jlist, image, shifts, rows, f, v, minv, i0, i1):
     """Rows ``[i0, i1)`` of a 1-thread plain NVE step of zero length: forces (these rows of ``f``
     zeroed, the pairs of these rows added) and the kick and drift of these rows (``h = 1e-12``: the
     state stays).  Two threads on the two halves race only on the partners across the border."""
     f[i0:i1, :] = 0.0
-    accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, f[:0, :0], False)
+    accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, rows, i0, i1, f, f[:0, :0], False)
     _kick_drift_range(1.0, 1e-12, v, f, minv, x, 1e-12, x, i0, i1, x)
 
 
 @njit(cache=True)
-def _plain_1t(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, reps):
+def _plain_1t(kind, params, x, lengths, start, jlist, image, shifts, rows, f, v, minv, reps):
     for _ in range(reps):
-        _plain_rows(kind, params, x[0], lengths, start[0], jlist[0], image[0], shifts, f[0], v[0], minv, 0,
-                    x.shape[1])
+        _plain_rows(kind, params, x[0], lengths, start[0], jlist[0], image[0], shifts, rows[0], f[0], v[0],
+                    minv, 0, x.shape[1])
 
 
 @njit(parallel=True, cache=True)
-def _plain_2t(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, reps, private):
+def _plain_2t(kind, params, x, lengths, start, jlist, image, shifts, rows, f, v, minv, reps, private):
     """Two threads in one region for all ``reps`` steps, no barrier: ``private``, each a whole step
     on its own copy ``[c]`` of the system; else the two halves of the rows of copy 0."""
     n = x.shape[1]
@@ -87,8 +87,8 @@ def _plain_2t(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv,
         i0 = 0 if private == 1 else n * np.int64(c) // 2
         i1 = n if private == 1 else n * (np.int64(c) + 1) // 2
         for _ in range(reps):
-            _plain_rows(kind, params, x[k], lengths, start[k], jlist[k], image[k], shifts, f[k], v[k], minv,
-                        i0, i1)
+            _plain_rows(kind, params, x[k], lengths, start[k], jlist[k], image[k], shifts, rows[k], f[k], v[k],
+                        minv, i0, i1)
 
 
 _yield = types.ExternalFunction("sched_yield", types.int32())  # C's sched_yield, linked by name
@@ -109,7 +109,7 @@ def _barrier(flag, c, other, count):
 
 
 @njit(parallel=True, cache=True)
-def _plain_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, f, v, minv, reps, flag):
+def _plain_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, rows, f, v, minv, reps, flag):
     """The two halves of copy 0's rows in one region for all ``reps`` steps, with a spinning barrier
     after each step: thread ``c`` publishes its step count in ``flag[c]`` (one writer each) and spins
     until the other's count has caught up, calling ``sched_yield`` (so that a descheduled sibling can
@@ -122,14 +122,14 @@ def _plain_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, f, 
         i0, i1 = n * np.int64(c) // 2, n * (np.int64(c) + 1) // 2
         other = 1 - np.int64(c)
         for r in range(reps):
-            _plain_rows(kind, params, x[0], lengths, start[0], jlist[0], image[0], shifts, f[0], v[0], minv,
-                        i0, i1)
+            _plain_rows(kind, params, x[0], lengths, start[0], jlist[0], image[0], shifts, rows[0], f[0], v[0],
+                        minv, i0, i1)
             _barrier(flag, c, other, r + 1)
 
 
 @njit(parallel=True, cache=True)
-def _engine_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, owners, f, v, minv, xb, reps,
-                       flag, flip):
+def _engine_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, rows, owners, f, v, minv, xb,
+                       reps, flag, flip):
     """The engine's plain-step kernels (:func:`md.forces.owned_forces`, then the kick and drift from
     one position array into the other, flipped each step) in one region for all ``reps`` steps, with
     the spinning barrier of :func:`_plain_2t_barrier` after every step.  ``flip = 0``: positions
@@ -142,22 +142,22 @@ def _engine_2t_barrier(kind, params, x, lengths, start, jlist, image, shifts, ow
             src, dst = (x, xb) if r % 2 == 0 or flip == 0 else (xb, x)
             if flip == 0:
                 dst = src
-            owned_forces(kind, params, src, lengths, start, jlist, image, shifts, owners, c, f)
+            owned_forces(kind, params, src, lengths, start, jlist, image, shifts, rows, owners, c, f)
             _kick_drift_range(1.0, 1e-12, v, f, minv, src, 1e-12, src, i0, i1, dst)
             _barrier(flag, c, other, r + 1)
 
 
 @njit(cache=True)
-def _engine_2t(kind, params, x, lengths, start, jlist, image, shifts, owners, f, v, m, minv, xb, reps):
+def _engine_2t(kind, params, x, lengths, start, jlist, image, shifts, rows, owners, f, v, m, minv, xb, reps):
     for _ in range(reps):
-        forces_kick_drift(False, kind, params, x, lengths, start, jlist, image, shifts, owners, f, v, m, minv,
-                          1e-12, 1.0, xb, 1e-12, x)
+        forces_kick_drift(False, kind, params, x, lengths, start, jlist, image, shifts, rows, owners, f, v, m,
+                          minv, 1e-12, 1.0, xb, 1e-12, x)
 
 
 def regions(st) -> None:
     """Print the empty-region cost, the CPU of an idle wait, and the plain NVE step alone on 1 and 2
     threads in 9 rounds, each 2-thread variant against the 1-thread step timed just before it."""
-    from hybrid.core.neighbours import bin_particles, cell_plan, prune_half_list
+    from hybrid.core.neighbours import bin_particles, cell_plan, pair_rows, prune_half_list
     from md.simulation import skin_list
 
     numba.set_num_threads(2)
@@ -180,12 +180,13 @@ def regions(st) -> None:
     outer = skin_list(x, box.lengths, box.periodic, r_list, plan, np.zeros(0, np.int8), 1)
     start, jl, im = prune_half_list(x, box.lengths, *outer, pot.r_cut + 0.1, 1)
     two = lambda a: np.stack([a, a.copy()])
-    X, S, J, I, V = two(x), two(start), two(jl), two(im), two(st.v.copy())
+    rows = pair_rows(start)
+    X, S, J, I, R, V = two(x), two(start), two(jl), two(im), two(rows), two(st.v.copy())
     F = np.zeros_like(X)
     minv = 1.0 / st.m
     owners = owner_plan(start, jl, im, 2)
-    args = (pot.kind, pot.params, X, box.lengths, S, J, I, outer[3], F, V, minv)
-    eargs = (pot.kind, pot.params, X[0], box.lengths, start, jl, im, outer[3], owners, F[0], V[0], st.m, minv,
+    args = (pot.kind, pot.params, X, box.lengths, S, J, I, outer[3], R, F, V, minv)
+    eargs = (pot.kind, pot.params, X[0], box.lengths, start, jl, im, outer[3], rows, owners, F[0], V[0], st.m, minv,
              np.empty_like(x))
     reps = max(5, 4_000_000 // st.n)
     _plain_1t(*args, 1)
@@ -195,7 +196,7 @@ def regions(st) -> None:
     flag = np.zeros(3, np.int64)
     _plain_2t_barrier(*args, 1, flag)
     xb = x.copy()
-    bargs = (pot.kind, pot.params, X[0], box.lengths, start, jl, im, outer[3], owners, F[0], V[0], minv, xb)
+    bargs = (pot.kind, pot.params, X[0], box.lengths, start, jl, im, outer[3], rows, owners, F[0], V[0], minv, xb)
     _engine_2t_barrier(*bargs, 1, flag, 1)
     _engine_2t_barrier(*bargs, 1, flag, 0)
     variants = {  # name: (the 2-thread run, its work over the 1-thread step's)

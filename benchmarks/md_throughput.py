@@ -159,7 +159,7 @@ def profile(state, potential, integrator, threads: int, repeats: int) -> dict:
     """
     import numpy as np
 
-    from hybrid.core.neighbours import (bin_particles, build_half_list_planned, cell_plan,
+    from hybrid.core.neighbours import (bin_particles, build_half_list_planned, cell_plan, pair_rows,
                                         prune_half_list)
     from md.forces import pair_forces
     from md.integrators import kick_drift
@@ -175,6 +175,7 @@ def profile(state, potential, integrator, threads: int, repeats: int) -> dict:
     plan = cell_plan(lengths, periodic, r_list)
     outer = build_half_list_planned(x, lengths, periodic, r_list, *plan, threads)
     nl = (*prune_half_list(x, lengths, *outer, pot.r_cut + sim.prune, threads), outer[3])
+    rows = pair_rows(nl[0])
     f, w = np.zeros_like(x), np.zeros((2, 2))
     fbuf = np.zeros((threads, n, 2) if threads > 1 else (1, 1, 2))
     wbuf = np.zeros((threads, 2, 2))
@@ -182,12 +183,12 @@ def profile(state, potential, integrator, threads: int, repeats: int) -> dict:
     k_target = 0.5 * float(np.sum(m[:, None] * v * v))
     parts = {
         "force loop": (1.0, lambda: pair_forces(pot.kind, pot.params, x, lengths, *nl, f, w, fbuf,
-                                                wbuf, False)),
+                                                wbuf, False, rows)),
         "list build": (per_step, lambda: build_half_list_planned(x, lengths, periodic, r_list,
                                                                  *plan, threads)),
         "cell sort": (per_step, lambda: bin_particles(x, lengths, plan[0])),  # inside the build
-        "pruning": (prunes, lambda: prune_half_list(x, lengths, *outer, pot.r_cut + sim.prune,
-                                                    threads)),
+        "pruning": (prunes, lambda: pair_rows(prune_half_list(x, lengths, *outer, pot.r_cut + sim.prune,
+                                                              threads)[0])),
         # a kick of zero length and a drift of zero: the cost without changing the state
         "integration": (1.0, lambda: kick_drift(integrator.isokinetic, v, f, m, 1.0 / m, 0.0,
                                                 k_target, x, 0.0, x_ref, threads)),

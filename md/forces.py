@@ -26,24 +26,27 @@ from __future__ import annotations
 import numpy as np
 from numba import njit, prange
 
+from hybrid.core.neighbours import pair_rows
+
 from .potentials import HOLIAN_LJ, LJ, POSCH, TABLE, WEIGHT, pair_kernel
 
 
 @njit(inline="always")
-def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally):
+def accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, rows, i0, i1, f, w, tally):
     """Add forces of pairs with first index in ``[i0, i1)`` into ``f`` and ``w``; return U.
 
+    ``rows`` is the row of each pair (:func:`hybrid.core.neighbours.pair_rows`).
     The unweighted copies of :func:`_kinds` (no weights, no site energies: compiled out).
     Inlined: a call of it adds no compiled copy of its own for each caller's constants.
     """
     none = params[:0]
-    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, none, none, False,
-                  False)
+    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, rows, i0, i1, f, w, tally, none, none,
+                  False, False)
 
 
 @njit(inline="always")
-def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally, weight, site, weighted,
-           owned):
+def _kinds(kind, params, x, lengths, start, jlist, image, shifts, rows, i0, i1, f, w, tally, weight, site,
+           weighted, owned):
     """:func:`_pair_loop` dispatched on ``kind``.
 
     One compiled copy of the loop per potential kind (and per ``weighted``, ``owned``), each
@@ -59,25 +62,32 @@ def _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, 
     """
     lo, hi, tal = np.int64(i0), np.int64(i1), bool(tally)
     if kind == POSCH:
-        return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+        return _pair_loop(POSCH, params, x, lengths, start, jlist, image, shifts, rows, lo, hi, f, w,
                           tal, weight, site, weighted, owned)
     if kind == LJ:
-        return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+        return _pair_loop(LJ, params, x, lengths, start, jlist, image, shifts, rows, lo, hi, f, w,
                           tal, weight, site, weighted, owned)
     if kind == HOLIAN_LJ:
-        return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+        return _pair_loop(HOLIAN_LJ, params, x, lengths, start, jlist, image, shifts, rows, lo, hi, f, w,
                           tal, weight, site, weighted, owned)
     if kind == WEIGHT:
-        return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+        return _pair_loop(WEIGHT, params, x, lengths, start, jlist, image, shifts, rows, lo, hi, f, w,
                           tal, weight, site, weighted, owned)
-    return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, lo, hi, f, w,
+    return _pair_loop(TABLE, params, x, lengths, start, jlist, image, shifts, rows, lo, hi, f, w,
                       tal, weight, site, weighted, owned)
 
 
 @njit(cache=True)
-def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, w, tally,
+def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, rows, i0, i1, f, w, tally,
                weight, site, weighted, owned):
     """The pair loop of :func:`accumulate_pairs`.
+
+    One flat loop over the pairs of rows ``[i0, i1)``, the row of each pair read from
+    ``rows``; the row's force is summed in registers and added to ``f`` when the next
+    row begins, so the sums are those of a loop over rows and their pairs, in the same
+    order, bit for bit.  A fluid row holds about 2 pairs: a loop per row cost 1.7x the
+    flat loop (N = 10^4 Posch fluid, 145 against 85 us; the inner loops' entry, exit and
+    remainder code per row, ``benchmarks/md_throughput.py --profile``).
 
     Kernels return zero beyond their cutoff, so the Posch, weight and table loops
     have no cutoff branch: in a fluid a listed pair is inside the cutoff about two
@@ -108,52 +118,66 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
     rc2 = params[6] if skip_beyond else 0.0
     u = 0.0
     w00 = w01 = w02 = w11 = w12 = w22 = 0.0
-    for i in range(i0, i1):
+    p0, p1 = start[i0], start[i1]
+    i = np.uint32(rows[p0]) if p1 > p0 else np.uint32(0)  # the row being summed
+    xi0 = xi1 = xi2 = 0.0
+    if p1 > p0:
         xi0, xi1 = x[i, 0], x[i, 1]
         xi2 = x[i, 2] if three else 0.0
-        fi0 = fi1 = fi2 = 0.0
-        for p in range(start[i], start[i + 1]):
-            j = np.uint32(jlist[p])  # unsigned: no negative-index wraparound code (17 %)
-            s = np.uint32(image[p])
-            d0 = xi0 - x[j, 0] - sl[s, 0]
-            d1 = xi1 - x[j, 1] - sl[s, 1]
+    fi0 = fi1 = fi2 = 0.0
+    for p in range(p0, p1):
+        r = np.uint32(rows[p])
+        if r != i:  # the next row: its first pair (about one pair in two in a fluid)
+            f[i, 0] += fi0
+            f[i, 1] += fi1
             if three:
-                d2 = xi2 - x[j, 2] - sl[s, 2]
-                r2 = d0 * d0 + d1 * d1 + d2 * d2
-            else:
-                d2 = 0.0
-                r2 = d0 * d0 + d1 * d1
-            if skip_beyond and not r2 < rc2:
-                continue
-            phi, fr = pair_kernel(kind, r2, params)
-            if weighted:
-                c = 0.5 * (weight[i] + weight[j])
-                phi *= c
-                fr *= c
-                if site.shape[0] > 0:
-                    site[i] += 0.5 * phi
-                    site[j] += 0.5 * phi
-            g0, g1 = fr * d0, fr * d1
-            fi0 += g0
-            fi1 += g1
-            mine = not owned or (j >= i0 and j < i1)
+                f[i, 2] += fi2
+            fi0 = fi1 = fi2 = 0.0
+            i = r
+            xi0, xi1 = x[i, 0], x[i, 1]
+            xi2 = x[i, 2] if three else 0.0
+        j = np.uint32(jlist[p])  # unsigned: no negative-index wraparound code (17 %)
+        s = np.uint32(image[p])
+        d0 = xi0 - x[j, 0] - sl[s, 0]
+        d1 = xi1 - x[j, 1] - sl[s, 1]
+        if three:
+            d2 = xi2 - x[j, 2] - sl[s, 2]
+            r2 = d0 * d0 + d1 * d1 + d2 * d2
+        else:
+            d2 = 0.0
+            r2 = d0 * d0 + d1 * d1
+        if skip_beyond and not r2 < rc2:
+            continue
+        phi, fr = pair_kernel(kind, r2, params)
+        if weighted:
+            c = 0.5 * (weight[i] + weight[j])
+            phi *= c
+            fr *= c
+            if site.shape[0] > 0:
+                site[i] += 0.5 * phi
+                site[j] += 0.5 * phi
+        g0, g1 = fr * d0, fr * d1
+        fi0 += g0
+        fi1 += g1
+        mine = not owned or (j >= i0 and j < i1)
+        if mine:
+            f[j, 0] -= g0
+            f[j, 1] -= g1
+        if three:  # the 3D terms are not even computed in 2D
+            g2 = fr * d2
+            fi2 += g2
             if mine:
-                f[j, 0] -= g0
-                f[j, 1] -= g1
-            if three:  # the 3D terms are not even computed in 2D
-                g2 = fr * d2
-                fi2 += g2
-                if mine:
-                    f[j, 2] -= g2
-            if tally:
-                u += phi
-                w00 += g0 * d0
-                w01 += g0 * d1
-                w11 += g1 * d1
-                if three:
-                    w02 += g0 * d2
-                    w12 += g1 * d2
-                    w22 += fr * d2 * d2
+                f[j, 2] -= g2
+        if tally:
+            u += phi
+            w00 += g0 * d0
+            w01 += g0 * d1
+            w11 += g1 * d1
+            if three:
+                w02 += g0 * d2
+                w12 += g1 * d2
+                w22 += fr * d2 * d2
+    if p1 > p0:
         f[i, 0] += fi0
         f[i, 1] += fi1
         if three:
@@ -171,6 +195,14 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f,
         w[2, 1] += w12
         w[2, 2] += w22
     return u
+
+
+@njit(cache=True)
+def list_rows(start, rows):
+    """``rows`` if given, else :func:`hybrid.core.neighbours.pair_rows` of ``start``."""
+    if rows is None:
+        return pair_rows(start)
+    return rows
 
 
 @njit(cache=True)
@@ -229,7 +261,7 @@ def owner_plan(start, jlist, image, nchunks):
 
 
 @njit(cache=True)
-def owned_forces(kind, params, x, lengths, start, jlist, image, shifts, plan, c, f):
+def owned_forces(kind, params, x, lengths, start, jlist, image, shifts, rows, plan, c, f):
     r"""The complete pair forces on thread ``c``'s rows (``plan`` of :func:`owner_plan`) into ``f``.
 
     The rows' own pairs are summed as in :func:`accumulate_pairs`, except that a partner
@@ -247,7 +279,7 @@ def owned_forces(kind, params, x, lengths, start, jlist, image, shifts, plan, c,
         for a in range(dim):
             f[i, a] = 0.0
     none = params[:0]
-    _kinds(kind, params, x, lengths, start, jlist, image, shifts, i0, i1, f, f[:0, :0], False, none,
+    _kinds(kind, params, x, lengths, start, jlist, image, shifts, rows, i0, i1, f, f[:0, :0], False, none,
            none, False, True)
     sl = shifts * lengths
     for t in range(counts.shape[0]):
@@ -270,7 +302,7 @@ def owned_forces(kind, params, x, lengths, start, jlist, image, shifts, plan, c,
 
 
 @njit(parallel=True, cache=True)
-def _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wbuf, ubuf, bounds,
+def _threaded(kind, params, x, lengths, start, jlist, image, shifts, rows, f, fbuf, wbuf, ubuf, bounds,
               tally):
     """The pair loop's one parallel region: chunk ``c`` into ``fbuf[c]`` (``c = 0``: into ``f``),
     ``wbuf[c]``, ``ubuf[c]``.  Nothing else at this level: numba makes every array
@@ -281,11 +313,11 @@ def _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wb
         wbuf[c, :, :] = 0.0
         if c == 0:  # chunk 0 adds into f itself: one buffer fewer to clear and read
             f[:, :] = 0.0
-            ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
+            ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, rows,
                                        bounds[c], bounds[c + 1], f, wbuf[c], tally)
         else:
             fbuf[c, :, :] = 0.0
-            ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
+            ubuf[c] = accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, rows,
                                        bounds[c], bounds[c + 1], fbuf[c], wbuf[c], tally)
 
 
@@ -309,24 +341,26 @@ def _reduce(fbuf, f):
 
 
 @njit(cache=True)
-def pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
+def pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, rows, f, w, fbuf, wbuf,
                       tally=True):
     """:func:`pair_forces` without the final sum over threads; return U.
 
     With ``fbuf.shape[0] = T > 1`` the forces are left in parts: ``f`` holds those
     of the first chunk of pairs and ``fbuf[c]`` those of chunk ``c >= 1``; the force
     is ``f + fbuf[1] + ... + fbuf[T-1]`` in this order (:func:`add_force_parts`).
-    ``w`` is complete.  One thread: the same as :func:`pair_forces`.
+    ``w`` is complete.  One thread: the same as :func:`pair_forces`.  ``rows``: the row of
+    each pair (:func:`hybrid.core.neighbours.pair_rows`).
     """
     w[:, :] = 0.0
     nchunks = fbuf.shape[0]
     if nchunks == 1:
         f[:, :] = 0.0
-        return accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts,
+        return accumulate_pairs(kind, params, x, lengths, start, jlist, image, shifts, rows,
                                 0, x.shape[0], f, w, tally)
     bounds = chunk_bounds(start, nchunks)
     ubuf = np.empty(nchunks)
-    _threaded(kind, params, x, lengths, start, jlist, image, shifts, f, fbuf, wbuf, ubuf, bounds, tally)
+    _threaded(kind, params, x, lengths, start, jlist, image, shifts, rows, f, fbuf, wbuf, ubuf, bounds,
+              tally)
     u = 0.0
     for c in range(nchunks):  # fixed order
         u += ubuf[c]
@@ -335,22 +369,24 @@ def pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, 
 
 
 @njit(cache=True)
-def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf, tally=True):
+def pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf, tally=True,
+                rows=None):
     """Overwrite ``f`` (n, dim) and ``w`` (dim, dim) with the pair forces and virial; return U.
 
     ``fbuf`` (nthreads, n, dim) and ``wbuf`` (nthreads, dim, dim) are work buffers;
     with ``nthreads == 1`` they are unused.  ``tally=False``: forces only (``w`` zero,
-    returns 0).
+    returns 0).  ``rows``: the row of each pair (:func:`hybrid.core.neighbours.pair_rows`),
+    made here if not given (an engine that reuses its list passes it).
     """
-    u = pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
-                          bool(tally))  # a run-time flag below: one compiled copy for every caller
+    u = pair_forces_parts(kind, params, x, lengths, start, jlist, image, shifts, list_rows(start, rows),
+                          f, w, fbuf, wbuf, bool(tally))  # a run-time flag below: one copy for every caller
     if fbuf.shape[0] > 1:
         _reduce(fbuf, f)
     return u
 
 
 @njit(cache=True)
-def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, weight, f, w, site):
+def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, weight, f, w, site, rows=None):
     r"""Forces, virial and energy of the site-weighted pair energy; overwrites ``f``, ``w``, returns U.
 
     .. math::
@@ -367,11 +403,12 @@ def weighted_pair_forces(kind, params, x, lengths, start, jlist, image, shifts, 
     computed), whose sum is U.  The same pair loop and kernels as :func:`pair_forces`
     (one thread).  ``w`` of shape (0, 0): forces only (the steps between samples; returns 0), the
     same forces bit for bit (a flag in the arrays' shapes, as ``site``'s: one compiled signature).
+    ``rows`` as in :func:`pair_forces`.
     """
     tally = w.shape[0] > 0
     f[:, :] = 0.0
     w[:, :] = 0.0
     if site.shape[0] > 0:
         site[:] = 0.0
-    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, 0, x.shape[0], f, w,
-                  tally, weight, site, True, False)
+    return _kinds(kind, params, x, lengths, start, jlist, image, shifts, list_rows(start, rows), 0,
+                  x.shape[0], f, w, tally, weight, site, True, False)

@@ -45,16 +45,29 @@ def _sinhc(q):
 
 @njit(cache=True)
 def _kick_sums(v, f, m, minv, i0, i1):
-    """``(sum m v^2, sum F.v, sum F^2/m)`` over atoms ``[i0, i1)``."""
-    dim = v.shape[1]
+    """``(sum m v^2, sum F.v, sum F^2/m)`` over atoms ``[i0, i1)``, atom by atom, component by component.
+
+    Components as scalars, as in :func:`_kick_drift_range` (the loop over a dimension unknown at
+    compile time cost 1.6x, measured); the terms are added in the same order as by that loop.
+    """
+    three = v.shape[1] == 3
     mvv = 0.0
     fv = 0.0
     ffm = 0.0
     for i in range(i0, i1):
-        for a in range(dim):
-            mvv += m[i] * v[i, a] * v[i, a]
-            fv += f[i, a] * v[i, a]
-            ffm += f[i, a] * f[i, a] * minv[i]
+        mi, hi = m[i], minv[i]
+        v0, v1, f0, f1 = v[i, 0], v[i, 1], f[i, 0], f[i, 1]
+        mvv += mi * v0 * v0
+        fv += f0 * v0
+        ffm += f0 * f0 * hi
+        mvv += mi * v1 * v1
+        fv += f1 * v1
+        ffm += f1 * f1 * hi
+        if three:
+            v2, f2 = v[i, 2], f[i, 2]
+            mvv += mi * v2 * v2
+            fv += f2 * v2
+            ffm += f2 * f2 * hi
     return mvv, fv, ffm
 
 
@@ -197,11 +210,11 @@ def kick_drift(isokinetic, v, f, m, minv, h, k_target, x, dt, x_ref, nchunks=1):
 
 
 @njit(parallel=True, cache=True)
-def _owned_threaded(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, plan, f, v, m,
+def _owned_threaded(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, rows, plan, f, v, m,
                     minv, h, x_out, dt, x_ref, part):
     bounds = plan[0]
     for t in prange(bounds.shape[0] - 1):
-        owned_forces(kind, params, x, lengths, start, jlist, image, shifts, plan, t, f)
+        owned_forces(kind, params, x, lengths, start, jlist, image, shifts, rows, plan, t, f)
         i0, i1 = bounds[t], bounds[t + 1]
         if isokinetic:
             part[t, 0], part[t, 1], part[t, 2] = _kick_sums(v, f, m, minv, i0, i1)
@@ -210,11 +223,12 @@ def _owned_threaded(isokinetic, kind, params, x, lengths, start, jlist, image, s
 
 
 @njit(cache=True)
-def forces_kick_drift(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, plan, f, v, m,
-                      minv, h, k_target, x_out, dt, x_ref):
+def forces_kick_drift(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, rows, plan, f, v,
+                      m, minv, h, k_target, x_out, dt, x_ref):
     """Forces at ``x`` (into ``f``), a kick of ``h`` and a drift of ``dt`` into ``x_out`` (not ``x``).
 
-    The threaded plain step: each of the threads of ``plan``
+    The threaded plain step (``rows``: the row of each pair,
+    :func:`hybrid.core.neighbours.pair_rows`): each of the threads of ``plan``
     (:func:`md.forces.owner_plan`) computes the complete forces on its own rows
     (:func:`md.forces.owned_forces`) and, NVE, kicks and drifts them at once, all in one
     parallel region; positions go to ``x_out`` because other threads are still reading
@@ -224,7 +238,7 @@ def forces_kick_drift(isokinetic, kind, params, x, lengths, start, jlist, image,
     """
     nchunks = plan[0].shape[0] - 1
     part = np.empty((nchunks, 3))
-    _owned_threaded(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, plan, f, v, m,
+    _owned_threaded(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, rows, plan, f, v, m,
                     minv, h, x_out, dt, x_ref, part)
     if not isokinetic:
         return _max_parts(part)

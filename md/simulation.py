@@ -53,7 +53,7 @@ from numba import njit
 
 from hybrid.core.box import wrap_inplace
 from hybrid.core.neighbours import (bin_particles, build_half_list_planned, cell_grid, cell_plan,
-                                    max_displacement2, prune_half_list)
+                                    max_displacement2, pair_rows, prune_half_list)
 
 from .forces import owner_plan, pair_forces
 from .integrators import forces_kick_drift, kick, kick_drift
@@ -173,12 +173,13 @@ def _advance(kind, params, r_cut, isokinetic, x, xb, v, m, k_target, lengths, pe
     # (r_c + prune, at x_ref); see hybrid.core.neighbours.prune_half_list
     start_o, jlist_o, image_o, shifts = skin_list(x, lengths, periodic, r_cut + skin, plan, side, nt)
     start, jlist, image = prune_half_list(x, lengths, start_o, jlist_o, image_o, shifts, r_cut + prune, nt)
+    rows = pair_rows(start)  # the flat pair loops' row of each pair (md.forces)
     owners = _owners(start, jlist, image, nt)
     x_build = x.copy()
     x_ref = x.copy()
     f = np.zeros_like(x)
     w = np.zeros((dim, dim))
-    u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
+    u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf, True, rows)
     g = 0.0
     if loading:
         ledger[2], _, g = force_powers(f, v, minv, gripped)
@@ -211,6 +212,7 @@ def _advance(kind, params, r_cut, isokinetic, x, xb, v, m, k_target, lengths, pe
                 d2 = 0.0
             start, jlist, image = prune_half_list(x, lengths, start_o, jlist_o, image_o, shifts,
                                                   r_cut + prune, nt)
+            rows = pair_rows(start)
             owners = _owners(start, jlist, image, nt)
             x_ref[:, :] = x
             prunes += 1
@@ -221,14 +223,15 @@ def _advance(kind, params, r_cut, isokinetic, x, xb, v, m, k_target, lengths, pe
         if nt > 1 and not (sample or last or thermo or grips):
             # threads, a plain step: forces, kick and drift in one parallel region (NVE), from x into xb
             move2, far2 = forces_kick_drift(isokinetic, kind, params, x, lengths, start, jlist, image,
-                                            shifts, owners, f, v, m, minv, dt, k_target, xb, dt, x_ref)
+                                            shifts, rows, owners, f, v, m, minv, dt, k_target, xb, dt,
+                                            x_ref)
             x, xb = xb, x
             flipped = not flipped
             continue
         # energy and virial only where sampled (forces alone elsewhere, as LAMMPS);
         # a non-finite force shows in the next drift's move2
         u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf,
-                        sample or last)
+                        sample or last, rows)
         if sample or last:
             if not np.isfinite(u):
                 return NOT_FINITE, step, rebuilds, prunes, -1, flipped

@@ -455,6 +455,28 @@ def prune_half_list(x, lengths, start, jlist, image, shifts, r_prune, nchunks=1)
 
 
 @njit(cache=True)
+def pair_rows(start):
+    """The row of each pair of a half list, ``rows[p] = i`` for ``start[i] <= p < start[i+1]`` (int32).
+
+    For the flat pair loops (:func:`md.forces.accumulate_pairs`): one loop over the pairs
+    instead of a loop over rows of about 2 pairs each.  Made without a loop per row: a
+    mark at each row's first pair, then a running sum.
+    """
+    n = start.shape[0] - 1
+    npair = start[n]
+    rows = np.zeros(npair, np.int32)
+    for i in range(1, n):
+        p = start[i]
+        if p < npair:
+            rows[p] += 1
+    acc = np.int32(0)
+    for p in range(npair):
+        acc += rows[p]
+        rows[p] = acc
+    return rows
+
+
+@njit(cache=True)
 def max_displacement2(x, x_ref):
     """Largest squared displacement of any particle since the list was built."""
     n, dim = x.shape
