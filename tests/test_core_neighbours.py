@@ -6,7 +6,8 @@ import numpy as np
 import pytest
 
 from hybrid.core.box import Box
-from hybrid.core.neighbours import bin_particles, build_half_list, pair_displacements, prune_half_list
+from hybrid.core.neighbours import (bin_particles, build_half_list, pair_displacements, pair_rows,
+                                    prune_half_list)
 from hybrid.core.stats import block_average, dominant_period, period_average
 
 
@@ -101,6 +102,20 @@ def test_pruned_list_is_the_pair_set_within_its_radius_in_list_order(dim):
     assert np.array_equal(j1, jlist[keep]) and np.array_equal(i1, image[keep])
     for s, j, i in lists[1:]:
         assert np.array_equal(s, s1) and np.array_equal(j, j1) and np.array_equal(i, i1)
+
+
+def test_pair_rows_is_the_row_of_every_pair():
+    """The flat pair loops' row of each pair against numpy's repeat of the row counts: empty rows
+    inside and at both ends, no pairs at all, and a real list."""
+    for start in ([0, 0, 2, 2, 2, 5, 6, 6], [0, 0, 0], [0]):
+        start = np.array(start, np.int64)
+        rows = pair_rows(start)
+        assert rows.dtype == np.int32
+        assert np.array_equal(rows, np.repeat(np.arange(len(start) - 1), np.diff(start)))
+    rng = np.random.default_rng(5)
+    box = Box([6.0, 5.0])
+    start = build_half_list(rng.uniform(0, 1, (90, 2)) * box.lengths, box.lengths, box.periodic, 1.3)[0]
+    assert np.array_equal(pair_rows(start), np.repeat(np.arange(90), np.diff(start)))
 
 
 def test_cell_sort_is_the_stable_argsort_on_any_thread_count():
