@@ -47,14 +47,17 @@ def _sinhc(q):
 def _kick_sums(v, f, m, minv, i0, i1):
     """``(sum m v^2, sum F.v, sum F^2/m)`` over atoms ``[i0, i1)``, atom by atom, component by component.
 
-    Components as scalars, as in :func:`_kick_drift_range` (the loop over a dimension unknown at
-    compile time cost 1.6x, measured); the terms are added in the same order as by that loop.
+    Components as scalars, as in :func:`_kick_drift_range`, and an unsigned index (numba adds
+    negative-index code to every read with a signed one): 1.7x faster than the loop over a
+    dimension unknown at compile time (57 against 33 us at N = 10^4, measured), the terms
+    added in the same order.
     """
     three = v.shape[1] == 3
     mvv = 0.0
     fv = 0.0
     ffm = 0.0
-    for i in range(i0, i1):
+    for k in range(i1 - i0):
+        i = np.uint64(i0 + k)
         mi, hi = m[i], minv[i]
         v0, v1, f0, f1 = v[i, 0], v[i, 1], f[i, 0], f[i, 1]
         mvv += mi * v0 * v0
@@ -152,12 +155,15 @@ def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1, x_out):
 
     Components are carried as three scalars, the third zero in 2D (as in the pair
     loop, :mod:`md.forces`): the loop over the dimension, of a length unknown at compile
-    time, cost 40 % of the pass (4.3 against 2.6 ns per atom in 2D, measured).
+    time, cost 40 % of the pass (4.3 against 2.6 ns per atom in 2D, measured).  The index
+    is unsigned, so that numba adds no negative-index code to each of the ten reads and
+    writes (1.6x: 37 against 23 us at N = 10^4, measured).
     """
     three = v.shape[1] == 3
     move2 = 0.0
     far2 = 0.0
-    for i in range(i0, i1):
+    for k in range(i1 - i0):
+        i = np.uint64(i0 + k)
         h = cs * minv[i]
         v0 = c * v[i, 0] + h * f[i, 0]
         v1 = c * v[i, 1] + h * f[i, 1]
