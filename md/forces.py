@@ -85,9 +85,10 @@ def _pair_loop(kind, params, x, lengths, start, jlist, image, shifts, rows, i0, 
     One flat loop over the pairs of rows ``[i0, i1)``, the row of each pair read from
     ``rows``; the row's force is summed in registers and added to ``f`` when the next
     row begins, so the sums are those of a loop over rows and their pairs, in the same
-    order, bit for bit.  A fluid row holds about 2 pairs: a loop per row cost 1.7x the
-    flat loop (N = 10^4 Posch fluid, 145 against 85 us; the inner loops' entry, exit and
-    remainder code per row, ``benchmarks/md_throughput.py --profile``).
+    order, bit for bit.  A fluid row holds about 2 pairs: a loop per row cost 1.2-1.7x the
+    flat loop (its inner loop's entry, exit and remainder code per row; N = 10^4 Posch
+    fluid at rho = 1, 16,859 pairs, timed side by side: 170 against 138 us, and 145 against
+    85 us in another hour of the shared machine).
 
     Kernels return zero beyond their cutoff, so the Posch, weight and table loops
     have no cutoff branch: in a fluid a listed pair is inside the cutoff about two
