@@ -54,6 +54,7 @@ from numba import njit
 from hybrid.core.box import Box
 from hybrid.core.neighbours import build_half_list
 from md.forces import pair_forces
+from md.integrators import sticky_max
 from md.transport import atom_pair_terms
 
 from .sampling import bin_columns, ghost_columns, sample_bins, sample_ghosts
@@ -224,13 +225,13 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
                 dx = dt * v[i, a]
                 x[i, a] += dx
                 d2 += dx * dx
-            move2 = max(move2, d2)
+            move2 = sticky_max(move2, d2)
             hit[i] = hit_code(x[i, 1], v[i, 1], y_edge)
             r2 = 0.0
             for a in range(dim):
                 e = x[i, a] - x_ref[i, a]
                 r2 += e * e
-            far2 = max(far2, r2)
+            far2 = sticky_max(far2, r2)
         if not np.isfinite(move2):
             return NOT_FINITE, step, start, jlist, image, shifts, u, vtot, rebuilds
         if move2 > step_max2:

@@ -97,6 +97,17 @@ def _sum_parts(part):
     return mvv, fv, ffm
 
 
+@njit(inline="always")
+def sticky_max(a, b):
+    """``max(a, b)`` that keeps a NaN: once either is NaN the result is NaN.
+
+    Python's (and numba's) ``max`` drops a NaN that comes second (``max(0.0, nan)`` is 0.0),
+    so a running maximum of squared moves would hide a non-finite position from the step's
+    ``NOT_FINITE`` check.
+    """
+    return a if (a >= b or a != a) else b
+
+
 @njit(cache=True)
 def _max_parts(part):
     """Largest move and displacement over the chunks' ``part`` (nchunks, 2); NaN if any is."""
@@ -185,8 +196,8 @@ def _kick_drift_range(c, cs, v, f, minv, x, dt, x_ref, i0, i1, x_out):
             e2 = x2 - x_ref[i, 2]
             d2 += dx2 * dx2
             r2 += e2 * e2
-        move2 = max(move2, d2)
-        far2 = max(far2, r2)
+        move2 = sticky_max(move2, d2)
+        far2 = sticky_max(far2, r2)
     return move2, far2
 
 

@@ -287,3 +287,21 @@ def test_blow_up_stops_with_step_and_keeps_state():
     with pytest.raises(SimulationUnstable, match=r"step \d+: .*reduce --dt"):
         sim.run(5000)
     assert st.step == step_before and np.array_equal(st.x, x_before)
+
+
+def test_a_non_finite_velocity_stops_the_run_at_the_next_step():
+    """A NaN velocity makes the next drift's move NaN: the run stops there (not hundreds of steps later,
+    when a sampled energy might show it), with the state of the last good segment kept.  Python's
+    ``max(0.0, nan)`` is 0.0, so a running maximum of the moves must keep the NaN wherever it comes."""
+    from md.integrators import sticky_max
+
+    nan = float("nan")
+    assert np.isnan(sticky_max(0.0, nan)) and np.isnan(sticky_max(nan, 0.0)) and sticky_max(1.0, 2.0) == 2.0
+    st = lattice_state(400, 1.0, 1.0, seed=0, jitter=0.2)
+    sim = Simulation(st, Posch(), VelocityVerlet(0.002))
+    sim.run(5)
+    x_good = st.x.copy()
+    st.v[7, 0] = nan
+    with pytest.raises(SimulationUnstable, match=r"step 6: non-finite"):
+        sim.run(300)
+    assert st.step == 5 and np.array_equal(st.x, x_good)
