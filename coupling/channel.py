@@ -103,7 +103,13 @@ class ChannelParams:
     still hands the MD the full pressure's exchange (:mod:`coupling.sph_zone`).  Not the default:
     in the coupled Couette flow it moved the SPH zone's effective viscosity by about 1%, not the
     8-10% it lies above its law, and in the coupled heat conduction it steepened the SPH's
-    temperature profile (README, "Coupling MD and SPH").  ``ghost_rows``:
+    temperature profile (README, "Coupling MD and SPH").  ``shifting``, ``shifting_pressure``,
+    ``shifting_time``: the SPH engine's particle shifting (:class:`sph.SPHParams`; 'transport-velocity',
+    Adami, Hu and Adams 2013, a background pressure :math:`p_s` acting for :math:`\\tau`, default None:
+    the coupling step ``h``), default 'none'; its momentum flux's force on the fluid is booked on its
+    own (ledger ``tv_P``, ``tv_E``, :mod:`coupling.sph_zone`).  RK4 needs
+    :math:`1.91\\,\\tau p_s h/\\rho < 2.785` with Lucy at 2.5 spacings (README, "Transport velocity"):
+    :math:`\\tau p_s < 18` at the default h.  ``ghost_rows``:
     'follow' (default) moves the ghost rows with the MD material along y, relaxing to
     their lattice heights over ``relax`` (:meth:`coupling.sph_zone.SPHZone.set_ghosts`).
     'fixed' keeps their heights.  To fixed rows the fluid's normal motion meets a rigid
@@ -132,6 +138,9 @@ class ChannelParams:
     transport: object = field(default_factory=md_transport)
     viscosity: str = "pair"
     background_pressure: object = 0.0
+    shifting: str = "none"
+    shifting_pressure: float = 0.0
+    shifting_time: float | None = None
     ghost_rows: str = "follow"
     relax: float = 20.0
     kT_profile: tuple | None = None
@@ -158,6 +167,12 @@ class ChannelParams:
         require("background_pressure", Pb == "auto" or (real(Pb) and Pb >= 0),
                 "'auto' or a number >= 0 (0: the paper's form)", Pb)
         positive("relax", self.relax)
+        require("shifting", self.shifting in ("none", "transport-velocity"), "'none' or 'transport-velocity'",
+                self.shifting)
+        if self.shifting != "none":
+            positive("shifting_pressure", self.shifting_pressure)
+            require("shifting_time", self.shifting_time is None or (real(self.shifting_time) and self.shifting_time > 0),
+                    "None (the coupling step interval*dt) or a number > 0", self.shifting_time)
         positive("kT_top", self.kT_top)
         require("u_top", real(self.u_top), "finite", self.u_top)
         in_range("bin_width", self.bin_width, 0.05, 2)
@@ -199,6 +214,22 @@ class ChannelParams:
             return float(self.background_pressure)
         e = boundary_energies(self.eos, np.array([self.rho]), np.array([self.kT]), "temperature")
         return float(self.eos.pressure(np.array([self.rho]), e)[0])
+
+    @property
+    def tau_shift(self) -> float:
+        """The transport velocity's :math:`\\tau`: ``shifting_time``, or the coupling step ``h`` if None (0 when off)."""
+        if self.shifting == "none":
+            return 0.0
+        return self.h if self.shifting_time is None else float(self.shifting_time)
+
+    def sph_params(self, background_pressure=None) -> SPHParams:
+        """The SPH zone's :class:`sph.SPHParams`: weight function, EOS, transport law, viscous form, background
+        pressure (``background_pressure`` replaces :attr:`p_background` when given) and shifting."""
+        on = self.shifting != "none"
+        return SPHParams(self.weight, self.eos, self.transport, viscosity=self.viscosity,
+                         background_pressure=self.p_background if background_pressure is None else background_pressure,
+                         shifting=self.shifting, shifting_pressure=float(self.shifting_pressure) if on else 0.0,
+                         shifting_time=self.tau_shift)
 
     @property
     def lx(self) -> float:
@@ -255,6 +286,8 @@ class ChannelParams:
                    band=list(self.band), h=self.h, p_background=self.p_background)
         if out["kT_profile"] is None:
             out["kT_profile"] = "none"
+        if out["shifting_time"] is None:
+            out["shifting_time"] = "none"
         return out
 
 
@@ -305,8 +338,7 @@ class CoupledChannel:
         v = maxwell_velocities(m, 2, 1.0, rng) * np.sqrt(p.temperature_at(x[:, 1]))[:, None]
         self.md = md_zone(x, v, m, p.lx, p.y_edge, p.y_interface, p.potential, boundary_force, p.outer, p.dt,
                          seed=p.seed)
-        sph_params = SPHParams(p.weight, p.eos, p.transport, viscosity=p.viscosity,
-                               background_pressure=p.p_background)
+        sph_params = p.sph_params()
         self.sph = SPHZone(sph_params, p.spacing, p.nx, p.sph_rows, p.y_interface, p.rho, p.kT,
                            p.kT_top, p.u_top)
         s = self.sph
@@ -478,7 +510,8 @@ class CoupledChannel:
         return self.ledger.balance() | self.ledger.audit(self.recount())
 
     def _record(self, outer_P, outer_E, band_P, kick_P, kick_E, kick_K, kick_Q, wall_P, wall_E,
-                cross_P, cross_E, md_E_pre, n_buffer, edge_V, bg_P=np.zeros(2), bg_E=0.0) -> None:
+                cross_P, cross_E, md_E_pre, n_buffer, edge_V, bg_P=np.zeros(2), bg_E=0.0, tv_P=np.zeros(2),
+                tv_E=0.0) -> None:
         md, sph = self.md.totals(), self.sph.totals()
         bm, bp, bk, sm, sp, sk, se = self._band_totals()
         self.ledger.record(
@@ -486,7 +519,7 @@ class CoupledChannel:
             md_E_pre=md_E_pre, outer_P=outer_P, outer_E=outer_E, band_P=band_P, kick_P=kick_P,
             kick_E=kick_E, kick_K=kick_K, kick_Q=kick_Q, sph_mass=sph["mass"], sph_P=sph["momentum"],
             sph_E=sph["energy"], wall_P=wall_P, wall_E=wall_E, cross_P=cross_P, cross_E=cross_E,
-            bg_P=bg_P, bg_E=bg_E,
+            bg_P=bg_P, bg_E=bg_E, tv_P=tv_P, tv_E=tv_E,
             band_md_mass=bm, band_md_P=bp, band_md_K=bk, band_sph_mass=sm, band_sph_P=sp,
             band_sph_K=sk, band_sph_E=se, n_buffer=n_buffer, edge_y=self.md.y_edge, edge_V=edge_V)
 
@@ -544,7 +577,7 @@ class CoupledChannel:
                 f"or fluid state left the equation of state's range: lengthen the ghost window or "
                 f"use an EOS fitted over the run's range") from None
         cross_P, cross_E, wall_P, wall_E = booked[0:2], booked[2], booked[3:5], booked[5]
-        bg_P, bg_E = booked[6:8], booked[8]
+        bg_P, bg_E, tv_P, tv_E = booked[6:8], booked[8], booked[9:11], booked[11]
         band_P = db[B_BAND_P:B_BAND_P + 2]
         kick_P = -cross_P - band_P
         edge_V = self._piston(kick_P[1])
@@ -552,7 +585,7 @@ class CoupledChannel:
         nb, dk, heat = z.kick(kick_P, kick_E)
         self.steps += 1
         self._record(db[B_OUTER_P:B_OUTER_P + 2], db[B_OUTER_E], band_P, kick_P, kick_E, dk, heat,
-                     wall_P, wall_E, cross_P, cross_E, e_pre, nb, edge_V, bg_P, bg_E)
+                     wall_P, wall_E, cross_P, cross_E, e_pre, nb, edge_V, bg_P, bg_E, tv_P, tv_E)
 
     def _piston(self, kick_y: float) -> float:
         r"""Move the band edge so that the mean compensation kick vanishes; returns the edge's energy change.

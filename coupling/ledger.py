@@ -21,7 +21,10 @@ SPH zone (fluid particles, :math:`E = \sum m(v^2/2 + e)`):
 * ``cross_P``, ``cross_E`` -- what crossed the interface from the MD side (the ghosts) into the fluid;
 * ``bg_P``, ``bg_E`` -- what the background pressure's left-out pair force gave the fluid
   (:mod:`coupling.sph_zone`; zero without a background pressure).  ``cross`` and ``wall`` are
-  then the full pressure's physical exchange, and the fluid's change is their sum plus ``bg``.
+  then the full pressure's physical exchange, and the fluid's change is their sum plus ``bg``;
+* ``tv_P``, ``tv_E`` -- what the transport velocity's momentum flux gave the fluid (its power is
+  booked by the engine, not conserved; :mod:`coupling.sph_zone`; zero without shifting), also
+  left out of ``cross`` and ``wall``.
 
 Band: the mass, momentum and kinetic energy of the atoms and of the fluid particles inside
 it, and the energy ``band_sph_E`` of the fluid particles below the band edge.
@@ -36,21 +39,21 @@ was booked in between,
 
 .. math::
     \Delta\mathbf P_{MD} = \mathbf P_{outer} + \mathbf I_{band} + \mathbf P_{kick},\quad
-    \Delta\mathbf P_{SPH} = \mathbf P_{wall} + \mathbf P_{G\to F} + \mathbf P_B,\quad
+    \Delta\mathbf P_{SPH} = \mathbf P_{wall} + \mathbf P_{G\to F} + \mathbf P_B + \mathbf P_A,\quad
     E^{post}_{MD} - E^{pre}_{MD} = E_{kick} + V_{edge}.
 
 The exchange itself, :math:`\mathbf P_{kick} + \mathbf I_{band} + \mathbf P_{G\to F} = 0` and
 :math:`E_{kick} + V_{edge} + E_{G\to F} = 0`, holds by construction (the kick is *defined*
 as the complement of what the SPH booked; :class:`coupling.channel.CoupledChannel`), and so
 does the zones' fixed mass: neither is reported as a check.  Together with the three checks
-it gives :math:`\Delta(\mathbf P_{MD} + \mathbf P_{SPH}) = \mathbf P_{outer} + \mathbf P_{wall} + \mathbf P_B`:
+it gives :math:`\Delta(\mathbf P_{MD} + \mathbf P_{SPH}) = \mathbf P_{outer} + \mathbf P_{wall} + \mathbf P_B + \mathbf P_A`:
 no momentum or energy is made or lost at the interface.  The engines' own time integration
 is not exactly energy conserving (velocity Verlet: bounded :math:`O(dt^2)` error; RK4:
 :math:`O(h^5)` per step).  The ledger books it as each zone's residual,
 
 .. math::
     R_{MD} = E^{pre}_{MD,k} - E^{post}_{MD,k-1} - E_{outer},\qquad
-    R_{SPH} = \Delta E_{SPH} - E_{wall} - E_{G\to F} - E_B.
+    R_{SPH} = \Delta E_{SPH} - E_{wall} - E_{G\to F} - E_B - E_A.
 
 :meth:`Ledger.audit` compares the totals the ledger accumulates (row 0 plus every booked
 exchange and residual) with a recount from the particle data
@@ -67,7 +70,7 @@ FIELDS = {
     "t": 1, "md_mass": 1, "md_P": 2, "md_E": 1, "md_E_pre": 1,
     "outer_P": 2, "outer_E": 1, "band_P": 2, "kick_P": 2, "kick_E": 1, "kick_K": 1, "kick_Q": 1,
     "sph_mass": 1, "sph_P": 2, "sph_E": 1, "wall_P": 2, "wall_E": 1, "cross_P": 2, "cross_E": 1,
-    "bg_P": 2, "bg_E": 1,
+    "bg_P": 2, "bg_E": 1, "tv_P": 2, "tv_E": 1,
     "band_md_mass": 1, "band_md_P": 2, "band_md_K": 1,
     "band_sph_mass": 1, "band_sph_P": 2, "band_sph_K": 1, "band_sph_E": 1, "n_buffer": 1, "edge_y": 1,
     "edge_V": 1,
@@ -109,7 +112,8 @@ class Ledger:
     def residuals(self) -> dict:
         """Per-step integration residuals ``R_MD``, ``R_SPH`` of the module docstring (rows 1..)."""
         return {"md": self["md_E_pre"][1:] - self["md_E"][:-1] - self["outer_E"][1:],
-                "sph": np.diff(self["sph_E"]) - self["wall_E"][1:] - self["cross_E"][1:] - self["bg_E"][1:]}
+                "sph": np.diff(self["sph_E"]) - self["wall_E"][1:] - self["cross_E"][1:] - self["bg_E"][1:]
+                - self["tv_E"][1:]}
 
     def _scales(self) -> tuple[float, float, float, float]:
         """Momentum scales :math:`\\sum m\\,\\sqrt{\\langle v^2\\rangle}` (thermal momentum) and
@@ -132,10 +136,11 @@ class Ledger:
         p_md, p_sph, e_md, _ = self._scales()
         rows = slice(1, None)
         md_p = d("md_P") - self["outer_P"][rows] - self["band_P"][rows] - self["kick_P"][rows]
-        sph_p = d("sph_P") - self["wall_P"][rows] - self["cross_P"][rows] - self["bg_P"][rows]
+        sph_p = d("sph_P") - self["wall_P"][rows] - self["cross_P"][rows] - self["bg_P"][rows] - self["tv_P"][rows]
         kick_e = self["md_E"][rows] - self["md_E_pre"][rows] - self["kick_E"][rows] - self["edge_V"][rows]
         total_p = (self["md_P"][-1] + self["sph_P"][-1] - self["md_P"][0] - self["sph_P"][0]
-                   - self["outer_P"][rows].sum(0) - self["wall_P"][rows].sum(0) - self["bg_P"][rows].sum(0))
+                   - self["outer_P"][rows].sum(0) - self["wall_P"][rows].sum(0) - self["bg_P"][rows].sum(0)
+                   - self["tv_P"][rows].sum(0))
         return {
             "md_momentum": float(np.abs(md_p).max() / p_md),
             "sph_momentum": float(np.abs(sph_p).max() / p_sph),
@@ -155,9 +160,10 @@ class Ledger:
                                                       + self["edge_V"][rows]).sum())},
             "sph": {"mass": float(self["sph_mass"][0]),
                     "momentum": self["sph_P"][0] + (self["wall_P"][rows] + self["cross_P"][rows]
-                                                    + self["bg_P"][rows]).sum(0),
+                                                    + self["bg_P"][rows] + self["tv_P"][rows]).sum(0),
                     "energy": float(self["sph_E"][0] + (self["wall_E"][rows] + self["cross_E"][rows]
-                                                        + self["bg_E"][rows] + r["sph"]).sum())},
+                                                        + self["bg_E"][rows] + self["tv_E"][rows]
+                                                        + r["sph"]).sum())},
         }
 
     def audit(self, recount: dict) -> dict:
@@ -187,7 +193,11 @@ class Ledger:
         return {"rows": np.array(self._rows).reshape(len(self._rows), self.width)}
 
     def set_state(self, state: dict) -> None:
-        self._rows = [row.copy() for row in np.asarray(state["rows"], dtype=np.float64)]
+        rows = np.asarray(state["rows"], dtype=np.float64)
+        if rows.size and (rows.ndim != 2 or rows.shape[1] != self.width):
+            raise ValueError(f"ledger: a checkpoint's rows must have {self.width} columns (fields {', '.join(FIELDS)}), "
+                             f"got shape {rows.shape}: it was written by another version; start the run afresh")
+        self._rows = [row.copy() for row in rows]
 
     def write(self, group) -> None:
         """Store every field as a dataset of the h5py group ``group``."""

@@ -63,6 +63,17 @@ in the momentum, not in the energy: in a closed box
 background pushes the fluid up at the interface and down at the wall alike); on the
 lattice it is the force that :math:`P_b` takes off the particles' disorder.
 
+The transport velocity (``params.shifting``, :class:`sph.SPHParams`; Adami, Hu and Adams 2013)
+moves the fluid particles with :math:`\mathbf v + \delta\mathbf v` and adds the momentum flux
+:math:`A = \rho\mathbf v\otimes\delta\mathbf v` to the equation of motion, whose power the
+engine books rather than conserves (:math:`d\sum m(v^2/2 + e)/dt = \sum m\mathbf v\cdot
+\mathbf a^A`).  Like :math:`\mathbf a^B` it is a force of the scheme, not of the material: the
+interface and the wall hand on the stress pairs' exchange without it, and its whole force on the
+fluid is booked on its own, :math:`\dot{\mathbf P}_A = \sum_F m\mathbf a^A` and
+:math:`\dot E_A = \sum_F m\mathbf v\cdot\mathbf a^A` (:meth:`sph.SPHSystem.transport_accel`;
+fluid-fluid pairs cancel in the momentum, not in the energy).  The ghosts and walls are not
+shifted; they push the fluid particles next to them as a background pressure would.
+
 A ghost row moving with the MD material must stay above the one below it: rows whose
 spacing falls below half the lattice spacing (the rows' own density would exceed
 twice the MD's, and at zero spacing the ghost masses diverge, then turn negative) stop
@@ -86,8 +97,9 @@ from sph.system import SPHSystem
 
 FLUID, WALL, GHOST = 0, 1, 2
 
-#: Extra RK4 components: P_G->F (dim), E_G->F, P_wall (dim), E_wall, P_b's P_B (dim), E_B.
-N_BOOK = 9
+#: Extra RK4 components: P_G->F (dim), E_G->F, P_wall (dim), E_wall, P_b's P_B (dim), E_B,
+#: the transport velocity's P_A (dim), E_A.
+N_BOOK = 12
 
 #: Smallest spacing of neighbouring ghost rows, in lattice spacings, that moving rows may reach.
 MIN_ROW_SPACING = 0.5
@@ -265,16 +277,23 @@ class SPHZone:
             ab = self.system.background_accel()[fl]
             pb = -(mf @ ab)
             eb = -float(mf @ np.einsum("ia,ia->i", vf, ab))
+        pa, ea = np.zeros(2), 0.0
+        if self.system.shifting:  # the transport velocity's flux A, booked on its own (module docstring)
+            ag = ag - self.system.transport_accel(self.kind, FLUID, GHOST)[fl]
+            aa = self.system.transport_accel()[fl]
+            pa = mf @ aa
+            ea = float(mf @ np.einsum("ia,ia->i", vf, aa))
         pg = mf @ ag
         eg = float(mf @ (np.einsum("ia,ia->i", vf, ag) + dg))
         pt = mf @ acc
         et = float(mf @ (np.einsum("ia,ia->i", vf, acc) + de))
-        pw, ew = pt - pg - pb, et - eg - eb
-        out[ns:] = [pg[0], pg[1], eg, pw[0], pw[1], ew, pb[0], pb[1], eb]
+        pw, ew = pt - pg - pb - pa, et - eg - eb - ea
+        out[ns:] = [pg[0], pg[1], eg, pw[0], pw[1], ew, pb[0], pb[1], eb, pa[0], pa[1], ea]
         return out
 
     def step(self, h: float) -> np.ndarray:
-        """One RK4 step of size ``h``; returns the booked ``(P_G->F (2), E_G->F, P_wall (2), E_wall, P_B (2), E_B)``."""
+        """One RK4 step of size ``h``; returns the booked ``(P_G->F (2), E_G->F, P_wall (2), E_wall, P_B (2), E_B,
+        P_A (2), E_A)``."""
         y = np.concatenate([self._sync(), np.zeros(N_BOOK)])
         y1 = rk4_step(self.rhs, self.t, y, h)
         n = self.n

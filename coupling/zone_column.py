@@ -41,8 +41,6 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hybrid.core.checks import at_least, in_range, integer_in, real, require
-from sph import SPHParams
-
 from .analysis import line_fit, mean_err
 from .channel import ChannelParams, CoupledChannel
 from .experiments import CouetteDemo
@@ -85,26 +83,29 @@ class ZoneColumn:
 
 
 def zone(channel: ChannelParams, u_top: float, background_pressure: float) -> SPHZone:
-    """The SPH zone of ``channel`` at rho = kT = 1 with its top wall at ``u_top``."""
-    params = SPHParams(channel.weight, channel.eos, channel.transport, viscosity=channel.viscosity,
-                       background_pressure=background_pressure)
+    """The SPH zone of ``channel`` (its shifting included) at rho = kT = 1 with its top wall at ``u_top``
+    and the background pressure ``background_pressure``."""
+    params = channel.sph_params(background_pressure)
     return SPHZone(params, channel.spacing, channel.nx, channel.sph_rows, channel.y_interface, 1.0, 1.0, 1.0,
                    u_top)
 
 
-def shear_flux(z: SPHZone, y_plane: float) -> tuple[float, float]:
-    """Downward x-momentum flux per length across ``y_plane`` of all pairs and of the pressure pairs alone.
+def shear_flux(z: SPHZone, y_plane: float) -> tuple[float, float, float]:
+    """Downward x-momentum flux per length across ``y_plane`` of all pairs, of the pressure pairs alone and of
+    the transport velocity's flux A alone (zero without shifting).
 
     The pressure pairs' share is the flux of the same positions and energies with every velocity
-    zero (module docstring).  The zone's velocities are restored.
+    zero (module docstring; A vanishes with the velocities).  The zone's velocities are restored.
     """
     lx = z.box.lengths[0]
     pair = -z.plane_flux(y_plane)[0][0] / lx
+    up = z.x[:, 1] + z.y0 >= y_plane
+    transport = -float(z.m[up] @ z.system.transport_accel((~up).astype(np.int64), 1, 0)[up, 0]) / lx
     v = z.v.copy()
     z.v[:] = 0.0
     pressure = -z.plane_flux(y_plane)[0][0] / lx
     z.v[:] = v
-    return float(pair), float(pressure)
+    return float(pair), float(pressure), transport
 
 
 def row_slope(z: SPHZone, channel: ChannelParams, fit_lo: float = 0.0) -> tuple[float, np.ndarray]:
@@ -140,7 +141,7 @@ def run_zone_column(col: ZoneColumn) -> dict:
         book = z.step(h)
         if k < col.equilibrate or (k - col.equilibrate) % col.every:
             continue
-        pair, pressure = shear_flux(z, y_mid)
+        pair, pressure, _ = shear_flux(z, y_mid)
         y = z.x[fl, 1] + z.y0
         slope, um = row_slope(z, c, col.fit_lo)
         reynolds = -float(z.m[fl] @ ((z.v[fl, 0] - np.interp(y, yc, um)) * z.v[fl, 1])) / (lx * height)
@@ -158,18 +159,29 @@ def run_zone_column(col: ZoneColumn) -> dict:
 
 
 def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: int, every: int,
-                  blocks: int) -> dict:
+                  blocks: int, shifting_pressure: float = 0.0, shifting_time: float | None = None,
+                  dr: float | None = None, md_height: float | None = None) -> dict:
     """The coupled Couette demo's SPH zone (:class:`coupling.experiments.CouetteDemo`'s channel and wall speed,
     its seed, ``boundary_force`` at the MD edge, ``background_pressure``) split as the column's: ``eta_pair``
     and its pressure pairs' share ``eta_pressure`` (:func:`shear_flux` across the channel's plane over
     :func:`row_slope`), sampled every ``every`` of ``steps`` coupling steps after ``equilibrate``, block means
     over ``blocks`` blocks and their standard errors; and the ghosts' noise, the standard deviations over the
-    ghosts of their fields (u_x about its row's mean), averaged over the steps after ``equilibrate``."""
+    ghosts of their fields (u_x about its row's mean), averaged over the steps after ``equilibrate``.
+    ``shifting_pressure`` > 0 runs the SPH zone with the transport velocity (:class:`ChannelParams`
+    ``shifting``, its ``shifting_time``, None: the coupling step); its flux A is then part of ``eta_pair``
+    (zero in ``eta_pressure``, the particles at rest) and reported alone as ``eta_transport``, with the
+    fluid's ``disorder`` (RMS height about its rows' mean heights).  ``dr``, ``md_height`` replace the demo
+    channel's weight-function range and MD height (None: the demo's; :class:`ChannelParams` checks them)."""
     demo = CouetteDemo()
-    channel = replace(demo.channel, u_top=demo.u_top, background_pressure=background_pressure)
+    shift = {} if shifting_pressure == 0 else {"shifting": "transport-velocity", "shifting_pressure": shifting_pressure,
+                                               "shifting_time": shifting_time}
+    geometry = {k: v for k, v in (("dr", dr), ("md_height", md_height)) if v is not None}
+    channel = replace(demo.channel, u_top=demo.u_top, background_pressure=background_pressure, **shift, **geometry)
     ch = CoupledChannel(channel, boundary_force)
     rows, noise = [], []
     nr, nx = ch.sph.n_ghost_rows, ch.params.nx
+    fl = ch.sph.fluid
+    row = np.repeat(np.arange(channel.sph_rows), nx)  # lattice row of each fluid particle
     for k in range(steps):
         ch.step()
         if k < equilibrate:
@@ -179,12 +191,17 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
         noise.append((np.std(u[..., 0] - u[..., 0].mean(axis=1, keepdims=True)), np.std(u[..., 1]),
                       np.std(g["rho"]), np.std(g["kT"])))
         if (k - equilibrate) % every == 0:
-            rows.append((*shear_flux(ch.sph, ch.y_plane), row_slope(ch.sph, ch.params)[0]))
+            y = ch.sph.x[fl, 1]
+            disorder = np.sqrt(np.mean((y - (np.bincount(row, y) / nx)[row]) ** 2))
+            rows.append((*shear_flux(ch.sph, ch.y_plane), row_slope(ch.sph, ch.params)[0], disorder))
     a = np.array(rows)
-    b = a[: len(a) // blocks * blocks].reshape(blocks, -1, 3).mean(axis=1)
+    b = a[: len(a) // blocks * blocks].reshape(blocks, -1, 5).mean(axis=1)
     out = {"steps": steps, "equilibrate": equilibrate, "background_pressure": channel.background_pressure,
+           "shifting_pressure": float(shifting_pressure), "shifting_time": channel.tau_shift, "dr": channel.dr,
+           "md_height": channel.md_height,
            **dict(zip(("ghost_sd_ux", "ghost_sd_uy", "ghost_sd_rho", "ghost_sd_kT"), np.mean(noise, axis=0).tolist()))}
-    for name, col in (("eta_pair", b[:, 0] / b[:, 2]), ("eta_pressure", b[:, 1] / b[:, 2]), ("slope", b[:, 2])):
+    for name, col in (("eta_pair", b[:, 0] / b[:, 3]), ("eta_pressure", b[:, 1] / b[:, 3]),
+                      ("eta_transport", b[:, 2] / b[:, 3]), ("slope", b[:, 3]), ("disorder", b[:, 4])):
         out[name], out[name + "_err"] = (float(x) for x in mean_err(col))
     return out
 

@@ -8,13 +8,17 @@ errors (reduced units).  ``--static DISORDER`` prints the pair viscosity's latti
 coupled Couette channel itself (``hybrid demo coupled-couette``'s: U = 1.5, its seed, the demos'
 edge force) for STEPS coupling steps and splits its SPH zone's own eta the same way, sampled every
 ``--every`` steps after ``--equilibrate`` (the demo's 2500: start-up 100 + settle 100), in
-``--blocks`` blocks.
+``--blocks`` blocks; ``--dr``, ``--md-height`` change the channel's weight-function range and MD height
+(``--coupled``, ``--static``); ``--shifting P_S`` (``--shifting-time TAU``, default the coupling step) runs its SPH
+zone with the transport velocity (:class:`coupling.channel.ChannelParams` ``shifting``).
 
     python examples/sph_zone_column.py                                  # lattice, ghosts at rest
     python examples/sph_zone_column.py --noise-u 0.2                    # MD-like velocity noise
     python examples/sph_zone_column.py --noise-u 0.2 --background-pressure 5
     python examples/sph_zone_column.py --static 0.1
+    python examples/sph_zone_column.py --static 0 --dr 4 --md-height 15   # the lattice sum at 4 spacings
     python examples/sph_zone_column.py --coupled 12500 --equilibrate 2500   # 1000 time units
+    python examples/sph_zone_column.py --coupled 12500 --equilibrate 2500 --shifting 50   # transport velocity
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ import argparse
 import dataclasses
 import json
 
+from coupling.channel import ChannelParams
 from coupling.zone_column import ZoneColumn, linear_shear_eta, run_zone_column, split_coupled
 from hybrid.commands.demo import background_pressure_option
 
@@ -39,17 +44,31 @@ def main(argv=None) -> None:
                     help="the pair viscosity of a linear shear on displaced sets, no dynamics")
     ap.add_argument("--coupled", type=int, default=None, metavar="STEPS",
                     help="split the coupled Couette demo's SPH zone eta instead")
+    ap.add_argument("--shifting", type=float, default=0.0, metavar="P_S",
+                    help="with --coupled: the SPH zone with the transport velocity of background pressure P_S > 0")
+    ap.add_argument("--shifting-time", type=float, default=None, metavar="TAU",
+                    help="with --shifting: the time it acts (default the coupling step)")
+    ap.add_argument("--dr", type=float, default=None,
+                    help="with --coupled or --static: the weight function's range (default the channel's 2.5)")
+    ap.add_argument("--md-height", type=float, default=None,
+                    help="with --coupled or --static: the MD zone's height (default 12; dr = 4 needs >= 15)")
     args = vars(ap.parse_args(argv))
     disorder, steps = args.pop("static"), args.pop("coupled")
+    p_s, tau = args.pop("shifting"), args.pop("shifting_time")
+    geometry = {k: v for k in ("dr", "md_height") if (v := args.pop(k)) is not None}
+    if (p_s or tau is not None) and steps is None:
+        ap.error("--shifting, --shifting-time: with --coupled only")
     if steps is not None:
         from hybrid.validation_claims import edge_force
 
         print(json.dumps(split_coupled(edge_force(), args["background_pressure"], steps, args["equilibrate"],
-                                       args["every"], args["blocks"])))
+                                       args["every"], args["blocks"], p_s, tau, **geometry)))
         return
     if disorder is not None:
-        m, e = linear_shear_eta(disorder, 1 if disorder == 0 else 20)
-        print(json.dumps({"disorder": disorder, "eta_pair": m, "eta_pair_err": e}))
+        channel = ChannelParams(**geometry)
+        m, e = linear_shear_eta(disorder, 1 if disorder == 0 else 20, channel=channel)
+        print(json.dumps({"disorder": disorder, "dr": channel.dr, "eta_pair": m, "eta_pair_err": e,
+                          "eta_law": float(channel.transport.eta)}))
         return
     col = ZoneColumn(**args)
     print(json.dumps({"column": {k: v for k, v in dataclasses.asdict(col).items() if k != "channel"},

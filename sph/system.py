@@ -664,8 +664,7 @@ class SPHSystem:
             acc += a2
             de += d2
         if A is not None:  # the transport velocity's momentum flux: its power is booked, not heat
-            a2, d2 = np.empty_like(acc), np.empty_like(de)
-            momentum_energy(*pairs, v, m, rho, A, False, kT, kappa, False, eps2, a2, d2)
+            a2 = self._transport_pairs(pairs)
             acc += a2
             if pairs is self._pairs:
                 self._accel_A[:] = a2
@@ -685,6 +684,31 @@ class SPHSystem:
         if solid is not None:
             k = self.kernel
             solid_pair_terms(*pairs, v, m, rho, k.code, k.dr, *solid, acc, de)
+
+    def _transport_pairs(self, pairs) -> np.ndarray:
+        """``dv/dt`` (n, dim, cell order) that the transport velocity's momentum flux A gives through ``pairs``
+        at the last evaluation (the momentum kernel with A as the stress; its energy is not used)."""
+        xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, _ = self._last
+        acc, de = np.empty((self.n, self.dim)), np.empty(self.n)
+        momentum_energy(*pairs, v, self._m, rho, A, False, kT, kappa, False, eps2, acc, de)
+        return acc
+
+    def transport_accel(self, label: np.ndarray | None = None, a: int = 0, b: int = 0) -> np.ndarray:
+        r"""``dv/dt`` (n, dim) that the transport velocity's momentum flux :math:`A = \rho\mathbf v\otimes
+        \delta\mathbf v` gives through the pairs joining label ``a`` to label ``b`` (``label`` None: all
+        pairs, ``Fields.accel_transport``): the part of :meth:`pair_rates` that comes from :math:`A`, whose
+        power :math:`\sum m\mathbf v\cdot\mathbf a^A` the energy books (:class:`SPHParams` ``shifting``).
+        At the last evaluation, state's order, boundary particles included; zero without shifting.
+        """
+        if self._last is None:
+            raise RuntimeError("transport_accel: evaluate a state first (rhs or fields)")
+        if not self.shifting:
+            return np.zeros((self.n, self.dim))
+        pairs = self._pairs
+        if label is not None:
+            label = np.asarray(label, dtype=np.int64).reshape(self.n)[self._perm]
+            pairs = pair_subset(label, int(a), int(b), *pairs)
+        return self._unsort(self._transport_pairs(pairs))  # shifting has no weighted form
 
     def _solid_terms(self, rho: np.ndarray, e: np.ndarray):
         """Arguments of :func:`solid_pair_terms` after ``dr``: artificial stress and viscosity (cell order)."""

@@ -286,11 +286,12 @@ def brute_totals(ch):
     return {"md": md, "sph": sph}, once
 
 
-@pytest.mark.parametrize("rows, background", [("follow", "auto"), ("fixed", 0.0)])
-def test_ledger_balances_and_matches_a_recount(edge, rows, background):
+@pytest.mark.parametrize("rows, background, shift", [("follow", "auto", 0.0), ("fixed", 0.0, 0.0),
+                                                     ("follow", 0.0, 50.0)])
+def test_ledger_balances_and_matches_a_recount(edge, rows, background, shift):
     """A moving, heated MD wall and a moving, cooler SPH wall, with the piston on; the SPH with
     its background pressure ('auto', then booked as bg_P, bg_E) and without (0, the paper's form and the
-    default).
+    default), and with the transport velocity (p_s = 50, tau = h: its flux's force booked as tv_P, tv_E).
 
     Each zone received exactly what was booked (1e-10 relative); the SPH's own residual is
     its RK4 error, the MD's its Verlet error.  The totals the ledger accumulates over the
@@ -298,12 +299,14 @@ def test_ledger_balances_and_matches_a_recount(edge, rows, background):
     the channel (fresh neighbour list) and by direct numpy sums here (1e-10).  The
     exchange identities P_kick + I_band + P_GF = 0, E_kick + V_edge + E_GF = 0 and the fixed
     masses hold by construction and are not reported as checks."""
+    shifting = {} if shift == 0 else {"shifting": "transport-velocity", "shifting_pressure": shift}
     p = small_channel(outer=OuterWall("diffuse", 1.1, -0.3), kT_top=0.9, u_top=0.5, ghost_rows=rows,
-                      background_pressure=background)
+                      background_pressure=background, **shifting)
     ch = CoupledChannel(p, edge, thermalize=200)
     ch.run(60)
     L = ch.ledger
     assert (np.abs(L["bg_E"]).max() > 0) == (background == "auto")  # booked when there is one
+    assert (np.abs(L["tv_E"]).max() > 0) == (shift > 0)
     b = ch.balance()
     assert set(b) == {"md_momentum", "sph_momentum", "total_momentum", "kick_energy",
                       *(f"recount_{z}_{q}" for z in ("md", "sph") for q in ("mass", "momentum", "energy"))}

@@ -3,6 +3,7 @@ ledger rates that are the fluid-ghost pair sums (Newton's third law), and ghost 
 refuse to collapse."""
 
 import warnings
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -106,6 +107,37 @@ def test_booked_interface_rates_are_minus_what_the_fluid_gives_the_ghosts(viscos
     assert (np.abs(mf @ lost).max() > 1e-3 * scale / z.n) == (background > 0)  # the lattice's P_b force
     # the rest of the fluid's rate is the wall's and gravity's
     np.testing.assert_allclose(book[3:5], mf @ f.accel[fl] - book[:2] - book[6:8], rtol=1e-12, atol=1e-12 * scale)
+
+
+def test_transport_velocity_is_booked_on_its_own():
+    """The zone with the transport velocity (p_s = 5, tau = 0.08) is the engine with it (positions move
+    with v + dv), and its books: the interface and wall exchanges equal those of the same state without
+    the shift (the stress pairs' exchange; the shift changes no stress pair at a given state), and the
+    booked P_A, E_A are the fluid's sum m a^A and sum m v.a^A of the engine's Fields.accel_transport."""
+    z = disordered_zone("pair", background_pressure=0.0)
+    p = z.params
+    on = SPHZone(replace(p, shifting="transport-velocity", shifting_pressure=5.0, shifting_time=0.08),
+                 1.0, 12, 8, 10.0, 1.0, 1.0, 0.9, 0.3)
+    on.x, on.v, on.e, on.m, on.kT_set, on.drift = z.x, z.v, z.e, z.m, z.kT_set, z.drift
+    sys, y = engine_on_zone_particles(on, shifting="transport-velocity", shifting_pressure=5.0,
+                                      shifting_time=0.08)
+    n, ns, fl = z.n, y.size, z.fluid
+    ref = unpack(sys.rhs(0.0, y), n, 2)
+    f = sys.fields(y)
+    got = on.rhs(0.0, np.concatenate([y, np.zeros(N_BOOK)]))
+    book, plain = got[ns:], z.rhs(0.0, np.concatenate([y, np.zeros(N_BOOK)]))[ns:]
+    got = unpack(got[:ns], n, 2)
+    np.testing.assert_allclose(got[0][fl], ref[0][fl], rtol=0, atol=1e-13)  # v + dv
+    assert np.abs(f.shift[fl]).max() > 1e-3  # the disordered fluid is shifted
+    scale = np.abs(z.m[:, None] * f.accel).sum()
+    np.testing.assert_allclose(got[1], ref[1], rtol=0, atol=1e-13 * np.abs(ref[1]).max())
+    np.testing.assert_allclose(book[:6], plain[:6], rtol=0, atol=1e-12 * scale)  # cross and wall
+    mf, vf, aA = z.m[fl], z.v[fl], f.accel_transport[fl]
+    np.testing.assert_allclose(book[9:11], mf @ aA, rtol=0, atol=1e-12 * scale)
+    assert book[11] == pytest.approx(float(mf @ np.einsum("ia,ia->i", vf, aA)), abs=1e-12 * scale)
+    assert abs(book[11]) > 1e-6 * scale and np.all(plain[9:] == 0)
+    # the fluid's whole rate is what was booked
+    np.testing.assert_allclose(mf @ f.accel[fl], book[:2] + book[3:5] + book[9:11], rtol=0, atol=1e-12 * scale)
 
 
 @pytest.mark.parametrize("shift, label", [(-1.0, "meet"), (-1.3, "cross"), (-0.6, "closer than s/2")])

@@ -4,16 +4,18 @@ import numpy as np
 import pytest
 
 from coupling.channel import ChannelParams
-from coupling.zone_column import ZoneColumn, linear_shear_eta
+from coupling.zone_column import ZoneColumn, linear_shear_eta, shear_flux, zone
 from sph import SPHParams
 from sph.boundaries import lattice_mass
 
 
-def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum():
+@pytest.mark.parametrize("geometry, deficit", [({}, -0.032), ({"dr": 4.0, "md_height": 15.0}, -0.0019)])
+def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum(geometry, deficit):
     r"""The zone's pair-viscosity flux of v_x = rate y across its mid-plane equals the lattice sum of
     sph.viscosity's pair form, summed here by hand over lattice vectors d (d_y/s^2 straddling pairs
-    per length): eta = -sum m^2 f(r) (a d_y + b d_x^2 d_y / r^2), a = 2 eta - zeta, b = 4 zeta."""
-    c = ChannelParams()
+    per length): eta = -sum m^2 f(r) (a d_y + b d_x^2 d_y / r^2), a = 2 eta - zeta, b = 4 zeta.
+    At the channel's dr = 2.5 spacings it is 3.2 % below the law, at 4 spacings 0.19 % (README)."""
+    c = ChannelParams(**geometry)
     w, s, law = c.weight, c.spacing, c.transport
     n = int(np.ceil(w.dr / s)) + 1
     i, j = np.meshgrid(np.arange(-n, n + 1), np.arange(1, n + 1))
@@ -27,10 +29,41 @@ def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum():
     ref = -np.sum(dy / s**2 * m * m * f * ((2 * law.eta - zeta) * dy + 4 * zeta * dx * dx * dy / (r * r)))
     eta, _ = linear_shear_eta(0.0, channel=c)
     assert eta == pytest.approx(ref, rel=1e-10)
-    assert eta / law.eta - 1 == pytest.approx(-0.032, abs=0.0005)  # README: the lattice sum, -3.2 %
+    assert eta / law.eta - 1 == pytest.approx(deficit, abs=0.0005)  # README: the lattice sum
 
 
 @pytest.mark.parametrize("kw", [{"noise_u": -0.1}, {"tau": 0.01}, {"blocks": 1}, {"u_top": 0.0}])
 def test_zone_column_refuses_bad_input(kw):
     with pytest.raises(ValueError, match=next(iter(kw))):
         ZoneColumn(**kw)
+
+
+def test_transport_share_of_the_plane_flux_is_what_the_shift_adds():
+    """shear_flux's third value, the transport velocity's flux A across the plane, is the difference of the
+    pair flux with and without the shift on the same disordered, sheared state (the shift changes no stress
+    pair); zero without it, and the shifted zone carries the channel's p_s and tau (= h by default)."""
+    on = ChannelParams(shifting="transport-velocity", shifting_pressure=20.0)
+    assert on.tau_shift == on.h and ChannelParams().tau_shift == 0.0
+    zs = [zone(c, 0.5, 0.0) for c in (ChannelParams(), on)]
+    assert zs[1].params.shifting_pressure == 20.0 and zs[1].params.shifting_time == on.h
+    rng = np.random.default_rng(5)
+    z0 = zs[0]
+    dx = rng.normal(0.0, 0.1, z0.x.shape) * z0.fluid[:, None]
+    v = rng.normal(0.0, 0.2, z0.v.shape) * z0.fluid[:, None]
+    for z in zs:
+        z.x = z.x + dx
+        z.v[:] += v
+    y_mid = on.y_interface + on.sph_rows * on.spacing / 2
+    off, shifted = shear_flux(zs[0], y_mid), shear_flux(zs[1], y_mid)
+    assert off[2] == 0.0 and shifted[1] == pytest.approx(off[1], rel=1e-12)
+    assert abs(shifted[2]) > 1e-6
+    assert shifted[0] - off[0] == pytest.approx(shifted[2], rel=1e-9, abs=1e-14)
+
+
+@pytest.mark.parametrize("kw, name", [({"shifting": "lind"}, "shifting"),
+                                      ({"shifting": "transport-velocity"}, "shifting_pressure"),
+                                      ({"shifting": "transport-velocity", "shifting_pressure": 1.0,
+                                        "shifting_time": -1.0}, "shifting_time")])
+def test_channel_refuses_bad_shifting(kw, name):
+    with pytest.raises(ValueError, match=name):
+        ChannelParams(**kw)
