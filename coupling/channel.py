@@ -109,7 +109,9 @@ class ChannelParams:
     the coupling step ``h``), default 'none'; its momentum flux's force on the fluid is booked on its
     own (ledger ``tv_P``, ``tv_E``, :mod:`coupling.sph_zone`).  RK4 needs
     :math:`1.91\\,\\tau p_s h/\\rho < 2.785` with Lucy at 2.5 spacings (README, "Transport velocity"):
-    :math:`\\tau p_s < 18` at the default h.  ``ghost_rows``:
+    :math:`\\tau p_s < 18` at the default h.  Not the default: in the coupled Couette flow the
+    SPH zone's pressure pairs carry more shear stress with it, not less (0.091 without, 0.25 at
+    :math:`\\tau p_s = 4`; README, "Remedies measured").  ``ghost_rows``:
     'follow' (default) moves the ghost rows with the MD material along y, relaxing to
     their lattice heights over ``relax`` (:meth:`coupling.sph_zone.SPHZone.set_ghosts`).
     'fixed' keeps their heights.  To fixed rows the fluid's normal motion meets a rigid

@@ -9,12 +9,17 @@ from sph import SPHParams
 from sph.boundaries import lattice_mass
 
 
-@pytest.mark.parametrize("geometry, deficit", [({}, -0.032), ({"dr": 4.0, "md_height": 15.0}, -0.0019)])
-def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum(geometry, deficit):
+@pytest.mark.parametrize("geometry, deficit, shear, bulk", [({}, -0.032, -0.015, -0.123),
+                                                          ({"dr": 3.0}, -0.0148, -0.005, -0.063),
+                                                          ({"dr": 4.0, "md_height": 15.0}, -0.0019, 0.0012, -0.017)])
+def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum(geometry, deficit, shear, bulk):
     r"""The zone's pair-viscosity flux of v_x = rate y across its mid-plane equals the lattice sum of
     sph.viscosity's pair form, summed here by hand over lattice vectors d (d_y/s^2 straddling pairs
     per length): eta = -sum m^2 f(r) (a d_y + b d_x^2 d_y / r^2), a = 2 eta - zeta, b = 4 zeta.
-    At the channel's dr = 2.5 spacings it is 3.2 % below the law, at 4 spacings 0.19 % (README)."""
+    At the channel's dr = 2.5 spacings it is 3.2 % below the law, at 3 spacings 1.5 %, at 4 spacings 0.19 %
+    (README).  Split by its continuum integrals (a/2 of the a term, b/8 of the b term): the a term is the
+    second moment sum m f d_y^2 (-1.5 % at 2.5), the b term the square lattice's fourth moment
+    sum m f d_x^2 d_y^2 / r^2, which an isotropic set would give a quarter of the second's (-12 % at 2.5)."""
     c = ChannelParams(**geometry)
     w, s, law = c.weight, c.spacing, c.transport
     n = int(np.ceil(w.dr / s)) + 1
@@ -27,6 +32,9 @@ def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum(geometry, def
     f = w.derivative(r) / r * r * r / (r * r + eps2)
     zeta = law.eta_bulk  # + eta (1 - 2/d), zero in 2D
     ref = -np.sum(dy / s**2 * m * m * f * ((2 * law.eta - zeta) * dy + 4 * zeta * dx * dx * dy / (r * r)))
+    second = -np.sum(dy / s**2 * m * m * f * dy) / 0.5  # the a term's moment over its integral
+    fourth = -np.sum(dy / s**2 * m * m * f * dx * dx * dy / (r * r)) / 0.125
+    assert second - 1 == pytest.approx(shear, abs=0.001) and fourth - 1 == pytest.approx(bulk, abs=0.001)
     eta, _ = linear_shear_eta(0.0, channel=c)
     assert eta == pytest.approx(ref, rel=1e-10)
     assert eta / law.eta - 1 == pytest.approx(deficit, abs=0.0005)  # README: the lattice sum
