@@ -108,14 +108,23 @@ def shear_flux(z: SPHZone, y_plane: float) -> tuple[float, float, float]:
     return float(pair), float(pressure), transport
 
 
-def row_slope(z: SPHZone, channel: ChannelParams, fit_lo: float = 0.0) -> tuple[float, np.ndarray]:
+def row_sums(z: SPHZone, channel: ChannelParams) -> tuple[np.ndarray, np.ndarray]:
+    """Per fluid row (binned by height, :meth:`ChannelParams.sph_row`): the sum of the particles' x-velocities
+    and their count."""
+    fl = z.fluid
+    r = channel.sph_row(z.x[fl, 1] + z.y0)
+    return np.bincount(r, z.v[fl, 0], channel.sph_rows), np.bincount(r, minlength=channel.sph_rows).astype(float)
+
+
+def row_slope(z: SPHZone, channel: ChannelParams, fit_lo: float = 0.0, sums=None) -> tuple[float, np.ndarray]:
     """Slope of the fluid rows' mean x-velocity (rows binned by height) over ``[y_I + fit_lo, y_top - dr]``,
-    and the rows' means."""
-    c, fl = channel, z.fluid
-    ny, yc = c.sph_rows, c.sph_row_y
-    r = c.sph_row(z.x[fl, 1] + z.y0)
-    um = np.bincount(r, z.v[fl, 0], ny) / np.maximum(np.bincount(r, minlength=ny), 1)
-    fit = (yc <= c.y_top - c.dr) & (yc >= c.y_interface + fit_lo)
+    and the rows' means (NaN for an empty row, left out of the fit).  ``sums``: :func:`row_sums` pooled over
+    samples (the channel's profiles' means, :meth:`CoupledChannel.profiles`) instead of the zone's now."""
+    c = channel
+    yc = c.sph_row_y
+    total, count = row_sums(z, c) if sums is None else sums
+    um = np.where(count > 0, total / np.maximum(count, 1), np.nan)
+    fit = (yc <= c.y_top - c.dr) & (yc >= c.y_interface + fit_lo) & (count > 0)
     return line_fit(yc[fit], um[fit])[0], um
 
 
@@ -164,7 +173,8 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
     """The coupled Couette demo's SPH zone (:class:`coupling.experiments.CouetteDemo`'s channel and wall speed,
     its seed, ``boundary_force`` at the MD edge, ``background_pressure``) split as the column's: ``eta_pair``
     and its pressure pairs' share ``eta_pressure`` (:func:`shear_flux` across the channel's plane over
-    :func:`row_slope`), sampled every ``every`` of ``steps`` coupling steps after ``equilibrate``, block means
+    :func:`row_slope` of each block's pooled rows, as the demo's profiles), sampled every ``every`` of ``steps``
+    coupling steps after ``equilibrate``, block means
     over ``blocks`` blocks and their standard errors; and the ghosts' noise, the standard deviations over the
     ghosts of their fields (u_x about its row's mean), averaged over the steps after ``equilibrate``.
     ``shifting_pressure`` > 0 runs the SPH zone with the transport velocity (:class:`ChannelParams`
@@ -193,9 +203,12 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
         if (k - equilibrate) % every == 0:
             y = ch.sph.x[fl, 1]
             disorder = np.sqrt(np.mean((y - (np.bincount(row, y) / nx)[row]) ** 2))
-            rows.append((*shear_flux(ch.sph, ch.y_plane), row_slope(ch.sph, ch.params)[0], disorder))
+            rows.append((*shear_flux(ch.sph, ch.y_plane), disorder, *np.concatenate(row_sums(ch.sph, ch.params))))
     a = np.array(rows)
-    b = a[: len(a) // blocks * blocks].reshape(blocks, -1, 5).mean(axis=1)
+    a = a[: len(a) // blocks * blocks].reshape(blocks, -1, a.shape[1])
+    ny = channel.sph_rows
+    slope = [row_slope(ch.sph, ch.params, sums=(blk[:, 4:4 + ny].sum(0), blk[:, 4 + ny:].sum(0)))[0] for blk in a]
+    b = np.column_stack([a[:, :, :3].mean(axis=1), slope, a[:, :, 3].mean(axis=1)])
     out = {"steps": steps, "equilibrate": equilibrate, "background_pressure": channel.background_pressure,
            "shifting_pressure": float(shifting_pressure), "shifting_time": channel.tau_shift, "dr": channel.dr,
            "md_height": channel.md_height,

@@ -932,6 +932,16 @@ def coupled_couette(mode: str, background: str = "0") -> dict:
 
 
 @functools.lru_cache(maxsize=None)
+def coupled_couette_dr3(mode: str) -> dict:
+    """``hybrid demo coupled-couette --dr 3 --runs 1`` (one start-up of 100, settle 100, 24 x 100; full mode
+    only): the weight function's range at 3 spacings, where the SPH zone leaves its lattice."""
+    from coupling.experiments import CouetteDemo, run_couette
+
+    demo = CouetteDemo(channel=demo_channel("coupled-couette", "--dr", "3"), runs=1)
+    return run_couette(demo, edge_force())["values"]
+
+
+@functools.lru_cache(maxsize=None)
 def coupled_heat_background(mode: str) -> dict:
     """``hybrid demo coupled-heat --background-pressure auto`` (full mode only: the defaults of
     :func:`coupled_heat`)."""
@@ -973,6 +983,20 @@ for _key, _text, _ref, _err in (
     claim(f"coupled_couette_background_{_key}", _text,
           functools.partial(lambda m, k: Value(coupled_couette(m, "auto")[k], coupled_couette(m, "auto")[k + "_err"]),
                             k=_key), full=agree(_ref, _err), group="coupling")
+# the demo with the weight function's range at 3 spacings (issue 13; full mode only)
+for _key, _text, _ref, _err in (
+        ("eta_sph_own", "with --dr 3: SPH zone's own eta 1.329 +- 0.005", "1.329", 0.005),
+        ("eta_md", "with --dr 3: eta_MD = 1.372 +- 0.041", "1.372", 0.041),
+        ("stress_ratio", "with --dr 3: shear stress MD/SPH 0.992 +- 0.031", "0.992", 0.031),
+        ("eta_sph", "with --dr 3: SPH zone's eta from the interface stress 1.325 +- 0.032", "1.325", 0.032),
+        ("jump", "with --dr 3: interface jump -0.000 +- 0.012", "-0.000", 0.012)):
+    claim(f"coupled_couette_dr3_{_key}", _text, with_err(coupled_couette_dr3, _key), full=agree(_ref, _err),
+          group="coupling")
+claim("coupled_couette_dr3_eta_sph_own_goal", "with --dr 3: SPH zone's own eta within 2 % of its law's 1.34, "
+      "standard error <= 0.7 %",
+      lambda m: Value(100 * max(abs(coupled_couette_dr3(m)["eta_sph_own"] / 1.34 - 1),
+                                coupled_couette_dr3(m)["eta_sph_own_err"] / coupled_couette_dr3(m)["eta_sph_own"])),
+      full=Within(hi=2.0), group="coupling")
 for _key, _text, _ref, _err in (
         ("kappa_sph", "coupled-heat with the background pressure: SPH zone's kappa 5.70 +- 0.34", "5.70", 0.34),
         ("jump", "coupled-heat with the background pressure: interface jump +0.031 +- 0.008", "0.031", 0.008),
@@ -995,12 +1019,15 @@ def zone_column(mode: str, noise_u: float = 0.0, noise_kT: float = 0.0, noise_rh
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_split(mode: str, background: str = "0") -> dict:
-    """``python examples/sph_zone_column.py --coupled 12500 --equilibrate 2500 [--background-pressure auto]``
-    (the coupled Couette demo's channel over t = 200-1000; about 80 s; full mode only)."""
+def coupled_split(mode: str, background: str = "0", shifting: float = 0.0, dr: float | None = None,
+                  md_height: float | None = None) -> dict:
+    """``python examples/sph_zone_column.py --coupled 12500 --equilibrate 2500 [--background-pressure auto]
+    [--shifting P_S] [--dr DR] [--md-height H]`` (the coupled Couette demo's channel over t = 200-1000; about
+    80 s on an idle core, 5 min loaded; full mode only)."""
     from coupling.zone_column import split_coupled
 
-    return split_coupled(edge_force(), background if background == "auto" else float(background), 12500, 2500, 5, 8)
+    return split_coupled(edge_force(), background if background == "auto" else float(background), 12500, 2500, 5, 8,
+                         shifting, None, dr, md_height)
 
 
 #: README rows of the SPH-zone column: name, settings, text, eta and its pressure pairs' share (+- SE).
@@ -1023,6 +1050,25 @@ for _name, _kw, _text, _pair, _pair_err, _press, _press_err in ZONE_COLUMN_ROWS:
           functools.partial(lambda m, kw: Value(zone_column(m, **kw)["eta_pressure"],
                                                 zone_column(m, **kw)["eta_pressure_err"]),
                             kw=_kw), full=agree(_press, _press_err), group="coupling")
+#: README rows of the remedies measured (issue 13): options (shifting p_s, dr, MD height), text, eta and its
+#: pressure pairs' share (+- SE).
+REMEDY_SPLIT_ROWS = (
+    ((5.0, None, None), "transport velocity p_s = 5", "1.399", 0.014, "0.097", 0.015),
+    ((15.0, None, None), "transport velocity p_s = 15", "1.436", 0.008, "0.149", 0.007),
+    ((50.0, None, None), "transport velocity p_s = 50", "1.512", 0.020, "0.251", 0.026),
+    ((150.0, None, None), "transport velocity p_s = 150", "1.691", 0.014, "0.458", 0.022),
+    ((0.0, None, 20.0), "MD height 20", "1.475", 0.018, "0.172", 0.021),
+    ((0.0, 3.0, None), "dr = 3", "1.366", 0.010, "0.035", 0.009),
+    ((0.0, 3.0, 20.0), "dr = 3, MD height 20", "1.334", 0.007, "0.030", 0.003),
+    ((0.0, 4.0, 15.0), "dr = 4, MD height 15", "1.477", 0.008, "0.019", 0.009),
+    ((0.0, 4.0, 20.0), "dr = 4, MD height 20", "1.454", 0.010, "0.033", 0.014))
+for _opts, _text, _pair, _pair_err, _press, _press_err in REMEDY_SPLIT_ROWS:
+    _tag = "_".join(f"{k}{v:g}" for k, v in zip(("shift", "dr", "h"), _opts) if v)
+    for _key, _ref, _err, _what in (("eta_pair", _pair, _pair_err, "eta"),
+                                    ("eta_pressure", _press, _press_err, "pressure pairs' share")):
+        claim(f"coupled_split_{_tag}_{_key}", f"coupled Couette SPH zone, {_text}: {_what} {_ref} +- {_err}",
+              functools.partial(lambda m, o, k: Value(coupled_split(m, "0", *o)[k], coupled_split(m, "0", *o)[k + "_err"]),
+                                o=_opts, k=_key), full=agree(_ref, _err), group="coupling")
 for _bg, _text, _pair, _pair_err, _press, _press_err in COUPLED_SPLIT_ROWS:
     for _key, _ref, _err, _what in (("eta_pair", _pair, _pair_err, "eta"),
                                     ("eta_pressure", _press, _press_err, "pressure pairs' share")):
