@@ -41,6 +41,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from hybrid.core.checks import at_least, in_range, integer_in, real, require
+
 from .analysis import line_fit, mean_err
 from .channel import ChannelParams, CoupledChannel
 from .experiments import CouetteDemo
