@@ -932,12 +932,12 @@ def coupled_couette(mode: str, background: str = "0") -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_couette_dr3(mode: str) -> dict:
-    """``hybrid demo coupled-couette --dr 3 --runs 1`` (one start-up of 100, settle 100, 24 x 100; full mode
-    only): the weight function's range at 3 spacings, where the SPH zone leaves its lattice."""
+def coupled_couette_dr3(mode: str, seed: str = "1") -> dict:
+    """``hybrid demo coupled-couette --dr 3 --runs 1 [--seed SEED]`` (one start-up of 100, settle 100, 24 x 100;
+    full mode only): the weight function's range at 3 spacings, where the SPH zone leaves its lattice."""
     from coupling.experiments import CouetteDemo, run_couette
 
-    demo = CouetteDemo(channel=demo_channel("coupled-couette", "--dr", "3"), runs=1)
+    demo = CouetteDemo(channel=demo_channel("coupled-couette", "--dr", "3", "--seed", seed), runs=1)
     return run_couette(demo, edge_force())["values"]
 
 
@@ -992,6 +992,9 @@ for _key, _text, _ref, _err in (
         ("jump", "with --dr 3: interface jump -0.000 +- 0.012", "-0.000", 0.012)):
     claim(f"coupled_couette_dr3_{_key}", _text, with_err(coupled_couette_dr3, _key), full=agree(_ref, _err),
           group="coupling")
+claim("coupled_couette_dr3_seed2_eta_sph_own", "with --dr 3 --seed 2: SPH zone's own eta 1.333 +- 0.004",
+      lambda m: Value(coupled_couette_dr3(m, "2")["eta_sph_own"], coupled_couette_dr3(m, "2")["eta_sph_own_err"]),
+      full=agree("1.333", 0.004), group="coupling")
 claim("coupled_couette_dr3_eta_sph_own_goal", "with --dr 3: SPH zone's own eta within 2 % of its law's 1.34, "
       "standard error <= 0.7 %",
       lambda m: Value(100 * max(abs(coupled_couette_dr3(m)["eta_sph_own"] / 1.34 - 1),
