@@ -1749,6 +1749,47 @@ claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation s
       with_err(coupled_crack_cb, "eps_init"), full=agree("0.026578", 0.000092), group="coupled crack")
 claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2808 +- 0.0010 c_R (+5.6%)",
       with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2808", 0.0010), group="coupled crack")
+@functools.lru_cache(maxsize=None)
+def coupled_crack_held(mode: str, hold: float) -> dict:
+    """:func:`coupled_crack`'s strips with both grips held at the grip strain ``hold`` (above both
+    initiation strains, ``--hold-at``), 4 seeds each, so that both cracks run at the same grip strain
+    (README "held at a common strain"; ~25 min on one core for both holds)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=4, hold_at=hold))
+    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
+    kept = cc.run_seeds_kept(cp, geo, range(4))
+    full = cc.run_full(cp.crack, False, lambda msg: None, solid=coupled_crystal(mode))
+    return cc.compare_kept(cp, geo, kept, full, mat, strip_full)
+
+
+def _held_speed_rel(hold: float):
+    """The held strips' speed difference (coupled - full) / full with its standard error."""
+    def measure(m):
+        r = coupled_crack_held(m, hold)
+        c, f = r["v_tip_over_cR"], r["v_tip_over_cR_full"]
+        err = float(np.hypot(r["v_tip_over_cR_err"] / f, c * r["v_tip_over_cR_full_err"] / f ** 2))
+        return Value((c - f) / f, err)
+    return measure
+
+
+for _hold, _c, _ce, _f, _fe, _rel, _rele, _ok in (
+        (0.0275, "0.2342", 0.0021, "0.2329", 0.0015, "0.006", 0.011, Within(-0.05, 0.05)),
+        (0.031, "0.2644", 0.0018, "0.2563", 0.0026, "0.032", 0.013, Within(0.0, 0.05))):
+    _tag = f"{_hold:g}".replace("0.", "")
+    claim(f"coupled_crack_held_{_tag}_speed", f"coupled crack held at grip strain {_hold:g}: speed {_c} +- {_ce} c_R",
+          with_err(lambda m, h=_hold: coupled_crack_held(m, h), "v_tip_over_cR"), full=agree(_c, _ce),
+          group="coupled crack")
+    claim(f"coupled_crack_held_{_tag}_speed_full", f"... the full strip held at {_hold:g}: {_f} +- {_fe} c_R",
+          with_err(lambda m, h=_hold: coupled_crack_held(m, h), "v_tip_over_cR_full"), full=agree(_f, _fe),
+          group="coupled crack")
+    claim(f"coupled_crack_held_{_tag}_speed_rel", f"coupled crack held at {_hold:g}: speed {float(_rel):+.1%} +- "
+          f"{_rele:.1%} from the full strip's", _held_speed_rel(_hold), full=agree(_rel, _rele), group="coupled crack")
+    claim(f"coupled_crack_held_{_tag}_speed_within", f"coupled crack held at {_hold:g}: speed within the goal's 5%",
+          _held_speed_rel(_hold), full=_ok, group="coupled crack")
+
+
 claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full strip's",
       lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.623, 0.625),
       group="coupled crack")
