@@ -989,7 +989,7 @@ class SolidBand:
         self._books = np.zeros(3)  # the boundary rows' heat, the SPH forces' trapezoid work, the slaved kick's term
 
     def _inner_acc(self) -> np.ndarray:
-        """The free SPH particles' acceleration from their pairs without a boundary row (the ledger's
+        r"""The free SPH particles' acceleration from their pairs without a boundary row (the ledger's
         :math:`\mathbf F_i` per weighted mass; module docstring)."""
         fr = self.free
         return self.acc[fr] - self._acc_b[fr]
