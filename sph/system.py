@@ -702,12 +702,12 @@ class SPHSystem:
         """
         if self._last is None:
             raise RuntimeError("transport_accel: evaluate a state first (rhs or fields)")
+        if label is None:  # all pairs: what the evaluation itself added (zero without shifting)
+            return self._unsort(self._accel_A)
         if not self.shifting:
             return np.zeros((self.n, self.dim))
-        pairs = self._pairs
-        if label is not None:
-            label = np.asarray(label, dtype=np.int64).reshape(self.n)[self._perm]
-            pairs = pair_subset(label, int(a), int(b), *pairs)
+        label = np.asarray(label, dtype=np.int64).reshape(self.n)[self._perm]
+        pairs = pair_subset(label, int(a), int(b), *self._pairs)
         return self._unsort(self._transport_pairs(pairs))  # shifting has no weighted form
 
     def _solid_terms(self, rho: np.ndarray, e: np.ndarray):
