@@ -129,6 +129,13 @@ def row_slope(z: SPHZone, channel: ChannelParams, fit_lo: float = 0.0, sums=None
     return line_fit(yc[fit], um[fit])[0], um
 
 
+def row_disorder(y: np.ndarray, ny: int, nx: int) -> float:
+    """RMS height of the fluid particles about their lattice rows' mean heights; ``y`` the fluid's heights
+    in lattice order (:func:`sph.boundaries.square_lattice`: ``ny`` rows of ``nx``, row by row)."""
+    row = np.repeat(np.arange(ny), nx)
+    return float(np.sqrt(np.mean((y - (np.bincount(row, y, ny) / nx)[row]) ** 2)))
+
+
 def run_zone_column(col: ZoneColumn) -> dict:
     """Run the column; block means and standard errors of the estimators (module docstring)."""
     c = col.channel
@@ -140,7 +147,6 @@ def run_zone_column(col: ZoneColumn) -> dict:
     y_mid = y_i + height / 2
     z.v[fl, 0] = col.u_top * (z.x[fl, 1] + z.y0 - y_i) / height
     yc = c.sph_row_y
-    row = np.repeat(np.arange(ny), c.nx)  # lattice row of each fluid particle (square_lattice: rows first)
     a = np.exp(-h / col.tau)
     sd = np.array([col.noise_u, col.noise_u, col.noise_rho, col.noise_kT])
     noise = np.zeros((ng, 4))  # u_x, u_y, rho, kT
@@ -155,9 +161,7 @@ def run_zone_column(col: ZoneColumn) -> dict:
         y = z.x[fl, 1] + z.y0
         slope, um = row_slope(z, c, col.fit_lo)
         reynolds = -float(z.m[fl] @ ((z.v[fl, 0] - np.interp(y, yc, um)) * z.v[fl, 1])) / (lx * height)
-        y_row = np.bincount(row, y, ny) / c.nx
-        disorder = float(np.sqrt(np.mean((y - y_row[row]) ** 2)))
-        samples.append((pair, pair + reynolds, book[3] / (h * lx), pressure, slope, disorder))
+        samples.append((pair, pair + reynolds, book[3] / (h * lx), pressure, slope, row_disorder(y, ny, c.nx)))
     b = np.array(samples).reshape(col.blocks, col.block, 6).mean(axis=1)
     out = {}
     for name, flux in zip(ESTIMATORS, b[:, :4].T):
@@ -192,7 +196,6 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
     rows, noise = [], []
     nr, nx = ch.sph.n_ghost_rows, ch.params.nx
     fl = ch.sph.fluid
-    row = np.repeat(np.arange(channel.sph_rows), nx)  # lattice row of each fluid particle
     for k in range(steps):
         ch.step()
         if k < equilibrate:
@@ -202,8 +205,7 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
         noise.append((np.std(u[..., 0] - u[..., 0].mean(axis=1, keepdims=True)), np.std(u[..., 1]),
                       np.std(g["rho"]), np.std(g["kT"])))
         if (k - equilibrate) % every == 0:
-            y = ch.sph.x[fl, 1]
-            disorder = np.sqrt(np.mean((y - (np.bincount(row, y) / nx)[row]) ** 2))
+            disorder = row_disorder(ch.sph.x[fl, 1], channel.sph_rows, nx)
             rows.append((*shear_flux(ch.sph, ch.y_plane), disorder, *np.concatenate(row_sums(ch.sph, ch.params))))
     a = np.array(rows)
     a = a[: len(a) // blocks * blocks].reshape(blocks, -1, a.shape[1])
