@@ -52,7 +52,7 @@ import numpy as np
 from numba import njit
 
 from hybrid.core.box import Box
-from hybrid.core.neighbours import build_half_list
+from hybrid.core.neighbours import build_half_list, pair_rows
 from md.forces import pair_forces
 from md.integrators import sticky_max
 from md.transport import atom_pair_terms
@@ -213,6 +213,7 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
         if outer_force and y < d_max:
             fo += edge_force(y, d_max, bf_F, bf_V)[0]
     rebuilds = 0
+    rows = pair_rows(start)  # the flat pair loop's row of each pair, made again with the list
     for step in range(nsteps):
         if outer_diffuse and draws.shape[0] - drawn[0] < n:
             return NEED_DRAWS, step, start, jlist, image, shifts, u, vtot, rebuilds
@@ -238,9 +239,10 @@ def md_interval(kind, params, r_cut, x, v, m, lengths, periodic, skin, dt, nstep
             return STEP_TOO_LARGE, step, start, jlist, image, shifts, u, vtot, rebuilds
         if far2 > half_skin2:
             start, jlist, image, shifts = build_half_list(x, lengths, periodic, r_cut + skin)
+            rows = pair_rows(start)
             x_ref[:, :] = x
             rebuilds += 1
-        u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf)
+        u = pair_forces(kind, params, x, lengths, start, jlist, image, shifts, f, w, fbuf, wbuf, True, rows)
         vtot, fb, fo = edge_forces(x, f, y_edge, d_max, bf_F, bf_V, outer_force)
         if not np.isfinite(u):
             return NOT_FINITE, step, start, jlist, image, shifts, u, vtot, rebuilds

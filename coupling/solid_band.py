@@ -128,7 +128,7 @@ from numba import njit
 from hybrid.core.box import Box
 from hybrid.core.checks import at_least, count, in_range, integer_in, one_of, positive, require
 from hybrid.core.kernels import WeightFunction
-from hybrid.core.neighbours import cell_plan, max_displacement2, prune_half_list
+from hybrid.core.neighbours import cell_plan, max_displacement2, pair_rows, prune_half_list
 from md.forces import weighted_pair_forces
 from md.integrators import kick, kick_drift
 from md.potentials import PairPotential
@@ -200,6 +200,7 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
     Returns ``(lst, U)``.
     """
     start, jlist, image, shifts, x_ref, offset, start_o, jlist_o, image_o, x_build, book = lst
+    rows = pair_rows(start)  # the flat pair loop's row of each pair, made again with the inner list
     n, dim = x.shape
     a = np.empty_like(x)
     fg = np.empty_like(x)
@@ -236,12 +237,13 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
         if event:
             start, jlist, image = prune_half_list(xw if shifted else x, lengths, start_o, jlist_o, image_o, shifts,
                                                   r_cut + prune)
+            rows = pair_rows(start)
             x_ref[:, :] = x
             book[2] += 1
             reach = min(0.5 * prune, 0.5 * skin - np.sqrt(d2))
             book[0] = reach * reach
         u = weighted_pair_forces(kind, params, xw if shifted else x, lengths, start, jlist, image, shifts, c, f,
-                                 w if step == nsub - 1 else w_none, none)
+                                 w if step == nsub - 1 else w_none, none, rows)
         _effective_acceleration(ops, f, g, fg, a)
         work += _dot(f, v)  # f^(n+1) . v^(n+1/2)
         kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
