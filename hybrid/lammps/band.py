@@ -65,7 +65,7 @@ from __future__ import annotations
 import numpy as np
 
 from coupling.bridging import accelerate
-from hybrid.core.neighbours import cell_plan
+from hybrid.core.neighbours import cell_plan, pair_rows
 from md.forces import weighted_pair_forces
 from md.simulation import SimulationUnstable, skin_list
 
@@ -179,11 +179,11 @@ class LammpsAtoms(CollectiveObject):
         if self._tlist is None or np.max(np.sum((xu - self._tlist[4]) ** 2, axis=1)) > 0.25 * self.skin ** 2:
             xw = xu.copy()
             nl = skin_list(xw, box.lengths, box.periodic, self.r_list, self.plan, self.sideT)
-            self._tlist = (*nl, xu.copy(), xu - xw)
+            self._tlist = (*nl, xu.copy(), xu - xw, pair_rows(nl[0]))  # the flat pair loop's rows, once per list
         k = len(xu)
         df, s = np.empty((k, 2)), (np.empty(k) if site else np.zeros(0))
         du = weighted_pair_forces(pot.kind, pot.params, xu - self._tlist[5], box.lengths, *self._tlist[:4], self.wT, df,
-                                  np.zeros((2, 2)), s)
+                                  np.zeros((2, 2)), s, self._tlist[6])
         return df, du, (s if site else None)
 
     def _apply(self, tag, x, v, f, fext, phase: int) -> None:
