@@ -11,12 +11,20 @@ with the crystal of ``--solid`` (a ``hybrid solid props`` file at that kT; seed 
 modulus (least squares through the samples with strain in (0.2, 0.8) ``--max-strain``, as
 :func:`hybrid.coupled_crack.modulus`) and the strain profile along y: the mean y displacement of the
 material in the middle third of the length, differenced over height bins, against the nominal strain,
-so that the compliance can be located (grips, SPH, handshake, atoms).  Reduced units sigma = eps = m = 1.
+so that the compliance can be located (grips, SPH, handshake, atoms).  With ``--at E1 E2 ...``, at each
+strain: the grip stress, the secant (stress / strain) and tangent moduli (the slope of a straight line through
+the samples within ``--window`` of it, and of a parabola through those with strain in (0.1, 1) ``--max-strain``,
+the full strip's grip stress being noisy at kT > 0), the grips' work per length (rows ``work``: the coupled strip's over its width,
+the full strip's over ``--length``) and the energy change per length (coupled: the band's ledger ``dE``;
+full: U + K less their values at the start of loading), and their ratios to the first strain's: how the
+energy stored at a grip strain grows with it (issue 17, the held cracks).  Reduced units sigma = eps = m = 1.
 
     PYTHONPATH=. python examples/coupled_crack_modulus.py periodic --artificial-stress 0 --max-strain 1e-3
     PYTHONPATH=. python examples/coupled_crack_modulus.py full --no-crack
     PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --law cauchy-born
     PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --kT 0.01 --solid solid01.h5 --max-strain 0.02
+    PYTHONPATH=. python examples/coupled_crack_modulus.py coupled --no-crack --kT 0.01 --solid solid01.h5 \
+        --max-strain 0.035 --at 0.0275 0.031
 """
 
 from __future__ import annotations
@@ -33,6 +41,33 @@ from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
 def fit(strain, stress, emax):
     sel = (strain > 0.2 * emax) & (strain < 0.8 * emax)
     return float(np.polyfit(strain[sel], stress[sel], 1)[0])
+
+
+def at_strains(rows: dict, width: float, at, window: float, emax: float) -> dict:
+    """Grip stress, secant and tangent moduli (slope of the samples within ``window`` of the strain; and of the
+    parabola ``quadratic`` through the samples with strain in (0.1, 1) ``emax``, its coefficients c0, c1, c2), work
+    and energy change per length (``rows["energy"]``) at each strain of ``at``, and the work's and energy's ratios
+    to the first strain's."""
+    e, s = np.asarray(rows["strain"]), np.asarray(rows["stress"])
+    sel = (e > 0.1 * emax) & (e < emax)
+    c2, c1, c0 = np.polyfit(e[sel], s[sel], 2)
+    out = {"at": list(at), "window": window, "quadratic": [float(c0), float(c1), float(c2)],
+           "stress": [], "secant": [], "tangent": [], "tangent_quadratic": [], "work_per_length": [],
+           "energy_per_length": []}
+    for x in at:
+        if not e[0] <= x <= e[-1]:
+            raise SystemExit(f"at: {x} is outside the run's strains {e[0]:.4g}..{e[-1]:.4g}")
+        near = np.abs(e - x) <= window
+        st = float(np.interp(x, e, s))
+        out["stress"].append(st)
+        out["secant"].append(st / x)
+        out["tangent"].append(float(np.polyfit(e[near], s[near], 1)[0]))
+        out["tangent_quadratic"].append(float(c1 + 2 * c2 * x))
+        for key, row in (("work_per_length", "work"), ("energy_per_length", "energy")):
+            out[key].append(float(np.interp(x, e, np.asarray(rows[row])) / width))
+    for key in ("work_per_length", "energy_per_length"):
+        out[key.replace("per_length", "ratio")] = [v / out[key][0] for v in out[key]]
+    return out
 
 
 def profile(y, uy, lo, hi, bins):
@@ -66,6 +101,9 @@ def main():
     ap.add_argument("--kT", type=float, default=0.0)
     ap.add_argument("--solid", default=None, help="hybrid solid props file at --kT (needed at kT > 0)")
     ap.add_argument("--seed", type=int, default=0, help="seed index (the demo's seeds 0, 1, ...)")
+    ap.add_argument("--at", type=float, nargs="+", default=None,
+                    help="full, coupled: strains at which to print stress, moduli, work and energy per length")
+    ap.add_argument("--window", type=float, default=0.004, help="half-width in strain of the tangent modulus's fit")
     a = ap.parse_args()
     p = CrackParams(height=a.height, length=a.length, crack_length=a.crack_length, kT=a.kT, seeds=a.seed + 1,
                     max_strain=a.max_strain, strain_rate=a.strain_rate, solid=a.solid)
@@ -102,6 +140,8 @@ def main():
         out["C11"] = float(mat["C11"])
         material_a = float(mat["a"])
         out["geometry"] = {"gap0": run.gap0}
+        width = a.length
+        energy = np.asarray(r["U"]) + np.asarray(r["K"]) - run.u0 - run.k0
     else:
         _, _, geo, _ = prepare(cp, a.solid)
         run = CoupledSeedRun(cp, geo, a.seed)
@@ -133,8 +173,12 @@ def main():
         out["geometry"] = {"h_free": geo.h_free, "h_free_full": geo.h_free_full, "gap0_full": geo.gap0_full,
                            "ell": geo.ell, "gap0": run.gap0, "s": geo.band.s, "lx": band.lay.lx,
                            "y_bottom": band.lay.y_bottom, "y_top": band.lay.y_top, "kappa": band.kappa}
+        width = band.lay.lx
+        energy = np.asarray(r["dE"])
     e, s = np.asarray(r["strain"]), np.asarray(r["stress"])
     out["modulus"] = fit(e, s, a.max_strain)
+    if a.at:
+        out["at_strains"] = at_strains({**r, "energy": energy}, width, a.at, a.window, a.max_strain)
     out["strain_end"] = float(e[-1])
     out["stress_end"] = float(s[-1])
     bins = int(round((hi - lo) / (4 * material_a))) + 1 if a.which == "full" else int(round((hi - lo) / geo.band.s)) + 1
