@@ -921,24 +921,28 @@ def coupled_heat(mode: str) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_couette(mode: str, background: str = "0") -> dict:
-    """``hybrid demo coupled-couette [--background-pressure BACKGROUND]`` (U = 1.5, 4 start-ups of 100,
-    settle 100, 24 x 100; quick: 2 start-ups of 100, settle 100, 4 x 50)."""
+def coupled_couette(mode: str, *options: str) -> dict:
+    """``hybrid demo coupled-couette [OPTIONS]`` (U = 1.5, dr = 3, 4 start-ups of 100, settle 100, 24 x 100;
+    quick: 2 start-ups of 100, settle 100, 4 x 50)."""
     from coupling.experiments import CouetteDemo, run_couette
 
     kw = {} if mode == "full" else {"runs": 2, "blocks": 4, "block_time": 50.0}
-    demo = CouetteDemo(channel=demo_channel("coupled-couette", "--background-pressure", background), **kw)
+    demo = CouetteDemo(channel=demo_channel("coupled-couette", *options), **kw)
     return run_couette(demo, edge_force())["values"]
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_couette_dr3(mode: str, seed: str = "1") -> dict:
-    """``hybrid demo coupled-couette --dr 3 --runs 1 [--seed SEED]`` (one start-up of 100, settle 100, 24 x 100;
-    full mode only): the weight function's range at 3 spacings, where the SPH zone leaves its lattice."""
+def coupled_couette_one_run(mode: str, seed: str) -> dict:
+    """``hybrid demo coupled-couette --runs 1 --seed SEED`` (one start-up of 100, settle 100, 24 x 100; full mode
+    only): the steady-state figures of ``--seed SEED`` (the first run's channel goes on to them)."""
     from coupling.experiments import CouetteDemo, run_couette
 
-    demo = CouetteDemo(channel=demo_channel("coupled-couette", "--dr", "3", "--seed", seed), runs=1)
+    demo = CouetteDemo(channel=demo_channel("coupled-couette", "--seed", seed), runs=1)
     return run_couette(demo, edge_force())["values"]
+
+
+#: The Couette demo at the weight function's earlier default range, 2.5 spacings (the SPH zone's eta 9 % high).
+DR25 = ("--dr", "2.5")
 
 
 @functools.lru_cache(maxsize=None)
@@ -964,42 +968,51 @@ for _key, _text, _ref, _err in (
 claim("coupled_heat_kapitza", "Kapitza jump at the hot MD wall -0.10",
       lambda m: Value(coupled_heat(m)["T_md_at_wall"] - 1.2), agree("-0.10"), group="coupling")
 for _key, _text, _ref, _err in (
-        ("stress_ratio", "shear stress MD/SPH 0.986 +- 0.023", "0.986", 0.023),
-        ("eta_md", "eta_MD = 1.292 +- 0.043", "1.292", 0.043),
-        ("eta_sph", "SPH zone's eta from the interface stress 1.452 +- 0.041", "1.452", 0.041),
-        ("jump", "interface jump -0.003 +- 0.017", "-0.003", 0.017),
-        ("eta_sph_own", "SPH zone's own eta 1.466 +- 0.009", "1.466", 0.009)):
+        ("stress_ratio", "shear stress MD/SPH 0.992 +- 0.031", "0.992", 0.031),
+        ("eta_md", "eta_MD = 1.372 +- 0.041", "1.372", 0.041),
+        ("eta_sph", "SPH zone's eta from the interface stress 1.325 +- 0.032", "1.325", 0.032),
+        ("jump", "interface jump -0.000 +- 0.012", "-0.000", 0.012),
+        ("eta_sph_own", "SPH zone's own eta 1.329 +- 0.005", "1.329", 0.005)):
     claim(f"coupled_couette_{_key}", _text, with_err(coupled_couette, _key),
           agree(_ref, _err), agree(_ref, _err), group="coupling")
-claim("coupled_couette_eta_sph_own_se", "SPH zone's own eta: standard error 0.62 % (<= 0.7 %)",
+claim("coupled_couette_eta_sph_own_goal", "SPH zone's own eta within 2 % of its law's 1.34 (-0.8 %)",
+      lambda m: Value(100 * abs(coupled_couette(m)["eta_sph_own"] / 1.34 - 1)), full=Within(hi=2.0), group="coupling")
+claim("coupled_couette_eta_sph_own_se", "SPH zone's own eta: standard error 0.35 % (<= 0.7 %)",
       lambda m: Value(100 * coupled_couette(m)["eta_sph_own_err"] / coupled_couette(m)["eta_sph_own"]),
       full=Within(hi=0.7), group="coupling")
-# the same demos with --background-pressure auto (P_b = 5, the EOS pressure; full mode only)
+# another seed's steady state (full mode only)
+for _key, _text, _ref, _err in (
+        ("eta_sph_own", "with --seed 2: SPH zone's own eta 1.333 +- 0.004", "1.333", 0.004),
+        ("eta_md", "with --seed 2: eta_MD = 1.252 +- 0.046", "1.252", 0.046),
+        ("stress_ratio", "with --seed 2: shear stress MD/SPH 0.986 +- 0.030", "0.986", 0.030),
+        ("jump", "with --seed 2: interface jump +0.002 +- 0.017", "0.002", 0.017)):
+    claim(f"coupled_couette_seed2_{_key}", _text,
+          functools.partial(lambda m, k: Value(coupled_couette_one_run(m, "2")[k],
+                                               coupled_couette_one_run(m, "2")[k + "_err"]), k=_key),
+          full=agree(_ref, _err), group="coupling")
+# the demo at the earlier default range, --dr 2.5 (full mode only)
+for _key, _text, _ref, _err in (
+        ("stress_ratio", "with --dr 2.5: shear stress MD/SPH 0.986 +- 0.023", "0.986", 0.023),
+        ("eta_md", "with --dr 2.5: eta_MD = 1.292 +- 0.043", "1.292", 0.043),
+        ("eta_sph", "with --dr 2.5: SPH zone's eta from the interface stress 1.452 +- 0.041", "1.452", 0.041),
+        ("jump", "with --dr 2.5: interface jump -0.003 +- 0.017", "-0.003", 0.017),
+        ("eta_sph_own", "with --dr 2.5: SPH zone's own eta 1.466 +- 0.009", "1.466", 0.009)):
+    claim(f"coupled_couette_dr25_{_key}", _text,
+          functools.partial(lambda m, k: Value(coupled_couette(m, *DR25)[k], coupled_couette(m, *DR25)[k + "_err"]),
+                            k=_key), full=agree(_ref, _err), group="coupling")
+claim("coupled_couette_dr25_eta_sph_own_se", "with --dr 2.5: SPH zone's own eta's standard error 0.62 % (<= 0.7 %)",
+      lambda m: Value(100 * coupled_couette(m, *DR25)["eta_sph_own_err"] / coupled_couette(m, *DR25)["eta_sph_own"]),
+      full=Within(hi=0.7), group="coupling")
+# the same with --background-pressure auto (P_b = 5, the EOS pressure; at --dr 2.5; full mode only)
 for _key, _text, _ref, _err in (
         ("eta_sph_own", "with the background pressure: SPH zone's own eta 1.453 +- 0.008", "1.453", 0.008),
         ("eta_md", "with the background pressure: eta_MD = 1.340 +- 0.038", "1.340", 0.038),
         ("stress_ratio", "with the background pressure: shear stress MD/SPH 0.995 +- 0.022", "0.995", 0.022),
         ("jump", "with the background pressure: interface jump -0.005 +- 0.013", "-0.005", 0.013)):
     claim(f"coupled_couette_background_{_key}", _text,
-          functools.partial(lambda m, k: Value(coupled_couette(m, "auto")[k], coupled_couette(m, "auto")[k + "_err"]),
+          functools.partial(lambda m, k: Value(coupled_couette(m, *DR25, "--background-pressure", "auto")[k],
+                                               coupled_couette(m, *DR25, "--background-pressure", "auto")[k + "_err"]),
                             k=_key), full=agree(_ref, _err), group="coupling")
-# the demo with the weight function's range at 3 spacings (issue 13; full mode only)
-for _key, _text, _ref, _err in (
-        ("eta_sph_own", "with --dr 3: SPH zone's own eta 1.329 +- 0.005", "1.329", 0.005),
-        ("eta_md", "with --dr 3: eta_MD = 1.372 +- 0.041", "1.372", 0.041),
-        ("stress_ratio", "with --dr 3: shear stress MD/SPH 0.992 +- 0.031", "0.992", 0.031),
-        ("eta_sph", "with --dr 3: SPH zone's eta from the interface stress 1.325 +- 0.032", "1.325", 0.032),
-        ("jump", "with --dr 3: interface jump -0.000 +- 0.012", "-0.000", 0.012)):
-    claim(f"coupled_couette_dr3_{_key}", _text, with_err(coupled_couette_dr3, _key), full=agree(_ref, _err),
-          group="coupling")
-claim("coupled_couette_dr3_seed2_eta_sph_own", "with --dr 3 --seed 2: SPH zone's own eta 1.333 +- 0.004",
-      lambda m: Value(coupled_couette_dr3(m, "2")["eta_sph_own"], coupled_couette_dr3(m, "2")["eta_sph_own_err"]),
-      full=agree("1.333", 0.004), group="coupling")
-claim("coupled_couette_dr3_eta_sph_own_goal", "with --dr 3: SPH zone's own eta within 2 % of its law's 1.34, "
-      "standard error <= 0.7 %",
-      lambda m: Value(100 * max(abs(coupled_couette_dr3(m)["eta_sph_own"] / 1.34 - 1),
-                                coupled_couette_dr3(m)["eta_sph_own_err"] / coupled_couette_dr3(m)["eta_sph_own"])),
-      full=Within(hi=2.0), group="coupling")
 for _key, _text, _ref, _err in (
         ("kappa_sph", "coupled-heat with the background pressure: SPH zone's kappa 5.70 +- 0.34", "5.70", 0.34),
         ("jump", "coupled-heat with the background pressure: interface jump +0.031 +- 0.008", "0.031", 0.008),
@@ -1102,32 +1115,40 @@ claim("zone_column_lattice_sum", "the pair viscosity's lattice sum on the zone's
       tested="tests/test_zone_column.py::test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum",
       group="coupling")
 
-# 8.6-10.3 % over 4 runs: mean 9.23, per-run scatter 0.75 (3 degrees of freedom), standard error of the mean 0.38
-STARTUP_SCATTER, STARTUP_DOF = 0.75, 3
+#: The start-ups' per-run scatter of the README (4 runs: 3 degrees of freedom) by the demo's options: the default
+#: (dr = 3) 9.2-10.6 % over 4 runs, mean 9.60, scatter 0.64, standard error of the mean 0.32; at --dr 2.5 8.6-10.3 %,
+#: mean 9.23, scatter 0.75, standard error 0.38.
+STARTUP_SCATTER, STARTUP_DOF = {(): 0.64, DR25: 0.75}, 3
 
 
-def _startup_single(mode: str) -> Value:
+def _startup_single(mode: str, options: tuple = ()) -> Value:
     """Mean single-run start-up RMS in %.  Its error pools the runs' own scatter with the reference's
-    (0.75 per run, 3 degrees of freedom): the quick mode's 2 runs alone give a scatter of one degree of
+    (per run, 3 degrees of freedom): the quick mode's 2 runs alone give a scatter of one degree of
     freedom, which comes out below half the true one in 2 of 5 draws."""
-    r = 100 * np.asarray(coupled_couette(mode)["rms_single"])
-    s2 = ((r.size - 1) * r.var(ddof=1) + STARTUP_DOF * STARTUP_SCATTER ** 2) / (r.size - 1 + STARTUP_DOF)
+    r = 100 * np.asarray(coupled_couette(mode, *options)["rms_single"])
+    s2 = ((r.size - 1) * r.var(ddof=1) + STARTUP_DOF * STARTUP_SCATTER[options] ** 2) / (r.size - 1 + STARTUP_DOF)
     return Value(float(r.mean()), math.sqrt(s2 / r.size), " ".join(f"{x:.1f}" for x in r))
 
 
-def _startup_ensemble(mode: str, key: str) -> Value:
+def _startup_ensemble(mode: str, key: str, options: tuple = ()) -> Value:
     """Ensemble (or bias) RMS in %; error: the run-to-run scatter of the single-run RMS over sqrt(runs)."""
-    v = coupled_couette(mode)
+    v = coupled_couette(mode, *options)
     r = 100 * np.asarray(v["rms_single"])
     return Value(100 * float(v[key]), float(r.std(ddof=1) / math.sqrt(r.size)))
 
 
-claim("coupled_couette_startup_single", "start-up RMS 8.6-10.3 % per run",
-      _startup_single, Agree(9.23, 0.38, 0.05), Agree(9.23, 0.38, 0.05), group="coupling")
-claim("coupled_couette_startup_ensemble", "start-up RMS 5.6 % for 4 runs",
-      lambda m: _startup_ensemble(m, "rms_ensemble"), agree("5.6"), group="coupling")
-claim("coupled_couette_startup_bias", "start-up bias part 3.2 %",
-      lambda m: _startup_ensemble(m, "rms_bias"), agree("3.2"), group="coupling")
+claim("coupled_couette_startup_single", "start-up RMS 9.2-10.6 % per run",
+      _startup_single, Agree(9.60, 0.32, 0.05), Agree(9.60, 0.32, 0.05), group="coupling")
+claim("coupled_couette_startup_ensemble", "start-up RMS 6.0 % for 4 runs",
+      lambda m: _startup_ensemble(m, "rms_ensemble"), agree("6.0"), group="coupling")
+claim("coupled_couette_startup_bias", "start-up bias part 3.6 %",
+      lambda m: _startup_ensemble(m, "rms_bias"), agree("3.6"), group="coupling")
+claim("coupled_couette_dr25_startup_single", "with --dr 2.5: start-up RMS 8.6-10.3 % per run",
+      functools.partial(_startup_single, options=DR25), full=Agree(9.23, 0.38, 0.05), group="coupling")
+claim("coupled_couette_dr25_startup_ensemble", "with --dr 2.5: start-up RMS 5.6 % for 4 runs",
+      lambda m: _startup_ensemble(m, "rms_ensemble", DR25), full=agree("5.6"), group="coupling")
+claim("coupled_couette_dr25_startup_bias", "with --dr 2.5: start-up bias part 3.2 %",
+      lambda m: _startup_ensemble(m, "rms_bias", DR25), full=agree("3.2"), group="coupling")
 
 
 # --------------------------------------------------------------------------- Lyapunov

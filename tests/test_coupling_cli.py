@@ -52,10 +52,13 @@ def test_missing_transport_file_is_one_line(capsys, cache, tmp_path):
 @pytest.mark.parametrize("demo", ["coupled-heat", "coupled-couette"])
 def test_tiny_demo_writes_file_and_plot(demo, cache, tmp_path, capsys):
     out = tmp_path / f"{demo}.h5"
-    extra = ["--runs", "1", "--startup-time", "2"] if demo == "coupled-couette" else []
+    # the Couette demo's default range, dr = 3 (the heat demo's 2.5), needs a ghost band 6 rows deep: the MD zone
+    # >= 6 + dr + 3 = 12 high and 9 SPH rows (>= buffer + 2 dr = 8.5)
+    couette = demo == "coupled-couette"
+    extra = ["--runs", "1", "--startup-time", "2"] if couette else []
     code = main(["demo", demo, "--quick", "--blocks", "4", "--block-time", "1", "--nx", "8",
-                 "--md-height", "11", "--sph-rows", "8", "--buffer", "2.5", *extra,
-                 "--cache", str(cache), "--out", str(out)])
+                 "--md-height", "12" if couette else "11", "--sph-rows", "9" if couette else "8", "--buffer", "2.5",
+                 *extra, "--cache", str(cache), "--out", str(out)])
     assert code == 0
     text = capsys.readouterr().out
     assert "ledger balance" in text and f"wrote {out}" in text
@@ -65,7 +68,8 @@ def test_tiny_demo_writes_file_and_plot(demo, cache, tmp_path, capsys):
         for key in ("git_revision", "numba", "command_line", "summary"):
             assert key in f.attrs
         assert max(json.loads(f.attrs["balance"]).values()) < 1e-10
-        assert json.loads(f.attrs["demo"])["channel"]["nx"] == 8
+        channel = json.loads(f.attrs["demo"])["channel"]
+        assert channel["nx"] == 8 and channel["dr"] == (3.0 if couette else 2.5)
         for group in ("values", "md", "sph", "ledger", "boundary_force", "flux_blocks", "geometry"):
             assert group in f
         assert f["ledger/t"].shape == f["ledger/md_E"].shape

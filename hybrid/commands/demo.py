@@ -53,13 +53,15 @@ from hybrid.commands import add_checkpoint_options, add_engine_option, checked_e
 LAWS = ("jaumann", "cauchy-born")
 
 
-def _common(p: argparse.ArgumentParser, out: str) -> None:
+def _common(p: argparse.ArgumentParser, out: str, dr: float = 2.5) -> None:
+    """The coupled demos' shared options; ``dr`` is the demo's own default range (3 for the Couette demo,
+    where at 2.5 spacings the SPH zone's eta is 9 % above its law, README "Remedies measured")."""
     p.add_argument("--nx", type=int, default=12, help="SPH particles per row; width = nx * spacing (default 12)")
     p.add_argument("--md-height", type=float, default=20.0, help="MD zone height below the interface (default 20)")
     p.add_argument("--sph-rows", type=int, default=12, help="SPH fluid rows (default 12)")
     p.add_argument("--buffer", type=float, default=3.0, help="buffer width above the interface (default 3)")
     p.add_argument("--kernel", default="lucy", help="SPH weight function: lucy, monaghan, cusp (default lucy)")
-    p.add_argument("--dr", type=float, default=2.5, help="weight-function range (default 2.5)")
+    p.add_argument("--dr", type=float, default=dr, help=f"weight-function range (default {dr:g})")
     p.add_argument("--window", type=float, default=2.0, help="ghost averaging time constant (default 2)")
     p.add_argument("--interval", type=int, default=40, help="MD steps per coupling step (default 40)")
     p.add_argument("--background-pressure", default="0",
@@ -93,7 +95,7 @@ def register(sub) -> None:
     cou.add_argument("--u-top", type=float, default=1.5, help="SPH wall velocity (default 1.5)")
     cou.add_argument("--runs", type=int, default=4, help="independent start-ups for the ensemble (default 4)")
     cou.add_argument("--startup-time", type=float, default=100.0, help="start-up duration sampled (default 100)")
-    _common(cou, "coupled-couette.h5")
+    _common(cou, "coupled-couette.h5", dr=3.0)
     cou.set_defaults(handler=couette_command)
     _crack_parser(dsub)
     _handshake_parsers(dsub)
