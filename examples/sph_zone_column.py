@@ -8,7 +8,8 @@ errors (reduced units).  ``--static DISORDER`` prints the pair viscosity's latti
 coupled Couette channel itself (``hybrid demo coupled-couette``'s: U = 1.5, its seed, the demos'
 edge force) for STEPS coupling steps and splits its SPH zone's own eta the same way, sampled every
 ``--every`` steps after ``--equilibrate`` (the demo's 2500: start-up 100 + settle 100), in
-``--blocks`` blocks; ``--dr``, ``--md-height`` change the channel's weight-function range and MD height
+``--blocks`` blocks, with ``eta_linear`` (a linear shear on the run's own arrangements) and ``eta_profile`` (the
+rows' mean profile on them, over the slope); ``--dr``, ``--md-height`` change the channel's weight-function range and MD height
 (``--coupled``, ``--static``); ``--shifting P_S`` (``--shifting-time TAU``, default the coupling step) runs its SPH
 zone with the transport velocity (:class:`coupling.channel.ChannelParams` ``shifting``).
 

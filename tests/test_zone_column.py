@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 
 from coupling.channel import ChannelParams
-from coupling.zone_column import ZoneColumn, linear_shear_eta, shear_flux, zone
+from coupling.zone_column import (ZoneColumn, linear_shear_eta, linear_shear_flux, profile_shear_flux, shear_flux,
+                                  zone)
 from sph import SPHParams
 from sph.boundaries import lattice_mass
 
@@ -38,6 +39,33 @@ def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum(geometry, def
     eta, _ = linear_shear_eta(0.0, channel=c)
     assert eta == pytest.approx(ref, rel=1e-10)
     assert eta / law.eta - 1 == pytest.approx(deficit, abs=0.0005)  # README: the lattice sum
+
+
+def test_snapshot_shear_fluxes_are_the_linear_and_the_row_profile_flux():
+    """linear_shear_flux on the lattice is linear_shear_eta's lattice sum; profile_shear_flux of a linear profile
+    with deviations that cancel in every row is the linear shear's flux times the rate (the deviations' flux,
+    which the pair flux of the same velocities carries, left out: on the lattice it vanishes, each row's pairs
+    seeing every particle alike, so the fluid is displaced along x, its rows' heights kept); both leave the
+    zone's velocities as they were."""
+    c = ChannelParams()
+    z = zone(c, 0.0, 0.0)
+    y_mid = c.y_interface + c.sph_rows * c.spacing / 2
+    assert linear_shear_flux(z, y_mid) == pytest.approx(linear_shear_eta(0.0, channel=c)[0], rel=1e-10)
+    rate, fl = 0.02, z.fluid
+    z.x = z.x + np.column_stack([np.random.default_rng(3).normal(0.0, 0.1, z.n) * fl, np.zeros(z.n)])
+    eta = linear_shear_flux(z, y_mid)
+    y = z.x[:, 1] + z.y0
+    dev = np.zeros(z.n)
+    row = c.sph_row(y[fl])
+    noise = np.random.default_rng(2).normal(0.0, 0.1, fl.sum())
+    dev[fl] = noise - (np.bincount(row, noise, c.sph_rows) / np.bincount(row, minlength=c.sph_rows))[row]
+    z.v[:, 0] = rate * (y - y_mid) * fl + dev
+    v = z.v.copy()
+    flux = profile_shear_flux(z, c, y_mid)
+    np.testing.assert_array_equal(z.v, v)
+    assert flux == pytest.approx(rate * eta, rel=1e-9)
+    pair, pressure, _ = shear_flux(z, y_mid)
+    assert abs(pair - pressure - flux) > 1e-3 * abs(flux)  # the deviations carry a flux of their own
 
 
 @pytest.mark.parametrize("kw", [{"noise_u": -0.1}, {"tau": 0.01}, {"blocks": 1}, {"u_top": 0.0}])
