@@ -124,24 +124,6 @@ def linear_shear_flux(z: SPHZone, y_plane: float, rate: float = 0.01) -> float:
     return float(-(flux - base) / (lx * rate))
 
 
-def profile_shear_flux(z: SPHZone, channel: ChannelParams, y_plane: float) -> float:
-    """The pair viscosity's x-momentum flux per length across ``y_plane`` (downward, as :func:`shear_flux`) for
-    the fluid rows' mean x-velocity profile now (:func:`row_sums`, linear between the rows' heights, empty rows
-    left out) on every particle of ``z``'s current arrangement, the same set at rest subtracted: the part of
-    the viscous pairs' flux that the rows' mean profile carries, without the particles' deviations from it.
-    The zone's velocities are restored."""
-    total, count = row_sums(z, channel)
-    ok = count > 0
-    lx = z.box.lengths[0]
-    v = z.v.copy()
-    z.v[:] = 0.0
-    base = z.plane_flux(y_plane)[0][0]
-    z.v[:, 0] = np.interp(z.x[:, 1] + z.y0, channel.sph_row_y[ok], total[ok] / count[ok])
-    flux = z.plane_flux(y_plane)[0][0]
-    z.v[:] = v
-    return float(-(flux - base) / lx)
-
-
 def row_sums(z: SPHZone, channel: ChannelParams) -> tuple[np.ndarray, np.ndarray]:
     """Per fluid row (binned by height, :meth:`ChannelParams.sph_row`): the sum of the particles' x-velocities
     and their count."""
@@ -219,8 +201,7 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
     ``shifting``, its ``shifting_time``, None: the coupling step); its flux A is then part of ``eta_pair``
     (zero in ``eta_pressure``, the particles at rest) and reported alone as ``eta_transport``, with the
     fluid's ``disorder`` (RMS height about its rows' mean heights) and ``eta_linear``, what a linear shear would
-    carry on the same arrangements (:func:`linear_shear_flux`, block means) and ``eta_profile``, what the rows' mean
-    profile carries on them (:func:`profile_shear_flux`) over the slope.  ``dr``, ``md_height`` replace the demo
+    carry on the same arrangements (:func:`linear_shear_flux`, block means).  ``dr``, ``md_height`` replace the demo
     channel's weight-function range and MD height (None: the demo's; :class:`ChannelParams` checks them)."""
     demo = CouetteDemo()
     shift = {} if shifting_pressure == 0 else {"shifting": "transport-velocity", "shifting_pressure": shifting_pressure,
@@ -241,21 +222,20 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
                       np.std(g["rho"]), np.std(g["kT"])))
         if (k - equilibrate) % every == 0:
             disorder = row_disorder(ch.sph.x[fl, 1], channel.sph_rows, nx)
-            rows.append((*shear_flux(ch.sph, ch.y_plane), linear_shear_flux(ch.sph, ch.y_plane),
-                         profile_shear_flux(ch.sph, ch.params, ch.y_plane), disorder,
+            rows.append((*shear_flux(ch.sph, ch.y_plane), linear_shear_flux(ch.sph, ch.y_plane), disorder,
                          *np.concatenate(row_sums(ch.sph, ch.params))))
     a = np.array(rows)
     a = a[: len(a) // blocks * blocks].reshape(blocks, -1, a.shape[1])
     ny = channel.sph_rows
-    slope = [row_slope(ch.sph, ch.params, sums=(blk[:, 6:6 + ny].sum(0), blk[:, 6 + ny:].sum(0)))[0] for blk in a]
-    b = np.column_stack([a[:, :, :3].mean(axis=1), slope, a[:, :, 5].mean(axis=1), a[:, :, 3:5].mean(axis=1)])
+    slope = [row_slope(ch.sph, ch.params, sums=(blk[:, 5:5 + ny].sum(0), blk[:, 5 + ny:].sum(0)))[0] for blk in a]
+    b = np.column_stack([a[:, :, :3].mean(axis=1), slope, a[:, :, 4].mean(axis=1), a[:, :, 3].mean(axis=1)])
     out = {"steps": steps, "equilibrate": equilibrate, "background_pressure": channel.background_pressure,
            "shifting_pressure": float(shifting_pressure), "shifting_time": channel.tau_shift, "dr": channel.dr,
            "md_height": channel.md_height,
            **dict(zip(("ghost_sd_ux", "ghost_sd_uy", "ghost_sd_rho", "ghost_sd_kT"), np.mean(noise, axis=0).tolist()))}
     for name, col in (("eta_pair", b[:, 0] / b[:, 3]), ("eta_pressure", b[:, 1] / b[:, 3]),
                       ("eta_transport", b[:, 2] / b[:, 3]), ("slope", b[:, 3]), ("disorder", b[:, 4]),
-                      ("eta_linear", b[:, 5]), ("eta_profile", b[:, 6] / b[:, 3])):
+                      ("eta_linear", b[:, 5])):
         out[name], out[name + "_err"] = (float(x) for x in mean_err(col))
     return out
 

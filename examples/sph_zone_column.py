@@ -6,11 +6,11 @@ Reynolds flux; ``eta_wall``), the slope and the fluid's disorder, block means an
 errors (reduced units).  ``--static DISORDER`` prints the pair viscosity's lattice sum instead
 (:func:`coupling.zone_column.linear_shear_eta`, 20 displaced sets).  ``--coupled STEPS`` runs the
 coupled Couette channel itself (``hybrid demo coupled-couette``'s: U = 1.5, its seed, the demos'
-edge force) for STEPS coupling steps and splits its SPH zone's own eta the same way, sampled every
-``--every`` steps after ``--equilibrate`` (the demo's 2500: start-up 100 + settle 100), in
-``--blocks`` blocks, with ``eta_linear`` (a linear shear on the run's own arrangements) and ``eta_profile`` (the
-rows' mean profile on them, over the slope); ``--dr``, ``--md-height`` change the channel's weight-function range and MD height
-(``--coupled``, ``--static``); ``--shifting P_S`` (``--shifting-time TAU``, default the coupling step) runs its SPH
+edge force; :class:`coupling.channel.ChannelParams`' dr = 2.5 and MD height 12, not the demo's 3 and 20)
+for STEPS coupling steps and splits its SPH zone's own eta the same way, sampled every ``--every`` steps
+after ``--equilibrate`` (the demo's 2500: start-up 100 + settle 100), in ``--blocks`` blocks, with
+``eta_linear`` (a linear shear on the run's own arrangements); ``--dr``, ``--md-height`` change the
+channel's weight-function range and MD height (``--coupled``, ``--static``); ``--shifting P_S`` (``--shifting-time TAU``, default the coupling step) runs its SPH
 zone with the transport velocity (:class:`coupling.channel.ChannelParams` ``shifting``).
 
     python examples/sph_zone_column.py                                  # lattice, ghosts at rest

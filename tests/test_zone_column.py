@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from coupling.channel import ChannelParams
-from coupling.zone_column import (ZoneColumn, linear_shear_eta, linear_shear_flux, profile_shear_flux, shear_flux,
-                                  zone)
+from coupling.zone_column import ZoneColumn, linear_shear_eta, linear_shear_flux, shear_flux, zone
 from sph import SPHParams
 from sph.boundaries import lattice_mass
 
@@ -41,31 +40,19 @@ def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum(geometry, def
     assert eta / law.eta - 1 == pytest.approx(deficit, abs=0.0005)  # README: the lattice sum
 
 
-def test_snapshot_shear_fluxes_are_the_linear_and_the_row_profile_flux():
-    """linear_shear_flux on the lattice is linear_shear_eta's lattice sum; profile_shear_flux of a linear profile
-    with deviations that cancel in every row is the linear shear's flux times the rate (the deviations' flux,
-    which the pair flux of the same velocities carries, left out: on the lattice it vanishes, each row's pairs
-    seeing every particle alike, so the fluid is displaced along x, its rows' heights kept); both leave the
-    zone's velocities as they were."""
+def test_snapshot_linear_shear_flux_is_linear_shear_eta_on_the_same_set():
+    """linear_shear_flux on a zone's arrangement as it is (its velocities whatever they are, and left so) is
+    linear_shear_eta's estimator on the same set: the lattice (its lattice sum) and a set displaced by 0.1."""
     c = ChannelParams()
-    z = zone(c, 0.0, 0.0)
     y_mid = c.y_interface + c.sph_rows * c.spacing / 2
-    assert linear_shear_flux(z, y_mid) == pytest.approx(linear_shear_eta(0.0, channel=c)[0], rel=1e-10)
-    rate, fl = 0.02, z.fluid
-    z.x = z.x + np.column_stack([np.random.default_rng(3).normal(0.0, 0.1, z.n) * fl, np.zeros(z.n)])
-    eta = linear_shear_flux(z, y_mid)
-    y = z.x[:, 1] + z.y0
-    dev = np.zeros(z.n)
-    row = c.sph_row(y[fl])
-    noise = np.random.default_rng(2).normal(0.0, 0.1, fl.sum())
-    dev[fl] = noise - (np.bincount(row, noise, c.sph_rows) / np.bincount(row, minlength=c.sph_rows))[row]
-    z.v[:, 0] = rate * (y - y_mid) * fl + dev
-    v = z.v.copy()
-    flux = profile_shear_flux(z, c, y_mid)
-    np.testing.assert_array_equal(z.v, v)
-    assert flux == pytest.approx(rate * eta, rel=1e-9)
-    pair, pressure, _ = shear_flux(z, y_mid)
-    assert abs(pair - pressure - flux) > 1e-3 * abs(flux)  # the deviations carry a flux of their own
+    for disorder, seed in ((0.0, 3), (0.1, 8)):
+        z = zone(c, 0.0, 0.0)
+        z.x = z.x + np.random.default_rng(seed).normal(0.0, disorder, z.x.shape)
+        z.v[:] = np.random.default_rng(1).normal(0.0, 0.3, z.v.shape) * z.fluid[:, None]
+        v = z.v.copy()
+        eta = linear_shear_flux(z, y_mid)
+        np.testing.assert_array_equal(z.v, v)
+        assert eta == pytest.approx(linear_shear_eta(disorder, 1, seed, c)[0], rel=1e-10)
 
 
 @pytest.mark.parametrize("kw", [{"noise_u": -0.1}, {"tau": 0.01}, {"blocks": 1}, {"u_top": 0.0}])
