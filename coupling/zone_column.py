@@ -201,7 +201,8 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
     ``shifting``, its ``shifting_time``, None: the coupling step); its flux A is then part of ``eta_pair``
     (zero in ``eta_pressure``, the particles at rest) and reported alone as ``eta_transport``, with the
     fluid's ``disorder`` (RMS height about its rows' mean heights) and ``eta_linear``, what a linear shear would
-    carry on the same arrangements (:func:`linear_shear_flux`, block means).  ``dr``, ``md_height`` replace the demo
+    carry on the same arrangements (:func:`linear_shear_flux`, block means); ``row_y``, ``row_u``: the fluid rows'
+    heights and mean x-velocities pooled over all samples.  ``dr``, ``md_height`` replace the demo
     channel's weight-function range and MD height (None: the demo's; :class:`ChannelParams` checks them)."""
     demo = CouetteDemo()
     shift = {} if shifting_pressure == 0 else {"shifting": "transport-velocity", "shifting_pressure": shifting_pressure,
@@ -233,6 +234,9 @@ def split_coupled(boundary_force, background_pressure, steps: int, equilibrate: 
            "shifting_pressure": float(shifting_pressure), "shifting_time": channel.tau_shift, "dr": channel.dr,
            "md_height": channel.md_height,
            **dict(zip(("ghost_sd_ux", "ghost_sd_uy", "ghost_sd_rho", "ghost_sd_kT"), np.mean(noise, axis=0).tolist()))}
+    total, count = a[:, :, 5:5 + ny].sum(axis=(0, 1)), a[:, :, 5 + ny:].sum(axis=(0, 1))
+    out["row_y"] = channel.sph_row_y.tolist()
+    out["row_u"] = np.where(count > 0, total / np.maximum(count, 1), np.nan).tolist()
     for name, col in (("eta_pair", b[:, 0] / b[:, 3]), ("eta_pressure", b[:, 1] / b[:, 3]),
                       ("eta_transport", b[:, 2] / b[:, 3]), ("slope", b[:, 3]), ("disorder", b[:, 4]),
                       ("eta_linear", b[:, 5])):
