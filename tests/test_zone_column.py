@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from coupling.channel import ChannelParams
-from coupling.zone_column import ZoneColumn, linear_shear_eta, shear_flux, zone
+from coupling.zone_column import ZoneColumn, linear_shear_eta, linear_shear_flux, shear_flux, zone
 from sph import SPHParams
 from sph.boundaries import lattice_mass
 
@@ -38,6 +38,21 @@ def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum(geometry, def
     eta, _ = linear_shear_eta(0.0, channel=c)
     assert eta == pytest.approx(ref, rel=1e-10)
     assert eta / law.eta - 1 == pytest.approx(deficit, abs=0.0005)  # README: the lattice sum
+
+
+def test_snapshot_linear_shear_flux_is_linear_shear_eta_on_the_same_set():
+    """linear_shear_flux on a zone's arrangement as it is (its velocities whatever they are, and left so) is
+    linear_shear_eta's estimator on the same set: the lattice (its lattice sum) and a set displaced by 0.1."""
+    c = ChannelParams()
+    y_mid = c.y_interface + c.sph_rows * c.spacing / 2
+    for disorder, seed in ((0.0, 3), (0.1, 8)):
+        z = zone(c, 0.0, 0.0)
+        z.x = z.x + np.random.default_rng(seed).normal(0.0, disorder, z.x.shape)
+        z.v[:] = np.random.default_rng(1).normal(0.0, 0.3, z.v.shape) * z.fluid[:, None]
+        v = z.v.copy()
+        eta = linear_shear_flux(z, y_mid)
+        np.testing.assert_array_equal(z.v, v)
+        assert eta == pytest.approx(linear_shear_eta(disorder, 1, seed, c)[0], rel=1e-10)
 
 
 @pytest.mark.parametrize("kw", [{"noise_u": -0.1}, {"tau": 0.01}, {"blocks": 1}, {"u_top": 0.0}])
