@@ -48,9 +48,9 @@ def agree(text: str, err: float = 0.0, **kw) -> Agree:
     return Agree(float(text), err, _half_digit(text), **kw)
 
 
-def with_err(source, key: str):
-    """The measurement ``source(mode)[key]`` with its standard error ``source(mode)[key + "_err"]``."""
-    return lambda m: Value(source(m)[key], source(m)[key + "_err"])
+def with_err(source, key: str, *options: str):
+    """The measurement ``source(mode, *options)[key]`` with its standard error ``[key + "_err"]``."""
+    return lambda m: Value(source(m, *options)[key], source(m, *options)[key + "_err"])
 
 
 # --------------------------------------------------------------------------- EOS point
@@ -986,9 +986,7 @@ for _key, _text, _ref, _err in (
         ("eta_md", "with --seed 2: eta_MD = 1.252 +- 0.046", "1.252", 0.046),
         ("stress_ratio", "with --seed 2: shear stress MD/SPH 0.986 +- 0.030", "0.986", 0.030),
         ("jump", "with --seed 2: interface jump +0.002 +- 0.017", "0.002", 0.017)):
-    claim(f"coupled_couette_seed2_{_key}", _text,
-          functools.partial(lambda m, k: Value(coupled_couette_one_run(m, "2")[k],
-                                               coupled_couette_one_run(m, "2")[k + "_err"]), k=_key),
+    claim(f"coupled_couette_seed2_{_key}", _text, with_err(coupled_couette_one_run, _key, "2"),
           full=agree(_ref, _err), group="coupling")
 # the demo at the earlier default range, --dr 2.5 (full mode only)
 for _key, _text, _ref, _err in (
@@ -997,9 +995,8 @@ for _key, _text, _ref, _err in (
         ("eta_sph", "with --dr 2.5: SPH zone's eta from the interface stress 1.452 +- 0.041", "1.452", 0.041),
         ("jump", "with --dr 2.5: interface jump -0.003 +- 0.017", "-0.003", 0.017),
         ("eta_sph_own", "with --dr 2.5: SPH zone's own eta 1.466 +- 0.009", "1.466", 0.009)):
-    claim(f"coupled_couette_dr25_{_key}", _text,
-          functools.partial(lambda m, k: Value(coupled_couette(m, *DR25)[k], coupled_couette(m, *DR25)[k + "_err"]),
-                            k=_key), full=agree(_ref, _err), group="coupling")
+    claim(f"coupled_couette_dr25_{_key}", _text, with_err(coupled_couette, _key, *DR25),
+          full=agree(_ref, _err), group="coupling")
 claim("coupled_couette_dr25_eta_sph_own_se", "with --dr 2.5: SPH zone's own eta's standard error 0.62 % (<= 0.7 %)",
       lambda m: Value(100 * coupled_couette(m, *DR25)["eta_sph_own_err"] / coupled_couette(m, *DR25)["eta_sph_own"]),
       full=Within(hi=0.7), group="coupling")
@@ -1010,9 +1007,8 @@ for _key, _text, _ref, _err in (
         ("stress_ratio", "with the background pressure: shear stress MD/SPH 0.995 +- 0.022", "0.995", 0.022),
         ("jump", "with the background pressure: interface jump -0.005 +- 0.013", "-0.005", 0.013)):
     claim(f"coupled_couette_background_{_key}", _text,
-          functools.partial(lambda m, k: Value(coupled_couette(m, *DR25, "--background-pressure", "auto")[k],
-                                               coupled_couette(m, *DR25, "--background-pressure", "auto")[k + "_err"]),
-                            k=_key), full=agree(_ref, _err), group="coupling")
+          with_err(coupled_couette, _key, *DR25, "--background-pressure", "auto"), full=agree(_ref, _err),
+          group="coupling")
 for _key, _text, _ref, _err in (
         ("kappa_sph", "coupled-heat with the background pressure: SPH zone's kappa 5.70 +- 0.34", "5.70", 0.34),
         ("jump", "coupled-heat with the background pressure: interface jump +0.031 +- 0.008", "0.031", 0.008),
