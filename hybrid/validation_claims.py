@@ -48,7 +48,7 @@ def agree(text: str, err: float = 0.0, **kw) -> Agree:
     return Agree(float(text), err, _half_digit(text), **kw)
 
 
-def with_err(source, key: str, *options: str):
+def with_err(source, key: str, *options):
     """The measurement ``source(mode, *options)[key]`` with its standard error ``[key + "_err"]``."""
     return lambda m: Value(source(m, *options)[key], source(m, *options)[key + "_err"])
 
@@ -1079,23 +1079,19 @@ for _opts, _text, _pair, _pair_err, _press, _press_err in REMEDY_SPLIT_ROWS:
     for _key, _ref, _err, _what in (("eta_pair", _pair, _pair_err, "eta"),
                                     ("eta_pressure", _press, _press_err, "pressure pairs' share")):
         claim(f"coupled_split_{_tag}_{_key}", f"coupled Couette SPH zone, {_text}: {_what} {_ref} +- {_err}",
-              functools.partial(lambda m, o, k: Value(coupled_split(m, "0", *o)[k], coupled_split(m, "0", *o)[k + "_err"]),
-                                o=_opts, k=_key), full=agree(_ref, _err), group="coupling")
+              with_err(coupled_split, _key, "0", *_opts), full=agree(_ref, _err), group="coupling")
 # a linear shear on the sampled arrangements (the viscous pairs' share without the flow's own velocities)
 for _opts, _text, _ref, _err in (((0.0, 3.0, 20.0), "dr = 3, MD height 20", "1.3146", 0.0007),
                                  ((0.0, 4.0, 20.0), "dr = 4, MD height 20", "1.3332", 0.0004)):
     claim(f"coupled_split_dr{_opts[1]:g}_h{_opts[2]:g}_eta_linear",
           f"coupled Couette SPH zone, {_text}: a linear shear on its arrangements carries eta {_ref} +- {_err}",
-          functools.partial(lambda m, o: Value(coupled_split(m, "0", *o)["eta_linear"],
-                                               coupled_split(m, "0", *o)["eta_linear_err"]), o=_opts),
-          full=agree(_ref, _err), group="coupling")
+          with_err(coupled_split, "eta_linear", "0", *_opts), full=agree(_ref, _err), group="coupling")
 for _bg, _text, _pair, _pair_err, _press, _press_err in COUPLED_SPLIT_ROWS:
     for _key, _ref, _err, _what in (("eta_pair", _pair, _pair_err, "eta"),
                                     ("eta_pressure", _press, _press_err, "pressure pairs' share")):
         claim(f"coupled_split{'_background' if _bg != '0' else ''}_{_key}", f"coupled Couette SPH zone, {_text}: "
               f"{_what} {_ref} +- {_err}",
-              functools.partial(lambda m, bg, k: Value(coupled_split(m, bg)[k], coupled_split(m, bg)[k + "_err"]),
-                                bg=_bg, k=_key), full=agree(_ref, _err), group="coupling")
+              with_err(coupled_split, _key, _bg), full=agree(_ref, _err), group="coupling")
 def linear_shear_disordered(mode: str, disorder: float) -> Value:
     """``python examples/sph_zone_column.py --static DISORDER`` (20 displaced sets; full mode only, as the
     column's claims, so that the CI's quick run compiles no zone)."""
