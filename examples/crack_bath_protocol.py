@@ -33,6 +33,7 @@ import numpy as np
 
 import hybrid.coupled_crack as cc
 import hybrid.crack as hc
+from coupling import analysis
 from hybrid.crack import CrackParams, SeedRun, loading_simulation
 
 VARIANTS = ("a", "b", "c", "d")
@@ -98,9 +99,8 @@ def one(p: CrackParams, strip, c_R: float, seed: int, variant: str, slow: float)
 
 
 def mean_err(vals) -> list:
-    a = np.asarray(vals, dtype=float)
-    a = a[np.isfinite(a)]
-    return [float(a.mean()), float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else float("nan")]
+    """Mean over the seeds and its standard error, the non-finite left out (:func:`coupling.analysis.mean_err`)."""
+    return [float(x) for x in analysis.mean_err(vals)]
 
 
 def report(res: dict) -> dict:

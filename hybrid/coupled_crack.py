@@ -565,11 +565,11 @@ class SeedStopped(SimulationUnstable):
 
 
 def _mean_err(a) -> tuple[float, float]:
-    a = np.asarray(a, dtype=float)
-    a = a[np.isfinite(a)]
-    if not a.size:
-        return float("nan"), float("nan")
-    return float(a.mean()), (float(a.std(ddof=1) / math.sqrt(a.size)) if a.size > 1 else float("nan"))
+    """Mean over the seeds and its standard error, the non-finite left out (:func:`coupling.analysis.mean_err`)."""
+    from coupling.analysis import mean_err
+
+    m, s = mean_err(a)
+    return float(m), float(s)
 
 
 def modulus(run: dict, eps_init: float) -> float:
