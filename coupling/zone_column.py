@@ -113,7 +113,7 @@ def linear_shear_flux(z: SPHZone, y_plane: float, rate: float = 0.01) -> float:
     r"""The pair viscosity's x-momentum flux per length and per unit shear rate across ``y_plane`` for
     :math:`v_x = \dot\gamma (y - y_{plane})` on every particle of ``z``'s current arrangement (positions and
     energies as they are; the same set at rest subtracted): the eta a linear shear would show on this set,
-    :func:`linear_shear_eta`'s estimator on a snapshot.  The zone's velocities are restored."""
+    the estimator :func:`linear_shear_eta` averages over displaced sets.  The zone's velocities are restored."""
     lx = z.box.lengths[0]
     v = z.v.copy()
     z.v[:] = 0.0
@@ -259,14 +259,10 @@ def linear_shear_eta(disorder: float = 0.0, sets: int = 1, seed: int = 3,
     z = zone(channel, 0.0, 0.0)
     x0 = z.x.copy()
     y_mid = channel.y_interface + channel.sph_rows * channel.spacing / 2
-    lx, rate = channel.nx * channel.spacing, 0.01
     eta = []
     for _ in range(sets):
         z.x = x0 + rng.normal(0.0, disorder, x0.shape)
-        z.v[:] = 0.0
-        base = z.plane_flux(y_mid)[0][0]
-        z.v[:, 0] = rate * (z.x[:, 1] + z.y0 - y_mid)
-        eta.append(-(z.plane_flux(y_mid)[0][0] - base) / (lx * rate))
+        eta.append(linear_shear_flux(z, y_mid))
     if sets == 1:
         return float(eta[0]), 0.0
     m, e = mean_err(np.array(eta))

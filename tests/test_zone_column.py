@@ -41,8 +41,9 @@ def test_linear_shear_on_the_lattice_is_the_pair_forms_lattice_sum(geometry, def
 
 
 def test_snapshot_linear_shear_flux_is_linear_shear_eta_on_the_same_set():
-    """linear_shear_flux on a zone's arrangement as it is (its velocities whatever they are, and left so) is
-    linear_shear_eta's estimator on the same set: the lattice (its lattice sum) and a set displaced by 0.1."""
+    """linear_shear_flux on a zone's arrangement as it is, its velocities whatever they are (and left so), gives
+    what linear_shear_eta gets on the same set from a fresh zone: the lattice (its lattice sum, checked above) and
+    a set displaced by 0.1."""
     c = ChannelParams()
     y_mid = c.y_interface + c.sph_rows * c.spacing / 2
     for disorder, seed in ((0.0, 3), (0.1, 8)):
