@@ -54,6 +54,22 @@ from hybrid.core.kernels import shape, shape_derivative
 from .material import STRESS_DEVIATORIC
 
 
+def pair_buffers(n, dim, start, nchunks):
+    """The per-thread buffers of the threaded pair passes for ``n`` particles in ``dim``
+    dimensions, a listed pair list of CSR ``start`` and ``nchunks`` threads: a tuple to pass
+    as ``work`` to :func:`summation_density_work` and :func:`momentum_energy_work` (and to
+    keep between calls: allocating them at every call cost page faults and time outside the
+    parallel regions).  Chunks ``1 .. nchunks - 1`` write their compact pairs into the scratch
+    arrays (capacity: their rows' listed pairs) and sum into the row buffers; chunk 0 writes
+    and sums in place."""
+    nchunks = max(1, int(nchunks))
+    cap = max(1, int(start[n] - start[n // nchunks])) if nchunks > 1 else 1
+    nb = n if nchunks > 1 else 0
+    return (np.zeros((nchunks, nb)), np.zeros((nchunks, nb, dim, dim)), np.empty(cap, np.int64),
+            np.empty(cap), np.empty((cap, dim)), np.zeros(nchunks, np.int64), np.zeros((nchunks, nb, dim)),
+            np.zeros((nchunks, nb)))
+
+
 @njit(cache=True)
 def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
                       pstart, pj, pf, pd, v, with_gv, gv, nchunks=1):
@@ -66,11 +82,34 @@ def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts
     dim) with :math:`\langle\partial v_b/\partial x_a\rangle_i =
     -\rho_i^{-1}\sum_j m_j (\nabla_i w_{ij})_a (v_{ij})_b`.
 
-    ``nchunks > 1``: that many threads walk equal row ranges, each adding into its
-    own density and gradient buffers (summed in chunk order) and writing its compact
-    pairs from its rows' listed offset on; the chunks are then moved together in
-    order.  The compact list is the same for any ``nchunks``; sums differ in round-off.
+    ``nchunks > 1``: that many threads walk equal row ranges (:func:`summation_density_work`,
+    here with buffers allocated for this call).  The compact list is the same for any
+    ``nchunks``; sums differ in round-off.
     """
+    n, dim = x.shape
+    if nchunks > 1:
+        cap = max(1, start[n] - start[n // nchunks])
+        work = (np.zeros((nchunks, n)), np.zeros((nchunks, n, dim, dim)), np.empty(cap, np.int64),
+                np.empty(cap), np.empty((cap, dim)), np.zeros(nchunks, np.int64), np.zeros((nchunks, n, dim)),
+                np.zeros((nchunks, n)))
+    else:
+        work = (np.zeros((1, 0)), np.zeros((1, 0, dim, dim)), np.empty(1, np.int64), np.empty(1),
+                np.empty((1, dim)), np.zeros(1, np.int64), np.zeros((1, 0, dim)), np.zeros((1, 0)))
+    return summation_density_work(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
+                                  pstart, pj, pf, pd, v, with_gv, gv, nchunks, work)
+
+
+@njit(cache=True)
+def summation_density_work(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
+                           pstart, pj, pf, pd, v, with_gv, gv, nchunks, work):
+    """:func:`summation_density` with the per-thread buffers ``work`` of :func:`pair_buffers`
+    (made for this list and at least ``nchunks`` chunks).
+
+    ``nchunks > 1``: one parallel region walks equal row ranges, chunk 0 adding into
+    ``rho``, ``gv`` and writing its compact pairs in place, every other chunk into its own
+    row buffers and the scratch pair arrays; a second region adds the buffers in chunk order
+    (threads over rows), divides the gradient by the density and copies the scratch pairs to
+    their final places (threads over equal shares of the pairs)."""
     n, dim = x.shape
     sl = np.zeros((shifts.shape[0], 3))
     sl[:, :dim] = shifts * lengths
@@ -82,55 +121,91 @@ def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts
             gv[:, :, :] = 0.0
         k = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd,
                           v, with_gv, gv, 0, n, 0)
-    else:
-        k = _density_threaded(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf,
-                              pd, v, with_gv, gv, w0, nchunks)
+        pstart[n] = k
+        if with_gv:
+            for i in range(n):
+                gv[i] *= 1.0 / rho[i]
+        return k
+    rbuf, gbuf, sj, sf, sd, cnt = work[0], work[1], work[2], work[3], work[4], work[5]
+    _density_threaded(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd, v,
+                      with_gv, gv, w0, nchunks, rbuf, gbuf, sj, sf, sd, cnt)
+    off = np.empty(nchunks + 1, np.int64)
+    off[0] = 0
+    for c in range(nchunks):
+        off[c + 1] = off[c] + cnt[c]
+    _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf, gbuf, sj, sf, sd, off)
+    k = off[nchunks]
     pstart[n] = k
-    if with_gv:
-        for i in range(n):
-            gv[i] *= 1.0 / rho[i]
     return k
 
 
 @njit(parallel=True, cache=True)
 def _density_threaded(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd, v,
-                      with_gv, gv, w0, nchunks):
-    n, dim = x.shape
-    rbuf = np.empty((nchunks, n))
-    gbuf = np.empty((nchunks, n if with_gv else 0, dim, dim))
-    end = np.empty(nchunks, np.int64)
+                      with_gv, gv, w0, nchunks, rbuf, gbuf, sj, sf, sd, cnt):
+    """The walk of the rows' chunks, one per thread (:func:`summation_density_work`); chunk ``c``'s
+    compact pairs counted in ``cnt[c]``, those of chunks >= 1 from scratch index
+    ``start[i0] - start[n // nchunks]`` on (``pstart`` of their rows holding scratch indices)."""
+    n = x.shape[0]
+    base = start[n // nchunks]
     for c in prange(nchunks):
-        rbuf[c, :] = 0.0
-        gbuf[c, :, :, :] = 0.0
-        i0 = n * c // nchunks
-        end[c] = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rbuf[c], pstart, pj,
-                               pf, pd, v, with_gv, gbuf[c], i0, n * (c + 1) // nchunks, start[i0])
-    k = end[0]
-    for c in range(1, nchunks):  # move chunk c down to the end of chunk c - 1 (dest <= source)
         i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
-        src = start[i0]
-        shift = src - k
-        for q in range(src, end[c]):
-            pj[q - shift] = pj[q]
-            pf[q - shift] = pf[q]
-            pd[q - shift] = pd[q]
-        for i in range(i0, i1):
-            pstart[i] -= shift
-        k += end[c] - src
-    for c in prange(nchunks):  # fixed-order sums over the chunks, threads over rows
+        if c == 0:
+            for i in range(n):
+                rho[i] = m[i] * w0
+            if with_gv:
+                gv[:, :, :] = 0.0
+            cnt[0] = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj,
+                                   pf, pd, v, with_gv, gv, i0, i1, 0)
+        else:
+            rbuf[c, :] = 0.0
+            if with_gv:
+                gbuf[c, :, :, :] = 0.0
+            k0 = start[i0] - base
+            cnt[c] = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rbuf[c], pstart, sj,
+                                   sf, sd, v, with_gv, gbuf[c], i0, i1, k0) - k0
+
+
+@njit(parallel=True, cache=True)
+def _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf, gbuf, sj, sf, sd, off):
+    """Second region of :func:`summation_density_work`: per thread, its rows' buffer sums (chunk
+    order), gradient division and ``pstart`` shift, then its share of the scratch pairs copied
+    to their final offsets ``off`` (chunk ``b``'s pairs go to ``off[b]`` on)."""
+    n, dim = rho.shape[0], pd.shape[1]
+    base = start[n // nchunks]
+    moved = off[nchunks] - off[1]  # pairs of chunks >= 1, in scratch
+    for c in prange(nchunks):
         for i in range(n * c // nchunks, n * (c + 1) // nchunks):
-            t = m[i] * w0
-            for b in range(nchunks):
+            t = rho[i]
+            for b in range(1, nchunks):
                 t += rbuf[b, i]
             rho[i] = t
             if with_gv:
+                inv = 1.0 / t
                 for a in range(dim):
                     for e in range(dim):
-                        g = 0.0
-                        for b in range(nchunks):
+                        g = gv[i, a, e]
+                        for b in range(1, nchunks):
                             g += gbuf[b, i, a, e]
-                        gv[i, a, e] = g
-    return k
+                        gv[i, a, e] = g * inv
+        if c > 0:
+            i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+            shift = off[c] - (start[i0] - base)
+            for i in range(i0, i1):
+                pstart[i] += shift
+        # this thread's share [q0, q1) of the moved pairs, counted from the first of chunk 1
+        q0, q1 = moved * c // nchunks, moved * (c + 1) // nchunks
+        for b in range(1, nchunks):
+            lo, hi = off[b] - off[1], off[b + 1] - off[1]  # chunk b's part of the moved pairs
+            a0, a1 = max(lo, q0), min(hi, q1)
+            if a0 < a1:
+                ib = n * b // nchunks
+                src = start[ib] - base - lo  # scratch index = src + moved index
+                dst = off[1]  # final index = dst + moved index
+                for q in range(a0, a1):
+                    pj[dst + q] = sj[src + q]
+                    pf[dst + q] = sf[src + q]
+                    for a in range(dim):
+                        pd[dst + q, a] = sd[src + q, a]
 
 
 @njit(cache=True)
@@ -277,17 +352,35 @@ def add_chunk_parts(abuf, acc, dbuf, de):
 
 
 @njit(cache=True)
-def stress_over_rho2(P, rho, gv, eta, eta_bulk, viscous, kind, h, S):
+def stress_over_rho2(P, rho, gv, eta, eta_bulk, viscous, kind, h, S, nchunks=1):
     r"""Overwrite ``S`` (n, dim, dim) with :math:`\sigma_i/\rho_i^2` (stress of the module docstring).
 
     With ``viscous`` False, ``gv``, ``eta`` and ``eta_bulk`` are not read and
     :math:`\sigma = -P I`.  A stress law's history (:mod:`sph.material`) adds to it:
     with ``kind`` ``STRESS_DEVIATORIC``, :math:`\sigma_{ab}` gains ``h[i, a dim + b]``;
-    with ``STRESS_NONE`` ``h`` is not read.
+    with ``STRESS_NONE`` ``h`` is not read.  ``nchunks > 1``: threads over equal row ranges
+    (one parallel region; the same numbers).
     """
-    n, dim = S.shape[0], S.shape[1]
+    n = S.shape[0]
+    if nchunks <= 1:
+        _stress_rows(P, rho, gv, eta, eta_bulk, viscous, kind, h, S, 0, n)
+    else:
+        _stress_threaded(P, rho, gv, eta, eta_bulk, viscous, kind, h, S, nchunks)
+
+
+@njit(parallel=True, cache=True)
+def _stress_threaded(P, rho, gv, eta, eta_bulk, viscous, kind, h, S, nchunks):
+    n = S.shape[0]
+    for c in prange(nchunks):
+        _stress_rows(P, rho, gv, eta, eta_bulk, viscous, kind, h, S, n * c // nchunks, n * (c + 1) // nchunks)
+
+
+@njit(cache=True)
+def _stress_rows(P, rho, gv, eta, eta_bulk, viscous, kind, h, S, i0, i1):
+    """Rows ``[i0, i1)`` of :func:`stress_over_rho2`."""
+    dim = S.shape[1]
     history = kind == STRESS_DEVIATORIC
-    for i in range(n):
+    for i in range(i0, i1):
         inv2 = 1.0 / (rho[i] * rho[i])
         div = 0.0
         if viscous:
@@ -424,17 +517,28 @@ def momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, cond
         _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
                               acc, de, 0, v.shape[0])
         return
-    abuf, dbuf = _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa,
-                                           conduct, eps2, acc, de, nchunks)
-    add_chunk_parts(abuf, acc, dbuf, de)
+    n, dim = v.shape
+    _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
+                              acc, de, nchunks, np.empty((nchunks, n, dim)), np.empty((nchunks, n)))
+
+
+@njit(cache=True)
+def momentum_energy_work(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de,
+                         nchunks, work):
+    """:func:`momentum_energy` with the per-thread buffers ``work`` of :func:`pair_buffers`."""
+    if nchunks == 1:
+        momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de)
+        return
+    _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
+                              acc, de, nchunks, work[6], work[7])
 
 
 @njit(parallel=True, cache=True)
 def _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
-                              acc, de, nchunks):
+                              acc, de, nchunks, abuf, dbuf):
+    """The threaded pass (chunk 0 into ``acc``, ``de``, chunk ``c`` into ``abuf[c]``, ``dbuf[c]``),
+    then the buffers added in chunk order, threads over rows: two parallel regions."""
     n, dim = v.shape
-    abuf = np.empty((nchunks, n, dim))
-    dbuf = np.empty((nchunks, n))
     for c in prange(nchunks):
         i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
         if c == 0:
@@ -447,7 +551,12 @@ def _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, k
             dbuf[c, :] = 0.0
             _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
                                   eps2, abuf[c], dbuf[c], i0, i1)
-    return abuf, dbuf
+    for c in prange(nchunks):
+        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
+            for b in range(1, nchunks):
+                for a in range(dim):
+                    acc[i, a] += abuf[b, i, a]
+                de[i] += dbuf[b, i]
 
 
 @njit(cache=True)

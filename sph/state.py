@@ -28,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit, prange
 
 from hybrid.core.box import Box
 
@@ -199,3 +200,74 @@ class SPHState:
         return SPHState(self.x.copy(), self.v.copy(), self.e.copy(), self.m.copy(), self.box,
                         self.boundary.copy(), self.kT_wall.copy(), self.h.copy(), self.wall_normal.copy(),
                         self.wall_surface.copy(), self.t, self.step)
+
+
+@njit(cache=True)
+def _gather_rows(y, perm, offset, x_build, xs, vs, es, i0, i1):
+    """Rows ``[i0, i1)`` of :func:`gather_state`; returns their largest squared displacement."""
+    n, dim = xs.shape
+    nd = n * dim
+    d2max = 0.0
+    for i in range(i0, i1):
+        p = perm[i]
+        r2 = 0.0
+        for a in range(dim):
+            xf = y[p * dim + a] - offset[p, a]
+            xs[i, a] = xf
+            d = xf - x_build[p, a]
+            r2 += d * d
+            vs[i, a] = y[nd + p * dim + a]
+        if r2 > d2max:
+            d2max = r2
+        es[i] = y[2 * nd + p]
+    return d2max
+
+
+@njit(parallel=True, cache=True)
+def _gather_threaded(y, perm, offset, x_build, xs, vs, es, d2, nchunks):
+    n = xs.shape[0]
+    for c in prange(nchunks):
+        d2[c] = _gather_rows(y, perm, offset, x_build, xs, vs, es, n * c // nchunks, n * (c + 1) // nchunks)
+
+
+def gather_state(y, perm, offset, x_build, xs, vs, es, nchunks=1) -> float:
+    """Positions in a list's frame, velocities and energies of flat state ``y`` in cell order
+    ``perm``: ``xs[i] = x[perm[i]] - offset[perm[i]]``, ``vs[i] = v[perm[i]]``, ``es[i] =
+    e[perm[i]]`` (overwritten); returns the largest squared displacement of ``x - offset`` from
+    ``x_build`` (the list's build positions, state order).  The same numbers as the numpy
+    expressions for any ``nchunks`` (threads over equal row ranges, one parallel region)."""
+    if nchunks <= 1:
+        return _gather_rows(y, perm, offset, x_build, xs, vs, es, 0, xs.shape[0])
+    d2 = np.empty(nchunks)
+    _gather_threaded(y, perm, offset, x_build, xs, vs, es, d2, nchunks)
+    return float(d2.max())
+
+
+@njit(cache=True)
+def _scatter_rows(y, perm, acc, de, out, i0, i1):
+    n, dim = acc.shape
+    nd = n * dim
+    for i in range(i0, i1):
+        p = perm[i]
+        for a in range(dim):
+            out[p * dim + a] = y[nd + p * dim + a]
+            out[nd + p * dim + a] = acc[i, a]
+        out[2 * nd + p] = de[i]
+
+
+@njit(parallel=True, cache=True)
+def _scatter_threaded(y, perm, acc, de, out, nchunks):
+    n = acc.shape[0]
+    for c in prange(nchunks):
+        _scatter_rows(y, perm, acc, de, out, n * c // nchunks, n * (c + 1) // nchunks)
+
+
+def scatter_rates(y, perm, acc, de, out, nchunks=1) -> None:
+    """``dy/dt`` of flat state ``y`` into ``out`` without its history part: ``dx/dt = v`` (from
+    ``y``), ``dv/dt[perm[i]] = acc[i]``, ``de/dt[perm[i]] = de[i]`` (``acc``, ``de`` in cell order
+    ``perm``); threads over equal row ranges (one parallel region), the same numbers for any
+    ``nchunks``."""
+    if nchunks <= 1:
+        _scatter_rows(y, perm, acc, de, out, 0, acc.shape[0])
+    else:
+        _scatter_threaded(y, perm, acc, de, out, nchunks)

@@ -75,11 +75,12 @@ from .clamp import Clamp, add_velocity_gradient, clamp_pairs
 from .correction import gradient_correction, right_multiply
 from .eos import IdealGas2D, UnphysicalState
 from .equations import (artificial_stress_tensor, compression_work, conduction,
-                        momentum_energy, pair_subset, scalar_gradient, solid_pair_terms, stress_over_rho2,
-                        summation_density, transport_stress, transport_velocity)
+                        momentum_energy, momentum_energy_work, pair_buffers, pair_subset, scalar_gradient,
+                        solid_pair_terms, stress_over_rho2, summation_density_work, transport_stress,
+                        transport_velocity)
 from .material import (RATE_DEFORMATION, RATE_JAUMANN, STRESS_CAUCHY_BORN, STRESS_DEVIATORIC, STRESS_NONE,
                        Material, StressLaw, cauchy_born_stress, elastic_energy, history_rate, newtonian)
-from .state import SPHState, history, state_size, unpack
+from .state import SPHState, gather_state, history, scatter_rates, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
 from .viscosity import FORMS, check_pair_transport, pair_diffusivity, pair_viscosity
@@ -419,7 +420,9 @@ class SPHSystem:
         self._x_build = None
         self._offset = None
         self._list = None
+        self._work = None
         n, d = self.n, self.dim
+        self._xs, self._vs, self._es = np.empty((n, d)), np.empty((n, d)), np.empty(n)  # _frame's, cell order
         self._rho = np.empty(n)
         self._gv = np.zeros((n, d, d))
         self._gT = np.zeros((n, d))
@@ -494,19 +497,23 @@ class SPHSystem:
             self._kT_wall = self.kT_wall[self._perm]
 
     # neighbour list --------------------------------------------------------
-    def _frame(self, x: np.ndarray) -> np.ndarray:
-        """Positions in the frame of the current list, in cell order, rebuilding the list if needed."""
+    def _frame(self, y: np.ndarray):
+        """Positions in the frame of the current list, velocities and energies of flat state ``y``,
+        all in cell order, rebuilding the list if needed (:func:`sph.state.gather_state`: one pass,
+        threads over rows)."""
         half_skin2 = 0.25 * self.params.skin ** 2
+        n, d = self.n, self.dim
         if self._list is not None:
-            xf = x - self._offset
-            if max_displacement2(xf, self._x_build) <= half_skin2:
-                return xf[self._perm]
+            xs, vs, es = self._xs, self._vs, self._es
+            if gather_state(y, self._perm, self._offset, self._x_build, xs, vs, es, self.threads) <= half_skin2:
+                return xs, vs, es
+        x, v, e = unpack(y, n, d, self.n_history)
         xb = np.array(x, dtype=np.float64)
         wrap_inplace(xb, self.box.lengths, self.box.periodic)
         xs = self._build(xb)
         self._offset = x - xb
         self.rebuilds += 1
-        return xs
+        return xs, v[self._perm], e[self._perm]
 
     def _build(self, xb: np.ndarray) -> np.ndarray:
         """The list and cell order of wrapped positions ``xb``; returns them in cell order."""
@@ -521,6 +528,7 @@ class SPHSystem:
                        np.empty((cap, self.dim)))
         self._x_build = xb
         self._perm = perm
+        self._work = None
         self._m = self.m[perm]
         if self.weight is not None:
             self._alpha = self.weight[perm]
@@ -534,6 +542,14 @@ class SPHSystem:
             self._walls = wall_contacts(self._boundary, self._list[0], self._list[1])
             self._live = self._fluid | self._walls
         return xs
+
+    def _pair_work(self):
+        """The thread count of the pair passes now and their per-thread buffers for it
+        (:func:`sph.equations.pair_buffers`, kept until the next list build or a change of count)."""
+        threads = self.threads
+        if self._work is None or self._work[0] != threads:
+            self._work = (threads, pair_buffers(self.n, self.dim, self._list[0], threads))
+        return self._work
 
     def get_state(self) -> dict:
         """What the next evaluation reads besides ``y``: boundary data, the list's build positions.
@@ -579,9 +595,8 @@ class SPHSystem:
         k, p = self.kernel, self.params
         law, nh = p.law, self.n_history
         y = np.asarray(y, dtype=np.float64)
-        x, v, e = unpack(y, self.n, self.dim, nh)
-        xs = self._frame(x)
-        v, e = v[self._perm], e[self._perm]
+        x = unpack(y, self.n, self.dim, nh)[0]
+        xs, v, e = self._frame(y)
         h = history(y, self.n, self.dim, nh)[self._perm]
         start, jlist, image, shifts = self._list
         rho, m, cp = self._rho, self._m, self._pairs
@@ -593,9 +608,10 @@ class SPHSystem:
             Pb, grad_Pb = self.profile.evaluate(x[self._perm])
         self._Pb = Pb
         subtract = grad_Pb is not None or Pb != 0.0
-        pairs = summation_density(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
-                                  shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
-                                  self.threads)
+        threads, buffers = self._pair_work()
+        pairs = summation_density_work(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
+                                       shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
+                                       threads, buffers)
         clamped = None
         if p.clamp is not None:  # the solid's velocity continued through the clamped face (sph.clamp)
             c = p.clamp
@@ -620,7 +636,8 @@ class SPHSystem:
             stress_over_rho2(np.zeros_like(P), rho_s, self._gv, eta, eta_b, stress, STRESS_DEVIATORIC, self._cb,
                              self._S)
         else:
-            stress_over_rho2(P - Pb if subtract else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S)
+            stress_over_rho2(P - Pb if subtract else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S,
+                             self.threads)
         self._S_own = self._S.copy() if self.weight is not None else self._S
         self._weigh(self._S)
         A = None
@@ -656,8 +673,8 @@ class SPHSystem:
         (and ``clamped``, their solid-clamp pairs of :func:`sph.clamp.clamp_pairs`)."""
         xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, _ = self._last
         m = self._m
-        momentum_energy(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de,
-                        self.threads)
+        threads, buffers = self._pair_work()
+        momentum_energy_work(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads, buffers)
         if clamped is not None:  # beta - 1 times the stress terms of the solid-clamp pairs
             a2, d2 = np.empty_like(acc), np.empty_like(de)
             momentum_energy(*clamped, v, m, rho, S, isotropic, kT, kappa, False, eps2, a2, d2)
@@ -826,11 +843,9 @@ class SPHSystem:
         self._evaluate(y, gradients=False)
         n, nd = self.n, self.n * self.dim
         out = np.empty(self.n_state)
-        out[:nd] = y[nd:2 * nd]
+        scatter_rates(y, self._perm, self._acc, self._de, out, self.threads)
         if self.shifting:
             out[:nd].reshape(n, self.dim)[self._perm] += self._dv
-        out[nd:2 * nd].reshape(n, self.dim)[self._perm] = self._acc
-        out[2 * nd:2 * nd + n][self._perm] = self._de
         if self.n_history:
             out[2 * nd + n:].reshape(n, self.n_history)[self._perm] = self._dh
         return out
