@@ -47,7 +47,7 @@ References
 from __future__ import annotations
 
 import numpy as np
-from numba import njit, prange
+from numba import int64, njit, prange, uint64
 
 from hybrid.core.kernels import shape, shape_derivative
 
@@ -174,7 +174,7 @@ def _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf,
     base = start[n // nchunks]
     moved = off[nchunks] - off[1]  # pairs of chunks >= 1, in scratch
     for c in prange(nchunks):
-        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
+        for i in range(uint64(n * c // nchunks), uint64(n * (c + 1) // nchunks)):
             t = rho[i]
             for b in range(1, nchunks):
                 t += rbuf[b, i]
@@ -199,12 +199,12 @@ def _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf,
             a0, a1 = max(lo, q0), min(hi, q1)
             if a0 < a1:
                 ib = n * b // nchunks
-                src = start[ib] - base - lo  # scratch index = src + moved index
-                dst = off[1]  # final index = dst + moved index
-                for q in range(a0, a1):
+                src = uint64(start[ib] - base - lo)  # scratch index = src + moved index (>= 0)
+                dst = uint64(off[1])  # final index = dst + moved index
+                for q in range(uint64(a0), uint64(a1)):  # unsigned: no negative-index code
                     pj[dst + q] = sj[src + q]
                     pf[dst + q] = sf[src + q]
-                    for a in range(dim):
+                    for a in range(uint64(dim)):
                         pd[dst + q, a] = sd[src + q, a]
 
 
@@ -216,7 +216,9 @@ def _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj
     three = x.shape[1] == 3
     dr2 = dr * dr
     inv_dr = 1.0 / dr
-    for i in range(i0, i1):
+    one = uint64(1)
+    k = uint64(k)  # unsigned indices: numba adds no negative-index code to their reads and writes
+    for i in range(uint64(i0), uint64(i1)):
         pstart[i] = k
         xi0, xi1 = x[i, 0], x[i, 1]
         xi2 = x[i, 2] if three else 0.0
@@ -225,9 +227,9 @@ def _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj
         mi = m[i]
         rho_i = 0.0
         a00 = a01 = a02 = a10 = a11 = a12 = a20 = a21 = a22 = 0.0
-        for p in range(start[i], start[i + 1]):
-            j = jlist[p]
-            s = image[p]
+        for p in range(uint64(start[i]), uint64(start[i + one])):
+            j = uint64(jlist[p])
+            s = uint64(image[p])
             d0 = xi0 - x[j, 0] - sl[s, 0]
             d1 = xi1 - x[j, 1] - sl[s, 1]
             d2 = xi2 - x[j, 2] - sl[s, 2] if three else 0.0
@@ -247,7 +249,7 @@ def _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj
                     pd[k, 1] = d1
                     if three:
                         pd[k, 2] = d2
-                    k += 1
+                    k += one
                     if with_gv:
                         g0, g1, g2 = f * d0, f * d1, f * d2
                         u0, u1 = vi0 - v[j, 0], vi1 - v[j, 1]
@@ -285,7 +287,7 @@ def _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj
                 gv[i, 2, 0] += a20
                 gv[i, 2, 1] += a21
                 gv[i, 2, 2] += a22
-    return k
+    return int64(k)
 
 
 @njit(cache=True)
@@ -564,7 +566,8 @@ def _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa
                           acc, de, i0, i1):
     """Add the pair terms of rows ``[i0, i1)`` of :func:`momentum_energy` to ``acc``, ``de``."""
     three = v.shape[1] == 3
-    for i in range(i0, i1):
+    one = uint64(1)
+    for i in range(uint64(i0), uint64(i1)):  # unsigned indices: no negative-index code
         vi0, vi1 = v[i, 0], v[i, 1]
         vi2 = v[i, 2] if three else 0.0
         mi = m[i]
@@ -574,8 +577,8 @@ def _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa
             s02, s12, s20, s21, s22 = S[i, 0, 2], S[i, 1, 2], S[i, 2, 0], S[i, 2, 1], S[i, 2, 2]
         ai0 = ai1 = ai2 = 0.0
         dei = 0.0
-        for k in range(pstart[i], pstart[i + 1]):
-            j = pj[k]
+        for k in range(uint64(pstart[i]), uint64(pstart[i + one])):
+            j = uint64(pj[k])
             f = pf[k]
             mj = m[j]
             g0, g1 = f * pd[k, 0], f * pd[k, 1]

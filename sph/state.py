@@ -28,7 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, uint64
 
 from hybrid.core.box import Box
 
@@ -206,20 +206,22 @@ class SPHState:
 def _gather_rows(y, perm, offset, x_build, xs, vs, es, i0, i1):
     """Rows ``[i0, i1)`` of :func:`gather_state`; returns their largest squared displacement."""
     n, dim = xs.shape
-    nd = n * dim
+    ud = uint64(dim)  # unsigned indices: no negative-index code in the loop
+    nd = uint64(n * dim)
+    e0 = uint64(2 * n * dim)
     d2max = 0.0
-    for i in range(i0, i1):
-        p = perm[i]
+    for i in range(uint64(i0), uint64(i1)):
+        p = uint64(perm[i])
         r2 = 0.0
-        for a in range(dim):
-            xf = y[p * dim + a] - offset[p, a]
+        for a in range(ud):
+            xf = y[p * ud + a] - offset[p, a]
             xs[i, a] = xf
             d = xf - x_build[p, a]
             r2 += d * d
-            vs[i, a] = y[nd + p * dim + a]
+            vs[i, a] = y[nd + p * ud + a]
         if r2 > d2max:
             d2max = r2
-        es[i] = y[2 * nd + p]
+        es[i] = y[e0 + p]
     return d2max
 
 
@@ -246,13 +248,15 @@ def gather_state(y, perm, offset, x_build, xs, vs, es, nchunks=1) -> float:
 @njit(cache=True)
 def _scatter_rows(y, perm, acc, de, out, i0, i1):
     n, dim = acc.shape
-    nd = n * dim
-    for i in range(i0, i1):
-        p = perm[i]
-        for a in range(dim):
-            out[p * dim + a] = y[nd + p * dim + a]
-            out[nd + p * dim + a] = acc[i, a]
-        out[2 * nd + p] = de[i]
+    ud = uint64(dim)  # unsigned indices: no negative-index code in the loop
+    nd = uint64(n * dim)
+    e0 = uint64(2 * n * dim)
+    for i in range(uint64(i0), uint64(i1)):
+        p = uint64(perm[i])
+        for a in range(ud):
+            out[p * ud + a] = y[nd + p * ud + a]
+            out[nd + p * ud + a] = acc[i, a]
+        out[e0 + p] = de[i]
 
 
 @njit(parallel=True, cache=True)

@@ -636,8 +636,9 @@ class SPHSystem:
             stress_over_rho2(np.zeros_like(P), rho_s, self._gv, eta, eta_b, stress, STRESS_DEVIATORIC, self._cb,
                              self._S)
         else:
+            # threads only with more than the isotropic -P/rho^2 (which takes less than a parallel region costs)
             stress_over_rho2(P - Pb if subtract else P, rho_s, self._gv, eta, eta_b, stress, law.stress, h, self._S,
-                             self.threads)
+                             self.threads if stress or law.stress != STRESS_NONE else 1)
         self._S_own = self._S.copy() if self.weight is not None else self._S
         self._weigh(self._S)
         A = None

@@ -19,7 +19,7 @@ from typing import Callable
 
 import numba
 import numpy as np
-from numba import njit, prange
+from numba import njit, prange, uint64
 
 #: Fewest state numbers per thread of the threaded stage updates.
 MIN_PER_THREAD = 50_000
@@ -30,7 +30,7 @@ def _axpy(y, a, k, out, nchunks):
     """``out = y + a * k``, threads over equal ranges."""
     n = y.shape[0]
     for c in prange(nchunks):
-        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
+        for i in range(uint64(n * c // nchunks), uint64(n * (c + 1) // nchunks)):  # unsigned: no negative-index code
             out[i] = y[i] + a * k[i]
 
 
@@ -39,7 +39,7 @@ def _combine(y, b, k1, k2, k3, k4, out, nchunks):
     """``out = y + b * (k1 + 2 (k2 + k3) + k4)``, threads over equal ranges."""
     n = y.shape[0]
     for c in prange(nchunks):
-        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
+        for i in range(uint64(n * c // nchunks), uint64(n * (c + 1) // nchunks)):
             out[i] = y[i] + b * (k1[i] + 2.0 * (k2[i] + k3[i]) + k4[i])
 
 
