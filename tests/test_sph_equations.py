@@ -152,3 +152,129 @@ def test_kinematic_transport_uses_eos_heat_capacity():
 def test_bad_transport(bad, key):
     with pytest.raises(ValueError, match=f"^{key}: must"):
         Transport(**bad)
+
+
+def _chunk_system(dim=2, seed=7):
+    """A jittered periodic lattice (2D 30 x 30 or 3D 9^3) with its list and compact arrays, cell order."""
+    from hybrid.core.kernels import WeightFunction as WF
+    rng = np.random.default_rng(seed)
+    side = 30 if dim == 2 else 9
+    g = np.arange(side) + 0.5
+    x = np.stack(np.meshgrid(*[g] * dim, indexing="ij"), -1).reshape(-1, dim)
+    x = x + rng.normal(0.0, 0.08, x.shape)
+    v = rng.normal(0.0, 0.1, x.shape)
+    W = WF("lucy", 2.2, dim)
+    st = SPHState(Box([float(side)] * dim).wrap(x), v, 1.0, lattice_mass(W, 1.0, 1.0), Box([float(side)] * dim))
+    system = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(0.1, 0.1, 0.1), skin=0.4))
+    system.rhs(0.0, st.pack())
+    system.rhs(0.0, st.pack())  # the list kept: its positions and velocities gathered into the system's arrays
+    assert system.rebuilds == 1
+    return system
+
+
+@pytest.mark.parametrize("dim", [2, 3])
+def test_density_chunks_give_one_compact_list_and_the_same_sums(dim):
+    """The threaded density pass (chunks >= 1 into scratch, copied to their final offsets; kept
+    buffers) writes the compact list of one chunk bit for bit, the density and velocity gradient
+    to round-off, and repeats bit for bit with reused buffers (any thread count runs the chunks)."""
+    from sph.equations import pair_buffers, summation_density_work
+    s = _chunk_system(dim)
+    k, (start, jlist, image, shifts) = s.kernel, s._list
+    n = s.n
+    cap = s._pairs[1].shape[0]
+    out = {}
+    for nchunks in (1, 2, 3, 3):
+        work = pair_buffers(n, dim, start, nchunks) if nchunks not in out else work
+        cp = (np.empty(n + 1, np.int64), np.full(cap, -1, np.int64), np.empty(cap), np.empty((cap, dim)))
+        rho, gv = np.empty(n), np.empty((n, dim, dim))
+        npairs = summation_density_work(k.code, k.dr, k.norm, s._xs, s._m, s.box.lengths, start, jlist, image,
+                                        shifts, rho, *cp, s._vs, True, gv, nchunks, work)
+        res = (cp[0], cp[1][:npairs], cp[2][:npairs], cp[3][:npairs], rho, gv)
+        if nchunks in out:
+            for a, b in zip(out[nchunks], res):
+                assert np.array_equal(a, b)
+        out[nchunks] = res
+    ref = out[1]
+    assert ref[0][-1] == ref[1].shape[0] > 2 * n  # about 3.5 pairs within dr per particle
+    for nchunks in (2, 3):
+        for a, b in zip(ref[:4], out[nchunks][:4]):
+            assert np.array_equal(a, b)  # the compact list: contents and order
+        for a, b in zip(ref[4:], out[nchunks][4:]):
+            np.testing.assert_allclose(b, a, rtol=1e-13, atol=1e-13 * np.abs(a).max())
+
+
+def test_threaded_momentum_energy_with_kept_buffers_matches_one_chunk():
+    from sph.equations import momentum_energy_work, pair_buffers
+    s = _chunk_system()
+    xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct = s._last[:10]
+    n, dim = v.shape
+    acc1, de1 = np.empty((n, dim)), np.empty(n)
+    momentum_energy_work(*s._pairs, v, s._m, rho, S, isotropic, kT, kappa, conduct, 1e-4, acc1, de1, 1,
+                         pair_buffers(n, dim, s._list[0], 1))
+    work = pair_buffers(n, dim, s._list[0], 3)
+    runs = []
+    for _ in range(2):
+        acc, de = np.full((n, dim), np.nan), np.full(n, np.nan)
+        momentum_energy_work(*s._pairs, v, s._m, rho, S, isotropic, kT, kappa, conduct, 1e-4, acc, de, 3, work)
+        runs.append((acc, de))
+    assert np.array_equal(runs[0][0], runs[1][0]) and np.array_equal(runs[0][1], runs[1][1])
+    np.testing.assert_allclose(runs[0][0], acc1, rtol=1e-12, atol=1e-12 * np.abs(acc1).max())
+    np.testing.assert_allclose(runs[0][1], de1, rtol=1e-12, atol=1e-12 * np.abs(de1).max())
+
+
+def test_gather_and_scatter_kernels_are_the_numpy_expressions():
+    """:func:`sph.state.gather_state` and :func:`sph.state.scatter_rates` on 1 and 3 chunks: the
+    numbers of the fancy-indexing expressions they replace, bit for bit."""
+    from sph.state import gather_state, scatter_rates, unpack
+    rng = np.random.default_rng(3)
+    n, dim = 1001, 2
+    y = rng.normal(size=n * (2 * dim + 1))
+    perm = rng.permutation(n)
+    offset, x_build = rng.normal(size=(n, dim)), rng.normal(size=(n, dim))
+    acc, de = rng.normal(size=(n, dim)), rng.normal(size=n)
+    x, v, e = unpack(y, n, dim)
+    xf = x - offset
+    d2 = ((xf - x_build) ** 2).sum(axis=1).max()
+    want = np.empty_like(y)
+    want[:n * dim] = y[n * dim:2 * n * dim]
+    want[n * dim:2 * n * dim].reshape(n, dim)[perm] = acc
+    want[2 * n * dim:][perm] = de
+    for nchunks in (1, 3):
+        xs, vs, es = np.empty((n, dim)), np.empty((n, dim)), np.empty(n)
+        got = gather_state(y, perm, offset, x_build, xs, vs, es, nchunks)
+        assert np.array_equal(xs, xf[perm]) and np.array_equal(vs, v[perm]) and np.array_equal(es, e[perm])
+        assert got == d2
+        out = np.full_like(y, np.nan)
+        scatter_rates(y, perm, acc, de, out, nchunks)
+        assert np.array_equal(out, want)
+
+
+def test_threaded_rk4_stages_are_the_numpy_expressions(monkeypatch):
+    """The compiled RK4 stage updates (large flat states) give the numpy expressions' numbers bit for bit."""
+    import numba
+    from hybrid.core import rk4
+    rng = np.random.default_rng(5)
+    y0 = rng.normal(size=3001)
+    a = rng.normal(size=3001)
+
+    def f(t, y):
+        return np.sin(y) * a + t
+
+    monkeypatch.setattr(rk4, "MIN_PER_THREAD", 1000)
+    ref = None
+    for threads in (1, numba.config.NUMBA_NUM_THREADS):
+        numba.set_num_threads(threads)
+        try:
+            got = rk4.rk4_step(f, 0.3, y0, 0.01)
+        finally:
+            numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+        k1 = f(0.3, y0)
+        k2 = f(0.305, y0 + 0.005 * k1)
+        k3 = f(0.305, y0 + 0.005 * k2)
+        k4 = f(0.31, y0 + 0.01 * k3)
+        ref = y0 + (0.01 / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
+        assert np.array_equal(got, ref)
+    nc = rk4._threads(y0)
+    out = np.empty_like(y0)
+    rk4._axpy(y0, 0.5, a, out, 3)
+    assert np.array_equal(out, y0 + 0.5 * a) and nc >= 1
