@@ -54,6 +54,7 @@ from hybrid.core.kernels import shape, shape_derivative
 from .material import STRESS_DEVIATORIC
 
 
+@njit(cache=True)
 def pair_buffers(n, dim, start, nchunks):
     """The per-thread buffers of the threaded pair passes for ``n`` particles in ``dim``
     dimensions, a listed pair list of CSR ``start`` and ``nchunks`` threads: a tuple to pass
@@ -62,8 +63,8 @@ def pair_buffers(n, dim, start, nchunks):
     parallel regions).  Chunks ``1 .. nchunks - 1`` write their compact pairs into the scratch
     arrays (capacity: their rows' listed pairs) and sum into the row buffers; chunk 0 writes
     and sums in place."""
-    nchunks = max(1, int(nchunks))
-    cap = max(1, int(start[n] - start[n // nchunks])) if nchunks > 1 else 1
+    nchunks = max(1, nchunks)
+    cap = max(1, start[n] - start[n // nchunks]) if nchunks > 1 else 1
     nb = n if nchunks > 1 else 0
     return (np.zeros((nchunks, nb)), np.zeros((nchunks, nb, dim, dim)), np.empty(cap, np.int64),
             np.empty(cap), np.empty((cap, dim)), np.zeros(nchunks, np.int64), np.zeros((nchunks, nb, dim)),
@@ -87,14 +88,7 @@ def summation_density(code, dr, norm, x, m, lengths, start, jlist, image, shifts
     ``nchunks``; sums differ in round-off.
     """
     n, dim = x.shape
-    if nchunks > 1:
-        cap = max(1, start[n] - start[n // nchunks])
-        work = (np.zeros((nchunks, n)), np.zeros((nchunks, n, dim, dim)), np.empty(cap, np.int64),
-                np.empty(cap), np.empty((cap, dim)), np.zeros(nchunks, np.int64), np.zeros((nchunks, n, dim)),
-                np.zeros((nchunks, n)))
-    else:
-        work = (np.zeros((1, 0)), np.zeros((1, 0, dim, dim)), np.empty(1, np.int64), np.empty(1),
-                np.empty((1, dim)), np.zeros(1, np.int64), np.zeros((1, 0, dim)), np.zeros((1, 0)))
+    work = pair_buffers(n, dim, start, nchunks)
     return summation_density_work(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
                                   pstart, pj, pf, pd, v, with_gv, gv, nchunks, work)
 
