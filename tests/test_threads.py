@@ -196,3 +196,40 @@ def test_cli_threads_in_process_leave_the_caller_as_it_was(handler, capsys, monk
     capsys.readouterr()
     assert numba.get_num_threads() == before
     assert dict(os.environ) == environ
+
+
+def test_sph_kept_buffers_follow_list_builds_and_thread_counts():
+    """One SPH system evaluated on 2, 1 and 2 threads, then after a list rebuild: each rate bit for bit
+    that of a fresh system on the same thread count (its per-thread buffers, kept between calls, are
+    made again when the count changes or the list is rebuilt), the 1T and 2T rates to round-off."""
+    from hybrid.core.kernels import WeightFunction
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport, lattice_mass, square_lattice
+
+    rng = np.random.default_rng(8)
+    n = 40 * 40
+    x = square_lattice(40, 40, 1.0) + rng.normal(0.0, 0.05, (n, 2))
+    v = rng.normal(0.0, 0.1, x.shape)
+    W = WeightFunction("lucy", 2.585, 2)
+    st = SPHState(x, v, 1.0, lattice_mass(W, 1.0, 1.0), Box([40.0, 40.0]))
+    params = SPHParams(W, IdealGas2D(), Transport(0.1, 0.1, 0.1), skin=0.6)
+    y0 = st.pack()
+    y1 = y0.copy()
+    y1[:2 * n] += rng.uniform(-0.4, 0.4, 2 * n)  # beyond skin/2: a rebuild
+
+    def fresh(threads, y):
+        numba.set_num_threads(threads)
+        s = SPHSystem(st, params)
+        return s.rhs(0.0, y)
+
+    kept = SPHSystem(st, params)
+    try:
+        for threads, y in ((2, y0), (1, y0), (2, y0), (2, y1)):
+            numba.set_num_threads(threads)
+            assert kept.threads == threads
+            got = kept.rhs(0.0, y)
+            assert np.array_equal(got, fresh(threads, y)), (threads, kept.rebuilds)
+        assert kept.rebuilds == 2
+        one = fresh(1, y1)
+        np.testing.assert_allclose(got, one, rtol=1e-12, atol=1e-12 * np.abs(one).max())
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
