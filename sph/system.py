@@ -67,7 +67,7 @@ import numpy as np
 
 from hybrid.core.box import wrap_inplace
 from hybrid.core.kernels import WeightFunction, shape
-from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid, max_displacement2
+from hybrid.core.neighbours import bin_particles, build_half_list, cell_grid
 
 from .background import BackgroundProfile
 from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_contacts, wall_factors
