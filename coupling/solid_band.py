@@ -64,7 +64,8 @@ weights); the atoms' and the slaved particles' kinetic energy together are :math
 M_{eff}\mathbf v`.  The drive's work :math:`W` is booked from the pair rates between the boundary rows and
 the rest (:meth:`sph.system.SPHSystem.pair_rates`), exactly as the kicks and the midpoint rule apply them:
 :math:`W_{kick}` on the free particles' kinetic energy, the heat :math:`H_b` into the weighted energies; the
-damping's and the bath's take :math:`A` as the kinetic energy they removed.  Then
+damping's and the bath's take :math:`A` as the kinetic energy they removed (and the pure-MD atoms' Langevin's
+where :attr:`SolidBand.interior_rate` > 0, the coupled crack's thermalisation).  Then
 :math:`W = \Delta E + A + \delta_{int} + \text{round-off}`, with :math:`\delta_{int}` the integrators' own error,
 booked from the scheme's own quantities as :mod:`md.loading` books the full-MD crack's: the energy change
 that the forces' trapezoid work along the discrete path misses, and the kicks' kinetic offsets,
@@ -856,6 +857,10 @@ class SolidBand:
         self._bath_T = p.kT * ci  # each coupled atom's bath temperature (_damp)
         self._bath_rate = self.gamma[self.atom_index] * (1.0 - ci) / ci  # the fine-scale bath's rates (_damp)
         self._eta = np.empty((len(self.atom_index), 2))  # the bath's normals, drawn in place
+        #: The atoms no hat reaches (the pure MD) and the rate of a Langevin bath at kT on them (0: none;
+        #: :meth:`_interior_bath`, e.g. the coupled crack's thermalisation, :mod:`hybrid.coupled_crack`).
+        self.interior = ~self.coupled
+        self.interior_rate = 0.0
         if index is not None:
             N = N[index]
         ia = self.atom_index
@@ -1040,6 +1045,23 @@ class SolidBand:
         else:
             self.absorbed += damp(self.bridge.ops, v, h, np.zeros(0), np.zeros((1, 2)))
         self.atoms.put_v(v)
+        if self.interior_rate > 0 and p.kT > 0:
+            self._interior_bath(h)
+
+    def _interior_bath(self, h: float) -> None:
+        r"""The Langevin bath of the full-MD strip (:class:`md.loading.Langevin`, the exact Ornstein-Uhlenbeck step
+        :math:`\mathbf v \to e^{-rh}\mathbf v + \sqrt{kT(1 - e^{-2rh})/m}\,\boldsymbol\eta`) at the rate
+        :attr:`interior_rate` on the atoms no hat reaches (weight 1, so their weighted mass is m and the step
+        leaves every slaved velocity alone), over ``h``; its take (negative: the heat it supplies) booked as
+        absorbed."""
+        v = self.atoms.v
+        sel = self.interior
+        decay = math.exp(-self.interior_rate * h)
+        k0 = 0.5 * float(np.sum(self.mu[sel, None] * v[sel] ** 2))
+        v[sel] = decay * v[sel] + math.sqrt(self.p.kT * (1.0 - decay * decay)) * \
+            self.rng.standard_normal((int(sel.sum()), v.shape[1]))
+        self.absorbed += k0 - 0.5 * float(np.sum(self.mu[sel, None] * v[sel] ** 2))
+        self.atoms.v = v
 
     def step(self) -> None:
         """One SPH step (``substeps`` MD steps; module docstring)."""

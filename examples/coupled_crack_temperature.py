@@ -1,45 +1,131 @@
-"""Kinetic temperature of the atoms by distance from the mid-plane, through the thermalisation and the first
-samples of the loading: the coupled band against the full strip (issue 17, README "the band's atoms colder").
+"""Kinetic temperature of the atoms by distance from the mid-plane: the coupled band against the full strip
+through the thermalisation and the loading, and the coupled band at rest under variants of its bath (issue 17,
+README "The band's interior was colder").
 
-The full strip holds every free atom in its Langevin bath while it thermalises and then its grip layers; the
-coupled band holds only its coupling zones, in the handshake's fine-scale bath.  Printed per call of the run:
-the phase, the sample, and kT_bin / kT = <m |v - v_load|^2> / (2 kT) (2D, m = 1) in 8-sigma bins of
-|y - y_mid| (v_load = the loading's homogeneous streaming velocity, zero while thermalising).  Seed ``--seed``
-of each (h = 100, kT = 0.01, rate 2e-4, the demo's defaults):
+kT_bin / kT = <m |v - v_load|^2> / (2 kT) (2D, m = 1) in 4-sigma bins of |y - y_mid| (v_load = the loading's
+homogeneous streaming velocity, zero while thermalising).  h = 100, kT = 0.01, rate 2e-4, the demo's defaults.
 
-    python examples/coupled_crack_temperature.py --solid solid01.h5 --samples 12    # ~3 min a strip, one core
+**Follow** (default): seed ``--seed`` of the full strip (``--only full``) and of the coupled band (``--only
+coupled``), one snapshot per call of each run (a thermalisation segment, then a sample), and the means over the
+thermalisation's calls and over the samples.  The full strip holds every free atom in its Langevin bath while it
+thermalises, then its grip layers; the coupled band its pure-MD atoms in the same Langevin while it thermalises
+and its coupling zones in the handshake's bath (``--damping-ramp``, default the demo's 2 SPH spacings; 8 is what
+it was, the interior at 0.78-0.83 kT by sample 12):
+
+    python examples/coupled_crack_temperature.py --solid solid01.h5 --samples 24    # ~3 min a strip, one core
+
+**At rest** (``--rest V1,V2,...``): the coupled band without its seed crack and without loading, from its thermal
+start, for ``--time`` time units per variant, profiles averaged over windows of 2 time units (every 5th SPH step)
+with the bath's net take per time (and a pure-MD Langevin's supply), then the mean over the second half.
+Variants: ``default`` (the demo's), ``ramp:R`` (the damping ramped over R SPH spacings; 8: as it was),
+``canonical`` (every coupled atom's bath at kT instead of c_i kT, the fine-scale bath off: the blended
+Hamiltonian's own canonical state), ``langevin:RATE`` (plus a Langevin at kT on the pure-MD atoms, the ramp of
+8), ``ghost-bath:RATE`` (the fine-scale bath at RATE on the coupling zones' weight-1 atoms, the ramp of 8),
+``damping-floor:G`` (the damping at least G on every coupled atom, the ramp of 8):
+
+    python examples/coupled_crack_temperature.py --solid solid01.h5 --rest ramp:8,default --time 40   # ~3 min
 """
 
 import argparse
+import math
+from dataclasses import replace
 
 import numpy as np
 
 import hybrid.coupled_crack as cc
 from hybrid.crack import CrackParams, SeedRun
 
-BINS = (0, 8, 16, 24, 32, 40)
+EDGES = np.arange(0.0, 36.0, 4.0)
 
 
-def profile(x, v, y_mid, kT) -> list:
-    """kT_bin / kT in the 8-sigma bins of |y - y_mid| (nan where a bin holds fewer than 10 atoms)."""
+def profile(x, v, y_mid, kT, weight=None) -> list:
+    """kT_bin / kT in the 4-sigma bins of |y - y_mid| (with ``weight``: the weighted <c m v^2> / (2 kT))."""
     d = np.abs(x[:, 1] - y_mid)
+    v2 = np.sum(v ** 2, axis=1) * (1.0 if weight is None else weight)
     out = []
-    for a, b in zip(BINS[:-1], BINS[1:]):
-        sel = (d >= a) & (d < b)
-        out.append(round(0.5 * float(np.mean(np.sum(v[sel] ** 2, axis=1))) / kT, 3) if sel.sum() >= 10 else None)
+    for a in EDGES[:-1]:
+        sel = (d >= a) & (d < a + 4.0)
+        out.append(0.5 * float(np.mean(v2[sel])) / kT if sel.sum() >= 10 else math.nan)
     return out
 
 
 def follow(run, x_v, y_mid, rate, kT, samples: int, label: str) -> None:
-    """Advance ``run`` to ``samples`` samples of the loading, printing the profile after every call."""
-    print(f"{label}: kT_bin / kT in bins of |y - y_mid| {list(BINS)}")
+    """Advance ``run`` to ``samples`` samples of the loading, printing the profile after every call, then the
+    means over the thermalisation's calls and over the samples."""
+    print(f"{label}: kT_bin / kT in bins of |y - y_mid| from {EDGES.tolist()}")
+    rows = {"therm": [], "load": []}
     while run.phase == "therm" or len(run.rows["strain"]) < samples:
+        phase = run.phase
         run.advance()
         x, v = x_v()
         v = v.copy()
         if run.phase != "therm":
             v[:, 1] -= rate * (x[:, 1] - run.yc)
-        print(f"  {run.phase:5s} sample {len(run.rows['strain']):3d}", profile(x, v, y_mid, kT), flush=True)
+        prof = profile(x, v, y_mid, kT)
+        rows[phase].append(prof)
+        print(f"  {phase:5s} sample {len(run.rows['strain']):3d}", np.round(prof, 3).tolist(), flush=True)
+    for phase, r in rows.items():
+        if r:
+            m = np.mean(r, axis=0)
+            print(f"  mean over the {phase} calls ({len(r)}):", np.round(m, 3).tolist(),
+                  f"0-24 sigma {np.mean(m[:6]):.3f}")
+
+
+def band_at_rest(cp: cc.CoupledCrackParams, geo: cc.Geometry, variant: str, seed: int, time: float) -> None:
+    """The coupled band of ``geo`` at rest without its seed crack under ``variant`` (module docstring)."""
+    from coupling.solid_band import SolidBand
+
+    p = cp.crack
+    name, _, arg = variant.partition(":")
+    bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
+    if name == "ramp":
+        bp = replace(bp, damping_ramp=float(arg))
+    elif name != "default":
+        bp = replace(bp, damping_ramp=8.0)  # the variants of the bath as it was
+    b = SolidBand(bp, crack_length=None)
+    kT, rate = p.kT, 0.0
+    if name == "canonical":
+        b._bath_T[:] = kT
+        b._bath_rate[:] = 0.0
+    elif name == "langevin":
+        rate = float(arg)
+    elif name == "ghost-bath":
+        one = b.coupled[b.atom_index] & (b.c[b.atom_index] == 1.0)
+        b._bath_rate[one] = np.maximum(b._bath_rate[one], float(arg))
+    elif name == "damping-floor":
+        gamma = b.bridge.ops[10]  # the damping's rates, read by the compiled operators
+        gamma[:] = np.where(b.bridge.ops[11], np.maximum(gamma, float(arg)), gamma)
+        ci = b.c[b.atom_index]
+        b._bath_rate[:] = gamma * (1.0 - ci) / ci
+    elif name not in ("default", "ramp"):
+        raise SystemExit(f"rest: unknown variant {variant!r}")
+    b.interior_rate = rate  # the pure-MD Langevin, booked in the bath's take
+    y_mid = 0.5 * (b.lay.y_bottom + b.lay.y_top)
+    Dt = bp.dt * bp.substeps
+    win, n = int(round(2.0 / Dt)), int(round(time / Dt))
+    print(f"at rest, {variant}, seed {seed}: kT_bin / kT (kin) and <c m v^2> / (2 kT) (w) in bins of |y - y_mid| "
+          f"from {EDGES.tolist()}; pure MD (no hat) to {np.abs(b.X[~b.coupled, 1] - y_mid).max():.2f} sigma, weight "
+          f"1 to {np.abs(b.X[b.c == 1.0, 1] - y_mid).max():.2f}")
+    kin, w, means = [], [], []
+    a0 = 0.0
+    for k in range(1, n + 1):
+        b.step()
+        if k % 5 == 0:
+            kin.append(profile(b.x, b.v, y_mid, kT))
+            w.append(profile(b.x, b.v, y_mid, kT, b.c))
+        if k % win == 0:
+            mk, mw = np.mean(kin, axis=0), np.mean(w, axis=0)
+            take = (b.absorbed - a0) / (win * Dt)
+            means.append((mk, mw, take))
+            print(f"  t {b.t:6.2f} kin {np.round(mk, 3).tolist()} w {np.round(mw, 3).tolist()} "
+                  f"bath's take per time {take:+.3f}", flush=True)
+            kin, w, a0 = [], [], b.absorbed
+    half = means[len(means) // 2:]
+    mk = np.mean([m[0] for m in half], axis=0)
+    print(f"  mean over the second half: kin {np.round(mk, 3).tolist()}, 0-24 sigma {np.mean(mk[:6]):.3f}, "
+          f"0-8 {np.mean(mk[:2]):.3f}; w {np.round(np.mean([m[1] for m in half], axis=0), 3).tolist()}; "
+          f"take per time {np.mean([m[2] for m in half]):+.3f}")
+    b.close()
 
 
 def main() -> None:
@@ -47,18 +133,28 @@ def main() -> None:
     ap.add_argument("--solid", help="hybrid solid props file at the run's kT (else computed, about a minute)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--samples", type=int, default=12, help="samples of the loading to follow")
+    ap.add_argument("--only", choices=("both", "full", "coupled"), default="both")
+    ap.add_argument("--damping-ramp", type=float, default=cc.CoupledCrackParams.damping_ramp)
+    ap.add_argument("--rest", help="variants of the band at rest, comma-separated (module docstring)")
+    ap.add_argument("--time", type=float, default=40.0, help="time units at rest per variant")
     a = ap.parse_args()
     p = CrackParams(height=100.0, seeds=a.seed + 1)
-    cp = cc.CoupledCrackParams(p)
+    cp = cc.CoupledCrackParams(p, damping_ramp=a.damping_ramp)
     _, strip, geo, _ = cc.prepare(cp, solid=a.solid)
-    full = SeedRun(p, strip, a.seed)
-    free = ~full.grips
-    follow(full, lambda: (full.st.x[free], full.st.v[free]), strip.y_mid, p.strain_rate, p.kT,
-           a.samples, "full strip, free atoms")
-    run = cc.CoupledSeedRun(cp, geo, a.seed)
-    follow(run, lambda: (run.band.x, run.band.v), run.strip.y_mid, run.rate_free, p.kT, a.samples,
-           "coupled band, all atoms")
-    run.band.close()
+    if a.rest:
+        for variant in a.rest.split(","):
+            band_at_rest(cp, geo, variant, a.seed, a.time)
+        return
+    if a.only in ("both", "full"):
+        full = SeedRun(p, strip, a.seed)
+        free = ~full.grips
+        follow(full, lambda: (full.st.x[free], full.st.v[free]), strip.y_mid, p.strain_rate, p.kT,
+               a.samples, "full strip, free atoms")
+    if a.only in ("both", "coupled"):
+        run = cc.CoupledSeedRun(cp, geo, a.seed)
+        follow(run, lambda: (run.band.x, run.band.v), run.strip.y_mid, run.rate_free, p.kT, a.samples,
+               f"coupled band, all atoms (damping ramp {cp.damping_ramp:g})")
+        run.band.close()
 
 
 if __name__ == "__main__":

@@ -46,14 +46,19 @@ h = 100, when the full strip was still laid on the cold lattice.)
 
 Protocol: the atoms start at their lattice sites with Maxwell velocities at 2 kT, their coarse part
 removed (the band's thermal start, :meth:`coupling.solid_band.SolidBand._maxwell`; equipartition halves a harmonic crystal's kinetic energy; the SPH carries no thermal
-motion), and the band runs ``therm_time`` with the grips at rest and the handshake's fine-scale
-bath at kT (each atom's at its weight times kT, :mod:`coupling.bridging`).  Loading: the grips
+motion), and the band runs ``therm_time`` with the grips at rest, the handshake's fine-scale
+bath at kT in the coupling zones (each atom's at its weight times kT, :mod:`coupling.bridging`) and the full
+strip's thermalisation on the pure-MD atoms (those no hat reaches): its Langevin at kT with its relaxation
+time ``damping`` (:meth:`coupling.solid_band.SolidBand._interior_bath`, booked in the bath's take), as the
+full strip's on every free atom.  Loading: the grips
 move, every particle gets the homogeneous velocity profile :math:`v_y = \dot\epsilon_{free}(y - y_c)`,
 and the ledger starts (:meth:`coupling.solid_band.SolidBand.ledger`: the grips' work = change of
 energy + the bath's take + the integrators' error ``delta_int``, booked from the band's own quantities, and a
 ``residual`` of round-off).  The full strip keeps
 its Langevin layers next to the grips; the coupled one its bath in the coupling zones, away from
-the crack in both.  The SPH solid carries Monaghan's artificial stress (``artificial_stress``, default
+the crack in both, the zones' damping ramped over ``damping_ramp`` = 2 SPH spacings from their MD end
+(:class:`CoupledCrackParams`: with the wave tests' 8 the zones' weight-1 rows were left without bath and the
+band's interior sank to 0.79 kT).  The SPH solid carries Monaghan's artificial stress (``artificial_stress``, default
 0.3, :func:`sph.material.elastic`): without it the SPH breaks up under the tension around the running
 crack (its tensile instability: at h = 100, kT = 0.01 two SPH particles came within 0.44 sigma and one
 left its equation of state at t = 213, exit 3; with 0.3 the least distance stayed at 4.34 sigma = 0.97 s).
@@ -134,7 +139,29 @@ def end_line(strip: Strip, tip0: float) -> float:
 
 @dataclass(frozen=True)
 class CoupledCrackParams:
-    """Settings of ``hybrid demo coupled-crack``: the full strip's (``crack``) and the band's."""
+    r"""Settings of ``hybrid demo coupled-crack``: the full strip's (``crack``) and the band's.
+
+    ``damping_ramp`` [SPH spacings]: the handshake's damping rises from 0 at the MD end of each coupling zone to
+    ``damping`` over this length (:meth:`coupling.solid_band.Layout.damping`).  Why 2, not the solid handshake's 8
+    (set for its wave tests' overlap of 8 spacings): the band's atoms follow the blended Hamiltonian
+    :math:`H_w = \sum_i \tfrac12\mu_i v_i^2 + \sum_{ij} w_{ij}\phi_{ij}` (:math:`\mu_i = c_i m`), whose own
+    canonical state :math:`e^{-H_w/\theta}` has :math:`\langle\mu_i v_{i,a}^2\rangle = \theta`.  The bath
+    holds each coupled atom at :math:`T_i = c_i kT` on its weighted mass (:func:`coupling.bridging.damp`): at the
+    crystal's kT by its own velocity (the right thermal displacements and pressure), but in :math:`H_w`'s terms
+    at :math:`\theta_i = c_i kT`, a reservoir colder than kT by the factor :math:`c_i` in the overlap, into
+    which the weighted dynamics conducts the weight-1 atoms' heat and where the bath takes it.  The one
+    reservoir at :math:`\theta = kT` is the bath on the zone's weight-1 atoms (the ghost rows, :math:`c = 1`),
+    so the interior settles between the two, :math:`\theta_{int} \approx (G_1 kT + G_o\bar\theta_o)/(G_1 + G_o)`
+    with :math:`G_1`, :math:`G_o` its thermal conductances into the weight-1 bath and into the overlap.  The
+    crack's zones are 5 spacings deep (``overlap`` 2, 3 ghost rows): the ramp of 8 left the damping below 0.1 on
+    the ghost rows and at 0.64 on the outermost row (:math:`G_1 \approx 0`), and the band at rest at kT
+    (no crack, no loading, h = 100, seed 0 and 1) sank to 0.79 and 0.80 kT in 40 time units, with the grips'
+    work and the crack's heat the same heat sink during the loading; a ramp of 2 puts the full rate on the ghost
+    rows from 2 spacings past the zone's MD end and holds the weight-1 atoms at 0.978 and 0.984 kT (0.993 and
+    0.996 within 8 sigma of the mid-plane; README, "colder").  (The same heat flows with the weights at
+    :math:`H_w`'s own canonical state, :math:`T_i = kT`: the interior then at 0.988 kT, but the weakly weighted
+    atoms at :math:`kT/c_i`, 58 kT on the outer rows: the thermal pressure of a hot overlap.)
+    """
 
     crack: CrackParams = field(default_factory=lambda: CrackParams(height=100.0))
     band: float = 32.0
@@ -143,6 +170,7 @@ class CoupledCrackParams:
     overlap: int = 2
     substeps: int = 10
     damping: float = 1.0
+    damping_ramp: float = 2.0
     artificial_stress: float = 0.3
     law: str = "jaumann"
 
@@ -155,6 +183,7 @@ class CoupledCrackParams:
         integer_in("substeps", self.substeps, 1, 40)
         in_range("artificial-stress", self.artificial_stress, 0.0, 1.0, note=" (Monaghan's epsilon, typically 0.3)")
         positive("band", self.band, " sigma")
+        positive("damping-ramp", self.damping_ramp, " SPH spacings")
 
     @property
     def ghost_rows(self) -> int:
@@ -254,7 +283,8 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
     columns = int(round(p.length / s))
     bp = BandParams(p.make_potential(), solid, eos=eos, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
-                    damping=cp.damping, artificial_stress=cp.artificial_stress, seed=p.seed, free_x=True, law=cp.law)
+                    damping=cp.damping, damping_ramp=cp.damping_ramp, artificial_stress=cp.artificial_stress,
+                    seed=p.seed, free_x=True, law=cp.law)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
     held = held_behind(cp, solid.a)
     span, span_full = h_free + s + 2.0 * held, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0
@@ -398,8 +428,15 @@ class CoupledSeedRun:
         self.frames = [] if seed == 0 else None
         self.held, self.t_hold = False, None
         self.phase = "therm"
+        self._therm_bath()
         if self.n_therm == 0:
             self._start_loading()
+
+    def _therm_bath(self) -> None:
+        """The full strip's thermalisation on the pure-MD atoms: its Langevin (kT, relaxation time ``damping``)
+        while thermalising, none during the loading (:meth:`coupling.solid_band.SolidBand._interior_bath`)."""
+        p = self.cp.crack
+        self.band.interior_rate = 1.0 / p.damping if self.phase == "therm" and p.kT > 0 else 0.0
 
     @property
     def samples(self) -> int:
@@ -427,6 +464,7 @@ class CoupledSeedRun:
         self.gap0 = _gap(band)
         self.tip0 = crack_tip(band.x, self.strip, band=self.geo.track)[0]
         self.phase = "load"
+        self._therm_bath()
 
     def advance(self) -> None:
         """One thermalisation call or one sample of the loading; :class:`SeedStopped` when the crack
@@ -498,6 +536,7 @@ class CoupledSeedRun:
                 self.frames = [{k: (float(f[k]) if k in ("t", "tip_x", "tip_y") else np.asarray(f[k]))
                                 for k in FRAME_KEYS} for f in state["frames"]]
         self.band.set_state(state["band"])
+        self._therm_bath()
 
     def run(self, progress: bool = False, at_boundary=None) -> dict:
         """Advance to the end, offering the state after every call (:data:`hybrid.core.resumable.Boundary`,

@@ -184,6 +184,37 @@ def test_coupled_crack_resumes_bit_for_bit_from_a_checkpoint_file(tmp_path):
         assert_bitwise(numbers(ref), numbers(run_coupled_crack(cp, prepared=prep, resume=state)))
 
 
+def test_the_coupled_bands_weight_one_atoms_stay_at_kT_at_rest_and_the_interior_bath_books_its_heat(solid):
+    """Issue 17's heat sink: the coupled crack's layout (2 overlap rows, 3 ghost rows, 4 pure-MD rows inside them;
+    periodic in x, 10 columns, kT = 0.01, the cold crystal), at rest from the band's thermal start, 300 SPH steps.
+    The atoms of weight 1 (pure MD and ghost rows, |y - y_mid| < 22 sigma), from step 100 on: with the coupled
+    crack's damping ramp of 2 spacings within 4% of kT; with the 8 spacings of the wave tests, where the ghost rows
+    are left almost without bath (rates below 0.1), below 0.92 kT (at h = 100: 0.98 and 0.79, README).  The
+    thermalisation's Langevin on the pure-MD atoms (``interior_rate``): its take is in ``absorbed`` and the ledger
+    still closes to round-off."""
+    pot, sol = solid
+
+    def weight_one_T(ramp, rate=0.0, steps=300):
+        b = SolidBand(BandParams(pot, sol, kT=0.01, spacing=4, columns=10, sph_rows=2, overlap=2, md_rows=10,
+                                 damping_ramp=ramp, seed=3))
+        b.interior_rate = rate
+        one = b.c == 1.0
+        T = []
+        for k in range(steps):
+            b.step()
+            if k >= 100 and k % 5 == 0:
+                T.append(0.5 * np.mean(np.sum(b.v[one] ** 2, axis=1)) / 0.01)
+        return (float(np.mean(T)) if T else None), b
+
+    T2, _ = weight_one_T(2.0)
+    T8, _ = weight_one_T(8.0)
+    assert abs(T2 - 1.0) < 0.04 and T8 < 0.92, (T2, T8)
+    _, b = weight_one_T(8.0, rate=1.0, steps=40)
+    led = b.ledger()
+    assert b.interior.sum() > 0 and not b.coupled[b.interior].any()
+    assert abs(led["residual"]) < 1e-9 * max(1.0, abs(led["absorbed"])), led
+
+
 def test_the_measurement_ends_with_END_LIGAMENT_of_ligament_left_in_both_runs():
     """A tip running at a known speed v until its first sample within END_LIGAMENT of the strip's last column
     (hybrid.coupled_crack.end_line),
