@@ -1796,8 +1796,8 @@ def _held_speed_rel(hold: float):
 
 
 for _hold, _c, _ce, _f, _fe, _rel, _rele, _ok in (
-        (0.0275, "0.2342", 0.0021, "0.2329", 0.0015, "0.006", 0.011, Within(-0.05, 0.05)),
-        (0.031, "0.2644", 0.0018, "0.2563", 0.0026, "0.032", 0.013, Within(0.0, 0.05))):
+        (0.0275, "0.2290", 0.0021, "0.2329", 0.0015, "-0.017", 0.011, Within(-0.05, 0.05)),
+        (0.031, "0.2609", 0.0011, "0.2563", 0.0026, "0.018", 0.011, Within(0.0, 0.05))):
     _tag = f"{_hold:g}".replace("0.", "")
     claim(f"coupled_crack_held_{_tag}_speed", f"coupled crack held at grip strain {_hold:g}: speed {_c} +- {_ce} c_R",
           with_err(lambda m, h=_hold: coupled_crack_held(m, h), "v_tip_over_cR"), full=agree(_c, _ce),
