@@ -9,8 +9,9 @@ homogeneous streaming velocity, zero while thermalising).  h = 100, kT = 0.01, r
 coupled``), one snapshot per call of each run (a thermalisation segment, then a sample), and the means over the
 thermalisation's calls and over the samples.  The full strip holds every free atom in its Langevin bath while it
 thermalises, then its grip layers; the coupled band its pure-MD atoms in the same Langevin while it thermalises
-and its coupling zones in the handshake's bath (``--damping-ramp``, default the demo's 2 SPH spacings; 8 is what
-it was, the interior at 0.78-0.83 kT by sample 12):
+and its coupling zones in the handshake's bath (``--damping-ramp``, default the demo's 2 SPH spacings; 8 was the
+ramp before, when the band's interior, without the thermalisation's Langevin, fell to 0.78-0.83 kT by sample 12;
+now the atoms of weight 1 are at 0.98 kT over the thermalisation and 0.99 over samples 1-24, seed 0, README):
 
     python examples/coupled_crack_temperature.py --solid solid01.h5 --samples 24    # ~3 min a strip, one core
 
@@ -24,6 +25,10 @@ Hamiltonian's own canonical state), ``langevin:RATE`` (plus a Langevin at kT on 
 ``damping-floor:G`` (the damping at least G on every coupled atom, the ramp of 8):
 
     python examples/coupled_crack_temperature.py --solid solid01.h5 --rest ramp:8,default --time 40   # ~3 min
+
+Seed 0, the atoms of weight 1 (|y - y_mid| < 22 sigma) over t = 20-40: ``ramp:8`` 0.794 kT, ``default`` 0.978,
+``canonical`` 0.988 (the outer rows at 56 kT), ``langevin:1`` 0.913, ``ghost-bath:1`` 0.959, ``damping-floor:1``
+0.983 (README, "The band's interior was colder").
 """
 
 import argparse
@@ -35,7 +40,7 @@ import numpy as np
 import hybrid.coupled_crack as cc
 from hybrid.crack import CrackParams, SeedRun
 
-EDGES = np.arange(0.0, 36.0, 4.0)
+EDGES = cc.REST_EDGES
 
 
 def profile(x, v, y_mid, kT, weight=None) -> list:
@@ -72,23 +77,20 @@ def follow(run, x_v, y_mid, rate, kT, samples: int, label: str) -> None:
 
 
 def band_at_rest(cp: cc.CoupledCrackParams, geo: cc.Geometry, variant: str, seed: int, time: float) -> None:
-    """The coupled band of ``geo`` at rest without its seed crack under ``variant`` (module docstring)."""
-    from coupling.solid_band import SolidBand
-
-    p = cp.crack
+    """The coupled band of ``geo`` at rest without its seed crack under ``variant`` (module docstring;
+    :func:`hybrid.coupled_crack.band_at_rest`, :func:`hybrid.coupled_crack.rest_profile`)."""
     name, _, arg = variant.partition(":")
-    bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
-    if name == "ramp":
-        bp = replace(bp, damping_ramp=float(arg))
-    elif name != "default":
-        bp = replace(bp, damping_ramp=8.0)  # the variants of the bath as it was
-    b = SolidBand(bp, crack_length=None)
-    kT, rate = p.kT, 0.0
+    if name not in ("default", "ramp", "canonical", "langevin", "ghost-bath", "damping-floor"):
+        raise SystemExit(f"rest: unknown variant {variant!r}")
+    if name != "default":  # the ramp given, or the bath's other variants on the ramp as it was
+        geo = replace(geo, band=replace(geo.band, damping_ramp=float(arg) if name == "ramp" else 8.0))
+    b = cc.band_at_rest(cp, geo, seed)
+    kT = cp.crack.kT
     if name == "canonical":
         b._bath_T[:] = kT
         b._bath_rate[:] = 0.0
     elif name == "langevin":
-        rate = float(arg)
+        b.interior_rate = float(arg)  # the pure-MD Langevin, booked in the bath's take
     elif name == "ghost-bath":
         one = b.coupled[b.atom_index] & (b.c[b.atom_index] == 1.0)
         b._bath_rate[one] = np.maximum(b._bath_rate[one], float(arg))
@@ -97,34 +99,15 @@ def band_at_rest(cp: cc.CoupledCrackParams, geo: cc.Geometry, variant: str, seed
         gamma[:] = np.where(b.bridge.ops[11], np.maximum(gamma, float(arg)), gamma)
         ci = b.c[b.atom_index]
         b._bath_rate[:] = gamma * (1.0 - ci) / ci
-    elif name not in ("default", "ramp"):
-        raise SystemExit(f"rest: unknown variant {variant!r}")
-    b.interior_rate = rate  # the pure-MD Langevin, booked in the bath's take
     y_mid = 0.5 * (b.lay.y_bottom + b.lay.y_top)
-    Dt = bp.dt * bp.substeps
-    win, n = int(round(2.0 / Dt)), int(round(time / Dt))
     print(f"at rest, {variant}, seed {seed}: kT_bin / kT (kin) and <c m v^2> / (2 kT) (w) in bins of |y - y_mid| "
-          f"from {EDGES.tolist()}; pure MD (no hat) to {np.abs(b.X[~b.coupled, 1] - y_mid).max():.2f} sigma, weight "
-          f"1 to {np.abs(b.X[b.c == 1.0, 1] - y_mid).max():.2f}")
-    kin, w, means = [], [], []
-    a0 = 0.0
-    for k in range(1, n + 1):
-        b.step()
-        if k % 5 == 0:
-            kin.append(profile(b.x, b.v, y_mid, kT))
-            w.append(profile(b.x, b.v, y_mid, kT, b.c))
-        if k % win == 0:
-            mk, mw = np.mean(kin, axis=0), np.mean(w, axis=0)
-            take = (b.absorbed - a0) / (win * Dt)
-            means.append((mk, mw, take))
-            print(f"  t {b.t:6.2f} kin {np.round(mk, 3).tolist()} w {np.round(mw, 3).tolist()} "
-                  f"bath's take per time {take:+.3f}", flush=True)
-            kin, w, a0 = [], [], b.absorbed
-    half = means[len(means) // 2:]
-    mk = np.mean([m[0] for m in half], axis=0)
-    print(f"  mean over the second half: kin {np.round(mk, 3).tolist()}, 0-24 sigma {np.mean(mk[:6]):.3f}, "
-          f"0-8 {np.mean(mk[:2]):.3f}; w {np.round(np.mean([m[1] for m in half], axis=0), 3).tolist()}; "
-          f"take per time {np.mean([m[2] for m in half]):+.3f}")
+          f"from {cc.REST_EDGES.tolist()}; pure MD (no hat) to {np.abs(b.X[~b.coupled, 1] - y_mid).max():.2f} sigma, "
+          f"weight 1 to {np.abs(b.X[b.c == 1.0, 1] - y_mid).max():.2f}")
+    r = cc.rest_profile(b, time, say=lambda t, k, w, take: print(
+        f"  t {t:6.2f} kin {np.round(k, 3).tolist()} w {np.round(w, 3).tolist()} bath's take per time {take:+.3f}",
+        flush=True))
+    print(f"  mean over the second half: kin {np.round(r['kin'], 3).tolist()}, 0-24 sigma {r['inner']:.3f}, "
+          f"0-8 {r['pure_md']:.3f}; w {np.round(r['w'], 3).tolist()}; take per time {r['take']:+.3f}")
     b.close()
 
 

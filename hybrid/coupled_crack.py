@@ -341,6 +341,57 @@ def sph_solid(p: CrackParams, crystal: tuple) -> tuple:
     return (*solid_data(p.potential, p.kT, props), source)
 
 
+def band_at_rest(cp: CoupledCrackParams, geo: Geometry, seed: int):
+    """Seed ``seed``'s coupled band (:class:`CoupledSeedRun`'s, the same bath draws) without its seed crack, at rest
+    from the band's thermal start: the check of its bath (README "The band's interior was colder")."""
+    from coupling.solid_band import SolidBand
+
+    p = cp.crack
+    bp = replace(geo.band, seed=int(np.random.default_rng([p.seed, seed, 17]).integers(2 ** 31)))
+    return SolidBand(bp, crack_length=None)
+
+
+#: Bins of |y - y_mid| [sigma] of :func:`rest_profile`.
+REST_EDGES = np.arange(0.0, 36.0, 4.0)
+
+
+def rest_profile(band, time: float, every: int = 5, window: float = 2.0, say=None) -> dict:
+    r"""Run ``band`` (:func:`band_at_rest`) for ``time`` and return the kinetic temperature by distance from the
+    mid-plane: ``kin`` = :math:`\langle m v^2\rangle/(2kT)` (2D) and ``w`` = the weighted
+    :math:`\langle c\,m v^2\rangle/(2kT)` in the bins :data:`REST_EDGES` of :math:`|y - y_{mid}|`, sampled every
+    ``every`` SPH steps, averaged over windows of ``window`` time units (``say(t, kin, w, take)`` after each) and
+    over the second half of them: ``kin``, ``w`` and ``take`` (the bath's net take per time); ``inner`` the mean of
+    the bins within 24 sigma (the atoms of weight 1 at the coupled crack's defaults, and the overlap's first
+    sigma), ``pure_md`` of those within 8 sigma (the atoms no hat reaches)."""
+    kT = band.p.kT
+    y_mid = 0.5 * (band.lay.y_bottom + band.lay.y_top)
+    Dt = band.p.dt * band.p.substeps
+    win, n = int(round(window / Dt)), int(round(time / Dt))
+    ones = np.ones(len(band.c))
+
+    def prof(weight):
+        d = np.abs(band.x[:, 1] - y_mid)
+        v2 = np.sum(band.v ** 2, axis=1) * weight
+        return [0.5 * float(np.mean(v2[(d >= a) & (d < a + 4.0)])) / kT for a in REST_EDGES[:-1]]
+
+    kin, w, means, a0 = [], [], [], band.absorbed
+    for k in range(1, n + 1):
+        band.step()
+        if k % every == 0:
+            kin.append(prof(ones))
+            w.append(prof(band.c))
+        if k % win == 0:
+            mk, mw, take = np.mean(kin, axis=0), np.mean(w, axis=0), (band.absorbed - a0) / (win * Dt)
+            means.append((mk, mw, take))
+            if say is not None:
+                say(band.t, mk, mw, take)
+            kin, w, a0 = [], [], band.absorbed
+    half = means[len(means) // 2:]
+    mk = np.mean([m[0] for m in half], axis=0)
+    return {"kin": mk, "w": np.mean([m[1] for m in half], axis=0), "take": float(np.mean([m[2] for m in half])),
+            "inner": float(np.mean(mk[REST_EDGES[1:] <= 24.0])), "pure_md": float(np.mean(mk[REST_EDGES[1:] <= 8.0]))}
+
+
 def band_strip(band) -> Strip:
     """The band's atoms as a :class:`hybrid.crack.Strip` for the tip tracker (no grips or bath among them)."""
     X, side = band.X, band.side

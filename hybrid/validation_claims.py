@@ -1811,6 +1811,30 @@ for _hold, _c, _ce, _f, _fe, _rel, _rele, _ok in (
           _held_speed_rel(_hold), full=_ok, group="coupled crack")
 
 
+@functools.lru_cache(maxsize=None)
+def coupled_band_rest(mode: str, ramp: float) -> dict:
+    """The coupled crack's band at rest, no seed crack and no loading (README "The band's interior was colder"):
+    seed 0, its thermal start, 40 time units, the damping ramped over ``ramp`` SPH spacings
+    (:func:`hybrid.coupled_crack.band_at_rest`, :func:`hybrid.coupled_crack.rest_profile`; ~1 min each)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=1), damping_ramp=ramp)
+    geo = cc.prepare(cp, solid=coupled_crystal(mode))[2]
+    band = cc.band_at_rest(cp, geo, 0)
+    out = cc.rest_profile(band, 40.0)
+    band.close()
+    return out
+
+
+claim("coupled_band_rest_inner", "coupled crack's band at rest (ramp 2, seed 0): within 24 sigma at 0.978 kT",
+      lambda m: Value(coupled_band_rest(m, 2.0)["inner"]), full=Within(0.96, 1.02), group="coupled crack")
+claim("coupled_band_rest_pure_md", "coupled crack's band at rest (ramp 2, seed 0): within 8 sigma at 0.993 kT",
+      lambda m: Value(coupled_band_rest(m, 2.0)["pure_md"]), full=Within(0.98, 1.02), group="coupled crack")
+claim("coupled_band_rest_ramp8_inner", "... with the damping ramped over 8 spacings (as it was): 0.794 kT, the sink",
+      lambda m: Value(coupled_band_rest(m, 8.0)["inner"]), full=Within(0.75, 0.85), group="coupled crack")
+
+
 claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full strip's",
       lambda m: Value(coupled_crack(m)["atoms"] / coupled_crack(m)["atoms_full"]), full=Within(0.623, 0.625),
       group="coupled crack")
