@@ -1747,20 +1747,20 @@ def _coupled_rel(key: str):
     return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
 
 
-claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.790 +- 0.032 (full MD 46.18 +- 0.39)",
-      with_err(coupled_crack, "modulus"), full=agree("45.790", 0.032), group="coupled crack")
+claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.742 +- 0.022 (full MD 46.18 +- 0.39)",
+      with_err(coupled_crack, "modulus"), full=agree("45.742", 0.022), group="coupled crack")
 claim("coupled_crack_modulus_full", "... full MD strip's 46.18 +- 0.39", with_err(coupled_crack, "modulus_full"),
       full=agree("46.18", 0.39), group="coupled crack")
-claim("coupled_crack_modulus_within", "coupled crack: modulus -0.8% from full MD (goal 3%: met)",
+claim("coupled_crack_modulus_within", "coupled crack: modulus -0.9% from full MD (goal 3%: met)",
       _coupled_rel("modulus"), full=Within(-0.03, 0.03), group="coupled crack")
-claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.026246 +- 0.000035",
+claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.026461 +- 0.000044",
       with_err(coupled_crack, "eps_init"),
-      full=agree("0.026246", 0.000035), group="coupled crack")
-claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +2.4% from full MD (goal 5%: met)",
+      full=agree("0.026461", 0.000044), group="coupled crack")
+claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +3.2% from full MD (goal 5%: met)",
       _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
-claim("coupled_crack_speed", "coupled crack: speed 0.2849 +- 0.0012 c_R (to 30 sigma before the end)",
-      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2849", 0.0012), group="coupled crack")
-claim("coupled_crack_speed_miss", "coupled crack: speed +7.1% from full MD (goal 5%: not met)",
+claim("coupled_crack_speed", "coupled crack: speed 0.2823 +- 0.0017 c_R (to 30 sigma before the end)",
+      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2823", 0.0017), group="coupled crack")
+claim("coupled_crack_speed_miss", "coupled crack: speed +6.1% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
 claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 3.1 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
