@@ -26,7 +26,8 @@ Hamiltonian's own canonical state), ``langevin:RATE`` (plus a Langevin at kT on 
 
     python examples/coupled_crack_temperature.py --solid solid01.h5 --rest ramp:8,default --time 40   # ~3 min
 
-Seed 0, the atoms of weight 1 (|y - y_mid| < 22 sigma) over t = 20-40: ``ramp:8`` 0.794 kT, ``default`` 0.978,
+Seed 0, the mean of the bins within 24 sigma (the atoms of weight 1, |y - y_mid| < 22 sigma, and the overlap's
+first sigma) over t = 20-40: ``ramp:8`` 0.794 kT, ``default`` 0.978,
 ``canonical`` 0.988 (the outer rows at 56 kT), ``langevin:1`` 0.913, ``ghost-bath:1`` 0.959, ``damping-floor:1``
 0.983 (README, "The band's interior was colder").
 """

@@ -155,12 +155,12 @@ class CoupledCrackParams:
     with :math:`G_1`, :math:`G_o` its thermal conductances into the weight-1 bath and into the overlap.  The
     crack's zones are 5 spacings deep (``overlap`` 2, 3 ghost rows): the ramp of 8 left the damping below 0.1 on
     the ghost rows and at 0.64 on the outermost row (:math:`G_1 \approx 0`), and the band at rest at kT
-    (no crack, no loading, h = 100, seed 0 and 1) sank to 0.79 and 0.80 kT in 40 time units, with the grips'
-    work and the crack's heat the same heat sink during the loading; a ramp of 2 puts the full rate on the ghost
+    (no crack, no loading, h = 100, seed 0 and 1) sank to 0.79 and 0.80 kT in 40 time units (the same sink drained
+    the grips' work and the crack's heat during the loading); a ramp of 2 puts the full rate on the ghost
     rows from 2 spacings past the zone's MD end and holds the weight-1 atoms at 0.978 and 0.984 kT (0.993 and
-    0.996 within 8 sigma of the mid-plane; README, "colder").  (The same heat flows with the weights at
-    :math:`H_w`'s own canonical state, :math:`T_i = kT`: the interior then at 0.988 kT, but the weakly weighted
-    atoms at :math:`kT/c_i`, 58 kT on the outer rows: the thermal pressure of a hot overlap.)
+    0.996 within 8 sigma of the mid-plane; README, "colder").  (:math:`H_w`'s own canonical bath, :math:`T_i = kT`
+    on every coupled atom, removes the sink too, the interior at 0.988 kT, but puts the weakly weighted atoms at
+    :math:`kT/c_i`, 56-58 kT on the outer rows: a hot overlap, far above melting.)
     """
 
     crack: CrackParams = field(default_factory=lambda: CrackParams(height=100.0))
