@@ -1762,7 +1762,7 @@ claim("coupled_crack_speed", "coupled crack: speed 0.2823 +- 0.0017 c_R (to 30 s
       with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2823", 0.0017), group="coupled crack")
 claim("coupled_crack_speed_miss", "coupled crack: speed +6.1% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
-claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 3.1 sigma)",
+claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 4.4 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
 claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.75 +- 0.13 (-5.3% from "
       "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.75", 0.13), group="coupled crack")
