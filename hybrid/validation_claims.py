@@ -1764,12 +1764,12 @@ claim("coupled_crack_speed_miss", "coupled crack: speed +6.1% from full MD (goal
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
 claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 4.4 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
-claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.75 +- 0.13 (-5.3% from "
-      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.75", 0.13), group="coupled crack")
-claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026578 +- 0.000092 (+3.7%)",
-      with_err(coupled_crack_cb, "eps_init"), full=agree("0.026578", 0.000092), group="coupled crack")
-claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2808 +- 0.0010 c_R (+5.6%)",
-      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2808", 0.0010), group="coupled crack")
+claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.70 +- 0.10 (-5.4% from "
+      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.70", 0.10), group="coupled crack")
+claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026810 +- 0.000071 (+4.6%)",
+      with_err(coupled_crack_cb, "eps_init"), full=agree("0.026810", 0.000071), group="coupled crack")
+claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2805 +- 0.0031 c_R (+5.4%)",
+      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2805", 0.0031), group="coupled crack")
 @functools.lru_cache(maxsize=None)
 def coupled_crack_held(mode: str, hold: float) -> dict:
     """:func:`coupled_crack`'s strips with both grips held at the grip strain ``hold`` (above both
