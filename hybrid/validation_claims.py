@@ -1747,29 +1747,29 @@ def _coupled_rel(key: str):
     return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
 
 
-claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.790 +- 0.032 (full MD 46.18 +- 0.39)",
-      with_err(coupled_crack, "modulus"), full=agree("45.790", 0.032), group="coupled crack")
+claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.742 +- 0.022 (full MD 46.18 +- 0.39)",
+      with_err(coupled_crack, "modulus"), full=agree("45.742", 0.022), group="coupled crack")
 claim("coupled_crack_modulus_full", "... full MD strip's 46.18 +- 0.39", with_err(coupled_crack, "modulus_full"),
       full=agree("46.18", 0.39), group="coupled crack")
-claim("coupled_crack_modulus_within", "coupled crack: modulus -0.8% from full MD (goal 3%: met)",
+claim("coupled_crack_modulus_within", "coupled crack: modulus -0.9% from full MD (goal 3%: met)",
       _coupled_rel("modulus"), full=Within(-0.03, 0.03), group="coupled crack")
-claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.026246 +- 0.000035",
+claim("coupled_crack_eps_init", "coupled crack: initiation strain 0.026461 +- 0.000044",
       with_err(coupled_crack, "eps_init"),
-      full=agree("0.026246", 0.000035), group="coupled crack")
-claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +2.4% from full MD (goal 5%: met)",
+      full=agree("0.026461", 0.000044), group="coupled crack")
+claim("coupled_crack_eps_init_within", "coupled crack: initiation strain +3.2% from full MD (goal 5%: met)",
       _coupled_rel("eps_init"), full=Within(-0.05, 0.05), group="coupled crack")
-claim("coupled_crack_speed", "coupled crack: speed 0.2849 +- 0.0012 c_R (to 30 sigma before the end)",
-      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2849", 0.0012), group="coupled crack")
-claim("coupled_crack_speed_miss", "coupled crack: speed +7.1% from full MD (goal 5%: not met)",
+claim("coupled_crack_speed", "coupled crack: speed 0.2823 +- 0.0017 c_R (to 30 sigma before the end)",
+      with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2823", 0.0017), group="coupled crack")
+claim("coupled_crack_speed_miss", "coupled crack: speed +6.1% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
-claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 3.1 sigma)",
+claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 4.4 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
-claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.75 +- 0.13 (-5.3% from "
-      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.75", 0.13), group="coupled crack")
-claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026578 +- 0.000092 (+3.7%)",
-      with_err(coupled_crack_cb, "eps_init"), full=agree("0.026578", 0.000092), group="coupled crack")
-claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2808 +- 0.0010 c_R (+5.6%)",
-      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2808", 0.0010), group="coupled crack")
+claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.70 +- 0.10 (-5.4% from "
+      "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.70", 0.10), group="coupled crack")
+claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026810 +- 0.000071 (+4.6%)",
+      with_err(coupled_crack_cb, "eps_init"), full=agree("0.026810", 0.000071), group="coupled crack")
+claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2805 +- 0.0031 c_R (+5.4%)",
+      with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2805", 0.0031), group="coupled crack")
 @functools.lru_cache(maxsize=None)
 def coupled_crack_held(mode: str, hold: float) -> dict:
     """:func:`coupled_crack`'s strips with both grips held at the grip strain ``hold`` (above both
@@ -1796,8 +1796,8 @@ def _held_speed_rel(hold: float):
 
 
 for _hold, _c, _ce, _f, _fe, _rel, _rele, _ok in (
-        (0.0275, "0.2342", 0.0021, "0.2329", 0.0015, "0.006", 0.011, Within(-0.05, 0.05)),
-        (0.031, "0.2644", 0.0018, "0.2563", 0.0026, "0.032", 0.013, Within(0.0, 0.05))):
+        (0.0275, "0.2290", 0.0021, "0.2329", 0.0015, "-0.017", 0.011, Within(-0.05, 0.05)),
+        (0.031, "0.2609", 0.0011, "0.2563", 0.0026, "0.018", 0.011, Within(0.0, 0.05))):
     _tag = f"{_hold:g}".replace("0.", "")
     claim(f"coupled_crack_held_{_tag}_speed", f"coupled crack held at grip strain {_hold:g}: speed {_c} +- {_ce} c_R",
           with_err(lambda m, h=_hold: coupled_crack_held(m, h), "v_tip_over_cR"), full=agree(_c, _ce),
@@ -1809,6 +1809,30 @@ for _hold, _c, _ce, _f, _fe, _rel, _rele, _ok in (
           f"{_rele:.1%} from the full strip's", _held_speed_rel(_hold), full=agree(_rel, _rele), group="coupled crack")
     claim(f"coupled_crack_held_{_tag}_speed_within", f"coupled crack held at {_hold:g}: speed within the goal's 5%",
           _held_speed_rel(_hold), full=_ok, group="coupled crack")
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_band_rest(mode: str, ramp: float) -> dict:
+    """The coupled crack's band at rest, no seed crack and no loading (README "The band's interior was colder"):
+    seed 0, its thermal start, 40 time units, the damping ramped over ``ramp`` SPH spacings
+    (:func:`hybrid.coupled_crack.band_at_rest`, :func:`hybrid.coupled_crack.rest_profile`; ~1 min each)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=1), damping_ramp=ramp)
+    geo = cc.prepare(cp, solid=coupled_crystal(mode))[2]
+    band = cc.band_at_rest(cp, geo, 0)
+    out = cc.rest_profile(band, 40.0)
+    band.close()
+    return out
+
+
+claim("coupled_band_rest_inner", "coupled crack's band at rest (ramp 2, seed 0): within 24 sigma at 0.978 kT",
+      lambda m: Value(coupled_band_rest(m, 2.0)["inner"]), full=Within(0.96, 1.02), group="coupled crack")
+claim("coupled_band_rest_pure_md", "coupled crack's band at rest (ramp 2, seed 0): within 8 sigma at 0.993 kT",
+      lambda m: Value(coupled_band_rest(m, 2.0)["pure_md"]), full=Within(0.98, 1.02), group="coupled crack")
+claim("coupled_band_rest_ramp8_inner", "... with the damping ramped over 8 spacings (as it was): 0.794 kT, the sink",
+      lambda m: Value(coupled_band_rest(m, 8.0)["inner"]), full=Within(0.75, 0.85), group="coupled crack")
 
 
 claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full strip's",
