@@ -747,6 +747,68 @@ def run_full(p: CrackParams, progress: bool, say, resume: dict | None = None, at
     return res
 
 
+#: Width of the grip-strain bins of :func:`speed_at_strain` (about 9 samples of the default ramp).
+STRAIN_BIN = 1e-3
+
+
+def speed_at_strain(runs: list[dict], lo: float, nb: int, width: float = STRAIN_BIN, min_samples: int = 4) -> np.ndarray:
+    r"""Tip speed of each measured run (:func:`measured`) in ``nb`` grip-strain bins
+    :math:`[lo + b w, lo + (b + 1) w)`: (runs, nb), the least-squares slope of tip x against t over the samples of the run's window
+    (:func:`hybrid.crack.analyse`) in the bin, NaN with fewer than ``min_samples``.
+
+    Why: under the ramp the grip strain rises while the crack runs, and the speed with it (at h = 100 by about
+    0.09 c_R over 0.007 of strain), so a crack that starts at a higher strain runs its whole window faster.  The
+    mean speed over the window (``v_tip``) then carries the difference of the initiation strains; in bins the
+    two strips are compared at the same strain, as the held runs (``--hold-at``) compare them at one."""
+    V = np.full((len(runs), nb), np.nan)
+    for i, r in enumerate(runs):
+        i0, i1 = r["run_window"]
+        if i1 <= i0:
+            continue
+        t, e, x = (np.asarray(r[k], dtype=float)[i0:i1 + 1] for k in ("t", "strain", "tip_x"))
+        ok = np.isfinite(x)
+        for b in range(nb):
+            s = ok & (e >= lo + b * width) & (e < lo + (b + 1) * width)
+            if s.sum() >= min_samples:
+                V[i, b] = np.polyfit(t[s], x[s], 1)[0]
+    return V
+
+
+def speed_matched(runs: list[dict], full: list[dict], c_R: float) -> dict:
+    r"""Both strips' speeds at common grip strains (:func:`speed_at_strain`): the bins from the latest initiation
+    strain of all seeds of both (every crack running) to the earliest end of a run's window (none stopping),
+    those where every seed of both has a speed; per seed
+    the mean over them, then the seeds' mean and standard error (the seeds are the independent samples):
+    ``v_matched`` and ``v_matched_full`` (/ c_R, with ``_err``), ``v_matched_rel`` (coupled - full) / full with
+    its error, ``v_matched_strains`` the bins' span, ``v_matched_slope`` and ``_slope_full`` the seeds' mean
+    slope of a line through each seed's bins, d(v/c_R)/d(strain), with ``_err``."""
+    both = runs + full
+    lo = float(np.max([r["eps_init"] for r in both]))  # NaN where a crack did not start: no bins
+    hi = min((float(np.asarray(r["strain"])[r["run_window"][1]]) for r in both if r["run_window"][1] > 0),
+             default=lo)
+    nb = max(int(np.floor((hi - lo) / STRAIN_BIN)), 0) if np.isfinite(lo) else 0
+    Vc, Vf = speed_at_strain(runs, lo, nb) / c_R, speed_at_strain(full, lo, nb) / c_R
+    common = np.all(np.isfinite(Vc), axis=0) & np.all(np.isfinite(Vf), axis=0)
+    nan = float("nan")
+    out = {"v_matched": nan, "v_matched_err": nan, "v_matched_full": nan, "v_matched_full_err": nan,
+           "v_matched_rel": nan, "v_matched_rel_err": nan, "v_matched_strains": (nan, nan),
+           "v_matched_slope": nan, "v_matched_slope_err": nan, "v_matched_slope_full": nan,
+           "v_matched_slope_full_err": nan}
+    if not common.any():
+        return out
+    b = np.flatnonzero(common)
+    out["v_matched_strains"] = (float(lo + b[0] * STRAIN_BIN), float(lo + (b[-1] + 1) * STRAIN_BIN))
+    c, ce = _mean_err(list(Vc[:, common].mean(axis=1)))
+    f, fe = _mean_err(list(Vf[:, common].mean(axis=1)))
+    out.update(v_matched=c, v_matched_err=ce, v_matched_full=f, v_matched_full_err=fe, v_matched_rel=(c - f) / f,
+               v_matched_rel_err=float(np.hypot(ce / f, c * fe / f ** 2)))
+    if b.size >= 2:  # each seed's line through its bins (at their mid-strains): the speed's rise with strain
+        mid = lo + (b + 0.5) * STRAIN_BIN
+        for key, V in (("v_matched_slope", Vc), ("v_matched_slope_full", Vf)):
+            out[key], out[key + "_err"] = _mean_err([np.polyfit(mid, row[b], 1)[0] for row in V])
+    return out
+
+
 def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, strip_full: Strip,
             wall_s: float) -> tuple[dict, dict]:
     """The side-by-side summary (the --json keys, the moduli, the verdicts) and the tip comparison."""
@@ -781,6 +843,7 @@ def compare(cp: CoupledCrackParams, runs: list[dict], full: dict, mat: dict, str
     out["left_midplane"] = [bool(r["left_midplane"]) for r in runs]
     out["sph_disorder_t"] = [r["sph_disorder_t"] for r in runs]
     out["tip_end_t"] = [float(r["t"][r["run_window"][1]]) if r["run_window"][1] > 0 else float("nan") for r in runs]
+    out.update(speed_matched(runs, full["runs"], c_R))
     out["c_R"] = c_R
     out["seeds"] = cp.crack.seeds
     out["seeds_full"] = len(full["runs"])

@@ -1762,6 +1762,15 @@ claim("coupled_crack_speed", "coupled crack: speed 0.2823 +- 0.0017 c_R (to 30 s
       with_err(coupled_crack, "v_tip_over_cR"), full=agree("0.2823", 0.0017), group="coupled crack")
 claim("coupled_crack_speed_miss", "coupled crack: speed +6.1% from full MD (goal 5%: not met)",
       _coupled_rel("v_tip_over_cR"), full=Within(0.05, 0.15), group="coupled crack")
+claim("coupled_crack_speed_matched", "coupled crack: at common grip strains (0.0267-0.0357) speed +2.0% +- 1.1% "
+      "from full MD (0.2681 +- 0.0016 against 0.2629 +- 0.0023 c_R)", with_err(coupled_crack, "v_matched_rel"),
+      full=agree("0.0199", 0.0108), group="coupled crack")
+claim("coupled_crack_speed_matched_within", "coupled crack: at common grip strains within the goal's 5%",
+      with_err(coupled_crack, "v_matched_rel"), full=Within(-0.05, 0.05), group="coupled crack")
+claim("coupled_crack_speed_slope", "coupled crack: at common grip strains d(v/c_R)/d(strain) 10.4 +- 1.0",
+      with_err(coupled_crack, "v_matched_slope"), full=agree("10.4", 1.0), group="coupled crack")
+claim("coupled_crack_speed_slope_full", "... full MD's 7.7 +- 1.1", with_err(coupled_crack, "v_matched_slope_full"),
+      full=agree("7.7", 1.1), group="coupled crack")
 claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 4.4 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
 claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.70 +- 0.10 (-5.4% from "

@@ -249,6 +249,44 @@ def test_the_measurement_ends_with_END_LIGAMENT_of_ligament_left_in_both_runs():
     assert measured(run, near)["t"][-1] == t[np.flatnonzero(tip > tip0 + ADVANCE)[0]]
 
 
+def test_speeds_at_common_strains_take_out_a_later_start_that_the_mean_speed_keeps():
+    """Two sets of runs whose tips follow one speed law of the grip strain, v = v0 + b (strain - e0), under one
+    ramp, the second set starting 3% later in strain: each bin's least-squares slope is the law's speed at the
+    bin's mid-strain (exact: the tip is quadratic in t, the samples uniform and symmetric about the bin's middle),
+    so :func:`hybrid.coupled_crack.speed_matched` finds no difference, while the mean speed over each run's
+    window, which the later start runs at higher strain, differs by b (e_1 - e_0) / v over the window."""
+    from hybrid.coupled_crack import STRAIN_BIN, speed_at_strain, speed_matched
+
+    rate, v0, b, e0, c_R = 2e-4, 1.2, 60.0, 0.025, 4.8
+    t = np.arange(0.0, 200.0, 0.5)
+    e = rate * t
+
+    def run(e_init, seed):
+        t0 = e_init / rate
+        dt = np.clip(t - t0, 0.0, None)
+        tip = 40.0 + (v0 + b * (e_init - e0)) * dt + 0.5 * b * rate * dt ** 2  # dx/dt = v0 + b (strain - e0)
+        i0, i1 = int(np.searchsorted(t, t0)), t.size - 1 - seed
+        return {"t": t, "strain": e, "tip_x": tip, "eps_init": e_init, "run_window": (i0, i1)}
+
+    full = [run(e0, k) for k in range(4)]
+    late = [run(1.03 * e0, k) for k in range(4)]
+    lo = 1.03 * e0
+    V = speed_at_strain(full, lo, 5)
+    mid = lo + (np.arange(5) + 0.5) * STRAIN_BIN
+    for row in V:  # every bin's slope the law at the mid-strain of its samples (uniform: the bin's middle)
+        assert np.allclose(row, v0 + b * (mid - e0), rtol=2e-3)
+    m = speed_matched(late, full, c_R)
+    assert m["v_matched_rel"] == pytest.approx(0.0, abs=1e-12) and m["v_matched_rel_err"] == pytest.approx(0.0, abs=1e-12)
+    assert m["v_matched_strains"][0] == pytest.approx(lo)
+    assert m["v_matched_slope"] == pytest.approx(b / c_R, rel=1e-9) and m["v_matched_slope_full"] == pytest.approx(b / c_R, rel=1e-9)
+    assert m["v_matched_strains"][1] <= min(r["strain"][r["run_window"][1]] for r in full + late)  # none stopping
+    slope = lambda r: np.polyfit(t[r["run_window"][0]:], r["tip_x"][r["run_window"][0]:], 1)[0]
+    assert np.mean([slope(r) for r in late]) > np.mean([slope(r) for r in full]) * 1.01  # the mean speeds differ
+    # a set in which a crack never started has no common bins
+    nostart = [{**late[0], "eps_init": float("nan"), "run_window": (0, 0)}] + late[1:]
+    assert np.isnan(speed_matched(nostart, full, c_R)["v_matched_rel"])
+
+
 def test_coupled_strip_is_held_over_the_full_strips_span_and_reads_its_strain_as_the_full_strip_does(solid):
     """The coupled strip's layout against the full strip's own grips (:func:`hybrid.crack.build_strip`): the span
     between the planes where the coupled strip's SPH grips hold the solid (its boundary rows,

@@ -273,6 +273,10 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         verdict = "n/a" if not np.isfinite(c["relative_difference"]) else \
             f"{100 * c['relative_difference']:+.2f}% ({'within' if c['within'] else 'NOT within'} {100 * tol:g}%)"
         print(f"{label:22s} {pm(key):>22s} {pm(key + '_full'):>22s}  {verdict}")
+    lo, hi = s["v_matched_strains"]
+    print(f"{'  at common strains':22s} {pm('v_matched'):>22s} {pm('v_matched_full'):>22s}  "
+          + (f"{100 * s['v_matched_rel']:+.2f}% +/- {100 * s['v_matched_rel_err']:.2f}% (grip strains {f(lo)} to {f(hi)})"
+           if np.isfinite(s["v_matched_rel"]) else "n/a (a crack did not run)"))
     goal = lambda r, g: f"(goal at the validation size <= {g:g}: {'met' if r <= g else 'NOT met'})"
     ra = s['atoms'] / s['atoms_full']
     print(f"{'atoms':22s} {s['atoms']:>22d} {s['atoms_full']:>22d}  ratio {ra:.3f} {goal(ra, COST_GOALS['atoms'])}, "
