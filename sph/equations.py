@@ -514,8 +514,10 @@ def momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, cond
                               acc, de, 0, v.shape[0])
         return
     n, dim = v.shape
+    abuf, dbuf = np.empty((nchunks, n, dim)), np.empty((nchunks, n))
     _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
-                              acc, de, nchunks, np.empty((nchunks, n, dim)), np.empty((nchunks, n)))
+                              acc, de, nchunks, abuf, dbuf)
+    add_chunk_parts(abuf, acc, dbuf, de)
 
 
 @njit(cache=True)
@@ -527,14 +529,15 @@ def momentum_energy_work(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa,
         return
     _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
                               acc, de, nchunks, work[6], work[7])
+    add_chunk_parts(work[6][:nchunks], acc, work[7][:nchunks], de)
 
 
 @njit(parallel=True, cache=True)
 def _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
                               acc, de, nchunks, abuf, dbuf):
-    """The threaded pass (chunk 0 into ``acc``, ``de``, chunk ``c`` into ``abuf[c]``, ``dbuf[c]``),
-    then the buffers added in chunk order, threads over rows: two parallel regions."""
-    n, dim = v.shape
+    """The threaded pass: chunk 0 into ``acc``, ``de``, chunk ``c`` into ``abuf[c]``, ``dbuf[c]``
+    (then added in chunk order by :func:`add_chunk_parts`)."""
+    n = v.shape[0]
     for c in prange(nchunks):
         i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
         if c == 0:
@@ -547,12 +550,6 @@ def _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, k
             dbuf[c, :] = 0.0
             _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
                                   eps2, abuf[c], dbuf[c], i0, i1)
-    for c in prange(nchunks):
-        for i in range(n * c // nchunks, n * (c + 1) // nchunks):
-            for b in range(1, nchunks):
-                for a in range(dim):
-                    acc[i, a] += abuf[b, i, a]
-                de[i] += dbuf[b, i]
 
 
 @njit(cache=True)
