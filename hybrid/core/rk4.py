@@ -54,30 +54,30 @@ def _flat(k, y) -> bool:
             and k.flags.c_contiguous)
 
 
+def _stage(y, a: float, k, nc: int):
+    """``y + a k``: the numpy expression, or on ``nc`` > 1 threads the same elementwise."""
+    if nc == 1 or not _flat(k, y):
+        return y + a * k
+    out = np.empty_like(y)
+    _axpy(y, a, k, out, nc)
+    return out
+
+
+def _final(y, b: float, k1, k2, k3, k4, nc: int):
+    """``y + b (k1 + 2 (k2 + k3) + k4)``: the numpy expression, or on ``nc`` > 1 threads the same elementwise."""
+    if nc == 1 or not all(_flat(k, y) for k in (k1, k2, k3, k4)):
+        return y + b * (k1 + 2.0 * (k2 + k3) + k4)
+    out = np.empty_like(y)
+    _combine(y, b, k1, k2, k3, k4, out, nc)
+    return out
+
+
 def rk4_step(rhs: Callable[[float, np.ndarray], np.ndarray], t: float, y: np.ndarray,
              h: float) -> np.ndarray:
     """One classic RK4 step from ``(t, y)`` of size ``h``; returns the new state (``y`` unchanged)."""
     nc = _threads(y)
-    if nc == 1:
-        k1 = rhs(t, y)
-        k2 = rhs(t + 0.5 * h, y + (0.5 * h) * k1)
-        k3 = rhs(t + 0.5 * h, y + (0.5 * h) * k2)
-        k4 = rhs(t + h, y + h * k3)
-        return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-
-    def stage(a, k):
-        if not _flat(k, y):
-            return y + a * k
-        out = np.empty_like(y)
-        _axpy(y, a, k, out, nc)
-        return out
-
     k1 = rhs(t, y)
-    k2 = rhs(t + 0.5 * h, stage(0.5 * h, k1))
-    k3 = rhs(t + 0.5 * h, stage(0.5 * h, k2))
-    k4 = rhs(t + h, stage(h, k3))
-    if not all(_flat(k, y) for k in (k1, k2, k3, k4)):
-        return y + (h / 6.0) * (k1 + 2.0 * (k2 + k3) + k4)
-    out = np.empty_like(y)
-    _combine(y, h / 6.0, k1, k2, k3, k4, out, nc)
-    return out
+    k2 = rhs(t + 0.5 * h, _stage(y, 0.5 * h, k1, nc))
+    k3 = rhs(t + 0.5 * h, _stage(y, 0.5 * h, k2, nc))
+    k4 = rhs(t + h, _stage(y, h, k3, nc))
+    return _final(y, h / 6.0, k1, k2, k3, k4, nc)
