@@ -132,6 +132,7 @@ from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import cell_plan, max_displacement2, pair_rows, prune_half_list
 from md.forces import weighted_pair_forces
 from md.integrators import kick, kick_drift
+from md.loading import langevin_step
 from md.potentials import PairPotential
 from md.simulation import PRUNE_FRACTION, SimulationUnstable, skin_list
 from sph.eos import LinearEOS
@@ -860,6 +861,8 @@ class SolidBand:
         #: The atoms no hat reaches (the pure MD) and the rate of a Langevin bath at kT on them (0: none;
         #: :meth:`_interior_bath`, e.g. the coupled crack's thermalisation, :mod:`hybrid.coupled_crack`).
         self.interior = ~self.coupled
+        self._interior_slot = np.where(self.interior, np.cumsum(self.interior) - 1, -1)  # their noise rows
+        self._n_interior = int(np.count_nonzero(self.interior))
         self.interior_rate = 0.0
         if index is not None:
             N = N[index]
@@ -1049,18 +1052,16 @@ class SolidBand:
             self._interior_bath(h)
 
     def _interior_bath(self, h: float) -> None:
-        r"""The Langevin bath of the full-MD strip (:class:`md.loading.Langevin`, the exact Ornstein-Uhlenbeck step
+        r"""The Langevin bath of the full-MD strip (:class:`md.loading.Langevin`; its
+        :func:`md.loading.langevin_step`, the exact Ornstein-Uhlenbeck step
         :math:`\mathbf v \to e^{-rh}\mathbf v + \sqrt{kT(1 - e^{-2rh})/m}\,\boldsymbol\eta`) at the rate
         :attr:`interior_rate` on the atoms no hat reaches (weight 1, so their weighted mass is m and the step
         leaves every slaved velocity alone), over ``h``; its take (negative: the heat it supplies) booked as
         absorbed."""
         v = self.atoms.v
-        sel = self.interior
-        decay = math.exp(-self.interior_rate * h)
-        k0 = 0.5 * float(np.sum(self.mu[sel, None] * v[sel] ** 2))
-        v[sel] = decay * v[sel] + math.sqrt(self.p.kT * (1.0 - decay * decay)) * \
-            self.rng.standard_normal((int(sel.sum()), v.shape[1]))
-        self.absorbed += k0 - 0.5 * float(np.sum(self.mu[sel, None] * v[sel] ** 2))
+        noise = self.rng.standard_normal((self._n_interior, v.shape[1]))
+        self.absorbed += langevin_step(v, self.mu, self._interior_slot, noise, math.exp(-self.interior_rate * h),
+                                       self.p.kT)
         self.atoms.v = v
 
     def step(self) -> None:
