@@ -33,7 +33,6 @@ first sigma) over t = 20-40: ``ramp:8`` 0.794 kT, ``default`` 0.978,
 """
 
 import argparse
-import math
 from dataclasses import replace
 
 import numpy as np
@@ -41,24 +40,11 @@ import numpy as np
 import hybrid.coupled_crack as cc
 from hybrid.crack import CrackParams, SeedRun
 
-EDGES = cc.REST_EDGES
-
-
-def profile(x, v, y_mid, kT, weight=None) -> list:
-    """kT_bin / kT in the 4-sigma bins of |y - y_mid| (with ``weight``: the weighted <c m v^2> / (2 kT))."""
-    d = np.abs(x[:, 1] - y_mid)
-    v2 = np.sum(v ** 2, axis=1) * (1.0 if weight is None else weight)
-    out = []
-    for a in EDGES[:-1]:
-        sel = (d >= a) & (d < a + 4.0)
-        out.append(0.5 * float(np.mean(v2[sel])) / kT if sel.sum() >= 10 else math.nan)
-    return out
-
 
 def follow(run, x_v, y_mid, rate, kT, samples: int, label: str) -> None:
     """Advance ``run`` to ``samples`` samples of the loading, printing the profile after every call, then the
     means over the thermalisation's calls and over the samples."""
-    print(f"{label}: kT_bin / kT in bins of |y - y_mid| from {EDGES.tolist()}")
+    print(f"{label}: kT_bin / kT in bins of |y - y_mid| from {cc.REST_EDGES.tolist()}")
     rows = {"therm": [], "load": []}
     while run.phase == "therm" or len(run.rows["strain"]) < samples:
         phase = run.phase
@@ -67,7 +53,7 @@ def follow(run, x_v, y_mid, rate, kT, samples: int, label: str) -> None:
         v = v.copy()
         if run.phase != "therm":
             v[:, 1] -= rate * (x[:, 1] - run.yc)
-        prof = profile(x, v, y_mid, kT)
+        prof = cc.temperature_bins(x, v, y_mid, kT)
         rows[phase].append(prof)
         print(f"  {phase:5s} sample {len(run.rows['strain']):3d}", np.round(prof, 3).tolist(), flush=True)
     for phase, r in rows.items():

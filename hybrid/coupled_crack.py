@@ -355,6 +355,19 @@ def band_at_rest(cp: CoupledCrackParams, geo: Geometry, seed: int):
 REST_EDGES = np.arange(0.0, 36.0, 4.0)
 
 
+def temperature_bins(x, v, y_mid: float, kT: float, weight=None, least: int = 10) -> list:
+    r"""kT_bin / kT = :math:`\langle m v^2\rangle/(2kT)` (2D, m = 1; with ``weight`` (n,) the weighted
+    :math:`\langle c\,m v^2\rangle/(2kT)`) of the atoms at ``x`` with velocities ``v`` in the bins
+    :data:`REST_EDGES` of :math:`|y - y_{mid}|`, NaN in a bin of fewer than ``least`` atoms."""
+    d = np.abs(x[:, 1] - y_mid)
+    v2 = np.sum(v ** 2, axis=1) * (1.0 if weight is None else weight)
+    out = []
+    for a, b in zip(REST_EDGES[:-1], REST_EDGES[1:]):
+        sel = (d >= a) & (d < b)
+        out.append(0.5 * float(np.mean(v2[sel])) / kT if sel.sum() >= least else float("nan"))
+    return out
+
+
 def rest_profile(band, time: float, every: int = 5, window: float = 2.0, say=None) -> dict:
     r"""Run ``band`` (:func:`band_at_rest`) for ``time`` and return the kinetic temperature by distance from the
     mid-plane: ``kin`` = :math:`\langle m v^2\rangle/(2kT)` (2D) and ``w`` = the weighted
@@ -367,19 +380,13 @@ def rest_profile(band, time: float, every: int = 5, window: float = 2.0, say=Non
     y_mid = 0.5 * (band.lay.y_bottom + band.lay.y_top)
     Dt = band.p.dt * band.p.substeps
     win, n = int(round(window / Dt)), int(round(time / Dt))
-    ones = np.ones(len(band.c))
-
-    def prof(weight):
-        d = np.abs(band.x[:, 1] - y_mid)
-        v2 = np.sum(band.v ** 2, axis=1) * weight
-        return [0.5 * float(np.mean(v2[(d >= a) & (d < a + 4.0)])) / kT for a in REST_EDGES[:-1]]
-
     kin, w, means, a0 = [], [], [], band.absorbed
     for k in range(1, n + 1):
         band.step()
         if k % every == 0:
-            kin.append(prof(ones))
-            w.append(prof(band.c))
+            x, v = band.x, band.v
+            kin.append(temperature_bins(x, v, y_mid, kT))
+            w.append(temperature_bins(x, v, y_mid, kT, band.c))
         if k % win == 0:
             mk, mw, take = np.mean(kin, axis=0), np.mean(w, axis=0), (band.absorbed - a0) / (win * Dt)
             means.append((mk, mw, take))
