@@ -40,11 +40,13 @@ import importlib
 import itertools
 import os
 import sys
+import time
 import traceback
 from dataclasses import dataclass
 
 #: Environment variables that hold the number of ranks under the common launchers.
 SIZE_VARIABLES = ("PMI_SIZE", "OMPI_COMM_WORLD_SIZE", "PMIX_SIZE")
+ABORT_PAUSE_S = 1.0  # seconds between the last line and MPI_Abort (see abort)
 
 
 @dataclass(frozen=True)
@@ -345,10 +347,17 @@ def abort(message: str, code: int = 3) -> None:
     """End the whole MPI job from one rank: the one line ``hybrid: unstable: ...``, then ``MPI_Abort``.
 
     For an error only this rank met (LAMMPS's ``error->one``): the others wait inside a
-    LAMMPS exchange that will not come, so no orderly stop can reach them.
+    LAMMPS exchange that will not come, so no orderly stop can reach them.  The pause
+    before ``MPI_Abort`` lets the launcher forward the line: hydra kills the job at the
+    abort without reading what is still in the ranks' pipes (on a loaded machine the
+    line was lost, an exit 3 with nothing said).  MPICH's ``MPI_Abort`` may return before
+    hydra's kill arrives (1 in 5 calls here); this rank then ends itself rather than go on
+    to the command's own error report.
     """
     print(f"hybrid: unstable: {message}", file=sys.stderr, flush=True)
+    time.sleep(ABORT_PAUSE_S)
     world().comm.Abort(code)
+    os._exit(code)
 
 
 def check_serial(engine: str) -> None:
