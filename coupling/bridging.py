@@ -233,6 +233,19 @@ def coarse_velocity(ops, v, out):
 
 
 @njit(cache=True)
+def transfer(ops, F, out):
+    r"""``out`` (n, dim) = :math:`\phi^T\mathbf F = M_a N G^{-1}\mathbf F` of forces ``F`` (k, dim) on the slaved
+    particles (``F`` is overwritten by :math:`G^{-1}\mathbf F`); the sums as :func:`_csr_mul`'s (and scipy's
+    ``N @ z``)."""
+    Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
+    _banded_solve(UG, F)
+    _csr_mul(Np, Ni, Nd, F, out)
+    for i in range(out.shape[0]):
+        for a in range(out.shape[1]):
+            out[i, a] = mu[i] * out[i, a]
+
+
+@njit(cache=True)
 def accelerate(ops, g, out):
     r"""``out`` = :math:`M_{eff}^{-1}\mathbf g = M_a^{-1}\mathbf g - N(G + D)^{-1}D G^{-1}N^T\mathbf g`."""
     Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
@@ -296,11 +309,19 @@ def damp(ops, v, h, temps, eta):
     then averages :math:`c_i kT/2` per component, the unweighted one :math:`kT/2` (the crystal's
     temperature; a uniform :math:`T_i = kT` would heat the weakly weighted atoms as :math:`1/c_i`).
     """
+    z = np.empty((ops[9].shape[0], v.shape[1]))
+    k0 = _kinetic(ops, v, z)  # and the coarse velocity in z
+    _damp_kick(ops, v, h, temps, eta, z)
+    return k0 - _kinetic(ops, v, z)
+
+
+@njit(cache=True)
+def _damp_kick(ops, v, h, temps, eta, z):
+    r""":func:`damp`'s kick on ``v``, ``z`` (k, dim) holding the coarse velocity :math:`\phi\mathbf v` on entry
+    (a work array after)."""
     Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
     n, dim = v.shape
     k = d.shape[0]
-    z = np.empty((k, dim))
-    k0 = _kinetic(ops, v, z)  # and the coarse velocity in z
     zf = np.empty((k, dim))
     _csr_mul(Fp, Fi, Fd, z, zf)
     u = np.empty_like(v)
@@ -326,7 +347,6 @@ def damp(ops, v, h, temps, eta):
     for i in range(n):
         for a in range(dim):
             v[i, a] += w[i, a]
-    return k0 - _kinetic(ops, v, z)
 
 
 @njit(cache=True)
@@ -350,18 +370,40 @@ def bath(ops, v, h, rates, var, eta):
     equipartition over the fine space (:math:`\mathrm{tr}\,Q` = coupled atoms less slaved particles, per
     component), atom i holding :math:`\mathrm{var}\,Q_{ii}`, all of it less :math:`O(\mu_i)` for a light atom.
     """
+    decay, amp = bath_factors(rates, ops[11], h, var)
+    z = np.empty((ops[9].shape[0], v.shape[1]))
+    k0 = _kinetic(ops, v, z)  # and the coarse velocity phi v in z
+    _bath_kick(ops, v, decay, amp, eta, z)
+    return k0 - _kinetic(ops, v, z)
+
+
+@njit(cache=True)
+def bath_factors(rates, coupled, h, var):
+    r"""Each atom's decay :math:`e^{-r_i h}` and noise amplitude :math:`\sqrt{\mathrm{var}\,(1 - e^{-2r_i h})}` of
+    :func:`bath` (:math:`r_i` = ``rates`` where ``coupled``, else 0), ``(decay, amp)`` (n,) each: fixed for a
+    fixed step, so a caller that repeats ``h`` computes them once (:func:`damp_bath`)."""
+    n = rates.shape[0]
+    decay = np.empty(n)
+    amp = np.empty(n)
+    for i in range(n):
+        r = rates[i] if coupled[i] else 0.0
+        e = math.exp(-r * h)
+        decay[i] = e
+        amp[i] = math.sqrt(var * (1.0 - e * e))
+    return decay, amp
+
+
+@njit(cache=True)
+def _bath_kick(ops, v, decay, amp, eta, z):
+    r""":func:`bath`'s kick on ``v`` (:func:`bath_factors`' ``decay``, ``amp``), ``z`` (k, dim) holding the coarse
+    velocity :math:`\phi\mathbf v` on entry (a work array after)."""
     Np, Ni, Nd, Tp, Ti, Td, UG, UGD, mu, d, gamma, coupled, Fp, Fi, Fd, FTp, FTi, FTd, US = ops
     n, dim = v.shape
-    z = np.empty((d.shape[0], dim))
-    k0 = _kinetic(ops, v, z)  # and the coarse velocity phi v in z
     w = np.empty_like(v)
     _csr_mul(Np, Ni, Nd, z, w)
     for i in range(n):
-        r = rates[i] if coupled[i] else 0.0
-        decay = math.exp(-r * h)
-        amp = math.sqrt(var * (1.0 - decay * decay))
         for a in range(dim):
-            w[i, a] = (decay - 1.0) * (v[i, a] - w[i, a]) + amp * eta[i, a]
+            w[i, a] = (decay[i] - 1.0) * (v[i, a] - w[i, a]) + amp[i] * eta[i, a]
     u = np.empty_like(v)
     for i in range(n):
         for a in range(dim):
@@ -372,7 +414,20 @@ def bath(ops, v, h, rates, var, eta):
     for i in range(n):
         for a in range(dim):
             v[i, a] += w[i, a] - mu[i] * u[i, a]
-    return k0 - _kinetic(ops, v, z)
+
+
+@njit(cache=True)
+def damp_bath(ops, v, h, temps, eta_d, decay, amp, eta_b):
+    r""":func:`damp` (temperatures ``temps``, normals ``eta_d``) then :func:`bath` (:func:`bath_factors`' ``decay``,
+    ``amp`` for the same ``h``; normals ``eta_b``) in one call, the same arithmetic as the two calls: the
+    kinetic energy between them (and its coarse velocity) is computed once, for both.  Returns the two takes,
+    ``(damp's, bath's)``."""
+    z = np.empty((ops[9].shape[0], v.shape[1]))
+    k0 = _kinetic(ops, v, z)
+    _damp_kick(ops, v, h, temps, eta_d, z)
+    k1 = _kinetic(ops, v, z)
+    _bath_kick(ops, v, decay, amp, eta_b, z)
+    return k0 - k1, k1 - _kinetic(ops, v, z)
 
 
 def lowpass_taps(k: int, pass_rows: float = 8.0, stop_rows: float = 4.0, weight: float = 1000.0) -> np.ndarray:
@@ -499,9 +554,9 @@ class Bridge:
     def transfer(self, F: np.ndarray) -> np.ndarray:
         """Generalized force on the atoms of forces ``F`` (n_slaved, dim) on the slaved
         particles: :math:`\\phi^T\\mathbf F = M_a N G^{-1}\\mathbf F`."""
-        z = np.array(F, dtype=np.float64)
-        _banded_solve(self.ops[6], z)
-        return self.mu[:, None] * (self.N @ z)
+        out = np.empty((self.mu.shape[0], np.shape(F)[1]))
+        transfer(self.ops, np.array(F, dtype=np.float64), out)
+        return out
 
     def accelerate(self, g: np.ndarray) -> np.ndarray:
         r""":math:`M_{eff}^{-1}\mathbf g` (Woodbury form of the module docstring), shape (n_atoms, dim)."""

@@ -140,7 +140,7 @@ from sph.material import elastic, elastic_energy
 from sph.state import SPHState, history, unpack
 from sph.system import SPHParams, SPHSystem
 
-from .bridging import Bridge, accelerate, bath, blend, damp, hat_basis, row_filter
+from .bridging import Bridge, accelerate, bath_factors, blend, damp, damp_bath, hat_basis, row_filter
 
 SYSTEM, BOUNDARY = 0, 1
 #: The SPH solid's stress laws (:class:`BandParams` ``law``): the hypoelastic Jaumann solid with the
@@ -149,13 +149,17 @@ LAWS = ("jaumann", "cauchy-born")
 
 
 @njit(cache=True)
-def _effective_acceleration(ops, f, g, fg, a):
-    r"""``a`` = :math:`M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`; ``fg`` a work array)."""
+def _effective_acceleration(ops, f, g, fg, a, v):
+    r"""``a`` = :math:`M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`; ``fg`` a work array);
+    returns :math:`\mathbf f\cdot\mathbf v` (:func:`_dot`'s sum, in the same pass over ``f``)."""
     n, dim = f.shape
+    s = 0.0
     for i in range(n):
         for k in range(dim):
             fg[i, k] = f[i, k] + g[i, k]
+            s += f[i, k] * v[i, k]
     accelerate(ops, fg, a)
+    return s
 
 
 @njit(cache=True)
@@ -215,7 +219,7 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
     half_skin2 = 0.25 * skin * skin
     shifted = np.any(offset != 0.0)  # else the wrapped positions are x itself
     u = 0.0
-    _effective_acceleration(ops, f, g, fg, a)
+    _effective_acceleration(ops, f, g, fg, a, v)
     b0 = _dot(fg, a)
     work = 0.0
     for step in range(nsub):
@@ -246,8 +250,7 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
             book[0] = reach * reach
         u = weighted_pair_forces(kind, params, xw if shifted else x, lengths, start, jlist, image, shifts, c, f,
                                  w if step == nsub - 1 else w_none, none, rows)
-        _effective_acceleration(ops, f, g, fg, a)
-        work += _dot(f, v)  # f^(n+1) . v^(n+1/2)
+        work += _effective_acceleration(ops, f, g, fg, a, v)  # and f^(n+1) . v^(n+1/2)
         kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
     path[0] += 0.5 * dt * work
     path[1] += 0.125 * dt * dt * (_dot(fg, a) - b0)
@@ -857,7 +860,9 @@ class SolidBand:
         ci = self.c[self.atom_index]
         self._bath_T = p.kT * ci  # each coupled atom's bath temperature (_damp)
         self._bath_rate = self.gamma[self.atom_index] * (1.0 - ci) / ci  # the fine-scale bath's rates (_damp)
-        self._eta = np.empty((len(self.atom_index), 2))  # the bath's normals, drawn in place
+        self._eta = np.empty((len(self.atom_index), 2))  # the damping's and the bath's normals, drawn in place
+        self._eta_b = np.empty_like(self._eta)
+        self._bath_h, self._bath_f = None, None  # the bath's factors (coupling.bridging.bath_factors) and their step
         #: The atoms no hat reaches (the pure MD) and the rate of a Langevin bath at kT on them (0: none;
         #: :meth:`_interior_bath`, e.g. the coupled crack's thermalisation, :mod:`hybrid.coupled_crack`).
         self.interior = ~self.coupled
@@ -1042,9 +1047,14 @@ class SolidBand:
         p = self.p
         if v is None:
             v = self.atoms.coupled_v()
-        if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp), then the fine-scale bath
-            self.absorbed += damp(self.bridge.ops, v, h, self._bath_T, self.rng.standard_normal(out=self._eta))
-            self.absorbed += bath(self.bridge.ops, v, h, self._bath_rate, p.kT, self.rng.standard_normal(out=self._eta))
+        if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp), then the fine-scale bath, in one call
+            if self._bath_h != h:  # the bath's decays and amplitudes, once per step length
+                self._bath_h, self._bath_f = h, bath_factors(self._bath_rate, self.bridge.ops[11], h, p.kT)
+            eta_d = self.rng.standard_normal(out=self._eta)
+            taken = damp_bath(self.bridge.ops, v, h, self._bath_T, eta_d, *self._bath_f,
+                              self.rng.standard_normal(out=self._eta_b))
+            self.absorbed += taken[0]
+            self.absorbed += taken[1]
         else:
             self.absorbed += damp(self.bridge.ops, v, h, np.zeros(0), np.zeros((1, 2)))
         self.atoms.put_v(v)

@@ -46,6 +46,7 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 RHO0, E0, KT0 = 1.0, 1.443, 1.0
 
@@ -253,6 +254,34 @@ PAPER = QuadraticEOS(p=[5.0, 8.0, 2.5, 9.0, 2.0], t=[1.0, -1.0, 0.7, -0.8, -0.5]
                      e=[1.443, 1.5, 1.5, 2.4, 1.2], name="paper")
 
 
+@njit(cache=True)
+def poly_values(c, off, scl, x):
+    r"""``numpy.polynomial.Polynomial(c)`` (lowest power first) at the flat array ``x`` with the same arithmetic,
+    so the same numbers bit for bit: the domain map :math:`t = \mathrm{off} + \mathrm{scl}\,x` of
+    ``mapdomain``, then ``numpy.polynomial.polynomial.polyval``'s Horner rule from :math:`c_{n-1} + 0\,t`.  One
+    compiled pass instead of numpy's pass per coefficient (the SPH calls the EOS several times a step)."""
+    n = c.shape[0]
+    out = np.empty(x.shape[0])
+    for j in range(x.shape[0]):
+        t = off + scl * x[j]
+        v = c[n - 1] + t * 0.0
+        for i in range(2, n + 1):
+            v = c[n - i] + v * t
+        out[j] = v
+    return out
+
+
+def _poly(poly: np.polynomial.Polynomial):
+    """``(coef, off, scl)`` of ``poly`` for :func:`poly_values`."""
+    off, scl = np.polynomial.polyutils.mapparms(poly.domain, poly.window)
+    return np.ascontiguousarray(poly.coef, dtype=np.float64), float(off), float(scl)
+
+
+def _at(poly: tuple, x: np.ndarray):
+    """:func:`poly_values` of a :func:`_poly` at ``x`` of any shape (a 0-d ``x``: a scalar, as numpy's)."""
+    return poly_values(*poly, x.ravel()).reshape(x.shape)[()]
+
+
 @dataclass(frozen=True, eq=False)
 class MieGruneisen:
     r"""Mie-Grueneisen solid: a cold curve plus a thermal part linear in energy,
@@ -296,20 +325,20 @@ class MieGruneisen:
             object.__setattr__(self, key, c)
         # the polynomials and their derivatives, built once (the SPH calls the law every step)
         p, g = np.polynomial.Polynomial(self.cold), np.polynomial.Polynomial(self.gamma)
-        object.__setattr__(self, "_polys", (p, p.deriv(1), p.deriv(2)))
-        object.__setattr__(self, "_gammas", (g, g.deriv(1)))
+        object.__setattr__(self, "_polys", tuple(_poly(q) for q in (p, p.deriv(1), p.deriv(2))))
+        object.__setattr__(self, "_gammas", tuple(_poly(q) for q in (g, g.deriv(1))))
 
     def _cold(self, rho):
         """``e_c``, ``de_c/drho`` and ``d2e_c/drho2`` at ``rho``."""
         x = np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0
         p, d1, d2 = self._polys
-        return p(x), d1(x) / self.rho_ref, d2(x) / self.rho_ref ** 2
+        return _at(p, x), _at(d1, x) / self.rho_ref, _at(d2, x) / self.rho_ref ** 2
 
     def grueneisen(self, rho, derivative: int = 0):
         r""":math:`\Gamma(\rho)` (or its ``derivative``-th derivative in rho)."""
         x = np.asarray(rho, dtype=np.float64) / self.rho_ref - 1.0
-        g = self._gammas[derivative] if derivative < 2 else np.polynomial.Polynomial(self.gamma).deriv(derivative)
-        return g(x) / self.rho_ref ** derivative
+        g = self._gammas[derivative] if derivative < 2 else _poly(np.polynomial.Polynomial(self.gamma).deriv(derivative))
+        return _at(g, x) / self.rho_ref ** derivative
 
     def cold_pressure(self, rho):
         rho = np.asarray(rho, dtype=np.float64)
