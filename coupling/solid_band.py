@@ -1070,7 +1070,8 @@ class SolidBand:
     def _damp(self, h: float, v: np.ndarray | None = None) -> None:
         r"""Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`) of the
         coupled atoms' velocities ``v`` (default: fetched from the engine), written back; at kT > 0 then the
-        fine-scale bath (:func:`coupling.bridging.bath`); their take, heat net of the noise at kT > 0, booked as
+        fine-scale bath (:func:`coupling.bridging.bath`), both in one call (:func:`coupling.bridging.damp_bath`,
+        the bath's factors kept for the step length); their take, heat net of the noise at kT > 0, booked as
         absorbed.
 
         The bath's rate :math:`r_i = \gamma_i(1 - c_i)/c_i` tops the damping's :math:`\gamma_i` (on the weighted mass
