@@ -131,7 +131,7 @@ from hybrid.core.checks import at_least, count, in_range, integer_in, one_of, po
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import cell_plan, max_displacement2, pair_rows, prune_half_list
 from md.forces import weighted_pair_forces
-from md.integrators import kick, kick_drift
+from md.integrators import kick, kick_drift, sticky_max
 from md.loading import langevin_step
 from md.potentials import PairPotential
 from md.simulation import PRUNE_FRACTION, SimulationUnstable, skin_list
@@ -140,7 +140,7 @@ from sph.material import elastic, elastic_energy
 from sph.state import SPHState, history, unpack
 from sph.system import SPHParams, SPHSystem
 
-from .bridging import Bridge, accelerate, bath, blend, damp, hat_basis, row_filter
+from .bridging import Bridge, accelerate, bath_factors, blend, damp, damp_bath, hat_basis, row_filter
 
 SYSTEM, BOUNDARY = 0, 1
 #: The SPH solid's stress laws (:class:`BandParams` ``law``): the hypoelastic Jaumann solid with the
@@ -149,13 +149,17 @@ LAWS = ("jaumann", "cauchy-born")
 
 
 @njit(cache=True)
-def _effective_acceleration(ops, f, g, fg, a):
-    r"""``a`` = :math:`M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`; ``fg`` a work array)."""
+def _effective_acceleration(ops, f, g, fg, a, v):
+    r"""``a`` = :math:`M_{eff}^{-1}(\mathbf f + \mathbf g)` (:func:`coupling.bridging.accelerate`; ``fg`` a work array);
+    returns :math:`\mathbf f\cdot\mathbf v` (:func:`_dot`'s sum, in the same pass over ``f``)."""
     n, dim = f.shape
+    s = 0.0
     for i in range(n):
         for k in range(dim):
             fg[i, k] = f[i, k] + g[i, k]
+            s += f[i, k] * v[i, k]
     accelerate(ops, fg, a)
+    return s
 
 
 @njit(cache=True)
@@ -169,6 +173,36 @@ def _dot(a, b):
 
 
 @njit(cache=True)
+def _close_open_drift(v, a, f, x, x_ref, h, dt):
+    r"""One sub-step's closing kick and the next one's opening kick and drift in one pass, on unit-mass
+    accelerations ``a``: :math:`\mathbf v \leftarrow (\mathbf v + h\mathbf a) + h\mathbf a`,
+    :math:`\mathbf x \leftarrow \mathbf x + dt\,\mathbf v`, the arithmetic of :func:`md.integrators.kick` then
+    :func:`md.integrators.kick_drift` (c = 1, unit masses: each kick is :math:`\mathbf v + h\mathbf a` exactly),
+    so the same numbers bit for bit.  Returns the largest squared displacement from ``x_ref`` (``kick_drift``'s,
+    NaN-sticky) and :math:`\mathbf f\cdot\mathbf v` at the new velocities (:func:`_dot`'s sum; the ledger's
+    :math:`\mathbf f^n\cdot\mathbf v^{n+1/2}`).  2D (the handshake's operators are)."""
+    far2 = 0.0
+    s = 0.0
+    for k in range(v.shape[0]):
+        i = np.uint64(k)
+        v0 = v[i, 0] + h * a[i, 0]
+        v1 = v[i, 1] + h * a[i, 1]
+        v0 = v0 + h * a[i, 0]
+        v1 = v1 + h * a[i, 1]
+        v[i, 0] = v0
+        v[i, 1] = v1
+        x0 = x[i, 0] + dt * v0
+        x1 = x[i, 1] + dt * v1
+        x[i, 0] = x0
+        x[i, 1] = x1
+        e0, e1 = x0 - x_ref[i, 0], x1 - x_ref[i, 1]
+        far2 = sticky_max(far2, e0 * e0 + e1 * e1)
+        s += f[i, 0] * v0
+        s += f[i, 1] * v1
+    return far2, s
+
+
+@njit(cache=True)
 def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side, path):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
@@ -177,7 +211,9 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
     particles handed over), drift, weighted pair forces (:func:`md.forces.weighted_pair_forces`, the
     energy only on the last step), half kick.  The engine's kernels do all but the effective mass:
     the kicks and drift are :func:`md.integrators.kick_drift` and :func:`md.integrators.kick` on the
-    accelerations (unit masses: :math:`\mathbf v + h\,\mathbf a` exactly), the lists the engine's two
+    accelerations (unit masses: :math:`\mathbf v + h\,\mathbf a` exactly; between two steps the closing kick
+    and the next opening kick and drift are one pass, :func:`_close_open_drift`, the same arithmetic), the lists
+    the engine's two
     levels (:mod:`md.simulation`): the outer one :func:`md.simulation.skin_list` (radius
     ``r_cut + skin``) rebuilt when an atom has moved more than skin/2 since its build, the force loop
     reading the inner one :func:`hybrid.core.neighbours.prune_half_list` pruned from it to
@@ -215,12 +251,14 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
     half_skin2 = 0.25 * skin * skin
     shifted = np.any(offset != 0.0)  # else the wrapped positions are x itself
     u = 0.0
-    _effective_acceleration(ops, f, g, fg, a)
+    _effective_acceleration(ops, f, g, fg, a, v)
     b0 = _dot(fg, a)
     work = 0.0
-    for step in range(nsub):
+    far = 0.0
+    if nsub > 0:  # the first opening kick and drift
         far = kick_drift(False, v, a, ones, ones, 0.5 * dt, 0.0, x, dt, x_ref)[1]
         work += _dot(f, v)  # f^n . v^(n+1/2)
+    for step in range(nsub):
         event = far > book[0]
         if event:
             d2 = max_displacement2(x, x_build)
@@ -246,9 +284,12 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
             book[0] = reach * reach
         u = weighted_pair_forces(kind, params, xw if shifted else x, lengths, start, jlist, image, shifts, c, f,
                                  w if step == nsub - 1 else w_none, none, rows)
-        _effective_acceleration(ops, f, g, fg, a)
-        work += _dot(f, v)  # f^(n+1) . v^(n+1/2)
-        kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
+        work += _effective_acceleration(ops, f, g, fg, a, v)  # and f^(n+1) . v^(n+1/2)
+        if step < nsub - 1:  # the closing kick with the next step's opening kick and drift
+            far, fv = _close_open_drift(v, a, f, x, x_ref, 0.5 * dt, dt)
+            work += fv  # f^n . v^(n+1/2) of the next step
+        else:
+            kick(False, v, a, ones, ones, 0.5 * dt, 0.0)
     path[0] += 0.5 * dt * work
     path[1] += 0.125 * dt * dt * (_dot(fg, a) - b0)
     return (start, jlist, image, shifts, x_ref, offset, start_o, jlist_o, image_o, x_build, book), u
@@ -857,7 +898,9 @@ class SolidBand:
         ci = self.c[self.atom_index]
         self._bath_T = p.kT * ci  # each coupled atom's bath temperature (_damp)
         self._bath_rate = self.gamma[self.atom_index] * (1.0 - ci) / ci  # the fine-scale bath's rates (_damp)
-        self._eta = np.empty((len(self.atom_index), 2))  # the bath's normals, drawn in place
+        self._eta = np.empty((len(self.atom_index), 2))  # the damping's and the bath's normals, drawn in place
+        self._eta_b = np.empty_like(self._eta)
+        self._bath_h, self._bath_f = None, None  # the bath's factors (coupling.bridging.bath_factors) and their step
         #: The atoms no hat reaches (the pure MD) and the rate of a Langevin bath at kT on them (0: none;
         #: :meth:`_interior_bath`, e.g. the coupled crack's thermalisation, :mod:`hybrid.coupled_crack`).
         self.interior = ~self.coupled
@@ -1027,7 +1070,8 @@ class SolidBand:
     def _damp(self, h: float, v: np.ndarray | None = None) -> None:
         r"""Fine-scale damping (and bath noise at kT > 0) over ``h`` (:func:`coupling.bridging.damp`) of the
         coupled atoms' velocities ``v`` (default: fetched from the engine), written back; at kT > 0 then the
-        fine-scale bath (:func:`coupling.bridging.bath`); their take, heat net of the noise at kT > 0, booked as
+        fine-scale bath (:func:`coupling.bridging.bath`), both in one call (:func:`coupling.bridging.damp_bath`,
+        the bath's factors kept for the step length); their take, heat net of the noise at kT > 0, booked as
         absorbed.
 
         The bath's rate :math:`r_i = \gamma_i(1 - c_i)/c_i` tops the damping's :math:`\gamma_i` (on the weighted mass
@@ -1042,9 +1086,14 @@ class SolidBand:
         p = self.p
         if v is None:
             v = self.atoms.coupled_v()
-        if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp), then the fine-scale bath
-            self.absorbed += damp(self.bridge.ops, v, h, self._bath_T, self.rng.standard_normal(out=self._eta))
-            self.absorbed += bath(self.bridge.ops, v, h, self._bath_rate, p.kT, self.rng.standard_normal(out=self._eta))
+        if p.kT > 0:  # each atom's bath at c_i kT (coupling.bridging.damp), then the fine-scale bath, in one call
+            if self._bath_h != h:  # the bath's decays and amplitudes, once per step length
+                self._bath_h, self._bath_f = h, bath_factors(self._bath_rate, self.bridge.ops[11], h, p.kT)
+            eta_d = self.rng.standard_normal(out=self._eta)
+            taken = damp_bath(self.bridge.ops, v, h, self._bath_T, eta_d, *self._bath_f,
+                              self.rng.standard_normal(out=self._eta_b))
+            self.absorbed += taken[0]
+            self.absorbed += taken[1]
         else:
             self.absorbed += damp(self.bridge.ops, v, h, np.zeros(0), np.zeros((1, 2)))
         self.atoms.put_v(v)
