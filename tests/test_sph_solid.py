@@ -325,3 +325,38 @@ def test_corrected_gradient_is_exact_for_a_linear_velocity_field_at_every_partic
             assert err.max() < 1e-12
         else:
             assert err.max() > 0.1
+
+
+def test_the_artificial_stress_carries_its_lattice_share_of_a_tension_so_the_solid_passes_less():
+    """Monaghan's term adds f^n (R_i + R_j) to a pair's stress sum, R = -epsilon sigma for a tensile sigma, so
+    across a row plane it carries its weights' share k_n of a uniform stress's traction (the lattice sum of
+    f^n = (w(r)/w(dp))^n against the stress term's) and the solid passes 1 - epsilon k_n of its tension (issue 17:
+    the coupled crack's SPH, Monaghan's function at dr = 2 dp, passes 0.80 of it at rest).  A periodic square
+    lattice with sigma_yy = s0 (1 + sin(k y)/2) > 0 set in the history (rho = rho0: no pressure): the engine's
+    y acceleration with epsilon = 0.3 over the one without, at every particle where the gradient is not small
+    (the ratio is the same at all: only the odd part of sin(k (y + dy)) survives the sums), against the same lattice
+    sums at that wavelength done here by hand."""
+    n, k = 32, 2 * np.pi / 32
+    Wk = WeightFunction("monaghan", 2.0, 2)
+    x = square_lattice(n, n, 1.0)
+    sig = 1.0 + 0.5 * np.sin(k * x[:, 1])
+    acc = []
+    for eps in (0.0, 0.3):
+        law = elastic(C66, artificial_stress=eps, spacing=1.0) if eps else elastic(C66)
+        h = law.initial_history(n * n, 2, RHO0)
+        h[:, 0], h[:, 3] = -sig, sig  # S = diag(-sigma, sigma): sigma_yy = sigma > 0, sigma_xx < 0 (no R)
+        st = SPHState(x, 0.0, 0.0, RHO0, Box([float(n), float(n)], periodic=[True, True]), h=h)
+        sys = SPHSystem(st, SPHParams(Wk, EOS, law=law))
+        acc.append(unpack(sys.rhs(0.0, st.pack()), n * n, 2, sys.n_history)[1][:, 1])
+    at = np.abs(np.cos(k * x[:, 1])) > 0.5
+    assert at.sum() >= n * n // 2
+    ratio = acc[1][at] / acc[0][at]
+    i, j = (a.ravel().astype(float) for a in np.meshgrid(np.arange(-3, 4), np.arange(-3, 4)))
+    r = np.hypot(i, j)
+    q = np.where(r > 0, r, 1.0)  # Monaghan's h = dr / 2 = 1
+    w = np.where(q < 1, 1 - 1.5 * q ** 2 + 0.75 * q ** 3, np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0))
+    dw = np.where(q < 1, -3 * q + 2.25 * q ** 2, np.where(q < 2, -0.75 * (2 - q) ** 2, 0.0)) * (r > 0)
+    g = dw * j * np.sin(k * j) / q
+    share = ((w / 0.25) ** 4 * g).sum() / g.sum()
+    np.testing.assert_allclose(ratio, 1 - 0.3 * share, rtol=1e-9)
+    assert 0.79 < 1 - 0.3 * share < 0.81
