@@ -14,6 +14,10 @@ defaults) and, for the coupled strip, the mean strain from its outer atom band (
 grips' inner SPH rows, which the full strip's atoms bridge at its own strain.  ``--artificial-stress``:
 the coupled strip's Monaghan term (default 0.3, the demo's).
 
+``init``: the coupled strip not held, to ``--max-strain`` (default 0.03: past initiation, before the SPH
+without the artificial stress breaks up near 0.03), per seed and over them the initiation strain and the grip-stress
+modulus (:func:`hybrid.coupled_crack.modulus`), at ``--artificial-stress``.
+
 ``share``: Monaghan's artificial stress on the SPH's square lattice carries :math:`k_n(\varepsilon)`
 of a uniform stress's traction across a row plane (the lattice sum of its weights :math:`f^n`,
 :math:`f = w(r)/w(s)`, against the stress term's, Monaghan's function at dr = 2 s, n = 4, the lattice
@@ -22,6 +26,7 @@ stretched by eps along y), so the SPH passes :math:`1 - \epsilon_{AS} k_n` of it
     PYTHONPATH=. python examples/coupled_crack_held.py full --hold-at 0.01 --seeds 0 1 2 3 --solid solid01.h5
     PYTHONPATH=. python examples/coupled_crack_held.py coupled --hold-at 0.02 --seeds 0 --artificial-stress 0 \
         --solid solid01.h5
+    PYTHONPATH=. python examples/coupled_crack_held.py init --artificial-stress 0 --seeds 0 1 2 3 --solid solid01.h5
     python examples/coupled_crack_held.py share
 """
 
@@ -112,14 +117,37 @@ def held(a) -> dict:
     return out
 
 
+def initiation(a) -> dict:
+    p = CrackParams(height=100.0, seeds=max(a.seeds) + 1, max_strain=a.max_strain, solid=a.solid)
+    cp = cc.CoupledCrackParams(p, artificial_stress=a.artificial_stress)
+    _, _, geo, _ = cc.prepare(cp)
+    out = {"artificial_stress": a.artificial_stress, "max_strain": a.max_strain, "seeds": a.seeds,
+           "eps_init": [], "modulus": [], "stopped": []}
+    for seed in a.seeds:
+        try:
+            r, stop = cc.CoupledSeedRun(cp, geo, seed).run(), None
+        except cc.SeedStopped as exc:
+            r, stop = exc.partial, str(exc)
+        out["eps_init"].append(float(r["eps_init"]))
+        out["modulus"].append(cc.modulus(r, r["eps_init"]))
+        out["stopped"].append(stop)
+        print(f"seed {seed}: initiation strain {r['eps_init']:.6f}, modulus {out['modulus'][-1]:.3f}"
+              + (f" (stopped: {stop})" if stop else ""), flush=True)
+    for key in ("eps_init", "modulus"):
+        out[f"{key}_mean"], out[f"{key}_err"] = cc._mean_err(out[key])
+        print(f"{key}: {out[f'{key}_mean']:.6g} +- {out[f'{key}_err']:.2g} over {len(a.seeds)} seeds")
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("which", choices=("full", "coupled", "share"))
+    ap.add_argument("which", choices=("full", "coupled", "init", "share"))
     ap.add_argument("--hold-at", type=float, default=0.01)
     ap.add_argument("--hold-time", type=float, default=80.0)
     ap.add_argument("--average", type=float, default=50.0, help="the hold's last time units averaged over")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--artificial-stress", type=float, default=0.3)
+    ap.add_argument("--max-strain", type=float, default=0.03, help="init: the run's end")
     ap.add_argument("--window", type=float, nargs=2, default=(70.0, 140.0), help="columns of the profile [sigma]")
     ap.add_argument("--solid", default=None, help="hybrid solid props file at kT = 0.01")
     ap.add_argument("--out", default=None, help="JSON of the figures")
@@ -128,6 +156,8 @@ def main():
         out = {f"{e:g}": share(e) for e in (0.0, 0.01, 0.02, 0.025, 0.03)}
         for e, k in out.items():
             print(f"strain {e}: k_n {k:.4f}; epsilon 0.3 passes {1 - 0.3 * k:.4f} of the tension")
+    elif a.which == "init":
+        out = initiation(a)
     else:
         if not 0 < a.average <= a.hold_time:
             ap.error(f"--average: must be in (0, hold-time = {a.hold_time:g}], got {a.average}")
