@@ -131,7 +131,7 @@ from hybrid.core.checks import at_least, count, in_range, integer_in, one_of, po
 from hybrid.core.kernels import WeightFunction
 from hybrid.core.neighbours import cell_plan, max_displacement2, pair_rows, prune_half_list
 from md.forces import weighted_pair_forces
-from md.integrators import kick, kick_drift, sticky_max
+from md.integrators import close_open_drift, kick, kick_drift
 from md.loading import langevin_step
 from md.potentials import PairPotential
 from md.simulation import PRUNE_FRACTION, SimulationUnstable, skin_list
@@ -173,36 +173,6 @@ def _dot(a, b):
 
 
 @njit(cache=True)
-def _close_open_drift(v, a, f, x, x_ref, h, dt):
-    r"""One sub-step's closing kick and the next one's opening kick and drift in one pass, on unit-mass
-    accelerations ``a``: :math:`\mathbf v \leftarrow (\mathbf v + h\mathbf a) + h\mathbf a`,
-    :math:`\mathbf x \leftarrow \mathbf x + dt\,\mathbf v`, the arithmetic of :func:`md.integrators.kick` then
-    :func:`md.integrators.kick_drift` (c = 1, unit masses: each kick is :math:`\mathbf v + h\mathbf a` exactly),
-    so the same numbers bit for bit.  Returns the largest squared displacement from ``x_ref`` (``kick_drift``'s,
-    NaN-sticky) and :math:`\mathbf f\cdot\mathbf v` at the new velocities (:func:`_dot`'s sum; the ledger's
-    :math:`\mathbf f^n\cdot\mathbf v^{n+1/2}`).  2D (the handshake's operators are)."""
-    far2 = 0.0
-    s = 0.0
-    for k in range(v.shape[0]):
-        i = np.uint64(k)
-        v0 = v[i, 0] + h * a[i, 0]
-        v1 = v[i, 1] + h * a[i, 1]
-        v0 = v0 + h * a[i, 0]
-        v1 = v1 + h * a[i, 1]
-        v[i, 0] = v0
-        v[i, 1] = v1
-        x0 = x[i, 0] + dt * v0
-        x1 = x[i, 1] + dt * v1
-        x[i, 0] = x0
-        x[i, 1] = x1
-        e0, e1 = x0 - x_ref[i, 0], x1 - x_ref[i, 1]
-        far2 = sticky_max(far2, e0 * e0 + e1 * e1)
-        s += f[i, 0] * v0
-        s += f[i, 1] * v1
-    return far2, s
-
-
-@njit(cache=True)
 def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, periodic, ops, dt, nsub, lst, side, path):
     r"""``nsub`` velocity-Verlet steps of the atoms with the slaved particles' inertia.
 
@@ -212,7 +182,7 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
     energy only on the last step), half kick.  The engine's kernels do all but the effective mass:
     the kicks and drift are :func:`md.integrators.kick_drift` and :func:`md.integrators.kick` on the
     accelerations (unit masses: :math:`\mathbf v + h\,\mathbf a` exactly; between two steps the closing kick
-    and the next opening kick and drift are one pass, :func:`_close_open_drift`, the same arithmetic), the lists
+    and the next opening kick and drift are one pass, :func:`md.integrators.close_open_drift`, the same arithmetic), the lists
     the engine's two
     levels (:mod:`md.simulation`): the outer one :func:`md.simulation.skin_list` (radius
     ``r_cut + skin``) rebuilt when an atom has moved more than skin/2 since its build, the force loop
@@ -286,7 +256,7 @@ def md_substeps(kind, params, r_cut, skin, prune, x, v, f, g, c, lengths, period
                                  w if step == nsub - 1 else w_none, none, rows)
         work += _effective_acceleration(ops, f, g, fg, a, v)  # and f^(n+1) . v^(n+1/2)
         if step < nsub - 1:  # the closing kick with the next step's opening kick and drift
-            far, fv = _close_open_drift(v, a, f, x, x_ref, 0.5 * dt, dt)
+            far, fv = close_open_drift(v, a, f, x, x_ref, 0.5 * dt, dt)
             work += fv  # f^n . v^(n+1/2) of the next step
         else:
             kick(False, v, a, ones, ones, 0.5 * dt, 0.0)

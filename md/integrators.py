@@ -226,6 +226,37 @@ def kick_drift(isokinetic, v, f, m, minv, h, k_target, x, dt, x_ref, nchunks=1):
     return _max_parts(part)
 
 
+@njit(cache=True)
+def close_open_drift(v, a, f, x, x_ref, h, dt):
+    r"""One sub-step's closing kick and the next one's opening kick and drift in one pass, on unit-mass
+    accelerations ``a``: :math:`\mathbf v \leftarrow (\mathbf v + h\mathbf a) + h\mathbf a`,
+    :math:`\mathbf x \leftarrow \mathbf x + dt\,\mathbf v`, the arithmetic of :func:`md.integrators.kick` then
+    :func:`md.integrators.kick_drift` (c = 1, unit masses: each kick is :math:`\mathbf v + h\mathbf a` exactly),
+    so the same numbers bit for bit.  Returns the largest squared displacement from ``x_ref`` (``kick_drift``'s,
+    NaN-sticky) and :math:`\mathbf f\cdot\mathbf v` at the new velocities (summed atom by atom, x then y; the
+    coupled band's ledger term :math:`\mathbf f^n\cdot\mathbf v^{n+1/2}`).  2D.  Here, with the engine's
+    integrators, so that a caller fusing sub-steps (the coupled band's) carries no copy of them."""
+    far2 = 0.0
+    s = 0.0
+    for k in range(v.shape[0]):
+        i = np.uint64(k)
+        v0 = v[i, 0] + h * a[i, 0]
+        v1 = v[i, 1] + h * a[i, 1]
+        v0 = v0 + h * a[i, 0]
+        v1 = v1 + h * a[i, 1]
+        v[i, 0] = v0
+        v[i, 1] = v1
+        x0 = x[i, 0] + dt * v0
+        x1 = x[i, 1] + dt * v1
+        x[i, 0] = x0
+        x[i, 1] = x1
+        e0, e1 = x0 - x_ref[i, 0], x1 - x_ref[i, 1]
+        far2 = sticky_max(far2, e0 * e0 + e1 * e1)
+        s += f[i, 0] * v0
+        s += f[i, 1] * v1
+    return far2, s
+
+
 @njit(parallel=True, cache=True)
 def _owned_threaded(isokinetic, kind, params, x, lengths, start, jlist, image, shifts, rows, plan, f, v, m,
                     minv, h, x_out, dt, x_ref, part):

@@ -8,8 +8,8 @@ runs both on random arrays and asserts equality, not a tolerance.
 import numpy as np
 
 from coupling.bridging import _banded_solve, bath, bath_factors, damp, damp_bath
-from coupling.solid_band import _close_open_drift, _dot
-from md.integrators import kick, kick_drift
+from coupling.solid_band import _dot
+from md.integrators import close_open_drift, kick, kick_drift
 from sph.eos import MieGruneisen, _at, _poly
 from test_bridging import _bridge
 
@@ -46,7 +46,7 @@ def test_close_open_drift_is_kick_then_kick_drift():
     far = kick_drift(False, v1, a, ones, ones, h, 0.0, x1, dt, x_ref)[1]
     fv = _dot(f, v1)
     v2, x2 = v.copy(), x.copy()
-    assert _close_open_drift(v2, a, f, x2, x_ref, h, dt) == (far, fv)
+    assert close_open_drift(v2, a, f, x2, x_ref, h, dt) == (far, fv)
     assert np.array_equal(v1, v2) and np.array_equal(x1, x2)
 
 
