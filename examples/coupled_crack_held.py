@@ -39,23 +39,19 @@ import time
 import numpy as np
 
 import hybrid.coupled_crack as cc
+from hybrid.core.kernels import WeightFunction
 from hybrid.crack import CrackParams, SeedRun
 
 
 def share(strain: float, exponent: float = 4.0) -> float:
     """:math:`k_n`: the artificial stress's share of the yy traction on the square lattice (module docstring)."""
-    def w(q):
-        return np.where(q < 1, 1 - 1.5 * q ** 2 + 0.75 * q ** 3, np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0))
-
-    def dw(q):
-        return np.where(q < 1, -3 * q + 2.25 * q ** 2, np.where(q < 2, -0.75 * (2 - q) ** 2, 0.0))
-
+    W = WeightFunction("monaghan", 2.0, 2)  # in spacings: dr = 2 s (its normalisation cancels in the ratios)
     i, j = (a.ravel() for a in np.meshgrid(np.arange(-3, 4), np.arange(-3, 4)))
     keep = (i != 0) | (j != 0)
     x, y = i[keep].astype(float), j[keep] * (1.0 + strain)
     r = np.hypot(x, y)  # in spacings; Monaghan's h = dr / 2 = s
-    g = -dw(r) * y * y / r
-    return float(((w(r) / w(1.0)) ** exponent * g).sum() / g.sum())
+    g = -W.derivative(r) * y * y / r
+    return float(((W(r) / W(1.0)) ** exponent * g).sum() / g.sum())
 
 
 def fit_strain(y, u, lo, hi):
@@ -103,12 +99,13 @@ def held(a) -> dict:
                 c_s = (band.Xs[:, 0] - strip.x_left > lo) & (band.Xs[:, 0] - strip.x_left < hi)
                 grip = c_s & band.boundary
                 inner = np.abs(ys[grip]).min()
-                at = {lv: us[c_s & ~band.boundary & (np.abs(np.abs(ys) - lv) < 0.5) & (ys > 0)].mean()
-                      - us[c_s & ~band.boundary & (np.abs(np.abs(ys) - lv) < 0.5) & (ys < 0)].mean()
-                      for lv in (27.0,)}
-                u_grip = us[grip & (np.abs(np.abs(ys) - inner) < 0.5) & (ys > 0)].mean() \
-                    - us[grip & (np.abs(np.abs(ys) - inner) < 0.5) & (ys < 0)].mean()
-                prof[f"sph 27-{inner:.4g} (grips' inner rows)"] = float((u_grip - at[27.0]) / (2 * (inner - 27.0)))
+
+                def opening(sel, level):  # mean u_y of the row at +level less the row at -level
+                    row = sel & (np.abs(np.abs(ys) - level) < 0.5)
+                    return us[row & (ys > 0)].mean() - us[row & (ys < 0)].mean()
+
+                u_band, u_grip = opening(c_s & ~band.boundary, 27.0), opening(grip, inner)
+                prof[f"sph 27-{inner:.4g} (grips' inner rows)"] = float((u_grip - u_band) / (2 * (inner - 27.0)))
             out["strain_profile"] = prof
             print("  local strain:", ", ".join(f"{k} {v:.5f}" for k, v in prof.items()), flush=True)
     m, e = cc._mean_err(out["stress"])
