@@ -38,6 +38,18 @@ def solid_kT001(tmp_path_factory):
     return path, res
 
 
+# The files that take longest (seconds of tests in a clean clone, 22 Dec: 297, 181, 110, 70 of 960),
+# collected first: with ``--dist loadfile --no-loadscope-reorder`` (pyproject.toml) xdist hands files
+# out in collection order, so each worker starts on a long one and neither is left running one alone
+# at the end (its default order, most tests first, started test_validate_physics.py last).
+LONGEST_FIRST = ("test_coupling.py", "test_validate_physics.py", "test_mpi.py", "test_coupling_pulse.py")
+
+
+def pytest_collection_modifyitems(session, config, items):
+    rank = {name: k for k, name in enumerate(LONGEST_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))  # stable: the rest keep their order
+
+
 def _in_ci() -> bool:
     return os.environ.get("CI", "").lower() == "true"
 
