@@ -136,7 +136,7 @@ from md.loading import langevin_step
 from md.potentials import PairPotential
 from md.simulation import PRUNE_FRACTION, SimulationUnstable, skin_list
 from sph.eos import LinearEOS
-from sph.material import elastic, elastic_energy
+from sph.material import SHARES, elastic, elastic_energy
 from sph.state import SPHState, history, unpack
 from sph.system import SPHParams, SPHSystem
 
@@ -602,7 +602,9 @@ class BandParams:
     solid props``, :func:`hybrid.solid.load`: zero-pressure density, isothermal constants, the
     Mie-Grueneisen EOS), the SPH takes ``eos`` as :class:`CalibratedEOS` and starts with
     ``eos.energy(rho, kT)``, the atoms with Maxwell velocities at 2 kT on the lattice (:meth:`SolidBand._maxwell`).
-    ``free_x``: free ends along x instead of the period (:class:`Layout`).
+    ``free_x``: free ends along x instead of the period (:class:`Layout`).  ``artificial_stress_share``: the
+    SPH law's (:class:`sph.material.StressLaw`; 'returned' gives the artificial stress's share of a tension
+    back, so the SPH passes its law's traction whole).
     """
 
     potential: PairPotential
@@ -621,6 +623,7 @@ class BandParams:
     substeps: int = 10
     damping: float = 1.0
     artificial_stress: float = 0.0
+    artificial_stress_share: str = "kept"
     skin: float = 0.3
     seed: int = 1
     moment_correction: bool = True
@@ -647,6 +650,7 @@ class BandParams:
                  note=" (damping times the SPH step <= 0.5)")
         at_least("kT", self.kT, 0.0)
         at_least("artificial_stress", self.artificial_stress, 0.0)
+        one_of("artificial_stress_share", self.artificial_stress_share, SHARES)
         positive("skin", self.skin)
         require("free_x", isinstance(self.free_x, bool), "True or False", self.free_x)
         one_of("kernel", self.kernel, ("monaghan", "lucy", "cusp"))
@@ -669,7 +673,8 @@ class BandParams:
 
     def todict(self) -> dict:
         out = {k: getattr(self, k) for k in ("kT", "spacing", "kernel", "dr", "columns", "sph_rows", "sph_rows_top", "overlap",
-                                             "md_rows", "dt", "substeps", "damping", "artificial_stress", "skin",
+                                             "md_rows", "dt", "substeps", "damping", "artificial_stress",
+                                             "artificial_stress_share", "skin",
                                              "seed", "free_x", "law")}
         out.update(potential=self.potential.todict(), solid=vars(self.solid),
                    eos=(self.eos.todict() if self.eos is not None else "linear"))
@@ -820,7 +825,8 @@ class SolidBand:
         self.kernel = WeightFunction(p.kernel, p.dr * s, 2)
         self.kappa = kap = gradient_factor(self.kernel, s, sol.rho)
         ns = xs.shape[0]
-        artificial = {"artificial_stress": p.artificial_stress, "spacing": (s if p.artificial_stress > 0 else None)}
+        artificial = {"artificial_stress": p.artificial_stress, "spacing": (s if p.artificial_stress > 0 else None),
+                      "artificial_stress_share": p.artificial_stress_share}
         if p.law == "cauchy-born":  # the crystal's bonds carry the elastic stress (coupling.cauchy_born)
             from .cauchy_born import ThermalPart, crystal_law, gradient_response
 

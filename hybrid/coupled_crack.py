@@ -108,7 +108,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from hybrid.core.checks import in_range, integer_in, one_of, positive
+from hybrid.core.checks import in_range, integer_in, one_of, positive, require
 from hybrid.crack import ADVANCE, COLD, CrackParams, Strip, advance_to_end
 from md.simulation import SimulationUnstable
 from sph.eos import UnphysicalState
@@ -172,6 +172,7 @@ class CoupledCrackParams:
     damping: float = 1.0
     damping_ramp: float = 2.0
     artificial_stress: float = 0.3
+    artificial_stress_share: str = "kept"
     law: str = "jaumann"
 
     def __post_init__(self):
@@ -182,6 +183,9 @@ class CoupledCrackParams:
         integer_in("overlap", self.overlap, 2, 16, " SPH spacings")
         integer_in("substeps", self.substeps, 1, 40)
         in_range("artificial-stress", self.artificial_stress, 0.0, 1.0, note=" (Monaghan's epsilon, typically 0.3)")
+        one_of("artificial-stress-share", self.artificial_stress_share, ("kept", "returned"))
+        require("artificial-stress", self.artificial_stress_share == "kept" or self.artificial_stress < 1.0,
+                "< 1 with --artificial-stress-share returned", self.artificial_stress)
         positive("band", self.band, " sigma")
         positive("damping-ramp", self.damping_ramp, " SPH spacings")
 
@@ -284,7 +288,7 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
     bp = BandParams(p.make_potential(), solid, eos=eos, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, damping_ramp=cp.damping_ramp, artificial_stress=cp.artificial_stress,
-                    seed=p.seed, free_x=True, law=cp.law)
+                    artificial_stress_share=cp.artificial_stress_share, seed=p.seed, free_x=True, law=cp.law)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
     held = held_behind(cp, solid.a)
     span, span_full = h_free + s + 2.0 * held, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0

@@ -729,3 +729,99 @@ def solid_pair_terms(pstart, pj, pf, pd, v, m, rho, code, dr, w_dp, exponent, R,
                 w = 0.5 * pi * f * ud
                 de[i] += mj * w
                 de[j] += mi * w
+
+
+@njit(cache=True)
+def artificial_stress_share(pstart, pj, pf, pd, m, code, dr, w_dp, exponent, epsilon, S, C, out):
+    r"""Overwrite ``out`` (n, 2, 2) with :math:`S'`: ``S`` = :math:`\sigma/\rho^2` with the artificial stress's
+    share of each tension given back, so that the stress term and Monaghan's term together pass :math:`S`'s traction
+    whole where the term alone would pass :math:`1 - \epsilon k` of it (issue 17).
+
+    Particle ``i``'s stress enters the pair sums as :math:`m_j(S_i + f_{ij}^n R_i)\cdot\nabla_i w_{ij}`
+    (:func:`momentum_energy`, :func:`solid_pair_terms`); its share of the virial :math:`\sum_{pairs}
+    \mathbf F_{ij}\otimes\mathbf d_{ij}` (on a Bravais lattice the traction across any lattice plane, for any
+    state of uniform stress) is :math:`m_i(S_iX_i + R_iB_i)` with
+
+    .. math::
+        A_i = \sum_j m_j\nabla_i w_{ij}\otimes\mathbf d_{ij},\qquad
+        B_i = \sum_j m_j f_{ij}^n\,\nabla_i w_{ij}\otimes\mathbf d_{ij},\qquad X_i = C_iA_i,
+
+    :math:`C_i` Bonet and Lok's correction where the stress term is corrected (``C`` (n, 2, 2); shape
+    (0, 2, 2): none, :math:`X = A`).  With :math:`R = -\epsilon\sum_a\max(s_a, 0)\,\mathbf n_a\mathbf n_a^T`
+    (:func:`artificial_stress_tensor`), along a principal axis :math:`\mathbf n_a` of :math:`S_i` with
+    :math:`s_a > 0` the pair sums pass :math:`s_a(1 - \epsilon k_a)`, the share
+    :math:`k_a = \mathbf n_a\cdot B_iX_i^{-1}\cdot\mathbf n_a` (exact where :math:`A`, :math:`B` and
+    :math:`S` share their axes: a lattice strained along its rows, in any stress).  So
+    :math:`s'_a = s_a/(1 - \epsilon\min(k_a, 1))` for tensile axes, :math:`S'` = :math:`S` otherwise (the
+    same axes; its artificial stress :math:`R' = -\epsilon s'_a` then makes the traction
+    :math:`s'_a(1 - \epsilon k_a) = s_a`).  The anti-clumping is kept: a close pair's :math:`f^n` still
+    makes its pair term repulsive (:math:`\epsilon f_{ij}^n > 1`), scaled by :math:`s'_a/s_a > 0`.
+    :math:`k_a \le 1` is a lattice whose neighbours along the axis are no nearer than the initial spacing
+    (0.674 on the square lattice at rest, dr = 2 dp, n = 4, falling as it stretches); beyond, the particle
+    has a neighbour nearer than the spacing, and the share it is given back stays that of 1 (at most
+    :math:`1/(1 - \epsilon)` times its stress), the rest left to the repulsion.  A particle without pairs
+    keeps :math:`S`.  Momentum and energy stay conserved pair by pair: the pair sums take :math:`S'` in
+    both equations.  2D.
+    """
+    n = S.shape[0]
+    A = np.zeros((n, 3))  # the symmetric sums' xx, xy, yy
+    B = np.zeros((n, 3))
+    inv_dr = 1.0 / dr
+    for i in range(n):
+        mi = m[i]
+        for k in range(pstart[i], pstart[i + 1]):
+            j = pj[k]
+            d0, d1 = pd[k, 0], pd[k, 1]
+            f = pf[k]
+            fn = (shape(code, np.sqrt(d0 * d0 + d1 * d1) * inv_dr) / w_dp) ** exponent
+            t0, t1, t2 = f * d0 * d0, f * d0 * d1, f * d1 * d1  # the same for the pair seen from j
+            mj = m[j]
+            A[i, 0] += mj * t0
+            A[i, 1] += mj * t1
+            A[i, 2] += mj * t2
+            A[j, 0] += mi * t0
+            A[j, 1] += mi * t1
+            A[j, 2] += mi * t2
+            B[i, 0] += mj * fn * t0
+            B[i, 1] += mj * fn * t1
+            B[i, 2] += mj * fn * t2
+            B[j, 0] += mi * fn * t0
+            B[j, 1] += mi * fn * t1
+            B[j, 2] += mi * fn * t2
+    corrected = C.shape[0] > 0
+    for i in range(n):
+        out[i, 0, 0], out[i, 0, 1], out[i, 1, 0], out[i, 1, 1] = S[i, 0, 0], S[i, 0, 1], S[i, 1, 0], S[i, 1, 1]
+        a, c = S[i, 0, 0], S[i, 1, 1]
+        b = 0.5 * (S[i, 0, 1] + S[i, 1, 0])
+        mean, half = 0.5 * (a + c), 0.5 * (a - c)
+        rad = np.sqrt(half * half + b * b)
+        l1, l2 = mean + rad, mean - rad
+        if not l1 > 0.0:
+            continue
+        x00, x01, x10, x11 = A[i, 0], A[i, 1], A[i, 1], A[i, 2]
+        if corrected:
+            x00, x01, x10, x11 = (C[i, 0, 0] * A[i, 0] + C[i, 0, 1] * A[i, 1],
+                                  C[i, 0, 0] * A[i, 1] + C[i, 0, 1] * A[i, 2],
+                                  C[i, 1, 0] * A[i, 0] + C[i, 1, 1] * A[i, 1],
+                                  C[i, 1, 0] * A[i, 1] + C[i, 1, 1] * A[i, 2])
+        det = x00 * x11 - x01 * x10
+        if det == 0.0:  # no pairs: no traction to give back
+            continue
+        # K = B X^-1
+        y00, y01, y10, y11 = x11 / det, -x01 / det, -x10 / det, x00 / det
+        k00 = B[i, 0] * y00 + B[i, 1] * y10
+        k01 = B[i, 0] * y01 + B[i, 1] * y11
+        k10 = B[i, 1] * y00 + B[i, 2] * y10
+        k11 = B[i, 1] * y01 + B[i, 2] * y11
+        if rad > 0.0:  # projector on the first principal axis, (S - l2 I) / (l1 - l2)
+            p00, p01, p11 = (a - l2) / (2.0 * rad), b / (2.0 * rad), (c - l2) / (2.0 * rad)
+        else:
+            p00, p01, p11 = 1.0, 0.0, 0.0
+        k1 = p00 * k00 + p01 * (k01 + k10) + p11 * k11  # n1 . K . n1
+        k2 = (1.0 - p00) * k00 - p01 * (k01 + k10) + (1.0 - p11) * k11  # n2 . K . n2, projector I - P1
+        g1 = l1 * (1.0 / (1.0 - epsilon * min(k1, 1.0)) - 1.0)
+        g2 = l2 * (1.0 / (1.0 - epsilon * min(k2, 1.0)) - 1.0) if l2 > 0.0 else 0.0
+        out[i, 0, 0] += g1 * p00 + g2 * (1.0 - p00)
+        out[i, 1, 1] += g1 * p11 + g2 * (1.0 - p11)
+        out[i, 0, 1] += (g1 - g2) * p01
+        out[i, 1, 0] += (g1 - g2) * p01

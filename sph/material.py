@@ -282,6 +282,11 @@ class StressLaw:
         (:func:`sph.equations.solid_pair_terms`); ``epsilon = 0``: none.
     artificial_viscosity : tuple
         ``(alpha, beta)`` of Monaghan's artificial viscosity; ``(0, 0)``: none.
+    artificial_stress_share : str
+        'kept' (Monaghan's form: the artificial stress carries its share :math:`k` of a tension's traction,
+        so the solid passes :math:`1 - \\epsilon k` of it) or 'returned': the pair sums take each tensile
+        principal stress over :math:`1 - \\epsilon k` (:func:`sph.equations.artificial_stress_share`), so a
+        uniformly strained solid passes its law's traction whole and the anti-clumping stays.
     density : str
         'summation' (the engine's :math:`\\rho_i = \\sum_j m_j w_{ij}`) or 'continuity':
         the law carries :math:`\\rho` as one more history value, ``h[i, d d]``, with
@@ -301,6 +306,7 @@ class StressLaw:
     shear_modulus: float = 0.0
     artificial_stress: tuple = (0.0, 4.0, 0.0)
     artificial_viscosity: tuple = (0.0, 0.0)
+    artificial_stress_share: str = "kept"
     density: str = "summation"
     corrected: bool = False
     meta: dict = field(default_factory=dict)
@@ -367,8 +373,23 @@ def _solid_numbers(artificial_stress, exponent, spacing, alpha, beta) -> tuple:
     return eps, n, dp, _number("alpha", alpha, 0.0, strict=False), _number("beta", beta, 0.0, strict=False)
 
 
+#: How the artificial stress's share of a tension is handled (:class:`StressLaw`).
+SHARES = ("kept", "returned")
+
+
+def _share(share, eps) -> str:
+    """The checked ``artificial_stress_share``: one of :data:`SHARES`; 'returned' needs epsilon < 1 (the
+    share given back is at most that of :math:`k = 1`, :math:`1/(1 - \\epsilon)` times the stress)."""
+    if share not in SHARES:
+        raise ValueError(f"artificial_stress_share: must be 'kept' or 'returned', got {share!r}")
+    if share == "returned" and not eps < 1.0:
+        raise ValueError(f"artificial_stress: must be < 1 with artificial_stress_share 'returned', got {eps!r}")
+    return share
+
+
 def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, spacing: float | None = None,
-            alpha: float = 0.0, beta: float = 0.0, density: str = "continuity", corrected: bool = False) -> StressLaw:
+            alpha: float = 0.0, beta: float = 0.0, density: str = "continuity", corrected: bool = False,
+            artificial_stress_share: str = "kept") -> StressLaw:
     r"""Hypoelastic solid with the Jaumann rate (Libersky and Petschek 1991; Gray, Monaghan and Swift 2001).
 
     :math:`\sigma = -P(\rho, e)I + S`, :math:`\dot S = 2\mu(D - \mathrm{tr}D\,I/d) + WS - SW`
@@ -381,6 +402,7 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
     (:math:`n`, 4) and ``spacing`` (the initial particle spacing :math:`\Delta p`) switch
     on the artificial stress against the tensile instability; ``alpha``, ``beta``
     Monaghan's artificial viscosity (:func:`sph.equations.solid_pair_terms`).
+    ``artificial_stress_share`` 'kept' (default, Monaghan's form) or 'returned' (:class:`StressLaw`).
     ``density`` 'continuity' (default) carries :math:`\rho` in the history
     (:class:`StressLaw`): the summation density of a free surface's particles lacks the
     missing neighbours' share, and in a solid, whose EOS holds in tension, that deficit
@@ -392,21 +414,23 @@ def elastic(mu: float, artificial_stress: float = 0.0, exponent: float = 4.0, sp
     """
     mu = _number("mu", mu, 0.0)
     eps, n, dp, alpha, beta = _solid_numbers(artificial_stress, exponent, spacing, alpha, beta)
+    share = _share(artificial_stress_share, eps)
     if density not in ("summation", "continuity"):
         raise ValueError(f"density: must be 'summation' or 'continuity', got {density!r}")
     if not isinstance(corrected, bool):
         raise ValueError(f"corrected: must be True or False, got {corrected!r}")
     meta = {"mu": mu, "artificial_stress": eps, "exponent": n, "spacing": dp, "alpha": alpha, "beta": beta,
-            "density": density, "corrected": corrected}
+            "density": density, "corrected": corrected, "artificial_stress_share": share}
     return StressLaw("elastic", STRESS_DEVIATORIC, RATE_JAUMANN, np.array([mu]), history=True,
                      needs_gradient=True, shear_modulus=mu, artificial_stress=(eps, n, dp),
-                     artificial_viscosity=(alpha, beta), density=density, corrected=corrected, meta=meta)
+                     artificial_viscosity=(alpha, beta), artificial_stress_share=share, density=density,
+                     corrected=corrected, meta=meta)
 
 
 def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradient_factor=(1.0, 0.0, 0.0, 0.0),
                 rho0: float | None = None, sigma0: float = 0.0, correction=(0.0, 0.0, 0.0),
                 artificial_stress: float = 0.0, exponent: float = 4.0, spacing: float | None = None,
-                alpha: float = 0.0, beta: float = 0.0) -> StressLaw:
+                alpha: float = 0.0, beta: float = 0.0, artificial_stress_share: str = "kept") -> StressLaw:
     r"""Hyperelastic crystal (Cauchy-Born): the stress of a lattice of bonds strained with the continuum, 2D.
 
     The strain energy per reference area of a lattice whose atoms interact with the pair energy
@@ -436,8 +460,9 @@ def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradie
     new: the work :math:`\sigma:\langle L\rangle/\rho` of :func:`sph.equations.momentum_energy` is
     :math:`\dot W/\rho_0` (to the symmetrisation of :math:`\sigma M^{-1}`) and
     :math:`\sum m(v^2/2 + e)` is conserved pair by pair.  ``artificial_stress``, ``exponent``,
-    ``spacing``, ``alpha``, ``beta`` as :func:`elastic`.  ``shear_modulus`` (the stable step's wave
-    speed) is the law's own :math:`C_{66}` at :math:`F = I`.
+    ``spacing``, ``alpha``, ``beta``, ``artificial_stress_share`` as :func:`elastic` (with 'returned' the
+    tension the SPH passes is the law's times its gradient factor, as without the artificial stress).
+    ``shear_modulus`` (the stable step's wave speed) is the law's own :math:`C_{66}` at :math:`F = I`.
     """
     bonds = np.asarray(bonds, dtype=np.float64)
     table = np.asarray(table, dtype=np.float64)
@@ -469,13 +494,15 @@ def cauchy_born(bonds, table, omega: float, r0: float, table_step: float, gradie
     if not (np.isfinite(mu) and mu > 0):
         raise ValueError(f"table: the bonds give no shear stiffness at F = I (C66 = {mu:g}); check bonds and table")
     eps, n, dp, alpha, beta = _solid_numbers(artificial_stress, exponent, spacing, alpha, beta)
+    share = _share(artificial_stress_share, eps)
     meta = {"bonds": bonds.tolist(), "omega": omega, "rho0": rho0, "sigma0": sigma0,
             "correction": list(map(float, dc)), "r0": r0, "table_step": step, "pieces": int(table.shape[0]),
             "gradient_factor": list(map(float, g)), "C66": mu, "artificial_stress": eps, "exponent": n,
-            "spacing": dp, "alpha": alpha, "beta": beta}
+            "spacing": dp, "alpha": alpha, "beta": beta, "artificial_stress_share": share}
     return StressLaw("cauchy-born", STRESS_CAUCHY_BORN, RATE_DEFORMATION, params, history=True,
                      needs_gradient=True, shear_modulus=mu, artificial_stress=(eps, n, dp),
-                     artificial_viscosity=(alpha, beta), density="continuity", meta=meta)
+                     artificial_viscosity=(alpha, beta), artificial_stress_share=share, density="continuity",
+                     meta=meta)
 
 
 #: What every equation of state must provide (:mod:`sph.eos`).

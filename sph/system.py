@@ -25,7 +25,10 @@ sums (uniform :math:`\rho`) the force per mass is
 the missing neighbours' share, while :math:`\sigma/\rho^2` gives
 :math:`(\rho^\Sigma/\rho)\nabla\cdot\sigma/\rho` there (a plate 40 x 4 spacings rang 17 %
 below theory with :math:`\sigma/\rho^2`, 7 % with this form).  Its artificial stress and viscosity are
-pair terms of :func:`sph.equations.solid_pair_terms`, evaluated only when the law asks.
+pair terms of :func:`sph.equations.solid_pair_terms`, evaluated only when the law asks; with the law's
+``artificial_stress_share`` 'returned' the pair sums (both equations, and the artificial stress itself) take
+:math:`S'` of :func:`sph.equations.artificial_stress_share`, each tension over :math:`1 - \epsilon k`, in place
+of :math:`S` (``fields().stress`` stays the law's).
 
 **Energy weights** (``SPHSystem(..., weight=alpha)``, the bridging-domain handshake of
 :mod:`coupling.bridging`): particle :math:`i` carries the share :math:`\alpha_i \in [0, 1]` of
@@ -74,7 +77,7 @@ from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_c
 from .clamp import Clamp, add_velocity_gradient, clamp_pairs
 from .correction import gradient_correction, right_multiply
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (artificial_stress_tensor, compression_work, conduction,
+from .equations import (artificial_stress_share, artificial_stress_tensor, compression_work, conduction,
                         momentum_energy, momentum_energy_work, pair_buffers, pair_subset, scalar_gradient,
                         solid_pair_terms, stress_over_rho2, summation_density_work, transport_stress,
                         transport_velocity)
@@ -431,6 +434,8 @@ class SPHSystem:
         self._de = np.empty(n)
         self._dh = np.empty((n, nh))
         self._R = np.zeros((n, d, d))
+        self._returned = params.law.artificial_stress_share == "returned" and eps > 0
+        self._Sr = np.empty((n, d, d) if self._returned else (0, d, d))
         self._B = np.zeros((n, d, d) if params.law.corrected else (0, d, d))
         self._SB = np.empty_like(self._B)
         self._c = np.zeros(n)
@@ -649,10 +654,14 @@ class SPHSystem:
         isotropic = not stress and law.stress == STRESS_NONE
         eps2 = (p.softening * k.dr) ** 2
         work = Pb / (rho * rho) if subtract else None  # the compression work of the subtracted pressure
-        solid = self._solid_terms(rho, e) if law.pair_terms else None
         S = self._S
+        if self._returned:  # the artificial stress's share of each tension given back (sph.equations)
+            eps_a, n_a, dp = law.artificial_stress
+            artificial_stress_share(*cp, m, k.code, k.dr, shape(k.code, dp / k.dr), n_a, eps_a, S, self._B, self._Sr)
+            S = self._Sr
+        solid = self._solid_terms(S, rho, e) if law.pair_terms else None
         if law.corrected:
-            right_multiply(self._S, self._B, self._SB)
+            right_multiply(S, self._B, self._SB)
             S = self._SB
         self._last = (xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, clamped)
         self._pair_terms(cp, self._acc, self._de, clamped)
@@ -728,15 +737,16 @@ class SPHSystem:
         pairs = pair_subset(label, int(a), int(b), *self._pairs)
         return self._unsort(self._transport_pairs(pairs))  # shifting has no weighted form
 
-    def _solid_terms(self, rho: np.ndarray, e: np.ndarray):
-        """Arguments of :func:`solid_pair_terms` after ``dr``: artificial stress and viscosity (cell order)."""
+    def _solid_terms(self, S: np.ndarray, rho: np.ndarray, e: np.ndarray):
+        """Arguments of :func:`solid_pair_terms` after ``dr``: artificial stress (of ``S``, the pair sums'
+        :math:`\\sigma/\\rho^2` before any gradient correction) and viscosity (cell order)."""
         law, k = self.params.law, self.kernel
         eps, n, dp = law.artificial_stress
         alpha, beta = law.artificial_viscosity
         R, w_dp = self._R, 0.0
         if eps > 0:
             w_dp = shape(k.code, dp / k.dr)
-            artificial_stress_tensor(eps, self._S, R)
+            artificial_stress_tensor(eps, S, R)
         c = self._c
         if alpha > 0 or beta > 0:
             with self._naming(None, self._perm):

@@ -96,6 +96,10 @@ def body(seed=2, nx=8, ny=6, jitter=0.05, vel=0.05):
 
 
 @pytest.mark.parametrize("options", [{}, {"artificial_stress": 0.3, "spacing": 1.0, "alpha": 1.0, "beta": 2.0},
+                                     {"artificial_stress": 0.3, "spacing": 1.0, "alpha": 1.0, "beta": 2.0,
+                                      "artificial_stress_share": "returned"},
+                                     {"artificial_stress": 0.3, "spacing": 1.0, "corrected": True,
+                                      "artificial_stress_share": "returned"},
                                      {"density": "summation"}, {"corrected": True}])
 def test_isolated_body_conserves_momentum_and_energy_to_rk4_order(options):
     """Momentum to round-off; the energy error of RK4 falls as dt^4 (ratio 14-16 measured on halving
@@ -139,7 +143,10 @@ def test_the_md_constants_enter_as_the_2d_moduli():
 
 def test_bad_elastic_parameters_are_refused_with_the_parameter_named():
     for kwargs, name in (({"mu": -1.0}, "mu"), ({"mu": 1.0, "artificial_stress": 0.3}, "spacing"),
-                         ({"mu": 1.0, "alpha": -1.0}, "alpha")):
+                         ({"mu": 1.0, "alpha": -1.0}, "alpha"),
+                         ({"mu": 1.0, "artificial_stress_share": "given"}, "artificial_stress_share"),
+                         ({"mu": 1.0, "artificial_stress": 1.0, "spacing": 1.0, "artificial_stress_share": "returned"},
+                          "artificial_stress: must be < 1")):
         with pytest.raises(ValueError, match=name):
             elastic(**kwargs)
 
@@ -152,17 +159,19 @@ def test_uniaxial_tension_is_stable_and_uniform_with_the_artificial_stress():
     """5% strain, 2% jitter, 20 transit times.  Without the artificial stress the tensile instability
     clumps particles (smallest distance < 0.1 spacing); with Monaghan's (epsilon = 0.3, n = 4) the
     smallest distance stays above 0.9 spacing, the mean sigma_xx is the analytic one within 0.2%,
-    every row's mean within 1%, sigma_yy (free surfaces) below 1% of sigma_xx on average.  (Per
-    particle the jitter leaves a 2% spread, README.)"""
+    every row's mean within 1%, sigma_yy (free surfaces) below 1% of sigma_xx on average; the same with its
+    share of the tension returned (``artificial_stress_share='returned'``, issue 17: the anti-clumping kept).
+    (Per particle the jitter leaves a 2% spread, README.)"""
     dmin, _, _ = tension({})
     assert dmin < 0.1
-    dmin, stress, y0 = tension({"artificial_stress": 0.3, "spacing": 1.0})
-    assert dmin > 0.9
-    assert abs(stress[:, 0].mean() - 1) < 0.002
-    rows = np.round(y0 - y0.min()).astype(int)
-    row_means = np.array([stress[rows == r, 0].mean() for r in np.unique(rows)])
-    assert np.abs(row_means - 1).max() < 0.01
-    assert abs(stress[:, 1].mean()) < 0.01
+    for share in ("kept", "returned"):
+        dmin, stress, y0 = tension({"artificial_stress": 0.3, "spacing": 1.0, "artificial_stress_share": share})
+        assert dmin > 0.9
+        assert abs(stress[:, 0].mean() - 1) < 0.002
+        rows = np.round(y0 - y0.min()).astype(int)
+        row_means = np.array([stress[rows == r, 0].mean() for r in np.unique(rows)])
+        assert np.abs(row_means - 1).max() < 0.01
+        assert abs(stress[:, 1].mean()) < 0.01
 
 
 def test_hybrid_run_elastic_wave_prints_the_speeds_as_json(capsys):
@@ -360,3 +369,81 @@ def test_the_artificial_stress_carries_its_lattice_share_of_a_tension_so_the_sol
     share = ((w / 0.25) ** 4 * g).sum() / g.sum()
     np.testing.assert_allclose(ratio, 1 - 0.3 * share, rtol=1e-9)
     assert 0.79 < 1 - 0.3 * share < 0.81
+
+
+def _monaghan(q):
+    """Monaghan's cubic spline and its derivative in q = r / h (unnormalised; h = 1), by hand."""
+    w = np.where(q < 1, 1 - 1.5 * q ** 2 + 0.75 * q ** 3, np.where(q < 2, 0.25 * (2 - q) ** 3, 0.0))
+    dw = np.where(q < 1, -3 * q + 2.25 * q ** 2, np.where(q < 2, -0.75 * (2 - q) ** 2, 0.0))
+    return w, dw
+
+
+def _plane_forces(ex, ey, stress, options):
+    """The force the band above a plane (normal y: bands of the periodic box's height in thirds; x: its width)
+    exerts on the band below it, through the engine's pair sums (``pair_rates``): a 16 x 16 square lattice of
+    spacing 1 stretched by ``ex``, ``ey``, uniform sigma = ``stress`` (2 x 2) in the history at rho = rho0
+    (no pressure), Monaghan's function at dr = 2 (the coupled crack's), ``options`` to the law."""
+    n = 16
+    i, j = (a.ravel() for a in np.meshgrid(np.arange(n), np.arange(n), indexing="ij"))
+    x = np.column_stack([(i + 0.5) * (1 + ex), (j + 0.5) * (1 + ey)])
+    box = Box([n * (1 + ex), n * (1 + ey)], periodic=[True, True])
+    law = elastic(C66, **options)
+    h = law.initial_history(n * n, 2, RHO0)
+    h[:, :4] = np.asarray(stress, float).ravel()
+    st = SPHState(x, 0.0, 0.0, 1.0, box, h=h)
+    sys = SPHSystem(st, SPHParams(WeightFunction("monaghan", 2.0, 2), EOS, law=law))
+    sys.rhs(0.0, st.pack())
+    out = []
+    for axis in (0, 1):
+        band = np.floor(3 * x[:, axis] / box.lengths[axis]).astype(int)  # 0, 1, 2: one plane between 0 and 1
+        acc = sys.pair_rates(band, 0, 1)[0]
+        out.append(acc[band == 0].sum(axis=0))
+    return np.array(out)  # [plane normal x, y][force component]
+
+
+@pytest.mark.parametrize("ex, ey, stress", [(0.0, 0.0, [[-0.5, 0.0], [0.0, 1.0]]),
+                                            (0.0, 0.01, [[-0.5, 0.0], [0.0, 1.0]]),
+                                            (0.0, 0.025, [[-0.5, 0.0], [0.0, 1.0]]),
+                                            (0.01, 0.02, [[0.6, 0.0], [0.0, 1.0]])])
+def test_the_returned_share_passes_a_uniform_tension_whole_on_a_strained_lattice(ex, ey, stress):
+    """Issue 17's fix (``artificial_stress_share='returned'``, :func:`sph.equations.artificial_stress_share`):
+    across a row plane the pair sums with Monaghan's term (epsilon 0.3, n = 4) pass a tensile principal stress
+    1 - 0.3 k_n of the force without it, k_n the lattice share of its weights f^n = (w(r)/w(dp))^n against
+    the stress term's, here summed by hand on the stretched lattice (rows along x at 1 + ex, along y at
+    1 + ey; dp = 1); with the share returned, the force without the term, to 1e-9.  A compressive
+    principal stress (sigma_xx < 0, uniaxial cases) passes whole in both forms (R has no part there);
+    biaxial: both axes tensile, each with its own share."""
+    plain = _plane_forces(ex, ey, stress, {})
+    kept = _plane_forces(ex, ey, stress, {"artificial_stress": 0.3, "spacing": 1.0})
+    returned = _plane_forces(ex, ey, stress, {"artificial_stress": 0.3, "spacing": 1.0,
+                                              "artificial_stress_share": "returned"})
+    i, j = (a.ravel().astype(float) for a in np.meshgrid(np.arange(-3, 4), np.arange(-3, 4)))
+    d = np.column_stack([i * (1 + ex), j * (1 + ey)])
+    r = np.hypot(d[:, 0], d[:, 1])
+    w, dw = _monaghan(np.where(r > 0, r, 1.0))
+    dw = dw * (r > 0) / np.where(r > 0, r, 1.0)
+    for axis in (0, 1):
+        g = dw * d[:, axis] ** 2
+        k = ((w / 0.25) ** 4 * g).sum() / g.sum()
+        tensile = stress[axis][axis] > 0
+        assert abs(plain[axis, axis]) > 1e-3
+        np.testing.assert_allclose(kept[axis, axis] / plain[axis, axis], 1 - 0.3 * k if tensile else 1.0, rtol=1e-9)
+        np.testing.assert_allclose(returned[axis, axis] / plain[axis, axis], 1.0, rtol=1e-9)
+        if tensile:
+            assert 0.45 < k < 0.7
+    np.testing.assert_allclose(returned[[0, 1], [1, 0]], 0.0, atol=1e-12 * np.abs(plain).max())
+
+
+def test_the_returned_share_is_taken_along_the_principal_axes_of_a_rotated_stress():
+    """On the unstrained square lattice both lattice sums are isotropic (cubic symmetry), so the share is one
+    number k along any axis: a uniform stress with principal values 1 and -0.4 at 30 degrees to the rows passes
+    its whole traction (both components, across both row planes) with the share returned, not with it kept."""
+    c, s = np.cos(np.pi / 6), np.sin(np.pi / 6)
+    Q = np.array([[c, -s], [s, c]])
+    stress = Q @ np.diag([1.0, -0.4]) @ Q.T
+    plain = _plane_forces(0.0, 0.0, stress, {})
+    kept = _plane_forces(0.0, 0.0, stress, {"artificial_stress": 0.3, "spacing": 1.0})
+    returned = _plane_forces(0.0, 0.0, stress, {"artificial_stress": 0.3, "spacing": 1.0,
+                                                "artificial_stress_share": "returned"})
+    np.testing.assert_allclose(returned, plain, rtol=1e-9, atol=1e-12 * np.abs(plain).max())
+    assert np.abs(kept - plain).max() > 0.05 * np.abs(plain).max()

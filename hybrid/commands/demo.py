@@ -182,6 +182,10 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--artificial-stress", type=float, default=d.artificial_stress,
                    help=f"Monaghan's artificial stress of the SPH solid against its tensile instability "
                         f"(default {d.artificial_stress:g}; typically 0.3)")
+    c.add_argument("--artificial-stress-share", choices=("kept", "returned"), default=d.artificial_stress_share,
+                   help="kept: Monaghan's form, the term carries its share of a tension (the SPH passes 0.80-0.85 "
+                        "of it); returned: that share given back, the SPH passes its law's tension whole "
+                        f"(default {d.artificial_stress_share})")
     c.add_argument("--law", choices=LAWS, default=d.law,
                    help=f"the SPH solid's stress law: jaumann (the crystal's linear shear, its EOS) or cauchy-born "
                         f"(the crystal's bonds, every order of the strain; default {d.law})")
@@ -222,7 +226,8 @@ def coupled_crack_command(args: argparse.Namespace) -> int:
         opts.update({k: v for k, v in QUICK_COUPLED_CRACK.items() if opts[k] == default[k]})
     p = _strip_params(opts, engine=checked_engine(args.engine))
     cp = CoupledCrackParams(p, band=opts["band"], spacing=args.spacing, dr=args.dr, overlap=args.overlap,
-                            substeps=args.substeps, artificial_stress=args.artificial_stress, law=args.law)
+                            substeps=args.substeps, artificial_stress=args.artificial_stress,
+                            artificial_stress_share=args.artificial_stress_share, law=args.law)
     for path, name in ((args.out, "--out"), (args.png, "--png"), (args.xyz, "--xyz"), (args.gif, "--gif")):
         check_output(path, name)
     if args.full_md_file is not None and not Path(args.full_md_file).is_file():
