@@ -12,7 +12,8 @@ displacement of the atoms (and of the SPH particles) over the same window, in th
 |y - y_mid| (``strain``: the local strain; the pure MD of the coupled band is |y - y_mid| < 9.5 at the
 defaults) and, for the coupled strip, the mean strain from its outer atom band (|y - y_mid| = 27) to the
 grips' inner SPH rows, which the full strip's atoms bridge at its own strain.  ``--artificial-stress``:
-the coupled strip's Monaghan term (default 0.3, the demo's).
+the coupled strip's Monaghan term (default 0.3, the demo's); ``--artificial-stress-share returned``: its share of a
+tension given back (:func:`sph.equations.artificial_stress_share`).
 
 ``init``: the coupled strip not held, to ``--max-strain`` (default 0.03: past initiation, before the SPH
 without the artificial stress breaks up near 0.03), per seed and over them the initiation strain and the grip-stress
@@ -61,7 +62,8 @@ def fit_strain(y, u, lo, hi):
 
 def held(a) -> dict:
     p = CrackParams(height=100.0, seeds=max(a.seeds) + 1, hold_at=a.hold_at, hold_time=a.hold_time, solid=a.solid)
-    cp = cc.CoupledCrackParams(p, artificial_stress=a.artificial_stress)
+    cp = cc.CoupledCrackParams(p, artificial_stress=a.artificial_stress,
+                               artificial_stress_share=a.artificial_stress_share)
     _, strip_full, geo, _ = cc.prepare(cp)
     out = {"which": a.which, "hold_at": a.hold_at, "hold_time": a.hold_time, "average": a.average,
            "artificial_stress": a.artificial_stress, "seeds": a.seeds, "stress": [], "wall_s": []}
@@ -116,7 +118,8 @@ def held(a) -> dict:
 
 def initiation(a) -> dict:
     p = CrackParams(height=100.0, seeds=max(a.seeds) + 1, max_strain=a.max_strain, solid=a.solid)
-    cp = cc.CoupledCrackParams(p, artificial_stress=a.artificial_stress)
+    cp = cc.CoupledCrackParams(p, artificial_stress=a.artificial_stress,
+                               artificial_stress_share=a.artificial_stress_share)
     _, _, geo, _ = cc.prepare(cp)
     out = {"artificial_stress": a.artificial_stress, "max_strain": a.max_strain, "seeds": a.seeds,
            "eps_init": [], "modulus": [], "stopped": []}
@@ -144,6 +147,8 @@ def main():
     ap.add_argument("--average", type=float, default=50.0, help="the hold's last time units averaged over")
     ap.add_argument("--seeds", type=int, nargs="+", default=[0])
     ap.add_argument("--artificial-stress", type=float, default=0.3)
+    ap.add_argument("--artificial-stress-share", choices=("kept", "returned"), default="kept",
+                    help="the coupled strip's SPH law's (sph.material.StressLaw; returned: the term's share given back)")
     ap.add_argument("--max-strain", type=float, default=0.03, help="init: the run's end")
     ap.add_argument("--window", type=float, nargs=2, default=(70.0, 140.0), help="columns of the profile [sigma]")
     ap.add_argument("--solid", default=None, help="hybrid solid props file at kT = 0.01")

@@ -66,7 +66,10 @@ It softens the SPH under tension: the term is 1 at the nearest neighbours, which
 sum at dr = 2 s, so 0.3 takes a fifth off the tension the SPH passes; at kT = 0 (h = 100, no crack, max
 strain 0.02) the grip-stress modulus is 2.0% above the full strip's without it and 2.2% below with 0.3
 (over the inner rows' span, before :func:`coupling.solid_band.grip_offset`: 1.5% and 6.1% below;
-``examples/coupled_crack_modulus.py``).
+``examples/coupled_crack_modulus.py``).  ``artificial_stress_share`` 'returned' (default 'kept') gives the term's
+share of a tension back (:func:`sph.equations.artificial_stress_share`): the SPH passes its law's tension whole
+and stays ordered; at h = 100, kT = 0.01, 8 seeds, the initiation strain -1.4% and the speed +3.4% from the full
+strip's, the modulus +5.7% (the stiffening the softening had offset; README), so it is not the default.
 
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2

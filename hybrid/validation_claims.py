@@ -1743,8 +1743,22 @@ def coupled_crack_cb(mode: str) -> dict:
     return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
 
 
-def _coupled_rel(key: str):
-    return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
+@functools.lru_cache(maxsize=None)
+def coupled_crack_returned(mode: str) -> dict:
+    """:func:`coupled_crack` with the artificial stress's share of a tension returned
+    (``artificial_stress_share='returned'``, issue 17's fix; README, "The artificial stress's share returned"),
+    8 seeds against the same full strip (~20 min on one core)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8), artificial_stress_share="returned")
+    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
+    kept = cc.run_seeds_kept(cp, geo, range(8))
+    return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
+
+
+def _coupled_rel(key: str, source=coupled_crack):
+    return lambda m: Value(source(m)["checks"][key]["relative_difference"])
 
 
 claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.742 +- 0.022 (full MD 46.18 +- 0.39)",
@@ -1773,6 +1787,27 @@ claim("coupled_crack_speed_slope_full", "... full MD's 7.7 +- 1.1", with_err(cou
       full=agree("7.7", 1.1), group="coupled crack")
 claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 4.4 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
+claim("coupled_crack_returned_modulus", "coupled crack, share returned: grip stress/strain 48.800 +- 0.026",
+      with_err(coupled_crack_returned, "modulus"), full=agree("48.800", 0.026), group="coupled crack")
+claim("coupled_crack_returned_modulus_miss", "coupled crack, share returned: modulus +5.7% from full MD (goal 3%: "
+      "not met)", _coupled_rel("modulus", coupled_crack_returned), full=Within(0.03, 0.10), group="coupled crack")
+claim("coupled_crack_returned_eps_init", "coupled crack, share returned: initiation strain 0.025288 +- 0.000070",
+      with_err(coupled_crack_returned, "eps_init"), full=agree("0.025288", 0.000070), group="coupled crack")
+claim("coupled_crack_returned_eps_init_within", "coupled crack, share returned: initiation strain -1.4% from full "
+      "MD (goal 5%: met)", _coupled_rel("eps_init", coupled_crack_returned), full=Within(-0.05, 0.05),
+      group="coupled crack")
+claim("coupled_crack_returned_speed", "coupled crack, share returned: speed 0.2750 +- 0.0021 c_R",
+      with_err(coupled_crack_returned, "v_tip_over_cR"), full=agree("0.2750", 0.0021), group="coupled crack")
+claim("coupled_crack_returned_speed_within", "coupled crack, share returned: speed +3.4% from full MD (goal 5%: "
+      "met)", _coupled_rel("v_tip_over_cR", coupled_crack_returned), full=Within(-0.05, 0.05), group="coupled crack")
+claim("coupled_crack_returned_speed_matched", "coupled crack, share returned: at common grip strains (0.0259-0.0359) "
+      "speed +4.1% +- 1.4% from full MD", with_err(coupled_crack_returned, "v_matched_rel"),
+      full=agree("0.0415", 0.0142), group="coupled crack")
+claim("coupled_crack_returned_speed_slope", "coupled crack, share returned: at common grip strains d(v/c_R)/d(strain) "
+      "7.3 +- 1.1", with_err(coupled_crack_returned, "v_matched_slope"), full=agree("7.3", 1.1), group="coupled crack")
+claim("coupled_crack_returned_tip", "coupled crack, share returned: tip against time within the allowance (largest "
+      "gap 5.0 sigma)", lambda m: Value(float(coupled_crack_returned(m)["tip_within"])), full=Flag(True),
+      group="coupled crack")
 claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.70 +- 0.10 (-5.4% from "
       "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.70", 0.10), group="coupled crack")
 claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026810 +- 0.000071 (+4.6%)",
