@@ -134,6 +134,14 @@ def test_coupled_crack_bad_input_is_one_line_exit_2(tmp_path, capsys, option, va
     assert len(err) == 1 and err[0].split(": ")[2].startswith(name)
 
 
+def test_coupled_crack_refuses_the_share_returned_with_an_artificial_stress_of_1(tmp_path, capsys):
+    """--artificial-stress-share returned divides each tension by 1 - epsilon min(k, 1): epsilon must be < 1."""
+    assert main(["demo", "coupled-crack", "--artificial-stress", "1", "--artificial-stress-share", "returned",
+                 "--out", str(tmp_path / "x.h5")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].split(": ")[2].startswith("artificial-stress") and "returned" in err[0]
+
+
 def test_coupled_crack_that_leaves_the_band_stops_with_exit_3(tmp_path, capsys):
     """Pulled at 1e-2 at kT = 0 the strip breaks up and the damage reaches the handshake: exit 3, one line
     naming the band and what to change, and the run so far written."""
