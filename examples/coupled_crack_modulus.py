@@ -95,6 +95,8 @@ def main():
     ap.add_argument("--band", type=float, default=32.0)
     ap.add_argument("--dr", type=float, default=2.0)
     ap.add_argument("--artificial-stress", type=float, default=0.3)
+    ap.add_argument("--artificial-stress-share", choices=("kept", "returned"), default="kept",
+                    help="the SPH law's (sph.material.StressLaw; returned: the term's share of a tension given back)")
     ap.add_argument("--spacing", type=int, default=4, help="SPH spacing in lattice constants")
     ap.add_argument("--overlap", type=int, default=2, help="overlap in SPH spacings")
     ap.add_argument("--any-spacing", action="store_true", help="periodic only: allow --spacing below 4 (diagnosis)")
@@ -115,12 +117,13 @@ def main():
 
         sb.check_scales = lambda spacing, dr: None
     cp = CoupledCrackParams(crack=p, band=a.band, law=a.law, dr=a.dr, artificial_stress=a.artificial_stress,
-                            spacing=a.spacing, overlap=a.overlap)
+                            artificial_stress_share=a.artificial_stress_share, spacing=a.spacing, overlap=a.overlap)
     if a.which == "periodic":
         if a.kT != 0:
             ap.error("--kT: the periodic column runs at kT = 0 only (its reference is C11 of the lattice sums)")
         out.update(crack=False, spacing=a.spacing, overlap=a.overlap, band=a.band, dr=a.dr,
-                   artificial_stress=a.artificial_stress, **periodic_column(cp, a.max_strain))
+                   artificial_stress=a.artificial_stress, artificial_stress_share=a.artificial_stress_share,
+                   **periodic_column(cp, a.max_strain))
         print(json.dumps(out))
         return
     if a.which == "full":

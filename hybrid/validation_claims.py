@@ -1889,6 +1889,7 @@ claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full st
 COLUMN_ROWS = {
     "default": ({}, {}, "0.9520", "0.9996"),
     "artificial": ({}, {"artificial_stress": 0.3}, "0.8597", "0.9027"),
+    "returned": ({}, {"artificial_stress": 0.3, "artificial_stress_share": "returned"}, "0.9522", "0.9999"),
     "s8": ({"height": 200.0}, {"spacing": 8, "band": 64.0}, "0.9520", "0.9996"),
     "h200": ({"height": 200.0}, {}, "0.9700", "0.9931"),
     "band36": ({}, {"band": 36.0}, "0.9432", "0.9904"),
@@ -1912,10 +1913,11 @@ def coupled_column(mode: str, row: str) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3) -> float:
+def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3, share: str = "kept") -> float:
     """Grip stress / strain over strains 0.004-0.016 of one loading run to 0.02 at kT = 0 (h = 100, the seed
     crack, rate 2e-4) of the full strip or the coupled one (README, "The free strips at kT = 0":
-    ``examples/coupled_crack_modulus.py full|coupled --max-strain 0.02``; 1-2 min each)."""
+    ``examples/coupled_crack_modulus.py full|coupled --max-strain 0.02``; 1-2 min each); ``share`` the coupled
+    SPH's ``artificial_stress_share``."""
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
 
@@ -1923,7 +1925,7 @@ def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3) -
     if which == "full":
         run = SeedRun(p, build_strip(p, lattice(crystal(p, None)[0])), 0)
     else:
-        cp = cc.CoupledCrackParams(crack=p, artificial_stress=artificial_stress)
+        cp = cc.CoupledCrackParams(crack=p, artificial_stress=artificial_stress, artificial_stress_share=share)
         run = cc.CoupledSeedRun(cp, cc.prepare(cp)[2], 0)
     while run.phase != "done":
         run.advance()
@@ -1933,7 +1935,8 @@ def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3) -
 
 
 for _row, (_c, _b, _inner, _grips) in COLUMN_ROWS.items():
-    _what = ", ".join(f"{k} {v:g}" for k, v in {**_c, **_b}.items()) or "the default layout"
+    _what = ", ".join(f"{k} {v:g}" if not isinstance(v, str) else f"{k} {v}" for k, v in {**_c, **_b}.items()) \
+        or "the default layout"
     claim(f"coupled_crack_column_{_row}_inner", f"coupled crack's layout periodic, kT = 0 ({_what}): its grips pass "
           f"{_inner} C11 over the inner rows' span", lambda m, r=_row: Value(coupled_column(m, r)[
               "stress_over_C11_strain_inner_rows"]), full=agree(_inner), group="coupled crack")
@@ -1946,6 +1949,9 @@ claim("coupled_crack_kT0", "coupled crack at kT = 0, to strain 0.02: coupled 49.
       lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3)), full=agree("49.480"), group="coupled crack")
 claim("coupled_crack_kT0_artificial0", "coupled crack at kT = 0, to strain 0.02: artificial stress 0, 52.053 (+5.3%)",
       lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.0)), full=agree("52.053"), group="coupled crack")
+claim("coupled_crack_kT0_returned", "coupled crack at kT = 0, to strain 0.02: artificial stress 0.3, share returned, "
+      "52.390 (+5.9%)", lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3, "returned")), full=agree("52.390"),
+      group="coupled crack")
 
 
 # --------------------------------------------------------------------------- under mpirun
