@@ -447,3 +447,16 @@ def test_the_returned_share_is_taken_along_the_principal_axes_of_a_rotated_stres
                                                 "artificial_stress_share": "returned"})
     np.testing.assert_allclose(returned, plain, rtol=1e-9, atol=1e-12 * np.abs(plain).max())
     assert np.abs(kept - plain).max() > 0.05 * np.abs(plain).max()
+
+
+def test_the_returned_share_passes_a_tension_whole_with_corrected_gradients():
+    """With Bonet and Lok's gradients the stress term's virial is S C A (C the correction), so the share is taken
+    against C A: the plane forces with the term and the share returned are those without the term, to 1e-9
+    (stretched lattice, biaxial tension), where the kept form passes less."""
+    stress = [[0.6, 0.0], [0.0, 1.0]]
+    plain = _plane_forces(0.01, 0.025, stress, {"corrected": True})
+    kept = _plane_forces(0.01, 0.025, stress, {"corrected": True, "artificial_stress": 0.3, "spacing": 1.0})
+    returned = _plane_forces(0.01, 0.025, stress, {"corrected": True, "artificial_stress": 0.3, "spacing": 1.0,
+                                                   "artificial_stress_share": "returned"})
+    np.testing.assert_allclose(np.diag(returned) / np.diag(plain), 1.0, rtol=1e-9)
+    assert np.all(np.diag(kept) / np.diag(plain) < 0.9)
