@@ -66,7 +66,10 @@ It softens the SPH under tension: the term is 1 at the nearest neighbours, which
 sum at dr = 2 s, so 0.3 takes a fifth off the tension the SPH passes; at kT = 0 (h = 100, no crack, max
 strain 0.02) the grip-stress modulus is 2.0% above the full strip's without it and 2.2% below with 0.3
 (over the inner rows' span, before :func:`coupling.solid_band.grip_offset`: 1.5% and 6.1% below;
-``examples/coupled_crack_modulus.py``).
+``examples/coupled_crack_modulus.py``).  ``artificial_stress_share`` 'returned' (default 'kept') gives the term's
+share of a tension back (:func:`sph.equations.artificial_stress_share`): the SPH passes its law's tension whole
+and stays ordered; at h = 100, kT = 0.01, 8 seeds, the initiation strain -1.4% and the speed +3.4% from the full
+strip's, the modulus +5.7% (the stiffening the softening had offset; README), so it is not the default.
 
 Crack tip: :func:`hybrid.crack.crack_tip` on the atoms (the same tracker as the full strip), within
 ``min(h/4, band - 3)`` of the mid-plane.  The crack leaves the band when an atom of weight above 1/2
@@ -108,7 +111,7 @@ from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
-from hybrid.core.checks import in_range, integer_in, one_of, positive
+from hybrid.core.checks import in_range, integer_in, one_of, positive, require
 from hybrid.crack import ADVANCE, COLD, CrackParams, Strip, advance_to_end
 from md.simulation import SimulationUnstable
 from sph.eos import UnphysicalState
@@ -172,6 +175,7 @@ class CoupledCrackParams:
     damping: float = 1.0
     damping_ramp: float = 2.0
     artificial_stress: float = 0.3
+    artificial_stress_share: str = "kept"
     law: str = "jaumann"
 
     def __post_init__(self):
@@ -182,6 +186,9 @@ class CoupledCrackParams:
         integer_in("overlap", self.overlap, 2, 16, " SPH spacings")
         integer_in("substeps", self.substeps, 1, 40)
         in_range("artificial-stress", self.artificial_stress, 0.0, 1.0, note=" (Monaghan's epsilon, typically 0.3)")
+        one_of("artificial-stress-share", self.artificial_stress_share, ("kept", "returned"))
+        require("artificial-stress", self.artificial_stress_share == "kept" or self.artificial_stress < 1.0,
+                "< 1 with --artificial-stress-share returned", self.artificial_stress)
         positive("band", self.band, " sigma")
         positive("damping-ramp", self.damping_ramp, " SPH spacings")
 
@@ -284,7 +291,7 @@ def geometry(cp: CoupledCrackParams, solid, strip_full: Strip, eos=None) -> Geom
     bp = BandParams(p.make_potential(), solid, eos=eos, kT=p.kT, spacing=cp.spacing, dr=cp.dr, columns=columns,
                     sph_rows=ns, overlap=cp.overlap, md_rows=md_rows, dt=p.dt, substeps=cp.substeps,
                     damping=cp.damping, damping_ramp=cp.damping_ramp, artificial_stress=cp.artificial_stress,
-                    seed=p.seed, free_x=True, law=cp.law)
+                    artificial_stress_share=cp.artificial_stress_share, seed=p.seed, free_x=True, law=cp.law)
     track = min(0.25 * p.height, 0.5 * n_atom_rows * s - 3.0)
     held = held_behind(cp, solid.a)
     span, span_full = h_free + s + 2.0 * held, h_free_full + strip_full.a * math.sqrt(3.0) / 2.0

@@ -1743,8 +1743,22 @@ def coupled_crack_cb(mode: str) -> dict:
     return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
 
 
-def _coupled_rel(key: str):
-    return lambda m: Value(coupled_crack(m)["checks"][key]["relative_difference"])
+@functools.lru_cache(maxsize=None)
+def coupled_crack_returned(mode: str) -> dict:
+    """:func:`coupled_crack` with the artificial stress's share of a tension returned
+    (``artificial_stress_share='returned'``, issue 17's fix; README, "The artificial stress's share returned"),
+    8 seeds against the same full strip (~20 min on one core)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8), artificial_stress_share="returned")
+    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
+    kept = cc.run_seeds_kept(cp, geo, range(8))
+    return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
+
+
+def _coupled_rel(key: str, source=coupled_crack):
+    return lambda m: Value(source(m)["checks"][key]["relative_difference"])
 
 
 claim("coupled_crack_modulus", "coupled crack, h = 100: grip stress/strain 45.742 +- 0.022 (full MD 46.18 +- 0.39)",
@@ -1773,6 +1787,27 @@ claim("coupled_crack_speed_slope_full", "... full MD's 7.7 +- 1.1", with_err(cou
       full=agree("7.7", 1.1), group="coupled crack")
 claim("coupled_crack_tip", "coupled crack: tip against time within the allowance (largest gap 4.4 sigma)",
       lambda m: Value(float(coupled_crack(m)["tip_within"])), full=Flag(True), group="coupled crack")
+claim("coupled_crack_returned_modulus", "coupled crack, share returned: grip stress/strain 48.800 +- 0.026",
+      with_err(coupled_crack_returned, "modulus"), full=agree("48.800", 0.026), group="coupled crack")
+claim("coupled_crack_returned_modulus_miss", "coupled crack, share returned: modulus +5.7% from full MD (goal 3%: "
+      "not met)", _coupled_rel("modulus", coupled_crack_returned), full=Within(0.03, 0.10), group="coupled crack")
+claim("coupled_crack_returned_eps_init", "coupled crack, share returned: initiation strain 0.025288 +- 0.000070",
+      with_err(coupled_crack_returned, "eps_init"), full=agree("0.025288", 0.000070), group="coupled crack")
+claim("coupled_crack_returned_eps_init_within", "coupled crack, share returned: initiation strain -1.4% from full "
+      "MD (goal 5%: met)", _coupled_rel("eps_init", coupled_crack_returned), full=Within(-0.05, 0.05),
+      group="coupled crack")
+claim("coupled_crack_returned_speed", "coupled crack, share returned: speed 0.2750 +- 0.0021 c_R",
+      with_err(coupled_crack_returned, "v_tip_over_cR"), full=agree("0.2750", 0.0021), group="coupled crack")
+claim("coupled_crack_returned_speed_within", "coupled crack, share returned: speed +3.4% from full MD (goal 5%: "
+      "met)", _coupled_rel("v_tip_over_cR", coupled_crack_returned), full=Within(-0.05, 0.05), group="coupled crack")
+claim("coupled_crack_returned_speed_matched", "coupled crack, share returned: at common grip strains (0.0259-0.0359) "
+      "speed +4.1% +- 1.4% from full MD", with_err(coupled_crack_returned, "v_matched_rel"),
+      full=agree("0.0415", 0.0142), group="coupled crack")
+claim("coupled_crack_returned_speed_slope", "coupled crack, share returned: at common grip strains d(v/c_R)/d(strain) "
+      "7.3 +- 1.1", with_err(coupled_crack_returned, "v_matched_slope"), full=agree("7.3", 1.1), group="coupled crack")
+claim("coupled_crack_returned_tip", "coupled crack, share returned: tip against time within the allowance (largest "
+      "gap 5.0 sigma)", lambda m: Value(float(coupled_crack_returned(m)["tip_within"])), full=Flag(True),
+      group="coupled crack")
 claim("coupled_crack_cb_modulus", "coupled crack, Cauchy-Born SPH: grip stress/strain 43.70 +- 0.10 (-5.4% from "
       "full MD)", with_err(coupled_crack_cb, "modulus"), full=agree("43.70", 0.10), group="coupled crack")
 claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation strain 0.026810 +- 0.000071 (+4.6%)",
@@ -1854,6 +1889,7 @@ claim("coupled_crack_atoms", "coupled crack, h = 100: atoms 0.624 of the full st
 COLUMN_ROWS = {
     "default": ({}, {}, "0.9520", "0.9996"),
     "artificial": ({}, {"artificial_stress": 0.3}, "0.8597", "0.9027"),
+    "returned": ({}, {"artificial_stress": 0.3, "artificial_stress_share": "returned"}, "0.9522", "0.9999"),
     "s8": ({"height": 200.0}, {"spacing": 8, "band": 64.0}, "0.9520", "0.9996"),
     "h200": ({"height": 200.0}, {}, "0.9700", "0.9931"),
     "band36": ({}, {"band": 36.0}, "0.9432", "0.9904"),
@@ -1877,10 +1913,11 @@ def coupled_column(mode: str, row: str) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3) -> float:
+def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3, share: str = "kept") -> float:
     """Grip stress / strain over strains 0.004-0.016 of one loading run to 0.02 at kT = 0 (h = 100, the seed
     crack, rate 2e-4) of the full strip or the coupled one (README, "The free strips at kT = 0":
-    ``examples/coupled_crack_modulus.py full|coupled --max-strain 0.02``; 1-2 min each)."""
+    ``examples/coupled_crack_modulus.py full|coupled --max-strain 0.02``; 1-2 min each); ``share`` the coupled
+    SPH's ``artificial_stress_share``."""
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
 
@@ -1888,7 +1925,7 @@ def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3) -
     if which == "full":
         run = SeedRun(p, build_strip(p, lattice(crystal(p, None)[0])), 0)
     else:
-        cp = cc.CoupledCrackParams(crack=p, artificial_stress=artificial_stress)
+        cp = cc.CoupledCrackParams(crack=p, artificial_stress=artificial_stress, artificial_stress_share=share)
         run = cc.CoupledSeedRun(cp, cc.prepare(cp)[2], 0)
     while run.phase != "done":
         run.advance()
@@ -1898,7 +1935,8 @@ def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3) -
 
 
 for _row, (_c, _b, _inner, _grips) in COLUMN_ROWS.items():
-    _what = ", ".join(f"{k} {v:g}" for k, v in {**_c, **_b}.items()) or "the default layout"
+    _what = ", ".join(f"{k} {v:g}" if not isinstance(v, str) else f"{k} {v}" for k, v in {**_c, **_b}.items()) \
+        or "the default layout"
     claim(f"coupled_crack_column_{_row}_inner", f"coupled crack's layout periodic, kT = 0 ({_what}): its grips pass "
           f"{_inner} C11 over the inner rows' span", lambda m, r=_row: Value(coupled_column(m, r)[
               "stress_over_C11_strain_inner_rows"]), full=agree(_inner), group="coupled crack")
@@ -1911,6 +1949,9 @@ claim("coupled_crack_kT0", "coupled crack at kT = 0, to strain 0.02: coupled 49.
       lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3)), full=agree("49.480"), group="coupled crack")
 claim("coupled_crack_kT0_artificial0", "coupled crack at kT = 0, to strain 0.02: artificial stress 0, 52.053 (+5.3%)",
       lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.0)), full=agree("52.053"), group="coupled crack")
+claim("coupled_crack_kT0_returned", "coupled crack at kT = 0, to strain 0.02: artificial stress 0.3, share returned, "
+      "52.390 (+5.9%)", lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3, "returned")), full=agree("52.390"),
+      group="coupled crack")
 
 
 # --------------------------------------------------------------------------- under mpirun
