@@ -30,7 +30,8 @@ import sph.system as system  # noqa: E402
 from sph import Transport  # noqa: E402
 from sph_throughput import DT, configuration, fluid_system  # noqa: E402
 
-KERNELS = ("summation_density_work", "summation_density", "momentum_energy_work", "momentum_energy",
+KERNELS = ("summation_density_work", "summation_density_split", "summation_density", "compact_split",
+           "momentum_energy_work", "momentum_energy_split", "momentum_energy",
            "gather_state", "scatter_rates", "stress_over_rho2", "max_displacement2", "bin_particles",
            "build_half_list", "pair_viscosity")
 METHODS = ("_frame", "_material", "rhs")
@@ -88,7 +89,7 @@ def main(argv=None) -> None:
                     res.setdefault((k, threads), []).append(t)
         print(f"{label}, N = {x.shape[0]}: ms per RK4 step, median of {args.rounds} rounds")
         for k in sorted({k for k, _ in res}):
-            a, b = (statistics.median(res[(k, t)]) * 1e3 for t in (1, 2))
+            a, b = (statistics.median(res[(k, t)]) * 1e3 if (k, t) in res else float("nan") for t in (1, 2))
             print(f"  {k:24s} 1T {a:8.2f}  2T {b:8.2f}  1T/2T {a / b:5.2f}")
     print(f"load average {' '.join(f'{a:.2f}' for a in os.getloadavg())} at end")
 

@@ -61,14 +61,15 @@ def pair_buffers(n, dim, start, nchunks):
     as ``work`` to :func:`summation_density_work` and :func:`momentum_energy_work` (and to
     keep between calls: allocating them at every call cost page faults and time outside the
     parallel regions).  Chunks ``1 .. nchunks - 1`` write their compact pairs into the scratch
-    arrays (capacity: their rows' listed pairs) and sum into the row buffers; chunk 0 writes
-    and sums in place."""
+    arrays (capacity: their rows' listed pairs), their rows' starts into row ``c`` of the last
+    array (scratch indices, ``[c, i1]`` the chunk's end) and sum into the row buffers; chunk 0
+    writes and sums in place."""
     nchunks = max(1, nchunks)
     cap = max(1, start[n] - start[n // nchunks]) if nchunks > 1 else 1
     nb = n if nchunks > 1 else 0
     return (np.zeros((nchunks, nb)), np.zeros((nchunks, nb, dim, dim)), np.empty(cap, np.int64),
             np.empty(cap), np.empty((cap, dim)), np.zeros(nchunks, np.int64), np.zeros((nchunks, nb, dim)),
-            np.zeros((nchunks, nb)))
+            np.zeros((nchunks, nb)), np.zeros((nchunks, nb + 1 if nchunks > 1 else 0), np.int64))
 
 
 @njit(cache=True)
@@ -120,25 +121,58 @@ def summation_density_work(code, dr, norm, x, m, lengths, start, jlist, image, s
             for i in range(n):
                 gv[i] *= 1.0 / rho[i]
         return k
-    rbuf, gbuf, sj, sf, sd, cnt = work[0], work[1], work[2], work[3], work[4], work[5]
+    k = summation_density_split(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
+                                pstart, pj, pf, pd, v, with_gv, gv, nchunks, work, True)
+    return k
+
+
+@njit(cache=True)
+def summation_density_split(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
+                            pstart, pj, pf, pd, v, with_gv, gv, nchunks, work, move):
+    """:func:`summation_density_work` on ``nchunks > 1`` chunks; with ``move`` False the compact
+    pairs of chunks >= 1 stay in the scratch arrays of ``work`` (the list is *split*: rows of
+    chunk 0 in ``pstart``, ``pj``, ``pf``, ``pd``; rows of chunk ``c`` in ``work[8][c]``,
+    ``work[2..4]``), which :func:`momentum_energy_split` reads as they are and
+    :func:`compact_split` moves to their places when another pass needs the whole list
+    (``pstart[n]`` is set either way).  Returns the number of compact pairs."""
+    n, dim = x.shape
+    sl = np.zeros((shifts.shape[0], 3))
+    sl[:, :dim] = shifts * lengths
+    w0 = norm * shape(code, 0.0)
+    rbuf, gbuf, sj, sf, sd, cnt, sp = work[0], work[1], work[2], work[3], work[4], work[5], work[8]
     _density_threaded(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd, v,
-                      with_gv, gv, w0, nchunks, rbuf, gbuf, sj, sf, sd, cnt)
+                      with_gv, gv, w0, nchunks, rbuf, gbuf, sj, sf, sd, cnt, sp)
     off = np.empty(nchunks + 1, np.int64)
     off[0] = 0
     for c in range(nchunks):
         off[c + 1] = off[c] + cnt[c]
-    _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf, gbuf, sj, sf, sd, off)
+    _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf, gbuf, sj, sf, sd, off, sp,
+                     move)
     k = off[nchunks]
     pstart[n] = k
     return k
 
 
+@njit(cache=True)
+def compact_split(pstart, pj, pf, pd, start, nchunks, work):
+    """Move the scratch pairs of a split list (:func:`summation_density_split` with ``move``
+    False) to their places: afterwards the compact list is the one of ``move`` True, bit for bit."""
+    n = pstart.shape[0] - 1
+    cnt = work[5]
+    off = np.empty(nchunks + 1, np.int64)
+    off[0] = 0
+    for c in range(nchunks):
+        off[c + 1] = off[c] + cnt[c]
+    _compact_threaded(pstart, pj, pf, pd, start, nchunks, work[2], work[3], work[4], off, work[8])
+
+
 @njit(parallel=True, cache=True)
 def _density_threaded(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd, v,
-                      with_gv, gv, w0, nchunks, rbuf, gbuf, sj, sf, sd, cnt):
+                      with_gv, gv, w0, nchunks, rbuf, gbuf, sj, sf, sd, cnt, sp):
     """The walk of the rows' chunks, one per thread (:func:`summation_density_work`); chunk ``c``'s
     compact pairs counted in ``cnt[c]``, those of chunks >= 1 from scratch index
-    ``start[i0] - start[n // nchunks]`` on (``pstart`` of their rows holding scratch indices)."""
+    ``start[i0] - start[n // nchunks]`` on (``sp[c]`` of their rows holding scratch indices,
+    ``sp[c, i1]`` the end; chunk 0 sets ``pstart`` of its rows and ``pstart[i1]``)."""
     n = x.shape[0]
     base = start[n // nchunks]
     for c in prange(nchunks):
@@ -150,23 +184,24 @@ def _density_threaded(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart
                 gv[:, :, :] = 0.0
             cnt[0] = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj,
                                    pf, pd, v, with_gv, gv, i0, i1, 0)
+            pstart[i1] = cnt[0]
         else:
             rbuf[c, :] = 0.0
             if with_gv:
                 gbuf[c, :, :, :] = 0.0
             k0 = start[i0] - base
-            cnt[c] = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rbuf[c], pstart, sj,
-                                   sf, sd, v, with_gv, gbuf[c], i0, i1, k0) - k0
+            k1 = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rbuf[c], sp[c], sj,
+                               sf, sd, v, with_gv, gbuf[c], i0, i1, k0)
+            sp[c, i1] = k1
+            cnt[c] = k1 - k0
 
 
 @njit(parallel=True, cache=True)
-def _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf, gbuf, sj, sf, sd, off):
+def _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf, gbuf, sj, sf, sd, off, sp,
+                     move):
     """Second region of :func:`summation_density_work`: per thread, its rows' buffer sums (chunk
-    order), gradient division and ``pstart`` shift, then its share of the scratch pairs copied
-    to their final offsets ``off`` (chunk ``b``'s pairs go to ``off[b]`` on)."""
+    order) and gradient division, then with ``move`` as :func:`compact_split`."""
     n, dim = rho.shape[0], pd.shape[1]
-    base = start[n // nchunks]
-    moved = off[nchunks] - off[1]  # pairs of chunks >= 1, in scratch
     for c in prange(nchunks):
         for i in range(uint64(n * c // nchunks), uint64(n * (c + 1) // nchunks)):
             t = rho[i]
@@ -181,25 +216,43 @@ def _density_combine(rho, pstart, pj, pf, pd, with_gv, gv, start, nchunks, rbuf,
                         for b in range(1, nchunks):
                             g += gbuf[b, i, a, e]
                         gv[i, a, e] = g * inv
-        if c > 0:
-            i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
-            shift = off[c] - (start[i0] - base)
-            for i in range(i0, i1):
-                pstart[i] += shift
-        # this thread's share [q0, q1) of the moved pairs, counted from the first of chunk 1
-        q0, q1 = moved * c // nchunks, moved * (c + 1) // nchunks
-        for b in range(1, nchunks):
-            lo, hi = off[b] - off[1], off[b + 1] - off[1]  # chunk b's part of the moved pairs
-            a0, a1 = max(lo, q0), min(hi, q1)
-            if a0 < a1:
-                ib = n * b // nchunks
-                src = uint64(start[ib] - base - lo)  # scratch index = src + moved index (>= 0)
-                dst = uint64(off[1])  # final index = dst + moved index
-                for q in range(uint64(a0), uint64(a1)):  # unsigned: no negative-index code
-                    pj[dst + q] = sj[src + q]
-                    pf[dst + q] = sf[src + q]
-                    for a in range(uint64(dim)):
-                        pd[dst + q, a] = sd[src + q, a]
+        if move:
+            _compact_share(pstart, pj, pf, pd, start, nchunks, sj, sf, sd, off, sp, c)
+
+
+@njit(parallel=True, cache=True)
+def _compact_threaded(pstart, pj, pf, pd, start, nchunks, sj, sf, sd, off, sp):
+    for c in prange(nchunks):
+        _compact_share(pstart, pj, pf, pd, start, nchunks, sj, sf, sd, off, sp, c)
+
+
+@njit(cache=True)
+def _compact_share(pstart, pj, pf, pd, start, nchunks, sj, sf, sd, off, sp, c):
+    """Thread ``c``'s part of the compaction: ``pstart`` of chunk ``c``'s rows from ``sp[c]``
+    shifted to the final offsets ``off`` (chunk ``b``'s pairs go to ``off[b]`` on), then its
+    equal share of the scratch pairs copied to their final places."""
+    n, dim = pstart.shape[0] - 1, pd.shape[1]
+    base = start[n // nchunks]
+    moved = off[nchunks] - off[1]  # pairs of chunks >= 1, in scratch
+    if c > 0:
+        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+        shift = off[c] - (start[i0] - base)
+        for i in range(i0, i1):
+            pstart[i] = sp[c, i] + shift
+    # this thread's share [q0, q1) of the moved pairs, counted from the first of chunk 1
+    q0, q1 = moved * c // nchunks, moved * (c + 1) // nchunks
+    for b in range(1, nchunks):
+        lo, hi = off[b] - off[1], off[b + 1] - off[1]  # chunk b's part of the moved pairs
+        a0, a1 = max(lo, q0), min(hi, q1)
+        if a0 < a1:
+            ib = n * b // nchunks
+            src = uint64(start[ib] - base - lo)  # scratch index = src + moved index (>= 0)
+            dst = uint64(off[1])  # final index = dst + moved index
+            for q in range(uint64(a0), uint64(a1)):  # unsigned: no negative-index code
+                pj[dst + q] = sj[src + q]
+                pf[dst + q] = sf[src + q]
+                for a in range(uint64(dim)):
+                    pd[dst + q, a] = sd[src + q, a]
 
 
 @njit(cache=True)
@@ -530,6 +583,36 @@ def momentum_energy_work(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa,
     _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
                               acc, de, nchunks, work[6], work[7])
     add_chunk_parts(work[6][:nchunks], acc, work[7][:nchunks], de)
+
+
+@njit(cache=True)
+def momentum_energy_split(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de,
+                          nchunks, work):
+    """:func:`momentum_energy_work` on the split list of :func:`summation_density_split` (``move``
+    False, the same ``work`` and ``nchunks > 1``): chunk ``c`` reads its rows' pairs where that
+    pass left them, so the sums are those of :func:`momentum_energy_work` bit for bit."""
+    _momentum_energy_threaded_split(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
+                                    acc, de, nchunks, work[6], work[7], work[8], work[2], work[3], work[4])
+    add_chunk_parts(work[6][:nchunks], acc, work[7][:nchunks], de)
+
+
+@njit(parallel=True, cache=True)
+def _momentum_energy_threaded_split(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
+                                    acc, de, nchunks, abuf, dbuf, sp, sj, sf, sd):
+    """:func:`_momentum_energy_threaded` with chunk ``c >= 1`` reading ``sp[c]``, ``sj``, ``sf``, ``sd``."""
+    n = v.shape[0]
+    for c in prange(nchunks):
+        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+        if c == 0:
+            acc[:, :] = 0.0
+            de[:] = 0.0
+            _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
+                                  eps2, acc, de, i0, i1)
+        else:
+            abuf[c, :, :] = 0.0
+            dbuf[c, :] = 0.0
+            _momentum_energy_rows(sp[c], sj, sf, sd, v, m, rho, S, isotropic, kT, kappa, conduct,
+                                  eps2, abuf[c], dbuf[c], i0, i1)
 
 
 @njit(parallel=True, cache=True)

@@ -75,8 +75,9 @@ from .clamp import Clamp, add_velocity_gradient, clamp_pairs
 from .correction import gradient_correction, right_multiply
 from .eos import IdealGas2D, UnphysicalState
 from .equations import (artificial_stress_tensor, compression_work, conduction,
-                        momentum_energy, momentum_energy_work, pair_buffers, pair_subset, scalar_gradient,
-                        solid_pair_terms, stress_over_rho2, summation_density_work, transport_stress,
+                        compact_split, momentum_energy, momentum_energy_split, momentum_energy_work, pair_buffers,
+                        pair_subset, scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density_split,
+                        summation_density_work, transport_stress,
                         transport_velocity)
 from .material import (RATE_DEFORMATION, RATE_JAUMANN, STRESS_CAUCHY_BORN, STRESS_DEVIATORIC, STRESS_NONE,
                        Material, StressLaw, cauchy_born_stress, elastic_energy, history_rate, newtonian)
@@ -421,6 +422,7 @@ class SPHSystem:
         self._offset = None
         self._list = None
         self._work = None
+        self._split = False
         n, d = self.n, self.dim
         self._xs, self._vs, self._es = np.empty((n, d)), np.empty((n, d)), np.empty(n)  # _frame's, cell order
         self._rho = np.empty(n)
@@ -524,8 +526,9 @@ class SPHSystem:
         self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list,
                                      self.threads)
         cap = max(1, self._list[1].shape[0])
-        self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
-                       np.empty((cap, self.dim)))
+        self._cp = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
+                    np.empty((cap, self.dim)))
+        self._split = False
         self._x_build = xb
         self._perm = perm
         self._work = None
@@ -542,6 +545,17 @@ class SPHSystem:
             self._walls = wall_contacts(self._boundary, self._list[0], self._list[1])
             self._live = self._fluid | self._walls
         return xs
+
+    @property
+    def _pairs(self):
+        """The compact pair list of the last evaluation (CSR ``pstart``, ``pj``, ``pf``, ``pd``, cell
+        order), whole: a list the density pass left split over the threads' buffers
+        (:func:`sph.equations.summation_density_split`) is compacted on first access."""
+        if self._split:
+            threads, buffers = self._work
+            compact_split(*self._cp, self._list[0], threads, buffers)
+            self._split = False
+        return self._cp
 
     def _pair_work(self):
         """The thread count of the pair passes now and their per-thread buffers for it
@@ -599,7 +613,7 @@ class SPHSystem:
         xs, v, e = self._frame(y)
         h = history(y, self.n, self.dim, nh)[self._perm]
         start, jlist, image, shifts = self._list
-        rho, m, cp = self._rho, self._m, self._pairs
+        rho, m = self._rho, self._m
         viscous, conduct = bool(p.transport.viscous), bool(p.transport.conducting)
         pair = viscous and p.viscosity == "pair"
         stress = viscous and not pair
@@ -608,10 +622,20 @@ class SPHSystem:
             Pb, grad_Pb = self.profile.evaluate(x[self._perm])
         self._Pb = Pb
         subtract = grad_Pb is not None or Pb != 0.0
+        cp = self._cp  # raw: a split list stays split (the property compacts it)
         threads, buffers = self._pair_work()
-        pairs = summation_density_work(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
-                                       shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
-                                       threads, buffers)
+        with_gv = stress or gradients or law.needs_gradient
+        # the list may stay split over the threads' buffers when the momentum pass alone reads it
+        split = (threads > 1 and not gradients and p.clamp is None and not law.corrected and not self.shifting
+                 and not subtract and not pair and not self.extrapolate and not law.pair_terms)
+        self._split = False
+        if split:
+            pairs = summation_density_split(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
+                                            shifts, rho, *cp, v, with_gv, self._gv, threads, buffers, False)
+            self._split = True
+        else:
+            pairs = summation_density_work(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
+                                           shifts, rho, *cp, v, with_gv, self._gv, threads, buffers)
         clamped = None
         if p.clamp is not None:  # the solid's velocity continued through the clamped face (sph.clamp)
             c = p.clamp
@@ -675,7 +699,12 @@ class SPHSystem:
         xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, _ = self._last
         m = self._m
         threads, buffers = self._pair_work()
-        momentum_energy_work(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads, buffers)
+        if pairs is self._cp and self._split:  # the density pass's split list (only this pass reads it)
+            momentum_energy_split(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads,
+                                  buffers)
+        else:
+            momentum_energy_work(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads,
+                                 buffers)
         if clamped is not None:  # beta - 1 times the stress terms of the solid-clamp pairs
             a2, d2 = np.empty_like(acc), np.empty_like(de)
             momentum_energy(*clamped, v, m, rho, S, isotropic, kT, kappa, False, eps2, a2, d2)
@@ -684,7 +713,7 @@ class SPHSystem:
         if A is not None:  # the transport velocity's momentum flux: its power is booked, not heat
             a2 = self._transport_pairs(pairs)
             acc += a2
-            if pairs is self._pairs:
+            if pairs is self._cp:
                 self._accel_A[:] = a2
         if work is not None:
             compression_work(*pairs, v, m, work, de)
