@@ -222,6 +222,44 @@ def test_threaded_momentum_energy_with_kept_buffers_matches_one_chunk():
     np.testing.assert_allclose(runs[0][1], de1, rtol=1e-12, atol=1e-12 * np.abs(de1).max())
 
 
+@pytest.mark.parametrize("dim", [2, 3])
+def test_split_density_list_gives_the_same_momentum_and_compact_list(dim):
+    """The density pass with its chunks' pairs left in the threads' scratch (``move`` False), the
+    momentum/energy pass that reads them there and the later compaction: the same numbers, bit for
+    bit, as the pass that compacts at once (2 and 3 chunks; the 1-chunk list is the reference)."""
+    from sph.equations import (compact_split, momentum_energy_split, momentum_energy_work, pair_buffers,
+                               summation_density_split, summation_density_work)
+    s = _chunk_system(dim)
+    k, (start, jlist, image, shifts) = s.kernel, s._list
+    xs, v, rho0, S, kT, eta, eta_b, kappa, isotropic, conduct = s._last[:10]
+    n, cap = s.n, s._pairs[1].shape[0]
+    args = (k.code, k.dr, k.norm, s._xs, s._m, s.box.lengths, start, jlist, image, shifts)
+    one = (np.empty(n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap), np.empty((cap, dim)))
+    npairs = summation_density_work(*args, np.empty(n), *one, s._vs, True, np.empty((n, dim, dim)), 1,
+                                    pair_buffers(n, dim, start, 1))
+    for nchunks in (2, 3):
+        res = []
+        for split in (False, True):
+            work = pair_buffers(n, dim, start, nchunks)
+            cp = (np.empty(n + 1, np.int64), np.full(cap, -1, np.int64), np.empty(cap), np.empty((cap, dim)))
+            rho, gv = np.empty(n), np.empty((n, dim, dim))
+            acc, de = np.full((n, dim), np.nan), np.full(n, np.nan)
+            if split:
+                assert summation_density_split(*args, rho, *cp, s._vs, True, gv, nchunks, work, False) == npairs
+                momentum_energy_split(*cp, v, s._m, rho0, S, isotropic, kT, kappa, conduct, 1e-4, acc, de, nchunks,
+                                      work)
+                compact_split(*cp, start, nchunks, work)
+            else:
+                assert summation_density_work(*args, rho, *cp, s._vs, True, gv, nchunks, work) == npairs
+                momentum_energy_work(*cp, v, s._m, rho0, S, isotropic, kT, kappa, conduct, 1e-4, acc, de, nchunks,
+                                     work)
+            res.append((cp[0], cp[1][:npairs], cp[2][:npairs], cp[3][:npairs], rho, gv, acc, de))
+        for a, b in zip(*res):
+            assert np.array_equal(a, b)
+        for a, b in zip(one, res[1][:4]):
+            assert np.array_equal(a[:b.shape[0]], b)
+
+
 def test_gather_and_scatter_kernels_are_the_numpy_expressions():
     """:func:`sph.state.gather_state` and :func:`sph.state.scatter_rates` on 1 and 3 chunks: the
     numbers of the fancy-indexing expressions they replace, bit for bit."""

@@ -233,3 +233,37 @@ def test_sph_kept_buffers_follow_list_builds_and_thread_counts():
         np.testing.assert_allclose(got, one, rtol=1e-12, atol=1e-12 * np.abs(one).max())
     finally:
         numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+
+
+def test_sph_split_list_is_compacted_for_other_readers():
+    """On 2 threads the ideal gas's density pass leaves its second chunk's pairs in the thread's scratch
+    (only the momentum pass reads them); ``SPHSystem._pairs`` and the pair rates after the step are
+    the compact list of one thread, bit for bit, and its rates to round-off."""
+    from hybrid.core.kernels import WeightFunction
+    from sph import IdealGas2D, SPHParams, SPHState, SPHSystem, Transport, lattice_mass, square_lattice
+
+    rng = np.random.default_rng(9)
+    n = 40 * 40
+    x = square_lattice(40, 40, 1.0) + rng.normal(0.0, 0.05, (n, 2))
+    W = WeightFunction("lucy", 2.585, 2)
+    st = SPHState(x, rng.normal(0.0, 0.1, x.shape), 1.0, lattice_mass(W, 1.0, 1.0), Box([40.0, 40.0]))
+    label = (x[:, 0] > 20.0).astype(np.int64)
+    got = []
+    try:
+        for threads in (1, 2):
+            numba.set_num_threads(threads)
+            s = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(), skin=0.6))
+            s.rhs(0.0, st.pack())
+            assert s._split == (threads == 2)
+            cp = [a.copy() for a in s._pairs]
+            assert not s._split
+            got.append((cp, s.pair_rates(label, 0, 1)))
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    (cp1, r1), (cp2, r2) = got
+    k = cp1[0][-1]
+    assert cp2[0][-1] == k and np.array_equal(cp1[0], cp2[0])
+    for a, b in zip(cp1[1:], cp2[1:]):
+        assert np.array_equal(a[:k], b[:k])
+    for a, b in zip(r1, r2):
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * np.abs(a).max())
