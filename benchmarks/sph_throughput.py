@@ -46,6 +46,11 @@ loops.  Example::
     python benchmarks/sph_throughput.py                       # N = 10^4 and 10^5
     python benchmarks/sph_throughput.py --n 10000 --steps 20 --repeats 5
     python benchmarks/sph_throughput.py --material solid --n 10000 --threads 1
+
+``--profile`` (fluid, 2 threads or more): after the figures, where one RK4 step's time goes on 1
+and 2 threads, part by part (``benchmarks/sph_passes.py``: list build and sort, density pass and its
+compaction, material, stress, momentum/energy, rates back, RK4 arithmetic, Python), for each N with
+``--repeats`` rounds (at least 5).
 """
 
 from __future__ import annotations
@@ -248,7 +253,11 @@ def main(argv=None) -> None:
     ap.add_argument("--material", choices=("fluid", "solid"), default="fluid",
                     help="fluid: ideal gas and Navier-Stokes-Fourier vs LAMMPS SPH; solid: the elastic "
                     "solid vs LAMMPS MACHDYN smd/ulsph (module docstring)")
+    ap.add_argument("--profile", action="store_true", help="then where an RK4 step's time goes, 1 and 2 "
+                    "threads, part by part (benchmarks/sph_passes.py; fluid only)")
     args = ap.parse_args(argv)
+    if args.profile and (args.material != "fluid" or numba.config.NUMBA_NUM_THREADS < 2):
+        ap.error("--profile: the fluid on NUMBA_NUM_THREADS >= 2 only")
     if not 1 <= args.threads <= numba.config.NUMBA_NUM_THREADS:
         ap.error(f"threads: must be in 1..{numba.config.NUMBA_NUM_THREADS}, got {args.threads}")
     load = os.getloadavg()
@@ -259,6 +268,13 @@ def main(argv=None) -> None:
         measure(n, args.steps or (20 if n <= 10_000 else 4), args.repeats, args.threads, args.material)
     load = os.getloadavg()
     print(f"load average at end: {load[0]:.2f} {load[1]:.2f} {load[2]:.2f}")
+    if args.profile:
+        import sys
+        from pathlib import Path
+        sys.path.insert(0, str(Path(__file__).resolve().parent))
+        from sph_passes import profile
+        for n in args.n:
+            profile(n, max(5, args.repeats))
 
 
 if __name__ == "__main__":

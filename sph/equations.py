@@ -401,6 +401,16 @@ def add_chunk_parts(abuf, acc, dbuf, de):
 
 
 @njit(cache=True)
+def add_to_rows(a, g):
+    """``a[i, :] += g`` for every row of ``a`` (n, dim): the numpy expression's sums, without its
+    broadcast over rows of two or three numbers (0.8 ms at n = 10^5 against 0.1)."""
+    n, dim = a.shape
+    for i in range(uint64(n)):
+        for b in range(uint64(dim)):
+            a[i, b] += g[b]
+
+
+@njit(cache=True)
 def stress_over_rho2(P, rho, gv, eta, eta_bulk, viscous, kind, h, S, nchunks=1):
     r"""Overwrite ``S`` (n, dim, dim) with :math:`\sigma_i/\rho_i^2` (stress of the module docstring).
 

@@ -74,7 +74,7 @@ from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_c
 from .clamp import Clamp, add_velocity_gradient, clamp_pairs
 from .correction import gradient_correction, right_multiply
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (artificial_stress_tensor, compression_work, conduction,
+from .equations import (add_to_rows, artificial_stress_tensor, compression_work, conduction,
                         compact_split, momentum_energy, momentum_energy_split, momentum_energy_work, pair_buffers,
                         pair_subset, scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density_split,
                         summation_density_work, transport_stress,
@@ -685,7 +685,7 @@ class SPHSystem:
             history_rate(law.rate, law.params, self._gv, h, self._boundary if self._held else self._no_boundary,
                          self._dh)
         acc, de = self._acc, self._de
-        acc += self.gravity
+        add_to_rows(acc, self.gravity)  # acc += gravity
         if grad_Pb is not None:  # the background's exact force, an external force like gravity
             acc -= grad_Pb / rho[:, None]
         if self.has_boundary:
