@@ -45,7 +45,7 @@ PARTS = (
     ("material (EOS, numpy)", ("SPHSystem._material",)),
     ("stress", ("stress_over_rho2",)),
     ("momentum/energy pass", ("momentum_energy_work", "momentum_energy_split", "momentum_energy")),
-    ("rates back (scatter)", ("scatter_rates",)),
+    ("rates back (scatter)", ("scatter_rates", "scatter_rates_parts")),
     ("RK4 stage arithmetic", ("rk4._stage", "rk4._final")),
     ("wrap into the box", ("SPHSystem.wrap",)),
 )

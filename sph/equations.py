@@ -597,13 +597,16 @@ def momentum_energy_work(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa,
 
 @njit(cache=True)
 def momentum_energy_split(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de,
-                          nchunks, work):
+                          nchunks, work, combine=True):
     """:func:`momentum_energy_work` on the split list of :func:`summation_density_split` (``move``
     False, the same ``work`` and ``nchunks > 1``): chunk ``c`` reads its rows' pairs where that
-    pass left them, so the sums are those of :func:`momentum_energy_work` bit for bit."""
+    pass left them, so the sums are those of :func:`momentum_energy_work` bit for bit.  With
+    ``combine`` False the chunks' parts stay in ``work[6]``, ``work[7]`` (``acc``, ``de`` hold chunk
+    0's), for :func:`sph.state.scatter_rates_parts` to add in the same order."""
     _momentum_energy_threaded_split(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
                                     acc, de, nchunks, work[6], work[7], work[8], work[2], work[3], work[4])
-    add_chunk_parts(work[6][:nchunks], acc, work[7][:nchunks], de)
+    if combine:
+        add_chunk_parts(work[6][:nchunks], acc, work[7][:nchunks], de)
 
 
 @njit(parallel=True, cache=True)

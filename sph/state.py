@@ -275,3 +275,33 @@ def scatter_rates(y, perm, acc, de, out, nchunks=1) -> None:
         _scatter_rows(y, perm, acc, de, out, 0, acc.shape[0])
     else:
         _scatter_threaded(y, perm, acc, de, out, nchunks)
+
+
+@njit(parallel=True, cache=True)
+def scatter_rates_parts(y, perm, acc, de, abuf, dbuf, g, out, nchunks):
+    """:func:`scatter_rates` of the rates ``acc + abuf[1] + ... + g``, ``de + dbuf[1] + ...`` (the
+    chunk parts of a threaded momentum pass left unsummed, :func:`sph.equations.momentum_energy_split`
+    with ``combine`` False, and gravity ``g`` (dim,)), added in that order, written back into ``acc``,
+    ``de`` as well: the numbers of :func:`sph.equations.add_chunk_parts`, ``acc += g`` and
+    :func:`scatter_rates`, bit for bit, in one parallel region over the rows."""
+    n, dim = acc.shape
+    nb = abuf.shape[0]
+    ud = uint64(dim)  # unsigned indices: no negative-index code in the loop
+    nd = uint64(n * dim)
+    e0 = uint64(2 * n * dim)
+    for c in prange(nchunks):
+        for i in range(uint64(n * c // nchunks), uint64(n * (c + 1) // nchunks)):
+            p = uint64(perm[i])
+            for a in range(ud):
+                t = acc[i, a]
+                for b in range(1, nb):
+                    t += abuf[b, i, a]
+                t += g[a]
+                acc[i, a] = t
+                out[p * ud + a] = y[nd + p * ud + a]
+                out[nd + p * ud + a] = t
+            t = de[i]
+            for b in range(1, nb):
+                t += dbuf[b, i]
+            de[i] = t
+            out[e0 + p] = t

@@ -81,7 +81,7 @@ from .equations import (add_to_rows, artificial_stress_tensor, compression_work,
                         transport_velocity)
 from .material import (RATE_DEFORMATION, RATE_JAUMANN, STRESS_CAUCHY_BORN, STRESS_DEVIATORIC, STRESS_NONE,
                        Material, StressLaw, cauchy_born_stress, elastic_energy, history_rate, newtonian)
-from .state import SPHState, gather_state, history, scatter_rates, state_size, unpack
+from .state import SPHState, gather_state, history, scatter_rates, scatter_rates_parts, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
 from .viscosity import FORMS, check_pair_transport, pair_diffusivity, pair_viscosity
@@ -423,6 +423,7 @@ class SPHSystem:
         self._list = None
         self._work = None
         self._split = False
+        self._deferred = False
         n, d = self.n, self.dim
         self._xs, self._vs, self._es = np.empty((n, d)), np.empty((n, d)), np.empty(n)  # _frame's, cell order
         self._rho = np.empty(n)
@@ -604,8 +605,12 @@ class SPHSystem:
             self._offset -= before - x
 
     # the equations ---------------------------------------------------------
-    def _evaluate(self, y: np.ndarray, gradients: bool):
-        """Steps 2-6 at flat state ``y``; returns the intermediate arrays, in cell order."""
+    def _evaluate(self, y: np.ndarray, gradients: bool, fused: bool = False):
+        """Steps 2-6 at flat state ``y``; returns the intermediate arrays, in cell order.
+
+        ``fused`` (:meth:`rhs`): where nothing else reads them, the momentum pass's chunk parts and
+        gravity are left for the scatter to add (``self._deferred`` True; :meth:`rhs` then calls
+        :func:`sph.state.scatter_rates_parts`, which completes ``self._acc``, ``self._de``)."""
         k, p = self.kernel, self.params
         law, nh = p.law, self.n_history
         y = np.asarray(y, dtype=np.float64)
@@ -679,13 +684,16 @@ class SPHSystem:
             right_multiply(self._S, self._B, self._SB)
             S = self._SB
         self._last = (xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, clamped)
+        self._deferred = (fused and self._split and self.weight is None and grad_Pb is None
+                          and not self.has_boundary)
         self._pair_terms(cp, self._acc, self._de, clamped)
         self._unweigh(self._acc, self._de)
         if nh:
             history_rate(law.rate, law.params, self._gv, h, self._boundary if self._held else self._no_boundary,
                          self._dh)
         acc, de = self._acc, self._de
-        add_to_rows(acc, self.gravity)  # acc += gravity
+        if not self._deferred:
+            add_to_rows(acc, self.gravity)  # acc += gravity
         if grad_Pb is not None:  # the background's exact force, an external force like gravity
             acc -= grad_Pb / rho[:, None]
         if self.has_boundary:
@@ -701,7 +709,7 @@ class SPHSystem:
         threads, buffers = self._pair_work()
         if pairs is self._cp and self._split:  # the density pass's split list (only this pass reads it)
             momentum_energy_split(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads,
-                                  buffers)
+                                  buffers, not (acc is self._acc and self._deferred))
         else:
             momentum_energy_work(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads,
                                  buffers)
@@ -870,10 +878,16 @@ class SPHSystem:
         y = np.asarray(y, dtype=np.float64)
         if y.ndim == 2:
             return np.stack([self.rhs(t, row) for row in y])
-        self._evaluate(y, gradients=False)
+        self._evaluate(y, gradients=False, fused=True)
         n, nd = self.n, self.n * self.dim
         out = np.empty(self.n_state)
-        scatter_rates(y, self._perm, self._acc, self._de, out, self.threads)
+        if self._deferred:  # the momentum pass's chunk parts and gravity added here (same order)
+            threads, buffers = self._work
+            scatter_rates_parts(y, self._perm, self._acc, self._de, buffers[6][:threads], buffers[7][:threads],
+                                self.gravity, out, threads)
+            self._deferred = False
+        else:
+            scatter_rates(y, self._perm, self._acc, self._de, out, self.threads)
         if self.shifting:
             out[:nd].reshape(n, self.dim)[self._perm] += self._dv
         if self.n_history:
