@@ -285,6 +285,18 @@ def test_gather_and_scatter_kernels_are_the_numpy_expressions():
         out = np.full_like(y, np.nan)
         scatter_rates(y, perm, acc, de, out, nchunks)
         assert np.array_equal(out, want)
+    # the chunk parts of a momentum pass and gravity added by the scatter: add_chunk_parts, += g, scatter
+    from sph.equations import add_chunk_parts, add_to_rows
+    from sph.state import scatter_rates_parts
+    abuf, dbuf, g = rng.normal(size=(3, n, dim)), rng.normal(size=(3, n)), np.array([0.3, -1.1])
+    a1, d1, out1 = acc.copy(), de.copy(), np.full_like(y, np.nan)
+    add_chunk_parts(abuf, a1, dbuf, d1)
+    add_to_rows(a1, g)
+    scatter_rates(y, perm, a1, d1, out1)
+    for nchunks in (1, 2, 3):
+        a2, d2, out2 = acc.copy(), de.copy(), np.full_like(y, np.nan)
+        scatter_rates_parts(y, perm, a2, d2, abuf, dbuf, g, out2, nchunks)
+        assert out2.tobytes() == out1.tobytes() and a2.tobytes() == a1.tobytes() and d2.tobytes() == d1.tobytes()
 
 
 def test_threaded_rk4_stages_are_the_numpy_expressions(monkeypatch):
