@@ -8,7 +8,8 @@ two, so load changes hit both alike.  The table gives, per part, microseconds pe
 mean over ``--rounds``, so that a list build counts with its share) on 1 and 2 threads and their
 ratio; the parts are disjoint (a part called inside another is not counted twice), "Python and
 the rest" is the whole step less the parts (the right-hand side's numpy and Python glue), and the
-whole step is also given as its median.  Names absent from the source tree being run are
+whole step is also given as its median and as the median of each round's ratio (its two steps
+taken back to back, the figure least moved by load that changes from second to second).  Names absent from the source tree being run are
 skipped, so the same script profiles an older revision (``PYTHONPATH=<its tree>``).  Example::
 
     NUMBA_NUM_THREADS=2 python benchmarks/sph_passes.py --n 100000 --rounds 11
@@ -125,6 +126,10 @@ def profile(n: int = 100_000, rounds: int = 11, out=print) -> dict:
             out(f"  {k:26s} {a:9.0f} {b:9.0f}   1T/2T {ratio}")
         a, b = (statistics.median(res[("whole step", t)]) * 1e6 for t in (1, 2))
         out(f"  {'whole step, median':26s} {a:9.0f} {b:9.0f}   1T/2T {a / b:5.2f}")
+        r = sorted(p / q for p, q in zip(res[("whole step", 1)], res[("whole step", 2)]))
+        table[(label, "ratio", 0)] = statistics.median(r)
+        out(f"  1T/2T of each round (the two steps taken back to back): median {statistics.median(r):.2f} "
+            f"[{r[0]:.2f} .. {r[-1]:.2f}]")
     load = os.getloadavg()
     out(f"load average {load[0]:.2f} {load[1]:.2f} {load[2]:.2f} at end")
     return table
