@@ -9,7 +9,8 @@ mean over ``--rounds``, so that a list build counts with its share) on 1 and 2 t
 ratio; the parts are disjoint (a part called inside another is not counted twice), "Python and
 the rest" is the whole step less the parts (the right-hand side's numpy and Python glue), and the
 whole step is also given as its median and as the median of each round's ratio (its two steps
-taken back to back, the figure least moved by load that changes from second to second).  Names absent from the source tree being run are
+taken back to back, the figure least moved by load that changes from second to second).  One list
+build (cell sort, half list, per-thread buffers; the fastest of 3) is timed apart, after the rounds.  Names absent from the source tree being run are
 skipped, so the same script profiles an older revision (``PYTHONPATH=<its tree>``).  Example::
 
     NUMBA_NUM_THREADS=2 python benchmarks/sph_passes.py --n 100000 --rounds 11
@@ -124,6 +125,20 @@ def profile(n: int = 100_000, rounds: int = 11, out=print) -> dict:
             table[(label, k, 1)], table[(label, k, 2)] = a, b
             ratio = f"{a / b:5.2f}" if b > 0 else "    -"
             out(f"  {k:26s} {a:9.0f} {b:9.0f}   1T/2T {ratio}")
+        one = {}
+        for threads in (1, 2):  # one list build (cell sort, list, its buffers) at the state reached, 3 tries
+            numba.set_num_threads(threads)
+            s = runs[threads][0]
+            xb = s._x_build.copy()
+            tries = []
+            for _ in range(3):
+                t0 = time.perf_counter()
+                s._build(xb)
+                s._pair_work()
+                tries.append(time.perf_counter() - t0)
+            one[threads] = min(tries) * 1e6
+        out(f"  {'one list build (min of 3)':26s} {one[1]:9.0f} {one[2]:9.0f}   1T/2T "
+            f"{one[1] / one[2]:5.2f}")
         a, b = (statistics.median(res[("whole step", t)]) * 1e6 for t in (1, 2))
         out(f"  {'whole step, median':26s} {a:9.0f} {b:9.0f}   1T/2T {a / b:5.2f}")
         r = sorted(p / q for p, q in zip(res[("whole step", 1)], res[("whole step", 2)]))
