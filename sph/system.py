@@ -585,6 +585,8 @@ class SPHSystem:
         self.kT_wall[:] = state["kT_wall"]
         self.rebuilds = int(state["rebuilds"])
         self._gv[:], self._gT[:] = state["grad_v"], state["grad_kT"]
+        if self._split:  # a split compact list compacted while its list is known
+            _ = self._pairs
         self._x_build = self._offset = self._list = self._last = None
         if len(state["x_build"]):
             self._build(np.array(state["x_build"], dtype=np.float64))
