@@ -267,3 +267,43 @@ def test_sph_split_list_is_compacted_for_other_readers():
         assert np.array_equal(a[:k], b[:k])
     for a, b in zip(r1, r2):
         np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12 * np.abs(a).max())
+
+
+@pytest.mark.parametrize("transport", [(0.0, 0.0, 0.0), (0.1, 0.1, 0.1), "solid"], ids=["ideal", "nsf", "solid"])
+def test_sph_rk4_steps_agree_between_one_and_two_threads(transport):
+    """Three RK4 steps of the ideal gas, Navier-Stokes-Fourier and an elastic solid with Monaghan's
+    artificial stress (its own pair pass, the compacting density pass) on 1 and 2 threads: 2 threads
+    repeat bit for bit and agree with 1 to 1e-12 of the largest state value."""
+    from hybrid.core.kernels import WeightFunction
+    from hybrid.core.rk4 import rk4_step
+    from sph import IdealGas2D, LinearEOS, SPHParams, SPHState, SPHSystem, Transport, elastic, lattice_mass
+    from sph import square_lattice
+
+    rng = np.random.default_rng(11)
+    n = 40 * 40
+    x = square_lattice(40, 40, 1.0) + rng.normal(0.0, 0.05, (n, 2))
+    v = rng.normal(0.0, 0.1, x.shape)
+    box = Box([40.0, 40.0])
+    runs = []
+    try:
+        for threads in (1, 2, 2):
+            numba.set_num_threads(threads)
+            if transport == "solid":
+                W = WeightFunction("monaghan", 2.5, 2)
+                law = elastic(10.0, artificial_stress=0.3, spacing=1.0)
+                st = SPHState(x, 0.3 * v, 0.0, lattice_mass(W, 1.0, 1.0), box, h=law.initial_history(n, 2, 1.0))
+                s, dt = SPHSystem(st, SPHParams(W, LinearEOS(30.0, 1.0), law=law, skin=0.6)), 0.02
+            else:
+                W = WeightFunction("lucy", 2.585, 2)
+                st = SPHState(x, v, 1.0, lattice_mass(W, 1.0, 1.0), box)
+                s, dt = SPHSystem(st, SPHParams(W, IdealGas2D(), Transport(*transport), skin=0.6)), 0.02
+            assert s.threads == threads
+            y = st.pack()
+            for _ in range(3):
+                y = rk4_step(s.rhs, 0.0, y, dt)
+                s.wrap(y)
+            runs.append(y)
+    finally:
+        numba.set_num_threads(numba.config.NUMBA_NUM_THREADS)
+    assert runs[1].tobytes() == runs[2].tobytes()
+    np.testing.assert_allclose(runs[1], runs[0], rtol=0, atol=1e-12 * np.abs(runs[0]).max())
