@@ -77,13 +77,14 @@ from .boundaries import WALL_ENERGY_RULES, WALL_RULES, boundary_energies, wall_c
 from .clamp import Clamp, add_velocity_gradient, clamp_pairs
 from .correction import gradient_correction, right_multiply
 from .eos import IdealGas2D, UnphysicalState
-from .equations import (artificial_stress_share, artificial_stress_tensor, compression_work, conduction,
-                        momentum_energy, momentum_energy_work, pair_buffers, pair_subset, scalar_gradient,
-                        solid_pair_terms, stress_over_rho2, summation_density_work, transport_stress,
+from .equations import (add_to_rows, artificial_stress_share, artificial_stress_tensor, compression_work, conduction,
+                        compact_split, momentum_energy, momentum_energy_split, momentum_energy_work, pair_buffers,
+                        pair_subset, scalar_gradient, solid_pair_terms, stress_over_rho2, summation_density_split,
+                        summation_density_work, transport_stress,
                         transport_velocity)
 from .material import (RATE_DEFORMATION, RATE_JAUMANN, STRESS_CAUCHY_BORN, STRESS_DEVIATORIC, STRESS_NONE,
                        Material, StressLaw, cauchy_born_stress, elastic_energy, history_rate, newtonian)
-from .state import SPHState, gather_state, history, scatter_rates, state_size, unpack
+from .state import SPHState, gather_state, history, scatter_rates, scatter_rates_parts, state_size, unpack
 from .timestep import C_CONDUCTIVE, C_VISCOUS, StableStep, stable_step
 from .transport import Transport
 from .viscosity import FORMS, check_pair_transport, pair_diffusivity, pair_viscosity
@@ -424,6 +425,8 @@ class SPHSystem:
         self._offset = None
         self._list = None
         self._work = None
+        self._split = False
+        self._deferred = False
         n, d = self.n, self.dim
         self._xs, self._vs, self._es = np.empty((n, d)), np.empty((n, d)), np.empty(n)  # _frame's, cell order
         self._rho = np.empty(n)
@@ -529,8 +532,9 @@ class SPHSystem:
         self._list = build_half_list(xs, self.box.lengths, self.box.periodic, r_list,
                                      self.threads)
         cap = max(1, self._list[1].shape[0])
-        self._pairs = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
-                       np.empty((cap, self.dim)))
+        self._cp = (np.empty(self.n + 1, np.int64), np.empty(cap, np.int64), np.empty(cap),
+                    np.empty((cap, self.dim)))
+        self._split = False
         self._x_build = xb
         self._perm = perm
         self._work = None
@@ -547,6 +551,17 @@ class SPHSystem:
             self._walls = wall_contacts(self._boundary, self._list[0], self._list[1])
             self._live = self._fluid | self._walls
         return xs
+
+    @property
+    def _pairs(self):
+        """The compact pair list of the last evaluation (CSR ``pstart``, ``pj``, ``pf``, ``pd``, cell
+        order), whole: a list the density pass left split over the threads' buffers
+        (:func:`sph.equations.summation_density_split`) is compacted on first access."""
+        if self._split:
+            threads, buffers = self._work
+            compact_split(*self._cp, self._list[0], threads, buffers)
+            self._split = False
+        return self._cp
 
     def _pair_work(self):
         """The thread count of the pair passes now and their per-thread buffers for it
@@ -575,6 +590,8 @@ class SPHSystem:
         self.kT_wall[:] = state["kT_wall"]
         self.rebuilds = int(state["rebuilds"])
         self._gv[:], self._gT[:] = state["grad_v"], state["grad_kT"]
+        if self._split:  # a split compact list compacted while its list is known
+            _ = self._pairs
         self._x_build = self._offset = self._list = self._last = None
         if len(state["x_build"]):
             self._build(np.array(state["x_build"], dtype=np.float64))
@@ -595,8 +612,12 @@ class SPHSystem:
             self._offset -= before - x
 
     # the equations ---------------------------------------------------------
-    def _evaluate(self, y: np.ndarray, gradients: bool):
-        """Steps 2-6 at flat state ``y``; returns the intermediate arrays, in cell order."""
+    def _evaluate(self, y: np.ndarray, gradients: bool, fused: bool = False):
+        """Steps 2-6 at flat state ``y``; returns the intermediate arrays, in cell order.
+
+        ``fused`` (:meth:`rhs`): where nothing else reads them, the momentum pass's chunk parts and
+        gravity are left for the scatter to add (``self._deferred`` True; :meth:`rhs` then calls
+        :func:`sph.state.scatter_rates_parts`, which completes ``self._acc``, ``self._de``)."""
         k, p = self.kernel, self.params
         law, nh = p.law, self.n_history
         y = np.asarray(y, dtype=np.float64)
@@ -604,7 +625,7 @@ class SPHSystem:
         xs, v, e = self._frame(y)
         h = history(y, self.n, self.dim, nh)[self._perm]
         start, jlist, image, shifts = self._list
-        rho, m, cp = self._rho, self._m, self._pairs
+        rho, m = self._rho, self._m
         viscous, conduct = bool(p.transport.viscous), bool(p.transport.conducting)
         pair = viscous and p.viscosity == "pair"
         stress = viscous and not pair
@@ -613,10 +634,20 @@ class SPHSystem:
             Pb, grad_Pb = self.profile.evaluate(x[self._perm])
         self._Pb = Pb
         subtract = grad_Pb is not None or Pb != 0.0
+        cp = self._cp  # raw: a split list stays split (the property compacts it)
         threads, buffers = self._pair_work()
-        pairs = summation_density_work(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
-                                       shifts, rho, *cp, v, stress or gradients or law.needs_gradient, self._gv,
-                                       threads, buffers)
+        with_gv = stress or gradients or law.needs_gradient
+        # the list may stay split over the threads' buffers when the momentum pass alone reads it
+        split = (threads > 1 and not gradients and p.clamp is None and not law.corrected and not self.shifting
+                 and not subtract and not pair and not self.extrapolate and not law.pair_terms)
+        self._split = False
+        if split:
+            pairs = summation_density_split(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
+                                            shifts, rho, *cp, v, with_gv, self._gv, threads, buffers, False)
+            self._split = True
+        else:
+            pairs = summation_density_work(k.code, k.dr, k.norm, xs, m, self.box.lengths, start, jlist, image,
+                                           shifts, rho, *cp, v, with_gv, self._gv, threads, buffers)
         clamped = None
         if p.clamp is not None:  # the solid's velocity continued through the clamped face (sph.clamp)
             c = p.clamp
@@ -664,13 +695,16 @@ class SPHSystem:
             right_multiply(S, self._B, self._SB)
             S = self._SB
         self._last = (xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, clamped)
+        self._deferred = (fused and self._split and self.weight is None and grad_Pb is None
+                          and not self.has_boundary)
         self._pair_terms(cp, self._acc, self._de, clamped)
         self._unweigh(self._acc, self._de)
         if nh:
             history_rate(law.rate, law.params, self._gv, h, self._boundary if self._held else self._no_boundary,
                          self._dh)
         acc, de = self._acc, self._de
-        acc += self.gravity
+        if not self._deferred:
+            add_to_rows(acc, self.gravity)  # acc += gravity
         if grad_Pb is not None:  # the background's exact force, an external force like gravity
             acc -= grad_Pb / rho[:, None]
         if self.has_boundary:
@@ -684,7 +718,12 @@ class SPHSystem:
         xs, v, rho, S, kT, eta, eta_b, kappa, isotropic, conduct, pair, eps2, work, solid, A, _ = self._last
         m = self._m
         threads, buffers = self._pair_work()
-        momentum_energy_work(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads, buffers)
+        if pairs is self._cp and self._split:  # the density pass's split list (only this pass reads it)
+            momentum_energy_split(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads,
+                                  buffers, not (acc is self._acc and self._deferred))
+        else:
+            momentum_energy_work(*pairs, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de, threads,
+                                 buffers)
         if clamped is not None:  # beta - 1 times the stress terms of the solid-clamp pairs
             a2, d2 = np.empty_like(acc), np.empty_like(de)
             momentum_energy(*clamped, v, m, rho, S, isotropic, kT, kappa, False, eps2, a2, d2)
@@ -693,7 +732,7 @@ class SPHSystem:
         if A is not None:  # the transport velocity's momentum flux: its power is booked, not heat
             a2 = self._transport_pairs(pairs)
             acc += a2
-            if pairs is self._pairs:
+            if pairs is self._cp:
                 self._accel_A[:] = a2
         if work is not None:
             compression_work(*pairs, v, m, work, de)
@@ -851,10 +890,16 @@ class SPHSystem:
         y = np.asarray(y, dtype=np.float64)
         if y.ndim == 2:
             return np.stack([self.rhs(t, row) for row in y])
-        self._evaluate(y, gradients=False)
+        self._evaluate(y, gradients=False, fused=True)
         n, nd = self.n, self.n * self.dim
         out = np.empty(self.n_state)
-        scatter_rates(y, self._perm, self._acc, self._de, out, self.threads)
+        if self._deferred:  # the momentum pass's chunk parts and gravity added here (same order)
+            threads, buffers = self._work
+            scatter_rates_parts(y, self._perm, self._acc, self._de, buffers[6][:threads], buffers[7][:threads],
+                                self.gravity, out, threads)
+            self._deferred = False
+        else:
+            scatter_rates(y, self._perm, self._acc, self._de, out, self.threads)
         if self.shifting:
             out[:nd].reshape(n, self.dim)[self._perm] += self._dv
         if self.n_history:
