@@ -157,7 +157,6 @@ def summation_density_split(code, dr, norm, x, m, lengths, start, jlist, image, 
 def compact_split(pstart, pj, pf, pd, start, nchunks, work):
     """Move the scratch pairs of a split list (:func:`summation_density_split` with ``move``
     False) to their places: afterwards the compact list is the one of ``move`` True, bit for bit."""
-    n = pstart.shape[0] - 1
     cnt = work[5]
     off = np.empty(nchunks + 1, np.int64)
     off[0] = 0
