@@ -9,7 +9,7 @@ uses ``dN - d``; see :mod:`hybrid.lammps`).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 

@@ -313,7 +313,7 @@ def build(cfg: FlowConfig) -> Flow:
 
     eos = cfg.eos()
     W = WeightFunction(cfg.kernel.name, cfg.kernel.dr, 2)
-    s, nx = cfg.row_spacing, cfg.channel.nx
+    s = cfg.row_spacing
     fluid_y, bottom_y, top_y = row_heights(cfg, eos)
     m = lattice_mass(cfg, W)
     # the box edges lie half a local row spacing beyond the outermost wall rows
