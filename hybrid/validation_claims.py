@@ -1913,11 +1913,12 @@ def coupled_column(mode: str, row: str) -> dict:
 
 
 @functools.lru_cache(maxsize=None)
-def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3, share: str = "kept") -> float:
+def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3, share: str = "kept",
+                        law: str = "jaumann") -> float:
     """Grip stress / strain over strains 0.004-0.016 of one loading run to 0.02 at kT = 0 (h = 100, the seed
     crack, rate 2e-4) of the full strip or the coupled one (README, "The free strips at kT = 0":
     ``examples/coupled_crack_modulus.py full|coupled --max-strain 0.02``; 1-2 min each); ``share`` the coupled
-    SPH's ``artificial_stress_share``."""
+    SPH's ``artificial_stress_share``, ``law`` its stress law."""
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams, SeedRun, build_strip, crystal, lattice
 
@@ -1925,7 +1926,7 @@ def coupled_kT0_modulus(mode: str, which: str, artificial_stress: float = 0.3, s
     if which == "full":
         run = SeedRun(p, build_strip(p, lattice(crystal(p, None)[0])), 0)
     else:
-        cp = cc.CoupledCrackParams(crack=p, artificial_stress=artificial_stress, artificial_stress_share=share)
+        cp = cc.CoupledCrackParams(crack=p, artificial_stress=artificial_stress, artificial_stress_share=share, law=law)
         run = cc.CoupledSeedRun(cp, cc.prepare(cp)[2], 0)
     while run.phase != "done":
         run.advance()
@@ -1951,6 +1952,14 @@ claim("coupled_crack_kT0_artificial0", "coupled crack at kT = 0, to strain 0.02:
       lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.0)), full=agree("52.053"), group="coupled crack")
 claim("coupled_crack_kT0_returned", "coupled crack at kT = 0, to strain 0.02: artificial stress 0.3, share returned, "
       "52.390 (+5.9%)", lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3, "returned")), full=agree("52.390"),
+      group="coupled crack")
+claim("coupled_crack_kT0_cb_returned", "coupled crack at kT = 0, to strain 0.02: the Cauchy-Born SPH, artificial "
+      "stress 0.3, share returned, 49.585 (+0.26%)",
+      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.3, "returned", "cauchy-born")), full=agree("49.585"),
+      group="coupled crack")
+claim("coupled_crack_kT0_cb_artificial0", "coupled crack at kT = 0, to strain 0.02: the Cauchy-Born SPH, "
+      "artificial stress 0, 49.196 (-0.53%)",
+      lambda m: Value(coupled_kT0_modulus(m, "coupled", 0.0, "kept", "cauchy-born")), full=agree("49.196"),
       group="coupled crack")
 
 
