@@ -1757,6 +1757,20 @@ def coupled_crack_returned(mode: str) -> dict:
     return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
 
 
+@functools.lru_cache(maxsize=None)
+def coupled_crack_cb_returned(mode: str) -> dict:
+    """:func:`coupled_crack` with the Cauchy-Born SPH and the artificial stress's share returned (README, "The
+    free strip's extra stiffness located"), 8 seeds against the same full strip (~12 min on one core)."""
+    import hybrid.coupled_crack as cc
+    from hybrid.crack import CrackParams
+
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8), law="cauchy-born",
+                               artificial_stress_share="returned")
+    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
+    kept = cc.run_seeds_kept(cp, geo, range(8))
+    return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
+
+
 def _coupled_rel(key: str, source=coupled_crack):
     return lambda m: Value(source(m)["checks"][key]["relative_difference"])
 
@@ -1814,6 +1828,28 @@ claim("coupled_crack_cb_eps_init", "coupled crack, Cauchy-Born SPH: initiation s
       with_err(coupled_crack_cb, "eps_init"), full=agree("0.026810", 0.000071), group="coupled crack")
 claim("coupled_crack_cb_speed", "coupled crack, Cauchy-Born SPH: speed 0.2805 +- 0.0031 c_R (+5.4%)",
       with_err(coupled_crack_cb, "v_tip_over_cR"), full=agree("0.2805", 0.0031), group="coupled crack")
+claim("coupled_crack_cb_returned_modulus", "coupled crack, Cauchy-Born SPH, share returned: grip stress/strain "
+      "46.947 +- 0.028", with_err(coupled_crack_cb_returned, "modulus"), full=agree("46.947", 0.028),
+      group="coupled crack")
+claim("coupled_crack_cb_returned_modulus_within", "coupled crack, Cauchy-Born SPH, share returned: modulus +1.7% "
+      "from full MD (goal 3%: met)", _coupled_rel("modulus", coupled_crack_cb_returned), full=Within(-0.03, 0.03),
+      group="coupled crack")
+claim("coupled_crack_cb_returned_eps_init", "coupled crack, Cauchy-Born SPH, share returned: initiation strain "
+      "0.025575 +- 0.000057", with_err(coupled_crack_cb_returned, "eps_init"), full=agree("0.025575", 0.000057),
+      group="coupled crack")
+claim("coupled_crack_cb_returned_eps_init_within", "coupled crack, Cauchy-Born SPH, share returned: initiation "
+      "strain -0.3% from full MD (goal 5%: met)", _coupled_rel("eps_init", coupled_crack_cb_returned),
+      full=Within(-0.05, 0.05), group="coupled crack")
+claim("coupled_crack_cb_returned_speed", "coupled crack, Cauchy-Born SPH, share returned: speed 0.2759 +- 0.0031 c_R",
+      with_err(coupled_crack_cb_returned, "v_tip_over_cR"), full=agree("0.2759", 0.0031), group="coupled crack")
+claim("coupled_crack_cb_returned_speed_within", "coupled crack, Cauchy-Born SPH, share returned: speed +3.7% from "
+      "full MD (goal 5%: met)", _coupled_rel("v_tip_over_cR", coupled_crack_cb_returned), full=Within(-0.05, 0.05),
+      group="coupled crack")
+claim("coupled_crack_cb_returned_tip", "coupled crack, Cauchy-Born SPH, share returned: tip against time within the "
+      "allowance (largest gap 1.1 sigma)", lambda m: Value(float(coupled_crack_cb_returned(m)["tip_within"])),
+      full=Flag(True), group="coupled crack")
+
+
 @functools.lru_cache(maxsize=None)
 def coupled_crack_held(mode: str, hold: float) -> dict:
     """:func:`coupled_crack`'s strips with both grips held at the grip strain ``hold`` (above both
