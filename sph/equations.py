@@ -578,7 +578,7 @@ def momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, cond
     n, dim = v.shape
     abuf, dbuf = np.empty((nchunks, n, dim)), np.empty((nchunks, n))
     _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
-                              acc, de, nchunks, abuf, dbuf)
+                              acc, de, nchunks, abuf, dbuf, False, np.zeros((nchunks, 0), np.int64), pj, pf, pd)
     add_chunk_parts(abuf, acc, dbuf, de)
 
 
@@ -590,7 +590,7 @@ def momentum_energy_work(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa,
         momentum_energy(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2, acc, de)
         return
     _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
-                              acc, de, nchunks, work[6], work[7])
+                              acc, de, nchunks, work[6], work[7], False, work[8], work[2], work[3], work[4])
     add_chunk_parts(work[6][:nchunks], acc, work[7][:nchunks], de)
 
 
@@ -602,36 +602,19 @@ def momentum_energy_split(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa
     pass left them, so the sums are those of :func:`momentum_energy_work` bit for bit.  With
     ``combine`` False the chunks' parts stay in ``work[6]``, ``work[7]`` (``acc``, ``de`` hold chunk
     0's), for :func:`sph.state.scatter_rates_parts` to add in the same order."""
-    _momentum_energy_threaded_split(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
-                                    acc, de, nchunks, work[6], work[7], work[8], work[2], work[3], work[4])
+    _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
+                              acc, de, nchunks, work[6], work[7], True, work[8], work[2], work[3], work[4])
     if combine:
         add_chunk_parts(work[6][:nchunks], acc, work[7][:nchunks], de)
 
 
 @njit(parallel=True, cache=True)
-def _momentum_energy_threaded_split(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
-                                    acc, de, nchunks, abuf, dbuf, sp, sj, sf, sd):
-    """:func:`_momentum_energy_threaded` with chunk ``c >= 1`` reading ``sp[c]``, ``sj``, ``sf``, ``sd``."""
-    n = v.shape[0]
-    for c in prange(nchunks):
-        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
-        if c == 0:
-            acc[:, :] = 0.0
-            de[:] = 0.0
-            _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
-                                  eps2, acc, de, i0, i1)
-        else:
-            abuf[c, :, :] = 0.0
-            dbuf[c, :] = 0.0
-            _momentum_energy_rows(sp[c], sj, sf, sd, v, m, rho, S, isotropic, kT, kappa, conduct,
-                                  eps2, abuf[c], dbuf[c], i0, i1)
-
-
-@njit(parallel=True, cache=True)
 def _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct, eps2,
-                              acc, de, nchunks, abuf, dbuf):
+                              acc, de, nchunks, abuf, dbuf, split, sp, sj, sf, sd):
     """The threaded pass: chunk 0 into ``acc``, ``de``, chunk ``c`` into ``abuf[c]``, ``dbuf[c]``
-    (then added in chunk order by :func:`add_chunk_parts`)."""
+    (then added in chunk order by :func:`add_chunk_parts`); with ``split`` chunks ``c >= 1`` read
+    their rows' pairs where :func:`summation_density_split` left them (``sp[c]``, ``sj``, ``sf``,
+    ``sd``), else from the compact list."""
     n = v.shape[0]
     for c in prange(nchunks):
         i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
@@ -643,8 +626,12 @@ def _momentum_energy_threaded(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, k
         else:
             abuf[c, :, :] = 0.0
             dbuf[c, :] = 0.0
-            _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
-                                  eps2, abuf[c], dbuf[c], i0, i1)
+            if split:
+                _momentum_energy_rows(sp[c], sj, sf, sd, v, m, rho, S, isotropic, kT, kappa, conduct,
+                                      eps2, abuf[c], dbuf[c], i0, i1)
+            else:
+                _momentum_energy_rows(pstart, pj, pf, pd, v, m, rho, S, isotropic, kT, kappa, conduct,
+                                      eps2, abuf[c], dbuf[c], i0, i1)
 
 
 @njit(cache=True)
