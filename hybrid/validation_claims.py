@@ -1696,20 +1696,26 @@ claim("crack_tiny_lammps_residual", "crack, tiny strip, --engine lammps: ledger 
 
 
 # --------------------------------------------------------------------------- coupled crack
-@functools.lru_cache(maxsize=None)
-def coupled_crack(mode: str) -> dict:
-    """The README's coupled-crack table, artificial stress 0.3 column: h = 100, the SPH solid at kT = 0.01
-    (``hybrid solid props`` defaults, computed here), 8 coupled seeds each kept to its end or stop
-    (:func:`hybrid.coupled_crack.run_seeds_kept`), against the full strip's 8 seeds run here (~30 min on one
-    core; 8 seeds each so that the full strip's speed has a standard error below the issue's 2%: 1.3%, 2.7%
-    with 4)."""
+def _coupled_seeds(mode: str, seeds: int, **options) -> dict:
+    """The coupled strip of ``CoupledCrackParams(CrackParams(height=100, seeds=8), **options)``, its seeds
+    ``0 .. seeds - 1`` each kept to its end or stop (:func:`hybrid.coupled_crack.run_seeds_kept`), against the
+    full strip of :func:`coupled_full` (:func:`hybrid.coupled_crack.compare_kept`)."""
     import hybrid.coupled_crack as cc
     from hybrid.crack import CrackParams
 
-    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8))
+    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8), **options)
     mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
-    kept = cc.run_seeds_kept(cp, geo, range(8))
+    kept = cc.run_seeds_kept(cp, geo, range(seeds))
     return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
+
+
+@functools.lru_cache(maxsize=None)
+def coupled_crack(mode: str) -> dict:
+    """The README's coupled-crack table, artificial stress 0.3 column: h = 100, the SPH solid at kT = 0.01
+    (``hybrid solid props`` defaults, computed here), 8 coupled seeds against the full strip's 8 seeds run
+    here (~30 min on one core; 8 seeds each so that the full strip's speed has a standard error below the
+    issue's 2%: 1.3%, 2.7% with 4)."""
+    return _coupled_seeds(mode, 8)
 
 
 @functools.lru_cache(maxsize=None)
@@ -1734,13 +1740,7 @@ def coupled_full(mode: str) -> dict:
 def coupled_crack_cb(mode: str) -> dict:
     """:func:`coupled_crack` with the Cauchy-Born SPH solid (``--law cauchy-born``), seeds 0 and 1, against the
     same full strip (README: ``examples/coupled_crack_by_seed.py --law cauchy-born``; ~5 min)."""
-    import hybrid.coupled_crack as cc
-    from hybrid.crack import CrackParams
-
-    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8), law="cauchy-born")
-    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
-    kept = cc.run_seeds_kept(cp, geo, range(2))
-    return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
+    return _coupled_seeds(mode, 2, law="cauchy-born")
 
 
 @functools.lru_cache(maxsize=None)
@@ -1748,27 +1748,14 @@ def coupled_crack_returned(mode: str) -> dict:
     """:func:`coupled_crack` with the artificial stress's share of a tension returned
     (``artificial_stress_share='returned'``, issue 17's fix; README, "The artificial stress's share returned"),
     8 seeds against the same full strip (~20 min on one core)."""
-    import hybrid.coupled_crack as cc
-    from hybrid.crack import CrackParams
-
-    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8), artificial_stress_share="returned")
-    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
-    kept = cc.run_seeds_kept(cp, geo, range(8))
-    return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
+    return _coupled_seeds(mode, 8, artificial_stress_share="returned")
 
 
 @functools.lru_cache(maxsize=None)
 def coupled_crack_cb_returned(mode: str) -> dict:
     """:func:`coupled_crack` with the Cauchy-Born SPH and the artificial stress's share returned (README, "The
     free strip's extra stiffness located"), 8 seeds against the same full strip (~12 min on one core)."""
-    import hybrid.coupled_crack as cc
-    from hybrid.crack import CrackParams
-
-    cp = cc.CoupledCrackParams(CrackParams(height=100.0, seeds=8), law="cauchy-born",
-                               artificial_stress_share="returned")
-    mat, strip_full, geo, _ = cc.prepare(cp, solid=coupled_crystal(mode))
-    kept = cc.run_seeds_kept(cp, geo, range(8))
-    return cc.compare_kept(cp, geo, kept, coupled_full(mode), mat, strip_full)
+    return _coupled_seeds(mode, 8, law="cauchy-born", artificial_stress_share="returned")
 
 
 def _coupled_rel(key: str, source=coupled_crack):
