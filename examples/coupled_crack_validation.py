@@ -23,7 +23,8 @@ Measured (22 Dec, 2-core AMD EPYC shared with niced jobs, load 2-4; ``--solid`` 
 artificial stress as it is softens the SPH, which is 94% of this strip), crack speed 0.2782 against 0.2781
 c_R.  With ``--artificial-stress-share returned`` (the coupled seed alone, the same seed, against this full
 strip): initiation 0.011875 (-2.4%), speed 0.2818 c_R (+1.3%); grip-stress slopes over 0.2-0.8 eps_init
-58.83 (returned) and 50.18 (kept) against 56.18.  Before, at h = 800 (rate 2e-4), the crack left the least
+58.83 (returned) and 50.18 (kept) against 56.18.  With ``--law cauchy-born --artificial-stress-share returned``
+(the same way): initiation 0.012055 (-1.0%), speed 0.2826 c_R (+1.6%), slope 57.34 (+2.1%).  Before, at h = 800 (rate 2e-4), the crack left the least
 band at t = 126 (broken bonds 19.8 sigma below the mid-plane, exit 3).
 
 Example::
