@@ -105,24 +105,23 @@ def summation_density_work(code, dr, norm, x, m, lengths, start, jlist, image, s
     row buffers and the scratch pair arrays; a second region adds the buffers in chunk order
     (threads over rows), divides the gradient by the density and copies the scratch pairs to
     their final places (threads over equal shares of the pairs)."""
+    if nchunks > 1:
+        return summation_density_split(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
+                                       pstart, pj, pf, pd, v, with_gv, gv, nchunks, work, True)
     n, dim = x.shape
     sl = np.zeros((shifts.shape[0], 3))
     sl[:, :dim] = shifts * lengths
     w0 = norm * shape(code, 0.0)
-    if nchunks == 1:
+    for i in range(n):
+        rho[i] = m[i] * w0
+    if with_gv:
+        gv[:, :, :] = 0.0
+    k = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd,
+                      v, with_gv, gv, 0, n, 0)
+    pstart[n] = k
+    if with_gv:
         for i in range(n):
-            rho[i] = m[i] * w0
-        if with_gv:
-            gv[:, :, :] = 0.0
-        k = _density_rows(code, dr, norm, x, m, sl, start, jlist, image, rho, pstart, pj, pf, pd,
-                          v, with_gv, gv, 0, n, 0)
-        pstart[n] = k
-        if with_gv:
-            for i in range(n):
-                gv[i] *= 1.0 / rho[i]
-        return k
-    k = summation_density_split(code, dr, norm, x, m, lengths, start, jlist, image, shifts, rho,
-                                pstart, pj, pf, pd, v, with_gv, gv, nchunks, work, True)
+            gv[i] *= 1.0 / rho[i]
     return k
 
 
@@ -725,6 +724,20 @@ def conduction(pstart, pj, pf, pd, m, rho, kT, kappa, eps2, de):
             de[j] -= m[i] * h
 
 
+@njit(inline="always")
+def _principal(S, i):
+    """Principal stresses ``l1 >= l2`` of the symmetric part of ``S[i]`` (2 x 2) and the projector on the
+    first axis, ``(S - l2 I) / (l1 - l2)`` as ``(p00, p01, p11)`` (``(1, 0, 0)`` when ``l1 == l2``)."""
+    a, c = S[i, 0, 0], S[i, 1, 1]
+    b = 0.5 * (S[i, 0, 1] + S[i, 1, 0])
+    mean, half = 0.5 * (a + c), 0.5 * (a - c)
+    rad = np.sqrt(half * half + b * b)
+    l1, l2 = mean + rad, mean - rad
+    if rad > 0.0:
+        return l1, l2, (a - l2) / (2.0 * rad), b / (2.0 * rad), (c - l2) / (2.0 * rad)
+    return l1, l2, 1.0, 0.0, 0.0
+
+
 @njit(cache=True)
 def artificial_stress_tensor(epsilon, S, R):
     r"""Overwrite ``R`` (n, 2, 2) with Monaghan's artificial stress :math:`R_i/\rho_i^2` from ``S`` = :math:`\sigma/\rho^2`.
@@ -735,16 +748,8 @@ def artificial_stress_tensor(epsilon, S, R):
     (Monaghan 2000; Gray, Monaghan and Swift 2001, eq. 4.7).  2D closed form.
     """
     for i in range(S.shape[0]):
-        a, c = S[i, 0, 0], S[i, 1, 1]
-        b = 0.5 * (S[i, 0, 1] + S[i, 1, 0])
-        mean, half = 0.5 * (a + c), 0.5 * (a - c)
-        rad = np.sqrt(half * half + b * b)
-        l1, l2 = mean + rad, mean - rad
+        l1, l2, p00, p01, p11 = _principal(S, i)
         t1, t2 = -epsilon * max(l1, 0.0), -epsilon * max(l2, 0.0)
-        if rad > 0.0:  # projector on the first principal axis, (S - l2 I) / (l1 - l2)
-            p00, p01, p11 = (a - l2) / (2.0 * rad), b / (2.0 * rad), (c - l2) / (2.0 * rad)
-        else:
-            p00, p01, p11 = 1.0, 0.0, 0.0
         R[i, 0, 0] = t1 * p00 + t2 * (1.0 - p00)
         R[i, 1, 1] = t1 * p11 + t2 * (1.0 - p11)
         R[i, 0, 1] = R[i, 1, 0] = (t1 - t2) * p01
@@ -873,11 +878,7 @@ def artificial_stress_share(pstart, pj, pf, pd, m, code, dr, w_dp, exponent, eps
     corrected = C.shape[0] > 0
     for i in range(n):
         out[i, 0, 0], out[i, 0, 1], out[i, 1, 0], out[i, 1, 1] = S[i, 0, 0], S[i, 0, 1], S[i, 1, 0], S[i, 1, 1]
-        a, c = S[i, 0, 0], S[i, 1, 1]
-        b = 0.5 * (S[i, 0, 1] + S[i, 1, 0])
-        mean, half = 0.5 * (a + c), 0.5 * (a - c)
-        rad = np.sqrt(half * half + b * b)
-        l1, l2 = mean + rad, mean - rad
+        l1, l2, p00, p01, p11 = _principal(S, i)
         if not l1 > 0.0:
             continue
         x00, x01, x10, x11 = A[i, 0], A[i, 1], A[i, 1], A[i, 2]
@@ -895,10 +896,6 @@ def artificial_stress_share(pstart, pj, pf, pd, m, code, dr, w_dp, exponent, eps
         k01 = B[i, 0] * y01 + B[i, 1] * y11
         k10 = B[i, 1] * y00 + B[i, 2] * y10
         k11 = B[i, 1] * y01 + B[i, 2] * y11
-        if rad > 0.0:  # projector on the first principal axis, (S - l2 I) / (l1 - l2)
-            p00, p01, p11 = (a - l2) / (2.0 * rad), b / (2.0 * rad), (c - l2) / (2.0 * rad)
-        else:
-            p00, p01, p11 = 1.0, 0.0, 0.0
         k1 = p00 * k00 + p01 * (k01 + k10) + p11 * k11  # n1 . K . n1
         k2 = (1.0 - p00) * k00 - p01 * (k01 + k10) + (1.0 - p11) * k11  # n2 . K . n2, projector I - P1
         g1 = l1 * (1.0 / (1.0 - epsilon * min(k1, 1.0)) - 1.0)
