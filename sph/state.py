@@ -286,22 +286,16 @@ def scatter_rates_parts(y, perm, acc, de, abuf, dbuf, g, out, nchunks):
     :func:`scatter_rates`, bit for bit, in one parallel region over the rows."""
     n, dim = acc.shape
     nb = abuf.shape[0]
-    ud = uint64(dim)  # unsigned indices: no negative-index code in the loop
-    nd = uint64(n * dim)
-    e0 = uint64(2 * n * dim)
     for c in prange(nchunks):
-        for i in range(uint64(n * c // nchunks), uint64(n * (c + 1) // nchunks)):
-            p = uint64(perm[i])
-            for a in range(ud):
+        i0, i1 = n * c // nchunks, n * (c + 1) // nchunks
+        for i in range(uint64(i0), uint64(i1)):  # unsigned indices: no negative-index code in the loop
+            for a in range(uint64(dim)):
                 t = acc[i, a]
                 for b in range(1, nb):
                     t += abuf[b, i, a]
-                t += g[a]
-                acc[i, a] = t
-                out[p * ud + a] = y[nd + p * ud + a]
-                out[nd + p * ud + a] = t
+                acc[i, a] = t + g[a]
             t = de[i]
             for b in range(1, nb):
                 t += dbuf[b, i]
             de[i] = t
-            out[e0 + p] = t
+        _scatter_rows(y, perm, acc, de, out, i0, i1)
