@@ -115,6 +115,7 @@ from hybrid.core.checks import in_range, integer_in, one_of, positive, require
 from hybrid.crack import ADVANCE, COLD, CrackParams, Strip, advance_to_end
 from md.simulation import SimulationUnstable
 from sph.eos import UnphysicalState
+from sph.material import SHARES
 
 LAYOUT = "hybrid-coupled-crack/1"
 JSON_KEYS = ("eps_init", "eps_init_err", "eps_init_full", "eps_init_full_err", "v_tip_over_cR",
@@ -186,7 +187,7 @@ class CoupledCrackParams:
         integer_in("overlap", self.overlap, 2, 16, " SPH spacings")
         integer_in("substeps", self.substeps, 1, 40)
         in_range("artificial-stress", self.artificial_stress, 0.0, 1.0, note=" (Monaghan's epsilon, typically 0.3)")
-        one_of("artificial-stress-share", self.artificial_stress_share, ("kept", "returned"))
+        one_of("artificial-stress-share", self.artificial_stress_share, SHARES)
         require("artificial-stress", self.artificial_stress_share == "kept" or self.artificial_stress < 1.0,
                 "< 1 with --artificial-stress-share returned", self.artificial_stress)
         positive("band", self.band, " sigma")

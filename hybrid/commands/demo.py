@@ -169,6 +169,7 @@ QUICK_SOLID = {"n": 64, "steps": 1600, "equil": 400}
 
 def _coupled_crack_parser(dsub) -> None:
     from hybrid.coupled_crack import CoupledCrackParams
+    from sph.material import SHARES
 
     d = CoupledCrackParams()
     c = dsub.add_parser("coupled-crack", help="the crack through an atom band, coarse SPH solid above and below, "
@@ -182,7 +183,7 @@ def _coupled_crack_parser(dsub) -> None:
     c.add_argument("--artificial-stress", type=float, default=d.artificial_stress,
                    help=f"Monaghan's artificial stress of the SPH solid against its tensile instability "
                         f"(default {d.artificial_stress:g}; typically 0.3)")
-    c.add_argument("--artificial-stress-share", choices=("kept", "returned"), default=d.artificial_stress_share,
+    c.add_argument("--artificial-stress-share", choices=SHARES, default=d.artificial_stress_share,
                    help="kept: Monaghan's form, the term carries its share of a tension (the SPH passes 0.80-0.85 "
                         "of it); returned: that share given back, the SPH passes its law's tension whole "
                         f"(default {d.artificial_stress_share})")
