@@ -36,22 +36,23 @@ WINDOWS = ((0.004, 0.016), (0.0008, 0.0032))
 
 
 def uniaxial_slope(potential, a: float, C11: float, lo: float, hi: float) -> float:
-    """The kT = 0 triangular crystal's sigma_yy in uniaxial strain along y (lattice sums over its bonds):
-    the slope of a line through it over strains ``lo``..``hi``, over ``C11``."""
+    """The kT = 0 triangular crystal's sigma_yy in uniaxial strain along y (its Cauchy-Born stress, the bonds'
+    lattice sums: :func:`coupling.cauchy_born.crystal_law`, :func:`sph.material.cauchy_born_stress`): the slope
+    of a line through it over strains ``lo``..``hi``, over ``C11``."""
+    import math
+
     import numpy as np
 
-    from coupling.cauchy_born import bonds
+    from coupling.cauchy_born import crystal_law
+    from sph.material import cauchy_born_stress
 
-    b = bonds(potential, a)  # one of each +-b
-    area = np.sqrt(3.0) / 2.0 * a * a
+    law = crystal_law(potential, 2.0 / (math.sqrt(3.0) * a * a))
     e = np.linspace(lo, hi, 41)
-    syy = []
-    for x in e:
-        r = b * np.array([1.0, 1.0 + x])
-        d = np.hypot(r[:, 0], r[:, 1])
-        f = potential(d)[1]  # -dphi/dr
-        syy.append(float(-np.sum(f / d * r[:, 1] ** 2) / (area * (1.0 + x))))
-    return float(np.polyfit(e, syy, 1)[0] / C11)
+    F = np.zeros((e.size, 4))
+    F[:, 0], F[:, 3] = 1.0, 1.0 + e  # F = diag(1, 1 + e), row-major
+    out = np.empty((e.size, 4))
+    cauchy_born_stress(law.params, F, np.zeros(e.size), out)
+    return float(np.polyfit(e, out[:, 3], 1)[0] / C11)
 
 
 def strips(height: float, length: float, crack_length: float, h: float) -> dict:
